@@ -1,0 +1,1 @@
+"""Benchmarks behind ``mavreact bench``; each module has ``add_arguments`` and ``run``."""

@@ -1,0 +1,1 @@
+"""Missions: the item model, the file formats, the trajectory and the executor."""

@@ -1,0 +1,99 @@
+"""The mission item: the fields of MAVLink's ``MISSION_ITEM_INT``, shared by the file
+loaders, the ground client and the vehicle's mission store.
+
+``x``/``y`` hold: for global frames latitude/longitude in degE7 integers; for
+``MAV_FRAME_LOCAL_NED`` metres as floats (MISSION_ITEM_INT carries them as ``int32`` metres
+x 1e4, see ``to_wire``/``from_wire``); for ``MAV_FRAME_MISSION`` the raw param5/param6. ``z`` is metres (altitude or
+down, as the frame says).
+"""
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+from pymavlink.dialects.v20 import common as mavlink
+
+# Frames
+FRAME_GLOBAL = mavlink.MAV_FRAME_GLOBAL  # 0
+FRAME_LOCAL_NED = mavlink.MAV_FRAME_LOCAL_NED  # 1
+FRAME_MISSION = mavlink.MAV_FRAME_MISSION  # 2
+FRAME_GLOBAL_RELATIVE_ALT = mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT  # 3
+FRAME_GLOBAL_INT = mavlink.MAV_FRAME_GLOBAL_INT  # 5
+FRAME_GLOBAL_RELATIVE_ALT_INT = mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT  # 6
+
+GLOBAL_FRAMES = frozenset({FRAME_GLOBAL, FRAME_GLOBAL_INT, FRAME_GLOBAL_RELATIVE_ALT, FRAME_GLOBAL_RELATIVE_ALT_INT})
+RELATIVE_ALT_FRAMES = frozenset({FRAME_GLOBAL_RELATIVE_ALT, FRAME_GLOBAL_RELATIVE_ALT_INT})
+SUPPORTED_FRAMES = GLOBAL_FRAMES | {FRAME_LOCAL_NED, FRAME_MISSION}
+
+# Commands
+NAV_WAYPOINT = mavlink.MAV_CMD_NAV_WAYPOINT  # 16
+NAV_LOITER_TURNS = mavlink.MAV_CMD_NAV_LOITER_TURNS  # 18
+NAV_LOITER_TIME = mavlink.MAV_CMD_NAV_LOITER_TIME  # 19
+NAV_RETURN_TO_LAUNCH = mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH  # 20
+NAV_LAND = mavlink.MAV_CMD_NAV_LAND  # 21
+NAV_TAKEOFF = mavlink.MAV_CMD_NAV_TAKEOFF  # 22
+DO_JUMP = mavlink.MAV_CMD_DO_JUMP  # 177
+DO_CHANGE_SPEED = mavlink.MAV_CMD_DO_CHANGE_SPEED  # 178
+
+NAV_COMMANDS = frozenset({NAV_WAYPOINT, NAV_LOITER_TURNS, NAV_LOITER_TIME, NAV_RETURN_TO_LAUNCH, NAV_LAND, NAV_TAKEOFF})
+DO_COMMANDS = frozenset({DO_JUMP, DO_CHANGE_SPEED})
+SUPPORTED_COMMANDS = NAV_COMMANDS | DO_COMMANDS
+
+COMMAND_NAMES = {
+    NAV_WAYPOINT: "WAYPOINT", NAV_LOITER_TURNS: "LOITER_TURNS", NAV_LOITER_TIME: "LOITER_TIME",
+    NAV_RETURN_TO_LAUNCH: "RETURN_TO_LAUNCH", NAV_LAND: "LAND", NAV_TAKEOFF: "TAKEOFF",
+    DO_JUMP: "DO_JUMP", DO_CHANGE_SPEED: "DO_CHANGE_SPEED",
+}
+
+MISSION_TYPE_MISSION = mavlink.MAV_MISSION_TYPE_MISSION  # 0
+LOCAL_SCALE = 1e4  # MISSION_ITEM_INT local x/y: metres * 1e4
+
+
+@dataclass(frozen=True)
+class MissionItem:
+    """One mission item. For global frames ``x``/``y`` are degE7 ints; for local, metres."""
+
+    seq: int
+    frame: int
+    command: int
+    current: int = 0
+    autocontinue: int = 1
+    param1: float = 0.0
+    param2: float = 0.0
+    param3: float = 0.0
+    param4: float = 0.0
+    x: float = 0
+    y: float = 0
+    z: float = 0.0
+    mission_type: int = MISSION_TYPE_MISSION
+
+    @property
+    def is_global(self) -> bool:
+        return self.frame in GLOBAL_FRAMES
+
+    @property
+    def lat_deg(self) -> float:
+        return self.x / 1e7
+
+    @property
+    def lon_deg(self) -> float:
+        return self.y / 1e7
+
+    def replace(self, **changes) -> "MissionItem":
+        return dataclasses.replace(self, **changes)
+
+    def to_wire(self) -> tuple[int, int]:
+        """x, y as MISSION_ITEM_INT carries them (int32)."""
+        if self.frame == FRAME_LOCAL_NED:
+            return int(round(self.x * LOCAL_SCALE)), int(round(self.y * LOCAL_SCALE))
+        return int(self.x), int(self.y)
+
+    @classmethod
+    def from_wire(cls, seq, frame, command, current, autocontinue, p1, p2, p3, p4, x, y, z,
+                  mission_type=MISSION_TYPE_MISSION) -> "MissionItem":
+        if frame == FRAME_LOCAL_NED:
+            fx, fy = x / LOCAL_SCALE, y / LOCAL_SCALE
+        else:
+            fx, fy = int(x), int(y)
+        return cls(int(seq), int(frame), int(command), int(current), int(autocontinue),
+                   float(p1), float(p2), float(p3), float(p4), fx, fy, float(z), int(mission_type))

@@ -1,0 +1,103 @@
+"""The airframe: physical data of the quadrotor, loaded from a TOML file and validated."""
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+AIRFRAMES_DIR = Path(__file__).parent / "airframes"
+DEFAULT_AIRFRAME = AIRFRAMES_DIR / "paper_quad.toml"
+
+
+class AirframeError(ValueError):
+    """A malformed airframe file; the message names the file and the key."""
+
+
+@dataclass(frozen=True)
+class Airframe:
+    """Physical data of a "+" quadrotor (paper Table I and eqs. 9-13), SI units."""
+
+    name: str
+    mass_kg: float
+    jxx_kg_m2: float
+    jyy_kg_m2: float
+    jzz_kg_m2: float
+    gravity_m_s2: float
+    thrust_coefficient_n_per_rad_s2: float
+    torque_coefficient_nm_per_rad_s2: float
+    arm_length_m: float
+    rotor_speed_min_rad_s: float
+    rotor_speed_max_rad_s: float
+    motor_time_constant_s: float
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            if f.name == "name":
+                if not isinstance(self.name, str) or not self.name:
+                    raise AirframeError("name must be a non-empty string")
+                continue
+            value = getattr(self, f.name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise AirframeError(f"{f.name} must be a number, got {value!r}")
+            if not math.isfinite(value):
+                raise AirframeError(f"{f.name} must be finite, got {value!r}")
+            if f.name == "rotor_speed_min_rad_s":
+                if value < 0:
+                    raise AirframeError(f"{f.name} must be >= 0, got {value!r}")
+            elif value <= 0:
+                raise AirframeError(f"{f.name} must be > 0, got {value!r}")
+            object.__setattr__(self, f.name, float(value))
+        if self.rotor_speed_min_rad_s >= self.rotor_speed_max_rad_s:
+            raise AirframeError("rotor_speed_min_rad_s must be below rotor_speed_max_rad_s")
+
+    @property
+    def max_thrust_n(self) -> float:
+        """Collective thrust with every rotor at full speed (eq. 9)."""
+        return 4.0 * self.thrust_coefficient_n_per_rad_s2 * self.rotor_speed_max_rad_s**2
+
+    @property
+    def thrust_to_weight(self) -> float:
+        return self.max_thrust_n / (self.mass_kg * self.gravity_m_s2)
+
+    @property
+    def hover_rotor_speed_rad_s(self) -> float:
+        return math.sqrt(self.mass_kg * self.gravity_m_s2 / (4.0 * self.thrust_coefficient_n_per_rad_s2))
+
+    def replace(self, **changes) -> "Airframe":
+        return dataclasses.replace(self, **changes)
+
+
+FIELD_NAMES = tuple(f.name for f in dataclasses.fields(Airframe))
+
+
+def airframe_from_dict(data: dict, source: str = "airframe") -> Airframe:
+    """Build an airframe from a mapping; unknown and missing keys are named."""
+    unknown = sorted(set(data) - set(FIELD_NAMES))
+    missing = [k for k in FIELD_NAMES if k not in data]
+    problems = []
+    if unknown:
+        problems.append("unknown key(s) " + ", ".join(unknown))
+    if missing:
+        problems.append("missing key(s) " + ", ".join(missing))
+    if problems:
+        raise AirframeError(f"{source}: " + "; ".join(problems))
+    try:
+        return Airframe(**{k: data[k] for k in FIELD_NAMES})
+    except AirframeError as exc:
+        raise AirframeError(f"{source}: {exc}") from None
+
+
+def load_airframe(path: str | Path | None = None) -> Airframe:
+    """Load and validate an airframe TOML file (default: the paper's quadrotor)."""
+    path = Path(path) if path is not None else DEFAULT_AIRFRAME
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise AirframeError(f"{path}: cannot read airframe file ({exc.strerror})") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise AirframeError(f"{path}: not valid TOML ({exc})") from None
+    return airframe_from_dict(data, source=str(path))

@@ -1,0 +1,127 @@
+"""Shared fixtures: collision-free instance numbers and real processes that always die."""
+from __future__ import annotations
+
+import os
+import random
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def _port_free(port: int, kind: int) -> bool:
+    s = socket.socket(socket.AF_INET, kind)
+    try:
+        s.bind(("127.0.0.1", port))
+        return True
+    except OSError:
+        return False
+    finally:
+        s.close()
+
+
+def instance_ports(i: int) -> dict:
+    """The contract ports of vehicle instance ``i`` (ARCHITECTURE.md)."""
+    return {"sim_tcp": 4560 + i, "gcs_udp": 18570 + i, "api_udp": 14580 + i, "api_peer_udp": 14540 + i}
+
+
+_used: set[int] = set()
+
+
+def allocate_instance(count: int = 1) -> int:
+    """A first instance number ``i`` such that instances i..i+count-1 have all their ports
+    free. Random in [200, 2000) so that parallel test runs do not collide; 14540+i never hits
+    14550 or another test's listening port range."""
+    rng = random.Random(os.getpid() ^ time.monotonic_ns())
+    for _ in range(500):
+        i = rng.randrange(200, 2000)
+        block = range(i, i + count)
+        if any(j in _used for j in block):
+            continue
+        ok = all(
+            _port_free(instance_ports(j)["sim_tcp"], socket.SOCK_STREAM)
+            and _port_free(instance_ports(j)["gcs_udp"], socket.SOCK_DGRAM)
+            and _port_free(instance_ports(j)["api_udp"], socket.SOCK_DGRAM)
+            and _port_free(instance_ports(j)["api_peer_udp"], socket.SOCK_DGRAM)
+            for j in block
+        )
+        if ok:
+            _used.update(block)
+            return i
+    raise RuntimeError("no free instance block found")
+
+
+def free_udp_port() -> int:
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    return port
+
+
+def free_tcp_port() -> int:
+    s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    return port
+
+
+class Processes:
+    """Starts real processes in their own process groups and kills them all at teardown."""
+
+    def __init__(self, tmp: Path) -> None:
+        self.tmp = tmp
+        self.procs: list[subprocess.Popen] = []
+
+    def start(self, *args: str, name: str | None = None, env: dict | None = None, **kw) -> subprocess.Popen:
+        name = name or Path(args[0]).name
+        log = open(self.tmp / f"{name}-{len(self.procs)}.log", "wb")
+        full_env = dict(os.environ, PYTHONUNBUFFERED="1", **(env or {}))
+        p = subprocess.Popen(list(args), stdout=log, stderr=subprocess.STDOUT, start_new_session=True,
+                             env=full_env, cwd=kw.pop("cwd", REPO), **kw)
+        p.log_path = log.name  # type: ignore[attr-defined]
+        self.procs.append(p)
+        return p
+
+    def mavreact(self, *args: str, **kw) -> subprocess.Popen:
+        return self.start(sys.executable, "-m", "mavreact", *args, name=f"mavreact-{args[0]}", **kw)
+
+    def log(self, p: subprocess.Popen) -> str:
+        return Path(p.log_path).read_text(errors="replace")  # type: ignore[attr-defined]
+
+    def stop_all(self) -> None:
+        for p in self.procs:
+            if p.poll() is None:
+                try:
+                    os.killpg(p.pid, signal.SIGTERM)
+                except ProcessLookupError:
+                    pass
+        deadline = time.monotonic() + 5
+        for p in self.procs:
+            try:
+                p.wait(timeout=max(0.1, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                try:
+                    os.killpg(p.pid, signal.SIGKILL)
+                except ProcessLookupError:
+                    pass
+                p.wait()
+
+
+@pytest.fixture
+def processes(tmp_path):
+    procs = Processes(tmp_path)
+    yield procs
+    procs.stop_all()
+
+
+@pytest.fixture
+def instance() -> int:
+    return allocate_instance(1)
