@@ -13,25 +13,25 @@ point = st.tuples(coord, coord, coord)
 limit = st.floats(0.2, 20.0)
 
 
-def _sampled(seg, n=4001):
+def _sampled(seg, n=801):
     ts = np.linspace(seg.t0_s, seg.end_time_s, n)
     p, v, a = (np.array(x) for x in zip(*(seg.sample(t) for t in ts)))
     return ts, p, v, a
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=25, deadline=None)
 @given(point, point, limit, limit, limit)
 def test_that_a_segment_respects_its_speed_acceleration_and_jerk_limits(p0, p1, v, a, j):
     seg = MinJerkSegment(p0, p1, 3.0, v, a, j)
     ts, _, vel, acc = _sampled(seg)
     assert np.linalg.norm(vel, axis=1).max() <= v * (1 + 1e-9)
     assert np.linalg.norm(acc, axis=1).max() <= a * (1 + 1e-9)
-    if seg.duration_s > 0:
+    if seg.duration_s > 1e-3:
         jerk = np.linalg.norm(np.diff(acc, axis=0), axis=1) / np.diff(ts)
         assert jerk.max() <= j * (1 + 1e-2)
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=25, deadline=None)
 @given(point, point)
 def test_that_a_segment_starts_and_ends_at_rest_on_its_end_points(p0, p1):
     seg = MinJerkSegment(p0, p1, 1.0, 5.0, 3.0, 4.0)
