@@ -1,0 +1,76 @@
+"""Where a mission item points, in the vehicle's local NED frame around home.
+
+Global items (``x``/``y`` latitude/longitude in degE7) go through ``sitl.geodesy``'s exact
+WGS-84 tangent plane at home. Altitude: relative-alt frames give ``z`` in metres above home
+(``down = -z``); the plain global frames give ``z`` in metres AMSL (``down = home_alt - z``);
+``MAV_FRAME_LOCAL_NED`` gives ``x, y, z`` directly as north, east, down metres.
+
+Items whose latitude and longitude are both zero (a takeoff, land or loiter "here", as
+QGroundControl and MAVProxy write them) have no horizontal position: ``horizontal_ned`` returns
+None and the executor uses where the vehicle is.
+"""
+from __future__ import annotations
+
+import math
+
+from sitl.geodesy import Home, geodetic_to_ned, ned_to_geodetic
+
+from .items import FRAME_LOCAL_NED, GLOBAL_FRAMES, RELATIVE_ALT_FRAMES, MissionItem
+
+DEG_E7 = 1e7
+
+
+def has_horizontal(item: MissionItem) -> bool:
+    """False when the item leaves its horizontal position open (lat = lon = 0 in a global frame)."""
+    if item.frame in GLOBAL_FRAMES:
+        return not (item.x == 0 and item.y == 0)
+    return item.frame == FRAME_LOCAL_NED
+
+
+def horizontal_ned(item: MissionItem, home: Home | None) -> tuple[float, float] | None:
+    """North, east (m) of the item relative to home, or None if the item gives none.
+
+    Raises ``ValueError`` for a global item when home is not known.
+    """
+    if item.frame == FRAME_LOCAL_NED:
+        return (float(item.x), float(item.y))
+    if item.frame not in GLOBAL_FRAMES or not has_horizontal(item):
+        return None
+    if home is None:
+        raise ValueError(f"item {item.seq}: a global position needs a home position, and there is none yet")
+    n, e, _ = geodetic_to_ned(item.x / DEG_E7, item.y / DEG_E7, home.alt_m, home)
+    return (n, e)
+
+
+def down_m(item: MissionItem, home: Home | None) -> float | None:
+    """The item's height as NED down (m) relative to home, or None for a non-position frame."""
+    if item.frame == FRAME_LOCAL_NED:
+        return float(item.z)
+    if item.frame in RELATIVE_ALT_FRAMES:
+        return -float(item.z)
+    if item.frame in GLOBAL_FRAMES:
+        if home is None:
+            raise ValueError(f"item {item.seq}: an AMSL altitude needs a home position, and there is none yet")
+        return home.alt_m - float(item.z)
+    return None
+
+
+def item_ned(item: MissionItem, home: Home | None) -> tuple[float, float, float]:
+    """North, east, down (m) of an item that has a full position."""
+    h = horizontal_ned(item, home)
+    d = down_m(item, home)
+    if h is None or d is None:
+        raise ValueError(f"item {item.seq} has no full position")
+    return (h[0], h[1], d)
+
+
+def distance_from_home_m(item: MissionItem, home: Home) -> float:
+    """Horizontal distance (m) from home, 0 when the item has no horizontal position."""
+    h = horizontal_ned(item, home)
+    return 0.0 if h is None else math.hypot(h[0], h[1])
+
+
+def ned_to_global_item_xy(north_m: float, east_m: float, home: Home) -> tuple[int, int]:
+    """The degE7 latitude/longitude integers of a NED point (for writing global items)."""
+    lat, lon, _ = ned_to_geodetic(north_m, east_m, 0.0, home)
+    return (int(round(lat * DEG_E7)), int(round(lon * DEG_E7)))
