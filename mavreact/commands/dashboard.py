@@ -1,0 +1,62 @@
+"""``mavreact dashboard [--connect URL ...] [--sysid N] [--tlog FILE] [--duration S]``."""
+from __future__ import annotations
+
+DEFAULT_URL = "udpout:127.0.0.1:18570"
+GCS_SYSID, GCS_COMPID = 255, 190  # MAV_COMP_ID_MISSIONPLANNER, as ground stations use
+
+
+def register(sub) -> None:
+    p = sub.add_parser("dashboard", help="live terminal view of one vehicle or a fleet",
+                       description="Live telemetry: mode, attitude, rates against the paper's bounds, "
+                                   "motors, mission progress, tracking error and link health. "
+                                   "Press q to quit.")
+    p.add_argument("--connect", action="append", metavar="URL",
+                   help=f"MAVLink connection (repeat for several vehicles); default {DEFAULT_URL}; "
+                        "udpin:0.0.0.0:14550 listens to every vehicle")
+    p.add_argument("--sysid", type=int, action="append", metavar="N", help="show only this vehicle (repeatable)")
+    p.add_argument("--tlog", metavar="FILE", help="also write every frame received and sent to this .tlog")
+    p.add_argument("--duration", type=float, metavar="S", help="quit after S seconds (default: run until q)")
+    p.set_defaults(func=run)
+
+
+def open_connection(url: str):
+    """A pymavlink connection speaking MAVLink 2 as a ground station; a bad URL is a UserError."""
+    import os
+    os.environ.setdefault("MAVLINK20", "1")
+    from pymavlink import mavutil
+
+    from mavreact.errors import UserError
+    kind = url.split(":", 1)[0]
+    if kind not in ("udpout", "udpin", "udp", "tcp", "tcpin", "udpbcast"):
+        raise UserError(f"--connect {url!r}: expected udpout:HOST:PORT, udpin:HOST:PORT or tcp:HOST:PORT")
+    try:
+        return mavutil.mavlink_connection(url, source_system=GCS_SYSID, source_component=GCS_COMPID,
+                                          autoreconnect=True)
+    except (OSError, ValueError) as exc:
+        raise UserError(f"--connect {url!r}: {exc}") from None
+
+
+def run(args) -> int:
+    from mavreact.dashboard.live import LiveDashboard
+    from mavreact.errors import UserError
+
+    if args.duration is not None and not args.duration > 0:
+        raise UserError(f"--duration must be > 0 seconds, got {args.duration}")
+    for s in args.sysid or ():
+        if not 1 <= s <= 255:
+            raise UserError(f"--sysid must be in 1..255, got {s}")
+    connections = [open_connection(url) for url in (args.connect or [DEFAULT_URL])]
+    tlog = None
+    if args.tlog:
+        from mavreact.flightlog.tlog import TlogWriter
+        try:
+            tlog = TlogWriter(args.tlog)
+        except OSError as exc:
+            raise UserError(f"--tlog {args.tlog}: {exc.strerror}") from None
+    try:
+        return LiveDashboard(connections, sysids=args.sysid, tlog=tlog).run(args.duration)
+    finally:
+        for c in connections:
+            c.close()
+        if tlog is not None:
+            tlog.close()

@@ -1,0 +1,215 @@
+"""The live dashboard loop: read MAVLink, keep a tracker, draw ~10 times a second.
+
+``LiveDashboard`` owns no connection: it is handed pymavlink ``mavutil`` connections (or
+anything with ``recv_msg()``, ``mav`` and optionally ``fd``). On a terminal it draws with
+``rich.live.Live`` and reads keys in cbreak mode (``q`` quits, tab and 1-9 select a vehicle),
+always restoring the terminal; otherwise it prints one plain line per vehicle per second.
+Drawing happens at the refresh rate, never per message, so it stays cheap with a fleet.
+"""
+from __future__ import annotations
+
+import os
+import select
+import signal
+import sys
+import time
+from typing import Any, Callable, Sequence, TextIO
+
+from .tracker import TelemetryTracker
+from .views import plain_line, render_dashboard
+
+REFRESH_HZ = 10.0
+HEARTBEAT_S = 1.0
+PLAIN_PERIOD_S = 1.0
+MAX_MESSAGES_PER_POLL = 2000
+MAV_TYPE_GCS, MAV_AUTOPILOT_INVALID, MAV_STATE_ACTIVE = 6, 8, 4
+
+
+class LiveDashboard:
+    """The dashboard over ``connections``.
+
+    ``sysids``: show only these vehicles; ``tlog``: a ``TlogWriter`` that gets every frame
+    received and sent; ``out``: where to draw (default stdout); ``interactive``: draw with
+    rich and read keys (default: whether ``out`` and stdin are terminals).
+    Use ``run()`` for the whole session, or ``with dash: dash.step(timeout_s)`` to embed it.
+    """
+
+    def __init__(self, connections: Sequence[Any], sysids: Sequence[int] | None = None, tlog: Any = None,
+                 out: TextIO | None = None, interactive: bool | None = None,
+                 refresh_hz: float = REFRESH_HZ, clock: Callable[[], float] = time.monotonic) -> None:
+        self.connections = list(connections)
+        self.tracker = TelemetryTracker(sysids)
+        self.tlog = tlog
+        self.out = out or sys.stdout
+        if interactive is None:
+            interactive = _isatty(self.out) and _isatty(sys.stdin)
+        self.interactive = interactive
+        self.period_s = 1.0 / refresh_hz
+        self.clock = clock
+        self.selected: int | None = None
+        self.quit = False
+        self._next_draw = 0.0
+        self._next_heartbeat = 0.0
+        self._next_plain = 0.0
+        self._live = None
+        self._console = None
+        self._tty_state = None
+        self._old_sigterm = None
+        self.frames_drawn = 0
+        if tlog is not None:
+            from mavreact.flightlog.tlog import log_outgoing
+            for c in self.connections:
+                log_outgoing(c, tlog)
+
+    # ---- session ----------------------------------------------------------------------
+    def __enter__(self) -> "LiveDashboard":
+        if self.interactive:
+            from rich.console import Console
+            from rich.live import Live
+            self._console = Console(file=self.out)
+            self._enter_cbreak()
+            self._live = Live(console=self._console, auto_refresh=False, screen=False,
+                              redirect_stdout=False, redirect_stderr=False, transient=False)
+            self._live.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        try:
+            if self._live is not None:
+                self._live.stop()
+                self._live = None
+        finally:
+            self._leave_cbreak()
+
+    def run(self, duration_s: float | None = None) -> int:
+        """Until ``q``, Ctrl-C, SIGTERM or ``duration_s`` wall seconds; returns 0."""
+        self._old_sigterm = signal.signal(signal.SIGTERM, self._on_sigterm) if _main_thread() else None
+        end = None if duration_s is None else self.clock() + duration_s
+        try:
+            with self:
+                while not self.quit and (end is None or self.clock() < end):
+                    self.step(self.period_s)
+        except KeyboardInterrupt:
+            pass
+        finally:
+            if self._old_sigterm is not None:
+                signal.signal(signal.SIGTERM, self._old_sigterm)
+            if self.tlog is not None:
+                self.tlog.flush()
+        return 0
+
+    def _on_sigterm(self, signum: int, frame: Any) -> None:
+        self.quit = True
+
+    # ---- one iteration ----------------------------------------------------------------
+    def step(self, timeout_s: float) -> None:
+        """Wait up to ``timeout_s`` for input, take every message there is, answer keys,
+        send our heartbeat and parameter requests when due, draw when due."""
+        self._wait(min(timeout_s, max(0.0, self._next_draw - self.clock())))
+        now = self.clock()
+        for c in self.connections:
+            self._drain(c, now)
+        if self.interactive:
+            self._read_keys()
+        if now >= self._next_heartbeat:
+            self._next_heartbeat = now + HEARTBEAT_S
+            for c in self.connections:
+                c.mav.heartbeat_send(MAV_TYPE_GCS, MAV_AUTOPILOT_INVALID, 0, 0, MAV_STATE_ACTIVE)
+        for sysid, name in self.tracker.params_to_request(now):
+            for c in self.connections:
+                c.mav.param_request_read_send(sysid, 1, name.encode(), -1)
+        if now >= self._next_draw:
+            self._next_draw = now + self.period_s
+            self.draw(now)
+
+    def feed(self, msg: Any) -> None:
+        """A message someone else received (when the dashboard shares a connection)."""
+        self.tracker.feed(msg, self.clock())
+        if self.tlog is not None:
+            self.tlog.write_message(msg)
+
+    def draw(self, now: float) -> None:
+        snapshot = self.tracker.snapshot(now)
+        if self._live is not None:
+            width, height = self._console.size
+            self._live.update(render_dashboard(snapshot, width, height, self.selected), refresh=True)
+            self.frames_drawn += 1
+        elif not self.interactive and now >= self._next_plain:
+            self._next_plain = now + PLAIN_PERIOD_S
+            for v in snapshot.vehicles:
+                print(plain_line(v), file=self.out)
+            if not snapshot.vehicles:
+                print("waiting for a vehicle heartbeat ...", file=self.out)
+            self.out.flush()
+            self.frames_drawn += 1
+
+    def _drain(self, connection: Any, now: float) -> None:
+        for _ in range(MAX_MESSAGES_PER_POLL):
+            msg = connection.recv_msg()
+            if msg is None:
+                return
+            if msg.get_type() == "BAD_DATA":
+                continue
+            self.tracker.feed(msg, now)
+            if self.tlog is not None:
+                self.tlog.write_message(msg)
+
+    def _wait(self, timeout_s: float) -> None:
+        fds = [c.fd for c in self.connections if isinstance(getattr(c, "fd", None), int)]
+        if self.interactive:
+            fds.append(sys.stdin.fileno())
+        if fds:
+            try:
+                select.select(fds, [], [], timeout_s)
+            except (OSError, ValueError):
+                time.sleep(timeout_s)
+        else:
+            time.sleep(timeout_s)
+
+    # ---- keys -------------------------------------------------------------------------
+    def _read_keys(self) -> None:
+        fd = sys.stdin.fileno()
+        while select.select([fd], [], [], 0)[0]:
+            data = os.read(fd, 64)
+            if not data:
+                return
+            for ch in data.decode(errors="ignore"):
+                self.key(ch)
+
+    def key(self, ch: str) -> None:
+        """Act on one key: ``q`` quits, tab cycles the selected vehicle, 1-9 pick one."""
+        sysids = self.tracker.sysids
+        if ch in ("q", "Q"):
+            self.quit = True
+        elif ch == "\t" and sysids:
+            i = sysids.index(self.selected) + 1 if self.selected in sysids else 1
+            self.selected = sysids[i % len(sysids)]
+        elif ch.isdigit() and ch != "0" and int(ch) <= len(sysids):
+            self.selected = sysids[int(ch) - 1]
+
+    def _enter_cbreak(self) -> None:
+        if not _isatty(sys.stdin):
+            return
+        import termios
+        import tty
+        fd = sys.stdin.fileno()
+        self._tty_state = termios.tcgetattr(fd)
+        tty.setcbreak(fd)
+
+    def _leave_cbreak(self) -> None:
+        if self._tty_state is not None:
+            import termios
+            termios.tcsetattr(sys.stdin.fileno(), termios.TCSADRAIN, self._tty_state)
+            self._tty_state = None
+
+
+def _isatty(stream: Any) -> bool:
+    try:
+        return bool(stream.isatty())
+    except (AttributeError, ValueError):
+        return False
+
+
+def _main_thread() -> bool:
+    import threading
+    return threading.current_thread() is threading.main_thread()

@@ -1,0 +1,120 @@
+"""What the dashboard shows, as immutable snapshots of the telemetry of a fleet.
+
+``TelemetrySnapshot`` (one instant, every vehicle) and ``VehicleSnapshot`` (one vehicle) are
+frozen values in SI units and degrees for display; the views are pure functions of them.
+``mavreact.dashboard.tracker.TelemetryTracker`` builds them from pymavlink messages.
+"""
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, field
+
+LINK_LOST_S = 3.0  # no heartbeat for longer than this: the link is shown as lost
+ERR_WINDOW_S = 60.0  # tracking error history kept (sim seconds)
+DEFAULT_ALPHA_NM = 5.0  # RCT_ALPHA until the vehicle says otherwise (paper case 1)
+DEFAULT_K_OMEGA = 3.0  # RCT_KW until the vehicle says otherwise
+
+
+class SigningState(str, enum.Enum):
+    """MAVLink 2 signing as seen on the frames received from a vehicle."""
+
+    UNSIGNED = "unsigned"  # no signed frame seen
+    SIGNED = "signed"  # every frame seen was signed
+    MIXED = "mixed"  # both signed and unsigned frames seen
+
+
+@dataclass(frozen=True)
+class LinkSnapshot:
+    """The ground link to one vehicle.
+
+    ``rates_hz`` lists (message name, messages per second over the last few wall seconds),
+    highest first; ``lost`` counts frames missing from sequence-number gaps.
+    """
+
+    frames: int = 0
+    lost: int = 0
+    rate_hz: float = 0.0
+    rates_hz: tuple[tuple[str, float], ...] = ()
+    heartbeat_age_s: float | None = None
+    lost_link: bool = True
+    signing: SigningState = SigningState.UNSIGNED
+    signed_frames: int = 0
+
+    @property
+    def loss_pct(self) -> float:
+        total = self.frames + self.lost
+        return 100.0 * self.lost / total if total else 0.0
+
+
+@dataclass(frozen=True)
+class VehicleSnapshot:
+    """One vehicle at one instant. ``None`` means "not received yet".
+
+    Positions NED in m relative to the vehicle's local origin; ``alt_amsl_m`` above mean sea
+    level, ``rel_alt_m`` above home; attitude in degrees; body rate norm in rad/s against the
+    paper's bound ``alpha / k_omega``; thrust in N and torque in N m against ``alpha``;
+    motors normalised to [0, 1]; ``err_history`` is (sim time s, position error m) over the
+    last minute; ``statustext`` holds (severity, text) of the last few STATUSTEXT, newest last.
+    """
+
+    sysid: int
+    mode: str = "?"
+    armed: bool = False
+    system_status: str = "?"
+    sim_time_s: float | None = None
+    rtf: float | None = None
+    pos_ned_m: tuple[float, float, float] | None = None
+    lat_deg: float | None = None
+    lon_deg: float | None = None
+    alt_amsl_m: float | None = None
+    rel_alt_m: float | None = None
+    speed_m_s: float | None = None
+    attitude_deg: tuple[float, float, float] | None = None  # roll, pitch, yaw
+    rate_rad_s: float | None = None
+    alpha_nm: float = DEFAULT_ALPHA_NM
+    k_omega: float = DEFAULT_K_OMEGA
+    params_from_vehicle: bool = False
+    thrust_n: float | None = None
+    torque_nm: tuple[float, float, float] | None = None
+    motors: tuple[float, ...] | None = None
+    mission_seq: int | None = None
+    mission_total: int | None = None
+    dist_to_next_m: float | None = None
+    time_to_next_s: float | None = None
+    err_m: float | None = None
+    err_history: tuple[tuple[float, float], ...] = ()
+    statustext: tuple[tuple[int, str], ...] = ()
+    link: LinkSnapshot = field(default_factory=LinkSnapshot)
+
+    @property
+    def rate_bound_rad_s(self) -> float:
+        """The paper's angular-rate bound alpha / k_omega (Theorem 2), rad/s."""
+        return self.alpha_nm / self.k_omega
+
+    @property
+    def torque_norm_nm(self) -> float | None:
+        if self.torque_nm is None:
+            return None
+        return math.sqrt(sum(c * c for c in self.torque_nm))
+
+    @property
+    def height_m(self) -> float | None:
+        """Height above home: relative altitude, else minus the NED down coordinate."""
+        if self.rel_alt_m is not None:
+            return self.rel_alt_m
+        return -self.pos_ned_m[2] if self.pos_ned_m is not None else None
+
+
+@dataclass(frozen=True)
+class TelemetrySnapshot:
+    """Every vehicle heard from, by sysid, at wall time ``wall_s``."""
+
+    wall_s: float
+    vehicles: tuple[VehicleSnapshot, ...] = ()
+
+    def vehicle(self, sysid: int) -> VehicleSnapshot | None:
+        for v in self.vehicles:
+            if v.sysid == sysid:
+                return v
+        return None

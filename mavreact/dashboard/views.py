@@ -1,0 +1,263 @@
+"""The dashboard's screens as pure functions of a telemetry snapshot.
+
+Every view is built as single lines of ``rich.text.Text`` (never wrapped, cropped to the
+width) with a priority each; a view that does not fit drops the least important lines
+first, so the screen always fits the terminal (80x24 and up) and never wraps.
+"""
+from __future__ import annotations
+
+from typing import Sequence
+
+from rich.console import Group
+from rich.panel import Panel
+from rich.text import Text
+
+from .snapshot import SigningState, TelemetrySnapshot, VehicleSnapshot
+
+SPARK = "▁▂▃▄▅▆▇█"
+BAR_FULL, BAR_EMPTY = "█", "░"
+BAR_PARTS = " ▏▎▍▌▋▊▉"
+NONE = "—"
+MOTOR_LIMIT = 0.995  # a motor command at or above this reads as saturated
+
+# message names shortened for the rates line
+_SHORT = {
+    "ATTITUDE": "ATT", "ATTITUDE_QUATERNION": "AQ", "LOCAL_POSITION_NED": "LPOS",
+    "GLOBAL_POSITION_INT": "GPOS", "SERVO_OUTPUT_RAW": "SERVO", "SYS_STATUS": "SYS",
+    "HEARTBEAT": "HB", "HOME_POSITION": "HOME", "EXTENDED_SYS_STATE": "EXT",
+    "MISSION_CURRENT": "MCUR", "NAMED_VALUE_FLOAT": "NVF", "STATUSTEXT": "TEXT",
+    "POSITION_TARGET_LOCAL_NED": "PTGT", "NAV_CONTROLLER_OUTPUT": "NAV",
+}
+_SEVERITY_STYLE = {0: "bold red", 1: "bold red", 2: "bold red", 3: "red", 4: "yellow", 5: "cyan"}
+
+
+# ---- small pure helpers ---------------------------------------------------------------
+def bar(fraction: float | None, width: int) -> str:
+    """A horizontal bar of ``width`` cells filled to ``fraction`` (clipped to [0, 1]), with
+    eighth-cell resolution."""
+    if width <= 0:
+        return ""
+    if fraction is None:
+        return BAR_EMPTY * width
+    eighths = round(min(1.0, max(0.0, fraction)) * width * 8)
+    full, part = divmod(eighths, 8)
+    s = BAR_FULL * full + (BAR_PARTS[part] if part and full < width else "")
+    return s + BAR_EMPTY * (width - len(s))
+
+
+def sparkline(samples: Sequence[tuple[float, float]], width: int, span_s: float, end_s: float | None = None,
+              top: float | None = None) -> str:
+    """``samples`` (t s, value >= 0) over the last ``span_s`` seconds before ``end_s`` as
+    ``width`` characters, one bin each (the bin's maximum), scaled to ``top`` (default: the
+    largest value). Bins with no sample are blank."""
+    if width <= 0:
+        return ""
+    if not samples:
+        return " " * width
+    end = samples[-1][0] if end_s is None else end_s
+    start = end - span_s
+    bins: list[float | None] = [None] * width
+    for t, value in samples:
+        if t < start or t > end:
+            continue
+        i = min(width - 1, int((t - start) / span_s * width))
+        if bins[i] is None or value > bins[i]:
+            bins[i] = value
+    peak = top if top is not None else max((b for b in bins if b is not None), default=0.0)
+    out = []
+    for b in bins:
+        if b is None:
+            out.append(" ")
+        elif peak <= 0:
+            out.append(SPARK[0])
+        else:
+            out.append(SPARK[min(len(SPARK) - 1, int(b / peak * (len(SPARK) - 1) + 0.5))])
+    return "".join(out)
+
+
+def _f(value: float | None, fmt: str) -> str:
+    return NONE if value is None else format(value, fmt)
+
+
+def _duration(seconds: float | None) -> str:
+    if seconds is None:
+        return NONE
+    if seconds < 100:
+        return f"{seconds:.1f} s"
+    m, s = divmod(int(seconds), 60)
+    return f"{m}:{s:02d}"
+
+
+def _fit(lines: list[tuple[int, Text]], max_lines: int) -> list[Text]:
+    """Keep at most ``max_lines`` lines, dropping the highest priority numbers (least
+    important) first and, among equals, the last ones; order is kept."""
+    if len(lines) <= max_lines:
+        return [t for _, t in lines]
+    order = sorted(range(len(lines)), key=lambda i: (lines[i][0], i))
+    keep = sorted(order[:max(0, max_lines)])
+    return [lines[i][1] for i in keep]
+
+
+def _line(*parts: tuple[str, str] | str) -> Text:
+    text = Text(no_wrap=True, overflow="crop")
+    for part in parts:
+        if isinstance(part, str):
+            text.append(part)
+        else:
+            text.append(*part)
+    return text
+
+
+# ---- one vehicle ----------------------------------------------------------------------
+def _title(v: VehicleSnapshot) -> Text:
+    t = _line((f" V{v.sysid} ", "bold"), (v.mode, "bold cyan"), "  ",
+              ("ARMED", "bold red") if v.armed else ("disarmed", "green"), "  ", v.system_status, " ")
+    if v.link.lost_link:
+        t.append_text(_line(" ", ("LINK LOST", "bold white on red"), " "))
+    return t
+
+
+def vehicle_lines(v: VehicleSnapshot, width: int) -> list[tuple[int, Text]]:
+    """The detail lines of one vehicle with their priority (0 = keep longest)."""
+    link = v.link
+    lines: list[tuple[int, Text]] = []
+    rtf = "" if v.rtf is None else f"  x{v.rtf:.2f} real time"
+    hb = _duration(link.heartbeat_age_s)
+    link_style = "bold white on red" if link.lost_link else "green"
+    link_word = "LOST" if link.lost_link else "OK"
+    lines.append((0, _line(f"sim {_duration(v.sim_time_s)}{rtf}".ljust(36), "link ", (link_word, link_style),
+                           f"  hb {hb}  {link.rate_hz:.0f} msg/s")))
+    p = v.pos_ned_m
+    pos = f"N {p[0]:+8.2f}  E {p[1]:+8.2f}  D {p[2]:+8.2f} m" if p else NONE
+    lines.append((0, _line(("pos  ", "dim"), pos, f"   speed {_f(v.speed_m_s, '.2f')} m/s")))
+    if v.lat_deg is not None:
+        geo = (f"{abs(v.lat_deg):.7f}{'N' if v.lat_deg >= 0 else 'S'}  "
+               f"{abs(v.lon_deg):.7f}{'E' if v.lon_deg >= 0 else 'W'}  {v.alt_amsl_m:.2f} m AMSL")
+    else:
+        geo = NONE
+    lines.append((2, _line(("geo  ", "dim"), geo, f"   height {_f(v.height_m, '.2f')} m")))
+    a = v.attitude_deg
+    att = f"roll {a[0]:+6.1f}°  pitch {a[1]:+6.1f}°  yaw {a[2]:+7.1f}°" if a else NONE
+    lines.append((1, _line(("att  ", "dim"), att)))
+    bw = 16
+    bound = v.rate_bound_rad_s
+    frac = None if v.rate_rad_s is None else v.rate_rad_s / bound
+    style = "red" if frac is not None and frac > 1.0 else "yellow" if frac is not None and frac > 0.8 else "green"
+    lines.append((1, _line(("rate ", "dim"), f"|ω| {_f(v.rate_rad_s, '5.2f')} rad/s ", (bar(frac, bw), style),
+                           f" {_f(None if frac is None else 100 * frac, '3.0f')}% of α/kω {bound:.2f}")))
+    tn = v.torque_norm_nm
+    tfrac = None if tn is None else tn / v.alpha_nm
+    tstyle = "red" if tfrac is not None and tfrac > 1.0 else "green"
+    lines.append((1, _line(("τ    ", "dim"), f"|τ| {_f(tn, '5.2f')} N m   ", (bar(tfrac, bw), tstyle),
+                           f" {_f(None if tfrac is None else 100 * tfrac, '3.0f')}% of α {v.alpha_nm:.2f}"
+                           f"   T {_f(v.thrust_n, '.1f')} N")))
+    if v.torque_nm is not None:
+        tx, ty, tz = v.torque_nm
+        lines.append((3, _line(("     ", "dim"), f"τx {tx:+6.2f}  τy {ty:+6.2f}  τz {tz:+6.2f} N m")))
+    lines.append((1, _motor_line(v.motors)))
+    lines.append((1, _mission_line(v)))
+    spark_w = max(8, min(width, 80) - 26)
+    peak = max((e for _, e in v.err_history), default=None)
+    lines.append((1, _line(("err  ", "dim"), f"{_f(v.err_m, '7.3f')} m ",
+                           (sparkline(v.err_history, spark_w, 60.0, v.sim_time_s), "magenta"),
+                           f" max {_f(peak, '.2f')}")))
+    signing_style = "green" if link.signing is SigningState.SIGNED else "yellow"
+    lines.append((2, _line(("link ", "dim"), f"frames {link.frames}  lost {link.lost} ({link.loss_pct:.1f}%)  ",
+                           "signing ", (link.signing.value, signing_style))))
+    rates = "  ".join(f"{_SHORT.get(n, n[:6])} {r:.0f}" for n, r in link.rates_hz)
+    lines.append((4, _line(("Hz   ", "dim"), rates or NONE)))
+    n_text = len(v.statustext)
+    for i, (severity, text) in enumerate(v.statustext):  # oldest first; the newest is kept longest
+        lines.append((3 + 2 * (n_text - 1 - i), _line(("msg  ", "dim"), (text, _SEVERITY_STYLE.get(severity, "")))))
+    return lines
+
+
+def _motor_line(motors: tuple[float, ...] | None) -> Text:
+    text = _line(("mot  ", "dim"))
+    if motors is None:
+        text.append(NONE)
+        return text
+    for i, u in enumerate(motors[:4]):
+        style = "red" if u >= MOTOR_LIMIT or u <= 1 - MOTOR_LIMIT else "blue"
+        text.append(f"{i + 1} ")
+        text.append(bar(u, 8), style)
+        text.append(f" {u:4.2f}  ")
+    return text
+
+
+def _mission_line(v: VehicleSnapshot) -> Text:
+    if v.mission_seq is None:
+        return _line(("wp   ", "dim"), "no mission")
+    total = NONE if v.mission_total is None else str(v.mission_total)
+    return _line(("wp   ", "dim"), f"item {v.mission_seq} of {total}",
+                 f"   next {_f(v.dist_to_next_m, '.1f')} m   in {_duration(v.time_to_next_s)}")
+
+
+def render_vehicle(v: VehicleSnapshot, width: int = 80, height: int | None = None) -> Panel:
+    """One vehicle's detail pane, at most ``width`` x ``height`` cells (borders included)."""
+    lines = vehicle_lines(v, width - 4)
+    kept = _fit(lines, height - 2) if height is not None else [t for _, t in lines]
+    return Panel(Group(*kept), title=_title(v), title_align="left", width=width, padding=(0, 1),
+                 border_style="red" if v.link.lost_link else "blue")
+
+
+# ---- a fleet --------------------------------------------------------------------------
+def fleet_line(v: VehicleSnapshot, selected: bool = False) -> Text:
+    """One vehicle in one line: mode, armed, height, speed, error, mission, link."""
+    mark = ">" if selected else " "
+    link = ("LOST", "bold white on red") if v.link.lost_link else ("ok", "green")
+    wp = NONE if v.mission_seq is None else f"{v.mission_seq}/{_f(v.mission_total, 'd')}"
+    return _line(f"{mark}V{v.sysid:<3d}", (f"{v.mode:<9.9s}", "cyan"), " ",
+                 ("ARM" if v.armed else "dis", "red" if v.armed else "green"),
+                 f"  h {_f(v.height_m, '6.1f')} m  {_f(v.speed_m_s, '4.1f')} m/s"
+                 f"  err {_f(v.err_m, '6.2f')} m  wp {wp:<6s} ", link,
+                 f" {_duration(v.link.heartbeat_age_s)}")
+
+
+def render_fleet(snapshot: TelemetrySnapshot, selected: int | None = None, width: int = 80,
+                 max_rows: int | None = None) -> Panel:
+    """One line per vehicle (``selected`` sysid marked), at most ``max_rows`` rows."""
+    rows = [fleet_line(v, v.sysid == selected) for v in snapshot.vehicles]
+    if max_rows is not None and len(rows) > max_rows:
+        hidden = len(rows) - max_rows + 1
+        rows = rows[:max_rows - 1] + [_line((f" ... {hidden} more", "dim"))]
+    if not rows:
+        rows = [_line(("waiting for a vehicle heartbeat ...", "yellow"))]
+    return Panel(Group(*rows), title=f" fleet: {len(snapshot.vehicles)} vehicles ", title_align="left",
+                 width=width, padding=(0, 1), border_style="blue")
+
+
+def render_dashboard(snapshot: TelemetrySnapshot, width: int = 80, height: int = 24,
+                     selected: int | None = None) -> Group:
+    """The whole screen, fitting ``width`` x ``height``: the selected vehicle's detail pane
+    (the first vehicle by default), with a fleet pane above it when there are several."""
+    vehicles = snapshot.vehicles
+    footer = _line(("q", "bold"), " quit", "" if len(vehicles) < 2 else "   tab/1-9 select vehicle")
+    if not vehicles:
+        return Group(Panel(_line(("waiting for a vehicle heartbeat ...", "yellow")), width=width,
+                           title=" mavreact dashboard ", title_align="left"), footer)
+    chosen = snapshot.vehicle(selected) if selected is not None else None
+    chosen = chosen or vehicles[0]
+    parts: list = []
+    room = height - 1  # the footer
+    if len(vehicles) > 1:
+        rows = min(len(vehicles), max(1, (room - 2) // 3))
+        parts.append(render_fleet(snapshot, chosen.sysid, width, rows))
+        room -= rows + 2
+    if room >= 3:
+        parts.append(render_vehicle(chosen, width, room))
+    parts.append(footer)
+    return Group(*parts)
+
+
+def plain_line(v: VehicleSnapshot) -> str:
+    """One plain-text status line for a vehicle (for output that is not a terminal)."""
+    p = v.pos_ned_m
+    pos = f"N{p[0]:+.2f} E{p[1]:+.2f} D{p[2]:+.2f}" if p else "pos ?"
+    wp = "-" if v.mission_seq is None else f"{v.mission_seq}/{_f(v.mission_total, 'd')}"
+    link = "LOST" if v.link.lost_link else "ok"
+    rtf = "" if v.rtf is None else f" x{v.rtf:.2f}"
+    return (f"V{v.sysid} {v.mode} {'armed' if v.armed else 'disarmed'} {v.system_status}"
+            f" t={_f(v.sim_time_s, '.1f')}s{rtf} {pos} speed={_f(v.speed_m_s, '.2f')}m/s"
+            f" err={_f(v.err_m, '.3f')}m wp={wp} link={link} hb={_f(v.link.heartbeat_age_s, '.1f')}s"
+            f" {v.link.rate_hz:.0f}msg/s lost={v.link.lost}")

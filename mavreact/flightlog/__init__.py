@@ -1,0 +1,1 @@
+"""Flight logs: the MAVLink telemetry log (.tlog) and the post-flight report."""
