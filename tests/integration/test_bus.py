@@ -1,0 +1,221 @@
+"""The zenoh fleet plane end to end: a real ``mavreact router`` process, a VehicleBus, a
+GroundLink and the bridge, all on loopback."""
+from __future__ import annotations
+
+import signal
+import socket
+import sys
+import textwrap
+import time
+
+import pytest
+import zenoh
+from pymavlink import mavutil
+from pymavlink.dialects.v20 import common as mavlink2
+
+from bus_helpers import encoder, free_tcp_port, heartbeat_frame, parse_frames, start_router, wait_for_log, wait_until
+from mavreact.bus.discovery import FleetWatcher, VehicleEvent, list_vehicles
+from mavreact.bus.ground_link import GroundLink
+from mavreact.bus.keys import FRAME_ENCODING
+from mavreact.bus.session import Mode, bus_session
+from mavreact.bus.vehicle_bus import VehicleBus
+
+pytestmark = pytest.mark.integration
+
+
+@pytest.fixture
+def router(processes):
+    endpoint, _ = start_router(processes)
+    return endpoint
+
+
+def pump_heartbeats(bus: VehicleBus, mav, until, timeout_s: float = 5.0):
+    """Publish a heartbeat every 20 ms until ``until()`` is truthy (as a vehicle would)."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        bus.send(heartbeat_frame(mav), "HEARTBEAT")
+        value = until()
+        if value:
+            return value
+        time.sleep(0.02)
+    raise AssertionError("no answer while the vehicle published heartbeats")
+
+
+def test_that_vehicle_frames_reach_the_ground_link_and_commands_come_back(router):
+    mav = encoder(1, 1)
+    with VehicleBus.connect(sysid=1, endpoint=router) as bus, GroundLink.connect(sysid=1, endpoint=router) as link:
+        hb = pump_heartbeats(bus, mav, lambda: link.recv_match(type="HEARTBEAT", blocking=True, timeout=0.05))
+        assert (hb.get_srcSystem(), hb.get_srcComponent()) == (1, 1)
+        assert hb.type == mavlink2.MAV_TYPE_QUADROTOR and hb.autopilot == mavlink2.MAV_AUTOPILOT_PX4
+        assert link.target_system == 1 and link.messages["HEARTBEAT"] is hb
+
+        link.mav.command_long_send(link.target_system, link.target_component,
+                                   mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)
+        frames = wait_until(bus.drain)
+        (cmd,) = parse_frames(frames)
+        assert cmd.get_type() == "COMMAND_LONG"
+        assert (cmd.get_srcSystem(), cmd.get_srcComponent()) == (255, 190)
+        assert (cmd.target_system, cmd.target_component, cmd.command, cmd.param1) == (1, 1, 400, 1.0)
+
+
+def test_that_frames_are_published_raw_on_the_contract_keys(router):
+    received = []
+    with bus_session(Mode.CLIENT, connect=[router]) as session:
+        sub = session.declare_subscriber("mavreact/**", zenoh.handlers.FifoChannel(64))
+        with VehicleBus(session, sysid=7) as bus:
+            frame = heartbeat_frame(encoder(7, 1))
+            time.sleep(0.2)  # let the router learn the subscription
+            bus.publish("HEARTBEAT", frame)
+            sample = sub.recv()
+            received.append((str(sample.key_expr), str(sample.encoding), sample.payload.to_bytes()))
+        sub.undeclare()
+    assert received == [("mavreact/7/mav/out/HEARTBEAT", FRAME_ENCODING, frame)]
+
+
+def test_that_a_ground_link_commands_only_its_own_vehicle(router):
+    with bus_session(Mode.CLIENT, connect=[router]) as session, \
+            VehicleBus(session, sysid=1) as bus1, VehicleBus(session, sysid=2) as bus2, \
+            GroundLink.connect(sysid=2, endpoint=router) as link:
+        time.sleep(0.2)
+        for i in range(3):
+            link.mav.command_long_send(2, 1, mavlink2.MAV_CMD_NAV_TAKEOFF, i, 0, 0, 0, 0, 0, 0, 10)
+        msgs = parse_frames(wait_until(lambda: bus2.drain() if len(bus2._inbox) >= 3 else None))
+        assert [m.confirmation for m in msgs] == [0, 1, 2]  # in order, none lost
+        time.sleep(0.2)
+        assert bus1.drain() == []
+
+
+def test_that_a_fleet_ground_link_follows_several_vehicles(router):
+    with bus_session(Mode.CLIENT, connect=[router]) as session, \
+            VehicleBus(session, sysid=3) as bus3, VehicleBus(session, sysid=4) as bus4, \
+            GroundLink.connect(sysid=None, endpoint=router) as link:
+        seen = set()
+
+        def both():
+            bus3.send(heartbeat_frame(encoder(3, 1)), "HEARTBEAT")
+            bus4.send(heartbeat_frame(encoder(4, 1)), "HEARTBEAT")
+            m = link.recv_match(type="HEARTBEAT", blocking=True, timeout=0.05)
+            if m:
+                seen.add(m.get_srcSystem())
+            return seen == {3, 4}
+
+        wait_until(both)
+        link.target_system = 4
+        link.mav.command_long_send(4, 1, mavlink2.MAV_CMD_NAV_LAND, 0, 0, 0, 0, 0, 0, 0, 0)
+        (cmd,) = parse_frames(wait_until(bus4.drain))
+        assert cmd.command == mavlink2.MAV_CMD_NAV_LAND
+        assert bus3.drain() == []
+
+
+def test_that_liveliness_follows_a_vehicle_that_closes(router):
+    with bus_session(Mode.CLIENT, connect=[router]) as ground:
+        with FleetWatcher(ground) as watcher:
+            early = VehicleBus.connect(sysid=5, endpoint=router)
+            try:
+                assert wait_until(lambda: watcher.poll()) == [VehicleEvent(5, True)]
+                with VehicleBus.connect(sysid=6, endpoint=router):
+                    assert wait_until(lambda: watcher.poll()) == [VehicleEvent(6, True)]
+                    assert watcher.vehicles() == [5, 6]
+                    assert list_vehicles(ground) == [5, 6]
+                assert wait_until(lambda: watcher.poll()) == [VehicleEvent(6, False)]
+                assert list_vehicles(ground) == [5]
+            finally:
+                early.close()
+            assert wait_until(lambda: watcher.poll()) == [VehicleEvent(5, False)]
+            assert list_vehicles(ground) == []
+        # A watcher opened later reports the vehicles already alive (history).
+        with VehicleBus.connect(sysid=9, endpoint=router), FleetWatcher(ground) as late:
+            assert wait_until(lambda: late.poll()) == [VehicleEvent(9, True)]
+
+
+VEHICLE_SCRIPT = textwrap.dedent("""
+    import sys, time
+    from mavreact.bus.vehicle_bus import VehicleBus
+    bus = VehicleBus.connect(sysid=int(sys.argv[1]), endpoint=sys.argv[2])
+    print("vehicle up", flush=True)
+    time.sleep(60)
+""")
+
+
+def test_that_liveliness_disappears_when_the_vehicle_process_dies(router, processes):
+    proc = processes.start(sys.executable, "-c", VEHICLE_SCRIPT, "11", router, name="vehicle")
+    with bus_session(Mode.CLIENT, connect=[router]) as ground, FleetWatcher(ground) as watcher:
+        wait_for_log(processes, proc, "vehicle up")
+        assert wait_until(lambda: watcher.poll()) == [VehicleEvent(11, True)]
+        proc.send_signal(signal.SIGKILL)  # no close, no goodbye: the router sees the link drop
+        proc.wait(5)
+        assert wait_until(lambda: watcher.poll(), timeout_s=5) == [VehicleEvent(11, False)]
+        assert list_vehicles(ground) == []
+
+
+def test_that_the_bridge_exposes_one_vehicle_over_udp(router, processes):
+    port = free_udp_port()
+    with VehicleBus.connect(sysid=1, endpoint=router) as bus:
+        proc = processes.mavreact("bridge", "--zenoh", router, "--udp", f"udpin:127.0.0.1:{port}")
+        wait_for_log(processes, proc, "bridge: vehicle 1")
+        gcs = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=255, source_component=190)
+        gcs.mav = mavlink2.MAVLink(gcs, srcSystem=255, srcComponent=190)
+        try:
+            def heard():
+                gcs.mav.heartbeat_send(mavlink2.MAV_TYPE_GCS, mavlink2.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+                return gcs.recv_match(type="HEARTBEAT", blocking=True, timeout=0.05)
+            hb = pump_heartbeats(bus, encoder(1, 1), heard)
+            assert hb.get_srcSystem() == 1 and hb.type == mavlink2.MAV_TYPE_QUADROTOR
+
+            # A signed frame crosses the bridge byte for byte (signing holds end to end).
+            signer = mavlink2.MAVLink(None, srcSystem=255, srcComponent=190)
+            signer.signing.secret_key = bytes(range(32))
+            signer.signing.sign_outgoing = True
+            signer.signing.link_id = 1
+            signer.signing.timestamp = 1_000_000
+            cmd = mavlink2.MAVLink_command_long_message(1, 1, mavlink2.MAV_CMD_NAV_LAND, 0, 0, 0, 0, 0, 0, 0, 0)
+            signed = bytes(cmd.pack(signer))
+            hb_frame = heartbeat_frame(encoder(255, 190))
+            gcs.write(hb_frame + signed)  # two frames in one datagram: split at the boundary
+
+            def got_signed():
+                return signed in [f for f in bus.drain() if f != hb_frame] and True
+            wait_until(got_signed)
+            verifier = mavlink2.MAVLink(None)
+            verifier.signing.secret_key = bytes(range(32))
+            (msg,) = verifier.parse_buffer(signed)
+            assert msg.get_signed() and msg.command == mavlink2.MAV_CMD_NAV_LAND
+        finally:
+            gcs.close()
+
+
+def test_that_the_bridge_refuses_to_guess_among_several_vehicles(router, processes):
+    with VehicleBus.connect(sysid=1, endpoint=router), VehicleBus.connect(sysid=2, endpoint=router):
+        proc = processes.mavreact("bridge", "--zenoh", router, "--udp", f"udpin:127.0.0.1:{free_udp_port()}")
+        proc.wait(15)
+    assert proc.returncode == 2
+    log = processes.log(proc).strip()
+    assert log == "mavreact bridge: error: several vehicles on fleet 'mavreact' (1, 2): pick one with --sysid"
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--listen", "nonsense"], "zenoh endpoint 'nonsense' must look like tcp/HOST:PORT"),
+    (["--config", "/nonexistent/router.json5"], "zenoh config /nonexistent/router.json5: no such file"),
+])
+def test_that_the_router_rejects_bad_input_in_one_line(processes, args, message):
+    proc = processes.mavreact("router", *args)
+    proc.wait(15)
+    log = processes.log(proc).strip()
+    assert proc.returncode == 2 and len(log.splitlines()) == 1 and message in log
+
+
+def test_that_a_client_without_a_router_gets_one_line(processes):
+    port = free_tcp_port()
+    proc = processes.mavreact("bridge", "--zenoh", f"tcp/127.0.0.1:{port}", "--udp", "udpin:127.0.0.1:0")
+    proc.wait(15)
+    log = processes.log(proc).strip()
+    assert proc.returncode == 2 and len(log.splitlines()) == 1
+    assert f"cannot reach a zenoh router at tcp/127.0.0.1:{port}" in log
+
+
+def free_udp_port() -> int:
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    return port
