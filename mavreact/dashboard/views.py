@@ -164,7 +164,8 @@ def vehicle_lines(v: VehicleSnapshot, width: int) -> list[tuple[int, Text]]:
     signing_style = "green" if link.signing is SigningState.SIGNED else "yellow"
     lines.append((2, _line(("link ", "dim"), f"frames {link.frames}  lost {link.lost} ({link.loss_pct:.1f}%)  ",
                            "signing ", (link.signing.value, signing_style))))
-    rates = "  ".join(f"{_SHORT.get(n, n[:6])} {r:.0f}" for n, r in link.rates_hz)
+    rates = "  ".join(f"{_SHORT.get(n, n[:6])} {r:.0f}" if r >= 9.95 else f"{_SHORT.get(n, n[:6])} {r:.1f}"
+                      for n, r in link.rates_hz)
     lines.append((4, _line(("Hz   ", "dim"), rates or NONE)))
     n_text = len(v.statustext)
     for i, (severity, text) in enumerate(v.statustext):  # oldest first; the newest is kept longest
