@@ -57,14 +57,16 @@ class Progress(NamedTuple):
 class MissionExecutor:
     """Flies ``items`` (already validated) around ``home``; ``reference`` once per control step."""
 
-    def __init__(self, items, home: Home | None, limits: Limits | None = None, start_seq: int = 0) -> None:
+    def __init__(self, items, home: Home | None, limits: Limits | None = None, start_seq: int = 0,
+                 origin: Home | None = None) -> None:
         self.items: tuple[MissionItem, ...] = tuple(items)
         self.home = home
+        self.origin = origin  # the local NED origin the state is measured from (None: home)
         self.default_limits = limits or Limits()
         self.limits = self.default_limits
         self.current_seq = min(max(int(start_seq), 0), max(len(self.items) - 1, 0))
         self.finished = not self.items
-        self.wants_disarm = False
+        self.landed_by_mission = False  # a LAND/RTL item touched down
         self.events: list[Progress] = []
         self._jumps_left: dict[int, int] = {}
         self._heading: tuple | None = None
@@ -85,6 +87,11 @@ class MissionExecutor:
         self._started = False
         self._stage = None
         self._ref_point = None
+
+    @property
+    def wants_disarm(self) -> bool:
+        """True while a LAND/RTL item descends to touchdown, and once one has touched down."""
+        return self.landed_by_mission or isinstance(self._stage, Descend)
 
     def drain_events(self) -> list[Progress]:
         events, self.events = self.events, []
@@ -174,8 +181,8 @@ class MissionExecutor:
         return item.param2 if item.command == NAV_WAYPOINT and item.param2 > 0 else self.limits.acceptance_radius_m
 
     def _target(self, item: MissionItem, from_ned: Vec3) -> Vec3:
-        h = geo.horizontal_ned(item, self.home)
-        d = geo.down_m(item, self.home)
+        h = geo.horizontal_ned(item, self.home, self.origin)
+        d = geo.down_m(item, self.home, self.origin)
         n, e = h if h is not None else (from_ned[0], from_ned[1])
         return (n, e, from_ned[2] if d is None else d)
 
@@ -186,6 +193,8 @@ class MissionExecutor:
             self._heading = (math.cos(yaw), math.sin(yaw))
         if cmd in (NAV_WAYPOINT, NAV_TAKEOFF, NAV_LOITER_TIME):
             radius, hold_s = self._radius(item), (item.param1 if cmd != NAV_TAKEOFF else 0.0)
+            if cmd == NAV_TAKEOFF:
+                lim = dataclasses.replace(lim, climb_speed_m_s=min(lim.climb_speed_m_s, lim.takeoff_speed_m_s))
             steps = [lambda t, p0: Goto(p0, self._target(item, p0), t, lim, radius)]
             if hold_s > 0:
                 steps.append(lambda t, p0: Hold(p0, t + hold_s))
@@ -231,7 +240,7 @@ class MissionExecutor:
 
         def done_and_disarm(t_s, pos, vel):
             if done(t_s, pos, vel):
-                self.wants_disarm = True
+                self.landed_by_mission = True
                 return True
             return False
         stage.done = done_and_disarm
@@ -239,12 +248,13 @@ class MissionExecutor:
 
     def _plan_rtl(self) -> list:
         lim = self.limits
+        hn, he, hd = geo.home_ned(self.home, self.origin) if self.home is not None else (0.0, 0.0, 0.0)
 
         def climb(t, p0):
-            return Goto(p0, (p0[0], p0[1], min(p0[2], -lim.rtl_altitude_m)), t, lim, lim.acceptance_radius_m)
+            return Goto(p0, (p0[0], p0[1], min(p0[2], hd - lim.rtl_altitude_m)), t, lim, lim.acceptance_radius_m)
 
         def home(t, p0):
-            return Goto(p0, (0.0, 0.0, p0[2]), t, lim, lim.acceptance_radius_m)
+            return Goto(p0, (hn, he, p0[2]), t, lim, lim.acceptance_radius_m)
         return [climb, home, self._descend_then_disarm]
 
     # --- events ---------------------------------------------------------------------------

@@ -5,6 +5,11 @@ WGS-84 tangent plane at home. Altitude: relative-alt frames give ``z`` in metres
 (``down = -z``); the plain global frames give ``z`` in metres AMSL (``down = home_alt - z``);
 ``MAV_FRAME_LOCAL_NED`` gives ``x, y, z`` directly as north, east, down metres.
 
+The vehicle flies in NED around its local ``origin`` (the EKF origin of PX4, where
+``MAV_FRAME_LOCAL_NED`` items are measured from); home is where relative altitudes start and
+where RTL returns. Every function takes ``origin`` and uses home when it is None (the usual
+case: the origin is home).
+
 Items whose latitude and longitude are both zero (a takeoff, land or loiter "here", as
 QGroundControl and MAVProxy write them) have no horizontal position: ``horizontal_ned`` returns
 None and the executor uses where the vehicle is.
@@ -27,38 +32,47 @@ def has_horizontal(item: MissionItem) -> bool:
     return item.frame == FRAME_LOCAL_NED
 
 
-def horizontal_ned(item: MissionItem, home: Home | None) -> tuple[float, float] | None:
-    """North, east (m) of the item relative to home, or None if the item gives none.
+def horizontal_ned(item: MissionItem, home: Home | None, origin: Home | None = None) -> tuple[float, float] | None:
+    """North, east (m) of the item from the origin, or None if the item gives none.
 
-    Raises ``ValueError`` for a global item when home is not known.
+    Raises ``ValueError`` for a global item when neither home nor origin is known.
     """
     if item.frame == FRAME_LOCAL_NED:
         return (float(item.x), float(item.y))
     if item.frame not in GLOBAL_FRAMES or not has_horizontal(item):
         return None
-    if home is None:
+    ref = origin or home
+    if ref is None:
         raise ValueError(f"item {item.seq}: a global position needs a home position, and there is none yet")
-    n, e, _ = geodetic_to_ned(item.x / DEG_E7, item.y / DEG_E7, home.alt_m, home)
+    n, e, _ = geodetic_to_ned(item.x / DEG_E7, item.y / DEG_E7, ref.alt_m, ref)
     return (n, e)
 
 
-def down_m(item: MissionItem, home: Home | None) -> float | None:
-    """The item's height as NED down (m) relative to home, or None for a non-position frame."""
+def down_m(item: MissionItem, home: Home | None, origin: Home | None = None) -> float | None:
+    """The item's height as NED down (m) from the origin, or None for a non-position frame."""
     if item.frame == FRAME_LOCAL_NED:
         return float(item.z)
+    if item.frame not in GLOBAL_FRAMES:
+        return None
+    ref = origin or home
+    if ref is None or (home is None and item.frame in RELATIVE_ALT_FRAMES):
+        raise ValueError(f"item {item.seq}: its altitude needs a home position, and there is none yet")
     if item.frame in RELATIVE_ALT_FRAMES:
-        return -float(item.z)
-    if item.frame in GLOBAL_FRAMES:
-        if home is None:
-            raise ValueError(f"item {item.seq}: an AMSL altitude needs a home position, and there is none yet")
-        return home.alt_m - float(item.z)
-    return None
+        return ref.alt_m - (home.alt_m + float(item.z))
+    return ref.alt_m - float(item.z)
 
 
-def item_ned(item: MissionItem, home: Home | None) -> tuple[float, float, float]:
-    """North, east, down (m) of an item that has a full position."""
-    h = horizontal_ned(item, home)
-    d = down_m(item, home)
+def home_ned(home: Home, origin: Home | None = None) -> tuple[float, float, float]:
+    """Home in the origin's NED frame ((0, 0, 0) when the origin is home)."""
+    if origin is None or origin == home:
+        return (0.0, 0.0, 0.0)
+    return geodetic_to_ned(home.lat_deg, home.lon_deg, home.alt_m, origin)
+
+
+def item_ned(item: MissionItem, home: Home | None, origin: Home | None = None) -> tuple[float, float, float]:
+    """North, east, down (m) from the origin of an item that has a full position."""
+    h = horizontal_ned(item, home, origin)
+    d = down_m(item, home, origin)
     if h is None or d is None:
         raise ValueError(f"item {item.seq} has no full position")
     return (h[0], h[1], d)

@@ -30,22 +30,32 @@ DESCENT_RAMP_S = 1.0
 
 @dataclass(frozen=True)
 class Limits:
-    """Trajectory limits (SI): horizontal cruise, climb and descent speeds, the landing speed,
-    acceleration, jerk, and the default acceptance radius (item param2 = 0)."""
+    """Trajectory limits (SI): horizontal cruise, climb, descent, takeoff and landing speeds,
+    acceleration, jerk, the default acceptance radius (item param2 = 0) and the RTL altitude
+    above home. Defaults are the vehicle parameters' (PX4's names in ``from_params``)."""
 
-    cruise_speed_m_s: float = 2.0
-    climb_speed_m_s: float = 1.5
-    descent_speed_m_s: float = 1.0
+    cruise_speed_m_s: float = 5.0
+    climb_speed_m_s: float = 3.0
+    descent_speed_m_s: float = 1.5
+    takeoff_speed_m_s: float = 1.5
     land_speed_m_s: float = 0.7
-    accel_m_s2: float = 1.5
+    accel_m_s2: float = 3.0
     jerk_m_s3: float = 4.0
-    acceptance_radius_m: float = 0.5
-    rtl_altitude_m: float = 10.0
+    acceptance_radius_m: float = 2.0
+    rtl_altitude_m: float = 30.0
 
     def __post_init__(self) -> None:
         for name, value in vars(self).items():
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+            low_ok = value >= 0 if name == "rtl_altitude_m" else value > 0
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and low_ok):
                 raise ValueError(f"mission limit {name} must be a finite number > 0, got {value!r}")
+
+    @classmethod
+    def from_params(cls, params) -> "Limits":
+        """From a parameter table indexed by PX4 names (``mavreact.vehicle.params``)."""
+        return cls(params["MPC_XY_CRUISE"], params["MPC_Z_V_AUTO_UP"], params["MPC_Z_V_AUTO_DN"],
+                   params["MPC_TKO_SPEED"], params["MPC_LAND_SPEED"], params["MPC_ACC_HOR"],
+                   params["MPC_JERK_AUTO"], params["NAV_ACC_RAD"], params["RTL_RETURN_ALT"])
 
 
 class Goto:

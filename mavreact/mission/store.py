@@ -30,8 +30,9 @@ def mission_id(items: tuple[MissionItem, ...]) -> int:
         return 0
     crc = 0
     for it in items:
-        crc = zlib.crc32(struct.pack("<HBHBBffffddf", it.seq, it.frame, it.command, it.current, it.autocontinue,
-                                     it.param1, it.param2, it.param3, it.param4, float(it.x), float(it.y), it.z), crc)
+        crc = zlib.crc32(struct.pack("<HBHBBddddddd", it.seq, it.frame, it.command, it.current, it.autocontinue,
+                                     float(it.param1), float(it.param2), float(it.param3), float(it.param4), float(it.x), float(it.y),
+                                     float(it.z)), crc)
     return crc or 1
 
 
