@@ -1,0 +1,219 @@
+"""A mission as a table: where each item goes, leg distances and an estimated flight time.
+
+The estimate flies the items in order from home on the ground, DO_JUMPs repeated as their
+counts say, straight lines between positions at the cruise speed horizontally and the
+climb/descent speeds vertically (the slower of the two sets a leg's time), plus hold,
+loiter and landing times. Acceleration is not counted, so real flights take a little longer.
+Takeoff and land with latitude/longitude 0 act at the current position, as PX4 does.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from mavreact.mission import items as mi
+from mavreact.mission.items import MissionItem
+from sitl.geodesy import DEFAULT_HOME, Home, geodetic_to_ned
+
+Vec3 = tuple[float, float, float]
+MAX_STEPS = 200_000  # bound on items flown through DO_JUMPs
+
+
+@dataclass(frozen=True)
+class FlightLimits:
+    """Speeds of the estimate (PX4 defaults: MPC_XY_CRUISE, MPC_Z_V_AUTO_UP, MPC_Z_V_AUTO_DN)."""
+
+    cruise_m_s: float = 5.0
+    climb_m_s: float = 3.0
+    descend_m_s: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name in ("cruise_m_s", "climb_m_s", "descend_m_s"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be a positive number of m/s, got {v!r}")
+
+
+@dataclass(frozen=True)
+class Leg:
+    """One item: its target (NED metres from home, None for DO_ items), the distance flown to
+    and at it (m) and the time spent (s) on its first visit, and how often it is flown."""
+
+    item: MissionItem
+    target_ned_m: Vec3 | None
+    distance_m: float
+    time_s: float
+    visits: int
+
+
+@dataclass(frozen=True)
+class MissionSummary:
+    legs: list[Leg]
+    total_distance_m: float
+    total_time_s: float
+    home: Home
+    limits: FlightLimits
+    notes: list[str] = field(default_factory=list)
+
+
+def item_position_ned(item: MissionItem, home: Home) -> Vec3 | None:
+    """NED metres of an item's position relative to ``home`` (None for MISSION-frame items)."""
+    if item.frame == mi.FRAME_LOCAL_NED:
+        return (float(item.x), float(item.y), float(item.z))
+    if item.frame in mi.GLOBAL_FRAMES:
+        alt_amsl = home.alt_m + item.z if item.frame in mi.RELATIVE_ALT_FRAMES else item.z
+        return geodetic_to_ned(item.lat_deg, item.lon_deg, alt_amsl, home)
+    return None
+
+
+def _move_time(a: Vec3, b: Vec3, speed: float, limits: FlightLimits) -> tuple[float, float]:
+    h = math.hypot(b[0] - a[0], b[1] - a[1])
+    dz = b[2] - a[2]
+    vertical = (-dz / limits.climb_m_s) if dz < 0 else (dz / limits.descend_m_s)
+    return math.sqrt(h * h + dz * dz), max(h / speed, vertical)
+
+
+def _no_position(item: MissionItem) -> bool:
+    return item.is_global and item.x == 0 and item.y == 0
+
+
+def _fly(item: MissionItem, cur: Vec3, speed: float, home: Home, limits: FlightLimits) -> tuple[Vec3, float, float, float]:
+    """(new position, distance m, time s, new speed) of flying one item from ``cur``."""
+    c = item.command
+    if c == mi.DO_CHANGE_SPEED:
+        return cur, 0.0, 0.0, float(item.param2) if item.param2 > 0 else speed
+    if c not in mi.NAV_COMMANDS:
+        return cur, 0.0, 0.0, speed
+    if c == mi.NAV_RETURN_TO_LAUNCH:
+        over_home = (0.0, 0.0, cur[2])
+        d1, t1 = _move_time(cur, over_home, speed, limits)
+        d2, t2 = _move_time(over_home, (0.0, 0.0, 0.0), speed, limits)
+        return (0.0, 0.0, 0.0), d1 + d2, t1 + t2, speed
+    pos = item_position_ned(item, home) or cur
+    if c in (mi.NAV_TAKEOFF, mi.NAV_LAND) and (_no_position(item) or item.frame == mi.FRAME_MISSION):
+        pos = (cur[0], cur[1], pos[2])
+    if c == mi.NAV_LAND:
+        pos = (pos[0], pos[1], 0.0)
+    if c == mi.NAV_LOITER_TURNS:
+        r = abs(float(item.param3)) or 1.0
+        dn, de = cur[0] - pos[0], cur[1] - pos[1]
+        h = math.hypot(dn, de)
+        un, ue = (dn / h, de / h) if h > 1e-9 else (0.0, 1.0)
+        entry = (pos[0] + r * un, pos[1] + r * ue, pos[2])
+        d, t = _move_time(cur, entry, speed, limits)
+        arc = max(float(item.param1), 0.0) * 2.0 * math.pi * r
+        return entry, d + arc, t + arc / speed, speed
+    d, t = _move_time(cur, pos, speed, limits)
+    if c in (mi.NAV_WAYPOINT, mi.NAV_LOITER_TIME):
+        t += max(float(item.param1), 0.0)
+    return pos, d, t, speed
+
+
+def summarize(items: list[MissionItem], home: Home | None = None, limits: FlightLimits = FlightLimits()) -> MissionSummary:
+    """Fly ``items`` on paper from ``home`` (PX4's default if None) and tabulate each leg."""
+    home = home or Home(*DEFAULT_HOME)
+    notes: list[str] = []
+    first: dict[int, tuple[float, float]] = {}
+    visits = [0] * len(items)
+    jumps_left: dict[int, int] = {}
+    cur: Vec3 = (0.0, 0.0, 0.0)
+    speed = limits.cruise_m_s
+    total_d = total_t = 0.0
+    i = steps = 0
+    while 0 <= i < len(items) and steps < MAX_STEPS:
+        steps += 1
+        item = items[i]
+        visits[i] += 1
+        if item.command == mi.DO_JUMP:
+            first.setdefault(i, (0.0, 0.0))
+            count = int(item.param2)
+            if count < 0:
+                if i not in jumps_left:
+                    notes.append(f"item {i} jumps for ever: the total counts one pass")
+                jumps_left[i] = 0
+            left = jumps_left.setdefault(i, max(count, 0))
+            if left > 0:
+                jumps_left[i] = left - 1
+                i = int(item.param1)
+            else:
+                i += 1
+            continue
+        cur, d, t, speed = _fly(item, cur, speed, home, limits)
+        first.setdefault(i, (d, t))
+        total_d += d
+        total_t += t
+        i += 1
+    if steps >= MAX_STEPS:
+        notes.append(f"stopped counting after {MAX_STEPS} items flown")
+    legs = [Leg(it, item_position_ned(it, home), *first.get(k, (0.0, 0.0)), visits[k]) for k, it in enumerate(items)]
+    return MissionSummary(legs, total_d, total_t, home, limits, notes)
+
+
+def describe_params(item: MissionItem) -> str:
+    """The meaningful params of an item, in words."""
+    c, p1, p2, p3, p4 = item.command, item.param1, item.param2, item.param3, item.param4
+
+    yaw = "" if math.isnan(p4) or p4 == 0 else f"yaw {p4:g} deg"
+    if c == mi.NAV_WAYPOINT:
+        parts = [f"hold {p1:g} s" if p1 else "", f"accept {p2:g} m" if p2 else "", yaw]
+        return ", ".join(x for x in parts if x)
+    if c in (mi.NAV_TAKEOFF, mi.NAV_LAND):
+        return yaw
+    if c == mi.NAV_LOITER_TIME:
+        return f"{p1:g} s, radius {p3:g} m" if p3 else f"{p1:g} s"
+    if c == mi.NAV_LOITER_TURNS:
+        return f"{p1:g} turns, radius {abs(p3):g} m {'counter-clockwise' if p3 < 0 else 'clockwise'}"
+    if c == mi.DO_CHANGE_SPEED:
+        kind = {0: "airspeed", 1: "ground speed", 2: "climb speed", 3: "descent speed"}.get(int(p1), f"type {p1:g}")
+        return f"{kind} {p2:g} m/s" if p2 > 0 else "speed unchanged"
+    if c == mi.DO_JUMP:
+        times = "for ever" if p2 < 0 else f"{p2:g} times"
+        return f"to item {p1:g}, {times}"
+    return ""
+
+
+def format_duration(seconds: float) -> str:
+    s = int(round(seconds))
+    h, rem = divmod(s, 3600)
+    m, s = divmod(rem, 60)
+    if h:
+        return f"{h} h {m:02d} min"
+    return f"{m} min {s:02d} s" if m else f"{s} s"
+
+
+def render_summary(summary: MissionSummary, title: str = "mission"):
+    """A rich Table of the summary (one row per item, totals in the caption)."""
+    from rich.table import Table
+
+    from mavreact.mission.files.checks import command_name, format_deg_e7, frame_name
+
+    table = Table(title=title, title_justify="left", caption_justify="left")
+    for name, justify in (("#", "right"), ("command", "left"), ("frame", "left"), ("lat / north", "right"),
+                          ("lon / east", "right"), ("alt / down", "right"), ("what", "left"),
+                          ("leg m", "right"), ("time s", "right")):
+        table.add_column(name, justify=justify)  # type: ignore[arg-type]
+    for leg in summary.legs:
+        it = leg.item
+        if it.is_global:
+            x, y, z = format_deg_e7(int(it.x)), format_deg_e7(int(it.y)), f"{it.z:g}"
+        elif it.frame == mi.FRAME_LOCAL_NED:
+            x, y, z = f"{it.x:g}", f"{it.y:g}", f"{it.z:g}"
+        else:
+            x = y = z = ""
+        what = describe_params(it)
+        if leg.visits > 1:
+            what = (what + ", " if what else "") + f"flown {leg.visits} times"
+        elif leg.visits == 0:
+            what = (what + ", " if what else "") + "never reached"
+        nav = it.command in mi.NAV_COMMANDS
+        table.add_row(str(it.seq), command_name(it.command), frame_name(it.frame), x, y, z, what,
+                      f"{leg.distance_m:.1f}" if nav else "", f"{leg.time_s:.1f}" if nav else "")
+    lim = summary.limits
+    caption = (f"{len(summary.legs)} items, {summary.total_distance_m:.1f} m, about "
+               f"{format_duration(summary.total_time_s)} at {lim.cruise_m_s:g} m/s cruise "
+               f"(climb {lim.climb_m_s:g}, descend {lim.descend_m_s:g} m/s, acceleration not counted); "
+               f"home {summary.home.lat_deg:.7f}, {summary.home.lon_deg:.7f}, {summary.home.alt_m:g} m")
+    for note in summary.notes:
+        caption += f"; {note}"
+    table.caption = caption
+    return table
