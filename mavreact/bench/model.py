@@ -1,0 +1,64 @@
+"""``mavreact bench model``: one vehicle, closed loop, controller once per 1 kHz RK4 step.
+
+The loop is what the sim link runs per physics step, in one process: the reactive law on the
+state (plus the mixer for the motors model), then ``sitl.simulator.Simulator.step`` (one RK4
+step, renormalisation, ground contact). The vehicle flies the paper's case 1 from rest.
+Figures are medians over ``--repeats`` runs of ``--steps`` steps.
+"""
+from __future__ import annotations
+
+import statistics
+import time
+
+TARGET_STEPS_PER_S = 20_000
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--steps", type=int, default=20_000, help="closed-loop steps per run (default 20000)")
+    parser.add_argument("--repeats", type=int, default=5, help="runs per actuator model (default 5)")
+
+
+def closed_loop_steps_per_s(actuators: str, steps: int) -> float:
+    """Closed-loop steps per second of wall time for one run of ``steps`` steps."""
+    from mavreact.control.gains import CASE1
+    from mavreact.control.law import Reference, control_from_state
+    from mavreact.control.mixer import MixerGeometry, mix
+    from sitl.simulator import Simulator
+
+    sim = Simulator(actuators=actuators)
+    a = sim.airframe
+    ref = Reference(pos_ned_m=(5.0, 5.0, -10.0))
+    geo = MixerGeometry(a.thrust_coefficient_n_per_rad_s2, a.torque_coefficient_nm_per_rad_s2,
+                        a.arm_length_m, a.rotor_speed_min_rad_s, a.rotor_speed_max_rad_s)
+    mass, g = a.mass_kg, a.gravity_m_s2
+    motors = actuators == "motors"
+    step = sim.step
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        c = control_from_state(sim.x, ref, CASE1, mass, g)
+        step(mix(c[0], c[1], c[2], c[3], geo) if motors else c, 1)
+    return steps / (time.perf_counter() - t0)
+
+
+def run(args) -> dict:
+    from mavreact.errors import UserError
+
+    if args.steps < 1 or args.repeats < 1:
+        raise UserError("--steps and --repeats must be >= 1")
+    runs = {act: [closed_loop_steps_per_s(act, args.steps) for _ in range(args.repeats)]
+            for act in ("ideal", "motors")}
+    medians = {act: statistics.median(v) for act, v in runs.items()}
+    slowest = min(medians.values())
+    return {
+        "benchmark": "model",
+        "steps_per_s": slowest,
+        "steps_per_s_by_actuators": medians,
+        "target_steps_per_s": TARGET_STEPS_PER_S,
+        "meets_target": slowest >= TARGET_STEPS_PER_S,
+        "physics_rate_hz": 1000.0,
+        "steps": args.steps,
+        "repeats": args.repeats,
+        "runs": runs,
+        "what": "median closed-loop steps/s, one vehicle: reactive law (+ mixer for motors) "
+                "then one 1 kHz RK4 step; steps_per_s is the slower actuator model",
+    }
