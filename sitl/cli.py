@@ -1,0 +1,110 @@
+"""``python -m sitl`` / ``mavreact sitl``: the simulator process's command line.
+
+``add_arguments(parser)`` declares the options (``mavreact sitl`` reuses it),
+``config_from_args(args)`` validates them into a ``SitlConfig`` and ``run(args)`` serves.
+Bad input is one line on stderr naming the option, exit status 2. Heavy modules are
+imported inside the functions so that building the parser stays cheap.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--instance", type=int, default=0, metavar="I",
+                   help="vehicle instance: listens on TCP 127.0.0.1:4560+I, MAVLink sysid 1+I (default 0)")
+    p.add_argument("--airframe", metavar="FILE", default=None,
+                   help="airframe TOML file (default: the paper's quadrotor, sitl/airframes/paper_quad.toml)")
+    p.add_argument("--rate", type=float, default=250.0, metavar="HZ", help="exchange (lockstep) rate (default 250)")
+    p.add_argument("--physics-rate", type=float, default=1000.0, metavar="HZ",
+                   help="RK4 physics rate, a whole multiple of --rate (default 1000)")
+    p.add_argument("--speed", default="1", metavar="X|max",
+                   help="pacing: X times the wall clock, or 'max' for as fast as the controller answers (default 1)")
+    p.add_argument("--home", default=None, metavar="LAT,LON,ALT",
+                   help="home (deg, deg, m AMSL) of the local NED frame (default PX4's 47.397742,8.545594,488)")
+    p.add_argument("--initial-attitude", default="1,0,0,0", metavar="W,X,Y,Z",
+                   help="initial attitude quaternion body->NED, normalised (default level, north)")
+    p.add_argument("--initial-position", default="0,0,0", metavar="N,E,D",
+                   help="initial position NED (m) relative to home, D <= 0 (default 0,0,0: on the ground)")
+    p.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the sensor noise (default 0)")
+    p.add_argument("--truth-csv", default=None, metavar="FILE",
+                   help="write 100 Hz ground truth CSV to FILE (FILE.part while running)")
+    p.add_argument("--sensor-noise", action="store_true",
+                   help="add seeded white noise to HIL_SENSOR and HIL_GPS (never to HIL_STATE_QUATERNION)")
+
+
+def _floats(text: str, count: int, option: str) -> tuple:
+    parts = text.split(",")
+    try:
+        values = tuple(float(v) for v in parts)
+    except ValueError:
+        values = ()
+    if len(values) != count or not all(math.isfinite(v) for v in values):
+        names = {"--home": "LAT,LON,ALT", "--initial-attitude": "W,X,Y,Z", "--initial-position": "N,E,D"}
+        raise ValueError(f"{option}: expected {count} comma-separated finite numbers {names.get(option, '')}, "
+                         f"got {text!r}")
+    return values
+
+
+def config_from_args(args: argparse.Namespace):
+    """Validate parsed arguments into a ``SitlConfig``; ``SitlError`` names the bad option."""
+    from .airframe import AirframeError, load_airframe
+    from .exchange import SitlConfig
+    from .geodesy import DEFAULT_HOME, Home
+    from .pacing import parse_speed
+    from .server import SitlError
+
+    try:
+        try:
+            airframe = load_airframe(args.airframe)
+        except AirframeError as exc:
+            raise ValueError(f"--airframe: {exc}") from None
+        home = Home(*(_floats(args.home, 3, "--home") if args.home else DEFAULT_HOME))
+        truth = Path(args.truth_csv) if args.truth_csv else None
+        if truth is not None and not truth.parent.is_dir():
+            raise ValueError(f"--truth-csv: directory {str(truth.parent)!r} does not exist")
+        return SitlConfig(
+            instance=args.instance,
+            airframe=airframe,
+            rate_hz=args.rate,
+            physics_rate_hz=args.physics_rate,
+            speed=parse_speed(args.speed),
+            home=home,
+            initial_q_nb=_floats(args.initial_attitude, 4, "--initial-attitude"),
+            initial_pos_ned_m=_floats(args.initial_position, 3, "--initial-position"),
+            seed=args.seed,
+            truth_csv=truth,
+            sensor_noise=args.sensor_noise,
+        )
+    except SitlError:
+        raise
+    except ValueError as exc:
+        raise SitlError(str(exc)) from None
+
+
+def run(args: argparse.Namespace) -> int:
+    """Validate and serve; ``SitlError`` propagates (callers print it as one line)."""
+    from .server import serve
+
+    return serve(config_from_args(args))
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m sitl",
+                                     description="Quadrotor simulator speaking the PX4 simulator MAVLink API (lockstep).")
+    add_arguments(parser)
+    args = parser.parse_args(argv)
+    from .server import SitlError
+
+    try:
+        return run(args)
+    except SitlError as exc:
+        print(f"sitl: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

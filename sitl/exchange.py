@@ -1,0 +1,185 @@
+"""The lockstep exchange without any IO: sim clock, vehicle state, the frames of one state.
+
+``Exchange.frames`` holds the MAVLink bytes describing the current state (``HIL_SENSOR``,
+``HIL_GPS`` when due, ``HIL_STATE_QUATERNION`` last), stamped with ``time_usec``.
+``Exchange.answer(controls)`` advances one exchange step, and only when the controls answer
+the current state (their ``time_usec`` equals it); anything else is ignored. Sim time is an
+integer count of microseconds: it starts at 0 and moves only here, so the same sequence of
+controls always gives bit-identical states and frames.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .airframe import Airframe, load_airframe
+from .fastpath import motors_steps
+from .geodesy import DEFAULT_HOME, Home
+from .local_geodetic import LocalGeodetic
+from .model import PlantParams, rotor_wrench
+from .sensors import GpsSample, SensorNoise, imu_sample, metres_per_degree
+from .truth_log import TRUTH_RATE_HZ, TruthLog
+from .wire import Controls, Encoder
+
+SIM_COMPONENT_ID = 51  # MAV_COMP_ID_USER27, the component id jMAVSim uses for the simulator
+GPS_RATE_HZ = 10.0
+MIN_NORM = 1e-9
+
+
+@dataclass(frozen=True)
+class SitlConfig:
+    """Everything a simulator process needs (SI units; rates in Hz; speed None = max)."""
+
+    instance: int = 0
+    airframe: Airframe = field(default_factory=load_airframe)
+    rate_hz: float = 250.0
+    physics_rate_hz: float = 1000.0
+    speed: float | None = 1.0
+    home: Home = Home(*DEFAULT_HOME)
+    initial_q_nb: tuple = (1.0, 0.0, 0.0, 0.0)
+    initial_pos_ned_m: tuple = (0.0, 0.0, 0.0)
+    seed: int = 0
+    truth_csv: Path | None = None
+    sensor_noise: bool = False
+    host: str = "127.0.0.1"
+    lost_timeout_s: float = 1.0
+
+    @property
+    def port(self) -> int:
+        return 4560 + self.instance
+
+    @property
+    def sysid(self) -> int:
+        """``1 + instance`` (the contract) for instances 0..254; a MAVLink sysid is one byte, so
+        higher instances (test runs use 200..2000) wrap: ``1 + instance % 255``."""
+        return 1 + self.instance % 255
+
+    @property
+    def period_us(self) -> int:
+        return round(1e6 / self.rate_hz)
+
+    @property
+    def substeps(self) -> int:
+        return round(self.physics_rate_hz / self.rate_hz)
+
+    def __post_init__(self) -> None:
+        if not 0 <= self.instance <= 65535 - 4560:
+            raise ValueError(f"--instance: must be in 0..{65535 - 4560}, got {self.instance}")
+        for name, hz in (("--rate", self.rate_hz), ("--physics-rate", self.physics_rate_hz)):
+            if not (math.isfinite(hz) and hz > 0):
+                raise ValueError(f"{name}: must be a positive number of Hz, got {hz}")
+            if abs(1e6 / hz - round(1e6 / hz)) > 1e-6:
+                raise ValueError(f"{name}: {hz:g} Hz is not a whole number of microseconds per step")
+        ratio = self.physics_rate_hz / self.rate_hz
+        if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-9:
+            raise ValueError(f"--physics-rate: {self.physics_rate_hz:g} Hz must be a whole multiple of "
+                             f"--rate {self.rate_hz:g} Hz")
+        if round(1e6 / self.physics_rate_hz) * self.substeps != self.period_us:
+            raise ValueError("--physics-rate: physics steps must tile the exchange period in whole microseconds")
+        q = self.initial_q_nb
+        n = math.sqrt(sum(v * v for v in q)) if all(math.isfinite(v) for v in q) else float("nan")
+        if len(q) != 4 or not n > MIN_NORM:
+            raise ValueError(f"--initial-attitude: expected a non-zero finite quaternion W,X,Y,Z, got {q}")
+        p = self.initial_pos_ned_m
+        if len(p) != 3 or not all(math.isfinite(v) for v in p):
+            raise ValueError(f"--initial-position: expected three finite numbers N,E,D, got {p}")
+        if p[2] > 0.0:
+            raise ValueError(f"--initial-position: D = {p[2]:g} m is below the ground (D must be <= 0)")
+        h = self.home
+        if not (-90.0 <= h.lat_deg <= 90.0 and -180.0 <= h.lon_deg <= 180.0 and -500.0 <= h.alt_m <= 10000.0):
+            raise ValueError(f"--home: expected LAT in [-90, 90], LON in [-180, 180], ALT in [-500, 10000] m, got {tuple(h)}")
+
+    def initial_state(self) -> tuple:
+        q = self.initial_q_nb
+        n = math.sqrt(sum(v * v for v in q))
+        return tuple(float(v) for v in self.initial_pos_ned_m) + tuple(v / n for v in q) + (0.0,) * 10
+
+
+def sanitize_controls(controls) -> tuple:
+    """The first four controls clamped to [0, 1]; NaN (or a missing value) becomes 0."""
+    out = []
+    for v in tuple(controls[:4]) + (0.0,) * (4 - len(controls[:4])):
+        out.append(0.0 if v != v or v < 0.0 else 1.0 if v > 1.0 else float(v))
+    return tuple(out)
+
+
+class Exchange:
+    """One vehicle in lockstep: state, sim clock, sensor model, frames, optional truth log."""
+
+    def __init__(self, config: SitlConfig, truth: TruthLog | None = None) -> None:
+        self.config = config
+        self.params = PlantParams.from_airframe(config.airframe)
+        self.x = config.initial_state()
+        self.exchanges = 0
+        self.period_us = config.period_us
+        self.substeps = config.substeps
+        self.sub_us = self.period_us // self.substeps
+        self.dt_s = 1.0 / config.physics_rate_hz
+        self.encoder = Encoder(config.sysid, SIM_COMPONENT_ID)
+        self.geo = LocalGeodetic(config.home)
+        self.noise = SensorNoise(config.seed) if config.sensor_noise else None
+        self._m_per_deg = metres_per_degree(config.home.lat_deg)
+        self.gps_period_us = round(1e6 / GPS_RATE_HZ)
+        self.next_gps_us = 0
+        self.truth = truth
+        self.truth_period_us = round(1e6 / TRUTH_RATE_HZ)
+        self.next_truth_us = 0
+        self.last_controls = (0.0, 0.0, 0.0, 0.0)
+        self._log_truth(0)
+        self.frames = self._build_frames()
+
+    @property
+    def time_usec(self) -> int:
+        return self.exchanges * self.period_us
+
+    def answer(self, controls: Controls) -> bool:
+        """Apply ``controls`` if they answer the current state; True when sim time advanced."""
+        if controls.time_usec != self.time_usec:
+            return False
+        u1, u2, u3, u4 = self.last_controls = sanitize_controls(controls.controls)
+        p, dt = self.params, self.dt_s
+        if self.truth is None:
+            self.x = motors_steps(self.x, u1, u2, u3, u4, p, dt, self.substeps)
+        else:
+            t = self.time_usec
+            for _ in range(self.substeps):
+                self.x = motors_steps(self.x, u1, u2, u3, u4, p, dt, 1)
+                t += self.sub_us
+                self._log_truth(t)
+        self.exchanges += 1
+        self.frames = self._build_frames()
+        return True
+
+    def _log_truth(self, t_us: int) -> None:
+        if self.truth is None or t_us < self.next_truth_us:
+            return
+        x = self.x
+        self.truth.write(t_us / 1e6, x, rotor_wrench(x[13], x[14], x[15], x[16], self.params))
+        while self.next_truth_us <= t_us:
+            self.next_truth_us += self.truth_period_us
+
+    def _build_frames(self) -> bytes:
+        x, p, t, enc = self.x, self.params, self.time_usec, self.encoder
+        s1, s2, s3, s4 = x[13], x[14], x[15], x[16]
+        thrust = p.c_t * (s1 * s1 + s2 * s2 + s3 * s3 + s4 * s4)
+        q = (x[3], x[4], x[5], x[6])
+        home_alt = self.config.home.alt_m
+        imu = imu_sample(x, thrust, p.mass, p.g, home_alt)
+        acc_true = imu.acc_frd_m_s2
+        if self.noise is not None:
+            imu = self.noise.imu(imu)
+        out = enc.hil_sensor(t, imu.acc_frd_m_s2, imu.gyro_frd_rad_s, imu.mag_frd_gauss,
+                             imu.abs_pressure_hpa, imu.pressure_alt_m, imu.temperature_c)
+        lat, lon, alt = self.geo.to_geodetic(x[0], x[1], x[2])
+        vel = (x[7], x[8], x[9])
+        if t >= self.next_gps_us:
+            gps = GpsSample(lat, lon, alt, vel)
+            if self.noise is not None:
+                gps = self.noise.gps(gps, *self._m_per_deg)
+            out += enc.hil_gps(t, gps.lat_deg, gps.lon_deg, gps.alt_m, gps.vel_ned_m_s)
+            while self.next_gps_us <= t:
+                self.next_gps_us += self.gps_period_us
+        out += enc.hil_state_quaternion(t, q, (x[10], x[11], x[12]), lat, lon, alt, vel, acc_true)
+        return out
+

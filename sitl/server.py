@@ -1,0 +1,145 @@
+"""The simulator process's IO: TCP server on 127.0.0.1:4560+I and the lockstep loop.
+
+One controller at a time (others wait in the listen backlog). Per exchange: one
+``sendall`` of the state's frames, then ``recv`` of whatever arrived until the controls
+answering that state are in; then one exchange step, pacing, and the next state. A
+controller that disconnects or sends no answer for ``lost_timeout_s`` of wall time is
+dropped (``sitl: controller lost at t=...s``); sim time stays frozen until the next one
+connects, which receives the current state and takes over where the vehicle is.
+SIGTERM/SIGINT close the sockets, finish the truth CSV and return 0.
+"""
+from __future__ import annotations
+
+import errno
+import signal
+import socket
+import sys
+import time
+
+from .exchange import Exchange, SitlConfig
+from .pacing import Pacer, format_speed
+from .truth_log import TruthLog
+from .wire import ControlsReader
+
+RECV_BYTES = 65536
+
+
+class SitlError(ValueError):
+    """A problem the user can fix (bad argument, port taken); printed as one line."""
+
+
+class _Shutdown(BaseException):
+    """Raised by the SIGTERM/SIGINT handler to leave any blocking call at once."""
+
+
+def _on_signal(signum, frame):  # noqa: ARG001 - signal handler signature
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    raise _Shutdown()
+
+
+def open_listener(host: str, port: int) -> socket.socket:
+    """A listening TCP socket (SO_REUSEADDR); a taken port becomes a one-line ``SitlError``."""
+    sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    try:
+        sock.bind((host, port))
+    except OSError as exc:
+        sock.close()
+        if exc.errno == errno.EADDRINUSE:
+            raise SitlError(f"tcp {host}:{port} is already in use (is another sitl instance running?)") from None
+        raise SitlError(f"cannot listen on tcp {host}:{port}: {exc.strerror}") from None
+    sock.listen(4)
+    return sock
+
+
+def start_line(config: SitlConfig) -> str:
+    return (f"sitl instance {config.instance} listening on tcp {config.host}:{config.port} "
+            f"(airframe {config.airframe.name}, {config.rate_hz:g} Hz exchange, "
+            f"{config.physics_rate_hz:g} Hz physics, speed {format_speed(config.speed)})")
+
+
+def run_session(conn: socket.socket, exchange: Exchange, pacer: Pacer, lost_timeout_s: float) -> str:
+    """Serve one controller until it is lost; returns why (one short phrase)."""
+    conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+    conn.settimeout(lost_timeout_s)
+    reader = ControlsReader()
+    monotonic, sleep = time.monotonic, time.sleep
+    recv, sendall, answer = conn.recv, conn.sendall, exchange.answer
+    period_s = exchange.period_us / 1e6
+    pacer.anchor(exchange.exchanges * period_s, monotonic())
+    try:
+        sendall(exchange.frames)
+        sent_at = monotonic()
+        shortened = False
+        while True:
+            try:
+                data = recv(RECV_BYTES)
+            except socket.timeout:
+                return f"no controls for {lost_timeout_s:g} s"
+            if not data:
+                return "disconnected"
+            answered = False
+            for controls in reader.feed(data):
+                if answer(controls):
+                    answered = True
+            if answered:
+                if pacer.speed is not None:
+                    delay = pacer.delay_s(exchange.exchanges * period_s, monotonic())
+                    if delay > 0.0:
+                        sleep(delay)
+                sendall(exchange.frames)
+                sent_at = monotonic()
+                if shortened:
+                    conn.settimeout(lost_timeout_s)
+                    shortened = False
+            else:  # something else arrived (heartbeat, stale controls, garbage): keep the deadline
+                remaining = sent_at + lost_timeout_s - monotonic()
+                if remaining <= 0.0:
+                    return f"no controls for {lost_timeout_s:g} s"
+                conn.settimeout(remaining)
+                shortened = True
+    except (ConnectionResetError, BrokenPipeError):
+        return "disconnected"
+    except OSError as exc:
+        return f"connection error: {exc.strerror or exc}"
+
+
+def serve(config: SitlConfig) -> int:
+    """Run the simulator process until SIGTERM/SIGINT; returns the exit status (0)."""
+    listener = open_listener(config.host, config.port)
+    truth = None
+    conn = None
+    old_term = signal.signal(signal.SIGTERM, _on_signal)
+    old_int = signal.signal(signal.SIGINT, _on_signal)
+    try:
+        if config.truth_csv is not None:
+            try:
+                truth = TruthLog(config.truth_csv)
+            except OSError as exc:
+                raise SitlError(f"--truth-csv: cannot write {config.truth_csv}.part ({exc.strerror})") from None
+        exchange = Exchange(config, truth)
+        pacer = Pacer(config.speed)
+        print(start_line(config), flush=True)
+        while True:
+            conn, addr = listener.accept()
+            print(f"sitl: controller connected from {addr[0]}:{addr[1]} at t={exchange.time_usec / 1e6:.3f}s",
+                  flush=True)
+            reason = run_session(conn, exchange, pacer, config.lost_timeout_s)
+            conn.close()
+            conn = None
+            print(f"sitl: controller lost at t={exchange.time_usec / 1e6:.3f}s ({reason})", flush=True)
+    except _Shutdown:
+        pass
+    finally:
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        if conn is not None:
+            conn.close()
+        listener.close()
+        if truth is not None:
+            truth.close()
+        signal.signal(signal.SIGTERM, old_term)
+        signal.signal(signal.SIGINT, old_int)
+    sys.stdout.flush()
+    return 0

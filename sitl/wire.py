@@ -1,0 +1,229 @@
+"""The sim link's codec boundary: lean MAVLink 2 framing of the four simulator messages.
+
+The simulator sends ``HIL_SENSOR``, ``HIL_GPS`` and ``HIL_STATE_QUATERNION`` and reads
+``HIL_ACTUATOR_CONTROLS``; everything else on the link is skipped. Frames are the exact
+bytes pymavlink (``pymavlink.dialects.v20.common``) produces (MAVLink 2, trailing zero
+payload bytes truncated, X.25 CRC with the message's CRC_EXTRA), written here with one
+``struct`` and one CRC per message because the lockstep loop pays for every microsecond.
+Unit tests check both directions against pymavlink.
+
+This module is also where SI values become MAVLink's integer scalings (degE7, mm, cm/s,
+mG): nothing else in ``sitl`` applies them.
+"""
+from __future__ import annotations
+
+import math
+import struct
+from typing import NamedTuple
+
+try:  # pymavlink depends on fastcrc; keep a pure-Python fallback for robustness
+    from fastcrc.crc16 import mcrf4xx as _crc
+except ImportError:  # pragma: no cover - exercised only without fastcrc
+    def _crc(data, initial=0xFFFF):
+        crc = initial
+        for b in data:
+            tmp = b ^ (crc & 0xFF)
+            tmp = (tmp ^ (tmp << 4)) & 0xFF
+            crc = ((crc >> 8) ^ (tmp << 8) ^ (tmp << 3) ^ (tmp >> 4)) & 0xFFFF
+        return crc
+
+STX_V2 = 0xFD
+HEADER_LEN = 10  # STX .. msgid
+SIGNATURE_LEN = 13
+INCOMPAT_SIGNED = 0x01
+
+MSG_ID_HIL_ACTUATOR_CONTROLS = 93
+MSG_ID_HIL_SENSOR = 107
+MSG_ID_HIL_GPS = 113
+MSG_ID_HIL_STATE_QUATERNION = 115
+CRC_EXTRA = {93: 47, 107: 108, 113: 124, 115: 4}
+
+_HEADER = struct.Struct("<BBBBBBBHB")
+_HIL_SENSOR = struct.Struct("<QfffffffffffffIB")
+_HIL_GPS = struct.Struct("<QiiiHHHhhhHBBBH")
+_HIL_STATE_QUATERNION = struct.Struct("<QfffffffiiihhhHHhhh")
+_HIL_ACTUATOR_CONTROLS = struct.Struct("<QQ16fB")
+
+# HIL_SENSOR_UPDATED_FLAGS: accel, gyro, mag (bits 0-8), abs pressure, pressure alt, temperature.
+FIELDS_IMU_MAG_BARO = 0x1FF | 0x200 | 0x800 | 0x1000
+GPS_FIX_3D = 3
+MAV_MODE_FLAG_SAFETY_ARMED = 128
+G_PER_MG = 9.80665e-3  # 1 mG in m/s^2 (standard gravity)
+
+
+class Controls(NamedTuple):
+    """A decoded ``HIL_ACTUATOR_CONTROLS``: sim time it answers (µs), 16 controls, mode, flags."""
+
+    time_usec: int
+    controls: tuple
+    mode: int
+    flags: int
+
+
+def _i16(v: float) -> int:
+    """Round to a saturated int16 (NaN -> 0): the state never breaks a frame."""
+    if v != v:
+        return 0
+    return -32768 if v < -32768.0 else 32767 if v > 32767.0 else int(round(v))
+
+
+def _u16(v: float) -> int:
+    if v != v:
+        return 0
+    return 0 if v < 0.0 else 65535 if v > 65535.0 else int(round(v))
+
+
+def _i32(v: float) -> int:
+    if v != v:
+        return 0
+    return -2147483648 if v < -2147483648.0 else 2147483647 if v > 2147483647.0 else int(round(v))
+
+
+class Encoder:
+    """Frames messages from one (sysid, compid) with a running sequence number."""
+
+    def __init__(self, sysid: int, compid: int) -> None:
+        self.sysid = sysid
+        self.compid = compid
+        self.seq = 0
+
+    def frame(self, msg_id: int, payload: bytes) -> bytes:
+        """One MAVLink 2 frame of an encoded payload (trailing zeros truncated, >= 1 byte)."""
+        payload = payload.rstrip(b"\x00") or b"\x00"
+        header = _HEADER.pack(STX_V2, len(payload), 0, 0, self.seq, self.sysid, self.compid,
+                              msg_id & 0xFFFF, msg_id >> 16)
+        self.seq = (self.seq + 1) & 0xFF
+        body = header[1:] + payload
+        crc = _crc(body + bytes((CRC_EXTRA[msg_id],)))
+        return header[:1] + body + struct.pack("<H", crc)
+
+    def hil_sensor(self, time_usec: int, acc_frd_m_s2, gyro_frd_rad_s, mag_frd_gauss, abs_pressure_hpa: float,
+                   pressure_alt_m: float, temperature_c: float, fields_updated: int = FIELDS_IMU_MAG_BARO) -> bytes:
+        return self.frame(MSG_ID_HIL_SENSOR, _HIL_SENSOR.pack(
+            time_usec, acc_frd_m_s2[0], acc_frd_m_s2[1], acc_frd_m_s2[2],
+            gyro_frd_rad_s[0], gyro_frd_rad_s[1], gyro_frd_rad_s[2],
+            mag_frd_gauss[0], mag_frd_gauss[1], mag_frd_gauss[2],
+            abs_pressure_hpa, 0.0, pressure_alt_m, temperature_c, fields_updated, 0))
+
+    def hil_gps(self, time_usec: int, lat_deg: float, lon_deg: float, alt_m: float, vel_ned_m_s,
+                eph: int = 100, epv: int = 100, satellites: int = 10) -> bytes:
+        vn, ve, vd = vel_ned_m_s
+        ground_speed = math.hypot(vn, ve)
+        if ground_speed > 0.01:
+            cog = _u16(math.degrees(math.atan2(ve, vn)) % 360.0 * 100.0) % 36000
+        else:
+            cog = 65535  # unknown
+        return self.frame(MSG_ID_HIL_GPS, _HIL_GPS.pack(
+            time_usec, _i32(lat_deg * 1e7), _i32(lon_deg * 1e7), _i32(alt_m * 1000.0), eph, epv,
+            _u16(ground_speed * 100.0), _i16(vn * 100.0), _i16(ve * 100.0), _i16(vd * 100.0), cog,
+            GPS_FIX_3D, satellites, 0, 0))
+
+    def hil_state_quaternion(self, time_usec: int, q_nb, rates_frd_rad_s, lat_deg: float, lon_deg: float,
+                             alt_m: float, vel_ned_m_s, acc_frd_m_s2) -> bytes:
+        return self.frame(MSG_ID_HIL_STATE_QUATERNION, _HIL_STATE_QUATERNION.pack(
+            time_usec, q_nb[0], q_nb[1], q_nb[2], q_nb[3],
+            rates_frd_rad_s[0], rates_frd_rad_s[1], rates_frd_rad_s[2],
+            _i32(lat_deg * 1e7), _i32(lon_deg * 1e7), _i32(alt_m * 1000.0),
+            _i16(vel_ned_m_s[0] * 100.0), _i16(vel_ned_m_s[1] * 100.0), _i16(vel_ned_m_s[2] * 100.0),
+            0, 0,
+            _i16(acc_frd_m_s2[0] / G_PER_MG), _i16(acc_frd_m_s2[1] / G_PER_MG), _i16(acc_frd_m_s2[2] / G_PER_MG)))
+
+
+class ControlsReader:
+    """Accumulates received bytes and yields the valid ``HIL_ACTUATOR_CONTROLS`` in them.
+
+    Other messages are skipped whole; bytes that do not form a frame with a correct CRC
+    (garbage, truncated or corrupted frames, MAVLink 1) are skipped one byte at a time, so
+    the reader resynchronises on the next real frame. Signed frames are accepted (the
+    signature is not checked: the sim link is a loopback link).
+    """
+
+    MAX_BUFFER = 1 << 16
+
+    def __init__(self) -> None:
+        self.buf = bytearray()
+        self.skipped_bytes = 0
+        self.frames = 0
+
+    def feed(self, data: bytes) -> list[Controls]:
+        """Append ``data`` and return the controls frames completed by it, in order."""
+        buf = self.buf
+        buf += data
+        out: list[Controls] = []
+        i = 0
+        n = len(buf)
+        while True:
+            j = buf.find(b"\xfd", i)
+            if j < 0:
+                self.skipped_bytes += n - i
+                i = n
+                break
+            self.skipped_bytes += j - i
+            i = j
+            status, flen, msg_id = _probe(buf, i, n)
+            if status is _INCOMPLETE:
+                # A real frame still arriving, or a garbage STX claiming a long frame: if a valid
+                # frame of ours starts later in the buffer, the bytes here were garbage.
+                k = _next_valid(buf, i + 1, n)
+                if k < 0:
+                    break
+                self.skipped_bytes += k - i
+                i = k
+                continue
+            if status is _INVALID:
+                self.skipped_bytes += 1
+                i += 1
+                continue
+            self.frames += 1
+            if msg_id == MSG_ID_HIL_ACTUATOR_CONTROLS:
+                end = i + HEADER_LEN + buf[i + 1]
+                payload = bytes(buf[i + HEADER_LEN:end])
+                size = _HIL_ACTUATOR_CONTROLS.size
+                payload = payload + bytes(size - len(payload)) if len(payload) < size else payload[:size]
+                f = _HIL_ACTUATOR_CONTROLS.unpack(payload)
+                out.append(Controls(f[0], f[2:18], f[18], f[1]))
+            i += flen
+        del buf[:i]
+        if len(buf) > self.MAX_BUFFER:  # a flood of junk that never forms a frame
+            self.skipped_bytes += len(buf) - HEADER_LEN
+            del buf[:-HEADER_LEN]
+        return out
+
+
+_INCOMPLETE, _INVALID, _VALID, _OTHER = "incomplete", "invalid", "valid", "other"
+
+
+def _probe(buf, i: int, n: int):
+    """What the bytes at ``buf[i]`` (an STX) are: (status, frame length, msg id).
+
+    ``_VALID``: a complete frame of a message we know with a correct CRC. ``_OTHER``: a
+    complete frame of another message followed by an STX or the end of the data (its CRC
+    cannot be checked without its CRC_EXTRA). ``_INVALID``: not a frame. ``_INCOMPLETE``:
+    more bytes needed to decide.
+    """
+    if n - i < HEADER_LEN:
+        return _INCOMPLETE, 0, -1
+    plen = buf[i + 1]
+    flen = HEADER_LEN + plen + 2 + (SIGNATURE_LEN if buf[i + 2] & INCOMPAT_SIGNED else 0)
+    msg_id = buf[i + 7] | (buf[i + 8] << 8) | (buf[i + 9] << 16)
+    if n - i < flen:
+        return _INCOMPLETE, flen, msg_id
+    extra = CRC_EXTRA.get(msg_id)
+    if extra is None:
+        nxt = i + flen
+        return (_OTHER if nxt == n or buf[nxt] == STX_V2 else _INVALID), flen, msg_id
+    end = i + HEADER_LEN + plen
+    crc = _crc(bytes(buf[i + 1:end]) + bytes((extra,)))
+    if crc != (buf[end] | (buf[end + 1] << 8)):
+        return _INVALID, flen, msg_id
+    return _VALID, flen, msg_id
+
+
+def _next_valid(buf, start: int, n: int) -> int:
+    """Index of the first complete, CRC-valid frame of ours at or after ``start``, or -1."""
+    k = buf.find(b"\xfd", start)
+    while k >= 0:
+        if _probe(buf, k, n)[0] is _VALID:
+            return k
+        k = buf.find(b"\xfd", k + 1)
+    return -1
