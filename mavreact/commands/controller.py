@@ -1,0 +1,123 @@
+"""``mavreact controller``: the companion autopilot of one simulated vehicle."""
+from __future__ import annotations
+
+from mavreact.errors import UserError
+
+
+def register(sub) -> None:
+    p = sub.add_parser("controller", help="run the companion autopilot of one vehicle (sim link + ground links)")
+    p.add_argument("--instance", type=int, default=0, help="vehicle instance i: sysid 1+i, ports 4560+i, 18570+i, 14580+i")
+    p.add_argument("--sim", metavar="HOST:PORT", help="simulator address (default 127.0.0.1:4560+i)")
+    p.add_argument("--gcs", metavar="LISTEN[,PEER]", action="append",
+                   help="a GCS link: listen on HOST:PORT, send to PEER HOST:PORT (repeatable; "
+                        "default 0.0.0.0:18570+i,127.0.0.1:14550)")
+    p.add_argument("--api", metavar="LISTEN[,PEER]|none",
+                   help="the offboard API link (default 0.0.0.0:14580+i,127.0.0.1:14540+i)")
+    p.add_argument("--params", metavar="FILE", help="load parameters from FILE and save changes to it")
+    p.add_argument("--home", metavar="LAT,LON,ALT", help="local NED origin (default PX4's Zurich home)")
+    p.add_argument("--noise-psd", type=float, default=0.0, help="case 2 state noise PSD (0: none; paper: 5e-6)")
+    p.add_argument("--noise-seed", type=int, default=0, help="seed of the state noise")
+    p.add_argument("--noise-sample-time", type=float, default=1e-3, help="noise sample time, s")
+    p.add_argument("--fly-setpoint", metavar="N,E,D",
+                   help="arm at the first state and track this NED set-point (the paper's case 1), no yaw control")
+    p.add_argument("--exit-after", type=float, metavar="SIM_S", help="stop after this much sim time")
+    p.add_argument("--timing", metavar="FILE", help="write per-exchange wall timings as JSON at exit")
+    p.set_defaults(func=run)
+
+
+def _floats(text: str, n: int, what: str) -> tuple:
+    try:
+        values = tuple(float(x) for x in text.split(","))
+    except ValueError:
+        raise UserError(f"{what}: expected {n} comma-separated numbers, got {text!r}") from None
+    if len(values) != n:
+        raise UserError(f"{what}: expected {n} comma-separated numbers, got {text!r}")
+    return values
+
+
+def _link_spec(text: str, what: str, default_peer):
+    from mavreact.vehicle.links import parse_endpoint
+    listen, _, peer = text.partition(",")
+    try:
+        bind = parse_endpoint(listen, what)
+        dest = parse_endpoint(peer, what) if peer else default_peer
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
+    return bind, dest
+
+
+def build_vehicle(args):
+    """The Vehicle the arguments describe (sockets bound, nothing running yet)."""
+    import math
+
+    from mavreact.vehicle.estimator import make_noise
+    from mavreact.vehicle.links import UdpLink
+    from mavreact.vehicle.params import ParamTable
+    from mavreact.vehicle.vehicle import Vehicle
+    from sitl.geodesy import DEFAULT_HOME, Home
+
+    i = args.instance
+    if not 0 <= i <= 10000:
+        raise UserError(f"--instance must be in [0, 10000], got {i}")
+    sysid = 1 + i
+    if sysid > 255:
+        raise UserError(f"--instance {i} gives sysid {sysid} > 255")
+    from mavreact.vehicle.links import parse_endpoint
+    try:
+        sim = parse_endpoint(args.sim, "--sim") if args.sim else ("127.0.0.1", 4560 + i)
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
+    home = Home(*(_floats(args.home, 3, "--home") if args.home else DEFAULT_HOME))
+    if not (-90 <= home.lat_deg <= 90 and -180 <= home.lon_deg <= 180 and math.isfinite(home.alt_m)):
+        raise UserError(f"--home {args.home!r} is not a valid latitude, longitude, altitude")
+    fly = _floats(args.fly_setpoint, 3, "--fly-setpoint") if args.fly_setpoint else None
+    if args.noise_psd < 0 or not math.isfinite(args.noise_psd):
+        raise UserError(f"--noise-psd must be >= 0, got {args.noise_psd}")
+    params = ParamTable(path=args.params) if args.params else ParamTable()
+    specs = [_link_spec(g, "--gcs", None) for g in args.gcs] if args.gcs else [(("0.0.0.0", 18570 + i), ("127.0.0.1", 14550))]
+    if args.api is None:
+        specs_api = [(("0.0.0.0", 14580 + i), ("127.0.0.1", 14540 + i))]
+    elif args.api == "none":
+        specs_api = []
+    else:
+        specs_api = [_link_spec(args.api, "--api", None)]
+    links = []
+    try:
+        for n, (bind, peer) in enumerate(specs):
+            links.append(UdpLink(f"gcs{n}" if n else "gcs", sysid, bind, peer))
+        for bind, peer in specs_api:
+            links.append(UdpLink("api", sysid, bind, peer))
+    except OSError as exc:
+        for lk in links:
+            lk.close()
+        raise UserError(str(exc.strerror or exc)) from None
+    noise = make_noise(args.noise_psd, args.noise_seed, args.noise_sample_time)
+    return Vehicle(i, sim, links, params, home, noise=noise, fly_setpoint=fly, exit_after_s=args.exit_after,
+                   record_timing=bool(args.timing))
+
+
+def run(args) -> int:
+    import signal
+    import sys
+
+    vehicle = build_vehicle(args)
+    signal.signal(signal.SIGTERM, vehicle.stop)
+    signal.signal(signal.SIGINT, vehicle.stop)
+    names = ", ".join(f"{lk.name} udp {lk.bind[0]}:{lk.bind[1]}" for lk in vehicle.links)
+    print(f"controller instance {vehicle.instance} sysid {vehicle.sysid}: sim tcp {vehicle.sim.addr[0]}:"
+          f"{vehicle.sim.addr[1]}; {names}", flush=True)
+    try:
+        vehicle.run()
+    finally:
+        if args.timing:
+            _write_timing(args.timing, vehicle)
+    print(f"controller instance {vehicle.instance} stopped", file=sys.stderr, flush=True)
+    return 0
+
+
+def _write_timing(path: str, vehicle) -> None:
+    import json
+    arrivals, compute = vehicle.timing
+    with open(path, "w") as f:
+        json.dump({"arrival_s": arrivals, "compute_s": compute,
+                   "sim_time_s": vehicle.state.t_s if vehicle.state is not None else 0.0}, f)

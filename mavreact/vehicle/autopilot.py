@@ -1,0 +1,325 @@
+"""The mode state machine: arming, the flight modes and the land detector, on sim time.
+
+Each control step ``step(state)`` returns the ``Reference`` the reactive law tracks, or None
+for motors at zero (disarmed, or armed and resting on the ground in a mode that does not take
+off). Commands (``arm``, ``set_mode``, ``takeoff``, ...) return a ``MavResult`` and a reason;
+they act on the latest state. Ground-link timeouts (offboard stream) use wall time, passed in.
+"""
+from __future__ import annotations
+
+import enum
+import math
+
+from mavreact.control.law import Reference
+from sitl.quaternion import to_euler
+
+from .modes import FlightMode
+from .plans import (HoldPlan, LandPlan, Limits, OffboardPlan, SegmentPlan, ThenPlan, heading_from_yaw,
+                    return_plan, segment)
+
+TOUCHDOWN_LAG_M = 0.3  # the reference is this far below a vehicle that does not move: touchdown
+TOUCHDOWN_TIME_S = 1.0
+AIRBORNE_HEIGHT_M = 0.3  # above the arming point
+TAKEOVER_HEIGHT_M = 0.5  # a first state this high above the origin (or moving) is in the air
+TAKEOFF_DONE_M = 0.3
+OFFBOARD_MIN_RATE_HZ = 2.0
+
+
+class MavResult(enum.IntEnum):
+    ACCEPTED = 0
+    TEMPORARILY_REJECTED = 1
+    DENIED = 2
+    UNSUPPORTED = 3
+    FAILED = 4
+    IN_PROGRESS = 5
+
+
+class LandedState(enum.IntEnum):
+    """``MAV_LANDED_STATE``."""
+
+    UNDEFINED = 0
+    ON_GROUND = 1
+    IN_AIR = 2
+    TAKEOFF = 3
+    LANDING = 4
+
+
+TAKES_OFF = frozenset({FlightMode.TAKEOFF, FlightMode.MISSION, FlightMode.OFFBOARD})
+
+
+class Autopilot:
+    def __init__(self, params, statustext=lambda text, severity=6: None, mission=None) -> None:
+        self.params = params
+        self.statustext = statustext
+        self.mission = mission
+        self.mode = FlightMode.HOLD
+        self.armed = False
+        self.landed = LandedState.ON_GROUND
+        self.state = None  # latest VehicleState
+        self.home_ned_m: tuple | None = None
+        self.arm_point_ned_m: tuple | None = None
+        self.heading: tuple | None = None
+        self.plan = None
+        self.offboard = OffboardPlan()
+        self.offboard_times: list[float] = []  # wall times of recent set-points
+        self.offboard_persistent = False
+        self._still_since: float | None = None
+        self._landed_since: float | None = None
+        self._armed_at_s: float = 0.0
+        self._disarm_after_landing = True
+
+    # ---------------------------------------------------------------- helpers
+    @property
+    def t_s(self) -> float:
+        return self.state.t_s if self.state is not None else 0.0
+
+    def _limits(self) -> Limits:
+        return Limits.from_params(self.params)
+
+    def _pos(self) -> tuple:
+        return tuple(self.state.pos_ned_m) if self.state is not None else (0.0, 0.0, 0.0)
+
+    def _yaw_hold(self) -> tuple | None:
+        if self.params["RCT_YAW_HOLD"] != 1 or self.state is None:
+            return None
+        return heading_from_yaw(to_euler(self.state.q)[2])
+
+    def _enter(self, mode: FlightMode, plan) -> None:
+        if mode is not self.mode:
+            self.statustext(f"mode {mode.label}", 6)
+        self.mode = mode
+        self.plan = plan
+        self._still_since = None
+
+    def _hold_here(self) -> None:
+        self._enter(FlightMode.HOLD, HoldPlan(self._pos()))
+
+    # ---------------------------------------------------------------- state input
+    def on_first_state(self, state) -> None:
+        """A controller started (or restarted) under a vehicle that may already fly."""
+        self.state = state
+        self.home_ned_m = tuple(state.pos_ned_m)
+        speed = math.sqrt(sum(v * v for v in state.vel_ned_m_s))
+        if -state.pos_ned_m[2] > TAKEOVER_HEIGHT_M or speed > 0.5:
+            self.armed = True
+            self.landed = LandedState.IN_AIR
+            self.heading = self._yaw_hold()
+            self.home_ned_m = (state.pos_ned_m[0], state.pos_ned_m[1], 0.0)
+            self._hold_here()
+            self.statustext("took over a vehicle in flight: holding", 4)
+
+    # ---------------------------------------------------------------- commands
+    def arm(self, force: bool, sim_alive: bool) -> tuple[MavResult, str]:
+        if self.armed:
+            return MavResult.ACCEPTED, ""
+        if not force and (not sim_alive or self.state is None):
+            return MavResult.DENIED, "arming denied: no fresh state from the sim link"
+        self.armed = True
+        self._armed_at_s = self.t_s
+        self.arm_point_ned_m = self._pos()
+        self.home_ned_m = self._pos()
+        self.heading = self._yaw_hold()
+        self.landed = LandedState.ON_GROUND if self.landed != LandedState.IN_AIR else self.landed
+        if self.mode is FlightMode.TAKEOFF:
+            self._start_takeoff(self._takeoff_alt_m)
+        elif self.mode is FlightMode.HOLD:
+            self.plan = HoldPlan(self._pos())
+        self.statustext("armed" + (" (forced)" if force else ""), 6)
+        return MavResult.ACCEPTED, ""
+
+    def disarm(self, force: bool, reason: str = "") -> tuple[MavResult, str]:
+        if not self.armed:
+            return MavResult.ACCEPTED, ""
+        if self.landed == LandedState.IN_AIR and not force:
+            return MavResult.DENIED, "disarm denied: in the air (use force)"
+        self.armed = False
+        if self.landed != LandedState.IN_AIR:
+            self.landed = LandedState.ON_GROUND
+        self.statustext("disarmed" + (f": {reason}" if reason else ""), 6)
+        if self.mode is not FlightMode.HOLD:
+            self._hold_here()
+        return MavResult.ACCEPTED, ""
+
+    def set_mode(self, mode: FlightMode, wall_s: float) -> tuple[MavResult, str]:
+        if mode is FlightMode.HOLD:
+            self._hold_here()
+        elif mode is FlightMode.TAKEOFF:
+            return self.takeoff(None)
+        elif mode is FlightMode.LAND:
+            return self.land()
+        elif mode is FlightMode.RETURN:
+            return self.return_to_launch()
+        elif mode is FlightMode.MISSION:
+            self._enter(FlightMode.MISSION, HoldPlan(self._pos()) if self.mission is None else None)
+        elif mode is FlightMode.OFFBOARD:
+            if not self.offboard_stream_ok(wall_s):
+                return MavResult.DENIED, "offboard denied: no set-point stream (> 2 Hz) yet"
+            self._enter(FlightMode.OFFBOARD, self.offboard)
+        return MavResult.ACCEPTED, ""
+
+    _takeoff_alt_m: float = 2.5
+
+    def takeoff(self, alt_above_home_m: float | None) -> tuple[MavResult, str]:
+        if alt_above_home_m is None or not math.isfinite(alt_above_home_m):
+            alt_above_home_m = self.params["MIS_TAKEOFF_ALT"]
+        if not 0.0 < alt_above_home_m <= 1000.0:
+            return MavResult.DENIED, f"takeoff denied: altitude {alt_above_home_m:g} m above home is out of range"
+        if self.landed == LandedState.IN_AIR and self.armed:
+            return MavResult.DENIED, "takeoff denied: already in the air"
+        self._takeoff_alt_m = alt_above_home_m
+        self._enter(FlightMode.TAKEOFF, HoldPlan(self._pos()))
+        if self.armed:
+            self._start_takeoff(alt_above_home_m)
+        return MavResult.ACCEPTED, ""
+
+    def _start_takeoff(self, alt_above_home_m: float) -> None:
+        p0 = self._pos()
+        home_z = self.home_ned_m[2] if self.home_ned_m is not None else p0[2]
+        target = (p0[0], p0[1], home_z - alt_above_home_m)
+        seg = segment(p0, target, self.t_s, self._limits(), self.params["MPC_TKO_SPEED"])
+        self.plan = SegmentPlan([seg])
+        self.landed = LandedState.TAKEOFF
+        self.statustext(f"takeoff to {alt_above_home_m:.1f} m", 6)
+
+    def land(self) -> tuple[MavResult, str]:
+        self._enter(FlightMode.LAND, LandPlan(self._pos(), self.t_s, self.params["MPC_LAND_SPEED"]))
+        return MavResult.ACCEPTED, ""
+
+    def return_to_launch(self) -> tuple[MavResult, str]:
+        if self.home_ned_m is None:
+            return MavResult.DENIED, "return denied: no home position"
+        plan = return_plan(self._pos(), self.home_ned_m, self.t_s, self.params["RTL_RETURN_ALT"], self._limits(),
+                           self.params["MPC_LAND_SPEED"])
+        self._enter(FlightMode.RETURN, plan)
+        return MavResult.ACCEPTED, ""
+
+    def reposition(self, target_ned_m, speed_m_s: float | None, yaw_rad: float | None) -> tuple[MavResult, str]:
+        if not self.armed or self.landed != LandedState.IN_AIR:
+            return MavResult.DENIED, "reposition denied: not flying"
+        p0 = self._pos()
+        self._enter(FlightMode.HOLD, SegmentPlan([segment(p0, target_ned_m, self.t_s, self._limits(), speed_m_s)]))
+        if yaw_rad is not None and self.params["RCT_YAW_HOLD"] == 1:
+            self.heading = heading_from_yaw(yaw_rad)
+        return MavResult.ACCEPTED, ""
+
+    def fly_setpoint(self, pos_ned_m) -> None:
+        """Arm now and track a constant set-point with no yaw control (the paper's case 1)."""
+        self.armed = True
+        self.heading = None
+        self.offboard.update(tuple(pos_ned_m), None, None)
+        self.offboard_persistent = True
+        self.landed = LandedState.IN_AIR
+        self._enter(FlightMode.OFFBOARD, self.offboard)
+
+    # ---------------------------------------------------------------- offboard stream
+    def offboard_setpoint(self, pos, vel, acc, yaw_rad, wall_s: float) -> None:
+        self.offboard.update(pos, vel, acc)
+        if yaw_rad is not None and self.params["RCT_YAW_HOLD"] == 1 and self.mode is FlightMode.OFFBOARD:
+            self.heading = heading_from_yaw(yaw_rad)
+        self.offboard_times.append(wall_s)
+        if len(self.offboard_times) > 8:
+            del self.offboard_times[:-8]
+
+    def offboard_stream_ok(self, wall_s: float) -> bool:
+        times = [t for t in self.offboard_times if wall_s - t <= 1.0]
+        if not times or wall_s - times[-1] > self.params["COM_OF_LOSS_T"]:
+            return False
+        return len(times) >= OFFBOARD_MIN_RATE_HZ
+
+    def tick_wall(self, wall_s: float) -> None:
+        if self.mode is FlightMode.OFFBOARD and not self.offboard_persistent:
+            if not self.offboard_times or wall_s - self.offboard_times[-1] > self.params["COM_OF_LOSS_T"]:
+                self.statustext("offboard set-points lost: holding", 4)
+                self._hold_here()
+
+    # ---------------------------------------------------------------- control step
+    def step(self, state) -> Reference | None:
+        first = self.state is None
+        self.state = state
+        if first:
+            self.on_first_state(state)
+        if not self.armed:
+            return None
+        t = state.t_s
+        plan = self.plan
+        if self.mode is FlightMode.MISSION and self.mission is not None:
+            ref = self._mission_reference(t, state)
+            if ref is not None:
+                self._land_detector(t, state, ref)
+                return self._idle_on_ground(ref)
+            plan = self.plan
+        if plan is None:
+            self._hold_here()
+            plan = self.plan
+        pos, vel, acc = plan.sample(t, state)
+        ref = Reference(pos, vel, acc, self.heading, 0.0)
+        if self.mode is FlightMode.TAKEOFF and self.landed != LandedState.ON_GROUND and plan.done(t, state):
+            if abs(state.pos_ned_m[2] - pos[2]) < TAKEOFF_DONE_M:
+                self.landed = LandedState.IN_AIR
+                self._enter(FlightMode.HOLD, HoldPlan(pos))
+        self._land_detector(t, state, ref)
+        return self._idle_on_ground(ref)
+
+    def _mission_reference(self, t, state) -> Reference | None:
+        ref = self.mission.reference(t, state)
+        if ref is None:
+            self.statustext("mission finished: holding", 6)
+            self._hold_here()
+        return ref
+
+    def _idle_on_ground(self, ref: Reference) -> Reference | None:
+        if self.landed == LandedState.ON_GROUND and self.mode not in TAKES_OFF:
+            return None
+        return ref
+
+    def _descent_commanded(self, t: float, state, ref: Reference) -> bool:
+        """Is the vehicle being asked to go down (so that not moving means touchdown)?"""
+        steady = getattr(self.plan, "descending_steadily", None)
+        if self.mode in (FlightMode.LAND, FlightMode.RETURN) and steady is not None:
+            return steady(t)
+        return ref.vel_ned_m_s[2] > 0.05 or ref.pos_ned_m[2] - state.pos_ned_m[2] > TOUCHDOWN_LAG_M
+
+    def _land_detector(self, t: float, state, ref: Reference) -> None:
+        pz, vz = state.pos_ned_m[2], state.vel_ned_m_s[2]
+        if self.landed == LandedState.ON_GROUND:
+            base = self.arm_point_ned_m[2] if self.arm_point_ned_m is not None else 0.0
+            if self.mode in TAKES_OFF and base - pz > AIRBORNE_HEIGHT_M:
+                self.landed = LandedState.TAKEOFF if self.mode is FlightMode.TAKEOFF else LandedState.IN_AIR
+            else:
+                self._auto_disarm(t)
+                return
+        if self.landed == LandedState.TAKEOFF:
+            return
+        descending = self._descent_commanded(t, state, ref)
+        if self.landed == LandedState.IN_AIR and self.mode in (FlightMode.LAND, FlightMode.RETURN) and descending:
+            self.landed = LandedState.LANDING
+        still = abs(vz) < self.params["LNDMC_Z_VEL_MAX"] and ref.pos_ned_m[2] - pz > TOUCHDOWN_LAG_M
+        if descending and still:
+            if self._still_since is None:
+                self._still_since = t
+            elif t - self._still_since >= TOUCHDOWN_TIME_S:
+                self._touchdown(t)
+        else:
+            self._still_since = None
+
+    def _touchdown(self, t: float) -> None:
+        self.landed = LandedState.ON_GROUND
+        self._landed_since = t
+        self._still_since = None
+        self._disarm_after_landing = True
+        if self.mode is FlightMode.MISSION and self.mission is not None:
+            self._disarm_after_landing = bool(self.mission.wants_disarm())
+        self.statustext("landed", 6)
+
+    def _auto_disarm(self, t: float) -> None:
+        if self._landed_since is not None:
+            if self._disarm_after_landing and t - self._landed_since >= self.params["COM_DISARM_LAND"]:
+                self._landed_since = None
+                self.disarm(False, "landed")
+        elif t - self._armed_at_s >= self.params["COM_DISARM_PRFLT"] and self.mode not in TAKES_OFF:
+            self.disarm(False, "not taken off")
+
+    # ---------------------------------------------------------------- reports
+    @property
+    def in_air(self) -> bool:
+        return self.landed != LandedState.ON_GROUND

@@ -1,0 +1,189 @@
+"""MAV_CMD dispatch: COMMAND_LONG and COMMAND_INT normalised to one ``Command``, looked up in
+``TABLE`` (MAV_CMD -> handler), answered with COMMAND_ACK. Unknown commands are UNSUPPORTED.
+
+A handler is ``handler(vehicle, cmd, link) -> (MavResult, reason)``; a non-empty reason on a
+refusal is also sent as a STATUSTEXT, as PX4 does.
+"""
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from . import codec
+from .autopilot import MavResult
+from .modes import MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, FlightMode, mode_from_px4
+from .telemetry import MSG_NAME
+
+FORCE_MAGIC = 21196
+MAV_FRAME_GLOBAL = mavlink.MAV_FRAME_GLOBAL
+RELATIVE_FRAMES = (mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT, mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
+
+
+class Command(NamedTuple):
+    command: int
+    params: tuple  # param1..param7; for COMMAND_INT param5/6 are lat/lon in degrees
+    frame: int
+    is_int: bool
+    confirmation: int = 0
+
+
+def from_command_long(msg) -> Command:
+    return Command(msg.command, (msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6, msg.param7),
+                   MAV_FRAME_GLOBAL, False, msg.confirmation)
+
+
+def from_command_int(msg) -> Command:
+    return Command(msg.command, (msg.param1, msg.param2, msg.param3, msg.param4,
+                                 codec.e7_to_deg(msg.x), codec.e7_to_deg(msg.y), msg.z), msg.frame, True)
+
+
+def _finite(x) -> bool:
+    return isinstance(x, (int, float)) and math.isfinite(x)
+
+
+# ------------------------------------------------------------------ handlers
+def arm_disarm(v, cmd: Command, link):
+    p1, p2 = cmd.params[0], cmd.params[1]
+    force = p2 == FORCE_MAGIC
+    if p1 == 1:
+        return v.autopilot.arm(force, v.sim_alive())
+    if p1 == 0:
+        return v.autopilot.disarm(force)
+    return MavResult.DENIED, f"arm/disarm: param1 must be 0 or 1, got {p1!r}"
+
+
+def nav_takeoff(v, cmd: Command, link):
+    alt = cmd.params[6]
+    rel = None
+    if _finite(alt):
+        home_alt = v.home_alt_m()
+        if cmd.frame in RELATIVE_FRAMES:
+            rel = alt
+        elif alt > home_alt:
+            rel = alt - home_alt  # PX4: param7 is AMSL
+        else:
+            rel = alt  # below home AMSL: read as above home (ArduPilot / MAVProxy style)
+            v.statustext(f"takeoff altitude {alt:g} m read as above home", 6)
+    return v.autopilot.takeoff(rel)
+
+
+def nav_land(v, cmd, link):
+    return v.autopilot.land()
+
+
+def nav_return(v, cmd, link):
+    return v.autopilot.return_to_launch()
+
+
+def nav_loiter_unlim(v, cmd, link):
+    return v.autopilot.set_mode(FlightMode.HOLD, v.wall())
+
+
+def do_set_mode(v, cmd: Command, link):
+    base, main, sub = cmd.params[0], cmd.params[1], cmd.params[2]
+    if not (_finite(base) and _finite(main) and _finite(sub)):
+        return MavResult.DENIED, "set mode: parameters must be finite"
+    if not int(base) & MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+        return MavResult.UNSUPPORTED, "set mode: only PX4 custom modes are supported"
+    mode = mode_from_px4(int(main), int(sub))
+    if mode is None:
+        return MavResult.DENIED, f"set mode: PX4 mode {int(main)}/{int(sub)} is not available (no RC)"
+    return v.autopilot.set_mode(mode, v.wall())
+
+
+def do_reposition(v, cmd: Command, link):
+    speed, flags, _, yaw_deg, lat, lon, alt = cmd.params
+    state = v.autopilot.state
+    if state is None:
+        return MavResult.TEMPORARILY_REJECTED, "reposition: no position yet"
+    cur = v.estimator.frame.to_geodetic(state.pos_ned_m)
+    lat = lat if _finite(lat) and (lat != 0 or lon != 0) else cur[0]
+    lon = lon if _finite(lon) and (cmd.params[4] != 0 or cmd.params[5] != 0) else cur[1]
+    if _finite(alt):
+        alt_amsl = alt + v.home_alt_m() if cmd.frame in RELATIVE_FRAMES else alt
+    else:
+        alt_amsl = cur[2]
+    if not (-90 <= lat <= 90 and -180 <= lon <= 180 and abs(alt_amsl) < 20000):
+        return MavResult.DENIED, "reposition: target out of range"
+    target = v.estimator.frame.to_ned(lat, lon, alt_amsl)
+    if math.hypot(target[0] - state.pos_ned_m[0], target[1] - state.pos_ned_m[1]) > 10000:
+        return MavResult.DENIED, "reposition: target more than 10 km away"
+    yaw = math.radians(yaw_deg) if _finite(yaw_deg) else None
+    return v.autopilot.reposition(target, speed if _finite(speed) and speed > 0 else None, yaw)
+
+
+def mission_start(v, cmd, link):
+    """Reached only when no mission service handled MISSION_START itself."""
+    return v.autopilot.set_mode(FlightMode.MISSION, v.wall())
+
+
+def set_message_interval(v, cmd: Command, link):
+    msg_id, interval = cmd.params[0], cmd.params[1]
+    if not (_finite(msg_id) and _finite(interval)):
+        return MavResult.DENIED, ""
+    name = MSG_NAME.get(int(msg_id))
+    if name is None or not v.scheduler.set_interval(name, interval):
+        return MavResult.UNSUPPORTED, ""
+    return MavResult.ACCEPTED, ""
+
+
+def get_message_interval(v, cmd: Command, link):
+    name = MSG_NAME.get(int(cmd.params[0])) if _finite(cmd.params[0]) else None
+    if name is None or name not in v.scheduler.streams:
+        return MavResult.UNSUPPORTED, ""
+    v.send(mavlink.MAVLink_message_interval_message(int(cmd.params[0]), v.scheduler.interval_us(name)), link)
+    return MavResult.ACCEPTED, ""
+
+
+def request_message(v, cmd: Command, link):
+    if not _finite(cmd.params[0]):
+        return MavResult.DENIED, ""
+    name = MSG_NAME.get(int(cmd.params[0]))
+    if name is None:
+        return MavResult.UNSUPPORTED, ""
+    if not v.send_named(name, link):
+        return MavResult.TEMPORARILY_REJECTED, ""
+    return MavResult.ACCEPTED, ""
+
+
+def request_capabilities(v, cmd, link):
+    v.send_named("AUTOPILOT_VERSION", link)
+    return MavResult.ACCEPTED, ""
+
+
+def get_home_position(v, cmd, link):
+    if not v.send_named("HOME_POSITION", link):
+        return MavResult.TEMPORARILY_REJECTED, ""
+    return MavResult.ACCEPTED, ""
+
+
+TABLE = {
+    mavlink.MAV_CMD_COMPONENT_ARM_DISARM: arm_disarm,
+    mavlink.MAV_CMD_NAV_TAKEOFF: nav_takeoff,
+    mavlink.MAV_CMD_NAV_LAND: nav_land,
+    mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH: nav_return,
+    mavlink.MAV_CMD_NAV_LOITER_UNLIM: nav_loiter_unlim,
+    mavlink.MAV_CMD_DO_SET_MODE: do_set_mode,
+    mavlink.MAV_CMD_DO_REPOSITION: do_reposition,
+    mavlink.MAV_CMD_MISSION_START: mission_start,
+    mavlink.MAV_CMD_SET_MESSAGE_INTERVAL: set_message_interval,
+    mavlink.MAV_CMD_GET_MESSAGE_INTERVAL: get_message_interval,
+    mavlink.MAV_CMD_REQUEST_MESSAGE: request_message,
+    mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: request_capabilities,
+    mavlink.MAV_CMD_GET_HOME_POSITION: get_home_position,
+}
+
+# commands offered to the mission service first (it answers them when it handles them)
+MISSION_COMMANDS = frozenset({mavlink.MAV_CMD_DO_SET_MISSION_CURRENT, mavlink.MAV_CMD_MISSION_START})
+
+
+def dispatch(v, cmd: Command, link) -> tuple[MavResult, str]:
+    handler = TABLE.get(cmd.command)
+    if handler is None:
+        return MavResult.UNSUPPORTED, ""
+    try:
+        return handler(v, cmd, link)
+    except (ValueError, OverflowError, ZeroDivisionError) as exc:  # absurd values never crash the vehicle
+        return MavResult.DENIED, f"command {cmd.command}: {exc}"

@@ -1,0 +1,55 @@
+"""What the vehicle offers to plug-in services (the mission service, the bus).
+
+``MissionService(ctx)`` gets one of these: ``send(msg, link=None)`` (None: every ground link),
+``statustext(text, severity)``, ``write_allowed(msg, link)`` (the signing rule), ``home``
+(``sitl.geodesy.Home`` of the home position, or None), ``origin`` (the local NED origin),
+``params`` (the ``ParamTable``), ``sysid``, ``t_s`` (latest sim time) and ``state`` (latest
+``VehicleState`` or None).
+"""
+from __future__ import annotations
+
+
+class VehicleContext:
+    def __init__(self, vehicle) -> None:
+        self._vehicle = vehicle
+
+    def send(self, msg, link=None) -> None:
+        self._vehicle.send(msg, link)
+
+    def statustext(self, text: str, severity: int = 6) -> None:
+        self._vehicle.statustext(text, severity)
+
+    def write_allowed(self, msg, link) -> bool:
+        return self._vehicle.write_allowed(msg, link)
+
+    @property
+    def home(self):
+        return self._vehicle.home_geodetic()
+
+    @property
+    def origin(self):
+        return self._vehicle.origin
+
+    @property
+    def params(self):
+        return self._vehicle.params
+
+    @property
+    def sysid(self) -> int:
+        return self._vehicle.sysid
+
+    @property
+    def t_s(self) -> float:
+        return self._vehicle.autopilot.t_s
+
+    @property
+    def state(self):
+        return self._vehicle.autopilot.state
+
+    def set_mode(self, mode):
+        """Switch flight mode (a ``modes.FlightMode``); returns (MavResult, reason)."""
+        return self._vehicle.autopilot.set_mode(mode, self._vehicle.wall())
+
+    @property
+    def autopilot(self):
+        return self._vehicle.autopilot

@@ -1,0 +1,183 @@
+"""Ground-link message handlers: MAVLink message type -> what the vehicle does with it.
+
+Every handler is ``handler(vehicle, msg, link)``. Messages addressed to another system are
+ignored; writes (commands, parameter sets, set-points, mission writes) pass the vehicle's
+``write_allowed`` rule first (MAVLink 2 signing, when enabled). Absurd values are refused and
+counted; they never change the vehicle's state.
+"""
+from __future__ import annotations
+
+import math
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from . import commands as cmds
+from .autopilot import MavResult
+from .modes import FlightMode, decode_custom_mode, mode_from_px4
+from .params import MAV_PARAM_TYPE_REAL32, SetResult, decode_param_id, param_id_bytes
+
+MAV_COMP_ID_AUTOPILOT1 = 1
+MAX_SETPOINT_M = 1e5
+MAX_SETPOINT_M_S = 100.0
+MAX_SETPOINT_M_S2 = 100.0
+
+
+def _for_me(v, msg) -> bool:
+    ts = getattr(msg, "target_system", 0)
+    tc = getattr(msg, "target_component", 0)
+    return ts in (0, v.sysid) and tc in (0, MAV_COMP_ID_AUTOPILOT1)
+
+
+def heartbeat(v, msg, link) -> None:
+    if msg.type == mavlink.MAV_TYPE_GCS:
+        v.gcs_heartbeat_wall = v.wall()
+
+
+def _ack(v, msg, link, command: int, result: MavResult, reason: str) -> None:
+    v.send(mavlink.MAVLink_command_ack_message(command, int(result), 0, 0, msg.get_srcSystem(),
+                                               msg.get_srcComponent()), link)
+    if reason and result is not MavResult.ACCEPTED:
+        v.statustext(reason, 4, link)
+
+
+def _command(v, msg, link, cmd: cmds.Command) -> None:
+    if not _for_me(v, msg):
+        return
+    if not v.write_allowed(msg, link):
+        return
+    if cmd.command in cmds.MISSION_COMMANDS and v.mission is not None and v.mission.handle(msg, link):
+        return
+    result, reason = cmds.dispatch(v, cmd, link)
+    _ack(v, msg, link, cmd.command, result, reason)
+
+
+def command_long(v, msg, link) -> None:
+    _command(v, msg, link, cmds.from_command_long(msg))
+
+
+def command_int(v, msg, link) -> None:
+    _command(v, msg, link, cmds.from_command_int(msg))
+
+
+def set_mode(v, msg, link) -> None:
+    """The legacy SET_MODE message (MAVProxy's ``mode`` may still send it)."""
+    if msg.target_system not in (0, v.sysid) or not v.write_allowed(msg, link):
+        return
+    mode = mode_from_px4(*decode_custom_mode(msg.custom_mode))
+    if mode is None:
+        result, reason = MavResult.DENIED, "set mode: PX4 mode not available"
+    else:
+        result, reason = v.autopilot.set_mode(mode, v.wall())
+    _ack(v, msg, link, mavlink.MAV_CMD_DO_SET_MODE, result, reason)
+
+
+# ------------------------------------------------------------------ parameters
+def param_value(v, name: str):
+    p = v.params
+    return mavlink.MAVLink_param_value_message(param_id_bytes(name).encode("ascii"), p[name],
+                                               MAV_PARAM_TYPE_REAL32, len(p), p.index(name))
+
+
+def param_request_list(v, msg, link) -> None:
+    if not _for_me(v, msg):
+        return
+    for name in v.params.names:
+        v.send(param_value(v, name), link)
+
+
+def param_request_read(v, msg, link) -> None:
+    if not _for_me(v, msg):
+        return
+    p = v.params
+    if msg.param_index >= 0:
+        if msg.param_index >= len(p):
+            return
+        name = p.names[msg.param_index]
+    else:
+        name = decode_param_id(msg.param_id)
+        if name not in p.specs:
+            return
+    v.send(param_value(v, name), link)
+
+
+def param_set(v, msg, link) -> None:
+    if not _for_me(v, msg) or not v.write_allowed(msg, link):
+        return
+    name = decode_param_id(msg.param_id)
+    result, reason = v.params.set(name, msg.param_value)
+    if result is SetResult.UNKNOWN:
+        v.statustext(f"param {name[:30]}: unknown", 4, link)
+        return
+    if result is SetResult.REFUSED:
+        v.statustext(reason, 4, link)
+        v.send(param_value(v, name), link)  # the old value: the set did not happen
+        return
+    v.send(param_value(v, name))  # every link: all ground stations see the change
+
+
+# ------------------------------------------------------------------ offboard
+_POS_IGNORE = 0b111
+_VEL_IGNORE = 0b111 << 3
+_ACC_IGNORE = 0b111 << 6
+_FORCE = 1 << 9
+_YAW_IGNORE = 1 << 10
+
+
+def _vec(values, limit):
+    if not all(math.isfinite(x) and abs(x) <= limit for x in values):
+        raise ValueError(f"set-point {values!r} is not finite or exceeds {limit:g}")
+    return tuple(float(x) for x in values)
+
+
+def set_position_target_local_ned(v, msg, link) -> None:
+    if not _for_me(v, msg) or not v.write_allowed(msg, link):
+        return
+    if msg.coordinate_frame != mavlink.MAV_FRAME_LOCAL_NED:
+        v.rejected += 1
+        return
+    mask = msg.type_mask
+    if mask & _FORCE:
+        v.rejected += 1
+        return
+    pos = None if mask & _POS_IGNORE == _POS_IGNORE else _vec((msg.x, msg.y, msg.z), MAX_SETPOINT_M)
+    vel = None if mask & _VEL_IGNORE == _VEL_IGNORE else _vec((msg.vx, msg.vy, msg.vz), MAX_SETPOINT_M_S)
+    acc = None if mask & _ACC_IGNORE == _ACC_IGNORE else _vec((msg.afx, msg.afy, msg.afz), MAX_SETPOINT_M_S2)
+    yaw = None
+    if not mask & _YAW_IGNORE:
+        if not math.isfinite(msg.yaw):
+            raise ValueError("set-point yaw is not finite")
+        yaw = float(msg.yaw)
+    v.autopilot.offboard_setpoint(pos, vel, acc, yaw, v.wall())
+
+
+# ------------------------------------------------------------------ missions
+def mission(v, msg, link) -> None:
+    """MISSION_*: the mission service's, when there is one; else an empty mission."""
+    if v.mission is not None:
+        v.mission.handle(msg, link)
+        return
+    if not _for_me(v, msg):
+        return
+    kind = msg.get_type()
+    mtype = getattr(msg, "mission_type", 0)
+    if kind == "MISSION_REQUEST_LIST":
+        v.send(mavlink.MAVLink_mission_count_message(msg.get_srcSystem(), msg.get_srcComponent(), 0, mtype), link)
+    elif kind in ("MISSION_COUNT", "MISSION_CLEAR_ALL", "MISSION_ITEM_INT", "MISSION_ITEM"):
+        v.send(mavlink.MAVLink_mission_ack_message(msg.get_srcSystem(), msg.get_srcComponent(),
+                                                   mavlink.MAV_MISSION_UNSUPPORTED, mtype), link)
+
+
+HANDLERS = {
+    "HEARTBEAT": heartbeat,
+    "COMMAND_LONG": command_long,
+    "COMMAND_INT": command_int,
+    "SET_MODE": set_mode,
+    "PARAM_REQUEST_LIST": param_request_list,
+    "PARAM_REQUEST_READ": param_request_read,
+    "PARAM_SET": param_set,
+    "SET_POSITION_TARGET_LOCAL_NED": set_position_target_local_ned,
+}
+for _name in ("MISSION_REQUEST_LIST", "MISSION_COUNT", "MISSION_ITEM", "MISSION_ITEM_INT", "MISSION_REQUEST",
+              "MISSION_REQUEST_INT", "MISSION_ACK", "MISSION_CLEAR_ALL", "MISSION_SET_CURRENT",
+              "MISSION_WRITE_PARTIAL_LIST", "MISSION_REQUEST_PARTIAL_LIST"):
+    HANDLERS[_name] = mission

@@ -1,0 +1,221 @@
+"""The vehicle's parameter table: the reactive law's gains, the mixer's rotor model and the
+flight limits, each with a default, a valid range and a unit.
+
+Names follow PX4 where PX4 has the parameter (``MPC_*``, ``MIS_*``, ``RTL_*``, ``COM_*``);
+the reactive law's own parameters carry a ``RCT_`` prefix, the mixer's ``MIX_``. Every value is
+sent as ``MAV_PARAM_TYPE_REAL32`` (integer-valued parameters too, so the bytewise and C-cast
+encodings agree and every ground station reads them the same). A change is visible to the next
+control step: consumers read ``table.version`` and rebuild what depends on it.
+"""
+from __future__ import annotations
+
+import enum
+import math
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+from mavreact.control.gains import Gains, Saturation, ThrustLaw
+from mavreact.control.mixer import PAPER_QUAD_GEOMETRY, MixerGeometry
+from mavreact.errors import UserError
+
+MAV_PARAM_TYPE_REAL32 = 9
+PARAM_ID_LEN = 16
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    name: str
+    default: float
+    min: float
+    max: float
+    unit: str
+    description: str
+    integer: bool = False
+
+    def check(self, value: float) -> str | None:
+        """None if ``value`` is valid, else a one-line reason."""
+        if not math.isfinite(value):
+            return f"{self.name} must be finite, got {value!r}"
+        if value < self.min or value > self.max:
+            return f"{self.name}={value:g} outside [{self.min:g}, {self.max:g}] {self.unit}".rstrip()
+        if self.integer and value != int(value):
+            return f"{self.name} must be an integer, got {value:g}"
+        return None
+
+
+_g = Gains()
+_m = PAPER_QUAD_GEOMETRY
+
+SPECS: tuple[ParamSpec, ...] = (
+    ParamSpec("RCT_KP", _g.k_p, 0.01, 50.0, "1/s", "reactive law k_p (eq. 16/34)"),
+    ParamSpec("RCT_KD", _g.k_d, 0.01, 50.0, "N s/m", "reactive law k_d = k_v (eq. 16/34)"),
+    ParamSpec("RCT_KW", _g.k_omega, 0.01, 50.0, "N m s/rad", "body-rate damping k_omega (eq. 21)"),
+    ParamSpec("RCT_ALPHA", _g.alpha, 0.1, 100.0, "N", "saturation bound alpha (eq. 19/20)"),
+    ParamSpec("RCT_DELTA", _g.delta, 1e-4, 10.0, "N", "direction regulariser Delta (eq. 19/20)"),
+    ParamSpec("RCT_KF", _g.k_f, 0.01, 10.0, "1/N", "saturation rate k_f (eq. 19)"),
+    ParamSpec("RCT_KE", _g.k_e, 0.01, 50.0, "N m", "heading gain k_e (case 2 yaw law)"),
+    ParamSpec("RCT_THR_LAW", 0, 0, 1, "", "thrust law: 0 norm (eq. 32), 1 projection (eq. 31)", True),
+    ParamSpec("RCT_SAT", 0, 0, 1, "", "saturation: 0 exponential (eq. 19), 1 hard (eq. 20)", True),
+    ParamSpec("RCT_MASS", 4.34, 0.1, 100.0, "kg", "vehicle mass the law uses"),
+    ParamSpec("RCT_YAW_HOLD", 1, 0, 1, "", "1: hold the heading (yaw law), 0: damp yaw rate only", True),
+    ParamSpec("MIX_CT", _m.thrust_coefficient_n_per_rad_s2, 1e-7, 1e-2, "N/(rad/s)^2", "rotor thrust coefficient c_T"),
+    ParamSpec("MIX_CQ", _m.torque_coefficient_nm_per_rad_s2, 1e-9, 1e-3, "N m/(rad/s)^2", "rotor torque coefficient c_Q"),
+    ParamSpec("MIX_ARM", _m.arm_length_m, 0.01, 5.0, "m", "arm length d_r"),
+    ParamSpec("MIX_SMIN", _m.rotor_speed_min_rad_s, 0.0, 5000.0, "rad/s", "rotor speed at command 0"),
+    ParamSpec("MIX_SMAX", _m.rotor_speed_max_rad_s, 1.0, 10000.0, "rad/s", "rotor speed at command 1"),
+    ParamSpec("MPC_XY_CRUISE", 5.0, 0.1, 30.0, "m/s", "horizontal speed of auto modes"),
+    ParamSpec("MPC_Z_V_AUTO_UP", 3.0, 0.1, 10.0, "m/s", "climb speed of auto modes"),
+    ParamSpec("MPC_Z_V_AUTO_DN", 1.5, 0.1, 10.0, "m/s", "descent speed of auto modes"),
+    ParamSpec("MPC_ACC_HOR", 3.0, 0.1, 20.0, "m/s^2", "acceleration limit of auto trajectories"),
+    ParamSpec("MPC_JERK_AUTO", 4.0, 0.1, 100.0, "m/s^3", "jerk limit of auto trajectories"),
+    ParamSpec("MPC_TKO_SPEED", 1.5, 0.1, 10.0, "m/s", "takeoff climb speed"),
+    ParamSpec("MPC_LAND_SPEED", 0.7, 0.1, 5.0, "m/s", "landing descent speed"),
+    ParamSpec("MIS_TAKEOFF_ALT", 2.5, 0.5, 500.0, "m", "takeoff altitude above home"),
+    ParamSpec("RTL_RETURN_ALT", 30.0, 0.0, 500.0, "m", "return altitude above home"),
+    ParamSpec("NAV_ACC_RAD", 2.0, 0.05, 200.0, "m", "acceptance radius of waypoints"),
+    ParamSpec("COM_DISARM_LAND", 2.0, 0.0, 60.0, "s", "auto-disarm this long after touchdown"),
+    ParamSpec("COM_DISARM_PRFLT", 10.0, 0.0, 600.0, "s", "auto-disarm if not taken off after arming"),
+    ParamSpec("COM_OF_LOSS_T", 0.5, 0.1, 60.0, "s", "offboard set-point stream timeout (wall time)"),
+    ParamSpec("COM_DL_LOSS_T", 10.0, 1.0, 300.0, "s", "ground-station heartbeat loss timeout (wall time)"),
+    ParamSpec("LNDMC_Z_VEL_MAX", 0.25, 0.01, 5.0, "m/s", "vertical speed below which a landing is touchdown"),
+)
+
+
+class SetResult(enum.Enum):
+    OK = "ok"
+    UNKNOWN = "unknown"
+    REFUSED = "refused"
+
+
+class ParamTable:
+    """Ordered parameter values with validation; ``version`` counts accepted changes."""
+
+    def __init__(self, specs: tuple[ParamSpec, ...] = SPECS, path: str | Path | None = None) -> None:
+        self.specs = {s.name: s for s in specs}
+        self.names = [s.name for s in specs]
+        self.values = {s.name: float(s.default) for s in specs}
+        self.version = 0
+        self.path = Path(path) if path is not None else None
+        self._derived: tuple | None = None
+        if self.path is not None and self.path.exists():
+            self.values.update(load_file(self.path, self.specs))
+
+    def __getitem__(self, name: str) -> float:
+        return self.values[name]
+
+    def __len__(self) -> int:
+        return len(self.names)
+
+    def index(self, name: str) -> int:
+        return self.names.index(name)
+
+    def set(self, name: str, value: float) -> tuple[SetResult, str]:
+        """Set one value; returns (result, reason). A refused value leaves the table as it was."""
+        spec = self.specs.get(name)
+        if spec is None:
+            return SetResult.UNKNOWN, f"unknown parameter {name!r}"
+        value = float(value)
+        reason = spec.check(value)
+        if reason is not None:
+            return SetResult.REFUSED, reason
+        if self.values[name] != value:
+            self.values[name] = value
+            self.version += 1
+            self._derived = None
+            if self.path is not None:
+                save_file(self.path, self)
+        return SetResult.OK, ""
+
+    # what the control loop needs, rebuilt after a change
+    def _build(self) -> tuple:
+        v = self.values
+        gains = Gains(k_p=v["RCT_KP"], k_d=v["RCT_KD"], k_omega=v["RCT_KW"], alpha=v["RCT_ALPHA"],
+                      delta=v["RCT_DELTA"], k_f=v["RCT_KF"], k_e=v["RCT_KE"],
+                      thrust_law=ThrustLaw.PROJ if v["RCT_THR_LAW"] == 1 else ThrustLaw.NORM,
+                      saturation=Saturation.HARD if v["RCT_SAT"] == 1 else Saturation.EXP)
+        geometry = MixerGeometry(v["MIX_CT"], v["MIX_CQ"], v["MIX_ARM"], v["MIX_SMIN"], max(v["MIX_SMAX"], v["MIX_SMIN"] + 1.0))
+        return gains, geometry
+
+    @property
+    def gains(self) -> Gains:
+        if self._derived is None:
+            self._derived = self._build()
+        return self._derived[0]
+
+    @property
+    def mixer_geometry(self) -> MixerGeometry:
+        if self._derived is None:
+            self._derived = self._build()
+        return self._derived[1]
+
+    @property
+    def mass_kg(self) -> float:
+        return self.values["RCT_MASS"]
+
+
+def param_id_bytes(name: str) -> str:
+    """PARAM_VALUE.param_id: at most 16 characters (no terminator when exactly 16)."""
+    return name[:PARAM_ID_LEN]
+
+
+def decode_param_id(raw) -> str:
+    """A received param_id (str or bytes, NUL padded) as a name."""
+    if isinstance(raw, (bytes, bytearray)):
+        raw = raw.decode("ascii", errors="replace")
+    return str(raw).split("\x00", 1)[0].strip()
+
+
+def load_file(path: Path, specs: dict[str, ParamSpec]) -> dict[str, float]:
+    """Read ``NAME VALUE`` lines (MAVProxy style) or QGC's ``SYS COMP NAME VALUE TYPE``; ``#``
+    starts a comment. Unknown names and invalid values are errors naming file and line."""
+    try:
+        text = Path(path).read_text()
+    except OSError as exc:
+        raise UserError(f"cannot read parameter file {path}: {exc.strerror}") from None
+    values: dict[str, float] = {}
+    for lineno, raw in enumerate(text.splitlines(), 1):
+        line = raw.split("#", 1)[0].strip()
+        if not line:
+            continue
+        fields = line.replace(",", " ").split()
+        if len(fields) == 2:
+            name, value_text = fields
+        elif len(fields) == 5:
+            name, value_text = fields[2], fields[3]
+        else:
+            raise UserError(f"{path}:{lineno}: expected 'NAME VALUE', got {raw.strip()!r}")
+        spec = specs.get(name)
+        if spec is None:
+            raise UserError(f"{path}:{lineno}: unknown parameter {name!r}")
+        try:
+            value = float(value_text)
+        except ValueError:
+            raise UserError(f"{path}:{lineno}: {name} value {value_text!r} is not a number") from None
+        reason = spec.check(value)
+        if reason is not None:
+            raise UserError(f"{path}:{lineno}: {reason}")
+        values[name] = value
+    return values
+
+
+def save_file(path: Path, table: ParamTable) -> None:
+    """Write every value (``NAME VALUE`` lines) atomically: a temp file renamed over ``path``."""
+    path = Path(path)
+    lines = ["# mavreact vehicle parameters (NAME VALUE)"]
+    for name in table.names:
+        lines.append(f"{name} {table.values[name]:.9g}")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=str(path.parent or "."))
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write("\n".join(lines) + "\n")
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise

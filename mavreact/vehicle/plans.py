@@ -1,0 +1,172 @@
+"""What each flight mode flies: small objects turning sim time (and the state) into a desired
+position, velocity and acceleration (NED, SI) for the tracking law (34).
+
+Every plan has ``sample(t_s, state) -> (pos, vel, acc)`` and ``done(t_s, state) -> bool``.
+Straight moves are rest-to-rest minimum-jerk segments (``mavreact.mission.trajectory``) within
+the PX4-named speed/acceleration/jerk limits; landing descends at a constant speed reached with
+a bounded acceleration, never more than ``LAND_LEAD_M`` below the vehicle so that the law asks
+for a gentle push once on the ground, not for an ever-growing one.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from mavreact.mission.trajectory import MinJerkSegment
+
+ZERO = (0.0, 0.0, 0.0)
+LAND_LEAD_M = 1.0
+LAND_ACCEL_M_S2 = 1.0
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Speed/acceleration/jerk limits of the auto modes (from the parameter table)."""
+
+    v_xy_m_s: float
+    v_up_m_s: float
+    v_down_m_s: float
+    a_m_s2: float
+    j_m_s3: float
+
+    @classmethod
+    def from_params(cls, params) -> "Limits":
+        return cls(params["MPC_XY_CRUISE"], params["MPC_Z_V_AUTO_UP"], params["MPC_Z_V_AUTO_DN"],
+                   params["MPC_ACC_HOR"], params["MPC_JERK_AUTO"])
+
+    def speed_along(self, p0, p1) -> float:
+        from mavreact.mission.trajectory import speed_limit_along
+        d = (p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2])
+        return speed_limit_along(d, self.v_xy_m_s, self.v_up_m_s, self.v_down_m_s)
+
+
+def segment(p0, p1, t0_s: float, limits: Limits, v_max_m_s: float | None = None) -> MinJerkSegment:
+    v = limits.speed_along(p0, p1)
+    if v_max_m_s is not None and v_max_m_s > 0:
+        v = min(v, v_max_m_s)
+    return MinJerkSegment(tuple(p0), tuple(p1), t0_s, v, limits.a_m_s2, limits.j_m_s3)
+
+
+class HoldPlan:
+    """Stay at a point."""
+
+    def __init__(self, point_ned_m) -> None:
+        self.point = tuple(point_ned_m)
+
+    def sample(self, t_s, state):
+        return self.point, ZERO, ZERO
+
+    def done(self, t_s, state) -> bool:
+        return False
+
+
+class SegmentPlan:
+    """Fly a chain of rest-to-rest segments, then hold the last point."""
+
+    def __init__(self, segments: list[MinJerkSegment]) -> None:
+        self.segments = segments
+
+    @property
+    def end_time_s(self) -> float:
+        return self.segments[-1].end_time_s
+
+    @property
+    def end_point(self) -> tuple:
+        return tuple(self.segments[-1].p1_ned_m)
+
+    def sample(self, t_s, state):
+        for seg in self.segments:
+            if t_s < seg.end_time_s:
+                return seg.sample(t_s)
+        return self.segments[-1].sample(t_s)
+
+    def done(self, t_s, state) -> bool:
+        return t_s >= self.end_time_s
+
+
+class LandPlan:
+    """Descend at ``speed`` above a fixed north/east, starting at rest at ``t0_s``."""
+
+    def __init__(self, start_ned_m, t0_s: float, speed_m_s: float) -> None:
+        self.start = tuple(start_ned_m)
+        self.t0_s = t0_s
+        self.speed = speed_m_s
+        self.ramp_s = speed_m_s / LAND_ACCEL_M_S2
+
+    def descending_steadily(self, t_s: float) -> bool:
+        return t_s - self.t0_s >= self.ramp_s
+
+    def sample(self, t_s, state):
+        tau = max(0.0, t_s - self.t0_s)
+        if tau < self.ramp_s:
+            dz, vz, az = 0.5 * LAND_ACCEL_M_S2 * tau * tau, LAND_ACCEL_M_S2 * tau, LAND_ACCEL_M_S2
+        else:
+            dz, vz, az = 0.5 * LAND_ACCEL_M_S2 * self.ramp_s ** 2 + self.speed * (tau - self.ramp_s), self.speed, 0.0
+        z = self.start[2] + dz
+        if state is not None and z > state.pos_ned_m[2] + LAND_LEAD_M:
+            z = state.pos_ned_m[2] + LAND_LEAD_M
+        return (self.start[0], self.start[1], z), (0.0, 0.0, vz), (0.0, 0.0, az)
+
+    def done(self, t_s, state) -> bool:
+        return False
+
+
+class ThenPlan:
+    """``first`` until it is done (by time), then ``make_second(t_end_s, end_point)``."""
+
+    def __init__(self, first: SegmentPlan, make_second) -> None:
+        self.first = first
+        self.make_second = make_second
+        self.second = None
+
+    def current(self, t_s):
+        if self.second is None and t_s >= self.first.end_time_s:
+            self.second = self.make_second(self.first.end_time_s, self.first.end_point)
+        return self.second if self.second is not None else self.first
+
+    def sample(self, t_s, state):
+        return self.current(t_s).sample(t_s, state)
+
+    def done(self, t_s, state) -> bool:
+        return self.current(t_s).done(t_s, state)
+
+    def descending_steadily(self, t_s: float) -> bool:
+        plan = self.current(t_s)
+        return isinstance(plan, LandPlan) and plan.descending_steadily(t_s)
+
+
+def return_plan(pos_ned_m, home_ned_m, t0_s: float, return_alt_m: float, limits: Limits, land_speed_m_s: float):
+    """PX4's return: climb to the return altitude above home (or stay higher), fly over home,
+    land."""
+    z_rtl = min(pos_ned_m[2], home_ned_m[2] - return_alt_m)
+    p1 = (pos_ned_m[0], pos_ned_m[1], z_rtl)
+    p2 = (home_ned_m[0], home_ned_m[1], z_rtl)
+    climb = segment(pos_ned_m, p1, t0_s, limits)
+    cruise = segment(p1, p2, climb.end_time_s, limits)
+    return ThenPlan(SegmentPlan([climb, cruise]), lambda t, p: LandPlan(p, t, land_speed_m_s))
+
+
+class OffboardPlan:
+    """Follows the latest SET_POSITION_TARGET_LOCAL_NED set-point (axes it leaves out are
+    filled from the state: an ignored position gives pure velocity tracking)."""
+
+    def __init__(self) -> None:
+        self.pos = None  # tuple or None
+        self.vel = None
+        self.acc = None
+
+    def update(self, pos, vel, acc) -> None:
+        self.pos, self.vel, self.acc = pos, vel, acc
+
+    def sample(self, t_s, state):
+        pos = self.pos if self.pos is not None else (state.pos_ned_m if state is not None else ZERO)
+        vel = self.vel if self.vel is not None else ZERO
+        acc = self.acc if self.acc is not None else ZERO
+        return tuple(pos), tuple(vel), tuple(acc)
+
+    def done(self, t_s, state) -> bool:
+        return False
+
+
+def heading_from_yaw(yaw_rad: float) -> tuple:
+    return (math.cos(yaw_rad), math.sin(yaw_rad))

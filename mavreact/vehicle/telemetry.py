@@ -1,0 +1,206 @@
+"""Telemetry streams: each message's default rate declared once, scheduled on wall time.
+
+``STREAMS`` maps a message name to (default rate Hz, builder). A builder turns the vehicle
+(``src``: its state, mode, home, motors, ... see ``Vehicle``) into a pymavlink message, or
+None when it has nothing to say yet (no state). ``MAV_CMD_SET_MESSAGE_INTERVAL`` changes a
+rate (interval -1 stops it, 0 restores the default); the schedule is shared by all links.
+Timestamps ``time_boot_ms``/``time_usec`` are sim time, as PX4 SITL stamps them in lockstep.
+"""
+from __future__ import annotations
+
+import math
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from sitl.quaternion import to_euler
+
+from . import codec
+from .modes import heartbeat_mode_fields
+
+MAV_TYPE_QUADROTOR = 2
+MAV_AUTOPILOT_PX4 = 12
+
+# SYS_STATUS sensor bits PX4 reports for a multicopter in SITL
+_SENSORS = (mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO | mavlink.MAV_SYS_STATUS_SENSOR_3D_ACCEL
+            | mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG | mavlink.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
+            | mavlink.MAV_SYS_STATUS_SENSOR_GPS | mavlink.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL
+            | mavlink.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION | mavlink.MAV_SYS_STATUS_SENSOR_YAW_POSITION
+            | mavlink.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL | mavlink.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL
+            | mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS)
+
+CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+                | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
+                | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
+                | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2)
+
+
+def heartbeat(src):
+    base, custom = heartbeat_mode_fields(src.autopilot.mode, src.autopilot.armed)
+    return mavlink.MAVLink_heartbeat_message(MAV_TYPE_QUADROTOR, MAV_AUTOPILOT_PX4, base, custom,
+                                             src.system_status(), 3)
+
+
+def sys_status(src):
+    health = _SENSORS if src.sim_alive() else 0
+    return mavlink.MAVLink_sys_status_message(_SENSORS, _SENSORS, health, 0, 16200, -1, -1, 0,
+                                              min(src.bad_frames(), 65535), 0, 0, 0, 0, 0, 0, 0)
+
+
+def attitude(src):
+    s = src.state
+    if s is None:
+        return None
+    roll, pitch, yaw = to_euler(s.q)
+    p, q, r = s.omega_b_rad_s
+    return mavlink.MAVLink_attitude_message(codec.usec_to_ms_u32(s.time_usec), roll, pitch, yaw, p, q, r)
+
+
+def attitude_quaternion(src):
+    s = src.state
+    if s is None:
+        return None
+    p, q, r = s.omega_b_rad_s
+    return mavlink.MAVLink_attitude_quaternion_message(codec.usec_to_ms_u32(s.time_usec), *s.q, p, q, r, [0.0] * 4)
+
+
+def local_position_ned(src):
+    s = src.state
+    if s is None:
+        return None
+    return mavlink.MAVLink_local_position_ned_message(codec.usec_to_ms_u32(s.time_usec), *s.pos_ned_m, *s.vel_ned_m_s)
+
+
+def global_position_int(src):
+    s = src.state
+    if s is None:
+        return None
+    home_alt = src.home_alt_m()
+    vn, ve, vd = s.vel_ned_m_s
+    return mavlink.MAVLink_global_position_int_message(
+        codec.usec_to_ms_u32(s.time_usec), codec.deg_to_e7(s.lat_deg), codec.deg_to_e7(s.lon_deg),
+        codec.m_to_mm(s.alt_m), codec.m_to_mm(s.alt_m - home_alt),
+        codec.m_s_to_cm_s(vn), codec.m_s_to_cm_s(ve), codec.m_s_to_cm_s(vd), codec.heading_cdeg(to_euler(s.q)[2]))
+
+
+def gps_raw_int(src):
+    s = src.state
+    if s is None:
+        return None
+    vn, ve, _ = s.vel_ned_m_s
+    speed = math.hypot(vn, ve)
+    cog = codec.heading_cdeg(math.atan2(ve, vn)) if speed > 0.1 else codec.UINT16_MAX
+    return mavlink.MAVLink_gps_raw_int_message(
+        s.time_usec, 3, codec.deg_to_e7(s.lat_deg), codec.deg_to_e7(s.lon_deg), codec.m_to_mm(s.alt_m),
+        100, 100, codec.m_s_to_cm_s_u16(speed), cog, 12)
+
+
+def vfr_hud(src):
+    s = src.state
+    if s is None:
+        return None
+    vn, ve, vd = s.vel_ned_m_s
+    speed = math.hypot(vn, ve)
+    throttle = int(round(100.0 * sum(src.motors) / 4.0))
+    return mavlink.MAVLink_vfr_hud_message(speed, speed, codec.heading_deg(to_euler(s.q)[2]), throttle, s.alt_m, -vd)
+
+
+def home_position(src):
+    home = src.home_geodetic()
+    if home is None:
+        return None
+    x, y, z = src.autopilot.home_ned_m
+    return mavlink.MAVLink_home_position_message(
+        codec.deg_to_e7(home.lat_deg), codec.deg_to_e7(home.lon_deg), codec.m_to_mm(home.alt_m),
+        x, y, z, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, src.state.time_usec if src.state is not None else 0)
+
+
+def extended_sys_state(src):
+    return mavlink.MAVLink_extended_sys_state_message(mavlink.MAV_VTOL_STATE_UNDEFINED, int(src.autopilot.landed))
+
+
+def servo_output_raw(src):
+    s = src.state
+    pwm = [codec.motor_to_pwm_us(u) for u in src.motors]
+    t = codec.usec_to_u32(s.time_usec) if s is not None else 0
+    return mavlink.MAVLink_servo_output_raw_message(t, 0, *pwm, 0, 0, 0, 0, *([0] * 8))
+
+
+def mission_current(src):
+    fields = src.mission_current()
+    if fields is None:
+        return None
+    return mavlink.MAVLink_mission_current_message(*fields)
+
+
+def autopilot_version(src):
+    """Answered on request (MAV_CMD_REQUEST_MESSAGE / REQUEST_AUTOPILOT_CAPABILITIES)."""
+    from mavreact import __version__
+    major, minor, patch = (int(x) for x in (__version__.split(".") + ["0", "0"])[:3])
+    sw = (major << 24) | (minor << 16) | (patch << 8) | 0xFF  # FIRMWARE_VERSION_TYPE_OFFICIAL
+    return mavlink.MAVLink_autopilot_version_message(CAPABILITIES, sw, sw, 0, 0, [0] * 8, [0] * 8, [0] * 8,
+                                                     0, 0, src.sysid, [0] * 18)
+
+
+# name -> (default rate Hz, builder). Rates follow PX4's SITL "normal"/"onboard" profiles.
+STREAMS = {
+    "HEARTBEAT": (1.0, heartbeat),
+    "SYS_STATUS": (1.0, sys_status),
+    "ATTITUDE": (50.0, attitude),
+    "ATTITUDE_QUATERNION": (50.0, attitude_quaternion),
+    "LOCAL_POSITION_NED": (30.0, local_position_ned),
+    "GLOBAL_POSITION_INT": (10.0, global_position_int),
+    "GPS_RAW_INT": (5.0, gps_raw_int),
+    "VFR_HUD": (4.0, vfr_hud),
+    "HOME_POSITION": (0.5, home_position),
+    "EXTENDED_SYS_STATE": (1.0, extended_sys_state),
+    "SERVO_OUTPUT_RAW": (10.0, servo_output_raw),
+    "MISSION_CURRENT": (1.0, mission_current),
+}
+
+# messages a ground station may ask for once (MAV_CMD_REQUEST_MESSAGE)
+ON_REQUEST = {name: builder for name, (_, builder) in STREAMS.items()}
+ON_REQUEST["AUTOPILOT_VERSION"] = autopilot_version
+
+MSG_ID = {name: getattr(mavlink, f"MAVLINK_MSG_ID_{name}") for name in ON_REQUEST}
+MSG_NAME = {v: k for k, v in MSG_ID.items()}
+
+
+class Scheduler:
+    """Wall-clock schedule of the streams; ``due(now)`` yields the names to send now."""
+
+    def __init__(self, streams: dict = STREAMS) -> None:
+        self.streams = streams
+        self.interval_s = {name: 1.0 / rate for name, (rate, _) in streams.items()}
+        self.next_s = {name: 0.0 for name in streams}
+
+    def set_interval(self, name: str, interval_us: float) -> bool:
+        """SET_MESSAGE_INTERVAL semantics: -1 disable, 0 default, > 0 microseconds."""
+        if name not in self.streams:
+            return False
+        if interval_us < 0:
+            self.interval_s[name] = math.inf
+        elif interval_us == 0:
+            self.interval_s[name] = 1.0 / self.streams[name][0]
+        else:
+            self.interval_s[name] = max(interval_us * 1e-6, 1e-3)
+        self.next_s[name] = 0.0
+        return True
+
+    def interval_us(self, name: str) -> int:
+        iv = self.interval_s.get(name, math.inf)
+        return -1 if math.isinf(iv) else int(round(iv * 1e6))
+
+    def due(self, now_s: float) -> list[str]:
+        out = []
+        for name, t in self.next_s.items():
+            if now_s >= t:
+                iv = self.interval_s[name]
+                if math.isinf(iv):
+                    continue
+                # keep the phase, but never send a burst to catch up
+                self.next_s[name] = max(t + iv, now_s) if now_s - t < iv else now_s + iv
+                out.append(name)
+        return out
+
+    def next_deadline(self) -> float:
+        return min((t for n, t in self.next_s.items() if not math.isinf(self.interval_s[n])), default=math.inf)

@@ -1,0 +1,267 @@
+"""The controller process: one select() loop over the sim link and the ground links.
+
+On each state from the simulator: estimate -> mode state machine -> reactive law -> mixer ->
+HIL_ACTUATOR_CONTROLS, sent at once; only then ground work (messages, telemetry, timers).
+Control runs on sim time; the ground-link timeouts and the telemetry schedule on wall time.
+"""
+from __future__ import annotations
+
+import math
+import select
+import sys
+import time
+from struct import error as struct_error
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from mavreact.control.law import reactive_control
+from mavreact.control.mixer import mix
+from sitl.geodesy import Home
+
+from . import commands as cmds
+from . import ground
+from .autopilot import Autopilot
+from .context import VehicleContext
+from .estimator import Estimator
+from .params import ParamTable
+from .simlink import SimLink
+from .telemetry import ON_REQUEST, STREAMS, Scheduler
+
+SIM_LOSS_S = 0.5  # wall seconds without a state while connected: the sim link is lost
+TIMER_PERIOD_S = 0.02
+MAV_STATE_BOOT, MAV_STATE_STANDBY, MAV_STATE_ACTIVE, MAV_STATE_CRITICAL = 1, 3, 4, 5
+ZERO4 = (0.0, 0.0, 0.0, 0.0)
+
+
+def _load_mission_service():
+    try:
+        from .mission_service import MissionService
+    except ModuleNotFoundError as exc:
+        if exc.name and exc.name.endswith("mission_service"):
+            return None
+        print(f"controller: mission service unavailable: {exc}", file=sys.stderr)
+        return None
+    except Exception as exc:  # another helper's module must not take the autopilot down
+        print(f"controller: mission service unavailable: {exc}", file=sys.stderr)
+        return None
+    return MissionService
+
+
+class Vehicle:
+    def __init__(self, instance: int, sim_addr: tuple[str, int], links: list, params: ParamTable | None = None,
+                 origin: Home | None = None, noise=None, fly_setpoint=None, exit_after_s: float | None = None,
+                 record_timing: bool = False, clock=time.monotonic) -> None:
+        from sitl.geodesy import DEFAULT_HOME
+        self.instance = instance
+        self.sysid = 1 + instance
+        self.wall = clock
+        self.links = list(links)
+        self.params = params if params is not None else ParamTable()
+        self.origin = origin if origin is not None else Home(*DEFAULT_HOME)
+        self.estimator = Estimator(self.origin, noise)
+        self.sim = SimLink(sim_addr[0], sim_addr[1], self.sysid, clock=clock)
+        self.scheduler = Scheduler()
+        self.ctx = VehicleContext(self)
+        self.autopilot = Autopilot(self.params, self.statustext)
+        self.mission = None
+        service_cls = _load_mission_service()
+        if service_cls is not None:
+            try:
+                self.mission = service_cls(self.ctx)
+            except Exception as exc:
+                print(f"controller: mission service failed to start: {exc}", file=sys.stderr)
+        self.autopilot.mission = self.mission
+        self.motors = ZERO4
+        self.rejected = 0  # well-formed frames with unusable content
+        self.fly_setpoint = fly_setpoint
+        self.exit_after_s = exit_after_s
+        self.write_filter = None  # signing hook: callable(msg, link) -> bool
+        self.gcs_heartbeat_wall: float | None = None
+        self._stop = False
+        self._sim_lost_reported = False
+        self._ever_state = False
+        self._next_timer = 0.0
+        self.timing = ([], []) if record_timing else None  # (state arrival perf_counter, compute seconds)
+
+    # ------------------------------------------------------------------ facts for telemetry / commands
+    @property
+    def state(self):
+        return self.autopilot.state
+
+    def sim_alive(self) -> bool:
+        t = self.sim.last_rx_wall
+        return self.sim.connected and self._ever_state and t is not None and self.wall() - t < SIM_LOSS_S
+
+    def system_status(self) -> int:
+        if not self._ever_state:
+            return MAV_STATE_BOOT
+        if not self.sim_alive():
+            return MAV_STATE_CRITICAL
+        return MAV_STATE_ACTIVE if self.autopilot.armed else MAV_STATE_STANDBY
+
+    def bad_frames(self) -> int:
+        return self.sim.bad_frames + self.rejected + sum(link.stats.rx_bad for link in self.links)
+
+    def home_geodetic(self) -> Home | None:
+        h = self.autopilot.home_ned_m
+        if h is None:
+            return None
+        return Home(*self.estimator.frame.to_geodetic(h))
+
+    def home_alt_m(self) -> float:
+        h = self.autopilot.home_ned_m
+        return self.origin.alt_m - (h[2] if h is not None else 0.0)
+
+    def mission_current(self):
+        fn = getattr(self.mission, "mission_current", None)
+        if fn is not None:
+            return fn()
+        return (0, 0, mavlink.MAV_MISSION_STATE_NO_MISSION, 0)
+
+    def write_allowed(self, msg, link) -> bool:
+        return True if self.write_filter is None else bool(self.write_filter(msg, link))
+
+    # ------------------------------------------------------------------ output
+    def send(self, msg, link=None) -> None:
+        if msg is None:
+            return
+        targets = self.links if link is None else (link,)
+        for lk in targets:
+            lk.send_message(msg)
+
+    def send_named(self, name: str, link=None) -> bool:
+        builder = ON_REQUEST.get(name)
+        msg = builder(self) if builder is not None else None
+        if msg is None:
+            return False
+        self.send(msg, link)
+        return True
+
+    def statustext(self, text: str, severity: int = 6, link=None) -> None:
+        self.send(mavlink.MAVLink_statustext_message(severity, text[:50].encode("ascii", "replace")), link)
+
+    # ------------------------------------------------------------------ the control step
+    def on_state(self, msg) -> None:
+        t0 = time.perf_counter()
+        try:
+            state = self.estimator.update(msg)
+        except (ValueError, OverflowError):
+            self.rejected += 1
+            self.sim.send_controls(msg.time_usec, self.motors, self.autopilot.armed)
+            return
+        ap = self.autopilot
+        if not self._ever_state:
+            self._ever_state = True
+            if self.fly_setpoint is not None:
+                ap.state = state
+                ap.home_ned_m = tuple(state.pos_ned_m)
+                ap.fly_setpoint(self.fly_setpoint)
+        ref = ap.step(state)
+        if ref is None:
+            motors = ZERO4
+        else:
+            p = self.params
+            out = reactive_control(state.pos_ned_m, state.vel_ned_m_s, state.q, state.omega_b_rad_s, ref,
+                                   p.gains, p.mass_kg)
+            motors = mix(out[0], out[1], out[2], out[3], p.mixer_geometry)
+            if not all(math.isfinite(u) for u in motors):
+                motors = ZERO4
+        self.sim.send_controls(msg.time_usec, motors, ap.armed)
+        self.motors = motors
+        if self.timing is not None:
+            self.timing[0].append(t0)
+            self.timing[1].append(time.perf_counter() - t0)
+        if self.exit_after_s is not None and state.t_s >= self.exit_after_s:
+            self._stop = True
+
+    def _on_sim_readable(self) -> None:
+        msgs, lost = self.sim.receive()
+        for m in msgs:
+            if m.get_type() == "HIL_STATE_QUATERNION":
+                self.on_state(m)
+        if msgs:
+            self.sim.last_rx_wall = self.wall()
+            if self._sim_lost_reported:
+                self._sim_lost_reported = False
+                self.statustext("sim link regained", 5)
+        if lost:
+            self._report_sim_lost("sim link closed")
+
+    def _report_sim_lost(self, why: str) -> None:
+        if self._ever_state and not self._sim_lost_reported:
+            self._sim_lost_reported = True
+            self.statustext(f"{why}: no vehicle state", 2)
+
+    # ------------------------------------------------------------------ timers (wall clock)
+    def _timers(self, now: float) -> None:
+        for name in self.scheduler.due(now):
+            self.send(STREAMS[name][1](self))
+        self.autopilot.tick_wall(now)
+        if self.sim.connected and self._ever_state and not self.sim_alive():
+            self._report_sim_lost("sim link lost")
+        if self.mission is not None:
+            try:
+                self.mission.tick(now)
+            except Exception as exc:
+                self.rejected += 1
+                print(f"controller: mission service tick failed: {exc}", file=sys.stderr)
+        self._next_timer = min(now + TIMER_PERIOD_S, self.scheduler.next_deadline())
+
+    # ------------------------------------------------------------------ the loop
+    def stop(self, *_args) -> None:
+        self._stop = True
+
+    def run(self) -> None:
+        try:
+            while not self._stop:
+                self.run_once(TIMER_PERIOD_S)
+        finally:
+            self.close()
+
+    def run_once(self, max_wait_s: float) -> None:
+        sim = self.sim
+        sim.poll_connect()
+        rlist = [lk for lk in self.links if lk.fileno() is not None]
+        simfd = sim.fileno()
+        if simfd is not None and not sim.want_write():
+            rlist.append(sim)
+        wlist = [sim] if sim.want_write() else []
+        now = self.wall()
+        timeout = max(0.0, min(max_wait_s, self._next_timer - now))
+        try:
+            readable, writable, _ = select.select(rlist, wlist, [], timeout)
+        except InterruptedError:
+            return
+        if writable:
+            sim.finish_connect()
+        if sim in readable:
+            self._on_sim_readable()
+        for lk in self.links:
+            if lk is sim:
+                continue
+            if lk in readable or lk.fileno() is None:
+                for msg in lk.receive():
+                    self.handle(msg, lk)
+        now = self.wall()
+        if now >= self._next_timer:
+            self._timers(now)
+
+    def close(self) -> None:
+        self.sim.close()
+        for lk in self.links:
+            try:
+                lk.close()
+            except Exception:
+                pass
+
+    # ------------------------------------------------------------------ ground messages
+    def handle(self, msg, link) -> None:
+        handler = ground.HANDLERS.get(msg.get_type())
+        if handler is None:
+            return
+        try:
+            handler(self, msg, link)
+        except (ValueError, TypeError, OverflowError, struct_error) as exc:
+            self.rejected += 1
+            print(f"controller: rejected {msg.get_type()}: {exc}", file=sys.stderr)
+
