@@ -35,10 +35,12 @@ def wait_for_log(processes, proc: subprocess.Popen, text: str, timeout_s: float 
     raise AssertionError(f"{text!r} not printed within {timeout_s} s:\n{processes.log(proc)}")
 
 
-def start_router(processes, *args: str, port: int | None = None, cwd=None) -> tuple[str, subprocess.Popen]:
-    """Start ``mavreact router`` listening on a free loopback TCP port; returns (endpoint, process)."""
+def start_router(processes, *args: str, port: int | None = None, cwd=None,
+                 scheme: str = "tcp") -> tuple[str, subprocess.Popen]:
+    """Start ``mavreact router`` listening on a free loopback TCP port (``scheme`` tcp or tls);
+    returns (endpoint, process)."""
     port = port or free_tcp_port()
-    endpoint = f"tcp/127.0.0.1:{port}"
+    endpoint = f"{scheme}/127.0.0.1:{port}"
     kw = {"cwd": cwd} if cwd else {}
     proc = processes.mavreact("router", "--listen", endpoint, *args, **kw)
     wait_for_log(processes, proc, READY)

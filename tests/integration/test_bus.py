@@ -219,3 +219,20 @@ def free_udp_port() -> int:
     port = s.getsockname()[1]
     s.close()
     return port
+
+
+def test_that_signing_holds_end_to_end_over_the_bus(router):
+    key = bytes(range(1, 33))
+    with VehicleBus.connect(sysid=1, endpoint=router) as bus, GroundLink.connect(sysid=1, endpoint=router) as link:
+        link.setup_signing(key, sign_outgoing=True, link_id=3)
+        time.sleep(0.2)
+        link.mav.command_long_send(1, 1, mavlink2.MAV_CMD_NAV_LAND, 0, 0, 0, 0, 0, 0, 0, 0)
+        (frame,) = wait_until(bus.drain)
+    good = mavlink2.MAVLink(None)
+    good.signing.secret_key = key
+    (msg,) = good.parse_buffer(frame)
+    assert msg.get_type() == "COMMAND_LONG" and msg.get_signed() and msg.get_link_id() == 3
+    wrong = mavlink2.MAVLink(None)
+    wrong.signing.secret_key = bytes(32)
+    with pytest.raises(mavlink2.MAVError, match="Invalid signature"):
+        wrong.parse_buffer(frame)
