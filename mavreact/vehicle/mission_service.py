@@ -1,0 +1,435 @@
+"""The vehicle end of MAVLink's mission microservice, and the mission mode's reference.
+
+Upload (mavlink.io): ``MISSION_COUNT`` -> the vehicle requests each item in turn with
+``MISSION_REQUEST_INT`` -> ``MISSION_ITEM_INT`` (or the old ``MISSION_ITEM``) -> ...
+-> ``MISSION_ACK``. Items land in a ``mavreact.mission.store.Upload`` and the stored mission
+changes only when the last one has arrived and the whole mission is valid; a timeout (an item
+re-requested every ``ITEM_TIMEOUT_S`` of wall time, ``MAX_RETRIES`` times), a cancel
+(``MISSION_ACK`` from the uploader), an invalid item, or a new ``MISSION_COUNT`` drop the upload
+and keep the old mission, flying. Download answers ``MISSION_REQUEST_LIST`` and every
+(possibly parallel, possibly repeated) ``MISSION_REQUEST_INT`` / ``MISSION_REQUEST`` from the
+store, so items come back exactly as uploaded. Fence and rally types are answered
+``MAV_MISSION_UNSUPPORTED``. Writes need ``ctx.write_allowed`` (signing), else ``DENIED``.
+
+Flying: ``reference(t_s, state)`` runs a ``mavreact.mission.executor.MissionExecutor`` on the
+stored mission; its progress goes out as ``MISSION_CURRENT`` (on every change and at
+``CURRENT_PERIOD_S`` from ``tick``) and ``MISSION_ITEM_REACHED``.
+"""
+from __future__ import annotations
+
+import enum
+import math
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from mavreact.mission.executor import Event, MissionExecutor
+from mavreact.mission.items import GLOBAL_FRAMES, MISSION_TYPE_MISSION, MissionItem
+from mavreact.mission.stages import Limits
+from mavreact.mission.store import MissionStore, Upload
+from mavreact.mission.validate import MissionResult, Verdict, result_name
+
+ITEM_TIMEOUT_S = 0.25
+MAX_RETRIES = 5
+CURRENT_PERIOD_S = 1.0
+RESUME_GAP_S = 0.5  # sim time without a reference call: the mode was left and re-entered
+
+SEV_ERROR, SEV_WARNING, SEV_INFO = 3, 4, 6
+MAV_MISSION_TYPE_ALL = 255
+MAV_CMD_DO_SET_MISSION_CURRENT = 224
+MAV_RESULT_ACCEPTED, MAV_RESULT_DENIED, MAV_RESULT_FAILED = 0, 2, 4
+
+_MISSION_MESSAGES = frozenset({
+    "MISSION_COUNT", "MISSION_REQUEST_LIST", "MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ITEM_INT",
+    "MISSION_ITEM", "MISSION_ACK", "MISSION_CLEAR_ALL", "MISSION_SET_CURRENT"})
+
+
+class MissionState(enum.IntEnum):
+    """``MISSION_STATE`` of ``MISSION_CURRENT``."""
+
+    UNKNOWN = mavlink.MISSION_STATE_UNKNOWN
+    NO_MISSION = mavlink.MISSION_STATE_NO_MISSION
+    NOT_STARTED = mavlink.MISSION_STATE_NOT_STARTED
+    ACTIVE = mavlink.MISSION_STATE_ACTIVE
+    PAUSED = mavlink.MISSION_STATE_PAUSED
+    COMPLETE = mavlink.MISSION_STATE_COMPLETE
+
+
+def item_from_message(msg) -> MissionItem:
+    """A ``MISSION_ITEM_INT`` or ``MISSION_ITEM`` as a ``MissionItem`` (global x/y in degE7)."""
+    mission_type = getattr(msg, "mission_type", MISSION_TYPE_MISSION)
+    if msg.get_type() == "MISSION_ITEM_INT":
+        return MissionItem.from_wire(msg.seq, msg.frame, msg.command, msg.current, msg.autocontinue, msg.param1,
+                                     msg.param2, msg.param3, msg.param4, msg.x, msg.y, msg.z, mission_type)
+    x, y = float(msg.x), float(msg.y)
+    if msg.frame in GLOBAL_FRAMES:
+        x = int(round(x * 1e7)) if math.isfinite(x) else x
+        y = int(round(y * 1e7)) if math.isfinite(y) else y
+    return MissionItem(int(msg.seq), int(msg.frame), int(msg.command), int(msg.current), int(msg.autocontinue),
+                       float(msg.param1), float(msg.param2), float(msg.param3), float(msg.param4), x, y,
+                       float(msg.z), int(mission_type))
+
+
+def item_to_message(item: MissionItem, target_system: int, target_component: int, as_int: bool = True):
+    """The stored item as ``MISSION_ITEM_INT`` (``as_int``) or the old float ``MISSION_ITEM``."""
+    common = (target_system, target_component, item.seq, item.frame, item.command, item.current, item.autocontinue,
+              item.param1, item.param2, item.param3, item.param4)
+    if as_int:
+        x, y = item.to_wire()
+        return mavlink.MAVLink_mission_item_int_message(*common, x, y, item.z, item.mission_type)
+    if item.frame in GLOBAL_FRAMES:
+        x, y = item.x / 1e7, item.y / 1e7
+    else:
+        x, y = float(item.x), float(item.y)
+    return mavlink.MAVLink_mission_item_message(*common, x, y, item.z, item.mission_type)
+
+
+class _Transfer:
+    """One upload in progress: who sends it, over which link, and its retry clock."""
+
+    def __init__(self, upload: Upload, link, peer: tuple[int, int]) -> None:
+        self.upload = upload
+        self.link = link
+        self.peer = peer
+        self.retries = 0
+        self.last_activity_s: float | None = None  # wall time; None: set by the next tick
+
+
+class MissionService:
+    """See the module docstring. ``ctx`` is ``mavreact.vehicle.context.VehicleContext``."""
+
+    def __init__(self, ctx, limit_items: int | None = None, stream_current: bool = True) -> None:
+        self.ctx = ctx
+        self.store = MissionStore(limit_items) if limit_items else MissionStore()
+        self.stream_current = stream_current  # False if the vehicle streams MISSION_CURRENT itself
+        self._transfer: _Transfer | None = None
+        self._last_upload: tuple | None = None  # (peer, count) of the last accepted upload, to re-ACK
+        self._executor: MissionExecutor | None = None
+        self._executor_generation = -1
+        self._current_seq = 0
+        self._state = MissionState.NO_MISSION
+        self._last_ref_t_s: float | None = None
+        self._next_current_s: float | None = None
+        self._in_mission_mode = False
+        self._handlers = {
+            "MISSION_COUNT": self._on_count, "MISSION_ITEM_INT": self._on_item, "MISSION_ITEM": self._on_item,
+            "MISSION_REQUEST_LIST": self._on_request_list, "MISSION_REQUEST_INT": self._on_request,
+            "MISSION_REQUEST": self._on_request, "MISSION_ACK": self._on_ack,
+            "MISSION_CLEAR_ALL": self._on_clear, "MISSION_SET_CURRENT": self._on_set_current,
+        }
+
+    # ------------------------------------------------------------------ public
+    @property
+    def current_seq(self) -> int:
+        return self._current_seq
+
+    @property
+    def mission_state(self) -> MissionState:
+        return self._state
+
+    @property
+    def uploading(self) -> bool:
+        return self._transfer is not None
+
+    def handle(self, msg, link) -> bool:
+        """Handle one mission-protocol message (True) or leave it to the caller (False)."""
+        name = msg.get_type()
+        if name in ("COMMAND_LONG", "COMMAND_INT"):
+            if msg.command != MAV_CMD_DO_SET_MISSION_CURRENT:
+                return False
+            if self._for_us(msg):
+                self._on_set_current_command(msg, link)
+            return True
+        handler = self._handlers.get(name)
+        if handler is None:
+            return False
+        if self._for_us(msg):
+            handler(msg, link)
+        return True
+
+    def tick(self, wall_s: float) -> None:
+        """Transfer timeouts and retries (wall time) and the periodic ``MISSION_CURRENT``."""
+        tr = self._transfer
+        if tr is not None:
+            if tr.last_activity_s is None:
+                tr.last_activity_s = wall_s
+            elif wall_s - tr.last_activity_s >= ITEM_TIMEOUT_S:
+                tr.retries += 1
+                if tr.retries > MAX_RETRIES:
+                    self._abort(MissionResult.OPERATION_CANCELLED,
+                                f"mission upload timed out at item {tr.upload.next_seq} of {tr.upload.count}; "
+                                "old mission kept")
+                else:
+                    tr.last_activity_s = wall_s
+                    self._request(tr)
+        if self.stream_current:
+            if self._next_current_s is None or wall_s >= self._next_current_s:
+                self._next_current_s = wall_s + CURRENT_PERIOD_S
+                self.ctx.send(self.mission_current_message())
+
+    def mission_current_message(self):
+        """``MISSION_CURRENT`` now: seq, total, mission_state, mission_mode."""
+        self._refresh_state()
+        mode = 1 if self._in_mission_mode else 2 if self._state in (MissionState.ACTIVE, MissionState.PAUSED) else 0
+        return mavlink.MAVLink_mission_current_message(self._current_seq, self.store.count, int(self._state), mode)
+
+    def reference(self, t_s: float, state):
+        """The mission mode's desired motion now, or None (no mission, or finished: hold)."""
+        resumed = self._last_ref_t_s is None or t_s - self._last_ref_t_s > RESUME_GAP_S
+        self._last_ref_t_s = t_s
+        self._in_mission_mode = True
+        if not self.store.count:
+            self._executor = None
+            return None
+        ex = self._executor
+        if ex is None or self._executor_generation != self.store.generation or (resumed and ex.finished):
+            start = self._current_seq if ex is None or not ex.finished else 0
+            ex = self._new_executor(start)
+        elif resumed:
+            ex.set_current(self._current_seq)
+        pos, vel = _pos_vel(state)
+        ref = ex.reference(t_s, pos, vel)
+        self._publish(ex.drain_events())
+        if ref is None:
+            self._in_mission_mode = False
+        return ref
+
+    def wants_disarm(self) -> bool:
+        """Whether a touchdown now is the mission's own landing (LAND / RTL item): disarm."""
+        return self._executor is not None and self._executor.wants_disarm
+
+    # ------------------------------------------------------------------ upload
+    def _on_count(self, msg, link) -> None:
+        mission_type = getattr(msg, "mission_type", MISSION_TYPE_MISSION)
+        if mission_type != MISSION_TYPE_MISSION:
+            self._ack(msg, link, MissionResult.UNSUPPORTED, mission_type,
+                      f"mission type {mission_type} (fence/rally) is not supported")
+            return
+        if not self.ctx.write_allowed(msg, link):
+            self._ack(msg, link, MissionResult.DENIED, reason="mission upload denied: unsigned message")
+            return
+        if self._transfer is not None:
+            same = self._transfer.peer == _peer(msg) and self._transfer.upload.count == msg.count
+            if same and self._transfer.upload.next_seq == 0:  # a repeated MISSION_COUNT: request again
+                self._transfer.last_activity_s = None
+                self._request(self._transfer)
+                return
+            self.ctx.statustext("mission upload restarted by a new MISSION_COUNT; old mission kept", SEV_WARNING)
+            self._transfer = None
+        begun = self.store.begin_upload(int(msg.count), self.ctx.home)
+        if isinstance(begun, Verdict):
+            self._ack(msg, link, begun.result, reason=f"mission upload refused: {begun.reason}")
+            return
+        if begun.count == 0:
+            self._clear_mission()
+            self._ack(msg, link, MissionResult.ACCEPTED)
+            return
+        self._last_upload = None
+        self._transfer = _Transfer(begun, link, _peer(msg))
+        self._request(self._transfer)
+
+    def _on_item(self, msg, link) -> None:
+        tr = self._transfer
+        mission_type = getattr(msg, "mission_type", MISSION_TYPE_MISSION)
+        if tr is None or tr.peer != _peer(msg):
+            last = self._last_upload
+            if last is not None and last == (_peer(msg), msg.seq + 1) and mission_type == MISSION_TYPE_MISSION:
+                self._ack(msg, link, MissionResult.ACCEPTED)  # our ACK was lost: the uploader repeats its last item
+            return
+        if mission_type != MISSION_TYPE_MISSION:
+            return
+        if not self.ctx.write_allowed(msg, link):
+            self._abort(MissionResult.DENIED, "mission upload denied: unsigned message")
+            return
+        if msg.seq < tr.upload.next_seq:  # a duplicate (our request was repeated): already have it
+            return
+        verdict = tr.upload.add(item_from_message(msg))
+        if not verdict.ok:
+            self._abort(verdict.result, f"mission upload refused: {verdict.reason}; old mission kept")
+            return
+        tr.retries = 0
+        tr.last_activity_s = None
+        if not tr.upload.complete:
+            self._request(tr)
+            return
+        self._transfer = None
+        verdict = self.store.commit(tr.upload)
+        if not verdict.ok:
+            self._ack(msg, link, verdict.result, reason=f"mission upload refused: {verdict.reason}; old mission kept")
+            return
+        self._last_upload = (tr.peer, tr.upload.count)
+        self._ack(msg, link, MissionResult.ACCEPTED)
+        self._on_new_mission()
+        self.ctx.statustext(f"mission accepted: {self.store.count} items", SEV_INFO)
+
+    def _on_ack(self, msg, link) -> None:
+        tr = self._transfer
+        if tr is not None and tr.peer == _peer(msg) and getattr(msg, "mission_type", 0) == MISSION_TYPE_MISSION:
+            self._transfer = None
+            self.ctx.statustext(f"mission upload cancelled by the ground station ({result_name(msg.type)}); "
+                                "old mission kept", SEV_WARNING)
+
+    def _request(self, tr: _Transfer) -> None:
+        seq = tr.upload.next_seq
+        self.ctx.send(mavlink.MAVLink_mission_request_int_message(tr.peer[0], tr.peer[1], seq, MISSION_TYPE_MISSION),
+                      tr.link)
+
+    def _abort(self, result: MissionResult, reason: str) -> None:
+        tr, self._transfer = self._transfer, None
+        if tr is not None:
+            self.ctx.send(mavlink.MAVLink_mission_ack_message(tr.peer[0], tr.peer[1], int(result), MISSION_TYPE_MISSION),
+                          tr.link)
+        self.ctx.statustext(reason, SEV_WARNING)
+
+    # ------------------------------------------------------------------ download, clear, current
+    def _on_request_list(self, msg, link) -> None:
+        mission_type = getattr(msg, "mission_type", MISSION_TYPE_MISSION)
+        if mission_type != MISSION_TYPE_MISSION:
+            self._ack(msg, link, MissionResult.UNSUPPORTED, mission_type)
+            return
+        sysid, compid = _peer(msg)
+        self.ctx.send(mavlink.MAVLink_mission_count_message(sysid, compid, self.store.count, MISSION_TYPE_MISSION),
+                      link)
+
+    def _on_request(self, msg, link) -> None:
+        mission_type = getattr(msg, "mission_type", MISSION_TYPE_MISSION)
+        if mission_type != MISSION_TYPE_MISSION:
+            self._ack(msg, link, MissionResult.UNSUPPORTED, mission_type)
+            return
+        if not 0 <= msg.seq < self.store.count:
+            self._ack(msg, link, MissionResult.INVALID_SEQUENCE,
+                      reason=f"mission download: no item {msg.seq} (the mission has {self.store.count})")
+            return
+        sysid, compid = _peer(msg)
+        item = self.store.items[msg.seq]
+        self.ctx.send(item_to_message(item, sysid, compid, as_int=msg.get_type() == "MISSION_REQUEST_INT"), link)
+
+    def _on_clear(self, msg, link) -> None:
+        mission_type = getattr(msg, "mission_type", MISSION_TYPE_MISSION)
+        if mission_type not in (MISSION_TYPE_MISSION, MAV_MISSION_TYPE_ALL):
+            self._ack(msg, link, MissionResult.UNSUPPORTED, mission_type)
+            return
+        if not self.ctx.write_allowed(msg, link):
+            self._ack(msg, link, MissionResult.DENIED, mission_type, "mission clear denied: unsigned message")
+            return
+        self._clear_mission()
+        self._ack(msg, link, MissionResult.ACCEPTED, mission_type)
+
+    def _on_set_current(self, msg, link) -> None:
+        if not self.ctx.write_allowed(msg, link):
+            self.ctx.statustext("set current item denied: unsigned message", SEV_WARNING)
+            return
+        reason = self._set_current(int(msg.seq), False)
+        if reason:
+            self.ctx.statustext(reason, SEV_WARNING)
+
+    def _on_set_current_command(self, msg, link) -> None:
+        if not self.ctx.write_allowed(msg, link):
+            self._command_ack(msg, link, MAV_RESULT_DENIED)
+            self.ctx.statustext("set current item denied: unsigned command", SEV_WARNING)
+            return
+        seq = msg.param1
+        reset = msg.param2 == 1
+        if not math.isfinite(seq) or seq != int(seq):
+            self._command_ack(msg, link, MAV_RESULT_FAILED)
+            self.ctx.statustext(f"set current item: {seq!r} is not an item number", SEV_WARNING)
+            return
+        reason = self._set_current(self._current_seq if seq == -1 else int(seq), reset)
+        self._command_ack(msg, link, MAV_RESULT_FAILED if reason else MAV_RESULT_ACCEPTED)
+        if reason:
+            self.ctx.statustext(reason, SEV_WARNING)
+
+    def _set_current(self, seq: int, reset: bool) -> str:
+        if not 0 <= seq < self.store.count:
+            return f"set current item: no item {seq} (the mission has {self.store.count})"
+        self._current_seq = seq
+        if self._executor is not None and self._executor_generation == self.store.generation:
+            self._executor.set_current(seq, reset_jumps=reset)
+        if self._state is MissionState.COMPLETE:
+            self._state = MissionState.PAUSED
+        self.ctx.send(self.mission_current_message())
+        return ""
+
+    # ------------------------------------------------------------------ mission changes, progress
+    def _clear_mission(self) -> None:
+        self.store.clear()
+        self._on_new_mission()
+
+    def _on_new_mission(self) -> None:
+        flagged = [it.seq for it in self.store.items if it.current]
+        self._current_seq = flagged[0] if flagged else 0
+        self._state = MissionState.NOT_STARTED if self.store.count else MissionState.NO_MISSION
+        if self._in_mission_mode and self._executor is not None and not self._executor.finished:
+            self._last_ref_t_s = None  # flying a mission: the next reference starts the new one
+        self._executor = None
+        self.ctx.send(self.mission_current_message())
+
+    def _new_executor(self, start_seq: int) -> MissionExecutor:
+        try:
+            limits = Limits.from_params(self.ctx.params)
+        except (KeyError, TypeError, ValueError):
+            limits = Limits()
+        origin = getattr(self.ctx, "origin", None)
+        self._executor = MissionExecutor(self.store.items, self.ctx.home, limits, start_seq, origin)
+        self._executor_generation = self.store.generation
+        return self._executor
+
+    def _publish(self, events) -> None:
+        for ev in events:
+            if ev.event is Event.CURRENT:
+                self._current_seq = ev.seq
+                self._state = MissionState.ACTIVE
+                self.ctx.send(self.mission_current_message())
+            elif ev.event is Event.REACHED:
+                self.ctx.send(mavlink.MAVLink_mission_item_reached_message(ev.seq))
+            elif ev.event is Event.COMPLETE:
+                self._current_seq = ev.seq
+                self._state = MissionState.COMPLETE
+                self._in_mission_mode = False
+                self.ctx.send(self.mission_current_message())
+                self.ctx.statustext("mission complete", SEV_INFO)
+            elif ev.event is Event.ERROR:
+                self._state = MissionState.PAUSED
+                self.ctx.statustext(f"mission stopped at item {ev.seq}: {ev.text}", SEV_ERROR)
+
+    def _refresh_state(self) -> None:
+        if not self.store.count:
+            self._state = MissionState.NO_MISSION
+        elif self._state is MissionState.ACTIVE and not self._mission_mode_now():
+            self._state = MissionState.PAUSED
+        elif self._state is MissionState.PAUSED and self._mission_mode_now():
+            self._state = MissionState.ACTIVE
+
+    def _mission_mode_now(self) -> bool:
+        autopilot = getattr(self.ctx, "autopilot", None)
+        mode = getattr(autopilot, "mode", None)
+        if mode is not None:
+            self._in_mission_mode = getattr(mode, "name", "") == "MISSION" and bool(getattr(autopilot, "armed", True))
+        return self._in_mission_mode
+
+    # ------------------------------------------------------------------ replies
+    def _for_us(self, msg) -> bool:
+        target = getattr(msg, "target_system", 0)
+        return target in (0, self.ctx.sysid)
+
+    def _ack(self, msg, link, result: MissionResult, mission_type: int = MISSION_TYPE_MISSION, reason: str = "") -> None:
+        sysid, compid = _peer(msg)
+        self.ctx.send(mavlink.MAVLink_mission_ack_message(sysid, compid, int(result), mission_type), link)
+        if reason:
+            self.ctx.statustext(reason, SEV_WARNING if result is not MissionResult.ACCEPTED else SEV_INFO)
+
+    def _command_ack(self, msg, link, result: int) -> None:
+        sysid, compid = _peer(msg)
+        self.ctx.send(mavlink.MAVLink_command_ack_message(msg.command, result, 0, 0, sysid, compid), link)
+
+
+def _peer(msg) -> tuple[int, int]:
+    return (msg.get_srcSystem(), msg.get_srcComponent())
+
+
+def _pos_vel(state):
+    """Position and velocity (NED) of a ``VehicleState`` or of a ``px py pz qw.. vx vy vz ..`` row."""
+    pos = getattr(state, "pos_ned_m", None)
+    if pos is not None:
+        return tuple(pos), tuple(state.vel_ned_m_s)
+    return tuple(state[0:3]), tuple(state[7:10])
+
