@@ -1,0 +1,38 @@
+"""Smoke tests of the model and batch benchmarks at tiny sizes: keys and positive figures
+(the benchmarks themselves are not timed in tests)."""
+from __future__ import annotations
+
+import argparse
+import json
+
+from mavreact.bench import batch, model
+from mavreact.cli import main
+
+
+def test_that_bench_model_reports_steps_per_second_for_both_actuator_models():
+    r = model.run(argparse.Namespace(steps=50, repeats=2, json=True))
+    assert set(r["steps_per_s_by_actuators"]) == {"ideal", "motors"}
+    assert all(v > 0 for v in r["steps_per_s_by_actuators"].values())
+    assert r["steps_per_s"] == min(r["steps_per_s_by_actuators"].values())
+    assert len(r["runs"]["motors"]) == 2
+    assert r["meets_target"] == (r["steps_per_s"] >= 20_000)
+
+
+def test_that_bench_batch_reports_vehicle_steps_per_second():
+    r = batch.run(argparse.Namespace(vehicles=40, steps=3, repeats=1, workers=2, json=True))
+    for key in ("vehicle_steps_per_s_by_actuators", "one_process_vehicle_steps_per_s_by_actuators"):
+        assert set(r[key]) == {"ideal", "motors"} and all(v > 0 for v in r[key].values())
+    assert r["vehicle_steps_per_s"] == min(r["vehicle_steps_per_s_by_actuators"].values())
+    assert r["vehicles"] == 40 and r["workers"] == 2
+
+
+def test_that_the_cli_prints_one_json_object(capsys):
+    assert main(["bench", "model", "--json", "--steps", "20", "--repeats", "1"]) == 0
+    out = capsys.readouterr().out.strip()
+    assert len(out.splitlines()) == 1 and json.loads(out)["steps_per_s"] > 0
+
+
+def test_that_bad_bench_sizes_are_one_line_errors(capsys):
+    assert main(["bench", "batch", "--vehicles", "0"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "--vehicles" in err
