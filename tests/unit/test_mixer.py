@@ -1,0 +1,94 @@
+"""The mixer: the exact inverse of eq. (13) inside the limits; at the limits the torque is
+kept and the collective thrust gives way; outputs always in [0, 1]."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, strategies as st
+
+from mavreact.control.mixer import PAPER_QUAD_GEOMETRY as GEO, mix
+from sitl.airframe import load_airframe
+from sitl.mathops import ARRAY
+
+CT, CQ, ARM, SMIN, SMAX = GEO
+T_MAX = 4 * CT * SMAX ** 2
+speeds = st.tuples(*[st.floats(SMIN, SMAX)] * 4)
+
+
+def wrench(sq):
+    """Eq. (13) written out: (T, τx, τy, τz) of squared rotor speeds (1 front, 2 left, 3 back, 4 right)."""
+    s1, s2, s3, s4 = sq
+    return np.array([CT * (s1 + s2 + s3 + s4), ARM * CT * (s2 - s4), ARM * CT * (s1 - s3), CQ * (s1 - s2 + s3 - s4)])
+
+
+def mixed_wrench(T, tx, ty, tz):
+    u = np.array(mix(T, tx, ty, tz, GEO))
+    return wrench((u * SMAX) ** 2), u
+
+
+def test_that_the_geometry_is_the_airframes():
+    a = load_airframe()
+    assert GEO == (a.thrust_coefficient_n_per_rad_s2, a.torque_coefficient_nm_per_rad_s2, a.arm_length_m,
+                   a.rotor_speed_min_rad_s, a.rotor_speed_max_rad_s)
+
+
+@given(speeds)
+def test_that_inside_the_limits_the_mixer_is_the_exact_inverse_of_eq_13(s):
+    sq = np.array(s) ** 2
+    u = np.array(mix(*wrench(sq), GEO))
+    assert np.allclose((u * SMAX) ** 2, sq, rtol=1e-9, atol=1e-4)
+
+
+@given(st.floats(-200.0, 400.0), *[st.floats(-50.0, 50.0)] * 3)
+def test_that_outputs_are_always_in_zero_one(T, tx, ty, tz):
+    u = mix(T, tx, ty, tz, GEO)
+    assert all(0.0 <= v <= 1.0 for v in u)
+
+
+@given(speeds, st.floats(-20.0, 2.0 * T_MAX))
+def test_that_a_feasible_torque_is_kept_and_the_thrust_gives_way(s, T):
+    sq = np.array(s) ** 2
+    tau = wrench(sq)[1:]
+    dev = sq - sq.mean()  # the torque's rotor pattern; the collective may move it within the limits
+    t_lo = 4 * CT * (SMIN ** 2 - dev.min())
+    t_hi = 4 * CT * (SMAX ** 2 - dev.max())
+    got, u = mixed_wrench(T, *tau)
+    assert np.allclose(got[1:], tau, rtol=1e-9, atol=1e-9)
+    assert got[0] == pytest.approx(min(max(T, t_lo), t_hi), rel=1e-9, abs=1e-6)
+
+
+def test_that_at_full_thrust_a_roll_torque_is_kept_and_thrust_given_up():
+    got, u = mixed_wrench(1.2 * T_MAX, 1.0, 0.0, 0.0)
+    assert np.allclose(got[1:], (1.0, 0.0, 0.0), atol=1e-9)
+    assert got[0] < T_MAX
+    assert max(u) == pytest.approx(1.0)
+
+
+def test_that_at_zero_thrust_a_pitch_torque_is_kept_by_raising_the_collective():
+    got, u = mixed_wrench(0.0, 0.0, 0.5, 0.0)
+    assert np.allclose(got[1:], (0.0, 0.5, 0.0), atol=1e-9)
+    assert min(u) == pytest.approx(0.0, abs=1e-12)
+    assert got[0] == pytest.approx(2 * 0.5 / ARM)  # the least thrust that makes 0.5 N m
+
+
+def test_that_an_infeasible_roll_pitch_torque_is_scaled_down_keeping_its_direction():
+    tau_max = ARM * CT * SMAX ** 2  # one side at full speed, the other stopped
+    got, u = mixed_wrench(0.5 * T_MAX, 3 * tau_max, 1.5 * tau_max, 0.0)
+    assert got[1] / got[2] == pytest.approx(2.0)
+    assert got[1] == pytest.approx(tau_max)
+    assert max(u) == pytest.approx(1.0) and min(u) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_that_yaw_yields_before_roll_and_pitch():
+    tau_x = 0.9 * ARM * CT * SMAX ** 2
+    got, _ = mixed_wrench(0.5 * T_MAX, tau_x, 0.0, 0.5)
+    assert got[1] == pytest.approx(tau_x, rel=1e-9)
+    assert 0.0 < got[3] < 0.5
+
+
+def test_that_the_mixer_runs_the_same_on_numpy_rows():
+    rng = np.random.default_rng(3)
+    cmd = rng.uniform([-10, -8, -8, -1], [120, 8, 8, 1], size=(200, 4)).T
+    rows = np.array(mix(*cmd, GEO, xp=ARRAY))
+    for i in range(cmd.shape[1]):
+        assert np.allclose(rows[:, i], mix(*cmd[:, i], GEO), rtol=1e-12, atol=1e-12)
