@@ -1,0 +1,214 @@
+"""A flight directory, loaded: the simulator's ground truth, the ground traffic, the mission.
+
+A flight directory holds ``truth.csv`` (100 Hz sim-time ground truth, the columns of
+``mavreact reproduce``; ``truth.csv.part`` of an interrupted run is accepted), a ``.tlog``
+of the ground link and ``mission.waypoints`` (or any mission file) as flown. Any of them may
+be missing; what needs it is then left out. Everything is SI, NED, on **sim time** (s): the
+vehicle stamps its telemetry with ``time_boot_ms`` / ``time_usec`` of the sim clock.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from mavreact.errors import UserError
+
+TRUTH_COLUMNS = ("t,px,py,pz,qw,qx,qy,qz,vx,vy,vz,wx,wy,wz,thrust,tau_x,tau_y,tau_z,pdx,pdy,pdz").split(",")
+TRUTH_NAMES = ("truth.csv", "truth.csv.part")
+MISSION_NAMES = ("mission.waypoints", "mission.plan")
+PWM_MIN_US, PWM_MAX_US = 1000.0, 2000.0
+_NAMED_SERIES = ("RCT_ERR", "RCT_T", "RCT_TX", "RCT_TY", "RCT_TZ")
+
+
+@dataclass
+class Series:
+    """Samples ``t`` (sim s, increasing) of values ``v`` (one row per sample)."""
+
+    t: np.ndarray
+    v: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+
+@dataclass
+class TlogData:
+    """What the vehicle told the ground, on sim time."""
+
+    named: dict[str, Series] = field(default_factory=dict)  # RCT_ERR, RCT_T, RCT_TX.. (NAMED_VALUE_FLOAT)
+    motors: Series | None = None  # SERVO_OUTPUT_RAW 1..4 as [0, 1]
+    attitude: Series | None = None  # ATTITUDE roll, pitch, yaw, p, q, r (rad, rad/s)
+    position: Series | None = None  # LOCAL_POSITION_NED x, y, z (m)
+    target: Series | None = None  # POSITION_TARGET_LOCAL_NED x, y, z (m)
+    params: dict[str, float] = field(default_factory=dict)
+    home: tuple[float, float, float] | None = None  # lat deg, lon deg, alt m AMSL
+    sysid: int | None = None
+    statustext: list[tuple[float, str]] = field(default_factory=list)  # (unix time, text)
+
+
+@dataclass
+class Flight:
+    directory: Path
+    truth: dict[str, np.ndarray] | None
+    tlog: TlogData | None
+    tlog_path: Path | None
+    mission_path: Path | None
+    waypoints_ned_m: np.ndarray  # (n, 3) the mission's positions in order
+    planned_ned_m: np.ndarray  # (m, 3) the planned path (waypoints joined, loiter circles drawn)
+    warnings: list[str] = field(default_factory=list)
+
+
+def load_truth(path: Path) -> dict[str, np.ndarray]:
+    """Columns of a ground-truth CSV by name; a wrong header or a non-number is a UserError."""
+    try:
+        with open(path, encoding="ascii", errors="replace") as fh:
+            header = fh.readline().strip().split(",")
+            missing = [c for c in TRUTH_COLUMNS if c not in header]
+            if missing:
+                raise UserError(f"{path}: line 1: missing column(s) {', '.join(missing)}; "
+                                f"expected the header {','.join(TRUTH_COLUMNS)}")
+            rows = []
+            for lineno, line in enumerate(fh, start=2):
+                cells = line.rstrip("\n").split(",")
+                if len(cells) != len(header):
+                    if not line.endswith("\n"):
+                        break  # a last line cut off by an interrupted writer
+                    raise UserError(f"{path}: line {lineno}: {len(cells)} columns, expected {len(header)}")
+                try:
+                    rows.append([float(c) if c else math.nan for c in cells])
+                except ValueError:
+                    raise UserError(f"{path}: line {lineno}: not a number in {line.strip()[:60]!r}") from None
+    except OSError as exc:
+        raise UserError(f"{path}: cannot read: {exc.strerror}") from None
+    table = np.array(rows, dtype=float).reshape(-1, len(header))
+    return {name: table[:, header.index(name)] for name in TRUTH_COLUMNS}
+
+
+def load_tlog(path: Path, sysid: int | None = None) -> TlogData:
+    """The vehicle's messages in a ``.tlog`` (the first vehicle's, or ``sysid``'s)."""
+    from pymavlink import mavutil
+
+    data = TlogData(sysid=sysid)
+    named: dict[str, list] = {n: [] for n in _NAMED_SERIES}
+    motors, att, pos, tgt = [], [], [], []
+    try:
+        log = mavutil.mavlink_connection(str(path), dialect="common")
+    except OSError as exc:
+        raise UserError(f"{path}: cannot read: {exc.strerror}") from None
+    try:
+        while True:
+            msg = log.recv_match()
+            if msg is None:
+                break
+            mtype = msg.get_type()
+            src = msg.get_srcSystem()
+            if mtype == "BAD_DATA" or src in (0, 255):
+                continue
+            if data.sysid is None:
+                if mtype != "HEARTBEAT" or msg.type == 6:
+                    continue
+                data.sysid = src
+            if src != data.sysid:
+                continue
+            if mtype == "NAMED_VALUE_FLOAT" and msg.name in named:
+                named[msg.name].append((msg.time_boot_ms * 1e-3, msg.value))
+            elif mtype == "SERVO_OUTPUT_RAW":
+                motors.append((msg.time_usec * 1e-6, msg.servo1_raw, msg.servo2_raw, msg.servo3_raw, msg.servo4_raw))
+            elif mtype == "ATTITUDE":
+                att.append((msg.time_boot_ms * 1e-3, msg.roll, msg.pitch, msg.yaw,
+                            msg.rollspeed, msg.pitchspeed, msg.yawspeed))
+            elif mtype == "LOCAL_POSITION_NED":
+                pos.append((msg.time_boot_ms * 1e-3, msg.x, msg.y, msg.z))
+            elif mtype == "POSITION_TARGET_LOCAL_NED" and not msg.type_mask & 0b111:
+                tgt.append((msg.time_boot_ms * 1e-3, msg.x, msg.y, msg.z))
+            elif mtype == "PARAM_VALUE":
+                data.params[msg.param_id] = float(msg.param_value)
+            elif mtype == "HOME_POSITION":
+                data.home = (msg.latitude * 1e-7, msg.longitude * 1e-7, msg.altitude * 1e-3)
+            elif mtype == "STATUSTEXT":
+                data.statustext.append((getattr(msg, "_timestamp", 0.0), msg.text))
+    finally:
+        log.close()
+    data.named = {n: _series(rows) for n, rows in named.items() if rows}
+    if motors:
+        m = _series(motors)
+        m.v = np.clip((m.v - PWM_MIN_US) / (PWM_MAX_US - PWM_MIN_US), 0.0, 1.0)
+        data.motors = m
+    data.attitude = _series(att) if att else None
+    data.position = _series(pos) if pos else None
+    data.target = _series(tgt) if tgt else None
+    return data
+
+
+def _series(rows: list) -> Series:
+    a = np.array(rows, dtype=float)
+    order = np.argsort(a[:, 0], kind="stable")
+    a = a[order]
+    return Series(a[:, 0], a[:, 1:] if a.shape[1] > 2 else a[:, 1])
+
+
+def mission_path_ned(mission_path: Path, home_hint: tuple[float, float, float] | None
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """(waypoints, planned path) in NED m around home: the file's home, else the vehicle's,
+    else PX4's default. Loiter-turns items are drawn as their circles."""
+    from mavreact.mission import geo
+    from mavreact.mission.files import read_mission_file
+    from mavreact.mission.items import NAV_LOITER_TURNS, NAV_RETURN_TO_LAUNCH
+    from sitl.geodesy import DEFAULT_HOME, Home
+
+    mission = read_mission_file(mission_path)
+    home = Home(*home_hint) if home_hint is not None else (mission.home or Home(*DEFAULT_HOME))
+    points: list[tuple[float, float, float]] = []
+    path: list[tuple[float, float, float]] = [(0.0, 0.0, 0.0)]  # from home, on the ground
+    last = (0.0, 0.0, 0.0)
+    for item in mission.items:
+        if item.command == NAV_RETURN_TO_LAUNCH:
+            p = (0.0, 0.0, last[2])
+        else:
+            try:
+                horizontal = geo.horizontal_ned(item, home)
+                down = geo.down_m(item, home)
+            except ValueError:
+                continue
+            if down is None:
+                continue  # a DO_ item: no position
+            p = (*(horizontal if horizontal is not None else last[:2]), down)
+        points.append(p)
+        path.append(p)
+        if item.command == NAV_LOITER_TURNS and item.param3:
+            r = abs(float(item.param3))
+            turns = max(1.0, abs(float(item.param1)))
+            a = np.linspace(0.0, 2 * math.pi * turns, int(72 * turns) + 1)
+            path.extend((p[0] + r * math.cos(x), p[1] + r * math.sin(x), p[2]) for x in a)
+            path.append(p)
+        last = p
+    if len(path) == 1:
+        path = []
+    return np.array(points, dtype=float).reshape(-1, 3), np.array(path, dtype=float).reshape(-1, 3)
+
+
+def load_flight(directory: str | Path, sysid: int | None = None) -> Flight:
+    """Everything in a flight directory; a directory with neither truth nor tlog is a UserError."""
+    d = Path(directory)
+    if not d.is_dir():
+        raise UserError(f"{d}: no such flight directory")
+    truth_path = next((d / n for n in TRUTH_NAMES if (d / n).is_file()), None)
+    tlogs = sorted(d.glob("*.tlog"))
+    if truth_path is None and not tlogs:
+        raise UserError(f"{d}: not a flight directory: it has neither truth.csv nor a .tlog")
+    truth = load_truth(truth_path) if truth_path is not None else None
+    tlog = load_tlog(tlogs[0], sysid) if tlogs else None
+    mission_path = next((d / n for n in MISSION_NAMES if (d / n).is_file()), None)
+    waypoints = planned = np.zeros((0, 3))
+    warnings = []
+    if mission_path is not None:
+        try:
+            waypoints, planned = mission_path_ned(mission_path, tlog.home if tlog else None)
+        except UserError as exc:  # a broken mission file costs the planned path, not the report
+            warnings.append(f"planned path left out: {str(exc).splitlines()[0]}")
+    if tlog is not None and tlog.sysid is None:
+        warnings.append(f"{tlogs[0].name}: no vehicle heartbeat in the log; its data is left out")
+    return Flight(d, truth, tlog, tlogs[0] if tlogs else None, mission_path, waypoints, planned, warnings)

@@ -1,0 +1,235 @@
+"""``mavreact report DIR``: the figures and the summary of a flight directory.
+
+The summary (printed as a table and saved as ``summary.json``) gives the duration, the RMS
+and maximum tracking error, the maximum body rate against the paper's bound α/k_ω, the
+largest torque against α and the time saturated (any motor command at its limit while
+the others still drive, from ``SERVO_OUTPUT_RAW``). Each number says where it came from:
+
+- tracking error: the truth CSV's desired position (``pdx..pdz``) when it has one, else the
+  vehicle's ``RCT_ERR``, else ``POSITION_TARGET_LOCAL_NED`` against the position;
+- body rate: the truth CSV's ``wx..wz``, else ``ATTITUDE``;
+- torque: the commanded ``RCT_TX..RCT_TZ`` of the vehicle, else the truth CSV's torque (the
+  rotor torque applied, from ``mavreact sitl``; the commanded one, from ``reproduce``).
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .flight import Flight, Series, load_flight
+
+DEFAULT_ALPHA_NM, DEFAULT_K_OMEGA = 5.0, 3.0
+MOTOR_HIGH, MOTOR_LOW, MOTOR_DRIVING = 0.995, 0.005, 0.05
+MAX_GAP_S = 1.0  # a gap in the motor stream longer than this does not count as saturated time
+
+
+@dataclass
+class Signals:
+    """The time series the figures and the summary use, chosen from the best source."""
+
+    error: Series | None
+    error_source: str | None
+    position: Series | None  # x, y, z NED
+    attitude_deg: Series | None  # roll, pitch, yaw
+    rate: Series | None  # wx, wy, wz body rad/s
+    rate_source: str | None
+    torque: Series | None  # tx, ty, tz N m
+    thrust: Series | None  # N
+    torque_source: str | None
+    motors: Series | None
+    alpha_nm: float
+    k_omega: float
+
+
+def signals(flight: Flight) -> Signals:
+    truth, tlog = flight.truth, flight.tlog
+    named = tlog.named if tlog else {}
+    params = tlog.params if tlog else {}
+    alpha = params.get("RCT_ALPHA", DEFAULT_ALPHA_NM)
+    k_omega = params.get("RCT_KW", DEFAULT_K_OMEGA)
+    position = attitude = rate = None
+    rate_source = None
+    if truth is not None and len(truth["t"]):
+        t = truth["t"]
+        position = Series(t, np.column_stack([truth["px"], truth["py"], truth["pz"]]))
+        attitude = Series(t, _degrees_unwrapped(_euler(np.column_stack([truth[k] for k in ("qw", "qx", "qy", "qz")]))))
+        rate = Series(t, np.column_stack([truth["wx"], truth["wy"], truth["wz"]]))
+        rate_source = "truth.csv"
+    elif tlog is not None and tlog.attitude is not None:
+        a = tlog.attitude
+        attitude = Series(a.t, _degrees_unwrapped(a.v[:, 0:3]))
+        rate = Series(a.t, a.v[:, 3:6])
+        rate_source = "ATTITUDE"
+    if position is None and tlog is not None and tlog.position is not None:
+        position = tlog.position
+    error, error_source = _error(flight, position)
+    torque = thrust = None
+    torque_source = None
+    if all(k in named for k in ("RCT_TX", "RCT_TY", "RCT_TZ")):
+        tx = named["RCT_TX"]
+        torque = Series(tx.t, np.column_stack([tx.v, _on(named["RCT_TY"], tx.t), _on(named["RCT_TZ"], tx.t)]))
+        thrust = named.get("RCT_T")
+        torque_source = "commanded (RCT_TX..TZ)"
+    elif truth is not None and len(truth["t"]):
+        torque = Series(truth["t"], np.column_stack([truth["tau_x"], truth["tau_y"], truth["tau_z"]]))
+        thrust = Series(truth["t"], truth["thrust"])
+        torque_source = "truth.csv"
+    return Signals(error, error_source, position, attitude, rate, rate_source, torque, thrust, torque_source,
+                   tlog.motors if tlog else None, alpha, k_omega)
+
+
+def _error(flight: Flight, position: Series | None) -> tuple[Series | None, str | None]:
+    truth, tlog = flight.truth, flight.tlog
+    if truth is not None and len(truth["t"]):
+        pd = np.column_stack([truth["pdx"], truth["pdy"], truth["pdz"]])
+        ok = np.all(np.isfinite(pd), axis=1)
+        if ok.any():
+            p = np.column_stack([truth["px"], truth["py"], truth["pz"]])
+            return Series(truth["t"][ok], np.linalg.norm(pd[ok] - p[ok], axis=1)), "truth.csv p_d"
+    if tlog is not None and "RCT_ERR" in tlog.named:
+        return tlog.named["RCT_ERR"], "RCT_ERR"
+    if tlog is not None and tlog.target is not None and position is not None and len(position) > 1:
+        tgt = tlog.target
+        inside = (tgt.t >= position.t[0]) & (tgt.t <= position.t[-1])
+        if inside.any():
+            p = np.column_stack([np.interp(tgt.t[inside], position.t, position.v[:, i]) for i in range(3)])
+            return Series(tgt.t[inside], np.linalg.norm(tgt.v[inside] - p, axis=1)), "POSITION_TARGET_LOCAL_NED"
+    return None, None
+
+
+def _degrees_unwrapped(rpy_rad: np.ndarray) -> np.ndarray:
+    """Roll, pitch, yaw in degrees with yaw unwrapped (no jumps at ±180°)."""
+    out = np.degrees(rpy_rad)
+    if len(out):
+        out[:, 2] = np.degrees(np.unwrap(rpy_rad[:, 2]))
+    return out
+
+
+def _on(s: Series, t: np.ndarray) -> np.ndarray:
+    return np.interp(t, s.t, s.v)
+
+
+def _euler(q: np.ndarray) -> np.ndarray:
+    """Roll, pitch, yaw (rad, ZYX) of rows of scalar-first unit quaternions."""
+    w, x, y, z = q.T
+    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
+    yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return np.column_stack([roll, pitch, yaw])
+
+
+def saturated_time_s(motors: Series | None) -> float | None:
+    """Seconds during which a motor command sat at a limit (>= 0.995, or <= 0.005 while
+    another motor still drives): each sample counts until the next one, gaps over 1 s not."""
+    if motors is None or len(motors) < 2:
+        return None
+    u = motors.v
+    hi, lo = u.max(axis=1), u.min(axis=1)
+    sat = (hi >= MOTOR_HIGH) | ((lo <= MOTOR_LOW) & (hi > MOTOR_DRIVING))
+    dt = np.diff(motors.t)
+    dt = np.where(dt > MAX_GAP_S, 0.0, dt)
+    return float(np.sum(dt[sat[:-1]]))
+
+
+def summarize(flight: Flight, sig: Signals | None = None) -> dict:
+    """The summary numbers (SI units, keys carry them); None where the flight lacks the data."""
+    sig = sig or signals(flight)
+    out: dict = {"directory": str(flight.directory)}
+    spans = [s.t for s in (sig.position, sig.error, sig.motors, sig.rate) if s is not None and len(s)]
+    out["duration_s"] = float(max(t[-1] for t in spans) - min(t[0] for t in spans)) if spans else None
+    if sig.error is not None and len(sig.error):
+        e = sig.error.v
+        out.update(rms_error_m=float(np.sqrt(np.mean(e ** 2))), max_error_m=float(e.max()),
+                   final_error_m=float(e[-1]), error_source=sig.error_source)
+    else:
+        out.update(rms_error_m=None, max_error_m=None, final_error_m=None, error_source=None)
+    bound = sig.alpha_nm / sig.k_omega
+    out["rate_bound_rad_s"] = bound
+    if sig.rate is not None and len(sig.rate):
+        w = np.linalg.norm(sig.rate.v, axis=1)
+        out.update(max_rate_rad_s=float(w.max()), time_rate_over_bound_s=_time_where(sig.rate.t, w > bound),
+                   rate_source=sig.rate_source)
+    else:
+        out.update(max_rate_rad_s=None, time_rate_over_bound_s=None, rate_source=None)
+    out["alpha_nm"] = sig.alpha_nm
+    if sig.torque is not None and len(sig.torque):
+        out.update(max_torque_nm=float(np.linalg.norm(sig.torque.v, axis=1).max()), torque_source=sig.torque_source)
+    else:
+        out.update(max_torque_nm=None, torque_source=None)
+    out["time_saturated_s"] = saturated_time_s(sig.motors)
+    if sig.position is not None and len(sig.position) > 1:
+        steps = np.linalg.norm(np.diff(sig.position.v, axis=0), axis=1)
+        out["distance_flown_m"] = float(steps.sum())
+        out["max_height_m"] = float(-sig.position.v[:, 2].min())
+    else:
+        out["distance_flown_m"] = out["max_height_m"] = None
+    out["waypoints"] = int(len(flight.waypoints_ned_m))
+    return out
+
+
+def _time_where(t: np.ndarray, mask: np.ndarray) -> float:
+    if len(t) < 2:
+        return 0.0
+    dt = np.diff(t)
+    return float(np.sum(np.where(dt > MAX_GAP_S, 0.0, dt)[mask[:-1]]))
+
+
+ROWS = [  # (label, key, format, unit)
+    ("duration", "duration_s", ".1f", "s"),
+    ("RMS tracking error", "rms_error_m", ".3f", "m"),
+    ("max tracking error", "max_error_m", ".3f", "m"),
+    ("final tracking error", "final_error_m", ".3f", "m"),
+    ("max angular rate", "max_rate_rad_s", ".3f", "rad/s"),
+    ("bound α/k_ω", "rate_bound_rad_s", ".3f", "rad/s"),
+    ("time over the rate bound", "time_rate_over_bound_s", ".2f", "s"),
+    ("max torque ‖τ‖", "max_torque_nm", ".3f", "N m"),
+    ("α", "alpha_nm", ".3f", "N m"),
+    ("time saturated (motors)", "time_saturated_s", ".2f", "s"),
+    ("distance flown", "distance_flown_m", ".1f", "m"),
+    ("max height", "max_height_m", ".1f", "m"),
+]
+
+
+def summary_table(summary: dict):
+    """A rich Table of the summary."""
+    from rich.table import Table
+    table = Table(title=f"flight {summary['directory']}", title_justify="left")
+    table.add_column("quantity")
+    table.add_column("value", justify="right")
+    table.add_column("unit")
+    for label, key, fmt, unit in ROWS:
+        value = summary.get(key)
+        table.add_row(label, "—" if value is None else format(value, fmt), unit)
+    return table
+
+
+def write_report(directory: str | Path, out_dir: str | Path | None = None, sysid: int | None = None) -> dict:
+    """Draw every figure and write ``summary.json`` into ``out_dir`` (default: the flight
+    directory); returns the summary with the list of figures written."""
+    from .figures import draw_all
+
+    flight = load_flight(directory, sysid)
+    out = Path(out_dir) if out_dir is not None else flight.directory
+    out.mkdir(parents=True, exist_ok=True)
+    sig = signals(flight)
+    summary = summarize(flight, sig)
+    summary["figures"] = [p.name for p in draw_all(flight, sig, out)]
+    summary["warnings"] = flight.warnings
+    tmp = out / ".summary.json.tmp"
+    tmp.write_text(json.dumps(_finite(summary), indent=2) + "\n")
+    tmp.replace(out / "summary.json")
+    return summary
+
+
+def _finite(obj):
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_finite(v) for v in obj]
+    return obj
