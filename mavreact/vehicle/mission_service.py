@@ -17,16 +17,16 @@ stored mission; its progress goes out as ``MISSION_CURRENT`` (on every change an
 """
 from __future__ import annotations
 
-import enum
 import math
 
 from pymavlink.dialects.v20 import common as mavlink
 
 from mavreact.mission.executor import Event, MissionExecutor
-from mavreact.mission.items import GLOBAL_FRAMES, MISSION_TYPE_MISSION, MissionItem
+from mavreact.mission.items import MISSION_TYPE_MISSION
 from mavreact.mission.stages import Limits
 from mavreact.mission.store import MissionStore, Upload
 from mavreact.mission.validate import MissionResult, Verdict, result_name
+from mavreact.mission.wire import MissionState, item_from_message, item_to_message
 
 ITEM_TIMEOUT_S = 0.25
 MAX_RETRIES = 5
@@ -36,51 +36,13 @@ RESUME_GAP_S = 0.5  # sim time without a reference call: the mode was left and r
 SEV_ERROR, SEV_WARNING, SEV_INFO = 3, 4, 6
 MAV_MISSION_TYPE_ALL = 255
 MAV_CMD_DO_SET_MISSION_CURRENT = 224
+MAV_CMD_MISSION_START = 300
 MAV_RESULT_ACCEPTED, MAV_RESULT_DENIED, MAV_RESULT_FAILED = 0, 2, 4
 
 _MISSION_MESSAGES = frozenset({
     "MISSION_COUNT", "MISSION_REQUEST_LIST", "MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ITEM_INT",
-    "MISSION_ITEM", "MISSION_ACK", "MISSION_CLEAR_ALL", "MISSION_SET_CURRENT"})
-
-
-class MissionState(enum.IntEnum):
-    """``MISSION_STATE`` of ``MISSION_CURRENT``."""
-
-    UNKNOWN = mavlink.MISSION_STATE_UNKNOWN
-    NO_MISSION = mavlink.MISSION_STATE_NO_MISSION
-    NOT_STARTED = mavlink.MISSION_STATE_NOT_STARTED
-    ACTIVE = mavlink.MISSION_STATE_ACTIVE
-    PAUSED = mavlink.MISSION_STATE_PAUSED
-    COMPLETE = mavlink.MISSION_STATE_COMPLETE
-
-
-def item_from_message(msg) -> MissionItem:
-    """A ``MISSION_ITEM_INT`` or ``MISSION_ITEM`` as a ``MissionItem`` (global x/y in degE7)."""
-    mission_type = getattr(msg, "mission_type", MISSION_TYPE_MISSION)
-    if msg.get_type() == "MISSION_ITEM_INT":
-        return MissionItem.from_wire(msg.seq, msg.frame, msg.command, msg.current, msg.autocontinue, msg.param1,
-                                     msg.param2, msg.param3, msg.param4, msg.x, msg.y, msg.z, mission_type)
-    x, y = float(msg.x), float(msg.y)
-    if msg.frame in GLOBAL_FRAMES:
-        x = int(round(x * 1e7)) if math.isfinite(x) else x
-        y = int(round(y * 1e7)) if math.isfinite(y) else y
-    return MissionItem(int(msg.seq), int(msg.frame), int(msg.command), int(msg.current), int(msg.autocontinue),
-                       float(msg.param1), float(msg.param2), float(msg.param3), float(msg.param4), x, y,
-                       float(msg.z), int(mission_type))
-
-
-def item_to_message(item: MissionItem, target_system: int, target_component: int, as_int: bool = True):
-    """The stored item as ``MISSION_ITEM_INT`` (``as_int``) or the old float ``MISSION_ITEM``."""
-    common = (target_system, target_component, item.seq, item.frame, item.command, item.current, item.autocontinue,
-              item.param1, item.param2, item.param3, item.param4)
-    if as_int:
-        x, y = item.to_wire()
-        return mavlink.MAVLink_mission_item_int_message(*common, x, y, item.z, item.mission_type)
-    if item.frame in GLOBAL_FRAMES:
-        x, y = item.x / 1e7, item.y / 1e7
-    else:
-        x, y = float(item.x), float(item.y)
-    return mavlink.MAVLink_mission_item_message(*common, x, y, item.z, item.mission_type)
+    "MISSION_ITEM", "MISSION_ACK", "MISSION_CLEAR_ALL", "MISSION_SET_CURRENT", "MISSION_WRITE_PARTIAL_LIST",
+    "MISSION_REQUEST_PARTIAL_LIST"})
 
 
 class _Transfer:
@@ -97,10 +59,10 @@ class _Transfer:
 class MissionService:
     """See the module docstring. ``ctx`` is ``mavreact.vehicle.context.VehicleContext``."""
 
-    def __init__(self, ctx, limit_items: int | None = None, stream_current: bool = True) -> None:
+    def __init__(self, ctx, limit_items: int | None = None, stream_current: bool = False) -> None:
         self.ctx = ctx
         self.store = MissionStore(limit_items) if limit_items else MissionStore()
-        self.stream_current = stream_current  # False if the vehicle streams MISSION_CURRENT itself
+        self.stream_current = stream_current  # True: tick sends MISSION_CURRENT (the vehicle's streams do not)
         self._transfer: _Transfer | None = None
         self._last_upload: tuple | None = None  # (peer, count) of the last accepted upload, to re-ACK
         self._executor: MissionExecutor | None = None
@@ -115,6 +77,7 @@ class MissionService:
             "MISSION_REQUEST_LIST": self._on_request_list, "MISSION_REQUEST_INT": self._on_request,
             "MISSION_REQUEST": self._on_request, "MISSION_ACK": self._on_ack,
             "MISSION_CLEAR_ALL": self._on_clear, "MISSION_SET_CURRENT": self._on_set_current,
+            "MISSION_WRITE_PARTIAL_LIST": self._on_partial, "MISSION_REQUEST_PARTIAL_LIST": self._on_partial,
         }
 
     # ------------------------------------------------------------------ public
@@ -134,6 +97,8 @@ class MissionService:
         """Handle one mission-protocol message (True) or leave it to the caller (False)."""
         name = msg.get_type()
         if name in ("COMMAND_LONG", "COMMAND_INT"):
+            if msg.command == MAV_CMD_MISSION_START:
+                return self._on_mission_start(msg, link)
             if msg.command != MAV_CMD_DO_SET_MISSION_CURRENT:
                 return False
             if self._for_us(msg):
@@ -166,11 +131,15 @@ class MissionService:
                 self._next_current_s = wall_s + CURRENT_PERIOD_S
                 self.ctx.send(self.mission_current_message())
 
-    def mission_current_message(self):
-        """``MISSION_CURRENT`` now: seq, total, mission_state, mission_mode."""
+    def mission_current(self) -> tuple[int, int, int, int]:
+        """``MISSION_CURRENT``'s fields now: seq, total, mission_state, mission_mode (1: in
+        mission mode, 2: suspended, 0: not started)."""
         self._refresh_state()
         mode = 1 if self._in_mission_mode else 2 if self._state in (MissionState.ACTIVE, MissionState.PAUSED) else 0
-        return mavlink.MAVLink_mission_current_message(self._current_seq, self.store.count, int(self._state), mode)
+        return (self._current_seq, self.store.count, int(self._state), mode)
+
+    def mission_current_message(self):
+        return mavlink.MAVLink_mission_current_message(*self.mission_current())
 
     def reference(self, t_s: float, state):
         """The mission mode's desired motion now, or None (no mission, or finished: hold)."""
@@ -181,8 +150,9 @@ class MissionService:
             self._executor = None
             return None
         ex = self._executor
-        if ex is None or self._executor_generation != self.store.generation or (resumed and ex.finished):
-            start = self._current_seq if ex is None or not ex.finished else 0
+        stale = ex is None or self._executor_generation != self.store.generation
+        if stale or (resumed and (ex.finished or ex.home != self.ctx.home)):
+            start = self._current_seq if stale or not ex.finished else 0
             ex = self._new_executor(start)
         elif resumed:
             ex.set_current(self._current_seq)
@@ -313,6 +283,24 @@ class MissionService:
             return
         self._clear_mission()
         self._ack(msg, link, MissionResult.ACCEPTED, mission_type)
+
+    def _on_partial(self, msg, link) -> None:
+        self._ack(msg, link, MissionResult.UNSUPPORTED, getattr(msg, "mission_type", MISSION_TYPE_MISSION),
+                  "partial mission lists are not supported: upload the whole mission")
+
+    def _on_mission_start(self, msg, link) -> bool:
+        """``MAV_CMD_MISSION_START``: refused without a mission; else the first item (param1,
+        if given) becomes current and the vehicle switches mode and acknowledges (False)."""
+        if not self._for_us(msg):
+            return True
+        if not self.store.count:
+            self._command_ack(msg, link, MAV_RESULT_DENIED)
+            self.ctx.statustext("mission start denied: no mission uploaded", SEV_WARNING)
+            return True
+        first = msg.param1
+        if math.isfinite(first) and first == int(first) and 0 <= first < self.store.count:
+            self._set_current(int(first), False)
+        return False
 
     def _on_set_current(self, msg, link) -> None:
         if not self.ctx.write_allowed(msg, link):

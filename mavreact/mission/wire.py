@@ -1,0 +1,55 @@
+"""Mission items <-> MAVLink messages (``MISSION_ITEM_INT`` and the old float ``MISSION_ITEM``),
+and the ``MISSION_STATE`` enum of ``MISSION_CURRENT``: pure conversions, shared by both ends.
+
+Global x/y are degE7 integers inside (``MissionItem``); ``MISSION_ITEM`` carries degrees as
+float32 (about 1 cm of resolution lost near 47 deg), which is why every modern client uses
+``MISSION_ITEM_INT``. Local-frame x/y are metres; ``MISSION_ITEM_INT`` carries them x 1e4.
+"""
+from __future__ import annotations
+
+import enum
+import math
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from .items import GLOBAL_FRAMES, MISSION_TYPE_MISSION, MissionItem
+
+
+class MissionState(enum.IntEnum):
+    """``MISSION_STATE`` of ``MISSION_CURRENT``."""
+
+    UNKNOWN = mavlink.MISSION_STATE_UNKNOWN
+    NO_MISSION = mavlink.MISSION_STATE_NO_MISSION
+    NOT_STARTED = mavlink.MISSION_STATE_NOT_STARTED
+    ACTIVE = mavlink.MISSION_STATE_ACTIVE
+    PAUSED = mavlink.MISSION_STATE_PAUSED
+    COMPLETE = mavlink.MISSION_STATE_COMPLETE
+
+
+def item_from_message(msg) -> MissionItem:
+    """A ``MISSION_ITEM_INT`` or ``MISSION_ITEM`` as a ``MissionItem`` (global x/y in degE7)."""
+    mission_type = getattr(msg, "mission_type", MISSION_TYPE_MISSION)
+    if msg.get_type() == "MISSION_ITEM_INT":
+        return MissionItem.from_wire(msg.seq, msg.frame, msg.command, msg.current, msg.autocontinue, msg.param1,
+                                     msg.param2, msg.param3, msg.param4, msg.x, msg.y, msg.z, mission_type)
+    x, y = float(msg.x), float(msg.y)
+    if msg.frame in GLOBAL_FRAMES:
+        x = int(round(x * 1e7)) if math.isfinite(x) else x
+        y = int(round(y * 1e7)) if math.isfinite(y) else y
+    return MissionItem(int(msg.seq), int(msg.frame), int(msg.command), int(msg.current), int(msg.autocontinue),
+                       float(msg.param1), float(msg.param2), float(msg.param3), float(msg.param4), x, y,
+                       float(msg.z), int(mission_type))
+
+
+def item_to_message(item: MissionItem, target_system: int, target_component: int, as_int: bool = True):
+    """The stored item as ``MISSION_ITEM_INT`` (``as_int``) or the old float ``MISSION_ITEM``."""
+    common = (target_system, target_component, item.seq, item.frame, item.command, item.current, item.autocontinue,
+              item.param1, item.param2, item.param3, item.param4)
+    if as_int:
+        x, y = item.to_wire()
+        return mavlink.MAVLink_mission_item_int_message(*common, x, y, item.z, item.mission_type)
+    if item.frame in GLOBAL_FRAMES:
+        x, y = item.x / 1e7, item.y / 1e7
+    else:
+        x, y = float(item.x), float(item.y)
+    return mavlink.MAVLink_mission_item_message(*common, x, y, item.z, item.mission_type)
