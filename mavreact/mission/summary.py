@@ -17,6 +17,8 @@ from sitl.geodesy import DEFAULT_HOME, Home, geodetic_to_ned
 
 Vec3 = tuple[float, float, float]
 MAX_STEPS = 200_000  # bound on items flown through DO_JUMPs
+FRAME_SHORT = {mi.FRAME_GLOBAL: "amsl", mi.FRAME_GLOBAL_INT: "amsl", mi.FRAME_GLOBAL_RELATIVE_ALT: "home",
+               mi.FRAME_GLOBAL_RELATIVE_ALT_INT: "home", mi.FRAME_LOCAL_NED: "ned", mi.FRAME_MISSION: ""}
 
 
 @dataclass(frozen=True)
@@ -187,11 +189,14 @@ def render_summary(summary: MissionSummary, title: str = "mission"):
 
     from mavreact.mission.files.checks import command_name, format_deg_e7, frame_name
 
-    table = Table(title=title, title_justify="left", caption_justify="left")
-    for name, justify in (("#", "right"), ("command", "left"), ("frame", "left"), ("lat / north", "right"),
-                          ("lon / east", "right"), ("alt / down", "right"), ("what", "left"),
-                          ("leg m", "right"), ("time s", "right")):
-        table.add_column(name, justify=justify)  # type: ignore[arg-type]
+    from rich import box
+
+    table = Table(title=title, title_justify="left", caption_justify="left", box=box.SIMPLE_HEAD, pad_edge=False)
+    for name, justify, wrap in (("#", "right", False), ("command", "left", False), ("lat / N m", "right", False),
+                                ("lon / E m", "right", False), ("alt m", "right", False),
+                                ("ref", "left", False), ("what", "left", True), ("leg m", "right", False),
+                                ("time s", "right", False)):
+        table.add_column(name, justify=justify, no_wrap=not wrap)  # type: ignore[arg-type]
     for leg in summary.legs:
         it = leg.item
         if it.is_global:
@@ -206,10 +211,11 @@ def render_summary(summary: MissionSummary, title: str = "mission"):
         elif leg.visits == 0:
             what = (what + ", " if what else "") + "never reached"
         nav = it.command in mi.NAV_COMMANDS
-        table.add_row(str(it.seq), command_name(it.command), frame_name(it.frame), x, y, z, what,
+        table.add_row(str(it.seq), command_name(it.command), x, y, z, FRAME_SHORT.get(it.frame, frame_name(it.frame)), what,
                       f"{leg.distance_m:.1f}" if nav else "", f"{leg.time_s:.1f}" if nav else "")
     lim = summary.limits
-    caption = (f"{len(summary.legs)} items, {summary.total_distance_m:.1f} m, about "
+    caption = ("ref: alt above home, amsl, or local NED (N, E, down). "
+               f"{len(summary.legs)} items, {summary.total_distance_m:.1f} m, about "
                f"{format_duration(summary.total_time_s)} at {lim.cruise_m_s:g} m/s cruise "
                f"(climb {lim.climb_m_s:g}, descend {lim.descend_m_s:g} m/s, acceleration not counted); "
                f"home {summary.home.lat_deg:.7f}, {summary.home.lon_deg:.7f}, {summary.home.alt_m:g} m")

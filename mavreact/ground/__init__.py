@@ -1,0 +1,1 @@
+"""Ground side: connections, the mission protocol client and flight commands over MAVLink."""

@@ -1,0 +1,123 @@
+"""Open a ground-side MAVLink 2 connection and find the vehicle on it.
+
+``connect(url)`` opens a pymavlink ``mavutil`` connection as a ground station (sysid 255,
+compid 190 = MAV_COMP_ID_MISSIONPLANNER), announces itself with GCS heartbeats (a vehicle
+sends to the addresses it has heard from, so an ``udpout:`` link must speak first) and waits
+for the vehicle's HEARTBEAT, then points ``target_system``/``target_component`` at it.
+
+URLs: ``udpout:HOST:PORT`` (default ``udpout:127.0.0.1:18570``, instance 0's GCS port),
+``udpin:HOST:PORT``, ``tcp:HOST:PORT``, and ``zenoh[:ENDPOINT]`` for the fleet bus
+(``zenoh:tcp/127.0.0.1:7447``; needs ``--sysid``).
+"""
+from __future__ import annotations
+
+import os
+import time
+
+from mavreact.errors import OperationFailed, UserError
+
+DEFAULT_URL = "udpout:127.0.0.1:18570"
+GCS_SYSID = 255
+GCS_COMPID = 190  # MAV_COMP_ID_MISSIONPLANNER
+HEARTBEAT_TIMEOUT_S = 5.0
+ANNOUNCE_PERIOD_S = 0.5
+URL_KINDS = ("udpout", "udpin", "udp", "tcp", "tcpin", "zenoh")
+
+
+def open_link(url: str = DEFAULT_URL, sysid: int | None = None, source_system: int = GCS_SYSID,
+              source_component: int = GCS_COMPID):
+    """The connection for ``url`` (MAVLink 2), without waiting for anything."""
+    kind = url.split(":", 1)[0]
+    if kind not in URL_KINDS:
+        raise UserError(f"--connect {url!r}: expected udpout:HOST:PORT, udpin:HOST:PORT, tcp:HOST:PORT "
+                        "or zenoh[:ENDPOINT]")
+    if sysid is not None and not 1 <= sysid <= 255:
+        raise UserError(f"--sysid must be in 1..255, got {sysid}")
+    if kind == "zenoh":
+        if sysid is None:
+            raise UserError("--connect zenoh needs --sysid N: the bus carries a whole fleet")
+        from mavreact.bus.ground_link import GroundLink
+        endpoint = url.split(":", 1)[1] if ":" in url else None
+        return GroundLink.connect(sysid=sysid, endpoint=endpoint, source_system=source_system,
+                                  source_component=source_component)
+    os.environ.setdefault("MAVLINK20", "1")
+    from pymavlink import mavutil
+    try:
+        conn = mavutil.mavlink_connection(url, source_system=source_system, source_component=source_component,
+                                          dialect="common")
+    except (OSError, ValueError) as exc:
+        raise UserError(f"--connect {url!r}: {exc}") from None
+    return conn
+
+
+def send_gcs_heartbeat(conn) -> None:
+    from pymavlink.dialects.v20 import common as mavlink
+    conn.mav.heartbeat_send(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, mavlink.MAV_STATE_ACTIVE)
+
+
+def is_vehicle_heartbeat(msg) -> bool:
+    from pymavlink.dialects.v20 import common as mavlink
+    return (msg.get_type() == "HEARTBEAT" and msg.type != mavlink.MAV_TYPE_GCS
+            and msg.autopilot != mavlink.MAV_AUTOPILOT_INVALID)
+
+
+def wait_vehicle(conn, sysid: int | None = None, timeout_s: float = HEARTBEAT_TIMEOUT_S, url: str = "") -> object:
+    """Announce ourselves and wait for a vehicle HEARTBEAT (from ``sysid`` if given).
+
+    Sets ``conn.target_system``/``target_component`` and returns the heartbeat; raises
+    ``OperationFailed`` naming what was heard if no matching vehicle answers in time.
+    """
+    deadline = time.monotonic() + timeout_s
+    next_announce = 0.0
+    heard: set[int] = set()
+    while True:
+        now = time.monotonic()
+        if now >= deadline:
+            break
+        if now >= next_announce:
+            send_gcs_heartbeat(conn)
+            next_announce = now + ANNOUNCE_PERIOD_S
+        msg = conn.recv_match(type="HEARTBEAT", blocking=True, timeout=min(next_announce, deadline) - now)
+        if msg is None or not is_vehicle_heartbeat(msg):
+            continue
+        src = msg.get_srcSystem()
+        if sysid is not None and src != sysid:
+            heard.add(src)
+            continue
+        conn.target_system = src
+        conn.target_component = msg.get_srcComponent()
+        return msg
+    where = url or "the link"
+    if heard:
+        raise OperationFailed(f"no heartbeat from sysid {sysid} on {where} within {timeout_s:g} s "
+                              f"(heard sysid {', '.join(map(str, sorted(heard)))}); check --sysid")
+    raise OperationFailed(f"no vehicle heartbeat on {where} within {timeout_s:g} s: is the vehicle running "
+                          "(mavreact up) and is --connect right?")
+
+
+def connect(url: str = DEFAULT_URL, sysid: int | None = None, source_system: int = GCS_SYSID,
+            timeout_s: float = HEARTBEAT_TIMEOUT_S):
+    """A connection to the vehicle at ``url`` whose heartbeat has been heard (see module doc)."""
+    conn = open_link(url, sysid, source_system)
+    try:
+        wait_vehicle(conn, sysid, timeout_s, url)
+    except BaseException:
+        conn.close()
+        raise
+    return conn
+
+
+def add_connect_arguments(parser) -> None:
+    """``--connect URL``, ``--sysid N`` and ``--wait S`` for a command that talks to a vehicle."""
+    parser.add_argument("--connect", default=DEFAULT_URL, metavar="URL",
+                        help=f"MAVLink connection to the vehicle (default {DEFAULT_URL}, instance 0's GCS port; "
+                             "instance i: udpout:127.0.0.1:18570+i)")
+    parser.add_argument("--sysid", type=int, metavar="N", help="talk to this vehicle (default: the first heard)")
+    parser.add_argument("--wait", type=float, default=HEARTBEAT_TIMEOUT_S, metavar="S",
+                        help=f"seconds to wait for the vehicle's heartbeat (default {HEARTBEAT_TIMEOUT_S:g})")
+
+
+def connect_from_args(args):
+    if not args.wait > 0:
+        raise UserError(f"--wait must be > 0 seconds, got {args.wait}")
+    return connect(args.connect, args.sysid, timeout_s=args.wait)

@@ -1,0 +1,278 @@
+"""The ground end of MAVLink's mission microservice (mavlink.io/en/services/mission.html).
+
+Upload: ``MISSION_COUNT`` -> the vehicle requests each item (``MISSION_REQUEST_INT``, or the
+old ``MISSION_REQUEST``) -> we answer ``MISSION_ITEM_INT`` (``MISSION_ITEM`` to the old
+request) -> the vehicle ends with ``MISSION_ACK``. Download: ``MISSION_REQUEST_LIST`` ->
+``MISSION_COUNT`` -> we request each item -> ``MISSION_ACK`` from us. Clear:
+``MISSION_CLEAR_ALL`` -> ``MISSION_ACK``.
+
+Timeouts as the spec gives them: 1500 ms for the answer to a COUNT / REQUEST_LIST /
+CLEAR_ALL, 250 ms per item; each message is sent again up to 5 times, the count starting
+over whenever the transfer makes progress. Results are :class:`MissionResult` (every
+``MAV_MISSION_RESULT`` plus ``TIMEOUT``), each with a sentence a user understands, and the
+vehicle's STATUSTEXT messages during the transfer are kept as the reason.
+"""
+from __future__ import annotations
+
+import enum
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from mavreact.mission import items as mi
+from mavreact.mission.items import MissionItem
+
+Progress = Callable[[int, int], None]  # (items done, items in all)
+
+
+class MissionResult(enum.IntEnum):
+    """``MAV_MISSION_RESULT`` values, plus ``TIMEOUT`` (the vehicle stopped answering)."""
+
+    ACCEPTED = mavlink.MAV_MISSION_ACCEPTED
+    ERROR = mavlink.MAV_MISSION_ERROR
+    UNSUPPORTED_FRAME = mavlink.MAV_MISSION_UNSUPPORTED_FRAME
+    UNSUPPORTED = mavlink.MAV_MISSION_UNSUPPORTED
+    NO_SPACE = mavlink.MAV_MISSION_NO_SPACE
+    INVALID = mavlink.MAV_MISSION_INVALID
+    INVALID_PARAM1 = mavlink.MAV_MISSION_INVALID_PARAM1
+    INVALID_PARAM2 = mavlink.MAV_MISSION_INVALID_PARAM2
+    INVALID_PARAM3 = mavlink.MAV_MISSION_INVALID_PARAM3
+    INVALID_PARAM4 = mavlink.MAV_MISSION_INVALID_PARAM4
+    INVALID_PARAM5_X = mavlink.MAV_MISSION_INVALID_PARAM5_X
+    INVALID_PARAM6_Y = mavlink.MAV_MISSION_INVALID_PARAM6_Y
+    INVALID_PARAM7 = mavlink.MAV_MISSION_INVALID_PARAM7
+    INVALID_SEQUENCE = mavlink.MAV_MISSION_INVALID_SEQUENCE
+    DENIED = mavlink.MAV_MISSION_DENIED
+    OPERATION_CANCELLED = mavlink.MAV_MISSION_OPERATION_CANCELLED
+    TIMEOUT = -1
+
+    @classmethod
+    def from_wire(cls, value: int) -> "MissionResult":
+        try:
+            return cls(value)
+        except ValueError:
+            return cls.ERROR
+
+
+WORDS = {
+    MissionResult.ACCEPTED: "accepted",
+    MissionResult.ERROR: "the vehicle reported an error",
+    MissionResult.UNSUPPORTED_FRAME: "the vehicle does not support the coordinate frame of an item",
+    MissionResult.UNSUPPORTED: "the vehicle does not support a command in the mission (or this mission type)",
+    MissionResult.NO_SPACE: "the mission has more items than the vehicle can store",
+    MissionResult.INVALID: "the vehicle found an item invalid",
+    MissionResult.INVALID_PARAM1: "an item's param1 is invalid (hold time, turns, jump target, ...)",
+    MissionResult.INVALID_PARAM2: "an item's param2 is invalid (acceptance radius, speed, repeat count, ...)",
+    MissionResult.INVALID_PARAM3: "an item's param3 is invalid (loiter radius, ...)",
+    MissionResult.INVALID_PARAM4: "an item's param4 is invalid (yaw, ...)",
+    MissionResult.INVALID_PARAM5_X: "an item's latitude / x is invalid",
+    MissionResult.INVALID_PARAM6_Y: "an item's longitude / y is invalid",
+    MissionResult.INVALID_PARAM7: "an item's altitude / z is invalid",
+    MissionResult.INVALID_SEQUENCE: "the items reached the vehicle out of sequence",
+    MissionResult.DENIED: "the vehicle refused the request (unsigned while signing is required, or busy)",
+    MissionResult.OPERATION_CANCELLED: "the transfer was cancelled",
+    MissionResult.TIMEOUT: "the vehicle stopped answering (no reply after 5 retries)",
+}
+
+
+def describe(result: MissionResult) -> str:
+    """``NAME: words`` for a result."""
+    return f"{result.name}: {WORDS[result]}"
+
+
+@dataclass(frozen=True)
+class Timeouts:
+    """Seconds to wait for an answer, and how often to send again before giving up."""
+
+    answer_s: float = 1.5
+    item_s: float = 0.25
+    retries: int = 5
+
+
+@dataclass
+class TransferOutcome:
+    """What a transfer ended with: the result, the items (downloads), what the vehicle said."""
+
+    result: MissionResult
+    items: list[MissionItem] = field(default_factory=list)
+    vehicle_says: list[str] = field(default_factory=list)
+    elapsed_s: float = 0.0
+    resent: int = 0
+
+    @property
+    def ok(self) -> bool:
+        return self.result == MissionResult.ACCEPTED
+
+    def message(self) -> str:
+        text = describe(self.result)
+        if self.vehicle_says:
+            text += "; vehicle says: " + " | ".join(self.vehicle_says[-3:])
+        return text
+
+
+class _Session:
+    """Receive loop of one transfer: filtered by sender, addressee and mission type."""
+
+    def __init__(self, conn, mission_type: int, timeouts: Timeouts) -> None:
+        self.conn = conn
+        self.mission_type = mission_type
+        self.timeouts = timeouts
+        self.vehicle_says: list[str] = []
+        self.start = time.monotonic()
+        self.resent = 0
+
+    def ours(self, msg) -> bool:
+        if msg.get_srcSystem() != self.conn.target_system:
+            return False
+        target = getattr(msg, "target_system", 0)
+        if target not in (0, self.conn.mav.srcSystem):
+            return False
+        return getattr(msg, "mission_type", self.mission_type) == self.mission_type
+
+    def receive(self, types: list[str], deadline: float):
+        """The next message of ``types`` meant for us before ``deadline`` (None on timeout)."""
+        want = types + ["STATUSTEXT"]
+        while True:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                return None
+            msg = self.conn.recv_match(type=want, blocking=True, timeout=left)
+            if msg is None:
+                return None
+            if msg.get_type() == "STATUSTEXT":
+                if msg.get_srcSystem() == self.conn.target_system:
+                    self.vehicle_says.append(msg.text)
+                continue
+            if self.ours(msg):
+                return msg
+
+    def outcome(self, result: MissionResult, items: list[MissionItem] | None = None) -> TransferOutcome:
+        return TransferOutcome(result, items or [], self.vehicle_says, time.monotonic() - self.start, self.resent)
+
+
+def _send_item(conn, item: MissionItem, seq: int, mission_type: int, as_int: bool) -> None:
+    ts, tc = conn.target_system, conn.target_component
+    if as_int:
+        x, y = item.to_wire()
+        conn.mav.mission_item_int_send(ts, tc, seq, item.frame, item.command, item.current, item.autocontinue,
+                                       item.param1, item.param2, item.param3, item.param4, x, y, item.z, mission_type)
+    else:
+        x, y = (item.lat_deg, item.lon_deg) if item.is_global else (float(item.x), float(item.y))
+        conn.mav.mission_item_send(ts, tc, seq, item.frame, item.command, item.current, item.autocontinue,
+                                   item.param1, item.param2, item.param3, item.param4, x, y, item.z, mission_type)
+
+
+def upload(conn, items: list[MissionItem], *, mission_type: int = mi.MISSION_TYPE_MISSION,
+           progress: Progress | None = None, timeouts: Timeouts = Timeouts()) -> TransferOutcome:
+    """Upload ``items`` (numbered 0..N-1) to the vehicle ``conn.target_system`` points at."""
+    s = _Session(conn, mission_type, timeouts)
+    n = len(items)
+    ts, tc = conn.target_system, conn.target_component
+
+    def send_count() -> None:
+        conn.mav.mission_count_send(ts, tc, n, mission_type)
+
+    resend: Callable[[], None] = send_count
+    send_count()
+    deadline = time.monotonic() + timeouts.answer_s
+    tries = 0
+    done = 0
+    while True:
+        msg = s.receive(["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"], deadline)
+        if msg is None:
+            if tries >= timeouts.retries:
+                return s.outcome(MissionResult.TIMEOUT)
+            tries += 1
+            s.resent += 1
+            resend()
+            deadline = time.monotonic() + (timeouts.answer_s if done == 0 else timeouts.item_s)
+            continue
+        if msg.get_type() == "MISSION_ACK":
+            return s.outcome(MissionResult.from_wire(msg.type))
+        seq = msg.seq
+        if not 0 <= seq < n:
+            continue  # a request for an item we never announced: ignore, the vehicle will time out
+        as_int = msg.get_type() == "MISSION_REQUEST_INT"
+        _send_item(conn, items[seq], seq, mission_type, as_int)
+        resend = (lambda k=seq, i=as_int: _send_item(conn, items[k], k, mission_type, i))
+        if seq + 1 > done:
+            done = seq + 1
+            tries = 0
+            if progress:
+                progress(done, n)
+        deadline = time.monotonic() + (timeouts.answer_s if seq == n - 1 else timeouts.item_s)
+
+
+def download(conn, *, mission_type: int = mi.MISSION_TYPE_MISSION, progress: Progress | None = None,
+             timeouts: Timeouts = Timeouts()) -> TransferOutcome:
+    """Download the vehicle's mission; ``outcome.items`` holds it when ``outcome.ok``."""
+    s = _Session(conn, mission_type, timeouts)
+    ts, tc = conn.target_system, conn.target_component
+    count = None
+    for _ in range(timeouts.retries + 1):
+        conn.mav.mission_request_list_send(ts, tc, mission_type)
+        msg = s.receive(["MISSION_COUNT", "MISSION_ACK"], time.monotonic() + timeouts.answer_s)
+        if msg is None:
+            s.resent += 1
+            continue
+        if msg.get_type() == "MISSION_ACK":
+            return s.outcome(MissionResult.from_wire(msg.type))
+        count = msg.count
+        break
+    if count is None:
+        s.resent -= 1
+        return s.outcome(MissionResult.TIMEOUT)
+    got: dict[int, MissionItem] = {}
+    for seq in range(count):
+        tries = 0
+        while seq not in got:
+            conn.mav.mission_request_int_send(ts, tc, seq, mission_type)
+            deadline = time.monotonic() + timeouts.item_s
+            while seq not in got:
+                msg = s.receive(["MISSION_ITEM_INT", "MISSION_ITEM", "MISSION_ACK"], deadline)
+                if msg is None:
+                    break
+                if msg.get_type() == "MISSION_ACK":
+                    return s.outcome(MissionResult.from_wire(msg.type))
+                if 0 <= msg.seq < count and msg.seq not in got:
+                    got[msg.seq] = _item_from(msg)
+            if seq in got:
+                break
+            if tries >= timeouts.retries:
+                return s.outcome(MissionResult.TIMEOUT)
+            tries += 1
+            s.resent += 1
+        if progress:
+            progress(seq + 1, count)
+    conn.mav.mission_ack_send(ts, tc, mavlink.MAV_MISSION_ACCEPTED, mission_type)
+    return s.outcome(MissionResult.ACCEPTED, [got[k] for k in range(count)])
+
+
+def _item_from(msg) -> MissionItem:
+    if msg.get_type() == "MISSION_ITEM_INT":
+        return MissionItem.from_wire(msg.seq, msg.frame, msg.command, msg.current, msg.autocontinue, msg.param1,
+                                     msg.param2, msg.param3, msg.param4, msg.x, msg.y, msg.z, msg.mission_type)
+    x, y = msg.x, msg.y
+    if msg.frame in mi.GLOBAL_FRAMES:
+        x, y = int(round(x * 1e7)), int(round(y * 1e7))
+    elif msg.frame == mi.FRAME_LOCAL_NED:
+        x, y = x * mi.LOCAL_SCALE, y * mi.LOCAL_SCALE
+    elif math.isfinite(x) and math.isfinite(y):
+        x, y = int(x), int(y)
+    return MissionItem.from_wire(msg.seq, msg.frame, msg.command, msg.current, msg.autocontinue, msg.param1,
+                                 msg.param2, msg.param3, msg.param4, x, y, msg.z, msg.mission_type)
+
+
+def clear(conn, *, mission_type: int = mi.MISSION_TYPE_MISSION, timeouts: Timeouts = Timeouts()) -> TransferOutcome:
+    """Clear the vehicle's mission (MISSION_CLEAR_ALL, answered by MISSION_ACK)."""
+    s = _Session(conn, mission_type, timeouts)
+    for attempt in range(timeouts.retries + 1):
+        conn.mav.mission_clear_all_send(conn.target_system, conn.target_component, mission_type)
+        msg = s.receive(["MISSION_ACK"], time.monotonic() + timeouts.answer_s)
+        if msg is not None:
+            return s.outcome(MissionResult.from_wire(msg.type))
+        s.resent += attempt < timeouts.retries
+    return s.outcome(MissionResult.TIMEOUT)
