@@ -53,15 +53,13 @@ def build_vehicle(args):
     from mavreact.vehicle.estimator import make_noise
     from mavreact.vehicle.links import UdpLink
     from mavreact.vehicle.params import ParamTable
-    from mavreact.vehicle.vehicle import Vehicle
+    from mavreact.vehicle.vehicle import Vehicle, sysid_for_instance
     from sitl.geodesy import DEFAULT_HOME, Home
 
     i = args.instance
     if not 0 <= i <= 10000:
         raise UserError(f"--instance must be in [0, 10000], got {i}")
-    sysid = 1 + i
-    if sysid > 255:
-        raise UserError(f"--instance {i} gives sysid {sysid} > 255")
+    sysid = sysid_for_instance(i)
     from mavreact.vehicle.links import parse_endpoint
     try:
         sim = parse_endpoint(args.sim, "--sim") if args.sim else ("127.0.0.1", 4560 + i)

@@ -33,6 +33,12 @@ MAV_STATE_BOOT, MAV_STATE_STANDBY, MAV_STATE_ACTIVE, MAV_STATE_CRITICAL = 1, 3, 
 ZERO4 = (0.0, 0.0, 0.0, 0.0)
 
 
+def sysid_for_instance(instance: int) -> int:
+    """``1 + instance`` (the contract) for instances 0..254; a sysid is one byte, so higher
+    instances (test runs use 200..2000) wrap as the simulator wraps them: ``1 + instance % 255``."""
+    return 1 + instance % 255
+
+
 def _load_mission_service():
     try:
         from .mission_service import MissionService
@@ -53,7 +59,7 @@ class Vehicle:
                  record_timing: bool = False, clock=time.monotonic) -> None:
         from sitl.geodesy import DEFAULT_HOME
         self.instance = instance
-        self.sysid = 1 + instance
+        self.sysid = sysid_for_instance(instance)
         self.wall = clock
         self.links = list(links)
         self.params = params if params is not None else ParamTable()
@@ -73,6 +79,7 @@ class Vehicle:
         self.autopilot.mission = self.mission
         self.motors = ZERO4
         self.rejected = 0  # well-formed frames with unusable content
+        self.telemetry_errors = 0
         self.fly_setpoint = fly_setpoint
         self.exit_after_s = exit_after_s
         self.write_filter = None  # signing hook: callable(msg, link) -> bool
@@ -116,7 +123,7 @@ class Vehicle:
         fn = getattr(self.mission, "mission_current", None)
         if fn is not None:
             return fn()
-        return (0, 0, mavlink.MAV_MISSION_STATE_NO_MISSION, 0)
+        return (0, 0, mavlink.MISSION_STATE_NO_MISSION, 0)
 
     def write_allowed(self, msg, link) -> bool:
         return True if self.write_filter is None else bool(self.write_filter(msg, link))
@@ -195,7 +202,14 @@ class Vehicle:
     # ------------------------------------------------------------------ timers (wall clock)
     def _timers(self, now: float) -> None:
         for name in self.scheduler.due(now):
-            self.send(STREAMS[name][1](self))
+            try:
+                msg = STREAMS[name][1](self)
+            except Exception as exc:  # a telemetry bug must not take the autopilot down
+                self.telemetry_errors += 1
+                if self.telemetry_errors <= 3:
+                    print(f"controller: telemetry {name} failed: {exc!r}", file=sys.stderr)
+                continue
+            self.send(msg)
         self.autopilot.tick_wall(now)
         if self.sim.connected and self._ever_state and not self.sim_alive():
             self._report_sim_lost("sim link lost")
