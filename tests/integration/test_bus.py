@@ -236,3 +236,34 @@ def test_that_signing_holds_end_to_end_over_the_bus(router):
     wrong.signing.secret_key = bytes(32)
     with pytest.raises(mavlink2.MAVError, match="Invalid signature"):
         wrong.parse_buffer(frame)
+
+
+@pytest.mark.slow
+def test_that_a_real_controller_flies_over_the_bus(router, processes, instance):
+    """sitl + controller with the bus link: heartbeat, arm and the ack travel over zenoh only."""
+    processes.mavreact("sitl", "--instance", str(instance), "--speed", "max")
+    gcs_port, api_port = free_udp_port(), free_udp_port()
+    ctl = processes.start(sys.executable, "-m", "mavreact.bus.vehicle_link", "--zenoh", router, "--",
+                          "--instance", str(instance), "--gcs", f"127.0.0.1:{gcs_port}", "--api", "none",
+                          name="controller")
+    sysid = 1 + instance % 255
+    wait_for_log(processes, ctl, f"sysid {sysid} on zenoh")
+    with GroundLink.connect(sysid=sysid, endpoint=router) as link, FleetWatcher(link.session) as watcher:
+        assert wait_until(watcher.poll, timeout_s=10) == [VehicleEvent(sysid, True)]
+        hb = link.wait_heartbeat(timeout=10)
+        assert hb is not None and hb.get_srcSystem() == sysid and hb.autopilot == mavlink2.MAV_AUTOPILOT_PX4
+        wait_until(lambda: link.recv_match(type="ATTITUDE", blocking=True, timeout=0.1), timeout_s=10)
+
+        def armed():
+            link.mav.command_long_send(sysid, 1, mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)
+            ack = link.recv_match(type="COMMAND_ACK", blocking=True, timeout=0.5)
+            return ack if ack is not None and ack.result == mavlink2.MAV_RESULT_ACCEPTED else None
+        ack = wait_until(armed, timeout_s=10)
+        assert ack.command == mavlink2.MAV_CMD_COMPONENT_ARM_DISARM
+        hb = wait_until(lambda: (m := link.recv_match(type="HEARTBEAT", blocking=True, timeout=0.5))
+                        and m.base_mode & mavlink2.MAV_MODE_FLAG_SAFETY_ARMED and m, timeout_s=10)
+        assert hb.get_srcSystem() == sysid
+
+        ctl.send_signal(signal.SIGTERM)  # a clean stop drops the token
+        assert ctl.wait(15) == 0
+        assert wait_until(watcher.poll, timeout_s=10) == [VehicleEvent(sysid, False)]
