@@ -7,7 +7,8 @@
 - Magnetometer: a constant NED field (Zurich, approximately the WMM values) rotated into
   the body frame.
 - Barometer: the International Standard Atmosphere (troposphere) at the vehicle's altitude
-  above mean sea level.
+  above mean sea level, taken as geopotential altitude (0.3 hPa off the geometric tables at
+  5 km, nothing at a quadrotor's heights).
 - Optional seeded white noise (``SensorNoise``): same seed, same readings.
 
 MAVLink's integer scalings are not applied here (``sitl.wire`` does that).

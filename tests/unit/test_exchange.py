@@ -1,0 +1,125 @@
+"""sitl.exchange: lockstep clock, frames of a state, truth log; no sockets involved."""
+from __future__ import annotations
+
+import csv
+import math
+
+import pytest
+from pymavlink.dialects.v20 import common as mavlink
+
+from sitl.exchange import Exchange, SitlConfig, sanitize_controls
+from sitl.geodesy import ned_to_geodetic
+from sitl.model import rotor_wrench
+from sitl.simulator import Simulator
+from sitl.truth_log import TRUTH_HEADER, TruthLog
+from sitl.wire import Controls
+
+HOVER_U = math.sqrt(4.34 * 9.81 / (4 * 3.3e-5)) / 800.0
+
+
+def parse(frames: bytes) -> list:
+    mav = mavlink.MAVLink(None)
+    mav.robust_parsing = True
+    return mav.parse_buffer(frames) or []
+
+
+def controls(t_us, u):
+    return Controls(t_us, tuple(u) + (0.0,) * (16 - len(u)), 128, 1)
+
+
+def test_that_sim_time_starts_at_zero_and_advances_one_period_per_answer_only():
+    ex = Exchange(SitlConfig())
+    assert ex.time_usec == 0 and {m.time_usec for m in parse(ex.frames)} == {0}
+    assert not ex.answer(controls(4000, [1.0] * 4))  # not the state's time: ignored
+    assert ex.time_usec == 0
+    assert ex.answer(controls(0, [0.2] * 4))
+    assert ex.time_usec == 4000
+    assert not ex.answer(controls(0, [1.0] * 4))  # stale
+    assert ex.time_usec == 4000
+    assert [m.get_type() for m in parse(ex.frames)] == ["HIL_SENSOR", "HIL_STATE_QUATERNION"]
+
+
+def test_that_the_state_frames_carry_the_state_in_mavlink_units():
+    cfg = SitlConfig(initial_pos_ned_m=(3.0, -4.0, -10.0), initial_q_nb=(0.0, 0.0, 0.0, 2.0))  # yaw 180, normalised
+    ex = Exchange(cfg)
+    gps, hsq = [m for m in parse(ex.frames) if m.get_type() in ("HIL_GPS", "HIL_STATE_QUATERNION")]
+    lat, lon, alt = ned_to_geodetic(3.0, -4.0, -10.0, cfg.home)
+    assert hsq.attitude_quaternion == pytest.approx([0.0, 0.0, 0.0, 1.0])
+    assert (hsq.lat, hsq.lon, hsq.alt) == (round(lat * 1e7), round(lon * 1e7), round(alt * 1000))
+    assert (gps.lat, gps.lon, gps.alt, gps.fix_type, gps.satellites_visible) == (hsq.lat, hsq.lon, hsq.alt, 3, 10)
+    assert hsq.zacc == 0  # in the air with idle rotors: free fall, the accelerometer reads 0
+    assert ex.frames.endswith(hsq.get_msgbuf())  # the ground truth is the last frame of a state
+
+
+def test_that_gps_comes_at_10_hz_and_everything_else_every_exchange():
+    ex = Exchange(SitlConfig())
+    counts = {}
+    for _ in range(250):  # one sim second at 250 Hz
+        for m in parse(ex.frames):
+            counts[m.get_type()] = counts.get(m.get_type(), 0) + 1
+        ex.answer(controls(ex.time_usec, [0.0] * 4))
+    assert counts == {"HIL_SENSOR": 250, "HIL_STATE_QUATERNION": 250, "HIL_GPS": 10}
+
+
+def test_that_the_exchange_steps_exactly_like_the_in_process_motors_simulator():
+    ex = Exchange(SitlConfig())
+    sim = Simulator(actuators="motors")
+    for k in range(500):
+        u = (0.9, 0.85, 0.9, 0.86) if k < 300 else (HOVER_U,) * 4
+        ex.answer(controls(ex.time_usec, u))
+        sim.step(u, 4)
+    assert ex.x == sim.x
+    assert ex.x[2] < -1.0  # it flew
+
+
+def test_that_controls_are_clamped_and_nan_is_zero():
+    assert sanitize_controls((float("nan"), -0.5, 1.5, 0.25, 9.0)) == (0.0, 0.0, 1.0, 0.25)
+    assert sanitize_controls((float("inf"), float("-inf"))) == (1.0, 0.0, 0.0, 0.0)
+
+
+def test_that_two_runs_give_identical_bytes_and_noise_never_touches_the_ground_truth(tmp_path):
+    def run(noise, name):
+        log = TruthLog(tmp_path / name)
+        ex = Exchange(SitlConfig(sensor_noise=noise, seed=5), log)
+        out = []
+        for k in range(300):
+            out.append(ex.frames)
+            ex.answer(controls(ex.time_usec, [0.8 if k < 150 else 0.6] * 4))
+        log.close()
+        return out, (tmp_path / name).read_bytes()
+
+    a, log_a = run(True, "a.csv")
+    b, log_b = run(True, "b.csv")
+    clean, log_clean = run(False, "c.csv")
+    assert a == b and log_a == log_b
+    truth = lambda frames: [m.to_dict() for f in frames for m in parse(f)  # noqa: E731
+                            if m.get_type() == "HIL_STATE_QUATERNION"]
+    imu = lambda frames: [m.xacc for f in frames for m in parse(f) if m.get_type() == "HIL_SENSOR"]  # noqa: E731
+    assert truth(a) == truth(clean) and log_a == log_clean
+    assert imu(a) != imu(clean)
+
+
+def test_that_the_truth_log_has_the_reproduce_header_and_100_hz_rows_of_the_state(tmp_path):
+    path = tmp_path / "truth.csv"
+    log = TruthLog(path)
+    ex = Exchange(SitlConfig(), log)
+    sim = Simulator(actuators="motors")
+    states = {0: sim.x}
+    for k in range(250):
+        ex.answer(controls(ex.time_usec, [0.9] * 4))
+    for ms in range(1, 1001):
+        sim.step((0.9,) * 4, 1)
+        states[ms] = sim.x
+    assert not path.exists() and (tmp_path / "truth.csv.part").exists()
+    log.close()
+    assert not (tmp_path / "truth.csv.part").exists()
+    with open(path) as f:
+        assert f.readline().strip() == TRUTH_HEADER
+        rows = list(csv.reader(f))
+    assert len(rows) == 101
+    for i, row in enumerate(rows):
+        x = states[10 * i]
+        assert float(row[0]) == pytest.approx(i / 100, abs=1e-12)
+        assert [float(v) for v in row[1:14]] == list(x[:13])
+        assert [float(v) for v in row[14:18]] == pytest.approx(rotor_wrench(*x[13:17], ex.params))
+        assert row[18:] == ["", "", ""]
