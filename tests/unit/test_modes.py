@@ -1,0 +1,40 @@
+"""PX4 custom-mode encoding, checked against pymavlink's own PX4 tables (what MAVProxy and
+other ground stations decode with)."""
+from __future__ import annotations
+
+import pytest
+from pymavlink import mavutil
+
+from mavreact.vehicle.modes import (MAV_MODE_FLAG_SAFETY_ARMED, FlightMode, decode_custom_mode, encode_custom_mode,
+                                    heartbeat_mode_fields, mode_from_px4)
+
+PYMAVLINK_NAME = {FlightMode.HOLD: "LOITER", FlightMode.TAKEOFF: "TAKEOFF", FlightMode.LAND: "LAND",
+                  FlightMode.RETURN: "RTL", FlightMode.MISSION: "MISSION", FlightMode.OFFBOARD: "OFFBOARD"}
+
+
+@pytest.mark.parametrize("mode", list(FlightMode))
+@pytest.mark.parametrize("armed", [False, True])
+def test_that_ground_stations_decode_the_heartbeat_as_the_mode(mode, armed):
+    base, custom = heartbeat_mode_fields(mode, armed)
+    assert mavutil.interpret_px4_mode(base, custom) == PYMAVLINK_NAME[mode]
+    want_base, _, _ = mavutil.px4_map[PYMAVLINK_NAME[mode]]
+    assert base & ~MAV_MODE_FLAG_SAFETY_ARMED == want_base
+    assert bool(base & MAV_MODE_FLAG_SAFETY_ARMED) == armed
+
+
+@pytest.mark.parametrize("mode", list(FlightMode))
+def test_that_the_set_mode_parameters_of_pymavlink_select_the_mode(mode):
+    _, main, sub = mavutil.px4_map[PYMAVLINK_NAME[mode]]
+    assert mode_from_px4(main, sub) is mode
+
+
+def test_that_the_custom_mode_layout_is_main_in_byte_2_and_sub_in_byte_3():
+    assert encode_custom_mode(4, 3) == 0x03040000
+    assert decode_custom_mode(0x06060000) == (6, 6)
+
+
+def test_that_modes_without_rc_are_not_available():
+    for main in (1, 2, 3, 5, 7):  # manual, altctl, posctl, acro, stabilized
+        assert mode_from_px4(main, 0) is None
+    assert mode_from_px4(4, 99) is None
+    assert mode_from_px4(4, 0) is FlightMode.HOLD

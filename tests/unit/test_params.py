@@ -1,0 +1,70 @@
+"""The parameter table: defaults are the paper's case 1, ranges are enforced, files load
+with line numbers in errors and save atomically, and gains follow every change."""
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from mavreact.control.gains import CASE1, Saturation, ThrustLaw
+from mavreact.control.mixer import PAPER_QUAD_GEOMETRY
+from mavreact.errors import UserError
+from mavreact.vehicle.params import SPECS, ParamTable, SetResult
+
+
+def test_that_defaults_give_the_case1_gains_and_the_paper_quad_mixer():
+    t = ParamTable()
+    assert t.gains == CASE1
+    assert t.mixer_geometry == PAPER_QUAD_GEOMETRY
+    assert t.mass_kg == 4.34
+
+
+def test_that_every_default_is_inside_its_range_and_names_fit_param_id():
+    for s in SPECS:
+        assert s.check(s.default) is None, s.name
+        assert len(s.name) <= 16
+
+
+def test_that_a_change_is_seen_by_the_next_gains_read():
+    t = ParamTable()
+    v0 = t.version
+    assert t.set("RCT_KP", 3.5) == (SetResult.OK, "")
+    assert t.gains.k_p == 3.5 and t.version == v0 + 1
+    t.set("RCT_THR_LAW", 1)
+    t.set("RCT_SAT", 1)
+    assert t.gains.thrust_law is ThrustLaw.PROJ and t.gains.saturation is Saturation.HARD
+
+
+@pytest.mark.parametrize("name,value", [("RCT_KP", 0.0), ("RCT_KP", 1e6), ("RCT_ALPHA", math.nan),
+                                        ("RCT_THR_LAW", 0.5), ("RCT_SAT", 2)])
+def test_that_out_of_range_values_are_refused_and_change_nothing(name, value):
+    t = ParamTable()
+    before = dict(t.values)
+    result, reason = t.set(name, value)
+    assert result is SetResult.REFUSED and name in reason
+    assert t.values == before and t.version == 0
+
+
+def test_that_unknown_names_are_reported():
+    assert ParamTable().set("NOPE", 1.0)[0] is SetResult.UNKNOWN
+
+
+def test_that_a_params_file_loads_and_changes_are_saved(tmp_path):
+    f = tmp_path / "vehicle.params"
+    f.write_text("# gains\nRCT_KP 2.5\n1\t1\tRCT_KD\t1.5\t9\n")
+    t = ParamTable(path=f)
+    assert t["RCT_KP"] == 2.5 and t["RCT_KD"] == 1.5
+    t.set("RCT_KW", 4.0)
+    again = ParamTable(path=f)
+    assert again["RCT_KW"] == 4.0 and again["RCT_KP"] == 2.5
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temp file left
+
+
+@pytest.mark.parametrize("text,needle", [("RCT_KP two\n", ":1: RCT_KP value"), ("\nBOGUS 1\n", ":2: unknown parameter"),
+                                         ("RCT_KP 0\n", ":1: RCT_KP=0 outside"), ("RCT_KP\n", ":1: expected")])
+def test_that_a_bad_params_file_is_one_line_naming_file_and_line(tmp_path, text, needle):
+    f = tmp_path / "bad.params"
+    f.write_text(text)
+    with pytest.raises(UserError) as exc:
+        ParamTable(path=f)
+    assert needle in str(exc.value) and str(f) in str(exc.value) and "\n" not in str(exc.value)
