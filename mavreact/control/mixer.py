@@ -3,12 +3,19 @@ desaturation.
 
 Mixing is linear in squared rotor speeds ``s_i = σ_i²``. When the exact solution leaves the
 motors' range ``[σ_min², σ_max²]`` the mixer keeps the attitude torque first and gives up
-collective thrust second, as autopilot mixers do:
+collective thrust second, as PX4's mixer does, with yaw (the weakest axis of a quadrotor, and
+the one it can least afford) last:
 
-1. if the torque alone needs a wider spread of rotor speeds than the motors have, the yaw
-   torque is reduced first, then roll and pitch are scaled down together;
-2. the collective is then shifted (down from the top, up from the bottom) until every motor
-   is inside its range.
+1. roll and pitch: if they alone need a wider spread of rotor speeds than the motors have,
+   both are scaled down together (their direction kept);
+2. collective: moved (down from the top, up from the bottom) the least that lets the motors
+   make that roll/pitch torque together with some share (between none and all) of the yaw
+   demand — thrust gives way, roll and pitch torque are kept;
+3. yaw: as much of the demand as fits at that collective. Yaw never pulls the collective
+   away from the demand (a yaw demand beyond the airframe's ~0.7 N m would otherwise pull
+   it below the weight and drop the vehicle).
+
+Inside the limits every step is the identity: the mixer is the exact inverse of eq. (13).
 
 Array-generic: pass numpy arrays and ``xp=ARRAY`` for a batch.
 """
@@ -43,26 +50,27 @@ def mix(thrust_n, tau_x_nm, tau_y_nm, tau_z_nm, geo: MixerGeometry, xp=SCALAR) -
     by = tau_y_nm / (2.0 * arm * ct)
     cz = tau_z_nm / (4.0 * cq)
     zero = 0.0 * a
-    # roll/pitch spread: motors 1,3 carry ±by and 2,4 carry ±bx
+    # 1. roll/pitch: motors 1,3 carry ±by and 2,4 carry ±bx
     rp_spread = 2.0 * xp.maximum(xp.maximum(bx, -bx), xp.maximum(by, -by))
     rp_scale = xp.where(rp_spread > span, span / xp.maximum(rp_spread, 1e-300 + zero), 1.0 + zero)
     bx = bx * rp_scale
     by = by * rp_scale
-    # largest yaw fraction k in [0, 1] with spread(t_i = r_i + k y_i) <= span.
-    # Pairs (i on +cz side {1,3}, j on -cz side {2,4}): r_i - r_j + 2k cz <= span and reverse.
-    hi_pos = xp.maximum(by, -by)  # max over {1,3} of r_i
-    hi_neg = xp.maximum(bx, -bx)  # max over {2,4} of r_j
-    c2 = 2.0 * xp.maximum(cz, -cz)
-    # worst pair: r_i = +hi on one side, r_j = -hi on the other side
-    room = span - (hi_pos + hi_neg)
-    k = xp.where(c2 > room, xp.maximum(room, zero) / xp.maximum(c2, 1e-300 + zero), 1.0 + zero)
-    k = xp.minimum(xp.maximum(k, zero), 1.0 + zero)
-    cz = cz * k
+    abs_bx, abs_by = xp.maximum(bx, -bx), xp.maximum(by, -by)
+    # Yaw adds +c to motors 1,3 and -c to 2,4. For a yaw share c between 0 and cz the
+    # collective must lie in [L(c), U(c)] with L(c) = lo + max(|by| - c, |bx| + c) and
+    # U(c) = hi - max(|by| + c, |bx| - c).
+    # 2. collective: the nearest to the demand that some share of the yaw allows
+    c_lo, c_hi = xp.minimum(cz, zero), xp.maximum(cz, zero)
+    c0 = xp.minimum(xp.maximum(0.5 * (abs_by - abs_bx), c_lo), c_hi)
+    a_lo = lo + xp.maximum(abs_by - c0, abs_bx + c0)
+    c1 = xp.minimum(xp.maximum(0.5 * (abs_bx - abs_by), c_lo), c_hi)
+    a_hi = hi - xp.maximum(abs_by + c1, abs_bx - c1)
+    a = xp.minimum(xp.maximum(a, a_lo), a_hi)
+    # 3. yaw: as much of the demand as fits at that collective
+    c_min = xp.maximum(lo + abs_by - a, a - hi + abs_bx)
+    c_max = xp.minimum(a - lo - abs_bx, hi - abs_by - a)
+    cz = xp.minimum(xp.maximum(cz, c_min), c_max)
     t1, t2, t3, t4 = by + cz, bx - cz, -by + cz, -bx - cz
-    t_max = xp.maximum(xp.maximum(t1, t2), xp.maximum(t3, t4))
-    t_min = xp.minimum(xp.minimum(t1, t2), xp.minimum(t3, t4))
-    # shift the collective into range: the torque is kept, thrust gives way
-    a = xp.minimum(xp.maximum(a, lo - t_min), hi - t_max)
     inv = 1.0 / smax
     return (
         xp.sqrt(xp.minimum(xp.maximum(a + t1, lo), hi)) * inv,

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, strategies as st
+from hypothesis import given, settings, strategies as st
 
 from mavreact.control.mixer import PAPER_QUAD_GEOMETRY as GEO, mix
 from sitl.airframe import load_airframe
@@ -46,15 +46,55 @@ def test_that_outputs_are_always_in_zero_one(T, tx, ty, tz):
 
 
 @given(speeds, st.floats(-20.0, 2.0 * T_MAX))
-def test_that_a_feasible_torque_is_kept_and_the_thrust_gives_way(s, T):
+def test_that_a_feasible_roll_pitch_torque_is_kept_and_the_thrust_gives_way(s, T):
     sq = np.array(s) ** 2
     tau = wrench(sq)[1:]
-    dev = sq - sq.mean()  # the torque's rotor pattern; the collective may move it within the limits
-    t_lo = 4 * CT * (SMIN ** 2 - dev.min())
-    t_hi = 4 * CT * (SMAX ** 2 - dev.max())
+    tau[2] = 0.0
+    # the roll/pitch rotor pattern: ±by on motors 1,3 and ±bx on 2,4
+    bx, by = tau[0] / (2 * ARM * CT), tau[1] / (2 * ARM * CT)
+    half = max(abs(bx), abs(by))
+    t_lo = 4 * CT * (SMIN ** 2 + half)
+    t_hi = 4 * CT * (SMAX ** 2 - half)
     got, u = mixed_wrench(T, *tau)
     assert np.allclose(got[1:], tau, rtol=1e-9, atol=1e-9)
     assert got[0] == pytest.approx(min(max(T, t_lo), t_hi), rel=1e-9, abs=1e-6)
+
+
+def brute_force_collective_and_yaw(T, tx, ty, tz, n=4001):
+    """Independently: over a grid of yaw shares c in [0, cz], the collective interval that
+    keeps every motor in range; pick the collective nearest the demand, then the most yaw."""
+    a, bx, by, cz = T / (4 * CT), tx / (2 * ARM * CT), ty / (2 * ARM * CT), tz / (4 * CQ)
+    c = np.linspace(0.0, cz, n)
+    t = np.stack([by + c, bx - c, -by + c, -bx - c])
+    lo_a = SMIN ** 2 - t.min(axis=0)
+    hi_a = SMAX ** 2 - t.max(axis=0)
+    ok = lo_a <= hi_a
+    a_best = np.clip(a, lo_a[ok], hi_a[ok])
+    a_star = a_best[np.argmin(np.abs(a_best - a))]
+    feasible = ok & (lo_a <= a_star + 1e-6) & (a_star - 1e-6 <= hi_a)
+    c_star = c[feasible][np.argmax(np.abs(c[feasible]))]
+    return 4 * CT * a_star, 4 * CQ * c_star
+
+
+@settings(max_examples=60, deadline=None)
+@given(speeds, st.floats(-1.0, 1.0))
+def test_that_thrust_yields_the_least_and_yaw_the_most_as_an_independent_search_finds(s, tz):
+    sq = np.array(s) ** 2
+    T, tx, ty, _ = wrench(sq)
+    got, u = mixed_wrench(T, tx, ty, tz)
+    assert np.allclose(got[1:3], (tx, ty), rtol=1e-9, atol=1e-9)
+    n = 4001
+    T_ref, tz_ref = brute_force_collective_and_yaw(T, tx, ty, tz, n)
+    step = abs(tz) / (4 * CQ) / (n - 1)  # the search's resolution in squared rotor speed
+    assert got[0] == pytest.approx(T_ref, abs=2 * 4 * CT * step + 1e-9)
+    assert got[3] == pytest.approx(tz_ref, abs=2 * 4 * CQ * step + 1e-9)
+
+
+def test_that_a_yaw_demand_beyond_the_airframe_keeps_the_vehicle_in_the_air():
+    weight = 4.34 * 9.81
+    got, u = mixed_wrench(weight, 0.0, 0.0, 6.0)  # case 2 asks about 6 N m at the start
+    assert got[0] == pytest.approx(weight, rel=1e-9)
+    assert 0.6 < got[3] < 0.7  # the most yaw the paper quad's motors give at hover
 
 
 def test_that_at_full_thrust_a_roll_torque_is_kept_and_thrust_given_up():
