@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import pkgutil
 import sys
 
@@ -15,8 +16,15 @@ from . import __version__, commands
 from .errors import UserError
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors: ``mavreact CMD: error: ... (see --help)``."""
+
+    def error(self, message: str):  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="mavreact",
         description="MAVLink ground station and SITL bridge for a quadrotor flown by the reactive position controller.",
     )
@@ -41,6 +49,12 @@ def main(argv: list[str] | None = None) -> int:
         return exc.exit_code
     except KeyboardInterrupt:
         return 130
+    except BrokenPipeError:  # output piped into `head` and the like
+        try:
+            sys.stdout = open(os.devnull, "w")
+        except OSError:
+            pass
+        return 0
     except ValueError as exc:  # validation errors of dataclasses (airframe, gains, ...)
         print(f"mavreact {args.command}: error: {exc}", file=sys.stderr)
         return 2
