@@ -22,6 +22,8 @@ def register(sub) -> None:
                    help="arm at the first state and track this NED set-point (the paper's case 1), no yaw control")
     p.add_argument("--exit-after", type=float, metavar="SIM_S", help="stop after this much sim time")
     p.add_argument("--timing", metavar="FILE", help="write per-exchange wall timings as JSON at exit")
+    from mavreact.bus.session import add_bus_arguments
+    add_bus_arguments(p)
     p.set_defaults(func=run)
 
 
@@ -89,6 +91,15 @@ def build_vehicle(args):
         for lk in links:
             lk.close()
         raise UserError(str(exc.strerror or exc)) from None
+    from mavreact.bus.session import bus_requested
+    if bus_requested(args):
+        from mavreact.bus.vehicle_link import BusLink
+        try:
+            links.append(BusLink.connect(sysid, endpoint=args.zenoh, config_file=args.zenoh_config, fleet=args.fleet))
+        except BaseException:
+            for lk in links:
+                lk.close()
+            raise
     noise = make_noise(args.noise_psd, args.noise_seed, args.noise_sample_time)
     return Vehicle(i, sim, links, params, home, noise=noise, fly_setpoint=fly, exit_after_s=args.exit_after,
                    record_timing=bool(args.timing))

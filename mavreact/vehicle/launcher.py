@@ -1,0 +1,121 @@
+"""``mavreact up``'s engine: start a simulator and a controller per vehicle, supervise them,
+stop them all.
+
+Each child runs in its own session (process group) with its output in ``log_dir``. A
+controller that exits is reported and restarted (at most ``MAX_RESTARTS`` times in
+``RESTART_WINDOW_S``); a simulator that exits is reported (its controller keeps retrying the
+sim link). ``stop()`` sends SIGTERM to every process group, waits, then SIGKILLs stragglers.
+"""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+MAX_RESTARTS = 5
+RESTART_WINDOW_S = 30.0
+RESTART_DELAY_S = 0.5
+STOP_GRACE_S = 5.0
+
+
+@dataclass
+class Child:
+    name: str
+    argv: list[str]
+    log_path: Path
+    restart: bool
+    proc: subprocess.Popen | None = None
+    restarts: list[float] = field(default_factory=list)
+    given_up: bool = False
+    restart_at: float | None = None
+
+
+class Launcher:
+    def __init__(self, log_dir: Path, out=sys.stdout) -> None:
+        self.log_dir = Path(log_dir)
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        self.children: list[Child] = []
+        self.out = out
+
+    def say(self, text: str) -> None:
+        print(text, file=self.out, flush=True)
+
+    def add(self, name: str, argv: list[str], restart: bool) -> Child:
+        child = Child(name, argv, self.log_dir / f"{name.replace(' ', '-')}.log", restart)
+        self.children.append(child)
+        return child
+
+    def start(self, child: Child) -> None:
+        log = open(child.log_path, "ab")
+        try:
+            child.proc = subprocess.Popen(child.argv, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                          start_new_session=True, env=dict(os.environ, PYTHONUNBUFFERED="1"))
+        finally:
+            log.close()
+        self.say(f"started {child.name} (pid {child.proc.pid})")
+
+    def start_all(self) -> None:
+        for child in self.children:
+            self.start(child)
+
+    def last_line(self, child: Child) -> str:
+        try:
+            lines = child.log_path.read_text(errors="replace").strip().splitlines()
+        except OSError:
+            return ""
+        return lines[-1] if lines else ""
+
+    def supervise_once(self, now: float) -> None:
+        for child in self.children:
+            if child.proc is None:
+                if child.restart_at is not None and now >= child.restart_at:
+                    child.restart_at = None
+                    self.start(child)
+                continue
+            code = child.proc.poll()
+            if code is None:
+                continue
+            child.proc = None
+            why = self.last_line(child)
+            self.say(f"{child.name} exited with code {code}" + (f": {why}" if why else ""))
+            if not child.restart or child.given_up:
+                continue
+            child.restarts = [t for t in child.restarts if now - t < RESTART_WINDOW_S] + [now]
+            if len(child.restarts) > MAX_RESTARTS:
+                child.given_up = True
+                self.say(f"{child.name} exited {MAX_RESTARTS} times in {RESTART_WINDOW_S:g} s: not restarting "
+                         f"(log {child.log_path})")
+                continue
+            self.say(f"restarting {child.name}")
+            child.restart_at = now + RESTART_DELAY_S
+
+    def running(self) -> list[Child]:
+        return [c for c in self.children if c.proc is not None and c.proc.poll() is None]
+
+    def stop(self) -> None:
+        procs = [c.proc for c in self.children if c.proc is not None]
+        for p in procs:
+            if p.poll() is None:
+                try:
+                    os.killpg(p.pid, signal.SIGTERM)
+                except ProcessLookupError:
+                    pass
+        deadline = time.monotonic() + STOP_GRACE_S
+        for p in procs:
+            try:
+                p.wait(timeout=max(0.05, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                pass
+        for p in procs:
+            # the group too: a child's own children must not outlive it
+            try:
+                os.killpg(p.pid, signal.SIGKILL)
+            except (ProcessLookupError, PermissionError):
+                pass
+            p.wait()
+        for c in self.children:
+            c.proc = None
