@@ -1,0 +1,258 @@
+"""``mavreact bench bus``: the zenoh bus's latency and the largest fleet flown in real time.
+
+Latency: a ``mavreact router`` process on a free loopback port; a :class:`VehicleBus`
+publishes ATTITUDE frames at ``--rate`` Hz (the controller's send path) and a
+:class:`GroundLink` receives them (``recv_match`` returns: callback, queue, wake-up, parse);
+median and p99 of put-to-receive in microseconds.
+
+Fleet: for N = 1, 2, 4, 6, 8, ... vehicles, start N ``sitl --speed 1`` and N controllers
+with the bus link (``python -m mavreact.bus.vehicle_link``, each flying the paper's case-1
+set-point), plus a fleet-wide ground link parsing every frame (the dashboard's load). Once
+all run, measure ``--window`` wall seconds: a control step is *late* when its state reaches
+the controller more than one exchange period after the real-time schedule. The largest N
+whose worst vehicle has fewer than 1 % late steps is ``fleet_realtime_max``.
+"""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+EXCHANGE_HZ = 250.0
+LATE_LIMIT = 0.01
+FLEET_SIZES = (1, 2, 4, 6, 8, 10, 12, 14, 16)
+
+
+def add_arguments(p) -> None:
+    p.add_argument("--samples", type=int, default=2000, help="latency samples (default 2000)")
+    p.add_argument("--rate", type=float, default=250.0, help="publish rate for the latency part, Hz (default 250)")
+    p.add_argument("--fleet-max", type=int, default=12, help="largest fleet to try (default 12; 0 skips the fleet part)")
+    p.add_argument("--window", type=float, default=10.0, help="measured wall seconds per fleet size (default 10)")
+
+
+def run(args) -> dict:
+    from mavreact.errors import UserError
+
+    if args.samples < 10 or not 1 <= args.rate <= 10000 or args.window <= 0 or args.fleet_max < 0:
+        raise UserError("bench bus: need --samples >= 10, 1 <= --rate <= 10000, --window > 0, --fleet-max >= 0")
+    # The figures depend on what else runs on the machine: record how busy it was.
+    result: dict = {"bench": "bus", "cpus": os.cpu_count(), "load_avg_1min_at_start": round(os.getloadavg()[0], 2)}
+    with tempfile.TemporaryDirectory(prefix="mavreact-bench-bus-") as tmp:
+        router, endpoint = _start_router(Path(tmp))
+        try:
+            result.update(_latency(endpoint, args.samples, args.rate))
+            if args.fleet_max:
+                result.update(_fleet(endpoint, Path(tmp), args.fleet_max, args.window))
+        finally:
+            _stop([router])
+    return result
+
+
+# --- processes -------------------------------------------------------------------------------
+
+def _free_port(kind=socket.SOCK_STREAM) -> int:
+    s = socket.socket(socket.AF_INET, kind)
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    return port
+
+
+def _spawn(args: list[str], log: Path) -> subprocess.Popen:
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    with open(log, "wb") as f:
+        return subprocess.Popen([sys.executable, *args], stdout=f, stderr=subprocess.STDOUT,
+                                start_new_session=True, env=env)
+
+
+def _wait_line(proc: subprocess.Popen, log: Path, text: str, timeout_s: float = 60.0) -> None:
+    from mavreact.errors import OperationFailed
+
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if text in log.read_text(errors="replace"):
+            return
+        if proc.poll() is not None:
+            break
+        time.sleep(0.05)
+    tail = log.read_text(errors="replace").strip().splitlines()[-1:] or ["(no output)"]
+    raise OperationFailed(f"bench bus: {log.stem} did not print {text!r}: {tail[0]}")
+
+
+def _stop(procs: list[subprocess.Popen], timeout_s: float = 10.0) -> None:
+    for p in procs:
+        if p.poll() is None:
+            try:
+                os.killpg(p.pid, signal.SIGTERM)
+            except ProcessLookupError:
+                pass
+    deadline = time.monotonic() + timeout_s
+    for p in procs:
+        try:
+            p.wait(max(0.1, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            try:
+                os.killpg(p.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            p.wait()
+
+
+def _start_router(tmp: Path) -> tuple[subprocess.Popen, str]:
+    from mavreact.bus.router import READY_PREFIX
+
+    endpoint = f"tcp/127.0.0.1:{_free_port()}"
+    log = tmp / "router.log"
+    proc = _spawn(["-m", "mavreact", "router", "--listen", endpoint], log)
+    _wait_line(proc, log, READY_PREFIX)
+    return proc, endpoint
+
+
+# --- latency ---------------------------------------------------------------------------------
+
+def _latency(endpoint: str, samples: int, rate_hz: float) -> dict:
+    from pymavlink.dialects.v20 import common as mavlink2
+
+    from mavreact.bus.ground_link import GroundLink
+    from mavreact.bus.vehicle_bus import VehicleBus
+
+    mav = mavlink2.MAVLink(None, srcSystem=1, srcComponent=1)
+    period = 1.0 / rate_hz
+    lat_us: list[float] = []
+    put_us: list[float] = []
+    with VehicleBus.connect(sysid=1, endpoint=endpoint) as bus, GroundLink.connect(sysid=1, endpoint=endpoint) as link:
+        frame = bytes(mavlink2.MAVLink_attitude_message(0, 0.1, 0.2, 0.3, 0, 0, 0).pack(mav))
+        deadline = time.monotonic() + 5.0
+        while link.recv_match(type="ATTITUDE", blocking=True, timeout=0.05) is None:  # routes established
+            bus.publish("ATTITUDE", frame)
+            if time.monotonic() > deadline:
+                raise RuntimeError("bench bus: no frame crossed the router in 5 s")
+        while link.recv_msg() is not None:
+            pass
+        for k in range(samples + 50):
+            frame = bytes(mavlink2.MAVLink_attitude_message(k, 0.1, 0.2, 0.3, 0, 0, 0).pack(mav))
+            t0 = time.perf_counter_ns()
+            bus.publish("ATTITUDE", frame)
+            t1 = time.perf_counter_ns()
+            msg = link.recv_match(type="ATTITUDE", blocking=True, timeout=1.0)
+            while msg is not None and msg.time_boot_ms != k:  # a late warm-up frame: skip it
+                msg = link.recv_match(type="ATTITUDE", blocking=True, timeout=1.0)
+            t2 = time.perf_counter_ns()
+            if msg is not None and k >= 50:  # 50 warm-up samples
+                lat_us.append((t2 - t0) / 1e3)
+                put_us.append((t1 - t0) / 1e3)
+            time.sleep(max(0.0, period - (time.perf_counter_ns() - t0) / 1e9))
+    if not lat_us:
+        raise RuntimeError("bench bus: no latency sample arrived")
+    lat_us.sort()
+    return {"latency_us": {"median": round(statistics.median(lat_us), 1),
+                           "p99": round(lat_us[min(len(lat_us) - 1, int(0.99 * len(lat_us)))], 1),
+                           "samples": len(lat_us), "lost": samples - len(lat_us)},
+            "publish_call_us": {"median": round(statistics.median(put_us), 1)},
+            "latency_rate_hz": rate_hz}
+
+
+# --- fleet -----------------------------------------------------------------------------------
+
+def _free_instances(count: int) -> int:
+    """A first instance i with the sim TCP and GCS UDP ports of i..i+count-1 free."""
+    import random
+
+    rng = random.Random(os.getpid() ^ time.monotonic_ns())
+    for _ in range(200):
+        base = rng.randrange(2100, 2900)
+        ok = True
+        for i in range(base, base + count):
+            for port, kind in ((4560 + i, socket.SOCK_STREAM), (18570 + i, socket.SOCK_DGRAM)):
+                s = socket.socket(socket.AF_INET, kind)
+                try:
+                    s.bind(("127.0.0.1", port))
+                except OSError:
+                    ok = False
+                finally:
+                    s.close()
+        if ok:
+            return base
+    raise RuntimeError("bench bus: no free block of instance ports")
+
+
+def _fleet(endpoint: str, tmp: Path, fleet_max: int, window_s: float) -> dict:
+    trials = []
+    best = 0
+    for n in [s for s in FLEET_SIZES if s <= fleet_max]:
+        trial = _fly_fleet(endpoint, tmp / f"fleet{n}", n, window_s)
+        trials.append(trial)
+        if trial["worst_late_fraction"] < LATE_LIMIT:
+            best = n
+        else:
+            break
+    return {"fleet_realtime_max": best, "fleet_late_limit": LATE_LIMIT, "fleet_trials": trials,
+            "fleet_window_s": window_s, "fleet_exchange_hz": EXCHANGE_HZ,
+            "fleet_ground_load": "one fleet-wide GroundLink parsing every frame (dashboard stand-in)"}
+
+
+def _fly_fleet(endpoint: str, tmp: Path, n: int, window_s: float) -> dict:
+    from mavreact.bus.ground_link import GroundLink
+
+    tmp.mkdir(parents=True, exist_ok=True)
+    base = _free_instances(n)
+    procs: list[subprocess.Popen] = []
+    timing = [tmp / f"timing{k}.json" for k in range(n)]
+    received = 0
+    try:
+        with GroundLink.connect(sysid=None, endpoint=endpoint) as dashboard:
+            for k in range(n):
+                i = base + k
+                log = tmp / f"sitl{k}.log"
+                procs.append(_spawn(["-m", "mavreact", "sitl", "--instance", str(i), "--speed", "1",
+                                     "--initial-position", f"{3.0 * k},0,0"], log))
+                _wait_line(procs[-1], log, "listening")
+            for k in range(n):
+                i = base + k
+                log = tmp / f"controller{k}.log"
+                procs.append(_spawn(["-m", "mavreact.bus.vehicle_link", "--zenoh", endpoint, "--",
+                                     "--instance", str(i), "--gcs", f"127.0.0.1:{18570 + i}", "--api", "none",
+                                     "--fly-setpoint", f"{3.0 * k + 1},1,-2", "--timing", str(timing[k])], log))
+            for k in range(n):
+                _wait_line(procs[n + k], tmp / f"controller{k}.log", "on zenoh")
+            time.sleep(2.0)  # let every sim connect and settle into its pacing
+            start = time.perf_counter()
+            end = start + window_s
+            while time.perf_counter() < end:
+                if dashboard.recv_match(blocking=True, timeout=0.05) is not None:
+                    received += 1
+                    while dashboard.recv_msg() is not None:
+                        received += 1
+            dashboard_dropped = dashboard.dropped
+    finally:
+        _stop(procs[n:])  # controllers first: they write their timing files on SIGTERM
+        _stop(procs[:n])
+    fractions = [_late_fraction(f, start, end) for f in timing]
+    return {"vehicles": n, "worst_late_fraction": round(max(fractions), 5),
+            "mean_late_fraction": round(sum(fractions) / n, 5),
+            "dashboard_msgs_per_s": round(received / window_s, 1), "dashboard_dropped": dashboard_dropped}
+
+
+def _late_fraction(path: Path, start: float, end: float) -> float:
+    """Share of the control steps in [start, end] whose state came more than one exchange
+    period behind the real-time schedule (1.0 if the vehicle never reported)."""
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return 1.0
+    period = 1.0 / EXCHANGE_HZ
+    steps = [(k, t) for k, t in enumerate(data.get("arrival_s", [])) if start <= t <= end]
+    expected = int((end - start) * EXCHANGE_HZ)
+    if not steps or expected <= 0:
+        return 1.0
+    anchor = min(t - k * period for k, t in steps)
+    late = sum(1 for k, t in steps if t - k * period - anchor > period)
+    missing = max(0, expected - len(steps))  # steps that never happened in the window are late too
+    return min(1.0, (late + missing) / expected)
