@@ -67,6 +67,13 @@ class Client:
     def wait_type(self, name: str, timeout: float = 10.0, pred=lambda m: True):
         return self.wait(lambda m: m.get_type() == name and pred(m), timeout, name)
 
+    def since(self, start: int, name: str, timeout: float = 5.0, pred=lambda m: True):
+        """A ``name`` message received after ``self.log[start]`` (already, or waited for)."""
+        for m in self.log[start:]:
+            if m.get_type() == name and pred(m):
+                return m
+        return self.wait_type(name, timeout, pred)
+
     def connect(self, timeout: float = 20.0):
         return self.wait_type("HEARTBEAT", timeout)
 
