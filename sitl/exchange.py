@@ -1,7 +1,8 @@
 """The lockstep exchange without any IO: sim clock, vehicle state, the frames of one state.
 
 ``Exchange.frames`` holds the MAVLink bytes describing the current state (``HIL_SENSOR``,
-``HIL_GPS`` when due, ``HIL_STATE_QUATERNION`` last), stamped with ``time_usec``.
+``HIL_GPS`` when due, ``ODOMETRY`` if enabled, ``HIL_STATE_QUATERNION`` last), stamped with
+``time_usec``.
 ``Exchange.answer(controls)`` advances one exchange step, and only when the controls answer
 the current state (their ``time_usec`` equals it); anything else is ignored. Sim time is an
 integer count of microseconds: it starts at 0 and moves only here, so the same sequence of
@@ -42,6 +43,7 @@ class SitlConfig:
     seed: int = 0
     truth_csv: Path | None = None
     sensor_noise: bool = False
+    odometry: bool = False
     host: str = "127.0.0.1"
     lost_timeout_s: float = 1.0
 
@@ -180,6 +182,8 @@ class Exchange:
             out += enc.hil_gps(t, gps.lat_deg, gps.lon_deg, gps.alt_m, gps.vel_ned_m_s)
             while self.next_gps_us <= t:
                 self.next_gps_us += self.gps_period_us
+        if self.config.odometry:
+            out += enc.odometry(t, (x[0], x[1], x[2]), q, vel, (x[10], x[11], x[12]))
         out += enc.hil_state_quaternion(t, q, (x[10], x[11], x[12]), lat, lon, alt, vel, acc_true)
         return out
 

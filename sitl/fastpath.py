@@ -40,21 +40,25 @@ def motors_steps(x, u1: float, u2: float, u3: float, u4: float, p: PlantParams, 
     jzy, jxz, jyx = jz - jy, jx - jz, jy - jx
     h2 = 0.5 * dt_s
     h6 = dt_s / 6.0
+    # q̇ = ½ q ⊗ ω: the ½ is folded into the step sizes below; scaling by a power of two is
+    # exact, so the result is bit-identical to the generic path.
+    h4, h12 = 0.5 * h2, 0.5 * h6
     sqrt = math.sqrt
     for _ in range(n_steps):
         # ---- stage 1: derivative at x -------------------------------------------------
         q1, q2, q3, q4 = s1 * s1, s2 * s2, s3 * s3, s4 * s4
         a = ct * (q1 + q2 + q3 + q4) / mass
+        a2 = -2.0 * a  # exact: (-a)(2 r) == (-2a) r bit for bit
         tx = act * (q2 - q4)
         ty = act * (q1 - q3)
         tz = cq * (q1 - q2 + q3 - q4)
-        a_vx = -a * (2.0 * (qx * qz + qw * qy))
-        a_vy = -a * (2.0 * (qy * qz - qw * qx))
+        a_vx = a2 * (qx * qz + qw * qy)
+        a_vy = a2 * (qy * qz - qw * qx)
         a_vz = g - a * (1.0 - 2.0 * (qx * qx + qy * qy))
-        a_qw = 0.5 * (-qx * wx - qy * wy - qz * wz)
-        a_qx = 0.5 * (qw * wx + qy * wz - qz * wy)
-        a_qy = 0.5 * (qw * wy + qz * wx - qx * wz)
-        a_qz = 0.5 * (qw * wz + qx * wy - qy * wx)
+        a_qw = (-qx * wx - qy * wy - qz * wz)
+        a_qx = (qw * wx + qy * wz - qz * wy)
+        a_qy = (qw * wy + qz * wx - qx * wz)
+        a_qz = (qw * wz + qx * wy - qy * wx)
         a_wx = (tx - jzy * wy * wz) / jx
         a_wy = (ty - jxz * wz * wx) / jy
         a_wz = (tz - jyx * wx * wy) / jz
@@ -63,10 +67,10 @@ def motors_steps(x, u1: float, u2: float, u3: float, u4: float, p: PlantParams, 
         a_s3 = k * (c3 - s3)
         a_s4 = k * (c4 - s4)
         # ---- stage 2: derivative at x + h/2 k1 ----------------------------------------
-        Qw = qw + h2 * a_qw
-        Qx = qx + h2 * a_qx
-        Qy = qy + h2 * a_qy
-        Qz = qz + h2 * a_qz
+        Qw = qw + h4 * a_qw
+        Qx = qx + h4 * a_qx
+        Qy = qy + h4 * a_qy
+        Qz = qz + h4 * a_qz
         Vx = vx + h2 * a_vx
         Vy = vy + h2 * a_vy
         Vz = vz + h2 * a_vz
@@ -80,16 +84,17 @@ def motors_steps(x, u1: float, u2: float, u3: float, u4: float, p: PlantParams, 
         b_px, b_py, b_pz = Vx, Vy, Vz
         q1, q2, q3, q4 = S1 * S1, S2 * S2, S3 * S3, S4 * S4
         a = ct * (q1 + q2 + q3 + q4) / mass
+        a2 = -2.0 * a  # exact: (-a)(2 r) == (-2a) r bit for bit
         tx = act * (q2 - q4)
         ty = act * (q1 - q3)
         tz = cq * (q1 - q2 + q3 - q4)
-        b_vx = -a * (2.0 * (Qx * Qz + Qw * Qy))
-        b_vy = -a * (2.0 * (Qy * Qz - Qw * Qx))
+        b_vx = a2 * (Qx * Qz + Qw * Qy)
+        b_vy = a2 * (Qy * Qz - Qw * Qx)
         b_vz = g - a * (1.0 - 2.0 * (Qx * Qx + Qy * Qy))
-        b_qw = 0.5 * (-Qx * Wx - Qy * Wy - Qz * Wz)
-        b_qx = 0.5 * (Qw * Wx + Qy * Wz - Qz * Wy)
-        b_qy = 0.5 * (Qw * Wy + Qz * Wx - Qx * Wz)
-        b_qz = 0.5 * (Qw * Wz + Qx * Wy - Qy * Wx)
+        b_qw = (-Qx * Wx - Qy * Wy - Qz * Wz)
+        b_qx = (Qw * Wx + Qy * Wz - Qz * Wy)
+        b_qy = (Qw * Wy + Qz * Wx - Qx * Wz)
+        b_qz = (Qw * Wz + Qx * Wy - Qy * Wx)
         b_wx = (tx - jzy * Wy * Wz) / jx
         b_wy = (ty - jxz * Wz * Wx) / jy
         b_wz = (tz - jyx * Wx * Wy) / jz
@@ -98,10 +103,10 @@ def motors_steps(x, u1: float, u2: float, u3: float, u4: float, p: PlantParams, 
         b_s3 = k * (c3 - S3)
         b_s4 = k * (c4 - S4)
         # ---- stage 3: derivative at x + h/2 k2 ----------------------------------------
-        Qw = qw + h2 * b_qw
-        Qx = qx + h2 * b_qx
-        Qy = qy + h2 * b_qy
-        Qz = qz + h2 * b_qz
+        Qw = qw + h4 * b_qw
+        Qx = qx + h4 * b_qx
+        Qy = qy + h4 * b_qy
+        Qz = qz + h4 * b_qz
         Vx = vx + h2 * b_vx
         Vy = vy + h2 * b_vy
         Vz = vz + h2 * b_vz
@@ -115,16 +120,17 @@ def motors_steps(x, u1: float, u2: float, u3: float, u4: float, p: PlantParams, 
         c_px, c_py, c_pz = Vx, Vy, Vz
         q1, q2, q3, q4 = S1 * S1, S2 * S2, S3 * S3, S4 * S4
         a = ct * (q1 + q2 + q3 + q4) / mass
+        a2 = -2.0 * a  # exact: (-a)(2 r) == (-2a) r bit for bit
         tx = act * (q2 - q4)
         ty = act * (q1 - q3)
         tz = cq * (q1 - q2 + q3 - q4)
-        c_vx = -a * (2.0 * (Qx * Qz + Qw * Qy))
-        c_vy = -a * (2.0 * (Qy * Qz - Qw * Qx))
+        c_vx = a2 * (Qx * Qz + Qw * Qy)
+        c_vy = a2 * (Qy * Qz - Qw * Qx)
         c_vz = g - a * (1.0 - 2.0 * (Qx * Qx + Qy * Qy))
-        c_qw = 0.5 * (-Qx * Wx - Qy * Wy - Qz * Wz)
-        c_qx = 0.5 * (Qw * Wx + Qy * Wz - Qz * Wy)
-        c_qy = 0.5 * (Qw * Wy + Qz * Wx - Qx * Wz)
-        c_qz = 0.5 * (Qw * Wz + Qx * Wy - Qy * Wx)
+        c_qw = (-Qx * Wx - Qy * Wy - Qz * Wz)
+        c_qx = (Qw * Wx + Qy * Wz - Qz * Wy)
+        c_qy = (Qw * Wy + Qz * Wx - Qx * Wz)
+        c_qz = (Qw * Wz + Qx * Wy - Qy * Wx)
         c_wx = (tx - jzy * Wy * Wz) / jx
         c_wy = (ty - jxz * Wz * Wx) / jy
         c_wz = (tz - jyx * Wx * Wy) / jz
@@ -133,10 +139,10 @@ def motors_steps(x, u1: float, u2: float, u3: float, u4: float, p: PlantParams, 
         c_s3 = k * (c3 - S3)
         c_s4 = k * (c4 - S4)
         # ---- stage 4: derivative at x + h k3 ------------------------------------------
-        Qw = qw + dt_s * c_qw
-        Qx = qx + dt_s * c_qx
-        Qy = qy + dt_s * c_qy
-        Qz = qz + dt_s * c_qz
+        Qw = qw + h2 * c_qw
+        Qx = qx + h2 * c_qx
+        Qy = qy + h2 * c_qy
+        Qz = qz + h2 * c_qz
         Vx = vx + dt_s * c_vx
         Vy = vy + dt_s * c_vy
         Vz = vz + dt_s * c_vz
@@ -149,6 +155,7 @@ def motors_steps(x, u1: float, u2: float, u3: float, u4: float, p: PlantParams, 
         S4 = s4 + dt_s * c_s4
         q1, q2, q3, q4 = S1 * S1, S2 * S2, S3 * S3, S4 * S4
         a = ct * (q1 + q2 + q3 + q4) / mass
+        a2 = -2.0 * a  # exact: (-a)(2 r) == (-2a) r bit for bit
         tx = act * (q2 - q4)
         ty = act * (q1 - q3)
         tz = cq * (q1 - q2 + q3 - q4)
@@ -156,12 +163,12 @@ def motors_steps(x, u1: float, u2: float, u3: float, u4: float, p: PlantParams, 
         px = px + h6 * (vx + 2.0 * (b_px + c_px) + Vx)
         py = py + h6 * (vy + 2.0 * (b_py + c_py) + Vy)
         pz = pz + h6 * (vz + 2.0 * (b_pz + c_pz) + Vz)
-        nqw = qw + h6 * (a_qw + 2.0 * (b_qw + c_qw) + 0.5 * (-Qx * Wx - Qy * Wy - Qz * Wz))
-        nqx = qx + h6 * (a_qx + 2.0 * (b_qx + c_qx) + 0.5 * (Qw * Wx + Qy * Wz - Qz * Wy))
-        nqy = qy + h6 * (a_qy + 2.0 * (b_qy + c_qy) + 0.5 * (Qw * Wy + Qz * Wx - Qx * Wz))
-        nqz = qz + h6 * (a_qz + 2.0 * (b_qz + c_qz) + 0.5 * (Qw * Wz + Qx * Wy - Qy * Wx))
-        vx = vx + h6 * (a_vx + 2.0 * (b_vx + c_vx) + -a * (2.0 * (Qx * Qz + Qw * Qy)))
-        vy = vy + h6 * (a_vy + 2.0 * (b_vy + c_vy) + -a * (2.0 * (Qy * Qz - Qw * Qx)))
+        nqw = qw + h12 * (a_qw + 2.0 * (b_qw + c_qw) + (-Qx * Wx - Qy * Wy - Qz * Wz))
+        nqx = qx + h12 * (a_qx + 2.0 * (b_qx + c_qx) + (Qw * Wx + Qy * Wz - Qz * Wy))
+        nqy = qy + h12 * (a_qy + 2.0 * (b_qy + c_qy) + (Qw * Wy + Qz * Wx - Qx * Wz))
+        nqz = qz + h12 * (a_qz + 2.0 * (b_qz + c_qz) + (Qw * Wz + Qx * Wy - Qy * Wx))
+        vx = vx + h6 * (a_vx + 2.0 * (b_vx + c_vx) + a2 * (Qx * Qz + Qw * Qy))
+        vy = vy + h6 * (a_vy + 2.0 * (b_vy + c_vy) + a2 * (Qy * Qz - Qw * Qx))
         vz = vz + h6 * (a_vz + 2.0 * (b_vz + c_vz) + (g - a * (1.0 - 2.0 * (Qx * Qx + Qy * Qy))))
         wx = wx + h6 * (a_wx + 2.0 * (b_wx + c_wx) + (tx - jzy * Wy * Wz) / jx)
         wy = wy + h6 * (a_wy + 2.0 * (b_wy + c_wy) + (ty - jxz * Wz * Wx) / jy)

@@ -36,13 +36,17 @@ MSG_ID_HIL_ACTUATOR_CONTROLS = 93
 MSG_ID_HIL_SENSOR = 107
 MSG_ID_HIL_GPS = 113
 MSG_ID_HIL_STATE_QUATERNION = 115
-CRC_EXTRA = {93: 47, 107: 108, 113: 124, 115: 4}
+MSG_ID_ODOMETRY = 331
+CRC_EXTRA = {93: 47, 107: 108, 113: 124, 115: 4, 331: 91}
+MAV_FRAME_LOCAL_NED = 1
 
 _HEADER = struct.Struct("<BBBBBBBHB")
 _HIL_SENSOR = struct.Struct("<QfffffffffffffIB")
 _HIL_GPS = struct.Struct("<QiiiHHHhhhHBBBH")
 _HIL_STATE_QUATERNION = struct.Struct("<QfffffffiiihhhHHhhh")
 _HIL_ACTUATOR_CONTROLS = struct.Struct("<QQ16fB")
+_ODOMETRY = struct.Struct("<Qfff4fffffff21f21fBBBBb")
+_NO_COVARIANCE = (float("nan"),) + (0.0,) * 20  # first element NaN: covariance unknown
 
 # HIL_SENSOR_UPDATED_FLAGS: accel, gyro, mag (bits 0-8), abs pressure, pressure alt, temperature.
 FIELDS_IMU_MAG_BARO = 0x1FF | 0x200 | 0x800 | 0x1000
@@ -129,6 +133,16 @@ class Encoder:
             _i16(acc_frd_m_s2[0] / G_PER_MG), _i16(acc_frd_m_s2[1] / G_PER_MG), _i16(acc_frd_m_s2[2] / G_PER_MG)))
 
 
+    def odometry(self, time_usec: int, pos_ned_m, q_nb, vel_ned_m_s, rates_frd_rad_s) -> bytes:
+        """``ODOMETRY`` of the ground truth in float32: pose and velocity in MAV_FRAME_LOCAL_NED
+        (relative to home), body rates FRD. Covariances unknown."""
+        return self.frame(MSG_ID_ODOMETRY, _ODOMETRY.pack(
+            time_usec, pos_ned_m[0], pos_ned_m[1], pos_ned_m[2], q_nb[0], q_nb[1], q_nb[2], q_nb[3],
+            vel_ned_m_s[0], vel_ned_m_s[1], vel_ned_m_s[2],
+            rates_frd_rad_s[0], rates_frd_rad_s[1], rates_frd_rad_s[2],
+            *_NO_COVARIANCE, *_NO_COVARIANCE, MAV_FRAME_LOCAL_NED, MAV_FRAME_LOCAL_NED, 0, 0, 0))
+
+
 class ControlsReader:
     """Accumulates received bytes and yields the valid ``HIL_ACTUATOR_CONTROLS`` in them.
 
@@ -147,6 +161,18 @@ class ControlsReader:
 
     def feed(self, data: bytes) -> list[Controls]:
         """Append ``data`` and return the controls frames completed by it, in order."""
+        n = len(data)
+        if not self.buf and n > HEADER_LEN and data[0] == STX_V2 and n == HEADER_LEN + data[1] + 2 \
+                and data[7] == MSG_ID_HIL_ACTUATOR_CONTROLS and data[8] == 0 and data[9] == 0 and not data[2] & 1:
+            # The lockstep case: exactly one unsigned controls frame arrived. Same checks, less work.
+            end = n - 2
+            if _crc(data[1:end] + b"\x2f") == data[end] | (data[end + 1] << 8):  # CRC_EXTRA 47
+                self.frames += 1
+                payload = data[HEADER_LEN:end]
+                if len(payload) < _HIL_ACTUATOR_CONTROLS.size:
+                    payload = payload + bytes(_HIL_ACTUATOR_CONTROLS.size - len(payload))
+                f = _HIL_ACTUATOR_CONTROLS.unpack(payload[:_HIL_ACTUATOR_CONTROLS.size])
+                return [Controls(f[0], f[2:18], f[18], f[1])]
         buf = self.buf
         buf += data
         out: list[Controls] = []

@@ -123,3 +123,16 @@ def test_that_the_truth_log_has_the_reproduce_header_and_100_hz_rows_of_the_stat
         assert [float(v) for v in row[1:14]] == list(x[:13])
         assert [float(v) for v in row[14:18]] == pytest.approx(rotor_wrench(*x[13:17], ex.params))
         assert row[18:] == ["", "", ""]
+
+
+def test_that_odometry_when_enabled_carries_the_state_in_float32_before_the_ground_truth():
+    ex = Exchange(SitlConfig(odometry=True, initial_pos_ned_m=(1.0, 2.0, -3.0)))
+    for _ in range(101):  # 0.404 s: not a GPS instant
+        ex.answer(controls(ex.time_usec, [0.8, 0.75, 0.8, 0.76]))
+    msgs = parse(ex.frames)
+    assert [m.get_type() for m in msgs] == ["HIL_SENSOR", "ODOMETRY", "HIL_STATE_QUATERNION"]
+    odo = msgs[1]
+    assert odo.time_usec == ex.time_usec and (odo.frame_id, odo.child_frame_id) == (1, 1)
+    assert (odo.x, odo.y, odo.z, odo.vx, odo.vy, odo.vz) == pytest.approx(ex.x[0:3] + ex.x[7:10], rel=1e-6, abs=1e-6)
+    assert odo.q == pytest.approx(list(ex.x[3:7]), abs=1e-7)
+    assert math.isnan(odo.pose_covariance[0])

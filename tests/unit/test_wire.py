@@ -105,3 +105,13 @@ def test_that_corrupted_frames_are_dropped_and_the_next_good_one_is_read():
             assert c.time_usec == 4000 and c.controls[:4] == pytest.approx((0.7,) * 4)  # only if the flip was benign
     assert [c.time_usec for c in r.feed(pymavlink_controls(12000, [0.1] * 4))] == [12000]
     assert r.skipped_bytes > 0
+
+
+def test_that_odometry_is_byte_identical_to_pymavlink():
+    enc = Encoder(2, 51)
+    mav = mavlink.MAVLink(None, srcSystem=2, srcComponent=51)
+    nan_cov = [float("nan")] + [0.0] * 20
+    ours = enc.odometry(12000, (1.5, -2.25, -10.125), (0.9, 0.1, -0.2, 0.3), (0.5, 0.25, -1.0), (0.1, -0.2, 0.3))
+    theirs = mav.odometry_encode(12000, 1, 1, 1.5, -2.25, -10.125, [0.9, 0.1, -0.2, 0.3], 0.5, 0.25, -1.0,
+                                 0.1, -0.2, 0.3, nan_cov, nan_cov, 0, 0, 0).pack(mav)
+    assert ours == theirs
