@@ -26,7 +26,9 @@ _SHORT = {
     "GLOBAL_POSITION_INT": "GPOS", "SERVO_OUTPUT_RAW": "SERVO", "SYS_STATUS": "SYS",
     "HEARTBEAT": "HB", "HOME_POSITION": "HOME", "EXTENDED_SYS_STATE": "EXT",
     "MISSION_CURRENT": "MCUR", "NAMED_VALUE_FLOAT": "NVF", "STATUSTEXT": "TEXT",
-    "POSITION_TARGET_LOCAL_NED": "PTGT", "NAV_CONTROLLER_OUTPUT": "NAV",
+    "POSITION_TARGET_LOCAL_NED": "PTGT", "NAV_CONTROLLER_OUTPUT": "NAV", "GPS_RAW_INT": "GPS",
+    "VFR_HUD": "HUD", "PARAM_VALUE": "PARAM", "COMMAND_ACK": "ACK", "MISSION_ITEM_REACHED": "REACHED",
+    "AUTOPILOT_VERSION": "VERSION",
 }
 _SEVERITY_STYLE = {0: "bold red", 1: "bold red", 2: "bold red", 3: "red", 4: "yellow", 5: "cyan"}
 
@@ -187,7 +189,7 @@ def _motor_line(motors: tuple[float, ...] | None) -> Text:
 
 
 def _mission_line(v: VehicleSnapshot) -> Text:
-    if v.mission_seq is None:
+    if v.mission_seq is None or (v.mission_total is None and v.mission_seq == 0):
         return _line(("wp   ", "dim"), "no mission")
     total = NONE if v.mission_total is None else str(v.mission_total)
     return _line(("wp   ", "dim"), f"item {v.mission_seq} of {total}",

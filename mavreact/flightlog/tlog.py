@@ -23,7 +23,7 @@ class TlogWriter:
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._file: BinaryIO | None = open(self.path, "ab")
+        self._file: BinaryIO | None = open(self.path, "wb")
         self._last_flush = time.monotonic()
         self.records = 0
 

@@ -1,0 +1,115 @@
+"""The live dashboard on a real 80x24 terminal (tmux) against a real vehicle: it shows the mode
+and the height, shows the link as lost when the controller dies and recovers when it comes
+back, quits on ``q`` and leaves the terminal as it found it."""
+from __future__ import annotations
+
+import math
+import os
+import re
+import shlex
+import shutil
+import subprocess
+import sys
+import time
+
+import pytest
+from pymavlink import mavutil
+
+from conftest import REPO, allocate_instance
+
+from vehicle_helpers import Client, start_pair
+
+M = mavutil.mavlink
+pytestmark = [pytest.mark.integration, pytest.mark.slow,
+              pytest.mark.skipif(shutil.which("tmux") is None, reason="tmux is not installed")]
+
+
+class Tmux:
+    """One private tmux server (its own socket) with one 80x24 window running a shell."""
+
+    def __init__(self, name: str) -> None:
+        self.base = ["tmux", "-L", name]
+        env = dict(os.environ, LANG="C.UTF-8", LC_ALL="C.UTF-8", TERM="xterm-256color")
+        subprocess.run(self.base + ["-f", "/dev/null", "new-session", "-d", "-s", "t", "-x", "80", "-y", "24",
+                                    "bash --norc --noprofile"], check=True, env=env, cwd=REPO)
+
+    def type(self, text: str, enter: bool = True) -> None:
+        subprocess.run(self.base + ["send-keys", "-t", "t", "-l", text], check=True)
+        if enter:
+            subprocess.run(self.base + ["send-keys", "-t", "t", "Enter"], check=True)
+
+    def screen(self) -> str:
+        return subprocess.run(self.base + ["capture-pane", "-p", "-t", "t"], check=True,
+                              capture_output=True, text=True).stdout
+
+    def wait_for(self, pattern: str, timeout_s: float) -> str:
+        deadline = time.monotonic() + timeout_s
+        screen = ""
+        while time.monotonic() < deadline:
+            screen = self.screen()
+            if re.search(pattern, screen):
+                return screen
+            time.sleep(0.2)
+        raise AssertionError(f"screen never showed {pattern!r} in {timeout_s} s; last screen:\n{screen}")
+
+    def kill(self) -> None:
+        subprocess.run(self.base + ["kill-server"], capture_output=True)
+
+
+@pytest.fixture
+def tmux():
+    t = Tmux(f"mavreact-test-{os.getpid()}-{time.monotonic_ns()}")
+    yield t
+    t.kill()
+
+
+FLAGS_CMD = "printf 'FLAGS:%s:END\\n' \"$(stty -a | grep -oE '(^| )-?(icanon|echo)\\b' | tr -d ' \\n')\""
+
+
+def terminal_flags(tmux: Tmux) -> str:
+    """'icanonecho' for a cooked terminal, '-icanon-echo' for one left in cbreak mode."""
+    tmux.type("clear; " + FLAGS_CMD)
+    return re.search(r"FLAGS:([-a-z]+):END", tmux.wait_for(r"FLAGS:[-a-z]+:END", 10)).group(1)
+
+
+def height_on(screen: str) -> float | None:
+    m = re.search(r"height (-?\d+\.\d+) m", screen)
+    return float(m.group(1)) if m else None
+
+
+def test_that_the_dashboard_shows_a_flight_loses_and_recovers_the_link_and_quits_on_q(processes, tmux):
+    i = allocate_instance()
+    sim, ctl = start_pair(processes, i)
+    port = 18570 + i
+    before = terminal_flags(tmux)
+    assert before == "icanonecho"  # a cooked terminal to start with
+    tmux.type(f"clear; {shlex.quote(sys.executable)} -m mavreact dashboard --connect udpout:127.0.0.1:{port}")
+    screen = tmux.wait_for(r"HOLD\s+disarmed", 30)
+    lines = screen.rstrip("\n").split("\n")
+    assert len(lines) <= 24 and all(len(line) <= 80 for line in lines)
+
+    gcs = Client(i)
+    try:
+        gcs.connect()
+        home = gcs.wait_type("HOME_POSITION", 10)
+        assert gcs.command(M.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, math.nan, math.nan, math.nan,
+                           home.altitude / 1000.0 + 10.0) == M.MAV_RESULT_ACCEPTED
+        assert gcs.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1) == M.MAV_RESULT_ACCEPTED
+        gcs.wait_type("LOCAL_POSITION_NED", 60, lambda m: m.z < -9.8)
+    finally:
+        gcs.close()
+    screen = tmux.wait_for(r"(TAKEOFF|HOLD)\s+ARMED.*\n(.*\n)*.*height (9\.[89]\d|10\.\d\d) m", 20)
+    assert 9.8 <= height_on(screen) <= 10.2
+    assert "link OK" in screen
+
+    # the controller dies: the link is shown lost after 3 s without heartbeat ...
+    os.killpg(ctl.pid, 15)
+    ctl.wait(10)
+    tmux.wait_for(r"LINK LOST", 10)
+    # ... and a new controller brings it back
+    processes.mavreact("controller", "--instance", str(i), "--gcs", f"127.0.0.1:{port}", "--api", "none")
+    tmux.wait_for(r"link OK", 30)
+
+    tmux.type("q", enter=False)
+    time.sleep(0.5)
+    assert terminal_flags(tmux) == before  # the dashboard left the terminal as it found it
