@@ -207,8 +207,13 @@ def upload(conn, items: list[MissionItem], *, mission_type: int = mi.MISSION_TYP
 
 
 def download(conn, *, mission_type: int = mi.MISSION_TYPE_MISSION, progress: Progress | None = None,
-             timeouts: Timeouts = Timeouts()) -> TransferOutcome:
-    """Download the vehicle's mission; ``outcome.items`` holds it when ``outcome.ok``."""
+             timeouts: Timeouts = Timeouts(), window: int = 1) -> TransferOutcome:
+    """Download the vehicle's mission; ``outcome.items`` holds it when ``outcome.ok``.
+
+    ``window`` > 1 keeps that many requests outstanding. The spec's (and PX4's) way is one at a
+    time, and PX4 aborts a download on any request other than the next or a repeat, so use
+    a window only with vehicles that answer requests in any order (mavreact's does).
+    """
     s = _Session(conn, mission_type, timeouts)
     ts, tc = conn.target_system, conn.target_component
     count = None
@@ -226,27 +231,46 @@ def download(conn, *, mission_type: int = mi.MISSION_TYPE_MISSION, progress: Pro
         s.resent -= 1
         return s.outcome(MissionResult.TIMEOUT)
     got: dict[int, MissionItem] = {}
-    for seq in range(count):
-        tries = 0
-        while seq not in got:
-            conn.mav.mission_request_int_send(ts, tc, seq, mission_type)
-            deadline = time.monotonic() + timeouts.item_s
-            while seq not in got:
-                msg = s.receive(["MISSION_ITEM_INT", "MISSION_ITEM", "MISSION_ACK"], deadline)
-                if msg is None:
-                    break
-                if msg.get_type() == "MISSION_ACK":
-                    return s.outcome(MissionResult.from_wire(msg.type))
-                if 0 <= msg.seq < count and msg.seq not in got:
-                    got[msg.seq] = _item_from(msg)
-            if seq in got:
-                break
+    low = high = 0  # items below ``low`` are in; requests were sent for all below ``high``
+    tries = 0
+
+    def request(seq: int) -> None:
+        conn.mav.mission_request_int_send(ts, tc, seq, mission_type)
+
+    def fill() -> int:
+        nonlocal high
+        while high < count and high - low < max(1, window):
+            request(high)
+            high += 1
+        return high
+
+    fill()
+    deadline = time.monotonic() + timeouts.item_s
+    while low < count:
+        msg = s.receive(["MISSION_ITEM_INT", "MISSION_ITEM", "MISSION_ACK"], deadline)
+        if msg is None:
             if tries >= timeouts.retries:
                 return s.outcome(MissionResult.TIMEOUT)
             tries += 1
-            s.resent += 1
-        if progress:
-            progress(seq + 1, count)
+            for seq in range(low, high):
+                if seq not in got:
+                    s.resent += 1
+                    request(seq)
+            deadline = time.monotonic() + timeouts.item_s
+            continue
+        if msg.get_type() == "MISSION_ACK":
+            return s.outcome(MissionResult.from_wire(msg.type))
+        if not 0 <= msg.seq < count or msg.seq in got:
+            continue
+        got[msg.seq] = _item_from(msg)
+        if msg.seq == low:
+            while low in got:
+                low += 1
+            tries = 0
+            if progress:
+                progress(low, count)
+            fill()
+            deadline = time.monotonic() + timeouts.item_s
     conn.mav.mission_ack_send(ts, tc, mavlink.MAV_MISSION_ACCEPTED, mission_type)
     return s.outcome(MissionResult.ACCEPTED, [got[k] for k in range(count)])
 

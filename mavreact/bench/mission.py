@@ -1,0 +1,229 @@
+"""``mavreact bench mission``: the 1,000-item mission up and down over loopback, and MAVProxy beside it.
+
+Starts ``mavreact sitl`` + ``mavreact controller`` at ``--speed max`` on a free instance (or
+uses ``--connect URL``), then times with the project's client: ``upload_s`` (MISSION_COUNT to
+the vehicle's MISSION_ACK), ``download_s`` (one request at a time, as the spec and PX4 do)
+and ``download_window16_s`` (16 requests outstanding, which mavreact's vehicle allows);
+and, if ``mavproxy.py`` is installed, MAVProxy's ``wp load`` of the same file against the same
+vehicle (``mavproxy_wp_load_s``: from the command to the MISSION_ACK line, MAVProxy's own
+figure beside it) and ``wp list`` (``mavproxy_wp_list_s``). Every transfer is checked.
+"""
+from __future__ import annotations
+
+import os
+import re
+import queue
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[2]
+STRESS = REPO / "mission_files" / "stress_1000.waypoints"
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--connect", metavar="URL", help="use this vehicle instead of starting one")
+    parser.add_argument("--file", default=str(STRESS), metavar="FILE", help="mission file (default: stress_1000)")
+    parser.add_argument("--no-mavproxy", action="store_true", help="skip the MAVProxy measurement")
+
+
+def _port_free(port: int, kind: int) -> bool:
+    s = socket.socket(socket.AF_INET, kind)
+    try:
+        s.bind(("127.0.0.1", port))
+        return True
+    except OSError:
+        return False
+    finally:
+        s.close()
+
+
+def free_instance() -> int:
+    """An instance in [2000, 3000) whose sim TCP and GCS UDP ports are free."""
+    import random
+    rng = random.Random(os.getpid() ^ time.monotonic_ns())
+    for _ in range(200):
+        i = rng.randrange(2000, 3000)
+        if _port_free(4560 + i, socket.SOCK_STREAM) and _port_free(18570 + i, socket.SOCK_DGRAM):
+            return i
+    raise RuntimeError("no free vehicle instance found")
+
+
+class Vehicle:
+    """sitl + controller of one instance at --speed max, in their own process groups."""
+
+    def __init__(self, instance: int, log_dir: Path) -> None:
+        self.instance = instance
+        self.url = f"udpout:127.0.0.1:{18570 + instance}"
+        self.procs: list[subprocess.Popen] = []
+        mavreact = [sys.executable, "-m", "mavreact"]
+        for name, args in (("sitl", ["sitl", "--instance", str(instance), "--speed", "max"]),
+                           ("controller", ["controller", "--instance", str(instance), "--api", "none",
+                                           "--gcs", f"127.0.0.1:{18570 + instance}"])):
+            log = open(log_dir / f"{name}.log", "wb")
+            self.procs.append(subprocess.Popen(mavreact + args, stdout=log, stderr=subprocess.STDOUT,
+                                               start_new_session=True, cwd=REPO))
+
+    def stop(self) -> None:
+        for p in self.procs:
+            if p.poll() is None:
+                try:
+                    os.killpg(p.pid, signal.SIGTERM)
+                except ProcessLookupError:
+                    pass
+        for p in self.procs:
+            try:
+                p.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                os.killpg(p.pid, signal.SIGKILL)
+                p.wait()
+
+
+def mavproxy_executable() -> str | None:
+    here = Path(sys.executable).parent / "mavproxy.py"
+    return str(here) if here.exists() else shutil.which("mavproxy.py")
+
+
+class MavproxySession:
+    """MAVProxy run headless on a pipe: commands in on stdin, lines out read with a timeout."""
+
+    def __init__(self, url: str, workdir: Path, source_system: int = 254) -> None:
+        exe = mavproxy_executable()
+        if exe is None:
+            raise FileNotFoundError("mavproxy.py is not installed")
+        self.lines: list[str] = []
+        self._queue: queue.Queue = queue.Queue()
+        self.proc = subprocess.Popen(
+            [sys.executable, exe, f"--master={url}", f"--source-system={source_system}", "--nodtr", "--no-state",
+             "--default-modules=wp", f"--state-basedir={workdir}"],
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, bufsize=1,
+            cwd=workdir, start_new_session=True, env=dict(os.environ, PYTHONUNBUFFERED="1"))
+        threading.Thread(target=self._pump, daemon=True).start()
+
+    def _pump(self) -> None:
+        """Reader thread: every output line into the queue, then None at end of output."""
+        assert self.proc.stdout is not None
+        for line in self.proc.stdout:
+            self._queue.put(line.rstrip("\n"))
+        self._queue.put(None)
+
+    def send(self, command: str) -> None:
+        assert self.proc.stdin is not None
+        self.proc.stdin.write(command + "\n")
+        self.proc.stdin.flush()
+
+    def wait_for(self, pattern: str, timeout_s: float) -> re.Match | None:
+        """Read lines until one matches ``pattern`` (regex); None on timeout or exit."""
+        rx = re.compile(pattern)
+        deadline = time.monotonic() + timeout_s
+        while (left := deadline - time.monotonic()) > 0:
+            try:
+                line = self._queue.get(timeout=left)
+            except queue.Empty:
+                return None
+            if line is None:
+                self._queue.put(None)
+                return None
+            self.lines.append(line)
+            m = rx.search(line)
+            if m:
+                return m
+        return None
+
+    def close(self) -> None:
+        if self.proc.poll() is None:
+            try:
+                self.send("exit")
+                self.proc.wait(timeout=2)
+            except (BrokenPipeError, subprocess.TimeoutExpired, OSError):
+                pass
+        if self.proc.poll() is None:
+            try:
+                os.killpg(self.proc.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            self.proc.wait()
+
+
+LIST_LINE = r"^(?:\S*> )?(\d+) (\d+) (-?\d+\.\d+) (-?\d+\.\d+) (-?\d+\.\d+) p1="
+
+
+def mavproxy_load_and_list(url: str, path: Path, workdir: Path, timeout_s: float = 60.0,
+                           session: MavproxySession | None = None) -> dict:
+    """``wp load PATH`` then ``wp list`` through MAVProxy (a new session unless ``session``
+    is given, already connected); timings and the rows listed (command, frame, x, y, z)."""
+    mp = session or MavproxySession(url, workdir)
+    try:
+        if session is None and mp.wait_for(r"Detected vehicle", 30) is None:
+            raise RuntimeError("MAVProxy saw no vehicle: " + " | ".join(mp.lines[-5:]))
+        t0 = time.perf_counter()
+        mp.send(f"wp load {path}")
+        own = mp.wait_for(r"Loaded (\d+) waypoints in ([0-9.]+)s", timeout_s)
+        ack = mp.wait_for(r"Got MISSION_ACK: TYPE_MISSION: (\w+)", timeout_s)
+        load_s = time.perf_counter() - t0
+        if ack is None or own is None:
+            raise RuntimeError("MAVProxy's wp load did not finish: " + " | ".join(mp.lines[-5:]))
+        n = int(own.group(1))
+        t1 = time.perf_counter()
+        mp.send("wp list")
+        rows = []
+        while len(rows) < n:
+            m = mp.wait_for(LIST_LINE, timeout_s)
+            if m is None:
+                raise RuntimeError(f"MAVProxy's wp list stopped after {len(rows)} of {n} items")
+            rows.append((int(m.group(1)), int(m.group(2)), float(m.group(3)), float(m.group(4)), float(m.group(5))))
+        list_s = time.perf_counter() - t1
+        return {"count": n, "ack": ack.group(1), "load_s": load_s, "load_self_reported_s": float(own.group(2)),
+                "list_s": list_s, "rows": rows}
+    finally:
+        if session is None:
+            mp.close()
+
+
+def run(args) -> dict:
+    from mavreact.errors import OperationFailed
+    from mavreact.ground import mission_client
+    from mavreact.ground.connection import connect
+    from mavreact.mission.files import load_mission, same_items
+
+    items = load_mission(args.file)
+    with tempfile.TemporaryDirectory(prefix="mavreact-bench-mission-") as tmp:
+        vehicle = None
+        url = args.connect
+        try:
+            if url is None:
+                vehicle = Vehicle(free_instance(), Path(tmp))
+                url = vehicle.url
+            conn = connect(url, timeout_s=30.0)
+            try:
+                up = mission_client.upload(conn, items)
+                down = mission_client.download(conn)
+                fast = mission_client.download(conn, window=16)
+            finally:
+                conn.close()
+            for name, o in (("upload", up), ("download", down), ("windowed download", fast)):
+                if not o.ok:
+                    raise OperationFailed(f"bench mission: {name} failed: {o.message()}")
+            if not (same_items(down.items, items) and same_items(fast.items, items)):
+                raise OperationFailed("bench mission: the downloaded mission differs from the uploaded one")
+            result = {"items": len(items), "upload_s": round(up.elapsed_s, 4), "download_s": round(down.elapsed_s, 4),
+                      "download_window16_s": round(fast.elapsed_s, 4), "resent": up.resent + down.resent + fast.resent}
+            if not args.no_mavproxy and mavproxy_executable():
+                try:
+                    mp = mavproxy_load_and_list(url, Path(args.file).resolve(), Path(tmp))
+                    result.update({"mavproxy_wp_load_s": round(mp["load_s"], 4),
+                                   "mavproxy_wp_load_self_reported_s": mp["load_self_reported_s"],
+                                   "mavproxy_wp_list_s": round(mp["list_s"], 4),
+                                   "mavproxy_items": mp["count"], "mavproxy_ack": mp["ack"]})
+                except (RuntimeError, OSError) as exc:
+                    result["mavproxy_error"] = str(exc)
+            return result
+        finally:
+            if vehicle is not None:
+                vehicle.stop()
