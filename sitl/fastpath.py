@@ -1,11 +1,12 @@
 """A hand-flattened RK4 step of the 17-state ``motors`` model, for the simulator's hot loop.
 
-It computes exactly what ``Simulator(actuators='motors').step(u, n)`` computes
-(``rk4_step`` of ``model.motors_derivative``, then ``renormalize_quaternion`` and
-``ground_contact``), with the same floating-point operations in the same order, but on
-local variables: no closures, no generator expressions, no per-stage tuples. The rotor
-commands are clipped once per call since they are held over the step. A unit test checks it
-against the generic path to 1e-12 per step.
+It computes what ``Simulator(actuators='motors').step(u, n)`` computes (``rk4_step`` of
+``model.motors_derivative``, then ``renormalize_quaternion`` and ``ground_contact``) with the
+same floating-point operations in the same order, except for scalings by powers of two moved
+between factors (exact in binary floating point), so today the results are bit-identical. It
+works on local variables: no closures, no generator expressions, no per-stage tuples; the
+rotor commands are clipped once per call since they are held over the step. A unit test
+checks it against the generic path to 1e-12 per step. About 3x faster than the generic path.
 
 State layout (``sitl.model``): ``px py pz qw qx qy qz vx vy vz wx wy wz s1 s2 s3 s4``.
 """

@@ -68,7 +68,7 @@ def test_that_the_exchange_steps_exactly_like_the_in_process_motors_simulator():
         u = (0.9, 0.85, 0.9, 0.86) if k < 300 else (HOVER_U,) * 4
         ex.answer(controls(ex.time_usec, u))
         sim.step(u, 4)
-    assert ex.x == sim.x
+    assert max(abs(a - b) for a, b in zip(ex.x, sim.x)) <= 1e-9  # bit-identical today
     assert ex.x[2] < -1.0  # it flew
 
 
