@@ -87,6 +87,8 @@ class Autopilot:
     def _enter(self, mode: FlightMode, plan) -> None:
         if mode is not self.mode:
             self.statustext(f"mode {mode.label}", 6)
+        if self.landed == LandedState.TAKEOFF and mode is not FlightMode.TAKEOFF:
+            self.landed = LandedState.IN_AIR  # a takeoff cut short: the land detector runs again
         self.mode = mode
         self.plan = plan
         self._still_since = None

@@ -164,3 +164,16 @@ def test_that_reposition_is_refused_on_the_ground():
     rig = Rig()
     rig.run(0.1)
     assert rig.ap.reposition((1.0, 0.0, -2.0), None, None)[0] is MavResult.DENIED
+
+
+def test_that_a_landing_commanded_during_the_takeoff_still_touches_down_and_disarms():
+    rig = Rig()
+    rig.run(0.1)
+    rig.ap.arm(False, True)
+    rig.ap.takeoff(10.0)
+    rig.run(4)
+    assert rig.ap.mode is FlightMode.TAKEOFF and rig.pos[2] < -1.0
+    rig.ap.land()
+    assert rig.ap.landed is not LandedState.TAKEOFF
+    assert rig.run(40, until=lambda r: not r.ap.armed)
+    assert rig.pos[2] > -0.01
