@@ -21,6 +21,11 @@ GCS_SYSID = 255
 GCS_COMPID = 190  # MAV_COMP_ID_MISSIONPLANNER
 HEARTBEAT_TIMEOUT_S = 5.0
 ANNOUNCE_PERIOD_S = 0.5
+AUTOPILOT_COMPID = 1  # MAV_COMP_ID_AUTOPILOT1
+# A vehicle is found by its HEARTBEAT (1 Hz), or sooner by the telemetry only an autopilot
+# sends (it starts streaming as soon as it has heard our heartbeat).
+VEHICLE_SIGNS = ["HEARTBEAT", "ATTITUDE", "ATTITUDE_QUATERNION", "SYS_STATUS", "LOCAL_POSITION_NED",
+                 "GLOBAL_POSITION_INT"]
 URL_KINDS = ("udpout", "udpin", "udp", "tcp", "tcpin", "zenoh")
 
 
@@ -62,9 +67,10 @@ def is_vehicle_heartbeat(msg) -> bool:
 
 
 def wait_vehicle(conn, sysid: int | None = None, timeout_s: float = HEARTBEAT_TIMEOUT_S, url: str = "") -> object:
-    """Announce ourselves and wait for a vehicle HEARTBEAT (from ``sysid`` if given).
+    """Announce ourselves and wait for a vehicle (``sysid`` if given): its HEARTBEAT or its
+    autopilot's telemetry, whichever comes first.
 
-    Sets ``conn.target_system``/``target_component`` and returns the heartbeat; raises
+    Sets ``conn.target_system``/``target_component`` and returns that message; raises
     ``OperationFailed`` naming what was heard if no matching vehicle answers in time.
     """
     deadline = time.monotonic() + timeout_s
@@ -77,8 +83,12 @@ def wait_vehicle(conn, sysid: int | None = None, timeout_s: float = HEARTBEAT_TI
         if now >= next_announce:
             send_gcs_heartbeat(conn)
             next_announce = now + ANNOUNCE_PERIOD_S
-        msg = conn.recv_match(type="HEARTBEAT", blocking=True, timeout=min(next_announce, deadline) - now)
-        if msg is None or not is_vehicle_heartbeat(msg):
+        msg = conn.recv_match(type=VEHICLE_SIGNS, blocking=True, timeout=min(next_announce, deadline) - now)
+        if msg is None:
+            continue
+        if msg.get_type() == "HEARTBEAT" and not is_vehicle_heartbeat(msg):
+            continue
+        if msg.get_type() != "HEARTBEAT" and msg.get_srcComponent() != AUTOPILOT_COMPID:
             continue
         src = msg.get_srcSystem()
         if sysid is not None and src != sysid:

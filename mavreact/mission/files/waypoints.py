@@ -88,7 +88,7 @@ def _parse_row(line: str, number: int, problems: Problems) -> dict:
     row: dict = {}
     ok = True
     for i, (name, text) in enumerate(zip(COLUMNS, cols), start=1):
-        where = f"line {number} column {i} ({name})"
+        where = f"line {number} column {i} ({field_label(name, row.get('frame'))})"
         if name in INT_COLUMNS:
             try:
                 row[name] = int(text)
