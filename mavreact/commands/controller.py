@@ -128,5 +128,6 @@ def _write_timing(path: str, vehicle) -> None:
     import json
     arrivals, compute = vehicle.timing
     with open(path, "w") as f:
-        json.dump({"arrival_s": arrivals, "compute_s": compute,
-                   "sim_time_s": vehicle.state.t_s if vehicle.state is not None else 0.0}, f)
+        state = vehicle.state
+        json.dump({"arrival_s": arrivals, "compute_s": compute, "sim_time_s": state.t_s if state is not None else 0.0,
+                   "final_pos_ned_m": list(state.pos_ned_m) if state is not None else None}, f)

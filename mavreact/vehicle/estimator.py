@@ -73,6 +73,26 @@ def state_from_hil(msg, frame: LocalFrame) -> VehicleState:
     )
 
 
+MAV_FRAME_LOCAL_NED = 1
+ODOMETRY_AGREEMENT_M = 0.05  # an ODOMETRY this far from the geodetic fix is in another frame: ignored
+
+
+def refine_with_odometry(state: VehicleState, odom) -> VehicleState | None:
+    """The state with ODOMETRY's float32 local NED position and velocity (the simulator's
+    ``--odometry``), which HIL_STATE_QUATERNION's integers quantise to ~1 cm and 1 cm/s. None
+    when the ODOMETRY is of another time, frame or origin (it must agree with the fix)."""
+    if (odom.time_usec != state.time_usec or odom.frame_id != MAV_FRAME_LOCAL_NED
+            or odom.child_frame_id != MAV_FRAME_LOCAL_NED):
+        return None
+    pos = (float(odom.x), float(odom.y), float(odom.z))
+    vel = (float(odom.vx), float(odom.vy), float(odom.vz))
+    if not all(math.isfinite(v) for v in pos + vel):
+        return None
+    if max(abs(a - b) for a, b in zip(pos, state.pos_ned_m)) > ODOMETRY_AGREEMENT_M:
+        return None
+    return state._replace(pos_ned_m=pos, vel_ned_m_s=vel)
+
+
 class Estimator:
     """Truth (+ optional noise) -> the state the law sees.
 
@@ -86,8 +106,11 @@ class Estimator:
         self.last: VehicleState | None = None
         self.estimate: VehicleState | None = None
 
-    def update(self, msg) -> VehicleState:
+    def update(self, msg, odometry=None) -> VehicleState:
+        """The state of one HIL_STATE_QUATERNION (refined by the ODOMETRY of the same exchange)."""
         truth = state_from_hil(msg, self.frame)
+        if odometry is not None:
+            truth = refine_with_odometry(truth, odometry) or truth
         self.last = truth
         est = truth
         if self.noise is not None:

@@ -88,6 +88,7 @@ class Vehicle:
         self._sim_lost_reported = False
         self._ever_state = False
         self._next_timer = 0.0
+        self._odometry = None  # the ODOMETRY of the exchange in progress
         self.timing = ([], []) if record_timing else None  # (state arrival perf_counter, compute seconds)
 
     # ------------------------------------------------------------------ facts for telemetry / commands
@@ -148,10 +149,10 @@ class Vehicle:
         self.send(mavlink.MAVLink_statustext_message(severity, text[:50].encode("ascii", "replace")), link)
 
     # ------------------------------------------------------------------ the control step
-    def on_state(self, msg) -> None:
+    def on_state(self, msg, odometry=None) -> None:
         t0 = time.perf_counter()
         try:
-            state = self.estimator.update(msg)
+            state = self.estimator.update(msg, odometry)
         except (ValueError, OverflowError):
             self.rejected += 1
             self.sim.send_controls(msg.time_usec, self.motors, self.autopilot.armed)
@@ -184,8 +185,12 @@ class Vehicle:
     def _on_sim_readable(self) -> None:
         msgs, lost = self.sim.receive()
         for m in msgs:
-            if m.get_type() == "HIL_STATE_QUATERNION":
-                self.on_state(m)
+            kind = m.get_type()
+            if kind == "HIL_STATE_QUATERNION":
+                self.on_state(m, self._odometry)
+                self._odometry = None
+            elif kind == "ODOMETRY":
+                self._odometry = m
         if msgs:
             self.sim.last_rx_wall = self.wall()
             if self._sim_lost_reported:
