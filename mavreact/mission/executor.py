@@ -16,6 +16,8 @@ other as the previous ends:
 - ``NAV_RETURN_TO_LAUNCH``: climb to the RTL altitude (or stay higher), fly home, land.
 - ``DO_CHANGE_SPEED``: new cruise (types 0/1), climb (2) or descent (3) speed; -2 = default.
 - ``DO_JUMP``: go to item param1, param2 times (-1: forever).
+- The home row of QGC WPL files (item 0, ``current`` = 1, frame ``GLOBAL``) is passed at once:
+  MAVProxy and Mission Planner upload it as item 0, where it means "home", not "fly here".
 
 Every item, DO_ items included, becomes current (``Event.CURRENT``) and then reached
 (``Event.REACHED``) in order; the end of the mission is ``Event.COMPLETE``.
@@ -32,13 +34,19 @@ from sitl.geodesy import Home
 from mavreact.control.law import Reference
 
 from . import geo
-from .items import (DO_CHANGE_SPEED, DO_JUMP, NAV_LAND, NAV_LOITER_TIME, NAV_LOITER_TURNS, NAV_RETURN_TO_LAUNCH,
+from .items import (DO_CHANGE_SPEED, DO_JUMP, FRAME_GLOBAL, NAV_LAND, NAV_LOITER_TIME, NAV_LOITER_TURNS, NAV_RETURN_TO_LAUNCH,
                     NAV_TAKEOFF, NAV_WAYPOINT, MissionItem)
 from .loiter import LoiterCircle, circle_point, clockwise, entry_phase_rad
 from .stages import Circle, Descend, Goto, Hold, Limits
 
 Vec3 = tuple[float, float, float]
 MAX_INSTANT_ITEMS = 10_000  # DO_ items run in one control step before the mission is called a loop
+
+
+def is_home_row(item: MissionItem) -> bool:
+    """The home row of QGC WPL files (seq 0, a current NAV_WAYPOINT in the AMSL frame), which
+    ArduPilot-style tools upload as item 0: it is passed at once, not flown to."""
+    return item.seq == 0 and item.command == NAV_WAYPOINT and item.current == 1 and item.frame == FRAME_GLOBAL
 
 
 class Event(enum.Enum):
@@ -139,7 +147,9 @@ class MissionExecutor:
         for _ in range(MAX_INSTANT_ITEMS):
             item = self.items[self.current_seq]
             self._emit(Event.CURRENT, item.seq)
-            if item.command == DO_JUMP:
+            if is_home_row(item):
+                nxt = item.seq + 1
+            elif item.command == DO_JUMP:
                 nxt = self._jump(item)
             elif item.command == DO_CHANGE_SPEED:
                 self._change_speed(item)

@@ -166,3 +166,12 @@ def test_that_the_case_2_circle_is_tracked_within_the_papers_steady_error(noise_
           f"over {len(errors) / CONTROL_HZ:.0f} s (paper: about 0.2 m)")
     assert len(errors) > 20 * CONTROL_HZ
     assert max(errors) < 0.2
+
+
+def test_that_the_qgc_wpl_home_row_is_passed_not_flown_to():
+    home_row = MissionItem(0, 0, NAV_WAYPOINT, current=1, x=473977420, y=85455940, z=HOME.alt_m)
+    items = [home_row, MissionItem(1, FRAME_GLOBAL_RELATIVE_ALT_INT, NAV_TAKEOFF, x=473977420, y=85455940, z=3.0)]
+    ex = MissionExecutor(items, HOME)
+    ref = ex.reference(0.0, (0.0, 0.0, -8.0), (0.0, 0.0, 0.0))  # in the air: must not go down to home
+    assert [(ev.event, ev.seq) for ev in ex.drain_events()] == [(Event.CURRENT, 0), (Event.REACHED, 0), (Event.CURRENT, 1)]
+    assert ref.pos_ned_m[2] == pytest.approx(-8.0)
