@@ -191,7 +191,10 @@ def upload(conn, items: list[MissionItem], *, mission_type: int = mi.MISSION_TYP
             deadline = time.monotonic() + (timeouts.answer_s if done == 0 else timeouts.item_s)
             continue
         if msg.get_type() == "MISSION_ACK":
-            return s.outcome(MissionResult.from_wire(msg.type))
+            result = MissionResult.from_wire(msg.type)
+            if result == MissionResult.ACCEPTED and done < n:
+                continue  # not ours: an earlier transfer's ACK (another tool on this link, a late repeat)
+            return s.outcome(result)
         seq = msg.seq
         if not 0 <= seq < n:
             continue  # a request for an item we never announced: ignore, the vehicle will time out
@@ -217,19 +220,26 @@ def download(conn, *, mission_type: int = mi.MISSION_TYPE_MISSION, progress: Pro
     s = _Session(conn, mission_type, timeouts)
     ts, tc = conn.target_system, conn.target_component
     count = None
-    for _ in range(timeouts.retries + 1):
-        conn.mav.mission_request_list_send(ts, tc, mission_type)
-        msg = s.receive(["MISSION_COUNT", "MISSION_ACK"], time.monotonic() + timeouts.answer_s)
-        if msg is None:
+    for attempt in range(timeouts.retries + 1):
+        if attempt:
             s.resent += 1
-            continue
-        if msg.get_type() == "MISSION_ACK":
-            return s.outcome(MissionResult.from_wire(msg.type))
-        count = msg.count
-        break
+        conn.mav.mission_request_list_send(ts, tc, mission_type)
+        deadline = time.monotonic() + timeouts.answer_s
+        while count is None:
+            msg = s.receive(["MISSION_COUNT", "MISSION_ACK"], deadline)
+            if msg is None:
+                break
+            if msg.get_type() == "MISSION_COUNT":
+                count = msg.count
+            elif msg.type != mavlink.MAV_MISSION_ACCEPTED:  # an ACCEPTED is an upload's (another tool's)
+                return s.outcome(MissionResult.from_wire(msg.type))
+        if count is not None:
+            break
     if count is None:
-        s.resent -= 1
         return s.outcome(MissionResult.TIMEOUT)
+    if count == 0:
+        conn.mav.mission_ack_send(ts, tc, mavlink.MAV_MISSION_ACCEPTED, mission_type)
+        return s.outcome(MissionResult.ACCEPTED, [])
     got: dict[int, MissionItem] = {}
     low = high = 0  # items below ``low`` are in; requests were sent for all below ``high``
     tries = 0
@@ -259,6 +269,8 @@ def download(conn, *, mission_type: int = mi.MISSION_TYPE_MISSION, progress: Pro
             deadline = time.monotonic() + timeouts.item_s
             continue
         if msg.get_type() == "MISSION_ACK":
+            if msg.type == mavlink.MAV_MISSION_ACCEPTED:
+                continue
             return s.outcome(MissionResult.from_wire(msg.type))
         if not 0 <= msg.seq < count or msg.seq in got:
             continue

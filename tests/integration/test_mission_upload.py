@@ -163,7 +163,7 @@ class LossyProxy:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("seed", [1])
+@pytest.mark.parametrize("seed", [1, 3])
 def test_that_a_20_percent_lossy_link_completes_or_leaves_the_old_mission(vehicle, link, seed):
     old, new = samples.square(), samples.demo()
     assert mission_client.upload(link, old).ok
