@@ -68,3 +68,18 @@ def test_that_ned_to_global_item_xy_round_trips_to_the_degE7_quantum():
     x, y = geo.ned_to_global_item_xy(123.4, -567.8, home)
     n, e = geo.horizontal_ned(MissionItem(0, FRAME_GLOBAL_RELATIVE_ALT_INT, NAV_WAYPOINT, x=x, y=y), home)
     assert abs(n - 123.4) < 0.012 and abs(e + 567.8) < 0.012  # 1e-7 deg is 1.1 cm of latitude
+
+
+def test_that_items_are_placed_in_the_origin_frame_when_home_is_elsewhere():
+    origin = HOMES[0]
+    # home 30 m north, 20 m east and 2 m above the origin
+    lat, lon, _ = pymap3d.ned2geodetic(30.0, 20.0, 0.0, origin.lat_deg, origin.lon_deg, origin.alt_m)
+    home = Home(lat, lon, origin.alt_m + 2.0)
+    assert geo.home_ned(home, origin) == pytest.approx((30.0, 20.0, -2.0), abs=1e-6)
+    rel = MissionItem(0, FRAME_GLOBAL_RELATIVE_ALT_INT, NAV_WAYPOINT, x=int(round(lat * 1e7)), y=int(round(lon * 1e7)), z=10.0)
+    n, e, d = geo.item_ned(rel, home, origin)
+    assert math.hypot(n - 30.0, e - 20.0) < 0.012 and d == pytest.approx(-12.0)
+    amsl = rel.replace(frame=FRAME_GLOBAL, z=origin.alt_m + 5.0)
+    assert geo.down_m(amsl, home, origin) == pytest.approx(-5.0)
+    local = MissionItem(0, FRAME_LOCAL_NED, NAV_WAYPOINT, x=1.0, y=2.0, z=-3.0)
+    assert geo.item_ned(local, home, origin) == (1.0, 2.0, -3.0)  # LOCAL_NED is measured from the origin
