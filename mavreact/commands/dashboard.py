@@ -31,7 +31,7 @@ def open_connection(url: str):
         raise UserError(f"--connect {url!r}: expected udpout:HOST:PORT, udpin:HOST:PORT or tcp:HOST:PORT")
     try:
         return mavutil.mavlink_connection(url, source_system=GCS_SYSID, source_component=GCS_COMPID,
-                                          autoreconnect=True)
+                                          autoreconnect=True, dialect="common")
     except (OSError, ValueError) as exc:
         raise UserError(f"--connect {url!r}: {exc}") from None
 

@@ -129,12 +129,13 @@ class LiveDashboard:
             self.tlog.write_message(msg)
 
     def draw(self, now: float) -> None:
-        snapshot = self.tracker.snapshot(now)
         if self._live is not None:
+            snapshot = self.tracker.snapshot(now)
             width, height = self._console.size
             self._live.update(render_dashboard(snapshot, width, height, self.selected), refresh=True)
             self.frames_drawn += 1
         elif not self.interactive and now >= self._next_plain:
+            snapshot = self.tracker.snapshot(now)
             self._next_plain = now + PLAIN_PERIOD_S
             for v in snapshot.vehicles:
                 print(plain_line(v), file=self.out)
@@ -144,15 +145,39 @@ class LiveDashboard:
             self.frames_drawn += 1
 
     def _drain(self, connection: Any, now: float) -> None:
+        if _is_udp(connection):
+            self._drain_datagrams(connection, now)
+            return
         for _ in range(MAX_MESSAGES_PER_POLL):
             msg = connection.recv_msg()
             if msg is None:
                 return
-            if msg.get_type() == "BAD_DATA":
+            self._take(msg, now)
+
+    def _drain_datagrams(self, connection: Any, now: float) -> None:
+        """pymavlink UDP: whole datagrams through ``parse_buffer``, skipping ``recv_msg``'s
+        per-message bookkeeping (a third of the cost); ``recv`` still records the peer."""
+        mav = connection.mav
+        mav.robust_parsing = True
+        count = 0
+        while count < MAX_MESSAGES_PER_POLL:
+            data = connection.recv()
+            if not data:
+                return
+            try:
+                msgs = mav.parse_buffer(data) or ()
+            except Exception:  # a frame pymavlink cannot decode: drop it, keep going
                 continue
-            self.tracker.feed(msg, now)
-            if self.tlog is not None:
-                self.tlog.write_message(msg)
+            for msg in msgs:
+                self._take(msg, now)
+            count += len(msgs) or 1
+
+    def _take(self, msg: Any, now: float) -> None:
+        if msg.get_type() == "BAD_DATA":
+            return
+        self.tracker.feed(msg, now)
+        if self.tlog is not None:
+            self.tlog.write_message(msg)
 
     def _wait(self, timeout_s: float) -> None:
         fds = [c.fd for c in self.connections if isinstance(getattr(c, "fd", None), int)]
@@ -201,6 +226,14 @@ class LiveDashboard:
             import termios
             termios.tcsetattr(sys.stdin.fileno(), termios.TCSADRAIN, self._tty_state)
             self._tty_state = None
+
+
+def _is_udp(connection: Any) -> bool:
+    try:
+        from pymavlink import mavutil
+    except ImportError:  # pragma: no cover
+        return False
+    return isinstance(connection, mavutil.mavudp)
 
 
 def _isatty(stream: Any) -> bool:

@@ -8,8 +8,7 @@ from __future__ import annotations
 
 from typing import Sequence
 
-from rich.console import Group
-from rich.panel import Panel
+from rich.segment import Segment
 from rich.text import Text
 
 from .snapshot import SigningState, TelemetrySnapshot, VehicleSnapshot
@@ -112,7 +111,7 @@ def _line(*parts: tuple[str, str] | str) -> Text:
 
 # ---- one vehicle ----------------------------------------------------------------------
 def _title(v: VehicleSnapshot) -> Text:
-    t = _line((f" V{v.sysid} ", "bold"), (v.mode, "bold cyan"), "  ",
+    t = _line((f"V{v.sysid} ", "bold"), (v.mode, "bold cyan"), "  ",
               ("ARMED", "bold red") if v.armed else ("disarmed", "green"), "  ", v.system_status, " ")
     if v.link.lost_link:
         t.append_text(_line(" ", ("LINK LOST", "bold white on red"), " "))
@@ -196,12 +195,66 @@ def _mission_line(v: VehicleSnapshot) -> Text:
                  f"   next {_f(v.dist_to_next_m, '.1f')} m   in {_duration(v.time_to_next_s)}")
 
 
-def render_vehicle(v: VehicleSnapshot, width: int = 80, height: int | None = None) -> Panel:
-    """One vehicle's detail pane, at most ``width`` x ``height`` cells (borders included)."""
+def boxed(title: Text | str, lines: list[Text], width: int, style: str = "") -> list[Text]:
+    """``lines`` in a rounded box exactly ``width`` cells wide, ``title`` in the top border
+    (in ``style``); each line is cropped or padded to fit. Drawn by hand with unstyled borders:
+    rich's cost grows with the number of styled spans, and the screen is redrawn ten times a
+    second."""
+    inner = max(1, width - 4)
+    title_text = title if isinstance(title, Text) else Text(title)
+    top = Text("╭─ ", no_wrap=True, overflow="crop")
+    head = title_text.copy()
+    head.truncate(max(0, width - 6), overflow="crop")
+    if style:
+        head.stylize(style)
+    top.append_text(head)
+    top.append(" " + "─" * max(0, width - 5 - head.cell_len) + "╮")
+    out = [top]
+    for line in lines:
+        row = Text("│ ", no_wrap=True, overflow="crop")
+        row.append_text(line)
+        pad = inner - line.cell_len
+        if pad < 0:
+            row.truncate(inner + 2, overflow="crop")
+            pad = 0
+        row.append(" " * pad + " │")
+        out.append(row)
+    out.append(Text("╰" + "─" * max(0, width - 2) + "╯", no_wrap=True, overflow="crop"))
+    return out
+
+
+class Screen:
+    """Ready lines as a rich renderable that yields their segments as they are: no wrapping
+    or justifying pass (every line already fits), which is most of rich's cost per frame."""
+
+    def __init__(self, lines: list[Text]) -> None:
+        self.lines = lines
+
+    def __rich_console__(self, console, options):
+        newline = Segment.line()
+        for i, line in enumerate(self.lines):
+            if i:
+                yield newline
+            yield from line.render(console)
+
+    @property
+    def plain(self) -> str:
+        return "\n".join(line.plain for line in self.lines)
+
+
+def _screen(lines: list[Text]) -> Screen:
+    return Screen(lines)
+
+
+def vehicle_box(v: VehicleSnapshot, width: int = 80, height: int | None = None) -> list[Text]:
     lines = vehicle_lines(v, width - 4)
     kept = _fit(lines, height - 2) if height is not None else [t for _, t in lines]
-    return Panel(Group(*kept), title=_title(v), title_align="left", width=width, padding=(0, 1),
-                 border_style="red" if v.link.lost_link else "blue")
+    return boxed(_title(v), kept, width, "on red" if v.link.lost_link else "")
+
+
+def render_vehicle(v: VehicleSnapshot, width: int = 80, height: int | None = None) -> Screen:
+    """One vehicle's detail pane, at most ``width`` x ``height`` cells (borders included)."""
+    return _screen(vehicle_box(v, width, height))
 
 
 # ---- a fleet --------------------------------------------------------------------------
@@ -217,40 +270,45 @@ def fleet_line(v: VehicleSnapshot, selected: bool = False) -> Text:
                  f" {_duration(v.link.heartbeat_age_s)}")
 
 
-def render_fleet(snapshot: TelemetrySnapshot, selected: int | None = None, width: int = 80,
-                 max_rows: int | None = None) -> Panel:
-    """One line per vehicle (``selected`` sysid marked), at most ``max_rows`` rows."""
+def fleet_box(snapshot: TelemetrySnapshot, selected: int | None = None, width: int = 80,
+              max_rows: int | None = None) -> list[Text]:
     rows = [fleet_line(v, v.sysid == selected) for v in snapshot.vehicles]
     if max_rows is not None and len(rows) > max_rows:
         hidden = len(rows) - max_rows + 1
         rows = rows[:max_rows - 1] + [_line((f" ... {hidden} more", "dim"))]
     if not rows:
         rows = [_line(("waiting for a vehicle heartbeat ...", "yellow"))]
-    return Panel(Group(*rows), title=f" fleet: {len(snapshot.vehicles)} vehicles ", title_align="left",
-                 width=width, padding=(0, 1), border_style="blue")
+    return boxed(f"fleet: {len(snapshot.vehicles)} vehicles", rows, width)
+
+
+def render_fleet(snapshot: TelemetrySnapshot, selected: int | None = None, width: int = 80,
+                 max_rows: int | None = None) -> Screen:
+    """One line per vehicle (``selected`` sysid marked), at most ``max_rows`` rows."""
+    return _screen(fleet_box(snapshot, selected, width, max_rows))
 
 
 def render_dashboard(snapshot: TelemetrySnapshot, width: int = 80, height: int = 24,
-                     selected: int | None = None) -> Group:
+                     selected: int | None = None) -> Screen:
     """The whole screen, fitting ``width`` x ``height``: the selected vehicle's detail pane
     (the first vehicle by default), with a fleet pane above it when there are several."""
     vehicles = snapshot.vehicles
     footer = _line(("q", "bold"), " quit", "" if len(vehicles) < 2 else "   tab/1-9 select vehicle")
+    footer.truncate(width, overflow="crop")
     if not vehicles:
-        return Group(Panel(_line(("waiting for a vehicle heartbeat ...", "yellow")), width=width,
-                           title=" mavreact dashboard ", title_align="left"), footer)
+        lines = boxed("mavreact dashboard", [_line(("waiting for a vehicle heartbeat ...", "yellow"))], width)
+        return _screen((lines + [footer])[-height:])
     chosen = snapshot.vehicle(selected) if selected is not None else None
     chosen = chosen or vehicles[0]
-    parts: list = []
+    lines: list[Text] = []
     room = height - 1  # the footer
     if len(vehicles) > 1:
         rows = min(len(vehicles), max(1, (room - 2) // 3))
-        parts.append(render_fleet(snapshot, chosen.sysid, width, rows))
+        lines += fleet_box(snapshot, chosen.sysid, width, rows)
         room -= rows + 2
     if room >= 3:
-        parts.append(render_vehicle(chosen, width, room))
-    parts.append(footer)
-    return Group(*parts)
+        lines += vehicle_box(chosen, width, room)
+    lines.append(footer)
+    return _screen(lines[:height])
 
 
 def plain_line(v: VehicleSnapshot) -> str:

@@ -1,0 +1,125 @@
+"""``mavreact bench dashboard``: CPU cost of the live dashboard watching a fleet.
+
+Starts N simulator + controller pairs (real time, ``--speed 1``), runs ``mavreact dashboard``
+on an 80x24 pseudo-terminal (so it draws with rich at 10 Hz, as on a real terminal) connected
+to all of them, and reports the CPU the dashboard process uses in steady state (after a
+warm-up that covers its imports) as a percentage of one core. Target: under 10 % with three.
+"""
+from __future__ import annotations
+
+import fcntl
+import os
+import pty
+import random
+import select
+import signal
+import socket
+import struct
+import subprocess
+import sys
+import termios
+import time
+
+WARMUP_S = 3.0
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--vehicles", type=int, default=3, help="vehicles to watch (default 3)")
+    parser.add_argument("--seconds", type=float, default=10.0, help="steady-state wall seconds measured (default 10)")
+
+
+def _free_block(count: int) -> int:
+    """A first instance whose sim and GCS ports are free for ``count`` vehicles."""
+    for _ in range(500):
+        i = random.randrange(300, 1800)
+        if all(_free(4560 + j, socket.SOCK_STREAM) and _free(18570 + j, socket.SOCK_DGRAM) for j in range(i, i + count)):
+            return i
+    raise RuntimeError("no free block of instance ports")
+
+
+def _free(port: int, kind: int) -> bool:
+    s = socket.socket(socket.AF_INET, kind)
+    try:
+        s.bind(("127.0.0.1", port))
+        return True
+    except OSError:
+        return False
+    finally:
+        s.close()
+
+
+def _cpu_s(pid: int) -> float:
+    """User + system CPU seconds of a running process, from /proc."""
+    with open(f"/proc/{pid}/stat") as fh:
+        fields = fh.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def _start_fleet(first: int, count: int) -> list[subprocess.Popen]:
+    py = sys.executable
+    procs = []
+    for i in range(first, first + count):
+        for args in (["sitl", "--instance", str(i)],
+                     ["controller", "--instance", str(i), "--api", "none", "--gcs", f"127.0.0.1:{18570 + i}"]):
+            procs.append(subprocess.Popen([py, "-m", "mavreact", *args], stdout=subprocess.DEVNULL,
+                                          stderr=subprocess.DEVNULL, start_new_session=True))
+    return procs
+
+
+def _stop(procs: list[subprocess.Popen]) -> None:
+    for p in procs:
+        if p.poll() is None:
+            try:
+                os.killpg(p.pid, signal.SIGTERM)
+            except ProcessLookupError:
+                pass
+    for p in procs:
+        try:
+            p.wait(5)
+        except subprocess.TimeoutExpired:
+            os.killpg(p.pid, signal.SIGKILL)
+            p.wait()
+
+
+def run(args) -> dict:
+    from mavreact.errors import UserError
+    if not 1 <= args.vehicles <= 20:
+        raise UserError(f"--vehicles must be in 1..20, got {args.vehicles}")
+    if not args.seconds > 0:
+        raise UserError(f"--seconds must be > 0, got {args.seconds}")
+    first = _free_block(args.vehicles)
+    procs = _start_fleet(first, args.vehicles)
+    try:
+        time.sleep(2.0)
+        master, slave = pty.openpty()
+        fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 80, 0, 0))
+        cmd = [sys.executable, "-m", "mavreact", "dashboard", "--duration", str(args.seconds + WARMUP_S + 1.0)]
+        for i in range(first, first + args.vehicles):
+            cmd += ["--connect", f"udpout:127.0.0.1:{18570 + i}"]
+        dash = subprocess.Popen(cmd, stdin=slave, stdout=slave, stderr=slave, start_new_session=True,
+                                env=dict(os.environ, TERM="xterm-256color"))
+        procs.append(dash)
+        os.close(slave)
+        start = time.monotonic()
+        marks: list[tuple[float, float]] = []
+        tail = b""
+        names = {f"V{1 + i % 255} ".encode() for i in range(first, first + args.vehicles)}
+        seen: set[bytes] = set()
+        while dash.poll() is None:
+            if select.select([master], [], [], 0.1)[0]:
+                try:
+                    tail = tail[-100:] + os.read(master, 65536)
+                except OSError:
+                    pass
+                seen.update(n for n in names if n in tail)
+            elapsed = time.monotonic() - start
+            if len(marks) == 0 and elapsed >= WARMUP_S or len(marks) == 1 and elapsed >= WARMUP_S + args.seconds:
+                marks.append((time.monotonic(), _cpu_s(dash.pid)))
+        os.close(master)
+        if len(marks) < 2:
+            raise UserError("the dashboard exited before the measurement ended")
+        (wa, ca), (wb, cb) = marks
+        return {"vehicles": args.vehicles, "vehicles_on_screen": len(seen), "refresh_hz": 10,
+                "measured_s": round(wb - wa, 2), "cpu_pct_of_one_core": round(100.0 * (cb - ca) / (wb - wa), 2)}
+    finally:
+        _stop(procs)
