@@ -110,18 +110,24 @@ def run(args) -> int:
     import sys
 
     vehicle = build_vehicle(args)
-    signal.signal(signal.SIGTERM, vehicle.stop)
-    signal.signal(signal.SIGINT, vehicle.stop)
-    names = ", ".join(f"{lk.name} udp {lk.bind[0]}:{lk.bind[1]}" for lk in vehicle.links)
-    print(f"controller instance {vehicle.instance} sysid {vehicle.sysid}: sim tcp {vehicle.sim.addr[0]}:"
-          f"{vehicle.sim.addr[1]}; {names}", flush=True)
     try:
+        signal.signal(signal.SIGTERM, vehicle.stop)
+        signal.signal(signal.SIGINT, vehicle.stop)
+        names = ", ".join(_describe(lk) for lk in vehicle.links)
+        print(f"controller instance {vehicle.instance} sysid {vehicle.sysid}: sim tcp {vehicle.sim.addr[0]}:"
+              f"{vehicle.sim.addr[1]}; {names}", flush=True)
         vehicle.run()
     finally:
+        vehicle.close()  # idempotent; a link left open (a zenoh session) would hang the exit
         if args.timing:
             _write_timing(args.timing, vehicle)
     print(f"controller instance {vehicle.instance} stopped", file=sys.stderr, flush=True)
     return 0
+
+
+def _describe(link) -> str:
+    bind = getattr(link, "bind", None)
+    return f"{link.name} udp {bind[0]}:{bind[1]}" if bind else link.name
 
 
 def _write_timing(path: str, vehicle) -> None:

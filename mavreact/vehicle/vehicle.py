@@ -266,12 +266,14 @@ class Vehicle:
             self._timers(now)
 
     def close(self) -> None:
+        """Close the sim link and every ground link (once; later calls do nothing)."""
         self.sim.close()
-        for lk in self.links:
+        links, self.links = self.links, []
+        for lk in links:
             try:
                 lk.close()
-            except Exception:
-                pass
+            except Exception as exc:
+                print(f"controller: closing link {lk.name} failed: {exc}", file=sys.stderr)
 
     # ------------------------------------------------------------------ ground messages
     def handle(self, msg, link) -> None:
