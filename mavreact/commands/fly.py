@@ -1,0 +1,48 @@
+"""``mavreact fly [MISSION] [--vehicles N] [--speed X|max] [--no-dashboard] [--out DIR] [--instance I]``."""
+from __future__ import annotations
+
+from mavreact.fly.progress import STALL_SIM_S, STALL_WALL_S
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "fly", help="fly a mission file: start the simulator and controller, upload, arm, watch, log, report",
+        description="One command from a mission file to a flown mission: starts a simulator and a controller "
+                    "per vehicle, uploads the mission, starts it, arms, shows the live dashboard and ends when "
+                    "the mission is complete (landed and disarmed, or the last item reached and held). "
+                    f"It fails when the file is refused, the upload is rejected, arming is refused, a process "
+                    f"dies, or there is no progress (no new item reached, no movement) for {STALL_SIM_S:g} s "
+                    f"of sim time or {STALL_WALL_S:g} s of wall time. Writes flight.tlog, truth.csv, "
+                    "mission.waypoints, the report's figures and summary.json into --out.")
+    p.add_argument("mission", nargs="?", metavar="MISSION",
+                   help="mission file (.waypoints, .plan) or the name of a sample in mission_files/ "
+                        "(default: demo.waypoints)")
+    p.add_argument("--vehicles", type=int, default=1, metavar="N",
+                   help="fly N vehicles, 3 m apart east, each the same mission from its spawn point (default 1)")
+    p.add_argument("--speed", default=None, metavar="X|max",
+                   help="sim pacing: X times real time or max (default 1 with the dashboard, else max)")
+    p.add_argument("--no-dashboard", action="store_true",
+                   help="plain progress lines instead of the live view (also when stdout is not a terminal)")
+    p.add_argument("--out", metavar="DIR", help="flight directory (default ./flights/<YYYYmmdd-HHMMSS>/)")
+    p.add_argument("--instance", type=int, default=0, metavar="I",
+                   help="instance of the first vehicle: ports 4560+I, 18570+I, 14580+I, sysid 1+I (default 0)")
+    p.add_argument("--spacing", type=float, default=3.0, metavar="M", help="east spacing of the vehicles, m (default 3)")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    import sys
+
+    from mavreact.fly.options import plan_from_args
+    from mavreact.fly.orchestrator import fly
+    from mavreact.fly.summary import Outcome, summary_lines
+
+    plan = plan_from_args(args)  # every bad input is refused here, before any process starts
+    result = fly(plan)
+    lines = summary_lines(result)
+    if result.outcome is Outcome.COMPLETE:
+        print("\n".join(lines), flush=True)
+    else:
+        print("\n".join(lines[1:]), flush=True)
+        print(f"mavreact fly: {lines[0]}", file=sys.stderr, flush=True)
+    return result.exit_code

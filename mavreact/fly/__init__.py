@@ -1,0 +1,1 @@
+"""``mavreact fly``: from a mission file to a flown, logged and reported mission."""

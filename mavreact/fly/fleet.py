@@ -1,0 +1,95 @@
+"""Where each vehicle of a ``fly`` starts and what it flies: pure functions, no IO.
+
+Vehicle ``k`` (instance ``first + k``) spawns ``k * spacing_m`` east of the mission's home,
+and that spawn point is its home and its local NED origin (``--home`` of both its simulator
+and its controller), so a ``MAV_FRAME_LOCAL_NED`` mission is flown relative to each vehicle's
+own spawn point as it stands. Global items name absolute latitudes and longitudes: they are
+moved by the same spawn offset (through the tangent plane at the mission's home); their
+altitudes are left as they are (relative ones start at each vehicle's home, which is at the
+same altitude). Items without a horizontal position (take off / land "here") stay as they are.
+"""
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+from mavreact.mission.geo import has_horizontal
+from mavreact.mission.items import GLOBAL_FRAMES, MissionItem
+from sitl.geodesy import Home, geodetic_to_ned, ned_to_geodetic
+
+DEG_E7 = 1e7
+DEFAULT_SPACING_M = 3.0
+GCS_PORT_BASE = 18570
+
+
+@dataclass(frozen=True)
+class VehicleSpec:
+    """One vehicle of the flight: instance, sysid, spawn offset (NED m from the mission's
+    home), its own home, its files, the mission it flies."""
+
+    index: int
+    instance: int
+    sysid: int
+    offset_ned_m: tuple[float, float, float]
+    home: Home
+    directory: Path
+    items: tuple[MissionItem, ...]
+
+    @property
+    def truth_csv(self) -> Path:
+        return self.directory / "truth.csv"
+
+    @property
+    def mission_file(self) -> Path:
+        return self.directory / "mission.waypoints"
+
+    @property
+    def gcs_url(self) -> str:
+        """Where the project's ground tools talk to this vehicle (its GCS port)."""
+        return f"udpout:127.0.0.1:{GCS_PORT_BASE + self.instance}"
+
+
+def spawn_home(base: Home, offset_ned_m: tuple[float, float, float]) -> Home:
+    """The geodetic point ``offset_ned_m`` from ``base``, at ``base``'s altitude."""
+    lat, lon, _ = ned_to_geodetic(offset_ned_m[0], offset_ned_m[1], 0.0, base)
+    return Home(lat, lon, base.alt_m)
+
+
+def offset_item(item: MissionItem, base: Home, offset_ned_m: tuple[float, float, float]) -> MissionItem:
+    """``item`` moved horizontally by ``offset_ned_m`` if it is a global item with a position."""
+    if item.frame not in GLOBAL_FRAMES or not has_horizontal(item) or offset_ned_m[:2] == (0.0, 0.0):
+        return item
+    n, e, _ = geodetic_to_ned(item.x / DEG_E7, item.y / DEG_E7, base.alt_m, base)
+    lat, lon, _ = ned_to_geodetic(n + offset_ned_m[0], e + offset_ned_m[1], 0.0, base)
+    return item.replace(x=int(round(lat * DEG_E7)), y=int(round(lon * DEG_E7)))
+
+
+def plan_vehicles(items: list[MissionItem], base: Home, count: int, first_instance: int, out_dir: Path,
+                  spacing_m: float = DEFAULT_SPACING_M) -> list[VehicleSpec]:
+    """Every vehicle of the flight. One vehicle writes into ``out_dir``; several each into
+    ``out_dir/vehicle-<sysid>``."""
+    from mavreact.vehicle.vehicle import sysid_for_instance
+
+    specs = []
+    for k in range(count):
+        instance = first_instance + k
+        sysid = sysid_for_instance(instance)
+        offset = (0.0, k * spacing_m, 0.0)
+        directory = out_dir if count == 1 else out_dir / f"vehicle-{sysid}"
+        specs.append(VehicleSpec(k, instance, sysid, offset, spawn_home(base, offset), directory,
+                                 tuple(offset_item(it, base, offset) for it in items)))
+    return specs
+
+
+def _home_arg(home: Home) -> str:
+    return f"{home.lat_deg:.9f},{home.lon_deg:.9f},{home.alt_m:.3f}"
+
+
+def sitl_argv(spec: VehicleSpec, speed: str, python: str = sys.executable) -> list[str]:
+    return [python, "-m", "mavreact", "sitl", "--instance", str(spec.instance), "--speed", speed,
+            "--home", _home_arg(spec.home), "--truth-csv", str(spec.truth_csv)]
+
+
+def controller_argv(spec: VehicleSpec, python: str = sys.executable) -> list[str]:
+    return [python, "-m", "mavreact", "controller", "--instance", str(spec.instance), "--home", _home_arg(spec.home)]

@@ -1,0 +1,151 @@
+"""``mavreact fly``'s input, checked before any process starts: ``FlyPlan`` from the arguments.
+
+Everything a user can get wrong is refused here with one line naming it: the mission file
+(every problem of it, as ``mavreact mission show`` lists them), ``--vehicles``, ``--speed``,
+``--instance``, ``--out`` (it must not already hold a flight), and the ports of the vehicles
+(taken ports mean another vehicle runs there: pick another ``--instance``).
+"""
+from __future__ import annotations
+
+import math
+import os
+import socket
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from mavreact.errors import UserError
+
+DEFAULT_MISSION = "demo.waypoints"
+MAX_VEHICLES = 50
+FLIGHT_FILES = ("flight.tlog", "truth.csv", "summary.json")
+
+
+@dataclass(frozen=True)
+class FlyPlan:
+    """A checked ``mavreact fly``: what to fly, how many, how fast, where to write."""
+
+    mission_path: Path
+    mission: object  # mavreact.mission.files.MissionFile
+    vehicles: int
+    speed: str  # "max" or a number > 0, as the simulator takes it
+    dashboard: bool  # the rich live view (else plain lines)
+    out_dir: Path
+    instance: int
+    spacing_m: float
+
+
+def mission_files_dir() -> Path | None:
+    """The sample missions: the repository's ``mission_files/`` next to the package (an
+    editable install or a checkout), else the ``mission_files`` package data of a wheel."""
+    here = Path(__file__).resolve().parent.parent.parent / "mission_files"
+    if here.is_dir():
+        return here
+    try:
+        from importlib.resources import files
+        found = Path(str(files("mission_files")))
+    except (ImportError, TypeError, ValueError):
+        return None
+    return found if found.is_dir() else None
+
+
+def default_mission() -> Path:
+    d = mission_files_dir()
+    if d is None or not (d / DEFAULT_MISSION).is_file():
+        raise UserError(f"the demo mission {DEFAULT_MISSION} is not installed; name a mission file: "
+                        "mavreact fly FILE.waypoints")
+    return d / DEFAULT_MISSION
+
+
+def resolve_mission(name: str | None) -> Path:
+    """The mission file to fly: ``name`` as a path, else a sample of that name, else the demo."""
+    if name is None:
+        return default_mission()
+    path = Path(name)
+    if path.exists() or os.sep in name:
+        return path
+    d = mission_files_dir()
+    if d is not None and (d / name).is_file():
+        return d / name
+    return path  # reading it gives the one-line "cannot read" error
+
+
+def parse_speed(text: str) -> str:
+    if text == "max":
+        return text
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0):
+        raise UserError(f"--speed must be a number > 0 or 'max', got {text!r}")
+    return f"{value:g}"
+
+
+def default_out_dir(now: float | None = None) -> Path:
+    return Path("flights") / time.strftime("%Y%m%d-%H%M%S", time.localtime(now))
+
+
+def check_out_dir(out: Path) -> None:
+    if out.exists() and not out.is_dir():
+        raise UserError(f"--out {out}: exists and is not a directory")
+    held = [n for n in FLIGHT_FILES if (out / n).exists()] if out.is_dir() else []
+    if held:
+        raise UserError(f"--out {out}: already holds a flight ({held[0]}); choose another directory")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UserError(f"--out {out}: cannot create the directory: {exc.strerror}") from None
+    if not os.access(out, os.W_OK):
+        raise UserError(f"--out {out}: the directory is not writable")
+
+
+def taken_port(instance: int) -> str | None:
+    """The first contract port of ``instance`` another process holds, as ``tcp 127.0.0.1:P``."""
+    for kind, proto, port in ((socket.SOCK_STREAM, "tcp", 4560 + instance), (socket.SOCK_DGRAM, "udp", 18570 + instance),
+                              (socket.SOCK_DGRAM, "udp", 14580 + instance)):
+        s = socket.socket(socket.AF_INET, kind)
+        try:
+            if kind == socket.SOCK_STREAM:
+                s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            s.bind(("127.0.0.1" if kind == socket.SOCK_STREAM else "0.0.0.0", port))
+        except OSError:
+            return f"{proto} {port}"
+        finally:
+            s.close()
+    return None
+
+
+def plan_from_args(args) -> FlyPlan:
+    """Check the arguments (the mission file first: a broken file starts nothing)."""
+    from mavreact.mission.files import read_mission_file
+
+    mission_path = resolve_mission(args.mission)
+    mission = read_mission_file(mission_path)  # MissionFileError (every problem) or UserError
+    if not mission.items:
+        raise UserError(f"{mission_path}: the mission has no items to fly")
+    if not 1 <= args.vehicles <= MAX_VEHICLES:
+        raise UserError(f"--vehicles must be in [1, {MAX_VEHICLES}], got {args.vehicles}")
+    if args.instance < 0 or args.instance + args.vehicles > 10000:
+        raise UserError(f"--instance {args.instance} with {args.vehicles} vehicle(s) is out of [0, 10000]")
+    if not (math.isfinite(args.spacing) and 0.5 <= args.spacing <= 1000):
+        raise UserError(f"--spacing must be metres in [0.5, 1000], got {args.spacing}")
+    on_terminal = _isatty(sys.stdout) and _isatty(sys.stdin)
+    dashboard = not args.no_dashboard and on_terminal
+    speed = parse_speed(args.speed if args.speed is not None else ("1" if dashboard else "max"))
+    for i in range(args.instance, args.instance + args.vehicles):
+        port = taken_port(i)
+        if port is not None:
+            raise UserError(f"instance {i}: {port} is already in use (a vehicle running there?); "
+                            "choose another --instance")
+    out = Path(args.out) if args.out else default_out_dir()
+    check_out_dir(out)
+    return FlyPlan(mission_path, mission, args.vehicles, speed, dashboard, out, args.instance, args.spacing)
+
+
+def _isatty(stream) -> bool:
+    try:
+        return bool(stream.isatty())
+    except (AttributeError, ValueError):
+        return False

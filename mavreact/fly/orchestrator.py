@@ -1,0 +1,347 @@
+"""``mavreact fly``'s engine: start the vehicles, upload, start, arm, watch, stop, report.
+
+``fly(plan)`` runs one flight from a checked ``FlyPlan`` and returns a ``FlightResult``:
+
+1. start a simulator (``--truth-csv``) and a controller per vehicle, each in its own process
+   group (``mavreact.vehicle.launcher.Launcher``), logs in ``OUT/logs/``;
+2. open one ground connection per vehicle (its GCS port); every frame both ways goes into
+   ``OUT/flight.tlog`` and every frame received into the progress monitor;
+3. wait until each vehicle is ready (heartbeat and a position: the sim link runs);
+4. upload the mission, download it back (``mission.waypoints`` = the mission as flown),
+   start it (mission mode), arm (the vehicle takes off at once, so the pre-flight
+   auto-disarm never races the start);
+5. watch (the dashboard, or plain lines) until ``progress`` says complete or failed, a
+   process dies, or ``q`` / Ctrl-C / SIGTERM;
+6. stop every process (SIGTERM to the groups: the simulators finish ``truth.csv``), close
+   the tlog, write the report (figures, ``summary.json``) of each vehicle.
+
+Failures raise ``FlightFailed`` inside; they end in a result, never in a traceback.
+"""
+from __future__ import annotations
+
+import os
+import signal
+import sys
+import time
+from pathlib import Path
+from typing import Any, TextIO
+
+from mavreact.errors import OperationFailed
+
+from .fleet import VehicleSpec, controller_argv, plan_vehicles, sitl_argv
+from .options import FlyPlan
+from .progress import FleetProgress, MissionProgress, State
+from .summary import FlightResult, Outcome, VehicleResult
+
+READY_TIMEOUT_S = 30.0  # wall: python start-up on a loaded machine is slow
+ARM_RETRY_S = 5.0
+POLL_S = 0.1
+GCS_HEARTBEAT_S = 1.0
+MAX_MESSAGES_PER_PUMP = 5000
+PARAMS_FOR_THE_REPORT = ("RCT_ALPHA", "RCT_KW")  # the rate bound alpha/k_omega of the dashboard and report
+GCS_SYSID = 255
+
+
+class FlightFailed(OperationFailed):
+    """Something the flight cannot go on without failed (the message says what)."""
+
+
+class Interrupted(BaseException):
+    """Ctrl-C, SIGTERM or ``q``: stop everything, keep the log."""
+
+    def __init__(self, signum: int | None, text: str) -> None:
+        super().__init__(text)
+        self.signum = signum
+
+
+class _Signals:
+    """SIGINT/SIGTERM raise ``Interrupted`` once; during the clean-up they are ignored."""
+
+    def __enter__(self) -> "_Signals":
+        self.old = {s: signal.signal(s, self._raise) for s in (signal.SIGINT, signal.SIGTERM)}
+        return self
+
+    def _raise(self, signum, frame) -> None:
+        self.hold()
+        raise Interrupted(signum, f"stopped by {signal.Signals(signum).name}")
+
+    def hold(self) -> None:
+        for s in self.old:
+            signal.signal(s, signal.SIG_IGN)
+
+    def __exit__(self, *exc) -> None:
+        for s, handler in self.old.items():
+            signal.signal(s, handler)
+
+
+class Flight:
+    """The state of one ``fly`` while it runs (see the module doc)."""
+
+    def __init__(self, plan: FlyPlan, out: TextIO) -> None:
+        from sitl.geodesy import DEFAULT_HOME, Home
+        self.plan = plan
+        self.out = out
+        base = plan.mission.home or Home(*DEFAULT_HOME)
+        self.specs: list[VehicleSpec] = plan_vehicles(plan.mission.items, base, plan.vehicles, plan.instance,
+                                                      plan.out_dir, plan.spacing_m)
+        sysids = {s.sysid for s in self.specs}
+        self.gcs_sysid = next(g for g in (GCS_SYSID, 254, 253, 252) if g not in sysids)
+        self.progress = FleetProgress(MissionProgress(s.sysid, len(s.items), s.items) for s in self.specs)
+        self.launcher = None
+        self.children: list = []
+        self.connections: list = []
+        self.tlog = None
+        self.dash = None
+        self.started_wall_s: float | None = None
+        self.ended_wall_s: float | None = None
+        self._announced: dict[int, int] = {}
+        self._next_heartbeat_s = 0.0
+        self.t0 = time.monotonic()
+
+    # ---- output -----------------------------------------------------------------------
+    def say(self, text: str) -> None:
+        print(text, file=self.out, flush=True)
+
+    # ---- processes --------------------------------------------------------------------
+    def start_processes(self) -> None:
+        from mavreact.vehicle.launcher import Launcher
+
+        for s in self.specs:
+            s.directory.mkdir(parents=True, exist_ok=True)
+        self.launcher = Launcher(self.plan.out_dir / "logs", out=open(os.devnull, "w"))
+        for s in self.specs:
+            self.children.append(self.launcher.add(f"sitl {s.instance}", sitl_argv(s, self.plan.speed), False))
+            self.children.append(self.launcher.add(f"controller {s.instance}", controller_argv(s), False))
+        self.launcher.start_all()
+        self.say(f"started {len(self.specs)} simulator(s) and controller(s) at speed {self.plan.speed} "
+                 f"(instance {self.plan.instance}{'..' + str(self.specs[-1].instance) if len(self.specs) > 1 else ''})")
+
+    def check_processes(self) -> None:
+        """``FlightFailed`` naming the first process that has exited, with its last log line."""
+        for child in self.children:
+            code = child.proc.poll() if child.proc is not None else None
+            if code is not None:
+                why = self.launcher.last_line(child)
+                raise FlightFailed(f"{child.name} exited with code {code}" + (f": {why}" if why else "")
+                                   + f" (log {child.log_path})")
+
+    def stop_processes(self) -> None:
+        if self.launcher is not None:
+            self.launcher.stop()
+            self.launcher.out.close()
+
+    # ---- ground links -----------------------------------------------------------------
+    def open_links(self) -> None:
+        from mavreact.flightlog.tlog import TlogWriter, log_outgoing
+        from mavreact.ground.connection import open_link
+
+        from mavreact.dashboard.live import LiveDashboard
+
+        self.tlog = TlogWriter(self.plan.out_dir / "flight.tlog")
+        # the dashboard reads nothing itself: it is fed what the hook sees (one reader per link)
+        self.dash = LiveDashboard([], sysids=[s.sysid for s in self.specs], tlog=None, out=self.out,
+                                  interactive=self.plan.dashboard)
+        for s in self.specs:
+            conn = open_link(s.gcs_url, source_system=self.gcs_sysid)
+            conn.target_system, conn.target_component = s.sysid, 1
+            log_outgoing(conn, self.tlog)
+            conn.message_hooks.append(self._on_message)
+            self.connections.append(conn)
+
+    def _on_message(self, conn, msg) -> None:
+        if msg.get_type() == "BAD_DATA":
+            return
+        self.tlog.write_message(msg)
+        self.progress.feed(msg, time.monotonic())
+        self.dash.feed(msg)
+
+    def close_links(self) -> None:
+        for c in self.connections:
+            try:
+                c.close()
+            except OSError:
+                pass
+        self.connections = []
+        if self.tlog is not None:
+            self.tlog.close()
+
+    def pump(self, timeout_s: float) -> None:
+        """Wait up to ``timeout_s`` for input, then read everything that has arrived on every
+        link (the hook logs it and feeds the progress and the dashboard)."""
+        import select
+        fds = [c.fd for c in self.connections if isinstance(getattr(c, "fd", None), int)]
+        try:
+            select.select(fds, [], [], timeout_s)
+        except (OSError, ValueError):
+            time.sleep(timeout_s)
+        for c in self.connections:
+            for _ in range(MAX_MESSAGES_PER_PUMP):
+                msg = c.recv_msg()
+                if msg is None:
+                    break
+
+    def heartbeat_due(self, now: float) -> None:
+        """Our GCS heartbeat once a second (vehicles send to the ground tools they hear)."""
+        from mavreact.ground.connection import send_gcs_heartbeat
+        if now >= self._next_heartbeat_s:
+            self._next_heartbeat_s = now + GCS_HEARTBEAT_S
+            for c in self.connections:
+                send_gcs_heartbeat(c)
+
+    # ---- phases -----------------------------------------------------------------------
+    def wait_ready(self) -> None:
+        """Every vehicle has sent its heartbeat and a position (its sim link runs)."""
+        deadline = time.monotonic() + READY_TIMEOUT_S
+        waiting = list(self.progress.vehicles)
+        while waiting:
+            self.check_processes()
+            now = time.monotonic()
+            if now >= deadline:
+                names = ", ".join(str(p.sysid) for p in waiting)
+                raise FlightFailed(f"vehicle(s) {names} not ready within {READY_TIMEOUT_S:g} s: no heartbeat and "
+                                   f"position on the GCS link (logs in {self.plan.out_dir / 'logs'})")
+            self.heartbeat_due(now)
+            self.pump(POLL_S)
+            waiting = [p for p in waiting if p.armed is None or p.pos_ned_m is None]
+        for s, conn in zip(self.specs, self.connections):
+            for name in PARAMS_FOR_THE_REPORT:
+                conn.mav.param_request_read_send(s.sysid, 1, name.encode(), -1)
+        self.say(f"vehicle(s) {', '.join(str(s.sysid) for s in self.specs)} ready after "
+                 f"{time.monotonic() - self.t0:.1f} s")
+
+    def upload(self) -> None:
+        from mavreact.ground import commands, mission_client
+        from mavreact.mission.files import same_items, save_mission
+
+        for s, conn in zip(self.specs, self.connections):
+            items = list(s.items)
+            up = mission_client.upload(conn, items)
+            if not up.ok:
+                raise FlightFailed(f"vehicle {s.sysid}: upload of {self.plan.mission_path} rejected: {up.message()}")
+            down = mission_client.download(conn)
+            if not down.ok:
+                raise FlightFailed(f"vehicle {s.sysid}: download of the mission after upload failed: {down.message()}")
+            if not same_items(items, down.items):
+                raise FlightFailed(f"vehicle {s.sysid}: the mission downloaded back differs from the one uploaded")
+            home = commands.request_home(conn, retries=1)
+            save_mission(s.mission_file, down.items, home or s.home)
+            self.say(f"vehicle {s.sysid}: uploaded {len(items)} items in {up.elapsed_s:.2f} s, checked by download")
+
+    def start(self) -> None:
+        from mavreact.ground import commands
+
+        for s, conn in zip(self.specs, self.connections):
+            outcome = commands.start_mission(conn)
+            if not outcome.ok:
+                raise FlightFailed(f"vehicle {s.sysid}: mission start refused: {outcome.message()}")
+        for s, conn in zip(self.specs, self.connections):
+            deadline = time.monotonic() + ARM_RETRY_S
+            while True:
+                outcome = commands.arm(conn)
+                if outcome.ok:
+                    break
+                self.check_processes()
+                if time.monotonic() >= deadline or outcome.result not in (
+                        commands.CommandResult.DENIED, commands.CommandResult.TEMPORARILY_REJECTED):
+                    raise FlightFailed(f"vehicle {s.sysid}: arming refused: {outcome.message()}")
+                time.sleep(0.2)
+        self.started_wall_s = time.monotonic()
+        self.progress.mark_started(self.started_wall_s)
+        self.say(f"mission started: {len(self.specs[0].items)} items, {len(self.specs)} vehicle(s)")
+
+    def watch(self) -> None:
+        """Until complete (returns) or failed (``FlightFailed``); ``q`` is ``Interrupted``."""
+        dash = self.dash
+        with dash:
+            while True:
+                self.pump(POLL_S / 2)
+                dash.step(0.0)
+                now = time.monotonic()
+                self.heartbeat_due(now)
+                if not self.plan.dashboard:
+                    self._announce_items()
+                verdict = self.progress.verdict(now)
+                if verdict.state is State.COMPLETE:
+                    self.ended_wall_s = now
+                    self.message = verdict.text
+                    return
+                if verdict.state is State.FAILED:
+                    self.ended_wall_s = now
+                    raise FlightFailed(verdict.text)
+                self.check_processes()
+                if dash.quit:
+                    raise Interrupted(None, "stopped by the user (q)")
+
+    def _announce_items(self) -> None:
+        for p in self.progress.vehicles:
+            done = self._announced.get(p.sysid, 0)
+            for seq in p.reached[done:]:
+                t = p.reached_sim_s.get(seq)
+                self.say(f"vehicle {p.sysid}: item {seq + 1} of {p.total} reached"
+                         + (f" at t={t:.1f} s" if t == t and t is not None else ""))
+            self._announced[p.sysid] = len(p.reached)
+
+    # ---- the end ----------------------------------------------------------------------
+    def write_reports(self) -> tuple[dict[int, dict], list[str]]:
+        """Each vehicle's report (figures + summary.json); notes for the ones that failed."""
+        from mavreact.errors import UserError
+        from mavreact.flightlog.report import write_report
+
+        reports, notes = {}, []
+        for s in self.specs:
+            if s.directory != self.plan.out_dir:
+                link = s.directory / "flight.tlog"
+                if not link.exists():
+                    link.symlink_to(Path("..") / "flight.tlog")
+            try:
+                reports[s.sysid] = write_report(s.directory, None, s.sysid)
+            except (UserError, OSError, ValueError) as exc:
+                notes.append(f"no report for vehicle {s.sysid}: {exc}")
+        return reports, notes
+
+    def result(self, outcome: Outcome, message: str, t0: float, reports: dict, notes: list[str],
+               signum: int | None = None) -> FlightResult:
+        vehicles = tuple(VehicleResult(p.sysid, p.items_reached, p.total, p.flown_sim_s, s.directory,
+                                       reports.get(p.sysid)) for p, s in zip(self.progress.vehicles, self.specs))
+        flight_wall = None
+        if self.started_wall_s is not None:
+            flight_wall = (self.ended_wall_s or time.monotonic()) - self.started_wall_s
+        files = tuple(p.name for p in self.plan.out_dir.iterdir() if p.is_file()) if self.plan.out_dir.is_dir() else ()
+        return FlightResult(outcome, message, self.plan.out_dir, vehicles, flight_wall, time.monotonic() - t0,
+                            files, tuple(notes), signum)
+
+
+def fly(plan: FlyPlan, out: TextIO | None = None) -> FlightResult:
+    """Fly ``plan`` (see the module doc); every process started is stopped before this returns."""
+    out = out or sys.stdout
+    t0 = time.monotonic()
+    flight = Flight(plan, out)
+    flight.message = ""
+    outcome, message, signum = Outcome.COMPLETE, "", None
+    with _Signals() as signals:
+        try:
+            try:
+                flight.start_processes()
+                flight.open_links()
+                flight.wait_ready()
+                flight.upload()
+                flight.start()
+                flight.watch()
+                message = flight.message
+            except FlightFailed as exc:
+                outcome, message = Outcome.FAILED, str(exc)
+            except Interrupted as exc:
+                outcome, message, signum = Outcome.INTERRUPTED, str(exc), exc.signum
+            finally:
+                signals.hold()
+                flight.stop_processes()
+                flight.close_links()
+        except Interrupted as exc:  # a signal between the try and the hold
+            outcome, message, signum = Outcome.INTERRUPTED, str(exc), exc.signum
+            signals.hold()
+            flight.stop_processes()
+            flight.close_links()
+        if outcome is Outcome.FAILED and flight.ended_wall_s is None:
+            flight.ended_wall_s = time.monotonic()
+        reports, notes = flight.write_reports()
+    return flight.result(outcome, message, t0, reports, notes, signum)
