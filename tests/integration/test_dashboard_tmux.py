@@ -113,3 +113,23 @@ def test_that_the_dashboard_shows_a_flight_loses_and_recovers_the_link_and_quits
     tmux.type("q", enter=False)
     time.sleep(0.5)
     assert terminal_flags(tmux) == before  # the dashboard left the terminal as it found it
+
+
+def test_that_without_a_terminal_it_prints_one_plain_line_per_second_and_logs_the_traffic(processes, tmp_path):
+    i = allocate_instance()
+    start_pair(processes, i)
+    tlog = tmp_path / "ground.tlog"
+    out = subprocess.run([sys.executable, "-m", "mavreact", "dashboard", "--connect", f"udpout:127.0.0.1:{18570 + i}",
+                          "--duration", "4", "--tlog", str(tlog)], capture_output=True, text=True, timeout=60, cwd=REPO)
+    assert out.returncode == 0, out.stderr
+    lines = [ln for ln in out.stdout.splitlines() if ln.startswith(f"V{1 + i % 255} ")]
+    assert 2 <= len(lines) <= 5, out.stdout  # about one a second over 4 s (the first ones may be "waiting")
+    assert re.match(rf"V{1 + i % 255} HOLD disarmed STANDBY t=\d+\.\ds", lines[-1]) and "link=ok" in lines[-1]
+    log = mavutil.mavlink_connection(str(tlog))
+    kinds = set()
+    while (m := log.recv_match()) is not None:
+        kinds.add((m.get_srcSystem(), m.get_type()))
+    log.close()
+    sysid = 1 + i % 255
+    assert {(sysid, "HEARTBEAT"), (sysid, "ATTITUDE"), (sysid, "PARAM_VALUE")} <= kinds  # what the vehicle sent
+    assert {(255, "HEARTBEAT"), (255, "PARAM_REQUEST_READ")} <= kinds  # and what we sent

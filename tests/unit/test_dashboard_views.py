@@ -139,3 +139,20 @@ def test_sparkline_bins_take_the_maximum_and_scale_to_the_peak():
     assert sparkline([], 10, 60.0) == " " * 10
     half = sparkline([(59.0, 0.5)], 4, 60.0, end_s=60.0, top=1.0)
     assert half == "   ▅"  # 0.5 of the top, rounded to the nearest of 8 levels; empty bins blank
+
+
+def test_that_keys_quit_and_select_vehicles():
+    from mavreact.dashboard.live import LiveDashboard
+    dash = LiveDashboard([], interactive=False)
+    dash.tracker = flying_tracker((3, 5, 9), wall_end=0.5)
+    dash.key("\t")
+    assert dash.selected == 5  # from the first (shown by default) to the next
+    dash.key("\t")
+    dash.key("\t")
+    assert dash.selected == 3  # wraps around
+    dash.key("3")
+    assert dash.selected == 9
+    dash.key("7")  # no seventh vehicle: nothing changes
+    assert dash.selected == 9 and not dash.quit
+    dash.key("q")
+    assert dash.quit
