@@ -36,11 +36,11 @@ _used: set[int] = set()
 
 def allocate_instance(count: int = 1) -> int:
     """A first instance number ``i`` such that instances i..i+count-1 have all their ports
-    free. Random in [200, 2000) so that parallel test runs do not collide; 14540+i never hits
-    14550 or another test's listening port range."""
+    free. Random in [20, 250 - count) so that the sysid 1+i fits its byte and parallel test runs
+    rarely collide; from 20 up the API peer port 14540+i never hits QGC's 14550."""
     rng = random.Random(os.getpid() ^ time.monotonic_ns())
     for _ in range(500):
-        i = rng.randrange(200, 2000)
+        i = rng.randrange(20, 250 - count)
         block = range(i, i + count)
         if any(j in _used for j in block):
             continue
