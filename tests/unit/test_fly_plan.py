@@ -1,0 +1,159 @@
+"""``mavreact fly`` before and after the flight: arguments checked, spawn offsets, the summary."""
+from __future__ import annotations
+
+import argparse
+import math
+import socket
+from pathlib import Path
+
+import pytest
+
+from conftest import REPO, allocate_instance
+from mavreact.errors import UserError
+from mavreact.fly import fleet, options
+from mavreact.fly.summary import FlightResult, Outcome, VehicleResult, summary_lines
+from mavreact.mission.files import MissionFileError
+from mavreact.mission.items import (FRAME_GLOBAL_RELATIVE_ALT, FRAME_LOCAL_NED, NAV_TAKEOFF, NAV_WAYPOINT,
+                                    MissionItem)
+from sitl.geodesy import DEFAULT_HOME, Home, geodetic_to_ned
+
+BASE = Home(*DEFAULT_HOME)
+
+
+def args(**kw) -> argparse.Namespace:
+    """``mavreact fly`` arguments; the instance is a free one (its ports are checked)."""
+    values = dict(mission=str(REPO / "mission_files" / "paper_case1.waypoints"), vehicles=1, speed=None,
+                  no_dashboard=True, out=None, spacing=3.0)
+    values.update(kw)
+    if "instance" not in values:
+        values["instance"] = allocate_instance(1)
+    return argparse.Namespace(**values)
+
+
+# ---- spawn points and offsets ------------------------------------------------------------
+def test_that_each_spawn_home_is_its_offset_east_of_the_mission_home():
+    for k in range(4):
+        home = fleet.spawn_home(BASE, (0.0, 3.0 * k, 0.0))
+        n, e, d = geodetic_to_ned(home.lat_deg, home.lon_deg, home.alt_m, BASE)
+        assert (n, e) == pytest.approx((0.0, 3.0 * k), abs=1e-6)
+        assert home.alt_m == BASE.alt_m
+
+
+def test_that_global_items_move_by_the_offset_and_others_stay():
+    item = MissionItem(1, FRAME_GLOBAL_RELATIVE_ALT, NAV_WAYPOINT, x=473979219, y=85458589, z=15.0)
+    moved = fleet.offset_item(item, BASE, (0.0, 6.0, 0.0))
+    before = geodetic_to_ned(item.x / 1e7, item.y / 1e7, BASE.alt_m, BASE)
+    after = geodetic_to_ned(moved.x / 1e7, moved.y / 1e7, BASE.alt_m, BASE)
+    assert after[0] - before[0] == pytest.approx(0.0, abs=0.012)  # degE7 rounding: 1.1 cm north
+    assert after[1] - before[1] == pytest.approx(6.0, abs=0.012)
+    assert (moved.z, moved.frame, moved.command, moved.seq) == (15.0, item.frame, item.command, item.seq)
+
+    here = MissionItem(0, FRAME_GLOBAL_RELATIVE_ALT, NAV_TAKEOFF, x=0, y=0, z=10.0)  # take off where it stands
+    local = MissionItem(2, FRAME_LOCAL_NED, NAV_WAYPOINT, x=5.0, y=5.0, z=-10.0)  # from each vehicle's own origin
+    assert fleet.offset_item(here, BASE, (0.0, 6.0, 0.0)) == here
+    assert fleet.offset_item(local, BASE, (0.0, 6.0, 0.0)) == local
+    assert fleet.offset_item(item, BASE, (0.0, 0.0, 0.0)) == item
+
+
+def test_that_vehicles_get_consecutive_instances_their_own_directories_and_homes(tmp_path):
+    items = [MissionItem(0, FRAME_GLOBAL_RELATIVE_ALT, NAV_WAYPOINT, x=473979219, y=85455940, z=10.0)]
+    one = fleet.plan_vehicles(items, BASE, 1, 40, tmp_path)
+    assert [(s.instance, s.sysid, s.directory) for s in one] == [(40, 41, tmp_path)]
+    assert one[0].items == tuple(items) and one[0].home == BASE
+    three = fleet.plan_vehicles(items, BASE, 3, 40, tmp_path, spacing_m=5.0)
+    assert [s.directory for s in three] == [tmp_path / f"vehicle-{n}" for n in (41, 42, 43)]
+    assert [s.offset_ned_m for s in three] == [(0.0, 0.0, 0.0), (0.0, 5.0, 0.0), (0.0, 10.0, 0.0)]
+    assert three[2].gcs_url == "udpout:127.0.0.1:18612"
+    sitl = fleet.sitl_argv(three[1], "max", python="py")
+    assert sitl[:4] == ["py", "-m", "mavreact", "sitl"]
+    assert sitl[sitl.index("--truth-csv") + 1] == str(tmp_path / "vehicle-42" / "truth.csv")
+    home_arg = sitl[sitl.index("--home") + 1]
+    assert fleet.controller_argv(three[1], python="py")[-1] == home_arg  # simulator and controller agree
+    lat, lon, alt = map(float, home_arg.split(","))
+    assert geodetic_to_ned(lat, lon, alt, BASE)[1] == pytest.approx(5.0, abs=1e-3)
+
+
+# ---- arguments ---------------------------------------------------------------------------
+def test_that_speed_is_a_positive_number_or_max():
+    assert options.parse_speed("max") == "max"
+    assert options.parse_speed("2.50") == "2.5"
+    for bad in ("0", "-1", "fast", "nan", "inf"):
+        with pytest.raises(UserError, match="--speed"):
+            options.parse_speed(bad)
+
+
+def test_that_a_sample_is_found_by_name_and_a_path_is_kept():
+    assert options.resolve_mission("paper_case1.waypoints") == REPO / "mission_files" / "paper_case1.waypoints"
+    assert options.resolve_mission(None) == REPO / "mission_files" / "demo.waypoints"
+    assert options.resolve_mission("some/where.waypoints") == Path("some/where.waypoints")
+
+
+def test_that_without_a_terminal_the_plan_flies_at_max_speed_into_a_new_directory(tmp_path):
+    plan = options.plan_from_args(args(out=str(tmp_path / "f"), no_dashboard=False))
+    assert (plan.speed, plan.dashboard) == ("max", False)  # pytest's stdout is not a terminal
+    assert plan.out_dir.is_dir() and len(plan.mission.items) == 2
+    assert options.plan_from_args(args(out=str(tmp_path / "g"), speed="3")).speed == "3"
+
+
+def test_that_a_broken_mission_file_is_refused_before_anything_is_made(tmp_path):
+    bad = tmp_path / "bad.waypoints"
+    bad.write_text("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t47.39\t8.54\t488\t1\n1\t0\t3\t16\tx\t0\t0\t0\t95\t8.54\t10\t1\n")
+    with pytest.raises(MissionFileError) as err:
+        options.plan_from_args(args(mission=str(bad), out=str(tmp_path / "out")))
+    assert "line 3" in str(err.value)
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("change, match", [
+    (dict(vehicles=0), "--vehicles"), (dict(vehicles=51), "--vehicles"), (dict(instance=-1), "--instance"),
+    (dict(spacing=0.0), "--spacing"), (dict(spacing=math.nan), "--spacing"), (dict(speed="x"), "--speed"),
+])
+def test_that_bad_options_are_refused_by_name(tmp_path, change, match):
+    with pytest.raises(UserError, match=match):
+        options.plan_from_args(args(out=str(tmp_path / "o"), **change))
+
+
+def test_that_a_directory_holding_a_flight_is_refused(tmp_path):
+    (tmp_path / "flight.tlog").write_bytes(b"")
+    with pytest.raises(UserError, match="already holds a flight"):
+        options.check_out_dir(tmp_path)
+    (tmp_path / "file").write_text("")
+    with pytest.raises(UserError, match="not a directory"):
+        options.check_out_dir(tmp_path / "file")
+
+
+def test_that_a_taken_port_of_an_instance_is_refused():
+    i = allocate_instance(1)
+    assert options.taken_port(i) is None
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    s.bind(("127.0.0.1", 18570 + i))
+    try:
+        assert options.taken_port(i) == f"udp {18570 + i}"
+        with pytest.raises(UserError, match=f"instance {i}: udp {18570 + i} is already in use"):
+            options.plan_from_args(args(instance=i))
+    finally:
+        s.close()
+
+
+# ---- the summary -------------------------------------------------------------------------
+def test_that_the_summary_says_what_happened_each_vehicle_and_where_the_log_is(tmp_path):
+    report = {"rms_error_m": 0.1234, "max_error_m": 1.5}
+    result = FlightResult(Outcome.COMPLETE, "vehicle 1: mission complete", tmp_path,
+                          (VehicleResult(1, 2, 2, 30.0, tmp_path, report),), flight_wall_s=3.0, total_wall_s=6.54,
+                          files=("flight.tlog", "truth.csv", "a.png", "b.png", "mission.waypoints", "summary.json"))
+    assert summary_lines(result) == [
+        "mission complete: vehicle 1: mission complete",
+        "vehicle 1: 2/2 items reached; 30.0 s sim in 3.0 s wall (10.0x real time); "
+        "tracking error RMS 0.123 m, max 1.500 m",
+        "the whole command took 6.5 s wall",
+        f"log in {tmp_path}/ (flight.tlog, mission.waypoints, summary.json, truth.csv, 2 figures)",
+    ]
+    assert result.exit_code == 0
+
+
+def test_that_failures_and_interruptions_have_their_exit_status(tmp_path):
+    failed = FlightResult(Outcome.FAILED, "vehicle 1: arming refused", tmp_path)
+    assert summary_lines(failed)[0] == "flight failed: vehicle 1: arming refused" and failed.exit_code == 1
+    assert FlightResult(Outcome.INTERRUPTED, "", tmp_path, signal_number=15).exit_code == 143
+    assert FlightResult(Outcome.INTERRUPTED, "", tmp_path, signal_number=2).exit_code == 130
+    assert FlightResult(Outcome.INTERRUPTED, "stopped by the user (q)", tmp_path).exit_code == 130
