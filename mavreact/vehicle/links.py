@@ -45,6 +45,7 @@ class Link:
         except Exception:  # a value the wire cannot carry: drop it, count it, never crash
             self.stats.tx_errors += 1
             return
+        self.encoder.seq = (self.encoder.seq + 1) % 256  # pack() does not advance it; send() would
         self.send(frame, msg.get_type())
 
     def feed(self, data: bytes) -> list:

@@ -132,6 +132,35 @@ def mission_current(src):
     return mavlink.MAVLink_mission_current_message(*fields)
 
 
+def reactive_law(src):
+    """What the law commands, for dashboards and reports: NAMED_VALUE_FLOAT ``RCT_T`` (N),
+    ``RCT_TX``/``RCT_TY``/``RCT_TZ`` (N m) and ``RCT_ERR`` (||p_d - p||, m), sim-time stamped."""
+    s, out, ref = src.state, src.control_output, src.reference
+    if s is None:
+        return None
+    t_ms = codec.usec_to_ms_u32(s.time_usec)
+    thrust, tx, ty, tz = out if out is not None else (0.0, 0.0, 0.0, 0.0)
+    msgs = [mavlink.MAVLink_named_value_float_message(t_ms, name.encode(), float(v))
+            for name, v in (("RCT_T", thrust), ("RCT_TX", tx), ("RCT_TY", ty), ("RCT_TZ", tz))]
+    if ref is not None:
+        err = math.dist(ref.pos_ned_m, s.pos_ned_m)
+        msgs.append(mavlink.MAVLink_named_value_float_message(t_ms, b"RCT_ERR", err))
+    return msgs
+
+
+_TARGET_IGNORE_YAW = 0b110000000000  # type_mask: yaw and yaw rate not set
+
+
+def position_target_local_ned(src):
+    """The set-point the tracking law follows (p_d, ṗ_d, p̈_d), as PX4 reports its target."""
+    s, ref = src.state, src.reference
+    if s is None or ref is None:
+        return None
+    return mavlink.MAVLink_position_target_local_ned_message(
+        codec.usec_to_ms_u32(s.time_usec), mavlink.MAV_FRAME_LOCAL_NED, _TARGET_IGNORE_YAW,
+        *ref.pos_ned_m, *ref.vel_ned_m_s, *ref.acc_ned_m_s2, 0.0, 0.0)
+
+
 def autopilot_version(src):
     """Answered on request (MAV_CMD_REQUEST_MESSAGE / REQUEST_AUTOPILOT_CAPABILITIES)."""
     from mavreact import __version__
@@ -155,6 +184,8 @@ STREAMS = {
     "EXTENDED_SYS_STATE": (1.0, extended_sys_state),
     "SERVO_OUTPUT_RAW": (10.0, servo_output_raw),
     "MISSION_CURRENT": (1.0, mission_current),
+    "NAMED_VALUE_FLOAT": (10.0, reactive_law),
+    "POSITION_TARGET_LOCAL_NED": (10.0, position_target_local_ned),
 }
 
 # messages a ground station may ask for once (MAV_CMD_REQUEST_MESSAGE)

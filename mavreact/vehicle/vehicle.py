@@ -78,6 +78,8 @@ class Vehicle:
                 print(f"controller: mission service failed to start: {exc}", file=sys.stderr)
         self.autopilot.mission = self.mission
         self.motors = ZERO4
+        self.reference = None  # the last Reference the autopilot gave the law (None: motors off)
+        self.control_output = None  # the last (T, tau) the law commanded
         self.rejected = 0  # well-formed frames with unusable content
         self.telemetry_errors = 0
         self.fly_setpoint = fly_setpoint
@@ -134,8 +136,9 @@ class Vehicle:
         if msg is None:
             return
         targets = self.links if link is None else (link,)
-        for lk in targets:
-            lk.send_message(msg)
+        for m in (msg if isinstance(msg, (list, tuple)) else (msg,)):
+            for lk in targets:
+                lk.send_message(m)
 
     def send_named(self, name: str, link=None) -> bool:
         builder = ON_REQUEST.get(name)
@@ -165,12 +168,15 @@ class Vehicle:
                 ap.home_ned_m = tuple(state.pos_ned_m)
                 ap.fly_setpoint(self.fly_setpoint)
         ref = ap.step(state)
+        self.reference = ref
         if ref is None:
             motors = ZERO4
+            self.control_output = None
         else:
             p = self.params
             out = reactive_control(state.pos_ned_m, state.vel_ned_m_s, state.q, state.omega_b_rad_s, ref,
                                    p.gains, p.mass_kg)
+            self.control_output = out
             motors = mix(out[0], out[1], out[2], out[3], p.mixer_geometry)
             if not all(math.isfinite(u) for u in motors):
                 motors = ZERO4
