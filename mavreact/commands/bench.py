@@ -14,6 +14,7 @@ BENCHES = {
     "lockstep": "two processes over the sim link at --speed max",
     "mission": "upload and download of the 1,000-item mission over loopback",
     "bus": "zenoh bus latency and the largest real-time fleet",
+    "dashboard": "dashboard CPU with N vehicles at 10 Hz",
 }
 
 
