@@ -6,7 +6,7 @@ publishes ATTITUDE frames at ``--rate`` Hz (the controller's send path) and a
 median and p99 of put-to-receive in microseconds.
 
 Fleet: for N = 1, 2, 4, 6, 8, ... vehicles, start N ``sitl --speed 1`` and N controllers
-with the bus link (``python -m mavreact.bus.vehicle_link``, each flying the paper's case-1
+with the bus link (``mavreact controller --zenoh``, each flying the paper's case-1
 set-point), plus a fleet-wide ground link parsing every frame (the dashboard's load). Once
 all run, measure ``--window`` wall seconds: a control step is *late* when its state reaches
 the controller more than one exchange period after the real-time schedule. The largest N
@@ -217,11 +217,11 @@ def _fly_fleet(endpoint: str, tmp: Path, n: int, window_s: float) -> dict:
             for k in range(n):
                 i = base + k
                 log = tmp / f"controller{k}.log"
-                procs.append(_spawn(["-m", "mavreact.bus.vehicle_link", "--zenoh", endpoint, "--",
-                                     "--instance", str(i), "--gcs", f"127.0.0.1:{18570 + i}", "--api", "none",
+                procs.append(_spawn(["-m", "mavreact", "controller", "--instance", str(i), "--zenoh", endpoint,
+                                     "--gcs", f"127.0.0.1:{18570 + i}", "--api", "none",
                                      "--fly-setpoint", f"{3.0 * k + 1},1,-2", "--timing", str(timing[k])], log))
             for k in range(n):
-                _wait_line(procs[n + k], tmp / f"controller{k}.log", "on zenoh")
+                _wait_line(procs[n + k], tmp / f"controller{k}.log", f"controller instance {base + k} sysid")
             time.sleep(2.0)  # let every sim connect and settle into its pacing
             start = time.perf_counter()
             end = start + window_s

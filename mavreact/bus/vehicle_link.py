@@ -4,18 +4,14 @@
 publishes on ``<fleet>/<sysid>/mav/out/<MSG_NAME>``, ``fileno()`` is readable when frames
 arrived on ``<fleet>/<sysid>/mav/in``, ``receive()`` parses them with the link's own parser
 (same handling and signing rule as the UDP links), and the liveliness token lives as long as
-the link. Wiring it into the controller is one line after the UDP links are built::
+the link. ``mavreact controller --zenoh [ENDPOINT] [--zenoh-config FILE] [--fleet NAME]``
+adds it after the UDP links::
 
     links.append(BusLink.connect(sysid, endpoint=args.zenoh, config_file=args.zenoh_config,
                                  fleet=args.fleet))
-
-``python -m mavreact.bus.vehicle_link --zenoh ENDPOINT [--zenoh-config FILE] [--fleet NAME]
--- CONTROLLER_ARGS...`` runs ``mavreact controller CONTROLLER_ARGS`` with that link added
-(what the bus benchmark uses until the controller takes ``--zenoh`` itself).
 """
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 from mavreact.vehicle.links import Link
@@ -53,49 +49,3 @@ class BusLink(Link):
 
     def close(self) -> None:
         self.bus.close()
-
-
-def main(argv: list[str] | None = None) -> int:
-    """``mavreact controller`` with a bus link added (see the module docstring)."""
-    import argparse
-    import signal
-
-    from mavreact.commands import controller
-    from mavreact.errors import UserError
-
-    from .session import add_bus_arguments
-
-    argv = list(sys.argv[1:] if argv is None else argv)
-    split = argv.index("--") if "--" in argv else len(argv)
-    ours, rest = argv[:split], argv[split + 1:]
-    p = argparse.ArgumentParser(prog="python -m mavreact.bus.vehicle_link")
-    add_bus_arguments(p)
-    bus_args = p.parse_args(ours)
-    cp = argparse.ArgumentParser(prog="controller")
-    controller.register(cp.add_subparsers(dest="command"))
-    args = cp.parse_args(["controller", *rest])
-    try:
-        vehicle = controller.build_vehicle(args)
-        try:
-            vehicle.links.append(BusLink.connect(vehicle.sysid, endpoint=bus_args.zenoh,
-                                                 config_file=bus_args.zenoh_config, fleet=bus_args.fleet))
-        except BaseException:
-            vehicle.close()
-            raise
-    except UserError as exc:
-        print(f"controller: error: {exc}", file=sys.stderr)
-        return exc.exit_code
-    signal.signal(signal.SIGTERM, vehicle.stop)
-    signal.signal(signal.SIGINT, vehicle.stop)
-    print(f"controller instance {vehicle.instance} sysid {vehicle.sysid} on zenoh "
-          f"{bus_args.zenoh or bus_args.zenoh_config or 'default'} fleet {bus_args.fleet}", flush=True)
-    try:
-        vehicle.run()  # closes every link (the bus link too) when it returns
-    finally:
-        if args.timing:
-            controller._write_timing(args.timing, vehicle)
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

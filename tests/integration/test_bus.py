@@ -241,13 +241,14 @@ def test_that_signing_holds_end_to_end_over_the_bus(router):
 @pytest.mark.slow
 def test_that_a_real_controller_flies_over_the_bus(router, processes, instance):
     """sitl + controller with the bus link: heartbeat, arm and the ack travel over zenoh only."""
-    processes.mavreact("sitl", "--instance", str(instance), "--speed", "max")
-    gcs_port, api_port = free_udp_port(), free_udp_port()
-    ctl = processes.start(sys.executable, "-m", "mavreact.bus.vehicle_link", "--zenoh", router, "--",
-                          "--instance", str(instance), "--gcs", f"127.0.0.1:{gcs_port}", "--api", "none",
-                          name="controller")
+    # Real time: the vehicle disarms itself a few sim seconds after arming on the ground,
+    # which at --speed max could pass before the next (1 Hz, wall clock) heartbeat.
+    processes.mavreact("sitl", "--instance", str(instance), "--speed", "1")
+    gcs_port = free_udp_port()
+    ctl = processes.mavreact("controller", "--instance", str(instance), "--gcs", f"127.0.0.1:{gcs_port}",
+                             "--api", "none", "--zenoh", router)
     sysid = 1 + instance % 255
-    wait_for_log(processes, ctl, f"sysid {sysid} on zenoh")
+    wait_for_log(processes, ctl, f"controller instance {instance} sysid {sysid}")
     with GroundLink.connect(sysid=sysid, endpoint=router) as link, FleetWatcher(link.session) as watcher:
         assert wait_until(watcher.poll, timeout_s=10) == [VehicleEvent(sysid, True)]
         hb = link.wait_heartbeat(timeout=10)
