@@ -1,0 +1,161 @@
+"""``mavreact fly`` as a user runs it: real simulator and controller processes at ``--speed max``.
+
+A flown mission leaves a complete flight directory (a tlog pymavlink reads, with both
+directions of the ground link; the truth CSV with ``reproduce``'s header; the mission as
+downloaded back; the report); a broken file starts nothing; SIGTERM mid-flight stops every
+process it started and still leaves the log.
+"""
+from __future__ import annotations
+
+import os
+import select
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from pymavlink import mavutil
+
+from conftest import REPO, allocate_instance
+from mavreact.mission.files import load_mission, same_items
+from mavreact.reproduce.output import CSV_HEADER
+
+pytestmark = pytest.mark.integration
+GCS_SYSID = 255
+
+
+def processes_of(instance: int) -> list[tuple[int, str]]:
+    """(pid, command line) of every process on this machine started with ``--instance I``."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            argv = (entry / "cmdline").read_bytes().split(b"\0")
+        except OSError:
+            continue
+        for a, b in zip(argv, argv[1:]):
+            if a == b"--instance" and b == str(instance).encode() and any(b"mavreact" in x for x in argv):
+                found.append((int(entry.name), b" ".join(argv).decode(errors="replace")))
+                break
+    return found
+
+
+def ports_free(instance: int) -> bool:
+    """Nothing listens on the instance's sim port or GCS port (TIME_WAIT left by a closed
+    connection does not count: the simulator binds with SO_REUSEADDR too)."""
+    for kind, port in ((socket.SOCK_STREAM, 4560 + instance), (socket.SOCK_DGRAM, 18570 + instance)):
+        s = socket.socket(socket.AF_INET, kind)
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            s.bind(("127.0.0.1", port))
+        except OSError:
+            return False
+        finally:
+            s.close()
+    return True
+
+
+def fly(out: Path, instance: int, *extra: str) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "mavreact", "fly", *extra, "--no-dashboard", "--out", str(out),
+                             "--instance", str(instance)], cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, start_new_session=True, env=dict(os.environ, PYTHONUNBUFFERED="1"))
+
+
+def finish(p: subprocess.Popen, timeout_s: float) -> tuple[str, str]:
+    try:
+        return p.communicate(timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        os.killpg(p.pid, signal.SIGKILL)
+        out, err = p.communicate()
+        raise AssertionError(f"mavreact fly did not end in {timeout_s} s:\n{out}\n{err}") from None
+
+
+def tlog_counts(path: Path) -> dict[tuple[int, str], int]:
+    conn = mavutil.mavlink_connection(str(path), dialect="common")
+    counts: dict[tuple[int, str], int] = {}
+    reached = []
+    while (msg := conn.recv_msg()) is not None:
+        key = (msg.get_srcSystem(), msg.get_type())
+        counts[key] = counts.get(key, 0) + 1
+        if msg.get_type() == "MISSION_ITEM_REACHED":
+            reached.append(msg.seq)
+    conn.close()
+    counts["reached"] = reached  # type: ignore[assignment]
+    return counts
+
+
+@pytest.mark.slow
+def test_that_fly_flies_paper_case_1_and_leaves_a_complete_flight_directory(tmp_path):
+    instance = allocate_instance(1)
+    sysid = 1 + instance % 255
+    out = tmp_path / "flight"
+    mission = REPO / "mission_files" / "paper_case1.waypoints"
+    started = time.monotonic()
+    p = fly(out, instance, str(mission.relative_to(REPO)))
+    stdout, stderr = finish(p, 90)
+    wall_s = time.monotonic() - started
+    assert p.returncode == 0, f"{stdout}\n{stderr}"
+    assert "mission complete" in stdout and "2/2 items reached" in stdout, stdout
+    print(f"mavreact fly paper_case1 --no-dashboard: {wall_s:.1f} s wall")
+
+    counts = tlog_counts(out / "flight.tlog")
+    assert counts.get((sysid, "HEARTBEAT"), 0) >= 1
+    assert counts["reached"][:2] == [0, 1]
+    # both directions: what the ground sent (heartbeats, the upload) is in the log too
+    assert counts.get((GCS_SYSID, "HEARTBEAT"), 0) >= 1 and counts.get((GCS_SYSID, "MISSION_COUNT"), 0) == 1
+    assert counts.get((sysid, "MISSION_REQUEST_INT"), 0) == 2
+
+    header = (out / "truth.csv").read_text().splitlines()[0]
+    assert header == CSV_HEADER and not (out / "truth.csv.part").exists()
+    assert same_items(load_mission(out / "mission.waypoints"), load_mission(mission))
+    import json
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["duration_s"] > 20 and summary["max_height_m"] == pytest.approx(10.0, abs=0.5)
+    assert summary["figures"] and all((out / f).is_file() for f in summary["figures"])
+    assert processes_of(instance) == [] and ports_free(instance)
+
+
+def test_that_a_broken_mission_file_exits_with_the_problem_and_starts_nothing(tmp_path):
+    instance = allocate_instance(1)
+    bad = tmp_path / "bad.waypoints"
+    bad.write_text("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t47.39\t8.54\t488\t1\n"
+                   "1\t0\t3\t16\t0\t0\t0\t0\t95.0\t8.54\t10\t1\n")  # latitude 95
+    p = fly(tmp_path / "out", instance, str(bad))
+    stdout, stderr = finish(p, 30)
+    assert p.returncode == 2
+    first = stderr.splitlines()[0]
+    assert first.startswith(f"mavreact fly: error: {bad}") and "line 3" in stderr and "atitude" in stderr, stderr
+    assert stdout == "" and not (tmp_path / "out").exists()
+    assert processes_of(instance) == [] and ports_free(instance)
+
+
+@pytest.mark.slow
+def test_that_sigterm_mid_flight_stops_every_process_and_keeps_the_log(tmp_path):
+    instance = allocate_instance(1)
+    sysid = 1 + instance % 255
+    out = tmp_path / "flight"
+    p = fly(out, instance, "demo.waypoints")
+    deadline = time.monotonic() + 60
+    seen = b""
+    fd = p.stdout.fileno()
+    while b"item 1 of 8 reached" not in seen:  # in flight: taken off, flying the square
+        assert time.monotonic() < deadline and p.poll() is None, f"not in flight: {seen.decode()}"
+        if select.select([fd], [], [], 0.1)[0]:
+            seen += os.read(fd, 65536)
+    children = [c for c in processes_of(instance) if c[0] != p.pid]
+    assert len(children) == 2, children  # its simulator and its controller
+    os.kill(p.pid, signal.SIGTERM)  # the fly process only, as a service manager would
+    stdout, stderr = finish(p, 30)
+    assert p.returncode == 128 + signal.SIGTERM, f"{stdout}\n{stderr}"
+    assert "stopped by SIGTERM" in stderr
+    assert processes_of(instance) == [] and ports_free(instance)
+    for pid, _ in children:
+        assert not Path(f"/proc/{pid}").exists()
+    counts = tlog_counts(out / "flight.tlog")
+    assert counts.get((sysid, "HEARTBEAT"), 0) >= 1 and 0 in counts["reached"]
+    assert (out / "truth.csv").read_text().startswith(CSV_HEADER)
+    assert (out / "mission.waypoints").is_file() and (out / "summary.json").is_file()
