@@ -35,6 +35,7 @@ def add_arguments(p) -> None:
     p.add_argument("--rate", type=float, default=250.0, help="publish rate for the latency part, Hz (default 250)")
     p.add_argument("--fleet-max", type=int, default=12, help="largest fleet to try (default 12; 0 skips the fleet part)")
     p.add_argument("--window", type=float, default=10.0, help="measured wall seconds per fleet size (default 10)")
+    p.add_argument("--keep-going", action="store_true", help="try every fleet size, even after one fails")
 
 
 def run(args) -> dict:
@@ -49,7 +50,8 @@ def run(args) -> dict:
         try:
             result.update(_latency(endpoint, args.samples, args.rate))
             if args.fleet_max:
-                result.update(_fleet(endpoint, Path(tmp), args.fleet_max, args.window))
+                result.update(_fleet(endpoint, Path(tmp), args.fleet_max, args.window, args.keep_going,
+                                     router.pid))
         finally:
             _stop([router])
     return result
@@ -183,22 +185,31 @@ def _free_instances(count: int) -> int:
     raise RuntimeError("bench bus: no free block of instance ports")
 
 
-def _fleet(endpoint: str, tmp: Path, fleet_max: int, window_s: float) -> dict:
+def _fleet(endpoint: str, tmp: Path, fleet_max: int, window_s: float, keep_going: bool, router_pid: int) -> dict:
     trials = []
     best = 0
     for n in [s for s in FLEET_SIZES if s <= fleet_max]:
-        trial = _fly_fleet(endpoint, tmp / f"fleet{n}", n, window_s)
+        trial = _fly_fleet(endpoint, tmp / f"fleet{n}", n, window_s, router_pid)
         trials.append(trial)
         if trial["worst_late_fraction"] < LATE_LIMIT:
-            best = n
-        else:
+            best = max(best, n) if keep_going else n
+        elif not keep_going:
             break
     return {"fleet_realtime_max": best, "fleet_late_limit": LATE_LIMIT, "fleet_trials": trials,
             "fleet_window_s": window_s, "fleet_exchange_hz": EXCHANGE_HZ,
             "fleet_ground_load": "one fleet-wide GroundLink parsing every frame (dashboard stand-in)"}
 
 
-def _fly_fleet(endpoint: str, tmp: Path, n: int, window_s: float) -> dict:
+def _cpu_s(pid: int) -> float:
+    """User + system CPU seconds of process ``pid`` so far (Linux ``/proc``; 0 if unknown)."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return 0.0
+
+
+def _fly_fleet(endpoint: str, tmp: Path, n: int, window_s: float, router_pid: int) -> dict:
     from mavreact.bus.ground_link import GroundLink
 
     tmp.mkdir(parents=True, exist_ok=True)
@@ -223,6 +234,8 @@ def _fly_fleet(endpoint: str, tmp: Path, n: int, window_s: float) -> dict:
             for k in range(n):
                 _wait_line(procs[n + k], tmp / f"controller{k}.log", f"controller instance {base + k} sysid")
             time.sleep(2.0)  # let every sim connect and settle into its pacing
+            watched = [p.pid for p in procs] + [router_pid, os.getpid()]
+            cpu0 = [_cpu_s(pid) for pid in watched]
             start = time.perf_counter()
             end = start + window_s
             while time.perf_counter() < end:
@@ -231,13 +244,19 @@ def _fly_fleet(endpoint: str, tmp: Path, n: int, window_s: float) -> dict:
                     while dashboard.recv_msg() is not None:
                         received += 1
             dashboard_dropped = dashboard.dropped
+            cpu = [_cpu_s(pid) - c0 for pid, c0 in zip(watched, cpu0)]
     finally:
         _stop(procs[n:])  # controllers first: they write their timing files on SIGTERM
         _stop(procs[:n])
     fractions = [_late_fraction(f, start, end) for f in timing]
     return {"vehicles": n, "worst_late_fraction": round(max(fractions), 5),
             "mean_late_fraction": round(sum(fractions) / n, 5),
-            "dashboard_msgs_per_s": round(received / window_s, 1), "dashboard_dropped": dashboard_dropped}
+            "dashboard_msgs_per_s": round(received / window_s, 1), "dashboard_dropped": dashboard_dropped,
+            # CPU use in % of one core over the window: what the fleet itself costs.
+            "cpu_pct_sitl_per_vehicle": round(100 * sum(cpu[:n]) / n / window_s, 1),
+            "cpu_pct_controller_per_vehicle": round(100 * sum(cpu[n:2 * n]) / n / window_s, 1),
+            "cpu_pct_router": round(100 * cpu[2 * n] / window_s, 1),
+            "cpu_pct_dashboard": round(100 * cpu[2 * n + 1] / window_s, 1)}
 
 
 def _late_fraction(path: Path, start: float, end: float) -> float:

@@ -1,0 +1,37 @@
+"""The late-step metric of ``mavreact bench bus`` (fleet_realtime_max) on made-up timings."""
+from __future__ import annotations
+
+import json
+
+from mavreact.bench.bus import EXCHANGE_HZ, _late_fraction
+
+P = 1.0 / EXCHANGE_HZ
+
+
+def write(tmp_path, arrivals):
+    path = tmp_path / "timing.json"
+    path.write_text(json.dumps({"arrival_s": arrivals, "compute_s": [0.0] * len(arrivals)}))
+    return path
+
+
+def test_that_a_vehicle_on_schedule_has_no_late_steps(tmp_path):
+    arrivals = [100.0 + k * P + (0.0005 if k % 2 else 0.0) for k in range(2500)]  # 0.5 ms jitter
+    assert _late_fraction(write(tmp_path, arrivals), 101.0, 109.0) == 0.0
+
+
+def test_that_a_stall_makes_the_steps_behind_schedule_late(tmp_path):
+    # 2000 steps; from step 1000 on everything is 20 ms (5 periods) behind schedule.
+    arrivals = [100.0 + k * P + (0.020 if k >= 1000 else 0.0) for k in range(2000)]
+    # Window [100, 108]: steps 0..999 on time, steps 1000..1994 late (those inside the window).
+    in_window = [t for t in arrivals if 100.0 <= t <= 108.0]
+    late = sum(1 for k, t in enumerate(arrivals) if 100.0 <= t <= 108.0 and k >= 1000)
+    expected = int(8.0 * EXCHANGE_HZ)
+    frac = _late_fraction(write(tmp_path, arrivals), 100.0, 108.0)
+    assert frac == (late + expected - len(in_window)) / expected
+    assert 0.49 < frac < 0.51
+
+
+def test_that_missing_steps_count_as_late(tmp_path):
+    arrivals = [100.0 + k * 2 * P for k in range(1000)]  # half real time: every step late or missing
+    assert _late_fraction(write(tmp_path, arrivals), 100.0, 104.0) > 0.5
+    assert _late_fraction(tmp_path / "absent.json", 0.0, 1.0) == 1.0
