@@ -279,7 +279,11 @@ class Autopilot:
         steady = getattr(self.plan, "descending_steadily", None)
         if self.mode in (FlightMode.LAND, FlightMode.RETURN) and steady is not None:
             return steady(t)
-        return ref.vel_ned_m_s[2] > 0.05 or ref.pos_ned_m[2] - state.pos_ned_m[2] > TOUCHDOWN_LAG_M
+        # As PX4's land detector: only a descending *velocity* set-point counts. A position
+        # set-point below the vehicle is not a descent (it is what an overshoot above a hold
+        # point looks like, and treating it as one cut the motors of a vehicle taken over in
+        # flight at the top of its climb).
+        return ref.vel_ned_m_s[2] > 0.05
 
     def _land_detector(self, t: float, state, ref: Reference) -> None:
         pz, vz = state.pos_ned_m[2], state.vel_ned_m_s[2]
