@@ -17,11 +17,16 @@ def register(sub) -> None:
     p.add_argument("--home", metavar="LAT,LON,ALT", help="local NED origin (default PX4's Zurich home)")
     p.add_argument("--noise-psd", type=float, default=0.0, help="case 2 state noise PSD (0: none; paper: 5e-6)")
     p.add_argument("--noise-seed", type=int, default=0, help="seed of the state noise")
-    p.add_argument("--noise-sample-time", type=float, default=1e-3, help="noise sample time, s")
+    p.add_argument("--noise-sample-time", type=float, default=0.004,
+                   help="noise sample time, s (default 0.004: one sample per 250 Hz control step)")
     p.add_argument("--fly-setpoint", metavar="N,E,D",
                    help="arm at the first state and track this NED set-point (the paper's case 1), no yaw control")
     p.add_argument("--exit-after", type=float, metavar="SIM_S", help="stop after this much sim time")
     p.add_argument("--timing", metavar="FILE", help="write per-exchange wall timings as JSON at exit")
+    p.add_argument("--signing-key", metavar="FILE",
+                   help="MAVLink 2 signing on the ground links: sign everything sent, accept commands, "
+                        "mission/parameter writes and set-points only when signed with this key (FILE: 32 raw "
+                        "bytes, 64 hex digits, or a passphrase line as MAVProxy's 'signing setup' hashes it)")
     from mavreact.bus.session import add_bus_arguments
     add_bus_arguments(p)
     p.set_defaults(func=run)
@@ -73,6 +78,10 @@ def build_vehicle(args):
     fly = _floats(args.fly_setpoint, 3, "--fly-setpoint") if args.fly_setpoint else None
     if args.noise_psd < 0 or not math.isfinite(args.noise_psd):
         raise UserError(f"--noise-psd must be >= 0, got {args.noise_psd}")
+    key = None
+    if getattr(args, "signing_key", None):
+        from mavreact.signing import load_key
+        key = load_key(args.signing_key)
     params = ParamTable(path=args.params) if args.params else ParamTable()
     specs = [_link_spec(g, "--gcs", None) for g in args.gcs] if args.gcs else [(("0.0.0.0", 18570 + i), ("127.0.0.1", 14550))]
     if args.api is None:
@@ -101,8 +110,11 @@ def build_vehicle(args):
                 lk.close()
             raise
     noise = make_noise(args.noise_psd, args.noise_seed, args.noise_sample_time)
-    return Vehicle(i, sim, links, params, home, noise=noise, fly_setpoint=fly, exit_after_s=args.exit_after,
-                   record_timing=bool(args.timing))
+    vehicle = Vehicle(i, sim, links, params, home, noise=noise, fly_setpoint=fly, exit_after_s=args.exit_after,
+                      record_timing=bool(args.timing))
+    if key is not None:
+        vehicle.enable_signing(key)
+    return vehicle
 
 
 def run(args) -> int:
@@ -115,7 +127,8 @@ def run(args) -> int:
         signal.signal(signal.SIGINT, vehicle.stop)
         names = ", ".join(_describe(lk) for lk in vehicle.links)
         print(f"controller instance {vehicle.instance} sysid {vehicle.sysid}: sim tcp {vehicle.sim.addr[0]}:"
-              f"{vehicle.sim.addr[1]}; {names}", flush=True)
+              f"{vehicle.sim.addr[1]}; {names}" + ("; signing on" if vehicle.signing is not None else ""),
+              flush=True)
         vehicle.run()
     finally:
         vehicle.close()  # idempotent; a link left open (a zenoh session) would hang the exit

@@ -29,7 +29,8 @@ def register(sub) -> None:
     p.add_argument("--noise-psd", type=float, default=None, metavar="PSD",
                    help="PSD of the noise on the law's inputs (default: 0 for case1, 5e-6 for case2)")
     p.add_argument("--noise-sample-time", type=float, default=None, metavar="S",
-                   help="sample time of the band-limited white noise (default 0.001 s)")
+                   help="sample time of the band-limited white noise (default: the law's period, "
+                        "0.001 s ideal, 1/control-rate motors)")
     p.add_argument("--control-rate", type=float, default=250.0, metavar="HZ",
                    help="controller rate with --actuators motors (default 250 Hz, must divide 1000 Hz)")
     p.add_argument("--no-figures", action="store_true", help="write only the CSV and JSON")
@@ -59,7 +60,6 @@ def _check_args(args) -> None:
 
 def run(args) -> int:
     _check_args(args)
-    from mavreact.control.noise import DEFAULT_SAMPLE_TIME_S
     from mavreact.reproduce.output import OutputError, prepare_out_dir, write_outputs
     from mavreact.reproduce.run import SimulationDiverged, run_case
 
@@ -71,7 +71,7 @@ def run(args) -> int:
         result = run_case(
             args.case, actuators=args.actuators, thrust_law=args.thrust_law, saturation=args.saturation,
             seed=args.seed, duration_s=args.duration, noise_psd=args.noise_psd,
-            noise_sample_time_s=args.noise_sample_time or DEFAULT_SAMPLE_TIME_S,
+            noise_sample_time_s=args.noise_sample_time,
             control_rate_hz=args.control_rate)
     except SimulationDiverged as exc:
         raise OperationFailed(str(exc)) from None

@@ -7,12 +7,12 @@ variance ``psd / sample_time_s``, so that the held sequence has the requested po
 spectral density ``psd`` (units² per Hz, e.g. m²/Hz on position) at frequencies well below
 ``1 / sample_time_s``.
 
-Sample time: the default, :data:`DEFAULT_SAMPLE_TIME_S` = 1 ms, is the physics step of the
-simulator (1 kHz RK4), i.e. the noise is held over exactly one integration step as a
-Simulink fixed-step model with that step would hold it. With PSD 5e-6 this is a standard
-deviation of sqrt(5e-6 / 1e-3) ≈ 0.071 per component (m, m/s, -, rad/s). The paper does not
-give its sample time; a longer one keeps the same low-frequency PSD but gives larger, slower
-samples.
+Sample time: one sample per evaluation period of the law, so that the law sees exactly the
+requested PSD. For the continuous-time (``ideal``) reproduction that is the physics step,
+:data:`DEFAULT_SAMPLE_TIME_S` = 1 ms (σ = sqrt(5e-6 / 1e-3) ≈ 0.071 per component); for a
+discrete controller at 250 Hz it is 4 ms (σ ≈ 0.035). Drawing at 1 ms and sampling at 4 ms
+would hand the law independent samples of the 1 ms variance every 4 ms: four times the PSD.
+The paper does not give its sample time.
 
 The noise enters the 13 rigid-body states ``px py pz qw qx qy qz vx vy vz wx wy wz``
 component-wise; the noisy quaternion is renormalised before the law sees it.

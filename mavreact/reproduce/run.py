@@ -26,7 +26,7 @@ import numpy as np
 from mavreact.control.gains import Gains
 from mavreact.control.law import control_from_state
 from mavreact.control.mixer import MixerGeometry, mix
-from mavreact.control.noise import DEFAULT_SAMPLE_TIME_S, BandLimitedWhiteNoise, add_state_noise
+from mavreact.control.noise import BandLimitedWhiteNoise, add_state_noise
 from sitl.airframe import Airframe, load_airframe
 from sitl.simulator import Actuators, Simulator
 
@@ -140,7 +140,7 @@ def run_case(case: str | CaseName | Case, *, actuators: str | Actuators = Actuat
              control_rate_hz: float = DEFAULT_CONTROL_RATE_HZ,
              physics_rate_hz: float = DEFAULT_PHYSICS_RATE_HZ,
              observe: Observe | None = None, noise_psd: float | None = None,
-             noise_sample_time_s: float = DEFAULT_SAMPLE_TIME_S,
+             noise_sample_time_s: float | None = None,
              controller_mass_kg: float | None = None) -> RunResult:
     """Fly ``case`` and return its 100 Hz log and figures.
 
@@ -149,6 +149,8 @@ def run_case(case: str | CaseName | Case, *, actuators: str | Actuators = Actuat
     the controller gets only its mass (``controller_mass_kg`` overrides it) and, for
     ``motors``, its rotor geometry. ``noise_psd`` overrides the case's noise PSD (0: none).
     ``control_rate_hz`` is used by ``motors`` only and must divide ``physics_rate_hz``.
+    ``noise_sample_time_s`` defaults to the law's evaluation period: the physics step for
+    ``ideal`` (the law runs in every RK4 stage), the control period for ``motors``.
     """
     case = case if isinstance(case, Case) else get_case(case)
     actuators = Actuators(actuators)
@@ -163,6 +165,8 @@ def run_case(case: str | CaseName | Case, *, actuators: str | Actuators = Actuat
     airframe = airframe or load_airframe()
     mass = airframe.mass_kg if controller_mass_kg is None else float(controller_mass_kg)
     psd = case.noise_psd if noise_psd is None else float(noise_psd)
+    if noise_sample_time_s is None:
+        noise_sample_time_s = 1.0 / (control_rate_hz if actuators is Actuators.MOTORS else physics_rate_hz)
     noise = BandLimitedWhiteNoise(psd, noise_sample_time_s, seed) if psd > 0 else None
     log_every = _ratio(physics_rate_hz, LOG_RATE_HZ, "physics rate")
     n_steps = int(round(duration_s * physics_rate_hz))
