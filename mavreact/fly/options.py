@@ -42,12 +42,15 @@ def mission_files_dir() -> Path | None:
     here = Path(__file__).resolve().parent.parent.parent / "mission_files"
     if here.is_dir():
         return here
+    import importlib.util
     try:
-        from importlib.resources import files
-        found = Path(str(files("mission_files")))
-    except (ImportError, TypeError, ValueError):
+        spec = importlib.util.find_spec("mission_files")  # a data-only namespace package
+    except (ImportError, ValueError):
         return None
-    return found if found.is_dir() else None
+    for location in (spec.submodule_search_locations or []) if spec is not None else []:
+        if Path(location).is_dir():
+            return Path(location)
+    return None
 
 
 def default_mission() -> Path:

@@ -120,10 +120,17 @@ class Flight:
         """``FlightFailed`` naming the first process that has exited, with its last log line."""
         for child in self.children:
             code = child.proc.poll() if child.proc is not None else None
-            if code is not None:
-                why = self.launcher.last_line(child)
-                raise FlightFailed(f"{child.name} exited with code {code}" + (f": {why}" if why else "")
-                                   + f" (log {child.log_path})")
+            if code is None:
+                continue
+            if code < 0:
+                try:
+                    how = f"was killed by {signal.Signals(-code).name}"
+                except ValueError:
+                    how = f"was killed by signal {-code}"
+            else:
+                why = self.launcher.last_line(child)  # an error exit says why last
+                how = f"exited with code {code}" + (f": {why}" if why else "")
+            raise FlightFailed(f"{child.name} {how} (log {child.log_path})")
 
     def stop_processes(self) -> None:
         if self.launcher is not None:
@@ -217,7 +224,8 @@ class Flight:
             items = list(s.items)
             up = mission_client.upload(conn, items)
             if not up.ok:
-                raise FlightFailed(f"vehicle {s.sysid}: upload of {self.plan.mission_path} rejected: {up.message()}")
+                raise FlightFailed(f"vehicle {s.sysid}: upload of {self.plan.mission_path} rejected: {up.message()}"
+                                   + self._why(s.sysid, up.vehicle_says))
             down = mission_client.download(conn)
             if not down.ok:
                 raise FlightFailed(f"vehicle {s.sysid}: download of the mission after upload failed: {down.message()}")
@@ -233,7 +241,8 @@ class Flight:
         for s, conn in zip(self.specs, self.connections):
             outcome = commands.start_mission(conn)
             if not outcome.ok:
-                raise FlightFailed(f"vehicle {s.sysid}: mission start refused: {outcome.message()}")
+                raise FlightFailed(f"vehicle {s.sysid}: mission start refused: {outcome.message()}"
+                                   + self._why(s.sysid, outcome.vehicle_says))
         for s, conn in zip(self.specs, self.connections):
             deadline = time.monotonic() + ARM_RETRY_S
             while True:
@@ -243,11 +252,20 @@ class Flight:
                 self.check_processes()
                 if time.monotonic() >= deadline or outcome.result not in (
                         commands.CommandResult.DENIED, commands.CommandResult.TEMPORARILY_REJECTED):
-                    raise FlightFailed(f"vehicle {s.sysid}: arming refused: {outcome.message()}")
+                    raise FlightFailed(f"vehicle {s.sysid}: arming refused: {outcome.message()}"
+                                       + self._why(s.sysid, outcome.vehicle_says))
                 time.sleep(0.2)
         self.started_wall_s = time.monotonic()
         self.progress.mark_started(self.started_wall_s)
         self.say(f"mission started: {len(self.specs[0].items)} items, {len(self.specs)} vehicle(s)")
+
+    def _why(self, sysid: int, already: list[str]) -> str:
+        """The vehicle's reason for a refusal when its STATUSTEXT trailed the answer."""
+        if already:
+            return ""
+        self.pump(0.3)
+        said = next((p.last_warning for p in self.progress.vehicles if p.sysid == sysid), "")
+        return f"; vehicle says: {said}" if said else ""
 
     def watch(self) -> None:
         """Until complete (returns) or failed (``FlightFailed``); ``q`` is ``Interrupted``."""
@@ -306,7 +324,8 @@ class Flight:
         flight_wall = None
         if self.started_wall_s is not None:
             flight_wall = (self.ended_wall_s or time.monotonic()) - self.started_wall_s
-        files = tuple(p.name for p in self.plan.out_dir.iterdir() if p.is_file()) if self.plan.out_dir.is_dir() else ()
+        files = tuple(p.name + ("/" if p.is_dir() else "") for p in self.plan.out_dir.iterdir()
+                      if p.name != "logs") if self.plan.out_dir.is_dir() else ()
         return FlightResult(outcome, message, self.plan.out_dir, vehicles, flight_wall, time.monotonic() - t0,
                             files, tuple(notes), signum)
 

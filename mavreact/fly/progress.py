@@ -242,14 +242,14 @@ class MissionProgress:
         v = f"vehicle {self.sysid}"
         if last in self.reached_sim_s and self.mission_state in (MISSION_STATE_COMPLETE, MISSION_STATE_UNKNOWN, None):
             return Verdict(State.COMPLETE, Reason.LAST_ITEM_HELD,
-                           f"{v}: mission complete: item {self.total} of {self.total} reached")
+                           f"{v}: item {self.total} of {self.total} reached and held")
         landed = self.armed is False and self.armed_since_start and self.landed_state in (
             LANDED_STATE_ON_GROUND, LANDED_STATE_UNDEFINED)
         if landed:
             at_end = (self.mission_state == MISSION_STATE_COMPLETE or self.current_seq == last
                       or getattr(self._item(self.current_seq), "command", None) in ENDING_COMMANDS)
             if at_end:
-                return Verdict(State.COMPLETE, Reason.LANDED, f"{v}: landed and disarmed {self.where()}: mission complete")
+                return Verdict(State.COMPLETE, Reason.LANDED, f"{v}: landed and disarmed {self.where()}")
             if self._down_since_wall_s is None:
                 self._down_since_wall_s = wall_s
             elif wall_s - self._down_since_wall_s >= lim.disarm_grace_s:

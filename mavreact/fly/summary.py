@@ -59,18 +59,19 @@ def _num(value, fmt: str) -> str:
     return "?" if value is None or (isinstance(value, float) and not math.isfinite(value)) else format(value, fmt)
 
 
-def vehicle_line(v: VehicleResult, flight_wall_s: float | None) -> str:
-    parts = [f"vehicle {v.sysid}: {v.items_reached}/{v.total} items reached"]
+def vehicle_lines(v: VehicleResult, flight_wall_s: float | None) -> list[str]:
+    """Two short lines (they fit 80 columns): items and times; the tracking error."""
+    first = f"vehicle {v.sysid}: {v.items_reached}/{v.total} items reached"
     if v.flown_sim_s is not None:
-        flown = f"{v.flown_sim_s:.1f} s sim"
+        first += f", {v.flown_sim_s:.1f} s sim"
         if flight_wall_s and flight_wall_s > 0:
-            flown += f" in {flight_wall_s:.1f} s wall ({v.flown_sim_s / flight_wall_s:.1f}x real time)"
-        parts.append(flown)
+            first += f" in {flight_wall_s:.1f} s wall ({v.flown_sim_s / flight_wall_s:.1f}x real time)"
+    lines = [first]
     r = v.report
     if r is not None and r.get("rms_error_m") is not None:
-        parts.append(f"tracking error RMS {_num(r.get('rms_error_m'), '.3f')} m, "
+        lines.append(f"  tracking error RMS {_num(r.get('rms_error_m'), '.3f')} m, "
                      f"max {_num(r.get('max_error_m'), '.3f')} m")
-    return "; ".join(parts)
+    return lines
 
 
 def summary_lines(result: FlightResult) -> list[str]:
@@ -78,11 +79,13 @@ def summary_lines(result: FlightResult) -> list[str]:
     head = {Outcome.COMPLETE: "mission complete", Outcome.FAILED: "flight failed",
             Outcome.INTERRUPTED: "flight interrupted"}[result.outcome]
     lines = [f"{head}: {result.message}" if result.message else head]
-    lines += [vehicle_line(v, result.flight_wall_s) for v in result.vehicles]
-    lines.append(f"the whole command took {result.total_wall_s:.1f} s wall")
+    for v in result.vehicles:
+        lines += vehicle_lines(v, result.flight_wall_s)
+    lines.append(f"the whole command took {result.total_wall_s:.1f} s wall; log in {result.out_dir}/")
     data = [f for f in sorted(result.files) if not f.endswith(".png")]
     figures = sum(1 for f in result.files if f.endswith(".png"))
-    listed = ", ".join(data + ([f"{figures} figures"] if figures else []))
-    lines.append(f"log in {result.out_dir}/" + (f" ({listed})" if listed else ""))
+    listed = " ".join(data + ([f"+ {figures} figures"] if figures else []))
+    if listed:
+        lines.append(f"  {listed}")
     lines += list(result.notes)
     return lines

@@ -138,15 +138,15 @@ def test_that_a_taken_port_of_an_instance_is_refused():
 # ---- the summary -------------------------------------------------------------------------
 def test_that_the_summary_says_what_happened_each_vehicle_and_where_the_log_is(tmp_path):
     report = {"rms_error_m": 0.1234, "max_error_m": 1.5}
-    result = FlightResult(Outcome.COMPLETE, "vehicle 1: mission complete", tmp_path,
+    result = FlightResult(Outcome.COMPLETE, "vehicle 1: item 2 of 2 reached and held", tmp_path,
                           (VehicleResult(1, 2, 2, 30.0, tmp_path, report),), flight_wall_s=3.0, total_wall_s=6.54,
                           files=("flight.tlog", "truth.csv", "a.png", "b.png", "mission.waypoints", "summary.json"))
     assert summary_lines(result) == [
-        "mission complete: vehicle 1: mission complete",
-        "vehicle 1: 2/2 items reached; 30.0 s sim in 3.0 s wall (10.0x real time); "
-        "tracking error RMS 0.123 m, max 1.500 m",
-        "the whole command took 6.5 s wall",
-        f"log in {tmp_path}/ (flight.tlog, mission.waypoints, summary.json, truth.csv, 2 figures)",
+        "mission complete: vehicle 1: item 2 of 2 reached and held",
+        "vehicle 1: 2/2 items reached, 30.0 s sim in 3.0 s wall (10.0x real time)",
+        "  tracking error RMS 0.123 m, max 1.500 m",
+        f"the whole command took 6.5 s wall; log in {tmp_path}/",
+        "  flight.tlog mission.waypoints summary.json truth.csv + 2 figures",
     ]
     assert result.exit_code == 0
 
