@@ -19,6 +19,7 @@ Failures raise ``FlightFailed`` inside; they end in a result, never in a traceba
 """
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import sys
@@ -55,15 +56,33 @@ class Interrupted(BaseException):
 
 
 class _Signals:
-    """SIGINT/SIGTERM raise ``Interrupted`` once; during the clean-up they are ignored."""
+    """SIGINT/SIGTERM raise ``Interrupted`` once; during the clean-up they are ignored.
+
+    Inside ``critical()`` (starting processes) a signal is held back until the block ends: an
+    exception raised inside ``Popen`` would leave a started child that nobody knows about."""
 
     def __enter__(self) -> "_Signals":
+        self.deferring = False
+        self.pending: int | None = None
         self.old = {s: signal.signal(s, self._raise) for s in (signal.SIGINT, signal.SIGTERM)}
         return self
 
     def _raise(self, signum, frame) -> None:
+        if self.deferring:
+            self.pending = signum
+            return
         self.hold()
         raise Interrupted(signum, f"stopped by {signal.Signals(signum).name}")
+
+    @contextlib.contextmanager
+    def critical(self):
+        self.deferring = True
+        try:
+            yield
+        finally:
+            self.deferring = False
+            if self.pending is not None:
+                self._raise(self.pending, None)
 
     def hold(self) -> None:
         for s in self.old:
@@ -340,7 +359,8 @@ def fly(plan: FlyPlan, out: TextIO | None = None) -> FlightResult:
     with _Signals() as signals:
         try:
             try:
-                flight.start_processes()
+                with signals.critical():
+                    flight.start_processes()
                 flight.open_links()
                 flight.wait_ready()
                 flight.upload()

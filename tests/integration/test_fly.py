@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 import select
+import shutil
 import signal
 import socket
 import subprocess
@@ -159,3 +160,42 @@ def test_that_sigterm_mid_flight_stops_every_process_and_keeps_the_log(tmp_path)
     assert counts.get((sysid, "HEARTBEAT"), 0) >= 1 and 0 in counts["reached"]
     assert (out / "truth.csv").read_text().startswith(CSV_HEADER)
     assert (out / "mission.waypoints").is_file() and (out / "summary.json").is_file()
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(shutil.which("tmux") is None, reason="tmux is not installed")
+def test_that_on_a_terminal_fly_shows_the_dashboard_and_gives_the_terminal_back(tmp_path):
+    instance = allocate_instance(1)
+    sysid = 1 + instance % 255
+    out = tmp_path / "flight"
+    base = ["tmux", "-L", f"mavreact-fly-{os.getpid()}-{time.monotonic_ns()}"]
+    env = dict(os.environ, LANG="C.UTF-8", LC_ALL="C.UTF-8", TERM="xterm-256color")
+    subprocess.run(base + ["-f", "/dev/null", "new-session", "-d", "-s", "t", "-x", "80", "-y", "24",
+                           "bash --norc --noprofile"], check=True, env=env, cwd=REPO)
+
+    def screen() -> str:
+        return subprocess.run(base + ["capture-pane", "-p", "-t", "t"], capture_output=True, text=True).stdout
+
+    def wait_for(text: str, timeout_s: float) -> str:
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if text in (s := screen()):
+                return s
+            time.sleep(0.2)
+        raise AssertionError(f"the screen never showed {text!r}:\n{screen()}")
+
+    try:
+        command = (f"{sys.executable} -m mavreact fly paper_case1.waypoints --speed max --out {out} "
+                   f"--instance {instance}; echo \"FLY\"\"EXIT=$?\"; "
+                   "printf 'TT''Y:%s:END\\n' \"$(stty -a | grep -oE ' -?icanon' | tr -d ' ')\"")
+        subprocess.run(base + ["send-keys", "-t", "t", "-l", command], check=True)
+        subprocess.run(base + ["send-keys", "-t", "t", "Enter"], check=True)
+        live = wait_for(f"V{sysid} MISSION", 60)  # the rich panel, drawn on the terminal
+        assert "q quit" in live and "╭" in live
+        end = wait_for("FLYEXIT=", 90)
+        assert "FLYEXIT=0" in end and "mission complete" in end, end
+        assert "TTY:icanon:END" in wait_for("TTY:", 10)  # the terminal is back in cooked mode
+    finally:
+        subprocess.run(base + ["kill-server"], capture_output=True)
+    assert (out / "flight.tlog").stat().st_size > 0 and (out / "summary.json").is_file()
+    assert processes_of(instance) == []
