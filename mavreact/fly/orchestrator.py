@@ -116,6 +116,7 @@ class Flight:
         self._announced: dict[int, int] = {}
         self._next_heartbeat_s = 0.0
         self.t0 = time.monotonic()
+        self.message = ""  # the verdict's words once the mission is complete
 
     # ---- output -----------------------------------------------------------------------
     def say(self, text: str) -> None:
@@ -354,7 +355,6 @@ def fly(plan: FlyPlan, out: TextIO | None = None) -> FlightResult:
     out = out or sys.stdout
     t0 = time.monotonic()
     flight = Flight(plan, out)
-    flight.message = ""
     outcome, message, signum = Outcome.COMPLETE, "", None
     with _Signals() as signals:
         try:
