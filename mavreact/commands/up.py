@@ -1,5 +1,13 @@
-"""``mavreact up``: simulators and controllers for a fleet on this machine, supervised."""
+"""``mavreact up``: simulators and controllers for a fleet on this machine, supervised.
+
+Every controller is also on the zenoh bus (``--zenoh``, default ``tcp/127.0.0.1:7447``): when no
+router answers there, ``up`` starts one (``mavreact router``) before the controllers and stops
+it with them; a router already running is used and left alone. ``--no-bus`` keeps the fleet on
+UDP only.
+"""
 from __future__ import annotations
+
+import argparse
 
 from mavreact.errors import UserError
 
@@ -16,8 +24,15 @@ def register(sub) -> None:
     p.add_argument("--gcs-port", type=int, default=GCS_PEER_PORT,
                    help=f"UDP port the vehicles send GCS traffic to (default {GCS_PEER_PORT}, QGroundControl's)")
     p.add_argument("--airframe", metavar="FILE", help="airframe TOML for every simulator")
-    p.add_argument("--bus", action="store_true", help="start a zenoh router and put every vehicle on the bus")
+    p.add_argument("--no-bus", action="store_true",
+                   help="keep the vehicles off the zenoh bus (UDP links only; no router started)")
+    p.add_argument("--bus", action="store_true", help=argparse.SUPPRESS)  # the default now; kept for old scripts
     p.add_argument("--log-dir", metavar="DIR", help="children's logs (default a new temporary directory)")
+    p.add_argument("--signing-key", metavar="FILE",
+                   help="MAVLink 2 signing key for every controller (32 raw bytes, 64 hex digits or a passphrase "
+                        "line): they sign what they send and refuse unsigned commands and writes")
+    from mavreact.bus.session import add_bus_arguments
+    add_bus_arguments(p)  # the router the controllers are clients of (started if none answers)
     p.set_defaults(func=run)
 
 
@@ -37,10 +52,16 @@ def plan(args) -> list[tuple[str, list[str], bool]]:
             raise UserError(f"--speed must be a number > 0 or 'max', got {args.speed!r}") from None
     if not 0 < args.gcs_port < 65536:
         raise UserError(f"--gcs-port must be a UDP port, got {args.gcs_port}")
+    signing = []
+    if getattr(args, "signing_key", None):
+        import os
+
+        from mavreact.signing import load_key
+        load_key(args.signing_key)  # refused here, before any process starts
+        signing = ["--signing-key", os.path.abspath(args.signing_key)]
+    bus = bus_arguments(args)
     py = [sys.executable, "-m", "mavreact"]
     children = []
-    if args.bus:
-        children.append(("router", py + ["router"], True))
     for k in range(args.vehicles):
         i = args.instance + k
         sitl = py + ["sitl", "--instance", str(i), "--speed", args.speed,
@@ -48,11 +69,49 @@ def plan(args) -> list[tuple[str, list[str], bool]]:
         if args.airframe:
             sitl += ["--airframe", args.airframe]
         ctl = py + ["controller", "--instance", str(i), "--gcs", f"0.0.0.0:{18570 + i},127.0.0.1:{args.gcs_port}"]
-        if args.bus:
-            ctl += ["--zenoh"]
+        ctl += bus
+        ctl += signing
         children.append((f"sitl {i}", sitl, False))
         children.append((f"controller {i}", ctl, True))
     return children
+
+
+def bus_arguments(args) -> list[str]:
+    """The bus options every controller gets (``[]`` with ``--no-bus``)."""
+    import os
+
+    from mavreact.bus.keys import DEFAULT_ENDPOINT, DEFAULT_FLEET, check_fleet
+    from mavreact.bus.session import check_endpoint
+    given = bool(getattr(args, "zenoh", None) or getattr(args, "zenoh_config", None))
+    if getattr(args, "no_bus", False):
+        if given:
+            raise UserError("--no-bus and --zenoh/--zenoh-config contradict each other: give one")
+        return []
+    try:
+        check_fleet(args.fleet)
+    except ValueError as exc:
+        raise UserError(f"--fleet: {exc}") from None
+    out = []
+    if args.zenoh or not args.zenoh_config:
+        out += ["--zenoh", check_endpoint(args.zenoh or DEFAULT_ENDPOINT, "--zenoh")]
+    if args.zenoh_config:
+        if not os.path.isfile(args.zenoh_config):
+            raise UserError(f"--zenoh-config {args.zenoh_config}: no such file")
+        out += ["--zenoh-config", os.path.abspath(args.zenoh_config)]
+    if args.fleet != DEFAULT_FLEET:
+        out += ["--fleet", args.fleet]
+    return out
+
+
+def router_endpoint(args) -> str | None:
+    """The endpoint ``up`` must start a router on, or ``None`` (no bus, a router answers
+    there, or the endpoints come from ``--zenoh-config``: that router is the user's)."""
+    from mavreact.bus.keys import DEFAULT_ENDPOINT
+    from mavreact.bus.launch import need_router
+    if getattr(args, "no_bus", False) or (args.zenoh_config and not args.zenoh):
+        return None
+    endpoint = args.zenoh or DEFAULT_ENDPOINT
+    return endpoint if need_router(endpoint) else None
 
 
 def connection_help(args) -> str:
@@ -75,6 +134,15 @@ def connection_help(args) -> str:
         f"  pymavlink / mavreact tools: udpout:127.0.0.1:{18570 + i0}",
         "Ctrl-C stops everything.",
     ]
+    bus = bus_arguments(args)
+    if bus:
+        where = " ".join(bus)
+        lines.insert(-1, f"  zenoh bus: mavreact dashboard {where}   (the fleet); mavreact arm {where} --sysid "
+                         f"{sysid_for_instance(i0)}; QGC/MAVProxy elsewhere: mavreact bridge {where} --udp URL "
+                         "--sysid N")
+    if getattr(args, "signing_key", None):
+        lines.insert(-1, f"  signing is on: mavreact tools take --signing-key {args.signing_key}; MAVProxy: "
+                         "'signing key PASSPHRASE' (a passphrase file) or a key file loaded in its signing module")
     return "\n".join(lines)
 
 
@@ -84,11 +152,14 @@ def run(args) -> int:
     import time
     from pathlib import Path
 
+    from mavreact.bus.launch import router_argv, wait_ready
     from mavreact.vehicle.launcher import Launcher
 
     children = plan(args)
+    router_at = router_endpoint(args)
     log_dir = Path(args.log_dir) if args.log_dir else Path(tempfile.mkdtemp(prefix="mavreact-up-"))
     launcher = Launcher(log_dir)
+    router = launcher.add("router", router_argv(router_at), True) if router_at else None
     for name, argv, restart in children:
         launcher.add(name, argv, restart)
     stopping = []
@@ -100,7 +171,16 @@ def run(args) -> int:
     signal.signal(signal.SIGINT, on_signal)
     launcher.say(f"mavreact up: {args.vehicles} vehicle(s), speed {args.speed}, logs in {log_dir}")
     try:
-        launcher.start_all()
+        if router is not None:  # the controllers connect to it as they start: it must listen first
+            launcher.start(router)
+            wait_ready(router.proc, router.log_path, router_at)
+            launcher.say(f"zenoh router listening on {router_at} (stopped with the fleet)")
+        elif bus_arguments(args):
+            where = args.zenoh or ("the --zenoh-config endpoints" if args.zenoh_config else "tcp/127.0.0.1:7447")
+            launcher.say(f"zenoh bus: using the router already at {where} (left running at exit)")
+        for child in launcher.children:
+            if child.proc is None:
+                launcher.start(child)
         launcher.say(connection_help(args))
         while not stopping:
             launcher.supervise_once(time.monotonic())

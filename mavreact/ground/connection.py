@@ -5,6 +5,10 @@ compid 190 = MAV_COMP_ID_MISSIONPLANNER), announces itself with GCS heartbeats (
 sends to the addresses it has heard from, so an ``udpout:`` link must speak first) and waits
 for the vehicle's HEARTBEAT, then points ``target_system``/``target_component`` at it.
 
+With a signing key (``--signing-key FILE``, see ``mavreact.signing``) every frame sent is
+signed (MAVLink 2), as a vehicle running ``controller --signing-key`` requires for commands and
+writes; frames from the vehicle are accepted signed or not.
+
 URLs: ``udpout:HOST:PORT`` (default ``udpout:127.0.0.1:18570``, instance 0's GCS port),
 ``udpin:HOST:PORT``, ``tcp:HOST:PORT``, and ``zenoh[:ENDPOINT]`` for the fleet bus
 (``zenoh:tcp/127.0.0.1:7447``; needs ``--sysid``).
@@ -53,6 +57,31 @@ def open_link(url: str = DEFAULT_URL, sysid: int | None = None, source_system: i
     except (OSError, ValueError) as exc:
         raise UserError(f"--connect {url!r}: {exc}") from None
     return conn
+
+
+def setup_signing(conn, key: bytes, link_id: int = 0) -> None:
+    """Sign everything ``conn`` sends with ``key`` (timestamps from the wall clock, so several
+    tools with the same identity never replay one another); accept anything received."""
+    from mavreact.signing import WallClockSigning
+    _ensure_mavlink2(conn)
+    conn.mav.signing = WallClockSigning()
+    conn.setup_signing(bytes(key), sign_outgoing=True, allow_unsigned_callback=lambda _mav, _msg_id: True,
+                       link_id=link_id)
+
+
+def _ensure_mavlink2(conn) -> None:
+    """Make a pymavlink connection speak MAVLink 2 now. A MAVLink 1 connection switches by
+    itself at the first MAVLink 2 byte it receives, building a new ``conn.mav`` and so
+    dropping any signing set up before; signing needs MAVLink 2 from the first frame."""
+    if not getattr(conn, "first_byte", False) or conn.mavlink20():
+        return
+    os.environ["MAVLINK20"] = "1"
+    from pymavlink import mavutil
+    mavutil.set_dialect(mavutil.current_dialect)
+    conn.first_byte = False
+    conn.mav = mavutil.mavlink.MAVLink(conn, srcSystem=conn.source_system, srcComponent=conn.source_component)
+    conn.mav.robust_parsing = conn.robust_parsing
+    conn.WIRE_PROTOCOL_VERSION = mavutil.mavlink.WIRE_PROTOCOL_VERSION
 
 
 def send_gcs_heartbeat(conn) -> None:
@@ -106,10 +135,14 @@ def wait_vehicle(conn, sysid: int | None = None, timeout_s: float = HEARTBEAT_TI
 
 
 def connect(url: str = DEFAULT_URL, sysid: int | None = None, source_system: int = GCS_SYSID,
-            timeout_s: float = HEARTBEAT_TIMEOUT_S):
-    """A connection to the vehicle at ``url`` whose heartbeat has been heard (see module doc)."""
-    conn = open_link(url, sysid, source_system)
+            timeout_s: float = HEARTBEAT_TIMEOUT_S, signing_key: bytes | None = None, link=None):
+    """A connection to the vehicle at ``url`` whose heartbeat has been heard (see module doc);
+    ``signing_key``: sign every frame sent; ``link``: an already open connection to use instead
+    of opening ``url`` (the bus's ``GroundLink``; ``url`` then only names it in messages)."""
+    conn = link if link is not None else open_link(url, sysid, source_system)
     try:
+        if signing_key is not None:
+            setup_signing(conn, signing_key)
         wait_vehicle(conn, sysid, timeout_s, url)
     except BaseException:
         conn.close()
@@ -125,9 +158,26 @@ def add_connect_arguments(parser) -> None:
     parser.add_argument("--sysid", type=int, metavar="N", help="talk to this vehicle (default: the first heard)")
     parser.add_argument("--wait", type=float, default=HEARTBEAT_TIMEOUT_S, metavar="S",
                         help=f"seconds to wait for the vehicle's heartbeat (default {HEARTBEAT_TIMEOUT_S:g})")
+    parser.add_argument("--signing-key", metavar="FILE",
+                        help="sign every frame with this MAVLink 2 key (a vehicle started with --signing-key "
+                             "refuses unsigned commands and writes); FILE: 32 raw bytes, 64 hex digits or a "
+                             "passphrase line")
+    from mavreact.bus.session import add_bus_arguments
+    add_bus_arguments(parser)  # --zenoh [ENDPOINT], --zenoh-config FILE, --fleet NAME: the bus instead of UDP
 
 
 def connect_from_args(args):
     if not args.wait > 0:
         raise UserError(f"--wait must be > 0 seconds, got {args.wait}")
-    return connect(args.connect, args.sysid, timeout_s=args.wait)
+    key = None
+    if getattr(args, "signing_key", None):
+        from mavreact.signing import load_key
+        key = load_key(args.signing_key)
+    from mavreact.bus.session import bus_requested
+    if bus_requested(args):
+        if args.connect != DEFAULT_URL:
+            raise UserError(f"--connect {args.connect} and --zenoh are two ways to reach a vehicle: give one")
+        from mavreact.bus.ground_connect import open_bus_link
+        link, where = open_bus_link(args, timeout_s=args.wait)
+        return connect(where, link.target_system, timeout_s=args.wait, signing_key=key, link=link)
+    return connect(args.connect, args.sysid, timeout_s=args.wait, signing_key=key)

@@ -51,12 +51,16 @@ def arm_disarm(v, cmd: Command, link):
         return v.autopilot.arm(force, v.sim_alive())
     if p1 == 0:
         return v.autopilot.disarm(force)
+    v.rejected += 1
     return MavResult.DENIED, f"arm/disarm: param1 must be 0 or 1, got {p1!r}"
 
 
 def nav_takeoff(v, cmd: Command, link):
     alt = cmd.params[6]
     rel = None
+    if isinstance(alt, float) and math.isinf(alt):
+        v.rejected += 1
+        return MavResult.DENIED, "takeoff denied: altitude is infinite"
     if _finite(alt):
         home_alt = v.home_alt_m()
         if cmd.frame in RELATIVE_FRAMES:
@@ -84,11 +88,14 @@ def nav_loiter_unlim(v, cmd, link):
 def do_set_mode(v, cmd: Command, link):
     base, main, sub = cmd.params[0], cmd.params[1], cmd.params[2]
     if not (_finite(base) and _finite(main) and _finite(sub)):
+        v.rejected += 1
         return MavResult.DENIED, "set mode: parameters must be finite"
     if not int(base) & MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
         return MavResult.UNSUPPORTED, "set mode: only PX4 custom modes are supported"
     mode = mode_from_px4(int(main), int(sub))
     if mode is None:
+        if not (0 <= main <= 12 and 0 <= sub <= 12):
+            v.rejected += 1  # not a PX4 mode number at all
         return MavResult.DENIED, f"set mode: PX4 mode {int(main)}/{int(sub)} is not available (no RC)"
     return v.autopilot.set_mode(mode, v.wall())
 
@@ -186,4 +193,5 @@ def dispatch(v, cmd: Command, link) -> tuple[MavResult, str]:
     try:
         return handler(v, cmd, link)
     except (ValueError, OverflowError, ZeroDivisionError) as exc:  # absurd values never crash the vehicle
+        v.rejected += 1
         return MavResult.DENIED, f"command {cmd.command}: {exc}"

@@ -2,8 +2,13 @@
 
 Every handler is ``handler(vehicle, msg, link)``. Messages addressed to another system are
 ignored; writes (commands, parameter sets, set-points, mission writes) pass the vehicle's
-``write_allowed`` rule first (MAVLink 2 signing, when enabled). Absurd values are refused and
-counted; they never change the vehicle's state.
+``write_allowed`` rule first (MAVLink 2 signing, when enabled): a refused command or SET_MODE
+is answered ``COMMAND_ACK`` DENIED (PX4 drops such frames silently; an answer tells the user
+why), a refused PARAM_SET with the unchanged ``PARAM_VALUE``, a refused mission write with
+``MISSION_ACK`` DENIED (the mission service), a refused set-point is dropped. Reads
+(parameter and mission downloads) and HEARTBEATs are accepted unsigned. Absurd values
+(NaN/inf, unknown commands and parameters, out-of-range modes) are refused and counted
+(``vehicle.rejected``); they never change the vehicle's state.
 """
 from __future__ import annotations
 
@@ -31,6 +36,7 @@ def _for_me(v, msg) -> bool:
 def heartbeat(v, msg, link) -> None:
     if msg.type == mavlink.MAV_TYPE_GCS:
         v.gcs_heartbeat_wall = v.wall()
+        v.failsafe.heartbeat(v.gcs_heartbeat_wall)
 
 
 def _ack(v, msg, link, command: int, result: MavResult, reason: str) -> None:
@@ -44,10 +50,13 @@ def _command(v, msg, link, cmd: cmds.Command) -> None:
     if not _for_me(v, msg):
         return
     if not v.write_allowed(msg, link):
+        _ack(v, msg, link, cmd.command, MavResult.DENIED, "")
         return
     if cmd.command in cmds.MISSION_COMMANDS and v.mission is not None and v.mission.handle(msg, link):
         return
     result, reason = cmds.dispatch(v, cmd, link)
+    if result is MavResult.UNSUPPORTED:
+        v.rejected += 1  # an unknown command (absurd values are counted by the command table)
     _ack(v, msg, link, cmd.command, result, reason)
 
 
@@ -61,10 +70,14 @@ def command_int(v, msg, link) -> None:
 
 def set_mode(v, msg, link) -> None:
     """The legacy SET_MODE message (MAVProxy's ``mode`` may still send it)."""
-    if msg.target_system not in (0, v.sysid) or not v.write_allowed(msg, link):
+    if msg.target_system not in (0, v.sysid):
+        return
+    if not v.write_allowed(msg, link):
+        _ack(v, msg, link, mavlink.MAV_CMD_DO_SET_MODE, MavResult.DENIED, "")
         return
     mode = mode_from_px4(*decode_custom_mode(msg.custom_mode))
     if mode is None:
+        v.rejected += 1
         result, reason = MavResult.DENIED, "set mode: PX4 mode not available"
     else:
         result, reason = v.autopilot.set_mode(mode, v.wall())
@@ -101,14 +114,20 @@ def param_request_read(v, msg, link) -> None:
 
 
 def param_set(v, msg, link) -> None:
-    if not _for_me(v, msg) or not v.write_allowed(msg, link):
+    if not _for_me(v, msg):
         return
     name = decode_param_id(msg.param_id)
+    if not v.write_allowed(msg, link):
+        if name in v.params.specs:
+            v.send(param_value(v, name), link)  # the value stands: the set did not happen
+        return
     result, reason = v.params.set(name, msg.param_value)
     if result is SetResult.UNKNOWN:
+        v.rejected += 1
         v.statustext(f"param {name[:30]}: unknown", 4, link)
         return
     if result is SetResult.REFUSED:
+        v.rejected += 1
         v.statustext(reason, 4, link)
         v.send(param_value(v, name), link)  # the old value: the set did not happen
         return

@@ -3,7 +3,9 @@
 A link has a name, its own MAVLink encoder (so each link has its own packet sequence, as
 MAVLink expects) and its own parser (a frame split over two datagrams of one link never mixes
 with another's). Transports implement ``send(frame: bytes, msg_name: str)``; inbound bytes go
-through ``feed(data) -> messages``. The UDP link is PX4's: it listens on a port, sends to a
+through ``feed(data) -> messages``; ``feed`` takes whole datagrams (or bus samples): a frame
+never spans two of them, so bytes left over at the end of one are a truncated frame, counted
+and dropped, and can never swallow the next sender's frame. The UDP link is PX4's: it listens on a port, sends to a
 default peer and to every address heard from in the last ``PEER_TTL_S`` seconds. Any other
 transport (the zenoh bus) subclasses ``Link`` and is added to the vehicle's link list.
 """
@@ -38,6 +40,11 @@ class Link:
     def send(self, frame: bytes, msg_name: str) -> None:  # pragma: no cover - interface
         raise NotImplementedError
 
+    def sign_outgoing(self, key: bytes, link_id: int) -> None:
+        """Sign every frame this link sends (MAVLink 2 signing, ``link_id`` in the signature)."""
+        from mavreact.signing import sign_outgoing
+        sign_outgoing(self.encoder, key, link_id)
+
     def send_message(self, msg) -> None:
         """Pack ``msg`` with this link's sequence and send it."""
         try:
@@ -49,15 +56,20 @@ class Link:
         self.send(frame, msg.get_type())
 
     def feed(self, data: bytes) -> list:
-        """Parse inbound bytes; bad frames are counted and dropped."""
+        """Parse one datagram; bad and truncated frames are counted and dropped."""
         out = []
+        parser = self.parser
         try:
-            msgs = self.parser.parse_buffer(data) or []
+            msgs = parser.parse_buffer(data) or []
         except Exception:
+            msgs = None
+        if msgs is None or parser.buf_len() > 0:  # a parser error, or a frame cut short
             self.stats.rx_bad += 1
-            self.parser.buf = bytearray()
-            self.parser.buf_index = 0
-            return out
+            parser.buf = bytearray()
+            parser.buf_index = 0
+            parser.expected_length = mavlink.HEADER_LEN_V1 + 2
+            if msgs is None:
+                return out
         for m in msgs:
             if m.get_type() == "BAD_DATA":
                 self.stats.rx_bad += 1

@@ -78,7 +78,8 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("COM_DISARM_LAND", 2.0, 0.0, 60.0, "s", "auto-disarm this long after touchdown"),
     ParamSpec("COM_DISARM_PRFLT", 10.0, 0.0, 600.0, "s", "auto-disarm if not taken off after arming"),
     ParamSpec("COM_OF_LOSS_T", 0.5, 0.1, 60.0, "s", "offboard set-point stream timeout (wall time)"),
-    ParamSpec("COM_DL_LOSS_T", 10.0, 1.0, 300.0, "s", "ground-station heartbeat loss timeout (wall time)"),
+    ParamSpec("COM_DL_LOSS_T", 10.0, 0.0, 300.0, "s",
+              "ground-station heartbeat loss before a mission/offboard flight returns (wall time; 0: off)"),
     ParamSpec("LNDMC_Z_VEL_MAX", 0.25, 0.01, 5.0, "m/s", "vertical speed below which a landing is touchdown"),
 )
 

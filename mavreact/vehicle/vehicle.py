@@ -23,11 +23,14 @@ from . import ground
 from .autopilot import Autopilot
 from .context import VehicleContext
 from .estimator import Estimator
+from .failsafe import DatalinkFailsafe
 from .params import ParamTable
 from .simlink import SimLink
 from .telemetry import ON_REQUEST, STREAMS, Scheduler
 
 SIM_LOSS_S = 0.5  # wall seconds without a state while connected: the sim link is lost
+BAD_INPUT_REPORT_S = 5.0  # at most one STATUSTEXT about bad ground input per this many wall seconds
+DENIAL_REPORT_S = 1.0  # at most one STATUSTEXT about an unsigned write per this many wall seconds
 TIMER_PERIOD_S = 0.02
 MAV_STATE_BOOT, MAV_STATE_STANDBY, MAV_STATE_ACTIVE, MAV_STATE_CRITICAL = 1, 3, 4, 5
 ZERO4 = (0.0, 0.0, 0.0, 0.0)
@@ -80,12 +83,18 @@ class Vehicle:
         self.motors = ZERO4
         self.reference = None  # the last Reference the autopilot gave the law (None: motors off)
         self.control_output = None  # the last (T, tau) the law commanded
-        self.rejected = 0  # well-formed frames with unusable content
+        self.rejected = 0  # well-formed frames with unusable content (NaN, unknown command or parameter)
+        self.denied = 0  # writes refused by the signing rule (unsigned, badly signed, replayed)
+        self.signing = None  # signing.Verifier when --signing-key is given
+        self._bad_reported = 0
+        self._next_bad_report = 0.0
+        self._next_denial_report = 0.0
         self.telemetry_errors = 0
         self.fly_setpoint = fly_setpoint
         self.exit_after_s = exit_after_s
         self.write_filter = None  # signing hook: callable(msg, link) -> bool
         self.gcs_heartbeat_wall: float | None = None
+        self.failsafe = DatalinkFailsafe(self.autopilot, self.params, self.statustext)
         self._stop = False
         self._sim_lost_reported = False
         self._ever_state = False
@@ -109,8 +118,13 @@ class Vehicle:
             return MAV_STATE_CRITICAL
         return MAV_STATE_ACTIVE if self.autopilot.armed else MAV_STATE_STANDBY
 
+    def ground_rx_bad(self) -> int:
+        return sum(link.stats.rx_bad for link in self.links)
+
     def bad_frames(self) -> int:
-        return self.sim.bad_frames + self.rejected + sum(link.stats.rx_bad for link in self.links)
+        """Everything counted as bad input: unparsable frames (sim and ground), frames with
+        unusable content, and writes the signing rule refused (SYS_STATUS ``errors_comm``)."""
+        return self.sim.bad_frames + self.rejected + self.denied + self.ground_rx_bad()
 
     def home_geodetic(self) -> Home | None:
         h = self.autopilot.home_ned_m
@@ -129,7 +143,29 @@ class Vehicle:
         return (0, 0, mavlink.MISSION_STATE_NO_MISSION, 0)
 
     def write_allowed(self, msg, link) -> bool:
-        return True if self.write_filter is None else bool(self.write_filter(msg, link))
+        """May ``msg`` change the vehicle's state? Always, unless signing is on: then only a
+        frame with a good, fresh signature. A refusal is counted once per message."""
+        if self.write_filter is None or self.write_filter(msg, link):
+            return True
+        if not getattr(msg, "_mavreact_denied", False):
+            msg._mavreact_denied = True
+            self.denied += 1
+            now = self.wall()
+            if now >= self._next_denial_report:
+                self._next_denial_report = now + DENIAL_REPORT_S
+                verdict = getattr(msg, "_mavreact_verdict", None)
+                why = verdict.value if verdict is not None else "refused"
+                self.statustext(f"{msg.get_type()} denied: {why} (signing required)", 4, link)
+        return False
+
+    def enable_signing(self, key: bytes) -> None:
+        """MAVLink 2 signing on every ground link: outgoing frames signed (link id = the
+        link's index), and writes accepted only with a good, fresh signature (``signing``)."""
+        from mavreact.signing import Verdict, Verifier
+        self.signing = Verifier(key)
+        for n, link in enumerate(self.links):
+            link.sign_outgoing(key, n)
+        self.write_filter = lambda msg, link: getattr(msg, "_mavreact_verdict", None) is Verdict.GOOD
 
     # ------------------------------------------------------------------ output
     def send(self, msg, link=None) -> None:
@@ -205,6 +241,13 @@ class Vehicle:
         if lost:
             self._report_sim_lost("sim link closed")
 
+    def _report_bad_input(self, now: float) -> None:
+        total = self.bad_frames()
+        if total > self._bad_reported and now >= self._next_bad_report:
+            self.statustext(f"ground input: {total - self._bad_reported} bad or refused frames ({total} total)", 4)
+            self._bad_reported = total
+            self._next_bad_report = now + BAD_INPUT_REPORT_S
+
     def _report_sim_lost(self, why: str) -> None:
         if self._ever_state and not self._sim_lost_reported:
             self._sim_lost_reported = True
@@ -222,6 +265,8 @@ class Vehicle:
                 continue
             self.send(msg)
         self.autopilot.tick_wall(now)
+        self.failsafe.tick(now)
+        self._report_bad_input(now)
         if self.sim.connected and self._ever_state and not self.sim_alive():
             self._report_sim_lost("sim link lost")
         if self.mission is not None:
@@ -286,9 +331,15 @@ class Vehicle:
         handler = ground.HANDLERS.get(msg.get_type())
         if handler is None:
             return
+        if self.signing is not None:  # once per message: the replay check remembers timestamps
+            msg._mavreact_verdict = self.signing.check(msg.get_msgbuf())
         try:
             handler(self, msg, link)
         except (ValueError, TypeError, OverflowError, struct_error) as exc:
             self.rejected += 1
-            print(f"controller: rejected {msg.get_type()}: {exc}", file=sys.stderr)
+            if self.rejected <= 20:
+                print(f"controller: rejected {msg.get_type()}: {exc}", file=sys.stderr)
+        except Exception as exc:  # a handler bug on odd input must not take the autopilot down
+            self.rejected += 1
+            print(f"controller: {msg.get_type()} handler failed: {exc!r}", file=sys.stderr)
 

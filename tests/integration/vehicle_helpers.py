@@ -55,6 +55,18 @@ class Client:
         self.log.append(msg)
         return msg
 
+    def drain(self, limit: int = 5000) -> None:
+        """Read what is queued. A client that has not read for a while has a full socket
+        buffer (a few hundred telemetry datagrams on loopback), and the answer to its next
+        request would be dropped by the kernel while it catches up."""
+        for _ in range(limit):
+            msg = self.conn.recv_match(blocking=False)
+            if msg is None:
+                return
+            if msg.get_type() != "BAD_DATA" and msg.get_srcSystem() == self.sysid:
+                self.last[msg.get_type()] = msg
+                self.log.append(msg)
+
     def wait(self, pred, timeout: float, what: str):
         """Pump until ``pred(msg)`` is true for a message; returns it or fails naming ``what``."""
         deadline = time.monotonic() + timeout
@@ -79,12 +91,14 @@ class Client:
 
     def command(self, command: int, *params, timeout: float = 5.0) -> int:
         p = list(params) + [0.0] * (7 - len(params))
+        self.drain()
         self.mav.command_long_send(self.sysid, 1, command, 0, *p)
         ack = self.wait_type("COMMAND_ACK", timeout, lambda m: m.command == command)
         return ack.result
 
     def command_int(self, command: int, frame: int, p1=0.0, p2=0.0, p3=0.0, p4=0.0, x=0, y=0, z=0.0,
                     timeout: float = 5.0) -> int:
+        self.drain()
         self.mav.command_int_send(self.sysid, 1, frame, command, 0, 0, p1, p2, p3, p4, x, y, z)
         return self.wait_type("COMMAND_ACK", timeout, lambda m: m.command == command).result
 
@@ -101,6 +115,7 @@ class Client:
         return self.command(mavutil.mavlink.MAV_CMD_DO_SET_MODE, base, main, sub)
 
     def set_param(self, name: str, value: float):
+        self.drain()
         self.mav.param_set_send(self.sysid, 1, name.encode(), value, mavutil.mavlink.MAV_PARAM_TYPE_REAL32)
         return self.wait_type("PARAM_VALUE", 5.0, lambda m: m.param_id == name)
 
