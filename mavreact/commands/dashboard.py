@@ -1,4 +1,4 @@
-"""``mavreact dashboard [--connect URL ...] [--sysid N] [--tlog FILE] [--duration S]``."""
+"""``mavreact dashboard [--connect URL ... | --zenoh [ENDPOINT]] [--sysid N] [--tlog FILE] [--duration S]``."""
 from __future__ import annotations
 
 DEFAULT_URL = "udpout:127.0.0.1:18570"
@@ -16,6 +16,8 @@ def register(sub) -> None:
     p.add_argument("--sysid", type=int, action="append", metavar="N", help="show only this vehicle (repeatable)")
     p.add_argument("--tlog", metavar="FILE", help="also write every frame received and sent to this .tlog")
     p.add_argument("--duration", type=float, metavar="S", help="quit after S seconds (default: run until q)")
+    from mavreact.bus.session import add_bus_arguments
+    add_bus_arguments(p)  # --zenoh [ENDPOINT]: every vehicle of the fleet on the bus, found by liveliness
     p.set_defaults(func=run)
 
 
@@ -45,7 +47,11 @@ def run(args) -> int:
     for s in args.sysid or ():
         if not 1 <= s <= 255:
             raise UserError(f"--sysid must be in 1..255, got {s}")
-    connections = [open_connection(url) for url in (args.connect or [DEFAULT_URL])]
+    from mavreact.bus.session import bus_requested
+    bus = bus_requested(args)
+    if bus and args.connect:
+        raise UserError("--connect and --zenoh are two ways to reach the vehicles: give one")
+    connections = [] if bus else [open_connection(url) for url in (args.connect or [DEFAULT_URL])]
     tlog = None
     if args.tlog:
         from mavreact.flightlog.tlog import TlogWriter
@@ -54,6 +60,9 @@ def run(args) -> int:
         except OSError as exc:
             raise UserError(f"--tlog {args.tlog}: {exc.strerror}") from None
     try:
+        if bus:
+            from mavreact.bus.fleet_dashboard import run_bus_dashboard
+            return run_bus_dashboard(args, tlog)
         return LiveDashboard(connections, sysids=args.sysid, tlog=tlog).run(args.duration)
     finally:
         for c in connections:

@@ -134,6 +134,11 @@ class TelemetryTracker:
                     out.append((v.sysid, name))
         return out
 
+    def forget(self, sysid: int) -> None:
+        """Drop vehicle ``sysid`` (it left: e.g. its bus liveliness token is gone); it comes
+        back as new with its next message."""
+        self._vehicles.pop(sysid, None)
+
     @property
     def sysids(self) -> list[int]:
         return sorted(self._vehicles)
