@@ -40,10 +40,22 @@ def heartbeat(src):
                                              src.system_status(), 3)
 
 
+def _u16(n: int) -> int:
+    return max(0, min(int(n), 65535))
+
+
 def sys_status(src):
+    """``errors_comm``: all bad input (``Vehicle.bad_frames``); ``drop_rate_comm``: the share of
+    ground datagrams' frames that did not parse (c%); ``errors_count1..4``: unparsable ground
+    frames, frames with unusable content, writes refused by signing, bad sim-link frames."""
     health = _SENSORS if src.sim_alive() else 0
-    return mavlink.MAVLink_sys_status_message(_SENSORS, _SENSORS, health, 0, 16200, -1, -1, 0,
-                                              min(src.bad_frames(), 65535), 0, 0, 0, 0, 0, 0, 0)
+    links = getattr(src, "links", ())
+    rx_ok = sum(lk.stats.rx_frames for lk in links)
+    rx_bad = sum(lk.stats.rx_bad for lk in links)
+    drop = int(10000 * rx_bad / (rx_ok + rx_bad)) if rx_ok + rx_bad else 0
+    return mavlink.MAVLink_sys_status_message(
+        _SENSORS, _SENSORS, health, 0, 16200, -1, -1, drop, _u16(src.bad_frames()), _u16(rx_bad),
+        _u16(getattr(src, "rejected", 0)), _u16(getattr(src, "denied", 0)), _u16(src.sim.bad_frames), 0, 0, 0)
 
 
 def attitude(src):
