@@ -101,6 +101,12 @@ class MissionExecutor:
         """True while a LAND/RTL item descends to touchdown, and once one has touched down."""
         return self.landed_by_mission or isinstance(self._stage, Descend)
 
+    def goal_ned_m(self) -> Vec3 | None:
+        """Where the current stage of the current item ends (NED, m), or None when done."""
+        if self.finished or self._stage is None:
+            return None
+        return tuple(self._stage.end_ned_m)
+
     def drain_events(self) -> list[Progress]:
         events, self.events = self.events, []
         return events

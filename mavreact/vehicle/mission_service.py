@@ -163,6 +163,11 @@ class MissionService:
             self._in_mission_mode = False
         return ref
 
+    def goal_ned_m(self):
+        """The point the mission flies to now (NED, m), or None outside a running mission."""
+        ex = self._executor
+        return ex.goal_ned_m() if ex is not None and self._in_mission_mode else None
+
     def wants_disarm(self) -> bool:
         """Whether a touchdown now is the mission's own landing (LAND / RTL item): disarm."""
         return self._executor is not None and self._executor.wants_disarm

@@ -173,6 +173,23 @@ def position_target_local_ned(src):
         *ref.pos_ned_m, *ref.vel_ned_m_s, *ref.acc_ned_m_s2, 0.0, 0.0)
 
 
+def nav_controller_output(src):
+    """Distance to the point the vehicle flies to (``wp_dist``, m): the current mission item's
+    goal in mission mode, the reference position otherwise; bearing to it in degrees."""
+    s, ref = src.state, src.reference
+    if s is None or ref is None:
+        return None
+    mission = getattr(src, "mission", None)
+    goal = mission.goal_ned_m() if mission is not None else None
+    goal = goal if goal is not None else ref.pos_ned_m
+    dn, de, dd = (g - p for g, p in zip(goal, s.pos_ned_m))
+    bearing = int(round(math.degrees(math.atan2(de, dn)))) if math.hypot(dn, de) > 0.1 else 0
+    roll, pitch, _ = to_euler(s.q)
+    return mavlink.MAVLink_nav_controller_output_message(
+        math.degrees(roll), math.degrees(pitch), bearing, bearing,
+        min(int(round(math.sqrt(dn * dn + de * de + dd * dd))), 65535), -dd, 0.0, 0.0)
+
+
 def autopilot_version(src):
     """Answered on request (MAV_CMD_REQUEST_MESSAGE / REQUEST_AUTOPILOT_CAPABILITIES)."""
     from mavreact import __version__
@@ -198,6 +215,7 @@ STREAMS = {
     "MISSION_CURRENT": (1.0, mission_current),
     "NAMED_VALUE_FLOAT": (10.0, reactive_law),
     "POSITION_TARGET_LOCAL_NED": (10.0, position_target_local_ned),
+    "NAV_CONTROLLER_OUTPUT": (2.0, nav_controller_output),
 }
 
 # messages a ground station may ask for once (MAV_CMD_REQUEST_MESSAGE)
