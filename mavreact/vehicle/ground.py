@@ -25,6 +25,7 @@ MAV_COMP_ID_AUTOPILOT1 = 1
 MAX_SETPOINT_M = 1e5
 MAX_SETPOINT_M_S = 100.0
 MAX_SETPOINT_M_S2 = 100.0
+MAX_SETPOINT_YAW_RAD = 100.0  # any angle is within 2 pi; a larger one is not a heading but bad input
 
 
 def _for_me(v, msg) -> bool:
@@ -163,8 +164,8 @@ def set_position_target_local_ned(v, msg, link) -> None:
     acc = None if mask & _ACC_IGNORE == _ACC_IGNORE else _vec((msg.afx, msg.afy, msg.afz), MAX_SETPOINT_M_S2)
     yaw = None
     if not mask & _YAW_IGNORE:
-        if not math.isfinite(msg.yaw):
-            raise ValueError("set-point yaw is not finite")
+        if not (math.isfinite(msg.yaw) and abs(msg.yaw) <= MAX_SETPOINT_YAW_RAD):
+            raise ValueError(f"set-point yaw {msg.yaw!r} rad is not finite or exceeds {MAX_SETPOINT_YAW_RAD:g}")
         yaw = float(msg.yaw)
     v.autopilot.offboard_setpoint(pos, vel, acc, yaw, v.wall())
 
