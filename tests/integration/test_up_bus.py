@@ -1,0 +1,89 @@
+"""``mavreact up`` on the zenoh bus: it starts a router when none answers (and stops it with the
+fleet, leaving no process behind), or uses the one that runs (and leaves it running); every
+controller is a client of it, seen over the bus with its spawn point."""
+from __future__ import annotations
+
+import os
+import re
+import signal
+import time
+
+import pytest
+
+from bus_helpers import free_tcp_port, start_router, wait_for_log
+from conftest import allocate_instance, free_udp_port
+from mavreact.bus.fleet_link import FleetLink
+from mavreact.bus.launch import router_reachable
+from vehicle_helpers import sysid_of
+
+pytestmark = [pytest.mark.integration, pytest.mark.slow]
+
+
+def _pids(text: str) -> dict[str, int]:
+    return {m.group(1): int(m.group(2)) for m in re.finditer(r"started (\w+(?: \d+)?) \(pid (\d+)\)", text)}
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[-1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+def _spawn_east_m(endpoint: str, sysids: list[int], timeout_s: float = 30.0) -> dict[int, float]:
+    """Each vehicle's east position (LOCAL_POSITION_NED.y), read over the bus."""
+    east: dict[int, float] = {}
+    with FleetLink.connect(endpoint=endpoint) as link:
+        deadline = time.monotonic() + timeout_s
+        while set(east) != set(sysids):
+            assert time.monotonic() < deadline, f"positions over the bus: {east}"
+            msg = link.recv_match(type="LOCAL_POSITION_NED", blocking=True, timeout=0.1)
+            if msg is not None:
+                east[msg.get_srcSystem()] = msg.y
+    return east
+
+
+def _up(processes, tmp_path, endpoint: str, vehicles: int):
+    i = allocate_instance(vehicles)
+    up = processes.mavreact("up", "--vehicles", str(vehicles), "--speed", "max", "--instance", str(i),
+                            "--gcs-port", str(free_udp_port()), "--zenoh", endpoint,
+                            "--log-dir", str(tmp_path / "logs"))
+    text = wait_for_log(processes, up, "Ctrl-C stops everything", timeout_s=30)
+    return up, [sysid_of(i + k) for k in range(vehicles)], text
+
+
+def _stop(processes, up) -> list[int]:
+    pids = list(_pids(processes.log(up)).values())
+    os.kill(up.pid, signal.SIGTERM)
+    assert up.wait(timeout=20) == 0
+    assert "all processes stopped" in processes.log(up)
+    return pids
+
+
+def test_that_up_starts_a_router_for_its_fleet_and_stops_it(processes, tmp_path):
+    endpoint = f"tcp/127.0.0.1:{free_tcp_port()}"
+    assert not router_reachable(endpoint)
+    up, sysids, text = _up(processes, tmp_path, endpoint, 2)
+    assert f"zenoh router listening on {endpoint} (stopped with the fleet)" in text
+    assert "router" in _pids(text)
+    assert f"--zenoh {endpoint}" in text  # the connection help names the bus
+    east = _spawn_east_m(endpoint, sysids)
+    assert [round(east[s], 2) for s in sysids] == [0.0, 3.0]  # spawned 3 m apart, all on the bus
+
+    pids = _stop(processes, up)
+    assert len(pids) == 5  # router, 2 sitl, 2 controllers
+    assert not [p for p in pids if _alive(p)], "a process outlived mavreact up"
+    assert not router_reachable(endpoint)
+
+
+def test_that_up_uses_a_running_router_and_leaves_it_running(processes, tmp_path):
+    endpoint, router = start_router(processes)
+    up, sysids, text = _up(processes, tmp_path, endpoint, 1)
+    assert f"zenoh bus: using the router already at {endpoint}" in text
+    assert "router" not in _pids(text)
+    assert list(_spawn_east_m(endpoint, sysids)) == sysids
+
+    pids = _stop(processes, up)
+    assert not [p for p in pids if _alive(p)]
+    assert router.poll() is None and router_reachable(endpoint), "the user's router was stopped"
