@@ -12,8 +12,10 @@ Two actuator models:
 
 With noise (case 2) the law sees ``add_state_noise(x, n(t))`` where ``n`` is a held
 band-limited white noise (see ``mavreact.control.noise``); an ``observe(state) -> state``
-hook then transforms what the controller sees (e.g. MAVLink quantisation). The logged
-state is always the true one.
+hook then transforms what the controller sees (e.g. MAVLink quantisation), and for
+``motors`` an ``actuate(u) -> u`` hook what the motors get of the four mixed commands
+(``float32_controls``: HIL_ACTUATOR_CONTROLS carries them as float32). The logged state is
+always the true one.
 """
 from __future__ import annotations
 
@@ -40,6 +42,12 @@ STEADY_WINDOW_S = 20.0
 PAPER_CASE2_STEADY_ERROR_M = 0.2
 
 Observe = Callable[[Sequence[float]], Sequence[float]]
+
+
+def float32_controls(u: Sequence[float]) -> tuple:
+    """The four motor commands as HIL_ACTUATOR_CONTROLS carries them: rounded to float32."""
+    import struct
+    return struct.unpack("<4f", struct.pack("<4f", *u))
 
 
 class SimulationDiverged(RuntimeError):
@@ -141,7 +149,7 @@ def run_case(case: str | CaseName | Case, *, actuators: str | Actuators = Actuat
              physics_rate_hz: float = DEFAULT_PHYSICS_RATE_HZ,
              observe: Observe | None = None, noise_psd: float | None = None,
              noise_sample_time_s: float | None = None,
-             controller_mass_kg: float | None = None) -> RunResult:
+             controller_mass_kg: float | None = None, actuate: Observe | None = None) -> RunResult:
     """Fly ``case`` and return its 100 Hz log and figures.
 
     ``thrust_law``/``saturation`` override those of ``gains`` (default: the paper's case 1
@@ -151,6 +159,7 @@ def run_case(case: str | CaseName | Case, *, actuators: str | Actuators = Actuat
     ``control_rate_hz`` is used by ``motors`` only and must divide ``physics_rate_hz``.
     ``noise_sample_time_s`` defaults to the law's evaluation period: the physics step for
     ``ideal`` (the law runs in every RK4 stage), the control period for ``motors``.
+    ``actuate`` (``motors`` only) maps the four mixed commands to what the motors get.
     """
     case = case if isinstance(case, Case) else get_case(case)
     actuators = Actuators(actuators)
@@ -201,6 +210,8 @@ def run_case(case: str | CaseName | Case, *, actuators: str | Actuators = Actuat
         if motors and i % sub == 0:
             cmd = law(t, x)
             u = mix(cmd[0], cmd[1], cmd[2], cmd[3], geo)
+            if actuate is not None:
+                u = tuple(actuate(u))
         if i % log_every == 0:
             if not all(math.isfinite(v) for v in x):
                 raise SimulationDiverged(f"{case.name.value}: the state is no longer finite at t = {t:.2f} s")
