@@ -5,12 +5,13 @@ publishes ATTITUDE frames at ``--rate`` Hz (the controller's send path) and a
 :class:`GroundLink` receives them (``recv_match`` returns: callback, queue, wake-up, parse);
 median and p99 of put-to-receive in microseconds.
 
-Fleet: for N = 1, 2, 4, 6, 8, ... vehicles, start N ``sitl --speed 1`` and N controllers
-with the bus link (``mavreact controller --zenoh``, each flying the paper's case-1
-set-point), plus a fleet-wide ground link parsing every frame (the dashboard's load). Once
-all run, measure ``--window`` wall seconds: a control step is *late* when its state reaches
-the controller more than one exchange period after the real-time schedule. The largest N
-whose worst vehicle has fewer than 1 % late steps is ``fleet_realtime_max``.
+Fleet (:mod:`mavreact.bench.bus_fleet`): for N = 1, 2, 4, 6, 8, ... vehicles, N ``sitl
+--speed 1`` and N ``controller --zenoh`` with ``mavreact dashboard --zenoh`` drawing them all;
+``--window`` wall seconds measured per trial, ``--repeats`` trials per size. A control step is
+*late* when its state reaches the controller more than one exchange period behind the
+simulator's real-time schedule. The largest N whose median worst vehicle has fewer than 1 %
+late steps is ``fleet_realtime_max``; ``fleet_cpu_bound`` is the CPU-only ceiling. The machine
+load (load average, CPU of other processes) is recorded with every trial.
 """
 from __future__ import annotations
 
@@ -27,22 +28,24 @@ from pathlib import Path
 
 EXCHANGE_HZ = 250.0
 LATE_LIMIT = 0.01
-FLEET_SIZES = (1, 2, 4, 6, 8, 10, 12, 14, 16)
 
 
 def add_arguments(p) -> None:
     p.add_argument("--samples", type=int, default=2000, help="latency samples (default 2000)")
     p.add_argument("--rate", type=float, default=250.0, help="publish rate for the latency part, Hz (default 250)")
     p.add_argument("--fleet-max", type=int, default=12, help="largest fleet to try (default 12; 0 skips the fleet part)")
-    p.add_argument("--window", type=float, default=10.0, help="measured wall seconds per fleet size (default 10)")
+    p.add_argument("--window", type=float, default=8.0, help="measured wall seconds per trial (default 8)")
+    p.add_argument("--repeats", type=int, default=3, help="trials per fleet size; the median decides (default 3)")
     p.add_argument("--keep-going", action="store_true", help="try every fleet size, even after one fails")
 
 
 def run(args) -> dict:
     from mavreact.errors import UserError
 
-    if args.samples < 10 or not 1 <= args.rate <= 10000 or args.window <= 0 or args.fleet_max < 0:
-        raise UserError("bench bus: need --samples >= 10, 1 <= --rate <= 10000, --window > 0, --fleet-max >= 0")
+    if (args.samples < 10 or not 1 <= args.rate <= 10000 or args.window <= 0 or args.fleet_max < 0
+            or not 1 <= args.repeats <= 20):
+        raise UserError("bench bus: need --samples >= 10, 1 <= --rate <= 10000, --window > 0, --fleet-max >= 0, "
+                        "1 <= --repeats <= 20")
     # The figures depend on what else runs on the machine: record how busy it was.
     result: dict = {"bench": "bus", "cpus": os.cpu_count(), "load_avg_1min_at_start": round(os.getloadavg()[0], 2)}
     with tempfile.TemporaryDirectory(prefix="mavreact-bench-bus-") as tmp:
@@ -50,8 +53,10 @@ def run(args) -> dict:
         try:
             result.update(_latency(endpoint, args.samples, args.rate))
             if args.fleet_max:
-                result.update(_fleet(endpoint, Path(tmp), args.fleet_max, args.window, args.keep_going,
-                                     router.pid))
+                from .bus_fleet import fleet
+                result.update(fleet(endpoint, Path(tmp), args.fleet_max, args.window, args.repeats,
+                                    args.keep_going, router.pid))
+            result["load_avg_1min_at_end"] = round(os.getloadavg()[0], 2)
         finally:
             _stop([router])
     return result
@@ -161,7 +166,7 @@ def _latency(endpoint: str, samples: int, rate_hz: float) -> dict:
             "latency_rate_hz": rate_hz}
 
 
-# --- fleet -----------------------------------------------------------------------------------
+# --- fleet (the trials live in mavreact.bench.bus_fleet) -------------------------------------
 
 def _free_instances(count: int) -> int:
     """A first instance i with the sim TCP and GCS UDP ports of i..i+count-1 free."""
@@ -185,93 +190,13 @@ def _free_instances(count: int) -> int:
     raise RuntimeError("bench bus: no free block of instance ports")
 
 
-def _fleet(endpoint: str, tmp: Path, fleet_max: int, window_s: float, keep_going: bool, router_pid: int) -> dict:
-    trials = []
-    best = 0
-    for n in [s for s in FLEET_SIZES if s <= fleet_max]:
-        trial = _fly_fleet(endpoint, tmp / f"fleet{n}", n, window_s, router_pid)
-        trials.append(trial)
-        if trial["worst_late_fraction"] < LATE_LIMIT:
-            best = max(best, n) if keep_going else n
-        elif not keep_going:
-            break
-    return {"fleet_realtime_max": best, "fleet_late_limit": LATE_LIMIT, "fleet_trials": trials,
-            "fleet_window_s": window_s, "fleet_exchange_hz": EXCHANGE_HZ,
-            "fleet_ground_load": "one fleet-wide GroundLink parsing every frame (dashboard stand-in)"}
-
-
-def _cpu_s(pid: int) -> float:
-    """User + system CPU seconds of process ``pid`` so far (Linux ``/proc``; 0 if unknown)."""
-    try:
-        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
-    except (OSError, IndexError, ValueError):
-        return 0.0
-
-
-def _fly_fleet(endpoint: str, tmp: Path, n: int, window_s: float, router_pid: int) -> dict:
-    from mavreact.bus.ground_link import GroundLink
-
-    tmp.mkdir(parents=True, exist_ok=True)
-    base = _free_instances(n)
-    procs: list[subprocess.Popen] = []
-    timing = [tmp / f"timing{k}.json" for k in range(n)]
-    received = 0
-    try:
-        with GroundLink.connect(sysid=None, endpoint=endpoint) as dashboard:
-            for k in range(n):
-                i = base + k
-                log = tmp / f"sitl{k}.log"
-                procs.append(_spawn(["-m", "mavreact", "sitl", "--instance", str(i), "--speed", "1",
-                                     "--initial-position", f"{3.0 * k},0,0"], log))
-                _wait_line(procs[-1], log, "listening")
-            for k in range(n):
-                i = base + k
-                log = tmp / f"controller{k}.log"
-                procs.append(_spawn(["-m", "mavreact", "controller", "--instance", str(i), "--zenoh", endpoint,
-                                     "--gcs", f"127.0.0.1:{18570 + i}", "--api", "none",
-                                     "--fly-setpoint", f"{3.0 * k + 1},1,-2", "--timing", str(timing[k])], log))
-            for k in range(n):
-                _wait_line(procs[n + k], tmp / f"controller{k}.log", f"controller instance {base + k} sysid")
-            time.sleep(2.0)  # let every sim connect and settle into its pacing
-            watched = [p.pid for p in procs] + [router_pid, os.getpid()]
-            cpu0 = [_cpu_s(pid) for pid in watched]
-            start = time.perf_counter()
-            end = start + window_s
-            while time.perf_counter() < end:
-                if dashboard.recv_match(blocking=True, timeout=0.05) is not None:
-                    received += 1
-                    while dashboard.recv_msg() is not None:
-                        received += 1
-            dashboard_dropped = dashboard.dropped
-            cpu = [_cpu_s(pid) - c0 for pid, c0 in zip(watched, cpu0)]
-    finally:
-        _stop(procs[n:])  # controllers first: they write their timing files on SIGTERM
-        _stop(procs[:n])
-    fractions = [_late_fraction(f, start, end) for f in timing]
-    return {"vehicles": n, "worst_late_fraction": round(max(fractions), 5),
-            "mean_late_fraction": round(sum(fractions) / n, 5),
-            "dashboard_msgs_per_s": round(received / window_s, 1), "dashboard_dropped": dashboard_dropped,
-            # CPU use in % of one core over the window: what the fleet itself costs.
-            "cpu_pct_sitl_per_vehicle": round(100 * sum(cpu[:n]) / n / window_s, 1),
-            "cpu_pct_controller_per_vehicle": round(100 * sum(cpu[n:2 * n]) / n / window_s, 1),
-            "cpu_pct_router": round(100 * cpu[2 * n] / window_s, 1),
-            "cpu_pct_dashboard": round(100 * cpu[2 * n + 1] / window_s, 1)}
-
-
 def _late_fraction(path: Path, start: float, end: float) -> float:
-    """Share of the control steps in [start, end] whose state came more than one exchange
-    period behind the real-time schedule (1.0 if the vehicle never reported)."""
+    """Share of the control steps in [start, end] of a controller's ``--timing`` file that came
+    late or never (1.0 if the vehicle never reported); see :mod:`mavreact.bench.fleet_metrics`."""
+    from .fleet_metrics import late_fraction
+
     try:
-        data = json.loads(path.read_text())
+        arrivals = json.loads(path.read_text()).get("arrival_s", [])
     except (OSError, ValueError):
         return 1.0
-    period = 1.0 / EXCHANGE_HZ
-    steps = [(k, t) for k, t in enumerate(data.get("arrival_s", [])) if start <= t <= end]
-    expected = int((end - start) * EXCHANGE_HZ)
-    if not steps or expected <= 0:
-        return 1.0
-    anchor = min(t - k * period for k, t in steps)
-    late = sum(1 for k, t in steps if t - k * period - anchor > period)
-    missing = max(0, expected - len(steps))  # steps that never happened in the window are late too
-    return min(1.0, (late + missing) / expected)
+    return late_fraction(arrivals, start, end, EXCHANGE_HZ)

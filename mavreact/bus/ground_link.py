@@ -109,8 +109,12 @@ class GroundLink(mavutil.mavfile):
     # --- the mavfile transport interface --------------------------------------------------
 
     def recv(self, n=None) -> bytes:
-        """One received frame, or ``b""`` if none is waiting."""
+        """One received frame, or ``b""`` if none is waiting (the wake-up pipe is then cleared,
+        so a ``select()`` on ``fd`` sleeps until the next frame instead of spinning)."""
         frame = self._inbox.pop()
+        if frame is None:
+            self._inbox.wait(0)  # clears the wake-ups; a frame queued meanwhile is taken just below
+            frame = self._inbox.pop()
         return b"" if frame is None else frame
 
     def recv_msg(self):

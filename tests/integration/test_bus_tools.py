@@ -107,3 +107,31 @@ def test_that_the_dashboard_over_the_bus_lists_the_vehicle(vehicle_on_bus):
     status = [line for line in lines if line.startswith(f"V{sysid} ")]
     assert status, done.stdout
     assert " disarmed " in status[-1] and "link=ok" in status[-1]
+
+
+def test_that_a_drained_ground_link_does_not_stay_readable(vehicle_on_bus):
+    # the dashboard select()s on link.fd: once every frame is read it must sleep, not spin
+    import select
+
+    from bus_helpers import encoder, heartbeat_frame, wait_until
+    from mavreact.bus.vehicle_bus import VehicleBus
+
+    endpoint, sysid = vehicle_on_bus
+    quiet = 1 + (sysid + 100) % 255  # a vehicle id nobody else uses on this router
+    with VehicleBus.connect(sysid=quiet, endpoint=endpoint) as bus, \
+            GroundLink.connect(sysid=quiet, endpoint=endpoint) as link:
+        frame = heartbeat_frame(encoder(quiet, 1))
+
+        def heard():
+            bus.send(frame, "HEARTBEAT")
+            return link.recv_match(type="HEARTBEAT", blocking=True, timeout=0.05)
+        wait_until(heard)
+        for _ in range(5):
+            bus.send(frame, "HEARTBEAT")
+        wait_until(lambda: select.select([link.fd], [], [], 0.5)[0])
+        time.sleep(0.2)  # all five delivered
+        count = 0
+        while link.recv_msg() is not None:
+            count += 1
+        assert count >= 1
+        assert select.select([link.fd], [], [], 0.2)[0] == []

@@ -35,3 +35,26 @@ def test_that_missing_steps_count_as_late(tmp_path):
     arrivals = [100.0 + k * 2 * P for k in range(1000)]  # half real time: every step late or missing
     assert _late_fraction(write(tmp_path, arrivals), 100.0, 104.0) > 0.5
     assert _late_fraction(tmp_path / "absent.json", 0.0, 1.0) == 1.0
+
+
+def test_that_a_long_stall_counts_the_steps_it_cost_not_every_step_after_it():
+    from mavreact.bench.fleet_metrics import late_fraction, late_steps
+    # 3000 steps on schedule, except a 300 ms stall after step 1000: the simulator re-anchors
+    # (sitl.pacing, lag > 0.25 s) and carries on on time from there, 300 ms behind the old schedule.
+    arrivals = [100.0 + k * P + (0.300 if k > 1000 else 0.0) for k in range(3000)]
+    assert late_steps(arrivals, P) == 1  # the step after the stall; the rest is on the new schedule
+    end = arrivals[-1]
+    expected = int((end - 100.0) * EXCHANGE_HZ)
+    missing = expected - len(arrivals)  # the steps the stall skipped (0.3 s of 4 ms steps, less the fence post)
+    assert 72 <= missing <= 75
+    assert late_fraction(arrivals, 100.0, end, EXCHANGE_HZ) == (1 + missing) / expected
+    # a short stall (40 ms) the simulator catches up: the steps behind by more than a period
+    caught = [100.0 + k * P + max(0.0, 0.040 - 0.002 * (k - 1000)) * (k > 1000) for k in range(3000)]
+    behind = sum(1 for k, t in enumerate(caught) if t - (100.0 + k * P) > P)
+    assert late_steps(caught, P) == behind and 10 < behind < 20
+
+
+def test_that_the_cpu_bound_is_the_cores_over_the_cost_of_one_vehicle():
+    from mavreact.bench.fleet_metrics import cpu_bound
+    assert cpu_bound(2, 15.0) == 13  # 200 % / 15 % per vehicle
+    assert cpu_bound(2, 0.0) == 0

@@ -1,0 +1,189 @@
+"""The fleet part of ``mavreact bench bus``: the largest fleet this machine flies in real time
+over the bus, with the dashboard open (``fleet_realtime_max``).
+
+A trial of N vehicles: N ``sitl --speed 1`` and N ``controller --zenoh`` (each flying a
+set-point near its spawn point), and the real ``mavreact dashboard --zenoh`` drawing the
+whole fleet on a 100x30 pseudo-terminal at 10 Hz. After a settling time, ``window`` wall
+seconds are measured: each controller's state arrival times (its ``--timing`` file) give its
+share of late control steps (:mod:`mavreact.bench.fleet_metrics`); CPU of every process, of
+the whole machine and the load average say how much of the machine the fleet had.
+
+The machine is shared (tests, other users), so one trial is one sample: each size is tried
+``repeats`` times and passes when the median of its worst vehicle's late share is below 1 %.
+``fleet_realtime_max`` is the largest size that passes (sizes are tried in increasing order,
+stopping at the first failure unless ``keep_going``). ``fleet_cpu_bound`` is what the measured
+CPU alone would allow on an idle machine (all cores, no scheduling latency counted): a ceiling
+that does not depend on the other load.
+"""
+from __future__ import annotations
+
+import fcntl
+import json
+import os
+import pty
+import select
+import struct
+import subprocess
+import sys
+import termios
+import time
+from pathlib import Path
+
+from .bus import EXCHANGE_HZ, LATE_LIMIT, _free_instances, _spawn, _stop, _wait_line
+from .fleet_metrics import cpu_bound, cpu_s, late_fraction, machine_busy_s, median
+
+FLEET_SIZES = (1, 2, 4, 6, 8, 10, 12, 14, 16)
+SETTLE_S = 2.5  # after the last controller is up: sims connected, dashboard drawing
+SPACING_M = 3.0
+SCREEN = (30, 100)  # rows, columns of the dashboard's terminal
+
+
+def fleet(endpoint: str, tmp: Path, fleet_max: int, window_s: float, repeats: int, keep_going: bool,
+          router_pid: int) -> dict:
+    """Try the fleet sizes up to ``fleet_max``; the figures as a dict (see the module doc)."""
+    sizes = []
+    best = 0
+    for n in [s for s in FLEET_SIZES if s <= fleet_max]:
+        runs = []
+        for r in range(repeats):
+            runs.append(fly_fleet(endpoint, tmp / f"fleet{n}-{r}", n, window_s, router_pid))
+            passed = sum(run["worst_late_fraction"] < LATE_LIMIT for run in runs)
+            if passed > repeats // 2 or len(runs) - passed > repeats // 2:
+                break  # the median is decided: spare the machine the remaining repeats
+        size = summarize(n, runs)
+        sizes.append(size)
+        if size["passed"]:
+            best = n
+        elif not keep_going:
+            break
+    largest = sizes[-1]
+    return {"fleet_realtime_max": best, "fleet_late_limit": LATE_LIMIT,
+            "fleet_cpu_bound": cpu_bound(os.cpu_count() or 1, largest["cpu_pct_per_vehicle_all_in"]),
+            "fleet_sizes": sizes, "fleet_window_s": window_s, "fleet_repeats": repeats,
+            "fleet_exchange_hz": EXCHANGE_HZ,
+            "fleet_ground_load": "mavreact dashboard --zenoh on a 100x30 pseudo-terminal (10 Hz)"}
+
+
+def summarize(n: int, runs: list[dict]) -> dict:
+    """One fleet size over its repeats: medians, and whether it passed."""
+    def med(key: str) -> float:
+        return round(median([run[key] for run in runs]), 5)
+    worst = med("worst_late_fraction")
+    out = {"vehicles": n, "passed": worst < LATE_LIMIT, "worst_late_fraction_median": worst,
+           "worst_late_fractions": [run["worst_late_fraction"] for run in runs],
+           "late_ms_p99_median": med("late_ms_p99")}
+    for key in ("cpu_pct_sitl_per_vehicle", "cpu_pct_controller_per_vehicle", "cpu_pct_router",
+                "cpu_pct_dashboard", "cpu_pct_others", "load_avg_1min", "dashboard_vehicles_on_screen"):
+        out[key + "_median"] = round(median([run[key] for run in runs]), 1)
+    per_vehicle = (out["cpu_pct_sitl_per_vehicle_median"] + out["cpu_pct_controller_per_vehicle_median"]
+                   + (out["cpu_pct_router_median"] + out["cpu_pct_dashboard_median"]) / n)
+    out["cpu_pct_per_vehicle_all_in"] = round(per_vehicle, 1)
+    return out
+
+
+def _open_dashboard(endpoint: str, seconds: float) -> tuple[subprocess.Popen, int]:
+    """``mavreact dashboard --zenoh`` on a pseudo-terminal (it draws as on a real one)."""
+    master, slave = pty.openpty()
+    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", *SCREEN, 0, 0))
+    proc = subprocess.Popen([sys.executable, "-m", "mavreact", "dashboard", "--zenoh", endpoint,
+                             "--duration", f"{seconds:g}"], stdin=slave, stdout=slave, stderr=slave,
+                            start_new_session=True, env=dict(os.environ, TERM="xterm-256color"))
+    os.close(slave)
+    return proc, master
+
+
+class _Screen:
+    """Drains the dashboard's terminal (it would block on a full pty) and notes who it shows."""
+
+    def __init__(self, master: int, sysids: list[int]) -> None:
+        self.master = master
+        self.names = {f"V{s}".encode(): s for s in sysids}
+        self.seen: set[int] = set()
+        self.tail = b""
+
+    def pump(self, until: float) -> None:
+        while True:
+            left = until - time.perf_counter()
+            if left <= 0:
+                return
+            if select.select([self.master], [], [], min(left, 0.1))[0]:
+                try:
+                    self.tail = self.tail[-4096:] + os.read(self.master, 65536)
+                except OSError:
+                    time.sleep(min(left, 0.1))
+                    continue
+                self.seen.update(s for name, s in self.names.items() if name in self.tail)
+
+
+def fly_fleet(endpoint: str, tmp: Path, n: int, window_s: float, router_pid: int) -> dict:
+    """One trial of ``n`` vehicles (see the module doc)."""
+    tmp.mkdir(parents=True, exist_ok=True)
+    base = _free_instances(n)
+    procs: list[subprocess.Popen] = []
+    timing = [tmp / f"timing{k}.json" for k in range(n)]
+    master = None
+    try:
+        for k in range(n):
+            log = tmp / f"sitl{k}.log"
+            procs.append(_spawn(["-m", "mavreact", "sitl", "--instance", str(base + k), "--speed", "1",
+                                 "--initial-position", f"0,{SPACING_M * k:g},0"], log))
+        for k in range(n):
+            _wait_line(procs[k], tmp / f"sitl{k}.log", "listening")
+        for k in range(n):
+            i = base + k
+            procs.append(_spawn(["-m", "mavreact", "controller", "--instance", str(i), "--zenoh", endpoint,
+                                 "--gcs", f"127.0.0.1:{18570 + i}", "--api", "none",
+                                 "--fly-setpoint", f"1,{SPACING_M * k + 1:g},-2", "--timing", str(timing[k])],
+                                tmp / f"controller{k}.log"))
+        for k in range(n):
+            _wait_line(procs[n + k], tmp / f"controller{k}.log", f"controller instance {base + k} sysid")
+        dashboard, master = _open_dashboard(endpoint, SETTLE_S + window_s + 30.0)
+        procs.append(dashboard)
+        screen = _Screen(master, [1 + (base + k) % 255 for k in range(n)])
+        screen.pump(time.perf_counter() + SETTLE_S)
+        watched = [p.pid for p in procs] + [router_pid]
+        cpu0, busy0 = [cpu_s(pid) for pid in watched], machine_busy_s()
+        start = time.perf_counter()
+        end = start + window_s
+        screen.pump(end)
+        cpu = [cpu_s(pid) - c0 for pid, c0 in zip(watched, cpu0)]
+        busy = machine_busy_s() - busy0
+        load = os.getloadavg()[0]
+    finally:
+        _stop(procs[2 * n:])  # the dashboard, then the controllers (they write their timing at exit)
+        _stop(procs[n:2 * n])
+        _stop(procs[:n])
+        if master is not None:
+            os.close(master)
+    fractions, p99s = [], []
+    for path in timing:
+        arrivals = _arrivals(path)
+        fractions.append(late_fraction(arrivals, start, end, EXCHANGE_HZ))
+        p99s.append(_late_p99_ms(arrivals, start, end))
+    ours = sum(cpu)
+    pct = 100.0 / window_s
+    return {"vehicles": n, "worst_late_fraction": round(max(fractions), 5),
+            "mean_late_fraction": round(sum(fractions) / n, 5), "late_ms_p99": round(max(p99s), 2),
+            "dashboard_vehicles_on_screen": len(screen.seen),
+            # CPU in % of one core over the window: what the fleet costs, and what else ran
+            "cpu_pct_sitl_per_vehicle": round(pct * sum(cpu[:n]) / n, 1),
+            "cpu_pct_controller_per_vehicle": round(pct * sum(cpu[n:2 * n]) / n, 1),
+            "cpu_pct_dashboard": round(pct * cpu[2 * n], 1), "cpu_pct_router": round(pct * cpu[2 * n + 1], 1),
+            "cpu_pct_others": round(max(0.0, pct * (busy - ours)), 1), "load_avg_1min": round(load, 2)}
+
+
+def _arrivals(path: Path) -> list[float]:
+    try:
+        return list(json.loads(path.read_text()).get("arrival_s", []))
+    except (OSError, ValueError):
+        return []
+
+
+def _late_p99_ms(arrivals: list[float], start: float, end: float) -> float:
+    """99th percentile of how far behind the earliest schedule of the window the steps came, ms
+    (a continuous companion of the late share; ignores re-anchoring)."""
+    period = 1.0 / EXCHANGE_HZ
+    offsets = sorted(t - k * period for k, t in enumerate(arrivals) if start <= t <= end)
+    if not offsets:
+        return float("nan")
+    return 1000.0 * (offsets[int(0.99 * (len(offsets) - 1))] - offsets[0])
