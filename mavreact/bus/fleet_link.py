@@ -49,6 +49,10 @@ class FleetLink(GroundLink):
     :param source_component: MAVLink compid of this ground tool (default 190).
     """
 
+    # recv() returns one whole frame: a reader may parse it with ``mav.parse_buffer`` and skip
+    # recv_msg()'s per-message bookkeeping (the dashboard does, as for UDP datagrams)
+    recv_gives_whole_frames = True
+
     def __init__(self, session: "zenoh.Session", *, fleet: str = DEFAULT_FLEET, source_system: int = GCS_SYSID,
                  source_component: int = GCS_COMPID, owns_session: bool = False, capacity: int = 65536) -> None:
         self._watcher: FleetWatcher | None = None

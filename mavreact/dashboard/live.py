@@ -145,7 +145,8 @@ class LiveDashboard:
             self.frames_drawn += 1
 
     def _drain(self, connection: Any, now: float) -> None:
-        if _is_udp(connection):
+        # pymavlink UDP, or a link whose recv() returns whole frames (the zenoh bus's FleetLink)
+        if _is_udp(connection) or getattr(connection, "recv_gives_whole_frames", False):
             self._drain_datagrams(connection, now)
             return
         for _ in range(MAX_MESSAGES_PER_POLL):
