@@ -11,6 +11,12 @@ import time
 from pathlib import Path
 
 import pytest
+from hypothesis import HealthCheck, settings
+
+# Property tests assert results, not speed: on a loaded 2-core machine (CI) a first example can
+# take longer than Hypothesis' default 200 ms deadline, which would fail a correct test.
+settings.register_profile("mavreact", deadline=None, suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile("mavreact")
 
 REPO = Path(__file__).resolve().parent.parent
 
