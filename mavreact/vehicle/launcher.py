@@ -22,6 +22,30 @@ RESTART_DELAY_S = 0.5
 STOP_GRACE_S = 5.0
 
 
+def _die_with_parent() -> None:
+    """In the child before exec: SIGTERM it when the launcher dies, even by SIGKILL (Linux
+    PR_SET_PDEATHSIG), so no simulator or controller outlives its launcher."""
+    try:
+        import ctypes
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)  # 1 = PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+
+
+def pin(pid: int, cpu: int) -> None:
+    """Pin a process to one CPU (``cpu`` modulo the CPUs this process may use).
+
+    A vehicle's simulator and controller alternate in lockstep, never running at once: on one
+    CPU each hands over to the other without a cross-core wake-up, about twice as fast at
+    ``--speed max`` on this 2-core machine (see the README's performance section).
+    """
+    try:
+        cpus = sorted(os.sched_getaffinity(0))
+        os.sched_setaffinity(pid, {cpus[cpu % len(cpus)]})
+    except (AttributeError, OSError):
+        pass
+
+
 @dataclass
 class Child:
     name: str
@@ -32,6 +56,7 @@ class Child:
     restarts: list[float] = field(default_factory=list)
     given_up: bool = False
     restart_at: float | None = None
+    cpu: int | None = None  # pin to this CPU (a vehicle's sim and controller share one: lockstep)
 
 
 class Launcher:
@@ -44,8 +69,8 @@ class Launcher:
     def say(self, text: str) -> None:
         print(text, file=self.out, flush=True)
 
-    def add(self, name: str, argv: list[str], restart: bool) -> Child:
-        child = Child(name, argv, self.log_dir / f"{name.replace(' ', '-')}.log", restart)
+    def add(self, name: str, argv: list[str], restart: bool, cpu: int | None = None) -> Child:
+        child = Child(name, argv, self.log_dir / f"{name.replace(' ', '-')}.log", restart, cpu=cpu)
         self.children.append(child)
         return child
 
@@ -53,9 +78,12 @@ class Launcher:
         log = open(child.log_path, "ab")
         try:
             child.proc = subprocess.Popen(child.argv, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                          start_new_session=True, env=dict(os.environ, PYTHONUNBUFFERED="1"))
+                                          start_new_session=True, env=dict(os.environ, PYTHONUNBUFFERED="1"),
+                                          preexec_fn=_die_with_parent)
         finally:
             log.close()
+        if child.cpu is not None:
+            pin(child.proc.pid, child.cpu)
         self.say(f"started {child.name} (pid {child.proc.pid})")
 
     def start_all(self) -> None:
