@@ -137,6 +137,16 @@ def stop_process_group(proc: subprocess.Popen, grace_s: float = STOP_GRACE_S) ->
     proc.wait()
 
 
+def _die_with_parent() -> None:
+    """In the router child before exec: SIGTERM it when its launcher dies, even by SIGKILL
+    (Linux ``PR_SET_PDEATHSIG``, as ``mavreact.vehicle.launcher`` does for its children)."""
+    try:
+        import ctypes
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)  # 1 = PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+
+
 def router_argv(endpoint: str, config_file: str | Path | None = None) -> list[str]:
     """The command line of ``mavreact router`` listening on ``endpoint`` (this interpreter)."""
     argv = [sys.executable, "-m", "mavreact", "router", "--listen", endpoint]
@@ -193,7 +203,7 @@ def start_router(endpoint: str, log_path: str | Path, config_file: str | Path | 
     log_path.parent.mkdir(parents=True, exist_ok=True)
     with open(log_path, "ab") as log:
         proc = subprocess.Popen(router_argv(endpoint, config_file), stdout=log, stderr=subprocess.STDOUT,
-                                stdin=subprocess.DEVNULL, start_new_session=True,
+                                stdin=subprocess.DEVNULL, start_new_session=True, preexec_fn=_die_with_parent,
                                 env=dict(os.environ, PYTHONUNBUFFERED="1"))
     handle = RouterHandle(endpoint, proc, log_path)
     try:

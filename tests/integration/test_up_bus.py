@@ -6,6 +6,7 @@ from __future__ import annotations
 import os
 import re
 import signal
+import sys
 import time
 
 import pytest
@@ -87,3 +88,34 @@ def test_that_up_uses_a_running_router_and_leaves_it_running(processes, tmp_path
     pids = _stop(processes, up)
     assert not [p for p in pids if _alive(p)]
     assert router.poll() is None and router_reachable(endpoint), "the user's router was stopped"
+
+
+def test_that_ensure_router_starts_one_only_when_none_answers(tmp_path):
+    # what mavreact fly calls: start a router when needed, stop only the one it started
+    from mavreact.bus.launch import ensure_router
+
+    endpoint = f"tcp/127.0.0.1:{free_tcp_port()}"
+    with ensure_router(endpoint, log_path=tmp_path / "router.log") as first:
+        assert first.started and router_reachable(endpoint)
+        pid = first.proc.pid
+        with ensure_router(endpoint) as second:
+            assert not second.started  # the first one answers: used, not duplicated
+        assert router_reachable(endpoint)  # leaving the second handle stopped nothing
+    assert not router_reachable(endpoint) and not _alive(pid)
+
+
+def test_that_a_router_dies_with_a_killed_launcher(processes, tmp_path):
+    endpoint = f"tcp/127.0.0.1:{free_tcp_port()}"
+    script = ("import sys, time; from mavreact.bus.launch import ensure_router; "
+              f"r = ensure_router({endpoint!r}, log_path={str(tmp_path / 'router.log')!r}); "
+              "print('router pid', r.proc.pid, flush=True); time.sleep(60)")
+    launcher = processes.start(sys.executable, "-c", script, name="launcher")
+    text = wait_for_log(processes, launcher, "router pid", timeout_s=20)
+    pid = int(text.split("router pid")[1].split()[0])
+    assert _alive(pid) and router_reachable(endpoint)
+    os.kill(launcher.pid, signal.SIGKILL)  # no chance to clean up: the kernel's parent-death signal does
+    deadline = time.monotonic() + 10
+    while _alive(pid):
+        assert time.monotonic() < deadline, "the router outlived its SIGKILLed launcher"
+        time.sleep(0.05)
+    assert not router_reachable(endpoint)
