@@ -6,6 +6,7 @@ from __future__ import annotations
 import os
 import re
 import signal
+import subprocess
 import sys
 import time
 
@@ -69,8 +70,13 @@ def test_that_up_starts_a_router_for_its_fleet_and_stops_it(processes, tmp_path)
     assert f"zenoh router listening on {endpoint} (stopped with the fleet)" in text
     assert "router" in _pids(text)
     assert f"--zenoh {endpoint}" in text  # the connection help names the bus
-    east = _spawn_east_m(endpoint, sysids)
-    assert [round(east[s], 2) for s in sysids] == [0.0, 3.0]  # spawned 3 m apart, all on the bus
+    _spawn_east_m(endpoint, sysids)  # both streaming
+    shown = subprocess.run([sys.executable, "-m", "mavreact", "dashboard", "--zenoh", endpoint, "--duration", "2"],
+                           capture_output=True, text=True, timeout=30)
+    assert shown.returncode == 0, shown.stderr
+    for sysid, east in zip(sysids, ("E+0.00", "E+3.00")):  # spawned 3 m apart, all on the dashboard
+        lines = [line for line in shown.stdout.splitlines() if line.startswith(f"V{sysid} ")]
+        assert lines and f"N+0.00 {east} D+0.00" in lines[-1], shown.stdout
 
     pids = _stop(processes, up)
     assert len(pids) == 5  # router, 2 sitl, 2 controllers
