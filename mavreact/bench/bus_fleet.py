@@ -39,14 +39,14 @@ SCREEN = (30, 100)  # rows, columns of the dashboard's terminal
 
 
 def fleet(endpoint: str, tmp: Path, fleet_max: int, window_s: float, repeats: int, keep_going: bool,
-          router_pid: int) -> dict:
+          router_pid: int, pin: bool = False, nice: int = 0) -> dict:
     """Try the fleet sizes up to ``fleet_max``; the figures as a dict (see the module doc)."""
     sizes = []
     best = 0
     for n in [s for s in FLEET_SIZES if s <= fleet_max]:
         runs = []
         for r in range(repeats):
-            runs.append(fly_fleet(endpoint, tmp / f"fleet{n}-{r}", n, window_s, router_pid))
+            runs.append(fly_fleet(endpoint, tmp / f"fleet{n}-{r}", n, window_s, router_pid, pin, nice))
             passed = sum(run["worst_late_fraction"] < LATE_LIMIT for run in runs)
             if passed > repeats // 2 or len(runs) - passed > repeats // 2:
                 break  # the median is decided: spare the machine the remaining repeats
@@ -59,7 +59,7 @@ def fleet(endpoint: str, tmp: Path, fleet_max: int, window_s: float, repeats: in
     largest = sizes[-1]
     return {"fleet_realtime_max": best, "fleet_late_limit": LATE_LIMIT,
             "fleet_cpu_bound": cpu_bound(os.cpu_count() or 1, largest["cpu_pct_per_vehicle_all_in"]),
-            "fleet_sizes": sizes, "fleet_window_s": window_s, "fleet_repeats": repeats,
+            "fleet_sizes": sizes, "fleet_window_s": window_s, "fleet_repeats": repeats, "fleet_pinned": pin, "fleet_nice": nice,
             "fleet_exchange_hz": EXCHANGE_HZ,
             "fleet_ground_load": "mavreact dashboard --zenoh on a 100x30 pseudo-terminal (10 Hz)"}
 
@@ -115,8 +115,12 @@ class _Screen:
                 self.seen.update(s for name, s in self.names.items() if name in self.tail)
 
 
-def fly_fleet(endpoint: str, tmp: Path, n: int, window_s: float, router_pid: int) -> dict:
-    """One trial of ``n`` vehicles (see the module doc)."""
+def fly_fleet(endpoint: str, tmp: Path, n: int, window_s: float, router_pid: int, pin: bool = False,
+              nice: int = 0) -> dict:
+    """One trial of ``n`` vehicles (see the module doc); ``pin``: vehicle k's simulator and
+    controller share CPU k (``mavreact.vehicle.launcher.pin``: lockstep hand-overs stay on one core);
+    ``nice``: scheduling niceness of the fleet's simulators, controllers and router (< 0 needs
+    root; the dashboard keeps the default)."""
     tmp.mkdir(parents=True, exist_ok=True)
     base = _free_instances(n)
     procs: list[subprocess.Popen] = []
@@ -137,8 +141,16 @@ def fly_fleet(endpoint: str, tmp: Path, n: int, window_s: float, router_pid: int
                                 tmp / f"controller{k}.log"))
         for k in range(n):
             _wait_line(procs[n + k], tmp / f"controller{k}.log", f"controller instance {base + k} sysid")
+        if pin:
+            from mavreact.vehicle.launcher import pin as pin_to
+            for k in range(n):
+                pin_to(procs[k].pid, k)
+                pin_to(procs[n + k].pid, k)
         dashboard, master = _open_dashboard(endpoint, SETTLE_S + window_s + 30.0)
         procs.append(dashboard)
+        if nice:  # the vehicles and the router; the dashboard is an ordinary user program
+            for pid in [p.pid for p in procs[:2 * n]] + [router_pid]:
+                os.setpriority(os.PRIO_PROCESS, pid, nice)
         screen = _Screen(master, [1 + (base + k) % 255 for k in range(n)])
         screen.pump(time.perf_counter() + SETTLE_S)
         watched = [p.pid for p in procs] + [router_pid]

@@ -58,3 +58,17 @@ def test_that_the_cpu_bound_is_the_cores_over_the_cost_of_one_vehicle():
     from mavreact.bench.fleet_metrics import cpu_bound
     assert cpu_bound(2, 15.0) == 13  # 200 % / 15 % per vehicle
     assert cpu_bound(2, 0.0) == 0
+
+
+def test_that_a_fleet_size_passes_on_the_median_of_its_trials():
+    from mavreact.bench.bus_fleet import summarize
+    keys = ("cpu_pct_sitl_per_vehicle", "cpu_pct_controller_per_vehicle", "cpu_pct_router", "cpu_pct_dashboard",
+            "cpu_pct_others", "load_avg_1min", "dashboard_vehicles_on_screen")
+
+    def run(late):
+        return {"worst_late_fraction": late, "late_ms_p99": 1.0, **{k: 10.0 for k in keys}}
+    one_bad = summarize(4, [run(0.002), run(0.5), run(0.004)])  # one trial hit by a stall elsewhere
+    assert one_bad["passed"] and one_bad["worst_late_fraction_median"] == 0.004
+    assert not summarize(4, [run(0.02), run(0.5), run(0.004)])["passed"]
+    # 10 % sim + 10 % controller each, router and dashboard 10 % shared by 4: 25 % a vehicle
+    assert one_bad["cpu_pct_per_vehicle_all_in"] == 25.0
