@@ -56,7 +56,8 @@ class Interrupted(BaseException):
 
 
 class _Signals:
-    """SIGINT/SIGTERM raise ``Interrupted`` once; during the clean-up they are ignored.
+    """SIGINT/SIGTERM/SIGHUP (a closed terminal) raise ``Interrupted`` once; during the clean-up they
+    are ignored.
 
     Inside ``critical()`` (starting processes) a signal is held back until the block ends: an
     exception raised inside ``Popen`` would leave a started child that nobody knows about."""
@@ -64,7 +65,7 @@ class _Signals:
     def __enter__(self) -> "_Signals":
         self.deferring = False
         self.pending: int | None = None
-        self.old = {s: signal.signal(s, self._raise) for s in (signal.SIGINT, signal.SIGTERM)}
+        self.old = {s: signal.signal(s, self._raise) for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
         return self
 
     def _raise(self, signum, frame) -> None:
