@@ -27,6 +27,8 @@ SETPOINT = (5.0, 5.0, -10.0)
 def add_arguments(parser) -> None:
     parser.add_argument("--sim-seconds", type=float, default=20.0, help="sim time to fly (default 20)")
     parser.add_argument("--rate", type=float, default=250.0, help="exchange rate, Hz (default 250)")
+    parser.add_argument("--pin", action="store_true",
+                        help="pin both processes to one CPU (they alternate in lockstep: no cross-core wake-ups)")
     parser.add_argument("--odometry", action="store_true",
                         help="the simulator also sends float32 ODOMETRY, which the controller flies on")
 
@@ -117,6 +119,10 @@ def run(args) -> dict:
                                          "--api", "none", "--fly-setpoint", ",".join(f"{v:g}" for v in SETPOINT),
                                          "--exit-after", f"{args.sim_seconds:g}", "--timing", timing],
                                    stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)
+            if args.pin:
+                from mavreact.vehicle.launcher import pin
+                pin(sim.pid, 0)
+                pin(ctl.pid, 0)
             try:
                 _, err = ctl.communicate(timeout=120 + 10 * args.sim_seconds)
             except subprocess.TimeoutExpired:
@@ -147,6 +153,7 @@ def run(args) -> dict:
     err_wire_mm = None if final is None else 1000.0 * sum((a - b) ** 2 for a, b in zip(final, ref_wire)) ** 0.5
     return {
         "rtf": round(sim_s / wall_s, 2),
+        "pinned_to_one_cpu": bool(args.pin),
         "target_rtf": TARGET_RTF,
         "exchange_hz": round((len(arrivals) - 1) / wall_s, 1),
         "rate_hz": args.rate,
