@@ -36,8 +36,9 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
-def plan(args) -> list[tuple[str, list[str], bool]]:
-    """(name, argv, restart) of every child, in start order."""
+def plan(args) -> list[tuple[str, list[str], bool, int]]:
+    """(name, argv, restart, cpu) of every child, in start order. A vehicle's simulator and
+    controller share one CPU (they alternate in lockstep); vehicles are spread over the CPUs."""
     import sys
 
     if not 1 <= args.vehicles <= 200:
@@ -71,8 +72,8 @@ def plan(args) -> list[tuple[str, list[str], bool]]:
         ctl = py + ["controller", "--instance", str(i), "--gcs", f"0.0.0.0:{18570 + i},127.0.0.1:{args.gcs_port}"]
         ctl += bus
         ctl += signing
-        children.append((f"sitl {i}", sitl, False))
-        children.append((f"controller {i}", ctl, True))
+        children.append((f"sitl {i}", sitl, False, k))
+        children.append((f"controller {i}", ctl, True, k))
     return children
 
 
@@ -160,8 +161,8 @@ def run(args) -> int:
     log_dir = Path(args.log_dir) if args.log_dir else Path(tempfile.mkdtemp(prefix="mavreact-up-"))
     launcher = Launcher(log_dir)
     router = launcher.add("router", router_argv(router_at), True) if router_at else None
-    for name, argv, restart in children:
-        launcher.add(name, argv, restart)
+    for name, argv, restart, cpu in children:
+        launcher.add(name, argv, restart, cpu=cpu)
     stopping = []
 
     def on_signal(signum, _frame):

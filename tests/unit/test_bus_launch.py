@@ -70,7 +70,7 @@ def test_that_up_puts_controllers_on_the_bus_by_default(tmp_path):
     assert up.router_endpoint(_up_args("--zenoh-config", str(config))) is None  # the user's router
     assert up.bus_arguments(_up_args("--no-bus")) == []
     assert up.router_endpoint(_up_args("--no-bus")) is None
-    controller = [argv for name, argv, _ in up.plan(_up_args("--vehicles", "2")) if name.startswith("controller")]
+    controller = [argv for name, argv, _, _ in up.plan(_up_args("--vehicles", "2")) if name.startswith("controller")]
     assert all(argv[-2:] == ["--zenoh", "tcp/127.0.0.1:7447"] for argv in controller) and len(controller) == 2
 
 
