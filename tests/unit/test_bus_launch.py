@@ -99,3 +99,10 @@ def test_that_frames_are_routed_by_their_target_system():
         9, 1, 400, 0, 1, 0, 0, 0, 0, 0, 0).pack(signer)) == 9  # signed frames route too
     with pytest.raises(ValueError):
         frame_target(decoder, b"\xfd\x01garbage")
+
+
+def test_that_each_vehicles_simulator_and_controller_share_a_cpu_and_vehicles_spread():
+    children = up.plan(_up_args("--vehicles", "3", "--no-bus"))
+    cpu = {name: c for name, _, _, c in children}
+    for i in range(3):
+        assert cpu[f"sitl {i}"] == cpu[f"controller {i}"] == i
