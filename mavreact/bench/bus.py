@@ -26,6 +26,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from .ports import free_instances
+
 EXCHANGE_HZ = 250.0
 LATE_LIMIT = 0.01
 
@@ -173,25 +175,8 @@ def _latency(endpoint: str, samples: int, rate_hz: float) -> dict:
 # --- fleet (the trials live in mavreact.bench.bus_fleet) -------------------------------------
 
 def _free_instances(count: int) -> int:
-    """A first instance i with the sim TCP and GCS UDP ports of i..i+count-1 free."""
-    import random
-
-    rng = random.Random(os.getpid() ^ time.monotonic_ns())
-    for _ in range(200):
-        base = rng.randrange(2100, 2900)
-        ok = True
-        for i in range(base, base + count):
-            for port, kind in ((4560 + i, socket.SOCK_STREAM), (18570 + i, socket.SOCK_DGRAM)):
-                s = socket.socket(socket.AF_INET, kind)
-                try:
-                    s.bind(("127.0.0.1", port))
-                except OSError:
-                    ok = False
-                finally:
-                    s.close()
-        if ok:
-            return base
-    raise RuntimeError("bench bus: no free block of instance ports")
+    """A first instance i with the ports of i..i+count-1 free."""
+    return free_instances(count, 2100, 2900)
 
 
 def _late_fraction(path: Path, start: float, end: float) -> float:

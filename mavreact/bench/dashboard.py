@@ -10,15 +10,15 @@ from __future__ import annotations
 import fcntl
 import os
 import pty
-import random
 import select
 import signal
-import socket
 import struct
 import subprocess
 import sys
 import termios
 import time
+
+from .ports import free_instances
 
 WARMUP_S = 3.0
 
@@ -29,23 +29,8 @@ def add_arguments(parser) -> None:
 
 
 def _free_block(count: int) -> int:
-    """A first instance whose sim and GCS ports are free for ``count`` vehicles."""
-    for _ in range(500):
-        i = random.randrange(300, 1800)
-        if all(_free(4560 + j, socket.SOCK_STREAM) and _free(18570 + j, socket.SOCK_DGRAM) for j in range(i, i + count)):
-            return i
-    raise RuntimeError("no free block of instance ports")
-
-
-def _free(port: int, kind: int) -> bool:
-    s = socket.socket(socket.AF_INET, kind)
-    try:
-        s.bind(("127.0.0.1", port))
-        return True
-    except OSError:
-        return False
-    finally:
-        s.close()
+    """A first instance whose ports are free for ``count`` vehicles."""
+    return free_instances(count, 300, 1800)
 
 
 def _cpu_s(pid: int) -> float:

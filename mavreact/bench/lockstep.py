@@ -13,12 +13,11 @@ from __future__ import annotations
 
 import json
 import os
-import random
-import socket
 import subprocess
 import sys
 import tempfile
-import time
+
+from .ports import free_instances
 
 TARGET_RTF = 50.0
 SETPOINT = (5.0, 5.0, -10.0)
@@ -31,24 +30,6 @@ def add_arguments(parser) -> None:
                         help="pin both processes to one CPU (they alternate in lockstep: no cross-core wake-ups)")
     parser.add_argument("--odometry", action="store_true",
                         help="the simulator also sends float32 ODOMETRY, which the controller flies on")
-
-
-def _free_instance() -> int:
-    rng = random.Random(os.getpid() ^ time.monotonic_ns())
-    for _ in range(200):
-        i = rng.randrange(2000, 3000)
-        ok = True
-        for port, kind in ((4560 + i, socket.SOCK_STREAM), (18570 + i, socket.SOCK_DGRAM)):
-            s = socket.socket(socket.AF_INET, kind)
-            try:
-                s.bind(("127.0.0.1", port))
-            except OSError:
-                ok = False
-            finally:
-                s.close()
-        if ok:
-            return i
-    raise RuntimeError("no free instance for the benchmark")
 
 
 def _percentile(values: list[float], q: float) -> float:
@@ -106,7 +87,7 @@ def in_process_final_position(sim_seconds: float, rate_hz: float, wire: bool = F
 def run(args) -> dict:
     from mavreact.errors import OperationFailed
 
-    i = _free_instance()
+    i = free_instances(1)
     py = [sys.executable, "-m", "mavreact"]
     with tempfile.TemporaryDirectory(prefix="mavreact-bench-") as tmp:
         timing = os.path.join(tmp, "timing.json")

@@ -15,13 +15,14 @@ import re
 import queue
 import shutil
 import signal
-import socket
 import subprocess
 import sys
 import tempfile
 import threading
 import time
 from pathlib import Path
+
+from .ports import free_instances
 
 REPO = Path(__file__).resolve().parents[2]
 STRESS = REPO / "mission_files" / "stress_1000.waypoints"
@@ -33,26 +34,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--no-mavproxy", action="store_true", help="skip the MAVProxy measurement")
 
 
-def _port_free(port: int, kind: int) -> bool:
-    s = socket.socket(socket.AF_INET, kind)
-    try:
-        s.bind(("127.0.0.1", port))
-        return True
-    except OSError:
-        return False
-    finally:
-        s.close()
-
-
 def free_instance() -> int:
-    """An instance in [2000, 3000) whose sim TCP and GCS UDP ports are free."""
-    import random
-    rng = random.Random(os.getpid() ^ time.monotonic_ns())
-    for _ in range(200):
-        i = rng.randrange(2000, 3000)
-        if _port_free(4560 + i, socket.SOCK_STREAM) and _port_free(18570 + i, socket.SOCK_DGRAM):
-            return i
-    raise RuntimeError("no free vehicle instance found")
+    """An instance in [2000, 3000) whose contract ports are free."""
+    return free_instances(1)
 
 
 class Vehicle:
