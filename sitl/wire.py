@@ -1,7 +1,9 @@
 """The sim link's codec boundary: lean MAVLink 2 framing of the four simulator messages.
 
 The simulator sends ``HIL_SENSOR``, ``HIL_GPS`` and ``HIL_STATE_QUATERNION`` and reads
-``HIL_ACTUATOR_CONTROLS``; everything else on the link is skipped. Frames are the exact
+``HIL_ACTUATOR_CONTROLS``; everything else on the link is skipped. Both ends use it: the
+simulator (``Encoder`` of the state, ``ControlsReader``) and the controller (``StateReader``,
+``Encoder.hil_actuator_controls``). Frames are the exact
 bytes pymavlink (``pymavlink.dialects.v20.common``) produces (MAVLink 2, trailing zero
 payload bytes truncated, X.25 CRC with the message's CRC_EXTRA), written here with one
 ``struct`` and one CRC per message because the lockstep loop pays for every microsecond.
@@ -46,6 +48,10 @@ _HIL_GPS = struct.Struct("<QiiiHHHhhhHBBBH")
 _HIL_STATE_QUATERNION = struct.Struct("<QfffffffiiihhhHHhhh")
 _HIL_ACTUATOR_CONTROLS = struct.Struct("<QQ16fB")
 _ODOMETRY = struct.Struct("<Qfff4fffffff21f21fBBBBb")
+# HIL_ACTUATOR_CONTROLS with controls[4..15] = 0.0 (all-zero bytes), and its header after the STX
+_CONTROLS4 = struct.Struct("<QQ4f48xB")
+_CONTROLS_HEAD = struct.Struct("<B2xBBBHx")  # len, (incompat, compat), seq, sysid, compid, msgid 24 bits
+_CRC = struct.Struct("<H")
 _NO_COVARIANCE = (float("nan"),) + (0.0,) * 20  # first element NaN: covariance unknown
 
 # HIL_SENSOR_UPDATED_FLAGS: accel, gyro, mag (bits 0-8), abs pressure, pressure alt, temperature.
@@ -62,6 +68,57 @@ class Controls(NamedTuple):
     controls: tuple
     mode: int
     flags: int
+
+
+class HilStateQuaternion(NamedTuple):
+    """A decoded ``HIL_STATE_QUATERNION``, field names and values as pymavlink's (integers in
+    MAVLink's scalings: degE7, mm, cm/s, mG; ``attitude_quaternion`` a 4-tuple)."""
+
+    time_usec: int
+    attitude_quaternion: tuple
+    rollspeed: float
+    pitchspeed: float
+    yawspeed: float
+    lat: int
+    lon: int
+    alt: int
+    vx: int
+    vy: int
+    vz: int
+    ind_airspeed: int
+    true_airspeed: int
+    xacc: int
+    yacc: int
+    zacc: int
+
+    def get_type(self) -> str:
+        return "HIL_STATE_QUATERNION"
+
+
+class Odometry(NamedTuple):
+    """A decoded ``ODOMETRY``, field names and values as pymavlink's (arrays as tuples)."""
+
+    time_usec: int
+    frame_id: int
+    child_frame_id: int
+    x: float
+    y: float
+    z: float
+    q: tuple
+    vx: float
+    vy: float
+    vz: float
+    rollspeed: float
+    pitchspeed: float
+    yawspeed: float
+    pose_covariance: tuple
+    velocity_covariance: tuple
+    reset_counter: int
+    estimator_type: int
+    quality: int
+
+    def get_type(self) -> str:
+        return "ODOMETRY"
 
 
 def _i16(v: float) -> int:
@@ -142,9 +199,30 @@ class Encoder:
             rates_frd_rad_s[0], rates_frd_rad_s[1], rates_frd_rad_s[2],
             *_NO_COVARIANCE, *_NO_COVARIANCE, MAV_FRAME_LOCAL_NED, MAV_FRAME_LOCAL_NED, 0, 0, 0))
 
+    def hil_actuator_controls(self, time_usec: int, u1: float, u2: float, u3: float, u4: float,
+                              mode: int, flags: int) -> bytes:
+        """``HIL_ACTUATOR_CONTROLS`` with ``controls[0..3] = u1..u4`` (the rest 0.0), as the
+        controller answers each state; the bytes pymavlink's ``hil_actuator_controls_encode`` packs."""
+        payload = _CONTROLS4.pack(time_usec, flags, u1, u2, u3, u4, mode)
+        if not mode:
+            payload = payload.rstrip(b"\x00") or b"\x00"
+        seq = self.seq
+        self.seq = (seq + 1) & 0xFF
+        body = _CONTROLS_HEAD.pack(len(payload), seq, self.sysid, self.compid, MSG_ID_HIL_ACTUATOR_CONTROLS) + payload
+        crc = _crc(body + b"\x2f")  # CRC_EXTRA 47
+        return b"\xfd" + body + _CRC.pack(crc)
 
-class ControlsReader:
-    """Accumulates received bytes and yields the valid ``HIL_ACTUATOR_CONTROLS`` in them.
+
+def _payload(buf, start: int, plen: int, size: int) -> bytes:
+    """The ``size`` payload bytes of a frame at ``buf[start:start + plen]``, zero-padded as
+    MAVLink 2 truncation requires (extra bytes of a longer payload ignored, as pymavlink does)."""
+    if plen >= size:
+        return bytes(buf[start:start + size])
+    return bytes(buf[start:start + plen]) + bytes(size - plen)
+
+
+class _FrameReader:
+    """Accumulates received bytes and yields the valid frames in them that ``_decode`` knows.
 
     Other messages are skipped whole; bytes that do not form a frame with a correct CRC
     (garbage, truncated or corrupted frames, MAVLink 1) are skipped one byte at a time, so
@@ -159,23 +237,15 @@ class ControlsReader:
         self.skipped_bytes = 0
         self.frames = 0
 
-    def feed(self, data: bytes) -> list[Controls]:
-        """Append ``data`` and return the controls frames completed by it, in order."""
-        n = len(data)
-        if not self.buf and n > HEADER_LEN and data[0] == STX_V2 and n == HEADER_LEN + data[1] + 2 \
-                and data[7] == MSG_ID_HIL_ACTUATOR_CONTROLS and data[8] == 0 and data[9] == 0 and not data[2] & 1:
-            # The lockstep case: exactly one unsigned controls frame arrived. Same checks, less work.
-            end = n - 2
-            if _crc(data[1:end] + b"\x2f") == data[end] | (data[end + 1] << 8):  # CRC_EXTRA 47
-                self.frames += 1
-                payload = data[HEADER_LEN:end]
-                if len(payload) < _HIL_ACTUATOR_CONTROLS.size:
-                    payload = payload + bytes(_HIL_ACTUATOR_CONTROLS.size - len(payload))
-                f = _HIL_ACTUATOR_CONTROLS.unpack(payload[:_HIL_ACTUATOR_CONTROLS.size])
-                return [Controls(f[0], f[2:18], f[18], f[1])]
+    def _decode(self, msg_id: int, buf, start: int, plen: int):  # pragma: no cover - abstract
+        """The decoded message of a valid frame's payload ``buf[start:start + plen]``, or None."""
+        raise NotImplementedError
+
+    def _scan(self, data: bytes) -> list:
+        """The general path: append ``data``, return every complete frame decoded, keep the rest."""
         buf = self.buf
         buf += data
-        out: list[Controls] = []
+        out: list = []
         i = 0
         n = len(buf)
         while True:
@@ -201,18 +271,96 @@ class ControlsReader:
                 i += 1
                 continue
             self.frames += 1
-            if msg_id == MSG_ID_HIL_ACTUATOR_CONTROLS:
-                end = i + HEADER_LEN + buf[i + 1]
-                payload = bytes(buf[i + HEADER_LEN:end])
-                size = _HIL_ACTUATOR_CONTROLS.size
-                payload = payload + bytes(size - len(payload)) if len(payload) < size else payload[:size]
-                f = _HIL_ACTUATOR_CONTROLS.unpack(payload)
-                out.append(Controls(f[0], f[2:18], f[18], f[1]))
+            if status is _VALID:
+                m = self._decode(msg_id, buf, i + HEADER_LEN, buf[i + 1])
+                if m is not None:
+                    out.append(m)
             i += flen
         del buf[:i]
         if len(buf) > self.MAX_BUFFER:  # a flood of junk that never forms a frame
             self.skipped_bytes += len(buf) - HEADER_LEN
             del buf[:-HEADER_LEN]
+        return out
+
+
+def _controls(payload: bytes) -> Controls:
+    f = _HIL_ACTUATOR_CONTROLS.unpack(payload)
+    return Controls(f[0], f[2:18], f[18], f[1])
+
+
+class ControlsReader(_FrameReader):
+    """The simulator's reader: the valid ``HIL_ACTUATOR_CONTROLS`` in the received bytes."""
+
+    def _decode(self, msg_id: int, buf, start: int, plen: int):
+        if msg_id == MSG_ID_HIL_ACTUATOR_CONTROLS:
+            return _controls(_payload(buf, start, plen, _HIL_ACTUATOR_CONTROLS.size))
+        return None
+
+    def feed(self, data: bytes) -> list[Controls]:
+        """Append ``data`` and return the controls frames completed by it, in order."""
+        n = len(data)
+        if not self.buf and n > HEADER_LEN and data[0] == STX_V2 and n == HEADER_LEN + data[1] + 2 \
+                and data[7] == MSG_ID_HIL_ACTUATOR_CONTROLS and data[8] == 0 and data[9] == 0 and not data[2] & 1:
+            # The lockstep case: exactly one unsigned controls frame arrived. Same checks, less work.
+            end = n - 2
+            if _crc(data[1:end] + b"\x2f") == data[end] | (data[end + 1] << 8):  # CRC_EXTRA 47
+                self.frames += 1
+                return [_controls(_payload(data, HEADER_LEN, data[1], _HIL_ACTUATOR_CONTROLS.size))]
+        return self._scan(data)
+
+
+def _hil_state_quaternion(payload: bytes) -> HilStateQuaternion:
+    f = _HIL_STATE_QUATERNION.unpack(payload)
+    return HilStateQuaternion(f[0], f[1:5], *f[5:])
+
+
+def _odometry(payload: bytes) -> Odometry:
+    f = _ODOMETRY.unpack(payload)
+    return Odometry(f[0], f[56], f[57], f[1], f[2], f[3], f[4:8], f[8], f[9], f[10], f[11], f[12], f[13],
+                    f[14:35], f[35:56], f[58], f[59], f[60])
+
+
+_STATE_DECODERS = {MSG_ID_HIL_STATE_QUATERNION: (_hil_state_quaternion, _HIL_STATE_QUATERNION.size),
+                   MSG_ID_ODOMETRY: (_odometry, _ODOMETRY.size)}
+_EXTRA_BYTES = {k: bytes((v,)) for k, v in CRC_EXTRA.items()}
+
+
+class StateReader(_FrameReader):
+    """The controller's reader: the valid ``HIL_STATE_QUATERNION`` and ``ODOMETRY`` in the
+    received bytes, in order, as ``HilStateQuaternion`` / ``Odometry``. ``HIL_SENSOR`` and
+    ``HIL_GPS`` frames are CRC-checked and skipped without decoding their payloads."""
+
+    def _decode(self, msg_id: int, buf, start: int, plen: int):
+        d = _STATE_DECODERS.get(msg_id)
+        return d[0](_payload(buf, start, plen, d[1])) if d is not None else None
+
+    def feed(self, data: bytes) -> list:
+        """Append ``data`` and return the state messages completed by it, in order."""
+        if self.buf:
+            return self._scan(data)
+        # The lockstep case: whole unsigned frames of ours, back to back. Walk them in place;
+        # anything else (a partial, signed, unknown or corrupted frame) goes the general way.
+        out = []
+        i = 0
+        n = len(data)
+        frames = 0
+        while i < n:
+            if n - i < HEADER_LEN or data[i] != STX_V2 or data[i + 2] & INCOMPAT_SIGNED:
+                break
+            plen = data[i + 1]
+            end = i + HEADER_LEN + plen
+            msg_id = data[i + 7] | (data[i + 8] << 8) | (data[i + 9] << 16)
+            extra = _EXTRA_BYTES.get(msg_id)
+            if end + 2 > n or extra is None or _crc(data[i + 1:end] + extra) != data[end] | (data[end + 1] << 8):
+                break
+            frames += 1
+            d = _STATE_DECODERS.get(msg_id)
+            if d is not None:
+                out.append(d[0](_payload(data, i + HEADER_LEN, plen, d[1])))
+            i = end + 2
+        self.frames += frames
+        if i < n:
+            out += self._scan(data[i:])
         return out
 
 

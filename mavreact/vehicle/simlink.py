@@ -4,6 +4,8 @@ It connects (retrying every ``RETRY_S`` of wall time until the simulator is ther
 after a disconnect), parses what the simulator sends and answers each ``HIL_STATE_QUATERNION``
 with ``HIL_ACTUATOR_CONTROLS`` echoing its ``time_usec`` (lockstep): ``controls[0..3]`` the
 normalised motor commands in [0, 1], ``mode`` with the armed flag, ``flags`` bit 0 lockstep.
+Both directions go through the sim link's lean codec (``sitl.wire``): the lockstep loop pays
+for every microsecond, and pymavlink's generic parser costs more than the control law.
 """
 from __future__ import annotations
 
@@ -11,13 +13,14 @@ import errno
 import socket
 import time
 
-from pymavlink.dialects.v20 import common as mavlink
+from sitl.wire import Encoder, StateReader
 
 from .modes import MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MAV_MODE_FLAG_SAFETY_ARMED
 
 RETRY_S = 0.25
 FLAG_LOCKSTEP = 1
-_ZEROS12 = [0.0] * 12
+MODE_DISARMED = MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+MODE_ARMED = MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | MAV_MODE_FLAG_SAFETY_ARMED
 
 
 class SimLink:
@@ -28,8 +31,8 @@ class SimLink:
         self.connected = False
         self._connecting = False
         self._next_try = 0.0
-        self.encoder = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=compid)
-        self.parser = None
+        self.encoder = Encoder(sysid, compid)
+        self.parser: StateReader | None = None
         self.last_rx_wall = None  # wall time of the last state
         self.bad_frames = 0
         self.connects = 0
@@ -71,8 +74,7 @@ class SimLink:
     def _on_connected(self) -> None:
         self.connected = True
         self.connects += 1
-        self.parser = mavlink.MAVLink(None)
-        self.parser.robust_parsing = True
+        self.parser = StateReader()
         self.last_rx_wall = self.clock()
 
     def _drop(self) -> None:
@@ -91,7 +93,9 @@ class SimLink:
 
     # --------------------------------------------------------------- traffic
     def receive(self) -> tuple[list, bool]:
-        """Read what is there. Returns (messages, lost): lost is True when the connection closed."""
+        """Read what is there. Returns (messages, lost): lost is True when the connection closed.
+        The messages are ``sitl.wire.HilStateQuaternion`` / ``Odometry`` (pymavlink's field
+        names), in arrival order; HIL_SENSOR and HIL_GPS are skipped."""
         try:
             data = self.sock.recv(65536)
         except (BlockingIOError, InterruptedError):
@@ -102,26 +106,17 @@ class SimLink:
         if not data:
             self._drop()
             return [], True
-        try:
-            msgs = self.parser.parse_buffer(data) or []
-        except Exception:
+        parser = self.parser
+        skipped = parser.skipped_bytes
+        msgs = parser.feed(data)
+        if parser.skipped_bytes != skipped:  # garbage or a corrupted frame in this read
             self.bad_frames += 1
-            self.parser = mavlink.MAVLink(None)
-            self.parser.robust_parsing = True
-            return [], False
-        good = []
-        for m in msgs:
-            if m.get_type() == "BAD_DATA":
-                self.bad_frames += 1
-            else:
-                good.append(m)
-        return good, False
+        return msgs, False
 
     def send_controls(self, time_usec: int, motors: tuple, armed: bool) -> None:
         """``HIL_ACTUATOR_CONTROLS`` answering the state stamped ``time_usec``."""
-        mode = MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (MAV_MODE_FLAG_SAFETY_ARMED if armed else 0)
-        controls = [float(motors[0]), float(motors[1]), float(motors[2]), float(motors[3])] + _ZEROS12
-        frame = self.encoder.hil_actuator_controls_encode(time_usec, controls, mode, FLAG_LOCKSTEP).pack(self.encoder)
+        frame = self.encoder.hil_actuator_controls(time_usec, motors[0], motors[1], motors[2], motors[3],
+                                                   MODE_ARMED if armed else MODE_DISARMED, FLAG_LOCKSTEP)
         try:
             self.sock.sendall(frame)
         except (BlockingIOError, InterruptedError):

@@ -17,6 +17,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from mavreact.control.law import reactive_control
 from mavreact.control.mixer import mix
 from sitl.geodesy import Home
+from sitl.wire import HilStateQuaternion, Odometry
 
 from . import commands as cmds
 from . import ground
@@ -214,7 +215,7 @@ class Vehicle:
                                    p.gains, p.mass_kg)
             self.control_output = out
             motors = mix(out[0], out[1], out[2], out[3], p.mixer_geometry)
-            if not all(math.isfinite(u) for u in motors):
+            if not math.isfinite(motors[0] + motors[1] + motors[2] + motors[3]):  # each in [0, 1] or NaN
                 motors = ZERO4
         self.sim.send_controls(msg.time_usec, motors, ap.armed)
         self.motors = motors
@@ -227,11 +228,11 @@ class Vehicle:
     def _on_sim_readable(self) -> None:
         msgs, lost = self.sim.receive()
         for m in msgs:
-            kind = m.get_type()
-            if kind == "HIL_STATE_QUATERNION":
+            kind = m.__class__
+            if kind is HilStateQuaternion:
                 self.on_state(m, self._odometry)
                 self._odometry = None
-            elif kind == "ODOMETRY":
+            elif kind is Odometry:
                 self._odometry = m
         if msgs:
             self.sim.last_rx_wall = self.wall()

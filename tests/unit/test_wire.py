@@ -1,13 +1,15 @@
 """sitl.wire: the lean MAVLink 2 codec produces and reads exactly what pymavlink does."""
 from __future__ import annotations
 
+import math
 import random
+import struct
 
 import pytest
 from hypothesis import given, settings, strategies as st
 from pymavlink.dialects.v20 import common as mavlink
 
-from sitl.wire import FIELDS_IMU_MAG_BARO, ControlsReader, Encoder
+from sitl.wire import FIELDS_IMU_MAG_BARO, ControlsReader, Encoder, HilStateQuaternion, Odometry, StateReader
 
 
 def pymavlink_parse(data: bytes) -> list:
@@ -115,3 +117,116 @@ def test_that_odometry_is_byte_identical_to_pymavlink():
     theirs = mav.odometry_encode(12000, 1, 1, 1.5, -2.25, -10.125, [0.9, 0.1, -0.2, 0.3], 0.5, 0.25, -1.0,
                                  0.1, -0.2, 0.3, nan_cov, nan_cov, 0, 0, 0).pack(mav)
     assert ours == theirs
+
+
+# ---------------------------------------------------------------- the controller's end
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**64 - 1), st.integers(0, 2**64 - 1), st.lists(st.floats(width=32), min_size=4, max_size=4),
+       st.sampled_from([0, 1, 129]), st.integers(0, 255))
+def test_that_the_controls_encoder_is_byte_identical_to_pymavlink(t_us, flags, u, mode, seq):
+    enc = Encoder(9, 1)
+    enc.seq = seq
+    mav = mavlink.MAVLink(None, srcSystem=9, srcComponent=1)
+    mav.seq = seq
+    ours = enc.hil_actuator_controls(t_us, u[0], u[1], u[2], u[3], mode, flags)
+    assert ours == mav.hil_actuator_controls_encode(t_us, u + [0.0] * 12, mode, flags).pack(mav)
+    assert enc.seq == (seq + 1) % 256
+
+
+def _f32(rng) -> float:
+    """A random float32 value, sometimes a special one."""
+    return rng.choice([rng.uniform(-1e3, 1e3), 0.0, -0.0, float("inf"), float("nan"), 1e-40])
+
+
+def _random_state_frames(rng, mav):
+    """(frame bytes, pymavlink's message) for a random HIL_STATE_QUATERNION / ODOMETRY / HIL_SENSOR / HIL_GPS."""
+    kind = rng.randrange(4)
+    i32, i16, u16 = (lambda: rng.randint(-2**31, 2**31 - 1)), (lambda: rng.randint(-2**15, 2**15 - 1)), \
+        (lambda: rng.randint(0, 2**16 - 1))
+    t = rng.choice([0, rng.randrange(2**64)])
+    zero = rng.random() < 0.3  # trailing fields zero: a truncated payload
+    if kind == 0:
+        msg = mav.hil_state_quaternion_encode(t, [_f32(rng) for _ in range(4)], _f32(rng), _f32(rng), _f32(rng),
+                                              i32(), i32(), i32(), i16(), i16(), i16(), u16(), u16(),
+                                              *((0, 0, 0) if zero else (i16(), i16(), i16())))
+    elif kind == 1:
+        msg = mav.odometry_encode(t, rng.randrange(256), rng.randrange(256), *[_f32(rng) for _ in range(3)],
+                                  [_f32(rng) for _ in range(4)], *[_f32(rng) for _ in range(6)],
+                                  [_f32(rng) for _ in range(21)], [_f32(rng) for _ in range(21)],
+                                  *((0, 0, 0) if zero else (rng.randrange(256), rng.randrange(256),
+                                                            rng.randint(-128, 127))))
+    elif kind == 2:
+        msg = mav.hil_sensor_encode(t, *[_f32(rng) for _ in range(13)], rng.randrange(2**32), 0)
+    else:
+        msg = mav.hil_gps_encode(t, 3, i32(), i32(), i32(), u16(), u16(), u16(), i16(), i16(), i16(), u16(), 10, 0, 0)
+    frame = msg.pack(mav)
+    mav.seq = (mav.seq + 1) % 256
+    return frame
+
+
+def _same(a, b) -> bool:
+    if isinstance(a, (list, tuple)):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
+    if isinstance(a, float) and math.isnan(a):
+        return isinstance(b, float) and math.isnan(b)
+    return a == b and type(a) is type(b)
+
+
+def _assert_decoded_like_pymavlink(ours: list, data: bytes) -> None:
+    theirs = [m for m in pymavlink_parse(data) if m.get_type() in ("HIL_STATE_QUATERNION", "ODOMETRY")]
+    assert [m.get_type() for m in ours] == [m.get_type() for m in theirs]
+    for o, t in zip(ours, theirs):
+        for name in t.get_fieldnames():
+            assert _same(getattr(t, name), getattr(o, name)), (t.get_type(), name)
+        assert o._fields == tuple(t.get_fieldnames())
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_that_state_frames_decode_as_pymavlink_decodes_them(seed):
+    rng = random.Random(seed)
+    mav = mavlink.MAVLink(None, srcSystem=2, srcComponent=51)
+    data = b"".join(_random_state_frames(rng, mav) for _ in range(40))
+    _assert_decoded_like_pymavlink(StateReader().feed(data), data)
+
+
+def test_that_state_frames_split_anywhere_decode_the_same():
+    enc = Encoder(2, 51)
+    data = enc.hil_sensor(4000, (0, 0, -9.8), (0, 0, 0), (0.2, 0, 0.4), 1000.0, 488.0, 20.0) + \
+        enc.hil_gps(4000, 47.3, 8.5, 488.0, (1.0, 0.0, 0.0)) + \
+        enc.odometry(4000, (1.0, 2.0, -3.0), (1.0, 0.0, 0.0, 0.0), (0.1, 0.2, 0.3), (0.0, 0.0, 0.1)) + \
+        enc.hil_state_quaternion(4000, (1, 0, 0, 0), (0, 0, 0.1), 47.3, 8.5, 488.0, (0.1, 0.2, 0.3), (0, 0, -9.8))
+    whole = StateReader().feed(data)
+    assert [type(m) for m in whole] == [Odometry, HilStateQuaternion]
+    _assert_decoded_like_pymavlink(whole, data)
+    for cut in range(len(data) + 1):
+        r = StateReader()
+        assert _same(r.feed(data[:cut]) + r.feed(data[cut:]), whole)
+        assert r.skipped_bytes == 0 and r.frames == 4
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.binary(max_size=400), st.binary(max_size=400), st.integers(0, 2**40))
+def test_that_garbage_around_a_state_never_hides_it_and_never_raises(before, after, t_us):
+    good = Encoder(2, 51).hil_state_quaternion(t_us, (1, 0, 0, 0), (0, 0, 0), 47.3, 8.5, 488.0, (0, 0, 0), (0, 0, -9.8))
+    r = StateReader()
+    got = r.feed(before) + r.feed(good) + r.feed(after)
+    assert any(type(m) is HilStateQuaternion and m.time_usec == t_us and m.lat == 473000000 for m in got)
+
+
+def test_that_corrupted_and_truncated_state_frames_are_dropped_and_the_reader_resynchronises():
+    rng = random.Random(3)
+    enc = Encoder(2, 51)
+    good = enc.hil_state_quaternion(4000, (1, 0, 0, 0), (0, 0, 0), 47.3, 8.5, 488.0, (1, 2, 3), (0, 0, -9.8))
+    r = StateReader()
+    for _ in range(200):
+        bad = bytearray(good)
+        bad[rng.randrange(1, len(bad))] ^= 1 << rng.randrange(8)
+        for m in r.feed(bytes(bad)):
+            assert m.time_usec == 4000 and (m.vx, m.vy, m.vz) == (100, 200, 300)  # only if the flip was benign
+    r.feed(good[:30])  # a frame cut short, then the link carries on
+    nxt = enc.hil_state_quaternion(8000, (1, 0, 0, 0), (0, 0, 0), 47.3, 8.5, 488.0, (0, 0, 0), (0, 0, -9.8))
+    assert [m.time_usec for m in r.feed(nxt)] == [8000]
+    assert r.skipped_bytes > 0
+    assert StateReader().feed(struct.pack("<4B", 0xFD, 0xFF, 0, 0)) == []  # a lone header claiming 255 bytes
