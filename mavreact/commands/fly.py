@@ -1,4 +1,5 @@
-"""``mavreact fly [MISSION] [--vehicles N] [--speed X|max] [--no-dashboard] [--out DIR] [--instance I]``."""
+"""``mavreact fly [MISSION] [--vehicles N] [--speed X|max] [--no-dashboard] [--out DIR] [--instance I]
+[--zenoh [E]] [--zenoh-config FILE] [--fleet NAME] [--no-bus] [--signing-key FILE]``."""
 from __future__ import annotations
 
 from mavreact.fly.progress import STALL_SIM_S, STALL_WALL_S
@@ -13,7 +14,9 @@ def register(sub) -> None:
                     f"It fails when the file is refused, the upload is rejected, arming is refused, a process "
                     f"dies, or there is no progress (no new item reached, no movement) for {STALL_SIM_S:g} s "
                     f"of sim time or {STALL_WALL_S:g} s of wall time. Writes flight.tlog, truth.csv, "
-                    "mission.waypoints, the report's figures and summary.json into --out.")
+                    "mission.waypoints, the report's figures and summary.json into --out. Every controller is a "
+                    "client of the zenoh router at --zenoh (default tcp/127.0.0.1:7447; started when none "
+                    "answers there and stopped at the end); fly itself talks to the vehicles over UDP.")
     p.add_argument("mission", nargs="?", metavar="MISSION",
                    help="mission file (.waypoints, .plan) or the name of a sample in mission_files/ "
                         "(default: demo.waypoints)")
@@ -27,6 +30,13 @@ def register(sub) -> None:
     p.add_argument("--instance", type=int, default=0, metavar="I",
                    help="instance of the first vehicle: ports 4560+I, 18570+I, 14580+I, sysid 1+I (default 0)")
     p.add_argument("--spacing", type=float, default=3.0, metavar="M", help="east spacing of the vehicles, m (default 3)")
+    p.add_argument("--no-bus", action="store_true",
+                   help="keep the vehicles off the zenoh bus (UDP links only; no router started)")
+    p.add_argument("--signing-key", metavar="FILE",
+                   help="MAVLink 2 signing key for every controller and fly's own links (32 raw bytes, 64 hex "
+                        "digits or a passphrase line)")
+    from mavreact.bus.session import add_bus_arguments
+    add_bus_arguments(p)  # the router the controllers are clients of (started if none answers, stopped at the end)
     p.set_defaults(func=run)
 
 

@@ -11,6 +11,7 @@ same altitude). Items without a horizontal position (take off / land "here") sta
 from __future__ import annotations
 
 import sys
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -91,5 +92,7 @@ def sitl_argv(spec: VehicleSpec, speed: str, python: str = sys.executable) -> li
             "--home", _home_arg(spec.home), "--truth-csv", str(spec.truth_csv)]
 
 
-def controller_argv(spec: VehicleSpec, python: str = sys.executable) -> list[str]:
-    return [python, "-m", "mavreact", "controller", "--instance", str(spec.instance), "--home", _home_arg(spec.home)]
+def controller_argv(spec: VehicleSpec, python: str = sys.executable, extra: Sequence[str] = ()) -> list[str]:
+    """The controller of ``spec``; ``extra``: the bus and signing options every controller gets."""
+    return [python, "-m", "mavreact", "controller", "--instance", str(spec.instance), "--home", _home_arg(spec.home),
+            *extra]

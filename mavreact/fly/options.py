@@ -3,10 +3,13 @@
 Everything a user can get wrong is refused here with one line naming it: the mission file
 (every problem of it, as ``mavreact mission show`` lists them), ``--vehicles``, ``--speed``,
 ``--instance``, ``--out`` (it must not already hold a flight), and the ports of the vehicles
-(taken ports mean another vehicle runs there: pick another ``--instance``).
+(taken ports mean another vehicle runs there: pick another ``--instance``), the bus options
+(``--zenoh``, ``--zenoh-config``, ``--fleet``, ``--no-bus``: as ``mavreact up`` takes them) and
+``--signing-key`` (the key is read here).
 """
 from __future__ import annotations
 
+import argparse
 import math
 import os
 import socket
@@ -34,6 +37,48 @@ class FlyPlan:
     out_dir: Path
     instance: int
     spacing_m: float
+    controller_extra: tuple[str, ...] = ()  # bus and signing options every controller gets
+    router_endpoint: str | None = None  # where fly makes sure a router runs (None: no bus, or the user's)
+    signing_key: bytes | None = None  # fly's own ground links sign with it
+    signing_key_path: str | None = None
+
+
+def bus_plan(args) -> tuple[list[str], str | None]:
+    """(the controllers' bus options, the endpoint fly must make sure a router serves) from
+    ``--zenoh``/``--zenoh-config``/``--fleet``/``--no-bus``, exactly as ``mavreact up`` reads them:
+    on the bus by default (``tcp/127.0.0.1:7447``), nothing with ``--no-bus``; with
+    ``--zenoh-config`` alone the router is the user's (none started).
+
+    Pure (no probe): :func:`plan_from_args` then refuses a remote endpoint nothing answers at.
+
+    :raises UserError: contradicting options, a bad endpoint or fleet, a missing config file.
+    """
+    from mavreact.bus.keys import DEFAULT_ENDPOINT
+    from mavreact.commands.up import bus_arguments
+
+    ns = argparse.Namespace(no_bus=getattr(args, "no_bus", False), zenoh=getattr(args, "zenoh", None),
+                            zenoh_config=getattr(args, "zenoh_config", None),
+                            fleet=getattr(args, "fleet", None) or _default_fleet())
+    bus = bus_arguments(ns)
+    if not bus or (ns.zenoh_config and not ns.zenoh):
+        return bus, None
+    return bus, ns.zenoh or DEFAULT_ENDPOINT
+
+
+def _default_fleet() -> str:
+    from mavreact.bus.keys import DEFAULT_FLEET
+    return DEFAULT_FLEET
+
+
+def signing_plan(args) -> tuple[list[str], bytes | None, str | None]:
+    """(the controllers' signing options, the key, its absolute path) from ``--signing-key``."""
+    path = getattr(args, "signing_key", None)
+    if not path:
+        return [], None, None
+    from mavreact.signing import load_key
+    key = load_key(path)  # UserError naming the file
+    full = os.path.abspath(path)
+    return ["--signing-key", full], key, full
 
 
 def mission_files_dir() -> Path | None:
@@ -142,9 +187,15 @@ def plan_from_args(args) -> FlyPlan:
         if port is not None:
             raise UserError(f"instance {i}: {port} is already in use (a vehicle running there?); "
                             "choose another --instance")
+    bus, router_endpoint = bus_plan(args)
+    if router_endpoint is not None:
+        from mavreact.bus.launch import need_router
+        need_router(router_endpoint)  # a remote endpoint with nothing there: refused before anything starts
+    signing, key, key_path = signing_plan(args)
     out = Path(args.out) if args.out else default_out_dir()
     check_out_dir(out)
-    return FlyPlan(mission_path, mission, args.vehicles, speed, dashboard, out, args.instance, args.spacing)
+    return FlyPlan(mission_path, mission, args.vehicles, speed, dashboard, out, args.instance, args.spacing,
+                   tuple(bus + signing), router_endpoint, key, key_path)
 
 
 def _isatty(stream) -> bool:

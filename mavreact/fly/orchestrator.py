@@ -2,34 +2,38 @@
 
 ``fly(plan)`` runs one flight from a checked ``FlyPlan`` and returns a ``FlightResult``:
 
-1. start a simulator (``--truth-csv``) and a controller per vehicle, each in its own process
-   group (``mavreact.vehicle.launcher.Launcher``), logs in ``OUT/logs/``;
-2. open one ground connection per vehicle (its GCS port); every frame both ways goes into
-   ``OUT/flight.tlog`` and every frame received into the progress monitor;
+1. make sure a zenoh router serves the bus (``ensure_router``: one that answers at the endpoint
+   is used and left alone, else one is started, log ``OUT/logs/router.log``, and stopped at
+   the end); start a simulator (``--truth-csv``) and a controller per vehicle (a client of
+   the router, ``--zenoh E``, and ``--signing-key`` if given), each in its own process group
+   (``mavreact.vehicle.launcher.Launcher``), logs in ``OUT/logs/``; ``--no-bus``: no router;
+2. open one ground connection per vehicle on UDP (its GCS port; with or without the bus, so
+   the tlog holds all of fly's own traffic), signed with the key if given; every frame both
+   ways goes into ``OUT/flight.tlog`` and every frame received into the progress monitor;
 3. wait until each vehicle is ready (heartbeat and a position: the sim link runs);
 4. upload the mission, download it back (``mission.waypoints`` = the mission as flown),
    start it (mission mode), arm (the vehicle takes off at once, so the pre-flight
    auto-disarm never races the start);
 5. watch (the dashboard, or plain lines) until ``progress`` says complete or failed, a
    process dies, or ``q`` / Ctrl-C / SIGTERM;
-6. stop every process (SIGTERM to the groups: the simulators finish ``truth.csv``), close
-   the tlog, write the report (figures, ``summary.json``) of each vehicle.
+6. stop every process (SIGTERM to the groups: the simulators finish ``truth.csv``; the
+   router, if fly started it, last, on every exit path), close the tlog, write the report (figures, ``summary.json``) of each vehicle.
 
 Failures raise ``FlightFailed`` inside; they end in a result, never in a traceback.
 """
 from __future__ import annotations
 
-import contextlib
 import os
 import signal
 import sys
 import time
 from pathlib import Path
-from typing import Any, TextIO
+from typing import TextIO
 
 from mavreact.errors import OperationFailed
 
 from .fleet import VehicleSpec, controller_argv, plan_vehicles, sitl_argv
+from .interrupts import Interrupted, Signals
 from .options import FlyPlan
 from .progress import FleetProgress, MissionProgress, State
 from .summary import FlightResult, Outcome, VehicleResult
@@ -47,53 +51,6 @@ class FlightFailed(OperationFailed):
     """Something the flight cannot go on without failed (the message says what)."""
 
 
-class Interrupted(BaseException):
-    """Ctrl-C, SIGTERM or ``q``: stop everything, keep the log."""
-
-    def __init__(self, signum: int | None, text: str) -> None:
-        super().__init__(text)
-        self.signum = signum
-
-
-class _Signals:
-    """SIGINT/SIGTERM/SIGHUP (a closed terminal) raise ``Interrupted`` once; during the clean-up they
-    are ignored.
-
-    Inside ``critical()`` (starting processes) a signal is held back until the block ends: an
-    exception raised inside ``Popen`` would leave a started child that nobody knows about."""
-
-    def __enter__(self) -> "_Signals":
-        self.deferring = False
-        self.pending: int | None = None
-        self.old = {s: signal.signal(s, self._raise) for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
-        return self
-
-    def _raise(self, signum, frame) -> None:
-        if self.deferring:
-            self.pending = signum
-            return
-        self.hold()
-        raise Interrupted(signum, f"stopped by {signal.Signals(signum).name}")
-
-    @contextlib.contextmanager
-    def critical(self):
-        self.deferring = True
-        try:
-            yield
-        finally:
-            self.deferring = False
-            if self.pending is not None:
-                self._raise(self.pending, None)
-
-    def hold(self) -> None:
-        for s in self.old:
-            signal.signal(s, signal.SIG_IGN)
-
-    def __exit__(self, *exc) -> None:
-        for s, handler in self.old.items():
-            signal.signal(s, handler)
-
-
 class Flight:
     """The state of one ``fly`` while it runs (see the module doc)."""
 
@@ -108,6 +65,7 @@ class Flight:
         self.gcs_sysid = next(g for g in (GCS_SYSID, 254, 253, 252) if g not in sysids)
         self.progress = FleetProgress(MissionProgress(s.sysid, len(s.items), s.items) for s in self.specs)
         self.launcher = None
+        self.router = None  # mavreact.bus.launch.RouterHandle while on the bus
         self.children: list = []
         self.connections: list = []
         self.tlog = None
@@ -124,15 +82,30 @@ class Flight:
         print(text, file=self.out, flush=True)
 
     # ---- processes --------------------------------------------------------------------
+    def start_router(self) -> None:
+        """The router the controllers are clients of (before them: they connect as they start)."""
+        from mavreact.bus.launch import ensure_router
+        from mavreact.errors import UserError
+
+        if self.plan.router_endpoint is None:
+            return
+        try:
+            self.router = ensure_router(self.plan.router_endpoint, log_path=self.plan.out_dir / "logs" / "router.log")
+        except (UserError, OperationFailed) as exc:
+            raise FlightFailed(str(exc)) from None
+        how = "started, stopped at the end" if self.router.started else "already running, left running"
+        self.say(f"zenoh router at {self.router.endpoint} ({how})")
+
     def start_processes(self) -> None:
         from mavreact.vehicle.launcher import Launcher
 
         for s in self.specs:
             s.directory.mkdir(parents=True, exist_ok=True)
         self.launcher = Launcher(self.plan.out_dir / "logs", out=open(os.devnull, "w"))
+        extra = self.plan.controller_extra
         for s in self.specs:
             self.children.append(self.launcher.add(f"sitl {s.instance}", sitl_argv(s, self.plan.speed), False))
-            self.children.append(self.launcher.add(f"controller {s.instance}", controller_argv(s), False))
+            self.children.append(self.launcher.add(f"controller {s.instance}", controller_argv(s, extra=extra), False))
         self.launcher.start_all()
         self.say(f"started {len(self.specs)} simulator(s) and controller(s) at speed {self.plan.speed} "
                  f"(instance {self.plan.instance}{'..' + str(self.specs[-1].instance) if len(self.specs) > 1 else ''})")
@@ -152,16 +125,22 @@ class Flight:
                 why = self.launcher.last_line(child)  # an error exit says why last
                 how = f"exited with code {code}" + (f": {why}" if why else "")
             raise FlightFailed(f"{child.name} {how} (log {child.log_path})")
+        if self.router is not None and not self.router.alive():
+            raise FlightFailed(f"the zenoh router at {self.router.endpoint} this flight started has exited "
+                               f"(log {self.router.log_path})")
 
     def stop_processes(self) -> None:
+        """The vehicles, then the router if this flight started it (idempotent)."""
         if self.launcher is not None:
             self.launcher.stop()
             self.launcher.out.close()
+        if self.router is not None:
+            self.router.stop()
 
     # ---- ground links -----------------------------------------------------------------
     def open_links(self) -> None:
         from mavreact.flightlog.tlog import TlogWriter, log_outgoing
-        from mavreact.ground.connection import open_link
+        from mavreact.ground.connection import open_link, setup_signing
 
         from mavreact.dashboard.live import LiveDashboard
 
@@ -172,6 +151,8 @@ class Flight:
         for s in self.specs:
             conn = open_link(s.gcs_url, source_system=self.gcs_sysid)
             conn.target_system, conn.target_component = s.sysid, 1
+            if self.plan.signing_key is not None:  # before log_outgoing: it may make a new conn.mav
+                setup_signing(conn, self.plan.signing_key)
             log_outgoing(conn, self.tlog)
             conn.message_hooks.append(self._on_message)
             self.connections.append(conn)
@@ -357,10 +338,11 @@ def fly(plan: FlyPlan, out: TextIO | None = None) -> FlightResult:
     t0 = time.monotonic()
     flight = Flight(plan, out)
     outcome, message, signum = Outcome.COMPLETE, "", None
-    with _Signals() as signals:
+    with Signals() as signals:
         try:
             try:
                 with signals.critical():
+                    flight.start_router()
                     flight.start_processes()
                 flight.open_links()
                 flight.wait_ready()

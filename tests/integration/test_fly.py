@@ -3,7 +3,10 @@
 A flown mission leaves a complete flight directory (a tlog pymavlink reads, with both
 directions of the ground link; the truth CSV with ``reproduce``'s header; the mission as
 downloaded back; the report); a broken file starts nothing; SIGTERM mid-flight stops every
-process it started and still leaves the log.
+process it started and still leaves the log. On the bus (the default) fly starts a zenoh
+router when none answers and stops it at the end, or uses the one that runs and leaves it;
+a fleet of two flies with both vehicles on the bus. No test here touches port 7447: each
+passes ``--zenoh tcp/127.0.0.1:<free port>`` or ``--no-bus``.
 """
 from __future__ import annotations
 
@@ -20,6 +23,7 @@ from pathlib import Path
 import pytest
 from pymavlink import mavutil
 
+from bus_helpers import free_tcp_port, start_router
 from conftest import REPO, allocate_instance
 from mavreact.mission.files import load_mission, same_items
 from mavreact.reproduce.output import CSV_HEADER
@@ -60,7 +64,28 @@ def ports_free(instance: int) -> bool:
     return True
 
 
+def router_processes(endpoint: str) -> list[int]:
+    """pids of every ``mavreact router --listen ENDPOINT`` on this machine."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        try:
+            argv = (entry / "cmdline").read_bytes().split(b"\0") if entry.name.isdigit() else []
+        except OSError:
+            continue
+        if b"router" in argv and endpoint.encode() in argv and any(b"mavreact" in x for x in argv):
+            found.append(int(entry.name))
+    return found
+
+
+def free_endpoint() -> str:
+    return f"tcp/127.0.0.1:{free_tcp_port()}"
+
+
 def fly(out: Path, instance: int, *extra: str) -> subprocess.Popen:
+    """``mavreact fly`` with ``extra``; never on the default router port 7447 (``--no-bus``
+    unless ``extra`` names the bus)."""
+    if "--zenoh" not in extra and "--no-bus" not in extra:
+        extra = (*extra, "--no-bus")
     return subprocess.Popen([sys.executable, "-m", "mavreact", "fly", *extra, "--no-dashboard", "--out", str(out),
                              "--instance", str(instance)], cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, start_new_session=True, env=dict(os.environ, PYTHONUNBUFFERED="1"))
@@ -73,6 +98,14 @@ def finish(p: subprocess.Popen, timeout_s: float) -> tuple[str, str]:
         os.killpg(p.pid, signal.SIGKILL)
         out, err = p.communicate()
         raise AssertionError(f"mavreact fly did not end in {timeout_s} s:\n{out}\n{err}") from None
+
+
+def signed_share(path: Path, sysid: int) -> float:
+    """The share of ``sysid``'s frames in the tlog that carry a MAVLink 2 signature."""
+    from mavreact.flightlog.tlog import read_tlog
+    frames = [f for _, f in read_tlog(path) if f[0] == 0xFD and f[5] == sysid]
+    assert frames, f"no frames of sysid {sysid} in {path}"
+    return sum(1 for f in frames if f[2] & 0x01) / len(frames)
 
 
 def tlog_counts(path: Path) -> dict[tuple[int, str], int]:
@@ -91,17 +124,28 @@ def tlog_counts(path: Path) -> dict[tuple[int, str], int]:
 
 @pytest.mark.slow
 def test_that_fly_flies_paper_case_1_and_leaves_a_complete_flight_directory(tmp_path):
+    """On the bus (a router it starts on a free port, stopped at the end) and signed."""
     instance = allocate_instance(1)
     sysid = 1 + instance % 255
     out = tmp_path / "flight"
     mission = REPO / "mission_files" / "paper_case1.waypoints"
+    endpoint = free_endpoint()
+    key = tmp_path / "key.bin"
+    key.write_bytes(os.urandom(32))
     started = time.monotonic()
-    p = fly(out, instance, str(mission.relative_to(REPO)))
+    p = fly(out, instance, str(mission.relative_to(REPO)), "--zenoh", endpoint, "--signing-key", str(key))
     stdout, stderr = finish(p, 90)
     wall_s = time.monotonic() - started
     assert p.returncode == 0, f"{stdout}\n{stderr}"
     assert "mission complete" in stdout and "2/2 items reached" in stdout, stdout
-    print(f"mavreact fly paper_case1 --no-dashboard: {wall_s:.1f} s wall")
+    assert f"zenoh router at {endpoint} (started, stopped at the end)" in stdout, stdout
+    print(f"mavreact fly paper_case1 --no-dashboard --zenoh (own router) --signing-key: {wall_s:.1f} s wall")
+    controller_log = next((out / "logs").glob("controller-*.log")).read_text()
+    assert "zenoh" in controller_log and "signing on" in controller_log, controller_log
+    assert router_processes(endpoint) == [], "the router fly started outlived it"
+    with socket.socket() as s:  # nothing listens there any more
+        assert s.connect_ex(("127.0.0.1", int(endpoint.rsplit(":", 1)[1]))) != 0
+    assert signed_share(out / "flight.tlog", GCS_SYSID) == 1.0  # fly's own link signs everything it sends
 
     counts = tlog_counts(out / "flight.tlog")
     assert counts.get((sysid, "HEARTBEAT"), 0) >= 1
@@ -122,16 +166,30 @@ def test_that_fly_flies_paper_case_1_and_leaves_a_complete_flight_directory(tmp_
 
 def test_that_a_broken_mission_file_exits_with_the_problem_and_starts_nothing(tmp_path):
     instance = allocate_instance(1)
+    endpoint = free_endpoint()
     bad = tmp_path / "bad.waypoints"
     bad.write_text("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t47.39\t8.54\t488\t1\n"
                    "1\t0\t3\t16\t0\t0\t0\t0\t95.0\t8.54\t10\t1\n")  # latitude 95
-    p = fly(tmp_path / "out", instance, str(bad))
+    p = fly(tmp_path / "out", instance, str(bad), "--zenoh", endpoint)
     stdout, stderr = finish(p, 30)
     assert p.returncode == 2
     first = stderr.splitlines()[0]
     assert first.startswith(f"mavreact fly: error: {bad}") and "line 3" in stderr and "atitude" in stderr, stderr
     assert stdout == "" and not (tmp_path / "out").exists()
-    assert processes_of(instance) == [] and ports_free(instance)
+    assert processes_of(instance) == [] and ports_free(instance) and router_processes(endpoint) == []
+
+
+@pytest.mark.parametrize("extra, words", [
+    (("--no-bus", "--zenoh", "tcp/127.0.0.1:1"), "--no-bus and --zenoh"),
+    (("--zenoh", "tcp/192.0.2.1:7"), "no zenoh router answers at tcp/192.0.2.1:7"),
+    (("--signing-key", "/nonexistent/key"), "--signing-key /nonexistent/key"),
+])
+def test_that_bad_bus_or_signing_options_are_refused_before_anything_starts(tmp_path, extra, words):
+    instance = allocate_instance(1)
+    p = fly(tmp_path / "out", instance, "paper_case1.waypoints", *extra)
+    stdout, stderr = finish(p, 30)
+    assert p.returncode == 2 and len(stderr.splitlines()) == 1 and words in stderr, stderr
+    assert stdout == "" and not (tmp_path / "out").exists() and processes_of(instance) == []
 
 
 @pytest.mark.slow
@@ -139,7 +197,8 @@ def test_that_sigterm_mid_flight_stops_every_process_and_keeps_the_log(tmp_path)
     instance = allocate_instance(1)
     sysid = 1 + instance % 255
     out = tmp_path / "flight"
-    p = fly(out, instance, "demo.waypoints")
+    endpoint = free_endpoint()
+    p = fly(out, instance, "demo.waypoints", "--zenoh", endpoint)
     deadline = time.monotonic() + 60
     seen = b""
     fd = p.stdout.fileno()
@@ -149,11 +208,14 @@ def test_that_sigterm_mid_flight_stops_every_process_and_keeps_the_log(tmp_path)
             seen += os.read(fd, 65536)
     children = [c for c in processes_of(instance) if c[0] != p.pid]
     assert len(children) == 2, children  # its simulator and its controller
+    routers = router_processes(endpoint)
+    assert len(routers) == 1, routers  # and its router
     os.kill(p.pid, signal.SIGTERM)  # the fly process only, as a service manager would
     stdout, stderr = finish(p, 30)
     assert p.returncode == 128 + signal.SIGTERM, f"{stdout}\n{stderr}"
     assert "stopped by SIGTERM" in stderr
     assert processes_of(instance) == [] and ports_free(instance)
+    assert router_processes(endpoint) == [] and not Path(f"/proc/{routers[0]}").exists()
     for pid, _ in children:
         assert not Path(f"/proc/{pid}").exists()
     counts = tlog_counts(out / "flight.tlog")
@@ -186,7 +248,7 @@ def test_that_on_a_terminal_fly_shows_the_dashboard_and_gives_the_terminal_back(
 
     try:
         command = (f"{sys.executable} -m mavreact fly paper_case1.waypoints --speed max --out {out} "
-                   f"--instance {instance}; echo \"FLY\"\"EXIT=$?\"; "
+                   f"--instance {instance} --no-bus; echo \"FLY\"\"EXIT=$?\"; "
                    "printf 'TT''Y:%s:END\\n' \"$(stty -a | grep -oE ' -?icanon' | tr -d ' ')\"")
         subprocess.run(base + ["send-keys", "-t", "t", "-l", command], check=True)
         subprocess.run(base + ["send-keys", "-t", "t", "Enter"], check=True)
@@ -199,3 +261,35 @@ def test_that_on_a_terminal_fly_shows_the_dashboard_and_gives_the_terminal_back(
         subprocess.run(base + ["kill-server"], capture_output=True)
     assert (out / "flight.tlog").stat().st_size > 0 and (out / "summary.json").is_file()
     assert processes_of(instance) == []
+
+
+@pytest.mark.slow
+def test_that_a_fleet_of_two_flies_on_a_running_router_and_leaves_it_running(tmp_path, processes):
+    """``--vehicles 2`` with a router already there (fly uses it, does not stop it): both
+    controllers are on the bus (their frames arrive through the router while fly flies), the
+    UDP dashboard's lines show both, both complete, and only the router is left."""
+    from mavreact.bus.fleet_link import FleetLink
+
+    instance = allocate_instance(2)
+    sysids = [1 + (instance + k) % 255 for k in range(2)]
+    endpoint, router = start_router(processes)
+    out = tmp_path / "fleet"
+    seen: set[int] = set()
+    with FleetLink.connect(endpoint=endpoint) as link:
+        p = fly(out, instance, "paper_case1.waypoints", "--vehicles", "2", "--zenoh", endpoint)
+        deadline = time.monotonic() + 90
+        while p.poll() is None and time.monotonic() < deadline:
+            msg = link.recv_match(type="HEARTBEAT", blocking=True, timeout=0.1)
+            if msg is not None:
+                seen.add(msg.get_srcSystem())
+    stdout, stderr = finish(p, 30)
+    assert p.returncode == 0, f"{stdout}\n{stderr}"
+    assert f"zenoh router at {endpoint} (already running, left running)" in stdout, stdout
+    assert set(sysids) <= seen, f"heartbeats over the bus from {seen}, expected {sysids}"
+    assert "all 2 vehicles completed the mission" in stdout, stdout
+    for sysid in sysids:
+        assert any(line.startswith(f"V{sysid} ") for line in stdout.splitlines()), stdout
+        assert f"vehicle {sysid}: 2/2 items reached" in stdout, stdout
+        assert (out / f"vehicle-{sysid}" / "summary.json").is_file()
+    assert all(processes_of(instance + k) == [] and ports_free(instance + k) for k in range(2))
+    assert router.poll() is None and router_processes(endpoint) == [router.pid]

@@ -23,7 +23,7 @@ BASE = Home(*DEFAULT_HOME)
 def args(**kw) -> argparse.Namespace:
     """``mavreact fly`` arguments; the instance is a free one (its ports are checked)."""
     values = dict(mission=str(REPO / "mission_files" / "paper_case1.waypoints"), vehicles=1, speed=None,
-                  no_dashboard=True, out=None, spacing=3.0)
+                  no_dashboard=True, out=None, spacing=3.0, no_bus="zenoh" not in kw and "zenoh_config" not in kw)
     values.update(kw)
     if "instance" not in values:
         values["instance"] = allocate_instance(1)
@@ -157,3 +157,60 @@ def test_that_failures_and_interruptions_have_their_exit_status(tmp_path):
     assert FlightResult(Outcome.INTERRUPTED, "", tmp_path, signal_number=15).exit_code == 143
     assert FlightResult(Outcome.INTERRUPTED, "", tmp_path, signal_number=2).exit_code == 130
     assert FlightResult(Outcome.INTERRUPTED, "stopped by the user (q)", tmp_path).exit_code == 130
+
+
+def _free_tcp_endpoint() -> str:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    assert port != 7447
+    return f"tcp/127.0.0.1:{port}"
+
+
+def test_that_every_controller_is_a_client_of_the_bus_the_plan_names(tmp_path):
+    endpoint = _free_tcp_endpoint()  # nothing listens: fly will start a router there
+    plan = options.plan_from_args(args(out=str(tmp_path / "f"), zenoh=endpoint, fleet="blue"))
+    assert plan.router_endpoint == endpoint
+    assert plan.controller_extra == ("--zenoh", endpoint, "--fleet", "blue")
+    spec = fleet.plan_vehicles([], BASE, 1, 7, tmp_path)[0]
+    argv = fleet.controller_argv(spec, "py", extra=plan.controller_extra)
+    assert argv[:6] == ["py", "-m", "mavreact", "controller", "--instance", "7"]
+    assert argv[-4:] == ["--zenoh", endpoint, "--fleet", "blue"]
+
+
+def test_that_the_bus_is_the_default_and_no_bus_opts_out(tmp_path):
+    from mavreact.bus.keys import DEFAULT_ENDPOINT
+    bus, router = options.bus_plan(argparse.Namespace())  # no probe: 7447 is never touched in tests
+    assert bus == ["--zenoh", DEFAULT_ENDPOINT] and router == DEFAULT_ENDPOINT
+    plan = options.plan_from_args(args(out=str(tmp_path / "f"), no_bus=True))
+    assert plan.controller_extra == () and plan.router_endpoint is None
+    assert options.plan_from_args(args(out=str(tmp_path / "g"))).controller_extra == ()  # the helper's no_bus
+
+
+def test_that_a_config_file_alone_names_the_users_router(tmp_path):
+    conf = tmp_path / "z.json5"
+    conf.write_text("{}")
+    bus, router = options.bus_plan(argparse.Namespace(zenoh_config=str(conf)))
+    assert bus == ["--zenoh-config", str(conf.resolve())] and router is None
+
+
+@pytest.mark.parametrize("change, match", [
+    (dict(no_bus=True, zenoh="tcp/127.0.0.1:9"), "--no-bus and --zenoh"),
+    (dict(zenoh="tcp/192.0.2.1:7"), "no zenoh router answers at tcp/192.0.2.1:7"),
+    (dict(zenoh="nonsense"), "--zenoh 'nonsense'"),
+    (dict(zenoh_config="/nonexistent.json5"), "--zenoh-config /nonexistent.json5: no such file"),
+    (dict(fleet="a/b", zenoh="tcp/127.0.0.1:9"), "--fleet"),
+    (dict(signing_key="/nonexistent/key"), "--signing-key /nonexistent/key"),
+])
+def test_that_bad_bus_and_signing_options_are_refused_by_name(tmp_path, change, match):
+    with pytest.raises(UserError, match=match.replace("(", r"\(")):
+        options.plan_from_args(args(out=str(tmp_path / "o"), **change))
+    assert not (tmp_path / "o").exists()
+
+
+def test_that_the_signing_key_goes_to_every_controller_and_to_fly(tmp_path):
+    key = tmp_path / "k.hex"
+    key.write_text("ab" * 32 + "\n")
+    plan = options.plan_from_args(args(out=str(tmp_path / "f"), no_bus=True, signing_key=str(key)))
+    assert plan.signing_key == bytes.fromhex("ab" * 32)
+    assert plan.controller_extra == ("--signing-key", str(key.resolve()))
