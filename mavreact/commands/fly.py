@@ -22,6 +22,9 @@ def register(sub) -> None:
                         "(default: demo.waypoints)")
     p.add_argument("--vehicles", type=int, default=1, metavar="N",
                    help="fly N vehicles, 3 m apart east, each the same mission from its spawn point (default 1)")
+    p.add_argument("--mission-per-vehicle", metavar="DIR",
+                   help="one mission file per vehicle: the .waypoints/.plan files of DIR in name order, each "
+                        "flown as written by one vehicle (sets --vehicles to their number)")
     p.add_argument("--speed", default=None, metavar="X|max",
                    help="sim pacing: X times real time or max (default 1 with the dashboard, else max)")
     p.add_argument("--no-dashboard", action="store_true",

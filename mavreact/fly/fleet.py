@@ -67,9 +67,10 @@ def offset_item(item: MissionItem, base: Home, offset_ned_m: tuple[float, float,
 
 
 def plan_vehicles(items: list[MissionItem], base: Home, count: int, first_instance: int, out_dir: Path,
-                  spacing_m: float = DEFAULT_SPACING_M) -> list[VehicleSpec]:
+                  spacing_m: float = DEFAULT_SPACING_M, own_items: Sequence[list] | None = None) -> list[VehicleSpec]:
     """Every vehicle of the flight. One vehicle writes into ``out_dir``; several each into
-    ``out_dir/vehicle-<sysid>``."""
+    ``out_dir/vehicle-<sysid>``. Each flies ``items`` shifted to its spawn point, or with
+    ``own_items`` its own mission as written (``--mission-per-vehicle``)."""
     from mavreact.vehicle.vehicle import sysid_for_instance
 
     specs = []
@@ -78,8 +79,8 @@ def plan_vehicles(items: list[MissionItem], base: Home, count: int, first_instan
         sysid = sysid_for_instance(instance)
         offset = (0.0, k * spacing_m, 0.0)
         directory = out_dir if count == 1 else out_dir / f"vehicle-{sysid}"
-        specs.append(VehicleSpec(k, instance, sysid, offset, spawn_home(base, offset), directory,
-                                 tuple(offset_item(it, base, offset) for it in items)))
+        mine = tuple(own_items[k]) if own_items is not None else tuple(offset_item(it, base, offset) for it in items)
+        specs.append(VehicleSpec(k, instance, sysid, offset, spawn_home(base, offset), directory, mine))
     return specs
 
 

@@ -41,6 +41,7 @@ class FlyPlan:
     router_endpoint: str | None = None  # where fly makes sure a router runs (None: no bus, or the user's)
     signing_key: bytes | None = None  # fly's own ground links sign with it
     signing_key_path: str | None = None
+    vehicle_missions: tuple = ()  # --mission-per-vehicle: one MissionFile per vehicle, flown as written
 
 
 def bus_plan(args) -> tuple[list[str], str | None]:
@@ -169,10 +170,16 @@ def plan_from_args(args) -> FlyPlan:
     """Check the arguments (the mission file first: a broken file starts nothing)."""
     from mavreact.mission.files import read_mission_file
 
-    mission_path = resolve_mission(args.mission)
-    mission = read_mission_file(mission_path)  # MissionFileError (every problem) or UserError
-    if not mission.items:
-        raise UserError(f"{mission_path}: the mission has no items to fly")
+    vehicle_missions = ()
+    if getattr(args, "mission_per_vehicle", None):
+        mission_path, vehicle_missions = per_vehicle_missions(args)
+        mission = vehicle_missions[0]
+        args.vehicles = len(vehicle_missions)
+    else:
+        mission_path = resolve_mission(args.mission)
+        mission = read_mission_file(mission_path)  # MissionFileError (every problem) or UserError
+        if not mission.items:
+            raise UserError(f"{mission_path}: the mission has no items to fly")
     if not 1 <= args.vehicles <= MAX_VEHICLES:
         raise UserError(f"--vehicles must be in [1, {MAX_VEHICLES}], got {args.vehicles}")
     if args.instance < 0 or args.instance + args.vehicles > 10000:
@@ -195,7 +202,30 @@ def plan_from_args(args) -> FlyPlan:
     out = Path(args.out) if args.out else default_out_dir()
     check_out_dir(out)
     return FlyPlan(mission_path, mission, args.vehicles, speed, dashboard, out, args.instance, args.spacing,
-                   tuple(bus + signing), router_endpoint, key, key_path)
+                   tuple(bus + signing), router_endpoint, key, key_path, tuple(vehicle_missions))
+
+
+def per_vehicle_missions(args) -> tuple[Path, list]:
+    """``--mission-per-vehicle DIR``: the mission files of DIR in name order, each checked."""
+    from mavreact.mission.files import read_mission_file
+
+    if args.mission:
+        raise UserError("give either a MISSION or --mission-per-vehicle DIR, not both")
+    folder = Path(args.mission_per_vehicle)
+    if not folder.is_dir():
+        raise UserError(f"--mission-per-vehicle {folder}: not a directory")
+    files = sorted(p for p in folder.iterdir() if p.suffix in (".waypoints", ".plan") and p.is_file())
+    if not files:
+        raise UserError(f"--mission-per-vehicle {folder}: no .waypoints or .plan files there")
+    if args.vehicles not in (1, len(files)):
+        raise UserError(f"--mission-per-vehicle {folder} holds {len(files)} mission(s) for --vehicles {args.vehicles}")
+    missions = []
+    for f in files:
+        m = read_mission_file(f)  # MissionFileError (every problem of that file) or UserError
+        if not m.items:
+            raise UserError(f"{f}: the mission has no items to fly")
+        missions.append(m)
+    return folder, missions
 
 
 def _isatty(stream) -> bool:

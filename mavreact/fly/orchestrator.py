@@ -59,8 +59,9 @@ class Flight:
         self.plan = plan
         self.out = out
         base = plan.mission.home or Home(*DEFAULT_HOME)
+        own = [m.items for m in plan.vehicle_missions] if plan.vehicle_missions else None
         self.specs: list[VehicleSpec] = plan_vehicles(plan.mission.items, base, plan.vehicles, plan.instance,
-                                                      plan.out_dir, plan.spacing_m)
+                                                      plan.out_dir, plan.spacing_m, own)
         sysids = {s.sysid for s in self.specs}
         self.gcs_sysid = next(g for g in (GCS_SYSID, 254, 253, 252) if g not in sysids)
         self.progress = FleetProgress(MissionProgress(s.sysid, len(s.items), s.items) for s in self.specs)

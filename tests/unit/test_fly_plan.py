@@ -214,3 +214,33 @@ def test_that_the_signing_key_goes_to_every_controller_and_to_fly(tmp_path):
     plan = options.plan_from_args(args(out=str(tmp_path / "f"), no_bus=True, signing_key=str(key)))
     assert plan.signing_key == bytes.fromhex("ab" * 32)
     assert plan.controller_extra == ("--signing-key", str(key.resolve()))
+
+
+# ---- --mission-per-vehicle ---------------------------------------------------------------
+def test_that_mission_per_vehicle_flies_each_file_as_written_by_its_own_vehicle(tmp_path):
+    import shutil
+
+    from mavreact.mission.files import load_mission
+    shutil.copy(REPO / "mission_files" / "square.waypoints", tmp_path / "a.waypoints")
+    shutil.copy(REPO / "mission_files" / "paper_case1.waypoints", tmp_path / "b.waypoints")
+    plan = options.plan_from_args(args(mission=None, mission_per_vehicle=str(tmp_path), out=str(tmp_path / "out")))
+    assert plan.vehicles == 2
+    own = [m.items for m in plan.vehicle_missions]
+    assert own[0] == load_mission(tmp_path / "a.waypoints") and own[1] == load_mission(tmp_path / "b.waypoints")
+    specs = fleet.plan_vehicles(plan.mission.items, BASE, 2, plan.instance, tmp_path / "out", 3.0, own)
+    assert [list(s.items) for s in specs] == own  # not shifted: each file is flown as written
+
+
+@pytest.mark.parametrize("setup, message", [
+    (lambda d: None, "no .waypoints or .plan files"),
+    (lambda d: (d / "x.waypoints").write_text("QGC WPL 110\nbroken\n"), "x.waypoints"),
+])
+def test_that_a_bad_mission_folder_is_refused_in_one_line(tmp_path, setup, message):
+    setup(tmp_path)
+    with pytest.raises(UserError, match=message):
+        options.plan_from_args(args(mission=None, mission_per_vehicle=str(tmp_path)))
+
+
+def test_that_a_mission_and_a_mission_folder_together_are_refused(tmp_path):
+    with pytest.raises(UserError, match="not both"):
+        options.plan_from_args(args(mission_per_vehicle=str(tmp_path)))
