@@ -14,7 +14,7 @@ from mavreact.control.law import Reference
 from sitl.quaternion import to_euler
 
 from .modes import FlightMode
-from .plans import (HoldPlan, LandPlan, Limits, OffboardPlan, SegmentPlan, ThenPlan, heading_from_yaw,
+from .plans import (HoldPlan, LandPlan, Limits, OffboardPlan, SegmentPlan, heading_from_yaw,
                     return_plan, segment)
 
 TOUCHDOWN_LAG_M = 0.3  # the reference is this far below a vehicle that does not move: touchdown

@@ -18,7 +18,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from . import commands as cmds
 from .autopilot import MavResult
-from .modes import FlightMode, decode_custom_mode, mode_from_px4
+from .modes import decode_custom_mode, mode_from_px4
 from .params import MAV_PARAM_TYPE_REAL32, SetResult, decode_param_id, param_id_bytes
 
 MAV_COMP_ID_AUTOPILOT1 = 1

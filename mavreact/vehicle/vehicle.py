@@ -19,7 +19,6 @@ from mavreact.control.mixer import mix
 from sitl.geodesy import Home
 from sitl.wire import HilStateQuaternion, Odometry
 
-from . import commands as cmds
 from . import ground
 from .autopilot import Autopilot
 from .context import VehicleContext
