@@ -61,14 +61,14 @@ def test_that_mavproxy_arms_takes_off_and_lands_the_vehicle(processes, tmp_path)
 
         _say(mp, "takeoff 10")
         _wait_log(processes, mp, r"NAV_TAKEOFF: ACCEPTED")
-        _wait_log(processes, mp, r"Mode TAKEOFF")
+        _wait_log(processes, mp, r"Mode TAKEOFF|AP: mode Takeoff")  # at --speed max the mode may pass between heartbeats
         observer.wait_type("LOCAL_POSITION_NED", 60, lambda m: m.z < -9.8)
         g = observer.wait_type("GLOBAL_POSITION_INT", 5)
         assert abs(g.relative_alt - 10000) < 300  # MAVProxy's takeoff altitude is above home
 
         _say(mp, "long NAV_LAND")
         _wait_log(processes, mp, r"NAV_LAND: ACCEPTED")
-        _wait_log(processes, mp, r"Mode LAND")
+        _wait_log(processes, mp, r"Mode LAND|AP: mode Land")
         observer.wait_type("HEARTBEAT", 60, lambda m: not m.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED)
         final = observer.wait_type("LOCAL_POSITION_NED", 5)
         assert abs(final.z) < 0.05

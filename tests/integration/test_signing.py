@@ -139,8 +139,10 @@ def _items(north_deg: float):
 def _upload(c: Client, items) -> int:
     c.drain()
     c.mav.mission_count_send(c.sysid, 1, len(items), 0)
+    me = c.conn.mav.srcSystem  # both clients share the GCS link: answers to the other one are not ours
     while True:
-        m = c.wait(lambda m: m.get_type() in ("MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"), 10, "upload")
+        m = c.wait(lambda m: m.get_type() in ("MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK")
+                   and m.target_system == me, 10, "upload")
         if m.get_type() == "MISSION_ACK":
             return m.type
         c.mav.send(item_to_message(items[m.seq], c.sysid, 1))
@@ -165,7 +167,7 @@ def test_that_an_unsigned_mission_upload_is_denied_and_the_old_mission_stays(sig
     assert _upload(plain, _items(0.0005)) == M.MAV_MISSION_DENIED
     plain.drain()
     plain.mav.mission_clear_all_send(plain.sysid, 1, 0)
-    assert plain.wait_type("MISSION_ACK", 5).type == M.MAV_MISSION_DENIED
+    assert plain.wait_type("MISSION_ACK", 5, lambda m: m.target_system == plain.conn.mav.srcSystem).type == M.MAV_MISSION_DENIED
     assert _download(plain) == [(it.command, it.x, it.y, it.z) for it in old]  # downloads are open
 
 

@@ -54,3 +54,10 @@ def test_that_the_check_sees_a_plant_import(tmp_path):
     f = tmp_path / "x.py"
     f.write_text("def f():\n    from sitl.simulator import Simulator\n")
     assert "sitl.simulator" in imported_modules(f)
+
+
+def test_that_every_test_module_has_a_unique_basename():
+    # tests/ has no __init__.py: pytest imports test modules by basename, so two files of
+    # one name in unit/ and integration/ stop the whole collection
+    names = [p.name for p in (REPO / "tests").rglob("test_*.py")]
+    assert sorted(n for n in set(names) if names.count(n) > 1) == []
