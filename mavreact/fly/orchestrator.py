@@ -105,8 +105,11 @@ class Flight:
         self.launcher = Launcher(self.plan.out_dir / "logs", out=open(os.devnull, "w"))
         extra = self.plan.controller_extra
         for s in self.specs:
-            self.children.append(self.launcher.add(f"sitl {s.instance}", sitl_argv(s, self.plan.speed), False))
-            self.children.append(self.launcher.add(f"controller {s.instance}", controller_argv(s, extra=extra), False))
+            # a vehicle's two processes alternate in lockstep: one CPU for both, vehicles spread
+            self.children.append(self.launcher.add(f"sitl {s.instance}", sitl_argv(s, self.plan.speed), False,
+                                                   cpu=s.index))
+            self.children.append(self.launcher.add(f"controller {s.instance}", controller_argv(s, extra=extra), False,
+                                                   cpu=s.index))
         self.launcher.start_all()
         self.say(f"started {len(self.specs)} simulator(s) and controller(s) at speed {self.plan.speed} "
                  f"(instance {self.plan.instance}{'..' + str(self.specs[-1].instance) if len(self.specs) > 1 else ''})")
