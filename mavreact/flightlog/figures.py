@@ -37,7 +37,7 @@ def _missing(ax, what: str) -> None:
 def _save(fig, path: Path) -> Path:
     # fixed margins: tight_layout costs more than drawing the figure (log-scale ticks)
     if not any(getattr(a, "name", "") == "3d" for a in fig.axes):
-        fig.subplots_adjust(left=0.08, right=0.98, top=0.93, bottom=0.09, hspace=0.12)
+        fig.subplots_adjust(left=0.11, right=0.98, top=0.93, bottom=0.09, hspace=0.12)
     fig.savefig(path, dpi=DPI)
     _pyplot().close(fig)
     return path

@@ -182,7 +182,10 @@ def mission_path_ned(mission_path: Path, home_hint: tuple[float, float, float] |
             r = abs(float(item.param3))
             turns = max(1.0, abs(float(item.param1)))
             a = np.linspace(0.0, 2 * math.pi * turns, int(72 * turns) + 1)
-            path.extend((p[0] + r * math.cos(x), p[1] + r * math.sin(x), p[2]) for x in a)
+            # the paper's case 2 form, as the executor flies it: from east of the centre,
+            # counter-clockwise seen from above for a negative radius, clockwise for a positive one
+            sense = 1.0 if float(item.param3) < 0 else -1.0
+            path.extend((p[0] + sense * r * math.sin(x), p[1] + r * math.cos(x), p[2]) for x in a)
             path.append(p)
         last = p
     if len(path) == 1:
