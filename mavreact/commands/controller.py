@@ -82,6 +82,13 @@ def build_vehicle(args):
     if getattr(args, "signing_key", None):
         from mavreact.signing import load_key
         key = load_key(args.signing_key)
+    if args.params:
+        import os
+        from pathlib import Path
+        where = Path(args.params).resolve().parent
+        if not where.is_dir() or not os.access(where, os.W_OK):
+            raise UserError(f"--params {args.params}: cannot save parameter changes there "
+                            f"({where} is not a writable directory)")
     params = ParamTable(path=args.params) if args.params else ParamTable()
     specs = [_link_spec(g, "--gcs", None) for g in args.gcs] if args.gcs else [(("0.0.0.0", 18570 + i), ("127.0.0.1", 14550))]
     if args.api is None:
