@@ -6,21 +6,19 @@ shows, in capitals so they read at a glance.
 """
 from __future__ import annotations
 
-MAV_MODE_FLAG_SAFETY_ARMED = 0x80
-MAV_MODE_FLAG_CUSTOM_MODE_ENABLED = 0x01
+from mavreact.vehicle.modes import (MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MAV_MODE_FLAG_SAFETY_ARMED, AutoSubMode,
+                                   MainMode, decode_custom_mode, encode_custom_mode)
 
-# PX4 main modes
-MAIN_MANUAL, MAIN_ALTCTL, MAIN_POSCTL, MAIN_AUTO, MAIN_ACRO = 1, 2, 3, 4, 5
-MAIN_OFFBOARD, MAIN_STABILIZED, MAIN_RATTITUDE, MAIN_SIMPLE, MAIN_TERMINATION = 6, 7, 8, 9, 10
-
+# the names the dashboard shows; the encoding is the vehicle's (mavreact.vehicle.modes)
 _MAIN_NAMES = {
-    MAIN_MANUAL: "MANUAL", MAIN_ALTCTL: "ALTITUDE", MAIN_POSCTL: "POSITION", MAIN_AUTO: "AUTO",
-    MAIN_ACRO: "ACRO", MAIN_OFFBOARD: "OFFBOARD", MAIN_STABILIZED: "STABILIZED",
-    MAIN_RATTITUDE: "RATTITUDE", MAIN_SIMPLE: "SIMPLE", MAIN_TERMINATION: "TERMINATION",
+    MainMode.MANUAL: "MANUAL", MainMode.ALTCTL: "ALTITUDE", MainMode.POSCTL: "POSITION", MainMode.AUTO: "AUTO",
+    MainMode.ACRO: "ACRO", MainMode.OFFBOARD: "OFFBOARD", MainMode.STABILIZED: "STABILIZED",
+    MainMode.RATTITUDE: "RATTITUDE", MainMode.SIMPLE: "SIMPLE", MainMode.TERMINATION: "TERMINATION",
 }
 _AUTO_SUB_NAMES = {
-    1: "READY", 2: "TAKEOFF", 3: "HOLD", 4: "MISSION", 5: "RETURN", 6: "LAND",
-    8: "FOLLOW", 9: "PRECLAND", 10: "VTOL TAKEOFF",
+    AutoSubMode.READY: "READY", AutoSubMode.TAKEOFF: "TAKEOFF", AutoSubMode.LOITER: "HOLD",
+    AutoSubMode.MISSION: "MISSION", AutoSubMode.RTL: "RETURN", AutoSubMode.LAND: "LAND",
+    AutoSubMode.FOLLOW_TARGET: "FOLLOW", AutoSubMode.PRECLAND: "PRECLAND", 10: "VTOL TAKEOFF",
 }
 _POSCTL_SUB_NAMES = {0: "POSITION", 1: "ORBIT", 2: "POSITION SLOW"}
 
@@ -38,20 +36,17 @@ def px4_mode_name(base_mode: int, custom_mode: int) -> str:
     """
     if not base_mode & MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
         return f"BASE {base_mode:#04x}"
-    main = (custom_mode >> 16) & 0xFF
-    sub = (custom_mode >> 24) & 0xFF
-    if main == MAIN_AUTO:
+    main, sub = decode_custom_mode(custom_mode)
+    if main == MainMode.AUTO:
         name = _AUTO_SUB_NAMES.get(sub)
-    elif main == MAIN_POSCTL:
+    elif main == MainMode.POSCTL:
         name = _POSCTL_SUB_NAMES.get(sub)
     else:
         name = _MAIN_NAMES.get(main)
     return name if name is not None else f"MODE {main}/{sub}"
 
 
-def px4_custom_mode(main: int, sub: int = 0) -> int:
-    """The ``custom_mode`` word for a PX4 main/sub mode (the inverse of the decoding above)."""
-    return ((main & 0xFF) << 16) | ((sub & 0xFF) << 24)
+px4_custom_mode = encode_custom_mode  # the custom_mode word of a PX4 main/sub mode
 
 
 def is_armed(base_mode: int) -> bool:
