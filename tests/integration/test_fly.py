@@ -247,7 +247,9 @@ def test_that_on_a_terminal_fly_shows_the_dashboard_and_gives_the_terminal_back(
         raise AssertionError(f"the screen never showed {text!r}:\n{screen()}")
 
     try:
-        command = (f"{sys.executable} -m mavreact fly paper_case1.waypoints --speed max --out {out} "
+        # --speed 8: about 3 s of live view (at max speed the flight can end between two captures,
+        # and the panel's header then scrolls off under the summary)
+        command = (f"{sys.executable} -m mavreact fly paper_case1.waypoints --speed 8 --out {out} "
                    f"--instance {instance} --no-bus; echo \"FLY\"\"EXIT=$?\"; "
                    "printf 'TT''Y:%s:END\\n' \"$(stty -a | grep -oE ' -?icanon' | tr -d ' ')\"")
         subprocess.run(base + ["send-keys", "-t", "t", "-l", command], check=True)

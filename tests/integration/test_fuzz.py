@@ -15,9 +15,8 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from conftest import free_udp_port
 from mavreact.mission.items import NAV_TAKEOFF, NAV_WAYPOINT, MissionItem
-from mavreact.mission.wire import item_to_message
 from mavreact.vehicle.commands import TABLE
-from vehicle_helpers import Client
+from vehicle_helpers import Client, download_items, upload_items
 
 M = mavutil.mavlink
 SEED = 20240611
@@ -114,25 +113,11 @@ def _params(c: Client) -> dict:
 
 
 def _upload(c: Client, items) -> int:
-    c.drain()
-    c.mav.mission_count_send(c.sysid, 1, len(items), 0)
-    while True:
-        m = c.wait(lambda m: m.get_type() in ("MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"), 10, "upload")
-        if m.get_type() == "MISSION_ACK":
-            return m.type
-        c.mav.send(item_to_message(items[m.seq], c.sysid, 1))
+    return upload_items(c, items)
 
 
 def _download(c: Client) -> list:
-    c.drain()
-    c.mav.mission_request_list_send(c.sysid, 1, 0)
-    count = c.wait_type("MISSION_COUNT", 5).count
-    got = []
-    for seq in range(count):
-        c.mav.mission_request_int_send(c.sysid, 1, seq, 0)
-        got.append(c.wait_type("MISSION_ITEM_INT", 5, lambda m, s=seq: m.seq == s))
-    c.mav.mission_ack_send(c.sysid, 1, 0, 0)
-    return [(m.seq, m.command, m.x, m.y, m.z) for m in got]
+    return [(m.seq, m.command, m.x, m.y, m.z) for m in download_items(c)]
 
 
 def _snapshot(c: Client) -> dict:

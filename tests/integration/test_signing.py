@@ -12,9 +12,8 @@ from pymavlink import mavutil
 from conftest import REPO, Processes, allocate_instance
 from mavreact.ground.connection import setup_signing
 from mavreact.mission.items import NAV_TAKEOFF, NAV_WAYPOINT, MissionItem
-from mavreact.mission.wire import item_to_message
 from mavreact.signing import passphrase_to_key
-from vehicle_helpers import Client, start_pair
+from vehicle_helpers import Client, start_pair, download_items, upload_items
 
 M = mavutil.mavlink
 PASSPHRASE = "mavreact signing test"
@@ -137,27 +136,11 @@ def _items(north_deg: float):
 
 
 def _upload(c: Client, items) -> int:
-    c.drain()
-    c.mav.mission_count_send(c.sysid, 1, len(items), 0)
-    me = c.conn.mav.srcSystem  # both clients share the GCS link: answers to the other one are not ours
-    while True:
-        m = c.wait(lambda m: m.get_type() in ("MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK")
-                   and m.target_system == me, 10, "upload")
-        if m.get_type() == "MISSION_ACK":
-            return m.type
-        c.mav.send(item_to_message(items[m.seq], c.sysid, 1))
+    return upload_items(c, items)
 
 
 def _download(c: Client) -> list:
-    c.drain()
-    c.mav.mission_request_list_send(c.sysid, 1, 0)
-    count = c.wait_type("MISSION_COUNT", 5).count
-    got = []
-    for seq in range(count):
-        c.mav.mission_request_int_send(c.sysid, 1, seq, 0)
-        got.append(c.wait_type("MISSION_ITEM_INT", 5, lambda m, s=seq: m.seq == s))
-    c.mav.mission_ack_send(c.sysid, 1, 0, 0)
-    return [(m.command, m.x, m.y, m.z) for m in got]
+    return [(m.command, m.x, m.y, m.z) for m in download_items(c)]
 
 
 def test_that_an_unsigned_mission_upload_is_denied_and_the_old_mission_stays(signed_vehicle):

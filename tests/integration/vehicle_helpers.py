@@ -123,6 +123,35 @@ class Client:
         self.conn.close()
 
 
+def upload_items(c: "Client", items) -> int:
+    """Upload ``items`` (MissionItem) by the mission protocol; the vehicle's MISSION_ACK type.
+    Only answers addressed to this client count (other clients may share the GCS link)."""
+    from mavreact.mission.wire import item_to_message
+
+    me = c.conn.mav.srcSystem
+    c.drain()
+    c.mav.mission_count_send(c.sysid, 1, len(items), 0)
+    while True:
+        m = c.wait(lambda m: m.get_type() in ("MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK")
+                   and m.target_system == me, 10, "upload")
+        if m.get_type() == "MISSION_ACK":
+            return m.type
+        c.mav.send(item_to_message(items[m.seq], c.sysid, 1))
+
+
+def download_items(c: "Client") -> list:
+    """The vehicle's mission as MISSION_ITEM_INT messages, in order."""
+    c.drain()
+    c.mav.mission_request_list_send(c.sysid, 1, 0)
+    count = c.wait_type("MISSION_COUNT", 5).count
+    got = []
+    for seq in range(count):
+        c.mav.mission_request_int_send(c.sysid, 1, seq, 0)
+        got.append(c.wait_type("MISSION_ITEM_INT", 5, lambda m, s=seq: m.seq == s))
+    c.mav.mission_ack_send(c.sysid, 1, 0, 0)
+    return got
+
+
 def euler_of(q) -> tuple:
     """Roll, pitch, yaw of a body->NED quaternion, written independently of sitl.quaternion:
     from the rotation matrix R = [[...]] entries."""
