@@ -83,8 +83,10 @@ def test_that_speed_is_a_positive_number_or_max():
 
 
 def test_that_a_sample_is_found_by_name_and_a_path_is_kept():
-    assert options.resolve_mission("paper_case1.waypoints") == REPO / "mission_files" / "paper_case1.waypoints"
-    assert options.resolve_mission(None) == REPO / "mission_files" / "demo.waypoints"
+    # the checkout's mission_files/ (editable install) or the installed package data (pip install .)
+    for name, found in (("paper_case1.waypoints", options.resolve_mission("paper_case1.waypoints")),
+                        ("demo.waypoints", options.resolve_mission(None))):
+        assert found.name == name and found.read_bytes() == (REPO / "mission_files" / name).read_bytes()
     assert options.resolve_mission("some/where.waypoints") == Path("some/where.waypoints")
 
 
