@@ -63,6 +63,7 @@ class _Vehicle:
         self.err: float | None = None
         self.err_hist: collections.deque = collections.deque()
         self.statustext: collections.deque = collections.deque(maxlen=STATUSTEXT_KEPT)
+        self.statustext_parts: dict[int, dict[int, str]] = {}  # long texts being reassembled, by id
         self.frames = 0
         self.lost = 0
         self.signed = 0
@@ -315,7 +316,16 @@ class TelemetryTracker:
     @staticmethod
     def _statustext(v: _Vehicle, msg: Any, wall_s: float) -> None:
         text = msg.text if isinstance(msg.text, str) else msg.text.decode(errors="replace")
-        v.statustext.append((int(msg.severity), text.rstrip("\x00")))
+        text = text.rstrip("\x00")
+        text_id = getattr(msg, "id", 0)
+        if text_id:  # a chunk of a long text (MAVLink 2): one line once its last chunk is in
+            parts = v.statustext_parts.setdefault(text_id, {})
+            parts[int(getattr(msg, "chunk_seq", 0))] = text
+            if len(text) == 50:
+                return
+            text = "".join(parts[k] for k in sorted(parts))
+            del v.statustext_parts[text_id]
+        v.statustext.append((int(msg.severity), text))
 
 
 def _push_err(v: _Vehicle, sim_s: float | None, err_m: float) -> None:

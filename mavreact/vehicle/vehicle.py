@@ -26,7 +26,7 @@ from .estimator import Estimator
 from .failsafe import DatalinkFailsafe
 from .params import ParamTable
 from .simlink import SimLink
-from .telemetry import ON_REQUEST, STREAMS, Scheduler
+from .telemetry import ON_REQUEST, STATUSTEXT_CHUNK, STREAMS, Scheduler, statustext_chunks
 
 SIM_LOSS_S = 0.5  # wall seconds without a state while connected: the sim link is lost
 BAD_INPUT_REPORT_S = 5.0  # at most one STATUSTEXT about bad ground input per this many wall seconds
@@ -61,6 +61,7 @@ class Vehicle:
                  origin: Home | None = None, noise=None, fly_setpoint=None, exit_after_s: float | None = None,
                  record_timing: bool = False, clock=time.monotonic) -> None:
         from sitl.geodesy import DEFAULT_HOME
+        self._statustext_id = 0  # the id of the last long (chunked) STATUSTEXT
         self.instance = instance
         self.sysid = sysid_for_instance(instance)
         self.wall = clock
@@ -185,7 +186,10 @@ class Vehicle:
         return True
 
     def statustext(self, text: str, severity: int = 6, link=None) -> None:
-        self.send(mavlink.MAVLink_statustext_message(severity, text[:50].encode("ascii", "replace")), link)
+        """Send ``text`` whole: over 50 characters it goes as MAVLink 2 STATUSTEXT chunks."""
+        self._statustext_id = self._statustext_id % 65535 + 1 if len(text) > STATUSTEXT_CHUNK else 0
+        self.send([mavlink.MAVLink_statustext_message(severity, chunk, text_id, seq)
+                   for chunk, text_id, seq in statustext_chunks(text, self._statustext_id)], link)
 
     # ------------------------------------------------------------------ the control step
     def on_state(self, msg, odometry=None) -> None:
