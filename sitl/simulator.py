@@ -66,14 +66,7 @@ class Simulator:
         else:
             def f(_t, x):
                 return rigid_body_derivative(x, c0, c1, c2, c3, p)
-        x, t, dt = self.x, self.t_s, self.dt_s
-        for _ in range(n_steps):
-            x = renormalize_quaternion(rk4_step(f, t, x, dt))
-            if self.ground:
-                x = ground_contact(x)
-            t += dt
-        self.x, self.t_s = x, t
-        return x
+        return self._advance(f, n_steps)
 
     def step_closed_loop(self, control, n_steps: int = 1) -> tuple:
         """Advance with the command re-evaluated inside every RK4 stage: ``control(t, x)``.
@@ -87,6 +80,10 @@ class Simulator:
             c0, c1, c2, c3 = control(t, x)
             return rigid_body_derivative(x, c0, c1, c2, c3, p)
 
+        return self._advance(f, n_steps)
+
+    def _advance(self, f, n_steps: int) -> tuple:
+        """``n_steps`` RK4 steps of ``ẋ = f(t, x)``, each renormalised and ground-checked."""
         x, t, dt = self.x, self.t_s, self.dt_s
         for _ in range(n_steps):
             x = renormalize_quaternion(rk4_step(f, t, x, dt))

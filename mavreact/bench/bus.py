@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import json
 import os
-import signal
 import socket
 import statistics
 import subprocess
@@ -100,22 +99,8 @@ def _wait_line(proc: subprocess.Popen, log: Path, text: str, timeout_s: float = 
 
 
 def _stop(procs: list[subprocess.Popen], timeout_s: float = 10.0) -> None:
-    for p in procs:
-        if p.poll() is None:
-            try:
-                os.killpg(p.pid, signal.SIGTERM)
-            except ProcessLookupError:
-                pass
-    deadline = time.monotonic() + timeout_s
-    for p in procs:
-        try:
-            p.wait(max(0.1, deadline - time.monotonic()))
-        except subprocess.TimeoutExpired:
-            try:
-                os.killpg(p.pid, signal.SIGKILL)
-            except ProcessLookupError:
-                pass
-            p.wait()
+    from mavreact.vehicle.launcher import stop_groups
+    stop_groups(procs, timeout_s)
 
 
 def _start_router(tmp: Path) -> tuple[subprocess.Popen, str]:

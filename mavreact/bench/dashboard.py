@@ -11,7 +11,6 @@ import fcntl
 import os
 import pty
 import select
-import signal
 import struct
 import subprocess
 import sys
@@ -52,18 +51,8 @@ def _start_fleet(first: int, count: int) -> list[subprocess.Popen]:
 
 
 def _stop(procs: list[subprocess.Popen]) -> None:
-    for p in procs:
-        if p.poll() is None:
-            try:
-                os.killpg(p.pid, signal.SIGTERM)
-            except ProcessLookupError:
-                pass
-    for p in procs:
-        try:
-            p.wait(5)
-        except subprocess.TimeoutExpired:
-            os.killpg(p.pid, signal.SIGKILL)
-            p.wait()
+    from mavreact.vehicle.launcher import stop_groups
+    stop_groups(procs, 5.0)
 
 
 def run(args) -> dict:
