@@ -37,6 +37,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--odometry", action="store_true",
                    help="also send the ground truth as ODOMETRY (float32 local NED position and velocity) every "
                         "exchange, before HIL_STATE_QUATERNION, whose integer fields quantise them to ~1 cm and 1 cm/s")
+    p.add_argument("--and", dest="and_more", nargs=argparse.REMAINDER, default=[], metavar="OPTIONS",
+                   help="simulate another vehicle in this same process; its own options follow (repeatable: "
+                        "'--instance 0 --and --instance 1 --initial-position 0,3,0'). One process serves a fleet "
+                        "with one wake-up per exchange period, as Gazebo serves several PX4 instances")
+    p.set_defaults(sitl_parser=p)
 
 
 def _floats(text: str, count: int, option: str) -> tuple:
@@ -89,11 +94,26 @@ def config_from_args(args: argparse.Namespace):
         raise SitlError(str(exc)) from None
 
 
+def configs_from_args(args: argparse.Namespace) -> list:
+    """One ``SitlConfig`` per vehicle: the options before the first ``--and``, then each group
+    after one (parsed by the same parser, so validated the same way)."""
+    configs = [config_from_args(args)]
+    more = args.and_more
+    while more:
+        args = args.sitl_parser.parse_args(more)
+        configs.append(config_from_args(args))
+        more = args.and_more
+    return configs
+
+
 def run(args: argparse.Namespace) -> int:
     """Validate and serve; ``SitlError`` propagates (callers print it as one line)."""
-    from .server import serve
-
-    return serve(config_from_args(args))
+    configs = configs_from_args(args)
+    if len(configs) == 1:
+        from .server import serve
+        return serve(configs[0])
+    from .fleet_server import serve_many
+    return serve_many(configs)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -2,7 +2,8 @@
 
 One controller at a time (others wait in the listen backlog). Per exchange: one
 ``sendall`` of the state's frames, then ``recv`` of whatever arrived until the controls
-answering that state are in; then one exchange step, pacing, and the next state. A
+answering that state are in (at ``--speed max`` spinning briefly first, ``sitl.busypoll``);
+then one exchange step, pacing, and the next state. A
 controller that disconnects or sends no answer for ``lost_timeout_s`` of wall time is
 dropped (``sitl: controller lost at t=...s``); sim time stays frozen until the next one
 connects, which receives the current state and takes over where the vehicle is.
@@ -11,11 +12,13 @@ SIGTERM/SIGINT close the sockets, finish the truth CSV and return 0.
 from __future__ import annotations
 
 import errno
+import select
 import signal
 import socket
 import sys
 import time
 
+from .busypoll import BusyPoll
 from .exchange import Exchange, SitlConfig
 from .pacing import Pacer, format_speed
 from .truth_log import TruthLog
@@ -59,46 +62,47 @@ def start_line(config: SitlConfig) -> str:
             f"{config.physics_rate_hz:g} Hz physics, speed {format_speed(config.speed)})")
 
 
-def run_session(conn: socket.socket, exchange: Exchange, pacer: Pacer, lost_timeout_s: float) -> str:
-    """Serve one controller until it is lost; returns why (one short phrase)."""
+def run_session(conn: socket.socket, exchange: Exchange, pacer: Pacer, lost_timeout_s: float,
+                poll: BusyPoll | None = None) -> str:
+    """Serve one controller until it is lost; returns why (one short phrase).
+
+    At ``--speed max`` the wait for controls first spins for a moment (``sitl.busypoll``) when
+    this process may use more than one CPU: the answer usually lands within it."""
     conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-    conn.settimeout(lost_timeout_s)
+    conn.settimeout(None)  # blocking; the lost deadline is kept with select below
+    if poll is None and pacer.speed is None:
+        poll = BusyPoll()
     reader = ControlsReader()
-    monotonic, sleep = time.monotonic, time.sleep
+    monotonic, sleep, wait = time.monotonic, time.sleep, select.select
     recv, sendall, answer = conn.recv, conn.sendall, exchange.answer
     period_s = exchange.period_us / 1e6
     pacer.anchor(exchange.exchanges * period_s, monotonic())
+    spin = poll is not None and poll.allowed
     try:
         sendall(exchange.frames)
-        sent_at = monotonic()
-        shortened = False
+        deadline = monotonic() + lost_timeout_s
         while True:
-            try:
+            data = poll.recv(conn, RECV_BYTES) if spin else None
+            if data is None:
+                remaining = deadline - monotonic()
+                if remaining <= 0.0 or not wait((conn,), (), (), remaining)[0]:
+                    return f"no controls for {lost_timeout_s:g} s"
                 data = recv(RECV_BYTES)
-            except socket.timeout:
-                return f"no controls for {lost_timeout_s:g} s"
             if not data:
                 return "disconnected"
             answered = False
             for controls in reader.feed(data):
                 if answer(controls):
                     answered = True
-            if answered:
+            if answered:  # else something else arrived (heartbeat, stale controls, garbage): keep the deadline
                 if pacer.speed is not None:
                     delay = pacer.delay_s(exchange.exchanges * period_s, monotonic())
                     if delay > 0.0:
                         sleep(delay)
                 sendall(exchange.frames)
-                sent_at = monotonic()
-                if shortened:
-                    conn.settimeout(lost_timeout_s)
-                    shortened = False
-            else:  # something else arrived (heartbeat, stale controls, garbage): keep the deadline
-                remaining = sent_at + lost_timeout_s - monotonic()
-                if remaining <= 0.0:
-                    return f"no controls for {lost_timeout_s:g} s"
-                conn.settimeout(remaining)
-                shortened = True
+                deadline = monotonic() + lost_timeout_s
+                if poll is not None and not exchange.exchanges & 255:
+                    spin = poll.allowed
     except (ConnectionResetError, BrokenPipeError):
         return "disconnected"
     except OSError as exc:

@@ -1,6 +1,8 @@
 """``mavreact controller``: the companion autopilot of one simulated vehicle."""
 from __future__ import annotations
 
+import argparse
+
 from mavreact.errors import UserError
 
 
@@ -29,7 +31,11 @@ def register(sub) -> None:
                         "bytes, 64 hex digits, or a passphrase line as MAVProxy's 'signing setup' hashes it)")
     from mavreact.bus.session import add_bus_arguments
     add_bus_arguments(p)
-    p.set_defaults(func=run)
+    p.add_argument("--and", dest="and_more", nargs=argparse.REMAINDER, default=[], metavar="OPTIONS",
+                   help="run another vehicle's controller in this same process; its own options follow "
+                        "(repeatable: '--instance 0 --and --instance 1'). The controllers of a fleet then share "
+                        "one wake-up per exchange period")
+    p.set_defaults(func=run, controller_parser=p)
 
 
 def _floats(text: str, n: int, what: str) -> tuple:
@@ -124,24 +130,51 @@ def build_vehicle(args):
     return vehicle
 
 
+def argument_sets(args) -> list:
+    """The parsed options of each vehicle: those before the first ``--and``, then each group
+    after one (parsed by the same parser)."""
+    sets = [args]
+    while sets[-1].and_more:
+        sets.append(args.controller_parser.parse_args(sets[-1].and_more))
+    instances = [a.instance for a in sets]
+    if len(set(instances)) != len(instances):
+        raise UserError(f"--and: each vehicle needs its own --instance, got {instances}")
+    return sets
+
+
 def run(args) -> int:
     import signal
     import sys
 
-    vehicle = build_vehicle(args)
+    from mavreact.vehicle.group import VehicleGroup
+
+    sets = argument_sets(args)
+    vehicles = []
     try:
-        signal.signal(signal.SIGTERM, vehicle.stop)
-        signal.signal(signal.SIGINT, vehicle.stop)
-        names = ", ".join(_describe(lk) for lk in vehicle.links)
-        print(f"controller instance {vehicle.instance} sysid {vehicle.sysid}: sim tcp {vehicle.sim.addr[0]}:"
-              f"{vehicle.sim.addr[1]}; {names}" + ("; signing on" if vehicle.signing is not None else ""),
-              flush=True)
-        vehicle.run()
+        for a in sets:
+            vehicles.append(build_vehicle(a))
+    except BaseException:
+        for v in vehicles:
+            v.close()
+        raise
+    group = VehicleGroup(vehicles) if len(vehicles) > 1 else None
+    runner = group if group is not None else vehicles[0]
+    try:
+        signal.signal(signal.SIGTERM, runner.stop)
+        signal.signal(signal.SIGINT, runner.stop)
+        for vehicle in vehicles:
+            names = ", ".join(_describe(lk) for lk in vehicle.links)
+            print(f"controller instance {vehicle.instance} sysid {vehicle.sysid}: sim tcp {vehicle.sim.addr[0]}:"
+                  f"{vehicle.sim.addr[1]}; {names}" + ("; signing on" if vehicle.signing is not None else ""),
+                  flush=True)
+        runner.run()
     finally:
-        vehicle.close()  # idempotent; a link left open (a zenoh session) would hang the exit
-        if args.timing:
-            _write_timing(args.timing, vehicle)
-    print(f"controller instance {vehicle.instance} stopped", file=sys.stderr, flush=True)
+        for vehicle, a in zip(vehicles, sets):
+            vehicle.close()  # idempotent; a link left open (a zenoh session) would hang the exit
+            if a.timing:
+                _write_timing(a.timing, vehicle)
+    for vehicle in vehicles:
+        print(f"controller instance {vehicle.instance} stopped", file=sys.stderr, flush=True)
     return 0
 
 

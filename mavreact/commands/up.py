@@ -37,9 +37,11 @@ def register(sub) -> None:
 
 
 def plan(args) -> list[tuple[str, list[str], bool, int]]:
-    """(name, argv, restart, cpu) of every child, in start order. A vehicle's simulator and
-    controller share one CPU (they alternate in lockstep); vehicles are spread over the CPUs."""
+    """(name, argv, restart, cpu) of every child, in start order; ``cpu`` as
+    ``launcher.vehicle_cpu`` decides (a vehicle's pair shares one, except a lone vehicle at max speed)."""
     import sys
+
+    from mavreact.vehicle.launcher import vehicle_cpu
 
     if not 1 <= args.vehicles <= 200:
         raise UserError(f"--vehicles must be in [1, 200], got {args.vehicles}")
@@ -72,8 +74,9 @@ def plan(args) -> list[tuple[str, list[str], bool, int]]:
         ctl = py + ["controller", "--instance", str(i), "--gcs", f"0.0.0.0:{18570 + i},127.0.0.1:{args.gcs_port}"]
         ctl += bus
         ctl += signing
-        children.append((f"sitl {i}", sitl, False, k))
-        children.append((f"controller {i}", ctl, True, k))
+        cpu = vehicle_cpu(k, args.vehicles, args.speed)
+        children.append((f"sitl {i}", sitl, False, cpu))
+        children.append((f"controller {i}", ctl, True, cpu))
     return children
 
 

@@ -15,12 +15,14 @@ the one it can least afford) last:
    away from the demand (a yaw demand beyond the airframe's ~0.7 N m would otherwise pull
    it below the weight and drop the vehicle).
 
-Inside the limits every step is the identity: the mixer is the exact inverse of eq. (13).
+Inside the limits every step is the identity: the mixer is the exact inverse of eq. (13)
+(for scalars that case is checked first and returned directly).
 
 Array-generic: pass numpy arrays and ``xp=ARRAY`` for a batch.
 """
 from __future__ import annotations
 
+from math import sqrt
 from typing import NamedTuple
 
 from sitl.mathops import SCALAR
@@ -49,6 +51,13 @@ def mix(thrust_n, tau_x_nm, tau_y_nm, tau_z_nm, geo: MixerGeometry, xp=SCALAR) -
     bx = tau_x_nm / (2.0 * arm * ct)
     by = tau_y_nm / (2.0 * arm * ct)
     cz = tau_z_nm / (4.0 * cq)
+    if xp is SCALAR:
+        # Inside the limits every step below is the identity (the exact inverse of eq. 13):
+        # check that first, it is the common case of a single vehicle's control step.
+        s1, s2, s3, s4 = a + (by + cz), a + (bx - cz), a + (-by + cz), a + (-bx - cz)
+        if lo <= s1 <= hi and lo <= s2 <= hi and lo <= s3 <= hi and lo <= s4 <= hi:
+            inv = 1.0 / smax
+            return (sqrt(s1) * inv, sqrt(s2) * inv, sqrt(s3) * inv, sqrt(s4) * inv)
     zero = 0.0 * a
     # 1. roll/pitch: motors 1,3 carry ±by and 2,4 carry ±bx
     rp_spread = 2.0 * xp.maximum(xp.maximum(bx, -bx), xp.maximum(by, -by))

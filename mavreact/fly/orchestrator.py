@@ -98,18 +98,18 @@ class Flight:
         self.say(f"zenoh router at {self.router.endpoint} ({how})")
 
     def start_processes(self) -> None:
-        from mavreact.vehicle.launcher import Launcher
+        from mavreact.vehicle.launcher import Launcher, vehicle_cpu
 
         for s in self.specs:
             s.directory.mkdir(parents=True, exist_ok=True)
         self.launcher = Launcher(self.plan.out_dir / "logs", out=open(os.devnull, "w"))
         extra = self.plan.controller_extra
         for s in self.specs:
-            # a vehicle's two processes alternate in lockstep: one CPU for both, vehicles spread
+            cpu = vehicle_cpu(s.index, len(self.specs), self.plan.speed)
             self.children.append(self.launcher.add(f"sitl {s.instance}", sitl_argv(s, self.plan.speed), False,
-                                                   cpu=s.index))
+                                                   cpu=cpu))
             self.children.append(self.launcher.add(f"controller {s.instance}", controller_argv(s, extra=extra), False,
-                                                   cpu=s.index))
+                                                   cpu=cpu))
         self.launcher.start_all()
         self.say(f"started {len(self.specs)} simulator(s) and controller(s) at speed {self.plan.speed} "
                  f"(instance {self.plan.instance}{'..' + str(self.specs[-1].instance) if len(self.specs) > 1 else ''})")

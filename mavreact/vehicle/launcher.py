@@ -46,6 +46,20 @@ def pin(pid: int, cpu: int) -> None:
         pass
 
 
+def vehicle_cpu(index: int, vehicles: int, speed: str) -> int | None:
+    """The CPU to pin vehicle ``index``'s simulator and controller to, or None (not pinned).
+
+    A lone vehicle at ``--speed max`` is left free: its two processes then run on two CPUs
+    and busy-poll for each other's answers (``sitl.busypoll``), about twice as fast as
+    sharing one CPU. Otherwise a vehicle's pair shares one CPU, vehicles spread over them:
+    the pair alternates in lockstep, so hand-overs need no cross-core wake-up and several
+    vehicles do not spin against each other.
+    """
+    if vehicles == 1 and str(speed).strip().lower() == "max":
+        return None
+    return index
+
+
 @dataclass
 class Child:
     name: str

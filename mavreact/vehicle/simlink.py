@@ -92,17 +92,19 @@ class SimLink:
         self.connected = False
 
     # --------------------------------------------------------------- traffic
-    def receive(self) -> tuple[list, bool]:
-        """Read what is there. Returns (messages, lost): lost is True when the connection closed.
-        The messages are ``sitl.wire.HilStateQuaternion`` / ``Odometry`` (pymavlink's field
-        names), in arrival order; HIL_SENSOR and HIL_GPS are skipped."""
-        try:
-            data = self.sock.recv(65536)
-        except (BlockingIOError, InterruptedError):
-            return [], False
-        except OSError:
-            self._drop()
-            return [], True
+    def receive(self, data: bytes | None = None) -> tuple[list, bool]:
+        """Read what is there (or take ``data``, bytes already read from the socket). Returns
+        (messages, lost): lost is True when the connection closed. The messages are
+        ``sitl.wire.HilStateQuaternion`` / ``Odometry`` (pymavlink's field names), in arrival
+        order; HIL_SENSOR and HIL_GPS are skipped."""
+        if data is None:
+            try:
+                data = self.sock.recv(65536)
+            except (BlockingIOError, InterruptedError):
+                return [], False
+            except OSError:
+                self._drop()
+                return [], True
         if not data:
             self._drop()
             return [], True

@@ -267,6 +267,11 @@ class Scheduler:
         self.next_s[name] = 0.0
         return True
 
+    def send_soon(self, name: str) -> None:
+        """Make ``name`` due now (unless disabled): one extra send; the regular ones keep their phase."""
+        if name in self.next_s and not math.isinf(self.interval_s[name]):
+            self.next_s[name] = 0.0
+
     def interval_us(self, name: str) -> int:
         iv = self.interval_s.get(name, math.inf)
         return -1 if math.isinf(iv) else int(round(iv * 1e6))

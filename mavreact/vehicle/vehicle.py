@@ -16,6 +16,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from mavreact.control.law import reactive_control
 from mavreact.control.mixer import mix
+from sitl.busypoll import BusyPoll
 from sitl.geodesy import Home
 from sitl.wire import HilStateQuaternion, Odometry
 
@@ -32,6 +33,8 @@ SIM_LOSS_S = 0.5  # wall seconds without a state while connected: the sim link i
 BAD_INPUT_REPORT_S = 5.0  # at most one STATUSTEXT about bad ground input per this many wall seconds
 DENIAL_REPORT_S = 1.0  # at most one STATUSTEXT about an unsigned write per this many wall seconds
 TIMER_PERIOD_S = 0.02
+SPIN_WHEN_ANSWERED_S = 200e-6  # spin for the next state when the last one came this soon after our controls
+GROUND_POLL_S = 0.001  # while spinning on the sim link, look at the ground links this often (wall)
 MAV_STATE_BOOT, MAV_STATE_STANDBY, MAV_STATE_ACTIVE, MAV_STATE_CRITICAL = 1, 3, 4, 5
 ZERO4 = (0.0, 0.0, 0.0, 0.0)
 
@@ -102,6 +105,11 @@ class Vehicle:
         self._next_timer = 0.0
         self._odometry = None  # the ODOMETRY of the exchange in progress
         self.timing = ([], []) if record_timing else None  # (state arrival perf_counter, compute seconds)
+        self._poll = BusyPoll()
+        self._spin = False  # spin for the next state (it came back quickly last time)
+        self._controls_sent = -math.inf  # perf_counter when the last controls went out
+        self._next_ground_poll = 0.0
+        self._heartbeat_status = None  # (mode, armed) of the last timer tick
 
     # ------------------------------------------------------------------ facts for telemetry / commands
     @property
@@ -228,12 +236,15 @@ class Vehicle:
         if self.exit_after_s is not None and state.t_s >= self.exit_after_s:
             self._stop = True
 
-    def _on_sim_readable(self) -> None:
-        msgs, lost = self.sim.receive()
+    def _on_sim_readable(self, data: bytes | None = None) -> None:
+        msgs, lost = self.sim.receive(data)
         for m in msgs:
             kind = m.__class__
             if kind is HilStateQuaternion:
+                # spin for the next state only while states come back quickly (``--speed max``)
+                self._spin = time.perf_counter() - self._controls_sent < SPIN_WHEN_ANSWERED_S and self._poll.allowed
                 self.on_state(m, self._odometry)
+                self._controls_sent = time.perf_counter()
                 self._odometry = None
             elif kind is Odometry:
                 self._odometry = m
@@ -259,6 +270,12 @@ class Vehicle:
 
     # ------------------------------------------------------------------ timers (wall clock)
     def _timers(self, now: float) -> None:
+        status = (self.autopilot.mode, self.autopilot.armed)
+        if status != self._heartbeat_status:
+            # a mode or arming change goes out at once, not at the next 1 Hz beat: at 50x real
+            # time a whole landing lasts less than a second of wall time
+            self._heartbeat_status = status
+            self.scheduler.send_soon("HEARTBEAT")
         for name in self.scheduler.due(now):
             try:
                 msg = STREAMS[name][1](self)
@@ -285,6 +302,11 @@ class Vehicle:
     def stop(self, *_args) -> None:
         self._stop = True
 
+    @property
+    def stopping(self) -> bool:
+        """Asked to stop (a signal, or ``--exit-after`` reached)."""
+        return self._stop
+
     def run(self) -> None:
         try:
             while not self._stop:
@@ -294,25 +316,47 @@ class Vehicle:
 
     def run_once(self, max_wait_s: float) -> None:
         sim = self.sim
-        sim.poll_connect()
-        rlist = [lk for lk in self.links if lk.fileno() is not None]
-        simfd = sim.fileno()
-        if simfd is not None and not sim.want_write():
-            rlist.append(sim)
-        wlist = [sim] if sim.want_write() else []
-        now = self.wall()
-        timeout = max(0.0, min(max_wait_s, self._next_timer - now))
+        if self._spin and sim.connected:
+            # lockstep at speed: the next state is usually a few tens of µs away; catch it
+            # without sleeping, and look at the ground links at most every GROUND_POLL_S.
+            self._spin = False
+            try:
+                data = self._poll.recv(sim.sock)
+            except OSError:
+                data = None
+            if data is not None:
+                self._on_sim_readable(data)
+                now = self.wall()
+                if now < self._next_ground_poll and now < self._next_timer:
+                    return
+                max_wait_s = 0.0
+        self._next_ground_poll = self.wall() + GROUND_POLL_S
+        rlist, wlist, timeout = self.select_lists(max_wait_s)
         try:
             readable, writable, _ = select.select(rlist, wlist, [], timeout)
         except InterruptedError:
             return
-        if writable:
+        self.serve_ready(readable, writable)
+
+    def select_lists(self, max_wait_s: float) -> tuple[list, list, float]:
+        """What to wait for: (readable candidates, writable candidates, timeout s). A group of
+        vehicles in one process (``mavreact.vehicle.group``) waits for all of theirs at once."""
+        sim = self.sim
+        sim.poll_connect()
+        rlist = [lk for lk in self.links if lk.fileno() is not None]
+        if sim.fileno() is not None and not sim.want_write():
+            rlist.append(sim)
+        wlist = [sim] if sim.want_write() else []
+        return rlist, wlist, max(0.0, min(max_wait_s, self._next_timer - self.wall()))
+
+    def serve_ready(self, readable, writable) -> None:
+        """Handle what ``select`` found ready, then the timers if due."""
+        sim = self.sim
+        if sim in writable:
             sim.finish_connect()
         if sim in readable:
             self._on_sim_readable()
         for lk in self.links:
-            if lk is sim:
-                continue
             if lk in readable or lk.fileno() is None:
                 for msg in lk.receive():
                     self.handle(msg, lk)

@@ -106,3 +106,11 @@ def test_that_each_vehicles_simulator_and_controller_share_a_cpu_and_vehicles_sp
     cpu = {name: c for name, _, _, c in children}
     for i in range(3):
         assert cpu[f"sitl {i}"] == cpu[f"controller {i}"] == i
+
+
+def test_that_a_lone_vehicle_at_max_speed_is_left_unpinned_to_busy_poll_across_cpus():
+    from mavreact.vehicle.launcher import vehicle_cpu
+    children = up.plan(_up_args("--vehicles", "1", "--speed", "max", "--no-bus"))
+    assert [c for _, _, _, c in children] == [None, None]
+    assert vehicle_cpu(0, 1, "1") == 0  # real time: the pair shares a CPU (no cross-core wake-ups)
+    assert vehicle_cpu(1, 2, "max") == 1  # two vehicles at max speed must not spin against each other

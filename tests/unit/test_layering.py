@@ -10,7 +10,8 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[2]
 PURE_MATHS = {"sitl.geodesy", "sitl.quaternion", "sitl.mathops",
-              "sitl.wire"}  # the sim link's codec, shared by both ends
+              "sitl.wire",  # the sim link's codec, shared by both ends
+              "sitl.busypoll"}  # the sim link's lockstep wait, shared by both ends
 # everything that runs in the controller process or on the ground side
 CONTROLLER_SIDE = ["mavreact/vehicle", "mavreact/control", "mavreact/mission", "mavreact/ground",
                    "mavreact/dashboard", "mavreact/bus", "mavreact/commands/controller.py"]

@@ -132,3 +132,13 @@ def test_that_the_mixer_runs_the_same_on_numpy_rows():
     rows = np.array(mix(*cmd, GEO, xp=ARRAY))
     for i in range(cmd.shape[1]):
         assert np.allclose(rows[:, i], mix(*cmd[:, i], GEO), rtol=1e-12, atol=1e-12)
+
+
+@given(speeds)
+def test_that_the_scalar_shortcut_inside_the_limits_agrees_with_the_full_desaturation(s):
+    # the scalar path returns early when the exact inverse is feasible; the array path always
+    # runs every desaturation step, which must then be the identity (up to the last bits of a
+    # rotor at exactly its limit, where the full path's clamps may move it by an ulp)
+    cmd = wrench(np.array(s) ** 2)
+    full = np.array(mix(*(np.array([c]) for c in cmd), GEO, xp=ARRAY))[:, 0]
+    assert np.allclose((np.array(mix(*cmd, GEO)) * SMAX) ** 2, (full * SMAX) ** 2, rtol=1e-12, atol=1e-6)

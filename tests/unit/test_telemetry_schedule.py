@@ -1,0 +1,56 @@
+"""The telemetry schedule: streams at their rates on wall time, SET_MESSAGE_INTERVAL
+semantics, no catch-up bursts, and a heartbeat brought forward on a mode change."""
+from __future__ import annotations
+
+import pytest
+
+from mavreact.vehicle.telemetry import STREAMS, Scheduler
+
+
+def sends(scheduler: Scheduler, name: str, start_s: float, end_s: float, tick_s: float = 0.01) -> list[float]:
+    out = []
+    t = start_s
+    while t < end_s:
+        if name in scheduler.due(t):
+            out.append(round(t, 6))
+        t += tick_s
+    return out
+
+
+def test_that_each_stream_is_sent_at_its_default_rate():
+    s = Scheduler()
+    for name, (rate, _) in STREAMS.items():
+        if rate <= 20:
+            got = sends(Scheduler(), name, 0.0, 10.0)
+            assert len(got) == pytest.approx(10.0 * rate, abs=1), name
+    assert s.interval_us("HEARTBEAT") == 1_000_000
+
+
+def test_that_set_message_interval_disables_restores_and_sets_a_rate():
+    s = Scheduler()
+    assert s.set_interval("HEARTBEAT", -1) and sends(s, "HEARTBEAT", 0.0, 5.0) == []
+    assert s.interval_us("HEARTBEAT") == -1
+    assert s.set_interval("HEARTBEAT", 250_000) and len(sends(s, "HEARTBEAT", 0.0, 5.0)) == pytest.approx(20, abs=1)
+    assert s.set_interval("HEARTBEAT", 0) and s.interval_us("HEARTBEAT") == 1_000_000
+    assert not s.set_interval("NO_SUCH_MESSAGE", 1000)
+
+
+def test_that_a_stall_does_not_send_a_burst_to_catch_up():
+    s = Scheduler()
+    assert "HEARTBEAT" in s.due(0.0)
+    assert s.due(10.0).count("HEARTBEAT") == 1  # ten beats missed: one is sent, not ten
+    assert "HEARTBEAT" not in s.due(10.5)
+
+
+def test_that_send_soon_adds_an_early_beat_and_the_regular_beats_keep_their_phase():
+    s = Scheduler()
+    assert "HEARTBEAT" in s.due(0.0)
+    assert "HEARTBEAT" not in s.due(0.3)
+    s.send_soon("HEARTBEAT")
+    assert "HEARTBEAT" in s.due(0.31)
+    assert "HEARTBEAT" not in s.due(0.9)
+    assert "HEARTBEAT" in s.due(1.0)  # the 1 Hz beat is where it was
+    assert "HEARTBEAT" not in s.due(1.5)
+    s.set_interval("HEARTBEAT", -1)
+    s.send_soon("HEARTBEAT")  # a disabled stream stays disabled
+    assert "HEARTBEAT" not in s.due(5.0)
