@@ -38,8 +38,11 @@ def add_arguments(p) -> None:
     p.add_argument("--window", type=float, default=8.0, help="measured wall seconds per trial (default 8)")
     p.add_argument("--repeats", type=int, default=3, help="trials per fleet size; the median decides (default 3)")
     p.add_argument("--keep-going", action="store_true", help="try every fleet size, even after one fails")
+    p.add_argument("--per-vehicle-processes", action="store_true",
+                   help="one simulator and one controller process per vehicle, instead of the grouping "
+                        "'mavreact up' uses (one pair per CPU, each serving a block of vehicles)")
     p.add_argument("--pin", action="store_true",
-                   help="pin each vehicle's simulator and controller to one CPU (vehicle k: CPU k mod the CPUs)")
+                   help="with --per-vehicle-processes: pin vehicle k's simulator and controller to CPU k mod the CPUs")
     p.add_argument("--nice", type=int, default=0, metavar="N",
                    help="niceness of the fleet's processes and router (default 0; < 0 needs root)")
 
@@ -60,7 +63,8 @@ def run(args) -> dict:
             if args.fleet_max:
                 from .bus_fleet import fleet
                 result.update(fleet(endpoint, Path(tmp), args.fleet_max, args.window, args.repeats,
-                                    args.keep_going, router.pid, args.pin, args.nice))
+                                    args.keep_going, router.pid, args.pin, args.nice,
+                                    grouped=not args.per_vehicle_processes))
             result["load_avg_1min_at_end"] = round(os.getloadavg()[0], 2)
         finally:
             _stop([router])

@@ -3,7 +3,7 @@ over the bus, with the dashboard open (``fleet_realtime_max``).
 
 A trial of N vehicles: N ``sitl --speed 1`` and N ``controller --zenoh`` (each flying a
 set-point near its spawn point), and the real ``mavreact dashboard --zenoh`` drawing the
-whole fleet on a 100x30 pseudo-terminal at 10 Hz. After a settling time, ``window`` wall
+whole fleet on a 100x50 pseudo-terminal at 10 Hz (tall enough for 15 fleet lines). After a settling time, ``window`` wall
 seconds are measured: each controller's state arrival times (its ``--timing`` file) give its
 share of late control steps (:mod:`mavreact.bench.fleet_metrics`); CPU of every process, of
 the whole machine and the load average say how much of the machine the fleet had.
@@ -35,18 +35,18 @@ from .fleet_metrics import cpu_bound, cpu_s, late_fraction, machine_busy_s, medi
 FLEET_SIZES = (1, 2, 4, 6, 8, 10, 12, 14, 16)
 SETTLE_S = 2.5  # after the last controller is up: sims connected, dashboard drawing
 SPACING_M = 3.0
-SCREEN = (30, 100)  # rows, columns of the dashboard's terminal
+SCREEN = (50, 100)  # rows, columns of the dashboard's terminal: up to 15 fleet lines and the detail pane
 
 
 def fleet(endpoint: str, tmp: Path, fleet_max: int, window_s: float, repeats: int, keep_going: bool,
-          router_pid: int, pin: bool = False, nice: int = 0) -> dict:
+          router_pid: int, pin: bool = False, nice: int = 0, grouped: bool = True) -> dict:
     """Try the fleet sizes up to ``fleet_max``; the figures as a dict (see the module doc)."""
     sizes = []
     best = 0
     for n in [s for s in FLEET_SIZES if s <= fleet_max]:
         runs = []
         for r in range(repeats):
-            runs.append(fly_fleet(endpoint, tmp / f"fleet{n}-{r}", n, window_s, router_pid, pin, nice))
+            runs.append(fly_fleet(endpoint, tmp / f"fleet{n}-{r}", n, window_s, router_pid, pin, nice, grouped))
             passed = sum(run["worst_late_fraction"] < LATE_LIMIT for run in runs)
             if passed > repeats // 2 or len(runs) - passed > repeats // 2:
                 break  # the median is decided: spare the machine the remaining repeats
@@ -59,9 +59,11 @@ def fleet(endpoint: str, tmp: Path, fleet_max: int, window_s: float, repeats: in
     largest = sizes[-1]
     return {"fleet_realtime_max": best, "fleet_late_limit": LATE_LIMIT,
             "fleet_cpu_bound": cpu_bound(os.cpu_count() or 1, largest["cpu_pct_per_vehicle_all_in"]),
-            "fleet_sizes": sizes, "fleet_window_s": window_s, "fleet_repeats": repeats, "fleet_pinned": pin, "fleet_nice": nice,
+            "fleet_sizes": sizes, "fleet_window_s": window_s, "fleet_repeats": repeats,
+            "fleet_layout": "grouped" if grouped else "per-vehicle processes", "fleet_pinned": pin or grouped,
+            "fleet_nice": nice,
             "fleet_exchange_hz": EXCHANGE_HZ,
-            "fleet_ground_load": "mavreact dashboard --zenoh on a 100x30 pseudo-terminal (10 Hz)"}
+            "fleet_ground_load": f"mavreact dashboard --zenoh on a {SCREEN[1]}x{SCREEN[0]} pseudo-terminal (10 Hz)"}
 
 
 def summarize(n: int, runs: list[dict]) -> dict:
@@ -115,41 +117,52 @@ class _Screen:
                 self.seen.update(s for name, s in self.names.items() if name in self.tail)
 
 
-def fly_fleet(endpoint: str, tmp: Path, n: int, window_s: float, router_pid: int, pin: bool = False,
-              nice: int = 0) -> dict:
-    """One trial of ``n`` vehicles (see the module doc); ``pin``: vehicle k's simulator and
-    controller share CPU k (``mavreact.vehicle.launcher.pin``: lockstep hand-overs stay on one core);
-    ``nice``: scheduling niceness of the fleet's simulators, controllers and router (< 0 needs
-    root; the dashboard keeps the default)."""
+def fly_fleet(endpoint: str, tmp: Path, n: int, window_s: float, router_pid: int, pin: bool = True,
+              nice: int = 0, grouped: bool = True) -> dict:
+    """One trial of ``n`` vehicles (see the module doc), spread over processes as ``mavreact up``
+    spreads them (``launcher.vehicle_groups``: one simulator/controller pair per CPU at most,
+    each pinned to its CPU) or, with ``grouped=False``, one pair per vehicle (pinned to CPU k
+    when ``pin``). ``nice``: scheduling niceness of the fleet's simulators, controllers and
+    router (< 0 needs root; the dashboard keeps the default)."""
+    from mavreact.vehicle.launcher import pin as pin_to, vehicle_groups
+
     tmp.mkdir(parents=True, exist_ok=True)
     base = _free_instances(n)
+    if grouped:
+        groups = vehicle_groups(n, "1")
+    else:
+        groups = [(k if pin else None, [k]) for k in range(n)]
+    g = len(groups)
     procs: list[subprocess.Popen] = []
     timing = [tmp / f"timing{k}.json" for k in range(n)]
     master = None
     try:
-        for k in range(n):
-            log = tmp / f"sitl{k}.log"
-            procs.append(_spawn(["-m", "mavreact", "sitl", "--instance", str(base + k), "--speed", "1",
-                                 "--initial-position", f"0,{SPACING_M * k:g},0"], log))
-        for k in range(n):
-            _wait_line(procs[k], tmp / f"sitl{k}.log", "listening")
-        for k in range(n):
-            i = base + k
-            procs.append(_spawn(["-m", "mavreact", "controller", "--instance", str(i), "--zenoh", endpoint,
-                                 "--gcs", f"127.0.0.1:{18570 + i}", "--api", "none",
-                                 "--fly-setpoint", f"1,{SPACING_M * k + 1:g},-2", "--timing", str(timing[k])],
-                                tmp / f"controller{k}.log"))
-        for k in range(n):
-            _wait_line(procs[n + k], tmp / f"controller{k}.log", f"controller instance {base + k} sysid")
-        if pin:
-            from mavreact.vehicle.launcher import pin as pin_to
-            for k in range(n):
-                pin_to(procs[k].pid, k)
-                pin_to(procs[n + k].pid, k)
+        for gi, (_, block) in enumerate(groups):
+            argv = ["-m", "mavreact", "sitl"]
+            for j, k in enumerate(block):
+                argv += (["--and"] if j else []) + ["--instance", str(base + k), "--speed", "1",
+                                                   "--initial-position", f"0,{SPACING_M * k:g},0"]
+            procs.append(_spawn(argv, tmp / f"sitl{gi}.log"))
+        for gi, (_, block) in enumerate(groups):
+            _wait_line(procs[gi], tmp / f"sitl{gi}.log", f"instance {base + block[-1]} listening")
+        for gi, (_, block) in enumerate(groups):
+            argv = ["-m", "mavreact", "controller"]
+            for j, k in enumerate(block):
+                i = base + k
+                argv += (["--and"] if j else []) + [
+                    "--instance", str(i), "--zenoh", endpoint, "--gcs", f"127.0.0.1:{18570 + i}", "--api", "none",
+                    "--fly-setpoint", f"1,{SPACING_M * k + 1:g},-2", "--timing", str(timing[k])]
+            procs.append(_spawn(argv, tmp / f"controller{gi}.log"))
+        for gi, (_, block) in enumerate(groups):
+            _wait_line(procs[g + gi], tmp / f"controller{gi}.log", f"controller instance {base + block[-1]} sysid")
+        for gi, (cpu, _) in enumerate(groups):
+            if cpu is not None:
+                pin_to(procs[gi].pid, cpu)
+                pin_to(procs[g + gi].pid, cpu)
         dashboard, master = _open_dashboard(endpoint, SETTLE_S + window_s + 30.0)
         procs.append(dashboard)
         if nice:  # the vehicles and the router; the dashboard is an ordinary user program
-            for pid in [p.pid for p in procs[:2 * n]] + [router_pid]:
+            for pid in [p.pid for p in procs[:2 * g]] + [router_pid]:
                 os.setpriority(os.PRIO_PROCESS, pid, nice)
         screen = _Screen(master, [1 + (base + k) % 255 for k in range(n)])
         screen.pump(time.perf_counter() + SETTLE_S)
@@ -162,9 +175,9 @@ def fly_fleet(endpoint: str, tmp: Path, n: int, window_s: float, router_pid: int
         busy = machine_busy_s() - busy0
         load = os.getloadavg()[0]
     finally:
-        _stop(procs[2 * n:])  # the dashboard, then the controllers (they write their timing at exit)
-        _stop(procs[n:2 * n])
-        _stop(procs[:n])
+        _stop(procs[2 * g:])  # the dashboard, then the controllers (they write their timing at exit)
+        _stop(procs[g:2 * g])
+        _stop(procs[:g])
         if master is not None:
             os.close(master)
     fractions, p99s = [], []
@@ -174,13 +187,13 @@ def fly_fleet(endpoint: str, tmp: Path, n: int, window_s: float, router_pid: int
         p99s.append(_late_p99_ms(arrivals, start, end))
     ours = sum(cpu)
     pct = 100.0 / window_s
-    return {"vehicles": n, "worst_late_fraction": round(max(fractions), 5),
+    return {"vehicles": n, "processes_per_kind": g, "worst_late_fraction": round(max(fractions), 5),
             "mean_late_fraction": round(sum(fractions) / n, 5), "late_ms_p99": round(max(p99s), 2),
             "dashboard_vehicles_on_screen": len(screen.seen),
             # CPU in % of one core over the window: what the fleet costs, and what else ran
-            "cpu_pct_sitl_per_vehicle": round(pct * sum(cpu[:n]) / n, 1),
-            "cpu_pct_controller_per_vehicle": round(pct * sum(cpu[n:2 * n]) / n, 1),
-            "cpu_pct_dashboard": round(pct * cpu[2 * n], 1), "cpu_pct_router": round(pct * cpu[2 * n + 1], 1),
+            "cpu_pct_sitl_per_vehicle": round(pct * sum(cpu[:g]) / n, 1),
+            "cpu_pct_controller_per_vehicle": round(pct * sum(cpu[g:2 * g]) / n, 1),
+            "cpu_pct_dashboard": round(pct * cpu[2 * g], 1), "cpu_pct_router": round(pct * cpu[2 * g + 1], 1),
             "cpu_pct_others": round(max(0.0, pct * (busy - ours)), 1), "load_avg_1min": round(load, 2)}
 
 

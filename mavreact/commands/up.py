@@ -37,11 +37,12 @@ def register(sub) -> None:
 
 
 def plan(args) -> list[tuple[str, list[str], bool, int]]:
-    """(name, argv, restart, cpu) of every child, in start order; ``cpu`` as
-    ``launcher.vehicle_cpu`` decides (a vehicle's pair shares one, except a lone vehicle at max speed)."""
+    """(name, argv, restart, cpu) of every child, in start order. ``launcher.vehicle_groups``
+    spreads the vehicles: one simulator/controller process pair per CPU at most, each serving
+    a block of vehicles (``--and``) and pinned to its CPU (a lone vehicle at max speed is not)."""
     import sys
 
-    from mavreact.vehicle.launcher import vehicle_cpu
+    from mavreact.vehicle.launcher import group_name, joined_argv, vehicle_groups
 
     if not 1 <= args.vehicles <= 200:
         raise UserError(f"--vehicles must be in [1, 200], got {args.vehicles}")
@@ -65,18 +66,20 @@ def plan(args) -> list[tuple[str, list[str], bool, int]]:
     bus = bus_arguments(args)
     py = [sys.executable, "-m", "mavreact"]
     children = []
-    for k in range(args.vehicles):
-        i = args.instance + k
-        sitl = py + ["sitl", "--instance", str(i), "--speed", args.speed,
-                     "--initial-position", f"0,{k * args.spacing:g},0"]
-        if args.airframe:
-            sitl += ["--airframe", args.airframe]
-        ctl = py + ["controller", "--instance", str(i), "--gcs", f"0.0.0.0:{18570 + i},127.0.0.1:{args.gcs_port}"]
-        ctl += bus
-        ctl += signing
-        cpu = vehicle_cpu(k, args.vehicles, args.speed)
-        children.append((f"sitl {i}", sitl, False, cpu))
-        children.append((f"controller {i}", ctl, True, cpu))
+    for cpu, block in vehicle_groups(args.vehicles, args.speed):
+        sims, ctls = [], []
+        for k in block:
+            i = args.instance + k
+            sitl = py + ["sitl", "--instance", str(i), "--speed", args.speed,
+                         "--initial-position", f"0,{k * args.spacing:g},0"]
+            if args.airframe:
+                sitl += ["--airframe", args.airframe]
+            sims.append(sitl)
+            ctls.append(py + ["controller", "--instance", str(i),
+                              "--gcs", f"0.0.0.0:{18570 + i},127.0.0.1:{args.gcs_port}"] + bus + signing)
+        instances = [args.instance + k for k in block]
+        children.append((group_name("sitl", instances), joined_argv(sims), False, cpu))
+        children.append((group_name("controller", instances), joined_argv(ctls), True, cpu))
     return children
 
 

@@ -98,18 +98,22 @@ class Flight:
         self.say(f"zenoh router at {self.router.endpoint} ({how})")
 
     def start_processes(self) -> None:
-        from mavreact.vehicle.launcher import Launcher, vehicle_cpu
+        from mavreact.vehicle.launcher import Launcher, group_name, joined_argv, vehicle_groups
 
         for s in self.specs:
             s.directory.mkdir(parents=True, exist_ok=True)
         self.launcher = Launcher(self.plan.out_dir / "logs", out=open(os.devnull, "w"))
         extra = self.plan.controller_extra
-        for s in self.specs:
-            cpu = vehicle_cpu(s.index, len(self.specs), self.plan.speed)
-            self.children.append(self.launcher.add(f"sitl {s.instance}", sitl_argv(s, self.plan.speed), False,
-                                                   cpu=cpu))
-            self.children.append(self.launcher.add(f"controller {s.instance}", controller_argv(s, extra=extra), False,
-                                                   cpu=cpu))
+        # one simulator/controller pair per CPU at most, each serving a block of vehicles
+        for cpu, block in vehicle_groups(len(self.specs), self.plan.speed):
+            specs = [self.specs[k] for k in block]
+            instances = [s.instance for s in specs]
+            self.children.append(self.launcher.add(
+                group_name("sitl", instances), joined_argv([sitl_argv(s, self.plan.speed) for s in specs]), False,
+                cpu=cpu))
+            self.children.append(self.launcher.add(
+                group_name("controller", instances), joined_argv([controller_argv(s, extra=extra) for s in specs]),
+                False, cpu=cpu))
         self.launcher.start_all()
         self.say(f"started {len(self.specs)} simulator(s) and controller(s) at speed {self.plan.speed} "
                  f"(instance {self.plan.instance}{'..' + str(self.specs[-1].instance) if len(self.specs) > 1 else ''})")

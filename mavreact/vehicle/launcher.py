@@ -60,6 +60,45 @@ def vehicle_cpu(index: int, vehicles: int, speed: str) -> int | None:
     return index
 
 
+def vehicle_groups(vehicles: int, speed: str, cpus: int | None = None) -> list[tuple[int | None, list[int]]]:
+    """How a fleet of ``vehicles`` is spread over processes: one (cpu, vehicle indices) per
+    simulator/controller process pair.
+
+    One pair per CPU at most, the vehicles in contiguous blocks as even as can be: a pair of
+    processes serves its block with one wake-up per exchange period each (``sitl.fleet_server``,
+    ``mavreact.vehicle.group``), so a fleet larger than the machine's CPUs does not multiply
+    the processes that compete for them. Each pair is pinned to its CPU (``vehicle_cpu``).
+    """
+    if cpus is None:
+        try:
+            cpus = len(os.sched_getaffinity(0))
+        except (AttributeError, OSError):
+            cpus = os.cpu_count() or 1
+    n_groups = max(1, min(vehicles, cpus))
+    size, extra = divmod(vehicles, n_groups)
+    out, start = [], 0
+    for g in range(n_groups):
+        block = list(range(start, start + size + (1 if g < extra else 0)))
+        start = block[-1] + 1
+        out.append((vehicle_cpu(g, n_groups, speed), block))
+    return out
+
+
+def joined_argv(argvs: list[list[str]], command_len: int = 4) -> list[str]:
+    """One process for several vehicles: the first vehicle's command line, then each other's
+    options after ``--and`` (``argvs`` all start with the same ``command_len`` words, e.g.
+    ``python -m mavreact sitl``)."""
+    out = list(argvs[0])
+    for argv in argvs[1:]:
+        out += ["--and", *argv[command_len:]]
+    return out
+
+
+def group_name(kind: str, instances: list[int]) -> str:
+    """``sitl 3`` for one vehicle, ``sitl 3-6`` for a block of them."""
+    return f"{kind} {instances[0]}" if len(instances) == 1 else f"{kind} {instances[0]}-{instances[-1]}"
+
+
 @dataclass
 class Child:
     name: str

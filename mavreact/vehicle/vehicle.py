@@ -302,6 +302,11 @@ class Vehicle:
     def stop(self, *_args) -> None:
         self._stop = True
 
+    def delay_timers(self, delay_s: float) -> None:
+        """Start the wall-clock timers (telemetry, failsafe checks) ``delay_s`` from now: the
+        vehicles of one process take their turns instead of all sending at once."""
+        self._next_timer = self.wall() + delay_s
+
     @property
     def stopping(self) -> bool:
         """Asked to stop (a signal, or ``--exit-after`` reached)."""
@@ -350,12 +355,20 @@ class Vehicle:
         return rlist, wlist, max(0.0, min(max_wait_s, self._next_timer - self.wall()))
 
     def serve_ready(self, readable, writable) -> None:
-        """Handle what ``select`` found ready, then the timers if due."""
+        """Handle what ``select`` found ready (the sim link first), then the timers if due."""
+        self.serve_sim(readable, writable)
+        self.serve_ground(readable)
+
+    def serve_sim(self, readable, writable) -> None:
+        """The sim link's part of ``serve_ready``: connection progress and states (control steps)."""
         sim = self.sim
         if sim in writable:
             sim.finish_connect()
         if sim in readable:
             self._on_sim_readable()
+
+    def serve_ground(self, readable) -> None:
+        """The ground links' part of ``serve_ready``, then the timers (telemetry, failsafes) if due."""
         for lk in self.links:
             if lk in readable or lk.fileno() is None:
                 for msg in lk.receive():

@@ -101,11 +101,33 @@ def test_that_frames_are_routed_by_their_target_system():
         frame_target(decoder, b"\xfd\x01garbage")
 
 
-def test_that_each_vehicles_simulator_and_controller_share_a_cpu_and_vehicles_spread():
-    children = up.plan(_up_args("--vehicles", "3", "--no-bus"))
-    cpu = {name: c for name, _, _, c in children}
-    for i in range(3):
-        assert cpu[f"sitl {i}"] == cpu[f"controller {i}"] == i
+def _instances(argv: list[str]) -> list[int]:
+    return [int(argv[k + 1]) for k, a in enumerate(argv) if a == "--instance"]
+
+
+def test_that_a_fleet_gets_one_pinned_process_pair_per_cpu_each_serving_a_block_of_vehicles():
+    import os
+    cpus = len(os.sched_getaffinity(0))
+    children = up.plan(_up_args("--vehicles", "5", "--no-bus", "--instance", "7"))
+    sims = [(name, argv, cpu) for name, argv, _, cpu in children if name.startswith("sitl")]
+    ctls = [(name, argv, cpu) for name, argv, _, cpu in children if name.startswith("controller")]
+    assert len(sims) == len(ctls) == min(5, cpus)
+    served = []
+    for (sname, sargv, scpu), (cname, cargv, ccpu) in zip(sims, ctls):
+        assert _instances(sargv) == _instances(cargv)  # a block's simulator and controller pair up
+        assert scpu == ccpu and sname.split()[1] == cname.split()[1]
+        served += _instances(sargv)
+    assert served == list(range(7, 12))  # every vehicle exactly once, in order
+    assert sorted(cpu for _, _, cpu in sims) == list(range(len(sims)))  # spread over the CPUs
+
+
+def test_that_vehicle_groups_are_contiguous_blocks_as_even_as_can_be():
+    from mavreact.vehicle.launcher import vehicle_groups
+    assert vehicle_groups(8, "1", cpus=2) == [(0, [0, 1, 2, 3]), (1, [4, 5, 6, 7])]
+    assert vehicle_groups(5, "1", cpus=2) == [(0, [0, 1, 2]), (1, [3, 4])]
+    assert vehicle_groups(3, "max", cpus=4) == [(0, [0]), (1, [1]), (2, [2])]
+    assert vehicle_groups(1, "1", cpus=2) == [(0, [0])]
+    assert vehicle_groups(1, "max", cpus=2) == [(None, [0])]  # free to busy-poll across two CPUs
 
 
 def test_that_a_lone_vehicle_at_max_speed_is_left_unpinned_to_busy_poll_across_cpus():
