@@ -14,12 +14,24 @@ pinned to one CPU must never spin (the spinner would hold the CPU its peer needs
 """
 from __future__ import annotations
 
+import gc
 import os
 import socket
 import time
 
 SPIN_BUDGET_S = 200e-6  # the longest spin before falling back to a blocking wait
 AFFINITY_CHECK_S = 1.0  # how often (wall) to re-read the CPU affinity (a launcher may pin us later)
+GC_YOUNG_THRESHOLD = 20000  # allocations between young-generation collections (CPython's default: 700)
+
+
+def settle_gc() -> None:
+    """Before a lockstep loop: move what start-up made out of the collector's way
+    (``gc.freeze``) and collect the young generation less often. The loop makes only
+    short-lived tuples and floats, and every collection it triggers lands inside an exchange."""
+    gc.collect()
+    gc.freeze()
+    _, mid, old = gc.get_threshold()
+    gc.set_threshold(GC_YOUNG_THRESHOLD, mid, old)
 
 
 def may_spin() -> bool:

@@ -98,12 +98,16 @@ class SitlConfig:
         return tuple(float(v) for v in self.initial_pos_ned_m) + tuple(v / n for v in q) + (0.0,) * 10
 
 
+def _unit(v: float) -> float:
+    """``v`` clamped to [0, 1]; NaN becomes 0."""
+    return float(v) if 0.0 <= v <= 1.0 else 1.0 if v > 1.0 else 0.0
+
+
 def sanitize_controls(controls) -> tuple:
     """The first four controls clamped to [0, 1]; NaN (or a missing value) becomes 0."""
-    out = []
-    for v in tuple(controls[:4]) + (0.0,) * (4 - len(controls[:4])):
-        out.append(0.0 if v != v or v < 0.0 else 1.0 if v > 1.0 else float(v))
-    return tuple(out)
+    if len(controls) >= 4:
+        return (_unit(controls[0]), _unit(controls[1]), _unit(controls[2]), _unit(controls[3]))
+    return tuple(_unit(v) for v in controls) + (0.0,) * (4 - len(controls))
 
 
 class Exchange:

@@ -20,6 +20,7 @@ import socket
 import sys
 import time
 
+from .busypoll import settle_gc
 from .exchange import Exchange, SitlConfig
 from .pacing import Pacer
 from .server import RECV_BYTES, SitlError, _on_signal, _Shutdown, open_listener, start_line
@@ -180,6 +181,7 @@ def serve_many(configs: list[SitlConfig]) -> int:
                     raise SitlError(f"--truth-csv: cannot write {config.truth_csv}.part ({exc.strerror})") from None
             slots.append(Slot(config, truth))
             slots[-1].listener = listener
+        settle_gc()
         for slot in slots:
             print(start_line(slot.config), flush=True)
         server.phase0_s = server.clock()

@@ -18,7 +18,7 @@ import socket
 import sys
 import time
 
-from .busypoll import BusyPoll
+from .busypoll import BusyPoll, settle_gc
 from .exchange import Exchange, SitlConfig
 from .pacing import Pacer, format_speed
 from .truth_log import TruthLog
@@ -124,6 +124,7 @@ def serve(config: SitlConfig) -> int:
                 raise SitlError(f"--truth-csv: cannot write {config.truth_csv}.part ({exc.strerror})") from None
         exchange = Exchange(config, truth)
         pacer = Pacer(config.speed)
+        settle_gc()
         print(start_line(config), flush=True)
         while True:
             conn, addr = listener.accept()

@@ -40,9 +40,10 @@ MSG_ID_HIL_GPS = 113
 MSG_ID_HIL_STATE_QUATERNION = 115
 MSG_ID_ODOMETRY = 331
 CRC_EXTRA = {93: 47, 107: 108, 113: 124, 115: 4, 331: 91}
+_EXTRA_BYTES = {k: bytes((v,)) for k, v in CRC_EXTRA.items()}
 MAV_FRAME_LOCAL_NED = 1
 
-_HEADER = struct.Struct("<BBBBBBBHB")
+_HEADER_AFTER_STX = struct.Struct("<BBBBBBHB")  # len, incompat, compat, seq, sysid, compid, msgid (24 bits)
 _HIL_SENSOR = struct.Struct("<QfffffffffffffIB")
 _HIL_GPS = struct.Struct("<QiiiHHHhhhHBBBH")
 _HIL_STATE_QUATERNION = struct.Struct("<QfffffffiiihhhHHhhh")
@@ -151,12 +152,11 @@ class Encoder:
     def frame(self, msg_id: int, payload: bytes) -> bytes:
         """One MAVLink 2 frame of an encoded payload (trailing zeros truncated, >= 1 byte)."""
         payload = payload.rstrip(b"\x00") or b"\x00"
-        header = _HEADER.pack(STX_V2, len(payload), 0, 0, self.seq, self.sysid, self.compid,
-                              msg_id & 0xFFFF, msg_id >> 16)
-        self.seq = (self.seq + 1) & 0xFF
-        body = header[1:] + payload
-        crc = _crc(body + bytes((CRC_EXTRA[msg_id],)))
-        return header[:1] + body + struct.pack("<H", crc)
+        seq = self.seq
+        self.seq = (seq + 1) & 0xFF
+        body = _HEADER_AFTER_STX.pack(len(payload), 0, 0, seq, self.sysid, self.compid,
+                                      msg_id & 0xFFFF, msg_id >> 16) + payload
+        return b"\xfd" + body + _CRC.pack(_crc(body + _EXTRA_BYTES[msg_id]))
 
     def hil_sensor(self, time_usec: int, acc_frd_m_s2, gyro_frd_rad_s, mag_frd_gauss, abs_pressure_hpa: float,
                    pressure_alt_m: float, temperature_c: float, fields_updated: int = FIELDS_IMU_MAG_BARO) -> bytes:
@@ -322,7 +322,6 @@ def _odometry(payload: bytes) -> Odometry:
 
 _STATE_DECODERS = {MSG_ID_HIL_STATE_QUATERNION: (_hil_state_quaternion, _HIL_STATE_QUATERNION.size),
                    MSG_ID_ODOMETRY: (_odometry, _ODOMETRY.size)}
-_EXTRA_BYTES = {k: bytes((v,)) for k, v in CRC_EXTRA.items()}
 
 
 class StateReader(_FrameReader):

@@ -15,6 +15,8 @@ from __future__ import annotations
 import select
 import time
 
+from sitl.busypoll import settle_gc
+
 from .vehicle import TIMER_PERIOD_S, Vehicle
 
 
@@ -67,6 +69,7 @@ class VehicleGroup:
                 v.serve_sim(ready, ())
 
     def run(self) -> None:
+        settle_gc()
         try:
             while self.running:
                 self.run_once()

@@ -16,7 +16,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from mavreact.control.law import reactive_control
 from mavreact.control.mixer import mix
-from sitl.busypoll import BusyPoll
+from sitl.busypoll import BusyPoll, settle_gc
 from sitl.geodesy import Home
 from sitl.wire import HilStateQuaternion, Odometry
 
@@ -313,6 +313,7 @@ class Vehicle:
         return self._stop
 
     def run(self) -> None:
+        settle_gc()
         try:
             while not self._stop:
                 self.run_once(TIMER_PERIOD_S)

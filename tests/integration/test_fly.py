@@ -5,7 +5,7 @@ directions of the ground link; the truth CSV with ``reproduce``'s header; the mi
 downloaded back; the report); a broken file starts nothing; SIGTERM mid-flight stops every
 process it started and still leaves the log. On the bus (the default) fly starts a zenoh
 router when none answers and stops it at the end, or uses the one that runs and leaves it;
-a fleet of two flies with both vehicles on the bus. No test here touches port 7447: each
+a fleet of three flies with every vehicle on the bus. No test here touches port 7447: each
 passes ``--zenoh tcp/127.0.0.1:<free port>`` or ``--no-bus``.
 """
 from __future__ import annotations
@@ -266,19 +266,21 @@ def test_that_on_a_terminal_fly_shows_the_dashboard_and_gives_the_terminal_back(
 
 
 @pytest.mark.slow
-def test_that_a_fleet_of_two_flies_on_a_running_router_and_leaves_it_running(tmp_path, processes):
-    """``--vehicles 2`` with a router already there (fly uses it, does not stop it): both
-    controllers are on the bus (their frames arrive through the router while fly flies), the
-    UDP dashboard's lines show both, both complete, and only the router is left."""
+def test_that_a_fleet_of_three_flies_on_a_running_router_and_leaves_it_running(tmp_path, processes):
+    """``--vehicles 3`` with a router already there (fly uses it, does not stop it): on two
+    CPUs two vehicles share one simulator and one controller process (``--and``) and the third
+    has its own; every controller is on the bus (their frames arrive through the router while
+    fly flies), the UDP dashboard's lines show all three, all complete, and only the router is
+    left."""
     from mavreact.bus.fleet_link import FleetLink
 
-    instance = allocate_instance(2)
-    sysids = [1 + (instance + k) % 255 for k in range(2)]
+    instance = allocate_instance(3)
+    sysids = [1 + (instance + k) % 255 for k in range(3)]
     endpoint, router = start_router(processes)
     out = tmp_path / "fleet"
     seen: set[int] = set()
     with FleetLink.connect(endpoint=endpoint) as link:
-        p = fly(out, instance, "paper_case1.waypoints", "--vehicles", "2", "--zenoh", endpoint)
+        p = fly(out, instance, "paper_case1.waypoints", "--vehicles", "3", "--zenoh", endpoint)
         deadline = time.monotonic() + 90
         while p.poll() is None and time.monotonic() < deadline:
             msg = link.recv_match(type="HEARTBEAT", blocking=True, timeout=0.1)
@@ -288,10 +290,10 @@ def test_that_a_fleet_of_two_flies_on_a_running_router_and_leaves_it_running(tmp
     assert p.returncode == 0, f"{stdout}\n{stderr}"
     assert f"zenoh router at {endpoint} (already running, left running)" in stdout, stdout
     assert set(sysids) <= seen, f"heartbeats over the bus from {seen}, expected {sysids}"
-    assert "all 2 vehicles completed the mission" in stdout, stdout
+    assert "all 3 vehicles completed the mission" in stdout, stdout
     for sysid in sysids:
         assert any(line.startswith(f"V{sysid} ") for line in stdout.splitlines()), stdout
         assert f"vehicle {sysid}: 2/2 items reached" in stdout, stdout
         assert (out / f"vehicle-{sysid}" / "summary.json").is_file()
-    assert all(processes_of(instance + k) == [] and ports_free(instance + k) for k in range(2))
+    assert all(processes_of(instance + k) == [] and ports_free(instance + k) for k in range(3))
     assert router.poll() is None and router_processes(endpoint) == [router.pid]

@@ -66,3 +66,18 @@ def test_that_spinning_is_refused_once_the_process_is_pinned_to_one_cpu():
         assert not poll.allowed  # re-read after AFFINITY_CHECK_S: a launcher may pin us late
     finally:
         os.sched_setaffinity(0, before)
+
+
+def test_that_settle_gc_freezes_start_up_objects_and_raises_only_the_young_threshold():
+    import gc
+
+    from sitl.busypoll import GC_YOUNG_THRESHOLD, settle_gc
+    before = gc.get_threshold()
+    try:
+        settle_gc()
+        assert gc.get_freeze_count() > 0
+        assert gc.get_threshold() == (GC_YOUNG_THRESHOLD, before[1], before[2])
+        assert gc.isenabled()  # cycles are still collected, only less often
+    finally:
+        gc.unfreeze()
+        gc.set_threshold(*before)
