@@ -25,6 +25,9 @@ def register(sub) -> None:
                    help="arm at the first state and track this NED set-point (the paper's case 1), no yaw control")
     p.add_argument("--exit-after", type=float, metavar="SIM_S", help="stop after this much sim time")
     p.add_argument("--timing", metavar="FILE", help="write per-exchange wall timings as JSON at exit")
+    p.add_argument("--law-csv", metavar="FILE",
+                   help="log the law's reference, position and commanded thrust/torque at 50 Hz of sim time "
+                        "(FILE.part while running; what the report's tracking error uses)")
     p.add_argument("--signing-key", metavar="FILE",
                    help="MAVLink 2 signing on the ground links: sign everything sent, accept commands, "
                         "mission/parameter writes and set-points only when signed with this key (FILE: 32 raw "
@@ -96,6 +99,13 @@ def build_vehicle(args):
             raise UserError(f"--params {args.params}: cannot save parameter changes there "
                             f"({where} is not a writable directory)")
     params = ParamTable(path=args.params) if args.params else ParamTable()
+    law_csv = getattr(args, "law_csv", None)
+    if law_csv:
+        import os
+        from pathlib import Path
+        where = Path(law_csv).resolve().parent
+        if not where.is_dir() or not os.access(where, os.W_OK):
+            raise UserError(f"--law-csv {law_csv}: {where} is not a writable directory")
     specs = [_link_spec(g, "--gcs", None) for g in args.gcs] if args.gcs else [(("0.0.0.0", 18570 + i), ("127.0.0.1", 14550))]
     if args.api is None:
         specs_api = [(("0.0.0.0", 14580 + i), ("127.0.0.1", 14540 + i))]
@@ -127,6 +137,13 @@ def build_vehicle(args):
                       record_timing=bool(args.timing))
     if key is not None:
         vehicle.enable_signing(key)
+    if law_csv:
+        from mavreact.vehicle.law_log import LawLog
+        try:
+            vehicle.law_log = LawLog(law_csv)
+        except OSError as exc:
+            vehicle.close()
+            raise UserError(f"--law-csv {law_csv}: cannot write {law_csv}.part ({exc.strerror})") from None
     return vehicle
 
 

@@ -1,7 +1,8 @@
 """A flight directory, loaded: the simulator's ground truth, the ground traffic, the mission.
 
 A flight directory holds ``truth.csv`` (100 Hz sim-time ground truth, the columns of
-``mavreact reproduce``; ``truth.csv.part`` of an interrupted run is accepted), a ``.tlog``
+``mavreact reproduce``; ``truth.csv.part`` of an interrupted run is accepted), the
+controller's ``law.csv`` (50 Hz sim-time reference and commands, ``mavreact.vehicle.law_log``), a ``.tlog``
 of the ground link and ``mission.waypoints`` (or any mission file) as flown. Any of them may
 be missing; what needs it is then left out. Everything is SI, NED, on **sim time** (s): the
 vehicle stamps its telemetry with ``time_boot_ms`` / ``time_usec`` of the sim clock.
@@ -18,6 +19,8 @@ from mavreact.errors import UserError
 
 TRUTH_COLUMNS = ("t,px,py,pz,qw,qx,qy,qz,vx,vy,vz,wx,wy,wz,thrust,tau_x,tau_y,tau_z,pdx,pdy,pdz").split(",")
 TRUTH_NAMES = ("truth.csv", "truth.csv.part")
+LAW_COLUMNS = ("t,pdx,pdy,pdz,px,py,pz,thrust,tau_x,tau_y,tau_z").split(",")
+LAW_NAMES = ("law.csv", "law.csv.part")
 MISSION_NAMES = ("mission.waypoints", "mission.plan")
 PWM_MIN_US, PWM_MAX_US = 1000.0, 2000.0
 _NAMED_SERIES = ("RCT_ERR", "RCT_T", "RCT_TX", "RCT_TY", "RCT_TZ")
@@ -59,17 +62,30 @@ class Flight:
     waypoints_ned_m: np.ndarray  # (n, 3) the mission's positions in order
     planned_ned_m: np.ndarray  # (m, 3) the planned path (waypoints joined, loiter circles drawn)
     warnings: list[str] = field(default_factory=list)
+    law: dict[str, np.ndarray] | None = None  # the controller's law.csv, on sim time
 
 
 def load_truth(path: Path) -> dict[str, np.ndarray]:
     """Columns of a ground-truth CSV by name; a wrong header or a non-number is a UserError."""
+    return load_columns(path, TRUTH_COLUMNS)
+
+
+def load_law(path: Path) -> dict[str, np.ndarray]:
+    """Columns of the controller's ``law.csv`` (``mavreact.vehicle.law_log``) by name."""
+    return load_columns(path, LAW_COLUMNS)
+
+
+def load_columns(path: Path, columns) -> dict[str, np.ndarray]:
+    """The named ``columns`` of a numeric CSV with a header line (empty cells are NaN); a
+    missing column or a non-number is a UserError naming the line. A last line cut off by an
+    interrupted writer is ignored."""
     try:
         with open(path, encoding="ascii", errors="replace") as fh:
             header = fh.readline().strip().split(",")
-            missing = [c for c in TRUTH_COLUMNS if c not in header]
+            missing = [c for c in columns if c not in header]
             if missing:
                 raise UserError(f"{path}: line 1: missing column(s) {', '.join(missing)}; "
-                                f"expected the header {','.join(TRUTH_COLUMNS)}")
+                                f"expected the header {','.join(columns)}")
             rows = []
             for lineno, line in enumerate(fh, start=2):
                 cells = line.rstrip("\n").split(",")
@@ -84,7 +100,7 @@ def load_truth(path: Path) -> dict[str, np.ndarray]:
     except OSError as exc:
         raise UserError(f"{path}: cannot read: {exc.strerror}") from None
     table = np.array(rows, dtype=float).reshape(-1, len(header))
-    return {name: table[:, header.index(name)] for name in TRUTH_COLUMNS}
+    return {name: table[:, header.index(name)] for name in columns}
 
 
 def load_tlog(path: Path, sysid: int | None = None) -> TlogData:
@@ -203,6 +219,8 @@ def load_flight(directory: str | Path, sysid: int | None = None) -> Flight:
     if truth_path is None and not tlogs:
         raise UserError(f"{d}: not a flight directory: it has neither truth.csv nor a .tlog")
     truth = load_truth(truth_path) if truth_path is not None else None
+    law_path = next((d / n for n in LAW_NAMES if (d / n).is_file()), None)
+    law = load_law(law_path) if law_path is not None else None
     tlog = load_tlog(tlogs[0], sysid) if tlogs else None
     mission_path = next((d / n for n in MISSION_NAMES if (d / n).is_file()), None)
     waypoints = planned = np.zeros((0, 3))
@@ -214,4 +232,4 @@ def load_flight(directory: str | Path, sysid: int | None = None) -> Flight:
             warnings.append(f"planned path left out: {str(exc).splitlines()[0]}")
     if tlog is not None and tlog.sysid is None:
         warnings.append(f"{tlogs[0].name}: no vehicle heartbeat in the log; its data is left out")
-    return Flight(d, truth, tlog, tlogs[0] if tlogs else None, mission_path, waypoints, planned, warnings)
+    return Flight(d, truth, tlog, tlogs[0] if tlogs else None, mission_path, waypoints, planned, warnings, law)

@@ -5,11 +5,15 @@ and maximum tracking error, the maximum body rate against the paper's bound α/k
 largest torque against α and the time saturated (any motor command at its limit while
 the others still drive, from ``SERVO_OUTPUT_RAW``). Each number says where it came from:
 
-- tracking error: the truth CSV's desired position (``pdx..pdz``) when it has one, else the
-  vehicle's ``RCT_ERR``, else ``POSITION_TARGET_LOCAL_NED`` against the position;
+- tracking error: the controller's ``law.csv`` reference against the truth CSV's position
+  (both on sim time, 50 and 100 Hz; ``fly`` writes both), else the truth CSV's desired
+  position (``pdx..pdz``, from ``reproduce``), else the vehicle's ``RCT_ERR``, else
+  ``POSITION_TARGET_LOCAL_NED`` against the position. The last two are telemetry on the wall
+  clock: at ``--speed max`` only a few samples per flight;
 - body rate: the truth CSV's ``wx..wz``, else ``ATTITUDE``;
-- torque: the commanded ``RCT_TX..RCT_TZ`` of the vehicle, else the truth CSV's torque (the
-  rotor torque applied, from ``mavreact sitl``; the commanded one, from ``reproduce``).
+- torque: the commanded torque of ``law.csv``, else of ``RCT_TX..RCT_TZ``, else the truth
+  CSV's torque (the rotor torque applied, from ``mavreact sitl``; the commanded one, from
+  ``reproduce``).
 """
 from __future__ import annotations
 
@@ -69,7 +73,12 @@ def signals(flight: Flight) -> Signals:
     error, error_source = _error(flight, position)
     torque = thrust = None
     torque_source = None
-    if all(k in named for k in ("RCT_TX", "RCT_TY", "RCT_TZ")):
+    law = flight.law
+    if law is not None and len(law["t"]):
+        torque = Series(law["t"], np.column_stack([law["tau_x"], law["tau_y"], law["tau_z"]]))
+        thrust = Series(law["t"], law["thrust"])
+        torque_source = "commanded (law.csv)"
+    elif all(k in named for k in ("RCT_TX", "RCT_TY", "RCT_TZ")):
         tx = named["RCT_TX"]
         torque = Series(tx.t, np.column_stack([tx.v, _on(named["RCT_TY"], tx.t), _on(named["RCT_TZ"], tx.t)]))
         thrust = named.get("RCT_T")
@@ -83,7 +92,16 @@ def signals(flight: Flight) -> Signals:
 
 
 def _error(flight: Flight, position: Series | None) -> tuple[Series | None, str | None]:
-    truth, tlog = flight.truth, flight.tlog
+    truth, tlog, law = flight.truth, flight.tlog, flight.law
+    if law is not None and len(law["t"]):
+        t, pd = law["t"], np.column_stack([law["pdx"], law["pdy"], law["pdz"]])
+        if truth is not None and len(truth["t"]) > 1:  # the reference against where the vehicle truly was
+            inside = (t >= truth["t"][0]) & (t <= truth["t"][-1])
+            if inside.any():
+                p = np.column_stack([np.interp(t[inside], truth["t"], truth[k]) for k in ("px", "py", "pz")])
+                return Series(t[inside], np.linalg.norm(pd[inside] - p, axis=1)), "law.csv p_d vs truth.csv"
+        p = np.column_stack([law["px"], law["py"], law["pz"]])  # the position the law saw
+        return Series(t, np.linalg.norm(pd - p, axis=1)), "law.csv"
     if truth is not None and len(truth["t"]):
         pd = np.column_stack([truth["pdx"], truth["pdy"], truth["pdz"]])
         ok = np.all(np.isfinite(pd), axis=1)

@@ -42,6 +42,10 @@ class VehicleSpec:
         return self.directory / "truth.csv"
 
     @property
+    def law_csv(self) -> Path:
+        return self.directory / "law.csv"
+
+    @property
     def mission_file(self) -> Path:
         return self.directory / "mission.waypoints"
 
@@ -96,4 +100,4 @@ def sitl_argv(spec: VehicleSpec, speed: str, python: str = sys.executable) -> li
 def controller_argv(spec: VehicleSpec, python: str = sys.executable, extra: Sequence[str] = ()) -> list[str]:
     """The controller of ``spec``; ``extra``: the bus and signing options every controller gets."""
     return [python, "-m", "mavreact", "controller", "--instance", str(spec.instance), "--home", _home_arg(spec.home),
-            *extra]
+            "--law-csv", str(spec.law_csv), *extra]

@@ -4,8 +4,9 @@
 
 1. make sure a zenoh router serves the bus (``ensure_router``: one that answers at the endpoint
    is used and left alone, else one is started, log ``OUT/logs/router.log``, and stopped at
-   the end); start a simulator (``--truth-csv``) and a controller per vehicle (a client of
-   the router, ``--zenoh E``, and ``--signing-key`` if given), each in its own process group
+   the end); start the simulators (``--truth-csv``) and the controllers (``--law-csv``; a
+   client of the router, ``--zenoh E``, and ``--signing-key`` if given; one process pair per
+   CPU at most, each serving a block of the vehicles), each in its own process group
    (``mavreact.vehicle.launcher.Launcher``), logs in ``OUT/logs/``; ``--no-bus``: no router;
 2. open one ground connection per vehicle on UDP (its GCS port; with or without the bus, so
    the tlog holds all of fly's own traffic), signed with the key if given; every frame both
@@ -16,7 +17,8 @@
    auto-disarm never races the start);
 5. watch (the dashboard, or plain lines) until ``progress`` says complete or failed, a
    process dies, or ``q`` / Ctrl-C / SIGTERM;
-6. stop every process (SIGTERM to the groups: the simulators finish ``truth.csv``; the
+6. stop every process (SIGTERM to the groups: the simulators finish ``truth.csv``, the
+   controllers ``law.csv``; the
    router, if fly started it, last, on every exit path), close the tlog, write the report (figures, ``summary.json``) of each vehicle.
 
 Failures raise ``FlightFailed`` inside; they end in a result, never in a traceback.

@@ -110,6 +110,7 @@ class Vehicle:
         self._controls_sent = -math.inf  # perf_counter when the last controls went out
         self._next_ground_poll = 0.0
         self._heartbeat_status = None  # (mode, armed) of the last timer tick
+        self.law_log = None  # law_log.LawLog when --law-csv is given
 
     # ------------------------------------------------------------------ facts for telemetry / commands
     @property
@@ -230,6 +231,9 @@ class Vehicle:
                 motors = ZERO4
         self.sim.send_controls(msg.time_usec, motors, ap.armed)
         self.motors = motors
+        if self.law_log is not None and ref is not None:
+            out = self.control_output
+            self.law_log.record(msg.time_usec, ref.pos_ned_m, state.pos_ned_m, out[0], out[1:4])
         if self.timing is not None:
             self.timing[0].append(t0)
             self.timing[1].append(time.perf_counter() - t0)
@@ -379,8 +383,10 @@ class Vehicle:
             self._timers(now)
 
     def close(self) -> None:
-        """Close the sim link and every ground link (once; later calls do nothing)."""
+        """Close the sim link, every ground link and the law log (once; later calls do nothing)."""
         self.sim.close()
+        if self.law_log is not None:
+            self.law_log.close()
         links, self.links = self.links, []
         for lk in links:
             try:

@@ -68,7 +68,9 @@ def test_that_vehicles_get_consecutive_instances_their_own_directories_and_homes
     assert sitl[:4] == ["py", "-m", "mavreact", "sitl"]
     assert sitl[sitl.index("--truth-csv") + 1] == str(tmp_path / "vehicle-42" / "truth.csv")
     home_arg = sitl[sitl.index("--home") + 1]
-    assert fleet.controller_argv(three[1], python="py")[-1] == home_arg  # simulator and controller agree
+    ctl = fleet.controller_argv(three[1], python="py")
+    assert ctl[ctl.index("--home") + 1] == home_arg  # simulator and controller agree
+    assert ctl[ctl.index("--law-csv") + 1] == str(tmp_path / "vehicle-42" / "law.csv")
     lat, lon, alt = map(float, home_arg.split(","))
     assert geodetic_to_ned(lat, lon, alt, BASE)[1] == pytest.approx(5.0, abs=1e-3)
 

@@ -176,3 +176,35 @@ def test_that_bad_input_is_one_line_and_writes_nothing(tmp_path, capsys, setup, 
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and message in err, err
     assert not (setup and (d / "summary.json").exists())
+
+
+def write_law(path, every_s: float = 0.02) -> None:
+    """The controller's law.csv of the same circle: reference p_d, the position the law saw
+    (off by 1 m, to show it is not the one used when truth is there), commanded torque (0, 0, 0.5)."""
+    from mavreact.vehicle.law_log import LawLog
+    log = LawLog(path, rate_hz=1.0 / every_s)
+    for k in range(round(DURATION_S / 0.004) + 1):
+        t = k * 0.004
+        pd = (10 * math.cos(0.2 * t), 10 * math.sin(0.2 * t), -10.0)
+        log.record(k * 4000, pd, (pd[0] + 1.0, pd[1], pd[2]), 42.6, (0.0, 0.0, 0.5))
+    log.close()
+
+
+def test_that_the_laws_own_log_gives_the_error_on_sim_time_against_the_truth(tmp_path):
+    # truth without p_d (as mavreact sitl writes it), the wall-clock RCT_ERR (0.5 m, wrong on
+    # purpose) and the law log: the error is |p_d - p_truth| = 0.2 + 0.1 sin t at 50 Hz of sim time
+    write_truth(tmp_path / "truth.csv", with_pd=False)
+    write_tlog(tmp_path / "flight.tlog", with_err=True)
+    write_law(tmp_path / "law.csv")
+    flight = load_flight(tmp_path)
+    s = summarize(flight)
+    assert s["error_source"] == "law.csv p_d vs truth.csv"
+    t = np.arange(0, round(DURATION_S / 0.02) + 1) * 0.02
+    t = t[t <= round(DURATION_S * 100) / 100]
+    e = 0.2 + 0.1 * np.sin(t)
+    assert s["rms_error_m"] == pytest.approx(float(np.sqrt(np.mean(e ** 2))), rel=1e-3)
+    assert s["max_error_m"] == pytest.approx(0.3, abs=1e-4)
+    assert s["torque_source"] == "commanded (law.csv)" and s["max_torque_nm"] == pytest.approx(0.5)
+    (tmp_path / "truth.csv").unlink()
+    alone = summarize(load_flight(tmp_path))  # no truth: the position the law saw
+    assert alone["error_source"] == "law.csv" and alone["max_error_m"] == pytest.approx(1.0)

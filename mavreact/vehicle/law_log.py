@@ -1,0 +1,47 @@
+"""The law's own log: what the reactive law was asked and what it commanded, on sim time.
+
+The ground sees the law through telemetry on the wall clock (``NAMED_VALUE_FLOAT`` ``RCT_*``
+at 10 Hz of wall time). At ``--speed max`` that is one sample every few seconds of flight:
+too few for an RMS tracking error, and a different few in every run. So the controller can
+keep its own record on the vehicle, as PX4 keeps its ulog: ``--law-csv FILE``, one row per
+control step that reaches the next ``1 / rate_hz`` of sim time (50 Hz by default, every
+fifth step at 250 Hz), while the law runs (armed, motors driven).
+
+Columns: ``t`` (sim s), the reference position ``pdx, pdy, pdz`` and the position the law
+saw ``px, py, pz`` (NED m), the commanded ``thrust`` (N) and ``tau_x, tau_y, tau_z`` (N m).
+Written to ``FILE.part`` and renamed to ``FILE`` on ``close()``, as the simulator's truth CSV;
+floats with ``repr``, so two identical flights give byte-identical logs.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+LAW_HEADER = "t,pdx,pdy,pdz,px,py,pz,thrust,tau_x,tau_y,tau_z"
+LAW_RATE_HZ = 50.0
+
+
+class LawLog:
+    def __init__(self, path: str | Path, rate_hz: float = LAW_RATE_HZ) -> None:
+        self.path = Path(path)
+        self.part = self.path.with_name(self.path.name + ".part")
+        self.period_us = round(1e6 / rate_hz)
+        self.next_us = 0
+        self.rows = 0
+        self._file = open(self.part, "w", encoding="ascii", newline="\n")
+        self._file.write(LAW_HEADER + "\n")
+
+    def record(self, time_usec: int, pd_ned_m, p_ned_m, thrust_n: float, tau_nm) -> None:
+        """One row if ``time_usec`` reached the next sample time (else nothing)."""
+        if time_usec < self.next_us or self._file.closed:
+            return
+        self._file.write(",".join(map(repr, (time_usec * 1e-6, *map(float, pd_ned_m), *map(float, p_ned_m),
+                                             float(thrust_n), *map(float, tau_nm)))) + "\n")
+        self.rows += 1
+        self.next_us = (time_usec // self.period_us + 1) * self.period_us
+
+    def close(self) -> None:
+        """Flush, close and move ``FILE.part`` to ``FILE`` (idempotent)."""
+        if self._file.closed:
+            return
+        self._file.close()
+        self.part.replace(self.path)
