@@ -77,7 +77,11 @@ def sparkline(samples: Sequence[tuple[float, float]], width: int, span_s: float,
 
 
 def _f(value: float | None, fmt: str) -> str:
-    return NONE if value is None else format(value, fmt)
+    """``value`` formatted, or the none mark padded to the format's width (columns stay put)."""
+    if value is None:
+        width = fmt.split(".")[0].rstrip("dfegs")
+        return NONE.rjust(int(width) if width.isdigit() else 0)
+    return format(value, fmt)
 
 
 def _duration(seconds: float | None) -> str:
@@ -263,7 +267,7 @@ def fleet_line(v: VehicleSnapshot, selected: bool = False) -> Text:
     mark = ">" if selected else " "
     link = ("LOST", "bold white on red") if v.link.lost_link else ("ok", "green")
     wp = NONE if v.mission_seq is None else f"{v.mission_seq}/{_f(v.mission_total, 'd')}"
-    return _line(f"{mark}V{v.sysid:<3d}", (f"{v.mode:<9.9s}", "cyan"), " ",
+    return _line(f"{mark}V{v.sysid:<3d} ", (f"{v.mode:<9.9s}", "cyan"), " ",
                  ("ARM" if v.armed else "dis", "red" if v.armed else "green"),
                  f"  h {_f(v.height_m, '6.1f')} m  {_f(v.speed_m_s, '4.1f')} m/s"
                  f"  err {_f(v.err_m, '6.2f')} m  wp {wp:<6s} ", link,

@@ -1,6 +1,7 @@
 """Dashboard views rendered as text from snapshots built out of real MAVLink frames."""
 from __future__ import annotations
 
+import dataclasses
 import io
 import math
 
@@ -156,3 +157,14 @@ def test_that_keys_quit_and_select_vehicles():
     assert dash.selected == 9 and not dash.quit
     dash.key("q")
     assert dash.quit
+
+
+def test_that_fleet_lines_keep_their_columns_for_three_digit_sysids_and_missing_values():
+    from mavreact.dashboard.views import fleet_line
+    snap = flying_tracker(sysids=(121, 9)).snapshot(5.0)
+    full = {v.sysid: v for v in snap.vehicles}
+    blank = dataclasses.replace(full[9], err_m=None, rel_alt_m=None, pos_ned_m=None, speed_m_s=None)  # nothing known yet
+    lines = [render(fleet_line(v))[0] for v in (full[121], full[9], blank)]
+    assert lines[0].startswith(" V121 MISSION") and lines[1].startswith(" V9   MISSION")
+    columns = [[line.index(word) for word in (" h ", " m/s", "err", " wp ")] for line in lines]
+    assert columns[0] == columns[1] == columns[2], "\n".join(lines)
