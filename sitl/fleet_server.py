@@ -23,7 +23,7 @@ import time
 from .busypoll import settle_gc
 from .exchange import Exchange, SitlConfig
 from .pacing import Pacer
-from .server import RECV_BYTES, SitlError, _on_signal, _Shutdown, open_listener, start_line
+from .server import RECV_BYTES, Shutdown, SitlError, on_shutdown_signal, open_listener, start_line
 from .truth_log import TruthLog
 from .wire import ControlsReader
 
@@ -72,7 +72,7 @@ class FleetServer:
     def _connect(self, slot: Slot) -> None:
         conn, addr = slot.listener.accept()
         conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-        conn.setblocking(False)
+        conn.settimeout(None)  # blocking: recv only after select() saw it readable, sendall whole
         slot.conn = conn
         slot.reader = ControlsReader()
         ex = slot.exchange
@@ -115,9 +115,7 @@ class FleetServer:
     def _send(self, slot: Slot, now: float) -> None:
         slot.due_s = None
         try:
-            slot.conn.setblocking(True)
             slot.conn.sendall(slot.exchange.frames)
-            slot.conn.setblocking(False)
         except OSError as exc:
             self._lose(slot, "disconnected" if isinstance(exc, (ConnectionResetError, BrokenPipeError))
                        else f"connection error: {exc.strerror or exc}")
@@ -165,8 +163,8 @@ def serve_many(configs: list[SitlConfig]) -> int:
     if len(set(ports)) != len(ports):
         raise SitlError("two vehicles of one simulator process have the same --instance")
     slots: list[Slot] = []
-    old_term = signal.signal(signal.SIGTERM, _on_signal)
-    old_int = signal.signal(signal.SIGINT, _on_signal)
+    old_term = signal.signal(signal.SIGTERM, on_shutdown_signal)
+    old_int = signal.signal(signal.SIGINT, on_shutdown_signal)
     server = FleetServer(slots)
     listeners = []
     try:
@@ -187,7 +185,7 @@ def serve_many(configs: list[SitlConfig]) -> int:
         server.phase0_s = server.clock()
         while True:
             server.run_once()
-    except _Shutdown:
+    except Shutdown:
         pass
     finally:
         signal.signal(signal.SIGTERM, signal.SIG_IGN)

@@ -31,14 +31,14 @@ class SitlError(ValueError):
     """A problem the user can fix (bad argument, port taken); printed as one line."""
 
 
-class _Shutdown(BaseException):
+class Shutdown(BaseException):
     """Raised by the SIGTERM/SIGINT handler to leave any blocking call at once."""
 
 
-def _on_signal(signum, frame):  # noqa: ARG001 - signal handler signature
+def on_shutdown_signal(signum, frame):  # noqa: ARG001 - signal handler signature
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    raise _Shutdown()
+    raise Shutdown()
 
 
 def open_listener(host: str, port: int) -> socket.socket:
@@ -114,8 +114,8 @@ def serve(config: SitlConfig) -> int:
     listener = open_listener(config.host, config.port)
     truth = None
     conn = None
-    old_term = signal.signal(signal.SIGTERM, _on_signal)
-    old_int = signal.signal(signal.SIGINT, _on_signal)
+    old_term = signal.signal(signal.SIGTERM, on_shutdown_signal)
+    old_int = signal.signal(signal.SIGINT, on_shutdown_signal)
     try:
         if config.truth_csv is not None:
             try:
@@ -134,7 +134,7 @@ def serve(config: SitlConfig) -> int:
             conn.close()
             conn = None
             print(f"sitl: controller lost at t={exchange.time_usec / 1e6:.3f}s ({reason})", flush=True)
-    except _Shutdown:
+    except Shutdown:
         pass
     finally:
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
