@@ -73,6 +73,14 @@ def command(conn, sysid, cmd, *params):
     assert ack is not None and ack.result == 0, f"command {cmd}: {ack}"
 
 
+def segment_distance(p, a, b) -> float:
+    """Distance from point ``p`` to the segment from ``a`` to ``b`` (3-D)."""
+    ab = [y - x for x, y in zip(a, b)]
+    n2 = sum(c * c for c in ab)
+    u = 0.0 if n2 == 0 else max(0.0, min(1.0, sum((q - x) * c for q, x, c in zip(p, a, ab)) / n2))
+    return math.dist(p, [x + u * c for x, c in zip(a, ab)])
+
+
 def same_items(back, items):
     assert [(m.seq, m.frame, m.command, m.current, m.autocontinue, m.x, m.y) for m in back] == [
         (it.seq, it.frame, it.command, it.current, it.autocontinue, *it.to_wire()) for it in items]
@@ -120,17 +128,21 @@ def test_that_a_mission_file_flies_every_waypoint_in_order(processes, instance, 
             positions.append((m.x, m.y, m.z))
         elif kind == "MISSION_ITEM_REACHED":
             if not reached or reached[-1][0] != m.seq:
-                reached.append((m.seq, positions[-1] if positions else None))
+                reached.append((m.seq, len(positions)))  # between samples len - 1 and len
         elif m.mission_state == mavlink.MISSION_STATE_COMPLETE and reached and reached[-1][0] == len(items) - 1:
             current = m
     assert current is not None, f"mission did not complete; reached {reached}"
     assert [seq for seq, _ in reached] == list(range(len(items)))
-    for seq, pos in reached:
+    for seq, k in reached:
         it = items[seq]
         if it.command == NAV_WAYPOINT:
             radius = it.param2 if it.param2 > 0 else 2.0
             target = geo.item_ned(it, HOME)
-            # telemetry comes at 30 Hz of wall time: allow the distance flown between two samples
-            assert math.dist(pos, target) <= radius + 0.3, f"item {seq} reached at {pos}, target {target}"
+            # telemetry comes at 30 Hz of wall time, a sample every second or two of flight at
+            # --speed max: the item was reached somewhere on the path between the samples
+            # around the event, so that path must come within the acceptance radius
+            a, b = positions[max(0, k - 1)], positions[min(k, len(positions) - 1)]
+            gap = segment_distance(target, a, b)
+            assert gap <= radius + 0.05, f"item {seq} reached between {a} and {b}, target {target}"
     assert current.total == len(items)
     assert not armed, "the mission ended with a landing (RTL): the vehicle disarms"
