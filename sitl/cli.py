@@ -97,11 +97,16 @@ def config_from_args(args: argparse.Namespace):
 def configs_from_args(args: argparse.Namespace) -> list:
     """One ``SitlConfig`` per vehicle: the options before the first ``--and``, then each group
     after one (parsed by the same parser, so validated the same way)."""
+    from .server import SitlError
+
     configs = [config_from_args(args)]
     more = args.and_more
     while more:
         args = args.sitl_parser.parse_args(more)
-        configs.append(config_from_args(args))
+        try:
+            configs.append(config_from_args(args))
+        except SitlError as exc:  # say which vehicle of the process it is
+            raise SitlError(f"vehicle {len(configs) + 1} (--instance {args.instance}): {exc}") from None
         more = args.and_more
     return configs
 

@@ -169,7 +169,12 @@ def run(args) -> int:
     vehicles = []
     try:
         for a in sets:
-            vehicles.append(build_vehicle(a))
+            try:
+                vehicles.append(build_vehicle(a))
+            except UserError as exc:
+                if len(sets) == 1:
+                    raise
+                raise UserError(f"vehicle {len(vehicles) + 1} (--instance {a.instance}): {exc}") from None
     except BaseException:
         for v in vehicles:
             v.close()

@@ -89,6 +89,15 @@ def test_that_sigterm_finishes_every_truth_csv_and_a_duplicate_instance_is_a_one
     assert dup.wait(timeout=20) == 2
     assert processes.log(dup).strip().splitlines() == [
         "mavreact sitl: error: two vehicles of one simulator process have the same --instance"]
+    bad = processes.mavreact("sitl", "--instance", str(i), "--and", "--instance", str(i + 1), "--speed", "fast")
+    assert bad.wait(timeout=20) == 2
+    assert processes.log(bad).strip().splitlines() == [  # which vehicle of the process, and what
+        f"mavreact sitl: error: vehicle 2 (--instance {i + 1}): --speed: expected a positive number or 'max', got 'fast'"]
+    ctl = processes.mavreact("controller", "--instance", str(i), "--api", "none", "--and", "--instance", str(i + 1),
+                             "--api", "none", "--law-csv", str(tmp_path / "nowhere" / "law.csv"))
+    assert ctl.wait(timeout=20) == 2
+    out = processes.log(ctl).strip().splitlines()
+    assert len(out) == 1 and out[0].startswith(f"mavreact controller: error: vehicle 2 (--instance {i + 1}): --law-csv")
 
 
 def test_that_one_controller_process_flies_two_vehicles_each_on_its_own_links(processes, tmp_path):
