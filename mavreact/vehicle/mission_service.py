@@ -5,7 +5,7 @@ Upload (mavlink.io): ``MISSION_COUNT`` -> the vehicle requests each item in turn
 -> ``MISSION_ACK``. Items land in a ``mavreact.mission.store.Upload`` and the stored mission
 changes only when the last one has arrived and the whole mission is valid; a timeout (an item
 re-requested every ``ITEM_TIMEOUT_S`` of wall time, ``MAX_RETRIES`` times), a cancel
-(``MISSION_ACK`` from the uploader), an invalid item, or a new ``MISSION_COUNT`` drop the upload
+(``MISSION_ACK`` from the uploader, which must pass ``write_allowed`` too), an invalid item, or a new ``MISSION_COUNT`` drop the upload
 and keep the old mission, flying. Download answers ``MISSION_REQUEST_LIST`` and every
 (possibly parallel, possibly repeated) ``MISSION_REQUEST_INT`` / ``MISSION_REQUEST`` from the
 store, so items come back exactly as uploaded. Fence and rally types are answered
@@ -238,7 +238,8 @@ class MissionService:
 
     def _on_ack(self, msg, link) -> None:
         tr = self._transfer
-        if tr is not None and tr.peer == _peer(msg) and getattr(msg, "mission_type", 0) == MISSION_TYPE_MISSION:
+        if (tr is not None and tr.peer == _peer(msg) and getattr(msg, "mission_type", 0) == MISSION_TYPE_MISSION
+                and self.ctx.write_allowed(msg, link)):  # with signing on, a forged ACK must not cancel it
             self._transfer = None
             self.ctx.statustext(f"mission upload cancelled by the ground station ({result_name(msg.type)}); "
                                 "old mission kept", SEV_WARNING)

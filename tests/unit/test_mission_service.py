@@ -170,6 +170,19 @@ def test_that_a_cancel_ack_leaves_the_old_mission(svc):
     assert not service.uploading and service.store.items == old
 
 
+def test_that_an_unsigned_cancel_ack_cannot_stop_a_signed_upload():
+    ctx = Context()
+    service, gcs = MissionService(ctx, stream_current=False), Ground()
+    service.handle(gcs(mavlink.MAVLink_mission_count_message(SYSID, 1, 3, 0)), "gcs")
+    assert service.uploading
+    ctx.signing_ok = False  # the next frame fails the signing rule (a forged ACK from the GCS's ids)
+    service.handle(gcs(mavlink.MAVLink_mission_ack_message(SYSID, 1, R.OPERATION_CANCELLED, 0)), "gcs")
+    assert service.uploading, "an unsigned MISSION_ACK cancelled the upload"
+    ctx.signing_ok = True
+    service.handle(gcs(mavlink.MAVLink_mission_ack_message(SYSID, 1, R.OPERATION_CANCELLED, 0)), "gcs")
+    assert not service.uploading
+
+
 def test_that_an_invalid_item_is_refused_by_result_with_a_statustext(svc):
     service, ctx, gcs = svc
     upload(service, ctx, gcs, items(2))
