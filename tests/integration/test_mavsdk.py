@@ -50,7 +50,14 @@ async def _fly(instance: int) -> dict:
                 break
         out["progress"] = progress
         out["finished"] = await mission.is_mission_finished()
-        out["end"] = await telemetry.position()
+        # GLOBAL_POSITION_INT comes at 10 Hz of wall time, seconds of flight apart at --speed
+        # max: take a few fresh samples after the end (the vehicle holds at the last item)
+        samples = 0
+        async for pos in telemetry.subscribe_position():
+            out["end"] = pos
+            samples += 1
+            if samples >= 5:
+                break
     return out
 
 
