@@ -17,7 +17,9 @@ pytestmark = [pytest.mark.integration, pytest.mark.slow]
 
 def test_that_a_restarted_controller_holds_a_vehicle_caught_climbing(processes):
     i = allocate_instance()
-    _, ctl = start_pair(processes, i)
+    # 10x real time, not max: the climb between 4 m and the top lasts ~3 s of sim time, which at
+    # 60x is a sample or two of the 30 Hz (wall) telemetry; at 10x it is about ten
+    _, ctl = start_pair(processes, i, sitl_args=("--speed", "10"))
     c = Client(i)
     try:
         c.connect()
