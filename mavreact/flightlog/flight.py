@@ -71,14 +71,15 @@ def load_truth(path: Path) -> dict[str, np.ndarray]:
 
 
 def load_law(path: Path) -> dict[str, np.ndarray]:
-    """Columns of the controller's ``law.csv`` (``mavreact.vehicle.law_log``) by name."""
-    return load_columns(path, LAW_COLUMNS)
+    """Columns of the controller's ``law.csv`` (``mavreact.vehicle.law_log``) by name
+    (``mission_seq`` only when the file has it)."""
+    return load_columns(path, LAW_COLUMNS, optional=("mission_seq",))
 
 
-def load_columns(path: Path, columns) -> dict[str, np.ndarray]:
-    """The named ``columns`` of a numeric CSV with a header line (empty cells are NaN); a
-    missing column or a non-number is a UserError naming the line. A last line cut off by an
-    interrupted writer is ignored."""
+def load_columns(path: Path, columns, optional=()) -> dict[str, np.ndarray]:
+    """The named ``columns`` (and those of ``optional`` that are there) of a numeric CSV with a
+    header line (empty cells are NaN); a missing column or a non-number is a UserError naming
+    the line. A last line cut off by an interrupted writer is ignored."""
     try:
         with open(path, encoding="ascii", errors="replace") as fh:
             header = fh.readline().strip().split(",")
@@ -100,7 +101,8 @@ def load_columns(path: Path, columns) -> dict[str, np.ndarray]:
     except OSError as exc:
         raise UserError(f"{path}: cannot read: {exc.strerror}") from None
     table = np.array(rows, dtype=float).reshape(-1, len(header))
-    return {name: table[:, header.index(name)] for name in columns}
+    names = list(columns) + [c for c in optional if c in header]
+    return {name: table[:, header.index(name)] for name in names}
 
 
 def load_tlog(path: Path, sysid: int | None = None) -> TlogData:

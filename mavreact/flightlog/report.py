@@ -6,7 +6,8 @@ largest torque against α and the time saturated (any motor command at its limit
 the others still drive, from ``SERVO_OUTPUT_RAW``). Each number says where it came from:
 
 - tracking error: the controller's ``law.csv`` reference against the truth CSV's position
-  (both on sim time, 50 and 100 Hz; ``fly`` writes both), else the truth CSV's desired
+  (both on sim time, 50 and 100 Hz; ``fly`` writes both), over the rows flown in a mission
+  when the log marks them (``mission_seq``), else the truth CSV's desired
   position (``pdx..pdz``, from ``reproduce``), else the vehicle's ``RCT_ERR``, else
   ``POSITION_TARGET_LOCAL_NED`` against the position. The last two are telemetry on the wall
   clock: at ``--speed max`` only a few samples per flight;
@@ -93,15 +94,22 @@ def signals(flight: Flight) -> Signals:
 
 def _error(flight: Flight, position: Series | None) -> tuple[Series | None, str | None]:
     truth, tlog, law = flight.truth, flight.tlog, flight.law
+    if law is not None and "mission_seq" in law and (law["mission_seq"] >= 0).any():
+        # the mission flown, not the waiting and hovering around it, whose length depends on
+        # the wall clock (a fleet's vehicles end at different sim times)
+        law = {k: v[law["mission_seq"] >= 0] for k, v in law.items()}
+        where = " (mission items flown)"
+    else:
+        where = ""
     if law is not None and len(law["t"]):
         t, pd = law["t"], np.column_stack([law["pdx"], law["pdy"], law["pdz"]])
         if truth is not None and len(truth["t"]) > 1:  # the reference against where the vehicle truly was
             inside = (t >= truth["t"][0]) & (t <= truth["t"][-1])
             if inside.any():
                 p = np.column_stack([np.interp(t[inside], truth["t"], truth[k]) for k in ("px", "py", "pz")])
-                return Series(t[inside], np.linalg.norm(pd[inside] - p, axis=1)), "law.csv p_d vs truth.csv"
+                return Series(t[inside], np.linalg.norm(pd[inside] - p, axis=1)), "law.csv p_d vs truth.csv" + where
         p = np.column_stack([law["px"], law["py"], law["pz"]])  # the position the law saw
-        return Series(t, np.linalg.norm(pd - p, axis=1)), "law.csv"
+        return Series(t, np.linalg.norm(pd - p, axis=1)), "law.csv" + where
     if truth is not None and len(truth["t"]):
         pd = np.column_stack([truth["pdx"], truth["pdy"], truth["pdz"]])
         ok = np.all(np.isfinite(pd), axis=1)

@@ -8,7 +8,10 @@ control step that reaches the next ``1 / rate_hz`` of sim time (50 Hz by default
 fifth step at 250 Hz), while the law runs (armed, motors driven).
 
 Columns: ``t`` (sim s), the reference position ``pdx, pdy, pdz`` and the position the law
-saw ``px, py, pz`` (NED m), the commanded ``thrust`` (N) and ``tau_x, tau_y, tau_z`` (N m).
+saw ``px, py, pz`` (NED m), the commanded ``thrust`` (N) and ``tau_x, tau_y, tau_z`` (N m),
+and ``mission_seq``: the mission item being flown, or -1 outside a mission in progress (before
+it starts, in another mode, after its end). The report's statistics take the mission rows, so
+how long a vehicle waited or hovered around its mission does not change them.
 Written to ``FILE.part`` and renamed to ``FILE`` on ``close()``, as the simulator's truth CSV;
 floats with ``repr``, so two identical flights give byte-identical logs.
 """
@@ -16,7 +19,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-LAW_HEADER = "t,pdx,pdy,pdz,px,py,pz,thrust,tau_x,tau_y,tau_z"
+LAW_HEADER = "t,pdx,pdy,pdz,px,py,pz,thrust,tau_x,tau_y,tau_z,mission_seq"
 LAW_RATE_HZ = 50.0
 
 
@@ -30,12 +33,16 @@ class LawLog:
         self._file = open(self.part, "w", encoding="ascii", newline="\n")
         self._file.write(LAW_HEADER + "\n")
 
-    def record(self, time_usec: int, pd_ned_m, p_ned_m, thrust_n: float, tau_nm) -> None:
+    def due(self, time_usec: int) -> bool:
+        """Would a row at ``time_usec`` be written?"""
+        return time_usec >= self.next_us and not self._file.closed
+
+    def record(self, time_usec: int, pd_ned_m, p_ned_m, thrust_n: float, tau_nm, mission_seq: int = -1) -> None:
         """One row if ``time_usec`` reached the next sample time (else nothing)."""
-        if time_usec < self.next_us or self._file.closed:
+        if not self.due(time_usec):
             return
         self._file.write(",".join(map(repr, (time_usec * 1e-6, *map(float, pd_ned_m), *map(float, p_ned_m),
-                                             float(thrust_n), *map(float, tau_nm)))) + "\n")
+                                             float(thrust_n), *map(float, tau_nm), int(mission_seq)))) + "\n")
         self.rows += 1
         self.next_us = (time_usec // self.period_us + 1) * self.period_us
 

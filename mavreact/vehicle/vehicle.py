@@ -25,6 +25,7 @@ from .autopilot import Autopilot
 from .context import VehicleContext
 from .estimator import Estimator
 from .failsafe import DatalinkFailsafe
+from .modes import FlightMode
 from .params import ParamTable
 from .simlink import SimLink
 from .telemetry import ON_REQUEST, STATUSTEXT_CHUNK, STREAMS, Scheduler, statustext_chunks
@@ -152,6 +153,13 @@ class Vehicle:
             return fn()
         return (0, 0, mavlink.MISSION_STATE_NO_MISSION, 0)
 
+    def _mission_item_flown(self) -> int:
+        """The mission item being flown, or -1 when no mission is in progress in mission mode."""
+        if self.mission is None or self.autopilot.mode is not FlightMode.MISSION:
+            return -1
+        seq, _, state, _ = self.mission_current()
+        return seq if state == mavlink.MISSION_STATE_ACTIVE else -1
+
     def write_allowed(self, msg, link) -> bool:
         """May ``msg`` change the vehicle's state? Always, unless signing is on: then only a
         frame with a good, fresh signature. A refusal is counted once per message."""
@@ -231,9 +239,10 @@ class Vehicle:
                 motors = ZERO4
         self.sim.send_controls(msg.time_usec, motors, ap.armed)
         self.motors = motors
-        if self.law_log is not None and ref is not None:
+        if self.law_log is not None and ref is not None and self.law_log.due(msg.time_usec):
             out = self.control_output
-            self.law_log.record(msg.time_usec, ref.pos_ned_m, state.pos_ned_m, out[0], out[1:4])
+            self.law_log.record(msg.time_usec, ref.pos_ned_m, state.pos_ned_m, out[0], out[1:4],
+                                self._mission_item_flown())
         if self.timing is not None:
             self.timing[0].append(t0)
             self.timing[1].append(time.perf_counter() - t0)

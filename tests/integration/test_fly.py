@@ -163,11 +163,13 @@ def test_that_fly_flies_paper_case_1_and_leaves_a_complete_flight_directory(tmp_
     assert summary["figures"] and all((out / f).is_file() for f in summary["figures"])
     # the tracking error comes from the controller's own sim-time log, not wall-clock telemetry
     # (at this speed RCT_ERR gives a sample every few seconds of flight, different every run)
-    assert summary["error_source"] == "law.csv p_d vs truth.csv"
+    assert summary["error_source"] == "law.csv p_d vs truth.csv (mission items flown)"
     law = [line.split(",") for line in (out / "law.csv").read_text().splitlines()]
     assert law[0][:4] == ["t", "pdx", "pdy", "pdz"] and not (out / "law.csv.part").exists()
     t = [float(row[0]) for row in law[1:]]
     assert len(t) == pytest.approx((t[-1] - t[0]) / 0.02 + 1, abs=2)  # 50 Hz of sim time throughout
+    seq = [int(row[law[0].index("mission_seq")]) for row in law[1:]]
+    assert set(seq) >= {0, 1}  # both items of paper_case1 were flown and marked as such
     assert processes_of(instance) == [] and ports_free(instance)
 
 

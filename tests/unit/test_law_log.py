@@ -33,7 +33,16 @@ def test_that_a_late_start_keeps_the_grid_and_the_header_is_what_the_loader_read
     log.close()
     law = load_law(tmp_path / "law.csv")
     assert list(law["t"]) == pytest.approx([46.276, 46.28, 46.30])  # the first step, then on the 20 ms grid
-    assert LAW_HEADER.split(",") == list(LAW_COLUMNS)
+    assert LAW_HEADER.split(",") == list(LAW_COLUMNS) + ["mission_seq"]
+    assert list(law["mission_seq"]) == [-1, -1, -1]  # not in a mission
+
+
+def test_that_the_mission_item_flown_is_recorded(tmp_path):
+    log = LawLog(tmp_path / "law.csv")
+    for k, seq in enumerate([-1, 0, 0, 1, -1]):
+        log.record(k * 20_000, (0.0, 0.0, -1.0), (0.0, 0.0, -1.0), 42.0, (0.0, 0.0, 0.0), seq)
+    log.close()
+    assert list(load_law(tmp_path / "law.csv")["mission_seq"]) == [-1, 0, 0, 1, -1]
 
 
 def test_that_identical_flights_give_byte_identical_logs(tmp_path):

@@ -178,16 +178,30 @@ def test_that_bad_input_is_one_line_and_writes_nothing(tmp_path, capsys, setup, 
     assert not (setup and (d / "summary.json").exists())
 
 
-def write_law(path, every_s: float = 0.02) -> None:
+def write_law(path, every_s: float = 0.02, mission=None) -> None:
     """The controller's law.csv of the same circle: reference p_d, the position the law saw
-    (off by 1 m, to show it is not the one used when truth is there), commanded torque (0, 0, 0.5)."""
+    (off by 1 m, to show it is not the one used when truth is there), commanded torque (0, 0, 0.5);
+    ``mission``: (start, end) s of sim time flown in mission mode (item 0), else -1 throughout."""
     from mavreact.vehicle.law_log import LawLog
     log = LawLog(path, rate_hz=1.0 / every_s)
     for k in range(round(DURATION_S / 0.004) + 1):
         t = k * 0.004
         pd = (10 * math.cos(0.2 * t), 10 * math.sin(0.2 * t), -10.0)
-        log.record(k * 4000, pd, (pd[0] + 1.0, pd[1], pd[2]), 42.6, (0.0, 0.0, 0.5))
+        seq = 0 if mission is not None and mission[0] <= t <= mission[1] else -1
+        log.record(k * 4000, pd, (pd[0] + 1.0, pd[1], pd[2]), 42.6, (0.0, 0.0, 0.5), seq)
     log.close()
+
+
+def test_that_the_error_statistics_cover_the_mission_flown_not_the_time_around_it(tmp_path):
+    # e(t) = 0.2 + 0.1 sin t; the mission window [pi/2 - 0.5, pi/2 + 0.5] has e near its 0.3 peak
+    write_truth(tmp_path / "truth.csv", with_pd=False)
+    write_law(tmp_path / "law.csv", mission=(math.pi / 2 - 0.5, math.pi / 2 + 0.5))
+    s = summarize(load_flight(tmp_path))
+    assert s["error_source"] == "law.csv p_d vs truth.csv (mission items flown)"
+    t = np.arange(0, round(DURATION_S / 0.02) + 1) * 0.02
+    t = t[(t >= math.pi / 2 - 0.5) & (t <= math.pi / 2 + 0.5)]
+    assert s["rms_error_m"] == pytest.approx(float(np.sqrt(np.mean((0.2 + 0.1 * np.sin(t)) ** 2))), rel=1e-3)
+    assert s["rms_error_m"] > 0.29  # the rest of the flight (mean 0.2) is left out
 
 
 def test_that_the_laws_own_log_gives_the_error_on_sim_time_against_the_truth(tmp_path):
