@@ -17,6 +17,7 @@ SPARK = "▁▂▃▄▅▆▇█"
 BAR_FULL, BAR_EMPTY = "█", "░"
 BAR_PARTS = " ▏▎▍▌▋▊▉"
 NONE = "—"
+DETAIL_MIN_LINES = 9  # the selected vehicle's pane keeps at least this many lines (borders included)
 MOTOR_LIMIT = 0.995  # a motor command at or above this reads as saturated
 
 # message names shortened for the rates line
@@ -306,7 +307,8 @@ def render_dashboard(snapshot: TelemetrySnapshot, width: int = 80, height: int =
     lines: list[Text] = []
     room = height - 1  # the footer
     if len(vehicles) > 1:
-        rows = min(len(vehicles), max(1, (room - 2) // 3))
+        # the whole fleet if it fits beside a detail pane of DETAIL_MIN_LINES, else as much as does
+        rows = min(len(vehicles), max(1, (room - 2) // 3, room - 2 - DETAIL_MIN_LINES))
         lines += fleet_box(snapshot, chosen.sysid, width, rows)
         room -= rows + 2
     if room >= 3:

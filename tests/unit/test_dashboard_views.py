@@ -168,3 +168,15 @@ def test_that_fleet_lines_keep_their_columns_for_three_digit_sysids_and_missing_
     assert lines[0].startswith(" V121 MISSION") and lines[1].startswith(" V9   MISSION")
     columns = [[line.index(word) for word in (" h ", " m/s", "err", " wp ")] for line in lines]
     assert columns[0] == columns[1] == columns[2], "\n".join(lines)
+
+
+def test_that_a_fleet_of_twelve_is_listed_whole_on_80x24_above_a_short_detail_pane():
+    snap = flying_tracker(tuple(range(1, 13)), wall_end=1.0).snapshot(1.0)
+    lines = render(render_dashboard(snap, 80, 24, selected=5))
+    assert_fits(lines, 80, 24)
+    listed = [line for line in lines if line.startswith("│  V") or line.startswith("│ >V")]
+    assert len(listed) == 12 and "more" not in "\n".join(lines)
+    assert any("V5 MISSION  ARMED" in line for line in lines)  # the detail pane is still there
+    many = flying_tracker(tuple(range(1, 31)), wall_end=1.0).snapshot(1.0)
+    text = "\n".join(render(render_dashboard(many, 80, 24), 80, 24))
+    assert "... 19 more" in text  # 30 do not fit: 11 lines, then how many are not shown
