@@ -233,3 +233,28 @@ def ensure_router(endpoint: str = DEFAULT_ENDPOINT, *, log_path: str | Path | No
         import tempfile
         log_path = Path(tempfile.mkdtemp(prefix="mavreact-router-")) / "router.log"
     return start_router(endpoint, log_path, config_file, timeout_s)
+
+
+def bus_arguments(args) -> list[str]:
+    """The bus options every controller ``up`` and ``fly`` start gets, from their own
+    ``--zenoh`` / ``--zenoh-config`` / ``--fleet`` / ``--no-bus`` (``[]`` with ``--no-bus``)."""
+    from .keys import DEFAULT_FLEET, check_fleet
+    given = bool(getattr(args, "zenoh", None) or getattr(args, "zenoh_config", None))
+    if getattr(args, "no_bus", False):
+        if given:
+            raise UserError("--no-bus and --zenoh/--zenoh-config contradict each other: give one")
+        return []
+    try:
+        check_fleet(args.fleet)
+    except ValueError as exc:
+        raise UserError(f"--fleet: {exc}") from None
+    out = []
+    if args.zenoh or not args.zenoh_config:
+        out += ["--zenoh", check_endpoint(args.zenoh or DEFAULT_ENDPOINT, "--zenoh")]
+    if args.zenoh_config:
+        if not os.path.isfile(args.zenoh_config):
+            raise UserError(f"--zenoh-config {args.zenoh_config}: no such file")
+        out += ["--zenoh-config", os.path.abspath(args.zenoh_config)]
+    if args.fleet != DEFAULT_FLEET:
+        out += ["--fleet", args.fleet]
+    return out

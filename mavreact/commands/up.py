@@ -42,6 +42,7 @@ def plan(args) -> list[tuple[str, list[str], bool, int]]:
     a block of vehicles (``--and``) and pinned to its CPU (a lone vehicle at max speed is not)."""
     import sys
 
+    from mavreact.bus.launch import bus_arguments
     from mavreact.vehicle.launcher import group_name, joined_argv, vehicle_groups
 
     if not 1 <= args.vehicles <= 200:
@@ -83,33 +84,6 @@ def plan(args) -> list[tuple[str, list[str], bool, int]]:
     return children
 
 
-def bus_arguments(args) -> list[str]:
-    """The bus options every controller gets (``[]`` with ``--no-bus``)."""
-    import os
-
-    from mavreact.bus.keys import DEFAULT_ENDPOINT, DEFAULT_FLEET, check_fleet
-    from mavreact.bus.session import check_endpoint
-    given = bool(getattr(args, "zenoh", None) or getattr(args, "zenoh_config", None))
-    if getattr(args, "no_bus", False):
-        if given:
-            raise UserError("--no-bus and --zenoh/--zenoh-config contradict each other: give one")
-        return []
-    try:
-        check_fleet(args.fleet)
-    except ValueError as exc:
-        raise UserError(f"--fleet: {exc}") from None
-    out = []
-    if args.zenoh or not args.zenoh_config:
-        out += ["--zenoh", check_endpoint(args.zenoh or DEFAULT_ENDPOINT, "--zenoh")]
-    if args.zenoh_config:
-        if not os.path.isfile(args.zenoh_config):
-            raise UserError(f"--zenoh-config {args.zenoh_config}: no such file")
-        out += ["--zenoh-config", os.path.abspath(args.zenoh_config)]
-    if args.fleet != DEFAULT_FLEET:
-        out += ["--fleet", args.fleet]
-    return out
-
-
 def router_endpoint(args) -> str | None:
     """The endpoint ``up`` must start a router on, or ``None`` (no bus, a router answers
     there, or the endpoints come from ``--zenoh-config``: that router is the user's)."""
@@ -122,6 +96,7 @@ def router_endpoint(args) -> str | None:
 
 
 def connection_help(args) -> str:
+    from mavreact.bus.launch import bus_arguments
     from mavreact.vehicle.vehicle import sysid_for_instance
     lines = []
     for k in range(args.vehicles):
@@ -159,7 +134,7 @@ def run(args) -> int:
     import time
     from pathlib import Path
 
-    from mavreact.bus.launch import router_argv, wait_ready
+    from mavreact.bus.launch import bus_arguments, router_argv, wait_ready
     from mavreact.vehicle.launcher import Launcher
 
     children = plan(args)

@@ -55,7 +55,7 @@ def bus_plan(args) -> tuple[list[str], str | None]:
     :raises UserError: contradicting options, a bad endpoint or fleet, a missing config file.
     """
     from mavreact.bus.keys import DEFAULT_ENDPOINT
-    from mavreact.commands.up import bus_arguments
+    from mavreact.bus.launch import bus_arguments
 
     ns = argparse.Namespace(no_bus=getattr(args, "no_bus", False), zenoh=getattr(args, "zenoh", None),
                             zenoh_config=getattr(args, "zenoh_config", None),

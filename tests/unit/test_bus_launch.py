@@ -9,6 +9,7 @@ import pytest
 from pymavlink.dialects.v20 import common as mavlink2
 
 from mavreact.bus.fleet_link import frame_target
+from mavreact.bus import launch
 from mavreact.bus.launch import RouterHandle, is_loopback, need_router, parse_tcp_endpoint, router_reachable
 from mavreact.commands import up
 from mavreact.errors import UserError
@@ -61,14 +62,14 @@ def _up_args(*argv: str) -> argparse.Namespace:
 
 
 def test_that_up_puts_controllers_on_the_bus_by_default(tmp_path):
-    assert up.bus_arguments(_up_args()) == ["--zenoh", "tcp/127.0.0.1:7447"]
-    assert up.bus_arguments(_up_args("--zenoh", "tcp/127.0.0.1:9000", "--fleet", "lab")) == [
+    assert launch.bus_arguments(_up_args()) == ["--zenoh", "tcp/127.0.0.1:7447"]
+    assert launch.bus_arguments(_up_args("--zenoh", "tcp/127.0.0.1:9000", "--fleet", "lab")) == [
         "--zenoh", "tcp/127.0.0.1:9000", "--fleet", "lab"]
     config = tmp_path / "client.json5"
     config.write_text("{}")
-    assert up.bus_arguments(_up_args("--zenoh-config", str(config))) == ["--zenoh-config", str(config)]
+    assert launch.bus_arguments(_up_args("--zenoh-config", str(config))) == ["--zenoh-config", str(config)]
     assert up.router_endpoint(_up_args("--zenoh-config", str(config))) is None  # the user's router
-    assert up.bus_arguments(_up_args("--no-bus")) == []
+    assert launch.bus_arguments(_up_args("--no-bus")) == []
     assert up.router_endpoint(_up_args("--no-bus")) is None
     controller = [argv for name, argv, _, _ in up.plan(_up_args("--vehicles", "2")) if name.startswith("controller")]
     assert all(argv[-2:] == ["--zenoh", "tcp/127.0.0.1:7447"] for argv in controller) and len(controller) == 2
@@ -80,7 +81,7 @@ def test_that_contradicting_bus_options_are_refused():
                        (("--zenoh", "7447"), "--zenoh"),
                        (("--zenoh-config", "/nonexistent.json5"), "no such file")):
         with pytest.raises(UserError, match=text):
-            up.bus_arguments(_up_args(*argv))
+            launch.bus_arguments(_up_args(*argv))
 
 
 def test_that_frames_are_routed_by_their_target_system():
