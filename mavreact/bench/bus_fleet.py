@@ -3,7 +3,7 @@ over the bus, with the dashboard open (``fleet_realtime_max``).
 
 A trial of N vehicles: N ``sitl --speed 1`` and N ``controller --zenoh`` (each flying a
 set-point near its spawn point), and the real ``mavreact dashboard --zenoh`` drawing the
-whole fleet on a 100x50 pseudo-terminal at 10 Hz (tall enough for 15 fleet lines). After a settling time, ``window`` wall
+whole fleet on a 100x50 pseudo-terminal at 10 Hz (every vehicle of the sizes tried on screen). After a settling time, ``window`` wall
 seconds are measured: each controller's state arrival times (its ``--timing`` file) give its
 share of late control steps (:mod:`mavreact.bench.fleet_metrics`); CPU of every process, of
 the whole machine and the load average say how much of the machine the fleet had.
@@ -35,7 +35,7 @@ from .fleet_metrics import cpu_bound, cpu_s, late_fraction, machine_busy_s, medi
 FLEET_SIZES = (1, 2, 4, 6, 8, 10, 12, 14, 16)
 SETTLE_S = 2.5  # after the last controller is up: sims connected, dashboard drawing
 SPACING_M = 3.0
-SCREEN = (50, 100)  # rows, columns of the dashboard's terminal: up to 15 fleet lines and the detail pane
+SCREEN = (50, 100)  # rows, columns of the dashboard's terminal: the whole fleet (up to 38) and the detail pane
 
 
 def fleet(endpoint: str, tmp: Path, fleet_max: int, window_s: float, repeats: int, keep_going: bool,
