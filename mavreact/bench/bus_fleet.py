@@ -1,10 +1,12 @@
 """The fleet part of ``mavreact bench bus``: the largest fleet this machine flies in real time
 over the bus, with the dashboard open (``fleet_realtime_max``).
 
-A trial of N vehicles: N ``sitl --speed 1`` and N ``controller --zenoh`` (each flying a
-set-point near its spawn point), and the real ``mavreact dashboard --zenoh`` drawing the
-whole fleet on a 100x50 pseudo-terminal at 10 Hz (every vehicle of the sizes tried on screen). After a settling time, ``window`` wall
-seconds are measured: each controller's state arrival times (its ``--timing`` file) give its
+A trial of N vehicles, spread over processes as ``mavreact up`` spreads them (one
+``sitl --speed 1`` and one ``controller --zenoh`` process per CPU, each serving a block of the
+vehicles; ``grouped=False``: one of each per vehicle), each vehicle flying a set-point near
+its spawn point, and the real ``mavreact dashboard --zenoh`` drawing the whole fleet on a
+100x50 pseudo-terminal at 10 Hz (every vehicle of the sizes tried on screen). After a
+settling time, ``window`` wall seconds are measured: each controller's state arrival times (its ``--timing`` file) give its
 share of late control steps (:mod:`mavreact.bench.fleet_metrics`); CPU of every process, of
 the whole machine and the load average say how much of the machine the fleet had.
 
