@@ -13,23 +13,14 @@ from pathlib import Path
 import pytest
 from hypothesis import HealthCheck, settings
 
+from mavreact.bench.ports import port_free
+
 # Property tests assert results, not speed: on a loaded 2-core machine (CI) a first example can
 # take longer than Hypothesis' default 200 ms deadline, which would fail a correct test.
 settings.register_profile("mavreact", deadline=None, suppress_health_check=[HealthCheck.too_slow])
 settings.load_profile("mavreact")
 
 REPO = Path(__file__).resolve().parent.parent
-
-
-def _port_free(port: int, kind: int) -> bool:
-    s = socket.socket(socket.AF_INET, kind)
-    try:
-        s.bind(("127.0.0.1", port))
-        return True
-    except OSError:
-        return False
-    finally:
-        s.close()
 
 
 def instance_ports(i: int) -> dict:
@@ -51,10 +42,10 @@ def allocate_instance(count: int = 1) -> int:
         if any(j in _used for j in block):
             continue
         ok = all(
-            _port_free(instance_ports(j)["sim_tcp"], socket.SOCK_STREAM)
-            and _port_free(instance_ports(j)["gcs_udp"], socket.SOCK_DGRAM)
-            and _port_free(instance_ports(j)["api_udp"], socket.SOCK_DGRAM)
-            and _port_free(instance_ports(j)["api_peer_udp"], socket.SOCK_DGRAM)
+            port_free(instance_ports(j)["sim_tcp"], socket.SOCK_STREAM)
+            and port_free(instance_ports(j)["gcs_udp"], socket.SOCK_DGRAM)
+            and port_free(instance_ports(j)["api_udp"], socket.SOCK_DGRAM)
+            and port_free(instance_ports(j)["api_peer_udp"], socket.SOCK_DGRAM)
             for j in block
         )
         if ok:

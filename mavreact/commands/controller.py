@@ -62,6 +62,14 @@ def _link_spec(text: str, what: str, default_peer):
     return bind, dest
 
 
+def _unwritable_dir(path: str) -> str | None:
+    """The directory ``path`` would be written in, when it is not a writable directory."""
+    import os
+    from pathlib import Path
+    where = Path(path).resolve().parent
+    return None if where.is_dir() and os.access(where, os.W_OK) else str(where)
+
+
 def build_vehicle(args):
     """The Vehicle the arguments describe (sockets bound, nothing running yet)."""
     import math
@@ -92,19 +100,15 @@ def build_vehicle(args):
         from mavreact.signing import load_key
         key = load_key(args.signing_key)
     if args.params:
-        import os
-        from pathlib import Path
-        where = Path(args.params).resolve().parent
-        if not where.is_dir() or not os.access(where, os.W_OK):
+        where = _unwritable_dir(args.params)
+        if where:
             raise UserError(f"--params {args.params}: cannot save parameter changes there "
                             f"({where} is not a writable directory)")
     params = ParamTable(path=args.params) if args.params else ParamTable()
     law_csv = getattr(args, "law_csv", None)
     if law_csv:
-        import os
-        from pathlib import Path
-        where = Path(law_csv).resolve().parent
-        if not where.is_dir() or not os.access(where, os.W_OK):
+        where = _unwritable_dir(law_csv)
+        if where:
             raise UserError(f"--law-csv {law_csv}: {where} is not a writable directory")
     specs = [_link_spec(g, "--gcs", None) for g in args.gcs] if args.gcs else [(("0.0.0.0", 18570 + i), ("127.0.0.1", 14550))]
     if args.api is None:

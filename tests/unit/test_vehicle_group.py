@@ -5,6 +5,8 @@ from __future__ import annotations
 import pytest
 
 from mavreact.vehicle.group import VehicleGroup
+from mavreact.vehicle.links import Link
+from mavreact.vehicle.modes import FlightMode
 from mavreact.vehicle.vehicle import TIMER_PERIOD_S, Vehicle
 
 
@@ -33,3 +35,40 @@ def test_that_a_stopped_vehicle_leaves_the_group_and_the_others_run_on():
         assert group.running == []
     finally:
         group.close()
+
+
+class Recorder(Link):
+    """A ground link that keeps the names of what the vehicle sends."""
+
+    def __init__(self, sysid: int) -> None:
+        super().__init__("rec", sysid)
+        self.sent: list[str] = []
+
+    def send(self, frame: bytes, msg_name: str) -> None:
+        self.sent.append(msg_name)
+
+
+def test_that_a_mode_change_sends_a_heartbeat_at_the_next_timer_tick_not_a_second_later():
+    now = [100.0]
+    link = Recorder(221)
+    v = Vehicle(220, ("127.0.0.1", 9), [link], clock=lambda: now[0])
+    try:
+        v.serve_ground(set())  # the first tick: every stream, one heartbeat
+        assert link.sent.count("HEARTBEAT") == 1
+        now[0] += 0.3
+        v.serve_ground(set())
+        assert link.sent.count("HEARTBEAT") == 1  # nothing changed: the 1 Hz beat is not due
+        v.autopilot.set_mode(FlightMode.MISSION, now[0])
+        now[0] += 0.02
+        v.serve_ground(set())
+        assert link.sent.count("HEARTBEAT") == 2  # the new mode goes out at once
+    finally:
+        v.close()
+
+
+def test_that_the_fleet_simulators_schedules_share_one_phase():
+    from sitl.fleet_server import FleetServer
+    server = FleetServer([], clock=lambda: 10.0)
+    assert server._aligned(10.0, 0.004) == pytest.approx(10.0)
+    assert server._aligned(10.0061, 0.004) == pytest.approx(10.008)  # the next slot of the common grid
+    assert server._aligned(10.0061, 0.0) == 10.0061  # --speed max: no schedule
