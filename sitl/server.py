@@ -62,16 +62,14 @@ def start_line(config: SitlConfig) -> str:
             f"{config.physics_rate_hz:g} Hz physics, speed {format_speed(config.speed)})")
 
 
-def run_session(conn: socket.socket, exchange: Exchange, pacer: Pacer, lost_timeout_s: float,
-                poll: BusyPoll | None = None) -> str:
+def run_session(conn: socket.socket, exchange: Exchange, pacer: Pacer, lost_timeout_s: float) -> str:
     """Serve one controller until it is lost; returns why (one short phrase).
 
     At ``--speed max`` the wait for controls first spins for a moment (``sitl.busypoll``) when
     this process may use more than one CPU: the answer usually lands within it."""
     conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
     conn.settimeout(None)  # blocking; the lost deadline is kept with select below
-    if poll is None and pacer.speed is None:
-        poll = BusyPoll()
+    poll = BusyPoll() if pacer.speed is None else None
     reader = ControlsReader()
     monotonic, sleep, wait = time.monotonic, time.sleep, select.select
     recv, sendall, answer = conn.recv, conn.sendall, exchange.answer
