@@ -13,16 +13,16 @@ import math
 from mavreact.control.law import Reference
 from sitl.quaternion import to_euler
 
-from .modes import FlightMode
-from .plans import (HoldPlan, LandPlan, Limits, OffboardPlan, SegmentPlan, heading_from_yaw,
-                    return_plan, segment)
+from .modes import STICK_MODES, FlightMode
+from .offboard import OffboardPlan, accepts
+from .plans import HoldPlan, LandPlan, Limits, SegmentPlan, heading_from_yaw, return_plan, segment
 
 TOUCHDOWN_LAG_M = 0.3  # the reference is this far below a vehicle that does not move: touchdown
 TOUCHDOWN_TIME_S = 1.0
 AIRBORNE_HEIGHT_M = 0.3  # above the arming point
 TAKEOVER_HEIGHT_M = 0.5  # a first state this high above the origin (or moving) is in the air
 TAKEOFF_DONE_M = 0.3
-OFFBOARD_MIN_RATE_HZ = 2.0
+LOW_THRUST_FRACTION = 0.5  # attitude set-points: below half the hover thrust and not moving is touchdown
 
 
 class MavResult(enum.IntEnum):
@@ -44,7 +44,7 @@ class LandedState(enum.IntEnum):
     LANDING = 4
 
 
-TAKES_OFF = frozenset({FlightMode.TAKEOFF, FlightMode.MISSION, FlightMode.OFFBOARD})
+TAKES_OFF = frozenset({FlightMode.TAKEOFF, FlightMode.MISSION, FlightMode.OFFBOARD}) | STICK_MODES
 
 
 class Autopilot:
@@ -60,9 +60,13 @@ class Autopilot:
         self.arm_point_ned_m: tuple | None = None
         self.heading: tuple | None = None
         self.plan = None
-        self.offboard = OffboardPlan()
-        self.offboard_times: list[float] = []  # wall times of recent set-points
+        self.offboard = OffboardPlan(params)
+        self.offboard_wall_s: float | None = None  # wall time of the last offboard set-point
         self.offboard_persistent = False
+        self.sticks = None  # manual.Sticks: the last MANUAL_CONTROL (the stick modes need it fresh)
+        self.follow_target = None  # follow.TargetTrack: the FOLLOW_TARGET estimate
+        from .mode_plans import mode_plan_builders
+        self.mode_plans = mode_plan_builders()  # FlightMode -> build(autopilot) -> (plan | None, reason)
         self._still_since: float | None = None
         self._landed_since: float | None = None
         self._armed_at_s: float = 0.0
@@ -155,9 +159,29 @@ class Autopilot:
             self._enter(FlightMode.MISSION, HoldPlan(self._pos()) if self.mission is None else None)
         elif mode is FlightMode.OFFBOARD:
             if not self.offboard_stream_ok(wall_s):
-                return MavResult.DENIED, "offboard denied: no set-point stream (> 2 Hz) yet"
+                return MavResult.DENIED, "offboard denied: no set-point in the last COM_OF_LOSS_T"
+            if self.mode is not FlightMode.OFFBOARD:
+                self.offboard.restart()
             self._enter(FlightMode.OFFBOARD, self.offboard)
+        elif mode in self.mode_plans:
+            return self.enter_mode_plan(mode, wall_s)
+        else:
+            return MavResult.DENIED, f"mode {mode.label} is not available"
         return MavResult.ACCEPTED, ""
+
+    def enter_mode_plan(self, mode: FlightMode, wall_s: float, plan=None) -> tuple[MavResult, str]:
+        """Enter a mode whose plan another module builds (orbit, follow-me, the stick modes)."""
+        if mode in STICK_MODES and not self.sticks_fresh(wall_s):
+            return MavResult.DENIED, f"{mode.label} mode denied: no manual control input (MANUAL_CONTROL)"
+        if plan is None:
+            plan, reason = self.mode_plans[mode](self)
+            if plan is None:
+                return MavResult.DENIED, reason
+        self._enter(mode, plan)
+        return MavResult.ACCEPTED, ""
+
+    def sticks_fresh(self, wall_s: float) -> bool:
+        return self.sticks is not None and self.sticks.fresh(wall_s, self.params["COM_RC_LOSS_T"])
 
     _takeoff_alt_m: float = 2.5
 
@@ -209,30 +233,47 @@ class Autopilot:
         self.armed = True
         self.heading = None
         self.offboard.update(tuple(pos_ned_m), None, None)
+        self.offboard.fixed = True
         self.offboard_persistent = True
         self.landed = LandedState.IN_AIR
         self._enter(FlightMode.OFFBOARD, self.offboard)
 
     # ---------------------------------------------------------------- offboard stream
-    def offboard_setpoint(self, pos, vel, acc, yaw_rad, wall_s: float) -> None:
-        self.offboard.update(pos, vel, acc)
+    def offboard_setpoint(self, pos, vel, acc, yaw_rad, wall_s: float, yaw_rate_rad_s: float | None = None) -> None:
+        """A SET_POSITION_TARGET_LOCAL_NED, already in local NED (``offboard.to_local``)."""
+        self.offboard.update(pos, vel, acc, yaw_rad, yaw_rate_rad_s)
         if yaw_rad is not None and self.params["RCT_YAW_HOLD"] == 1 and self.mode is FlightMode.OFFBOARD:
             self.heading = heading_from_yaw(yaw_rad)
-        self.offboard_times.append(wall_s)
-        if len(self.offboard_times) > 8:
-            del self.offboard_times[:-8]
+        self.offboard_wall_s = wall_s
+
+    def offboard_attitude(self, target, wall_s: float) -> None:
+        """A SET_ATTITUDE_TARGET (``control.attitude.AttitudeTarget``)."""
+        self.offboard.update_attitude(target)
+        self.offboard_wall_s = wall_s
 
     def offboard_stream_ok(self, wall_s: float) -> bool:
-        times = [t for t in self.offboard_times if wall_s - t <= 1.0]
-        if not times or wall_s - times[-1] > self.params["COM_OF_LOSS_T"]:
-            return False
-        return len(times) >= OFFBOARD_MIN_RATE_HZ
+        return accepts(self.offboard_wall_s, wall_s, self.params["COM_OF_LOSS_T"])
 
     def tick_wall(self, wall_s: float) -> None:
         if self.mode is FlightMode.OFFBOARD and not self.offboard_persistent:
-            if not self.offboard_times or wall_s - self.offboard_times[-1] > self.params["COM_OF_LOSS_T"]:
+            if not self.offboard_stream_ok(wall_s):
                 self.statustext("offboard set-points lost: holding", 4)
                 self._hold_here()
+        elif self.mode in STICK_MODES and self.armed and not self.sticks_fresh(wall_s):
+            self._sticks_lost()
+
+    def _sticks_lost(self) -> None:
+        """PX4's manual-control loss failsafe in a stick mode (``NAV_RCL_ACT``)."""
+        action = int(self.params["NAV_RCL_ACT"])
+        if action == 0:
+            return
+        self.statustext("manual control lost", 4)
+        if action == 3 or self.landed != LandedState.IN_AIR:
+            self.land()
+        elif action == 2 and self.home_ned_m is not None:
+            self.return_to_launch()
+        else:
+            self._hold_here()
 
     # ---------------------------------------------------------------- control step
     def step(self, state) -> Reference | None:
@@ -253,8 +294,18 @@ class Autopilot:
         if plan is None:
             self._hold_here()
             plan = self.plan
+        attitude_target = getattr(plan, "attitude_target", None)
+        target = attitude_target(t, state) if attitude_target is not None else None
+        if target is not None:
+            self._attitude_land_detector(t, state, target)
+            return target if self.landed != LandedState.ON_GROUND or self.mode in TAKES_OFF else None
         pos, vel, acc = plan.sample(t, state)
-        ref = Reference(pos, vel, acc, self.heading, 0.0)
+        heading, yaw_rate = self.heading, 0.0
+        yaw_reference = getattr(plan, "yaw_reference", None)
+        yaw = yaw_reference(t, state) if yaw_reference is not None else None
+        if yaw is not None:
+            heading, yaw_rate = yaw
+        ref = Reference(pos, vel, acc, heading, yaw_rate)
         if self.mode is FlightMode.TAKEOFF and self.landed != LandedState.ON_GROUND and plan.done(t, state):
             if abs(state.pos_ned_m[2] - pos[2]) < TAKEOFF_DONE_M:
                 self.landed = LandedState.IN_AIR
@@ -301,6 +352,26 @@ class Autopilot:
             self.landed = LandedState.LANDING
         still = abs(vz) < self.params["LNDMC_Z_VEL_MAX"] and ref.pos_ned_m[2] - pz > TOUCHDOWN_LAG_M
         if descending and still:
+            if self._still_since is None:
+                self._still_since = t
+            elif t - self._still_since >= TOUCHDOWN_TIME_S:
+                self._touchdown(t)
+        else:
+            self._still_since = None
+
+    def _attitude_land_detector(self, t: float, state, target) -> None:
+        """Attitude and body-rate set-points: airborne once above the arming point, touchdown
+        when the thrust is below half the hover thrust and the vehicle does not move."""
+        base = self.arm_point_ned_m[2] if self.arm_point_ned_m is not None else 0.0
+        if self.landed == LandedState.ON_GROUND:
+            if base - state.pos_ned_m[2] > AIRBORNE_HEIGHT_M:
+                self.landed = LandedState.IN_AIR
+            else:
+                self._auto_disarm(t)
+            return
+        hover_n = self.params.mass_kg * 9.81
+        still = abs(state.vel_ned_m_s[2]) < self.params["LNDMC_Z_VEL_MAX"]
+        if target.thrust_n < LOW_THRUST_FRACTION * hover_n and still:
             if self._still_since is None:
                 self._still_since = t
             elif t - self._still_since >= TOUCHDOWN_TIME_S:

@@ -14,6 +14,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from . import codec
 from .autopilot import MavResult
 from .modes import MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, FlightMode, mode_from_px4
+from .orbit import do_orbit
 from .telemetry import MSG_NAME
 
 FORCE_MAGIC = 21196
@@ -180,6 +181,7 @@ TABLE = {
     mavlink.MAV_CMD_REQUEST_MESSAGE: request_message,
     mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: request_capabilities,
     mavlink.MAV_CMD_GET_HOME_POSITION: get_home_position,
+    mavlink.MAV_CMD_DO_ORBIT: do_orbit,
 }
 
 # commands offered to the mission service first (it answers them when it handles them)

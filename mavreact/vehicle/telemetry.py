@@ -16,6 +16,7 @@ from sitl.quaternion import to_euler
 
 from . import codec
 from .modes import heartbeat_mode_fields
+from .orbit import orbit_execution_status
 
 MAV_TYPE_QUADROTOR = 2
 MAV_AUTOPILOT_PX4 = 12
@@ -236,6 +237,7 @@ STREAMS = {
     "NAMED_VALUE_FLOAT": (10.0, reactive_law),
     "POSITION_TARGET_LOCAL_NED": (10.0, position_target_local_ned),
     "NAV_CONTROLLER_OUTPUT": (2.0, nav_controller_output),
+    "ORBIT_EXECUTION_STATUS": (2.0, orbit_execution_status),
 }
 
 # messages a ground station may ask for once (MAV_CMD_REQUEST_MESSAGE)

@@ -14,6 +14,7 @@ from struct import error as struct_error
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from mavreact.control.attitude import AttitudeTarget, attitude_control
 from mavreact.control.law import reactive_control
 from mavreact.control.mixer import mix
 from sitl.busypoll import BusyPoll, settle_gc
@@ -86,7 +87,8 @@ class Vehicle:
                 print(f"controller: mission service failed to start: {exc}", file=sys.stderr)
         self.autopilot.mission = self.mission
         self.motors = ZERO4
-        self.reference = None  # the last Reference the autopilot gave the law (None: motors off)
+        self.reference = None  # the last Reference the autopilot gave the law (None: motors off or attitude)
+        self.attitude_target = None  # the last AttitudeTarget the law's attitude part flew
         self.control_output = None  # the last (T, tau) the law commanded
         self.rejected = 0  # well-formed frames with unusable content (NaN, unknown command or parameter)
         self.denied = 0  # writes refused by the signing rule (unsigned, badly signed, replayed)
@@ -225,14 +227,21 @@ class Vehicle:
                 ap.home_ned_m = tuple(state.pos_ned_m)
                 ap.fly_setpoint(self.fly_setpoint)
         ref = ap.step(state)
+        attitude = None
+        if ref.__class__ is AttitudeTarget:  # attitude / body-rate set-points: the law's attitude part
+            attitude, ref = ref, None
         self.reference = ref
-        if ref is None:
+        self.attitude_target = attitude
+        if ref is None and attitude is None:
             motors = ZERO4
             self.control_output = None
         else:
             p = self.params
-            out = reactive_control(state.pos_ned_m, state.vel_ned_m_s, state.q, state.omega_b_rad_s, ref,
-                                   p.gains, p.mass_kg)
+            if attitude is not None:
+                out = attitude_control(state.q, state.omega_b_rad_s, attitude, p.gains)
+            else:
+                out = reactive_control(state.pos_ned_m, state.vel_ned_m_s, state.q, state.omega_b_rad_s, ref,
+                                       p.gains, p.mass_kg)
             self.control_output = out
             motors = mix(out[0], out[1], out[2], out[3], p.mixer_geometry)
             if not math.isfinite(motors[0] + motors[1] + motors[2] + motors[3]):  # each in [0, 1] or NaN

@@ -6,6 +6,7 @@ import math
 
 import pytest
 
+from mavreact.control.attitude import AttitudeTarget, attitude_control
 from mavreact.control.law import reactive_control
 from mavreact.control.mixer import mix
 from mavreact.vehicle.autopilot import Autopilot, LandedState, MavResult
@@ -39,6 +40,8 @@ class Rig:
             ref = self.ap.step(st)
             if ref is None:
                 u = (0.0, 0.0, 0.0, 0.0)
+            elif isinstance(ref, AttitudeTarget):
+                u = mix(*attitude_control(st.q, st.omega_b_rad_s, ref, self.params.gains), self.params.mixer_geometry)
             else:
                 assert self.ap.armed
                 out = reactive_control(st.pos_ned_m, st.vel_ned_m_s, st.q, st.omega_b_rad_s, ref,
@@ -122,17 +125,18 @@ def test_that_return_climbs_to_the_return_altitude_flies_home_and_lands():
     assert math.hypot(rig.pos[0], rig.pos[1]) < 0.1 and rig.pos[2] > -0.01
 
 
-def test_that_offboard_needs_a_stream_and_falls_back_to_hold_when_it_stops():
+def test_that_offboard_needs_a_recent_set_point_and_falls_back_to_hold_when_it_stops():
     rig = Rig()
     rig.run(0.1)
     assert rig.ap.set_mode(FlightMode.OFFBOARD, wall_s=100.0)[0] is MavResult.DENIED
     rig.ap.offboard_setpoint((0.0, 0.0, -3.0), None, None, None, 100.0)
-    assert rig.ap.set_mode(FlightMode.OFFBOARD, wall_s=100.1)[0] is MavResult.DENIED  # one sample is no stream
+    # PX4's rule: one set-point younger than COM_OF_LOSS_T is enough (MAVSDK sends one, then switches)
+    assert rig.ap.set_mode(FlightMode.OFFBOARD, wall_s=100.0 + rig.params["COM_OF_LOSS_T"] + 0.01)[0] \
+        is MavResult.DENIED
     rig.ap.offboard_setpoint((0.0, 0.0, -3.0), None, None, None, 100.2)
-    assert rig.ap.set_mode(FlightMode.OFFBOARD, wall_s=100.3)[0] is MavResult.ACCEPTED
+    assert rig.ap.set_mode(FlightMode.OFFBOARD, wall_s=100.2)[0] is MavResult.ACCEPTED
     rig.ap.arm(False, True)
-    # a raw step (no trajectory): the saturated law (alpha = 5 N) converges in ~15 s
-    rig.run(20)
+    rig.run(12)  # the 3 m climb within MPC_Z_VEL_MAX_UP, then the P law's tail
     assert abs(rig.pos[2] + 3.0) < 0.05
     rig.ap.tick_wall(100.2 + rig.params["COM_OF_LOSS_T"] - 0.01)
     assert rig.ap.mode is FlightMode.OFFBOARD
