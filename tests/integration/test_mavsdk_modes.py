@@ -259,8 +259,8 @@ async def do_orbit(d: Drone) -> dict:
     async for pv in d.telemetry.subscribe_position_velocity_ned():
         p = pv.position
         r = math.hypot(p.north_m - centre[0], p.east_m - centre[1])
-        if not radii and abs(r - 10.0) > 0.2:
-            continue  # still on the way to the circle
+        if not radii and math.hypot(pv.velocity.north_m_s, pv.velocity.east_m_s) < 2.9:
+            continue  # still on the way to the circle, or its phase still ramping up to 3 m/s
         radii.append(r)
         heading = math.radians((await d.telemetry.heading()).heading_deg)
         to_centre = math.atan2(centre[1] - p.east_m, centre[0] - p.north_m)
@@ -279,6 +279,10 @@ async def follow_me(d: Drone) -> tuple:
     await d.takeoff(5.0)
     (n0, e0, _), _ = await d.ned()
     await d.follow_me.start()
+
+    async def active(dr):  # MAVSDK takes the mode from the next HEARTBEAT (the example sleeps 8 s)
+        return await dr.follow_me.is_active()
+    await d.wait_for("follow-me active", active)
     target = (n0 + 10.0, e0 + 4.0)
     for k in range(4):  # the target walks 2 m north at a time, then stops
         lat, lon, _ = ned_to_geodetic(target[0] + 2.0 * k, target[1], 0.0, HOME)
@@ -305,6 +309,7 @@ async def manual_control(d: Drone) -> dict:
     await d.takeoff(5.0)
     sender = asyncio.create_task(stream())
     try:
+        await d.manual.set_manual_control_input(*sticks)  # fresh sticks before the switch, as the example
         await d.manual.start_position_control()
         sticks[0] = 0.5  # half stick forward: 10 m/s x expo(0.5): 2.30 m/s
 
@@ -330,7 +335,11 @@ async def manual_control(d: Drone) -> dict:
         await d.wait_for("the full-stick climb", climbing)
         sticks[2] = 0.5
         await d.manual.start_altitude_control()
-        await d.wait_for("altitude held", stopped)
+
+        async def level(dr):  # altitude mode holds the altitude; horizontally it coasts (PX4's)
+            _, v = await dr.ned()
+            return abs(v[2]) < 0.05
+        await d.wait_for("altitude held", level)
         out["mode"] = (await d.telemetry.flight_mode()).name
     finally:
         sender.cancel()
