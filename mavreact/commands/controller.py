@@ -104,7 +104,7 @@ def build_vehicle(args):
         if where:
             raise UserError(f"--params {args.params}: cannot save parameter changes there "
                             f"({where} is not a writable directory)")
-    params = ParamTable(path=args.params) if args.params else ParamTable()
+    params = ParamTable(path=args.params, sysid=sysid) if args.params else ParamTable(sysid=sysid)
     law_csv = getattr(args, "law_csv", None)
     if law_csv:
         where = _unwritable_dir(law_csv)

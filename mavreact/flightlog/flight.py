@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from mavreact.errors import UserError
+from mavreact.vehicle.params import decode_wire_value
 
 TRUTH_COLUMNS = ("t,px,py,pz,qw,qx,qy,qz,vx,vy,vz,wx,wy,wz,thrust,tau_x,tau_y,tau_z,pdx,pdy,pdz").split(",")
 TRUTH_NAMES = ("truth.csv", "truth.csv.part")
@@ -143,7 +144,7 @@ def load_tlog(path: Path, sysid: int | None = None) -> TlogData:
             elif mtype == "POSITION_TARGET_LOCAL_NED" and not msg.type_mask & 0b111:
                 tgt.append((msg.time_boot_ms * 1e-3, msg.x, msg.y, msg.z))
             elif mtype == "PARAM_VALUE":
-                data.params[msg.param_id] = float(msg.param_value)
+                data.params[msg.param_id] = float(decode_wire_value(msg.param_value, msg.param_type))
             elif mtype == "HOME_POSITION":
                 data.home = (msg.latitude * 1e-7, msg.longitude * 1e-7, msg.altitude * 1e-3)
             elif mtype == "STATUSTEXT":

@@ -19,7 +19,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from . import commands as cmds
 from .autopilot import MavResult
 from .modes import decode_custom_mode, mode_from_px4
-from .params import MAV_PARAM_TYPE_REAL32, SetResult, decode_param_id, param_id_bytes
+from .params import SetResult, decode_param_id, decode_wire_value, encode_wire_value, param_id_bytes
 
 MAV_COMP_ID_AUTOPILOT1 = 1
 MAX_SETPOINT_M = 1e5
@@ -86,10 +86,30 @@ def set_mode(v, msg, link) -> None:
 
 
 # ------------------------------------------------------------------ parameters
+# As PX4's MavlinkParametersManager: each value announced with its declared type (INT32 byte-wise);
+# an unknown name or index is answered PARAM_ERROR DOES_NOT_EXIST (PX4 sends exactly that, and
+# MAVSDK reports it as DOES_NOT_EXIST instead of waiting for a TIMEOUT). A PARAM_SET of the wrong
+# type or outside the declared range gets PARAM_ERROR TYPE_MISMATCH / VALUE_OUT_OF_RANGE (PX4 has
+# the first as a TODO and no range check; MAVSDK reports both clearly), then the unchanged
+# PARAM_VALUE (the protocol's rule: every write is answered with the current value) and a
+# STATUSTEXT saying why.
+MAV_PARAM_ERROR_TYPE_MISMATCH = 7  # common.xml's MAV_PARAM_ERROR; newer than pymavlink 2.4.50's copy
+_SET_ERRORS = {SetResult.UNKNOWN: mavlink.MAV_PARAM_ERROR_DOES_NOT_EXIST,
+               SetResult.REFUSED: mavlink.MAV_PARAM_ERROR_VALUE_OUT_OF_RANGE,
+               SetResult.WRONG_TYPE: MAV_PARAM_ERROR_TYPE_MISMATCH}
+
+
 def param_value(v, name: str):
     p = v.params
-    return mavlink.MAVLink_param_value_message(param_id_bytes(name).encode("ascii"), p[name],
-                                               MAV_PARAM_TYPE_REAL32, len(p), p.index(name))
+    spec = p.specs[name]
+    return mavlink.MAVLink_param_value_message(param_id_bytes(name).encode("ascii"),
+                                               encode_wire_value(p[name], spec.param_type),
+                                               spec.param_type, len(p), p.index(name))
+
+
+def _param_error(v, msg, link, name: str, index: int, error: int) -> None:
+    v.send(mavlink.MAVLink_param_error_message(msg.get_srcSystem(), msg.get_srcComponent(),
+                                               param_id_bytes(name).encode("ascii", "replace"), index, error), link)
 
 
 def param_request_list(v, msg, link) -> None:
@@ -105,11 +125,16 @@ def param_request_read(v, msg, link) -> None:
     p = v.params
     if msg.param_index >= 0:
         if msg.param_index >= len(p):
+            v.rejected += 1
+            _param_error(v, msg, link, "", msg.param_index, mavlink.MAV_PARAM_ERROR_DOES_NOT_EXIST)
             return
         name = p.names[msg.param_index]
     else:
         name = decode_param_id(msg.param_id)
         if name not in p.specs:
+            v.rejected += 1
+            _param_error(v, msg, link, name, -1, mavlink.MAV_PARAM_ERROR_DOES_NOT_EXIST)
+            v.statustext(f"[pm] unknown param: {name[:30]}", 4, link)
             return
     v.send(param_value(v, name), link)
 
@@ -121,18 +146,19 @@ def param_set(v, msg, link) -> None:
     if not v.write_allowed(msg, link):
         if name in v.params.specs:
             v.send(param_value(v, name), link)  # the value stands: the set did not happen
+        _param_error(v, msg, link, name, -1, mavlink.MAV_PARAM_ERROR_PERMISSION_DENIED)
         return
-    result, reason = v.params.set(name, msg.param_value)
+    result, reason = v.params.set(name, decode_wire_value(msg.param_value, msg.param_type), msg.param_type)
+    if result is SetResult.OK:
+        v.send(param_value(v, name))  # every link: all ground stations see the change
+        return
+    v.rejected += 1
+    _param_error(v, msg, link, name, -1, _SET_ERRORS[result])
     if result is SetResult.UNKNOWN:
-        v.rejected += 1
-        v.statustext(f"param {name[:30]}: unknown", 4, link)
+        v.statustext(f"[pm] unknown param: {name[:30]}", 4, link)
         return
-    if result is SetResult.REFUSED:
-        v.rejected += 1
-        v.statustext(reason, 4, link)
-        v.send(param_value(v, name), link)  # the old value: the set did not happen
-        return
-    v.send(param_value(v, name))  # every link: all ground stations see the change
+    v.statustext(reason, 4, link)
+    v.send(param_value(v, name), link)  # the old value: the set did not happen
 
 
 # ------------------------------------------------------------------ offboard

@@ -2,16 +2,19 @@
 flight limits, each with a default, a valid range and a unit.
 
 Names follow PX4 where PX4 has the parameter (``MPC_*``, ``MIS_*``, ``RTL_*``, ``COM_*``);
-the reactive law's own parameters carry a ``RCT_`` prefix, the mixer's ``MIX_``. Every value is
-sent as ``MAV_PARAM_TYPE_REAL32`` (integer-valued parameters too, so the bytewise and C-cast
-encodings agree and every ground station reads them the same). A change is visible to the next
-control step: consumers read ``table.version`` and rebuild what depends on it.
+the reactive law's own parameters carry a ``RCT_`` prefix, the mixer's ``MIX_``. Each parameter
+has a type, as PX4's do: ``integer=True`` declares ``MAV_PARAM_TYPE_INT32`` (enumerations, flags,
+ids), otherwise ``MAV_PARAM_TYPE_REAL32``. On the wire an INT32 travels byte-wise in the float
+field (PX4's ``MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE``: the int32's four bytes, not its
+value cast to float), see ``encode_wire_value`` / ``decode_wire_value``. A change is visible to
+the next control step: consumers read ``table.version`` and rebuild what depends on it.
 """
 from __future__ import annotations
 
 import enum
 import math
 import os
+import struct
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,8 +23,38 @@ from mavreact.control.gains import Gains, Saturation, ThrustLaw
 from mavreact.control.mixer import PAPER_QUAD_GEOMETRY, MixerGeometry
 from mavreact.errors import UserError
 
+MAV_PARAM_TYPE_INT32 = 6
 MAV_PARAM_TYPE_REAL32 = 9
 PARAM_ID_LEN = 16
+INT32_MIN, INT32_MAX = -2 ** 31, 2 ** 31 - 1
+_INT_TYPES = {1: (0, 255), 2: (-128, 127), 3: (0, 65535), 4: (-32768, 32767),
+              5: (0, 2 ** 32 - 1), 6: (INT32_MIN, INT32_MAX)}  # MAV_PARAM_TYPE_(U)INT8..32
+
+
+def encode_wire_value(value: float, param_type: int) -> float:
+    """The float that carries ``value`` in PARAM_VALUE/PARAM_SET under byte-wise encoding: an
+    integer type's bytes reinterpreted as a float32, a REAL32 as itself."""
+    if param_type in _INT_TYPES:
+        lo, hi = _INT_TYPES[param_type]
+        fmt = "<I" if lo == 0 else "<i"
+        return struct.unpack("<f", struct.pack(fmt, max(lo, min(hi, int(value)))))[0]
+    return float(value)
+
+
+def decode_wire_value(raw: float, param_type: int) -> float:
+    """The value a PARAM_VALUE/PARAM_SET float field carries (byte-wise encoding): an integer
+    type's value from the float32's bytes (``int`` for those), a REAL32 as is."""
+    if param_type in _INT_TYPES:
+        bits = struct.pack("<f", raw)
+        if param_type in (1, 3, 5):
+            return struct.unpack("<I", bits)[0] & (0xFF if param_type == 1 else 0xFFFF if param_type == 3 else 0xFFFFFFFF)
+        value = struct.unpack("<i", bits)[0]
+        if param_type == 2:
+            value = (value & 0xFF) - 256 * bool(value & 0x80)
+        elif param_type == 4:
+            value = (value & 0xFFFF) - 65536 * bool(value & 0x8000)
+        return value
+    return float(raw)
 
 
 @dataclass(frozen=True)
@@ -33,6 +66,16 @@ class ParamSpec:
     unit: str
     description: str
     integer: bool = False
+
+    @property
+    def param_type(self) -> int:
+        """The declared MAV_PARAM_TYPE: INT32 for integers, REAL32 otherwise."""
+        return MAV_PARAM_TYPE_INT32 if self.integer else MAV_PARAM_TYPE_REAL32
+
+    def coerce(self, value: float) -> float:
+        """The stored form of a valid value: an ``int`` for INT32, a float for REAL32 (kept in
+        double precision: the defaults are the paper's exact gains; the wire rounds to float32)."""
+        return int(value) if self.integer else float(value)
 
     def check(self, value: float) -> str | None:
         """None if ``value`` is valid, else a one-line reason."""
@@ -87,16 +130,19 @@ SPECS: tuple[ParamSpec, ...] = (
 class SetResult(enum.Enum):
     OK = "ok"
     UNKNOWN = "unknown"
-    REFUSED = "refused"
+    REFUSED = "refused"          # outside the range (or not finite / not an integer)
+    WRONG_TYPE = "wrong type"    # a PARAM_SET whose param_type is not the declared one
 
 
 class ParamTable:
     """Ordered parameter values with validation; ``version`` counts accepted changes."""
 
-    def __init__(self, specs: tuple[ParamSpec, ...] = SPECS, path: str | Path | None = None) -> None:
+    def __init__(self, specs: tuple[ParamSpec, ...] = SPECS, path: str | Path | None = None,
+                 sysid: int = 1) -> None:
         self.specs = {s.name: s for s in specs}
         self.names = [s.name for s in specs]
-        self.values = {s.name: float(s.default) for s in specs}
+        self.values = {s.name: s.coerce(s.default) for s in specs}
+        self.sysid = sysid  # the vehicle id written in the parameter file (QGC's column 1)
         self.version = 0
         self.path = Path(path) if path is not None else None
         self._derived: tuple | None = None
@@ -112,15 +158,20 @@ class ParamTable:
     def index(self, name: str) -> int:
         return self.names.index(name)
 
-    def set(self, name: str, value: float) -> tuple[SetResult, str]:
-        """Set one value; returns (result, reason). A refused value leaves the table as it was."""
+    def set(self, name: str, value: float, param_type: int | None = None) -> tuple[SetResult, str]:
+        """Set one value; returns (result, reason). ``param_type`` (a PARAM_SET's) must be the
+        declared type when given. A refused value leaves the table as it was."""
         spec = self.specs.get(name)
         if spec is None:
             return SetResult.UNKNOWN, f"unknown parameter {name!r}"
+        if param_type is not None and param_type != spec.param_type:
+            declared = "INT32" if spec.integer else "REAL32"
+            return SetResult.WRONG_TYPE, f"{name} is {declared}, got MAV_PARAM_TYPE {param_type}"
         value = float(value)
         reason = spec.check(value)
         if reason is not None:
             return SetResult.REFUSED, reason
+        value = spec.coerce(value)
         if self.values[name] != value:
             self.values[name] = value
             self.version += 1
@@ -170,7 +221,8 @@ def decode_param_id(raw) -> str:
 
 def load_file(path: Path, specs: dict[str, ParamSpec]) -> dict[str, float]:
     """Read ``NAME VALUE`` lines (MAVProxy style) or QGC's ``SYS COMP NAME VALUE TYPE``; ``#``
-    starts a comment. Unknown names and invalid values are errors naming file and line."""
+    starts a comment. Unknown names, invalid values and a QGC type column that is not the
+    declared type are errors naming file and line."""
     try:
         text = Path(path).read_text()
     except OSError as exc:
@@ -181,15 +233,19 @@ def load_file(path: Path, specs: dict[str, ParamSpec]) -> dict[str, float]:
         if not line:
             continue
         fields = line.replace(",", " ").split()
+        type_text = None
         if len(fields) == 2:
             name, value_text = fields
         elif len(fields) == 5:
-            name, value_text = fields[2], fields[3]
+            name, value_text, type_text = fields[2], fields[3], fields[4]
         else:
             raise UserError(f"{path}:{lineno}: expected 'NAME VALUE', got {raw.strip()!r}")
         spec = specs.get(name)
         if spec is None:
             raise UserError(f"{path}:{lineno}: unknown parameter {name!r}")
+        if type_text is not None and type_text != str(spec.param_type):
+            raise UserError(f"{path}:{lineno}: {name} has MAV_PARAM_TYPE {type_text!r}, "
+                            f"declared {spec.param_type} ({'INT32' if spec.integer else 'REAL32'})")
         try:
             value = float(value_text)
         except ValueError:
@@ -197,16 +253,21 @@ def load_file(path: Path, specs: dict[str, ParamSpec]) -> dict[str, float]:
         reason = spec.check(value)
         if reason is not None:
             raise UserError(f"{path}:{lineno}: {reason}")
-        values[name] = value
+        values[name] = spec.coerce(value)
     return values
 
 
 def save_file(path: Path, table: ParamTable) -> None:
-    """Write every value (``NAME VALUE`` lines) atomically: a temp file renamed over ``path``."""
+    """Write every value with its type, in QGroundControl's parameter file format (tab-separated
+    ``SYS COMP NAME VALUE TYPE``, which QGC and MAVProxy load), atomically: a temp file renamed
+    over ``path``."""
     path = Path(path)
-    lines = ["# mavreact vehicle parameters (NAME VALUE)"]
+    lines = ["# Onboard parameters for Vehicle %d (mavreact)" % table.sysid, "#",
+             "# Vehicle-Id Component-Id Name Value Type"]
     for name in table.names:
-        lines.append(f"{name} {table.values[name]:.9g}")
+        spec, value = table.specs[name], table.values[name]
+        text = str(int(value)) if spec.integer else f"{value:.9g}"
+        lines.append(f"{table.sysid}\t1\t{name}\t{text}\t{spec.param_type}")
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=str(path.parent or "."))
     try:
         with os.fdopen(fd, "w") as f:

@@ -114,10 +114,18 @@ class Client:
         base, main, sub = mavutil.px4_map[name]
         return self.command(mavutil.mavlink.MAV_CMD_DO_SET_MODE, base, main, sub)
 
-    def set_param(self, name: str, value: float):
+    def set_param(self, name: str, value: float, param_type: int | None = None):
+        """PARAM_SET with the declared type (INT32 byte-wise) unless ``param_type`` is given;
+        the PARAM_VALUE answer, its ``param_value`` decoded."""
+        from mavreact.vehicle.params import MAV_PARAM_TYPE_REAL32, SPECS, decode_wire_value, encode_wire_value
+        if param_type is None:
+            spec = next((s for s in SPECS if s.name == name), None)
+            param_type = spec.param_type if spec is not None else MAV_PARAM_TYPE_REAL32
         self.drain()
-        self.mav.param_set_send(self.sysid, 1, name.encode(), value, mavutil.mavlink.MAV_PARAM_TYPE_REAL32)
-        return self.wait_type("PARAM_VALUE", 5.0, lambda m: m.param_id == name)
+        self.mav.param_set_send(self.sysid, 1, name.encode(), encode_wire_value(value, param_type), param_type)
+        m = self.wait_type("PARAM_VALUE", 5.0, lambda m: m.param_id == name)
+        m.param_value = decode_wire_value(m.param_value, m.param_type)
+        return m
 
     def close(self) -> None:
         self.conn.close()

@@ -68,3 +68,46 @@ def test_that_a_bad_params_file_is_one_line_naming_file_and_line(tmp_path, text,
     with pytest.raises(UserError) as exc:
         ParamTable(path=f)
     assert needle in str(exc.value) and str(f) in str(exc.value) and "\n" not in str(exc.value)
+
+
+def test_that_integer_parameters_are_int32_and_travel_bytewise():
+    from mavreact.vehicle.params import (MAV_PARAM_TYPE_INT32, MAV_PARAM_TYPE_REAL32, decode_wire_value,
+                                         encode_wire_value)
+    import struct
+    spec = {s.name: s for s in SPECS}
+    assert spec["RCT_THR_LAW"].param_type == MAV_PARAM_TYPE_INT32
+    assert spec["RCT_KP"].param_type == MAV_PARAM_TYPE_REAL32
+    for n in (0, 1, -1, 7, 2 ** 31 - 1, -2 ** 31, 1310988):
+        raw = encode_wire_value(n, MAV_PARAM_TYPE_INT32)
+        assert struct.pack("<f", raw) == struct.pack("<i", n)  # the int's own bytes, not a cast
+        assert decode_wire_value(raw, MAV_PARAM_TYPE_INT32) == n
+    assert decode_wire_value(struct.unpack("<f", struct.pack("<i", 1))[0], MAV_PARAM_TYPE_INT32) == 1  # 1.4e-45
+    assert decode_wire_value(2.5, MAV_PARAM_TYPE_REAL32) == 2.5
+
+
+def test_that_a_set_of_the_wrong_type_is_refused_and_changes_nothing():
+    t = ParamTable()
+    assert t.set("RCT_THR_LAW", 1, 9)[0] is SetResult.WRONG_TYPE
+    assert t.set("RCT_KP", 3, 6)[0] is SetResult.WRONG_TYPE
+    assert t.version == 0 and t["RCT_THR_LAW"] == 0
+    assert t.set("RCT_THR_LAW", 1, 6) == (SetResult.OK, "") and isinstance(t["RCT_THR_LAW"], int)
+
+
+def test_that_the_params_file_keeps_types_in_qgc_format(tmp_path):
+    f = tmp_path / "vehicle.params"
+    t = ParamTable(path=f, sysid=7)
+    t.set("RCT_THR_LAW", 1)
+    t.set("RCT_KP", 2.25)
+    rows = {line.split("\t")[2]: line.split("\t") for line in f.read_text().splitlines() if not line.startswith("#")}
+    assert rows["RCT_THR_LAW"] == ["7", "1", "RCT_THR_LAW", "1", "6"]
+    assert rows["RCT_KP"] == ["7", "1", "RCT_KP", "2.25", "9"]
+    again = ParamTable(path=f)
+    assert again["RCT_THR_LAW"] == 1 and isinstance(again["RCT_THR_LAW"], int) and again["RCT_KP"] == 2.25
+
+
+def test_that_a_qgc_file_line_of_the_wrong_type_names_file_and_line(tmp_path):
+    f = tmp_path / "bad.params"
+    f.write_text("1\t1\tRCT_KP\t2.0\t9\n1\t1\tRCT_SAT\t1\t9\n")
+    with pytest.raises(UserError) as exc:
+        ParamTable(path=f)
+    assert f"{f}:2: RCT_SAT has MAV_PARAM_TYPE '9'" in str(exc.value)

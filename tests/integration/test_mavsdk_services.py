@@ -1,0 +1,128 @@
+"""MAVSDK-Python (>= 4, its C library) against one real ``sitl`` + ``controller`` pair, the
+vehicle-services flows of MAVSDK's examples written out here: all parameters with their types,
+uploading a QGC parameter file by type, PX4's answers to bad parameter requests (an error MAVSDK
+names, never a TIMEOUT). The vehicle is shared by the flows of this module (each flow leaves
+it as it found it)."""
+from __future__ import annotations
+
+import asyncio
+
+import pytest
+
+from conftest import Processes, allocate_instance, free_udp_port
+
+mavsdk = pytest.importorskip("mavsdk.asyncio", reason="MAVSDK-Python >= 4 (pip install mavsdk, the test extra)")
+pytestmark = [pytest.mark.integration, pytest.mark.slow]
+
+
+@pytest.fixture(scope="module")
+def vehicle(tmp_path_factory):
+    """(instance, Processes, tmp dir) of one vehicle flown at --speed max."""
+    tmp = tmp_path_factory.mktemp("mavsdk_services")
+    procs = Processes(tmp)
+    i = allocate_instance(1)
+    procs.mavreact("sitl", "--instance", str(i), "--speed", "max")
+    procs.mavreact("controller", "--instance", str(i), "--params", str(tmp / "vehicle.params"),
+                   "--gcs", f"127.0.0.1:{18570 + i},127.0.0.1:{free_udp_port()}")
+    yield i, procs, tmp
+    procs.stop_all()
+
+
+async def _with_system(instance: int, flow, timeout_s: float = 60.0):
+    async def run():
+        config = mavsdk.Configuration.create_with_component_type(mavsdk.ComponentType.GROUND_STATION)
+        async with mavsdk.Mavsdk(config) as sdk:
+            await sdk.add_any_connection(f"udpin://0.0.0.0:{14540 + instance}")
+            system = await sdk.first_autopilot(timeout_s=20.0)
+            assert system is not None, "MAVSDK found no autopilot"
+            return await flow(system)
+    return await asyncio.wait_for(run(), timeout_s)
+
+
+def run_flow(instance: int, flow, timeout_s: float = 60.0):
+    return asyncio.run(_with_system(instance, flow, timeout_s))
+
+
+# ------------------------------------------------------------------ parameters
+def test_that_all_params_lists_integers_as_int32_and_set_param_int_works(vehicle):
+    from mavsdk.asyncio.plugins.param import ParamAsync
+
+    async def flow(system):
+        param = ParamAsync(system)
+        listed = await param.get_all_params()
+        ints = {p.name: p.value for p in listed.int_params}
+        floats = {p.name: p.value for p in listed.float_params}
+        await param.set_param_int("RCT_THR_LAW", 1)
+        after = await param.get_param_int("RCT_THR_LAW")
+        await param.set_param_int("RCT_THR_LAW", 0)
+        return ints, floats, after
+
+    ints, floats, after = run_flow(vehicle[0], flow)
+    from mavreact.vehicle.params import SPECS
+    assert set(ints) == {s.name for s in SPECS if s.integer} and set(floats) == {s.name for s in SPECS if not s.integer}
+    assert ints["RCT_THR_LAW"] == 0 and ints["RCT_YAW_HOLD"] == 1
+    assert floats["RCT_KP"] == pytest.approx(next(s.default for s in SPECS if s.name == "RCT_KP"))
+    assert after == 1
+
+
+def test_that_a_qgc_parameter_file_uploads_by_type_and_is_saved_with_types(vehicle):
+    """As MAVSDK's upload_params example: each line of a QGC file set with set_param_int or
+    set_param_float by its type column; the vehicle's --params file then holds the same lines."""
+    from mavsdk.asyncio.plugins.param import ParamAsync
+    instance, _, tmp = vehicle
+    upload = "# QGC\n1\t1\tRCT_SAT\t1\t6\n1\t1\tRCT_KD\t2.75\t9\n1\t1\tMPC_XY_CRUISE\t6.5\t9\n"
+
+    async def flow(system):
+        param = ParamAsync(system)
+        for line in upload.splitlines():
+            if line.startswith("#"):
+                continue
+            _, _, name, value, ptype = line.split("\t")
+            if int(ptype) == 6:
+                await param.set_param_int(name, int(value))
+            else:
+                await param.set_param_float(name, float(value))
+        return (await param.get_param_int("RCT_SAT"), await param.get_param_float("RCT_KD"),
+                await param.get_param_float("MPC_XY_CRUISE"))
+
+    assert run_flow(instance, flow) == (1, 2.75, 6.5)
+    saved = {f[2]: (f[3], f[4]) for f in (line.split("\t") for line in (tmp / "vehicle.params").read_text().splitlines())
+             if len(f) == 5}
+    assert saved["RCT_SAT"] == ("1", "6") and saved["RCT_KD"] == ("2.75", "9") and saved["MPC_XY_CRUISE"] == ("6.5", "9")
+
+    async def restore(system):
+        param = ParamAsync(system)
+        await param.set_param_int("RCT_SAT", 0)
+        from mavreact.vehicle.params import SPECS
+        for s in SPECS:
+            if s.name in ("RCT_KD", "MPC_XY_CRUISE"):
+                await param.set_param_float(s.name, s.default)
+    run_flow(instance, restore)
+
+
+def test_that_bad_parameter_requests_get_an_error_mavsdk_names_not_a_timeout(vehicle):
+    from mavsdk.asyncio.plugins.param import ParamAsync, ParamError
+
+    async def flow(system):
+        param = ParamAsync(system)
+        results = {}
+        attempts = {"unknown get": lambda: param.get_param_float("NO_SUCH_PARAM"),
+                    "unknown set": lambda: param.set_param_int("SYS_NO_SUCH", 1),
+                    "out of range": lambda: param.set_param_float("RCT_KP", 1e6),
+                    "int out of range": lambda: param.set_param_int("RCT_SAT", 5),
+                    "float for an int": lambda: param.set_param_float("RCT_THR_LAW", 1.0)}
+        for what, call in attempts.items():
+            try:
+                await call()
+                results[what] = None
+            except ParamError as exc:
+                results[what] = exc.result.name
+        results["unchanged"] = (await param.get_param_float("RCT_KP"), await param.get_param_int("RCT_SAT"),
+                                await param.get_param_int("RCT_THR_LAW"))
+        return results
+
+    r = run_flow(vehicle[0], flow, timeout_s=30.0)  # MAVSDK's own TIMEOUT would come after many seconds
+    assert r["unknown get"] == "DOES_NOT_EXIST" and r["unknown set"] == "DOES_NOT_EXIST"
+    assert r["out of range"] == "VALUE_OUT_OF_RANGE" and r["int out of range"] == "VALUE_OUT_OF_RANGE"
+    assert r["float for an int"] == "TYPE_MISMATCH"
+    assert r["unchanged"] == (pytest.approx(2.0), 0, 0)
