@@ -96,6 +96,55 @@ class HilStateQuaternion(NamedTuple):
         return "HIL_STATE_QUATERNION"
 
 
+class HilSensor(NamedTuple):
+    """A decoded ``HIL_SENSOR``, field names and values as pymavlink's (already SI: m/s², rad/s,
+    gauss, hPa, m, °C; ``mavreact.vehicle.sensors`` turns it into a typed sample)."""
+
+    time_usec: int
+    xacc: float
+    yacc: float
+    zacc: float
+    xgyro: float
+    ygyro: float
+    zgyro: float
+    xmag: float
+    ymag: float
+    zmag: float
+    abs_pressure: float
+    diff_pressure: float
+    pressure_alt: float
+    temperature: float
+    fields_updated: int
+    id: int
+
+    def get_type(self) -> str:
+        return "HIL_SENSOR"
+
+
+class HilGps(NamedTuple):
+    """A decoded ``HIL_GPS``, field names and values as pymavlink's (MAVLink's integer scalings:
+    degE7, mm, cm, cm/s, cdeg)."""
+
+    time_usec: int
+    fix_type: int
+    lat: int
+    lon: int
+    alt: int
+    eph: int
+    epv: int
+    vel: int
+    vn: int
+    ve: int
+    vd: int
+    cog: int
+    satellites_visible: int
+    id: int
+    yaw: int
+
+    def get_type(self) -> str:
+        return "HIL_GPS"
+
+
 class Odometry(NamedTuple):
     """A decoded ``ODOMETRY``, field names and values as pymavlink's (arrays as tuples)."""
 
@@ -320,14 +369,25 @@ def _odometry(payload: bytes) -> Odometry:
                     f[14:35], f[35:56], f[58], f[59], f[60])
 
 
+def _hil_sensor(payload: bytes) -> HilSensor:
+    return HilSensor._make(_HIL_SENSOR.unpack(payload))
+
+
+def _hil_gps(payload: bytes) -> HilGps:
+    f = _HIL_GPS.unpack(payload)  # wire order: time, lat, lon, alt, eph, epv, vel, vn, ve, vd, cog, fix, sats, id, yaw
+    return HilGps(f[0], f[11], *f[1:11], *f[12:15])
+
+
 _STATE_DECODERS = {MSG_ID_HIL_STATE_QUATERNION: (_hil_state_quaternion, _HIL_STATE_QUATERNION.size),
-                   MSG_ID_ODOMETRY: (_odometry, _ODOMETRY.size)}
+                   MSG_ID_ODOMETRY: (_odometry, _ODOMETRY.size),
+                   MSG_ID_HIL_SENSOR: (_hil_sensor, _HIL_SENSOR.size),
+                   MSG_ID_HIL_GPS: (_hil_gps, _HIL_GPS.size)}
 
 
 class StateReader(_FrameReader):
-    """The controller's reader: the valid ``HIL_STATE_QUATERNION`` and ``ODOMETRY`` in the
-    received bytes, in order, as ``HilStateQuaternion`` / ``Odometry``. ``HIL_SENSOR`` and
-    ``HIL_GPS`` frames are CRC-checked and skipped without decoding their payloads."""
+    """The controller's reader: the valid ``HIL_SENSOR``, ``HIL_GPS``, ``ODOMETRY`` and
+    ``HIL_STATE_QUATERNION`` in the received bytes, in order, as ``HilSensor`` / ``HilGps`` /
+    ``Odometry`` / ``HilStateQuaternion`` (one ``struct.unpack`` each)."""
 
     def _decode(self, msg_id: int, buf, start: int, plen: int):
         d = _STATE_DECODERS.get(msg_id)

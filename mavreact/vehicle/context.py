@@ -4,7 +4,7 @@
 ``statustext(text, severity)``, ``write_allowed(msg, link)`` (the signing rule), ``home``
 (``sitl.geodesy.Home`` of the home position, or None), ``origin`` (the local NED origin),
 ``params`` (the ``ParamTable``), ``sysid``, ``t_s`` (latest sim time) and ``state`` (latest
-``VehicleState`` or None).
+``VehicleState`` or None), ``sensors`` (``sensors.SensorReadings``: the latest IMU and GPS samples).
 """
 from __future__ import annotations
 
@@ -41,6 +41,10 @@ class VehicleContext:
     @property
     def t_s(self) -> float:
         return self._vehicle.autopilot.t_s
+
+    @property
+    def sensors(self):
+        return self._vehicle.sensors
 
     @property
     def state(self):

@@ -95,8 +95,8 @@ class SimLink:
     def receive(self, data: bytes | None = None) -> tuple[list, bool]:
         """Read what is there (or take ``data``, bytes already read from the socket). Returns
         (messages, lost): lost is True when the connection closed. The messages are
-        ``sitl.wire.HilStateQuaternion`` / ``Odometry`` (pymavlink's field names), in arrival
-        order; HIL_SENSOR and HIL_GPS are skipped."""
+        ``sitl.wire.HilSensor`` / ``HilGps`` / ``Odometry`` / ``HilStateQuaternion`` (pymavlink's
+        field names), in arrival order."""
         if data is None:
             try:
                 data = self.sock.recv(65536)

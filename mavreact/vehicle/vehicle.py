@@ -18,7 +18,7 @@ from mavreact.control.law import reactive_control
 from mavreact.control.mixer import mix
 from sitl.busypoll import BusyPoll, settle_gc
 from sitl.geodesy import Home
-from sitl.wire import HilStateQuaternion, Odometry
+from sitl.wire import HilGps, HilSensor, HilStateQuaternion, Odometry
 
 from . import ground
 from .autopilot import Autopilot
@@ -27,6 +27,7 @@ from .estimator import Estimator
 from .failsafe import DatalinkFailsafe
 from .modes import FlightMode
 from .params import ParamTable
+from .sensors import SensorReadings
 from .simlink import SimLink
 from .telemetry import ON_REQUEST, STATUSTEXT_CHUNK, STREAMS, Scheduler, statustext_chunks
 
@@ -73,6 +74,7 @@ class Vehicle:
         self.params = params if params is not None else ParamTable()
         self.origin = origin if origin is not None else Home(*DEFAULT_HOME)
         self.estimator = Estimator(self.origin, noise)
+        self.sensors = SensorReadings()  # the latest HIL_SENSOR / HIL_GPS as SI samples
         self.sim = SimLink(sim_addr[0], sim_addr[1], self.sysid, clock=clock)
         self.scheduler = Scheduler()
         self.ctx = VehicleContext(self)
@@ -259,6 +261,10 @@ class Vehicle:
                 self.on_state(m, self._odometry)
                 self._controls_sent = time.perf_counter()
                 self._odometry = None
+            elif kind is HilSensor:
+                self.sensors.on_hil_sensor(m)
+            elif kind is HilGps:
+                self.sensors.on_hil_gps(m)
             elif kind is Odometry:
                 self._odometry = m
         if msgs:

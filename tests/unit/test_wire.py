@@ -9,7 +9,8 @@ import pytest
 from hypothesis import given, settings, strategies as st
 from pymavlink.dialects.v20 import common as mavlink
 
-from sitl.wire import FIELDS_IMU_MAG_BARO, ControlsReader, Encoder, HilStateQuaternion, Odometry, StateReader
+from sitl.wire import (FIELDS_IMU_MAG_BARO, ControlsReader, Encoder, HilGps, HilSensor, HilStateQuaternion, Odometry,
+                       StateReader)
 
 
 def pymavlink_parse(data: bytes) -> list:
@@ -175,7 +176,8 @@ def _same(a, b) -> bool:
 
 
 def _assert_decoded_like_pymavlink(ours: list, data: bytes) -> None:
-    theirs = [m for m in pymavlink_parse(data) if m.get_type() in ("HIL_STATE_QUATERNION", "ODOMETRY")]
+    theirs = [m for m in pymavlink_parse(data)
+              if m.get_type() in ("HIL_STATE_QUATERNION", "ODOMETRY", "HIL_SENSOR", "HIL_GPS")]
     assert [m.get_type() for m in ours] == [m.get_type() for m in theirs]
     for o, t in zip(ours, theirs):
         for name in t.get_fieldnames():
@@ -198,7 +200,7 @@ def test_that_state_frames_split_anywhere_decode_the_same():
         enc.odometry(4000, (1.0, 2.0, -3.0), (1.0, 0.0, 0.0, 0.0), (0.1, 0.2, 0.3), (0.0, 0.0, 0.1)) + \
         enc.hil_state_quaternion(4000, (1, 0, 0, 0), (0, 0, 0.1), 47.3, 8.5, 488.0, (0.1, 0.2, 0.3), (0, 0, -9.8))
     whole = StateReader().feed(data)
-    assert [type(m) for m in whole] == [Odometry, HilStateQuaternion]
+    assert [type(m) for m in whole] == [HilSensor, HilGps, Odometry, HilStateQuaternion]
     _assert_decoded_like_pymavlink(whole, data)
     for cut in range(len(data) + 1):
         r = StateReader()
