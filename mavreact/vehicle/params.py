@@ -23,6 +23,8 @@ from mavreact.control.gains import Gains, Saturation, ThrustLaw
 from mavreact.control.mixer import PAPER_QUAD_GEOMETRY, MixerGeometry
 from mavreact.errors import UserError
 
+from . import sensor_cal
+
 MAV_PARAM_TYPE_INT32 = 6
 MAV_PARAM_TYPE_REAL32 = 9
 PARAM_ID_LEN = 16
@@ -124,6 +126,8 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("COM_DL_LOSS_T", 10.0, 0.0, 300.0, "s",
               "ground-station heartbeat loss before a mission/offboard flight returns (wall time; 0: off)"),
     ParamSpec("LNDMC_Z_VEL_MAX", 0.25, 0.01, 5.0, "m/s", "vertical speed below which a landing is touchdown"),
+    # sensor calibration, PX4's names (mavreact.vehicle.sensor_cal applies them)
+    *(ParamSpec(*row) for row in sensor_cal.param_rows()),
 )
 
 

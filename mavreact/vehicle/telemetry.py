@@ -15,6 +15,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from sitl.quaternion import to_euler
 
 from . import codec
+from .imu_streams import STREAMS as IMU_STREAMS
 from .modes import heartbeat_mode_fields
 
 MAV_TYPE_QUADROTOR = 2
@@ -237,6 +238,7 @@ STREAMS = {
     "POSITION_TARGET_LOCAL_NED": (10.0, position_target_local_ned),
     "NAV_CONTROLLER_OUTPUT": (2.0, nav_controller_output),
 }
+STREAMS.update(IMU_STREAMS)  # HIGHRES_IMU, SCALED_IMU, RAW_IMU (mavreact.vehicle.imu_streams)
 
 # messages a ground station may ask for once (MAV_CMD_REQUEST_MESSAGE)
 ON_REQUEST = {name: builder for name, (_, builder) in STREAMS.items()}
@@ -251,8 +253,12 @@ class Scheduler:
 
     def __init__(self, streams: dict = STREAMS) -> None:
         self.streams = streams
-        self.interval_s = {name: 1.0 / rate for name, (rate, _) in streams.items()}
+        self.interval_s = {name: self._default_s(name) for name in streams}
         self.next_s = {name: 0.0 for name in streams}
+
+    def _default_s(self, name: str) -> float:
+        rate = self.streams[name][0]
+        return 1.0 / rate if rate > 0 else math.inf  # 0 Hz: off until asked for
 
     def set_interval(self, name: str, interval_us: float) -> bool:
         """SET_MESSAGE_INTERVAL semantics: -1 disable, 0 default, > 0 microseconds."""
@@ -261,7 +267,7 @@ class Scheduler:
         if interval_us < 0:
             self.interval_s[name] = math.inf
         elif interval_us == 0:
-            self.interval_s[name] = 1.0 / self.streams[name][0]
+            self.interval_s[name] = self._default_s(name)
         else:
             self.interval_s[name] = max(interval_us * 1e-6, 1e-3)
         self.next_s[name] = 0.0

@@ -126,3 +126,38 @@ def test_that_bad_parameter_requests_get_an_error_mavsdk_names_not_a_timeout(veh
     assert r["out of range"] == "VALUE_OUT_OF_RANGE" and r["int out of range"] == "VALUE_OUT_OF_RANGE"
     assert r["float for an int"] == "TYPE_MISMATCH"
     assert r["unchanged"] == (pytest.approx(2.0), 0, 0)
+
+
+# ------------------------------------------------------------------ IMU streams
+def test_that_set_rate_imu_200_gives_highres_imu_at_200_hz_with_the_resting_specific_force(vehicle):
+    import time
+
+    from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
+
+    async def flow(system):
+        telemetry = TelemetryAsync(system)
+        await telemetry.set_rate_imu(200.0)
+        await telemetry.set_rate_scaled_imu(20.0)
+        await telemetry.set_rate_raw_imu(20.0)
+        samples = []
+        async for imu in telemetry.subscribe_imu():
+            samples.append((time.monotonic(), imu))
+            if len(samples) >= 300:
+                break
+        scaled = await anext(aiter(telemetry.subscribe_scaled_imu()))
+        raw = await anext(aiter(telemetry.subscribe_raw_imu()))
+        await telemetry.set_rate_imu(50.0)
+        return samples, scaled, raw
+
+    samples, scaled, raw = run_flow(vehicle[0], flow)
+    window = [t for t, _ in samples[100:]]  # after the rate change has taken effect
+    rate_hz = (len(window) - 1) / (window[-1] - window[0])
+    assert 150.0 < rate_hz < 230.0, rate_hz  # 200 Hz of wall time (the vehicle runs at --speed max)
+    stamps = [imu.timestamp_us for _, imu in samples]
+    assert len(set(stamps)) == len(stamps)  # each sample once, never a copy
+    imu = samples[-1][1]
+    assert abs(imu.acceleration_frd.down_m_s2 + 9.81) < 0.1 and abs(imu.acceleration_frd.forward_m_s2) < 0.1
+    assert abs(imu.angular_velocity_frd.down_rad_s) < 0.01 and imu.magnetic_field_frd.down_gauss > 0.3
+    # SCALED_IMU and RAW_IMU carry mG; MAVSDK converts SCALED_IMU's to m/s^2 and passes RAW_IMU's
+    # integers through (raw sensor units)
+    assert abs(scaled.acceleration_frd.down_m_s2 + 9.81) < 0.1 and abs(raw.acceleration_frd.down_m_s2 + 1000.0) < 10

@@ -1,0 +1,98 @@
+"""Sensor calibration as PX4 stores and applies it: the ``CAL_*`` / ``SENS_BOARD_*`` parameters
+and the correction of a raw IMU sample with them (pure functions).
+
+PX4's ``lib/sensor_calibration``: accelerometer ``(raw - CAL_ACC0_[XYZ]OFF) * CAL_ACC0_[XYZ]SCALE``,
+gyroscope ``raw - CAL_GYRO0_[XYZ]OFF``, magnetometer ``(raw - CAL_MAG0_[XYZ]OFF) * CAL_MAG0_[XYZ]SCALE``,
+then all three rotated by the board-level offsets ``SENS_BOARD_X_OFF`` / ``Y_OFF`` / ``Z_OFF``
+(degrees, roll/pitch/yaw of the board in the body; level-horizon calibration sets them).
+Offsets in m/s², rad/s and gauss. ``CAL_*_ID`` are the device ids PX4 SITL's simulated sensors
+carry (QGroundControl reads a non-zero id as "calibrated").
+"""
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+ACCEL_DEVICE_ID = 1310988  # PX4 SITL's simulated accelerometer and gyro (SIMULATOR bus)
+GYRO_DEVICE_ID = 1310988
+MAG_DEVICE_ID = 197388
+
+AXES = "XYZ"
+
+
+def param_rows():
+    """(name, default, min, max, unit, description, integer) of every calibration parameter."""
+    rows = [("CAL_ACC0_ID", ACCEL_DEVICE_ID, 0, 2 ** 31 - 1, "", "accelerometer 0 device id", True),
+            ("CAL_GYRO0_ID", GYRO_DEVICE_ID, 0, 2 ** 31 - 1, "", "gyroscope 0 device id", True),
+            ("CAL_MAG0_ID", MAG_DEVICE_ID, 0, 2 ** 31 - 1, "", "magnetometer 0 device id", True),
+            ("CAL_MAG0_ROT", 0, -1, 40, "", "magnetometer 0 rotation (0: none)", True)]
+    for a in AXES:
+        rows.append((f"CAL_ACC0_{a}OFF", 0.0, -20.0, 20.0, "m/s^2", f"accelerometer {a} offset", False))
+    for a in AXES:
+        rows.append((f"CAL_ACC0_{a}SCALE", 1.0, 0.5, 1.5, "", f"accelerometer {a} scale", False))
+    for a in AXES:
+        rows.append((f"CAL_GYRO0_{a}OFF", 0.0, -10.0, 10.0, "rad/s", f"gyroscope {a} offset", False))
+    for a in AXES:
+        rows.append((f"CAL_MAG0_{a}OFF", 0.0, -10.0, 10.0, "gauss", f"magnetometer {a} offset", False))
+    for a in AXES:
+        rows.append((f"CAL_MAG0_{a}SCALE", 1.0, 0.1, 10.0, "", f"magnetometer {a} scale", False))
+    rows += [("SENS_BOARD_ROT", 0, 0, 40, "", "board rotation (0: none)", True),
+             ("SENS_BOARD_X_OFF", 0.0, -45.0, 45.0, "deg", "board roll offset (level horizon)", False),
+             ("SENS_BOARD_Y_OFF", 0.0, -45.0, 45.0, "deg", "board pitch offset (level horizon)", False),
+             ("SENS_BOARD_Z_OFF", 0.0, -45.0, 45.0, "deg", "board yaw offset", False)]
+    return rows
+
+
+class Calibration(NamedTuple):
+    acc_off: tuple
+    acc_scale: tuple
+    gyro_off: tuple
+    mag_off: tuple
+    mag_scale: tuple
+    board_rpy_rad: tuple
+
+    @classmethod
+    def from_params(cls, p) -> "Calibration":
+        v = lambda fmt: tuple(float(p[fmt.format(a)]) for a in AXES)  # noqa: E731
+        return cls(v("CAL_ACC0_{}OFF"), v("CAL_ACC0_{}SCALE"), v("CAL_GYRO0_{}OFF"), v("CAL_MAG0_{}OFF"),
+                   v("CAL_MAG0_{}SCALE"), tuple(math.radians(float(p[f"SENS_BOARD_{a}_OFF"])) for a in AXES))
+
+
+def euler_matrix(roll: float, pitch: float, yaw: float) -> tuple:
+    """The rotation matrix of ZYX Euler angles (rows), as PX4's ``Dcmf(Eulerf(r, p, y))``."""
+    cr, sr, cp, sp, cy, sy = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch), math.cos(yaw), math.sin(yaw)
+    return ((cp * cy, sr * sp * cy - cr * sy, cr * sp * cy + sr * sy),
+            (cp * sy, sr * sp * sy + cr * cy, cr * sp * sy - sr * cy),
+            (-sp, sr * cp, cr * cp))
+
+
+def rotate(m, v) -> tuple:
+    return tuple(m[i][0] * v[0] + m[i][1] * v[1] + m[i][2] * v[2] for i in range(3))
+
+
+def correct(cal: Calibration, acc, gyro, mag) -> tuple:
+    """(acc m/s², gyro rad/s, mag gauss) of a raw sample, calibrated as PX4 does."""
+    m = euler_matrix(*cal.board_rpy_rad)
+    a = rotate(m, tuple((r - o) * s for r, o, s in zip(acc, cal.acc_off, cal.acc_scale)))
+    g = rotate(m, tuple(r - o for r, o in zip(gyro, cal.gyro_off)))
+    b = rotate(m, tuple((r - o) * s for r, o, s in zip(mag, cal.mag_off, cal.mag_scale)))
+    return a, g, b
+
+
+class Corrector:
+    """Keeps the ``Calibration`` of a ``ParamTable`` current (rebuilt when ``version`` moves)."""
+
+    def __init__(self, params) -> None:
+        self.params = params
+        self._version = None
+        self._cal = None
+
+    @property
+    def calibration(self) -> Calibration:
+        if self._version != self.params.version or self._cal is None:
+            self._cal = Calibration.from_params(self.params)
+            self._version = self.params.version
+        return self._cal
+
+    def __call__(self, imu) -> tuple:
+        return correct(self.calibration, imu.acc_frd_m_s2, imu.gyro_frd_rad_s, imu.mag_frd_gauss)
