@@ -8,8 +8,12 @@ re-requested every ``ITEM_TIMEOUT_S`` of wall time, ``MAX_RETRIES`` times), a ca
 (``MISSION_ACK`` from the uploader, which must pass ``write_allowed`` too), an invalid item, or a new ``MISSION_COUNT`` drop the upload
 and keep the old mission, flying. Download answers ``MISSION_REQUEST_LIST`` and every
 (possibly parallel, possibly repeated) ``MISSION_REQUEST_INT`` / ``MISSION_REQUEST`` from the
-store, so items come back exactly as uploaded. Fence and rally types are answered
-``MAV_MISSION_UNSUPPORTED``. Writes need ``ctx.write_allowed`` (signing), else ``DENIED``.
+store, so items come back exactly as uploaded. All of it works for the three mission types
+(``MAV_MISSION_TYPE_MISSION``, ``FENCE``, ``RALLY``), each with its own store
+(``mavreact.mission.store.MissionStores``) and checks (``mavreact.mission.fence_items``); one
+transfer at a time, as PX4; ``MISSION_CLEAR_ALL`` clears one type or, with
+``MAV_MISSION_TYPE_ALL``, all three. Another type is answered ``MAV_MISSION_UNSUPPORTED``.
+Writes need ``ctx.write_allowed`` (signing), else ``DENIED``.
 
 Flying: ``reference(t_s, state)`` runs a ``mavreact.mission.executor.MissionExecutor`` on the
 stored mission; its progress goes out as ``MISSION_CURRENT`` (on every change and at
@@ -22,9 +26,15 @@ import math
 from pymavlink.dialects.v20 import common as mavlink
 
 from mavreact.mission.executor import Event, MissionExecutor
-from mavreact.mission.items import MISSION_TYPE_MISSION
+from mavreact.mission.items import (
+    MISSION_TYPE_ALL,
+    MISSION_TYPE_FENCE,
+    MISSION_TYPE_MISSION,
+    MISSION_TYPE_NAMES,
+    MISSION_TYPES,
+)
 from mavreact.mission.stages import Limits
-from mavreact.mission.store import MissionStore, Upload
+from mavreact.mission.store import MissionStore, MissionStores, Upload
 from mavreact.mission.validate import MissionResult, Verdict, result_name
 from mavreact.mission.wire import MissionState, item_from_message, item_to_message
 
@@ -34,7 +44,6 @@ CURRENT_PERIOD_S = 1.0
 RESUME_GAP_S = 0.5  # sim time without a reference call: the mode was left and re-entered
 
 SEV_ERROR, SEV_WARNING, SEV_INFO = 3, 4, 6
-MAV_MISSION_TYPE_ALL = 255
 MAV_CMD_DO_SET_MISSION_CURRENT = 224
 MAV_CMD_MISSION_START = 300
 MAV_RESULT_ACCEPTED, MAV_RESULT_DENIED, MAV_RESULT_FAILED = 0, 2, 4
@@ -46,10 +55,13 @@ _MISSION_MESSAGES = frozenset({
 
 
 class _Transfer:
-    """One upload in progress: who sends it, over which link, and its retry clock."""
+    """One upload in progress: of which type, into which store, who sends it, over which link,
+    and its retry clock."""
 
-    def __init__(self, upload: Upload, link, peer: tuple[int, int]) -> None:
+    def __init__(self, upload: Upload, link, peer: tuple[int, int], store: MissionStore) -> None:
         self.upload = upload
+        self.store = store
+        self.mission_type = store.mission_type
         self.link = link
         self.peer = peer
         self.retries = 0
@@ -61,10 +73,11 @@ class MissionService:
 
     def __init__(self, ctx, limit_items: int | None = None, stream_current: bool = False) -> None:
         self.ctx = ctx
-        self.store = MissionStore(limit_items) if limit_items else MissionStore()
+        self.stores = MissionStores(limit_items) if limit_items else MissionStores()
+        self.store = self.stores.mission  # the mission flown (type MISSION)
         self.stream_current = stream_current  # True: tick sends MISSION_CURRENT (the vehicle's streams do not)
         self._transfer: _Transfer | None = None
-        self._last_upload: tuple | None = None  # (peer, count) of the last accepted upload, to re-ACK
+        self._last_upload: tuple | None = None  # (peer, count, type) of the last accepted upload, to re-ACK
         self._executor: MissionExecutor | None = None
         self._executor_generation = -1
         self._current_seq = 0
@@ -175,31 +188,35 @@ class MissionService:
     # ------------------------------------------------------------------ upload
     def _on_count(self, msg, link) -> None:
         mission_type = getattr(msg, "mission_type", MISSION_TYPE_MISSION)
-        if mission_type != MISSION_TYPE_MISSION:
+        store = self.stores.get(mission_type)
+        if store is None:
             self._ack(msg, link, MissionResult.UNSUPPORTED, mission_type,
-                      f"mission type {mission_type} (fence/rally) is not supported")
+                      f"mission type {mission_type} is not supported (0 mission, 1 fence, 2 rally)")
             return
+        what = MISSION_TYPE_NAMES[mission_type]
         if not self.ctx.write_allowed(msg, link):
-            self._ack(msg, link, MissionResult.DENIED, reason="mission upload denied: unsigned message")
+            self._ack(msg, link, MissionResult.DENIED, mission_type, f"{what} upload denied: unsigned message")
             return
         if self._transfer is not None:
-            same = self._transfer.peer == _peer(msg) and self._transfer.upload.count == msg.count
-            if same and self._transfer.upload.next_seq == 0:  # a repeated MISSION_COUNT: request again
-                self._transfer.last_activity_s = None
-                self._request(self._transfer)
+            tr = self._transfer
+            same = tr.peer == _peer(msg) and tr.upload.count == msg.count and tr.mission_type == mission_type
+            if same and tr.upload.next_seq == 0:  # a repeated MISSION_COUNT: request again
+                tr.last_activity_s = None
+                self._request(tr)
                 return
-            self.ctx.statustext("mission upload restarted by a new MISSION_COUNT; old mission kept", SEV_WARNING)
+            old = MISSION_TYPE_NAMES[tr.mission_type]
+            self.ctx.statustext(f"{old} upload restarted by a new MISSION_COUNT; old {old} kept", SEV_WARNING)
             self._transfer = None
-        begun = self.store.begin_upload(int(msg.count), self.ctx.home)
+        begun = store.begin_upload(int(msg.count), self.ctx.home)
         if isinstance(begun, Verdict):
-            self._ack(msg, link, begun.result, reason=f"mission upload refused: {begun.reason}")
+            self._ack(msg, link, begun.result, mission_type, f"{what} upload refused: {begun.reason}")
             return
         if begun.count == 0:
-            self._clear_mission()
-            self._ack(msg, link, MissionResult.ACCEPTED)
+            self._clear(mission_type)
+            self._ack(msg, link, MissionResult.ACCEPTED, mission_type)
             return
         self._last_upload = None
-        self._transfer = _Transfer(begun, link, _peer(msg))
+        self._transfer = _Transfer(begun, link, _peer(msg), store)
         self._request(self._transfer)
 
     def _on_item(self, msg, link) -> None:
@@ -207,19 +224,22 @@ class MissionService:
         mission_type = getattr(msg, "mission_type", MISSION_TYPE_MISSION)
         if tr is None or tr.peer != _peer(msg):
             last = self._last_upload
-            if last is not None and last == (_peer(msg), msg.seq + 1) and mission_type == MISSION_TYPE_MISSION:
-                self._ack(msg, link, MissionResult.ACCEPTED)  # our ACK was lost: the uploader repeats its last item
+            if last is not None and last == (_peer(msg), msg.seq + 1, mission_type):
+                self._ack(msg, link, MissionResult.ACCEPTED, mission_type)  # our ACK was lost: the uploader repeats its last item
             return
-        if mission_type != MISSION_TYPE_MISSION:
+        what = MISSION_TYPE_NAMES[tr.mission_type]
+        if mission_type != tr.mission_type:  # as PX4: an item of another type ends the transfer with an error
+            self._abort(MissionResult.ERROR, f"{what} upload refused: item {msg.seq} is of mission type {mission_type}, "
+                        f"the upload of type {tr.mission_type}; old {what} kept")
             return
         if not self.ctx.write_allowed(msg, link):
-            self._abort(MissionResult.DENIED, "mission upload denied: unsigned message")
+            self._abort(MissionResult.DENIED, f"{what} upload denied: unsigned message")
             return
         if msg.seq < tr.upload.next_seq:  # a duplicate (our request was repeated): already have it
             return
         verdict = tr.upload.add(item_from_message(msg))
         if not verdict.ok:
-            self._abort(verdict.result, f"mission upload refused: {verdict.reason}; old mission kept")
+            self._abort(verdict.result, f"{what} upload refused: {verdict.reason}; old {what} kept")
             return
         tr.retries = 0
         tr.last_activity_s = None
@@ -227,67 +247,76 @@ class MissionService:
             self._request(tr)
             return
         self._transfer = None
-        verdict = self.store.commit(tr.upload)
+        verdict = tr.store.commit(tr.upload)
         if not verdict.ok:
-            self._ack(msg, link, verdict.result, reason=f"mission upload refused: {verdict.reason}; old mission kept")
+            self._ack(msg, link, verdict.result, tr.mission_type,
+                      f"{what} upload refused: {verdict.reason}; old {what} kept")
             return
-        self._last_upload = (tr.peer, tr.upload.count)
-        self._ack(msg, link, MissionResult.ACCEPTED)
-        self._on_new_mission()
-        self.ctx.statustext(f"mission accepted: {self.store.count} items", SEV_INFO)
+        self._last_upload = (tr.peer, tr.upload.count, tr.mission_type)
+        self._ack(msg, link, MissionResult.ACCEPTED, tr.mission_type)
+        if tr.mission_type == MISSION_TYPE_MISSION:
+            self._on_new_mission()
+            self.ctx.statustext(f"mission accepted: {self.store.count} items", SEV_INFO)
+        else:
+            label = "geofence" if tr.mission_type == MISSION_TYPE_FENCE else "rally points"
+            self.ctx.statustext(f"{label} accepted: {tr.store.count} items", SEV_INFO)
 
     def _on_ack(self, msg, link) -> None:
         tr = self._transfer
-        if (tr is not None and tr.peer == _peer(msg) and getattr(msg, "mission_type", 0) == MISSION_TYPE_MISSION
+        if (tr is not None and tr.peer == _peer(msg) and getattr(msg, "mission_type", 0) == tr.mission_type
                 and self.ctx.write_allowed(msg, link)):  # with signing on, a forged ACK must not cancel it
             self._transfer = None
-            self.ctx.statustext(f"mission upload cancelled by the ground station ({result_name(msg.type)}); "
-                                "old mission kept", SEV_WARNING)
+            what = MISSION_TYPE_NAMES[tr.mission_type]
+            self.ctx.statustext(f"{what} upload cancelled by the ground station ({result_name(msg.type)}); "
+                                f"old {what} kept", SEV_WARNING)
 
     def _request(self, tr: _Transfer) -> None:
         seq = tr.upload.next_seq
-        self.ctx.send(mavlink.MAVLink_mission_request_int_message(tr.peer[0], tr.peer[1], seq, MISSION_TYPE_MISSION),
+        self.ctx.send(mavlink.MAVLink_mission_request_int_message(tr.peer[0], tr.peer[1], seq, tr.mission_type),
                       tr.link)
 
     def _abort(self, result: MissionResult, reason: str) -> None:
         tr, self._transfer = self._transfer, None
         if tr is not None:
-            self.ctx.send(mavlink.MAVLink_mission_ack_message(tr.peer[0], tr.peer[1], int(result), MISSION_TYPE_MISSION),
+            self.ctx.send(mavlink.MAVLink_mission_ack_message(tr.peer[0], tr.peer[1], int(result), tr.mission_type),
                           tr.link)
         self.ctx.statustext(reason, SEV_WARNING)
 
     # ------------------------------------------------------------------ download, clear, current
     def _on_request_list(self, msg, link) -> None:
         mission_type = getattr(msg, "mission_type", MISSION_TYPE_MISSION)
-        if mission_type != MISSION_TYPE_MISSION:
+        store = self.stores.get(mission_type)
+        if store is None:
             self._ack(msg, link, MissionResult.UNSUPPORTED, mission_type)
             return
         sysid, compid = _peer(msg)
-        self.ctx.send(mavlink.MAVLink_mission_count_message(sysid, compid, self.store.count, MISSION_TYPE_MISSION),
-                      link)
+        self.ctx.send(mavlink.MAVLink_mission_count_message(sysid, compid, store.count, mission_type), link)
 
     def _on_request(self, msg, link) -> None:
         mission_type = getattr(msg, "mission_type", MISSION_TYPE_MISSION)
-        if mission_type != MISSION_TYPE_MISSION:
+        store = self.stores.get(mission_type)
+        if store is None:
             self._ack(msg, link, MissionResult.UNSUPPORTED, mission_type)
             return
-        if not 0 <= msg.seq < self.store.count:
-            self._ack(msg, link, MissionResult.INVALID_SEQUENCE,
-                      reason=f"mission download: no item {msg.seq} (the mission has {self.store.count})")
+        if not 0 <= msg.seq < store.count:
+            what = MISSION_TYPE_NAMES[mission_type]
+            self._ack(msg, link, MissionResult.INVALID_SEQUENCE, mission_type,
+                      f"{what} download: no item {msg.seq} (the {what} has {store.count})")
             return
         sysid, compid = _peer(msg)
-        item = self.store.items[msg.seq]
+        item = store.items[msg.seq]
         self.ctx.send(item_to_message(item, sysid, compid, as_int=msg.get_type() == "MISSION_REQUEST_INT"), link)
 
     def _on_clear(self, msg, link) -> None:
         mission_type = getattr(msg, "mission_type", MISSION_TYPE_MISSION)
-        if mission_type not in (MISSION_TYPE_MISSION, MAV_MISSION_TYPE_ALL):
+        if mission_type not in MISSION_TYPES and mission_type != MISSION_TYPE_ALL:
             self._ack(msg, link, MissionResult.UNSUPPORTED, mission_type)
             return
         if not self.ctx.write_allowed(msg, link):
             self._ack(msg, link, MissionResult.DENIED, mission_type, "mission clear denied: unsigned message")
             return
-        self._clear_mission()
+        for t in (MISSION_TYPES if mission_type == MISSION_TYPE_ALL else (mission_type,)):
+            self._clear(t)
         self._ack(msg, link, MissionResult.ACCEPTED, mission_type)
 
     def _on_partial(self, msg, link) -> None:
@@ -344,9 +373,11 @@ class MissionService:
         return ""
 
     # ------------------------------------------------------------------ mission changes, progress
-    def _clear_mission(self) -> None:
-        self.store.clear()
-        self._on_new_mission()
+    def _clear(self, mission_type: int) -> None:
+        """Empty the store of ``mission_type``."""
+        self.stores.by_type[mission_type].clear()
+        if mission_type == MISSION_TYPE_MISSION:
+            self._on_new_mission()
 
     def _on_new_mission(self) -> None:
         flagged = [it.seq for it in self.store.items if it.current]

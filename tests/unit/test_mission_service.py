@@ -194,12 +194,12 @@ def test_that_an_invalid_item_is_refused_by_result_with_a_statustext(svc):
     assert any("item 2 param2" in t and "acceptance radius" in t for _, t in ctx.texts)
 
 
-def test_that_too_many_items_is_no_space_and_fence_is_unsupported(svc):
+def test_that_too_many_items_is_no_space_and_an_unknown_mission_type_is_unsupported(svc):
     service, ctx, gcs = svc
     service.handle(gcs(mavlink.MAVLink_mission_count_message(SYSID, 1, 2001, 0)), "gcs")
     assert ctx.take("MISSION_ACK")[0].type == R.NO_SPACE
-    for msg in (mavlink.MAVLink_mission_count_message(SYSID, 1, 3, 1),
-                mavlink.MAVLink_mission_request_list_message(SYSID, 1, 2)):
+    for msg in (mavlink.MAVLink_mission_count_message(SYSID, 1, 3, 7),
+                mavlink.MAVLink_mission_request_list_message(SYSID, 1, 7)):
         service.handle(gcs(msg), "gcs")
         (ack,) = ctx.take("MISSION_ACK")
         assert ack.type == R.UNSUPPORTED and ack.mission_type == msg.mission_type
