@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 
 from mavreact.errors import UserError
 
@@ -28,6 +29,9 @@ def register(sub) -> None:
     p.add_argument("--law-csv", metavar="FILE",
                    help="log the law's reference, position and commanded thrust/torque at 50 Hz of sim time "
                         "(FILE.part while running; what the report's tracking error uses)")
+    p.add_argument("--log-dir", metavar="DIR",
+                   help="the vehicle's on-board log directory (PX4's /fs/microsd/log): a ULog flight log per "
+                        "arming (SDLOG_MODE), served over LOG_REQUEST_* and MAVLink FTP (default: none, no logs)")
     p.add_argument("--signing-key", metavar="FILE",
                    help="MAVLink 2 signing on the ground links: sign everything sent, accept commands, "
                         "mission/parameter writes and set-points only when signed with this key (FILE: 32 raw "
@@ -110,6 +114,16 @@ def build_vehicle(args):
         where = _unwritable_dir(law_csv)
         if where:
             raise UserError(f"--law-csv {law_csv}: {where} is not a writable directory")
+    log_dir = getattr(args, "log_dir", None)
+    if log_dir is None and getattr(args, "storage", None):
+        log_dir = os.path.join(args.storage, "log")  # beside the vehicle's persistent storage
+    if log_dir is not None:
+        try:
+            os.makedirs(log_dir, exist_ok=True)
+        except OSError as exc:
+            raise UserError(f"--log-dir {log_dir}: cannot create it ({exc.strerror})") from None
+        if not os.access(log_dir, os.W_OK):
+            raise UserError(f"--log-dir {log_dir}: not a writable directory")
     specs = [_link_spec(g, "--gcs", None) for g in args.gcs] if args.gcs else [(("0.0.0.0", 18570 + i), ("127.0.0.1", 14550))]
     if args.api is None:
         specs_api = [(("0.0.0.0", 14580 + i), ("127.0.0.1", 14540 + i))]
@@ -139,6 +153,8 @@ def build_vehicle(args):
     noise = make_noise(args.noise_psd, args.noise_seed, args.noise_sample_time)
     vehicle = Vehicle(i, sim, links, params, home, noise=noise, fly_setpoint=fly, exit_after_s=args.exit_after,
                       record_timing=bool(args.timing))
+    from mavreact.vehicle import onboard
+    onboard.install(vehicle, log_dir)
     if key is not None:
         vehicle.enable_signing(key)
     if law_csv:

@@ -189,7 +189,10 @@ MISSION_COMMANDS = frozenset({mavlink.MAV_CMD_DO_SET_MISSION_CURRENT, mavlink.MA
 def dispatch(v, cmd: Command, link) -> tuple[MavResult, str]:
     handler = TABLE.get(cmd.command)
     if handler is None:
-        return MavResult.UNSUPPORTED, ""
+        service = v.services.commands.get(cmd.command) if getattr(v, "services", None) is not None else None
+        if service is None:
+            return MavResult.UNSUPPORTED, ""
+        handler = lambda _v, c, lk: service(c, lk)  # noqa: E731 - a plug-in service's command
     try:
         return handler(v, cmd, link)
     except (ValueError, OverflowError, ZeroDivisionError) as exc:  # absurd values never crash the vehicle

@@ -126,6 +126,8 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("COM_DL_LOSS_T", 10.0, 0.0, 300.0, "s",
               "ground-station heartbeat loss before a mission/offboard flight returns (wall time; 0: off)"),
     ParamSpec("LNDMC_Z_VEL_MAX", 0.25, 0.01, 5.0, "m/s", "vertical speed below which a landing is touchdown"),
+    ParamSpec("SDLOG_MODE", 0, -1, 2, "", "flight log: 0 arm to disarm, 1 boot to disarm, 2 boot to shutdown, -1 off",
+              True),
     # sensor calibration, PX4's names (mavreact.vehicle.sensor_cal applies them)
     *(ParamSpec(*row) for row in sensor_cal.param_rows()),
 )

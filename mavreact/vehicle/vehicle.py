@@ -28,6 +28,7 @@ from .failsafe import DatalinkFailsafe
 from .modes import FlightMode
 from .params import ParamTable
 from .sensors import SensorReadings
+from .services import Services
 from .simlink import SimLink
 from .telemetry import ON_REQUEST, STATUSTEXT_CHUNK, STREAMS, Scheduler, statustext_chunks
 
@@ -78,6 +79,7 @@ class Vehicle:
         self.sim = SimLink(sim_addr[0], sim_addr[1], self.sysid, clock=clock)
         self.scheduler = Scheduler()
         self.ctx = VehicleContext(self)
+        self.services = Services()  # plug-in services: logs, FTP, calibration, battery (services.py)
         self.autopilot = Autopilot(self.params, self.statustext)
         self.mission = None
         service_cls = _load_mission_service()
@@ -114,6 +116,7 @@ class Vehicle:
         self._next_ground_poll = 0.0
         self._heartbeat_status = None  # (mode, armed) of the last timer tick
         self.law_log = None  # law_log.LawLog when --law-csv is given
+        self.flight_logger = None  # flight_logger.FlightLogger when the vehicle has a log directory
 
     # ------------------------------------------------------------------ facts for telemetry / commands
     @property
@@ -209,6 +212,9 @@ class Vehicle:
         self._statustext_id = self._statustext_id % 65535 + 1 if len(text) > STATUSTEXT_CHUNK else 0
         self.send([mavlink.MAVLink_statustext_message(severity, chunk, text_id, seq)
                    for chunk, text_id, seq in statustext_chunks(text, self._statustext_id)], link)
+        logger = getattr(self, "flight_logger", None)
+        if logger is not None:
+            logger.text(severity, text)
 
     # ------------------------------------------------------------------ the control step
     def on_state(self, msg, odometry=None) -> None:
@@ -245,6 +251,8 @@ class Vehicle:
             out = self.control_output
             self.law_log.record(msg.time_usec, ref.pos_ned_m, state.pos_ned_m, out[0], out[1:4],
                                 self._mission_item_flown())
+        if self.services._on_state:
+            self.services.on_state(state, self)
         if self.timing is not None:
             self.timing[0].append(t0)
             self.timing[1].append(time.perf_counter() - t0)
@@ -306,6 +314,7 @@ class Vehicle:
             self.send(msg)
         self.autopilot.tick_wall(now)
         self.failsafe.tick(now)
+        self.services.tick(now)
         self._report_bad_input(now)
         if self.sim.connected and self._ever_state and not self.sim_alive():
             self._report_sim_lost("sim link lost")
@@ -402,6 +411,7 @@ class Vehicle:
         self.sim.close()
         if self.law_log is not None:
             self.law_log.close()
+        self.services.close()
         links, self.links = self.links, []
         for lk in links:
             try:
@@ -413,7 +423,10 @@ class Vehicle:
     def handle(self, msg, link) -> None:
         handler = ground.HANDLERS.get(msg.get_type())
         if handler is None:
-            return
+            service = self.services.handlers.get(msg.get_type())
+            if service is None:
+                return
+            handler = lambda _v, m, lk: service(m, lk)  # noqa: E731
         if self.signing is not None:  # once per message: the replay check remembers timestamps
             msg._mavreact_verdict = self.signing.check(msg.get_msgbuf())
         try:

@@ -1,0 +1,67 @@
+"""Plug-in vehicle services: each a small object built from the ``VehicleContext``, with any of
+
+- ``handlers``: {MAVLink message type: fn(msg, link)} for ground messages the core does not handle,
+- ``commands``: {MAV_CMD: fn(cmd, link) -> (MavResult, reason)} for commands the core does not handle,
+- ``on_state(state, vehicle)``: called after each control step (sim time; keep it cheap),
+- ``tick(now_wall_s)``: called with the telemetry timers (wall time),
+- ``close()``: at exit.
+
+``Services`` collects them; a failing service is reported on stderr and never takes the
+autopilot down.
+"""
+from __future__ import annotations
+
+import sys
+
+
+class Services:
+    def __init__(self, services=()) -> None:
+        self.items = []
+        self.handlers: dict = {}
+        self.commands: dict = {}
+        self._on_state = []
+        self._tick = []
+        for s in services:
+            self.add(s)
+
+    def add(self, service) -> None:
+        self.items.append(service)
+        self.handlers.update(getattr(service, "handlers", {}) or {})
+        self.commands.update(getattr(service, "commands", {}) or {})
+        if hasattr(service, "on_state"):
+            self._on_state.append(service.on_state)
+        if hasattr(service, "tick"):
+            self._tick.append(service.tick)
+
+    def find(self, cls):
+        """The first service of type ``cls``, or None."""
+        return next((s for s in self.items if isinstance(s, cls)), None)
+
+    def on_state(self, state, vehicle) -> None:
+        for fn in self._on_state:
+            try:
+                fn(state, vehicle)
+            except Exception as exc:  # a service bug must not stop the control loop
+                self._failed(fn, exc)
+
+    def tick(self, now: float) -> None:
+        for fn in self._tick:
+            try:
+                fn(now)
+            except Exception as exc:
+                self._failed(fn, exc)
+
+    def close(self) -> None:
+        for s in self.items:
+            close = getattr(s, "close", None)
+            if close is not None:
+                try:
+                    close()
+                except Exception as exc:
+                    self._failed(close, exc)
+
+    @staticmethod
+    def _failed(fn, exc) -> None:
+        owner = getattr(fn, "__self__", None)
+        name = type(owner).__name__ if owner is not None else getattr(fn, "__name__", "service")
+        print(f"controller: {name} failed: {exc!r}", file=sys.stderr)
