@@ -28,6 +28,9 @@ def register(sub) -> None:
                    help="keep the vehicles off the zenoh bus (UDP links only; no router started)")
     p.add_argument("--bus", action="store_true", help=argparse.SUPPRESS)  # the default now; kept for old scripts
     p.add_argument("--log-dir", metavar="DIR", help="children's logs (default a new temporary directory)")
+    p.add_argument("--flight-logs", metavar="DIR",
+                   help="the vehicles' on-board flight logs (ULog, one per arming; what 'mavreact log' and MAVSDK's "
+                        "log_files download): DIR/vehicle-<sysid> (default: flight-logs/ in the --log-dir)")
     p.add_argument("--signing-key", metavar="FILE",
                    help="MAVLink 2 signing key for every controller (32 raw bytes, 64 hex digits or a passphrase "
                         "line): they sign what they send and refuse unsigned commands and writes")
@@ -57,10 +60,9 @@ def plan(args) -> list[tuple[str, list[str], bool, int]]:
             raise UserError(f"--speed must be a number > 0 or 'max', got {args.speed!r}") from None
     if not 0 < args.gcs_port < 65536:
         raise UserError(f"--gcs-port must be a UDP port, got {args.gcs_port}")
+    import os
     signing = []
     if getattr(args, "signing_key", None):
-        import os
-
         from mavreact.signing import load_key
         load_key(args.signing_key)  # refused here, before any process starts
         signing = ["--signing-key", os.path.abspath(args.signing_key)]
@@ -76,8 +78,12 @@ def plan(args) -> list[tuple[str, list[str], bool, int]]:
             if args.airframe:
                 sitl += ["--airframe", args.airframe]
             sims.append(sitl)
+            onboard = []
+            if getattr(args, "flight_logs", None):
+                from mavreact.vehicle.vehicle import sysid_for_instance
+                onboard = ["--log-dir", os.path.join(os.path.abspath(args.flight_logs), f"vehicle-{sysid_for_instance(i)}")]
             ctls.append(py + ["controller", "--instance", str(i),
-                              "--gcs", f"0.0.0.0:{18570 + i},127.0.0.1:{args.gcs_port}"] + bus + signing)
+                              "--gcs", f"0.0.0.0:{18570 + i},127.0.0.1:{args.gcs_port}"] + bus + signing + onboard)
         instances = [args.instance + k for k in block]
         children.append((group_name("sitl", instances), joined_argv(sims), False, cpu))
         children.append((group_name("controller", instances), joined_argv(ctls), True, cpu))
@@ -140,6 +146,9 @@ def run(args) -> int:
     children = plan(args)
     router_at = router_endpoint(args)
     log_dir = Path(args.log_dir) if args.log_dir else Path(tempfile.mkdtemp(prefix="mavreact-up-"))
+    if not getattr(args, "flight_logs", None):
+        args.flight_logs = str(log_dir / "flight-logs")
+        children = plan(args)
     launcher = Launcher(log_dir)
     router = launcher.add("router", router_argv(router_at), True) if router_at else None
     for name, argv, restart, cpu in children:
@@ -152,7 +161,8 @@ def run(args) -> int:
     signal.signal(signal.SIGTERM, on_signal)
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGHUP, on_signal)  # a closed terminal stops the fleet too
-    launcher.say(f"mavreact up: {args.vehicles} vehicle(s), speed {args.speed}, logs in {log_dir}")
+    launcher.say(f"mavreact up: {args.vehicles} vehicle(s), speed {args.speed}, logs in {log_dir}, "
+                 f"on-board flight logs in {args.flight_logs}")
     try:
         if router is not None:  # the controllers connect to it as they start: it must listen first
             launcher.start(router)

@@ -46,6 +46,11 @@ class VehicleSpec:
         return self.directory / "law.csv"
 
     @property
+    def log_dir(self) -> Path:
+        """The vehicle's on-board log directory (the ULog flight logs, PX4's /fs/microsd/log)."""
+        return self.directory / "log"
+
+    @property
     def mission_file(self) -> Path:
         return self.directory / "mission.waypoints"
 
@@ -100,4 +105,4 @@ def sitl_argv(spec: VehicleSpec, speed: str, python: str = sys.executable) -> li
 def controller_argv(spec: VehicleSpec, python: str = sys.executable, extra: Sequence[str] = ()) -> list[str]:
     """The controller of ``spec``; ``extra``: the bus and signing options every controller gets."""
     return [python, "-m", "mavreact", "controller", "--instance", str(spec.instance), "--home", _home_arg(spec.home),
-            "--law-csv", str(spec.law_csv), *extra]
+            "--law-csv", str(spec.law_csv), "--log-dir", str(spec.log_dir), *extra]

@@ -32,6 +32,7 @@ NAV_STATE = {"MANUAL": 0, "ALTCTL": 1, "POSCTL": 2, "MISSION": 3, "HOLD": 4, "RE
              "OFFBOARD": 14, "STABILIZED": 15, "TAKEOFF": 17, "LAND": 18, "FOLLOW_TARGET": 19,
              "PRECLAND": 20, "ORBIT": 21}
 ARMING_STANDBY, ARMING_ARMED = 1, 2
+_ZERO12 = (0.0,) * 12
 
 F = "float"
 TOPICS = {
@@ -171,32 +172,35 @@ class FlightLogger:
                     w.param(name, value, self.params.specs[name].integer)
             self._param_values = dict(self.params.values)
             self._param_version = self.params.version
-        n, e, d = state.pos_ned_m
-        vn, ve, vd = state.vel_ned_m_s
         q = state.q
         yaw = math.atan2(2.0 * (q[0] * q[3] + q[1] * q[2]), 1.0 - 2.0 * (q[2] * q[2] + q[3] * q[3]))
-        w.write(tp["vehicle_attitude"], t_us, *q)
-        w.write(tp["vehicle_angular_velocity"], t_us, *state.omega_b_rad_s)
-        w.write(tp["vehicle_local_position"], t_us, n, e, d, vn, ve, vd, yaw)
-        w.write(tp["vehicle_global_position"], t_us, state.lat_deg, state.lon_deg, state.alt_m)
+        row = w.row
+        rows = [row(tp["vehicle_attitude"], t_us, *q),
+                row(tp["vehicle_angular_velocity"], t_us, *state.omega_b_rad_s),
+                row(tp["vehicle_local_position"], t_us, *state.pos_ned_m, *state.vel_ned_m_s, yaw),
+                row(tp["vehicle_global_position"], t_us, state.lat_deg, state.lon_deg, state.alt_m)]
         ref = v.reference
         if ref is not None:
-            w.write(tp["vehicle_local_position_setpoint"], t_us, *ref.pos_ned_m, *ref.vel_ned_m_s, *ref.acc_ned_m_s2)
-        motors = v.motors
-        w.write(tp["actuator_motors"], t_us, *motors)
-        w.write(tp["actuator_outputs"], t_us, 4, *(float(codec.motor_to_pwm_us(u)) for u in motors), *([0.0] * 12))
-        imu = v.sensors.imu if getattr(v, "sensors", None) is not None else None
+            rows.append(row(tp["vehicle_local_position_setpoint"], t_us, *ref.pos_ned_m, *ref.vel_ned_m_s,
+                            *ref.acc_ned_m_s2))
+        m0, m1, m2, m3 = v.motors
+        pwm = codec.motor_to_pwm_us
+        rows.append(row(tp["actuator_motors"], t_us, m0, m1, m2, m3))
+        rows.append(row(tp["actuator_outputs"], t_us, 4, pwm(m0), pwm(m1), pwm(m2), pwm(m3), *_ZERO12))
+        sensors = getattr(v, "sensors", None)
+        imu = sensors.imu if sensors is not None else None
         if imu is not None:
-            w.write(tp["sensor_combined"], imu.time_usec, *imu.gyro_frd_rad_s, *imu.acc_frd_m_s2)
+            rows.append(row(tp["sensor_combined"], imu.time_usec, *imu.gyro_frd_rad_s, *imu.acc_frd_m_s2))
         ap = v.autopilot
-        mode = getattr(ap.mode, "name", "")
-        w.write(tp["vehicle_status"], t_us, ARMING_ARMED if ap.armed else ARMING_STANDBY, NAV_STATE.get(mode, 0))
+        rows.append(row(tp["vehicle_status"], t_us, ARMING_ARMED if ap.armed else ARMING_STANDBY,
+                        NAV_STATE.get(getattr(ap.mode, "name", ""), 0)))
         battery = getattr(v, "battery", None)
         if battery is not None:
-            w.write(tp["battery_status"], t_us, battery.voltage_v, battery.current_a, battery.discharged_mah,
-                    battery.remaining, battery.warning)
+            rows.append(row(tp["battery_status"], t_us, battery.voltage_v, battery.current_a, battery.discharged_mah,
+                            battery.remaining, battery.warning))
         out = v.control_output
         if out is not None:
-            err = math.dist(ref.pos_ned_m, state.pos_ned_m) if ref is not None else float("nan")
+            err = math.dist(ref.pos_ned_m, state.pos_ned_m) if ref is not None else math.nan
             item = v._mission_item_flown() if hasattr(v, "_mission_item_flown") else -1
-            w.write(tp["reactive_law"], t_us, out[0], *out[1:4], err, item)
+            rows.append(row(tp["reactive_law"], t_us, out[0], out[1], out[2], out[3], err, item))
+        w.write_rows(rows)

@@ -33,6 +33,9 @@ class Topic:
         self.name, self.fields, self.msg_id = name, fields, msg_id
         codes = "".join(f"{n}s" if t == "char" else (str(n) if n > 1 else "") + _TYPES[t] for t, _, n in fields)
         self.struct = struct.Struct("<" + codes)
+        # the whole 'D' message in one pack: size, type, msg_id, row
+        self.message = struct.Struct("<HBH" + codes)
+        self.prefix = (2 + self.struct.size, ord("D"), msg_id)
         self.format = name + ":" + "".join(f"{t}{f'[{n}]' if n > 1 else ''} {f};" for t, f, n in fields)
 
 
@@ -93,7 +96,14 @@ class ULogWriter:
         self.sync()
 
     def write(self, topic: Topic, *values) -> None:
-        self.f.write(_msg(b"D", struct.pack("<H", topic.msg_id) + topic.struct.pack(*values)))
+        self.f.write(topic.message.pack(*topic.prefix, *values))
+
+    def row(self, topic: Topic, *values) -> bytes:
+        """The ``D`` message of one row, to write later with others (``write_rows``)."""
+        return topic.message.pack(*topic.prefix, *values)
+
+    def write_rows(self, rows) -> None:
+        self.f.write(b"".join(rows))
 
     def text(self, level: int, timestamp_us: int, text: str) -> None:
         self.f.write(_msg(b"L", LEVEL.get(level, b"6") + struct.pack("<Q", timestamp_us) + text.encode("utf-8", "replace")))

@@ -1,8 +1,8 @@
 """MAVSDK-Python (>= 4, its C library) against one real ``sitl`` + ``controller`` pair, the
 vehicle-services flows of MAVSDK's examples written out here: all parameters with their types,
 uploading a QGC parameter file by type, PX4's answers to bad parameter requests (an error MAVSDK
-names, never a TIMEOUT). The vehicle is shared by the flows of this module (each flow leaves
-it as it found it)."""
+names, never a TIMEOUT), IMU streams at the rate asked, the on-board log listed, downloaded and
+parsed. The vehicle is shared by the flows of this module (each flow leaves it as it found it)."""
 from __future__ import annotations
 
 import asyncio
@@ -23,6 +23,7 @@ def vehicle(tmp_path_factory):
     i = allocate_instance(1)
     procs.mavreact("sitl", "--instance", str(i), "--speed", "max")
     procs.mavreact("controller", "--instance", str(i), "--params", str(tmp / "vehicle.params"),
+                   "--log-dir", str(tmp / "log"),
                    "--gcs", f"127.0.0.1:{18570 + i},127.0.0.1:{free_udp_port()}")
     yield i, procs, tmp
     procs.stop_all()
@@ -161,3 +162,45 @@ def test_that_set_rate_imu_200_gives_highres_imu_at_200_hz_with_the_resting_spec
     # SCALED_IMU and RAW_IMU carry mG; MAVSDK converts SCALED_IMU's to m/s^2 and passes RAW_IMU's
     # integers through (raw sensor units)
     assert abs(scaled.acceleration_frd.down_m_s2 + 9.81) < 0.1 and abs(raw.acceleration_frd.down_m_s2 + 1000.0) < 10
+
+
+# ------------------------------------------------------------------ on-board logs
+def test_that_a_flight_leaves_a_ulog_that_log_files_lists_and_downloads_byte_identical(vehicle, tmp_path):
+    """As MAVSDK's logfile_download example, after a short flight (arm, take off, land): the
+    entries, then the newest log downloaded; pyulog parses it and it is the vehicle's file."""
+    from mavsdk.asyncio.plugins.action import ActionAsync
+    from mavsdk.asyncio.plugins.log_files import LogFilesAsync
+    from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
+    from pyulog import ULog
+    instance, _, tmp = vehicle
+    out = tmp_path / "downloaded.ulg"
+
+    async def flow(system):
+        action, telemetry, logs = ActionAsync(system), TelemetryAsync(system), LogFilesAsync(system)
+        await action.arm()
+        await action.takeoff()
+        async for pos in telemetry.subscribe_position():
+            if pos.relative_altitude_m > 2.0:
+                break
+        await action.land()
+        async for armed in telemetry.subscribe_armed():
+            if not armed:
+                break
+        entries = await logs.get_entries()
+        progress = [data.progress async for _, data in logs.download_log_file(entries[-1], str(out))]
+        return entries, progress
+
+    entries, progress = run_flow(instance, flow, timeout_s=90.0)
+    on_vehicle = sorted((tmp / "log").rglob("*.ulg"))
+    assert [e.id for e in entries] == list(range(len(on_vehicle))) and entries[-1].size_bytes == on_vehicle[-1].stat().st_size
+    assert progress and max(progress) == pytest.approx(1.0)
+    assert out.read_bytes() == on_vehicle[-1].read_bytes()
+    ulog = ULog(str(out))
+    topics = {d.name for d in ulog.data_list}
+    assert {"vehicle_attitude", "vehicle_local_position", "vehicle_local_position_setpoint", "actuator_outputs",
+            "reactive_law", "vehicle_status"} <= topics
+    z = ulog.get_dataset("vehicle_local_position").data["z"]
+    assert min(z) < -2.0 and max(z) > -0.3  # the takeoff and the landing are in it
+    armed = ulog.get_dataset("vehicle_status").data["arming_state"]
+    assert armed[0] == 2 and armed[-1] == 1  # from arming until disarming (SDLOG_MODE 0)
+    assert ulog.initial_parameters["RCT_THR_LAW"] == 0 and ulog.initial_parameters["RCT_KP"] == pytest.approx(2.0)
