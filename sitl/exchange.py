@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .airframe import Airframe, load_airframe
+from .canopy import canopy_open, steps_under_canopy
 from .fastpath import motors_steps
 from .geodesy import DEFAULT_HOME, Home
 from .local_geodetic import LocalGeodetic
@@ -132,6 +133,7 @@ class Exchange:
         self.truth_period_us = round(1e6 / TRUTH_RATE_HZ)
         self.next_truth_us = 0
         self.last_controls = (0.0, 0.0, 0.0, 0.0)
+        self.canopy_open = False  # the parachute (``sitl.canopy``): once open, it stays open
         self._log_truth(0)
         self.frames = self._build_frames()
 
@@ -145,7 +147,15 @@ class Exchange:
             return False
         u1, u2, u3, u4 = self.last_controls = sanitize_controls(controls.controls)
         p, dt = self.params, self.dt_s
-        if self.truth is None:
+        if not self.canopy_open and canopy_open(controls.controls):
+            self.canopy_open = True
+        if self.canopy_open:
+            t = self.time_usec
+            for _ in range(self.substeps):
+                self.x = steps_under_canopy(self.x, self.last_controls, p, dt, 1)
+                t += self.sub_us
+                self._log_truth(t)
+        elif self.truth is None:
             self.x = motors_steps(self.x, u1, u2, u3, u4, p, dt, self.substeps)
         else:
             t = self.time_usec

@@ -35,6 +35,9 @@ SIGNATURE_LEN = 13
 INCOMPAT_SIGNED = 0x01
 
 MSG_ID_HIL_ACTUATOR_CONTROLS = 93
+# HIL_ACTUATOR_CONTROLS controls[] beyond the four motors that the simulator acts on (the sim
+# link's contract, both ends): controls[10] (output 11) > 0.5 opens the drag canopy (sitl.canopy)
+CANOPY_CONTROL_INDEX = 10
 MSG_ID_HIL_SENSOR = 107
 MSG_ID_HIL_GPS = 113
 MSG_ID_HIL_STATE_QUATERNION = 115
@@ -211,6 +214,13 @@ class Encoder:
         body = _CONTROLS_HEAD.pack(len(payload), seq, self.sysid, self.compid, MSG_ID_HIL_ACTUATOR_CONTROLS) + payload
         crc = _crc(body + b"\x2f")  # CRC_EXTRA 47
         return b"\xfd" + body + _CRC.pack(crc)
+
+
+    def hil_actuator_controls_all(self, time_usec: int, controls, mode: int, flags: int) -> bytes:
+        """``HIL_ACTUATOR_CONTROLS`` with all 16 ``controls`` (the motors and the auxiliary
+        outputs, e.g. the parachute's ``sitl.canopy.CANOPY_CONTROL_INDEX``)."""
+        return self.frame(MSG_ID_HIL_ACTUATOR_CONTROLS,
+                          _HIL_ACTUATOR_CONTROLS.pack(time_usec, flags, *controls, mode))
 
 
 def _payload(buf, start: int, plen: int, size: int) -> bytes:

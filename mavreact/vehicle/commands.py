@@ -27,16 +27,18 @@ class Command(NamedTuple):
     frame: int
     is_int: bool
     confirmation: int = 0
+    source: tuple = (0, 0)  # (sysid, compid) of the sender; (0, 0) for a mission item
 
 
 def from_command_long(msg) -> Command:
     return Command(msg.command, (msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6, msg.param7),
-                   MAV_FRAME_GLOBAL, False, msg.confirmation)
+                   MAV_FRAME_GLOBAL, False, msg.confirmation, (msg.get_srcSystem(), msg.get_srcComponent()))
 
 
 def from_command_int(msg) -> Command:
     return Command(msg.command, (msg.param1, msg.param2, msg.param3, msg.param4,
-                                 codec.e7_to_deg(msg.x), codec.e7_to_deg(msg.y), msg.z), msg.frame, True)
+                                 codec.e7_to_deg(msg.x), codec.e7_to_deg(msg.y), msg.z), msg.frame, True, 0,
+                   (msg.get_srcSystem(), msg.get_srcComponent()))
 
 
 def _finite(x) -> bool:
@@ -131,7 +133,9 @@ def set_message_interval(v, cmd: Command, link):
     if not (_finite(msg_id) and _finite(interval)):
         return MavResult.DENIED, ""
     name = MSG_NAME.get(int(msg_id))
-    if name is None or not v.scheduler.set_interval(name, interval):
+    if name is None:
+        return (MavResult.ACCEPTED, "") if v.payload.set_interval(int(msg_id), interval) else (MavResult.UNSUPPORTED, "")
+    if not v.scheduler.set_interval(name, interval):
         return MavResult.UNSUPPORTED, ""
     return MavResult.ACCEPTED, ""
 
@@ -149,7 +153,10 @@ def request_message(v, cmd: Command, link):
         return MavResult.DENIED, ""
     name = MSG_NAME.get(int(cmd.params[0]))
     if name is None:
-        return MavResult.UNSUPPORTED, ""
+        sent = v.payload.request(int(cmd.params[0]), cmd.params, link)  # the camera's and gimbal's messages
+        if sent is None:
+            return MavResult.UNSUPPORTED, ""
+        return (MavResult.ACCEPTED, "") if sent else (MavResult.TEMPORARILY_REJECTED, "")
     if not v.send_named(name, link):
         return MavResult.TEMPORARILY_REJECTED, ""
     return MavResult.ACCEPTED, ""
@@ -181,6 +188,10 @@ TABLE = {
     mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: request_capabilities,
     mavlink.MAV_CMD_GET_HOME_POSITION: get_home_position,
 }
+
+from .payload.commands import TABLE as PAYLOAD_TABLE  # noqa: E402 (the payload's commands need MavResult above)
+
+TABLE.update(PAYLOAD_TABLE)
 
 # commands offered to the mission service first (it answers them when it handles them)
 MISSION_COMMANDS = frozenset({mavlink.MAV_CMD_DO_SET_MISSION_CURRENT, mavlink.MAV_CMD_MISSION_START})

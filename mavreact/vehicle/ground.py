@@ -20,6 +20,8 @@ from . import commands as cmds
 from .autopilot import MavResult
 from .modes import decode_custom_mode, mode_from_px4
 from .params import MAV_PARAM_TYPE_REAL32, SetResult, decode_param_id, param_id_bytes
+from .payload.ground import HANDLERS as PAYLOAD_HANDLERS, camera_answers
+from .payload.messages import CAMERA_COMPID
 
 MAV_COMP_ID_AUTOPILOT1 = 1
 MAX_SETPOINT_M = 1e5
@@ -40,25 +42,32 @@ def heartbeat(v, msg, link) -> None:
         v.failsafe.heartbeat(v.gcs_heartbeat_wall)
 
 
-def _ack(v, msg, link, command: int, result: MavResult, reason: str) -> None:
+def _ack(v, msg, link, command: int, result: MavResult, reason: str, compid: int | None = None) -> None:
+    """COMMAND_ACK from ``compid`` (None: the autopilot; the camera answers its own)."""
     v.send(mavlink.MAVLink_command_ack_message(command, int(result), 0, 0, msg.get_srcSystem(),
-                                               msg.get_srcComponent()), link)
+                                               msg.get_srcComponent()), link, compid)
     if reason and result is not MavResult.ACCEPTED:
         v.statustext(reason, 4, link)
 
 
 def _command(v, msg, link, cmd: cmds.Command) -> None:
-    if not _for_me(v, msg):
+    to_camera = getattr(msg, "target_system", 0) in (0, v.sysid) and getattr(msg, "target_component", 0) == CAMERA_COMPID
+    if not (to_camera or _for_me(v, msg)):
         return
+    compid = CAMERA_COMPID if to_camera else None
     if not v.write_allowed(msg, link):
-        _ack(v, msg, link, cmd.command, MavResult.DENIED, "")
+        _ack(v, msg, link, cmd.command, MavResult.DENIED, "", compid)
+        return
+    if to_camera and not camera_answers(cmd):
+        v.rejected += 1
+        _ack(v, msg, link, cmd.command, MavResult.UNSUPPORTED, "", compid)
         return
     if cmd.command in cmds.MISSION_COMMANDS and v.mission is not None and v.mission.handle(msg, link):
         return
     result, reason = cmds.dispatch(v, cmd, link)
     if result is MavResult.UNSUPPORTED:
         v.rejected += 1  # an unknown command (absurd values are counted by the command table)
-    _ack(v, msg, link, cmd.command, result, reason)
+    _ack(v, msg, link, cmd.command, result, reason, compid)
 
 
 def command_long(v, msg, link) -> None:
@@ -201,3 +210,4 @@ for _name in ("MISSION_REQUEST_LIST", "MISSION_COUNT", "MISSION_ITEM", "MISSION_
               "MISSION_REQUEST_INT", "MISSION_ACK", "MISSION_CLEAR_ALL", "MISSION_SET_CURRENT",
               "MISSION_WRITE_PARTIAL_LIST", "MISSION_REQUEST_PARTIAL_LIST"):
     HANDLERS[_name] = mission
+HANDLERS.update(PAYLOAD_HANDLERS)

@@ -45,10 +45,20 @@ class Link:
         from mavreact.signing import sign_outgoing
         sign_outgoing(self.encoder, key, link_id)
 
-    def send_message(self, msg) -> None:
-        """Pack ``msg`` with this link's sequence and send it."""
+    def send_message(self, msg, compid: int | None = None) -> None:
+        """Pack ``msg`` with this link's sequence and send it; ``compid``: from another
+        component of this vehicle (the camera, 100) than the autopilot's."""
+        enc = self.encoder
+        own = enc.srcComponent
         try:
-            frame = msg.pack(self.encoder)
+            if compid is not None and compid != own:
+                enc.srcComponent = compid
+                try:
+                    frame = msg.pack(enc)
+                finally:
+                    enc.srcComponent = own
+            else:
+                frame = msg.pack(enc)
         except Exception:  # a value the wire cannot carry: drop it, count it, never crash
             self.stats.tx_errors += 1
             return

@@ -115,10 +115,15 @@ class SimLink:
             self.bad_frames += 1
         return msgs, False
 
-    def send_controls(self, time_usec: int, motors: tuple, armed: bool) -> None:
-        """``HIL_ACTUATOR_CONTROLS`` answering the state stamped ``time_usec``."""
-        frame = self.encoder.hil_actuator_controls(time_usec, motors[0], motors[1], motors[2], motors[3],
-                                                   MODE_ARMED if armed else MODE_DISARMED, FLAG_LOCKSTEP)
+    def send_controls(self, time_usec: int, motors: tuple, armed: bool, aux: tuple | None = None) -> None:
+        """``HIL_ACTUATOR_CONTROLS`` answering the state stamped ``time_usec``; ``aux``: the
+        auxiliary outputs' controls[4..15] (``payload.actuators``), None when all at rest."""
+        mode = MODE_ARMED if armed else MODE_DISARMED
+        if aux is None:
+            frame = self.encoder.hil_actuator_controls(time_usec, motors[0], motors[1], motors[2], motors[3],
+                                                       mode, FLAG_LOCKSTEP)
+        else:
+            frame = self.encoder.hil_actuator_controls_all(time_usec, tuple(motors) + tuple(aux), mode, FLAG_LOCKSTEP)
         try:
             self.sock.sendall(frame)
         except (BlockingIOError, InterruptedError):

@@ -154,7 +154,9 @@ def servo_output_raw(src):
     s = src.state
     pwm = [codec.motor_to_pwm_us(u) for u in src.motors]
     t = codec.usec_to_u32(s.time_usec) if s is not None else 0
-    return mavlink.MAVLink_servo_output_raw_message(t, 0, *pwm, 0, 0, 0, 0, *([0] * 8))
+    payload = getattr(src, "payload", None)
+    aux = payload.servo_pwm() if payload is not None else [0] * 12  # outputs 5..16 (payload.actuators)
+    return mavlink.MAVLink_servo_output_raw_message(t, 0, *pwm, *aux)
 
 
 def mission_current(src):

@@ -27,6 +27,7 @@ from .estimator import Estimator
 from .failsafe import DatalinkFailsafe
 from .modes import FlightMode
 from .params import ParamTable
+from .payload.service import Payload
 from .simlink import SimLink
 from .telemetry import ON_REQUEST, STATUSTEXT_CHUNK, STREAMS, Scheduler, statustext_chunks
 
@@ -85,6 +86,7 @@ class Vehicle:
             except Exception as exc:
                 print(f"controller: mission service failed to start: {exc}", file=sys.stderr)
         self.autopilot.mission = self.mission
+        self.payload = Payload(self)  # camera, gimbal, region of interest, auxiliary outputs
         self.motors = ZERO4
         self.reference = None  # the last Reference the autopilot gave the law (None: motors off)
         self.control_output = None  # the last (T, tau) the law commanded
@@ -186,13 +188,18 @@ class Vehicle:
         self.write_filter = lambda msg, link: getattr(msg, "_mavreact_verdict", None) is Verdict.GOOD
 
     # ------------------------------------------------------------------ output
-    def send(self, msg, link=None) -> None:
+    def send(self, msg, link=None, compid: int | None = None) -> None:
+        """``msg`` (or a list of them) on ``link`` (None: every ground link), from component
+        ``compid`` of this vehicle (None: the autopilot)."""
         if msg is None:
             return
         targets = self.links if link is None else (link,)
         for m in (msg if isinstance(msg, (list, tuple)) else (msg,)):
             for lk in targets:
-                lk.send_message(m)
+                if compid is None:
+                    lk.send_message(m)
+                else:
+                    lk.send_message(m, compid)
 
     def send_named(self, name: str, link=None) -> bool:
         builder = ON_REQUEST.get(name)
@@ -215,7 +222,7 @@ class Vehicle:
             state = self.estimator.update(msg, odometry)
         except (ValueError, OverflowError):
             self.rejected += 1
-            self.sim.send_controls(msg.time_usec, self.motors, self.autopilot.armed)
+            self.sim.send_controls(msg.time_usec, self.motors, self.autopilot.armed, self.payload.aux)
             return
         ap = self.autopilot
         if not self._ever_state:
@@ -225,6 +232,8 @@ class Vehicle:
                 ap.home_ned_m = tuple(state.pos_ned_m)
                 ap.fly_setpoint(self.fly_setpoint)
         ref = ap.step(state)
+        if ref is not None:
+            ref = self.payload.aim(ref, state)  # the heading to a region of interest
         self.reference = ref
         if ref is None:
             motors = ZERO4
@@ -237,8 +246,9 @@ class Vehicle:
             motors = mix(out[0], out[1], out[2], out[3], p.mixer_geometry)
             if not math.isfinite(motors[0] + motors[1] + motors[2] + motors[3]):  # each in [0, 1] or NaN
                 motors = ZERO4
-        self.sim.send_controls(msg.time_usec, motors, ap.armed)
+        self.sim.send_controls(msg.time_usec, motors, ap.armed, self.payload.aux)
         self.motors = motors
+        self.payload.step(state)
         if self.law_log is not None and ref is not None and self.law_log.due(msg.time_usec):
             out = self.control_output
             self.law_log.record(msg.time_usec, ref.pos_ned_m, state.pos_ned_m, out[0], out[1:4],
@@ -298,6 +308,7 @@ class Vehicle:
                     print(f"controller: telemetry {name} failed: {exc!r}", file=sys.stderr)
                 continue
             self.send(msg)
+        self.payload.tick(now)
         self.autopilot.tick_wall(now)
         self.failsafe.tick(now)
         self._report_bad_input(now)
@@ -309,7 +320,7 @@ class Vehicle:
             except Exception as exc:
                 self.rejected += 1
                 print(f"controller: mission service tick failed: {exc}", file=sys.stderr)
-        self._next_timer = min(now + TIMER_PERIOD_S, self.scheduler.next_deadline())
+        self._next_timer = min(now + TIMER_PERIOD_S, self.scheduler.next_deadline(), self.payload.next_deadline())
 
     # ------------------------------------------------------------------ the loop
     def stop(self, *_args) -> None:
@@ -396,6 +407,7 @@ class Vehicle:
         self.sim.close()
         if self.law_log is not None:
             self.law_log.close()
+        self.payload.close()
         links, self.links = self.links, []
         for lk in links:
             try:

@@ -38,14 +38,16 @@ def test_that_a_stopped_vehicle_leaves_the_group_and_the_others_run_on():
 
 
 class Recorder(Link):
-    """A ground link that keeps the names of what the vehicle sends."""
+    """A ground link that keeps the names of what the vehicle's autopilot component sends
+    (the camera component, compid 100, has its own heartbeat)."""
 
     def __init__(self, sysid: int) -> None:
         super().__init__("rec", sysid)
         self.sent: list[str] = []
 
     def send(self, frame: bytes, msg_name: str) -> None:
-        self.sent.append(msg_name)
+        if frame[6] == 1:  # MAVLink 2 header: STX, len, incompat, compat, seq, sysid, compid
+            self.sent.append(msg_name)
 
 
 def test_that_a_mode_change_sends_a_heartbeat_at_the_next_timer_tick_not_a_second_later():
