@@ -28,6 +28,12 @@ def register(sub) -> None:
     p.add_argument("--law-csv", metavar="FILE",
                    help="log the law's reference, position and commanded thrust/torque at 50 Hz of sim time "
                         "(FILE.part while running; what the report's tracking error uses)")
+    p.add_argument("--captures-csv", metavar="FILE",
+                   help="log every picture the simulated camera takes (time, index, geotag, attitude) "
+                        "(FILE.part while running)")
+    p.add_argument("--events-csv", metavar="FILE",
+                   help="log every payload event (servo, relay, gripper, winch, parachute, camera, ROI) with its "
+                        "time and place (FILE.part while running)")
     p.add_argument("--signing-key", metavar="FILE",
                    help="MAVLink 2 signing on the ground links: sign everything sent, accept commands, "
                         "mission/parameter writes and set-points only when signed with this key (FILE: 32 raw "
@@ -106,10 +112,11 @@ def build_vehicle(args):
                             f"({where} is not a writable directory)")
     params = ParamTable(path=args.params) if args.params else ParamTable()
     law_csv = getattr(args, "law_csv", None)
-    if law_csv:
-        where = _unwritable_dir(law_csv)
+    for option, path in (("--law-csv", law_csv), ("--captures-csv", getattr(args, "captures_csv", None)),
+                         ("--events-csv", getattr(args, "events_csv", None))):
+        where = _unwritable_dir(path) if path else None
         if where:
-            raise UserError(f"--law-csv {law_csv}: {where} is not a writable directory")
+            raise UserError(f"{option} {path}: {where} is not a writable directory")
     specs = [_link_spec(g, "--gcs", None) for g in args.gcs] if args.gcs else [(("0.0.0.0", 18570 + i), ("127.0.0.1", 14550))]
     if args.api is None:
         specs_api = [(("0.0.0.0", 14580 + i), ("127.0.0.1", 14540 + i))]
@@ -148,6 +155,13 @@ def build_vehicle(args):
         except OSError as exc:
             vehicle.close()
             raise UserError(f"--law-csv {law_csv}: cannot write {law_csv}.part ({exc.strerror})") from None
+    captures_csv, events_csv = getattr(args, "captures_csv", None), getattr(args, "events_csv", None)
+    if captures_csv or events_csv:
+        try:
+            vehicle.payload.open_logs(captures_csv, events_csv)
+        except OSError as exc:
+            vehicle.close()
+            raise UserError(f"--captures-csv/--events-csv: cannot write {exc.filename} ({exc.strerror})") from None
     return vehicle
 
 

@@ -1,7 +1,7 @@
 """The report's PNG figures (matplotlib, Agg), one function each, all on sim time.
 
 - ``path_top.png``: the flown path seen from above (east right, north up) against the
-  planned one, waypoints numbered;
+  planned one, waypoints numbered, each picture the camera took and each payload event marked;
 - ``path_3d.png``: the same in 3-D (east, north, height up, so nothing is mirrored);
 - ``tracking_error.png``: the position error norm, linear and log;
 - ``attitude.png``: roll, pitch, yaw;
@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from .flight import Flight
+from .payload_log import draw_top as draw_payload_top
 from .report import Signals
 
 COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red")
@@ -71,6 +72,7 @@ def path_top(flight: Flight, sig: Signals, path: Path) -> Path:
         ax.plot(x[-1, 1], x[-1, 0], "s", color="tab:red", ms=7, label="end")
     else:
         _missing(ax, "position")
+    draw_payload_top(ax, flight.payload)
     ax.set_xlabel("east (m)")
     ax.set_ylabel("north (m)")
     ax.set_aspect("equal", adjustable="datalim")

@@ -63,6 +63,7 @@ class Flight:
     planned_ned_m: np.ndarray  # (m, 3) the planned path (waypoints joined, loiter circles drawn)
     warnings: list[str] = field(default_factory=list)
     law: dict[str, np.ndarray] | None = None  # the controller's law.csv, on sim time
+    payload: object = None  # payload_log.PayloadLogs of captures.csv / payload_events.csv, or None
 
 
 def load_truth(path: Path) -> dict[str, np.ndarray]:
@@ -234,4 +235,7 @@ def load_flight(directory: str | Path, sysid: int | None = None) -> Flight:
             warnings.append(f"planned path left out: {str(exc).splitlines()[0]}")
     if tlog is not None and tlog.sysid is None:
         warnings.append(f"{tlogs[0].name}: no vehicle heartbeat in the log; its data is left out")
-    return Flight(d, truth, tlog, tlogs[0] if tlogs else None, mission_path, waypoints, planned, warnings, law)
+    from .payload_log import load_payload_logs
+    payload = load_payload_logs(d)
+    return Flight(d, truth, tlog, tlogs[0] if tlogs else None, mission_path, waypoints, planned, warnings, law,
+                  payload)

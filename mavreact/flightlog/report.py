@@ -194,6 +194,8 @@ def summarize(flight: Flight, sig: Signals | None = None) -> dict:
     else:
         out["distance_flown_m"] = out["max_height_m"] = None
     out["waypoints"] = int(len(flight.waypoints_ned_m))
+    from .payload_log import summary as payload_summary
+    out.update(payload_summary(flight.payload))
     return out
 
 
@@ -217,6 +219,7 @@ ROWS = [  # (label, key, format, unit)
     ("time saturated (motors)", "time_saturated_s", ".2f", "s"),
     ("distance flown", "distance_flown_m", ".1f", "m"),
     ("max height", "max_height_m", ".1f", "m"),
+    ("pictures taken", "captures", "d", ""),
 ]
 
 

@@ -46,6 +46,14 @@ class VehicleSpec:
         return self.directory / "law.csv"
 
     @property
+    def captures_csv(self) -> Path:
+        return self.directory / "captures.csv"
+
+    @property
+    def events_csv(self) -> Path:
+        return self.directory / "payload_events.csv"
+
+    @property
     def mission_file(self) -> Path:
         return self.directory / "mission.waypoints"
 
@@ -100,4 +108,5 @@ def sitl_argv(spec: VehicleSpec, speed: str, python: str = sys.executable) -> li
 def controller_argv(spec: VehicleSpec, python: str = sys.executable, extra: Sequence[str] = ()) -> list[str]:
     """The controller of ``spec``; ``extra``: the bus and signing options every controller gets."""
     return [python, "-m", "mavreact", "controller", "--instance", str(spec.instance), "--home", _home_arg(spec.home),
-            "--law-csv", str(spec.law_csv), *extra]
+            "--law-csv", str(spec.law_csv), "--captures-csv", str(spec.captures_csv),
+            "--events-csv", str(spec.events_csv), *extra]

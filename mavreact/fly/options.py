@@ -22,7 +22,7 @@ from mavreact.errors import UserError
 
 DEFAULT_MISSION = "demo.waypoints"
 MAX_VEHICLES = 50
-FLIGHT_FILES = ("flight.tlog", "truth.csv", "law.csv", "summary.json")
+FLIGHT_FILES = ("flight.tlog", "truth.csv", "law.csv", "captures.csv", "summary.json")
 
 
 @dataclass(frozen=True)
