@@ -110,7 +110,7 @@ def build_vehicle(args):
         if where:
             raise UserError(f"--params {args.params}: cannot save parameter changes there "
                             f"({where} is not a writable directory)")
-    params = ParamTable(path=args.params) if args.params else ParamTable()
+    params = ParamTable(path=args.params, sysid=sysid) if args.params else ParamTable(sysid=sysid)
     law_csv = getattr(args, "law_csv", None)
     for option, path in (("--law-csv", law_csv), ("--captures-csv", getattr(args, "captures_csv", None)),
                          ("--events-csv", getattr(args, "events_csv", None))):
