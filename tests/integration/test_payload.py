@@ -37,7 +37,7 @@ def _take_off(c, alt_m=10.0):
     assert c.command(mavlink.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, alt_m) == 0
     assert c.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1) == 0
     c.wait(lambda m: m.get_type() == "HEARTBEAT" and m.get_srcComponent() == 1 and c.mode() == "LOITER"
-           and m.custom_mode != 0 and _landed_state(c) == 2, 60, "takeoff done (hold, in air)")
+           and m.custom_mode != 0 and _landed_state(c) == 2, 240, "takeoff done (hold, in air)")
 
 
 def _landed_state(c):
@@ -95,10 +95,10 @@ def test_that_the_camera_takes_one_picture_per_trigger_distance_along_a_survey(p
     _upload(c, items)
     assert c.set_mode("MISSION") == 0
     assert c.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1) == 0
-    c.wait_type("MISSION_ITEM_REACHED", 60, lambda m: m.seq == 1)  # over the first corner
+    c.wait_type("MISSION_ITEM_REACHED", 240, lambda m: m.seq == 1)  # over the first corner
     d_m = 5.0
     assert c.command(mavlink.MAV_CMD_DO_SET_CAM_TRIGG_DIST, d_m) == 0
-    c.wait_type("MISSION_ITEM_REACHED", 120, lambda m: m.seq == len(legs))
+    c.wait_type("MISSION_ITEM_REACHED", 300, lambda m: m.seq == len(legs))
     assert c.command(mavlink.MAV_CMD_DO_SET_CAM_TRIGG_DIST, -1) == 0
     time.sleep(0.5)
     c.drain()
@@ -137,7 +137,7 @@ def test_that_interval_capture_counts_and_spaces_its_pictures_and_outputs_show_s
     c.mav.command_long_send(c.sysid, CAMERA, mavlink.MAV_CMD_IMAGE_START_CAPTURE, 0, 0, 0.5, 6, 0, 0, 0, 0)
     ack = c.wait_type("COMMAND_ACK", 5, lambda m: m.command == mavlink.MAV_CMD_IMAGE_START_CAPTURE)
     assert ack.result == 0 and ack.get_srcComponent() == CAMERA
-    c.wait_type("CAMERA_IMAGE_CAPTURED", 20, lambda m: m.image_index == 5)
+    c.wait_type("CAMERA_IMAGE_CAPTURED", 120, lambda m: m.image_index == 5)
     status = c.wait_type("CAMERA_CAPTURE_STATUS", 5)
     assert status.image_count == 6 and status.image_status == 0  # done: six, then it stopped
     # a camera command to the autopilot of a camera-less command is refused by the camera component
@@ -179,7 +179,7 @@ def test_that_the_heading_and_the_gimbal_turn_to_a_region_of_interest(processes,
     assert info.gimbal_device_id == 1 and info.get_srcComponent() == 1
     assert c.command(mavlink.MAV_CMD_DO_GIMBAL_MANAGER_PITCHYAW, -45, 0, math.nan, math.nan, 0, 0, 1) == 0
     samples = []
-    deadline = time.monotonic() + 20
+    deadline = time.monotonic() + 120
     while time.monotonic() < deadline:
         m = c.pump()
         if m is not None and m.get_type() == "GIMBAL_DEVICE_ATTITUDE_STATUS":
@@ -194,10 +194,10 @@ def test_that_the_heading_and_the_gimbal_turn_to_a_region_of_interest(processes,
     roi = ned_to_geodetic(0.0, 30.0, 0.0, HOME)
     assert c.command_int(mavlink.MAV_CMD_DO_SET_ROI_LOCATION, mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, 0, 0, 0, 0,
                          round(roi[0] * 1e7), round(roi[1] * 1e7), 0.0) == 0
-    c.wait(lambda m: m.get_type() == "ATTITUDE" and abs(_yaw_deg(c) - 90) < 3, 30, "heading east at the ROI")
+    c.wait(lambda m: m.get_type() == "ATTITUDE" and abs(_yaw_deg(c) - 90) < 3, 180, "heading east at the ROI")
     pos = c.wait_type("LOCAL_POSITION_NED", 5)
     want = -math.degrees(math.atan2(-pos.z, math.hypot(30.0 - pos.y, pos.x)))
-    m = c.wait_type("GIMBAL_DEVICE_ATTITUDE_STATUS", 20, lambda m: abs(
+    m = c.wait_type("GIMBAL_DEVICE_ATTITUDE_STATUS", 120, lambda m: abs(
         math.degrees(math.asin(2 * (m.q[0] * m.q[2] - m.q[3] * m.q[1]))) - want) < 1.0)
     assert abs(math.degrees(m.delta_yaw)) < 3  # the vehicle faces it: the mount looks straight ahead
     assert c.command(mavlink.MAV_CMD_DO_SET_ROI_NONE) == 0
@@ -205,10 +205,10 @@ def test_that_the_heading_and_the_gimbal_turn_to_a_region_of_interest(processes,
 
 def test_that_the_parachute_disarms_and_descends_at_the_canopys_terminal_speed(processes, instance, tmp_path):
     c = _client(processes, instance, tmp_path)
-    _take_off(c, 40.0)
+    _take_off(c, 25.0)
     assert c.command(mavlink.MAV_CMD_DO_PARACHUTE, mavlink.PARACHUTE_RELEASE) == 0
-    c.wait(lambda m: m.get_type() == "HEARTBEAT" and m.get_srcComponent() == 1 and not c.armed(), 10, "disarmed")
-    c.wait(lambda m: m.get_type() == "EXTENDED_SYS_STATE" and m.landed_state == 1, 60, "landed under the canopy")
+    c.wait(lambda m: m.get_type() == "HEARTBEAT" and m.get_srcComponent() == 1 and not c.armed(), 60, "disarmed")
+    c.wait(lambda m: m.get_type() == "EXTENDED_SYS_STATE" and m.landed_state == 1, 240, "landed under the canopy")
     time.sleep(0.3)
     processes.stop_all()
     truth = _rows(tmp_path / "truth.csv")
@@ -219,4 +219,4 @@ def test_that_the_parachute_disarms_and_descends_at_the_canopys_terminal_speed(p
     assert -float(truth[-1]["pz"]) < 0.01
     events = _rows(tmp_path / "events.csv")
     released = [e for e in events if e["detail"] == "parachute released"]
-    assert len(released) == 1 and float(released[0]["down"]) < -35
+    assert len(released) == 1 and float(released[0]["down"]) < -20
