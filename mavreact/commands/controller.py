@@ -29,6 +29,12 @@ def register(sub) -> None:
     p.add_argument("--law-csv", metavar="FILE",
                    help="log the law's reference, position and commanded thrust/torque at 50 Hz of sim time "
                         "(FILE.part while running; what the report's tracking error uses)")
+    p.add_argument("--captures-csv", metavar="FILE",
+                   help="log every picture the simulated camera takes (time, index, geotag, attitude) "
+                        "(FILE.part while running)")
+    p.add_argument("--events-csv", metavar="FILE",
+                   help="log every payload event (servo, relay, gripper, winch, parachute, camera, ROI) with its "
+                        "time and place (FILE.part while running)")
     p.add_argument("--log-dir", metavar="DIR",
                    help="the vehicle's on-board log directory (PX4's /fs/microsd/log): a ULog flight log per "
                         "arming (SDLOG_MODE), served over LOG_REQUEST_* and MAVLink FTP (default: none, no logs)")
@@ -110,10 +116,11 @@ def build_vehicle(args):
                             f"({where} is not a writable directory)")
     params = ParamTable(path=args.params, sysid=sysid) if args.params else ParamTable(sysid=sysid)
     law_csv = getattr(args, "law_csv", None)
-    if law_csv:
-        where = _unwritable_dir(law_csv)
+    for option, path in (("--law-csv", law_csv), ("--captures-csv", getattr(args, "captures_csv", None)),
+                         ("--events-csv", getattr(args, "events_csv", None))):
+        where = _unwritable_dir(path) if path else None
         if where:
-            raise UserError(f"--law-csv {law_csv}: {where} is not a writable directory")
+            raise UserError(f"{option} {path}: {where} is not a writable directory")
     log_dir = getattr(args, "log_dir", None)
     if log_dir is None and getattr(args, "storage", None):
         log_dir = os.path.join(args.storage, "log")  # beside the vehicle's persistent storage
@@ -164,6 +171,13 @@ def build_vehicle(args):
         except OSError as exc:
             vehicle.close()
             raise UserError(f"--law-csv {law_csv}: cannot write {law_csv}.part ({exc.strerror})") from None
+    captures_csv, events_csv = getattr(args, "captures_csv", None), getattr(args, "events_csv", None)
+    if captures_csv or events_csv:
+        try:
+            vehicle.payload.open_logs(captures_csv, events_csv)
+        except OSError as exc:
+            vehicle.close()
+            raise UserError(f"--captures-csv/--events-csv: cannot write {exc.filename} ({exc.strerror})") from None
     return vehicle
 
 
