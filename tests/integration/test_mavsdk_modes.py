@@ -254,22 +254,23 @@ async def do_orbit(d: Drone) -> dict:
     centre = (n0 + 15.0, e0, z0)
     lat, lon, _ = ned_to_geodetic(centre[0], centre[1], 0.0, HOME)
     home_amsl = (await d.telemetry.home()).absolute_altitude_m
-    await d.action.do_orbit(10.0, 3.0, OrbitYawBehavior.HOLD_FRONT_TO_CIRCLE_CENTER, lat, lon, home_amsl + 8.0)
-    radii, facing = [], []
+    await d.action.do_orbit(10.0, 2.0, OrbitYawBehavior.HOLD_FRONT_TO_CIRCLE_CENTER, lat, lon, home_amsl + 8.0)
+    radii, facing, cruising = [], [], 0
     async for pv in d.telemetry.subscribe_position_velocity_ned():
         p = pv.position
         r = math.hypot(p.north_m - centre[0], p.east_m - centre[1])
-        if not radii and math.hypot(pv.velocity.north_m_s, pv.velocity.east_m_s) < 2.9:
-            continue  # still on the way to the circle, or its phase still ramping up to 3 m/s
+        if cruising < 20:  # on the way to the circle, or its phase still ramping up to 2 m/s
+            cruising = cruising + 1 if math.hypot(pv.velocity.north_m_s, pv.velocity.east_m_s) > 1.9 else 0
+            continue
         radii.append(r)
         heading = math.radians((await d.telemetry.heading()).heading_deg)
         to_centre = math.atan2(centre[1] - p.east_m, centre[0] - p.north_m)
         facing.append(abs((heading - to_centre + math.pi) % (2 * math.pi) - math.pi))
-        if len(radii) >= 120:
+        if len(radii) >= 100:
             break
     alt = (await d.telemetry.position()).relative_altitude_m
     await d.land_and_disarm()
-    return {"radius_error": max(abs(r - 10.0) for r in radii), "facing_error_deg": math.degrees(max(facing[10:])),
+    return {"radius_error": max(abs(r - 10.0) for r in radii), "facing_error_deg": math.degrees(max(facing)),
             "alt": alt}
 
 

@@ -53,9 +53,12 @@ def _ms(t_s: float) -> int:
 
 
 # ------------------------------------------------------------------ camera (compid 100)
-def camera_heartbeat():
-    return mavlink.MAVLink_heartbeat_message(mavlink.MAV_TYPE_CAMERA, mavlink.MAV_AUTOPILOT_INVALID, 0, 0,
-                                             mavlink.MAV_STATE_ACTIVE, 3)
+def camera_heartbeat(base_mode: int = 0, custom_mode: int = 0):
+    """The camera's HEARTBEAT. It carries the autopilot's custom mode (without the armed bit):
+    MAVSDK's follow-me plugin reads the mode from every HEARTBEAT of the system, and one with
+    mode 0 would end follow-me on the ground station's side (``set_target_location``: NOT_ACTIVE)."""
+    return mavlink.MAVLink_heartbeat_message(mavlink.MAV_TYPE_CAMERA, mavlink.MAV_AUTOPILOT_INVALID, base_mode,
+                                             custom_mode, mavlink.MAV_STATE_ACTIVE, 3)
 
 
 def camera_information(t_s: float):

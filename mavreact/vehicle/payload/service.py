@@ -36,7 +36,9 @@ def _stream(rate_hz, builder, compid):
 
 
 STREAMS = {
-    "CAMERA_HEARTBEAT": _stream(1.0, lambda p: msgs.camera_heartbeat(), msgs.CAMERA_COMPID),
+    "CAMERA_HEARTBEAT": _stream(1.0, lambda p: msgs.camera_heartbeat(mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+                                                                     p.v.autopilot.mode.custom_mode),
+                                msgs.CAMERA_COMPID),
     "CAMERA_CAPTURE_STATUS": _stream(1.0, lambda p: msgs.camera_capture_status(p.t_s, p.camera), msgs.CAMERA_COMPID),
     "GIMBAL_DEVICE_ATTITUDE_STATUS": _stream(10.0, lambda p: msgs.gimbal_device_attitude_status(p.t_s, p.gimbal),
                                              None),
