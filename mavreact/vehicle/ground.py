@@ -58,8 +58,7 @@ def _command(v, msg, link, cmd: cmds.Command) -> None:
     if not v.write_allowed(msg, link):
         _ack(v, msg, link, cmd.command, MavResult.DENIED, "", compid)
         return
-    if to_camera and not camera_answers(cmd):
-        v.rejected += 1
+    if to_camera and not camera_answers(cmd):  # a fair question (video streams, ...) this camera cannot answer
         _ack(v, msg, link, cmd.command, MavResult.UNSUPPORTED, "", compid)
         return
     if cmd.command in cmds.MISSION_COMMANDS and v.mission is not None and v.mission.handle(msg, link):

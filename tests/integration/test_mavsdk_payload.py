@@ -1,0 +1,82 @@
+"""MAVSDK's camera and gimbal plugins (Python ``mavsdk`` >= 4, the C library, as
+MAVSDK-Python's camera and gimbal examples use them) against the real controller: MAVSDK
+finds the camera component (compid 100) from its heartbeat and CAMERA_INFORMATION, takes a
+photo and reports its geotag (CaptureInfo); it finds the gimbal manager (protocol v2) from
+GIMBAL_MANAGER_INFORMATION, takes control, sets angles and reads them back from
+GIMBAL_DEVICE_ATTITUDE_STATUS."""
+from __future__ import annotations
+
+import asyncio
+import math
+
+import pytest
+
+from conftest import free_udp_port
+from sitl.geodesy import DEFAULT_HOME
+
+mavsdk = pytest.importorskip("mavsdk.asyncio", reason="MAVSDK-Python >= 4 (pip install mavsdk, the test extra)")
+pytestmark = [pytest.mark.integration, pytest.mark.slow]
+
+
+async def _first(agen, pred, what: str, timeout_s: float = 60.0):
+    async def scan():
+        async for item in agen:
+            if pred(item):
+                return item
+    try:
+        return await asyncio.wait_for(scan(), timeout_s)
+    except asyncio.TimeoutError:
+        raise AssertionError(f"MAVSDK: no {what} within {timeout_s} s") from None
+
+
+async def _flows(instance: int) -> dict:
+    from mavsdk.asyncio.plugins.camera import CameraAsync
+    from mavsdk.asyncio.plugins.gimbal import ControlMode, GimbalAsync, GimbalMode, SendMode
+
+    out = {}
+    config = mavsdk.Configuration.create_with_component_type(mavsdk.ComponentType.GROUND_STATION)
+    async with mavsdk.Mavsdk(config) as sdk:
+        await sdk.add_any_connection(f"udpin://0.0.0.0:{14540 + instance}")
+        system = await sdk.first_autopilot(timeout_s=30.0)
+        assert system is not None, "MAVSDK found no autopilot"
+        camera, gimbal = CameraAsync(system), GimbalAsync(system)
+
+        cameras = await _first(camera.subscribe_camera_list(), lambda cl: len(cl.cameras) > 0, "camera")
+        cam = cameras.cameras[0]
+        out["camera"] = (cam.component_id, cam.model_name, cam.horizontal_resolution_px)
+        captures = camera.subscribe_capture_info()
+        waiting = asyncio.ensure_future(_first(captures, lambda c: True, "capture info"))
+        await asyncio.sleep(0.2)
+        await camera.take_photo(cam.component_id)
+        info = await waiting
+        out["capture"] = (info.component_id, info.index, info.is_success, info.position.latitude_deg,
+                          info.position.longitude_deg)
+
+        gimbals = await _first(gimbal.subscribe_gimbal_list(), lambda gl: len(gl.gimbals) > 0, "gimbal")
+        gid = gimbals.gimbals[0].gimbal_id
+        out["gimbal"] = (gid, gimbals.gimbals[0].gimbal_manager_component_id)
+        await gimbal.take_control(gid, ControlMode.PRIMARY)
+        await gimbal.set_angles(gid, 0.0, -30.0, 20.0, GimbalMode.YAW_FOLLOW, SendMode.ONCE)
+        att = await _first(gimbal.subscribe_attitude(),
+                           lambda a: abs(a.euler_angle_forward.pitch_deg + 30.0) < 0.5
+                           and abs(a.euler_angle_forward.yaw_deg - 20.0) < 0.5, "gimbal at -30/20 deg")
+        out["attitude"] = (att.euler_angle_forward.pitch_deg, att.euler_angle_forward.yaw_deg)
+        status = await _first(gimbal.subscribe_control_status(), lambda s: int(s.control_mode) == 1,
+                              "primary control (GIMBAL_MANAGER_STATUS)")
+        out["control"] = int(status.control_mode)
+    return out
+
+
+def test_that_mavsdk_takes_a_photo_and_points_the_gimbal(processes, instance):
+    processes.mavreact("sitl", "--instance", str(instance), "--speed", "max")
+    processes.mavreact("controller", "--instance", str(instance),
+                       "--gcs", f"127.0.0.1:{18570 + instance},127.0.0.1:{free_udp_port()}")
+    out = asyncio.run(asyncio.wait_for(_flows(instance), 240))
+    assert out["camera"] == (100, "sim-camera-20mp", 5472)
+    comp, index, ok, lat, lon = out["capture"]
+    assert (comp, index, ok) == (100, 0, True)
+    assert lat == pytest.approx(DEFAULT_HOME[0], abs=1e-6) and lon == pytest.approx(DEFAULT_HOME[1], abs=1e-6)
+    assert out["gimbal"] == (1, 1)
+    assert out["attitude"] == pytest.approx((-30.0, 20.0), abs=0.5)
+    assert out["control"] == 1  # MAVSDK holds primary control (GIMBAL_MANAGER_STATUS)
+    assert math.isfinite(lat)
