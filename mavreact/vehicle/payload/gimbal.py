@@ -83,6 +83,22 @@ class Gimbal:
     def neutral(self) -> None:
         self.set_roi(None)
 
+    @property
+    def moving(self) -> bool:
+        """Does a step change anything (else the caller may skip it: ``idle``)?"""
+        return (self.roi_ned_m is not None or self.yaw_lock or self.target_pitch_deg is None
+                or self.target_yaw_deg is None or self.target_pitch_deg != self.pitch_deg
+                or self.target_yaw_deg != self.yaw_deg)
+
+    @property
+    def at_rest(self) -> bool:
+        return self._t_s is None
+
+    def idle(self) -> None:
+        """At rest on its targets: no rate, and the next step starts a new time line."""
+        self.pitch_rate_deg_s = self.yaw_rate_deg_s = 0.0
+        self._t_s = None
+
     def step(self, t_s: float, pos_ned_m, vehicle_yaw_rad: float) -> None:
         """Move the angles towards their targets over the sim time since the last step."""
         dt = 0.0 if self._t_s is None else max(0.0, t_s - self._t_s)

@@ -135,7 +135,10 @@ class Payload:
             goal = self.v.mission.goal_ned_m() if self.v.mission is not None else None
             if goal is not None and goal != g.roi_ned_m:
                 g.set_roi(goal)
-        g.step(t, state.pos_ned_m, to_euler(state.q)[2])
+        if g.moving:
+            g.step(t, state.pos_ned_m, to_euler(state.q)[2])
+        elif g.pitch_rate_deg_s or g.yaw_rate_deg_s or not g.at_rest:
+            g.idle()
         act = self.actuators
         if act.busy:
             act.step(t)
