@@ -67,6 +67,8 @@ class Autopilot:
         self._landed_since: float | None = None
         self._armed_at_s: float = 0.0
         self._disarm_after_landing = True
+        self.geofence = None  # geofence.GeofenceGuard: checked every control step (when due)
+        self.returns = None  # return_mode.ReturnPlanner: RTL_TYPE destinations (else straight home)
 
     # ---------------------------------------------------------------- helpers
     @property
@@ -188,12 +190,21 @@ class Autopilot:
         return MavResult.ACCEPTED, ""
 
     def return_to_launch(self) -> tuple[MavResult, str]:
+        if self.returns is not None:
+            return self.returns.start(self)
         if self.home_ned_m is None:
             return MavResult.DENIED, "return denied: no home position"
         plan = return_plan(self._pos(), self.home_ned_m, self.t_s, self.params["RTL_RETURN_ALT"], self._limits(),
                            self.params["MPC_LAND_SPEED"])
         self._enter(FlightMode.RETURN, plan)
         return MavResult.ACCEPTED, ""
+
+    def geofence_hold(self, point_ned_m) -> None:
+        """Hold mode, braking to a stop at ``point_ned_m`` (a geofence breach)."""
+        from .geofence import BrakePlan
+        state = self.state
+        vel = tuple(state.vel_ned_m_s) if state is not None else (0.0, 0.0, 0.0)
+        self._enter(FlightMode.HOLD, BrakePlan.stopping(self._pos(), vel, point_ned_m, self.t_s))
 
     def reposition(self, target_ned_m, speed_m_s: float | None, yaw_rad: float | None) -> tuple[MavResult, str]:
         if not self.armed or self.landed != LandedState.IN_AIR:
@@ -240,6 +251,8 @@ class Autopilot:
         self.state = state
         if first:
             self.on_first_state(state)
+        if self.geofence is not None:
+            self.geofence.step(self, state)
         if not self.armed:
             return None
         t = state.t_s

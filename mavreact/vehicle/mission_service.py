@@ -176,6 +176,13 @@ class MissionService:
             self._in_mission_mode = False
         return ref
 
+    def start_from(self, seq: int) -> None:
+        """Fly from item ``seq`` at the next ``reference`` (Return mode along the mission)."""
+        if 0 <= seq < self.store.count:
+            self._current_seq = seq
+        self._executor = None
+        self._last_ref_t_s = None
+
     def goal_ned_m(self):
         """The point the mission flies to now (NED, m), or None outside a running mission."""
         ex = self._executor

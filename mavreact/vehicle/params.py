@@ -117,6 +117,15 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("MPC_LAND_SPEED", 0.7, 0.1, 5.0, "m/s", "landing descent speed"),
     ParamSpec("MIS_TAKEOFF_ALT", 2.5, 0.5, 500.0, "m", "takeoff altitude above home"),
     ParamSpec("RTL_RETURN_ALT", 30.0, 0.0, 500.0, "m", "return altitude above home"),
+    ParamSpec("RTL_TYPE", 0, 0, 6, "", "return destination: 0 closest of home/rally, 1 mission landing or rally, "
+              "2 mission path to landing else reverse, 3 closest of home/rally/mission landing, "
+              "4 mission path, closest of landing or home, 5 rally points only, 6 home (no battery: as 0)", True),
+    ParamSpec("GF_ACTION", 2, 0, 5, "", "geofence breach action: 0 none, 1 warning, 2 hold, 3 return, "
+              "4 terminate (motors off), 5 land", True),
+    ParamSpec("GF_MAX_HOR_DIST", 0.0, 0.0, 10000.0, "m", "geofence: max horizontal distance from home (0: off)"),
+    ParamSpec("GF_MAX_VER_DIST", 0.0, 0.0, 10000.0, "m", "geofence: max height above home (0: off)"),
+    ParamSpec("GF_PREDICT", 1, 0, 1, "", "geofence: 1 act on the breach predicted from velocity and braking "
+              "distance, 0 on the breach itself", True),
     ParamSpec("NAV_ACC_RAD", 2.0, 0.05, 200.0, "m", "acceptance radius of waypoints"),
     ParamSpec("COM_DISARM_LAND", 2.0, 0.0, 60.0, "s", "auto-disarm this long after touchdown"),
     ParamSpec("COM_DISARM_PRFLT", 10.0, 0.0, 600.0, "s", "auto-disarm if not taken off after arming"),

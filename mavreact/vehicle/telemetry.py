@@ -15,6 +15,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from sitl.quaternion import to_euler
 
 from . import codec
+from .fence_telemetry import fence_status, geofence_bits
 from .modes import heartbeat_mode_fields
 
 MAV_TYPE_QUADROTOR = 2
@@ -68,13 +69,14 @@ def sys_status(src):
     """``errors_comm``: all bad input (``Vehicle.bad_frames``); ``drop_rate_comm``: the share of
     ground datagrams' frames that did not parse (c%); ``errors_count1..4``: unparsable ground
     frames, frames with unusable content, writes refused by signing, bad sim-link frames."""
-    health = _SENSORS if src.sim_alive() else 0
+    fence_present, fence_enabled, fence_health = geofence_bits(src)
+    health = (_SENSORS | fence_health) if src.sim_alive() else 0
     links = getattr(src, "links", ())
     rx_ok = sum(lk.stats.rx_frames for lk in links)
     rx_bad = sum(lk.stats.rx_bad for lk in links)
     drop = int(10000 * rx_bad / (rx_ok + rx_bad)) if rx_ok + rx_bad else 0
     return mavlink.MAVLink_sys_status_message(
-        _SENSORS, _SENSORS, health, 0, 16200, -1, -1, drop, _u16(src.bad_frames()), _u16(rx_bad),
+        _SENSORS | fence_present, _SENSORS | fence_enabled, health, 0, 16200, -1, -1, drop, _u16(src.bad_frames()), _u16(rx_bad),
         _u16(getattr(src, "rejected", 0)), _u16(getattr(src, "denied", 0)), _u16(src.sim.bad_frames), 0, 0, 0)
 
 
@@ -223,6 +225,7 @@ def autopilot_version(src):
 STREAMS = {
     "HEARTBEAT": (1.0, heartbeat),
     "SYS_STATUS": (1.0, sys_status),
+    "FENCE_STATUS": (1.0, fence_status),
     "ATTITUDE": (50.0, attitude),
     "ATTITUDE_QUATERNION": (50.0, attitude_quaternion),
     "LOCAL_POSITION_NED": (30.0, local_position_ned),

@@ -87,6 +87,13 @@ class Vehicle:
             except Exception as exc:
                 print(f"controller: mission service failed to start: {exc}", file=sys.stderr)
         self.autopilot.mission = self.mission
+        self.geofence = None
+        if self.mission is not None:
+            from .geofence import GeofenceGuard
+            from .return_mode import ReturnPlanner
+            self.geofence = GeofenceGuard(self.mission.stores, self.origin, self.params, self.statustext)
+            self.autopilot.geofence = self.geofence
+            self.autopilot.returns = ReturnPlanner(self)
         self.motors = ZERO4
         self.reference = None  # the last Reference the autopilot gave the law (None: motors off)
         self.control_output = None  # the last (T, tau) the law commanded
