@@ -46,6 +46,11 @@ class VehicleSpec:
         return self.directory / "law.csv"
 
     @property
+    def log_dir(self) -> Path:
+        """The vehicle's on-board log directory (the ULog flight logs, PX4's /fs/microsd/log)."""
+        return self.directory / "log"
+
+    @property
     def captures_csv(self) -> Path:
         return self.directory / "captures.csv"
 
@@ -109,4 +114,4 @@ def controller_argv(spec: VehicleSpec, python: str = sys.executable, extra: Sequ
     """The controller of ``spec``; ``extra``: the bus and signing options every controller gets."""
     return [python, "-m", "mavreact", "controller", "--instance", str(spec.instance), "--home", _home_arg(spec.home),
             "--law-csv", str(spec.law_csv), "--captures-csv", str(spec.captures_csv),
-            "--events-csv", str(spec.events_csv), *extra]
+            "--events-csv", str(spec.events_csv), "--log-dir", str(spec.log_dir), *extra]
