@@ -4,6 +4,7 @@ from __future__ import annotations
 import sys
 
 PROGRESS_FROM_ITEMS = 50  # a progress bar for missions at least this long (on a terminal)
+CLEAR_TYPES = {"mission": 0, "fence": 1, "rally": 2, "all": 255}  # MAV_MISSION_TYPE
 
 
 def register(sub) -> None:
@@ -23,17 +24,21 @@ def register(sub) -> None:
     show.add_argument("--descend-speed", type=float, default=1.0, metavar="M/S", help="default 1 (PX4's)")
     show.set_defaults(func=run_show)
 
-    up = msub.add_parser("upload", help="upload a mission file to the vehicle (replaces its mission)")
+    up = msub.add_parser("upload", help="upload a mission file to the vehicle (replaces its mission; a .plan "
+                                        "also replaces its geofence and rally points)")
     up.add_argument("file", metavar="FILE")
     add_connect_arguments(up)
     up.set_defaults(func=run_upload)
 
-    down = msub.add_parser("download", help="download the vehicle's mission to OUT (.waypoints/.plan) or print it")
+    down = msub.add_parser("download", help="download the vehicle's mission, geofence and rally points to OUT "
+                                            "(.plan keeps all three, .waypoints the mission only) or print them")
     down.add_argument("out", nargs="?", metavar="OUT")
     add_connect_arguments(down)
     down.set_defaults(func=run_download)
 
-    clr = msub.add_parser("clear", help="delete the vehicle's mission")
+    clr = msub.add_parser("clear", help="delete the vehicle's mission (or its geofence, rally points, all)")
+    clr.add_argument("--type", choices=sorted(CLEAR_TYPES), default="mission", dest="mission_type",
+                     help="what to delete: mission (default), fence, rally, or all three")
     add_connect_arguments(clr)
     clr.set_defaults(func=run_clear)
 
@@ -59,6 +64,9 @@ def run_show(args) -> int:
 
     mf = read_mission_file(args.file)
     _console().print(render_summary(summarize(mf.items, mf.home, _limits(args, mf.speed_m_s)), args.file))
+    areas = _plan_areas(args.file)
+    if areas:
+        print(_areas_summary(areas[0][2], areas[1][2]))
     return 0
 
 
@@ -75,7 +83,12 @@ class _Bar:
         self.progress = None
         if total >= PROGRESS_FROM_ITEMS and sys.stderr.isatty():
             from rich.console import Console
-            from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
+            from rich.progress import (
+                BarColumn,
+                MofNCompleteColumn,
+                Progress,
+                TimeElapsedColumn,
+            )
             self.progress = Progress("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
                                      TimeElapsedColumn(), console=Console(stderr=True), transient=True)
             self.task = self.progress.add_task(label, total=total)
@@ -107,16 +120,36 @@ def run_upload(args) -> int:
     from mavreact.mission.files import load_mission
 
     items = load_mission(args.file)  # every problem of the file, before any link is opened
+    areas = _plan_areas(args.file)
     conn = connect_from_args(args)
     try:
         with _Bar("uploading", len(items)) as bar:
             outcome = mission_client.upload(conn, items, progress=bar.update)
+        _finish(outcome, f"upload of {args.file}")
+        sent = []
+        for name, kind, area in areas:
+            extra = mission_client.upload(conn, area, mission_type=kind)
+            _finish(extra, f"upload of the {name} of {args.file} (the mission was uploaded)")
+            sent.append(f"{len(area)} {name} items")
     finally:
         conn.close()
-    _finish(outcome, f"upload of {args.file}")
-    print(f"uploaded {len(items)} items from {args.file} to vehicle {conn.target_system} "
+    also = f" and {', '.join(sent)}" if sent else ""
+    print(f"uploaded {len(items)} items{also} from {args.file} to vehicle {conn.target_system} "
           f"in {outcome.elapsed_s:.2f} s ({outcome.resent} resent)")
     return 0
+
+
+def _plan_areas(path) -> list:
+    """(name, mission type, items) of a .plan's geofence and rally points ([] for other files):
+    uploaded even when empty, as QGroundControl does, so the plan replaces what the vehicle had."""
+    from pathlib import Path
+
+    from mavreact.mission.files import file_format
+    from mavreact.mission.files.plan_areas import read_plan_areas
+    if file_format(path) != "plan":
+        return []
+    fence, rally = read_plan_areas(Path(path).read_text(encoding="utf-8-sig"), str(path))
+    return [("geofence", 1, fence), ("rally point", 2, rally)]
 
 
 def run_download(args) -> int:
@@ -131,17 +164,44 @@ def run_download(args) -> int:
     try:
         with _Bar("downloading", 0) as bar:
             outcome = mission_client.download(conn, progress=bar.update)
-        home = commands.request_home(conn, retries=1) if outcome.ok else None
+        _finish(outcome, "download")
+        fence = mission_client.download(conn, mission_type=1)
+        _finish(fence, "download of the geofence")
+        rally = mission_client.download(conn, mission_type=2)
+        _finish(rally, "download of the rally points")
+        home = commands.request_home(conn, retries=1)
     finally:
         conn.close()
-    _finish(outcome, "download")
+    areas = f", {len(fence.items)} geofence items and {len(rally.items)} rally points"
     if args.out:
-        save_mission(args.out, outcome.items, home)
-        print(f"downloaded {len(outcome.items)} items from vehicle {conn.target_system} to {args.out} "
-              f"in {outcome.elapsed_s:.2f} s")
+        if file_format(args.out) == "plan":
+            from pathlib import Path
+
+            from mavreact.mission.files import atomic_write_text, format_mission
+            from mavreact.mission.files.plan_areas import with_areas
+            text = with_areas(format_mission(outcome.items, "plan", home), fence.items, rally.items)
+            atomic_write_text(Path(args.out), text)
+        else:
+            save_mission(args.out, outcome.items, home)
+            if fence.items or rally.items:
+                areas += " (not written: a .waypoints file holds a mission only; download to a .plan to keep them)"
+        print(f"downloaded {len(outcome.items)} mission items{areas} from vehicle {conn.target_system} "
+              f"to {args.out} in {outcome.elapsed_s:.2f} s")
     else:
         _console().print(render_summary(summarize(outcome.items, home), f"mission of vehicle {conn.target_system}"))
+        print(_areas_summary(fence.items, rally.items))
     return 0
+
+
+def _areas_summary(fence, rally) -> str:
+    from mavreact.mission.files.plan_areas import format_fence
+    doc = format_fence(fence)
+    shapes = [f"{'inclusion' if p['inclusion'] else 'exclusion'} polygon of {len(p['polygon'])} vertices"
+              for p in doc["polygons"]]
+    shapes += [f"{'inclusion' if c['inclusion'] else 'exclusion'} circle of {c['circle']['radius']:g} m"
+               for c in doc["circles"]]
+    fence_text = "geofence: " + ("; ".join(shapes) if shapes else "none")
+    return f"{fence_text}\nrally points: {len(rally)}"
 
 
 def run_clear(args) -> int:
@@ -150,11 +210,13 @@ def run_clear(args) -> int:
 
     conn = connect_from_args(args)
     try:
-        outcome = mission_client.clear(conn)
+        outcome = mission_client.clear(conn, mission_type=CLEAR_TYPES[args.mission_type])
     finally:
         conn.close()
     _finish(outcome, "clear")
-    print(f"cleared the mission of vehicle {conn.target_system}")
+    what = {"mission": "the mission", "fence": "the geofence", "rally": "the rally points",
+            "all": "the mission, geofence and rally points"}[args.mission_type]
+    print(f"cleared {what} of vehicle {conn.target_system}")
     return 0
 
 

@@ -208,13 +208,13 @@ def test_that_plan_problems_are_all_listed_with_json_paths():
                       "mission.items[3].params"]
 
 
-def test_that_fences_and_rally_points_are_refused_rather_than_dropped():
+def test_that_a_bad_fence_or_rally_point_refuses_the_whole_plan():
     doc = json.loads(_plan([_simple(16, [0, 0, 0, 0, 47.0, 8.5, 10])]))
-    doc["geoFence"]["polygons"] = [{"inclusion": True, "polygon": [[47, 8], [47.1, 8], [47, 8.1]]}]
-    doc["rallyPoints"]["points"] = [[47.0, 8.5, 20]]
+    doc["geoFence"]["polygons"] = [{"inclusion": True, "polygon": [[47, 8], [47.1, 8]], "version": 1}]
+    doc["rallyPoints"]["points"] = [[47.0, 8.5]]
     with pytest.raises(MissionFileError) as info:
         parse_mission(json.dumps(doc), "plan")
-    assert [p.where for p in info.value.problems] == ["geoFence", "rallyPoints.points"]
+    assert [p.where for p in info.value.problems] == ["geoFence.polygons[0].polygon", "rallyPoints.points[0]"]
 
 
 def test_that_invalid_json_names_its_line():

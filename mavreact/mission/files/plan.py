@@ -5,8 +5,9 @@ param1..4, lat/x, lon/y, alt/z with ``null`` for NaN, ``autoContinue``, ``doJump
 older form with 4 ``params`` plus ``coordinate``. ``DO_JUMP`` param1 names the target's
 ``doJumpId`` (as QGroundControl writes it) and becomes the target's mission index.
 ``mission.plannedHomePosition`` is home. Complex items (surveys, corridor and structure
-scans, landing patterns), geofences and rally points are refused: mavreact flies simple
-items only, and silently dropping part of a plan would fly something else than planned.
+scans, landing patterns) are refused: mavreact flies simple items only, and silently dropping
+part of a plan would fly something else than planned. ``geoFence`` and ``rallyPoints`` are
+read by ``plan_areas`` (their problems are reported with the mission's).
 
 Write: the same layout as QGroundControl (``doJumpId`` = index + 1), firmware PX4, vehicle
 type quadrotor.
@@ -88,16 +89,10 @@ def _reject_constant(name: str):
 
 
 def _refuse_fence_and_rally(doc: dict, problems: Problems) -> None:
-    fence = doc.get("geoFence") or {}
-    if isinstance(fence, dict):
-        n = sum(len(fence.get(k) or []) for k in ("polygons", "circles", "polygon"))
-        if n:
-            problems.add("geoFence", f"{n} fence shape(s): geofences are not supported by mavreact; remove "
-                         "them from the plan (QGroundControl: Plan > Fence) to fly the mission alone")
-    rally = doc.get("rallyPoints") or {}
-    if isinstance(rally, dict) and rally.get("points"):
-        problems.add("rallyPoints.points", f"{len(rally['points'])} rally point(s): rally points are not "
-                     "supported by mavreact; remove them from the plan")
+    """``geoFence`` and ``rallyPoints`` are read by ``plan_areas.read_plan_areas``; their
+    problems are reported here with the mission's."""
+    from .plan_areas import check_areas
+    check_areas(doc, problems)
 
 
 def _read_home(value, problems: Problems) -> Home | None:
