@@ -8,7 +8,6 @@ import subprocess
 import sys
 
 import pytest
-
 from conftest import REPO
 from vehicle_helpers import start_pair
 
@@ -17,7 +16,7 @@ PLAN = REPO / "mission_files" / "fence_rally.plan"
 
 
 def cli(*args):
-    return subprocess.run([sys.executable, "-m", "mavreact", *args], capture_output=True, text=True, timeout=60,
+    return subprocess.run([sys.executable, "-m", "mavreact", *args], capture_output=True, text=True, timeout=60, check=False,
                           cwd=REPO)
 
 
