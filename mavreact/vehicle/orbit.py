@@ -3,7 +3,8 @@
 ``DO_ORBIT``: param1 radius (m; positive clockwise, negative counter-clockwise seen from
 above, NaN keeps the current one), param2 tangential speed (m/s, NaN keeps it), param3 yaw
 behaviour (``ORBIT_YAW_BEHAVIOUR``, NaN: the current one), lat/lon (NaN or both 0: the current
-centre, or the vehicle's position when not orbiting), param7 altitude AMSL (NaN: the current).
+centre, or, when not orbiting, a centre one radius south of the vehicle, as PX4's orbit task
+starts), param7 altitude AMSL (NaN: the current).
 As PX4 does, the altitude is read AMSL whatever the frame (MAVSDK's ``do_orbit`` sends an
 absolute altitude in a relative frame).
 
@@ -151,7 +152,7 @@ def orbit_from_command(v, params7) -> tuple[Orbit | None, str]:
     elif current is not None:
         centre_ne = current.centre_ned_m[:2]
     else:
-        centre_ne = here[:2]
+        centre_ne = (here[0] - abs(radius), here[1])  # PX4: the vehicle on the circle's north point
     if _finite(alt):
         if abs(alt) > 20000.0:
             return None, "orbit denied: altitude out of range"
@@ -193,8 +194,7 @@ def orbit_mode_plan(autopilot):
     if state is None or not ap.armed or ap.landed != LandedState.IN_AIR:
         return None, "orbit denied: not flying"
     here = tuple(state.pos_ned_m)
-    yaw = to_euler(state.q)[2]
-    centre = (here[0] + DEFAULT_RADIUS_M * math.cos(yaw), here[1] + DEFAULT_RADIUS_M * math.sin(yaw), here[2])
+    centre = (here[0] - DEFAULT_RADIUS_M, here[1], here[2])  # the vehicle on the circle's north point (PX4)
     orbit = Orbit(centre, DEFAULT_RADIUS_M, DEFAULT_SPEED_M_S, OrbitYaw.FRONT_TO_CENTRE)
     return OrbitPlan(orbit, ap, here, ap.t_s), ""
 
