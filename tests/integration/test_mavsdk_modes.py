@@ -22,7 +22,7 @@ mavsdk = pytest.importorskip("mavsdk.asyncio", reason="MAVSDK-Python >= 4 (pip i
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 
 HOME = Home(*DEFAULT_HOME)
-SPEED = 8  # sim time runs this many times faster than MAVSDK's wall clock
+SPEED = 10  # sim time runs this many times faster than MAVSDK's wall clock
 
 
 class Drone:
@@ -227,10 +227,8 @@ async def _offboard_flows(instance: int) -> dict:
     sdk, d = await _connect(instance)
     try:
         out = {"starts": await offboard_starts_20_of_20(d)}
-        await offboard_position_ned(d)
-        await offboard_velocity_ned(d)
-        await offboard_velocity_body(d)
-        await offboard_attitude(d)
+        for flow in (offboard_position_ned, offboard_velocity_ned, offboard_velocity_body, offboard_attitude):
+            await flow(d)
         out["step"] = await offboard_position_velocity_ned(d)
         return out
     finally:
@@ -259,8 +257,9 @@ async def do_orbit(d: Drone) -> dict:
     async for pv in d.telemetry.subscribe_position_velocity_ned():
         p = pv.position
         r = math.hypot(p.north_m - centre[0], p.east_m - centre[1])
-        if cruising < 20:  # on the way to the circle, or its phase still ramping up to 2 m/s
-            cruising = cruising + 1 if math.hypot(pv.velocity.north_m_s, pv.velocity.east_m_s) > 1.9 else 0
+        if cruising < 20:  # on the way to the circle (which it reaches at rest), or still ramping up to 2 m/s
+            speed = math.hypot(pv.velocity.north_m_s, pv.velocity.east_m_s)
+            cruising = cruising + 1 if speed > 1.9 and abs(r - 10.0) < 0.5 else 0
             continue
         radii.append(r)
         heading = math.radians((await d.telemetry.heading()).heading_deg)
@@ -324,8 +323,9 @@ async def manual_control(d: Drone) -> dict:
             _, v = await dr.ned()
             return math.sqrt(sum(x * x for x in v)) < 0.05
         await d.wait_for("the stop when the sticks centre", stopped)
+        await asyncio.sleep(1.0)  # ~10 s of flight: the law settles on the stopped reference
         p1, _ = await d.ned()
-        await asyncio.sleep(0.5)  # ~4 s of flight: position mode holds
+        await asyncio.sleep(0.3)  # seconds of flight: position mode holds
         p2, _ = await d.ned()
         out["drift"] = math.dist(p1, p2)
         sticks[2] = 1.0  # full throttle: MPC_Z_VEL_MAX_UP
