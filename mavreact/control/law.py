@@ -16,10 +16,14 @@ STANDARD_GRAVITY_M_S2 = 9.81
 
 
 class Reference(NamedTuple):
-    """Desired motion: position (m), velocity (m/s), acceleration (m/s²), all NED.
+    """Desired motion: position (m), velocity (m/s), acceleration (m/s²), jerk (m/s³) and
+    snap (m/s⁴), all NED.
 
     ``heading_ned`` is the desired pointing vector b (its x, y), or None for no yaw
-    control; ``yaw_rate_rad_s`` is ω̄_z, the rate at which b turns.
+    control; ``yaw_rate_rad_s`` is ω̄_z, the rate at which b turns. The paper's law uses
+    position, velocity and acceleration only; jerk and snap are what the feed-forward laws
+    (``mavreact.control.feedforward``, ``mavreact.control.se3``) turn into the body rate and
+    angular acceleration the reference needs.
     """
 
     pos_ned_m: tuple = (0.0, 0.0, 0.0)
@@ -27,6 +31,8 @@ class Reference(NamedTuple):
     acc_ned_m_s2: tuple = (0.0, 0.0, 0.0)
     heading_ned: tuple | None = None
     yaw_rate_rad_s: float = 0.0
+    jerk_ned_m_s3: tuple = (0.0, 0.0, 0.0)
+    snap_ned_m_s4: tuple = (0.0, 0.0, 0.0)
 
 
 class ControlOutput(NamedTuple):

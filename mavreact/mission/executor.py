@@ -135,7 +135,8 @@ class MissionExecutor:
         else:
             return self._fail("the mission loops without flying (DO_JUMP chain)")
         p, v, a = self._stage.sample(t_s)
-        return Reference(p, v, a, self._heading, 0.0)
+        j, s = self._stage.jerk_snap(t_s)
+        return Reference(p, v, a, self._heading, 0.0, j, s)
 
     # --- items ----------------------------------------------------------------------------
     def _advance(self, t_s: float, seq: int, pos: Vec3) -> bool:

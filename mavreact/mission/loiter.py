@@ -107,6 +107,37 @@ class LoiterCircle:
         s, big_s, ds = _smooth(u)
         return w * tr * 0.5 + w * tc + w * tr * (u - big_s), w * (1.0 - s), -w * ds / tr
 
+    def phase_d34(self, t_s: float) -> tuple[float, float]:
+        """φ⁽³⁾, φ⁽⁴⁾ (rad/s³, rad/s⁴): zero in cruise, from the smoothstep's second and third
+        derivatives on the ramps."""
+        w, tr, tc = self.rate_rad_s, self.ramp_s, self.cruise_s
+        t = t_s - self.t0_s
+        if t <= 0.0 or t >= 2.0 * tr + tc or tr <= t <= tr + tc:
+            return 0.0, 0.0
+        sign = 1.0
+        if t < tr:
+            u = t / tr
+        else:
+            u, sign = (t - tr - tc) / tr, -1.0
+        d2s = 60.0 * u - 180.0 * u * u + 120.0 * u * u * u
+        d3s = 60.0 - 360.0 * u + 360.0 * u * u
+        return sign * w * d2s / (tr * tr), sign * w * d3s / (tr * tr * tr)
+
+    def jerk_snap(self, t_s: float) -> tuple[Vec3, Vec3]:
+        """Desired jerk (m/s³) and snap (m/s⁴), NED. With θ's derivatives θ1..θ4:
+        j = r(θ3 − θ1³)[cos θ, −sin θ] − 3 r θ1 θ2 [sin θ, cos θ] and
+        s = r(θ4 − 6 θ1² θ2)[cos θ, −sin θ] − r(4 θ1 θ3 + 3 θ2² − θ1⁴)[sin θ, cos θ]."""
+        phi, d1, d2 = self.phase(t_s)
+        d3, d4 = self.phase_d34(t_s)
+        k = self.direction
+        th, t1, t2, t3, t4 = self.theta0_rad + k * phi, k * d1, k * d2, k * d3, k * d4
+        r = self.radius_m
+        st, ct = math.sin(th), math.cos(th)
+        a, b = r * (t3 - t1 ** 3), 3.0 * r * t1 * t2
+        jerk = (a * ct - b * st, -a * st - b * ct, 0.0)
+        a, b = r * (t4 - 6.0 * t1 * t1 * t2), r * (4.0 * t1 * t3 + 3.0 * t2 * t2 - t1 ** 4)
+        return jerk, (a * ct - b * st, -a * st - b * ct, 0.0)
+
     def sample(self, t_s: float) -> tuple[Vec3, Vec3, Vec3]:
         """Desired position (m), velocity (m/s), acceleration (m/s²), NED."""
         phi, dphi, ddphi = self.phase(t_s)

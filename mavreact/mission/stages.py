@@ -8,6 +8,9 @@ desired trajectory stands then, so the reference the tracking law (34) sees is c
 - ``Hold``: stay at a point until a sim time.
 - ``Circle``: a ``LoiterCircle`` (the paper's case 2 form); done when its turns are flown.
 - ``Descend``: sink at the landing speed until touchdown is detected.
+
+Every stage also gives the reference's jerk and snap (``jerk_snap(t_s)``) for the
+feed-forward controllers.
 """
 from __future__ import annotations
 
@@ -70,6 +73,9 @@ class Goto:
     def sample(self, t_s: float):
         return self.segment.sample(t_s)
 
+    def jerk_snap(self, t_s: float):
+        return self.segment.jerk_snap(t_s)
+
     def done(self, t_s: float, pos_ned_m: Vec3, vel_ned_m_s: Vec3) -> bool:
         return t_s >= self.segment.end_time_s and math.dist(pos_ned_m, self.target_ned_m) <= self.radius_m
 
@@ -86,6 +92,9 @@ class Hold:
     def sample(self, t_s: float):
         return self.point_ned_m, ZERO, ZERO
 
+    def jerk_snap(self, t_s: float):
+        return ZERO, ZERO
+
     def done(self, t_s: float, pos_ned_m: Vec3, vel_ned_m_s: Vec3) -> bool:
         return t_s >= self.until_s
 
@@ -100,6 +109,9 @@ class Circle:
 
     def sample(self, t_s: float):
         return self.circle.sample(t_s)
+
+    def jerk_snap(self, t_s: float):
+        return self.circle.jerk_snap(t_s)
 
     def done(self, t_s: float, pos_ned_m: Vec3, vel_ned_m_s: Vec3) -> bool:
         return t_s >= self.circle.end_time_s
@@ -133,6 +145,16 @@ class Descend:
             ds = 30.0 * u2 * (1.0 - 2.0 * u + u2) / tr
             return v * tr * big_s, v * s, v * ds
         return v * tr * 0.5 + v * (t - tr), v, 0.0
+
+    def jerk_snap(self, t_s: float):
+        """Jerk and snap of the velocity ramp (zero once at speed, or held at the floor)."""
+        t = t_s - self.t0_s
+        tr = DESCENT_RAMP_S
+        if not 0.0 < t < tr or self.start_ned_m[2] + self._free(t_s)[0] > self._floor_down_m:
+            return ZERO, ZERO
+        u, v = t / tr, self.speed_m_s
+        return ((0.0, 0.0, v * (60.0 * u - 180.0 * u * u + 120.0 * u ** 3) / (tr * tr)),
+                (0.0, 0.0, v * (60.0 - 360.0 * u + 360.0 * u * u) / (tr * tr * tr)))
 
     def sample(self, t_s: float):
         dz, vz, az = self._free(t_s)

@@ -5,6 +5,9 @@ s(τ) = D (10τ³ − 15τ⁴ + 6τ⁵). Its peaks are known in closed form — 
 acceleration 5.7735 D/T² (at τ = 1/2 − √3/6), jerk 60 D/T³ (at the ends) — so the duration T
 is the shortest that keeps all three within their limits. The curve is C², its jerk is bounded,
 and it starts and ends with zero velocity and acceleration.
+
+Every trajectory also gives its jerk and snap (``jerk_snap(t_s)``), which the feed-forward
+controllers turn into the body rate and angular acceleration the reference needs.
 """
 from __future__ import annotations
 
@@ -16,6 +19,7 @@ Vec3 = tuple[float, float, float]
 PEAK_SPEED = 1.875  # max ds/dτ / D
 PEAK_ACCEL = 10.0 / math.sqrt(3.0)  # max d²s/dτ² / D = 5.7735
 PEAK_JERK = 60.0  # max d³s/dτ³ / D
+ZERO3: Vec3 = (0.0, 0.0, 0.0)
 
 
 def speed_limit_along(direction: Vec3, v_xy_m_s: float, v_up_m_s: float, v_down_m_s: float) -> float:
@@ -67,6 +71,19 @@ class MinJerkSegment:
     def end_time_s(self) -> float:
         return self.t0_s + self.duration_s
 
+    def jerk_snap(self, t_s: float) -> tuple[Vec3, Vec3]:
+        """Desired jerk (m/s³) and snap (m/s⁴), NED, at sim time ``t_s`` (zero outside the
+        segment; the jerk steps to 60 D/T³ at its ends, as the quintic's does)."""
+        if self.duration_s == 0.0 or not self.t0_s < t_s < self.end_time_s:
+            return ZERO3, ZERO3
+        T = self.duration_s
+        tau = (t_s - self.t0_s) / T
+        d3s = (60.0 - 360.0 * tau + 360.0 * tau * tau) / (T * T * T)
+        d4s = (-360.0 + 720.0 * tau) / (T * T * T * T)
+        p0, p1 = self.p0_ned_m, self.p1_ned_m
+        d = (p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2])
+        return (d3s * d[0], d3s * d[1], d3s * d[2]), (d4s * d[0], d4s * d[1], d4s * d[2])
+
     def sample(self, t_s: float) -> tuple[Vec3, Vec3, Vec3]:
         """Desired position (m), velocity (m/s), acceleration (m/s²), NED, at sim time ``t_s``."""
         p0, p1 = self.p0_ned_m, self.p1_ned_m
@@ -96,3 +113,6 @@ class Hold:
 
     def sample(self, t_s: float) -> tuple[Vec3, Vec3, Vec3]:
         return tuple(self.p_ned_m), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
+
+    def jerk_snap(self, t_s: float) -> tuple[Vec3, Vec3]:
+        return ZERO3, ZERO3

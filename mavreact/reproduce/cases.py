@@ -22,6 +22,7 @@ from mavreact.control.noise import PAPER_CASE2_PSD
 class CaseName(str, enum.Enum):
     CASE1 = "case1"
     CASE2 = "case2"
+    CIRCLE = "circle"  # a steady circle of any radius and speed (``circle_case``), for comparisons
 
 
 @dataclass(frozen=True)
@@ -49,6 +50,16 @@ class Circle:
         c1, c2, c4, c5 = self.c1_m, self.c2_rad_s, self.c4_m, self.c5_rad_s
         return (-c1 * c2 * c2 * math.sin(c2 * t_s), -c1 * c2 * c2 * math.cos(c2 * t_s),
                 c4 * c5 * c5 * math.sin(c5 * t_s))
+
+    def jerk(self, t_s: float) -> tuple:
+        """p_d⁽³⁾(t), m/s³ NED."""
+        c1, c2, c4, c5 = self.c1_m, self.c2_rad_s, self.c4_m, self.c5_rad_s
+        return (-c1 * c2 ** 3 * math.cos(c2 * t_s), c1 * c2 ** 3 * math.sin(c2 * t_s), c4 * c5 ** 3 * math.cos(c5 * t_s))
+
+    def snap(self, t_s: float) -> tuple:
+        """p_d⁽⁴⁾(t), m/s⁴ NED."""
+        c1, c2, c4, c5 = self.c1_m, self.c2_rad_s, self.c4_m, self.c5_rad_s
+        return (c1 * c2 ** 4 * math.sin(c2 * t_s), c1 * c2 ** 4 * math.cos(c2 * t_s), -c4 * c5 ** 4 * math.sin(c5 * t_s))
 
 
 def heading(t_s: float, yaw_rate_rad_s: float) -> tuple:
@@ -91,7 +102,7 @@ def circle_reference(circle: Circle, yaw_rate_rad_s: float) -> Callable[[float],
 
     def reference(t_s: float) -> Reference:
         return Reference(circle.position(t_s), circle.velocity(t_s), circle.acceleration(t_s),
-                         heading(t_s, yaw_rate_rad_s), yaw_rate_rad_s)
+                         heading(t_s, yaw_rate_rad_s), yaw_rate_rad_s, circle.jerk(t_s), circle.snap(t_s))
 
     return reference
 
@@ -103,10 +114,34 @@ CASES = {
 }
 
 
+CIRCLE_DURATION_S = 60.0
+
+
+def circle_case(radius_m: float, speed_m_s: float, duration_s: float = CIRCLE_DURATION_S,
+                yaw_rate_rad_s: float = 0.0) -> Case:
+    """A circle of ``radius_m`` flown at ``speed_m_s`` in the paper's case 2 form (centre at the
+    origin, 10 m up, c2 = speed / radius), from the case's rest start at the origin, no noise.
+
+    ``yaw_rate_rad_s`` > 0 turns the heading as case 2 does; 0 flies without yaw control.
+    ``circle_case(10, 1.5, yaw_rate_rad_s=2)`` is case 2 without its noise.
+    """
+    for name, v in (("radius", radius_m), ("speed", speed_m_s), ("duration", duration_s)):
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            raise ValueError(f"circle {name} must be a finite number > 0, got {v!r}")
+    circle = Circle(c1_m=float(radius_m), c2_rad_s=float(speed_m_s) / float(radius_m))
+    if yaw_rate_rad_s:
+        reference = circle_reference(circle, yaw_rate_rad_s)
+    else:
+        def reference(t_s: float) -> Reference:
+            return Reference(circle.position(t_s), circle.velocity(t_s), circle.acceleration(t_s), None, 0.0,
+                             circle.jerk(t_s), circle.snap(t_s))
+    return Case(CaseName.CIRCLE, float(duration_s), reference, 0.0, circle=circle, yaw_rate_rad_s=yaw_rate_rad_s)
+
+
 def get_case(name: str | CaseName) -> Case:
     """The case called ``name``; a ValueError naming the valid cases otherwise."""
     try:
         return CASES[CaseName(name)]
-    except ValueError:
-        valid = ", ".join(c.value for c in CaseName)
+    except (ValueError, KeyError):
+        valid = ", ".join(c.value for c in CASES)
         raise ValueError(f"unknown case {name!r}; choose one of {valid}") from None

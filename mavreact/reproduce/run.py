@@ -25,6 +25,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from mavreact.control.controllers import ControllerConfig, law_from_state
 from mavreact.control.gains import Gains
 from mavreact.control.law import control_from_state
 from mavreact.control.mixer import MixerGeometry, mix
@@ -149,7 +150,8 @@ def run_case(case: str | CaseName | Case, *, actuators: str | Actuators = Actuat
              physics_rate_hz: float = DEFAULT_PHYSICS_RATE_HZ,
              observe: Observe | None = None, noise_psd: float | None = None,
              noise_sample_time_s: float | None = None,
-             controller_mass_kg: float | None = None, actuate: Observe | None = None) -> RunResult:
+             controller_mass_kg: float | None = None, actuate: Observe | None = None,
+             controller: ControllerConfig | None = None) -> RunResult:
     """Fly ``case`` and return its 100 Hz log and figures.
 
     ``thrust_law``/``saturation`` override those of ``gains`` (default: the paper's case 1
@@ -160,6 +162,8 @@ def run_case(case: str | CaseName | Case, *, actuators: str | Actuators = Actuat
     ``noise_sample_time_s`` defaults to the law's evaluation period: the physics step for
     ``ideal`` (the law runs in every RK4 stage), the control period for ``motors``.
     ``actuate`` (``motors`` only) maps the four mixed commands to what the motors get.
+    ``controller`` flies another controller (``mavreact.control.controllers``); None is the
+    paper's reactive law with ``gains``, evaluated exactly as it always was.
     """
     case = case if isinstance(case, Case) else get_case(case)
     actuators = Actuators(actuators)
@@ -183,14 +187,16 @@ def run_case(case: str | CaseName | Case, *, actuators: str | Actuators = Actuat
     sim = Simulator(airframe, actuators=actuators, physics_rate_hz=physics_rate_hz, state=case.initial_state)
     reference = case.reference
 
+    law = None if controller is None else controller.law
     held = [noise.at(0.0) if noise else None]
     peak = [0.0]  # largest ||τ||² over every evaluation of the law
 
-    def law(t: float, x) -> tuple:
+    def closed_loop(t: float, x) -> tuple:
         xo = x if noise is None else add_state_noise(x, held[0])
         if observe is not None:
             xo = observe(tuple(xo[:13]))
-        out = control_from_state(xo, reference(t), gains, mass)
+        out = control_from_state(xo, reference(t), gains, mass) if law is None else \
+            law_from_state(law, xo, reference(t), mass)
         n2 = out[1] * out[1] + out[2] * out[2] + out[3] * out[3]
         if n2 > peak[0]:
             peak[0] = n2
@@ -208,7 +214,7 @@ def run_case(case: str | CaseName | Case, *, actuators: str | Actuators = Actuat
         if noise is not None:
             held[0] = noise.at(t)
         if motors and i % sub == 0:
-            cmd = law(t, x)
+            cmd = closed_loop(t, x)
             u = mix(cmd[0], cmd[1], cmd[2], cmd[3], geo)
             if actuate is not None:
                 u = tuple(actuate(u))
@@ -217,11 +223,11 @@ def run_case(case: str | CaseName | Case, *, actuators: str | Actuators = Actuat
                 raise SimulationDiverged(f"{case.name.value}: the state is no longer finite at t = {t:.2f} s")
             log_t.append(t)
             log_x.append(x[:13])
-            log_c.append(cmd if motors else law(t, x))
+            log_c.append(cmd if motors else closed_loop(t, x))
             log_pd.append(reference(t).pos_ned_m)
         if i == n_steps:
             break
-        x = sim.step(u, 1) if motors else sim.step_closed_loop(law, 1)
+        x = sim.step(u, 1) if motors else sim.step_closed_loop(closed_loop, 1)
         w2 = x[10] * x[10] + x[11] * x[11] + x[12] * x[12]
         if w2 > w2_max:
             w2_max = w2

@@ -254,7 +254,8 @@ class Autopilot:
             self._hold_here()
             plan = self.plan
         pos, vel, acc = plan.sample(t, state)
-        ref = Reference(pos, vel, acc, self.heading, 0.0)
+        jerk, snap = plan.jerk_snap(t, state)
+        ref = Reference(pos, vel, acc, self.heading, 0.0, jerk, snap)
         if self.mode is FlightMode.TAKEOFF and self.landed != LandedState.ON_GROUND and plan.done(t, state):
             if abs(state.pos_ned_m[2] - pos[2]) < TAKEOFF_DONE_M:
                 self.landed = LandedState.IN_AIR

@@ -1,7 +1,8 @@
 """What each flight mode flies: small objects turning sim time (and the state) into a desired
 position, velocity and acceleration (NED, SI) for the tracking law (34).
 
-Every plan has ``sample(t_s, state) -> (pos, vel, acc)`` and ``done(t_s, state) -> bool``.
+Every plan has ``sample(t_s, state) -> (pos, vel, acc)``, ``jerk_snap(t_s, state) -> (jerk,
+snap)`` (for the feed-forward controllers) and ``done(t_s, state) -> bool``.
 Straight moves are rest-to-rest minimum-jerk segments (``mavreact.mission.trajectory``) within
 the PX4-named speed/acceleration/jerk limits; landing descends at a constant speed reached with
 a bounded acceleration, never more than ``LAND_LEAD_M`` below the vehicle so that the law asks
@@ -56,6 +57,9 @@ class HoldPlan:
     def sample(self, t_s, state):
         return self.point, ZERO, ZERO
 
+    def jerk_snap(self, t_s, state):
+        return ZERO, ZERO
+
     def done(self, t_s, state) -> bool:
         return False
 
@@ -79,6 +83,12 @@ class SegmentPlan:
             if t_s < seg.end_time_s:
                 return seg.sample(t_s)
         return self.segments[-1].sample(t_s)
+
+    def jerk_snap(self, t_s, state):
+        for seg in self.segments:
+            if t_s < seg.end_time_s:
+                return seg.jerk_snap(t_s)
+        return ZERO, ZERO
 
     def done(self, t_s, state) -> bool:
         return t_s >= self.end_time_s
@@ -107,6 +117,10 @@ class LandPlan:
             z = state.pos_ned_m[2] + LAND_LEAD_M
         return (self.start[0], self.start[1], z), (0.0, 0.0, vz), (0.0, 0.0, az)
 
+    def jerk_snap(self, t_s, state):
+        """Zero: the descent's acceleration is piecewise constant (its steps carry no snap)."""
+        return ZERO, ZERO
+
     def done(self, t_s, state) -> bool:
         return False
 
@@ -126,6 +140,9 @@ class ThenPlan:
 
     def sample(self, t_s, state):
         return self.current(t_s).sample(t_s, state)
+
+    def jerk_snap(self, t_s, state):
+        return self.current(t_s).jerk_snap(t_s, state)
 
     def done(self, t_s, state) -> bool:
         return self.current(t_s).done(t_s, state)
@@ -163,6 +180,10 @@ class OffboardPlan:
         vel = self.vel if self.vel is not None else ZERO
         acc = self.acc if self.acc is not None else ZERO
         return tuple(pos), tuple(vel), tuple(acc)
+
+    def jerk_snap(self, t_s, state):
+        """Zero: SET_POSITION_TARGET_LOCAL_NED carries no jerk or snap."""
+        return ZERO, ZERO
 
     def done(self, t_s, state) -> bool:
         return False

@@ -1,0 +1,209 @@
+"""The geometric tracking controller on SE(3) of Lee, Leok and McClamroch (CDC 2010), as a
+pure, array-generic function with the reactive law's inputs and outputs.
+
+Frames: Lee's inertial frame has e3 pointing down and the thrust acting along −b3 (his
+eq. 3: m v̇ = m g e3 − f R e3), which is exactly this codebase's NED inertial frame and FRD
+body frame; ``R`` is the body→NED rotation of the quaternion ``q``. No conversion is needed.
+
+With e_x = x − x_d, e_v = v − v_d (his eqs. 6-7)::
+
+    A   = −k_x e_x − k_v e_v − m g e3 + m ẍ_d
+    f   = −A · R e3                                   (thrust, N; clipped at 0 here)
+    b3d = −A / ‖A‖,  b2d = (b3d × b1d) / ‖b3d × b1d‖,  R_d = [b2d × b3d, b2d, b3d]
+    e_R = ½ (R_dᵀ R − Rᵀ R_d)^∨,   e_Ω = Ω − Rᵀ R_d Ω_d
+    M   = −k_R e_R − k_Ω e_Ω + Ω × J Ω − J (Ω̂ Rᵀ R_d Ω_d − Rᵀ R_d Ω̇_d)
+
+The desired rate and its derivative come from the reference's jerk and snap, analytically:
+Ω̂_d = R_dᵀ Ṙ_d and Ω̂̇_d = R_dᵀ R̈_d − Ω̂_d², with Ṙ_d, R̈_d from Ȧ and Ä::
+
+    ė_v = g e3 − (f/m) R e3 − ẍ_d                    (the model's acceleration)
+    Ȧ   = −k_x e_v − k_v ė_v + m x_d⁽³⁾
+    ḟ   = −Ȧ · R e3 − A · R Ω̂ e3
+    ë_v = −(ḟ R e3 + f R Ω̂ e3)/m − x_d⁽³⁾
+    Ä   = −k_x ė_v − k_v ë_v + m x_d⁽⁴⁾
+
+and the derivatives of a normalised vector u/‖u‖ (``_unit_d2``). The desired heading b1d is
+the reference's ``heading_ned`` turning at ``yaw_rate_rad_s`` (ḃ1d = ψ̇ e3 × b1d); without
+one it is the vehicle's own heading (held, ḃ1d = 0), so yaw is only damped.
+
+Lee's gains for the paper's Table I airframe (which is his: m = 4.34 kg,
+J = diag(0.0820, 0.0845, 0.1377) kg m²): k_x = 16 m, k_v = 5.6 m, k_R = 8.81, k_Ω = 2.54.
+Unlike the reactive law, this controller needs the inertia matrix J, and it promises no bound
+on ‖τ‖ or ‖Ω‖ (its attraction is "almost global" on SO(3), exponential near the reference).
+``feedforward=False`` drops Ω_d and Ω̇_d (the issue's "no rate feed-forward" baseline).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from sitl.mathops import SCALAR
+
+from .law import STANDARD_GRAVITY_M_S2, ControlOutput, Reference
+
+PAPER_INERTIA_KG_M2 = (0.082, 0.0845, 0.1377)
+_TINY = 1e-12
+
+
+class SE3GainsError(ValueError):
+    """An SE(3) gain outside its valid range; the message names it."""
+
+
+@dataclass(frozen=True)
+class SE3Gains:
+    """Lee et al.'s gains: k_x, k_v per kg of mass (N/m/kg, N s/m/kg, multiplied by the mass
+    the controller is given), k_R (N m/rad), k_Ω (N m s/rad); the inertia J (kg m², diagonal)
+    the controller assumes; ``feedforward`` turns the Ω_d / Ω̇_d terms on."""
+
+    k_x_per_kg: float = 16.0
+    k_v_per_kg: float = 5.6
+    k_r: float = 8.81
+    k_omega: float = 2.54
+    inertia_kg_m2: tuple = PAPER_INERTIA_KG_M2
+    feedforward: bool = True
+
+    def __post_init__(self) -> None:
+        for name in ("k_x_per_kg", "k_v_per_kg", "k_r", "k_omega"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+                raise SE3GainsError(f"SE(3) gain {name} must be a finite number > 0, got {v!r}")
+            object.__setattr__(self, name, float(v))
+        j = tuple(self.inertia_kg_m2)
+        if len(j) != 3 or not all(isinstance(v, (int, float)) and math.isfinite(v) and v > 0 for v in j):
+            raise SE3GainsError(f"SE(3) inertia must be three finite numbers > 0 (kg m²), got {self.inertia_kg_m2!r}")
+        object.__setattr__(self, "inertia_kg_m2", tuple(float(v) for v in j))
+        object.__setattr__(self, "feedforward", bool(self.feedforward))
+
+
+LEE2010 = SE3Gains()
+
+
+def _unit_d2(u, du, ddu, xp):
+    """n = u/‖u‖ and its first two time derivatives, from u, u̇, ü (3-tuples)."""
+    ux, uy, uz = u
+    r = xp.sqrt(xp.maximum(ux * ux + uy * uy + uz * uz, _TINY))
+    inv = 1.0 / r
+    nx, ny, nz = ux * inv, uy * inv, uz * inv
+    dux, duy, duz = du
+    rd = nx * dux + ny * duy + nz * duz  # d‖u‖/dt
+    ndx, ndy, ndz = (dux - nx * rd) * inv, (duy - ny * rd) * inv, (duz - nz * rd) * inv
+    ddux, dduy, dduz = ddu
+    rdd = r * (ndx * ndx + ndy * ndy + ndz * ndz) + nx * ddux + ny * dduy + nz * dduz
+    return ((nx, ny, nz), (ndx, ndy, ndz),
+            ((ddux - 2.0 * ndx * rd - nx * rdd) * inv, (dduy - 2.0 * ndy * rd - ny * rdd) * inv,
+             (dduz - 2.0 * ndz * rd - nz * rdd) * inv))
+
+
+def _cross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def _dot(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def desired_attitude(a_vec, da_vec, dda_vec, b1d, db1d, ddb1d, xp=SCALAR):
+    """R_d's columns (b1c, b2d, b3d), their first and second derivatives, from A, Ȧ, Ä and
+    the heading b1d with its derivatives: ``((b1, b2, b3), (ḃ1, ḃ2, ḃ3), (b̈1, b̈2, b̈3))``."""
+    neg = lambda v: (-v[0], -v[1], -v[2])  # noqa: E731
+    b3, db3, ddb3 = _unit_d2(neg(a_vec), neg(da_vec), neg(dda_vec), xp)
+    c = _cross(b3, b1d)
+    dc1, dc2 = _cross(db3, b1d), _cross(b3, db1d)
+    dc = (dc1[0] + dc2[0], dc1[1] + dc2[1], dc1[2] + dc2[2])
+    e1, e2, e3 = _cross(ddb3, b1d), _cross(db3, db1d), _cross(b3, ddb1d)
+    ddc = (e1[0] + 2.0 * e2[0] + e3[0], e1[1] + 2.0 * e2[1] + e3[1], e1[2] + 2.0 * e2[2] + e3[2])
+    b2, db2, ddb2 = _unit_d2(c, dc, ddc, xp)
+    b1 = _cross(b2, b3)
+    f1, f2 = _cross(db2, b3), _cross(b2, db3)
+    db1 = (f1[0] + f2[0], f1[1] + f2[1], f1[2] + f2[2])
+    g1, g2, g3 = _cross(ddb2, b3), _cross(db2, db3), _cross(b2, ddb3)
+    ddb1 = (g1[0] + 2.0 * g2[0] + g3[0], g1[1] + 2.0 * g2[1] + g3[1], g1[2] + 2.0 * g2[2] + g3[2])
+    return (b1, b2, b3), (db1, db2, db3), (ddb1, ddb2, ddb3)
+
+
+def desired_rates(cols, dcols, ddcols):
+    """Ω_d and Ω̇_d (body of R_d, rad/s and rad/s²) from R_d's columns and derivatives."""
+    (b1, b2, b3), (db1, db2, db3), (ddb1, ddb2, ddb3) = cols, dcols, ddcols
+    wx, wy, wz = _dot(b3, db2), _dot(b1, db3), _dot(b2, db1)
+    return (wx, wy, wz), (_dot(b3, ddb2) - wy * wz, _dot(b1, ddb3) - wx * wz, _dot(b2, ddb1) - wx * wy)
+
+
+def _heading(ref: Reference, r00, r10, xp):
+    """b1d, ḃ1d, b̈1d (NED): the reference heading turning at ψ̇, or the vehicle's own, held."""
+    zero = 0.0 * r00
+    if ref.heading_ned is None:
+        hx, hy, rate = r00, r10, 0.0
+    else:
+        hx, hy, rate = ref.heading_ned[0] + zero, ref.heading_ned[1] + zero, ref.yaw_rate_rad_s
+    inv = 1.0 / xp.sqrt(xp.maximum(hx * hx + hy * hy, _TINY))
+    hx, hy = hx * inv, hy * inv
+    return (hx, hy, zero), (-rate * hy, rate * hx, zero), (-rate * rate * hx, -rate * rate * hy, zero)
+
+
+def se3_control(pos, vel, q, omega_b, ref: Reference, gains: SE3Gains, mass_kg: float,
+                g: float = STANDARD_GRAVITY_M_S2, xp=SCALAR) -> ControlOutput:
+    """Thrust (N) and body torque (N m) of Lee et al.'s controller for the measured state."""
+    m = mass_kg
+    kx, kv = gains.k_x_per_kg * m, gains.k_v_per_kg * m
+    w, x, y, z = q
+    # R (body -> NED), by columns b1, b2, b3
+    r00, r10, r20 = 1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + w * z), 2.0 * (x * z - w * y)
+    r01, r11, r21 = 2.0 * (x * y - w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z + w * x)
+    r02, r12, r22 = 2.0 * (x * z + w * y), 2.0 * (y * z - w * x), 1.0 - 2.0 * (x * x + y * y)
+    pd, vd, ad = ref.pos_ned_m, ref.vel_ned_m_s, ref.acc_ned_m_s2
+    ex, ey, ez = pos[0] - pd[0], pos[1] - pd[1], pos[2] - pd[2]
+    evx, evy, evz = vel[0] - vd[0], vel[1] - vd[1], vel[2] - vd[2]
+    ax = -kx * ex - kv * evx + m * ad[0]
+    ay = -kx * ey - kv * evy + m * ad[1]
+    az = -kx * ez - kv * evz - m * g + m * ad[2]
+    f = -(ax * r02 + ay * r12 + az * r22)
+    f = xp.maximum(f, 0.0 * f)
+    wbx, wby, wbz = omega_b
+    b1d, db1d, ddb1d = _heading(ref, r00, r10, xp)
+    if gains.feedforward:
+        jd, sd = ref.jerk_ned_m_s3, ref.snap_ned_m_s4
+        fm = f / m
+        dvx, dvy, dvz = -fm * r02 - ad[0], -fm * r12 - ad[1], g - fm * r22 - ad[2]  # ė_v
+        dax = -kx * evx - kv * dvx + m * jd[0]
+        day = -kx * evy - kv * dvy + m * jd[1]
+        daz = -kx * evz - kv * dvz + m * jd[2]
+        # ḃ3 = R (Ω × e3) = Ω_y b1 − Ω_x b2
+        db3x, db3y, db3z = wby * r00 - wbx * r01, wby * r10 - wbx * r11, wby * r20 - wbx * r21
+        df = -(dax * r02 + day * r12 + daz * r22) - (ax * db3x + ay * db3y + az * db3z)
+        ddvx = -(df * r02 + f * db3x) / m - jd[0]
+        ddvy = -(df * r12 + f * db3y) / m - jd[1]
+        ddvz = -(df * r22 + f * db3z) / m - jd[2]
+        dda = (-kx * dvx - kv * ddvx + m * sd[0], -kx * dvy - kv * ddvy + m * sd[1],
+               -kx * dvz - kv * ddvz + m * sd[2])
+        cols, dcols, ddcols = desired_attitude((ax, ay, az), (dax, day, daz), dda, b1d, db1d, ddb1d, xp)
+        (wdx, wdy, wdz), (dwdx, dwdy, dwdz) = desired_rates(cols, dcols, ddcols)
+    else:
+        zero3 = (0.0, 0.0, 0.0)
+        cols = desired_attitude((ax, ay, az), zero3, zero3, b1d, zero3, zero3, xp)[0]
+        wdx = wdy = wdz = dwdx = dwdy = dwdz = 0.0
+    (c1x, c1y, c1z), (c2x, c2y, c2z), (c3x, c3y, c3z) = cols
+    # E = R_dᵀ R: E_ij = (R_d column i) · (R column j)
+    e11 = c1x * r00 + c1y * r10 + c1z * r20
+    e12 = c1x * r01 + c1y * r11 + c1z * r21
+    e13 = c1x * r02 + c1y * r12 + c1z * r22
+    e21 = c2x * r00 + c2y * r10 + c2z * r20
+    e22 = c2x * r01 + c2y * r11 + c2z * r21
+    e23 = c2x * r02 + c2y * r12 + c2z * r22
+    e31 = c3x * r00 + c3y * r10 + c3z * r20
+    e32 = c3x * r01 + c3y * r11 + c3z * r21
+    e33 = c3x * r02 + c3y * r12 + c3z * r22
+    erx, ery, erz = 0.5 * (e32 - e23), 0.5 * (e13 - e31), 0.5 * (e21 - e12)
+    # Rᵀ R_d = Eᵀ applied to Ω_d and Ω̇_d (body frame)
+    ux = e11 * wdx + e21 * wdy + e31 * wdz
+    uy = e12 * wdx + e22 * wdy + e32 * wdz
+    uz = e13 * wdx + e23 * wdy + e33 * wdz
+    dux = e11 * dwdx + e21 * dwdy + e31 * dwdz
+    duy = e12 * dwdx + e22 * dwdy + e32 * dwdz
+    duz = e13 * dwdx + e23 * dwdy + e33 * dwdz
+    jx, jy, jz = gains.inertia_kg_m2
+    hx, hy, hz = jx * wbx, jy * wby, jz * wbz  # J Ω
+    kr, kw = gains.k_r, gains.k_omega
+    tx = -kr * erx - kw * (wbx - ux) + (wby * hz - wbz * hy) - jx * ((wby * uz - wbz * uy) - dux)
+    ty = -kr * ery - kw * (wby - uy) + (wbz * hx - wbx * hz) - jy * ((wbz * ux - wbx * uz) - duy)
+    tz = -kr * erz - kw * (wbz - uz) + (wbx * hy - wby * hx) - jz * ((wbx * uy - wby * ux) - duz)
+    return ControlOutput(f, tx, ty, tz)
