@@ -26,6 +26,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from mavreact.control.gains import CASE1, Gains
+from mavreact.control.controllers import law_from_state
 from mavreact.control.law import Reference, control_from_state
 from mavreact.control.mixer import MixerGeometry, mix
 from sitl.airframe import Airframe, load_airframe
@@ -56,6 +57,7 @@ class LoopSetup:
     physics_rate_hz: float = DEFAULT_PHYSICS_RATE_HZ
     control_every: int = 1
     ground: bool = False
+    controller: str = "reactive"  # mavreact.control.controllers name; "reactive" is the paper's law with ``gains``
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "actuators", Actuators(self.actuators))
@@ -92,6 +94,11 @@ class LoopSetup:
         return dataclasses.replace(self, **changes)
 
 
+def _law(name: str, gains: Gains):
+    from mavreact.control.controllers import make_law
+    return make_law(name, gains)
+
+
 def command(x, setup: LoopSetup, xp=ARRAY) -> tuple:
     """The command the controller sends for state(s) ``x``: ``(T, tau_x, tau_y, tau_z)`` (N, N m)
     for ideal actuators (T clipped to ``max_thrust_n``), ``(u1..u4)`` in [0, 1] for motors.
@@ -99,7 +106,10 @@ def command(x, setup: LoopSetup, xp=ARRAY) -> tuple:
     Array-generic: ``xp=SCALAR`` on a tuple of floats gives one vehicle's command.
     """
     a = setup.airframe
-    c = control_from_state(x, setup.reference, setup.gains, a.mass_kg, a.gravity_m_s2, xp)
+    if setup.controller == "reactive":
+        c = control_from_state(x, setup.reference, setup.gains, a.mass_kg, a.gravity_m_s2, xp)
+    else:
+        c = law_from_state(_law(setup.controller, setup.gains), x, setup.reference, a.mass_kg, a.gravity_m_s2, xp)
     if setup.actuators is Actuators.MOTORS:
         return mix(c.thrust_n, c.tau_x_nm, c.tau_y_nm, c.tau_z_nm, setup.geometry, xp)
     t = c.thrust_n

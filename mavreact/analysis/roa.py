@@ -54,7 +54,7 @@ class RoaConfig:
 
 
 def make_setup(thrust_law: str = "norm", saturation: str = "exp", actuators: str = "ideal",
-               max_thrust_ratio: float | None = None, airframe=None) -> LoopSetup:
+               max_thrust_ratio: float | None = None, airframe=None, controller: str = "reactive") -> LoopSetup:
     """The case 1 loop with a thrust law, a saturation, actuators and a thrust limit.
 
     ``max_thrust_ratio`` R: ideal actuators clip the collective thrust at R m g; motors get
@@ -75,9 +75,9 @@ def make_setup(thrust_law: str = "norm", saturation: str = "exp", actuators: str
         if max_thrust_ratio is not None:
             s_max = math.sqrt(max_thrust_ratio * weight_n / (4.0 * a.thrust_coefficient_n_per_rad_s2))
             a = a.replace(rotor_speed_max_rad_s=s_max)
-        return LoopSetup(airframe=a, gains=gains, actuators=act)
+        return LoopSetup(airframe=a, gains=gains, actuators=act, controller=controller)
     limit = None if max_thrust_ratio is None else max_thrust_ratio * weight_n
-    return LoopSetup(airframe=a, gains=gains, actuators=act, max_thrust_n=limit)
+    return LoopSetup(airframe=a, gains=gains, actuators=act, max_thrust_n=limit, controller=controller)
 
 
 # --- sampling --------------------------------------------------------------------------------
@@ -226,6 +226,7 @@ def summary(result: RoaResult) -> dict:
         "min_failed_tilt_deg": float(failed_tilt.min()) if failed_tilt.size else None,
         "tilt_bins": tilt_bins(result),
         "settings": {
+            "controller": s.controller,
             "thrust_law": s.gains.thrust_law.value,
             "saturation": s.gains.saturation.value,
             "actuators": s.actuators.value,

@@ -32,6 +32,10 @@ def register(sub) -> None:
     r.add_argument("--max-rate", default="2", help="initial body rates uniform in a ball of this radius, "
                                                   "rad/s (default 2)")
     r.add_argument("--workers", default=None, help="worker processes (default: one per CPU)")
+    from mavreact.controller_option import add_controller_argument
+    add_controller_argument(r, help_text="the controller whose region of attraction to map: reactive (default), "
+                                         "reactive-ff or se3 (the thrust law and saturation options are the "
+                                         "reactive laws')")
     r.add_argument("--json", action="store_true", help="print one JSON object")
     r.add_argument("--out", default="analyze-out", help="directory for roa.json and roa.png")
     r.set_defaults(func=run_roa_command)
@@ -70,7 +74,10 @@ def parse_roa_args(args) -> dict:
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise UserError(f"--out {args.out!r} exists and is not a directory")
+    from mavreact.controller_option import controller_name
+    chosen = controller_name(args)
     return {
+        "controller": "reactive" if chosen is None else chosen.value,
         "samples": _int(args.samples, "--samples", 1),
         "thrust_law": _choice(args.thrust_law, "--thrust-law", THRUST_LAWS),
         "saturation": _choice(args.saturation, "--saturation", SATURATIONS),
@@ -86,7 +93,8 @@ def parse_roa_args(args) -> dict:
 
 
 def analyze_roa(samples: int, thrust_law: str, saturation: str, actuators: str, max_thrust_ratio,
-                seed: int, duration_s: float, max_rate_rad_s: float, workers: int, out: Path) -> dict:
+                seed: int, duration_s: float, max_rate_rad_s: float, workers: int, out: Path,
+                controller: str = "reactive") -> dict:
     """Run the analysis, write ``roa.json`` and ``roa.png`` in ``out``, return the summary."""
     import json
     import os
@@ -95,7 +103,7 @@ def analyze_roa(samples: int, thrust_law: str, saturation: str, actuators: str, 
     from mavreact.analysis.roa import RoaConfig, make_setup, run_roa, summary
 
     try:
-        setup = make_setup(thrust_law, saturation, actuators, max_thrust_ratio)
+        setup = make_setup(thrust_law, saturation, actuators, max_thrust_ratio, controller=controller)
         config = RoaConfig(samples=samples, seed=seed, duration_s=duration_s, max_rate_rad_s=max_rate_rad_s)
     except ValueError as exc:
         raise UserError(str(exc)) from None
@@ -119,7 +127,8 @@ def render_table(report: dict) -> str:
     twr = s["thrust_to_weight"]
     med = report["median_settle_s"]
     lines = [
-        f"region of attraction: thrust law {s['thrust_law']}, saturation {s['saturation']}, "
+        f"region of attraction: controller {s.get('controller', 'reactive')}, thrust law {s['thrust_law']}, "
+        f"saturation {s['saturation']}, "
         f"{s['actuators']} actuators, thrust-to-weight {'unlimited' if twr is None else f'{twr:.2f}'}",
         f"samples {report['samples']}, converged {report['converged_fraction']:.1%}, "
         f"diverged {report['diverged_fraction']:.1%}, median settle "

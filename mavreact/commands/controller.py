@@ -16,6 +16,8 @@ def register(sub) -> None:
     p.add_argument("--api", metavar="LISTEN[,PEER]|none",
                    help="the offboard API link (default 0.0.0.0:14580+i,127.0.0.1:14540+i)")
     p.add_argument("--params", metavar="FILE", help="load parameters from FILE and save changes to it")
+    from mavreact.controller_option import add_controller_argument
+    add_controller_argument(p)
     p.add_argument("--home", metavar="LAT,LON,ALT", help="local NED origin (default PX4's Zurich home)")
     p.add_argument("--noise-psd", type=float, default=0.0, help="case 2 state noise PSD (0: none; paper: 5e-6)")
     p.add_argument("--noise-seed", type=int, default=0, help="seed of the state noise")
@@ -105,6 +107,10 @@ def build_vehicle(args):
             raise UserError(f"--params {args.params}: cannot save parameter changes there "
                             f"({where} is not a writable directory)")
     params = ParamTable(path=args.params) if args.params else ParamTable()
+    from mavreact.controller_option import controller_name
+    chosen = controller_name(args)
+    if chosen is not None:
+        params.set("RCT_CTRL", chosen.code)  # as a parameter: QGC and MAVProxy see it, and can change it
     law_csv = getattr(args, "law_csv", None)
     if law_csv:
         where = _unwritable_dir(law_csv)

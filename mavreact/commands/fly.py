@@ -38,6 +38,8 @@ def register(sub) -> None:
     p.add_argument("--signing-key", metavar="FILE",
                    help="MAVLink 2 signing key for every controller and fly's own links (32 raw bytes, 64 hex "
                         "digits or a passphrase line)")
+    from mavreact.controller_option import add_controller_argument
+    add_controller_argument(p)
     from mavreact.bus.session import add_bus_arguments
     add_bus_arguments(p)  # the router the controllers are clients of (started if none answers, stopped at the end)
     p.set_defaults(func=run)

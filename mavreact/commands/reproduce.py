@@ -34,6 +34,8 @@ def register(sub) -> None:
     p.add_argument("--control-rate", type=float, default=250.0, metavar="HZ",
                    help="controller rate with --actuators motors (default 250 Hz, must divide 1000 Hz)")
     p.add_argument("--no-figures", action="store_true", help="write only the CSV and JSON")
+    from mavreact.controller_option import add_controller_argument
+    add_controller_argument(p)
     p.error = _one_line_error(p)  # type: ignore[method-assign]
     p.set_defaults(func=run)
 
@@ -67,12 +69,17 @@ def run(args) -> int:
         prepare_out_dir(args.out)  # fail before a long run, not after it
     except OutputError as exc:
         raise UserError(str(exc)) from None
+    from mavreact.control.controllers import ControllerConfig, ControllerName
+    from mavreact.controller_option import controller_name
+    chosen = controller_name(args)
+    # the paper's law runs exactly as it always has; another controller through its config
+    controller = None if chosen in (None, ControllerName.REACTIVE) else ControllerConfig(chosen)
     try:
         result = run_case(
             args.case, actuators=args.actuators, thrust_law=args.thrust_law, saturation=args.saturation,
             seed=args.seed, duration_s=args.duration, noise_psd=args.noise_psd,
             noise_sample_time_s=args.noise_sample_time,
-            control_rate_hz=args.control_rate)
+            control_rate_hz=args.control_rate, controller=controller)
     except SimulationDiverged as exc:
         raise OperationFailed(str(exc)) from None
     except ValueError as exc:
@@ -83,9 +90,11 @@ def run(args) -> int:
         raise UserError(str(exc)) from None
     s = result.summary()
     tau0 = ", ".join(f"{v:.4f}" for v in s["tau0"])
-    print(f"{s['case']} ({s['actuators']}, {s['thrust_law']}, {s['saturation']}): tau0 = [{tau0}] N m, "
-          f"max |omega| = {s['omega_max']:.4f} rad/s (bound {s['omega_bound']:.4f}), "
-          f"max |tau| = {s['tau_max']:.4f} N m (bound {s['tau_bound']:.4g}), final error = {s['err_final']:.3g} m")
+    ob = "none" if s["omega_bound"] is None else f"{s['omega_bound']:.4f}"
+    tb = "none" if s["tau_bound"] is None else f"{s['tau_bound']:.4g}"
+    print(f"{s['case']} ({s['controller']}, {s['actuators']}, {s['thrust_law']}, {s['saturation']}): "
+          f"tau0 = [{tau0}] N m, max |omega| = {s['omega_max']:.4f} rad/s (bound {ob}), "
+          f"max |tau| = {s['tau_max']:.4f} N m (bound {tb}), final error = {s['err_final']:.3g} m")
     if "steady_error_mean_last20s_m" in s:
         print(f"steady error (mean over last 20 s) = {s['steady_error_mean_last20s_m']:.4f} m "
               f"(paper: about {s['paper_steady_error_m']} m)")

@@ -31,6 +31,8 @@ def register(sub) -> None:
     p.add_argument("--signing-key", metavar="FILE",
                    help="MAVLink 2 signing key for every controller (32 raw bytes, 64 hex digits or a passphrase "
                         "line): they sign what they send and refuse unsigned commands and writes")
+    from mavreact.controller_option import add_controller_argument
+    add_controller_argument(p)
     from mavreact.bus.session import add_bus_arguments
     add_bus_arguments(p)  # the router the controllers are clients of (started if none answers)
     p.set_defaults(func=run)
@@ -65,6 +67,8 @@ def plan(args) -> list[tuple[str, list[str], bool, int]]:
         load_key(args.signing_key)  # refused here, before any process starts
         signing = ["--signing-key", os.path.abspath(args.signing_key)]
     bus = bus_arguments(args)
+    from mavreact.controller_option import controller_argv
+    bus = bus + controller_argv(args)
     py = [sys.executable, "-m", "mavreact"]
     children = []
     for cpu, block in vehicle_groups(args.vehicles, args.speed):

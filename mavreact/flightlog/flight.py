@@ -20,6 +20,7 @@ from mavreact.errors import UserError
 TRUTH_COLUMNS = ("t,px,py,pz,qw,qx,qy,qz,vx,vy,vz,wx,wy,wz,thrust,tau_x,tau_y,tau_z,pdx,pdy,pdz").split(",")
 TRUTH_NAMES = ("truth.csv", "truth.csv.part")
 LAW_COLUMNS = ("t,pdx,pdy,pdz,px,py,pz,thrust,tau_x,tau_y,tau_z").split(",")
+LAW_OPTIONAL = ("mission_seq", "landing", "ctrl")  # columns later logs added
 LAW_NAMES = ("law.csv", "law.csv.part")
 MISSION_NAMES = ("mission.waypoints", "mission.plan")
 PWM_MIN_US, PWM_MAX_US = 1000.0, 2000.0
@@ -72,8 +73,8 @@ def load_truth(path: Path) -> dict[str, np.ndarray]:
 
 def load_law(path: Path) -> dict[str, np.ndarray]:
     """Columns of the controller's ``law.csv`` (``mavreact.vehicle.law_log``) by name
-    (``mission_seq`` only when the file has it)."""
-    return load_columns(path, LAW_COLUMNS, optional=("mission_seq",))
+    (``mission_seq``, ``landing``, ``ctrl`` only when the file has them)."""
+    return load_columns(path, LAW_COLUMNS, optional=LAW_OPTIONAL)
 
 
 def load_columns(path: Path, columns, optional=()) -> dict[str, np.ndarray]:

@@ -33,7 +33,8 @@ def _pyplot():
 def _title(result: RunResult) -> str:
     g = result.gains
     noise = f", noise PSD {result.noise_psd:g} (sample {result.noise_sample_time_s * 1e3:g} ms)" if result.noise_psd else ""
-    return (f"{result.case.name.value}: {result.actuators.value} actuators, thrust law {g.thrust_law.value}, "
+    ctrl = "" if result.controller is None else f"controller {result.controller.describe()}, "
+    return (f"{result.case.name.value}: {ctrl}{result.actuators.value} actuators, thrust law {g.thrust_law.value}, "
             f"saturation {g.saturation.value}{noise}")
 
 
@@ -65,7 +66,7 @@ def translation_figure(result: RunResult, path: Path) -> None:
 def rotation_figure(result: RunResult, path: Path) -> None:
     plt = _pyplot()
     t, x, g = result.t_s, result.state, result.gains
-    bound = g.omega_bound_rad_s
+    bound = g.omega_bound_rad_s if result.controller is None else result.controller.bounds()["omega_bound_rad_s"]
     fig, ax = plt.subplots(2, 1, figsize=(11, 8), sharex=True)
     for i, name in enumerate(("q_w", "q_x", "q_y", "q_z")):
         ax[0].plot(t, x[:, 3 + i], color=COLOURS[i], label=name)
@@ -73,9 +74,9 @@ def rotation_figure(result: RunResult, path: Path) -> None:
     for i, name in enumerate(("ω_x", "ω_y", "ω_z")):
         ax[1].plot(t, x[:, 10 + i], color=COLOURS[i], label=name)
     ax[1].plot(t, np.linalg.norm(x[:, 10:13], axis=1), color="k", lw=1, label="‖ω‖")
-    for sign in (1, -1):
+    for sign in (1, -1) if bound is not None else ():
         ax[1].axhline(sign * bound, color="gray", ls="--", lw=1,
-                      label=f"±α/k_ω = ±{bound:.3g} rad/s" if sign > 0 else None)
+                      label=f"±ω bound = ±{bound:.3g} rad/s" if sign > 0 else None)
     ax[1].set_ylabel("body rate FRD (rad/s)")
     ax[1].set_xlabel("time (s)")
     for a in ax:

@@ -19,6 +19,7 @@ always the true one.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Callable, Sequence
@@ -83,6 +84,7 @@ class RunResult:
     omega_max_rad_s: float
     tau_max_nm: float
     mass_kg: float
+    controller: ControllerConfig | None = None  # None: the paper's law with ``gains``
 
     @property
     def error_m(self) -> np.ndarray:
@@ -103,8 +105,12 @@ class RunResult:
     def summary(self) -> dict:
         """The figures of the run, as written to ``<case>.json``."""
         g = self.gains
+        ctrl = self.controller
+        bounds = ctrl.bounds() if ctrl is not None else {"omega_bound_rad_s": g.omega_bound_rad_s,
+                                                          "torque_bound_nm": g.torque_bound_nm}
         out = {
             "case": self.case.name.value,
+            "controller": "reactive" if ctrl is None else ctrl.name.value,
             "actuators": self.actuators.value,
             "thrust_law": g.thrust_law.value,
             "saturation": g.saturation.value,
@@ -117,9 +123,9 @@ class RunResult:
             "gains": {k: getattr(g, k) for k in ("k_p", "k_d", "k_omega", "alpha", "delta", "k_f", "k_e")},
             "tau0": list(self.tau0_nm),
             "omega_max": self.omega_max_rad_s,
-            "omega_bound": g.omega_bound_rad_s,
+            "omega_bound": bounds["omega_bound_rad_s"],
             "tau_max": self.tau_max_nm,
-            "tau_bound": g.torque_bound_nm,
+            "tau_bound": bounds["torque_bound_nm"],
             "err_final": float(self.error_m[-1]),
             "err_at": {str(s): self.error_at(s) for s in ERR_AT_S},
         }
@@ -167,11 +173,13 @@ def run_case(case: str | CaseName | Case, *, actuators: str | Actuators = Actuat
     """
     case = case if isinstance(case, Case) else get_case(case)
     actuators = Actuators(actuators)
-    gains = gains or Gains()
+    gains = gains or (controller.gains if controller is not None else Gains())
     if thrust_law is not None:
         gains = gains.replace(thrust_law=thrust_law)
     if saturation is not None:
         gains = gains.replace(saturation=saturation)
+    if controller is not None and controller.gains != gains:
+        controller = dataclasses.replace(controller, gains=gains)
     duration_s = case.duration_s if duration_s is None else float(duration_s)
     if not (math.isfinite(duration_s) and duration_s > 0):
         raise ValueError(f"duration must be a finite number > 0 s, got {duration_s!r}")
@@ -239,5 +247,5 @@ def run_case(case: str | CaseName | Case, *, actuators: str | Actuators = Actuat
         noise_psd=psd, noise_sample_time_s=float(noise_sample_time_s),
         t_s=np.array(log_t), state=np.array(log_x, dtype=float), command=command,
         pos_des_ned_m=np.array(log_pd, dtype=float), tau0_nm=tuple(float(v) + 0.0 for v in command[0, 1:4]),
-        omega_max_rad_s=math.sqrt(w2_max), tau_max_nm=math.sqrt(peak[0]), mass_kg=mass,
+        omega_max_rad_s=math.sqrt(w2_max), tau_max_nm=math.sqrt(peak[0]), mass_kg=mass, controller=controller,
     )

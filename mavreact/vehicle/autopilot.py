@@ -327,6 +327,19 @@ class Autopilot:
             self.disarm(False, "not taken off")
 
     # ---------------------------------------------------------------- reports
+    def landing_phase(self) -> bool:
+        """Descending to touchdown (LAND, RETURN's landing, a mission's LAND/RTL item) or on
+        the ground: the reference is then allowed below the vehicle, out of its reach."""
+        if self.landed in (LandedState.LANDING, LandedState.ON_GROUND):
+            return True
+        if self.mode is FlightMode.LAND:
+            return True
+        if self.mode is FlightMode.RETURN:
+            return isinstance(getattr(self.plan, "second", None), LandPlan)
+        if self.mode is FlightMode.MISSION and self.mission is not None:
+            return bool(self.mission.wants_disarm())
+        return False
+
     @property
     def in_air(self) -> bool:
         return self.landed != LandedState.ON_GROUND

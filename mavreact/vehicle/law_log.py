@@ -9,9 +9,13 @@ fifth step at 250 Hz), while the law runs (armed, motors driven).
 
 Columns: ``t`` (sim s), the reference position ``pdx, pdy, pdz`` and the position the law
 saw ``px, py, pz`` (NED m), the commanded ``thrust`` (N) and ``tau_x, tau_y, tau_z`` (N m),
-and ``mission_seq``: the mission item being flown, or -1 outside a mission in progress (before
-it starts, in another mode, after its end). The report's statistics take the mission rows, so
-how long a vehicle waited or hovered around its mission does not change them.
+``mission_seq``: the mission item being flown, or -1 outside a mission in progress (before
+it starts, in another mode, after its end), ``landing``: 1 while the vehicle descends to
+touchdown or rests on the ground (the reference then goes below the ground, out of reach),
+and ``ctrl``: the controller that flew the step (``RCT_CTRL``: 0 reactive, 1 reactive-ff,
+2 se3). The report's tracking statistics take the mission rows not landing, so how long a
+vehicle waited or hovered around its mission, and a reference sinking below the ground, do
+not change them; the landing is reported on its own.
 Written to ``FILE.part`` and renamed to ``FILE`` on ``close()``, as the simulator's truth CSV;
 floats with ``repr``, so two identical flights give byte-identical logs.
 """
@@ -19,7 +23,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-LAW_HEADER = "t,pdx,pdy,pdz,px,py,pz,thrust,tau_x,tau_y,tau_z,mission_seq"
+LAW_HEADER = "t,pdx,pdy,pdz,px,py,pz,thrust,tau_x,tau_y,tau_z,mission_seq,landing,ctrl"
 LAW_RATE_HZ = 50.0
 
 
@@ -37,12 +41,14 @@ class LawLog:
         """Would a row at ``time_usec`` be written?"""
         return time_usec >= self.next_us and not self._file.closed
 
-    def record(self, time_usec: int, pd_ned_m, p_ned_m, thrust_n: float, tau_nm, mission_seq: int = -1) -> None:
+    def record(self, time_usec: int, pd_ned_m, p_ned_m, thrust_n: float, tau_nm, mission_seq: int = -1,
+               landing: int = 0, ctrl: int = 0) -> None:
         """One row if ``time_usec`` reached the next sample time (else nothing)."""
         if not self.due(time_usec):
             return
         self._file.write(",".join(map(repr, (time_usec * 1e-6, *map(float, pd_ned_m), *map(float, p_ned_m),
-                                             float(thrust_n), *map(float, tau_nm), int(mission_seq)))) + "\n")
+                                             float(thrust_n), *map(float, tau_nm), int(mission_seq), int(landing),
+                                             int(ctrl)))) + "\n")
         self.rows += 1
         self.next_us = (time_usec // self.period_us + 1) * self.period_us
 

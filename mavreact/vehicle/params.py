@@ -16,7 +16,10 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
+from mavreact.control.controllers import ControllerConfig, ControllerName
+from mavreact.control.feedforward import DEFAULT_FEEDFORWARD, FeedForward
 from mavreact.control.gains import Gains, Saturation, ThrustLaw
+from mavreact.control.se3 import LEE2010, SE3Gains
 from mavreact.control.mixer import PAPER_QUAD_GEOMETRY, MixerGeometry
 from mavreact.errors import UserError
 
@@ -47,6 +50,8 @@ class ParamSpec:
 
 _g = Gains()
 _m = PAPER_QUAD_GEOMETRY
+_ff = DEFAULT_FEEDFORWARD
+_se3 = LEE2010
 
 SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("RCT_KP", _g.k_p, 0.01, 50.0, "1/s", "reactive law k_p (eq. 16/34)"),
@@ -60,6 +65,17 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("RCT_SAT", 0, 0, 1, "", "saturation: 0 exponential (eq. 19), 1 hard (eq. 20)", True),
     ParamSpec("RCT_MASS", 4.34, 0.1, 100.0, "kg", "vehicle mass the law uses"),
     ParamSpec("RCT_YAW_HOLD", 1, 0, 1, "", "1: hold the heading (yaw law), 0: damp yaw rate only", True),
+    ParamSpec("RCT_CTRL", 0, 0, 2, "", "controller: 0 reactive (paper), 1 reactive with feed-forward, 2 SE(3) (Lee 2010)",
+              True),
+    ParamSpec("RCT_FF_WMAX", _ff.rate_max_rad_s, 0.0, 10.0, "rad/s", "feed-forward body rate cap (RCT_CTRL 1)"),
+    ParamSpec("RCT_FF_TMAX", _ff.torque_max_nm, 0.0, 10.0, "N m", "feed-forward torque cap (RCT_CTRL 1)"),
+    ParamSpec("RCT_JXX", _se3.inertia_kg_m2[0], 1e-4, 100.0, "kg m^2", "inertia J_xx the feed-forward and SE(3) assume"),
+    ParamSpec("RCT_JYY", _se3.inertia_kg_m2[1], 1e-4, 100.0, "kg m^2", "inertia J_yy the feed-forward and SE(3) assume"),
+    ParamSpec("RCT_JZZ", _se3.inertia_kg_m2[2], 1e-4, 100.0, "kg m^2", "inertia J_zz the feed-forward and SE(3) assume"),
+    ParamSpec("SE3_KX", _se3.k_x_per_kg, 0.01, 200.0, "N/m/kg", "SE(3) position gain k_x / m (Lee 2010: 16)"),
+    ParamSpec("SE3_KV", _se3.k_v_per_kg, 0.01, 200.0, "N s/m/kg", "SE(3) velocity gain k_v / m (Lee 2010: 5.6)"),
+    ParamSpec("SE3_KR", _se3.k_r, 0.01, 200.0, "N m/rad", "SE(3) attitude gain k_R (Lee 2010: 8.81)"),
+    ParamSpec("SE3_KW", _se3.k_omega, 0.01, 200.0, "N m s/rad", "SE(3) rate gain k_Omega (Lee 2010: 2.54)"),
     ParamSpec("MIX_CT", _m.thrust_coefficient_n_per_rad_s2, 1e-7, 1e-2, "N/(rad/s)^2", "rotor thrust coefficient c_T"),
     ParamSpec("MIX_CQ", _m.torque_coefficient_nm_per_rad_s2, 1e-9, 1e-3, "N m/(rad/s)^2", "rotor torque coefficient c_Q"),
     ParamSpec("MIX_ARM", _m.arm_length_m, 0.01, 5.0, "m", "arm length d_r"),
@@ -137,7 +153,12 @@ class ParamTable:
                       thrust_law=ThrustLaw.PROJ if v["RCT_THR_LAW"] == 1 else ThrustLaw.NORM,
                       saturation=Saturation.HARD if v["RCT_SAT"] == 1 else Saturation.EXP)
         geometry = MixerGeometry(v["MIX_CT"], v["MIX_CQ"], v["MIX_ARM"], v["MIX_SMIN"], max(v["MIX_SMAX"], v["MIX_SMIN"] + 1.0))
-        return gains, geometry
+        inertia = (v["RCT_JXX"], v["RCT_JYY"], v["RCT_JZZ"])
+        controller = ControllerConfig(
+            ControllerName.from_code(int(v["RCT_CTRL"])), gains,
+            FeedForward(inertia, v["RCT_FF_WMAX"], v["RCT_FF_TMAX"]),
+            SE3Gains(v["SE3_KX"], v["SE3_KV"], v["SE3_KR"], v["SE3_KW"], inertia))
+        return gains, geometry, controller
 
     @property
     def gains(self) -> Gains:
@@ -150,6 +171,13 @@ class ParamTable:
         if self._derived is None:
             self._derived = self._build()
         return self._derived[1]
+
+    @property
+    def controller(self) -> ControllerConfig:
+        """The controller ``RCT_CTRL`` selects, with its settings (``mavreact.control.controllers``)."""
+        if self._derived is None:
+            self._derived = self._build()
+        return self._derived[2]
 
     @property
     def mass_kg(self) -> float:

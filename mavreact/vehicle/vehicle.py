@@ -14,7 +14,6 @@ from struct import error as struct_error
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from mavreact.control.law import reactive_control
 from mavreact.control.mixer import mix
 from sitl.busypoll import BusyPoll, settle_gc
 from sitl.geodesy import Home
@@ -112,6 +111,7 @@ class Vehicle:
         self._next_ground_poll = 0.0
         self._heartbeat_status = None  # (mode, armed) of the last timer tick
         self.law_log = None  # law_log.LawLog when --law-csv is given
+        self._controller = None  # the ControllerConfig of the last control step
 
     # ------------------------------------------------------------------ facts for telemetry / commands
     @property
@@ -231,8 +231,10 @@ class Vehicle:
             self.control_output = None
         else:
             p = self.params
-            out = reactive_control(state.pos_ned_m, state.vel_ned_m_s, state.q, state.omega_b_rad_s, ref,
-                                   p.gains, p.mass_kg)
+            ctrl = p.controller
+            if ctrl is not self._controller:
+                self._on_controller_change(ctrl)
+            out = ctrl.law(state.pos_ned_m, state.vel_ned_m_s, state.q, state.omega_b_rad_s, ref, p.mass_kg)
             self.control_output = out
             motors = mix(out[0], out[1], out[2], out[3], p.mixer_geometry)
             if not math.isfinite(motors[0] + motors[1] + motors[2] + motors[3]):  # each in [0, 1] or NaN
@@ -242,12 +244,18 @@ class Vehicle:
         if self.law_log is not None and ref is not None and self.law_log.due(msg.time_usec):
             out = self.control_output
             self.law_log.record(msg.time_usec, ref.pos_ned_m, state.pos_ned_m, out[0], out[1:4],
-                                self._mission_item_flown())
+                                self._mission_item_flown(), int(ap.landing_phase()), self._controller.name.code)
         if self.timing is not None:
             self.timing[0].append(t0)
             self.timing[1].append(time.perf_counter() - t0)
         if self.exit_after_s is not None and state.t_s >= self.exit_after_s:
             self._stop = True
+
+    def _on_controller_change(self, ctrl) -> None:
+        """A new controller (or new settings) flies from this step on: say which, with its bounds."""
+        previous, self._controller = self._controller, ctrl
+        if previous is None or previous.name is not ctrl.name:
+            self.statustext(f"controller {ctrl.describe()}", 5 if previous is not None else 6)
 
     def _on_sim_readable(self, data: bytes | None = None) -> None:
         msgs, lost = self.sim.receive(data)

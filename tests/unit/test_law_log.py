@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from mavreact.flightlog.flight import LAW_COLUMNS, load_law
+from mavreact.flightlog.flight import LAW_COLUMNS, LAW_OPTIONAL, load_law
 from mavreact.vehicle.law_log import LAW_HEADER, LawLog
 
 
@@ -33,7 +33,7 @@ def test_that_a_late_start_keeps_the_grid_and_the_header_is_what_the_loader_read
     log.close()
     law = load_law(tmp_path / "law.csv")
     assert list(law["t"]) == pytest.approx([46.276, 46.28, 46.30])  # the first step, then on the 20 ms grid
-    assert LAW_HEADER.split(",") == list(LAW_COLUMNS) + ["mission_seq"]
+    assert LAW_HEADER.split(",") == list(LAW_COLUMNS) + list(LAW_OPTIONAL)
     assert list(law["mission_seq"]) == [-1, -1, -1]  # not in a mission
 
 
