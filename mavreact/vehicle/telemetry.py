@@ -15,6 +15,8 @@ from pymavlink.dialects.v20 import common as mavlink
 from sitl.quaternion import to_euler
 
 from . import codec
+from .fence_telemetry import fence_status, geofence_bits
+from .imu_streams import STREAMS as IMU_STREAMS
 from .modes import heartbeat_mode_fields
 
 MAV_TYPE_QUADROTOR = 2
@@ -29,7 +31,8 @@ _SENSORS = (mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO | mavlink.MAV_SYS_STATUS_SENSO
             | mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS)
 
 CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
-                | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
+                | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
+                | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
                 | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
                 | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2)
 
@@ -68,13 +71,14 @@ def sys_status(src):
     """``errors_comm``: all bad input (``Vehicle.bad_frames``); ``drop_rate_comm``: the share of
     ground datagrams' frames that did not parse (c%); ``errors_count1..4``: unparsable ground
     frames, frames with unusable content, writes refused by signing, bad sim-link frames."""
-    health = _SENSORS if src.sim_alive() else 0
+    fence_present, fence_enabled, fence_health = geofence_bits(src)
+    health = (_SENSORS | fence_health) if src.sim_alive() else 0
     links = getattr(src, "links", ())
     rx_ok = sum(lk.stats.rx_frames for lk in links)
     rx_bad = sum(lk.stats.rx_bad for lk in links)
     drop = int(10000 * rx_bad / (rx_ok + rx_bad)) if rx_ok + rx_bad else 0
     return mavlink.MAVLink_sys_status_message(
-        _SENSORS, _SENSORS, health, 0, 16200, -1, -1, drop, _u16(src.bad_frames()), _u16(rx_bad),
+        _SENSORS | fence_present, _SENSORS | fence_enabled, health, 0, 16200, -1, -1, drop, _u16(src.bad_frames()), _u16(rx_bad),
         _u16(getattr(src, "rejected", 0)), _u16(getattr(src, "denied", 0)), _u16(src.sim.bad_frames), 0, 0, 0)
 
 
@@ -154,7 +158,9 @@ def servo_output_raw(src):
     s = src.state
     pwm = [codec.motor_to_pwm_us(u) for u in src.motors]
     t = codec.usec_to_u32(s.time_usec) if s is not None else 0
-    return mavlink.MAVLink_servo_output_raw_message(t, 0, *pwm, 0, 0, 0, 0, *([0] * 8))
+    payload = getattr(src, "payload", None)
+    aux = payload.servo_pwm() if payload is not None else [0] * 12  # outputs 5..16 (payload.actuators)
+    return mavlink.MAVLink_servo_output_raw_message(t, 0, *pwm, *aux)
 
 
 def mission_current(src):
@@ -223,6 +229,7 @@ def autopilot_version(src):
 STREAMS = {
     "HEARTBEAT": (1.0, heartbeat),
     "SYS_STATUS": (1.0, sys_status),
+    "FENCE_STATUS": (1.0, fence_status),
     "ATTITUDE": (50.0, attitude),
     "ATTITUDE_QUATERNION": (50.0, attitude_quaternion),
     "LOCAL_POSITION_NED": (30.0, local_position_ned),
@@ -237,6 +244,7 @@ STREAMS = {
     "POSITION_TARGET_LOCAL_NED": (10.0, position_target_local_ned),
     "NAV_CONTROLLER_OUTPUT": (2.0, nav_controller_output),
 }
+STREAMS.update(IMU_STREAMS)  # HIGHRES_IMU, SCALED_IMU, RAW_IMU (mavreact.vehicle.imu_streams)
 
 # messages a ground station may ask for once (MAV_CMD_REQUEST_MESSAGE)
 ON_REQUEST = {name: builder for name, (_, builder) in STREAMS.items()}
@@ -251,8 +259,12 @@ class Scheduler:
 
     def __init__(self, streams: dict = STREAMS) -> None:
         self.streams = streams
-        self.interval_s = {name: 1.0 / rate for name, (rate, _) in streams.items()}
+        self.interval_s = {name: self._default_s(name) for name in streams}
         self.next_s = {name: 0.0 for name in streams}
+
+    def _default_s(self, name: str) -> float:
+        rate = self.streams[name][0]
+        return 1.0 / rate if rate > 0 else math.inf  # 0 Hz: off until asked for
 
     def set_interval(self, name: str, interval_us: float) -> bool:
         """SET_MESSAGE_INTERVAL semantics: -1 disable, 0 default, > 0 microseconds."""
@@ -261,7 +273,7 @@ class Scheduler:
         if interval_us < 0:
             self.interval_s[name] = math.inf
         elif interval_us == 0:
-            self.interval_s[name] = 1.0 / self.streams[name][0]
+            self.interval_s[name] = self._default_s(name)
         else:
             self.interval_s[name] = max(interval_us * 1e-6, 1e-3)
         self.next_s[name] = 0.0

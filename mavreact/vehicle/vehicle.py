@@ -17,7 +17,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from mavreact.control.mixer import mix
 from sitl.busypoll import BusyPoll, settle_gc
 from sitl.geodesy import Home
-from sitl.wire import HilStateQuaternion, Odometry
+from sitl.wire import HilGps, HilSensor, HilStateQuaternion, Odometry
 
 from . import ground
 from .autopilot import Autopilot
@@ -26,6 +26,9 @@ from .estimator import Estimator
 from .failsafe import DatalinkFailsafe
 from .modes import FlightMode
 from .params import ParamTable
+from .payload.service import Payload
+from .sensors import SensorReadings
+from .services import Services
 from .simlink import SimLink
 from .telemetry import ON_REQUEST, STATUSTEXT_CHUNK, STREAMS, Scheduler, statustext_chunks
 
@@ -72,9 +75,11 @@ class Vehicle:
         self.params = params if params is not None else ParamTable()
         self.origin = origin if origin is not None else Home(*DEFAULT_HOME)
         self.estimator = Estimator(self.origin, noise)
+        self.sensors = SensorReadings()  # the latest HIL_SENSOR / HIL_GPS as SI samples
         self.sim = SimLink(sim_addr[0], sim_addr[1], self.sysid, clock=clock)
         self.scheduler = Scheduler()
         self.ctx = VehicleContext(self)
+        self.services = Services()  # plug-in services: logs, FTP, calibration, battery (services.py)
         self.autopilot = Autopilot(self.params, self.statustext)
         self.mission = None
         service_cls = _load_mission_service()
@@ -84,6 +89,14 @@ class Vehicle:
             except Exception as exc:
                 print(f"controller: mission service failed to start: {exc}", file=sys.stderr)
         self.autopilot.mission = self.mission
+        self.geofence = None
+        if self.mission is not None:
+            from .geofence import GeofenceGuard
+            from .return_mode import ReturnPlanner
+            self.geofence = GeofenceGuard(self.mission.stores, self.origin, self.params, self.statustext)
+            self.autopilot.geofence = self.geofence
+            self.autopilot.returns = ReturnPlanner(self)
+        self.payload = Payload(self)  # camera, gimbal, region of interest, auxiliary outputs
         self.motors = ZERO4
         self.reference = None  # the last Reference the autopilot gave the law (None: motors off)
         self.control_output = None  # the last (T, tau) the law commanded
@@ -112,6 +125,7 @@ class Vehicle:
         self._heartbeat_status = None  # (mode, armed) of the last timer tick
         self.law_log = None  # law_log.LawLog when --law-csv is given
         self._controller = None  # the ControllerConfig of the last control step
+        self.flight_logger = None  # flight_logger.FlightLogger when the vehicle has a log directory
 
     # ------------------------------------------------------------------ facts for telemetry / commands
     @property
@@ -186,13 +200,18 @@ class Vehicle:
         self.write_filter = lambda msg, link: getattr(msg, "_mavreact_verdict", None) is Verdict.GOOD
 
     # ------------------------------------------------------------------ output
-    def send(self, msg, link=None) -> None:
+    def send(self, msg, link=None, compid: int | None = None) -> None:
+        """``msg`` (or a list of them) on ``link`` (None: every ground link), from component
+        ``compid`` of this vehicle (None: the autopilot)."""
         if msg is None:
             return
         targets = self.links if link is None else (link,)
         for m in (msg if isinstance(msg, (list, tuple)) else (msg,)):
             for lk in targets:
-                lk.send_message(m)
+                if compid is None:
+                    lk.send_message(m)
+                else:
+                    lk.send_message(m, compid)
 
     def send_named(self, name: str, link=None) -> bool:
         builder = ON_REQUEST.get(name)
@@ -207,6 +226,9 @@ class Vehicle:
         self._statustext_id = self._statustext_id % 65535 + 1 if len(text) > STATUSTEXT_CHUNK else 0
         self.send([mavlink.MAVLink_statustext_message(severity, chunk, text_id, seq)
                    for chunk, text_id, seq in statustext_chunks(text, self._statustext_id)], link)
+        logger = getattr(self, "flight_logger", None)
+        if logger is not None:
+            logger.text(severity, text)
 
     # ------------------------------------------------------------------ the control step
     def on_state(self, msg, odometry=None) -> None:
@@ -215,7 +237,7 @@ class Vehicle:
             state = self.estimator.update(msg, odometry)
         except (ValueError, OverflowError):
             self.rejected += 1
-            self.sim.send_controls(msg.time_usec, self.motors, self.autopilot.armed)
+            self.sim.send_controls(msg.time_usec, self.motors, self.autopilot.armed, self.payload.aux)
             return
         ap = self.autopilot
         if not self._ever_state:
@@ -225,6 +247,8 @@ class Vehicle:
                 ap.home_ned_m = tuple(state.pos_ned_m)
                 ap.fly_setpoint(self.fly_setpoint)
         ref = ap.step(state)
+        if ref is not None:
+            ref = self.payload.aim(ref, state)  # the heading to a region of interest
         self.reference = ref
         if ref is None:
             motors = ZERO4
@@ -239,12 +263,15 @@ class Vehicle:
             motors = mix(out[0], out[1], out[2], out[3], p.mixer_geometry)
             if not math.isfinite(motors[0] + motors[1] + motors[2] + motors[3]):  # each in [0, 1] or NaN
                 motors = ZERO4
-        self.sim.send_controls(msg.time_usec, motors, ap.armed)
+        self.sim.send_controls(msg.time_usec, motors, ap.armed, self.payload.aux)
         self.motors = motors
+        self.payload.step(state)
         if self.law_log is not None and ref is not None and self.law_log.due(msg.time_usec):
             out = self.control_output
             self.law_log.record(msg.time_usec, ref.pos_ned_m, state.pos_ned_m, out[0], out[1:4],
                                 self._mission_item_flown(), int(ap.landing_phase()), self._controller.name.code)
+        if self.services._on_state:
+            self.services.on_state(state, self)
         if self.timing is not None:
             self.timing[0].append(t0)
             self.timing[1].append(time.perf_counter() - t0)
@@ -267,6 +294,10 @@ class Vehicle:
                 self.on_state(m, self._odometry)
                 self._controls_sent = time.perf_counter()
                 self._odometry = None
+            elif kind is HilSensor:
+                self.sensors.on_hil_sensor(m)
+            elif kind is HilGps:
+                self.sensors.on_hil_gps(m)
             elif kind is Odometry:
                 self._odometry = m
         if msgs:
@@ -306,8 +337,10 @@ class Vehicle:
                     print(f"controller: telemetry {name} failed: {exc!r}", file=sys.stderr)
                 continue
             self.send(msg)
+        self.payload.tick(now)
         self.autopilot.tick_wall(now)
         self.failsafe.tick(now)
+        self.services.tick(now)
         self._report_bad_input(now)
         if self.sim.connected and self._ever_state and not self.sim_alive():
             self._report_sim_lost("sim link lost")
@@ -317,7 +350,7 @@ class Vehicle:
             except Exception as exc:
                 self.rejected += 1
                 print(f"controller: mission service tick failed: {exc}", file=sys.stderr)
-        self._next_timer = min(now + TIMER_PERIOD_S, self.scheduler.next_deadline())
+        self._next_timer = min(now + TIMER_PERIOD_S, self.scheduler.next_deadline(), self.payload.next_deadline())
 
     # ------------------------------------------------------------------ the loop
     def stop(self, *_args) -> None:
@@ -404,6 +437,8 @@ class Vehicle:
         self.sim.close()
         if self.law_log is not None:
             self.law_log.close()
+        self.services.close()
+        self.payload.close()
         links, self.links = self.links, []
         for lk in links:
             try:
@@ -415,7 +450,10 @@ class Vehicle:
     def handle(self, msg, link) -> None:
         handler = ground.HANDLERS.get(msg.get_type())
         if handler is None:
-            return
+            service = self.services.handlers.get(msg.get_type())
+            if service is None:
+                return
+            handler = lambda _v, m, lk: service(m, lk)  # noqa: E731
         if self.signing is not None:  # once per message: the replay check remembers timestamps
             msg._mavreact_verdict = self.signing.check(msg.get_msgbuf())
         try:
