@@ -62,12 +62,35 @@ def run_show(args) -> int:
     from mavreact.mission.files import read_mission_file
     from mavreact.mission.summary import render_summary, summarize
 
+    area = _area_file(args.file)
+    if area is not None:
+        kind, items = area
+        print(_areas_summary(items if kind == 1 else [], items if kind == 2 else []))
+        return 0
     mf = read_mission_file(args.file)
     _console().print(render_summary(summarize(mf.items, mf.home, _limits(args, mf.speed_m_s)), args.file))
     areas = _plan_areas(args.file)
     if areas:
         print(_areas_summary(areas[0][2], areas[1][2]))
     return 0
+
+
+def _area_file(path):
+    """(mission type, items) of an ArduPilot/MAVProxy fence or rally file, None for a mission."""
+    from pathlib import Path
+
+    from mavreact.errors import UserError
+    from mavreact.mission.files import file_format
+    from mavreact.mission.files.area_files import read_area_file
+    if file_format(path) != "waypoints":
+        return None
+    try:
+        text = Path(path).read_text(encoding="utf-8-sig")
+    except (OSError, UnicodeDecodeError):
+        return None  # the mission reader says what is wrong
+    if not text.strip():
+        raise UserError(f"{path}: the file is empty")
+    return read_area_file(text, str(path))
 
 
 def _console():
@@ -119,6 +142,9 @@ def run_upload(args) -> int:
     from mavreact.ground.connection import connect_from_args
     from mavreact.mission.files import load_mission
 
+    area = _area_file(args.file)
+    if area is not None:  # a fence or rally file: that type only
+        return _upload_area(args, *area)
     items = load_mission(args.file)  # every problem of the file, before any link is opened
     areas = _plan_areas(args.file)
     conn = connect_from_args(args)
@@ -135,6 +161,21 @@ def run_upload(args) -> int:
         conn.close()
     also = f" and {', '.join(sent)}" if sent else ""
     print(f"uploaded {len(items)} items{also} from {args.file} to vehicle {conn.target_system} "
+          f"in {outcome.elapsed_s:.2f} s ({outcome.resent} resent)")
+    return 0
+
+
+def _upload_area(args, kind: int, items) -> int:
+    from mavreact.ground import mission_client
+    from mavreact.ground.connection import connect_from_args
+    name = "geofence" if kind == 1 else "rally point"
+    conn = connect_from_args(args)
+    try:
+        outcome = mission_client.upload(conn, items, mission_type=kind)
+    finally:
+        conn.close()
+    _finish(outcome, f"upload of {args.file}")
+    print(f"uploaded {len(items)} {name} items from {args.file} to vehicle {conn.target_system} "
           f"in {outcome.elapsed_s:.2f} s ({outcome.resent} resent)")
     return 0
 

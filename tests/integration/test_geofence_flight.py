@@ -8,6 +8,7 @@ from __future__ import annotations
 import math
 
 import pytest
+from pymavlink import mavutil
 from vehicle_helpers import Client, start_pair
 
 from mavreact.ground import mission_client
@@ -59,6 +60,8 @@ def fly_into_fence(processes, instance, params: dict, rally=(), until_north_m=ma
     assert c.command(MAV_CMD_COMPONENT_ARM_DISARM, 1) == 0
     assert c.command(MAV_CMD_MISSION_START) == 0
     track, texts = [], []
+    seen_armed = armed = False
+    mode = ""
     while True:
         m = c.wait(lambda m: m.get_type() in ("LOCAL_POSITION_NED", "STATUSTEXT", "HEARTBEAT"), 60, "flight")
         if m.get_type() == "STATUSTEXT":  # long texts come as chunks sharing an id
@@ -66,14 +69,18 @@ def fly_into_fence(processes, instance, params: dict, rally=(), until_north_m=ma
                 texts[-1] += m.text
             else:
                 texts.append(m.text)
+        elif m.get_type() == "HEARTBEAT" and m.get_srcComponent() == 1:  # the autopilot, not the camera
+            armed = bool(m.base_mode & 128)
+            mode = mavutil.mode_string_v10(m)
         elif m.get_type() == "LOCAL_POSITION_NED":
             track.append((m.time_boot_ms / 1000.0, m.x, m.y, m.z, math.sqrt(m.vx ** 2 + m.vy ** 2 + m.vz ** 2)))
         t_now = track[-1][0] if track else 0.0
-        if track and (t_now > 90.0 or (not c.armed() and t_now > 5.0) or track[-1][1] > until_north_m):
+        seen_armed = seen_armed or armed
+        if track and (t_now > 150.0 or (seen_armed and not armed) or track[-1][1] > until_north_m):
             break
         if track and any("geofence" in t for t in texts) and t_now > 10.0:
             recent = [p for p in track if p[0] > t_now - 8.0]
-            if c.mode() == "LOITER" and recent[0][0] < t_now - 7.0 and max(p[4] for p in recent) < 0.3:
+            if mode == "LOITER" and recent[0][0] < t_now - 7.0 and max(p[4] for p in recent) < 0.3:
                 break
     c.close()
     return track, texts, dict(c.last)
