@@ -18,6 +18,7 @@ from . import codec
 from .fence_telemetry import fence_status, geofence_bits
 from .imu_streams import STREAMS as IMU_STREAMS
 from .modes import heartbeat_mode_fields
+from .orbit import orbit_execution_status
 
 MAV_TYPE_QUADROTOR = 2
 MAV_AUTOPILOT_PX4 = 12
@@ -243,6 +244,7 @@ STREAMS = {
     "NAMED_VALUE_FLOAT": (10.0, reactive_law),
     "POSITION_TARGET_LOCAL_NED": (10.0, position_target_local_ned),
     "NAV_CONTROLLER_OUTPUT": (2.0, nav_controller_output),
+    "ORBIT_EXECUTION_STATUS": (2.0, orbit_execution_status),
 }
 STREAMS.update(IMU_STREAMS)  # HIGHRES_IMU, SCALED_IMU, RAW_IMU (mavreact.vehicle.imu_streams)
 
