@@ -77,12 +77,16 @@ class ControllerConfig:
         return controller_bounds(self.name, self.gains, self.feedforward)
 
     def describe(self) -> str:
-        """One line naming the controller and its bounds, for the dashboard and reports."""
-        b = self.bounds()
-        if b["omega_bound_rad_s"] is None:
-            return f"{self.name.value} (no proven bounds on ||omega||, ||tau||)"
-        return (f"{self.name.value} (||omega|| <= {b['omega_bound_rad_s']:.2f} rad/s, "
-                f"||tau|| <= {b['torque_bound_nm']:.1f} N m)")
+        """A short line (one STATUSTEXT) naming the controller and its bounds."""
+        return describe(self.name, self.bounds())
+
+
+def describe(name, bounds: dict) -> str:
+    """``reactive |w|<=1.67 |tau|<=10.0`` (rad/s, N m), or ``se3 (no proven bounds)``."""
+    name = ControllerName.parse(name)
+    if bounds.get("omega_bound_rad_s") is None:
+        return f"{name.value} (no proven bounds)"
+    return f"{name.value} |w|<={bounds['omega_bound_rad_s']:.2f} |tau|<={bounds['torque_bound_nm']:.1f}"
 
 
 def make_law(name, gains: Gains = CASE1, ff: FeedForward = DEFAULT_FEEDFORWARD, se3: SE3Gains = LEE2010) -> Law:
