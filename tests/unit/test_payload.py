@@ -60,11 +60,18 @@ def test_that_interval_capture_takes_count_pictures_one_interval_apart_then_stop
     assert not cam.active
 
 
-def test_that_single_shots_are_taken_at_the_next_step_and_counted():
+def test_that_triggers_on_one_step_make_one_picture_and_any_picture_restarts_the_distance_count():
     cam = Camera()
     cam.shoot_once()
     cam.shoot_once()
-    assert cam.step(0.0, (0, 0, 0)) == 2 and cam.step(DT, (0, 0, 0)) == 0 and cam.image_count == 2
+    assert cam.step(0.0, (0, 0, 0)) == 1 and cam.step(DT, (0, 0, 0)) == 0 and cam.image_count == 1
+    cam.set_trigger_distance(10.0)
+    cam.shoot_once()  # DO_SET_CAM_TRIGG_DIST 10 m with "trigger once now": one picture
+    assert len(fly_line(cam, 5.0, 1.0)) == 1
+    cam.shoot_once()  # a picture 5 m on (a survey's next transect starts) ...
+    shots = fly_line(cam, 5.0, 5.0, 1.0)
+    norths = [n for _, n in shots]
+    assert norths[0] == pytest.approx(0.0) and norths[1] == pytest.approx(10.0, abs=0.05)  # ... counts from there
 
 
 def test_that_the_gimbal_turns_at_its_rate_limit_and_settles_on_its_target():

@@ -10,9 +10,14 @@ What triggers a picture, as PX4's ``camera_trigger`` and the MAVLink camera prot
 - **distance**: ``DO_SET_CAM_TRIGG_DIST`` (m > 0 starts, 0 pauses, -1 stops). As PX4's
   ``update_distance``: a picture when triggering starts, then one each time the vehicle is
   ``distance`` metres (horizontally, in the local frame) from where the last one was taken.
+  Unlike PX4, a picture taken for any reason (a "trigger once now" among them) restarts the
+  count: QGroundControl's surveys trigger once at the start of every transect, and that
+  transect's pictures are then spaced from its first.
 
-``step(t_s, pos_ned_m)`` runs once per control step and returns how many pictures are due now
-(0 almost always); the caller takes them with the state of that step as the geotag.
+A camera takes at most one picture per control step: triggers that fall on the same step
+(the start of distance triggering and a "trigger once now" of the same command) are one
+picture. ``step(t_s, pos_ned_m)`` runs once per control step and returns how many pictures
+are due now (0 or 1); the caller takes it with the state of that step as the geotag.
 """
 from __future__ import annotations
 
@@ -109,7 +114,7 @@ class Camera:
 
     # ------------------------------------------------------------------ the control step
     def step(self, t_s: float, pos_ned_m) -> int:
-        """How many pictures to take now (each advances ``image_count``)."""
+        """How many pictures to take now, 0 or 1 (one advances ``image_count``)."""
         shots = self._pending
         self._pending = 0
         if self.interval_s is not None and self._next_shot_s is not None and t_s >= self._next_shot_s:
@@ -127,7 +132,9 @@ class Camera:
                 self._last_shot_ne = ne
                 shots += 1
             elif math.hypot(ne[0] - last[0], ne[1] - last[1]) >= self.distance_m:
-                self._last_shot_ne = ne
                 shots += 1
+            if shots:
+                self._last_shot_ne = ne  # any picture restarts the distance count
+        shots = min(shots, 1)
         self.image_count += shots
         return shots
