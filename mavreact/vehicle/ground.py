@@ -24,8 +24,7 @@ from . import follow, manual, offboard
 from .autopilot import MavResult
 from .modes import decode_custom_mode, mode_from_px4
 from .params import SetResult, decode_param_id, decode_wire_value, encode_wire_value, param_id_bytes
-from .payload.ground import HANDLERS as PAYLOAD_HANDLERS, camera_answers
-from .payload.messages import CAMERA_COMPID
+from .payload.ground import COMPONENTS as PAYLOAD_COMPONENTS, HANDLERS as PAYLOAD_HANDLERS
 
 MAV_COMP_ID_AUTOPILOT1 = 1
 MAX_SETPOINT_M = 1e5
@@ -55,14 +54,15 @@ def _ack(v, msg, link, command: int, result: MavResult, reason: str, compid: int
 
 
 def _command(v, msg, link, cmd: cmds.Command) -> None:
-    to_camera = getattr(msg, "target_system", 0) in (0, v.sysid) and getattr(msg, "target_component", 0) == CAMERA_COMPID
-    if not (to_camera or _for_me(v, msg)):
+    answers = PAYLOAD_COMPONENTS.get(getattr(msg, "target_component", 0))  # the camera's, the winch's
+    to_payload = answers is not None and getattr(msg, "target_system", 0) in (0, v.sysid)
+    if not (to_payload or _for_me(v, msg)):
         return
-    compid = CAMERA_COMPID if to_camera else None
+    compid = msg.target_component if to_payload else None
     if not v.write_allowed(msg, link):
         _ack(v, msg, link, cmd.command, MavResult.DENIED, "", compid)
         return
-    if to_camera and not camera_answers(cmd):  # a fair question (video streams, ...) this camera cannot answer
+    if to_payload and not answers(cmd):  # a fair question (video streams, ...) this component cannot answer
         _ack(v, msg, link, cmd.command, MavResult.UNSUPPORTED, "", compid)
         return
     if cmd.command in cmds.MISSION_COMMANDS and v.mission is not None and v.mission.handle(msg, link):

@@ -3,7 +3,8 @@ MAVSDK-Python's camera and gimbal examples use them) against the real controller
 finds the camera component (compid 100) from its heartbeat and CAMERA_INFORMATION, takes a
 photo and reports its geotag (CaptureInfo); it finds the gimbal manager (protocol v2) from
 GIMBAL_MANAGER_INFORMATION, takes control, sets angles and reads them back from
-GIMBAL_DEVICE_ATTITUDE_STATUS."""
+GIMBAL_DEVICE_ATTITUDE_STATUS. Its gripper plugin releases and its winch plugin pays out line,
+read back from WINCH_STATUS."""
 from __future__ import annotations
 
 import asyncio
@@ -64,6 +65,14 @@ async def _flows(instance: int) -> dict:
         status = await _first(gimbal.subscribe_control_status(), lambda s: int(s.control_mode) == 1,
                               "primary control (GIMBAL_MANAGER_STATUS)")
         out["control"] = int(status.control_mode)
+
+        from mavsdk.asyncio.plugins.gripper import GripperAsync
+        from mavsdk.asyncio.plugins.winch import WinchAsync
+        gripper, winch = GripperAsync(system), WinchAsync(system)
+        await gripper.release(1)
+        await winch.relative_length_control(1, 2.0, 0.5)  # 2 m of line at 0.5 m/s
+        st = await _first(winch.subscribe_status(), lambda s: abs(s.line_length_m - 2.0) < 1e-3, "winch at 2 m")
+        out["winch"] = st.line_length_m
     return out
 
 
@@ -79,4 +88,5 @@ def test_that_mavsdk_takes_a_photo_and_points_the_gimbal(processes, instance):
     assert out["gimbal"] == (1, 1)
     assert out["attitude"] == pytest.approx((-30.0, 20.0), abs=0.5)
     assert out["control"] == 1  # MAVSDK holds primary control (GIMBAL_MANAGER_STATUS)
+    assert out["winch"] == pytest.approx(2.0)
     assert math.isfinite(lat)

@@ -55,6 +55,7 @@ class Winch:
     def __init__(self) -> None:
         self.length_m = 0.0
         self.target_m: float | None = None
+        self.target_rate_m_s = WINCH_MAX_RATE_M_S  # how fast it goes to ``target_m``
         self.rate_m_s = 0.0  # commanded (rate mode)
         self.speed_m_s = 0.0  # actual, + paying out
         self.locked = True
@@ -62,7 +63,8 @@ class Winch:
     def step(self, dt_s: float) -> None:
         if self.target_m is not None:
             err = self.target_m - self.length_m
-            step = max(-WINCH_MAX_RATE_M_S * dt_s, min(WINCH_MAX_RATE_M_S * dt_s, err))
+            rate = self.target_rate_m_s
+            step = max(-rate * dt_s, min(rate * dt_s, err))
             self.speed_m_s = step / dt_s if dt_s > 0 else 0.0
             self.length_m += step
             if abs(self.target_m - self.length_m) < 1e-9:

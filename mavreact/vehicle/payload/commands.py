@@ -409,6 +409,7 @@ def winch(v, cmd, link):
         if not _finite(length):
             raise ValueError(f"winch: length {length!r} m is not a number")
         w.target_m = min(WINCH_LINE_M, max(0.0, w.length_m + length))
+        w.target_rate_m_s = min(abs(rate), WINCH_MAX_RATE_M_S) if _finite(rate) and rate != 0 else WINCH_MAX_RATE_M_S
         w.locked = True
         text = f"winch: line to {w.target_m:.1f} m"
     elif a == mavlink.WINCH_RATE_CONTROL:
@@ -420,15 +421,24 @@ def winch(v, cmd, link):
         w.target_m, w.rate_m_s, w.locked = None, 0.0, True
         text = f"winch: {'locked' if a == mavlink.WINCH_LOCK else 'holding'} at {w.length_m:.1f} m"
     elif a == mavlink.WINCH_RETRACT:
-        w.target_m, w.locked = 0.0, True
+        w.target_m, w.target_rate_m_s, w.locked = 0.0, WINCH_MAX_RATE_M_S, True
         text = "winch: retracting"
+    elif a == mavlink.WINCH_LOAD_LINE:
+        w.length_m, w.target_m, w.rate_m_s, w.locked = 0.0, None, 0.0, True
+        text = "winch: line loaded"
+    elif a == mavlink.WINCH_ABANDON_LINE:
+        w.length_m, w.target_m, w.rate_m_s, w.locked = WINCH_LINE_M, None, 0.0, True
+        text = "winch: line abandoned"
+    elif a == mavlink.WINCH_LOAD_PAYLOAD:
+        w.target_m, w.rate_m_s, w.locked = None, 0.0, True
+        text = "winch: payload loaded"
     elif a == mavlink.WINCH_DELIVER:
         state = v.state
         height = -(state.pos_ned_m[2] - (v.autopilot.home_ned_m or (0, 0, 0))[2]) if state is not None else 0.0
-        w.target_m, w.locked = min(WINCH_LINE_M, max(0.0, height)), True
+        w.target_m, w.target_rate_m_s, w.locked = min(WINCH_LINE_M, max(0.0, height)), WINCH_MAX_RATE_M_S, True
         text = f"winch: delivering, line to {w.target_m:.1f} m"
     else:
-        return MavResult.UNSUPPORTED, f"winch: action {a} is not supported (0-6 are)"
+        return _denied(v, f"winch: action {a} is not a WINCH_ACTIONS value (0-9)")
     v.payload._winch_used = True
     act.step(v.autopilot.t_s)
     v.payload.outputs_changed()

@@ -10,7 +10,7 @@ import math
 from pymavlink.dialects.v20 import common as mavlink
 
 from .commands import CAMERA_COMMANDS
-from .messages import GIMBAL_DEVICE_ID
+from .messages import CAMERA_COMPID, GIMBAL_DEVICE_ID, WINCH_COMPID
 from .service import CAMERA_MESSAGES, MSG_NAME
 
 MAV_COMP_ID_AUTOPILOT1 = 1
@@ -24,6 +24,16 @@ def camera_answers(cmd) -> bool:
         p1 = cmd.params[0]
         return isinstance(p1, (int, float)) and math.isfinite(p1) and MSG_NAME.get(int(p1)) in CAMERA_MESSAGES
     return True
+
+
+def winch_answers(cmd) -> bool:
+    """The payload-delivery component (compid 169, MAV_COMP_ID_WINCH, where MAVSDK's winch and
+    gripper plugins send): the winch and the gripper."""
+    return cmd.command in (mavlink.MAV_CMD_DO_WINCH, mavlink.MAV_CMD_DO_GRIPPER)
+
+
+# the vehicle's components besides the autopilot: compid -> does it act on this command?
+COMPONENTS = {CAMERA_COMPID: camera_answers, WINCH_COMPID: winch_answers}
 
 
 def _for_manager(v, msg) -> bool:

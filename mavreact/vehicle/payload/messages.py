@@ -19,6 +19,7 @@ from .camera import CAMERA_MODE_VIDEO
 from .gimbal import PITCH_MAX_DEG, PITCH_MIN_DEG, YAW_MAX_DEG, YAW_MIN_DEG
 
 CAMERA_COMPID = mavlink.MAV_COMP_ID_CAMERA  # 100
+WINCH_COMPID = mavlink.MAV_COMP_ID_WINCH  # 169: the winch and the gripper, where MAVSDK's plugins send
 GIMBAL_DEVICE_ID = 1  # a non-MAVLink gimbal on the autopilot (1..6)
 
 # The simulated camera: a 1-inch 20 MP sensor behind an 8.8 mm lens (the Sony RX100's numbers,

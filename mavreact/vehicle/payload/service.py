@@ -43,7 +43,7 @@ STREAMS = {
     "GIMBAL_DEVICE_ATTITUDE_STATUS": _stream(10.0, lambda p: msgs.gimbal_device_attitude_status(p.t_s, p.gimbal),
                                              None),
     "GIMBAL_MANAGER_STATUS": _stream(1.0, lambda p: p.manager_status(), None),
-    "WINCH_STATUS": _stream(1.0, lambda p: p.winch_status(), None),
+    "WINCH_STATUS": _stream(1.0, lambda p: p.winch_status(), msgs.WINCH_COMPID),
 }
 # messages answered on request (MAV_CMD_REQUEST_MESSAGE): name -> (builder(payload, params), compid)
 ON_REQUEST = {
@@ -56,7 +56,7 @@ ON_REQUEST = {
     "GIMBAL_DEVICE_INFORMATION": (lambda p, a: msgs.gimbal_device_information(p.t_s), None),
     "GIMBAL_DEVICE_ATTITUDE_STATUS": (lambda p, a: msgs.gimbal_device_attitude_status(p.t_s, p.gimbal), None),
     "GIMBAL_MANAGER_STATUS": (lambda p, a: p.manager_status(), None),
-    "WINCH_STATUS": (lambda p, a: p.winch_status(force=True), None),
+    "WINCH_STATUS": (lambda p, a: p.winch_status(force=True), msgs.WINCH_COMPID),
 }
 CAMERA_MESSAGES = frozenset(n for n, (_, c) in ON_REQUEST.items() if c == msgs.CAMERA_COMPID)
 MSG_ID = {name: getattr(mavlink, f"MAVLINK_MSG_ID_{name}") for name in ON_REQUEST}
