@@ -13,7 +13,8 @@ import select
 import signal
 import sys
 import time
-from typing import Any, Callable, Sequence, TextIO
+from collections.abc import Callable, Sequence
+from typing import Any, TextIO
 
 from .tracker import TelemetryTracker
 from .views import plain_line, render_dashboard
@@ -62,7 +63,7 @@ class LiveDashboard:
                 log_outgoing(c, tlog)
 
     # ---- session ----------------------------------------------------------------------
-    def __enter__(self) -> "LiveDashboard":
+    def __enter__(self) -> LiveDashboard:
         if self.interactive:
             from rich.console import Console
             from rich.live import Live

@@ -6,8 +6,14 @@ shows, in capitals so they read at a glance.
 """
 from __future__ import annotations
 
-from mavreact.vehicle.modes import (MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MAV_MODE_FLAG_SAFETY_ARMED, AutoSubMode,
-                                   MainMode, decode_custom_mode, encode_custom_mode)
+from mavreact.vehicle.modes import (
+    MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+    MAV_MODE_FLAG_SAFETY_ARMED,
+    AutoSubMode,
+    MainMode,
+    decode_custom_mode,
+    encode_custom_mode,
+)
 
 # the names the dashboard shows; the encoding is the vehicle's (mavreact.vehicle.modes)
 _MAIN_NAMES = {

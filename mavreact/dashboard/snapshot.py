@@ -86,6 +86,10 @@ class VehicleSnapshot:
     err_history: tuple[tuple[float, float], ...] = ()
     statustext: tuple[tuple[int, str], ...] = ()
     link: LinkSnapshot = field(default_factory=LinkSnapshot)
+    fence_enabled: bool = False  # SYS_STATUS geofence bit present and enabled
+    fence_breached: bool = False  # ... and not healthy (or FENCE_STATUS breach_status)
+    fence_breaches: int | None = None  # FENCE_STATUS breach_count
+    fence_action: int | None = None  # GF_ACTION, when the vehicle answered it
 
     @property
     def rate_bound_rad_s(self) -> float:

@@ -13,17 +13,30 @@ from __future__ import annotations
 
 import collections
 import math
-from typing import Any, Iterable, Sequence
+import struct
+from collections.abc import Iterable, Sequence
+from typing import Any
 
 from .px4_modes import is_armed, px4_mode_name, system_status_name
-from .snapshot import (DEFAULT_ALPHA_NM, DEFAULT_K_OMEGA, ERR_WINDOW_S, LINK_LOST_S, LinkSnapshot,
-                       SigningState, TelemetrySnapshot, VehicleSnapshot)
+from .snapshot import (
+    DEFAULT_ALPHA_NM,
+    DEFAULT_K_OMEGA,
+    ERR_WINDOW_S,
+    LINK_LOST_S,
+    LinkSnapshot,
+    SigningState,
+    TelemetrySnapshot,
+    VehicleSnapshot,
+)
 
 RATE_WINDOW_S = 2.0  # message rates are counted over this many wall seconds
 RTF_WINDOW_S = 3.0  # real-time factor: sim seconds over wall seconds across this window
 STATUSTEXT_KEPT = 5
 PARAM_RETRY_S = 2.0
 PARAMS_WANTED = ("RCT_ALPHA", "RCT_KW")
+PARAMS_OPTIONAL = ("GF_ACTION",)  # asked a few times only: not every vehicle has them
+OPTIONAL_TRIES = 3
+GEOFENCE_BIT = 1 << 20  # MAV_SYS_STATUS_GEOFENCE
 MAV_TYPE_GCS = 6
 MAV_AUTOPILOT_INVALID = 8
 MAVLINK_IFLAG_SIGNED = 0x01
@@ -53,6 +66,9 @@ class _Vehicle:
         self.rate: float | None = None
         self.params: dict[str, float] = {}
         self.param_asked: dict[str, float] = {}
+        self.param_tries: dict[str, int] = {}
+        self.fence: tuple[bool, bool] = (False, False)  # (enabled, breached) from SYS_STATUS
+        self.fence_breaches: int | None = None
         self.named: dict[str, float] = {}
         self.motors: tuple[float, ...] | None = None
         self.mission_seq: int | None = None
@@ -95,6 +111,8 @@ class TelemetryTracker:
             "NAMED_VALUE_FLOAT": self._named_value,
             "PARAM_VALUE": self._param_value,
             "STATUSTEXT": self._statustext,
+            "SYS_STATUS": self._sys_status,
+            "FENCE_STATUS": self._fence_status,
         }
 
     # ---- input -------------------------------------------------------------------------
@@ -129,9 +147,12 @@ class TelemetryTracker:
         for v in self._vehicles.values():
             if v.hb_wall is None:
                 continue
-            for name in PARAMS_WANTED:
+            for name in PARAMS_WANTED + PARAMS_OPTIONAL:
                 if name not in v.params and wall_s - v.param_asked.get(name, -math.inf) >= PARAM_RETRY_S:
+                    if name in PARAMS_OPTIONAL and v.param_tries.get(name, 0) >= OPTIONAL_TRIES:
+                        continue
                     v.param_asked[name] = wall_s
+                    v.param_tries[name] = v.param_tries.get(name, 0) + 1
                     out.append((v.sysid, name))
         return out
 
@@ -170,7 +191,9 @@ class TelemetryTracker:
             mission_seq=v.mission_seq, mission_total=v.mission_total,
             dist_to_next_m=dist, time_to_next_s=eta, err_m=v.err,
             err_history=tuple(v.err_hist), statustext=tuple(v.statustext),
-            link=self._link_snapshot(v, wall_s))
+            link=self._link_snapshot(v, wall_s), fence_enabled=v.fence[0], fence_breached=v.fence[1],
+            fence_breaches=v.fence_breaches,
+            fence_action=int(v.params["GF_ACTION"]) if "GF_ACTION" in v.params else None)
 
     def _link_snapshot(self, v: _Vehicle, wall_s: float) -> LinkSnapshot:
         horizon = wall_s - RATE_WINDOW_S
@@ -244,6 +267,15 @@ class TelemetryTracker:
         v.last_seq[comp] = seq
 
     @staticmethod
+    def _sys_status(v: _Vehicle, msg: Any, wall_s: float) -> None:
+        on = bool(msg.onboard_control_sensors_present & msg.onboard_control_sensors_enabled & GEOFENCE_BIT)
+        v.fence = (on, on and not msg.onboard_control_sensors_health & GEOFENCE_BIT)
+
+    @staticmethod
+    def _fence_status(v: _Vehicle, msg: Any, wall_s: float) -> None:
+        v.fence_breaches = int(msg.breach_count)
+
+    @staticmethod
     def _heartbeat(v: _Vehicle, msg: Any, wall_s: float) -> None:
         v.hb_wall = wall_s
         v.mode = px4_mode_name(msg.base_mode, msg.custom_mode)
@@ -312,6 +344,12 @@ class TelemetryTracker:
         name = msg.param_id.rstrip("\x00") if isinstance(msg.param_id, str) else msg.param_id.decode()
         if name in PARAMS_WANTED and math.isfinite(msg.param_value) and msg.param_value > 0:
             v.params[name] = float(msg.param_value)
+        elif name in PARAMS_OPTIONAL:  # integers, sent byte-wise as PX4 does (MAV_PARAM_TYPE_INT32 = 6)
+            value = msg.param_value
+            if getattr(msg, "param_type", 9) == 6:
+                value = struct.unpack("<i", struct.pack("<f", value))[0]
+            if math.isfinite(value):
+                v.params[name] = float(value)
 
     @staticmethod
     def _statustext(v: _Vehicle, msg: Any, wall_s: float) -> None:

@@ -6,7 +6,7 @@ first, so the screen always fits the terminal (80x24 and up) and never wraps.
 """
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 from rich.segment import Segment
 from rich.text import Text
@@ -162,6 +162,8 @@ def vehicle_lines(v: VehicleSnapshot, width: int) -> list[tuple[int, Text]]:
         lines.append((3, _line(("     ", "dim"), f"τx {tx:+6.2f}  τy {ty:+6.2f}  τz {tz:+6.2f} N m")))
     lines.append((1, _motor_line(v.motors)))
     lines.append((1, _mission_line(v)))
+    if v.fence_enabled:
+        lines.append((2, _fence_line(v)))
     spark_w = max(8, min(width, 80) - 26)
     peak = max((e for _, e in v.err_history), default=None)
     lines.append((1, _line(("err  ", "dim"), f"{_f(v.err_m, '7.3f')} m ",
@@ -190,6 +192,17 @@ def _motor_line(motors: tuple[float, ...] | None) -> Text:
         text.append(bar(u, 8), style)
         text.append(f" {u:4.2f}  ")
     return text
+
+
+GF_ACTION_WORDS = {0: "none", 1: "warning", 2: "hold", 3: "return", 4: "terminate", 5: "land"}
+
+
+def _fence_line(v: VehicleSnapshot) -> Text:
+    """The geofence: inside or BREACH, how many breaches so far, the action GF_ACTION takes."""
+    state = ("BREACH", "bold white on red") if v.fence_breached else ("inside", "green")
+    count = "" if v.fence_breaches is None else f"   breaches {v.fence_breaches}"
+    action = NONE if v.fence_action is None else GF_ACTION_WORDS.get(v.fence_action, str(v.fence_action))
+    return _line(("fence ", "dim"), state, count, f"   action {action}")
 
 
 def _mission_line(v: VehicleSnapshot) -> Text:

@@ -1,7 +1,8 @@
 """The report's PNG figures (matplotlib, Agg), one function each, all on sim time.
 
 - ``path_top.png``: the flown path seen from above (east right, north up) against the
-  planned one, waypoints numbered, each picture the camera took and each payload event marked;
+  planned one, waypoints numbered, each picture the camera took and each payload event marked,
+  the geofence (inclusion green, exclusion red) and the rally points;
 - ``path_3d.png``: the same in 3-D (east, north, height up, so nothing is mirrored);
 - ``tracking_error.png``: the position error norm, linear and log;
 - ``attitude.png``: roll, pitch, yaw;
@@ -16,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .areas import draw_areas_top
 from .flight import Flight
 from .payload_log import draw_top as draw_payload_top
 from .report import Signals
@@ -73,6 +75,7 @@ def path_top(flight: Flight, sig: Signals, path: Path) -> Path:
     else:
         _missing(ax, "position")
     draw_payload_top(ax, flight.payload)
+    draw_areas_top(ax, flight.areas)
     ax.set_xlabel("east (m)")
     ax.set_ylabel("north (m)")
     ax.set_aspect("equal", adjustable="datalim")

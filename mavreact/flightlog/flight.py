@@ -18,9 +18,9 @@ import numpy as np
 from mavreact.errors import UserError
 from mavreact.vehicle.params import decode_wire_value
 
-TRUTH_COLUMNS = ("t,px,py,pz,qw,qx,qy,qz,vx,vy,vz,wx,wy,wz,thrust,tau_x,tau_y,tau_z,pdx,pdy,pdz").split(",")
+TRUTH_COLUMNS = ["t", "px", "py", "pz", "qw", "qx", "qy", "qz", "vx", "vy", "vz", "wx", "wy", "wz", "thrust", "tau_x", "tau_y", "tau_z", "pdx", "pdy", "pdz"]
 TRUTH_NAMES = ("truth.csv", "truth.csv.part")
-LAW_COLUMNS = ("t,pdx,pdy,pdz,px,py,pz,thrust,tau_x,tau_y,tau_z").split(",")
+LAW_COLUMNS = ["t", "pdx", "pdy", "pdz", "px", "py", "pz", "thrust", "tau_x", "tau_y", "tau_z"]
 LAW_NAMES = ("law.csv", "law.csv.part")
 MISSION_NAMES = ("mission.waypoints", "mission.plan")
 PWM_MIN_US, PWM_MAX_US = 1000.0, 2000.0
@@ -65,6 +65,7 @@ class Flight:
     warnings: list[str] = field(default_factory=list)
     law: dict[str, np.ndarray] | None = None  # the controller's law.csv, on sim time
     payload: object = None  # payload_log.PayloadLogs of captures.csv / payload_events.csv, or None
+    areas: object = None  # areas.FlightAreas: the geofence and rally points, or None
 
 
 def load_truth(path: Path) -> dict[str, np.ndarray]:
@@ -238,5 +239,9 @@ def load_flight(directory: str | Path, sysid: int | None = None) -> Flight:
         warnings.append(f"{tlogs[0].name}: no vehicle heartbeat in the log; its data is left out")
     from .payload_log import load_payload_logs
     payload = load_payload_logs(d)
+    from .areas import load_areas
+    areas, why = load_areas(d, tlog.home if tlog else None)
+    if why:
+        warnings.append(why)
     return Flight(d, truth, tlog, tlogs[0] if tlogs else None, mission_path, waypoints, planned, warnings, law,
-                  payload)
+                  payload, areas)

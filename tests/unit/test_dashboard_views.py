@@ -5,11 +5,11 @@ import dataclasses
 import io
 import math
 
+import _dashboard_frames as f
 import pytest
 from rich.cells import cell_len
 from rich.console import Console
 
-import _dashboard_frames as f
 from mavreact.dashboard import TelemetryTracker
 from mavreact.dashboard.views import bar, plain_line, render_dashboard, sparkline
 
@@ -180,3 +180,15 @@ def test_that_a_fleet_of_twelve_is_listed_whole_on_80x24_above_a_short_detail_pa
     many = flying_tracker(tuple(range(1, 31)), wall_end=1.0).snapshot(1.0)
     text = "\n".join(render(render_dashboard(many, 80, 24), 80, 24))
     assert "... 19 more" in text  # 30 do not fit: 11 lines, then how many are not shown
+
+
+def test_that_the_fence_line_shows_the_state_and_the_action():
+    from mavreact.dashboard.snapshot import VehicleSnapshot
+    from mavreact.dashboard.views import render_vehicle
+    quiet = render_vehicle(VehicleSnapshot(1), width=80).plain
+    assert "fence" not in quiet  # a vehicle without a fence shows no fence line
+    inside = render_vehicle(VehicleSnapshot(1, fence_enabled=True, fence_breaches=0, fence_action=2), width=80).plain
+    assert "fence inside   breaches 0   action hold" in inside
+    breach = render_vehicle(VehicleSnapshot(1, fence_enabled=True, fence_breached=True, fence_breaches=1,
+                                            fence_action=3), width=80).plain
+    assert "fence BREACH   breaches 1   action return" in breach

@@ -2,11 +2,12 @@
 from __future__ import annotations
 
 import math
+import struct
 
+import _dashboard_frames as f
 import pytest
 from pymavlink import mavutil
 
-import _dashboard_frames as f
 from mavreact.dashboard import SigningState, TelemetryTracker
 from mavreact.dashboard.px4_modes import px4_mode_name
 from mavreact.dashboard.snapshot import LINK_LOST_S
@@ -160,15 +161,16 @@ def test_that_bounds_come_from_the_vehicle_parameters_and_are_asked_for_until_an
     tr, v, g = TelemetryTracker(), f.Vehicle(1), f.Ground()
     assert tr.params_to_request(0.0) == []  # nothing heard yet
     feed(tr, v, f.heartbeat(), 0.0, g)
-    assert sorted(tr.params_to_request(0.0)) == [(1, "RCT_ALPHA"), (1, "RCT_KW")]
+    assert sorted(tr.params_to_request(0.0)) == [(1, "GF_ACTION"), (1, "RCT_ALPHA"), (1, "RCT_KW")]
     assert tr.params_to_request(0.5) == []  # not asked again at once
     snap = tr.snapshot(0.5).vehicle(1)
     assert (snap.alpha_nm, snap.k_omega, snap.params_from_vehicle) == (5.0, 3.0, False)
     assert snap.rate_bound_rad_s == pytest.approx(5 / 3)  # the paper's case 1 bound
     feed(tr, v, f.param_value("RCT_ALPHA", 6.0), 1.0, g)
-    assert tr.params_to_request(2.5) == [(1, "RCT_KW")]  # retried, only what is missing
+    assert tr.params_to_request(2.5) == [(1, "RCT_KW"), (1, "GF_ACTION")]  # retried, only what is missing
     feed(tr, v, f.param_value("RCT_KW", 2.0), 3.0, g)
-    assert tr.params_to_request(10.0) == []
+    assert tr.params_to_request(10.0) == [(1, "GF_ACTION")]  # an optional one: three tries, then no more
+    assert tr.params_to_request(20.0) == []
     snap = tr.snapshot(3.0).vehicle(1)
     assert snap.params_from_vehicle
     assert snap.rate_bound_rad_s == pytest.approx(3.0)
@@ -235,3 +237,24 @@ def test_that_sysid_filter_and_own_sysid_are_respected():
     for sysid in (1, 2, 3, 255):
         feed(tr, f.Vehicle(sysid), f.heartbeat(), 0.0, g)
     assert [v.sysid for v in tr.snapshot(0.1).vehicles] == [2]
+
+
+def test_that_the_fence_state_comes_from_sys_status_fence_status_and_gf_action():
+    from pymavlink.dialects.v20 import common as mavlink
+    tr, v, g = TelemetryTracker(), f.Vehicle(1), f.Ground()
+    feed(tr, v, f.heartbeat(), 0.0, g)
+    bit = mavlink.MAV_SYS_STATUS_GEOFENCE
+
+    def sys_status(present, health):
+        return mavlink.MAVLink_sys_status_message(present, present, health, 0, 16200, -1, -1, 0, 0, 0, 0, 0, 0)
+    feed(tr, v, sys_status(0, bit), 0.1, g)
+    assert not tr.snapshot(0.1).vehicle(1).fence_enabled  # no fence: nothing to show
+    feed(tr, v, sys_status(bit, bit), 0.2, g)
+    feed(tr, v, mavlink.MAVLink_param_value_message(b"GF_ACTION", struct.unpack("<f", struct.pack("<i", 3))[0],
+                                                    6, 40, 5), 0.3, g)
+    snap = tr.snapshot(0.3).vehicle(1)
+    assert (snap.fence_enabled, snap.fence_breached, snap.fence_action) == (True, False, 3)
+    feed(tr, v, sys_status(bit, 0), 0.4, g)
+    feed(tr, v, mavlink.MAVLink_fence_status_message(1, 2, 3, 4000, 1), 0.5, g)
+    snap = tr.snapshot(0.5).vehicle(1)
+    assert snap.fence_breached and snap.fence_breaches == 2

@@ -1,0 +1,34 @@
+"""``fly`` with a ``.plan``: its geofence and rally points go up with the mission (all three
+types, as ``mavreact mission upload`` sends them), are downloaded back and checked, and are
+written to the flight directory as ``fence_rally.plan`` for the report."""
+from __future__ import annotations
+
+from pathlib import Path
+
+
+def upload_areas(conn, mission_path: Path, out_path: Path) -> str:
+    """Upload the plan's fence and rally items, check them by download, write ``out_path``;
+    a sentence saying what went up ("" for a file that is not a .plan). Raises RuntimeError."""
+    from mavreact.ground import mission_client
+    from mavreact.mission.files import (
+        atomic_write_text,
+        file_format,
+        format_mission,
+        same_items,
+    )
+    from mavreact.mission.files.plan_areas import read_plan_areas, with_areas
+
+    if file_format(mission_path) != "plan":
+        return ""
+    fence, rally = read_plan_areas(Path(mission_path).read_text(encoding="utf-8-sig"), str(mission_path))
+    back = {}
+    for kind, items, name in ((1, fence, "geofence"), (2, rally, "rally points")):
+        up = mission_client.upload(conn, items, mission_type=kind)
+        if not up.ok:
+            raise RuntimeError(f"upload of the {name} rejected: {up.message()}")
+        down = mission_client.download(conn, mission_type=kind)
+        if not down.ok or not same_items(items, down.items):
+            raise RuntimeError(f"the {name} downloaded back differs from the one uploaded")
+        back[kind] = down.items
+    atomic_write_text(out_path, with_areas(format_mission([], "plan", None), back[1], back[2]))
+    return f"{len(fence)} geofence items and {len(rally)} rally points"
