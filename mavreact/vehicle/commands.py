@@ -50,6 +50,10 @@ def arm_disarm(v, cmd: Command, link):
     p1, p2 = cmd.params[0], cmd.params[1]
     force = p2 == FORCE_MAGIC
     if p1 == 1:
+        battery = getattr(v, "battery", None)
+        refusal = battery.arming_refusal() if battery is not None and not force else None
+        if refusal is not None and not v.autopilot.armed:
+            return MavResult.DENIED, refusal
         return v.autopilot.arm(force, v.sim_alive())
     if p1 == 0:
         return v.autopilot.disarm(force)

@@ -16,5 +16,8 @@ def install(vehicle, log_dir: str | Path | None = None) -> None:
         logger = FlightLogger(log_dir, vehicle.params, vehicle.sysid)
         vehicle.flight_logger = logger
         vehicle.services.add(logger)
+    from .battery import Battery
+    vehicle.battery = Battery(vehicle.params, vehicle.statustext, vehicle.autopilot)
+    vehicle.services.add(vehicle.battery)
     vehicle.services.add(LogService(vehicle.ctx, Path(log_dir) if log_dir is not None else None, logger))
     vehicle.services.add(FtpService(vehicle.ctx, log_dir, logger))

@@ -23,7 +23,7 @@ from mavreact.control.gains import Gains, Saturation, ThrustLaw
 from mavreact.control.mixer import PAPER_QUAD_GEOMETRY, MixerGeometry
 from mavreact.errors import UserError
 
-from . import sensor_cal
+from . import battery, sensor_cal
 
 MAV_PARAM_TYPE_INT32 = 6
 MAV_PARAM_TYPE_REAL32 = 9
@@ -130,6 +130,8 @@ SPECS: tuple[ParamSpec, ...] = (
               True),
     # sensor calibration, PX4's names (mavreact.vehicle.sensor_cal applies them)
     *(ParamSpec(*row) for row in sensor_cal.param_rows()),
+    # the simulated battery and PX4's low-battery failsafe (mavreact.vehicle.battery)
+    *(ParamSpec(*row) for row in battery.param_rows()),
 )
 
 

@@ -74,8 +74,18 @@ def sys_status(src):
     rx_ok = sum(lk.stats.rx_frames for lk in links)
     rx_bad = sum(lk.stats.rx_bad for lk in links)
     drop = int(10000 * rx_bad / (rx_ok + rx_bad)) if rx_ok + rx_bad else 0
+    battery = getattr(src, "battery", None)
+    present = _SENSORS
+    voltage_mv, current_ca, remaining = 0xFFFF, -1, -1  # MAVLink's "unknown"
+    if battery is not None:
+        present = _SENSORS | mavlink.MAV_SYS_STATUS_SENSOR_BATTERY
+        if src.sim_alive() and battery.warning < 2:  # healthy above BAT_CRIT_THR
+            health |= mavlink.MAV_SYS_STATUS_SENSOR_BATTERY
+        voltage_mv = max(0, min(0xFFFE, int(round(battery.voltage_v * 1000))))
+        current_ca = max(-1, min(32767, int(round(battery.current_a * 100))))
+        remaining = max(0, min(100, int(round(battery.remaining * 100))))
     return mavlink.MAVLink_sys_status_message(
-        _SENSORS, _SENSORS, health, 0, 16200, -1, -1, drop, _u16(src.bad_frames()), _u16(rx_bad),
+        present, present, health, 0, voltage_mv, current_ca, remaining, drop, _u16(src.bad_frames()), _u16(rx_bad),
         _u16(getattr(src, "rejected", 0)), _u16(getattr(src, "denied", 0)), _u16(src.sim.bad_frames), 0, 0, 0)
 
 
@@ -213,6 +223,26 @@ def nav_controller_output(src):
         min(int(round(math.sqrt(dn * dn + de * de + dd * dd))), 65535), -dd, 0.0, 0.0)
 
 
+def battery_status(src):
+    """The simulated pack (``mavreact.vehicle.battery``): cell voltages, current, charge used,
+    remaining, time remaining at the present current, charge state (PX4's warning levels)."""
+    b = getattr(src, "battery", None)
+    if b is None:
+        return None
+    from .battery import CHARGE_STATE
+    p = src.params
+    cells = int(p["BAT1_N_CELLS"])
+    cell_mv = max(0, min(0xFFFE, int(round(b.voltage_v / cells * 1000))))
+    voltages = [cell_mv if k < cells else 0xFFFF for k in range(10)]
+    voltages_ext = [cell_mv if 10 + k < cells else 0 for k in range(4)]
+    left_mah = b.remaining * p["BAT1_CAPACITY"]
+    time_left_s = int(left_mah / (b.current_a * 1000.0) * 3600.0) if b.current_a > 0.01 else 0
+    return mavlink.MAVLink_battery_status_message(
+        0, mavlink.MAV_BATTERY_FUNCTION_ALL, mavlink.MAV_BATTERY_TYPE_LIPO, 0x7FFF, voltages,
+        max(-1, min(32767, int(round(b.current_a * 100)))), int(round(b.discharged_mah)), int(round(b.energy_j / 100)),
+        max(0, min(100, int(round(b.remaining * 100)))), time_left_s, CHARGE_STATE[b.warning], voltages_ext)
+
+
 def autopilot_version(src):
     """Answered on request (MAV_CMD_REQUEST_MESSAGE / REQUEST_AUTOPILOT_CAPABILITIES)."""
     from mavreact import __version__
@@ -240,6 +270,7 @@ STREAMS = {
     "POSITION_TARGET_LOCAL_NED": (10.0, position_target_local_ned),
     "NAV_CONTROLLER_OUTPUT": (2.0, nav_controller_output),
 }
+STREAMS["BATTERY_STATUS"] = (1.0, battery_status)
 STREAMS.update(IMU_STREAMS)  # HIGHRES_IMU, SCALED_IMU, RAW_IMU (mavreact.vehicle.imu_streams)
 
 # messages a ground station may ask for once (MAV_CMD_REQUEST_MESSAGE)

@@ -204,3 +204,54 @@ def test_that_a_flight_leaves_a_ulog_that_log_files_lists_and_downloads_byte_ide
     armed = ulog.get_dataset("vehicle_status").data["arming_state"]
     assert armed[0] == 2 and armed[-1] == 1  # from arming until disarming (SDLOG_MODE 0)
     assert ulog.initial_parameters["RCT_THR_LAW"] == 0 and ulog.initial_parameters["RCT_KP"] == pytest.approx(2.0)
+
+
+# ------------------------------------------------------------------ battery (last: it drains the pack)
+def test_that_the_battery_reads_a_charged_pack_and_its_critical_level_returns_and_lands(vehicle):
+    """MAVSDK's battery telemetry of the simulated 6S pack; then, in flight, the pack made small
+    enough to be nearly empty (BAT1_CAPACITY, drained no lower than SIM_BAT_MIN_PCT 6 %, between
+    the critical 7 % and the emergency 5 %): PX4's COM_LOW_BAT_ACT 3 returns, and the return
+    lands and disarms the vehicle."""
+    from mavsdk.asyncio.plugins.action import ActionAsync
+    from mavsdk.asyncio.plugins.param import ParamAsync
+    from mavsdk.asyncio.plugins.telemetry import FlightMode, TelemetryAsync
+
+    async def flow(system):
+        telemetry, action, param = TelemetryAsync(system), ActionAsync(system), ParamAsync(system)
+        first = await anext(aiter(telemetry.subscribe_battery()))
+        await param.set_param_float("SIM_BAT_MIN_PCT", 6.0)
+        await param.set_param_float("RTL_RETURN_ALT", 5.0)
+        modes, texts = [], []
+
+        async def watch():
+            async for t in telemetry.subscribe_status_text():
+                texts.append(t.text)
+
+        async def watch_modes():
+            async for mode in telemetry.subscribe_flight_mode():
+                if not modes or modes[-1] != mode:
+                    modes.append(mode)
+        watchers = [asyncio.ensure_future(watch()), asyncio.ensure_future(watch_modes())]
+        await action.arm()
+        await action.takeoff()
+        async for pos in telemetry.subscribe_position():
+            if pos.relative_altitude_m > 2.0:
+                break
+        used = await anext(aiter(telemetry.subscribe_battery()))
+        await param.set_param_float("BAT1_CAPACITY", used.capacity_consumed_ah * 1000.0 / 0.9)  # 10% left at most
+        async for armed in telemetry.subscribe_armed():
+            if not armed:
+                break
+        last = await anext(aiter(telemetry.subscribe_battery()))
+        for w in watchers:
+            w.cancel()
+        await param.set_param_float("BAT1_CAPACITY", 10000.0)
+        await param.set_param_float("SIM_BAT_MIN_PCT", 0.0)
+        await param.set_param_float("RTL_RETURN_ALT", 30.0)
+        return first, modes, texts, last
+
+    first, modes, texts, last = run_flow(vehicle[0], flow, timeout_s=120.0)
+    assert 6 * 3.5 < first.voltage_v <= 6 * 4.05 + 0.01 and first.remaining_percent > 90  # a charged 6S pack
+    assert FlightMode.RETURN_TO_LAUNCH in modes, modes
+    assert any(t.startswith("Critical battery level! executing RTL") for t in texts), texts
+    assert last.remaining_percent == 6 and last.voltage_v < first.voltage_v
