@@ -15,6 +15,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from sitl.quaternion import to_euler
 
 from . import codec
+from .fence_telemetry import fence_status, geofence_bits
 from .imu_streams import STREAMS as IMU_STREAMS
 from .modes import heartbeat_mode_fields
 
@@ -30,6 +31,7 @@ _SENSORS = (mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO | mavlink.MAV_SYS_STATUS_SENSO
             | mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS)
 
 CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+                | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
                 | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
                 | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
                 | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2)
@@ -69,7 +71,8 @@ def sys_status(src):
     """``errors_comm``: all bad input (``Vehicle.bad_frames``); ``drop_rate_comm``: the share of
     ground datagrams' frames that did not parse (c%); ``errors_count1..4``: unparsable ground
     frames, frames with unusable content, writes refused by signing, bad sim-link frames."""
-    health = _SENSORS if src.sim_alive() else 0
+    fence_present, fence_enabled, fence_health = geofence_bits(src)
+    health = (_SENSORS | fence_health) if src.sim_alive() else 0
     links = getattr(src, "links", ())
     rx_ok = sum(lk.stats.rx_frames for lk in links)
     rx_bad = sum(lk.stats.rx_bad for lk in links)
@@ -85,7 +88,8 @@ def sys_status(src):
         current_ca = max(-1, min(32767, int(round(battery.current_a * 100))))
         remaining = max(0, min(100, int(round(battery.remaining * 100))))
     return mavlink.MAVLink_sys_status_message(
-        present, present, health, 0, voltage_mv, current_ca, remaining, drop, _u16(src.bad_frames()), _u16(rx_bad),
+        present | fence_present, present | fence_enabled, health, 0, voltage_mv, current_ca, remaining, drop,
+        _u16(src.bad_frames()), _u16(rx_bad),
         _u16(getattr(src, "rejected", 0)), _u16(getattr(src, "denied", 0)), _u16(src.sim.bad_frames), 0, 0, 0)
 
 
@@ -256,6 +260,7 @@ def autopilot_version(src):
 STREAMS = {
     "HEARTBEAT": (1.0, heartbeat),
     "SYS_STATUS": (1.0, sys_status),
+    "FENCE_STATUS": (1.0, fence_status),
     "ATTITUDE": (50.0, attitude),
     "ATTITUDE_QUATERNION": (50.0, attitude_quaternion),
     "LOCAL_POSITION_NED": (30.0, local_position_ned),
