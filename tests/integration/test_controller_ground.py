@@ -51,9 +51,10 @@ def test_that_autopilot_version_reports_the_capabilities(vehicle):
     av = vehicle.since(start, "AUTOPILOT_VERSION")
     for bit in (M.MAV_PROTOCOL_CAPABILITY_MISSION_INT, M.MAV_PROTOCOL_CAPABILITY_COMMAND_INT,
                 M.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT, M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED,
-                M.MAV_PROTOCOL_CAPABILITY_MAVLINK2):
-        assert av.capabilities & bit
-    assert not av.capabilities & M.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
+                M.MAV_PROTOCOL_CAPABILITY_MAVLINK2, M.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE,
+                M.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE, M.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY,
+                M.MAV_PROTOCOL_CAPABILITY_FTP):
+        assert av.capabilities & bit, bit  # as PX4 announces them (integers byte-wise, fence and rally missions, FTP)
     start = len(vehicle.log)
     assert vehicle.command(M.MAV_CMD_REQUEST_MESSAGE, M.MAVLINK_MSG_ID_HOME_POSITION) == M.MAV_RESULT_ACCEPTED
     vehicle.since(start, "HOME_POSITION")
