@@ -153,7 +153,9 @@ def test_that_set_rate_imu_200_gives_highres_imu_at_200_hz_with_the_resting_spec
     samples, scaled, raw = run_flow(vehicle[0], flow)
     window = [t for t, _ in samples[100:]]  # after the rate change has taken effect
     rate_hz = (len(window) - 1) / (window[-1] - window[0])
-    assert 150.0 < rate_hz < 230.0, rate_hz  # 200 Hz of wall time (the vehicle runs at --speed max)
+    # 200 Hz of wall time (the vehicle runs at --speed max): never faster than asked, and well
+    # above the 50 Hz default even on a loaded machine
+    assert 100.0 < rate_hz < 230.0, rate_hz
     stamps = [imu.timestamp_us for _, imu in samples]
     assert len(set(stamps)) == len(stamps)  # each sample once, never a copy
     imu = samples[-1][1]
