@@ -20,7 +20,8 @@ from .fastpath import motors_steps
 from .geodesy import DEFAULT_HOME, Home
 from .local_geodetic import LocalGeodetic
 from .model import PlantParams, rotor_wrench
-from .sensors import GpsSample, SensorNoise, imu_sample, metres_per_degree
+from .rig import Rig
+from .sensors import GpsSample, SensorNoise, imu_sample, metres_per_degree, specific_force_frd
 from .truth_log import TRUTH_RATE_HZ, TruthLog
 from .wire import Controls, Encoder
 
@@ -134,6 +135,7 @@ class Exchange:
         self.next_truth_us = 0
         self.last_controls = (0.0, 0.0, 0.0, 0.0)
         self.canopy_open = False  # the parachute (``sitl.canopy``): once open, it stays open
+        self.rig = Rig()  # the calibration fixture (``sitl.rig``): holds or turns the vehicle at rest
         self._log_truth(0)
         self.frames = self._build_frames()
 
@@ -163,6 +165,8 @@ class Exchange:
                 self.x = motors_steps(self.x, u1, u2, u3, u4, p, dt, 1)
                 t += self.sub_us
                 self._log_truth(t)
+        if self.rig.active:
+            self.x = self.rig.apply(self.x, self.last_controls, self.period_us * 1e-6)
         self.exchanges += 1
         self.frames = self._build_frames()
         return True
@@ -182,6 +186,8 @@ class Exchange:
         q = (x[3], x[4], x[5], x[6])
         home_alt = self.config.home.alt_m
         imu = imu_sample(x, thrust, p.mass, p.g, home_alt)
+        if self.rig.active:  # held at rest: gravity's specific force alone
+            imu = imu._replace(acc_frd_m_s2=specific_force_frd(q, (0.0, 0.0, 0.0), p.g))
         acc_true = imu.acc_frd_m_s2
         if self.noise is not None:
             imu = self.noise.imu(imu)

@@ -62,7 +62,42 @@ def start_line(config: SitlConfig) -> str:
             f"{config.physics_rate_hz:g} Hz physics, speed {format_speed(config.speed)})")
 
 
-def run_session(conn: socket.socket, exchange: Exchange, pacer: Pacer, lost_timeout_s: float) -> str:
+def open_rig_socket(host: str, port: int) -> socket.socket | None:
+    """The calibration fixture's UDP socket (``sitl.rig``) on the simulator's port number, or
+    None when that UDP port is taken (the simulator runs without the fixture then)."""
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        sock.bind((host, port))
+    except OSError:
+        sock.close()
+        return None
+    sock.setblocking(False)
+    return sock
+
+
+def serve_rig(sock: socket.socket | None, exchange: Exchange) -> None:
+    """Answer the fixture commands waiting on ``sock`` (never blocks)."""
+    if sock is None:
+        return
+    while True:
+        try:
+            data, addr = sock.recvfrom(512)
+        except (BlockingIOError, InterruptedError):
+            return
+        except OSError:
+            return
+        reply = exchange.rig.command(data.decode("utf-8", "replace"), exchange.x)
+        try:
+            sock.sendto(reply.encode(), addr)
+        except OSError:
+            pass
+
+
+RIG_POLL_MASK = 63  # look at the fixture's socket every 64 exchanges
+
+
+def run_session(conn: socket.socket, exchange: Exchange, pacer: Pacer, lost_timeout_s: float,
+                rig_sock: socket.socket | None = None) -> str:
     """Serve one controller until it is lost; returns why (one short phrase).
 
     At ``--speed max`` the wait for controls first spins for a moment (``sitl.busypoll``) when
@@ -99,6 +134,8 @@ def run_session(conn: socket.socket, exchange: Exchange, pacer: Pacer, lost_time
                         sleep(delay)
                 sendall(exchange.frames)
                 deadline = monotonic() + lost_timeout_s
+                if rig_sock is not None and not exchange.exchanges & RIG_POLL_MASK:
+                    serve_rig(rig_sock, exchange)
                 if poll is not None and not exchange.exchanges & 255:
                     spin = poll.allowed
     except (ConnectionResetError, BrokenPipeError):
@@ -110,6 +147,7 @@ def run_session(conn: socket.socket, exchange: Exchange, pacer: Pacer, lost_time
 def serve(config: SitlConfig) -> int:
     """Run the simulator process until SIGTERM/SIGINT; returns the exit status (0)."""
     listener = open_listener(config.host, config.port)
+    rig_sock = open_rig_socket(config.host, config.port)
     truth = None
     conn = None
     old_term = signal.signal(signal.SIGTERM, on_shutdown_signal)
@@ -128,7 +166,7 @@ def serve(config: SitlConfig) -> int:
             conn, addr = listener.accept()
             print(f"sitl: controller connected from {addr[0]}:{addr[1]} at t={exchange.time_usec / 1e6:.3f}s",
                   flush=True)
-            reason = run_session(conn, exchange, pacer, config.lost_timeout_s)
+            reason = run_session(conn, exchange, pacer, config.lost_timeout_s, rig_sock)
             conn.close()
             conn = None
             print(f"sitl: controller lost at t={exchange.time_usec / 1e6:.3f}s ({reason})", flush=True)
@@ -140,6 +178,8 @@ def serve(config: SitlConfig) -> int:
         if conn is not None:
             conn.close()
         listener.close()
+        if rig_sock is not None:
+            rig_sock.close()
         if truth is not None:
             truth.close()
         signal.signal(signal.SIGTERM, old_term)

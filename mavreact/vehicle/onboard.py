@@ -16,6 +16,8 @@ def install(vehicle, log_dir: str | Path | None = None) -> None:
         logger = FlightLogger(log_dir, vehicle.params, vehicle.sysid)
         vehicle.flight_logger = logger
         vehicle.services.add(logger)
+    from .calibration import CalibrationService
+    vehicle.services.add(CalibrationService(vehicle.ctx))
     from .battery import Battery
     vehicle.battery = Battery(vehicle.params, vehicle.statustext, vehicle.autopilot)
     vehicle.services.add(vehicle.battery)

@@ -6,6 +6,7 @@ parsed. The vehicle is shared by the flows of this module (each flow leaves it a
 from __future__ import annotations
 
 import asyncio
+import math
 
 import pytest
 
@@ -164,6 +165,104 @@ def test_that_set_rate_imu_200_gives_highres_imu_at_200_hz_with_the_resting_spec
     # SCALED_IMU and RAW_IMU carry mG; MAVSDK converts SCALED_IMU's to m/s^2 and passes RAW_IMU's
     # integers through (raw sensor units)
     assert abs(scaled.acceleration_frd.down_m_s2 + 9.81) < 0.1 and abs(raw.acceleration_frd.down_m_s2 + 1000.0) < 10
+
+
+# ------------------------------------------------------------------ calibration
+def _rig(instance: int, text: str) -> str:
+    from sitl.rig import send
+    reply = send("127.0.0.1", 4560 + instance, text, timeout_s=10.0)
+    assert reply.startswith("ok"), reply
+    return reply
+
+
+async def _calibrate(generator, on_instruction=None):
+    """Drive a MAVSDK calibration to its end: (progress values, instructions)."""
+    progress, instructions = [], []
+    async for _, p in generator:
+        if p.has_progress:
+            progress.append(p.progress)
+        if p.has_status_text:
+            instructions.append(p.status_text)
+            if on_instruction is not None:
+                on_instruction(p.status_text)
+    return progress, instructions
+
+
+def test_that_gyro_and_level_calibrations_measure_the_held_vehicle_and_store_px4s_offsets(vehicle):
+    """As MAVSDK's calibration example: the gyro calibration of a vehicle held turning slowly
+    (0.5 deg/s about z, what a gyro bias looks like) finds that rate; the level calibration of a
+    vehicle held tilted (3 deg roll, -2 deg pitch) finds the tilt, and HIGHRES_IMU then reads level."""
+    from mavsdk.asyncio.plugins.calibration import CalibrationAsync
+    from mavsdk.asyncio.plugins.param import ParamAsync
+    from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
+    instance = vehicle[0]
+
+    async def flow(system):
+        cal, param, telemetry = CalibrationAsync(system), ParamAsync(system), TelemetryAsync(system)
+        _rig(instance, "turn 0 0 0.5")
+        gyro = await _calibrate(cal.calibrate_gyro())
+        gyro_z = await param.get_param_float("CAL_GYRO0_ZOFF")
+        _rig(instance, "hold 3 -2 0")
+        await asyncio.sleep(0.2)
+        level = await _calibrate(cal.calibrate_level_horizon())
+        offsets = (await param.get_param_float("SENS_BOARD_X_OFF"), await param.get_param_float("SENS_BOARD_Y_OFF"))
+        await telemetry.set_rate_imu(50.0)
+        await asyncio.sleep(0.3)
+        imu = await anext(aiter(telemetry.subscribe_imu()))
+        _rig(instance, "release")
+        for name in ("CAL_GYRO0_ZOFF", "SENS_BOARD_X_OFF", "SENS_BOARD_Y_OFF"):
+            await param.set_param_float(name, 0.0)
+        return gyro, gyro_z, level, offsets, imu
+
+    gyro, gyro_z, level, offsets, imu = run_flow(instance, flow, timeout_s=90.0)
+    assert gyro[0] and gyro[0][-1] == pytest.approx(1.0) and gyro[0] == sorted(gyro[0])  # progress to 100 %
+    assert gyro_z == pytest.approx(math.radians(0.5), rel=0.02)
+    assert offsets == (pytest.approx(3.0, abs=0.05), pytest.approx(-2.0, abs=0.05))
+    a = imu.acceleration_frd
+    assert abs(a.forward_m_s2) < 0.02 and abs(a.right_m_s2) < 0.02 and a.down_m_s2 == pytest.approx(-9.81, abs=0.02)
+
+
+def test_that_the_accelerometer_and_magnetometer_calibrations_go_round_the_six_sides(vehicle):
+    """The six sides MAVSDK's calibration relays ("pending: ..."), each put under the vehicle with
+    the simulator's fixture as a user's hands would; the magnetometer's turned about each side's
+    vertical axis. With ideal sensors the solution is no offset and unit scale."""
+    from mavsdk.asyncio.plugins.calibration import CalibrationAsync
+    from mavsdk.asyncio.plugins.param import ParamAsync
+    from sitl.rig import SIDE_ATTITUDE_DEG, SIDE_AXIS
+    instance = vehicle[0]
+    held, detected = [], []
+
+    def hands(turn: bool):
+        def on_instruction(text: str):
+            if text.startswith("pending:"):
+                side = text.split()[1]
+                held.append(side)
+                _rig(instance, "hold {:g} {:g} {:g}".format(*SIDE_ATTITUDE_DEG[side]))
+            elif text.endswith("orientation detected"):
+                detected.append(text.split()[0])
+            elif turn and text.startswith("Rotate vehicle"):
+                rates = [0.0, 0.0, 0.0]
+                rates[SIDE_AXIS[detected[-1]]] = 360.0
+                _rig(instance, "turn {:g} {:g} {:g}".format(*rates))
+        return on_instruction
+
+    async def flow(system):
+        cal, param = CalibrationAsync(system), ParamAsync(system)
+        accel = await _calibrate(cal.calibrate_accelerometer(), hands(False))
+        acc = {n: await param.get_param_float(n) for n in ("CAL_ACC0_XOFF", "CAL_ACC0_ZOFF", "CAL_ACC0_YSCALE")}
+        mag = await _calibrate(cal.calibrate_magnetometer(), hands(True))
+        mag_p = {n: await param.get_param_float(n) for n in ("CAL_MAG0_XOFF", "CAL_MAG0_ZOFF", "CAL_MAG0_ZSCALE")}
+        _rig(instance, "release")
+        return accel, acc, mag, mag_p
+
+    accel, acc, mag, mag_p = run_flow(instance, flow, timeout_s=120.0)
+    assert set(held) == set(SIDE_ATTITUDE_DEG) and set(detected) == set(SIDE_ATTITUDE_DEG)
+    assert any(t == "down side done, rotate to a different side" for t in accel[1]), accel[1]
+    assert abs(acc["CAL_ACC0_XOFF"]) < 0.01 and abs(acc["CAL_ACC0_ZOFF"]) < 0.01
+    assert acc["CAL_ACC0_YSCALE"] == pytest.approx(1.0, abs=0.005)
+    assert abs(mag_p["CAL_MAG0_XOFF"]) < 0.01 and abs(mag_p["CAL_MAG0_ZOFF"]) < 0.01
+    assert mag_p["CAL_MAG0_ZSCALE"] == pytest.approx(1.0, abs=0.05)
+    assert mag[0] and max(mag[0]) == pytest.approx(1.0)
 
 
 # ------------------------------------------------------------------ on-board logs
