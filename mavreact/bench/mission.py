@@ -6,13 +6,16 @@ the vehicle's MISSION_ACK), ``download_s`` (one request at a time, as the spec a
 and ``download_window16_s`` (16 requests outstanding, which mavreact's vehicle allows);
 and, if ``mavproxy.py`` is installed, MAVProxy's ``wp load`` of the same file against the same
 vehicle (``mavproxy_wp_load_s``: from the command to the MISSION_ACK line, MAVProxy's own
-figure beside it) and ``wp list`` (``mavproxy_wp_list_s``). Every transfer is checked.
+figure beside it) and ``wp list`` (``mavproxy_wp_list_s``). Beside the mission it uploads and
+downloads a geofence of ``FENCE_VERTICES`` vertices (one inclusion polygon) and
+``RALLY_POINTS`` rally points (``fence_upload_s``, ``fence_download_s``, ``rally_upload_s``,
+``rally_download_s``). Every transfer is checked.
 """
 from __future__ import annotations
 
 import os
-import re
 import queue
+import re
 import shutil
 import signal
 import subprocess
@@ -24,6 +27,8 @@ from pathlib import Path
 
 from .ports import free_instances
 
+FENCE_VERTICES = 100
+RALLY_POINTS = 20
 REPO = Path(__file__).resolve().parents[2]
 STRESS = REPO / "mission_files" / "stress_1000.waypoints"
 
@@ -32,6 +37,31 @@ def add_arguments(parser) -> None:
     parser.add_argument("--connect", metavar="URL", help="use this vehicle instead of starting one")
     parser.add_argument("--file", default=str(STRESS), metavar="FILE", help="mission file (default: stress_1000)")
     parser.add_argument("--no-mavproxy", action="store_true", help="skip the MAVProxy measurement")
+
+
+def fence_and_rally(vertices: int = FENCE_VERTICES, rally: int = RALLY_POINTS, radius_m: float = 300.0):
+    """A ``vertices``-gon inclusion fence of ``radius_m`` around PX4's default home and
+    ``rally`` rally points on a circle inside it, as fence and rally items."""
+    import math
+
+    from mavreact.mission import fence_items as fi
+    from mavreact.mission.geo import ned_to_global_item_xy
+    from mavreact.mission.items import (
+        FRAME_GLOBAL,
+        FRAME_GLOBAL_RELATIVE_ALT,
+        MissionItem,
+    )
+    from sitl.geodesy import DEFAULT_HOME, Home
+    home = Home(*DEFAULT_HOME)
+
+    def at(k, n, r):
+        return ned_to_global_item_xy(r * math.cos(2 * math.pi * k / n), r * math.sin(2 * math.pi * k / n), home)
+    fence = [MissionItem(k, FRAME_GLOBAL, fi.FENCE_POLYGON_INCLUSION, autocontinue=0, param1=float(vertices),
+                         x=at(k, vertices, radius_m)[0], y=at(k, vertices, radius_m)[1], mission_type=1)
+             for k in range(vertices)]
+    points = [MissionItem(k, FRAME_GLOBAL_RELATIVE_ALT, fi.RALLY_POINT, autocontinue=0, x=at(k, rally, radius_m / 2)[0],
+                          y=at(k, rally, radius_m / 2)[1], z=10.0, mission_type=2) for k in range(rally)]
+    return fence, points
 
 
 def free_instance() -> int:
@@ -189,15 +219,27 @@ def run(args) -> dict:
                 up = mission_client.upload(conn, items)
                 down = mission_client.download(conn)
                 fast = mission_client.download(conn, window=16)
+                fence, rally = fence_and_rally()
+                fence_up = mission_client.upload(conn, fence, mission_type=1)
+                fence_down = mission_client.download(conn, mission_type=1)
+                rally_up = mission_client.upload(conn, rally, mission_type=2)
+                rally_down = mission_client.download(conn, mission_type=2)
             finally:
                 conn.close()
-            for name, o in (("upload", up), ("download", down), ("windowed download", fast)):
+            for name, o in (("upload", up), ("download", down), ("windowed download", fast), ("fence upload", fence_up),
+                            ("fence download", fence_down), ("rally upload", rally_up),
+                            ("rally download", rally_down)):
                 if not o.ok:
                     raise OperationFailed(f"bench mission: {name} failed: {o.message()}")
             if not (same_items(down.items, items) and same_items(fast.items, items)):
                 raise OperationFailed("bench mission: the downloaded mission differs from the uploaded one")
+            if not (same_items(fence_down.items, fence) and same_items(rally_down.items, rally)):
+                raise OperationFailed("bench mission: the downloaded fence or rally points differ from the uploaded ones")
             result = {"items": len(items), "upload_s": round(up.elapsed_s, 4), "download_s": round(down.elapsed_s, 4),
-                      "download_window16_s": round(fast.elapsed_s, 4), "resent": up.resent + down.resent + fast.resent}
+                      "download_window16_s": round(fast.elapsed_s, 4), "resent": up.resent + down.resent + fast.resent,
+                      "fence_items": len(fence), "fence_upload_s": round(fence_up.elapsed_s, 4),
+                      "fence_download_s": round(fence_down.elapsed_s, 4), "rally_items": len(rally),
+                      "rally_upload_s": round(rally_up.elapsed_s, 4), "rally_download_s": round(rally_down.elapsed_s, 4)}
             if not args.no_mavproxy and mavproxy_executable():
                 try:
                     mp = mavproxy_load_and_list(url, Path(args.file).resolve(), Path(tmp))
