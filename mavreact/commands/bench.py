@@ -15,6 +15,7 @@ BENCHES = {
     "mission": "upload and download of the 1,000-item mission over loopback",
     "bus": "zenoh bus latency and the largest real-time fleet",
     "dashboard": "dashboard CPU with N vehicles at 10 Hz",
+    "flood": "a mission at real time while both ground ports are flooded (real processes, loopback)",
 }
 
 

@@ -1,13 +1,28 @@
 """Ground links: where MAVLink frames to and from ground stations travel.
 
 A link has a name, its own MAVLink encoder (so each link has its own packet sequence, as
-MAVLink expects) and its own parser (a frame split over two datagrams of one link never mixes
-with another's). Transports implement ``send(frame: bytes, msg_name: str)``; inbound bytes go
-through ``feed(data) -> messages``; ``feed`` takes whole datagrams (or bus samples): a frame
-never spans two of them, so bytes left over at the end of one are a truncated frame, counted
-and dropped, and can never swallow the next sender's frame. The UDP link is PX4's: it listens on a port, sends to a
-default peer and to every address heard from in the last ``PEER_TTL_S`` seconds. Any other
-transport (the zenoh bus) subclasses ``Link`` and is added to the vehicle's link list.
+MAVLink expects) and its own parser. Transports implement ``send(frame: bytes, msg_name: str)``;
+inbound bytes go through ``feed(data) -> messages``; ``feed`` takes whole datagrams (or bus
+samples): a frame never spans two of them, so parsing stops at the first byte that cannot
+start a frame (``frames.split_frames``), counted as one bad frame, and can never swallow the
+next sender's frame.
+
+The UDP link is PX4's: it listens on a port, sends to a default peer and to the peers it has
+admitted (at most ``MAX_PEERS``, each heard in the last ``PEER_TTL_S`` seconds; a new one
+evicts the one heard least recently). A sender is admitted by the vehicle's rule
+(``Vehicle.admits``: a valid HEARTBEAT, or with signing on a validly signed frame), not by
+sending bytes; a request from a sender not admitted is still answered (``reply_to``).
+
+The control loop comes first: each loop turn a UDP link reads for at most ``RX_DRAIN_S`` of
+wall time and ``RX_TURN_DATAGRAMS`` datagrams, and parses from senders it has not admitted at
+most ``RX_TURN_BYTES`` in at most ``RX_TURN_S``; a datagram beyond that, or longer than
+``MAX_DATAGRAM_BYTES`` (before any parsing), is dropped and counted (``LinkStats.rx_dropped``).
+Reading on without parsing keeps the socket drained, so the kernel does not drop an admitted
+peer's datagram for a full buffer. Datagrams from admitted peers are always parsed, so a real
+ground station's heartbeats still get through a flood. A link that gets more than ``FLOOD_DATAGRAMS`` per ``FLOOD_WINDOW_S`` from senders it
+has not admitted is *flooded* (``flooded``): the vehicle then stops waking for it and polls it
+once per control period instead, so the flood costs one batch read per step rather than a
+wake-up per datagram. Any other transport (the zenoh bus) subclasses ``Link``.
 """
 from __future__ import annotations
 
@@ -16,15 +31,28 @@ import time
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from .frames import split_frames
+
 PEER_TTL_S = 10.0
-MAX_DATAGRAM = 65535
+MAX_PEERS = 16  # per link
+MAX_DATAGRAM_BYTES = 4096  # PX4 packs frames into datagrams up to its MTU of 1500; 64 kB is not a ground station
+RX_TURN_S = 0.0003  # wall seconds one link may spend parsing senders not admitted per loop turn
+RX_TURN_BYTES = 4096  # bytes parsed per loop turn from senders not admitted
+RX_DRAIN_S = 0.002  # wall seconds one link may read per loop turn (reading unparsed costs ~2 µs a datagram)
+RX_TURN_DATAGRAMS = 1024
+FLOOD_WINDOW_S = 0.1
+FLOOD_DATAGRAMS = 50  # datagrams from senders not admitted per FLOOD_WINDOW_S beyond which the link is flooded
+FLOOD_HOLD_S = 1.0  # a flooded link is polled (not waited on) for this long after the last busy window
+RCVBUF_BYTES = 2 * 1024 * 1024  # the kernel keeps a burst while the loop flies
 
 
 class LinkStats:
-    __slots__ = ("rx_frames", "rx_bad", "tx_frames", "tx_errors")
+    """Running totals (never saturated): frames parsed and bad, datagrams dropped unparsed
+    (over the turn's budget or too long), frames sent and failed."""
+    __slots__ = ("rx_frames", "rx_bad", "rx_dropped", "tx_frames", "tx_errors")
 
     def __init__(self) -> None:
-        self.rx_frames = self.rx_bad = self.tx_frames = self.tx_errors = 0
+        self.rx_frames = self.rx_bad = self.rx_dropped = self.tx_frames = self.tx_errors = 0
 
 
 class Link:
@@ -56,27 +84,32 @@ class Link:
         self.send(frame, msg.get_type())
 
     def feed(self, data: bytes) -> list:
-        """Parse one datagram; bad and truncated frames are counted and dropped."""
+        """Parse one datagram; bad, unknown and truncated frames are counted and dropped."""
+        frames, bad = split_frames(data)
         out = []
-        parser = self.parser
-        try:
-            msgs = parser.parse_buffer(data) or []
-        except Exception:
-            msgs = None
-        if msgs is None or parser.buf_len() > 0:  # a parser error, or a frame cut short
-            self.stats.rx_bad += 1
-            parser.buf = bytearray()
-            parser.buf_index = 0
-            parser.expected_length = mavlink.HEADER_LEN_V1 + 2
-            if msgs is None:
-                return out
-        for m in msgs:
-            if m.get_type() == "BAD_DATA":
-                self.stats.rx_bad += 1
-            else:
-                self.stats.rx_frames += 1
-                out.append(m)
+        decode = self.parser.decode
+        for frame in frames:
+            try:
+                m = decode(bytearray(frame))
+            except Exception:  # bad CRC, bad length, a payload that does not unpack
+                bad += 1
+                continue
+            if isinstance(m, mavlink.MAVLink_unknown):
+                bad += 1
+                continue
+            out.append(m)
+        self.stats.rx_frames += len(out)
+        self.stats.rx_bad += bad
         return out
+
+    def admit(self, addr) -> None:
+        """The sender of a frame the vehicle's rule admits (only UDP links keep peers)."""
+
+    reply_to = None  # the sender of the message being handled (UDP links answer it directly)
+
+    def flooded(self, now_s: float) -> bool:
+        """Is this link flooded by senders it has not admitted (see the module doc)?"""
+        return False
 
     def fileno(self) -> int | None:
         """A file descriptor the loop select()s on (a socket, or a self-pipe written when frames
@@ -113,9 +146,22 @@ class UdpLink(Link):
             self.sock.close()
             raise OSError(exc.errno, f"{name} link cannot listen on {bind[0]}:{bind[1]}: {exc.strerror}") from None
         self.sock.setblocking(False)
+        try:
+            self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RCVBUF_BYTES)
+        except OSError:
+            pass
         self.bind = bind
         self.default_peer = default_peer
-        self.peers: dict[tuple[str, int], float] = {}
+        self.peers: dict[tuple[str, int], float] = {}  # admitted peer -> wall time last admitted
+        self.reply_to: tuple[str, int] | None = None
+        self._buf = bytearray(MAX_DATAGRAM_BYTES + 1)
+        self._view = memoryview(self._buf)
+        self._window_s = 0.0  # perf_counter start of the current flood window
+        self._window_count = 0  # datagrams from senders not admitted in it
+        self._flooded_until = 0.0
+
+    def flooded(self, now_s: float) -> bool:
+        return now_s < self._flooded_until
 
     def fileno(self) -> int:
         return self.sock.fileno()
@@ -128,7 +174,17 @@ class UdpLink(Link):
         dests = list(self.peers)
         if self.default_peer is not None and self.default_peer not in self.peers:
             dests.append(self.default_peer)
+        if self.reply_to is not None and self.reply_to not in dests:
+            dests.append(self.reply_to)
         return dests
+
+    def admit(self, addr) -> None:
+        """``addr`` joins (or stays in) the telemetry list; a new peer beyond ``MAX_PEERS``
+        evicts the one heard least recently."""
+        peers = self.peers
+        if addr not in peers and len(peers) >= MAX_PEERS:
+            del peers[min(peers, key=peers.get)]
+        peers[addr] = self.clock()
 
     def send(self, frame: bytes, msg_name: str) -> None:
         for addr in self.destinations():
@@ -139,18 +195,54 @@ class UdpLink(Link):
                 self.stats.tx_errors += 1
 
     def receive(self) -> list:
-        """Drain the socket; returns the parsed messages."""
+        """One loop turn's share of the socket (see the module doc): the parsed messages, each
+        with its sender in ``_mavreact_addr``."""
         out = []
-        for _ in range(256):
+        recv = self.sock.recvfrom_into
+        buf, view, peers, stats = self._buf, self._view, self.peers, self.stats
+        limit = len(buf)
+        clock = time.perf_counter
+        start = clock()
+        deadline = start + RX_DRAIN_S
+        parse_until = start + RX_TURN_S
+        budget = RX_TURN_BYTES
+        strangers = 0
+        for _ in range(RX_TURN_DATAGRAMS):
             try:
-                data, addr = self.sock.recvfrom(MAX_DATAGRAM)
+                n, addr = recv(buf, limit)
             except (BlockingIOError, InterruptedError):
                 break
             except OSError:  # ECONNREFUSED from an earlier send to a closed port
                 continue
-            self.peers[addr] = self.clock()
-            out.extend(self.feed(data))
+            if n >= limit:  # longer than MAX_DATAGRAM_BYTES (the kernel cut it): never parsed
+                stats.rx_dropped += 1
+                strangers += 1
+            elif addr in peers:
+                self._parsed(bytes(view[:n]), addr, out)
+            elif n <= budget and clock() < parse_until:
+                budget -= n
+                strangers += 1
+                self._parsed(bytes(view[:n]), addr, out)
+            else:
+                strangers += 1
+                stats.rx_dropped += 1
+            if clock() > deadline:
+                break
+        if strangers:
+            self._count_strangers(start, strangers)
         return out
+
+    def _count_strangers(self, now_s: float, count: int) -> None:
+        if now_s - self._window_s > FLOOD_WINDOW_S:
+            self._window_s, self._window_count = now_s, 0
+        self._window_count += count
+        if self._window_count > FLOOD_DATAGRAMS:
+            self._flooded_until = now_s + FLOOD_HOLD_S
+
+    def _parsed(self, data: bytes, addr, out: list) -> None:
+        for m in self.feed(data):
+            m._mavreact_addr = addr
+            out.append(m)
 
     def close(self) -> None:
         self.sock.close()

@@ -60,22 +60,28 @@ def heartbeat(src):
                                              src.system_status(), 3)
 
 
-def _u16(n: int) -> int:
-    return max(0, min(int(n), 65535))
-
-
 def sys_status(src):
-    """``errors_comm``: all bad input (``Vehicle.bad_frames``); ``drop_rate_comm``: the share of
-    ground datagrams' frames that did not parse (c%); ``errors_count1..4``: unparsable ground
-    frames, frames with unusable content, writes refused by signing, bad sim-link frames."""
+    """The error fields are rates over the last second (``input_counters``): ``errors_comm``
+    all bad input per second (``Vehicle.bad_frames``' rate), ``drop_rate_comm`` the share of
+    ground datagrams dropped or unparsable (c%), ``errors_count1..4`` per second: unparsable
+    ground frames, frames with unusable content, writes refused by signing, bad sim-link
+    frames. The running totals go in ``NAMED_VALUE_INT`` (``input_totals``)."""
+    from .input_counters import drop_share_c_pct, u16
     health = _SENSORS if src.sim_alive() else 0
-    links = getattr(src, "links", ())
-    rx_ok = sum(lk.stats.rx_frames for lk in links)
-    rx_bad = sum(lk.stats.rx_bad for lk in links)
-    drop = int(10000 * rx_bad / (rx_ok + rx_bad)) if rx_ok + rx_bad else 0
+    r = src.input_rate()
     return mavlink.MAVLink_sys_status_message(
-        _SENSORS, _SENSORS, health, 0, 16200, -1, -1, drop, _u16(src.bad_frames()), _u16(rx_bad),
-        _u16(getattr(src, "rejected", 0)), _u16(getattr(src, "denied", 0)), _u16(src.sim.bad_frames), 0, 0, 0)
+        _SENSORS, _SENSORS, health, 0, 16200, -1, -1, drop_share_c_pct(r), u16(r.bad), u16(r.rx_bad),
+        u16(r.rejected), u16(r.denied), u16(r.sim_bad), 0, 0, 0)
+
+
+def input_totals(src):
+    """``NAMED_VALUE_INT`` ``RX_BAD`` (all bad input so far) and ``RX_DROP`` (ground datagrams
+    dropped unparsed so far): running totals that do not saturate."""
+    from .input_counters import i32
+    t = src.input_totals()
+    t_ms = codec.usec_to_ms_u32(src.state.time_usec) if src.state is not None else 0
+    return [mavlink.MAVLink_named_value_int_message(t_ms, b"RX_BAD", i32(t.bad)),
+            mavlink.MAVLink_named_value_int_message(t_ms, b"RX_DROP", i32(t.rx_dropped))]
 
 
 def attitude(src):
@@ -234,6 +240,7 @@ STREAMS = {
     "SERVO_OUTPUT_RAW": (10.0, servo_output_raw),
     "MISSION_CURRENT": (1.0, mission_current),
     "NAMED_VALUE_FLOAT": (10.0, reactive_law),
+    "NAMED_VALUE_INT": (1.0, input_totals),
     "POSITION_TARGET_LOCAL_NED": (10.0, position_target_local_ned),
     "NAV_CONTROLLER_OUTPUT": (2.0, nav_controller_output),
 }

@@ -35,6 +35,7 @@ BAD_INPUT_REPORT_S = 5.0  # at most one STATUSTEXT about bad ground input per th
 DENIAL_REPORT_S = 1.0  # at most one STATUSTEXT about an unsigned write per this many wall seconds
 TIMER_PERIOD_S = 0.02
 SPIN_WHEN_ANSWERED_S = 200e-6  # spin for the next state when the last one came this soon after our controls
+FLOODED_POLL_S = 0.004  # a flooded ground link is read once per this many wall seconds (one exchange period)
 GROUND_POLL_S = 0.001  # while spinning on the sim link, look at the ground links this often (wall)
 MAV_STATE_BOOT, MAV_STATE_STANDBY, MAV_STATE_ACTIVE, MAV_STATE_CRITICAL = 1, 3, 4, 5
 ZERO4 = (0.0, 0.0, 0.0, 0.0)
@@ -92,6 +93,9 @@ class Vehicle:
         self.denied = 0  # writes refused by the signing rule (unsigned, badly signed, replayed)
         self.signing = None  # signing.Verifier when --signing-key is given
         self._bad_reported = 0
+        self._dropped_reported = 0
+        from .input_counters import RateMeter
+        self._input_meter = RateMeter()
         self._next_bad_report = 0.0
         self._next_denial_report = 0.0
         self.telemetry_errors = 0
@@ -110,6 +114,9 @@ class Vehicle:
         self._spin = False  # spin for the next state (it came back quickly last time)
         self._controls_sent = -math.inf  # perf_counter when the last controls went out
         self._next_ground_poll = 0.0
+        self._next_flood_poll = 0.0
+        self._last_step_perf = 0.0  # perf_counter of the last control step
+        self._last_ground_perf = 0.0  # perf_counter of the last serve_ground
         self._heartbeat_status = None  # (mode, armed) of the last timer tick
         self.law_log = None  # law_log.LawLog when --law-csv is given
 
@@ -131,6 +138,17 @@ class Vehicle:
 
     def ground_rx_bad(self) -> int:
         return sum(link.stats.rx_bad for link in self.links)
+
+    def input_totals(self):
+        """Running totals of the input (``input_counters.Totals``)."""
+        from .input_counters import Totals
+        links = self.links
+        return Totals(sum(lk.stats.rx_frames for lk in links), self.ground_rx_bad(),
+                      sum(lk.stats.rx_dropped for lk in links), self.rejected, self.denied, self.sim.bad_frames)
+
+    def input_rate(self):
+        """The input's per-second rates over the last second (updated by the 50 Hz timer)."""
+        return self._input_meter.rate
 
     def bad_frames(self) -> int:
         """Everything counted as bad input: unparsable frames (sim and ground), frames with
@@ -181,6 +199,7 @@ class Vehicle:
         link's index), and writes accepted only with a good, fresh signature (``signing``)."""
         from mavreact.signing import Verdict, Verifier
         self.signing = Verifier(key)
+        self._verdict_good = Verdict.GOOD
         for n, link in enumerate(self.links):
             link.sign_outgoing(key, n)
         self.write_filter = lambda msg, link: getattr(msg, "_mavreact_verdict", None) is Verdict.GOOD
@@ -210,7 +229,7 @@ class Vehicle:
 
     # ------------------------------------------------------------------ the control step
     def on_state(self, msg, odometry=None) -> None:
-        t0 = time.perf_counter()
+        t0 = self._last_step_perf = time.perf_counter()
         try:
             state = self.estimator.update(msg, odometry)
         except (ValueError, OverflowError):
@@ -270,10 +289,15 @@ class Vehicle:
             self._report_sim_lost("sim link closed")
 
     def _report_bad_input(self, now: float) -> None:
-        total = self.bad_frames()
-        if total > self._bad_reported and now >= self._next_bad_report:
-            self.statustext(f"ground input: {total - self._bad_reported} bad or refused frames ({total} total)", 4)
-            self._bad_reported = total
+        totals = self.input_totals()
+        rate = self._input_meter.update(now, totals)
+        total, dropped = totals.bad, totals.rx_dropped
+        if (total > self._bad_reported or dropped > self._dropped_reported) and now >= self._next_bad_report:
+            text = f"ground input: {total - self._bad_reported} bad or refused frames ({total} total, {rate.bad}/s)"
+            if dropped > self._dropped_reported:
+                text += f", {dropped - self._dropped_reported} datagrams dropped ({dropped} total, {rate.rx_dropped}/s)"
+            self.statustext(text, 4)
+            self._bad_reported, self._dropped_reported = total, dropped
             self._next_bad_report = now + BAD_INPUT_REPORT_S
 
     def _report_sim_lost(self, why: str) -> None:
@@ -362,11 +386,20 @@ class Vehicle:
         vehicles in one process (``mavreact.vehicle.group``) waits for all of theirs at once."""
         sim = self.sim
         sim.poll_connect()
-        rlist = [lk for lk in self.links if lk.fileno() is not None]
+        now = time.perf_counter()
+        poll_at = math.inf
+        rlist = []
+        for lk in self.links:
+            if lk.fileno() is None:
+                continue
+            if lk.flooded(now):  # read after a control step, not a wake-up per datagram
+                poll_at = self._next_flood_poll + FLOODED_POLL_S  # (a wake of its own only if no state comes)
+            else:
+                rlist.append(lk)
         if sim.fileno() is not None and not sim.want_write():
             rlist.append(sim)
         wlist = [sim] if sim.want_write() else []
-        return rlist, wlist, max(0.0, min(max_wait_s, self._next_timer - self.wall()))
+        return rlist, wlist, max(0.0, min(max_wait_s, self._next_timer - self.wall(), poll_at - now))
 
     def serve_ready(self, readable, writable) -> None:
         """Handle what ``select`` found ready (the sim link first), then the timers if due."""
@@ -383,8 +416,14 @@ class Vehicle:
 
     def serve_ground(self, readable) -> None:
         """The ground links' part of ``serve_ready``, then the timers (telemetry, failsafes) if due."""
+        now = time.perf_counter()
+        stepped = self._last_step_perf > self._last_ground_perf  # a control step came in this wake-up
+        self._last_ground_perf = now
+        poll = now >= self._next_flood_poll or (stepped and now >= self._next_flood_poll - 0.5 * FLOODED_POLL_S)
+        if poll:
+            self._next_flood_poll = now + FLOODED_POLL_S
         for lk in self.links:
-            if lk in readable or lk.fileno() is None:
+            if lk in readable or lk.fileno() is None or (poll and lk.flooded(now)):
                 for msg in lk.receive():
                     self.handle(msg, lk)
         now = self.wall()
@@ -404,12 +443,23 @@ class Vehicle:
                 print(f"controller: closing link {lk.name} failed: {exc}", file=sys.stderr)
 
     # ------------------------------------------------------------------ ground messages
+    def admits(self, msg) -> bool:
+        """Does ``msg`` admit its sender to the link's telemetry list? A HEARTBEAT does; with
+        signing on, only a frame with a good, fresh signature."""
+        if self.signing is not None:
+            return getattr(msg, "_mavreact_verdict", None) is self._verdict_good
+        return msg.get_type() == "HEARTBEAT"
+
     def handle(self, msg, link) -> None:
         handler = ground.HANDLERS.get(msg.get_type())
         if handler is None:
             return
         if self.signing is not None:  # once per message: the replay check remembers timestamps
             msg._mavreact_verdict = self.signing.check(msg.get_msgbuf())
+        addr = getattr(msg, "_mavreact_addr", None)
+        if addr is not None and self.admits(msg):
+            link.admit(addr)
+        link.reply_to = addr  # a request is answered to its sender, admitted or not
         try:
             handler(self, msg, link)
         except (ValueError, TypeError, OverflowError, struct_error) as exc:
@@ -419,4 +469,6 @@ class Vehicle:
         except Exception as exc:  # a handler bug on odd input must not take the autopilot down
             self.rejected += 1
             print(f"controller: {msg.get_type()} handler failed: {exc!r}", file=sys.stderr)
+        finally:
+            link.reply_to = None
 

@@ -1,7 +1,7 @@
 """A seeded fuzz corpus blasted at both ground ports of the real controller: random bytes,
 truncated and corrupted frames, and well-formed frames with absurd values. Afterwards the
 process still runs and answers, its mode, arming, parameters and mission are what they were,
-and the bad input was counted (SYS_STATUS errors_comm)."""
+and the bad input was counted (the running total NAMED_VALUE_INT RX_BAD)."""
 from __future__ import annotations
 
 import math
@@ -25,6 +25,10 @@ HOME_E7 = (473977420, 85455940)
 ABSURD = (math.nan, math.inf, -math.inf, 1e38, -1e38)
 PARAMS = ("RCT_KP", "RCT_ALPHA", "MPC_XY_CRUISE", "MIS_TAKEOFF_ALT", "COM_DL_LOSS_T", "RCT_THR_LAW")
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
+
+
+def _rx_bad(m) -> bool:
+    return m.name == "RX_BAD"
 
 
 class Corpus:
@@ -140,7 +144,7 @@ def test_that_a_fuzz_corpus_on_both_ports_changes_nothing_and_is_counted(process
         assert _upload(c, items) == M.MAV_MISSION_ACCEPTED
         before = _snapshot(c)
         assert not before["mode"][0] & M.MAV_MODE_FLAG_SAFETY_ARMED
-        errors_before = c.wait_type("SYS_STATUS", 5).errors_comm
+        errors_before = c.wait_type("NAMED_VALUE_INT", 5, _rx_bad).value
 
         corpus = Corpus(SEED, c.sysid)
         counted = 0
@@ -159,8 +163,8 @@ def test_that_a_fuzz_corpus_on_both_ports_changes_nothing_and_is_counted(process
         assert c.command(31999) == M.MAV_RESULT_UNSUPPORTED  # still answering
         after = _snapshot(c)
         assert after == before
-        errors = c.wait_type("SYS_STATUS", 5, lambda m: m.errors_comm > errors_before).errors_comm
-        print(f"fuzz: {DATAGRAMS} datagrams, {counted} must count, errors_comm +{errors - errors_before}")
+        errors = c.wait_type("NAMED_VALUE_INT", 5, lambda m: _rx_bad(m) and m.value > errors_before).value
+        print(f"fuzz: {DATAGRAMS} datagrams, {counted} must count, RX_BAD +{errors - errors_before}")
         assert errors - errors_before >= 0.9 * counted, (errors, errors_before, counted)
         start = len(c.log)
         c.since(start, "STATUSTEXT", 7, lambda m: "bad or refused frames" in m.text)
