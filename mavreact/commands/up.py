@@ -1,5 +1,10 @@
 """``mavreact up``: simulators and controllers for a fleet on this machine, supervised.
 
+A simulator or controller that exits is restarted (``launcher.MAX_RESTARTS`` in
+``launcher.RESTART_WINDOW_S``); when one keeps dying ``up`` gives up: it stops every process
+and exits 1 with a line naming it, rather than run on with half a vehicle. A restarted
+simulator starts a new simulation, which the controller notices (``mavreact.vehicle.sim_watch``).
+
 Every controller is also on the zenoh bus (``--zenoh``, default ``tcp/127.0.0.1:7447``): when no
 router answers there, ``up`` starts one (``mavreact router``) before the controllers and stops
 it with them; a router already running is used and left alone. ``--no-bus`` keeps the fleet on
@@ -79,7 +84,7 @@ def plan(args) -> list[tuple[str, list[str], bool, int]]:
             ctls.append(py + ["controller", "--instance", str(i),
                               "--gcs", f"0.0.0.0:{18570 + i},127.0.0.1:{args.gcs_port}"] + bus + signing)
         instances = [args.instance + k for k in block]
-        children.append((group_name("sitl", instances), joined_argv(sims), False, cpu))
+        children.append((group_name("sitl", instances), joined_argv(sims), True, cpu))
         children.append((group_name("controller", instances), joined_argv(ctls), True, cpu))
     return children
 
@@ -130,6 +135,7 @@ def connection_help(args) -> str:
 
 def run(args) -> int:
     import signal
+    import sys
     import tempfile
     import time
     from pathlib import Path
@@ -165,11 +171,19 @@ def run(args) -> int:
             if child.proc is None:
                 launcher.start(child)
         launcher.say(connection_help(args))
-        while not stopping:
+        gave_up = []
+        while not stopping and not gave_up:
             launcher.supervise_once(time.monotonic())
-            time.sleep(0.1)
+            gave_up = [c for c in launcher.children if c.given_up]
+            if not gave_up:
+                time.sleep(0.1)
     finally:
         launcher.say("stopping all processes")
         launcher.stop()
         launcher.say("all processes stopped")
+    if gave_up:
+        names = ", ".join(c.name for c in gave_up)
+        print(f"mavreact up: error: gave up restarting {names} (see {gave_up[0].log_path}); "
+              "stopped the rest rather than run without it", file=sys.stderr, flush=True)
+        return 1
     return 0

@@ -110,6 +110,20 @@ class Autopilot:
             self._hold_here()
             self.statustext("took over a vehicle in flight: holding", 4)
 
+    def on_new_simulation(self, state) -> None:
+        """The simulator restarted under the controller (``sim_watch``): forget the old flight
+        (disarmed, hold, no plan, no offboard stream) and start as on a first state (a new home
+        where the vehicle now is; a vehicle the new simulation puts in the air is taken over)."""
+        self.armed = False
+        self.landed = LandedState.ON_GROUND
+        self.plan = None
+        self.offboard_times = []
+        self._still_since = self._landed_since = None
+        self.arm_point_ned_m = None
+        if self.mode is not FlightMode.HOLD:
+            self._enter(FlightMode.HOLD, None)
+        self.on_first_state(state)
+
     # ---------------------------------------------------------------- commands
     def arm(self, force: bool, sim_alive: bool) -> tuple[MavResult, str]:
         if self.armed:

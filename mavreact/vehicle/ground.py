@@ -17,8 +17,9 @@ import math
 from pymavlink.dialects.v20 import common as mavlink
 
 from . import commands as cmds
+from . import sim_watch
 from .autopilot import MavResult
-from .modes import decode_custom_mode, mode_from_px4
+from .modes import FlightMode, decode_custom_mode, mode_from_px4
 from .params import MAV_PARAM_TYPE_REAL32, SetResult, decode_param_id, param_id_bytes
 
 MAV_COMP_ID_AUTOPILOT1 = 1
@@ -34,7 +35,19 @@ def _for_me(v, msg) -> bool:
     return ts in (0, v.sysid) and tc in (0, MAV_COMP_ID_AUTOPILOT1)
 
 
+STRANGER_HEARTBEAT_S = 0.1  # at most this often per link, a heartbeat that did not admit its sender is answered
+
+
 def heartbeat(v, msg, link) -> None:
+    addr = link.reply_to
+    if addr is not None and not link.is_peer(addr):
+        # not admitted (with signing on: unsigned): answered with our heartbeat alone, so that a
+        # tool can find the vehicle and be told why its writes are refused, without telemetry
+        now = v.wall()
+        if now >= getattr(link, "_next_stranger_answer", 0.0):
+            link._next_stranger_answer = now + STRANGER_HEARTBEAT_S
+            from .telemetry import heartbeat as heartbeat_message
+            link.answer_sender(heartbeat_message(v))
     if msg.type == mavlink.MAV_TYPE_GCS:
         v.gcs_heartbeat_wall = v.wall()
         v.failsafe.heartbeat(v.gcs_heartbeat_wall)
@@ -52,6 +65,9 @@ def _command(v, msg, link, cmd: cmds.Command) -> None:
         return
     if not v.write_allowed(msg, link):
         _ack(v, msg, link, cmd.command, MavResult.DENIED, "")
+        return
+    if not v.sim_alive() and sim_watch.needs_motion(cmd.command, cmd.params):
+        _ack(v, msg, link, cmd.command, MavResult.TEMPORARILY_REJECTED, sim_watch.REJECTED_REASON)
         return
     if cmd.command in cmds.MISSION_COMMANDS and v.mission is not None and v.mission.handle(msg, link):
         return
@@ -77,6 +93,9 @@ def set_mode(v, msg, link) -> None:
         _ack(v, msg, link, mavlink.MAV_CMD_DO_SET_MODE, MavResult.DENIED, "")
         return
     mode = mode_from_px4(*decode_custom_mode(msg.custom_mode))
+    if mode is not None and mode is not FlightMode.HOLD and not v.sim_alive():
+        _ack(v, msg, link, mavlink.MAV_CMD_DO_SET_MODE, MavResult.TEMPORARILY_REJECTED, sim_watch.REJECTED_REASON)
+        return
     if mode is None:
         v.rejected += 1
         result, reason = MavResult.DENIED, "set mode: PX4 mode not available"

@@ -2,9 +2,9 @@
 stop them all.
 
 Each child runs in its own session (process group) with its output in ``log_dir``. A
-controller that exits is reported and restarted (at most ``MAX_RESTARTS`` times in
-``RESTART_WINDOW_S``); a simulator that exits is reported (its controller keeps retrying the
-sim link). ``stop()`` sends SIGTERM to every process group, waits, then SIGKILLs stragglers.
+child added with ``restart`` (``up``: simulators and controllers) that exits is reported and
+restarted (at most ``MAX_RESTARTS`` times in ``RESTART_WINDOW_S``, then ``given_up``; the
+controller keeps retrying the sim link meanwhile). ``stop()`` sends SIGTERM to every process group, waits, then SIGKILLs stragglers.
 """
 from __future__ import annotations
 

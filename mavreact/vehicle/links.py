@@ -105,6 +105,13 @@ class Link:
     def admit(self, addr) -> None:
         """The sender of a frame the vehicle's rule admits (only UDP links keep peers)."""
 
+    def is_peer(self, addr) -> bool:
+        return True
+
+    def answer_sender(self, msg) -> None:
+        """Send ``msg`` to the sender of the message being handled only (UDP: ``reply_to``)."""
+        self.send_message(msg)
+
     reply_to = None  # the sender of the message being handled (UDP links answer it directly)
 
     def flooded(self, now_s: float) -> bool:
@@ -177,6 +184,25 @@ class UdpLink(Link):
         if self.reply_to is not None and self.reply_to not in dests:
             dests.append(self.reply_to)
         return dests
+
+    def is_peer(self, addr) -> bool:
+        return addr in self.peers
+
+    def answer_sender(self, msg) -> None:
+        addr = self.reply_to
+        if addr is None:
+            return
+        try:
+            frame = msg.pack(self.encoder)
+        except Exception:
+            self.stats.tx_errors += 1
+            return
+        self.encoder.seq = (self.encoder.seq + 1) % 256
+        try:
+            self.sock.sendto(frame, addr)
+            self.stats.tx_frames += 1
+        except OSError:
+            self.stats.tx_errors += 1
 
     def admit(self, addr) -> None:
         """``addr`` joins (or stays in) the telemetry list; a new peer beyond ``MAX_PEERS``

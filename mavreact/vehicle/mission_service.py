@@ -163,6 +163,16 @@ class MissionService:
             self._in_mission_mode = False
         return ref
 
+    def on_new_simulation(self) -> None:
+        """A new simulation (``mavreact.vehicle.sim_watch``): the items and the current item stay;
+        the executor of the old flight (its home, its sim times) is forgotten and the mission is
+        not flown until started again."""
+        self._executor = None
+        self._last_ref_t_s = None
+        self._in_mission_mode = False
+        if self._state is MissionState.ACTIVE:
+            self._state = MissionState.PAUSED
+
     def goal_ned_m(self):
         """The point the mission flies to now (NED, m), or None outside a running mission."""
         ex = self._executor

@@ -27,6 +27,7 @@ from .estimator import Estimator
 from .failsafe import DatalinkFailsafe
 from .modes import FlightMode
 from .params import ParamTable
+from .sim_watch import STATE_STREAMS, new_simulation
 from .simlink import SimLink
 from .telemetry import ON_REQUEST, STATUSTEXT_CHUNK, STREAMS, Scheduler, statustext_chunks
 
@@ -119,6 +120,8 @@ class Vehicle:
         self._last_ground_perf = 0.0  # perf_counter of the last serve_ground
         self._heartbeat_status = None  # (mode, armed) of the last timer tick
         self.law_log = None  # law_log.LawLog when --law-csv is given
+        self._last_state_usec: int | None = None  # sim time and position of the last state (new simulation?)
+        self._last_pos_ned_m = None
 
     # ------------------------------------------------------------------ facts for telemetry / commands
     @property
@@ -237,6 +240,10 @@ class Vehicle:
             self.sim.send_controls(msg.time_usec, self.motors, self.autopilot.armed)
             return
         ap = self.autopilot
+        why = new_simulation(self._last_state_usec, self._last_pos_ned_m, msg.time_usec, state.pos_ned_m)
+        self._last_state_usec, self._last_pos_ned_m = msg.time_usec, state.pos_ned_m
+        if why is not None:
+            self._on_new_simulation(state, why)
         if not self._ever_state:
             self._ever_state = True
             if self.fly_setpoint is not None:
@@ -267,6 +274,16 @@ class Vehicle:
             self.timing[1].append(time.perf_counter() - t0)
         if self.exit_after_s is not None and state.t_s >= self.exit_after_s:
             self._stop = True
+
+    def _on_new_simulation(self, state, why: str) -> None:
+        """The simulator was restarted under us (``sim_watch``): a new vehicle on the ground."""
+        was = "armed in " + self.autopilot.mode.label if self.autopilot.armed else "disarmed"
+        self.autopilot.on_new_simulation(state)
+        restart = getattr(self.mission, "on_new_simulation", None)
+        if restart is not None:
+            restart()
+        self.statustext(f"new simulation ({why}): a new vehicle, {was} before; now disarmed, new home, "
+                        "mission kept", 4)
 
     def _on_sim_readable(self, data: bytes | None = None) -> None:
         msgs, lost = self.sim.receive(data)
@@ -313,7 +330,10 @@ class Vehicle:
             # time a whole landing lasts less than a second of wall time
             self._heartbeat_status = status
             self.scheduler.send_soon("HEARTBEAT")
+        stale = self._ever_state and not self.sim_alive()
         for name in self.scheduler.due(now):
+            if stale and name in STATE_STREAMS:
+                continue  # the last state is not reported as fresh while the sim link is down
             try:
                 msg = STREAMS[name][1](self)
             except Exception as exc:  # a telemetry bug must not take the autopilot down

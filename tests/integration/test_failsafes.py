@@ -98,7 +98,15 @@ def test_that_a_dead_simulator_is_critical_and_a_restarted_one_recovers(processe
         c.wait_type("HEARTBEAT", 5, lambda m: m.system_status == M.MAV_STATE_CRITICAL)
         status = c.wait_type("SYS_STATUS", 5)
         assert status.onboard_control_sensors_health == 0  # nothing healthy without the sim
-        assert c.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1) == M.MAV_RESULT_DENIED  # pre-arm: no fresh state
+        assert c.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1) == M.MAV_RESULT_TEMPORARILY_REJECTED  # no sim: cannot move
+        assert c.command(M.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 5) == M.MAV_RESULT_TEMPORARILY_REJECTED
+        assert c.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 0) == M.MAV_RESULT_ACCEPTED  # disarming is always possible
+        quiet = len(c.log)
+        end = time.monotonic() + 1.0
+        while time.monotonic() < end:
+            c.pump(0.05)
+        stale = {m.get_type() for m in c.log[quiet:]} & {"LOCAL_POSITION_NED", "ATTITUDE", "GLOBAL_POSITION_INT"}
+        assert not stale, f"a stale state reported as fresh: {stale}"
         processes.mavreact("sitl", "--instance", str(instance), "--speed", "max")
         start = len(c.log)
         c.wait_type("HEARTBEAT", 20, lambda m: m.system_status == M.MAV_STATE_STANDBY)

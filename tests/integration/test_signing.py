@@ -9,7 +9,7 @@ import sys
 import pytest
 from pymavlink import mavutil
 
-from conftest import REPO, Processes, allocate_instance
+from conftest import REPO, Processes, allocate_instance, free_udp_port
 from mavreact.ground.connection import setup_signing
 from mavreact.mission.items import NAV_TAKEOFF, NAV_WAYPOINT, MissionItem
 from mavreact.signing import passphrase_to_key
@@ -28,8 +28,13 @@ def signed_vehicle(tmp_path_factory):
     key_file.write_text(PASSPHRASE + "\n")  # MAVProxy's passphrase form
     procs = Processes(tmp)
     i = allocate_instance()
-    start_pair(procs, i, controller_args=("--signing-key", str(key_file)))
+    peer = free_udp_port()
+    start_pair(procs, i, controller_args=("--signing-key", str(key_file)), gcs_peer=peer)
+    # the unsigned listener is where QGC listens: the GCS link's default peer. An unsigned sender
+    # never joins the telemetry list of a signing vehicle; its reads are answered to it alone
     plain, signed = Client(i, source_system=245), Client(i, source_system=246)
+    plain.conn.close()
+    plain.conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{peer}", source_system=245, source_component=190)
     setup_signing(signed.conn, KEY)
     try:
         signed.wait_type("HEARTBEAT", 20, lambda m: m.system_status == M.MAV_STATE_STANDBY)
@@ -82,7 +87,6 @@ def test_that_a_wrong_key_is_denied(signed_vehicle):
     wrong = Client(i, source_system=247)
     try:
         setup_signing(wrong.conn, passphrase_to_key("not the key"))
-        wrong.wait_type("HEARTBEAT", 5)
         assert wrong.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1) == M.MAV_RESULT_DENIED
         assert wrong.set_mode("MISSION") == M.MAV_RESULT_DENIED
         assert not _armed_now(plain) and plain.mode() != "MISSION"

@@ -1,0 +1,75 @@
+"""The UDP ground link's peers and budget on real loopback sockets (no vehicle process)."""
+from __future__ import annotations
+
+import socket
+import time
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from mavreact.vehicle import links
+from mavreact.vehicle.links import MAX_PEERS, UdpLink
+
+
+def _link():
+    return UdpLink("gcs", 1, ("127.0.0.1", 0), None)
+
+
+def _sock():
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    s.bind(("127.0.0.1", 0))
+    return s
+
+
+def _receive(link, want: int = 1, timeout_s: float = 2.0) -> list:
+    out, end = [], time.monotonic() + timeout_s
+    while len(out) < want and time.monotonic() < end:
+        out += link.receive()
+        time.sleep(0.001)
+    return out
+
+
+def test_that_sending_bytes_does_not_make_a_peer_and_admission_is_capped_by_age():
+    link = _link()
+    port = link.sock.getsockname()[1]
+    socks = [_sock() for _ in range(MAX_PEERS + 4)]
+    try:
+        hb = mavlink.MAVLink_heartbeat_message(6, 8, 0, 0, 4, 3).pack(mavlink.MAVLink(None, 255, 190))
+        socks[0].sendto(hb, ("127.0.0.1", port))
+        msgs = _receive(link)
+        assert msgs and msgs[0]._mavreact_addr == socks[0].getsockname()
+        assert link.destinations() == []  # a frame alone admits nobody: the vehicle's rule does
+        for k, s in enumerate(socks):
+            link.admit(s.getsockname())
+            time.sleep(0.001)
+        dests = link.destinations()
+        assert len(dests) == MAX_PEERS
+        assert set(dests) == {s.getsockname() for s in socks[-MAX_PEERS:]}  # the oldest were evicted
+        link.reply_to = socks[0].getsockname()
+        assert socks[0].getsockname() in link.destinations()  # a request is answered to its sender
+    finally:
+        for s in socks:
+            s.close()
+        link.close()
+
+
+def test_that_oversize_and_over_budget_datagrams_are_dropped_and_admitted_peers_are_always_parsed(monkeypatch):
+    link = _link()
+    port = link.sock.getsockname()[1]
+    stranger, friend = _sock(), _sock()
+    try:
+        link.admit(friend.getsockname())
+        hb = mavlink.MAVLink_heartbeat_message(6, 8, 0, 0, 4, 3).pack(mavlink.MAVLink(None, 255, 190))
+        stranger.sendto(b"\xfd" * 60000, ("127.0.0.1", port))  # oversize: never parsed
+        for _ in range(links.RX_TURN_BYTES // len(hb) + 20):
+            stranger.sendto(hb, ("127.0.0.1", port))
+        friend.sendto(hb, ("127.0.0.1", port))
+        time.sleep(0.05)
+        msgs = link.receive()
+        senders = [m._mavreact_addr for m in msgs]
+        assert friend.getsockname() in senders
+        assert senders.count(stranger.getsockname()) <= links.RX_TURN_BYTES // len(hb)
+        assert link.stats.rx_dropped >= 21  # the oversize one and those over the byte budget
+    finally:
+        stranger.close()
+        friend.close()
+        link.close()
