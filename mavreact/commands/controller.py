@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 
 from mavreact.errors import UserError
 
@@ -28,6 +29,15 @@ def register(sub) -> None:
     p.add_argument("--law-csv", metavar="FILE",
                    help="log the law's reference, position and commanded thrust/torque at 50 Hz of sim time "
                         "(FILE.part while running; what the report's tracking error uses)")
+    p.add_argument("--captures-csv", metavar="FILE",
+                   help="log every picture the simulated camera takes (time, index, geotag, attitude) "
+                        "(FILE.part while running)")
+    p.add_argument("--events-csv", metavar="FILE",
+                   help="log every payload event (servo, relay, gripper, winch, parachute, camera, ROI) with its "
+                        "time and place (FILE.part while running)")
+    p.add_argument("--log-dir", metavar="DIR",
+                   help="the vehicle's on-board log directory (PX4's /fs/microsd/log): a ULog flight log per "
+                        "arming (SDLOG_MODE), served over LOG_REQUEST_* and MAVLink FTP (default: none, no logs)")
     p.add_argument("--signing-key", metavar="FILE",
                    help="MAVLink 2 signing on the ground links: sign everything sent, accept commands, "
                         "mission/parameter writes and set-points only when signed with this key (FILE: 32 raw "
@@ -104,12 +114,23 @@ def build_vehicle(args):
         if where:
             raise UserError(f"--params {args.params}: cannot save parameter changes there "
                             f"({where} is not a writable directory)")
-    params = ParamTable(path=args.params) if args.params else ParamTable()
+    params = ParamTable(path=args.params, sysid=sysid) if args.params else ParamTable(sysid=sysid)
     law_csv = getattr(args, "law_csv", None)
-    if law_csv:
-        where = _unwritable_dir(law_csv)
+    for option, path in (("--law-csv", law_csv), ("--captures-csv", getattr(args, "captures_csv", None)),
+                         ("--events-csv", getattr(args, "events_csv", None))):
+        where = _unwritable_dir(path) if path else None
         if where:
-            raise UserError(f"--law-csv {law_csv}: {where} is not a writable directory")
+            raise UserError(f"{option} {path}: {where} is not a writable directory")
+    log_dir = getattr(args, "log_dir", None)
+    if log_dir is None and getattr(args, "storage", None):
+        log_dir = os.path.join(args.storage, "log")  # beside the vehicle's persistent storage
+    if log_dir is not None:
+        try:
+            os.makedirs(log_dir, exist_ok=True)
+        except OSError as exc:
+            raise UserError(f"--log-dir {log_dir}: cannot create it ({exc.strerror})") from None
+        if not os.access(log_dir, os.W_OK):
+            raise UserError(f"--log-dir {log_dir}: not a writable directory")
     specs = [_link_spec(g, "--gcs", None) for g in args.gcs] if args.gcs else [(("0.0.0.0", 18570 + i), ("127.0.0.1", 14550))]
     if args.api is None:
         specs_api = [(("0.0.0.0", 14580 + i), ("127.0.0.1", 14540 + i))]
@@ -139,6 +160,8 @@ def build_vehicle(args):
     noise = make_noise(args.noise_psd, args.noise_seed, args.noise_sample_time)
     vehicle = Vehicle(i, sim, links, params, home, noise=noise, fly_setpoint=fly, exit_after_s=args.exit_after,
                       record_timing=bool(args.timing))
+    from mavreact.vehicle import onboard
+    onboard.install(vehicle, log_dir)
     if key is not None:
         vehicle.enable_signing(key)
     if law_csv:
@@ -148,6 +171,13 @@ def build_vehicle(args):
         except OSError as exc:
             vehicle.close()
             raise UserError(f"--law-csv {law_csv}: cannot write {law_csv}.part ({exc.strerror})") from None
+    captures_csv, events_csv = getattr(args, "captures_csv", None), getattr(args, "events_csv", None)
+    if captures_csv or events_csv:
+        try:
+            vehicle.payload.open_logs(captures_csv, events_csv)
+        except OSError as exc:
+            vehicle.close()
+            raise UserError(f"--captures-csv/--events-csv: cannot write {exc.filename} ({exc.strerror})") from None
     return vehicle
 
 

@@ -14,6 +14,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from . import codec
 from .autopilot import MavResult
 from .modes import MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, FlightMode, mode_from_px4
+from .orbit import do_orbit
 from .telemetry import MSG_NAME
 
 FORCE_MAGIC = 21196
@@ -27,16 +28,18 @@ class Command(NamedTuple):
     frame: int
     is_int: bool
     confirmation: int = 0
+    source: tuple = (0, 0)  # (sysid, compid) of the sender; (0, 0) for a mission item
 
 
 def from_command_long(msg) -> Command:
     return Command(msg.command, (msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6, msg.param7),
-                   MAV_FRAME_GLOBAL, False, msg.confirmation)
+                   MAV_FRAME_GLOBAL, False, msg.confirmation, (msg.get_srcSystem(), msg.get_srcComponent()))
 
 
 def from_command_int(msg) -> Command:
     return Command(msg.command, (msg.param1, msg.param2, msg.param3, msg.param4,
-                                 codec.e7_to_deg(msg.x), codec.e7_to_deg(msg.y), msg.z), msg.frame, True)
+                                 codec.e7_to_deg(msg.x), codec.e7_to_deg(msg.y), msg.z), msg.frame, True, 0,
+                   (msg.get_srcSystem(), msg.get_srcComponent()))
 
 
 def _finite(x) -> bool:
@@ -48,6 +51,10 @@ def arm_disarm(v, cmd: Command, link):
     p1, p2 = cmd.params[0], cmd.params[1]
     force = p2 == FORCE_MAGIC
     if p1 == 1:
+        battery = getattr(v, "battery", None)
+        refusal = battery.arming_refusal() if battery is not None and not force else None
+        if refusal is not None and not v.autopilot.armed:
+            return MavResult.DENIED, refusal
         return v.autopilot.arm(force, v.sim_alive())
     if p1 == 0:
         return v.autopilot.disarm(force)
@@ -131,7 +138,9 @@ def set_message_interval(v, cmd: Command, link):
     if not (_finite(msg_id) and _finite(interval)):
         return MavResult.DENIED, ""
     name = MSG_NAME.get(int(msg_id))
-    if name is None or not v.scheduler.set_interval(name, interval):
+    if name is None:
+        return (MavResult.ACCEPTED, "") if v.payload.set_interval(int(msg_id), interval) else (MavResult.UNSUPPORTED, "")
+    if not v.scheduler.set_interval(name, interval):
         return MavResult.UNSUPPORTED, ""
     return MavResult.ACCEPTED, ""
 
@@ -149,7 +158,10 @@ def request_message(v, cmd: Command, link):
         return MavResult.DENIED, ""
     name = MSG_NAME.get(int(cmd.params[0]))
     if name is None:
-        return MavResult.UNSUPPORTED, ""
+        sent = v.payload.request(int(cmd.params[0]), cmd.params, link)  # the camera's and gimbal's messages
+        if sent is None:
+            return MavResult.UNSUPPORTED, ""
+        return (MavResult.ACCEPTED, "") if sent else (MavResult.TEMPORARILY_REJECTED, "")
     if not v.send_named(name, link):
         return MavResult.TEMPORARILY_REJECTED, ""
     return MavResult.ACCEPTED, ""
@@ -180,7 +192,12 @@ TABLE = {
     mavlink.MAV_CMD_REQUEST_MESSAGE: request_message,
     mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: request_capabilities,
     mavlink.MAV_CMD_GET_HOME_POSITION: get_home_position,
+    mavlink.MAV_CMD_DO_ORBIT: do_orbit,
 }
+
+from .payload.commands import TABLE as PAYLOAD_TABLE  # noqa: E402 (the payload's commands need MavResult above)
+
+TABLE.update(PAYLOAD_TABLE)
 
 # commands offered to the mission service first (it answers them when it handles them)
 MISSION_COMMANDS = frozenset({mavlink.MAV_CMD_DO_SET_MISSION_CURRENT, mavlink.MAV_CMD_MISSION_START})
@@ -189,7 +206,10 @@ MISSION_COMMANDS = frozenset({mavlink.MAV_CMD_DO_SET_MISSION_CURRENT, mavlink.MA
 def dispatch(v, cmd: Command, link) -> tuple[MavResult, str]:
     handler = TABLE.get(cmd.command)
     if handler is None:
-        return MavResult.UNSUPPORTED, ""
+        service = v.services.commands.get(cmd.command) if getattr(v, "services", None) is not None else None
+        if service is None:
+            return MavResult.UNSUPPORTED, ""
+        handler = lambda _v, c, lk: service(c, lk)  # noqa: E731 - a plug-in service's command
     try:
         return handler(v, cmd, link)
     except (ValueError, OverflowError, ZeroDivisionError) as exc:  # absurd values never crash the vehicle

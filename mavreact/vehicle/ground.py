@@ -16,11 +16,16 @@ import math
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from mavreact.control.attitude import AttitudeTarget, max_thrust_n
+from sitl.quaternion import to_euler
+
 from . import commands as cmds
-from . import sim_watch
+from . import follow, manual, offboard, sim_watch
 from .autopilot import MavResult
 from .modes import FlightMode, decode_custom_mode, mode_from_px4
-from .params import MAV_PARAM_TYPE_REAL32, SetResult, decode_param_id, param_id_bytes
+from .params import SetResult, decode_param_id, decode_wire_value, encode_wire_value, param_id_bytes
+from .payload.ground import HANDLERS as PAYLOAD_HANDLERS, camera_answers
+from .payload.messages import CAMERA_COMPID
 
 MAV_COMP_ID_AUTOPILOT1 = 1
 MAX_SETPOINT_M = 1e5
@@ -53,18 +58,24 @@ def heartbeat(v, msg, link) -> None:
         v.failsafe.heartbeat(v.gcs_heartbeat_wall)
 
 
-def _ack(v, msg, link, command: int, result: MavResult, reason: str) -> None:
+def _ack(v, msg, link, command: int, result: MavResult, reason: str, compid: int | None = None) -> None:
+    """COMMAND_ACK from ``compid`` (None: the autopilot; the camera answers its own)."""
     v.send(mavlink.MAVLink_command_ack_message(command, int(result), 0, 0, msg.get_srcSystem(),
-                                               msg.get_srcComponent()), link)
+                                               msg.get_srcComponent()), link, compid)
     if reason and result is not MavResult.ACCEPTED:
         v.statustext(reason, 4, link)
 
 
 def _command(v, msg, link, cmd: cmds.Command) -> None:
-    if not _for_me(v, msg):
+    to_camera = getattr(msg, "target_system", 0) in (0, v.sysid) and getattr(msg, "target_component", 0) == CAMERA_COMPID
+    if not (to_camera or _for_me(v, msg)):
         return
+    compid = CAMERA_COMPID if to_camera else None
     if not v.write_allowed(msg, link):
-        _ack(v, msg, link, cmd.command, MavResult.DENIED, "")
+        _ack(v, msg, link, cmd.command, MavResult.DENIED, "", compid)
+        return
+    if to_camera and not camera_answers(cmd):  # a fair question (video streams, ...) this camera cannot answer
+        _ack(v, msg, link, cmd.command, MavResult.UNSUPPORTED, "", compid)
         return
     if not v.sim_alive() and sim_watch.needs_motion(cmd.command, cmd.params):
         _ack(v, msg, link, cmd.command, MavResult.TEMPORARILY_REJECTED, sim_watch.REJECTED_REASON)
@@ -74,7 +85,7 @@ def _command(v, msg, link, cmd: cmds.Command) -> None:
     result, reason = cmds.dispatch(v, cmd, link)
     if result is MavResult.UNSUPPORTED:
         v.rejected += 1  # an unknown command (absurd values are counted by the command table)
-    _ack(v, msg, link, cmd.command, result, reason)
+    _ack(v, msg, link, cmd.command, result, reason, compid)
 
 
 def command_long(v, msg, link) -> None:
@@ -105,10 +116,30 @@ def set_mode(v, msg, link) -> None:
 
 
 # ------------------------------------------------------------------ parameters
+# As PX4's MavlinkParametersManager: each value announced with its declared type (INT32 byte-wise);
+# an unknown name or index is answered PARAM_ERROR DOES_NOT_EXIST (PX4 sends exactly that, and
+# MAVSDK reports it as DOES_NOT_EXIST instead of waiting for a TIMEOUT). A PARAM_SET of the wrong
+# type or outside the declared range gets PARAM_ERROR TYPE_MISMATCH / VALUE_OUT_OF_RANGE (PX4 has
+# the first as a TODO and no range check; MAVSDK reports both clearly), then the unchanged
+# PARAM_VALUE (the protocol's rule: every write is answered with the current value) and a
+# STATUSTEXT saying why.
+MAV_PARAM_ERROR_TYPE_MISMATCH = 7  # common.xml's MAV_PARAM_ERROR; newer than pymavlink 2.4.50's copy
+_SET_ERRORS = {SetResult.UNKNOWN: mavlink.MAV_PARAM_ERROR_DOES_NOT_EXIST,
+               SetResult.REFUSED: mavlink.MAV_PARAM_ERROR_VALUE_OUT_OF_RANGE,
+               SetResult.WRONG_TYPE: MAV_PARAM_ERROR_TYPE_MISMATCH}
+
+
 def param_value(v, name: str):
     p = v.params
-    return mavlink.MAVLink_param_value_message(param_id_bytes(name).encode("ascii"), p[name],
-                                               MAV_PARAM_TYPE_REAL32, len(p), p.index(name))
+    spec = p.specs[name]
+    return mavlink.MAVLink_param_value_message(param_id_bytes(name).encode("ascii"),
+                                               encode_wire_value(p[name], spec.param_type),
+                                               spec.param_type, len(p), p.index(name))
+
+
+def _param_error(v, msg, link, name: str, index: int, error: int) -> None:
+    v.send(mavlink.MAVLink_param_error_message(msg.get_srcSystem(), msg.get_srcComponent(),
+                                               param_id_bytes(name).encode("ascii", "replace"), index, error), link)
 
 
 def param_request_list(v, msg, link) -> None:
@@ -124,11 +155,16 @@ def param_request_read(v, msg, link) -> None:
     p = v.params
     if msg.param_index >= 0:
         if msg.param_index >= len(p):
+            v.rejected += 1
+            _param_error(v, msg, link, "", msg.param_index, mavlink.MAV_PARAM_ERROR_DOES_NOT_EXIST)
             return
         name = p.names[msg.param_index]
     else:
         name = decode_param_id(msg.param_id)
         if name not in p.specs:
+            v.rejected += 1
+            _param_error(v, msg, link, name, -1, mavlink.MAV_PARAM_ERROR_DOES_NOT_EXIST)
+            v.statustext(f"[pm] unknown param: {name[:30]}", 4, link)
             return
     v.send(param_value(v, name), link)
 
@@ -140,18 +176,19 @@ def param_set(v, msg, link) -> None:
     if not v.write_allowed(msg, link):
         if name in v.params.specs:
             v.send(param_value(v, name), link)  # the value stands: the set did not happen
+        _param_error(v, msg, link, name, -1, mavlink.MAV_PARAM_ERROR_PERMISSION_DENIED)
         return
-    result, reason = v.params.set(name, msg.param_value)
+    result, reason = v.params.set(name, decode_wire_value(msg.param_value, msg.param_type), msg.param_type)
+    if result is SetResult.OK:
+        v.send(param_value(v, name))  # every link: all ground stations see the change
+        return
+    v.rejected += 1
+    _param_error(v, msg, link, name, -1, _SET_ERRORS[result])
     if result is SetResult.UNKNOWN:
-        v.rejected += 1
-        v.statustext(f"param {name[:30]}: unknown", 4, link)
+        v.statustext(f"[pm] unknown param: {name[:30]}", 4, link)
         return
-    if result is SetResult.REFUSED:
-        v.rejected += 1
-        v.statustext(reason, 4, link)
-        v.send(param_value(v, name), link)  # the old value: the set did not happen
-        return
-    v.send(param_value(v, name))  # every link: all ground stations see the change
+    v.statustext(reason, 4, link)
+    v.send(param_value(v, name), link)  # the old value: the set did not happen
 
 
 # ------------------------------------------------------------------ offboard
@@ -160,6 +197,11 @@ _VEL_IGNORE = 0b111 << 3
 _ACC_IGNORE = 0b111 << 6
 _FORCE = 1 << 9
 _YAW_IGNORE = 1 << 10
+_YAW_RATE_IGNORE = 1 << 11
+_ATT_RATES_IGNORE = 0b111  # SET_ATTITUDE_TARGET: body roll, pitch, yaw rate
+_ATT_THROTTLE_IGNORE = 1 << 6
+_ATT_ATTITUDE_IGNORE = 1 << 7
+MAX_SETPOINT_RATE_RAD_S = 100.0
 
 
 def _vec(values, limit):
@@ -171,7 +213,7 @@ def _vec(values, limit):
 def set_position_target_local_ned(v, msg, link) -> None:
     if not _for_me(v, msg) or not v.write_allowed(msg, link):
         return
-    if msg.coordinate_frame != mavlink.MAV_FRAME_LOCAL_NED:
+    if msg.coordinate_frame not in offboard.SUPPORTED_FRAMES:
         v.rejected += 1
         return
     mask = msg.type_mask
@@ -181,12 +223,54 @@ def set_position_target_local_ned(v, msg, link) -> None:
     pos = None if mask & _POS_IGNORE == _POS_IGNORE else _vec((msg.x, msg.y, msg.z), MAX_SETPOINT_M)
     vel = None if mask & _VEL_IGNORE == _VEL_IGNORE else _vec((msg.vx, msg.vy, msg.vz), MAX_SETPOINT_M_S)
     acc = None if mask & _ACC_IGNORE == _ACC_IGNORE else _vec((msg.afx, msg.afy, msg.afz), MAX_SETPOINT_M_S2)
-    yaw = None
+    yaw = yaw_rate = None
     if not mask & _YAW_IGNORE:
         if not (math.isfinite(msg.yaw) and abs(msg.yaw) <= MAX_SETPOINT_YAW_RAD):
             raise ValueError(f"set-point yaw {msg.yaw!r} rad is not finite or exceeds {MAX_SETPOINT_YAW_RAD:g}")
         yaw = float(msg.yaw)
-    v.autopilot.offboard_setpoint(pos, vel, acc, yaw, v.wall())
+    elif not mask & _YAW_RATE_IGNORE:
+        if not (math.isfinite(msg.yaw_rate) and abs(msg.yaw_rate) <= MAX_SETPOINT_RATE_RAD_S):
+            raise ValueError(f"set-point yaw rate {msg.yaw_rate!r} rad/s is not finite or exceeds "
+                             f"{MAX_SETPOINT_RATE_RAD_S:g}")
+        yaw_rate = float(msg.yaw_rate)
+    state = v.autopilot.state
+    if state is None:
+        return  # no position to refer a set-point to yet
+    pos, vel, acc = offboard.to_local(msg.coordinate_frame, pos, vel, acc, state.pos_ned_m, to_euler(state.q)[2])
+    if pos is None and vel is None and acc is None:
+        v.rejected += 1  # nothing to fly (a position in a body frame is ignored, as PX4 does)
+        return
+    v.autopilot.offboard_setpoint(pos, vel, acc, yaw, v.wall(), yaw_rate)
+
+
+def set_attitude_target(v, msg, link) -> None:
+    """SET_ATTITUDE_TARGET: attitude (q) or body rates, with normalised thrust [0, 1]."""
+    if not _for_me(v, msg) or not v.write_allowed(msg, link):
+        return
+    mask = msg.type_mask
+    q = None
+    if not mask & _ATT_ATTITUDE_IGNORE:
+        q = tuple(float(x) for x in msg.q)
+        norm = math.sqrt(sum(x * x for x in q)) if all(math.isfinite(x) for x in q) else 0.0
+        if norm < 1e-3:
+            v.rejected += 1  # PX4 drops the whole message (and it is no offboard signal)
+            return
+        q = tuple(x / norm for x in q)
+    rates = None
+    if mask & _ATT_RATES_IGNORE != _ATT_RATES_IGNORE:
+        rates = _vec((0.0 if mask & 1 else msg.body_roll_rate, 0.0 if mask & 2 else msg.body_pitch_rate,
+                      0.0 if mask & 4 else msg.body_yaw_rate), MAX_SETPOINT_RATE_RAD_S)
+    if q is None and rates is None:
+        v.rejected += 1
+        return
+    p = v.params
+    if mask & _ATT_THROTTLE_IGNORE:
+        thrust_n = p.mass_kg * 9.81  # no thrust given: hover
+    else:
+        if not (math.isfinite(msg.thrust) and 0.0 <= msg.thrust <= 1.0):
+            raise ValueError(f"attitude set-point thrust {msg.thrust!r} is outside [0, 1]")
+        thrust_n = float(msg.thrust) * max_thrust_n(p.mixer_geometry)
+    v.autopilot.offboard_attitude(AttitudeTarget(q, rates, thrust_n), v.wall())
 
 
 # ------------------------------------------------------------------ missions
@@ -215,8 +299,12 @@ HANDLERS = {
     "PARAM_REQUEST_READ": param_request_read,
     "PARAM_SET": param_set,
     "SET_POSITION_TARGET_LOCAL_NED": set_position_target_local_ned,
+    "SET_ATTITUDE_TARGET": set_attitude_target,
+    "FOLLOW_TARGET": follow.on_follow_target,
+    "MANUAL_CONTROL": manual.on_manual_control,
 }
 for _name in ("MISSION_REQUEST_LIST", "MISSION_COUNT", "MISSION_ITEM", "MISSION_ITEM_INT", "MISSION_REQUEST",
               "MISSION_REQUEST_INT", "MISSION_ACK", "MISSION_CLEAR_ALL", "MISSION_SET_CURRENT",
               "MISSION_WRITE_PARTIAL_LIST", "MISSION_REQUEST_PARTIAL_LIST"):
     HANDLERS[_name] = mission
+HANDLERS.update(PAYLOAD_HANDLERS)

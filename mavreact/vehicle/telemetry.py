@@ -15,7 +15,10 @@ from pymavlink.dialects.v20 import common as mavlink
 from sitl.quaternion import to_euler
 
 from . import codec
+from .fence_telemetry import fence_status, geofence_bits
+from .imu_streams import STREAMS as IMU_STREAMS
 from .modes import heartbeat_mode_fields
+from .orbit import orbit_execution_status
 
 MAV_TYPE_QUADROTOR = 2
 MAV_AUTOPILOT_PX4 = 12
@@ -29,9 +32,10 @@ _SENSORS = (mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO | mavlink.MAV_SYS_STATUS_SENSO
             | mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS)
 
 CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
-                | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
+                | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
+                | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
                 | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
-                | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2)
+                | mavlink.MAV_PROTOCOL_CAPABILITY_FTP | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2)
 
 
 STATUSTEXT_CHUNK = 50  # characters in one STATUSTEXT
@@ -67,11 +71,22 @@ def sys_status(src):
     ground frames, frames with unusable content, writes refused by signing, bad sim-link
     frames. The running totals go in ``NAMED_VALUE_INT`` (``input_totals``)."""
     from .input_counters import drop_share_c_pct, u16
-    health = _SENSORS if src.sim_alive() else 0
+    fence_present, fence_enabled, fence_health = geofence_bits(src)
+    health = (_SENSORS | fence_health) if src.sim_alive() else 0
     r = src.input_rate()
+    battery = getattr(src, "battery", None)
+    present = _SENSORS
+    voltage_mv, current_ca, remaining = 0xFFFF, -1, -1  # MAVLink's "unknown"
+    if battery is not None:
+        present = _SENSORS | mavlink.MAV_SYS_STATUS_SENSOR_BATTERY
+        if src.sim_alive() and battery.warning < 2:  # healthy above BAT_CRIT_THR
+            health |= mavlink.MAV_SYS_STATUS_SENSOR_BATTERY
+        voltage_mv = max(0, min(0xFFFE, int(round(battery.voltage_v * 1000))))
+        current_ca = max(-1, min(32767, int(round(battery.current_a * 100))))
+        remaining = max(0, min(100, int(round(battery.remaining * 100))))
     return mavlink.MAVLink_sys_status_message(
-        _SENSORS, _SENSORS, health, 0, 16200, -1, -1, drop_share_c_pct(r), u16(r.bad), u16(r.rx_bad),
-        u16(r.rejected), u16(r.denied), u16(r.sim_bad), 0, 0, 0)
+        present | fence_present, present | fence_enabled, health, 0, voltage_mv, current_ca, remaining,
+        drop_share_c_pct(r), u16(r.bad), u16(r.rx_bad), u16(r.rejected), u16(r.denied), u16(r.sim_bad), 0, 0, 0)
 
 
 def input_totals(src):
@@ -160,7 +175,9 @@ def servo_output_raw(src):
     s = src.state
     pwm = [codec.motor_to_pwm_us(u) for u in src.motors]
     t = codec.usec_to_u32(s.time_usec) if s is not None else 0
-    return mavlink.MAVLink_servo_output_raw_message(t, 0, *pwm, 0, 0, 0, 0, *([0] * 8))
+    payload = getattr(src, "payload", None)
+    aux = payload.servo_pwm() if payload is not None else [0] * 12  # outputs 5..16 (payload.actuators)
+    return mavlink.MAVLink_servo_output_raw_message(t, 0, *pwm, *aux)
 
 
 def mission_current(src):
@@ -216,6 +233,26 @@ def nav_controller_output(src):
         min(int(round(math.sqrt(dn * dn + de * de + dd * dd))), 65535), -dd, 0.0, 0.0)
 
 
+def battery_status(src):
+    """The simulated pack (``mavreact.vehicle.battery``): cell voltages, current, charge used,
+    remaining, time remaining at the present current, charge state (PX4's warning levels)."""
+    b = getattr(src, "battery", None)
+    if b is None:
+        return None
+    from .battery import CHARGE_STATE
+    p = src.params
+    cells = int(p["BAT1_N_CELLS"])
+    cell_mv = max(0, min(0xFFFE, int(round(b.voltage_v / cells * 1000))))
+    voltages = [cell_mv if k < cells else 0xFFFF for k in range(10)]
+    voltages_ext = [cell_mv if 10 + k < cells else 0 for k in range(4)]
+    left_mah = b.remaining * p["BAT1_CAPACITY"]
+    time_left_s = int(left_mah / (b.current_a * 1000.0) * 3600.0) if b.current_a > 0.01 else 0
+    return mavlink.MAVLink_battery_status_message(
+        0, mavlink.MAV_BATTERY_FUNCTION_ALL, mavlink.MAV_BATTERY_TYPE_LIPO, 0x7FFF, voltages,
+        max(-1, min(32767, int(round(b.current_a * 100)))), int(round(b.discharged_mah)), int(round(b.energy_j / 100)),
+        max(0, min(100, int(round(b.remaining * 100)))), time_left_s, CHARGE_STATE[b.warning], voltages_ext)
+
+
 def autopilot_version(src):
     """Answered on request (MAV_CMD_REQUEST_MESSAGE / REQUEST_AUTOPILOT_CAPABILITIES)."""
     from mavreact import __version__
@@ -229,6 +266,7 @@ def autopilot_version(src):
 STREAMS = {
     "HEARTBEAT": (1.0, heartbeat),
     "SYS_STATUS": (1.0, sys_status),
+    "FENCE_STATUS": (1.0, fence_status),
     "ATTITUDE": (50.0, attitude),
     "ATTITUDE_QUATERNION": (50.0, attitude_quaternion),
     "LOCAL_POSITION_NED": (30.0, local_position_ned),
@@ -243,7 +281,10 @@ STREAMS = {
     "NAMED_VALUE_INT": (1.0, input_totals),
     "POSITION_TARGET_LOCAL_NED": (10.0, position_target_local_ned),
     "NAV_CONTROLLER_OUTPUT": (2.0, nav_controller_output),
+    "ORBIT_EXECUTION_STATUS": (2.0, orbit_execution_status),
 }
+STREAMS["BATTERY_STATUS"] = (1.0, battery_status)
+STREAMS.update(IMU_STREAMS)  # HIGHRES_IMU, SCALED_IMU, RAW_IMU (mavreact.vehicle.imu_streams)
 
 # messages a ground station may ask for once (MAV_CMD_REQUEST_MESSAGE)
 ON_REQUEST = {name: builder for name, (_, builder) in STREAMS.items()}
@@ -258,8 +299,12 @@ class Scheduler:
 
     def __init__(self, streams: dict = STREAMS) -> None:
         self.streams = streams
-        self.interval_s = {name: 1.0 / rate for name, (rate, _) in streams.items()}
+        self.interval_s = {name: self._default_s(name) for name in streams}
         self.next_s = {name: 0.0 for name in streams}
+
+    def _default_s(self, name: str) -> float:
+        rate = self.streams[name][0]
+        return 1.0 / rate if rate > 0 else math.inf  # 0 Hz: off until asked for
 
     def set_interval(self, name: str, interval_us: float) -> bool:
         """SET_MESSAGE_INTERVAL semantics: -1 disable, 0 default, > 0 microseconds."""
@@ -268,7 +313,7 @@ class Scheduler:
         if interval_us < 0:
             self.interval_s[name] = math.inf
         elif interval_us == 0:
-            self.interval_s[name] = 1.0 / self.streams[name][0]
+            self.interval_s[name] = self._default_s(name)
         else:
             self.interval_s[name] = max(interval_us * 1e-6, 1e-3)
         self.next_s[name] = 0.0

@@ -65,11 +65,14 @@ def test_that_a_flood_neither_stalls_the_loop_nor_fires_the_data_link_failsafe(p
         report = json.loads(flooder.communicate(timeout=30)[0])
         lost = [m.text for m in c.log[start:] if m.get_type() == "STATUSTEXT" and "data link" in m.text]
         assert not lost, lost
-        assert mavutil.mode_string_v10(c.last["HEARTBEAT"]) == "MISSION"
+        beats = [m for m in c.log[start:] if m.get_type() == "HEARTBEAT" and m.get_srcComponent() == 1]
+        assert beats and mavutil.mode_string_v10(beats[-1]) == "MISSION"
         ratio = (sim1 - sim0) / 1000.0 / (t1 - t0)
         print(f"flood: {report['achieved_small_per_s_per_port']}/s + {report['achieved_big_per_s_per_port']}/s "
               f"of 64 kB per port; sim/wall {ratio:.3f}")
-        assert ratio > 0.9, ratio  # generous: the machine is shared; the bench states the real figure
+        # generous (a shared 2-core machine runs at 0.9x unflooded when busy): the flood without its
+        # budget stalled the loop at 0.036x-0.0x; the bench states the real figure
+        assert ratio > 0.3, ratio
         assert _named(c, "RX_DROP") > dropped0 + report["big_sent"] // 2  # oversize ones at least
         assert _named(c, "RX_BAD") > bad0
         assert c.command(31999) == M.MAV_RESULT_UNSUPPORTED  # still answering
