@@ -17,6 +17,7 @@ from .modes import STICK_MODES, FlightMode
 from .offboard import OffboardPlan, accepts
 from .plans import HoldPlan, LandPlan, Limits, SegmentPlan, heading_from_yaw, return_plan, segment
 
+ZERO3 = (0.0, 0.0, 0.0)
 TOUCHDOWN_LAG_M = 0.3  # the reference is this far below a vehicle that does not move: touchdown
 TOUCHDOWN_TIME_S = 1.0
 AIRBORNE_HEIGHT_M = 0.3  # above the arming point
@@ -327,12 +328,14 @@ class Autopilot:
             self._attitude_land_detector(t, state, target)
             return target if self.landed != LandedState.ON_GROUND or self.mode in TAKES_OFF else None
         pos, vel, acc = plan.sample(t, state)
+        jerk_snap = getattr(plan, "jerk_snap", None)  # plans that give none (sticks, braking): zero
+        jerk, snap = jerk_snap(t, state) if jerk_snap is not None else (ZERO3, ZERO3)
         heading, yaw_rate = self.heading, 0.0
         yaw_reference = getattr(plan, "yaw_reference", None)
         yaw = yaw_reference(t, state) if yaw_reference is not None else None
         if yaw is not None:
             heading, yaw_rate = yaw
-        ref = Reference(pos, vel, acc, heading, yaw_rate)
+        ref = Reference(pos, vel, acc, heading, yaw_rate, jerk, snap)
         if self.mode is FlightMode.TAKEOFF and self.landed != LandedState.ON_GROUND and plan.done(t, state):
             if abs(state.pos_ned_m[2] - pos[2]) < TAKEOFF_DONE_M:
                 self.landed = LandedState.IN_AIR
@@ -424,6 +427,19 @@ class Autopilot:
             self.disarm(False, "not taken off")
 
     # ---------------------------------------------------------------- reports
+    def landing_phase(self) -> bool:
+        """Descending to touchdown (LAND, RETURN's landing, a mission's LAND/RTL item) or on
+        the ground: the reference is then allowed below the vehicle, out of its reach."""
+        if self.landed in (LandedState.LANDING, LandedState.ON_GROUND):
+            return True
+        if self.mode is FlightMode.LAND:
+            return True
+        if self.mode is FlightMode.RETURN:
+            return isinstance(getattr(self.plan, "second", None), LandPlan)
+        if self.mode is FlightMode.MISSION and self.mission is not None:
+            return bool(self.mission.wants_disarm())
+        return False
+
     @property
     def in_air(self) -> bool:
         return self.landed != LandedState.ON_GROUND

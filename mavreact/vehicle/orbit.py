@@ -76,6 +76,12 @@ class OrbitPlan:
             return self.approach.sample(t_s)
         return self.circle.sample(t_s)
 
+    def jerk_snap(self, t_s, state):
+        """The reference's jerk and snap (for the feed-forward controllers)."""
+        if t_s < self.approach.end_time_s:
+            return self.approach.jerk_snap(t_s)
+        return self.circle.jerk_snap(t_s)
+
     def on_circle(self, t_s: float) -> bool:
         return t_s >= self.approach.end_time_s
 
