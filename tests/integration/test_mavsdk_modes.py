@@ -119,7 +119,7 @@ async def offboard_starts_20_of_20(d: Drone) -> list:
 
 
 async def offboard_position_ned(d: Drone):
-    from mavsdk.asyncio.plugins.offboard import PositionNedYaw
+    from mavsdk.asyncio.plugins.offboard import PositionGlobalYaw, PositionNedYaw
     (n0, e0, z0), _ = await d.ned()
     await d.action.arm()
     await d.offboard.set_position_ned(PositionNedYaw(n0, e0, z0, 0.0))
@@ -129,6 +129,10 @@ async def offboard_position_ned(d: Drone):
         await d.at((n0 + dn, e0 + de, z0 + dz))
     heading = (await d.telemetry.heading()).heading_deg
     assert abs((heading - 180.0 + 180.0) % 360.0 - 180.0) < 5.0
+    # and back over the start, 3 m above home, as a global set-point (SET_POSITION_TARGET_GLOBAL_INT)
+    lat, lon, _ = ned_to_geodetic(n0, e0, 0.0, HOME)
+    await d.offboard.set_position_global(PositionGlobalYaw(lat, lon, 3.0, 0.0, PositionGlobalYaw.AltitudeType.REL_HOME))
+    await d.at((n0, e0, z0 - 3.0))  # home is where it armed
     await d.offboard.stop()
     await d.land_and_disarm()
 
