@@ -3,9 +3,9 @@
 
 The geofence bit is present and enabled while there is something to check (a fence, or
 ``GF_MAX_HOR_DIST`` / ``GF_MAX_VER_DIST``, with ``GF_ACTION`` not 0), and healthy whenever
-there is no breach, present or not, while the vehicle has a state (``SYS_STATUS`` reports
-nothing healthy without the sim): MAVProxy's fence module announces "fence breach" on a
-healthy bit that goes low, so a vehicle that never sets it reads as breached at connection.
+there is no breach, present or not, with or without a state from the sim (no state is no
+breach): MAVProxy's fence module announces "fence breach" whenever the healthy bit is low, so
+a vehicle that leaves it low reads as breached at connection.
 ``FENCE_STATUS`` (1 Hz, only while the fence is enabled): breached now, breach count, type
 (``FENCE_BREACH_BOUNDARY`` / ``_MAXALT``), time of the last breach (ms of sim time), mitigation
 ``FENCE_MITIGATE_NONE`` (the action is a mode change, not a velocity limit).

@@ -72,7 +72,7 @@ def sys_status(src):
     frames. The running totals go in ``NAMED_VALUE_INT`` (``input_totals``)."""
     from .input_counters import drop_share_c_pct, u16
     fence_present, fence_enabled, fence_health = geofence_bits(src)
-    health = (_SENSORS | fence_health) if src.sim_alive() else 0
+    health = (_SENSORS if src.sim_alive() else 0) | fence_health  # no state is no breach (MAVProxy)
     r = src.input_rate()
     battery = getattr(src, "battery", None)
     present = _SENSORS

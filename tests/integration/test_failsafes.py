@@ -97,7 +97,9 @@ def test_that_a_dead_simulator_is_critical_and_a_restarted_one_recovers(processe
         c.since(start, "STATUSTEXT", 5, lambda m: "no vehicle state" in m.text and m.severity <= 2)
         c.wait_type("HEARTBEAT", 5, lambda m: m.system_status == M.MAV_STATE_CRITICAL)
         status = c.wait_type("SYS_STATUS", 5)
-        assert status.onboard_control_sensors_health == 0  # nothing healthy without the sim
+        # nothing healthy without the sim, but the geofence bit: no state is no breach (MAVProxy
+        # announces "fence breach" whenever that bit is low)
+        assert status.onboard_control_sensors_health & ~M.MAV_SYS_STATUS_GEOFENCE == 0
         assert c.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1) == M.MAV_RESULT_TEMPORARILY_REJECTED  # no sim: cannot move
         assert c.command(M.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 5) == M.MAV_RESULT_TEMPORARILY_REJECTED
         assert c.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 0) == M.MAV_RESULT_ACCEPTED  # disarming is always possible
