@@ -110,6 +110,8 @@ class GeofenceGuard:
         self._next_check_s = -math.inf
         self._was_breached = False
         self._status = FenceStatus()
+        self.item_position_ned = None  # callable(item) -> NED or None: mission items checked against the fence
+        self._checked_mission = None  # (mission generation, fence key) last checked
 
     # ------------------------------------------------------------------ the fence in use
     def fence(self, home_ned_m=None, pos_ned_m=None, flying: bool = False) -> Fence:
@@ -159,6 +161,8 @@ class GeofenceGuard:
             not fence.empty or (home is not None and (p["GF_MAX_HOR_DIST"] > 0 or p["GF_MAX_VER_DIST"] > 0)))
         st = self._status
         st.enabled, st.action, st.areas = enabled, action, len(fence.areas)
+        if enabled:
+            self._check_mission(fence)
         if not enabled:
             st.breached = self._was_breached = False
             st.breach_type = FENCE_BREACH_NONE
@@ -180,6 +184,25 @@ class GeofenceGuard:
         st.last_event = f"geofence {check.describe()}; {ACTION_WORDS[action]}"
         self.statustext(st.last_event, SEV_WARNING if action is Action.WARN else SEV_CRITICAL)
         self._act(action, autopilot, state, stop)
+
+    def _check_mission(self, fence: Fence) -> None:
+        """Warn once per mission and fence of each mission item outside the fence. (PX4's
+        feasibility check refuses to start such a mission; this vehicle flies it and enforces
+        the fence, so that a leg leaving the fence is stopped as ``GF_ACTION`` says.)"""
+        mission = self.stores.mission
+        key = (mission.generation, self._cache.key)
+        if key == self._checked_mission or self.item_position_ned is None or fence.empty:
+            return
+        self._checked_mission = key
+        outside = []
+        for it in mission.items:
+            p = self.item_position_ned(it)
+            if p is not None and not fence.contains(p[0], p[1]):
+                outside.append(it.seq)
+        if outside:
+            listed = ", ".join(str(s) for s in outside[:8]) + (" ..." if len(outside) > 8 else "")
+            self.statustext(f"geofence: mission item(s) {listed} outside the fence; GF_ACTION "
+                            f"{int(self.action)} ({ACTION_WORDS[self.action]}) will act on the way", SEV_WARNING)
 
     def _check(self, fence: Fence, state, home) -> tuple[Check, tuple]:
         p = self.params

@@ -56,7 +56,8 @@ class ReturnPlanner:
         self.last: rtl.Destination | None = None
 
     # ------------------------------------------------------------------ facts
-    def _position_of(self, item):
+    def item_position_ned(self, item):
+        """Where a mission item flies to (NED m), or None (no position, or no home yet)."""
         home = self.vehicle.home_geodetic()
         if item.command not in NAV_COMMANDS or item.command == NAV_RETURN_TO_LAUNCH:
             return None
@@ -83,7 +84,7 @@ class ReturnPlanner:
     def destination(self, autopilot) -> rtl.Destination:
         mission = self.vehicle.mission
         items = mission.store.items if mission is not None else ()
-        landing = rtl.mission_landing(items, self._position_of)
+        landing = rtl.mission_landing(items, self.item_position_ned)
         current = mission.current_seq if mission is not None else 0
         rtl_type = int(autopilot.params["RTL_TYPE"])
         return rtl.choose(rtl_type, autopilot._pos(), autopilot.home_ned_m, self.rally_points_ned(), landing,
@@ -106,7 +107,7 @@ class ReturnPlanner:
         """Back through the position items before ``current_seq``, then home, then land."""
         p = autopilot.params
         limits = Limits.from_params(p)
-        points = [self._position_of(it) for it in self.vehicle.mission.store.items[:current_seq]
+        points = [self.item_position_ned(it) for it in self.vehicle.mission.store.items[:current_seq]
                   if it.command not in (NAV_TAKEOFF, NAV_LAND)]
         points = [q for q in reversed(points) if q is not None]
         home = autopilot.home_ned_m

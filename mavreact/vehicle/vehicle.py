@@ -99,6 +99,7 @@ class Vehicle:
             self.geofence = GeofenceGuard(self.mission.stores, self.origin, self.params, self.statustext)
             self.autopilot.geofence = self.geofence
             self.autopilot.returns = ReturnPlanner(self)
+            self.geofence.item_position_ned = self.autopilot.returns.item_position_ned
         self.payload = Payload(self)  # camera, gimbal, region of interest, auxiliary outputs
         self.motors = ZERO4
         self.reference = None  # the last Reference the autopilot gave the law (None: motors off or attitude)

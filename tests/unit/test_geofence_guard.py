@@ -149,3 +149,13 @@ def test_that_sys_status_and_fence_status_follow_the_guard():
     msg = fence_status(vehicle)
     assert (msg.breach_status, msg.breach_count, msg.breach_type, msg.breach_time) == (1, 1, 3, 1000)
     assert geofence_bits(SimpleNamespace()) == (0, 0, GEOFENCE_BIT)  # no guard: healthy, absent
+
+
+def test_that_mission_items_outside_the_fence_are_named_once():
+    g, texts = guard(square())
+    north = {0: 0.0, 1: 60.0, 2: 10.0}
+    g.item_position_ned = lambda it: (north[it.seq], 0.0, -10.0)
+    assert g.stores.mission.load([MissionItem(k, 3, 16, x=473977420, y=85455940, z=10.0) for k in range(3)]).ok
+    fly(g, Autopilot(), [state(0.0, 0.0), state(1.0, 0.0)])
+    warned = [t for _, t in texts if "outside the fence" in t]
+    assert warned == ["geofence: mission item(s) 1 outside the fence; GF_ACTION 2 (holding) will act on the way"]
