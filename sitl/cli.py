@@ -34,6 +34,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="write 100 Hz ground truth CSV to FILE (FILE.part while running)")
     p.add_argument("--sensor-noise", action="store_true",
                    help="add seeded white noise to HIL_SENSOR and HIL_GPS (never to HIL_STATE_QUATERNION)")
+    p.add_argument("--payload-kg", type=float, default=0.0, metavar="KG",
+                   help="a load held by the gripper (output 9), part of the vehicle's mass until a DO_GRIPPER "
+                        "release drops it (default 0: none)")
     p.add_argument("--odometry", action="store_true",
                    help="also send the ground truth as ODOMETRY (float32 local NED position and velocity) every "
                         "exchange, before HIL_STATE_QUATERNION, whose integer fields quantise them to ~1 cm and 1 cm/s")
@@ -87,6 +90,7 @@ def config_from_args(args: argparse.Namespace):
             truth_csv=truth,
             sensor_noise=args.sensor_noise,
             odometry=args.odometry,
+            payload_kg=args.payload_kg,
         )
     except SitlError:
         raise

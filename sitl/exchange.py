@@ -22,7 +22,7 @@ from .local_geodetic import LocalGeodetic
 from .model import PlantParams, rotor_wrench
 from .sensors import GpsSample, SensorNoise, imu_sample, metres_per_degree
 from .truth_log import TRUTH_RATE_HZ, TruthLog
-from .wire import Controls, Encoder
+from .wire import GRIPPER_CONTROL_INDEX, Controls, Encoder
 
 SIM_COMPONENT_ID = 51  # MAV_COMP_ID_USER27, the component id jMAVSim uses for the simulator
 GPS_RATE_HZ = 10.0
@@ -45,6 +45,7 @@ class SitlConfig:
     truth_csv: Path | None = None
     sensor_noise: bool = False
     odometry: bool = False
+    payload_kg: float = 0.0  # a load in the gripper, dropped when controls[GRIPPER_CONTROL_INDEX] > 0.5
     host: str = "127.0.0.1"
     lost_timeout_s: float = 1.0
 
@@ -89,6 +90,9 @@ class SitlConfig:
             raise ValueError(f"--initial-position: expected three finite numbers N,E,D, got {p}")
         if p[2] > 0.0:
             raise ValueError(f"--initial-position: D = {p[2]:g} m is below the ground (D must be <= 0)")
+        if not (math.isfinite(self.payload_kg) and 0.0 <= self.payload_kg <= self.airframe.mass_kg):
+            raise ValueError(f"--payload-kg: must be 0..{self.airframe.mass_kg:g} kg (the airframe's mass), "
+                             f"got {self.payload_kg}")
         h = self.home
         if not (-90.0 <= h.lat_deg <= 90.0 and -180.0 <= h.lon_deg <= 180.0 and -500.0 <= h.alt_m <= 10000.0):
             raise ValueError(f"--home: expected LAT in [-90, 90], LON in [-180, 180], ALT in [-500, 10000] m, got {tuple(h)}")
@@ -134,6 +138,9 @@ class Exchange:
         self.next_truth_us = 0
         self.last_controls = (0.0, 0.0, 0.0, 0.0)
         self.canopy_open = False  # the parachute (``sitl.canopy``): once open, it stays open
+        self.payload_attached = config.payload_kg > 0.0  # the gripper's load, part of the mass until released
+        if self.payload_attached:
+            self.params = self.params._replace(mass=self.params.mass + config.payload_kg)
         self._log_truth(0)
         self.frames = self._build_frames()
 
@@ -149,6 +156,9 @@ class Exchange:
         p, dt = self.params, self.dt_s
         if not self.canopy_open and canopy_open(controls.controls):
             self.canopy_open = True
+        if self.payload_attached and controls.controls[GRIPPER_CONTROL_INDEX] > 0.5:
+            self.payload_attached = False  # the gripper opened: the load falls away
+            self.params = p = self.params._replace(mass=self.config.airframe.mass_kg)
         if self.canopy_open:
             t = self.time_usec
             for _ in range(self.substeps):

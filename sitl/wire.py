@@ -36,8 +36,10 @@ INCOMPAT_SIGNED = 0x01
 
 MSG_ID_HIL_ACTUATOR_CONTROLS = 93
 # HIL_ACTUATOR_CONTROLS controls[] beyond the four motors that the simulator acts on (the sim
-# link's contract, both ends): controls[10] (output 11) > 0.5 opens the drag canopy (sitl.canopy)
+# link's contract, both ends): controls[10] (output 11) > 0.5 opens the drag canopy (sitl.canopy);
 CANOPY_CONTROL_INDEX = 10
+# controls[8] (output 9, the gripper) > 0.5 releases the payload the gripper holds (--payload-kg)
+GRIPPER_CONTROL_INDEX = 8
 MSG_ID_HIL_SENSOR = 107
 MSG_ID_HIL_GPS = 113
 MSG_ID_HIL_STATE_QUATERNION = 115

@@ -23,8 +23,8 @@ HOME = Home(*DEFAULT_HOME)
 CAMERA = 100
 
 
-def _client(processes, instance, tmp_path, extra=()):
-    start_pair(processes, instance, sitl_args=("--truth-csv", str(tmp_path / "truth.csv")),
+def _client(processes, instance, tmp_path, extra=(), sitl_extra=()):
+    start_pair(processes, instance, sitl_args=("--truth-csv", str(tmp_path / "truth.csv"), *sitl_extra),
                controller_args=("--captures-csv", str(tmp_path / "captures.csv"),
                                 "--events-csv", str(tmp_path / "events.csv"), *extra))
     c = Client(instance)
@@ -169,8 +169,11 @@ def _yaw_deg(c):
     return math.degrees(c.last["ATTITUDE"].yaw)
 
 
-def test_that_the_heading_and_the_gimbal_turn_to_a_region_of_interest(processes, instance, tmp_path):
-    c = _client(processes, instance, tmp_path)
+def test_that_the_heading_and_the_gimbal_turn_to_a_region_of_interest_and_the_gripper_drops_its_load(
+        processes, instance, tmp_path):
+    payload_kg = 1.0
+    c = _client(processes, instance, tmp_path, sitl_extra=("--payload-kg", str(payload_kg)))
+    c.set_param("RCT_MASS", 4.34 + payload_kg)  # the law is told what it lifts, as a user would
     _take_off(c, 10.0)
     # the gimbal protocol v2: the manager answers, and angles follow at a limited rate
     c.mav.command_long_send(c.sysid, 1, mavlink.MAV_CMD_REQUEST_MESSAGE, 0,
@@ -201,6 +204,19 @@ def test_that_the_heading_and_the_gimbal_turn_to_a_region_of_interest(processes,
         math.degrees(math.asin(2 * (m.q[0] * m.q[2] - m.q[3] * m.q[1]))) - want) < 1.0)
     assert abs(math.degrees(m.delta_yaw)) < 3  # the vehicle faces it: the mount looks straight ahead
     assert c.command(mavlink.MAV_CMD_DO_SET_ROI_NONE) == 0
+    # the gripper opens: the simulator's load falls away, and the hover thrust drops by its weight
+    t_release = c.wait_type("ATTITUDE", 5).time_boot_ms / 1000.0
+    assert c.command(mavlink.MAV_CMD_DO_GRIPPER, 1, mavlink.GRIPPER_ACTION_RELEASE) == 0
+    c.wait(lambda m: m.get_type() == "ATTITUDE" and m.time_boot_ms / 1000.0 > t_release + 8.0, 120, "8 s after")
+    processes.stop_all()
+    truth = _rows(tmp_path / "truth.csv")
+
+    def mean_thrust(t0, t1):
+        vals = [float(r["thrust"]) for r in truth if t0 <= float(r["t"]) <= t1]
+        return sum(vals) / len(vals)
+    g, mass = 9.81, 4.34
+    assert mean_thrust(t_release - 2.0, t_release - 0.5) == pytest.approx((mass + payload_kg) * g, rel=0.03)
+    assert mean_thrust(t_release + 5.0, t_release + 7.5) == pytest.approx(mass * g, rel=0.03)
 
 
 def test_that_the_parachute_disarms_and_descends_at_the_canopys_terminal_speed(processes, instance, tmp_path):

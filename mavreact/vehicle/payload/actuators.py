@@ -7,7 +7,7 @@ out in ``SERVO_OUTPUT_RAW`` servo5..16 and, normalised to [0, 1] ((pwm - 1000) /
 
 | output | function | PWM |
 | --- | --- | --- |
-| 9 | gripper | 1100 grabbed (closed), 1900 released (open) |
+| 9 | gripper | 1100 grabbed (closed), 1900 released (open: the simulator drops its ``--payload-kg`` load) |
 | 10 | winch | 1500 stopped, 1000-2000 paying out / reeling in at -/+ the maximum rate |
 | 11 | parachute | 1000 stowed, 2000 released (the simulator opens its drag canopy) |
 | 13-16 | relays 0-3 | 1000 off, 2000 on |
@@ -16,11 +16,11 @@ Outputs 5-8 and 12 are free for ``DO_SET_SERVO``.
 """
 from __future__ import annotations
 
-from sitl.wire import CANOPY_CONTROL_INDEX
+from sitl.wire import CANOPY_CONTROL_INDEX, GRIPPER_CONTROL_INDEX
 
 N_OUTPUTS = 16
 FIRST_AUX = 5
-GRIPPER_OUTPUT = 9
+GRIPPER_OUTPUT = GRIPPER_CONTROL_INDEX + 1  # 9: the simulator drops its --payload-kg load when it opens
 WINCH_OUTPUT = 10
 PARACHUTE_OUTPUT = CANOPY_CONTROL_INDEX + 1  # the simulator's canopy channel (controls[10])
 RELAY_OUTPUTS = (13, 14, 15, 16)
