@@ -9,7 +9,8 @@ metadata QGC and MAVSDK look for, other components' files) is ``NAK FileNotFound
 Opcodes: ListDirectory, OpenFileRO, ReadFile, BurstReadFile (paced from the timers), CalcFileCRC32,
 TerminateSession, ResetSessions, RemoveFile (logs only, never the one being written); writes are
 ``NAK FileProtected``; anything else ``NAK UnknownCommand``. A request repeated with the same
-sequence number (the client's retry after a lost reply) gets the same reply again.
+sequence number (the client's retry after a lost reply) gets the same reply again. Every reply
+carries the request's session number, except a successful open's (the new session), as PX4's.
 """
 from __future__ import annotations
 
@@ -94,6 +95,8 @@ class FtpService:
             return
         reply = self._answer(link, who, seq, session, opcode, offset, data)
         if reply is not None:
+            if reply[3] == NAK or reply[5] != OPEN_RO:
+                reply[2] = session  # as PX4: the reply keeps the request's session (MAVProxy checks it)
             self._last_reply[who] = (seq, reply)
             self._send(link, who, reply)
 
