@@ -27,6 +27,7 @@ SEV_CRITICAL, SEV_WARNING, SEV_EMERGENCY = 2, 4, 0
 # MAV_BATTERY_CHARGE_STATE of each warning level
 CHARGE_STATE = {WARNING_NONE: 1, WARNING_LOW: 2, WARNING_CRITICAL: 3, WARNING_EMERGENCY: 4}
 ACT_WARN, ACT_LAND, ACT_RETURN = 0, 2, 3
+STEP_US = 20_000  # the pack is integrated at 50 Hz of sim time
 
 
 def param_rows():
@@ -48,11 +49,6 @@ def param_rows():
         ("COM_LOW_BAT_ACT", 3, 0, 3, "", "battery failsafe: 0 warn, 2 land, 3 return at critical and land at emergency",
          True),
     ]
-
-
-def shaft_power_w(motors, sigma_max_rad_s: float, c_q: float) -> float:
-    """Σ c_Q ω_i³ with ω_i = u_i σ_max (the contract's commanded rotor speed)."""
-    return c_q * sum((min(1.0, max(0.0, u)) * sigma_max_rad_s) ** 3 for u in motors)
 
 
 def terminal(v_oc: float, r_ohm: float, power_w: float) -> tuple[float, float]:
@@ -83,6 +79,8 @@ class Battery:
         self.params = params
         self.statustext = statustext or (lambda text, severity=6: None)
         self.autopilot = autopilot
+        self._consts = None
+        self._version = None
         self.discharged_mah = 0.0
         self.voltage_v = self._v_oc(1.0)
         self.current_a = 0.0
@@ -92,41 +90,64 @@ class Battery:
         self._t_us = None
         self._acted = WARNING_NONE  # the highest level acted on
 
-    def _v_oc(self, soc: float) -> float:
+    def _constants(self) -> tuple:
+        """What the step needs from the parameters, rebuilt when a parameter changes."""
         p = self.params
-        return p["BAT1_N_CELLS"] * (p["BAT1_V_EMPTY"] + (p["BAT1_V_CHARGED"] - p["BAT1_V_EMPTY"]) * soc)
+        if self._consts is None or self._version != p.version:
+            self._version = p.version
+            n = p["BAT1_N_CELLS"]
+            self._consts = (n * p["BAT1_V_EMPTY"], n * (p["BAT1_V_CHARGED"] - p["BAT1_V_EMPTY"]), p["BAT1_CAPACITY"],
+                            p["BAT1_R_INTERNAL"], p["MIX_CQ"] * p["MIX_SMAX"] ** 3 / p["SIM_BAT_EFF"],
+                            p["SIM_BAT_P_AUX"], p["BAT1_CAPACITY"] * (1.0 - p["SIM_BAT_MIN_PCT"] / 100.0),
+                            (p["BAT_LOW_THR"], p["BAT_CRIT_THR"], p["BAT_EMERGEN_THR"]))
+        return self._consts
+
+    def _v_oc(self, soc: float) -> float:
+        v_empty, dv = self._constants()[:2]
+        return v_empty + dv * soc
 
     @property
     def remaining(self) -> float:
         """State of charge, 0..1."""
-        return max(0.0, 1.0 - self.discharged_mah / self.params["BAT1_CAPACITY"])
+        return max(0.0, 1.0 - self.discharged_mah / self._constants()[2])
 
     def step(self, t_us: int, motors, armed: bool) -> None:
-        if self._t_us is None or t_us <= self._t_us:
+        """Integrate up to ``t_us`` (every ``STEP_US`` of sim time: the motor commands sampled at
+        50 Hz, far faster than the charge changes)."""
+        if self._t_us is None or t_us < self._t_us:
             self._t_us = t_us
+            return
+        if t_us - self._t_us < STEP_US:
             return
         dt_s = (t_us - self._t_us) * 1e-6
         self._t_us = t_us
-        p = self.params
-        shaft = shaft_power_w(motors, p["MIX_SMAX"], p["MIX_CQ"]) if armed else 0.0
-        self.power_w = shaft / p["SIM_BAT_EFF"] + p["SIM_BAT_P_AUX"]
-        soc = self.remaining
-        self.voltage_v, self.current_a = terminal(self._v_oc(soc), p["BAT1_R_INTERNAL"], self.power_w)
-        floor = p["BAT1_CAPACITY"] * (1.0 - p["SIM_BAT_MIN_PCT"] / 100.0)
-        self.discharged_mah = min(floor, self.discharged_mah + self.current_a * dt_s / 3.6)
+        v_empty, dv, capacity, r_ohm, k_shaft, p_aux, floor, _ = self._constants()
+        shaft = 0.0
+        if armed:
+            for u in motors:
+                u = 1.0 if u > 1.0 else (u if u > 0.0 else 0.0)
+                shaft += u * u * u
+        self.power_w = power = k_shaft * shaft + p_aux  # Σ c_Q (u σ_max)³ / η + avionics
+        soc = 1.0 - self.discharged_mah / capacity
+        self.voltage_v, self.current_a = terminal(v_empty + dv * (soc if soc > 0.0 else 0.0), r_ohm, power)
+        used = self.discharged_mah + self.current_a * dt_s / 3.6
+        self.discharged_mah = used if used < floor else floor
         self.energy_j += self.voltage_v * self.current_a * dt_s
 
     # ------------------------------------------------------------------ the service hooks
     def on_state(self, state, vehicle) -> None:
-        self.step(state.time_usec, vehicle.motors, vehicle.autopilot.armed)
-        p = self.params
-        level = warning_level(self.remaining, p["BAT_LOW_THR"], p["BAT_CRIT_THR"], p["BAT_EMERGEN_THR"])
+        t_us = state.time_usec
+        if self._t_us is not None and self._t_us <= t_us < self._t_us + STEP_US:
+            return  # between integration steps: nothing changes
+        self.step(t_us, vehicle.motors, vehicle.autopilot.armed)
+        low, critical, emergency = self._consts[7]
+        level = warning_level(1.0 - self.discharged_mah / self._consts[2], low, critical, emergency)
         if level != self.warning:
             rising = level > self.warning
             self.warning = level
             if rising:
                 self._announce(level)
-        if self.autopilot is not None:
+        if self.autopilot is not None and self.warning > self._acted:
             self._failsafe()
 
     def _announce(self, level: int) -> None:

@@ -10,7 +10,8 @@ Topics (PX4's names and fields where PX4 has them), sampled at ``LOG_RATE_HZ`` o
 ``actuator_motors`` (normalised commands), ``actuator_outputs`` (PWM µs, as SERVO_OUTPUT_RAW),
 ``sensor_combined`` (the HIL_SENSOR readings), ``vehicle_status`` (arming and PX4 nav state),
 ``battery_status`` (when the vehicle has a battery) and ``reactive_law`` (thrust T, torque τ,
-position error ||p_d - p||, the mission item flown). Parameters are logged at the start and on
+position error ||p_d - p||, the mission item flown), all at PX4's default-profile attitude rate
+(20 Hz; the law's own 50 Hz log is ``--law-csv``). Parameters are logged at the start and on
 every change; STATUSTEXTs as ULog text messages. Timestamps are sim time (µs), as PX4 SITL's
 lockstep clock.
 """
@@ -24,7 +25,8 @@ from pathlib import Path
 from . import codec
 from .ulog import ULogWriter
 
-LOG_RATE_HZ = 50.0
+LOG_RATE_HZ = 20.0  # PX4's default logger profile: vehicle_attitude every 50 ms, positions every 100 ms
+IDLE_CHECK_US = 1_000_000  # between flights, SDLOG_MODE is looked at once per sim second
 SUFFIX = ".ulg"
 
 # PX4's vehicle_status.nav_state of each flight mode (by FlightMode name)
@@ -144,16 +146,24 @@ class FlightLogger:
 
     # ------------------------------------------------------------------ the service hooks
     def on_state(self, state, vehicle) -> None:
-        self.vehicle = vehicle
-        armed = vehicle.autopilot.armed
-        mode = self._mode()
         t_us = state.time_usec
+        armed = vehicle.autopilot.armed
+        if armed is self._was_armed and t_us < self._next_us:
+            return  # the common case: nothing to write on this control step
+        self.vehicle = vehicle
         if self.writer is None:
-            if mode >= 0 and not self._failed and (armed and not self._was_armed or (mode in (1, 2) and not self.files_written)):
+            mode = self._mode()
+            if mode >= 0 and not self._failed and (armed and not self._was_armed
+                                                   or (mode in (1, 2) and not self.files_written)):
                 self._open(t_us)
-        elif (mode in (0, 1) and self._was_armed and not armed) or mode < 0:
-            self._sample(state, vehicle, t_us, force=True)
-            self._close()
+            else:
+                self._next_us = t_us + IDLE_CHECK_US  # look at SDLOG_MODE again in a while
+        else:
+            mode = self._mode()
+            if (mode in (0, 1) and self._was_armed and not armed) or mode < 0:
+                self._sample(state, vehicle, t_us)
+                self._close()
+                self._next_us = t_us + IDLE_CHECK_US
         self._was_armed = armed
         if self.writer is not None and t_us >= self._next_us:
             self._sample(state, vehicle, t_us)
@@ -163,7 +173,7 @@ class FlightLogger:
             t = self.vehicle.autopilot.state
             self.writer.text(severity, t.time_usec if t is not None else 0, text)
 
-    def _sample(self, state, v, t_us: int, force: bool = False) -> None:
+    def _sample(self, state, v, t_us: int) -> None:
         self._next_us = t_us + self._period_us
         w, tp = self.writer, self._topics
         if self.params.version != self._param_version:

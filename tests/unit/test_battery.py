@@ -44,7 +44,7 @@ def test_that_a_disarmed_vehicle_draws_only_the_avionics_and_the_floor_holds():
     assert b.remaining == pytest.approx(0.9)
     b2 = bat.Battery(ParamTable())
     b2.step(0, (1.0,) * 4, False)
-    b2.step(4000, (1.0,) * 4, False)
+    b2.step(bat.STEP_US, (1.0,) * 4, False)
     assert b2.power_w == pytest.approx(ParamTable()["SIM_BAT_P_AUX"])
 
 
@@ -84,9 +84,9 @@ def test_that_com_low_bat_act_returns_at_critical_and_lands_at_emergency(act, ca
     ap = _Autopilot()
     b = bat.Battery(p, lambda text, severity=6: texts.append((severity, text)), ap)
     v = _Vehicle(ap)
-    for remaining in (0.5, 0.14, 0.06, 0.04):
+    for k, remaining in enumerate((0.5, 0.14, 0.06, 0.04)):
         b.discharged_mah = (1 - remaining) * p["BAT1_CAPACITY"]
-        b.on_state(_State(0), v)
+        b.on_state(_State(k * bat.STEP_US), v)
     assert ap.calls == calls
     assert [t.split("!")[0] for _, t in texts] == ["Low battery level", "Critical battery level", "Emergency battery level"]
     assert b.arming_refusal() is not None
