@@ -1,0 +1,1 @@
+"""``mavreact compare``: several controllers on the same plant and reference, side by side."""
