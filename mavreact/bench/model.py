@@ -1,9 +1,11 @@
 """``mavreact bench model``: one vehicle, closed loop, controller once per 1 kHz RK4 step.
 
-The loop is what the sim link runs per physics step, in one process: the reactive law on the
+The loop is what the sim link runs per physics step, in one process: the controller on the
 state (plus the mixer for the motors model), then ``sitl.simulator.Simulator.step`` (one RK4
-step, renormalisation, ground contact). The vehicle flies the paper's case 1 from rest.
-Figures are medians over ``--repeats`` runs of ``--steps`` steps.
+step, renormalisation, ground contact). The vehicle flies the paper's case 1 from rest, once
+per controller (``reactive``, ``reactive-ff``, ``se3``; ``--controllers`` picks). Figures are
+medians over ``--repeats`` runs of ``--steps`` steps; ``steps_per_s`` is the slowest
+controller and actuator model.
 """
 from __future__ import annotations
 
@@ -16,10 +18,13 @@ TARGET_STEPS_PER_S = 20_000
 def add_arguments(parser) -> None:
     parser.add_argument("--steps", type=int, default=20_000, help="closed-loop steps per run (default 20000)")
     parser.add_argument("--repeats", type=int, default=5, help="runs per actuator model (default 5)")
+    parser.add_argument("--controllers", default="reactive,reactive-ff,se3", metavar="A,B,...",
+                        help="controllers to time (default reactive,reactive-ff,se3)")
 
 
-def closed_loop_steps_per_s(actuators: str, steps: int) -> float:
+def closed_loop_steps_per_s(actuators: str, steps: int, controller: str = "reactive") -> float:
     """Closed-loop steps per second of wall time for one run of ``steps`` steps."""
+    from mavreact.control.controllers import make_law
     from mavreact.control.gains import CASE1
     from mavreact.control.law import Reference, control_from_state
     from mavreact.control.mixer import MixerGeometry, mix
@@ -33,9 +38,17 @@ def closed_loop_steps_per_s(actuators: str, steps: int) -> float:
     mass, g = a.mass_kg, a.gravity_m_s2
     motors = actuators == "motors"
     step = sim.step
+    if controller == "reactive":  # the paper's law called as the vehicle always has
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            c = control_from_state(sim.x, ref, CASE1, mass, g)
+            step(mix(c[0], c[1], c[2], c[3], geo) if motors else c, 1)
+        return steps / (time.perf_counter() - t0)
+    law = make_law(controller)
     t0 = time.perf_counter()
     for _ in range(steps):
-        c = control_from_state(sim.x, ref, CASE1, mass, g)
+        x = sim.x
+        c = law(x[0:3], x[7:10], x[3:7], x[10:13], ref, mass, g)
         step(mix(c[0], c[1], c[2], c[3], geo) if motors else c, 1)
     return steps / (time.perf_counter() - t0)
 
@@ -45,13 +58,21 @@ def run(args) -> dict:
 
     if args.steps < 1 or args.repeats < 1:
         raise UserError("--steps and --repeats must be >= 1")
-    runs = {act: [closed_loop_steps_per_s(act, args.steps) for _ in range(args.repeats)]
-            for act in ("ideal", "motors")}
-    medians = {act: statistics.median(v) for act, v in runs.items()}
-    slowest = min(medians.values())
+    from mavreact.commands.compare import parse_controllers
+    controllers = parse_controllers(getattr(args, "controllers", "reactive,reactive-ff,se3"))
+    by_ctrl = {}
+    for ctrl in controllers:
+        runs = {act: [closed_loop_steps_per_s(act, args.steps, ctrl) for _ in range(args.repeats)]
+                for act in ("ideal", "motors")}
+        by_ctrl[ctrl] = {"runs": runs, "medians": {act: statistics.median(v) for act, v in runs.items()}}
+    medians = by_ctrl[controllers[0]]["medians"]
+    slowest = min(min(c["medians"].values()) for c in by_ctrl.values())
+    runs = by_ctrl[controllers[0]]["runs"]
     return {
         "benchmark": "model",
         "steps_per_s": slowest,
+        "steps_per_s_by_controller": {c: min(v["medians"].values()) for c, v in by_ctrl.items()},
+        "steps_per_s_by_controller_and_actuators": {c: v["medians"] for c, v in by_ctrl.items()},
         "steps_per_s_by_actuators": medians,
         "target_steps_per_s": TARGET_STEPS_PER_S,
         "meets_target": slowest >= TARGET_STEPS_PER_S,
@@ -59,6 +80,7 @@ def run(args) -> dict:
         "steps": args.steps,
         "repeats": args.repeats,
         "runs": runs,
-        "what": "median closed-loop steps/s, one vehicle: reactive law (+ mixer for motors) "
-                "then one 1 kHz RK4 step; steps_per_s is the slower actuator model",
+        "what": "median closed-loop steps/s, one vehicle: the controller (+ mixer for motors) "
+                "then one 1 kHz RK4 step; steps_per_s is the slowest controller and actuator model "
+                "(steps_per_s_by_actuators and runs: the first controller's)",
     }

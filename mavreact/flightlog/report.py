@@ -30,6 +30,7 @@ from .flight import Flight, Series, load_flight
 DEFAULT_ALPHA_NM, DEFAULT_K_OMEGA = 5.0, 3.0
 MOTOR_HIGH, MOTOR_LOW, MOTOR_DRIVING = 0.995, 0.005, 0.05
 MAX_GAP_S = 1.0  # a gap in the motor stream longer than this does not count as saturated time
+TOUCHDOWN_BAND_M = 0.02  # within this of the ground it rests on, the vehicle has touched down
 
 
 @dataclass
@@ -98,9 +99,15 @@ def _error(flight: Flight, position: Series | None) -> tuple[Series | None, str 
         # the mission flown, not the waiting and hovering around it, whose length depends on
         # the wall clock (a fleet's vehicles end at different sim times)
         law = {k: v[law["mission_seq"] >= 0] for k, v in law.items()}
-        where = " (mission items flown)"
+        where = " (mission items flown"
     else:
-        where = ""
+        where = " ("
+    if law is not None and "landing" in law and (law["landing"] == 0).any() and (law["landing"] != 0).any():
+        # in flight, against a reference the vehicle can reach: the landing's reference sinks
+        # below the ground while the vehicle sits on it (reported apart, ``landing_summary``)
+        law = {k: v[law["landing"] == 0] for k, v in law.items()}
+        where += ", in flight" if where != " (" else "in flight"
+    where = "" if where == " (" else where + ")"
     if law is not None and len(law["t"]):
         t, pd = law["t"], np.column_stack([law["pdx"], law["pdy"], law["pdz"]])
         if truth is not None and len(truth["t"]) > 1:  # the reference against where the vehicle truly was
@@ -196,7 +203,60 @@ def summarize(flight: Flight, sig: Signals | None = None) -> dict:
     out["waypoints"] = int(len(flight.waypoints_ned_m))
     from .payload_log import summary as payload_summary
     out.update(payload_summary(flight.payload))
+    out["landing"] = landing_summary(flight)
+    out.update(controller_summary(flight))
     return out
+
+
+def landing_summary(flight: Flight) -> dict | None:
+    """The landing on its own: touchdown time, vertical and total speed at touchdown and the
+    horizontal distance from the landing target (the reference's north/east while landing),
+    from ``law.csv``'s ``landing`` rows and the truth CSV; None without a landing."""
+    law, truth = flight.law, flight.truth
+    if law is None or "landing" not in law or truth is None or len(truth["t"]) < 2:
+        return None
+    flying = np.nonzero(law["landing"] == 0)[0]
+    if not flying.size or flying[-1] == len(law["t"]) - 1:
+        return None  # never in the air, or still in the air at the end: no landing
+    rows = np.arange(len(law["t"])) > flying[-1]  # the last descent, after the flight
+    t_land = float(law["t"][rows][0])
+    target = (float(law["pdx"][rows][-1]), float(law["pdy"][rows][-1]))
+    after = truth["t"] >= t_land
+    if after.sum() < 2:
+        return None
+    pz = truth["pz"][after]
+    ground = float(pz.max())  # NED: the lowest point reached is the ground it rests on
+    k = int(np.nonzero(pz >= ground - TOUCHDOWN_BAND_M)[0][0])
+    idx = np.nonzero(after)[0]
+    i, j = idx[k], idx[max(k - 1, 0)]  # touchdown, and the last sample still coming down
+    vz = float(truth["vz"][j])
+    speed = float(math.sqrt(truth["vx"][j] ** 2 + truth["vy"][j] ** 2 + vz ** 2))
+    return {"started_s": t_land, "touchdown_s": float(truth["t"][i]), "touchdown_vertical_speed_m_s": vz,
+            "touchdown_speed_m_s": speed, "target_ned_m": list(target),
+            "distance_from_target_m": float(math.hypot(truth["px"][i] - target[0], truth["py"][i] - target[1]))}
+
+
+def controller_summary(flight: Flight) -> dict:
+    """Which controller flew (``law.csv``'s ``ctrl``, else the ``RCT_CTRL`` parameter) and its
+    proven bounds with the flight's gains."""
+    from mavreact.control.controllers import NAMES, ControllerName, controller_bounds
+    from mavreact.control.feedforward import FeedForward
+    from mavreact.control.gains import Gains
+    params = flight.tlog.params if flight.tlog else {}
+    law = flight.law
+    codes = []
+    if law is not None and "ctrl" in law and len(law["ctrl"]):
+        codes = sorted({int(c) for c in law["ctrl"]})
+    elif "RCT_CTRL" in params:
+        codes = [int(params["RCT_CTRL"])]
+    names = [ControllerName.from_code(c).value for c in codes if 0 <= c < len(NAMES)] or ["reactive"]
+    try:
+        gains = Gains(alpha=params.get("RCT_ALPHA", DEFAULT_ALPHA_NM), k_omega=params.get("RCT_KW", DEFAULT_K_OMEGA))
+        ff = FeedForward(rate_max_rad_s=params.get("RCT_FF_WMAX", 0.5), torque_max_nm=params.get("RCT_FF_TMAX", 0.5))
+    except ValueError:
+        gains, ff = Gains(), FeedForward()
+    bounds = {n: controller_bounds(n, gains, ff) for n in names}
+    return {"controller": names[0] if len(names) == 1 else ",".join(names), "controller_bounds": bounds}
 
 
 def _time_where(t: np.ndarray, mask: np.ndarray) -> float:
@@ -218,6 +278,8 @@ ROWS = [  # (label, key, format, unit)
     ("α", "alpha_nm", ".3f", "N m"),
     ("time saturated (motors)", "time_saturated_s", ".2f", "s"),
     ("distance flown", "distance_flown_m", ".1f", "m"),
+    ("touchdown speed", ("landing", "touchdown_speed_m_s"), ".2f", "m/s"),
+    ("touchdown from target", ("landing", "distance_from_target_m"), ".2f", "m"),
     ("max height", "max_height_m", ".1f", "m"),
     ("pictures taken", "captures", "d", ""),
 ]
@@ -226,12 +288,18 @@ ROWS = [  # (label, key, format, unit)
 def summary_table(summary: dict):
     """A rich Table of the summary."""
     from rich.table import Table
-    table = Table(title=f"flight {summary['directory']}", title_justify="left")
+    title = f"flight {summary['directory']}"
+    if summary.get("controller"):
+        title += f", controller {summary['controller']}"
+    table = Table(title=title, title_justify="left")
     table.add_column("quantity")
     table.add_column("value", justify="right")
     table.add_column("unit")
     for label, key, fmt, unit in ROWS:
-        value = summary.get(key)
+        if isinstance(key, tuple):
+            value = (summary.get(key[0]) or {}).get(key[1])
+        else:
+            value = summary.get(key)
         table.add_row(label, "—" if value is None else format(value, fmt), unit)
     return table
 

@@ -69,8 +69,13 @@ def vehicle_lines(v: VehicleResult, flight_wall_s: float | None) -> list[str]:
     lines = [first]
     r = v.report
     if r is not None and r.get("rms_error_m") is not None:
-        lines.append(f"  tracking error RMS {_num(r.get('rms_error_m'), '.3f')} m, "
-                     f"max {_num(r.get('max_error_m'), '.3f')} m")
+        who = f" ({r['controller']})" if r.get("controller") else ""
+        lines.append(f"  tracking error{who} RMS {_num(r.get('rms_error_m'), '.3f')} m, "
+                     f"max {_num(r.get('max_error_m'), '.3f')} m in flight")
+    land = r.get("landing") if r is not None else None
+    if land:
+        lines.append(f"  landing: touchdown at {_num(land.get('touchdown_speed_m_s'), '.2f')} m/s, "
+                     f"{_num(land.get('distance_from_target_m'), '.2f')} m from the target")
     return lines
 
 
