@@ -20,9 +20,9 @@ from mavreact.control.attitude import AttitudeTarget, max_thrust_n
 from sitl.quaternion import to_euler
 
 from . import commands as cmds
-from . import follow, manual, offboard
+from . import follow, manual, offboard, sim_watch
 from .autopilot import MavResult
-from .modes import decode_custom_mode, mode_from_px4
+from .modes import FlightMode, decode_custom_mode, mode_from_px4
 from .params import SetResult, decode_param_id, decode_wire_value, encode_wire_value, param_id_bytes
 from .payload.ground import COMPONENTS as PAYLOAD_COMPONENTS, HANDLERS as PAYLOAD_HANDLERS
 
@@ -39,7 +39,19 @@ def _for_me(v, msg) -> bool:
     return ts in (0, v.sysid) and tc in (0, MAV_COMP_ID_AUTOPILOT1)
 
 
+STRANGER_HEARTBEAT_S = 0.1  # at most this often per link, a heartbeat that did not admit its sender is answered
+
+
 def heartbeat(v, msg, link) -> None:
+    addr = link.reply_to
+    if addr is not None and not link.is_peer(addr):
+        # not admitted (with signing on: unsigned): answered with our heartbeat alone, so that a
+        # tool can find the vehicle and be told why its writes are refused, without telemetry
+        now = v.wall()
+        if now >= getattr(link, "_next_stranger_answer", 0.0):
+            link._next_stranger_answer = now + STRANGER_HEARTBEAT_S
+            from .telemetry import heartbeat as heartbeat_message
+            link.answer_sender(heartbeat_message(v))
     if msg.type == mavlink.MAV_TYPE_GCS:
         v.gcs_heartbeat_wall = v.wall()
         v.failsafe.heartbeat(v.gcs_heartbeat_wall)
@@ -65,6 +77,9 @@ def _command(v, msg, link, cmd: cmds.Command) -> None:
     if to_payload and not answers(cmd):  # a fair question (video streams, ...) this component cannot answer
         _ack(v, msg, link, cmd.command, MavResult.UNSUPPORTED, "", compid)
         return
+    if not v.sim_alive() and sim_watch.needs_motion(cmd.command, cmd.params):
+        _ack(v, msg, link, cmd.command, MavResult.TEMPORARILY_REJECTED, sim_watch.REJECTED_REASON)
+        return
     if cmd.command in cmds.MISSION_COMMANDS and v.mission is not None and v.mission.handle(msg, link):
         return
     result, reason = cmds.dispatch(v, cmd, link)
@@ -89,6 +104,9 @@ def set_mode(v, msg, link) -> None:
         _ack(v, msg, link, mavlink.MAV_CMD_DO_SET_MODE, MavResult.DENIED, "")
         return
     mode = mode_from_px4(*decode_custom_mode(msg.custom_mode))
+    if mode is not None and mode is not FlightMode.HOLD and not v.sim_alive():
+        _ack(v, msg, link, mavlink.MAV_CMD_DO_SET_MODE, MavResult.TEMPORARILY_REJECTED, sim_watch.REJECTED_REASON)
+        return
     if mode is None:
         v.rejected += 1
         result, reason = MavResult.DENIED, "set mode: PX4 mode not available"
