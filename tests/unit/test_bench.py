@@ -9,11 +9,14 @@ from mavreact.bench import batch, model
 from mavreact.cli import main
 
 
-def test_that_bench_model_reports_steps_per_second_for_both_actuator_models():
+def test_that_bench_model_reports_steps_per_second_for_both_actuator_models_and_each_controller():
     r = model.run(argparse.Namespace(steps=50, repeats=2, json=True))
     assert set(r["steps_per_s_by_actuators"]) == {"ideal", "motors"}
     assert all(v > 0 for v in r["steps_per_s_by_actuators"].values())
-    assert r["steps_per_s"] == min(r["steps_per_s_by_actuators"].values())
+    assert set(r["steps_per_s_by_controller"]) == {"reactive", "reactive-ff", "se3"}
+    for name, by_act in r["steps_per_s_by_controller_and_actuators"].items():
+        assert r["steps_per_s_by_controller"][name] == min(by_act.values())
+    assert r["steps_per_s"] == min(r["steps_per_s_by_controller"].values())
     assert len(r["runs"]["motors"]) == 2
     assert r["meets_target"] == (r["steps_per_s"] >= 20_000)
 
