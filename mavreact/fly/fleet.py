@@ -105,13 +105,19 @@ def _home_arg(home: Home) -> str:
     return f"{home.lat_deg:.9f},{home.lon_deg:.9f},{home.alt_m:.3f}"
 
 
+def _home_option(home: Home) -> str:
+    """``--home=LAT,LON,ALT`` in one word: a southern latitude ("-35.36,...") given as its own
+    word would be read by argparse as an option, not as the value."""
+    return f"--home={_home_arg(home)}"
+
+
 def sitl_argv(spec: VehicleSpec, speed: str, python: str = sys.executable) -> list[str]:
     return [python, "-m", "mavreact", "sitl", "--instance", str(spec.instance), "--speed", speed,
-            "--home", _home_arg(spec.home), "--truth-csv", str(spec.truth_csv)]
+            _home_option(spec.home), "--truth-csv", str(spec.truth_csv)]
 
 
 def controller_argv(spec: VehicleSpec, python: str = sys.executable, extra: Sequence[str] = ()) -> list[str]:
     """The controller of ``spec``; ``extra``: the bus and signing options every controller gets."""
-    return [python, "-m", "mavreact", "controller", "--instance", str(spec.instance), "--home", _home_arg(spec.home),
+    return [python, "-m", "mavreact", "controller", "--instance", str(spec.instance), _home_option(spec.home),
             "--law-csv", str(spec.law_csv), "--captures-csv", str(spec.captures_csv),
             "--events-csv", str(spec.events_csv), "--log-dir", str(spec.log_dir), *extra]

@@ -67,9 +67,9 @@ def test_that_vehicles_get_consecutive_instances_their_own_directories_and_homes
     sitl = fleet.sitl_argv(three[1], "max", python="py")
     assert sitl[:4] == ["py", "-m", "mavreact", "sitl"]
     assert sitl[sitl.index("--truth-csv") + 1] == str(tmp_path / "vehicle-42" / "truth.csv")
-    home_arg = sitl[sitl.index("--home") + 1]
+    home_arg = next(a for a in sitl if a.startswith("--home=")).split("=", 1)[1]
     ctl = fleet.controller_argv(three[1], python="py")
-    assert ctl[ctl.index("--home") + 1] == home_arg  # simulator and controller agree
+    assert f"--home={home_arg}" in ctl  # simulator and controller agree
     assert ctl[ctl.index("--law-csv") + 1] == str(tmp_path / "vehicle-42" / "law.csv")
     lat, lon, alt = map(float, home_arg.split(","))
     assert geodetic_to_ned(lat, lon, alt, BASE)[1] == pytest.approx(5.0, abs=1e-3)
@@ -248,3 +248,12 @@ def test_that_a_bad_mission_folder_is_refused_in_one_line(tmp_path, setup, messa
 def test_that_a_mission_and_a_mission_folder_together_are_refused(tmp_path):
     with pytest.raises(UserError, match="not both"):
         options.plan_from_args(args(mission_per_vehicle=str(tmp_path)))
+
+
+def test_that_a_southern_western_home_reaches_the_processes_as_a_value_not_an_option():
+    from mavreact.commands.controller import register
+    spec = fleet.plan_vehicles([], Home(-35.362881, -149.165222, 582.0), 1, 7, Path("."))[0]
+    parser = argparse.ArgumentParser()
+    register(parser.add_subparsers())
+    args = parser.parse_args(fleet.controller_argv(spec, python="py")[3:])
+    assert args.home.startswith("-35.362881") and ",-149.165222" in args.home
