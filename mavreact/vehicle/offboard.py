@@ -141,5 +141,9 @@ class OffboardPlan:
         self._yaw_t_s = t_s
         return (math.cos(self._yaw_ref_rad), math.sin(self._yaw_ref_rad)), rate
 
+    def jerk_snap(self, t_s, state):
+        """Zero: the set-point messages carry no jerk or snap (the feed-forward controllers get none)."""
+        return ZERO, ZERO
+
     def done(self, t_s, state) -> bool:
         return False

@@ -163,31 +163,5 @@ def return_plan(pos_ned_m, home_ned_m, t0_s: float, return_alt_m: float, limits:
     return ThenPlan(SegmentPlan([climb, cruise]), lambda t, p: LandPlan(p, t, land_speed_m_s))
 
 
-class OffboardPlan:
-    """Follows the latest SET_POSITION_TARGET_LOCAL_NED set-point (axes it leaves out are
-    filled from the state: an ignored position gives pure velocity tracking)."""
-
-    def __init__(self) -> None:
-        self.pos = None  # tuple or None
-        self.vel = None
-        self.acc = None
-
-    def update(self, pos, vel, acc) -> None:
-        self.pos, self.vel, self.acc = pos, vel, acc
-
-    def sample(self, t_s, state):
-        pos = self.pos if self.pos is not None else (state.pos_ned_m if state is not None else ZERO)
-        vel = self.vel if self.vel is not None else ZERO
-        acc = self.acc if self.acc is not None else ZERO
-        return tuple(pos), tuple(vel), tuple(acc)
-
-    def jerk_snap(self, t_s, state):
-        """Zero: SET_POSITION_TARGET_LOCAL_NED carries no jerk or snap."""
-        return ZERO, ZERO
-
-    def done(self, t_s, state) -> bool:
-        return False
-
-
 def heading_from_yaw(yaw_rad: float) -> tuple:
     return (math.cos(yaw_rad), math.sin(yaw_rad))

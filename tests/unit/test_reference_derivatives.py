@@ -11,6 +11,7 @@ from mavreact.mission.stages import Circle, Descend, Goto, Hold, Limits
 from mavreact.mission.trajectory import MinJerkSegment
 from mavreact.reproduce.cases import Circle as PaperCircle
 from mavreact.vehicle import plans
+from mavreact.vehicle.offboard import OffboardPlan
 
 H = 1e-4
 
@@ -79,5 +80,5 @@ def test_that_flight_mode_plans_pass_jerk_and_snap_on():
     _check(lambda t: seg_plan.sample(t, None)[2], lambda t: seg_plan.jerk_snap(t, None), [1.0, 3.0, 12.0])
     ret = plans.return_plan((5.0, 5.0, -10.0), (0.0, 0.0, 0.0), 0.0, 30.0, lim, 0.7)
     _check(lambda t: ret.sample(t, None)[2], lambda t: ret.jerk_snap(t, None), [1.0, 5.0])
-    for plan in (plans.HoldPlan((0.0, 0.0, -3.0)), plans.OffboardPlan(), plans.LandPlan((0.0, 0.0, -3.0), 0.0, 0.7)):
+    for plan in (plans.HoldPlan((0.0, 0.0, -3.0)), OffboardPlan(), plans.LandPlan((0.0, 0.0, -3.0), 0.0, 0.7)):
         assert plan.jerk_snap(1.0, None) == ((0.0,) * 3, (0.0,) * 3)
