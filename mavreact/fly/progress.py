@@ -5,7 +5,8 @@
 says where the flight stands. No IO: the orchestrator does the reading, this decides.
 
 - **complete**: the last item reached and held (``MISSION_ITEM_REACHED`` of the last item and
-  ``MISSION_CURRENT.mission_state`` COMPLETE, or no mission state reported at all), or the
+  ``MISSION_CURRENT.mission_state`` COMPLETE, or no mission state reported at all; not while
+  disarmed in the air, coming down under a parachute), or the
   vehicle landed and disarmed at the end of the mission (on its last item, or on a LAND /
   RETURN_TO_LAUNCH item, which end a flight wherever they stand).
 - **failed**:
@@ -34,6 +35,7 @@ MISSION_STATE_UNKNOWN = 0
 MISSION_STATE_COMPLETE = 5
 LANDED_STATE_UNDEFINED = 0
 LANDED_STATE_ON_GROUND = 1
+LANDED_STATE_IN_AIR = 2
 MAV_SEVERITY_WARNING = 4
 NAV_WAYPOINT, NAV_LOITER_TIME, NAV_RETURN_TO_LAUNCH, NAV_LAND = 16, 19, 20, 21
 ENDING_COMMANDS = frozenset({NAV_LAND, NAV_RETURN_TO_LAUNCH})
@@ -240,7 +242,9 @@ class MissionProgress:
         lim = self.limits
         last = self.total - 1
         v = f"vehicle {self.sysid}"
-        if last in self.reached_sim_s and self.mission_state in (MISSION_STATE_COMPLETE, MISSION_STATE_UNKNOWN, None):
+        falling = self.armed is False and self.landed_state == LANDED_STATE_IN_AIR  # under a parachute: not held
+        if (last in self.reached_sim_s and self.mission_state in (MISSION_STATE_COMPLETE, MISSION_STATE_UNKNOWN, None)
+                and not falling):
             return Verdict(State.COMPLETE, Reason.LAST_ITEM_HELD,
                            f"{v}: item {self.total} of {self.total} reached and held")
         landed = self.armed is False and self.armed_since_start and self.landed_state in (

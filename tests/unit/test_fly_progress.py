@@ -109,6 +109,19 @@ def test_that_landed_and_disarmed_on_the_land_item_is_complete(v):
     assert (verdict.state, verdict.reason) == (State.COMPLETE, Reason.LANDED)
 
 
+def test_that_a_last_item_reached_while_falling_disarmed_under_a_parachute_waits_for_the_landing(v):
+    p = started(v, [wp(0, command=NAV_TAKEOFF), MissionItem(1, 2, 208, param1=2)])  # DO_PARACHUTE release
+    p.feed(v.landed(mavlink.MAV_LANDED_STATE_IN_AIR), 1.0)
+    p.feed(v.reached(0), 1.0)
+    p.feed(v.heartbeat(False), 2.0)  # the release terminated the flight: disarmed in the air
+    p.feed(v.reached(1), 2.0)
+    p.feed(v.current(1, 2, mavlink.MISSION_STATE_COMPLETE), 2.0)
+    assert p.verdict(2.0).state is State.RUNNING  # not "held": it is coming down
+    p.feed(v.landed(mavlink.MAV_LANDED_STATE_ON_GROUND), 9.0)
+    verdict = p.verdict(9.0)
+    assert (verdict.state, verdict.reason) == (State.COMPLETE, Reason.LANDED)
+
+
 def test_that_a_disarm_in_the_middle_of_the_mission_fails_after_the_grace_time(v):
     p = started(v, limits=Limits(disarm_grace_s=2.0))
     p.feed(v.reached(0), 1.0)
