@@ -242,13 +242,13 @@ class MissionProgress:
         lim = self.limits
         last = self.total - 1
         v = f"vehicle {self.sysid}"
-        falling = self.armed is False and self.landed_state == LANDED_STATE_IN_AIR  # under a parachute: not held
-        if (last in self.reached_sim_s and self.mission_state in (MISSION_STATE_COMPLETE, MISSION_STATE_UNKNOWN, None)
-                and not falling):
-            return Verdict(State.COMPLETE, Reason.LAST_ITEM_HELD,
-                           f"{v}: item {self.total} of {self.total} reached and held")
         landed = self.armed is False and self.armed_since_start and self.landed_state in (
             LANDED_STATE_ON_GROUND, LANDED_STATE_UNDEFINED)
+        falling = self.armed is False and self.landed_state == LANDED_STATE_IN_AIR  # under a parachute: not held
+        if (last in self.reached_sim_s and self.mission_state in (MISSION_STATE_COMPLETE, MISSION_STATE_UNKNOWN, None)
+                and not falling and not (landed and self.landed_state == LANDED_STATE_ON_GROUND)):
+            return Verdict(State.COMPLETE, Reason.LAST_ITEM_HELD,
+                           f"{v}: item {self.total} of {self.total} reached and held")
         if landed:
             at_end = (self.mission_state == MISSION_STATE_COMPLETE or self.current_seq == last
                       or getattr(self._item(self.current_seq), "command", None) in ENDING_COMMANDS)
