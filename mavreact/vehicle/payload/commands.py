@@ -469,6 +469,7 @@ def parachute(v, cmd, link):
     act.release_parachute()
     v.payload.outputs_changed()
     v.autopilot.disarm(True, "flight terminated, parachute released")
+    v.send_named("HEARTBEAT")  # disarmed, at once: before a mission's progress reports that follow
     v.payload.event("parachute", "parachute released", 2)
     return OK
 
