@@ -16,7 +16,7 @@ from mavreact.errors import OperationFailed
 from mavreact.vehicle import ftp_service as ftp
 
 LOG_DATA_LEN = 90
-QUIET_S = 0.6        # no data for this long: ask again for what is missing
+QUIET_S = 0.4        # no data for this long: ask again for what is missing
 TIMEOUT_S = 10.0     # no answer at all for this long: give up
 HEARTBEAT_S = 1.0
 FTP_LOG_ROOT = ftp.LOG_ROOT
@@ -73,21 +73,24 @@ def list_logs(conn, timeout_s: float = 5.0) -> list[LogEntry]:
 
 
 def download_log(conn, entry: LogEntry, out: Path, progress=None) -> int:
-    """Fetch log ``entry`` over LOG_REQUEST_DATA into ``out``; returns its size in bytes."""
+    """Fetch log ``entry`` over LOG_REQUEST_DATA into ``out``; returns its size in bytes. The
+    whole log is asked for at once; then each range a lost packet left, the next as soon as
+    the previous one has arrived."""
     size = entry.size
     data = bytearray(size)
     have = bytearray((size + LOG_DATA_LEN - 1) // LOG_DATA_LEN)  # one flag per 90-byte bin
     hb: dict = {}
+    asked = [0, len(have) - 1]  # the bins of the request in flight
 
     def request_missing() -> bool:
-        first = next((i for i, got in enumerate(have) if not got), None)
-        if first is None:
+        first = have.find(0)
+        if first < 0:
             return False
-        last = first
-        while last + 1 < len(have) and not have[last + 1]:
-            last += 1
+        last = have.find(1, first)
+        last = (len(have) if last < 0 else last) - 1
         ofs = first * LOG_DATA_LEN
         count = min(size, (last + 1) * LOG_DATA_LEN) - ofs
+        asked[0], asked[1] = first, last
         conn.mav.log_request_data_send(conn.target_system, 1, entry.id, ofs, count)
         return True
 
@@ -96,7 +99,7 @@ def download_log(conn, entry: LogEntry, out: Path, progress=None) -> int:
     if size and request_missing():
         while received < len(have):
             _heartbeat(conn, hb)
-            m = conn.recv_match(type="LOG_DATA", blocking=True, timeout=0.2)
+            m = conn.recv_match(type="LOG_DATA", blocking=True, timeout=0.1)
             now = time.monotonic()
             if m is None or not _from_vehicle(conn, m) or m.id != entry.id:
                 if now - last_rx > TIMEOUT_S:
@@ -117,8 +120,8 @@ def download_log(conn, entry: LogEntry, out: Path, progress=None) -> int:
                 received += 1
                 if progress is not None:
                     progress(min(size, received * LOG_DATA_LEN), size)
-            if m.ofs + m.count >= size and received < len(have):
-                request_missing()  # the end came with holes before it: ask for them now
+            if b >= asked[1] and received < len(have):
+                request_missing()  # the range asked for has come, with holes: the next one now
     conn.mav.log_request_end_send(conn.target_system, 1)
     _write_whole(out, bytes(data))
     return size
@@ -188,16 +191,21 @@ class FtpClient:
         session = reply[1]
         size = struct.unpack("<I", reply[6][:4])[0]
         data = bytearray(size)
-        got = 0
+        have = bytearray((size + ftp.DATA_MAX - 1) // ftp.DATA_MAX)  # one flag per 239-byte chunk
         try:
-            got = self._burst(session, size, data, progress)
-            while got < size:  # holes left by lost burst packets: read them one by one
-                reply = self._request(ftp.READ, session, got, size=ftp.DATA_MAX)
+            start = 0
+            for _ in range(20):  # bursts from the first hole while many chunks are missing
+                self._burst(session, start, size, data, have, progress)
+                missing = have.find(0)
+                if missing < 0 or have.count(0) <= 16:
+                    break
+                start = missing * ftp.DATA_MAX
+            while (k := have.find(0)) >= 0:  # the few holes left: read them one by one
+                reply = self._request(ftp.READ, session, k * ftp.DATA_MAX, size=ftp.DATA_MAX)
                 if self._error(reply) is not None:
-                    raise OperationFailed(f"MAVLink FTP: read of {path} at {got} failed (error {self._error(reply)})")
-                chunk = reply[6]
-                data[reply[5]:reply[5] + len(chunk)] = chunk
-                got = reply[5] + len(chunk)
+                    raise OperationFailed(f"MAVLink FTP: read of {path} at {k * ftp.DATA_MAX} failed "
+                                          f"(error {self._error(reply)})")
+                self._store(reply[5], reply[6], data, have)
         finally:
             try:
                 self._request(ftp.TERMINATE, session, tries=2)
@@ -206,32 +214,36 @@ class FtpClient:
         _write_whole(out, bytes(data))
         return size
 
-    def _burst(self, session: int, size: int, data: bytearray, progress) -> int:
-        """One burst read from 0; returns the length of the contiguous prefix received."""
+    @staticmethod
+    def _store(offset: int, chunk: bytes, data: bytearray, have: bytearray) -> None:
+        if offset % ftp.DATA_MAX or offset >= len(data):
+            return
+        data[offset:offset + len(chunk)] = chunk
+        have[offset // ftp.DATA_MAX] = 1
+
+    def _burst(self, session: int, start: int, size: int, data: bytearray, have: bytearray, progress) -> None:
+        """One burst read from ``start`` until the vehicle says it is complete (or goes quiet)."""
         self.seq = (self.seq + 1) & 0xFFFF
         self.conn.mav.file_transfer_protocol_send(0, self.conn.target_system, 1,
-                                                  bytes(ftp.pack(self.seq, session, ftp.BURST, 0, 0)))
-        prefix = 0
+                                                  bytes(ftp.pack(self.seq, session, ftp.BURST, 0, start)))
         last_rx = time.monotonic()
         while True:
             _heartbeat(self.conn, self.hb)
-            m = self.conn.recv_match(type="FILE_TRANSFER_PROTOCOL", blocking=True, timeout=0.2)
+            m = self.conn.recv_match(type="FILE_TRANSFER_PROTOCOL", blocking=True, timeout=0.1)
             if m is None or not _from_vehicle(self.conn, m):
-                if time.monotonic() - last_rx > QUIET_S * 2:
-                    return prefix
+                if time.monotonic() - last_rx > QUIET_S:
+                    return
                 continue
             last_rx = time.monotonic()
             seq, sess, opcode, req, burst, offset, chunk = ftp.unpack(m.payload)
             if sess != session or req != ftp.BURST:
                 continue
             if opcode == ftp.ACK:
-                data[offset:offset + len(chunk)] = chunk
-                if offset <= prefix:
-                    prefix = max(prefix, offset + len(chunk))
+                self._store(offset, chunk, data, have)
                 if progress is not None:
-                    progress(prefix, size)
+                    progress(min(size, (len(have) - have.count(0)) * ftp.DATA_MAX), size)
             if burst or opcode == ftp.NAK:
-                return prefix
+                return
 
 
 def ftp_logs(client: FtpClient) -> list[tuple[str, int]]:
