@@ -148,7 +148,7 @@ def test_that_the_summary_says_what_happened_each_vehicle_and_where_the_log_is(t
     assert summary_lines(result) == [
         "mission complete: vehicle 1: item 2 of 2 reached and held",
         "vehicle 1: 2/2 items reached, 30.0 s sim in 3.0 s wall (10.0x real time)",
-        "  tracking error RMS 0.123 m, max 1.500 m",
+        "  tracking error RMS 0.123 m, max 1.500 m in flight",
         f"the whole command took 6.5 s wall; log in {tmp_path}/",
         "  flight.tlog mission.waypoints summary.json truth.csv + 2 figures",
     ]
