@@ -7,7 +7,8 @@ behind, clockwise positive), ``FLW_TGT_HT`` metres above home (``FLW_TGT_ALT_M``
 terrain here, so both read as above home) or above the target (2), facing the target. Each new
 position is filtered as ``p = RS p_old + (1 - RS) p_new`` (``FLW_TGT_RS``: lower is more
 responsive). The follow point is flown through ``ReferenceShaper`` with the target's velocity as
-feed-forward, within PX4's caps and ``FLW_TGT_MAX_VEL`` horizontally.
+feed-forward, within PX4's caps; the speed relative to the target (moving round it when the
+follow point changes) stays within ``FLW_TGT_MAX_VEL``.
 
 Without a target yet the vehicle holds where it is, as PX4 does.
 """
@@ -90,8 +91,8 @@ class FollowPlan:
             self._fresh = False
         goal, vel_ff = self._goal(state)
         params = self.autopilot.params
-        caps = MotionCaps.from_params(params, v_xy_m_s=max(params["FLW_TGT_MAX_VEL"], 0.1))
-        return self.shaper.step(t_s, caps, goal, vel_ff)
+        caps = MotionCaps.from_params(params)
+        return self.shaper.step(t_s, caps, goal, vel_ff, max(params["FLW_TGT_MAX_VEL"], 0.1))
 
     def yaw_reference(self, t_s, state):
         track = self.autopilot.follow_target

@@ -54,12 +54,17 @@ def _approach_speed(distance_m: float, kp_1_s: float, brake_m_s2: float) -> floa
     return min(kp_1_s * distance_m, math.sqrt(brake_m_s2 * distance_m))
 
 
-def velocity_setpoint(pos_m, pos_sp_m, vel_ff_m_s, caps: MotionCaps) -> tuple:
-    """PX4's velocity set-point for a position set-point (NED): P law + feed-forward, capped."""
+def velocity_setpoint(pos_m, pos_sp_m, vel_ff_m_s, caps: MotionCaps, rel_xy_max_m_s: float | None = None) -> tuple:
+    """PX4's velocity set-point for a position set-point (NED): P law + feed-forward, capped.
+    ``rel_xy_max`` caps the P law's horizontal part alone (the speed relative to a moving
+    set-point, as follow-me's ``FLW_TGT_MAX_VEL``)."""
     ff = vel_ff_m_s if vel_ff_m_s is not None else ZERO
     ex, ey, ez = pos_sp_m[0] - pos_m[0], pos_sp_m[1] - pos_m[1], pos_sp_m[2] - pos_m[2]
     d = math.hypot(ex, ey)
-    s = _approach_speed(d, caps.kp_xy_1_s, caps.a_xy_m_s2) / d if d > 1e-9 else 0.0
+    speed = _approach_speed(d, caps.kp_xy_1_s, caps.a_xy_m_s2)
+    if rel_xy_max_m_s is not None:
+        speed = min(speed, rel_xy_max_m_s)
+    s = speed / d if d > 1e-9 else 0.0
     brake_z = caps.a_up_m_s2 if ez > 0 else caps.a_down_m_s2  # going down, it brakes upwards
     vz = math.copysign(_approach_speed(abs(ez), caps.kp_z_1_s, brake_z), ez)
     return cap_velocity((ff[0] + s * ex, ff[1] + s * ey, ff[2] + vz), caps)
@@ -97,13 +102,14 @@ class ReferenceShaper:
         """Start from the vehicle's state: no jump in the reference."""
         self.pos, self.vel, self.acc, self.t_s = tuple(pos_m), tuple(vel_m_s), ZERO, t_s
 
-    def step(self, t_s: float, caps: MotionCaps, pos_sp_m=None, vel_sp_m_s=None) -> tuple:
+    def step(self, t_s: float, caps: MotionCaps, pos_sp_m=None, vel_sp_m_s=None,
+             rel_xy_max_m_s: float | None = None) -> tuple:
         """Advance to ``t_s`` towards ``pos_sp`` (with ``vel_sp`` as feed-forward) or, without a
         position, towards the velocity ``vel_sp``; returns the reference (p, v, a)."""
         dt = 0.0 if self.t_s is None else min(max(t_s - self.t_s, 0.0), MAX_STEP_S)
         self.t_s = t_s
         if pos_sp_m is not None:
-            v_des = velocity_setpoint(self.pos, pos_sp_m, vel_sp_m_s, caps)
+            v_des = velocity_setpoint(self.pos, pos_sp_m, vel_sp_m_s, caps, rel_xy_max_m_s)
         else:
             v_des = cap_velocity(vel_sp_m_s if vel_sp_m_s is not None else ZERO, caps)
         a_cmd = cap_acceleration(tuple(VELOCITY_GAIN_1_S * (d - v) for d, v in zip(v_des, self.vel)), caps)

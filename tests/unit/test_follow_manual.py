@@ -160,3 +160,16 @@ def test_that_losing_the_sticks_in_flight_triggers_nav_rcl_act(action, mode):
     assert rig.ap.mode is FlightMode.POSITION
     rig.ap.tick_wall(rig.params["COM_RC_LOSS_T"] + 0.01)
     assert rig.ap.mode is mode
+
+
+def test_that_follow_me_keeps_up_with_a_target_faster_than_flw_tgt_max_vel():
+    """FLW_TGT_MAX_VEL caps the speed relative to the target, not the speed itself."""
+    rig = _flying_rig()
+    rig.ap.set_mode(FlightMode.FOLLOW, 0.0)
+    track = rig.ap.follow_target = TargetTrack()
+    speed = rig.params["FLW_TGT_MAX_VEL"] + 3.0
+    for k in range(200):  # 20 s of a target running north, reported at 10 Hz with its velocity
+        track.update((-10.0 + 0.1 * k * speed, 0.0, 0.0), (speed, 0.0, 0.0), rig.params["FLW_TGT_RS"])
+        rig.run(0.1)
+    assert rig.x[7] == pytest.approx(speed, abs=0.2)
+    assert rig.pos[0] == pytest.approx(track.pos_ned_m[0] - rig.params["FLW_TGT_DST"], abs=1.5)
