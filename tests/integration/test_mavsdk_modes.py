@@ -327,11 +327,16 @@ async def manual_control(d: Drone) -> dict:
             _, v = await dr.ned()
             return math.sqrt(sum(x * x for x in v)) < 0.05
         await d.wait_for("the stop when the sticks centre", stopped)
-        await asyncio.sleep(1.0)  # ~10 s of flight: the law settles on the stopped reference
-        p1, _ = await d.ned()
-        await asyncio.sleep(0.3)  # seconds of flight: position mode holds
-        p2, _ = await d.ned()
-        out["drift"] = math.dist(p1, p2)
+        p_stop, _ = await d.ned()
+        last = [p_stop]
+
+        async def holding(dr):  # the law settles on the stopped reference (its slow mode is ~3 s)
+            await asyncio.sleep(0.3)
+            p, _ = await dr.ned()
+            moved, last[0] = math.dist(p, last[0]), p
+            return moved < 0.02
+        await d.wait_for("position mode to hold", holding, 30.0)
+        out["drift"] = math.dist(last[0], p_stop)  # from where it stopped to where it holds
         sticks[2] = 1.0  # full throttle: MPC_Z_VEL_MAX_UP
 
         async def climbing(dr):
@@ -369,4 +374,4 @@ def test_that_mavsdks_orbit_follow_me_and_manual_control_examples_fly_and_land(p
     _, heading = out["follow"]
     assert abs((heading + 180.0) % 360.0 - 180.0) < 10.0  # facing the target, north
     manual = out["manual"]
-    assert manual["drift"] < 0.1 and manual["mode"] == "ALTCTL", manual
+    assert manual["drift"] < 1.0 and manual["mode"] == "ALTCTL", manual
