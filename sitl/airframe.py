@@ -9,6 +9,7 @@ from pathlib import Path
 
 AIRFRAMES_DIR = Path(__file__).parent / "airframes"
 DEFAULT_AIRFRAME = AIRFRAMES_DIR / "paper_quad.toml"
+BATTERY_TABLE = "battery"
 
 
 class AirframeError(ValueError):
@@ -73,8 +74,9 @@ FIELD_NAMES = tuple(f.name for f in dataclasses.fields(Airframe))
 
 
 def airframe_from_dict(data: dict, source: str = "airframe") -> Airframe:
-    """Build an airframe from a mapping; unknown and missing keys are named."""
-    unknown = sorted(set(data) - set(FIELD_NAMES))
+    """Build an airframe from a mapping; unknown and missing keys are named. The ``[battery]``
+    table is the controller's (its simulated pack, ``mavreact.vehicle.battery``): not the plant's."""
+    unknown = sorted(set(data) - set(FIELD_NAMES) - {BATTERY_TABLE})
     missing = [k for k in FIELD_NAMES if k not in data]
     problems = []
     if unknown:

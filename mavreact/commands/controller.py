@@ -37,6 +37,9 @@ def register(sub) -> None:
     p.add_argument("--events-csv", metavar="FILE",
                    help="log every payload event (servo, relay, gripper, winch, parachute, camera, ROI) with its "
                         "time and place (FILE.part while running)")
+    p.add_argument("--airframe", metavar="FILE",
+                   help="the airframe TOML the simulator flies: its [battery] table gives the simulated pack "
+                        "(BAT1_N_CELLS, BAT1_CAPACITY, BAT1_R_INTERNAL, ...; --params values still win)")
     p.add_argument("--log-dir", metavar="DIR",
                    help="the vehicle's on-board log directory (PX4's /fs/microsd/log): a ULog flight log per "
                         "arming (SDLOG_MODE), served over LOG_REQUEST_* and MAVLink FTP (default: none, no logs)")
@@ -116,7 +119,13 @@ def build_vehicle(args):
         if where:
             raise UserError(f"--params {args.params}: cannot save parameter changes there "
                             f"({where} is not a writable directory)")
-    params = ParamTable(path=args.params, sysid=sysid) if args.params else ParamTable(sysid=sysid)
+    defaults = None
+    if getattr(args, "airframe", None):
+        from mavreact.vehicle.battery import airframe_defaults
+        from mavreact.vehicle.params import SPECS
+        defaults = airframe_defaults(args.airframe, {s.name: s for s in SPECS})
+    params = ParamTable(path=args.params, sysid=sysid, defaults=defaults) if args.params else \
+        ParamTable(sysid=sysid, defaults=defaults)
     from mavreact.controller_option import controller_name
     chosen = controller_name(args)
     if chosen is not None:

@@ -28,7 +28,8 @@ def register(sub) -> None:
     p.add_argument("--spacing", type=float, default=3.0, help="east spacing of the spawn points, m (default 3)")
     p.add_argument("--gcs-port", type=int, default=GCS_PEER_PORT,
                    help=f"UDP port the vehicles send GCS traffic to (default {GCS_PEER_PORT}, QGroundControl's)")
-    p.add_argument("--airframe", metavar="FILE", help="airframe TOML for every simulator")
+    p.add_argument("--airframe", metavar="FILE",
+                   help="airframe TOML for every simulator (and its [battery] table for every controller)")
     p.add_argument("--no-bus", action="store_true",
                    help="keep the vehicles off the zenoh bus (UDP links only; no router started)")
     p.add_argument("--bus", action="store_true", help=argparse.SUPPRESS)  # the default now; kept for old scripts
@@ -91,6 +92,8 @@ def plan(args) -> list[tuple[str, list[str], bool, int]]:
             if getattr(args, "flight_logs", None):
                 from mavreact.vehicle.vehicle import sysid_for_instance
                 onboard = ["--log-dir", os.path.join(os.path.abspath(args.flight_logs), f"vehicle-{sysid_for_instance(i)}")]
+            if args.airframe:
+                onboard += ["--airframe", os.path.abspath(args.airframe)]
             ctls.append(py + ["controller", "--instance", str(i),
                               "--gcs", f"0.0.0.0:{18570 + i},127.0.0.1:{args.gcs_port}"] + bus + signing + onboard)
         instances = [args.instance + k for k in block]

@@ -51,6 +51,44 @@ def param_rows():
     ]
 
 
+# the airframe file's [battery] table: key -> parameter
+AIRFRAME_KEYS = {"cells": "BAT1_N_CELLS", "capacity_mah": "BAT1_CAPACITY", "internal_resistance_ohm": "BAT1_R_INTERNAL",
+                 "v_charged_per_cell_v": "BAT1_V_CHARGED", "v_empty_per_cell_v": "BAT1_V_EMPTY", "source": "BAT1_SOURCE"}
+
+
+def airframe_defaults(path, specs: dict) -> dict:
+    """The pack parameters an airframe TOML's ``[battery]`` table gives (an empty dict without
+    one); an unknown key or a bad value is an error naming the file."""
+    import tomllib
+    from pathlib import Path
+
+    from mavreact.errors import UserError
+    try:
+        data = tomllib.loads(Path(path).read_text())
+    except OSError as exc:
+        raise UserError(f"--airframe {path}: cannot read it ({exc.strerror})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise UserError(f"--airframe {path}: not valid TOML ({exc})") from None
+    table = data.get("battery", {})
+    if not isinstance(table, dict):
+        raise UserError(f"--airframe {path}: 'battery' must be a table")
+    unknown = sorted(set(table) - set(AIRFRAME_KEYS))
+    if unknown:
+        raise UserError(f"--airframe {path}: [battery]: unknown key(s) {', '.join(unknown)} "
+                        f"(known: {', '.join(AIRFRAME_KEYS)})")
+    out = {}
+    for key, value in table.items():
+        name = AIRFRAME_KEYS[key]
+        spec = specs[name]
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise UserError(f"--airframe {path}: [battery] {key} must be a number, got {value!r}")
+        reason = spec.check(float(value))
+        if reason is not None:
+            raise UserError(f"--airframe {path}: [battery] {key}: {reason}")
+        out[name] = spec.coerce(value)
+    return out
+
+
 def terminal(v_oc: float, r_ohm: float, power_w: float) -> tuple[float, float]:
     """(terminal voltage V, current A) delivering ``power_w`` from ``v_oc`` through ``r_ohm``."""
     if power_w <= 0.0:

@@ -200,10 +200,13 @@ class ParamTable:
     """Ordered parameter values with validation; ``version`` counts accepted changes."""
 
     def __init__(self, specs: tuple[ParamSpec, ...] = SPECS, path: str | Path | None = None,
-                 sysid: int = 1) -> None:
+                 sysid: int = 1, defaults: dict | None = None) -> None:
+        """``defaults``: values that replace the built-in defaults (an airframe's battery), before
+        the file at ``path`` is loaded over them."""
         self.specs = {s.name: s for s in specs}
         self.names = [s.name for s in specs]
         self.values = {s.name: s.coerce(s.default) for s in specs}
+        self.values.update(defaults or {})
         self.sysid = sysid  # the vehicle id written in the parameter file (QGC's column 1)
         self.version = 0
         self.path = Path(path) if path is not None else None

@@ -43,7 +43,7 @@ def test_that_every_key_of_the_file_carries_a_comment(toml_text):
 
 
 def test_that_an_unknown_key_is_named(tmp_path, toml_text):
-    path = _write(tmp_path, toml_text + "\nrotor_colour = 3\n")
+    path = _write(tmp_path, "rotor_colour = 3\n" + toml_text)  # a top-level key (the file ends with [battery])
     with pytest.raises(AirframeError, match="unknown key.*rotor_colour") as err:
         load_airframe(path)
     assert str(path) in str(err.value)

@@ -90,3 +90,23 @@ def test_that_com_low_bat_act_returns_at_critical_and_lands_at_emergency(act, ca
     assert ap.calls == calls
     assert [t.split("!")[0] for _, t in texts] == ["Low battery level", "Critical battery level", "Emergency battery level"]
     assert b.arming_refusal() is not None
+
+
+def test_that_the_airframe_battery_table_sets_the_pack_and_params_files_still_win(tmp_path):
+    from mavreact.errors import UserError
+    from mavreact.vehicle.params import SPECS
+    specs = {s.name: s for s in SPECS}
+    af = tmp_path / "quad.toml"
+    af.write_text('name = "q"\n[battery]\ncells = 4\ncapacity_mah = 5000\ninternal_resistance_ohm = 0.05\n')
+    defaults = bat.airframe_defaults(af, specs)
+    assert defaults == {"BAT1_N_CELLS": 4, "BAT1_CAPACITY": 5000.0, "BAT1_R_INTERNAL": 0.05}
+    params_file = tmp_path / "v.params"
+    params_file.write_text("BAT1_CAPACITY 2200\n")
+    t = ParamTable(path=params_file, defaults=defaults)
+    assert t["BAT1_N_CELLS"] == 4 and t["BAT1_CAPACITY"] == 2200.0
+    af.write_text('[battery]\nvolts = 3\n')
+    with pytest.raises(UserError, match="unknown key"):
+        bat.airframe_defaults(af, specs)
+    from sitl.airframe import DEFAULT_AIRFRAME, load_airframe
+    assert load_airframe(DEFAULT_AIRFRAME).name == "paper_quad"  # the plant reads the same file
+    assert bat.airframe_defaults(DEFAULT_AIRFRAME, specs)["BAT1_CAPACITY"] == 10000.0
