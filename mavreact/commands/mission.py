@@ -79,7 +79,6 @@ def _area_file(path):
     """(mission type, items) of an ArduPilot/MAVProxy fence or rally file, None for a mission."""
     from pathlib import Path
 
-    from mavreact.errors import UserError
     from mavreact.mission.files import file_format
     from mavreact.mission.files.area_files import read_area_file
     if file_format(path) != "waypoints":
@@ -88,8 +87,6 @@ def _area_file(path):
         text = Path(path).read_text(encoding="utf-8-sig")
     except (OSError, UnicodeDecodeError):
         return None  # the mission reader says what is wrong
-    if not text.strip():
-        raise UserError(f"{path}: the file is empty")
     return read_area_file(text, str(path))
 
 
