@@ -6,7 +6,17 @@ from __future__ import annotations
 from pathlib import Path
 
 
-def upload_areas(conn, mission_path: Path, out_path: Path) -> str:
+def mission_file_of(mission_path: Path, index: int) -> Path | None:
+    """The mission file vehicle ``index`` flies: the MISSION itself, or with
+    ``--mission-per-vehicle DIR`` the ``index``-th .waypoints/.plan file of DIR (name order)."""
+    path = Path(mission_path)
+    if path.is_dir():
+        files = sorted(p for p in path.iterdir() if p.suffix in (".waypoints", ".plan") and p.is_file())
+        return files[index] if index < len(files) else None
+    return path if path.is_file() else None
+
+
+def upload_areas(conn, mission_path: Path | None, out_path: Path) -> str:
     """Upload the plan's fence and rally items, check them by download, write ``out_path``;
     a sentence saying what went up ("" for a file that is not a .plan). Raises RuntimeError."""
     from mavreact.ground import mission_client
@@ -18,7 +28,7 @@ def upload_areas(conn, mission_path: Path, out_path: Path) -> str:
     )
     from mavreact.mission.files.plan_areas import read_plan_areas, with_areas
 
-    if file_format(mission_path) != "plan":
+    if mission_path is None or Path(mission_path).suffix.lower() != ".plan" or file_format(mission_path) != "plan":
         return ""
     fence, rally = read_plan_areas(Path(mission_path).read_text(encoding="utf-8-sig"), str(mission_path))
     back = {}

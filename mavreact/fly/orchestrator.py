@@ -246,9 +246,10 @@ class Flight:
             home = commands.request_home(conn, retries=1)
             save_mission(s.mission_file, down.items, home or s.home)
             self.say(f"vehicle {s.sysid}: uploaded {len(items)} items in {up.elapsed_s:.2f} s, checked by download")
-            from .areas import upload_areas
+            from .areas import mission_file_of, upload_areas
             try:
-                areas = upload_areas(conn, self.plan.mission_path, s.directory / "fence_rally.plan")
+                areas = upload_areas(conn, mission_file_of(self.plan.mission_path, s.index),
+                                     s.directory / "fence_rally.plan")
             except RuntimeError as exc:
                 raise FlightFailed(f"vehicle {s.sysid}: {exc}") from None
             if areas:

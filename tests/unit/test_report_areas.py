@@ -43,3 +43,14 @@ def test_that_a_flight_without_areas_has_none_and_a_broken_one_says_why(tmp_path
                                                             "geoFence": {"version": 7}}))
     areas, why = load_areas(tmp_path, None)
     assert areas is None and "version 2" in why
+
+
+def test_that_fly_finds_each_vehicles_mission_file(tmp_path):
+    from mavreact.fly.areas import mission_file_of, upload_areas
+    for name in ("b.plan", "a.waypoints", "notes.txt"):
+        (tmp_path / name).write_text("x")
+    assert mission_file_of(tmp_path, 0) == tmp_path / "a.waypoints"  # name order, mission files only
+    assert mission_file_of(tmp_path, 1) == tmp_path / "b.plan" and mission_file_of(tmp_path, 2) is None
+    assert mission_file_of(tmp_path / "a.waypoints", 5) == tmp_path / "a.waypoints"
+    assert upload_areas(None, tmp_path / "a.waypoints", tmp_path / "out.plan") == ""  # nothing to send
+    assert upload_areas(None, None, tmp_path / "out.plan") == "" and not (tmp_path / "out.plan").exists()
