@@ -90,11 +90,37 @@ class VehicleSnapshot:
     fence_breached: bool = False  # ... and not healthy (or FENCE_STATUS breach_status)
     fence_breaches: int | None = None  # FENCE_STATUS breach_count
     fence_action: int | None = None  # GF_ACTION, when the vehicle answered it
+    controller: int | None = None  # RCT_CTRL, when the vehicle answered it (None: the paper's law)
+    ff_rate_max_rad_s: float = 0.5  # RCT_FF_WMAX
+    ff_torque_max_nm: float = 0.5  # RCT_FF_TMAX
 
     @property
-    def rate_bound_rad_s(self) -> float:
-        """The paper's angular-rate bound alpha / k_omega (Theorem 2), rad/s."""
-        return self.alpha_nm / self.k_omega
+    def controller_name(self) -> str:
+        from mavreact.control.controllers import ControllerName
+        try:
+            return ControllerName.from_code(self.controller or 0).value
+        except ValueError:
+            return f"RCT_CTRL={self.controller}"
+
+    def controller_bounds(self) -> dict:
+        """The flying controller's proven bounds (None where it proves none)."""
+        from mavreact.control.controllers import controller_bounds
+        from mavreact.control.feedforward import FeedForward
+        from mavreact.control.gains import Gains
+        try:
+            return controller_bounds(self.controller_name, Gains(alpha=self.alpha_nm, k_omega=self.k_omega),
+                                     FeedForward(rate_max_rad_s=self.ff_rate_max_rad_s,
+                                                 torque_max_nm=self.ff_torque_max_nm))
+        except ValueError:
+            return {"omega_bound_rad_s": None, "torque_bound_nm": None}
+
+    @property
+    def rate_bound_rad_s(self) -> float | None:
+        """The flying controller's angular-rate bound, rad/s: the paper's alpha / k_omega
+        (Theorem 2) for its law, omega_B with feed-forward, None for SE(3)."""
+        if not self.controller:
+            return self.alpha_nm / self.k_omega
+        return self.controller_bounds()["omega_bound_rad_s"]
 
     @property
     def torque_norm_nm(self) -> float | None:

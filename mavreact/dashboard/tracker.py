@@ -34,7 +34,7 @@ RTF_WINDOW_S = 3.0  # real-time factor: sim seconds over wall seconds across thi
 STATUSTEXT_KEPT = 5
 PARAM_RETRY_S = 2.0
 PARAMS_WANTED = ("RCT_ALPHA", "RCT_KW")
-PARAMS_OPTIONAL = ("GF_ACTION",)  # asked a few times only: not every vehicle has them
+PARAMS_OPTIONAL = ("GF_ACTION", "RCT_CTRL", "RCT_FF_WMAX", "RCT_FF_TMAX")  # asked a few times only: not every vehicle has them
 OPTIONAL_TRIES = 3
 GEOFENCE_BIT = 1 << 20  # MAV_SYS_STATUS_GEOFENCE
 MAV_TYPE_GCS = 6
@@ -193,7 +193,9 @@ class TelemetryTracker:
             err_history=tuple(v.err_hist), statustext=tuple(v.statustext),
             link=self._link_snapshot(v, wall_s), fence_enabled=v.fence[0], fence_breached=v.fence[1],
             fence_breaches=v.fence_breaches,
-            fence_action=int(v.params["GF_ACTION"]) if "GF_ACTION" in v.params else None)
+            fence_action=int(v.params["GF_ACTION"]) if "GF_ACTION" in v.params else None,
+            controller=int(v.params["RCT_CTRL"]) if "RCT_CTRL" in v.params else None,
+            ff_rate_max_rad_s=v.params.get("RCT_FF_WMAX", 0.5), ff_torque_max_nm=v.params.get("RCT_FF_TMAX", 0.5))
 
     def _link_snapshot(self, v: _Vehicle, wall_s: float) -> LinkSnapshot:
         horizon = wall_s - RATE_WINDOW_S

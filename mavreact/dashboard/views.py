@@ -147,10 +147,17 @@ def vehicle_lines(v: VehicleSnapshot, width: int) -> list[tuple[int, Text]]:
     lines.append((1, _line(("att  ", "dim"), att)))
     bw = 16
     bound = v.rate_bound_rad_s
-    frac = None if v.rate_rad_s is None else v.rate_rad_s / bound
+    frac = None if v.rate_rad_s is None or bound is None else v.rate_rad_s / bound
     style = "red" if frac is not None and frac > 1.0 else "yellow" if frac is not None and frac > 0.8 else "green"
-    lines.append((1, _line(("rate ", "dim"), f"|ω| {_f(v.rate_rad_s, '5.2f')} rad/s ", (bar(frac, bw), style),
-                           f" {_f(None if frac is None else 100 * frac, '3.0f')}% of α/kω {bound:.2f}")))
+    if bound is None:
+        of = f" {v.controller_name}: no proven bound"
+    else:
+        of = f" {_f(None if frac is None else 100 * frac, '3.0f')}% of {'ω_B' if v.controller else 'α/kω'} {bound:.2f}"
+    lines.append((1, _line(("rate ", "dim"), f"|ω| {_f(v.rate_rad_s, '5.2f')} rad/s ", (bar(frac, bw), style), of)))
+    if v.controller is not None:
+        from mavreact.control.controllers import describe
+        lines.append((3, _line(("ctrl ", "dim"), describe(v.controller_name, v.controller_bounds())
+                               if not v.controller_name.startswith("RCT_CTRL") else v.controller_name)))
     tn = v.torque_norm_nm
     tfrac = None if tn is None else tn / v.alpha_nm
     tstyle = "red" if tfrac is not None and tfrac > 1.0 else "green"

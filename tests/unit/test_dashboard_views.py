@@ -192,3 +192,15 @@ def test_that_the_fence_line_shows_the_state_and_the_action():
     breach = render_vehicle(VehicleSnapshot(1, fence_enabled=True, fence_breached=True, fence_breaches=1,
                                             fence_action=3), width=80).plain
     assert "fence BREACH   breaches 1   action return" in breach
+
+
+def test_that_the_dashboard_names_the_controller_and_its_bound():
+    snap = flying_tracker().snapshot(5.0)
+    v = snap.vehicle(1)
+    ff = dataclasses.replace(snap, vehicles=(dataclasses.replace(v, controller=1),))
+    text = "\n".join(render(render_dashboard(ff, 100, 40), 100, 40))
+    # |ω| = 1.3 rad/s against ω_B = (5 + 3·0.5 + 0.5)/3 = 2.33: 56 %
+    assert " 56% of ω_B 2.33" in text and "reactive-ff |w|<=2.33 |tau|<=14.0" in text
+    se3 = dataclasses.replace(snap, vehicles=(dataclasses.replace(v, controller=2),))
+    text = "\n".join(render(render_dashboard(se3, 100, 40), 100, 40))
+    assert "se3: no proven bound" in text

@@ -161,19 +161,28 @@ def test_that_bounds_come_from_the_vehicle_parameters_and_are_asked_for_until_an
     tr, v, g = TelemetryTracker(), f.Vehicle(1), f.Ground()
     assert tr.params_to_request(0.0) == []  # nothing heard yet
     feed(tr, v, f.heartbeat(), 0.0, g)
-    assert sorted(tr.params_to_request(0.0)) == [(1, "GF_ACTION"), (1, "RCT_ALPHA"), (1, "RCT_KW")]
+    assert sorted(tr.params_to_request(0.0)) == [(1, n) for n in ("GF_ACTION", "RCT_ALPHA", "RCT_CTRL", "RCT_FF_TMAX",
+                                                                   "RCT_FF_WMAX", "RCT_KW")]
     assert tr.params_to_request(0.5) == []  # not asked again at once
     snap = tr.snapshot(0.5).vehicle(1)
     assert (snap.alpha_nm, snap.k_omega, snap.params_from_vehicle) == (5.0, 3.0, False)
     assert snap.rate_bound_rad_s == pytest.approx(5 / 3)  # the paper's case 1 bound
     feed(tr, v, f.param_value("RCT_ALPHA", 6.0), 1.0, g)
-    assert tr.params_to_request(2.5) == [(1, "RCT_KW"), (1, "GF_ACTION")]  # retried, only what is missing
+    optional = [(1, "GF_ACTION"), (1, "RCT_CTRL"), (1, "RCT_FF_WMAX"), (1, "RCT_FF_TMAX")]
+    assert tr.params_to_request(2.5) == [(1, "RCT_KW")] + optional  # retried, only what is missing
     feed(tr, v, f.param_value("RCT_KW", 2.0), 3.0, g)
-    assert tr.params_to_request(10.0) == [(1, "GF_ACTION")]  # an optional one: three tries, then no more
+    assert tr.params_to_request(10.0) == optional  # optional ones: three tries, then no more
     assert tr.params_to_request(20.0) == []
     snap = tr.snapshot(3.0).vehicle(1)
     assert snap.params_from_vehicle
     assert snap.rate_bound_rad_s == pytest.approx(3.0)
+    # the controller flying decides the bound: with feed-forward ω_B, SE(3) none
+    feed(tr, v, f.param_value("RCT_CTRL", 1.0), 21.0, g)
+    snap = tr.snapshot(21.0).vehicle(1)
+    assert snap.controller_name == "reactive-ff"
+    assert snap.rate_bound_rad_s == pytest.approx((6.0 + 2.0 * 0.5 + 0.5) / 2.0)
+    feed(tr, v, f.param_value("RCT_CTRL", 2.0), 22.0, g)
+    assert tr.snapshot(22.0).vehicle(1).rate_bound_rad_s is None
 
 
 def test_that_commanded_wrench_and_tracking_error_come_from_named_values():
