@@ -1,7 +1,8 @@
 """What ``mavreact compare`` flies: the paper's cases, a steady circle, or a mission file.
 
 - ``case1``, ``case2``: the paper's cases exactly as ``mavreact reproduce`` flies them (rest
-  start at the origin; case 2 with its noise unless ``--noise`` says otherwise).
+  start at the origin; case 2 with its noise unless ``--noise`` says otherwise). Case 2 is a
+  circle: its errors are taken after the first 20 s, as the circles' are.
 - ``circle:R,V``: a circle of radius R m at V m/s in the paper's case 2 form (10 m up, no yaw
   control), started *on* the circle at its velocity, level, for 60 s; the errors are taken
   after the first 20 s, when the start has died out (the steady state).
@@ -46,6 +47,8 @@ class Scenario:
             out.update(mission=str(self.mission_path), errors="in flight (landing descent left out)")
         else:
             out.update(start="rest at the origin, level")
+            if self.error_after_s:
+                out["errors"] = f"after the first {self.error_after_s:g} s"
         return out
 
 
@@ -73,7 +76,8 @@ def scenario(spec: str, noise_psd: float | None = None, duration_s: float | None
         case = get_case(spec)
         if duration_s is not None:
             case = dataclasses.replace(case, duration_s=duration_s)
-        return Scenario(spec, "case", case.noise_psd if noise_psd is None else noise_psd, case=case)
+        after = CIRCLE_STEADY_AFTER_S if spec == "case2" and case.duration_s > CIRCLE_STEADY_AFTER_S else 0.0
+        return Scenario(spec, "case", case.noise_psd if noise_psd is None else noise_psd, after, case=case)
     if spec.startswith("circle:"):
         r, v = parse_circle(spec)
         case = circle_case(r, v, duration_s or CIRCLE_DURATION_S)
