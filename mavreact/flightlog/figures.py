@@ -161,7 +161,7 @@ def attitude(flight: Flight, sig: Signals, path: Path) -> Path:
 def angular_rate(flight: Flight, sig: Signals, path: Path) -> Path:
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(10, 5))
-    bound = sig.alpha_nm / sig.k_omega
+    bound = sig.rate_bound_rad_s
     if sig.rate is not None:
         t, w = sig.rate.t, sig.rate.v
         for i, name in enumerate(("ω_x", "ω_y", "ω_z")):
@@ -170,8 +170,12 @@ def angular_rate(flight: Flight, sig: Signals, path: Path) -> Path:
         ax.set_title(f"body rates (from {sig.rate_source})")
     else:
         _missing(ax, "body rates")
-    peak = float(np.linalg.norm(sig.rate.v, axis=1).max()) if sig.rate is not None and len(sig.rate) else bound
-    _bound_lines(ax, peak, ((bound, "--", f"α/k_ω = {bound:.3g} rad/s"),))
+    peak = float(np.linalg.norm(sig.rate.v, axis=1).max()) if sig.rate is not None and len(sig.rate) else (bound or 1.0)
+    if bound is not None:
+        what = "α/k_ω" if sig.controller == "reactive" else "ω_B"
+        _bound_lines(ax, peak, ((bound, "--", f"{sig.controller}: {what} = {bound:.3g} rad/s"),))
+    else:
+        ax.text(0.01, 0.97, f"{sig.controller}: no proven rate bound", transform=ax.transAxes, va="top", fontsize=8)
     ax.set_xlabel("sim time (s)")
     ax.set_ylabel("body rate FRD (rad/s)")
     ax.legend(loc="upper right", fontsize=8)

@@ -49,6 +49,14 @@ class Signals:
     motors: Series | None
     alpha_nm: float
     k_omega: float
+    controller: str = "reactive"  # the controller that flew (law.csv ctrl, else RCT_CTRL)
+    bounds: dict | None = None  # its proven omega_bound_rad_s / torque_bound_nm (None: none)
+
+    @property
+    def rate_bound_rad_s(self) -> float | None:
+        if self.bounds is None:
+            return self.alpha_nm / self.k_omega
+        return self.bounds.get("omega_bound_rad_s")
 
 
 def signals(flight: Flight) -> Signals:
@@ -90,7 +98,13 @@ def signals(flight: Flight) -> Signals:
         thrust = Series(truth["t"], truth["thrust"])
         torque_source = "truth.csv"
     return Signals(error, error_source, position, attitude, rate, rate_source, torque, thrust, torque_source,
-                   tlog.motors if tlog else None, alpha, k_omega)
+                   tlog.motors if tlog else None, alpha, k_omega, *_flown_controller(flight))
+
+
+def _flown_controller(flight: Flight) -> tuple[str, dict | None]:
+    c = controller_summary(flight)
+    first = c["controller"].split(",")[0]
+    return c["controller"], c["controller_bounds"].get(first)
 
 
 def _error(flight: Flight, position: Series | None) -> tuple[Series | None, str | None]:
