@@ -4,8 +4,10 @@ from __future__ import annotations
 import dataclasses
 import math
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
+
+from .sensor_models import SensorSpec, sensor_spec_from_dict
 
 AIRFRAMES_DIR = Path(__file__).parent / "airframes"
 DEFAULT_AIRFRAME = AIRFRAMES_DIR / "paper_quad.toml"
@@ -31,9 +33,14 @@ class Airframe:
     rotor_speed_min_rad_s: float
     rotor_speed_max_rad_s: float
     motor_time_constant_s: float
+    sensors: SensorSpec = field(default_factory=SensorSpec)  # the [sensors] table: error models
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
+            if f.name == "sensors":
+                if not isinstance(self.sensors, SensorSpec):
+                    raise AirframeError("sensors must be a [sensors] table")
+                continue
             if f.name == "name":
                 if not isinstance(self.name, str) or not self.name:
                     raise AirframeError("name must be a non-empty string")
@@ -69,12 +76,13 @@ class Airframe:
         return dataclasses.replace(self, **changes)
 
 
-FIELD_NAMES = tuple(f.name for f in dataclasses.fields(Airframe))
+FIELD_NAMES = tuple(f.name for f in dataclasses.fields(Airframe) if f.name != "sensors")
+OPTIONAL_TABLES = ("sensors",)
 
 
 def airframe_from_dict(data: dict, source: str = "airframe") -> Airframe:
     """Build an airframe from a mapping; unknown and missing keys are named."""
-    unknown = sorted(set(data) - set(FIELD_NAMES))
+    unknown = sorted(set(data) - set(FIELD_NAMES) - set(OPTIONAL_TABLES))
     missing = [k for k in FIELD_NAMES if k not in data]
     problems = []
     if unknown:
@@ -84,7 +92,11 @@ def airframe_from_dict(data: dict, source: str = "airframe") -> Airframe:
     if problems:
         raise AirframeError(f"{source}: " + "; ".join(problems))
     try:
-        return Airframe(**{k: data[k] for k in FIELD_NAMES})
+        sensors = sensor_spec_from_dict(data["sensors"], source) if "sensors" in data else SensorSpec()
+    except ValueError as exc:
+        raise AirframeError(str(exc)) from None
+    try:
+        return Airframe(**{k: data[k] for k in FIELD_NAMES}, sensors=sensors)
     except AirframeError as exc:
         raise AirframeError(f"{source}: {exc}") from None
 

@@ -34,6 +34,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="write 100 Hz ground truth CSV to FILE (FILE.part while running)")
     p.add_argument("--sensor-noise", action="store_true",
                    help="add seeded white noise to HIL_SENSOR and HIL_GPS (never to HIL_STATE_QUATERNION)")
+    p.add_argument("--sensors", choices=("ideal", "realistic"), default="ideal",
+                   help="sensor readings: 'ideal' (exact) or 'realistic' (the airframe's [sensors] error models: IMU "
+                        "noise, bias random walk and turn-on bias, magnetometer noise and hard iron, baro noise "
+                        "and drift, GPS Gauss-Markov wander; seeded by --seed) (default ideal)")
     p.add_argument("--odometry", action="store_true",
                    help="also send the ground truth as ODOMETRY (float32 local NED position and velocity) every "
                         "exchange, before HIL_STATE_QUATERNION, whose integer fields quantise them to ~1 cm and 1 cm/s")
@@ -86,6 +90,7 @@ def config_from_args(args: argparse.Namespace):
             seed=args.seed,
             truth_csv=truth,
             sensor_noise=args.sensor_noise,
+            sensors=args.sensors,
             odometry=args.odometry,
         )
     except SitlError:

@@ -19,12 +19,14 @@ from .fastpath import motors_steps
 from .geodesy import DEFAULT_HOME, Home
 from .local_geodetic import LocalGeodetic
 from .model import PlantParams, rotor_wrench
-from .sensors import GpsSample, SensorNoise, imu_sample, metres_per_degree
+from .sensor_models import RealisticSensors
+from .sensors import GpsSample, SensorNoise, imu_sample, metres_per_degree, specific_force_frd
 from .truth_log import TRUTH_RATE_HZ, TruthLog
 from .wire import Controls, Encoder
 
 SIM_COMPONENT_ID = 51  # MAV_COMP_ID_USER27, the component id jMAVSim uses for the simulator
 GPS_RATE_HZ = 10.0
+SENSOR_MODES = ("ideal", "realistic")
 MIN_NORM = 1e-9
 
 
@@ -43,6 +45,7 @@ class SitlConfig:
     seed: int = 0
     truth_csv: Path | None = None
     sensor_noise: bool = False
+    sensors: str = "ideal"  # "ideal" (exact readings) or "realistic" (the airframe's [sensors] error models)
     odometry: bool = False
     host: str = "127.0.0.1"
     lost_timeout_s: float = 1.0
@@ -86,6 +89,8 @@ class SitlConfig:
         p = self.initial_pos_ned_m
         if len(p) != 3 or not all(math.isfinite(v) for v in p):
             raise ValueError(f"--initial-position: expected three finite numbers N,E,D, got {p}")
+        if self.sensors not in SENSOR_MODES:
+            raise ValueError(f"--sensors: expected one of {', '.join(SENSOR_MODES)}, got {self.sensors!r}")
         if p[2] > 0.0:
             raise ValueError(f"--initial-position: D = {p[2]:g} m is below the ground (D must be <= 0)")
         h = self.home
@@ -125,13 +130,19 @@ class Exchange:
         self.encoder = Encoder(config.sysid, SIM_COMPONENT_ID)
         self.geo = LocalGeodetic(config.home)
         self.noise = SensorNoise(config.seed) if config.sensor_noise else None
+        self.realistic = None
+        gps_rate_hz = GPS_RATE_HZ
+        if config.sensors == "realistic":
+            self.realistic = RealisticSensors(config.airframe.sensors, self.period_us * 1e-6, config.seed)
+            gps_rate_hz = config.airframe.sensors.gps_rate_hz
         self._m_per_deg = metres_per_degree(config.home.lat_deg)
-        self.gps_period_us = round(1e6 / GPS_RATE_HZ)
+        self.gps_period_us = round(1e6 / gps_rate_hz)
         self.next_gps_us = 0
         self.truth = truth
         self.truth_period_us = round(1e6 / TRUTH_RATE_HZ)
         self.next_truth_us = 0
         self.last_controls = (0.0, 0.0, 0.0, 0.0)
+        self._v_prev = None  # velocity at the previous exchange (the realistic IMU's delta velocity)
         self._log_truth(0)
         self.frames = self._build_frames()
 
@@ -145,6 +156,7 @@ class Exchange:
             return False
         u1, u2, u3, u4 = self.last_controls = sanitize_controls(controls.controls)
         p, dt = self.params, self.dt_s
+        self._v_prev = (self.x[7], self.x[8], self.x[9])
         if self.truth is None:
             self.x = motors_steps(self.x, u1, u2, u3, u4, p, dt, self.substeps)
         else:
@@ -173,6 +185,15 @@ class Exchange:
         home_alt = self.config.home.alt_m
         imu = imu_sample(x, thrust, p.mass, p.g, home_alt)
         acc_true = imu.acc_frd_m_s2
+        if self.realistic is not None:
+            vp = self._v_prev
+            if vp is not None:
+                # a real IMU integrates: the specific force of the velocity change over the
+                # exchange, which also carries the ground's impulse at touchdown
+                k = 1e6 / self.period_us
+                imu = imu._replace(acc_frd_m_s2=specific_force_frd(
+                    q, ((x[7] - vp[0]) * k, (x[8] - vp[1]) * k, (x[9] - vp[2]) * k), p.g))
+            imu = self.realistic.imu(imu)
         if self.noise is not None:
             imu = self.noise.imu(imu)
         out = enc.hil_sensor(t, imu.acc_frd_m_s2, imu.gyro_frd_rad_s, imu.mag_frd_gauss,
@@ -181,9 +202,17 @@ class Exchange:
         vel = (x[7], x[8], x[9])
         if t >= self.next_gps_us:
             gps = GpsSample(lat, lon, alt, vel)
+            r = self.realistic
+            if r is not None:
+                gps = r.gps(gps, *self._m_per_deg)
             if self.noise is not None:
                 gps = self.noise.gps(gps, *self._m_per_deg)
-            out += enc.hil_gps(t, gps.lat_deg, gps.lon_deg, gps.alt_m, gps.vel_ned_m_s)
+            if r is None:
+                out += enc.hil_gps(t, gps.lat_deg, gps.lon_deg, gps.alt_m, gps.vel_ned_m_s)
+            else:
+                spec = r.spec
+                out += enc.hil_gps(t, gps.lat_deg, gps.lon_deg, gps.alt_m, gps.vel_ned_m_s, r.eph_cm, r.epv_cm,
+                                   spec.gps_satellites, spec.gps_fix_type)
             while self.next_gps_us <= t:
                 self.next_gps_us += self.gps_period_us
         if self.config.odometry:

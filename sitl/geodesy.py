@@ -88,3 +88,13 @@ def ned_to_geodetic(north_m: float, east_m: float, down_m: float, home: Home) ->
             break
         up -= err
     return (lat, lon, home.alt_m - down_m)
+
+
+def metres_per_degree(lat_deg: float) -> tuple[float, float]:
+    """Approximate metres per degree of latitude and of longitude at a latitude (WGS-84)."""
+    lat = math.radians(lat_deg)
+    a, e2 = 6378137.0, 6.69437999014e-3
+    w = math.sqrt(1.0 - e2 * math.sin(lat) ** 2)
+    m_lat = math.pi / 180.0 * a * (1.0 - e2) / w ** 3
+    m_lon = math.pi / 180.0 * a * math.cos(lat) / w
+    return m_lat, m_lon

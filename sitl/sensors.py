@@ -19,6 +19,8 @@ import math
 import random
 from typing import NamedTuple
 
+from .geodesy import metres_per_degree  # noqa: F401  (re-exported: the simulator's GPS noise uses it)
+
 # Earth's field at PX4's Zurich home, gauss, NED (declination ~5 deg east, inclination ~64 deg).
 MAG_FIELD_NED_GAUSS = (0.21, 0.018, 0.43)
 
@@ -166,13 +168,3 @@ class SensorNoise:
             s.alt_m + gauss(0.0, sg.gps_vertical_m),
             self._vec(s.vel_ned_m_s, sg.gps_velocity_m_s),
         )
-
-
-def metres_per_degree(lat_deg: float) -> tuple[float, float]:
-    """Approximate metres per degree of latitude and of longitude at a latitude (WGS-84)."""
-    lat = math.radians(lat_deg)
-    a, e2 = 6378137.0, 6.69437999014e-3
-    w = math.sqrt(1.0 - e2 * math.sin(lat) ** 2)
-    m_lat = math.pi / 180.0 * a * (1.0 - e2) / w ** 3
-    m_lon = math.pi / 180.0 * a * math.cos(lat) / w
-    return m_lat, m_lon

@@ -216,7 +216,7 @@ class Encoder:
             abs_pressure_hpa, 0.0, pressure_alt_m, temperature_c, fields_updated, 0))
 
     def hil_gps(self, time_usec: int, lat_deg: float, lon_deg: float, alt_m: float, vel_ned_m_s,
-                eph: int = 100, epv: int = 100, satellites: int = 10) -> bytes:
+                eph: int = 100, epv: int = 100, satellites: int = 10, fix_type: int = GPS_FIX_3D) -> bytes:
         vn, ve, vd = vel_ned_m_s
         ground_speed = math.hypot(vn, ve)
         if ground_speed > 0.01:
@@ -226,7 +226,7 @@ class Encoder:
         return self.frame(MSG_ID_HIL_GPS, _HIL_GPS.pack(
             time_usec, _i32(lat_deg * 1e7), _i32(lon_deg * 1e7), _i32(alt_m * 1000.0), eph, epv,
             _u16(ground_speed * 100.0), _i16(vn * 100.0), _i16(ve * 100.0), _i16(vd * 100.0), cog,
-            GPS_FIX_3D, satellites, 0, 0))
+            fix_type, satellites, 0, 0))
 
     def hil_state_quaternion(self, time_usec: int, q_nb, rates_frd_rad_s, lat_deg: float, lon_deg: float,
                              alt_m: float, vel_ned_m_s, acc_frd_m_s2) -> bytes:

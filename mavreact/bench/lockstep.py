@@ -5,7 +5,10 @@ It starts ``mavreact sitl --speed max`` and ``mavreact controller --fly-setpoint
 ``--sim-seconds`` of sim time, and reads the controller's per-exchange wall timings.
 ``round_trip_us`` is the wall time between consecutive states at the controller: one full
 lockstep cycle (controller compute + both transports + the simulator's physics step).
-``controller_us`` is the controller's part (state in -> controls out). ``final_error_mm`` is
+``controller_us`` is the controller's part (frames in, sensor fusion included, -> controls out).
+``--sensors realistic --estimator ekf`` measures the loop flying on the EKF: the set-point is then
+taken once the EKF's pre-arm checks pass (about 11 s of sim time), and ``final_error_mm``
+compares an estimate-fed flight with the truth-fed in-process one (not a fidelity figure). ``final_error_mm`` is
 the distance between where the two-process flight ends and where the same case, flown in one
 process on sitl's motors model at the same rates, ends.
 """
@@ -30,6 +33,8 @@ def add_arguments(parser) -> None:
                         help="pin both processes to one CPU (they alternate in lockstep: no cross-core wake-ups)")
     parser.add_argument("--odometry", action="store_true",
                         help="the simulator also sends float32 ODOMETRY, which the controller flies on")
+    from mavreact.estimation.options import add_arguments as add_estimation_arguments
+    add_estimation_arguments(parser, sensors="ideal", estimator="truth")
 
 
 def _percentile(values: list[float], q: float) -> float:
@@ -91,14 +96,15 @@ def run(args) -> dict:
     py = [sys.executable, "-m", "mavreact"]
     with tempfile.TemporaryDirectory(prefix="mavreact-bench-") as tmp:
         timing = os.path.join(tmp, "timing.json")
-        sim = subprocess.Popen(py + ["sitl", "--instance", str(i), "--speed", "max", "--rate", f"{args.rate:g}"]
-                               + (["--odometry"] if args.odometry else []),
+        sim = subprocess.Popen(py + ["sitl", "--instance", str(i), "--speed", "max", "--rate", f"{args.rate:g}",
+                                     "--sensors", args.sensors] + (["--odometry"] if args.odometry else []),
                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
         ctl = None
         try:
             ctl = subprocess.Popen(py + ["controller", "--instance", str(i), "--gcs", f"127.0.0.1:{18570 + i}",
                                          "--api", "none", "--fly-setpoint", ",".join(f"{v:g}" for v in SETPOINT),
-                                         "--exit-after", f"{args.sim_seconds:g}", "--timing", timing],
+                                         "--exit-after", f"{args.sim_seconds:g}", "--timing", timing,
+                                         "--estimator", args.estimator],
                                    stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)
             if args.pin:
                 from mavreact.vehicle.launcher import pin
@@ -134,6 +140,8 @@ def run(args) -> dict:
     err_wire_mm = None if final is None else 1000.0 * sum((a - b) ** 2 for a, b in zip(final, ref_wire)) ** 0.5
     return {
         "rtf": round(sim_s / wall_s, 2),
+        "sensors": args.sensors,
+        "estimator": args.estimator,
         "pinned_to_one_cpu": bool(args.pin),
         "target_rtf": TARGET_RTF,
         "exchange_hz": round((len(arrivals) - 1) / wall_s, 1),

@@ -28,6 +28,13 @@ def register(sub) -> None:
     p.add_argument("--law-csv", metavar="FILE",
                    help="log the law's reference, position and commanded thrust/torque at 50 Hz of sim time "
                         "(FILE.part while running; what the report's tracking error uses)")
+    p.add_argument("--estimator", choices=("truth", "ekf"), default=None,
+                   help="what the law flies on: 'truth' (the simulator's HIL_STATE_QUATERNION) or 'ekf' (the "
+                        "error-state EKF on HIL_SENSOR and HIL_GPS); sets the parameter EKF2_EN for this run "
+                        "(default: EKF2_EN, 0 = truth)")
+    p.add_argument("--estimator-csv", metavar="FILE",
+                   help="log the EKF's estimate, sigmas, innovations and test ratios at 50 Hz of sim time "
+                        "(FILE.part while running; what the report draws against truth.csv)")
     p.add_argument("--signing-key", metavar="FILE",
                    help="MAVLink 2 signing on the ground links: sign everything sent, accept commands, "
                         "mission/parameter writes and set-points only when signed with this key (FILE: 32 raw "
@@ -105,6 +112,14 @@ def build_vehicle(args):
             raise UserError(f"--params {args.params}: cannot save parameter changes there "
                             f"({where} is not a writable directory)")
     params = ParamTable(path=args.params) if args.params else ParamTable()
+    estimator = getattr(args, "estimator", None)
+    if estimator is not None:  # for this run only: not saved to --params
+        params.values["EKF2_EN"] = 1.0 if estimator == "ekf" else 0.0
+    estimator_csv = getattr(args, "estimator_csv", None)
+    if estimator_csv:
+        where = _unwritable_dir(estimator_csv)
+        if where:
+            raise UserError(f"--estimator-csv {estimator_csv}: {where} is not a writable directory")
     law_csv = getattr(args, "law_csv", None)
     if law_csv:
         where = _unwritable_dir(law_csv)
@@ -148,6 +163,17 @@ def build_vehicle(args):
         except OSError as exc:
             vehicle.close()
             raise UserError(f"--law-csv {law_csv}: cannot write {law_csv}.part ({exc.strerror})") from None
+    if estimator_csv:
+        if vehicle.estimator.kind != "ekf":
+            vehicle.close()
+            raise UserError("--estimator-csv: the vehicle flies on ground truth (use --estimator ekf)")
+        from mavreact.estimation.log import EstimatorLog
+        try:
+            vehicle.estimator_log = EstimatorLog(estimator_csv)
+        except OSError as exc:
+            vehicle.close()
+            raise UserError(f"--estimator-csv {estimator_csv}: cannot write {estimator_csv}.part "
+                            f"({exc.strerror})") from None
     return vehicle
 
 

@@ -38,6 +38,8 @@ def register(sub) -> None:
     p.add_argument("--signing-key", metavar="FILE",
                    help="MAVLink 2 signing key for every controller and fly's own links (32 raw bytes, 64 hex "
                         "digits or a passphrase line)")
+    from mavreact.estimation.options import add_arguments as add_estimation_arguments
+    add_estimation_arguments(p, sensors="realistic", estimator="ekf")
     from mavreact.bus.session import add_bus_arguments
     add_bus_arguments(p)  # the router the controllers are clients of (started if none answers, stopped at the end)
     p.set_defaults(func=run)

@@ -31,6 +31,8 @@ def register(sub) -> None:
     p.add_argument("--signing-key", metavar="FILE",
                    help="MAVLink 2 signing key for every controller (32 raw bytes, 64 hex digits or a passphrase "
                         "line): they sign what they send and refuse unsigned commands and writes")
+    from mavreact.estimation.options import add_arguments as add_estimation_arguments
+    add_estimation_arguments(p, sensors="realistic", estimator="ekf")
     from mavreact.bus.session import add_bus_arguments
     add_bus_arguments(p)  # the router the controllers are clients of (started if none answers)
     p.set_defaults(func=run)
@@ -75,9 +77,11 @@ def plan(args) -> list[tuple[str, list[str], bool, int]]:
                          "--initial-position", f"0,{k * args.spacing:g},0"]
             if args.airframe:
                 sitl += ["--airframe", args.airframe]
+            sitl += ["--sensors", getattr(args, "sensors", "realistic"), "--seed", str(k)]
             sims.append(sitl)
             ctls.append(py + ["controller", "--instance", str(i),
-                              "--gcs", f"0.0.0.0:{18570 + i},127.0.0.1:{args.gcs_port}"] + bus + signing)
+                              "--gcs", f"0.0.0.0:{18570 + i},127.0.0.1:{args.gcs_port}",
+                              "--estimator", getattr(args, "estimator", "ekf")] + bus + signing)
         instances = [args.instance + k for k in block]
         children.append((group_name("sitl", instances), joined_argv(sims), False, cpu))
         children.append((group_name("controller", instances), joined_argv(ctls), True, cpu))

@@ -244,6 +244,12 @@ def write_report(directory: str | Path, out_dir: str | Path | None = None, sysid
     sig = signals(flight)
     summary = summarize(flight, sig)
     summary["figures"] = [p.name for p in draw_all(flight, sig, out)]
+    from . import estimation
+    est = estimation.load_estimator(flight.directory)  # the EKF's own log, when it flew on one
+    summary["estimator"] = estimation.summary(est, flight.truth, flight.law)
+    if est is not None and flight.truth is not None and len(est["t"]):
+        from .figures import _pyplot
+        summary["figures"] += [p.name for p in estimation.draw(est, flight.truth, out, _pyplot())]
     summary["warnings"] = flight.warnings
     tmp = out / ".summary.json.tmp"
     tmp.write_text(json.dumps(_finite(summary), indent=2) + "\n")

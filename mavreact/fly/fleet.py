@@ -46,6 +46,10 @@ class VehicleSpec:
         return self.directory / "law.csv"
 
     @property
+    def estimator_csv(self) -> Path:
+        return self.directory / "estimator.csv"
+
+    @property
     def mission_file(self) -> Path:
         return self.directory / "mission.waypoints"
 
@@ -92,12 +96,15 @@ def _home_arg(home: Home) -> str:
     return f"{home.lat_deg:.9f},{home.lon_deg:.9f},{home.alt_m:.3f}"
 
 
-def sitl_argv(spec: VehicleSpec, speed: str, python: str = sys.executable) -> list[str]:
+def sitl_argv(spec: VehicleSpec, speed: str, python: str = sys.executable, sensors: str = "ideal") -> list[str]:
     return [python, "-m", "mavreact", "sitl", "--instance", str(spec.instance), "--speed", speed,
-            "--home", _home_arg(spec.home), "--truth-csv", str(spec.truth_csv)]
+            "--home", _home_arg(spec.home), "--truth-csv", str(spec.truth_csv), "--sensors", sensors,
+            "--seed", str(spec.index)]
 
 
-def controller_argv(spec: VehicleSpec, python: str = sys.executable, extra: Sequence[str] = ()) -> list[str]:
+def controller_argv(spec: VehicleSpec, python: str = sys.executable, extra: Sequence[str] = (),
+                    estimator: str = "truth") -> list[str]:
     """The controller of ``spec``; ``extra``: the bus and signing options every controller gets."""
+    own = ["--estimator", estimator] + (["--estimator-csv", str(spec.estimator_csv)] if estimator == "ekf" else [])
     return [python, "-m", "mavreact", "controller", "--instance", str(spec.instance), "--home", _home_arg(spec.home),
-            "--law-csv", str(spec.law_csv), *extra]
+            "--law-csv", str(spec.law_csv), *own, *extra]

@@ -42,6 +42,8 @@ class FlyPlan:
     signing_key: bytes | None = None  # fly's own ground links sign with it
     signing_key_path: str | None = None
     vehicle_missions: tuple = ()  # --mission-per-vehicle: one MissionFile per vehicle, flown as written
+    sensors: str = "realistic"  # the simulators' --sensors
+    estimator: str = "ekf"  # the controllers' --estimator
 
 
 def bus_plan(args) -> tuple[list[str], str | None]:
@@ -202,7 +204,8 @@ def plan_from_args(args) -> FlyPlan:
     out = Path(args.out) if args.out else default_out_dir()
     check_out_dir(out)
     return FlyPlan(mission_path, mission, args.vehicles, speed, dashboard, out, args.instance, args.spacing,
-                   tuple(bus + signing), router_endpoint, key, key_path, tuple(vehicle_missions))
+                   tuple(bus + signing), router_endpoint, key, key_path, tuple(vehicle_missions),
+                   getattr(args, "sensors", "realistic"), getattr(args, "estimator", "ekf"))
 
 
 def per_vehicle_missions(args) -> tuple[Path, list]:

@@ -41,7 +41,7 @@ from .progress import FleetProgress, MissionProgress, State
 from .summary import FlightResult, Outcome, VehicleResult
 
 READY_TIMEOUT_S = 30.0  # wall: python start-up on a loaded machine is slow
-ARM_RETRY_S = 5.0
+ARM_RETRY_S = 30.0  # wall s; on the EKF arming waits for its pre-arm checks (about 11 s of sim time)
 POLL_S = 0.1
 GCS_HEARTBEAT_S = 1.0
 MAX_MESSAGES_PER_PUMP = 5000
@@ -111,10 +111,12 @@ class Flight:
             specs = [self.specs[k] for k in block]
             instances = [s.instance for s in specs]
             self.children.append(self.launcher.add(
-                group_name("sitl", instances), joined_argv([sitl_argv(s, self.plan.speed) for s in specs]), False,
+                group_name("sitl", instances), joined_argv([sitl_argv(s, self.plan.speed, sensors=self.plan.sensors)
+                                                  for s in specs]), False,
                 cpu=cpu))
             self.children.append(self.launcher.add(
-                group_name("controller", instances), joined_argv([controller_argv(s, extra=extra) for s in specs]),
+                group_name("controller", instances), joined_argv([controller_argv(s, extra=extra, estimator=self.plan.estimator)
+                                                        for s in specs]),
                 False, cpu=cpu))
         self.launcher.start_all()
         self.say(f"started {len(self.specs)} simulator(s) and controller(s) at speed {self.plan.speed} "

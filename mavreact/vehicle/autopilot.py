@@ -67,6 +67,7 @@ class Autopilot:
         self._landed_since: float | None = None
         self._armed_at_s: float = 0.0
         self._disarm_after_landing = True
+        self.preflight_check = None  # callable() -> reason the estimator refuses arming, or None
 
     # ---------------------------------------------------------------- helpers
     @property
@@ -116,6 +117,10 @@ class Autopilot:
             return MavResult.ACCEPTED, ""
         if not force and (not sim_alive or self.state is None):
             return MavResult.DENIED, "arming denied: no fresh state from the sim link"
+        if not force and self.preflight_check is not None:
+            reason = self.preflight_check()
+            if reason is not None:
+                return MavResult.DENIED, reason
         self.armed = True
         self._armed_at_s = self.t_s
         self.arm_point_ned_m = self._pos()

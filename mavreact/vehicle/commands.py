@@ -13,6 +13,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from . import codec
 from .autopilot import MavResult
+from .faults import inject_failure
 from .modes import MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, FlightMode, mode_from_px4
 from .telemetry import MSG_NAME
 
@@ -180,6 +181,7 @@ TABLE = {
     mavlink.MAV_CMD_REQUEST_MESSAGE: request_message,
     mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: request_capabilities,
     mavlink.MAV_CMD_GET_HOME_POSITION: get_home_position,
+    mavlink.MAV_CMD_INJECT_FAILURE: inject_failure,
 }
 
 # commands offered to the mission service first (it answers them when it handles them)

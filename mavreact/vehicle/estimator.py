@@ -100,11 +100,23 @@ class Estimator:
     ``last`` is the latest noise-free state, ``estimate`` the one the law used.
     """
 
+    kind = "truth"
+    health = None  # the EKF's health (mavreact.estimation.health); the truth has none to report
+
     def __init__(self, origin: Home, noise=None) -> None:
         self.frame = LocalFrame(origin)
         self.noise = noise
         self.last: VehicleState | None = None
         self.estimate: VehicleState | None = None
+
+    def on_hil_sensor(self, msg) -> None:
+        """The truth estimator reads no sensor (the EKF's ``EkfEstimator`` does)."""
+
+    def on_hil_gps(self, msg) -> None:
+        """The truth estimator reads no sensor."""
+
+    def truth(self) -> VehicleState | None:
+        return self.last
 
     def update(self, msg, odometry=None) -> VehicleState:
         """The state of one HIL_STATE_QUATERNION (refined by the ODOMETRY of the same exchange)."""

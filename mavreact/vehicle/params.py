@@ -18,6 +18,7 @@ from pathlib import Path
 
 from mavreact.control.gains import Gains, Saturation, ThrustLaw
 from mavreact.control.mixer import PAPER_QUAD_GEOMETRY, MixerGeometry
+from mavreact.estimation.params import SPECS as _ESTIMATOR_SPECS
 from mavreact.errors import UserError
 
 MAV_PARAM_TYPE_REAL32 = 9
@@ -81,7 +82,7 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("COM_DL_LOSS_T", 10.0, 0.0, 300.0, "s",
               "ground-station heartbeat loss before a mission/offboard flight returns (wall time; 0: off)"),
     ParamSpec("LNDMC_Z_VEL_MAX", 0.25, 0.01, 5.0, "m/s", "vertical speed below which a landing is touchdown"),
-)
+) + tuple(ParamSpec(*row) for row in _ESTIMATOR_SPECS)  # EKF2_*, COM_ARM_EKF_*, SYS_FAILURE_EN
 
 
 class SetResult(enum.Enum):

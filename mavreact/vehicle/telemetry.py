@@ -28,6 +28,11 @@ _SENSORS = (mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO | mavlink.MAV_SYS_STATUS_SENSO
             | mavlink.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL | mavlink.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL
             | mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS)
 
+# the bits the EKF's health decides (mavreact.estimation.health.EstimatorHealth.sensor_health_bits)
+_EKF_SENSOR_BITS = (mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO | mavlink.MAV_SYS_STATUS_SENSOR_3D_ACCEL
+                    | mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG | mavlink.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
+                    | mavlink.MAV_SYS_STATUS_SENSOR_GPS | mavlink.MAV_SYS_STATUS_AHRS)
+
 CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
                 | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
                 | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
@@ -69,12 +74,19 @@ def sys_status(src):
     ground datagrams' frames that did not parse (c%); ``errors_count1..4``: unparsable ground
     frames, frames with unusable content, writes refused by signing, bad sim-link frames."""
     health = _SENSORS if src.sim_alive() else 0
+    present = _SENSORS
+    est_health = getattr(getattr(src, "estimator", None), "health", None)
+    if est_health is not None:  # on the EKF: the sensors' and the estimate's own health bits
+        present |= mavlink.MAV_SYS_STATUS_AHRS
+        health = (health & ~_EKF_SENSOR_BITS) | (est_health.sensor_health_bits() if health else 0)
+        if not est_health.position_valid:
+            health &= ~mavlink.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL
     links = getattr(src, "links", ())
     rx_ok = sum(lk.stats.rx_frames for lk in links)
     rx_bad = sum(lk.stats.rx_bad for lk in links)
     drop = int(10000 * rx_bad / (rx_ok + rx_bad)) if rx_ok + rx_bad else 0
     return mavlink.MAVLink_sys_status_message(
-        _SENSORS, _SENSORS, health, 0, 16200, -1, -1, drop, _u16(src.bad_frames()), _u16(rx_bad),
+        present, present, health, 0, 16200, -1, -1, drop, _u16(src.bad_frames()), _u16(rx_bad),
         _u16(getattr(src, "rejected", 0)), _u16(getattr(src, "denied", 0)), _u16(src.sim.bad_frames), 0, 0, 0)
 
 
@@ -219,6 +231,16 @@ def autopilot_version(src):
                                                      0, 0, src.sysid, [0] * 18)
 
 
+def estimator_status(src):
+    """ESTIMATOR_STATUS of the EKF (None when the vehicle flies on ground truth)."""
+    est = getattr(src, "estimator", None)
+    health = getattr(est, "health", None)
+    if health is None or src.state is None:
+        return None
+    from mavreact.estimation.health import estimator_status_message
+    return estimator_status_message(src.state.time_usec, health)
+
+
 # name -> (default rate Hz, builder). Rates follow PX4's SITL "normal"/"onboard" profiles.
 STREAMS = {
     "HEARTBEAT": (1.0, heartbeat),
@@ -236,6 +258,7 @@ STREAMS = {
     "NAMED_VALUE_FLOAT": (10.0, reactive_law),
     "POSITION_TARGET_LOCAL_NED": (10.0, position_target_local_ned),
     "NAV_CONTROLLER_OUTPUT": (2.0, nav_controller_output),
+    "ESTIMATOR_STATUS": (1.0, estimator_status),
 }
 
 # messages a ground station may ask for once (MAV_CMD_REQUEST_MESSAGE)

@@ -73,12 +73,20 @@ class Vehicle:
         self.links = list(links)
         self.params = params if params is not None else ParamTable()
         self.origin = origin if origin is not None else Home(*DEFAULT_HOME)
-        self.estimator = Estimator(self.origin, noise)
         self.sensors = SensorReadings()  # the latest HIL_SENSOR / HIL_GPS as SI samples
+        self.estimator = Estimator(self.origin, noise)
+        self.position_failsafe = None  # PositionFailsafe when flying on the EKF
+        if self.params["EKF2_EN"] == 1:
+            from mavreact.estimation.estimator import EkfEstimator
+            from .position_failsafe import PositionFailsafe
+            self.estimator = EkfEstimator(self.origin, self.params)
         self.sim = SimLink(sim_addr[0], sim_addr[1], self.sysid, clock=clock)
         self.scheduler = Scheduler()
         self.ctx = VehicleContext(self)
         self.autopilot = Autopilot(self.params, self.statustext)
+        if self.estimator.health is not None:
+            self.autopilot.preflight_check = lambda: self.estimator.health.prearm_failure(self.params)
+            self.position_failsafe = PositionFailsafe(self.autopilot, self.params, self.statustext)
         self.mission = None
         service_cls = _load_mission_service()
         if service_cls is not None:
@@ -114,6 +122,8 @@ class Vehicle:
         self._next_ground_poll = 0.0
         self._heartbeat_status = None  # (mode, armed) of the last timer tick
         self.law_log = None  # law_log.LawLog when --law-csv is given
+        self.estimator_log = None  # estimation.log.EstimatorLog when --estimator-csv is given
+        self._setpoint_started = False
 
     # ------------------------------------------------------------------ facts for telemetry / commands
     @property
@@ -211,21 +221,30 @@ class Vehicle:
                    for chunk, text_id, seq in statustext_chunks(text, self._statustext_id)], link)
 
     # ------------------------------------------------------------------ the control step
-    def on_state(self, msg, odometry=None) -> None:
-        t0 = time.perf_counter()
+    def on_state(self, msg, odometry=None, t0: float | None = None) -> None:
+        """One control step; ``t0``: perf_counter when this exchange's frames arrived (timings)."""
+        if t0 is None:
+            t0 = time.perf_counter()
         try:
             state = self.estimator.update(msg, odometry)
         except (ValueError, OverflowError):
             self.rejected += 1
             self.sim.send_controls(msg.time_usec, self.motors, self.autopilot.armed)
             return
+        if state is None:  # the EKF is aligning: motors off
+            self.sim.send_controls(msg.time_usec, ZERO4, False)
+            return
         ap = self.autopilot
-        if not self._ever_state:
-            self._ever_state = True
-            if self.fly_setpoint is not None:
+        self._ever_state = True
+        if self.fly_setpoint is not None and not self._setpoint_started:
+            check = getattr(ap, "preflight_check", None)
+            if check is None or check() is None:  # on the EKF: once it is ready, as arming would be
+                self._setpoint_started = True
                 ap.state = state
                 ap.home_ned_m = tuple(state.pos_ned_m)
                 ap.fly_setpoint(self.fly_setpoint)
+        if self.position_failsafe is not None:
+            self.position_failsafe.step(state.t_s, self.estimator.health)
         ref = ap.step(state)
         self.reference = ref
         if ref is None:
@@ -245,6 +264,8 @@ class Vehicle:
             out = self.control_output
             self.law_log.record(msg.time_usec, ref.pos_ned_m, state.pos_ned_m, out[0], out[1:4],
                                 self._mission_item_flown())
+        if self.estimator_log is not None and self.estimator_log.due(msg.time_usec):
+            self.estimator_log.record(msg.time_usec, self.estimator)
         if self.timing is not None:
             self.timing[0].append(t0)
             self.timing[1].append(time.perf_counter() - t0)
@@ -252,19 +273,24 @@ class Vehicle:
             self._stop = True
 
     def _on_sim_readable(self, data: bytes | None = None) -> None:
+        t0 = time.perf_counter()
         msgs, lost = self.sim.receive(data)
         for m in msgs:
             kind = m.__class__
             if kind is HilStateQuaternion:
                 # spin for the next state only while states come back quickly (``--speed max``)
                 self._spin = time.perf_counter() - self._controls_sent < SPIN_WHEN_ANSWERED_S and self._poll.allowed
-                self.on_state(m, self._odometry)
-                self._controls_sent = time.perf_counter()
+                self.on_state(m, self._odometry, t0)
+                self._controls_sent = t0 = time.perf_counter()
                 self._odometry = None
             elif kind is HilSensor:
-                self.sensors.on_hil_sensor(m)
+                m = self.sensors.on_hil_sensor(m)
+                if m is not None:
+                    self.estimator.on_hil_sensor(m)
             elif kind is HilGps:
-                self.sensors.on_hil_gps(m)
+                m = self.sensors.on_hil_gps(m)
+                if m is not None:
+                    self.estimator.on_hil_gps(m)
             elif kind is Odometry:
                 self._odometry = m
         if msgs:
@@ -402,6 +428,8 @@ class Vehicle:
         self.sim.close()
         if self.law_log is not None:
             self.law_log.close()
+        if self.estimator_log is not None:
+            self.estimator_log.close()
         links, self.links = self.links, []
         for lk in links:
             try:

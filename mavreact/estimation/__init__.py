@@ -1,0 +1,1 @@
+"""The controller's state estimation: the error-state EKF, its health, its log."""

@@ -1,0 +1,299 @@
+"""A 16-state error-state extended Kalman filter: attitude, velocity, position, gyro and
+accelerometer biases and the barometer's offset, from IMU, magnetometer heading, baro and GPS.
+
+What it follows:
+
+- **The error-state formulation of Sola (2017), "Quaternion kinematics for the error-state
+  Kalman filter", sec. 5 and 7** (local angular error): the nominal state ``p, v, q, b_g, b_a``
+  is integrated from the IMU in plain floats; the filter estimates the small error
+  ``dx = [dp, dv, dtheta, db_g, db_a, db_baro]`` (16), whose covariance ``P`` is propagated with
+  ``F = I + A dt`` (Sola eq. 270):
+  ``dp' = dv``, ``dv' = -R [a]x dtheta - R db_a``, ``dtheta' = -[w]x dtheta - db_g``, biases random walks;
+  after each correction the error is injected into the nominal state and reset to zero (eq. 282-286;
+  the reset Jacobian is the identity to first order, as Sola notes is usual).
+- **PX4's EKF2 for the schedule and the measurements**: the covariance is predicted on
+  accumulated IMU intervals of about ``EKF2_PREDICT_US`` (10 ms, as EKF2 does), the nominal state
+  at every IMU sample (PX4's output predictor plays that role); measurements are fused as
+  sequential scalar updates (EKF2 fuses each GPS/baro axis separately); heading from the
+  magnetometer (EKF2_MAG_TYPE 1, "heading"); each innovation passes a gate before it is fused,
+  and its *test ratio* ``innov^2 / (gate^2 S)`` is what ESTIMATOR_STATUS reports.
+- **A 16th state for the baro offset**, as EKF2 keeps a baro bias: the baro reads ``-p_d + b_baro``,
+  so the drift of the sensor goes into ``b_baro`` while GPS height holds the absolute level.
+
+Speed (the lockstep loop runs this at 250 Hz): the nominal integration is plain Python floats;
+the covariance is a 16x16 numpy array whose prediction uses the structure of ``F`` (block
+products only where ``F`` differs from the identity) and whose scalar updates with a unit
+measurement row (GPS, baro) are a column, a scalar and one outer product.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+N_STATES = 16
+IP, IV, ITH, IBG, IBA, IBB = 0, 3, 6, 9, 12, 15  # block offsets of the error state
+GRAVITY_M_S2 = 9.80665
+
+
+def _wrap_pi(a: float) -> float:
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def quat_to_dcm(q) -> tuple:
+    """Body->NED rotation matrix (row-major 9-tuple) of a unit quaternion (w, x, y, z)."""
+    w, x, y, z = q
+    return (1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - w * z), 2.0 * (x * z + w * y),
+            2.0 * (x * y + w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - w * x),
+            2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y))
+
+
+def quat_from_euler(roll: float, pitch: float, yaw: float) -> tuple:
+    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
+    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
+    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
+    return (cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy)
+
+
+def quat_mul_rotvec(q, rx: float, ry: float, rz: float) -> tuple:
+    """``q ⊗ Exp(r)`` (exact exponential), normalised."""
+    a = math.sqrt(rx * rx + ry * ry + rz * rz)
+    if a < 1e-9:
+        dw, dx, dy, dz = 1.0, 0.5 * rx, 0.5 * ry, 0.5 * rz
+    else:
+        s = math.sin(0.5 * a) / a
+        dw, dx, dy, dz = math.cos(0.5 * a), rx * s, ry * s, rz * s
+    w, x, y, z = q
+    nw = w * dw - x * dx - y * dy - z * dz
+    nx = w * dx + x * dw + y * dz - z * dy
+    ny = w * dy - x * dz + y * dw + z * dx
+    nz = w * dz + x * dy - y * dx + z * dw
+    n = 1.0 / math.sqrt(nw * nw + nx * nx + ny * ny + nz * nz)
+    return (nw * n, nx * n, ny * n, nz * n)
+
+
+def yaw_of(q) -> float:
+    w, x, y, z = q
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+def tilt_from_accel(acc_frd_m_s2) -> tuple[float, float]:
+    """(roll, pitch) rad of a vehicle at rest whose accelerometer reads ``acc`` (FRD, m/s²):
+    the specific force at rest is ``R^T (0, 0, -g)`` = ``g (sin θ, -sin φ cos θ, -cos φ cos θ)``."""
+    fx, fy, fz = acc_frd_m_s2
+    return math.atan2(-fy, -fz), math.atan2(fx, math.sqrt(fy * fy + fz * fz))
+
+
+def mag_heading(mag_frd, roll: float, pitch: float, declination_rad: float) -> float:
+    """Yaw (rad) from a magnetometer reading levelled by ``roll``/``pitch``, plus the declination."""
+    mx, my, mz = mag_frd
+    cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
+    # R_y(pitch) R_x(roll) m: the field in the yaw-only (levelled) frame
+    lx = cp * mx + sp * sr * my + sp * cr * mz
+    ly = cr * my - sr * mz
+    return _wrap_pi(math.atan2(-ly, lx) + declination_rad)
+
+
+class NoiseModel:
+    """The filter's process noise, as EKF2's parameters mean it: the sigma of the IMU's rate
+    (``gyro`` rad/s, ``accel`` m/s²) and of the biases' rates (``gyro_bias`` rad/s², ``accel_bias``
+    m/s³, ``baro_bias`` m/s) over one prediction interval ``dt``: each adds ``(sigma dt)^2``."""
+
+    __slots__ = ("gyro", "accel", "gyro_bias", "accel_bias", "baro_bias")
+
+    def __init__(self, gyro=0.003, accel=0.03, gyro_bias=4.0e-4, accel_bias=0.06, baro_bias=0.05) -> None:
+        self.gyro, self.accel, self.gyro_bias, self.accel_bias = gyro, accel, gyro_bias, accel_bias
+        self.baro_bias = baro_bias
+
+
+class ErrorStateEkf:
+    """The filter's maths. ``predict_nominal`` at every IMU sample, ``predict_covariance`` on the
+    accumulated interval, ``fuse_*`` for the measurements; ``use_bias_states`` False freezes the
+    IMU biases (the consistency test's broken filter)."""
+
+    def __init__(self, pos_ned_m, vel_ned_m_s, q, noise: NoiseModel, p0_diag, use_bias_states: bool = True) -> None:
+        self.p = list(pos_ned_m)
+        self.v = list(vel_ned_m_s)
+        self.q = tuple(q)
+        self.bg = [0.0, 0.0, 0.0]
+        self.ba = [0.0, 0.0, 0.0]
+        self.bb = 0.0  # baro offset, m
+        self.noise = noise
+        self.use_bias_states = use_bias_states
+        self.P = np.diag(np.asarray(p0_diag, dtype=float))
+        if not use_bias_states:
+            self.P[IBG:IBA + 3, :] = 0.0
+            self.P[:, IBG:IBA + 3] = 0.0
+        self._F = np.eye(N_STATES)
+        self._F9 = self._F[:9]  # a view: the rows that differ from the identity
+        self._f_dt = None
+        self._eye3 = np.eye(3)
+        self.acc_ned = (0.0, 0.0, 0.0)  # the last nominal acceleration (m/s², NED)
+
+    # ----------------------------------------------------------------- prediction
+    def predict_nominal(self, acc_frd, gyro_frd, dt: float) -> None:
+        """Integrate the nominal state over one IMU sample (Sola eq. 260, plain floats)."""
+        bg, ba = self.bg, self.ba
+        wx, wy, wz = gyro_frd[0] - bg[0], gyro_frd[1] - bg[1], gyro_frd[2] - bg[2]
+        ax, ay, az = acc_frd[0] - ba[0], acc_frd[1] - ba[1], acc_frd[2] - ba[2]
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = quat_to_dcm(self.q)
+        an = r00 * ax + r01 * ay + r02 * az
+        ae = r10 * ax + r11 * ay + r12 * az
+        ad = r20 * ax + r21 * ay + r22 * az + GRAVITY_M_S2
+        p, v = self.p, self.v
+        h = 0.5 * dt * dt
+        p[0] += v[0] * dt + an * h
+        p[1] += v[1] * dt + ae * h
+        p[2] += v[2] * dt + ad * h
+        v[0] += an * dt
+        v[1] += ae * dt
+        v[2] += ad * dt
+        self.acc_ned = (an, ae, ad)
+        # q ⊗ [1, w dt / 2], renormalised (the exponential to first order: |w dt| < 0.05 rad here)
+        hx, hy, hz = 0.5 * wx * dt, 0.5 * wy * dt, 0.5 * wz * dt
+        w, x, y, z = self.q
+        nw = w - x * hx - y * hy - z * hz
+        nx = x + w * hx + y * hz - z * hy
+        ny = y - x * hz + w * hy + z * hx
+        nz = z + x * hy - y * hx + w * hz
+        n = 1.0 / math.sqrt(nw * nw + nx * nx + ny * ny + nz * nz)
+        self.q = (nw * n, nx * n, ny * n, nz * n)
+
+    def predict_covariance(self, acc_mean_frd, gyro_mean_frd, dt: float) -> None:
+        """``P <- F P F^T + Q`` over ``dt`` with the interval's mean IMU readings (bias-corrected)."""
+        bg, ba = self.bg, self.ba
+        ax, ay, az = acc_mean_frd[0] - ba[0], acc_mean_frd[1] - ba[1], acc_mean_frd[2] - ba[2]
+        wx, wy, wz = gyro_mean_frd[0] - bg[0], gyro_mean_frd[1] - bg[1], gyro_mean_frd[2] - bg[2]
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = quat_to_dcm(self.q)
+        F = self._F
+        if dt != self._f_dt:  # the blocks that depend on dt only, and Q
+            self._set_dt_blocks(dt)
+        # dv' = -R [a]x dtheta: R [a]x, row by row ([a]x = [[0,-az,ay],[az,0,-ax],[-ay,ax,0]])
+        F[IV:IV + 3, ITH:ITH + 3] = (
+            (-(r01 * az - r02 * ay) * dt, -(-r00 * az + r02 * ax) * dt, -(r00 * ay - r01 * ax) * dt),
+            (-(r11 * az - r12 * ay) * dt, -(-r10 * az + r12 * ax) * dt, -(r10 * ay - r11 * ax) * dt),
+            (-(r21 * az - r22 * ay) * dt, -(-r20 * az + r22 * ax) * dt, -(r20 * ay - r21 * ax) * dt))
+        # dtheta' = -[w]x dtheta - db_g  (I - [w]x dt to first order)
+        F[ITH:ITH + 3, ITH:ITH + 3] = ((1.0, wz * dt, -wy * dt), (-wz * dt, 1.0, wx * dt), (wy * dt, -wx * dt, 1.0))
+        if self.use_bias_states:
+            F[IV:IV + 3, IBA:IBA + 3] = ((-r00 * dt, -r01 * dt, -r02 * dt), (-r10 * dt, -r11 * dt, -r12 * dt),
+                                          (-r20 * dt, -r21 * dt, -r22 * dt))
+        # only the first 9 rows of F differ from the identity: P' = F P F^T in two block products
+        P = self.P
+        F9 = self._F9
+        P[:9] = F9 @ P
+        P[:, :9] = P @ F9.T
+        P.flat[self._q_idx] += self._q_val
+
+    def _set_dt_blocks(self, dt: float) -> None:
+        self._f_dt = dt
+        F = self._F
+        F[IP:IP + 3, IV:IV + 3] = self._eye3 * dt
+        if self.use_bias_states:
+            F[ITH:ITH + 3, IBG:IBG + 3] = self._eye3 * -dt
+        n = self.noise
+        qv, qt = (n.accel * dt) ** 2, (n.gyro * dt) ** 2
+        qg, qa = (n.gyro_bias * dt) ** 2, (n.accel_bias * dt) ** 2
+        if not self.use_bias_states:
+            qg = qa = 0.0
+        q = [0.0] * N_STATES
+        q[IV:IV + 3] = [qv] * 3
+        q[ITH:ITH + 3] = [qt] * 3
+        q[IBG:IBG + 3] = [qg] * 3
+        q[IBA:IBA + 3] = [qa] * 3
+        q[IBB] = (n.baro_bias * dt) ** 2
+        self._q_idx = np.array([i * (N_STATES + 1) for i in range(N_STATES) if q[i] > 0.0], dtype=np.intp)
+        self._q_val = np.array([v for v in q if v > 0.0])
+
+    # ----------------------------------------------------------------- updates
+    def _update_unit(self, i: int, innov: float, r_var: float) -> None:
+        """Scalar update with the measurement row ``e_i`` (innovation already computed)."""
+        P = self.P
+        ph = P[:, i].copy()
+        k = ph * (1.0 / (ph[i] + r_var))
+        P -= np.outer(k, ph)
+        self._inject(k * innov)
+
+    def fuse_scalar_unit(self, i: int, measured: float, predicted: float, r_var: float, gate: float,
+                         gate_var: float | None = None) -> tuple[float, float, bool]:
+        """Fuse one measurement of error-state component ``i``; returns (innovation, test ratio,
+        fused). The test ratio uses ``gate_var`` (the measurement's own variance) when given."""
+        innov = measured - predicted
+        pii = self.P[i, i]
+        ratio = innov * innov / (gate * gate * (pii + (r_var if gate_var is None else gate_var)))
+        if ratio > 1.0:
+            return innov, ratio, False
+        self._update_unit(i, innov, r_var)
+        return innov, ratio, True
+
+    def fuse_baro(self, height_m: float, r_var: float, gate: float) -> tuple[float, float, bool]:
+        """Baro height (m above the baro origin, up): ``h = -p_d + b_baro``; row ``-e_pd + e_bb``."""
+        P = self.P
+        innov = height_m - (-self.p[2] + self.bb)
+        ph = P[:, IBB] - P[:, IP + 2]
+        s = ph[IBB] - ph[IP + 2] + r_var
+        ratio = innov * innov / (gate * gate * s)
+        if ratio > 1.0:
+            return innov, ratio, False
+        k = ph / s
+        P -= np.outer(k, ph)
+        self._inject(k * innov)
+        return innov, ratio, True
+
+    def fuse_heading(self, innov: float, h3, r_var: float, gate: float) -> tuple[float, float, bool]:
+        """Magnetometer heading: ``innov`` = measured - predicted heading (wrapped), ``h3`` its
+        sensitivity to ``dtheta`` (the caller's, which knows the field: the measured heading is
+        levelled with the estimated tilt, so tilt errors enter it through the field's dip)."""
+        P = self.P
+        h = np.asarray(h3, dtype=float)
+        ph = P[:, ITH:ITH + 3] @ h
+        s = float(h @ ph[ITH:ITH + 3]) + r_var
+        ratio = innov * innov / (gate * gate * s)
+        if ratio > 1.0:
+            return innov, ratio, False
+        k = ph / s
+        P -= np.outer(k, ph)
+        self._inject(k * innov)
+        return innov, ratio, True
+
+    def _inject(self, dx) -> None:
+        """Add the error estimate to the nominal state (Sola eq. 282), then the error is zero."""
+        dx = dx.tolist()
+        p, v = self.p, self.v
+        p[0] += dx[0]; p[1] += dx[1]; p[2] += dx[2]  # noqa: E702
+        v[0] += dx[3]; v[1] += dx[4]; v[2] += dx[5]  # noqa: E702
+        self.q = quat_mul_rotvec(self.q, dx[6], dx[7], dx[8])
+        if self.use_bias_states:
+            bg, ba = self.bg, self.ba
+            bg[0] += dx[9]; bg[1] += dx[10]; bg[2] += dx[11]  # noqa: E702
+            ba[0] += dx[12]; ba[1] += dx[13]; ba[2] += dx[14]  # noqa: E702
+        self.bb += dx[15]
+
+    def reset_horizontal_position(self, north_m: float, east_m: float, var_m2: float) -> None:
+        """Jump the horizontal position to a fix, with that fix's variance and no correlations."""
+        self.p[0], self.p[1] = north_m, east_m
+        P = self.P
+        P[0:2, :] = 0.0
+        P[:, 0:2] = 0.0
+        P[0, 0] = P[1, 1] = var_m2
+
+    def reset_velocity(self, vel_ned_m_s, var_m2_s2: float) -> None:
+        """Jump the velocity to a measurement, with its variance and no correlations."""
+        self.v[:] = list(vel_ned_m_s)
+        P = self.P
+        P[IV:IV + 3, :] = 0.0
+        P[:, IV:IV + 3] = 0.0
+        for i in range(3):
+            P[IV + i, IV + i] = var_m2_s2
+
+    def symmetrise(self) -> None:
+        P = self.P
+        P += P.T
+        P *= 0.5
+
+    # ----------------------------------------------------------------- outputs
+    def sigmas(self) -> tuple:
+        """1-sigma of (pos NED, vel NED, attitude error body) from the diagonal of P."""
+        d = np.sqrt(np.maximum(np.diag(self.P)[:9], 0.0)).tolist()
+        return d

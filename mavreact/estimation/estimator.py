@@ -1,0 +1,335 @@
+"""``EkfEstimator``: the EKF fed by the sim link's HIL_SENSOR / HIL_GPS, as the vehicle flies on it.
+
+The vehicle calls ``on_hil_sensor(msg)`` and ``on_hil_gps(msg)`` for every sample it keeps
+(``mavreact.vehicle.sensors``, after any injected fault), then ``update(hil_state)`` once per
+exchange, as it calls the truth estimator: it returns the ``VehicleState`` the law flies on,
+or None while the filter is aligning.
+
+- **Alignment** (on the ground, at rest): 1 s of IMU and magnetometer samples give the tilt (mean
+  specific force), the heading (levelled magnetometer plus ``EKF2_MAG_DECL``), the gyro bias
+  (mean rate, as PX4's at-rest gyro calibration learns it) and the baro reference. The window
+  starts again if the vehicle moves.
+- **Running**: the nominal state is integrated at every IMU sample, the covariance every
+  ``EKF2_PREDICT_US``; baro height and magnetic heading are fused at 25 Hz, GPS position and
+  velocity at each fix once the fix has passed EKF2's checks (3-D fix, ``EKF2_REQ_NSATS``,
+  ``EKF2_REQ_EPH/EPV``) for 10 s. Without a fused fix for 0.5 s the filter dead-reckons.
+- The body rates the law sees are the gyro's minus the estimated bias; position, velocity and
+  attitude are the nominal state's. ``health`` (``mavreact.estimation.health``) reports it.
+"""
+from __future__ import annotations
+
+import math
+
+from mavreact.vehicle.estimator import LocalFrame, VehicleState, state_from_hil
+from sitl.geodesy import Home, metres_per_degree
+
+from .ekf import IBA, IBB, IBG, IP, ITH, IV, ErrorStateEkf, NoiseModel, mag_heading, tilt_from_accel
+from .ekf import quat_from_euler, quat_to_dcm, yaw_of
+from .health import EstimatorHealth
+from .params import ALIGN_US, AUX_PERIOD_US, GPS_HEALTHY_US, GPS_TIMEOUT_US, EkfConfig
+
+HIL_ACCEL, HIL_GYRO, HIL_MAG, HIL_BARO = 0x007, 0x038, 0x1C0, 0x200 | 0x800 | 0x1000
+REST_ACC_TOL_M_S2 = 1.0  # |specific force| within this of g, and
+REST_GYRO_TOL_RAD_S = 0.1  # rates below this: at rest (alignment)
+GRAVITY = 9.80665
+FAKE_POS_GROUND_M = 0.5  # constant position mode before the first GPS fix is used
+GPS_REJECT_RESET_US = 1_000_000  # GPS rejected this long: reset velocity and position to it
+HEADING_EPS_RAD = 1e-4  # step of the heading Jacobian's finite differences
+GEODETIC_REFRESH = 25  # recompute the geodetic fix every this many states (linear in between)
+
+
+class EkfEstimator:
+    """The error-state EKF as the vehicle's estimator (see the module docstring)."""
+
+    kind = "ekf"
+
+    def __init__(self, origin: Home, params, use_bias_states: bool = True) -> None:
+        self.frame = LocalFrame(origin)
+        self.origin = origin
+        self.params = params
+        self.cfg = EkfConfig.from_params(params)
+        self.use_bias_states = use_bias_states
+        self.ekf: ErrorStateEkf | None = None
+        self.health = EstimatorHealth()
+        self.last: VehicleState | None = None  # the truth of the last exchange (HIL_STATE_QUATERNION), lazily
+        self._last_msg = None
+        self.estimate: VehicleState | None = None
+        self._align: list = []
+        self._last_imu_us: int | None = None
+        self._gyro = (0.0, 0.0, 0.0)
+        self._acc_sum = [0.0, 0.0, 0.0]
+        self._gyro_sum = [0.0, 0.0, 0.0]
+        self._acc_n = 0
+        self._pred_dt = 0.0
+        self._next_aux_us = 0
+        self._baro_ref_m: float | None = None
+        self._mag_ned: tuple | None = None
+        self._fake_pos: tuple | None = None
+        self._gps_started = False
+        self._gps_rejected_since_us: int | None = None
+        self.resets = 0  # velocity/position resets to GPS after rejected fixes
+        self._gps_good_since_us: int | None = None
+        self._last_gps_fused_us: int | None = None
+        self._geo_count = 0
+        self._geo_anchor = None  # (pos_ned, lat, lon, alt)
+        self._m_per_deg = metres_per_degree(origin.lat_deg)
+        self.innovations = {"vel": (0.0, 0.0, 0.0), "pos": (0.0, 0.0, 0.0), "baro": 0.0, "heading": 0.0}
+        self.gps_fixes = 0
+
+    # ----------------------------------------------------------------- inputs
+    def on_hil_sensor(self, msg) -> None:
+        t = msg.time_usec
+        fields = msg.fields_updated
+        h = self.health
+        h.imu_time_us = t
+        if fields & HIL_GYRO == HIL_GYRO:
+            self._gyro = (msg.xgyro, msg.ygyro, msg.zgyro)
+            h.gyro_time_us = t
+        if fields & HIL_ACCEL == HIL_ACCEL:
+            h.accel_time_us = t
+        if fields & HIL_MAG == HIL_MAG:
+            h.mag_time_us = t
+        if fields & HIL_BARO:
+            h.baro_time_us = t
+        if self.ekf is None:
+            self._aligning(msg, fields)
+            return
+        prev = self._last_imu_us
+        self._last_imu_us = t
+        if prev is None or t <= prev or fields & (HIL_GYRO | HIL_ACCEL) != HIL_GYRO | HIL_ACCEL:
+            return  # no interval yet, or an IMU without gyro or accelerometer: nothing to integrate
+        dt = (t - prev) * 1e-6
+        acc = (msg.xacc, msg.yacc, msg.zacc)
+        gyro = self._gyro
+        ekf = self.ekf
+        ekf.predict_nominal(acc, gyro, dt)
+        s_a, s_g = self._acc_sum, self._gyro_sum
+        s_a[0] += acc[0]; s_a[1] += acc[1]; s_a[2] += acc[2]  # noqa: E702
+        s_g[0] += gyro[0]; s_g[1] += gyro[1]; s_g[2] += gyro[2]  # noqa: E702
+        self._acc_n += 1
+        self._pred_dt += dt
+        if self._pred_dt * 1e6 >= self.cfg.predict_us - 1:
+            n = 1.0 / self._acc_n
+            ekf.predict_covariance((s_a[0] * n, s_a[1] * n, s_a[2] * n), (s_g[0] * n, s_g[1] * n, s_g[2] * n),
+                                   self._pred_dt)
+            self._acc_sum, self._gyro_sum, self._acc_n, self._pred_dt = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], 0, 0.0
+        if t >= self._next_aux_us:
+            self._next_aux_us = t + AUX_PERIOD_US
+            self._fuse_aux(msg, fields)
+        if self._last_gps_fused_us is not None and t - self._last_gps_fused_us > GPS_TIMEOUT_US:
+            h.gps_fusing = False
+
+    def on_hil_gps(self, msg) -> None:
+        t = msg.time_usec
+        h = self.health
+        cfg = self.cfg
+        eph = msg.eph * 0.01 if msg.eph != 65535 else math.inf
+        epv = msg.epv * 0.01 if msg.epv != 65535 else math.inf
+        ok = msg.fix_type >= 3 and msg.satellites_visible >= cfg.req_nsats and eph <= cfg.req_eph and epv <= cfg.req_epv
+        h.gps_time_us = t
+        h.gps_fix_ok = ok
+        if not ok:
+            self._gps_good_since_us = None
+            return
+        if self._gps_good_since_us is None:
+            self._gps_good_since_us = t
+        h.gps_checks_passed = t - self._gps_good_since_us >= GPS_HEALTHY_US
+        ekf = self.ekf
+        if ekf is None or not h.gps_checks_passed:
+            return
+        lat, lon, alt = msg.lat * 1e-7, msg.lon * 1e-7, msg.alt * 1e-3
+        pos = self.frame.to_ned(lat, lon, alt)
+        vel = (msg.vn * 0.01, msg.ve * 0.01, msg.vd * 0.01)
+        sig_h = max(cfg.gps_p_noise, eph)
+        sig_v = max(cfg.gps_p_noise, epv)
+        if not self._gps_started:  # EKF2 resets the horizontal position to GPS when GPS fusion starts
+            self._gps_started = True
+            ekf.reset_horizontal_position(pos[0], pos[1], sig_h * sig_h)
+        gps_dt = 0.1 if h.gps_period_s is None else h.gps_period_s
+        if h.last_gps_fix_us is not None and t > h.last_gps_fix_us:
+            gps_dt = h.gps_period_s = (t - h.last_gps_fix_us) * 1e-6
+        h.last_gps_fix_us = t
+        inflate = max(1.0, 2.0 * cfg.gps_p_tau_s / gps_dt)
+        rv = cfg.gps_v_noise * cfg.gps_v_noise
+        fused_any = False
+        vel_ratio = 0.0
+        innov_v = []
+        for i in range(3):
+            innov, ratio, fused = ekf.fuse_scalar_unit(IV + i, vel[i], ekf.v[i], rv, cfg.gps_v_gate)
+            innov_v.append(innov)
+            vel_ratio = max(vel_ratio, ratio)
+            fused_any |= fused
+        innov_p = []
+        pos_h_ratio = pos_v_ratio = 0.0
+        for i in range(3):
+            sig = sig_h if i < 2 else sig_v
+            innov, ratio, fused = ekf.fuse_scalar_unit(IP + i, pos[i], ekf.p[i], sig * sig * inflate, cfg.gps_p_gate,
+                                                       gate_var=sig * sig)
+            innov_p.append(innov)
+            if i < 2:
+                pos_h_ratio = max(pos_h_ratio, ratio)
+            else:
+                pos_v_ratio = max(pos_v_ratio, ratio)
+            fused_any |= fused
+        ekf.symmetrise()
+        if fused_any or self._gps_rejected_since_us is None:
+            self._gps_rejected_since_us = None if fused_any else t
+        elif t - self._gps_rejected_since_us > GPS_REJECT_RESET_US:
+            # EKF2: GPS rejected by its innovation gates for too long: the filter, not GPS, is wrong
+            ekf.reset_velocity(vel, rv)
+            ekf.reset_horizontal_position(pos[0], pos[1], sig_h * sig_h)
+            self._gps_rejected_since_us = None
+            self.resets += 1
+        self.innovations["vel"] = tuple(innov_v)
+        self.innovations["pos"] = tuple(innov_p)
+        h.vel_ratio, h.pos_horiz_ratio = vel_ratio, pos_h_ratio
+        h.gps_hgt_ratio = pos_v_ratio
+        self.gps_fixes += 1
+        if fused_any:
+            self._last_gps_fused_us = t
+            h.gps_fusing = True
+            h.last_aiding_us = t
+
+    def _fuse_aux(self, msg, fields: int) -> None:
+        ekf, cfg, h = self.ekf, self.cfg, self.health
+        t = msg.time_usec
+        if h.last_aiding_us is None or t - h.last_aiding_us > GPS_TIMEOUT_US:
+            # no aiding: PX4's constant position mode, a fake fix at the last known position keeps
+            # tilt and velocity from drifting (tight on the ground before GPS, EKF2_NOAID_NOISE after)
+            if self._fake_pos is None:
+                self._fake_pos = (ekf.p[0], ekf.p[1])
+            r = FAKE_POS_GROUND_M if h.last_aiding_us is None else self.params["EKF2_NOAID_NOISE"]
+            for i in range(2):
+                ekf.fuse_scalar_unit(IP + i, self._fake_pos[i], ekf.p[i], r * r, 1e6)
+        else:
+            self._fake_pos = None
+        if fields & HIL_BARO and self._baro_ref_m is not None:
+            height = msg.pressure_alt - self._baro_ref_m
+            innov, ratio, _ = ekf.fuse_baro(height, cfg.baro_noise * cfg.baro_noise, cfg.baro_gate)
+            self.innovations["baro"] = innov
+            h.pos_vert_ratio = ratio
+        if fields & HIL_MAG == HIL_MAG and self._mag_ned is not None:
+            q = ekf.q
+            roll, pitch = _roll_pitch(q)
+            decl = cfg.declination_rad
+            yaw_m = mag_heading((msg.xmag, msg.ymag, msg.zmag), roll, pitch, decl)
+            # the predicted reading of the field and the heading it gives, and that heading's
+            # sensitivity to each attitude error (first order: R(dθ)^T m = m - dθ x m)
+            mx, my, mz = _ned_to_body(q, self._mag_ned)
+            y0 = mag_heading((mx, my, mz), roll, pitch, decl)
+            e = HEADING_EPS_RAD
+            h3 = ((mag_heading((mx, my + e * mz, mz - e * my), roll, pitch, decl) - y0) / e,
+                  (mag_heading((mx - e * mz, my, mz + e * mx), roll, pitch, decl) - y0) / e,
+                  (mag_heading((mx + e * my, my - e * mx, mz), roll, pitch, decl) - y0) / e)
+            innov = (yaw_m - y0 + math.pi) % (2.0 * math.pi) - math.pi
+            innov, ratio, _ = ekf.fuse_heading(innov, h3, cfg.head_noise * cfg.head_noise, cfg.hdg_gate)
+            self.innovations["heading"] = innov
+            h.mag_ratio = ratio
+
+    def _aligning(self, msg, fields: int) -> None:
+        if fields & (HIL_ACCEL | HIL_GYRO | HIL_MAG) != HIL_ACCEL | HIL_GYRO | HIL_MAG or not fields & HIL_BARO:
+            return
+        acc = (msg.xacc, msg.yacc, msg.zacc)
+        gyro = (msg.xgyro, msg.ygyro, msg.zgyro)
+        at_rest = abs(math.sqrt(sum(a * a for a in acc)) - GRAVITY) < REST_ACC_TOL_M_S2 and \
+            max(abs(w) for w in gyro) < REST_GYRO_TOL_RAD_S
+        if not at_rest:
+            self._align.clear()
+            return
+        self._align.append((msg.time_usec, acc, gyro, (msg.xmag, msg.ymag, msg.zmag), msg.pressure_alt))
+        if msg.time_usec - self._align[0][0] >= ALIGN_US:
+            self._start(self._align)
+            self._align = []
+
+    def _start(self, window) -> None:
+        n = len(window)
+        mean = lambda k: tuple(sum(s[k][i] for s in window) / n for i in range(3))  # noqa: E731
+        acc, gyro, mag = mean(1), mean(2), mean(3)
+        baro = sum(s[4] for s in window) / n
+        roll, pitch = tilt_from_accel(acc)
+        yaw = mag_heading(mag, roll, pitch, self.cfg.declination_rad)
+        q = quat_from_euler(roll, pitch, yaw)
+        cfg = self.cfg
+        pos_d0 = self.origin.alt_m - baro  # the baro's AMSL reading puts the vehicle in the local frame
+        self._baro_ref_m = baro + pos_d0  # so the baro height -p_d starts at the estimate
+        gyro_sigma = cfg.gyro_noise / math.sqrt(n)
+        p0 = ([1.0, 1.0, 0.5] + [0.1] * 3 + [0.03, 0.03, 0.05] + [max(gyro_sigma, 3e-4)] * 3 + [0.2] * 3 + [0.5])
+        ekf = ErrorStateEkf((0.0, 0.0, pos_d0), (0.0, 0.0, 0.0), q, NoiseModel(
+            cfg.gyro_noise, cfg.accel_noise, cfg.gyro_bias_noise, cfg.accel_bias_noise), [v * v for v in p0],
+            self.use_bias_states)
+        if self.use_bias_states:
+            ekf.bg = list(gyro)  # at rest the mean rate is the bias (PX4's at-rest gyro calibration)
+        self.ekf = ekf
+        self._mag_ned = _body_to_ned(q, mag)  # the field as aligned: what the heading's Jacobian uses
+        self._last_imu_us = window[-1][0]
+        self._next_aux_us = window[-1][0]
+        self.health.aligned_us = window[-1][0]
+        self.health.tilt_aligned = self.health.yaw_aligned = True
+
+    # ----------------------------------------------------------------- output
+    def update(self, msg, odometry=None) -> VehicleState | None:
+        """The state the law flies on for this exchange (None while aligning)."""
+        self._last_msg = msg
+        self.last = None
+        ekf = self.ekf
+        if ekf is None:
+            self.estimate = None
+            return None
+        bg = ekf.bg
+        g = self._gyro
+        pos = (ekf.p[0], ekf.p[1], ekf.p[2])
+        lat, lon, alt = self._geodetic(pos)
+        est = VehicleState(int(msg.time_usec), pos, (ekf.v[0], ekf.v[1], ekf.v[2]), ekf.q,
+                           (g[0] - bg[0], g[1] - bg[1], g[2] - bg[2]), lat, lon, alt)
+        self.estimate = est
+        h = self.health
+        if h.now_us + AUX_PERIOD_US <= msg.time_usec:  # validity and accuracies at 25 Hz
+            h.update_validity(int(msg.time_usec), self)
+        return est
+
+    def truth(self) -> VehicleState | None:
+        """The ground truth of the last exchange (decoded on demand: the law does not need it)."""
+        if self.last is None and self._last_msg is not None:
+            self.last = state_from_hil(self._last_msg, self.frame)
+        return self.last
+
+    def _geodetic(self, pos) -> tuple:
+        a = self._geo_anchor
+        self._geo_count += 1
+        if a is None or self._geo_count >= GEODETIC_REFRESH:
+            self._geo_count = 0
+            lat, lon, alt = self.frame.to_geodetic(pos)
+            self._geo_anchor = (pos, lat, lon, alt)
+            return lat, lon, alt
+        p0, lat, lon, alt = a
+        m_lat, m_lon = self._m_per_deg
+        return lat + (pos[0] - p0[0]) / m_lat, lon + (pos[1] - p0[1]) / m_lon, alt - (pos[2] - p0[2])
+
+    def sigmas(self) -> dict:
+        """1-sigma of the estimate: position, velocity (NED), attitude (body), biases."""
+        import numpy as np
+        d = np.sqrt(np.maximum(np.diag(self.ekf.P), 0.0)).tolist()
+        return {"pos": d[IP:IP + 3], "vel": d[IV:IV + 3], "att": d[ITH:ITH + 3], "gyro_bias": d[IBG:IBG + 3],
+                "accel_bias": d[IBA:IBA + 3], "baro_bias": d[IBB]}
+
+    def heading_rad(self) -> float:
+        return yaw_of(self.ekf.q)
+
+
+def _body_to_ned(q, v) -> tuple:
+    r = quat_to_dcm(q)
+    return (r[0] * v[0] + r[1] * v[1] + r[2] * v[2], r[3] * v[0] + r[4] * v[1] + r[5] * v[2],
+            r[6] * v[0] + r[7] * v[1] + r[8] * v[2])
+
+
+def _ned_to_body(q, v) -> tuple:
+    r = quat_to_dcm(q)
+    return (r[0] * v[0] + r[3] * v[1] + r[6] * v[2], r[1] * v[0] + r[4] * v[1] + r[7] * v[2],
+            r[2] * v[0] + r[5] * v[1] + r[8] * v[2])
+
+
+def _roll_pitch(q) -> tuple[float, float]:
+    w, x, y, z = q
+    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
+    return roll, pitch

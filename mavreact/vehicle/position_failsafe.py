@@ -1,0 +1,57 @@
+"""The estimator's events and PX4's position-loss failsafe, on sim time.
+
+Run on every control step when the vehicle flies on the EKF (``EkfEstimator``):
+
+- GPS fusion stopping (no fix fused for 0.5 s) is announced: the estimator dead-reckons on the
+  IMU from there; GPS fused again is announced too.
+- The horizontal position turning invalid (``EstimatorHealth.position_valid``: no aiding for
+  ``COM_POS_FS_DELAY``, or its 1-sigma beyond ``COM_POS_FS_EPH``) while armed in the air is PX4's
+  "no global position" failsafe: the vehicle holds its altitude for ``COM_FAIL_ACT_T`` (PX4's
+  hold before the action, so the pilot can take over), then lands (PX4's action without a
+  position: land, with the descent held by the baro). A critical STATUSTEXT says why at each
+  step; SYS_STATUS and ESTIMATOR_STATUS carry the cleared bits.
+"""
+from __future__ import annotations
+
+from .autopilot import LandedState
+from .modes import FlightMode
+from .plans import HoldPlan
+
+MAV_SEVERITY_CRITICAL, MAV_SEVERITY_WARNING, MAV_SEVERITY_INFO = 2, 4, 6
+
+
+class PositionFailsafe:
+    def __init__(self, autopilot, params, statustext) -> None:
+        self.autopilot = autopilot
+        self.params = params
+        self.statustext = statustext
+        self._gps_fusing = False
+        self._valid = False
+        self.land_at_s: float | None = None  # sim time the hold ends in a landing
+        self.triggered = False
+
+    def step(self, t_s: float, health) -> None:
+        ap = self.autopilot
+        if health.gps_fusing != self._gps_fusing:
+            self._gps_fusing = health.gps_fusing
+            if health.gps_fusing:
+                self.statustext("EKF: GPS fused: position aided", MAV_SEVERITY_INFO)
+            else:
+                self.statustext("EKF: GPS data stopped: dead reckoning on the IMU", MAV_SEVERITY_WARNING)
+        valid = health.position_valid
+        if valid != self._valid:
+            self._valid = valid
+            if valid and self.triggered:
+                self.statustext("EKF: position estimate valid again", MAV_SEVERITY_INFO)
+            elif not valid and ap.armed and ap.landed == LandedState.IN_AIR and ap.mode is not FlightMode.LAND:
+                self.triggered = True
+                delay = self.params["COM_FAIL_ACT_T"]
+                self.land_at_s = t_s + delay
+                ap._enter(FlightMode.HOLD, HoldPlan(ap._pos()))
+                self.statustext(f"Failsafe: no global position (GPS lost): holding altitude, landing in "
+                                f"{delay:g} s", MAV_SEVERITY_CRITICAL)
+        if self.land_at_s is not None and t_s >= self.land_at_s:
+            self.land_at_s = None
+            if ap.armed and ap.mode is FlightMode.HOLD:
+                ap.land()
+                self.statustext("Failsafe: no global position: landing", MAV_SEVERITY_CRITICAL)

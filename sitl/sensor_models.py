@@ -1,0 +1,211 @@
+"""The error models of the realistic sensors (``--sensors realistic``): seeded, stateful, SI units.
+
+Each figure comes from the airframe file's ``[sensors]`` table, whose comments give its source
+(PX4-SITL_gazebo's ``gazebo_imu_plugin`` with the iris model's values, ``gazebo_gps_plugin``,
+``gazebo_barometer_plugin``, ``gazebo_magnetometer_plugin``, and datasheets). The models:
+
+- **Gyroscope and accelerometer** (the Kalibr / rotors_simulator IMU model that
+  ``gazebo_imu_plugin`` implements): reading = truth + turn-on bias + bias + white noise. The white
+  noise of density ``N`` sampled at ``dt`` has sigma ``N / sqrt(dt)``. The bias is a first-order
+  Gauss-Markov process of correlation time ``tau`` driven by the random walk density ``B``:
+  ``b <- exp(-dt/tau) b + sqrt(B^2 tau / 2 (1 - exp(-2 dt/tau))) w``. The turn-on bias is drawn
+  once per run, per axis, from N(0, sigma).
+- **Magnetometer**: a constant hard-iron offset (gauss, FRD) plus white noise.
+- **Barometer**: white pressure noise plus a drift growing at a constant rate (the plugin's
+  ``baroDriftPaPerSec``); the pressure altitude is that of the noisy pressure.
+- **GPS**: the position error is a first-order Gauss-Markov process per NED axis (correlation
+  time ``tau``, stationary sigma ``sigma_h`` / ``sigma_v``: the metre-level wander of a real
+  receiver) plus white noise; the velocity gets white noise. ``eph``/``epv`` report the
+  stationary sigmas, with the fix type and satellite count of the table.
+
+The same seed gives the same readings; nothing here touches the ground truth.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .sensors import GpsSample, ImuSample, isa_altitude_m
+
+PA_PER_HPA = 100.0
+NORMALS_BATCH = 16384  # standard normal draws made at once (numpy), consumed one exchange at a time
+
+
+@dataclass(frozen=True)
+class SensorSpec:
+    """Error-model figures (SI; densities per sqrt(Hz)). Defaults: the airframe file's values."""
+
+    gyro_noise_density_rad_s_rt_hz: float = 1.8665e-4
+    gyro_bias_random_walk_rad_s2_rt_hz: float = 3.8785e-5
+    gyro_bias_correlation_time_s: float = 1000.0
+    gyro_turn_on_bias_sigma_rad_s: float = 0.0087
+    accel_noise_density_m_s2_rt_hz: float = 1.86e-3
+    accel_bias_random_walk_m_s3_rt_hz: float = 6.0e-3
+    accel_bias_correlation_time_s: float = 300.0
+    accel_turn_on_bias_sigma_m_s2: float = 0.196
+    mag_noise_gauss: float = 0.003
+    mag_hard_iron_x_gauss: float = 0.0015
+    mag_hard_iron_y_gauss: float = -0.001
+    mag_hard_iron_z_gauss: float = 0.002
+    baro_noise_pa: float = 1.2
+    baro_drift_pa_per_s: float = 0.02
+    gps_rate_hz: float = 10.0
+    gps_position_sigma_h_m: float = 1.0
+    gps_position_sigma_v_m: float = 1.5
+    gps_correlation_time_s: float = 60.0
+    gps_position_white_m: float = 0.02
+    gps_velocity_noise_h_m_s: float = 0.05
+    gps_velocity_noise_v_m_s: float = 0.08
+    gps_satellites: int = 10
+    gps_fix_type: int = 3
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ValueError(f"sensors.{f.name} must be a finite number, got {value!r}")
+            if f.name.startswith("mag_hard_iron"):
+                continue
+            if value < 0 or (value == 0 and f.name.endswith(("time_s", "rate_hz"))):
+                raise ValueError(f"sensors.{f.name} must be {'> 0' if f.name.endswith(('time_s', 'rate_hz')) else '>= 0'}, "
+                                 f"got {value!r}")
+        if not 1.0 <= self.gps_rate_hz <= 50.0:
+            raise ValueError(f"sensors.gps_rate_hz must be in [1, 50] Hz, got {self.gps_rate_hz!r}")
+        if int(self.gps_fix_type) != self.gps_fix_type or not 0 <= self.gps_fix_type <= 8:
+            raise ValueError(f"sensors.gps_fix_type must be a GPS_FIX_TYPE (0..8), got {self.gps_fix_type!r}")
+        if int(self.gps_satellites) != self.gps_satellites or not 0 <= self.gps_satellites <= 255:
+            raise ValueError(f"sensors.gps_satellites must be an integer in 0..255, got {self.gps_satellites!r}")
+
+    @property
+    def mag_hard_iron_gauss(self) -> tuple:
+        return (self.mag_hard_iron_x_gauss, self.mag_hard_iron_y_gauss, self.mag_hard_iron_z_gauss)
+
+
+SPEC_KEYS = tuple(f.name for f in dataclasses.fields(SensorSpec))
+
+
+def sensor_spec_from_dict(data, source: str) -> SensorSpec:
+    """A ``[sensors]`` table -> SensorSpec; unknown keys are named (missing ones take the defaults)."""
+    if not isinstance(data, dict):
+        raise ValueError(f"{source}: [sensors] must be a table")
+    unknown = sorted(set(data) - set(SPEC_KEYS))
+    if unknown:
+        raise ValueError(f"{source}: unknown key(s) sensors." + ", sensors.".join(unknown))
+    try:
+        return SensorSpec(**data)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{source}: {exc}") from None
+
+
+class _GaussMarkov:
+    """First-order Gauss-Markov coefficients for one step ``dt``: x <- phi x + q w."""
+
+    __slots__ = ("phi", "q")
+
+    def __init__(self, dt_s: float, tau_s: float, drive_sigma: float | None = None,
+                 stationary_sigma: float | None = None) -> None:
+        self.phi = math.exp(-dt_s / tau_s)
+        if stationary_sigma is None:  # driven by a random walk density (per sqrt(Hz))
+            stationary_sigma = drive_sigma * math.sqrt(tau_s / 2.0)
+        self.q = stationary_sigma * math.sqrt(1.0 - self.phi * self.phi)
+
+
+class RealisticSensors:
+    """Seeded realistic readings of one vehicle: ``imu(sample)`` every exchange of ``dt_s``,
+    ``gps(sample, m_per_deg_lat, m_per_deg_lon)`` at the GPS rate (state kept between calls)."""
+
+    def __init__(self, spec: SensorSpec, dt_s: float, seed: int = 0) -> None:
+        self.spec = spec
+        self.dt_s = dt_s
+        self.rng = np.random.default_rng(seed)
+        self._buf: list = []
+        self._next = 0
+        s = spec
+        g = self._gauss
+        self.gyro_turn_on = tuple(g(0.0, s.gyro_turn_on_bias_sigma_rad_s) for _ in range(3))
+        self.accel_turn_on = tuple(g(0.0, s.accel_turn_on_bias_sigma_m_s2) for _ in range(3))
+        self.gyro_bias = [0.0, 0.0, 0.0]
+        self.accel_bias = [0.0, 0.0, 0.0]
+        self._gyro_gm = _GaussMarkov(dt_s, s.gyro_bias_correlation_time_s, s.gyro_bias_random_walk_rad_s2_rt_hz)
+        self._accel_gm = _GaussMarkov(dt_s, s.accel_bias_correlation_time_s, s.accel_bias_random_walk_m_s3_rt_hz)
+        self._gyro_white = s.gyro_noise_density_rad_s_rt_hz / math.sqrt(dt_s)
+        self._accel_white = s.accel_noise_density_m_s2_rt_hz / math.sqrt(dt_s)
+        self.baro_drift_pa = 0.0
+        gps_dt = 1.0 / s.gps_rate_hz
+        self._gps_h = _GaussMarkov(gps_dt, s.gps_correlation_time_s, stationary_sigma=s.gps_position_sigma_h_m)
+        self._gps_v = _GaussMarkov(gps_dt, s.gps_correlation_time_s, stationary_sigma=s.gps_position_sigma_v_m)
+        # the receiver has been on for a while: the wander starts in its stationary distribution
+        self.gps_error_ned_m = [g(0.0, s.gps_position_sigma_h_m), g(0.0, s.gps_position_sigma_h_m),
+                                g(0.0, s.gps_position_sigma_v_m)]
+
+    def _normals(self, n: int) -> list:
+        """The next ``n`` standard normal draws of this vehicle's seeded stream."""
+        i = self._next
+        j = i + n
+        if j > len(self._buf):
+            self._buf = self._buf[i:] + self.rng.standard_normal(NORMALS_BATCH).tolist()
+            i, j = 0, n
+        self._next = j
+        return self._buf[i:j]
+
+    def _gauss(self, mu: float, sigma: float) -> float:
+        return mu + sigma * self._normals(1)[0]
+
+    def true_gyro_bias(self) -> tuple:
+        """Total gyro bias now (turn-on + drift), rad/s FRD: what an estimator should find."""
+        return tuple(a + b for a, b in zip(self.gyro_turn_on, self.gyro_bias))
+
+    def true_accel_bias(self) -> tuple:
+        """Total accelerometer bias now, m/s² FRD."""
+        return tuple(a + b for a, b in zip(self.accel_turn_on, self.accel_bias))
+
+    def imu(self, s: ImuSample) -> ImuSample:
+        z = self._normals(16)
+        spec = self.spec
+        gb, ab = self.gyro_bias, self.accel_bias
+        ggm, agm = self._gyro_gm, self._accel_gm
+        gb[0] = ggm.phi * gb[0] + ggm.q * z[0]
+        gb[1] = ggm.phi * gb[1] + ggm.q * z[1]
+        gb[2] = ggm.phi * gb[2] + ggm.q * z[2]
+        ab[0] = agm.phi * ab[0] + agm.q * z[3]
+        ab[1] = agm.phi * ab[1] + agm.q * z[4]
+        ab[2] = agm.phi * ab[2] + agm.q * z[5]
+        gw, aw, mw = self._gyro_white, self._accel_white, spec.mag_noise_gauss
+        gt, at, hi = self.gyro_turn_on, self.accel_turn_on, spec.mag_hard_iron_gauss
+        w, a, m = s.gyro_frd_rad_s, s.acc_frd_m_s2, s.mag_frd_gauss
+        self.baro_drift_pa += spec.baro_drift_pa_per_s * self.dt_s
+        pressure = s.abs_pressure_hpa + (spec.baro_noise_pa * z[15] + self.baro_drift_pa) / PA_PER_HPA
+        return ImuSample(
+            (a[0] + at[0] + ab[0] + aw * z[6], a[1] + at[1] + ab[1] + aw * z[7], a[2] + at[2] + ab[2] + aw * z[8]),
+            (w[0] + gt[0] + gb[0] + gw * z[9], w[1] + gt[1] + gb[1] + gw * z[10], w[2] + gt[2] + gb[2] + gw * z[11]),
+            (m[0] + hi[0] + mw * z[12], m[1] + hi[1] + mw * z[13], m[2] + hi[2] + mw * z[14]),
+            pressure,
+            isa_altitude_m(pressure),
+            s.temperature_c,
+        )
+
+    def gps(self, s: GpsSample, metres_per_deg_lat: float, metres_per_deg_lon: float) -> GpsSample:
+        z = self._normals(9)
+        spec = self.spec
+        e = self.gps_error_ned_m
+        h, v = self._gps_h, self._gps_v
+        e[0] = h.phi * e[0] + h.q * z[0]
+        e[1] = h.phi * e[1] + h.q * z[1]
+        e[2] = v.phi * e[2] + v.q * z[2]
+        wp = spec.gps_position_white_m
+        dn, de, dd = e[0] + wp * z[3], e[1] + wp * z[4], e[2] + wp * z[5]
+        vh, vv = spec.gps_velocity_noise_h_m_s, spec.gps_velocity_noise_v_m_s
+        vel = s.vel_ned_m_s
+        return GpsSample(s.lat_deg + dn / metres_per_deg_lat, s.lon_deg + de / metres_per_deg_lon, s.alt_m - dd,
+                         (vel[0] + vh * z[6], vel[1] + vh * z[7], vel[2] + vv * z[8]))
+
+    @property
+    def eph_cm(self) -> int:
+        return int(round(self.spec.gps_position_sigma_h_m * 100.0))
+
+    @property
+    def epv_cm(self) -> int:
+        return int(round(self.spec.gps_position_sigma_v_m * 100.0))
