@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .airframe import Airframe, load_airframe
+from .canopy import canopy_open, steps_under_canopy
 from .fastpath import motors_steps
 from .geodesy import DEFAULT_HOME, Home
 from .local_geodetic import LocalGeodetic
@@ -143,6 +144,7 @@ class Exchange:
         self.next_truth_us = 0
         self.last_controls = (0.0, 0.0, 0.0, 0.0)
         self._v_prev = None  # velocity at the previous exchange (the realistic IMU's delta velocity)
+        self.canopy_open = False  # the parachute (``sitl.canopy``): once open, it stays open
         self._log_truth(0)
         self.frames = self._build_frames()
 
@@ -157,7 +159,15 @@ class Exchange:
         u1, u2, u3, u4 = self.last_controls = sanitize_controls(controls.controls)
         p, dt = self.params, self.dt_s
         self._v_prev = (self.x[7], self.x[8], self.x[9])
-        if self.truth is None:
+        if not self.canopy_open and canopy_open(controls.controls):
+            self.canopy_open = True
+        if self.canopy_open:
+            t = self.time_usec
+            for _ in range(self.substeps):
+                self.x = steps_under_canopy(self.x, self.last_controls, p, dt, 1)
+                t += self.sub_us
+                self._log_truth(t)
+        elif self.truth is None:
             self.x = motors_steps(self.x, u1, u2, u3, u4, p, dt, self.substeps)
         else:
             t = self.time_usec

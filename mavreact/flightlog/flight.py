@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from mavreact.errors import UserError
+from mavreact.vehicle.params import decode_wire_value
 
 TRUTH_COLUMNS = ("t,px,py,pz,qw,qx,qy,qz,vx,vy,vz,wx,wy,wz,thrust,tau_x,tau_y,tau_z,pdx,pdy,pdz").split(",")
 TRUTH_NAMES = ("truth.csv", "truth.csv.part")
@@ -63,6 +64,7 @@ class Flight:
     planned_ned_m: np.ndarray  # (m, 3) the planned path (waypoints joined, loiter circles drawn)
     warnings: list[str] = field(default_factory=list)
     law: dict[str, np.ndarray] | None = None  # the controller's law.csv, on sim time
+    payload: object = None  # payload_log.PayloadLogs of captures.csv / payload_events.csv, or None
 
 
 def load_truth(path: Path) -> dict[str, np.ndarray]:
@@ -143,7 +145,7 @@ def load_tlog(path: Path, sysid: int | None = None) -> TlogData:
             elif mtype == "POSITION_TARGET_LOCAL_NED" and not msg.type_mask & 0b111:
                 tgt.append((msg.time_boot_ms * 1e-3, msg.x, msg.y, msg.z))
             elif mtype == "PARAM_VALUE":
-                data.params[msg.param_id] = float(msg.param_value)
+                data.params[msg.param_id] = float(decode_wire_value(msg.param_value, msg.param_type))
             elif mtype == "HOME_POSITION":
                 data.home = (msg.latitude * 1e-7, msg.longitude * 1e-7, msg.altitude * 1e-3)
             elif mtype == "STATUSTEXT":
@@ -234,4 +236,7 @@ def load_flight(directory: str | Path, sysid: int | None = None) -> Flight:
             warnings.append(f"planned path left out: {str(exc).splitlines()[0]}")
     if tlog is not None and tlog.sysid is None:
         warnings.append(f"{tlogs[0].name}: no vehicle heartbeat in the log; its data is left out")
-    return Flight(d, truth, tlog, tlogs[0] if tlogs else None, mission_path, waypoints, planned, warnings, law)
+    from .payload_log import load_payload_logs
+    payload = load_payload_logs(d)
+    return Flight(d, truth, tlog, tlogs[0] if tlogs else None, mission_path, waypoints, planned, warnings, law,
+                  payload)

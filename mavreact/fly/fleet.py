@@ -50,6 +50,19 @@ class VehicleSpec:
         return self.directory / "estimator.csv"
 
     @property
+    def log_dir(self) -> Path:
+        """The vehicle's on-board log directory (the ULog flight logs, PX4's /fs/microsd/log)."""
+        return self.directory / "log"
+
+    @property
+    def captures_csv(self) -> Path:
+        return self.directory / "captures.csv"
+
+    @property
+    def events_csv(self) -> Path:
+        return self.directory / "payload_events.csv"
+
+    @property
     def mission_file(self) -> Path:
         return self.directory / "mission.waypoints"
 
@@ -107,4 +120,5 @@ def controller_argv(spec: VehicleSpec, python: str = sys.executable, extra: Sequ
     """The controller of ``spec``; ``extra``: the bus and signing options every controller gets."""
     own = ["--estimator", estimator] + (["--estimator-csv", str(spec.estimator_csv)] if estimator == "ekf" else [])
     return [python, "-m", "mavreact", "controller", "--instance", str(spec.instance), "--home", _home_arg(spec.home),
-            "--law-csv", str(spec.law_csv), *own, *extra]
+            "--law-csv", str(spec.law_csv), "--captures-csv", str(spec.captures_csv),
+            "--events-csv", str(spec.events_csv), "--log-dir", str(spec.log_dir), *own, *extra]

@@ -15,6 +15,8 @@ from pymavlink.dialects.v20 import common as mavlink
 from sitl.quaternion import to_euler
 
 from . import codec
+from .fence_telemetry import fence_status, geofence_bits
+from .imu_streams import STREAMS as IMU_STREAMS
 from .modes import heartbeat_mode_fields
 
 MAV_TYPE_QUADROTOR = 2
@@ -34,7 +36,7 @@ _EKF_SENSOR_BITS = (mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO | mavlink.MAV_SYS_STAT
                     | mavlink.MAV_SYS_STATUS_SENSOR_GPS | mavlink.MAV_SYS_STATUS_AHRS)
 
 CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
-                | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
+                | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
                 | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
                 | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2)
 
@@ -73,7 +75,8 @@ def sys_status(src):
     """``errors_comm``: all bad input (``Vehicle.bad_frames``); ``drop_rate_comm``: the share of
     ground datagrams' frames that did not parse (c%); ``errors_count1..4``: unparsable ground
     frames, frames with unusable content, writes refused by signing, bad sim-link frames."""
-    health = _SENSORS if src.sim_alive() else 0
+    fence_present, fence_enabled, fence_health = geofence_bits(src)
+    health = (_SENSORS | fence_health) if src.sim_alive() else 0
     present = _SENSORS
     est_health = getattr(getattr(src, "estimator", None), "health", None)
     if est_health is not None:  # on the EKF: the sensors' and the estimate's own health bits
@@ -86,7 +89,8 @@ def sys_status(src):
     rx_bad = sum(lk.stats.rx_bad for lk in links)
     drop = int(10000 * rx_bad / (rx_ok + rx_bad)) if rx_ok + rx_bad else 0
     return mavlink.MAVLink_sys_status_message(
-        present, present, health, 0, 16200, -1, -1, drop, _u16(src.bad_frames()), _u16(rx_bad),
+        present | fence_present, present | fence_enabled, health, 0, 16200, -1, -1, drop, _u16(src.bad_frames()),
+        _u16(rx_bad),
         _u16(getattr(src, "rejected", 0)), _u16(getattr(src, "denied", 0)), _u16(src.sim.bad_frames), 0, 0, 0)
 
 
@@ -166,7 +170,9 @@ def servo_output_raw(src):
     s = src.state
     pwm = [codec.motor_to_pwm_us(u) for u in src.motors]
     t = codec.usec_to_u32(s.time_usec) if s is not None else 0
-    return mavlink.MAVLink_servo_output_raw_message(t, 0, *pwm, 0, 0, 0, 0, *([0] * 8))
+    payload = getattr(src, "payload", None)
+    aux = payload.servo_pwm() if payload is not None else [0] * 12  # outputs 5..16 (payload.actuators)
+    return mavlink.MAVLink_servo_output_raw_message(t, 0, *pwm, *aux)
 
 
 def mission_current(src):
@@ -245,6 +251,7 @@ def estimator_status(src):
 STREAMS = {
     "HEARTBEAT": (1.0, heartbeat),
     "SYS_STATUS": (1.0, sys_status),
+    "FENCE_STATUS": (1.0, fence_status),
     "ATTITUDE": (50.0, attitude),
     "ATTITUDE_QUATERNION": (50.0, attitude_quaternion),
     "LOCAL_POSITION_NED": (30.0, local_position_ned),
@@ -260,6 +267,7 @@ STREAMS = {
     "NAV_CONTROLLER_OUTPUT": (2.0, nav_controller_output),
     "ESTIMATOR_STATUS": (1.0, estimator_status),
 }
+STREAMS.update(IMU_STREAMS)  # HIGHRES_IMU, SCALED_IMU, RAW_IMU (mavreact.vehicle.imu_streams)
 
 # messages a ground station may ask for once (MAV_CMD_REQUEST_MESSAGE)
 ON_REQUEST = {name: builder for name, (_, builder) in STREAMS.items()}
@@ -274,8 +282,12 @@ class Scheduler:
 
     def __init__(self, streams: dict = STREAMS) -> None:
         self.streams = streams
-        self.interval_s = {name: 1.0 / rate for name, (rate, _) in streams.items()}
+        self.interval_s = {name: self._default_s(name) for name in streams}
         self.next_s = {name: 0.0 for name in streams}
+
+    def _default_s(self, name: str) -> float:
+        rate = self.streams[name][0]
+        return 1.0 / rate if rate > 0 else math.inf  # 0 Hz: off until asked for
 
     def set_interval(self, name: str, interval_us: float) -> bool:
         """SET_MESSAGE_INTERVAL semantics: -1 disable, 0 default, > 0 microseconds."""
@@ -284,7 +296,7 @@ class Scheduler:
         if interval_us < 0:
             self.interval_s[name] = math.inf
         elif interval_us == 0:
-            self.interval_s[name] = 1.0 / self.streams[name][0]
+            self.interval_s[name] = self._default_s(name)
         else:
             self.interval_s[name] = max(interval_us * 1e-6, 1e-3)
         self.next_s[name] = 0.0
