@@ -100,7 +100,7 @@ class NoiseModel:
     (``gyro`` rad/s, ``accel`` m/s²) and of the biases' rates (``gyro_bias`` rad/s², ``accel_bias``
     m/s³, ``baro_bias`` m/s) over one prediction interval ``dt``: each adds ``(sigma dt)^2``."""
 
-    __slots__ = ("gyro", "accel", "gyro_bias", "accel_bias", "baro_bias")
+    __slots__ = ("accel", "accel_bias", "baro_bias", "gyro", "gyro_bias")
 
     def __init__(self, gyro=0.003, accel=0.03, gyro_bias=4.0e-4, accel_bias=0.06, baro_bias=0.05) -> None:
         self.gyro, self.accel, self.gyro_bias, self.accel_bias = gyro, accel, gyro_bias, accel_bias
@@ -261,13 +261,13 @@ class ErrorStateEkf:
         """Add the error estimate to the nominal state (Sola eq. 282), then the error is zero."""
         dx = dx.tolist()
         p, v = self.p, self.v
-        p[0] += dx[0]; p[1] += dx[1]; p[2] += dx[2]  # noqa: E702
-        v[0] += dx[3]; v[1] += dx[4]; v[2] += dx[5]  # noqa: E702
+        p[0] += dx[0]; p[1] += dx[1]; p[2] += dx[2]
+        v[0] += dx[3]; v[1] += dx[4]; v[2] += dx[5]
         self.q = quat_mul_rotvec(self.q, dx[6], dx[7], dx[8])
         if self.use_bias_states:
             bg, ba = self.bg, self.ba
-            bg[0] += dx[9]; bg[1] += dx[10]; bg[2] += dx[11]  # noqa: E702
-            ba[0] += dx[12]; ba[1] += dx[13]; ba[2] += dx[14]  # noqa: E702
+            bg[0] += dx[9]; bg[1] += dx[10]; bg[2] += dx[11]
+            ba[0] += dx[12]; ba[1] += dx[13]; ba[2] += dx[14]
         self.bb += dx[15]
 
     def reset_horizontal_position(self, north_m: float, east_m: float, var_m2: float) -> None:

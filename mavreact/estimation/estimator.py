@@ -23,8 +23,21 @@ import math
 from mavreact.vehicle.estimator import LocalFrame, VehicleState, state_from_hil
 from sitl.geodesy import Home, metres_per_degree
 
-from .ekf import IBA, IBB, IBG, IP, ITH, IV, ErrorStateEkf, NoiseModel, mag_heading, tilt_from_accel
-from .ekf import quat_from_euler, quat_to_dcm, yaw_of
+from .ekf import (
+    IBA,
+    IBB,
+    IBG,
+    IP,
+    ITH,
+    IV,
+    ErrorStateEkf,
+    NoiseModel,
+    mag_heading,
+    quat_from_euler,
+    quat_to_dcm,
+    tilt_from_accel,
+    yaw_of,
+)
 from .health import EstimatorHealth
 from .params import ALIGN_US, AUX_PERIOD_US, GPS_HEALTHY_US, GPS_TIMEOUT_US, EkfConfig
 
@@ -104,8 +117,8 @@ class EkfEstimator:
         ekf = self.ekf
         ekf.predict_nominal(acc, gyro, dt)
         s_a, s_g = self._acc_sum, self._gyro_sum
-        s_a[0] += acc[0]; s_a[1] += acc[1]; s_a[2] += acc[2]  # noqa: E702
-        s_g[0] += gyro[0]; s_g[1] += gyro[1]; s_g[2] += gyro[2]  # noqa: E702
+        s_a[0] += acc[0]; s_a[1] += acc[1]; s_a[2] += acc[2]
+        s_g[0] += gyro[0]; s_g[1] += gyro[1]; s_g[2] += gyro[2]
         self._acc_n += 1
         self._pred_dt += dt
         if self._pred_dt * 1e6 >= self.cfg.predict_us - 1:
@@ -243,7 +256,7 @@ class EkfEstimator:
 
     def _start(self, window) -> None:
         n = len(window)
-        mean = lambda k: tuple(sum(s[k][i] for s in window) / n for i in range(3))  # noqa: E731
+        mean = lambda k: tuple(sum(s[k][i] for s in window) / n for i in range(3))
         acc, gyro, mag = mean(1), mean(2), mean(3)
         baro = sum(s[4] for s in window) / n
         roll, pitch = tilt_from_accel(acc)

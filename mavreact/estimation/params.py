@@ -80,7 +80,7 @@ class EkfConfig:
     req_epv: float
 
     @classmethod
-    def from_params(cls, p) -> "EkfConfig":
+    def from_params(cls, p) -> EkfConfig:
         return cls(int(p["EKF2_PREDICT_US"]), p["EKF2_GYR_NOISE"], p["EKF2_ACC_NOISE"], p["EKF2_GYR_B_NOISE"],
                    p["EKF2_ACC_B_NOISE"], p["EKF2_GPS_P_NOISE"], p["EKF2_GPS_P_TAU"], p["EKF2_GPS_V_NOISE"],
                    p["EKF2_BARO_NOISE"], p["EKF2_HEAD_NOISE"], math.radians(p["EKF2_MAG_DECL"]),
