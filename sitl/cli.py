@@ -38,6 +38,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="sensor readings: 'ideal' (exact) or 'realistic' (the airframe's [sensors] error models: IMU "
                         "noise, bias random walk and turn-on bias, magnetometer noise and hard iron, baro noise "
                         "and drift, GPS Gauss-Markov wander; seeded by --seed) (default ideal)")
+    p.add_argument("--payload-kg", type=float, default=0.0, metavar="KG",
+                   help="a load held by the gripper (output 9), part of the vehicle's mass until a DO_GRIPPER "
+                        "release drops it (default 0: none)")
     p.add_argument("--odometry", action="store_true",
                    help="also send the ground truth as ODOMETRY (float32 local NED position and velocity) every "
                         "exchange, before HIL_STATE_QUATERNION, whose integer fields quantise them to ~1 cm and 1 cm/s")
@@ -92,6 +95,7 @@ def config_from_args(args: argparse.Namespace):
             sensor_noise=args.sensor_noise,
             sensors=args.sensors,
             odometry=args.odometry,
+            payload_kg=args.payload_kg,
         )
     except SitlError:
         raise

@@ -21,9 +21,10 @@ from .geodesy import DEFAULT_HOME, Home
 from .local_geodetic import LocalGeodetic
 from .model import PlantParams, rotor_wrench
 from .sensor_models import RealisticSensors
+from .rig import Rig
 from .sensors import GpsSample, SensorNoise, imu_sample, metres_per_degree, specific_force_frd
 from .truth_log import TRUTH_RATE_HZ, TruthLog
-from .wire import Controls, Encoder
+from .wire import GRIPPER_CONTROL_INDEX, Controls, Encoder
 
 SIM_COMPONENT_ID = 51  # MAV_COMP_ID_USER27, the component id jMAVSim uses for the simulator
 GPS_RATE_HZ = 10.0
@@ -48,6 +49,7 @@ class SitlConfig:
     sensor_noise: bool = False
     sensors: str = "ideal"  # "ideal" (exact readings) or "realistic" (the airframe's [sensors] error models)
     odometry: bool = False
+    payload_kg: float = 0.0  # a load in the gripper, dropped when controls[GRIPPER_CONTROL_INDEX] > 0.5
     host: str = "127.0.0.1"
     lost_timeout_s: float = 1.0
 
@@ -94,6 +96,9 @@ class SitlConfig:
             raise ValueError(f"--sensors: expected one of {', '.join(SENSOR_MODES)}, got {self.sensors!r}")
         if p[2] > 0.0:
             raise ValueError(f"--initial-position: D = {p[2]:g} m is below the ground (D must be <= 0)")
+        if not (math.isfinite(self.payload_kg) and 0.0 <= self.payload_kg <= self.airframe.mass_kg):
+            raise ValueError(f"--payload-kg: must be 0..{self.airframe.mass_kg:g} kg (the airframe's mass), "
+                             f"got {self.payload_kg}")
         h = self.home
         if not (-90.0 <= h.lat_deg <= 90.0 and -180.0 <= h.lon_deg <= 180.0 and -500.0 <= h.alt_m <= 10000.0):
             raise ValueError(f"--home: expected LAT in [-90, 90], LON in [-180, 180], ALT in [-500, 10000] m, got {tuple(h)}")
@@ -145,6 +150,10 @@ class Exchange:
         self.last_controls = (0.0, 0.0, 0.0, 0.0)
         self._v_prev = None  # velocity at the previous exchange (the realistic IMU's delta velocity)
         self.canopy_open = False  # the parachute (``sitl.canopy``): once open, it stays open
+        self.payload_attached = config.payload_kg > 0.0  # the gripper's load, part of the mass until released
+        if self.payload_attached:
+            self.params = self.params._replace(mass=self.params.mass + config.payload_kg)
+        self.rig = Rig()  # the calibration fixture (``sitl.rig``): holds or turns the vehicle at rest
         self._log_truth(0)
         self.frames = self._build_frames()
 
@@ -161,6 +170,9 @@ class Exchange:
         self._v_prev = (self.x[7], self.x[8], self.x[9])
         if not self.canopy_open and canopy_open(controls.controls):
             self.canopy_open = True
+        if self.payload_attached and controls.controls[GRIPPER_CONTROL_INDEX] > 0.5:
+            self.payload_attached = False  # the gripper opened: the load falls away
+            self.params = p = self.params._replace(mass=self.config.airframe.mass_kg)
         if self.canopy_open:
             t = self.time_usec
             for _ in range(self.substeps):
@@ -175,6 +187,8 @@ class Exchange:
                 self.x = motors_steps(self.x, u1, u2, u3, u4, p, dt, 1)
                 t += self.sub_us
                 self._log_truth(t)
+        if self.rig.active:
+            self.x = self.rig.apply(self.x, self.last_controls, self.period_us * 1e-6)
         self.exchanges += 1
         self.frames = self._build_frames()
         return True
@@ -194,6 +208,8 @@ class Exchange:
         q = (x[3], x[4], x[5], x[6])
         home_alt = self.config.home.alt_m
         imu = imu_sample(x, thrust, p.mass, p.g, home_alt)
+        if self.rig.active:  # held at rest: gravity's specific force alone
+            imu = imu._replace(acc_frd_m_s2=specific_force_frd(q, (0.0, 0.0, 0.0), p.g))
         acc_true = imu.acc_frd_m_s2
         if self.realistic is not None:
             vp = self._v_prev

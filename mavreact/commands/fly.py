@@ -40,6 +40,8 @@ def register(sub) -> None:
                         "digits or a passphrase line)")
     from mavreact.estimation.options import add_arguments as add_estimation_arguments
     add_estimation_arguments(p, sensors="realistic", estimator="ekf")
+    from mavreact.controller_option import add_controller_argument
+    add_controller_argument(p)
     from mavreact.bus.session import add_bus_arguments
     add_bus_arguments(p)  # the router the controllers are clients of (started if none answers, stopped at the end)
     p.set_defaults(func=run)

@@ -92,6 +92,8 @@ class EkfEstimator:
     # ----------------------------------------------------------------- inputs
     def on_hil_sensor(self, msg) -> None:
         t = msg.time_usec
+        if self._last_imu_us is not None and t < self._last_imu_us:  # sim time went back: a new simulation
+            self.__init__(self.origin, self.params, self.use_bias_states)  # align again, on the ground
         fields = msg.fields_updated
         h = self.health
         h.imu_time_us = t

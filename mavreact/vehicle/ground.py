@@ -17,17 +17,13 @@ import math
 from pymavlink.dialects.v20 import common as mavlink
 
 from . import commands as cmds
+from . import follow, manual, setpoint_messages, sim_watch
 from .autopilot import MavResult
-from .modes import decode_custom_mode, mode_from_px4
+from .modes import FlightMode, decode_custom_mode, mode_from_px4
 from .params import SetResult, decode_param_id, decode_wire_value, encode_wire_value, param_id_bytes
-from .payload.ground import HANDLERS as PAYLOAD_HANDLERS, camera_answers
-from .payload.messages import CAMERA_COMPID
+from .payload.ground import COMPONENTS as PAYLOAD_COMPONENTS, HANDLERS as PAYLOAD_HANDLERS
 
 MAV_COMP_ID_AUTOPILOT1 = 1
-MAX_SETPOINT_M = 1e5
-MAX_SETPOINT_M_S = 100.0
-MAX_SETPOINT_M_S2 = 100.0
-MAX_SETPOINT_YAW_RAD = 100.0  # any angle is within 2 pi; a larger one is not a heading but bad input
 
 
 def _for_me(v, msg) -> bool:
@@ -36,7 +32,19 @@ def _for_me(v, msg) -> bool:
     return ts in (0, v.sysid) and tc in (0, MAV_COMP_ID_AUTOPILOT1)
 
 
+STRANGER_HEARTBEAT_S = 0.1  # at most this often per link, a heartbeat that did not admit its sender is answered
+
+
 def heartbeat(v, msg, link) -> None:
+    addr = link.reply_to
+    if addr is not None and not link.is_peer(addr):
+        # not admitted (with signing on: unsigned): answered with our heartbeat alone, so that a
+        # tool can find the vehicle and be told why its writes are refused, without telemetry
+        now = v.wall()
+        if now >= getattr(link, "_next_stranger_answer", 0.0):
+            link._next_stranger_answer = now + STRANGER_HEARTBEAT_S
+            from .telemetry import heartbeat as heartbeat_message
+            link.answer_sender(heartbeat_message(v))
     if msg.type == mavlink.MAV_TYPE_GCS:
         v.gcs_heartbeat_wall = v.wall()
         v.failsafe.heartbeat(v.gcs_heartbeat_wall)
@@ -51,15 +59,19 @@ def _ack(v, msg, link, command: int, result: MavResult, reason: str, compid: int
 
 
 def _command(v, msg, link, cmd: cmds.Command) -> None:
-    to_camera = getattr(msg, "target_system", 0) in (0, v.sysid) and getattr(msg, "target_component", 0) == CAMERA_COMPID
-    if not (to_camera or _for_me(v, msg)):
+    answers = PAYLOAD_COMPONENTS.get(getattr(msg, "target_component", 0))  # the camera's, the winch's
+    to_payload = answers is not None and getattr(msg, "target_system", 0) in (0, v.sysid)
+    if not (to_payload or _for_me(v, msg)):
         return
-    compid = CAMERA_COMPID if to_camera else None
+    compid = msg.target_component if to_payload else None
     if not v.write_allowed(msg, link):
         _ack(v, msg, link, cmd.command, MavResult.DENIED, "", compid)
         return
-    if to_camera and not camera_answers(cmd):  # a fair question (video streams, ...) this camera cannot answer
+    if to_payload and not answers(cmd):  # a fair question (video streams, ...) this component cannot answer
         _ack(v, msg, link, cmd.command, MavResult.UNSUPPORTED, "", compid)
+        return
+    if not v.sim_alive() and sim_watch.needs_motion(cmd.command, cmd.params):
+        _ack(v, msg, link, cmd.command, MavResult.TEMPORARILY_REJECTED, sim_watch.REJECTED_REASON)
         return
     if cmd.command in cmds.MISSION_COMMANDS and v.mission is not None and v.mission.handle(msg, link):
         return
@@ -85,6 +97,9 @@ def set_mode(v, msg, link) -> None:
         _ack(v, msg, link, mavlink.MAV_CMD_DO_SET_MODE, MavResult.DENIED, "")
         return
     mode = mode_from_px4(*decode_custom_mode(msg.custom_mode))
+    if mode is not None and mode is not FlightMode.HOLD and not v.sim_alive():
+        _ack(v, msg, link, mavlink.MAV_CMD_DO_SET_MODE, MavResult.TEMPORARILY_REJECTED, sim_watch.REJECTED_REASON)
+        return
     if mode is None:
         v.rejected += 1
         result, reason = MavResult.DENIED, "set mode: PX4 mode not available"
@@ -169,41 +184,6 @@ def param_set(v, msg, link) -> None:
     v.send(param_value(v, name), link)  # the old value: the set did not happen
 
 
-# ------------------------------------------------------------------ offboard
-_POS_IGNORE = 0b111
-_VEL_IGNORE = 0b111 << 3
-_ACC_IGNORE = 0b111 << 6
-_FORCE = 1 << 9
-_YAW_IGNORE = 1 << 10
-
-
-def _vec(values, limit):
-    if not all(math.isfinite(x) and abs(x) <= limit for x in values):
-        raise ValueError(f"set-point {values!r} is not finite or exceeds {limit:g}")
-    return tuple(float(x) for x in values)
-
-
-def set_position_target_local_ned(v, msg, link) -> None:
-    if not _for_me(v, msg) or not v.write_allowed(msg, link):
-        return
-    if msg.coordinate_frame != mavlink.MAV_FRAME_LOCAL_NED:
-        v.rejected += 1
-        return
-    mask = msg.type_mask
-    if mask & _FORCE:
-        v.rejected += 1
-        return
-    pos = None if mask & _POS_IGNORE == _POS_IGNORE else _vec((msg.x, msg.y, msg.z), MAX_SETPOINT_M)
-    vel = None if mask & _VEL_IGNORE == _VEL_IGNORE else _vec((msg.vx, msg.vy, msg.vz), MAX_SETPOINT_M_S)
-    acc = None if mask & _ACC_IGNORE == _ACC_IGNORE else _vec((msg.afx, msg.afy, msg.afz), MAX_SETPOINT_M_S2)
-    yaw = None
-    if not mask & _YAW_IGNORE:
-        if not (math.isfinite(msg.yaw) and abs(msg.yaw) <= MAX_SETPOINT_YAW_RAD):
-            raise ValueError(f"set-point yaw {msg.yaw!r} rad is not finite or exceeds {MAX_SETPOINT_YAW_RAD:g}")
-        yaw = float(msg.yaw)
-    v.autopilot.offboard_setpoint(pos, vel, acc, yaw, v.wall())
-
-
 # ------------------------------------------------------------------ missions
 def mission(v, msg, link) -> None:
     """MISSION_*: the mission service's, when there is one; else an empty mission."""
@@ -229,7 +209,11 @@ HANDLERS = {
     "PARAM_REQUEST_LIST": param_request_list,
     "PARAM_REQUEST_READ": param_request_read,
     "PARAM_SET": param_set,
-    "SET_POSITION_TARGET_LOCAL_NED": set_position_target_local_ned,
+    "SET_POSITION_TARGET_LOCAL_NED": setpoint_messages.set_position_target_local_ned,
+    "SET_POSITION_TARGET_GLOBAL_INT": setpoint_messages.set_position_target_global_int,
+    "SET_ATTITUDE_TARGET": setpoint_messages.set_attitude_target,
+    "FOLLOW_TARGET": follow.on_follow_target,
+    "MANUAL_CONTROL": manual.on_manual_control,
 }
 for _name in ("MISSION_REQUEST_LIST", "MISSION_COUNT", "MISSION_ITEM", "MISSION_ITEM_INT", "MISSION_REQUEST",
               "MISSION_REQUEST_INT", "MISSION_ACK", "MISSION_CLEAR_ALL", "MISSION_SET_CURRENT",

@@ -19,12 +19,15 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
+from mavreact.control.controllers import ControllerConfig, ControllerName
+from mavreact.control.feedforward import DEFAULT_FEEDFORWARD, FeedForward
 from mavreact.control.gains import Gains, Saturation, ThrustLaw
+from mavreact.control.se3 import LEE2010, SE3Gains
 from mavreact.control.mixer import PAPER_QUAD_GEOMETRY, MixerGeometry
 from mavreact.estimation.params import SPECS as _ESTIMATOR_SPECS
 from mavreact.errors import UserError
 
-from . import sensor_cal
+from . import battery, sensor_cal
 
 MAV_PARAM_TYPE_INT32 = 6
 MAV_PARAM_TYPE_REAL32 = 9
@@ -93,6 +96,8 @@ class ParamSpec:
 
 _g = Gains()
 _m = PAPER_QUAD_GEOMETRY
+_ff = DEFAULT_FEEDFORWARD
+_se3 = LEE2010
 
 SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("RCT_KP", _g.k_p, 0.01, 50.0, "1/s", "reactive law k_p (eq. 16/34)"),
@@ -106,6 +111,17 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("RCT_SAT", 0, 0, 1, "", "saturation: 0 exponential (eq. 19), 1 hard (eq. 20)", True),
     ParamSpec("RCT_MASS", 4.34, 0.1, 100.0, "kg", "vehicle mass the law uses"),
     ParamSpec("RCT_YAW_HOLD", 1, 0, 1, "", "1: hold the heading (yaw law), 0: damp yaw rate only", True),
+    ParamSpec("RCT_CTRL", 0, 0, 2, "", "controller: 0 reactive (paper), 1 reactive with feed-forward, 2 SE(3) (Lee 2010)",
+              True),
+    ParamSpec("RCT_FF_WMAX", _ff.rate_max_rad_s, 0.0, 10.0, "rad/s", "feed-forward body rate cap (RCT_CTRL 1)"),
+    ParamSpec("RCT_FF_TMAX", _ff.torque_max_nm, 0.0, 10.0, "N m", "feed-forward torque cap (RCT_CTRL 1)"),
+    ParamSpec("RCT_JXX", _se3.inertia_kg_m2[0], 1e-4, 100.0, "kg m^2", "inertia J_xx the feed-forward and SE(3) assume"),
+    ParamSpec("RCT_JYY", _se3.inertia_kg_m2[1], 1e-4, 100.0, "kg m^2", "inertia J_yy the feed-forward and SE(3) assume"),
+    ParamSpec("RCT_JZZ", _se3.inertia_kg_m2[2], 1e-4, 100.0, "kg m^2", "inertia J_zz the feed-forward and SE(3) assume"),
+    ParamSpec("SE3_KX", _se3.k_x_per_kg, 0.01, 200.0, "N/m/kg", "SE(3) position gain k_x / m (Lee 2010: 16)"),
+    ParamSpec("SE3_KV", _se3.k_v_per_kg, 0.01, 200.0, "N s/m/kg", "SE(3) velocity gain k_v / m (Lee 2010: 5.6)"),
+    ParamSpec("SE3_KR", _se3.k_r, 0.01, 200.0, "N m/rad", "SE(3) attitude gain k_R (Lee 2010: 8.81)"),
+    ParamSpec("SE3_KW", _se3.k_omega, 0.01, 200.0, "N m s/rad", "SE(3) rate gain k_Omega (Lee 2010: 2.54)"),
     ParamSpec("MIX_CT", _m.thrust_coefficient_n_per_rad_s2, 1e-7, 1e-2, "N/(rad/s)^2", "rotor thrust coefficient c_T"),
     ParamSpec("MIX_CQ", _m.torque_coefficient_nm_per_rad_s2, 1e-9, 1e-3, "N m/(rad/s)^2", "rotor torque coefficient c_Q"),
     ParamSpec("MIX_ARM", _m.arm_length_m, 0.01, 5.0, "m", "arm length d_r"),
@@ -132,14 +148,45 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("NAV_ACC_RAD", 2.0, 0.05, 200.0, "m", "acceptance radius of waypoints"),
     ParamSpec("COM_DISARM_LAND", 2.0, 0.0, 60.0, "s", "auto-disarm this long after touchdown"),
     ParamSpec("COM_DISARM_PRFLT", 10.0, 0.0, 600.0, "s", "auto-disarm if not taken off after arming"),
-    ParamSpec("COM_OF_LOSS_T", 0.5, 0.1, 60.0, "s", "offboard set-point stream timeout (wall time)"),
+    ParamSpec("COM_OF_LOSS_T", 1.0, 0.0, 60.0, "s",
+              "offboard: the last set-point must be younger than this to enter or stay in offboard (wall time)"),
     ParamSpec("COM_DL_LOSS_T", 10.0, 0.0, 300.0, "s",
               "ground-station heartbeat loss before a mission/offboard flight returns (wall time; 0: off)"),
     ParamSpec("LNDMC_Z_VEL_MAX", 0.25, 0.01, 5.0, "m/s", "vertical speed below which a landing is touchdown"),
+    # flight modes for MAVSDK / QGC (offboard, orbit, follow-me, manual sticks): PX4's names and defaults
+    ParamSpec("MPC_XY_VEL_MAX", 12.0, 0.0, 20.0, "m/s", "horizontal speed cap of offboard and manual modes"),
+    ParamSpec("MPC_Z_VEL_MAX_UP", 3.0, 0.5, 8.0, "m/s", "climb speed cap of offboard and manual modes"),
+    ParamSpec("MPC_Z_VEL_MAX_DN", 1.5, 0.5, 4.0, "m/s", "descent speed cap of offboard and manual modes"),
+    ParamSpec("MPC_ACC_UP_MAX", 4.0, 2.0, 15.0, "m/s^2", "upward acceleration cap"),
+    ParamSpec("MPC_ACC_DOWN_MAX", 3.0, 2.0, 15.0, "m/s^2", "downward acceleration cap"),
+    ParamSpec("MPC_XY_P", 0.95, 0.0, 2.0, "1/s", "position gain: offboard/follow position error to velocity"),
+    ParamSpec("MPC_Z_P", 1.0, 0.1, 1.5, "1/s", "vertical position gain: position error to velocity"),
+    ParamSpec("MPC_VEL_MANUAL", 10.0, 3.0, 20.0, "m/s", "position mode: horizontal speed at full stick"),
+    ParamSpec("MPC_MAN_TILT_MAX", 35.0, 0.0, 90.0, "deg", "altitude/stabilized mode: tilt at full stick"),
+    ParamSpec("MPC_MAN_Y_MAX", 150.0, 0.0, 400.0, "deg/s", "manual modes: yaw rate at full stick"),
+    ParamSpec("MPC_HOLD_DZ", 0.1, 0.0, 1.0, "", "manual modes: stick deadzone"),
+    ParamSpec("MPC_XY_MAN_EXPO", 0.6, 0.0, 1.0, "", "position mode: horizontal stick expo"),
+    ParamSpec("MPC_Z_MAN_EXPO", 0.6, 0.0, 1.0, "", "position/altitude mode: throttle stick expo"),
+    ParamSpec("MPC_YAW_EXPO", 0.6, 0.0, 1.0, "", "manual modes: yaw stick expo"),
+    ParamSpec("MPC_THR_HOVER", 0.5, 0.1, 0.8, "", "stabilized mode: normalised thrust at mid throttle"),
+    ParamSpec("MPC_MANTHR_MIN", 0.08, 0.0, 1.0, "", "stabilized mode: normalised thrust at zero throttle"),
+    ParamSpec("COM_RC_LOSS_T", 0.5, 0.0, 35.0, "s", "manual modes: MANUAL_CONTROL older than this is lost (wall time)"),
+    ParamSpec("NAV_RCL_ACT", 2, 0, 3, "", "manual-control loss in a manual mode: 0 none, 1 hold, 2 return, 3 land",
+              True),
+    ParamSpec("MC_ORBIT_RAD_MAX", 1000.0, 1.0, 10000.0, "m", "largest orbit radius DO_ORBIT accepts"),
+    ParamSpec("FLW_TGT_HT", 8.0, 8.0, 1000.0, "m", "follow-me: height above home (or the target)"),
+    ParamSpec("FLW_TGT_DST", 8.0, 1.0, 1000.0, "m", "follow-me: horizontal distance from the target"),
+    ParamSpec("FLW_TGT_FA", 180.0, -180.0, 180.0, "deg",
+              "follow-me: angle from the target's course, clockwise (0 in front, 180 behind)"),
+    ParamSpec("FLW_TGT_RS", 0.1, 0.0, 1.0, "", "follow-me: target filter, lower is more responsive"),
+    ParamSpec("FLW_TGT_ALT_M", 0, 0, 2, "", "follow-me altitude: 0 above home, 1 above terrain, 2 target's", True),
+    ParamSpec("FLW_TGT_MAX_VEL", 5.0, 0.0, 20.0, "m/s", "follow-me: tangential speed cap around the target"),
     ParamSpec("SDLOG_MODE", 0, -1, 2, "", "flight log: 0 arm to disarm, 1 boot to disarm, 2 boot to shutdown, -1 off",
               True),
     # sensor calibration, PX4's names (mavreact.vehicle.sensor_cal applies them)
     *(ParamSpec(*row) for row in sensor_cal.param_rows()),
+    # the simulated battery and PX4's low-battery failsafe (mavreact.vehicle.battery)
+    *(ParamSpec(*row) for row in battery.param_rows()),
 ) + tuple(ParamSpec(*row) for row in _ESTIMATOR_SPECS)  # EKF2_*, COM_ARM_EKF_*, SYS_FAILURE_EN
 
 
@@ -204,7 +251,12 @@ class ParamTable:
                       thrust_law=ThrustLaw.PROJ if v["RCT_THR_LAW"] == 1 else ThrustLaw.NORM,
                       saturation=Saturation.HARD if v["RCT_SAT"] == 1 else Saturation.EXP)
         geometry = MixerGeometry(v["MIX_CT"], v["MIX_CQ"], v["MIX_ARM"], v["MIX_SMIN"], max(v["MIX_SMAX"], v["MIX_SMIN"] + 1.0))
-        return gains, geometry
+        inertia = (v["RCT_JXX"], v["RCT_JYY"], v["RCT_JZZ"])
+        controller = ControllerConfig(
+            ControllerName.from_code(int(v["RCT_CTRL"])), gains,
+            FeedForward(inertia, v["RCT_FF_WMAX"], v["RCT_FF_TMAX"]),
+            SE3Gains(v["SE3_KX"], v["SE3_KV"], v["SE3_KR"], v["SE3_KW"], inertia))
+        return gains, geometry, controller
 
     @property
     def gains(self) -> Gains:
@@ -217,6 +269,13 @@ class ParamTable:
         if self._derived is None:
             self._derived = self._build()
         return self._derived[1]
+
+    @property
+    def controller(self) -> ControllerConfig:
+        """The controller ``RCT_CTRL`` selects, with its settings (``mavreact.control.controllers``)."""
+        if self._derived is None:
+            self._derived = self._build()
+        return self._derived[2]
 
     @property
     def mass_kg(self) -> float:

@@ -14,7 +14,7 @@ from struct import error as struct_error
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from mavreact.control.law import reactive_control
+from mavreact.control.attitude import AttitudeTarget, attitude_control
 from mavreact.control.mixer import mix
 from sitl.busypoll import BusyPoll, settle_gc
 from sitl.geodesy import Home
@@ -30,6 +30,7 @@ from .params import ParamTable
 from .payload.service import Payload
 from .sensors import SensorReadings
 from .services import Services
+from .sim_watch import STATE_STREAMS, new_simulation
 from .simlink import SimLink
 from .telemetry import ON_REQUEST, STATUSTEXT_CHUNK, STREAMS, Scheduler, statustext_chunks
 
@@ -38,6 +39,7 @@ BAD_INPUT_REPORT_S = 5.0  # at most one STATUSTEXT about bad ground input per th
 DENIAL_REPORT_S = 1.0  # at most one STATUSTEXT about an unsigned write per this many wall seconds
 TIMER_PERIOD_S = 0.02
 SPIN_WHEN_ANSWERED_S = 200e-6  # spin for the next state when the last one came this soon after our controls
+FLOODED_POLL_S = 0.004  # a flooded ground link is read once per this many wall seconds (one exchange period)
 GROUND_POLL_S = 0.001  # while spinning on the sim link, look at the ground links this often (wall)
 MAV_STATE_BOOT, MAV_STATE_STANDBY, MAV_STATE_ACTIVE, MAV_STATE_CRITICAL = 1, 3, 4, 5
 ZERO4 = (0.0, 0.0, 0.0, 0.0)
@@ -105,14 +107,19 @@ class Vehicle:
             self.geofence = GeofenceGuard(self.mission.stores, self.origin, self.params, self.statustext)
             self.autopilot.geofence = self.geofence
             self.autopilot.returns = ReturnPlanner(self)
+            self.geofence.item_position_ned = self.autopilot.returns.item_position_ned
         self.payload = Payload(self)  # camera, gimbal, region of interest, auxiliary outputs
         self.motors = ZERO4
-        self.reference = None  # the last Reference the autopilot gave the law (None: motors off)
+        self.reference = None  # the last Reference the autopilot gave the law (None: motors off or attitude)
+        self.attitude_target = None  # the last AttitudeTarget the law's attitude part flew
         self.control_output = None  # the last (T, tau) the law commanded
         self.rejected = 0  # well-formed frames with unusable content (NaN, unknown command or parameter)
         self.denied = 0  # writes refused by the signing rule (unsigned, badly signed, replayed)
         self.signing = None  # signing.Verifier when --signing-key is given
         self._bad_reported = 0
+        self._dropped_reported = 0
+        from .input_counters import RateMeter
+        self._input_meter = RateMeter()
         self._next_bad_report = 0.0
         self._next_denial_report = 0.0
         self.telemetry_errors = 0
@@ -131,10 +138,16 @@ class Vehicle:
         self._spin = False  # spin for the next state (it came back quickly last time)
         self._controls_sent = -math.inf  # perf_counter when the last controls went out
         self._next_ground_poll = 0.0
+        self._next_flood_poll = 0.0
+        self._last_step_perf = 0.0  # perf_counter of the last control step
+        self._last_ground_perf = 0.0  # perf_counter of the last serve_ground
         self._heartbeat_status = None  # (mode, armed) of the last timer tick
         self.law_log = None  # law_log.LawLog when --law-csv is given
         self.estimator_log = None  # estimation.log.EstimatorLog when --estimator-csv is given
         self._setpoint_started = False
+        self._last_state_usec: int | None = None  # sim time and position of the last state (new simulation?)
+        self._last_pos_ned_m = None
+        self._controller = None  # the ControllerConfig of the last control step
         self.flight_logger = None  # flight_logger.FlightLogger when the vehicle has a log directory
 
     # ------------------------------------------------------------------ facts for telemetry / commands
@@ -155,6 +168,17 @@ class Vehicle:
 
     def ground_rx_bad(self) -> int:
         return sum(link.stats.rx_bad for link in self.links)
+
+    def input_totals(self):
+        """Running totals of the input (``input_counters.Totals``)."""
+        from .input_counters import Totals
+        links = self.links
+        return Totals(sum(lk.stats.rx_frames for lk in links), self.ground_rx_bad(),
+                      sum(lk.stats.rx_dropped for lk in links), self.rejected, self.denied, self.sim.bad_frames)
+
+    def input_rate(self):
+        """The input's per-second rates over the last second (updated by the 50 Hz timer)."""
+        return self._input_meter.rate
 
     def bad_frames(self) -> int:
         """Everything counted as bad input: unparsable frames (sim and ground), frames with
@@ -205,6 +229,7 @@ class Vehicle:
         link's index), and writes accepted only with a good, fresh signature (``signing``)."""
         from mavreact.signing import Verdict, Verifier
         self.signing = Verifier(key)
+        self._verdict_good = Verdict.GOOD
         for n, link in enumerate(self.links):
             link.sign_outgoing(key, n)
         self.write_filter = lambda msg, link: getattr(msg, "_mavreact_verdict", None) is Verdict.GOOD
@@ -245,6 +270,7 @@ class Vehicle:
         """One control step; ``t0``: perf_counter when this exchange's frames arrived (timings)."""
         if t0 is None:
             t0 = time.perf_counter()
+        self._last_step_perf = t0
         try:
             state = self.estimator.update(msg, odometry)
         except (ValueError, OverflowError):
@@ -255,6 +281,10 @@ class Vehicle:
             self.sim.send_controls(msg.time_usec, ZERO4, False)
             return
         ap = self.autopilot
+        why = new_simulation(self._last_state_usec, self._last_pos_ned_m, msg.time_usec, state.pos_ned_m)
+        self._last_state_usec, self._last_pos_ned_m = msg.time_usec, state.pos_ned_m
+        if why is not None:
+            self._on_new_simulation(state, why)
         self._ever_state = True
         if self.fly_setpoint is not None and not self._setpoint_started:
             check = getattr(ap, "preflight_check", None)
@@ -266,16 +296,25 @@ class Vehicle:
         if self.position_failsafe is not None:
             self.position_failsafe.step(state.t_s, self.estimator.health)
         ref = ap.step(state)
+        attitude = None
+        if ref.__class__ is AttitudeTarget:  # attitude / body-rate set-points: the law's attitude part
+            attitude, ref = ref, None
         if ref is not None:
             ref = self.payload.aim(ref, state)  # the heading to a region of interest
         self.reference = ref
-        if ref is None:
+        self.attitude_target = attitude
+        if ref is None and attitude is None:
             motors = ZERO4
             self.control_output = None
         else:
             p = self.params
-            out = reactive_control(state.pos_ned_m, state.vel_ned_m_s, state.q, state.omega_b_rad_s, ref,
-                                   p.gains, p.mass_kg)
+            if attitude is not None:
+                out = attitude_control(state.q, state.omega_b_rad_s, attitude, p.gains)
+            else:
+                ctrl = p.controller
+                if ctrl is not self._controller:
+                    self._on_controller_change(ctrl)
+                out = ctrl.law(state.pos_ned_m, state.vel_ned_m_s, state.q, state.omega_b_rad_s, ref, p.mass_kg)
             self.control_output = out
             motors = mix(out[0], out[1], out[2], out[3], p.mixer_geometry)
             if not math.isfinite(motors[0] + motors[1] + motors[2] + motors[3]):  # each in [0, 1] or NaN
@@ -286,7 +325,7 @@ class Vehicle:
         if self.law_log is not None and ref is not None and self.law_log.due(msg.time_usec):
             out = self.control_output
             self.law_log.record(msg.time_usec, ref.pos_ned_m, state.pos_ned_m, out[0], out[1:4],
-                                self._mission_item_flown())
+                                self._mission_item_flown(), int(ap.landing_phase()), self._controller.name.code)
         if self.estimator_log is not None and self.estimator_log.due(msg.time_usec):
             self.estimator_log.record(msg.time_usec, self.estimator)
         if self.services._on_state:
@@ -296,6 +335,22 @@ class Vehicle:
             self.timing[1].append(time.perf_counter() - t0)
         if self.exit_after_s is not None and state.t_s >= self.exit_after_s:
             self._stop = True
+
+    def _on_new_simulation(self, state, why: str) -> None:
+        """The simulator was restarted under us (``sim_watch``): a new vehicle on the ground."""
+        was = "armed in " + self.autopilot.mode.label if self.autopilot.armed else "disarmed"
+        self.autopilot.on_new_simulation(state)
+        restart = getattr(self.mission, "on_new_simulation", None)
+        if restart is not None:
+            restart()
+        self.statustext(f"new simulation ({why}): a new vehicle, {was} before; now disarmed, new home, "
+                        "mission kept", 4)
+
+    def _on_controller_change(self, ctrl) -> None:
+        """A new controller (or new settings) flies from this step on: say which, with its bounds."""
+        previous, self._controller = self._controller, ctrl
+        if previous is None or previous.name is not ctrl.name:
+            self.statustext(f"controller {ctrl.describe()}", 5 if previous is not None else 6)
 
     def _on_sim_readable(self, data: bytes | None = None) -> None:
         t0 = time.perf_counter()
@@ -327,10 +382,15 @@ class Vehicle:
             self._report_sim_lost("sim link closed")
 
     def _report_bad_input(self, now: float) -> None:
-        total = self.bad_frames()
-        if total > self._bad_reported and now >= self._next_bad_report:
-            self.statustext(f"ground input: {total - self._bad_reported} bad or refused frames ({total} total)", 4)
-            self._bad_reported = total
+        totals = self.input_totals()
+        rate = self._input_meter.update(now, totals)
+        total, dropped = totals.bad, totals.rx_dropped
+        if (total > self._bad_reported or dropped > self._dropped_reported) and now >= self._next_bad_report:
+            text = f"ground input: {total - self._bad_reported} bad or refused frames ({total} total, {rate.bad}/s)"
+            if dropped > self._dropped_reported:
+                text += f", {dropped - self._dropped_reported} datagrams dropped ({dropped} total, {rate.rx_dropped}/s)"
+            self.statustext(text, 4)
+            self._bad_reported, self._dropped_reported = total, dropped
             self._next_bad_report = now + BAD_INPUT_REPORT_S
 
     def _report_sim_lost(self, why: str) -> None:
@@ -346,7 +406,10 @@ class Vehicle:
             # time a whole landing lasts less than a second of wall time
             self._heartbeat_status = status
             self.scheduler.send_soon("HEARTBEAT")
+        stale = self._ever_state and not self.sim_alive()
         for name in self.scheduler.due(now):
+            if stale and name in STATE_STREAMS:
+                continue  # the last state is not reported as fresh while the sim link is down
             try:
                 msg = STREAMS[name][1](self)
             except Exception as exc:  # a telemetry bug must not take the autopilot down
@@ -421,11 +484,20 @@ class Vehicle:
         vehicles in one process (``mavreact.vehicle.group``) waits for all of theirs at once."""
         sim = self.sim
         sim.poll_connect()
-        rlist = [lk for lk in self.links if lk.fileno() is not None]
+        now = time.perf_counter()
+        poll_at = math.inf
+        rlist = []
+        for lk in self.links:
+            if lk.fileno() is None:
+                continue
+            if lk.flooded(now):  # read after a control step, not a wake-up per datagram
+                poll_at = self._next_flood_poll + FLOODED_POLL_S  # (a wake of its own only if no state comes)
+            else:
+                rlist.append(lk)
         if sim.fileno() is not None and not sim.want_write():
             rlist.append(sim)
         wlist = [sim] if sim.want_write() else []
-        return rlist, wlist, max(0.0, min(max_wait_s, self._next_timer - self.wall()))
+        return rlist, wlist, max(0.0, min(max_wait_s, self._next_timer - self.wall(), poll_at - now))
 
     def serve_ready(self, readable, writable) -> None:
         """Handle what ``select`` found ready (the sim link first), then the timers if due."""
@@ -442,8 +514,14 @@ class Vehicle:
 
     def serve_ground(self, readable) -> None:
         """The ground links' part of ``serve_ready``, then the timers (telemetry, failsafes) if due."""
+        now = time.perf_counter()
+        stepped = self._last_step_perf > self._last_ground_perf  # a control step came in this wake-up
+        self._last_ground_perf = now
+        poll = now >= self._next_flood_poll or (stepped and now >= self._next_flood_poll - 0.5 * FLOODED_POLL_S)
+        if poll:
+            self._next_flood_poll = now + FLOODED_POLL_S
         for lk in self.links:
-            if lk in readable or lk.fileno() is None:
+            if lk in readable or lk.fileno() is None or (poll and lk.flooded(now)):
                 for msg in lk.receive():
                     self.handle(msg, lk)
         now = self.wall()
@@ -467,6 +545,13 @@ class Vehicle:
                 print(f"controller: closing link {lk.name} failed: {exc}", file=sys.stderr)
 
     # ------------------------------------------------------------------ ground messages
+    def admits(self, msg) -> bool:
+        """Does ``msg`` admit its sender to the link's telemetry list? A HEARTBEAT does; with
+        signing on, only a frame with a good, fresh signature."""
+        if self.signing is not None:
+            return getattr(msg, "_mavreact_verdict", None) is self._verdict_good
+        return msg.get_type() == "HEARTBEAT"
+
     def handle(self, msg, link) -> None:
         handler = ground.HANDLERS.get(msg.get_type())
         if handler is None:
@@ -476,6 +561,10 @@ class Vehicle:
             handler = lambda _v, m, lk: service(m, lk)  # noqa: E731
         if self.signing is not None:  # once per message: the replay check remembers timestamps
             msg._mavreact_verdict = self.signing.check(msg.get_msgbuf())
+        addr = getattr(msg, "_mavreact_addr", None)
+        if addr is not None and self.admits(msg):
+            link.admit(addr)
+        link.reply_to = addr  # a request is answered to its sender, admitted or not
         try:
             handler(self, msg, link)
         except (ValueError, TypeError, OverflowError, struct_error) as exc:
@@ -485,4 +574,6 @@ class Vehicle:
         except Exception as exc:  # a handler bug on odd input must not take the autopilot down
             self.rejected += 1
             print(f"controller: {msg.get_type()} handler failed: {exc!r}", file=sys.stderr)
+        finally:
+            link.reply_to = None
 

@@ -51,9 +51,10 @@ def test_that_autopilot_version_reports_the_capabilities(vehicle):
     av = vehicle.since(start, "AUTOPILOT_VERSION")
     for bit in (M.MAV_PROTOCOL_CAPABILITY_MISSION_INT, M.MAV_PROTOCOL_CAPABILITY_COMMAND_INT,
                 M.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT, M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED,
-                M.MAV_PROTOCOL_CAPABILITY_MAVLINK2):
-        assert av.capabilities & bit
-    assert not av.capabilities & M.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
+                M.MAV_PROTOCOL_CAPABILITY_MAVLINK2, M.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE,
+                M.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE, M.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY,
+                M.MAV_PROTOCOL_CAPABILITY_FTP):
+        assert av.capabilities & bit, bit  # as PX4 announces them (integers byte-wise, fence and rally missions, FTP)
     start = len(vehicle.log)
     assert vehicle.command(M.MAV_CMD_REQUEST_MESSAGE, M.MAVLINK_MSG_ID_HOME_POSITION) == M.MAV_RESULT_ACCEPTED
     vehicle.since(start, "HOME_POSITION")
@@ -141,7 +142,8 @@ def test_that_garbage_on_the_ground_port_is_counted_and_changes_nothing(vehicle)
     c = vehicle
     s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     try:
-        before = c.wait_type("SYS_STATUS", 5).errors_comm
+        before = c.wait_type("NAMED_VALUE_INT", 5, lambda m: m.name == "RX_BAD").value
+        start = len(c.log)
         rnd = os.urandom(2000)
         for k in range(50):
             s.sendto(rnd[k * 40:(k + 1) * 40], ("127.0.0.1", 18570 + c.instance))
@@ -151,8 +153,9 @@ def test_that_garbage_on_the_ground_port_is_counted_and_changes_nothing(vehicle)
         s.sendto(bytes(corrupt), ("127.0.0.1", 18570 + c.instance))
         s.sendto(good[:10], ("127.0.0.1", 18570 + c.instance))
         time.sleep(0.3)
-        after = c.wait_type("SYS_STATUS", 5, lambda m: m.errors_comm > before)
-        assert after.errors_comm > before
+        after = c.wait_type("NAMED_VALUE_INT", 5, lambda m: m.name == "RX_BAD" and m.value > before)
+        assert after.value >= before + 50  # every garbage datagram counted (the total keeps counting)
+        assert c.since(start, "SYS_STATUS", 5, lambda m: m.errors_comm > 0).errors_comm <= 100  # a rate per second
         hb = c.wait_type("HEARTBEAT", 5)
         assert not hb.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED  # the corrupted arm did nothing
         assert c.command(31999) == M.MAV_RESULT_UNSUPPORTED  # still answering

@@ -7,7 +7,7 @@ out in ``SERVO_OUTPUT_RAW`` servo5..16 and, normalised to [0, 1] ((pwm - 1000) /
 
 | output | function | PWM |
 | --- | --- | --- |
-| 9 | gripper | 1100 grabbed (closed), 1900 released (open) |
+| 9 | gripper | 1100 grabbed (closed), 1900 released (open: the simulator drops its ``--payload-kg`` load) |
 | 10 | winch | 1500 stopped, 1000-2000 paying out / reeling in at -/+ the maximum rate |
 | 11 | parachute | 1000 stowed, 2000 released (the simulator opens its drag canopy) |
 | 13-16 | relays 0-3 | 1000 off, 2000 on |
@@ -16,11 +16,11 @@ Outputs 5-8 and 12 are free for ``DO_SET_SERVO``.
 """
 from __future__ import annotations
 
-from sitl.wire import CANOPY_CONTROL_INDEX
+from sitl.wire import CANOPY_CONTROL_INDEX, GRIPPER_CONTROL_INDEX
 
 N_OUTPUTS = 16
 FIRST_AUX = 5
-GRIPPER_OUTPUT = 9
+GRIPPER_OUTPUT = GRIPPER_CONTROL_INDEX + 1  # 9: the simulator drops its --payload-kg load when it opens
 WINCH_OUTPUT = 10
 PARACHUTE_OUTPUT = CANOPY_CONTROL_INDEX + 1  # the simulator's canopy channel (controls[10])
 RELAY_OUTPUTS = (13, 14, 15, 16)
@@ -55,6 +55,7 @@ class Winch:
     def __init__(self) -> None:
         self.length_m = 0.0
         self.target_m: float | None = None
+        self.target_rate_m_s = WINCH_MAX_RATE_M_S  # how fast it goes to ``target_m``
         self.rate_m_s = 0.0  # commanded (rate mode)
         self.speed_m_s = 0.0  # actual, + paying out
         self.locked = True
@@ -62,7 +63,8 @@ class Winch:
     def step(self, dt_s: float) -> None:
         if self.target_m is not None:
             err = self.target_m - self.length_m
-            step = max(-WINCH_MAX_RATE_M_S * dt_s, min(WINCH_MAX_RATE_M_S * dt_s, err))
+            rate = self.target_rate_m_s
+            step = max(-rate * dt_s, min(rate * dt_s, err))
             self.speed_m_s = step / dt_s if dt_s > 0 else 0.0
             self.length_m += step
             if abs(self.target_m - self.length_m) < 1e-9:
