@@ -1,0 +1,105 @@
+"""mavreact.estimation: the error-state EKF is consistent over a seeded flight, and the checks
+that say so fail when the filter is wrong (swapped gyro axes, no bias states)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.stats import chi2
+
+from mavreact.analysis.estimation_flight import NEES_DOF, attitude_error_rad, fly
+from mavreact.estimation.ekf import mag_heading, quat_from_euler, quat_to_dcm, tilt_from_accel
+from mavreact.estimation.estimator import EkfEstimator
+from mavreact.vehicle.params import ParamTable
+from sitl.exchange import Exchange, SitlConfig
+from sitl.wire import Controls, HilGps, HilSensor, HilStateQuaternion, StateReader
+
+GPS_USED_S = 14.0  # the programme takes off at 12 s, once GPS has passed its 10 s of checks
+SAMPLE_EVERY = 250  # one NEES sample per second of sim time: samples far less correlated
+
+
+def _consistency(r):
+    """(mean NEES after GPS is used, its two-sided 99 % chi-square bounds, share inside the 95 % band)."""
+    n = r.nees[r.t_s >= GPS_USED_S]
+    lo, hi = chi2.ppf([0.005, 0.995], NEES_DOF * len(n)) / len(n)
+    band = chi2.ppf([0.025, 0.975], NEES_DOF)
+    return float(n.mean()), (lo, hi), float(np.mean((n > band[0]) & (n < band[1])))
+
+
+@pytest.fixture(scope="module")
+def good_flight():
+    return fly(60.0, seed=0, record_every=SAMPLE_EVERY)
+
+
+def test_that_the_nees_of_a_seeded_flight_sits_within_its_chi_square_bounds(good_flight):
+    mean, (lo, hi), inside = _consistency(good_flight)
+    assert lo < mean < hi, (mean, lo, hi)
+    assert inside >= 0.9
+
+
+def test_that_the_estimate_meets_the_figures_in_flight(good_flight):
+    r = good_flight
+    air = r.t_s >= GPS_USED_S
+    assert np.sqrt(np.mean(r.att_err_deg[air] ** 2)) < 1.0
+    assert np.sqrt(np.mean(r.vel_err_m_s[air] ** 2)) < 0.1
+    # horizontal position within the GPS wander (1 m per axis stationary sigma: 1.41 m horizontal)
+    assert np.sqrt(np.mean(r.pos_err_m[air] ** 2)) < 2.0 * math.sqrt(2.0)
+
+
+def test_that_swapped_gyro_axes_break_the_consistency():
+    mean, (lo, hi), _ = _consistency(fly(30.0, seed=0, record_every=SAMPLE_EVERY, swap_gyro_xy=True))
+    assert mean > hi
+
+
+def test_that_a_filter_without_bias_states_fails_the_consistency_check():
+    mean, (lo, hi), _ = _consistency(fly(30.0, seed=0, record_every=SAMPLE_EVERY, use_bias_states=False))
+    assert mean > hi
+
+
+@pytest.mark.parametrize("roll_deg, pitch_deg, yaw_deg", [(0, 0, 0), (10, -5, 30), (-20, 15, -120), (3, 3, 179)])
+def test_that_the_alignment_inverts_the_sensor_models(roll_deg, pitch_deg, yaw_deg):
+    """Tilt from the specific force at rest and heading from the field, against the rotation
+    that made the readings (sitl's field at Zurich, declination atan2(0.018, 0.21))."""
+    q = quat_from_euler(*map(math.radians, (roll_deg, pitch_deg, yaw_deg)))
+    r = np.array(quat_to_dcm(q)).reshape(3, 3)
+    acc = r.T @ np.array([0.0, 0.0, -9.81])
+    mag = r.T @ np.array([0.21, 0.018, 0.43])
+    roll, pitch = tilt_from_accel(acc)
+    assert (math.degrees(roll), math.degrees(pitch)) == pytest.approx((roll_deg, pitch_deg), abs=1e-9)
+    yaw = mag_heading(mag, roll, pitch, math.atan2(0.018, 0.21))
+    assert math.degrees(yaw) == pytest.approx(yaw_deg, abs=1e-9)
+
+
+def test_that_the_attitude_error_is_the_rotation_between_estimate_and_truth():
+    q = quat_from_euler(0.1, -0.2, 0.3)
+    small = quat_from_euler(0.0, 0.0, 0.01)
+    w1, x1, y1, z1 = q
+    w2, x2, y2, z2 = small
+    q_true = (w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+              w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2)
+    assert attitude_error_rad(q, q_true) == pytest.approx((0.0, 0.0, 0.01), abs=1e-12)
+
+
+def test_that_arming_waits_for_alignment_and_ten_seconds_of_healthy_gps():
+    ex = Exchange(SitlConfig(sensors="realistic", seed=3, speed=None))
+    params = ParamTable()
+    est = EkfEstimator(ex.config.home, params)
+    reader = StateReader()
+    reasons = {}
+    for k in range(int(12.0 * 250)):
+        for m in reader.feed(ex.frames):
+            kind = m.__class__
+            if kind is HilSensor:
+                est.on_hil_sensor(m)
+            elif kind is HilGps:
+                est.on_hil_gps(m)
+            elif kind is HilStateQuaternion:
+                est.update(m)
+        if k % 250 == 0:
+            reasons[k // 250] = est.health.prearm_failure(params)
+        ex.answer(Controls(ex.time_usec, (0.0, 0.0, 0.0, 0.0), 0, 1))
+    assert "not aligned" in reasons[0]
+    assert "GPS checks" in reasons[5]
+    assert est.health.prearm_failure(params) is None
+    assert est.health.position_valid and est.health.gps_fusing
