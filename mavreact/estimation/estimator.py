@@ -7,8 +7,9 @@ or None while the filter is aligning.
 
 - **Alignment** (on the ground, at rest): 1 s of IMU and magnetometer samples give the tilt (mean
   specific force), the heading (levelled magnetometer plus ``EKF2_MAG_DECL``), the gyro bias
-  (mean rate, as PX4's at-rest gyro calibration learns it) and the baro reference. The window
-  starts again if the vehicle moves.
+  (mean rate, as PX4's at-rest gyro calibration learns it) and the baro reference; the horizontal
+  position starts at the latest GPS fix (the origin when there is none). The window starts again
+  if the vehicle moves. Until GPS is used the filter holds that position (constant position mode).
 - **Running**: the nominal state is integrated at every IMU sample, the covariance every
   ``EKF2_PREDICT_US``; baro height and magnetic heading are fused at 25 Hz, GPS position and
   velocity at each fix once the fix has passed EKF2's checks (3-D fix, ``EKF2_REQ_NSATS``,
@@ -79,6 +80,7 @@ class EkfEstimator:
         self._mag_ned: tuple | None = None
         self._fake_pos: tuple | None = None
         self._gps_started = False
+        self._last_gps_ne: tuple | None = None
         self._gps_rejected_since_us: int | None = None
         self.resets = 0  # velocity/position resets to GPS after rejected fixes
         self._gps_good_since_us: int | None = None
@@ -150,10 +152,13 @@ class EkfEstimator:
             self._gps_good_since_us = t
         h.gps_checks_passed = t - self._gps_good_since_us >= GPS_HEALTHY_US
         ekf = self.ekf
-        if ekf is None or not h.gps_checks_passed:
-            return
+        if ekf is None and self._last_gps_ne is not None:
+            return  # aligning: one fix is enough to start from
         lat, lon, alt = msg.lat * 1e-7, msg.lon * 1e-7, msg.alt * 1e-3
         pos = self.frame.to_ned(lat, lon, alt)
+        if ekf is None or not h.gps_checks_passed:
+            self._last_gps_ne = (pos[0], pos[1])  # where the filter starts (and holds) before GPS is used
+            return
         vel = (msg.vn * 0.01, msg.ve * 0.01, msg.vd * 0.01)
         sig_h = max(cfg.gps_p_noise, eph)
         sig_v = max(cfg.gps_p_noise, epv)
@@ -269,7 +274,8 @@ class EkfEstimator:
         self._baro_ref_m = baro + pos_d0  # so the baro height -p_d starts at the estimate
         gyro_sigma = cfg.gyro_noise / math.sqrt(n)
         p0 = ([1.0, 1.0, 0.5] + [0.1] * 3 + [0.03, 0.03, 0.05] + [max(gyro_sigma, 3e-4)] * 3 + [0.2] * 3 + [0.5])
-        ekf = ErrorStateEkf((0.0, 0.0, pos_d0), (0.0, 0.0, 0.0), q, NoiseModel(
+        north, east = self._last_gps_ne if self._last_gps_ne is not None else (0.0, 0.0)
+        ekf = ErrorStateEkf((north, east, pos_d0), (0.0, 0.0, 0.0), q, NoiseModel(
             cfg.gyro_noise, cfg.accel_noise, cfg.gyro_bias_noise, cfg.accel_bias_noise), [v * v for v in p0],
             self.use_bias_states)
         if self.use_bias_states:

@@ -46,7 +46,8 @@ def test_that_up_runs_a_supervised_fleet_and_stops_it_completely(processes, tmp_
     i = allocate_instance(2)
     up = processes.mavreact("up", "--vehicles", "2", "--speed", "max", "--instance", str(i),
                             "--gcs-port", str(free_udp_port()), "--log-dir", str(tmp_path / "logs"),
-                            "--no-bus")  # UDP only here (tests never touch the default router port 7447)
+                            "--no-bus",  # UDP only here (tests never touch the default router port 7447)
+                            "--sensors", "ideal", "--estimator", "truth")  # exact spawn positions below
     text = _wait_log(processes, up, r"Ctrl-C stops everything")
     assert "MAVProxy: mavproxy.py --master=udpin" in text and "udpin://0.0.0.0:" in text
     clients = [Client(i), Client(i + 1)]
