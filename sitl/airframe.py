@@ -11,6 +11,7 @@ from .sensor_models import SensorSpec, sensor_spec_from_dict
 
 AIRFRAMES_DIR = Path(__file__).parent / "airframes"
 DEFAULT_AIRFRAME = AIRFRAMES_DIR / "paper_quad.toml"
+BATTERY_TABLE = "battery"
 
 
 class AirframeError(ValueError):
@@ -81,8 +82,10 @@ OPTIONAL_TABLES = ("sensors",)
 
 
 def airframe_from_dict(data: dict, source: str = "airframe") -> Airframe:
-    """Build an airframe from a mapping; unknown and missing keys are named."""
-    unknown = sorted(set(data) - set(FIELD_NAMES) - set(OPTIONAL_TABLES))
+    """Build an airframe from a mapping; unknown and missing keys are named. The ``[battery]``
+    table is the controller's (its simulated pack, ``mavreact.vehicle.battery``): not the plant's;
+    the ``[sensors]`` table holds the error models of ``--sensors realistic``."""
+    unknown = sorted(set(data) - set(FIELD_NAMES) - set(OPTIONAL_TABLES) - {BATTERY_TABLE})
     missing = [k for k in FIELD_NAMES if k not in data]
     problems = []
     if unknown:

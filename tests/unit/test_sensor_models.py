@@ -92,7 +92,7 @@ def test_that_the_airframe_file_states_every_figure_and_bad_tables_are_named():
     spec = load_airframe().sensors
     assert spec == SensorSpec()  # the file's figures are the defaults
     text = (load_airframe.__globals__["DEFAULT_AIRFRAME"]).read_text()
-    block = text.split("[sensors]", 1)[1].splitlines()
+    block = text.split("[sensors]", 1)[1].split("\n[", 1)[0].splitlines()  # up to the next table
     keys = [ln.split("=")[0].strip() for ln in block if "=" in ln and not ln.startswith("#")]
     assert sorted(keys) == sorted(f for f in SensorSpec.__dataclass_fields__)
     for i, ln in enumerate(block):  # every key has a comment (its source) above it or its group
