@@ -13,6 +13,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from . import codec
 from .autopilot import MavResult
+from .faults import inject_failure
 from .modes import MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, FlightMode, mode_from_px4
 from .orbit import do_orbit
 from .telemetry import MSG_NAME
@@ -192,6 +193,7 @@ TABLE = {
     mavlink.MAV_CMD_REQUEST_MESSAGE: request_message,
     mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: request_capabilities,
     mavlink.MAV_CMD_GET_HOME_POSITION: get_home_position,
+    mavlink.MAV_CMD_INJECT_FAILURE: inject_failure,
     mavlink.MAV_CMD_DO_ORBIT: do_orbit,
 }
 

@@ -24,6 +24,7 @@ from mavreact.control.feedforward import DEFAULT_FEEDFORWARD, FeedForward
 from mavreact.control.gains import Gains, Saturation, ThrustLaw
 from mavreact.control.se3 import LEE2010, SE3Gains
 from mavreact.control.mixer import PAPER_QUAD_GEOMETRY, MixerGeometry
+from mavreact.estimation.params import SPECS as _ESTIMATOR_SPECS
 from mavreact.errors import UserError
 
 from . import battery, sensor_cal
@@ -186,7 +187,7 @@ SPECS: tuple[ParamSpec, ...] = (
     *(ParamSpec(*row) for row in sensor_cal.param_rows()),
     # the simulated battery and PX4's low-battery failsafe (mavreact.vehicle.battery)
     *(ParamSpec(*row) for row in battery.param_rows()),
-)
+) + tuple(ParamSpec(*row) for row in _ESTIMATOR_SPECS)  # EKF2_*, COM_ARM_EKF_*, SYS_FAILURE_EN
 
 
 class SetResult(enum.Enum):
