@@ -28,7 +28,8 @@ def register(sub) -> None:
     p.add_argument("--spacing", type=float, default=3.0, help="east spacing of the spawn points, m (default 3)")
     p.add_argument("--gcs-port", type=int, default=GCS_PEER_PORT,
                    help=f"UDP port the vehicles send GCS traffic to (default {GCS_PEER_PORT}, QGroundControl's)")
-    p.add_argument("--airframe", metavar="FILE", help="airframe TOML for every simulator")
+    p.add_argument("--airframe", metavar="FILE",
+                   help="airframe TOML for every simulator (and its [battery] table for every controller)")
     p.add_argument("--no-bus", action="store_true",
                    help="keep the vehicles off the zenoh bus (UDP links only; no router started)")
     p.add_argument("--bus", action="store_true", help=argparse.SUPPRESS)  # the default now; kept for old scripts
@@ -39,6 +40,8 @@ def register(sub) -> None:
     p.add_argument("--signing-key", metavar="FILE",
                    help="MAVLink 2 signing key for every controller (32 raw bytes, 64 hex digits or a passphrase "
                         "line): they sign what they send and refuse unsigned commands and writes")
+    from mavreact.estimation.options import add_arguments as add_estimation_arguments
+    add_estimation_arguments(p, sensors="realistic", estimator="ekf")
     from mavreact.controller_option import add_controller_argument
     add_controller_argument(p)
     from mavreact.bus.session import add_bus_arguments
@@ -86,13 +89,17 @@ def plan(args) -> list[tuple[str, list[str], bool, int]]:
                          "--initial-position", f"0,{k * args.spacing:g},0"]
             if args.airframe:
                 sitl += ["--airframe", args.airframe]
+            sitl += ["--sensors", getattr(args, "sensors", "realistic"), "--seed", str(k)]
             sims.append(sitl)
             onboard = []
             if getattr(args, "flight_logs", None):
                 from mavreact.vehicle.vehicle import sysid_for_instance
                 onboard = ["--log-dir", os.path.join(os.path.abspath(args.flight_logs), f"vehicle-{sysid_for_instance(i)}")]
+            if args.airframe:
+                onboard += ["--airframe", os.path.abspath(args.airframe)]
             ctls.append(py + ["controller", "--instance", str(i),
-                              "--gcs", f"0.0.0.0:{18570 + i},127.0.0.1:{args.gcs_port}"] + bus + signing + onboard)
+                              "--gcs", f"0.0.0.0:{18570 + i},127.0.0.1:{args.gcs_port}",
+                              "--estimator", getattr(args, "estimator", "ekf")] + bus + signing + onboard)
         instances = [args.instance + k for k in block]
         children.append((group_name("sitl", instances), joined_argv(sims), True, cpu))
         children.append((group_name("controller", instances), joined_argv(ctls), True, cpu))
