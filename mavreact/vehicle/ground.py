@@ -12,8 +12,6 @@ why), a refused PARAM_SET with the unchanged ``PARAM_VALUE``, a refused mission 
 """
 from __future__ import annotations
 
-import math
-
 from pymavlink.dialects.v20 import common as mavlink
 
 from . import commands as cmds

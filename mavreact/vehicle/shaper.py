@@ -39,7 +39,7 @@ class MotionCaps:
     kp_z_1_s: float = 1.0
 
     @classmethod
-    def from_params(cls, params, v_xy_m_s: float | None = None, a_xy_m_s2: float | None = None) -> "MotionCaps":
+    def from_params(cls, params, v_xy_m_s: float | None = None, a_xy_m_s2: float | None = None) -> MotionCaps:
         """PX4's offboard caps from the parameter table; a mode may lower the horizontal ones."""
         v_xy = params["MPC_XY_VEL_MAX"] if v_xy_m_s is None else min(v_xy_m_s, params["MPC_XY_VEL_MAX"])
         a_xy = params["MPC_ACC_HOR"] if a_xy_m_s2 is None else a_xy_m_s2

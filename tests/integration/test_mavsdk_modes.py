@@ -14,8 +14,8 @@ import math
 import time
 
 import pytest
-
 from conftest import free_udp_port
+
 from sitl.geodesy import DEFAULT_HOME, Home, ned_to_geodetic
 
 mavsdk = pytest.importorskip("mavsdk.asyncio", reason="MAVSDK-Python >= 4 (pip install mavsdk, the test extra)")

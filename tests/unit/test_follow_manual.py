@@ -3,18 +3,24 @@
 manual-control loss failsafe), flown in closed loop on the in-process plant."""
 from __future__ import annotations
 
+import itertools
 import math
 from types import SimpleNamespace
 
 import pytest
+from test_autopilot import Rig
 
 from mavreact.vehicle.autopilot import MavResult
 from mavreact.vehicle.follow import TargetTrack, follow_point
-from mavreact.vehicle.manual import Sticks, expo_deadzone, sticks_from_manual_control, thrust_fraction
+from mavreact.vehicle.manual import (
+    Sticks,
+    expo_deadzone,
+    sticks_from_manual_control,
+    thrust_fraction,
+)
 from mavreact.vehicle.modes import FlightMode
 from mavreact.vehicle.params import ParamTable
 from sitl.quaternion import to_euler
-from test_autopilot import Rig
 
 
 def _flying_rig(alt_m: float = 5.0) -> Rig:
@@ -125,7 +131,7 @@ def test_that_the_yaw_stick_turns_at_mpc_man_y_max():
     rig.run(5)  # the yaw law catches up with the turning heading
     yaws = []
     rig.run(1, until=lambda r: yaws.append(to_euler(r.x[3:7])[2]) and False)
-    turned = sum((b - a + math.pi) % (2 * math.pi) - math.pi for a, b in zip(yaws, yaws[1:]))
+    turned = sum((b - a + math.pi) % (2 * math.pi) - math.pi for a, b in itertools.pairwise(yaws))
     assert turned == pytest.approx(math.radians(rig.params["MPC_MAN_Y_MAX"]), rel=0.05)  # over 1 s
 
 

@@ -8,6 +8,7 @@ import random
 
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
+from test_autopilot import Rig
 
 from mavreact.control.attitude import AttitudeTarget, max_thrust_n
 from mavreact.vehicle.autopilot import MavResult
@@ -15,7 +16,6 @@ from mavreact.vehicle.modes import FlightMode
 from mavreact.vehicle.offboard import accepts, to_local
 from mavreact.vehicle.shaper import MotionCaps, ReferenceShaper
 from sitl.quaternion import from_euler, to_euler
-from test_autopilot import Rig
 
 
 def test_that_one_recent_set_point_is_accepted_and_an_old_one_is_not():

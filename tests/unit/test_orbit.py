@@ -7,14 +7,20 @@ import math
 from types import SimpleNamespace
 
 import pytest
+from test_autopilot import Rig
 
 from mavreact.vehicle.autopilot import MavResult
 from mavreact.vehicle.estimator import LocalFrame
 from mavreact.vehicle.modes import FlightMode
-from mavreact.vehicle.orbit import Orbit, OrbitYaw, orbit_execution_status, orbit_from_command, start_orbit
+from mavreact.vehicle.orbit import (
+    Orbit,
+    OrbitYaw,
+    orbit_execution_status,
+    orbit_from_command,
+    start_orbit,
+)
 from sitl.geodesy import DEFAULT_HOME, Home
 from sitl.quaternion import to_euler
-from test_autopilot import Rig
 
 CENTRE = (15.0, 0.0, -8.0)
 
