@@ -96,6 +96,11 @@ def sys_status(src):
         health = (health & ~_EKF_SENSOR_BITS) | (est_health.sensor_health_bits() if alive else 0)
         if not est_health.position_valid:
             health &= ~mavlink.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL
+    # PX4 reports its pre-arm checks in the PREARM_CHECK bit (MAVSDK's ``health.is_armable``)
+    present |= mavlink.MAV_SYS_STATUS_PREARM_CHECK
+    check = getattr(getattr(src, "autopilot", None), "preflight_check", None)
+    if src.sim_alive() and (check is None or check() is None):
+        health |= mavlink.MAV_SYS_STATUS_PREARM_CHECK
     return mavlink.MAVLink_sys_status_message(
         present | fence_present, present | fence_enabled, health, 0, voltage_mv, current_ca, remaining,
         drop_share_c_pct(r), u16(r.bad), u16(r.rx_bad), u16(r.rejected), u16(r.denied), u16(r.sim_bad), 0, 0, 0)

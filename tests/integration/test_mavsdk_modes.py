@@ -89,9 +89,9 @@ async def _connect(instance: int):
     assert system is not None, "MAVSDK found no autopilot"
     drone = Drone(system)
 
-    async def ready(d):
+    async def ready(d):  # and armable: the EKF's pre-arm checks (GPS good for 10 s) have passed
         h = await d.telemetry.health()
-        return h.is_global_position_ok and h.is_home_position_ok
+        return h.is_global_position_ok and h.is_home_position_ok and h.is_armable
     await drone.wait_for("a position estimate", ready)
     return sdk, drone
 
