@@ -94,31 +94,39 @@ def _unit_d2(u, du, ddu, xp):
              (dduz - 2.0 * ndz * rd - nz * rdd) * inv))
 
 
-def _cross(a, b):
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
-
-
 def _dot(a, b):
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
 def desired_attitude(a_vec, da_vec, dda_vec, b1d, db1d, ddb1d, xp=SCALAR):
     """R_d's columns (b1c, b2d, b3d), their first and second derivatives, from A, Ȧ, Ä and
-    the heading b1d with its derivatives: ``((b1, b2, b3), (ḃ1, ḃ2, ḃ3), (b̈1, b̈2, b̈3))``."""
-    neg = lambda v: (-v[0], -v[1], -v[2])  # noqa: E731
-    b3, db3, ddb3 = _unit_d2(neg(a_vec), neg(da_vec), neg(dda_vec), xp)
-    c = _cross(b3, b1d)
-    dc1, dc2 = _cross(db3, b1d), _cross(b3, db1d)
-    dc = (dc1[0] + dc2[0], dc1[1] + dc2[1], dc1[2] + dc2[2])
-    e1, e2, e3 = _cross(ddb3, b1d), _cross(db3, db1d), _cross(b3, ddb1d)
-    ddc = (e1[0] + 2.0 * e2[0] + e3[0], e1[1] + 2.0 * e2[1] + e3[1], e1[2] + 2.0 * e2[2] + e3[2])
-    b2, db2, ddb2 = _unit_d2(c, dc, ddc, xp)
-    b1 = _cross(b2, b3)
-    f1, f2 = _cross(db2, b3), _cross(b2, db3)
-    db1 = (f1[0] + f2[0], f1[1] + f2[1], f1[2] + f2[2])
-    g1, g2, g3 = _cross(ddb2, b3), _cross(db2, db3), _cross(b2, ddb3)
-    ddb1 = (g1[0] + 2.0 * g2[0] + g3[0], g1[1] + 2.0 * g2[1] + g3[1], g1[2] + 2.0 * g2[2] + g3[2])
-    return (b1, b2, b3), (db1, db2, db3), (ddb1, ddb2, ddb3)
+    the heading b1d with its derivatives: ``((b1, b2, b3), (ḃ1, ḃ2, ḃ3), (b̈1, b̈2, b̈3))``.
+
+    b3 = −A/‖A‖; c = b3 × b1d, b2 = c/‖c‖; b1 = b2 × b3; each derivative by the product rule
+    (written out: this runs in every control step)."""
+    (b3x, b3y, b3z), (d3x, d3y, d3z), (e3x, e3y, e3z) = _unit_d2(
+        (-a_vec[0], -a_vec[1], -a_vec[2]), (-da_vec[0], -da_vec[1], -da_vec[2]),
+        (-dda_vec[0], -dda_vec[1], -dda_vec[2]), xp)
+    hx, hy, hz = b1d
+    gx, gy, gz = db1d
+    kx, ky, kz = ddb1d
+    c = (b3y * hz - b3z * hy, b3z * hx - b3x * hz, b3x * hy - b3y * hx)
+    dc = (d3y * hz - d3z * hy + b3y * gz - b3z * gy,
+          d3z * hx - d3x * hz + b3z * gx - b3x * gz,
+          d3x * hy - d3y * hx + b3x * gy - b3y * gx)
+    ddc = (e3y * hz - e3z * hy + 2.0 * (d3y * gz - d3z * gy) + b3y * kz - b3z * ky,
+           e3z * hx - e3x * hz + 2.0 * (d3z * gx - d3x * gz) + b3z * kx - b3x * kz,
+           e3x * hy - e3y * hx + 2.0 * (d3x * gy - d3y * gx) + b3x * ky - b3y * kx)
+    (b2x, b2y, b2z), (d2x, d2y, d2z), (e2x, e2y, e2z) = _unit_d2(c, dc, ddc, xp)
+    b1 = (b2y * b3z - b2z * b3y, b2z * b3x - b2x * b3z, b2x * b3y - b2y * b3x)
+    db1 = (d2y * b3z - d2z * b3y + b2y * d3z - b2z * d3y,
+           d2z * b3x - d2x * b3z + b2z * d3x - b2x * d3z,
+           d2x * b3y - d2y * b3x + b2x * d3y - b2y * d3x)
+    ddb1 = (e2y * b3z - e2z * b3y + 2.0 * (d2y * d3z - d2z * d3y) + b2y * e3z - b2z * e3y,
+            e2z * b3x - e2x * b3z + 2.0 * (d2z * d3x - d2x * d3z) + b2z * e3x - b2x * e3z,
+            e2x * b3y - e2y * b3x + 2.0 * (d2x * d3y - d2y * d3x) + b2x * e3y - b2y * e3x)
+    return ((b1, (b2x, b2y, b2z), (b3x, b3y, b3z)), (db1, (d2x, d2y, d2z), (d3x, d3y, d3z)),
+            (ddb1, (e2x, e2y, e2z), (e3x, e3y, e3z)))
 
 
 def desired_rates(cols, dcols, ddcols):
