@@ -182,6 +182,9 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("FLW_TGT_MAX_VEL", 5.0, 0.0, 20.0, "m/s", "follow-me: tangential speed cap around the target"),
     ParamSpec("SDLOG_MODE", 0, -1, 2, "", "flight log: 0 arm to disarm, 1 boot to disarm, 2 boot to shutdown, -1 off",
               True),
+    # what QGroundControl requires of a PX4 vehicle (PX4's mavlink_parameters.cpp lists them)
+    ParamSpec("SYS_PARAM_VER", 1, 0, 2 ** 31 - 1, "", "parameter set version", True),
+    ParamSpec("UAVCAN_ENABLE", 0, 0, 3, "", "UAVCAN/DroneCAN (0: off, no CAN bus here)", True),
     # sensor calibration, PX4's names (mavreact.vehicle.sensor_cal applies them)
     *(ParamSpec(*row) for row in sensor_cal.param_rows()),
     # the simulated battery and PX4's low-battery failsafe (mavreact.vehicle.battery)

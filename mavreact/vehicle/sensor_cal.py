@@ -36,7 +36,11 @@ def param_rows():
         rows.append((f"CAL_MAG0_{a}OFF", 0.0, -10.0, 10.0, "gauss", f"magnetometer {a} offset", False))
     for a in AXES:
         rows.append((f"CAL_MAG0_{a}SCALE", 1.0, 0.1, 10.0, "", f"magnetometer {a} scale", False))
-    rows += [("SENS_BOARD_ROT", 0, 0, 40, "", "board rotation (0: none)", True),
+    for k in (1, 2, 3):  # no further magnetometers (QGroundControl asks for these of every PX4)
+        rows += [(f"CAL_MAG{k}_ID", 0, 0, 2 ** 31 - 1, "", f"magnetometer {k} device id (0: none)", True),
+                 (f"CAL_MAG{k}_ROT", -1, -1, 40, "", f"magnetometer {k} rotation (-1: none)", True)]
+    rows += [("SENS_DPRES_OFF", 0.0, -1000.0, 1000.0, "Pa", "differential pressure offset (no airspeed sensor)", False),
+             ("SENS_BOARD_ROT", 0, 0, 40, "", "board rotation (0: none)", True),
              ("SENS_BOARD_X_OFF", 0.0, -45.0, 45.0, "deg", "board roll offset (level horizon)", False),
              ("SENS_BOARD_Y_OFF", 0.0, -45.0, 45.0, "deg", "board pitch offset (level horizon)", False),
              ("SENS_BOARD_Z_OFF", 0.0, -45.0, 45.0, "deg", "board yaw offset", False)]
