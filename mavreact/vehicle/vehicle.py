@@ -77,13 +77,21 @@ class Vehicle:
         self.links = list(links)
         self.params = params if params is not None else ParamTable()
         self.origin = origin if origin is not None else Home(*DEFAULT_HOME)
-        self.estimator = Estimator(self.origin, noise)
         self.sensors = SensorReadings()  # the latest HIL_SENSOR / HIL_GPS as SI samples
+        self.estimator = Estimator(self.origin, noise)
+        self.position_failsafe = None  # PositionFailsafe when flying on the EKF
+        if self.params["EKF2_EN"] == 1:
+            from mavreact.estimation.estimator import EkfEstimator
+            from .position_failsafe import PositionFailsafe
+            self.estimator = EkfEstimator(self.origin, self.params)
         self.sim = SimLink(sim_addr[0], sim_addr[1], self.sysid, clock=clock)
         self.scheduler = Scheduler()
         self.ctx = VehicleContext(self)
         self.services = Services()  # plug-in services: logs, FTP, calibration, battery (services.py)
         self.autopilot = Autopilot(self.params, self.statustext)
+        if self.estimator.health is not None:
+            self.autopilot.preflight_check = lambda: self.estimator.health.prearm_failure(self.params)
+            self.position_failsafe = PositionFailsafe(self.autopilot, self.params, self.statustext)
         self.mission = None
         service_cls = _load_mission_service()
         if service_cls is not None:
@@ -135,6 +143,8 @@ class Vehicle:
         self._last_ground_perf = 0.0  # perf_counter of the last serve_ground
         self._heartbeat_status = None  # (mode, armed) of the last timer tick
         self.law_log = None  # law_log.LawLog when --law-csv is given
+        self.estimator_log = None  # estimation.log.EstimatorLog when --estimator-csv is given
+        self._setpoint_started = False
         self._last_state_usec: int | None = None  # sim time and position of the last state (new simulation?)
         self._last_pos_ned_m = None
         self._controller = None  # the ControllerConfig of the last control step
@@ -256,25 +266,35 @@ class Vehicle:
             logger.text(severity, text)
 
     # ------------------------------------------------------------------ the control step
-    def on_state(self, msg, odometry=None) -> None:
-        t0 = self._last_step_perf = time.perf_counter()
+    def on_state(self, msg, odometry=None, t0: float | None = None) -> None:
+        """One control step; ``t0``: perf_counter when this exchange's frames arrived (timings)."""
+        if t0 is None:
+            t0 = time.perf_counter()
+        self._last_step_perf = t0
         try:
             state = self.estimator.update(msg, odometry)
         except (ValueError, OverflowError):
             self.rejected += 1
             self.sim.send_controls(msg.time_usec, self.motors, self.autopilot.armed, self.payload.aux)
             return
+        if state is None:  # the EKF is aligning: motors off
+            self.sim.send_controls(msg.time_usec, ZERO4, False)
+            return
         ap = self.autopilot
         why = new_simulation(self._last_state_usec, self._last_pos_ned_m, msg.time_usec, state.pos_ned_m)
         self._last_state_usec, self._last_pos_ned_m = msg.time_usec, state.pos_ned_m
         if why is not None:
             self._on_new_simulation(state, why)
-        if not self._ever_state:
-            self._ever_state = True
-            if self.fly_setpoint is not None:
+        self._ever_state = True
+        if self.fly_setpoint is not None and not self._setpoint_started:
+            check = getattr(ap, "preflight_check", None)
+            if check is None or check() is None:  # on the EKF: once it is ready, as arming would be
+                self._setpoint_started = True
                 ap.state = state
                 ap.home_ned_m = tuple(state.pos_ned_m)
                 ap.fly_setpoint(self.fly_setpoint)
+        if self.position_failsafe is not None:
+            self.position_failsafe.step(state.t_s, self.estimator.health)
         ref = ap.step(state)
         attitude = None
         if ref.__class__ is AttitudeTarget:  # attitude / body-rate set-points: the law's attitude part
@@ -306,6 +326,8 @@ class Vehicle:
             out = self.control_output
             self.law_log.record(msg.time_usec, ref.pos_ned_m, state.pos_ned_m, out[0], out[1:4],
                                 self._mission_item_flown(), int(ap.landing_phase()), self._controller.name.code)
+        if self.estimator_log is not None and self.estimator_log.due(msg.time_usec):
+            self.estimator_log.record(msg.time_usec, self.estimator)
         if self.services._on_state:
             self.services.on_state(state, self)
         if self.timing is not None:
@@ -331,19 +353,24 @@ class Vehicle:
             self.statustext(f"controller {ctrl.describe()}", 5 if previous is not None else 6)
 
     def _on_sim_readable(self, data: bytes | None = None) -> None:
+        t0 = time.perf_counter()
         msgs, lost = self.sim.receive(data)
         for m in msgs:
             kind = m.__class__
             if kind is HilStateQuaternion:
                 # spin for the next state only while states come back quickly (``--speed max``)
                 self._spin = time.perf_counter() - self._controls_sent < SPIN_WHEN_ANSWERED_S and self._poll.allowed
-                self.on_state(m, self._odometry)
-                self._controls_sent = time.perf_counter()
+                self.on_state(m, self._odometry, t0)
+                self._controls_sent = t0 = time.perf_counter()
                 self._odometry = None
             elif kind is HilSensor:
-                self.sensors.on_hil_sensor(m)
+                m = self.sensors.on_hil_sensor(m)
+                if m is not None:
+                    self.estimator.on_hil_sensor(m)
             elif kind is HilGps:
-                self.sensors.on_hil_gps(m)
+                m = self.sensors.on_hil_gps(m)
+                if m is not None:
+                    self.estimator.on_hil_gps(m)
             elif kind is Odometry:
                 self._odometry = m
         if msgs:
@@ -506,6 +533,8 @@ class Vehicle:
         self.sim.close()
         if self.law_log is not None:
             self.law_log.close()
+        if self.estimator_log is not None:
+            self.estimator_log.close()
         self.services.close()
         self.payload.close()
         links, self.links = self.links, []
