@@ -183,11 +183,17 @@ class Payload:
         if target is None or self.v.autopilot.mode.name not in ROI_MODES:
             return ref
         bearing, _, horizontal = look_at(state.pos_ned_m, target)
+        rate = 0.0
         if horizontal >= ROI_MIN_DISTANCE_M:
             self._last_heading = (math.cos(bearing), math.sin(bearing))
+            # the bearing turns as the vehicle moves: dβ/dt = (de vn - dn ve) / h², fed forward
+            # from the reference velocity so that the yaw law does not lag behind it
+            dn, de = target[0] - state.pos_ned_m[0], target[1] - state.pos_ned_m[1]
+            vn, ve = ref.vel_ned_m_s[0], ref.vel_ned_m_s[1]
+            rate = (de * vn - dn * ve) / (horizontal * horizontal)
         if self._last_heading is None:
             return ref
-        return ref._replace(heading_ned=self._last_heading, yaw_rate_rad_s=0.0)
+        return ref._replace(heading_ned=self._last_heading, yaw_rate_rad_s=rate)
 
     # ------------------------------------------------------------------ region of interest
     def set_roi(self, roi_ned_m) -> None:
