@@ -20,6 +20,7 @@ from .fastpath import motors_steps
 from .geodesy import DEFAULT_HOME, Home
 from .local_geodetic import LocalGeodetic
 from .model import PlantParams, rotor_wrench
+from .sensor_models import RealisticSensors
 from .rig import Rig
 from .sensors import GpsSample, SensorNoise, imu_sample, metres_per_degree, specific_force_frd
 from .truth_log import TRUTH_RATE_HZ, TruthLog
@@ -27,6 +28,7 @@ from .wire import GRIPPER_CONTROL_INDEX, Controls, Encoder
 
 SIM_COMPONENT_ID = 51  # MAV_COMP_ID_USER27, the component id jMAVSim uses for the simulator
 GPS_RATE_HZ = 10.0
+SENSOR_MODES = ("ideal", "realistic")
 MIN_NORM = 1e-9
 
 
@@ -45,6 +47,7 @@ class SitlConfig:
     seed: int = 0
     truth_csv: Path | None = None
     sensor_noise: bool = False
+    sensors: str = "ideal"  # "ideal" (exact readings) or "realistic" (the airframe's [sensors] error models)
     odometry: bool = False
     payload_kg: float = 0.0  # a load in the gripper, dropped when controls[GRIPPER_CONTROL_INDEX] > 0.5
     host: str = "127.0.0.1"
@@ -89,6 +92,8 @@ class SitlConfig:
         p = self.initial_pos_ned_m
         if len(p) != 3 or not all(math.isfinite(v) for v in p):
             raise ValueError(f"--initial-position: expected three finite numbers N,E,D, got {p}")
+        if self.sensors not in SENSOR_MODES:
+            raise ValueError(f"--sensors: expected one of {', '.join(SENSOR_MODES)}, got {self.sensors!r}")
         if p[2] > 0.0:
             raise ValueError(f"--initial-position: D = {p[2]:g} m is below the ground (D must be <= 0)")
         if not (math.isfinite(self.payload_kg) and 0.0 <= self.payload_kg <= self.airframe.mass_kg):
@@ -131,13 +136,19 @@ class Exchange:
         self.encoder = Encoder(config.sysid, SIM_COMPONENT_ID)
         self.geo = LocalGeodetic(config.home)
         self.noise = SensorNoise(config.seed) if config.sensor_noise else None
+        self.realistic = None
+        gps_rate_hz = GPS_RATE_HZ
+        if config.sensors == "realistic":
+            self.realistic = RealisticSensors(config.airframe.sensors, self.period_us * 1e-6, config.seed)
+            gps_rate_hz = config.airframe.sensors.gps_rate_hz
         self._m_per_deg = metres_per_degree(config.home.lat_deg)
-        self.gps_period_us = round(1e6 / GPS_RATE_HZ)
+        self.gps_period_us = round(1e6 / gps_rate_hz)
         self.next_gps_us = 0
         self.truth = truth
         self.truth_period_us = round(1e6 / TRUTH_RATE_HZ)
         self.next_truth_us = 0
         self.last_controls = (0.0, 0.0, 0.0, 0.0)
+        self._v_prev = None  # velocity at the previous exchange (the realistic IMU's delta velocity)
         self.canopy_open = False  # the parachute (``sitl.canopy``): once open, it stays open
         self.payload_attached = config.payload_kg > 0.0  # the gripper's load, part of the mass until released
         if self.payload_attached:
@@ -156,6 +167,7 @@ class Exchange:
             return False
         u1, u2, u3, u4 = self.last_controls = sanitize_controls(controls.controls)
         p, dt = self.params, self.dt_s
+        self._v_prev = (self.x[7], self.x[8], self.x[9])
         if not self.canopy_open and canopy_open(controls.controls):
             self.canopy_open = True
         if self.payload_attached and controls.controls[GRIPPER_CONTROL_INDEX] > 0.5:
@@ -199,6 +211,15 @@ class Exchange:
         if self.rig.active:  # held at rest: gravity's specific force alone
             imu = imu._replace(acc_frd_m_s2=specific_force_frd(q, (0.0, 0.0, 0.0), p.g))
         acc_true = imu.acc_frd_m_s2
+        if self.realistic is not None:
+            vp = self._v_prev
+            if vp is not None:
+                # a real IMU integrates: the specific force of the velocity change over the
+                # exchange, which also carries the ground's impulse at touchdown
+                k = 1e6 / self.period_us
+                imu = imu._replace(acc_frd_m_s2=specific_force_frd(
+                    q, ((x[7] - vp[0]) * k, (x[8] - vp[1]) * k, (x[9] - vp[2]) * k), p.g))
+            imu = self.realistic.imu(imu)
         if self.noise is not None:
             imu = self.noise.imu(imu)
         out = enc.hil_sensor(t, imu.acc_frd_m_s2, imu.gyro_frd_rad_s, imu.mag_frd_gauss,
@@ -207,9 +228,17 @@ class Exchange:
         vel = (x[7], x[8], x[9])
         if t >= self.next_gps_us:
             gps = GpsSample(lat, lon, alt, vel)
+            r = self.realistic
+            if r is not None:
+                gps = r.gps(gps, *self._m_per_deg)
             if self.noise is not None:
                 gps = self.noise.gps(gps, *self._m_per_deg)
-            out += enc.hil_gps(t, gps.lat_deg, gps.lon_deg, gps.alt_m, gps.vel_ned_m_s)
+            if r is None:
+                out += enc.hil_gps(t, gps.lat_deg, gps.lon_deg, gps.alt_m, gps.vel_ned_m_s)
+            else:
+                spec = r.spec
+                out += enc.hil_gps(t, gps.lat_deg, gps.lon_deg, gps.alt_m, gps.vel_ned_m_s, r.eph_cm, r.epv_cm,
+                                   spec.gps_satellites, spec.gps_fix_type)
             while self.next_gps_us <= t:
                 self.next_gps_us += self.gps_period_us
         if self.config.odometry:

@@ -31,12 +31,22 @@ def register(sub) -> None:
     p.add_argument("--law-csv", metavar="FILE",
                    help="log the law's reference, position and commanded thrust/torque at 50 Hz of sim time "
                         "(FILE.part while running; what the report's tracking error uses)")
+    p.add_argument("--estimator", choices=("truth", "ekf"), default=None,
+                   help="what the law flies on: 'truth' (the simulator's HIL_STATE_QUATERNION) or 'ekf' (the "
+                        "error-state EKF on HIL_SENSOR and HIL_GPS); sets the parameter EKF2_EN for this run "
+                        "(default: EKF2_EN, 0 = truth)")
+    p.add_argument("--estimator-csv", metavar="FILE",
+                   help="log the EKF's estimate, sigmas, innovations and test ratios at 50 Hz of sim time "
+                        "(FILE.part while running; what the report draws against truth.csv)")
     p.add_argument("--captures-csv", metavar="FILE",
                    help="log every picture the simulated camera takes (time, index, geotag, attitude) "
                         "(FILE.part while running)")
     p.add_argument("--events-csv", metavar="FILE",
                    help="log every payload event (servo, relay, gripper, winch, parachute, camera, ROI) with its "
                         "time and place (FILE.part while running)")
+    p.add_argument("--airframe", metavar="FILE",
+                   help="the airframe TOML the simulator flies: its [battery] table gives the simulated pack "
+                        "(BAT1_N_CELLS, BAT1_CAPACITY, BAT1_R_INTERNAL, ...; --params values still win)")
     p.add_argument("--log-dir", metavar="DIR",
                    help="the vehicle's on-board log directory (PX4's /fs/microsd/log): a ULog flight log per "
                         "arming (SDLOG_MODE), served over LOG_REQUEST_* and MAVLink FTP (default: none, no logs)")
@@ -116,7 +126,21 @@ def build_vehicle(args):
         if where:
             raise UserError(f"--params {args.params}: cannot save parameter changes there "
                             f"({where} is not a writable directory)")
-    params = ParamTable(path=args.params, sysid=sysid) if args.params else ParamTable(sysid=sysid)
+    defaults = None
+    if getattr(args, "airframe", None):
+        from mavreact.vehicle.battery import airframe_defaults
+        from mavreact.vehicle.params import SPECS
+        defaults = airframe_defaults(args.airframe, {s.name: s for s in SPECS})
+    params = ParamTable(path=args.params, sysid=sysid, defaults=defaults) if args.params else \
+        ParamTable(sysid=sysid, defaults=defaults)
+    estimator = getattr(args, "estimator", None)
+    if estimator is not None:  # for this run only: not saved to --params
+        params.values["EKF2_EN"] = 1.0 if estimator == "ekf" else 0.0
+    estimator_csv = getattr(args, "estimator_csv", None)
+    if estimator_csv:
+        where = _unwritable_dir(estimator_csv)
+        if where:
+            raise UserError(f"--estimator-csv {estimator_csv}: {where} is not a writable directory")
     from mavreact.controller_option import controller_name
     chosen = controller_name(args)
     if chosen is not None:
@@ -177,6 +201,17 @@ def build_vehicle(args):
         except OSError as exc:
             vehicle.close()
             raise UserError(f"--law-csv {law_csv}: cannot write {law_csv}.part ({exc.strerror})") from None
+    if estimator_csv:
+        if vehicle.estimator.kind != "ekf":
+            vehicle.close()
+            raise UserError("--estimator-csv: the vehicle flies on ground truth (use --estimator ekf)")
+        from mavreact.estimation.log import EstimatorLog
+        try:
+            vehicle.estimator_log = EstimatorLog(estimator_csv)
+        except OSError as exc:
+            vehicle.close()
+            raise UserError(f"--estimator-csv {estimator_csv}: cannot write {estimator_csv}.part "
+                            f"({exc.strerror})") from None
     captures_csv, events_csv = getattr(args, "captures_csv", None), getattr(args, "events_csv", None)
     if captures_csv or events_csv:
         try:

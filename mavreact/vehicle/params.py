@@ -24,6 +24,7 @@ from mavreact.control.feedforward import DEFAULT_FEEDFORWARD, FeedForward
 from mavreact.control.gains import Gains, Saturation, ThrustLaw
 from mavreact.control.se3 import LEE2010, SE3Gains
 from mavreact.control.mixer import PAPER_QUAD_GEOMETRY, MixerGeometry
+from mavreact.estimation.params import SPECS as _ESTIMATOR_SPECS
 from mavreact.errors import UserError
 
 from . import battery, sensor_cal
@@ -186,7 +187,7 @@ SPECS: tuple[ParamSpec, ...] = (
     *(ParamSpec(*row) for row in sensor_cal.param_rows()),
     # the simulated battery and PX4's low-battery failsafe (mavreact.vehicle.battery)
     *(ParamSpec(*row) for row in battery.param_rows()),
-)
+) + tuple(ParamSpec(*row) for row in _ESTIMATOR_SPECS)  # EKF2_*, COM_ARM_EKF_*, SYS_FAILURE_EN
 
 
 class SetResult(enum.Enum):
@@ -200,10 +201,13 @@ class ParamTable:
     """Ordered parameter values with validation; ``version`` counts accepted changes."""
 
     def __init__(self, specs: tuple[ParamSpec, ...] = SPECS, path: str | Path | None = None,
-                 sysid: int = 1) -> None:
+                 sysid: int = 1, defaults: dict | None = None) -> None:
+        """``defaults``: values that replace the built-in defaults (an airframe's battery), before
+        the file at ``path`` is loaded over them."""
         self.specs = {s.name: s for s in specs}
         self.names = [s.name for s in specs]
         self.values = {s.name: s.coerce(s.default) for s in specs}
+        self.values.update(defaults or {})
         self.sysid = sysid  # the vehicle id written in the parameter file (QGC's column 1)
         self.version = 0
         self.path = Path(path) if path is not None else None
