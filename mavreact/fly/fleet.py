@@ -46,6 +46,10 @@ class VehicleSpec:
         return self.directory / "law.csv"
 
     @property
+    def estimator_csv(self) -> Path:
+        return self.directory / "estimator.csv"
+
+    @property
     def log_dir(self) -> Path:
         """The vehicle's on-board log directory (the ULog flight logs, PX4's /fs/microsd/log)."""
         return self.directory / "log"
@@ -111,13 +115,16 @@ def _home_option(home: Home) -> str:
     return f"--home={_home_arg(home)}"
 
 
-def sitl_argv(spec: VehicleSpec, speed: str, python: str = sys.executable) -> list[str]:
+def sitl_argv(spec: VehicleSpec, speed: str, python: str = sys.executable, sensors: str = "ideal") -> list[str]:
     return [python, "-m", "mavreact", "sitl", "--instance", str(spec.instance), "--speed", speed,
-            _home_option(spec.home), "--truth-csv", str(spec.truth_csv)]
+            _home_option(spec.home), "--truth-csv", str(spec.truth_csv), "--sensors", sensors,
+            "--seed", str(spec.index)]
 
 
-def controller_argv(spec: VehicleSpec, python: str = sys.executable, extra: Sequence[str] = ()) -> list[str]:
+def controller_argv(spec: VehicleSpec, python: str = sys.executable, extra: Sequence[str] = (),
+                    estimator: str = "truth") -> list[str]:
     """The controller of ``spec``; ``extra``: the bus and signing options every controller gets."""
+    own = ["--estimator", estimator] + (["--estimator-csv", str(spec.estimator_csv)] if estimator == "ekf" else [])
     return [python, "-m", "mavreact", "controller", "--instance", str(spec.instance), _home_option(spec.home),
             "--law-csv", str(spec.law_csv), "--captures-csv", str(spec.captures_csv),
-            "--events-csv", str(spec.events_csv), "--log-dir", str(spec.log_dir), *extra]
+            "--events-csv", str(spec.events_csv), "--log-dir", str(spec.log_dir), *own, *extra]

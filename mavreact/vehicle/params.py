@@ -24,6 +24,7 @@ from mavreact.control.feedforward import DEFAULT_FEEDFORWARD, FeedForward
 from mavreact.control.gains import Gains, Saturation, ThrustLaw
 from mavreact.control.se3 import LEE2010, SE3Gains
 from mavreact.control.mixer import PAPER_QUAD_GEOMETRY, MixerGeometry
+from mavreact.estimation.params import SPECS as _ESTIMATOR_SPECS
 from mavreact.errors import UserError
 
 from . import battery, sensor_cal
@@ -182,11 +183,14 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("FLW_TGT_MAX_VEL", 5.0, 0.0, 20.0, "m/s", "follow-me: tangential speed cap around the target"),
     ParamSpec("SDLOG_MODE", 0, -1, 2, "", "flight log: 0 arm to disarm, 1 boot to disarm, 2 boot to shutdown, -1 off",
               True),
+    # what QGroundControl requires of a PX4 vehicle (PX4's mavlink_parameters.cpp lists them)
+    ParamSpec("SYS_PARAM_VER", 1, 0, 2 ** 31 - 1, "", "parameter set version", True),
+    ParamSpec("UAVCAN_ENABLE", 0, 0, 3, "", "UAVCAN/DroneCAN (0: off, no CAN bus here)", True),
     # sensor calibration, PX4's names (mavreact.vehicle.sensor_cal applies them)
     *(ParamSpec(*row) for row in sensor_cal.param_rows()),
     # the simulated battery and PX4's low-battery failsafe (mavreact.vehicle.battery)
     *(ParamSpec(*row) for row in battery.param_rows()),
-)
+) + tuple(ParamSpec(*row) for row in _ESTIMATOR_SPECS)  # EKF2_*, COM_ARM_EKF_*, SYS_FAILURE_EN
 
 
 class SetResult(enum.Enum):
