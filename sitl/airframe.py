@@ -73,7 +73,7 @@ class Airframe:
     def hover_rotor_speed_rad_s(self) -> float:
         return math.sqrt(self.mass_kg * self.gravity_m_s2 / (4.0 * self.thrust_coefficient_n_per_rad_s2))
 
-    def replace(self, **changes) -> "Airframe":
+    def replace(self, **changes) -> Airframe:
         return dataclasses.replace(self, **changes)
 
 

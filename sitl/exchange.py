@@ -20,8 +20,8 @@ from .fastpath import motors_steps
 from .geodesy import DEFAULT_HOME, Home
 from .local_geodetic import LocalGeodetic
 from .model import PlantParams, rotor_wrench
-from .sensor_models import RealisticSensors
 from .rig import Rig
+from .sensor_models import RealisticSensors
 from .sensors import GpsSample, SensorNoise, imu_sample, metres_per_degree, specific_force_frd
 from .truth_log import TRUTH_RATE_HZ, TruthLog
 from .wire import GRIPPER_CONTROL_INDEX, Controls, Encoder

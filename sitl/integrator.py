@@ -4,7 +4,7 @@ Works on a tuple of floats (one vehicle) or on a 2-D array / tuple of rows (a ba
 """
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 from .mathops import SCALAR
 

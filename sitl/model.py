@@ -38,7 +38,7 @@ class PlantParams(NamedTuple):
     tau_m: float
 
     @classmethod
-    def from_airframe(cls, a: Airframe) -> "PlantParams":
+    def from_airframe(cls, a: Airframe) -> PlantParams:
         return cls(a.mass_kg, a.gravity_m_s2, a.jxx_kg_m2, a.jyy_kg_m2, a.jzz_kg_m2,
                    a.thrust_coefficient_n_per_rad_s2, a.torque_coefficient_nm_per_rad_s2,
                    a.arm_length_m, a.rotor_speed_min_rad_s, a.rotor_speed_max_rad_s,
@@ -115,7 +115,7 @@ def motors_derivative(x, u1, u2, u3, u4, p: PlantParams, xp=SCALAR) -> tuple:
 
 def hover_state(pz_m: float = 0.0, motors: bool = False, p: PlantParams | None = None) -> tuple:
     """Level, at rest at height ``-pz_m``; with ``motors`` the rotors spin at hover speed."""
-    x = (0.0, 0.0, pz_m, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    x: tuple[float, ...] = (0.0, 0.0, pz_m, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     if motors:
         assert p is not None
         s = (p.mass * p.g / (4.0 * p.c_t)) ** 0.5

@@ -6,7 +6,7 @@ Every function works on tuples of floats and, component-wise, on numpy arrays.
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 Quat = tuple[float, float, float, float]
 Vec3 = tuple[float, float, float]

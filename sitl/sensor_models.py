@@ -109,6 +109,8 @@ class _GaussMarkov:
                  stationary_sigma: float | None = None) -> None:
         self.phi = math.exp(-dt_s / tau_s)
         if stationary_sigma is None:  # driven by a random walk density (per sqrt(Hz))
+            if drive_sigma is None:
+                raise TypeError("give drive_sigma or stationary_sigma")
             stationary_sigma = drive_sigma * math.sqrt(tau_s / 2.0)
         self.q = stationary_sigma * math.sqrt(1.0 - self.phi * self.phi)
 

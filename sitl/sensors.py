@@ -15,7 +15,6 @@ MAVLink's integer scalings are not applied here (``sitl.wire`` does that).
 """
 from __future__ import annotations
 
-import math
 import random
 from typing import NamedTuple
 

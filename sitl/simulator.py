@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import enum
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 from .airframe import Airframe, load_airframe
 from .fastpath import motors_steps

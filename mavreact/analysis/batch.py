@@ -19,14 +19,14 @@ from __future__ import annotations
 import dataclasses
 import multiprocessing
 import os
+from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
-from typing import Callable, Sequence
 
 import numpy as np
 
-from mavreact.control.gains import CASE1, Gains
 from mavreact.control.controllers import law_from_state
+from mavreact.control.gains import CASE1, Gains
 from mavreact.control.law import Reference, control_from_state
 from mavreact.control.mixer import MixerGeometry, mix
 from sitl.airframe import Airframe, load_airframe
@@ -90,7 +90,7 @@ class LoopSetup:
         return MixerGeometry(a.thrust_coefficient_n_per_rad_s2, a.torque_coefficient_nm_per_rad_s2,
                              a.arm_length_m, a.rotor_speed_min_rad_s, a.rotor_speed_max_rad_s)
 
-    def replace(self, **changes) -> "LoopSetup":
+    def replace(self, **changes) -> LoopSetup:
         return dataclasses.replace(self, **changes)
 
 
@@ -223,7 +223,7 @@ class Workers:
         self.n = n
         self._pool: ProcessPoolExecutor | None = None
 
-    def __enter__(self) -> "Workers":
+    def __enter__(self) -> Workers:
         if self.n > 1:
             methods = multiprocessing.get_all_start_methods()
             ctx = multiprocessing.get_context("fork" if "fork" in methods else "spawn")

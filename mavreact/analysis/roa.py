@@ -19,8 +19,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .batch import BatchSimulator, LoopSetup, Workers, split, stack_states
 from sitl.simulator import Actuators
+
+from .batch import BatchSimulator, LoopSetup, Workers, split, stack_states
 
 DIVERGED_ERROR_M = 1.0e3
 """A sample whose position error exceeds this (or is not finite) is counted as diverged."""

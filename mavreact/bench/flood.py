@@ -139,7 +139,7 @@ def fly_flooded(mission: str, rate: float, big_rate: float, limit_s: float, dl_l
             raise RuntimeError(f"upload failed: {out.message}")
         gcs = Gcs(conn, len(items) - 1)
         gcs.lands = items[-1].command == NAV_LAND
-        for attempt in range(30):  # the vehicle refuses to arm until its state has settled
+        for _attempt in range(30):  # the vehicle refuses to arm until its state has settled
             if gc.arm(conn).ok:
                 break
             gcs.pump(0.5)

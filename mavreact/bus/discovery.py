@@ -25,7 +25,7 @@ class VehicleEvent(NamedTuple):
     alive: bool
 
 
-def list_vehicles(session: "zenoh.Session", fleet: str = DEFAULT_FLEET, timeout_s: float = 1.0) -> list[int]:
+def list_vehicles(session: zenoh.Session, fleet: str = DEFAULT_FLEET, timeout_s: float = 1.0) -> list[int]:
     """Sorted sysids of the vehicles of ``fleet`` whose liveliness token exists now.
 
     :param timeout_s: how long to wait for the answers of the routers, seconds.
@@ -49,7 +49,7 @@ class FleetWatcher:
     the caller's thread. ``fileno()`` is readable when events may be waiting.
     """
 
-    def __init__(self, session: "zenoh.Session", fleet: str = DEFAULT_FLEET) -> None:
+    def __init__(self, session: zenoh.Session, fleet: str = DEFAULT_FLEET) -> None:
         import zenoh
 
         self.fleet = check_fleet(fleet)
@@ -101,7 +101,7 @@ class FleetWatcher:
             pass
         self._inbox.close()
 
-    def __enter__(self) -> "FleetWatcher":
+    def __enter__(self) -> FleetWatcher:
         return self
 
     def __exit__(self, *_exc) -> None:

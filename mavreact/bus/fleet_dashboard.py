@@ -10,7 +10,8 @@ and departure is one plain line (``vehicle 3 joined the bus`` / ``vehicle 3 left
 from __future__ import annotations
 
 import argparse
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 from mavreact.dashboard.live import LiveDashboard
 

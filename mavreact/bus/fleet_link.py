@@ -53,10 +53,10 @@ class FleetLink(GroundLink):
     # recv_msg()'s per-message bookkeeping (the dashboard does, as for UDP datagrams)
     recv_gives_whole_frames = True
 
-    def __init__(self, session: "zenoh.Session", *, fleet: str = DEFAULT_FLEET, source_system: int = GCS_SYSID,
+    def __init__(self, session: zenoh.Session, *, fleet: str = DEFAULT_FLEET, source_system: int = GCS_SYSID,
                  source_component: int = GCS_COMPID, owns_session: bool = False, capacity: int = 65536) -> None:
         self._watcher: FleetWatcher | None = None
-        self._routes: dict[int, "zenoh.Publisher"] = {}
+        self._routes: dict[int, zenoh.Publisher] = {}
         self._alive: set[int] = set()
         self._decoder = mavlink2.MAVLink(None)
         super().__init__(session, sysid=None, fleet=fleet, source_system=source_system,
@@ -70,7 +70,7 @@ class FleetLink(GroundLink):
     @classmethod
     def connect(cls, *, fleet: str = DEFAULT_FLEET, endpoint: str | Sequence[str] | None = None,
                 config_file: str | Path | None = None, source_system: int = GCS_SYSID,
-                source_component: int = GCS_COMPID, sysid=None) -> "FleetLink":
+                source_component: int = GCS_COMPID, sysid=None) -> FleetLink:
         """Open a client session to the router at ``endpoint`` (and/or ``config_file``) and
         return a fleet link that closes it on :meth:`close`. Raises ``UserError`` if unreachable."""
         if sysid is not None:
@@ -114,7 +114,7 @@ class FleetLink(GroundLink):
         for sysid in ([target] if target else sorted(self._alive)):
             self._route(sysid).put(frame)
 
-    def _route(self, sysid: int) -> "zenoh.Publisher":
+    def _route(self, sysid: int) -> zenoh.Publisher:
         publisher = self._routes.get(sysid)
         if publisher is None:
             publisher = self.session.declare_publisher(

@@ -51,7 +51,7 @@ class GroundLink(mavutil.mavfile):
     :param capacity: received frames kept at most before the oldest are dropped.
     """
 
-    def __init__(self, session: "zenoh.Session", *, sysid: int | None, fleet: str = DEFAULT_FLEET,
+    def __init__(self, session: zenoh.Session, *, sysid: int | None, fleet: str = DEFAULT_FLEET,
                  source_system: int = GCS_SYSID, source_component: int = GCS_COMPID,
                  owns_session: bool = False, capacity: int = 8192) -> None:
         import zenoh
@@ -61,7 +61,7 @@ class GroundLink(mavutil.mavfile):
         self._session = session
         self._owns_session = owns_session
         self._inbox: Inbox[bytes] = Inbox(capacity)
-        self._publishers: dict[int, "zenoh.Publisher"] = {}
+        self._publishers: dict[int, zenoh.Publisher] = {}
         self._encoding = zenoh.Encoding(FRAME_ENCODING)
         self._closed = False
         self._subscriber = None
@@ -89,7 +89,7 @@ class GroundLink(mavutil.mavfile):
     @classmethod
     def connect(cls, *, sysid: int | None, fleet: str = DEFAULT_FLEET,
                 endpoint: str | Sequence[str] | None = None, config_file: str | Path | None = None,
-                source_system: int = GCS_SYSID, source_component: int = GCS_COMPID) -> "GroundLink":
+                source_system: int = GCS_SYSID, source_component: int = GCS_COMPID) -> GroundLink:
         """Open a client session to the router at ``endpoint`` (and/or ``config_file``) and
         return a link that closes it on :meth:`close`. Raises ``UserError`` if unreachable."""
         connect = [endpoint] if isinstance(endpoint, str) else list(endpoint or [])
@@ -102,7 +102,7 @@ class GroundLink(mavutil.mavfile):
             raise
 
     @property
-    def session(self) -> "zenoh.Session":
+    def session(self) -> zenoh.Session:
         """The zenoh session this link uses (e.g. to open a :class:`FleetWatcher` on it)."""
         return self._session
 

@@ -108,7 +108,7 @@ class RouterHandle:
             return
         stop_process_group(proc, grace_s)
 
-    def __enter__(self) -> "RouterHandle":
+    def __enter__(self) -> RouterHandle:
         return self
 
     def __exit__(self, *_exc) -> None:

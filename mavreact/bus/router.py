@@ -13,8 +13,8 @@ import threading
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from .signals import install_stop_signals, restore_signals
 from .session import Mode, build_config, close_quietly, listen_endpoints, zenoh_error_text
+from .signals import install_stop_signals, restore_signals
 
 READY_PREFIX = "zenoh router listening on"
 

@@ -64,7 +64,7 @@ def check_endpoint(endpoint: str, where: str = "zenoh endpoint") -> str:
 
 
 def build_config(mode: Mode = Mode.CLIENT, *, connect: Sequence[str] = (), listen: Sequence[str] = (),
-                 config_file: str | Path | None = None) -> "zenoh.Config":
+                 config_file: str | Path | None = None) -> zenoh.Config:
     """A ``zenoh.Config`` for ``mode``, from ``config_file`` (JSON5, optional) plus endpoints.
 
     :param mode: node mode; it always overrides the file's ``mode``.
@@ -106,13 +106,13 @@ def build_config(mode: Mode = Mode.CLIENT, *, connect: Sequence[str] = (), liste
     return config
 
 
-def _is_default(config: "zenoh.Config", key: str) -> bool:
+def _is_default(config: zenoh.Config, key: str) -> bool:
     import zenoh
 
     return _file_value(config, key) == _file_value(zenoh.Config(), key)
 
 
-def listen_endpoints(config: "zenoh.Config") -> list[str]:
+def listen_endpoints(config: zenoh.Config) -> list[str]:
     """The endpoints a router built by :func:`build_config` listens on (for its ready line)."""
     value = _file_value(config, "listen/endpoints")
     if isinstance(value, dict):
@@ -120,7 +120,7 @@ def listen_endpoints(config: "zenoh.Config") -> list[str]:
     return [str(v) for v in value or []]
 
 
-def _file_value(config: "zenoh.Config", key: str):
+def _file_value(config: zenoh.Config, key: str):
     try:
         return json.loads(config.get_json(key))
     except Exception:  # noqa: BLE001 - an unknown key just means "not set"
@@ -128,7 +128,7 @@ def _file_value(config: "zenoh.Config", key: str):
 
 
 def open_session(mode: Mode = Mode.CLIENT, *, connect: Sequence[str] = (), listen: Sequence[str] = (),
-                 config_file: str | Path | None = None) -> "zenoh.Session":
+                 config_file: str | Path | None = None) -> zenoh.Session:
     """Open a zenoh session (see :func:`build_config` for the parameters). The caller closes it.
 
     :raises UserError: bad configuration, or (client) no router reachable at the endpoints.
@@ -146,7 +146,7 @@ def open_session(mode: Mode = Mode.CLIENT, *, connect: Sequence[str] = (), liste
 
 @contextlib.contextmanager
 def bus_session(mode: Mode = Mode.CLIENT, *, connect: Sequence[str] = (), listen: Sequence[str] = (),
-                config_file: str | Path | None = None) -> Iterator["zenoh.Session"]:
+                config_file: str | Path | None = None) -> Iterator[zenoh.Session]:
     """Context manager around :func:`open_session` that always closes the session."""
     session = open_session(mode, connect=connect, listen=listen, config_file=config_file)
     try:
@@ -155,7 +155,7 @@ def bus_session(mode: Mode = Mode.CLIENT, *, connect: Sequence[str] = (), listen
         close_quietly(session)
 
 
-def close_quietly(session: "zenoh.Session | None") -> None:
+def close_quietly(session: zenoh.Session | None) -> None:
     """Close ``session`` if it is open; never raises (used in ``finally`` blocks)."""
     if session is None:
         return
@@ -188,7 +188,7 @@ def bus_requested(args: argparse.Namespace) -> bool:
     return bool(getattr(args, "zenoh", None) or getattr(args, "zenoh_config", None))
 
 
-def session_from_args(args: argparse.Namespace) -> "zenoh.Session":
+def session_from_args(args: argparse.Namespace) -> zenoh.Session:
     """Open a client session from arguments added by :func:`add_bus_arguments`."""
     try:
         check_fleet(getattr(args, "fleet", DEFAULT_FLEET))

@@ -40,7 +40,7 @@ class VehicleBus:
 
     name = "zenoh"
 
-    def __init__(self, session: "zenoh.Session", *, sysid: int, fleet: str = DEFAULT_FLEET,
+    def __init__(self, session: zenoh.Session, *, sysid: int, fleet: str = DEFAULT_FLEET,
                  owns_session: bool = False, capacity: int = 4096) -> None:
         import zenoh
 
@@ -49,7 +49,7 @@ class VehicleBus:
         self._zenoh = zenoh
         self._session = session
         self._owns_session = owns_session
-        self._publishers: dict[str, "zenoh.Publisher"] = {}
+        self._publishers: dict[str, zenoh.Publisher] = {}
         self._encoding = zenoh.Encoding(FRAME_ENCODING)
         self.published = 0
         self.publish_errors = 0
@@ -67,7 +67,7 @@ class VehicleBus:
 
     @classmethod
     def connect(cls, *, sysid: int, fleet: str = DEFAULT_FLEET, endpoint: str | Sequence[str] | None = None,
-                config_file: str | Path | None = None, capacity: int = 4096) -> "VehicleBus":
+                config_file: str | Path | None = None, capacity: int = 4096) -> VehicleBus:
         """Open a client session to the router at ``endpoint`` (and/or ``config_file``) and
         return a bus that closes it on :meth:`close`. Raises ``UserError`` if unreachable."""
         connect = [endpoint] if isinstance(endpoint, str) else list(endpoint or [])
@@ -135,7 +135,7 @@ class VehicleBus:
             close_quietly(self._session)
         self._inbox.close()
 
-    def __enter__(self) -> "VehicleBus":
+    def __enter__(self) -> VehicleBus:
         return self
 
     def __exit__(self, *_exc) -> None:

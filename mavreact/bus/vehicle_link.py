@@ -29,7 +29,7 @@ class BusLink(Link):
 
     @classmethod
     def connect(cls, sysid: int, *, endpoint: str | None = None, config_file: str | Path | None = None,
-                fleet: str = DEFAULT_FLEET) -> "BusLink":
+                fleet: str = DEFAULT_FLEET) -> BusLink:
         """Open the vehicle's bus session; raises ``UserError`` if no router is reachable."""
         return cls(VehicleBus.connect(sysid=sysid, fleet=fleet, endpoint=endpoint, config_file=config_file))
 

@@ -30,7 +30,7 @@ def register(sub) -> None:
 
 
 def _date(t: int) -> str:
-    return _dt.datetime.fromtimestamp(t, _dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ") if t else "-"
+    return _dt.datetime.fromtimestamp(t, _dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ") if t else "-"
 
 
 def _entries(conn, use_ftp: bool):
@@ -85,7 +85,7 @@ def run_download(args) -> int:
             if entry is None:
                 raise UserError(f"log download: no log {wanted} (the vehicle has ids 0..{len(entries) - 1})")
         i, t, size, path = entry
-        name = f"log_{i}_{_dt.datetime.fromtimestamp(t, _dt.timezone.utc).strftime('%Y-%m-%d-%H-%M-%S')}.ulg"
+        name = f"log_{i}_{_dt.datetime.fromtimestamp(t, _dt.UTC).strftime('%Y-%m-%d-%H-%M-%S')}.ulg"
         out = out_arg / name if out_arg is not None and out_arg.is_dir() else (out_arg or Path(name))
         if out.exists() and not args.force:
             raise UserError(f"log download: {out} exists (--force to overwrite)")

@@ -132,7 +132,7 @@ def compare_loop(reference: str, controllers: list[str], actuators: str, noise_p
     mission = mission_for(reference, out)
     sc = Scenario(str(mission), "mission", 0.0, mission_path=mission)
     inproc, lock, verdict, traces = {}, {}, {}, {}
-    for k, name in enumerate(controllers):
+    for _k, name in enumerate(controllers):
         traces[name] = fly_mission(sc, name, "motors", seed)
         inproc[name] = metrics(traces[name])
         directory = fly_lockstep(mission, name, out / f"loop-{name}", instance)

@@ -9,8 +9,8 @@ call signature: ``law(pos, vel, q, omega_b, ref, mass_kg, g, xp) -> ControlOutpu
 from __future__ import annotations
 
 import enum
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 from sitl.mathops import SCALAR
 
@@ -31,14 +31,14 @@ class ControllerName(str, enum.Enum):
         return _CODES[self]
 
     @classmethod
-    def from_code(cls, code) -> "ControllerName":
+    def from_code(cls, code) -> ControllerName:
         for name, c in _CODES.items():
             if c == int(code):
                 return name
         raise ValueError(f"RCT_CTRL={code!r} is not a controller code (0 reactive, 1 reactive-ff, 2 se3)")
 
     @classmethod
-    def parse(cls, text) -> "ControllerName":
+    def parse(cls, text) -> ControllerName:
         """A name (``reactive``, ``reactive-ff``, ``se3``) or a code (0, 1, 2); ValueError naming
         the valid ones otherwise."""
         if isinstance(text, ControllerName):

@@ -71,7 +71,7 @@ class Gains:
         """Theorem 2: ||τ|| ≤ 2α."""
         return 2.0 * self.alpha
 
-    def replace(self, **changes) -> "Gains":
+    def replace(self, **changes) -> Gains:
         return dataclasses.replace(self, **changes)
 
 

@@ -9,8 +9,9 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-from .gains import Gains, Saturation, ThrustLaw
 from sitl.mathops import SCALAR
+
+from .gains import Gains, Saturation, ThrustLaw
 
 STANDARD_GRAVITY_M_S2 = 9.81
 

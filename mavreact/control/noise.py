@@ -20,7 +20,7 @@ component-wise; the noisy quaternion is renormalised before the law sees it.
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 

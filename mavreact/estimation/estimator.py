@@ -263,7 +263,8 @@ class EkfEstimator:
 
     def _start(self, window) -> None:
         n = len(window)
-        mean = lambda k: tuple(sum(s[k][i] for s in window) / n for i in range(3))
+        def mean(k):
+            return tuple(sum(s[k][i] for s in window) / n for i in range(3))
         acc, gyro, mag = mean(1), mean(2), mean(3)
         baro = sum(s[4] for s in window) / n
         roll, pitch = tilt_from_accel(acc)

@@ -22,7 +22,9 @@ import numpy as np
 from .flight import load_columns
 
 ESTIMATOR_NAMES = ("estimator.csv", "estimator.csv.part")
-COLUMNS = ["t", "n", "e", "d", "vn", "ve", "vd", "qw", "qx", "qy", "qz", "s_n", "s_e", "s_d", "s_vn", "s_ve", "s_vd", "s_ax", "s_ay", "s_az", "i_vn", "i_ve", "i_vd", "i_n", "i_e", "i_d", "i_baro", "i_hdg", "r_vel", "r_posh", "r_posv", "r_mag", "gps"]
+COLUMNS = ["t", "n", "e", "d", "vn", "ve", "vd", "qw", "qx", "qy", "qz",
+           "s_n", "s_e", "s_d", "s_vn", "s_ve", "s_vd", "s_ax", "s_ay", "s_az",
+           "i_vn", "i_ve", "i_vd", "i_n", "i_e", "i_d", "i_baro", "i_hdg", "r_vel", "r_posh", "r_posv", "r_mag", "gps"]
 NEES_DOF = 9
 
 
@@ -88,7 +90,8 @@ def summary(est: dict | None, truth: dict | None, law: dict | None, kind: str | 
     s = errors(est, truth, mission_window(law))
     if not len(s["t"]):
         s = errors(est, truth)
-    rms = lambda a: float(np.sqrt(np.mean(np.sum(a ** 2, axis=1)))) if len(a) else None
+    def rms(a):
+        return float(np.sqrt(np.mean(np.sum(a ** 2, axis=1)))) if len(a) else None
     return {"type": "ekf", "att_err_deg_rms": None if not len(s["t"]) else float(np.degrees(rms(s["dth"]))),
             "vel_err_m_s_rms": rms(s["dv"]), "pos_err_m_rms": rms(s["dp"]), "pos_h_err_m_rms": rms(s["dp"][:, :2]),
             "nees_mean": float(np.mean(s["nees"])) if len(s["t"]) else None, "nees_dof": NEES_DOF,

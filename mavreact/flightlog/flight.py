@@ -18,7 +18,8 @@ import numpy as np
 from mavreact.errors import UserError
 from mavreact.vehicle.params import decode_wire_value
 
-TRUTH_COLUMNS = ["t", "px", "py", "pz", "qw", "qx", "qy", "qz", "vx", "vy", "vz", "wx", "wy", "wz", "thrust", "tau_x", "tau_y", "tau_z", "pdx", "pdy", "pdz"]
+TRUTH_COLUMNS = ["t", "px", "py", "pz", "qw", "qx", "qy", "qz", "vx", "vy", "vz", "wx", "wy", "wz",
+                 "thrust", "tau_x", "tau_y", "tau_z", "pdx", "pdy", "pdz"]
 TRUTH_NAMES = ("truth.csv", "truth.csv.part")
 LAW_COLUMNS = ["t", "pdx", "pdy", "pdz", "px", "py", "pz", "thrust", "tau_x", "tau_y", "tau_z"]
 LAW_OPTIONAL = ("mission_seq", "landing", "ctrl")  # columns later logs added

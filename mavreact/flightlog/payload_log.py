@@ -67,7 +67,7 @@ def draw_top(ax, logs: PayloadLogs | None) -> None:
     if len(c):
         ax.plot(c[:, 1], c[:, 0], "v", color="tab:purple", ms=6, mfc="none", label=f"pictures ({len(c)})")
     shown = [(t, k, d, ned) for t, k, d, ned in logs.events if math.isfinite(ned[0]) and k != "camera"]
-    for t, kind, detail, (n, e, _) in shown:
+    for t, _kind, detail, (n, e, _) in shown:
         ax.plot(e, n, "*", color="tab:red", ms=10)
         ax.annotate(f"{detail} ({t:.1f} s)", (e, n), textcoords="offset points", xytext=(6, -10), fontsize=7,
                     color="tab:red")

@@ -58,7 +58,7 @@ class TlogWriter:
     def closed(self) -> bool:
         return self._file is None
 
-    def __enter__(self) -> "TlogWriter":
+    def __enter__(self) -> TlogWriter:
         return self
 
     def __exit__(self, *exc: object) -> None:

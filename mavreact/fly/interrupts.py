@@ -21,7 +21,7 @@ class Signals:
     Inside ``critical()`` (starting processes) a signal is held back until the block ends: an
     exception raised inside ``Popen`` would leave a started child that nobody knows about."""
 
-    def __enter__(self) -> "Signals":
+    def __enter__(self) -> Signals:
         self.deferring = False
         self.pending: int | None = None
         self.old = {s: signal.signal(s, self._raise) for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}

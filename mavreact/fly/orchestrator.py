@@ -151,10 +151,9 @@ class Flight:
 
     # ---- ground links -----------------------------------------------------------------
     def open_links(self) -> None:
+        from mavreact.dashboard.live import LiveDashboard
         from mavreact.flightlog.tlog import TlogWriter, log_outgoing
         from mavreact.ground.connection import open_link, setup_signing
-
-        from mavreact.dashboard.live import LiveDashboard
 
         self.tlog = TlogWriter(self.plan.out_dir / "flight.tlog")
         # the dashboard reads nothing itself: it is fed what the hook sees (one reader per link)

@@ -24,8 +24,9 @@ from __future__ import annotations
 
 import enum
 import math
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from typing import Any, Iterable, Sequence
+from typing import Any
 
 # MAVLink values used here (common.xml)
 MAV_MODE_FLAG_SAFETY_ARMED = 128

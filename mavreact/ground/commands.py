@@ -17,8 +17,8 @@ from dataclasses import dataclass, field
 from pymavlink.dialects.v20 import common as mavlink
 
 from mavreact.errors import UserError
-from sitl.geodesy import Home
 from mavreact.vehicle.modes import MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, AutoSubMode, FlightMode, MainMode
+from sitl.geodesy import Home
 
 NAN = math.nan
 FORCE_MAGIC = 21196  # param2 of ARM_DISARM: arm/disarm whatever the checks say
@@ -40,7 +40,7 @@ class CommandResult(enum.IntEnum):
     TIMEOUT = -1
 
     @classmethod
-    def from_wire(cls, value: int) -> "CommandResult":
+    def from_wire(cls, value: int) -> CommandResult:
         try:
             return cls(value)
         except ValueError:

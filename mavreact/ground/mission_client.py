@@ -17,8 +17,8 @@ from __future__ import annotations
 import enum
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -50,7 +50,7 @@ class MissionResult(enum.IntEnum):
     TIMEOUT = -1
 
     @classmethod
-    def from_wire(cls, value: int) -> "MissionResult":
+    def from_wire(cls, value: int) -> MissionResult:
         try:
             return cls(value)
         except ValueError:
@@ -200,7 +200,8 @@ def upload(conn, items: list[MissionItem], *, mission_type: int = mi.MISSION_TYP
             continue  # a request for an item we never announced: ignore, the vehicle will time out
         as_int = msg.get_type() == "MISSION_REQUEST_INT"
         _send_item(conn, items[seq], seq, mission_type, as_int)
-        resend = (lambda k=seq, i=as_int: _send_item(conn, items[k], k, mission_type, i))
+        def resend(k: int = seq, i: bool = as_int) -> None:
+            _send_item(conn, items[k], k, mission_type, i)
         if seq + 1 > done:
             done = seq + 1
             tries = 0

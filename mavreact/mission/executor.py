@@ -29,13 +29,22 @@ import enum
 import math
 from typing import NamedTuple
 
+from mavreact.control.law import Reference
 from sitl.geodesy import Home
 
-from mavreact.control.law import Reference
-
 from . import geo
-from .items import (DO_CHANGE_SPEED, DO_JUMP, FRAME_GLOBAL, NAV_LAND, NAV_LOITER_TIME, NAV_LOITER_TURNS, NAV_RETURN_TO_LAUNCH,
-                    NAV_TAKEOFF, NAV_WAYPOINT, MissionItem)
+from .items import (
+    DO_CHANGE_SPEED,
+    DO_JUMP,
+    FRAME_GLOBAL,
+    NAV_LAND,
+    NAV_LOITER_TIME,
+    NAV_LOITER_TURNS,
+    NAV_RETURN_TO_LAUNCH,
+    NAV_TAKEOFF,
+    NAV_WAYPOINT,
+    MissionItem,
+)
 from .loiter import LoiterCircle, circle_point, clockwise, entry_phase_rad
 from .stages import Circle, Descend, Goto, Hold, Limits
 

@@ -58,6 +58,7 @@ def down_m(item: MissionItem, home: Home | None, origin: Home | None = None) -> 
     if ref is None or (home is None and item.frame in RELATIVE_ALT_FRAMES):
         raise ValueError(f"item {item.seq}: its altitude needs a home position, and there is none yet")
     if item.frame in RELATIVE_ALT_FRAMES:
+        assert home is not None  # refused above
         return ref.alt_m - (home.alt_m + float(item.z))
     return ref.alt_m - float(item.z)
 

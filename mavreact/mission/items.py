@@ -84,7 +84,7 @@ class MissionItem:
     def lon_deg(self) -> float:
         return self.y / 1e7
 
-    def replace(self, **changes) -> "MissionItem":
+    def replace(self, **changes) -> MissionItem:
         return dataclasses.replace(self, **changes)
 
     def to_wire(self) -> tuple[int, int]:
@@ -95,7 +95,7 @@ class MissionItem:
 
     @classmethod
     def from_wire(cls, seq, frame, command, current, autocontinue, p1, p2, p3, p4, x, y, z,
-                  mission_type=MISSION_TYPE_MISSION) -> "MissionItem":
+                  mission_type=MISSION_TYPE_MISSION) -> MissionItem:
         if frame == FRAME_LOCAL_NED:
             fx, fy = x / LOCAL_SCALE, y / LOCAL_SCALE
         else:

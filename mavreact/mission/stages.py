@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import cast
 
 from .loiter import LoiterCircle
 from .trajectory import MinJerkSegment, speed_limit_along
@@ -54,7 +55,7 @@ class Limits:
                 raise ValueError(f"mission limit {name} must be a finite number > 0, got {value!r}")
 
     @classmethod
-    def from_params(cls, params) -> "Limits":
+    def from_params(cls, params) -> Limits:
         """From a parameter table indexed by PX4 names (``mavreact.vehicle.params``)."""
         return cls(params["MPC_XY_CRUISE"], params["MPC_Z_V_AUTO_UP"], params["MPC_Z_V_AUTO_DN"],
                    params["MPC_TKO_SPEED"], params["MPC_LAND_SPEED"], params["MPC_ACC_HOR"],
@@ -63,11 +64,11 @@ class Limits:
 
 class Goto:
     def __init__(self, start_ned_m: Vec3, target_ned_m: Vec3, t0_s: float, limits: Limits, radius_m: float) -> None:
-        direction = tuple(b - a for a, b in zip(start_ned_m, target_ned_m))
+        direction = cast(Vec3, tuple(b - a for a, b in zip(start_ned_m, target_ned_m)))
         v = speed_limit_along(direction, limits.cruise_speed_m_s, limits.climb_speed_m_s, limits.descent_speed_m_s)
-        self.segment = MinJerkSegment(tuple(start_ned_m), tuple(target_ned_m), t0_s, v, limits.accel_m_s2,
+        self.segment = MinJerkSegment(cast(Vec3, tuple(start_ned_m)), cast(Vec3, tuple(target_ned_m)), t0_s, v, limits.accel_m_s2,
                                       limits.jerk_m_s3)
-        self.target_ned_m = tuple(target_ned_m)
+        self.target_ned_m: Vec3 = cast(Vec3, tuple(target_ned_m))
         self.radius_m = radius_m
 
     def sample(self, t_s: float):
@@ -86,7 +87,7 @@ class Goto:
 
 class Hold:
     def __init__(self, point_ned_m: Vec3, until_s: float) -> None:
-        self.point_ned_m = tuple(point_ned_m)
+        self.point_ned_m: Vec3 = cast(Vec3, tuple(point_ned_m))
         self.until_s = until_s
 
     def sample(self, t_s: float):
@@ -127,7 +128,7 @@ class Descend:
     ``TOUCHDOWN_TIME_S`` while the reference is ``TOUCHDOWN_REF_BELOW_M`` below the vehicle."""
 
     def __init__(self, start_ned_m: Vec3, t0_s: float, speed_m_s: float) -> None:
-        self.start_ned_m = tuple(start_ned_m)
+        self.start_ned_m: Vec3 = cast(Vec3, tuple(start_ned_m))
         self.t0_s = t0_s
         self.speed_m_s = speed_m_s
         self._still_since_s: float | None = None
@@ -166,7 +167,7 @@ class Descend:
 
     def done(self, t_s: float, pos_ned_m: Vec3, vel_ned_m_s: Vec3) -> bool:
         self._floor_down_m = pos_ned_m[2] + DESCENT_REF_MAX_BELOW_M
-        self._last_pos = tuple(pos_ned_m)
+        self._last_pos = cast(Vec3, tuple(pos_ned_m))
         ref_down = self.sample(t_s)[0][2]
         speed = math.sqrt(sum(v * v for v in vel_ned_m_s))
         if speed < TOUCHDOWN_SPEED_M_S and ref_down - pos_ned_m[2] >= TOUCHDOWN_REF_BELOW_M:

@@ -185,11 +185,10 @@ def format_duration(seconds: float) -> str:
 
 def render_summary(summary: MissionSummary, title: str = "mission"):
     """A rich Table of the summary (one row per item, totals in the caption)."""
+    from rich import box
     from rich.table import Table
 
     from mavreact.mission.files.checks import command_name, format_deg_e7, frame_name
-
-    from rich import box
 
     table = Table(title=title, title_justify="left", caption_justify="left", box=box.SIMPLE_HEAD, pad_edge=False)
     for name, justify, wrap in (("#", "right", False), ("command", "left", False), ("lat / N m", "right", False),

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import cast
 
 Vec3 = tuple[float, float, float]
 
@@ -88,9 +89,9 @@ class MinJerkSegment:
         """Desired position (m), velocity (m/s), acceleration (m/s²), NED, at sim time ``t_s``."""
         p0, p1 = self.p0_ned_m, self.p1_ned_m
         if self.duration_s == 0.0 or t_s >= self.end_time_s:
-            return tuple(p1), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
+            return cast(Vec3, tuple(p1)), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
         if t_s <= self.t0_s:
-            return tuple(p0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
+            return cast(Vec3, tuple(p0)), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
         T = self.duration_s
         tau = (t_s - self.t0_s) / T
         t2 = tau * tau
@@ -112,7 +113,7 @@ class Hold:
     p_ned_m: Vec3
 
     def sample(self, t_s: float) -> tuple[Vec3, Vec3, Vec3]:
-        return tuple(self.p_ned_m), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
+        return cast(Vec3, tuple(self.p_ned_m)), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
 
     def jerk_snap(self, t_s: float) -> tuple[Vec3, Vec3]:
         return ZERO3, ZERO3

@@ -20,9 +20,23 @@ from pymavlink.dialects.v20 import common as mavlink
 from sitl.geodesy import Home
 
 from . import geo
-from .items import (DO_CHANGE_SPEED, DO_COMMANDS, DO_JUMP, FRAME_LOCAL_NED, GLOBAL_FRAMES, NAV_LAND,
-                    NAV_LOITER_TIME, NAV_LOITER_TURNS, NAV_RETURN_TO_LAUNCH, NAV_TAKEOFF, NAV_WAYPOINT,
-                    RELATIVE_ALT_FRAMES, SUPPORTED_COMMANDS, SUPPORTED_FRAMES, MissionItem)
+from .items import (
+    DO_CHANGE_SPEED,
+    DO_COMMANDS,
+    DO_JUMP,
+    FRAME_LOCAL_NED,
+    GLOBAL_FRAMES,
+    NAV_LAND,
+    NAV_LOITER_TIME,
+    NAV_LOITER_TURNS,
+    NAV_RETURN_TO_LAUNCH,
+    NAV_TAKEOFF,
+    NAV_WAYPOINT,
+    RELATIVE_ALT_FRAMES,
+    SUPPORTED_COMMANDS,
+    SUPPORTED_FRAMES,
+    MissionItem,
+)
 
 MAX_DISTANCE_FROM_HOME_M = 10_000.0
 MAX_LOITER_RADIUS_M = 1_000.0

@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import enum
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 from mavreact.control.law import Reference
 from mavreact.control.noise import PAPER_CASE2_PSD

@@ -75,7 +75,7 @@ class FlightLogger:
         self.log_dir = Path(log_dir)
         self.params = params
         self.sysid = sysid
-        self.clock_utc = clock_utc or (lambda: _dt.datetime.now(_dt.timezone.utc))
+        self.clock_utc = clock_utc or (lambda: _dt.datetime.now(_dt.UTC))
         self.writer: ULogWriter | None = None
         self.path: Path | None = None
         self.files_written: list[Path] = []

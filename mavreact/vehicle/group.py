@@ -19,7 +19,6 @@ from sitl.busypoll import settle_gc
 
 from .vehicle import TIMER_PERIOD_S, Vehicle
 
-
 GROUND_SLICE_S = 0.0005  # ground work longer than this is followed by a look at the sim links
 
 

@@ -22,10 +22,10 @@ from pathlib import Path
 from mavreact.control.controllers import ControllerConfig, ControllerName
 from mavreact.control.feedforward import DEFAULT_FEEDFORWARD, FeedForward
 from mavreact.control.gains import Gains, Saturation, ThrustLaw
-from mavreact.control.se3 import LEE2010, SE3Gains
 from mavreact.control.mixer import PAPER_QUAD_GEOMETRY, MixerGeometry
-from mavreact.estimation.params import SPECS as _ESTIMATOR_SPECS
+from mavreact.control.se3 import LEE2010, SE3Gains
 from mavreact.errors import UserError
+from mavreact.estimation.params import SPECS as _ESTIMATOR_SPECS
 
 from . import battery, sensor_cal
 
@@ -343,7 +343,7 @@ def save_file(path: Path, table: ParamTable) -> None:
     ``SYS COMP NAME VALUE TYPE``, which QGC and MAVProxy load), atomically: a temp file renamed
     over ``path``."""
     path = Path(path)
-    lines = ["# Onboard parameters for Vehicle %d (mavreact)" % table.sysid, "#",
+    lines = [f"# Onboard parameters for Vehicle {table.sysid:d} (mavreact)", "#",
              "# Vehicle-Id Component-Id Name Value Type"]
     for name in table.names:
         spec, value = table.specs[name], table.values[name]

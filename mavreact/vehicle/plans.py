@@ -31,7 +31,7 @@ class Limits:
     j_m_s3: float
 
     @classmethod
-    def from_params(cls, params) -> "Limits":
+    def from_params(cls, params) -> Limits:
         return cls(params["MPC_XY_CRUISE"], params["MPC_Z_V_AUTO_UP"], params["MPC_Z_V_AUTO_DN"],
                    params["MPC_ACC_HOR"], params["MPC_JERK_AUTO"])
 

@@ -56,7 +56,7 @@ class Calibration(NamedTuple):
     board_rpy_rad: tuple
 
     @classmethod
-    def from_params(cls, p) -> "Calibration":
+    def from_params(cls, p) -> Calibration:
         v = lambda fmt: tuple(float(p[fmt.format(a)]) for a in AXES)  # noqa: E731
         return cls(v("CAL_ACC0_{}OFF"), v("CAL_ACC0_{}SCALE"), v("CAL_GYRO0_{}OFF"), v("CAL_MAG0_{}OFF"),
                    v("CAL_MAG0_{}SCALE"), tuple(math.radians(float(p[f"SENS_BOARD_{a}_OFF"])) for a in AXES))

@@ -82,6 +82,7 @@ class Vehicle:
         self.position_failsafe = None  # PositionFailsafe when flying on the EKF
         if self.params["EKF2_EN"] == 1:
             from mavreact.estimation.estimator import EkfEstimator
+
             from .position_failsafe import PositionFailsafe
             self.estimator = EkfEstimator(self.origin, self.params)
         self.sim = SimLink(sim_addr[0], sim_addr[1], self.sysid, clock=clock)

@@ -10,10 +10,10 @@ import time
 
 import pytest
 import zenoh
+from bus_helpers import encoder, free_tcp_port, heartbeat_frame, parse_frames, start_router, wait_for_log, wait_until
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mavlink2
 
-from bus_helpers import encoder, free_tcp_port, heartbeat_frame, parse_frames, start_router, wait_for_log, wait_until
 from mavreact.bus.discovery import FleetWatcher, VehicleEvent, list_vehicles
 from mavreact.bus.ground_link import GroundLink
 from mavreact.bus.keys import FRAME_ENCODING

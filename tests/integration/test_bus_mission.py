@@ -13,13 +13,13 @@ import sys
 import time
 
 import pytest
-from pymavlink.dialects.v20 import common as mavlink2
-
 from bus_helpers import start_router
 from conftest import REPO, allocate_instance
+from pymavlink.dialects.v20 import common as mavlink2
+from vehicle_helpers import start_pair, sysid_of
+
 from mavreact.bus.fleet_link import FleetLink
 from mavreact.mission.files import load_mission
-from vehicle_helpers import start_pair, sysid_of
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 

@@ -9,9 +9,9 @@ import time
 from pathlib import Path
 
 import pytest
+from bus_helpers import encoder, heartbeat_frame, parse_frames, start_router, wait_until
 from pymavlink.dialects.v20 import common as mavlink2
 
-from bus_helpers import encoder, heartbeat_frame, parse_frames, start_router, wait_until
 from mavreact.bus.discovery import list_vehicles
 from mavreact.bus.ground_link import GroundLink
 from mavreact.bus.keys import in_key

@@ -9,13 +9,13 @@ import sys
 import time
 
 import pytest
-from pymavlink.dialects.v20 import common as mavlink2
-
 from bus_helpers import start_router
 from conftest import REPO, Processes, allocate_instance
+from pymavlink.dialects.v20 import common as mavlink2
+from vehicle_helpers import start_pair, sysid_of
+
 from mavreact.bus.ground_link import GroundLink
 from mavreact.mission.files import load_mission
-from vehicle_helpers import start_pair, sysid_of
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 
@@ -114,6 +114,7 @@ def test_that_a_drained_ground_link_does_not_stay_readable(vehicle_on_bus):
     import select
 
     from bus_helpers import encoder, heartbeat_frame, wait_until
+
     from mavreact.bus.vehicle_bus import VehicleBus
 
     endpoint, sysid = vehicle_on_bus

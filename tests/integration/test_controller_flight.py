@@ -5,10 +5,8 @@ from __future__ import annotations
 import math
 
 import pytest
-from pymavlink import mavutil
-
 from conftest import allocate_instance
-
+from pymavlink import mavutil
 from vehicle_helpers import Client, euler_of, start_pair
 
 M = mavutil.mavlink

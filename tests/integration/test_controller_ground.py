@@ -8,9 +8,8 @@ import socket
 import time
 
 import pytest
-from pymavlink import mavutil
-
 from conftest import Processes, allocate_instance
+from pymavlink import mavutil
 from vehicle_helpers import Client, start_pair
 
 M = mavutil.mavlink

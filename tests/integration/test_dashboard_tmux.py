@@ -13,10 +13,8 @@ import sys
 import time
 
 import pytest
-from pymavlink import mavutil
-
 from conftest import REPO, allocate_instance
-
+from pymavlink import mavutil
 from vehicle_helpers import Client, start_pair
 
 M = mavutil.mavlink

@@ -10,10 +10,10 @@ import time
 
 import pytest
 from pymavlink import mavutil
+from vehicle_helpers import Client, start_pair
 
 from mavreact.mission.items import NAV_LOITER_TIME, NAV_TAKEOFF, MissionItem
 from mavreact.mission.wire import item_to_message
-from vehicle_helpers import Client, start_pair
 
 M = mavutil.mavlink
 HOME_E7 = (473977420, 85455940)

@@ -17,9 +17,9 @@ import csv
 import signal
 
 import pytest
+from conftest import allocate_instance
 from pymavlink.dialects.v20 import common as mavlink
 
-from conftest import allocate_instance
 from mavreact.reproduce.run import float32_controls, run_case
 from mavreact.vehicle.estimator import LocalFrame, state_from_hil
 from sitl.geodesy import DEFAULT_HOME, Home

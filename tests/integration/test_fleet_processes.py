@@ -9,9 +9,8 @@ import socket
 import time
 
 import pytest
-from pymavlink import mavutil
-
 from conftest import allocate_instance
+from pymavlink import mavutil
 from test_sitl_process import Controller, wait_for_line
 
 pytestmark = pytest.mark.integration

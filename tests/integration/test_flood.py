@@ -15,11 +15,11 @@ import sys
 import time
 
 import pytest
-from pymavlink import mavutil
-
 from conftest import REPO, free_udp_port
-from mavreact.mission.items import NAV_TAKEOFF, NAV_WAYPOINT, MissionItem
+from pymavlink import mavutil
 from vehicle_helpers import Client, upload_items
+
+from mavreact.mission.items import NAV_TAKEOFF, NAV_WAYPOINT, MissionItem
 
 M = mavutil.mavlink
 HOME_E7 = (473977420, 85455940)

@@ -21,10 +21,10 @@ import time
 from pathlib import Path
 
 import pytest
-from pymavlink import mavutil
-
 from bus_helpers import free_tcp_port, start_router
 from conftest import REPO, allocate_instance
+from pymavlink import mavutil
+
 from mavreact.mission.files import load_mission, same_items
 from mavreact.reproduce.output import CSV_HEADER
 

@@ -10,13 +10,13 @@ import socket
 import time
 
 import pytest
+from conftest import free_udp_port
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mavlink
+from vehicle_helpers import Client, download_items, upload_items
 
-from conftest import free_udp_port
 from mavreact.mission.items import NAV_TAKEOFF, NAV_WAYPOINT, MissionItem
 from mavreact.vehicle.commands import TABLE
-from vehicle_helpers import Client, download_items, upload_items
 
 M = mavutil.mavlink
 SEED = 20240611

@@ -16,9 +16,8 @@ import time
 from pathlib import Path
 
 import pytest
-from pymavlink import mavutil
-
 from conftest import allocate_instance, free_udp_port
+from pymavlink import mavutil
 from vehicle_helpers import Client, start_pair
 
 M = mavutil.mavlink

@@ -9,8 +9,8 @@ import asyncio
 import math
 
 import pytest
-
 from conftest import free_udp_port
+
 from sitl.geodesy import DEFAULT_HOME, Home, geodetic_to_ned
 
 mavsdk = pytest.importorskip("mavsdk.asyncio", reason="MAVSDK-Python >= 4 (pip install mavsdk, the test extra)")

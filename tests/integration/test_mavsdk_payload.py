@@ -11,8 +11,8 @@ import asyncio
 import math
 
 import pytest
-
 from conftest import free_udp_port
+
 from sitl.geodesy import DEFAULT_HOME
 
 mavsdk = pytest.importorskip("mavsdk.asyncio", reason="MAVSDK-Python >= 4 (pip install mavsdk, the test extra)")
@@ -26,7 +26,7 @@ async def _first(agen, pred, what: str, timeout_s: float = 60.0):
                 return item
     try:
         return await asyncio.wait_for(scan(), timeout_s)
-    except asyncio.TimeoutError:
+    except TimeoutError:
         raise AssertionError(f"MAVSDK: no {what} within {timeout_s} s") from None
 
 

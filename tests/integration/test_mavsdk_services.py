@@ -9,7 +9,6 @@ import asyncio
 import math
 
 import pytest
-
 from conftest import Processes, allocate_instance, free_udp_port
 
 mavsdk = pytest.importorskip("mavsdk.asyncio", reason="MAVSDK-Python >= 4 (pip install mavsdk, the test extra)")
@@ -228,6 +227,7 @@ def test_that_the_accelerometer_and_magnetometer_calibrations_go_round_the_six_s
     vertical axis. With ideal sensors the solution is no offset and unit scale."""
     from mavsdk.asyncio.plugins.calibration import CalibrationAsync
     from mavsdk.asyncio.plugins.param import ParamAsync
+
     from sitl.rig import SIDE_ATTITUDE_DEG, SIDE_AXIS
     instance = vehicle[0]
     held, detected = [], []

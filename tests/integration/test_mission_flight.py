@@ -1,5 +1,5 @@
-"""Sample mission files round-trip through the real controller; a mission file uploaded over the GCS link to the real controller + sitl (at --speed max),
-downloaded back unchanged, then flown: every item reached in order (MISSION_ITEM_REACHED),
+"""Sample mission files round-trip through the real controller; a mission file uploaded over the GCS link
+to the real controller + sitl (at --speed max), downloaded back unchanged, then flown: every item reached in order (MISSION_ITEM_REACHED),
 waypoints within their acceptance radius by position telemetry, MISSION_CURRENT complete."""
 from __future__ import annotations
 
@@ -7,10 +7,10 @@ import math
 import time
 
 import pytest
+from conftest import REPO, free_udp_port
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mavlink
 
-from conftest import REPO, free_udp_port
 from mavreact.mission import geo
 from mavreact.mission.files import load_mission
 from mavreact.mission.items import NAV_WAYPOINT

@@ -3,7 +3,6 @@ round trips of every sample through the project's client, the CLI and MAVProxy; 
 link; a client that dies halfway. The stored mission is checked by downloading it."""
 from __future__ import annotations
 
-import os
 import random
 import signal
 import socket
@@ -11,17 +10,15 @@ import subprocess
 import sys
 import threading
 import time
-from pathlib import Path
 
 import pytest
-
 from conftest import REPO, Processes, allocate_instance
+
 from mavreact.bench.mission import MavproxySession, mavproxy_executable, mavproxy_load_and_list
 from mavreact.ground import commands, mission_client
 from mavreact.ground.connection import connect
 from mavreact.mission import items as mi
-from mavreact.mission.files import load_mission, read_mission_file, same_items
-from mavreact.mission.files import samples
+from mavreact.mission.files import load_mission, read_mission_file, same_items, samples
 from mavreact.mission.items import MissionItem
 
 pytestmark = pytest.mark.integration

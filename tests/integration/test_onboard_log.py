@@ -7,7 +7,6 @@ import subprocess
 import sys
 
 import pytest
-
 from conftest import REPO, allocate_instance
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]

@@ -7,13 +7,13 @@ import subprocess
 import sys
 
 import pytest
-from pymavlink import mavutil
-
 from conftest import REPO, Processes, allocate_instance, free_udp_port
+from pymavlink import mavutil
+from vehicle_helpers import Client, download_items, start_pair, upload_items
+
 from mavreact.ground.connection import setup_signing
 from mavreact.mission.items import NAV_TAKEOFF, NAV_WAYPOINT, MissionItem
 from mavreact.signing import passphrase_to_key
-from vehicle_helpers import Client, start_pair, download_items, upload_items
 
 M = mavutil.mavlink
 PASSPHRASE = "mavreact signing test"

@@ -88,7 +88,7 @@ class Controller:
         self.sock.settimeout(wait_s)
         try:
             data = self.sock.recv(65536)
-        except socket.timeout:
+        except TimeoutError:
             return True
         self.pending.extend(self.rx.parse_buffer(data) or [])
         return False
@@ -161,7 +161,7 @@ def test_that_full_throttle_climbs_as_the_motor_lag_and_thrust_limit_predict(sit
     s = c.fly(250, [1.0] * 4)
     # independent prediction: fine Euler integration of T_max (1 - e^{-t/tau})^2 / m - g, on the ground until it lifts
     tmax, tau, m = AF.max_thrust_n, AF.motor_time_constant_s, AF.mass_kg
-    h, up, vz_up, dt = 0.0, 0.0, 0.0, 1e-5
+    _h, up, vz_up, dt = 0.0, 0.0, 0.0, 1e-5
     for k in range(int(1.0 / dt)):
         a = tmax * (1.0 - math.exp(-(k + 0.5) * dt / tau)) ** 2 / m - G
         if up <= 0.0 and a < 0.0:

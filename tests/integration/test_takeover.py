@@ -6,9 +6,8 @@ import os
 import signal
 
 import pytest
-from pymavlink import mavutil
-
 from conftest import allocate_instance
+from pymavlink import mavutil
 from vehicle_helpers import Client, start_pair
 
 M = mavutil.mavlink

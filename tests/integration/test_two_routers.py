@@ -3,9 +3,9 @@ second connected to the first; vehicles behind one, the ground side behind the o
 from __future__ import annotations
 
 import pytest
+from bus_helpers import encoder, heartbeat_frame, parse_frames, start_router, wait_until
 from pymavlink.dialects.v20 import common as mavlink2
 
-from bus_helpers import encoder, heartbeat_frame, parse_frames, start_router, wait_until
 from mavreact.bus.discovery import FleetWatcher, VehicleEvent, list_vehicles
 from mavreact.bus.ground_link import GroundLink
 from mavreact.bus.vehicle_bus import VehicleBus

@@ -8,7 +8,6 @@ import signal
 import time
 
 import pytest
-
 from conftest import allocate_instance, free_udp_port
 from vehicle_helpers import Client
 

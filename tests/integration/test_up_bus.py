@@ -11,12 +11,12 @@ import sys
 import time
 
 import pytest
-
 from bus_helpers import free_tcp_port, start_router, wait_for_log
 from conftest import allocate_instance, free_udp_port
+from vehicle_helpers import sysid_of
+
 from mavreact.bus.fleet_link import FleetLink
 from mavreact.bus.launch import router_reachable
-from vehicle_helpers import sysid_of
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 

@@ -8,15 +8,14 @@ import math
 import os
 import signal
 import socket
-import time
 
 import pytest
-from pymavlink import mavutil
-
 from conftest import allocate_instance, free_udp_port
-from mavreact.mission.items import NAV_TAKEOFF, NAV_WAYPOINT, MissionItem
+from pymavlink import mavutil
 from test_up import _pids, _wait_log
 from vehicle_helpers import Client, download_items, upload_items
+
+from mavreact.mission.items import NAV_TAKEOFF, NAV_WAYPOINT, MissionItem
 
 M = mavutil.mavlink
 HOME_E7 = (473977420, 85455940)

@@ -131,7 +131,7 @@ class Client:
         self.conn.close()
 
 
-def upload_items(c: "Client", items) -> int:
+def upload_items(c: Client, items) -> int:
     """Upload ``items`` (MissionItem) by the mission protocol; the vehicle's MISSION_ACK type.
     Only answers addressed to this client count (other clients may share the GCS link)."""
     from mavreact.mission.wire import item_to_message
@@ -147,7 +147,7 @@ def upload_items(c: "Client", items) -> int:
         c.mav.send(item_to_message(items[m.seq], c.sysid, 1))
 
 
-def download_items(c: "Client") -> list:
+def download_items(c: Client) -> list:
     """The vehicle's mission as MISSION_ITEM_INT messages, in order."""
     c.drain()
     c.mav.mission_request_list_send(c.sysid, 1, 0)

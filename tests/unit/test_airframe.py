@@ -50,7 +50,7 @@ def test_that_an_unknown_key_is_named(tmp_path, toml_text):
 
 
 def test_that_a_missing_key_is_named(tmp_path, toml_text):
-    text = "\n".join(l for l in toml_text.splitlines() if not l.startswith("arm_length_m"))
+    text = "\n".join(ln for ln in toml_text.splitlines() if not ln.startswith("arm_length_m"))
     with pytest.raises(AirframeError, match="missing key.*arm_length_m"):
         load_airframe(_write(tmp_path, text))
 
@@ -63,14 +63,14 @@ def test_that_a_missing_key_is_named(tmp_path, toml_text):
     ("arm_length_m", "nan", "arm_length_m must be finite"),
 ])
 def test_that_a_bad_value_is_named(tmp_path, toml_text, key, value, pattern):
-    lines = [f"{key} = {value}" if l.startswith(key + " ") else l for l in toml_text.splitlines()]
+    lines = [f"{key} = {value}" if ln.startswith(key + " ") else ln for ln in toml_text.splitlines()]
     with pytest.raises(AirframeError, match=pattern):
         load_airframe(_write(tmp_path, "\n".join(lines)))
 
 
 def test_that_rotor_speed_limits_must_be_ordered(tmp_path, toml_text):
-    lines = ["rotor_speed_min_rad_s = 900.0" if l.startswith("rotor_speed_min_rad_s") else l
-             for l in toml_text.splitlines()]
+    lines = ["rotor_speed_min_rad_s = 900.0" if ln.startswith("rotor_speed_min_rad_s") else ln
+             for ln in toml_text.splitlines()]
     with pytest.raises(AirframeError, match="rotor_speed_min_rad_s must be below"):
         load_airframe(_write(tmp_path, "\n".join(lines)))
 

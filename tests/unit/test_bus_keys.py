@@ -6,7 +6,8 @@ import threading
 
 import pytest
 import zenoh
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 from pymavlink.dialects.v20 import common as mavlink2
 
 from mavreact.bus import keys

@@ -8,8 +8,8 @@ import socket
 import pytest
 from pymavlink.dialects.v20 import common as mavlink2
 
-from mavreact.bus.fleet_link import frame_target
 from mavreact.bus import launch
+from mavreact.bus.fleet_link import frame_target
 from mavreact.bus.launch import RouterHandle, is_loopback, need_router, parse_tcp_endpoint, router_reachable
 from mavreact.commands import up
 from mavreact.errors import UserError

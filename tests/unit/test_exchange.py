@@ -105,7 +105,7 @@ def test_that_the_truth_log_has_the_reproduce_header_and_100_hz_rows_of_the_stat
     ex = Exchange(SitlConfig(), log)
     sim = Simulator(actuators="motors")
     states = {0: sim.x}
-    for k in range(250):
+    for _k in range(250):
         ex.answer(controls(ex.time_usec, [0.9] * 4))
     for ms in range(1, 1001):
         sim.step((0.9,) * 4, 1)

@@ -12,9 +12,20 @@ from mavreact.control.gains import Gains
 from mavreact.control.law import control_from_state
 from mavreact.mission import geo
 from mavreact.mission.executor import Event, MissionExecutor
-from mavreact.mission.items import (DO_CHANGE_SPEED, DO_JUMP, FRAME_GLOBAL_RELATIVE_ALT_INT, FRAME_LOCAL_NED,
-                                    FRAME_MISSION, NAV_LAND, NAV_LOITER_TIME, NAV_LOITER_TURNS,
-                                    NAV_RETURN_TO_LAUNCH, NAV_TAKEOFF, NAV_WAYPOINT, MissionItem)
+from mavreact.mission.items import (
+    DO_CHANGE_SPEED,
+    DO_JUMP,
+    FRAME_GLOBAL_RELATIVE_ALT_INT,
+    FRAME_LOCAL_NED,
+    FRAME_MISSION,
+    NAV_LAND,
+    NAV_LOITER_TIME,
+    NAV_LOITER_TURNS,
+    NAV_RETURN_TO_LAUNCH,
+    NAV_TAKEOFF,
+    NAV_WAYPOINT,
+    MissionItem,
+)
 from mavreact.mission.stages import Circle, Limits
 from sitl.geodesy import Home
 from sitl.simulator import Simulator

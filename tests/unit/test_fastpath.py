@@ -4,13 +4,14 @@ from __future__ import annotations
 import math
 import random
 
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from sitl import quaternion as Q
 from sitl.airframe import load_airframe
+from sitl.fastpath import motors_steps
 from sitl.integrator import ground_contact, renormalize_quaternion, rk4_step
 from sitl.model import PlantParams, motors_derivative
-from sitl.fastpath import motors_steps
 
 AF = load_airframe()
 P = PlantParams.from_airframe(AF)

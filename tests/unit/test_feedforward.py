@@ -11,7 +11,7 @@ import pytest
 from mavreact.control.controllers import ControllerConfig, controller_bounds
 from mavreact.control.feedforward import FeedForward, reactive_ff_control, reference_rates
 from mavreact.control.gains import CASE1
-from mavreact.control.law import Reference, reactive_control
+from mavreact.control.law import Reference
 from mavreact.reproduce.cases import circle_case
 from mavreact.reproduce.run import run_case
 

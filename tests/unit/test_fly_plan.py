@@ -7,14 +7,13 @@ import socket
 from pathlib import Path
 
 import pytest
-
 from conftest import REPO, allocate_instance
+
 from mavreact.errors import UserError
 from mavreact.fly import fleet, options
 from mavreact.fly.summary import FlightResult, Outcome, VehicleResult, summary_lines
 from mavreact.mission.files import MissionFileError
-from mavreact.mission.items import (FRAME_GLOBAL_RELATIVE_ALT, FRAME_LOCAL_NED, NAV_TAKEOFF, NAV_WAYPOINT,
-                                    MissionItem)
+from mavreact.mission.items import FRAME_GLOBAL_RELATIVE_ALT, FRAME_LOCAL_NED, NAV_TAKEOFF, NAV_WAYPOINT, MissionItem
 from sitl.geodesy import DEFAULT_HOME, Home, geodetic_to_ned
 
 BASE = Home(*DEFAULT_HOME)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from mavreact.fly.progress import (FleetProgress, Limits, MissionProgress, Reason, State, hold_time_s)
+from mavreact.fly.progress import FleetProgress, Limits, MissionProgress, Reason, State, hold_time_s
 from mavreact.mission.items import FRAME_GLOBAL_RELATIVE_ALT, NAV_LAND, NAV_TAKEOFF, NAV_WAYPOINT, MissionItem
 
 SYSID = 7

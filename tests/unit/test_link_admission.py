@@ -38,7 +38,7 @@ def test_that_sending_bytes_does_not_make_a_peer_and_admission_is_capped_by_age(
         msgs = _receive(link)
         assert msgs and msgs[0]._mavreact_addr == socks[0].getsockname()
         assert link.destinations() == []  # a frame alone admits nobody: the vehicle's rule does
-        for k, s in enumerate(socks):
+        for _k, s in enumerate(socks):
             link.admit(s.getsockname())
             time.sleep(0.001)
         dests = link.destinations()

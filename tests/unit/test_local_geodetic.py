@@ -4,7 +4,8 @@ from __future__ import annotations
 import math
 
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from sitl.geodesy import DEFAULT_HOME, Home, ned_to_geodetic
 from sitl.local_geodetic import FIT_RADIUS_M, LocalGeodetic

@@ -11,9 +11,15 @@ from pymavlink import mavwp
 
 from mavreact.errors import UserError
 from mavreact.mission import items as mi
-from mavreact.mission.files import (MissionFileError, load_mission, parse_mission, read_mission_file, same_items,
-                                    save_mission)
-from mavreact.mission.files import samples
+from mavreact.mission.files import (
+    MissionFileError,
+    load_mission,
+    parse_mission,
+    read_mission_file,
+    same_items,
+    samples,
+    save_mission,
+)
 from mavreact.mission.files.checks import format_deg_e7, format_real, to_float32
 from mavreact.mission.items import MissionItem
 from sitl.geodesy import Home

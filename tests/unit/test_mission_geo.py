@@ -8,9 +8,17 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mavreact.mission import geo
-from mavreact.mission.items import (FRAME_GLOBAL, FRAME_GLOBAL_INT, FRAME_GLOBAL_RELATIVE_ALT,
-                                    FRAME_GLOBAL_RELATIVE_ALT_INT, FRAME_LOCAL_NED, FRAME_MISSION,
-                                    NAV_LAND, NAV_WAYPOINT, MissionItem)
+from mavreact.mission.items import (
+    FRAME_GLOBAL,
+    FRAME_GLOBAL_INT,
+    FRAME_GLOBAL_RELATIVE_ALT,
+    FRAME_GLOBAL_RELATIVE_ALT_INT,
+    FRAME_LOCAL_NED,
+    FRAME_MISSION,
+    NAV_LAND,
+    NAV_WAYPOINT,
+    MissionItem,
+)
 from sitl.geodesy import Home
 
 pymap3d = pytest.importorskip("pymap3d", reason="pymap3d is the reference conversion (test extra)")

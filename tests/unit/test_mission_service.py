@@ -7,8 +7,16 @@ import math
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from mavreact.mission.items import (DO_CHANGE_SPEED, FRAME_GLOBAL_RELATIVE_ALT_INT, FRAME_LOCAL_NED, FRAME_MISSION,
-                                    NAV_LAND, NAV_TAKEOFF, NAV_WAYPOINT, MissionItem)
+from mavreact.mission.items import (
+    DO_CHANGE_SPEED,
+    FRAME_GLOBAL_RELATIVE_ALT_INT,
+    FRAME_LOCAL_NED,
+    FRAME_MISSION,
+    NAV_LAND,
+    NAV_TAKEOFF,
+    NAV_WAYPOINT,
+    MissionItem,
+)
 from mavreact.mission.validate import MissionResult as R
 from mavreact.vehicle.mission_service import ITEM_TIMEOUT_S, MAX_RETRIES, MissionService, MissionState
 from sitl.geodesy import Home

@@ -6,9 +6,21 @@ import math
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from mavreact.mission.items import (DO_CHANGE_SPEED, DO_JUMP, FRAME_GLOBAL, FRAME_GLOBAL_RELATIVE_ALT_INT,
-                                    FRAME_LOCAL_NED, FRAME_MISSION, NAV_LAND, NAV_LOITER_TIME, NAV_LOITER_TURNS,
-                                    NAV_RETURN_TO_LAUNCH, NAV_TAKEOFF, NAV_WAYPOINT, MissionItem)
+from mavreact.mission.items import (
+    DO_CHANGE_SPEED,
+    DO_JUMP,
+    FRAME_GLOBAL,
+    FRAME_GLOBAL_RELATIVE_ALT_INT,
+    FRAME_LOCAL_NED,
+    FRAME_MISSION,
+    NAV_LAND,
+    NAV_LOITER_TIME,
+    NAV_LOITER_TURNS,
+    NAV_RETURN_TO_LAUNCH,
+    NAV_TAKEOFF,
+    NAV_WAYPOINT,
+    MissionItem,
+)
 from mavreact.mission.validate import MissionResult as R
 from mavreact.mission.validate import result_name, validate_item, validate_mission
 from sitl.geodesy import Home

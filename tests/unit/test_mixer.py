@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from mavreact.control.mixer import PAPER_QUAD_GEOMETRY as GEO, mix
+from mavreact.control.mixer import PAPER_QUAD_GEOMETRY as GEO
+from mavreact.control.mixer import mix
 from sitl.airframe import load_airframe
 from sitl.mathops import ARRAY
 

@@ -5,12 +5,19 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 
 from sitl import quaternion as Q
 from sitl.airframe import load_airframe
-from sitl.model import (PlantParams, hover_state, motors_derivative, rigid_body_derivative, rotor_speeds_squared,
-                        rotor_wrench)
+from sitl.model import (
+    PlantParams,
+    hover_state,
+    motors_derivative,
+    rigid_body_derivative,
+    rotor_speeds_squared,
+    rotor_wrench,
+)
 from sitl.simulator import Simulator
 
 AF = load_airframe()

@@ -5,8 +5,14 @@ from __future__ import annotations
 import pytest
 from pymavlink import mavutil
 
-from mavreact.vehicle.modes import (MAV_MODE_FLAG_SAFETY_ARMED, FlightMode, decode_custom_mode, encode_custom_mode,
-                                    heartbeat_mode_fields, mode_from_px4)
+from mavreact.vehicle.modes import (
+    MAV_MODE_FLAG_SAFETY_ARMED,
+    FlightMode,
+    decode_custom_mode,
+    encode_custom_mode,
+    heartbeat_mode_fields,
+    mode_from_px4,
+)
 
 PYMAVLINK_NAME = {FlightMode.HOLD: "LOITER", FlightMode.TAKEOFF: "TAKEOFF", FlightMode.LAND: "LAND",
                   FlightMode.RETURN: "RTL", FlightMode.MISSION: "MISSION", FlightMode.OFFBOARD: "OFFBOARD",

@@ -5,11 +5,17 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 from scipy import signal
 
-from mavreact.control.noise import (DEFAULT_SAMPLE_TIME_S, PAPER_CASE2_PSD, BandLimitedWhiteNoise, NoiseError,
-                                    add_state_noise)
+from mavreact.control.noise import (
+    DEFAULT_SAMPLE_TIME_S,
+    PAPER_CASE2_PSD,
+    BandLimitedWhiteNoise,
+    NoiseError,
+    add_state_noise,
+)
 
 
 def test_that_the_samples_have_variance_psd_over_sample_time():

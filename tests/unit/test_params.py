@@ -71,9 +71,14 @@ def test_that_a_bad_params_file_is_one_line_naming_file_and_line(tmp_path, text,
 
 
 def test_that_integer_parameters_are_int32_and_travel_bytewise():
-    from mavreact.vehicle.params import (MAV_PARAM_TYPE_INT32, MAV_PARAM_TYPE_REAL32, decode_wire_value,
-                                         encode_wire_value)
     import struct
+
+    from mavreact.vehicle.params import (
+        MAV_PARAM_TYPE_INT32,
+        MAV_PARAM_TYPE_REAL32,
+        decode_wire_value,
+        encode_wire_value,
+    )
     spec = {s.name: s for s in SPECS}
     assert spec["RCT_THR_LAW"].param_type == MAV_PARAM_TYPE_INT32
     assert spec["RCT_KP"].param_type == MAV_PARAM_TYPE_REAL32

@@ -4,10 +4,10 @@ from __future__ import annotations
 import json
 import math
 
+import _dashboard_frames as f
 import numpy as np
 import pytest
 
-import _dashboard_frames as f
 from mavreact.cli import main
 from mavreact.flightlog.flight import TRUTH_COLUMNS, load_flight
 from mavreact.flightlog.report import signals, summarize, write_report

@@ -192,7 +192,7 @@ def test_that_the_command_writes_csv_json_and_figures(tmp_path, capsys):
                      "case2_translation.png"]
     lines = (tmp_path / "case2.csv").read_text().splitlines()
     assert lines[0] == CSV_HEADER
-    rows = np.array([[float(v) for v in l.split(",")] for l in lines[1:]])
+    rows = np.array([[float(v) for v in ln.split(",")] for ln in lines[1:]])
     assert rows.shape == (301, 21)
     assert np.allclose(np.diff(rows[:, 0]), 0.01)
     assert np.allclose(rows[:, 18:21], [CASE2_CIRCLE.position(t) for t in rows[:, 0]], atol=1e-8)

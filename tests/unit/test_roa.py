@@ -9,8 +9,17 @@ import pytest
 from scipy import stats
 
 from mavreact.analysis.batch import stack_states
-from mavreact.analysis.roa import (RoaConfig, make_setup, run_roa, sample_initial_states, simulate_chunk,
-                                   summary, tilt_rad, uniform_ball, uniform_quaternions)
+from mavreact.analysis.roa import (
+    RoaConfig,
+    make_setup,
+    run_roa,
+    sample_initial_states,
+    simulate_chunk,
+    summary,
+    tilt_rad,
+    uniform_ball,
+    uniform_quaternions,
+)
 from mavreact.cli import main
 from sitl.quaternion import rotate
 from sitl.simulator import Simulator

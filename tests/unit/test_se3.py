@@ -13,7 +13,7 @@ from scipy.integrate import solve_ivp
 from mavreact.control.controllers import ControllerConfig
 from mavreact.control.law import Reference
 from mavreact.control.se3 import LEE2010, SE3Gains, se3_control
-from mavreact.reproduce.cases import circle_case, get_case
+from mavreact.reproduce.cases import circle_case
 from mavreact.reproduce.run import run_case
 
 M, G = 4.34, 9.81

@@ -5,14 +5,24 @@ import math
 import statistics
 
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from sitl import quaternion as Q
 from sitl.airframe import load_airframe
 from sitl.model import PlantParams, rotor_wrench
-from sitl.sensors import (MAG_FIELD_NED_GAUSS, ImuSample, SensorNoise, acceleration_ned, imu_sample,
-                          isa_altitude_m, isa_pressure_hpa, isa_temperature_c, magnetic_field_frd,
-                          specific_force_frd)
+from sitl.sensors import (
+    MAG_FIELD_NED_GAUSS,
+    ImuSample,
+    SensorNoise,
+    acceleration_ned,
+    imu_sample,
+    isa_altitude_m,
+    isa_pressure_hpa,
+    isa_temperature_c,
+    magnetic_field_frd,
+    specific_force_frd,
+)
 from sitl.simulator import Simulator
 
 P = PlantParams.from_airframe(load_airframe())

@@ -7,8 +7,16 @@ import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
 from mavreact.errors import UserError
-from mavreact.signing import (NEW_STREAM_WINDOW_TICKS, Verdict, Verifier, WallClockSigning, load_key, parse_key,
-                              sign_outgoing, wall_ticks)
+from mavreact.signing import (
+    NEW_STREAM_WINDOW_TICKS,
+    Verdict,
+    Verifier,
+    WallClockSigning,
+    load_key,
+    parse_key,
+    sign_outgoing,
+    wall_ticks,
+)
 
 KEY = bytes(range(32))
 NOW = 1.7e9  # a fixed wall clock, s since 1970

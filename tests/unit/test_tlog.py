@@ -8,10 +8,10 @@ import subprocess
 import sys
 from pathlib import Path
 
+import _dashboard_frames as f
 import pytest
 from pymavlink import mavutil
 
-import _dashboard_frames as f
 from mavreact.flightlog.tlog import TlogWriter, log_outgoing, read_tlog
 
 T0 = 1_700_000_000.0  # a fixed unix time, s

@@ -6,11 +6,20 @@ import random
 import struct
 
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from pymavlink.dialects.v20 import common as mavlink
 
-from sitl.wire import (FIELDS_IMU_MAG_BARO, ControlsReader, Encoder, HilGps, HilSensor, HilStateQuaternion, Odometry,
-                       StateReader)
+from sitl.wire import (
+    FIELDS_IMU_MAG_BARO,
+    ControlsReader,
+    Encoder,
+    HilGps,
+    HilSensor,
+    HilStateQuaternion,
+    Odometry,
+    StateReader,
+)
 
 
 def pymavlink_parse(data: bytes) -> list:

@@ -21,7 +21,7 @@ from mavreact.mission import items as mi
 from mavreact.mission.items import MissionItem
 from sitl.geodesy import Home
 
-from .checks import build_item, check_jumps, item_values, format_real
+from .checks import build_item, check_jumps, format_real, item_values
 from .problems import Problems
 
 FIRMWARE_PX4 = 12  # MAV_AUTOPILOT_PX4

@@ -23,7 +23,7 @@ from mavreact.mission import items as mi
 from mavreact.mission.items import MissionItem
 from sitl.geodesy import Home
 
-from .checks import build_item, check_jumps, format_deg_e7, format_real, formatted_values, field_label
+from .checks import build_item, check_jumps, field_label, format_deg_e7, format_real, formatted_values
 from .problems import Problems
 
 HEADER = "QGC WPL 110"
