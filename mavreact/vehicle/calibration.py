@@ -40,7 +40,7 @@ LEVEL_SAMPLES = 250
 LEVEL_MAX_TILT_DEG = 20.0
 SIDE_SAMPLES = 250          # per accelerometer side, once still
 STILL_SAMPLES = 50          # the gravity vector steady this long: the vehicle rests on a side
-STILL_TOLERANCE_M_S2 = 0.3
+STILL_TOLERANCE_M_S2 = 0.25  # standard deviation over the window (PX4's still threshold)
 MAG_SIDE_TURN_RAD = 2.0 * math.pi * 0.9  # turned most of a revolution around the side's vertical axis
 ORIENTATION_TIMEOUT_S = 60.0
 SIDES = ("back", "front", "left", "right", "up", "down")  # PX4's order in "[cal] pending: ..."
@@ -178,19 +178,21 @@ class SidesRoutine(_Routine):
                 self.still.pop(0)
             if len(self.still) < STILL_SAMPLES:
                 return None
-            spread = max(max(abs(s[i] - self.still[-1][i]) for s in self.still) for i in range(3))
-            side = detect_side(acc)
-            if spread > STILL_TOLERANCE_M_S2 or side is None:
+            n = len(self.still)
+            mean = [sum(s[i] for s in self.still) / n for i in range(3)]
+            spread = max(math.sqrt(sum((s[i] - mean[i]) ** 2 for s in self.still) / n) for i in range(3))
+            side = detect_side(mean)
+            if spread > STILL_TOLERANCE_M_S2 or side is None:  # PX4: a still vehicle, dispersion < 0.25 m/s²
                 return None
             if side in self.done:
                 self.cal.say(f"[cal] {side} side already completed")
                 self.still = []
                 return None
-            self.side, self.collected, self._progress = side, [], -1
+            self.side, self.collected, self._progress, self._window = side, [], -1, []
             self.cal.say(f"[cal] {side} orientation detected")
             self.start_side(side)
             return None
-        if detect_side(acc) != self.side:
+        if detect_side(self._recent(acc)) != self.side:
             self.cal.say(f"[cal] {self.side} side: moved off it, measuring again")
             self.side, self.still = None, []
             return None
@@ -208,6 +210,13 @@ class SidesRoutine(_Routine):
         return None
 
 
+    def _recent(self, acc) -> tuple:
+        """The mean of the last few readings (one noisy sample does not leave a side)."""
+        self._window = (getattr(self, "_window", []) + [acc])[-10:]
+        n = len(self._window)
+        return tuple(sum(s[i] for s in self._window) / n for i in range(3))
+
+
 class AccelRoutine(SidesRoutine):
     kind = "accel"
 
@@ -221,7 +230,7 @@ class AccelRoutine(SidesRoutine):
             return None
         n = len(self.collected)
         mean = tuple(sum(s[i] for s in self.collected) / n for i in range(3))
-        self.cal.say(f"[cal] {self.side} side result: [{mean[0]:.4f} {mean[1]:.4f} {mean[2]:.4f}]")
+        self.cal.say(f"[cal] {self.side} side result: [{mean[0]:.3f} {mean[1]:.3f} {mean[2]:.3f}]")
         return mean
 
     def finish(self):
@@ -245,7 +254,7 @@ class MagRoutine(SidesRoutine):
     def start_side(self, side: str) -> None:
         self.turned = 0.0
         self.last_t = None
-        self.cal.say("[cal] Rotate vehicle around the detected orientation")
+        self.cal.say("[cal] Rotate vehicle around the detected side")  # PX4's text, cut to one STATUSTEXT
 
     def collect(self, imu):
         axis = {"back": 0, "front": 0, "left": 1, "right": 1, "up": 2, "down": 2}[self.side]
@@ -284,6 +293,8 @@ class CalibrationService:
         self.commands = {mavlink.MAV_CMD_PREFLIGHT_CALIBRATION: self.command}
 
     def say(self, text: str, severity: int = SEV_INFO) -> None:
+        """One [cal] STATUSTEXT. The protocol's texts fit one message (50 characters), as PX4's
+        calibration_log_info sends them: clients parse each message on its own."""
         self.ctx.statustext(text, severity)
 
     def command(self, cmd, link):

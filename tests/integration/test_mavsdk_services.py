@@ -356,3 +356,60 @@ def test_that_the_battery_reads_a_charged_pack_and_its_critical_level_returns_an
     assert FlightMode.RETURN_TO_LAUNCH in modes, modes
     assert any(t.startswith("Critical battery level! executing RTL") for t in texts), texts
     assert last.remaining_percent == 6 and last.voltage_v < first.voltage_v
+
+
+def test_that_with_realistic_sensors_the_calibrations_find_the_simulated_biases(processes, tmp_path):
+    """The simulator's realistic IMU (``--sensors realistic``: turn-on biases drawn from the seed,
+    a magnetometer hard iron): the gyro calibration finds the gyro's turn-on bias, the
+    accelerometer's six sides its offsets, the magnetometer's turns its hard iron, each against
+    the simulator's own error model rebuilt here from the same seed. The airframe's accelerometer
+    bias random walk is turned off for this test: at --speed max the six sides take minutes of
+    sim time, over which the walk (0.07 m/s^2 stationary) would move the bias being measured."""
+    from mavsdk.asyncio.plugins.calibration import CalibrationAsync
+    from mavsdk.asyncio.plugins.param import ParamAsync
+    from sitl.airframe import load_airframe
+    from sitl.rig import SIDE_ATTITUDE_DEG, SIDE_AXIS
+    from sitl.sensor_models import RealisticSensors
+    from sitl.airframe import DEFAULT_AIRFRAME
+    seed = 7
+    airframe = tmp_path / "steady_imu.toml"
+    airframe.write_text(DEFAULT_AIRFRAME.read_text().replace("accel_bias_random_walk_m_s3_rt_hz = 6.0e-3",
+                                                             "accel_bias_random_walk_m_s3_rt_hz = 0.0"))
+    i = allocate_instance(1)
+    processes.mavreact("sitl", "--instance", str(i), "--speed", "max", "--sensors", "realistic", "--seed", str(seed),
+                       "--airframe", str(airframe))
+    processes.mavreact("controller", "--instance", str(i), "--gcs", f"127.0.0.1:{18570 + i},127.0.0.1:{free_udp_port()}")
+    spec = load_airframe(airframe).sensors
+    assert spec.accel_bias_random_walk_m_s3_rt_hz == 0.0
+    truth = RealisticSensors(spec, 0.004, seed)
+    detected = []
+
+    def hands(turn: bool):
+        def on_instruction(text: str):
+            if text.startswith("pending:"):
+                _rig(i, "hold {:g} {:g} {:g}".format(*SIDE_ATTITUDE_DEG[text.split()[1]]))
+            elif text.endswith("orientation detected"):
+                detected.append(text.split()[0])
+            elif turn and text.startswith("Rotate vehicle"):
+                rates = [0.0, 0.0, 0.0]
+                rates[SIDE_AXIS[detected[-1]]] = 360.0
+                _rig(i, "turn {:g} {:g} {:g}".format(*rates))
+        return on_instruction
+
+    async def flow(system):
+        cal, param = CalibrationAsync(system), ParamAsync(system)
+        await _calibrate(cal.calibrate_gyro())
+        gyro = [await param.get_param_float(f"CAL_GYRO0_{a}OFF") for a in "XYZ"]
+        await _calibrate(cal.calibrate_accelerometer(), hands(False))
+        acc = [await param.get_param_float(f"CAL_ACC0_{a}OFF") for a in "XYZ"]
+        await _calibrate(cal.calibrate_magnetometer(), hands(True))
+        mag = [await param.get_param_float(f"CAL_MAG0_{a}OFF") for a in "XYZ"]
+        _rig(i, "release")
+        return gyro, acc, mag
+
+    gyro, acc, mag = run_flow(i, flow, timeout_s=150.0)
+    assert gyro == pytest.approx(truth.gyro_turn_on, abs=5e-4)  # sigma 0.0087 rad/s: found to 6 %
+    assert max(abs(b) for b in truth.accel_turn_on) > 0.05  # a bias worth finding (sigma 0.196 m/s^2)
+    assert acc == pytest.approx(truth.accel_turn_on, abs=0.01)
+    hard_iron = (spec.mag_hard_iron_x_gauss, spec.mag_hard_iron_y_gauss, spec.mag_hard_iron_z_gauss)
+    assert mag == pytest.approx(hard_iron, abs=5e-4)
