@@ -100,3 +100,28 @@ class Corrector:
 
     def __call__(self, imu) -> tuple:
         return correct(self.calibration, imu.acc_frd_m_s2, imu.gyro_frd_rad_s, imu.mag_frd_gauss)
+
+
+class HilCorrector:
+    """Calibrates a raw ``HIL_SENSOR`` (``sitl.wire.HilSensor``) for the estimator, as PX4's
+    ``vehicle_imu`` hands the EKF calibrated data: the message itself while the calibration is
+    the identity (no cost), else a copy with accelerometer, gyro and magnetometer corrected."""
+
+    def __init__(self, params) -> None:
+        self.corrector = Corrector(params)
+        self._version = None
+        self._identity = True
+
+    def __call__(self, msg):
+        p = self.corrector.params
+        if p.version != self._version:
+            self._version = p.version
+            c = self.corrector.calibration
+            self._identity = (c.acc_off == c.gyro_off == c.mag_off == c.board_rpy_rad == (0.0, 0.0, 0.0)
+                              and c.acc_scale == c.mag_scale == (1.0, 1.0, 1.0))
+        if self._identity:
+            return msg
+        (ax, ay, az), (gx, gy, gz), (mx, my, mz) = correct(
+            self.corrector.calibration, (msg.xacc, msg.yacc, msg.zacc), (msg.xgyro, msg.ygyro, msg.zgyro),
+            (msg.xmag, msg.ymag, msg.zmag))
+        return msg._replace(xacc=ax, yacc=ay, zacc=az, xgyro=gx, ygyro=gy, zgyro=gz, xmag=mx, ymag=my, zmag=mz)

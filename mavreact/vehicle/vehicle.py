@@ -28,6 +28,7 @@ from .failsafe import DatalinkFailsafe
 from .modes import FlightMode
 from .params import ParamTable
 from .payload.service import Payload
+from .sensor_cal import HilCorrector
 from .sensors import SensorReadings
 from .services import Services
 from .sim_watch import STATE_STREAMS, new_simulation
@@ -78,6 +79,7 @@ class Vehicle:
         self.params = params if params is not None else ParamTable()
         self.origin = origin if origin is not None else Home(*DEFAULT_HOME)
         self.sensors = SensorReadings()  # the latest HIL_SENSOR / HIL_GPS as SI samples
+        self._calibrated = HilCorrector(self.params)  # the CAL_* / SENS_BOARD_* calibration (sensor_cal)
         self.estimator = Estimator(self.origin, noise)
         self.position_failsafe = None  # PositionFailsafe when flying on the EKF
         if self.params["EKF2_EN"] == 1:
@@ -366,7 +368,7 @@ class Vehicle:
             elif kind is HilSensor:
                 m = self.sensors.on_hil_sensor(m)
                 if m is not None:
-                    self.estimator.on_hil_sensor(m)
+                    self.estimator.on_hil_sensor(self._calibrated(m))  # CAL_* applied, as PX4's EKF gets it
             elif kind is HilGps:
                 m = self.sensors.on_hil_gps(m)
                 if m is not None:

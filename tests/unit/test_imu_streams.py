@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import math
 
+import pytest
+
 from mavreact.vehicle.imu_streams import highres_imu, raw_imu, scaled_imu
 from mavreact.vehicle.params import ParamTable
 from mavreact.vehicle.sensor_cal import Calibration, correct
@@ -47,3 +49,15 @@ def test_that_the_board_level_offset_rotates_the_readings():
     # a board rolled by the level offset: gravity seen rotated by 5 degrees about x
     assert math.isclose(acc[1], 9.81 * math.sin(math.radians(5)), abs_tol=1e-9)
     assert math.isclose(acc[2], -9.81 * math.cos(math.radians(5)), abs_tol=1e-9)
+
+
+def test_that_the_estimator_gets_the_raw_message_until_a_calibration_exists_then_the_corrected_one():
+    from mavreact.vehicle.sensor_cal import HilCorrector
+    p = ParamTable()
+    fix = HilCorrector(p)
+    raw = _sample(4000)
+    assert fix(raw) is raw  # identity calibration: untouched, no copy
+    p.set("CAL_GYRO0_XOFF", 0.01)
+    p.set("CAL_ACC0_ZOFF", 0.21)
+    out = fix(raw)
+    assert out.xgyro == pytest.approx(0.0) and out.zacc == pytest.approx(-9.81) and out.time_usec == 4000
