@@ -45,7 +45,7 @@ ARM_RETRY_S = 30.0  # wall s; on the EKF arming waits for its pre-arm checks (ab
 POLL_S = 0.1
 GCS_HEARTBEAT_S = 1.0
 MAX_MESSAGES_PER_PUMP = 5000
-PARAMS_FOR_THE_REPORT = ("RCT_ALPHA", "RCT_KW")  # the rate bound alpha/k_omega of the dashboard and report
+PARAMS_FOR_THE_REPORT = ("RCT_ALPHA", "RCT_KW", "RCT_CTRL", "RCT_FF_WMAX", "RCT_FF_TMAX")  # the controller and its bounds, for the report
 GCS_SYSID = 255
 
 
