@@ -82,3 +82,14 @@ def test_that_flight_mode_plans_pass_jerk_and_snap_on():
     _check(lambda t: ret.sample(t, None)[2], lambda t: ret.jerk_snap(t, None), [1.0, 5.0])
     for plan in (plans.HoldPlan((0.0, 0.0, -3.0)), OffboardPlan(), plans.LandPlan((0.0, 0.0, -3.0), 0.0, 0.7)):
         assert plan.jerk_snap(1.0, None) == ((0.0,) * 3, (0.0,) * 3)
+
+
+def test_that_the_orbit_gives_its_jerk_and_snap_on_the_approach_and_the_circle():
+    from mavreact.vehicle.autopilot import Autopilot
+    from mavreact.vehicle.orbit import Orbit, OrbitPlan, OrbitYaw
+    from mavreact.vehicle.params import ParamTable
+    ap = Autopilot(ParamTable())
+    plan = OrbitPlan(Orbit((0.0, 0.0, -10.0), 8.0, 4.0, OrbitYaw.UNCONTROLLED), ap, (20.0, 0.0, -10.0), 0.0)
+    t_on = plan.approach.end_time_s
+    _check(lambda t: plan.sample(t, None)[2], lambda t: plan.jerk_snap(t, None),
+           [0.3 * t_on, 0.7 * t_on, t_on + 0.5, t_on + 20.0])
