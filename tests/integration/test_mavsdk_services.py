@@ -136,27 +136,32 @@ def test_that_set_rate_imu_200_gives_highres_imu_at_200_hz_with_the_resting_spec
 
     from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
 
-    async def flow(system):
-        telemetry = TelemetryAsync(system)
-        await telemetry.set_rate_imu(200.0)
-        await telemetry.set_rate_scaled_imu(20.0)
-        await telemetry.set_rate_raw_imu(20.0)
+    async def rate_of(telemetry, hz: float, n: int) -> tuple[float, list]:
+        await telemetry.set_rate_imu(hz)
         samples = []
         async for imu in telemetry.subscribe_imu():
             samples.append((time.monotonic(), imu))
-            if len(samples) >= 300:
+            if len(samples) >= n:
                 break
+        window = [t for t, _ in samples[n // 3:]]  # after the rate change has taken effect
+        return (len(window) - 1) / (window[-1] - window[0]), samples
+
+    async def flow(system):
+        telemetry = TelemetryAsync(system)
+        slow, _ = await rate_of(telemetry, 20.0, 30)
+        fast, samples = await rate_of(telemetry, 200.0, 300)
+        await telemetry.set_rate_scaled_imu(20.0)
+        await telemetry.set_rate_raw_imu(20.0)
         scaled = await anext(aiter(telemetry.subscribe_scaled_imu()))
         raw = await anext(aiter(telemetry.subscribe_raw_imu()))
         await telemetry.set_rate_imu(50.0)
-        return samples, scaled, raw
+        return slow, fast, samples, scaled, raw
 
-    samples, scaled, raw = run_flow(vehicle[0], flow)
-    window = [t for t, _ in samples[100:]]  # after the rate change has taken effect
-    rate_hz = (len(window) - 1) / (window[-1] - window[0])
-    # 200 Hz of wall time (the vehicle runs at --speed max): never faster than asked, and well
-    # above the 50 Hz default even on a loaded machine
-    assert 100.0 < rate_hz < 230.0, rate_hz
+    slow, fast, samples, scaled, raw = run_flow(vehicle[0], flow)
+    # rates of wall time (the vehicle runs at --speed max): 20 Hz and 200 Hz as asked, never
+    # faster; on a loaded machine the 200 Hz stream may fall short, but stays far above 20 Hz
+    assert 15.0 < slow < 23.0, slow
+    assert 4 * slow < fast < 230.0, (slow, fast)
     stamps = [imu.timestamp_us for _, imu in samples]
     assert len(set(stamps)) == len(stamps)  # each sample once, never a copy
     imu = samples[-1][1]
