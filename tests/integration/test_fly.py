@@ -163,7 +163,9 @@ def test_that_fly_flies_paper_case_1_and_leaves_a_complete_flight_directory(tmp_
     assert summary["figures"] and all((out / f).is_file() for f in summary["figures"])
     # the tracking error comes from the controller's own sim-time log, not wall-clock telemetry
     # (at this speed RCT_ERR gives a sample every few seconds of flight, different every run)
-    assert summary["error_source"] == "law.csv p_d vs truth.csv (mission items flown)"
+    assert summary["error_source"] == "law.csv p_d vs truth.csv (mission items flown, in flight)"
+    assert summary["landing"] is None  # this mission ends holding at its waypoint: no landing to report
+    assert summary["controller"] == "reactive"
     law = [line.split(",") for line in (out / "law.csv").read_text().splitlines()]
     assert law[0][:4] == ["t", "pdx", "pdy", "pdz"] and not (out / "law.csv.part").exists()
     t = [float(row[0]) for row in law[1:]]

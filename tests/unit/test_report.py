@@ -197,7 +197,7 @@ def test_that_the_error_statistics_cover_the_mission_flown_not_the_time_around_i
     write_truth(tmp_path / "truth.csv", with_pd=False)
     write_law(tmp_path / "law.csv", mission=(math.pi / 2 - 0.5, math.pi / 2 + 0.5))
     s = summarize(load_flight(tmp_path))
-    assert s["error_source"] == "law.csv p_d vs truth.csv (mission items flown)"
+    assert s["error_source"].startswith("law.csv p_d vs truth.csv (mission items flown")
     t = np.arange(0, round(DURATION_S / 0.02) + 1) * 0.02
     t = t[(t >= math.pi / 2 - 0.5) & (t <= math.pi / 2 + 0.5)]
     assert s["rms_error_m"] == pytest.approx(float(np.sqrt(np.mean((0.2 + 0.1 * np.sin(t)) ** 2))), rel=1e-3)
