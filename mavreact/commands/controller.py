@@ -17,6 +17,10 @@ def register(sub) -> None:
     p.add_argument("--api", metavar="LISTEN[,PEER]|none",
                    help="the offboard API link (default 0.0.0.0:14580+i,127.0.0.1:14540+i)")
     p.add_argument("--params", metavar="FILE", help="load parameters from FILE and save changes to it")
+    p.add_argument("--storage", metavar="DIR",
+                   help="the vehicle's persistent storage, as PX4's dataman: missions (all types), home, parameters "
+                        "(unless --params), the signing timestamps and the current item, written atomically on every "
+                        "change and read back at start; a restart in the air takes the flight back")
     from mavreact.controller_option import add_controller_argument
     add_controller_argument(p)
     p.add_argument("--home", metavar="LAT,LON,ALT", help="local NED origin (default PX4's Zurich home)")
@@ -116,7 +120,12 @@ def build_vehicle(args):
         if where:
             raise UserError(f"--params {args.params}: cannot save parameter changes there "
                             f"({where} is not a writable directory)")
-    params = ParamTable(path=args.params, sysid=sysid) if args.params else ParamTable(sysid=sysid)
+    storage = None
+    if getattr(args, "storage", None):
+        from mavreact.vehicle.storage import VehicleStorage
+        storage = VehicleStorage(args.storage)
+    params_path = args.params or (storage.params_path if storage is not None else None)
+    params = ParamTable(path=params_path, sysid=sysid) if params_path else ParamTable(sysid=sysid)
     from mavreact.controller_option import controller_name
     chosen = controller_name(args)
     if chosen is not None:
@@ -170,6 +179,11 @@ def build_vehicle(args):
     onboard.install(vehicle, log_dir)
     if key is not None:
         vehicle.enable_signing(key)
+    if storage is not None:
+        from mavreact.vehicle.persistence import Persistence
+        vehicle.persistence = Persistence(vehicle, storage)
+        for note in vehicle.persistence.restore():
+            print(f"controller instance {i}: storage {storage.dir}: {note}", flush=True)
     if law_csv:
         from mavreact.vehicle.law_log import LawLog
         try:

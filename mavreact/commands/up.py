@@ -33,6 +33,10 @@ def register(sub) -> None:
                    help="keep the vehicles off the zenoh bus (UDP links only; no router started)")
     p.add_argument("--bus", action="store_true", help=argparse.SUPPRESS)  # the default now; kept for old scripts
     p.add_argument("--log-dir", metavar="DIR", help="children's logs (default a new temporary directory)")
+    p.add_argument("--storage", metavar="DIR",
+                   help="persistent storage of the vehicles: DIR/vehicle-<instance> each (missions, home, parameters, "
+                        "signing timestamps, current item; a restarted controller takes its flight back). "
+                        "Default: LOG_DIR/storage")
     p.add_argument("--flight-logs", metavar="DIR",
                    help="the vehicles' on-board flight logs (ULog, one per arming; what 'mavreact log' and MAVSDK's "
                         "log_files download): DIR/vehicle-<sysid> (default: flight-logs/ in the --log-dir)")
@@ -91,6 +95,8 @@ def plan(args) -> list[tuple[str, list[str], bool, int]]:
             if getattr(args, "flight_logs", None):
                 from mavreact.vehicle.vehicle import sysid_for_instance
                 onboard = ["--log-dir", os.path.join(os.path.abspath(args.flight_logs), f"vehicle-{sysid_for_instance(i)}")]
+            if getattr(args, "storage", None):
+                onboard += ["--storage", os.path.join(os.path.abspath(args.storage), f"vehicle-{i}")]
             ctls.append(py + ["controller", "--instance", str(i),
                               "--gcs", f"0.0.0.0:{18570 + i},127.0.0.1:{args.gcs_port}"] + bus + signing + onboard)
         instances = [args.instance + k for k in block]
@@ -156,8 +162,9 @@ def run(args) -> int:
     children = plan(args)
     router_at = router_endpoint(args)
     log_dir = Path(args.log_dir) if args.log_dir else Path(tempfile.mkdtemp(prefix="mavreact-up-"))
-    if not getattr(args, "flight_logs", None):
-        args.flight_logs = str(log_dir / "flight-logs")
+    if not getattr(args, "flight_logs", None) or not getattr(args, "storage", None):
+        args.flight_logs = getattr(args, "flight_logs", None) or str(log_dir / "flight-logs")
+        args.storage = getattr(args, "storage", None) or str(log_dir / "storage")
         children = plan(args)
     launcher = Launcher(log_dir)
     router = launcher.add("router", router_argv(router_at), True) if router_at else None

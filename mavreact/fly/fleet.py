@@ -114,4 +114,5 @@ def controller_argv(spec: VehicleSpec, python: str = sys.executable, extra: Sequ
     """The controller of ``spec``; ``extra``: the bus and signing options every controller gets."""
     return [python, "-m", "mavreact", "controller", "--instance", str(spec.instance), "--home", _home_arg(spec.home),
             "--law-csv", str(spec.law_csv), "--captures-csv", str(spec.captures_csv),
-            "--events-csv", str(spec.events_csv), "--log-dir", str(spec.log_dir), *extra]
+            "--events-csv", str(spec.events_csv), "--log-dir", str(spec.log_dir),
+            "--storage", str(spec.directory / "storage"), *extra]

@@ -134,6 +134,7 @@ class Vehicle:
         self._last_ground_perf = 0.0  # perf_counter of the last serve_ground
         self._heartbeat_status = None  # (mode, armed) of the last timer tick
         self.law_log = None  # law_log.LawLog when --law-csv is given
+        self.persistence = None  # persistence.Persistence when --storage is given
         self._last_state_usec: int | None = None  # sim time and position of the last state (new simulation?)
         self._last_pos_ned_m = None
         self._controller = None  # the ControllerConfig of the last control step
@@ -200,7 +201,12 @@ class Vehicle:
     def write_allowed(self, msg, link) -> bool:
         """May ``msg`` change the vehicle's state? Always, unless signing is on: then only a
         frame with a good, fresh signature. A refusal is counted once per message."""
-        if self.write_filter is None or self.write_filter(msg, link):
+        if self.write_filter is None:
+            return True
+        if self.write_filter(msg, link):
+            if self.persistence is not None and not getattr(msg, "_mavreact_stored", False):
+                msg._mavreact_stored = True
+                self.persistence.signed_write()  # its timestamp is stored before it acts
             return True
         if not getattr(msg, "_mavreact_denied", False):
             msg._mavreact_denied = True
@@ -274,6 +280,10 @@ class Vehicle:
                 ap.state = state
                 ap.home_ned_m = tuple(state.pos_ned_m)
                 ap.fly_setpoint(self.fly_setpoint)
+            elif self.persistence is not None:  # a restart under a flying vehicle takes its flight back
+                ap.state = state
+                ap.on_first_state(state)
+                self.persistence.resume_in_air(state)
         ref = ap.step(state)
         attitude = None
         if ref.__class__ is AttitudeTarget:  # attitude / body-rate set-points: the law's attitude part
@@ -393,6 +403,8 @@ class Vehicle:
         self.payload.tick(now)
         self.autopilot.tick_wall(now)
         self.failsafe.tick(now)
+        if self.persistence is not None:
+            self.persistence.tick(now)
         self.services.tick(now)
         self._report_bad_input(now)
         if self.sim.connected and self._ever_state and not self.sim_alive():
@@ -503,6 +515,9 @@ class Vehicle:
     def close(self) -> None:
         """Close the sim link, every ground link and the law log (once; later calls do nothing)."""
         self.sim.close()
+        if self.persistence is not None:
+            self.persistence.close()  # the last signing timestamps, as the spec asks at shutdown
+            self.persistence = None
         if self.law_log is not None:
             self.law_log.close()
         self.services.close()

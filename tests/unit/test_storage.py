@@ -1,0 +1,73 @@
+"""Persistent vehicle storage (mavreact.vehicle.storage): round trips, atomicity, bad files."""
+from __future__ import annotations
+
+import json
+import os
+
+import pytest
+
+from mavreact.errors import UserError
+from mavreact.mission.items import MISSION_TYPE_FENCE, MISSION_TYPE_MISSION, MissionItem
+from mavreact.signing import TICKS_PER_S
+from mavreact.vehicle.storage import StoredState, VehicleStorage, restored_signing_latest, write_atomic
+
+
+def test_that_state_and_missions_of_every_type_round_trip(tmp_path):
+    st = VehicleStorage(tmp_path / "v")
+    state = StoredState((1.0, -2.0, 0.0), 3, "MISSION", True, True, 12.5, 123456, ((0, 245, 190, 123000),), 1e9)
+    items = {MISSION_TYPE_MISSION: [MissionItem(0, 6, 22, z=5.0), MissionItem(1, 6, 16, x=473977420, y=85455940)],
+             MISSION_TYPE_FENCE: [MissionItem(0, 5, 5003, param1=10.0, x=473977420, y=85455940,
+                                              mission_type=MISSION_TYPE_FENCE)]}
+    st.save_state(state)
+    st.save_missions(items)
+    st.flush()
+    again = VehicleStorage(tmp_path / "v")
+    assert again.load_state() == state
+    assert again.load_missions() == items
+    assert again.problems == []
+
+
+def test_that_a_corrupt_or_foreign_file_is_reported_and_ignored(tmp_path):
+    (tmp_path / "state.json").write_text("{not json")
+    (tmp_path / "missions.json").write_text(json.dumps({"version": 99, "types": {}}))
+    st = VehicleStorage(tmp_path)
+    assert st.load_state() is None and st.load_missions() == {}
+    assert len(st.problems) == 2 and all("ignored" in p for p in st.problems)
+
+
+def test_that_an_atomic_write_that_fails_leaves_the_old_file(tmp_path):
+    """A file-size limit (RLIMIT_FSIZE, SIGXFSZ ignored) makes the write fail as a full disk does."""
+    import resource
+    import signal
+    path = tmp_path / "state.json"
+    path.write_text("old")
+    soft, hard = resource.getrlimit(resource.RLIMIT_FSIZE)
+    old_handler = signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+    resource.setrlimit(resource.RLIMIT_FSIZE, (64, hard))
+    try:
+        with pytest.raises(OSError):
+            write_atomic(path, "new" * 1000)
+    finally:
+        resource.setrlimit(resource.RLIMIT_FSIZE, (soft, hard))
+        signal.signal(signal.SIGXFSZ, old_handler)
+    assert path.read_text() == "old"
+    assert not list(tmp_path.glob(".*.tmp"))
+
+
+def test_that_a_write_cut_short_leaves_no_temporary_behind_at_the_next_start(tmp_path):
+    (tmp_path / ".state.json.abc.tmp").write_text("half")
+    VehicleStorage(tmp_path)
+    assert not list(tmp_path.glob(".*.tmp"))
+
+
+def test_that_the_signing_clock_after_a_restart_is_the_stored_one_plus_the_time_since():
+    stored = StoredState(signing_latest=1_000_000, wall_s=100.0)
+    assert restored_signing_latest(stored, now_wall_s=106.0) == 1_000_000 + 6 * TICKS_PER_S
+    assert restored_signing_latest(stored, now_wall_s=90.0) == 1_000_000  # a clock set back never lowers it
+
+
+def test_that_an_unusable_directory_is_one_user_error(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    with pytest.raises(UserError, match="--storage"):
+        VehicleStorage(blocker / "sub")
