@@ -46,6 +46,10 @@ class VehicleSpec:
         return self.directory / "law.csv"
 
     @property
+    def estimator_csv(self) -> Path:
+        return self.directory / "estimator.csv"
+
+    @property
     def log_dir(self) -> Path:
         """The vehicle's on-board log directory (the ULog flight logs, PX4's /fs/microsd/log)."""
         return self.directory / "log"
@@ -105,14 +109,23 @@ def _home_arg(home: Home) -> str:
     return f"{home.lat_deg:.9f},{home.lon_deg:.9f},{home.alt_m:.3f}"
 
 
-def sitl_argv(spec: VehicleSpec, speed: str, python: str = sys.executable) -> list[str]:
+def _home_option(home: Home) -> str:
+    """``--home=LAT,LON,ALT`` in one word: a southern latitude ("-35.36,...") given as its own
+    word would be read by argparse as an option, not as the value."""
+    return f"--home={_home_arg(home)}"
+
+
+def sitl_argv(spec: VehicleSpec, speed: str, python: str = sys.executable, sensors: str = "ideal") -> list[str]:
     return [python, "-m", "mavreact", "sitl", "--instance", str(spec.instance), "--speed", speed,
-            "--home", _home_arg(spec.home), "--truth-csv", str(spec.truth_csv)]
+            _home_option(spec.home), "--truth-csv", str(spec.truth_csv), "--sensors", sensors,
+            "--seed", str(spec.index)]
 
 
-def controller_argv(spec: VehicleSpec, python: str = sys.executable, extra: Sequence[str] = ()) -> list[str]:
+def controller_argv(spec: VehicleSpec, python: str = sys.executable, extra: Sequence[str] = (),
+                    estimator: str = "truth") -> list[str]:
     """The controller of ``spec``; ``extra``: the bus and signing options every controller gets."""
-    return [python, "-m", "mavreact", "controller", "--instance", str(spec.instance), "--home", _home_arg(spec.home),
+    own = ["--estimator", estimator] + (["--estimator-csv", str(spec.estimator_csv)] if estimator == "ekf" else [])
+    return [python, "-m", "mavreact", "controller", "--instance", str(spec.instance), _home_option(spec.home),
             "--law-csv", str(spec.law_csv), "--captures-csv", str(spec.captures_csv),
             "--events-csv", str(spec.events_csv), "--log-dir", str(spec.log_dir),
-            "--storage", str(spec.directory / "storage"), *extra]
+            "--storage", str(spec.directory / "storage"), *own, *extra]

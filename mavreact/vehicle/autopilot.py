@@ -72,6 +72,7 @@ class Autopilot:
         self._landed_since: float | None = None
         self._armed_at_s: float = 0.0
         self._disarm_after_landing = True
+        self.preflight_check = None  # callable() -> reason the estimator refuses arming, or None
         self.geofence = None  # geofence.GeofenceGuard: checked every control step (when due)
         self.returns = None  # return_mode.ReturnPlanner: RTL_TYPE destinations (else straight home)
 
@@ -117,6 +118,13 @@ class Autopilot:
             self._hold_here()
             self.statustext("took over a vehicle in flight: holding", 4)
 
+    def take_over_in_air(self) -> None:
+        """Armed and in the air, holding here (a restart whose storage says the flight goes on)."""
+        self.armed = True
+        self.landed = LandedState.IN_AIR
+        self.heading = self._yaw_hold()
+        self._hold_here()
+
     def on_new_simulation(self, state) -> None:
         """The simulator restarted under the controller (``sim_watch``): forget the old flight
         (disarmed, hold, no plan, no offboard stream) and start as on a first state (a new home
@@ -137,6 +145,10 @@ class Autopilot:
             return MavResult.ACCEPTED, ""
         if not force and (not sim_alive or self.state is None):
             return MavResult.DENIED, "arming denied: no fresh state from the sim link"
+        if not force and self.preflight_check is not None:
+            reason = self.preflight_check()
+            if reason is not None:
+                return MavResult.DENIED, reason
         self.armed = True
         self._armed_at_s = self.t_s
         self.arm_point_ned_m = self._pos()

@@ -87,12 +87,15 @@ class Persistence:
     def resume_in_air(self, state) -> None:
         """At the first state, after ``Autopilot.on_first_state`` (see the module doc)."""
         s, ap = self.restored, self.v.autopilot
-        if s is None or not (s.armed and s.in_air and ap.in_air and s.home_ned_m is not None):
+        if s is None or not (s.armed and s.in_air and s.home_ned_m is not None):
             return
         if not 0.0 <= state.t_s - s.t_s <= RESUME_WINDOW_S:
-            self._say(f"in the air after a restart, but the stored flight is of another simulation "
-                      f"(sim time {s.t_s:.1f} s, now {state.t_s:.1f} s): holding")
+            if ap.in_air:
+                self._say(f"in the air after a restart, but the stored flight is of another simulation "
+                          f"(sim time {s.t_s:.1f} s, now {state.t_s:.1f} s): holding")
             return
+        if not ap.in_air:  # the same flight (sim time went on from the stored one): the storage says flying
+            ap.take_over_in_air()
         ap.home_ned_m = tuple(s.home_ned_m)
         mode = FlightMode.__members__.get(s.mode)
         mission = self.v.mission

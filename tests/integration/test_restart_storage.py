@@ -28,7 +28,9 @@ def test_that_a_controller_killed_in_flight_takes_its_flight_back_and_refuses_a_
     i = allocate_instance(1)
     key_file = tmp_path / "key.txt"
     key_file.write_text(PASSPHRASE + "\n")
+    # on the simulator's truth: on the EKF a restarted controller aligns first, motors off (see the README)
     up = processes.mavreact("up", "--speed", "2", "--instance", str(i), "--gcs-port", str(free_udp_port()),
+                            "--estimator", "truth", "--sensors", "ideal",
                             "--log-dir", str(tmp_path / "logs"), "--no-bus", "--signing-key", str(key_file))
     _wait_log(processes, up, r"Ctrl-C stops everything")
     c = Client(i)
@@ -42,11 +44,16 @@ def test_that_a_controller_killed_in_flight_takes_its_flight_back_and_refuses_a_
                  MissionItem(2, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, NAV_WAYPOINT, param1=60.0,
                              x=HOME_E7[0] + 1500, y=HOME_E7[1] + 3000, z=5.0)]
         assert upload_items(c, items) == M.MAV_MISSION_ACCEPTED
-        arm = c.mav.command_long_encode(c.sysid, 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)
-        captured = arm.pack(c.mav)  # what an eavesdropper records
-        c.drain()
-        c.conn.write(captured)
-        assert c.wait_type("COMMAND_ACK", 5, lambda m: m.command == M.MAV_CMD_COMPONENT_ARM_DISARM).result == 0
+        end = time.monotonic() + 40  # up flies on the EKF: arming waits for its pre-arm checks
+        while True:
+            arm = c.mav.command_long_encode(c.sysid, 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)
+            captured = arm.pack(c.mav)  # what an eavesdropper records
+            c.drain()
+            c.conn.write(captured)
+            if c.wait_type("COMMAND_ACK", 5, lambda m: m.command == M.MAV_CMD_COMPONENT_ARM_DISARM).result == 0:
+                break
+            assert time.monotonic() < end, "the vehicle never became ready to arm"
+            time.sleep(0.5)
         assert c.command(M.MAV_CMD_MISSION_START) == M.MAV_RESULT_ACCEPTED
         home = c.wait_type("HOME_POSITION", 10)
         c.wait_type("MISSION_CURRENT", 60, lambda m: m.seq == 1)  # on its way to item 1 (item 2 still ahead)
