@@ -152,6 +152,8 @@ def run_upload(args) -> int:
         sent = []
         for name, kind, area in areas:
             extra = mission_client.upload(conn, area, mission_type=kind)
+            if not area and extra.result == mission_client.MissionResult.UNSUPPORTED:
+                continue  # a vehicle without this mission type, and nothing of it to send
             _finish(extra, f"upload of the {name} of {args.file} (the mission was uploaded)")
             sent.append(f"{len(area)} {name} items")
     finally:
@@ -203,10 +205,8 @@ def run_download(args) -> int:
         with _Bar("downloading", 0) as bar:
             outcome = mission_client.download(conn, progress=bar.update)
         _finish(outcome, "download")
-        fence = mission_client.download(conn, mission_type=1)
-        _finish(fence, "download of the geofence")
-        rally = mission_client.download(conn, mission_type=2)
-        _finish(rally, "download of the rally points")
+        fence = _download_area(conn, 1, "geofence")
+        rally = _download_area(conn, 2, "rally points")
         home = commands.request_home(conn, retries=1)
     finally:
         conn.close()
@@ -229,6 +229,16 @@ def run_download(args) -> int:
         _console().print(render_summary(summarize(outcome.items, home), f"mission of vehicle {conn.target_system}"))
         print(_areas_summary(fence.items, rally.items))
     return 0
+
+
+def _download_area(conn, kind: int, name: str):
+    """The vehicle's fence or rally items; none from a vehicle that does not keep that type."""
+    from mavreact.ground import mission_client
+    outcome = mission_client.download(conn, mission_type=kind)
+    if outcome.result == mission_client.MissionResult.UNSUPPORTED:
+        return mission_client.TransferOutcome(mission_client.MissionResult.ACCEPTED, [])
+    _finish(outcome, f"download of the {name}")
+    return outcome
 
 
 def _areas_summary(fence, rally) -> str:
