@@ -15,7 +15,6 @@ vehicle's STATUSTEXT messages during the transfer are kept as the reason.
 from __future__ import annotations
 
 import enum
-import math
 import time
 from dataclasses import dataclass, field
 from typing import Callable
@@ -24,6 +23,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from mavreact.mission import items as mi
 from mavreact.mission.items import MissionItem
+from mavreact.mission.wire import item_from_message, item_to_message
 
 Progress = Callable[[int, int], None]  # (items done, items in all)
 
@@ -154,15 +154,7 @@ class _Session:
 
 
 def _send_item(conn, item: MissionItem, seq: int, mission_type: int, as_int: bool) -> None:
-    ts, tc = conn.target_system, conn.target_component
-    if as_int:
-        x, y = item.to_wire()
-        conn.mav.mission_item_int_send(ts, tc, seq, item.frame, item.command, item.current, item.autocontinue,
-                                       item.param1, item.param2, item.param3, item.param4, x, y, item.z, mission_type)
-    else:
-        x, y = (item.lat_deg, item.lon_deg) if item.is_global else (float(item.x), float(item.y))
-        conn.mav.mission_item_send(ts, tc, seq, item.frame, item.command, item.current, item.autocontinue,
-                                   item.param1, item.param2, item.param3, item.param4, x, y, item.z, mission_type)
+    conn.mav.send(item_to_message(item, conn.target_system, conn.target_component, as_int, seq, mission_type))
 
 
 def upload(conn, items: list[MissionItem], *, mission_type: int = mi.MISSION_TYPE_MISSION,
@@ -274,7 +266,7 @@ def download(conn, *, mission_type: int = mi.MISSION_TYPE_MISSION, progress: Pro
             return s.outcome(MissionResult.from_wire(msg.type))
         if not 0 <= msg.seq < count or msg.seq in got:
             continue
-        got[msg.seq] = _item_from(msg)
+        got[msg.seq] = item_from_message(msg)
         if msg.seq == low:
             while low in got:
                 low += 1
@@ -285,21 +277,6 @@ def download(conn, *, mission_type: int = mi.MISSION_TYPE_MISSION, progress: Pro
             deadline = time.monotonic() + timeouts.item_s
     conn.mav.mission_ack_send(ts, tc, mavlink.MAV_MISSION_ACCEPTED, mission_type)
     return s.outcome(MissionResult.ACCEPTED, [got[k] for k in range(count)])
-
-
-def _item_from(msg) -> MissionItem:
-    if msg.get_type() == "MISSION_ITEM_INT":
-        return MissionItem.from_wire(msg.seq, msg.frame, msg.command, msg.current, msg.autocontinue, msg.param1,
-                                     msg.param2, msg.param3, msg.param4, msg.x, msg.y, msg.z, msg.mission_type)
-    x, y = msg.x, msg.y
-    if msg.frame in mi.GLOBAL_FRAMES:
-        x, y = int(round(x * 1e7)), int(round(y * 1e7))
-    elif msg.frame == mi.FRAME_LOCAL_NED:
-        x, y = x * mi.LOCAL_SCALE, y * mi.LOCAL_SCALE
-    elif math.isfinite(x) and math.isfinite(y):
-        x, y = int(x), int(y)
-    return MissionItem.from_wire(msg.seq, msg.frame, msg.command, msg.current, msg.autocontinue, msg.param1,
-                                 msg.param2, msg.param3, msg.param4, x, y, msg.z, msg.mission_type)
 
 
 def clear(conn, *, mission_type: int = mi.MISSION_TYPE_MISSION, timeouts: Timeouts = Timeouts()) -> TransferOutcome:

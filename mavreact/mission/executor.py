@@ -1,43 +1,36 @@
 """Runs a stored mission from sim time and the vehicle's state: the desired trajectory for the
 tracking law (34), and the progress events the mission service turns into MAVLink.
 
-Each item becomes a short list of stages (``mavreact.mission.stages``), built one after the
-other as the previous ends:
+Each item is looked up in the command table (``mavreact.mission.commands``): a navigation or
+condition item becomes a short list of stages (``mavreact.mission.stages``, built by its
+``fly`` entry in ``mavreact.mission.flight`` one after the other as the previous ends); an
+item that takes no time (DO_JUMP, DO_CHANGE_SPEED, markers, ...) is ``run`` at once; a
+camera/gimbal/ROI/actuator/parachute DO item is handed to the vehicle's command handler
+(``command_handler(item)``, the function COMMAND_LONG/COMMAND_INT reach, as PX4's navigator
+publishes a ``vehicle_command``) and the mission goes on. The home row of QGC WPL files
+(item 0, ``current`` = 1, frame ``GLOBAL``) is passed at once: MAVProxy and Mission Planner
+upload it as item 0, where it means "home", not "fly here".
 
-- ``NAV_TAKEOFF``: climb straight up (or to the item's position if it gives one) to its altitude.
-- ``NAV_WAYPOINT``: a minimum-jerk segment to it, within the cruise speed/acceleration/jerk
-  limits; the vehicle comes to rest at every waypoint (segments are rest-to-rest), so each is
-  reached within its acceptance radius (param2, 0 = the default), then held for param1 s.
-  Yaw param4 (deg, NaN = keep) sets the heading the yaw law tracks.
-- ``NAV_LOITER_TIME``: fly there, hold param1 s.
-- ``NAV_LOITER_TURNS``: fly to the nearest point of the circle, then param1 turns of radius
-  |param3| (positive: clockwise) in the paper's case 2 form at the cruise speed.
-- ``NAV_LAND``: fly over the point (if given) and descend until touchdown; then ask to disarm.
-- ``NAV_RETURN_TO_LAUNCH``: climb to the RTL altitude (or stay higher), fly home, land.
-- ``DO_CHANGE_SPEED``: new cruise (types 0/1), climb (2) or descent (3) speed; -2 = default.
-- ``DO_JUMP``: go to item param1, param2 times (-1: forever).
-- The home row of QGC WPL files (item 0, ``current`` = 1, frame ``GLOBAL``) is passed at once:
-  MAVProxy and Mission Planner upload it as item 0, where it means "home", not "fly here".
-
-Every item, DO_ items included, becomes current (``Event.CURRENT``) and then reached
-(``Event.REACHED``) in order; the end of the mission is ``Event.COMPLETE``.
+Every item becomes current (``Event.CURRENT``) and then reached (``Event.REACHED``) in order;
+the end of the mission is ``Event.COMPLETE``; a mission that cannot be flown from here (an
+item too far from home: PX4's feasibility check) stops with ``Event.ERROR``.
 """
 from __future__ import annotations
 
-import dataclasses
+import datetime
 import enum
 import math
-from typing import NamedTuple
+from typing import Callable, NamedTuple
 
 from sitl.geodesy import Home
 
 from mavreact.control.law import Reference
 
-from . import geo
-from .items import (DO_CHANGE_SPEED, DO_JUMP, FRAME_GLOBAL, NAV_LAND, NAV_LOITER_TIME, NAV_LOITER_TURNS, NAV_RETURN_TO_LAUNCH,
-                    NAV_TAKEOFF, NAV_WAYPOINT, MissionItem)
-from .loiter import LoiterCircle, circle_point, clockwise, entry_phase_rad
-from .stages import Circle, Descend, Goto, Hold, Limits
+from . import commands, geo
+from .items import FRAME_GLOBAL, NAV_WAYPOINT, MissionItem
+from .limits import Limits
+from .stages import ZERO, Descend
+from .validate import flight_problem
 
 Vec3 = tuple[float, float, float]
 MAX_INSTANT_ITEMS = 10_000  # DO_ items run in one control step before the mission is called a loop
@@ -63,25 +56,34 @@ class Progress(NamedTuple):
 
 
 class MissionExecutor:
-    """Flies ``items`` (already validated) around ``home``; ``reference`` once per control step."""
+    """Flies ``items`` (already validated) around ``home``; ``reference`` once per control step.
+
+    ``command_handler(item)`` gets the DO items the command table hands over; ``terrain`` (an
+    object with ``height_amsl_m(lat_deg, lon_deg)``, None: flat at home's altitude) places the
+    items of the terrain frames."""
 
     def __init__(self, items, home: Home | None, limits: Limits | None = None, start_seq: int = 0,
-                 origin: Home | None = None) -> None:
+                 origin: Home | None = None, command_handler: Callable[[MissionItem], None] | None = None,
+                 terrain=None) -> None:
         self.items: tuple[MissionItem, ...] = tuple(items)
         self.home = home
         self.origin = origin  # the local NED origin the state is measured from (None: home)
+        self.terrain = terrain
+        self.command_handler = command_handler
         self.default_limits = limits or Limits()
         self.limits = self.default_limits
         self.current_seq = min(max(int(start_seq), 0), max(len(self.items) - 1, 0))
         self.finished = not self.items
         self.landed_by_mission = False  # a LAND/RTL item touched down
         self.events: list[Progress] = []
-        self._jumps_left: dict[int, int] = {}
+        self.jumps_left: dict[int, int] = {}
+        self.yaw_rad = 0.0  # the vehicle's heading, set by the caller (relative CONDITION_YAW turns from it)
         self._heading: tuple | None = None
         self._stages: list = []  # factories still to build for the current item
         self._stage = None
         self._started = False
         self._ref_point: Vec3 | None = None  # where the desired trajectory stands
+        self.ref_vel: Vec3 = ZERO  # and how fast it moves (the end of the last stage)
 
     # --- control --------------------------------------------------------------------------
     def set_current(self, seq: int, reset_jumps: bool = False) -> None:
@@ -89,17 +91,18 @@ class MissionExecutor:
         if not 0 <= seq < len(self.items):
             raise ValueError(f"item {seq} is not in this {len(self.items)}-item mission")
         if reset_jumps:
-            self._jumps_left.clear()
+            self.jumps_left.clear()
         self.current_seq = seq
         self.finished = False
         self._started = False
         self._stage = None
         self._ref_point = None
+        self.ref_vel = ZERO
 
     @property
     def wants_disarm(self) -> bool:
         """True while a LAND/RTL item descends to touchdown, and once one has touched down."""
-        return self.landed_by_mission or isinstance(self._stage, Descend)
+        return self.landed_by_mission or (isinstance(self._stage, Descend) and self._stage.lands)
 
     def goal_ned_m(self) -> Vec3 | None:
         """Where the current stage of the current item ends (NED, m), or None when done."""
@@ -120,12 +123,16 @@ class MissionExecutor:
             self._ref_point = pos
         if not self._started:
             self._started = True
+            problem = flight_problem(self.items, self.home)
+            if problem:
+                return self._fail(problem)
             if not self._begin_item(t_s, pos):
                 return None
         for _ in range(MAX_INSTANT_ITEMS):
             if not self._stage.done(t_s, pos, vel):
                 break
             self._ref_point = self._stage.end_ned_m
+            self.ref_vel = tuple(self._stage.end_vel)
             if self._stages:
                 self._stage = self._stages.pop(0)(t_s, self._ref_point)
                 continue
@@ -136,6 +143,66 @@ class MissionExecutor:
             return self._fail("the mission loops without flying (DO_JUMP chain)")
         p, v, a = self._stage.sample(t_s)
         return Reference(p, v, a, self._heading, 0.0)
+
+    # --- what the flight functions use ------------------------------------------------------
+    def target(self, item: MissionItem, from_ned: Vec3) -> Vec3:
+        """Where an item goes (NED from the origin); a position it leaves open is ``from_ned``'s."""
+        h = geo.horizontal_ned(item, self.home, self.origin)
+        d = geo.down_m(item, self.home, self.origin, self.terrain)
+        n, e = h if h is not None else (from_ned[0], from_ned[1])
+        return (n, e, from_ned[2] if d is None else d)
+
+    def radius(self, item: MissionItem) -> float:
+        return item.param2 if item.command == NAV_WAYPOINT and item.param2 > 0 else self.limits.acceptance_radius_m
+
+    def home_ned(self) -> Vec3:
+        return geo.home_ned(self.home, self.origin) if self.home is not None else (0.0, 0.0, 0.0)
+
+    def set_heading_rad(self, yaw_rad: float) -> None:
+        self._heading = (math.cos(yaw_rad), math.sin(yaw_rad))
+
+    def heading_rad(self) -> float:
+        """The heading the mission asks for (the vehicle's when it has asked none yet)."""
+        if self._heading is None:
+            return self.yaw_rad
+        return math.atan2(self._heading[1], self._heading[0])
+
+    def next_position_item(self, seq: int) -> MissionItem | None:
+        """The next item after ``seq`` that flies to a point (None: there is none)."""
+        for item in self.items[seq + 1:]:
+            spec = commands.get(item.command)
+            if spec is not None and spec.kind is commands.Kind.NAV:
+                return item if geo.has_horizontal(item) else None
+        return None
+
+    def hand_over(self, item: MissionItem) -> None:
+        if self.command_handler is not None:
+            self.command_handler(item)
+
+    @staticmethod
+    def seconds_until_time_of_day(hour: float, minute: float, second: float) -> float:
+        """Seconds from now (UTC) to the next hour:minute:second (-1 / NaN fields: any)."""
+        now = datetime.datetime.now(datetime.timezone.utc)
+
+        def part(v, current):
+            return current if not math.isfinite(v) or v < 0 else int(v)
+        target = now.replace(hour=part(hour, now.hour), minute=part(minute, now.minute),
+                             second=part(second, now.second), microsecond=0)
+        if target < now:
+            target += datetime.timedelta(days=1)
+        return (target - now).total_seconds()
+
+    def descend_then_disarm(self, t, p0):
+        stage = Descend(p0, t, self.limits.land_speed_m_s)
+        done = stage.done
+
+        def done_and_disarm(t_s, pos, vel):
+            if done(t_s, pos, vel):
+                self.landed_by_mission = True
+                return True
+            return False
+        stage.done = done_and_disarm
+        return stage
 
     # --- items ----------------------------------------------------------------------------
     def _advance(self, t_s: float, seq: int, pos: Vec3) -> bool:
@@ -149,129 +216,34 @@ class MissionExecutor:
         return self._begin_item(t_s, pos)
 
     def _begin_item(self, t_s: float, pos: Vec3) -> bool:
-        """Make ``current_seq`` current; run DO_ items at once. False when the mission ended."""
+        """Make ``current_seq`` current; run instant items at once. False when the mission ended."""
         for _ in range(MAX_INSTANT_ITEMS):
             item = self.items[self.current_seq]
             self._emit(Event.CURRENT, item.seq)
+            spec = commands.get(item.command)
             if is_home_row(item):
                 nxt = item.seq + 1
-            elif item.command == DO_JUMP:
-                nxt = self._jump(item)
-            elif item.command == DO_CHANGE_SPEED:
-                self._change_speed(item)
-                nxt = item.seq + 1
-            else:
+            elif spec is not None and spec.run is not None:
+                nxt = spec.run(self, item)
+                nxt = item.seq + 1 if nxt is None else nxt
+            elif spec is not None and spec.fly is not None:
                 try:
-                    factories = self._plan(item, pos)
+                    factories = spec.fly(self, item)
+                    self._stage = factories[0](t_s, self._ref_point)
                 except ValueError as exc:
                     self._fail(str(exc))
                     return False
-                self._stage = factories[0](t_s, self._ref_point)
                 self._stages = factories[1:]
                 return True
+            else:
+                self._fail(f"item {item.seq}: command {item.command} cannot be flown")
+                return False
             self._emit(Event.REACHED, item.seq)
             if nxt >= len(self.items):
                 return self._advance(t_s, nxt, pos)
             self.current_seq = nxt
         self._fail("the mission loops without flying (DO_JUMP chain)")
         return False
-
-    def _jump(self, item: MissionItem) -> int:
-        left = self._jumps_left.setdefault(item.seq, int(item.param2))
-        if left == 0:
-            self._jumps_left.pop(item.seq)  # an outer loop coming back here repeats it again
-            return item.seq + 1
-        if left > 0:
-            self._jumps_left[item.seq] = left - 1
-        return int(item.param1)
-
-    def _change_speed(self, item: MissionItem) -> None:
-        kind, speed = int(item.param1), item.param2
-        name = {0: "cruise_speed_m_s", 1: "cruise_speed_m_s", 2: "climb_speed_m_s", 3: "descent_speed_m_s"}[kind]
-        if speed == -1.0:
-            return
-        value = getattr(self.default_limits, name) if speed == -2.0 else speed
-        self.limits = dataclasses.replace(self.limits, **{name: value})
-
-    def _radius(self, item: MissionItem) -> float:
-        return item.param2 if item.command == NAV_WAYPOINT and item.param2 > 0 else self.limits.acceptance_radius_m
-
-    def _target(self, item: MissionItem, from_ned: Vec3) -> Vec3:
-        h = geo.horizontal_ned(item, self.home, self.origin)
-        d = geo.down_m(item, self.home, self.origin)
-        n, e = h if h is not None else (from_ned[0], from_ned[1])
-        return (n, e, from_ned[2] if d is None else d)
-
-    def _plan(self, item: MissionItem, pos: Vec3) -> list:
-        lim, cmd = self.limits, item.command
-        if cmd in (NAV_WAYPOINT, NAV_TAKEOFF) and not math.isnan(item.param4):
-            yaw = math.radians(item.param4)
-            self._heading = (math.cos(yaw), math.sin(yaw))
-        if cmd in (NAV_WAYPOINT, NAV_TAKEOFF, NAV_LOITER_TIME):
-            radius, hold_s = self._radius(item), (item.param1 if cmd != NAV_TAKEOFF else 0.0)
-            if cmd == NAV_TAKEOFF:
-                lim = dataclasses.replace(lim, climb_speed_m_s=min(lim.climb_speed_m_s, lim.takeoff_speed_m_s))
-            steps = [lambda t, p0: Goto(p0, self._target(item, p0), t, lim, radius)]
-            if hold_s > 0:
-                steps.append(lambda t, p0: Hold(p0, t + hold_s))
-            return steps
-        if cmd == NAV_LOITER_TURNS:
-            return self._plan_loiter(item)
-        if cmd == NAV_LAND:
-            return self._plan_land(item)
-        if cmd == NAV_RETURN_TO_LAUNCH:
-            return self._plan_rtl()
-        raise ValueError(f"item {item.seq}: command {cmd} cannot be flown")
-
-    def _plan_loiter(self, item: MissionItem) -> list:
-        lim, radius = self.limits, abs(item.param3)
-        direction = -1 if clockwise(item.param3) else 1
-        geom = {}
-
-        def entry(t, p0):
-            centre = self._target(item, p0)
-            theta0 = entry_phase_rad(centre, p0)
-            geom.update(centre=centre, theta0=theta0)
-            return Goto(p0, circle_point(centre, radius, theta0), t, lim, lim.acceptance_radius_m)
-
-        def circle(t, p0):
-            return Circle(LoiterCircle(geom["centre"], radius, item.param1, t, lim.cruise_speed_m_s, lim.accel_m_s2,
-                                       geom["theta0"], direction))
-        return [entry, circle]
-
-    def _plan_land(self, item: MissionItem) -> list:
-        lim = self.limits
-        steps = []
-        if geo.has_horizontal(item):
-            def over(t, p0):
-                n, e, _ = self._target(item, p0)
-                return Goto(p0, (n, e, p0[2]), t, lim, lim.acceptance_radius_m)
-            steps.append(over)
-        steps.append(self._descend_then_disarm)
-        return steps
-
-    def _descend_then_disarm(self, t, p0):
-        stage = Descend(p0, t, self.limits.land_speed_m_s)
-        done = stage.done
-
-        def done_and_disarm(t_s, pos, vel):
-            if done(t_s, pos, vel):
-                self.landed_by_mission = True
-                return True
-            return False
-        stage.done = done_and_disarm
-        return stage
-
-    def _plan_rtl(self) -> list:
-        lim = self.limits
-        hn, he, hd = geo.home_ned(self.home, self.origin) if self.home is not None else (0.0, 0.0, 0.0)
-
-        def climb(t, p0):
-            return Goto(p0, (p0[0], p0[1], min(p0[2], hd - lim.rtl_altitude_m)), t, lim, lim.acceptance_radius_m)
-
-        def home(t, p0):
-            return Goto(p0, (hn, he, p0[2]), t, lim, lim.acceptance_radius_m)
-        return [climb, home, self._descend_then_disarm]
 
     # --- events ---------------------------------------------------------------------------
     def _emit(self, event: Event, seq: int, text: str = "") -> None:

@@ -20,7 +20,7 @@ import math
 
 from sitl.geodesy import Home, geodetic_to_ned, ned_to_geodetic
 
-from .items import FRAME_LOCAL_NED, GLOBAL_FRAMES, RELATIVE_ALT_FRAMES, MissionItem
+from .items import FRAME_LOCAL_NED, GLOBAL_FRAMES, RELATIVE_ALT_FRAMES, TERRAIN_FRAMES, MissionItem
 
 DEG_E7 = 1e7
 
@@ -48,18 +48,33 @@ def horizontal_ned(item: MissionItem, home: Home | None, origin: Home | None = N
     return (n, e)
 
 
-def down_m(item: MissionItem, home: Home | None, origin: Home | None = None) -> float | None:
-    """The item's height as NED down (m) from the origin, or None for a non-position frame."""
+def down_m(item: MissionItem, home: Home | None, origin: Home | None = None, terrain=None) -> float | None:
+    """The item's height as NED down (m) from the origin, or None for a non-position frame.
+
+    Terrain frames give ``z`` above the ground under the item: ``terrain.height_amsl_m(lat,
+    lon)``, or home's altitude (flat ground) when ``terrain`` is None or has no data there."""
     if item.frame == FRAME_LOCAL_NED:
         return float(item.z)
     if item.frame not in GLOBAL_FRAMES:
         return None
     ref = origin or home
-    if ref is None or (home is None and item.frame in RELATIVE_ALT_FRAMES):
+    if ref is None or (home is None and item.frame in RELATIVE_ALT_FRAMES | TERRAIN_FRAMES):
         raise ValueError(f"item {item.seq}: its altitude needs a home position, and there is none yet")
     if item.frame in RELATIVE_ALT_FRAMES:
         return ref.alt_m - (home.alt_m + float(item.z))
+    if item.frame in TERRAIN_FRAMES:
+        return ref.alt_m - (ground_amsl_m(item, home, terrain) + float(item.z))
     return ref.alt_m - float(item.z)
+
+
+def ground_amsl_m(item: MissionItem, home: Home, terrain=None) -> float:
+    """The ground's altitude (m AMSL) under an item (under home when it has no position)."""
+    if terrain is not None:
+        lat, lon = (item.x / DEG_E7, item.y / DEG_E7) if has_horizontal(item) else (home.lat_deg, home.lon_deg)
+        h = terrain.height_amsl_m(lat, lon)
+        if h is not None:
+            return float(h)
+    return home.alt_m
 
 
 def home_ned(home: Home, origin: Home | None = None) -> tuple[float, float, float]:

@@ -1,9 +1,10 @@
 """The mission item: the fields of MAVLink's ``MISSION_ITEM_INT``, shared by the file
 loaders, the ground client and the vehicle's mission store.
 
-``x``/``y`` hold: for global frames latitude/longitude in degE7 integers; for
-``MAV_FRAME_LOCAL_NED`` metres as floats (MISSION_ITEM_INT carries them as ``int32`` metres
-x 1e4, see ``to_wire``/``from_wire``); for ``MAV_FRAME_MISSION`` the raw param5/param6. ``z`` is metres (altitude or
+``x``/``y`` hold: for global frames latitude/longitude in degE7 integers; for local frames
+(``MAV_FRAME_LOCAL_NED``, ...) metres as floats (MISSION_ITEM_INT carries them as ``int32``
+metres x 1e4, see ``to_wire``/``from_wire``); for ``MAV_FRAME_MISSION`` the raw param5/param6
+as integers (MISSION_ITEM_INT's int32). ``z`` is metres (altitude or
 down, as the frame says).
 """
 from __future__ import annotations
@@ -20,30 +21,33 @@ FRAME_MISSION = mavlink.MAV_FRAME_MISSION  # 2
 FRAME_GLOBAL_RELATIVE_ALT = mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT  # 3
 FRAME_GLOBAL_INT = mavlink.MAV_FRAME_GLOBAL_INT  # 5
 FRAME_GLOBAL_RELATIVE_ALT_INT = mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT  # 6
+FRAME_GLOBAL_TERRAIN_ALT = mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT  # 10
+FRAME_GLOBAL_TERRAIN_ALT_INT = mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT  # 11
 
-GLOBAL_FRAMES = frozenset({FRAME_GLOBAL, FRAME_GLOBAL_INT, FRAME_GLOBAL_RELATIVE_ALT, FRAME_GLOBAL_RELATIVE_ALT_INT})
 RELATIVE_ALT_FRAMES = frozenset({FRAME_GLOBAL_RELATIVE_ALT, FRAME_GLOBAL_RELATIVE_ALT_INT})
-SUPPORTED_FRAMES = GLOBAL_FRAMES | {FRAME_LOCAL_NED, FRAME_MISSION}
+TERRAIN_FRAMES = frozenset({FRAME_GLOBAL_TERRAIN_ALT, FRAME_GLOBAL_TERRAIN_ALT_INT})
+AMSL_FRAMES = frozenset({FRAME_GLOBAL, FRAME_GLOBAL_INT})
+GLOBAL_FRAMES = AMSL_FRAMES | RELATIVE_ALT_FRAMES | TERRAIN_FRAMES  # x/y: latitude/longitude degE7
+POSITION_FRAMES = GLOBAL_FRAMES | {FRAME_LOCAL_NED}  # the frames a positional item may use
+# MISSION_ITEM_INT carries local x/y as metres x 1e4 (MAVLink: "local: x position in meters * 1e4")
+LOCAL_FRAMES = frozenset({mavlink.MAV_FRAME_LOCAL_NED, mavlink.MAV_FRAME_LOCAL_ENU, mavlink.MAV_FRAME_LOCAL_OFFSET_NED,
+                          mavlink.MAV_FRAME_BODY_NED, mavlink.MAV_FRAME_BODY_OFFSET_NED, mavlink.MAV_FRAME_BODY_FRD,
+                          mavlink.MAV_FRAME_LOCAL_FRD, mavlink.MAV_FRAME_LOCAL_FLU})
+SUPPORTED_FRAMES = POSITION_FRAMES | {FRAME_MISSION}
 
-# Commands
+# Commands used by name across the code (the table of every command: ``mavreact.mission.commands``)
 NAV_WAYPOINT = mavlink.MAV_CMD_NAV_WAYPOINT  # 16
+NAV_LOITER_UNLIM = mavlink.MAV_CMD_NAV_LOITER_UNLIM  # 17
 NAV_LOITER_TURNS = mavlink.MAV_CMD_NAV_LOITER_TURNS  # 18
 NAV_LOITER_TIME = mavlink.MAV_CMD_NAV_LOITER_TIME  # 19
 NAV_RETURN_TO_LAUNCH = mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH  # 20
 NAV_LAND = mavlink.MAV_CMD_NAV_LAND  # 21
 NAV_TAKEOFF = mavlink.MAV_CMD_NAV_TAKEOFF  # 22
+NAV_SPLINE_WAYPOINT = mavlink.MAV_CMD_NAV_SPLINE_WAYPOINT  # 82
 DO_JUMP = mavlink.MAV_CMD_DO_JUMP  # 177
 DO_CHANGE_SPEED = mavlink.MAV_CMD_DO_CHANGE_SPEED  # 178
-
-NAV_COMMANDS = frozenset({NAV_WAYPOINT, NAV_LOITER_TURNS, NAV_LOITER_TIME, NAV_RETURN_TO_LAUNCH, NAV_LAND, NAV_TAKEOFF})
-DO_COMMANDS = frozenset({DO_JUMP, DO_CHANGE_SPEED})
-SUPPORTED_COMMANDS = NAV_COMMANDS | DO_COMMANDS
-
-COMMAND_NAMES = {
-    NAV_WAYPOINT: "WAYPOINT", NAV_LOITER_TURNS: "LOITER_TURNS", NAV_LOITER_TIME: "LOITER_TIME",
-    NAV_RETURN_TO_LAUNCH: "RETURN_TO_LAUNCH", NAV_LAND: "LAND", NAV_TAKEOFF: "TAKEOFF",
-    DO_JUMP: "DO_JUMP", DO_CHANGE_SPEED: "DO_CHANGE_SPEED",
-}
+DO_LAND_START = mavlink.MAV_CMD_DO_LAND_START  # 189
+JUMP_TAG = mavlink.MAV_CMD_JUMP_TAG  # 600
 
 MISSION_TYPE_MISSION = mavlink.MAV_MISSION_TYPE_MISSION  # 0
 LOCAL_SCALE = 1e4  # MISSION_ITEM_INT local x/y: metres * 1e4
@@ -84,14 +88,14 @@ class MissionItem:
 
     def to_wire(self) -> tuple[int, int]:
         """x, y as MISSION_ITEM_INT carries them (int32)."""
-        if self.frame == FRAME_LOCAL_NED:
+        if self.frame in LOCAL_FRAMES:
             return int(round(self.x * LOCAL_SCALE)), int(round(self.y * LOCAL_SCALE))
         return int(self.x), int(self.y)
 
     @classmethod
     def from_wire(cls, seq, frame, command, current, autocontinue, p1, p2, p3, p4, x, y, z,
                   mission_type=MISSION_TYPE_MISSION) -> "MissionItem":
-        if frame == FRAME_LOCAL_NED:
+        if frame in LOCAL_FRAMES:
             fx, fy = x / LOCAL_SCALE, y / LOCAL_SCALE
         else:
             fx, fy = int(x), int(y)

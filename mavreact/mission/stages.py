@@ -5,15 +5,18 @@ desired trajectory stands then, so the reference the tracking law (34) sees is c
 
 - ``Goto``: a rest-to-rest ``MinJerkSegment`` to a target; done when the segment has ended and
   the vehicle is within the acceptance radius.
-- ``Hold``: stay at a point until a sim time.
+- ``Hold``: stay at a point until a sim time (for ever by default: the hold of every mode).
+- ``Turn``: a ``Hold`` while the heading turns (CONDITION_YAW).
+- ``SplineLeg``: a quintic Hermite leg from a point and velocity to a point and velocity
+  (NAV_SPLINE_WAYPOINT), so that consecutive spline points are flown through, not stopped at.
 - ``Circle``: a ``LoiterCircle`` (the paper's case 2 form); done when its turns are flown.
 - ``Descend``: sink at the landing speed until touchdown is detected.
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
+from .limits import Limits
 from .loiter import LoiterCircle
 from .trajectory import MinJerkSegment, speed_limit_along
 
@@ -28,37 +31,9 @@ DESCENT_REF_MAX_BELOW_M = 1.0  # the descending reference never leads the vehicl
 DESCENT_RAMP_S = 1.0
 
 
-@dataclass(frozen=True)
-class Limits:
-    """Trajectory limits (SI): horizontal cruise, climb, descent, takeoff and landing speeds,
-    acceleration, jerk, the default acceptance radius (item param2 = 0) and the RTL altitude
-    above home. Defaults are the vehicle parameters' (PX4's names in ``from_params``)."""
-
-    cruise_speed_m_s: float = 5.0
-    climb_speed_m_s: float = 3.0
-    descent_speed_m_s: float = 1.5
-    takeoff_speed_m_s: float = 1.5
-    land_speed_m_s: float = 0.7
-    accel_m_s2: float = 3.0
-    jerk_m_s3: float = 4.0
-    acceptance_radius_m: float = 2.0
-    rtl_altitude_m: float = 30.0
-
-    def __post_init__(self) -> None:
-        for name, value in vars(self).items():
-            low_ok = value >= 0 if name == "rtl_altitude_m" else value > 0
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and low_ok):
-                raise ValueError(f"mission limit {name} must be a finite number > 0, got {value!r}")
-
-    @classmethod
-    def from_params(cls, params) -> "Limits":
-        """From a parameter table indexed by PX4 names (``mavreact.vehicle.params``)."""
-        return cls(params["MPC_XY_CRUISE"], params["MPC_Z_V_AUTO_UP"], params["MPC_Z_V_AUTO_DN"],
-                   params["MPC_TKO_SPEED"], params["MPC_LAND_SPEED"], params["MPC_ACC_HOR"],
-                   params["MPC_JERK_AUTO"], params["NAV_ACC_RAD"], params["RTL_RETURN_ALT"])
-
-
 class Goto:
+    end_vel = ZERO
+
     def __init__(self, start_ned_m: Vec3, target_ned_m: Vec3, t0_s: float, limits: Limits, radius_m: float) -> None:
         direction = tuple(b - a for a, b in zip(start_ned_m, target_ned_m))
         v = speed_limit_along(direction, limits.cruise_speed_m_s, limits.climb_speed_m_s, limits.descent_speed_m_s)
@@ -79,14 +54,21 @@ class Goto:
 
 
 class Hold:
-    def __init__(self, point_ned_m: Vec3, until_s: float) -> None:
+    """Stay at a point until ``until_s`` (sim time; for ever by default). The one hold of the
+    vehicle: mission stages call ``sample(t)`` / ``done(t, pos, vel)``, the flight modes'
+    plans ``sample(t, state)`` / ``done(t, state)``."""
+
+    end_vel = ZERO
+
+    def __init__(self, point_ned_m: Vec3, until_s: float = math.inf) -> None:
         self.point_ned_m = tuple(point_ned_m)
+        self.point = self.point_ned_m
         self.until_s = until_s
 
-    def sample(self, t_s: float):
+    def sample(self, t_s: float, state=None):
         return self.point_ned_m, ZERO, ZERO
 
-    def done(self, t_s: float, pos_ned_m: Vec3, vel_ned_m_s: Vec3) -> bool:
+    def done(self, t_s: float, *state) -> bool:
         return t_s >= self.until_s
 
     @property
@@ -94,7 +76,59 @@ class Hold:
         return self.point_ned_m
 
 
+class Turn(Hold):
+    """Hold while the heading turns (the yaw law tracks the new heading); done at ``until_s``."""
+
+
+class SplineLeg:
+    """From ``p0`` moving at ``v0`` to ``p1`` arriving at ``v1`` (NED, SI), a quintic Hermite
+    in time with zero acceleration at both ends. The duration keeps the mean speed at the
+    cruise speed and the peak acceleration near ``accel_m_s2``; a leg ending at rest is done
+    within ``radius_m`` of ``p1``, one flown through is done at its end time."""
+
+    def __init__(self, p0: Vec3, v0: Vec3, p1: Vec3, v1: Vec3, t0_s: float, limits: Limits, radius_m: float) -> None:
+        self.p0, self.v0, self.p1, self.v1 = tuple(p0), tuple(v0), tuple(p1), tuple(v1)
+        self.t0_s = t0_s
+        self.radius_m = radius_m
+        chord = math.dist(p0, p1)
+        direction = tuple(b - a for a, b in zip(p0, p1))
+        v = speed_limit_along(direction, limits.cruise_speed_m_s, limits.climb_speed_m_s, limits.descent_speed_m_s)
+        self.duration_s = max(chord / v * 1.2, math.sqrt(6.0 * chord / limits.accel_m_s2), 1e-3) if chord > 0 else 1e-3
+        self.end_vel = self.v1
+
+    def sample(self, t_s: float):
+        T = self.duration_s
+        u = min(max((t_s - self.t0_s) / T, 0.0), 1.0)
+        u2, u3 = u * u, u * u * u
+        u4, u5 = u3 * u, u3 * u * u
+        h00, h10, h01, h11 = (1 - 10 * u3 + 15 * u4 - 6 * u5, u - 6 * u3 + 8 * u4 - 3 * u5,
+                              10 * u3 - 15 * u4 + 6 * u5, -4 * u3 + 7 * u4 - 3 * u5)
+        d00, d10, d01, d11 = (-30 * u2 + 60 * u3 - 30 * u4, 1 - 18 * u2 + 32 * u3 - 15 * u4,
+                              30 * u2 - 60 * u3 + 30 * u4, -12 * u2 + 28 * u3 - 15 * u4)
+        a00, a10, a01, a11 = (-60 * u + 180 * u2 - 120 * u3, -36 * u + 96 * u2 - 60 * u3,
+                              60 * u - 180 * u2 + 120 * u3, -24 * u + 84 * u2 - 60 * u3)
+        if t_s >= self.t0_s + T:
+            return self.p1, self.v1, ZERO
+        p = tuple(h00 * a + h10 * T * va + h01 * b + h11 * T * vb for a, va, b, vb in zip(self.p0, self.v0, self.p1, self.v1))
+        v = tuple((d00 * a + d10 * T * va + d01 * b + d11 * T * vb) / T
+                  for a, va, b, vb in zip(self.p0, self.v0, self.p1, self.v1))
+        acc = tuple((a00 * a + a10 * T * va + a01 * b + a11 * T * vb) / (T * T)
+                    for a, va, b, vb in zip(self.p0, self.v0, self.p1, self.v1))
+        return p, v, acc
+
+    def done(self, t_s: float, pos_ned_m: Vec3, vel_ned_m_s: Vec3) -> bool:
+        if t_s < self.t0_s + self.duration_s:
+            return False
+        return any(self.v1) or math.dist(pos_ned_m, self.p1) <= self.radius_m
+
+    @property
+    def end_ned_m(self) -> Vec3:
+        return self.p1
+
+
 class Circle:
+    end_vel = ZERO
+
     def __init__(self, circle: LoiterCircle) -> None:
         self.circle = circle
 
@@ -114,8 +148,13 @@ class Descend:
     quintic smoothstep) until touchdown: speed below ``TOUCHDOWN_SPEED_M_S`` for
     ``TOUCHDOWN_TIME_S`` while the reference is ``TOUCHDOWN_REF_BELOW_M`` below the vehicle."""
 
-    def __init__(self, start_ned_m: Vec3, t0_s: float, speed_m_s: float) -> None:
+    end_vel = ZERO
+
+    def __init__(self, start_ned_m: Vec3, t0_s: float, speed_m_s: float, floor_down_m: float = math.inf,
+                 lands: bool = True) -> None:
+        self.lands = lands  # a landing (disarm at touchdown), not a payload placing
         self.start_ned_m = tuple(start_ned_m)
+        self.max_down_m = floor_down_m  # never below this (NAV_PAYLOAD_PLACE's maximum descent)
         self.t0_s = t0_s
         self.speed_m_s = speed_m_s
         self._still_since_s: float | None = None
@@ -138,6 +177,8 @@ class Descend:
         dz, vz, az = self._free(t_s)
         n, e, d0 = self.start_ned_m
         down = d0 + dz
+        if down > self.max_down_m:
+            down, vz, az = self.max_down_m, 0.0, 0.0
         if down > self._floor_down_m:
             down, az = self._floor_down_m, 0.0
         return (n, e, down), (0.0, 0.0, vz), (0.0, 0.0, az)
@@ -146,6 +187,8 @@ class Descend:
         self._floor_down_m = pos_ned_m[2] + DESCENT_REF_MAX_BELOW_M
         self._last_pos = tuple(pos_ned_m)
         ref_down = self.sample(t_s)[0][2]
+        if ref_down >= self.max_down_m and pos_ned_m[2] >= self.max_down_m - TOUCHDOWN_REF_BELOW_M:
+            return True  # the maximum descent is reached before the ground
         speed = math.sqrt(sum(v * v for v in vel_ned_m_s))
         if speed < TOUCHDOWN_SPEED_M_S and ref_down - pos_ned_m[2] >= TOUCHDOWN_REF_BELOW_M:
             if self._still_since_s is None:

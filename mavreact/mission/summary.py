@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from mavreact.mission import commands
 from mavreact.mission import items as mi
 from mavreact.mission.items import MissionItem
 from sitl.geodesy import DEFAULT_HOME, Home, geodetic_to_ned
@@ -18,7 +19,8 @@ from sitl.geodesy import DEFAULT_HOME, Home, geodetic_to_ned
 Vec3 = tuple[float, float, float]
 MAX_STEPS = 200_000  # bound on items flown through DO_JUMPs
 FRAME_SHORT = {mi.FRAME_GLOBAL: "amsl", mi.FRAME_GLOBAL_INT: "amsl", mi.FRAME_GLOBAL_RELATIVE_ALT: "home",
-               mi.FRAME_GLOBAL_RELATIVE_ALT_INT: "home", mi.FRAME_LOCAL_NED: "ned", mi.FRAME_MISSION: ""}
+               mi.FRAME_GLOBAL_RELATIVE_ALT_INT: "home", mi.FRAME_GLOBAL_TERRAIN_ALT: "terrain",
+               mi.FRAME_GLOBAL_TERRAIN_ALT_INT: "terrain", mi.FRAME_LOCAL_NED: "ned", mi.FRAME_MISSION: ""}
 
 
 @dataclass(frozen=True)
@@ -63,7 +65,8 @@ def item_position_ned(item: MissionItem, home: Home) -> Vec3 | None:
     if item.frame == mi.FRAME_LOCAL_NED:
         return (float(item.x), float(item.y), float(item.z))
     if item.frame in mi.GLOBAL_FRAMES:
-        alt_amsl = home.alt_m + item.z if item.frame in mi.RELATIVE_ALT_FRAMES else item.z
+        relative = item.frame in mi.RELATIVE_ALT_FRAMES | mi.TERRAIN_FRAMES  # terrain: flat at home's altitude
+        alt_amsl = home.alt_m + item.z if relative else item.z
         return geodetic_to_ned(item.lat_deg, item.lon_deg, alt_amsl, home)
     return None
 
@@ -82,19 +85,23 @@ def _no_position(item: MissionItem) -> bool:
 def _fly(item: MissionItem, cur: Vec3, speed: float, home: Home, limits: FlightLimits) -> tuple[Vec3, float, float, float]:
     """(new position, distance m, time s, new speed) of flying one item from ``cur``."""
     c = item.command
+    spec = commands.get(c)
     if c == mi.DO_CHANGE_SPEED:
-        return cur, 0.0, 0.0, float(item.param2) if item.param2 > 0 else speed
-    if c not in mi.NAV_COMMANDS:
+        return cur, 0.0, 0.0, float(item.param2) if item.param2 > 0 and int(item.param1) in (0, 1) else speed
+    if spec is None or spec.fly is None:
         return cur, 0.0, 0.0, speed
+    if spec.position is commands.Position.NONE and c != mi.NAV_RETURN_TO_LAUNCH:
+        waits = spec.fly is commands.flight.delay and math.isfinite(item.param1)
+        return cur, 0.0, max(float(item.param1), 0.0) if waits else 0.0, speed  # a delay, a turn: here
     if c == mi.NAV_RETURN_TO_LAUNCH:
         over_home = (0.0, 0.0, cur[2])
         d1, t1 = _move_time(cur, over_home, speed, limits)
         d2, t2 = _move_time(over_home, (0.0, 0.0, 0.0), speed, limits)
         return (0.0, 0.0, 0.0), d1 + d2, t1 + t2, speed
     pos = item_position_ned(item, home) or cur
-    if c in (mi.NAV_TAKEOFF, mi.NAV_LAND) and (_no_position(item) or item.frame == mi.FRAME_MISSION):
-        pos = (cur[0], cur[1], pos[2])
-    if c == mi.NAV_LAND:
+    if spec.position is commands.Position.OPTIONAL and (_no_position(item) or item.frame == mi.FRAME_MISSION):
+        pos = (cur[0], cur[1], pos[2])  # lat/lon 0, 0: here, as the executor flies it
+    if spec.fly is commands.flight.land:
         pos = (pos[0], pos[1], 0.0)
     if c == mi.NAV_LOITER_TURNS:
         r = abs(float(item.param3)) or 1.0
@@ -106,7 +113,7 @@ def _fly(item: MissionItem, cur: Vec3, speed: float, home: Home, limits: FlightL
         arc = max(float(item.param1), 0.0) * 2.0 * math.pi * r
         return entry, d + arc, t + arc / speed, speed
     d, t = _move_time(cur, pos, speed, limits)
-    if c in (mi.NAV_WAYPOINT, mi.NAV_LOITER_TIME):
+    if c in (mi.NAV_WAYPOINT, mi.NAV_LOITER_TIME, mi.NAV_SPLINE_WAYPOINT):
         t += max(float(item.param1), 0.0)
     return pos, d, t, speed
 
@@ -152,26 +159,11 @@ def summarize(items: list[MissionItem], home: Home | None = None, limits: Flight
 
 
 def describe_params(item: MissionItem) -> str:
-    """The meaningful params of an item, in words."""
-    c, p1, p2, p3, p4 = item.command, item.param1, item.param2, item.param3, item.param4
-
-    yaw = "" if math.isnan(p4) or p4 == 0 else f"yaw {p4:g} deg"
-    if c == mi.NAV_WAYPOINT:
-        parts = [f"hold {p1:g} s" if p1 else "", f"accept {p2:g} m" if p2 else "", yaw]
-        return ", ".join(x for x in parts if x)
-    if c in (mi.NAV_TAKEOFF, mi.NAV_LAND):
-        return yaw
-    if c == mi.NAV_LOITER_TIME:
-        return f"{p1:g} s, radius {p3:g} m" if p3 else f"{p1:g} s"
-    if c == mi.NAV_LOITER_TURNS:
-        return f"{p1:g} turns, radius {abs(p3):g} m {'counter-clockwise' if p3 < 0 else 'clockwise'}"
-    if c == mi.DO_CHANGE_SPEED:
-        kind = {0: "airspeed", 1: "ground speed", 2: "climb speed", 3: "descent speed"}.get(int(p1), f"type {p1:g}")
-        return f"{kind} {p2:g} m/s" if p2 > 0 else "speed unchanged"
-    if c == mi.DO_JUMP:
-        times = "for ever" if p2 < 0 else f"{p2:g} times"
-        return f"to item {p1:g}, {times}"
-    return ""
+    """The meaningful params of an item, in words (the command table's ``describe``)."""
+    spec = commands.get(item.command)
+    if spec is None or spec.describe is None:
+        return "" if spec is None or spec.loadable else "refused: " + spec.note
+    return spec.describe(item)
 
 
 def format_duration(seconds: float) -> str:
@@ -210,7 +202,8 @@ def render_summary(summary: MissionSummary, title: str = "mission"):
             what = (what + ", " if what else "") + f"flown {leg.visits} times"
         elif leg.visits == 0:
             what = (what + ", " if what else "") + "never reached"
-        nav = it.command in mi.NAV_COMMANDS
+        spec = commands.get(it.command)
+        nav = spec is not None and spec.kind is commands.Kind.NAV
         table.add_row(str(it.seq), command_name(it.command), x, y, z, FRAME_SHORT.get(it.frame, frame_name(it.frame)), what,
                       f"{leg.distance_m:.1f}" if nav else "", f"{leg.time_s:.1f}" if nav else "")
     lim = summary.limits

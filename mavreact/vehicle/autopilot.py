@@ -14,7 +14,7 @@ from mavreact.control.law import Reference
 from sitl.quaternion import to_euler
 
 from .modes import FlightMode
-from .plans import (HoldPlan, LandPlan, Limits, OffboardPlan, SegmentPlan, heading_from_yaw,
+from .plans import (Hold, LandPlan, Limits, OffboardPlan, SegmentPlan, heading_from_yaw,
                     return_plan, segment)
 
 TOUCHDOWN_LAG_M = 0.3  # the reference is this far below a vehicle that does not move: touchdown
@@ -94,7 +94,7 @@ class Autopilot:
         self._still_since = None
 
     def _hold_here(self) -> None:
-        self._enter(FlightMode.HOLD, HoldPlan(self._pos()))
+        self._enter(FlightMode.HOLD, Hold(self._pos()))
 
     # ---------------------------------------------------------------- state input
     def on_first_state(self, state) -> None:
@@ -125,7 +125,7 @@ class Autopilot:
         if self.mode is FlightMode.TAKEOFF:
             self._start_takeoff(self._takeoff_alt_m)
         elif self.mode is FlightMode.HOLD:
-            self.plan = HoldPlan(self._pos())
+            self.plan = Hold(self._pos())
         self.statustext("armed" + (" (forced)" if force else ""), 6)
         return MavResult.ACCEPTED, ""
 
@@ -152,7 +152,7 @@ class Autopilot:
         elif mode is FlightMode.RETURN:
             return self.return_to_launch()
         elif mode is FlightMode.MISSION:
-            self._enter(FlightMode.MISSION, HoldPlan(self._pos()) if self.mission is None else None)
+            self._enter(FlightMode.MISSION, Hold(self._pos()) if self.mission is None else None)
         elif mode is FlightMode.OFFBOARD:
             if not self.offboard_stream_ok(wall_s):
                 return MavResult.DENIED, "offboard denied: no set-point stream (> 2 Hz) yet"
@@ -169,7 +169,7 @@ class Autopilot:
         if self.landed == LandedState.IN_AIR and self.armed:
             return MavResult.DENIED, "takeoff denied: already in the air"
         self._takeoff_alt_m = alt_above_home_m
-        self._enter(FlightMode.TAKEOFF, HoldPlan(self._pos()))
+        self._enter(FlightMode.TAKEOFF, Hold(self._pos()))
         if self.armed:
             self._start_takeoff(alt_above_home_m)
         return MavResult.ACCEPTED, ""
@@ -258,7 +258,7 @@ class Autopilot:
         if self.mode is FlightMode.TAKEOFF and self.landed != LandedState.ON_GROUND and plan.done(t, state):
             if abs(state.pos_ned_m[2] - pos[2]) < TAKEOFF_DONE_M:
                 self.landed = LandedState.IN_AIR
-                self._enter(FlightMode.HOLD, HoldPlan(pos))
+                self._enter(FlightMode.HOLD, Hold(pos))
         self._land_detector(t, state, ref)
         return self._idle_on_ground(ref)
 

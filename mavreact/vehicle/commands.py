@@ -39,6 +39,15 @@ def from_command_int(msg) -> Command:
                                  codec.e7_to_deg(msg.x), codec.e7_to_deg(msg.y), msg.z), msg.frame, True)
 
 
+def from_mission_item(item) -> Command:
+    """A mission's DO item as the command COMMAND_INT would carry (lat/lon in degrees for
+    global frames), so that one handler serves both (PX4's navigator publishes a
+    ``vehicle_command`` for each)."""
+    from mavreact.mission.items import GLOBAL_FRAMES
+    x, y = (codec.e7_to_deg(item.x), codec.e7_to_deg(item.y)) if item.frame in GLOBAL_FRAMES else (item.x, item.y)
+    return Command(item.command, (item.param1, item.param2, item.param3, item.param4, x, y, item.z), item.frame, True)
+
+
 def _finite(x) -> bool:
     return isinstance(x, (int, float)) and math.isfinite(x)
 

@@ -53,3 +53,10 @@ class VehicleContext:
     @property
     def autopilot(self):
         return self._vehicle.autopilot
+
+    def run_command(self, cmd):
+        """Run a ``commands.Command`` through the vehicle's command handler, as COMMAND_LONG /
+        COMMAND_INT would (no answer is sent: a mission item has no one to answer);
+        returns (MavResult, reason)."""
+        from .commands import dispatch
+        return dispatch(self._vehicle, cmd, None)

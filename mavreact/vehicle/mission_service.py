@@ -21,11 +21,12 @@ import math
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from mavreact.mission import commands as mission_commands
 from mavreact.mission.executor import Event, MissionExecutor
 from mavreact.mission.items import MISSION_TYPE_MISSION
-from mavreact.mission.stages import Limits
+from mavreact.mission.limits import Limits
 from mavreact.mission.store import MissionStore, Upload
-from mavreact.mission.validate import MissionResult, Verdict, result_name
+from mavreact.mission.validate import MissionResult, Verdict, flight_problem, result_name
 from mavreact.mission.wire import MissionState, item_from_message, item_to_message
 
 ITEM_TIMEOUT_S = 0.25
@@ -157,6 +158,10 @@ class MissionService:
         elif resumed:
             ex.set_current(self._current_seq)
         pos, vel = _pos_vel(state)
+        q = getattr(state, "q", None)
+        if q is not None and len(q) == 4:
+            w, x, y, z = q
+            ex.yaw_rad = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
         ref = ex.reference(t_s, pos, vel)
         self._publish(ex.drain_events())
         if ref is None:
@@ -303,6 +308,11 @@ class MissionService:
             self._command_ack(msg, link, MAV_RESULT_DENIED)
             self.ctx.statustext("mission start denied: no mission uploaded", SEV_WARNING)
             return True
+        problem = flight_problem(self.store.items, self.ctx.home)
+        if problem:
+            self._command_ack(msg, link, MAV_RESULT_DENIED)
+            self.ctx.statustext(f"mission start denied: {problem}", SEV_WARNING)
+            return True
         first = msg.param1
         if math.isfinite(first) and first == int(first) and 0 <= first < self.store.count:
             self._set_current(int(first), False)
@@ -363,9 +373,30 @@ class MissionService:
         except (KeyError, TypeError, ValueError):
             limits = Limits()
         origin = getattr(self.ctx, "origin", None)
-        self._executor = MissionExecutor(self.store.items, self.ctx.home, limits, start_seq, origin)
+        self._executor = MissionExecutor(self.store.items, self.ctx.home, limits, start_seq, origin,
+                                         command_handler=self._hand_over, terrain=getattr(self.ctx, "terrain", None))
         self._executor_generation = self.store.generation
         return self._executor
+
+    def _hand_over(self, item) -> None:
+        """A DO item of the flying mission to the vehicle's command handler (PX4's navigator
+        publishes a ``vehicle_command``); the mission goes on whatever the answer."""
+        run = getattr(self.ctx, "run_command", None)
+        if run is None:
+            return
+        from mavreact.vehicle.commands import from_mission_item
+        name = mission_commands.command_name(item.command)
+        try:
+            result, reason = run(from_mission_item(item))
+        except Exception as exc:  # a payload handler's bug must not stop the mission
+            self.ctx.statustext(f"mission item {item.seq} {name}: failed ({exc}); mission continues", SEV_WARNING)
+            return
+        if getattr(result, "name", "") == "UNSUPPORTED":
+            self.ctx.statustext(f"mission item {item.seq} {name}: not implemented by this vehicle yet; "
+                                "mission continues", SEV_INFO)
+        elif getattr(result, "name", "ACCEPTED") not in ("ACCEPTED", "IN_PROGRESS"):
+            self.ctx.statustext(f"mission item {item.seq} {name}: {reason or result.name}; mission continues",
+                                SEV_WARNING)
 
     def _publish(self, events) -> None:
         for ev in events:

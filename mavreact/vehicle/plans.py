@@ -10,54 +10,24 @@ for a gentle push once on the ground, not for an ever-growing one.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
+from mavreact.mission.limits import Limits
+from mavreact.mission.stages import Hold
 from mavreact.mission.trajectory import MinJerkSegment
+
+__all__ = ["Hold", "Limits", "LandPlan", "OffboardPlan", "SegmentPlan", "ThenPlan", "return_plan", "segment",
+           "heading_from_yaw"]
 
 ZERO = (0.0, 0.0, 0.0)
 LAND_LEAD_M = 1.0
 LAND_ACCEL_M_S2 = 1.0
 
 
-@dataclass(frozen=True)
-class Limits:
-    """Speed/acceleration/jerk limits of the auto modes (from the parameter table)."""
-
-    v_xy_m_s: float
-    v_up_m_s: float
-    v_down_m_s: float
-    a_m_s2: float
-    j_m_s3: float
-
-    @classmethod
-    def from_params(cls, params) -> "Limits":
-        return cls(params["MPC_XY_CRUISE"], params["MPC_Z_V_AUTO_UP"], params["MPC_Z_V_AUTO_DN"],
-                   params["MPC_ACC_HOR"], params["MPC_JERK_AUTO"])
-
-    def speed_along(self, p0, p1) -> float:
-        from mavreact.mission.trajectory import speed_limit_along
-        d = (p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2])
-        return speed_limit_along(d, self.v_xy_m_s, self.v_up_m_s, self.v_down_m_s)
-
-
 def segment(p0, p1, t0_s: float, limits: Limits, v_max_m_s: float | None = None) -> MinJerkSegment:
     v = limits.speed_along(p0, p1)
     if v_max_m_s is not None and v_max_m_s > 0:
         v = min(v, v_max_m_s)
-    return MinJerkSegment(tuple(p0), tuple(p1), t0_s, v, limits.a_m_s2, limits.j_m_s3)
-
-
-class HoldPlan:
-    """Stay at a point."""
-
-    def __init__(self, point_ned_m) -> None:
-        self.point = tuple(point_ned_m)
-
-    def sample(self, t_s, state):
-        return self.point, ZERO, ZERO
-
-    def done(self, t_s, state) -> bool:
-        return False
+    return MinJerkSegment(tuple(p0), tuple(p1), t0_s, v, limits.accel_m_s2, limits.jerk_m_s3)
 
 
 class SegmentPlan:

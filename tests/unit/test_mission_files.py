@@ -81,7 +81,7 @@ def test_that_a_broken_file_lists_every_problem_at_once_with_its_line(tmp_path):
         "5\t0\t3\t16\t0\t0\t0\t0\t91.5\t8.54\t10\t1",                          # line 7: latitude range
         "6\t0\t3\t16\t0\t0\t0\t0\t47.39\t-200\t10\t1",                         # line 8: longitude range
         "7\t0\t4\t16\t0\t0\t0\t0\t47.39\t8.54\t10\t1",                         # line 9: frame 4 (LOCAL_ENU)
-        "8\t0\t3\t183\t0\t0\t0\t0\t47.39\t8.54\t10\t1",                        # line 10: DO_SET_SERVO
+        "8\t0\t3\t216\t0\t0\t0\t0\t47.39\t8.54\t10\t1",                        # line 10: DO_SPRAYER
         "10\t0\t3\t16\t0\t0\t0\t0\t47.39\t8.54\t10\t1",                        # line 11: 9 is missing
     )
     path = tmp_path / "broken.waypoints"
@@ -99,7 +99,7 @@ def test_that_a_broken_file_lists_every_problem_at_once_with_its_line(tmp_path):
     assert message.startswith(f"{path}: ") and "nothing was loaded" in message
     for where, _ in expected:
         assert f"  {where}" in message
-    assert "LOCAL_ENU" in message and "DO_SET_SERVO" in message and "where 9 was expected" in message
+    assert "LOCAL_ENU" in message and "216 DO_SPRAYER, ArduPilot only" in message and "where 9 was expected" in message
 
 
 def test_that_a_file_without_the_header_is_refused_on_line_1():
@@ -108,12 +108,13 @@ def test_that_a_file_without_the_header_is_refused_on_line_1():
     assert info.value.problems[0].where == "line 1" and "QGC WPL 110" in info.value.problems[0].what
 
 
-def test_that_nan_is_allowed_only_as_a_yaw():
-    ok = parse_mission(_wpl(HOME_ROW, "1\t0\t3\t16\t0\t0\t0\tnan\t47.39\t8.54\t10\t1"), "waypoints")
-    assert math.isnan(ok.items[0].param4)
+def test_that_nan_is_allowed_as_a_yaw_and_in_unused_params_but_not_in_a_used_one():
+    ok = parse_mission(_wpl(HOME_ROW, "1\t0\t3\t16\t0\t0\t0\tnan\t47.39\t8.54\t10\t1",
+                            "2\t0\t3\t18\t1\t0\t10\tnan\t47.39\t8.54\t10\t1"), "waypoints")
+    assert math.isnan(ok.items[0].param4) and math.isnan(ok.items[1].param4)  # LOITER_TURNS reads no param4
     with pytest.raises(MissionFileError) as info:
-        parse_mission(_wpl(HOME_ROW, "1\t0\t3\t18\t1\t0\t10\tnan\t47.39\t8.54\t10\t1"), "waypoints")
-    assert info.value.problems[0].where == "line 3 column 8 (param4)"
+        parse_mission(_wpl(HOME_ROW, "1\t0\t3\t18\tnan\tnan\tnan\tnan\t47.39\t8.54\t10\t1"), "waypoints")
+    assert [p.where for p in info.value.problems] == ["line 3 column 5 (param1)"]  # one reason per item
 
 
 def test_that_do_jump_to_a_missing_item_is_a_problem():
@@ -193,7 +194,7 @@ def test_that_a_complex_plan_item_is_refused_with_a_message_saying_so():
     with pytest.raises(MissionFileError) as info:
         parse_mission(text, "plan", "survey.plan")
     assert info.value.problems[0].where == "mission.items[1]"
-    assert "complex item 'survey'" in str(info.value) and "not supported" in str(info.value)
+    assert "complex item 'survey'" in str(info.value) and "holds no generated mission items" in str(info.value)
 
 
 def test_that_plan_problems_are_all_listed_with_json_paths():

@@ -18,7 +18,7 @@ from mavreact.mission.items import MissionItem
 from sitl.geodesy import Home
 
 from .checks import same_items
-from .plan import format_plan, read_plan
+from .plan import format_plan, read_plan_file
 from .problems import MissionFileError, Problem
 from .waypoints import format_waypoints, read_waypoints
 
@@ -32,11 +32,13 @@ FORMATS = {ext: "waypoints" for ext in WAYPOINTS_EXTENSIONS} | {ext: "plan" for 
 
 class MissionFile(NamedTuple):
     """What a mission file holds: the items (numbered 0..N-1, without home), the home the file
-    names (or None) and the planned hover speed in m/s (``.plan`` only, else None)."""
+    names (or None), the planned hover speed in m/s (``.plan`` only, else None) and the
+    ``.plan`` complex items (first item index, item count, JSON), written back by ``save_mission``."""
 
     items: list[MissionItem]
     home: Home | None
     speed_m_s: float | None = None
+    complex_items: tuple = ()
 
 
 def file_format(path: str | os.PathLike) -> str:
@@ -49,10 +51,13 @@ def file_format(path: str | os.PathLike) -> str:
 
 
 def parse_mission(text: str, fmt: str, source: str = "<text>") -> MissionFile:
-    """Parse mission text of format ``"waypoints"`` or ``"plan"``."""
-    if fmt == "plan":
-        items, home, speed = read_plan(text, source)
-        return MissionFile(items, home, speed)
+    """Parse mission text of format ``"waypoints"`` or ``"plan"``; the text decides where the
+    extension does not (a ``.mission`` or ``.txt`` file holding QGroundControl JSON is read as
+    JSON, a ``.plan`` holding QGC WPL as WPL), as QGroundControl opens either by content."""
+    head = text.lstrip()[:16]
+    if head.startswith("{") or (fmt == "plan" and not head.startswith("QGC WPL")):
+        items, home, speed, complex_items = read_plan_file(text, source)
+        return MissionFile(items, home, speed, tuple(complex_items))
     items, home = read_waypoints(text, source)
     return MissionFile(items, home, None)
 
@@ -76,15 +81,17 @@ def load_mission(path: str | os.PathLike) -> list[MissionItem]:
     return read_mission_file(path).items
 
 
-def format_mission(items: list[MissionItem], fmt: str, home: Home | None = None) -> str:
+def format_mission(items: list[MissionItem], fmt: str, home: Home | None = None, complex_items=()) -> str:
     if fmt == "plan":
-        return format_plan(items, home)
+        return format_plan(items, home, complex_items=complex_items)
     return format_waypoints(items, home)
 
 
-def save_mission(path: str | os.PathLike, items: list[MissionItem], home: Home | None = None) -> None:
-    """Write ``items`` (and ``home`` as WPL line 0 / plannedHomePosition) atomically."""
-    text = format_mission(list(items), file_format(path), home)
+def save_mission(path: str | os.PathLike, items: list[MissionItem], home: Home | None = None,
+                 complex_items=()) -> None:
+    """Write ``items`` (and ``home`` as WPL line 0 / plannedHomePosition) atomically; a
+    ``.plan`` keeps ``complex_items`` (``MissionFile.complex_items``) as they were read."""
+    text = format_mission(list(items), file_format(path), home, complex_items)
     atomic_write_text(Path(path), text)
 
 

@@ -14,28 +14,16 @@ import math
 import struct
 from typing import Callable
 
-from pymavlink.dialects.v20 import common as mavlink
-
+from mavreact.mission import commands
 from mavreact.mission import items as mi
+from mavreact.mission.commands import command_name  # noqa: F401  (the name every file reader uses)
 from mavreact.mission.items import MissionItem
+from mavreact.mission.validate import frame_label, jump_tags, validate_item
 
 from .problems import Problems
 
 INT32_MAX = 2**31 - 1
 FLOAT32_MAX = 3.4028234663852886e38
-
-FRAME_NAMES = {
-    mi.FRAME_GLOBAL: "GLOBAL",
-    mi.FRAME_LOCAL_NED: "LOCAL_NED",
-    mi.FRAME_MISSION: "MISSION",
-    mi.FRAME_GLOBAL_RELATIVE_ALT: "GLOBAL_RELATIVE_ALT",
-    mi.FRAME_GLOBAL_INT: "GLOBAL_INT",
-    mi.FRAME_GLOBAL_RELATIVE_ALT_INT: "GLOBAL_RELATIVE_ALT_INT",
-}
-
-# MAVLink allows NaN in param4 (yaw) of these: "NaN to use the current system yaw heading mode".
-# QGroundControl writes such yaws as null in .plan files and MAVProxy as "nan".
-YAW_NAN_ALLOWED = frozenset({mi.NAV_WAYPOINT, mi.NAV_TAKEOFF, mi.NAV_LAND})
 
 FIELDS = ("param1", "param2", "param3", "param4", "x", "y", "z")
 
@@ -44,24 +32,13 @@ def field_label(name: str, frame: int | None) -> str:
     """A field's name as a user knows it for the item's frame (``latitude`` for global x)."""
     if frame in mi.GLOBAL_FRAMES:
         return {"x": "latitude", "y": "longitude", "z": "altitude"}.get(name, name)
-    if frame == mi.FRAME_LOCAL_NED:
+    if frame in mi.LOCAL_FRAMES:
         return {"x": "north (x)", "y": "east (y)", "z": "down (z)"}.get(name, name)
     return {"x": "param5 (x)", "y": "param6 (y)", "z": "param7 (z)"}.get(name, name)
 
 
 def frame_name(frame: int) -> str:
-    return FRAME_NAMES.get(frame) or _enum_name("MAV_FRAME", frame, "MAV_FRAME_")
-
-
-def command_name(command: int) -> str:
-    return mi.COMMAND_NAMES.get(command) or _enum_name("MAV_CMD", command, "MAV_CMD_")
-
-
-def _enum_name(enum: str, value: int, prefix: str) -> str:
-    entry = mavlink.enums.get(enum, {}).get(value)
-    if entry is None or entry.name.endswith("_ENUM_END"):
-        return "not a MAVLink value"
-    return entry.name.removeprefix(prefix)
+    return frame_label(frame)
 
 
 def to_float32(value: float) -> float:
@@ -115,82 +92,121 @@ def formatted_values(item: MissionItem) -> list[str]:
     """param1..4, x, y, z as text, exact at wire precision."""
     if item.is_global:
         xs, ys = format_deg_e7(int(item.x)), format_deg_e7(int(item.y))
-    elif item.frame == mi.FRAME_MISSION:
-        xs, ys = str(int(item.x)), str(int(item.y))
-    else:
+    elif item.frame in mi.LOCAL_FRAMES:
         xs, ys = format_real(item.x), format_real(item.y)
+    else:
+        xs, ys = str(int(item.x)), str(int(item.y))
     return [format_real(p) for p in (item.param1, item.param2, item.param3, item.param4)] + [xs, ys, format_real(item.z)]
 
 
 def build_item(seq: int, frame: int, command: int, current: int, autocontinue: int,
                values: dict[str, float], where: Callable[[str], str], problems: Problems) -> MissionItem | None:
-    """Check one item's raw values and build it at wire precision.
+    """Check one item's raw values and build it at wire precision; at most one problem per item.
 
     ``values`` maps ``param1..param4, x, y, z`` to floats (x/y in degrees for global frames,
-    metres for LOCAL_NED); ``where(field)`` names the location of a field (or of the whole
-    item for ``""``). Returns None (and records problems) if anything is wrong.
+    metres for local frames; NaN x/y of other frames become 0, as MAVSDK and QGroundControl
+    send them); ``where(field)`` names the location of a field (or of the whole item for
+    ``""``). Returns None (and records the problem) if the command is refused or a value cannot
+    be carried; ``check_items`` then checks the items as the vehicle does.
     """
-    before = len(problems.found)
-    if frame not in mi.SUPPORTED_FRAMES:
-        problems.add(where("frame"), f"unknown frame {frame} ({frame_name(frame)}); supported frames are "
-                     + ", ".join(f"{k} {v}" for k, v in sorted(FRAME_NAMES.items())))
-    if command not in mi.SUPPORTED_COMMANDS:
-        problems.add(where("command"), f"unknown command {command} ({command_name(command)}); supported commands are "
-                     + ", ".join(f"{k} {v}" for k, v in sorted(mi.COMMAND_NAMES.items())))
+    reason = commands.refusal(command)
+    if reason:
+        problems.add(where("command"), f"command {reason}")
+        return None
+    problem = _representable(frame, values)
+    if problem:
+        problems.add(where(problem[0]), problem[1])
+        return None
+    x, y = values["x"], values["y"]
+    if frame in mi.GLOBAL_FRAMES:
+        wx, wy = deg_to_e7(x), deg_to_e7(y)
+    elif frame in mi.LOCAL_FRAMES:
+        wx, wy = round(x * mi.LOCAL_SCALE) / mi.LOCAL_SCALE, round(y * mi.LOCAL_SCALE) / mi.LOCAL_SCALE
+    else:
+        wx, wy = (int(v) if math.isfinite(v) else 0 for v in (x, y))
+    p = [to_float32(values[f"param{i}"]) for i in range(1, 5)]
+    return MissionItem(seq=seq, frame=frame, command=command, current=current, autocontinue=autocontinue,
+                       param1=p[0], param2=p[1], param3=p[2], param4=p[3], x=wx, y=wy, z=to_float32(values["z"]))
+
+
+def check_items(items: list[MissionItem], wheres: dict, problems: Problems, skip: set[int] = frozenset()) -> None:
+    """The vehicle's own check of every item (``validate.validate_item``, as on upload), one
+    problem per item at the field it names; ``wheres[seq](field)`` locates a field."""
+    count = len(items)
+    for it in items:
+        if it.seq in skip:
+            continue
+        verdict = validate_item(it, count)
+        if not verdict.ok:
+            text = verdict.reason.split(": ", 1)[1] if verdict.reason.startswith("item ") else verdict.reason
+            if verdict.field:
+                text = text.removeprefix(f"{verdict.field}: ")
+            problems.add(wheres[it.seq](verdict.field), _file_words(text, verdict.field, it.frame))
+    verdict = jump_tags(items)
+    if not verdict.ok and not skip:
+        seq = int(verdict.reason.split()[1])
+        problems.add(wheres[seq]("param1"), verdict.reason.split(": ", 1)[1])
+
+
+def _file_words(text: str, field: str, frame: int) -> str:
+    """The vehicle's reason, with the field named as the file's reader knows it."""
+    return text  # the location already names the field
+
+
+def _representable(frame: int, values: dict[str, float]) -> tuple[str, str] | None:
+    """(field, problem) of the first value MISSION_ITEM_INT cannot carry, or None."""
+    if frame not in mi.SUPPORTED_FRAMES and frame not in mi.LOCAL_FRAMES and frame_label(frame) == "not a MAVLink value":
+        return "frame", f"unknown frame {frame} (not a MAVLink value)"
+    x, y = values["x"], values["y"]
     for name in FIELDS:
         v = values[name]
         label = field_label(name, frame)
-        if math.isnan(v):
-            if not (name == "param4" and command in YAW_NAN_ALLOWED):
-                problems.add(where(name), f"{label} is NaN (not a number); only the yaw (param4) of "
-                             "WAYPOINT, TAKEOFF and LAND may be NaN")
-        elif math.isinf(v):
-            problems.add(where(name), f"{label} is infinite")
-        elif name not in ("x", "y") and abs(v) > FLOAT32_MAX:
-            problems.add(where(name), f"{label} = {v!r} is too large for MAVLink (float32)")
-    x, y = values["x"], values["y"]
+        if math.isinf(v):
+            return name, f"{label} is infinite"
+        if name not in ("x", "y") and math.isfinite(v) and abs(v) > FLOAT32_MAX:
+            return name, f"{label} = {v!r} is too large for MAVLink (float32)"
     if frame in mi.GLOBAL_FRAMES:
-        if math.isfinite(x) and not -90.0 <= x <= 90.0:
-            problems.add(where("x"), f"latitude {x!r} is out of range [-90, 90]")
-        if math.isfinite(y) and not -180.0 <= y <= 180.0:
-            problems.add(where("y"), f"longitude {y!r} is out of range [-180, 180]")
-    elif frame == mi.FRAME_LOCAL_NED:
+        if math.isnan(x) or math.isnan(y):
+            return ("x" if math.isnan(x) else "y"), f"{field_label('x' if math.isnan(x) else 'y', frame)} is NaN (not a number)"
+        if not -90.0 <= x <= 90.0:
+            return "x", f"latitude {x!r} is out of range [-90, 90]"
+        if not -180.0 <= y <= 180.0:
+            return "y", f"longitude {y!r} is out of range [-180, 180]"
+    elif frame in mi.LOCAL_FRAMES:
         for name, v in (("x", x), ("y", y)):
-            if math.isfinite(v) and abs(v * mi.LOCAL_SCALE) > INT32_MAX:
-                problems.add(where(name), f"{field_label(name, frame)} = {v!r} m is beyond MAVLink's "
-                             f"local range of +-{INT32_MAX / mi.LOCAL_SCALE:.0f} m")
-    elif frame == mi.FRAME_MISSION:
+            if math.isnan(v):
+                return name, f"{field_label(name, frame)} is NaN (not a number)"
+            if abs(v * mi.LOCAL_SCALE) > INT32_MAX:
+                return name, (f"{field_label(name, frame)} = {v!r} m is beyond MAVLink's "
+                              f"local range of +-{INT32_MAX / mi.LOCAL_SCALE:.0f} m")
+    else:
         for name, v in (("x", x), ("y", y)):
             if math.isfinite(v) and (v != int(v) or abs(v) > INT32_MAX):
-                problems.add(where(name), f"{field_label(name, frame)} = {v!r} must be a whole number "
-                             "in a MISSION-frame item (it is sent as an int32)")
-    if len(problems.found) > before:
-        return None
-    if frame in mi.GLOBAL_FRAMES:
-        wx, wy = deg_to_e7(x), deg_to_e7(y)
-    elif frame == mi.FRAME_LOCAL_NED:
-        wx, wy = round(x * mi.LOCAL_SCALE) / mi.LOCAL_SCALE, round(y * mi.LOCAL_SCALE) / mi.LOCAL_SCALE
-    else:
-        wx, wy = int(x), int(y)
-    p = [to_float32(values[f"param{i}"]) for i in range(1, 5)]
-    return MissionItem(seq=seq, frame=frame, command=command, current=current, autocontinue=autocontinue,
-                       param1=p[0], param2=p[1], param3=p[2], param4=p[3], x=wx, y=wy,
-                       z=to_float32(values["z"]))
+                return name, (f"{field_label(name, frame)} = {v!r} must be a whole number "
+                              "in a MISSION-frame item (it is sent as an int32)")
+    return None
 
 
 def check_jumps(items: list[MissionItem], where_item: Callable[[int], str], problems: Problems,
-                shown_seq: Callable[[int], int] = lambda s: s) -> None:
-    """DO_JUMP targets (param1, mission numbering) must be whole numbers naming an item."""
+                shown_seq: Callable[[int], int] = lambda s: s) -> set[int]:
+    """DO_JUMP targets (param1, mission numbering) must be whole numbers naming an item; the
+    items with a problem are returned."""
+    before = len(problems.found)
+    bad: set[int] = set()
     for it in items:
         if it.command != mi.DO_JUMP:
             continue
         target = it.param1
-        if target != int(target) or not 0 <= int(target) < len(items):
+        if not math.isfinite(target) or target != int(target) or not 0 <= int(target) < len(items):
             problems.add(where_item(it.seq), f"DO_JUMP to item {format_real(shown_seq(target))}, "
                          "which is not an item of this mission")
-        if it.param2 != int(it.param2) or it.param2 < -1:
+        elif not math.isfinite(it.param2) or it.param2 != int(it.param2) or it.param2 < -1:
             problems.add(where_item(it.seq), f"DO_JUMP repeat count {format_real(it.param2)} must be a "
                          "whole number >= 0 (or -1 for ever)")
+        if len(problems.found) > before:
+            bad.add(it.seq)
+            before = len(problems.found)
+    return bad
 
 
 def same_items(a: list[MissionItem], b: list[MissionItem], *, compare_current: bool = False) -> bool:

@@ -20,8 +20,10 @@ from mavreact.mission import items as mi
 from mavreact.mission.items import MissionItem
 from sitl.geodesy import Home
 
-from .checks import build_item, check_jumps, item_values, format_real
+from .checks import build_item, check_items, check_jumps, format_real, item_values
 from .problems import Problems
+
+MAX_ITEMS = 65_535  # MISSION_COUNT's count is a uint16
 
 FIRMWARE_PX4 = 12  # MAV_AUTOPILOT_PX4
 VEHICLE_QUADROTOR = 2  # MAV_TYPE_QUADROTOR
@@ -29,58 +31,173 @@ DEFAULT_HOVER_SPEED_M_S = 5.0
 DEFAULT_CRUISE_SPEED_M_S = 15.0
 
 
+PLAN_FILE_VERSION = 1  # QGroundControl's kPlanFileVersion
+MISSION_VERSION = 2  # QGroundControl's mission object version in a .plan
+SURVEY_VERSIONS = range(2, 6)  # SurveyComplexItem::load: "Survey items do not support version %1" outside
+
+
 def read_plan(text: str, source: str) -> tuple[list[MissionItem], Home | None, float | None]:
-    """Parse a .plan JSON text: (mission items, planned home or None, hover speed m/s or None).
+    """Parse a .plan JSON text (or QGroundControl's legacy ``.mission`` JSON): (mission items,
+    planned home or None, hover speed m/s or None). Complex items contribute the simple items
+    QGroundControl generated into them (``TransectStyleComplexItem.Items``), as MAVSDK's
+    ``mission_raw`` import flies them.
 
     Raises :class:`MissionFileError` listing every problem with its JSON path.
     """
+    return read_plan_file(text, source)[:3]
+
+
+def read_plan_file(text: str, source: str):
+    """``read_plan`` plus the complex items: a list of (first item index, item count, the
+    complex item's JSON) that ``format_plan`` writes back as they were."""
     problems = Problems(source)
-    try:
-        doc = json.loads(text, parse_constant=_reject_constant)
-    except ValueError as exc:
-        line = getattr(exc, "lineno", None)
-        where = f"line {line} column {exc.colno}" if line is not None else "file"  # type: ignore[attr-defined]
-        problems.add(where, f"not valid JSON: {getattr(exc, 'msg', exc)}")
-        problems.raise_if_any()
+    doc = load_json(text, problems)
     if not isinstance(doc, dict):
         problems.add("(top)", "a .plan file is a JSON object")
         problems.raise_if_any()
-    if doc.get("fileType") != "Plan":
-        problems.add("fileType", f"is {doc.get('fileType')!r}, a QGroundControl plan has \"Plan\"")
+    if doc.get("fileType") == "Mission":
+        return _read_legacy_mission(doc, problems)
+    _check_plan_header(doc, problems)
     _refuse_fence_and_rally(doc, problems)
     mission = doc.get("mission")
     if not isinstance(mission, dict) or not isinstance(mission.get("items"), list):
         problems.add("mission.items", "missing: a plan needs a mission object with an items list")
         problems.raise_if_any()
+    version = mission.get("version")
+    if version != MISSION_VERSION:
+        problems.add("mission.version", f"is {json.dumps(version)}: QGroundControl reads mission version "
+                     f"{MISSION_VERSION} only")
+        problems.raise_if_any()
     home = _read_home(mission.get("plannedHomePosition"), problems)
     speed = mission.get("hoverSpeed")
     speed = float(speed) if isinstance(speed, (int, float)) and not isinstance(speed, bool) and speed > 0 else None
-    items: list[MissionItem] = []
+    items, complex_items = _read_items(mission["items"], "mission.items", problems)
+    return items, home, speed, complex_items
+
+
+def load_json(text: str, problems: Problems):
+    try:
+        return json.loads(text, parse_constant=_reject_constant)
+    except ValueError as exc:
+        line = getattr(exc, "lineno", None)
+        where = f"line {line} column {exc.colno}" if line is not None else "file"  # type: ignore[attr-defined]
+        pos = getattr(exc, "pos", None)
+        if pos is not None and text[pos:pos + 2] in ("//", "/*"):
+            problems.add(where, "a comment: JSON allows no comments (// or /* */); remove it")
+        else:
+            problems.add(where, f"not valid JSON: {getattr(exc, 'msg', exc)}")
+        problems.raise_if_any()
+
+
+def _check_plan_header(doc: dict, problems: Problems) -> None:
+    """As QGroundControl's ``JsonHelper::validateExternalQGCJsonFile``: the file type, then the
+    file version (required, neither older nor newer than QGroundControl reads)."""
+    if doc.get("fileType") != "Plan":
+        problems.add("fileType", f"is {json.dumps(doc.get('fileType'))}: a QGroundControl plan has \"Plan\"")
+        problems.raise_if_any()
+    version = doc.get("version")
+    if isinstance(version, bool) or not isinstance(version, int):
+        problems.add("version", f"is {json.dumps(version)}: a plan file needs its version, {PLAN_FILE_VERSION}")
+    elif version < PLAN_FILE_VERSION:
+        problems.add("version", f"plan file version {version} is no longer supported by QGroundControl")
+    elif version > PLAN_FILE_VERSION:
+        problems.add("version", f"plan file version {version} is newer than the version QGroundControl reads "
+                     f"({PLAN_FILE_VERSION})")
+    problems.raise_if_any()
+
+
+def _read_items(raw_items: list, base: str, problems: Problems):
+    """The simple items of a JSON item list (complex items expanded), DO_JUMP targets resolved."""
+    items: list = []
+    wheres: dict = {}
+    index_of: dict[int, str] = {}
     jump_ids: dict[int, int] = {}
-    jumps: list[tuple[int, int | None]] = []
-    for i, raw in enumerate(mission["items"]):
-        path = f"mission.items[{i}]"
-        item = _read_item(len(items), raw, path, problems)
+    jumps: list[tuple[int, str]] = []
+    complex_items: list = []
+
+    def take(raw, path: str) -> None:
+        seq = len(items)
+        item, where = _read_item(seq, raw, path, problems)
+        items.append(item)  # None keeps indices; an error is raised below
         if item is None:
-            items.append(None)  # type: ignore[arg-type]  # keep indices; an error is raised below
-            continue
+            return
+        wheres[seq], index_of[seq] = where, path
         if isinstance(raw.get("doJumpId"), int):
-            jump_ids[raw["doJumpId"]] = item.seq
+            jump_ids[raw["doJumpId"]] = seq
         if item.command == mi.DO_JUMP:
-            jumps.append((item.seq, i))
-        items.append(item)
+            jumps.append((seq, path))
+
+    for i, raw in enumerate(raw_items):
+        path = f"{base}[{i}]"
+        if isinstance(raw, dict) and raw.get("type") == "ComplexItem":
+            inner = _complex_items(raw, path, problems)
+            if inner is not None:
+                complex_items.append((len(items), len(inner), raw))
+                for k, sub in enumerate(inner):
+                    take(sub, f"{path}.TransectStyleComplexItem.Items[{k}]")
+            continue
+        take(raw, path)
+    if len(items) > MAX_ITEMS:
+        problems.add(base, f"{len(items)} items: more than MAVLink's {MAX_ITEMS} (a mission count is 16 bits)")
     if not problems:
-        for seq, i in jumps:
+        for seq, path in jumps:
             target_id = items[seq].param1
-            if target_id == int(target_id) and int(target_id) in jump_ids:
+            if math.isfinite(target_id) and target_id == int(target_id) and int(target_id) in jump_ids:
                 items[seq] = items[seq].replace(param1=float(jump_ids[int(target_id)]))
             else:
-                problems.add(f"mission.items[{i}].params[0]", f"DO_JUMP to doJumpId {format_real(target_id)}, "
+                problems.add(f"{path}.params[0]", f"DO_JUMP to doJumpId {format_real(target_id)}, "
                              "which no item of this plan has")
         if not problems:
-            check_jumps(items, lambda s: f"mission.items[{s}]", problems)
+            bad = check_jumps(items, lambda s: index_of[s], problems)
+            check_items(items, wheres, problems, bad)
     problems.raise_if_any()
-    return items, home, speed
+    return items, complex_items
+
+
+def _complex_items(raw: dict, path: str, problems: Problems) -> list | None:
+    """The simple items QGroundControl generated into a complex item (None: refused)."""
+    kind = raw.get("complexItemType", "unknown")
+    version = raw.get("version")
+    if kind == "survey" and isinstance(version, int) and version not in SURVEY_VERSIONS:
+        problems.add(f"{path}.version", f"complex item 'survey' version {version}: QGroundControl reads survey "
+                     f"versions {SURVEY_VERSIONS.start} to {SURVEY_VERSIONS.stop - 1}")
+        return None
+    transect = raw.get("TransectStyleComplexItem")
+    inner = transect.get("Items") if isinstance(transect, dict) else None
+    if not isinstance(inner, list) or not inner:
+        problems.add(path, f"complex item {kind!r} holds no generated mission items (TransectStyleComplexItem.Items): "
+                     "open the plan in QGroundControl and save it again, or fly its simple items")
+        return None
+    return inner
+
+
+def _read_legacy_mission(doc: dict, problems: Problems):
+    """QGroundControl's ``.mission`` JSON (before ``.plan``): ``items`` of ``missionItem`` (or
+    ``SimpleItem``) objects at the top level, home as ``plannedHomePosition``."""
+    raw_items = doc.get("items")
+    if not isinstance(raw_items, list):
+        problems.add("items", "missing: a QGroundControl .mission file needs an items list")
+        problems.raise_if_any()
+    home_raw = doc.get("plannedHomePosition")
+    if isinstance(home_raw, dict):
+        home_raw = home_raw.get("coordinate")
+    home = _read_home(home_raw, problems, "plannedHomePosition")
+    converted = [_legacy_item(raw) for raw in raw_items]
+    items, _ = _read_items(converted, "items", problems)
+    return items, home, None, []
+
+
+def _legacy_item(raw):
+    """A legacy ``missionItem`` (param1..param4 and coordinate keys) in the SimpleItem layout."""
+    if not isinstance(raw, dict) or raw.get("type") != "missionItem":
+        return raw
+    out = {k: raw[k] for k in ("autoContinue", "command", "frame", "doJumpId") if k in raw}
+    out["type"] = "SimpleItem"
+    out["params"] = [raw.get(f"param{k}", 0) for k in range(1, 5)]
+    out["coordinate"] = raw.get("coordinate")
+    if "doJumpId" not in out and isinstance(raw.get("id"), int):
+        out["doJumpId"] = raw["id"]
+    return out
 
 
 def _reject_constant(name: str):
@@ -100,18 +217,22 @@ def _refuse_fence_and_rally(doc: dict, problems: Problems) -> None:
                      "supported by mavreact; remove them from the plan")
 
 
-def _read_home(value, problems: Problems) -> Home | None:
+def _read_home(value, problems: Problems, where: str = "mission.plannedHomePosition") -> Home | None:
+    """The planned home, or None when the file has none (absent, or 0, 0 as a writer without
+    a home leaves it: QGroundControl's default coordinate)."""
     if value is None:
         return None
     if (not isinstance(value, list) or len(value) != 3
             or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)):
-        problems.add("mission.plannedHomePosition", "must be [latitude, longitude, altitude]")
+        problems.add(where, "must be [latitude, longitude, altitude]")
         return None
     lat, lon, alt = (float(v) for v in value)
     if not -90 <= lat <= 90:
-        problems.add("mission.plannedHomePosition[0]", f"latitude {lat!r} is out of range [-90, 90]")
+        problems.add(f"{where}[0]", f"latitude {lat!r} is out of range [-90, 90]")
     if not -180 <= lon <= 180:
-        problems.add("mission.plannedHomePosition[1]", f"longitude {lon!r} is out of range [-180, 180]")
+        problems.add(f"{where}[1]", f"longitude {lon!r} is out of range [-180, 180]")
+    if lat == 0.0 and lon == 0.0:
+        return None
     return Home(lat, lon, alt)
 
 
@@ -133,20 +254,21 @@ def _whole(value, path: str, problems: Problems) -> int | None:
     return value
 
 
-def _read_item(seq: int, raw, path: str, problems: Problems) -> MissionItem | None:
+def _read_item(seq: int, raw, path: str, problems: Problems):
+    """(item or None, where(field) -> location) of one SimpleItem."""
+    item, where = _read_simple(seq, raw, path, problems)
+    return item, where
+
+
+def _read_simple(seq: int, raw, path: str, problems: Problems):
+    no_where = (lambda name: path)
     if not isinstance(raw, dict):
         problems.add(path, "a mission item must be a JSON object")
-        return None
+        return None, no_where
     kind = raw.get("type")
-    if kind == "ComplexItem":
-        what = raw.get("complexItemType", "unknown")
-        problems.add(path, f"complex item {what!r}: complex items (surveys, corridor and structure scans, "
-                     "landing patterns) are not supported; only simple items (waypoints, takeoff, land, "
-                     "loiter, ...) can be flown")
-        return None
     if kind != "SimpleItem":
-        problems.add(f"{path}.type", f"{json.dumps(kind)}: expected \"SimpleItem\"")
-        return None
+        problems.add(f"{path}.type", f"{json.dumps(kind)}: expected \"SimpleItem\" or \"ComplexItem\"")
+        return None, no_where
     before = len(problems.found)
     command = _whole(raw.get("command"), f"{path}.command", problems)
     frame = _whole(raw.get("frame"), f"{path}.frame", problems)
@@ -165,23 +287,37 @@ def _read_item(seq: int, raw, path: str, problems: Problems) -> MissionItem | No
         sources += [(f"{path}.coordinate[{k}]", coordinate[k]) for k in range(3)]
     else:
         problems.add(f"{path}.params", "must be a list of 7 numbers (param1..4, latitude/x, longitude/y, altitude/z)")
-        return None
+        return None, no_where
     for name, (where, v) in zip(names, sources):
         locations[name] = where
         number = _number(v, where, problems, null_is_nan=True)
         if number is not None:
             values[name] = number
     if len(problems.found) > before:
-        return None
-    return build_item(seq, frame, command, 0, int(auto), values,
-                      lambda name: locations.get(name) or f"{path}.{name or ''}".rstrip("."), problems)
+        return None, no_where
+
+    def where(name: str) -> str:
+        return locations.get(name) or f"{path}.{name or ''}".rstrip(".")
+    return build_item(seq, frame, command, 0, int(auto), values, where, problems), where
 
 
-def format_plan(items: list[MissionItem], home: Home | None, hover_speed_m_s: float = DEFAULT_HOVER_SPEED_M_S) -> str:
-    """The .plan JSON text of a mission (QGroundControl's layout; NaN written as null)."""
+def format_plan(items: list[MissionItem], home: Home | None, hover_speed_m_s: float = DEFAULT_HOVER_SPEED_M_S,
+                complex_items=()) -> str:
+    """The .plan JSON text of a mission (QGroundControl's layout; NaN written as null).
+    ``complex_items`` (first index, count, JSON) are written back as they were read, in place
+    of the simple items they generated; no home is written as [0, 0, 0] (read back as none)."""
     index_of_jump_id = {it.seq: it.seq + 1 for it in items}
+    blocks = {start: (count, raw) for start, count, raw in complex_items}
     out_items = []
+    skip_until = 0
     for it in items:
+        if it.seq < skip_until:
+            continue
+        if it.seq in blocks:
+            count, raw = blocks[it.seq]
+            out_items.append(raw)
+            skip_until = it.seq + count
+            continue
         values = list(item_values(it))
         if it.command == mi.DO_JUMP and it.param1 == int(it.param1):
             values[0] = float(index_of_jump_id.get(int(it.param1), int(it.param1) + 1))

@@ -23,11 +23,12 @@ from mavreact.mission import items as mi
 from mavreact.mission.items import MissionItem
 from sitl.geodesy import Home
 
-from .checks import build_item, check_jumps, format_deg_e7, format_real, formatted_values, field_label
+from .checks import build_item, check_items, check_jumps, format_deg_e7, format_real, formatted_values, field_label
 from .problems import Problems
 
 HEADER = "QGC WPL 110"
 COLUMNS = ("seq", "current", "frame", "command", "param1", "param2", "param3", "param4", "x", "y", "z", "autocontinue")
+MAX_ITEMS = 65_535  # MISSION_COUNT's count is a uint16
 INT_COLUMNS = frozenset({"seq", "current", "frame", "command", "autocontinue"})
 
 
@@ -48,6 +49,10 @@ def read_waypoints(text: str, source: str) -> tuple[list[MissionItem], Home | No
         if not stripped or stripped.startswith("#"):
             continue
         rows.append((number, _parse_row(stripped, number, problems)))
+    if len(rows) - 1 > MAX_ITEMS:
+        problems.add(f"line {rows[MAX_ITEMS + 1][0]}", f"{len(rows) - 1} mission items: more than MAVLink's "
+                     f"{MAX_ITEMS} (a mission count is 16 bits)")
+        problems.raise_if_any()
     home = None
     items: list[MissionItem] = []
     item_line: dict[int, int] = {}
@@ -70,8 +75,12 @@ def read_waypoints(text: str, source: str) -> tuple[list[MissionItem], Home | No
         item = _row_item(seq, row, number, problems)
         if item is not None:
             items.append(item)
+    wheres = {it.seq: _where(item_line[it.seq], it.frame) for it in items}
     if not problems:
-        check_jumps(items, lambda s: f"line {item_line[s]}", problems, shown_seq=lambda t: t + 1)
+        bad = check_jumps(items, lambda s: f"line {item_line[s]}", problems, shown_seq=lambda t: t + 1)
+        check_items(items, wheres, problems, bad)
+    else:  # every problem at once: the items that were read are checked too (jump targets need them all)
+        check_items(items, wheres, problems, {it.seq for it in items if it.command == mi.DO_JUMP})
     problems.raise_if_any()
     return items, home
 
