@@ -15,6 +15,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from sitl.quaternion import to_euler
 
 from . import codec
+from .imu_streams import STREAMS as IMU_STREAMS
 from .modes import heartbeat_mode_fields
 
 MAV_TYPE_QUADROTOR = 2
@@ -29,7 +30,7 @@ _SENSORS = (mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO | mavlink.MAV_SYS_STATUS_SENSO
             | mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS)
 
 CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
-                | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
+                | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
                 | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
                 | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2)
 
@@ -154,7 +155,9 @@ def servo_output_raw(src):
     s = src.state
     pwm = [codec.motor_to_pwm_us(u) for u in src.motors]
     t = codec.usec_to_u32(s.time_usec) if s is not None else 0
-    return mavlink.MAVLink_servo_output_raw_message(t, 0, *pwm, 0, 0, 0, 0, *([0] * 8))
+    payload = getattr(src, "payload", None)
+    aux = payload.servo_pwm() if payload is not None else [0] * 12  # outputs 5..16 (payload.actuators)
+    return mavlink.MAVLink_servo_output_raw_message(t, 0, *pwm, *aux)
 
 
 def mission_current(src):
@@ -237,6 +240,7 @@ STREAMS = {
     "POSITION_TARGET_LOCAL_NED": (10.0, position_target_local_ned),
     "NAV_CONTROLLER_OUTPUT": (2.0, nav_controller_output),
 }
+STREAMS.update(IMU_STREAMS)  # HIGHRES_IMU, SCALED_IMU, RAW_IMU (mavreact.vehicle.imu_streams)
 
 # messages a ground station may ask for once (MAV_CMD_REQUEST_MESSAGE)
 ON_REQUEST = {name: builder for name, (_, builder) in STREAMS.items()}
@@ -251,8 +255,12 @@ class Scheduler:
 
     def __init__(self, streams: dict = STREAMS) -> None:
         self.streams = streams
-        self.interval_s = {name: 1.0 / rate for name, (rate, _) in streams.items()}
+        self.interval_s = {name: self._default_s(name) for name in streams}
         self.next_s = {name: 0.0 for name in streams}
+
+    def _default_s(self, name: str) -> float:
+        rate = self.streams[name][0]
+        return 1.0 / rate if rate > 0 else math.inf  # 0 Hz: off until asked for
 
     def set_interval(self, name: str, interval_us: float) -> bool:
         """SET_MESSAGE_INTERVAL semantics: -1 disable, 0 default, > 0 microseconds."""
@@ -261,7 +269,7 @@ class Scheduler:
         if interval_us < 0:
             self.interval_s[name] = math.inf
         elif interval_us == 0:
-            self.interval_s[name] = 1.0 / self.streams[name][0]
+            self.interval_s[name] = self._default_s(name)
         else:
             self.interval_s[name] = max(interval_us * 1e-6, 1e-3)
         self.next_s[name] = 0.0
