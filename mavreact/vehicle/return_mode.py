@@ -12,12 +12,10 @@ flown as PX4 flies it for a multicopter.
 """
 from __future__ import annotations
 
-from mavreact.mission import geo
+from mavreact.mission import commands, geo
 from mavreact.mission.items import (
     GLOBAL_FRAMES,
-    NAV_COMMANDS,
     NAV_LAND,
-    NAV_RETURN_TO_LAUNCH,
     NAV_TAKEOFF,
 )
 
@@ -58,8 +56,9 @@ class ReturnPlanner:
     # ------------------------------------------------------------------ facts
     def _position_of(self, item):
         home = self.vehicle.home_geodetic()
-        if item.command not in NAV_COMMANDS or item.command == NAV_RETURN_TO_LAUNCH:
-            return None
+        spec = commands.get(item.command)
+        if spec is None or spec.kind is not commands.Kind.NAV or spec.position is commands.Position.NONE:
+            return None  # a DO item, a delay, a return: no point of the path
         if item.frame in GLOBAL_FRAMES and not geo.has_horizontal(item):
             return None
         try:
