@@ -51,9 +51,15 @@ class Client:
         msg = self.conn.recv_match(blocking=True, timeout=timeout)
         if msg is None or msg.get_type() == "BAD_DATA" or msg.get_srcSystem() != self.sysid:
             return None
-        self.last[msg.get_type()] = msg
-        self.log.append(msg)
+        self._keep(msg)
         return msg
+
+    def _keep(self, msg) -> None:
+        """The latest message of each type; a HEARTBEAT only from the autopilot (the vehicle's
+        camera component beats too, and its heartbeat says nothing of mode or arming)."""
+        if msg.get_type() != "HEARTBEAT" or msg.get_srcComponent() == 1:
+            self.last[msg.get_type()] = msg
+        self.log.append(msg)
 
     def drain(self, limit: int = 5000) -> None:
         """Read what is queued. A client that has not read for a while has a full socket
@@ -64,8 +70,7 @@ class Client:
             if msg is None:
                 return
             if msg.get_type() != "BAD_DATA" and msg.get_srcSystem() == self.sysid:
-                self.last[msg.get_type()] = msg
-                self.log.append(msg)
+                self._keep(msg)
 
     def wait(self, pred, timeout: float, what: str):
         """Pump until ``pred(msg)`` is true for a message; returns it or fails naming ``what``."""
