@@ -11,6 +11,9 @@ desired trajectory stands then, so the reference the tracking law (34) sees is c
   (NAV_SPLINE_WAYPOINT), so that consecutive spline points are flown through, not stopped at.
 - ``Circle``: a ``LoiterCircle`` (the paper's case 2 form); done when its turns are flown.
 - ``Descend``: sink at the landing speed until touchdown is detected.
+
+Every stage also gives the reference's jerk and snap (``jerk_snap(t_s)``) for the
+feed-forward controllers.
 """
 from __future__ import annotations
 
@@ -45,6 +48,9 @@ class Goto:
     def sample(self, t_s: float):
         return self.segment.sample(t_s)
 
+    def jerk_snap(self, t_s: float):
+        return self.segment.jerk_snap(t_s)
+
     def done(self, t_s: float, pos_ned_m: Vec3, vel_ned_m_s: Vec3) -> bool:
         return t_s >= self.segment.end_time_s and math.dist(pos_ned_m, self.target_ned_m) <= self.radius_m
 
@@ -67,6 +73,9 @@ class Hold:
 
     def sample(self, t_s: float, state=None):
         return self.point_ned_m, ZERO, ZERO
+
+    def jerk_snap(self, t_s: float, state=None):
+        return ZERO, ZERO
 
     def done(self, t_s: float, *state) -> bool:
         return t_s >= self.until_s
@@ -116,6 +125,20 @@ class SplineLeg:
                     for a, va, b, vb in zip(self.p0, self.v0, self.p1, self.v1))
         return p, v, acc
 
+    def jerk_snap(self, t_s: float):
+        T = self.duration_s
+        u = (t_s - self.t0_s) / T
+        if not 0.0 <= u < 1.0:
+            return ZERO, ZERO
+        u2 = u * u
+        j = (-60 + 360 * u - 360 * u2, -36 + 192 * u - 180 * u2, 60 - 360 * u + 360 * u2, -24 + 168 * u - 180 * u2)
+        k = (360 - 720 * u, 192 - 360 * u, -360 + 720 * u, 168 - 360 * u)
+
+        def combine(w, power):
+            return tuple((w[0] * a + w[1] * T * va + w[2] * b + w[3] * T * vb) / T ** power
+                         for a, va, b, vb in zip(self.p0, self.v0, self.p1, self.v1))
+        return combine(j, 3), combine(k, 4)
+
     def done(self, t_s: float, pos_ned_m: Vec3, vel_ned_m_s: Vec3) -> bool:
         if t_s < self.t0_s + self.duration_s:
             return False
@@ -134,6 +157,9 @@ class Circle:
 
     def sample(self, t_s: float):
         return self.circle.sample(t_s)
+
+    def jerk_snap(self, t_s: float):
+        return self.circle.jerk_snap(t_s)
 
     def done(self, t_s: float, pos_ned_m: Vec3, vel_ned_m_s: Vec3) -> bool:
         return t_s >= self.circle.end_time_s
@@ -172,6 +198,16 @@ class Descend:
             ds = 30.0 * u2 * (1.0 - 2.0 * u + u2) / tr
             return v * tr * big_s, v * s, v * ds
         return v * tr * 0.5 + v * (t - tr), v, 0.0
+
+    def jerk_snap(self, t_s: float):
+        """Jerk and snap of the velocity ramp (zero once at speed, or held at the floor)."""
+        t = t_s - self.t0_s
+        tr = DESCENT_RAMP_S
+        if not 0.0 < t < tr or self.start_ned_m[2] + self._free(t_s)[0] > self._floor_down_m:
+            return ZERO, ZERO
+        u, v = t / tr, self.speed_m_s
+        return ((0.0, 0.0, v * (60.0 * u - 180.0 * u * u + 120.0 * u ** 3) / (tr * tr)),
+                (0.0, 0.0, v * (60.0 - 360.0 * u + 360.0 * u * u) / (tr * tr * tr)))
 
     def sample(self, t_s: float):
         dz, vz, az = self._free(t_s)

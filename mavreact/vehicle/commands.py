@@ -14,6 +14,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from . import codec
 from .autopilot import MavResult
 from .modes import MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, FlightMode, mode_from_px4
+from .orbit import do_orbit
 from .telemetry import MSG_NAME
 
 FORCE_MAGIC = 21196
@@ -59,6 +60,10 @@ def arm_disarm(v, cmd: Command, link):
     p1, p2 = cmd.params[0], cmd.params[1]
     force = p2 == FORCE_MAGIC
     if p1 == 1:
+        battery = getattr(v, "battery", None)
+        refusal = battery.arming_refusal() if battery is not None and not force else None
+        if refusal is not None and not v.autopilot.armed:
+            return MavResult.DENIED, refusal
         return v.autopilot.arm(force, v.sim_alive())
     if p1 == 0:
         return v.autopilot.disarm(force)
@@ -196,6 +201,7 @@ TABLE = {
     mavlink.MAV_CMD_REQUEST_MESSAGE: request_message,
     mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: request_capabilities,
     mavlink.MAV_CMD_GET_HOME_POSITION: get_home_position,
+    mavlink.MAV_CMD_DO_ORBIT: do_orbit,
 }
 
 from .payload.commands import TABLE as PAYLOAD_TABLE  # noqa: E402 (the payload's commands need MavResult above)

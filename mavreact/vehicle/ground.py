@@ -16,12 +16,15 @@ import math
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from mavreact.control.attitude import AttitudeTarget, max_thrust_n
+from sitl.quaternion import to_euler
+
 from . import commands as cmds
+from . import follow, manual, offboard, sim_watch
 from .autopilot import MavResult
-from .modes import decode_custom_mode, mode_from_px4
+from .modes import FlightMode, decode_custom_mode, mode_from_px4
 from .params import SetResult, decode_param_id, decode_wire_value, encode_wire_value, param_id_bytes
-from .payload.ground import HANDLERS as PAYLOAD_HANDLERS, camera_answers
-from .payload.messages import CAMERA_COMPID
+from .payload.ground import COMPONENTS as PAYLOAD_COMPONENTS, HANDLERS as PAYLOAD_HANDLERS
 
 MAV_COMP_ID_AUTOPILOT1 = 1
 MAX_SETPOINT_M = 1e5
@@ -36,7 +39,19 @@ def _for_me(v, msg) -> bool:
     return ts in (0, v.sysid) and tc in (0, MAV_COMP_ID_AUTOPILOT1)
 
 
+STRANGER_HEARTBEAT_S = 0.1  # at most this often per link, a heartbeat that did not admit its sender is answered
+
+
 def heartbeat(v, msg, link) -> None:
+    addr = link.reply_to
+    if addr is not None and not link.is_peer(addr):
+        # not admitted (with signing on: unsigned): answered with our heartbeat alone, so that a
+        # tool can find the vehicle and be told why its writes are refused, without telemetry
+        now = v.wall()
+        if now >= getattr(link, "_next_stranger_answer", 0.0):
+            link._next_stranger_answer = now + STRANGER_HEARTBEAT_S
+            from .telemetry import heartbeat as heartbeat_message
+            link.answer_sender(heartbeat_message(v))
     if msg.type == mavlink.MAV_TYPE_GCS:
         v.gcs_heartbeat_wall = v.wall()
         v.failsafe.heartbeat(v.gcs_heartbeat_wall)
@@ -51,15 +66,19 @@ def _ack(v, msg, link, command: int, result: MavResult, reason: str, compid: int
 
 
 def _command(v, msg, link, cmd: cmds.Command) -> None:
-    to_camera = getattr(msg, "target_system", 0) in (0, v.sysid) and getattr(msg, "target_component", 0) == CAMERA_COMPID
-    if not (to_camera or _for_me(v, msg)):
+    answers = PAYLOAD_COMPONENTS.get(getattr(msg, "target_component", 0))  # the camera's, the winch's
+    to_payload = answers is not None and getattr(msg, "target_system", 0) in (0, v.sysid)
+    if not (to_payload or _for_me(v, msg)):
         return
-    compid = CAMERA_COMPID if to_camera else None
+    compid = msg.target_component if to_payload else None
     if not v.write_allowed(msg, link):
         _ack(v, msg, link, cmd.command, MavResult.DENIED, "", compid)
         return
-    if to_camera and not camera_answers(cmd):  # a fair question (video streams, ...) this camera cannot answer
+    if to_payload and not answers(cmd):  # a fair question (video streams, ...) this component cannot answer
         _ack(v, msg, link, cmd.command, MavResult.UNSUPPORTED, "", compid)
+        return
+    if not v.sim_alive() and sim_watch.needs_motion(cmd.command, cmd.params):
+        _ack(v, msg, link, cmd.command, MavResult.TEMPORARILY_REJECTED, sim_watch.REJECTED_REASON)
         return
     if cmd.command in cmds.MISSION_COMMANDS and v.mission is not None and v.mission.handle(msg, link):
         return
@@ -85,6 +104,9 @@ def set_mode(v, msg, link) -> None:
         _ack(v, msg, link, mavlink.MAV_CMD_DO_SET_MODE, MavResult.DENIED, "")
         return
     mode = mode_from_px4(*decode_custom_mode(msg.custom_mode))
+    if mode is not None and mode is not FlightMode.HOLD and not v.sim_alive():
+        _ack(v, msg, link, mavlink.MAV_CMD_DO_SET_MODE, MavResult.TEMPORARILY_REJECTED, sim_watch.REJECTED_REASON)
+        return
     if mode is None:
         v.rejected += 1
         result, reason = MavResult.DENIED, "set mode: PX4 mode not available"
@@ -175,6 +197,11 @@ _VEL_IGNORE = 0b111 << 3
 _ACC_IGNORE = 0b111 << 6
 _FORCE = 1 << 9
 _YAW_IGNORE = 1 << 10
+_YAW_RATE_IGNORE = 1 << 11
+_ATT_RATES_IGNORE = 0b111  # SET_ATTITUDE_TARGET: body roll, pitch, yaw rate
+_ATT_THROTTLE_IGNORE = 1 << 6
+_ATT_ATTITUDE_IGNORE = 1 << 7
+MAX_SETPOINT_RATE_RAD_S = 100.0
 
 
 def _vec(values, limit):
@@ -186,7 +213,7 @@ def _vec(values, limit):
 def set_position_target_local_ned(v, msg, link) -> None:
     if not _for_me(v, msg) or not v.write_allowed(msg, link):
         return
-    if msg.coordinate_frame != mavlink.MAV_FRAME_LOCAL_NED:
+    if msg.coordinate_frame not in offboard.SUPPORTED_FRAMES:
         v.rejected += 1
         return
     mask = msg.type_mask
@@ -196,12 +223,54 @@ def set_position_target_local_ned(v, msg, link) -> None:
     pos = None if mask & _POS_IGNORE == _POS_IGNORE else _vec((msg.x, msg.y, msg.z), MAX_SETPOINT_M)
     vel = None if mask & _VEL_IGNORE == _VEL_IGNORE else _vec((msg.vx, msg.vy, msg.vz), MAX_SETPOINT_M_S)
     acc = None if mask & _ACC_IGNORE == _ACC_IGNORE else _vec((msg.afx, msg.afy, msg.afz), MAX_SETPOINT_M_S2)
-    yaw = None
+    yaw = yaw_rate = None
     if not mask & _YAW_IGNORE:
         if not (math.isfinite(msg.yaw) and abs(msg.yaw) <= MAX_SETPOINT_YAW_RAD):
             raise ValueError(f"set-point yaw {msg.yaw!r} rad is not finite or exceeds {MAX_SETPOINT_YAW_RAD:g}")
         yaw = float(msg.yaw)
-    v.autopilot.offboard_setpoint(pos, vel, acc, yaw, v.wall())
+    elif not mask & _YAW_RATE_IGNORE:
+        if not (math.isfinite(msg.yaw_rate) and abs(msg.yaw_rate) <= MAX_SETPOINT_RATE_RAD_S):
+            raise ValueError(f"set-point yaw rate {msg.yaw_rate!r} rad/s is not finite or exceeds "
+                             f"{MAX_SETPOINT_RATE_RAD_S:g}")
+        yaw_rate = float(msg.yaw_rate)
+    state = v.autopilot.state
+    if state is None:
+        return  # no position to refer a set-point to yet
+    pos, vel, acc = offboard.to_local(msg.coordinate_frame, pos, vel, acc, state.pos_ned_m, to_euler(state.q)[2])
+    if pos is None and vel is None and acc is None:
+        v.rejected += 1  # nothing to fly (a position in a body frame is ignored, as PX4 does)
+        return
+    v.autopilot.offboard_setpoint(pos, vel, acc, yaw, v.wall(), yaw_rate)
+
+
+def set_attitude_target(v, msg, link) -> None:
+    """SET_ATTITUDE_TARGET: attitude (q) or body rates, with normalised thrust [0, 1]."""
+    if not _for_me(v, msg) or not v.write_allowed(msg, link):
+        return
+    mask = msg.type_mask
+    q = None
+    if not mask & _ATT_ATTITUDE_IGNORE:
+        q = tuple(float(x) for x in msg.q)
+        norm = math.sqrt(sum(x * x for x in q)) if all(math.isfinite(x) for x in q) else 0.0
+        if norm < 1e-3:
+            v.rejected += 1  # PX4 drops the whole message (and it is no offboard signal)
+            return
+        q = tuple(x / norm for x in q)
+    rates = None
+    if mask & _ATT_RATES_IGNORE != _ATT_RATES_IGNORE:
+        rates = _vec((0.0 if mask & 1 else msg.body_roll_rate, 0.0 if mask & 2 else msg.body_pitch_rate,
+                      0.0 if mask & 4 else msg.body_yaw_rate), MAX_SETPOINT_RATE_RAD_S)
+    if q is None and rates is None:
+        v.rejected += 1
+        return
+    p = v.params
+    if mask & _ATT_THROTTLE_IGNORE:
+        thrust_n = p.mass_kg * 9.81  # no thrust given: hover
+    else:
+        if not (math.isfinite(msg.thrust) and 0.0 <= msg.thrust <= 1.0):
+            raise ValueError(f"attitude set-point thrust {msg.thrust!r} is outside [0, 1]")
+        thrust_n = float(msg.thrust) * max_thrust_n(p.mixer_geometry)
+    v.autopilot.offboard_attitude(AttitudeTarget(q, rates, thrust_n), v.wall())
 
 
 # ------------------------------------------------------------------ missions
@@ -230,6 +299,9 @@ HANDLERS = {
     "PARAM_REQUEST_READ": param_request_read,
     "PARAM_SET": param_set,
     "SET_POSITION_TARGET_LOCAL_NED": set_position_target_local_ned,
+    "SET_ATTITUDE_TARGET": set_attitude_target,
+    "FOLLOW_TARGET": follow.on_follow_target,
+    "MANUAL_CONTROL": manual.on_manual_control,
 }
 for _name in ("MISSION_REQUEST_LIST", "MISSION_COUNT", "MISSION_ITEM", "MISSION_ITEM_INT", "MISSION_REQUEST",
               "MISSION_REQUEST_INT", "MISSION_ACK", "MISSION_CLEAR_ALL", "MISSION_SET_CURRENT",

@@ -18,6 +18,7 @@ from . import codec
 from .fence_telemetry import fence_status, geofence_bits
 from .imu_streams import STREAMS as IMU_STREAMS
 from .modes import heartbeat_mode_fields
+from .orbit import orbit_execution_status
 
 MAV_TYPE_QUADROTOR = 2
 MAV_AUTOPILOT_PX4 = 12
@@ -34,7 +35,7 @@ CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT | mavlink.MAV_PROTOC
                 | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
                 | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
                 | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
-                | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2)
+                | mavlink.MAV_PROTOCOL_CAPABILITY_FTP | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2)
 
 
 STATUSTEXT_CHUNK = 50  # characters in one STATUSTEXT
@@ -63,23 +64,39 @@ def heartbeat(src):
                                              src.system_status(), 3)
 
 
-def _u16(n: int) -> int:
-    return max(0, min(int(n), 65535))
-
-
 def sys_status(src):
-    """``errors_comm``: all bad input (``Vehicle.bad_frames``); ``drop_rate_comm``: the share of
-    ground datagrams' frames that did not parse (c%); ``errors_count1..4``: unparsable ground
-    frames, frames with unusable content, writes refused by signing, bad sim-link frames."""
+    """The error fields are rates over the last second (``input_counters``): ``errors_comm``
+    all bad input per second (``Vehicle.bad_frames``' rate), ``drop_rate_comm`` the share of
+    ground datagrams dropped or unparsable (c%), ``errors_count1..4`` per second: unparsable
+    ground frames, frames with unusable content, writes refused by signing, bad sim-link
+    frames. The running totals go in ``NAMED_VALUE_INT`` (``input_totals``)."""
+    from .input_counters import drop_share_c_pct, u16
     fence_present, fence_enabled, fence_health = geofence_bits(src)
-    health = (_SENSORS | fence_health) if src.sim_alive() else 0
-    links = getattr(src, "links", ())
-    rx_ok = sum(lk.stats.rx_frames for lk in links)
-    rx_bad = sum(lk.stats.rx_bad for lk in links)
-    drop = int(10000 * rx_bad / (rx_ok + rx_bad)) if rx_ok + rx_bad else 0
+    health = (_SENSORS if src.sim_alive() else 0) | fence_health  # no state is no breach (MAVProxy)
+    r = src.input_rate()
+    battery = getattr(src, "battery", None)
+    present = _SENSORS
+    voltage_mv, current_ca, remaining = 0xFFFF, -1, -1  # MAVLink's "unknown"
+    if battery is not None:
+        present = _SENSORS | mavlink.MAV_SYS_STATUS_SENSOR_BATTERY
+        if src.sim_alive() and battery.warning < 2:  # healthy above BAT_CRIT_THR
+            health |= mavlink.MAV_SYS_STATUS_SENSOR_BATTERY
+        voltage_mv = max(0, min(0xFFFE, int(round(battery.voltage_v * 1000))))
+        current_ca = max(-1, min(32767, int(round(battery.current_a * 100))))
+        remaining = max(0, min(100, int(round(battery.remaining * 100))))
     return mavlink.MAVLink_sys_status_message(
-        _SENSORS | fence_present, _SENSORS | fence_enabled, health, 0, 16200, -1, -1, drop, _u16(src.bad_frames()), _u16(rx_bad),
-        _u16(getattr(src, "rejected", 0)), _u16(getattr(src, "denied", 0)), _u16(src.sim.bad_frames), 0, 0, 0)
+        present | fence_present, present | fence_enabled, health, 0, voltage_mv, current_ca, remaining,
+        drop_share_c_pct(r), u16(r.bad), u16(r.rx_bad), u16(r.rejected), u16(r.denied), u16(r.sim_bad), 0, 0, 0)
+
+
+def input_totals(src):
+    """``NAMED_VALUE_INT`` ``RX_BAD`` (all bad input so far) and ``RX_DROP`` (ground datagrams
+    dropped unparsed so far): running totals that do not saturate."""
+    from .input_counters import i32
+    t = src.input_totals()
+    t_ms = codec.usec_to_ms_u32(src.state.time_usec) if src.state is not None else 0
+    return [mavlink.MAVLink_named_value_int_message(t_ms, b"RX_BAD", i32(t.bad)),
+            mavlink.MAVLink_named_value_int_message(t_ms, b"RX_DROP", i32(t.rx_dropped))]
 
 
 def attitude(src):
@@ -216,6 +233,26 @@ def nav_controller_output(src):
         min(int(round(math.sqrt(dn * dn + de * de + dd * dd))), 65535), -dd, 0.0, 0.0)
 
 
+def battery_status(src):
+    """The simulated pack (``mavreact.vehicle.battery``): cell voltages, current, charge used,
+    remaining, time remaining at the present current, charge state (PX4's warning levels)."""
+    b = getattr(src, "battery", None)
+    if b is None:
+        return None
+    from .battery import CHARGE_STATE
+    p = src.params
+    cells = int(p["BAT1_N_CELLS"])
+    cell_mv = max(0, min(0xFFFE, int(round(b.voltage_v / cells * 1000))))
+    voltages = [cell_mv if k < cells else 0xFFFF for k in range(10)]
+    voltages_ext = [cell_mv if 10 + k < cells else 0 for k in range(4)]
+    left_mah = b.remaining * p["BAT1_CAPACITY"]
+    time_left_s = int(left_mah / (b.current_a * 1000.0) * 3600.0) if b.current_a > 0.01 else 0
+    return mavlink.MAVLink_battery_status_message(
+        0, mavlink.MAV_BATTERY_FUNCTION_ALL, mavlink.MAV_BATTERY_TYPE_LIPO, 0x7FFF, voltages,
+        max(-1, min(32767, int(round(b.current_a * 100)))), int(round(b.discharged_mah)), int(round(b.energy_j / 100)),
+        max(0, min(100, int(round(b.remaining * 100)))), time_left_s, CHARGE_STATE[b.warning], voltages_ext)
+
+
 def autopilot_version(src):
     """Answered on request (MAV_CMD_REQUEST_MESSAGE / REQUEST_AUTOPILOT_CAPABILITIES)."""
     from mavreact import __version__
@@ -241,9 +278,12 @@ STREAMS = {
     "SERVO_OUTPUT_RAW": (10.0, servo_output_raw),
     "MISSION_CURRENT": (1.0, mission_current),
     "NAMED_VALUE_FLOAT": (10.0, reactive_law),
+    "NAMED_VALUE_INT": (1.0, input_totals),
     "POSITION_TARGET_LOCAL_NED": (10.0, position_target_local_ned),
     "NAV_CONTROLLER_OUTPUT": (2.0, nav_controller_output),
+    "ORBIT_EXECUTION_STATUS": (2.0, orbit_execution_status),
 }
+STREAMS["BATTERY_STATUS"] = (1.0, battery_status)
 STREAMS.update(IMU_STREAMS)  # HIGHRES_IMU, SCALED_IMU, RAW_IMU (mavreact.vehicle.imu_streams)
 
 # messages a ground station may ask for once (MAV_CMD_REQUEST_MESSAGE)
