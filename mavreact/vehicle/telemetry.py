@@ -31,6 +31,11 @@ _SENSORS = (mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO | mavlink.MAV_SYS_STATUS_SENSO
             | mavlink.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL | mavlink.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL
             | mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS)
 
+# the bits the EKF's health decides (mavreact.estimation.health.EstimatorHealth.sensor_health_bits)
+_EKF_SENSOR_BITS = (mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO | mavlink.MAV_SYS_STATUS_SENSOR_3D_ACCEL
+                    | mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG | mavlink.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
+                    | mavlink.MAV_SYS_STATUS_SENSOR_GPS | mavlink.MAV_SYS_STATUS_AHRS)
+
 CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
                 | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
                 | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
@@ -84,6 +89,13 @@ def sys_status(src):
         voltage_mv = max(0, min(0xFFFE, int(round(battery.voltage_v * 1000))))
         current_ca = max(-1, min(32767, int(round(battery.current_a * 100))))
         remaining = max(0, min(100, int(round(battery.remaining * 100))))
+    est_health = getattr(getattr(src, "estimator", None), "health", None)
+    if est_health is not None:  # on the EKF: the sensors' and the estimate's own health bits
+        present |= mavlink.MAV_SYS_STATUS_AHRS
+        alive = health & _SENSORS
+        health = (health & ~_EKF_SENSOR_BITS) | (est_health.sensor_health_bits() if alive else 0)
+        if not est_health.position_valid:
+            health &= ~mavlink.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL
     return mavlink.MAVLink_sys_status_message(
         present | fence_present, present | fence_enabled, health, 0, voltage_mv, current_ca, remaining,
         drop_share_c_pct(r), u16(r.bad), u16(r.rx_bad), u16(r.rejected), u16(r.denied), u16(r.sim_bad), 0, 0, 0)
@@ -262,6 +274,16 @@ def autopilot_version(src):
                                                      0, 0, src.sysid, [0] * 18)
 
 
+def estimator_status(src):
+    """ESTIMATOR_STATUS of the EKF (None when the vehicle flies on ground truth)."""
+    est = getattr(src, "estimator", None)
+    health = getattr(est, "health", None)
+    if health is None or src.state is None:
+        return None
+    from mavreact.estimation.health import estimator_status_message
+    return estimator_status_message(src.state.time_usec, health)
+
+
 # name -> (default rate Hz, builder). Rates follow PX4's SITL "normal"/"onboard" profiles.
 STREAMS = {
     "HEARTBEAT": (1.0, heartbeat),
@@ -281,6 +303,7 @@ STREAMS = {
     "NAMED_VALUE_INT": (1.0, input_totals),
     "POSITION_TARGET_LOCAL_NED": (10.0, position_target_local_ned),
     "NAV_CONTROLLER_OUTPUT": (2.0, nav_controller_output),
+    "ESTIMATOR_STATUS": (1.0, estimator_status),
     "ORBIT_EXECUTION_STATUS": (2.0, orbit_execution_status),
 }
 STREAMS["BATTERY_STATUS"] = (1.0, battery_status)
