@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from .autopilot import LandedState
 from .modes import FlightMode
-from .plans import HoldPlan
+from .plans import Hold
 
 MAV_SEVERITY_CRITICAL, MAV_SEVERITY_WARNING, MAV_SEVERITY_INFO = 2, 4, 6
 
@@ -47,7 +47,7 @@ class PositionFailsafe:
                 self.triggered = True
                 delay = self.params["COM_FAIL_ACT_T"]
                 self.land_at_s = t_s + delay
-                ap._enter(FlightMode.HOLD, HoldPlan(ap._pos()))
+                ap._enter(FlightMode.HOLD, Hold(ap._pos()))
                 self.statustext(f"Failsafe: no global position (GPS lost): holding altitude, landing in "
                                 f"{delay:g} s", MAV_SEVERITY_CRITICAL)
         if self.land_at_s is not None and t_s >= self.land_at_s:
