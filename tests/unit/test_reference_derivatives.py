@@ -74,13 +74,13 @@ def test_that_mission_stages_pass_jerk_and_snap_on():
 
 
 def test_that_flight_mode_plans_pass_jerk_and_snap_on():
-    lim = plans.Limits(5.0, 3.0, 1.5, 3.0, 4.0)
+    lim = plans.Limits(cruise_speed_m_s=5.0, climb_speed_m_s=3.0, descent_speed_m_s=1.5, accel_m_s2=3.0, jerk_m_s3=4.0)
     seg_plan = plans.SegmentPlan([plans.segment((0.0, 0.0, 0.0), (0.0, 0.0, -10.0), 0.0, lim),
                                   plans.segment((0.0, 0.0, -10.0), (15.0, 0.0, -10.0), 10.0, lim)])
     _check(lambda t: seg_plan.sample(t, None)[2], lambda t: seg_plan.jerk_snap(t, None), [1.0, 3.0, 12.0])
     ret = plans.return_plan((5.0, 5.0, -10.0), (0.0, 0.0, 0.0), 0.0, 30.0, lim, 0.7)
     _check(lambda t: ret.sample(t, None)[2], lambda t: ret.jerk_snap(t, None), [1.0, 5.0])
-    for plan in (plans.HoldPlan((0.0, 0.0, -3.0)), OffboardPlan(), plans.LandPlan((0.0, 0.0, -3.0), 0.0, 0.7)):
+    for plan in (plans.Hold((0.0, 0.0, -3.0)), OffboardPlan(), plans.LandPlan((0.0, 0.0, -3.0), 0.0, 0.7)):
         assert plan.jerk_snap(1.0, None) == ((0.0,) * 3, (0.0,) * 3)
 
 
