@@ -40,7 +40,8 @@ def register(sub) -> None:
                         "Default: LOG_DIR/storage")
     p.add_argument("--flight-logs", metavar="DIR",
                    help="the vehicles' on-board flight logs (ULog, one per arming; what 'mavreact log' and MAVSDK's "
-                        "log_files download): DIR/vehicle-<sysid> (default: flight-logs/ in the --log-dir)")
+                        "log_files download): DIR/vehicle-<sysid> (default: log/ in each vehicle's --storage "
+                        "directory when --storage is given, else flight-logs/ in the --log-dir)")
     p.add_argument("--signing-key", metavar="FILE",
                    help="MAVLink 2 signing key for every controller (32 raw bytes, 64 hex digits or a passphrase "
                         "line): they sign what they send and refuse unsigned commands and writes")
@@ -157,6 +158,7 @@ def connection_help(args) -> str:
 
 
 def run(args) -> int:
+    import os
     import signal
     import sys
     import tempfile
@@ -170,8 +172,10 @@ def run(args) -> int:
     router_at = router_endpoint(args)
     log_dir = Path(args.log_dir) if args.log_dir else Path(tempfile.mkdtemp(prefix="mavreact-up-"))
     if not getattr(args, "flight_logs", None) or not getattr(args, "storage", None):
-        args.flight_logs = getattr(args, "flight_logs", None) or str(log_dir / "flight-logs")
-        args.storage = getattr(args, "storage", None) or str(log_dir / "storage")
+        user_storage = getattr(args, "storage", None)
+        if not getattr(args, "flight_logs", None) and not user_storage:
+            args.flight_logs = str(log_dir / "flight-logs")  # else beside the storage: <storage>/vehicle-<i>/log
+        args.storage = user_storage or str(log_dir / "storage")
         children = plan(args)
     launcher = Launcher(log_dir)
     router = launcher.add("router", router_argv(router_at), True) if router_at else None
@@ -185,8 +189,9 @@ def run(args) -> int:
     signal.signal(signal.SIGTERM, on_signal)
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGHUP, on_signal)  # a closed terminal stops the fleet too
+    onboard_logs = args.flight_logs or os.path.join(args.storage, "vehicle-<i>", "log")
     launcher.say(f"mavreact up: {args.vehicles} vehicle(s), speed {args.speed}, logs in {log_dir}, "
-                 f"on-board flight logs in {args.flight_logs}")
+                 f"on-board flight logs in {onboard_logs}")
     try:
         if router is not None:  # the controllers connect to it as they start: it must listen first
             launcher.start(router)
