@@ -152,10 +152,15 @@ def takeoff(item, count, home):
         return bad(item, 7, f"takeoff altitude {item.z:g} m must be above home (> 0)")
     if item.frame == FRAME_LOCAL_NED and item.z >= 0.0:
         return bad(item, 7, f"takeoff down {item.z:g} m must be above home (< 0 in NED)")
+    return None  # an AMSL altitude against home is a question of flying from there: ``takeoff_below_home``
+
+
+def takeoff_below_home(item: MissionItem, home: Home) -> str:
+    """"" or why an AMSL takeoff cannot be flown from ``home`` (at or below it)."""
     amsl = GLOBAL_FRAMES - RELATIVE_ALT_FRAMES - TERRAIN_FRAMES
-    if item.frame in amsl and home is not None and item.z <= home.alt_m:
-        return bad(item, 7, f"takeoff altitude {item.z:g} m AMSL must be above home ({home.alt_m:g} m)")
-    return None
+    if item.command == mavlink.MAV_CMD_NAV_TAKEOFF and item.frame in amsl and item.z <= home.alt_m:
+        return f"item {item.seq}: takeoff altitude {item.z:g} m AMSL must be above home ({home.alt_m:g} m)"
+    return ""
 
 
 def land(item, count, home):
@@ -267,6 +272,9 @@ def distance_from_home(items, home: Home, limit_m: float) -> str:
     """"" or why the mission is too far from ``home`` to fly (PX4's feasibility check)."""
     from . import geo
     for item in items:
+        below = takeoff_below_home(item, home)
+        if below:
+            return below
         if item.frame in GLOBAL_FRAMES and (item.x or item.y):
             d = geo.distance_from_home_m(item, home)
             if d > limit_m:

@@ -10,7 +10,7 @@ from mavreact.mission.items import (DO_CHANGE_SPEED, DO_JUMP, FRAME_GLOBAL, FRAM
                                     FRAME_LOCAL_NED, FRAME_MISSION, NAV_LAND, NAV_LOITER_TIME, NAV_LOITER_TURNS,
                                     NAV_RETURN_TO_LAUNCH, NAV_TAKEOFF, NAV_WAYPOINT, MissionItem)
 from mavreact.mission.validate import MissionResult as R
-from mavreact.mission.validate import result_name, validate_item, validate_mission
+from mavreact.mission.validate import flight_problem, result_name, validate_item, validate_mission
 from sitl.geodesy import Home
 
 HOME = Home(47.397742, 8.545594, 488.0)
@@ -45,7 +45,6 @@ def test_that_the_enum_matches_mavlinks_numbers():
     (wp(command=mavlink.MAV_CMD_NAV_ARC_WAYPOINT), R.UNSUPPORTED, "quadrotor"),
     (wp(command=mavlink.MAV_CMD_CONDITION_YAW, frame=FRAME_MISSION, param1=math.nan), R.INVALID_PARAM1, "NaN"),
     (wp(command=NAV_TAKEOFF, z=0.0), R.INVALID_PARAM7, "takeoff altitude"),
-    (wp(command=NAV_TAKEOFF, frame=FRAME_GLOBAL, z=480.0), R.INVALID_PARAM7, "above home"),
     (wp(command=NAV_TAKEOFF, frame=FRAME_LOCAL_NED, x=0.0, y=0.0, z=5.0), R.INVALID_PARAM7, "< 0 in NED"),
     (wp(command=NAV_LOITER_TURNS, param1=0.0, param3=10.0), R.INVALID_PARAM1, "turns"),
     (wp(command=NAV_LOITER_TURNS, param1=2.0, param3=0.0), R.INVALID_PARAM3, "radius"),
@@ -87,3 +86,12 @@ def test_that_a_mission_out_of_sequence_is_invalid_sequence():
     verdict = validate_mission(items, HOME)
     assert verdict.result is R.INVALID_SEQUENCE and "position 1" in verdict.reason
     assert validate_mission([wp(seq=0), wp(seq=1)], HOME).ok
+
+
+def test_that_distance_and_amsl_takeoff_are_checked_at_mission_start_not_on_upload():
+    far = wp(x=LAT + 1000000)  # 0.1 deg = 11 km north
+    low = wp(command=NAV_TAKEOFF, frame=FRAME_GLOBAL, z=480.0)  # AMSL, below home's 488 m
+    assert validate_item(far, count=1, home=HOME).ok and validate_item(low, count=1, home=HOME).ok  # stored, as PX4
+    assert "km from home" in flight_problem([far], HOME)
+    assert "above home" in flight_problem([low], HOME)
+    assert flight_problem([wp()], HOME) == ""

@@ -28,6 +28,7 @@ from mavreact.mission.items import (
     MissionItem,
 )
 
+from .checks import to_float32
 from .problems import Problems
 
 FENCE_VERSION = 2
@@ -109,7 +110,7 @@ def read_fence(doc: dict, problems: Problems) -> list[MissionItem]:
         if center is None:
             continue
         command = fi.FENCE_CIRCLE_INCLUSION if inclusion else fi.FENCE_CIRCLE_EXCLUSION
-        items.append(MissionItem(0, FRAME_GLOBAL, command, autocontinue=0, param1=float(radius), x=_e7(center[0]),
+        items.append(MissionItem(0, FRAME_GLOBAL, command, autocontinue=0, param1=to_float32(float(radius)), x=_e7(center[0]),
                                  y=_e7(center[1]), mission_type=MISSION_TYPE_FENCE))
     if "breachReturn" in fence:
         point = _latlon(fence["breachReturn"], "geoFence.breachReturn", problems, with_alt=True)
