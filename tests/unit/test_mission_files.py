@@ -252,3 +252,68 @@ def test_that_unknown_extensions_and_missing_files_are_user_errors(tmp_path):
         load_mission(tmp_path / "m.kml")
     with pytest.raises(UserError, match="cannot read"):
         load_mission(tmp_path / "absent.waypoints")
+
+
+def test_that_a_plan_written_without_a_home_reads_back_without_one(tmp_path):
+    path = tmp_path / "nohome.plan"
+    save_mission(path, samples.square(), None)
+    assert read_mission_file(path).home is None  # not 0 N 0 E
+
+
+def test_that_a_json_comment_is_named_as_a_comment():
+    with pytest.raises(MissionFileError) as info:
+        parse_mission('{\n  // QGroundControl plan\n  "fileType": "Plan"\n}', "plan")
+    assert "JSON allows no comments" in info.value.problems[0].what and info.value.problems[0].where.startswith("line 2")
+
+
+def test_that_plan_versions_are_checked_as_qgroundcontrol_checks_them():
+    good = json.loads(_plan([_simple(22, [0, 0, 0, None, 47.3977, 8.5456, 10])]))
+    for change, words in ((("version", 2), "newer than"), (("version", 0), "no longer supported"),
+                          (("fileType", "Mission2"), "QGroundControl plan has")):
+        doc = dict(good, **{change[0]: change[1]})
+        with pytest.raises(MissionFileError, match=words):
+            parse_mission(json.dumps(doc), "plan")
+    doc = json.loads(json.dumps(good))
+    doc["mission"]["version"] = 7
+    with pytest.raises(MissionFileError, match="mission version 2 only"):
+        parse_mission(json.dumps(doc), "plan")
+
+
+def test_that_a_survey_is_flown_from_its_generated_items_and_written_back_whole(tmp_path):
+    inner = [_simple(16, [0, 0, 0, None, 47.3978, 8.5457, 20], jump_id=2),
+             _simple(206, [25, 0, 1, 0, 0, 0, 0], frame=2, jump_id=3),
+             _simple(16, [0, 0, 0, None, 47.3979, 8.5458, 20], jump_id=4)]
+    survey = {"type": "ComplexItem", "complexItemType": "survey", "version": 5, "polygon": [[47.1, 8.1]],
+              "TransectStyleComplexItem": {"Items": inner, "version": 1}}
+    text = _plan([_simple(22, [0, 0, 0, None, 47.3977, 8.5456, 10], jump_id=1), survey,
+                  _simple(20, [0, 0, 0, 0, 0, 0, 0], frame=2, jump_id=5)])
+    mf = parse_mission(text, "plan")
+    assert [it.command for it in mf.items] == [22, 16, 206, 16, 20]
+    path = tmp_path / "survey.plan"
+    save_mission(path, mf.items, mf.home, mf.complex_items)
+    doc = json.loads(path.read_text())
+    assert [it["type"] for it in doc["mission"]["items"]] == ["SimpleItem", "ComplexItem", "SimpleItem"]
+    assert doc["mission"]["items"][1] == survey
+    assert same_items(read_mission_file(path).items, mf.items)
+
+
+def test_that_a_legacy_qgroundcontrol_mission_file_is_read(tmp_path):
+    legacy = {"fileType": "Mission", "version": 2, "groundStation": "QGroundControl",
+              "plannedHomePosition": {"coordinate": [47.397742, 8.545594, 488], "type": "missionItem"},
+              "items": [{"autoContinue": True, "command": 22, "coordinate": [47.3977, 8.5456, 10], "frame": 3,
+                         "id": 1, "param1": 0, "param2": 0, "param3": 0, "param4": 0, "type": "missionItem"},
+                        {"autoContinue": True, "command": 16, "coordinate": [47.3978, 8.5457, 10], "frame": 3,
+                         "id": 2, "param1": 3, "param2": 0, "param3": 0, "param4": 0, "type": "missionItem"},
+                        {"autoContinue": True, "command": 177, "coordinate": [0, 0, 0], "frame": 2,
+                         "id": 3, "param1": 2, "param2": 1, "param3": 0, "param4": 0, "type": "missionItem"}]}
+    path = tmp_path / "old.mission"
+    path.write_text(json.dumps(legacy))
+    mf = read_mission_file(path)
+    assert mf.home == HOME and [it.command for it in mf.items] == [22, 16, 177]
+    assert mf.items[1].param1 == 3.0 and mf.items[2].param1 == 1.0  # id 2 is mission item 1
+
+
+def test_that_more_items_than_mavlink_can_count_are_refused_when_read():
+    rows = [f"{k}\t0\t3\t16\t0\t0\t0\t0\t47.39\t8.54\t10\t1" for k in range(1, 65537)]
+    with pytest.raises(MissionFileError, match="more than MAVLink's 65535"):
+        parse_mission(_wpl(HOME_ROW, *rows), "waypoints")
