@@ -127,4 +127,5 @@ def controller_argv(spec: VehicleSpec, python: str = sys.executable, extra: Sequ
     own = ["--estimator", estimator] + (["--estimator-csv", str(spec.estimator_csv)] if estimator == "ekf" else [])
     return [python, "-m", "mavreact", "controller", "--instance", str(spec.instance), _home_option(spec.home),
             "--law-csv", str(spec.law_csv), "--captures-csv", str(spec.captures_csv),
-            "--events-csv", str(spec.events_csv), "--log-dir", str(spec.log_dir), *own, *extra]
+            "--events-csv", str(spec.events_csv), "--log-dir", str(spec.log_dir),
+            "--storage", str(spec.directory / "storage"), *own, *extra]

@@ -118,6 +118,13 @@ class Autopilot:
             self._hold_here()
             self.statustext("took over a vehicle in flight: holding", 4)
 
+    def take_over_in_air(self) -> None:
+        """Armed and in the air, holding here (a restart whose storage says the flight goes on)."""
+        self.armed = True
+        self.landed = LandedState.IN_AIR
+        self.heading = self._yaw_hold()
+        self._hold_here()
+
     def on_new_simulation(self, state) -> None:
         """The simulator restarted under the controller (``sim_watch``): forget the old flight
         (disarmed, hold, no plan, no offboard stream) and start as on a first state (a new home

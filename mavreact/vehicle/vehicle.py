@@ -145,6 +145,7 @@ class Vehicle:
         self._last_ground_perf = 0.0  # perf_counter of the last serve_ground
         self._heartbeat_status = None  # (mode, armed) of the last timer tick
         self.law_log = None  # law_log.LawLog when --law-csv is given
+        self.persistence = None  # persistence.Persistence when --storage is given
         self.estimator_log = None  # estimation.log.EstimatorLog when --estimator-csv is given
         self._setpoint_started = False
         self._last_state_usec: int | None = None  # sim time and position of the last state (new simulation?)
@@ -213,7 +214,12 @@ class Vehicle:
     def write_allowed(self, msg, link) -> bool:
         """May ``msg`` change the vehicle's state? Always, unless signing is on: then only a
         frame with a good, fresh signature. A refusal is counted once per message."""
-        if self.write_filter is None or self.write_filter(msg, link):
+        if self.write_filter is None:
+            return True
+        if self.write_filter(msg, link):
+            if self.persistence is not None and not getattr(msg, "_mavreact_stored", False):
+                msg._mavreact_stored = True
+                self.persistence.signed_write()  # its timestamp is stored before it acts
             return True
         if not getattr(msg, "_mavreact_denied", False):
             msg._mavreact_denied = True
@@ -273,6 +279,11 @@ class Vehicle:
         if t0 is None:
             t0 = time.perf_counter()
         self._last_step_perf = t0
+        if self._last_state_usec is not None and msg.time_usec < self._last_state_usec and \
+                self.estimator.kind != "truth":
+            # a new simulation (sim_watch): the EKF starts again rather than fuse the new vehicle with the old
+            from mavreact.estimation.estimator import EkfEstimator
+            self.estimator = EkfEstimator(self.origin, self.params)
         try:
             state = self.estimator.update(msg, odometry)
         except (ValueError, OverflowError):
@@ -287,6 +298,7 @@ class Vehicle:
         self._last_state_usec, self._last_pos_ned_m = msg.time_usec, state.pos_ned_m
         if why is not None:
             self._on_new_simulation(state, why)
+        first = not self._ever_state
         self._ever_state = True
         if self.fly_setpoint is not None and not self._setpoint_started:
             check = getattr(ap, "preflight_check", None)
@@ -295,6 +307,10 @@ class Vehicle:
                 ap.state = state
                 ap.home_ned_m = tuple(state.pos_ned_m)
                 ap.fly_setpoint(self.fly_setpoint)
+        elif first and self.persistence is not None:  # a restart under a flying vehicle takes its flight back
+            ap.state = state
+            ap.on_first_state(state)
+            self.persistence.resume_in_air(state)
         if self.position_failsafe is not None:
             self.position_failsafe.step(state.t_s, self.estimator.health)
         ref = ap.step(state)
@@ -423,6 +439,8 @@ class Vehicle:
         self.payload.tick(now)
         self.autopilot.tick_wall(now)
         self.failsafe.tick(now)
+        if self.persistence is not None:
+            self.persistence.tick(now)
         self.services.tick(now)
         self._report_bad_input(now)
         if self.sim.connected and self._ever_state and not self.sim_alive():
@@ -533,6 +551,9 @@ class Vehicle:
     def close(self) -> None:
         """Close the sim link, every ground link and the law log (once; later calls do nothing)."""
         self.sim.close()
+        if self.persistence is not None:
+            self.persistence.close()  # the last signing timestamps, as the spec asks at shutdown
+            self.persistence = None
         if self.law_log is not None:
             self.law_log.close()
         if self.estimator_log is not None:
