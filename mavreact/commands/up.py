@@ -34,9 +34,14 @@ def register(sub) -> None:
                    help="keep the vehicles off the zenoh bus (UDP links only; no router started)")
     p.add_argument("--bus", action="store_true", help=argparse.SUPPRESS)  # the default now; kept for old scripts
     p.add_argument("--log-dir", metavar="DIR", help="children's logs (default a new temporary directory)")
+    p.add_argument("--storage", metavar="DIR",
+                   help="persistent storage of the vehicles: DIR/vehicle-<instance> each (missions, home, parameters, "
+                        "signing timestamps, current item; a restarted controller takes its flight back). "
+                        "Default: LOG_DIR/storage")
     p.add_argument("--flight-logs", metavar="DIR",
                    help="the vehicles' on-board flight logs (ULog, one per arming; what 'mavreact log' and MAVSDK's "
-                        "log_files download): DIR/vehicle-<sysid> (default: flight-logs/ in the --log-dir)")
+                        "log_files download): DIR/vehicle-<sysid> (default: log/ in each vehicle's --storage "
+                        "directory when --storage is given, else flight-logs/ in the --log-dir)")
     p.add_argument("--signing-key", metavar="FILE",
                    help="MAVLink 2 signing key for every controller (32 raw bytes, 64 hex digits or a passphrase "
                         "line): they sign what they send and refuse unsigned commands and writes")
@@ -95,6 +100,8 @@ def plan(args) -> list[tuple[str, list[str], bool, int]]:
             if getattr(args, "flight_logs", None):
                 from mavreact.vehicle.vehicle import sysid_for_instance
                 onboard = ["--log-dir", os.path.join(os.path.abspath(args.flight_logs), f"vehicle-{sysid_for_instance(i)}")]
+            if getattr(args, "storage", None):
+                onboard += ["--storage", os.path.join(os.path.abspath(args.storage), f"vehicle-{i}")]
             if args.airframe:
                 onboard += ["--airframe", os.path.abspath(args.airframe)]
             ctls.append(py + ["controller", "--instance", str(i),
@@ -151,6 +158,7 @@ def connection_help(args) -> str:
 
 
 def run(args) -> int:
+    import os
     import signal
     import sys
     import tempfile
@@ -163,8 +171,11 @@ def run(args) -> int:
     children = plan(args)
     router_at = router_endpoint(args)
     log_dir = Path(args.log_dir) if args.log_dir else Path(tempfile.mkdtemp(prefix="mavreact-up-"))
-    if not getattr(args, "flight_logs", None):
-        args.flight_logs = str(log_dir / "flight-logs")
+    if not getattr(args, "flight_logs", None) or not getattr(args, "storage", None):
+        user_storage = getattr(args, "storage", None)
+        if not getattr(args, "flight_logs", None) and not user_storage:
+            args.flight_logs = str(log_dir / "flight-logs")  # else beside the storage: <storage>/vehicle-<i>/log
+        args.storage = user_storage or str(log_dir / "storage")
         children = plan(args)
     launcher = Launcher(log_dir)
     router = launcher.add("router", router_argv(router_at), True) if router_at else None
@@ -178,8 +189,9 @@ def run(args) -> int:
     signal.signal(signal.SIGTERM, on_signal)
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGHUP, on_signal)  # a closed terminal stops the fleet too
+    onboard_logs = args.flight_logs or os.path.join(args.storage, "vehicle-<i>", "log")
     launcher.say(f"mavreact up: {args.vehicles} vehicle(s), speed {args.speed}, logs in {log_dir}, "
-                 f"on-board flight logs in {args.flight_logs}")
+                 f"on-board flight logs in {onboard_logs}")
     try:
         if router is not None:  # the controllers connect to it as they start: it must listen first
             launcher.start(router)

@@ -135,27 +135,32 @@ def test_that_set_rate_imu_200_gives_highres_imu_at_200_hz_with_the_resting_spec
 
     from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
 
-    async def flow(system):
-        telemetry = TelemetryAsync(system)
-        await telemetry.set_rate_imu(200.0)
-        await telemetry.set_rate_scaled_imu(20.0)
-        await telemetry.set_rate_raw_imu(20.0)
+    async def rate_of(telemetry, hz: float, n: int) -> tuple[float, list]:
+        await telemetry.set_rate_imu(hz)
         samples = []
         async for imu in telemetry.subscribe_imu():
             samples.append((time.monotonic(), imu))
-            if len(samples) >= 300:
+            if len(samples) >= n:
                 break
+        window = [t for t, _ in samples[n // 3:]]  # after the rate change has taken effect
+        return (len(window) - 1) / (window[-1] - window[0]), samples
+
+    async def flow(system):
+        telemetry = TelemetryAsync(system)
+        slow, _ = await rate_of(telemetry, 20.0, 30)
+        fast, samples = await rate_of(telemetry, 200.0, 300)
+        await telemetry.set_rate_scaled_imu(20.0)
+        await telemetry.set_rate_raw_imu(20.0)
         scaled = await anext(aiter(telemetry.subscribe_scaled_imu()))
         raw = await anext(aiter(telemetry.subscribe_raw_imu()))
         await telemetry.set_rate_imu(50.0)
-        return samples, scaled, raw
+        return slow, fast, samples, scaled, raw
 
-    samples, scaled, raw = run_flow(vehicle[0], flow)
-    window = [t for t, _ in samples[100:]]  # after the rate change has taken effect
-    rate_hz = (len(window) - 1) / (window[-1] - window[0])
-    # 200 Hz of wall time (the vehicle runs at --speed max): never faster than asked, and well
-    # above the 50 Hz default even on a loaded machine
-    assert 100.0 < rate_hz < 230.0, rate_hz
+    slow, fast, samples, scaled, raw = run_flow(vehicle[0], flow)
+    # rates of wall time (the vehicle runs at --speed max): 20 Hz and 200 Hz as asked, never
+    # faster; on a loaded machine the 200 Hz stream may fall short, but stays far above 20 Hz
+    assert 15.0 < slow < 23.0, slow
+    assert 4 * slow < fast < 230.0, (slow, fast)
     stamps = [imu.timestamp_us for _, imu in samples]
     assert len(set(stamps)) == len(stamps)  # each sample once, never a copy
     imu = samples[-1][1]
@@ -356,3 +361,60 @@ def test_that_the_battery_reads_a_charged_pack_and_its_critical_level_returns_an
     assert FlightMode.RETURN_TO_LAUNCH in modes, modes
     assert any(t.startswith("Critical battery level! executing RTL") for t in texts), texts
     assert last.remaining_percent == 6 and last.voltage_v < first.voltage_v
+
+
+def test_that_with_realistic_sensors_the_calibrations_find_the_simulated_biases(processes, tmp_path):
+    """The simulator's realistic IMU (``--sensors realistic``: turn-on biases drawn from the seed,
+    a magnetometer hard iron): the gyro calibration finds the gyro's turn-on bias, the
+    accelerometer's six sides its offsets, the magnetometer's turns its hard iron, each against
+    the simulator's own error model rebuilt here from the same seed. The airframe's accelerometer
+    bias random walk is turned off for this test: at --speed max the six sides take minutes of
+    sim time, over which the walk (0.07 m/s^2 stationary) would move the bias being measured."""
+    from mavsdk.asyncio.plugins.calibration import CalibrationAsync
+    from mavsdk.asyncio.plugins.param import ParamAsync
+
+    from sitl.airframe import DEFAULT_AIRFRAME, load_airframe
+    from sitl.rig import SIDE_ATTITUDE_DEG, SIDE_AXIS
+    from sitl.sensor_models import RealisticSensors
+    seed = 7
+    airframe = tmp_path / "steady_imu.toml"
+    airframe.write_text(DEFAULT_AIRFRAME.read_text().replace("accel_bias_random_walk_m_s3_rt_hz = 6.0e-3",
+                                                             "accel_bias_random_walk_m_s3_rt_hz = 0.0"))
+    i = allocate_instance(1)
+    processes.mavreact("sitl", "--instance", str(i), "--speed", "max", "--sensors", "realistic", "--seed", str(seed),
+                       "--airframe", str(airframe))
+    processes.mavreact("controller", "--instance", str(i), "--gcs", f"127.0.0.1:{18570 + i},127.0.0.1:{free_udp_port()}")
+    spec = load_airframe(airframe).sensors
+    assert spec.accel_bias_random_walk_m_s3_rt_hz == 0.0
+    truth = RealisticSensors(spec, 0.004, seed)
+    detected = []
+
+    def hands(turn: bool):
+        def on_instruction(text: str):
+            if text.startswith("pending:"):
+                _rig(i, "hold {:g} {:g} {:g}".format(*SIDE_ATTITUDE_DEG[text.split()[1]]))
+            elif text.endswith("orientation detected"):
+                detected.append(text.split()[0])
+            elif turn and text.startswith("Rotate vehicle"):
+                rates = [0.0, 0.0, 0.0]
+                rates[SIDE_AXIS[detected[-1]]] = 360.0
+                _rig(i, "turn {:g} {:g} {:g}".format(*rates))
+        return on_instruction
+
+    async def flow(system):
+        cal, param = CalibrationAsync(system), ParamAsync(system)
+        await _calibrate(cal.calibrate_gyro())
+        gyro = [await param.get_param_float(f"CAL_GYRO0_{a}OFF") for a in "XYZ"]
+        await _calibrate(cal.calibrate_accelerometer(), hands(False))
+        acc = [await param.get_param_float(f"CAL_ACC0_{a}OFF") for a in "XYZ"]
+        await _calibrate(cal.calibrate_magnetometer(), hands(True))
+        mag = [await param.get_param_float(f"CAL_MAG0_{a}OFF") for a in "XYZ"]
+        _rig(i, "release")
+        return gyro, acc, mag
+
+    gyro, acc, mag = run_flow(i, flow, timeout_s=150.0)
+    assert gyro == pytest.approx(truth.gyro_turn_on, abs=5e-4)  # sigma 0.0087 rad/s: found to 6 %
+    assert max(abs(b) for b in truth.accel_turn_on) > 0.05  # a bias worth finding (sigma 0.196 m/s^2)
+    assert acc == pytest.approx(truth.accel_turn_on, abs=0.01)
+    hard_iron = (spec.mag_hard_iron_x_gauss, spec.mag_hard_iron_y_gauss, spec.mag_hard_iron_z_gauss)
+    assert mag == pytest.approx(hard_iron, abs=5e-4)

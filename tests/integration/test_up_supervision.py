@@ -8,6 +8,7 @@ import math
 import os
 import signal
 import socket
+import time
 
 import pytest
 from conftest import allocate_instance, free_udp_port
@@ -22,9 +23,19 @@ HOME_E7 = (473977420, 85455940)
 pytestmark = pytest.mark.integration
 
 
+def arm_when_ready(c, timeout_s: float = 40.0) -> None:
+    """Arm once the pre-arm checks pass (``up`` flies on the EKF, which needs a few seconds)."""
+    end = time.monotonic() + timeout_s
+    while c.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1) != M.MAV_RESULT_ACCEPTED:
+        assert time.monotonic() < end, "the vehicle never became ready to arm"
+        time.sleep(0.5)
+
+
 def test_that_a_simulator_killed_in_flight_is_restarted_and_nothing_flies_away(processes, tmp_path):
     i = allocate_instance(1)
+    # on the simulator's truth: on the EKF a restarted controller aligns first, motors off (see the README)
     up = processes.mavreact("up", "--speed", "2", "--instance", str(i), "--gcs-port", str(free_udp_port()),
+                            "--estimator", "truth", "--sensors", "ideal",
                             "--log-dir", str(tmp_path / "logs"), "--no-bus")
     _wait_log(processes, up, r"Ctrl-C stops everything")
     c = Client(i)
@@ -34,7 +45,7 @@ def test_that_a_simulator_killed_in_flight_is_restarted_and_nothing_flies_away(p
                  MissionItem(1, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, NAV_WAYPOINT, param1=30.0,
                              x=HOME_E7[0] + 2000, y=HOME_E7[1], z=6.0)]
         assert upload_items(c, items) == M.MAV_MISSION_ACCEPTED
-        assert c.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1) == M.MAV_RESULT_ACCEPTED
+        arm_when_ready(c)
         assert c.command(M.MAV_CMD_MISSION_START) == M.MAV_RESULT_ACCEPTED
         c.wait_type("LOCAL_POSITION_NED", 60, lambda m: m.z < -4.0 and m.x > 2.0)  # climbing out, on its way
         sitl_pid = _pids(processes.log(up))[f"sitl {i}"]

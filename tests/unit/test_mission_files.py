@@ -87,7 +87,7 @@ def test_that_a_broken_file_lists_every_problem_at_once_with_its_line(tmp_path):
         "5\t0\t3\t16\t0\t0\t0\t0\t91.5\t8.54\t10\t1",                          # line 7: latitude range
         "6\t0\t3\t16\t0\t0\t0\t0\t47.39\t-200\t10\t1",                         # line 8: longitude range
         "7\t0\t4\t16\t0\t0\t0\t0\t47.39\t8.54\t10\t1",                         # line 9: frame 4 (LOCAL_ENU)
-        "8\t0\t3\t183\t0\t0\t0\t0\t47.39\t8.54\t10\t1",                        # line 10: DO_SET_SERVO
+        "8\t0\t3\t216\t0\t0\t0\t0\t47.39\t8.54\t10\t1",                        # line 10: DO_SPRAYER
         "10\t0\t3\t16\t0\t0\t0\t0\t47.39\t8.54\t10\t1",                        # line 11: 9 is missing
     )
     path = tmp_path / "broken.waypoints"
@@ -105,7 +105,7 @@ def test_that_a_broken_file_lists_every_problem_at_once_with_its_line(tmp_path):
     assert message.startswith(f"{path}: ") and "nothing was loaded" in message
     for where, _ in expected:
         assert f"  {where}" in message
-    assert "LOCAL_ENU" in message and "DO_SET_SERVO" in message and "where 9 was expected" in message
+    assert "LOCAL_ENU" in message and "216 DO_SPRAYER, ArduPilot only" in message and "where 9 was expected" in message
 
 
 def test_that_a_file_without_the_header_is_refused_on_line_1():
@@ -114,12 +114,13 @@ def test_that_a_file_without_the_header_is_refused_on_line_1():
     assert info.value.problems[0].where == "line 1" and "QGC WPL 110" in info.value.problems[0].what
 
 
-def test_that_nan_is_allowed_only_as_a_yaw():
-    ok = parse_mission(_wpl(HOME_ROW, "1\t0\t3\t16\t0\t0\t0\tnan\t47.39\t8.54\t10\t1"), "waypoints")
-    assert math.isnan(ok.items[0].param4)
+def test_that_nan_is_allowed_as_a_yaw_and_in_unused_params_but_not_in_a_used_one():
+    ok = parse_mission(_wpl(HOME_ROW, "1\t0\t3\t16\t0\t0\t0\tnan\t47.39\t8.54\t10\t1",
+                            "2\t0\t3\t18\t1\t0\t10\tnan\t47.39\t8.54\t10\t1"), "waypoints")
+    assert math.isnan(ok.items[0].param4) and math.isnan(ok.items[1].param4)  # LOITER_TURNS reads no param4
     with pytest.raises(MissionFileError) as info:
-        parse_mission(_wpl(HOME_ROW, "1\t0\t3\t18\t1\t0\t10\tnan\t47.39\t8.54\t10\t1"), "waypoints")
-    assert info.value.problems[0].where == "line 3 column 8 (param4)"
+        parse_mission(_wpl(HOME_ROW, "1\t0\t3\t18\tnan\tnan\tnan\tnan\t47.39\t8.54\t10\t1"), "waypoints")
+    assert [p.where for p in info.value.problems] == ["line 3 column 5 (param1)"]  # one reason per item
 
 
 def test_that_do_jump_to_a_missing_item_is_a_problem():
@@ -199,7 +200,7 @@ def test_that_a_complex_plan_item_is_refused_with_a_message_saying_so():
     with pytest.raises(MissionFileError) as info:
         parse_mission(text, "plan", "survey.plan")
     assert info.value.problems[0].where == "mission.items[1]"
-    assert "complex item 'survey'" in str(info.value) and "not supported" in str(info.value)
+    assert "complex item 'survey'" in str(info.value) and "holds no generated mission items" in str(info.value)
 
 
 def test_that_plan_problems_are_all_listed_with_json_paths():
@@ -257,3 +258,68 @@ def test_that_unknown_extensions_and_missing_files_are_user_errors(tmp_path):
         load_mission(tmp_path / "m.kml")
     with pytest.raises(UserError, match="cannot read"):
         load_mission(tmp_path / "absent.waypoints")
+
+
+def test_that_a_plan_written_without_a_home_reads_back_without_one(tmp_path):
+    path = tmp_path / "nohome.plan"
+    save_mission(path, samples.square(), None)
+    assert read_mission_file(path).home is None  # not 0 N 0 E
+
+
+def test_that_a_json_comment_is_named_as_a_comment():
+    with pytest.raises(MissionFileError) as info:
+        parse_mission('{\n  // QGroundControl plan\n  "fileType": "Plan"\n}', "plan")
+    assert "JSON allows no comments" in info.value.problems[0].what and info.value.problems[0].where.startswith("line 2")
+
+
+def test_that_plan_versions_are_checked_as_qgroundcontrol_checks_them():
+    good = json.loads(_plan([_simple(22, [0, 0, 0, None, 47.3977, 8.5456, 10])]))
+    for change, words in ((("version", 2), "newer than"), (("version", 0), "no longer supported"),
+                          (("fileType", "Mission2"), "QGroundControl plan has")):
+        doc = dict(good, **{change[0]: change[1]})
+        with pytest.raises(MissionFileError, match=words):
+            parse_mission(json.dumps(doc), "plan")
+    doc = json.loads(json.dumps(good))
+    doc["mission"]["version"] = 7
+    with pytest.raises(MissionFileError, match="mission version 2 only"):
+        parse_mission(json.dumps(doc), "plan")
+
+
+def test_that_a_survey_is_flown_from_its_generated_items_and_written_back_whole(tmp_path):
+    inner = [_simple(16, [0, 0, 0, None, 47.3978, 8.5457, 20], jump_id=2),
+             _simple(206, [25, 0, 1, 0, 0, 0, 0], frame=2, jump_id=3),
+             _simple(16, [0, 0, 0, None, 47.3979, 8.5458, 20], jump_id=4)]
+    survey = {"type": "ComplexItem", "complexItemType": "survey", "version": 5, "polygon": [[47.1, 8.1]],
+              "TransectStyleComplexItem": {"Items": inner, "version": 1}}
+    text = _plan([_simple(22, [0, 0, 0, None, 47.3977, 8.5456, 10], jump_id=1), survey,
+                  _simple(20, [0, 0, 0, 0, 0, 0, 0], frame=2, jump_id=5)])
+    mf = parse_mission(text, "plan")
+    assert [it.command for it in mf.items] == [22, 16, 206, 16, 20]
+    path = tmp_path / "survey.plan"
+    save_mission(path, mf.items, mf.home, mf.complex_items)
+    doc = json.loads(path.read_text())
+    assert [it["type"] for it in doc["mission"]["items"]] == ["SimpleItem", "ComplexItem", "SimpleItem"]
+    assert doc["mission"]["items"][1] == survey
+    assert same_items(read_mission_file(path).items, mf.items)
+
+
+def test_that_a_legacy_qgroundcontrol_mission_file_is_read(tmp_path):
+    legacy = {"fileType": "Mission", "version": 2, "groundStation": "QGroundControl",
+              "plannedHomePosition": {"coordinate": [47.397742, 8.545594, 488], "type": "missionItem"},
+              "items": [{"autoContinue": True, "command": 22, "coordinate": [47.3977, 8.5456, 10], "frame": 3,
+                         "id": 1, "param1": 0, "param2": 0, "param3": 0, "param4": 0, "type": "missionItem"},
+                        {"autoContinue": True, "command": 16, "coordinate": [47.3978, 8.5457, 10], "frame": 3,
+                         "id": 2, "param1": 3, "param2": 0, "param3": 0, "param4": 0, "type": "missionItem"},
+                        {"autoContinue": True, "command": 177, "coordinate": [0, 0, 0], "frame": 2,
+                         "id": 3, "param1": 2, "param2": 1, "param3": 0, "param4": 0, "type": "missionItem"}]}
+    path = tmp_path / "old.mission"
+    path.write_text(json.dumps(legacy))
+    mf = read_mission_file(path)
+    assert mf.home == HOME and [it.command for it in mf.items] == [22, 16, 177]
+    assert mf.items[1].param1 == 3.0 and mf.items[2].param1 == 1.0  # id 2 is mission item 1
+
+
+def test_that_more_items_than_mavlink_can_count_are_refused_when_read():
+    rows = [f"{k}\t0\t3\t16\t0\t0\t0\t0\t47.39\t8.54\t10\t1" for k in range(1, 65537)]
+    with pytest.raises(MissionFileError, match="more than MAVLink's 65535"):
+        parse_mission(_wpl(HOME_ROW, *rows), "waypoints")

@@ -112,7 +112,7 @@ def test_that_clear_takes_one_type_or_all(svc):
      "is not one of them"),
     (lambda f: f + [circle(4, radius=0.0)], R.INVALID_PARAM1, "radius"),
     (lambda f: f[:1] + [f[1].replace(command=16)] + f[2:], R.UNSUPPORTED, "not a fence item"),
-    (lambda f: [f[0].replace(frame=LOCAL_ENU)] + f[1:], R.UNSUPPORTED_FRAME, "global frame"),
+    (lambda f: [f[0].replace(frame=LOCAL_ENU, x=1.0, y=1.0)] + f[1:], R.UNSUPPORTED_FRAME, "global frame"),
 ])
 def test_that_a_bad_fence_is_refused_and_the_old_one_kept(svc, bad, result, words):
     service, ctx, gcs = svc

@@ -22,7 +22,7 @@ from mavreact.mission.items import (
     MissionItem,
 )
 from mavreact.mission.validate import MissionResult as R
-from mavreact.mission.validate import result_name, validate_item, validate_mission
+from mavreact.mission.validate import flight_problem, result_name, validate_item, validate_mission
 from sitl.geodesy import Home
 
 HOME = Home(47.397742, 8.545594, 488.0)
@@ -49,13 +49,14 @@ def test_that_the_enum_matches_mavlinks_numbers():
     (wp(x=910000000), R.INVALID_PARAM5, "latitude"),
     (wp(y=-1810000000), R.INVALID_PARAM6, "longitude"),
     (wp(z=math.nan), R.INVALID_PARAM7, "altitude"),
-    (wp(x=0, y=0), R.INVALID_PARAM5, "0, 0"),
-    (wp(x=LAT + 1000000), R.INVALID_PARAM5, "km from home"),  # 0.1 deg = 11 km
     (wp(frame=FRAME_MISSION), R.UNSUPPORTED_FRAME, "frame 2"),
     (wp(frame=9), R.UNSUPPORTED_FRAME, "frame 9"),
-    (wp(command=mavlink.MAV_CMD_NAV_SPLINE_WAYPOINT), R.UNSUPPORTED, "NAV_SPLINE_WAYPOINT"),
+    (wp(command=216, frame=FRAME_MISSION), R.UNSUPPORTED, "216 DO_SPRAYER, ArduPilot only"),
+    (wp(command=mavlink.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION), R.UNSUPPORTED, "geofence"),
+    (wp(command=mavlink.MAV_CMD_DO_VTOL_TRANSITION, frame=FRAME_MISSION, param1=4.0), R.INVALID_PARAM1, "quadrotor"),
+    (wp(command=mavlink.MAV_CMD_NAV_ARC_WAYPOINT), R.UNSUPPORTED, "quadrotor"),
+    (wp(command=mavlink.MAV_CMD_CONDITION_YAW, frame=FRAME_MISSION, param1=math.nan), R.INVALID_PARAM1, "NaN"),
     (wp(command=NAV_TAKEOFF, z=0.0), R.INVALID_PARAM7, "takeoff altitude"),
-    (wp(command=NAV_TAKEOFF, frame=FRAME_GLOBAL, z=480.0), R.INVALID_PARAM7, "above home"),
     (wp(command=NAV_TAKEOFF, frame=FRAME_LOCAL_NED, x=0.0, y=0.0, z=5.0), R.INVALID_PARAM7, "< 0 in NED"),
     (wp(command=NAV_LOITER_TURNS, param1=0.0, param3=10.0), R.INVALID_PARAM1, "turns"),
     (wp(command=NAV_LOITER_TURNS, param1=2.0, param3=0.0), R.INVALID_PARAM3, "radius"),
@@ -97,3 +98,12 @@ def test_that_a_mission_out_of_sequence_is_invalid_sequence():
     verdict = validate_mission(items, HOME)
     assert verdict.result is R.INVALID_SEQUENCE and "position 1" in verdict.reason
     assert validate_mission([wp(seq=0), wp(seq=1)], HOME).ok
+
+
+def test_that_distance_and_amsl_takeoff_are_checked_at_mission_start_not_on_upload():
+    far = wp(x=LAT + 1000000)  # 0.1 deg = 11 km north
+    low = wp(command=NAV_TAKEOFF, frame=FRAME_GLOBAL, z=480.0)  # AMSL, below home's 488 m
+    assert validate_item(far, count=1, home=HOME).ok and validate_item(low, count=1, home=HOME).ok  # stored, as PX4
+    assert "km from home" in flight_problem([far], HOME)
+    assert "above home" in flight_problem([low], HOME)
+    assert flight_problem([wp()], HOME) == ""
