@@ -12,10 +12,12 @@ import math
 import sys
 from pathlib import Path
 
+from .contract import SIM_HOST, SIM_PORT_BASE
+
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--instance", type=int, default=0, metavar="I",
-                   help="vehicle instance: listens on TCP 127.0.0.1:4560+I, MAVLink sysid 1+I (default 0)")
+                   help=f"vehicle instance: listens on TCP {SIM_HOST}:{SIM_PORT_BASE}+I, MAVLink sysid 1+I (default 0)")
     p.add_argument("--airframe", metavar="FILE", default=None,
                    help="airframe TOML file (default: the paper's quadrotor, sitl/airframes/paper_quad.toml)")
     p.add_argument("--rate", type=float, default=250.0, metavar="HZ", help="exchange (lockstep) rate (default 250)")

@@ -16,6 +16,7 @@ from pathlib import Path
 
 from .airframe import Airframe, load_airframe
 from .canopy import canopy_open, steps_under_canopy
+from .contract import MAX_INSTANCE, sim_port, vehicle_sysid
 from .fastpath import motors_steps
 from .geodesy import DEFAULT_HOME, Home
 from .local_geodetic import LocalGeodetic
@@ -55,13 +56,12 @@ class SitlConfig:
 
     @property
     def port(self) -> int:
-        return 4560 + self.instance
+        return sim_port(self.instance)
 
     @property
     def sysid(self) -> int:
-        """``1 + instance`` (the contract) for instances 0..254; a MAVLink sysid is one byte, so
-        higher instances (test runs use 200..2000) wrap: ``1 + instance % 255``."""
-        return 1 + self.instance % 255
+        """The contract's sysid of this instance (:func:`sitl.contract.vehicle_sysid`)."""
+        return vehicle_sysid(self.instance)
 
     @property
     def period_us(self) -> int:
@@ -72,8 +72,8 @@ class SitlConfig:
         return round(self.physics_rate_hz / self.rate_hz)
 
     def __post_init__(self) -> None:
-        if not 0 <= self.instance <= 65535 - 4560:
-            raise ValueError(f"--instance: must be in 0..{65535 - 4560}, got {self.instance}")
+        if not 0 <= self.instance <= MAX_INSTANCE:
+            raise ValueError(f"--instance: must be in 0..{MAX_INSTANCE}, got {self.instance}")
         for name, hz in (("--rate", self.rate_hz), ("--physics-rate", self.physics_rate_hz)):
             if not (math.isfinite(hz) and hz > 0):
                 raise ValueError(f"{name}: must be a positive number of Hz, got {hz}")

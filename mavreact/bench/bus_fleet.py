@@ -31,6 +31,8 @@ import termios
 import time
 from pathlib import Path
 
+from mavreact.contract import LOCALHOST, gcs_port, vehicle_sysid
+
 from .bus import EXCHANGE_HZ, LATE_LIMIT, _free_instances, _spawn, _stop, _wait_line
 from .fleet_metrics import cpu_bound, cpu_s, late_fraction, machine_busy_s, median
 
@@ -153,7 +155,7 @@ def fly_fleet(endpoint: str, tmp: Path, n: int, window_s: float, router_pid: int
             for j, k in enumerate(block):
                 i = base + k
                 argv += (["--and"] if j else []) + [
-                    "--instance", str(i), "--zenoh", endpoint, "--gcs", f"127.0.0.1:{18570 + i}", "--api", "none",
+                    "--instance", str(i), "--zenoh", endpoint, "--gcs", f"{LOCALHOST}:{gcs_port(i)}", "--api", "none",
                     "--fly-setpoint", f"1,{SPACING_M * k + 1:g},-2", "--timing", str(timing[k])]
             procs.append(_spawn(argv, tmp / f"controller{gi}.log"))
         for gi, (_, block) in enumerate(groups):
@@ -167,7 +169,7 @@ def fly_fleet(endpoint: str, tmp: Path, n: int, window_s: float, router_pid: int
         if nice:  # the vehicles and the router; the dashboard is an ordinary user program
             for pid in [p.pid for p in procs[:2 * g]] + [router_pid]:
                 os.setpriority(os.PRIO_PROCESS, pid, nice)
-        screen = _Screen(master, [1 + (base + k) % 255 for k in range(n)])
+        screen = _Screen(master, [vehicle_sysid(base + k) for k in range(n)])
         screen.pump(time.perf_counter() + SETTLE_S)
         watched = [p.pid for p in procs] + [router_pid]
         cpu0, busy0 = [cpu_s(pid) for pid in watched], machine_busy_s()

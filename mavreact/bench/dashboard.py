@@ -17,6 +17,8 @@ import sys
 import termios
 import time
 
+from mavreact.contract import LOCALHOST, gcs_port, gcs_url, vehicle_sysid
+
 from .ports import free_instances
 
 WARMUP_S = 3.0
@@ -44,7 +46,7 @@ def _start_fleet(first: int, count: int) -> list[subprocess.Popen]:
     procs = []
     for i in range(first, first + count):
         for args in (["sitl", "--instance", str(i)],
-                     ["controller", "--instance", str(i), "--api", "none", "--gcs", f"127.0.0.1:{18570 + i}"]):
+                     ["controller", "--instance", str(i), "--api", "none", "--gcs", f"{LOCALHOST}:{gcs_port(i)}"]):
             procs.append(subprocess.Popen([py, "-m", "mavreact", *args], stdout=subprocess.DEVNULL,
                                           stderr=subprocess.DEVNULL, start_new_session=True))
     return procs
@@ -69,7 +71,7 @@ def run(args) -> dict:
         fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 80, 0, 0))
         cmd = [sys.executable, "-m", "mavreact", "dashboard", "--duration", str(args.seconds + WARMUP_S + 1.0)]
         for i in range(first, first + args.vehicles):
-            cmd += ["--connect", f"udpout:127.0.0.1:{18570 + i}"]
+            cmd += ["--connect", gcs_url(i)]
         dash = subprocess.Popen(cmd, stdin=slave, stdout=slave, stderr=slave, start_new_session=True,
                                 env=dict(os.environ, TERM="xterm-256color"))
         procs.append(dash)
@@ -77,7 +79,7 @@ def run(args) -> dict:
         start = time.monotonic()
         marks: list[tuple[float, float]] = []
         tail = b""
-        names = {f"V{1 + i % 255} ".encode() for i in range(first, first + args.vehicles)}
+        names = {f"V{vehicle_sysid(i)} ".encode() for i in range(first, first + args.vehicles)}
         seen: set[bytes] = set()
         while dash.poll() is None:
             if select.select([master], [], [], 0.1)[0]:

@@ -24,6 +24,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from mavreact import contract
+
 from .fleet_metrics import cpu_s, late_fraction
 from .ports import free_instances
 
@@ -121,7 +123,7 @@ def fly_flooded(mission: str, rate: float, big_rate: float, limit_s: float, dl_l
 
     items = load_mission(mission)
     i = free_instances(1)
-    gcs_port, api_port = 18570 + i, 14580 + i
+    gcs_port, api_port = contract.gcs_port(i), contract.api_port(i)
     timing = tmp / "timing.json"
     procs: list[subprocess.Popen] = []
     flooder = None

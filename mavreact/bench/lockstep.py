@@ -20,6 +20,8 @@ import subprocess
 import sys
 import tempfile
 
+from mavreact.contract import LOCALHOST, gcs_port
+
 from .ports import free_instances
 
 TARGET_RTF = 50.0
@@ -101,7 +103,7 @@ def run(args) -> dict:
                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
         ctl = None
         try:
-            ctl = subprocess.Popen(py + ["controller", "--instance", str(i), "--gcs", f"127.0.0.1:{18570 + i}",
+            ctl = subprocess.Popen(py + ["controller", "--instance", str(i), "--gcs", f"{LOCALHOST}:{gcs_port(i)}",
                                          "--api", "none", "--fly-setpoint", ",".join(f"{v:g}" for v in SETPOINT),
                                          "--exit-after", f"{args.sim_seconds:g}", "--timing", timing,
                                          "--estimator", args.estimator],

@@ -25,6 +25,8 @@ import threading
 import time
 from pathlib import Path
 
+from mavreact.contract import LOCALHOST, gcs_port, gcs_url
+
 from .ports import free_instances
 
 FENCE_VERTICES = 100
@@ -74,12 +76,12 @@ class Vehicle:
 
     def __init__(self, instance: int, log_dir: Path) -> None:
         self.instance = instance
-        self.url = f"udpout:127.0.0.1:{18570 + instance}"
+        self.url = gcs_url(instance)
         self.procs: list[subprocess.Popen] = []
         mavreact = [sys.executable, "-m", "mavreact"]
         for name, args in (("sitl", ["sitl", "--instance", str(instance), "--speed", "max"]),
                            ("controller", ["controller", "--instance", str(instance), "--api", "none",
-                                           "--gcs", f"127.0.0.1:{18570 + instance}"])):
+                                           "--gcs", f"{LOCALHOST}:{gcs_port(instance)}"])):
             log = open(log_dir / f"{name}.log", "wb")
             self.procs.append(subprocess.Popen(mavreact + args, stdout=log, stderr=subprocess.STDOUT,
                                                start_new_session=True, cwd=REPO))

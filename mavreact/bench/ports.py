@@ -7,7 +7,9 @@ import random
 import socket
 import time
 
-PORTS = ((4560, socket.SOCK_STREAM), (18570, socket.SOCK_DGRAM), (14580, socket.SOCK_DGRAM))
+from mavreact.contract import API_PORT_BASE, GCS_PORT_BASE, SIM_PORT_BASE
+
+PORTS = ((SIM_PORT_BASE, socket.SOCK_STREAM), (GCS_PORT_BASE, socket.SOCK_DGRAM), (API_PORT_BASE, socket.SOCK_DGRAM))
 
 
 def port_free(port: int, kind: int) -> bool:

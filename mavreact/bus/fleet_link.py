@@ -16,10 +16,11 @@ from typing import TYPE_CHECKING
 
 from pymavlink.dialects.v20 import common as mavlink2
 
+from mavreact.contract import GCS_COMPID, GCS_SYSID
 from mavreact.errors import UserError
 
 from .discovery import FleetWatcher, VehicleEvent
-from .ground_link import GCS_COMPID, GCS_SYSID, GroundLink
+from .ground_link import GroundLink
 from .keys import DEFAULT_FLEET, FRAME_ENCODING, in_key
 from .session import Mode, close_quietly, open_session
 

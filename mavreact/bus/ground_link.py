@@ -25,6 +25,7 @@ from typing import TYPE_CHECKING
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mavlink2
 
+from mavreact.contract import GCS_COMPID, GCS_SYSID
 from mavreact.errors import UserError
 
 from .discovery import FleetWatcher, VehicleEvent, list_vehicles  # noqa: F401 - re-exported
@@ -35,8 +36,6 @@ from .session import Mode, close_quietly, open_session
 if TYPE_CHECKING:  # pragma: no cover
     import zenoh
 
-GCS_SYSID = 255
-GCS_COMPID = mavlink2.MAV_COMP_ID_MISSIONPLANNER  # 190
 VEHICLE_COMPID = 1
 
 

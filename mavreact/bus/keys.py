@@ -11,8 +11,10 @@ from __future__ import annotations
 
 import re
 
+from mavreact.contract import DEFAULT_ZENOH_ENDPOINT
+
 DEFAULT_FLEET = "mavreact"
-DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
+DEFAULT_ENDPOINT = DEFAULT_ZENOH_ENDPOINT
 FRAME_ENCODING = "application/octet-stream"
 
 # A fleet name is one key chunk: no '/', no wildcard or DSL characters, not verbatim ('@').

@@ -1,12 +1,14 @@
 """``mavreact bridge --zenoh ENDPOINT --udp URL [--sysid N]``: a bus vehicle as a UDP endpoint."""
 from __future__ import annotations
 
+from mavreact.contract import GCS_PEER_PORT
+
 
 def register(sub) -> None:
     p = sub.add_parser("bridge", help="expose one vehicle of the zenoh bus as a plain MAVLink UDP endpoint",
                        description="Forward one vehicle's MAVLink frames between the zenoh bus and UDP, byte for "
                                    "byte (signing holds end to end), so QGroundControl or MAVProxy on a machine "
-                                   "without zenoh can fly it. Examples: --udp udpout:10.0.0.5:14550 (send to a "
+                                   f"without zenoh can fly it. Examples: --udp udpout:10.0.0.5:{GCS_PEER_PORT} (send to a "
                                    "QGC there), --udp udpin:0.0.0.0:14560 (MAVProxy --master=udpout:THIS:14560).")
     from mavreact.bus.session import add_bus_arguments
 

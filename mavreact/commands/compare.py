@@ -8,6 +8,7 @@ import os
 import sys
 from pathlib import Path
 
+from mavreact.contract import GCS_PORT_BASE, SIM_PORT_BASE
 from mavreact.errors import OperationFailed, UserError
 
 DEFAULT_CONTROLLERS = "reactive,reactive-ff,se3"
@@ -44,7 +45,7 @@ def register(sub) -> None:
                         "the reference as a mission: case1/case2 as their mission files, circles as a loiter "
                         "mission) and show that the in-process and lockstep figures agree")
     p.add_argument("--instance", type=int, default=0, metavar="I",
-                   help="vehicle instance for --loop (ports 4560+I, 18570+I; default 0)")
+                   help=f"vehicle instance for --loop (ports {SIM_PORT_BASE}+I, {GCS_PORT_BASE}+I; default 0)")
     p.set_defaults(func=run)
 
 

@@ -4,18 +4,32 @@ from __future__ import annotations
 import argparse
 import os
 
+from mavreact.contract import (
+    API_PEER_BASE,
+    API_PORT_BASE,
+    GCS_PEER_PORT,
+    GCS_PORT_BASE,
+    LOCALHOST,
+    SIM_HOST,
+    SIM_PORT_BASE,
+    api_peer_port,
+    api_port,
+    gcs_port,
+    sim_port,
+)
 from mavreact.errors import UserError
 
 
 def register(sub) -> None:
     p = sub.add_parser("controller", help="run the companion autopilot of one vehicle (sim link + ground links)")
-    p.add_argument("--instance", type=int, default=0, help="vehicle instance i: sysid 1+i, ports 4560+i, 18570+i, 14580+i")
-    p.add_argument("--sim", metavar="HOST:PORT", help="simulator address (default 127.0.0.1:4560+i)")
+    p.add_argument("--instance", type=int, default=0,
+                   help=f"vehicle instance i: sysid 1+i, ports {SIM_PORT_BASE}+i, {GCS_PORT_BASE}+i, {API_PORT_BASE}+i")
+    p.add_argument("--sim", metavar="HOST:PORT", help=f"simulator address (default {SIM_HOST}:{SIM_PORT_BASE}+i)")
     p.add_argument("--gcs", metavar="LISTEN[,PEER]", action="append",
                    help="a GCS link: listen on HOST:PORT, send to PEER HOST:PORT (repeatable; "
-                        "default 0.0.0.0:18570+i,127.0.0.1:14550)")
+                        f"default 0.0.0.0:{GCS_PORT_BASE}+i,{LOCALHOST}:{GCS_PEER_PORT})")
     p.add_argument("--api", metavar="LISTEN[,PEER]|none",
-                   help="the offboard API link (default 0.0.0.0:14580+i,127.0.0.1:14540+i)")
+                   help=f"the offboard API link (default 0.0.0.0:{API_PORT_BASE}+i,{LOCALHOST}:{API_PEER_BASE}+i)")
     p.add_argument("--params", metavar="FILE", help="load parameters from FILE and save changes to it")
     p.add_argument("--storage", metavar="DIR",
                    help="the vehicle's persistent storage, as PX4's dataman: missions (all types), home, parameters "
@@ -112,7 +126,7 @@ def build_vehicle(args):
     sysid = sysid_for_instance(i)
     from mavreact.vehicle.links import parse_endpoint
     try:
-        sim = parse_endpoint(args.sim, "--sim") if args.sim else ("127.0.0.1", 4560 + i)
+        sim = parse_endpoint(args.sim, "--sim") if args.sim else (SIM_HOST, sim_port(i))
     except ValueError as exc:
         raise UserError(str(exc)) from None
     home = Home(*(_floats(args.home, 3, "--home") if args.home else DEFAULT_HOME))
@@ -170,9 +184,9 @@ def build_vehicle(args):
             raise UserError(f"--log-dir {log_dir}: cannot create it ({exc.strerror})") from None
         if not os.access(log_dir, os.W_OK):
             raise UserError(f"--log-dir {log_dir}: not a writable directory")
-    specs = [_link_spec(g, "--gcs", None) for g in args.gcs] if args.gcs else [(("0.0.0.0", 18570 + i), ("127.0.0.1", 14550))]
+    specs = [_link_spec(g, "--gcs", None) for g in args.gcs] if args.gcs else [(("0.0.0.0", gcs_port(i)), (LOCALHOST, GCS_PEER_PORT))]
     if args.api is None:
-        specs_api = [(("0.0.0.0", 14580 + i), ("127.0.0.1", 14540 + i))]
+        specs_api = [(("0.0.0.0", api_port(i)), (LOCALHOST, api_peer_port(i)))]
     elif args.api == "none":
         specs_api = []
     else:

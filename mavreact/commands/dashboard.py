@@ -1,8 +1,9 @@
 """``mavreact dashboard [--connect URL ... | --zenoh [ENDPOINT]] [--sysid N] [--tlog FILE] [--duration S]``."""
 from __future__ import annotations
 
-DEFAULT_URL = "udpout:127.0.0.1:18570"
-GCS_SYSID, GCS_COMPID = 255, 190  # MAV_COMP_ID_MISSIONPLANNER, as ground stations use
+from mavreact.contract import DEFAULT_GCS_URL, GCS_COMPID, GCS_PEER_PORT, GCS_SYSID
+
+DEFAULT_URL = DEFAULT_GCS_URL
 
 
 def register(sub) -> None:
@@ -12,7 +13,7 @@ def register(sub) -> None:
                                    "Press q to quit.")
     p.add_argument("--connect", action="append", metavar="URL",
                    help=f"MAVLink connection (repeat for several vehicles); default {DEFAULT_URL}; "
-                        "udpin:0.0.0.0:14550 listens to every vehicle")
+                        f"udpin:0.0.0.0:{GCS_PEER_PORT} listens to every vehicle")
     p.add_argument("--sysid", type=int, action="append", metavar="N", help="show only this vehicle (repeatable)")
     p.add_argument("--tlog", metavar="FILE", help="also write every frame received and sent to this .tlog")
     p.add_argument("--duration", type=float, metavar="S", help="quit after S seconds (default: run until q)")

@@ -2,6 +2,7 @@
 [--zenoh [E]] [--zenoh-config FILE] [--fleet NAME] [--no-bus] [--signing-key FILE]``."""
 from __future__ import annotations
 
+from mavreact.contract import API_PORT_BASE, DEFAULT_ZENOH_ENDPOINT, GCS_PORT_BASE, SIM_PORT_BASE
 from mavreact.fly.progress import STALL_SIM_S, STALL_WALL_S
 
 
@@ -15,7 +16,7 @@ def register(sub) -> None:
                     f"dies, or there is no progress (no new item reached, no movement) for {STALL_SIM_S:g} s "
                     f"of sim time or {STALL_WALL_S:g} s of wall time. Writes flight.tlog, truth.csv, "
                     "mission.waypoints, the report's figures and summary.json into --out. Every controller is a "
-                    "client of the zenoh router at --zenoh (default tcp/127.0.0.1:7447; started when none "
+                    f"client of the zenoh router at --zenoh (default {DEFAULT_ZENOH_ENDPOINT}; started when none "
                     "answers there and stopped at the end); fly itself talks to the vehicles over UDP.")
     p.add_argument("mission", nargs="?", metavar="MISSION",
                    help="mission file (.waypoints, .plan) or the name of a sample in mission_files/ "
@@ -31,7 +32,8 @@ def register(sub) -> None:
                    help="plain progress lines instead of the live view (also when stdout is not a terminal)")
     p.add_argument("--out", metavar="DIR", help="flight directory (default ./flights/<YYYYmmdd-HHMMSS>/)")
     p.add_argument("--instance", type=int, default=0, metavar="I",
-                   help="instance of the first vehicle: ports 4560+I, 18570+I, 14580+I, sysid 1+I (default 0)")
+                   help=f"instance of the first vehicle: ports {SIM_PORT_BASE}+I, {GCS_PORT_BASE}+I, {API_PORT_BASE}+I, "
+                        "sysid 1+I (default 0)")
     p.add_argument("--spacing", type=float, default=3.0, metavar="M", help="east spacing of the vehicles, m (default 3)")
     p.add_argument("--no-bus", action="store_true",
                    help="keep the vehicles off the zenoh bus (UDP links only; no router started)")

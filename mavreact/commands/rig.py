@@ -3,13 +3,15 @@ a side, turn it about a body axis, let it go; what a user's hands do during PX4'
 and magnetometer calibrations."""
 from __future__ import annotations
 
+from mavreact.contract import SIM_HOST, SIM_PORT_BASE, sim_port
+
 
 def register(sub) -> None:
     p = sub.add_parser("rig", help="hold or turn the simulated vehicle for sensor calibration",
                        description="Commands to the simulator's calibration fixture (the vehicle must be "
                                    "disarmed; the fixture lets go when the motors spin up). Sides are PX4's "
                                    "calibration sides: down (level), up, left, right, front (nose down), back.")
-    p.add_argument("--instance", type=int, default=0, help="the simulator's instance (UDP 127.0.0.1:4560+I)")
+    p.add_argument("--instance", type=int, default=0, help=f"the simulator's instance (UDP {SIM_HOST}:{SIM_PORT_BASE}+I)")
     p.add_argument("--sim", metavar="HOST:PORT", help="the simulator's address instead of the instance's")
     rsub = p.add_subparsers(dest="rig_command", metavar="ACTION", required=True)
     hold = rsub.add_parser("hold", help="hold the vehicle still on SIDE, or at ROLL,PITCH,YAW degrees")
@@ -57,7 +59,7 @@ def run(args) -> int:
     else:
         if not 0 <= args.instance <= 10000:
             raise UserError(f"--instance must be in [0, 10000], got {args.instance}")
-        host, port = "127.0.0.1", 4560 + args.instance
+        host, port = SIM_HOST, sim_port(args.instance)
     text = command_text(args)
     try:
         reply = send(host, port, text)

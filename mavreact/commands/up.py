@@ -14,10 +14,20 @@ from __future__ import annotations
 
 import argparse
 
+from mavreact.contract import (
+    API_PEER_BASE,
+    DEFAULT_ZENOH_ENDPOINT,
+    GCS_PEER_PORT,
+    LOCALHOST,
+    SIM_HOST,
+    api_peer_port,
+    api_port,
+    gcs_port,
+    gcs_url,
+    sim_port,
+    vehicle_sysid,
+)
 from mavreact.errors import UserError
-
-GCS_PEER_PORT = 14550
-API_PEER_BASE = 14540
 
 
 def register(sub) -> None:
@@ -98,14 +108,13 @@ def plan(args) -> list[tuple[str, list[str], bool, int]]:
             sims.append(sitl)
             onboard = []
             if getattr(args, "flight_logs", None):
-                from mavreact.vehicle.vehicle import sysid_for_instance
-                onboard = ["--log-dir", os.path.join(os.path.abspath(args.flight_logs), f"vehicle-{sysid_for_instance(i)}")]
+                onboard = ["--log-dir", os.path.join(os.path.abspath(args.flight_logs), f"vehicle-{vehicle_sysid(i)}")]
             if getattr(args, "storage", None):
                 onboard += ["--storage", os.path.join(os.path.abspath(args.storage), f"vehicle-{i}")]
             if args.airframe:
                 onboard += ["--airframe", os.path.abspath(args.airframe)]
             ctls.append(py + ["controller", "--instance", str(i),
-                              "--gcs", f"0.0.0.0:{18570 + i},127.0.0.1:{args.gcs_port}",
+                              "--gcs", f"0.0.0.0:{gcs_port(i)},{LOCALHOST}:{args.gcs_port}",
                               "--estimator", getattr(args, "estimator", "ekf")] + bus + signing + onboard)
         instances = [args.instance + k for k in block]
         children.append((group_name("sitl", instances), joined_argv(sims), True, cpu))
@@ -126,30 +135,29 @@ def router_endpoint(args) -> str | None:
 
 def connection_help(args) -> str:
     from mavreact.bus.launch import bus_arguments
-    from mavreact.vehicle.vehicle import sysid_for_instance
     lines = []
     for k in range(args.vehicles):
         i = args.instance + k
-        lines.append(f"  vehicle {i}: sysid {sysid_for_instance(i)}, spawn 0,{k * args.spacing:g},0 m NED; sim tcp "
-                     f"127.0.0.1:{4560 + i}; GCS udp :{18570 + i} -> 127.0.0.1:{args.gcs_port}; offboard API udp "
-                     f":{14580 + i} -> 127.0.0.1:{API_PEER_BASE + i}")
+        lines.append(f"  vehicle {i}: sysid {vehicle_sysid(i)}, spawn 0,{k * args.spacing:g},0 m NED; sim tcp "
+                     f"{SIM_HOST}:{sim_port(i)}; GCS udp :{gcs_port(i)} -> {LOCALHOST}:{args.gcs_port}; offboard API udp "
+                     f":{api_port(i)} -> {LOCALHOST}:{api_peer_port(i)}")
     i0 = args.instance
     lines += [
         "connect with:",
         f"  QGroundControl: connects by itself (it listens on UDP {args.gcs_port})" if args.gcs_port == GCS_PEER_PORT
         else f"  QGroundControl: add a UDP link listening on port {args.gcs_port}",
         f"  MAVProxy: mavproxy.py --master=udpin:0.0.0.0:{args.gcs_port}   "
-        f"(or one vehicle: --master=udpout:127.0.0.1:{18570 + i0})",
-        f"  MAVSDK: await System().connect(system_address=\"udpin://0.0.0.0:{API_PEER_BASE + i0}\")"
+        f"(or one vehicle: --master={gcs_url(i0)})",
+        f"  MAVSDK: await System().connect(system_address=\"udpin://0.0.0.0:{api_peer_port(i0)}\")"
         f"   (vehicle i: port {API_PEER_BASE}+i)",
-        f"  pymavlink / mavreact tools: udpout:127.0.0.1:{18570 + i0}",
+        f"  pymavlink / mavreact tools: {gcs_url(i0)}",
         "Ctrl-C stops everything.",
     ]
     bus = bus_arguments(args)
     if bus:
         where = " ".join(bus)
         lines.insert(-1, f"  zenoh bus: mavreact dashboard {where}   (the fleet); mavreact arm {where} --sysid "
-                         f"{sysid_for_instance(i0)}; QGC/MAVProxy elsewhere: mavreact bridge {where} --udp URL "
+                         f"{vehicle_sysid(i0)}; QGC/MAVProxy elsewhere: mavreact bridge {where} --udp URL "
                          "--sysid N")
     if getattr(args, "signing_key", None):
         lines.insert(-1, f"  signing is on: mavreact tools take --signing-key {args.signing_key}; MAVProxy: "
@@ -198,7 +206,7 @@ def run(args) -> int:
             wait_ready(router.proc, router.log_path, router_at)
             launcher.say(f"zenoh router listening on {router_at} (stopped with the fleet)")
         elif bus_arguments(args):
-            where = args.zenoh or ("the --zenoh-config endpoints" if args.zenoh_config else "tcp/127.0.0.1:7447")
+            where = args.zenoh or ("the --zenoh-config endpoints" if args.zenoh_config else DEFAULT_ZENOH_ENDPOINT)
             launcher.say(f"zenoh bus: using the router already at {where} (left running at exit)")
         for child in launcher.children:
             if child.proc is None:

@@ -16,6 +16,8 @@ import time
 from collections.abc import Callable, Sequence
 from typing import Any, TextIO
 
+from mavreact.contract import MAV_AUTOPILOT_INVALID, MAV_TYPE_GCS
+
 from .tracker import TelemetryTracker
 from .views import plain_line, render_dashboard
 
@@ -23,7 +25,7 @@ REFRESH_HZ = 10.0
 HEARTBEAT_S = 1.0
 PLAIN_PERIOD_S = 1.0
 MAX_MESSAGES_PER_POLL = 2000
-MAV_TYPE_GCS, MAV_AUTOPILOT_INVALID, MAV_STATE_ACTIVE = 6, 8, 4
+MAV_STATE_ACTIVE = 4
 
 
 class LiveDashboard:

@@ -17,6 +17,8 @@ import struct
 from collections.abc import Iterable, Sequence
 from typing import Any
 
+from mavreact.contract import GCS_SYSID, is_vehicle_heartbeat
+
 from .px4_modes import is_armed, px4_mode_name, system_status_name
 from .snapshot import (
     DEFAULT_ALPHA_NM,
@@ -37,8 +39,6 @@ PARAMS_WANTED = ("RCT_ALPHA", "RCT_KW")
 PARAMS_OPTIONAL = ("GF_ACTION", "RCT_CTRL", "RCT_FF_WMAX", "RCT_FF_TMAX")  # asked a few times only: not every vehicle has them
 OPTIONAL_TRIES = 3
 GEOFENCE_BIT = 1 << 20  # MAV_SYS_STATUS_GEOFENCE
-MAV_TYPE_GCS = 6
-MAV_AUTOPILOT_INVALID = 8
 MAVLINK_IFLAG_SIGNED = 0x01
 PWM_MIN_US, PWM_MAX_US = 1000.0, 2000.0
 
@@ -95,7 +95,7 @@ class TelemetryTracker:
     ``sysids``: only these vehicles (None: all); ``own_sysid``: our own system id, ignored.
     """
 
-    def __init__(self, sysids: Iterable[int] | None = None, own_sysid: int = 255) -> None:
+    def __init__(self, sysids: Iterable[int] | None = None, own_sysid: int = GCS_SYSID) -> None:
         self._only = frozenset(sysids) if sysids is not None else None
         self._own = own_sysid
         self._vehicles: dict[int, _Vehicle] = {}
@@ -124,7 +124,7 @@ class TelemetryTracker:
         mtype = msg.get_type()
         if mtype == "BAD_DATA":
             return
-        if mtype == "HEARTBEAT" and (msg.type == MAV_TYPE_GCS or msg.autopilot == MAV_AUTOPILOT_INVALID):
+        if mtype == "HEARTBEAT" and not is_vehicle_heartbeat(msg):
             return  # another ground station or a non-autopilot component
         v = self._vehicles.get(sysid)
         if v is None:

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from mavreact.contract import GCS_SYSID
 from mavreact.errors import UserError
 from mavreact.vehicle.params import decode_wire_value
 
@@ -128,7 +129,7 @@ def load_tlog(path: Path, sysid: int | None = None) -> TlogData:
                 break
             mtype = msg.get_type()
             src = msg.get_srcSystem()
-            if mtype == "BAD_DATA" or src in (0, 255):
+            if mtype == "BAD_DATA" or src in (0, GCS_SYSID):
                 continue
             if data.sysid is None:
                 if mtype != "HEARTBEAT" or msg.type == 6:

@@ -15,13 +15,13 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from mavreact.contract import gcs_url, vehicle_sysid
 from mavreact.mission.geo import has_horizontal
 from mavreact.mission.items import GLOBAL_FRAMES, MissionItem
 from sitl.geodesy import Home, geodetic_to_ned, ned_to_geodetic
 
 DEG_E7 = 1e7
 DEFAULT_SPACING_M = 3.0
-GCS_PORT_BASE = 18570
 
 
 @dataclass(frozen=True)
@@ -69,7 +69,7 @@ class VehicleSpec:
     @property
     def gcs_url(self) -> str:
         """Where the project's ground tools talk to this vehicle (its GCS port)."""
-        return f"udpout:127.0.0.1:{GCS_PORT_BASE + self.instance}"
+        return gcs_url(self.instance)
 
 
 def spawn_home(base: Home, offset_ned_m: tuple[float, float, float]) -> Home:
@@ -92,12 +92,11 @@ def plan_vehicles(items: list[MissionItem], base: Home, count: int, first_instan
     """Every vehicle of the flight. One vehicle writes into ``out_dir``; several each into
     ``out_dir/vehicle-<sysid>``. Each flies ``items`` shifted to its spawn point, or with
     ``own_items`` its own mission as written (``--mission-per-vehicle``)."""
-    from mavreact.vehicle.vehicle import sysid_for_instance
 
     specs = []
     for k in range(count):
         instance = first_instance + k
-        sysid = sysid_for_instance(instance)
+        sysid = vehicle_sysid(instance)
         offset = (0.0, k * spacing_m, 0.0)
         directory = out_dir if count == 1 else out_dir / f"vehicle-{sysid}"
         mine = tuple(own_items[k]) if own_items is not None else tuple(offset_item(it, base, offset) for it in items)

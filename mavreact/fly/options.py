@@ -18,6 +18,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from mavreact.contract import api_port, gcs_port, sim_port
 from mavreact.errors import UserError
 
 DEFAULT_MISSION = "demo.waypoints"
@@ -154,8 +155,8 @@ def check_out_dir(out: Path) -> None:
 
 def taken_port(instance: int) -> str | None:
     """The first contract port of ``instance`` another process holds, as ``tcp 127.0.0.1:P``."""
-    for kind, proto, port in ((socket.SOCK_STREAM, "tcp", 4560 + instance), (socket.SOCK_DGRAM, "udp", 18570 + instance),
-                              (socket.SOCK_DGRAM, "udp", 14580 + instance)):
+    for kind, proto, port in ((socket.SOCK_STREAM, "tcp", sim_port(instance)), (socket.SOCK_DGRAM, "udp", gcs_port(instance)),
+                              (socket.SOCK_DGRAM, "udp", api_port(instance))):
         s = socket.socket(socket.AF_INET, kind)
         try:
             if kind == socket.SOCK_STREAM:

@@ -32,6 +32,7 @@ import time
 from pathlib import Path
 from typing import TextIO
 
+from mavreact.contract import GCS_SYSID
 from mavreact.errors import OperationFailed
 
 from .fleet import VehicleSpec, controller_argv, plan_vehicles, sitl_argv
@@ -46,7 +47,6 @@ POLL_S = 0.1
 GCS_HEARTBEAT_S = 1.0
 MAX_MESSAGES_PER_PUMP = 5000
 PARAMS_FOR_THE_REPORT = ("RCT_ALPHA", "RCT_KW", "RCT_CTRL", "RCT_FF_WMAX", "RCT_FF_TMAX")  # the controller and its bounds, for the report
-GCS_SYSID = 255
 
 
 class FlightFailed(OperationFailed):

@@ -28,10 +28,10 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from mavreact.contract import is_vehicle_heartbeat
+
 # MAVLink values used here (common.xml)
 MAV_MODE_FLAG_SAFETY_ARMED = 128
-MAV_TYPE_GCS = 6
-MAV_AUTOPILOT_INVALID = 8
 MISSION_STATE_UNKNOWN = 0
 MISSION_STATE_COMPLETE = 5
 LANDED_STATE_UNDEFINED = 0
@@ -103,10 +103,6 @@ def hold_time_s(item: Any) -> float:
         return 0.0
     p1 = float(item.param1)
     return p1 if math.isfinite(p1) and p1 > 0 else 0.0
-
-
-def is_vehicle_heartbeat(msg: Any) -> bool:
-    return msg.type != MAV_TYPE_GCS and msg.autopilot != MAV_AUTOPILOT_INVALID
 
 
 class MissionProgress:

@@ -18,11 +18,18 @@ from __future__ import annotations
 import os
 import time
 
+from mavreact.contract import (
+    DEFAULT_GCS_URL,
+    GCS_COMPID,
+    GCS_PORT_BASE,
+    GCS_SYSID,
+    MAV_AUTOPILOT_INVALID,
+    MAV_TYPE_GCS,
+    is_vehicle_heartbeat,
+)
 from mavreact.errors import OperationFailed, UserError
 
-DEFAULT_URL = "udpout:127.0.0.1:18570"
-GCS_SYSID = 255
-GCS_COMPID = 190  # MAV_COMP_ID_MISSIONPLANNER
+DEFAULT_URL = DEFAULT_GCS_URL
 HEARTBEAT_TIMEOUT_S = 5.0
 ANNOUNCE_PERIOD_S = 0.5
 AUTOPILOT_COMPID = 1  # MAV_COMP_ID_AUTOPILOT1
@@ -86,13 +93,7 @@ def _ensure_mavlink2(conn) -> None:
 
 def send_gcs_heartbeat(conn) -> None:
     from pymavlink.dialects.v20 import common as mavlink
-    conn.mav.heartbeat_send(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, mavlink.MAV_STATE_ACTIVE)
-
-
-def is_vehicle_heartbeat(msg) -> bool:
-    from pymavlink.dialects.v20 import common as mavlink
-    return (msg.get_type() == "HEARTBEAT" and msg.type != mavlink.MAV_TYPE_GCS
-            and msg.autopilot != mavlink.MAV_AUTOPILOT_INVALID)
+    conn.mav.heartbeat_send(MAV_TYPE_GCS, MAV_AUTOPILOT_INVALID, 0, 0, mavlink.MAV_STATE_ACTIVE)
 
 
 def wait_vehicle(conn, sysid: int | None = None, timeout_s: float = HEARTBEAT_TIMEOUT_S, url: str = "") -> object:
@@ -154,7 +155,7 @@ def add_connect_arguments(parser) -> None:
     """``--connect URL``, ``--sysid N`` and ``--wait S`` for a command that talks to a vehicle."""
     parser.add_argument("--connect", default=DEFAULT_URL, metavar="URL",
                         help=f"MAVLink connection to the vehicle (default {DEFAULT_URL}, instance 0's GCS port; "
-                             "instance i: udpout:127.0.0.1:18570+i)")
+                             f"instance i: udpout:127.0.0.1:{GCS_PORT_BASE}+i)")
     parser.add_argument("--sysid", type=int, metavar="N", help="talk to this vehicle (default: the first heard)")
     parser.add_argument("--wait", type=float, default=HEARTBEAT_TIMEOUT_S, metavar="S",
                         help=f"seconds to wait for the vehicle's heartbeat (default {HEARTBEAT_TIMEOUT_S:g})")

@@ -14,6 +14,7 @@ from struct import error as struct_error
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from mavreact.contract import vehicle_sysid
 from mavreact.control.attitude import AttitudeTarget, attitude_control
 from mavreact.control.mixer import mix
 from sitl.busypoll import BusyPoll, settle_gc
@@ -46,10 +47,7 @@ MAV_STATE_BOOT, MAV_STATE_STANDBY, MAV_STATE_ACTIVE, MAV_STATE_CRITICAL = 1, 3, 
 ZERO4 = (0.0, 0.0, 0.0, 0.0)
 
 
-def sysid_for_instance(instance: int) -> int:
-    """``1 + instance`` (the contract) for instances 0..254; a sysid is one byte, so higher
-    instances (test runs use 200..2000) wrap as the simulator wraps them: ``1 + instance % 255``."""
-    return 1 + instance % 255
+sysid_for_instance = vehicle_sysid  # the contract's sysid of an instance (mavreact.contract)
 
 
 def _load_mission_service():

@@ -11,10 +11,11 @@ import pytest
 REPO = Path(__file__).resolve().parents[2]
 PURE_MATHS = {"sitl.geodesy", "sitl.quaternion", "sitl.mathops",
               "sitl.wire",  # the sim link's codec, shared by both ends
-              "sitl.busypoll"}  # the sim link's lockstep wait, shared by both ends
+              "sitl.busypoll",  # the sim link's lockstep wait, shared by both ends
+              "sitl.contract"}  # the simulator's published ports and sysid rule
 # everything that runs in the controller process or on the ground side
 CONTROLLER_SIDE = ["mavreact/vehicle", "mavreact/control", "mavreact/mission", "mavreact/ground",
-                   "mavreact/dashboard", "mavreact/bus", "mavreact/commands/controller.py"]
+                   "mavreact/dashboard", "mavreact/bus", "mavreact/commands/controller.py", "mavreact/contract.py"]
 
 
 def imported_modules(path: Path) -> set[str]:
