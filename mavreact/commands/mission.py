@@ -143,6 +143,8 @@ def run_upload(args) -> int:
     if area is not None:  # a fence or rally file: that type only
         return _upload_area(args, *area)
     items = load_mission(args.file)  # every problem of the file, before any link is opened
+    from mavreact.mission.count_limits import check_capacity
+    check_capacity(len(items), args.file)
     areas = _plan_areas(args.file)
     conn = connect_from_args(args)
     try:

@@ -7,6 +7,7 @@ read it back. A ground tool logs both directions: frames it receives and frames 
 """
 from __future__ import annotations
 
+import os
 import struct
 import time
 from pathlib import Path
@@ -18,7 +19,11 @@ FLUSH_EVERY_S = 1.0
 
 class TlogWriter:
     """Appends timestamped frames to a ``.tlog`` file; flushes about once a second and on
-    close, so a killed process loses at most the last second. Use as a context manager."""
+    close, so a killed process loses at most the last second. Use as a context manager.
+
+    A write that fails (a full disk, a file-size limit) never raises: the writer stops, keeps
+    the records written before (a whole number of them: a record cut short is truncated off,
+    so the file still reads), and holds the failure in ``error`` for its owner to act on."""
 
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
@@ -26,18 +31,26 @@ class TlogWriter:
         self._file: BinaryIO | None = open(self.path, "wb")
         self._last_flush = time.monotonic()
         self.records = 0
+        self.error: OSError | None = None
+        self._good_bytes = 0  # bytes of whole records handed to the file
 
     def write_frame(self, frame: bytes, unix_time_s: float | None = None) -> None:
         """One raw MAVLink frame received or sent at ``unix_time_s`` (default: now)."""
         if self._file is None or not frame:
             return
         t = time.time() if unix_time_s is None else unix_time_s
-        self._file.write(_STAMP.pack(int(t * 1e6)) + bytes(frame))
+        record = _STAMP.pack(int(t * 1e6)) + bytes(frame)
+        try:
+            self._file.write(record)
+            now = time.monotonic()
+            if now - self._last_flush >= FLUSH_EVERY_S:
+                self._file.flush()
+                self._last_flush = now
+        except OSError as exc:
+            self._fail(exc)
+            return
+        self._good_bytes += len(record)
         self.records += 1
-        now = time.monotonic()
-        if now - self._last_flush >= FLUSH_EVERY_S:
-            self._file.flush()
-            self._last_flush = now
 
     def write_message(self, msg: Any, unix_time_s: float | None = None) -> None:
         """A pymavlink message (parsed or just sent): its wire bytes as they were."""
@@ -47,12 +60,34 @@ class TlogWriter:
 
     def flush(self) -> None:
         if self._file is not None:
-            self._file.flush()
+            try:
+                self._file.flush()
+            except OSError as exc:
+                self._fail(exc)
 
     def close(self) -> None:
         if self._file is not None:
-            self._file.close()
+            try:
+                self._file.close()
+            except OSError as exc:
+                self._fail(exc)
             self._file = None
+
+    def _fail(self, exc: OSError) -> None:
+        """Stop writing; cut the file back to its last whole record (it stays readable)."""
+        if self.error is None:
+            self.error = exc
+        f, self._file = self._file, None
+        if f is not None:
+            try:
+                f.close()
+            except OSError:
+                pass
+        try:
+            if self.path.stat().st_size > self._good_bytes:
+                os.truncate(self.path, self._good_bytes)
+        except OSError:
+            pass
 
     @property
     def closed(self) -> bool:

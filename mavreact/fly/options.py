@@ -182,6 +182,8 @@ def plan_from_args(args) -> FlyPlan:
         mission = read_mission_file(mission_path)  # MissionFileError (every problem) or UserError
         if not mission.items:
             raise UserError(f"{mission_path}: the mission has no items to fly")
+        from mavreact.mission.count_limits import check_capacity
+        check_capacity(len(mission.items), str(mission_path))
     if not 1 <= args.vehicles <= MAX_VEHICLES:
         raise UserError(f"--vehicles must be in [1, {MAX_VEHICLES}], got {args.vehicles}")
     if args.instance < 0 or args.instance + args.vehicles > 10000:

@@ -246,7 +246,10 @@ class Flight:
             if not same_items(items, down.items):
                 raise FlightFailed(f"vehicle {s.sysid}: the mission downloaded back differs from the one uploaded")
             home = commands.request_home(conn, retries=1)
-            save_mission(s.mission_file, down.items, home or s.home)
+            try:
+                save_mission(s.mission_file, down.items, home or s.home)
+            except UserError as exc:  # a full disk: the flight has not started, and says why
+                raise FlightFailed(str(exc)) from None
             self.say(f"vehicle {s.sysid}: uploaded {len(items)} items in {up.elapsed_s:.2f} s, checked by download")
             from .areas import mission_file_of, upload_areas
             try:
@@ -309,8 +312,17 @@ class Flight:
                     self.ended_wall_s = now
                     raise FlightFailed(verdict.text)
                 self.check_processes()
+                self.check_tlog()
                 if dash.quit:
                     raise Interrupted(None, "stopped by the user (q)")
+
+    def check_tlog(self) -> None:
+        """``FlightFailed`` when the flight log cannot be written (a full disk): the flight ends
+        cleanly, with what was written still readable."""
+        err = self.tlog.error if self.tlog is not None else None
+        if err is not None:
+            raise FlightFailed(f"cannot write {self.tlog.path}: {err.strerror or err} (the {self.tlog.records} records "
+                               "written before stay readable)")
 
     def _announce_items(self) -> None:
         for p in self.progress.vehicles:
