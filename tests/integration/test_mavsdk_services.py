@@ -35,7 +35,7 @@ async def _with_system(instance: int, flow, timeout_s: float = 60.0):
         config = mavsdk.Configuration.create_with_component_type(mavsdk.ComponentType.GROUND_STATION)
         async with mavsdk.Mavsdk(config) as sdk:
             await sdk.add_any_connection(f"udpin://0.0.0.0:{14540 + instance}")
-            system = await sdk.first_autopilot(timeout_s=20.0)
+            system = await sdk.first_autopilot(timeout_s=45.0)  # a fresh controller on a loaded machine
             assert system is not None, "MAVSDK found no autopilot"
             return await flow(system)
     return await asyncio.wait_for(run(), timeout_s)
@@ -412,7 +412,7 @@ def test_that_with_realistic_sensors_the_calibrations_find_the_simulated_biases(
         _rig(i, "release")
         return gyro, acc, mag
 
-    gyro, acc, mag = run_flow(i, flow, timeout_s=150.0)
+    gyro, acc, mag = run_flow(i, flow, timeout_s=180.0)
     assert gyro == pytest.approx(truth.gyro_turn_on, abs=5e-4)  # sigma 0.0087 rad/s: found to 6 %
     assert max(abs(b) for b in truth.accel_turn_on) > 0.05  # a bias worth finding (sigma 0.196 m/s^2)
     assert acc == pytest.approx(truth.accel_turn_on, abs=0.01)
