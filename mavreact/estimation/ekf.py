@@ -127,6 +127,13 @@ class ErrorStateEkf:
             self.P[:, IBG:IBA + 3] = 0.0
         self._F = np.eye(N_STATES)
         self._F9 = self._F[:9]  # a view: the rows that differ from the identity
+        cols = N_STATES
+        self._f_idx = np.array([r * cols + c for r in (3, 4, 5) for c in (6, 7, 8)]
+                               + [r * cols + c for r in (6, 7, 8) for c in (6, 7, 8)]
+                               + ([r * cols + c for r in (3, 4, 5) for c in (12, 13, 14)] if use_bias_states else []),
+                               dtype=np.intp)
+        self._tmp9 = np.empty((9, N_STATES))
+        self._tmp16 = np.empty((N_STATES, 9))
         self._f_dt = None
         self._eye3 = np.eye(3)
         self.acc_ned = (0.0, 0.0, 0.0)  # the last nominal acceleration (m/s², NED)
@@ -166,24 +173,27 @@ class ErrorStateEkf:
         ax, ay, az = acc_mean_frd[0] - ba[0], acc_mean_frd[1] - ba[1], acc_mean_frd[2] - ba[2]
         wx, wy, wz = gyro_mean_frd[0] - bg[0], gyro_mean_frd[1] - bg[1], gyro_mean_frd[2] - bg[2]
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = quat_to_dcm(self.q)
-        F = self._F
         if dt != self._f_dt:  # the blocks that depend on dt only, and Q
             self._set_dt_blocks(dt)
-        # dv' = -R [a]x dtheta: R [a]x, row by row ([a]x = [[0,-az,ay],[az,0,-ax],[-ay,ax,0]])
-        F[IV:IV + 3, ITH:ITH + 3] = (
-            (-(r01 * az - r02 * ay) * dt, -(-r00 * az + r02 * ax) * dt, -(r00 * ay - r01 * ax) * dt),
-            (-(r11 * az - r12 * ay) * dt, -(-r10 * az + r12 * ax) * dt, -(r10 * ay - r11 * ax) * dt),
-            (-(r21 * az - r22 * ay) * dt, -(-r20 * az + r22 * ax) * dt, -(r20 * ay - r21 * ax) * dt))
-        # dtheta' = -[w]x dtheta - db_g  (I - [w]x dt to first order)
-        F[ITH:ITH + 3, ITH:ITH + 3] = ((1.0, wz * dt, -wy * dt), (-wz * dt, 1.0, wx * dt), (wy * dt, -wx * dt, 1.0))
+        # the entries of F that change with the state, written in one go (F9 row-major, 16 columns):
+        # dv' = -R [a]x dtheta (rows 3-5, cols 6-8), dtheta' = -[w]x dtheta (rows 6-8, cols 6-8),
+        # dv' = -R db_a (rows 3-5, cols 12-14)
+        wxd, wyd, wzd = wx * dt, wy * dt, wz * dt
+        vals = [-(r01 * az - r02 * ay) * dt, -(-r00 * az + r02 * ax) * dt, -(r00 * ay - r01 * ax) * dt,
+                -(r11 * az - r12 * ay) * dt, -(-r10 * az + r12 * ax) * dt, -(r10 * ay - r11 * ax) * dt,
+                -(r21 * az - r22 * ay) * dt, -(-r20 * az + r22 * ax) * dt, -(r20 * ay - r21 * ax) * dt,
+                1.0, wzd, -wyd, -wzd, 1.0, wxd, wyd, -wxd, 1.0]
         if self.use_bias_states:
-            F[IV:IV + 3, IBA:IBA + 3] = ((-r00 * dt, -r01 * dt, -r02 * dt), (-r10 * dt, -r11 * dt, -r12 * dt),
-                                          (-r20 * dt, -r21 * dt, -r22 * dt))
+            vals += [-r00 * dt, -r01 * dt, -r02 * dt, -r10 * dt, -r11 * dt, -r12 * dt, -r20 * dt, -r21 * dt, -r22 * dt]
+        F9 = self._F9
+        F9.flat[self._f_idx] = vals
         # only the first 9 rows of F differ from the identity: P' = F P F^T in two block products
         P = self.P
-        F9 = self._F9
-        P[:9] = F9 @ P
-        P[:, :9] = P @ F9.T
+        tmp = self._tmp9
+        np.dot(F9, P, out=tmp)
+        P[:9] = tmp
+        np.dot(P, F9.T, out=self._tmp16)
+        P[:, :9] = self._tmp16
         P.flat[self._q_idx] += self._q_val
 
     def _set_dt_blocks(self, dt: float) -> None:

@@ -43,6 +43,7 @@ from .health import EstimatorHealth
 from .params import ALIGN_US, AUX_PERIOD_US, GPS_HEALTHY_US, GPS_TIMEOUT_US, EkfConfig
 
 HIL_ACCEL, HIL_GYRO, HIL_MAG, HIL_BARO = 0x007, 0x038, 0x1C0, 0x200 | 0x800 | 0x1000
+HIL_ALL = HIL_ACCEL | HIL_GYRO | HIL_MAG | HIL_BARO  # what the simulator sends in every HIL_SENSOR
 REST_ACC_TOL_M_S2 = 1.0  # |specific force| within this of g, and
 REST_GYRO_TOL_RAD_S = 0.1  # rates below this: at rest (alignment)
 GRAVITY = 9.80665
@@ -71,8 +72,7 @@ class EkfEstimator:
         self._align: list = []
         self._last_imu_us: int | None = None
         self._gyro = (0.0, 0.0, 0.0)
-        self._acc_sum = [0.0, 0.0, 0.0]
-        self._gyro_sum = [0.0, 0.0, 0.0]
+        self._sums = [0.0] * 6  # accelerometer and gyro readings summed over the prediction interval
         self._acc_n = 0
         self._pred_dt = 0.0
         self._next_aux_us = 0
@@ -94,13 +94,46 @@ class EkfEstimator:
     # ----------------------------------------------------------------- inputs
     def on_hil_sensor(self, msg) -> None:
         t = msg.time_usec
-        if self._last_imu_us is not None and t < self._last_imu_us:  # sim time went back: a new simulation
-            self.__init__(self.origin, self.params, self.use_bias_states)  # align again, on the ground
+        prev = self._last_imu_us
         fields = msg.fields_updated
+        ekf = self.ekf
         h = self.health
-        h.imu_time_us = t
+        if fields == HIL_ALL and ekf is not None and prev is not None and t > prev:
+            h.all_time_us = t  # the lockstep case: every sensor in this sample, the filter running
+        else:
+            if prev is not None and t < prev:  # sim time went back: a new simulation
+                self.__init__(self.origin, self.params, self.use_bias_states)  # align again, on the ground
+                prev, ekf, h = None, None, self.health
+            self._stamp(h, t, fields)
+            if ekf is None:
+                self._aligning(msg, fields)
+                return
+            if prev is None or t <= prev or fields & (HIL_GYRO | HIL_ACCEL) != HIL_GYRO | HIL_ACCEL:
+                self._last_imu_us = t
+                return  # no interval yet, or an IMU without gyro or accelerometer: nothing to integrate
+        self._last_imu_us = t
+        dt = (t - prev) * 1e-6
+        ax, ay, az, gx, gy, gz = msg.xacc, msg.yacc, msg.zacc, msg.xgyro, msg.ygyro, msg.zgyro
+        self._gyro = (gx, gy, gz)
+        ekf.predict_nominal((ax, ay, az), self._gyro, dt)
+        s = self._sums
+        s[0] += ax; s[1] += ay; s[2] += az; s[3] += gx; s[4] += gy; s[5] += gz  # noqa: E702
+        self._acc_n += 1
+        self._pred_dt += dt
+        if self._pred_dt * 1e6 >= self.cfg.predict_us - 1:
+            n = 1.0 / self._acc_n
+            ekf.predict_covariance((s[0] * n, s[1] * n, s[2] * n), (s[3] * n, s[4] * n, s[5] * n), self._pred_dt)
+            self._sums, self._acc_n, self._pred_dt = [0.0] * 6, 0, 0.0
+        if t >= self._next_aux_us:
+            self._next_aux_us = t + AUX_PERIOD_US
+            self._fuse_aux(msg, fields)
+            if self._last_gps_fused_us is not None and t - self._last_gps_fused_us > GPS_TIMEOUT_US:
+                h.gps_fusing = False
+
+    @staticmethod
+    def _stamp(h, t: int, fields: int) -> None:
+        """The times of the sensors present in a sample whose fields are not all there."""
         if fields & HIL_GYRO == HIL_GYRO:
-            self._gyro = (msg.xgyro, msg.ygyro, msg.zgyro)
             h.gyro_time_us = t
         if fields & HIL_ACCEL == HIL_ACCEL:
             h.accel_time_us = t
@@ -108,33 +141,6 @@ class EkfEstimator:
             h.mag_time_us = t
         if fields & HIL_BARO:
             h.baro_time_us = t
-        if self.ekf is None:
-            self._aligning(msg, fields)
-            return
-        prev = self._last_imu_us
-        self._last_imu_us = t
-        if prev is None or t <= prev or fields & (HIL_GYRO | HIL_ACCEL) != HIL_GYRO | HIL_ACCEL:
-            return  # no interval yet, or an IMU without gyro or accelerometer: nothing to integrate
-        dt = (t - prev) * 1e-6
-        acc = (msg.xacc, msg.yacc, msg.zacc)
-        gyro = self._gyro
-        ekf = self.ekf
-        ekf.predict_nominal(acc, gyro, dt)
-        s_a, s_g = self._acc_sum, self._gyro_sum
-        s_a[0] += acc[0]; s_a[1] += acc[1]; s_a[2] += acc[2]
-        s_g[0] += gyro[0]; s_g[1] += gyro[1]; s_g[2] += gyro[2]
-        self._acc_n += 1
-        self._pred_dt += dt
-        if self._pred_dt * 1e6 >= self.cfg.predict_us - 1:
-            n = 1.0 / self._acc_n
-            ekf.predict_covariance((s_a[0] * n, s_a[1] * n, s_a[2] * n), (s_g[0] * n, s_g[1] * n, s_g[2] * n),
-                                   self._pred_dt)
-            self._acc_sum, self._gyro_sum, self._acc_n, self._pred_dt = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], 0, 0.0
-        if t >= self._next_aux_us:
-            self._next_aux_us = t + AUX_PERIOD_US
-            self._fuse_aux(msg, fields)
-        if self._last_gps_fused_us is not None and t - self._last_gps_fused_us > GPS_TIMEOUT_US:
-            h.gps_fusing = False
 
     def on_hil_gps(self, msg) -> None:
         t = msg.time_usec

@@ -23,7 +23,8 @@ class EstimatorHealth:
     """Facts about the estimator the vehicle reports; ``update_validity`` runs each exchange."""
 
     def __init__(self) -> None:
-        self.imu_time_us = self.gyro_time_us = self.accel_time_us = None
+        self.all_time_us = None  # the last sample that carried every sensor
+        self.gyro_time_us = self.accel_time_us = None
         self.mag_time_us = self.baro_time_us = self.gps_time_us = None
         self.tilt_aligned = self.yaw_aligned = False
         self.aligned_us: int | None = None
@@ -65,6 +66,9 @@ class EstimatorHealth:
         return f
 
     def _fresh(self, t_us) -> bool:
+        a = self.all_time_us
+        if a is not None and (t_us is None or a > t_us):
+            t_us = a
         return t_us is not None and self.now_us - t_us <= SENSOR_TIMEOUT_US
 
     def gyro_ok(self) -> bool:
