@@ -90,6 +90,8 @@ class VehicleSnapshot:
     fence_breached: bool = False  # ... and not healthy (or FENCE_STATUS breach_status)
     fence_breaches: int | None = None  # FENCE_STATUS breach_count
     fence_action: int | None = None  # GF_ACTION, when the vehicle answered it
+    estimator: tuple | None = None  # ESTIMATOR_STATUS: (flags, vel, pos_h, pos_v, mag test ratios, pos_h accuracy m)
+    gps_ok: bool | None = None  # SYS_STATUS GPS health bit (None: not reported)
     controller: int | None = None  # RCT_CTRL, when the vehicle answered it (None: the paper's law)
     ff_rate_max_rad_s: float = 0.5  # RCT_FF_WMAX
     ff_torque_max_nm: float = 0.5  # RCT_FF_TMAX

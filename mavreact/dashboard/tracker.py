@@ -37,6 +37,7 @@ PARAMS_WANTED = ("RCT_ALPHA", "RCT_KW")
 PARAMS_OPTIONAL = ("GF_ACTION", "RCT_CTRL", "RCT_FF_WMAX", "RCT_FF_TMAX")  # asked a few times only: not every vehicle has them
 OPTIONAL_TRIES = 3
 GEOFENCE_BIT = 1 << 20  # MAV_SYS_STATUS_GEOFENCE
+GPS_BIT = 1 << 5  # MAV_SYS_STATUS_SENSOR_GPS
 MAV_TYPE_GCS = 6
 MAV_AUTOPILOT_INVALID = 8
 MAVLINK_IFLAG_SIGNED = 0x01
@@ -69,6 +70,8 @@ class _Vehicle:
         self.param_tries: dict[str, int] = {}
         self.fence: tuple[bool, bool] = (False, False)  # (enabled, breached) from SYS_STATUS
         self.fence_breaches: int | None = None
+        self.estimator: tuple | None = None  # ESTIMATOR_STATUS (flags, vel, pos_h, pos_v, mag ratios, eph m)
+        self.gps_ok: bool | None = None  # SYS_STATUS GPS health, when the bit is present
         self.named: dict[str, float] = {}
         self.motors: tuple[float, ...] | None = None
         self.mission_seq: int | None = None
@@ -113,6 +116,7 @@ class TelemetryTracker:
             "STATUSTEXT": self._statustext,
             "SYS_STATUS": self._sys_status,
             "FENCE_STATUS": self._fence_status,
+            "ESTIMATOR_STATUS": self._estimator_status,
         }
 
     # ---- input -------------------------------------------------------------------------
@@ -192,7 +196,7 @@ class TelemetryTracker:
             dist_to_next_m=dist, time_to_next_s=eta, err_m=v.err,
             err_history=tuple(v.err_hist), statustext=tuple(v.statustext),
             link=self._link_snapshot(v, wall_s), fence_enabled=v.fence[0], fence_breached=v.fence[1],
-            fence_breaches=v.fence_breaches,
+            fence_breaches=v.fence_breaches, estimator=v.estimator, gps_ok=v.gps_ok,
             fence_action=int(v.params["GF_ACTION"]) if "GF_ACTION" in v.params else None,
             controller=int(v.params["RCT_CTRL"]) if "RCT_CTRL" in v.params else None,
             ff_rate_max_rad_s=v.params.get("RCT_FF_WMAX", 0.5), ff_torque_max_nm=v.params.get("RCT_FF_TMAX", 0.5))
@@ -272,6 +276,13 @@ class TelemetryTracker:
     def _sys_status(v: _Vehicle, msg: Any, wall_s: float) -> None:
         on = bool(msg.onboard_control_sensors_present & msg.onboard_control_sensors_enabled & GEOFENCE_BIT)
         v.fence = (on, on and not msg.onboard_control_sensors_health & GEOFENCE_BIT)
+        if msg.onboard_control_sensors_present & GPS_BIT:
+            v.gps_ok = bool(msg.onboard_control_sensors_health & GPS_BIT)
+
+    @staticmethod
+    def _estimator_status(v: _Vehicle, msg: Any, wall_s: float) -> None:
+        v.estimator = (int(msg.flags), msg.vel_ratio, msg.pos_horiz_ratio, msg.pos_vert_ratio, msg.mag_ratio,
+                       msg.pos_horiz_accuracy)
 
     @staticmethod
     def _fence_status(v: _Vehicle, msg: Any, wall_s: float) -> None:

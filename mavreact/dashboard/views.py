@@ -171,6 +171,8 @@ def vehicle_lines(v: VehicleSnapshot, width: int) -> list[tuple[int, Text]]:
     lines.append((1, _mission_line(v)))
     if v.fence_enabled:
         lines.append((2, _fence_line(v)))
+    if v.estimator is not None:
+        lines.append((2, _estimator_line(v)))
     spark_w = max(8, min(width, 80) - 26)
     peak = max((e for _, e in v.err_history), default=None)
     lines.append((1, _line(("err  ", "dim"), f"{_f(v.err_m, '7.3f')} m ",
@@ -199,6 +201,26 @@ def _motor_line(motors: tuple[float, ...] | None) -> Text:
         text.append(bar(u, 8), style)
         text.append(f" {u:4.2f}  ")
     return text
+
+
+ESTIMATOR_POS_HORIZ_ABS = 16  # ESTIMATOR_STATUS_FLAGS
+ESTIMATOR_CONST_POS_MODE = 128
+
+
+def _estimator_line(v: VehicleSnapshot) -> Text:
+    """The EKF: GPS and position state (red when the position is lost), accuracy, test ratios."""
+    flags, r_vel, r_posh, r_posv, r_mag, eph = v.estimator
+    if flags & ESTIMATOR_POS_HORIZ_ABS:
+        state = ("GPS ok" if v.gps_ok is not False else "GPS LOST, coasting", "green" if v.gps_ok is not False
+                 else "bold black on yellow")
+    elif flags & ESTIMATOR_CONST_POS_MODE:
+        state = ("no position yet", "yellow")
+    else:
+        state = ("NO POSITION" + (": GPS lost" if v.gps_ok is False else ""), "bold white on red")
+    worst = max(r_vel, r_posh, r_posv, r_mag)
+    rstyle = "red" if worst > 1.0 else "yellow" if worst > 0.5 else "green"
+    return _line(("ekf  ", "dim"), state, f"   ±{eph:.1f} m   ratios vel {r_vel:.2f} pos {r_posh:.2f} "
+                 f"hgt {r_posv:.2f} mag ", (f"{r_mag:.2f}", rstyle))
 
 
 GF_ACTION_WORDS = {0: "none", 1: "warning", 2: "hold", 3: "return", 4: "terminate", 5: "land"}
