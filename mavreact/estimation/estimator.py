@@ -81,6 +81,8 @@ class EkfEstimator:
         self._fake_pos: tuple | None = None
         self._gps_started = False
         self._last_gps_ne: tuple | None = None
+        self._cal = None  # the sensor calibration in force (None: identity)
+        self._cal_version = None  # the parameter table's version it was read at
         self._gps_rejected_since_us: int | None = None
         self.resets = 0  # velocity/position resets to GPS after rejected fixes
         self._gps_good_since_us: int | None = None
@@ -93,6 +95,8 @@ class EkfEstimator:
 
     # ----------------------------------------------------------------- inputs
     def on_hil_sensor(self, msg) -> None:
+        if self._cal is not None or self.params.version != self._cal_version:
+            msg = self._calibrated(msg)
         t = msg.time_usec
         prev = self._last_imu_us
         fields = msg.fields_updated
@@ -129,6 +133,24 @@ class EkfEstimator:
             self._fuse_aux(msg, fields)
             if self._last_gps_fused_us is not None and t - self._last_gps_fused_us > GPS_TIMEOUT_US:
                 h.gps_fusing = False
+
+    def _calibrated(self, msg):
+        """The sample corrected by the CAL_* / SENS_BOARD_* calibration (PX4's sensors module does
+        that before EKF2 sees it); unchanged while the calibration is the identity."""
+        from mavreact.vehicle.sensor_cal import Calibration, correct
+        p = self.params
+        if p.version != self._cal_version:
+            self._cal_version = p.version
+            cal = Calibration.from_params(p)
+            identity = (all(v == 0.0 for v in cal.acc_off + cal.gyro_off + cal.mag_off + cal.board_rpy_rad)
+                        and all(v == 1.0 for v in cal.acc_scale + cal.mag_scale))
+            self._cal = None if identity else cal
+        if self._cal is None:
+            return msg
+        a, g, b = correct(self._cal, (msg.xacc, msg.yacc, msg.zacc), (msg.xgyro, msg.ygyro, msg.zgyro),
+                          (msg.xmag, msg.ymag, msg.zmag))
+        return msg._replace(xacc=a[0], yacc=a[1], zacc=a[2], xgyro=g[0], ygyro=g[1], zgyro=g[2],
+                            xmag=b[0], ymag=b[1], zmag=b[2])
 
     @staticmethod
     def _stamp(h, t: int, fields: int) -> None:

@@ -103,3 +103,14 @@ def test_that_arming_waits_for_alignment_and_ten_seconds_of_healthy_gps():
     assert "GPS checks" in reasons[5]
     assert est.health.prearm_failure(params) is None
     assert est.health.position_valid and est.health.gps_fusing
+
+
+def test_that_the_calibration_parameters_correct_what_the_filter_sees():
+    params = ParamTable()
+    est = EkfEstimator(SitlConfig().home, params)
+    msg = HilSensor(4000, 0.3, 0.0, -9.8, 0.01, 0.0, 0.0, 0.2, 0.0, 0.4, 955.0, 0.0, 488.0, 15.0, 0x1BFF, 0)
+    assert est._calibrated(msg) is msg  # the identity calibration: untouched
+    params.set("CAL_ACC0_XOFF", 0.3)
+    params.set("CAL_GYRO0_XOFF", 0.01)
+    out = est._calibrated(msg)
+    assert (out.xacc, out.xgyro, out.zacc, out.xmag) == pytest.approx((0.0, 0.0, -9.8, 0.2))
