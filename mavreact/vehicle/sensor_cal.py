@@ -36,7 +36,11 @@ def param_rows():
         rows.append((f"CAL_MAG0_{a}OFF", 0.0, -10.0, 10.0, "gauss", f"magnetometer {a} offset", False))
     for a in AXES:
         rows.append((f"CAL_MAG0_{a}SCALE", 1.0, 0.1, 10.0, "", f"magnetometer {a} scale", False))
-    rows += [("SENS_BOARD_ROT", 0, 0, 40, "", "board rotation (0: none)", True),
+    for k in (1, 2, 3):  # no further magnetometers (QGroundControl asks for these of every PX4)
+        rows += [(f"CAL_MAG{k}_ID", 0, 0, 2 ** 31 - 1, "", f"magnetometer {k} device id (0: none)", True),
+                 (f"CAL_MAG{k}_ROT", -1, -1, 40, "", f"magnetometer {k} rotation (-1: none)", True)]
+    rows += [("SENS_DPRES_OFF", 0.0, -1000.0, 1000.0, "Pa", "differential pressure offset (no airspeed sensor)", False),
+             ("SENS_BOARD_ROT", 0, 0, 40, "", "board rotation (0: none)", True),
              ("SENS_BOARD_X_OFF", 0.0, -45.0, 45.0, "deg", "board roll offset (level horizon)", False),
              ("SENS_BOARD_Y_OFF", 0.0, -45.0, 45.0, "deg", "board pitch offset (level horizon)", False),
              ("SENS_BOARD_Z_OFF", 0.0, -45.0, 45.0, "deg", "board yaw offset", False)]
@@ -96,3 +100,28 @@ class Corrector:
 
     def __call__(self, imu) -> tuple:
         return correct(self.calibration, imu.acc_frd_m_s2, imu.gyro_frd_rad_s, imu.mag_frd_gauss)
+
+
+class HilCorrector:
+    """Calibrates a raw ``HIL_SENSOR`` (``sitl.wire.HilSensor``) for the estimator, as PX4's
+    ``vehicle_imu`` hands the EKF calibrated data: the message itself while the calibration is
+    the identity (no cost), else a copy with accelerometer, gyro and magnetometer corrected."""
+
+    def __init__(self, params) -> None:
+        self.corrector = Corrector(params)
+        self._version = None
+        self._identity = True
+
+    def __call__(self, msg):
+        p = self.corrector.params
+        if p.version != self._version:
+            self._version = p.version
+            c = self.corrector.calibration
+            self._identity = (c.acc_off == c.gyro_off == c.mag_off == c.board_rpy_rad == (0.0, 0.0, 0.0)
+                              and c.acc_scale == c.mag_scale == (1.0, 1.0, 1.0))
+        if self._identity:
+            return msg
+        (ax, ay, az), (gx, gy, gz), (mx, my, mz) = correct(
+            self.corrector.calibration, (msg.xacc, msg.yacc, msg.zacc), (msg.xgyro, msg.ygyro, msg.zgyro),
+            (msg.xmag, msg.ymag, msg.zmag))
+        return msg._replace(xacc=ax, yacc=ay, zacc=az, xgyro=gx, ygyro=gy, zgyro=gz, xmag=mx, ymag=my, zmag=mz)

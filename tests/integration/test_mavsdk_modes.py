@@ -14,8 +14,8 @@ import math
 import time
 
 import pytest
-
 from conftest import free_udp_port
+
 from sitl.geodesy import DEFAULT_HOME, Home, ned_to_geodetic
 
 mavsdk = pytest.importorskip("mavsdk.asyncio", reason="MAVSDK-Python >= 4 (pip install mavsdk, the test extra)")
@@ -89,9 +89,9 @@ async def _connect(instance: int):
     assert system is not None, "MAVSDK found no autopilot"
     drone = Drone(system)
 
-    async def ready(d):
+    async def ready(d):  # and armable: the EKF's pre-arm checks (GPS good for 10 s) have passed
         h = await d.telemetry.health()
-        return h.is_global_position_ok and h.is_home_position_ok
+        return h.is_global_position_ok and h.is_home_position_ok and h.is_armable
     await drone.wait_for("a position estimate", ready)
     return sdk, drone
 
@@ -327,11 +327,16 @@ async def manual_control(d: Drone) -> dict:
             _, v = await dr.ned()
             return math.sqrt(sum(x * x for x in v)) < 0.05
         await d.wait_for("the stop when the sticks centre", stopped)
-        await asyncio.sleep(1.0)  # ~10 s of flight: the law settles on the stopped reference
-        p1, _ = await d.ned()
-        await asyncio.sleep(0.3)  # seconds of flight: position mode holds
-        p2, _ = await d.ned()
-        out["drift"] = math.dist(p1, p2)
+        p_stop, _ = await d.ned()
+        last = [p_stop]
+
+        async def holding(dr):  # the law settles on the stopped reference (its slow mode is ~3 s)
+            await asyncio.sleep(0.3)
+            p, _ = await dr.ned()
+            moved, last[0] = math.dist(p, last[0]), p
+            return moved < 0.02
+        await d.wait_for("position mode to hold", holding, 30.0)
+        out["drift"] = math.dist(last[0], p_stop)  # from where it stopped to where it holds
         sticks[2] = 1.0  # full throttle: MPC_Z_VEL_MAX_UP
 
         async def climbing(dr):
@@ -369,4 +374,4 @@ def test_that_mavsdks_orbit_follow_me_and_manual_control_examples_fly_and_land(p
     _, heading = out["follow"]
     assert abs((heading + 180.0) % 360.0 - 180.0) < 10.0  # facing the target, north
     manual = out["manual"]
-    assert manual["drift"] < 0.1 and manual["mode"] == "ALTCTL", manual
+    assert manual["drift"] < 1.0 and manual["mode"] == "ALTCTL", manual

@@ -3,18 +3,24 @@
 manual-control loss failsafe), flown in closed loop on the in-process plant."""
 from __future__ import annotations
 
+import itertools
 import math
 from types import SimpleNamespace
 
 import pytest
+from test_autopilot import Rig
 
 from mavreact.vehicle.autopilot import MavResult
 from mavreact.vehicle.follow import TargetTrack, follow_point
-from mavreact.vehicle.manual import Sticks, expo_deadzone, sticks_from_manual_control, thrust_fraction
+from mavreact.vehicle.manual import (
+    Sticks,
+    expo_deadzone,
+    sticks_from_manual_control,
+    thrust_fraction,
+)
 from mavreact.vehicle.modes import FlightMode
 from mavreact.vehicle.params import ParamTable
 from sitl.quaternion import to_euler
-from test_autopilot import Rig
 
 
 def _flying_rig(alt_m: float = 5.0) -> Rig:
@@ -125,7 +131,7 @@ def test_that_the_yaw_stick_turns_at_mpc_man_y_max():
     rig.run(5)  # the yaw law catches up with the turning heading
     yaws = []
     rig.run(1, until=lambda r: yaws.append(to_euler(r.x[3:7])[2]) and False)
-    turned = sum((b - a + math.pi) % (2 * math.pi) - math.pi for a, b in zip(yaws, yaws[1:]))
+    turned = sum((b - a + math.pi) % (2 * math.pi) - math.pi for a, b in itertools.pairwise(yaws))
     assert turned == pytest.approx(math.radians(rig.params["MPC_MAN_Y_MAX"]), rel=0.05)  # over 1 s
 
 
@@ -160,3 +166,16 @@ def test_that_losing_the_sticks_in_flight_triggers_nav_rcl_act(action, mode):
     assert rig.ap.mode is FlightMode.POSITION
     rig.ap.tick_wall(rig.params["COM_RC_LOSS_T"] + 0.01)
     assert rig.ap.mode is mode
+
+
+def test_that_follow_me_keeps_up_with_a_target_faster_than_flw_tgt_max_vel():
+    """FLW_TGT_MAX_VEL caps the speed relative to the target, not the speed itself."""
+    rig = _flying_rig()
+    rig.ap.set_mode(FlightMode.FOLLOW, 0.0)
+    track = rig.ap.follow_target = TargetTrack()
+    speed = rig.params["FLW_TGT_MAX_VEL"] + 3.0
+    for k in range(200):  # 20 s of a target running north, reported at 10 Hz with its velocity
+        track.update((-10.0 + 0.1 * k * speed, 0.0, 0.0), (speed, 0.0, 0.0), rig.params["FLW_TGT_RS"])
+        rig.run(0.1)
+    assert rig.x[7] == pytest.approx(speed, abs=0.2)
+    assert rig.pos[0] == pytest.approx(track.pos_ned_m[0] - rig.params["FLW_TGT_DST"], abs=1.5)
