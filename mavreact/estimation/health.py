@@ -65,9 +65,11 @@ class EstimatorHealth:
             f |= mavlink.ESTIMATOR_CONST_POS_MODE
         return f
 
-    def _fresh(self, t_us) -> bool:
+    def _fresh(self, t_us, imu: bool = True) -> bool:
+        """Did the sensor last report within the timeout? An IMU unit (``imu``) also counts the
+        samples that carried every HIL_SENSOR field (``all_time_us``)."""
         a = self.all_time_us
-        if a is not None and (t_us is None or a > t_us):
+        if imu and a is not None and (t_us is None or a > t_us):
             t_us = a
         return t_us is not None and self.now_us - t_us <= SENSOR_TIMEOUT_US
 
@@ -85,7 +87,7 @@ class EstimatorHealth:
             bits |= mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG
         if self._fresh(self.baro_time_us):
             bits |= mavlink.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
-        if self._fresh(self.gps_time_us) and self.gps_fix_ok:
+        if self._fresh(self.gps_time_us, imu=False) and self.gps_fix_ok:
             bits |= mavlink.MAV_SYS_STATUS_SENSOR_GPS
         if self.flags() & mavlink.ESTIMATOR_ATTITUDE:
             bits |= mavlink.MAV_SYS_STATUS_AHRS

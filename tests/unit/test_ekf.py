@@ -114,3 +114,13 @@ def test_that_the_calibration_parameters_correct_what_the_filter_sees():
     params.set("CAL_GYRO0_XOFF", 0.01)
     out = est._calibrated(msg)
     assert (out.xacc, out.xgyro, out.zacc, out.xmag) == pytest.approx((0.0, 0.0, -9.8, 0.2))
+
+
+def test_that_the_gps_health_bit_goes_with_the_fixes_not_with_the_imu():
+    from mavreact.estimation.health import EstimatorHealth
+    h = EstimatorHealth()
+    h.gps_time_us, h.gps_fix_ok, h.all_time_us, h.now_us = 1_000_000, True, 1_000_000, 1_000_000
+    assert h.sensor_health_bits() & 32  # MAV_SYS_STATUS_SENSOR_GPS
+    h.all_time_us = h.now_us = 3_000_000  # the IMU goes on, no fix for 2 s
+    bits = h.sensor_health_bits()
+    assert not bits & 32 and bits & 1 and bits & 2  # GPS unhealthy; gyro and accelerometer healthy
