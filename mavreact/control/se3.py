@@ -94,19 +94,18 @@ def _unit_d2(u, du, ddu, xp):
              (dduz - 2.0 * ndz * rd - nz * rdd) * inv))
 
 
-def _dot(a, b):
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-
-
 def desired_attitude(a_vec, da_vec, dda_vec, b1d, db1d, ddb1d, xp=SCALAR):
-    """R_d's columns (b1c, b2d, b3d), their first and second derivatives, from A, Ȧ, Ä and
-    the heading b1d with its derivatives: ``((b1, b2, b3), (ḃ1, ḃ2, ḃ3), (b̈1, b̈2, b̈3))``.
+    """R_d's columns and what Ω_d, Ω̇_d need of their derivatives, from A, Ȧ, Ä and the heading
+    b1d with its derivatives: ``((b1, b2, b3), (ḃ2, ḃ3), (b̈2, b̈3))``.
 
-    b3 = −A/‖A‖; c = b3 × b1d, b2 = c/‖c‖; b1 = b2 × b3; each derivative by the product rule
-    (written out: this runs in every control step)."""
-    (b3x, b3y, b3z), (d3x, d3y, d3z), (e3x, e3y, e3z) = _unit_d2(
+    b3 = −A/‖A‖; c = b3 × b1d, b2 = c/‖c‖; b1 = b2 × b3 (each derivative by the product rule,
+    written out: this runs in every control step). b1's derivatives are not needed: see
+    ``desired_rates``."""
+    (b3x, b3y, b3z), db3, ddb3 = _unit_d2(
         (-a_vec[0], -a_vec[1], -a_vec[2]), (-da_vec[0], -da_vec[1], -da_vec[2]),
         (-dda_vec[0], -dda_vec[1], -dda_vec[2]), xp)
+    d3x, d3y, d3z = db3
+    e3x, e3y, e3z = ddb3
     hx, hy, hz = b1d
     gx, gy, gz = db1d
     kx, ky, kz = ddb1d
@@ -117,23 +116,25 @@ def desired_attitude(a_vec, da_vec, dda_vec, b1d, db1d, ddb1d, xp=SCALAR):
     ddc = (e3y * hz - e3z * hy + 2.0 * (d3y * gz - d3z * gy) + b3y * kz - b3z * ky,
            e3z * hx - e3x * hz + 2.0 * (d3z * gx - d3x * gz) + b3z * kx - b3x * kz,
            e3x * hy - e3y * hx + 2.0 * (d3x * gy - d3y * gx) + b3x * ky - b3y * kx)
-    (b2x, b2y, b2z), (d2x, d2y, d2z), (e2x, e2y, e2z) = _unit_d2(c, dc, ddc, xp)
+    b2, db2, ddb2 = _unit_d2(c, dc, ddc, xp)
+    b2x, b2y, b2z = b2
     b1 = (b2y * b3z - b2z * b3y, b2z * b3x - b2x * b3z, b2x * b3y - b2y * b3x)
-    db1 = (d2y * b3z - d2z * b3y + b2y * d3z - b2z * d3y,
-           d2z * b3x - d2x * b3z + b2z * d3x - b2x * d3z,
-           d2x * b3y - d2y * b3x + b2x * d3y - b2y * d3x)
-    ddb1 = (e2y * b3z - e2z * b3y + 2.0 * (d2y * d3z - d2z * d3y) + b2y * e3z - b2z * e3y,
-            e2z * b3x - e2x * b3z + 2.0 * (d2z * d3x - d2x * d3z) + b2z * e3x - b2x * e3z,
-            e2x * b3y - e2y * b3x + 2.0 * (d2x * d3y - d2y * d3x) + b2x * e3y - b2y * e3x)
-    return ((b1, (b2x, b2y, b2z), (b3x, b3y, b3z)), (db1, (d2x, d2y, d2z), (d3x, d3y, d3z)),
-            (ddb1, (e2x, e2y, e2z), (e3x, e3y, e3z)))
+    return (b1, b2, (b3x, b3y, b3z)), (db2, db3), (ddb2, ddb3)
 
 
 def desired_rates(cols, dcols, ddcols):
-    """Ω_d and Ω̇_d (body of R_d, rad/s and rad/s²) from R_d's columns and derivatives."""
-    (b1, b2, b3), (db1, db2, db3), (ddb1, ddb2, ddb3) = cols, dcols, ddcols
-    wx, wy, wz = _dot(b3, db2), _dot(b1, db3), _dot(b2, db1)
-    return (wx, wy, wz), (_dot(b3, ddb2) - wy * wz, _dot(b1, ddb3) - wx * wz, _dot(b2, ddb1) - wx * wy)
+    """Ω_d and Ω̇_d (body of R_d, rad/s and rad/s²) from R_d's columns and the derivatives of
+    b2 and b3. With Ω̂_d = R_dᵀṘ_d, (R_dᵀṘ_d)_ij = b_i·ḃ_j: Ω_x = b3·ḃ2, Ω_y = b1·ḃ3 and
+    Ω_z = b2·ḃ1 = −b1·ḃ2 (b1·b2 = 0). Differentiating once more, with ḃ1 = Ω_z b2 − Ω_y b3 and
+    ḃ3 = Ω_y b1 − Ω_x b2: Ω̇_x = b3·b̈2 − Ω_y Ω_z, Ω̇_y = b1·b̈3 − Ω_x Ω_z, Ω̇_z = Ω_x Ω_y − b1·b̈2."""
+    (b1x, b1y, b1z), _, (b3x, b3y, b3z) = cols
+    (d2x, d2y, d2z), (d3x, d3y, d3z) = dcols
+    (e2x, e2y, e2z), (e3x, e3y, e3z) = ddcols
+    wx = b3x * d2x + b3y * d2y + b3z * d2z
+    wy = b1x * d3x + b1y * d3y + b1z * d3z
+    wz = -(b1x * d2x + b1y * d2y + b1z * d2z)
+    return (wx, wy, wz), (b3x * e2x + b3y * e2y + b3z * e2z - wy * wz, b1x * e3x + b1y * e3y + b1z * e3z - wx * wz,
+                          wx * wy - (b1x * e2x + b1y * e2y + b1z * e2z))
 
 
 def _heading(ref: Reference, r00, r10, xp):
