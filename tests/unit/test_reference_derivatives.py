@@ -93,3 +93,10 @@ def test_that_the_orbit_gives_its_jerk_and_snap_on_the_approach_and_the_circle()
     t_on = plan.approach.end_time_s
     _check(lambda t: plan.sample(t, None)[2], lambda t: plan.jerk_snap(t, None),
            [0.3 * t_on, 0.7 * t_on, t_on + 0.5, t_on + 20.0])
+
+
+def test_that_a_spline_leg_gives_its_jerk_and_snap():
+    from mavreact.mission.stages import SplineLeg
+    leg = SplineLeg((0.0, 0.0, -10.0), (3.0, 1.0, 0.0), (30.0, 12.0, -14.0), (2.0, -1.0, 0.0), 1.0, Limits(), 2.0)
+    T = leg.duration_s
+    _check(lambda t: leg.sample(t)[2], leg.jerk_snap, [1.0 + f * T for f in (0.1, 0.35, 0.6, 0.9)])
