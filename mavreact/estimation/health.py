@@ -23,7 +23,8 @@ class EstimatorHealth:
     """Facts about the estimator the vehicle reports; ``update_validity`` runs each exchange."""
 
     def __init__(self) -> None:
-        self.imu_time_us = self.gyro_time_us = self.accel_time_us = None
+        self.all_time_us = None  # the last sample that carried every sensor
+        self.gyro_time_us = self.accel_time_us = None
         self.mag_time_us = self.baro_time_us = self.gps_time_us = None
         self.tilt_aligned = self.yaw_aligned = False
         self.aligned_us: int | None = None
@@ -64,7 +65,12 @@ class EstimatorHealth:
             f |= mavlink.ESTIMATOR_CONST_POS_MODE
         return f
 
-    def _fresh(self, t_us) -> bool:
+    def _fresh(self, t_us, imu: bool = True) -> bool:
+        """Did the sensor last report within the timeout? An IMU unit (``imu``) also counts the
+        samples that carried every HIL_SENSOR field (``all_time_us``)."""
+        a = self.all_time_us
+        if imu and a is not None and (t_us is None or a > t_us):
+            t_us = a
         return t_us is not None and self.now_us - t_us <= SENSOR_TIMEOUT_US
 
     def gyro_ok(self) -> bool:
@@ -81,7 +87,7 @@ class EstimatorHealth:
             bits |= mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG
         if self._fresh(self.baro_time_us):
             bits |= mavlink.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
-        if self._fresh(self.gps_time_us) and self.gps_fix_ok:
+        if self._fresh(self.gps_time_us, imu=False) and self.gps_fix_ok:
             bits |= mavlink.MAV_SYS_STATUS_SENSOR_GPS
         if self.flags() & mavlink.ESTIMATOR_ATTITUDE:
             bits |= mavlink.MAV_SYS_STATUS_AHRS
