@@ -14,6 +14,7 @@ import math
 from .integrator import ground_contact, renormalize_quaternion, rk4_step
 from .model import PlantParams, motors_derivative
 from .wire import CANOPY_CONTROL_INDEX
+
 AIR_DENSITY_KG_M3 = 1.225
 CANOPY_DRAG_COEFFICIENT = 1.5
 CANOPY_AREA_M2 = 2.3

@@ -53,7 +53,7 @@ def load_payload_logs(directory: Path) -> PayloadLogs | None:
 def summary(logs: PayloadLogs | None) -> dict:
     if logs is None:
         return {"captures": None, "payload_events": []}
-    return {"captures": int(len(logs.captures_t_s)),
+    return {"captures": len(logs.captures_t_s),
             "payload_events": [{"t_s": t, "kind": k, "detail": d,
                                 "ned_m": [None if not math.isfinite(x) else x for x in ned]}
                                for t, k, d, ned in logs.events]}

@@ -206,7 +206,7 @@ TABLE = {
     mavlink.MAV_CMD_DO_ORBIT: do_orbit,
 }
 
-from .payload.commands import TABLE as PAYLOAD_TABLE  # noqa: E402 (the payload's commands need MavResult above)
+from .payload.commands import TABLE as PAYLOAD_TABLE
 
 TABLE.update(PAYLOAD_TABLE)
 

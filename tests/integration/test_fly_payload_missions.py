@@ -19,8 +19,8 @@ import subprocess
 import sys
 
 import pytest
-
 from conftest import REPO
+
 from sitl.geodesy import DEFAULT_HOME, Home, geodetic_to_ned, ned_to_geodetic
 from sitl.quaternion import to_euler
 

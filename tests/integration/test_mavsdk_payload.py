@@ -11,8 +11,8 @@ import asyncio
 import math
 
 import pytest
-
 from conftest import free_udp_port
+
 from sitl.geodesy import DEFAULT_HOME
 
 mavsdk = pytest.importorskip("mavsdk.asyncio", reason="MAVSDK-Python >= 4 (pip install mavsdk, the test extra)")
@@ -26,13 +26,18 @@ async def _first(agen, pred, what: str, timeout_s: float = 60.0):
                 return item
     try:
         return await asyncio.wait_for(scan(), timeout_s)
-    except asyncio.TimeoutError:
+    except TimeoutError:
         raise AssertionError(f"MAVSDK: no {what} within {timeout_s} s") from None
 
 
 async def _flows(instance: int) -> dict:
     from mavsdk.asyncio.plugins.camera import CameraAsync
-    from mavsdk.asyncio.plugins.gimbal import ControlMode, GimbalAsync, GimbalMode, SendMode
+    from mavsdk.asyncio.plugins.gimbal import (
+        ControlMode,
+        GimbalAsync,
+        GimbalMode,
+        SendMode,
+    )
 
     out = {}
     config = mavsdk.Configuration.create_with_component_type(mavsdk.ComponentType.GROUND_STATION)

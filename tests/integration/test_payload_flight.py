@@ -12,11 +12,17 @@ import time
 
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
+from vehicle_helpers import Client, start_pair
 
-from mavreact.mission.items import FRAME_LOCAL_NED, NAV_LAND, NAV_TAKEOFF, NAV_WAYPOINT, MissionItem
+from mavreact.mission.items import (
+    FRAME_LOCAL_NED,
+    NAV_LAND,
+    NAV_TAKEOFF,
+    NAV_WAYPOINT,
+    MissionItem,
+)
 from mavreact.mission.wire import item_to_message
 from sitl.geodesy import DEFAULT_HOME, Home, ned_to_geodetic
-from vehicle_helpers import Client, start_pair
 
 pytestmark = [pytest.mark.integration]
 HOME = Home(*DEFAULT_HOME)

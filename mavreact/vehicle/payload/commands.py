@@ -13,9 +13,23 @@ from pymavlink.dialects.v20 import common as mavlink
 from mavreact.vehicle.autopilot import MavResult
 
 from . import messages as msgs
-from .actuators import FIXED_OUTPUTS, FIRST_AUX, MAX_REPEAT_CYCLES, N_OUTPUTS, PWM_MAX, PWM_MIN, RELAY_OUTPUTS
-from .camera import CAMERA_MODE_IMAGE, CAMERA_MODE_IMAGE_SURVEY, CAMERA_MODE_VIDEO, MAX_DISTANCE_M, MAX_INTERVAL_S, \
-    MIN_INTERVAL_S
+from .actuators import (
+    FIRST_AUX,
+    FIXED_OUTPUTS,
+    MAX_REPEAT_CYCLES,
+    N_OUTPUTS,
+    PWM_MAX,
+    PWM_MIN,
+    RELAY_OUTPUTS,
+)
+from .camera import (
+    CAMERA_MODE_IMAGE,
+    CAMERA_MODE_IMAGE_SURVEY,
+    CAMERA_MODE_VIDEO,
+    MAX_DISTANCE_M,
+    MAX_INTERVAL_S,
+    MIN_INTERVAL_S,
+)
 
 OK = (MavResult.ACCEPTED, "")
 RELATIVE_FRAMES = (mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT, mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)

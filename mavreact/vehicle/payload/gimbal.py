@@ -26,7 +26,7 @@ def wrap_deg(a: float) -> float:
 
 
 def clamp(v: float, lo: float, hi: float) -> float:
-    return lo if v < lo else hi if v > hi else v
+    return lo if v < lo else min(v, hi)
 
 
 def look_at(pos_ned_m, target_ned_m) -> tuple[float, float, float]:

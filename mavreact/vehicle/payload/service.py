@@ -23,7 +23,15 @@ from . import messages as msgs
 from .actuators import Actuators
 from .camera import Camera
 from .gimbal import Gimbal, look_at
-from .log import CAPTURES_HEADER, EVENTS_HEADER, Capture, CsvLog, PayloadEvent, capture_row, event_row
+from .log import (
+    CAPTURES_HEADER,
+    EVENTS_HEADER,
+    Capture,
+    CsvLog,
+    PayloadEvent,
+    capture_row,
+    event_row,
+)
 
 ROI_MODES = ("MISSION", "HOLD")  # flight modes in which the heading turns to the region of interest
 ROI_MIN_DISTANCE_M = 1.0  # closer than this (horizontally) the heading is left as it was
