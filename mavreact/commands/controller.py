@@ -24,6 +24,9 @@ def register(sub) -> None:
     from mavreact.controller_option import add_controller_argument
     add_controller_argument(p)
     p.add_argument("--home", metavar="LAT,LON,ALT", help="local NED origin (default PX4's Zurich home)")
+    p.add_argument("--terrain", metavar="FILE", action="append",
+                   help="SRTM .hgt tile (or a directory of them) that GLOBAL_TERRAIN_ALT mission items stand on "
+                        "and TERRAIN_REPORT reads (repeatable; default: flat ground at home's altitude)")
     p.add_argument("--noise-psd", type=float, default=0.0, help="case 2 state noise PSD (0: none; paper: 5e-6)")
     p.add_argument("--noise-seed", type=int, default=0, help="seed of the state noise")
     p.add_argument("--noise-sample-time", type=float, default=0.004,
@@ -196,9 +199,12 @@ def build_vehicle(args):
             for lk in links:
                 lk.close()
             raise
+    from mavreact.mission.terrain import terrain_from_option
+    terrain = terrain_from_option(getattr(args, "terrain", None))  # a bad tile is an error before any link opens
     noise = make_noise(args.noise_psd, args.noise_seed, args.noise_sample_time)
     vehicle = Vehicle(i, sim, links, params, home, noise=noise, fly_setpoint=fly, exit_after_s=args.exit_after,
                       record_timing=bool(args.timing))
+    vehicle.terrain = terrain
     from mavreact.vehicle import onboard
     onboard.install(vehicle, log_dir)
     if key is not None:

@@ -43,6 +43,11 @@ class VehicleContext:
         return self._vehicle.autopilot.t_s
 
     @property
+    def terrain(self):
+        """The terrain model of ``--terrain`` (None: flat ground at home's altitude)."""
+        return getattr(self._vehicle, "terrain", None)
+
+    @property
     def sensors(self):
         return self._vehicle.sensors
 

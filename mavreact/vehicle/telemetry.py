@@ -289,6 +289,21 @@ def estimator_status(src):
     return estimator_status_message(src.state.time_usec, health)
 
 
+def terrain_report(src):
+    """TERRAIN_REPORT (as ArduPilot sends it, for QGroundControl's terrain display): the ground
+    under the vehicle from ``--terrain`` (flat at home's altitude without one) and the height
+    above it."""
+    state, home = src.state, src.home_geodetic()
+    if state is None or home is None:
+        return None
+    from mavreact.mission.geo import ground_amsl_m
+    from mavreact.mission.items import FRAME_GLOBAL, MissionItem
+    here = MissionItem(0, FRAME_GLOBAL, 16, x=int(round(state.lat_deg * 1e7)), y=int(round(state.lon_deg * 1e7)))
+    ground = ground_amsl_m(here, home, getattr(src, "terrain", None))
+    tiles = len(getattr(getattr(src, "terrain", None), "tiles", {}))
+    return mavlink.MAVLink_terrain_report_message(here.x, here.y, 30, ground, state.alt_m - ground, 0, tiles)
+
+
 # name -> (default rate Hz, builder). Rates follow PX4's SITL "normal"/"onboard" profiles.
 STREAMS = {
     "HEARTBEAT": (1.0, heartbeat),
@@ -312,6 +327,7 @@ STREAMS = {
     "ORBIT_EXECUTION_STATUS": (2.0, orbit_execution_status),
 }
 STREAMS["BATTERY_STATUS"] = (1.0, battery_status)
+STREAMS["TERRAIN_REPORT"] = (0.5, terrain_report)
 STREAMS.update(IMU_STREAMS)  # HIGHRES_IMU, SCALED_IMU, RAW_IMU (mavreact.vehicle.imu_streams)
 
 # messages a ground station may ask for once (MAV_CMD_REQUEST_MESSAGE)

@@ -145,6 +145,7 @@ class Vehicle:
         self._last_ground_perf = 0.0  # perf_counter of the last serve_ground
         self._heartbeat_status = None  # (mode, armed) of the last timer tick
         self.law_log = None  # law_log.LawLog when --law-csv is given
+        self.terrain = None  # mission.terrain.SrtmTerrain when --terrain is given (None: flat at home)
         self.persistence = None  # persistence.Persistence when --storage is given
         self.estimator_log = None  # estimation.log.EstimatorLog when --estimator-csv is given
         self._setpoint_started = False
