@@ -175,10 +175,10 @@ def _series(rows: list) -> Series:
 def mission_path_ned(mission_path: Path, home_hint: tuple[float, float, float] | None
                      ) -> tuple[np.ndarray, np.ndarray]:
     """(waypoints, planned path) in NED m around home: the file's home, else the vehicle's,
-    else PX4's default. Loiter-turns items are drawn as their circles."""
-    from mavreact.mission import geo
+    else PX4's default. How each item is drawn is the command table's ``draw``: a point, a
+    circle (loiter turns), home (a return); items without one (DO, delays) are not drawn."""
+    from mavreact.mission import commands, geo
     from mavreact.mission.files import read_mission_file
-    from mavreact.mission.items import NAV_LOITER_TURNS, NAV_RETURN_TO_LAUNCH
     from sitl.geodesy import DEFAULT_HOME, Home
 
     mission = read_mission_file(mission_path)
@@ -187,7 +187,11 @@ def mission_path_ned(mission_path: Path, home_hint: tuple[float, float, float] |
     path: list[tuple[float, float, float]] = [(0.0, 0.0, 0.0)]  # from home, on the ground
     last = (0.0, 0.0, 0.0)
     for item in mission.items:
-        if item.command == NAV_RETURN_TO_LAUNCH:
+        spec = commands.get(item.command)
+        draw = spec.draw if spec is not None else ""
+        if not draw:
+            continue  # a DO item, a delay, a turn: no point of the path
+        if draw == "home":
             p = (0.0, 0.0, last[2])
         else:
             try:
@@ -200,7 +204,7 @@ def mission_path_ned(mission_path: Path, home_hint: tuple[float, float, float] |
             p = (*(horizontal if horizontal is not None else last[:2]), down)
         points.append(p)
         path.append(p)
-        if item.command == NAV_LOITER_TURNS and item.param3:
+        if draw == "circle" and item.param3:
             r = abs(float(item.param3))
             turns = max(1.0, abs(float(item.param1)))
             a = np.linspace(0.0, 2 * math.pi * turns, int(72 * turns) + 1)
