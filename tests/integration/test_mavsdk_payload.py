@@ -95,3 +95,53 @@ def test_that_mavsdk_takes_a_photo_and_points_the_gimbal(processes, instance):
     assert out["control"] == 1  # MAVSDK holds primary control (GIMBAL_MANAGER_STATUS)
     assert out["winch"] == pytest.approx(2.0)
     assert math.isfinite(lat)
+
+
+async def _mission_with_payload(instance: int) -> dict:
+    """MAVSDK's mission plugin with gimbal and camera actions (as MAVSDK 4.x's mission example
+    writes them): it emits DO_GIMBAL_MANAGER_CONFIGURE / PITCHYAW and DO_SET_CAM_TRIGG_DIST items."""
+    from mavsdk.asyncio.plugins.action import ActionAsync
+    from mavsdk.asyncio.plugins.camera import CameraAsync
+    from mavsdk.asyncio.plugins.gimbal import GimbalAsync
+    from mavsdk.asyncio.plugins.mission import MissionAsync, MissionItem, MissionPlan
+
+    lat, lon = DEFAULT_HOME[0], DEFAULT_HOME[1]
+    north_30m = 30.0 / 111_195.0
+    nan = float("nan")
+    out = {"captures": []}
+    config = mavsdk.Configuration.create_with_component_type(mavsdk.ComponentType.GROUND_STATION)
+    async with mavsdk.Mavsdk(config) as sdk:
+        await sdk.add_any_connection(f"udpin://0.0.0.0:{14540 + instance}")
+        system = await sdk.first_autopilot(timeout_s=30.0)
+        mission, action = MissionAsync(system), ActionAsync(system)
+        camera, gimbal = CameraAsync(system), GimbalAsync(system)
+        await _first(camera.subscribe_camera_list(), lambda cl: len(cl.cameras) > 0, "camera")
+
+        async def collect():
+            async for info in camera.subscribe_capture_info():
+                out["captures"].append(info.index)
+        collector = asyncio.ensure_future(collect())
+        start = MissionItem(lat, lon, 10.0, 5.0, False, -45.0, 0.0, MissionItem.CameraAction.START_PHOTO_DISTANCE,
+                            nan, nan, nan, nan, 5.0, MissionItem.VehicleAction.NONE)
+        end = MissionItem(lat + north_30m, lon, 10.0, 5.0, False, nan, nan, MissionItem.CameraAction.STOP_PHOTO_DISTANCE,
+                          nan, nan, nan, nan, nan, MissionItem.VehicleAction.NONE)
+        await mission.set_return_to_launch_after_mission(False)
+        await mission.upload_mission(MissionPlan([start, end]))
+        await action.arm()
+        await mission.start_mission()
+        await _first(mission.subscribe_mission_progress(), lambda p: p.current == p.total, "mission end", 240)
+        att = await _first(gimbal.subscribe_attitude(), lambda a: True, "gimbal attitude")
+        out["pitch"] = att.euler_angle_forward.pitch_deg
+        await asyncio.sleep(1.0)
+        collector.cancel()
+    return out
+
+
+def test_that_a_mavsdk_mission_with_gimbal_and_camera_actions_is_flown_with_them(processes, instance):
+    processes.mavreact("sitl", "--instance", str(instance), "--speed", "max")
+    processes.mavreact("controller", "--instance", str(instance),
+                       "--gcs", f"127.0.0.1:{18570 + instance},127.0.0.1:{free_udp_port()}")
+    out = asyncio.run(asyncio.wait_for(_mission_with_payload(instance), 300))
+    assert out["pitch"] == pytest.approx(-45.0, abs=0.5)
+    caps = sorted(set(out["captures"]))
+    assert caps == list(range(len(caps))) and 30 / 5 - 1 <= len(caps) <= 30 / 5 + 2  # one per 5 m over 30 m
