@@ -12,6 +12,7 @@ pictures taken since the last tick). The command handlers (``payload.commands``)
 from __future__ import annotations
 
 import math
+import sys
 import time
 
 from pymavlink.dialects.v20 import common as mavlink
@@ -93,6 +94,7 @@ class Payload:
         self._last_heading = None
         self._rest_since: float | None = None
         self._winch_used = False
+        self.errors = 0  # payload steps that raised (a bug; reported on stderr, the flight goes on)
 
     # ------------------------------------------------------------------ logs
     def open_logs(self, captures_csv=None, events_csv=None) -> None:
@@ -132,7 +134,19 @@ class Payload:
 
     # ------------------------------------------------------------------ the control step
     def step(self, state) -> None:
-        """Once per control step, after the controls went out."""
+        """Once per control step, after the controls went out. A payload bug must not take the
+        autopilot down: it is counted and reported (the first few) and the flight goes on."""
+        try:
+            self._step(state)
+        except Exception as exc:
+            self._failed("step", exc)
+
+    def _failed(self, where: str, exc: Exception) -> None:
+        self.errors += 1
+        if self.errors <= 3:
+            print(f"controller: payload {where} failed: {exc!r}", file=sys.stderr)
+
+    def _step(self, state) -> None:
         t = state.t_s
         cam = self.camera
         if cam.active:
@@ -187,6 +201,15 @@ class Payload:
     def aim(self, ref, state):
         """``ref`` with its heading turned to the region of interest (in the auto modes that
         honour one), else ``ref`` unchanged."""
+        if self.roi_ned_m is None and not self.roi_next_waypoint:
+            return ref
+        try:
+            return self._aim(ref, state)
+        except Exception as exc:
+            self._failed("aim", exc)
+            return ref
+
+    def _aim(self, ref, state):
         target = self.gimbal.roi_ned_m if (self.roi_ned_m is not None or self.roi_next_waypoint) else None
         if target is None or self.v.autopilot.mode.name not in ROI_MODES:
             return ref
