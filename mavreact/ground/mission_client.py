@@ -74,7 +74,7 @@ WORDS = {
     MissionResult.INVALID_SEQUENCE: "the items reached the vehicle out of sequence",
     MissionResult.DENIED: "the vehicle refused the request (unsigned while signing is required, or busy)",
     MissionResult.OPERATION_CANCELLED: "the transfer was cancelled",
-    MissionResult.TIMEOUT: "the vehicle stopped answering (no reply after 5 retries)",
+    MissionResult.TIMEOUT: "the vehicle stopped answering (no progress despite retries)",
 }
 
 
@@ -90,6 +90,7 @@ class Timeouts:
     answer_s: float = 1.5
     item_s: float = 0.25
     retries: int = 5
+    stall_s: float = 5.0  # an upload gives up after this long without progress (resending all along)
 
 
 @dataclass
@@ -170,14 +171,13 @@ def upload(conn, items: list[MissionItem], *, mission_type: int = mi.MISSION_TYP
     resend: Callable[[], None] = send_count
     send_count()
     deadline = time.monotonic() + timeouts.answer_s
-    tries = 0
+    progress_s = time.monotonic()  # when the last new item was asked for: retry while progress is made
     done = 0
     while True:
         msg = s.receive(["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"], deadline)
         if msg is None:
-            if tries >= timeouts.retries:
+            if time.monotonic() - progress_s >= timeouts.stall_s:
                 return s.outcome(MissionResult.TIMEOUT)
-            tries += 1
             s.resent += 1
             resend()
             deadline = time.monotonic() + (timeouts.answer_s if done == 0 else timeouts.item_s)
@@ -195,7 +195,7 @@ def upload(conn, items: list[MissionItem], *, mission_type: int = mi.MISSION_TYP
         resend = (lambda k=seq, i=as_int: _send_item(conn, items[k], k, mission_type, i))
         if seq + 1 > done:
             done = seq + 1
-            tries = 0
+            progress_s = time.monotonic()
             if progress:
                 progress(done, n)
         deadline = time.monotonic() + (timeouts.answer_s if seq == n - 1 else timeouts.item_s)

@@ -4,7 +4,8 @@ Upload (mavlink.io): ``MISSION_COUNT`` -> the vehicle requests each item in turn
 ``MISSION_REQUEST_INT`` -> ``MISSION_ITEM_INT`` (or the old ``MISSION_ITEM``) -> ...
 -> ``MISSION_ACK``. Items land in a ``mavreact.mission.store.Upload`` and the stored mission
 changes only when the last one has arrived and the whole mission is valid; a timeout (an item
-re-requested every ``ITEM_TIMEOUT_S`` of wall time, ``MAX_RETRIES`` times), a cancel
+re-requested every ``ITEM_TIMEOUT_S`` of wall time for ``STALL_S`` without a new item: an upload
+goes on while it makes progress, however lossy the link), a cancel
 (``MISSION_ACK`` from the uploader, which must pass ``write_allowed`` too), an invalid item, or a new ``MISSION_COUNT`` drop the upload
 and keep the old mission, flying. Download answers ``MISSION_REQUEST_LIST`` and every
 (possibly parallel, possibly repeated) ``MISSION_REQUEST_INT`` / ``MISSION_REQUEST`` from the
@@ -40,7 +41,8 @@ from mavreact.mission.validate import MissionResult, Verdict, flight_problem, re
 from mavreact.mission.wire import MissionState, item_from_message, item_to_message
 
 ITEM_TIMEOUT_S = 0.25
-MAX_RETRIES = 5
+STALL_S = 5.0  # an upload is given up after this long without a new item (not after a count per item)
+MAX_RETRIES = int(STALL_S / ITEM_TIMEOUT_S)  # re-requests of one item; the count restarts at every new item
 CURRENT_PERIOD_S = 1.0
 RESUME_GAP_S = 0.5  # sim time without a reference call: the mode was left and re-entered
 

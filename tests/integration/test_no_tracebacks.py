@@ -58,6 +58,7 @@ def _small_disk():
     resource.setrlimit(resource.RLIMIT_FSIZE, (300_000, resource.RLIM_INFINITY))
 
 
+@pytest.mark.slow
 def test_that_a_full_disk_during_fly_ends_the_flight_cleanly(tmp_path):
     out = tmp_path / "out"
     i = allocate_instance(1)

@@ -127,7 +127,7 @@ def test_that_the_legacy_float_protocol_round_trips_local_items(svc):
     assert [(m.x, m.y, m.z) for m in got] == [(0.0, 0.0, -10.0), (5.0, 5.0, -10.0)]
 
 
-def test_that_a_silent_client_gets_five_rerequests_then_the_old_mission_stays(svc):
+def test_that_a_silent_client_gets_rerequests_for_the_stall_time_then_the_old_mission_stays(svc):
     service, ctx, gcs = svc
     upload(service, ctx, gcs, items(2))
     old = service.store.items
@@ -137,7 +137,7 @@ def test_that_a_silent_client_gets_five_rerequests_then_the_old_mission_stays(sv
     wall = 100.0
     service.tick(wall)  # starts the clock
     requests = []
-    for _ in range(40):
+    for _ in range(4 * MAX_RETRIES + 8):
         wall += ITEM_TIMEOUT_S / 4
         service.tick(wall)
         requests += ctx.take("MISSION_REQUEST_INT")
