@@ -13,22 +13,30 @@ from vehicle_helpers import Client, start_pair
 
 from mavreact.ground import mission_client
 from mavreact.mission import fence_items as fi
-from mavreact.mission.items import MISSION_TYPE_RALLY, NAV_LAND, NAV_TAKEOFF
+from mavreact.mission.items import (
+    FRAME_MISSION,
+    MISSION_TYPE_RALLY,
+    NAV_LAND,
+    NAV_TAKEOFF,
+    MissionItem,
+)
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 MAV_CMD_MISSION_START, MAV_CMD_COMPONENT_ARM_DISARM, MAV_CMD_NAV_RETURN_TO_LAUNCH = 300, 400, 20
+DO_LAND_START = 189
 LAND_AT = (30.0, 25.0)
 
 
 def return_from_mission(processes, instance, params: dict, rally=()):
-    """Fly take off -> 30 m north -> the landing point; at item 1 command RTL; record."""
+    """Fly take off -> 30 m north -> DO_LAND_START -> the landing point; at item 1 command RTL;
+    record until disarmed."""
     start_pair(processes, instance)
     c = Client(instance)
     c.connect()
     for name, value in params.items():
         assert c.set_param(name, value).param_value == pytest.approx(value)
-    mission = [at(0, 0, 0, 8.0, NAV_TAKEOFF), at(1, 30.0, 0.0, 8.0), at(2, *LAND_AT, 8.0),
-               at(3, *LAND_AT, 0.0, NAV_LAND)]
+    mission = [at(0, 0, 0, 8.0, NAV_TAKEOFF), at(1, 30.0, 0.0, 8.0), MissionItem(2, FRAME_MISSION, DO_LAND_START),
+               at(3, *LAND_AT, 8.0), at(4, *LAND_AT, 0.0, NAV_LAND)]
     for items, kind in ((mission, 0), (list(rally), MISSION_TYPE_RALLY)):
         outcome = mission_client.upload(c.conn, items, mission_type=kind)
         assert outcome.ok, outcome.message()
@@ -56,7 +64,7 @@ def return_from_mission(processes, instance, params: dict, rally=()):
 
 def test_that_rtl_type_1_lands_at_the_mission_landing(processes, instance):
     track, texts = return_from_mission(processes, instance, {"RTL_TYPE": 1})
-    assert any("return to mission landing from item 3" in t for t in texts), texts
+    assert any("return to mission landing from item 2" in t for t in texts), texts  # the DO_LAND_START
     n, e, d = track[-1]
     assert math.hypot(n - LAND_AT[0], e - LAND_AT[1]) < 1.5 and abs(d) < 0.5, track[-1]
 
