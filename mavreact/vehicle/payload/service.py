@@ -37,6 +37,7 @@ from .log import (
 ROI_MODES = ("MISSION", "HOLD")  # flight modes in which the heading turns to the region of interest
 ROI_MIN_DISTANCE_M = 1.0  # closer than this (horizontally) the heading is left as it was
 PARACHUTE_REST_S = 1.0
+GIMBAL_PERIOD_S = 0.02  # the gimbal's update period (sim time, 50 Hz)
 MAX_CAPTURES_KEPT = 100_000
 
 
@@ -94,6 +95,7 @@ class Payload:
         self._last_heading = None
         self._rest_since: float | None = None
         self._winch_used = False
+        self._gimbal_t_s = -math.inf
         self.errors = 0  # payload steps that raised (a bug; reported on stderr, the flight goes on)
 
     # ------------------------------------------------------------------ logs
@@ -160,7 +162,9 @@ class Payload:
             if goal is not None and goal != g.roi_ned_m:
                 g.set_roi(goal)
         if g.moving:
-            g.step(t, state.pos_ned_m, to_euler(state.q)[2])
+            if t - self._gimbal_t_s >= GIMBAL_PERIOD_S:  # a mount moves at most 1.2 deg in 20 ms
+                self._gimbal_t_s = t
+                g.step(t, state.pos_ned_m, to_euler(state.q)[2])
         elif g.pitch_rate_deg_s or g.yaw_rate_deg_s or not g.at_rest:
             g.idle()
         act = self.actuators
