@@ -12,6 +12,7 @@ pictures taken since the last tick). The command handlers (``payload.commands``)
 from __future__ import annotations
 
 import math
+import sys
 import time
 
 from pymavlink.dialects.v20 import common as mavlink
@@ -36,6 +37,7 @@ from .log import (
 ROI_MODES = ("MISSION", "HOLD")  # flight modes in which the heading turns to the region of interest
 ROI_MIN_DISTANCE_M = 1.0  # closer than this (horizontally) the heading is left as it was
 PARACHUTE_REST_S = 1.0
+GIMBAL_PERIOD_S = 0.02  # the gimbal's update period (sim time, 50 Hz)
 MAX_CAPTURES_KEPT = 100_000
 
 
@@ -93,6 +95,8 @@ class Payload:
         self._last_heading = None
         self._rest_since: float | None = None
         self._winch_used = False
+        self._gimbal_t_s = -math.inf
+        self.errors = 0  # payload steps that raised (a bug; reported on stderr, the flight goes on)
 
     # ------------------------------------------------------------------ logs
     def open_logs(self, captures_csv=None, events_csv=None) -> None:
@@ -132,7 +136,19 @@ class Payload:
 
     # ------------------------------------------------------------------ the control step
     def step(self, state) -> None:
-        """Once per control step, after the controls went out."""
+        """Once per control step, after the controls went out. A payload bug must not take the
+        autopilot down: it is counted and reported (the first few) and the flight goes on."""
+        try:
+            self._step(state)
+        except Exception as exc:
+            self._failed("step", exc)
+
+    def _failed(self, where: str, exc: Exception) -> None:
+        self.errors += 1
+        if self.errors <= 3:
+            print(f"controller: payload {where} failed: {exc!r}", file=sys.stderr)
+
+    def _step(self, state) -> None:
         t = state.t_s
         cam = self.camera
         if cam.active:
@@ -146,7 +162,9 @@ class Payload:
             if goal is not None and goal != g.roi_ned_m:
                 g.set_roi(goal)
         if g.moving:
-            g.step(t, state.pos_ned_m, to_euler(state.q)[2])
+            if t - self._gimbal_t_s >= GIMBAL_PERIOD_S:  # a mount moves at most 1.2 deg in 20 ms
+                self._gimbal_t_s = t
+                g.step(t, state.pos_ned_m, to_euler(state.q)[2])
         elif g.pitch_rate_deg_s or g.yaw_rate_deg_s or not g.at_rest:
             g.idle()
         act = self.actuators
@@ -187,6 +205,15 @@ class Payload:
     def aim(self, ref, state):
         """``ref`` with its heading turned to the region of interest (in the auto modes that
         honour one), else ``ref`` unchanged."""
+        if self.roi_ned_m is None and not self.roi_next_waypoint:
+            return ref
+        try:
+            return self._aim(ref, state)
+        except Exception as exc:
+            self._failed("aim", exc)
+            return ref
+
+    def _aim(self, ref, state):
         target = self.gimbal.roi_ned_m if (self.roi_ned_m is not None or self.roi_next_waypoint) else None
         if target is None or self.v.autopilot.mode.name not in ROI_MODES:
             return ref
