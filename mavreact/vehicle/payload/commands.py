@@ -13,7 +13,15 @@ from pymavlink.dialects.v20 import common as mavlink
 from mavreact.vehicle.autopilot import MavResult
 
 from . import messages as msgs
-from .actuators import FIRST_AUX, FIXED_OUTPUTS, MAX_REPEAT_CYCLES, N_OUTPUTS, PWM_MAX, PWM_MIN, RELAY_OUTPUTS
+from .actuators import (
+    FIRST_AUX,
+    FIXED_OUTPUTS,
+    MAX_REPEAT_CYCLES,
+    N_OUTPUTS,
+    PWM_MAX,
+    PWM_MIN,
+    RELAY_OUTPUTS,
+)
 from .camera import (
     CAMERA_MODE_IMAGE,
     CAMERA_MODE_IMAGE_SURVEY,
