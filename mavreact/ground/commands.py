@@ -9,7 +9,6 @@ encodes them).
 """
 from __future__ import annotations
 
-import enum
 import math
 import time
 from dataclasses import dataclass, field
@@ -17,6 +16,7 @@ from dataclasses import dataclass, field
 from pymavlink.dialects.v20 import common as mavlink
 
 from mavreact.errors import UserError
+from mavreact.mavlink_enums import MavResult, with_timeout
 from mavreact.vehicle.modes import MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, AutoSubMode, FlightMode, MainMode
 from sitl.geodesy import Home
 
@@ -24,27 +24,8 @@ NAN = math.nan
 FORCE_MAGIC = 21196  # param2 of ARM_DISARM: arm/disarm whatever the checks say
 
 
-class CommandResult(enum.IntEnum):
-    """``MAV_RESULT`` values, plus ``TIMEOUT`` (no COMMAND_ACK after the retries)."""
-
-    ACCEPTED = 0
-    TEMPORARILY_REJECTED = 1
-    DENIED = 2
-    UNSUPPORTED = 3
-    FAILED = 4
-    IN_PROGRESS = 5
-    CANCELLED = 6
-    COMMAND_LONG_ONLY = 7
-    COMMAND_INT_ONLY = 8
-    UNSUPPORTED_MAV_FRAME = 9
-    TIMEOUT = -1
-
-    @classmethod
-    def from_wire(cls, value: int) -> CommandResult:
-        try:
-            return cls(value)
-        except ValueError:
-            return cls.FAILED
+CommandResult = with_timeout("CommandResult", MavResult, "FAILED", __name__)
+"""``MAV_RESULT`` values, plus ``TIMEOUT`` (no COMMAND_ACK after the retries)."""
 
 
 WORDS = {

@@ -14,13 +14,13 @@ vehicle's STATUSTEXT messages during the transfer are kept as the reason.
 """
 from __future__ import annotations
 
-import enum
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from mavreact import mavlink_enums
 from mavreact.mission import items as mi
 from mavreact.mission.items import MissionItem
 from mavreact.mission.wire import item_from_message, item_to_message
@@ -28,33 +28,8 @@ from mavreact.mission.wire import item_from_message, item_to_message
 Progress = Callable[[int, int], None]  # (items done, items in all)
 
 
-class MissionResult(enum.IntEnum):
-    """``MAV_MISSION_RESULT`` values, plus ``TIMEOUT`` (the vehicle stopped answering)."""
-
-    ACCEPTED = mavlink.MAV_MISSION_ACCEPTED
-    ERROR = mavlink.MAV_MISSION_ERROR
-    UNSUPPORTED_FRAME = mavlink.MAV_MISSION_UNSUPPORTED_FRAME
-    UNSUPPORTED = mavlink.MAV_MISSION_UNSUPPORTED
-    NO_SPACE = mavlink.MAV_MISSION_NO_SPACE
-    INVALID = mavlink.MAV_MISSION_INVALID
-    INVALID_PARAM1 = mavlink.MAV_MISSION_INVALID_PARAM1
-    INVALID_PARAM2 = mavlink.MAV_MISSION_INVALID_PARAM2
-    INVALID_PARAM3 = mavlink.MAV_MISSION_INVALID_PARAM3
-    INVALID_PARAM4 = mavlink.MAV_MISSION_INVALID_PARAM4
-    INVALID_PARAM5_X = mavlink.MAV_MISSION_INVALID_PARAM5_X
-    INVALID_PARAM6_Y = mavlink.MAV_MISSION_INVALID_PARAM6_Y
-    INVALID_PARAM7 = mavlink.MAV_MISSION_INVALID_PARAM7
-    INVALID_SEQUENCE = mavlink.MAV_MISSION_INVALID_SEQUENCE
-    DENIED = mavlink.MAV_MISSION_DENIED
-    OPERATION_CANCELLED = mavlink.MAV_MISSION_OPERATION_CANCELLED
-    TIMEOUT = -1
-
-    @classmethod
-    def from_wire(cls, value: int) -> MissionResult:
-        try:
-            return cls(value)
-        except ValueError:
-            return cls.ERROR
+MissionResult = mavlink_enums.with_timeout("MissionResult", mavlink_enums.MissionResult, "ERROR", __name__)
+"""``MAV_MISSION_RESULT`` values, plus ``TIMEOUT`` (the vehicle stopped answering)."""
 
 
 WORDS = {

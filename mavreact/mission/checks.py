@@ -8,12 +8,12 @@ stored and come back on download exactly as uploaded.
 """
 from __future__ import annotations
 
-import enum
 import math
 from typing import NamedTuple
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from mavreact.mavlink_enums import MissionResult
 from sitl.geodesy import Home
 
 from .items import FRAME_LOCAL_NED, GLOBAL_FRAMES, RELATIVE_ALT_FRAMES, TERRAIN_FRAMES, MissionItem
@@ -23,27 +23,6 @@ MAX_LOITER_TURNS = 1_000.0
 MAX_SPEED_M_S = 20.0  # DO_CHANGE_SPEED asks are flown at most this fast (PX4 clamps to its maximum)
 MAX_DELAY_S = 86_400.0
 MAX_LOCAL_M = 10_000.0
-
-
-class MissionResult(enum.IntEnum):
-    """MAVLink's ``MAV_MISSION_RESULT``."""
-
-    ACCEPTED = mavlink.MAV_MISSION_ACCEPTED
-    ERROR = mavlink.MAV_MISSION_ERROR
-    UNSUPPORTED_FRAME = mavlink.MAV_MISSION_UNSUPPORTED_FRAME
-    UNSUPPORTED = mavlink.MAV_MISSION_UNSUPPORTED
-    NO_SPACE = mavlink.MAV_MISSION_NO_SPACE
-    INVALID = mavlink.MAV_MISSION_INVALID
-    INVALID_PARAM1 = mavlink.MAV_MISSION_INVALID_PARAM1
-    INVALID_PARAM2 = mavlink.MAV_MISSION_INVALID_PARAM2
-    INVALID_PARAM3 = mavlink.MAV_MISSION_INVALID_PARAM3
-    INVALID_PARAM4 = mavlink.MAV_MISSION_INVALID_PARAM4
-    INVALID_PARAM5 = mavlink.MAV_MISSION_INVALID_PARAM5_X
-    INVALID_PARAM6 = mavlink.MAV_MISSION_INVALID_PARAM6_Y
-    INVALID_PARAM7 = mavlink.MAV_MISSION_INVALID_PARAM7
-    INVALID_SEQUENCE = mavlink.MAV_MISSION_INVALID_SEQUENCE
-    DENIED = mavlink.MAV_MISSION_DENIED
-    OPERATION_CANCELLED = mavlink.MAV_MISSION_OPERATION_CANCELLED
 
 
 class Verdict(NamedTuple):
@@ -62,7 +41,7 @@ class Verdict(NamedTuple):
 
 ACCEPT = Verdict(MissionResult.ACCEPTED)
 PARAM_RESULT = {1: MissionResult.INVALID_PARAM1, 2: MissionResult.INVALID_PARAM2, 3: MissionResult.INVALID_PARAM3,
-                4: MissionResult.INVALID_PARAM4, 5: MissionResult.INVALID_PARAM5, 6: MissionResult.INVALID_PARAM6,
+                4: MissionResult.INVALID_PARAM4, 5: MissionResult.INVALID_PARAM5_X, 6: MissionResult.INVALID_PARAM6_Y,
                 7: MissionResult.INVALID_PARAM7}
 PARAM_NAME = {1: "param1", 2: "param2", 3: "param3", 4: "param4", 5: "x", 6: "y", 7: "z"}
 FIELD_OF_RESULT = {PARAM_RESULT[k]: PARAM_NAME[k] for k in PARAM_RESULT}

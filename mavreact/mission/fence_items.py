@@ -56,11 +56,11 @@ def _latlon(item: MissionItem) -> Verdict | None:
                        f"item {item.seq}: frame {item.frame} ({label}): fence and rally items need a global frame")
     lat, lon = item.x / 1e7, item.y / 1e7
     if not math.isfinite(item.x) or not -90.0 <= lat <= 90.0:
-        return Verdict(MissionResult.INVALID_PARAM5, f"item {item.seq}: latitude {lat!r} is outside [-90, 90] deg")
+        return Verdict(MissionResult.INVALID_PARAM5_X, f"item {item.seq}: latitude {lat!r} is outside [-90, 90] deg")
     if not math.isfinite(item.y) or not -180.0 <= lon <= 180.0:
-        return Verdict(MissionResult.INVALID_PARAM6, f"item {item.seq}: longitude {lon!r} is outside [-180, 180] deg")
+        return Verdict(MissionResult.INVALID_PARAM6_Y, f"item {item.seq}: longitude {lon!r} is outside [-180, 180] deg")
     if item.x == 0 and item.y == 0:
-        return Verdict(MissionResult.INVALID_PARAM5, f"item {item.seq}: latitude and longitude 0, 0 is not a place")
+        return Verdict(MissionResult.INVALID_PARAM5_X, f"item {item.seq}: latitude and longitude 0, 0 is not a place")
     return None
 
 

@@ -11,6 +11,7 @@ import enum
 import math
 
 from mavreact.control.law import Reference
+from mavreact.mavlink_enums import MavResult
 from sitl.quaternion import to_euler
 
 from .modes import STICK_MODES, FlightMode
@@ -24,15 +25,6 @@ AIRBORNE_HEIGHT_M = 0.3  # above the arming point
 TAKEOVER_HEIGHT_M = 0.5  # a first state this high above the origin (or moving) is in the air
 TAKEOFF_DONE_M = 0.3
 LOW_THRUST_FRACTION = 0.5  # attitude set-points: below half the hover thrust and not moving is touchdown
-
-
-class MavResult(enum.IntEnum):
-    ACCEPTED = 0
-    TEMPORARILY_REJECTED = 1
-    DENIED = 2
-    UNSUPPORTED = 3
-    FAILED = 4
-    IN_PROGRESS = 5
 
 
 class LandedState(enum.IntEnum):

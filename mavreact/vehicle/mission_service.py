@@ -26,6 +26,7 @@ import math
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from mavreact.mavlink_enums import MavResult
 from mavreact.mission import commands as mission_commands
 from mavreact.mission.executor import Event, MissionExecutor
 from mavreact.mission.items import (
@@ -49,7 +50,6 @@ RESUME_GAP_S = 0.5  # sim time without a reference call: the mode was left and r
 SEV_ERROR, SEV_WARNING, SEV_INFO = 3, 4, 6
 MAV_CMD_DO_SET_MISSION_CURRENT = 224
 MAV_CMD_MISSION_START = 300
-MAV_RESULT_ACCEPTED, MAV_RESULT_DENIED, MAV_RESULT_FAILED = 0, 2, 4
 
 _MISSION_MESSAGES = frozenset({
     "MISSION_COUNT", "MISSION_REQUEST_LIST", "MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ITEM_INT",
@@ -353,12 +353,12 @@ class MissionService:
         if not self._for_us(msg):
             return True
         if not self.store.count:
-            self._command_ack(msg, link, MAV_RESULT_DENIED)
+            self._command_ack(msg, link, MavResult.DENIED)
             self.ctx.statustext("mission start denied: no mission uploaded", SEV_WARNING)
             return True
         problem = flight_problem(self.store.items, self.ctx.home)
         if problem:
-            self._command_ack(msg, link, MAV_RESULT_DENIED)
+            self._command_ack(msg, link, MavResult.DENIED)
             self.ctx.statustext(f"mission start denied: {problem}", SEV_WARNING)
             return True
         first = msg.param1
@@ -376,17 +376,17 @@ class MissionService:
 
     def _on_set_current_command(self, msg, link) -> None:
         if not self.ctx.write_allowed(msg, link):
-            self._command_ack(msg, link, MAV_RESULT_DENIED)
+            self._command_ack(msg, link, MavResult.DENIED)
             self.ctx.statustext("set current item denied: unsigned command", SEV_WARNING)
             return
         seq = msg.param1
         reset = msg.param2 == 1
         if not math.isfinite(seq) or seq != int(seq):
-            self._command_ack(msg, link, MAV_RESULT_FAILED)
+            self._command_ack(msg, link, MavResult.FAILED)
             self.ctx.statustext(f"set current item: {seq!r} is not an item number", SEV_WARNING)
             return
         reason = self._set_current(self._current_seq if seq == -1 else int(seq), reset)
-        self._command_ack(msg, link, MAV_RESULT_FAILED if reason else MAV_RESULT_ACCEPTED)
+        self._command_ack(msg, link, MavResult.FAILED if reason else MavResult.ACCEPTED)
         if reason:
             self.ctx.statustext(reason, SEV_WARNING)
 

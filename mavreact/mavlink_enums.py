@@ -1,0 +1,53 @@
+"""MAVLink's result enums as Python enums, made from pymavlink's tables (one source: common.xml).
+
+Member names are pymavlink's without the prefix: ``MavResult.DENIED`` is
+``mavlink.MAV_RESULT_DENIED``, ``MissionResult.INVALID_PARAM5_X`` is
+``mavlink.MAV_MISSION_INVALID_PARAM5_X``. The ground tools' results add ``TIMEOUT`` (no answer
+came), which is not a MAVLink value (:func:`with_timeout`).
+"""
+from __future__ import annotations
+
+import enum
+
+from pymavlink.dialects.v20 import common as mavlink
+
+# MAV_RESULT values of today's common.xml that the installed pymavlink's dialect may predate
+NEWER_MAV_RESULTS = {"CANCELLED": 6, "UNSUPPORTED_MAV_FRAME": 9}
+
+
+def members(enum_name: str, prefix: str) -> dict[str, int]:
+    """``{name without prefix: value}`` of a pymavlink enum, in value order, without its ``_ENUM_END``."""
+    entries = sorted(mavlink.enums[enum_name].items())
+    return {e.name[len(prefix):]: value for value, e in entries
+            if e.name.startswith(prefix) and not e.name.endswith("_ENUM_END")}
+
+
+def _mav_result_members() -> dict[str, int]:
+    out = members("MAV_RESULT", "MAV_RESULT_")
+    for name, value in NEWER_MAV_RESULTS.items():
+        if value not in out.values():
+            out[name] = value
+    return dict(sorted(out.items(), key=lambda kv: kv[1]))
+
+
+MavResult = enum.IntEnum("MavResult", _mav_result_members(), module=__name__)
+MavResult.__doc__ = "``MAV_RESULT``: the answer in a COMMAND_ACK."
+MissionResult = enum.IntEnum("MissionResult", members("MAV_MISSION_RESULT", "MAV_MISSION_"), module=__name__)
+MissionResult.__doc__ = "``MAV_MISSION_RESULT``: the answer in a MISSION_ACK."
+
+TIMEOUT = -1
+
+
+def with_timeout(name: str, wire: type[enum.IntEnum], unknown: str, module: str) -> type[enum.IntEnum]:
+    """An enum of ``wire``'s members plus ``TIMEOUT = -1`` (the vehicle did not answer), with
+    ``from_wire(value)``: the member of a received value, ``unknown`` for a value MAVLink lacks."""
+    cls = enum.IntEnum(name, {**{m.name: m.value for m in wire}, "TIMEOUT": TIMEOUT}, module=module)
+
+    def from_wire(c, value: int):
+        try:
+            return c(value)
+        except ValueError:
+            return c[unknown]
+
+    cls.from_wire = classmethod(from_wire)  # type: ignore[attr-defined]
+    return cls
