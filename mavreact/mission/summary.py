@@ -191,7 +191,10 @@ def render_summary(summary: MissionSummary, title: str = "mission"):
         table.add_column(name, justify=justify, no_wrap=not wrap)  # type: ignore[arg-type]
     for leg in summary.legs:
         it = leg.item
-        if it.is_global:
+        spec = commands.get(it.command)
+        if spec is not None and spec.position is commands.Position.NONE and it.command != mi.NAV_RETURN_TO_LAUNCH:
+            x = y = z = ""  # a DO or condition item: its x/y/z are no position
+        elif it.is_global:
             x, y, z = format_deg_e7(int(it.x)), format_deg_e7(int(it.y)), f"{it.z:g}"
         elif it.frame == mi.FRAME_LOCAL_NED:
             x, y, z = f"{it.x:g}", f"{it.y:g}", f"{it.z:g}"
@@ -204,7 +207,8 @@ def render_summary(summary: MissionSummary, title: str = "mission"):
             what = (what + ", " if what else "") + "never reached"
         spec = commands.get(it.command)
         nav = spec is not None and spec.kind is commands.Kind.NAV
-        table.add_row(str(it.seq), command_name(it.command), x, y, z, FRAME_SHORT.get(it.frame, frame_name(it.frame)), what,
+        ref = FRAME_SHORT.get(it.frame, frame_name(it.frame)) if x else ""
+        table.add_row(str(it.seq), command_name(it.command), x, y, z, ref, what,
                       f"{leg.distance_m:.1f}" if nav else "", f"{leg.time_s:.1f}" if nav else "")
     lim = summary.limits
     caption = ("ref: alt above home, amsl, or local NED (N, E, down). "
