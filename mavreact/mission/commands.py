@@ -21,14 +21,14 @@ from __future__ import annotations
 
 import enum
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 from pymavlink.dialects.v20 import ardupilotmega as apm
 from pymavlink.dialects.v20 import common as mavlink
 
-from . import flight
 from . import checks as ck
+from . import flight
 
 
 class Kind(enum.Enum):

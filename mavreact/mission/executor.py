@@ -20,11 +20,11 @@ from __future__ import annotations
 import datetime
 import enum
 import math
-from typing import Callable, NamedTuple
-
-from sitl.geodesy import Home
+from collections.abc import Callable
+from typing import NamedTuple
 
 from mavreact.control.law import Reference
+from sitl.geodesy import Home
 
 from . import commands, geo
 from .items import FRAME_GLOBAL, NAV_WAYPOINT, MissionItem
@@ -183,7 +183,7 @@ class MissionExecutor:
     @staticmethod
     def seconds_until_time_of_day(hour: float, minute: float, second: float) -> float:
         """Seconds from now (UTC) to the next hour:minute:second (-1 / NaN fields: any)."""
-        now = datetime.datetime.now(datetime.timezone.utc)
+        now = datetime.datetime.now(datetime.UTC)
 
         def part(v, current):
             return current if not math.isfinite(v) or v < 0 else int(v)

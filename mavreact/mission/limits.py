@@ -29,7 +29,7 @@ class Limits:
                 raise ValueError(f"mission limit {name} must be a finite number > 0, got {value!r}")
 
     @classmethod
-    def from_params(cls, params) -> "Limits":
+    def from_params(cls, params) -> Limits:
         """From a parameter table indexed by PX4 names (``mavreact.vehicle.params``)."""
         return cls(params["MPC_XY_CRUISE"], params["MPC_Z_V_AUTO_UP"], params["MPC_Z_V_AUTO_DN"],
                    params["MPC_TKO_SPEED"], params["MPC_LAND_SPEED"], params["MPC_ACC_HOR"],

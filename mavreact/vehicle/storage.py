@@ -58,7 +58,7 @@ class StoredState:
         return d
 
     @classmethod
-    def from_json(cls, d: dict) -> "StoredState":
+    def from_json(cls, d: dict) -> StoredState:
         if d.get("version") != VERSION:
             raise ValueError(f"version {d.get('version')!r}, expected {VERSION}")
         home = d.get("home_ned_m")

@@ -8,12 +8,12 @@ from __future__ import annotations
 import time
 
 import pytest
-from pymavlink import mavutil
-
 from lossy_proxy import LossyProxy
+from pymavlink import mavutil
+from vehicle_helpers import Client, download_items, start_pair, upload_items
+
 from mavreact.ground import mission_client
 from mavreact.mission.items import NAV_WAYPOINT, MissionItem
-from vehicle_helpers import Client, download_items, start_pair, upload_items
 
 M = mavutil.mavlink
 pytestmark = [pytest.mark.integration, pytest.mark.slow]

@@ -9,7 +9,6 @@ import asyncio
 import math
 
 import pytest
-
 from conftest import Processes, allocate_instance, free_udp_port
 
 mavsdk = pytest.importorskip("mavsdk.asyncio", reason="MAVSDK-Python >= 4 (pip install mavsdk, the test extra)")
@@ -233,6 +232,7 @@ def test_that_the_accelerometer_and_magnetometer_calibrations_go_round_the_six_s
     vertical axis. With ideal sensors the solution is no offset and unit scale."""
     from mavsdk.asyncio.plugins.calibration import CalibrationAsync
     from mavsdk.asyncio.plugins.param import ParamAsync
+
     from sitl.rig import SIDE_ATTITUDE_DEG, SIDE_AXIS
     instance = vehicle[0]
     held, detected = [], []
@@ -372,10 +372,10 @@ def test_that_with_realistic_sensors_the_calibrations_find_the_simulated_biases(
     sim time, over which the walk (0.07 m/s^2 stationary) would move the bias being measured."""
     from mavsdk.asyncio.plugins.calibration import CalibrationAsync
     from mavsdk.asyncio.plugins.param import ParamAsync
-    from sitl.airframe import load_airframe
+
+    from sitl.airframe import DEFAULT_AIRFRAME, load_airframe
     from sitl.rig import SIDE_ATTITUDE_DEG, SIDE_AXIS
     from sitl.sensor_models import RealisticSensors
-    from sitl.airframe import DEFAULT_AIRFRAME
     seed = 7
     airframe = tmp_path / "steady_imu.toml"
     airframe.write_text(DEFAULT_AIRFRAME.read_text().replace("accel_bias_random_walk_m_s3_rt_hz = 6.0e-3",

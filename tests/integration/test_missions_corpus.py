@@ -18,9 +18,9 @@ import re
 from pathlib import Path
 
 import pytest
+from conftest import REPO, Processes, allocate_instance
 from pymavlink import mavwp
 
-from conftest import REPO, Processes, allocate_instance
 from mavreact.cli import main as cli_main
 from mavreact.ground import mission_client
 from mavreact.ground.connection import connect

@@ -13,8 +13,8 @@ import sys
 import time
 
 import pytest
-
 from conftest import REPO, allocate_instance
+
 from mavreact.flightlog.tlog import read_tlog
 
 pytestmark = pytest.mark.integration

@@ -256,7 +256,8 @@ def _read_item(seq: int, raw, path: str, problems: Problems):
 
 
 def _read_simple(seq: int, raw, path: str, problems: Problems):
-    no_where = (lambda name: path)
+    def no_where(name: str) -> str:
+        return path
     if not isinstance(raw, dict):
         problems.add(path, "a mission item must be a JSON object")
         return None, no_where
