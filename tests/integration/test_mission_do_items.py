@@ -6,11 +6,11 @@ from __future__ import annotations
 
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
+from vehicle_helpers import Client, start_pair, upload_items
 
 from mavreact.mission.geo import ned_to_global_item_xy
 from mavreact.mission.items import FRAME_GLOBAL_RELATIVE_ALT, FRAME_MISSION, MissionItem
 from sitl.geodesy import DEFAULT_HOME, Home
-from vehicle_helpers import Client, start_pair, upload_items
 
 pytestmark = pytest.mark.integration
 HOME = Home(*DEFAULT_HOME)
