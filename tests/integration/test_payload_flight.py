@@ -178,7 +178,8 @@ def _yaw_deg(c):
 def test_that_the_heading_and_the_gimbal_turn_to_a_region_of_interest_and_the_gripper_drops_its_load(
         processes, instance, tmp_path):
     payload_kg = 1.0
-    c = _client(processes, instance, tmp_path, sitl_extra=("--payload-kg", str(payload_kg)))
+    # 10x real time (not max): the gimbal's 0.75 s move must span many samples of its stream
+    c = _client(processes, instance, tmp_path, sitl_extra=("--payload-kg", str(payload_kg), "--speed", "10"))
     c.set_param("RCT_MASS", 4.34 + payload_kg)  # the law is told what it lifts, as a user would
     _take_off(c, 10.0)
     # the gimbal protocol v2: the manager answers, and angles follow at a limited rate
@@ -186,6 +187,9 @@ def test_that_the_heading_and_the_gimbal_turn_to_a_region_of_interest_and_the_gr
                             mavlink.MAVLINK_MSG_ID_GIMBAL_MANAGER_INFORMATION, 0, 0, 0, 0, 0, 0)
     info = c.wait_type("GIMBAL_MANAGER_INFORMATION", 5)
     assert info.gimbal_device_id == 1 and info.get_srcComponent() == 1
+    assert c.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL,
+                     mavlink.MAVLINK_MSG_ID_GIMBAL_DEVICE_ATTITUDE_STATUS, 5000) == 0  # 200 Hz of wall time
+    t_command = c.last["ATTITUDE"].time_boot_ms / 1000.0  # at or before the command, sim time
     assert c.command(mavlink.MAV_CMD_DO_GIMBAL_MANAGER_PITCHYAW, -45, 0, math.nan, math.nan, 0, 0, 1) == 0
     samples = []
     deadline = time.monotonic() + 120
@@ -197,8 +201,14 @@ def test_that_the_heading_and_the_gimbal_turn_to_a_region_of_interest_and_the_gr
             if abs(pitch + 45) < 0.05:
                 break
     assert samples and samples[-1][1] == pytest.approx(-45, abs=0.05)
-    rates = [(p1 - p0) / (t1 - t0) for (t0, p0), (t1, p1) in zip(samples, samples[1:]) if t1 > t0]
-    assert rates and max(abs(r) for r in rates) <= 60.0 * 1.02  # the mount's rate limit
+    # the mount's rate limit, 60 deg/s: over any stretch of the move it turns no faster (the mount
+    # steps at 50 Hz of sim time, a sample's angle is up to one such step old: 30 ms of slack)
+    moving = [(t, p) for t, p in samples if -44.9 < p < -0.1]
+    assert len(moving) >= 3
+    for i, (t0, p0) in enumerate(samples):
+        for t1, p1 in samples[i + 1:]:
+            assert abs(p1 - p0) <= 60.0 * (t1 - t0 + 0.03) + 0.05, (t0, p0, t1, p1)
+    assert samples[-1][0] - t_command >= 45.0 / 60.0 - 0.05  # the whole move took at least 0.75 s
     # a region of interest 30 m east, 10 m below: heading east, gimbal pitched at it
     roi = ned_to_geodetic(0.0, 30.0, 0.0, HOME)
     assert c.command_int(mavlink.MAV_CMD_DO_SET_ROI_LOCATION, mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, 0, 0, 0, 0,
