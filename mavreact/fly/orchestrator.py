@@ -32,7 +32,8 @@ import time
 from pathlib import Path
 from typing import TextIO
 
-from mavreact.errors import OperationFailed
+from mavreact.contract import GCS_SYSID
+from mavreact.errors import OperationFailed, UserError
 
 from .fleet import VehicleSpec, controller_argv, plan_vehicles, sitl_argv
 from .interrupts import Interrupted, Signals
@@ -46,7 +47,6 @@ POLL_S = 0.1
 GCS_HEARTBEAT_S = 1.0
 MAX_MESSAGES_PER_PUMP = 5000
 PARAMS_FOR_THE_REPORT = ("RCT_ALPHA", "RCT_KW", "RCT_CTRL", "RCT_FF_WMAX", "RCT_FF_TMAX")  # the controller and its bounds, for the report
-GCS_SYSID = 255
 
 
 class FlightFailed(OperationFailed):
@@ -151,10 +151,9 @@ class Flight:
 
     # ---- ground links -----------------------------------------------------------------
     def open_links(self) -> None:
+        from mavreact.dashboard.live import LiveDashboard
         from mavreact.flightlog.tlog import TlogWriter, log_outgoing
         from mavreact.ground.connection import open_link, setup_signing
-
-        from mavreact.dashboard.live import LiveDashboard
 
         self.tlog = TlogWriter(self.plan.out_dir / "flight.tlog")
         # the dashboard reads nothing itself: it is fed what the hook sees (one reader per link)

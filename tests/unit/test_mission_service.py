@@ -7,8 +7,16 @@ import math
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from mavreact.mission.items import (DO_CHANGE_SPEED, FRAME_GLOBAL_RELATIVE_ALT_INT, FRAME_LOCAL_NED, FRAME_MISSION,
-                                    NAV_LAND, NAV_TAKEOFF, NAV_WAYPOINT, MissionItem)
+from mavreact.mission.items import (
+    DO_CHANGE_SPEED,
+    FRAME_GLOBAL_RELATIVE_ALT_INT,
+    FRAME_LOCAL_NED,
+    FRAME_MISSION,
+    NAV_LAND,
+    NAV_TAKEOFF,
+    NAV_WAYPOINT,
+    MissionItem,
+)
 from mavreact.mission.validate import MissionResult as R
 from mavreact.vehicle.mission_service import ITEM_TIMEOUT_S, MAX_RETRIES, MissionService, MissionState
 from sitl.geodesy import Home
@@ -127,7 +135,7 @@ def test_that_the_legacy_float_protocol_round_trips_local_items(svc):
     assert [(m.x, m.y, m.z) for m in got] == [(0.0, 0.0, -10.0), (5.0, 5.0, -10.0)]
 
 
-def test_that_a_silent_client_gets_five_rerequests_then_the_old_mission_stays(svc):
+def test_that_a_silent_client_gets_rerequests_for_the_stall_time_then_the_old_mission_stays(svc):
     service, ctx, gcs = svc
     upload(service, ctx, gcs, items(2))
     old = service.store.items
@@ -137,7 +145,7 @@ def test_that_a_silent_client_gets_five_rerequests_then_the_old_mission_stays(sv
     wall = 100.0
     service.tick(wall)  # starts the clock
     requests = []
-    for _ in range(40):
+    for _ in range(4 * MAX_RETRIES + 8):
         wall += ITEM_TIMEOUT_S / 4
         service.tick(wall)
         requests += ctx.take("MISSION_REQUEST_INT")
