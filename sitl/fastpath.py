@@ -17,11 +17,6 @@ import math
 from .model import PlantParams
 
 
-def clip_command(u: float, p: PlantParams) -> float:
-    """Commanded rotor speed (rad/s) of a normalised command, clipped to the rotor limits."""
-    return min(max(u * p.s_max, p.s_min), p.s_max)
-
-
 def motors_steps(x, u1: float, u2: float, u3: float, u4: float, p: PlantParams, dt_s: float,
                  n_steps: int = 1, ground: bool = True) -> tuple:
     """Advance the 17-state motors model ``n_steps`` RK4 steps of ``dt_s`` holding ``u1..u4``.

@@ -31,7 +31,7 @@ from mavreact.control.law import Reference, control_from_state
 from mavreact.control.mixer import MixerGeometry, mix
 from sitl.airframe import Airframe, load_airframe
 from sitl.integrator import ground_contact, renormalize_quaternion, rk4_step
-from sitl.mathops import ARRAY, SCALAR
+from sitl.mathops import ARRAY
 from sitl.model import N_MOTORS, N_RIGID, PlantParams, motors_derivative, rigid_body_derivative
 from sitl.simulator import DEFAULT_PHYSICS_RATE_HZ, Actuators
 
@@ -171,11 +171,6 @@ class BatchSimulator:
         if self.setup.actuators is Actuators.MOTORS:
             return lambda _t, s: motors_derivative(s, c0, c1, c2, c3, p, ARRAY)
         return lambda _t, s: rigid_body_derivative(s, c0, c1, c2, c3, p)
-
-
-def single_vehicle_command(x: Sequence[float], setup: LoopSetup) -> tuple:
-    """One vehicle's command with scalar maths (for ``sitl.simulator.Simulator``)."""
-    return command(tuple(x), setup, SCALAR)
 
 
 # --- initial states ---------------------------------------------------------------------------

@@ -42,7 +42,7 @@ def register(sub) -> None:
                    help="airframe TOML for every simulator (and its [battery] table for every controller)")
     p.add_argument("--no-bus", action="store_true",
                    help="keep the vehicles off the zenoh bus (UDP links only; no router started)")
-    p.add_argument("--bus", action="store_true", help=argparse.SUPPRESS)  # the default now; kept for old scripts
+    p.add_argument("--bus", action="store_true", help=argparse.SUPPRESS)  # the default; accepted from scripts that pass it
     p.add_argument("--log-dir", metavar="DIR", help="children's logs (default a new temporary directory)")
     p.add_argument("--storage", metavar="DIR",
                    help="persistent storage of the vehicles: DIR/vehicle-<instance> each (missions, home, parameters, "

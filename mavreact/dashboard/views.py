@@ -328,12 +328,6 @@ def fleet_box(snapshot: TelemetrySnapshot, selected: int | None = None, width: i
     return boxed(f"fleet: {len(snapshot.vehicles)} vehicles", rows, width)
 
 
-def render_fleet(snapshot: TelemetrySnapshot, selected: int | None = None, width: int = 80,
-                 max_rows: int | None = None) -> Screen:
-    """One line per vehicle (``selected`` sysid marked), at most ``max_rows`` rows."""
-    return _screen(fleet_box(snapshot, selected, width, max_rows))
-
-
 def render_dashboard(snapshot: TelemetrySnapshot, width: int = 80, height: int = 24,
                      selected: int | None = None) -> Screen:
     """The whole screen, fitting ``width`` x ``height``: the selected vehicle's detail pane

@@ -66,19 +66,9 @@ def heading_cdeg(yaw_rad: float) -> int:
     return cdeg
 
 
-def cdeg_to_rad(cdeg: int) -> float:
-    """Centidegrees -> radians."""
-    return math.radians(cdeg * 0.01)
-
-
 def heading_deg(yaw_rad: float) -> int:
     """Yaw (rad) -> compass heading in whole degrees [0, 360) (VFR_HUD)."""
     return int(round(math.degrees(yaw_rad))) % 360
-
-
-def accel_m_s2_to_mg(acc_m_s2: float, g_m_s2: float = 9.80665) -> int:
-    """m/s² -> milli-g (int16), as HIL_STATE_QUATERNION's x/y/zacc."""
-    return _clamp_int(acc_m_s2 / g_m_s2 * 1000.0, INT16_MIN, INT16_MAX)
 
 
 def motor_to_pwm_us(u: float, pwm_min_us: int = 1000, pwm_max_us: int = 2000) -> int:

@@ -50,20 +50,6 @@ ZERO4 = (0.0, 0.0, 0.0, 0.0)
 sysid_for_instance = vehicle_sysid  # the contract's sysid of an instance (mavreact.contract)
 
 
-def _load_mission_service():
-    try:
-        from .mission_service import MissionService
-    except ModuleNotFoundError as exc:
-        if exc.name and exc.name.endswith("mission_service"):
-            return None
-        print(f"controller: mission service unavailable: {exc}", file=sys.stderr)
-        return None
-    except Exception as exc:  # another helper's module must not take the autopilot down
-        print(f"controller: mission service unavailable: {exc}", file=sys.stderr)
-        return None
-    return MissionService
-
-
 class Vehicle:
     def __init__(self, instance: int, sim_addr: tuple[str, int], links: list, params: ParamTable | None = None,
                  origin: Home | None = None, noise=None, fly_setpoint=None, exit_after_s: float | None = None,
@@ -93,13 +79,8 @@ class Vehicle:
         if self.estimator.health is not None:
             self.autopilot.preflight_check = lambda: self.estimator.health.prearm_failure(self.params)
             self.position_failsafe = PositionFailsafe(self.autopilot, self.params, self.statustext)
-        self.mission = None
-        service_cls = _load_mission_service()
-        if service_cls is not None:
-            try:
-                self.mission = service_cls(self.ctx)
-            except Exception as exc:
-                print(f"controller: mission service failed to start: {exc}", file=sys.stderr)
+        from .mission_service import MissionService
+        self.mission: MissionService | None = MissionService(self.ctx)
         self.autopilot.mission = self.mission
         self.geofence = None
         if self.mission is not None:
