@@ -11,7 +11,7 @@ The UDP link is PX4's: it listens on a port, sends to a default peer and to the 
 admitted (at most ``MAX_PEERS``, each heard in the last ``PEER_TTL_S`` seconds; a new one
 evicts the one heard least recently). A sender is admitted by the vehicle's rule
 (``Vehicle.admits``: a valid HEARTBEAT, or with signing on a validly signed frame), not by
-sending bytes; a request from a sender not admitted is still answered (``reply_to``).
+sending bytes, and kept by every valid frame it sends; a request from a sender not admitted is still answered (``reply_to``).
 
 The control loop comes first: each loop turn a UDP link reads for at most ``RX_DRAIN_S`` of
 wall time and ``RX_TURN_DATAGRAMS`` datagrams, and parses from senders it has not admitted at

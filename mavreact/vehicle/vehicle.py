@@ -586,8 +586,8 @@ class Vehicle:
         if self.signing is not None:  # once per message: the replay check remembers timestamps
             msg._mavreact_verdict = self.signing.check(msg.get_msgbuf())
         addr = getattr(msg, "_mavreact_addr", None)
-        if addr is not None and self.admits(msg):
-            link.admit(addr)
+        if addr is not None and (self.admits(msg) or link.is_peer(addr)):
+            link.admit(addr)  # admitted by its heartbeat; kept by every valid frame (an upload sends no heartbeats)
         link.reply_to = addr  # a request is answered to its sender, admitted or not
         try:
             handler(self, msg, link)
