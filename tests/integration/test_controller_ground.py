@@ -143,6 +143,7 @@ def test_that_garbage_on_the_ground_port_is_counted_and_changes_nothing(vehicle)
     s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     try:
         before = c.wait_type("NAMED_VALUE_INT", 5, lambda m: m.name == "RX_BAD").value
+        dropped = c.wait_type("NAMED_VALUE_INT", 5, lambda m: m.name == "RX_DROP").value
         start = len(c.log)
         rnd = os.urandom(2000)
         for k in range(50):
@@ -154,7 +155,9 @@ def test_that_garbage_on_the_ground_port_is_counted_and_changes_nothing(vehicle)
         s.sendto(good[:10], ("127.0.0.1", 18570 + c.instance))
         time.sleep(0.3)
         after = c.wait_type("NAMED_VALUE_INT", 5, lambda m: m.name == "RX_BAD" and m.value > before)
-        assert after.value >= before + 50  # every garbage datagram counted (the total keeps counting)
+        dropped_after = c.wait_type("NAMED_VALUE_INT", 5, lambda m: m.name == "RX_DROP").value
+        # every garbage datagram counted, as bad or as dropped over a loop turn's budget
+        assert (after.value - before) + (dropped_after - dropped) >= 50
         assert c.since(start, "SYS_STATUS", 5, lambda m: m.errors_comm > 0).errors_comm <= 100  # a rate per second
         hb = c.wait_type("HEARTBEAT", 5)
         assert not hb.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED  # the corrupted arm did nothing
