@@ -25,6 +25,7 @@ from typing import TYPE_CHECKING
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mavlink2
 
+from mavreact.contract import GCS_COMPID, GCS_SYSID
 from mavreact.errors import UserError
 
 from .discovery import FleetWatcher, VehicleEvent, list_vehicles  # noqa: F401 - re-exported
@@ -35,8 +36,6 @@ from .session import Mode, close_quietly, open_session
 if TYPE_CHECKING:  # pragma: no cover
     import zenoh
 
-GCS_SYSID = 255
-GCS_COMPID = mavlink2.MAV_COMP_ID_MISSIONPLANNER  # 190
 VEHICLE_COMPID = 1
 
 
@@ -51,7 +50,7 @@ class GroundLink(mavutil.mavfile):
     :param capacity: received frames kept at most before the oldest are dropped.
     """
 
-    def __init__(self, session: "zenoh.Session", *, sysid: int | None, fleet: str = DEFAULT_FLEET,
+    def __init__(self, session: zenoh.Session, *, sysid: int | None, fleet: str = DEFAULT_FLEET,
                  source_system: int = GCS_SYSID, source_component: int = GCS_COMPID,
                  owns_session: bool = False, capacity: int = 8192) -> None:
         import zenoh
@@ -61,7 +60,7 @@ class GroundLink(mavutil.mavfile):
         self._session = session
         self._owns_session = owns_session
         self._inbox: Inbox[bytes] = Inbox(capacity)
-        self._publishers: dict[int, "zenoh.Publisher"] = {}
+        self._publishers: dict[int, zenoh.Publisher] = {}
         self._encoding = zenoh.Encoding(FRAME_ENCODING)
         self._closed = False
         self._subscriber = None
@@ -89,7 +88,7 @@ class GroundLink(mavutil.mavfile):
     @classmethod
     def connect(cls, *, sysid: int | None, fleet: str = DEFAULT_FLEET,
                 endpoint: str | Sequence[str] | None = None, config_file: str | Path | None = None,
-                source_system: int = GCS_SYSID, source_component: int = GCS_COMPID) -> "GroundLink":
+                source_system: int = GCS_SYSID, source_component: int = GCS_COMPID) -> GroundLink:
         """Open a client session to the router at ``endpoint`` (and/or ``config_file``) and
         return a link that closes it on :meth:`close`. Raises ``UserError`` if unreachable."""
         connect = [endpoint] if isinstance(endpoint, str) else list(endpoint or [])
@@ -102,7 +101,7 @@ class GroundLink(mavutil.mavfile):
             raise
 
     @property
-    def session(self) -> "zenoh.Session":
+    def session(self) -> zenoh.Session:
         """The zenoh session this link uses (e.g. to open a :class:`FleetWatcher` on it)."""
         return self._session
 

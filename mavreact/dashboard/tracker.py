@@ -17,6 +17,8 @@ import struct
 from collections.abc import Iterable, Sequence
 from typing import Any
 
+from mavreact.contract import GCS_SYSID, is_vehicle_heartbeat
+
 from .px4_modes import is_armed, px4_mode_name, system_status_name
 from .snapshot import (
     DEFAULT_ALPHA_NM,
@@ -38,8 +40,6 @@ PARAMS_OPTIONAL = ("GF_ACTION", "RCT_CTRL", "RCT_FF_WMAX", "RCT_FF_TMAX")  # ask
 OPTIONAL_TRIES = 3
 GEOFENCE_BIT = 1 << 20  # MAV_SYS_STATUS_GEOFENCE
 GPS_BIT = 1 << 5  # MAV_SYS_STATUS_SENSOR_GPS
-MAV_TYPE_GCS = 6
-MAV_AUTOPILOT_INVALID = 8
 MAVLINK_IFLAG_SIGNED = 0x01
 PWM_MIN_US, PWM_MAX_US = 1000.0, 2000.0
 
@@ -98,7 +98,7 @@ class TelemetryTracker:
     ``sysids``: only these vehicles (None: all); ``own_sysid``: our own system id, ignored.
     """
 
-    def __init__(self, sysids: Iterable[int] | None = None, own_sysid: int = 255) -> None:
+    def __init__(self, sysids: Iterable[int] | None = None, own_sysid: int = GCS_SYSID) -> None:
         self._only = frozenset(sysids) if sysids is not None else None
         self._own = own_sysid
         self._vehicles: dict[int, _Vehicle] = {}
@@ -128,7 +128,7 @@ class TelemetryTracker:
         mtype = msg.get_type()
         if mtype == "BAD_DATA":
             return
-        if mtype == "HEARTBEAT" and (msg.type == MAV_TYPE_GCS or msg.autopilot == MAV_AUTOPILOT_INVALID):
+        if mtype == "HEARTBEAT" and not is_vehicle_heartbeat(msg):
             return  # another ground station or a non-autopilot component
         v = self._vehicles.get(sysid)
         if v is None:

@@ -15,10 +15,12 @@ from pathlib import Path
 
 import numpy as np
 
+from mavreact.contract import GCS_SYSID
 from mavreact.errors import UserError
 from mavreact.vehicle.params import decode_wire_value
 
-TRUTH_COLUMNS = ["t", "px", "py", "pz", "qw", "qx", "qy", "qz", "vx", "vy", "vz", "wx", "wy", "wz", "thrust", "tau_x", "tau_y", "tau_z", "pdx", "pdy", "pdz"]
+TRUTH_COLUMNS = ["t", "px", "py", "pz", "qw", "qx", "qy", "qz", "vx", "vy", "vz", "wx", "wy", "wz",
+                 "thrust", "tau_x", "tau_y", "tau_z", "pdx", "pdy", "pdz"]
 TRUTH_NAMES = ("truth.csv", "truth.csv.part")
 LAW_COLUMNS = ["t", "pdx", "pdy", "pdz", "px", "py", "pz", "thrust", "tau_x", "tau_y", "tau_z"]
 LAW_OPTIONAL = ("mission_seq", "landing", "ctrl")  # columns later logs added
@@ -127,7 +129,7 @@ def load_tlog(path: Path, sysid: int | None = None) -> TlogData:
                 break
             mtype = msg.get_type()
             src = msg.get_srcSystem()
-            if mtype == "BAD_DATA" or src in (0, 255):
+            if mtype == "BAD_DATA" or src in (0, GCS_SYSID):
                 continue
             if data.sysid is None:
                 if mtype != "HEARTBEAT" or msg.type == 6:

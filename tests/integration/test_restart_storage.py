@@ -9,14 +9,14 @@ import signal
 import time
 
 import pytest
-from pymavlink import mavutil
-
 from conftest import allocate_instance, free_udp_port
+from pymavlink import mavutil
+from test_up import _pids, _wait_log
+from vehicle_helpers import Client, download_items, upload_items
+
 from mavreact.ground.connection import setup_signing
 from mavreact.mission.items import NAV_TAKEOFF, NAV_WAYPOINT, MissionItem
 from mavreact.signing import passphrase_to_key
-from test_up import _pids, _wait_log
-from vehicle_helpers import Client, download_items, upload_items
 
 M = mavutil.mavlink
 HOME_E7 = (473977420, 85455940)

@@ -6,9 +6,21 @@ import math
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from mavreact.mission.items import (DO_CHANGE_SPEED, DO_JUMP, FRAME_GLOBAL, FRAME_GLOBAL_RELATIVE_ALT_INT,
-                                    FRAME_LOCAL_NED, FRAME_MISSION, NAV_LAND, NAV_LOITER_TIME, NAV_LOITER_TURNS,
-                                    NAV_RETURN_TO_LAUNCH, NAV_TAKEOFF, NAV_WAYPOINT, MissionItem)
+from mavreact.mission.items import (
+    DO_CHANGE_SPEED,
+    DO_JUMP,
+    FRAME_GLOBAL,
+    FRAME_GLOBAL_RELATIVE_ALT_INT,
+    FRAME_LOCAL_NED,
+    FRAME_MISSION,
+    NAV_LAND,
+    NAV_LOITER_TIME,
+    NAV_LOITER_TURNS,
+    NAV_RETURN_TO_LAUNCH,
+    NAV_TAKEOFF,
+    NAV_WAYPOINT,
+    MissionItem,
+)
 from mavreact.mission.validate import MissionResult as R
 from mavreact.mission.validate import flight_problem, result_name, validate_item, validate_mission
 from sitl.geodesy import Home
@@ -34,8 +46,8 @@ def test_that_the_enum_matches_mavlinks_numbers():
     (wp(param1=math.nan), R.INVALID_PARAM1, "hold time"),
     (wp(param2=-0.5), R.INVALID_PARAM2, "acceptance radius"),
     (wp(param4=math.inf), R.INVALID_PARAM4, "yaw"),
-    (wp(x=910000000), R.INVALID_PARAM5, "latitude"),
-    (wp(y=-1810000000), R.INVALID_PARAM6, "longitude"),
+    (wp(x=910000000), R.INVALID_PARAM5_X, "latitude"),
+    (wp(y=-1810000000), R.INVALID_PARAM6_Y, "longitude"),
     (wp(z=math.nan), R.INVALID_PARAM7, "altitude"),
     (wp(frame=FRAME_MISSION), R.UNSUPPORTED_FRAME, "frame 2"),
     (wp(frame=9), R.UNSUPPORTED_FRAME, "frame 9"),
