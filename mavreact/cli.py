@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import logging
 import os
 import pkgutil
 import sys
@@ -29,11 +30,27 @@ def build_parser() -> argparse.ArgumentParser:
         description="MAVLink ground station and SITL bridge for a quadrotor flown by the reactive position controller.",
     )
     parser.add_argument("--version", action="version", version=f"mavreact {__version__}")
+    parser.add_argument("-v", "--verbose", dest="log_verbose", action="count", default=0,
+                        help="more of the library's log on stderr (-v info, -vv debug; default: warnings)")
+    parser.add_argument("-q", "--quiet", dest="log_quiet", action="store_true",
+                        help="only errors from the library's log (the command's own output is unchanged)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
         module = importlib.import_module(f"{commands.__name__}.{info.name}")
         module.register(sub)
     return parser
+
+
+def configure_logging(command: str, verbose: int = 0, quiet: bool = False) -> None:
+    """The ``mavreact`` loggers go to stderr as ``COMMAND: message``: warnings by default,
+    ``-v`` adds info, ``-vv`` debug, ``-q`` leaves errors only."""
+    level = logging.ERROR if quiet else (logging.WARNING, logging.INFO, logging.DEBUG)[min(verbose, 2)]
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter(f"{command}: %(message)s"))
+    root = logging.getLogger("mavreact")
+    root.handlers[:] = [handler]
+    root.setLevel(level)
+    root.propagate = False
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -42,6 +59,7 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
+    configure_logging(args.command, args.log_verbose, args.log_quiet)
     try:
         return int(args.func(args) or 0)
     except UserError as exc:

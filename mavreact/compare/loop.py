@@ -158,5 +158,5 @@ def compare_loop(reference: str, controllers: list[str], actuators: str, noise_p
         table.add_row(key, *[f"{inproc[n][key]:.4g} | {lock[n][key]:.4g}{'' if verdict[n][key] else ' ✗'}"
                              for n in controllers])
     table.add_row("agree", *["yes" if result["agree"][n] else "NO" for n in controllers])
-    Console(file=sys.stderr if False else sys.stdout, width=140).print(table)
+    Console(file=sys.stdout, width=140).print(table)
     return result

@@ -18,12 +18,14 @@ lockstep clock.
 from __future__ import annotations
 
 import datetime as _dt
+import logging
 import math
-import sys
 from pathlib import Path
 
 from . import codec
 from .ulog import ULogWriter
+
+log = logging.getLogger(__name__)  # the CLI decides where it goes and how much (-v, -q)
 
 LOG_RATE_HZ = 20.0  # PX4's default logger profile: vehicle_attitude every 50 ms, positions every 100 ms
 IDLE_CHECK_US = 1_000_000  # between flights, SDLOG_MODE is looked at once per sim second
@@ -102,7 +104,7 @@ class FlightLogger:
             self._file = open(path, "wb", buffering=1 << 16)
         except OSError as exc:
             if not self._failed:
-                print(f"controller: flight log {path}: {exc.strerror}", file=sys.stderr)
+                log.warning("flight log %s: %s", path, exc.strerror)
             self._failed = True
             return
         from mavreact import __version__
@@ -128,7 +130,7 @@ class FlightLogger:
             try:
                 self._file.close()
             except OSError as exc:
-                print(f"controller: flight log {self.path}: {exc.strerror}", file=sys.stderr)
+                log.warning("flight log %s: %s", self.path, exc.strerror)
             self.files_written.append(self.path)
         self._file = self.writer = None
 

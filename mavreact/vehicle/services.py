@@ -11,7 +11,9 @@ autopilot down.
 """
 from __future__ import annotations
 
-import sys
+import logging
+
+log = logging.getLogger(__name__)  # the CLI decides where it goes and how much (-v, -q)
 
 
 class Services:
@@ -64,4 +66,4 @@ class Services:
     def _failed(fn, exc) -> None:
         owner = getattr(fn, "__self__", None)
         name = type(owner).__name__ if owner is not None else getattr(fn, "__name__", "service")
-        print(f"controller: {name} failed: {exc!r}", file=sys.stderr)
+        log.warning("%s failed: %r", name, exc)

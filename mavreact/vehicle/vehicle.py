@@ -6,9 +6,9 @@ Control runs on sim time; the ground-link timeouts and the telemetry schedule on
 """
 from __future__ import annotations
 
+import logging
 import math
 import select
-import sys
 import time
 from struct import error as struct_error
 
@@ -35,6 +35,8 @@ from .services import Services
 from .sim_watch import STATE_STREAMS, new_simulation
 from .simlink import SimLink
 from .telemetry import ON_REQUEST, STATUSTEXT_CHUNK, STREAMS, Scheduler, statustext_chunks
+
+log = logging.getLogger(__name__)  # the CLI decides where it goes and how much (-v, -q)
 
 SIM_LOSS_S = 0.5  # wall seconds without a state while connected: the sim link is lost
 BAD_INPUT_REPORT_S = 5.0  # at most one STATUSTEXT about bad ground input per this many wall seconds
@@ -414,7 +416,7 @@ class Vehicle:
             except Exception as exc:  # a telemetry bug must not take the autopilot down
                 self.telemetry_errors += 1
                 if self.telemetry_errors <= 3:
-                    print(f"controller: telemetry {name} failed: {exc!r}", file=sys.stderr)
+                    log.warning("telemetry %s failed: %r", name, exc)
                 continue
             self.send(msg)
         self.payload.tick(now)
@@ -431,7 +433,7 @@ class Vehicle:
                 self.mission.tick(now)
             except Exception as exc:
                 self.rejected += 1
-                print(f"controller: mission service tick failed: {exc}", file=sys.stderr)
+                log.warning("mission service tick failed: %s", exc)
         self._next_timer = min(now + TIMER_PERIOD_S, self.scheduler.next_deadline(), self.payload.next_deadline())
 
     # ------------------------------------------------------------------ the loop
@@ -546,7 +548,7 @@ class Vehicle:
             try:
                 lk.close()
             except Exception as exc:
-                print(f"controller: closing link {lk.name} failed: {exc}", file=sys.stderr)
+                log.warning("closing link %s failed: %s", lk.name, exc)
 
     # ------------------------------------------------------------------ ground messages
     def admits(self, msg) -> bool:
@@ -574,10 +576,10 @@ class Vehicle:
         except (ValueError, TypeError, OverflowError, struct_error) as exc:
             self.rejected += 1
             if self.rejected <= 20:
-                print(f"controller: rejected {msg.get_type()}: {exc}", file=sys.stderr)
+                log.warning("rejected %s: %s", msg.get_type(), exc)
         except Exception as exc:  # a handler bug on odd input must not take the autopilot down
             self.rejected += 1
-            print(f"controller: {msg.get_type()} handler failed: {exc!r}", file=sys.stderr)
+            log.warning("%s handler failed: %r", msg.get_type(), exc)
         finally:
             link.reply_to = None
 

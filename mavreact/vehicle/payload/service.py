@@ -11,8 +11,8 @@ pictures taken since the last tick). The command handlers (``payload.commands``)
 """
 from __future__ import annotations
 
+import logging
 import math
-import sys
 import time
 
 from pymavlink.dialects.v20 import common as mavlink
@@ -33,6 +33,8 @@ from .log import (
     capture_row,
     event_row,
 )
+
+log = logging.getLogger(__name__)  # the CLI decides where it goes and how much (-v, -q)
 
 ROI_MODES = ("MISSION", "HOLD")  # flight modes in which the heading turns to the region of interest
 ROI_MIN_DISTANCE_M = 1.0  # closer than this (horizontally) the heading is left as it was
@@ -146,7 +148,7 @@ class Payload:
     def _failed(self, where: str, exc: Exception) -> None:
         self.errors += 1
         if self.errors <= 3:
-            print(f"controller: payload {where} failed: {exc!r}", file=sys.stderr)
+            log.warning("payload %s failed: %r", where, exc)
 
     def _step(self, state) -> None:
         t = state.t_s
