@@ -45,8 +45,13 @@ def _silent(c: Client, seconds: float, pred=None):
         c._next_hb = 0.0
 
 
+def _autopilot_heartbeat(m) -> bool:
+    """The autopilot's HEARTBEAT (compid 1); the camera component (compid 100) beats too."""
+    return m.get_type() == "HEARTBEAT" and m.get_srcComponent() == 1
+
+
 def _mode_is(name):
-    return lambda m: m.get_type() == "HEARTBEAT" and mavutil.mode_string_v10(m) == name
+    return lambda m: _autopilot_heartbeat(m) and mavutil.mode_string_v10(m) == name
 
 
 def test_that_heartbeat_loss_in_a_mission_returns_and_zero_disables_it(processes, instance):
@@ -67,7 +72,7 @@ def test_that_heartbeat_loss_in_a_mission_returns_and_zero_disables_it(processes
 
         # COM_DL_LOSS_T = 0: two silent seconds change nothing
         assert c.set_param("COM_DL_LOSS_T", 0.0).param_value == 0.0
-        assert _silent(c, 2.0, lambda m: m.get_type() == "HEARTBEAT" and mavutil.mode_string_v10(m) != "MISSION") is None
+        assert _silent(c, 2.0, lambda m: _autopilot_heartbeat(m) and mavutil.mode_string_v10(m) != "MISSION") is None
 
         # COM_DL_LOSS_T = 1 s: the return starts after one silent second, not before
         assert c.set_param("COM_DL_LOSS_T", 1.0).param_value == 1.0
