@@ -104,16 +104,3 @@ class MinJerkSegment:
             (ds * d[0], ds * d[1], ds * d[2]),
             (dds * d[0], dds * d[1], dds * d[2]),
         )
-
-
-@dataclass(frozen=True)
-class Hold:
-    """Stay at a point."""
-
-    p_ned_m: Vec3
-
-    def sample(self, t_s: float) -> tuple[Vec3, Vec3, Vec3]:
-        return cast(Vec3, tuple(self.p_ned_m)), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
-
-    def jerk_snap(self, t_s: float) -> tuple[Vec3, Vec3]:
-        return ZERO3, ZERO3

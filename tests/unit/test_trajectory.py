@@ -6,7 +6,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mavreact.mission.trajectory import Hold, MinJerkSegment, speed_limit_along
+from mavreact.mission.stages import Hold
+from mavreact.mission.trajectory import MinJerkSegment, speed_limit_along
 
 coord = st.floats(-200, 200, allow_nan=False)
 point = st.tuples(coord, coord, coord)
