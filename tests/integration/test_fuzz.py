@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 import random
 import socket
+import struct
 import time
 
 import pytest
@@ -118,7 +119,8 @@ def _params(c: Client) -> dict:
     seen = {}
     while True:
         m = c.wait_type("PARAM_VALUE", 5)
-        seen[m.param_id] = m.param_value
+        # the value's 4 bytes: INT32 parameters are sent byte-wise, and -1 reads as a NaN float
+        seen[m.param_id] = (m.param_type, struct.pack("<f", m.param_value))
         if len(seen) == m.param_count:
             return seen
 
