@@ -267,18 +267,27 @@ class Flight:
             if not outcome.ok:
                 raise FlightFailed(f"vehicle {s.sysid}: mission start refused: {outcome.message()}"
                                    + self._why(s.sysid, outcome.vehicle_says))
-        for s, conn in zip(self.specs, self.connections):
-            deadline = time.monotonic() + ARM_RETRY_S
-            while True:
+        # every vehicle is asked in turn until all are armed; between rounds our heartbeat keeps
+        # going out and telemetry is read, so a vehicle still waiting for its pre-arm checks (the
+        # EKF's alignment) never sees its data link as lost
+        deadline = time.monotonic() + ARM_RETRY_S
+        waiting = list(zip(self.specs, self.connections))
+        while waiting:
+            still = []
+            for s, conn in waiting:
                 outcome = commands.arm(conn)
                 if outcome.ok:
-                    break
+                    continue
                 self.check_processes()
                 if time.monotonic() >= deadline or outcome.result not in (
                         commands.CommandResult.DENIED, commands.CommandResult.TEMPORARILY_REJECTED):
                     raise FlightFailed(f"vehicle {s.sysid}: arming refused: {outcome.message()}"
                                        + self._why(s.sysid, outcome.vehicle_says))
-                time.sleep(0.2)
+                still.append((s, conn))
+            waiting = still
+            if waiting:
+                self.heartbeat_due(time.monotonic())
+                self.pump(0.2)
         self.started_wall_s = time.monotonic()
         self.progress.mark_started(self.started_wall_s)
         self.say(f"mission started: {len(self.specs[0].items)} items, {len(self.specs)} vehicle(s)")
