@@ -87,7 +87,9 @@ class EstimatorHealth:
             bits |= mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG
         if self._fresh(self.baro_time_us):
             bits |= mavlink.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
-        if self._fresh(self.gps_time_us, imu=False) and self.gps_fix_ok:
+        # healthy once PX4's GPS checks have passed (not at the first fix): MAVSDK's
+        # is_global_position_ok reads this bit, and its examples arm as soon as it is set
+        if self._fresh(self.gps_time_us, imu=False) and self.gps_fix_ok and self.gps_checks_passed:
             bits |= mavlink.MAV_SYS_STATUS_SENSOR_GPS
         if self.flags() & mavlink.ESTIMATOR_ATTITUDE:
             bits |= mavlink.MAV_SYS_STATUS_AHRS

@@ -120,6 +120,8 @@ def test_that_the_gps_health_bit_goes_with_the_fixes_not_with_the_imu():
     from mavreact.estimation.health import EstimatorHealth
     h = EstimatorHealth()
     h.gps_time_us, h.gps_fix_ok, h.all_time_us, h.now_us = 1_000_000, True, 1_000_000, 1_000_000
+    assert not h.sensor_health_bits() & 32  # a fix, but PX4's GPS checks have not passed yet
+    h.gps_checks_passed = True
     assert h.sensor_health_bits() & 32  # MAV_SYS_STATUS_SENSOR_GPS
     h.all_time_us = h.now_us = 3_000_000  # the IMU goes on, no fix for 2 s
     bits = h.sensor_health_bits()
