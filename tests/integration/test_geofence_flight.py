@@ -82,6 +82,10 @@ def fly_into_fence(processes, instance, params: dict, rally=(), until_north_m=ma
             recent = [p for p in track if p[0] > t_now - 8.0]
             if mode == "LOITER" and recent[0][0] < t_now - 7.0 and max(p[4] for p in recent) < 0.3:
                 break
+    # FENCE_STATUS and SYS_STATUS come at 1 Hz of wall time: at --speed max the flight settles
+    # within a second of the breach, so take samples sent after it
+    c.wait_type("FENCE_STATUS", 5)
+    c.wait_type("SYS_STATUS", 5)
     c.close()
     return track, texts, dict(c.last)
 

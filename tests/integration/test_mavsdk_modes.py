@@ -369,7 +369,9 @@ def test_that_mavsdks_orbit_follow_me_and_manual_control_examples_fly_and_land(p
     _start(processes, instance)
     out = asyncio.run(asyncio.wait_for(_mode_flows(instance), 240))
     orbit = out["orbit"]
-    assert orbit["radius_error"] < 0.5 and orbit["facing_error_deg"] < 10.0, orbit
+    # facing: the worst sample of the heading MAVSDK reports, which `up` estimates with its EKF
+    # (realistic sensors) and sends on the wall clock at --speed 10
+    assert orbit["radius_error"] < 0.5 and orbit["facing_error_deg"] < 15.0, orbit
     assert abs(orbit["alt"] - 8.0) < 0.3, orbit
     _, heading = out["follow"]
     assert abs((heading + 180.0) % 360.0 - 180.0) < 10.0  # facing the target, north

@@ -139,7 +139,7 @@ def test_that_the_camera_takes_one_picture_per_trigger_distance_along_a_survey(p
 def test_that_interval_capture_counts_and_spaces_its_pictures_and_outputs_show_servo_gripper_relay(
         processes, instance, tmp_path):
     c = _client(processes, instance, tmp_path)
-    c.wait_type("HEARTBEAT", 10, lambda m: m.get_srcComponent() == CAMERA and m.type == mavlink.MAV_TYPE_CAMERA)
+    c.wait_type("HEARTBEAT", 10, lambda m: m.type == mavlink.MAV_TYPE_CAMERA, component=CAMERA)
     c.mav.command_long_send(c.sysid, CAMERA, mavlink.MAV_CMD_IMAGE_START_CAPTURE, 0, 0, 0.5, 6, 0, 0, 0, 0)
     ack = c.wait_type("COMMAND_ACK", 5, lambda m: m.command == mavlink.MAV_CMD_IMAGE_START_CAPTURE)
     assert ack.result == 0 and ack.get_srcComponent() == CAMERA

@@ -50,7 +50,8 @@ def _up(processes, tmp_path, endpoint: str, vehicles: int):
     i = allocate_instance(vehicles)
     up = processes.mavreact("up", "--vehicles", str(vehicles), "--speed", "max", "--instance", str(i),
                             "--gcs-port", str(free_udp_port()), "--zenoh", endpoint,
-                            "--log-dir", str(tmp_path / "logs"))
+                            "--log-dir", str(tmp_path / "logs"),
+                            "--sensors", "ideal", "--estimator", "truth")  # exact spawn positions below
     text = wait_for_log(processes, up, "Ctrl-C stops everything", timeout_s=30)
     return up, [sysid_of(i + k) for k in range(vehicles)], text
 

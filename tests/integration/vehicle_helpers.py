@@ -81,12 +81,14 @@ class Client:
                 return msg
         raise AssertionError(f"timed out after {timeout} s waiting for {what}")
 
-    def wait_type(self, name: str, timeout: float = 10.0, pred=lambda m: True):
-        """The next ``name`` message with ``pred``; a HEARTBEAT only from the autopilot (compid 1:
-        the camera component's heartbeat says nothing of mode or arming)."""
-        if name == "HEARTBEAT":
-            return self.wait(lambda m: m.get_type() == name and m.get_srcComponent() == 1 and pred(m), timeout, name)
-        return self.wait(lambda m: m.get_type() == name and pred(m), timeout, name)
+    def wait_type(self, name: str, timeout: float = 10.0, pred=lambda m: True, component: int | None = None):
+        """The next ``name`` message with ``pred`` from ``component`` (any if None); a HEARTBEAT
+        by default only from the autopilot (compid 1: the camera component's heartbeat says
+        nothing of mode or arming)."""
+        if component is None and name == "HEARTBEAT":
+            component = 1
+        return self.wait(lambda m: m.get_type() == name and (component is None or m.get_srcComponent() == component)
+                         and pred(m), timeout, name)
 
     def since(self, start: int, name: str, timeout: float = 5.0, pred=lambda m: True):
         """A ``name`` message received after ``self.log[start]`` (already, or waited for)."""
