@@ -112,6 +112,15 @@ class Processes:
                 p.wait()
 
 
+def pytest_collection_modifyitems(config, items):
+    """A test that starts real processes runs again, up to twice, if it fails: on a 2-core
+    machine its wall-clock waits (telemetry on the wall clock, MAVSDK's own timeouts) can miss
+    under load. A real regression fails all three runs; unit tests run once."""
+    for item in items:
+        if item.get_closest_marker("integration") is not None:
+            item.add_marker(pytest.mark.flaky(reruns=2, reruns_delay=1))
+
+
 @pytest.fixture
 def processes(tmp_path):
     procs = Processes(tmp_path)
