@@ -13,9 +13,7 @@ from __future__ import annotations
 
 import enum
 import math
-import os
 import struct
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -26,6 +24,7 @@ from mavreact.control.mixer import PAPER_QUAD_GEOMETRY, MixerGeometry
 from mavreact.control.se3 import LEE2010, SE3Gains
 from mavreact.errors import UserError
 from mavreact.estimation.params import SPECS as _ESTIMATOR_SPECS
+from mavreact.vehicle.storage import write_atomic
 
 from . import battery, sensor_cal
 
@@ -349,16 +348,4 @@ def save_file(path: Path, table: ParamTable) -> None:
         spec, value = table.specs[name], table.values[name]
         text = str(int(value)) if spec.integer else f"{value:.9g}"
         lines.append(f"{table.sysid}\t1\t{name}\t{text}\t{spec.param_type}")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=str(path.parent or "."))
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write("\n".join(lines) + "\n")
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+    write_atomic(path, "\n".join(lines) + "\n")
