@@ -179,12 +179,21 @@ def mavproxy_load_and_list(url: str, path: Path, workdir: Path, timeout_s: float
         if session is None and mp.wait_for(r"Detected vehicle", 30) is None:
             raise RuntimeError("MAVProxy saw no vehicle: " + " | ".join(mp.lines[-5:]))
         t0 = time.perf_counter()
-        mp.send(f"wp load {path}")
-        own = mp.wait_for(r"Loaded (\d+) waypoints in ([0-9.]+)s", timeout_s)
+        for attempt in range(2):
+            mark = len(mp.lines)
+            mp.send(f"wp load {path}")
+            own = mp.wait_for(r"Loaded (\d+) waypoints in ([0-9.]+)s|Request for bad", timeout_s)
+            if own is not None and own.group(1) is None and attempt == 0:
+                # MAVProxy answered the vehicle's item requests from an empty loader (seen once
+                # in CI, on a loaded machine, at a session's first load): the vehicle times the
+                # upload out and keeps the old mission; the load is sent once more
+                mp.wait_for(r"Got MISSION_ACK: TYPE_MISSION: (\w+)", timeout_s)
+                continue
+            break
         ack = mp.wait_for(r"Got MISSION_ACK: TYPE_MISSION: (\w+)", timeout_s)
         load_s = time.perf_counter() - t0
-        if ack is None or own is None:
-            raise RuntimeError("MAVProxy's wp load did not finish: " + " | ".join(mp.lines[-5:]))
+        if ack is None or own is None or own.group(1) is None:
+            raise RuntimeError("MAVProxy's wp load did not finish: " + " | ".join(mp.lines[mark:][-8:]))
         n = int(own.group(1))
         t1 = time.perf_counter()
         mp.send("wp list")

@@ -1,6 +1,6 @@
 """A GPS loss injected in flight (``mavreact fault inject gps off``) through the real processes,
 realistic sensors, the controller on its EKF: the injection is denied until SYS_FAILURE_EN is
-set (as PX4), arming is refused until the EKF is ready, and the loss ends in a controlled
+set (as PX4), arming is refused while the estimate has no global position, and the loss ends in a controlled
 landing that STATUSTEXT, SYS_STATUS and ESTIMATOR_STATUS explain."""
 from __future__ import annotations
 
@@ -58,10 +58,16 @@ def test_that_gps_loss_in_flight_ends_in_a_controlled_landing_the_log_explains(p
                controller_args=("--estimator", "ekf"))
     c = Client(instance)
     c.wait_type("HEARTBEAT", 30, lambda m: m.get_srcComponent() == 1 and m.system_status == M.MAV_STATE_STANDBY)  # the EKF is aligned
-    # ... and waits for 10 s of healthy GPS: arming is refused until then, with PX4's reason
+    denied = _fault(c, "gps", "off")  # SYS_FAILURE_EN is 0: PX4 denies the command
+    assert denied.returncode == 1 and "DENIED" in denied.stderr.upper(), denied
+    # GPS off on the ground: once the estimate has no global position, arming is refused with
+    # PX4's reason (waited for, not raced: at --speed max the 10 s GPS check passes in a blink)
+    assert _fault(c, "gps", "off", "--enable").returncode == 0
+    c.wait_type("ESTIMATOR_STATUS", 60, lambda m: not m.flags & M.ESTIMATOR_POS_HORIZ_ABS)
     ack = _command(c, M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
     assert ack.result == M.MAV_RESULT_DENIED
     _text(c, "Preflight Fail", 5)
+    assert _fault(c, "gps", "ok").returncode == 0
     c.wait_type("ESTIMATOR_STATUS", 60, lambda m: m.flags & M.ESTIMATOR_POS_HORIZ_ABS)
     for _ in range(50):
         if _command(c, M.MAV_CMD_COMPONENT_ARM_DISARM, 1).result == M.MAV_RESULT_ACCEPTED:
@@ -74,10 +80,8 @@ def test_that_gps_loss_in_flight_ends_in_a_controlled_landing_the_log_explains(p
     sys_status = c.wait_type("SYS_STATUS", 10)
     assert sys_status.onboard_control_sensors_health & M.MAV_SYS_STATUS_SENSOR_GPS
 
-    denied = _fault(c, "gps", "off")  # SYS_FAILURE_EN is 0: PX4 denies the command
-    assert denied.returncode == 1 and "DENIED" in denied.stderr.upper(), denied
-    done = _fault(c, "gps", "off", "--enable")
-    assert done.returncode == 0, done
+    c.log.clear()  # the texts of the ground test above are not the flight's
+    assert _fault(c, "gps", "off").returncode == 0  # SYS_FAILURE_EN stays 1
 
     _text(c, "CMD_INJECT_FAILURE, gps off", 10)
     _text(c, "GPS data stopped", 30)
