@@ -38,9 +38,8 @@ def register(sub) -> None:
     from mavreact.controller_option import add_controller_argument
     add_controller_argument(p)
     p.add_argument("--home", metavar="LAT,LON,ALT", help="local NED origin (default PX4's Zurich home)")
-    p.add_argument("--terrain", metavar="FILE", action="append",
-                   help="SRTM .hgt tile (or a directory of them) that GLOBAL_TERRAIN_ALT mission items stand on "
-                        "and TERRAIN_REPORT reads (repeatable; default: flat ground at home's altitude)")
+    from mavreact.mission.terrain import add_terrain_argument
+    add_terrain_argument(p)
     p.add_argument("--noise-psd", type=float, default=0.0, help="case 2 state noise PSD (0: none; paper: 5e-6)")
     p.add_argument("--noise-seed", type=int, default=0, help="seed of the state noise")
     p.add_argument("--noise-sample-time", type=float, default=0.004,

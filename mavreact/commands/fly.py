@@ -40,6 +40,10 @@ def register(sub) -> None:
     p.add_argument("--signing-key", metavar="FILE",
                    help="MAVLink 2 signing key for every controller and fly's own links (32 raw bytes, 64 hex "
                         "digits or a passphrase line)")
+    from mavreact.mission.terrain import add_terrain_argument
+    add_terrain_argument(p, "SRTM .hgt tile (or a directory of them) for every vehicle: what GLOBAL_TERRAIN_ALT "
+                            "mission items stand on and TERRAIN_REPORT reads (repeatable; default: flat ground at "
+                            "each home's altitude)")
     from mavreact.estimation.options import add_arguments as add_estimation_arguments
     add_estimation_arguments(p, sensors="realistic", estimator="ekf")
     from mavreact.controller_option import add_controller_argument

@@ -205,7 +205,8 @@ def plan_from_args(args) -> FlyPlan:
         need_router(router_endpoint)  # a remote endpoint with nothing there: refused before anything starts
     signing, key, key_path = signing_plan(args)
     from mavreact.controller_option import controller_argv
-    signing = signing + controller_argv(args)  # every controller flies the one asked for
+    from mavreact.mission.terrain import terrain_argv
+    signing = signing + controller_argv(args) + terrain_argv(args)  # every controller flies the one asked for, on one terrain
     out = Path(args.out) if args.out else default_out_dir()
     check_out_dir(out)
     return FlyPlan(mission_path, mission, args.vehicles, speed, dashboard, out, args.instance, args.spacing,

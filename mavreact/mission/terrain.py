@@ -75,6 +75,23 @@ class SrtmTerrain:
         return (h00 * (1 - fx) + h01 * fx) * (1 - fy) + (h10 * (1 - fx) + h11 * fx) * fy
 
 
+TERRAIN_HELP = ("SRTM .hgt tile (or a directory of them) that GLOBAL_TERRAIN_ALT mission items stand on "
+                "and TERRAIN_REPORT reads (repeatable; default: flat ground at home's altitude)")
+
+
+def add_terrain_argument(parser, help_text: str = TERRAIN_HELP) -> None:
+    """``--terrain FILE|DIR`` (repeatable): one option for ``controller``, ``up`` and ``fly``."""
+    parser.add_argument("--terrain", metavar="FILE", action="append", help=help_text)
+
+
+def terrain_argv(args) -> list[str]:
+    """``--terrain`` as absolute paths to pass on to every controller, after reading the tiles
+    once here, so that a missing or bad tile is refused before any process starts."""
+    values = getattr(args, "terrain", None) or []
+    terrain_from_option(values)
+    return [arg for v in values for arg in ("--terrain", os.path.abspath(v))]
+
+
 def terrain_from_option(values) -> SrtmTerrain | None:
     """The ``--terrain`` option's model (None: flat at home's altitude)."""
     if not values:
