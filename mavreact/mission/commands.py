@@ -151,7 +151,8 @@ _add(mavlink.MAV_CMD_NAV_LOITER_TIME, NAV, FLOWN, params=("loiter time (s)", "",
      describe=lambda i: f"{i.param1:g} s, radius {i.param3:g} m" if i.param3 else f"{i.param1:g} s",
      note="flies there and holds param1 s (a multicopter hovers: the radius is not flown)")
 _add(mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH, NAV, FLOWN, check=ck.nothing, fly=flight.rtl, draw="home",
-     note="climbs to RTL_RETURN_ALT, flies home, lands")
+     note="switches to Return mode, as PX4 does: RTL_TYPE picks home, a rally point or the mission landing "
+          "(from its DO_LAND_START); Return's own flight along the mission passes the item")
 _add(mavlink.MAV_CMD_NAV_LAND, NAV, FLOWN, params=("", "", "", "yaw (deg)"), position=OPT, check=ck.land,
      fly=flight.land, nan_ok=frozenset({1, 2, 4}), draw="point", describe=lambda i: _yaw(i.param4) if i.param4 else "",
      note="over the point (or here), descends to touchdown, disarms")

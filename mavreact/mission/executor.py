@@ -13,7 +13,9 @@ upload it as item 0, where it means "home", not "fly here".
 
 Every item becomes current (``Event.CURRENT``) and then reached (``Event.REACHED``) in order;
 the end of the mission is ``Event.COMPLETE``; a mission that cannot be flown from here (an
-item too far from home: PX4's feasibility check) stops with ``Event.ERROR``.
+item too far from home: PX4's feasibility check) stops with ``Event.ERROR``. With
+``returns_by_mode`` (the vehicle) a NAV_RETURN_TO_LAUNCH item ends the run with
+``Event.RETURN``: the vehicle switches to Return mode there, as PX4 does.
 """
 from __future__ import annotations
 
@@ -47,6 +49,7 @@ class Event(enum.Enum):
     REACHED = "reached"
     COMPLETE = "complete"
     ERROR = "error"
+    RETURN = "return"  # a NAV_RETURN_TO_LAUNCH item: the vehicle switches to Return mode
 
 
 class Progress(NamedTuple):
@@ -60,11 +63,16 @@ class MissionExecutor:
 
     ``command_handler(item)`` gets the DO items the command table hands over; ``terrain`` (an
     object with ``height_amsl_m(lat_deg, lon_deg)``, None: flat at home's altitude) places the
-    items of the terrain frames."""
+    items of the terrain frames. ``returns_by_mode``: a NAV_RETURN_TO_LAUNCH item hands over
+    to the vehicle's Return mode (``Event.RETURN``) instead of flying home itself;
+    ``flying_return``: this run is Return mode's flight along the mission (it passes them)."""
 
     def __init__(self, items, home: Home | None, limits: Limits | None = None, start_seq: int = 0,
                  origin: Home | None = None, command_handler: Callable[[MissionItem], None] | None = None,
-                 terrain=None) -> None:
+                 terrain=None, returns_by_mode: bool = False, flying_return: bool = False) -> None:
+        self.returns_by_mode = returns_by_mode
+        self.flying_return = flying_return
+        self._return_seq: int | None = None
         self.items: tuple[MissionItem, ...] = tuple(items)
         self.home = home
         self.origin = origin  # the local NED origin the state is measured from (None: home)
@@ -176,6 +184,10 @@ class MissionExecutor:
                 return item if geo.has_horizontal(item) else None
         return None
 
+    def request_return(self, seq: int) -> None:
+        """Item ``seq`` asks for Return mode: the run ends there with ``Event.RETURN``."""
+        self._return_seq = seq
+
     def hand_over(self, item: MissionItem) -> None:
         if self.command_handler is not None:
             self.command_handler(item)
@@ -230,12 +242,24 @@ class MissionExecutor:
             elif spec is not None and spec.fly is not None:
                 try:
                     factories = spec.fly(self, item)
-                    self._stage = factories[0](t_s, self._ref_point)
+                    if self._return_seq is not None:  # handed to Return mode: done, as a command issued
+                        self.finished = True
+                        self._stage = None
+                        self._emit(Event.RETURN, item.seq)
+                        self._emit(Event.REACHED, item.seq)
+                        if item.seq == len(self.items) - 1:
+                            self._emit(Event.COMPLETE, item.seq)
+                        self._return_seq = None
+                        return False
+                    if not factories:  # nothing to fly here (a return passed by Return's own flight)
+                        nxt = item.seq + 1
+                    else:
+                        self._stage = factories[0](t_s, self._ref_point)
+                        self._stages = factories[1:]
+                        return True
                 except ValueError as exc:
                     self._fail(str(exc))
                     return False
-                self._stages = factories[1:]
-                return True
             else:
                 self._fail(f"item {item.seq}: command {item.command} cannot be flown")
                 return False

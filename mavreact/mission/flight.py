@@ -100,6 +100,16 @@ def land(ex, item: MissionItem) -> list:
 
 
 def rtl(ex, item: MissionItem) -> list:
+    """NAV_RETURN_TO_LAUNCH. On the vehicle (``ex.returns_by_mode``) the mission hands over to
+    Return mode, as PX4's navigator issues the item as a ``vehicle_command`` that commander
+    turns into AUTO_RTL (so ``RTL_TYPE`` picks the destination: home, a rally point, the
+    mission landing from its DO_LAND_START, ...); no stages. Return's own flight along the
+    mission (``ex.flying_return``) passes the item, as PX4's mission-based return skips every
+    item without a position. Elsewhere (an in-process run): climb, fly home, land."""
+    if ex.returns_by_mode:
+        if not ex.flying_return:
+            ex.request_return(item.seq)
+        return []
     lim = ex.limits
     hn, he, hd = ex.home_ned()
 

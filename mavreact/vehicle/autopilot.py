@@ -350,7 +350,15 @@ class Autopilot:
     def _mission_reference(self, t, state) -> Reference | None:
         ref = self.mission.reference(t, state)
         if ref is None:
-            self.statustext("mission finished: holding", 6)
+            take_return = getattr(self.mission, "take_return_request", None)
+            if take_return is not None and take_return():
+                # a NAV_RETURN_TO_LAUNCH item: Return mode, as PX4's commander switches to AUTO_RTL
+                result, reason = self.return_to_launch()
+                if self.mode is FlightMode.RETURN:
+                    return None
+                self.statustext(f"mission return item: {reason}; holding", 4)
+            else:
+                self.statustext("mission finished: holding", 6)
             self._hold_here()
         return ref
 

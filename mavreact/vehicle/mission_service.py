@@ -18,7 +18,10 @@ Writes need ``ctx.write_allowed`` (signing), else ``DENIED``.
 
 Flying: ``reference(t_s, state)`` runs a ``mavreact.mission.executor.MissionExecutor`` on the
 stored mission; its progress goes out as ``MISSION_CURRENT`` (on every change and at
-``CURRENT_PERIOD_S`` from ``tick``) and ``MISSION_ITEM_REACHED``.
+``CURRENT_PERIOD_S`` from ``tick``) and ``MISSION_ITEM_REACHED``. A NAV_RETURN_TO_LAUNCH item
+ends the mission's reference there and asks for Return mode (``take_return_request``, which the
+autopilot polls), as PX4's navigator hands the item to commander as a vehicle command; Return
+mode's flight along the mission (``reference(..., as_return=True)``) passes such items.
 """
 from __future__ import annotations
 
@@ -88,6 +91,8 @@ class MissionService:
         self._last_ref_t_s: float | None = None
         self._next_current_s: float | None = None
         self._in_mission_mode = False
+        self._return_requested = False
+        self._executor_as_return = False
         self._handlers = {
             "MISSION_COUNT": self._on_count, "MISSION_ITEM_INT": self._on_item, "MISSION_ITEM": self._on_item,
             "MISSION_REQUEST_LIST": self._on_request_list, "MISSION_REQUEST_INT": self._on_request,
@@ -157,9 +162,13 @@ class MissionService:
     def mission_current_message(self):
         return mavlink.MAVLink_mission_current_message(*self.mission_current())
 
-    def reference(self, t_s: float, state):
-        """The mission mode's desired motion now, or None (no mission, or finished: hold)."""
+    def reference(self, t_s: float, state, as_return: bool = False):
+        """The mission mode's desired motion now, or None (no mission, finished, or a return
+        item reached: ``take_return_request``). ``as_return``: Return mode flies the mission."""
         resumed = self._last_ref_t_s is None or t_s - self._last_ref_t_s > RESUME_GAP_S
+        if self._executor is not None and self._executor_as_return != as_return:
+            self._executor = None  # the mission flown by another mode: a new run from the current item
+        self._executor_as_return = as_return
         self._last_ref_t_s = t_s
         self._in_mission_mode = True
         if not self.store.count:
@@ -192,6 +201,11 @@ class MissionService:
         self._in_mission_mode = False
         if self._state is MissionState.ACTIVE:
             self._state = MissionState.PAUSED
+
+    def take_return_request(self) -> bool:
+        """True once after the mission reached a NAV_RETURN_TO_LAUNCH item (switch to Return)."""
+        asked, self._return_requested = self._return_requested, False
+        return asked
 
     def start_from(self, seq: int) -> None:
         """Fly from item ``seq`` at the next ``reference`` (Return mode along the mission)."""
@@ -424,7 +438,8 @@ class MissionService:
             limits = Limits()
         origin = getattr(self.ctx, "origin", None)
         self._executor = MissionExecutor(self.store.items, self.ctx.home, limits, start_seq, origin,
-                                         command_handler=self._hand_over, terrain=getattr(self.ctx, "terrain", None))
+                                         command_handler=self._hand_over, terrain=getattr(self.ctx, "terrain", None),
+                                         returns_by_mode=True, flying_return=self._executor_as_return)
         self._executor_generation = self.store.generation
         return self._executor
 
@@ -462,6 +477,10 @@ class MissionService:
                 self._in_mission_mode = False
                 self.ctx.send(self.mission_current_message())
                 self.ctx.statustext("mission complete", SEV_INFO)
+            elif ev.event is Event.RETURN:
+                self._current_seq = ev.seq
+                self._return_requested = True
+                self._in_mission_mode = False
             elif ev.event is Event.ERROR:
                 self._state = MissionState.PAUSED
                 self.ctx.statustext(f"mission stopped at item {ev.seq}: {ev.text}", SEV_ERROR)

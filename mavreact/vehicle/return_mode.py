@@ -34,7 +34,7 @@ class MissionPathPlan:
         self._last = None
 
     def sample(self, t_s, state):
-        ref = self.mission.reference(t_s, state)
+        ref = self.mission.reference(t_s, state, as_return=True)
         if ref is None:  # the mission ended without a landing: hold where it ended
             if self._last is None:
                 self._last = tuple(state.pos_ned_m)

@@ -44,7 +44,7 @@ class Mission:
     def start_from(self, seq):
         self.started = seq
 
-    def reference(self, t_s, state):
+    def reference(self, t_s, state, as_return=False):
         return None
 
 
