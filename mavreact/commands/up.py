@@ -55,6 +55,10 @@ def register(sub) -> None:
     p.add_argument("--signing-key", metavar="FILE",
                    help="MAVLink 2 signing key for every controller (32 raw bytes, 64 hex digits or a passphrase "
                         "line): they sign what they send and refuse unsigned commands and writes")
+    from mavreact.mission.terrain import add_terrain_argument
+    add_terrain_argument(p, "SRTM .hgt tile (or a directory of them) for every controller: what GLOBAL_TERRAIN_ALT "
+                            "mission items stand on and TERRAIN_REPORT reads (repeatable; default: flat ground at "
+                            "each home's altitude)")
     from mavreact.estimation.options import add_arguments as add_estimation_arguments
     add_estimation_arguments(p, sensors="realistic", estimator="ekf")
     from mavreact.controller_option import add_controller_argument
@@ -93,7 +97,8 @@ def plan(args) -> list[tuple[str, list[str], bool, int]]:
         signing = ["--signing-key", os.path.abspath(args.signing_key)]
     bus = bus_arguments(args)
     from mavreact.controller_option import controller_argv
-    bus = bus + controller_argv(args)
+    from mavreact.mission.terrain import terrain_argv
+    bus = bus + controller_argv(args) + terrain_argv(args)
     py = [sys.executable, "-m", "mavreact"]
     children = []
     for cpu, block in vehicle_groups(args.vehicles, args.speed):

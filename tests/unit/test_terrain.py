@@ -56,13 +56,14 @@ def test_that_up_and_fly_pass_the_terrain_to_every_controller_and_refuse_a_bad_t
     from mavreact.commands.up import plan
     from mavreact.fly.options import plan_from_args
     tile = write_tile(tmp_path / "N47E008.hgt", np.zeros((N, N)))
+    parser = build_parser()  # before the chdir: the command modules are found on the package's path
     monkeypatch.chdir(tmp_path)
-    up = build_parser().parse_args(["up", "--vehicles", "3", "--no-bus", "--terrain", "N47E008.hgt"])
+    up = parser.parse_args(["up", "--vehicles", "3", "--no-bus", "--terrain", "N47E008.hgt"])
     controllers = [argv for name, argv, *_ in plan(up) if name.startswith("controller")]
     assert sum(argv.count("--and") + 1 for argv in controllers) == 3
     for argv in controllers:  # every vehicle of every controller process, with the absolute path
         assert " ".join(argv).count(f"--terrain {tile}") == argv.count("--and") + 1
-    fly = build_parser().parse_args(["fly", str(REPO / "mission_files" / "paper_case1.waypoints"), "--no-bus",
+    fly = parser.parse_args(["fly", str(REPO / "mission_files" / "paper_case1.waypoints"), "--no-bus",
                                      "--no-dashboard", "--vehicles", "2", "--instance", str(allocate_instance(2)),
                                      "--out", str(tmp_path / "f"), "--terrain", "."])
     extra = plan_from_args(fly).controller_extra  # what every controller of the fleet gets
@@ -72,8 +73,8 @@ def test_that_up_and_fly_pass_the_terrain_to_every_controller_and_refuse_a_bad_t
     (bad / "N10E010.hgt").write_bytes(b"\0" * 100)
     for where, message in ((bad, "not an SRTM tile"), (tmp_path / "none.hgt", "no such file")):
         with pytest.raises(UserError, match=message):
-            plan(build_parser().parse_args(["up", "--no-bus", "--terrain", str(where)]))
+            plan(parser.parse_args(["up", "--no-bus", "--terrain", str(where)]))
     for command in ("up", "fly", "controller"):
         with pytest.raises(SystemExit):
-            build_parser().parse_args([command, "--help"])
+            parser.parse_args([command, "--help"])
         assert "--terrain FILE" in capsys.readouterr().out
