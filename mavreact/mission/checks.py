@@ -196,6 +196,13 @@ def condition_yaw(item, count, home):
     return None
 
 
+def condition_delay(item, count, home):
+    d = item.param1
+    if not math.isfinite(d) or d > MAX_DELAY_S:
+        return bad(item, 1, f"delay must be a number of seconds up to {MAX_DELAY_S:g}, got {d!r}")
+    return None  # below 0: none
+
+
 def condition_distance(item, count, home):
     return at_least(item, 1, 0.0, "distance (m)")
 

@@ -72,6 +72,7 @@ class CommandSpec:
     note: str = ""
     nan_ok: frozenset[int] = field(default_factory=frozenset)
     draw: str = ""
+    deferrable: bool = False  # a DO item a CONDITION_DELAY/DISTANCE may hold (no flight time, no jump)
 
     @property
     def name(self) -> str:
@@ -186,19 +187,22 @@ _add(mavlink.MAV_CMD_CONDITION_YAW, COND, FLOWN, params=("angle (deg)", "rate (d
      check=ck.condition_yaw, fly=flight.condition_yaw,
      describe=lambda i: f"{'turn by' if i.param4 else 'turn to'} {i.param1:g} deg",
      note="turns to the heading (param4 = 1: by the angle, param3 -1/1 its sense) where it is, then goes on")
-_add(mavlink.MAV_CMD_CONDITION_DELAY, COND, FLOWN, params=("delay (s)", "", "", ""), check=ck.delay,
-     fly=flight.delay, describe=lambda i: f"wait {i.param1:g} s",
-     note="holds where it is param1 s before the items after it")
-_add(mavlink.MAV_CMD_CONDITION_DISTANCE, COND, PARTLY, params=("distance (m)", "", "", ""), check=ck.condition_distance,
-     run=flight.nothing, describe=lambda i: f"until {i.param1:g} m from the next waypoint",
-     note="loaded; the distance gate is not flown: the items after it run in order, as every item does")
+_add(mavlink.MAV_CMD_CONDITION_DELAY, COND, FLOWN, params=("delay (s)", "", "", ""), check=ck.condition_delay,
+     run=flight.condition_delay, describe=lambda i: f"DO items after it {i.param1:g} s later",
+     note="as ArduPilot (PX4 refuses it): the DO items right after it run param1 s later, while the vehicle "
+          "flies on")
+_add(mavlink.MAV_CMD_CONDITION_DISTANCE, COND, FLOWN, params=("distance (m)", "", "", ""),
+     check=ck.condition_distance, run=flight.condition_distance,
+     describe=lambda i: f"DO items after it within {i.param1:g} m of the next waypoint",
+     note="as ArduPilot (PX4 refuses it): the DO items right after it run once the vehicle is within param1 m "
+          "(horizontal) of the next waypoint, at the latest when it is reached")
 
 # ----------------------------------------------------------------------- sequencing
 _add(mavlink.MAV_CMD_DO_JUMP, DO, FLOWN, params=("item", "repeat", "", ""), check=ck.jump, run=flight.jump,
      describe=lambda i: f"to item {i.param1:g}, {'for ever' if i.param2 < 0 else f'{i.param2:g} times'}",
      note="jumps to item param1, param2 times (-1: for ever)")
 _add(mavlink.MAV_CMD_DO_CHANGE_SPEED, DO, FLOWN, params=("speed type", "speed (m/s)", "", ""),
-     check=ck.change_speed, run=flight.change_speed, nan_ok=frozenset({3, 4}),
+     check=ck.change_speed, run=flight.change_speed, nan_ok=frozenset({3, 4}), deferrable=True,
      describe=lambda i: ({0: "airspeed", 1: "ground speed", 2: "climb speed", 3: "descent speed"}.get(
          int(i.param1) if math.isfinite(i.param1) else -1, f"type {i.param1:g}") + f" {i.param2:g} m/s")
      if i.param2 > 0 else "speed unchanged",
@@ -245,7 +249,8 @@ _HANDLED = {
 _HANDLED_POSITION = {mavlink.MAV_CMD_DO_SET_ROI_LOCATION: REQ, mavlink.MAV_CMD_DO_SET_ROI: OPT}
 for _cmd, _labels in _HANDLED.items():
     _add(_cmd, DO, HANDLER, params=_labels, position=_HANDLED_POSITION.get(_cmd, Position.NONE),
-         check=ck.roi if _cmd in _HANDLED_POSITION else ck.nothing, run=flight.hand_over, nan_ok=frozenset({1, 2, 3, 4}), draw="",
+         check=ck.roi if _cmd in _HANDLED_POSITION else ck.nothing, run=flight.hand_over, nan_ok=frozenset({1, 2, 3, 4}),
+         draw="", deferrable=True,
          describe=lambda i: "", note="handed to the vehicle's command handler as COMMAND_LONG would be")
 
 # ----------------------------------------------------------------------- refused, with the reason

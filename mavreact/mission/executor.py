@@ -29,6 +29,7 @@ from mavreact.control.law import Reference
 from sitl.geodesy import Home
 
 from . import commands, geo
+from .gates import Gate, Gates
 from .items import FRAME_GLOBAL, NAV_WAYPOINT, MissionItem
 from .limits import Limits
 from .stages import ZERO, Descend
@@ -73,6 +74,7 @@ class MissionExecutor:
         self.returns_by_mode = returns_by_mode
         self.flying_return = flying_return
         self._return_seq: int | None = None
+        self.gates = Gates()  # DO items held by CONDITION_DELAY / CONDITION_DISTANCE
         self.items: tuple[MissionItem, ...] = tuple(items)
         self.home = home
         self.origin = origin  # the local NED origin the state is measured from (None: home)
@@ -100,6 +102,7 @@ class MissionExecutor:
             raise ValueError(f"item {seq} is not in this {len(self.items)}-item mission")
         if reset_jumps:
             self.jumps_left.clear()
+        self.gates.clear()  # the held DO items of the leg left behind are dropped
         self.current_seq = seq
         self.finished = False
         self._started = False
@@ -136,6 +139,7 @@ class MissionExecutor:
                 return self._fail(problem)
             if not self._begin_item(t_s, pos):
                 return None
+        self._run_gates(t_s, pos)
         for _ in range(MAX_INSTANT_ITEMS):
             if not self._stage.done(t_s, pos, vel):
                 break
@@ -145,6 +149,8 @@ class MissionExecutor:
                 self._stage = self._stages.pop(0)(t_s, self._ref_point)
                 continue
             self._emit(Event.REACHED, self.current_seq)
+            self.gates.reached(self.current_seq)
+            self._run_gates(t_s, pos)
             if not self._advance(t_s, self.current_seq + 1, pos):
                 return None
         else:
@@ -184,6 +190,34 @@ class MissionExecutor:
                 return item if geo.has_horizontal(item) else None
         return None
 
+    def defer(self, condition: MissionItem, delay_s: float | None = None, distance_m: float | None = None) -> int:
+        """Hold the deferrable DO items right after ``condition`` behind a gate
+        (``mavreact.mission.gates``); the number of the item the mission goes on with."""
+        seq = condition.seq + 1
+        held = []
+        while seq < len(self.items):
+            spec = commands.get(self.items[seq].command)
+            if spec is None or not spec.deferrable:
+                break
+            held.append(self.items[seq])
+            seq += 1
+        target_ne = target_seq = None
+        if distance_m is not None:
+            nav = self.next_position_item(seq - 1)
+            if nav is not None:
+                here = self._ref_point if self._ref_point is not None else ZERO
+                target_ne, target_seq = self.target(nav, here)[:2], nav.seq
+        self.gates.add(Gate(condition.seq, tuple(held), delay_s, distance_m, target_ne, target_seq))
+        return seq
+
+    def _run_gates(self, t_s: float, pos: Vec3, everything: bool = False) -> None:
+        opened = self.gates.take_all() if everything else self.gates.take_open(t_s, pos)
+        for gate in opened:
+            for item in gate.items:
+                spec = commands.get(item.command)
+                spec.run(self, item)
+                self._emit(Event.REACHED, item.seq)
+
     def request_return(self, seq: int) -> None:
         """Item ``seq`` asks for Return mode: the run ends there with ``Event.RETURN``."""
         self._return_seq = seq
@@ -220,6 +254,7 @@ class MissionExecutor:
     # --- items ----------------------------------------------------------------------------
     def _advance(self, t_s: float, seq: int, pos: Vec3) -> bool:
         if seq >= len(self.items):
+            self._run_gates(t_s, pos, everything=True)  # what is still held runs at the end
             self.finished = True
             self.current_seq = len(self.items) - 1
             self._stage = None

@@ -122,8 +122,8 @@ def rtl(ex, item: MissionItem) -> list:
 
 
 def delay(ex, item: MissionItem) -> list:
-    """NAV_DELAY / CONDITION_DELAY: hold where the reference stands for param1 s (NAV_DELAY
-    with param1 < 0: until the UTC time of day param2:param3:param4, counted on sim time)."""
+    """NAV_DELAY: hold where the reference stands for param1 s (param1 < 0: until the UTC time
+    of day param2:param3:param4, counted on sim time)."""
     seconds = item.param1
     if seconds < 0:
         seconds = ex.seconds_until_time_of_day(item.param2, item.param3, item.param4)
@@ -228,6 +228,16 @@ def jump_tag(ex, item: MissionItem):
     if left > 0:
         ex.jumps_left[item.seq] = left - 1
     return target
+
+
+def condition_delay(ex, item: MissionItem):
+    """The DO items after it wait param1 s (``mavreact.mission.gates``); the mission flies on."""
+    return ex.defer(item, delay_s=max(item.param1, 0.0))
+
+
+def condition_distance(ex, item: MissionItem):
+    """The DO items after it wait until within param1 m of the next waypoint."""
+    return ex.defer(item, distance_m=item.param1)
 
 
 def set_mission_current(ex, item: MissionItem):

@@ -102,13 +102,59 @@ def test_that_loiter_unlimited_holds_until_the_mission_is_moved_on():
     assert seqs(events, Event.REACHED) == [1]
 
 
-def test_that_delays_hold_where_the_vehicle_is_for_their_time():
-    for command in (mavlink.MAV_CMD_NAV_DELAY, mavlink.MAV_CMD_CONDITION_DELAY):
-        items = [do(0, command, param1=7.0), local(1, 16, 10.0, 0.0)]
-        out, events = follow(MissionExecutor(items, HOME), 60.0)
-        t_done = next(t for t, e in events if e.event is Event.REACHED and e.seq == 0)
-        assert t_done == pytest.approx(7.0, abs=0.05)
-        assert all(r.pos_ned_m == (0.0, 0.0, -10.0) for t, r in out if t < 7.0)
+def test_that_nav_delay_holds_where_the_vehicle_is_for_its_time():
+    items = [do(0, mavlink.MAV_CMD_NAV_DELAY, param1=7.0), local(1, 16, 10.0, 0.0)]
+    out, events = follow(MissionExecutor(items, HOME), 60.0)
+    t_done = next(t for t, e in events if e.event is Event.REACHED and e.seq == 0)
+    assert t_done == pytest.approx(7.0, abs=0.05)
+    assert all(r.pos_ned_m == (0.0, 0.0, -10.0) for t, r in out if t < 7.0)
+
+
+def gated(condition, **kw):
+    """Waypoint 20 m north, the condition, two DO items, a waypoint 60 m north, a DO item."""
+    handed = []
+    items = [local(0, 16, 20.0, 0.0), do(1, condition, **kw), do(2, mavlink.MAV_CMD_DO_SET_SERVO, param1=5.0),
+             do(3, mavlink.MAV_CMD_IMAGE_START_CAPTURE), local(4, 16, 60.0, 0.0),
+             do(5, mavlink.MAV_CMD_DO_SET_RELAY)]
+    out, events = follow(MissionExecutor(items, HOME, command_handler=handed.append), 200.0)
+    when = {}
+    for t, e in events:
+        if e.event is Event.REACHED:
+            when.setdefault(e.seq, t)
+    where = {seq: next(r.pos_ned_m for tt, r in out if tt >= t) for seq, t in when.items() if t <= out[-1][0]}
+    return [it.command for it in handed], when, where
+
+
+def test_that_condition_distance_holds_the_do_items_until_near_the_next_waypoint():
+    order, when, where = gated(mavlink.MAV_CMD_CONDITION_DISTANCE, param1=15.0)
+    assert order == [mavlink.MAV_CMD_DO_SET_SERVO, mavlink.MAV_CMD_IMAGE_START_CAPTURE, mavlink.MAV_CMD_DO_SET_RELAY]
+    assert when[0] == when[1] < when[2] == when[3] < when[4] == when[5]  # the condition passes at once, flies on
+    assert 60.0 - where[2][0] == pytest.approx(15.0, abs=0.2)  # run 15 m before the next waypoint, not at item 0
+    # beyond the leg: a gate distance larger than the leg opens at once; one of 0 m when the waypoint is reached
+    _, when, _ = gated(mavlink.MAV_CMD_CONDITION_DISTANCE, param1=100.0)
+    assert when[2] <= when[1] + 0.03
+    _, when, _ = gated(mavlink.MAV_CMD_CONDITION_DISTANCE, param1=0.0)
+    assert when[2] == when[4]
+
+
+def test_that_condition_delay_holds_the_do_items_for_its_time_while_the_vehicle_flies_on():
+    order, when, where = gated(mavlink.MAV_CMD_CONDITION_DELAY, param1=4.0)
+    assert when[2] - when[1] == pytest.approx(4.0, abs=0.05) and when[3] == when[2]
+    assert 20.0 + 1.0 < where[2][0] < 60.0  # on the way to the next waypoint, not held at item 0
+    order, when, where = gated(mavlink.MAV_CMD_CONDITION_DELAY, param1=500.0)  # longer than the mission
+    assert order[:2] == [mavlink.MAV_CMD_DO_SET_RELAY, mavlink.MAV_CMD_DO_SET_SERVO]  # held to the end, then run
+    assert when[2] >= when[5]
+
+
+def test_that_moving_the_mission_on_drops_the_held_items():
+    handed = []
+    items = [local(0, 16, 0.0, 0.0), do(1, mavlink.MAV_CMD_CONDITION_DELAY, param1=30.0),
+             do(2, mavlink.MAV_CMD_DO_SET_SERVO), local(3, 16, 50.0, 0.0), local(4, 16, 0.0, 0.0)]
+    ex = MissionExecutor(items, HOME, command_handler=handed.append)
+    out, _ = follow(ex, 5.0)
+    ex.set_current(4)
+    follow(ex, 60.0, start=out[-1][1].pos_ned_m)
+    assert handed == []
 
 
 def test_that_condition_yaw_turns_absolute_and_relative():
