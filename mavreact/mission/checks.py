@@ -114,6 +114,17 @@ def roi(item, count, home):
     return position(item, needs_horizontal=False)
 
 
+def set_home(item, count, home):
+    """DO_SET_HOME: param1 = 1 (here) reads no position; else the new home's point, in a global frame."""
+    if item.param1 == 1:
+        return None
+    if item.param1 != 0:
+        return bad(item, 1, f"use current must be 1 (here) or 0 (the item's point), got {item.param1!r}")
+    if item.frame not in GLOBAL_FRAMES:
+        return bad(item, 5, f"a new home needs a global frame (param1 = 0), got frame {item.frame}")
+    return position(item, needs_horizontal=True)
+
+
 def waypoint(item, count, home):
     return (at_least(item, 1, 0.0, "hold time (s)") or at_least(item, 2, 0.0, "acceptance radius (m)")
             or yaw(item) or position(item, needs_horizontal=False))

@@ -245,13 +245,19 @@ _HANDLED = {
     mavlink.MAV_CMD_DO_REPEAT_RELAY: ("relay", "count", "period s", ""),
     mavlink.MAV_CMD_DO_REPEAT_SERVO: ("servo", "pwm us", "count", "period s"),
     mavlink.MAV_CMD_DO_PARACHUTE: ("action", "", "", ""),
+    mavlink.MAV_CMD_DO_SET_HOME: ("use current", "", "", "yaw (deg)"),
 }
 _HANDLED_POSITION = {mavlink.MAV_CMD_DO_SET_ROI_LOCATION: REQ, mavlink.MAV_CMD_DO_SET_ROI: OPT}
+_HANDLED_CHECK = {mavlink.MAV_CMD_DO_SET_ROI_LOCATION: ck.roi, mavlink.MAV_CMD_DO_SET_ROI: ck.roi,
+                  mavlink.MAV_CMD_DO_SET_HOME: ck.set_home}
+_HANDLED_NOTE = {mavlink.MAV_CMD_DO_SET_HOME: "home becomes here (param1 = 1) or the item's point, as PX4's "
+                 "commander sets it; the items after it read relative altitudes from the new home, a return "
+                 "goes there"}
 for _cmd, _labels in _HANDLED.items():
     _add(_cmd, DO, HANDLER, params=_labels, position=_HANDLED_POSITION.get(_cmd, Position.NONE),
-         check=ck.roi if _cmd in _HANDLED_POSITION else ck.nothing, run=flight.hand_over, nan_ok=frozenset({1, 2, 3, 4}),
-         draw="", deferrable=True,
-         describe=lambda i: "", note="handed to the vehicle's command handler as COMMAND_LONG would be")
+         check=_HANDLED_CHECK.get(_cmd, ck.nothing), run=flight.hand_over, nan_ok=frozenset({1, 2, 3, 4}),
+         draw="", deferrable=True, describe=lambda i: "",
+         note=_HANDLED_NOTE.get(_cmd, "handed to the vehicle's command handler as COMMAND_LONG would be"))
 
 # ----------------------------------------------------------------------- refused, with the reason
 for _cmd in (mavlink.MAV_CMD_NAV_FENCE_RETURN_POINT, mavlink.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
@@ -264,7 +270,6 @@ _add(mavlink.MAV_CMD_DO_VTOL_TRANSITION, DO, PARTLY, params=("state", "", "", ""
           "PX4; one to fixed-wing (4) is refused")
 _add(mavlink.MAV_CMD_NAV_CONTINUE_AND_CHANGE_ALT, NAV, REFUSED,
      note="fixed-wing only (continue and change altitude): this vehicle is a quadrotor")
-_add(mavlink.MAV_CMD_DO_SET_HOME, DO, REFUSED, note="setting home inside a mission is not supported by this vehicle")
 _add(mavlink.MAV_CMD_NAV_ARC_WAYPOINT, NAV, REFUSED, note="an arc waypoint (fixed-wing): this vehicle is a quadrotor")
 
 ALL_NAV = frozenset(c for c, s in TABLE.items() if s.kind is NAV and s.loadable)

@@ -177,6 +177,30 @@ def request_message(v, cmd: Command, link):
     return MavResult.ACCEPTED, ""
 
 
+def do_set_home(v, cmd: Command, link):
+    """MAV_CMD_DO_SET_HOME as PX4's commander: param1 = 1 the current position, else the point
+    param5/6/7 (lat, lon, altitude AMSL, or above the current home in a relative frame), all
+    finite or DENIED; no position yet: TEMPORARILY_REJECTED. A mission's DO_SET_HOME comes here."""
+    state = v.autopilot.state
+    if state is None:
+        return MavResult.TEMPORARILY_REJECTED, "set home: no position yet"
+    use_current, lat, lon, alt = cmd.params[0], cmd.params[4], cmd.params[5], cmd.params[6]
+    if _finite(use_current) and use_current > 0.5:
+        home = tuple(state.pos_ned_m)
+    else:
+        if not (_finite(lat) and _finite(lon) and _finite(alt)):
+            return MavResult.DENIED, "set home: latitude, longitude and altitude must be finite (or param1 = 1: here)"
+        if not (-90 <= lat <= 90 and -180 <= lon <= 180 and abs(alt) < 20000):
+            return MavResult.DENIED, "set home: position out of range"
+        alt_amsl = alt + v.home_alt_m() if cmd.frame in RELATIVE_FRAMES else alt
+        home = tuple(v.estimator.frame.to_ned(lat, lon, alt_amsl))
+    v.autopilot.home_ned_m = home
+    lat_h, lon_h, alt_h = v.estimator.frame.to_geodetic(home)
+    v.statustext(f"home set: {lat_h:.7f}, {lon_h:.7f}, {alt_h:.1f} m AMSL", 6)
+    v.send_named("HOME_POSITION")  # every link sees the new home at once, as PX4 publishes it
+    return MavResult.ACCEPTED, ""
+
+
 def request_capabilities(v, cmd, link):
     v.send_named("AUTOPILOT_VERSION", link)
     return MavResult.ACCEPTED, ""
@@ -204,6 +228,7 @@ TABLE = {
     mavlink.MAV_CMD_GET_HOME_POSITION: get_home_position,
     mavlink.MAV_CMD_INJECT_FAILURE: inject_failure,
     mavlink.MAV_CMD_DO_ORBIT: do_orbit,
+    mavlink.MAV_CMD_DO_SET_HOME: do_set_home,
 }
 
 from .payload.commands import TABLE as PAYLOAD_TABLE  # noqa: E402 (the payload's commands need the handlers above)

@@ -456,6 +456,9 @@ class MissionService:
         except Exception as exc:  # a payload handler's bug must not stop the mission
             self.ctx.statustext(f"mission item {item.seq} {name}: failed ({exc}); mission continues", SEV_WARNING)
             return
+        ex = self._executor
+        if ex is not None and ex.home != self.ctx.home:  # a DO_SET_HOME: the items after it read the new home
+            ex.home = self.ctx.home
         if getattr(result, "name", "") == "UNSUPPORTED":
             self.ctx.statustext(f"mission item {item.seq} {name}: not implemented by this vehicle yet; "
                                 "mission continues", SEV_INFO)

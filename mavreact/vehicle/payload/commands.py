@@ -298,7 +298,14 @@ def set_roi(v, cmd, link):
         return OK
     if mode == mavlink.MAV_ROI_WPINDEX:
         return _roi_item(v, cmd)
-    return MavResult.UNSUPPORTED, f"region of interest: mode {mode!r} is not supported (0, 1, 2, 3 are)"
+    if mode == mavlink.MAV_ROI_TARGET:
+        # PX4's navigator accepts it and publishes the ROI, which nothing then flies (vmount: "TODO is this
+        # even supported?"; the heading follows only a location): the ROI before it is replaced by none
+        v.payload.set_roi(None)
+        v.payload.event("roi", "region of interest: mode 4 (target) accepted as PX4 does; no target is tracked, "
+                               "heading and gimbal are no longer aimed")
+        return OK
+    return MavResult.UNSUPPORTED, f"region of interest: mode {mode!r} is not supported (0 to 4 are)"
 
 
 def _roi_item(v, cmd):
