@@ -174,20 +174,32 @@ def _series(rows: list) -> Series:
     return Series(a[:, 0], a[:, 1:] if a.shape[1] > 2 else a[:, 1])
 
 
-def mission_path_ned(mission_path: Path, home_hint: tuple[float, float, float] | None
+def mission_path_ned(mission_path: Path, home_hint: tuple[float, float, float] | None, limits=None
                      ) -> tuple[np.ndarray, np.ndarray]:
     """(waypoints, planned path) in NED m around home: the file's home, else the vehicle's,
     else PX4's default. How each item is drawn is the command table's ``draw``: a point, a
-    circle (loiter turns), home (a return); items without one (DO, delays) are not drawn."""
-    from mavreact.mission import commands, geo
+    circle (loiter turns), home (a return); items without one (DO, delays) are not drawn.
+    Spline items are drawn as the curve the executor flies (``mavreact.mission.spline``, with
+    ``limits``: the flight's ``mission.limits.Limits``, PX4's defaults when None)."""
+    from mavreact.mission import commands, geo, spline
     from mavreact.mission.files import read_mission_file
+    from mavreact.mission.items import NAV_SPLINE_WAYPOINT
+    from mavreact.mission.limits import Limits
     from sitl.geodesy import DEFAULT_HOME, Home
 
+    limits = limits or Limits()
     mission = read_mission_file(mission_path)
     home = Home(*home_hint) if home_hint is not None else (mission.home or Home(*DEFAULT_HOME))
     points: list[tuple[float, float, float]] = []
     path: list[tuple[float, float, float]] = [(0.0, 0.0, 0.0)]  # from home, on the ground
-    last = (0.0, 0.0, 0.0)
+    last, last_vel = (0.0, 0.0, 0.0), spline.ZERO
+
+    def point_of(item, last):
+        horizontal = geo.horizontal_ned(item, home)
+        down = geo.down_m(item, home)
+        if down is None:
+            return None  # a DO_ item: no position
+        return (*(horizontal if horizontal is not None else last[:2]), down)
     for item in mission.items:
         spec = commands.get(item.command)
         draw = spec.draw if spec is not None else ""
@@ -197,15 +209,24 @@ def mission_path_ned(mission_path: Path, home_hint: tuple[float, float, float] |
             p = (0.0, 0.0, last[2])
         else:
             try:
-                horizontal = geo.horizontal_ned(item, home)
-                down = geo.down_m(item, home)
+                p = point_of(item, last)
             except ValueError:
                 continue
-            if down is None:
-                continue  # a DO_ item: no position
-            p = (*(horizontal if horizontal is not None else last[:2]), down)
+            if p is None:
+                continue
         points.append(p)
-        path.append(p)
+        if item.command == NAV_SPLINE_WAYPOINT:  # the curve the vehicle flies, not the straight leg
+            following = spline.next_position_item(mission.items, item.seq, geo.has_horizontal)
+            try:
+                p2 = point_of(following, p) if spline.flown_through(item, following) else None
+            except ValueError:
+                p2 = None
+            leg = spline.leg(last, last_vel, p, p2, 0.0, limits)
+            path.extend(spline.leg_points(leg))
+            last_vel = leg.end_vel
+        else:
+            path.append(p)
+            last_vel = spline.ZERO
         if draw == "circle" and item.param3:
             r = abs(float(item.param3))
             turns = max(1.0, abs(float(item.param1)))
@@ -219,6 +240,15 @@ def mission_path_ned(mission_path: Path, home_hint: tuple[float, float, float] |
     if len(path) == 1:
         path = []
     return np.array(points, dtype=float).reshape(-1, 3), np.array(path, dtype=float).reshape(-1, 3)
+
+
+def _limits(tlog):
+    """The flight's trajectory limits from the parameters its log holds (None: PX4's defaults)."""
+    from mavreact.mission.limits import Limits
+    try:
+        return Limits.from_params(tlog.params) if tlog is not None else None
+    except (KeyError, TypeError, ValueError):
+        return None
 
 
 def load_flight(directory: str | Path, sysid: int | None = None) -> Flight:
@@ -239,7 +269,7 @@ def load_flight(directory: str | Path, sysid: int | None = None) -> Flight:
     warnings = []
     if mission_path is not None:
         try:
-            waypoints, planned = mission_path_ned(mission_path, tlog.home if tlog else None)
+            waypoints, planned = mission_path_ned(mission_path, tlog.home if tlog else None, _limits(tlog))
         except UserError as exc:  # a broken mission file costs the planned path, not the report
             warnings.append(f"planned path left out: {str(exc).splitlines()[0]}")
     if tlog is not None and tlog.sysid is None:

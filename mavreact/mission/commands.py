@@ -166,7 +166,8 @@ _add(mavlink.MAV_CMD_NAV_LOITER_TO_ALT, NAV, FLOWN, params=("", "radius (m)", ""
 _add(mavlink.MAV_CMD_NAV_SPLINE_WAYPOINT, NAV, FLOWN, params=("hold time (s)", "", "", ""), position=REQ,
      check=ck.spline, fly=flight.spline, draw="point",
      describe=lambda i: _join("spline", f"hold {i.param1:g} s" if i.param1 else ""),
-     note="a smooth curve (Catmull-Rom tangents) through consecutive spline points, not straight legs")
+     note="a smooth curve (Catmull-Rom tangents) through consecutive spline points, not straight legs; the report "
+          "draws the same curve (mission.spline serves both)")
 _add(mavlink.MAV_CMD_NAV_DELAY, NAV, FLOWN, params=("delay (s)", "hour", "minute", "second"), check=ck.delay,
      fly=flight.delay, nan_ok=frozenset({2, 3, 4}),
      describe=lambda i: f"wait {i.param1:g} s" if i.param1 >= 0 else "wait for the time of day",

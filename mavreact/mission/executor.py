@@ -32,6 +32,7 @@ from . import commands, geo
 from .gates import Gate, Gates
 from .items import FRAME_GLOBAL, NAV_WAYPOINT, MissionItem
 from .limits import Limits
+from .spline import next_position_item
 from .stages import ZERO, Descend
 from .validate import flight_problem
 
@@ -184,11 +185,7 @@ class MissionExecutor:
 
     def next_position_item(self, seq: int) -> MissionItem | None:
         """The next item after ``seq`` that flies to a point (None: there is none)."""
-        for item in self.items[seq + 1:]:
-            spec = commands.get(item.command)
-            if spec is not None and spec.kind is commands.Kind.NAV:
-                return item if geo.has_horizontal(item) else None
-        return None
+        return next_position_item(self.items, seq, geo.has_horizontal)
 
     def defer(self, condition: MissionItem, delay_s: float | None = None, distance_m: float | None = None) -> int:
         """Hold the deferrable DO items right after ``condition`` behind a gate

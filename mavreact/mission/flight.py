@@ -13,10 +13,11 @@ import dataclasses
 import math
 
 from . import geo
+from . import spline as spline_maths
 from .checks import MAX_SPEED_M_S
-from .items import JUMP_TAG, NAV_SPLINE_WAYPOINT, MissionItem
+from .items import JUMP_TAG, MissionItem
 from .loiter import LoiterCircle, circle_point, clockwise, entry_phase_rad
-from .stages import Circle, Descend, Goto, Hold, SplineLeg, Turn
+from .stages import Circle, Descend, Goto, Hold, Turn
 
 MAV_CMD_DO_GRIPPER = 211
 GRIPPER_RELEASE = 0
@@ -154,16 +155,9 @@ def spline(ex, item: MissionItem) -> list:
 
     def leg(t, p0):
         p1 = ex.target(item, p0)
-        v1 = (0.0, 0.0, 0.0)
         nxt = ex.next_position_item(item.seq)
-        if hold_s <= 0 and nxt is not None and nxt.command == NAV_SPLINE_WAYPOINT:
-            p2 = ex.target(nxt, p1)
-            d = tuple(b - a for a, b in zip(p0, p2))
-            norm = math.sqrt(sum(c * c for c in d))
-            if norm > 1e-6:
-                speed = ex.limits.cruise_speed_m_s
-                v1 = tuple(speed * c / norm for c in d)
-        return SplineLeg(p0, ex.ref_vel, p1, v1, t, ex.limits, ex.limits.acceptance_radius_m)
+        p2 = ex.target(nxt, p1) if spline_maths.flown_through(item, nxt) else None
+        return spline_maths.leg(p0, ex.ref_vel, p1, p2, t, ex.limits)
     steps = [leg]
     if hold_s > 0:
         steps.append(lambda t, p0: Hold(p0, t + hold_s))
