@@ -323,3 +323,13 @@ def test_that_more_items_than_mavlink_can_count_are_refused_when_read():
     rows = [f"{k}\t0\t3\t16\t0\t0\t0\t0\t47.39\t8.54\t10\t1" for k in range(1, 65537)]
     with pytest.raises(MissionFileError, match="more than MAVLink's 65535"):
         parse_mission(_wpl(HOME_ROW, *rows), "waypoints")
+
+
+def test_that_a_structure_scan_is_refused_for_what_it_is_not_with_a_save_again_hint():
+    scan = {"type": "ComplexItem", "complexItemType": "StructureScan", "version": 3, "polygon": [[47.1, 8.1]]}
+    text = _plan([_simple(22, [0, 0, 0, None, 47.3977, 8.5456, 10]), scan])
+    with pytest.raises(MissionFileError) as info:
+        parse_mission(text, "plan", "scan.plan")
+    message = str(info.value)
+    assert "holds no generated mission items" in message and "upload it from QGroundControl" in message
+    assert "save it again" not in message

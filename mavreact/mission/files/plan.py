@@ -166,8 +166,13 @@ def _complex_items(raw: dict, path: str, problems: Problems) -> list | None:
     transect = raw.get("TransectStyleComplexItem")
     inner = transect.get("Items") if isinstance(transect, dict) else None
     if not isinstance(inner, list) or not inner:
-        problems.add(path, f"complex item {kind!r} holds no generated mission items (TransectStyleComplexItem.Items): "
-                     "open the plan in QGroundControl and save it again, or fly its simple items")
+        if transect is None and kind != "survey":  # a StructureScan: QGroundControl never saves its items
+            problems.add(path, f"complex item {kind!r} holds no generated mission items: QGroundControl saves "
+                         "only its outline and generates the flight when it loads the plan (MAVSDK's import "
+                         "refuses it too); upload it from QGroundControl")
+        else:
+            problems.add(path, f"complex item {kind!r} holds no generated mission items "
+                         "(TransectStyleComplexItem.Items): open the plan in QGroundControl and save it again")
         return None
     return inner
 
