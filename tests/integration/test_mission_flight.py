@@ -108,7 +108,7 @@ def test_that_a_mission_file_flies_every_waypoint_in_order(processes, instance, 
         set_param(conn, sysid, name, value)
     command(conn, sysid, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)
     command(conn, sysid, mavlink.MAV_CMD_DO_SET_MODE, 1, 4, 4)  # PX4 AUTO.MISSION
-    reached, positions, current, armed = [], [], None, True
+    reached, positions, current, armed, modes = [], [], None, True, []
     deadline, next_hb = time.monotonic() + 180, 0.0
     while time.monotonic() < deadline:
         if time.monotonic() >= next_hb:  # a GCS heartbeat each second keeps us among the vehicle's peers
@@ -120,6 +120,8 @@ def test_that_a_mission_file_flies_every_waypoint_in_order(processes, instance, 
             continue
         kind = m.get_type()
         if kind == "HEARTBEAT":
+            if m.get_srcSystem() == sysid and m.get_srcComponent() == 1:
+                modes.append(((m.custom_mode >> 16) & 0xFF, (m.custom_mode >> 24) & 0xFF))
             if m.get_srcSystem() == sysid and reached and reached[-1][0] == len(items) - 1:
                 armed = bool(m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
                 if current is not None and not armed:
@@ -146,3 +148,5 @@ def test_that_a_mission_file_flies_every_waypoint_in_order(processes, instance, 
             assert gap <= radius + 0.05, f"item {seq} reached between {a} and {b}, target {target}"
     assert current.total == len(items)
     assert not armed, "the mission ended with a landing (RTL): the vehicle disarms"
+    # the return item hands over to Return mode (PX4's AUTO.RTL: main 4, sub 5), as PX4's navigator does
+    assert (4, 4) in modes and (4, 5) in modes[modes.index((4, 4)):], modes
