@@ -274,13 +274,13 @@ class MissionExecutor:
             elif spec is not None and spec.fly is not None:
                 try:
                     factories = spec.fly(self, item)
-                    if self._return_seq is not None:  # handed to Return mode: done, as a command issued
+                    if self._return_seq is not None:
+                        # handed to Return mode; as PX4 ("switch to RTL mode and give up") the item is
+                        # neither reached nor the mission complete (MAVSDK counts on that); held DO items run
+                        self._run_gates(t_s, pos, everything=True)
                         self.finished = True
                         self._stage = None
                         self._emit(Event.RETURN, item.seq)
-                        self._emit(Event.REACHED, item.seq)
-                        if item.seq == len(self.items) - 1:
-                            self._emit(Event.COMPLETE, item.seq)
                         self._return_seq = None
                         return False
                     if not factories:  # nothing to fly here (a return passed by Return's own flight)

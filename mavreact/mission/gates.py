@@ -15,8 +15,9 @@ waypoints run when the first is reached:
 The held items are the DO items that take no flight time and change no sequence (camera,
 gimbal, ROI, servo, relay, speed, home, ...: ``deferrable``), up to the next navigation,
 condition or sequencing item; the mission flies on from there at once. Gates open in order;
-what is still held when the mission ends runs then; moving the mission on (a new current
-item) drops them, as ArduPilot drops the DO commands of the leg it leaves.
+what is still held when the mission ends (or hands over to Return mode at a return item) runs
+then; moving the mission on (a new current item) drops them, as ArduPilot drops the DO
+commands of the leg it leaves.
 """
 from __future__ import annotations
 

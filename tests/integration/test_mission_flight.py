@@ -109,6 +109,9 @@ def test_that_a_mission_file_flies_every_waypoint_in_order(processes, instance, 
     command(conn, sysid, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)
     command(conn, sysid, mavlink.MAV_CMD_DO_SET_MODE, 1, 4, 4)  # PX4 AUTO.MISSION
     reached, positions, current, armed, modes = [], [], None, True, []
+    # a last NAV_RETURN_TO_LAUNCH hands over to Return mode and, as on PX4, is never reported reached
+    returns = items[-1].command == mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH
+    final = len(items) - 2 if returns else len(items) - 1  # the last item reported reached
     deadline, next_hb = time.monotonic() + 180, 0.0
     while time.monotonic() < deadline:
         if time.monotonic() >= next_hb:  # a GCS heartbeat each second keeps us among the vehicle's peers
@@ -122,7 +125,7 @@ def test_that_a_mission_file_flies_every_waypoint_in_order(processes, instance, 
         if kind == "HEARTBEAT":
             if m.get_srcSystem() == sysid and m.get_srcComponent() == 1:
                 modes.append(((m.custom_mode >> 16) & 0xFF, (m.custom_mode >> 24) & 0xFF))
-            if m.get_srcSystem() == sysid and reached and reached[-1][0] == len(items) - 1:
+            if m.get_srcSystem() == sysid and reached and reached[-1][0] == final:
                 armed = bool(m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
                 if current is not None and not armed:
                     break
@@ -131,10 +134,11 @@ def test_that_a_mission_file_flies_every_waypoint_in_order(processes, instance, 
         elif kind == "MISSION_ITEM_REACHED":
             if not reached or reached[-1][0] != m.seq:
                 reached.append((m.seq, len(positions)))  # between samples len - 1 and len
-        elif m.mission_state == mavlink.MISSION_STATE_COMPLETE and reached and reached[-1][0] == len(items) - 1:
+        elif ((m.seq == len(items) - 1 if returns else m.mission_state == mavlink.MISSION_STATE_COMPLETE)
+              and reached and reached[-1][0] == final):
             current = m
     assert current is not None, f"mission did not complete; reached {reached}"
-    assert [seq for seq, _ in reached] == list(range(len(items)))
+    assert [seq for seq, _ in reached] == list(range(final + 1))
     for seq, k in reached:
         it = items[seq]
         if it.command == NAV_WAYPOINT:

@@ -85,7 +85,7 @@ def test_that_the_return_item_switches_to_return_mode_and_type_1_flies_the_missi
     assert "return to mission landing from item 4" in ctx.texts
     assert not near(path, 30, 60)  # item 3 (between the return and the landing start) is not flown
     assert near(path, 60, 30) and near(path, 60, 40)  # the landing sequence is
-    assert ctx.reached == [0, 1, 2, 4, 5]  # then the landing (item 6) descends over its point
+    assert ctx.reached == [0, 1, 4, 5]  # not the return item (PX4 never reports it), then the landing
     assert abs(path[-1][0] - 60) < 0.5 and abs(path[-1][1] - 40) < 0.5 and path[-1][2] > -9.0
 
 
@@ -115,8 +115,12 @@ def test_that_an_in_process_run_still_flies_home_and_return_flights_pass_the_ite
     assert direct.current_seq == 2 and direct.goal_ned_m() is not None
 
 
-def test_that_a_return_item_at_the_end_completes_the_mission_as_it_hands_over():
-    ex = MissionExecutor(MISSION[:3], HOME, returns_by_mode=True, start_seq=2)
+def test_that_a_return_item_is_neither_reached_nor_completes_the_mission_and_runs_what_was_held():
+    held = []
+    items = MISSION[:2] + [MissionItem(2, FRAME_MISSION, 112, param1=60.0), MissionItem(3, FRAME_MISSION, 183),
+                           MissionItem(4, FRAME_MISSION, RTL)]
+    ex = MissionExecutor(items, HOME, returns_by_mode=True, start_seq=2, command_handler=held.append)
     assert ex.reference(0.0, (30.0, 0.0, -10.0), (0.0, 0.0, 0.0)) is None
     assert [(e.event, e.seq) for e in ex.drain_events()] == [
-        (Event.CURRENT, 2), (Event.RETURN, 2), (Event.REACHED, 2), (Event.COMPLETE, 2)]
+        (Event.CURRENT, 2), (Event.REACHED, 2), (Event.CURRENT, 4), (Event.REACHED, 3), (Event.RETURN, 4)]
+    assert [it.command for it in held] == [183]  # the servo the delay held runs as the mission hands over
