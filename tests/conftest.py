@@ -29,12 +29,31 @@ def instance_ports(i: int) -> dict:
 
 
 _used: set[int] = set()
+_LOCK_DIR = Path(os.environ.get("TMPDIR", "/tmp")) / "mavreact-test-instances"
+_held: list = []  # the lock files of this process's instances, open (so locked) until it exits
+
+
+def _reserve(i: int) -> bool:
+    """Take instance ``i`` for this process across every test process on the machine (pytest-xdist
+    workers, parallel runs): an exclusive lock on a file per instance, held until exit. A port
+    probe alone races: two workers can both find ``i`` free before either binds it."""
+    import fcntl
+
+    _LOCK_DIR.mkdir(parents=True, exist_ok=True)
+    f = open(_LOCK_DIR / f"{i}.lock", "w")
+    try:
+        fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        f.close()
+        return False
+    _held.append(f)
+    return True
 
 
 def allocate_instance(count: int = 1) -> int:
     """A first instance number ``i`` such that instances i..i+count-1 have all their ports
-    free. Random in [20, 250 - count) so that the sysid 1+i fits its byte and parallel test runs
-    rarely collide; from 20 up the API peer port 14540+i never hits QGC's 14550."""
+    free and reserved for this process (``_reserve``). Random in [20, 250 - count) so that the sysid
+    1+i fits its byte; from 20 up the API peer port 14540+i never hits QGC's 14550."""
     rng = random.Random(os.getpid() ^ time.monotonic_ns())
     for _ in range(500):
         i = rng.randrange(20, 250 - count)
@@ -48,7 +67,7 @@ def allocate_instance(count: int = 1) -> int:
             and port_free(instance_ports(j)["api_peer_udp"], socket.SOCK_DGRAM)
             for j in block
         )
-        if ok:
+        if ok and all(_reserve(j) for j in block):
             _used.update(block)
             return i
     raise RuntimeError("no free instance block found")
