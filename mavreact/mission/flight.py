@@ -13,10 +13,11 @@ import dataclasses
 import math
 
 from . import geo
+from . import spline as spline_maths
 from .checks import MAX_SPEED_M_S
-from .items import JUMP_TAG, NAV_SPLINE_WAYPOINT, MissionItem
+from .items import JUMP_TAG, MissionItem
 from .loiter import LoiterCircle, circle_point, clockwise, entry_phase_rad
-from .stages import Circle, Descend, Goto, Hold, SplineLeg, Turn
+from .stages import Circle, Descend, Goto, Hold, Turn
 
 MAV_CMD_DO_GRIPPER = 211
 GRIPPER_RELEASE = 0
@@ -100,6 +101,16 @@ def land(ex, item: MissionItem) -> list:
 
 
 def rtl(ex, item: MissionItem) -> list:
+    """NAV_RETURN_TO_LAUNCH. On the vehicle (``ex.returns_by_mode``) the mission hands over to
+    Return mode, as PX4's navigator issues the item as a ``vehicle_command`` that commander
+    turns into AUTO_RTL (so ``RTL_TYPE`` picks the destination: home, a rally point, the
+    mission landing from its DO_LAND_START, ...); no stages. Return's own flight along the
+    mission (``ex.flying_return``) passes the item, as PX4's mission-based return skips every
+    item without a position. Elsewhere (an in-process run): climb, fly home, land."""
+    if ex.returns_by_mode:
+        if not ex.flying_return:
+            ex.request_return(item.seq)
+        return []
     lim = ex.limits
     hn, he, hd = ex.home_ned()
 
@@ -112,8 +123,8 @@ def rtl(ex, item: MissionItem) -> list:
 
 
 def delay(ex, item: MissionItem) -> list:
-    """NAV_DELAY / CONDITION_DELAY: hold where the reference stands for param1 s (NAV_DELAY
-    with param1 < 0: until the UTC time of day param2:param3:param4, counted on sim time)."""
+    """NAV_DELAY: hold where the reference stands for param1 s (param1 < 0: until the UTC time
+    of day param2:param3:param4, counted on sim time)."""
     seconds = item.param1
     if seconds < 0:
         seconds = ex.seconds_until_time_of_day(item.param2, item.param3, item.param4)
@@ -144,16 +155,9 @@ def spline(ex, item: MissionItem) -> list:
 
     def leg(t, p0):
         p1 = ex.target(item, p0)
-        v1 = (0.0, 0.0, 0.0)
         nxt = ex.next_position_item(item.seq)
-        if hold_s <= 0 and nxt is not None and nxt.command == NAV_SPLINE_WAYPOINT:
-            p2 = ex.target(nxt, p1)
-            d = tuple(b - a for a, b in zip(p0, p2))
-            norm = math.sqrt(sum(c * c for c in d))
-            if norm > 1e-6:
-                speed = ex.limits.cruise_speed_m_s
-                v1 = tuple(speed * c / norm for c in d)
-        return SplineLeg(p0, ex.ref_vel, p1, v1, t, ex.limits, ex.limits.acceptance_radius_m)
+        p2 = ex.target(nxt, p1) if spline_maths.flown_through(item, nxt) else None
+        return spline_maths.leg(p0, ex.ref_vel, p1, p2, t, ex.limits)
     steps = [leg]
     if hold_s > 0:
         steps.append(lambda t, p0: Hold(p0, t + hold_s))
@@ -218,6 +222,16 @@ def jump_tag(ex, item: MissionItem):
     if left > 0:
         ex.jumps_left[item.seq] = left - 1
     return target
+
+
+def condition_delay(ex, item: MissionItem):
+    """The DO items after it wait param1 s (``mavreact.mission.gates``); the mission flies on."""
+    return ex.defer(item, delay_s=max(item.param1, 0.0))
+
+
+def condition_distance(ex, item: MissionItem):
+    """The DO items after it wait until within param1 m of the next waypoint."""
+    return ex.defer(item, distance_m=item.param1)
 
 
 def set_mission_current(ex, item: MissionItem):
