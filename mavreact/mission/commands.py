@@ -247,11 +247,14 @@ _HANDLED = {
     mavlink.MAV_CMD_DO_REPEAT_SERVO: ("servo", "pwm us", "count", "period s"),
     mavlink.MAV_CMD_DO_PARACHUTE: ("action", "", "", ""),
     mavlink.MAV_CMD_DO_SET_HOME: ("use current", "", "", "yaw (deg)"),
+    mavlink.MAV_CMD_DO_SET_ROI_WPNEXT_OFFSET: ("", "", "", ""),
 }
 _HANDLED_POSITION = {mavlink.MAV_CMD_DO_SET_ROI_LOCATION: REQ, mavlink.MAV_CMD_DO_SET_ROI: OPT}
 _HANDLED_CHECK = {mavlink.MAV_CMD_DO_SET_ROI_LOCATION: ck.roi, mavlink.MAV_CMD_DO_SET_ROI: ck.roi,
                   mavlink.MAV_CMD_DO_SET_HOME: ck.set_home}
-_HANDLED_NOTE = {mavlink.MAV_CMD_DO_SET_HOME: "home becomes here (param1 = 1) or the item's point, as PX4's "
+_HANDLED_NOTE = {mavlink.MAV_CMD_DO_SET_ROI_WPNEXT_OFFSET: "looks at the mission's next waypoint, the heading "
+                 "turned by the yaw offset (param7); the gimbal's pitch and roll offsets are not applied",
+                 mavlink.MAV_CMD_DO_SET_HOME: "home becomes here (param1 = 1) or the item's point, as PX4's "
                  "commander sets it; the items after it read relative altitudes from the new home, a return "
                  "goes there"}
 for _cmd, _labels in _HANDLED.items():

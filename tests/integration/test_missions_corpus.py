@@ -96,10 +96,23 @@ def check_against_mavwp(path: Path, items) -> None:
                  f"{path.name} item {item.seq}")
 
 
-def _json_items(raw_items) -> list[dict]:
-    out = []
+def _structure_scan_count(raw) -> int:
+    """QGroundControl's StructureScanComplexItem::lastSequenceNumber: per layer every vertex, back
+    to the first and the two trigger commands; the ROI pair and the entrance and exit."""
+    camera = raw["CameraCalc"]
+    layers = max(math.ceil(max(raw["StructureHeight"] - raw["ScanBottomAlt"], 0) / camera["AdjustedFootprintFrontal"]),
+                 1)
+    return (len(raw["polygon"]) + 1 + 2) * layers + 2 + 2
+
+
+def _json_items(raw_items) -> list[dict | None]:
+    """The simple items of a plan; None for each item a StructureScan generates (QGroundControl
+    saves none of them: only their count is known independently)."""
+    out: list[dict | None] = []
     for raw in raw_items:
-        if raw.get("type") == "ComplexItem":
+        if raw.get("type") == "ComplexItem" and raw.get("complexItemType") == "StructureScan":
+            out.extend([None] * _structure_scan_count(raw))
+        elif raw.get("type") == "ComplexItem":
             out.extend(raw["TransectStyleComplexItem"]["Items"])
         elif raw.get("type") == "missionItem":  # the legacy .mission layout
             out.append({"command": raw["command"], "frame": raw["frame"], "autoContinue": raw["autoContinue"],
@@ -114,8 +127,10 @@ def check_against_json(path: Path, items) -> None:
     doc = json.loads(path.read_text())
     raw = _json_items(doc["mission"]["items"] if doc.get("fileType") == "Plan" else doc["items"])
     assert len(raw) == len(items)
-    index_of_jump_id = {r["doJumpId"]: k for k, r in enumerate(raw) if "doJumpId" in r}
+    index_of_jump_id = {r["doJumpId"]: k for k, r in enumerate(raw) if r is not None and "doJumpId" in r}
     for item, r in zip(items, raw):
+        if r is None:
+            continue  # generated (tests/unit/test_structure_scan.py checks those against QGroundControl's rules)
         params = list(r["params"]) if len(r["params"]) == 7 else list(r["params"]) + list(r["coordinate"])
         if r["command"] == mi.DO_JUMP:
             params[0] = index_of_jump_id[params[0]]

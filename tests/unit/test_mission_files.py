@@ -325,11 +325,11 @@ def test_that_more_items_than_mavlink_can_count_are_refused_when_read():
         parse_mission(_wpl(HOME_ROW, *rows), "waypoints")
 
 
-def test_that_a_structure_scan_is_refused_for_what_it_is_not_with_a_save_again_hint():
-    scan = {"type": "ComplexItem", "complexItemType": "StructureScan", "version": 3, "polygon": [[47.1, 8.1]]}
-    text = _plan([_simple(22, [0, 0, 0, None, 47.3977, 8.5456, 10]), scan])
+
+def test_that_a_complex_item_of_a_kind_this_vehicle_does_not_generate_is_refused_saying_so():
+    odd = {"type": "ComplexItem", "complexItemType": "FixedWingLanding", "version": 2}
+    text = _plan([_simple(22, [0, 0, 0, None, 47.3977, 8.5456, 10]), odd])
     with pytest.raises(MissionFileError) as info:
-        parse_mission(text, "plan", "scan.plan")
+        parse_mission(text, "plan", "odd.plan")
     message = str(info.value)
-    assert "holds no generated mission items" in message and "upload it from QGroundControl" in message
-    assert "save it again" not in message
+    assert "holds no generated mission items" in message and "StructureScan is" in message

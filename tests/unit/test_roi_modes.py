@@ -10,7 +10,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from mavreact.vehicle.autopilot import MavResult
 from mavreact.vehicle.commands import Command
-from mavreact.vehicle.payload.commands import set_roi
+from mavreact.vehicle.payload.commands import TABLE, set_roi
 
 
 class Payload:
@@ -19,6 +19,9 @@ class Payload:
 
     def set_roi(self, roi):
         self.roi_ned_m = roi
+
+    def set_roi_next_waypoint(self, yaw_offset_rad=0.0):
+        self.roi_ned_m, self.roi_next_waypoint, self.yaw_offset_rad = None, True, yaw_offset_rad
 
     def event(self, kind, detail, severity=6):
         self.events.append((kind, detail))
@@ -39,3 +42,10 @@ def test_that_a_mode_mavlink_does_not_define_is_unsupported():
     v = SimpleNamespace(payload=Payload())
     result, reason = set_roi(v, roi(7), None)
     assert result is MavResult.UNSUPPORTED and "0 to 4" in reason and v.payload.roi_ned_m == (5.0, 5.0, 0.0)
+
+
+def test_that_roi_next_waypoint_with_an_offset_turns_the_heading_by_the_yaw_offset():
+    v = SimpleNamespace(payload=Payload())
+    cmd = Command(mavlink.MAV_CMD_DO_SET_ROI_WPNEXT_OFFSET, (0.0, 0.0, 0.0, 0.0, -10.0, 0.0, 90.0), 2, True)
+    assert TABLE[mavlink.MAV_CMD_DO_SET_ROI_WPNEXT_OFFSET](v, cmd, None)[0] is MavResult.ACCEPTED
+    assert v.payload.roi_next_waypoint and abs(v.payload.yaw_offset_rad - 1.5707963) < 1e-6

@@ -165,11 +165,17 @@ def _complex_items(raw: dict, path: str, problems: Problems) -> list | None:
         return None
     transect = raw.get("TransectStyleComplexItem")
     inner = transect.get("Items") if isinstance(transect, dict) else None
+    if kind == "StructureScan" and transect is None:  # QGroundControl never saves its items: generated here
+        from .structure_scan import generate
+        try:
+            return generate(raw)
+        except ValueError as exc:
+            problems.add(path, f"complex item 'StructureScan': {exc}")
+            return None
     if not isinstance(inner, list) or not inner:
-        if transect is None and kind != "survey":  # a StructureScan: QGroundControl never saves its items
-            problems.add(path, f"complex item {kind!r} holds no generated mission items: QGroundControl saves "
-                         "only its outline and generates the flight when it loads the plan (MAVSDK's import "
-                         "refuses it too); upload it from QGroundControl")
+        if transect is None and kind != "survey":
+            problems.add(path, f"complex item {kind!r} holds no generated mission items and is not one this "
+                         "vehicle generates (StructureScan is); upload it from QGroundControl")
         else:
             problems.add(path, f"complex item {kind!r} holds no generated mission items "
                          "(TransectStyleComplexItem.Items): open the plan in QGroundControl and save it again")

@@ -308,6 +308,17 @@ def set_roi(v, cmd, link):
     return MavResult.UNSUPPORTED, f"region of interest: mode {mode!r} is not supported (0 to 4 are)"
 
 
+def set_roi_wpnext_offset(v, cmd, link):
+    """DO_SET_ROI_WPNEXT_OFFSET (196): look at the mission's next waypoint with the heading
+    turned by the yaw offset (param7, deg; QGroundControl's structure scan sends 90 to face the
+    structure). The pitch and roll offsets (param5, param6) are not applied to the gimbal."""
+    yaw = cmd.params[6]
+    yaw_rad = math.radians(yaw) if math.isfinite(yaw) else 0.0
+    v.payload.set_roi_next_waypoint(yaw_rad)
+    v.payload.event("roi", f"region of interest: the next waypoint, heading offset {math.degrees(yaw_rad):g} deg")
+    return OK
+
+
 def _roi_item(v, cmd):
     from mavreact.mission import geo
     seq = _int(cmd.params[1], "region of interest: item")
@@ -518,6 +529,7 @@ TABLE = {
     mavlink.MAV_CMD_DO_SET_ROI_LOCATION: set_roi_location,
     mavlink.MAV_CMD_DO_SET_ROI_NONE: set_roi_none,
     mavlink.MAV_CMD_DO_SET_ROI: set_roi,
+    mavlink.MAV_CMD_DO_SET_ROI_WPNEXT_OFFSET: set_roi_wpnext_offset,
     mavlink.MAV_CMD_DO_SET_SERVO: set_servo,
     mavlink.MAV_CMD_DO_SET_RELAY: set_relay,
     mavlink.MAV_CMD_DO_REPEAT_SERVO: repeat_servo,

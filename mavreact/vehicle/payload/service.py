@@ -84,6 +84,7 @@ class Payload:
         self.actuators = Actuators()
         self.roi_ned_m: tuple | None = None  # the region of interest (NED m), or None
         self.roi_next_waypoint = False  # DO_SET_ROI WPNEXT: look at the mission's next point
+        self.roi_yaw_offset_rad = 0.0  # DO_SET_ROI_WPNEXT_OFFSET: the heading that far from the next point's bearing
         self.primary_control = (0, 0)  # gimbal manager: (sysid, compid) in control
         self.secondary_control = (0, 0)
         self.scheduler = Scheduler(STREAMS)
@@ -220,6 +221,8 @@ class Payload:
         if target is None or self.v.autopilot.mode.name not in ROI_MODES:
             return ref
         bearing, _, horizontal = look_at(state.pos_ned_m, target)
+        if self.roi_next_waypoint:
+            bearing += self.roi_yaw_offset_rad
         rate = 0.0
         if horizontal >= ROI_MIN_DISTANCE_M:
             self._last_heading = (math.cos(bearing), math.sin(bearing))
@@ -235,14 +238,16 @@ class Payload:
     # ------------------------------------------------------------------ region of interest
     def set_roi(self, roi_ned_m) -> None:
         self.roi_next_waypoint = False
+        self.roi_yaw_offset_rad = 0.0
         self.roi_ned_m = tuple(roi_ned_m) if roi_ned_m is not None else None
         self.gimbal.set_roi(self.roi_ned_m)
         if roi_ned_m is None:
             self._last_heading = None
 
-    def set_roi_next_waypoint(self) -> None:
+    def set_roi_next_waypoint(self, yaw_offset_rad: float = 0.0) -> None:
         self.roi_ned_m = None
         self.roi_next_waypoint = True
+        self.roi_yaw_offset_rad = yaw_offset_rad
 
     # ------------------------------------------------------------------ outputs
     def outputs_changed(self) -> None:
