@@ -11,6 +11,8 @@ It only pays when the peer runs at the same time on another CPU and answers quic
 callers spin only at ``--speed max`` (the simulator) or while answers have been coming quickly
 (the controller), and only when this process may run on more than one CPU: two processes
 pinned to one CPU must never spin (the spinner would hold the CPU its peer needs).
+
+Part of sitl's client API (``sitl.CLIENT_API``): both ends of the sim link wait with it.
 """
 from __future__ import annotations
 

@@ -7,6 +7,8 @@ controller or a tool imports these instead of writing the numbers again.
   API port, one per instance).
 - Its MAVLink system id is ``1 + i % 255``: ``1 + i`` for instances 0..254; a sysid is one byte,
   so higher instances (test runs use 200..2000) wrap.
+
+Part of sitl's client API (``sitl.CLIENT_API``).
 """
 from __future__ import annotations
 

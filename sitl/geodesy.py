@@ -4,6 +4,9 @@ Horizontal: the exact tangent-plane north/east of the point taken at home's heig
 geometry of the ellipsoid, no spherical approximation); vertical: ``down = home_alt - alt``,
 so a mission item at a constant altitude stays at a constant ``down`` (as autopilots fly it).
 Round trips are exact to well under a millimetre within tens of kilometres.
+
+Part of sitl's client API (``sitl.CLIENT_API``): the simulator's geodesy, which every
+client converts positions with.
 """
 from __future__ import annotations
 

@@ -3,6 +3,9 @@
 The model is written once against a small namespace of operations so that the same
 equations run on Python floats (one vehicle, fast) and on numpy arrays (a batch of
 vehicles, vectorised). ``SCALAR`` and ``ARRAY`` are the two namespaces.
+
+Part of sitl's client API (``sitl.CLIENT_API``): the controller's maths is written
+against the same namespaces.
 """
 from __future__ import annotations
 

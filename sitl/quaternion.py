@@ -2,6 +2,8 @@
 
 A quaternion ``q`` maps body to inertial: ``u_n = q ⊗ u_b ⊗ q*`` (paper eq. 2).
 Every function works on tuples of floats and, component-wise, on numpy arrays.
+
+Part of sitl's client API (``sitl.CLIENT_API``): the simulator's attitude convention.
 """
 from __future__ import annotations
 

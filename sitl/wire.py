@@ -9,14 +9,18 @@ payload bytes truncated, X.25 CRC with the message's CRC_EXTRA), written here wi
 ``struct`` and one CRC per message because the lockstep loop pays for every microsecond.
 Unit tests check both directions against pymavlink.
 
-This module is also where SI values become MAVLink's integer scalings (degE7, mm, cm/s,
-mG): nothing else in ``sitl`` applies them.
+This module is also where the simulator's SI values become MAVLink's integer scalings, through
+``sitl.units`` (degE7, mm, cm/s) and ``G_PER_MG`` (mG): nothing else in ``sitl`` applies them.
+
+Part of sitl's client API (``sitl.CLIENT_API``): the sim link's protocol.
 """
 from __future__ import annotations
 
 import math
 import struct
 from typing import NamedTuple
+
+from .units import INT16_MAX, INT16_MIN, deg_to_e7, m_s_to_cm_s, m_to_mm, saturate_int
 
 try:  # pymavlink depends on fastcrc; keep a pure-Python fallback for robustness
     from fastcrc.crc16 import mcrf4xx as _crc
@@ -178,21 +182,13 @@ class Odometry(NamedTuple):
 
 def _i16(v: float) -> int:
     """Round to a saturated int16 (NaN -> 0): the state never breaks a frame."""
-    if v != v:
-        return 0
-    return -32768 if v < -32768.0 else 32767 if v > 32767.0 else int(round(v))
+    return saturate_int(v, INT16_MIN, INT16_MAX)
 
 
 def _u16(v: float) -> int:
     if v != v:
         return 0
     return 0 if v < 0.0 else 65535 if v > 65535.0 else int(round(v))
-
-
-def _i32(v: float) -> int:
-    if v != v:
-        return 0
-    return -2147483648 if v < -2147483648.0 else 2147483647 if v > 2147483647.0 else int(round(v))
 
 
 class Encoder:
@@ -229,8 +225,8 @@ class Encoder:
         else:
             cog = 65535  # unknown
         return self.frame(MSG_ID_HIL_GPS, _HIL_GPS.pack(
-            time_usec, _i32(lat_deg * 1e7), _i32(lon_deg * 1e7), _i32(alt_m * 1000.0), eph, epv,
-            _u16(ground_speed * 100.0), _i16(vn * 100.0), _i16(ve * 100.0), _i16(vd * 100.0), cog,
+            time_usec, deg_to_e7(lat_deg), deg_to_e7(lon_deg), m_to_mm(alt_m), eph, epv,
+            _u16(ground_speed * 100.0), m_s_to_cm_s(vn), m_s_to_cm_s(ve), m_s_to_cm_s(vd), cog,
             fix_type, satellites, 0, 0))
 
     def hil_state_quaternion(self, time_usec: int, q_nb, rates_frd_rad_s, lat_deg: float, lon_deg: float,
@@ -238,8 +234,8 @@ class Encoder:
         return self.frame(MSG_ID_HIL_STATE_QUATERNION, _HIL_STATE_QUATERNION.pack(
             time_usec, q_nb[0], q_nb[1], q_nb[2], q_nb[3],
             rates_frd_rad_s[0], rates_frd_rad_s[1], rates_frd_rad_s[2],
-            _i32(lat_deg * 1e7), _i32(lon_deg * 1e7), _i32(alt_m * 1000.0),
-            _i16(vel_ned_m_s[0] * 100.0), _i16(vel_ned_m_s[1] * 100.0), _i16(vel_ned_m_s[2] * 100.0),
+            deg_to_e7(lat_deg), deg_to_e7(lon_deg), m_to_mm(alt_m),
+            m_s_to_cm_s(vel_ned_m_s[0]), m_s_to_cm_s(vel_ned_m_s[1]), m_s_to_cm_s(vel_ned_m_s[2]),
             0, 0,
             _i16(acc_frd_m_s2[0] / G_PER_MG), _i16(acc_frd_m_s2[1] / G_PER_MG), _i16(acc_frd_m_s2[2] / G_PER_MG)))
 

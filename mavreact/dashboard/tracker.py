@@ -18,6 +18,7 @@ from collections.abc import Iterable, Sequence
 from typing import Any
 
 from mavreact.contract import GCS_SYSID, is_vehicle_heartbeat
+from sitl.units import e7_to_deg, mm_to_m
 
 from .px4_modes import is_armed, px4_mode_name, system_status_name
 from .snapshot import (
@@ -322,7 +323,7 @@ class TelemetryTracker:
 
     @staticmethod
     def _global_position(v: _Vehicle, msg: Any, wall_s: float) -> None:
-        v.geo = (msg.lat * 1e-7, msg.lon * 1e-7, msg.alt * 1e-3, msg.relative_alt * 1e-3)
+        v.geo = (e7_to_deg(msg.lat), e7_to_deg(msg.lon), mm_to_m(msg.alt), mm_to_m(msg.relative_alt))
 
     @staticmethod
     def _servo(v: _Vehicle, msg: Any, wall_s: float) -> None:

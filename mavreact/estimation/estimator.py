@@ -23,6 +23,7 @@ import math
 
 from mavreact.vehicle.estimator import LocalFrame, VehicleState, state_from_hil
 from sitl.geodesy import Home, metres_per_degree
+from sitl.units import cm_s_to_m_s, e7_to_deg, mm_to_m
 
 from .ekf import (
     IBA,
@@ -182,12 +183,12 @@ class EkfEstimator:
         ekf = self.ekf
         if ekf is None and self._last_gps_ne is not None:
             return  # aligning: one fix is enough to start from
-        lat, lon, alt = msg.lat * 1e-7, msg.lon * 1e-7, msg.alt * 1e-3
+        lat, lon, alt = e7_to_deg(msg.lat), e7_to_deg(msg.lon), mm_to_m(msg.alt)
         pos = self.frame.to_ned(lat, lon, alt)
         if ekf is None or not h.gps_checks_passed:
             self._last_gps_ne = (pos[0], pos[1])  # where the filter starts (and holds) before GPS is used
             return
-        vel = (msg.vn * 0.01, msg.ve * 0.01, msg.vd * 0.01)
+        vel = (cm_s_to_m_s(msg.vn), cm_s_to_m_s(msg.ve), cm_s_to_m_s(msg.vd))
         sig_h = max(cfg.gps_p_noise, eph)
         sig_v = max(cfg.gps_p_noise, epv)
         if not self._gps_started:  # EKF2 resets the horizontal position to GPS when GPS fusion starts

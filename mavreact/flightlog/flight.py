@@ -18,6 +18,7 @@ import numpy as np
 from mavreact.contract import GCS_SYSID
 from mavreact.errors import UserError
 from mavreact.vehicle.params import decode_wire_value
+from sitl.units import e7_to_deg, mm_to_m
 
 TRUTH_COLUMNS = ["t", "px", "py", "pz", "qw", "qx", "qy", "qz", "vx", "vy", "vz", "wx", "wy", "wz",
                  "thrust", "tau_x", "tau_y", "tau_z", "pdx", "pdy", "pdz"]
@@ -151,7 +152,7 @@ def load_tlog(path: Path, sysid: int | None = None) -> TlogData:
             elif mtype == "PARAM_VALUE":
                 data.params[msg.param_id] = float(decode_wire_value(msg.param_value, msg.param_type))
             elif mtype == "HOME_POSITION":
-                data.home = (msg.latitude * 1e-7, msg.longitude * 1e-7, msg.altitude * 1e-3)
+                data.home = (e7_to_deg(msg.latitude), e7_to_deg(msg.longitude), mm_to_m(msg.altitude))
             elif mtype == "STATUSTEXT":
                 data.statustext.append((getattr(msg, "_timestamp", 0.0), msg.text))
     finally:

@@ -19,8 +19,8 @@ from mavreact.contract import gcs_url, vehicle_sysid
 from mavreact.mission.geo import has_horizontal
 from mavreact.mission.items import GLOBAL_FRAMES, MissionItem
 from sitl.geodesy import Home, geodetic_to_ned, ned_to_geodetic
+from sitl.units import deg_to_e7, e7_to_deg
 
-DEG_E7 = 1e7
 DEFAULT_SPACING_M = 3.0
 
 
@@ -82,9 +82,9 @@ def offset_item(item: MissionItem, base: Home, offset_ned_m: tuple[float, float,
     """``item`` moved horizontally by ``offset_ned_m`` if it is a global item with a position."""
     if item.frame not in GLOBAL_FRAMES or not has_horizontal(item) or offset_ned_m[:2] == (0.0, 0.0):
         return item
-    n, e, _ = geodetic_to_ned(item.x / DEG_E7, item.y / DEG_E7, base.alt_m, base)
+    n, e, _ = geodetic_to_ned(e7_to_deg(item.x), e7_to_deg(item.y), base.alt_m, base)
     lat, lon, _ = ned_to_geodetic(n + offset_ned_m[0], e + offset_ned_m[1], 0.0, base)
-    return item.replace(x=int(round(lat * DEG_E7)), y=int(round(lon * DEG_E7)))
+    return item.replace(x=deg_to_e7(lat), y=deg_to_e7(lon))
 
 
 def plan_vehicles(items: list[MissionItem], base: Home, count: int, first_instance: int, out_dir: Path,

@@ -19,6 +19,7 @@ from mavreact.errors import UserError
 from mavreact.mavlink_enums import MavResult, with_timeout
 from mavreact.vehicle.modes import MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, AutoSubMode, FlightMode, MainMode
 from sitl.geodesy import Home
+from sitl.units import e7_to_deg, mm_to_m
 
 NAN = math.nan
 FORCE_MAGIC = 21196  # param2 of ARM_DISARM: arm/disarm whatever the checks say
@@ -113,7 +114,7 @@ def request_home(conn, timeout_s: float = 1.5, retries: int = 2) -> Home | None:
         while (left := deadline - time.monotonic()) > 0:
             msg = conn.recv_match(type="HOME_POSITION", blocking=True, timeout=left)
             if msg is not None and msg.get_srcSystem() == conn.target_system:
-                return Home(msg.latitude / 1e7, msg.longitude / 1e7, msg.altitude / 1000.0)
+                return Home(e7_to_deg(msg.latitude), e7_to_deg(msg.longitude), mm_to_m(msg.altitude))
     return None
 
 

@@ -15,6 +15,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from mavreact.mavlink_enums import MissionResult
 from sitl.geodesy import Home
+from sitl.units import e7_to_deg
 
 from .items import FRAME_LOCAL_NED, GLOBAL_FRAMES, RELATIVE_ALT_FRAMES, TERRAIN_FRAMES, MissionItem
 
@@ -82,7 +83,7 @@ def whole(item, index, what, low=None, high=None) -> Verdict | None:
 def position(item: MissionItem, needs_horizontal: bool, altitude: bool = True) -> Verdict | None:
     """x/y/z checks shared by every positional command (the frame is checked before)."""
     if item.frame in GLOBAL_FRAMES:
-        lat, lon = item.x / 1e7, item.y / 1e7
+        lat, lon = e7_to_deg(item.x), e7_to_deg(item.y)
         if not math.isfinite(item.x) or not -90.0 <= lat <= 90.0:
             return bad(item, 5, f"latitude {lat!r} is outside [-90, 90] deg")
         if not math.isfinite(item.y) or not -180.0 <= lon <= 180.0:

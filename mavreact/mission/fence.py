@@ -18,6 +18,7 @@ import math
 from dataclasses import dataclass
 
 from sitl.geodesy import Home, geodetic_to_ned
+from sitl.units import e7_to_deg
 
 from . import fence_items as fi
 from .items import MissionItem
@@ -95,7 +96,7 @@ def inside_polygon(vertices: tuple[Ne, ...], north_m: float, east_m: float) -> b
 
 
 def _ne(item: MissionItem, origin: Home) -> Ne:
-    n, e, _ = geodetic_to_ned(item.x / 1e7, item.y / 1e7, origin.alt_m, origin)
+    n, e, _ = geodetic_to_ned(e7_to_deg(item.x), e7_to_deg(item.y), origin.alt_m, origin)
     return (n, e)
 
 

@@ -19,6 +19,8 @@ import math
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from sitl.units import e7_to_deg
+
 from .items import (
     GLOBAL_FRAMES,
     MISSION_TYPE_FENCE,
@@ -54,7 +56,7 @@ def _latlon(item: MissionItem) -> Verdict | None:
         label = entry.name if entry is not None else "unknown"
         return Verdict(MissionResult.UNSUPPORTED_FRAME,
                        f"item {item.seq}: frame {item.frame} ({label}): fence and rally items need a global frame")
-    lat, lon = item.x / 1e7, item.y / 1e7
+    lat, lon = e7_to_deg(item.x), e7_to_deg(item.y)
     if not math.isfinite(item.x) or not -90.0 <= lat <= 90.0:
         return Verdict(MissionResult.INVALID_PARAM5_X, f"item {item.seq}: latitude {lat!r} is outside [-90, 90] deg")
     if not math.isfinite(item.y) or not -180.0 <= lon <= 180.0:

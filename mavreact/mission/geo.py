@@ -19,10 +19,9 @@ from __future__ import annotations
 import math
 
 from sitl.geodesy import Home, geodetic_to_ned, ned_to_geodetic
+from sitl.units import deg_to_e7, e7_to_deg
 
 from .items import FRAME_LOCAL_NED, GLOBAL_FRAMES, RELATIVE_ALT_FRAMES, TERRAIN_FRAMES, MissionItem
-
-DEG_E7 = 1e7
 
 
 def has_horizontal(item: MissionItem) -> bool:
@@ -44,7 +43,7 @@ def horizontal_ned(item: MissionItem, home: Home | None, origin: Home | None = N
     ref = origin or home
     if ref is None:
         raise ValueError(f"item {item.seq}: a global position needs a home position, and there is none yet")
-    n, e, _ = geodetic_to_ned(item.x / DEG_E7, item.y / DEG_E7, ref.alt_m, ref)
+    n, e, _ = geodetic_to_ned(e7_to_deg(item.x), e7_to_deg(item.y), ref.alt_m, ref)
     return (n, e)
 
 
@@ -72,7 +71,7 @@ def down_m(item: MissionItem, home: Home | None, origin: Home | None = None, ter
 def ground_amsl_m(item: MissionItem, home: Home, terrain=None) -> float:
     """The ground's altitude (m AMSL) under an item (under home when it has no position)."""
     if terrain is not None:
-        lat, lon = (item.x / DEG_E7, item.y / DEG_E7) if has_horizontal(item) else (home.lat_deg, home.lon_deg)
+        lat, lon = (e7_to_deg(item.x), e7_to_deg(item.y)) if has_horizontal(item) else (home.lat_deg, home.lon_deg)
         h = terrain.height_amsl_m(lat, lon)
         if h is not None:
             return float(h)
@@ -104,4 +103,4 @@ def distance_from_home_m(item: MissionItem, home: Home) -> float:
 def ned_to_global_item_xy(north_m: float, east_m: float, home: Home) -> tuple[int, int]:
     """The degE7 latitude/longitude integers of a NED point (for writing global items)."""
     lat, lon, _ = ned_to_geodetic(north_m, east_m, 0.0, home)
-    return (int(round(lat * DEG_E7)), int(round(lon * DEG_E7)))
+    return (deg_to_e7(lat), deg_to_e7(lon))

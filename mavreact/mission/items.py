@@ -14,6 +14,8 @@ from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from sitl.units import e7_to_deg
+
 # Frames
 FRAME_GLOBAL = mavlink.MAV_FRAME_GLOBAL  # 0
 FRAME_LOCAL_NED = mavlink.MAV_FRAME_LOCAL_NED  # 1
@@ -82,11 +84,11 @@ class MissionItem:
 
     @property
     def lat_deg(self) -> float:
-        return self.x / 1e7
+        return e7_to_deg(self.x)
 
     @property
     def lon_deg(self) -> float:
-        return self.y / 1e7
+        return e7_to_deg(self.y)
 
     def replace(self, **changes) -> MissionItem:
         return dataclasses.replace(self, **changes)

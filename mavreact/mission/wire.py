@@ -14,6 +14,8 @@ import math
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from sitl.units import deg_to_e7, e7_to_deg
+
 from .items import GLOBAL_FRAMES, LOCAL_FRAMES, MISSION_TYPE_MISSION, MissionItem
 
 
@@ -41,7 +43,7 @@ def item_from_message(msg) -> MissionItem:
     if msg.frame in LOCAL_FRAMES:
         pass  # metres, as the item holds them
     elif msg.frame in GLOBAL_FRAMES:
-        x, y = _int_or_zero(x * 1e7), _int_or_zero(y * 1e7)
+        x, y = (deg_to_e7(v) if math.isfinite(v) else 0 for v in (x, y))
     else:
         x, y = _int_or_zero(x), _int_or_zero(y)
     return MissionItem(int(msg.seq), int(msg.frame), int(msg.command), int(msg.current), int(msg.autocontinue),
@@ -64,7 +66,7 @@ def item_to_message(item: MissionItem, target_system: int, target_component: int
         x, y = item.to_wire()
         return mavlink.MAVLink_mission_item_int_message(*common, x, y, item.z, kind)
     if item.frame in GLOBAL_FRAMES:
-        x, y = item.x / 1e7, item.y / 1e7
+        x, y = e7_to_deg(item.x), e7_to_deg(item.y)
     else:
         x, y = float(item.x), float(item.y)
     return mavlink.MAVLink_mission_item_message(*common, x, y, item.z, kind)

@@ -1,61 +1,34 @@
-"""MAVLink integer scalings, as pure functions: the ONE place where SI values meet the wire.
+"""MAVLink integer scalings the controller sends, as pure functions: where SI values meet the wire.
 
-Every function names its unit on both sides. Integers are rounded to nearest and clamped to
-the field's range (``int16`` for cm/s fields, ``int32`` for degE7 and mm), so an absurd value
-never raises ``struct.error`` inside pymavlink.
+The position and velocity scalings (degE7, mm, cm/s) are ``sitl.units``'s, the one home both
+ends share, re-exported here; this module adds the vehicle's own fields (headings, PWM, boot
+times). Every function names its unit on both sides. Integers are rounded to nearest and
+clamped to the field's range, so an absurd value never raises ``struct.error`` inside pymavlink.
 """
 from __future__ import annotations
 
 import math
 
-INT16_MIN, INT16_MAX = -32768, 32767
-INT32_MIN, INT32_MAX = -2147483648, 2147483647
+from sitl.units import (  # noqa: F401  (re-exported: the vehicle's codec is sitl.units plus these)
+    INT16_MAX,
+    INT16_MIN,
+    INT32_MAX,
+    INT32_MIN,
+    cm_s_to_m_s,
+    deg_to_e7,
+    e7_to_deg,
+    m_s_to_cm_s,
+    m_to_mm,
+    mm_to_m,
+    saturate_int,
+)
+
 UINT16_MAX = 65535
-
-
-def _clamp_int(value: float, lo: int, hi: int) -> int:
-    if value != value:  # NaN
-        return 0
-    if value >= hi:
-        return hi
-    if value <= lo:
-        return lo
-    return int(round(value))
-
-
-def deg_to_e7(deg: float) -> int:
-    """Degrees -> degE7 (int32)."""
-    return _clamp_int(deg * 1e7, INT32_MIN, INT32_MAX)
-
-
-def e7_to_deg(deg_e7: int) -> float:
-    """degE7 -> degrees."""
-    return deg_e7 * 1e-7
-
-
-def m_to_mm(m: float) -> int:
-    """Metres -> millimetres (int32)."""
-    return _clamp_int(m * 1000.0, INT32_MIN, INT32_MAX)
-
-
-def mm_to_m(mm: int) -> float:
-    """Millimetres -> metres."""
-    return mm * 1e-3
-
-
-def m_s_to_cm_s(m_s: float) -> int:
-    """m/s -> cm/s (int16)."""
-    return _clamp_int(m_s * 100.0, INT16_MIN, INT16_MAX)
-
-
-def cm_s_to_m_s(cm_s: int) -> float:
-    """cm/s -> m/s."""
-    return cm_s * 0.01
 
 
 def m_s_to_cm_s_u16(m_s: float) -> int:
     """A non-negative speed, m/s -> cm/s (uint16; 65535 means unknown)."""
-    return _clamp_int(m_s * 100.0, 0, UINT16_MAX - 1)
+    return saturate_int(m_s * 100.0, 0, UINT16_MAX - 1)
 
 
 def heading_cdeg(yaw_rad: float) -> int:

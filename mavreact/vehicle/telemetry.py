@@ -298,7 +298,7 @@ def terrain_report(src):
         return None
     from mavreact.mission.geo import ground_amsl_m
     from mavreact.mission.items import FRAME_GLOBAL, MissionItem
-    here = MissionItem(0, FRAME_GLOBAL, 16, x=int(round(state.lat_deg * 1e7)), y=int(round(state.lon_deg * 1e7)))
+    here = MissionItem(0, FRAME_GLOBAL, 16, x=codec.deg_to_e7(state.lat_deg), y=codec.deg_to_e7(state.lon_deg))
     ground = ground_amsl_m(here, home, getattr(src, "terrain", None))
     tiles = len(getattr(getattr(src, "terrain", None), "tiles", {}))
     return mavlink.MAVLink_terrain_report_message(here.x, here.y, 30, ground, state.alt_m - ground, 0, tiles)

@@ -1,6 +1,7 @@
 """The package boundary of ARCHITECTURE.md: ``sitl`` imports nothing from ``mavreact``, and the
-controller knows the vehicle only through MAVLink, so it may use sitl's pure maths (geodesy,
-quaternions, the array-generic op namespaces) but never its plant."""
+controller and the ground side know the simulator only through MAVLink and the client API it
+publishes (``sitl.CLIENT_API``: its contract, its wire protocol and scalings, its geodesy and
+frame conventions), never through its plant."""
 from __future__ import annotations
 
 import ast
@@ -8,11 +9,10 @@ from pathlib import Path
 
 import pytest
 
+import sitl
+
 REPO = Path(__file__).resolve().parents[2]
-PURE_MATHS = {"sitl.geodesy", "sitl.quaternion", "sitl.mathops",
-              "sitl.wire",  # the sim link's codec, shared by both ends
-              "sitl.busypoll",  # the sim link's lockstep wait, shared by both ends
-              "sitl.contract"}  # the simulator's published ports and sysid rule
+CLIENT_API = set(sitl.CLIENT_API)
 # everything that runs in the controller process or on the ground side
 CONTROLLER_SIDE = ["mavreact/vehicle", "mavreact/control", "mavreact/mission", "mavreact/ground",
                    "mavreact/dashboard", "mavreact/bus", "mavreact/commands/controller.py", "mavreact/contract.py"]
@@ -45,11 +45,26 @@ def test_that_the_simulator_imports_nothing_from_mavreact(path):
 
 
 @pytest.mark.parametrize("path", python_files(*CONTROLLER_SIDE), ids=lambda p: str(p.relative_to(REPO)))
-def test_that_the_controller_side_uses_only_the_simulators_pure_maths(path):
+def test_that_the_controller_side_uses_only_the_simulators_client_api(path):
     from_sitl = {m for m in imported_modules(path) if m == "sitl" or m.startswith("sitl.")}
     # "from sitl.geodesy import Home" records both sitl.geodesy and sitl.geodesy.Home
-    bad = {m for m in from_sitl if not any(m == p or m.startswith(p + ".") for p in PURE_MATHS)}
-    assert not bad, f"{path.relative_to(REPO)} imports the plant: {sorted(bad)}"
+    bad = {m for m in from_sitl if not any(m == p or m.startswith(p + ".") for p in CLIENT_API | {"sitl.CLIENT_API"})}
+    assert not bad, f"{path.relative_to(REPO)} imports the plant (not in sitl.CLIENT_API): {sorted(bad)}"
+
+
+@pytest.mark.parametrize("module", sorted(CLIENT_API))
+def test_that_the_client_api_stands_alone_and_says_so(module):
+    path = REPO / (module.replace(".", "/") + ".py")
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    inside = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.level == 1 and node.module:
+            inside.add(f"sitl.{node.module}")
+    inside |= {m for m in imported_modules(path) if m.startswith("sitl.")}
+    bad = {m for m in inside if not any(m == p or m.startswith(p + ".") for p in CLIENT_API)}
+    assert not bad, f"{module} is published but drags in the plant: {sorted(bad)}"
+    doc = " ".join((ast.get_docstring(tree) or "").split())
+    assert "sitl's client API" in doc, f"{module} is published: its docstring should say it is part of sitl's client API"
 
 
 def test_that_the_check_sees_a_plant_import(tmp_path):

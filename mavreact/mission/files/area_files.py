@@ -26,6 +26,7 @@ from mavreact.mission.items import (
     MISSION_TYPE_RALLY,
     MissionItem,
 )
+from sitl.units import deg_to_e7
 
 from .problems import Problems
 
@@ -53,7 +54,7 @@ def _number(word: str, where: str, problems: Problems) -> float | None:
 
 
 def _e7(v: float) -> int:
-    return round(v * 1e7)
+    return deg_to_e7(v)
 
 
 def _wpl(lines, problems: Problems):

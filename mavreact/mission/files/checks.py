@@ -19,6 +19,7 @@ from mavreact.mission import items as mi
 from mavreact.mission.commands import command_name  # noqa: F401  (the name every file reader uses)
 from mavreact.mission.items import MissionItem
 from mavreact.mission.validate import frame_label, jump_tags, validate_item
+from sitl.units import DEG_E7_PER_DEG, deg_to_e7, e7_to_deg
 
 from .problems import Problems
 
@@ -70,19 +71,15 @@ def format_real(value: float) -> str:
 def format_deg_e7(value: int) -> str:
     """Exact decimal degrees of a degE7 integer: ``473977420`` -> ``47.397742``."""
     sign = "-" if value < 0 else ""
-    whole, frac = divmod(abs(int(value)), 10**7)
+    whole, frac = divmod(abs(int(value)), DEG_E7_PER_DEG)
     text = f"{frac:07d}".rstrip("0")
     return f"{sign}{whole}.{text or '0'}"
-
-
-def deg_to_e7(deg: float) -> int:
-    return int(round(deg * 1e7))
 
 
 def item_values(item: MissionItem) -> tuple[float, ...]:
     """param1..4, x, y, z of an item in file units (degrees for global x/y)."""
     if item.is_global:
-        x, y = item.x / 1e7, item.y / 1e7
+        x, y = e7_to_deg(item.x), e7_to_deg(item.y)
     else:
         x, y = item.x, item.y
     return (item.param1, item.param2, item.param3, item.param4, x, y, item.z)

@@ -27,6 +27,7 @@ from mavreact.mission.items import (
     MISSION_TYPE_RALLY,
     MissionItem,
 )
+from sitl.units import deg_to_e7, e7_to_deg
 
 from .checks import to_float32
 from .problems import Problems
@@ -37,7 +38,7 @@ RALLY_VERSION = 2
 
 
 def _e7(value: float) -> int:
-    return round(float(value) * 1e7)
+    return deg_to_e7(float(value))
 
 
 def _is_number(v) -> bool:
@@ -172,7 +173,7 @@ def read_plan_areas(text: str, source: str) -> tuple[list[MissionItem], list[Mis
 
 
 def _deg(v) -> float:
-    return float(f"{v / 1e7:.7f}")
+    return float(f"{e7_to_deg(v):.7f}")
 
 
 def format_fence(items) -> dict:

@@ -16,6 +16,7 @@ from pathlib import Path
 from mavreact.mission import items as mi
 from mavreact.mission.items import MissionItem
 from sitl.geodesy import DEFAULT_HOME, Home, ned_to_geodetic
+from sitl.units import deg_to_e7, deg_to_e7_truncated
 
 from . import save_mission
 from .checks import format_deg_e7, to_float32
@@ -28,7 +29,7 @@ def mavproxy_safe_e7(value_e7: int) -> int:
     """The degE7 integer nearest ``value_e7`` that MAVProxy's int(float(text) * 1e7) keeps."""
     for delta in (0, 1, -1, 2, -2, 3, -3):
         v = value_e7 + delta
-        if int(float(format_deg_e7(v)) * 1.0e7) == v:
+        if deg_to_e7_truncated(float(format_deg_e7(v))) == v:
             return v
     return value_e7
 
@@ -36,7 +37,7 @@ def mavproxy_safe_e7(value_e7: int) -> int:
 def offset_e7(north_m: float, east_m: float, home: Home = HOME) -> tuple[int, int]:
     """degE7 latitude/longitude of a point ``north_m``/``east_m`` of ``home``."""
     lat, lon, _ = ned_to_geodetic(north_m, east_m, 0.0, home)
-    return mavproxy_safe_e7(round(lat * 1e7)), mavproxy_safe_e7(round(lon * 1e7))
+    return mavproxy_safe_e7(deg_to_e7(lat)), mavproxy_safe_e7(deg_to_e7(lon))
 
 
 def _nav(command: int, north_m: float, east_m: float, alt_m: float, *params: float) -> MissionItem:

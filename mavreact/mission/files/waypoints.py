@@ -22,6 +22,7 @@ import math
 from mavreact.mission import items as mi
 from mavreact.mission.items import MissionItem
 from sitl.geodesy import Home
+from sitl.units import deg_to_e7
 
 from .checks import build_item, check_items, check_jumps, field_label, format_deg_e7, format_real, formatted_values
 from .problems import Problems
@@ -159,7 +160,7 @@ def format_waypoints(items: list[MissionItem], home: Home | None) -> str:
     if home is None:
         home_cols = ["0", "0", "0"]
     else:
-        home_cols = [format_deg_e7(round(home.lat_deg * 1e7)), format_deg_e7(round(home.lon_deg * 1e7)),
+        home_cols = [format_deg_e7(deg_to_e7(home.lat_deg)), format_deg_e7(deg_to_e7(home.lon_deg)),
                      format_real(home.alt_m)]
     out.append("\t".join(["0", "1", str(mi.FRAME_GLOBAL), str(mi.NAV_WAYPOINT), "0", "0", "0", "0", *home_cols, "1"]))
     for seq, item in enumerate(items, start=1):
