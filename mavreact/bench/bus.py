@@ -25,10 +25,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from .ports import free_instances
+from mavreact.processes import spawn, stop_groups, wait_for_line
 
-EXCHANGE_HZ = 250.0
-LATE_LIMIT = 0.01
+from .fleet_metrics import EXCHANGE_HZ, late_fraction
 
 
 def add_arguments(p) -> None:
@@ -67,7 +66,7 @@ def run(args) -> dict:
                                     grouped=not args.per_vehicle_processes))
             result["load_avg_1min_at_end"] = round(os.getloadavg()[0], 2)
         finally:
-            _stop([router])
+            stop_groups([router], 10.0)
     return result
 
 
@@ -81,39 +80,13 @@ def _free_port(kind=socket.SOCK_STREAM) -> int:
     return port
 
 
-def _spawn(args: list[str], log: Path) -> subprocess.Popen:
-    env = dict(os.environ, PYTHONUNBUFFERED="1")
-    with open(log, "wb") as f:
-        return subprocess.Popen([sys.executable, *args], stdout=f, stderr=subprocess.STDOUT,
-                                start_new_session=True, env=env)
-
-
-def _wait_line(proc: subprocess.Popen, log: Path, text: str, timeout_s: float = 60.0) -> None:
-    from mavreact.errors import OperationFailed
-
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if text in log.read_text(errors="replace"):
-            return
-        if proc.poll() is not None:
-            break
-        time.sleep(0.05)
-    tail = log.read_text(errors="replace").strip().splitlines()[-1:] or ["(no output)"]
-    raise OperationFailed(f"bench bus: {log.stem} did not print {text!r}: {tail[0]}")
-
-
-def _stop(procs: list[subprocess.Popen], timeout_s: float = 10.0) -> None:
-    from mavreact.vehicle.launcher import stop_groups
-    stop_groups(procs, timeout_s)
-
-
 def _start_router(tmp: Path) -> tuple[subprocess.Popen, str]:
     from mavreact.bus.router import READY_PREFIX
 
     endpoint = f"tcp/127.0.0.1:{_free_port()}"
     log = tmp / "router.log"
-    proc = _spawn(["-m", "mavreact", "router", "--listen", endpoint], log)
-    _wait_line(proc, log, READY_PREFIX)
+    proc = spawn([sys.executable, "-m", "mavreact", "router", "--listen", endpoint], log=log, append=False)
+    wait_for_line(proc, log, READY_PREFIX)
     return proc, endpoint
 
 
@@ -163,16 +136,9 @@ def _latency(endpoint: str, samples: int, rate_hz: float) -> dict:
 
 # --- fleet (the trials live in mavreact.bench.bus_fleet) -------------------------------------
 
-def _free_instances(count: int) -> int:
-    """A first instance i with the ports of i..i+count-1 free."""
-    return free_instances(count, 2100, 2900)
-
-
 def _late_fraction(path: Path, start: float, end: float) -> float:
     """Share of the control steps in [start, end] of a controller's ``--timing`` file that came
     late or never (1.0 if the vehicle never reported); see :mod:`mavreact.bench.fleet_metrics`."""
-    from .fleet_metrics import late_fraction
-
     try:
         arrivals = json.loads(path.read_text()).get("arrival_s", [])
     except (OSError, ValueError):

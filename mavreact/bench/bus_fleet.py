@@ -32,9 +32,10 @@ import time
 from pathlib import Path
 
 from mavreact.contract import LOCALHOST, gcs_port, vehicle_sysid
+from mavreact.processes import spawn, stop_groups, wait_for_line
 
-from .bus import EXCHANGE_HZ, LATE_LIMIT, _free_instances, _spawn, _stop, _wait_line
-from .fleet_metrics import cpu_bound, cpu_s, late_fraction, machine_busy_s, median
+from .fleet_metrics import EXCHANGE_HZ, LATE_LIMIT, cpu_bound, cpu_s, late_fraction, machine_busy_s, median
+from .ports import free_instances
 
 FLEET_SIZES = (1, 2, 4, 6, 8, 10, 12, 14, 16)
 SETTLE_S = 2.5  # after the last controller is up: sims connected, dashboard drawing
@@ -91,9 +92,8 @@ def _open_dashboard(endpoint: str, seconds: float) -> tuple[subprocess.Popen, in
     """``mavreact dashboard --zenoh`` on a pseudo-terminal (it draws as on a real one)."""
     master, slave = pty.openpty()
     fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", *SCREEN, 0, 0))
-    proc = subprocess.Popen([sys.executable, "-m", "mavreact", "dashboard", "--zenoh", endpoint,
-                             "--duration", f"{seconds:g}"], stdin=slave, stdout=slave, stderr=slave,
-                            start_new_session=True, env=dict(os.environ, TERM="xterm-256color"))
+    proc = spawn([sys.executable, "-m", "mavreact", "dashboard", "--zenoh", endpoint, "--duration", f"{seconds:g}"],
+                 stdin=slave, stdout=slave, stderr=slave, env=dict(os.environ, TERM="xterm-256color"))
     os.close(slave)
     return proc, master
 
@@ -132,7 +132,7 @@ def fly_fleet(endpoint: str, tmp: Path, n: int, window_s: float, router_pid: int
     from mavreact.vehicle.launcher import vehicle_groups
 
     tmp.mkdir(parents=True, exist_ok=True)
-    base = _free_instances(n)
+    base = free_instances(n, 2100, 2900)
     if grouped:
         groups = vehicle_groups(n, "1")
     else:
@@ -147,9 +147,9 @@ def fly_fleet(endpoint: str, tmp: Path, n: int, window_s: float, router_pid: int
             for j, k in enumerate(block):
                 argv += (["--and"] if j else []) + ["--instance", str(base + k), "--speed", "1",
                                                    "--initial-position", f"0,{SPACING_M * k:g},0"]
-            procs.append(_spawn(argv, tmp / f"sitl{gi}.log"))
+            procs.append(spawn([sys.executable, *argv], log=tmp / f"sitl{gi}.log", append=False))
         for gi, (_, block) in enumerate(groups):
-            _wait_line(procs[gi], tmp / f"sitl{gi}.log", f"instance {base + block[-1]} listening")
+            wait_for_line(procs[gi], tmp / f"sitl{gi}.log", f"instance {base + block[-1]} listening")
         for gi, (_, block) in enumerate(groups):
             argv = ["-m", "mavreact", "controller"]
             for j, k in enumerate(block):
@@ -157,9 +157,9 @@ def fly_fleet(endpoint: str, tmp: Path, n: int, window_s: float, router_pid: int
                 argv += (["--and"] if j else []) + [
                     "--instance", str(i), "--zenoh", endpoint, "--gcs", f"{LOCALHOST}:{gcs_port(i)}", "--api", "none",
                     "--fly-setpoint", f"1,{SPACING_M * k + 1:g},-2", "--timing", str(timing[k])]
-            procs.append(_spawn(argv, tmp / f"controller{gi}.log"))
+            procs.append(spawn([sys.executable, *argv], log=tmp / f"controller{gi}.log", append=False))
         for gi, (_, block) in enumerate(groups):
-            _wait_line(procs[g + gi], tmp / f"controller{gi}.log", f"controller instance {base + block[-1]} sysid")
+            wait_for_line(procs[g + gi], tmp / f"controller{gi}.log", f"controller instance {base + block[-1]} sysid")
         for gi, (cpu, _) in enumerate(groups):
             if cpu is not None:
                 pin_to(procs[gi].pid, cpu)
@@ -180,9 +180,9 @@ def fly_fleet(endpoint: str, tmp: Path, n: int, window_s: float, router_pid: int
         busy = machine_busy_s() - busy0
         load = os.getloadavg()[0]
     finally:
-        _stop(procs[2 * g:])  # the dashboard, then the controllers (they write their timing at exit)
-        _stop(procs[g:2 * g])
-        _stop(procs[:g])
+        stop_groups(procs[2 * g:], 10.0)  # the dashboard, then the controllers (they write their timing at exit)
+        stop_groups(procs[g:2 * g], 10.0)
+        stop_groups(procs[:g], 10.0)
         if master is not None:
             os.close(master)
     fractions, p99s = [], []

@@ -18,6 +18,7 @@ import termios
 import time
 
 from mavreact.contract import LOCALHOST, gcs_port, gcs_url, vehicle_sysid
+from mavreact.processes import spawn, stop_groups
 
 from .ports import free_instances
 
@@ -47,13 +48,11 @@ def _start_fleet(first: int, count: int) -> list[subprocess.Popen]:
     for i in range(first, first + count):
         for args in (["sitl", "--instance", str(i)],
                      ["controller", "--instance", str(i), "--api", "none", "--gcs", f"{LOCALHOST}:{gcs_port(i)}"]):
-            procs.append(subprocess.Popen([py, "-m", "mavreact", *args], stdout=subprocess.DEVNULL,
-                                          stderr=subprocess.DEVNULL, start_new_session=True))
+            procs.append(spawn([py, "-m", "mavreact", *args]))
     return procs
 
 
 def _stop(procs: list[subprocess.Popen]) -> None:
-    from mavreact.vehicle.launcher import stop_groups
     stop_groups(procs, 5.0)
 
 
@@ -72,8 +71,7 @@ def run(args) -> dict:
         cmd = [sys.executable, "-m", "mavreact", "dashboard", "--duration", str(args.seconds + WARMUP_S + 1.0)]
         for i in range(first, first + args.vehicles):
             cmd += ["--connect", gcs_url(i)]
-        dash = subprocess.Popen(cmd, stdin=slave, stdout=slave, stderr=slave, start_new_session=True,
-                                env=dict(os.environ, TERM="xterm-256color"))
+        dash = spawn(cmd, stdin=slave, stdout=slave, stderr=slave, env=dict(os.environ, TERM="xterm-256color"))
         procs.append(dash)
         os.close(slave)
         start = time.monotonic()

@@ -15,6 +15,9 @@ import statistics
 from collections.abc import Sequence
 from pathlib import Path
 
+EXCHANGE_HZ = 250.0  # the fleet's sim exchange rate (sitl --rate default)
+LATE_LIMIT = 0.01  # a fleet runs in real time while at most 1 % of its control steps come late
+
 MAX_LAG_S = 0.25  # sitl.pacing.MAX_LAG_S: beyond this lag the simulator re-anchors its clock
 
 

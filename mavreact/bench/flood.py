@@ -25,6 +25,7 @@ import time
 from pathlib import Path
 
 from mavreact import contract
+from mavreact.processes import spawn, stop_groups
 
 from .fleet_metrics import cpu_s, late_fraction
 from .ports import free_instances
@@ -46,14 +47,11 @@ def add_arguments(parser) -> None:
 
 
 def _spawn(argv: list[str], log: Path) -> subprocess.Popen:
-    with open(log, "wb") as f:
-        return subprocess.Popen([sys.executable, *argv], stdout=f, stderr=subprocess.STDOUT, cwd=REPO,
-                                start_new_session=True, env=dict(os.environ, PYTHONPATH=str(REPO)))
+    return spawn([sys.executable, *argv], log=log, append=False, cwd=REPO, env=dict(os.environ, PYTHONPATH=str(REPO)))
 
 
 def _stop(procs: list[subprocess.Popen]) -> None:
-    from mavreact.vehicle.launcher import stop_groups
-    stop_groups([p for p in procs if p is not None])
+    stop_groups(procs)
 
 
 def _free_udp_port() -> int:
@@ -152,10 +150,10 @@ def fly_flooded(mission: str, rate: float, big_rate: float, limit_s: float, dl_l
         gcs.pump(1.0)
         ctl_pid = procs[1].pid
         cpu0 = {"controller": cpu_s(ctl_pid), "sitl": cpu_s(procs[0].pid)}
-        flooder = subprocess.Popen([sys.executable, "-m", "mavreact.bench.flooder", "--port", str(gcs_port),
-                                    "--port", str(api_port), "--rate", str(rate), "--big-rate", str(big_rate),
-                                    "--seconds", str(limit_s)], stdout=subprocess.PIPE, cwd=REPO,
-                                   start_new_session=True, env=dict(os.environ, PYTHONPATH=str(REPO)))
+        flooder = spawn([sys.executable, "-m", "mavreact.bench.flooder", "--port", str(gcs_port),
+                         "--port", str(api_port), "--rate", str(rate), "--big-rate", str(big_rate),
+                         "--seconds", str(limit_s)], stdout=subprocess.PIPE, stderr=None, cwd=REPO,
+                        env=dict(os.environ, PYTHONPATH=str(REPO)))
         gcs.pump(0.5)
         start = time.monotonic()
         sim0 = gcs.sim_ms
@@ -171,9 +169,7 @@ def fly_flooded(mission: str, rate: float, big_rate: float, limit_s: float, dl_l
         gcs.pump(1.5)  # the counters after the flood
         named = dict(gcs.named)
     finally:
-        if flooder is not None and flooder.poll() is None:
-            flooder.kill()
-            flooder.wait()
+        stop_groups([flooder], 0.0)
         if conn is not None:
             conn.close()
         _stop(procs[1:])  # the controller writes its timing at exit

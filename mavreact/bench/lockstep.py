@@ -21,6 +21,7 @@ import sys
 import tempfile
 
 from mavreact.contract import LOCALHOST, gcs_port
+from mavreact.processes import Children
 
 from .ports import free_instances
 
@@ -98,16 +99,13 @@ def run(args) -> dict:
     py = [sys.executable, "-m", "mavreact"]
     with tempfile.TemporaryDirectory(prefix="mavreact-bench-") as tmp:
         timing = os.path.join(tmp, "timing.json")
-        sim = subprocess.Popen(py + ["sitl", "--instance", str(i), "--speed", "max", "--rate", f"{args.rate:g}",
-                                     "--sensors", args.sensors] + (["--odometry"] if args.odometry else []),
-                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
-        ctl = None
-        try:
-            ctl = subprocess.Popen(py + ["controller", "--instance", str(i), "--gcs", f"{LOCALHOST}:{gcs_port(i)}",
-                                         "--api", "none", "--fly-setpoint", ",".join(f"{v:g}" for v in SETPOINT),
-                                         "--exit-after", f"{args.sim_seconds:g}", "--timing", timing,
-                                         "--estimator", args.estimator],
-                                   stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)
+        with Children() as children:
+            sim = children.spawn(py + ["sitl", "--instance", str(i), "--speed", "max", "--rate", f"{args.rate:g}",
+                                       "--sensors", args.sensors] + (["--odometry"] if args.odometry else []))
+            ctl = children.spawn(py + ["controller", "--instance", str(i), "--gcs", f"{LOCALHOST}:{gcs_port(i)}",
+                                       "--api", "none", "--fly-setpoint", ",".join(f"{v:g}" for v in SETPOINT),
+                                       "--exit-after", f"{args.sim_seconds:g}", "--timing", timing,
+                                       "--estimator", args.estimator], stderr=subprocess.PIPE)
             if args.pin:
                 from mavreact.vehicle.launcher import pin
                 pin(sim.pid, 0)
@@ -120,15 +118,6 @@ def run(args) -> dict:
                 raise OperationFailed(f"bench lockstep: controller failed: {err.decode(errors='replace').strip()[-200:]}")
             with open(timing) as f:
                 data = json.load(f)
-        finally:
-            for p in (ctl, sim):
-                if p is not None and p.poll() is None:
-                    os.killpg(p.pid, 15)
-                    try:
-                        p.wait(timeout=5)
-                    except subprocess.TimeoutExpired:
-                        os.killpg(p.pid, 9)
-                        p.wait()
     arrivals, compute = data["arrival_s"], data["compute_s"]
     if len(arrivals) < 10:
         raise OperationFailed("bench lockstep: too few exchanges recorded")

@@ -13,11 +13,9 @@ downloads a geofence of ``FENCE_VERTICES`` vertices (one inclusion polygon) and
 """
 from __future__ import annotations
 
-import os
 import queue
 import re
 import shutil
-import signal
 import subprocess
 import sys
 import tempfile
@@ -26,6 +24,7 @@ import time
 from pathlib import Path
 
 from mavreact.contract import LOCALHOST, gcs_port, gcs_url
+from mavreact.processes import spawn, stop_groups
 
 from .ports import free_instances
 
@@ -82,23 +81,10 @@ class Vehicle:
         for name, args in (("sitl", ["sitl", "--instance", str(instance), "--speed", "max"]),
                            ("controller", ["controller", "--instance", str(instance), "--api", "none",
                                            "--gcs", f"{LOCALHOST}:{gcs_port(instance)}"])):
-            log = open(log_dir / f"{name}.log", "wb")
-            self.procs.append(subprocess.Popen(mavreact + args, stdout=log, stderr=subprocess.STDOUT,
-                                               start_new_session=True, cwd=REPO))
+            self.procs.append(spawn(mavreact + args, log=log_dir / f"{name}.log", append=False, cwd=REPO))
 
     def stop(self) -> None:
-        for p in self.procs:
-            if p.poll() is None:
-                try:
-                    os.killpg(p.pid, signal.SIGTERM)
-                except ProcessLookupError:
-                    pass
-        for p in self.procs:
-            try:
-                p.wait(timeout=5)
-            except subprocess.TimeoutExpired:
-                os.killpg(p.pid, signal.SIGKILL)
-                p.wait()
+        stop_groups(self.procs, 5.0)
 
 
 def mavproxy_executable() -> str | None:
@@ -115,11 +101,10 @@ class MavproxySession:
             raise FileNotFoundError("mavproxy.py is not installed")
         self.lines: list[str] = []
         self._queue: queue.Queue = queue.Queue()
-        self.proc = subprocess.Popen(
+        self.proc = spawn(
             [sys.executable, exe, f"--master={url}", f"--source-system={source_system}", "--nodtr", "--no-state",
              "--default-modules=wp", f"--state-basedir={workdir}"],
-            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, bufsize=1,
-            cwd=workdir, start_new_session=True, env=dict(os.environ, PYTHONUNBUFFERED="1"))
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, bufsize=1, cwd=workdir)
         threading.Thread(target=self._pump, daemon=True).start()
 
     def _pump(self) -> None:
@@ -159,12 +144,7 @@ class MavproxySession:
                 self.proc.wait(timeout=2)
             except (BrokenPipeError, subprocess.TimeoutExpired, OSError):
                 pass
-        if self.proc.poll() is None:
-            try:
-                os.killpg(self.proc.pid, signal.SIGKILL)
-            except ProcessLookupError:
-                pass
-            self.proc.wait()
+        stop_groups([self.proc], 0.0)  # MAVProxy's own group, whatever "exit" left
 
 
 LIST_LINE = r"^(?:\S*> )?(\d+) (\d+) (-?\d+\.\d+) (-?\d+\.\d+) (-?\d+\.\d+) p1="

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import ipaddress
 import os
-import signal
 import socket
 import subprocess
 import sys
@@ -27,6 +26,7 @@ import time
 from pathlib import Path
 
 from mavreact.errors import OperationFailed, UserError
+from mavreact.processes import STOP_GRACE_S, spawn, stop_groups
 
 from .keys import DEFAULT_ENDPOINT
 from .router import READY_PREFIX
@@ -34,7 +34,6 @@ from .session import check_endpoint
 
 PROBE_TIMEOUT_S = 0.5
 READY_TIMEOUT_S = 20.0
-STOP_GRACE_S = 5.0
 LOCAL_HOSTS = ("localhost",)
 
 
@@ -106,7 +105,7 @@ class RouterHandle:
         proc, self.proc = self.proc, None
         if proc is None:
             return
-        stop_process_group(proc, grace_s)
+        stop_groups([proc], grace_s)
 
     def __enter__(self) -> RouterHandle:
         return self
@@ -117,34 +116,6 @@ class RouterHandle:
     def __repr__(self) -> str:
         how = f"started, pid {self.proc.pid}" if self.proc is not None else "already running"
         return f"RouterHandle({self.endpoint!r}, {how})"
-
-
-def stop_process_group(proc: subprocess.Popen, grace_s: float = STOP_GRACE_S) -> None:
-    """SIGTERM ``proc``'s process group, wait up to ``grace_s``, then SIGKILL whatever of the
-    group is left (the leader's own children too) and reap the leader."""
-    try:
-        os.killpg(proc.pid, signal.SIGTERM)
-    except (ProcessLookupError, PermissionError):
-        pass
-    try:
-        proc.wait(timeout=grace_s)
-    except subprocess.TimeoutExpired:
-        pass
-    try:
-        os.killpg(proc.pid, signal.SIGKILL)
-    except (ProcessLookupError, PermissionError):
-        pass
-    proc.wait()
-
-
-def _die_with_parent() -> None:
-    """In the router child before exec: SIGTERM it when its launcher dies, even by SIGKILL
-    (Linux ``PR_SET_PDEATHSIG``, as ``mavreact.vehicle.launcher`` does for its children)."""
-    try:
-        import ctypes
-        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)  # 1 = PR_SET_PDEATHSIG
-    except (OSError, AttributeError):
-        pass
 
 
 def router_argv(endpoint: str, config_file: str | Path | None = None) -> list[str]:
@@ -201,10 +172,7 @@ def start_router(endpoint: str, log_path: str | Path, config_file: str | Path | 
     and wait until it is ready. The caller stops it (:meth:`RouterHandle.stop`)."""
     log_path = Path(log_path)
     log_path.parent.mkdir(parents=True, exist_ok=True)
-    with open(log_path, "ab") as log:
-        proc = subprocess.Popen(router_argv(endpoint, config_file), stdout=log, stderr=subprocess.STDOUT,
-                                stdin=subprocess.DEVNULL, start_new_session=True, preexec_fn=_die_with_parent,
-                                env=dict(os.environ, PYTHONUNBUFFERED="1"))
+    proc = spawn(router_argv(endpoint, config_file), log=log_path)
     handle = RouterHandle(endpoint, proc, log_path)
     try:
         wait_ready(proc, log_path, endpoint, timeout_s)

@@ -8,6 +8,7 @@ import os
 import sys
 from pathlib import Path
 
+from mavreact.compare.output import write_json
 from mavreact.contract import GCS_PORT_BASE, SIM_PORT_BASE
 from mavreact.errors import OperationFailed, UserError
 
@@ -139,21 +140,6 @@ def render_table(result: dict, title: str | None = None):
 
 def _b(v, fmt):
     return "none" if v is None else format(v, fmt)
-
-
-def write_json(out: Path, obj: dict, name: str = "compare.json") -> Path:
-    path = out / name
-    tmp = out / f".{name}.{os.getpid()}.tmp"
-    try:
-        tmp.write_text(json.dumps(obj, indent=2) + "\n", encoding="utf-8")
-        os.replace(tmp, path)
-    except OSError as exc:
-        try:
-            tmp.unlink()
-        except OSError:
-            pass
-        raise UserError(f"--out {str(out)!r}: cannot write {name} ({exc.strerror})") from None
-    return path
 
 
 def public(result: dict) -> dict:

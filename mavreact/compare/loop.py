@@ -119,7 +119,7 @@ def compare_loop(reference: str, controllers: list[str], actuators: str, noise_p
     from rich.console import Console
     from rich.table import Table
 
-    from mavreact.commands.compare import write_json
+    from mavreact.compare.output import write_json
     from mavreact.compare.run import METRIC_KEYS, fly_mission, metrics
     from mavreact.compare.scenarios import Scenario
     from mavreact.control.controllers import controller_bounds

@@ -7,14 +7,13 @@ they act on the latest state. Ground-link timeouts (offboard stream) use wall ti
 """
 from __future__ import annotations
 
-import enum
 import math
 
 from mavreact.control.law import Reference
 from mavreact.mavlink_enums import MavResult
 from sitl.quaternion import to_euler
 
-from .modes import STICK_MODES, FlightMode
+from .modes import STICK_MODES, FlightMode, LandedState
 from .offboard import OffboardPlan, accepts
 from .plans import Hold, LandPlan, Limits, SegmentPlan, heading_from_yaw, return_plan, segment
 
@@ -25,16 +24,6 @@ AIRBORNE_HEIGHT_M = 0.3  # above the arming point
 TAKEOVER_HEIGHT_M = 0.5  # a first state this high above the origin (or moving) is in the air
 TAKEOFF_DONE_M = 0.3
 LOW_THRUST_FRACTION = 0.5  # attitude set-points: below half the hover thrust and not moving is touchdown
-
-
-class LandedState(enum.IntEnum):
-    """``MAV_LANDED_STATE``."""
-
-    UNDEFINED = 0
-    ON_GROUND = 1
-    IN_AIR = 2
-    TAKEOFF = 3
-    LANDING = 4
 
 
 TAKES_OFF = frozenset({FlightMode.TAKEOFF, FlightMode.MISSION, FlightMode.OFFBOARD}) | STICK_MODES

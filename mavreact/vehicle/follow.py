@@ -109,7 +109,7 @@ class FollowPlan:
 
 
 def follow_mode_plan(autopilot):
-    from .autopilot import LandedState
+    from .modes import LandedState
     if not autopilot.armed or autopilot.landed != LandedState.IN_AIR or autopilot.state is None:
         return None, "follow-me denied: not flying (take off first)"
     return FollowPlan(autopilot), ""

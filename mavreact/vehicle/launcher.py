@@ -1,7 +1,8 @@
 """``mavreact up``'s engine: start a simulator and a controller per vehicle, supervise them,
 stop them all.
 
-Each child runs in its own session (process group) with its output in ``log_dir``. A
+Each child is started and stopped by ``mavreact.processes`` (own session, stopped with its
+parent) with its output in ``log_dir``. A
 child added with ``restart`` (``up``: simulators and controllers) that exits is reported and
 restarted (at most ``MAX_RESTARTS`` times in ``RESTART_WINDOW_S``, then ``given_up``; the
 controller keeps retrying the sim link meanwhile). ``stop()`` sends SIGTERM to every process group, waits, then SIGKILLs stragglers.
@@ -9,27 +10,16 @@ controller keeps retrying the sim link meanwhile). ``stop()`` sends SIGTERM to e
 from __future__ import annotations
 
 import os
-import signal
 import subprocess
 import sys
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
+
+from mavreact.processes import spawn, stop_groups
 
 MAX_RESTARTS = 5
 RESTART_WINDOW_S = 30.0
 RESTART_DELAY_S = 0.5
-STOP_GRACE_S = 5.0
-
-
-def _die_with_parent() -> None:
-    """In the child before exec: SIGTERM it when the launcher dies, even by SIGKILL (Linux
-    PR_SET_PDEATHSIG), so no simulator or controller outlives its launcher."""
-    try:
-        import ctypes
-        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)  # 1 = PR_SET_PDEATHSIG
-    except (OSError, AttributeError):
-        pass
 
 
 def pin(pid: int, cpu: int) -> None:
@@ -128,13 +118,7 @@ class Launcher:
         return child
 
     def start(self, child: Child) -> None:
-        log = open(child.log_path, "ab")
-        try:
-            child.proc = subprocess.Popen(child.argv, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                          start_new_session=True, env=dict(os.environ, PYTHONUNBUFFERED="1"),
-                                          preexec_fn=_die_with_parent)
-        finally:
-            log.close()
+        child.proc = spawn(child.argv, log=child.log_path)
         if child.cpu is not None:
             pin(child.proc.pid, child.cpu)
         self.say(f"started {child.name} (pid {child.proc.pid})")
@@ -181,26 +165,3 @@ class Launcher:
         stop_groups([c.proc for c in self.children if c.proc is not None])
         for c in self.children:
             c.proc = None
-
-
-def stop_groups(procs: list[subprocess.Popen], grace_s: float = STOP_GRACE_S) -> None:
-    """SIGTERM every process group, wait up to ``grace_s`` in all, then SIGKILL each group
-    (a child's own children must not outlive it) and reap."""
-    for p in procs:
-        if p.poll() is None:
-            try:
-                os.killpg(p.pid, signal.SIGTERM)
-            except ProcessLookupError:
-                pass
-    deadline = time.monotonic() + grace_s
-    for p in procs:
-        try:
-            p.wait(timeout=max(0.05, deadline - time.monotonic()))
-        except subprocess.TimeoutExpired:
-            pass
-    for p in procs:
-        try:
-            os.killpg(p.pid, signal.SIGKILL)
-        except (ProcessLookupError, PermissionError):
-            pass
-        p.wait()

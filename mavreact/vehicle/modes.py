@@ -143,3 +143,13 @@ def base_mode(mode: FlightMode, armed: bool) -> int:
 def heartbeat_mode_fields(mode: FlightMode, armed: bool) -> tuple[int, int]:
     """``(base_mode, custom_mode)`` of the HEARTBEAT."""
     return base_mode(mode, armed), mode.custom_mode
+
+
+class LandedState(enum.IntEnum):
+    """``MAV_LANDED_STATE``."""
+
+    UNDEFINED = 0
+    ON_GROUND = 1
+    IN_AIR = 2
+    TAKEOFF = 3
+    LANDING = 4

@@ -172,7 +172,9 @@ def orbit_from_command(v, params7) -> tuple[Orbit | None, str]:
 
 def start_orbit(autopilot, orbit: Orbit):
     """Fly ``orbit`` from where the reference is now (so a changed orbit does not jump)."""
-    from .autopilot import LandedState, MavResult
+    from mavreact.mavlink_enums import MavResult
+
+    from .modes import LandedState
     ap = autopilot
     if not ap.armed or ap.landed != LandedState.IN_AIR or ap.state is None:
         return MavResult.DENIED, "orbit denied: not flying"
@@ -182,7 +184,7 @@ def start_orbit(autopilot, orbit: Orbit):
 
 def do_orbit(v, cmd, link):
     """MAV_CMD_DO_ORBIT (COMMAND_INT or COMMAND_LONG)."""
-    from .autopilot import MavResult
+    from mavreact.mavlink_enums import MavResult
     if v.autopilot.state is None:
         return MavResult.TEMPORARILY_REJECTED, "orbit: no position yet"
     orbit, reason = orbit_from_command(v, cmd.params)
@@ -194,7 +196,7 @@ def do_orbit(v, cmd, link):
 
 def orbit_mode_plan(autopilot):
     """Orbit chosen as a mode (DO_SET_MODE POSCTL/ORBIT): PX4's default circle around here."""
-    from .autopilot import LandedState
+    from .modes import LandedState
     ap = autopilot
     state = ap.state
     if state is None or not ap.armed or ap.landed != LandedState.IN_AIR:

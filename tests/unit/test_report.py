@@ -10,7 +10,8 @@ import pytest
 
 from mavreact.cli import main
 from mavreact.flightlog.flight import TRUTH_COLUMNS, load_flight
-from mavreact.flightlog.report import signals, summarize, write_report
+from mavreact.flightlog.flight_series import flight_series
+from mavreact.flightlog.report import summarize, write_report
 from mavreact.flightlog.tlog import TlogWriter
 from sitl.geodesy import DEFAULT_HOME, Home, ned_to_geodetic
 
@@ -126,7 +127,7 @@ def test_that_the_planned_path_is_the_mission_in_ned(flight_dir):
     flight = load_flight(flight_dir)
     assert flight.waypoints_ned_m == pytest.approx(np.array(WAYPOINTS_NED), abs=0.01)
     assert tuple(flight.planned_ned_m[0]) == (0.0, 0.0, 0.0)  # from home on the ground
-    sig = signals(flight)
+    sig = flight_series(flight)
     t_last = round(DURATION_S * 100) / 100
     assert sig.attitude_deg.v[-1, 2] == pytest.approx(math.degrees(0.2 * t_last), abs=1e-6)  # unwrapped yaw
     assert sig.motors.v[0] == pytest.approx([0.5, 0.5, 0.5, 0.5])
