@@ -97,7 +97,6 @@ def analyze_roa(samples: int, thrust_law: str, saturation: str, actuators: str, 
                 controller: str = "reactive") -> dict:
     """Run the analysis, write ``roa.json`` and ``roa.png`` in ``out``, return the summary."""
     import json
-    import os
 
     from mavreact.analysis.figures import plot_roa
     from mavreact.analysis.roa import RoaConfig, make_setup, run_roa, summary
@@ -113,9 +112,8 @@ def analyze_roa(samples: int, thrust_law: str, saturation: str, actuators: str, 
         out.mkdir(parents=True, exist_ok=True)
         figure = plot_roa(result, out / "roa.png")
         report["figure"] = str(figure)
-        tmp = out / f".roa.json.{os.getpid()}.tmp"
-        tmp.write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
-        os.replace(tmp, out / "roa.json")
+        from mavreact.atomic_file import write_atomic
+        write_atomic(out / "roa.json", json.dumps(report, indent=2) + "\n", new_mode=0o644)
     except OSError as exc:
         raise UserError(f"--out {str(out)!r}: cannot write results ({exc.strerror})") from None
     return report

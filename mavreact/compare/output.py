@@ -2,23 +2,17 @@
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 
+from mavreact.atomic_file import write_atomic
 from mavreact.errors import UserError
 
 
 def write_json(out: Path, obj: dict, name: str = "compare.json") -> Path:
-    """``obj`` as ``out/name`` (indented JSON), through a temporary file and a rename."""
+    """``obj`` as ``out/name`` (indented JSON), written whole or not at all."""
     path = out / name
-    tmp = out / f".{name}.{os.getpid()}.tmp"
     try:
-        tmp.write_text(json.dumps(obj, indent=2) + "\n", encoding="utf-8")
-        os.replace(tmp, path)
+        write_atomic(path, json.dumps(obj, indent=2) + "\n", new_mode=0o644)
     except OSError as exc:
-        try:
-            tmp.unlink()
-        except OSError:
-            pass
         raise UserError(f"--out {str(out)!r}: cannot write {name} ({exc.strerror})") from None
     return path

@@ -6,7 +6,8 @@ the estimate (``n, e, d`` m, ``vn, ve, vd`` m/s, ``qw, qx, qy, qz``), the biases
 covariance's diagonal; attitude in rad, body axes), the innovations of the last fusions
 (``i_vn.. i_n.. i_baro, i_hdg``), their test ratios (``r_vel, r_posh, r_posv, r_mag``), the
 ESTIMATOR_STATUS ``flags`` and whether GPS is being fused (``gps``). The report draws it
-against the simulator's ``truth.csv``. Written to ``FILE.part``, renamed on ``close()``.
+against the simulator's ``truth.csv``. A ``SampledCsv``: written to ``FILE.part``, renamed on
+``close()``.
 """
 from __future__ import annotations
 
@@ -14,24 +15,17 @@ from pathlib import Path
 
 import numpy as np
 
+from mavreact.vehicle.sampled_csv import SampledCsv
+
 ESTIMATOR_HEADER = ("t,n,e,d,vn,ve,vd,qw,qx,qy,qz,bgx,bgy,bgz,bax,bay,baz,bbaro,"
                     "s_n,s_e,s_d,s_vn,s_ve,s_vd,s_ax,s_ay,s_az,"
                     "i_vn,i_ve,i_vd,i_n,i_e,i_d,i_baro,i_hdg,r_vel,r_posh,r_posv,r_mag,flags,gps")
 ESTIMATOR_RATE_HZ = 50.0
 
 
-class EstimatorLog:
+class EstimatorLog(SampledCsv):
     def __init__(self, path: str | Path, rate_hz: float = ESTIMATOR_RATE_HZ) -> None:
-        self.path = Path(path)
-        self.part = self.path.with_name(self.path.name + ".part")
-        self.period_us = round(1e6 / rate_hz)
-        self.next_us = 0
-        self.rows = 0
-        self._file = open(self.part, "w", encoding="ascii", newline="\n")
-        self._file.write(ESTIMATOR_HEADER + "\n")
-
-    def due(self, time_usec: int) -> bool:
-        return time_usec >= self.next_us and not self._file.closed
+        super().__init__(path, ESTIMATOR_HEADER, rate_hz)
 
     def record(self, time_usec: int, est) -> None:
         """One row of an ``EkfEstimator`` (nothing while it aligns or before the next sample time)."""
@@ -43,12 +37,4 @@ class EstimatorLog:
         inn = est.innovations
         row = (time_usec * 1e-6, *ekf.p, *ekf.v, *ekf.q, *ekf.bg, *ekf.ba, ekf.bb, *sig, *inn["vel"], *inn["pos"],
                inn["baro"], inn["heading"], h.vel_ratio, h.pos_horiz_ratio, h.pos_vert_ratio, h.mag_ratio)
-        self._file.write(",".join(repr(float(v)) for v in row) + f",{h.flags()},{int(h.gps_fusing)}\n")
-        self.rows += 1
-        self.next_us = (time_usec // self.period_us + 1) * self.period_us
-
-    def close(self) -> None:
-        if self._file.closed:
-            return
-        self._file.close()
-        self.part.replace(self.path)
+        self.write_row(time_usec, ",".join(repr(float(v)) for v in row) + f",{h.flags()},{int(h.gps_fusing)}")

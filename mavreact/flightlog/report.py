@@ -24,6 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
+from mavreact.atomic_file import write_atomic
+
 from .flight import Flight, Series, load_flight
 from .flight_series import FlightSeries, controller_summary, flight_series
 
@@ -176,9 +178,7 @@ def write_report(directory: str | Path, out_dir: str | Path | None = None, sysid
         from .figures import _pyplot
         summary["figures"] += [p.name for p in estimation.draw(est, flight.truth, out, _pyplot())]
     summary["warnings"] = flight.warnings
-    tmp = out / ".summary.json.tmp"
-    tmp.write_text(json.dumps(_finite(summary), indent=2) + "\n")
-    tmp.replace(out / "summary.json")
+    write_atomic(out / "summary.json", json.dumps(_finite(summary), indent=2) + "\n", new_mode=0o644)
     return summary
 
 

@@ -5,13 +5,12 @@
 at all (a temporary file renamed when complete)."""
 from __future__ import annotations
 
-import os
 import struct
-import tempfile
 import time
 from pathlib import Path
 from typing import NamedTuple
 
+from mavreact.atomic_file import write_atomic
 from mavreact.errors import OperationFailed
 from mavreact.vehicle import ftp_service as ftp
 
@@ -123,7 +122,7 @@ def download_log(conn, entry: LogEntry, out: Path, progress=None) -> int:
             if b >= asked[1] and received < len(have):
                 request_missing()  # the range asked for has come, with holes: the next one now
     conn.mav.log_request_end_send(conn.target_system, 1)
-    _write_whole(out, bytes(data))
+    write_atomic(out, bytes(data))
     return size
 
 
@@ -211,7 +210,7 @@ class FtpClient:
                 self._request(ftp.TERMINATE, session, tries=2)
             except OperationFailed:
                 pass
-        _write_whole(out, bytes(data))
+        write_atomic(out, bytes(data))
         return size
 
     @staticmethod
@@ -258,17 +257,3 @@ def ftp_logs(client: FtpClient) -> list[tuple[str, int]]:
             out.append((f"{FTP_LOG_ROOT}/{name}", size))
     return sorted(out)
 
-
-def _write_whole(out: Path, data: bytes) -> None:
-    out = Path(out)
-    fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", dir=str(out.parent))
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.replace(tmp, out)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise

@@ -16,45 +16,28 @@ and ``ctrl``: the controller that flew the step (``RCT_CTRL``: 0 reactive, 1 rea
 2 se3). The report's tracking statistics take the mission rows not landing, so how long a
 vehicle waited or hovered around its mission, and a reference sinking below the ground, do
 not change them; the landing is reported on its own.
-Written to ``FILE.part`` and renamed to ``FILE`` on ``close()``, as the simulator's truth CSV;
-floats with ``repr``, so two identical flights give byte-identical logs.
+Written as a ``SampledCsv`` (``FILE.part``, renamed to ``FILE`` on ``close()``, as the
+simulator's truth CSV); floats with ``repr``, so two identical flights give byte-identical logs.
 """
 from __future__ import annotations
 
 from pathlib import Path
 
+from .sampled_csv import SampledCsv
+
 LAW_HEADER = "t,pdx,pdy,pdz,px,py,pz,thrust,tau_x,tau_y,tau_z,mission_seq,landing,ctrl"
 LAW_RATE_HZ = 50.0
 
 
-class LawLog:
+class LawLog(SampledCsv):
     def __init__(self, path: str | Path, rate_hz: float = LAW_RATE_HZ) -> None:
-        self.path = Path(path)
-        self.part = self.path.with_name(self.path.name + ".part")
-        self.period_us = round(1e6 / rate_hz)
-        self.next_us = 0
-        self.rows = 0
-        self._file = open(self.part, "w", encoding="ascii", newline="\n")
-        self._file.write(LAW_HEADER + "\n")
-
-    def due(self, time_usec: int) -> bool:
-        """Would a row at ``time_usec`` be written?"""
-        return time_usec >= self.next_us and not self._file.closed
+        super().__init__(path, LAW_HEADER, rate_hz)
 
     def record(self, time_usec: int, pd_ned_m, p_ned_m, thrust_n: float, tau_nm, mission_seq: int = -1,
                landing: int = 0, ctrl: int = 0) -> None:
         """One row if ``time_usec`` reached the next sample time (else nothing)."""
         if not self.due(time_usec):
             return
-        self._file.write(",".join(map(repr, (time_usec * 1e-6, *map(float, pd_ned_m), *map(float, p_ned_m),
-                                             float(thrust_n), *map(float, tau_nm), int(mission_seq), int(landing),
-                                             int(ctrl)))) + "\n")
-        self.rows += 1
-        self.next_us = (time_usec // self.period_us + 1) * self.period_us
-
-    def close(self) -> None:
-        """Flush, close and move ``FILE.part`` to ``FILE`` (idempotent)."""
-        if self._file.closed:
-            return
-        self._file.close()
-        self.part.replace(self.path)
+        self.write_row(time_usec, ",".join(map(repr, (time_usec * 1e-6, *map(float, pd_ned_m), *map(float, p_ned_m),
+                                                      float(thrust_n), *map(float, tau_nm), int(mission_seq),
+                                                      int(landing), int(ctrl)))))

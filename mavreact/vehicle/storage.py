@@ -23,11 +23,11 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
-import tempfile
 import threading
 import time
 from pathlib import Path
 
+from mavreact import atomic_file
 from mavreact.errors import UserError
 from mavreact.mission.items import MissionItem
 
@@ -68,29 +68,9 @@ class StoredState:
 
 
 def write_atomic(path: Path, text: str) -> None:
-    """``text`` into ``path`` atomically and durably: temporary file, fsync, rename, fsync dir.
-    Raises ``OSError`` (full disk, read-only) with ``path`` left as it was."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
-    try:
-        dfd = os.open(path.parent, os.O_RDONLY)
-        try:
-            os.fsync(dfd)
-        finally:
-            os.close(dfd)
-    except OSError:
-        pass
+    """``text`` into ``path`` atomically and durably (``mavreact.atomic_file``), private to
+    this user (0600) when new. Raises ``OSError`` (full disk, read-only) with ``path`` left as it was."""
+    atomic_file.write_atomic(path, text, new_mode=0o600)
 
 
 def items_to_json(by_type: dict) -> dict:

@@ -59,16 +59,6 @@ def test_that_the_mavproxy_rule_is_truncation():
     assert units.deg_to_e7_truncated(-0.00000009) == 0
 
 
-def _docstring_ids(tree: ast.AST) -> set[int]:
-    out = set()
-    for node in ast.walk(tree):
-        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)) and node.body:
-            first = node.body[0]
-            if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant):
-                out.add(id(first.value))
-    return out
-
-
 def _is_factor(node: ast.AST) -> bool:
     if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) and not isinstance(node.value, bool):
         return any(node.value == f for f in FACTORS)

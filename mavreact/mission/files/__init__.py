@@ -9,10 +9,10 @@ error leaves nothing half-written. Values are kept exactly at MAVLink wire preci
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 from typing import NamedTuple
 
+from mavreact.atomic_file import write_atomic
 from mavreact.errors import UserError
 from mavreact.mission.items import MissionItem
 from sitl.geodesy import Home
@@ -96,29 +96,8 @@ def save_mission(path: str | os.PathLike, items: list[MissionItem], home: Home |
 
 
 def atomic_write_text(path: Path, text: str) -> None:
-    """Write via a temporary file in the same directory and rename it into place."""
-    directory = path.parent if str(path.parent) else Path(".")
+    """Write a mission file whole or not at all (``mavreact.atomic_file``); a new file is 0644."""
     try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
+        write_atomic(path, text, new_mode=0o644)
     except OSError as exc:
-        raise UserError(f"{path}: cannot write here: {exc.strerror}") from None
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.chmod(tmp, path.stat().st_mode & 0o7777 if path.exists() else 0o644)
-        os.replace(tmp, path)
-    except OSError as exc:
-        _remove_quietly(tmp)
         raise UserError(f"{path}: cannot write the mission file: {exc.strerror}") from None
-    except BaseException:
-        _remove_quietly(tmp)
-        raise
-
-
-def _remove_quietly(name: str) -> None:
-    try:
-        os.unlink(name)
-    except OSError:
-        pass
