@@ -1,3 +1,8 @@
 """In-process analysis tools: the vectorised batch simulator, the Monte Carlo region of
-attraction, and their figures. These may import both ``sitl`` (physics) and ``mavreact``
-(controller), which the controller process itself never does."""
+attraction, and their figures.
+
+May import: ``mavreact.control``, ``mavreact.estimation``, ``mavreact.vehicle`` and all of ``sitl`` (the
+plant, flown in-process without MAVLink, which the controller process itself never does).
+And the shared modules (``mavreact.contract``, ``errors``, ``processes``, ``atomic_file``,
+``mavlink_enums``, ``signing``, ``controller_option``).
+"""

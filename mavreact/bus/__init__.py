@@ -7,4 +7,9 @@
 - ``security.md`` and ``examples/`` TLS, user/password and access control.
 
 Importing this package does not import zenoh; the modules do, inside functions.
+
+May import: ``mavreact.dashboard`` (the fleet dashboard), ``mavreact.vehicle`` (the link interface
+the vehicle's bus link implements) and ``sitl``'s client API.
+And the shared modules (``mavreact.contract``, ``errors``, ``processes``, ``atomic_file``,
+``mavlink_enums``, ``signing``, ``controller_option``).
 """

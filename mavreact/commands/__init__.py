@@ -1,1 +1,11 @@
-"""One module per sub-command family; see ``mavreact.cli``."""
+"""One module per sub-command family of the CLI (``mavreact.cli``): argument parsing, and
+the call into the package that does the work.
+
+May import: every package (this is the top layer): ``mavreact.analysis``, ``mavreact.bench``,
+``mavreact.bus``, ``mavreact.compare``, ``mavreact.control``, ``mavreact.dashboard``,
+``mavreact.estimation``, ``mavreact.flightlog``, ``mavreact.fly``, ``mavreact.ground``,
+``mavreact.mission``, ``mavreact.reproduce``, ``mavreact.vehicle``; ``sitl`` for ``mavreact sitl``
+and ``mavreact rig``.
+And the shared modules (``mavreact.contract``, ``errors``, ``processes``, ``atomic_file``,
+``mavlink_enums``, ``signing``, ``controller_option``).
+"""

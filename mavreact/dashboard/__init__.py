@@ -1,4 +1,10 @@
-"""The live terminal dashboard: telemetry snapshots, pure views, and the live loop."""
+"""The live terminal dashboard: telemetry snapshots, pure views, and the live loop.
+
+May import: ``mavreact.control`` (the bounds it shows), ``mavreact.flightlog`` (it writes the tlog of
+what it sees), ``mavreact.vehicle`` (the mode names) and ``sitl``'s client API.
+And the shared modules (``mavreact.contract``, ``errors``, ``processes``, ``atomic_file``,
+``mavlink_enums``, ``signing``, ``controller_option``).
+"""
 from .snapshot import LinkSnapshot, SigningState, TelemetrySnapshot, VehicleSnapshot
 from .tracker import TelemetryTracker
 

@@ -1,1 +1,7 @@
-"""The controller's state estimation: the error-state EKF, its health, its log."""
+"""The controller's state estimation: the error-state EKF, its health, its log.
+
+May import: ``mavreact.vehicle`` (the state, sensor and calibration types it estimates from and
+into) and ``sitl``'s client API.
+And the shared modules (``mavreact.contract``, ``errors``, ``processes``, ``atomic_file``,
+``mavlink_enums``, ``signing``, ``controller_option``).
+"""

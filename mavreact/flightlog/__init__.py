@@ -1,1 +1,8 @@
-"""Flight logs: the MAVLink telemetry log (.tlog) and the post-flight report."""
+"""Flight logs: the MAVLink telemetry log (.tlog), the flight directory's files, and the
+post-flight report (figures and ``summary.json``).
+
+May import: ``mavreact.control`` (the controllers' bounds), ``mavreact.mission`` (the planned path),
+``mavreact.vehicle`` (parameter encoding) and ``sitl``'s client API.
+And the shared modules (``mavreact.contract``, ``errors``, ``processes``, ``atomic_file``,
+``mavlink_enums``, ``signing``, ``controller_option``).
+"""

@@ -1,1 +1,8 @@
-"""``mavreact fly``: from a mission file to a flown, logged and reported mission."""
+"""``mavreact fly``: from a mission file to a flown, logged and reported mission (the
+processes of ``up``, the upload, the flight, the report).
+
+May import: ``mavreact.bus``, ``mavreact.dashboard``, ``mavreact.flightlog``, ``mavreact.ground``,
+``mavreact.mission``, ``mavreact.vehicle`` and ``sitl``'s client API.
+And the shared modules (``mavreact.contract``, ``errors``, ``processes``, ``atomic_file``,
+``mavlink_enums``, ``signing``, ``controller_option``).
+"""

@@ -1,1 +1,9 @@
-"""Ground side: connections, the mission protocol client and flight commands over MAVLink."""
+"""Ground side: MAVLink connections, the mission, log and FTP protocol clients, and flight
+commands (arm, modes, takeoff, ...) sent to a vehicle.
+
+May import: ``mavreact.bus`` (a zenoh link is a connection too), ``mavreact.mission`` (items and their
+codec), ``mavreact.vehicle`` (the mode encoding and FTP opcodes both ends share) and
+``sitl``'s client API.
+And the shared modules (``mavreact.contract``, ``errors``, ``processes``, ``atomic_file``,
+``mavlink_enums``, ``signing``, ``controller_option``).
+"""

@@ -1,1 +1,8 @@
-"""Missions: the item model, the file formats, the trajectory and the executor."""
+"""Missions: the item model and MISSION_ITEM codec, the file formats, the checks, the
+command table, geofence and rally, and the trajectory and executor that fly them.
+
+May import: ``mavreact.control`` (the reference's derivatives) and ``sitl``'s client API; never the
+vehicle or the ground side, which both build on it.
+And the shared modules (``mavreact.contract``, ``errors``, ``processes``, ``atomic_file``,
+``mavlink_enums``, ``signing``, ``controller_option``).
+"""

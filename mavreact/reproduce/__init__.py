@@ -2,4 +2,8 @@
 
 ``cases`` defines case 1 and case 2, ``run`` flies them in a closed loop with the reactive
 law, ``output`` writes the CSV and JSON, ``figures`` the PNG figures.
+
+May import: ``mavreact.control`` and ``sitl``'s plant (flown in-process, without MAVLink).
+And the shared modules (``mavreact.contract``, ``errors``, ``processes``, ``atomic_file``,
+``mavlink_enums``, ``signing``, ``controller_option``).
 """

@@ -1,2 +1,9 @@
 """The controller process: a PX4-style companion autopilot that knows the vehicle only
-through MAVLink (the sim link) and speaks MAVLink to ground stations (the GCS links)."""
+through MAVLink (the sim link) and speaks MAVLink to ground stations (the GCS links).
+It also holds ``launcher`` (the supervisor ``up`` and ``fly`` run their processes with).
+
+May import: ``mavreact.control``, ``mavreact.estimation``, ``mavreact.mission`` and ``sitl``'s client
+API; never the ground side, the bus (it is handed a link) or the plant.
+And the shared modules (``mavreact.contract``, ``errors``, ``processes``, ``atomic_file``,
+``mavlink_enums``, ``signing``, ``controller_option``).
+"""

@@ -1,8 +1,12 @@
-"""No two modules of ``mavreact/`` (or of ``sitl/``) import each other, directly or round a
-longer loop: each import, at module level or inside a function, points one way."""
+"""Imports inside ``mavreact/`` follow its package notes: no two modules import each other,
+directly or round a longer loop (each import, at module level or inside a function, points
+one way), and each package imports only the packages its ``__init__`` docstring names under
+"May import:" (besides the shared top-level modules)."""
 from __future__ import annotations
 
 import ast
+import functools
+import re
 from pathlib import Path
 
 import pytest
@@ -55,6 +59,7 @@ def imports_of(path: Path, modules: set[str]) -> set[str]:
     return out
 
 
+@functools.cache
 def import_graph(root: str) -> dict[str, set[str]]:
     files = sorted((REPO / root).rglob("*.py"))
     modules = {module_name(p) for p in files}
@@ -107,3 +112,35 @@ def test_that_the_check_sees_a_cycle(tmp_path):
     graph = {"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}
     assert cycles(graph) == [["a", "b", "c"]]
     assert cycles({"a": {"b"}, "b": set()}) == []
+
+
+SHARED = {"mavreact", "mavreact.contract", "mavreact.errors", "mavreact.processes", "mavreact.atomic_file",
+          "mavreact.mavlink_enums", "mavreact.signing", "mavreact.controller_option", "mavreact.cli"}
+PACKAGES = sorted(p.parent.name for p in (REPO / "mavreact").glob("*/__init__.py"))
+
+
+def declared_imports(package: str) -> set[str]:
+    """The packages named (``mavreact.X``) in the "May import:" paragraph of a package's docstring."""
+    doc = ast.get_docstring(ast.parse((REPO / "mavreact" / package / "__init__.py").read_text(encoding="utf-8"))) or ""
+    paragraph = doc.partition("May import:")[2].split("\n\n")[0]
+    return set(re.findall(r"mavreact\.(\w+)", paragraph)) & set(PACKAGES)
+
+
+def package_of(module: str) -> str:
+    parts = module.split(".")
+    return parts[1] if len(parts) > 2 or (len(parts) == 2 and parts[1] in PACKAGES) else module
+
+
+@pytest.mark.parametrize("package", PACKAGES)
+def test_that_a_package_imports_only_what_its_note_allows(package):
+    doc = (REPO / "mavreact" / package / "__init__.py").read_text(encoding="utf-8")
+    assert "May import:" in doc, f"mavreact/{package}/__init__.py: its docstring should say what it may import"
+    allowed = declared_imports(package)
+    graph = import_graph("mavreact")
+    used = {package_of(t) for m, targets in graph.items() if package_of(m) == package for t in targets}
+    extra = sorted(u for u in used - SHARED - {package} if u not in allowed)
+    assert not extra, f"mavreact.{package} imports {extra}, which its package note does not allow"
+
+
+def test_that_the_note_is_read():
+    assert declared_imports("control") == set() and "control" in declared_imports("mission")
