@@ -12,7 +12,8 @@ every import pointing one way, ``test_layering.py`` keeps the plant out of the c
   executor), ``estimation`` (the EKF), ``vehicle`` (the controller process);
 - ground side: ``ground`` (MAVLink clients), ``bus`` (the zenoh fleet plane), ``dashboard``,
   ``flightlog``;
-- tools: ``fly``, ``reproduce``, ``compare``, ``analysis``, ``bench``;
+- tools: ``launcher`` (``up``'s supervisor of a fleet's processes), ``fly``, ``reproduce``,
+  ``compare``, ``analysis``, ``bench``;
 - ``commands`` (one module per CLI command) and ``cli``, at the top.
 
 The simulator is the separate package ``sitl``; mavreact talks to it over MAVLink and through

@@ -3,7 +3,7 @@ prints JSON.
 
 May import: anything it measures: ``mavreact.analysis``, ``mavreact.bus``, ``mavreact.commands``,
 ``mavreact.control``, ``mavreact.estimation``, ``mavreact.ground``, ``mavreact.mission``,
-``mavreact.vehicle``, and all of ``sitl``. Nothing imports ``bench`` but ``commands.bench``.
+``mavreact.vehicle``, ``mavreact.launcher``, and all of ``sitl``. Nothing imports ``bench`` but ``commands.bench``.
 And the shared modules (``mavreact.contract``, ``errors``, ``processes``, ``atomic_file``,
 ``mavlink_enums``, ``signing``, ``controller_option``).
 """

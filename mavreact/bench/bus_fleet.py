@@ -128,8 +128,8 @@ def fly_fleet(endpoint: str, tmp: Path, n: int, window_s: float, router_pid: int
     each pinned to its CPU) or, with ``grouped=False``, one pair per vehicle (pinned to CPU k
     when ``pin``). ``nice``: scheduling niceness of the fleet's simulators, controllers and
     router (< 0 needs root; the dashboard keeps the default)."""
-    from mavreact.vehicle.launcher import pin as pin_to
-    from mavreact.vehicle.launcher import vehicle_groups
+    from mavreact.launcher import pin as pin_to
+    from mavreact.launcher import vehicle_groups
 
     tmp.mkdir(parents=True, exist_ok=True)
     base = free_instances(n, 2100, 2900)

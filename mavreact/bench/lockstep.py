@@ -107,7 +107,7 @@ def run(args) -> dict:
                                        "--exit-after", f"{args.sim_seconds:g}", "--timing", timing,
                                        "--estimator", args.estimator], stderr=subprocess.PIPE)
             if args.pin:
-                from mavreact.vehicle.launcher import pin
+                from mavreact.launcher import pin
                 pin(sim.pid, 0)
                 pin(ctl.pid, 0)
             try:

@@ -4,7 +4,7 @@ the call into the package that does the work.
 May import: every package (this is the top layer): ``mavreact.analysis``, ``mavreact.bench``,
 ``mavreact.bus``, ``mavreact.compare``, ``mavreact.control``, ``mavreact.dashboard``,
 ``mavreact.estimation``, ``mavreact.flightlog``, ``mavreact.fly``, ``mavreact.ground``,
-``mavreact.mission``, ``mavreact.reproduce``, ``mavreact.vehicle``; ``sitl`` for ``mavreact sitl``
+``mavreact.mission``, ``mavreact.reproduce``, ``mavreact.vehicle``, ``mavreact.launcher``; ``sitl`` for ``mavreact sitl``
 and ``mavreact rig``.
 And the shared modules (``mavreact.contract``, ``errors``, ``processes``, ``atomic_file``,
 ``mavlink_enums``, ``signing``, ``controller_option``).

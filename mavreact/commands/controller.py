@@ -205,7 +205,7 @@ def build_vehicle(args):
         raise UserError(str(exc.strerror or exc)) from None
     from mavreact.bus.session import bus_requested
     if bus_requested(args):
-        from mavreact.bus.vehicle_link import BusLink
+        from mavreact.bus.bus_link import BusLink
         try:
             links.append(BusLink.connect(sysid, endpoint=args.zenoh, config_file=args.zenoh_config, fleet=args.fleet))
         except BaseException:

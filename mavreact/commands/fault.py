@@ -33,7 +33,7 @@ def run(args) -> int:
     from pymavlink.dialects.v20 import common as mavlink
 
     from mavreact.errors import OperationFailed, UserError
-    from mavreact.ground import commands
+    from mavreact.ground import command_client
     from mavreact.ground.connection import connect_from_args
 
     if not 0 <= args.sensor_instance <= 255:
@@ -42,7 +42,7 @@ def run(args) -> int:
     try:
         if args.enable:
             _set_failure_enable(conn)
-        outcome = commands.send_command(conn, mavlink.MAV_CMD_INJECT_FAILURE,
+        outcome = command_client.send_command(conn, mavlink.MAV_CMD_INJECT_FAILURE,
                                         (UNITS[args.unit], TYPES[args.type], args.sensor_instance))
     finally:
         conn.close()

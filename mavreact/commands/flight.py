@@ -49,18 +49,18 @@ def _runner(action):
 
 
 def _arm(conn, args):
-    from mavreact.ground import commands
-    return commands.arm(conn, args.force)
+    from mavreact.ground import command_client
+    return command_client.arm(conn, args.force)
 
 
 def _disarm(conn, args):
-    from mavreact.ground import commands
-    return commands.disarm(conn, args.force)
+    from mavreact.ground import command_client
+    return command_client.disarm(conn, args.force)
 
 
 def _takeoff(conn, args):
-    from mavreact.ground import commands
-    return commands.takeoff(conn, args.alt)
+    from mavreact.ground import command_client
+    return command_client.takeoff(conn, args.alt)
 
 
 def _check_takeoff(args) -> None:
@@ -75,28 +75,28 @@ _takeoff.prepare = _check_takeoff  # type: ignore[attr-defined]
 
 
 def _start(conn, args):
-    from mavreact.ground import commands
-    return commands.start_mission(conn)
+    from mavreact.ground import command_client
+    return command_client.start_mission(conn)
 
 
 def _land(conn, args):
-    from mavreact.ground import commands
-    return commands.land(conn)
+    from mavreact.ground import command_client
+    return command_client.land(conn)
 
 
 def _rtl(conn, args):
-    from mavreact.ground import commands
-    return commands.return_to_launch(conn)
+    from mavreact.ground import command_client
+    return command_client.return_to_launch(conn)
 
 
 def _mode(conn, args):
-    from mavreact.ground import commands
-    return commands.set_mode(conn, args.name)
+    from mavreact.ground import command_client
+    return command_client.set_mode(conn, args.name)
 
 
 def _check_mode(args) -> None:
-    from mavreact.ground import commands
-    commands.parse_mode(args.name)
+    from mavreact.ground import command_client
+    command_client.parse_mode(args.name)
 
 
 _mode.prepare = _check_mode  # type: ignore[attr-defined]

@@ -195,7 +195,7 @@ def _plan_areas(path) -> list:
 
 
 def run_download(args) -> int:
-    from mavreact.ground import commands, mission_client
+    from mavreact.ground import command_client, mission_client
     from mavreact.ground.connection import connect_from_args
     from mavreact.mission.files import file_format, save_mission
     from mavreact.mission.summary import render_summary, summarize
@@ -209,7 +209,7 @@ def run_download(args) -> int:
         _finish(outcome, "download")
         fence = _download_area(conn, 1, "geofence")
         rally = _download_area(conn, 2, "rally points")
-        home = commands.request_home(conn, retries=1)
+        home = command_client.request_home(conn, retries=1)
     finally:
         conn.close()
     areas = f", {len(fence.items)} geofence items and {len(rally.items)} rally points"
@@ -272,14 +272,14 @@ def run_clear(args) -> int:
 
 def run_set_current(args) -> int:
     from mavreact.errors import UserError
-    from mavreact.ground import commands
+    from mavreact.ground import command_client
     from mavreact.ground.connection import connect_from_args
 
     if not 0 <= args.seq <= 65535:
         raise UserError(f"item number must be in 0..65535, got {args.seq}")
     conn = connect_from_args(args)
     try:
-        outcome = commands.set_mission_current(conn, args.seq)
+        outcome = command_client.set_mission_current(conn, args.seq)
     finally:
         conn.close()
     _finish(outcome, f"set-current {args.seq}")

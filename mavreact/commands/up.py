@@ -75,7 +75,7 @@ def plan(args) -> list[tuple[str, list[str], bool, int]]:
     import sys
 
     from mavreact.bus.launch import bus_arguments
-    from mavreact.vehicle.launcher import group_name, joined_argv, vehicle_groups
+    from mavreact.launcher import group_name, joined_argv, vehicle_groups
 
     if not 1 <= args.vehicles <= 200:
         raise UserError(f"--vehicles must be in [1, 200], got {args.vehicles}")
@@ -179,7 +179,7 @@ def run(args) -> int:
     from pathlib import Path
 
     from mavreact.bus.launch import bus_arguments, router_argv, wait_ready
-    from mavreact.vehicle.launcher import Launcher
+    from mavreact.launcher import Launcher
 
     children = plan(args)
     router_at = router_endpoint(args)

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from .areas import draw_areas_top
-from .flight import Flight
+from .flight import FlightRecord
 from .flight_series import FlightSeries
 from .payload_log import draw_top as draw_payload_top
 
@@ -57,7 +57,7 @@ def _bound_lines(ax, peak: float, bounds) -> None:
             ax.plot([], [], color="tab:red", ls=ls, lw=1, label=f"{label} (off scale)")
 
 
-def path_top(flight: Flight, sig: FlightSeries, path: Path) -> Path:
+def path_top(flight: FlightRecord, sig: FlightSeries, path: Path) -> Path:
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(8, 7))
     if len(flight.planned_ned_m):
@@ -85,7 +85,7 @@ def path_top(flight: Flight, sig: FlightSeries, path: Path) -> Path:
     return _save(fig, path)
 
 
-def path_3d(flight: Flight, sig: FlightSeries, path: Path) -> Path:
+def path_3d(flight: FlightRecord, sig: FlightSeries, path: Path) -> Path:
     plt = _pyplot()
     fig = plt.figure(figsize=(9, 7))
     ax = fig.add_subplot(projection="3d")
@@ -121,7 +121,7 @@ def _equal_3d(ax, arrays: list) -> None:
     ax.set_box_aspect(tuple(span))
 
 
-def tracking_error(flight: Flight, sig: FlightSeries, path: Path) -> Path:
+def tracking_error(flight: FlightRecord, sig: FlightSeries, path: Path) -> Path:
     plt = _pyplot()
     fig, ax = plt.subplots(2, 1, figsize=(10, 7), sharex=True)
     if sig.error is not None and len(sig.error):
@@ -142,7 +142,7 @@ def tracking_error(flight: Flight, sig: FlightSeries, path: Path) -> Path:
     return _save(fig, path)
 
 
-def attitude(flight: Flight, sig: FlightSeries, path: Path) -> Path:
+def attitude(flight: FlightRecord, sig: FlightSeries, path: Path) -> Path:
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(10, 5))
     if sig.attitude_deg is not None:
@@ -158,7 +158,7 @@ def attitude(flight: Flight, sig: FlightSeries, path: Path) -> Path:
     return _save(fig, path)
 
 
-def angular_rate(flight: Flight, sig: FlightSeries, path: Path) -> Path:
+def angular_rate(flight: FlightRecord, sig: FlightSeries, path: Path) -> Path:
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(10, 5))
     bound = sig.rate_bound_rad_s
@@ -183,7 +183,7 @@ def angular_rate(flight: Flight, sig: FlightSeries, path: Path) -> Path:
     return _save(fig, path)
 
 
-def torques(flight: Flight, sig: FlightSeries, path: Path) -> Path:
+def torques(flight: FlightRecord, sig: FlightSeries, path: Path) -> Path:
     plt = _pyplot()
     fig, ax = plt.subplots(2, 1, figsize=(10, 7), sharex=True)
     alpha = sig.alpha_nm
@@ -211,7 +211,7 @@ def torques(flight: Flight, sig: FlightSeries, path: Path) -> Path:
     return _save(fig, path)
 
 
-def motors(flight: Flight, sig: FlightSeries, path: Path) -> Path:
+def motors(flight: FlightRecord, sig: FlightSeries, path: Path) -> Path:
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(10, 5))
     if sig.motors is not None:
@@ -234,6 +234,6 @@ FIGURES = {
 }
 
 
-def draw_all(flight: Flight, sig: FlightSeries, out_dir: Path) -> list[Path]:
+def draw_all(flight: FlightRecord, sig: FlightSeries, out_dir: Path) -> list[Path]:
     """Every figure into ``out_dir``; returns the paths written."""
     return [draw(flight, sig, out_dir / name) for name, draw in FIGURES.items()]

@@ -58,7 +58,7 @@ class TlogData:
 
 
 @dataclass
-class Flight:
+class FlightRecord:
     directory: Path
     truth: dict[str, np.ndarray] | None
     tlog: TlogData | None
@@ -222,7 +222,7 @@ def mission_path_ned(mission_path: Path, home_hint: tuple[float, float, float] |
     return np.array(points, dtype=float).reshape(-1, 3), np.array(path, dtype=float).reshape(-1, 3)
 
 
-def load_flight(directory: str | Path, sysid: int | None = None) -> Flight:
+def load_flight(directory: str | Path, sysid: int | None = None) -> FlightRecord:
     """Everything in a flight directory; a directory with neither truth nor tlog is a UserError."""
     d = Path(directory)
     if not d.is_dir():
@@ -251,5 +251,5 @@ def load_flight(directory: str | Path, sysid: int | None = None) -> Flight:
     areas, why = load_areas(d, tlog.home if tlog else None)
     if why:
         warnings.append(why)
-    return Flight(d, truth, tlog, tlogs[0] if tlogs else None, mission_path, waypoints, planned, warnings, law,
+    return FlightRecord(d, truth, tlog, tlogs[0] if tlogs else None, mission_path, waypoints, planned, warnings, law,
                   payload, areas)

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .flight import Flight, Series
+from .flight import FlightRecord, Series
 
 DEFAULT_ALPHA_NM, DEFAULT_K_OMEGA = 5.0, 3.0
 
@@ -38,7 +38,7 @@ class FlightSeries:
         return self.bounds.get("omega_bound_rad_s")
 
 
-def flight_series(flight: Flight) -> FlightSeries:
+def flight_series(flight: FlightRecord) -> FlightSeries:
     truth, tlog = flight.truth, flight.tlog
     named = tlog.named if tlog else {}
     params = tlog.params if tlog else {}
@@ -80,13 +80,13 @@ def flight_series(flight: Flight) -> FlightSeries:
                    tlog.motors if tlog else None, alpha, k_omega, *_flown_controller(flight))
 
 
-def _flown_controller(flight: Flight) -> tuple[str, dict | None]:
+def _flown_controller(flight: FlightRecord) -> tuple[str, dict | None]:
     c = controller_summary(flight)
     first = c["controller"].split(",")[0]
     return c["controller"], c["controller_bounds"].get(first)
 
 
-def _error(flight: Flight, position: Series | None) -> tuple[Series | None, str | None]:
+def _error(flight: FlightRecord, position: Series | None) -> tuple[Series | None, str | None]:
     truth, tlog, law = flight.truth, flight.tlog, flight.law
     if law is not None and "mission_seq" in law and (law["mission_seq"] >= 0).any():
         # the mission flown, not the waiting and hovering around it, whose length depends on
@@ -148,7 +148,7 @@ def _euler(q: np.ndarray) -> np.ndarray:
     return np.column_stack([roll, pitch, yaw])
 
 
-def controller_summary(flight: Flight) -> dict:
+def controller_summary(flight: FlightRecord) -> dict:
     """Which controller flew (``law.csv``'s ``ctrl``, else the ``RCT_CTRL`` parameter) and its
     proven bounds with the flight's gains."""
     from mavreact.control.controllers import NAMES, ControllerName, controller_bounds

@@ -26,7 +26,7 @@ import numpy as np
 
 from mavreact.atomic_file import write_atomic
 
-from .flight import Flight, Series, load_flight
+from .flight import FlightRecord, Series, load_flight
 from .flight_series import FlightSeries, controller_summary, flight_series
 
 MOTOR_HIGH, MOTOR_LOW, MOTOR_DRIVING = 0.995, 0.005, 0.05
@@ -47,7 +47,7 @@ def saturated_time_s(motors: Series | None) -> float | None:
     return float(np.sum(dt[sat[:-1]]))
 
 
-def summarize(flight: Flight, sig: FlightSeries | None = None) -> dict:
+def summarize(flight: FlightRecord, sig: FlightSeries | None = None) -> dict:
     """The summary numbers (SI units, keys carry them); None where the flight lacks the data."""
     sig = sig or flight_series(flight)
     out: dict = {"directory": str(flight.directory)}
@@ -87,7 +87,7 @@ def summarize(flight: Flight, sig: FlightSeries | None = None) -> dict:
     return out
 
 
-def landing_summary(flight: Flight) -> dict | None:
+def landing_summary(flight: FlightRecord) -> dict | None:
     """The landing on its own: touchdown time, vertical and total speed at touchdown and the
     horizontal distance from the landing target (the reference's north/east while landing),
     from ``law.csv``'s ``landing`` rows and the truth CSV; None without a landing."""

@@ -2,7 +2,8 @@
 processes of ``up``, the upload, the flight, the report).
 
 May import: ``mavreact.bus``, ``mavreact.dashboard``, ``mavreact.flightlog``, ``mavreact.ground``,
-``mavreact.mission``, ``mavreact.vehicle`` and ``sitl``'s client API.
+``mavreact.mission``, ``mavreact.vehicle``, ``mavreact.launcher`` (``up``'s supervisor) and
+``sitl``'s client API.
 And the shared modules (``mavreact.contract``, ``errors``, ``processes``, ``atomic_file``,
 ``mavlink_enums``, ``signing``, ``controller_option``).
 """

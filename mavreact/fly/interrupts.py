@@ -14,14 +14,14 @@ class Interrupted(BaseException):
         self.signum = signum
 
 
-class Signals:
+class StopSignals:
     """SIGINT/SIGTERM/SIGHUP (a closed terminal) raise ``Interrupted`` once; during the clean-up they
     are ignored.
 
     Inside ``critical()`` (starting processes) a signal is held back until the block ends: an
     exception raised inside ``Popen`` would leave a started child that nobody knows about."""
 
-    def __enter__(self) -> Signals:
+    def __enter__(self) -> StopSignals:
         self.deferring = False
         self.pending: int | None = None
         self.old = {s: signal.signal(s, self._raise) for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}

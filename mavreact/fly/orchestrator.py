@@ -7,7 +7,7 @@
    the end); start the simulators (``--truth-csv``) and the controllers (``--law-csv``; a
    client of the router, ``--zenoh E``, and ``--signing-key`` if given; one process pair per
    CPU at most, each serving a block of the vehicles), each in its own process group
-   (``mavreact.vehicle.launcher.Launcher``), logs in ``OUT/logs/``; ``--no-bus``: no router;
+   (``mavreact.launcher.Launcher``), logs in ``OUT/logs/``; ``--no-bus``: no router;
 2. open one ground connection per vehicle on UDP (its GCS port; with or without the bus, so
    the tlog holds all of fly's own traffic), signed with the key if given; every frame both
    ways goes into ``OUT/flight.tlog`` and every frame received into the progress monitor;
@@ -36,7 +36,7 @@ from mavreact.contract import GCS_SYSID
 from mavreact.errors import OperationFailed, UserError
 
 from .fleet import VehicleSpec, controller_argv, plan_vehicles, sitl_argv
-from .interrupts import Interrupted, Signals
+from .interrupts import Interrupted, StopSignals
 from .options import FlyPlan
 from .progress import FleetProgress, MissionProgress, State
 from .summary import FlightResult, Outcome, VehicleResult
@@ -100,7 +100,7 @@ class Flight:
         self.say(f"zenoh router at {self.router.endpoint} ({how})")
 
     def start_processes(self) -> None:
-        from mavreact.vehicle.launcher import Launcher, group_name, joined_argv, vehicle_groups
+        from mavreact.launcher import Launcher, group_name, joined_argv, vehicle_groups
 
         for s in self.specs:
             s.directory.mkdir(parents=True, exist_ok=True)
@@ -230,7 +230,7 @@ class Flight:
                  f"{time.monotonic() - self.t0:.1f} s")
 
     def upload(self) -> None:
-        from mavreact.ground import commands, mission_client
+        from mavreact.ground import command_client, mission_client
         from mavreact.mission.files import same_items, save_mission
 
         for s, conn in zip(self.specs, self.connections):
@@ -244,7 +244,7 @@ class Flight:
                 raise FlightFailed(f"vehicle {s.sysid}: download of the mission after upload failed: {down.message()}")
             if not same_items(items, down.items):
                 raise FlightFailed(f"vehicle {s.sysid}: the mission downloaded back differs from the one uploaded")
-            home = commands.request_home(conn, retries=1)
+            home = command_client.request_home(conn, retries=1)
             try:
                 save_mission(s.mission_file, down.items, home or s.home)
             except UserError as exc:  # a full disk: the flight has not started, and says why
@@ -260,10 +260,10 @@ class Flight:
                 self.say(f"vehicle {s.sysid}: uploaded {areas}, checked by download")
 
     def start(self) -> None:
-        from mavreact.ground import commands
+        from mavreact.ground import command_client
 
         for s, conn in zip(self.specs, self.connections):
-            outcome = commands.start_mission(conn)
+            outcome = command_client.start_mission(conn)
             if not outcome.ok:
                 raise FlightFailed(f"vehicle {s.sysid}: mission start refused: {outcome.message()}"
                                    + self._why(s.sysid, outcome.vehicle_says))
@@ -275,12 +275,12 @@ class Flight:
         while waiting:
             still = []
             for s, conn in waiting:
-                outcome = commands.arm(conn)
+                outcome = command_client.arm(conn)
                 if outcome.ok:
                     continue
                 self.check_processes()
                 if time.monotonic() >= deadline or outcome.result not in (
-                        commands.CommandResult.DENIED, commands.CommandResult.TEMPORARILY_REJECTED):
+                        command_client.CommandResult.DENIED, command_client.CommandResult.TEMPORARILY_REJECTED):
                     raise FlightFailed(f"vehicle {s.sysid}: arming refused: {outcome.message()}"
                                        + self._why(s.sysid, outcome.vehicle_says))
                 still.append((s, conn))
@@ -378,7 +378,7 @@ def fly(plan: FlyPlan, out: TextIO | None = None) -> FlightResult:
     t0 = time.monotonic()
     flight = Flight(plan, out)
     outcome, message, signum = Outcome.COMPLETE, "", None
-    with Signals() as signals:
+    with StopSignals() as signals:
         try:
             try:
                 with signals.critical():

@@ -1,6 +1,5 @@
 """The controller process: a PX4-style companion autopilot that knows the vehicle only
 through MAVLink (the sim link) and speaks MAVLink to ground stations (the GCS links).
-It also holds ``launcher`` (the supervisor ``up`` and ``fly`` run their processes with).
 
 May import: ``mavreact.control``, ``mavreact.estimation``, ``mavreact.mission`` and ``sitl``'s client
 API; never the ground side, the bus (it is handed a link) or the plant.

@@ -449,7 +449,7 @@ class MissionService:
         run = getattr(self.ctx, "run_command", None)
         if run is None:
             return
-        from mavreact.vehicle.commands import from_mission_item
+        from mavreact.vehicle.command_dispatch import from_mission_item
         name = mission_commands.command_name(item.command)
         try:
             result, reason = run(from_mission_item(item))

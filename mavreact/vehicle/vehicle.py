@@ -21,7 +21,7 @@ from sitl.busypoll import BusyPoll, settle_gc
 from sitl.geodesy import Home
 from sitl.wire import HilGps, HilSensor, HilStateQuaternion, Odometry
 
-from . import ground
+from . import gcs_handlers
 from .autopilot import Autopilot
 from .context import VehicleContext
 from .estimator import Estimator
@@ -559,7 +559,7 @@ class Vehicle:
         return msg.get_type() == "HEARTBEAT"
 
     def handle(self, msg, link) -> None:
-        handler = ground.HANDLERS.get(msg.get_type())
+        handler = gcs_handlers.HANDLERS.get(msg.get_type())
         if handler is None:
             service = self.services.handlers.get(msg.get_type())
             if service is None:

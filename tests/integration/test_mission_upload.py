@@ -15,7 +15,7 @@ import pytest
 from conftest import REPO, Processes, allocate_instance
 
 from mavreact.bench.mission import MavproxySession, mavproxy_executable, mavproxy_load_and_list
-from mavreact.ground import commands, mission_client
+from mavreact.ground import command_client, mission_client
 from mavreact.ground.connection import connect
 from mavreact.mission import items as mi
 from mavreact.mission.files import load_mission, read_mission_file, same_items, samples
@@ -96,19 +96,19 @@ def test_that_rejections_come_back_as_results_in_words(link):
 
 def test_that_clear_and_set_current_work_and_a_bad_item_number_is_refused(link):
     assert mission_client.upload(link, samples.demo()).ok
-    assert commands.set_mission_current(link, 3).ok
-    bad = commands.set_mission_current(link, 99)
-    assert not bad.ok and bad.result != commands.CommandResult.TIMEOUT
+    assert command_client.set_mission_current(link, 3).ok
+    bad = command_client.set_mission_current(link, 99)
+    assert not bad.ok and bad.result != command_client.CommandResult.TIMEOUT
     assert mission_client.clear(link).ok
     assert _stored(link) == []
 
 
 def test_that_flight_commands_report_the_vehicles_answer(vehicle, link):
     assert mission_client.upload(link, samples.paper_case1()).ok
-    assert commands.set_mode(link, "hold").ok
-    armed = commands.arm(link)
+    assert command_client.set_mode(link, "hold").ok
+    armed = command_client.arm(link)
     assert armed.ok, armed.message()
-    assert commands.disarm(link).ok
+    assert command_client.disarm(link).ok
     r = subprocess.run([sys.executable, "-m", "mavreact", "mode", "mission", "--connect", vehicle[1]],
                        capture_output=True, text=True, timeout=60, cwd=REPO)
     assert r.returncode == 0 and "DO_SET_MODE: ACCEPTED" in r.stdout, r.stderr

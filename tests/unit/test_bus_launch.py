@@ -123,7 +123,7 @@ def test_that_a_fleet_gets_one_pinned_process_pair_per_cpu_each_serving_a_block_
 
 
 def test_that_vehicle_groups_are_contiguous_blocks_as_even_as_can_be():
-    from mavreact.vehicle.launcher import vehicle_groups
+    from mavreact.launcher import vehicle_groups
     assert vehicle_groups(8, "1", cpus=2) == [(0, [0, 1, 2, 3]), (1, [4, 5, 6, 7])]
     assert vehicle_groups(5, "1", cpus=2) == [(0, [0, 1, 2]), (1, [3, 4])]
     assert vehicle_groups(3, "max", cpus=4) == [(0, [0]), (1, [1]), (2, [2])]
@@ -132,7 +132,7 @@ def test_that_vehicle_groups_are_contiguous_blocks_as_even_as_can_be():
 
 
 def test_that_a_lone_vehicle_at_max_speed_is_left_unpinned_to_busy_poll_across_cpus():
-    from mavreact.vehicle.launcher import vehicle_cpu
+    from mavreact.launcher import vehicle_cpu
     children = up.plan(_up_args("--vehicles", "1", "--speed", "max", "--no-bus"))
     assert [c for _, _, _, c in children] == [None, None]
     assert vehicle_cpu(0, 1, "1") == 0  # real time: the pair shares a CPU (no cross-core wake-ups)

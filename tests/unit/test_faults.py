@@ -5,7 +5,7 @@ import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
 from mavreact.vehicle.autopilot import MavResult
-from mavreact.vehicle.commands import Command, dispatch
+from mavreact.vehicle.command_dispatch import Command, dispatch
 from mavreact.vehicle.faults import SensorFaults
 from mavreact.vehicle.vehicle import Vehicle
 from sitl.wire import Encoder, HilGps, HilSensor, StateReader

@@ -6,8 +6,8 @@ from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mavlink
 
 from mavreact.errors import UserError
-from mavreact.ground.commands import WORDS as COMMAND_WORDS
-from mavreact.ground.commands import CommandResult, parse_mode
+from mavreact.ground.command_client import WORDS as COMMAND_WORDS
+from mavreact.ground.command_client import CommandResult, parse_mode
 from mavreact.ground.mission_client import WORDS as MISSION_WORDS
 from mavreact.ground.mission_client import MissionResult, describe
 

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from mavreact.ground.commands import CommandResult
+from mavreact.ground.command_client import CommandResult
 from mavreact.ground.mission_client import MissionResult as GroundMissionResult
 from mavreact.mavlink_enums import MavResult, MissionResult
 from mavreact.mission.validate import MissionResult as ValidateMissionResult

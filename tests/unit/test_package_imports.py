@@ -114,21 +114,22 @@ def test_that_the_check_sees_a_cycle(tmp_path):
     assert cycles({"a": {"b"}, "b": set()}) == []
 
 
-SHARED = {"mavreact", "mavreact.contract", "mavreact.errors", "mavreact.processes", "mavreact.atomic_file",
-          "mavreact.mavlink_enums", "mavreact.signing", "mavreact.controller_option", "mavreact.cli"}
+SHARED = {"mavreact", "contract", "errors", "processes", "atomic_file", "mavlink_enums", "signing", "controller_option"}
 PACKAGES = sorted(p.parent.name for p in (REPO / "mavreact").glob("*/__init__.py"))
+TOP_MODULES = sorted(p.stem for p in (REPO / "mavreact").glob("*.py") if p.stem != "__init__")
 
 
 def declared_imports(package: str) -> set[str]:
     """The packages named (``mavreact.X``) in the "May import:" paragraph of a package's docstring."""
     doc = ast.get_docstring(ast.parse((REPO / "mavreact" / package / "__init__.py").read_text(encoding="utf-8"))) or ""
     paragraph = doc.partition("May import:")[2].split("\n\n")[0]
-    return set(re.findall(r"mavreact\.(\w+)", paragraph)) & set(PACKAGES)
+    return set(re.findall(r"mavreact\.(\w+)", paragraph)) & set(PACKAGES + TOP_MODULES)
 
 
 def package_of(module: str) -> str:
+    """``mavreact.vehicle.codec`` -> ``vehicle``, ``mavreact.launcher`` -> ``launcher``."""
     parts = module.split(".")
-    return parts[1] if len(parts) > 2 or (len(parts) == 2 and parts[1] in PACKAGES) else module
+    return parts[1] if len(parts) > 1 else module
 
 
 @pytest.mark.parametrize("package", PACKAGES)
@@ -143,4 +144,4 @@ def test_that_a_package_imports_only_what_its_note_allows(package):
 
 
 def test_that_the_note_is_read():
-    assert declared_imports("control") == set() and "control" in declared_imports("mission")
+    assert declared_imports("control") - SHARED == set() and "control" in declared_imports("mission")

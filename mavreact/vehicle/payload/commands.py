@@ -1,7 +1,7 @@
 """The payload's MAV_CMDs: one handler each, for COMMAND_LONG / COMMAND_INT from any ground
 station and for the DO_ items of a flying mission alike (``TABLE`` joins the vehicle's command
 table). A handler is ``handler(vehicle, cmd, link) -> (MavResult, reason)``, as in
-``mavreact.vehicle.commands``; ``cmd.params`` are param1..7 (COMMAND_INT / mission items:
+``mavreact.vehicle.command_dispatch``; ``cmd.params`` are param1..7 (COMMAND_INT / mission items:
 param5/6 latitude/longitude in degrees).
 """
 from __future__ import annotations

@@ -14,13 +14,13 @@ from __future__ import annotations
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from . import commands as cmds
+from . import command_dispatch as cmds
 from . import follow, manual, setpoint_messages, sim_watch
 from .autopilot import MavResult
 from .modes import FlightMode, decode_custom_mode, mode_from_px4
 from .params import SetResult, decode_param_id, decode_wire_value, encode_wire_value, param_id_bytes
-from .payload.ground import COMPONENTS as PAYLOAD_COMPONENTS
-from .payload.ground import HANDLERS as PAYLOAD_HANDLERS
+from .payload.gcs_handlers import COMPONENTS as PAYLOAD_COMPONENTS
+from .payload.gcs_handlers import HANDLERS as PAYLOAD_HANDLERS
 
 MAV_COMP_ID_AUTOPILOT1 = 1
 
