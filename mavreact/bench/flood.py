@@ -113,7 +113,7 @@ class Gcs:
 
 
 def fly_flooded(mission: str, rate: float, big_rate: float, limit_s: float, dl_loss_s: float, tmp: Path) -> dict:
-    from mavreact.ground import commands as gc
+    from mavreact.ground import command_client as gc
     from mavreact.ground import mission_client
     from mavreact.ground.connection import connect
     from mavreact.mission.files import load_mission
