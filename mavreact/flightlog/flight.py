@@ -217,7 +217,7 @@ def mission_path_ned(mission_path: Path, home_hint: tuple[float, float, float] |
                 continue
         points.append(p)
         if item.command == NAV_SPLINE_WAYPOINT:  # the curve the vehicle flies, not the straight leg
-            following = spline.next_position_item(mission.items, item.seq, geo.has_horizontal)
+            following = commands.next_position_item(mission.items, item.seq, geo.has_horizontal)
             try:
                 p2 = point_of(following, p) if spline.flown_through(item, following) else None
             except ValueError:

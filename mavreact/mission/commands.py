@@ -29,6 +29,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from . import checks as ck
 from . import flight
+from .items import MissionItem
 
 
 class Kind(enum.Enum):
@@ -105,6 +106,15 @@ def _add(command: int, kind: Kind, support: Support, **kw) -> None:
 
 def get(command: int) -> CommandSpec | None:
     return TABLE.get(int(command))
+
+
+def next_position_item(items, seq: int, has_horizontal) -> MissionItem | None:
+    """The next navigation item after ``seq``, when it flies to a point (None: there is none)."""
+    for item in items[seq + 1:]:
+        spec = get(item.command)
+        if spec is not None and spec.kind is Kind.NAV:
+            return item if has_horizontal(item) else None
+    return None
 
 
 def refusal(command: int) -> str:

@@ -29,10 +29,10 @@ from mavreact.control.law import Reference
 from sitl.geodesy import Home
 
 from . import commands, geo
+from .commands import next_position_item
 from .gates import Gate, Gates
 from .items import FRAME_GLOBAL, NAV_WAYPOINT, MissionItem
 from .limits import Limits
-from .spline import next_position_item
 from .stages import ZERO, Descend
 from .validate import flight_problem
 

@@ -5,12 +5,12 @@ A spline item is a quintic Hermite leg (``stages.SplineLeg``) from where the tra
 (moving as it does) to the item's point. It is flown through, at the cruise speed along the
 Catmull-Rom tangent (from the leg's start towards the following point), when the next item
 with a position is a spline item too and this one holds for no time; otherwise it ends at rest.
+That next item is ``commands.next_position_item`` (a question of the command table).
 """
 from __future__ import annotations
 
 import math
 
-from . import commands
 from .items import NAV_SPLINE_WAYPOINT, MissionItem
 from .limits import Limits
 from .stages import SplineLeg
@@ -18,15 +18,6 @@ from .stages import SplineLeg
 Vec3 = tuple[float, float, float]
 ZERO: Vec3 = (0.0, 0.0, 0.0)
 SAMPLES_PER_LEG = 60  # points drawn along each leg
-
-
-def next_position_item(items, seq: int, has_horizontal) -> MissionItem | None:
-    """The next navigation item after ``seq``, when it flies to a point (None: there is none)."""
-    for item in items[seq + 1:]:
-        spec = commands.get(item.command)
-        if spec is not None and spec.kind is commands.Kind.NAV:
-            return item if has_horizontal(item) else None
-    return None
 
 
 def flown_through(item: MissionItem, following: MissionItem | None) -> bool:
