@@ -92,6 +92,20 @@ class EkfEstimator:
         self._m_per_deg = metres_per_degree(origin.lat_deg)
         self.innovations = {"vel": (0.0, 0.0, 0.0), "pos": (0.0, 0.0, 0.0), "baro": 0.0, "heading": 0.0}
         self.gps_fixes = 0
+        self.in_air = None  # in_air.InAirStart: start from the first samples, the vehicle flies
+        self.started_in_air = False
+
+    def start_in_air(self, after_s: float, window_s: float) -> None:
+        """The vehicle is flying (a restarted controller's storage says so): start from the first
+        samples stamped within ``window_s`` of sim time after ``after_s`` (``in_air``)."""
+        from .in_air import InAirStart
+        if self.ekf is None:
+            self.in_air = InAirStart(int(after_s * 1e6), int(window_s * 1e6))
+
+    @property
+    def in_air_pending(self) -> bool:
+        """Waiting for the first samples of an in-air start (the vehicle holds hover thrust)."""
+        return self.ekf is None and self.in_air is not None
 
     # ----------------------------------------------------------------- inputs
     def on_hil_sensor(self, msg) -> None:
@@ -110,7 +124,10 @@ class EkfEstimator:
                 prev, ekf, h = None, None, self.health
             self._stamp(h, t, fields)
             if ekf is None:
-                self._aligning(msg, fields)
+                if self.in_air is not None:
+                    self._in_air_sample(msg, fields)
+                else:
+                    self._aligning(msg, fields)
                 return
             if prev is None or t <= prev or fields & (HIL_GYRO | HIL_ACCEL) != HIL_GYRO | HIL_ACCEL:
                 self._last_imu_us = t
@@ -180,6 +197,9 @@ class EkfEstimator:
             self._gps_good_since_us = t
         h.gps_checks_passed = t - self._gps_good_since_us >= GPS_HEALTHY_US
         ekf = self.ekf
+        if ekf is None and self.in_air is not None:
+            self._in_air_fix(msg, eph, epv)
+            return
         if ekf is None and self._last_gps_ne is not None:
             return  # aligning: one fix is enough to start from
         lat, lon, alt = msg.lat * 1e-7, msg.lon * 1e-7, msg.alt * 1e-3
@@ -315,6 +335,52 @@ class EkfEstimator:
         self._next_aux_us = window[-1][0]
         self.health.aligned_us = window[-1][0]
         self.health.tilt_aligned = self.health.yaw_aligned = True
+
+    # ----------------------------------------------------------------- in-air start (in_air)
+    def _in_air_sample(self, msg, fields: int) -> None:
+        start = self.in_air
+        if not start.applies(msg.time_usec):
+            self.in_air = None  # another simulation: align on the ground
+            return
+        if fields & (HIL_ACCEL | HIL_GYRO | HIL_MAG) != HIL_ACCEL | HIL_GYRO | HIL_MAG or not fields & HIL_BARO:
+            return
+        start.add(msg.time_usec, (msg.xacc, msg.yacc, msg.zacc), (msg.xgyro, msg.ygyro, msg.zgyro),
+                  (msg.xmag, msg.ymag, msg.zmag), msg.pressure_alt)
+        self._in_air_try()
+
+    def _in_air_fix(self, msg, eph: float, epv: float) -> None:
+        t = msg.time_usec
+        if self._gps_good_since_us is not None:  # the flight was on GPS: a good fix is used at once
+            self._gps_good_since_us = min(self._gps_good_since_us, t - GPS_HEALTHY_US)
+            self.health.gps_checks_passed = True
+        pos = self.frame.to_ned(msg.lat * 1e-7, msg.lon * 1e-7, msg.alt * 1e-3)
+        self.in_air.fix = (t, pos, (msg.vn * 0.01, msg.ve * 0.01, msg.vd * 0.01), eph, epv)
+        self._in_air_try()
+
+    def _in_air_try(self) -> None:
+        from .in_air import initial_state
+        start = self.in_air
+        if not start.ready():
+            return
+        cfg = self.cfg
+        sample = start.sample
+        pos, vel, q, p0, mag = initial_state(sample, start.fix, self.origin.alt_m, cfg)
+        self.ekf = ErrorStateEkf(pos, vel, q, NoiseModel(cfg.gyro_noise, cfg.accel_noise, cfg.gyro_bias_noise,
+                                                         cfg.accel_bias_noise), p0, self.use_bias_states)
+        t = sample[0]
+        self._baro_ref_m = self.origin.alt_m  # baro height = -p_d, as after a ground alignment
+        self._mag_ned = _body_to_ned(q, mag)
+        self._last_imu_us = self._next_aux_us = t
+        self._gps_started = True  # the position is the fix already
+        self._last_gps_ne = (pos[0], pos[1])
+        h = self.health
+        h.aligned_us = t
+        h.tilt_aligned = h.yaw_aligned = True
+        h.gps_fusing = True
+        h.last_aiding_us = self._last_gps_fused_us = start.fix[0]
+        h.last_gps_fix_us = start.fix[0]
+        self.in_air = None
+        self.started_in_air = True
 
     # ----------------------------------------------------------------- output
     def update(self, msg, odometry=None) -> VehicleState | None:

@@ -5,6 +5,14 @@ take a flight back after an in-air restart.
 store's own checks), the current item is set, and the signing clock and replay table are
 restored: the clock at least the last stored timestamp plus the wall time since, and every
 stream's last timestamp, so a signed frame captured before the restart is a replay after it.
+The telemetry peers each UDP link had admitted come back too, each with the age it had (so a
+peer not heard for ``PEER_TTL_S`` is gone, as it would be without the restart): a ground
+station hears the restart's STATUSTEXT without sending a HEARTBEAT first. A stored peer was
+admitted by the vehicle's own rule (a HEARTBEAT, with signing on a validly signed frame), and
+being a peer only receives telemetry: with signing on its writes are still checked frame by
+frame. Storage written by a version without peers restores none.
+If the vehicle was armed and in the air, an EKF is told so: it starts from its first samples
+(``mavreact.estimation.in_air``) rather than wait for rest with the motors off.
 
 **On change** (``Persistence.tick``, every 20 ms timer tick, and ``signed_write`` at once after a
 signed write was accepted): ``state.json`` when home, the current item, the mode, armed / in
@@ -62,6 +70,9 @@ class Persistence:
         if v.mission is not None:
             v.mission._on_new_mission()  # the service sees the loaded mission (state, current item)
         self.stored = self.restored = stored = st.load_state()
+        start_in_air = getattr(v.estimator, "start_in_air", None)
+        if stored is not None and stored.armed and stored.in_air and start_in_air is not None:
+            start_in_air(stored.t_s, RESUME_WINDOW_S)  # the EKF starts from its first samples (estimation.in_air)
         if stored is not None:
             if v.mission is not None and 0 <= stored.current_seq < v.mission.store.count:
                 v.mission.start_from(stored.current_seq)
@@ -74,6 +85,7 @@ class Persistence:
                     signing = getattr(lk.encoder, "signing", None)
                     if signing is not None and signing.sign_outgoing:
                         signing.timestamp = max(signing.timestamp, latest)
+            restore_peers(v.links, stored.peers)
         self._generations = self._store_generations()
         return st.problems + (["restored " + ", ".join(notes)] if notes else [])
 
@@ -131,7 +143,7 @@ class Persistence:
         home = ap.home_ned_m
         return StoredState(tuple(home) if home is not None else None,
                            v.mission.current_seq if v.mission is not None else 0, ap.mode.name, ap.armed,
-                           ap.in_air, ap.t_s, latest, streams, time.time())
+                           ap.in_air, ap.t_s, latest, streams, time.time(), peers_snapshot(v.links))
 
     def tick(self, wall_s: float) -> None:
         if not self.v._ever_state:
@@ -157,7 +169,8 @@ class Persistence:
             base = self.stored or StoredState()
             state = self.snapshot()
             merged = dataclasses.replace(base, signing_latest=state.signing_latest,
-                                         signing_streams=state.signing_streams, wall_s=state.wall_s)
+                                         signing_streams=state.signing_streams, wall_s=state.wall_s,
+                                         peers=state.peers)
             if self._ok(self.storage.save_state(merged)):
                 self.stored = merged
 
@@ -176,3 +189,35 @@ class Persistence:
             self.v.statustext(f"storage {self.storage.dir}: cannot write (disk full or read-only); "
                               "flying on without saving", 3)
         return written
+
+
+def peers_snapshot(links, wall_s: float | None = None) -> tuple:
+    """The admitted telemetry peers of every link that keeps them, as ``StoredState.peers``."""
+    wall = time.time() if wall_s is None else wall_s
+    out = []
+    for lk in links:
+        peers = getattr(lk, "peers", None)
+        if not peers:
+            continue
+        now = lk.clock()
+        out += [(lk.name, host, port, wall - (now - t)) for (host, port), t in peers.items()]
+    return tuple(out)
+
+
+def restore_peers(links, stored_peers, wall_s: float | None = None) -> int:
+    """Admit the stored peers again on the link of the same name, each with the age it had
+    (a peer older than ``PEER_TTL_S`` is not restored); returns how many came back."""
+    from .links import MAX_PEERS, PEER_TTL_S
+    wall = time.time() if wall_s is None else wall_s
+    by_name = {lk.name: lk for lk in links if getattr(lk, "peers", None) is not None}
+    restored = 0
+    for name, host, port, heard in sorted(stored_peers, key=lambda p: p[3]):
+        lk = by_name.get(name)
+        age = wall - heard
+        if lk is None or not 0.0 <= age <= PEER_TTL_S or not 0 < port < 65536:
+            continue
+        if (host, port) not in lk.peers and len(lk.peers) >= MAX_PEERS:
+            continue
+        lk.peers[(host, port)] = lk.clock() - age
+        restored += 1
+    return restored

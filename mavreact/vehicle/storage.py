@@ -9,7 +9,8 @@ The directory holds, each file written atomically (a temporary file, ``fsync``, 
   whatever ``MissionStores.items_by_type`` holds), with their MAVLink fields;
 - ``state.json``: home (local NED, m), the current mission item, the flight mode, armed and in
   the air, the sim time, and the MAVLink 2 signing state: the highest timestamp accepted, each
-  stream's last timestamp, and the wall time they were written at.
+  stream's last timestamp, and the wall time they were written at; the telemetry peers each
+  ground link had admitted, with the wall time each was last heard (``Persistence``).
 
 A file that cannot be read (corrupt, from another version) is reported and ignored: the vehicle
 starts with what it has, never with half a file. ``StoredState`` is the pure record.
@@ -51,6 +52,7 @@ class StoredState:
     signing_latest: int = 0  # 10 µs ticks since 2015
     signing_streams: tuple = ()  # ((link_id, sysid, compid, last_ts), ...)
     wall_s: float = 0.0  # time.time() when written
+    peers: tuple = ()  # ((link name, host, port, time.time() last heard), ...): the admitted telemetry peers
 
     def to_json(self) -> dict:
         d = dataclasses.asdict(self)
@@ -64,7 +66,8 @@ class StoredState:
         home = d.get("home_ned_m")
         return cls(tuple(float(x) for x in home) if home is not None else None, int(d["current_seq"]),
                    str(d["mode"]), bool(d["armed"]), bool(d["in_air"]), float(d["t_s"]), int(d["signing_latest"]),
-                   tuple(tuple(int(x) for x in s) for s in d["signing_streams"]), float(d["wall_s"]))
+                   tuple(tuple(int(x) for x in s) for s in d["signing_streams"]), float(d["wall_s"]),
+                   tuple((str(n), str(h), int(p), float(t)) for n, h, p, t in d.get("peers", ())))
 
 
 def write_atomic(path: Path, text: str) -> None:

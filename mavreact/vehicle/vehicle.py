@@ -273,8 +273,12 @@ class Vehicle:
             self.rejected += 1
             self.sim.send_controls(msg.time_usec, self.motors, self.autopilot.armed, self.payload.aux)
             return
-        if state is None:  # the EKF is aligning: motors off
-            self.sim.send_controls(msg.time_usec, ZERO4, False)
+        if state is None:  # the EKF is aligning: motors off (in the air: hover thrust until it starts)
+            if getattr(self.estimator, "in_air_pending", False):
+                from mavreact.estimation.in_air import hover_motors
+                self.sim.send_controls(msg.time_usec, hover_motors(self.params), True)
+            else:
+                self.sim.send_controls(msg.time_usec, ZERO4, False)
             return
         ap = self.autopilot
         why = new_simulation(self._last_state_usec, self._last_pos_ned_m, msg.time_usec, state.pos_ned_m)

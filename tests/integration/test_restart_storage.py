@@ -1,7 +1,10 @@
 """A controller killed (-9) in flight under ``mavreact up`` comes back from its storage: the
 mission resumes at the current item in MISSION mode, with the original home, the parameters
 and the mission as they were, and a signed ARM captured before the restart is refused as a
-replay after it (the signing streams' timestamps are stored)."""
+replay after it (the signing streams' timestamps are stored). It flies on the EKF (``up``'s
+default): the restarted filter starts in the air from its first samples, with no height lost,
+and the ground station, silent since the kill, hears the restart's STATUSTEXT (the admitted
+telemetry peers are stored)."""
 from __future__ import annotations
 
 import os
@@ -28,9 +31,7 @@ def test_that_a_controller_killed_in_flight_takes_its_flight_back_and_refuses_a_
     i = allocate_instance(1)
     key_file = tmp_path / "key.txt"
     key_file.write_text(PASSPHRASE + "\n")
-    # on the simulator's truth: on the EKF a restarted controller aligns first, motors off (see the README)
     up = processes.mavreact("up", "--speed", "2", "--instance", str(i), "--gcs-port", str(free_udp_port()),
-                            "--estimator", "truth", "--sensors", "ideal",
                             "--log-dir", str(tmp_path / "logs"), "--no-bus", "--signing-key", str(key_file))
     _wait_log(processes, up, r"Ctrl-C stops everything")
     c = Client(i)
@@ -57,16 +58,22 @@ def test_that_a_controller_killed_in_flight_takes_its_flight_back_and_refuses_a_
         assert c.command(M.MAV_CMD_MISSION_START) == M.MAV_RESULT_ACCEPTED
         home = c.wait_type("HOME_POSITION", 10)
         c.wait_type("MISSION_CURRENT", 60, lambda m: m.seq == 1)  # on its way to item 1 (item 2 still ahead)
-        c.wait_type("ATTITUDE", 5)
+        height_m = -c.wait_type("LOCAL_POSITION_NED", 5).z
         time.sleep(0.2)  # the storage's writer has it on disk (it writes within milliseconds of a change)
 
         pid = _pids(processes.log(up))[f"controller {i}"]
+        c.drain()
         start = len(c.log)
+        c._next_hb = float("inf")  # the ground station stays silent: no HEARTBEAT admits it again
         os.kill(pid, signal.SIGKILL)
         _wait_log(processes, up, rf"restarting controller {i}")
-        log = next((tmp_path / "logs").glob(f"controller-{i}*.log"))
-        c.since(start, "HEARTBEAT", 30, lambda m: "restarted in the air" in log.read_text())
-        assert "restarted in the air: resuming the mission at item 1" in log.read_text()
+        text = c.since(start, "STATUSTEXT", 30, lambda m: "restarted in the air" in m.text)
+        rest = c.since(start, "STATUSTEXT", 5, lambda m: m.id == text.id and m.chunk_seq == 1)  # 50 chars a frame
+        assert text.text + rest.text == "restarted in the air: resuming the mission at item 1"
+        c._next_hb = 0.0
+        after = [m.z for m in c.log[start:] if m.get_type() == "LOCAL_POSITION_NED"]
+        after += [c.wait_type("LOCAL_POSITION_NED", 5).z for _ in range(10)]
+        assert max(after) < -(height_m - 0.5)  # the in-air start holds the height (the EKF's, within ~0.1 m of truth)
         beat = c.wait_type("HEARTBEAT", 5, lambda m: m.get_srcComponent() == 1 and mavutil.mode_string_v10(m) == "MISSION")
         assert beat.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED
         assert c.wait_type("MISSION_CURRENT", 5).seq in (1, 2)

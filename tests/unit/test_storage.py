@@ -70,3 +70,34 @@ def test_that_an_unusable_directory_is_one_user_error(tmp_path):
     blocker.write_text("x")
     with pytest.raises(UserError, match="--storage"):
         VehicleStorage(blocker / "sub")
+
+
+def test_that_the_admitted_telemetry_peers_come_back_with_their_age_after_a_restart():
+    """A restarted controller sends telemetry at once to the peers its links had admitted (so a
+    ground station hears the restart's STATUSTEXT), each keeping the age it had: one not heard
+    for PEER_TTL_S is not restored, a foreign link name is ignored."""
+    from mavreact.vehicle.links import PEER_TTL_S, UdpLink
+    from mavreact.vehicle.persistence import peers_snapshot, restore_peers
+    clock = [100.0]
+    before = UdpLink("gcs", 1, ("127.0.0.1", 0), None, clock=lambda: clock[0])
+    after = UdpLink("gcs", 1, ("127.0.0.1", 0), None, clock=lambda: 5.0)  # a new process: a new clock
+    try:
+        before.admit(("127.0.0.1", 14550))
+        clock[0] = 100.0 + PEER_TTL_S - 0.5
+        before.admit(("127.0.0.1", 14551))
+        stored = peers_snapshot([before], wall_s=1000.0)
+        state = StoredState(peers=stored)
+        assert StoredState.from_json(json.loads(json.dumps(state.to_json()))) == state  # through state.json
+        assert restore_peers([after], stored + (("api", "127.0.0.1", 9, 999.0),), wall_s=1001.0) == 1
+        assert list(after.peers) == [("127.0.0.1", 14551)]  # the other one was 9.5 + 1 s old: gone
+        assert after.peers[("127.0.0.1", 14551)] == pytest.approx(5.0 - 1.0)  # 1 s old, on the new clock
+        assert after.destinations() == [("127.0.0.1", 14551)]
+    finally:
+        before.close()
+        after.close()
+
+
+def test_that_state_written_without_peers_still_reads():
+    d = StoredState().to_json()
+    del d["peers"]
+    assert StoredState.from_json(d).peers == ()
