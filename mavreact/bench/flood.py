@@ -12,6 +12,11 @@ Reports:
 - ``mission_completed`` (the last item reached, landed and disarmed where the mission lands)
   and ``failsafe`` (any data-link loss or failsafe STATUSTEXT);
 - the flooder's achieved rates and the vehicle's own counts (``RX_BAD``, ``RX_DROP``).
+
+``--compare`` flies the mission three times in one run, side by side: flooded, then unflooded
+beside a CPU hog (``mavreact.bench.hog``) burning what the flooder burnt, then unflooded alone.
+The flooder shares this 2-core machine with the vehicle, so the hog run tells plain contention
+for a core from the flood's own cost in the controller (reading, parsing, waking).
 """
 from __future__ import annotations
 
@@ -43,6 +48,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--limit-s", type=float, default=150.0, help="give up after this many wall seconds (default 150)")
     parser.add_argument("--dl-loss-s", type=float, default=3.0,
                         help="COM_DL_LOSS_T for the flight, s (default 3: three missed GCS heartbeats fire it)")
+    parser.add_argument("--compare", action="store_true",
+                        help="fly three times side by side: flooded, unflooded beside a CPU hog of the flooder's "
+                             "measured cost, and unflooded alone")
 
 
 def _spawn(argv: list[str], log: Path) -> subprocess.Popen:
@@ -114,7 +122,22 @@ class Gcs:
     lands = True
 
 
-def fly_flooded(mission: str, rate: float, big_rate: float, limit_s: float, dl_loss_s: float, tmp: Path) -> dict:
+def _load_process(load: str, ports: list[int], rate: float, big_rate: float, hog_pct: float,
+                  limit_s: float) -> subprocess.Popen | None:
+    """The flooder (``load`` "flood"), the CPU hog ("hog") or nothing ("none")."""
+    if load == "flood":
+        argv = ["-m", "mavreact.bench.flooder", *[a for p in ports for a in ("--port", str(p))],
+                "--rate", str(rate), "--big-rate", str(big_rate), "--seconds", str(limit_s)]
+    elif load == "hog":
+        argv = ["-m", "mavreact.bench.hog", "--percent", str(hog_pct), "--seconds", str(limit_s)]
+    else:
+        return None
+    return subprocess.Popen([sys.executable, *argv], stdout=subprocess.PIPE, cwd=REPO, start_new_session=True,
+                            env=dict(os.environ, PYTHONPATH=str(REPO)))
+
+
+def fly_flooded(mission: str, rate: float, big_rate: float, limit_s: float, dl_loss_s: float, tmp: Path,
+                load: str = "flood", hog_pct: float = 0.0) -> dict:
     from mavreact.ground import commands as gc
     from mavreact.ground import mission_client
     from mavreact.ground.connection import connect
@@ -152,22 +175,21 @@ def fly_flooded(mission: str, rate: float, big_rate: float, limit_s: float, dl_l
         gcs.pump(1.0)
         ctl_pid = procs[1].pid
         cpu0 = {"controller": cpu_s(ctl_pid), "sitl": cpu_s(procs[0].pid)}
-        flooder = subprocess.Popen([sys.executable, "-m", "mavreact.bench.flooder", "--port", str(gcs_port),
-                                    "--port", str(api_port), "--rate", str(rate), "--big-rate", str(big_rate),
-                                    "--seconds", str(limit_s)], stdout=subprocess.PIPE, cwd=REPO,
-                                   start_new_session=True, env=dict(os.environ, PYTHONPATH=str(REPO)))
+        flooder = _load_process(load, [gcs_port, api_port], rate, big_rate, hog_pct, limit_s)
         gcs.pump(0.5)
         start = time.monotonic()
         sim0 = gcs.sim_ms
-        while time.monotonic() - start < limit_s and not gcs.done and flooder.poll() is None:
+        while time.monotonic() - start < limit_s and not gcs.done and (flooder is None or flooder.poll() is None):
             gcs.pump(0.5)
         end = time.monotonic()
         sim1 = gcs.sim_ms
-        cpu = {"controller": cpu_s(ctl_pid) - cpu0["controller"], "sitl": cpu_s(procs[0].pid) - cpu0["sitl"],
-               "flooder": cpu_s(flooder.pid)}
-        flooder.send_signal(signal.SIGTERM)
-        report, _ = flooder.communicate(timeout=10)
-        flood = json.loads(report.decode().strip().splitlines()[-1]) if report.strip() else {}
+        cpu = {"controller": cpu_s(ctl_pid) - cpu0["controller"], "sitl": cpu_s(procs[0].pid) - cpu0["sitl"]}
+        flood = {}
+        if flooder is not None:
+            cpu[load if load == "hog" else "flooder"] = cpu_s(flooder.pid)
+            flooder.send_signal(signal.SIGTERM)
+            report, _ = flooder.communicate(timeout=10)
+            flood = json.loads(report.decode().strip().splitlines()[-1]) if report.strip() else {}
         gcs.pump(1.5)  # the counters after the flood
         named = dict(gcs.named)
     finally:
@@ -191,11 +213,11 @@ def fly_flooded(mission: str, rate: float, big_rate: float, limit_s: float, dl_l
     if sim0 and sim1 and sim1[0] > sim0[0]:
         ratio = (sim1[1] - sim0[1]) / 1000.0 / (sim1[0] - sim0[0])
     wall = end - start
-    return {"flooded_s": round(wall, 1), "sim_wall_ratio": None if ratio is None else round(ratio, 4),
+    return {"load": load, "flooded_s": round(wall, 1), "sim_wall_ratio": None if ratio is None else round(ratio, 4),
             "late_fraction": round(late, 5), "step_gap_ms": gap_ms, "mission_completed": gcs.done, "failsafe": gcs.failsafe[:3],
             "mission_items": len(items), "items_reached": len(gcs.reached),
             "vehicle_rx_bad_total": named.get("RX_BAD"), "vehicle_rx_dropped_total": named.get("RX_DROP"),
-            "flooder": flood,
+            "flooder" if load != "hog" else "hog": flood,
             "cpu_pct": {k: round(100.0 * v / wall, 1) for k, v in cpu.items()},
             "goals": {"sim_wall_ratio": ">= 0.99", "late_fraction": "< 0.01", "mission_completed": True,
                       "failsafe": []}}
@@ -207,7 +229,24 @@ def run(args) -> dict:
         raise UserError(f"--mission {args.mission}: no such file")
     if not (args.rate >= 0 and args.big_rate >= 0 and 0 < args.limit_s <= 900 and args.dl_loss_s > 0):
         raise UserError("--rate and --big-rate must be >= 0, --limit-s in (0, 900], --dl-loss-s > 0")
+    machine = f"{os.cpu_count()} CPUs, Python {sys.version.split()[0]}"
+    fly = (args.mission, args.rate, args.big_rate, args.limit_s, args.dl_loss_s)
     with tempfile.TemporaryDirectory(prefix="mavreact-flood-") as tmp:
-        result = fly_flooded(args.mission, args.rate, args.big_rate, args.limit_s, args.dl_loss_s, Path(tmp))
-    result["machine"] = f"{os.cpu_count()} CPUs, Python {sys.version.split()[0]}"
-    return result
+        result = fly_flooded(*fly, _run_dir(tmp, "flood"))
+        if not args.compare:
+            result["machine"] = machine
+            return result
+        hog_pct = min(100.0, result["cpu_pct"].get("flooder", 0.0))
+        hogged = fly_flooded(*fly, _run_dir(tmp, "hog"), "hog", hog_pct)
+        alone = fly_flooded(*fly, _run_dir(tmp, "none"), "none")
+    keys = ("sim_wall_ratio", "late_fraction", "step_gap_ms", "mission_completed", "failsafe", "cpu_pct")
+    return {"flooded": result, "hog": hogged, "unflooded": alone,
+            "side_by_side": {name: {k: r[k] for k in keys} for name, r in
+                             (("flooded", result), ("hog", hogged), ("unflooded", alone))},
+            "machine": machine}
+
+
+def _run_dir(tmp: str, name: str) -> Path:
+    path = Path(tmp) / name
+    path.mkdir()
+    return path
