@@ -70,13 +70,11 @@ def _choice(value: str, option: str, choices: tuple) -> str:
 def parse_roa_args(args) -> dict:
     """Validate the ``analyze roa`` options into keyword arguments (raises UserError)."""
     from mavreact.analysis.batch import default_workers
-
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise UserError(f"--out {args.out!r} exists and is not a directory")
     from mavreact.controller_option import controller_name
+    from mavreact.out_dir import writable_dir
+
     chosen = controller_name(args)
-    return {
+    kwargs = {
         "controller": "reactive" if chosen is None else chosen.value,
         "samples": _int(args.samples, "--samples", 1),
         "thrust_law": _choice(args.thrust_law, "--thrust-law", THRUST_LAWS),
@@ -88,8 +86,9 @@ def parse_roa_args(args) -> dict:
         "duration_s": _float(args.duration, "--duration", 0.0),
         "max_rate_rad_s": _float(args.max_rate, "--max-rate", 0.0, strict=False),
         "workers": default_workers() if args.workers is None else _int(args.workers, "--workers", 1),
-        "out": out,
     }
+    kwargs["out"] = writable_dir(args.out, "--out")  # the options are good: now, before minutes of simulations
+    return kwargs
 
 
 def analyze_roa(samples: int, thrust_law: str, saturation: str, actuators: str, max_thrust_ratio,

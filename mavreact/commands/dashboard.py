@@ -1,6 +1,8 @@
 """``mavreact dashboard [--connect URL ... | --zenoh [ENDPOINT]] [--sysid N] [--tlog FILE] [--duration S]``."""
 from __future__ import annotations
 
+import os
+
 from mavreact.contract import DEFAULT_GCS_URL, GCS_COMPID, GCS_PEER_PORT, GCS_SYSID
 
 DEFAULT_URL = DEFAULT_GCS_URL
@@ -56,6 +58,8 @@ def run(args) -> int:
     tlog = None
     if args.tlog:
         from mavreact.flightlog.tlog import TlogWriter
+        from mavreact.out_dir import writable_dir
+        writable_dir(os.path.dirname(args.tlog) or ".", "--tlog")
         try:
             tlog = TlogWriter(args.tlog)
         except OSError as exc:

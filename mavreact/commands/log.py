@@ -73,6 +73,9 @@ def run_download(args) -> int:
     out_arg = Path(args.out) if args.out else None
     if out_arg is not None and not out_arg.is_dir() and not out_arg.parent.is_dir():
         raise UserError(f"log download: {out_arg.parent} is not a directory")
+    from mavreact.out_dir import probe_writable
+    probe_writable(out_arg if out_arg is not None and out_arg.is_dir() else  # before anything is downloaded
+                   (out_arg.parent if out_arg is not None else Path(".")), "log download: OUT")
     conn = connect_from_args(args)
     try:
         entries = _entries(conn, args.ftp)
@@ -95,6 +98,8 @@ def run_download(args) -> int:
                 n = FtpClient(conn).download(path, out, progress)
             else:
                 n = download_log(conn, LogEntry(i, t, size), out, progress)
+        except OSError as exc:  # a full disk or a directory gone read-only: nothing half-written (_write_whole)
+            raise UserError(f"log download: {out}: cannot write the log ({exc.strerror})") from None
         finally:
             if progress is not None:
                 progress.done()

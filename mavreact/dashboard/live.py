@@ -85,12 +85,14 @@ class LiveDashboard:
             self._leave_cbreak()
 
     def run(self, duration_s: float | None = None) -> int:
-        """Until ``q``, Ctrl-C, SIGTERM or ``duration_s`` wall seconds; returns 0."""
+        """Until ``q``, Ctrl-C, SIGTERM or ``duration_s`` wall seconds; returns 0, or 1 when a
+        ``duration_s`` run with a sysid filter never heard its vehicle but heard others (a wrong
+        ``--sysid``: said in one line on stderr)."""
         self._old_sigterm = signal.signal(signal.SIGTERM, self._on_sigterm) if _main_thread() else None
         end = None if duration_s is None else self.clock() + duration_s
         try:
             with self:
-                while not self.quit and (end is None or self.clock() < end):
+                while not self.quit and (end is None or self.clock() < end) and not self._tlog_failed():
                     self.step(self.period_s)
         except KeyboardInterrupt:
             pass
@@ -99,7 +101,21 @@ class LiveDashboard:
                 signal.signal(signal.SIGTERM, self._old_sigterm)
             if self.tlog is not None:
                 self.tlog.flush()
+        if self._tlog_failed():
+            err = self.tlog.error
+            print(f"mavreact dashboard: error: --tlog {self.tlog.path}: cannot write ({err.strerror or err}); "
+                  f"the {self.tlog.records} frames before are kept", file=sys.stderr)
+            return 1
+        t = self.tracker
+        if duration_s is not None and not t.sysids and t.ignored:
+            print(f"mavreact dashboard: error: no heartbeat from sysid {', '.join(map(str, t.wanted))} "
+                  f"within {duration_s:g} s (heard sysid {', '.join(map(str, sorted(t.ignored)))}); check --sysid",
+                  file=sys.stderr)
+            return 1
         return 0
+
+    def _tlog_failed(self) -> bool:
+        return self.tlog is not None and getattr(self.tlog, "error", None) is not None
 
     def _on_sigterm(self, signum: int, frame: Any) -> None:
         self.quit = True
@@ -135,7 +151,8 @@ class LiveDashboard:
         if self._live is not None:
             snapshot = self.tracker.snapshot(now)
             width, height = self._console.size
-            self._live.update(render_dashboard(snapshot, width, height, self.selected), refresh=True)
+            self._live.update(render_dashboard(snapshot, width, height, self.selected, self.tracker.waiting_text()),
+                              refresh=True)
             self.frames_drawn += 1
         elif not self.interactive and now >= self._next_plain:
             snapshot = self.tracker.snapshot(now)
@@ -143,7 +160,7 @@ class LiveDashboard:
             for v in snapshot.vehicles:
                 print(plain_line(v), file=self.out)
             if not snapshot.vehicles:
-                print("waiting for a vehicle heartbeat ...", file=self.out)
+                print(self.tracker.waiting_text(), file=self.out)
             self.out.flush()
             self.frames_drawn += 1
 

@@ -102,6 +102,7 @@ class TelemetryTracker:
         self._only = frozenset(sysids) if sysids is not None else None
         self._own = own_sysid
         self._vehicles: dict[int, _Vehicle] = {}
+        self.ignored: set[int] = set()  # vehicles heard but left out by ``sysids`` (a wrong --sysid?)
         self._handlers = {
             "HEARTBEAT": self._heartbeat,
             "ATTITUDE": self._attitude,
@@ -123,7 +124,11 @@ class TelemetryTracker:
     def feed(self, msg: Any, wall_s: float) -> None:
         """Take one pymavlink message received at wall time ``wall_s`` (s)."""
         sysid = msg.get_srcSystem()
-        if sysid == self._own or sysid == 0 or (self._only is not None and sysid not in self._only):
+        if sysid == self._own or sysid == 0:
+            return
+        if self._only is not None and sysid not in self._only:
+            if msg.get_type() == "HEARTBEAT" and is_vehicle_heartbeat(msg):
+                self.ignored.add(sysid)
             return
         mtype = msg.get_type()
         if mtype == "BAD_DATA":
@@ -168,6 +173,21 @@ class TelemetryTracker:
     @property
     def sysids(self) -> list[int]:
         return sorted(self._vehicles)
+
+    @property
+    def wanted(self) -> tuple[int, ...]:
+        """The sysids the view is limited to (empty: all)."""
+        return tuple(sorted(self._only or ()))
+
+    def waiting_text(self) -> str:
+        """What the view says while no vehicle it shows has been heard."""
+        if self._only is None:
+            return "waiting for a vehicle heartbeat ..."
+        want = ", ".join(map(str, sorted(self._only)))
+        if self.ignored:
+            return (f"waiting for sysid {want} (heard sysid {', '.join(map(str, sorted(self.ignored)))}: "
+                    "check --sysid) ...")
+        return f"waiting for a heartbeat from sysid {want} ..."
 
     # ---- output ------------------------------------------------------------------------
     def snapshot(self, wall_s: float) -> TelemetrySnapshot:

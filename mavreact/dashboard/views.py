@@ -329,14 +329,14 @@ def fleet_box(snapshot: TelemetrySnapshot, selected: int | None = None, width: i
 
 
 def render_dashboard(snapshot: TelemetrySnapshot, width: int = 80, height: int = 24,
-                     selected: int | None = None) -> Screen:
+                     selected: int | None = None, waiting: str = "waiting for a vehicle heartbeat ...") -> Screen:
     """The whole screen, fitting ``width`` x ``height``: the selected vehicle's detail pane
     (the first vehicle by default), with a fleet pane above it when there are several."""
     vehicles = snapshot.vehicles
     footer = _line(("q", "bold"), " quit", "" if len(vehicles) < 2 else "   tab/1-9 select vehicle")
     footer.truncate(width, overflow="crop")
     if not vehicles:
-        lines = boxed("mavreact dashboard", [_line(("waiting for a vehicle heartbeat ...", "yellow"))], width)
+        lines = boxed("mavreact dashboard", [_line((waiting, "yellow"))], width)
         return _screen((lines + [footer])[-height:])
     chosen = snapshot.vehicle(selected) if selected is not None else None
     chosen = chosen or vehicles[0]

@@ -33,6 +33,8 @@ class TlogWriter:
         self.records = 0
         self.error: OSError | None = None
         self._good_bytes = 0  # bytes of whole records handed to the file
+        self._flushed_bytes = 0  # of which the file had at its last flush
+        self._ends: list[int] = []  # where each record handed over since that flush ends
 
     def write_frame(self, frame: bytes, unix_time_s: float | None = None) -> None:
         """One raw MAVLink frame received or sent at ``unix_time_s`` (default: now)."""
@@ -42,15 +44,16 @@ class TlogWriter:
         record = _STAMP.pack(int(t * 1e6)) + bytes(frame)
         try:
             self._file.write(record)
-            now = time.monotonic()
-            if now - self._last_flush >= FLUSH_EVERY_S:
-                self._file.flush()
-                self._last_flush = now
         except OSError as exc:
             self._fail(exc)
             return
         self._good_bytes += len(record)
+        self._ends.append(self._good_bytes)
         self.records += 1
+        now = time.monotonic()
+        if now - self._last_flush >= FLUSH_EVERY_S:
+            self._last_flush = now
+            self.flush()
 
     def write_message(self, msg: Any, unix_time_s: float | None = None) -> None:
         """A pymavlink message (parsed or just sent): its wire bytes as they were."""
@@ -64,6 +67,9 @@ class TlogWriter:
                 self._file.flush()
             except OSError as exc:
                 self._fail(exc)
+                return
+            self._flushed_bytes = self._good_bytes
+            self._ends.clear()
 
     def close(self) -> None:
         if self._file is not None:
@@ -83,9 +89,13 @@ class TlogWriter:
                 f.close()
             except OSError:
                 pass
-        try:
-            if self.path.stat().st_size > self._good_bytes:
-                os.truncate(self.path, self._good_bytes)
+        try:  # the buffer reached the file only in part: cut at the last record that is whole there
+            size = self.path.stat().st_size
+            cut = max(e for e in (self._flushed_bytes, *self._ends) if e <= size) if size >= self._flushed_bytes \
+                else 0
+            if size > cut:
+                os.truncate(self.path, cut)
+            self.records -= sum(1 for e in self._ends if e > cut)  # the records the file keeps
         except OSError:
             pass
 
@@ -115,6 +125,8 @@ def read_tlog(path: str | Path) -> list[tuple[float, bytes]]:
     while i + 8 < len(data):
         (usec,) = _STAMP.unpack_from(data, i)
         j = i + 8
+        if j + 3 > len(data):
+            break
         magic = data[j]
         if magic == 0xFD:
             length = 12 + data[j + 1] + (13 if data[j + 2] & 0x01 else 0)
@@ -122,6 +134,8 @@ def read_tlog(path: str | Path) -> list[tuple[float, bytes]]:
             length = 8 + data[j + 1]
         else:
             raise ValueError(f"{path}: byte {j}: not a MAVLink frame (0x{magic:02x})")
+        if j + length > len(data):
+            break
         out.append((usec * 1e-6, data[j:j + length]))
         i = j + length
     return out

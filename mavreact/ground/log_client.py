@@ -265,6 +265,7 @@ def _write_whole(out: Path, data: bytes) -> None:
     try:
         with os.fdopen(fd, "wb") as f:
             f.write(data)
+        os.chmod(tmp, 0o644)  # an ordinary file (mkstemp makes it private)
         os.replace(tmp, out)
     except BaseException:
         try:
