@@ -13,7 +13,9 @@ upload it as item 0, where it means "home", not "fly here".
 
 Every item becomes current (``Event.CURRENT``) and then reached (``Event.REACHED``) in order;
 the end of the mission is ``Event.COMPLETE``; a mission that cannot be flown from here (an
-item too far from home: PX4's feasibility check) stops with ``Event.ERROR``.
+item too far from home: PX4's feasibility check) stops with ``Event.ERROR``. With
+``returns_by_mode`` (the vehicle) a NAV_RETURN_TO_LAUNCH item ends the run with
+``Event.RETURN``: the vehicle switches to Return mode there, as PX4 does.
 """
 from __future__ import annotations
 
@@ -27,8 +29,10 @@ from mavreact.control.law import Reference
 from sitl.geodesy import Home
 
 from . import commands, geo
+from .gates import Gate, Gates
 from .items import FRAME_GLOBAL, NAV_WAYPOINT, MissionItem
 from .limits import Limits
+from .spline import next_position_item
 from .stages import ZERO, Descend
 from .validate import flight_problem
 
@@ -47,6 +51,7 @@ class Event(enum.Enum):
     REACHED = "reached"
     COMPLETE = "complete"
     ERROR = "error"
+    RETURN = "return"  # a NAV_RETURN_TO_LAUNCH item: the vehicle switches to Return mode
 
 
 class Progress(NamedTuple):
@@ -60,11 +65,17 @@ class MissionExecutor:
 
     ``command_handler(item)`` gets the DO items the command table hands over; ``terrain`` (an
     object with ``height_amsl_m(lat_deg, lon_deg)``, None: flat at home's altitude) places the
-    items of the terrain frames."""
+    items of the terrain frames. ``returns_by_mode``: a NAV_RETURN_TO_LAUNCH item hands over
+    to the vehicle's Return mode (``Event.RETURN``) instead of flying home itself;
+    ``flying_return``: this run is Return mode's flight along the mission (it passes them)."""
 
     def __init__(self, items, home: Home | None, limits: Limits | None = None, start_seq: int = 0,
                  origin: Home | None = None, command_handler: Callable[[MissionItem], None] | None = None,
-                 terrain=None) -> None:
+                 terrain=None, returns_by_mode: bool = False, flying_return: bool = False) -> None:
+        self.returns_by_mode = returns_by_mode
+        self.flying_return = flying_return
+        self._return_seq: int | None = None
+        self.gates = Gates()  # DO items held by CONDITION_DELAY / CONDITION_DISTANCE
         self.items: tuple[MissionItem, ...] = tuple(items)
         self.home = home
         self.origin = origin  # the local NED origin the state is measured from (None: home)
@@ -92,6 +103,7 @@ class MissionExecutor:
             raise ValueError(f"item {seq} is not in this {len(self.items)}-item mission")
         if reset_jumps:
             self.jumps_left.clear()
+        self.gates.clear()  # the held DO items of the leg left behind are dropped
         self.current_seq = seq
         self.finished = False
         self._started = False
@@ -128,6 +140,7 @@ class MissionExecutor:
                 return self._fail(problem)
             if not self._begin_item(t_s, pos):
                 return None
+        self._run_gates(t_s, pos)
         for _ in range(MAX_INSTANT_ITEMS):
             if not self._stage.done(t_s, pos, vel):
                 break
@@ -137,6 +150,8 @@ class MissionExecutor:
                 self._stage = self._stages.pop(0)(t_s, self._ref_point)
                 continue
             self._emit(Event.REACHED, self.current_seq)
+            self.gates.reached(self.current_seq)
+            self._run_gates(t_s, pos)
             if not self._advance(t_s, self.current_seq + 1, pos):
                 return None
         else:
@@ -170,11 +185,39 @@ class MissionExecutor:
 
     def next_position_item(self, seq: int) -> MissionItem | None:
         """The next item after ``seq`` that flies to a point (None: there is none)."""
-        for item in self.items[seq + 1:]:
-            spec = commands.get(item.command)
-            if spec is not None and spec.kind is commands.Kind.NAV:
-                return item if geo.has_horizontal(item) else None
-        return None
+        return next_position_item(self.items, seq, geo.has_horizontal)
+
+    def defer(self, condition: MissionItem, delay_s: float | None = None, distance_m: float | None = None) -> int:
+        """Hold the deferrable DO items right after ``condition`` behind a gate
+        (``mavreact.mission.gates``); the number of the item the mission goes on with."""
+        seq = condition.seq + 1
+        held = []
+        while seq < len(self.items):
+            spec = commands.get(self.items[seq].command)
+            if spec is None or not spec.deferrable:
+                break
+            held.append(self.items[seq])
+            seq += 1
+        target_ne = target_seq = None
+        if distance_m is not None:
+            nav = self.next_position_item(seq - 1)
+            if nav is not None:
+                here = self._ref_point if self._ref_point is not None else ZERO
+                target_ne, target_seq = self.target(nav, here)[:2], nav.seq
+        self.gates.add(Gate(condition.seq, tuple(held), delay_s, distance_m, target_ne, target_seq))
+        return seq
+
+    def _run_gates(self, t_s: float, pos: Vec3, everything: bool = False) -> None:
+        opened = self.gates.take_all() if everything else self.gates.take_open(t_s, pos)
+        for gate in opened:
+            for item in gate.items:
+                spec = commands.get(item.command)
+                spec.run(self, item)
+                self._emit(Event.REACHED, item.seq)
+
+    def request_return(self, seq: int) -> None:
+        """Item ``seq`` asks for Return mode: the run ends there with ``Event.RETURN``."""
+        self._return_seq = seq
 
     def hand_over(self, item: MissionItem) -> None:
         if self.command_handler is not None:
@@ -208,6 +251,7 @@ class MissionExecutor:
     # --- items ----------------------------------------------------------------------------
     def _advance(self, t_s: float, seq: int, pos: Vec3) -> bool:
         if seq >= len(self.items):
+            self._run_gates(t_s, pos, everything=True)  # what is still held runs at the end
             self.finished = True
             self.current_seq = len(self.items) - 1
             self._stage = None
@@ -230,12 +274,24 @@ class MissionExecutor:
             elif spec is not None and spec.fly is not None:
                 try:
                     factories = spec.fly(self, item)
-                    self._stage = factories[0](t_s, self._ref_point)
+                    if self._return_seq is not None:  # handed to Return mode: done, as a command issued
+                        self.finished = True
+                        self._stage = None
+                        self._emit(Event.RETURN, item.seq)
+                        self._emit(Event.REACHED, item.seq)
+                        if item.seq == len(self.items) - 1:
+                            self._emit(Event.COMPLETE, item.seq)
+                        self._return_seq = None
+                        return False
+                    if not factories:  # nothing to fly here (a return passed by Return's own flight)
+                        nxt = item.seq + 1
+                    else:
+                        self._stage = factories[0](t_s, self._ref_point)
+                        self._stages = factories[1:]
+                        return True
                 except ValueError as exc:
                     self._fail(str(exc))
                     return False
-                self._stages = factories[1:]
-                return True
             else:
                 self._fail(f"item {item.seq}: command {item.command} cannot be flown")
                 return False
