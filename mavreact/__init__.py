@@ -6,7 +6,8 @@ every import pointing one way, ``test_layering.py`` keeps the plant out of the c
 
 - shared modules, importable from anywhere: ``contract`` (ports, sysids, GCS identity),
   ``errors`` (UserError / OperationFailed: one line, non-zero exit), ``processes`` (starting and
-  stopping child processes), ``atomic_file`` (whole-or-nothing writes), ``mavlink_enums``,
+  stopping child processes), ``atomic_file`` (whole-or-nothing writes), ``out_dir`` (output
+  directories checked before the work), ``mavlink_enums``,
   ``signing``, ``controller_option``;
 - ``control`` (the paper's laws, pure maths), ``mission`` (items, files, trajectory,
   executor), ``estimation`` (the EKF), ``vehicle`` (the controller process);

@@ -122,7 +122,7 @@ def download_log(conn, entry: LogEntry, out: Path, progress=None) -> int:
             if b >= asked[1] and received < len(have):
                 request_missing()  # the range asked for has come, with holes: the next one now
     conn.mav.log_request_end_send(conn.target_system, 1)
-    write_atomic(out, bytes(data))
+    write_atomic(out, bytes(data), new_mode=0o644)  # an ordinary file
     return size
 
 
@@ -210,7 +210,7 @@ class FtpClient:
                 self._request(ftp.TERMINATE, session, tries=2)
             except OperationFailed:
                 pass
-        write_atomic(out, bytes(data))
+        write_atomic(out, bytes(data), new_mode=0o644)  # an ordinary file
         return size
 
     @staticmethod
@@ -256,4 +256,3 @@ def ftp_logs(client: FtpClient) -> list[tuple[str, int]]:
         elif kind == "F" and name.endswith(".ulg"):
             out.append((f"{FTP_LOG_ROOT}/{name}", size))
     return sorted(out)
-
