@@ -21,7 +21,7 @@ from sitl.busypoll import BusyPoll, settle_gc
 from sitl.geodesy import Home
 from sitl.wire import HilGps, HilSensor, HilStateQuaternion, Odometry
 
-from . import ground
+from . import gcs_handlers
 from .autopilot import Autopilot
 from .context import VehicleContext
 from .estimator import Estimator
@@ -273,8 +273,12 @@ class Vehicle:
             self.rejected += 1
             self.sim.send_controls(msg.time_usec, self.motors, self.autopilot.armed, self.payload.aux)
             return
-        if state is None:  # the EKF is aligning: motors off
-            self.sim.send_controls(msg.time_usec, ZERO4, False)
+        if state is None:  # the EKF is aligning: motors off (in the air: hover thrust until it starts)
+            if getattr(self.estimator, "in_air_pending", False):
+                from mavreact.estimation.in_air import hover_motors
+                self.sim.send_controls(msg.time_usec, hover_motors(self.params), True)
+            else:
+                self.sim.send_controls(msg.time_usec, ZERO4, False)
             return
         ap = self.autopilot
         why = new_simulation(self._last_state_usec, self._last_pos_ned_m, msg.time_usec, state.pos_ned_m)
@@ -559,7 +563,7 @@ class Vehicle:
         return msg.get_type() == "HEARTBEAT"
 
     def handle(self, msg, link) -> None:
-        handler = ground.HANDLERS.get(msg.get_type())
+        handler = gcs_handlers.HANDLERS.get(msg.get_type())
         if handler is None:
             service = self.services.handlers.get(msg.get_type())
             if service is None:
