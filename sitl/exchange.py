@@ -23,7 +23,7 @@ from .local_geodetic import LocalGeodetic
 from .model import PlantParams, rotor_wrench
 from .rig import Rig
 from .sensor_models import RealisticSensors
-from .sensors import GpsSample, SensorNoise, imu_sample, metres_per_degree, specific_force_frd
+from .sensors import GpsSample, ImuSample, SensorNoise, imu_sample, metres_per_degree, specific_force_frd
 from .truth_log import TRUTH_RATE_HZ, TruthLog
 from .wire import GRIPPER_CONTROL_INDEX, Controls, Encoder
 
@@ -193,6 +193,12 @@ class Exchange:
         self.frames = self._build_frames()
         return True
 
+    def prepare(self) -> None:
+        """Work for the next exchange that does not wait for its controls (the realistic
+        sensors' noise draws): the server calls it once the frames are out."""
+        if self.realistic is not None:
+            self.realistic.prepare()
+
     def _log_truth(self, t_us: int) -> None:
         if self.truth is None or t_us < self.next_truth_us:
             return
@@ -213,13 +219,14 @@ class Exchange:
         acc_true = imu.acc_frd_m_s2
         if self.realistic is not None:
             vp = self._v_prev
+            acc = acc_true
             if vp is not None:
                 # a real IMU integrates: the specific force of the velocity change over the
                 # exchange, which also carries the ground's impulse at touchdown
                 k = 1e6 / self.period_us
-                imu = imu._replace(acc_frd_m_s2=specific_force_frd(
-                    q, ((x[7] - vp[0]) * k, (x[8] - vp[1]) * k, (x[9] - vp[2]) * k), p.g))
-            imu = self.realistic.imu(imu)
+                acc = specific_force_frd(q, ((x[7] - vp[0]) * k, (x[8] - vp[1]) * k, (x[9] - vp[2]) * k), p.g)
+            imu = ImuSample(*self.realistic.readings(acc, imu.gyro_frd_rad_s, imu.mag_frd_gauss,
+                                                     imu.abs_pressure_hpa), imu.temperature_c)
         if self.noise is not None:
             imu = self.noise.imu(imu)
         out = enc.hil_sensor(t, imu.acc_frd_m_s2, imu.gyro_frd_rad_s, imu.mag_frd_gauss,

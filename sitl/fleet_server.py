@@ -120,6 +120,7 @@ class FleetServer:
             self._lose(slot, "disconnected" if isinstance(exc, (ConnectionResetError, BrokenPipeError))
                        else f"connection error: {exc.strerror or exc}")
             return
+        slot.exchange.prepare()  # the next exchange's noise, while the controller works
         slot.deadline_s = now + slot.config.lost_timeout_s
 
     def run_once(self) -> None:

@@ -136,6 +136,8 @@ class RealisticSensors:
         self._gyro_white = s.gyro_noise_density_rad_s_rt_hz / math.sqrt(dt_s)
         self._accel_white = s.accel_noise_density_m_s2_rt_hz / math.sqrt(dt_s)
         self.baro_drift_pa = 0.0
+        self._hard_iron = s.mag_hard_iron_gauss
+        self._drawn: tuple | None = None  # the next IMU sample's noise terms (``prepare``)
         gps_dt = 1.0 / s.gps_rate_hz
         self._gps_h = _GaussMarkov(gps_dt, s.gps_correlation_time_s, stationary_sigma=s.gps_position_sigma_h_m)
         self._gps_v = _GaussMarkov(gps_dt, s.gps_correlation_time_s, stationary_sigma=s.gps_position_sigma_v_m)
@@ -164,9 +166,14 @@ class RealisticSensors:
         """Total accelerometer bias now, m/s² FRD."""
         return tuple(a + b for a, b in zip(self.accel_turn_on, self.accel_bias))
 
-    def imu(self, s: ImuSample) -> ImuSample:
+    def prepare(self) -> None:
+        """Draw the next IMU sample's noise now: everything ``imu`` adds that does not depend on
+        the state (bias walks, white noise, baro drift). The simulator calls it while it waits for
+        the controller's answer, which takes it off the lockstep's critical path; ``imu`` draws it
+        itself when nobody did. The draws are the same, in the same order, either way."""
+        if self._drawn is not None:
+            return  # drawn already, not yet read
         z = self._normals(16)
-        spec = self.spec
         gb, ab = self.gyro_bias, self.accel_bias
         ggm, agm = self._gyro_gm, self._accel_gm
         gb[0] = ggm.phi * gb[0] + ggm.q * z[0]
@@ -175,19 +182,34 @@ class RealisticSensors:
         ab[0] = agm.phi * ab[0] + agm.q * z[3]
         ab[1] = agm.phi * ab[1] + agm.q * z[4]
         ab[2] = agm.phi * ab[2] + agm.q * z[5]
-        gw, aw, mw = self._gyro_white, self._accel_white, spec.mag_noise_gauss
-        gt, at, hi = self.gyro_turn_on, self.accel_turn_on, spec.mag_hard_iron_gauss
-        w, a, m = s.gyro_frd_rad_s, s.acc_frd_m_s2, s.mag_frd_gauss
+        gw, aw, mw = self._gyro_white, self._accel_white, self.spec.mag_noise_gauss
+        spec = self.spec
         self.baro_drift_pa += spec.baro_drift_pa_per_s * self.dt_s
-        pressure = s.abs_pressure_hpa + (spec.baro_noise_pa * z[15] + self.baro_drift_pa) / PA_PER_HPA
-        return ImuSample(
-            (a[0] + at[0] + ab[0] + aw * z[6], a[1] + at[1] + ab[1] + aw * z[7], a[2] + at[2] + ab[2] + aw * z[8]),
-            (w[0] + gt[0] + gb[0] + gw * z[9], w[1] + gt[1] + gb[1] + gw * z[10], w[2] + gt[2] + gb[2] + gw * z[11]),
-            (m[0] + hi[0] + mw * z[12], m[1] + hi[1] + mw * z[13], m[2] + hi[2] + mw * z[14]),
-            pressure,
-            isa_altitude_m(pressure),
-            s.temperature_c,
-        )
+        # the terms of each reading, kept apart so that the sums are formed in imu()'s order
+        self._drawn = (ab[0], ab[1], ab[2], aw * z[6], aw * z[7], aw * z[8],
+                       gb[0], gb[1], gb[2], gw * z[9], gw * z[10], gw * z[11],
+                       mw * z[12], mw * z[13], mw * z[14],
+                       (spec.baro_noise_pa * z[15] + self.baro_drift_pa) / PA_PER_HPA)
+
+    def imu(self, s: ImuSample) -> ImuSample:
+        return ImuSample(*self.readings(s.acc_frd_m_s2, s.gyro_frd_rad_s, s.mag_frd_gauss, s.abs_pressure_hpa),
+                         s.temperature_c)
+
+    def readings(self, a, w, m, abs_pressure_hpa: float) -> tuple:
+        """(acc, gyro, mag, pressure hPa, pressure altitude m) read of the exact values: the
+        turn-on biases, hard iron and the noise ``prepare`` drew (drawn here if it was not)."""
+        d = self._drawn
+        if d is None:
+            self.prepare()
+            d = self._drawn
+        self._drawn = None
+        ab0, ab1, ab2, an0, an1, an2, gb0, gb1, gb2, gn0, gn1, gn2, mn0, mn1, mn2, dp = d
+        gt, at, hi = self.gyro_turn_on, self.accel_turn_on, self._hard_iron
+        pressure = abs_pressure_hpa + dp
+        return ((a[0] + at[0] + ab0 + an0, a[1] + at[1] + ab1 + an1, a[2] + at[2] + ab2 + an2),
+                (w[0] + gt[0] + gb0 + gn0, w[1] + gt[1] + gb1 + gn1, w[2] + gt[2] + gb2 + gn2),
+                (m[0] + hi[0] + mn0, m[1] + hi[1] + mn1, m[2] + hi[2] + mn2),
+                pressure, isa_altitude_m(pressure))
 
     def gps(self, s: GpsSample, metres_per_deg_lat: float, metres_per_deg_lon: float) -> GpsSample:
         z = self._normals(9)

@@ -107,12 +107,13 @@ def run_session(conn: socket.socket, exchange: Exchange, pacer: Pacer, lost_time
     poll = BusyPoll() if pacer.speed is None else None
     reader = ControlsReader()
     monotonic, sleep, wait = time.monotonic, time.sleep, select.select
-    recv, sendall, answer = conn.recv, conn.sendall, exchange.answer
+    recv, sendall, answer, prepare = conn.recv, conn.sendall, exchange.answer, exchange.prepare
     period_s = exchange.period_us / 1e6
     pacer.anchor(exchange.exchanges * period_s, monotonic())
     spin = poll is not None and poll.allowed
     try:
         sendall(exchange.frames)
+        prepare()  # while the controller works on the state
         deadline = monotonic() + lost_timeout_s
         while True:
             data = poll.recv(conn, RECV_BYTES) if spin else None
@@ -133,6 +134,7 @@ def run_session(conn: socket.socket, exchange: Exchange, pacer: Pacer, lost_time
                     if delay > 0.0:
                         sleep(delay)
                 sendall(exchange.frames)
+                prepare()
                 deadline = monotonic() + lost_timeout_s
                 if rig_sock is not None and not exchange.exchanges & RIG_POLL_MASK:
                     serve_rig(rig_sock, exchange)

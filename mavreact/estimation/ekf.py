@@ -87,12 +87,25 @@ def tilt_from_accel(acc_frd_m_s2) -> tuple[float, float]:
 
 def mag_heading(mag_frd, roll: float, pitch: float, declination_rad: float) -> float:
     """Yaw (rad) from a magnetometer reading levelled by ``roll``/``pitch``, plus the declination."""
-    mx, my, mz = mag_frd
-    cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
-    # R_y(pitch) R_x(roll) m: the field in the yaw-only (levelled) frame
-    lx = cp * mx + sp * sr * my + sp * cr * mz
-    ly = cr * my - sr * mz
-    return _wrap_pi(math.atan2(-ly, lx) + declination_rad)
+    return Leveller(roll, pitch, declination_rad).heading(*mag_frd)
+
+
+class Leveller:
+    """``mag_heading`` at one tilt, its sines and cosines taken once (the heading fusion asks
+    for four headings at the same tilt)."""
+
+    __slots__ = ("cp", "cr", "decl", "spcr", "spsr", "sr")
+
+    def __init__(self, roll: float, pitch: float, declination_rad: float) -> None:
+        cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
+        self.cr, self.sr, self.cp, self.spsr, self.spcr = cr, sr, cp, sp * sr, sp * cr
+        self.decl = declination_rad
+
+    def heading(self, mx: float, my: float, mz: float) -> float:
+        # R_y(pitch) R_x(roll) m: the field in the yaw-only (levelled) frame
+        lx = self.cp * mx + self.spsr * my + self.spcr * mz
+        ly = self.cr * my - self.sr * mz
+        return (math.atan2(-ly, lx) + self.decl + math.pi) % (2.0 * math.pi) - math.pi
 
 
 class NoiseModel:
@@ -121,10 +134,14 @@ class ErrorStateEkf:
         self.bb = 0.0  # baro offset, m
         self.noise = noise
         self.use_bias_states = use_bias_states
-        self.P = np.diag(np.asarray(p0_diag, dtype=float))
+        self._P = np.diag(np.asarray(p0_diag, dtype=float))
         if not use_bias_states:
-            self.P[IBG:IBA + 3, :] = 0.0
-            self.P[:, IBG:IBA + 3] = 0.0
+            self._P[IBG:IBA + 3, :] = 0.0
+            self._P[:, IBG:IBA + 3] = 0.0
+        # covariance work taken off the lockstep's critical path (``settle``): a prediction
+        # (acc, gyro, dt, q, bg, ba) and/or the last rank-one update of a fusion (k, ph, symmetrise)
+        self._pending_prediction: tuple | None = None
+        self._pending_update: tuple | None = None
         self._F = np.eye(N_STATES)
         self._F9 = self._F[:9]  # a view: the rows that differ from the identity
         cols = N_STATES
@@ -134,9 +151,49 @@ class ErrorStateEkf:
                                dtype=np.intp)
         self._tmp9 = np.empty((9, N_STATES))
         self._tmp16 = np.empty((N_STATES, 9))
+        self._outer = np.empty((N_STATES, N_STATES))
         self._f_dt = None
         self._eye3 = np.eye(3)
         self.acc_ned = (0.0, 0.0, 0.0)  # the last nominal acceleration (m/s², NED)
+
+    # ----------------------------------------------------------------- the covariance, settled
+    @property
+    def P(self) -> np.ndarray:
+        """The error covariance (16x16), with any deferred work applied first."""
+        if self._pending_prediction is not None or self._pending_update is not None:
+            self.settle()
+        return self._P
+
+    @P.setter
+    def P(self, value) -> None:
+        self.settle()
+        self._P = np.asarray(value, dtype=float)
+
+    def settle(self) -> None:
+        """Apply the covariance work deferred so far, in the order it was asked for.
+
+        ``predict_covariance`` and the last scalar update of a fusion leave their covariance
+        arithmetic pending: nothing needs it before the next measurement, and the vehicle calls
+        this (through ``EkfEstimator.catch_up``) once the exchange's controls are out, while the
+        simulator integrates. Every reader of ``P`` settles first, so the result is the same as
+        doing it at once."""
+        u = self._pending_update
+        if u is not None:
+            self._pending_update = None
+            k, ph, sym = u
+            if k.ndim == 1:  # a scalar update: P -= k ph^T
+                np.multiply(k[:, None], ph, out=self._outer)
+                self._P -= self._outer
+            else:  # a sequence (fuse_unit_sequence): P -= C M C^T
+                self._P -= (k @ ph) @ k.T
+            if sym:
+                P = self._P
+                P += P.T
+                P *= 0.5
+        pr = self._pending_prediction
+        if pr is not None:
+            self._pending_prediction = None
+            self._predict_covariance_now(*pr)
 
     # ----------------------------------------------------------------- prediction
     def predict_nominal(self, acc_frd, gyro_frd, dt: float) -> None:
@@ -168,11 +225,16 @@ class ErrorStateEkf:
         self.q = (nw * n, nx * n, ny * n, nz * n)
 
     def predict_covariance(self, acc_mean_frd, gyro_mean_frd, dt: float) -> None:
-        """``P <- F P F^T + Q`` over ``dt`` with the interval's mean IMU readings (bias-corrected)."""
-        bg, ba = self.bg, self.ba
+        """``P <- F P F^T + Q`` over ``dt`` with the interval's mean IMU readings (bias-corrected),
+        at the attitude and biases of now; the arithmetic is deferred to ``settle``."""
+        if self._pending_prediction is not None or self._pending_update is not None:
+            self.settle()
+        self._pending_prediction = (acc_mean_frd, gyro_mean_frd, dt, self.q, tuple(self.bg), tuple(self.ba))
+
+    def _predict_covariance_now(self, acc_mean_frd, gyro_mean_frd, dt: float, q, bg, ba) -> None:
         ax, ay, az = acc_mean_frd[0] - ba[0], acc_mean_frd[1] - ba[1], acc_mean_frd[2] - ba[2]
         wx, wy, wz = gyro_mean_frd[0] - bg[0], gyro_mean_frd[1] - bg[1], gyro_mean_frd[2] - bg[2]
-        r00, r01, r02, r10, r11, r12, r20, r21, r22 = quat_to_dcm(self.q)
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = quat_to_dcm(q)
         if dt != self._f_dt:  # the blocks that depend on dt only, and Q
             self._set_dt_blocks(dt)
         # the entries of F that change with the state, written in one go (F9 row-major, 16 columns):
@@ -188,7 +250,7 @@ class ErrorStateEkf:
         F9 = self._F9
         F9.flat[self._f_idx] = vals
         # only the first 9 rows of F differ from the identity: P' = F P F^T in two block products
-        P = self.P
+        P = self._P
         tmp = self._tmp9
         np.dot(F9, P, out=tmp)
         P[:9] = tmp
@@ -217,12 +279,16 @@ class ErrorStateEkf:
         self._q_val = np.array([v for v in q if v > 0.0])
 
     # ----------------------------------------------------------------- updates
+    def _defer_update(self, k, ph) -> None:
+        """``P -= k ph^T``, left for ``settle`` (the next reader of ``P`` applies it)."""
+        self._pending_update = (k, ph, False)
+
     def _update_unit(self, i: int, innov: float, r_var: float) -> None:
         """Scalar update with the measurement row ``e_i`` (innovation already computed)."""
         P = self.P
         ph = P[:, i].copy()
         k = ph * (1.0 / (ph[i] + r_var))
-        P -= np.outer(k, ph)
+        self._defer_update(k, ph)
         self._inject(k * innov)
 
     def fuse_scalar_unit(self, i: int, measured: float, predicted: float, r_var: float, gate: float,
@@ -237,6 +303,76 @@ class ErrorStateEkf:
         self._update_unit(i, innov, r_var)
         return innov, ratio, True
 
+    def fuse_unit_sequence(self, indices, measured, r_vars, gates, gate_vars) -> list:
+        """Fuse measurements of the position/velocity components ``indices`` one after the other,
+        exactly as that many ``fuse_scalar_unit`` calls would (each gated on the covariance and
+        the state the previous ones left), in a few array operations instead of a few per
+        measurement; returns [(innovation, test ratio, fused)] in order.
+
+        The sequence lives in the span of the measured components: with ``C = P[:, idx]`` and
+        ``A = P[idx, idx]``, measurement ``j`` meets ``ph_j = P_{j-1} e_j = C a_j`` where
+        ``a_j = e_j - sum_m g_m (A a_m)_j a_m`` over the fused ``m < j`` (``g_m = 1 / s_m``).
+        So the gates, gains and innovations need only the small ``A`` (plain floats here); the
+        state moves by ``C sum_m g_m innov_m a_m`` (the attitude part injected measurement by
+        measurement, as the scalar updates do) and ``P`` by ``-C (sum_m g_m a_m a_m^T) C^T``,
+        which is left for ``settle``."""
+        P = self.P
+        n = len(indices)
+        nominal = self.p + self.v  # the error-state components 0-5
+        C = P.take(indices, axis=1)
+        a_cols = C.take(indices, axis=0).T.tolist()  # a_cols[j][l] = P[idx_l, idx_j]
+        c_att = C[ITH:ITH + 3].tolist()
+        done = []  # (g, a, u = A a, innov) of each fused measurement
+        out = []
+        beta = [0.0] * n
+        q = self.q
+        for j in range(n):
+            u = a_cols[j][:]
+            a = [0.0] * n
+            a[j] = 1.0
+            predicted = nominal[indices[j]]
+            for g, am, um, im in done:
+                c = g * um[j]
+                predicted += c * im
+                for i in range(n):
+                    a[i] -= c * am[i]
+                    u[i] -= c * um[i]
+            innov = measured[j] - predicted
+            pii = u[j]
+            gv = gate_vars[j]
+            ratio = innov * innov / (gates[j] * gates[j] * (pii + (r_vars[j] if gv is None else gv)))
+            if ratio > 1.0:
+                out.append((innov, ratio, False))
+                continue
+            g = 1.0 / (pii + r_vars[j])
+            done.append((g, a, u, innov))
+            gi = g * innov
+            for i in range(n):
+                beta[i] += gi * a[i]
+            r0 = r1 = r2 = 0.0
+            for i in range(n):
+                ai = a[i]
+                r0 += c_att[0][i] * ai
+                r1 += c_att[1][i] * ai
+                r2 += c_att[2][i] * ai
+            q = quat_mul_rotvec(q, r0 * gi, r1 * gi, r2 * gi)
+            out.append((innov, ratio, True))
+        if done:
+            dx = C.dot(beta).tolist()
+            p, v = self.p, self.v
+            p[0] += dx[0]; p[1] += dx[1]; p[2] += dx[2]  # noqa: E702
+            v[0] += dx[3]; v[1] += dx[4]; v[2] += dx[5]  # noqa: E702
+            self.q = q
+            if self.use_bias_states:
+                bg, ba = self.bg, self.ba
+                bg[0] += dx[9]; bg[1] += dx[10]; bg[2] += dx[11]  # noqa: E702
+                ba[0] += dx[12]; ba[1] += dx[13]; ba[2] += dx[14]  # noqa: E702
+            self.bb += dx[15]
+            am = np.array([d[1] for d in done])  # (fused, n)
+            m = am.T @ (am * np.array([d[0] for d in done])[:, None])  # sum_m g_m a_m a_m^T
+            self._pending_update = (C, m, False)
+        return out
+
     def fuse_baro(self, height_m: float, r_var: float, gate: float) -> tuple[float, float, bool]:
         """Baro height (m above the baro origin, up): ``h = -p_d + b_baro``; row ``-e_pd + e_bb``."""
         P = self.P
@@ -247,7 +383,7 @@ class ErrorStateEkf:
         if ratio > 1.0:
             return innov, ratio, False
         k = ph / s
-        P -= np.outer(k, ph)
+        self._defer_update(k, ph)
         self._inject(k * innov)
         return innov, ratio, True
 
@@ -263,7 +399,7 @@ class ErrorStateEkf:
         if ratio > 1.0:
             return innov, ratio, False
         k = ph / s
-        P -= np.outer(k, ph)
+        self._defer_update(k, ph)
         self._inject(k * innov)
         return innov, ratio, True
 
@@ -298,6 +434,11 @@ class ErrorStateEkf:
             P[IV + i, IV + i] = var_m2_s2
 
     def symmetrise(self) -> None:
+        """``P <- (P + P^T) / 2``, after any deferred update (itself deferred with it)."""
+        u = self._pending_update
+        if u is not None and self._pending_prediction is None:
+            self._pending_update = (u[0], u[1], True)
+            return
         P = self.P
         P += P.T
         P *= 0.5

@@ -32,6 +32,7 @@ from .ekf import (
     ITH,
     IV,
     ErrorStateEkf,
+    Leveller,
     NoiseModel,
     mag_heading,
     quat_from_euler,
@@ -50,6 +51,7 @@ GRAVITY = 9.80665
 FAKE_POS_GROUND_M = 0.5  # constant position mode before the first GPS fix is used
 GPS_REJECT_RESET_US = 1_000_000  # GPS rejected this long: reset velocity and position to it
 HEADING_EPS_RAD = 1e-4  # step of the heading Jacobian's finite differences
+GPS_STATES = (IV, IV + 1, IV + 2, IP, IP + 1, IP + 2)  # what a fix measures, in the order it is fused
 GEODETIC_REFRESH = 25  # recompute the geodetic fix every this many states (linear in between)
 
 
@@ -81,8 +83,6 @@ class EkfEstimator:
         self._fake_pos: tuple | None = None
         self._gps_started = False
         self._last_gps_ne: tuple | None = None
-        self._cal = None  # the sensor calibration in force (None: identity)
-        self._cal_version = None  # the parameter table's version it was read at
         self._gps_rejected_since_us: int | None = None
         self.resets = 0  # velocity/position resets to GPS after rejected fixes
         self._gps_good_since_us: int | None = None
@@ -95,8 +95,8 @@ class EkfEstimator:
 
     # ----------------------------------------------------------------- inputs
     def on_hil_sensor(self, msg) -> None:
-        if self._cal is not None or self.params.version != self._cal_version:
-            msg = self._calibrated(msg)
+        """One HIL_SENSOR, calibrated as the vehicle hands it over (``sensor_cal.HilCorrector``
+        applies CAL_* / SENS_BOARD_* before the estimator, as PX4's sensors module feeds EKF2)."""
         t = msg.time_usec
         prev = self._last_imu_us
         fields = msg.fields_updated
@@ -133,24 +133,6 @@ class EkfEstimator:
             self._fuse_aux(msg, fields)
             if self._last_gps_fused_us is not None and t - self._last_gps_fused_us > GPS_TIMEOUT_US:
                 h.gps_fusing = False
-
-    def _calibrated(self, msg):
-        """The sample corrected by the CAL_* / SENS_BOARD_* calibration (PX4's sensors module does
-        that before EKF2 sees it); unchanged while the calibration is the identity."""
-        from mavreact.vehicle.sensor_cal import Calibration, correct
-        p = self.params
-        if p.version != self._cal_version:
-            self._cal_version = p.version
-            cal = Calibration.from_params(p)
-            identity = (all(v == 0.0 for v in cal.acc_off + cal.gyro_off + cal.mag_off + cal.board_rpy_rad)
-                        and all(v == 1.0 for v in cal.acc_scale + cal.mag_scale))
-            self._cal = None if identity else cal
-        if self._cal is None:
-            return msg
-        a, g, b = correct(self._cal, (msg.xacc, msg.yacc, msg.zacc), (msg.xgyro, msg.ygyro, msg.zgyro),
-                          (msg.xmag, msg.ymag, msg.zmag))
-        return msg._replace(xacc=a[0], yacc=a[1], zacc=a[2], xgyro=g[0], ygyro=g[1], zgyro=g[2],
-                            xmag=b[0], ymag=b[1], zmag=b[2])
 
     @staticmethod
     def _stamp(h, t: int, fields: int) -> None:
@@ -199,26 +181,17 @@ class EkfEstimator:
         h.last_gps_fix_us = t
         inflate = max(1.0, 2.0 * cfg.gps_p_tau_s / gps_dt)
         rv = cfg.gps_v_noise * cfg.gps_v_noise
-        fused_any = False
-        vel_ratio = 0.0
-        innov_v = []
-        for i in range(3):
-            innov, ratio, fused = ekf.fuse_scalar_unit(IV + i, vel[i], ekf.v[i], rv, cfg.gps_v_gate)
-            innov_v.append(innov)
-            vel_ratio = max(vel_ratio, ratio)
-            fused_any |= fused
-        innov_p = []
-        pos_h_ratio = pos_v_ratio = 0.0
-        for i in range(3):
-            sig = sig_h if i < 2 else sig_v
-            innov, ratio, fused = ekf.fuse_scalar_unit(IP + i, pos[i], ekf.p[i], sig * sig * inflate, cfg.gps_p_gate,
-                                                       gate_var=sig * sig)
-            innov_p.append(innov)
-            if i < 2:
-                pos_h_ratio = max(pos_h_ratio, ratio)
-            else:
-                pos_v_ratio = max(pos_v_ratio, ratio)
-            fused_any |= fused
+        rp_h, rp_v = sig_h * sig_h, sig_v * sig_v
+        # velocity, then position, each axis a scalar update gated on what the previous left (EKF2)
+        res = ekf.fuse_unit_sequence(GPS_STATES, (vel[0], vel[1], vel[2], pos[0], pos[1], pos[2]),
+                                     (rv, rv, rv, rp_h * inflate, rp_h * inflate, rp_v * inflate),
+                                     (cfg.gps_v_gate,) * 3 + (cfg.gps_p_gate,) * 3, (None, None, None, rp_h, rp_h, rp_v))
+        fused_any = res[0][2] or res[1][2] or res[2][2] or res[3][2] or res[4][2] or res[5][2]
+        innov_v = [r[0] for r in res[:3]]
+        innov_p = [r[0] for r in res[3:]]
+        vel_ratio = max(0.0, res[0][1], res[1][1], res[2][1])
+        pos_h_ratio = max(0.0, res[3][1], res[4][1])
+        pos_v_ratio = max(0.0, res[5][1])
         ekf.symmetrise()
         if fused_any or self._gps_rejected_since_us is None:
             self._gps_rejected_since_us = None if fused_any else t
@@ -247,8 +220,8 @@ class EkfEstimator:
             if self._fake_pos is None:
                 self._fake_pos = (ekf.p[0], ekf.p[1])
             r = FAKE_POS_GROUND_M if h.last_aiding_us is None else self.params["EKF2_NOAID_NOISE"]
-            for i in range(2):
-                ekf.fuse_scalar_unit(IP + i, self._fake_pos[i], ekf.p[i], r * r, 1e6)
+            rr = r * r
+            ekf.fuse_unit_sequence((IP, IP + 1), self._fake_pos, (rr, rr), (1e6, 1e6), (None, None))
         else:
             self._fake_pos = None
         if fields & HIL_BARO and self._baro_ref_m is not None:
@@ -259,16 +232,17 @@ class EkfEstimator:
         if fields & HIL_MAG == HIL_MAG and self._mag_ned is not None:
             q = ekf.q
             roll, pitch = _roll_pitch(q)
-            decl = cfg.declination_rad
-            yaw_m = mag_heading((msg.xmag, msg.ymag, msg.zmag), roll, pitch, decl)
+            lev = Leveller(roll, pitch, cfg.declination_rad)
+            yaw_m = lev.heading(msg.xmag, msg.ymag, msg.zmag)
             # the predicted reading of the field and the heading it gives, and that heading's
             # sensitivity to each attitude error (first order: R(dθ)^T m = m - dθ x m)
             mx, my, mz = _ned_to_body(q, self._mag_ned)
-            y0 = mag_heading((mx, my, mz), roll, pitch, decl)
+            heading = lev.heading
+            y0 = heading(mx, my, mz)
             e = HEADING_EPS_RAD
-            h3 = ((mag_heading((mx, my + e * mz, mz - e * my), roll, pitch, decl) - y0) / e,
-                  (mag_heading((mx - e * mz, my, mz + e * mx), roll, pitch, decl) - y0) / e,
-                  (mag_heading((mx + e * my, my - e * mx, mz), roll, pitch, decl) - y0) / e)
+            h3 = ((heading(mx, my + e * mz, mz - e * my) - y0) / e,
+                  (heading(mx - e * mz, my, mz + e * mx) - y0) / e,
+                  (heading(mx + e * my, my - e * mx, mz) - y0) / e)
             innov = (yaw_m - y0 + math.pi) % (2.0 * math.pi) - math.pi
             innov, ratio, _ = ekf.fuse_heading(innov, h3, cfg.head_noise * cfg.head_noise, cfg.hdg_gate)
             self.innovations["heading"] = innov
@@ -315,6 +289,13 @@ class EkfEstimator:
         self._next_aux_us = window[-1][0]
         self.health.aligned_us = window[-1][0]
         self.health.tilt_aligned = self.health.yaw_aligned = True
+
+    def catch_up(self) -> None:
+        """The filter's deferred covariance work (``ErrorStateEkf.settle``): the vehicle calls
+        this once an exchange's controls are out, while the simulator integrates the next step."""
+        ekf = self.ekf
+        if ekf is not None:
+            ekf.settle()
 
     # ----------------------------------------------------------------- output
     def update(self, msg, odometry=None) -> VehicleState | None:

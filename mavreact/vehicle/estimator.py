@@ -118,6 +118,9 @@ class Estimator:
     def truth(self) -> VehicleState | None:
         return self.last
 
+    def catch_up(self) -> None:
+        """Work left for after the controls are out (the EKF's covariance); the truth has none."""
+
     def update(self, msg, odometry=None) -> VehicleState:
         """The state of one HIL_STATE_QUATERNION (refined by the ODOMETRY of the same exchange)."""
         truth = state_from_hil(msg, self.frame)

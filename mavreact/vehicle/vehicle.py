@@ -362,6 +362,7 @@ class Vehicle:
                 # spin for the next state only while states come back quickly (``--speed max``)
                 self._spin = time.perf_counter() - self._controls_sent < SPIN_WHEN_ANSWERED_S and self._poll.allowed
                 self.on_state(m, self._odometry, t0)
+                self.estimator.catch_up()  # the EKF's covariance work, while the simulator integrates
                 self._controls_sent = t0 = time.perf_counter()
                 self._odometry = None
             elif kind is HilSensor:

@@ -105,15 +105,23 @@ def test_that_arming_waits_for_alignment_and_ten_seconds_of_healthy_gps():
     assert est.health.position_valid and est.health.gps_fusing
 
 
-def test_that_the_calibration_parameters_correct_what_the_filter_sees():
+def test_that_the_filter_integrates_the_calibrated_sample_it_is_given_once():
+    """The vehicle calibrates HIL_SENSOR (sensor_cal.HilCorrector) before the EKF sees it; the
+    EKF must not correct it a second time: at rest its gyro bias starts at the mean rate it got."""
+    from mavreact.vehicle.sensor_cal import HilCorrector
     params = ParamTable()
-    est = EkfEstimator(SitlConfig().home, params)
-    msg = HilSensor(4000, 0.3, 0.0, -9.8, 0.01, 0.0, 0.0, 0.2, 0.0, 0.4, 955.0, 0.0, 488.0, 15.0, 0x1BFF, 0)
-    assert est._calibrated(msg) is msg  # the identity calibration: untouched
-    params.set("CAL_ACC0_XOFF", 0.3)
     params.set("CAL_GYRO0_XOFF", 0.01)
-    out = est._calibrated(msg)
-    assert (out.xacc, out.xgyro, out.zacc, out.xmag) == pytest.approx((0.0, 0.0, -9.8, 0.2))
+    params.set("CAL_ACC0_XOFF", 0.3)
+    fix = HilCorrector(params)
+    est = EkfEstimator(SitlConfig().home, params)
+    for k in range(300):  # 1.2 s at rest: the 1 s alignment window
+        raw = HilSensor(4000 * (k + 1), 0.3, 0.0, -9.80665, 0.013, 0.0, 0.0, 0.2, 0.0, 0.4, 955.0, 0.0, 488.0, 15.0,
+                        0x1BFF, 0)
+        est.on_hil_sensor(fix(raw))
+    assert est.ekf is not None
+    assert est.ekf.bg[0] == pytest.approx(0.003, abs=1e-9)  # 0.013 rad/s less CAL_GYRO0_XOFF, once
+    roll, pitch = tilt_from_accel((0.0, 0.0, -9.80665))
+    assert quat_to_dcm(est.ekf.q)[6] == pytest.approx(quat_to_dcm(quat_from_euler(roll, pitch, 0.0))[6], abs=1e-9)
 
 
 def test_that_the_gps_health_bit_goes_with_the_fixes_not_with_the_imu():
