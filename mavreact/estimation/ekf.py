@@ -196,27 +196,31 @@ class ErrorStateEkf:
             self._predict_covariance_now(*pr)
 
     # ----------------------------------------------------------------- prediction
-    def predict_nominal(self, acc_frd, gyro_frd, dt: float) -> None:
-        """Integrate the nominal state over one IMU sample (Sola eq. 260, plain floats)."""
+    def predict_nominal(self, ax: float, ay: float, az: float, gx: float, gy: float, gz: float, dt: float) -> None:
+        """Integrate the nominal state over one IMU sample (Sola eq. 260, plain floats): specific
+        force ``a`` (m/s², FRD) and rates ``g`` (rad/s, FRD) as read, less the estimated biases."""
         bg, ba = self.bg, self.ba
-        wx, wy, wz = gyro_frd[0] - bg[0], gyro_frd[1] - bg[1], gyro_frd[2] - bg[2]
-        ax, ay, az = acc_frd[0] - ba[0], acc_frd[1] - ba[1], acc_frd[2] - ba[2]
-        r00, r01, r02, r10, r11, r12, r20, r21, r22 = quat_to_dcm(self.q)
-        an = r00 * ax + r01 * ay + r02 * az
-        ae = r10 * ax + r11 * ay + r12 * az
-        ad = r20 * ax + r21 * ay + r22 * az + GRAVITY_M_S2
+        ax -= ba[0]
+        ay -= ba[1]
+        az -= ba[2]
+        w, x, y, z = self.q
+        # R(q) a, the rows of quat_to_dcm written out
+        xx, yy, zz = x * x, y * y, z * z
+        an = (1.0 - 2.0 * (yy + zz)) * ax + 2.0 * (x * y - w * z) * ay + 2.0 * (x * z + w * y) * az
+        ae = 2.0 * (x * y + w * z) * ax + (1.0 - 2.0 * (xx + zz)) * ay + 2.0 * (y * z - w * x) * az
+        ad = 2.0 * (x * z - w * y) * ax + 2.0 * (y * z + w * x) * ay + (1.0 - 2.0 * (xx + yy)) * az + GRAVITY_M_S2
         p, v = self.p, self.v
         h = 0.5 * dt * dt
-        p[0] += v[0] * dt + an * h
-        p[1] += v[1] * dt + ae * h
-        p[2] += v[2] * dt + ad * h
-        v[0] += an * dt
-        v[1] += ae * dt
-        v[2] += ad * dt
+        v0, v1, v2 = v
+        p[0] += v0 * dt + an * h
+        p[1] += v1 * dt + ae * h
+        p[2] += v2 * dt + ad * h
+        v[0] = v0 + an * dt
+        v[1] = v1 + ae * dt
+        v[2] = v2 + ad * dt
         self.acc_ned = (an, ae, ad)
         # q ⊗ [1, w dt / 2], renormalised (the exponential to first order: |w dt| < 0.05 rad here)
-        hx, hy, hz = 0.5 * wx * dt, 0.5 * wy * dt, 0.5 * wz * dt
-        w, x, y, z = self.q
+        hx, hy, hz = 0.5 * (gx - bg[0]) * dt, 0.5 * (gy - bg[1]) * dt, 0.5 * (gz - bg[2]) * dt
         nw = w - x * hx - y * hy - z * hz
         nx = x + w * hx + y * hz - z * hy
         ny = y - x * hz + w * hy + z * hx

@@ -119,7 +119,7 @@ class EkfEstimator:
         dt = (t - prev) * 1e-6
         ax, ay, az, gx, gy, gz = msg.xacc, msg.yacc, msg.zacc, msg.xgyro, msg.ygyro, msg.zgyro
         self._gyro = (gx, gy, gz)
-        ekf.predict_nominal((ax, ay, az), self._gyro, dt)
+        ekf.predict_nominal(ax, ay, az, gx, gy, gz, dt)
         s = self._sums
         s[0] += ax; s[1] += ay; s[2] += az; s[3] += gx; s[4] += gy; s[5] += gz  # noqa: E702
         self._acc_n += 1
