@@ -13,7 +13,7 @@ from mavreact.mission.geo import ned_to_global_item_xy
 from mavreact.mission.items import FRAME_GLOBAL_RELATIVE_ALT_INT, FRAME_MISSION, MissionItem
 from mavreact.mission.validate import validate_item as check_item
 from mavreact.vehicle.autopilot import Autopilot, MavResult
-from mavreact.vehicle.commands import Command, do_set_home, from_mission_item
+from mavreact.vehicle.command_dispatch import Command, do_set_home, from_mission_item
 from mavreact.vehicle.estimator import LocalFrame
 from mavreact.vehicle.mission_service import MissionService
 from mavreact.vehicle.modes import FlightMode

@@ -9,7 +9,7 @@ from types import SimpleNamespace
 from pymavlink.dialects.v20 import common as mavlink
 
 from mavreact.vehicle.autopilot import MavResult
-from mavreact.vehicle.commands import Command
+from mavreact.vehicle.command_dispatch import Command
 from mavreact.vehicle.payload.commands import set_roi
 
 
