@@ -1,5 +1,6 @@
 """The reactive law with feed-forward: the body rate and angular acceleration the reference
-needs, from differential flatness, fed into the paper's damping term as its case 2 does for yaw.
+needs, from differential flatness, fed into the paper's damping term as its case 2 does for
+yaw, with tracking gains, inside the paper's torque budget α.
 
 Why the plain law lags. Its torque τ = e3 × f̃_b − k_ω ω (eq. 21, sign corrected) can turn
 the body at a steady rate ω only when e3 × f̃_b = k_ω ω, i.e. while body z is *off* the force
@@ -13,36 +14,62 @@ a normalised vector ż = (ḟ − z (z·ḟ))/‖f‖, z̈ = (f̈ − 2 ż (z·�
 smallest rotation that carries body z along z_d turns at w = z_d × ż_d (NED), with angular
 acceleration ẇ = z_d × z̈_d. In the body frame::
 
-    ω̄ = sat_{ω̄max}(Rᵀ w)          (+ ω̄_z of the case 2 yaw law about body z)
+    ω̄ = sat_{ω̄max}(Rᵀ w)
     τ̄ = sat_{τ̄max}(J Rᵀ ẇ + ω̄ × J ω̄)
 
-where sat_c(v) = v min(1, c/‖v‖) and J is a nominal inertia. The law is then::
+where sat_c(v) = v min(1, c/‖v‖) and J is a nominal inertia. The law is::
 
-    τ = e3 × f̃_b − k_ω (ω − ω̄) + τ̄
+    f_u = eq. (34) with the tracking gains k_p, k_d;  f̃ = eq. (19)/(20) of f_u
+    u   = sat_α(k_a e3 × f̃_b + k_ω ω̄ + τ̄)          (the injected torque, ‖u‖ ≤ α)
+    τ   = sat_α(u − k_ω ω)
+        = k_a e3 × f̃_b − k_ω (ω − ω̄) + τ̄           while neither cap acts
 
 With the vehicle on the reference (p̃ = ṽ = 0, body z = z_d, ω = ω̄) the first term is zero
 and the other two are exactly the torque that keeps it rotating with the reference
 (d/dt(Rᵀw) = Rᵀẇ − ω × Rᵀw = Rᵀẇ there), so the reference is a solution of the closed loop
-and no standing misalignment is needed. With a constant set-point p̈_d = p_d⁽³⁾ = p_d⁽⁴⁾ = 0,
-so ω̄ = τ̄ = 0 and the law is the paper's, bit for bit.
+and no standing misalignment is needed: started on it, the law stays on it to rounding.
 
-The bounds (Theorem 2 extended, with the paper's own Lyapunov function V = ½ ωᵀJω, which
-needs no J in the controller)::
+Where the error left by the feed-forward came from, and the tracking gains. With the paper's
+gains the feed-forward is exact (the 5 m/s circle's error falls to 1e-10 m), but what is
+left after the level start dies out at the paper's position loop's slowest pole. The
+fully actuated error dynamics of (34), m p̃̈ + (m k_p + k_d) p̃̇ + (1 + k_p k_d) p̃ = 0,
+have poles −0.37 and −1.86 rad/s for k_p = 2, k_d = 1, m = 4.34 kg (3 N/m of stiffness
+against SE(3)'s 69 N/m): e^{−0.37·20} ≈ 6e-4 of the start's 0.68 m after 20 s, and a
+vehicle that the attitude noise of case 2 pushes around. The backstepping form cannot be
+underdamped beyond (m k_p − k_d)² ≥ 0 ⇒ it is least damped at k_d = m k_p, where the poles
+are −k_p ± i/√m (ζ ≈ 0.97); the tracking gains take that line, k_p = 2 1/s and
+k_d = m k_p = 8.68 N s/m, a decay of 2 rad/s (SE(3): 2.8).
 
-    V̇ = ωᵀτ = ωᵀ(e3 × f̃_b) − k_ω‖ω‖² + k_ω ωᵀω̄ + ωᵀτ̄
-       ≤ −k_ω‖ω‖² + ‖ω‖ (α + k_ω ω̄max + τ̄max)
+The attitude loop must then be several times faster than 2 rad/s. Near alignment the
+paper's injection e3 × f̃_b has a stiffness of ‖f̃‖ ≈ α (f̃ is saturated at hover,
+‖f_u‖ ≈ m g = 42.6 N ≫ 1/k_f) per radian, so J s² + k_ω s + α = 0 gives poles −1.75 and
+−34 rad/s (J ≈ 0.083 kg m²): too slow (with k_a = 1 the 2 rad/s position loop rings, 3 rad/s
+diverges). The injection gain k_a multiplies the stiffness: k_a = 3 gives −6.0 and −30 rad/s
+(SE(3)'s attitude loop: about −4 and −27 rad/s). The cap sat_α keeps what is injected at
+α whatever k_a (beyond about 1/k_a rad of misalignment the injection is α itself).
 
-since ωᵀ(ω × Jω) = 0, ‖f̃‖ ≤ α, ‖ω̄‖ ≤ ω̄max and ‖τ̄‖ ≤ τ̄max. So V̇ < 0 whenever
-‖ω‖ > ω_B = (α + k_ω ω̄max + τ̄max)/k_ω, and then
+The bounds (Theorem 2, with the paper's own V = ½ ωᵀJω, which needs no J in the
+controller). The outer cap scales τ by some s ∈ (0, 1], which keeps the sign of ωᵀτ::
 
-    ‖ω‖ ≤ ω_B,   ‖ω − ω̄‖ ≤ ω_B + ω̄max,   ‖τ‖ ≤ α + k_ω(ω_B + ω̄max) + τ̄max = 2 k_ω ω_B.
+    V̇ = ωᵀτ = s (ωᵀu − k_ω‖ω‖²)  ≤  s ‖ω‖ (α − k_ω‖ω‖)      (ωᵀ(ω × Jω) = 0)
 
-With ω̄max = τ̄max = 0 these are the paper's α/k_ω and 2α. The saturations are what keep
-them: the feed-forward can add at most k_ω ω̄max + τ̄max to the torque budget α, whatever
-the reference asks. As in the paper, the bound is stated without yaw tracking (the case 2
-yaw law's ω̄_z is outside it). The defaults (ω̄max = 0.5 rad/s, τ̄max = 0.5 N m with the case 1
-gains) give ω_B = 2.33 rad/s and ‖τ‖ ≤ 14 N m; a 5 m/s turn on a 10 m circle needs
-‖w‖ = 0.12 rad/s.
+so V̇ < 0 whenever ‖ω‖ > α/k_ω, the paper's (30), whatever the reference asks and whatever
+the tracking gains. The paper reads this as ‖ω‖ ≤ α/k_ω; but V's level sets are ellipsoids,
+and what it proves is the smallest one around that ball::
+
+    ‖ω‖ ≤ (α/k_ω) √(J_max/J_min)   (2.16 rad/s with α = 5, k_ω = 3 and Table I's J)
+    ‖ω − ω̄‖ ≤ (α/k_ω) √(J_max/J_min) + ω̄max
+    ‖τ‖ ≤ α                          (the cap: Theorem 2's statement, not only its 2α)
+
+(once inside; from outside V falls until it is). Flown, the peaks stay within 0.01 % of
+α/k_ω (1.6668 rad/s on a 2 m circle at 4 m/s, where the plain law reaches 1.6653). As in the
+paper, the bound is stated without yaw tracking: with a heading, τ_z is the case 2 yaw law
+with rate ω̄_z + (ω̄)_z plus τ̄_z, outside both caps (its ω̄_z = 2 rad/s alone is above
+α/k_ω), and the caps act on roll and pitch.
+
+With k_a = 1, the paper's k_p and k_d and a constant set-point (p̈_d = p_d⁽³⁾ = p_d⁽⁴⁾ = 0, so
+ω̄ = τ̄ = 0 and ‖e3 × f̃_b‖ < α never reaches the inner cap) the law is the paper's, bit for
+bit, for as long as its ‖τ‖ stays under α (all of case 1: its peak is 1.40 N m).
 """
 from __future__ import annotations
 
@@ -51,9 +78,13 @@ from dataclasses import dataclass
 
 from sitl.mathops import SCALAR
 
-from .gains import Gains
-from .law import STANDARD_GRAVITY_M_S2, ControlOutput, Reference, force_vector, saturate, thrust, to_body, yaw_torque
+from .gains import Gains, ThrustLaw
+from .law import STANDARD_GRAVITY_M_S2, ControlOutput, Reference, saturate, thrust, yaw_torque
 from .se3 import PAPER_INERTIA_KG_M2, _unit_d2
+
+TRACKING_K_P = 2.0
+TRACKING_K_D = 4.34 * TRACKING_K_P  # m k_p for the paper's airframe: the least damped (34) can be
+TRACKING_K_A = 3.0
 
 
 class FeedForwardError(ValueError):
@@ -62,13 +93,17 @@ class FeedForwardError(ValueError):
 
 @dataclass(frozen=True)
 class FeedForward:
-    """The feed-forward's settings: the nominal inertia J (kg m², diagonal), the caps ω̄max
-    (rad/s) and τ̄max (N m), and ``sign`` (+1; −1 reverses the feed-forward, for tests that
-    show it matters)."""
+    """The feed-forward law's settings: the nominal inertia J (kg m², diagonal), the caps
+    ω̄max (rad/s) and τ̄max (N m), the tracking gains k_p (1/s) and k_d (N s/m) of eq. (34),
+    the injection gain k_a (1: the paper's e3 × f̃_b), and ``sign`` (+1; −1 reverses the
+    feed-forward, for tests that show it matters)."""
 
     inertia_kg_m2: tuple = PAPER_INERTIA_KG_M2
     rate_max_rad_s: float = 0.5
     torque_max_nm: float = 0.5
+    k_p: float = TRACKING_K_P
+    k_d: float = TRACKING_K_D
+    k_a: float = TRACKING_K_A
     sign: float = 1.0
 
     def __post_init__(self) -> None:
@@ -76,28 +111,35 @@ class FeedForward:
         if len(j) != 3 or not all(isinstance(v, (int, float)) and math.isfinite(v) and v > 0 for v in j):
             raise FeedForwardError(f"feed-forward inertia must be three finite numbers > 0 (kg m²), got {j!r}")
         object.__setattr__(self, "inertia_kg_m2", tuple(float(v) for v in j))
-        for name in ("rate_max_rad_s", "torque_max_nm"):
+        for name in ("rate_max_rad_s", "torque_max_nm", "k_p", "k_d", "k_a"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
                 raise FeedForwardError(f"feed-forward {name} must be a finite number >= 0, got {v!r}")
+            if name in ("k_p", "k_d", "k_a") and v == 0:
+                raise FeedForwardError(f"feed-forward {name} must be > 0, got {v!r}")
             object.__setattr__(self, name, float(v))
         if self.sign not in (1.0, -1.0):
             raise FeedForwardError(f"feed-forward sign must be +1 or -1, got {self.sign!r}")
+        object.__setattr__(self, "sign", float(self.sign))
 
     def omega_bound_rad_s(self, gains: Gains) -> float:
-        """ω_B = (α + k_ω ω̄max + τ̄max) / k_ω."""
-        return (gains.alpha + gains.k_omega * self.rate_max_rad_s + self.torque_max_nm) / gains.k_omega
+        """‖ω‖ ≤ (α / k_ω) √(J_max / J_min): the level set of V = ½ωᵀJω around the ball
+        ‖ω‖ = α/k_ω outside which V̇ < 0 (Theorem 2), for the nominal J."""
+        j = self.inertia_kg_m2
+        return gains.alpha / gains.k_omega * math.sqrt(max(j) / min(j))
 
     def torque_bound_nm(self, gains: Gains) -> float:
-        """‖τ‖ ≤ 2 k_ω ω_B = 2 (α + k_ω ω̄max + τ̄max)."""
-        return 2.0 * gains.k_omega * self.omega_bound_rad_s(gains)
+        """‖τ‖ ≤ α (the torque is capped at α, as Theorem 2 states it)."""
+        return gains.alpha
 
     def rate_error_bound_rad_s(self, gains: Gains) -> float:
-        """‖ω − ω̄‖ ≤ ω_B + ω̄max."""
+        """‖ω − ω̄‖ ≤ ‖ω‖ + ω̄max."""
         return self.omega_bound_rad_s(gains) + self.rate_max_rad_s
 
 
 DEFAULT_FEEDFORWARD = FeedForward()
+PAPER_GAINS_FEEDFORWARD = FeedForward(k_p=Gains().k_p, k_d=Gains().k_d, k_a=1.0)
+"""The feed-forward on the paper's own gains (k_p = 2, k_d = 1, k_a = 1)."""
 
 
 def _cap(v, limit, xp):
@@ -106,6 +148,14 @@ def _cap(v, limit, xp):
     n = xp.sqrt(vx * vx + vy * vy + vz * vz)
     s = xp.minimum(1.0 + 0.0 * n, limit / xp.maximum(n, 1e-300 + 0.0 * n))
     return (s * vx, s * vy, s * vz)
+
+
+def _to_body(q, v) -> tuple:
+    w, x, y, z = q
+    vx, vy, vz = v
+    return ((1.0 - 2.0 * (y * y + z * z)) * vx + 2.0 * (x * y + w * z) * vy + 2.0 * (x * z - w * y) * vz,
+            2.0 * (x * y - w * z) * vx + (1.0 - 2.0 * (x * x + z * z)) * vy + 2.0 * (y * z + w * x) * vz,
+            2.0 * (x * z + w * y) * vx + 2.0 * (y * z - w * x) * vy + (1.0 - 2.0 * (x * x + y * y)) * vz)
 
 
 def reference_rates(q, ref: Reference, mass_kg: float, ff: FeedForward, g: float = STANDARD_GRAVITY_M_S2,
@@ -120,8 +170,8 @@ def reference_rates(q, ref: Reference, mass_kg: float, ff: FeedForward, g: float
     w = (k * (z[1] * dz[2] - z[2] * dz[1]), k * (z[2] * dz[0] - z[0] * dz[2]), k * (z[0] * dz[1] - z[1] * dz[0]))
     dw = (k * (z[1] * ddz[2] - z[2] * ddz[1]), k * (z[2] * ddz[0] - z[0] * ddz[2]),
           k * (z[0] * ddz[1] - z[1] * ddz[0]))
-    wb = _cap(to_body(q, w), ff.rate_max_rad_s, xp)
-    dwb = to_body(q, dw)
+    wb = _cap(_to_body(q, w), ff.rate_max_rad_s, xp)
+    dwb = _to_body(q, dw)
     jx, jy, jz = ff.inertia_kg_m2
     hx, hy, hz = jx * wb[0], jy * wb[1], jz * wb[2]
     tau = (jx * dwb[0] + wb[1] * hz - wb[2] * hy, jy * dwb[1] + wb[2] * hx - wb[0] * hz,
@@ -129,23 +179,78 @@ def reference_rates(q, ref: Reference, mass_kg: float, ff: FeedForward, g: float
     return wb, _cap(tau, ff.torque_max_nm, xp)
 
 
+def _is_zero(v) -> bool:
+    """True for a 3-vector of scalar zeros (a batch's arrays are never taken for zero)."""
+    for c in v:
+        if type(c) not in (float, int) or c != 0.0:
+            return False
+    return True
+
+
 def reactive_ff_control(pos, vel, q, omega_b, ref: Reference, gains: Gains, mass_kg: float,
                         g: float = STANDARD_GRAVITY_M_S2, xp=SCALAR,
                         ff: FeedForward = DEFAULT_FEEDFORWARD) -> ControlOutput:
     """The reactive law with feed-forward: thrust (N) and body torque (N m).
 
-    Thrust, force and saturation are the paper's (eqs. 34, 19/20, 31/32); the torque is
-    τ = e3 × f̃_b − k_ω (ω − ω̄) + τ̄, and with a heading the case 2 yaw law about body z with
-    ω̄_z + (ω̄)_z as its rate and τ̄_z added.
+    Force (34) with the tracking gains ``ff.k_p``, ``ff.k_d``; saturation (19)/(20) and the
+    thrust law (31)/(32) of ``gains``; torque τ = sat_α(k_a e3 × f̃_b + k_ω ω̄ + τ̄) − k_ω ω, and
+    with a heading the case 2 yaw law about body z with ω̄_z + (ω̄)_z as its rate and τ̄_z
+    added (the cap then acts on roll and pitch). Array-generic (``xp=ARRAY`` on numpy rows).
     """
-    f_u = force_vector(pos, vel, ref, gains, mass_kg, g)
-    fb = to_body(q, saturate(f_u, gains, xp))
-    (wx, wy, wz), (tbx, tby, tbz) = reference_rates(q, ref, mass_kg, ff, g, xp)
-    k = gains.k_omega
-    tx = -fb[1] - k * (omega_b[0] - wx) + tbx
-    ty = fb[0] - k * (omega_b[1] - wy) + tby
-    if ref.heading_ned is not None:
-        tz = yaw_torque(q, omega_b[2], ref.heading_ned, ref.yaw_rate_rad_s + wz, gains) + tbz
+    m = mass_kg
+    kp, kd = ff.k_p, ff.k_d
+    c1 = 1.0 + kp * kd
+    c2 = m * kp + kd
+    pd, vd, ad = ref.pos_ned_m, ref.vel_ned_m_s, ref.acc_ned_m_s2
+    fx = -m * ad[0] - c1 * (pd[0] - pos[0]) - c2 * (vd[0] - vel[0])
+    fy = -m * ad[1] - c1 * (pd[1] - pos[1]) - c2 * (vd[1] - vel[1])
+    fz = m * g - m * ad[2] - c1 * (pd[2] - pos[2]) - c2 * (vd[2] - vel[2])
+    sx, sy, sz = saturate((fx, fy, fz), gains, xp)
+    w, x, y, z = q
+    # f̃ in the body frame: its x and y (rows 1 and 2 of Rᵀ)
+    fbx = (1.0 - 2.0 * (y * y + z * z)) * sx + 2.0 * (x * y + w * z) * sy + 2.0 * (x * z - w * y) * sz
+    fby = 2.0 * (x * y - w * z) * sx + (1.0 - 2.0 * (x * x + z * z)) * sy + 2.0 * (y * z + w * x) * sz
+    ka, k, alpha = ff.k_a, gains.k_omega, gains.alpha
+    jd = ref.jerk_ned_m_s3
+    if _is_zero(ad) and _is_zero(jd) and _is_zero(ref.snap_ned_m_s4):
+        wx = wy = wz = tbx = tby = tbz = 0.0  # a set-point: nothing to feed forward
     else:
-        tz = -k * (omega_b[2] - wz) + tbz
-    return ControlOutput(thrust(f_u, q, gains, xp), tx, ty, tz)
+        (wx, wy, wz), (tbx, tby, tbz) = reference_rates(q, ref, m, ff, g, xp)
+    ux = -ka * fby + k * wx + tbx
+    uy = ka * fbx + k * wy + tby
+    yaw = ref.heading_ned is not None
+    uz = 0.0 if yaw else k * wz + tbz
+    n2 = ux * ux + uy * uy + uz * uz
+    if xp is SCALAR:
+        if n2 > alpha * alpha:
+            s = alpha / math.sqrt(n2)
+            ux, uy, uz = ux * s, uy * s, uz * s
+    else:  # a batch of vehicles (numpy rows)
+        s = xp.minimum(1.0 + 0.0 * n2, alpha / xp.sqrt(xp.maximum(n2, 1e-300 + 0.0 * n2)))
+        ux, uy, uz = ux * s, uy * s, uz * s
+    tx = ux - k * omega_b[0]
+    ty = uy - k * omega_b[1]
+    if yaw:
+        tz = yaw_torque(q, omega_b[2], ref.heading_ned, ref.yaw_rate_rad_s + wz, gains) + tbz
+        n2 = tx * tx + ty * ty
+    else:
+        tz = uz - k * omega_b[2]
+        n2 = tx * tx + ty * ty + tz * tz
+    if xp is SCALAR:
+        if n2 > alpha * alpha:
+            s = alpha / math.sqrt(n2)
+            tx, ty = tx * s, ty * s
+            if not yaw:
+                tz = tz * s
+    else:
+        s = xp.minimum(1.0 + 0.0 * n2, alpha / xp.sqrt(xp.maximum(n2, 1e-300 + 0.0 * n2)))
+        tx, ty = tx * s, ty * s
+        if not yaw:
+            tz = tz * s
+    if gains.thrust_law is ThrustLaw.NORM and xp is SCALAR:
+        t = math.sqrt(fx * fx + fy * fy + fz * fz)
+    else:
+        t = thrust((fx, fy, fz), q, gains, xp)
+    return ControlOutput(t, tx, ty, tz)
+
+

@@ -43,4 +43,4 @@ def test_that_tracking_excludes_the_landing_and_the_landing_is_reported_apart(tm
     assert land["touchdown_speed_m_s"] == pytest.approx(0.7)
     assert land["distance_from_target_m"] == pytest.approx(0.3)
     assert s["controller"] == "reactive-ff"
-    assert s["controller_bounds"]["reactive-ff"]["torque_bound_nm"] == pytest.approx(14.0)
+    assert s["controller_bounds"]["reactive-ff"]["torque_bound_nm"] == pytest.approx(5.0)  # α: Theorem 2 as stated
