@@ -182,3 +182,110 @@ def motors_steps(x, u1: float, u2: float, u3: float, u4: float, p: PlantParams, 
             vz = min(vz, 0.0)
             wx = wy = wz = 0.0
     return (px, py, pz, qw, qx, qy, qz, vx, vy, vz, wx, wy, wz, s1, s2, s3, s4)
+
+
+def rigid_steps(x, thrust_n: float, tau_x: float, tau_y: float, tau_z: float, p: PlantParams, dt_s: float,
+                n_steps: int = 1, ground: bool = True) -> tuple:
+    """Advance the 13-state ``ideal`` model ``n_steps`` RK4 steps of ``dt_s`` holding the thrust
+    (N) and body torques (N m): what ``rk4_step`` of ``model.rigid_body_derivative`` then
+    ``renormalize_quaternion`` and ``ground_contact`` compute, with the same operations in the
+    same order (powers of two moved between factors, as in ``motors_steps``): bit-identical.
+    """
+    px, py, pz, qw, qx, qy, qz, vx, vy, vz, wx, wy, wz = x
+    g, jx, jy, jz = p.g, p.jx, p.jy, p.jz
+    a = thrust_n / p.mass
+    a2 = -2.0 * a  # exact: (-a)(2 r) == (-2a) r bit for bit
+    jzy, jxz, jyx = jz - jy, jx - jz, jy - jx
+    h2 = 0.5 * dt_s
+    h6 = dt_s / 6.0
+    h4, h12 = 0.5 * h2, 0.5 * h6  # the ½ of q̇ = ½ q ⊗ ω folded into the steps (exact)
+    sqrt = math.sqrt
+    for _ in range(n_steps):
+        # ---- stage 1 --------------------------------------------------------------------
+        a_vx = a2 * (qx * qz + qw * qy)
+        a_vy = a2 * (qy * qz - qw * qx)
+        a_vz = g - a * (1.0 - 2.0 * (qx * qx + qy * qy))
+        a_qw = (-qx * wx - qy * wy - qz * wz)
+        a_qx = (qw * wx + qy * wz - qz * wy)
+        a_qy = (qw * wy + qz * wx - qx * wz)
+        a_qz = (qw * wz + qx * wy - qy * wx)
+        a_wx = (tau_x - jzy * wy * wz) / jx
+        a_wy = (tau_y - jxz * wz * wx) / jy
+        a_wz = (tau_z - jyx * wx * wy) / jz
+        # ---- stage 2 --------------------------------------------------------------------
+        Qw = qw + h4 * a_qw
+        Qx = qx + h4 * a_qx
+        Qy = qy + h4 * a_qy
+        Qz = qz + h4 * a_qz
+        Vx = vx + h2 * a_vx
+        Vy = vy + h2 * a_vy
+        Vz = vz + h2 * a_vz
+        Wx = wx + h2 * a_wx
+        Wy = wy + h2 * a_wy
+        Wz = wz + h2 * a_wz
+        b_px, b_py, b_pz = Vx, Vy, Vz
+        b_vx = a2 * (Qx * Qz + Qw * Qy)
+        b_vy = a2 * (Qy * Qz - Qw * Qx)
+        b_vz = g - a * (1.0 - 2.0 * (Qx * Qx + Qy * Qy))
+        b_qw = (-Qx * Wx - Qy * Wy - Qz * Wz)
+        b_qx = (Qw * Wx + Qy * Wz - Qz * Wy)
+        b_qy = (Qw * Wy + Qz * Wx - Qx * Wz)
+        b_qz = (Qw * Wz + Qx * Wy - Qy * Wx)
+        b_wx = (tau_x - jzy * Wy * Wz) / jx
+        b_wy = (tau_y - jxz * Wz * Wx) / jy
+        b_wz = (tau_z - jyx * Wx * Wy) / jz
+        # ---- stage 3 --------------------------------------------------------------------
+        Qw = qw + h4 * b_qw
+        Qx = qx + h4 * b_qx
+        Qy = qy + h4 * b_qy
+        Qz = qz + h4 * b_qz
+        Vx = vx + h2 * b_vx
+        Vy = vy + h2 * b_vy
+        Vz = vz + h2 * b_vz
+        Wx = wx + h2 * b_wx
+        Wy = wy + h2 * b_wy
+        Wz = wz + h2 * b_wz
+        c_px, c_py, c_pz = Vx, Vy, Vz
+        c_vx = a2 * (Qx * Qz + Qw * Qy)
+        c_vy = a2 * (Qy * Qz - Qw * Qx)
+        c_vz = g - a * (1.0 - 2.0 * (Qx * Qx + Qy * Qy))
+        c_qw = (-Qx * Wx - Qy * Wy - Qz * Wz)
+        c_qx = (Qw * Wx + Qy * Wz - Qz * Wy)
+        c_qy = (Qw * Wy + Qz * Wx - Qx * Wz)
+        c_qz = (Qw * Wz + Qx * Wy - Qy * Wx)
+        c_wx = (tau_x - jzy * Wy * Wz) / jx
+        c_wy = (tau_y - jxz * Wz * Wx) / jy
+        c_wz = (tau_z - jyx * Wx * Wy) / jz
+        # ---- stage 4 --------------------------------------------------------------------
+        Qw = qw + h2 * c_qw
+        Qx = qx + h2 * c_qx
+        Qy = qy + h2 * c_qy
+        Qz = qz + h2 * c_qz
+        Vx = vx + dt_s * c_vx
+        Vy = vy + dt_s * c_vy
+        Vz = vz + dt_s * c_vz
+        Wx = wx + dt_s * c_wx
+        Wy = wy + dt_s * c_wy
+        Wz = wz + dt_s * c_wz
+        # ---- combine --------------------------------------------------------------------
+        px = px + h6 * (vx + 2.0 * (b_px + c_px) + Vx)
+        py = py + h6 * (vy + 2.0 * (b_py + c_py) + Vy)
+        pz = pz + h6 * (vz + 2.0 * (b_pz + c_pz) + Vz)
+        nqw = qw + h12 * (a_qw + 2.0 * (b_qw + c_qw) + (-Qx * Wx - Qy * Wy - Qz * Wz))
+        nqx = qx + h12 * (a_qx + 2.0 * (b_qx + c_qx) + (Qw * Wx + Qy * Wz - Qz * Wy))
+        nqy = qy + h12 * (a_qy + 2.0 * (b_qy + c_qy) + (Qw * Wy + Qz * Wx - Qx * Wz))
+        nqz = qz + h12 * (a_qz + 2.0 * (b_qz + c_qz) + (Qw * Wz + Qx * Wy - Qy * Wx))
+        vx = vx + h6 * (a_vx + 2.0 * (b_vx + c_vx) + a2 * (Qx * Qz + Qw * Qy))
+        vy = vy + h6 * (a_vy + 2.0 * (b_vy + c_vy) + a2 * (Qy * Qz - Qw * Qx))
+        vz = vz + h6 * (a_vz + 2.0 * (b_vz + c_vz) + (g - a * (1.0 - 2.0 * (Qx * Qx + Qy * Qy))))
+        wx = wx + h6 * (a_wx + 2.0 * (b_wx + c_wx) + (tau_x - jzy * Wy * Wz) / jx)
+        wy = wy + h6 * (a_wy + 2.0 * (b_wy + c_wy) + (tau_y - jxz * Wz * Wx) / jy)
+        wz = wz + h6 * (a_wz + 2.0 * (b_wz + c_wz) + (tau_z - jyx * Wx * Wy) / jz)
+        inv = 1.0 / sqrt(nqw * nqw + nqx * nqx + nqy * nqy + nqz * nqz)
+        qw, qx, qy, qz = nqw * inv, nqx * inv, nqy * inv, nqz * inv
+        if ground and pz > 0.0:
+            pz = 0.0
+            vx = vy = 0.0
+            vz = min(vz, 0.0)
+            wx = wy = wz = 0.0
+    return (px, py, pz, qw, qx, qy, qz, vx, vy, vz, wx, wy, wz)

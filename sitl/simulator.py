@@ -6,7 +6,7 @@ import math
 from collections.abc import Sequence
 
 from .airframe import Airframe, load_airframe
-from .fastpath import motors_steps
+from .fastpath import motors_steps, rigid_steps
 from .integrator import ground_contact, renormalize_quaternion, rk4_step
 from .model import N_MOTORS, N_RIGID, PlantParams, motors_derivative, rigid_body_derivative, rotor_wrench
 
@@ -58,6 +58,11 @@ class Simulator:
             # the hand-flattened path: bit-identical to the generic one below, 3x faster
             self.x = motors_steps(self.x, c0, c1, c2, c3, p, self.dt_s, n_steps, self.ground)
             for _ in range(n_steps):  # the same sum as the generic loop below
+                self.t_s += self.dt_s
+            return self.x
+        if all(map(math.isfinite, command)):  # the ideal model's hand-flattened path, bit-identical
+            self.x = rigid_steps(self.x, c0, c1, c2, c3, p, self.dt_s, n_steps, self.ground)
+            for _ in range(n_steps):
                 self.t_s += self.dt_s
             return self.x
         if self.actuators is Actuators.MOTORS:

@@ -46,9 +46,11 @@ def test_that_json_prints_exactly_the_schema_and_writes_compare_json(tmp_path, c
     assert json.loads((out / "compare.json").read_text()) == printed
     assert {p.name for p in out.glob("compare_*.png")} == {"compare_error.png", "compare_path.png",
                                                             "compare_torque.png", "compare_rate.png"}
-    # on a set-point the feed-forward law is the paper's (nothing to feed forward)
+    # on a set-point nothing is fed forward, but the tracking gains close in faster than the
+    # paper's; the feed-forward law's torque stays within α, the paper's law's within 2α
     c = printed["controllers"]
-    assert c["reactive-ff"]["rms_m"] == c["reactive"]["rms_m"]
+    assert c["reactive-ff"]["rms_m"] < c["reactive"]["rms_m"]
+    assert c["reactive-ff"]["tau_max_nm"] <= 5.0 * (1 + 1e-12)
     assert c["reactive"]["tau_max_nm"] <= 10.0  # 2α
 
 

@@ -65,3 +65,37 @@ def test_that_the_vehicle_rests_on_the_ground_with_idle_motors():
     y = motors_steps(x, 0.0, 0.0, 0.0, 0.0, P, DT, 1000)
     assert y[2] == 0.0 and y[9] == 0.0
     assert math.isclose(sum(v * v for v in y[3:7]), 1.0, abs_tol=1e-15)
+
+
+def generic_rigid_step(x, c):
+    from sitl.model import rigid_body_derivative
+    f = lambda _t, s: rigid_body_derivative(s, c[0], c[1], c[2], c[3], P)  # noqa: E731
+    return ground_contact(renormalize_quaternion(rk4_step(f, 0.0, x, DT)))
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.booleans())
+def test_that_one_fast_rigid_step_is_bit_identical_to_the_generic_rk4_step(seed, airborne):
+    from sitl.fastpath import rigid_steps
+    rng = random.Random(seed)
+    x = random_state(rng, airborne)[:13]
+    for _ in range(20):
+        c = (rng.uniform(0, 120), rng.uniform(-8, 8), rng.uniform(-8, 8), rng.uniform(-3, 3))
+        expected = generic_rigid_step(x, c)
+        assert rigid_steps(x, *c, P, DT, 1) == expected
+        x = expected
+
+
+def test_that_the_ideal_simulator_steps_as_the_generic_path_and_passes_nan_through():
+    from sitl.simulator import Simulator
+    rng = random.Random(11)
+    x0 = random_state(rng)[:13]
+    c = (50.0, 0.3, -0.2, 0.05)
+    sim = Simulator(AF, actuators="ideal", state=x0)
+    sim.step(c, 3)
+    x = x0
+    for _ in range(3):
+        x = generic_rigid_step(x, c)
+    assert sim.x == x and abs(sim.t_s - 3 * DT) < 1e-15
+    sim.step((float("nan"), 0.0, 0.0, 0.0), 1)
+    assert math.isnan(sim.x[7]) or math.isnan(sim.x[9])
