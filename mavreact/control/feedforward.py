@@ -80,7 +80,7 @@ from sitl.mathops import SCALAR
 
 from .gains import Gains, ThrustLaw
 from .law import STANDARD_GRAVITY_M_S2, ControlOutput, Reference, saturate, thrust, yaw_torque
-from .se3 import PAPER_INERTIA_KG_M2, _unit_d2
+from .se3 import _TINY, PAPER_INERTIA_KG_M2, _unit_d2
 
 TRACKING_K_P = 2.0
 TRACKING_K_D = 4.34 * TRACKING_K_P  # m k_p for the paper's airframe: the least damped (34) can be
@@ -179,6 +179,53 @@ def reference_rates(q, ref: Reference, mass_kg: float, ff: FeedForward, g: float
     return wb, _cap(tau, ff.torque_max_nm, xp)
 
 
+def _reference_rates_scalar(q, ref: Reference, m: float, ff: FeedForward, g: float) -> tuple:
+    """``reference_rates`` for one vehicle, flat (the same operations in the same order):
+    ``(ω̄x, ω̄y, ω̄z, τ̄x, τ̄y, τ̄z)``."""
+    sqrt = math.sqrt
+    ad, jd, sd = ref.acc_ned_m_s2, ref.jerk_ned_m_s3, ref.snap_ned_m_s4
+    # z_d = f_d/‖f_d‖ and its two derivatives (``se3._unit_d2``)
+    ux, uy, uz = -m * ad[0], -m * ad[1], m * (g - ad[2])
+    dux, duy, duz = -m * jd[0], -m * jd[1], -m * jd[2]
+    ddux, dduy, dduz = -m * sd[0], -m * sd[1], -m * sd[2]
+    r = sqrt(max(ux * ux + uy * uy + uz * uz, _TINY))
+    inv = 1.0 / r
+    zx, zy, zz = ux * inv, uy * inv, uz * inv
+    rd = zx * dux + zy * duy + zz * duz
+    dzx, dzy, dzz = (dux - zx * rd) * inv, (duy - zy * rd) * inv, (duz - zz * rd) * inv
+    rdd = r * (dzx * dzx + dzy * dzy + dzz * dzz) + zx * ddux + zy * dduy + zz * dduz
+    ezx = (ddux - 2.0 * dzx * rd - zx * rdd) * inv
+    ezy = (dduy - 2.0 * dzy * rd - zy * rdd) * inv
+    ezz = (dduz - 2.0 * dzz * rd - zz * rdd) * inv
+    k = ff.sign
+    vx, vy, vz = k * (zy * dzz - zz * dzy), k * (zz * dzx - zx * dzz), k * (zx * dzy - zy * dzx)
+    ex, ey, ez = k * (zy * ezz - zz * ezy), k * (zz * ezx - zx * ezz), k * (zx * ezy - zy * ezx)
+    w, x, y, z = q
+    a11, a12, a13 = 1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + w * z), 2.0 * (x * z - w * y)
+    a21, a22, a23 = 2.0 * (x * y - w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z + w * x)
+    a31, a32, a33 = 2.0 * (x * z + w * y), 2.0 * (y * z - w * x), 1.0 - 2.0 * (x * x + y * y)
+    wx = a11 * vx + a12 * vy + a13 * vz
+    wy = a21 * vx + a22 * vy + a23 * vz
+    wz = a31 * vx + a32 * vy + a33 * vz
+    n = sqrt(wx * wx + wy * wy + wz * wz)
+    cap = ff.rate_max_rad_s
+    if n > cap:
+        c = cap / n
+        wx, wy, wz = c * wx, c * wy, c * wz
+    dx = a11 * ex + a12 * ey + a13 * ez
+    dy = a21 * ex + a22 * ey + a23 * ez
+    dz = a31 * ex + a32 * ey + a33 * ez
+    jx, jy, jz = ff.inertia_kg_m2
+    hx, hy, hz = jx * wx, jy * wy, jz * wz
+    tx, ty, tz = jx * dx + wy * hz - wz * hy, jy * dy + wz * hx - wx * hz, jz * dz + wx * hy - wy * hx
+    n = sqrt(tx * tx + ty * ty + tz * tz)
+    cap = ff.torque_max_nm
+    if n > cap:
+        c = cap / n
+        tx, ty, tz = c * tx, c * ty, c * tz
+    return wx, wy, wz, tx, ty, tz
+
+
 def _is_zero(v) -> bool:
     """True for a 3-vector of scalar zeros (a batch's arrays are never taken for zero)."""
     for c in v:
@@ -214,6 +261,8 @@ def reactive_ff_control(pos, vel, q, omega_b, ref: Reference, gains: Gains, mass
     jd = ref.jerk_ned_m_s3
     if _is_zero(ad) and _is_zero(jd) and _is_zero(ref.snap_ned_m_s4):
         wx = wy = wz = tbx = tby = tbz = 0.0  # a set-point: nothing to feed forward
+    elif xp is SCALAR:
+        wx, wy, wz, tbx, tby, tbz = _reference_rates_scalar(q, ref, m, ff, g)
     else:
         (wx, wy, wz), (tbx, tby, tbz) = reference_rates(q, ref, m, ff, g, xp)
     ux = -ka * fby + k * wx + tbx

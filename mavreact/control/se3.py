@@ -151,7 +151,16 @@ def _heading(ref: Reference, r00, r10, xp):
 
 def se3_control(pos, vel, q, omega_b, ref: Reference, gains: SE3Gains, mass_kg: float,
                 g: float = STANDARD_GRAVITY_M_S2, xp=SCALAR) -> ControlOutput:
-    """Thrust (N) and body torque (N m) of Lee et al.'s controller for the measured state."""
+    """Thrust (N) and body torque (N m) of Lee et al.'s controller for the measured state.
+    Array-generic; for one vehicle (``xp=SCALAR``) the flat ``_se3_scalar`` runs instead."""
+    if xp is SCALAR:
+        return _se3_scalar(pos, vel, q, omega_b, ref, gains, mass_kg, g)
+    return se3_control_generic(pos, vel, q, omega_b, ref, gains, mass_kg, g, xp)
+
+
+def se3_control_generic(pos, vel, q, omega_b, ref: Reference, gains: SE3Gains, mass_kg: float,
+                        g: float = STANDARD_GRAVITY_M_S2, xp=SCALAR) -> ControlOutput:
+    """``se3_control`` written with the helpers above, for any ``xp`` (the reference path)."""
     m = mass_kg
     kx, kv = gains.k_x_per_kg * m, gains.k_v_per_kg * m
     w, x, y, z = q
@@ -211,6 +220,119 @@ def se3_control(pos, vel, q, omega_b, ref: Reference, gains: SE3Gains, mass_kg: 
     duz = e13 * dwdx + e23 * dwdy + e33 * dwdz
     jx, jy, jz = gains.inertia_kg_m2
     hx, hy, hz = jx * wbx, jy * wby, jz * wbz  # J Ω
+    kr, kw = gains.k_r, gains.k_omega
+    tx = -kr * erx - kw * (wbx - ux) + (wby * hz - wbz * hy) - jx * ((wby * uz - wbz * uy) - dux)
+    ty = -kr * ery - kw * (wby - uy) + (wbz * hx - wbx * hz) - jy * ((wbz * ux - wbx * uz) - duy)
+    tz = -kr * erz - kw * (wbz - uz) + (wbx * hy - wby * hx) - jz * ((wbx * uy - wby * ux) - duz)
+    return ControlOutput(f, tx, ty, tz)
+
+
+def _se3_scalar(pos, vel, q, omega_b, ref: Reference, gains: SE3Gains, mass_kg: float, g: float) -> ControlOutput:
+    """``se3_control`` for one vehicle (Python floats), written out flat: the same operations
+    in the same order as the array-generic path (terms that multiply a zero of the heading's
+    vertical dropped), no calls and no intermediate tuples in the step."""
+    sqrt = math.sqrt
+    m = mass_kg
+    kx, kv = gains.k_x_per_kg * m, gains.k_v_per_kg * m
+    w, x, y, z = q
+    r00, r10, r20 = 1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + w * z), 2.0 * (x * z - w * y)
+    r01, r11, r21 = 2.0 * (x * y - w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z + w * x)
+    r02, r12, r22 = 2.0 * (x * z + w * y), 2.0 * (y * z - w * x), 1.0 - 2.0 * (x * x + y * y)
+    pd, vd, ad = ref.pos_ned_m, ref.vel_ned_m_s, ref.acc_ned_m_s2
+    adx, ady, adz = ad
+    evx, evy, evz = vel[0] - vd[0], vel[1] - vd[1], vel[2] - vd[2]
+    ax = -kx * (pos[0] - pd[0]) - kv * evx + m * adx
+    ay = -kx * (pos[1] - pd[1]) - kv * evy + m * ady
+    az = -kx * (pos[2] - pd[2]) - kv * evz - m * g + m * adz
+    f = -(ax * r02 + ay * r12 + az * r22)
+    if f < 0.0:
+        f = 0.0
+    wbx, wby, wbz = omega_b
+    # the heading b1d (NED, horizontal) and its derivatives
+    if ref.heading_ned is None:
+        hx, hy, rate = r00, r10, 0.0
+    else:
+        hx, hy = ref.heading_ned
+        rate = ref.yaw_rate_rad_s
+    inv = 1.0 / sqrt(max(hx * hx + hy * hy, _TINY))
+    hx, hy = hx * inv, hy * inv
+    # b3d = −A/‖A‖ and its derivatives (``_unit_d2`` of −A)
+    ux, uy, uz = -ax, -ay, -az
+    r = sqrt(max(ux * ux + uy * uy + uz * uz, _TINY))
+    inv = 1.0 / r
+    b3x, b3y, b3z = ux * inv, uy * inv, uz * inv
+    if gains.feedforward:
+        jd, sd = ref.jerk_ned_m_s3, ref.snap_ned_m_s4
+        fm = f / m
+        dvx, dvy, dvz = -fm * r02 - adx, -fm * r12 - ady, g - fm * r22 - adz
+        dax = -kx * evx - kv * dvx + m * jd[0]
+        day = -kx * evy - kv * dvy + m * jd[1]
+        daz = -kx * evz - kv * dvz + m * jd[2]
+        db3x, db3y, db3z = wby * r00 - wbx * r01, wby * r10 - wbx * r11, wby * r20 - wbx * r21
+        df = -(dax * r02 + day * r12 + daz * r22) - (ax * db3x + ay * db3y + az * db3z)
+        ddax = -kx * dvx - kv * (-(df * r02 + f * db3x) / m - jd[0]) + m * sd[0]
+        dday = -kx * dvy - kv * (-(df * r12 + f * db3y) / m - jd[1]) + m * sd[1]
+        ddaz = -kx * dvz - kv * (-(df * r22 + f * db3z) / m - jd[2]) + m * sd[2]
+        dux, duy, duz = -dax, -day, -daz
+        rd = b3x * dux + b3y * duy + b3z * duz
+        d3x, d3y, d3z = (dux - b3x * rd) * inv, (duy - b3y * rd) * inv, (duz - b3z * rd) * inv
+        ddux, dduy, dduz = -ddax, -dday, -ddaz
+        rdd = r * (d3x * d3x + d3y * d3y + d3z * d3z) + b3x * ddux + b3y * dduy + b3z * dduz
+        e3x = (ddux - 2.0 * d3x * rd - b3x * rdd) * inv
+        e3y = (dduy - 2.0 * d3y * rd - b3y * rdd) * inv
+        e3z = (dduz - 2.0 * d3z * rd - b3z * rdd) * inv
+        gx, gy = -rate * hy, rate * hx
+        kx2, ky2 = -rate * rate * hx, -rate * rate * hy
+        # c = b3 × b1d (b1d, ḃ1d, b̈1d horizontal) and its derivatives
+        cx, cy, cz = -b3z * hy, b3z * hx, b3x * hy - b3y * hx
+        dcx = -d3z * hy - b3z * gy
+        dcy = d3z * hx + b3z * gx
+        dcz = d3x * hy - d3y * hx + b3x * gy - b3y * gx
+        ddcx = -e3z * hy + 2.0 * (-d3z * gy) - b3z * ky2
+        ddcy = e3z * hx + 2.0 * (d3z * gx) + b3z * kx2
+        ddcz = e3x * hy - e3y * hx + 2.0 * (d3x * gy - d3y * gx) + b3x * ky2 - b3y * kx2
+        # b2d = c/‖c‖ and its derivatives (``_unit_d2`` of c)
+        rc = sqrt(max(cx * cx + cy * cy + cz * cz, _TINY))
+        ic = 1.0 / rc
+        b2x, b2y, b2z = cx * ic, cy * ic, cz * ic
+        rd = b2x * dcx + b2y * dcy + b2z * dcz
+        d2x, d2y, d2z = (dcx - b2x * rd) * ic, (dcy - b2y * rd) * ic, (dcz - b2z * rd) * ic
+        rdd = rc * (d2x * d2x + d2y * d2y + d2z * d2z) + b2x * ddcx + b2y * ddcy + b2z * ddcz
+        e2x = (ddcx - 2.0 * d2x * rd - b2x * rdd) * ic
+        e2y = (ddcy - 2.0 * d2y * rd - b2y * rdd) * ic
+        e2z = (ddcz - 2.0 * d2z * rd - b2z * rdd) * ic
+        b1x, b1y, b1z = b2y * b3z - b2z * b3y, b2z * b3x - b2x * b3z, b2x * b3y - b2y * b3x
+        # Ω_d, Ω̇_d (``desired_rates``)
+        wdx = b3x * d2x + b3y * d2y + b3z * d2z
+        wdy = b1x * d3x + b1y * d3y + b1z * d3z
+        wdz = -(b1x * d2x + b1y * d2y + b1z * d2z)
+        dwdx = b3x * e2x + b3y * e2y + b3z * e2z - wdy * wdz
+        dwdy = b1x * e3x + b1y * e3y + b1z * e3z - wdx * wdz
+        dwdz = wdx * wdy - (b1x * e2x + b1y * e2y + b1z * e2z)
+    else:
+        cx, cy, cz = -b3z * hy, b3z * hx, b3x * hy - b3y * hx
+        ic = 1.0 / sqrt(max(cx * cx + cy * cy + cz * cz, _TINY))
+        b2x, b2y, b2z = cx * ic, cy * ic, cz * ic
+        b1x, b1y, b1z = b2y * b3z - b2z * b3y, b2z * b3x - b2x * b3z, b2x * b3y - b2y * b3x
+        wdx = wdy = wdz = dwdx = dwdy = dwdz = 0.0
+    e11 = b1x * r00 + b1y * r10 + b1z * r20
+    e12 = b1x * r01 + b1y * r11 + b1z * r21
+    e13 = b1x * r02 + b1y * r12 + b1z * r22
+    e21 = b2x * r00 + b2y * r10 + b2z * r20
+    e22 = b2x * r01 + b2y * r11 + b2z * r21
+    e23 = b2x * r02 + b2y * r12 + b2z * r22
+    e31 = b3x * r00 + b3y * r10 + b3z * r20
+    e32 = b3x * r01 + b3y * r11 + b3z * r21
+    e33 = b3x * r02 + b3y * r12 + b3z * r22
+    erx, ery, erz = 0.5 * (e32 - e23), 0.5 * (e13 - e31), 0.5 * (e21 - e12)
+    ux = e11 * wdx + e21 * wdy + e31 * wdz
+    uy = e12 * wdx + e22 * wdy + e32 * wdz
+    uz = e13 * wdx + e23 * wdy + e33 * wdz
+    dux = e11 * dwdx + e21 * dwdy + e31 * dwdz
+    duy = e12 * dwdx + e22 * dwdy + e32 * dwdz
+    duz = e13 * dwdx + e23 * dwdy + e33 * dwdz
+    jx, jy, jz = gains.inertia_kg_m2
+    hx, hy, hz = jx * wbx, jy * wby, jz * wbz
     kr, kw = gains.k_r, gains.k_omega
     tx = -kr * erx - kw * (wbx - ux) + (wby * hz - wbz * hy) - jx * ((wby * uz - wbz * uy) - dux)
     ty = -kr * ery - kw * (wby - uy) + (wbz * hx - wbx * hz) - jy * ((wbz * ux - wbx * uz) - duy)

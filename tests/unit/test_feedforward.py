@@ -214,3 +214,33 @@ def test_that_a_broken_sign_is_worse_than_the_plain_law():
 def test_that_tracking_gains_must_be_positive(field):
     with pytest.raises(FeedForwardError, match=field):
         FeedForward(**{field: 0.0})
+
+
+def test_that_the_flat_scalar_path_equals_the_generic_and_the_array_paths():
+    """One vehicle runs flat code (``_reference_rates_scalar``, inline caps); a batch runs the
+    array-generic one. They must agree: exactly on the reference rates, and per vehicle."""
+    from mavreact.control.feedforward import _reference_rates_scalar
+    from sitl.mathops import ARRAY
+    rng = np.random.default_rng(5)
+    for _ in range(1000):
+        q = rng.normal(size=4)
+        q = tuple(q / np.linalg.norm(q))
+        ref = Reference(tuple(rng.normal(0, 10, 3)), tuple(rng.normal(0, 5, 3)), tuple(rng.normal(0, 5, 3)), None, 0.0,
+                        tuple(rng.normal(0, 20, 3)), tuple(rng.normal(0, 50, 3)))
+        ff = FeedForward(rate_max_rad_s=float(rng.choice([0.0, 0.5, 100.0])),
+                         torque_max_nm=float(rng.choice([0.0, 0.5, 100.0])), sign=float(rng.choice([1.0, -1.0])))
+        w, t = reference_rates(q, ref, M, ff)
+        assert _reference_rates_scalar(q, ref, M, ff, G) == tuple(w) + tuple(t)
+    n = 40
+    qs = rng.normal(size=(4, n))
+    qs /= np.linalg.norm(qs, axis=0)
+    pos, vel, om = rng.normal(0, 5, (3, n)), rng.normal(0, 2, (3, n)), rng.normal(0, 2, (3, n))
+    moving = dict(vel_ned_m_s=(0.5, 0.1, 0.0), acc_ned_m_s2=(1.0, -2.0, 0.3), jerk_ned_m_s3=(0.3, 0.2, 0.1),
+                  snap_ned_m_s4=(0.1, 0.5, -0.2))
+    for ref in (Reference((1.0, 2.0, -10.0)), Reference((1.0, 2.0, -10.0), **moving),
+                Reference((1.0, 2.0, -10.0), heading_ned=(1.0, 0.0), yaw_rate_rad_s=2.0, **moving)):
+        batch = reactive_ff_control(tuple(pos), tuple(vel), tuple(qs), tuple(om), ref, CASE1, M, G, ARRAY)
+        for i in range(n):
+            one = reactive_ff_control(tuple(pos[:, i]), tuple(vel[:, i]), tuple(qs[:, i]), tuple(om[:, i]), ref,
+                                      CASE1, M, G)
+            assert np.allclose([float(b[i]) for b in batch], one, rtol=1e-13, atol=1e-13)

@@ -188,3 +188,19 @@ def test_that_the_rate_feedforward_helps_on_the_5_m_s_circle():
     rms_no = float(np.sqrt(np.mean(without.error_m[sel] ** 2)))
     assert rms_ff < 1e-3
     assert 0.06 < rms_no < 0.2
+
+
+def test_that_the_flat_scalar_path_is_bit_identical_to_the_generic_one():
+    """``se3_control`` on floats runs ``_se3_scalar``; it must equal the helper-built path."""
+    from mavreact.control.se3 import se3_control_generic
+    rng = np.random.default_rng(3)
+    for i in range(1500):
+        q = rng.normal(size=4)
+        q = tuple(q / np.linalg.norm(q))
+        head = None if i % 3 == 0 else tuple(rng.normal(size=2))
+        ref = Reference(tuple(rng.normal(0, 10, 3)), tuple(rng.normal(0, 5, 3)), tuple(rng.normal(0, 5, 3)), head,
+                        float(rng.normal()), tuple(rng.normal(0, 20, 3)), tuple(rng.normal(0, 50, 3)))
+        for gains in (LEE2010, SE3Gains(feedforward=False)):
+            args = (tuple(rng.normal(0, 10, 3)), tuple(rng.normal(0, 5, 3)), q, tuple(rng.normal(0, 2, 3)), ref, gains,
+                    M, G)
+            assert se3_control(*args) == se3_control_generic(*args)
