@@ -19,7 +19,8 @@ acceleration ẇ = z_d × z̈_d. In the body frame::
 
 where sat_c(v) = v min(1, c/‖v‖) and J is a nominal inertia. The law is::
 
-    f_u = eq. (34) with the tracking gains k_p, k_d;  f̃ = eq. (19)/(20) of f_u
+    f_u = f_G − m p̈_d + sat_{m a_max}(−(1 + k_p k_d) p̃ − (m k_p + k_d) ṽ)
+          (eq. (34) with the tracking gains, its feedback part capped);  f̃ = (19)/(20) of f_u
     u   = sat_α(k_a e3 × f̃_b + k_ω ω̄ + τ̄)          (the injected torque, ‖u‖ ≤ α)
     τ   = sat_α(u − k_ω ω)
         = k_a e3 × f̃_b − k_ω (ω − ω̄) + τ̄           while neither cap acts
@@ -47,6 +48,16 @@ paper's injection e3 × f̃_b has a stiffness of ‖f̃‖ ≈ α (f̃ is satura
 diverges). The injection gain k_a multiplies the stiffness: k_a = 3 gives −6.0 and −30 rad/s
 (SE(3)'s attitude loop: about −4 and −27 rad/s). The cap sat_α keeps what is injected at
 α whatever k_a (beyond about 1/k_a rad of misalignment the injection is α itself).
+
+Why the feedback force is capped (a_max = 5 m/s²). A loop this stiff, far from its
+reference, asks for tilts the bounded attitude loop cannot hold: from case 1's rest start
+12 m away (34) asks for 225 N, and with the thrust law (32) the vehicle thrusts hard wherever
+it points while ‖ω‖ ≤ α/k_ω turns it at under 1.7 rad/s: it flies away. In case 2 the yaw
+law spins the body at 2 rad/s, and holding a tilt θ fixed in NED while spinning needs
+roll and pitch rates of 2 sin θ rad/s, beyond α/k_ω past 56°. Capping the correction at
+m a_max bounds the tilt it asks for beyond the reference's to atan(a_max/g) = 27°; a
+saturated PD on a double integrator stays globally convergent. On the reference the
+correction is zero, so the cap never touches the tracking; it leaves the bounds alone.
 
 The bounds (Theorem 2, with the paper's own V = ½ ωᵀJω, which needs no J in the
 controller). The outer cap scales τ by some s ∈ (0, 1], which keeps the sign of ωᵀτ::
@@ -85,6 +96,7 @@ from .se3 import _TINY, PAPER_INERTIA_KG_M2, _unit_d2
 TRACKING_K_P = 2.0
 TRACKING_K_D = 4.34 * TRACKING_K_P  # m k_p for the paper's airframe: the least damped (34) can be
 TRACKING_K_A = 3.0
+TRACKING_ACCEL_MAX_M_S2 = 5.0
 
 
 class FeedForwardError(ValueError):
@@ -95,7 +107,8 @@ class FeedForwardError(ValueError):
 class FeedForward:
     """The feed-forward law's settings: the nominal inertia J (kg m², diagonal), the caps
     ω̄max (rad/s) and τ̄max (N m), the tracking gains k_p (1/s) and k_d (N s/m) of eq. (34),
-    the injection gain k_a (1: the paper's e3 × f̃_b), and ``sign`` (+1; −1 reverses the
+    the injection gain k_a (1: the paper's e3 × f̃_b), the cap a_max (m/s², inf: none) on the
+    feedback part of the force, and ``sign`` (+1; −1 reverses the
     feed-forward, for tests that show it matters)."""
 
     inertia_kg_m2: tuple = PAPER_INERTIA_KG_M2
@@ -104,6 +117,7 @@ class FeedForward:
     k_p: float = TRACKING_K_P
     k_d: float = TRACKING_K_D
     k_a: float = TRACKING_K_A
+    accel_max_m_s2: float = TRACKING_ACCEL_MAX_M_S2
     sign: float = 1.0
 
     def __post_init__(self) -> None:
@@ -111,10 +125,13 @@ class FeedForward:
         if len(j) != 3 or not all(isinstance(v, (int, float)) and math.isfinite(v) and v > 0 for v in j):
             raise FeedForwardError(f"feed-forward inertia must be three finite numbers > 0 (kg m²), got {j!r}")
         object.__setattr__(self, "inertia_kg_m2", tuple(float(v) for v in j))
-        for name in ("rate_max_rad_s", "torque_max_nm", "k_p", "k_d", "k_a"):
+        for name in ("rate_max_rad_s", "torque_max_nm", "k_p", "k_d", "k_a", "accel_max_m_s2"):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
+            ok_inf = name == "accel_max_m_s2" and v == math.inf  # inf: no cap
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) or ok_inf) or v < 0:
                 raise FeedForwardError(f"feed-forward {name} must be a finite number >= 0, got {v!r}")
+            if name == "accel_max_m_s2" and v == 0:
+                raise FeedForwardError(f"feed-forward {name} must be > 0 (inf: no cap), got {v!r}")
             if name in ("k_p", "k_d", "k_a") and v == 0:
                 raise FeedForwardError(f"feed-forward {name} must be > 0, got {v!r}")
             object.__setattr__(self, name, float(v))
@@ -138,8 +155,8 @@ class FeedForward:
 
 
 DEFAULT_FEEDFORWARD = FeedForward()
-PAPER_GAINS_FEEDFORWARD = FeedForward(k_p=Gains().k_p, k_d=Gains().k_d, k_a=1.0)
-"""The feed-forward on the paper's own gains (k_p = 2, k_d = 1, k_a = 1)."""
+PAPER_GAINS_FEEDFORWARD = FeedForward(k_p=Gains().k_p, k_d=Gains().k_d, k_a=1.0, accel_max_m_s2=math.inf)
+"""The feed-forward on the paper's own gains (k_p = 2, k_d = 1, k_a = 1, no feedback cap)."""
 
 
 def _cap(v, limit, xp):
@@ -239,8 +256,9 @@ def reactive_ff_control(pos, vel, q, omega_b, ref: Reference, gains: Gains, mass
                         ff: FeedForward = DEFAULT_FEEDFORWARD) -> ControlOutput:
     """The reactive law with feed-forward: thrust (N) and body torque (N m).
 
-    Force (34) with the tracking gains ``ff.k_p``, ``ff.k_d``; saturation (19)/(20) and the
-    thrust law (31)/(32) of ``gains``; torque τ = sat_α(k_a e3 × f̃_b + k_ω ω̄ + τ̄) − k_ω ω, and
+    Force (34) with the tracking gains ``ff.k_p``, ``ff.k_d``, its feedback part capped at
+    m ``ff.accel_max_m_s2``; saturation (19)/(20) and the
+    thrust law (31)/(32) of ``gains``; torque τ = sat_α(sat_α(k_a e3 × f̃_b + k_ω ω̄ + τ̄) − k_ω ω), and
     with a heading the case 2 yaw law about body z with ω̄_z + (ω̄)_z as its rate and τ̄_z
     added (the cap then acts on roll and pitch). Array-generic (``xp=ARRAY`` on numpy rows).
     """
@@ -249,9 +267,26 @@ def reactive_ff_control(pos, vel, q, omega_b, ref: Reference, gains: Gains, mass
     c1 = 1.0 + kp * kd
     c2 = m * kp + kd
     pd, vd, ad = ref.pos_ned_m, ref.vel_ned_m_s, ref.acc_ned_m_s2
-    fx = -m * ad[0] - c1 * (pd[0] - pos[0]) - c2 * (vd[0] - vel[0])
-    fy = -m * ad[1] - c1 * (pd[1] - pos[1]) - c2 * (vd[1] - vel[1])
-    fz = m * g - m * ad[2] - c1 * (pd[2] - pos[2]) - c2 * (vd[2] - vel[2])
+    fmax = m * ff.accel_max_m_s2
+    if fmax == math.inf:  # eq. (34) as the paper's law computes it
+        fx = -m * ad[0] - c1 * (pd[0] - pos[0]) - c2 * (vd[0] - vel[0])
+        fy = -m * ad[1] - c1 * (pd[1] - pos[1]) - c2 * (vd[1] - vel[1])
+        fz = m * g - m * ad[2] - c1 * (pd[2] - pos[2]) - c2 * (vd[2] - vel[2])
+    else:  # its feedback part capped at m a_max
+        bx = -c1 * (pd[0] - pos[0]) - c2 * (vd[0] - vel[0])
+        by = -c1 * (pd[1] - pos[1]) - c2 * (vd[1] - vel[1])
+        bz = -c1 * (pd[2] - pos[2]) - c2 * (vd[2] - vel[2])
+        n2 = bx * bx + by * by + bz * bz
+        if xp is SCALAR:
+            if n2 > fmax * fmax:
+                s = fmax / math.sqrt(n2)
+                bx, by, bz = bx * s, by * s, bz * s
+        else:
+            s = xp.minimum(1.0 + 0.0 * n2, fmax / xp.sqrt(xp.maximum(n2, 1e-300 + 0.0 * n2)))
+            bx, by, bz = bx * s, by * s, bz * s
+        fx = -m * ad[0] + bx
+        fy = -m * ad[1] + by
+        fz = m * g - m * ad[2] + bz
     sx, sy, sz = saturate((fx, fy, fz), gains, xp)
     w, x, y, z = q
     # f̃ in the body frame: its x and y (rows 1 and 2 of Rᵀ)

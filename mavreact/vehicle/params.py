@@ -117,6 +117,7 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("RCT_FF_KP", _ff.k_p, 0.01, 50.0, "1/s", "feed-forward law's tracking k_p (eq. 34, RCT_CTRL 1)"),
     ParamSpec("RCT_FF_KD", _ff.k_d, 0.01, 100.0, "N s/m", "feed-forward law's tracking k_d (eq. 34, RCT_CTRL 1)"),
     ParamSpec("RCT_FF_KA", _ff.k_a, 0.01, 50.0, "", "feed-forward law's injection gain k_a (1: the paper's, RCT_CTRL 1)"),
+    ParamSpec("RCT_FF_AMAX", _ff.accel_max_m_s2, 0.1, 100.0, "m/s^2", "feed-forward law's cap on the feedback force / m (RCT_CTRL 1)"),
     ParamSpec("RCT_JXX", _se3.inertia_kg_m2[0], 1e-4, 100.0, "kg m^2", "inertia J_xx the feed-forward and SE(3) assume"),
     ParamSpec("RCT_JYY", _se3.inertia_kg_m2[1], 1e-4, 100.0, "kg m^2", "inertia J_yy the feed-forward and SE(3) assume"),
     ParamSpec("RCT_JZZ", _se3.inertia_kg_m2[2], 1e-4, 100.0, "kg m^2", "inertia J_zz the feed-forward and SE(3) assume"),
@@ -262,7 +263,8 @@ class ParamTable:
         inertia = (v["RCT_JXX"], v["RCT_JYY"], v["RCT_JZZ"])
         controller = ControllerConfig(
             ControllerName.from_code(int(v["RCT_CTRL"])), gains,
-            FeedForward(inertia, v["RCT_FF_WMAX"], v["RCT_FF_TMAX"], v["RCT_FF_KP"], v["RCT_FF_KD"], v["RCT_FF_KA"]),
+            FeedForward(inertia, v["RCT_FF_WMAX"], v["RCT_FF_TMAX"], v["RCT_FF_KP"], v["RCT_FF_KD"], v["RCT_FF_KA"],
+                        v["RCT_FF_AMAX"]),
             SE3Gains(v["SE3_KX"], v["SE3_KV"], v["SE3_KR"], v["SE3_KW"], inertia))
         return gains, geometry, controller
 

@@ -136,6 +136,9 @@ def test_that_the_torque_is_capped_at_alpha_and_keeps_the_sign_of_the_papers_for
         if nw > g.alpha / g.k_omega:
             assert w @ tau < 0  # V̇ < 0 outside the ball
         capped += np.linalg.norm(tau) > g.alpha * (1 - 1e-9)
+        # thrust (32) = ‖f_u‖, whose feedback part is capped at m a_max
+        f_ref = np.linalg.norm(M * (G * E3 - np.array(ref.acc_ned_m_s2)))
+        assert out[0] <= f_ref + M * ff.accel_max_m_s2 + 1e-9
     assert capped > 100  # the cap was exercised
 
 
@@ -176,6 +179,18 @@ def test_that_a_tumbling_start_is_brought_within_the_rate_bound():
     first_in = int(np.argmax(n <= bound))
     assert first_in > 0 and np.all(n[first_in:] <= bound)
     assert result.tau_max_nm <= 5.0 * (1 + 1e-12)  # α, to rounding
+
+
+def test_that_from_the_papers_rest_starts_it_converges():
+    """Case 1's set-point 12 m away and case 2's circle with the heading spun at 2 rad/s
+    (no noise): the capped correction keeps the tilts holdable (without it both fly away)."""
+    one = run_case("case1", controller=ControllerConfig("reactive-ff"), duration_s=25.0, physics_rate_hz=200.0)
+    assert one.error_m.max() <= 12.3 and one.error_m[-1] < 1e-3
+    two = run_case(circle_case(10.0, 1.5, 30.0, yaw_rate_rad_s=2.0), controller=ControllerConfig("reactive-ff"),
+                   physics_rate_hz=200.0)
+    assert two.error_m[-1] < 1e-3
+    uncapped = ControllerConfig("reactive-ff", feedforward=FeedForward(accel_max_m_s2=math.inf))
+    assert run_case("case1", controller=uncapped, duration_s=25.0, physics_rate_hz=200.0).error_m[-1] > 100.0
 
 
 def test_that_on_the_5_m_s_circle_it_is_within_1_5x_of_se3():
