@@ -44,9 +44,9 @@ k_d = m k_p = 8.68 N s/m, a decay of 2 rad/s (SE(3): 2.8).
 The attitude loop must then be several times faster than 2 rad/s. Near alignment the
 paper's injection e3 × f̃_b has a stiffness of ‖f̃‖ ≈ α (f̃ is saturated at hover,
 ‖f_u‖ ≈ m g = 42.6 N ≫ 1/k_f) per radian, so J s² + k_ω s + α = 0 gives poles −1.75 and
-−34 rad/s (J ≈ 0.083 kg m²): too slow (with k_a = 1 the 2 rad/s position loop rings, 3 rad/s
-diverges). The injection gain k_a multiplies the stiffness: k_a = 3 gives −6.0 and −30 rad/s
-(SE(3)'s attitude loop: about −4 and −27 rad/s). The cap sat_α keeps what is injected at
+−34 rad/s (J ≈ 0.083 kg m²): too slow (measured with k_a = 1: k_p = 2 still has 1.7 mm RMS on
+the 5 m/s circle after 20 s, k_p = 3 diverges). The injection gain k_a multiplies the
+stiffness: k_a = 3 gives −6.0 and −30 rad/s (SE(3)'s attitude loop: about −4 and −27 rad/s). The cap sat_α keeps what is injected at
 α whatever k_a (beyond about 1/k_a rad of misalignment the injection is α itself).
 
 Why the feedback force is capped (a_max = 5 m/s²). A loop this stiff, far from its

@@ -12,8 +12,14 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from mavreact.control.controllers import ControllerConfig, controller_bounds
-from mavreact.control.feedforward import (DEFAULT_FEEDFORWARD, PAPER_GAINS_FEEDFORWARD, FeedForward,
-                                          FeedForwardError, reactive_ff_control, reference_rates)
+from mavreact.control.feedforward import (
+    DEFAULT_FEEDFORWARD,
+    PAPER_GAINS_FEEDFORWARD,
+    FeedForward,
+    FeedForwardError,
+    reactive_ff_control,
+    reference_rates,
+)
 from mavreact.control.gains import CASE1
 from mavreact.control.law import Reference
 from mavreact.reproduce.cases import Circle, circle_case
