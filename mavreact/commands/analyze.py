@@ -70,13 +70,11 @@ def _choice(value: str, option: str, choices: tuple) -> str:
 def parse_roa_args(args) -> dict:
     """Validate the ``analyze roa`` options into keyword arguments (raises UserError)."""
     from mavreact.analysis.batch import default_workers
-
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise UserError(f"--out {args.out!r} exists and is not a directory")
     from mavreact.controller_option import controller_name
+    from mavreact.out_dir import writable_dir
+
     chosen = controller_name(args)
-    return {
+    kwargs = {
         "controller": "reactive" if chosen is None else chosen.value,
         "samples": _int(args.samples, "--samples", 1),
         "thrust_law": _choice(args.thrust_law, "--thrust-law", THRUST_LAWS),
@@ -88,8 +86,9 @@ def parse_roa_args(args) -> dict:
         "duration_s": _float(args.duration, "--duration", 0.0),
         "max_rate_rad_s": _float(args.max_rate, "--max-rate", 0.0, strict=False),
         "workers": default_workers() if args.workers is None else _int(args.workers, "--workers", 1),
-        "out": out,
     }
+    kwargs["out"] = writable_dir(args.out, "--out")  # the options are good: now, before minutes of simulations
+    return kwargs
 
 
 def analyze_roa(samples: int, thrust_law: str, saturation: str, actuators: str, max_thrust_ratio,
@@ -97,7 +96,6 @@ def analyze_roa(samples: int, thrust_law: str, saturation: str, actuators: str, 
                 controller: str = "reactive") -> dict:
     """Run the analysis, write ``roa.json`` and ``roa.png`` in ``out``, return the summary."""
     import json
-    import os
 
     from mavreact.analysis.figures import plot_roa
     from mavreact.analysis.roa import RoaConfig, make_setup, run_roa, summary
@@ -113,9 +111,8 @@ def analyze_roa(samples: int, thrust_law: str, saturation: str, actuators: str, 
         out.mkdir(parents=True, exist_ok=True)
         figure = plot_roa(result, out / "roa.png")
         report["figure"] = str(figure)
-        tmp = out / f".roa.json.{os.getpid()}.tmp"
-        tmp.write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
-        os.replace(tmp, out / "roa.json")
+        from mavreact.atomic_file import write_atomic
+        write_atomic(out / "roa.json", json.dumps(report, indent=2) + "\n", new_mode=0o644)
     except OSError as exc:
         raise UserError(f"--out {str(out)!r}: cannot write results ({exc.strerror})") from None
     return report

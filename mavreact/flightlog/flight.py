@@ -18,6 +18,7 @@ import numpy as np
 from mavreact.contract import GCS_SYSID
 from mavreact.errors import UserError
 from mavreact.vehicle.params import decode_wire_value
+from sitl.units import e7_to_deg, mm_to_m
 
 TRUTH_COLUMNS = ["t", "px", "py", "pz", "qw", "qx", "qy", "qz", "vx", "vy", "vz", "wx", "wy", "wz",
                  "thrust", "tau_x", "tau_y", "tau_z", "pdx", "pdy", "pdz"]
@@ -57,7 +58,7 @@ class TlogData:
 
 
 @dataclass
-class Flight:
+class FlightRecord:
     directory: Path
     truth: dict[str, np.ndarray] | None
     tlog: TlogData | None
@@ -151,7 +152,7 @@ def load_tlog(path: Path, sysid: int | None = None) -> TlogData:
             elif mtype == "PARAM_VALUE":
                 data.params[msg.param_id] = float(decode_wire_value(msg.param_value, msg.param_type))
             elif mtype == "HOME_POSITION":
-                data.home = (msg.latitude * 1e-7, msg.longitude * 1e-7, msg.altitude * 1e-3)
+                data.home = (e7_to_deg(msg.latitude), e7_to_deg(msg.longitude), mm_to_m(msg.altitude))
             elif mtype == "STATUSTEXT":
                 data.statustext.append((getattr(msg, "_timestamp", 0.0), msg.text))
     finally:
@@ -174,20 +175,32 @@ def _series(rows: list) -> Series:
     return Series(a[:, 0], a[:, 1:] if a.shape[1] > 2 else a[:, 1])
 
 
-def mission_path_ned(mission_path: Path, home_hint: tuple[float, float, float] | None
+def mission_path_ned(mission_path: Path, home_hint: tuple[float, float, float] | None, limits=None
                      ) -> tuple[np.ndarray, np.ndarray]:
     """(waypoints, planned path) in NED m around home: the file's home, else the vehicle's,
     else PX4's default. How each item is drawn is the command table's ``draw``: a point, a
-    circle (loiter turns), home (a return); items without one (DO, delays) are not drawn."""
-    from mavreact.mission import commands, geo
+    circle (loiter turns), home (a return); items without one (DO, delays) are not drawn.
+    Spline items are drawn as the curve the executor flies (``mavreact.mission.spline``, with
+    ``limits``: the flight's ``mission.limits.Limits``, PX4's defaults when None)."""
+    from mavreact.mission import commands, geo, spline
     from mavreact.mission.files import read_mission_file
+    from mavreact.mission.items import NAV_SPLINE_WAYPOINT
+    from mavreact.mission.limits import Limits
     from sitl.geodesy import DEFAULT_HOME, Home
 
+    limits = limits or Limits()
     mission = read_mission_file(mission_path)
     home = Home(*home_hint) if home_hint is not None else (mission.home or Home(*DEFAULT_HOME))
     points: list[tuple[float, float, float]] = []
     path: list[tuple[float, float, float]] = [(0.0, 0.0, 0.0)]  # from home, on the ground
-    last = (0.0, 0.0, 0.0)
+    last, last_vel = (0.0, 0.0, 0.0), spline.ZERO
+
+    def point_of(item, last):
+        horizontal = geo.horizontal_ned(item, home)
+        down = geo.down_m(item, home)
+        if down is None:
+            return None  # a DO_ item: no position
+        return (*(horizontal if horizontal is not None else last[:2]), down)
     for item in mission.items:
         spec = commands.get(item.command)
         draw = spec.draw if spec is not None else ""
@@ -197,15 +210,24 @@ def mission_path_ned(mission_path: Path, home_hint: tuple[float, float, float] |
             p = (0.0, 0.0, last[2])
         else:
             try:
-                horizontal = geo.horizontal_ned(item, home)
-                down = geo.down_m(item, home)
+                p = point_of(item, last)
             except ValueError:
                 continue
-            if down is None:
-                continue  # a DO_ item: no position
-            p = (*(horizontal if horizontal is not None else last[:2]), down)
+            if p is None:
+                continue
         points.append(p)
-        path.append(p)
+        if item.command == NAV_SPLINE_WAYPOINT:  # the curve the vehicle flies, not the straight leg
+            following = commands.next_position_item(mission.items, item.seq, geo.has_horizontal)
+            try:
+                p2 = point_of(following, p) if spline.flown_through(item, following) else None
+            except ValueError:
+                p2 = None
+            leg = spline.leg(last, last_vel, p, p2, 0.0, limits)
+            path.extend(spline.leg_points(leg))
+            last_vel = leg.end_vel
+        else:
+            path.append(p)
+            last_vel = spline.ZERO
         if draw == "circle" and item.param3:
             r = abs(float(item.param3))
             turns = max(1.0, abs(float(item.param1)))
@@ -221,7 +243,16 @@ def mission_path_ned(mission_path: Path, home_hint: tuple[float, float, float] |
     return np.array(points, dtype=float).reshape(-1, 3), np.array(path, dtype=float).reshape(-1, 3)
 
 
-def load_flight(directory: str | Path, sysid: int | None = None) -> Flight:
+def _limits(tlog):
+    """The flight's trajectory limits from the parameters its log holds (None: PX4's defaults)."""
+    from mavreact.mission.limits import Limits
+    try:
+        return Limits.from_params(tlog.params) if tlog is not None else None
+    except (KeyError, TypeError, ValueError):
+        return None
+
+
+def load_flight(directory: str | Path, sysid: int | None = None) -> FlightRecord:
     """Everything in a flight directory; a directory with neither truth nor tlog is a UserError."""
     d = Path(directory)
     if not d.is_dir():
@@ -239,7 +270,7 @@ def load_flight(directory: str | Path, sysid: int | None = None) -> Flight:
     warnings = []
     if mission_path is not None:
         try:
-            waypoints, planned = mission_path_ned(mission_path, tlog.home if tlog else None)
+            waypoints, planned = mission_path_ned(mission_path, tlog.home if tlog else None, _limits(tlog))
         except UserError as exc:  # a broken mission file costs the planned path, not the report
             warnings.append(f"planned path left out: {str(exc).splitlines()[0]}")
     if tlog is not None and tlog.sysid is None:
@@ -250,5 +281,5 @@ def load_flight(directory: str | Path, sysid: int | None = None) -> Flight:
     areas, why = load_areas(d, tlog.home if tlog else None)
     if why:
         warnings.append(why)
-    return Flight(d, truth, tlog, tlogs[0] if tlogs else None, mission_path, waypoints, planned, warnings, law,
+    return FlightRecord(d, truth, tlog, tlogs[0] if tlogs else None, mission_path, waypoints, planned, warnings, law,
                   payload, areas)

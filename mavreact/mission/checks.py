@@ -15,6 +15,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from mavreact.mavlink_enums import MissionResult
 from sitl.geodesy import Home
+from sitl.units import e7_to_deg
 
 from .items import FRAME_LOCAL_NED, GLOBAL_FRAMES, RELATIVE_ALT_FRAMES, TERRAIN_FRAMES, MissionItem
 
@@ -82,7 +83,7 @@ def whole(item, index, what, low=None, high=None) -> Verdict | None:
 def position(item: MissionItem, needs_horizontal: bool, altitude: bool = True) -> Verdict | None:
     """x/y/z checks shared by every positional command (the frame is checked before)."""
     if item.frame in GLOBAL_FRAMES:
-        lat, lon = item.x / 1e7, item.y / 1e7
+        lat, lon = e7_to_deg(item.x), e7_to_deg(item.y)
         if not math.isfinite(item.x) or not -90.0 <= lat <= 90.0:
             return bad(item, 5, f"latitude {lat!r} is outside [-90, 90] deg")
         if not math.isfinite(item.y) or not -180.0 <= lon <= 180.0:
@@ -112,6 +113,17 @@ def nothing(item, count, home):
 
 def roi(item, count, home):
     return position(item, needs_horizontal=False)
+
+
+def set_home(item, count, home):
+    """DO_SET_HOME: param1 = 1 (here) reads no position; else the new home's point, in a global frame."""
+    if item.param1 == 1:
+        return None
+    if item.param1 != 0:
+        return bad(item, 1, f"use current must be 1 (here) or 0 (the item's point), got {item.param1!r}")
+    if item.frame not in GLOBAL_FRAMES:
+        return bad(item, 5, f"a new home needs a global frame (param1 = 0), got frame {item.frame}")
+    return position(item, needs_horizontal=True)
 
 
 def waypoint(item, count, home):
@@ -194,6 +206,13 @@ def condition_yaw(item, count, home):
     if not (math.isnan(relative) or relative in (0.0, 1.0)):
         return bad(item, 4, f"relative must be 0 (absolute) or 1 (relative), got {relative!r}")
     return None
+
+
+def condition_delay(item, count, home):
+    d = item.param1
+    if not math.isfinite(d) or d > MAX_DELAY_S:
+        return bad(item, 1, f"delay must be a number of seconds up to {MAX_DELAY_S:g}, got {d!r}")
+    return None  # below 0: none
 
 
 def condition_distance(item, count, home):

@@ -29,6 +29,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from . import checks as ck
 from . import flight
+from .items import MissionItem
 
 
 class Kind(enum.Enum):
@@ -72,6 +73,7 @@ class CommandSpec:
     note: str = ""
     nan_ok: frozenset[int] = field(default_factory=frozenset)
     draw: str = ""
+    deferrable: bool = False  # a DO item a CONDITION_DELAY/DISTANCE may hold (no flight time, no jump)
 
     @property
     def name(self) -> str:
@@ -104,6 +106,15 @@ def _add(command: int, kind: Kind, support: Support, **kw) -> None:
 
 def get(command: int) -> CommandSpec | None:
     return TABLE.get(int(command))
+
+
+def next_position_item(items, seq: int, has_horizontal) -> MissionItem | None:
+    """The next navigation item after ``seq``, when it flies to a point (None: there is none)."""
+    for item in items[seq + 1:]:
+        spec = get(item.command)
+        if spec is not None and spec.kind is Kind.NAV:
+            return item if has_horizontal(item) else None
+    return None
 
 
 def refusal(command: int) -> str:
@@ -151,7 +162,8 @@ _add(mavlink.MAV_CMD_NAV_LOITER_TIME, NAV, FLOWN, params=("loiter time (s)", "",
      describe=lambda i: f"{i.param1:g} s, radius {i.param3:g} m" if i.param3 else f"{i.param1:g} s",
      note="flies there and holds param1 s (a multicopter hovers: the radius is not flown)")
 _add(mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH, NAV, FLOWN, check=ck.nothing, fly=flight.rtl, draw="home",
-     note="climbs to RTL_RETURN_ALT, flies home, lands")
+     note="switches to Return mode, as PX4 does: RTL_TYPE picks home, a rally point or the mission landing "
+          "(from its DO_LAND_START); Return's own flight along the mission passes the item")
 _add(mavlink.MAV_CMD_NAV_LAND, NAV, FLOWN, params=("", "", "", "yaw (deg)"), position=OPT, check=ck.land,
      fly=flight.land, nan_ok=frozenset({1, 2, 4}), draw="point", describe=lambda i: _yaw(i.param4) if i.param4 else "",
      note="over the point (or here), descends to touchdown, disarms")
@@ -164,7 +176,8 @@ _add(mavlink.MAV_CMD_NAV_LOITER_TO_ALT, NAV, FLOWN, params=("", "radius (m)", ""
 _add(mavlink.MAV_CMD_NAV_SPLINE_WAYPOINT, NAV, FLOWN, params=("hold time (s)", "", "", ""), position=REQ,
      check=ck.spline, fly=flight.spline, draw="point",
      describe=lambda i: _join("spline", f"hold {i.param1:g} s" if i.param1 else ""),
-     note="a smooth curve (Catmull-Rom tangents) through consecutive spline points, not straight legs")
+     note="a smooth curve (Catmull-Rom tangents) through consecutive spline points, not straight legs; the report "
+          "draws the same curve (mission.spline serves both)")
 _add(mavlink.MAV_CMD_NAV_DELAY, NAV, FLOWN, params=("delay (s)", "hour", "minute", "second"), check=ck.delay,
      fly=flight.delay, nan_ok=frozenset({2, 3, 4}),
      describe=lambda i: f"wait {i.param1:g} s" if i.param1 >= 0 else "wait for the time of day",
@@ -185,19 +198,22 @@ _add(mavlink.MAV_CMD_CONDITION_YAW, COND, FLOWN, params=("angle (deg)", "rate (d
      check=ck.condition_yaw, fly=flight.condition_yaw,
      describe=lambda i: f"{'turn by' if i.param4 else 'turn to'} {i.param1:g} deg",
      note="turns to the heading (param4 = 1: by the angle, param3 -1/1 its sense) where it is, then goes on")
-_add(mavlink.MAV_CMD_CONDITION_DELAY, COND, FLOWN, params=("delay (s)", "", "", ""), check=ck.delay,
-     fly=flight.delay, describe=lambda i: f"wait {i.param1:g} s",
-     note="holds where it is param1 s before the items after it")
-_add(mavlink.MAV_CMD_CONDITION_DISTANCE, COND, PARTLY, params=("distance (m)", "", "", ""), check=ck.condition_distance,
-     run=flight.nothing, describe=lambda i: f"until {i.param1:g} m from the next waypoint",
-     note="loaded; the distance gate is not flown: the items after it run in order, as every item does")
+_add(mavlink.MAV_CMD_CONDITION_DELAY, COND, FLOWN, params=("delay (s)", "", "", ""), check=ck.condition_delay,
+     run=flight.condition_delay, describe=lambda i: f"DO items after it {i.param1:g} s later",
+     note="as ArduPilot (PX4 refuses it): the DO items right after it run param1 s later, while the vehicle "
+          "flies on")
+_add(mavlink.MAV_CMD_CONDITION_DISTANCE, COND, FLOWN, params=("distance (m)", "", "", ""),
+     check=ck.condition_distance, run=flight.condition_distance,
+     describe=lambda i: f"DO items after it within {i.param1:g} m of the next waypoint",
+     note="as ArduPilot (PX4 refuses it): the DO items right after it run once the vehicle is within param1 m "
+          "(horizontal) of the next waypoint, at the latest when it is reached")
 
 # ----------------------------------------------------------------------- sequencing
 _add(mavlink.MAV_CMD_DO_JUMP, DO, FLOWN, params=("item", "repeat", "", ""), check=ck.jump, run=flight.jump,
      describe=lambda i: f"to item {i.param1:g}, {'for ever' if i.param2 < 0 else f'{i.param2:g} times'}",
      note="jumps to item param1, param2 times (-1: for ever)")
 _add(mavlink.MAV_CMD_DO_CHANGE_SPEED, DO, FLOWN, params=("speed type", "speed (m/s)", "", ""),
-     check=ck.change_speed, run=flight.change_speed, nan_ok=frozenset({3, 4}),
+     check=ck.change_speed, run=flight.change_speed, nan_ok=frozenset({3, 4}), deferrable=True,
      describe=lambda i: ({0: "airspeed", 1: "ground speed", 2: "climb speed", 3: "descent speed"}.get(
          int(i.param1) if math.isfinite(i.param1) else -1, f"type {i.param1:g}") + f" {i.param2:g} m/s")
      if i.param2 > 0 else "speed unchanged",
@@ -240,12 +256,19 @@ _HANDLED = {
     mavlink.MAV_CMD_DO_REPEAT_RELAY: ("relay", "count", "period s", ""),
     mavlink.MAV_CMD_DO_REPEAT_SERVO: ("servo", "pwm us", "count", "period s"),
     mavlink.MAV_CMD_DO_PARACHUTE: ("action", "", "", ""),
+    mavlink.MAV_CMD_DO_SET_HOME: ("use current", "", "", "yaw (deg)"),
 }
 _HANDLED_POSITION = {mavlink.MAV_CMD_DO_SET_ROI_LOCATION: REQ, mavlink.MAV_CMD_DO_SET_ROI: OPT}
+_HANDLED_CHECK = {mavlink.MAV_CMD_DO_SET_ROI_LOCATION: ck.roi, mavlink.MAV_CMD_DO_SET_ROI: ck.roi,
+                  mavlink.MAV_CMD_DO_SET_HOME: ck.set_home}
+_HANDLED_NOTE = {mavlink.MAV_CMD_DO_SET_HOME: "home becomes here (param1 = 1) or the item's point, as PX4's "
+                 "commander sets it; the items after it read relative altitudes from the new home, a return "
+                 "goes there"}
 for _cmd, _labels in _HANDLED.items():
     _add(_cmd, DO, HANDLER, params=_labels, position=_HANDLED_POSITION.get(_cmd, Position.NONE),
-         check=ck.roi if _cmd in _HANDLED_POSITION else ck.nothing, run=flight.hand_over, nan_ok=frozenset({1, 2, 3, 4}), draw="",
-         describe=lambda i: "", note="handed to the vehicle's command handler as COMMAND_LONG would be")
+         check=_HANDLED_CHECK.get(_cmd, ck.nothing), run=flight.hand_over, nan_ok=frozenset({1, 2, 3, 4}),
+         draw="", deferrable=True, describe=lambda i: "",
+         note=_HANDLED_NOTE.get(_cmd, "handed to the vehicle's command handler as COMMAND_LONG would be"))
 
 # ----------------------------------------------------------------------- refused, with the reason
 for _cmd in (mavlink.MAV_CMD_NAV_FENCE_RETURN_POINT, mavlink.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
@@ -258,7 +281,6 @@ _add(mavlink.MAV_CMD_DO_VTOL_TRANSITION, DO, PARTLY, params=("state", "", "", ""
           "PX4; one to fixed-wing (4) is refused")
 _add(mavlink.MAV_CMD_NAV_CONTINUE_AND_CHANGE_ALT, NAV, REFUSED,
      note="fixed-wing only (continue and change altitude): this vehicle is a quadrotor")
-_add(mavlink.MAV_CMD_DO_SET_HOME, DO, REFUSED, note="setting home inside a mission is not supported by this vehicle")
 _add(mavlink.MAV_CMD_NAV_ARC_WAYPOINT, NAV, REFUSED, note="an arc waypoint (fixed-wing): this vehicle is a quadrotor")
 
 ALL_NAV = frozenset(c for c, s in TABLE.items() if s.kind is NAV and s.loadable)

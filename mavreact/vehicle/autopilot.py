@@ -7,14 +7,13 @@ they act on the latest state. Ground-link timeouts (offboard stream) use wall ti
 """
 from __future__ import annotations
 
-import enum
 import math
 
 from mavreact.control.law import Reference
 from mavreact.mavlink_enums import MavResult
 from sitl.quaternion import to_euler
 
-from .modes import STICK_MODES, FlightMode
+from .modes import STICK_MODES, FlightMode, LandedState
 from .offboard import OffboardPlan, accepts
 from .plans import Hold, LandPlan, Limits, SegmentPlan, heading_from_yaw, return_plan, segment
 
@@ -25,16 +24,6 @@ AIRBORNE_HEIGHT_M = 0.3  # above the arming point
 TAKEOVER_HEIGHT_M = 0.5  # a first state this high above the origin (or moving) is in the air
 TAKEOFF_DONE_M = 0.3
 LOW_THRUST_FRACTION = 0.5  # attitude set-points: below half the hover thrust and not moving is touchdown
-
-
-class LandedState(enum.IntEnum):
-    """``MAV_LANDED_STATE``."""
-
-    UNDEFINED = 0
-    ON_GROUND = 1
-    IN_AIR = 2
-    TAKEOFF = 3
-    LANDING = 4
 
 
 TAKES_OFF = frozenset({FlightMode.TAKEOFF, FlightMode.MISSION, FlightMode.OFFBOARD}) | STICK_MODES
@@ -350,7 +339,15 @@ class Autopilot:
     def _mission_reference(self, t, state) -> Reference | None:
         ref = self.mission.reference(t, state)
         if ref is None:
-            self.statustext("mission finished: holding", 6)
+            take_return = getattr(self.mission, "take_return_request", None)
+            if take_return is not None and take_return():
+                # a NAV_RETURN_TO_LAUNCH item: Return mode, as PX4's commander switches to AUTO_RTL
+                result, reason = self.return_to_launch()
+                if self.mode is FlightMode.RETURN:
+                    return None
+                self.statustext(f"mission return item: {reason}; holding", 4)
+            else:
+                self.statustext("mission finished: holding", 6)
             self._hold_here()
         return ref
 

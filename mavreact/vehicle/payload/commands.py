@@ -1,7 +1,7 @@
 """The payload's MAV_CMDs: one handler each, for COMMAND_LONG / COMMAND_INT from any ground
 station and for the DO_ items of a flying mission alike (``TABLE`` joins the vehicle's command
 table). A handler is ``handler(vehicle, cmd, link) -> (MavResult, reason)``, as in
-``mavreact.vehicle.commands``; ``cmd.params`` are param1..7 (COMMAND_INT / mission items:
+``mavreact.vehicle.command_dispatch``; ``cmd.params`` are param1..7 (COMMAND_INT / mission items:
 param5/6 latitude/longitude in degrees).
 """
 from __future__ import annotations
@@ -298,7 +298,14 @@ def set_roi(v, cmd, link):
         return OK
     if mode == mavlink.MAV_ROI_WPINDEX:
         return _roi_item(v, cmd)
-    return MavResult.UNSUPPORTED, f"region of interest: mode {mode!r} is not supported (0, 1, 2, 3 are)"
+    if mode == mavlink.MAV_ROI_TARGET:
+        # PX4's navigator accepts it and publishes the ROI, which nothing then flies (vmount: "TODO is this
+        # even supported?"; the heading follows only a location): the ROI before it is replaced by none
+        v.payload.set_roi(None)
+        v.payload.event("roi", "region of interest: mode 4 (target) accepted as PX4 does; no target is tracked, "
+                               "heading and gimbal are no longer aimed")
+        return OK
+    return MavResult.UNSUPPORTED, f"region of interest: mode {mode!r} is not supported (0 to 4 are)"
 
 
 def _roi_item(v, cmd):
