@@ -35,7 +35,7 @@ def test_that_rct_ctrl_switches_the_controller_in_flight_and_the_log_says_which(
         assert c.command(M.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, math.nan, math.nan, math.nan,
                          home.altitude / 1000.0 + 5.0) == M.MAV_RESULT_ACCEPTED
         assert c.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1) == M.MAV_RESULT_ACCEPTED
-        c.wait_type("STATUSTEXT", 20, lambda m: m.text.startswith("controller reactive-ff |w|<=2.33"))
+        c.wait_type("STATUSTEXT", 20, lambda m: m.text.startswith("controller reactive-ff |w|<=2.16"))
         c.wait_type("LOCAL_POSITION_NED", 30, lambda m: m.z < -4.0)
         start = len(c.log)
         c.mav.param_set_send(c.sysid, 1, b"RCT_CTRL", _int32_wire(2), M.MAV_PARAM_TYPE_INT32)

@@ -199,8 +199,8 @@ def test_that_the_dashboard_names_the_controller_and_its_bound():
     v = snap.vehicle(1)
     ff = dataclasses.replace(snap, vehicles=(dataclasses.replace(v, controller=1),))
     text = "\n".join(render(render_dashboard(ff, 100, 40), 100, 40))
-    # |ω| = 1.3 rad/s against ω_B = (5 + 3·0.5 + 0.5)/3 = 2.33: 56 %
-    assert " 56% of ω_B 2.33" in text and "reactive-ff |w|<=2.33 |tau|<=14.0" in text
+    # |ω| = 1.3 rad/s against ω_B = (5/3)·√(0.1377/0.082) = 2.16: 60 %
+    assert " 60% of ω_B 2.16" in text and "reactive-ff |w|<=2.16 |tau|<=5.0" in text
     se3 = dataclasses.replace(snap, vehicles=(dataclasses.replace(v, controller=2),))
     text = "\n".join(render(render_dashboard(se3, 100, 40), 100, 40))
     assert "se3: no proven bound" in text

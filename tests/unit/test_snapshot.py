@@ -176,11 +176,11 @@ def test_that_bounds_come_from_the_vehicle_parameters_and_are_asked_for_until_an
     snap = tr.snapshot(3.0).vehicle(1)
     assert snap.params_from_vehicle
     assert snap.rate_bound_rad_s == pytest.approx(3.0)
-    # the controller flying decides the bound: with feed-forward ω_B, SE(3) none
+    # the controller flying decides the bound: with feed-forward (α/k_ω)√(J_max/J_min), SE(3) none
     feed(tr, v, f.param_value("RCT_CTRL", 1.0), 21.0, g)
     snap = tr.snapshot(21.0).vehicle(1)
     assert snap.controller_name == "reactive-ff"
-    assert snap.rate_bound_rad_s == pytest.approx((6.0 + 2.0 * 0.5 + 0.5) / 2.0)
+    assert snap.rate_bound_rad_s == pytest.approx(6.0 / 2.0 * math.sqrt(0.1377 / 0.082))
     feed(tr, v, f.param_value("RCT_CTRL", 2.0), 22.0, g)
     assert tr.snapshot(22.0).vehicle(1).rate_bound_rad_s is None
 
