@@ -195,13 +195,14 @@ class RealisticSensors:
         return ImuSample(*self.readings(s.acc_frd_m_s2, s.gyro_frd_rad_s, s.mag_frd_gauss, s.abs_pressure_hpa),
                          s.temperature_c)
 
-    def readings(self, a, w, m, abs_pressure_hpa: float) -> tuple:
+    def readings(self, a, w, m, abs_pressure_hpa: float) -> tuple[tuple, tuple, tuple, float, float]:
         """(acc, gyro, mag, pressure hPa, pressure altitude m) read of the exact values: the
         turn-on biases, hard iron and the noise ``prepare`` drew (drawn here if it was not)."""
         d = self._drawn
         if d is None:
             self.prepare()
             d = self._drawn
+        assert d is not None  # prepare() drew it
         self._drawn = None
         ab0, ab1, ab2, an0, an1, an2, gb0, gb1, gb2, gn0, gn1, gn2, mn0, mn1, mn2, dp = d
         gt, at, hi = self.gyro_turn_on, self.accel_turn_on, self._hard_iron
