@@ -22,7 +22,11 @@ peer's datagram for a full buffer. Datagrams from admitted peers are always pars
 ground station's heartbeats still get through a flood. A link that gets more than ``FLOOD_DATAGRAMS`` per ``FLOOD_WINDOW_S`` from senders it
 has not admitted is *flooded* (``flooded``): the vehicle then stops waking for it and polls it
 once per control period instead, so the flood costs one batch read per step rather than a
-wake-up per datagram. Any other transport (the zenoh bus) subclasses ``Link``.
+wake-up per datagram. Each admitted peer has a connected socket of its own (``peer_sockets``),
+read first and in full, so while flooded the listening socket is read for at most
+``FLOOD_TURN_DATAGRAMS`` per turn and the kernel drops the rest (counted in ``rx_dropped``
+through ``SO_MEMINFO``): the flood costs a few reads per turn, and a ground station already
+admitted is never queued behind it. Any other transport (the zenoh bus) subclasses ``Link``.
 """
 from __future__ import annotations
 
@@ -32,6 +36,7 @@ import time
 from pymavlink.dialects.v20 import common as mavlink
 
 from .frames import split_frames
+from .peer_sockets import PeerSockets, allow_peer_sockets, kernel_drops
 
 PEER_TTL_S = 10.0
 MAX_PEERS = 16  # per link
@@ -43,6 +48,7 @@ RX_TURN_DATAGRAMS = 1024
 FLOOD_WINDOW_S = 0.1
 FLOOD_DATAGRAMS = 50  # datagrams from senders not admitted per FLOOD_WINDOW_S beyond which the link is flooded
 FLOOD_HOLD_S = 1.0  # a flooded link is polled (not waited on) for this long after the last busy window
+FLOOD_TURN_DATAGRAMS = 16  # datagrams read from the listening socket per turn while flooded (the kernel drops the rest)
 RCVBUF_BYTES = 2 * 1024 * 1024  # the kernel keeps a burst while the loop flies
 
 
@@ -118,6 +124,14 @@ class Link:
     def is_peer(self, addr) -> bool:
         return True
 
+    def waitables(self) -> list:
+        """What the loop select()s on for this link (UDP: its peers' sockets too)."""
+        return [self]
+
+    def ready_in(self, readable) -> bool:
+        """Did ``select`` find this link readable?"""
+        return self in readable
+
     def answer_sender(self, msg) -> None:
         """Send ``msg`` to the sender of the message being handled only (UDP: ``reply_to``)."""
         self.send_message(msg)
@@ -167,6 +181,9 @@ class UdpLink(Link):
             self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RCVBUF_BYTES)
         except OSError:
             pass
+        allow_peer_sockets(self.sock)
+        self.peer_socks = PeerSockets(self.sock.getsockname())
+        self._kernel_drops = kernel_drops(self.sock) or 0
         self.bind = bind
         self.default_peer = default_peer
         self.peers: dict[tuple[str, int], float] = {}  # admitted peer -> wall time last admitted
@@ -187,7 +204,7 @@ class UdpLink(Link):
         now = self.clock()
         stale = [a for a, t in self.peers.items() if now - t > PEER_TTL_S]
         for a in stale:
-            del self.peers[a]
+            self._forget(a)
         dests = list(self.peers)
         if self.default_peer is not None and self.default_peer not in self.peers:
             dests.append(self.default_peer)
@@ -214,13 +231,27 @@ class UdpLink(Link):
         except OSError:
             self.stats.tx_errors += 1
 
-    def admit(self, addr) -> None:
-        """``addr`` joins (or stays in) the telemetry list; a new peer beyond ``MAX_PEERS``
-        evicts the one heard least recently."""
+    def admit(self, addr, heard_s: float | None = None) -> None:
+        """``addr`` joins (or stays in) the telemetry list, last heard at ``heard_s`` (on this
+        link's clock; default now); a new peer beyond ``MAX_PEERS`` evicts the one heard least
+        recently. A new peer gets its own connected socket (``peer_sockets``)."""
         peers = self.peers
-        if addr not in peers and len(peers) >= MAX_PEERS:
-            del peers[min(peers, key=peers.get)]
-        peers[addr] = self.clock()
+        if addr not in peers:
+            if len(peers) >= MAX_PEERS:
+                self._forget(min(peers, key=peers.get))
+            self.peer_socks.open(addr)
+        peers[addr] = self.clock() if heard_s is None else heard_s
+
+    def _forget(self, addr) -> None:
+        del self.peers[addr]
+        self.peer_socks.close(addr)
+
+    def waitables(self) -> list:
+        """What the loop select()s on for this link: it and its peers' sockets."""
+        return [self, *self.peer_socks.sockets()]
+
+    def ready_in(self, readable) -> bool:
+        return self in readable or any(s in readable for s in self.peer_socks.by_addr.values())
 
     def send(self, frame: bytes, msg_name: str) -> None:
         for addr in self.destinations():
@@ -243,7 +274,19 @@ class UdpLink(Link):
         parse_until = start + RX_TURN_S
         budget = RX_TURN_BYTES
         strangers = 0
-        for _ in range(RX_TURN_DATAGRAMS):
+
+        def take(n: int, addr) -> None:
+            if n >= limit:
+                stats.rx_dropped += 1
+            else:
+                self._parsed(bytes(view[:n]), addr, out)
+
+        got = self.peer_socks.read(buf, limit, take, RX_TURN_DATAGRAMS) if self.peer_socks.by_addr else 0
+        flooded = self.flooded(start)
+        if flooded:
+            self._count_kernel_drops()
+        turn = FLOOD_TURN_DATAGRAMS if flooded else RX_TURN_DATAGRAMS - got
+        for _ in range(turn):
             try:
                 n, addr = recv(buf, limit)
             except (BlockingIOError, InterruptedError):
@@ -268,6 +311,12 @@ class UdpLink(Link):
             self._count_strangers(start, strangers)
         return out
 
+    def _count_kernel_drops(self) -> None:
+        drops = kernel_drops(self.sock)
+        if drops is not None and drops > self._kernel_drops:
+            self.stats.rx_dropped += drops - self._kernel_drops
+            self._kernel_drops = drops
+
     def _count_strangers(self, now_s: float, count: int) -> None:
         if now_s - self._window_s > FLOOD_WINDOW_S:
             self._window_s, self._window_count = now_s, 0
@@ -281,4 +330,5 @@ class UdpLink(Link):
             out.append(m)
 
     def close(self) -> None:
+        self.peer_socks.close_all()
         self.sock.close()

@@ -218,6 +218,6 @@ def restore_peers(links, stored_peers, wall_s: float | None = None) -> int:
             continue
         if (host, port) not in lk.peers and len(lk.peers) >= MAX_PEERS:
             continue
-        lk.peers[(host, port)] = lk.clock() - age
+        lk.admit((host, port), heard_s=lk.clock() - age)
         restored += 1
     return restored

@@ -499,8 +499,9 @@ class Vehicle:
                 continue
             if lk.flooded(now):  # read after a control step, not a wake-up per datagram
                 poll_at = self._next_flood_poll + FLOODED_POLL_S  # (a wake of its own only if no state comes)
+                rlist += lk.waitables()[1:]  # its admitted peers' own sockets are still waited on
             else:
-                rlist.append(lk)
+                rlist += lk.waitables()
         if sim.fileno() is not None and not sim.want_write():
             rlist.append(sim)
         wlist = [sim] if sim.want_write() else []
@@ -528,7 +529,7 @@ class Vehicle:
         if poll:
             self._next_flood_poll = now + FLOODED_POLL_S
         for lk in self.links:
-            if lk in readable or lk.fileno() is None or (poll and lk.flooded(now)):
+            if lk.ready_in(readable) or lk.fileno() is None or (poll and lk.flooded(now)):
                 for msg in lk.receive():
                     self.handle(msg, lk)
         now = self.wall()

@@ -73,3 +73,43 @@ def test_that_oversize_and_over_budget_datagrams_are_dropped_and_admitted_peers_
         stranger.close()
         friend.close()
         link.close()
+
+
+def test_that_an_admitted_peer_is_heard_at_once_through_a_flood_on_its_own_socket():
+    """20,000 stranger datagrams queued on the listening socket: the admitted peer's heartbeat,
+    sent after them, comes out of the first receive (its own connected socket, read first), the
+    flooded listening socket is read for FLOOD_TURN_DATAGRAMS only, and what the kernel dropped
+    for the full buffer is counted. Another socket binding the port without SO_REUSEADDR is still
+    refused (two vehicles on one port stay an error)."""
+    link = _link()
+    port = link.sock.getsockname()[1]
+    gcs, flood = _sock(), _sock()
+    flood.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, 1 << 20)
+    try:
+        intruder = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        try:
+            intruder.bind(("127.0.0.1", port))
+            raise AssertionError("a second plain bind on the link's port succeeded")
+        except OSError:
+            pass
+        finally:
+            intruder.close()
+        link.admit(gcs.getsockname())
+        for _ in range(20000):
+            try:
+                flood.sendto(b"\xfd" + bytes(40), ("127.0.0.1", port))
+            except BlockingIOError:
+                time.sleep(0.0005)
+        link._flooded_until = time.perf_counter() + 10.0  # as _count_strangers marks it
+        hb = mavlink.MAVLink_heartbeat_message(6, 8, 0, 0, 4, 3).pack(mavlink.MAVLink(None, 255, 190))
+        gcs.sendto(hb, ("127.0.0.1", port))
+        time.sleep(0.05)
+        dropped_before = link.stats.rx_dropped
+        msgs = link.receive()
+        assert [m.get_type() for m in msgs if m._mavreact_addr == gcs.getsockname()] == ["HEARTBEAT"]
+        assert link.stats.rx_bad < 5 * links.FLOOD_TURN_DATAGRAMS  # the flood: a few reads, not 20,000
+        assert link.stats.rx_dropped > dropped_before  # the kernel's drops for the full buffer, counted
+    finally:
+        gcs.close()
+        flood.close()
+        link.close()
