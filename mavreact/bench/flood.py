@@ -30,6 +30,7 @@ import time
 from pathlib import Path
 
 from mavreact import contract
+from mavreact.processes import spawn, stop_groups
 
 from .fleet_metrics import cpu_s, late_fraction
 from .ports import free_instances
@@ -54,14 +55,11 @@ def add_arguments(parser) -> None:
 
 
 def _spawn(argv: list[str], log: Path) -> subprocess.Popen:
-    with open(log, "wb") as f:
-        return subprocess.Popen([sys.executable, *argv], stdout=f, stderr=subprocess.STDOUT, cwd=REPO,
-                                start_new_session=True, env=dict(os.environ, PYTHONPATH=str(REPO)))
+    return spawn([sys.executable, *argv], log=log, append=False, cwd=REPO, env=dict(os.environ, PYTHONPATH=str(REPO)))
 
 
 def _stop(procs: list[subprocess.Popen]) -> None:
-    from mavreact.vehicle.launcher import stop_groups
-    stop_groups([p for p in procs if p is not None])
+    stop_groups(procs)
 
 
 def _free_udp_port() -> int:
@@ -132,13 +130,13 @@ def _load_process(load: str, ports: list[int], rate: float, big_rate: float, hog
         argv = ["-m", "mavreact.bench.hog", "--percent", str(hog_pct), "--seconds", str(limit_s)]
     else:
         return None
-    return subprocess.Popen([sys.executable, *argv], stdout=subprocess.PIPE, cwd=REPO, start_new_session=True,
-                            env=dict(os.environ, PYTHONPATH=str(REPO)))
+    return spawn([sys.executable, *argv], stdout=subprocess.PIPE, stderr=None, cwd=REPO,
+                 env=dict(os.environ, PYTHONPATH=str(REPO)))
 
 
 def fly_flooded(mission: str, rate: float, big_rate: float, limit_s: float, dl_loss_s: float, tmp: Path,
                 load: str = "flood", hog_pct: float = 0.0) -> dict:
-    from mavreact.ground import commands as gc
+    from mavreact.ground import command_client as gc
     from mavreact.ground import mission_client
     from mavreact.ground.connection import connect
     from mavreact.mission.files import load_mission
@@ -193,9 +191,7 @@ def fly_flooded(mission: str, rate: float, big_rate: float, limit_s: float, dl_l
         gcs.pump(1.5)  # the counters after the flood
         named = dict(gcs.named)
     finally:
-        if flooder is not None and flooder.poll() is None:
-            flooder.kill()
-            flooder.wait()
+        stop_groups([flooder], 0.0)
         if conn is not None:
             conn.close()
         _stop(procs[1:])  # the controller writes its timing at exit

@@ -18,6 +18,7 @@ import numpy as np
 from mavreact.contract import GCS_SYSID
 from mavreact.errors import UserError
 from mavreact.vehicle.params import decode_wire_value
+from sitl.units import e7_to_deg, mm_to_m
 
 TRUTH_COLUMNS = ["t", "px", "py", "pz", "qw", "qx", "qy", "qz", "vx", "vy", "vz", "wx", "wy", "wz",
                  "thrust", "tau_x", "tau_y", "tau_z", "pdx", "pdy", "pdz"]
@@ -57,7 +58,7 @@ class TlogData:
 
 
 @dataclass
-class Flight:
+class FlightRecord:
     directory: Path
     truth: dict[str, np.ndarray] | None
     tlog: TlogData | None
@@ -151,7 +152,7 @@ def load_tlog(path: Path, sysid: int | None = None) -> TlogData:
             elif mtype == "PARAM_VALUE":
                 data.params[msg.param_id] = float(decode_wire_value(msg.param_value, msg.param_type))
             elif mtype == "HOME_POSITION":
-                data.home = (msg.latitude * 1e-7, msg.longitude * 1e-7, msg.altitude * 1e-3)
+                data.home = (e7_to_deg(msg.latitude), e7_to_deg(msg.longitude), mm_to_m(msg.altitude))
             elif mtype == "STATUSTEXT":
                 data.statustext.append((getattr(msg, "_timestamp", 0.0), msg.text))
     finally:
@@ -216,7 +217,7 @@ def mission_path_ned(mission_path: Path, home_hint: tuple[float, float, float] |
                 continue
         points.append(p)
         if item.command == NAV_SPLINE_WAYPOINT:  # the curve the vehicle flies, not the straight leg
-            following = spline.next_position_item(mission.items, item.seq, geo.has_horizontal)
+            following = commands.next_position_item(mission.items, item.seq, geo.has_horizontal)
             try:
                 p2 = point_of(following, p) if spline.flown_through(item, following) else None
             except ValueError:
@@ -251,7 +252,7 @@ def _limits(tlog):
         return None
 
 
-def load_flight(directory: str | Path, sysid: int | None = None) -> Flight:
+def load_flight(directory: str | Path, sysid: int | None = None) -> FlightRecord:
     """Everything in a flight directory; a directory with neither truth nor tlog is a UserError."""
     d = Path(directory)
     if not d.is_dir():
@@ -280,5 +281,5 @@ def load_flight(directory: str | Path, sysid: int | None = None) -> Flight:
     areas, why = load_areas(d, tlog.home if tlog else None)
     if why:
         warnings.append(why)
-    return Flight(d, truth, tlog, tlogs[0] if tlogs else None, mission_path, waypoints, planned, warnings, law,
+    return FlightRecord(d, truth, tlog, tlogs[0] if tlogs else None, mission_path, waypoints, planned, warnings, law,
                   payload, areas)
