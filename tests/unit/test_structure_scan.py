@@ -53,6 +53,10 @@ def test_that_the_flight_polygon_is_the_structure_moved_out_by_the_distance(poin
     assert len(items) == (len(points) + 1 + 2) * layers + 2 + 2  # QGroundControl's lastSequenceNumber
     flight = [ne(it) for it in items[2:2 + len(points) + 1 + 1] if it["command"] == 16]
     assert math.dist(flight[0], flight[-1]) < 1e-6  # back to the first vertex
+    area2 = sum(flight[k][1] * flight[k + 1][0] - flight[k + 1][1] * flight[k][0] for k in range(len(points)))
+    assert area2 < 0  # flown clockwise (QGroundControl's winding): the structure right of the track
+    if sum(p[1] * q[0] - q[1] * p[0] for p, q in zip(points, points[1:] + points[:1])) > 0:
+        points = points[::-1]  # QGroundControl reverses a counter-clockwise polygon
     for k in range(len(points)):  # each flight edge: 10 m from the structure's edge k, at both ends
         a, b = points[k], points[(k + 1) % len(points)]
         for p in (flight[k], flight[k + 1]):

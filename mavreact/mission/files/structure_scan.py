@@ -2,9 +2,10 @@
 never saves: they are generated here as QGroundControl's ``StructureScanComplexItem::
 appendMissionItems`` generates them when it loads the plan. Pure.
 
-- The flight polygon is the structure's polygon with every edge moved out by the camera's
+- The flight polygon is the structure's polygon, clockwise (a counter-clockwise one is reversed,
+  as ``QGCMapPolygon::verifyClockwiseWinding`` does), with every edge moved out by the camera's
   ``DistanceToSurface`` (``QGCMapPolygon::offset``: the new vertices are where the moved edges
-  meet), in the file's vertex order, entered at vertex 0.
+  meet), entered at its first vertex.
 - Layers: ``max(ceil((StructureHeight - ScanBottomAlt) / AdjustedFootprintFrontal), 1)``, as
   QGroundControl recomputes them on load, one ``AdjustedFootprintFrontal`` apart, the first half
   a layer from the top (``StartFromTop``) or the bottom.
@@ -34,11 +35,17 @@ def _number(raw: dict, key: str) -> float:
     return float(v)
 
 
+def signed_area2(points_ne_m) -> float:
+    """Twice the signed area in (east, north): > 0 counter-clockwise seen from above."""
+    n = len(points_ne_m)
+    return sum(points_ne_m[i][1] * points_ne_m[(i + 1) % n][0] - points_ne_m[(i + 1) % n][1] * points_ne_m[i][0]
+               for i in range(n))
+
+
 def offset_polygon(points_ne_m: list[tuple[float, float]], distance_m: float) -> list[tuple[float, float]]:
     """Every edge moved ``distance_m`` outwards; vertex i where moved edges i-1 and i meet."""
     n = len(points_ne_m)
-    area2 = sum(points_ne_m[i][1] * points_ne_m[(i + 1) % n][0] - points_ne_m[(i + 1) % n][1] * points_ne_m[i][0]
-                for i in range(n))  # twice the signed area in (east, north): > 0 counter-clockwise
+    area2 = signed_area2(points_ne_m)
     sense = 1.0 if area2 > 0 else -1.0  # the outward normal: right of each edge when counter-clockwise, else left
     lines = []
     for i in range(n):
@@ -93,6 +100,8 @@ def generate(raw: dict) -> list[dict]:
     layers = max(math.ceil(max(height - bottom, 0.0) / frontal), 1)
     origin = Home(float(polygon[0][0]), float(polygon[0][1]), 0.0)
     ne = [geodetic_to_ned(float(v[0]), float(v[1]), 0.0, origin)[:2] for v in polygon]
+    if signed_area2(ne) > 0:  # counter-clockwise: reversed, as QGCMapPolygon::verifyClockwiseWinding does,
+        ne = ne[::-1]  # so that the 90 deg yaw offset (right of the track) faces the structure
     flight = [ned_to_geodetic(n, e, 0.0, origin)[:2] for n, e in offset_polygon(ne, distance)]
     entry = flight[0]
     items = [_waypoint(entry[0], entry[1], entrance_alt),
