@@ -31,7 +31,7 @@ from mavreact.errors import UserError
 from .discovery import FleetWatcher, VehicleEvent, list_vehicles  # noqa: F401 - re-exported
 from .inbox import Inbox
 from .keys import DEFAULT_FLEET, FRAME_ENCODING, check_fleet, check_sysid, in_key, out_selector
-from .session import Mode, close_quietly, open_session
+from .session import Mode, close_quietly, open_session, undeclare_quietly
 
 if TYPE_CHECKING:  # pragma: no cover
     import zenoh
@@ -153,12 +153,7 @@ class GroundLink(mavutil.mavfile):
         if self._closed:
             return
         self._closed = True
-        for entity in (self._subscriber, *self._publishers.values()):
-            if entity is not None:
-                try:
-                    entity.undeclare()
-                except Exception:  # noqa: BLE001 - session may already be closed
-                    pass
+        undeclare_quietly(self._subscriber, *self._publishers.values())
         self._publishers.clear()
         if self._owns_session:
             close_quietly(self._session)

@@ -166,6 +166,17 @@ def close_quietly(session: zenoh.Session | None) -> None:
         pass
 
 
+def undeclare_quietly(*entities) -> None:
+    """Undeclare each zenoh entity given (publishers, subscribers, liveliness tokens; None is
+    skipped); never raises: the session may already be closed."""
+    for entity in entities:
+        if entity is not None:
+            try:
+                entity.undeclare()
+            except Exception:  # noqa: BLE001 - the session may already be closed
+                pass
+
+
 # --- command-line helpers shared by every tool that can use the bus ---------------------------
 
 def add_bus_arguments(parser: argparse.ArgumentParser, *, required: bool = False) -> None:

@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING
 
 from .inbox import Inbox
 from .keys import DEFAULT_FLEET, FRAME_ENCODING, check_fleet, check_sysid, in_key, live_key, out_key
-from .session import Mode, close_quietly, open_session
+from .session import Mode, close_quietly, open_session, undeclare_quietly
 
 if TYPE_CHECKING:  # pragma: no cover
     import zenoh
@@ -123,13 +123,7 @@ class VehicleBus:
         if self._closed:
             return
         self._closed = True
-        for entity in (getattr(self, "_token", None), getattr(self, "_subscriber", None),
-                       *self._publishers.values()):
-            if entity is not None:
-                try:
-                    entity.undeclare()
-                except Exception:  # noqa: BLE001 - session may already be closed
-                    pass
+        undeclare_quietly(getattr(self, "_token", None), getattr(self, "_subscriber", None), *self._publishers.values())
         self._publishers.clear()
         if self._owns_session:
             close_quietly(self._session)
