@@ -76,7 +76,7 @@ def test_that_oversize_and_over_budget_datagrams_are_dropped_and_admitted_peers_
 
 
 def test_that_an_admitted_peer_is_heard_at_once_through_a_flood_on_its_own_socket():
-    """20,000 stranger datagrams queued on the listening socket: the admitted peer's heartbeat,
+    """10,000 stranger datagrams queued on the listening socket: the admitted peer's heartbeat,
     sent after them, comes out of the first receive (its own connected socket, read first), the
     flooded listening socket is read for FLOOD_TURN_DATAGRAMS only, and what the kernel dropped
     for the full buffer is counted. Another socket binding the port without SO_REUSEADDR is still
@@ -95,7 +95,7 @@ def test_that_an_admitted_peer_is_heard_at_once_through_a_flood_on_its_own_socke
         finally:
             intruder.close()
         link.admit(gcs.getsockname())
-        for _ in range(20000):
+        for _ in range(10000):  # more than the 4 MB buffer (2 MB asked, doubled) holds of these
             try:
                 flood.sendto(b"\xfd" + bytes(40), ("127.0.0.1", port))
             except BlockingIOError:
@@ -107,7 +107,7 @@ def test_that_an_admitted_peer_is_heard_at_once_through_a_flood_on_its_own_socke
         dropped_before = link.stats.rx_dropped
         msgs = link.receive()
         assert [m.get_type() for m in msgs if m._mavreact_addr == gcs.getsockname()] == ["HEARTBEAT"]
-        assert link.stats.rx_bad < 5 * links.FLOOD_TURN_DATAGRAMS  # the flood: a few reads, not 20,000
+        assert link.stats.rx_bad < 5 * links.FLOOD_TURN_DATAGRAMS  # the flood: a few reads, not thousands
         assert link.stats.rx_dropped > dropped_before  # the kernel's drops for the full buffer, counted
     finally:
         gcs.close()
