@@ -58,6 +58,7 @@ def mix(thrust_n, tau_x_nm, tau_y_nm, tau_z_nm, geo: MixerGeometry, xp=SCALAR) -
         if lo <= s1 <= hi and lo <= s2 <= hi and lo <= s3 <= hi and lo <= s4 <= hi:
             inv = 1.0 / smax
             return (sqrt(s1) * inv, sqrt(s2) * inv, sqrt(s3) * inv, sqrt(s4) * inv)
+        return _desaturate_scalar(a, bx, by, cz, lo, hi, span, smax)
     zero = 0.0 * a
     # 1. roll/pitch: motors 1,3 carry ±by and 2,4 carry ±bx
     rp_spread = 2.0 * xp.maximum(xp.maximum(bx, -bx), xp.maximum(by, -by))
@@ -87,3 +88,61 @@ def mix(thrust_n, tau_x_nm, tau_y_nm, tau_z_nm, geo: MixerGeometry, xp=SCALAR) -
         xp.sqrt(xp.minimum(xp.maximum(a + t3, lo), hi)) * inv,
         xp.sqrt(xp.minimum(xp.maximum(a + t4, lo), hi)) * inv,
     )
+
+
+def _desaturate_scalar(a, bx, by, cz, lo, hi, span, smax) -> tuple:
+    """Steps 1-3 of ``mix`` for one vehicle: the same operations in the same order, with
+    ``max``/``min``/``where`` written as comparisons (``max(x, y)`` is ``y if y > x else x``,
+    ``min(x, y)`` is ``y if y < x else x``): bit-identical, without a call per operation."""
+    # 1. roll/pitch
+    t = -bx
+    ax_ = t if t > bx else bx
+    t = -by
+    ay_ = t if t > by else by
+    rp_spread = 2.0 * (ay_ if ay_ > ax_ else ax_)
+    if rp_spread > span:
+        d = rp_spread if rp_spread > 1e-300 else 1e-300
+        rp_scale = span / d
+    else:
+        rp_scale = 1.0
+    bx = bx * rp_scale
+    by = by * rp_scale
+    t = -bx
+    abs_bx = t if t > bx else bx
+    t = -by
+    abs_by = t if t > by else by
+    # 2. collective
+    c_lo = 0.0 if 0.0 < cz else cz
+    c_hi = 0.0 if 0.0 > cz else cz
+    t = 0.5 * (abs_by - abs_bx)
+    t = c_lo if c_lo > t else t
+    c0 = c_hi if c_hi < t else t
+    u, v = abs_by - c0, abs_bx + c0
+    a_lo = lo + (v if v > u else u)
+    t = 0.5 * (abs_bx - abs_by)
+    t = c_lo if c_lo > t else t
+    c1 = c_hi if c_hi < t else t
+    u, v = abs_by + c1, abs_bx - c1
+    a_hi = hi - (v if v > u else u)
+    a = a_lo if a_lo > a else a
+    a = a_hi if a_hi < a else a
+    # 3. yaw
+    u, v = lo + abs_by - a, a - hi + abs_bx
+    c_min = v if v > u else u
+    u, v = a - lo - abs_bx, hi - abs_by - a
+    c_max = v if v < u else u
+    cz = c_min if c_min > cz else cz
+    cz = c_max if c_max < cz else cz
+    t1, t2, t3, t4 = by + cz, bx - cz, -by + cz, -bx - cz
+    inv = 1.0 / smax
+    s1, s2, s3, s4 = a + t1, a + t2, a + t3, a + t4
+    s1 = lo if lo > s1 else s1
+    s1 = hi if hi < s1 else s1
+    s2 = lo if lo > s2 else s2
+    s2 = hi if hi < s2 else s2
+    s3 = lo if lo > s3 else s3
+    s3 = hi if hi < s3 else s3
+    s4 = lo if lo > s4 else s4
+    s4 = hi if hi < s4 else s4
+    return (sqrt(s1) * inv, sqrt(s2) * inv, sqrt(s3) * inv, sqrt(s4) * inv)
+

@@ -19,6 +19,8 @@ def test_that_bench_model_reports_steps_per_second_for_both_actuator_models_and_
     assert r["steps_per_s"] == min(r["steps_per_s_by_controller"].values())
     assert len(r["runs"]["motors"]) == 2
     assert r["meets_target"] == (r["steps_per_s"] >= 20_000)
+    cpu = r["cpu_steps_per_s_by_controller_and_actuators"]
+    assert set(cpu) == {"reactive", "reactive-ff", "se3"} and all(v > 0 for d in cpu.values() for v in d.values())
 
 
 def test_that_bench_batch_reports_vehicle_steps_per_second():

@@ -144,3 +144,24 @@ def test_that_the_scalar_shortcut_inside_the_limits_agrees_with_the_full_desatur
     cmd = wrench(np.array(s) ** 2)
     full = np.array(mix(*(np.array([c]) for c in cmd), GEO, xp=ARRAY))[:, 0]
     assert np.allclose((np.array(mix(*cmd, GEO)) * SMAX) ** 2, (full * SMAX) ** 2, rtol=1e-12, atol=1e-6)
+
+
+def test_that_the_flat_scalar_desaturation_is_bit_identical_to_the_generic_path():
+    """One vehicle's saturated commands go through ``_desaturate_scalar``; the generic path
+    (the same namespace of scalar functions, taken as a batch would) must give the same bits."""
+    import random
+    from types import SimpleNamespace
+
+    from mavreact.control.mixer import PAPER_QUAD_GEOMETRY, mix
+    from sitl.mathops import SCALAR
+    generic = SimpleNamespace(**vars(SCALAR))
+    rng = random.Random(9)
+    geos = (PAPER_QUAD_GEOMETRY, PAPER_QUAD_GEOMETRY._replace(rotor_speed_min_rad_s=150.0))
+    saturated = 0
+    for _ in range(5000):
+        geo = rng.choice(geos)
+        cmd = (rng.uniform(-20, 120), rng.uniform(-15, 15), rng.uniform(-15, 15), rng.uniform(-3, 3))
+        a, b = mix(*cmd, geo), mix(*cmd, geo, generic)
+        assert a == b
+        saturated += any(v in (0.0, 1.0) or v == geo.rotor_speed_min_rad_s / geo.rotor_speed_max_rad_s for v in a)
+    assert saturated > 1000
