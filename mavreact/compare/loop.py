@@ -89,8 +89,13 @@ def flight_trace(directory: Path, controller: str):
 
 
 def fly_lockstep(mission: Path, controller: str, out: Path, instance: int) -> Path:
-    """``mavreact fly MISSION --speed max --controller NAME`` into ``out``; its directory."""
+    """``mavreact fly MISSION --speed max --controller NAME`` into ``out``; its directory.
+
+    On ideal sensors and the true state (``--sensors ideal --estimator truth``), as the
+    in-process side flies: ``fly``'s own defaults (realistic sensors, the EKF) would add the
+    GPS wander's metre to one side only."""
     argv = [sys.executable, "-m", "mavreact", "fly", str(mission), "--speed", "max", "--no-dashboard", "--no-bus",
+            "--sensors", "ideal", "--estimator", "truth",
             "--controller", controller, "--out", str(out), "--instance", str(instance)]
     try:
         done = subprocess.run(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
