@@ -78,7 +78,8 @@ paper, the bound is stated without yaw tracking: with a heading, τ_z is the cas
 with rate ω̄_z + (ω̄)_z plus τ̄_z, outside both caps (its ω̄_z = 2 rad/s alone is above
 α/k_ω), and the caps act on roll and pitch.
 
-With k_a = 1, the paper's k_p and k_d and a constant set-point (p̈_d = p_d⁽³⁾ = p_d⁽⁴⁾ = 0, so
+With k_a = 1, the paper's k_p and k_d, no feedback cap (a_max = inf:
+``PAPER_GAINS_FEEDFORWARD``) and a constant set-point (p̈_d = p_d⁽³⁾ = p_d⁽⁴⁾ = 0, so
 ω̄ = τ̄ = 0 and ‖e3 × f̃_b‖ < α never reaches the inner cap) the law is the paper's, bit for
 bit, for as long as its ‖τ‖ stays under α (all of case 1: its peak is 1.40 N m).
 """
@@ -108,8 +109,8 @@ class FeedForward:
     """The feed-forward law's settings: the nominal inertia J (kg m², diagonal), the caps
     ω̄max (rad/s) and τ̄max (N m), the tracking gains k_p (1/s) and k_d (N s/m) of eq. (34),
     the injection gain k_a (1: the paper's e3 × f̃_b), the cap a_max (m/s², inf: none) on the
-    feedback part of the force, and ``sign`` (+1; −1 reverses the
-    feed-forward, for tests that show it matters)."""
+    feedback part of the force, and ``sign`` (+1; −1 reverses the feed-forward, for tests
+    that show it matters)."""
 
     inertia_kg_m2: tuple = PAPER_INERTIA_KG_M2
     rate_max_rad_s: float = 0.5
