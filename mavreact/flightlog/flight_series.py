@@ -164,7 +164,9 @@ def controller_summary(flight: FlightRecord) -> dict:
     names = [ControllerName.from_code(c).value for c in codes if 0 <= c < len(NAMES)] or ["reactive"]
     try:
         gains = Gains(alpha=params.get("RCT_ALPHA", DEFAULT_ALPHA_NM), k_omega=params.get("RCT_KW", DEFAULT_K_OMEGA))
-        ff = FeedForward(rate_max_rad_s=params.get("RCT_FF_WMAX", 0.5), torque_max_nm=params.get("RCT_FF_TMAX", 0.5))
+        inertia = tuple(params.get(n, d) for n, d in zip(("RCT_JXX", "RCT_JYY", "RCT_JZZ"), FeedForward().inertia_kg_m2))
+        ff = FeedForward(inertia, rate_max_rad_s=params.get("RCT_FF_WMAX", 0.5),
+                         torque_max_nm=params.get("RCT_FF_TMAX", 0.5))
     except ValueError:
         gains, ff = Gains(), FeedForward()
     bounds = {n: controller_bounds(n, gains, ff) for n in names}
