@@ -327,6 +327,13 @@ class _FrameReader:
                 self.skipped_bytes += 1
                 i += 1
                 continue
+            if status is _OTHER:
+                # an unchecked frame (no CRC_EXTRA) that hides a valid frame of ours was garbage
+                k = _next_valid(buf, i + 1, n, i + flen)
+                if k >= 0:
+                    self.skipped_bytes += k - i
+                    i = k
+                    continue
             self.frames += 1
             if status is _VALID:
                 m = self._decode(msg_id, buf, i + HEADER_LEN, buf[i + 1])
@@ -460,11 +467,13 @@ def _probe(buf, i: int, n: int):
     return _VALID, flen, msg_id
 
 
-def _next_valid(buf, start: int, n: int) -> int:
-    """Index of the first complete, CRC-valid frame of ours at or after ``start``, or -1."""
-    k = buf.find(b"\xfd", start)
+def _next_valid(buf, start: int, n: int, before: int | None = None) -> int:
+    """Index of the first complete, CRC-valid frame of ours at or after ``start`` (and starting
+    before ``before``, if given), or -1."""
+    end = n if before is None else before
+    k = buf.find(b"\xfd", start, end)
     while k >= 0:
         if _probe(buf, k, n)[0] is _VALID:
             return k
-        k = buf.find(b"\xfd", k + 1)
+        k = buf.find(b"\xfd", k + 1, end)
     return -1

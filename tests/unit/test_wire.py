@@ -241,3 +241,12 @@ def test_that_corrupted_and_truncated_state_frames_are_dropped_and_the_reader_re
     assert [m.time_usec for m in r.feed(nxt)] == [8000]
     assert r.skipped_bytes > 0
     assert StateReader().feed(struct.pack("<4B", 0xFD, 0xFF, 0, 0)) == []  # a lone header claiming 255 bytes
+
+
+def test_that_a_garbage_header_claiming_an_unknown_frame_does_not_swallow_a_state():
+    # hypothesis found it: a garbage STX whose claimed frame of an unknown id (no CRC to check)
+    # ends exactly where the data ends, with a valid state inside it
+    good = Encoder(2, 51).hil_state_quaternion(0, (1, 0, 0, 0), (0, 0, 0), 47.3, 8.5, 488.0, (0, 0, 0), (0, 0, -9.8))
+    r = StateReader()
+    got = r.feed(b"\xfd:\x01\x00\x00\x00\x00") + r.feed(good)
+    assert [type(m) for m in got] == [HilStateQuaternion] and got[0].lat == 473000000
