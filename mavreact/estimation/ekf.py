@@ -23,7 +23,11 @@ What it follows:
 Speed (the lockstep loop runs this at 250 Hz): the nominal integration is plain Python floats;
 the covariance is a 16x16 numpy array whose prediction uses the structure of ``F`` (block
 products only where ``F`` differs from the identity) and whose scalar updates with a unit
-measurement row (GPS, baro) are a column, a scalar and one outer product.
+measurement row (GPS, baro) are a column, a scalar and one outer product. The covariance
+prediction and each fusion's last rank-one update are *deferred*: nothing reads ``P`` before the
+next measurement, so they wait for ``settle()``, which the vehicle calls once the exchange's
+controls are out (the simulator integrates meanwhile, on the other CPU); every reader of ``P``
+settles first, so the numbers are those of doing it at once, bit for bit.
 """
 from __future__ import annotations
 
@@ -181,11 +185,8 @@ class ErrorStateEkf:
         if u is not None:
             self._pending_update = None
             k, ph, sym = u
-            if k.ndim == 1:  # a scalar update: P -= k ph^T
-                np.multiply(k[:, None], ph, out=self._outer)
-                self._P -= self._outer
-            else:  # a sequence (fuse_unit_sequence): P -= C M C^T
-                self._P -= (k @ ph) @ k.T
+            np.multiply(k[:, None], ph, out=self._outer)  # P -= k ph^T (np.outer's products)
+            self._P -= self._outer
             if sym:
                 P = self._P
                 P += P.T
@@ -306,76 +307,6 @@ class ErrorStateEkf:
             return innov, ratio, False
         self._update_unit(i, innov, r_var)
         return innov, ratio, True
-
-    def fuse_unit_sequence(self, indices, measured, r_vars, gates, gate_vars) -> list:
-        """Fuse measurements of the position/velocity components ``indices`` one after the other,
-        exactly as that many ``fuse_scalar_unit`` calls would (each gated on the covariance and
-        the state the previous ones left), in a few array operations instead of a few per
-        measurement; returns [(innovation, test ratio, fused)] in order.
-
-        The sequence lives in the span of the measured components: with ``C = P[:, idx]`` and
-        ``A = P[idx, idx]``, measurement ``j`` meets ``ph_j = P_{j-1} e_j = C a_j`` where
-        ``a_j = e_j - sum_m g_m (A a_m)_j a_m`` over the fused ``m < j`` (``g_m = 1 / s_m``).
-        So the gates, gains and innovations need only the small ``A`` (plain floats here); the
-        state moves by ``C sum_m g_m innov_m a_m`` (the attitude part injected measurement by
-        measurement, as the scalar updates do) and ``P`` by ``-C (sum_m g_m a_m a_m^T) C^T``,
-        which is left for ``settle``."""
-        P = self.P
-        n = len(indices)
-        nominal = self.p + self.v  # the error-state components 0-5
-        C = P.take(indices, axis=1)
-        a_cols = C.take(indices, axis=0).T.tolist()  # a_cols[j][l] = P[idx_l, idx_j]
-        c_att = C[ITH:ITH + 3].tolist()
-        done = []  # (g, a, u = A a, innov) of each fused measurement
-        out = []
-        beta = [0.0] * n
-        q = self.q
-        for j in range(n):
-            u = a_cols[j][:]
-            a = [0.0] * n
-            a[j] = 1.0
-            predicted = nominal[indices[j]]
-            for g, am, um, im in done:
-                c = g * um[j]
-                predicted += c * im
-                for i in range(n):
-                    a[i] -= c * am[i]
-                    u[i] -= c * um[i]
-            innov = measured[j] - predicted
-            pii = u[j]
-            gv = gate_vars[j]
-            ratio = innov * innov / (gates[j] * gates[j] * (pii + (r_vars[j] if gv is None else gv)))
-            if ratio > 1.0:
-                out.append((innov, ratio, False))
-                continue
-            g = 1.0 / (pii + r_vars[j])
-            done.append((g, a, u, innov))
-            gi = g * innov
-            for i in range(n):
-                beta[i] += gi * a[i]
-            r0 = r1 = r2 = 0.0
-            for i in range(n):
-                ai = a[i]
-                r0 += c_att[0][i] * ai
-                r1 += c_att[1][i] * ai
-                r2 += c_att[2][i] * ai
-            q = quat_mul_rotvec(q, r0 * gi, r1 * gi, r2 * gi)
-            out.append((innov, ratio, True))
-        if done:
-            dx = C.dot(beta).tolist()
-            p, v = self.p, self.v
-            p[0] += dx[0]; p[1] += dx[1]; p[2] += dx[2]  # noqa: E702
-            v[0] += dx[3]; v[1] += dx[4]; v[2] += dx[5]  # noqa: E702
-            self.q = q
-            if self.use_bias_states:
-                bg, ba = self.bg, self.ba
-                bg[0] += dx[9]; bg[1] += dx[10]; bg[2] += dx[11]  # noqa: E702
-                ba[0] += dx[12]; ba[1] += dx[13]; ba[2] += dx[14]  # noqa: E702
-            self.bb += dx[15]
-            am = np.array([d[1] for d in done])  # (fused, n)
-            m = am.T @ (am * np.array([d[0] for d in done])[:, None])  # sum_m g_m a_m a_m^T
-            self._pending_update = (C, m, False)
-        return out
 
     def fuse_baro(self, height_m: float, r_var: float, gate: float) -> tuple[float, float, bool]:
         """Baro height (m above the baro origin, up): ``h = -p_d + b_baro``; row ``-e_pd + e_bb``."""

@@ -52,7 +52,6 @@ GRAVITY = 9.80665
 FAKE_POS_GROUND_M = 0.5  # constant position mode before the first GPS fix is used
 GPS_REJECT_RESET_US = 1_000_000  # GPS rejected this long: reset velocity and position to it
 HEADING_EPS_RAD = 1e-4  # step of the heading Jacobian's finite differences
-GPS_STATES = (IV, IV + 1, IV + 2, IP, IP + 1, IP + 2)  # what a fix measures, in the order it is fused
 GEODETIC_REFRESH = 25  # recompute the geodetic fix every this many states (linear in between)
 
 
@@ -202,17 +201,26 @@ class EkfEstimator:
         h.last_gps_fix_us = t
         inflate = max(1.0, 2.0 * cfg.gps_p_tau_s / gps_dt)
         rv = cfg.gps_v_noise * cfg.gps_v_noise
-        rp_h, rp_v = sig_h * sig_h, sig_v * sig_v
-        # velocity, then position, each axis a scalar update gated on what the previous left (EKF2)
-        res = ekf.fuse_unit_sequence(GPS_STATES, (vel[0], vel[1], vel[2], pos[0], pos[1], pos[2]),
-                                     (rv, rv, rv, rp_h * inflate, rp_h * inflate, rp_v * inflate),
-                                     (cfg.gps_v_gate,) * 3 + (cfg.gps_p_gate,) * 3, (None, None, None, rp_h, rp_h, rp_v))
-        fused_any = res[0][2] or res[1][2] or res[2][2] or res[3][2] or res[4][2] or res[5][2]
-        innov_v = [r[0] for r in res[:3]]
-        innov_p = [r[0] for r in res[3:]]
-        vel_ratio = max(0.0, res[0][1], res[1][1], res[2][1])
-        pos_h_ratio = max(0.0, res[3][1], res[4][1])
-        pos_v_ratio = max(0.0, res[5][1])
+        fused_any = False
+        vel_ratio = 0.0
+        innov_v = []
+        for i in range(3):
+            innov, ratio, fused = ekf.fuse_scalar_unit(IV + i, vel[i], ekf.v[i], rv, cfg.gps_v_gate)
+            innov_v.append(innov)
+            vel_ratio = max(vel_ratio, ratio)
+            fused_any |= fused
+        innov_p = []
+        pos_h_ratio = pos_v_ratio = 0.0
+        for i in range(3):
+            sig = sig_h if i < 2 else sig_v
+            innov, ratio, fused = ekf.fuse_scalar_unit(IP + i, pos[i], ekf.p[i], sig * sig * inflate, cfg.gps_p_gate,
+                                                       gate_var=sig * sig)
+            innov_p.append(innov)
+            if i < 2:
+                pos_h_ratio = max(pos_h_ratio, ratio)
+            else:
+                pos_v_ratio = max(pos_v_ratio, ratio)
+            fused_any |= fused
         ekf.symmetrise()
         if fused_any or self._gps_rejected_since_us is None:
             self._gps_rejected_since_us = None if fused_any else t
@@ -241,8 +249,8 @@ class EkfEstimator:
             if self._fake_pos is None:
                 self._fake_pos = (ekf.p[0], ekf.p[1])
             r = FAKE_POS_GROUND_M if h.last_aiding_us is None else self.params["EKF2_NOAID_NOISE"]
-            rr = r * r
-            ekf.fuse_unit_sequence((IP, IP + 1), self._fake_pos, (rr, rr), (1e6, 1e6), (None, None))
+            for i in range(2):
+                ekf.fuse_scalar_unit(IP + i, self._fake_pos[i], ekf.p[i], r * r, 1e6)
         else:
             self._fake_pos = None
         if fields & HIL_BARO and self._baro_ref_m is not None:

@@ -134,3 +134,41 @@ def test_that_the_gps_health_bit_goes_with_the_fixes_not_with_the_imu():
     h.all_time_us = h.now_us = 3_000_000  # the IMU goes on, no fix for 2 s
     bits = h.sensor_health_bits()
     assert not bits & 32 and bits & 1 and bits & 2  # GPS unhealthy; gyro and accelerometer healthy
+
+
+def test_that_deferred_covariance_work_equals_the_prediction_and_update_done_at_once():
+    """predict_covariance and the scalar updates leave their arithmetic for settle(); P read
+    later (after the nominal state has moved on) must be F P F^T + Q at the attitude of the
+    prediction, then the Kalman update, as written out densely here (Sola eq. 269-275)."""
+    from mavreact.estimation.ekf import IBA, IBG, IP, ITH, IV, N_STATES, ErrorStateEkf, NoiseModel
+    rng = np.random.default_rng(4)
+    noise = NoiseModel()
+    ekf = ErrorStateEkf([0.0, 0.0, -1.0], [0.5, -0.2, 0.1], quat_from_euler(0.1, -0.05, 0.7), noise, [1.0] * 16)
+    a = rng.normal(size=(N_STATES, N_STATES))
+    ekf.P = a @ a.T * 0.01 + np.eye(N_STATES) * 1e-3
+    ekf.bg, ekf.ba = [0.001, -0.002, 0.0005], [0.02, -0.01, 0.03]
+    p0, q0 = ekf.P.copy(), ekf.q
+    acc, gyro, dt = (0.3, -0.2, -9.6), (0.05, -0.1, 0.2), 0.012
+    ekf.predict_covariance(acc, gyro, dt)
+    ekf.predict_nominal(*acc, *gyro, 0.004)  # the next sample moves the attitude before P is read
+    r = np.array(quat_to_dcm(q0)).reshape(3, 3)
+    f_acc = np.array(acc) - ekf.ba
+    w = np.array(gyro) - ekf.bg
+
+    def skew(v):
+        return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+    f = np.eye(N_STATES)
+    f[IP:IP + 3, IV:IV + 3] = np.eye(3) * dt
+    f[IV:IV + 3, ITH:ITH + 3] = -r @ skew(f_acc) * dt
+    f[IV:IV + 3, IBA:IBA + 3] = -r * dt
+    f[ITH:ITH + 3, ITH:ITH + 3] = np.eye(3) - skew(w) * dt
+    f[ITH:ITH + 3, IBG:IBG + 3] = -np.eye(3) * dt
+    qd = np.zeros(N_STATES)
+    qd[IV:IV + 3], qd[ITH:ITH + 3] = (noise.accel * dt) ** 2, (noise.gyro * dt) ** 2
+    qd[IBG:IBG + 3], qd[IBA:IBA + 3], qd[15] = (noise.gyro_bias * dt) ** 2, (noise.accel_bias * dt) ** 2, \
+        (noise.baro_bias * dt) ** 2
+    expected = f @ p0 @ f.T + np.diag(qd)
+    ekf.fuse_scalar_unit(IV, 0.7, ekf.v[0], 0.01, 1e6)  # reads the predicted P, leaves its own update pending
+    ph = expected[:, IV]
+    expected -= np.outer(ph, ph) / (ph[IV] + 0.01)
+    assert ekf.P == pytest.approx(expected, rel=1e-9, abs=1e-12)
