@@ -146,8 +146,7 @@ class ErrorStateEkf:
         # (acc, gyro, dt, q, bg, ba) and/or the last rank-one update of a fusion (k, ph, symmetrise)
         self._pending_prediction: tuple | None = None
         self._pending_update: tuple | None = None
-        self._F = np.eye(N_STATES)
-        self._F9 = self._F[:9]  # a view: the rows that differ from the identity
+        self._F9 = np.eye(N_STATES)[:9].copy()  # the rows of F that differ from the identity
         cols = N_STATES
         self._f_idx = np.array([r * cols + c for r in (3, 4, 5) for c in (6, 7, 8)]
                                + [r * cols + c for r in (6, 7, 8) for c in (6, 7, 8)]
@@ -195,6 +194,27 @@ class ErrorStateEkf:
         if pr is not None:
             self._pending_prediction = None
             self._predict_covariance_now(*pr)
+
+    def position_variances(self) -> tuple[float, float, float]:
+        """The diagonal of ``P``'s position block (m²), without settling deferred work: from a
+        pending scalar update exactly as ``settle`` will compute it, from a pending prediction as
+        ``P_pp + dt (P_pv + P_vp) + dt² P_vv`` (the position rows of ``F`` are ``[I, I dt, 0]``
+        and ``Q`` adds nothing to them; equal to the settled value to float rounding)."""
+        P = self._P
+        u = self._pending_update
+        if u is not None:
+            k, ph = u[0], u[1]
+            return (float(P[0, 0] - k[0] * ph[0]), float(P[1, 1] - k[1] * ph[1]), float(P[2, 2] - k[2] * ph[2]))
+        pr = self._pending_prediction
+        if pr is not None:
+            dt = pr[2]
+            d = P.diagonal()
+            out = []
+            for i in range(3):
+                j = i + IV
+                out.append(float(d[i] + dt * (P[i, j] + P[j, i]) + dt * dt * d[j]))
+            return out[0], out[1], out[2]
+        return float(P[0, 0]), float(P[1, 1]), float(P[2, 2])
 
     # ----------------------------------------------------------------- prediction
     def predict_nominal(self, ax: float, ay: float, az: float, gx: float, gy: float, gz: float, dt: float) -> None:
@@ -265,7 +285,7 @@ class ErrorStateEkf:
 
     def _set_dt_blocks(self, dt: float) -> None:
         self._f_dt = dt
-        F = self._F
+        F = self._F9
         F[IP:IP + 3, IV:IV + 3] = self._eye3 * dt
         if self.use_bias_states:
             F[ITH:ITH + 3, IBG:IBG + 3] = self._eye3 * -dt

@@ -42,10 +42,10 @@ class EstimatorHealth:
     def update_validity(self, now_us: int, est) -> None:
         """Refresh the accuracies and the position validity (each exchange, cheap)."""
         self.now_us = now_us
-        P = est.ekf.P
-        ph = max(P[0, 0], P[1, 1]) ** 0.5
+        pnn, pee, pdd = est.ekf.position_variances()  # without settling the filter's deferred work
+        ph = max(pnn, pee) ** 0.5
         self.pos_horiz_accuracy_m = ph
-        self.pos_vert_accuracy_m = max(P[2, 2], 0.0) ** 0.5
+        self.pos_vert_accuracy_m = max(pdd, 0.0) ** 0.5
         p = est.params
         recent = self.last_aiding_us is not None and now_us - self.last_aiding_us <= p["COM_POS_FS_DELAY"] * 1e6
         self.position_valid = recent and (p["COM_POS_FS_EPH"] == 0 or ph <= p["COM_POS_FS_EPH"])

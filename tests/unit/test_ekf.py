@@ -172,3 +172,25 @@ def test_that_deferred_covariance_work_equals_the_prediction_and_update_done_at_
     ph = expected[:, IV]
     expected -= np.outer(ph, ph) / (ph[IV] + 0.01)
     assert ekf.P == pytest.approx(expected, rel=1e-9, abs=1e-12)
+
+
+def test_that_the_position_variances_read_without_settling_match_the_settled_covariance():
+    """The health's 25 Hz accuracy check reads the position variances on the critical path: with a
+    prediction pending they come from F's position rows, with a scalar update pending exactly as
+    settle() computes them."""
+    import copy
+
+    from mavreact.estimation.ekf import IV, N_STATES, ErrorStateEkf, NoiseModel
+    rng = np.random.default_rng(5)
+    ekf = ErrorStateEkf([0.0, 0.0, 0.0], [1.0, 0.0, 0.0], quat_from_euler(0.0, 0.1, 0.3), NoiseModel(), [1.0] * 16)
+    a = rng.normal(size=(N_STATES, N_STATES))
+    ekf.P = a @ a.T * 0.01 + np.eye(N_STATES) * 1e-3
+    ekf.predict_covariance((0.1, 0.2, -9.7), (0.01, 0.0, 0.02), 0.012)
+    pending = ekf.position_variances()
+    assert ekf._pending_prediction is not None  # read without settling
+    assert pending == pytest.approx(tuple(np.diag(copy.deepcopy(ekf).P)[:3]), rel=1e-12)
+    ekf.fuse_scalar_unit(IV, 1.3, ekf.v[0], 0.02, 1e6)
+    ekf.fuse_scalar_unit(0, 0.4, ekf.p[0], 0.5, 1e6)
+    pending = ekf.position_variances()
+    assert ekf._pending_update is not None
+    assert pending == tuple(np.diag(ekf.P)[:3])  # bit for bit
