@@ -12,6 +12,7 @@ BENCHES = {
     "model": "single vehicle closed loop: controller + one 1 kHz RK4 step",
     "batch": "vectorised batch simulator, vehicle-steps per second",
     "lockstep": "two processes over the sim link at --speed max",
+    "estimator": "CPU per lockstep exchange, piece by piece: simulator step, sensors, truth vs EKF",
     "mission": "upload and download of the 1,000-item mission over loopback",
     "bus": "zenoh bus latency and the largest real-time fleet",
     "dashboard": "dashboard CPU with N vehicles at 10 Hz",

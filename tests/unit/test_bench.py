@@ -39,3 +39,22 @@ def test_that_bad_bench_sizes_are_one_line_errors(capsys):
     assert main(["bench", "batch", "--vehicles", "0"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "--vehicles" in err
+
+
+def test_that_bench_estimator_splits_the_exchange_into_critical_and_deferred_cpu(capsys):
+    assert main(["bench", "estimator", "--json", "--sim-seconds", "1.5", "--repeats", "1"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    assert r["exchanges"] == 375 and r["clock"] == "thread_time"
+    assert set(r["simulator_us"]) == {"ideal", "realistic"}
+    assert r["simulator_us"]["ideal"]["step"] > 0 and r["simulator_us"]["ideal"]["prepare"] == 0.0
+    ekf, truth = r["controller_us"]["ekf"], r["controller_us"]["truth"]
+    assert abs(ekf["critical"] - (ekf["on_hil_sensor"] + ekf["on_hil_gps"] + ekf["update"])) < 0.02
+    assert ekf["deferred"] > 0 and truth["deferred"] < 1.0  # the EKF's covariance work waits; truth has none
+    assert truth["on_hil_sensor"] < 1.0 and truth["update"] > 0
+    assert r["ekf_extra_critical_us"] == round(ekf["critical"] - truth["critical"], 2)
+
+
+def test_that_bad_estimator_bench_arguments_are_one_line_errors(capsys):
+    assert main(["bench", "estimator", "--repeats", "0"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "--repeats" in err
