@@ -28,7 +28,7 @@ from mavreact.mission.items import NAV_WAYPOINT, MissionItem
 M = mavutil.mavlink
 pytestmark = pytest.mark.integration
 WRONG = 200
-STARTUP_S = 60.0  # the interpreter and pymavlink's import, 15 at once on a loaded 2-core machine
+STARTUP_S = 90.0  # the interpreter and pymavlink's import, 15 at once on a loaded 2-core machine (load 17)
 
 
 def _small_disk():
@@ -131,7 +131,7 @@ def test_that_wrong_sysids_full_disks_and_unwritable_paths_get_one_line_each(pro
                                                 "--duration", "20"],
         "analyze --out, a file in the way": ["analyze", "roa", "--samples", "2", "--out", f"{in_the_way}/a"],
     }
-    for name, result in _run_all(bad_paths, timeout=60).items():
+    for name, result in _run_all(bad_paths).items():
         _one_line(name, result)
         assert result[2] < STARTUP_S, (name, result[2])  # refused before any work
     assert blocker.read_text() == "in the way\n"

@@ -69,7 +69,9 @@ def test_that_a_controller_killed_in_flight_takes_its_flight_back_and_refuses_a_
         _wait_log(processes, up, rf"restarting controller {i}")
         text = c.since(start, "STATUSTEXT", 30, lambda m: "restarted in the air" in m.text)
         rest = c.since(start, "STATUSTEXT", 5, lambda m: m.id == text.id and m.chunk_seq == 1)  # 50 chars a frame
-        assert text.text + rest.text == "restarted in the air: resuming the mission at item 1"
+        # at the stored current item: 1, or 2 when a loaded machine let the vehicle reach item 1 first
+        assert text.text + rest.text in ("restarted in the air: resuming the mission at item 1",
+                                         "restarted in the air: resuming the mission at item 2")
         c._next_hb = 0.0
         after = [m.z for m in c.log[start:] if m.get_type() == "LOCAL_POSITION_NED"]
         after += [c.wait_type("LOCAL_POSITION_NED", 5).z for _ in range(10)]
