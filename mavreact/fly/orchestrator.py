@@ -42,7 +42,11 @@ from .progress import FleetProgress, MissionProgress, State
 from .summary import FlightResult, Outcome, VehicleResult
 
 READY_TIMEOUT_S = 30.0  # wall: python start-up on a loaded machine is slow
-ARM_RETRY_S = 30.0  # wall s; on the EKF arming waits for its pre-arm checks (about 11 s of sim time)
+# arming is retried while a vehicle waits for its pre-arm checks (on the EKF about 11 s of its
+# sim time): for this much of the vehicle's own sim time, which a loaded machine stretches in
+# wall time, and at most the wall limit (a frozen sim clock)
+ARM_RETRY_SIM_S = 40.0
+ARM_RETRY_WALL_S = 240.0
 POLL_S = 0.1
 GCS_HEARTBEAT_S = 1.0
 MAX_MESSAGES_PER_PUMP = 5000
@@ -270,7 +274,9 @@ class Flight:
         # every vehicle is asked in turn until all are armed; between rounds our heartbeat keeps
         # going out and telemetry is read, so a vehicle still waiting for its pre-arm checks (the
         # EKF's alignment) never sees its data link as lost
-        deadline = time.monotonic() + ARM_RETRY_S
+        deadline = time.monotonic() + ARM_RETRY_WALL_S
+        sim_now = {p.sysid: p for p in self.progress.vehicles}
+        first_sim_s: dict[int, float | None] = {}
         waiting = list(zip(self.specs, self.connections))
         while waiting:
             still = []
@@ -279,7 +285,10 @@ class Flight:
                 if outcome.ok:
                     continue
                 self.check_processes()
-                if time.monotonic() >= deadline or outcome.result not in (
+                now_sim = sim_now[s.sysid].sim_s if s.sysid in sim_now else None
+                since = first_sim_s.setdefault(s.sysid, now_sim)
+                waited_sim = (now_sim - since) if now_sim is not None and since is not None else 0.0
+                if time.monotonic() >= deadline or waited_sim >= ARM_RETRY_SIM_S or outcome.result not in (
                         command_client.CommandResult.DENIED, command_client.CommandResult.TEMPORARILY_REJECTED):
                     raise FlightFailed(f"vehicle {s.sysid}: arming refused: {outcome.message()}"
                                        + self._why(s.sysid, outcome.vehicle_says))
