@@ -292,12 +292,16 @@ def test_that_a_fleet_of_three_flies_on_a_running_router_and_leaves_it_running(t
     seen: set[int] = set()
     with FleetLink.connect(endpoint=endpoint) as link:
         p = fly(out, instance, "paper_case1.waypoints", "--vehicles", "3", "--zenoh", endpoint)
-        deadline = time.monotonic() + 90
+        deadline = time.monotonic() + 230  # wall: three lockstep pairs on a loaded 2-core machine fly below 1x
+        early = b""  # fly's lines, read as they come: a full pipe would block fly mid-flight
         while p.poll() is None and time.monotonic() < deadline:
             msg = link.recv_match(type="HEARTBEAT", blocking=True, timeout=0.1)
             if msg is not None:
                 seen.add(msg.get_srcSystem())
-    stdout, stderr = finish(p, 30)
+            if select.select([p.stdout], [], [], 0)[0]:
+                early += os.read(p.stdout.fileno(), 65536)
+    stdout, stderr = finish(p, 50)
+    stdout = early.decode() + stdout
     assert p.returncode == 0, f"{stdout}\n{stderr}"
     assert f"zenoh router at {endpoint} (already running, left running)" in stdout, stdout
     assert set(sysids) <= seen, f"heartbeats over the bus from {seen}, expected {sysids}"
