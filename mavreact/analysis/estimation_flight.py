@@ -86,6 +86,39 @@ def _reference(leg: Leg) -> Reference | None:
     return Reference(leg.pos_ned_m, heading_ned=h)
 
 
+def feed_estimator(est: EkfEstimator, reader: StateReader, frames: bytes, swap_gyro_xy: bool = False):
+    """One exchange's frames into the estimator, as the controller feeds it; the state it gives
+    (None when the frames hold no HIL_STATE_QUATERNION). ``swap_gyro_xy`` exchanges the gyro's x
+    and y axes (a mounting error the consistency check must catch)."""
+    state = None
+    for m in reader.feed(frames):
+        kind = m.__class__
+        if kind is HilSensor:
+            if swap_gyro_xy:
+                m = m._replace(xgyro=m.ygyro, ygyro=m.xgyro)
+            est.on_hil_sensor(m)
+        elif kind is HilGps:
+            est.on_hil_gps(m)
+        elif kind is HilStateQuaternion:
+            state = est.update(m)
+    return state
+
+
+def programme_motors(legs: list, t_s: float, state, gains, geo, mass: float) -> tuple:
+    """The rotor commands of the reactive law flying ``legs`` (consumed as sim time ``t_s``
+    passes) from the estimated ``state``; zero before there is a state or a target."""
+    while len(legs) > 1 and t_s >= legs[1].t_s:
+        legs.pop(0)
+    ref = _reference(legs[0])
+    motors = (0.0, 0.0, 0.0, 0.0)
+    if state is not None and ref is not None:
+        out = reactive_control(state.pos_ned_m, state.vel_ned_m_s, state.q, state.omega_b_rad_s, ref, gains, mass)
+        motors = mix(out[0], out[1], out[2], out[3], geo)
+        if not math.isfinite(sum(motors)):
+            motors = (0.0, 0.0, 0.0, 0.0)
+    return motors
+
+
 def fly(duration_s: float = 60.0, seed: int = 0, params: ParamTable | None = None, use_bias_states: bool = True,
         swap_gyro_xy: bool = False, airframe=None, record_every: int = 25) -> FlightErrors:
     """Fly ``PROGRAMME`` for ``duration_s`` of sim time on the EKF; the estimate's errors every
@@ -101,27 +134,9 @@ def fly(duration_s: float = 60.0, seed: int = 0, params: ParamTable | None = Non
     rows = []
     n_steps = int(round(duration_s * 1e6 / ex.period_us))
     for k in range(n_steps):
-        state = None
-        for m in reader.feed(ex.frames):
-            kind = m.__class__
-            if kind is HilSensor:
-                if swap_gyro_xy:
-                    m = m._replace(xgyro=m.ygyro, ygyro=m.xgyro)
-                est.on_hil_sensor(m)
-            elif kind is HilGps:
-                est.on_hil_gps(m)
-            elif kind is HilStateQuaternion:
-                state = est.update(m)
+        state = feed_estimator(est, reader, ex.frames, swap_gyro_xy)
         t_s = ex.time_usec * 1e-6
-        while len(legs) > 1 and t_s >= legs[1].t_s:
-            legs.pop(0)
-        ref = _reference(legs[0])
-        motors = (0.0, 0.0, 0.0, 0.0)
-        if state is not None and ref is not None:
-            out = reactive_control(state.pos_ned_m, state.vel_ned_m_s, state.q, state.omega_b_rad_s, ref, gains, mass)
-            motors = mix(out[0], out[1], out[2], out[3], geo)
-            if not math.isfinite(sum(motors)):
-                motors = (0.0, 0.0, 0.0, 0.0)
+        motors = programme_motors(legs, t_s, state, gains, geo, mass)
         if state is not None and k % record_every == 0:
             rows.append(_errors(t_s, ex.x, est))
         ex.answer(Controls(ex.time_usec, motors, 0, 1))

@@ -44,13 +44,11 @@ def _timer_cost_s() -> float:
 def record_flight(n: int, seed: int = 0) -> tuple[list, list]:
     """Fly the programme ``n`` exchanges on the EKF with realistic sensors, in one process;
     returns the frames the controller received and the controls it answered."""
-    from mavreact.analysis.estimation_flight import PROGRAMME, _reference
-    from mavreact.control.law import reactive_control
-    from mavreact.control.mixer import mix
+    from mavreact.analysis.estimation_flight import PROGRAMME, feed_estimator, programme_motors
     from mavreact.estimation.estimator import EkfEstimator
     from mavreact.vehicle.params import ParamTable
     from sitl.exchange import Exchange, SitlConfig
-    from sitl.wire import Controls, HilGps, HilSensor, HilStateQuaternion, StateReader
+    from sitl.wire import Controls, StateReader
 
     ex = Exchange(SitlConfig(sensors="realistic", seed=seed, speed=None))
     params = ParamTable()
@@ -61,23 +59,8 @@ def record_flight(n: int, seed: int = 0) -> tuple[list, list]:
     frames, controls = [], []
     for _ in range(n):
         frames.append(ex.frames)
-        state = None
-        for m in reader.feed(ex.frames):
-            kind = m.__class__
-            if kind is HilSensor:
-                est.on_hil_sensor(m)
-            elif kind is HilGps:
-                est.on_hil_gps(m)
-            elif kind is HilStateQuaternion:
-                state = est.update(m)
-        t_s = ex.time_usec * 1e-6
-        while len(legs) > 1 and t_s >= legs[1].t_s:
-            legs.pop(0)
-        ref = _reference(legs[0])
-        motors = (0.0, 0.0, 0.0, 0.0)
-        if state is not None and ref is not None:
-            out = reactive_control(state.pos_ned_m, state.vel_ned_m_s, state.q, state.omega_b_rad_s, ref, gains, mass)
-            motors = mix(out[0], out[1], out[2], out[3], geo)
+        state = feed_estimator(est, reader, ex.frames)
+        motors = programme_motors(legs, ex.time_usec * 1e-6, state, gains, geo, mass)
         controls.append(Controls(ex.time_usec, motors, 0, 1))
         ex.answer(controls[-1])
     return frames, controls
