@@ -70,6 +70,7 @@ class Link:
         self.parser = mavlink.MAVLink(None)
         self.parser.robust_parsing = True
         self.stats = LinkStats()
+        self._component_seq: dict[int, int] = {}  # the next sequence number of each other component
 
     def send(self, frame: bytes, msg_name: str) -> None:  # pragma: no cover - interface
         raise NotImplementedError
@@ -81,22 +82,27 @@ class Link:
 
     def send_message(self, msg, compid: int | None = None) -> None:
         """Pack ``msg`` with this link's sequence and send it; ``compid``: from another
-        component of this vehicle (the camera, 100) than the autopilot's."""
+        component of this vehicle (the camera, 100) than the autopilot's. Each component
+        numbers its own frames (a receiver counts loss per system and component, as pymavlink
+        and QGroundControl do): one counter shared by all would read as lost frames."""
         enc = self.encoder
         own = enc.srcComponent
+        other = compid is not None and compid != own
+        if other:
+            own_seq = enc.seq
+            enc.srcComponent, enc.seq = compid, self._component_seq.get(compid, 0)
         try:
-            if compid is not None and compid != own:
-                enc.srcComponent = compid
-                try:
-                    frame = msg.pack(enc)
-                finally:
-                    enc.srcComponent = own
-            else:
-                frame = msg.pack(enc)
+            frame = msg.pack(enc)
         except Exception:  # a value the wire cannot carry: drop it, count it, never crash
             self.stats.tx_errors += 1
             return
-        self.encoder.seq = (self.encoder.seq + 1) % 256  # pack() does not advance it; send() would
+        finally:
+            if other:
+                enc.srcComponent, enc.seq = own, own_seq
+        if other:
+            self._component_seq[compid] = (self._component_seq.get(compid, 0) + 1) % 256
+        else:
+            enc.seq = (enc.seq + 1) % 256  # pack() does not advance it; send() would
         self.send(frame, msg.get_type())
 
     def feed(self, data: bytes) -> list:

@@ -113,3 +113,28 @@ def test_that_an_admitted_peer_is_heard_at_once_through_a_flood_on_its_own_socke
         gcs.close()
         flood.close()
         link.close()
+
+
+def test_that_each_component_numbers_its_own_frames():
+    """The autopilot (1) and the camera (100) interleaved on one link: each component's sequence
+    counts up by one (pymavlink and QGroundControl count loss per system and component, so one
+    shared counter would show the autopilot losing a frame at every camera frame)."""
+    sent = []
+
+    class Capture(links.Link):
+        def send(self, frame, msg_name):
+            sent.append(bytes(frame))
+
+    link = Capture("capture", 7)
+    for k in range(300):
+        link.send_message(mavlink.MAVLink_heartbeat_message(2, 12, 0, 0, 4, 3))
+        if k % 3 == 0:
+            link.send_message(mavlink.MAVLink_heartbeat_message(30, 8, 0, 0, 4, 3), compid=100)
+    parser = mavlink.MAVLink(None)
+    seqs: dict = {}
+    for frame in sent:
+        m = parser.decode(bytearray(frame))
+        seqs.setdefault(m.get_srcComponent(), []).append(m.get_seq())
+    assert set(seqs) == {1, 100}
+    for comp, got in seqs.items():
+        assert got == [k % 256 for k in range(len(got))], comp
