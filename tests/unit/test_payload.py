@@ -136,9 +136,11 @@ def test_that_the_camera_speaks_from_its_own_component_and_the_link_keeps_its_ow
     link = Frames()
     link.send_message(camera_heartbeat(), 100)
     link.send_message(camera_information(1.0))
+    link.send_message(camera_heartbeat(), 100)
     parser = mavlink.MAVLink(None)
-    first, second = (parser.parse_char(f) for f in link.frames)
+    first, second, third = (parser.parse_char(f) for f in link.frames)
     assert first.get_srcComponent() == 100 and first.type == mavlink.MAV_TYPE_CAMERA
     assert second.get_srcComponent() == 1  # the autopilot's, as before
     assert bytes(second.model_name).rstrip(b"\0") == b"sim-camera-20mp"
-    assert first.get_seq() + 1 == second.get_seq()  # one sequence per link
+    # each component numbers its own frames (receivers count loss per system and component)
+    assert (first.get_seq(), second.get_seq(), third.get_seq()) == (0, 0, 1)
