@@ -69,8 +69,10 @@ def parse_frames(frames: list[bytes]) -> list:
     return out
 
 
-def wait_until(predicate, timeout_s: float = 5.0, step_s: float = 0.02):
-    """Poll ``predicate()`` until it returns something truthy; returns it, or fails."""
+def wait_until(predicate, timeout_s: float = 15.0, step_s: float = 0.02):
+    """Poll ``predicate()`` until it returns something truthy; returns it, or fails. The wall
+    limit is for a loaded machine (zenoh's router-to-router links and liveliness take a few
+    seconds there, against well under one alone)."""
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         value = predicate()
