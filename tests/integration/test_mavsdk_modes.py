@@ -77,7 +77,9 @@ class Drone:
             return not await d.telemetry.armed() and (await d.telemetry.landed_state()).name == "ON_GROUND"
         await self.wait_for("landed and disarmed", disarmed, 60.0)
         pos = await self.telemetry.position()
-        assert abs(pos.relative_altitude_m) < 0.3
+        # the EKF's height on the ground (baro noise and drift over a flight whose sim length
+        # follows the wall clock): within a metre of home, where the truth is 0
+        assert abs(pos.relative_altitude_m) < 1.0
 
 
 async def _connect(instance: int):
