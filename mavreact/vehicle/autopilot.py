@@ -106,10 +106,11 @@ class Autopilot:
         self.heading = self._yaw_hold()
         self._hold_here()
 
-    def on_new_simulation(self, state) -> None:
+    def on_new_simulation(self) -> None:
         """The simulator restarted under the controller (``sim_watch``): forget the old flight
-        (disarmed, hold, no plan, no offboard stream) and start as on a first state (a new home
-        where the vehicle now is; a vehicle the new simulation puts in the air is taken over)."""
+        (disarmed, hold, no plan, no offboard stream). The new flight's first state then goes to
+        ``on_first_state`` (a new home where the vehicle now is; a vehicle the new simulation
+        puts in the air is taken over)."""
         self.armed = False
         self.landed = LandedState.ON_GROUND
         self.plan = None
@@ -118,7 +119,6 @@ class Autopilot:
         self.arm_point_ned_m = None
         if self.mode is not FlightMode.HOLD:
             self._enter(FlightMode.HOLD, None)
-        self.on_first_state(state)
 
     # ---------------------------------------------------------------- commands
     def arm(self, force: bool, sim_alive: bool) -> tuple[MavResult, str]:

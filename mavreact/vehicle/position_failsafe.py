@@ -9,7 +9,9 @@ Run on every control step when the vehicle flies on the EKF (``EkfEstimator``):
   "no global position" failsafe: the vehicle holds its altitude for ``COM_FAIL_ACT_T`` (PX4's
   hold before the action, so the pilot can take over), then lands (PX4's action without a
   position: land, with the descent held by the baro). A critical STATUSTEXT says why at each
-  step; SYS_STATUS and ESTIMATOR_STATUS carry the cleared bits.
+  step; SYS_STATUS and ESTIMATOR_STATUS carry the cleared bits. Once counting down, the landing
+  stands: a position that comes and goes during the hold (GPS rejected, accepted, rejected)
+  neither puts it off nor says it again.
 """
 from __future__ import annotations
 
@@ -43,6 +45,8 @@ class PositionFailsafe:
             self._valid = valid
             if valid and self.triggered:
                 self.statustext("EKF: position estimate valid again", MAV_SEVERITY_INFO)
+            elif not valid and self.land_at_s is not None:
+                pass  # lost again during the hold: the landing already counting down is not put off
             elif not valid and ap.armed and ap.landed == LandedState.IN_AIR and ap.mode is not FlightMode.LAND:
                 self.triggered = True
                 delay = self.params["COM_FAIL_ACT_T"]

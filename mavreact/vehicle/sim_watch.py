@@ -6,9 +6,11 @@
   stays possible. The streams that report the vehicle's state (``STATE_STREAMS``) stop, so a
   ground station never sees a stale position as fresh (HEARTBEAT says ``MAV_STATE_CRITICAL``
   and SYS_STATUS clears the sensor health bits meanwhile).
-- **A new simulation** (``new_simulation``): sim time went backwards, or the position jumped
-  further than the vehicle can fly between two states. The simulator was restarted under the
-  controller: the vehicle is treated as a new vehicle on the ground (disarmed, a new home
+- **A new simulation** (``new_simulation``): sim time went backwards, or the simulator's own
+  position (``HIL_STATE_QUATERNION``'s, ``simulator_position_m``) jumped further than the vehicle
+  can fly between two states. Never the estimate's: an EKF that diverges (a stuck gyro) or resets
+  onto GPS moves further than that and is still the same flight. The simulator was restarted
+  under the controller: the vehicle is treated as a new vehicle on the ground (disarmed, a new home
   where it now is, hold), the mission kept but not flown until started again, so nothing is
   flown towards a target of the old simulation.
 """
@@ -17,6 +19,8 @@ from __future__ import annotations
 import math
 
 from pymavlink.dialects.v20 import common as mavlink
+
+from sitl.units import e7_to_deg, mm_to_m
 
 MAX_SPEED_M_S = 100.0  # no multicopter here moves faster between two states
 JUMP_SLACK_M = 5.0
@@ -52,6 +56,14 @@ def needs_motion(command: int, params: tuple) -> bool:
         except (ValueError, OverflowError):  # NaN or inf: the command table refuses it
             return False
     return True
+
+
+def simulator_position_m(lat_e7: int, lon_e7: int, alt_mm: int, scale: tuple[float, float]) -> tuple:
+    """The simulator's position in ``HIL_STATE_QUATERNION``'s integers as north, east, down
+    metres on a plane scaled at the home's latitude (``sitl.geodesy.metres_per_degree``): differences between
+    two states are their distance to well under a metre at any range a jump test looks at."""
+    m_lat, m_lon = scale
+    return (e7_to_deg(lat_e7) * m_lat, e7_to_deg(lon_e7) * m_lon, -mm_to_m(alt_mm))
 
 
 def new_simulation(last_usec: int | None, last_pos_ned_m, time_usec: int, pos_ned_m) -> str | None:

@@ -18,7 +18,7 @@ from mavreact.contract import vehicle_sysid
 from mavreact.control.attitude import AttitudeTarget, attitude_control
 from mavreact.control.mixer import mix
 from sitl.busypoll import BusyPoll, settle_gc
-from sitl.geodesy import Home
+from sitl.geodesy import Home, metres_per_degree
 from sitl.wire import HilGps, HilSensor, HilStateQuaternion, Odometry
 
 from . import gcs_handlers
@@ -32,7 +32,7 @@ from .payload.service import Payload
 from .sensor_cal import HilCorrector
 from .sensors import SensorReadings
 from .services import Services
-from .sim_watch import STATE_STREAMS, new_simulation
+from .sim_watch import STATE_STREAMS, new_simulation, simulator_position_m
 from .simlink import SimLink
 from .telemetry import ON_REQUEST, STATUSTEXT_CHUNK, STREAMS, Scheduler, statustext_chunks
 
@@ -132,7 +132,9 @@ class Vehicle:
         self.estimator_log = None  # estimation.log.EstimatorLog when --estimator-csv is given
         self._setpoint_started = False
         self._last_state_usec: int | None = None  # sim time and position of the last state (new simulation?)
-        self._last_pos_ned_m = None
+        self._last_sim_pos_m = None  # the simulator's position there (sim_watch.simulator_position_m)
+        self._sim_scale = metres_per_degree(self.origin.lat_deg)
+        self._home_pending = False  # a new simulation's home is taken at its first state
         self._controller = None  # the ControllerConfig of the last control step
         self.flight_logger = None  # flight_logger.FlightLogger when the vehicle has a log directory
 
@@ -262,11 +264,15 @@ class Vehicle:
         if t0 is None:
             t0 = time.perf_counter()
         self._last_step_perf = t0
-        if self._last_state_usec is not None and msg.time_usec < self._last_state_usec and \
-                self.estimator.kind != "truth":
-            # a new simulation (sim_watch): the EKF starts again rather than fuse the new vehicle with the old
-            from mavreact.estimation.estimator import EkfEstimator
-            self.estimator = EkfEstimator(self.origin, self.params)
+        sim_pos = simulator_position_m(msg.lat, msg.lon, msg.alt, self._sim_scale)
+        why = new_simulation(self._last_state_usec, self._last_sim_pos_m, msg.time_usec, sim_pos)
+        self._last_state_usec, self._last_sim_pos_m = msg.time_usec, sim_pos
+        if why is not None:
+            if self.estimator.kind != "truth":
+                # the EKF starts again rather than fuse the new vehicle with the old
+                from mavreact.estimation.estimator import EkfEstimator
+                self.estimator = EkfEstimator(self.origin, self.params)
+            self._on_new_simulation(why)
         try:
             state = self.estimator.update(msg, odometry)
         except (ValueError, OverflowError):
@@ -281,10 +287,9 @@ class Vehicle:
                 self.sim.send_controls(msg.time_usec, ZERO4, False)
             return
         ap = self.autopilot
-        why = new_simulation(self._last_state_usec, self._last_pos_ned_m, msg.time_usec, state.pos_ned_m)
-        self._last_state_usec, self._last_pos_ned_m = msg.time_usec, state.pos_ned_m
-        if why is not None:
-            self._on_new_simulation(state, why)
+        if self._home_pending:  # the first state of a new simulation: its home, and a take-over in the air
+            self._home_pending = False
+            ap.on_first_state(state)
         first = not self._ever_state
         self._ever_state = True
         if self.fly_setpoint is not None and not self._setpoint_started:
@@ -341,10 +346,12 @@ class Vehicle:
         if self.exit_after_s is not None and state.t_s >= self.exit_after_s:
             self._stop = True
 
-    def _on_new_simulation(self, state, why: str) -> None:
-        """The simulator was restarted under us (``sim_watch``): a new vehicle on the ground."""
+    def _on_new_simulation(self, why: str) -> None:
+        """The simulator was restarted under us (``sim_watch``): a new vehicle on the ground, said at
+        once; its home is taken from the first state the estimator gives (``_home_pending``)."""
         was = "armed in " + self.autopilot.mode.label if self.autopilot.armed else "disarmed"
-        self.autopilot.on_new_simulation(state)
+        self.autopilot.on_new_simulation()
+        self._home_pending = True
         restart = getattr(self.mission, "on_new_simulation", None)
         if restart is not None:
             restart()

@@ -1,0 +1,87 @@
+"""A new simulation is the simulator's event, never the estimate's (``sim_watch``).
+
+A controller flying on the EKF, fed the real simulator's frames in one process: an estimate
+that jumps (the EKF reset onto GPS after dead reckoning, as PX4's EKF2 does) is the same
+flight, so the vehicle stays armed and flying; the simulator's own vehicle jumping is a new
+simulation."""
+from __future__ import annotations
+
+import math
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from mavreact.vehicle.params import ParamTable
+from mavreact.vehicle.sim_watch import JUMP_SLACK_M, simulator_position_m
+from mavreact.vehicle.vehicle import Vehicle
+from sitl.exchange import Exchange, SitlConfig
+from sitl.geodesy import DEFAULT_HOME, Home, metres_per_degree
+from sitl.local_geodetic import LocalGeodetic
+from sitl.units import deg_to_e7, m_to_mm
+from sitl.wire import Controls, StateReader
+
+RATE_HZ = 250
+
+
+def _flying_ekf_vehicle():
+    """A vehicle on the EKF holding 5 m up (the set-point taken once the EKF is ready)."""
+    ex = Exchange(SitlConfig(sensors="realistic", seed=7, speed=None))
+    params = ParamTable()
+    params.values["EKF2_EN"] = 1.0
+    v = Vehicle(0, ("127.0.0.1", 1), [], params=params, fly_setpoint=(0.0, 0.0, -5.0))
+    v.sim.parser = StateReader()
+    controls = []
+    v.sim.send_controls = lambda t, motors, armed, aux=None: controls.append(
+        Controls(t, tuple(motors) + (0.0,) * 12, 129 if armed else 0, 1))
+    texts = []
+
+    def send(msg, link=None, compid=None):
+        for m in (msg if isinstance(msg, (list, tuple)) else (msg,)):
+            if isinstance(m, mavlink.MAVLink_statustext_message):
+                texts.append(m.text)
+    v.send = send
+
+    def run(seconds: float) -> None:
+        for _ in range(int(seconds * RATE_HZ)):
+            v._on_sim_readable(ex.frames)
+            assert ex.answer(controls.pop())
+
+    run(25.0)
+    assert v.autopilot.armed and -ex.x[2] > 4.0, "the vehicle did not take off on the EKF"
+    return v, ex, run, texts
+
+
+def test_an_estimate_jump_is_the_same_flight():
+    v, ex, run, texts = _flying_ekf_vehicle()
+    ekf = v.estimator.ekf
+    jump_m = 40.0
+    assert jump_m > JUMP_SLACK_M + 100.0 / RATE_HZ  # beyond what sim_watch lets the simulator move
+    ekf.reset_horizontal_position(ekf.p[0] + jump_m, ekf.p[1], 1.0)
+    run(2.0)
+    assert not [t for t in texts if "new simulation" in t]
+    assert v.autopilot.armed
+    assert -ex.x[2] > 2.0, "the vehicle came down after the estimate's jump"
+
+
+def test_the_simulators_jump_is_a_new_simulation():
+    v, ex, run, texts = _flying_ekf_vehicle()
+    ex.x = (ex.x[0] + 40.0,) + tuple(ex.x[1:])  # the simulator's vehicle somewhere else: not this flight
+    ex.frames = ex._build_frames()
+    run(0.1)
+    assert [t for t in texts if t.startswith("new simulation (the position jumped 40.0 m")]
+    assert not v.autopilot.armed
+
+
+def test_simulator_position_differences_are_distances():
+    """Two HIL_STATE_QUATERNION fixes 100 m apart (north, east, up) differ by 100 m on the plane,
+    to 0.05 m (WGS-84 through sitl's geodesy as the reference)."""
+    home = Home(*DEFAULT_HOME)
+    geo, scale = LocalGeodetic(home), metres_per_degree(home.lat_deg)
+
+    def fix(n, e, d):
+        lat, lon, alt = geo.to_geodetic(n, e, d)
+        return simulator_position_m(deg_to_e7(lat), deg_to_e7(lon), m_to_mm(alt), scale)
+
+    origin = fix(0.0, 0.0, -10.0)
+    for offset in ((100.0, 0.0, 0.0), (0.0, 100.0, 0.0), (0.0, 0.0, -100.0), (60.0, -80.0, 0.0)):
+        moved = fix(offset[0], offset[1], -10.0 + offset[2])
+        assert abs(math.dist(origin, moved) - 100.0) < 0.05
