@@ -379,6 +379,14 @@ class ErrorStateEkf:
         P[:, 0:2] = 0.0
         P[0, 0] = P[1, 1] = var_m2
 
+    def reset_height(self, down_m: float, var_m2: float) -> None:
+        """Jump the down position to a measurement, with its variance and no correlations."""
+        self.p[2] = down_m
+        P = self.P
+        P[IP + 2, :] = 0.0
+        P[:, IP + 2] = 0.0
+        P[IP + 2, IP + 2] = var_m2
+
     def reset_velocity(self, vel_ned_m_s, var_m2_s2: float) -> None:
         """Jump the velocity to a measurement, with its variance and no correlations."""
         self.v[:] = list(vel_ned_m_s)

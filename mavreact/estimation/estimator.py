@@ -51,6 +51,9 @@ REST_GYRO_TOL_RAD_S = 0.1  # rates below this: at rest (alignment)
 GRAVITY = 9.80665
 FAKE_POS_GROUND_M = 0.5  # constant position mode before the first GPS fix is used
 GPS_REJECT_RESET_US = 1_000_000  # GPS rejected this long: reset velocity and position to it
+# every height measurement rejected this long: reset the height to the baro (EKF2's
+# hgt_fusion_timeout_max, 5 s, then its reset to the height reference sensor)
+BARO_REJECT_RESET_US = 5_000_000
 HEADING_EPS_RAD = 1e-4  # step of the heading Jacobian's finite differences
 GEODETIC_REFRESH = 25  # recompute the geodetic fix every this many states (linear in between)
 
@@ -85,6 +88,8 @@ class EkfEstimator:
         self._last_gps_ne: tuple | None = None
         self._gps_rejected_since_us: int | None = None
         self.resets = 0  # velocity/position resets to GPS after rejected fixes
+        self.height_resets = 0  # height resets to the baro after rejected heights
+        self._height_fused_us: int | None = None  # sim time a height (baro or GPS) was last fused
         self._gps_good_since_us: int | None = None
         self._last_gps_fused_us: int | None = None
         self._geo_count = 0
@@ -220,6 +225,8 @@ class EkfEstimator:
                 pos_h_ratio = max(pos_h_ratio, ratio)
             else:
                 pos_v_ratio = max(pos_v_ratio, ratio)
+                if fused:
+                    self._height_fused_us = t
             fused_any |= fused
         ekf.symmetrise()
         if fused_any or self._gps_rejected_since_us is None:
@@ -255,9 +262,17 @@ class EkfEstimator:
             self._fake_pos = None
         if fields & HIL_BARO and self._baro_ref_m is not None:
             height = msg.pressure_alt - self._baro_ref_m
-            innov, ratio, _ = ekf.fuse_baro(height, cfg.baro_noise * cfg.baro_noise, cfg.baro_gate)
+            r = cfg.baro_noise * cfg.baro_noise
+            innov, ratio, fused = ekf.fuse_baro(height, r, cfg.baro_gate)
             self.innovations["baro"] = innov
             h.pos_vert_ratio = ratio
+            if fused or self._height_fused_us is None:
+                self._height_fused_us = t
+            elif t - self._height_fused_us > BARO_REJECT_RESET_US:
+                # no height measurement accepted for that long: the filter's height is what is wrong
+                ekf.reset_height(ekf.bb - height, r)
+                self._height_fused_us = t
+                self.height_resets += 1
         if fields & HIL_MAG == HIL_MAG and self._mag_ned is not None:
             q = ekf.q
             roll, pitch = _roll_pitch(q)
