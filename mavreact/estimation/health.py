@@ -53,7 +53,7 @@ class EstimatorHealth:
     # ----------------------------------------------------------------- reports
     def flags(self) -> int:
         f = 0
-        if self.tilt_aligned and self.yaw_aligned and self.gyro_ok():
+        if self.tilt_aligned and self.yaw_aligned and self.gyro_ok() and self.accel_ok():  # the filter integrates both
             f |= mavlink.ESTIMATOR_ATTITUDE
         if self.tilt_aligned:
             f |= mavlink.ESTIMATOR_VELOCITY_VERT | mavlink.ESTIMATOR_POS_VERT_ABS
@@ -76,12 +76,15 @@ class EstimatorHealth:
     def gyro_ok(self) -> bool:
         return self._fresh(self.gyro_time_us)
 
+    def accel_ok(self) -> bool:
+        return self._fresh(self.accel_time_us)
+
     def sensor_health_bits(self) -> int:
         """SYS_STATUS ``onboard_control_sensors_health`` bits this estimator vouches for."""
         bits = 0
         if self.gyro_ok():
             bits |= mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO
-        if self._fresh(self.accel_time_us):
+        if self.accel_ok():
             bits |= mavlink.MAV_SYS_STATUS_SENSOR_3D_ACCEL
         if self._fresh(self.mag_time_us):
             bits |= mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG

@@ -4,6 +4,10 @@ Run on every control step when the vehicle flies on the EKF (``EkfEstimator``):
 
 - GPS fusion stopping (no fix fused for 0.5 s) is announced: the estimator dead-reckons on the
   IMU from there; GPS fused again is announced too.
+- The IMU stopping (no gyro or no accelerometer sample within the sensor timeout) is announced
+  as critical: the filter cannot predict, so its attitude, velocity and position stand still
+  while the vehicle does not (ESTIMATOR_STATUS and SYS_STATUS clear their bits). With its one
+  IMU the vehicle cannot be flown, as a PX4 vehicle with one IMU cannot.
 - The horizontal position turning invalid (``EstimatorHealth.position_valid``: no aiding for
   ``COM_POS_FS_DELAY``, or its 1-sigma beyond ``COM_POS_FS_EPH``) while armed in the air is PX4's
   "no global position" failsafe: the vehicle holds its altitude for ``COM_FAIL_ACT_T`` (PX4's
@@ -28,12 +32,20 @@ class PositionFailsafe:
         self.params = params
         self.statustext = statustext
         self._gps_fusing = False
+        self._imu = ""  # the IMU units that stopped ("" all reporting)
         self._valid = False
         self.land_at_s: float | None = None  # sim time the hold ends in a landing
         self.triggered = False
 
     def step(self, t_s: float, health) -> None:
         ap = self.autopilot
+        imu = " and ".join(n for n, ok in (("gyro", health.gyro_ok()), ("accelerometer", health.accel_ok())) if not ok)
+        if imu != self._imu:
+            if imu:
+                self.statustext(f"EKF: {imu} data stopped: no attitude estimate", MAV_SEVERITY_CRITICAL)
+            else:
+                self.statustext("EKF: IMU data back", MAV_SEVERITY_INFO)
+            self._imu = imu
         if health.gps_fusing != self._gps_fusing:
             self._gps_fusing = health.gps_fusing
             if health.gps_fusing:

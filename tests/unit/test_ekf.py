@@ -136,6 +136,23 @@ def test_that_the_gps_health_bit_goes_with_the_fixes_not_with_the_imu():
     assert not bits & 32 and bits & 1 and bits & 2  # GPS unhealthy; gyro and accelerometer healthy
 
 
+def test_that_the_attitude_is_valid_only_while_gyro_and_accelerometer_both_report():
+    """The filter integrates a sample only when it has both (``EkfEstimator.on_hil_sensor``):
+    without either its attitude stands still, so ESTIMATOR_STATUS and the AHRS bit say invalid."""
+    from pymavlink.dialects.v20 import common as mavlink
+
+    from mavreact.estimation.health import SENSOR_TIMEOUT_US, EstimatorHealth
+    h = EstimatorHealth()
+    h.tilt_aligned = h.yaw_aligned = True
+    h.gyro_time_us = h.accel_time_us = h.now_us = 1_000_000
+    assert h.flags() & mavlink.ESTIMATOR_ATTITUDE and h.sensor_health_bits() & mavlink.MAV_SYS_STATUS_AHRS
+    for stopped in ("gyro_time_us", "accel_time_us"):
+        h.gyro_time_us = h.accel_time_us = h.now_us = 2_000_000 + SENSOR_TIMEOUT_US
+        setattr(h, stopped, 2_000_000 - 1)  # this unit's last sample is older than the timeout
+        assert not h.flags() & mavlink.ESTIMATOR_ATTITUDE, stopped
+        assert not h.sensor_health_bits() & mavlink.MAV_SYS_STATUS_AHRS, stopped
+
+
 def test_that_deferred_covariance_work_equals_the_prediction_and_update_done_at_once():
     """predict_covariance and the scalar updates leave their arithmetic for settle(); P read
     later (after the nominal state has moved on) must be F P F^T + Q at the attitude of the

@@ -21,8 +21,8 @@ def _airborne():
     return ap, PositionFailsafe(ap, params, say), params["COM_FAIL_ACT_T"], texts
 
 
-def _health(valid: bool):
-    return SimpleNamespace(gps_fusing=valid, position_valid=valid)
+def _health(valid: bool, gyro: bool = True, accel: bool = True):
+    return SimpleNamespace(gps_fusing=valid, position_valid=valid, gyro_ok=lambda: gyro, accel_ok=lambda: accel)
 
 
 def test_the_landing_follows_the_hold():
@@ -50,3 +50,17 @@ def test_a_flapping_position_does_not_put_the_landing_off():
     fs.step(1.0 + delay, _health(False))
     assert ap.mode is FlightMode.LAND, "the flapping position put the landing off"
     assert sum(text.startswith("Failsafe: no global position (GPS lost)") for text in texts) == 1
+
+
+def test_the_imu_stopping_is_said_once_each_way():
+    ap, fs, delay, texts = _airborne()
+    fs.step(0.0, _health(True))
+    texts.clear()  # GPS fused: position aided
+    fs.step(0.1, _health(True, gyro=False))
+    fs.step(0.2, _health(True, gyro=False))
+    assert texts == ["EKF: gyro data stopped: no attitude estimate"]
+    fs.step(0.3, _health(True, gyro=False, accel=False))
+    assert texts[-1] == "EKF: gyro and accelerometer data stopped: no attitude estimate"
+    fs.step(0.4, _health(True))
+    fs.step(0.5, _health(True))
+    assert texts[-1] == "EKF: IMU data back" and len(texts) == 3
