@@ -379,6 +379,12 @@ class ErrorStateEkf:
         P[:, 0:2] = 0.0
         P[0, 0] = P[1, 1] = var_m2
 
+    def set_accel_noise(self, sigma_m_s2: float) -> None:
+        """The accelerometer's process noise from the next prediction on (Q is rebuilt)."""
+        if sigma_m_s2 != self.noise.accel:
+            self.noise.accel = sigma_m_s2
+            self._f_dt = None
+
     def reset_height(self, down_m: float, var_m2: float) -> None:
         """Jump the down position to a measurement, with its variance and no correlations."""
         self.p[2] = down_m

@@ -51,9 +51,18 @@ REST_GYRO_TOL_RAD_S = 0.1  # rates below this: at rest (alignment)
 GRAVITY = 9.80665
 FAKE_POS_GROUND_M = 0.5  # constant position mode before the first GPS fix is used
 GPS_REJECT_RESET_US = 1_000_000  # GPS rejected this long: reset velocity and position to it
-# every height measurement rejected this long: reset the height to the baro (EKF2's
-# hgt_fusion_timeout_max, 5 s, then its reset to the height reference sensor)
+# the baro (the height reference, EKF2_HGT_REF) rejected this long: reset the height to it
+# (EKF2's hgt_fusion_timeout_max, 5 s, then its reset to the reference sensor). GPS height does
+# not hold it off: fused with its wander's inflated variance it barely moves the height.
 BARO_REJECT_RESET_US = 5_000_000
+# EKF2's bad vertical accelerometer check (estimateInertialNavFallingLikelihood): the baro's and
+# GPS vertical velocity's innovations both beyond VERT_INNOV_TEST_LIM sigma, of the same sign, say
+# the inertial solution is falling or climbing away from two independent references. The filter
+# then trusts the accelerometer far less (BADACC_ACCEL_NOISE, EKF2's BADACC_BIAS_PNOISE) for at
+# least BADACC_PROBATION_US after the last such sample, so the measurements carry the vertical.
+VERT_INNOV_TEST_LIM = 3.0
+BADACC_ACCEL_NOISE = 4.9  # m/s^2
+BADACC_PROBATION_US = 10_000_000
 HEADING_EPS_RAD = 1e-4  # step of the heading Jacobian's finite differences
 GEODETIC_REFRESH = 25  # recompute the geodetic fix every this many states (linear in between)
 
@@ -89,7 +98,9 @@ class EkfEstimator:
         self._gps_rejected_since_us: int | None = None
         self.resets = 0  # velocity/position resets to GPS after rejected fixes
         self.height_resets = 0  # height resets to the baro after rejected heights
-        self._height_fused_us: int | None = None  # sim time a height (baro or GPS) was last fused
+        self._height_fused_us: int | None = None  # sim time the baro height was last fused
+        self._gps_vd_test = None  # (sim time, innovation, normalised test) of the last GPS vertical velocity
+        self._bad_acc_until_us = 0
         self._gps_good_since_us: int | None = None
         self._last_gps_fused_us: int | None = None
         self._geo_count = 0
@@ -214,6 +225,7 @@ class EkfEstimator:
             innov_v.append(innov)
             vel_ratio = max(vel_ratio, ratio)
             fused_any |= fused
+        self._gps_vd_test = (t, innov_v[2], ratio * cfg.gps_v_gate * cfg.gps_v_gate)
         innov_p = []
         pos_h_ratio = pos_v_ratio = 0.0
         for i in range(3):
@@ -225,8 +237,6 @@ class EkfEstimator:
                 pos_h_ratio = max(pos_h_ratio, ratio)
             else:
                 pos_v_ratio = max(pos_v_ratio, ratio)
-                if fused:
-                    self._height_fused_us = t
             fused_any |= fused
         ekf.symmetrise()
         if fused_any or self._gps_rejected_since_us is None:
@@ -266,10 +276,11 @@ class EkfEstimator:
             innov, ratio, fused = ekf.fuse_baro(height, r, cfg.baro_gate)
             self.innovations["baro"] = innov
             h.pos_vert_ratio = ratio
+            self._check_vertical_accel(t, -innov, ratio * cfg.baro_gate * cfg.baro_gate)
             if fused or self._height_fused_us is None:
                 self._height_fused_us = t
             elif t - self._height_fused_us > BARO_REJECT_RESET_US:
-                # no height measurement accepted for that long: the filter's height is what is wrong
+                # the height reference refused for that long: the filter's height is what is wrong
                 ekf.reset_height(ekf.bb - height, r)
                 self._height_fused_us = t
                 self.height_resets += 1
@@ -291,6 +302,19 @@ class EkfEstimator:
             innov, ratio, _ = ekf.fuse_heading(innov, h3, cfg.head_noise * cfg.head_noise, cfg.hdg_gate)
             self.innovations["heading"] = innov
             h.mag_ratio = ratio
+
+    def _check_vertical_accel(self, t: int, baro_innov_down_m: float, baro_test: float) -> None:
+        """EKF2's bad vertical accelerometer check (see BADACC_*), at each baro fusion."""
+        vd = self._gps_vd_test
+        lim2 = VERT_INNOV_TEST_LIM * VERT_INNOV_TEST_LIM
+        if (vd is not None and t - vd[0] <= GPS_TIMEOUT_US and baro_test > lim2 and vd[2] > lim2
+                and (baro_innov_down_m > 0.0) == (vd[1] > 0.0)):
+            self._bad_acc_until_us = t + BADACC_PROBATION_US
+        bad = t < self._bad_acc_until_us
+        h = self.health
+        if bad != h.bad_acc_vertical:
+            h.bad_acc_vertical = bad
+            self.ekf.set_accel_noise(BADACC_ACCEL_NOISE if bad else self.cfg.accel_noise)
 
     def _aligning(self, msg, fields: int) -> None:
         if fields & (HIL_ACCEL | HIL_GYRO | HIL_MAG) != HIL_ACCEL | HIL_GYRO | HIL_MAG or not fields & HIL_BARO:

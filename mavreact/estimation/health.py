@@ -37,6 +37,7 @@ class EstimatorHealth:
         self.vel_ratio = self.pos_horiz_ratio = self.pos_vert_ratio = self.mag_ratio = self.gps_hgt_ratio = 0.0
         self.pos_horiz_accuracy_m = self.pos_vert_accuracy_m = float("inf")
         self.position_valid = False
+        self.bad_acc_vertical = False  # EKF2's bad vertical accelerometer flag (estimator.BADACC_*)
         self.now_us = 0
 
     def update_validity(self, now_us: int, est) -> None:

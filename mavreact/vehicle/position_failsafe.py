@@ -8,6 +8,8 @@ Run on every control step when the vehicle flies on the EKF (``EkfEstimator``):
   as critical: the filter cannot predict, so its attitude, velocity and position stand still
   while the vehicle does not (ESTIMATOR_STATUS and SYS_STATUS clear their bits). With its one
   IMU the vehicle cannot be flown, as a PX4 vehicle with one IMU cannot.
+- EKF2's bad vertical accelerometer flag (a stuck accelerometer: the baro and GPS agree the
+  vehicle climbs or sinks away from the inertial solution) is announced as critical, and its end.
 - The horizontal position turning invalid (``EstimatorHealth.position_valid``: no aiding for
   ``COM_POS_FS_DELAY``, or its 1-sigma beyond ``COM_POS_FS_EPH``) while armed in the air is PX4's
   "no global position" failsafe: the vehicle holds its altitude for ``COM_FAIL_ACT_T`` (PX4's
@@ -33,6 +35,7 @@ class PositionFailsafe:
         self.statustext = statustext
         self._gps_fusing = False
         self._imu = ""  # the IMU units that stopped ("" all reporting)
+        self._bad_acc = False  # EKF2's bad vertical accelerometer flag, as last said
         self._valid = False
         self.land_at_s: float | None = None  # sim time the hold ends in a landing
         self.triggered = False
@@ -46,6 +49,14 @@ class PositionFailsafe:
             else:
                 self.statustext("EKF: IMU data back", MAV_SEVERITY_INFO)
             self._imu = imu
+        bad_acc = getattr(health, "bad_acc_vertical", False)
+        if bad_acc != self._bad_acc:
+            self._bad_acc = bad_acc
+            if bad_acc:
+                self.statustext("EKF: bad vertical accel: height from baro and GPS",
+                                MAV_SEVERITY_CRITICAL)
+            else:
+                self.statustext("EKF: vertical accelerometer data consistent again", MAV_SEVERITY_INFO)
         if health.gps_fusing != self._gps_fusing:
             self._gps_fusing = health.gps_fusing
             if health.gps_fusing:

@@ -1,4 +1,4 @@
-"""The EKF's height comes back to the baro when every height measurement has been rejected for
+"""The EKF's height comes back to the baro when the baro has been rejected for
 ``BARO_REJECT_RESET_US`` (PX4's EKF2 resets its height to the reference sensor, the baro, after
 EKF2's height fusion timeout): a height estimate knocked 20 m off is not flown on for ever. The
 simulator's realistic sensors of a vehicle at rest on the ground, fed as the controller feeds them."""

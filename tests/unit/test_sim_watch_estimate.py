@@ -8,50 +8,16 @@ from __future__ import annotations
 
 import math
 
-from pymavlink.dialects.v20 import common as mavlink
+from _ekf_vehicle import RATE_HZ, flying_ekf_vehicle
 
-from mavreact.vehicle.params import ParamTable
 from mavreact.vehicle.sim_watch import JUMP_SLACK_M, simulator_position_m
-from mavreact.vehicle.vehicle import Vehicle
-from sitl.exchange import Exchange, SitlConfig
 from sitl.geodesy import DEFAULT_HOME, Home, metres_per_degree
 from sitl.local_geodetic import LocalGeodetic
 from sitl.units import deg_to_e7, m_to_mm
-from sitl.wire import Controls, StateReader
-
-RATE_HZ = 250
-
-
-def _flying_ekf_vehicle():
-    """A vehicle on the EKF holding 5 m up (the set-point taken once the EKF is ready)."""
-    ex = Exchange(SitlConfig(sensors="realistic", seed=7, speed=None))
-    params = ParamTable()
-    params.values["EKF2_EN"] = 1.0
-    v = Vehicle(0, ("127.0.0.1", 1), [], params=params, fly_setpoint=(0.0, 0.0, -5.0))
-    v.sim.parser = StateReader()
-    controls = []
-    v.sim.send_controls = lambda t, motors, armed, aux=None: controls.append(
-        Controls(t, tuple(motors) + (0.0,) * 12, 129 if armed else 0, 1))
-    texts = []
-
-    def send(msg, link=None, compid=None):
-        for m in (msg if isinstance(msg, (list, tuple)) else (msg,)):
-            if isinstance(m, mavlink.MAVLink_statustext_message):
-                texts.append(m.text)
-    v.send = send
-
-    def run(seconds: float) -> None:
-        for _ in range(int(seconds * RATE_HZ)):
-            v._on_sim_readable(ex.frames)
-            assert ex.answer(controls.pop())
-
-    run(25.0)
-    assert v.autopilot.armed and -ex.x[2] > 4.0, "the vehicle did not take off on the EKF"
-    return v, ex, run, texts
 
 
 def test_an_estimate_jump_is_the_same_flight():
-    v, ex, run, texts = _flying_ekf_vehicle()
+    v, ex, run, texts = flying_ekf_vehicle()
     ekf = v.estimator.ekf
     jump_m = 40.0
     assert jump_m > JUMP_SLACK_M + 100.0 / RATE_HZ  # beyond what sim_watch lets the simulator move
@@ -63,7 +29,7 @@ def test_an_estimate_jump_is_the_same_flight():
 
 
 def test_the_simulators_jump_is_a_new_simulation():
-    v, ex, run, texts = _flying_ekf_vehicle()
+    v, ex, run, texts = flying_ekf_vehicle()
     ex.x = (ex.x[0] + 40.0,) + tuple(ex.x[1:])  # the simulator's vehicle somewhere else: not this flight
     ex.frames = ex._build_frames()
     run(0.1)
