@@ -93,8 +93,10 @@ class VehicleSnapshot:
     estimator: tuple | None = None  # ESTIMATOR_STATUS: (flags, vel, pos_h, pos_v, mag test ratios, pos_h accuracy m)
     gps_ok: bool | None = None  # SYS_STATUS GPS health bit (None: not reported)
     controller: int | None = None  # RCT_CTRL, when the vehicle answered it (None: the paper's law)
-    ff_rate_max_rad_s: float = 0.5  # RCT_FF_WMAX
-    ff_torque_max_nm: float = 0.5  # RCT_FF_TMAX
+    # the feed-forward law's settings, when the vehicle answered them (None: the law's defaults)
+    ff_rate_max_rad_s: float | None = None  # RCT_FF_WMAX
+    ff_torque_max_nm: float | None = None  # RCT_FF_TMAX
+    ff_inertia_kg_m2: tuple | None = None  # RCT_JXX, RCT_JYY, RCT_JZZ (its rate bound depends on J)
 
     @property
     def controller_name(self) -> str:
@@ -106,13 +108,17 @@ class VehicleSnapshot:
 
     def controller_bounds(self) -> dict:
         """The flying controller's proven bounds (None where it proves none)."""
+        from dataclasses import replace
+
         from mavreact.control.controllers import controller_bounds
-        from mavreact.control.feedforward import FeedForward
+        from mavreact.control.feedforward import DEFAULT_FEEDFORWARD
         from mavreact.control.gains import Gains
+        known = {k: v for k, v in (("rate_max_rad_s", self.ff_rate_max_rad_s),
+                                   ("torque_max_nm", self.ff_torque_max_nm),
+                                   ("inertia_kg_m2", self.ff_inertia_kg_m2)) if v is not None}
         try:
             return controller_bounds(self.controller_name, Gains(alpha=self.alpha_nm, k_omega=self.k_omega),
-                                     FeedForward(rate_max_rad_s=self.ff_rate_max_rad_s,
-                                                 torque_max_nm=self.ff_torque_max_nm))
+                                     replace(DEFAULT_FEEDFORWARD, **known))
         except ValueError:
             return {"omega_bound_rad_s": None, "torque_bound_nm": None}
 

@@ -37,7 +37,9 @@ RTF_WINDOW_S = 3.0  # real-time factor: sim seconds over wall seconds across thi
 STATUSTEXT_KEPT = 5
 PARAM_RETRY_S = 2.0
 PARAMS_WANTED = ("RCT_ALPHA", "RCT_KW")
-PARAMS_OPTIONAL = ("GF_ACTION", "RCT_CTRL", "RCT_FF_WMAX", "RCT_FF_TMAX")  # asked a few times only: not every vehicle has them
+# asked a few times only: not every vehicle has them
+PARAMS_OPTIONAL = ("GF_ACTION", "RCT_CTRL", "RCT_FF_WMAX", "RCT_FF_TMAX", "RCT_JXX", "RCT_JYY", "RCT_JZZ")
+INERTIA_PARAMS = ("RCT_JXX", "RCT_JYY", "RCT_JZZ")
 OPTIONAL_TRIES = 3
 GEOFENCE_BIT = 1 << 20  # MAV_SYS_STATUS_GEOFENCE
 GPS_BIT = 1 << 5  # MAV_SYS_STATUS_SENSOR_GPS
@@ -220,7 +222,9 @@ class TelemetryTracker:
             fence_breaches=v.fence_breaches, estimator=v.estimator, gps_ok=v.gps_ok,
             fence_action=int(v.params["GF_ACTION"]) if "GF_ACTION" in v.params else None,
             controller=int(v.params["RCT_CTRL"]) if "RCT_CTRL" in v.params else None,
-            ff_rate_max_rad_s=v.params.get("RCT_FF_WMAX", 0.5), ff_torque_max_nm=v.params.get("RCT_FF_TMAX", 0.5))
+            ff_rate_max_rad_s=v.params.get("RCT_FF_WMAX"), ff_torque_max_nm=v.params.get("RCT_FF_TMAX"),
+            ff_inertia_kg_m2=tuple(v.params[n] for n in INERTIA_PARAMS) if all(
+                v.params.get(n, 0.0) > 0.0 for n in INERTIA_PARAMS) else None)
 
     def _link_snapshot(self, v: _Vehicle, wall_s: float) -> LinkSnapshot:
         horizon = wall_s - RATE_WINDOW_S

@@ -162,13 +162,14 @@ def test_that_bounds_come_from_the_vehicle_parameters_and_are_asked_for_until_an
     assert tr.params_to_request(0.0) == []  # nothing heard yet
     feed(tr, v, f.heartbeat(), 0.0, g)
     assert sorted(tr.params_to_request(0.0)) == [(1, n) for n in ("GF_ACTION", "RCT_ALPHA", "RCT_CTRL", "RCT_FF_TMAX",
-                                                                   "RCT_FF_WMAX", "RCT_KW")]
+                                                                   "RCT_FF_WMAX", "RCT_JXX", "RCT_JYY", "RCT_JZZ",
+                                                                   "RCT_KW")]
     assert tr.params_to_request(0.5) == []  # not asked again at once
     snap = tr.snapshot(0.5).vehicle(1)
     assert (snap.alpha_nm, snap.k_omega, snap.params_from_vehicle) == (5.0, 3.0, False)
     assert snap.rate_bound_rad_s == pytest.approx(5 / 3)  # the paper's case 1 bound
     feed(tr, v, f.param_value("RCT_ALPHA", 6.0), 1.0, g)
-    optional = [(1, "GF_ACTION"), (1, "RCT_CTRL"), (1, "RCT_FF_WMAX"), (1, "RCT_FF_TMAX")]
+    optional = [(1, n) for n in ("GF_ACTION", "RCT_CTRL", "RCT_FF_WMAX", "RCT_FF_TMAX", "RCT_JXX", "RCT_JYY", "RCT_JZZ")]
     assert tr.params_to_request(2.5) == [(1, "RCT_KW")] + optional  # retried, only what is missing
     feed(tr, v, f.param_value("RCT_KW", 2.0), 3.0, g)
     assert tr.params_to_request(10.0) == optional  # optional ones: three tries, then no more
@@ -181,6 +182,9 @@ def test_that_bounds_come_from_the_vehicle_parameters_and_are_asked_for_until_an
     snap = tr.snapshot(21.0).vehicle(1)
     assert snap.controller_name == "reactive-ff"
     assert snap.rate_bound_rad_s == pytest.approx(6.0 / 2.0 * math.sqrt(0.1377 / 0.082))
+    for name, j in (("RCT_JXX", 0.1), ("RCT_JYY", 0.1), ("RCT_JZZ", 0.4)):  # the vehicle's own inertia
+        feed(tr, v, f.param_value(name, j), 21.5, g)
+    assert tr.snapshot(21.5).vehicle(1).rate_bound_rad_s == pytest.approx(6.0 / 2.0 * math.sqrt(0.4 / 0.1))
     feed(tr, v, f.param_value("RCT_CTRL", 2.0), 22.0, g)
     assert tr.snapshot(22.0).vehicle(1).rate_bound_rad_s is None
 
