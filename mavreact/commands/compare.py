@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import sys
 from pathlib import Path
 
 from mavreact.compare.output import write_json
 from mavreact.contract import GCS_PORT_BASE, SIM_PORT_BASE
 from mavreact.errors import OperationFailed, UserError
+from mavreact.out_dir import writable_dir
 
 DEFAULT_CONTROLLERS = "reactive,reactive-ff,se3"
 ACTUATORS = ("ideal", "motors")
@@ -77,17 +77,6 @@ def parse_controllers(text: str) -> list[str]:
             raise UserError(f"--controllers: {c} is named twice")
         out.append(c)
     return out
-
-
-def check_out(out: Path) -> None:
-    if out.exists() and not out.is_dir():
-        raise UserError(f"--out {str(out)!r} exists and is not a directory")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise UserError(f"--out {str(out)!r}: cannot create it ({exc.strerror})") from None
-    if not os.access(out, os.W_OK | os.X_OK):
-        raise UserError(f"--out {str(out)!r} is not a writable directory")
 
 
 def compare(reference: str, controllers: list[str], actuators: str = "ideal", noise_psd: float | None = None,
@@ -165,7 +154,7 @@ def run(args) -> int:
     out = Path(args.out)
     from mavreact.compare.scenarios import scenario
     scenario(args.reference, noise, duration)  # a bad reference is refused before anything flies
-    check_out(out)
+    writable_dir(out, "--out")
     if args.loop:
         from mavreact.compare.loop import compare_loop
         result = compare_loop(args.reference, controllers, args.actuators, noise, seed, out, args.instance,

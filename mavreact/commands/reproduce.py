@@ -62,13 +62,11 @@ def _check_args(args) -> None:
 
 def run(args) -> int:
     _check_args(args)
-    from mavreact.reproduce.output import OutputError, prepare_out_dir, write_outputs
+    from mavreact.out_dir import writable_dir
+    from mavreact.reproduce.output import OutputError, write_outputs
     from mavreact.reproduce.run import SimulationDiverged, run_case
 
-    try:
-        prepare_out_dir(args.out)  # fail before a long run, not after it
-    except OutputError as exc:
-        raise UserError(str(exc)) from None
+    writable_dir(args.out, "--out")  # fail before a long run, not after it
     from mavreact.control.controllers import ControllerConfig, ControllerName
     from mavreact.controller_option import controller_name
     chosen = controller_name(args)

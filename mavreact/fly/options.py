@@ -140,17 +140,12 @@ def default_out_dir(now: float | None = None) -> Path:
 
 
 def check_out_dir(out: Path) -> None:
-    if out.exists() and not out.is_dir():
-        raise UserError(f"--out {out}: exists and is not a directory")
+    """``--out`` as a new flight's directory: one that holds no flight yet, created and writable."""
+    from mavreact.out_dir import writable_dir
     held = [n for n in FLIGHT_FILES if (out / n).exists()] if out.is_dir() else []
     if held:
         raise UserError(f"--out {out}: already holds a flight ({held[0]}); choose another directory")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise UserError(f"--out {out}: cannot create the directory: {exc.strerror}") from None
-    if not os.access(out, os.W_OK):
-        raise UserError(f"--out {out}: the directory is not writable")
+    writable_dir(out, "--out")
 
 
 def taken_port(instance: int) -> str | None:

@@ -37,17 +37,13 @@ def json_text(result: RunResult) -> str:
 
 
 def prepare_out_dir(out_dir: str | Path) -> Path:
-    """Create ``out_dir`` if needed and check it is a writable directory."""
-    out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise OutputError(f"output path {out} exists and is not a directory")
+    """Create ``out_dir`` if needed and check it takes a new file (``mavreact.out_dir``)."""
+    from mavreact.errors import UserError
+    from mavreact.out_dir import writable_dir
     try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise OutputError(f"cannot create output directory {out}: {exc.strerror or exc}") from None
-    if not os.access(out, os.W_OK | os.X_OK):
-        raise OutputError(f"output directory {out} is not writable")
-    return out
+        return writable_dir(out_dir, "output directory")
+    except UserError as exc:
+        raise OutputError(str(exc)) from None
 
 
 def write_outputs(result: RunResult, out_dir: str | Path, figures: bool = True) -> list[Path]:

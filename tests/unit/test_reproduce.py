@@ -245,7 +245,7 @@ def test_that_an_unwritable_output_directory_is_one_line_and_writes_nothing(tmp_
     blocker.write_text("x")
     assert main(["reproduce", "case1", "--out", str(blocker / "out")]) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "cannot create output directory" in err
+    assert err.count("\n") == 1 and "--out" in err and "cannot create the directory" in err
     assert main(["reproduce", "case1", "--out", str(blocker)]) == 2
-    assert "is not a directory" in capsys.readouterr().err
+    assert "not a directory" in capsys.readouterr().err
     assert blocker.read_text() == "x"
