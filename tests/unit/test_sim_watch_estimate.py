@@ -51,3 +51,24 @@ def test_simulator_position_differences_are_distances():
     for offset in ((100.0, 0.0, 0.0), (0.0, 100.0, 0.0), (0.0, 0.0, -100.0), (60.0, -80.0, 0.0)):
         moved = fix(offset[0], offset[1], -10.0 + offset[2])
         assert abs(math.dist(origin, moved) - 100.0) < 0.05
+
+
+def test_a_restarted_simulator_is_said_at_once_and_the_ekf_aligns_again():
+    """Sim time going back on the EKF: disarmed and said at the first state of the new simulation,
+    and the filter restarted once (not at every state of its alignment): running within 2 s."""
+    from sitl.exchange import Exchange, SitlConfig
+    from sitl.wire import Controls
+
+    v, ex, run, texts = flying_ekf_vehicle()
+    new = Exchange(SitlConfig(sensors="realistic", seed=8, speed=None))  # a new simulator at t = 0
+    controls = []
+    v.sim.send_controls = lambda t, motors, armed, aux=None: controls.append(
+        Controls(t, tuple(motors) + (0.0,) * 12, 129 if armed else 0, 1))
+    v._on_sim_readable(new.frames)
+    assert new.answer(controls.pop())
+    assert not v.autopilot.armed
+    assert [t for t in texts if t.startswith("new simulation (sim time went back")]
+    for _ in range(2 * RATE_HZ):
+        v._on_sim_readable(new.frames)
+        assert new.answer(controls.pop())
+    assert v.estimator.ekf is not None, "the EKF did not align again on the new simulation"
