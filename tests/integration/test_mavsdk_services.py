@@ -387,17 +387,16 @@ def test_that_with_realistic_sensors_the_calibrations_find_the_simulated_biases(
     spec = load_airframe(airframe).sensors
     assert spec.accel_bias_random_walk_m_s3_rt_hz == 0.0
     truth = RealisticSensors(spec, 0.004, seed)
-    detected = []
+    held = []  # the sides the hands put the vehicle on (MAVSDK's progress stream can skip a text)
 
     def hands(turn: bool):
         def on_instruction(text: str):
             if text.startswith("pending:"):
-                _rig(i, "hold {:g} {:g} {:g}".format(*SIDE_ATTITUDE_DEG[text.split()[1]]))
-            elif text.endswith("orientation detected"):
-                detected.append(text.split()[0])
+                held.append(text.split()[1])
+                _rig(i, "hold {:g} {:g} {:g}".format(*SIDE_ATTITUDE_DEG[held[-1]]))
             elif turn and text.startswith("Rotate vehicle"):
                 rates = [0.0, 0.0, 0.0]
-                rates[SIDE_AXIS[detected[-1]]] = 360.0
+                rates[SIDE_AXIS[held[-1]]] = 360.0  # about the side it is held on
                 _rig(i, "turn {:g} {:g} {:g}".format(*rates))
         return on_instruction
 
