@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+from pymavlink.dialects.v20 import common as mavlink
 from rich.segment import Segment
 from rich.text import Text
 
@@ -203,17 +204,16 @@ def _motor_line(motors: tuple[float, ...] | None) -> Text:
     return text
 
 
-ESTIMATOR_POS_HORIZ_ABS = 16  # ESTIMATOR_STATUS_FLAGS
-ESTIMATOR_CONST_POS_MODE = 128
-
-
 def _estimator_line(v: VehicleSnapshot) -> Text:
-    """The EKF: GPS and position state (red when the position is lost), accuracy, test ratios."""
+    """The EKF: attitude, GPS and position state (red when the attitude or the position is lost),
+    accuracy, test ratios."""
     flags, r_vel, r_posh, r_posv, r_mag, eph = v.estimator
-    if flags & ESTIMATOR_POS_HORIZ_ABS:
+    if flags and not flags & mavlink.ESTIMATOR_ATTITUDE:  # running, but no attitude: the IMU stopped
+        state = ("NO ATTITUDE: IMU data stopped", "bold white on red")
+    elif flags & mavlink.ESTIMATOR_POS_HORIZ_ABS:
         state = ("GPS ok" if v.gps_ok is not False else "GPS LOST, coasting", "green" if v.gps_ok is not False
                  else "bold black on yellow")
-    elif flags & ESTIMATOR_CONST_POS_MODE:
+    elif flags & mavlink.ESTIMATOR_CONST_POS_MODE:
         state = ("no position yet", "yellow")
     else:
         state = ("NO POSITION" + (": GPS lost" if v.gps_ok is False else ""), "bold white on red")

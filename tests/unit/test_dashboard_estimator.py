@@ -37,3 +37,11 @@ def test_that_gps_loss_reads_coasting_then_no_position_from_the_vehicles_message
     t.feed(_msg(mavlink.MAVLink_estimator_status_message(2, mavlink.ESTIMATOR_ATTITUDE, 0, 0, 0, 0, 0, 0, 6.0, 0.3)),
            0.4)
     assert "NO POSITION: GPS lost" in render_vehicle(t.snapshot(0.5).vehicles[0], width=80).plain
+
+
+def test_that_an_ekf_without_attitude_says_the_imu_stopped():
+    """In flight with the gyro or accelerometer off the filter keeps its vertical flags but loses
+    its attitude (``EstimatorHealth.flags``): the line says so in red, whatever GPS says."""
+    running = GOOD & ~mavlink.ESTIMATOR_ATTITUDE | mavlink.ESTIMATOR_VELOCITY_VERT
+    text = render_vehicle(VehicleSnapshot(1, estimator=(running, 0.1, 0.1, 0.1, 0.0, 0.8), gps_ok=True), width=80).plain
+    assert "NO ATTITUDE: IMU data stopped" in text and "GPS ok" not in text
