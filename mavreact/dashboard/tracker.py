@@ -37,9 +37,9 @@ RTF_WINDOW_S = 3.0  # real-time factor: sim seconds over wall seconds across thi
 STATUSTEXT_KEPT = 5
 PARAM_RETRY_S = 2.0
 PARAMS_WANTED = ("RCT_ALPHA", "RCT_KW")
+INERTIA_PARAMS = ("RCT_JXX", "RCT_JYY", "RCT_JZZ")  # the inertia the feed-forward law's rate bound uses
 # asked a few times only: not every vehicle has them
-PARAMS_OPTIONAL = ("GF_ACTION", "RCT_CTRL", "RCT_FF_WMAX", "RCT_FF_TMAX", "RCT_JXX", "RCT_JYY", "RCT_JZZ")
-INERTIA_PARAMS = ("RCT_JXX", "RCT_JYY", "RCT_JZZ")
+PARAMS_OPTIONAL = ("GF_ACTION", "RCT_CTRL", "RCT_FF_WMAX", "RCT_FF_TMAX") + INERTIA_PARAMS
 OPTIONAL_TRIES = 3
 GEOFENCE_BIT = 1 << 20  # MAV_SYS_STATUS_GEOFENCE
 GPS_BIT = 1 << 5  # MAV_SYS_STATUS_SENSOR_GPS

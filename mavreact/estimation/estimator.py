@@ -225,7 +225,8 @@ class EkfEstimator:
             innov_v.append(innov)
             vel_ratio = max(vel_ratio, ratio)
             fused_any |= fused
-        self._gps_vd_test = (t, innov_v[2], ratio * cfg.gps_v_gate * cfg.gps_v_gate)
+            if i == 2:  # the down axis, for the bad vertical accelerometer check
+                self._gps_vd_test = (t, innov, ratio * cfg.gps_v_gate * cfg.gps_v_gate)
         innov_p = []
         pos_h_ratio = pos_v_ratio = 0.0
         for i in range(3):

@@ -49,7 +49,7 @@ class PositionFailsafe:
             else:
                 self.statustext("EKF: IMU data back", MAV_SEVERITY_INFO)
             self._imu = imu
-        bad_acc = getattr(health, "bad_acc_vertical", False)
+        bad_acc = health.bad_acc_vertical
         if bad_acc != self._bad_acc:
             self._bad_acc = bad_acc
             if bad_acc:

@@ -22,7 +22,8 @@ def _airborne():
 
 
 def _health(valid: bool, gyro: bool = True, accel: bool = True):
-    return SimpleNamespace(gps_fusing=valid, position_valid=valid, gyro_ok=lambda: gyro, accel_ok=lambda: accel)
+    return SimpleNamespace(gps_fusing=valid, position_valid=valid, gyro_ok=lambda: gyro, accel_ok=lambda: accel,
+                           bad_acc_vertical=False)
 
 
 def test_the_landing_follows_the_hold():
