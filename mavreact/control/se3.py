@@ -149,6 +149,41 @@ def _heading(ref: Reference, r00, r10, xp):
     return (hx, hy, zero), (-rate * hy, rate * hx, zero), (-rate * rate * hx, -rate * rate * hy, zero)
 
 
+def _attitude_torque(cols, r, omega_b, wd, gains: SE3Gains) -> tuple:
+    """Lee's attitude law: τ = −k_R e_R − k_Ω e_Ω + Ω × JΩ − J(Ω̂ Rᵀ R_d Ω_d − Rᵀ R_d Ω̇_d), from
+    R_d's columns ``cols``, R's entries ``r`` (r00 r01 r02 r10 ... r22), the body rates and
+    ``wd`` = (Ω_d, Ω̇_d); written with operators only, so scalars and arrays alike."""
+    (c1x, c1y, c1z), (c2x, c2y, c2z), (c3x, c3y, c3z) = cols
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = r
+    wbx, wby, wbz = omega_b
+    wdx, wdy, wdz, dwdx, dwdy, dwdz = wd
+    # E = R_dᵀ R: E_ij = (R_d column i) · (R column j)
+    e11 = c1x * r00 + c1y * r10 + c1z * r20
+    e12 = c1x * r01 + c1y * r11 + c1z * r21
+    e13 = c1x * r02 + c1y * r12 + c1z * r22
+    e21 = c2x * r00 + c2y * r10 + c2z * r20
+    e22 = c2x * r01 + c2y * r11 + c2z * r21
+    e23 = c2x * r02 + c2y * r12 + c2z * r22
+    e31 = c3x * r00 + c3y * r10 + c3z * r20
+    e32 = c3x * r01 + c3y * r11 + c3z * r21
+    e33 = c3x * r02 + c3y * r12 + c3z * r22
+    erx, ery, erz = 0.5 * (e32 - e23), 0.5 * (e13 - e31), 0.5 * (e21 - e12)
+    # Rᵀ R_d = Eᵀ applied to Ω_d and Ω̇_d (body frame)
+    ux = e11 * wdx + e21 * wdy + e31 * wdz
+    uy = e12 * wdx + e22 * wdy + e32 * wdz
+    uz = e13 * wdx + e23 * wdy + e33 * wdz
+    dux = e11 * dwdx + e21 * dwdy + e31 * dwdz
+    duy = e12 * dwdx + e22 * dwdy + e32 * dwdz
+    duz = e13 * dwdx + e23 * dwdy + e33 * dwdz
+    jx, jy, jz = gains.inertia_kg_m2
+    hx, hy, hz = jx * wbx, jy * wby, jz * wbz  # J Ω
+    kr, kw = gains.k_r, gains.k_omega
+    tx = -kr * erx - kw * (wbx - ux) + (wby * hz - wbz * hy) - jx * ((wby * uz - wbz * uy) - dux)
+    ty = -kr * ery - kw * (wby - uy) + (wbz * hx - wbx * hz) - jy * ((wbz * ux - wbx * uz) - duy)
+    tz = -kr * erz - kw * (wbz - uz) + (wbx * hy - wby * hx) - jz * ((wbx * uy - wby * ux) - duz)
+    return tx, ty, tz
+
+
 def se3_control(pos, vel, q, omega_b, ref: Reference, gains: SE3Gains, mass_kg: float,
                 g: float = STANDARD_GRAVITY_M_S2, xp=SCALAR) -> ControlOutput:
     """Thrust (N) and body torque (N m) of Lee et al.'s controller for the measured state.
@@ -199,31 +234,8 @@ def se3_control_generic(pos, vel, q, omega_b, ref: Reference, gains: SE3Gains, m
         zero3 = (0.0, 0.0, 0.0)
         cols = desired_attitude((ax, ay, az), zero3, zero3, b1d, zero3, zero3, xp)[0]
         wdx = wdy = wdz = dwdx = dwdy = dwdz = 0.0
-    (c1x, c1y, c1z), (c2x, c2y, c2z), (c3x, c3y, c3z) = cols
-    # E = R_dᵀ R: E_ij = (R_d column i) · (R column j)
-    e11 = c1x * r00 + c1y * r10 + c1z * r20
-    e12 = c1x * r01 + c1y * r11 + c1z * r21
-    e13 = c1x * r02 + c1y * r12 + c1z * r22
-    e21 = c2x * r00 + c2y * r10 + c2z * r20
-    e22 = c2x * r01 + c2y * r11 + c2z * r21
-    e23 = c2x * r02 + c2y * r12 + c2z * r22
-    e31 = c3x * r00 + c3y * r10 + c3z * r20
-    e32 = c3x * r01 + c3y * r11 + c3z * r21
-    e33 = c3x * r02 + c3y * r12 + c3z * r22
-    erx, ery, erz = 0.5 * (e32 - e23), 0.5 * (e13 - e31), 0.5 * (e21 - e12)
-    # Rᵀ R_d = Eᵀ applied to Ω_d and Ω̇_d (body frame)
-    ux = e11 * wdx + e21 * wdy + e31 * wdz
-    uy = e12 * wdx + e22 * wdy + e32 * wdz
-    uz = e13 * wdx + e23 * wdy + e33 * wdz
-    dux = e11 * dwdx + e21 * dwdy + e31 * dwdz
-    duy = e12 * dwdx + e22 * dwdy + e32 * dwdz
-    duz = e13 * dwdx + e23 * dwdy + e33 * dwdz
-    jx, jy, jz = gains.inertia_kg_m2
-    hx, hy, hz = jx * wbx, jy * wby, jz * wbz  # J Ω
-    kr, kw = gains.k_r, gains.k_omega
-    tx = -kr * erx - kw * (wbx - ux) + (wby * hz - wbz * hy) - jx * ((wby * uz - wbz * uy) - dux)
-    ty = -kr * ery - kw * (wby - uy) + (wbz * hx - wbx * hz) - jy * ((wbz * ux - wbx * uz) - duy)
-    tz = -kr * erz - kw * (wbz - uz) + (wbx * hy - wby * hx) - jz * ((wbx * uy - wby * ux) - duz)
+    tx, ty, tz = _attitude_torque(cols, (r00, r01, r02, r10, r11, r12, r20, r21, r22), omega_b,
+                                  (wdx, wdy, wdz, dwdx, dwdy, dwdz), gains)
     return ControlOutput(f, tx, ty, tz)
 
 
@@ -315,26 +327,7 @@ def _se3_scalar(pos, vel, q, omega_b, ref: Reference, gains: SE3Gains, mass_kg: 
         b2x, b2y, b2z = cx * ic, cy * ic, cz * ic
         b1x, b1y, b1z = b2y * b3z - b2z * b3y, b2z * b3x - b2x * b3z, b2x * b3y - b2y * b3x
         wdx = wdy = wdz = dwdx = dwdy = dwdz = 0.0
-    e11 = b1x * r00 + b1y * r10 + b1z * r20
-    e12 = b1x * r01 + b1y * r11 + b1z * r21
-    e13 = b1x * r02 + b1y * r12 + b1z * r22
-    e21 = b2x * r00 + b2y * r10 + b2z * r20
-    e22 = b2x * r01 + b2y * r11 + b2z * r21
-    e23 = b2x * r02 + b2y * r12 + b2z * r22
-    e31 = b3x * r00 + b3y * r10 + b3z * r20
-    e32 = b3x * r01 + b3y * r11 + b3z * r21
-    e33 = b3x * r02 + b3y * r12 + b3z * r22
-    erx, ery, erz = 0.5 * (e32 - e23), 0.5 * (e13 - e31), 0.5 * (e21 - e12)
-    ux = e11 * wdx + e21 * wdy + e31 * wdz
-    uy = e12 * wdx + e22 * wdy + e32 * wdz
-    uz = e13 * wdx + e23 * wdy + e33 * wdz
-    dux = e11 * dwdx + e21 * dwdy + e31 * dwdz
-    duy = e12 * dwdx + e22 * dwdy + e32 * dwdz
-    duz = e13 * dwdx + e23 * dwdy + e33 * dwdz
-    jx, jy, jz = gains.inertia_kg_m2
-    hx, hy, hz = jx * wbx, jy * wby, jz * wbz
-    kr, kw = gains.k_r, gains.k_omega
-    tx = -kr * erx - kw * (wbx - ux) + (wby * hz - wbz * hy) - jx * ((wby * uz - wbz * uy) - dux)
-    ty = -kr * ery - kw * (wby - uy) + (wbz * hx - wbx * hz) - jy * ((wbz * ux - wbx * uz) - duy)
-    tz = -kr * erz - kw * (wbz - uz) + (wbx * hy - wby * hx) - jz * ((wbx * uy - wby * ux) - duz)
+    tx, ty, tz = _attitude_torque(((b1x, b1y, b1z), (b2x, b2y, b2z), (b3x, b3y, b3z)),
+                                  (r00, r01, r02, r10, r11, r12, r20, r21, r22), omega_b,
+                                  (wdx, wdy, wdz, dwdx, dwdy, dwdz), gains)
     return ControlOutput(f, tx, ty, tz)
