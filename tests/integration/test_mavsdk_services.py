@@ -179,6 +179,26 @@ def _rig(instance: int, text: str) -> str:
     return reply
 
 
+def _hands(instance: int, turn: bool, held: list, detected: list):
+    """A six-sided calibration's hands, on the simulator's rig: the vehicle put on the first side
+    MAVSDK relays as pending (``held``), turned about that side's axis when asked (``turn``). The
+    axis is the side they put it on, not the last "orientation detected" heard (``detected``):
+    MAVSDK's progress stream can skip a text, and a turn about another axis moves it off its side."""
+    from sitl.rig import SIDE_ATTITUDE_DEG, SIDE_AXIS
+
+    def on_instruction(text: str):
+        if text.startswith("pending:"):
+            held.append(text.split()[1])
+            _rig(instance, "hold {:g} {:g} {:g}".format(*SIDE_ATTITUDE_DEG[held[-1]]))
+        elif text.endswith("orientation detected"):
+            detected.append(text.split()[0])
+        elif turn and text.startswith("Rotate vehicle"):
+            rates = [0.0, 0.0, 0.0]
+            rates[SIDE_AXIS[held[-1]]] = 360.0
+            _rig(instance, "turn {:g} {:g} {:g}".format(*rates))
+    return on_instruction
+
+
 async def _calibrate(generator, on_instruction=None):
     """Drive a MAVSDK calibration to its end: (progress values, instructions)."""
     progress, instructions = [], []
@@ -233,23 +253,12 @@ def test_that_the_accelerometer_and_magnetometer_calibrations_go_round_the_six_s
     from mavsdk.asyncio.plugins.calibration import CalibrationAsync
     from mavsdk.asyncio.plugins.param import ParamAsync
 
-    from sitl.rig import SIDE_ATTITUDE_DEG, SIDE_AXIS
+    from sitl.rig import SIDE_ATTITUDE_DEG
     instance = vehicle[0]
     held, detected = [], []
 
     def hands(turn: bool):
-        def on_instruction(text: str):
-            if text.startswith("pending:"):
-                side = text.split()[1]
-                held.append(side)
-                _rig(instance, "hold {:g} {:g} {:g}".format(*SIDE_ATTITUDE_DEG[side]))
-            elif text.endswith("orientation detected"):
-                detected.append(text.split()[0])
-            elif turn and text.startswith("Rotate vehicle"):
-                rates = [0.0, 0.0, 0.0]
-                rates[SIDE_AXIS[detected[-1]]] = 360.0
-                _rig(instance, "turn {:g} {:g} {:g}".format(*rates))
-        return on_instruction
+        return _hands(instance, turn, held, detected)
 
     async def flow(system):
         cal, param = CalibrationAsync(system), ParamAsync(system)
@@ -374,7 +383,6 @@ def test_that_with_realistic_sensors_the_calibrations_find_the_simulated_biases(
     from mavsdk.asyncio.plugins.param import ParamAsync
 
     from sitl.airframe import DEFAULT_AIRFRAME, load_airframe
-    from sitl.rig import SIDE_ATTITUDE_DEG, SIDE_AXIS
     from sitl.sensor_models import RealisticSensors
     seed = 7
     airframe = tmp_path / "steady_imu.toml"
@@ -387,18 +395,8 @@ def test_that_with_realistic_sensors_the_calibrations_find_the_simulated_biases(
     spec = load_airframe(airframe).sensors
     assert spec.accel_bias_random_walk_m_s3_rt_hz == 0.0
     truth = RealisticSensors(spec, 0.004, seed)
-    held = []  # the sides the hands put the vehicle on (MAVSDK's progress stream can skip a text)
-
     def hands(turn: bool):
-        def on_instruction(text: str):
-            if text.startswith("pending:"):
-                held.append(text.split()[1])
-                _rig(i, "hold {:g} {:g} {:g}".format(*SIDE_ATTITUDE_DEG[held[-1]]))
-            elif turn and text.startswith("Rotate vehicle"):
-                rates = [0.0, 0.0, 0.0]
-                rates[SIDE_AXIS[held[-1]]] = 360.0  # about the side it is held on
-                _rig(i, "turn {:g} {:g} {:g}".format(*rates))
-        return on_instruction
+        return _hands(i, turn, [], [])
 
     async def flow(system):
         cal, param = CalibrationAsync(system), ParamAsync(system)
