@@ -22,7 +22,7 @@ from pathlib import Path
 
 from mavreact.errors import UserError
 
-from .discovery import list_vehicles
+from .discovery import DiscoveryIncomplete, list_vehicles
 from .frames import split_frames
 from .inbox import Inbox
 from .keys import DEFAULT_FLEET, FRAME_ENCODING, check_sysid, in_key, out_selector
@@ -66,12 +66,18 @@ def choose_vehicle(session, fleet: str, sysid: int | None, wait_s: float) -> int
             raise UserError(f"--sysid: {exc}") from None
     deadline = time.monotonic() + wait_s
     while True:
-        alive = list_vehicles(session, fleet, timeout_s=0.5)
+        try:
+            alive = list_vehicles(session, fleet, timeout_s=0.5)
+            unanswered = None
+        except DiscoveryIncomplete as exc:  # a partial list must not pick "the only vehicle"
+            alive, unanswered = [], exc
         if len(alive) == 1:
             return alive[0]
         if len(alive) > 1:
             raise UserError(f"several vehicles on fleet {fleet!r} ({', '.join(map(str, alive))}): pick one with --sysid")
         if time.monotonic() >= deadline:
+            if unanswered is not None:
+                raise UserError(f"{unanswered} on fleet {fleet!r} for {wait_s:g} s (is the router overloaded?)")
             raise UserError(f"no vehicle alive on fleet {fleet!r} after {wait_s:g} s (is one running?)")
         time.sleep(0.2)
 

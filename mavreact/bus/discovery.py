@@ -3,7 +3,8 @@
 Every vehicle holds the token ``<fleet>/@live/<sysid>`` while it runs; zenoh drops it when
 the vehicle closes its session or its process dies (the router notices the lost transport).
 
-- :func:`list_vehicles` asks once: the sysids alive now.
+- :func:`list_vehicles` asks once: the sysids alive now (or :class:`DiscoveryIncomplete`
+  when the routers did not finish answering).
 - :class:`FleetWatcher` follows the changes: :meth:`FleetWatcher.poll` returns the
   :class:`VehicleEvent` s since the last call (vehicles already alive are reported first).
 """
@@ -25,20 +26,39 @@ class VehicleEvent(NamedTuple):
     alive: bool
 
 
+class DiscoveryIncomplete(TimeoutError):
+    """The routers did not finish answering a liveliness query: the sysids heard are not all.
+
+    ``partial`` holds the ones that were heard before the query ended.
+    """
+
+    def __init__(self, reason: str, partial: list[int]) -> None:
+        super().__init__(f"the routers did not answer the vehicle list ({reason})")
+        self.partial = partial
+
+
 def list_vehicles(session: zenoh.Session, fleet: str = DEFAULT_FLEET, timeout_s: float = 1.0) -> list[int]:
     """Sorted sysids of the vehicles of ``fleet`` whose liveliness token exists now.
 
-    :param timeout_s: how long to wait for the answers of the routers, seconds.
+    :param timeout_s: how long to wait for the answers of the routers, seconds (a complete
+        answer returns at once, in a few milliseconds on loopback).
+    :raises DiscoveryIncomplete: the query ended on an error reply (zenoh's ``Timeout`` when
+        a router was too slow), so the list may miss vehicles. An empty or short list taken
+        for the truth would make a ground tool pick the wrong vehicle or none.
     """
     found: set[int] = set()
+    error: str | None = None
     for reply in session.liveliness().get(live_selector(check_fleet(fleet)), timeout=timeout_s):
         sample = reply.ok
         if sample is None:
+            error = reply.err.payload.to_string() if reply.err is not None else "an error reply"
             continue
         try:
             found.add(parse_live_key(str(sample.key_expr))[1])
         except ValueError:
             continue
+    if error is not None:
+        raise DiscoveryIncomplete(error, sorted(found))
     return sorted(found)
 
 

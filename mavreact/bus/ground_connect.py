@@ -14,7 +14,7 @@ import time
 
 from mavreact.errors import OperationFailed, UserError
 
-from .discovery import list_vehicles
+from .discovery import DiscoveryIncomplete, list_vehicles
 from .ground_link import GroundLink
 from .keys import DEFAULT_FLEET, check_fleet
 from .session import close_quietly, session_from_args
@@ -41,9 +41,17 @@ def pick_vehicle(session, fleet: str, sysid: int | None, timeout_s: float, where
     :raises OperationFailed: no (such) vehicle within ``timeout_s``.
     """
     deadline = time.monotonic() + timeout_s
+    unanswered: DiscoveryIncomplete | None = None
     while True:
         remaining = deadline - time.monotonic()
-        found = list_vehicles(session, fleet, timeout_s=max(0.05, min(LIST_STEP_S, remaining)))
+        try:
+            found = list_vehicles(session, fleet, timeout_s=max(0.05, min(LIST_STEP_S, remaining)))
+            unanswered = None
+        except DiscoveryIncomplete as exc:
+            # A partial list must not pick "the only vehicle": ask again.
+            found, unanswered = [], exc
+            if sysid is not None and sysid in exc.partial:
+                return sysid
         if sysid is not None and sysid in found:
             return sysid
         if sysid is None and len(found) == 1:
@@ -54,6 +62,8 @@ def pick_vehicle(session, fleet: str, sysid: int | None, timeout_s: float, where
         if time.monotonic() >= deadline:
             break
         time.sleep(0.05)
+    if unanswered is not None:
+        raise OperationFailed(f"{unanswered} on {where} within {timeout_s:g} s: is the router overloaded?")
     if sysid is not None and found:
         raise OperationFailed(f"no vehicle with sysid {sysid} on {where} within {timeout_s:g} s "
                               f"(there: sysid {', '.join(map(str, found))}); check --sysid")

@@ -8,6 +8,8 @@ import time
 
 from pymavlink.dialects.v20 import common as mavlink2
 
+from mavreact.bus.discovery import DiscoveryIncomplete, list_vehicles
+
 READY = "zenoh router listening on"
 
 
@@ -80,3 +82,14 @@ def wait_until(predicate, timeout_s: float = 15.0, step_s: float = 0.02):
             return value
         time.sleep(step_s)
     raise AssertionError(f"condition not met within {timeout_s} s")
+
+
+def answered_list(session, timeout_s: float = 15.0) -> list[int]:
+    """``list_vehicles``' complete answer, asking again while a loaded router's answer comes
+    back incomplete (:class:`DiscoveryIncomplete`); fails if none is complete in ``timeout_s``."""
+    def ask():
+        try:
+            return (list_vehicles(session),)
+        except DiscoveryIncomplete:
+            return None
+    return wait_until(ask, timeout_s)[0]

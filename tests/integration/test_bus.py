@@ -10,11 +10,20 @@ import time
 
 import pytest
 import zenoh
-from bus_helpers import encoder, free_tcp_port, heartbeat_frame, parse_frames, start_router, wait_for_log, wait_until
+from bus_helpers import (
+    answered_list,
+    encoder,
+    free_tcp_port,
+    heartbeat_frame,
+    parse_frames,
+    start_router,
+    wait_for_log,
+    wait_until,
+)
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mavlink2
 
-from mavreact.bus.discovery import FleetWatcher, VehicleEvent, list_vehicles
+from mavreact.bus.discovery import DiscoveryIncomplete, FleetWatcher, VehicleEvent, list_vehicles
 from mavreact.bus.ground_link import GroundLink
 from mavreact.bus.keys import FRAME_ENCODING
 from mavreact.bus.session import Mode, bus_session
@@ -116,16 +125,39 @@ def test_that_liveliness_follows_a_vehicle_that_closes(router):
                 with VehicleBus.connect(sysid=6, endpoint=router):
                     assert wait_until(lambda: watcher.poll()) == [VehicleEvent(6, True)]
                     assert watcher.vehicles() == [5, 6]
-                    assert list_vehicles(ground) == [5, 6]
+                    assert answered_list(ground) == [5, 6]
                 assert wait_until(lambda: watcher.poll()) == [VehicleEvent(6, False)]
-                assert list_vehicles(ground) == [5]
+                assert answered_list(ground) == [5]
             finally:
                 early.close()
             assert wait_until(lambda: watcher.poll()) == [VehicleEvent(5, False)]
-            assert list_vehicles(ground) == []
+            assert answered_list(ground) == []
         # A watcher opened later reports the vehicles already alive (history).
         with VehicleBus.connect(sysid=9, endpoint=router), FleetWatcher(ground) as late:
             assert wait_until(lambda: late.poll()) == [VehicleEvent(9, True)]
+
+
+def test_that_an_unanswered_vehicle_list_is_not_taken_for_an_empty_or_short_one(processes):
+    """A router too slow to answer (here: stopped) ends zenoh's liveliness query on a Timeout
+    reply. That is not "no vehicle": list_vehicles says so, and picking "the only vehicle"
+    waits for a complete answer rather than taking the first one heard."""
+    from mavreact.bus.ground_connect import pick_vehicle
+    from mavreact.errors import OperationFailed
+
+    endpoint, router_proc = start_router(processes)
+    with bus_session(Mode.CLIENT, connect=[endpoint]) as ground, \
+            VehicleBus.connect(sysid=5, endpoint=endpoint), VehicleBus.connect(sysid=6, endpoint=endpoint):
+        assert wait_until(lambda: answered_list(ground) == [5, 6])
+        router_proc.send_signal(signal.SIGSTOP)
+        try:
+            with pytest.raises(DiscoveryIncomplete, match="Timeout"):
+                list_vehicles(ground, timeout_s=0.3)
+            with pytest.raises(OperationFailed, match="did not answer the vehicle list"):
+                pick_vehicle(ground, "mavreact", None, timeout_s=1.0, where="zenoh")
+        finally:
+            router_proc.send_signal(signal.SIGCONT)
+        with pytest.raises(Exception, match="2 vehicles"):
+            pick_vehicle(ground, "mavreact", None, timeout_s=5.0, where="zenoh")
 
 
 VEHICLE_SCRIPT = textwrap.dedent("""
@@ -145,7 +177,7 @@ def test_that_liveliness_disappears_when_the_vehicle_process_dies(router, proces
         proc.send_signal(signal.SIGKILL)  # no close, no goodbye: the router sees the link drop
         proc.wait(5)
         assert wait_until(lambda: watcher.poll(), timeout_s=5) == [VehicleEvent(11, False)]
-        assert list_vehicles(ground) == []
+        assert answered_list(ground) == []
 
 
 def test_that_the_bridge_exposes_one_vehicle_over_udp(router, processes):

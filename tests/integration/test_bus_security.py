@@ -9,10 +9,9 @@ import time
 from pathlib import Path
 
 import pytest
-from bus_helpers import encoder, heartbeat_frame, parse_frames, start_router, wait_until
+from bus_helpers import answered_list, encoder, heartbeat_frame, parse_frames, start_router, wait_until
 from pymavlink.dialects.v20 import common as mavlink2
 
-from mavreact.bus.discovery import list_vehicles
 from mavreact.bus.ground_link import GroundLink
 from mavreact.bus.keys import in_key
 from mavreact.bus.session import Mode, bus_session, open_session
@@ -77,7 +76,7 @@ def test_that_a_vehicle_identity_cannot_command_another_vehicle(secure_router):
             bus_session(Mode.CLIENT, connect=[secure_router], config_file="vehicle-2.json5") as rogue, \
             GroundLink.connect(sysid=1, endpoint=secure_router, config_file="gcs.json5") as gcs:
         # Under the ACL vehicles still publish telemetry and liveliness the ground station sees.
-        assert wait_until(lambda: list_vehicles(gcs.session) == [1, 2])
+        assert wait_until(lambda: answered_list(gcs.session) == [1, 2])
         hb = None
         for _ in range(100):
             vehicle1.send(heartbeat_frame(encoder(1, 1)), "HEARTBEAT")

@@ -3,10 +3,10 @@ second connected to the first; vehicles behind one, the ground side behind the o
 from __future__ import annotations
 
 import pytest
-from bus_helpers import encoder, heartbeat_frame, parse_frames, start_router, wait_until
+from bus_helpers import answered_list, encoder, heartbeat_frame, parse_frames, start_router, wait_until
 from pymavlink.dialects.v20 import common as mavlink2
 
-from mavreact.bus.discovery import FleetWatcher, VehicleEvent, list_vehicles
+from mavreact.bus.discovery import FleetWatcher, VehicleEvent
 from mavreact.bus.ground_link import GroundLink
 from mavreact.bus.vehicle_bus import VehicleBus
 
@@ -28,7 +28,7 @@ def test_that_frames_and_liveliness_cross_two_routers(two_routers):
             events = []
             wait_until(lambda: events.extend(watcher.poll()) or len(events) == 2)
             assert sorted(events) == [VehicleEvent(1, True), VehicleEvent(2, True)]
-            assert list_vehicles(link.session) == [1, 2]
+            assert answered_list(link.session) == [1, 2]
 
             def heartbeat():
                 bus1.send(heartbeat_frame(encoder(1, 1)), "HEARTBEAT")
