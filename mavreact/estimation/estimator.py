@@ -110,6 +110,7 @@ class EkfEstimator:
         self.gps_fixes = 0
         self.in_air = None  # in_air.InAirStart: start from the first samples, the vehicle flies
         self.started_in_air = False
+        self._first_baro_seen = False  # the first baro sample decides between the ground and the air
 
     def start_in_air(self, after_s: float, window_s: float) -> None:
         """The vehicle is flying (a restarted controller's storage says so): start from the first
@@ -140,6 +141,9 @@ class EkfEstimator:
                 prev, ekf, h = None, None, self.health
             self._stamp(h, t, fields)
             if ekf is None:
+                if not self._first_baro_seen and fields & HIL_BARO:
+                    self._first_baro_seen = True
+                    self._cue_in_air(msg)
                 if self.in_air is not None:
                     self._in_air_sample(msg, fields)
                 else:
@@ -367,6 +371,13 @@ class EkfEstimator:
             ekf.settle()
 
     # ----------------------------------------------------------------- in-air start (in_air)
+    def _cue_in_air(self, msg) -> None:
+        """No storage said the vehicle flies, but its first baro reading puts it in the air: start
+        there (``in_air.flying_by_baro``) rather than cut the motors for a ground alignment."""
+        from .in_air import CUE_WINDOW_S, flying_by_baro
+        if self.in_air is None and flying_by_baro(msg.pressure_alt, self.origin.alt_m):
+            self.start_in_air(msg.time_usec * 1e-6, CUE_WINDOW_S)
+
     def _in_air_sample(self, msg, fields: int) -> None:
         start = self.in_air
         if not start.applies(msg.time_usec):

@@ -3,7 +3,9 @@
 On the ground the filter aligns on 1 s of samples at rest (``EkfEstimator._aligning``). A
 controller restarted in flight cannot wait for rest: with its motors off for that second the
 vehicle falls. So, when the vehicle's storage says it was armed and in the air
-(``Persistence.restore``), the filter starts from its first samples instead, as PX4's EKF2
+(``Persistence.restore``), or, with no storage, when its first baro reading is more than
+``IN_AIR_BARO_HEIGHT_M`` above the origin (``flying_by_baro``: a hover is "at rest" to the
+ground alignment too), the filter starts from its first samples instead, as PX4's EKF2
 does (``Ekf::initialiseFilter`` / ``initialiseTilt``: the tilt from the accelerometer's
 specific force, accepted while its norm is within 0.8-1.2 g and the rates below 15 deg/s,
 without a stillness window; the horizontal position and velocity are reset to GNSS when its
@@ -36,6 +38,17 @@ HEADING_SIGMA_RAD = 0.1
 GYRO_BIAS_SIGMA_RAD_S = 0.01
 ACCEL_BIAS_SIGMA_M_S2 = 0.2
 BARO_BIAS_SIGMA_M = 0.5
+# A first baro reading this far above the origin (the ground the simulation starts on) is a
+# vehicle in the air: ten times the baro's noise (0.1 m) and twice the autopilot's take-over
+# height on the truth (TAKEOVER_HEIGHT_M). A baro reading a metre high on the ground would be
+# taken over as a flight and held at that height; sitl's baro drift lowers the reading, never raises it.
+IN_AIR_BARO_HEIGHT_M = 1.0
+CUE_WINDOW_S = 5.0  # sim time the sensor cue's samples may take to come in
+
+
+def flying_by_baro(baro_alt_amsl_m: float, origin_alt_amsl_m: float) -> bool:
+    """Whether a first baro reading says the vehicle is in the air (no storage to say so)."""
+    return baro_alt_amsl_m - origin_alt_amsl_m > IN_AIR_BARO_HEIGHT_M
 
 
 def tilt_usable(acc_frd_m_s2, gyro_frd_rad_s) -> bool:

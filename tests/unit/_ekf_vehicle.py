@@ -12,12 +12,11 @@ from sitl.wire import Controls, StateReader
 RATE_HZ = 250
 
 
-def flying_ekf_vehicle():
-    """A vehicle on the EKF holding 5 m up (the set-point taken once the EKF is ready)."""
-    ex = Exchange(SitlConfig(sensors="realistic", seed=7, speed=None))
+def ekf_vehicle(ex: Exchange, fly_setpoint=None):
+    """A controller on the EKF (no storage) fed ``ex``'s frames: (vehicle, run(seconds), texts)."""
     params = ParamTable()
     params.values["EKF2_EN"] = 1.0
-    v = Vehicle(0, ("127.0.0.1", 1), [], params=params, fly_setpoint=(0.0, 0.0, -5.0))
+    v = Vehicle(0, ("127.0.0.1", 1), [], params=params, fly_setpoint=fly_setpoint)
     v.sim.parser = StateReader()
     controls = []
     v.sim.send_controls = lambda t, motors, armed, aux=None: controls.append(
@@ -35,6 +34,13 @@ def flying_ekf_vehicle():
             v._on_sim_readable(ex.frames)
             assert ex.answer(controls.pop())
 
+    return v, run, texts
+
+
+def flying_ekf_vehicle():
+    """A vehicle on the EKF holding 5 m up (the set-point taken once the EKF is ready)."""
+    ex = Exchange(SitlConfig(sensors="realistic", seed=7, speed=None))
+    v, run, texts = ekf_vehicle(ex, fly_setpoint=(0.0, 0.0, -5.0))
     run(25.0)
     assert v.autopilot.armed and -ex.x[2] > 4.0, "the vehicle did not take off on the EKF"
     return v, ex, run, texts
