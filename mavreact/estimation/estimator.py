@@ -41,6 +41,7 @@ from .ekf import (
     tilt_from_accel,
     yaw_of,
 )
+from .frozen_gps import FrozenFixWatch
 from .health import EstimatorHealth
 from .params import ALIGN_US, AUX_PERIOD_US, GPS_HEALTHY_US, GPS_TIMEOUT_US, EkfConfig
 
@@ -111,6 +112,8 @@ class EkfEstimator:
         self.in_air = None  # in_air.InAirStart: start from the first samples, the vehicle flies
         self.started_in_air = False
         self._first_baro_seen = False  # the first baro sample decides between the ground and the air
+        self._frozen_gps = FrozenFixWatch()
+        self._baro_alt_m: float | None = None  # the last baro altitude fused (AMSL), for the frozen-GPS check
 
     def start_in_air(self, after_s: float, window_s: float) -> None:
         """The vehicle is flying (a restarted controller's storage says so): start from the first
@@ -141,6 +144,8 @@ class EkfEstimator:
                 prev, ekf, h = None, None, self.health
             self._stamp(h, t, fields)
             if ekf is None:
+                if self.in_air is not None and not self.in_air.applies(t):
+                    self.in_air = None  # a stored flight of another simulation: the sensors decide
                 if not self._first_baro_seen and fields & HIL_BARO:
                     self._first_baro_seen = True
                     self._cue_in_air(msg)
@@ -190,6 +195,8 @@ class EkfEstimator:
         eph = msg.eph * 0.01 if msg.eph != 65535 else math.inf
         epv = msg.epv * 0.01 if msg.epv != 65535 else math.inf
         ok = msg.fix_type >= 3 and msg.satellites_visible >= cfg.req_nsats and eph <= cfg.req_eph and epv <= cfg.req_epv
+        h.gps_frozen = self._frozen_gps.update(msg, t, self._baro_alt_m)
+        ok = ok and not h.gps_frozen
         h.gps_time_us = t
         h.gps_fix_ok = ok
         if not ok:
@@ -276,6 +283,7 @@ class EkfEstimator:
         else:
             self._fake_pos = None
         if fields & HIL_BARO and self._baro_ref_m is not None:
+            self._baro_alt_m = msg.pressure_alt
             height = msg.pressure_alt - self._baro_ref_m
             r = cfg.baro_noise * cfg.baro_noise
             innov, ratio, fused = ekf.fuse_baro(height, r, cfg.baro_gate)
@@ -312,8 +320,10 @@ class EkfEstimator:
         """EKF2's bad vertical accelerometer check (see BADACC_*), at each baro fusion."""
         vd = self._gps_vd_test
         lim2 = VERT_INNOV_TEST_LIM * VERT_INNOV_TEST_LIM
-        if (vd is not None and t - vd[0] <= GPS_TIMEOUT_US and baro_test > lim2 and vd[2] > lim2
-                and (baro_innov_down_m > 0.0) == (vd[1] > 0.0)):
+        # GPS velocity counts while it is being fused (EKF2's flags.gnss_vel): fixes every gate
+        # rejects (a frozen receiver) are no reference for the accelerometer
+        if (vd is not None and self.health.gps_fusing and t - vd[0] <= GPS_TIMEOUT_US
+                and baro_test > lim2 and vd[2] > lim2 and (baro_innov_down_m > 0.0) == (vd[1] > 0.0)):
             self._bad_acc_until_us = t + BADACC_PROBATION_US
         bad = t < self._bad_acc_until_us
         h = self.health
@@ -380,9 +390,6 @@ class EkfEstimator:
 
     def _in_air_sample(self, msg, fields: int) -> None:
         start = self.in_air
-        if not start.applies(msg.time_usec):
-            self.in_air = None  # another simulation: align on the ground
-            return
         if fields & (HIL_ACCEL | HIL_GYRO | HIL_MAG) != HIL_ACCEL | HIL_GYRO | HIL_MAG or not fields & HIL_BARO:
             return
         start.add(msg.time_usec, (msg.xacc, msg.yacc, msg.zacc), (msg.xgyro, msg.ygyro, msg.zgyro),

@@ -29,6 +29,7 @@ class EstimatorHealth:
         self.tilt_aligned = self.yaw_aligned = False
         self.aligned_us: int | None = None
         self.gps_fix_ok = False
+        self.gps_frozen = False  # the receiver repeats its fix while the vehicle moves (frozen_gps)
         self.gps_checks_passed = False
         self.gps_fusing = False
         self.gps_period_s: float | None = None

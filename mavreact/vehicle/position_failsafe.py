@@ -8,6 +8,8 @@ Run on every control step when the vehicle flies on the EKF (``EkfEstimator``):
   as critical: the filter cannot predict, so its attitude, velocity and position stand still
   while the vehicle does not (ESTIMATOR_STATUS and SYS_STATUS clear their bits). With its one
   IMU the vehicle cannot be flown, as a PX4 vehicle with one IMU cannot.
+- GPS fixes frozen (``estimation.frozen_gps``: repeated bit for bit while the baro moves) are
+  announced as critical: they are refused, so GPS fusion stops as below; and their end.
 - EKF2's bad vertical accelerometer flag (a stuck accelerometer: the baro and GPS agree the
   vehicle climbs or sinks away from the inertial solution) is announced as critical, and its end.
 - The horizontal position turning invalid (``EstimatorHealth.position_valid``: no aiding for
@@ -36,6 +38,7 @@ class PositionFailsafe:
         self._gps_fusing = False
         self._imu = ""  # the IMU units that stopped ("" all reporting)
         self._bad_acc = False  # EKF2's bad vertical accelerometer flag, as last said
+        self._gps_frozen = False  # the receiver's fixes frozen (estimation.frozen_gps), as last said
         self._valid = False
         self.land_at_s: float | None = None  # sim time the hold ends in a landing
         self.triggered = False
@@ -57,6 +60,13 @@ class PositionFailsafe:
                                 MAV_SEVERITY_CRITICAL)
             else:
                 self.statustext("EKF: vertical accelerometer data consistent again", MAV_SEVERITY_INFO)
+        if health.gps_frozen != self._gps_frozen:
+            self._gps_frozen = health.gps_frozen
+            if health.gps_frozen:
+                self.statustext("EKF: GPS data frozen: fixes repeat while the baro moves, not used",
+                                MAV_SEVERITY_CRITICAL)
+            else:
+                self.statustext("EKF: GPS data live again", MAV_SEVERITY_INFO)
         if health.gps_fusing != self._gps_fusing:
             self._gps_fusing = health.gps_fusing
             if health.gps_fusing:

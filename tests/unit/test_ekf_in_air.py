@@ -61,19 +61,23 @@ def test_that_a_filter_told_the_vehicle_flies_starts_within_one_gps_period_near_
     assert abs(e_end.pos_ned_m[2] - truth_end.pos_ned_m[2]) < 0.5
 
 
-def test_that_without_the_hint_the_filter_waits_for_rest_as_on_the_ground():
+def test_that_without_the_hint_the_baro_puts_the_vehicle_in_the_air():
+    """No storage, but the first baro reading is 10 m above the origin (in_air.flying_by_baro):
+    the filter starts in the air all the same, not after 1 s at rest."""
     params = ParamTable()
     est = EkfEstimator(SitlConfig().home, params)
     out = _fly(est, params, 0.5)
-    assert all(e is None for _, e, _ in out)  # 1 s of samples at rest before it starts
+    assert est.started_in_air
+    _t, e_end, truth_end = out[-1]
+    assert abs(e_end.pos_ned_m[2] - truth_end.pos_ned_m[2]) < 0.5
 
 
-def test_that_a_hint_of_another_simulation_is_dropped():
+def test_that_a_hint_of_another_simulation_is_dropped_and_the_sensors_decide():
     params = ParamTable()
     est = EkfEstimator(SitlConfig().home, params)
     est.start_in_air(100.0, 60.0)  # the stored flight was at sim time 100 s: this one is at 1 s
-    out = _fly(est, params, 0.5)
-    assert all(e is None for _, e, _ in out) and est.in_air is None
+    _fly(est, params, 0.5)
+    assert est.in_air is None and est.started_in_air  # started in the air on the baro's word, not the hint's
 
 
 def test_that_the_tilt_is_taken_only_from_a_sample_near_one_g_and_slow_rates():

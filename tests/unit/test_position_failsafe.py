@@ -22,7 +22,7 @@ def _airborne():
 
 
 def _health(valid: bool, gyro: bool = True, accel: bool = True):
-    return SimpleNamespace(gps_fusing=valid, position_valid=valid, gyro_ok=lambda: gyro, accel_ok=lambda: accel,
+    return SimpleNamespace(gps_fusing=valid, gps_frozen=False, position_valid=valid, gyro_ok=lambda: gyro, accel_ok=lambda: accel,
                            bad_acc_vertical=False)
 
 
