@@ -148,6 +148,10 @@ def set_message_interval(v, cmd: Command, link):
     if not (_finite(msg_id) and _finite(interval)):
         return MavResult.DENIED, ""
     name = MSG_NAME.get(int(msg_id))
+    if name == "HEARTBEAT" and not 0 <= interval <= v.scheduler.default_interval_us(name):
+        # the link's liveness: every ground station on every link would lose the vehicle. PX4
+        # refuses any HEARTBEAT interval (FAILED); a faster beat is harmless and tests use it
+        return MavResult.FAILED, "message interval: the HEARTBEAT cannot be slowed or stopped"
     if name is None:
         return (MavResult.ACCEPTED, "") if v.payload.set_interval(int(msg_id), interval) else (MavResult.UNSUPPORTED, "")
     if not v.scheduler.set_interval(name, interval):

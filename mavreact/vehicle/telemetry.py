@@ -338,6 +338,9 @@ MSG_ID = {name: getattr(mavlink, f"MAVLINK_MSG_ID_{name}") for name in ON_REQUES
 MSG_NAME = {v: k for k, v in MSG_ID.items()}
 
 
+MAX_INTERVAL_US = 2**31 - 1  # MESSAGE_INTERVAL.interval_us is an int32 (35.8 min)
+
+
 class Scheduler:
     """Wall-clock schedule of the streams; ``due(now)`` yields the names to send now."""
 
@@ -350,8 +353,12 @@ class Scheduler:
         rate = self.streams[name][0]
         return 1.0 / rate if rate > 0 else math.inf  # 0 Hz: off until asked for
 
+    def default_interval_us(self, name: str) -> float:
+        return self._default_s(name) * 1e6
+
     def set_interval(self, name: str, interval_us: float) -> bool:
-        """SET_MESSAGE_INTERVAL semantics: -1 disable, 0 default, > 0 microseconds."""
+        """SET_MESSAGE_INTERVAL semantics: -1 disable, 0 default, > 0 microseconds, at least
+        1 ms and at most ``MAX_INTERVAL_US`` (the longest MESSAGE_INTERVAL can report)."""
         if name not in self.streams:
             return False
         if interval_us < 0:
@@ -359,7 +366,7 @@ class Scheduler:
         elif interval_us == 0:
             self.interval_s[name] = self._default_s(name)
         else:
-            self.interval_s[name] = max(interval_us * 1e-6, 1e-3)
+            self.interval_s[name] = min(max(interval_us, 1e3), MAX_INTERVAL_US) * 1e-6
         self.next_s[name] = 0.0
         return True
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from mavreact.vehicle.telemetry import STREAMS, Scheduler
+from mavreact.vehicle.telemetry import MAX_INTERVAL_US, STREAMS, Scheduler
 
 
 def sends(scheduler: Scheduler, name: str, start_s: float, end_s: float, tick_s: float = 0.01) -> list[float]:
@@ -33,6 +33,12 @@ def test_that_set_message_interval_disables_restores_and_sets_a_rate():
     assert s.set_interval("HEARTBEAT", 250_000) and len(sends(s, "HEARTBEAT", 0.0, 5.0)) == pytest.approx(20, abs=1)
     assert s.set_interval("HEARTBEAT", 0) and s.interval_us("HEARTBEAT") == 1_000_000
     assert not s.set_interval("NO_SUCH_MESSAGE", 1000)
+
+
+def test_that_an_interval_longer_than_message_interval_carries_is_capped():
+    s = Scheduler()
+    assert s.set_interval("VFR_HUD", 1e12) and s.interval_us("VFR_HUD") == MAX_INTERVAL_US == 2**31 - 1
+    assert s.set_interval("VFR_HUD", 0.5) and s.interval_us("VFR_HUD") == 1000  # and at least 1 ms
 
 
 def test_that_a_stall_does_not_send_a_burst_to_catch_up():
