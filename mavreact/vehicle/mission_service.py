@@ -6,8 +6,11 @@ Upload (mavlink.io): ``MISSION_COUNT`` -> the vehicle requests each item in turn
 changes only when the last one has arrived and the whole mission is valid; a timeout (an item
 re-requested every ``ITEM_TIMEOUT_S`` of wall time for ``STALL_S`` without a new item: an upload
 goes on while it makes progress, however lossy the link), a cancel
-(``MISSION_ACK`` from the uploader, which must pass ``write_allowed`` too), an invalid item, or a new ``MISSION_COUNT`` drop the upload
-and keep the old mission, flying. Download answers ``MISSION_REQUEST_LIST`` and every
+(``MISSION_ACK`` from the uploader, which must pass ``write_allowed`` too), an invalid item, or a new ``MISSION_COUNT``
+from the uploader drop the upload and keep the old mission, flying; another sender's ``MISSION_COUNT`` is
+refused with ``MAV_MISSION_ERROR`` and the upload goes on (as PX4). An uploader that answers
+``MISSION_REQUEST_INT`` with ``MISSION_ACK`` UNSUPPORTED, or sends the old ``MISSION_ITEM``, is asked
+with ``MISSION_REQUEST`` (as PX4's ``_int_mode``). Download answers ``MISSION_REQUEST_LIST`` and every
 (possibly parallel, possibly repeated) ``MISSION_REQUEST_INT`` / ``MISSION_REQUEST`` from the
 store, so items come back exactly as uploaded. All of it works for the three mission types
 (``MAV_MISSION_TYPE_MISSION``, ``FENCE``, ``RALLY``), each with its own store
@@ -72,6 +75,7 @@ class _Transfer:
         self.peer = peer
         self.retries = 0
         self.last_activity_s: float | None = None  # wall time; None: set by the next tick
+        self.int_requests = True  # MISSION_REQUEST_INT; False: the old MISSION_REQUEST, as the uploader speaks
 
 
 class MissionService:
@@ -237,7 +241,11 @@ class MissionService:
             return
         if self._transfer is not None:
             tr = self._transfer
-            same = tr.peer == _peer(msg) and tr.upload.count == msg.count and tr.mission_type == mission_type
+            if tr.peer != _peer(msg):  # as PX4: another uploader is refused, the upload goes on
+                self._ack(msg, link, MissionResult.ERROR, mission_type,
+                          f"{what} upload refused: busy with an upload from {tr.peer[0]}/{tr.peer[1]}")
+                return
+            same = tr.upload.count == msg.count and tr.mission_type == mission_type
             if same and tr.upload.next_seq == 0:  # a repeated MISSION_COUNT: request again
                 tr.last_activity_s = None
                 self._request(tr)
@@ -275,6 +283,7 @@ class MissionService:
             return
         if msg.seq < tr.upload.next_seq:  # a duplicate (our request was repeated): already have it
             return
+        tr.int_requests = msg.get_type() == "MISSION_ITEM_INT"  # as PX4: ask in the form the uploader answers
         verdict = tr.upload.add(item_from_message(msg))
         if not verdict.ok:
             self._abort(verdict.result, f"{what} upload refused: {verdict.reason}; old {what} kept")
@@ -303,15 +312,19 @@ class MissionService:
         tr = self._transfer
         if (tr is not None and tr.peer == _peer(msg) and getattr(msg, "mission_type", 0) == tr.mission_type
                 and self.ctx.write_allowed(msg, link)):  # with signing on, a forged ACK must not cancel it
+            if msg.type == MissionResult.UNSUPPORTED and tr.int_requests:
+                # an uploader without MISSION_REQUEST_INT says so: ask again with MISSION_REQUEST, as PX4
+                tr.int_requests = False
+                self._request(tr)
+                return
             self._transfer = None
             what = MISSION_TYPE_NAMES[tr.mission_type]
             self.ctx.statustext(f"{what} upload cancelled by the ground station ({result_name(msg.type)}); "
                                 f"old {what} kept", SEV_WARNING)
 
     def _request(self, tr: _Transfer) -> None:
-        seq = tr.upload.next_seq
-        self.ctx.send(mavlink.MAVLink_mission_request_int_message(tr.peer[0], tr.peer[1], seq, tr.mission_type),
-                      tr.link)
+        request = mavlink.MAVLink_mission_request_int_message if tr.int_requests else mavlink.MAVLink_mission_request_message
+        self.ctx.send(request(tr.peer[0], tr.peer[1], tr.upload.next_seq, tr.mission_type), tr.link)
 
     def _abort(self, result: MissionResult, reason: str) -> None:
         tr, self._transfer = self._transfer, None

@@ -61,3 +61,51 @@ def test_that_a_huge_interval_is_reported_by_get_message_interval(vehicle):
         assert got.interval_us == 2**31 - 1
     finally:
         assert c.command(M.MAV_CMD_SET_MESSAGE_INTERVAL, M.MAVLINK_MSG_ID_VFR_HUD, 0) == M.MAV_RESULT_ACCEPTED
+
+
+def _upload_requests(c: Client, count: int) -> None:
+    c.drain()
+    c.mav.mission_count_send(c.sysid, 1, count, 0)
+
+
+def _answer(c: Client, pred, timeout: float = 5.0):
+    me = c.conn.mav.srcSystem
+    return c.wait(lambda m: m.get_type() in ("MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK")
+                  and m.target_system == me and pred(m), timeout, "a mission answer")
+
+
+def _legacy_item(c: Client, seq: int):
+    c.mav.mission_item_send(c.sysid, 1, seq, M.MAV_FRAME_GLOBAL_RELATIVE_ALT, M.MAV_CMD_NAV_WAYPOINT, 0, 1,
+                            0, 0, 0, 0, 47.397742 + 1e-4 * seq, 8.545594, 10.0, 0)
+
+
+def test_that_a_second_ground_station_cannot_take_over_an_upload(vehicle):
+    first, second = vehicle, Client(vehicle.instance, source_system=244)
+    try:
+        second.connect()
+        _upload_requests(first, 2)
+        assert _answer(first, lambda m: True).get_type() == "MISSION_REQUEST_INT"
+        _legacy_item(first, 0)
+        _answer(first, lambda m: m.get_type() != "MISSION_ACK" and m.seq == 1)
+        _upload_requests(second, 3)  # before, it silently took the transfer over and the first hung
+        ack = _answer(second, lambda m: m.get_type() == "MISSION_ACK")
+        assert ack.type == M.MAV_MISSION_ERROR
+        _legacy_item(first, 1)
+        ack = _answer(first, lambda m: m.get_type() == "MISSION_ACK")
+        assert ack.type == M.MAV_MISSION_ACCEPTED
+    finally:
+        second.close()
+
+
+def test_that_a_client_without_mission_request_int_uploads_with_mission_request(vehicle):
+    c = vehicle
+    _upload_requests(c, 2)
+    assert _answer(c, lambda m: True).get_type() == "MISSION_REQUEST_INT"
+    # "I do not speak MISSION_REQUEST_INT": before, this cancelled the upload; PX4 asks again
+    c.mav.mission_ack_send(c.sysid, 1, M.MAV_MISSION_UNSUPPORTED, 0)
+    for seq in (0, 1):
+        req = _answer(c, lambda m, s=seq: m.get_type() == "MISSION_ACK" or (m.get_type() == "MISSION_REQUEST"
+                                                                            and m.seq == s))
+        assert (req.get_type(), req.seq) == ("MISSION_REQUEST", seq)
+        _legacy_item(c, seq)
+    assert _answer(c, lambda m: m.get_type() == "MISSION_ACK").type == M.MAV_MISSION_ACCEPTED

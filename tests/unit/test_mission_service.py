@@ -125,8 +125,8 @@ def test_that_the_legacy_float_protocol_round_trips_local_items(svc):
     service, ctx, gcs = svc
     mission = [MissionItem(0, FRAME_LOCAL_NED, NAV_TAKEOFF, z=-10.0), MissionItem(1, FRAME_LOCAL_NED, NAV_WAYPOINT, x=5.0, y=5.0, z=-10.0)]
     service.handle(gcs(mavlink.MAVLink_mission_count_message(SYSID, 1, 2, 0)), "gcs")
-    for it in mission:
-        (req,) = ctx.take("MISSION_REQUEST_INT")
+    for it in mission:  # the first request is MISSION_REQUEST_INT; after a MISSION_ITEM, MISSION_REQUEST (PX4)
+        (req,) = ctx.take("MISSION_REQUEST_INT" if it.seq == 0 else "MISSION_REQUEST")
         assert req.seq == it.seq
         service.handle(gcs(mavlink.MAVLink_mission_item_message(SYSID, 1, it.seq, it.frame, it.command, 0, 1, 0, 0, 0,
                                                                  0, it.x, it.y, it.z, 0)), "gcs")
@@ -167,6 +167,46 @@ def test_that_a_new_count_mid_transfer_restarts_and_keeps_the_old_mission(svc):
     assert service.store.items == old
     assert upload(service, ctx, gcs, items(3, z=20.0)).type == R.ACCEPTED
     assert repr(service.store.items) == repr(tuple(items(3, z=20.0)))
+
+
+def test_that_an_uploader_without_mission_request_int_is_asked_with_mission_request(svc):
+    service, ctx, gcs = svc
+    mission = items(2)
+    service.handle(gcs(mavlink.MAVLink_mission_count_message(SYSID, 1, 2, 0)), "gcs")
+    assert [r.seq for r in ctx.take("MISSION_REQUEST_INT")] == [0]
+    # a client that knows only MISSION_REQUEST says so (PX4's mavlink_mission.cpp falls back)
+    service.handle(gcs(mavlink.MAVLink_mission_ack_message(SYSID, 1, R.UNSUPPORTED, 0)), "gcs")
+    assert service.uploading
+    for it in mission:
+        (req,) = ctx.take("MISSION_REQUEST")
+        assert req.seq == it.seq and not ctx.take("MISSION_REQUEST_INT")
+        x, y = it.to_wire()
+        service.handle(gcs(mavlink.MAVLink_mission_item_message(SYSID, 1, it.seq, mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT,
+                                                                 it.command, 0, 1, it.param1, it.param2, it.param3,
+                                                                 it.param4, x * 1e-7, y * 1e-7, it.z, 0)), "gcs")
+    assert [a.type for a in ctx.take("MISSION_ACK")] == [R.ACCEPTED]
+    assert service.store.count == 2
+    # an UNSUPPORTED once the requests are already MISSION_REQUEST still cancels: no ping-pong
+    service.handle(gcs(mavlink.MAVLink_mission_count_message(SYSID, 1, 2, 0)), "gcs")
+    service.handle(gcs(mavlink.MAVLink_mission_ack_message(SYSID, 1, R.UNSUPPORTED, 0)), "gcs")
+    service.handle(gcs(mavlink.MAVLink_mission_ack_message(SYSID, 1, R.UNSUPPORTED, 0)), "gcs")
+    assert not service.uploading
+
+
+def test_that_another_uploader_is_refused_while_an_upload_goes_on(svc):
+    service, ctx, gcs = svc
+    other = Ground(254, 190)
+    mission = items(3)
+    service.handle(gcs(mavlink.MAVLink_mission_count_message(SYSID, 1, 3, 0)), "gcs")
+    service.handle(gcs(item_int(mission[0])), "gcs")
+    ctx.take()
+    service.handle(other(mavlink.MAVLink_mission_count_message(SYSID, 1, 2, 0)), "gcs")
+    (ack,) = ctx.take("MISSION_ACK")  # as PX4: MAV_MISSION_ERROR to the newcomer, the upload goes on
+    assert (ack.type, ack.target_system) == (R.ERROR, 254) and not ctx.take("MISSION_REQUEST_INT")
+    for it in mission[1:]:
+        service.handle(gcs(item_int(it)), "gcs")
+    (ack,) = ctx.take("MISSION_ACK")
+    assert (ack.type, ack.target_system) == (R.ACCEPTED, GCS[0]) and service.store.count == 3
 
 
 def test_that_a_cancel_ack_leaves_the_old_mission(svc):
