@@ -31,6 +31,11 @@ def _for_me(v, msg) -> bool:
     return ts in (0, v.sysid) and tc in (0, MAV_COMP_ID_AUTOPILOT1)
 
 
+# As PX4's MavlinkReceiver::evaluate_target_ok: a command must name this system, except these two
+# questions, which any system's broadcast may ask (and of any component)
+BROADCAST_COMMANDS = frozenset({mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES, mavlink.MAV_CMD_REQUEST_PROTOCOL_VERSION})
+
+
 STRANGER_HEARTBEAT_S = 0.1  # at most this often per link, a heartbeat that did not admit its sender is answered
 
 
@@ -58,11 +63,18 @@ def _ack(v, msg, link, command: int, result: MavResult, reason: str, compid: int
 
 
 def _command(v, msg, link, cmd: cmds.Command) -> None:
-    answers = PAYLOAD_COMPONENTS.get(getattr(msg, "target_component", 0))  # the camera's, the winch's
-    to_payload = answers is not None and getattr(msg, "target_system", 0) in (0, v.sysid)
-    if not (to_payload or _for_me(v, msg)):
+    ts, tc = msg.target_system, msg.target_component
+    if cmd.command in BROADCAST_COMMANDS and ts in (0, v.sysid):
+        ts, tc = v.sysid, MAV_COMP_ID_AUTOPILOT1  # the autopilot answers, whichever component was named
+    answers = PAYLOAD_COMPONENTS.get(tc)  # the camera's, the winch's
+    to_payload = answers is not None and ts in (0, v.sysid)
+    if not to_payload and not (ts == v.sysid and tc in (0, MAV_COMP_ID_AUTOPILOT1)):
+        if ts == 0 and tc in (0, MAV_COMP_ID_AUTOPILOT1):
+            # a broadcast command (it would arm every vehicle behind a router): PX4 answers FAILED, does nothing
+            v.rejected += 1
+            _ack(v, msg, link, cmd.command, MavResult.FAILED, "command refused: it names no system (target_system 0)")
         return
-    compid = msg.target_component if to_payload else None
+    compid = tc if to_payload else None
     if not v.write_allowed(msg, link):
         _ack(v, msg, link, cmd.command, MavResult.DENIED, "", compid)
         return

@@ -109,3 +109,24 @@ def test_that_a_client_without_mission_request_int_uploads_with_mission_request(
         assert (req.get_type(), req.seq) == ("MISSION_REQUEST", seq)
         _legacy_item(c, seq)
     assert _answer(c, lambda m: m.get_type() == "MISSION_ACK").type == M.MAV_MISSION_ACCEPTED
+
+
+def test_that_a_broadcast_command_is_refused_but_the_capabilities_question_answered(vehicle):
+    c = vehicle
+    c.drain()
+    # target_system 0: before, it armed the vehicle (and would arm every vehicle behind a router)
+    c.mav.command_long_send(0, 0, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)
+    ack = c.wait_type("COMMAND_ACK", 5, lambda m: m.command == M.MAV_CMD_COMPONENT_ARM_DISARM)
+    assert ack.result == M.MAV_RESULT_FAILED
+    c.mav.command_int_send(0, 1, M.MAV_FRAME_GLOBAL, M.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 0, 0, 10)
+    assert c.wait_type("COMMAND_ACK", 5, lambda m: m.command == M.MAV_CMD_NAV_TAKEOFF).result == M.MAV_RESULT_FAILED
+    time.sleep(0.3)
+    c.wait_type("HEARTBEAT", 3)
+    assert not c.armed() and c.mode() != "TAKEOFF"
+    # as PX4's evaluate_target_ok: the capabilities may be asked by broadcast, of any component
+    for ts, tc in ((0, 0), (c.sysid, 42)):
+        start = len(c.log)
+        c.mav.command_long_send(ts, tc, M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES, 0, 1, 0, 0, 0, 0, 0, 0)
+        ack = c.since(start, "COMMAND_ACK", 5, lambda m: m.command == M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES)
+        assert ack.result == M.MAV_RESULT_ACCEPTED
+        c.since(start, "AUTOPILOT_VERSION", 5)
