@@ -38,8 +38,12 @@ def from_command_long(msg) -> Command:
 
 
 def from_command_int(msg) -> Command:
-    return Command(msg.command, (msg.param1, msg.param2, msg.param3, msg.param4,
-                                 codec.e7_to_deg(msg.x), codec.e7_to_deg(msg.y), msg.z), msg.frame, True, 0,
+    """As PX4's MavlinkReceiver::handle_message_command_int: x and y in degE7, or both INT32_MAX
+    for "none given" (QGroundControl's change of altitude sends DO_REPOSITION so), read as NaN
+    (param5/6 of COMMAND_LONG), which every handler reads as "the current one"."""
+    none = msg.x == codec.INT32_MAX and msg.y == codec.INT32_MAX
+    lat, lon = (math.nan, math.nan) if none else (codec.e7_to_deg(msg.x), codec.e7_to_deg(msg.y))
+    return Command(msg.command, (msg.param1, msg.param2, msg.param3, msg.param4, lat, lon, msg.z), msg.frame, True, 0,
                    (msg.get_srcSystem(), msg.get_srcComponent()))
 
 

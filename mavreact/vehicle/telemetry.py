@@ -338,7 +338,7 @@ MSG_ID = {name: getattr(mavlink, f"MAVLINK_MSG_ID_{name}") for name in ON_REQUES
 MSG_NAME = {v: k for k, v in MSG_ID.items()}
 
 
-MAX_INTERVAL_US = 2**31 - 1  # MESSAGE_INTERVAL.interval_us is an int32 (35.8 min)
+MAX_INTERVAL_US = codec.INT32_MAX  # MESSAGE_INTERVAL.interval_us is an int32 (35.8 min)
 
 
 class Scheduler:

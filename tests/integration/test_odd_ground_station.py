@@ -4,6 +4,7 @@ against one real sitl + controller pair, each answered as PX4's mavlink module a
 that keeps every other ground station working."""
 from __future__ import annotations
 
+import math
 import time
 
 import pytest
@@ -130,3 +131,28 @@ def test_that_a_broadcast_command_is_refused_but_the_capabilities_question_answe
         ack = c.since(start, "COMMAND_ACK", 5, lambda m: m.command == M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES)
         assert ack.result == M.MAV_RESULT_ACCEPTED
         c.since(start, "AUTOPILOT_VERSION", 5)
+
+
+def test_that_a_command_int_without_a_position_keeps_the_current_one(processes, instance):
+    start_pair(processes, instance)
+    c = Client(instance)
+    try:
+        c.wait_type("HEARTBEAT", 20, lambda m: m.system_status == M.MAV_STATE_STANDBY)
+        assert c.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1) == M.MAV_RESULT_ACCEPTED
+        assert c.command(M.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 5.0) == M.MAV_RESULT_ACCEPTED
+        c.wait_type("HEARTBEAT", 30, lambda m: mavutil.mode_string_v10(m) == "LOITER")  # up: Hold
+        here = c.wait_type("LOCAL_POSITION_NED", 5)
+        home_amsl = c.wait_type("HOME_POSITION", 5).altitude / 1000.0
+        # x = y = INT32_MAX: "no position" (QGroundControl's change of altitude): before, read as
+        # 214.7 deg and DENIED "target out of range"; PX4 reads NaN, the current position
+        none = 2**31 - 1
+        assert c.command_int(M.MAV_CMD_DO_REPOSITION, M.MAV_FRAME_GLOBAL, -1, 1, 0, math.nan, none, none,
+                             home_amsl + 9.0) == M.MAV_RESULT_ACCEPTED
+        there = c.wait_type("LOCAL_POSITION_NED", 30, lambda m: m.z < -8.5)
+        assert math.hypot(there.x - here.x, there.y - here.y) < 1.0
+        # NaN's bits sent as integers (0x7ff80000) are no position either: DENIED, as PX4
+        nan_bits = 0x7FF80000
+        assert c.command_int(M.MAV_CMD_DO_REPOSITION, M.MAV_FRAME_GLOBAL, -1, 1, 0, math.nan, nan_bits, nan_bits,
+                             home_amsl + 9.0) == M.MAV_RESULT_DENIED
+    finally:
+        c.close()
