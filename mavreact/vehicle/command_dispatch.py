@@ -164,10 +164,17 @@ def set_message_interval(v, cmd: Command, link):
 
 
 def get_message_interval(v, cmd: Command, link):
-    name = MSG_NAME.get(int(cmd.params[0])) if _finite(cmd.params[0]) else None
-    if name is None or name not in v.scheduler.streams:
+    if not _finite(cmd.params[0]):
         return MavResult.UNSUPPORTED, ""
-    v.send(mavlink.MAVLink_message_interval_message(int(cmd.params[0]), v.scheduler.interval_us(name)), link)
+    msg_id = int(cmd.params[0])
+    name = MSG_NAME.get(msg_id)
+    if name is not None and name in v.scheduler.streams:
+        interval = v.scheduler.interval_us(name)
+    else:
+        interval = v.payload.interval_us(msg_id)  # the camera's and gimbal's streams, set as the autopilot's
+        if interval is None:
+            return MavResult.UNSUPPORTED, ""
+    v.send(mavlink.MAVLink_message_interval_message(msg_id, interval), link)
     return MavResult.ACCEPTED, ""
 
 

@@ -10,6 +10,7 @@ import time
 import pytest
 from conftest import Processes, allocate_instance
 from pymavlink import mavutil
+from pymavlink.dialects.v20 import common as mavlink2
 from vehicle_helpers import Client, start_pair
 
 M = mavutil.mavlink
@@ -62,6 +63,20 @@ def test_that_a_huge_interval_is_reported_by_get_message_interval(vehicle):
         assert got.interval_us == 2**31 - 1
     finally:
         assert c.command(M.MAV_CMD_SET_MESSAGE_INTERVAL, M.MAVLINK_MSG_ID_VFR_HUD, 0) == M.MAV_RESULT_ACCEPTED
+
+
+
+def test_that_get_message_interval_reports_a_payload_stream_set_message_interval_set(vehicle):
+    c = vehicle
+    status = mavlink2.MAVLINK_MSG_ID_GIMBAL_DEVICE_ATTITUDE_STATUS  # the gimbal's stream
+    assert c.command(M.MAV_CMD_SET_MESSAGE_INTERVAL, status, 500_000) == M.MAV_RESULT_ACCEPTED
+    try:
+        start = len(c.log)
+        # before: UNSUPPORTED, for a stream whose interval had just been ACCEPTED
+        assert c.command(M.MAV_CMD_GET_MESSAGE_INTERVAL, status) == M.MAV_RESULT_ACCEPTED
+        assert c.since(start, "MESSAGE_INTERVAL", 3.0, lambda m: m.message_id == status).interval_us == 500_000
+    finally:
+        assert c.command(M.MAV_CMD_SET_MESSAGE_INTERVAL, status, 0) == M.MAV_RESULT_ACCEPTED
 
 
 def _upload_requests(c: Client, count: int) -> None:

@@ -309,3 +309,8 @@ class Payload:
     def set_interval(self, msg_id: int, interval_us: float) -> bool:
         name = MSG_NAME.get(msg_id)
         return name is not None and self.scheduler.set_interval(name, interval_us)
+
+    def interval_us(self, msg_id: int) -> int | None:
+        """A payload stream's interval (MESSAGE_INTERVAL's), or None: not a payload stream."""
+        name = MSG_NAME.get(msg_id)
+        return self.scheduler.interval_us(name) if name in self.scheduler.streams else None
