@@ -119,6 +119,18 @@ def set_mode(v, msg, link) -> None:
     _ack(v, msg, link, mavlink.MAV_CMD_DO_SET_MODE, result, reason)
 
 
+def timesync(v, msg, link) -> None:
+    """As PX4's MavlinkTimesync: a request (``tc1`` 0) is answered, to its sender, with our time
+    in ns (the sim time the telemetry is stamped with; 1 before the first state: 0 would be a
+    request) and its ``ts1``, so MAVSDK and MAVROS can estimate the clock offset. Answers to
+    requests the vehicle never sent (``tc1`` > 0) are ignored."""
+    if msg.tc1 != 0:
+        return
+    state = v.state
+    now_ns = max(1, int(state.time_usec) * 1000) if state is not None else 1
+    link.answer_sender(mavlink.MAVLink_timesync_message(now_ns, msg.ts1))
+
+
 # ------------------------------------------------------------------ parameters
 # As PX4's MavlinkParametersManager: each value announced with its declared type (INT32 byte-wise);
 # an unknown name or index is answered PARAM_ERROR DOES_NOT_EXIST (PX4 sends exactly that, and
@@ -225,6 +237,7 @@ HANDLERS = {
     "SET_ATTITUDE_TARGET": setpoint_messages.set_attitude_target,
     "FOLLOW_TARGET": follow.on_follow_target,
     "MANUAL_CONTROL": manual.on_manual_control,
+    "TIMESYNC": timesync,
 }
 for _name in ("MISSION_REQUEST_LIST", "MISSION_COUNT", "MISSION_ITEM", "MISSION_ITEM_INT", "MISSION_REQUEST",
               "MISSION_REQUEST_INT", "MISSION_ACK", "MISSION_CLEAR_ALL", "MISSION_SET_CURRENT",

@@ -171,3 +171,18 @@ def test_that_a_command_int_without_a_position_keeps_the_current_one(processes, 
                              home_amsl + 9.0) == M.MAV_RESULT_DENIED
     finally:
         c.close()
+
+
+def test_that_a_timesync_request_is_answered_with_the_vehicle_time(vehicle):
+    c = vehicle
+    c.drain()
+    # MAVSDK and MAVROS estimate the clock offset so; PX4 (mavlink_timesync.cpp) answers, the
+    # vehicle used to stay silent
+    c.mav.timesync_send(0, 123_456_789)
+    got = c.wait_type("TIMESYNC", 5, lambda m: m.ts1 == 123_456_789)
+    boot_ms = c.wait_type("ATTITUDE", 5).time_boot_ms
+    assert got.tc1 > 0 and abs(got.tc1 / 1e6 - boot_ms) < 2000  # ns of the time the telemetry is stamped with
+    c.drain()
+    c.mav.timesync_send(5, 42)  # an answer to a request the vehicle never sent: ignored
+    with pytest.raises(AssertionError):
+        c.wait_type("TIMESYNC", 1, lambda m: m.ts1 == 42)
