@@ -51,3 +51,51 @@ def write_atomic(path: str | os.PathLike, data: str | bytes, new_mode: int = 0o6
             os.close(dfd)
     except OSError:
         pass
+
+
+class LatestWriter:
+    """Writes files atomically from a thread of its own, so that a caller that must not wait for a
+    disk (the vehicle's control loop: an ``fsync`` takes 10-30 ms on a loaded VM) only hands the
+    text over. For each path only the newest text handed is written; an older one still waiting
+    is dropped. ``write_errors`` counts failed writes; ``close`` writes what waits and stops."""
+
+    def __init__(self, name: str = "file-writer", new_mode: int = 0o600) -> None:
+        import threading
+        self.new_mode = new_mode
+        self.write_errors = 0
+        self._pending: dict[Path, str | bytes] = {}
+        self._cond = threading.Condition()
+        self._closed = False
+        self._thread = threading.Thread(target=self._loop, name=name, daemon=True)
+        self._thread.start()
+
+    def hand(self, path: str | os.PathLike, data: str | bytes) -> None:
+        with self._cond:
+            if not self._closed:
+                self._pending[Path(path)] = data  # the newest wins
+                self._cond.notify()
+                return
+        try:  # closed (at exit): nobody waits on this caller any more
+            write_atomic(path, data, self.new_mode)
+        except OSError:
+            self.write_errors += 1
+
+    def _loop(self) -> None:
+        while True:
+            with self._cond:
+                while not self._pending and not self._closed:
+                    self._cond.wait()
+                if not self._pending:
+                    return
+                path, data = self._pending.popitem()
+            try:
+                write_atomic(path, data, self.new_mode)
+            except OSError:
+                self.write_errors += 1
+
+    def close(self, timeout_s: float = 5.0) -> None:
+        """Write what is waiting and stop the thread (at exit; later calls do nothing more)."""
+        with self._cond:
+            self._closed = True
+            self._cond.notify()
+        self._thread.join(timeout_s)

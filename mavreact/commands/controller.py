@@ -156,7 +156,8 @@ def build_vehicle(args):
         from mavreact.vehicle.battery import airframe_defaults
         from mavreact.vehicle.params import SPECS
         defaults = airframe_defaults(args.airframe, {s.name: s for s in SPECS})
-    params = ParamTable(path=params_path, sysid=sysid, defaults=defaults) if params_path else \
+    params = ParamTable(path=params_path, sysid=sysid, defaults=defaults,
+                        writer=storage.writer if storage is not None else None) if params_path else \
         ParamTable(sysid=sysid, defaults=defaults)
     estimator = getattr(args, "estimator", None)
     if estimator is not None:  # for this run only: not saved to --params

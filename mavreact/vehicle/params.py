@@ -17,6 +17,7 @@ import struct
 from dataclasses import dataclass
 from pathlib import Path
 
+from mavreact.atomic_file import LatestWriter
 from mavreact.control.controllers import ControllerConfig, ControllerName
 from mavreact.control.feedforward import DEFAULT_FEEDFORWARD, FeedForward
 from mavreact.control.gains import Gains, Saturation, ThrustLaw
@@ -207,9 +208,12 @@ class ParamTable:
     """Ordered parameter values with validation; ``version`` counts accepted changes."""
 
     def __init__(self, specs: tuple[ParamSpec, ...] = SPECS, path: str | Path | None = None,
-                 sysid: int = 1, defaults: dict | None = None) -> None:
+                 sysid: int = 1, defaults: dict | None = None, writer=None) -> None:
         """``defaults``: values that replace the built-in defaults (an airframe's battery), before
-        the file at ``path`` is loaded over them."""
+        the file at ``path`` is loaded over them. ``writer``: the ``atomic_file.LatestWriter`` that
+        saves ``path`` after each change (None: one of the table's own; the control loop that
+        handles a PARAM_SET never waits for the disk, as PX4 saves its parameters off the
+        control path)."""
         self.specs = {s.name: s for s in specs}
         self.names = [s.name for s in specs]
         self.values = {s.name: s.coerce(s.default) for s in specs}
@@ -217,6 +221,8 @@ class ParamTable:
         self.sysid = sysid  # the vehicle id written in the parameter file (QGC's column 1)
         self.version = 0
         self.path = Path(path) if path is not None else None
+        self._own_writer = writer is None and self.path is not None
+        self.writer = LatestWriter("params-writer") if self._own_writer else writer
         self._derived: tuple | None = None
         if self.path is not None and self.path.exists():
             self.values.update(load_file(self.path, self.specs))
@@ -249,8 +255,13 @@ class ParamTable:
             self.version += 1
             self._derived = None
             if self.path is not None:
-                save_file(self.path, self)
+                self.writer.hand(self.path, file_text(self))
         return SetResult.OK, ""
+
+    def close(self) -> None:
+        """Write the last change and stop the table's own writer (at exit)."""
+        if self._own_writer:
+            self.writer.close()
 
     # what the control loop needs, rebuilt after a change
     def _build(self) -> tuple:
@@ -346,11 +357,15 @@ def save_file(path: Path, table: ParamTable) -> None:
     """Write every value with its type, in QGroundControl's parameter file format (tab-separated
     ``SYS COMP NAME VALUE TYPE``, which QGC and MAVProxy load), atomically: a temp file renamed
     over ``path``."""
-    path = Path(path)
+    write_atomic(Path(path), file_text(table))
+
+
+def file_text(table: ParamTable) -> str:
+    """The table in QGroundControl's parameter file format (``save_file``'s text)."""
     lines = [f"# Onboard parameters for Vehicle {table.sysid:d} (mavreact)", "#",
              "# Vehicle-Id Component-Id Name Value Type"]
     for name in table.names:
         spec, value = table.specs[name], table.values[name]
         text = str(int(value)) if spec.integer else f"{value:.9g}"
         lines.append(f"{table.sysid}\t1\t{name}\t{text}\t{spec.param_type}")
-    write_atomic(path, "\n".join(lines) + "\n")
+    return "\n".join(lines) + "\n"

@@ -24,7 +24,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
-import threading
 import time
 from pathlib import Path
 
@@ -100,12 +99,7 @@ class VehicleStorage:
         if not os.access(self.dir, os.W_OK):
             raise UserError(f"--storage {directory}: the directory is not writable")
         self.problems: list[str] = []
-        self.write_errors = 0
-        self._pending: dict[str, str] = {}
-        self._cond = threading.Condition()
-        self._closed = False
-        self._writer = threading.Thread(target=self._write_loop, name="storage-writer", daemon=True)
-        self._writer.start()
+        self.writer = atomic_file.LatestWriter("storage-writer")  # the parameters file goes through it too
         for stale in self.dir.glob(".*.tmp"):  # a write cut short by a kill: the real file is intact
             try:
                 stale.unlink()
@@ -155,30 +149,16 @@ class VehicleStorage:
         self._hand_over(MISSIONS_FILE, json.dumps(items_to_json(by_type)))
         return self.write_errors == 0
 
-    def _hand_over(self, name: str, text: str) -> None:
-        with self._cond:
-            self._pending[name] = text  # the newest wins: an older text still waiting is never written
-            self._cond.notify()
+    @property
+    def write_errors(self) -> int:
+        return self.writer.write_errors
 
-    def _write_loop(self) -> None:
-        while True:
-            with self._cond:
-                while not self._pending and not self._closed:
-                    self._cond.wait()
-                if not self._pending:
-                    return
-                name, text = self._pending.popitem()
-            try:
-                write_atomic(self.dir / name, text)
-            except OSError:
-                self.write_errors += 1
+    def _hand_over(self, name: str, text: str) -> None:
+        self.writer.hand(self.dir / name, text)  # the newest wins: an older text still waiting is never written
 
     def flush(self, timeout_s: float = 5.0) -> None:
         """Write what is waiting and stop the writer (at exit)."""
-        with self._cond:
-            self._closed = True
-            self._cond.notify()
-        self._writer.join(timeout_s)
+        self.writer.close(timeout_s)
 
 
 def restored_signing_latest(stored: StoredState, now_wall_s: float | None = None) -> int:

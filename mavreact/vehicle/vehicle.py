@@ -550,6 +550,7 @@ class Vehicle:
         if self.persistence is not None:
             self.persistence.close()  # the last signing timestamps, as the spec asks at shutdown
             self.persistence = None
+        self.params.close()  # the last parameter change (--params FILE) written
         if self.law_log is not None:
             self.law_log.close()
         if self.estimator_log is not None:

@@ -3,6 +3,7 @@ with line numbers in errors and save atomically, and gains follow every change."
 from __future__ import annotations
 
 import math
+import time
 
 import pytest
 
@@ -55,9 +56,36 @@ def test_that_a_params_file_loads_and_changes_are_saved(tmp_path):
     t = ParamTable(path=f)
     assert t["RCT_KP"] == 2.5 and t["RCT_KD"] == 1.5
     t.set("RCT_KW", 4.0)
+    t.close()  # the change is written by the table's writer thread (the control loop never waits for it)
     again = ParamTable(path=f)
     assert again["RCT_KW"] == 4.0 and again["RCT_KP"] == 2.5
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temp file left
+
+
+def test_that_a_change_is_saved_off_the_callers_thread(tmp_path, monkeypatch):
+    import threading
+
+    from mavreact import atomic_file
+    f = tmp_path / "vehicle.params"
+    t = ParamTable(path=f)
+    writers = []
+    real = atomic_file.write_atomic
+
+    def slow_disk(path, data, new_mode=0o600):
+        writers.append(threading.current_thread().name)
+        time.sleep(0.2)  # an fsync on a loaded disk
+        real(path, data, new_mode)
+
+    monkeypatch.setattr(atomic_file, "write_atomic", slow_disk)
+    start = time.perf_counter()
+    for k in range(20):  # a ground station's parameter upload, in the control loop's thread
+        assert t.set("RCT_KW", 4.0 + 0.01 * k) == (SetResult.OK, "")
+    assert time.perf_counter() - start < 0.1  # before: 20 synchronous atomic writes
+    t.close()
+    assert ParamTable(path=f)["RCT_KW"] == pytest.approx(4.19)  # the newest value, written at last
+    assert threading.current_thread().name not in writers and len(writers) < 20  # older texts dropped
+    t.set("RCT_KW", 5.0)  # after close (at exit): written at once
+    assert ParamTable(path=f)["RCT_KW"] == 5.0
 
 
 @pytest.mark.parametrize("text,needle", [("RCT_KP two\n", ":1: RCT_KP value"), ("\nBOGUS 1\n", ":2: unknown parameter"),
@@ -103,6 +131,7 @@ def test_that_the_params_file_keeps_types_in_qgc_format(tmp_path):
     t = ParamTable(path=f, sysid=7)
     t.set("RCT_THR_LAW", 1)
     t.set("RCT_KP", 2.25)
+    t.close()
     rows = {line.split("\t")[2]: line.split("\t") for line in f.read_text().splitlines() if not line.startswith("#")}
     assert rows["RCT_THR_LAW"] == ["7", "1", "RCT_THR_LAW", "1", "6"]
     assert rows["RCT_KP"] == ["7", "1", "RCT_KP", "2.25", "9"]
