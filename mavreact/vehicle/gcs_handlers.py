@@ -49,7 +49,10 @@ def heartbeat(v, msg, link) -> None:
             link._next_stranger_answer = now + STRANGER_HEARTBEAT_S
             from .telemetry import heartbeat as heartbeat_message
             link.answer_sender(heartbeat_message(v))
-    if msg.type == mavlink.MAV_TYPE_GCS:
+    if msg.type == mavlink.MAV_TYPE_GCS and v.admits(msg):
+        # with signing on, only a signed heartbeat says a ground station that may command the
+        # vehicle is there (PX4 drops unsigned frames): an unsigned one must not hold off the
+        # data-link failsafe of a vehicle whose real ground station is gone
         v.gcs_heartbeat_wall = v.wall()
         v.failsafe.heartbeat(v.gcs_heartbeat_wall)
 

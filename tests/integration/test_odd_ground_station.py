@@ -186,3 +186,28 @@ def test_that_a_timesync_request_is_answered_with_the_vehicle_time(vehicle):
     c.mav.timesync_send(5, 42)  # an answer to a request the vehicle never sent: ignored
     with pytest.raises(AssertionError):
         c.wait_type("TIMESYNC", 1, lambda m: m.ts1 == 42)
+
+
+def test_that_unsigned_heartbeats_do_not_hold_off_the_data_link_failsafe(processes, instance, tmp_path):
+    from mavreact.ground.connection import setup_signing
+    from mavreact.signing import passphrase_to_key
+    key_file = tmp_path / "key.txt"
+    key_file.write_text("odd ground station\n")
+    start_pair(processes, instance, controller_args=("--signing-key", str(key_file)))
+    signed, plain = Client(instance, source_system=246), Client(instance, source_system=245)
+    try:
+        setup_signing(signed.conn, passphrase_to_key("odd ground station"))
+        signed.wait_type("HEARTBEAT", 20, lambda m: m.system_status == M.MAV_STATE_STANDBY)
+        assert signed.set_param("COM_DL_LOSS_T", 1.0).param_value == 1.0
+        signed._next_hb = math.inf  # the real (signed) ground station is gone...
+        end = time.monotonic() + 4.0
+        lost = None
+        while time.monotonic() < end and lost is None:
+            plain.pump(0.01)  # ...and someone else's unsigned GCS heartbeats go on (PX4 drops them)
+            m = signed.pump(0.01)
+            if m is not None and m.get_type() == "STATUSTEXT" and "data link lost" in m.text:
+                lost = m
+        assert lost is not None, "unsigned heartbeats kept the data link 'alive'"
+    finally:
+        signed.close()
+        plain.close()
