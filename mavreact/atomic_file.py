@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import tempfile
+import threading
 from pathlib import Path
 
 
@@ -60,7 +61,6 @@ class LatestWriter:
     is dropped. ``write_errors`` counts failed writes; ``close`` writes what waits and stops."""
 
     def __init__(self, name: str = "file-writer", new_mode: int = 0o600) -> None:
-        import threading
         self.new_mode = new_mode
         self.write_errors = 0
         self._pending: dict[Path, str | bytes] = {}
