@@ -281,7 +281,10 @@ class MissionService:
         if not self.ctx.write_allowed(msg, link):
             self._abort(MissionResult.DENIED, f"{what} upload denied: unsigned message")
             return
-        if msg.seq < tr.upload.next_seq:  # a duplicate (our request was repeated): already have it
+        if msg.seq != tr.upload.next_seq:
+            # as PX4 (mavlink_mission.cpp): an item not asked for is ignored, a duplicate of one we
+            # have (our request was repeated) or one ahead of it (reordered, or sent unasked); the
+            # re-request of the awaited item follows on its timeout
             return
         tr.int_requests = msg.get_type() == "MISSION_ITEM_INT"  # as PX4: ask in the form the uploader answers
         verdict = tr.upload.add(item_from_message(msg))

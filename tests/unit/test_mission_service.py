@@ -209,6 +209,19 @@ def test_that_another_uploader_is_refused_while_an_upload_goes_on(svc):
     assert (ack.type, ack.target_system) == (R.ACCEPTED, GCS[0]) and service.store.count == 3
 
 
+def test_that_an_item_ahead_of_the_one_asked_for_is_ignored_and_the_upload_goes_on(svc):
+    service, ctx, gcs = svc
+    mission = items(3)
+    service.handle(gcs(mavlink.MAVLink_mission_count_message(SYSID, 1, 3, 0)), "gcs")
+    ctx.take()
+    service.handle(gcs(item_int(mission[2])), "gcs")  # reordered on the link, or sent unasked
+    assert service.uploading and not ctx.take("MISSION_ACK") and not ctx.take("MISSION_REQUEST_INT")
+    for it in mission:
+        service.handle(gcs(item_int(it)), "gcs")
+    (ack,) = ctx.take("MISSION_ACK")
+    assert ack.type == R.ACCEPTED and repr(service.store.items) == repr(tuple(mission))
+
+
 def test_that_a_cancel_ack_leaves_the_old_mission(svc):
     service, ctx, gcs = svc
     upload(service, ctx, gcs, items(2))
