@@ -34,6 +34,8 @@ def open_connection(url: str):
     kind = url.split(":", 1)[0]
     if kind not in ("udpout", "udpin", "udp", "tcp", "tcpin", "udpbcast"):
         raise UserError(f"--connect {url!r}: expected udpout:HOST:PORT, udpin:HOST:PORT or tcp:HOST:PORT")
+    from mavreact.ground.connection import check_host_port
+    check_host_port(url)
     try:
         return mavutil.mavlink_connection(url, source_system=GCS_SYSID, source_component=GCS_COMPID,
                                           autoreconnect=True, dialect="common")

@@ -15,6 +15,7 @@ URLs: ``udpout:HOST:PORT`` (default ``udpout:127.0.0.1:18570``, instance 0's GCS
 """
 from __future__ import annotations
 
+import math
 import os
 import time
 
@@ -49,6 +50,8 @@ def open_link(url: str = DEFAULT_URL, sysid: int | None = None, source_system: i
                         "or zenoh[:ENDPOINT]")
     if sysid is not None and not 1 <= sysid <= 255:
         raise UserError(f"--sysid must be in 1..255, got {sysid}")
+    if kind != "zenoh":
+        check_host_port(url)
     if kind == "zenoh":
         if sysid is None:
             raise UserError("--connect zenoh needs --sysid N: the bus carries a whole fleet")
@@ -64,6 +67,16 @@ def open_link(url: str = DEFAULT_URL, sysid: int | None = None, source_system: i
     except (OSError, ValueError) as exc:
         raise UserError(f"--connect {url!r}: {exc}") from None
     return conn
+
+
+def check_host_port(url: str) -> None:
+    """A UDP or TCP URL's ``HOST:PORT`` part: a port pymavlink can use (it raises deep in a send
+    on 99999); a listening URL (``udpin``, ``udp``, ``tcpin``) may take port 0."""
+    kind, _, rest = url.partition(":")
+    host, sep, port = rest.rpartition(":")
+    lowest = 0 if kind in ("udpin", "udp", "tcpin") else 1
+    if not sep or not port.isdigit() or not lowest <= int(port) <= 65535:
+        raise UserError(f"--connect {url!r}: expected {kind}:HOST:PORT with a port in {lowest}..65535")
 
 
 def setup_signing(conn, key: bytes, link_id: int = 0) -> None:
@@ -168,8 +181,8 @@ def add_connect_arguments(parser) -> None:
 
 
 def connect_from_args(args):
-    if not args.wait > 0:
-        raise UserError(f"--wait must be > 0 seconds, got {args.wait}")
+    if not (math.isfinite(args.wait) and args.wait > 0):
+        raise UserError(f"--wait must be a finite number of seconds > 0, got {args.wait}")
     key = None
     if getattr(args, "signing_key", None):
         from mavreact.signing import load_key

@@ -1,0 +1,40 @@
+"""Bad input a new user gives the CLI, found by probing it: each is answered in one line naming
+the option or file, with a non-zero exit, within seconds, and leaves nothing written. No
+vehicle is needed: every case is refused before a link opens, or talks to a port nobody holds."""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import pytest
+from conftest import REPO
+
+pytestmark = pytest.mark.integration
+NOBODY = "udpout:127.0.0.1:9"  # the discard port: nothing answers
+
+
+def _cli(*args, timeout=60, cwd=REPO):
+    return subprocess.run([sys.executable, "-m", "mavreact", *args], cwd=cwd, capture_output=True, text=True,
+                          timeout=timeout, stdin=subprocess.DEVNULL, env=dict(os.environ, PYTHONPATH=str(REPO)))
+
+
+def _one_line(r, code: int, *words: str) -> str:
+    assert r.returncode == code, (r.returncode, r.stdout[-2000:], r.stderr[-2000:])
+    assert "Traceback" not in r.stderr + r.stdout, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("mavreact "), r.stderr
+    assert all(w in lines[0] for w in words), lines[0]
+    return lines[0]
+
+
+def test_that_a_port_out_of_range_in_connect_is_refused_in_one_line():
+    for argv in (["arm", "--connect", "udpout:127.0.0.1:99999", "--wait", "1"],
+                 ["mission", "download", "--connect", "udpout:127.0.0.1:65536", "--wait", "1"],
+                 ["dashboard", "--connect", "udpout:127.0.0.1:99999", "--duration", "1"],
+                 ["arm", "--connect", "tcp:127.0.0.1:x", "--wait", "1"]):
+        _one_line(_cli(*argv), 2, "--connect", "HOST:PORT")
+
+
+def test_that_an_infinite_wait_is_refused_rather_than_waited():
+    _one_line(_cli("arm", "--connect", NOBODY, "--wait", "inf", timeout=30), 2, "--wait", "inf")
