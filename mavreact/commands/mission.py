@@ -182,15 +182,13 @@ def _upload_area(args, kind: int, items) -> int:
 
 
 def _plan_areas(path) -> list:
-    """(name, mission type, items) of a .plan's geofence and rally points ([] for other files):
+    """(name, mission type, items) of a plan's geofence and rally points ([] for a WPL file):
     uploaded even when empty, as QGroundControl does, so the plan replaces what the vehicle had."""
-    from pathlib import Path
-
-    from mavreact.mission.files import file_format
-    from mavreact.mission.files.plan_areas import read_plan_areas
-    if file_format(path) != "plan":
+    from mavreact.mission.files import read_plan_areas_of
+    areas = read_plan_areas_of(path)
+    if areas is None:
         return []
-    fence, rally = read_plan_areas(Path(path).read_text(encoding="utf-8-sig"), str(path))
+    fence, rally = areas
     return [("geofence", 1, fence), ("rally point", 2, rally)]
 
 

@@ -18,19 +18,20 @@ def mission_file_of(mission_path: Path, index: int) -> Path | None:
 
 def upload_areas(conn, mission_path: Path | None, out_path: Path) -> str:
     """Upload the plan's fence and rally items, check them by download, write ``out_path``;
-    a sentence saying what went up ("" for a file that is not a .plan). Raises RuntimeError."""
+    a sentence saying what went up ("" for a WPL file). Raises RuntimeError."""
     from mavreact.ground import mission_client
     from mavreact.mission.files import (
         atomic_write_text,
-        file_format,
         format_mission,
+        read_plan_areas_of,
         same_items,
     )
-    from mavreact.mission.files.plan_areas import read_plan_areas, with_areas
+    from mavreact.mission.files.plan_areas import with_areas
 
-    if mission_path is None or Path(mission_path).suffix.lower() != ".plan" or file_format(mission_path) != "plan":
+    areas = None if mission_path is None else read_plan_areas_of(mission_path)
+    if areas is None:
         return ""
-    fence, rally = read_plan_areas(Path(mission_path).read_text(encoding="utf-8-sig"), str(mission_path))
+    fence, rally = areas
     back = {}
     for kind, items, name in ((1, fence, "geofence"), (2, rally, "rally points")):
         up = mission_client.upload(conn, items, mission_type=kind)

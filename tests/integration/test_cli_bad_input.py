@@ -38,3 +38,16 @@ def test_that_a_port_out_of_range_in_connect_is_refused_in_one_line():
 
 def test_that_an_infinite_wait_is_refused_rather_than_waited():
     _one_line(_cli("arm", "--connect", NOBODY, "--wait", "inf", timeout=30), 2, "--wait", "inf")
+
+
+def test_that_a_file_is_read_by_its_content_for_the_mission_and_its_areas_alike(tmp_path):
+    wpl_as_plan = tmp_path / "wpl.plan"  # QGC WPL named .plan: read as WPL, it has no geofence
+    wpl_as_plan.write_text((REPO / "mission_files" / "demo.waypoints").read_text())
+    r = _cli("mission", "show", str(wpl_as_plan))
+    assert r.returncode == 0 and not r.stderr, r.stderr  # was: the table, then 'not valid JSON', exit 2
+    assert "8 items" in r.stdout
+    plan_as_wpl = tmp_path / "plan.waypoints"  # a plan named .waypoints: its geofence is not dropped
+    plan_as_wpl.write_text((REPO / "mission_files" / "fence_rally.plan").read_text())
+    r = _cli("mission", "show", str(plan_as_wpl))
+    assert r.returncode == 0, r.stderr
+    assert "exclusion circle of 8 m" in r.stdout and "rally points: 2" in r.stdout, r.stdout

@@ -23,7 +23,7 @@ from .problems import MissionFileError, Problem
 from .waypoints import format_waypoints, read_waypoints
 
 __all__ = ["MissionFile", "MissionFileError", "Problem", "load_mission", "read_mission_file", "save_mission",
-           "format_mission", "parse_mission", "same_items", "FORMATS"]
+           "format_mission", "parse_mission", "same_items", "FORMATS", "holds_plan", "read_plan_areas_of"]
 
 WAYPOINTS_EXTENSIONS = (".waypoints", ".txt", ".mission")
 PLAN_EXTENSIONS = (".plan",)
@@ -54,12 +54,33 @@ def parse_mission(text: str, fmt: str, source: str = "<text>") -> MissionFile:
     """Parse mission text of format ``"waypoints"`` or ``"plan"``; the text decides where the
     extension does not (a ``.mission`` or ``.txt`` file holding QGroundControl JSON is read as
     JSON, a ``.plan`` holding QGC WPL as WPL), as QGroundControl opens either by content."""
-    head = text.lstrip()[:16]
-    if head.startswith("{") or (fmt == "plan" and not head.startswith("QGC WPL")):
+    if holds_plan(text, fmt):
         items, home, speed, complex_items = read_plan_file(text, source)
         return MissionFile(items, home, speed, tuple(complex_items))
     items, home = read_waypoints(text, source)
     return MissionFile(items, home, None)
+
+
+def holds_plan(text: str, fmt: str) -> bool:
+    """Whether mission text of extension format ``fmt`` is read as a QGroundControl plan (JSON)
+    rather than QGC WPL: JSON text is, and a ``.plan`` unless it starts with the WPL header."""
+    head = text.lstrip()[:16]
+    return head.startswith("{") or (fmt == "plan" and not head.startswith("QGC WPL"))
+
+
+def read_plan_areas_of(path: str | os.PathLike) -> tuple[list[MissionItem], list[MissionItem]] | None:
+    """The geofence and rally items of a mission file read as a plan (``holds_plan``), None for
+    a WPL file whatever its extension: a ``.plan`` holding WPL has none, a ``.waypoints``
+    holding a plan keeps its own. Raises UserError / MissionFileError as ``read_mission_file``."""
+    from .plan_areas import read_plan_areas
+    fmt = file_format(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8-sig")
+    except OSError as exc:
+        raise UserError(f"{path}: cannot read the mission file: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        return None  # read_mission_file names the byte
+    return read_plan_areas(text, str(path)) if holds_plan(text, fmt) else None
 
 
 def read_mission_file(path: str | os.PathLike) -> MissionFile:
