@@ -123,9 +123,14 @@ def load_tlog(path: Path, sysid: int | None = None) -> TlogData:
         log = mavutil.mavlink_connection(str(path), dialect="common")
     except OSError as exc:
         raise UserError(f"{path}: cannot read: {exc.strerror}") from None
+    except Exception as exc:  # pymavlink indexes the whole file here and trips on garbage (AttributeError, ...)
+        raise UserError(f"{path}: not a MAVLink telemetry log ({type(exc).__name__} in pymavlink)") from None
     try:
         while True:
-            msg = log.recv_match()
+            try:
+                msg = log.recv_match()
+            except Exception as exc:  # as above, on a record it cannot parse
+                raise UserError(f"{path}: not a MAVLink telemetry log ({type(exc).__name__} in pymavlink)") from None
             if msg is None:
                 break
             mtype = msg.get_type()

@@ -4,6 +4,7 @@ vehicle is needed: every case is refused before a link opens, or talks to a port
 from __future__ import annotations
 
 import os
+import random
 import subprocess
 import sys
 
@@ -51,3 +52,11 @@ def test_that_a_file_is_read_by_its_content_for_the_mission_and_its_areas_alike(
     r = _cli("mission", "show", str(plan_as_wpl))
     assert r.returncode == 0, r.stderr
     assert "exclusion circle of 8 m" in r.stdout and "rally points: 2" in r.stdout, r.stdout
+
+
+def test_that_report_refuses_a_tlog_of_garbage_in_one_line(tmp_path):
+    flight = tmp_path / "flight"
+    flight.mkdir()
+    (flight / "flight.tlog").write_bytes(random.Random(5).randbytes(3000))  # pymavlink's indexer trips on it
+    _one_line(_cli("report", str(flight)), 2, "flight.tlog", "not a MAVLink telemetry log")
+    assert sorted(p.name for p in flight.iterdir()) == ["flight.tlog"]  # no summary, no figures
