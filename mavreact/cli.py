@@ -60,6 +60,17 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return 2
     configure_logging(args.command, args.log_verbose, args.log_quiet)
+    code = 1
+    try:
+        code = _run(args)
+    finally:
+        if code != 0:  # no empty --out directory left behind by a command that failed
+            from .out_dir import remove_unused_dirs
+            remove_unused_dirs()
+    return code
+
+
+def _run(args) -> int:
     try:
         return int(args.func(args) or 0)
     except UserError as exc:

@@ -151,6 +151,8 @@ def run(args) -> int:
         seed = int(args.seed)
     except ValueError:
         raise UserError(f"--seed must be an integer, got {args.seed!r}") from None
+    if seed < 0:
+        raise UserError(f"--seed must be >= 0, got {seed}")
     out = Path(args.out)
     from mavreact.compare.scenarios import scenario
     scenario(args.reference, noise, duration)  # a bad reference is refused before anything flies

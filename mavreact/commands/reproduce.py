@@ -50,6 +50,8 @@ def _one_line_error(parser):
 def _check_args(args) -> None:
     if args.case not in CASE_NAMES:
         raise UserError(f"unknown case {args.case!r}; choose one of {', '.join(CASE_NAMES)}")
+    if args.seed < 0:
+        raise UserError(f"--seed must be >= 0, got {args.seed}")
     if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
         raise UserError(f"--duration must be a finite number of seconds > 0, got {args.duration:g}")
     if args.noise_psd is not None and not (math.isfinite(args.noise_psd) and args.noise_psd >= 0):

@@ -60,3 +60,16 @@ def test_that_report_refuses_a_tlog_of_garbage_in_one_line(tmp_path):
     (flight / "flight.tlog").write_bytes(random.Random(5).randbytes(3000))  # pymavlink's indexer trips on it
     _one_line(_cli("report", str(flight)), 2, "flight.tlog", "not a MAVLink telemetry log")
     assert sorted(p.name for p in flight.iterdir()) == ["flight.tlog"]  # no summary, no figures
+
+
+def test_that_a_failed_run_leaves_no_empty_out_directory_and_names_the_option(tmp_path):
+    cases = {
+        "seed": (["reproduce", "case2", "--seed", "-1", "--no-figures"], "--seed must be >= 0"),
+        "rate": (["reproduce", "case1", "--actuators", "motors", "--control-rate", "333", "--duration", "1",
+                  "--no-figures"], "333 Hz"),  # refused by the simulation, after --out was checked
+        "compare": (["compare", "case2", "--seed", "-1", "--duration", "1", "--no-figures"], "--seed must be >= 0"),
+    }
+    for name, (argv, words) in cases.items():
+        out = tmp_path / name / "deeper"
+        _one_line(_cli(*argv, "--out", str(out)), 2, words)
+        assert not (tmp_path / name).exists(), name  # was: an empty directory (and its parents) left behind
