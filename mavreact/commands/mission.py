@@ -48,6 +48,9 @@ def register(sub) -> None:
     cur.set_defaults(func=run_set_current)
 
 
+SPEED_OPTIONS = {"cruise_m_s": "--cruise-speed", "climb_m_s": "--climb-speed", "descend_m_s": "--descend-speed"}
+
+
 def _limits(args, file_speed):
     from mavreact.errors import UserError
     from mavreact.mission.summary import FlightLimits
@@ -55,7 +58,10 @@ def _limits(args, file_speed):
     try:
         return FlightLimits(cruise, args.climb_speed, args.descend_speed)
     except ValueError as exc:
-        raise UserError(str(exc)) from None
+        message = str(exc)
+        for field, option in SPEED_OPTIONS.items():  # the option the user gave, not the field's name
+            message = message.replace(field, option)
+        raise UserError(message) from None
 
 
 def run_show(args) -> int:

@@ -73,3 +73,14 @@ def test_that_a_failed_run_leaves_no_empty_out_directory_and_names_the_option(tm
         out = tmp_path / name / "deeper"
         _one_line(_cli(*argv, "--out", str(out)), 2, words)
         assert not (tmp_path / name).exists(), name  # was: an empty directory (and its parents) left behind
+
+
+def test_that_mission_show_names_the_speed_option_it_refuses_and_ignores_an_infinite_plan_speed(tmp_path):
+    demo = str(REPO / "mission_files" / "demo.waypoints")
+    for option in ("--cruise-speed", "--climb-speed", "--descend-speed"):
+        _one_line(_cli("mission", "show", demo, option, "0"), 2, option)  # was: cruise_m_s, climb_m_s, ...
+    plan = tmp_path / "fast.plan"
+    plan.write_text((REPO / "mission_files" / "square.plan").read_text().replace('"hoverSpeed": 5.0',
+                                                                                   '"hoverSpeed": 1e999'))
+    r = _cli("mission", "show", str(plan))
+    assert r.returncode == 0 and "at 5 m/s cruise" in " ".join(r.stdout.split()), r.stderr  # was: ... got inf

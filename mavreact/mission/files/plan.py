@@ -71,7 +71,8 @@ def read_plan_file(text: str, source: str):
         problems.raise_if_any()
     home = _read_home(mission.get("plannedHomePosition"), problems)
     speed = mission.get("hoverSpeed")
-    speed = float(speed) if isinstance(speed, (int, float)) and not isinstance(speed, bool) and speed > 0 else None
+    usable = isinstance(speed, (int, float)) and not isinstance(speed, bool) and math.isfinite(speed) and speed > 0
+    speed = float(speed) if usable else None  # as QGroundControl, a speed it cannot use is no speed
     items, complex_items = _read_items(mission["items"], "mission.items", problems)
     return items, home, speed, complex_items
 
