@@ -33,6 +33,7 @@ def register(sub) -> None:
     down = msub.add_parser("download", help="download the vehicle's mission, geofence and rally points to OUT "
                                             "(.plan keeps all three, .waypoints the mission only) or print them")
     down.add_argument("out", nargs="?", metavar="OUT")
+    down.add_argument("--force", action="store_true", help="overwrite OUT if it exists")
     add_connect_arguments(down)
     down.set_defaults(func=run_download)
 
@@ -204,8 +205,8 @@ def run_download(args) -> int:
     from mavreact.mission.files import file_format, save_mission
     from mavreact.mission.summary import render_summary, summarize
 
-    if args.out:
-        file_format(args.out)  # a bad extension is refused before anything is fetched
+    if args.out:  # a bad OUT is refused before anything is fetched
+        _check_download_out(args.out, args.force)
     conn = connect_from_args(args)
     try:
         with _Bar("downloading", 0) as bar:
@@ -235,6 +236,20 @@ def run_download(args) -> int:
         _console().print(render_summary(summarize(outcome.items, home), f"mission of vehicle {conn.target_system}"))
         print(_areas_summary(fence.items, rally.items))
     return 0
+
+
+def _check_download_out(out: str, force: bool) -> None:
+    """``mission download``'s OUT: a mission file name, not a directory, and not one that
+    exists unless ``force`` (as ``log download``)."""
+    from pathlib import Path
+
+    from mavreact.errors import UserError
+    from mavreact.mission.files import file_format
+    if Path(out).is_dir():
+        raise UserError(f"mission download: {out} is a directory; give a file name ending in .plan or .waypoints")
+    file_format(out)
+    if Path(out).exists() and not force:
+        raise UserError(f"mission download: {out} exists (--force to overwrite)")
 
 
 def _download_area(conn, kind: int, name: str):

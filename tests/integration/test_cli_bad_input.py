@@ -84,3 +84,12 @@ def test_that_mission_show_names_the_speed_option_it_refuses_and_ignores_an_infi
                                                                                    '"hoverSpeed": 1e999'))
     r = _cli("mission", "show", str(plan))
     assert r.returncode == 0 and "at 5 m/s cruise" in " ".join(r.stdout.split()), r.stderr  # was: ... got inf
+
+
+def test_that_mission_download_keeps_an_existing_file_and_refuses_a_directory(tmp_path):
+    kept = tmp_path / "mine.plan"
+    kept.write_text("my plan\n")
+    _one_line(_cli("mission", "download", str(kept), "--connect", NOBODY, "--wait", "1"), 2, str(kept), "--force")
+    assert kept.read_text() == "my plan\n"  # was: overwritten by whatever the vehicle had
+    _one_line(_cli("mission", "download", str(tmp_path), "--connect", NOBODY, "--wait", "1"), 2, str(tmp_path),
+              "is a directory")  # was: unknown mission file extension '(none)'
