@@ -20,6 +20,13 @@ LIFT_M = 0.5
 MOTOR_RELEASE = 0.05
 
 
+def refusal(values) -> str | None:
+    """Why the fixture refuses these numbers of a command (None: it takes them)."""
+    if any(not math.isfinite(v) for v in values):
+        return "values must be finite"
+    return None
+
+
 class Rig:
     def __init__(self) -> None:
         self.active = False
@@ -37,8 +44,9 @@ class Rig:
             values = [float(a) for a in args]
         except ValueError:
             return f"error: {text.strip()!r}: numbers expected after {verb}"
-        if any(not math.isfinite(v) for v in values):
-            return "error: values must be finite"
+        why = refusal(values)
+        if why:
+            return f"error: {why}"
         if verb == "hold" and len(values) == 3:
             if not self.active:
                 self.pos = (x[0], x[1], min(x[2], 0.0) - LIFT_M)

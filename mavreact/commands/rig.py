@@ -3,6 +3,8 @@ a side, turn it about a body axis, let it go; what a user's hands do during PX4'
 and magnetometer calibrations."""
 from __future__ import annotations
 
+import argparse
+
 from mavreact.contract import SIM_HOST, SIM_PORT_BASE, sim_port
 
 
@@ -11,25 +13,32 @@ def register(sub) -> None:
                        description="Commands to the simulator's calibration fixture (the vehicle must be "
                                    "disarmed; the fixture lets go when the motors spin up). Sides are PX4's "
                                    "calibration sides: down (level), up, left, right, front (nose down), back.")
-    p.add_argument("--instance", type=int, default=0, help=f"the simulator's instance (UDP {SIM_HOST}:{SIM_PORT_BASE}+I)")
-    p.add_argument("--sim", metavar="HOST:PORT", help="the simulator's address instead of the instance's")
+    _add_target_arguments(p, 0, None)
     rsub = p.add_subparsers(dest="rig_command", metavar="ACTION", required=True)
     hold = rsub.add_parser("hold", help="hold the vehicle still on SIDE, or at ROLL,PITCH,YAW degrees")
     hold.add_argument("where", metavar="SIDE|ROLL,PITCH,YAW")
-    hold.set_defaults(func=run)
     turn = rsub.add_parser("turn", help="turn the vehicle about a body axis (a magnetometer calibration's motion)")
     turn.add_argument("axis", choices=("x", "y", "z"), help="body axis (FRD)")
     turn.add_argument("rate", type=float, metavar="DEG_S", help="turn rate, degrees per second")
-    turn.set_defaults(func=run)
+    actions = [hold, turn]
     for name, text in (("release", "let the vehicle go (it drops back on the ground)"),
                        ("status", "print what the fixture does")):
-        a = rsub.add_parser(name, help=text)
+        actions.append(rsub.add_parser(name, help=text))
+    for a in actions:  # --instance / --sim after the action too (mavreact rig hold left --instance 3)
+        _add_target_arguments(a, argparse.SUPPRESS, argparse.SUPPRESS)
         a.set_defaults(func=run)
+
+
+def _add_target_arguments(parser, instance_default, sim_default) -> None:
+    parser.add_argument("--instance", type=int, default=instance_default,
+                        help=f"the simulator's instance (UDP {SIM_HOST}:{SIM_PORT_BASE}+I)")
+    parser.add_argument("--sim", metavar="HOST:PORT", default=sim_default,
+                        help="the simulator's address instead of the instance's")
 
 
 def command_text(args) -> str:
     from mavreact.errors import UserError
-    from sitl.rig import SIDE_ATTITUDE_DEG
+    from sitl.rig import SIDE_ATTITUDE_DEG, refusal
     if args.rig_command == "hold":
         if args.where in SIDE_ATTITUDE_DEG:
             r, p, y = SIDE_ATTITUDE_DEG[args.where]
@@ -39,10 +48,16 @@ def command_text(args) -> str:
             except ValueError:
                 raise UserError(f"rig hold: {args.where!r} is neither a side ({', '.join(SIDE_ATTITUDE_DEG)}) "
                                 "nor ROLL,PITCH,YAW degrees") from None
+        why = refusal((r, p, y))
+        if why:
+            raise UserError(f"rig hold {args.where}: {why}")
         return f"hold {r:g} {p:g} {y:g}"
     if args.rig_command == "turn":
         rates = [0.0, 0.0, 0.0]
         rates["xyz".index(args.axis)] = args.rate
+        why = refusal(rates)
+        if why:
+            raise UserError(f"rig turn {args.axis} {args.rate:g}: {why}")
         return "turn " + " ".join(f"{v:g}" for v in rates)
     return args.rig_command
 
@@ -66,5 +81,8 @@ def run(args) -> int:
     except (OSError, TimeoutError) as exc:
         raise OperationFailed(f"no answer from the simulator's fixture at udp {host}:{port} ({exc}); is "
                               "'mavreact sitl' running with a controller connected?") from None
+    if not reply.startswith("ok"):
+        raise OperationFailed(f"the simulator's fixture at udp {host}:{port} refused {text!r}: "
+                              f"{reply.removeprefix('error: ')}")
     print(reply)
-    return 0 if reply.startswith("ok") else 1
+    return 0

@@ -5,8 +5,10 @@ from __future__ import annotations
 
 import os
 import random
+import socket
 import subprocess
 import sys
+import threading
 
 import pytest
 from conftest import REPO
@@ -93,3 +95,25 @@ def test_that_mission_download_keeps_an_existing_file_and_refuses_a_directory(tm
     assert kept.read_text() == "my plan\n"  # was: overwritten by whatever the vehicle had
     _one_line(_cli("mission", "download", str(tmp_path), "--connect", NOBODY, "--wait", "1"), 2, str(tmp_path),
               "is a directory")  # was: unknown mission file extension '(none)'
+
+
+def test_that_rig_takes_its_options_after_the_action_and_refuses_in_one_line(tmp_path):
+    for argv in (["rig", "hold", "nan,0,0", "--instance", "60"], ["rig", "turn", "z", "inf"]):
+        _one_line(_cli(*argv), 2, "values must be finite")  # was: sent, the simulator's reply on stdout, exit 1
+    sim = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)  # a simulator whose fixture refuses everything
+    sim.bind(("127.0.0.1", 0))
+    sim.settimeout(30)
+
+    def refuse():
+        try:
+            text, peer = sim.recvfrom(512)
+            sim.sendto(b"error: not now", peer)
+        except OSError:
+            pass
+    answering = threading.Thread(target=refuse, daemon=True)
+    answering.start()
+    try:  # --sim after the action: was 'mavreact: error: unrecognized arguments'
+        _one_line(_cli("rig", "release", "--sim", f"127.0.0.1:{sim.getsockname()[1]}"), 1, "refused", "not now")
+    finally:
+        answering.join(5)
+        sim.close()
