@@ -111,6 +111,8 @@ def load_airframe(path: str | Path | None = None) -> Airframe:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise AirframeError(f"{path}: cannot read airframe file ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        raise AirframeError(f"{path}: byte {exc.start}: not UTF-8 text: is this an airframe TOML file?") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

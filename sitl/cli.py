@@ -83,6 +83,8 @@ def config_from_args(args: argparse.Namespace):
         truth = Path(args.truth_csv) if args.truth_csv else None
         if truth is not None and not truth.parent.is_dir():
             raise ValueError(f"--truth-csv: directory {str(truth.parent)!r} does not exist")
+        if truth is not None and truth.is_dir():
+            raise ValueError(f"--truth-csv: {str(truth)!r} is a directory; give a file name")
         return SitlConfig(
             instance=args.instance,
             airframe=airframe,

@@ -104,12 +104,15 @@ def _link_spec(text: str, what: str, default_peer):
     return bind, dest
 
 
-def _unwritable_dir(path: str) -> str | None:
-    """The directory ``path`` would be written in, when it is not a writable directory."""
+def _unwritable(path: str) -> str | None:
+    """Why a file cannot be written at ``path`` (None: it can): a directory in its place, or a
+    directory to write it in that is not a writable one."""
     import os
     from pathlib import Path
+    if Path(path).is_dir():
+        return "is a directory; give a file name"
     where = Path(path).resolve().parent
-    return None if where.is_dir() and os.access(where, os.W_OK) else str(where)
+    return None if where.is_dir() and os.access(where, os.W_OK) else f"{where} is not a writable directory"
 
 
 def build_vehicle(args):
@@ -142,10 +145,9 @@ def build_vehicle(args):
         from mavreact.signing import load_key
         key = load_key(args.signing_key)
     if args.params:
-        where = _unwritable_dir(args.params)
-        if where:
-            raise UserError(f"--params {args.params}: cannot save parameter changes there "
-                            f"({where} is not a writable directory)")
+        why = _unwritable(args.params)
+        if why:
+            raise UserError(f"--params {args.params}: cannot save parameter changes there ({why})")
     storage = None
     if getattr(args, "storage", None):
         from mavreact.vehicle.storage import VehicleStorage
@@ -164,19 +166,19 @@ def build_vehicle(args):
         params.values["EKF2_EN"] = 1.0 if estimator == "ekf" else 0.0
     estimator_csv = getattr(args, "estimator_csv", None)
     if estimator_csv:
-        where = _unwritable_dir(estimator_csv)
-        if where:
-            raise UserError(f"--estimator-csv {estimator_csv}: {where} is not a writable directory")
+        why = _unwritable(estimator_csv)
+        if why:
+            raise UserError(f"--estimator-csv {estimator_csv}: {why}")
     from mavreact.controller_option import controller_name
     chosen = controller_name(args)
     if chosen is not None:
         params.set("RCT_CTRL", chosen.code)  # as a parameter: QGC and MAVProxy see it, and can change it
     law_csv = getattr(args, "law_csv", None)
     for option, path in (("--law-csv", law_csv), ("--captures-csv", getattr(args, "captures_csv", None)),
-                         ("--events-csv", getattr(args, "events_csv", None))):
-        where = _unwritable_dir(path) if path else None
-        if where:
-            raise UserError(f"{option} {path}: {where} is not a writable directory")
+                         ("--events-csv", getattr(args, "events_csv", None)), ("--timing", getattr(args, "timing", None))):
+        why = _unwritable(path) if path else None
+        if why:
+            raise UserError(f"{option} {path}: {why}")
     log_dir = getattr(args, "log_dir", None)
     if log_dir is None and getattr(args, "storage", None):
         log_dir = os.path.join(args.storage, "log")  # beside the vehicle's persistent storage

@@ -64,9 +64,11 @@ def airframe_defaults(path, specs: dict) -> dict:
 
     from mavreact.errors import UserError
     try:
-        data = tomllib.loads(Path(path).read_text())
+        data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
     except OSError as exc:
         raise UserError(f"--airframe {path}: cannot read it ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        raise UserError(f"--airframe {path}: byte {exc.start}: not UTF-8 text: is this an airframe TOML file?") from None
     except tomllib.TOMLDecodeError as exc:
         raise UserError(f"--airframe {path}: not valid TOML ({exc})") from None
     table = data.get("battery", {})

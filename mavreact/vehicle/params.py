@@ -323,6 +323,8 @@ def load_file(path: Path, specs: dict[str, ParamSpec]) -> dict[str, float]:
         text = Path(path).read_text()
     except OSError as exc:
         raise UserError(f"cannot read parameter file {path}: {exc.strerror}") from None
+    except UnicodeDecodeError as exc:
+        raise UserError(f"{path}: byte {exc.start}: not text: is this a parameter file?") from None
     values: dict[str, float] = {}
     for lineno, raw in enumerate(text.splitlines(), 1):
         line = raw.split("#", 1)[0].strip()

@@ -117,3 +117,26 @@ def test_that_rig_takes_its_options_after_the_action_and_refuses_in_one_line(tmp
     finally:
         answering.join(5)
         sim.close()
+
+
+def test_that_sitl_and_controller_refuse_a_directory_or_binary_garbage_for_a_file_before_they_start(tmp_path):
+    i = "69"  # refused before any port is bound
+    garbage = tmp_path / "garbage.toml"
+    garbage.write_bytes(random.Random(1).randbytes(2000))
+    a_dir = tmp_path / "a-dir"
+    a_dir.mkdir()
+    ctl = ["controller", "--instance", i, "--api", "none", "--gcs", "127.0.0.1:0"]
+    cases = [  # each was a traceback at exit (a .part file left beside) or codec's message naming nothing
+        (["sitl", "--instance", i, "--truth-csv", str(a_dir)], "--truth-csv", "is a directory"),
+        (["sitl", "--instance", i, "--airframe", str(garbage)], "--airframe", "not UTF-8 text"),
+        ([*ctl, "--law-csv", str(a_dir)], "--law-csv", "is a directory"),
+        ([*ctl, "--captures-csv", str(a_dir)], "--captures-csv", "is a directory"),
+        ([*ctl, "--events-csv", str(a_dir)], "--events-csv", "is a directory"),
+        ([*ctl, "--timing", str(a_dir)], "--timing", "is a directory"),
+        ([*ctl, "--airframe", str(garbage)], "--airframe", "not UTF-8 text"),
+        ([*ctl, "--params", str(garbage)], str(garbage), "not text"),
+    ]
+    for argv, *words in cases:
+        _one_line(_cli(*argv, timeout=30), 2, *words)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a-dir", "garbage.toml"]  # no .part left
+    assert not list(a_dir.iterdir())
