@@ -74,6 +74,8 @@ class SitlConfig:
     def __post_init__(self) -> None:
         if not 0 <= self.instance <= MAX_INSTANCE:
             raise ValueError(f"--instance: must be in 0..{MAX_INSTANCE}, got {self.instance}")
+        if self.seed < 0:  # numpy's default_rng takes no negative seed (and says so when a controller connects)
+            raise ValueError(f"--seed: must be >= 0, got {self.seed}")
         for name, hz in (("--rate", self.rate_hz), ("--physics-rate", self.physics_rate_hz)):
             if not (math.isfinite(hz) and hz > 0):
                 raise ValueError(f"{name}: must be a positive number of Hz, got {hz}")

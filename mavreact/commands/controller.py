@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import os
 
 from mavreact.contract import (
@@ -88,8 +89,8 @@ def _floats(text: str, n: int, what: str) -> tuple:
         values = tuple(float(x) for x in text.split(","))
     except ValueError:
         raise UserError(f"{what}: expected {n} comma-separated numbers, got {text!r}") from None
-    if len(values) != n:
-        raise UserError(f"{what}: expected {n} comma-separated numbers, got {text!r}")
+    if len(values) != n or not all(math.isfinite(v) for v in values):
+        raise UserError(f"{what}: expected {n} comma-separated finite numbers, got {text!r}")
     return values
 
 
@@ -117,8 +118,6 @@ def _unwritable(path: str) -> str | None:
 
 def build_vehicle(args):
     """The Vehicle the arguments describe (sockets bound, nothing running yet)."""
-    import math
-
     from mavreact.vehicle.estimator import make_noise
     from mavreact.vehicle.links import UdpLink
     from mavreact.vehicle.params import ParamTable
@@ -140,6 +139,10 @@ def build_vehicle(args):
     fly = _floats(args.fly_setpoint, 3, "--fly-setpoint") if args.fly_setpoint else None
     if args.noise_psd < 0 or not math.isfinite(args.noise_psd):
         raise UserError(f"--noise-psd must be >= 0, got {args.noise_psd}")
+    if args.noise_seed < 0:
+        raise UserError(f"--noise-seed must be >= 0, got {args.noise_seed}")
+    if args.exit_after is not None and not (math.isfinite(args.exit_after) and args.exit_after > 0):
+        raise UserError(f"--exit-after must be a finite number of seconds > 0, got {args.exit_after}")
     key = None
     if getattr(args, "signing_key", None):
         from mavreact.signing import load_key

@@ -140,3 +140,17 @@ def test_that_sitl_and_controller_refuse_a_directory_or_binary_garbage_for_a_fil
         _one_line(_cli(*argv, timeout=30), 2, *words)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a-dir", "garbage.toml"]  # no .part left
     assert not list(a_dir.iterdir())
+
+
+def test_that_sitl_and_controller_refuse_bad_numbers_naming_the_option_before_they_start():
+    i = "69"  # refused before any port is bound
+    ctl = ["controller", "--instance", i, "--api", "none", "--gcs", "127.0.0.1:0"]
+    cases = [
+        (["sitl", "--instance", i, "--seed", "-1"], "--seed"),  # was: numpy's message once a controller connected
+        ([*ctl, "--noise-psd", "1e-6", "--noise-seed", "-1"], "--noise-seed"),  # was: numpy's, naming nothing
+        ([*ctl, "--exit-after", "nan"], "--exit-after"),  # was: taken, never reached
+        ([*ctl, "--exit-after", "-1"], "--exit-after"),
+        ([*ctl, "--fly-setpoint", "nan,0,0"], "--fly-setpoint"),  # was: taken
+    ]
+    for argv, option in cases:
+        _one_line(_cli(*argv, timeout=30), 2, option)
