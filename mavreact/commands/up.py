@@ -89,7 +89,23 @@ def plan(args) -> list[tuple[str, list[str], bool, int]]:
             raise UserError(f"--speed must be a number > 0 or 'max', got {args.speed!r}") from None
     if not 0 < args.gcs_port < 65536:
         raise UserError(f"--gcs-port must be a UDP port, got {args.gcs_port}")
+    from mavreact.fly.options import check_spacing
+    check_spacing(args.spacing)
     import os
+    if args.airframe:  # refused here, not by children restarted until the supervisor gives up
+        from mavreact.vehicle.battery import airframe_defaults
+        from mavreact.vehicle.params import SPECS
+        from sitl.airframe import load_airframe
+        try:
+            load_airframe(args.airframe)  # the simulator's reading of it
+        except ValueError as exc:
+            raise UserError(f"--airframe: {exc}") from None
+        airframe_defaults(args.airframe, {s.name: s for s in SPECS})  # the controller's ([battery])
+    from mavreact.out_dir import writable_dir
+    for option, directory in (("--log-dir", args.log_dir), ("--storage", getattr(args, "storage", None)),
+                              ("--flight-logs", getattr(args, "flight_logs", None))):
+        if directory:
+            writable_dir(directory, option)
     signing = []
     if getattr(args, "signing_key", None):
         from mavreact.signing import load_key

@@ -135,6 +135,12 @@ def parse_speed(text: str) -> str:
     return f"{value:g}"
 
 
+def check_spacing(spacing_m: float) -> None:
+    """``--spacing`` of ``fly`` and ``up``: the east distance between spawn points, m."""
+    if not (math.isfinite(spacing_m) and 0.5 <= spacing_m <= 1000):
+        raise UserError(f"--spacing must be metres in [0.5, 1000], got {spacing_m}")
+
+
 def default_out_dir(now: float | None = None) -> Path:
     return Path("flights") / time.strftime("%Y%m%d-%H%M%S", time.localtime(now))
 
@@ -184,8 +190,7 @@ def plan_from_args(args) -> FlyPlan:
         raise UserError(f"--vehicles must be in [1, {MAX_VEHICLES}], got {args.vehicles}")
     if args.instance < 0 or args.instance + args.vehicles > 10000:
         raise UserError(f"--instance {args.instance} with {args.vehicles} vehicle(s) is out of [0, 10000]")
-    if not (math.isfinite(args.spacing) and 0.5 <= args.spacing <= 1000):
-        raise UserError(f"--spacing must be metres in [0.5, 1000], got {args.spacing}")
+    check_spacing(args.spacing)
     on_terminal = _isatty(sys.stdout) and _isatty(sys.stdin)
     dashboard = not args.no_dashboard and on_terminal
     speed = parse_speed(args.speed if args.speed is not None else ("1" if dashboard else "max"))

@@ -154,3 +154,23 @@ def test_that_sitl_and_controller_refuse_bad_numbers_naming_the_option_before_th
     ]
     for argv, option in cases:
         _one_line(_cli(*argv, timeout=30), 2, option)
+
+
+def test_that_up_refuses_bad_options_before_starting_anything(tmp_path):
+    garbage = tmp_path / "garbage.toml"
+    garbage.write_bytes(random.Random(1).randbytes(2000))
+    blocker = tmp_path / "a-file"
+    blocker.write_text("in the way\n")
+    up = ["up", "--instance", "69", "--no-bus"]
+    cases = [  # each started the children, which failed until up gave up restarting them (exit 1, ~8 s)
+        ([*up, "--spacing", "nan"], "--spacing"),
+        ([*up, "--airframe", str(garbage)], "--airframe"),
+        ([*up, "--storage", str(blocker)], "--storage"),
+        ([*up, "--flight-logs", str(blocker / "logs")], "--flight-logs"),
+        ([*up, "--log-dir", str(blocker)], "--log-dir"),  # this one was a FileExistsError traceback
+    ]
+    for argv, option in cases:
+        r = _cli(*argv, timeout=60)
+        _one_line(r, 2, option)
+        assert "stopping" not in r.stdout, r.stdout  # nothing was started
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a-file", "garbage.toml"]
