@@ -92,9 +92,25 @@ def in_process_final_position(sim_seconds: float, rate_hz: float, wire: bool = F
     return _wire_state(x, geo, frame)[0] if wire else x[0:3]
 
 
+def check_args(args) -> None:
+    """Refuse what the two processes would refuse, before starting them: a simulator that exits on
+    a bad --rate leaves its controller waiting for it."""
+    import math
+
+    from mavreact.errors import UserError
+    from sitl.exchange import SitlConfig
+    if not (math.isfinite(args.sim_seconds) and args.sim_seconds > 0):
+        raise UserError(f"--sim-seconds must be a finite number > 0, got {args.sim_seconds:g}")
+    try:
+        SitlConfig(rate_hz=args.rate)  # the simulator's own checks of its exchange rate
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
+
+
 def run(args) -> dict:
     from mavreact.errors import OperationFailed
 
+    check_args(args)
     i = free_instances(1)
     py = [sys.executable, "-m", "mavreact"]
     with tempfile.TemporaryDirectory(prefix="mavreact-bench-") as tmp:

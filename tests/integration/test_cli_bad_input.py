@@ -174,3 +174,10 @@ def test_that_up_refuses_bad_options_before_starting_anything(tmp_path):
         _one_line(r, 2, option)
         assert "stopping" not in r.stdout, r.stdout  # nothing was started
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a-file", "garbage.toml"]
+
+
+def test_that_bench_lockstep_refuses_a_rate_the_simulator_refuses_instead_of_waiting():
+    for argv, words in ((["--rate", "300"], "whole number of microseconds"),  # was: no end (the sim exited,
+                        (["--rate", "0"], "--rate"),  # its controller waited 120 s + for it)
+                        (["--sim-seconds", "nan"], "--sim-seconds")):  # was: cannot convert float NaN to integer
+        _one_line(_cli("bench", "lockstep", "--json", *argv, timeout=30), 2, words)
