@@ -86,8 +86,8 @@ class LiveDashboard:
 
     def run(self, duration_s: float | None = None) -> int:
         """Until ``q``, Ctrl-C, SIGTERM or ``duration_s`` wall seconds; returns 0, or 1 when a
-        ``duration_s`` run with a sysid filter never heard its vehicle but heard others (a wrong
-        ``--sysid``: said in one line on stderr)."""
+        ``duration_s`` run never heard its vehicle (a wrong ``--sysid`` when it heard others, or
+        none at all: said in one line on stderr)."""
         self._old_sigterm = signal.signal(signal.SIGTERM, self._on_sigterm) if _main_thread() else None
         end = None if duration_s is None else self.clock() + duration_s
         try:
@@ -111,6 +111,11 @@ class LiveDashboard:
             print(f"mavreact dashboard: error: no heartbeat from sysid {', '.join(map(str, t.wanted))} "
                   f"within {duration_s:g} s (heard sysid {', '.join(map(str, sorted(t.ignored)))}); check --sysid",
                   file=sys.stderr)
+            return 1
+        if duration_s is not None and not t.sysids:
+            which = f" sysid {', '.join(map(str, t.wanted))}" if t.wanted else ""
+            print(f"mavreact dashboard: error: no vehicle{which} heard within {duration_s:g} s: is the vehicle "
+                  "running (mavreact up) and is --connect (or --zenoh) right?", file=sys.stderr)
             return 1
         return 0
 

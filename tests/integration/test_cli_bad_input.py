@@ -181,3 +181,8 @@ def test_that_bench_lockstep_refuses_a_rate_the_simulator_refuses_instead_of_wai
                         (["--rate", "0"], "--rate"),  # its controller waited 120 s + for it)
                         (["--sim-seconds", "nan"], "--sim-seconds")):  # was: cannot convert float NaN to integer
         _one_line(_cli("bench", "lockstep", "--json", *argv, timeout=30), 2, words)
+
+
+def test_that_a_dashboard_run_for_a_duration_that_hears_no_vehicle_fails():
+    r = _cli("dashboard", "--connect", NOBODY, "--duration", "1")
+    _one_line(r, 1, "no vehicle heard within 1 s")  # was: exit 0, as if it had watched one
