@@ -391,17 +391,10 @@ class TelemetryTracker:
 
     @staticmethod
     def _statustext(v: _Vehicle, msg: Any, wall_s: float) -> None:
-        text = msg.text if isinstance(msg.text, str) else msg.text.decode(errors="replace")
-        text = text.rstrip("\x00")
-        text_id = getattr(msg, "id", 0)
-        if text_id:  # a chunk of a long text (MAVLink 2): one line once its last chunk is in
-            parts = v.statustext_parts.setdefault(text_id, {})
-            parts[int(getattr(msg, "chunk_seq", 0))] = text
-            if len(text) == 50:
-                return
-            text = "".join(parts[k] for k in sorted(parts))
-            del v.statustext_parts[text_id]
-        v.statustext.append((int(msg.severity), text))
+        from mavreact.ground.statustext import reassemble
+        text = reassemble(v.statustext_parts, msg)  # a long text (MAVLink 2): one line once its last chunk is in
+        if text is not None:
+            v.statustext.append((int(msg.severity), text))
 
 
 def _push_err(v: _Vehicle, sim_s: float | None, err_m: float) -> None:

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from pymavlink.dialects.v20 import common as mavlink
 
 from mavreact.errors import UserError
+from mavreact.ground.statustext import reassemble
 from mavreact.mavlink_enums import MavResult, with_timeout
 from mavreact.vehicle.modes import MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, AutoSubMode, FlightMode, MainMode
 from sitl.geodesy import Home
@@ -23,6 +24,7 @@ from sitl.units import e7_to_deg, mm_to_m
 
 NAN = math.nan
 FORCE_MAGIC = 21196  # param2 of ARM_DISARM: arm/disarm whatever the checks say
+REASON_WAIT_S = 0.3  # how long a refused command waits for the STATUSTEXT saying why
 
 
 CommandResult = with_timeout("CommandResult", MavResult, "FAILED", __name__)
@@ -68,6 +70,7 @@ def send_command(conn, command: int, params: tuple = (0, 0, 0, 0, 0, 0, 0), *, r
     """Send ``command`` with up to 7 params to ``conn.target_system`` and read its ACK."""
     p = (tuple(params) + (0.0,) * 7)[:7]
     says: list[str] = []
+    parts: dict[int, dict[int, str]] = {}  # long STATUSTEXTs being reassembled
     confirmation = 0
     ts, tc = conn.target_system, conn.target_component
     conn.mav.command_long_send(ts, tc, command, confirmation, *p)
@@ -86,7 +89,9 @@ def send_command(conn, command: int, params: tuple = (0, 0, 0, 0, 0, 0, 0), *, r
         if msg.get_srcSystem() != ts:
             continue
         if msg.get_type() == "STATUSTEXT":
-            says.append(msg.text)
+            text = reassemble(parts, msg)
+            if text is not None:
+                says.append(text)
             continue
         if msg.command != command or getattr(msg, "target_system", 0) not in (0, conn.mav.srcSystem):
             continue
@@ -94,7 +99,20 @@ def send_command(conn, command: int, params: tuple = (0, 0, 0, 0, 0, 0, 0), *, r
         if result == CommandResult.IN_PROGRESS:
             deadline = time.monotonic() + in_progress_timeout_s
             continue
+        if result != CommandResult.ACCEPTED:
+            says += _reason_after_ack(conn, ts, parts)
         return CommandOutcome(command, result, says)
+
+
+def _reason_after_ack(conn, sysid: int, parts: dict, wait_s: float = REASON_WAIT_S) -> list[str]:
+    """The STATUSTEXT a vehicle sends right after refusing a command (PX4 and this vehicle say
+    why after the COMMAND_ACK): the first whole one within ``wait_s``, or none."""
+    end = time.monotonic() + wait_s
+    while (left := end - time.monotonic()) > 0:
+        msg = conn.recv_match(type="STATUSTEXT", blocking=True, timeout=left)
+        if msg is not None and msg.get_srcSystem() == sysid and (text := reassemble(parts, msg)) is not None:
+            return [text]
+    return []
 
 
 def arm(conn, force: bool = False) -> CommandOutcome:

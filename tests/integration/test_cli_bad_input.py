@@ -1,6 +1,7 @@
 """Bad input a new user gives the CLI, found by probing it: each is answered in one line naming
-the option or file, with a non-zero exit, within seconds, and leaves nothing written. No
-vehicle is needed: every case is refused before a link opens, or talks to a port nobody holds."""
+the option or file, with a non-zero exit, within seconds, and leaves nothing written. Only
+the last test starts a vehicle: every other case is refused before a link opens, or talks to a
+port nobody holds."""
 from __future__ import annotations
 
 import os
@@ -12,6 +13,7 @@ import threading
 
 import pytest
 from conftest import REPO
+from vehicle_helpers import start_pair
 
 pytestmark = pytest.mark.integration
 NOBODY = "udpout:127.0.0.1:9"  # the discard port: nothing answers
@@ -186,3 +188,12 @@ def test_that_bench_lockstep_refuses_a_rate_the_simulator_refuses_instead_of_wai
 def test_that_a_dashboard_run_for_a_duration_that_hears_no_vehicle_fails():
     r = _cli("dashboard", "--connect", NOBODY, "--duration", "1")
     _one_line(r, 1, "no vehicle heard within 1 s")  # was: exit 0, as if it had watched one
+
+
+def test_that_a_refused_command_says_the_vehicles_reason(processes, instance):
+    start_pair(processes, instance)
+    url = ("--connect", f"udpout:127.0.0.1:{18570 + instance}", "--wait", "20")
+    for argv, reason in ((["start"], "no mission uploaded"),  # was: the generic 'refused (not allowed ...)'
+                         (["fault", "inject", "gyro", "off"], "set SYS_FAILURE_EN to 1"),  # said after the ACK
+                         (["mode", "offboard"], "no set-point in the last COM_OF_LOSS_T")):  # 2 chunks, joined
+        _one_line(_cli(*argv, *url), 1, "DENIED", reason)
