@@ -86,8 +86,9 @@ def scenario(spec: str, noise_psd: float | None = None, duration_s: float | None
                                                         0.0, 0.0, 0.0))
         after = CIRCLE_STEADY_AFTER_S if case.duration_s > CIRCLE_STEADY_AFTER_S else 0.0
         return Scenario(spec, "circle", noise_psd or 0.0, after, case=case, radius_m=r, speed_m_s=v)
-    from mavreact.fly.options import resolve_mission
+    from mavreact.fly.options import read_flyable_mission, resolve_mission
     path = resolve_mission(spec)
     if not path.exists():
         raise UserError(f"reference {spec!r}: not case1, case2, circle:R,V or a mission file")
+    read_flyable_mission(path)  # every problem of the file, or no items, before anything flies
     return Scenario(spec, "mission", noise_psd or 0.0, mission_path=path)

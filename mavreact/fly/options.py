@@ -172,8 +172,6 @@ def taken_port(instance: int) -> str | None:
 
 def plan_from_args(args) -> FlyPlan:
     """Check the arguments (the mission file first: a broken file starts nothing)."""
-    from mavreact.mission.files import read_mission_file
-
     vehicle_missions = ()
     if getattr(args, "mission_per_vehicle", None):
         mission_path, vehicle_missions = per_vehicle_missions(args)
@@ -181,9 +179,7 @@ def plan_from_args(args) -> FlyPlan:
         args.vehicles = len(vehicle_missions)
     else:
         mission_path = resolve_mission(args.mission)
-        mission = read_mission_file(mission_path)  # MissionFileError (every problem) or UserError
-        if not mission.items:
-            raise UserError(f"{mission_path}: the mission has no items to fly")
+        mission = read_flyable_mission(mission_path)
         from mavreact.mission.count_limits import check_capacity
         check_capacity(len(mission.items), str(mission_path))
     if not 1 <= args.vehicles <= MAX_VEHICLES:
@@ -214,10 +210,18 @@ def plan_from_args(args) -> FlyPlan:
                    getattr(args, "sensors", "realistic"), getattr(args, "estimator", "ekf"))
 
 
+def read_flyable_mission(path: Path):
+    """The mission file at ``path`` (``MissionFile``) if it can be flown: MissionFileError (every
+    problem of the file) or UserError (unreadable, or no items)."""
+    from mavreact.mission.files import read_mission_file
+    mission = read_mission_file(path)
+    if not mission.items:
+        raise UserError(f"{path}: the mission has no items to fly")
+    return mission
+
+
 def per_vehicle_missions(args) -> tuple[Path, list]:
     """``--mission-per-vehicle DIR``: the mission files of DIR in name order, each checked."""
-    from mavreact.mission.files import read_mission_file
-
     if args.mission:
         raise UserError("give either a MISSION or --mission-per-vehicle DIR, not both")
     folder = Path(args.mission_per_vehicle)
@@ -230,10 +234,7 @@ def per_vehicle_missions(args) -> tuple[Path, list]:
         raise UserError(f"--mission-per-vehicle {folder} holds {len(files)} mission(s) for --vehicles {args.vehicles}")
     missions = []
     for f in files:
-        m = read_mission_file(f)  # MissionFileError (every problem of that file) or UserError
-        if not m.items:
-            raise UserError(f"{f}: the mission has no items to fly")
-        missions.append(m)
+        missions.append(read_flyable_mission(f))
     return folder, missions
 
 

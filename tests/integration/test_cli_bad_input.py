@@ -190,6 +190,15 @@ def test_that_a_dashboard_run_for_a_duration_that_hears_no_vehicle_fails():
     _one_line(r, 1, "no vehicle heard within 1 s")  # was: exit 0, as if it had watched one
 
 
+def test_that_compare_refuses_a_mission_without_items_as_fly_does(tmp_path):
+    empty = tmp_path / "empty.waypoints"
+    empty.write_text("QGC WPL 110\n")
+    for argv in (["compare", str(empty), "--no-figures", "--out", str(tmp_path / "c")],  # was: IndexError traceback
+                 ["fly", str(empty), "--no-bus", "--no-dashboard", "--out", str(tmp_path / "f")]):
+        _one_line(_cli(*argv), 2, str(empty), "no items to fly")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["empty.waypoints"]
+
+
 def test_that_a_refused_command_says_the_vehicles_reason(processes, instance):
     start_pair(processes, instance)
     url = ("--connect", f"udpout:127.0.0.1:{18570 + instance}", "--wait", "20")
