@@ -126,6 +126,9 @@ def fly_mission(scenario: Scenario, controller: str, actuators: str = "ideal", s
             rows_ok.append(not landing)
         x = sim.step(u, 1)
         w2 = max(w2, x[10] * x[10] + x[11] * x[11] + x[12] * x[12])
+    if not rows_t:  # the executor had no reference for the first step: nothing to compare
+        from mavreact.errors import UserError
+        raise UserError(f"{scenario.mission_path}: the mission gives no position to fly to (only DO_ items?)")
     return Trace(name.value, np.array(rows_t), np.array(rows_x, dtype=float), np.array(rows_c, dtype=float),
                  np.array(rows_pd, dtype=float), np.array(rows_ok, dtype=bool), math.sqrt(w2), math.sqrt(tau2), t)
 

@@ -196,7 +196,12 @@ def test_that_compare_refuses_a_mission_without_items_as_fly_does(tmp_path):
     for argv in (["compare", str(empty), "--no-figures", "--out", str(tmp_path / "c")],  # was: IndexError traceback
                  ["fly", str(empty), "--no-bus", "--no-dashboard", "--out", str(tmp_path / "f")]):
         _one_line(_cli(*argv), 2, str(empty), "no items to fly")
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["empty.waypoints"]
+    do_only = tmp_path / "do-only.waypoints"  # one DO_CHANGE_SPEED: nothing to fly to
+    do_only.write_text("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t47.397742\t8.545594\t488\t1\n"
+                       "1\t0\t3\t178\t1\t3\t-1\t0\t0\t0\t0\t1\n")
+    _one_line(_cli("compare", str(do_only), "--no-figures", "--out", str(tmp_path / "c")), 2, str(do_only),
+              "no position to fly to")  # was: the same IndexError
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["do-only.waypoints", "empty.waypoints"]
 
 
 def test_that_a_refused_command_says_the_vehicles_reason(processes, instance):
