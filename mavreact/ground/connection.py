@@ -61,9 +61,12 @@ def open_link(url: str = DEFAULT_URL, sysid: int | None = None, source_system: i
                                   source_component=source_component)
     os.environ.setdefault("MAVLINK20", "1")
     from pymavlink import mavutil
-    try:
+    try:  # a TCP connect is tried once: pymavlink's retries print 'Connection refused sleeping' on stdout
         conn = mavutil.mavlink_connection(url, source_system=source_system, source_component=source_component,
-                                          dialect="common")
+                                          dialect="common", retries=0)
+    except ConnectionRefusedError:
+        raise OperationFailed(f"--connect {url}: connection refused: is the vehicle running (mavreact up) "
+                              "and is --connect right?") from None
     except (OSError, ValueError) as exc:
         raise UserError(f"--connect {url!r}: {exc}") from None
     return conn

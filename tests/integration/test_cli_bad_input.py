@@ -41,6 +41,12 @@ def test_that_a_port_out_of_range_in_connect_is_refused_in_one_line():
         _one_line(_cli(*argv), 2, "--connect", "HOST:PORT")
 
 
+def test_that_a_refused_tcp_connect_is_one_line_within_the_wait():
+    r = _cli("arm", "--connect", "tcp:127.0.0.1:9", "--wait", "1")  # the discard port: nobody listens on TCP 9
+    _one_line(r, 1, "connection refused")
+    assert not r.stdout, r.stdout  # was: pymavlink's '[Errno 111] Connection refused sleeping', twice, 2 s
+
+
 def test_that_an_infinite_wait_is_refused_rather_than_waited():
     _one_line(_cli("arm", "--connect", NOBODY, "--wait", "inf", timeout=30), 2, "--wait", "inf")
 
