@@ -209,7 +209,8 @@ class Workers:
     """A pool of ``n`` worker processes (``n == 1``: run in this process). A context manager.
 
     Workers are forked where the platform allows it (no threads or sessions exist in the
-    analysis process), so they start in milliseconds and inherit the imported modules.
+    analysis process), so they start in milliseconds and inherit the imported modules. They
+    get SIGTERM when the process that started them dies (``processes.die_with_parent``).
     """
 
     def __init__(self, n: int = 1) -> None:
@@ -222,7 +223,8 @@ class Workers:
         if self.n > 1:
             methods = multiprocessing.get_all_start_methods()
             ctx = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
-            self._pool = ProcessPoolExecutor(max_workers=self.n, mp_context=ctx)
+            from mavreact.processes import die_with_parent  # a killed analysis leaves no worker running on
+            self._pool = ProcessPoolExecutor(max_workers=self.n, mp_context=ctx, initializer=die_with_parent)
         return self
 
     def __exit__(self, *exc) -> None:

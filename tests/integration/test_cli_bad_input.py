@@ -217,3 +217,35 @@ def test_that_a_refused_command_says_the_vehicles_reason(processes, instance):
                          (["fault", "inject", "gyro", "off"], "set SYS_FAILURE_EN to 1"),  # said after the ACK
                          (["mode", "offboard"], "no set-point in the last COM_OF_LOSS_T")):  # 2 chunks, joined
         _one_line(_cli(*argv, *url), 1, "DENIED", reason)
+
+
+def test_that_a_terminated_analysis_leaves_no_worker_running(tmp_path):
+    import signal
+    import time
+    p = subprocess.Popen([sys.executable, "-m", "mavreact", "analyze", "roa", "--samples", "2000", "--workers", "2",
+                          "--out", str(tmp_path / "roa")], cwd=REPO, env=dict(os.environ, PYTHONPATH=str(REPO)),
+                         stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    workers: list[str] = []
+    try:
+        deadline = time.monotonic() + 60
+        while len(workers) < 2 and time.monotonic() < deadline:
+            time.sleep(0.2)
+            workers = subprocess.run(["pgrep", "-P", str(p.pid)], capture_output=True, text=True).stdout.split()
+        assert len(workers) == 2, workers
+        p.send_signal(signal.SIGTERM)
+        p.wait(timeout=30)
+        deadline = time.monotonic() + 10
+        alive = workers
+        while alive and time.monotonic() < deadline:  # was: both simulating on, orphans of init, for minutes
+            time.sleep(0.2)
+            alive = [w for w in workers if os.path.exists(f"/proc/{w}")
+                     and "Z" not in open(f"/proc/{w}/stat").read().split(")")[-1].split()[0]]
+        assert not alive, alive
+    finally:
+        if p.poll() is None:
+            p.kill()
+        for w in workers:  # none, but on a regression: leave no orphan behind
+            try:
+                os.kill(int(w), signal.SIGKILL)
+            except ProcessLookupError:
+                pass
