@@ -64,6 +64,14 @@ def test_that_a_file_is_read_by_its_content_for_the_mission_and_its_areas_alike(
     assert "exclusion circle of 8 m" in r.stdout and "rally points: 2" in r.stdout, r.stdout
 
 
+def test_that_a_plan_nested_too_deeply_is_a_problem_of_the_file_not_a_traceback(tmp_path):
+    deep = tmp_path / "deep.plan"
+    deep.write_text("[" * 100_000 + "]" * 100_000)  # was: RecursionError from json
+    r = _cli("mission", "show", str(deep))
+    assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+    assert str(deep) in r.stderr and "nested too deeply" in r.stderr, r.stderr
+
+
 def test_that_report_refuses_a_tlog_of_garbage_in_one_line(tmp_path):
     flight = tmp_path / "flight"
     flight.mkdir()

@@ -89,6 +89,9 @@ def load_json(text: str, problems: Problems):
         else:
             problems.add(where, f"not valid JSON: {getattr(exc, 'msg', exc)}")
         problems.raise_if_any()
+    except RecursionError:
+        problems.add("file", "not valid JSON for a plan: arrays or objects nested too deeply")
+        problems.raise_if_any()
 
 
 def _check_plan_header(doc: dict, problems: Problems) -> None:

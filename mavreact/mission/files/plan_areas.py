@@ -159,12 +159,9 @@ def check_areas(doc: dict, problems: Problems) -> tuple[list[MissionItem], list[
 
 def read_plan_areas(text: str, source: str) -> tuple[list[MissionItem], list[MissionItem]]:
     """Fence and rally items of a ``.plan`` text (raises ``MissionFileError`` on problems)."""
+    from .plan import load_json
     problems = Problems(source)
-    try:
-        doc = json.loads(text)
-    except ValueError as exc:
-        problems.add("file", f"not valid JSON: {exc}")
-        problems.raise_if_any()
+    doc = load_json(text, problems)
     if not isinstance(doc, dict):
         return [], []
     fence, rally = check_areas(doc, problems)
