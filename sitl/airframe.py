@@ -117,4 +117,6 @@ def load_airframe(path: str | Path | None = None) -> Airframe:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise AirframeError(f"{path}: not valid TOML ({exc})") from None
+    except RecursionError:
+        raise AirframeError(f"{path}: not an airframe: arrays or tables nested too deeply") from None
     return airframe_from_dict(data, source=str(path))

@@ -71,6 +71,8 @@ def airframe_defaults(path, specs: dict) -> dict:
         raise UserError(f"--airframe {path}: byte {exc.start}: not UTF-8 text: is this an airframe TOML file?") from None
     except tomllib.TOMLDecodeError as exc:
         raise UserError(f"--airframe {path}: not valid TOML ({exc})") from None
+    except RecursionError:
+        raise UserError(f"--airframe {path}: not an airframe: arrays or tables nested too deeply") from None
     table = data.get("battery", {})
     if not isinstance(table, dict):
         raise UserError(f"--airframe {path}: 'battery' must be a table")

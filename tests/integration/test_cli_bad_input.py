@@ -141,6 +141,8 @@ def test_that_sitl_and_controller_refuse_a_directory_or_binary_garbage_for_a_fil
     garbage.write_bytes(random.Random(1).randbytes(2000))
     a_dir = tmp_path / "a-dir"
     a_dir.mkdir()
+    deep = tmp_path / "deep.toml"
+    deep.write_text("a = " + "[" * 100_000 + "]" * 100_000 + "\n")
     ctl = ["controller", "--instance", i, "--api", "none", "--gcs", "127.0.0.1:0"]
     cases = [  # each was a traceback at exit (a .part file left beside) or codec's message naming nothing
         (["sitl", "--instance", i, "--truth-csv", str(a_dir)], "--truth-csv", "is a directory"),
@@ -151,10 +153,12 @@ def test_that_sitl_and_controller_refuse_a_directory_or_binary_garbage_for_a_fil
         ([*ctl, "--timing", str(a_dir)], "--timing", "is a directory"),
         ([*ctl, "--airframe", str(garbage)], "--airframe", "not UTF-8 text"),
         ([*ctl, "--params", str(garbage)], str(garbage), "not text"),
+        (["sitl", "--instance", i, "--airframe", str(deep)], "--airframe", "nested too deeply"),  # RecursionError
+        ([*ctl, "--airframe", str(deep)], "--airframe", "nested too deeply"),
     ]
     for argv, *words in cases:
         _one_line(_cli(*argv, timeout=30), 2, *words)
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["a-dir", "garbage.toml"]  # no .part left
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a-dir", "deep.toml", "garbage.toml"]  # no .part left
     assert not list(a_dir.iterdir())
 
 
