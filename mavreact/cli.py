@@ -18,7 +18,21 @@ from .errors import UserError
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse with one-line errors: ``mavreact CMD: error: ... (see --help)``."""
+    """argparse with one-line errors: ``mavreact CMD: error: ... (see --help)``; an argument no
+    parser takes is named by the (sub)command that was given it, not by ``mavreact``."""
+
+    innermost = "mavreact"  # the prog of the last (sub)parser that parsed, the command's own
+
+    def parse_known_args(self, args=None, namespace=None):  # type: ignore[override]
+        _Parser.innermost = self.prog
+        return super().parse_known_args(args, namespace)
+
+    def parse_args(self, args=None, namespace=None):  # type: ignore[override]
+        parsed, extra = self.parse_known_args(args, namespace)
+        if extra:
+            prog = _Parser.innermost
+            self.exit(2, f"{prog}: error: unrecognized arguments: {' '.join(extra)} (see {prog} --help)\n")
+        return parsed
 
     def error(self, message: str):  # type: ignore[override]
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")

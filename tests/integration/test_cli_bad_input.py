@@ -47,6 +47,13 @@ def test_that_a_refused_tcp_connect_is_one_line_within_the_wait():
     assert not r.stdout, r.stdout  # was: pymavlink's '[Errno 111] Connection refused sleeping', twice, 2 s
 
 
+def test_that_an_unknown_argument_is_named_with_the_command_it_was_given_to():
+    for argv, prog in ((["arm", "--bogus"], "mavreact arm"), (["mission", "show", "x.plan", "-v"], "mavreact mission show"),
+                       (["rig", "hold", "left", "--bogus"], "mavreact rig hold")):
+        line = _one_line(_cli(*argv), 2, "unrecognized arguments")
+        assert line.startswith(f"{prog}: error:") and f"(see {prog} --help)" in line, line  # was: 'mavreact: error'
+
+
 def test_that_an_infinite_wait_is_refused_rather_than_waited():
     _one_line(_cli("arm", "--connect", NOBODY, "--wait", "inf", timeout=30), 2, "--wait", "inf")
 
