@@ -3,6 +3,7 @@ protocol (LOG_REQUEST_*, as QGroundControl's log download) or MAVLink FTP (``--f
 from __future__ import annotations
 
 import datetime as _dt
+import os
 import sys
 from pathlib import Path
 
@@ -71,6 +72,8 @@ def run_download(args) -> int:
         if wanted < 0:
             raise UserError(f"log download: ID must be >= 0, got {wanted}")
     out_arg = Path(args.out) if args.out else None
+    if out_arg is not None and args.out.endswith(("/", os.sep)) and not out_arg.is_dir():
+        raise UserError(f"log download: {args.out} is not a directory")  # a directory was meant, not a file 'sub'
     if out_arg is not None and not out_arg.is_dir() and not out_arg.parent.is_dir():
         raise UserError(f"log download: {out_arg.parent} is not a directory")
     from mavreact.out_dir import probe_writable

@@ -210,6 +210,13 @@ def test_that_bench_lockstep_refuses_a_rate_the_simulator_refuses_instead_of_wai
         _one_line(_cli("bench", "lockstep", "--json", *argv, timeout=30), 2, words)
 
 
+def test_that_log_download_to_a_missing_directory_with_a_slash_writes_no_file_of_that_name(tmp_path):
+    meant = f"{tmp_path}/logs/"
+    _one_line(_cli("log", "download", "latest", meant, "--connect", NOBODY, "--wait", "1"), 2, meant,
+              "is not a directory")  # was: the log written as a file named 'logs'
+    assert not list(tmp_path.iterdir())
+
+
 def test_that_a_dashboard_run_for_a_duration_that_hears_no_vehicle_fails():
     r = _cli("dashboard", "--connect", NOBODY, "--duration", "1")
     _one_line(r, 1, "no vehicle heard within 1 s")  # was: exit 0, as if it had watched one
