@@ -34,6 +34,7 @@ from .snapshot import (
 
 RATE_WINDOW_S = 2.0  # message rates are counted over this many wall seconds
 RTF_WINDOW_S = 3.0  # real-time factor: sim seconds over wall seconds across this window
+COPY_WINDOW = 128  # frames remembered to drop their copies (one vehicle heard on two links); < 256, a sequence number's cycle
 STATUSTEXT_KEPT = 5
 PARAM_RETRY_S = 2.0
 PARAMS_WANTED = ("RCT_ALPHA", "RCT_KW")
@@ -90,6 +91,8 @@ class _Vehicle:
         self.lost = 0
         self.signed = 0
         self.last_seq: dict[int, int] = {}
+        self.recent: collections.deque = collections.deque()  # the last frames' bytes, to drop their copies
+        self.recent_set: set[bytes] = set()
         self.arrivals: dict[str, collections.deque] = {}
         self.first_wall: float | None = None
         self.last_wall: float | None = None
@@ -141,7 +144,8 @@ class TelemetryTracker:
         v = self._vehicles.get(sysid)
         if v is None:
             v = self._vehicles[sysid] = _Vehicle(sysid)
-        self._count(v, msg, mtype, wall_s)
+        if not self._count(v, msg, mtype, wall_s):
+            return  # a copy of a frame already taken (the vehicle heard on two links)
         handler = self._handlers.get(mtype)
         if handler is not None:
             handler(v, msg, wall_s)
@@ -270,13 +274,35 @@ class TelemetryTracker:
 
     # ---- per-message handlers ----------------------------------------------------------
     @staticmethod
-    def _count(v: _Vehicle, msg: Any, mtype: str, wall_s: float) -> None:
+    def _count(v: _Vehicle, msg: Any, mtype: str, wall_s: float) -> bool:
+        """Count one frame; False for a copy of one of the last ``COPY_WINDOW`` frames (the same
+        bytes: the vehicle heard on two links), neither counted nor lost. A frame behind the last
+        one (late, reordered) is taken but counts no loss."""
         if v.last_wall is not None and wall_s - v.last_wall > LINK_LOST_S:
             # the vehicle comes back after an outage (perhaps restarted): start the sequence,
             # rate and clock bookkeeping afresh so the outage is not counted as lost frames
             v.last_seq.clear()
+            v.recent.clear()
+            v.recent_set.clear()
             v.rtf_samples.clear()
             v.first_wall = None
+        header = msg.get_header()
+        if header is not None:
+            comp, seq = msg.get_srcComponent(), msg.get_seq()
+            buf = msg.get_msgbuf()
+            frame = bytes(buf) if buf is not None else None  # a copy is the same bytes (its sequence number included)
+            if frame is not None:
+                if frame in v.recent_set:
+                    return False
+                v.recent.append(frame)
+                v.recent_set.add(frame)
+                if len(v.recent) > COPY_WINDOW:
+                    v.recent_set.discard(v.recent.popleft())
+            last = v.last_seq.get(comp)
+            gap = None if last is None else (seq - last) % 256
+            if gap is None or 0 < gap <= 128:  # ahead: the frames skipped are lost
+                v.lost += gap - 1 if gap else 0
+                v.last_seq[comp] = seq
         v.last_wall = wall_s
         v.frames += 1
         if v.first_wall is None:
@@ -285,17 +311,9 @@ class TelemetryTracker:
         if times is None:
             times = v.arrivals[mtype] = collections.deque()
         times.append(wall_s)
-        header = msg.get_header()
-        if header is None:
-            return
-        if header.incompat_flags & MAVLINK_IFLAG_SIGNED:
+        if header is not None and header.incompat_flags & MAVLINK_IFLAG_SIGNED:
             v.signed += 1
-        comp = msg.get_srcComponent()
-        last = v.last_seq.get(comp)
-        seq = msg.get_seq()
-        if last is not None:
-            v.lost += (seq - last - 1) % 256
-        v.last_seq[comp] = seq
+        return True
 
     @staticmethod
     def _sys_status(v: _Vehicle, msg: Any, wall_s: float) -> None:
