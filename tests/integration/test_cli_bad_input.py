@@ -150,7 +150,7 @@ def test_that_sitl_and_controller_refuse_a_directory_or_binary_garbage_for_a_fil
     a_dir.mkdir()
     deep = tmp_path / "deep.toml"
     deep.write_text("a = " + "[" * 100_000 + "]" * 100_000 + "\n")
-    ctl = ["controller", "--instance", i, "--api", "none", "--gcs", "127.0.0.1:0"]
+    ctl = ["controller", "--instance", i, "--api", "none", "--gcs", "127.0.0.1:18639"]
     cases = [  # each was a traceback at exit (a .part file left beside) or codec's message naming nothing
         (["sitl", "--instance", i, "--truth-csv", str(a_dir)], "--truth-csv", "is a directory"),
         (["sitl", "--instance", i, "--airframe", str(garbage)], "--airframe", "not UTF-8 text"),
@@ -171,7 +171,7 @@ def test_that_sitl_and_controller_refuse_a_directory_or_binary_garbage_for_a_fil
 
 def test_that_sitl_and_controller_refuse_bad_numbers_naming_the_option_before_they_start():
     i = "69"  # refused before any port is bound
-    ctl = ["controller", "--instance", i, "--api", "none", "--gcs", "127.0.0.1:0"]
+    ctl = ["controller", "--instance", i, "--api", "none", "--gcs", "127.0.0.1:18639"]
     cases = [
         (["sitl", "--instance", i, "--seed", "-1"], "--seed"),  # was: numpy's message once a controller connected
         ([*ctl, "--noise-psd", "1e-6", "--noise-seed", "-1"], "--noise-seed"),  # was: numpy's, naming nothing
