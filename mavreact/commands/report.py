@@ -24,7 +24,7 @@ def run(args) -> int:
     if args.sysid is not None and not 1 <= args.sysid <= 254:
         raise UserError(f"--sysid must be in 1..254, got {args.sysid}")
     try:
-        summary = write_report(args.dir, args.out, args.sysid)
+        summary = write_report(args.dir, args.out, args.sysid, sysid_required=args.sysid is not None)
     except OSError as exc:
         raise UserError(f"{exc.filename or args.out or args.dir}: cannot write the report: {exc.strerror}") from None
     if args.json:

@@ -112,13 +112,15 @@ def load_columns(path: Path, columns, optional=()) -> dict[str, np.ndarray]:
     return {name: table[:, header.index(name)] for name in names}
 
 
-def load_tlog(path: Path, sysid: int | None = None) -> TlogData:
-    """The vehicle's messages in a ``.tlog`` (the first vehicle's, or ``sysid``'s)."""
+def load_tlog(path: Path, sysid: int | None = None, required: bool = False) -> TlogData:
+    """The vehicle's messages in a ``.tlog`` (the first vehicle's, or ``sysid``'s); ``required``:
+    a UserError naming the sysids heard when ``sysid`` sent nothing (a user's wrong --sysid)."""
     from pymavlink import mavutil
 
     data = TlogData(sysid=sysid)
     named: dict[str, list] = {n: [] for n in _NAMED_SERIES}
     motors, att, pos, tgt = [], [], [], []
+    matched, others = False, set()
     try:
         log = mavutil.mavlink_connection(str(path), dialect="common")
     except OSError as exc:
@@ -142,7 +144,9 @@ def load_tlog(path: Path, sysid: int | None = None) -> TlogData:
                     continue
                 data.sysid = src
             if src != data.sysid:
+                others.add(src)
                 continue
+            matched = True
             if mtype == "NAMED_VALUE_FLOAT" and msg.name in named:
                 named[msg.name].append((msg.time_boot_ms * 1e-3, msg.value))
             elif mtype == "SERVO_OUTPUT_RAW":
@@ -162,6 +166,9 @@ def load_tlog(path: Path, sysid: int | None = None) -> TlogData:
                 data.statustext.append((getattr(msg, "_timestamp", 0.0), msg.text))
     finally:
         log.close()
+    if required and sysid is not None and not matched:
+        heard = f"heard sysid {', '.join(map(str, sorted(others)))}" if others else "no vehicle in it"
+        raise UserError(f"{path}: nothing from sysid {sysid} ({heard}); check --sysid")
     data.named = {n: _series(rows) for n, rows in named.items() if rows}
     if motors:
         m = _series(motors)
@@ -257,8 +264,9 @@ def _limits(tlog):
         return None
 
 
-def load_flight(directory: str | Path, sysid: int | None = None) -> FlightRecord:
-    """Everything in a flight directory; a directory with neither truth nor tlog is a UserError."""
+def load_flight(directory: str | Path, sysid: int | None = None, sysid_required: bool = False) -> FlightRecord:
+    """Everything in a flight directory; a directory with neither truth nor tlog is a UserError,
+    and so is, with ``sysid_required``, a tlog without ``sysid`` (see ``load_tlog``)."""
     d = Path(directory)
     if not d.is_dir():
         raise UserError(f"{d}: no such flight directory")
@@ -269,7 +277,7 @@ def load_flight(directory: str | Path, sysid: int | None = None) -> FlightRecord
     truth = load_truth(truth_path) if truth_path is not None else None
     law_path = next((d / n for n in LAW_NAMES if (d / n).is_file()), None)
     law = load_law(law_path) if law_path is not None else None
-    tlog = load_tlog(tlogs[0], sysid) if tlogs else None
+    tlog = load_tlog(tlogs[0], sysid, sysid_required) if tlogs else None
     mission_path = next((d / n for n in MISSION_NAMES if (d / n).is_file()), None)
     waypoints = planned = np.zeros((0, 3))
     warnings = []

@@ -160,12 +160,14 @@ def summary_table(summary: dict):
     return table
 
 
-def write_report(directory: str | Path, out_dir: str | Path | None = None, sysid: int | None = None) -> dict:
+def write_report(directory: str | Path, out_dir: str | Path | None = None, sysid: int | None = None,
+                 sysid_required: bool = False) -> dict:
     """Draw every figure and write ``summary.json`` into ``out_dir`` (default: the flight
-    directory); returns the summary with the list of figures written."""
+    directory); returns the summary with the list of figures written. ``sysid_required``: a
+    tlog without ``sysid`` is a UserError (a user's --sysid), not a report of the truth alone."""
     from .figures import draw_all
 
-    flight = load_flight(directory, sysid)
+    flight = load_flight(directory, sysid, sysid_required)
     out = Path(out_dir) if out_dir is not None else flight.directory
     out.mkdir(parents=True, exist_ok=True)
     sig = flight_series(flight)

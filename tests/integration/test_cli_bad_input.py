@@ -71,6 +71,22 @@ def test_that_a_file_is_read_by_its_content_for_the_mission_and_its_areas_alike(
     assert "exclusion circle of 8 m" in r.stdout and "rally points: 2" in r.stdout, r.stdout
 
 
+def test_that_report_with_a_sysid_the_tlog_does_not_hold_says_so(tmp_path):
+    from pymavlink.dialects.v20 import common as mavlink
+
+    from mavreact.flightlog.tlog import TlogWriter
+    flight = tmp_path / "flight"
+    flight.mkdir()
+    vehicle = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    tlog = TlogWriter(flight / "flight.tlog")
+    for k in range(3):
+        tlog.write_frame(mavlink.MAVLink_heartbeat_message(2, 12, 0, 0, 3, 3).pack(vehicle), 1.0e9 + k)
+        vehicle.seq += 1
+    tlog.close()
+    _one_line(_cli("report", str(flight), "--sysid", "99"), 2, "nothing from sysid 99", "heard sysid 1", "--sysid")
+    assert sorted(p.name for p in flight.iterdir()) == ["flight.tlog"]  # was: a report of nothing, exit 0
+
+
 def test_that_a_plan_nested_too_deeply_is_a_problem_of_the_file_not_a_traceback(tmp_path):
     deep = tmp_path / "deep.plan"
     deep.write_text("[" * 100_000 + "]" * 100_000)  # was: RecursionError from json
