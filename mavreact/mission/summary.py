@@ -18,6 +18,7 @@ from sitl.geodesy import DEFAULT_HOME, Home, geodetic_to_ned
 
 Vec3 = tuple[float, float, float]
 MAX_STEPS = 200_000  # bound on items flown through DO_JUMPs
+SPEED_RANGE_M_S = (0.01, 1000.0)  # the speeds an estimate takes
 FRAME_SHORT = {mi.FRAME_GLOBAL: "amsl", mi.FRAME_GLOBAL_INT: "amsl", mi.FRAME_GLOBAL_RELATIVE_ALT: "home",
                mi.FRAME_GLOBAL_RELATIVE_ALT_INT: "home", mi.FRAME_GLOBAL_TERRAIN_ALT: "terrain",
                mi.FRAME_GLOBAL_TERRAIN_ALT_INT: "terrain", mi.FRAME_LOCAL_NED: "ned", mi.FRAME_MISSION: ""}
@@ -32,10 +33,11 @@ class FlightLimits:
     descend_m_s: float = 1.0
 
     def __post_init__(self) -> None:
+        lo, hi = SPEED_RANGE_M_S
         for name in ("cruise_m_s", "climb_m_s", "descend_m_s"):
             v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0):
-                raise ValueError(f"{name} must be a positive number of m/s, got {v!r}")
+            if not (math.isfinite(v) and lo <= v <= hi):  # 1e-320 m/s made the time infinite: a traceback
+                raise ValueError(f"{name} must be a number of m/s in [{lo:g}, {hi:g}], got {v!r}")
 
 
 @dataclass(frozen=True)

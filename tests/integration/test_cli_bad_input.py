@@ -120,6 +120,7 @@ def test_that_mission_show_names_the_speed_option_it_refuses_and_ignores_an_infi
     demo = str(REPO / "mission_files" / "demo.waypoints")
     for option in ("--cruise-speed", "--climb-speed", "--descend-speed"):
         _one_line(_cli("mission", "show", demo, option, "0"), 2, option)  # was: cruise_m_s, climb_m_s, ...
+    _one_line(_cli("mission", "show", demo, "--cruise-speed", "1e-320"), 2, "--cruise-speed")  # was: OverflowError
     plan = tmp_path / "fast.plan"
     plan.write_text((REPO / "mission_files" / "square.plan").read_text().replace('"hoverSpeed": 5.0',
                                                                                    '"hoverSpeed": 1e999'))
