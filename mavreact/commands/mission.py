@@ -54,8 +54,9 @@ SPEED_OPTIONS = {"cruise_m_s": "--cruise-speed", "climb_m_s": "--climb-speed", "
 
 def _limits(args, file_speed):
     from mavreact.errors import UserError
-    from mavreact.mission.summary import FlightLimits
-    cruise = args.cruise_speed if args.cruise_speed is not None else (file_speed or 5.0)
+    from mavreact.mission.summary import SPEED_RANGE_M_S, FlightLimits
+    usable = file_speed is not None and SPEED_RANGE_M_S[0] <= file_speed <= SPEED_RANGE_M_S[1]
+    cruise = args.cruise_speed if args.cruise_speed is not None else (file_speed if usable else 5.0)
     try:
         return FlightLimits(cruise, args.climb_speed, args.descend_speed)
     except ValueError as exc:

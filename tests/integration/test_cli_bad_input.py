@@ -126,6 +126,10 @@ def test_that_mission_show_names_the_speed_option_it_refuses_and_ignores_an_infi
                                                                                    '"hoverSpeed": 1e999'))
     r = _cli("mission", "show", str(plan))
     assert r.returncode == 0 and "at 5 m/s cruise" in " ".join(r.stdout.split()), r.stderr  # was: ... got inf
+    plan.write_text((REPO / "mission_files" / "square.plan").read_text().replace('"hoverSpeed": 5.0',
+                                                                                   '"hoverSpeed": 0.001'))
+    r = _cli("mission", "show", str(plan))  # a speed the estimate cannot take is the file's, not --cruise-speed
+    assert r.returncode == 0 and "at 5 m/s cruise" in " ".join(r.stdout.split()), r.stderr
 
 
 def test_that_mission_download_keeps_an_existing_file_and_refuses_a_directory(tmp_path):
