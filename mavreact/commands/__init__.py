@@ -7,5 +7,5 @@ May import: every package (this is the top layer): ``mavreact.analysis``, ``mavr
 ``mavreact.mission``, ``mavreact.reproduce``, ``mavreact.vehicle``, ``mavreact.launcher``; ``sitl`` for ``mavreact sitl``
 and ``mavreact rig``.
 And the shared modules (``mavreact.contract``, ``errors``, ``processes``, ``atomic_file``,
-``out_dir``, ``mavlink_enums``, ``signing``, ``controller_option``).
+``out_dir``, ``mavlink_enums``, ``signing``, ``controller_option``, ``statustext``).
 """

@@ -17,6 +17,7 @@ import numpy as np
 
 from mavreact.contract import GCS_SYSID
 from mavreact.errors import UserError
+from mavreact.statustext import reassemble
 from mavreact.vehicle.params import decode_wire_value
 from sitl.units import e7_to_deg, mm_to_m
 
@@ -120,6 +121,7 @@ def load_tlog(path: Path, sysid: int | None = None, required: bool = False) -> T
     data = TlogData(sysid=sysid)
     named: dict[str, list] = {n: [] for n in _NAMED_SERIES}
     motors, att, pos, tgt = [], [], [], []
+    text_parts: dict[int, dict[int, str]] = {}  # long STATUSTEXTs being joined
     matched, others = False, set()
     try:
         log = mavutil.mavlink_connection(str(path), dialect="common")
@@ -163,7 +165,9 @@ def load_tlog(path: Path, sysid: int | None = None, required: bool = False) -> T
             elif mtype == "HOME_POSITION":
                 data.home = (e7_to_deg(msg.latitude), e7_to_deg(msg.longitude), mm_to_m(msg.altitude))
             elif mtype == "STATUSTEXT":
-                data.statustext.append((getattr(msg, "_timestamp", 0.0), msg.text))
+                text = reassemble(text_parts, msg)  # a long text is one line of the report
+                if text is not None:
+                    data.statustext.append((getattr(msg, "_timestamp", 0.0), text))
     finally:
         log.close()
     if required and sysid is not None and not matched:

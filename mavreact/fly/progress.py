@@ -29,6 +29,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from mavreact.contract import is_vehicle_heartbeat
+from mavreact.statustext import reassemble
 
 # MAVLink values used here (common.xml)
 MAV_MODE_FLAG_SAFETY_ARMED = 128
@@ -132,6 +133,7 @@ class MissionProgress:
         self.reached_sim_s: dict[int, float] = {}
         self.pos_ned_m: tuple[float, float, float] | None = None
         self.last_warning = ""
+        self._statustext_parts: dict[int, dict[int, str]] = {}  # long texts being joined
         self._anchor: tuple[float | None, float, tuple[float, float, float] | None] | None = None
         self._down_since_wall_s: float | None = None
         self._ended: Verdict | None = None
@@ -197,9 +199,9 @@ class MissionProgress:
             self._progressed(wall_s)
 
     def _statustext(self, msg: Any, wall_s: float) -> None:
-        if msg.severity <= MAV_SEVERITY_WARNING:
-            text = msg.text if isinstance(msg.text, str) else bytes(msg.text).decode(errors="replace")
-            self.last_warning = text.rstrip("\x00").strip()
+        text = reassemble(self._statustext_parts, msg)  # a long warning is kept whole, not its last chunk
+        if text is not None and msg.severity <= MAV_SEVERITY_WARNING:
+            self.last_warning = text.strip()
 
     def _progressed(self, wall_s: float) -> None:
         if self._anchor is not None:

@@ -16,8 +16,8 @@ from dataclasses import dataclass, field
 from pymavlink.dialects.v20 import common as mavlink
 
 from mavreact.errors import UserError
-from mavreact.ground.statustext import reassemble
 from mavreact.mavlink_enums import MavResult, with_timeout
+from mavreact.statustext import reassemble
 from mavreact.vehicle.modes import MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, AutoSubMode, FlightMode, MainMode
 from sitl.geodesy import Home
 from sitl.units import e7_to_deg, mm_to_m

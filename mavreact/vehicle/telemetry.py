@@ -43,26 +43,6 @@ CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT | mavlink.MAV_PROTOC
                 | mavlink.MAV_PROTOCOL_CAPABILITY_FTP | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2)
 
 
-STATUSTEXT_CHUNK = 50  # characters in one STATUSTEXT
-
-
-def statustext_chunks(text: str, text_id: int) -> list[tuple[bytes, int, int]]:
-    """``(text, id, chunk_seq)`` of the STATUSTEXT frames that carry ``text``.
-
-    MAVLink 2's long-statustext rule: a text of up to 50 characters is one frame with id 0;
-    a longer one is cut into 50-character chunks sharing a non-zero ``id`` with ``chunk_seq``
-    0, 1, ...; the last chunk holds a NUL (a text filling its last chunk exactly gets an empty
-    chunk after it), so ground stations know where it ends.
-    """
-    data = text.encode("ascii", "replace")
-    if len(data) <= STATUSTEXT_CHUNK:
-        return [(data, 0, 0)]
-    chunks = [data[k:k + STATUSTEXT_CHUNK] for k in range(0, len(data), STATUSTEXT_CHUNK)]
-    if len(chunks[-1]) == STATUSTEXT_CHUNK:
-        chunks.append(b"")
-    return [(c, text_id, i) for i, c in enumerate(chunks)]
-
-
 def heartbeat(src):
     base, custom = heartbeat_mode_fields(src.autopilot.mode, src.autopilot.armed)
     return mavlink.MAVLink_heartbeat_message(MAV_TYPE_QUADROTOR, MAV_AUTOPILOT_PX4, base, custom,

@@ -17,6 +17,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from mavreact.contract import vehicle_sysid
 from mavreact.control.attitude import AttitudeTarget, attitude_control
 from mavreact.control.mixer import mix
+from mavreact.statustext import STATUSTEXT_CHUNK, statustext_chunks
 from sitl.busypoll import BusyPoll, settle_gc
 from sitl.geodesy import Home, metres_per_degree
 from sitl.wire import HilGps, HilSensor, HilStateQuaternion, Odometry
@@ -34,7 +35,7 @@ from .sensors import SensorReadings
 from .services import Services
 from .sim_watch import STATE_STREAMS, new_simulation, simulator_position_m
 from .simlink import SimLink
-from .telemetry import ON_REQUEST, STATUSTEXT_CHUNK, STREAMS, Scheduler, statustext_chunks
+from .telemetry import ON_REQUEST, STREAMS, Scheduler
 
 log = logging.getLogger(__name__)  # the CLI decides where it goes and how much (-v, -q)
 

@@ -22,6 +22,7 @@ from mavreact.mission.items import MissionItem
 from sitl.geodesy import Home
 
 from .checks import build_item, check_items, check_jumps, format_real, item_values
+from .plan_json import load_json
 from .problems import Problems
 
 MAX_ITEMS = 65_535  # MISSION_COUNT's count is a uint16
@@ -75,23 +76,6 @@ def read_plan_file(text: str, source: str):
     speed = float(speed) if usable else None  # as QGroundControl, a speed it cannot use is no speed
     items, complex_items = _read_items(mission["items"], "mission.items", problems)
     return items, home, speed, complex_items
-
-
-def load_json(text: str, problems: Problems):
-    try:
-        return json.loads(text, parse_constant=_reject_constant)
-    except ValueError as exc:
-        line = getattr(exc, "lineno", None)
-        where = f"line {line} column {exc.colno}" if line is not None else "file"  # type: ignore[attr-defined]
-        pos = getattr(exc, "pos", None)
-        if pos is not None and text[pos:pos + 2] in ("//", "/*"):
-            problems.add(where, "a comment: JSON allows no comments (// or /* */); remove it")
-        else:
-            problems.add(where, f"not valid JSON: {getattr(exc, 'msg', exc)}")
-        problems.raise_if_any()
-    except RecursionError:
-        problems.add("file", "not valid JSON for a plan: arrays or objects nested too deeply")
-        problems.raise_if_any()
 
 
 def _check_plan_header(doc: dict, problems: Problems) -> None:
@@ -214,10 +198,6 @@ def _legacy_item(raw):
     if "doJumpId" not in out and isinstance(raw.get("id"), int):
         out["doJumpId"] = raw["id"]
     return out
-
-
-def _reject_constant(name: str):
-    raise ValueError(f"{name} is not allowed in JSON (write null for NaN)")
 
 
 def _refuse_fence_and_rally(doc: dict, problems: Problems) -> None:

@@ -30,6 +30,7 @@ from mavreact.mission.items import (
 from sitl.units import deg_to_e7, e7_to_deg
 
 from .checks import to_float32
+from .plan_json import load_json
 from .problems import Problems
 
 FENCE_VERSION = 2
@@ -159,7 +160,6 @@ def check_areas(doc: dict, problems: Problems) -> tuple[list[MissionItem], list[
 
 def read_plan_areas(text: str, source: str) -> tuple[list[MissionItem], list[MissionItem]]:
     """Fence and rally items of a ``.plan`` text (raises ``MissionFileError`` on problems)."""
-    from .plan import load_json
     problems = Problems(source)
     doc = load_json(text, problems)
     if not isinstance(doc, dict):
