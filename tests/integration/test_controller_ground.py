@@ -8,9 +8,8 @@ import socket
 import time
 
 import pytest
-from conftest import Processes, allocate_instance
 from pymavlink import mavutil
-from vehicle_helpers import Client, start_pair
+from vehicle_helpers import standby_vehicle
 
 M = mavutil.mavlink
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
@@ -18,17 +17,7 @@ pytestmark = [pytest.mark.integration, pytest.mark.slow]
 
 @pytest.fixture(scope="module")
 def vehicle(tmp_path_factory):
-    procs = Processes(tmp_path_factory.mktemp("ground"))
-    i = allocate_instance()
-    start_pair(procs, i)
-    c = Client(i)
-    try:
-        c.connect()
-        c.wait_type("HEARTBEAT", 10, lambda m: m.system_status == M.MAV_STATE_STANDBY)
-        yield c
-    finally:
-        c.close()
-        procs.stop_all()
+    yield from standby_vehicle(tmp_path_factory, "ground")
 
 
 def test_that_an_unknown_command_is_unsupported(vehicle):

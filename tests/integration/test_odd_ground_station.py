@@ -8,10 +8,9 @@ import math
 import time
 
 import pytest
-from conftest import Processes, allocate_instance
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mavlink2
-from vehicle_helpers import Client, start_pair
+from vehicle_helpers import Client, standby_vehicle, start_pair
 
 M = mavutil.mavlink
 pytestmark = pytest.mark.integration
@@ -19,17 +18,7 @@ pytestmark = pytest.mark.integration
 
 @pytest.fixture(scope="module")
 def vehicle(tmp_path_factory):
-    procs = Processes(tmp_path_factory.mktemp("odd_gcs"))
-    i = allocate_instance()
-    start_pair(procs, i)
-    c = Client(i)
-    try:
-        c.connect()
-        c.wait_type("HEARTBEAT", 10, lambda m: m.system_status == M.MAV_STATE_STANDBY)
-        yield c
-    finally:
-        c.close()
-        procs.stop_all()
+    yield from standby_vehicle(tmp_path_factory, "odd_gcs")
 
 
 def _beats(c: Client, seconds: float) -> int:

@@ -181,3 +181,21 @@ def euler_of(q) -> tuple:
     r10 = 2 * (x * y + w * z)
     r00 = 1 - 2 * (y * y + z * z)
     return math.atan2(r21, r22), -math.asin(max(-1.0, min(1.0, r20))), math.atan2(r10, r00)
+
+
+def standby_vehicle(tmp_path_factory, name: str):
+    """The body of a module fixture: one sitl + controller pair, a connected ``Client`` once the
+    vehicle says STANDBY (yielded), the pair stopped at the end."""
+    from conftest import Processes, allocate_instance
+    procs = Processes(tmp_path_factory.mktemp(name))
+    i = allocate_instance()
+    start_pair(procs, i)
+    c = Client(i)
+    try:
+        c.connect()
+        c.wait_type("HEARTBEAT", 10, lambda m: m.system_status == mavutil.mavlink.MAV_STATE_STANDBY)
+        yield c
+    finally:
+        c.close()
+        procs.stop_all()
+
