@@ -11,7 +11,9 @@ import importlib
 import logging
 import os
 import pkgutil
+import signal
 import sys
+import threading
 
 from . import __version__, commands
 from .errors import UserError
@@ -67,6 +69,38 @@ def configure_logging(command: str, verbose: int = 0, quiet: bool = False) -> No
     root.propagate = False
 
 
+class Terminated(BaseException):
+    """SIGTERM or SIGHUP to a command without its own handling: it stops as on Ctrl-C (its
+    ``finally`` blocks and context managers run: children stopped, partial files removed, an
+    empty ``--out`` taken away) and exits 128 + the signal, where the default action would kill
+    it on the spot. ``fly``, ``up``, ``controller``, ``sitl`` and the dashboard set their own."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+def _stop_on_signal(signum, frame) -> None:  # noqa: ARG001 - signal handler signature
+    if os.getpid() != _main_pid:  # a forked worker (analyze's pool) dies as by default
+        signal.signal(signum, signal.SIG_DFL)
+        os.kill(os.getpid(), signum)
+        return
+    raise Terminated(signum)
+
+
+_main_pid = os.getpid()
+
+
+def _catch_stop_signals() -> dict:
+    """Install ``_stop_on_signal`` where the default action stands; returns what to restore."""
+    global _main_pid
+    _main_pid = os.getpid()
+    if threading.current_thread() is not threading.main_thread():
+        return {}
+    return {s: signal.signal(s, _stop_on_signal) for s in (signal.SIGTERM, signal.SIGHUP)
+            if signal.getsignal(s) is signal.SIG_DFL}
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -74,10 +108,13 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return 2
     configure_logging(args.command, args.log_verbose, args.log_quiet)
+    restore = _catch_stop_signals()
     code = 1
     try:
         code = _run(args)
     finally:
+        for s, handler in restore.items():
+            signal.signal(s, handler)
         if code != 0:  # no empty --out directory left behind by a command that failed
             from .out_dir import remove_unused_dirs
             remove_unused_dirs()
@@ -92,6 +129,8 @@ def _run(args) -> int:
         return exc.exit_code
     except KeyboardInterrupt:
         return 130
+    except Terminated as exc:
+        return 128 + exc.signum
     except BrokenPipeError:  # output piped into `head` and the like
         try:
             sys.stdout = open(os.devnull, "w")

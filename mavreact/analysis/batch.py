@@ -227,10 +227,15 @@ class Workers:
             self._pool = ProcessPoolExecutor(max_workers=self.n, mp_context=ctx, initializer=die_with_parent)
         return self
 
-    def __exit__(self, *exc) -> None:
-        if self._pool is not None:
-            self._pool.shutdown(wait=True, cancel_futures=True)
-            self._pool = None
+    def __exit__(self, exc_type, *exc) -> None:
+        pool, self._pool = self._pool, None
+        if pool is None:
+            return
+        if exc_type is not None and not issubclass(exc_type, Exception):
+            # stopped (Ctrl-C, SIGTERM): the workers' running tasks are not waited for
+            for proc in list(getattr(pool, "_processes", {}).values()):
+                proc.terminate()
+        pool.shutdown(wait=True, cancel_futures=True)
 
     def map(self, fn: Callable, arg_tuples: Sequence[tuple]) -> list:
         """``[fn(*args) for args in arg_tuples]``, in parallel when the pool has > 1 worker."""

@@ -296,3 +296,28 @@ def test_that_a_terminated_analysis_leaves_no_worker_running(tmp_path):
                 os.kill(int(w), signal.SIGKILL)
             except ProcessLookupError:
                 pass
+
+
+def test_that_sigterm_stops_a_command_as_ctrl_c_does(tmp_path):
+    """SIGTERM (a closed session, ``timeout``, a supervisor) to a command without its own
+    handling: its clean-up runs as on Ctrl-C, so the --out directory it made and had not yet
+    written to is taken away, and it exits 143, with no traceback."""
+    import signal
+    import time
+    out = tmp_path / "run"
+    proc = subprocess.Popen([sys.executable, "-m", "mavreact", "reproduce", "case1", "--out", str(out)], cwd=REPO,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=dict(os.environ, PYTHONPATH=str(REPO)))
+    try:
+        deadline = time.monotonic() + 60
+        while not out.exists() and time.monotonic() < deadline and proc.poll() is None:
+            time.sleep(0.01)
+        assert out.exists() and not any(out.iterdir()), "reproduce made no empty --out to be stopped in"
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 143, (proc.returncode, err)
+    assert "Traceback" not in err, err
+    assert not out.exists()
