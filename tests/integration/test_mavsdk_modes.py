@@ -379,3 +379,32 @@ def test_that_mavsdks_orbit_follow_me_and_manual_control_examples_fly_and_land(p
     assert abs((heading + 180.0) % 360.0 - 180.0) < 10.0  # facing the target, north
     manual = out["manual"]
     assert manual["drift"] < 1.0 and manual["mode"] == "ALTCTL", manual
+
+
+# ------------------------------------------------------------------ goto
+async def _goto_flow(instance: int) -> dict:
+    """MAVSDK's goto example: arm, take off, and 1 s later (still climbing) goto_location to a
+    point 20 m above home; the vehicle flies there and holds."""
+    sdk, d = await _connect(instance)
+    try:
+        home_amsl = (await d.telemetry.home()).absolute_altitude_m
+        await d.action.arm()
+        await d.action.takeoff()
+        await asyncio.sleep(1.0 / SPEED)  # the example's 1 s, in sim time
+        climbing_m = (await d.telemetry.position()).relative_altitude_m
+        target = (30.0, -20.0, -20.0)
+        lat, lon, _ = ned_to_geodetic(target[0], target[1], 0.0, HOME)
+        await d.action.goto_location(lat, lon, home_amsl + 20.0, 0.0)  # raises unless ACCEPTED
+        await d.at(target, tol_m=0.5, timeout_s=60.0)
+        mode = (await d.telemetry.flight_mode()).name
+        await d.land_and_disarm()
+        return {"climbing_m": climbing_m, "mode": mode}
+    finally:
+        await sdk.__aexit__(None, None, None)
+
+
+def test_that_mavsdks_goto_example_flies_to_the_point_from_the_takeoff_climb(processes, instance):
+    _start(processes, instance)
+    out = asyncio.run(asyncio.wait_for(_goto_flow(instance), 180))
+    assert out["climbing_m"] < 2.5, out  # the goto came during the takeoff, as in the example
+    assert out["mode"] == "HOLD", out
