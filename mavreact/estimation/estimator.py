@@ -318,15 +318,14 @@ class EkfEstimator:
 
     def _check_vertical_accel(self, t: int, baro_innov_down_m: float, baro_test: float) -> None:
         """EKF2's bad vertical accelerometer check (see BADACC_*), at each baro fusion."""
-        vd = self._gps_vd_test
+        vd, h = self._gps_vd_test, self.health
         lim2 = VERT_INNOV_TEST_LIM * VERT_INNOV_TEST_LIM
         # GPS velocity counts while it is being fused (EKF2's flags.gnss_vel): fixes every gate
         # rejects (a frozen receiver) are no reference for the accelerometer
-        if (vd is not None and self.health.gps_fusing and t - vd[0] <= GPS_TIMEOUT_US
+        if (vd is not None and h.gps_fusing and t - vd[0] <= GPS_TIMEOUT_US
                 and baro_test > lim2 and vd[2] > lim2 and (baro_innov_down_m > 0.0) == (vd[1] > 0.0)):
             self._bad_acc_until_us = t + BADACC_PROBATION_US
         bad = t < self._bad_acc_until_us
-        h = self.health
         if bad != h.bad_acc_vertical:
             h.bad_acc_vertical = bad
             self.ekf.set_accel_noise(BADACC_ACCEL_NOISE if bad else self.cfg.accel_noise)

@@ -28,6 +28,16 @@ from .modes import FlightMode
 from .plans import Hold
 
 MAV_SEVERITY_CRITICAL, MAV_SEVERITY_WARNING, MAV_SEVERITY_INFO = 2, 4, 6
+# The estimator's flags said once at each change: (EstimatorHealth attribute, its text and
+# severity when it turns true, when it turns false), in the order they are said
+FLAG_TEXTS = (
+    ("bad_acc_vertical", ("EKF: bad vertical accel: height from baro and GPS", MAV_SEVERITY_CRITICAL),
+     ("EKF: vertical accelerometer data consistent again", MAV_SEVERITY_INFO)),
+    ("gps_frozen", ("EKF: GPS data frozen: fixes repeat while the baro moves, not used", MAV_SEVERITY_CRITICAL),
+     ("EKF: GPS data live again", MAV_SEVERITY_INFO)),
+    ("gps_fusing", ("EKF: GPS fused: position aided", MAV_SEVERITY_INFO),
+     ("EKF: GPS data stopped: dead reckoning on the IMU", MAV_SEVERITY_WARNING)),
+)
 
 
 class PositionFailsafe:
@@ -35,10 +45,8 @@ class PositionFailsafe:
         self.autopilot = autopilot
         self.params = params
         self.statustext = statustext
-        self._gps_fusing = False
         self._imu = ""  # the IMU units that stopped ("" all reporting)
-        self._bad_acc = False  # EKF2's bad vertical accelerometer flag, as last said
-        self._gps_frozen = False  # the receiver's fixes frozen (estimation.frozen_gps), as last said
+        self._said = {name: False for name, _, _ in FLAG_TEXTS}  # each flag as last said
         self._valid = False
         self.land_at_s: float | None = None  # sim time the hold ends in a landing
         self.triggered = False
@@ -52,27 +60,12 @@ class PositionFailsafe:
             else:
                 self.statustext("EKF: IMU data back", MAV_SEVERITY_INFO)
             self._imu = imu
-        bad_acc = health.bad_acc_vertical
-        if bad_acc != self._bad_acc:
-            self._bad_acc = bad_acc
-            if bad_acc:
-                self.statustext("EKF: bad vertical accel: height from baro and GPS",
-                                MAV_SEVERITY_CRITICAL)
-            else:
-                self.statustext("EKF: vertical accelerometer data consistent again", MAV_SEVERITY_INFO)
-        if health.gps_frozen != self._gps_frozen:
-            self._gps_frozen = health.gps_frozen
-            if health.gps_frozen:
-                self.statustext("EKF: GPS data frozen: fixes repeat while the baro moves, not used",
-                                MAV_SEVERITY_CRITICAL)
-            else:
-                self.statustext("EKF: GPS data live again", MAV_SEVERITY_INFO)
-        if health.gps_fusing != self._gps_fusing:
-            self._gps_fusing = health.gps_fusing
-            if health.gps_fusing:
-                self.statustext("EKF: GPS fused: position aided", MAV_SEVERITY_INFO)
-            else:
-                self.statustext("EKF: GPS data stopped: dead reckoning on the IMU", MAV_SEVERITY_WARNING)
+        said = self._said
+        for name, on, off in FLAG_TEXTS:
+            value = getattr(health, name)
+            if value != said[name]:
+                said[name] = value
+                self.statustext(*(on if value else off))
         valid = health.position_valid
         if valid != self._valid:
             self._valid = valid
