@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import asyncio
 import math
+import time
 
 import pytest
 from conftest import Processes, allocate_instance, free_udp_port
@@ -87,9 +88,16 @@ def test_that_a_qgc_parameter_file_uploads_by_type_and_is_saved_with_types(vehic
                 await param.get_param_float("MPC_XY_CRUISE"))
 
     assert run_flow(instance, flow) == (1, 2.75, 6.5)
-    saved = {f[2]: (f[3], f[4]) for f in (line.split("\t") for line in (tmp / "vehicle.params").read_text().splitlines())
-             if len(f) == 5}
-    assert saved["RCT_SAT"] == ("1", "6") and saved["RCT_KD"] == ("2.75", "9") and saved["MPC_XY_CRUISE"] == ("6.5", "9")
+    want = {"RCT_SAT": ("1", "6"), "RCT_KD": ("2.75", "9"), "MPC_XY_CRUISE": ("6.5", "9")}
+
+    def saved():
+        lines = (line.split("\t") for line in (tmp / "vehicle.params").read_text().splitlines())
+        return {f[2]: (f[3], f[4]) for f in lines if len(f) == 5 and f[2] in want}
+
+    deadline = time.monotonic() + 5.0  # the vehicle saves off its control loop (a writer thread)
+    while saved() != want and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert saved() == want
 
     async def restore(system):
         param = ParamAsync(system)
