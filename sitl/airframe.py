@@ -83,7 +83,7 @@ OPTIONAL_TABLES = ("sensors",)
 
 def airframe_from_dict(data: dict, source: str = "airframe") -> Airframe:
     """Build an airframe from a mapping; unknown and missing keys are named. The ``[battery]``
-    table is the controller's (its simulated pack, ``mavreact.vehicle.battery``): not the plant's;
+    table is the controller's (its simulated pack, ``mavreact.vehicle.services.battery``): not the plant's;
     the ``[sensors]`` table holds the error models of ``--sensors realistic``."""
     unknown = sorted(set(data) - set(FIELD_NAMES) - set(OPTIONAL_TABLES) - {BATTERY_TABLE})
     missing = [k for k in FIELD_NAMES if k not in data]

@@ -107,7 +107,7 @@ class HilStateQuaternion(NamedTuple):
 
 class HilSensor(NamedTuple):
     """A decoded ``HIL_SENSOR``, field names and values as pymavlink's (already SI: m/s², rad/s,
-    gauss, hPa, m, °C; ``mavreact.vehicle.sensors`` turns it into a typed sample)."""
+    gauss, hPa, m, °C; ``mavreact.vehicle.simlink.sensors`` turns it into a typed sample)."""
 
     time_usec: int
     xacc: float

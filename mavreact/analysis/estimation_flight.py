@@ -18,7 +18,7 @@ import numpy as np
 from mavreact.control.law import Reference, reactive_control
 from mavreact.control.mixer import mix
 from mavreact.estimation.estimator import EkfEstimator
-from mavreact.vehicle.params import ParamTable
+from mavreact.vehicle.services.params import ParamTable
 from sitl.exchange import Exchange, SitlConfig
 from sitl.wire import Controls, HilGps, HilSensor, HilStateQuaternion, StateReader
 

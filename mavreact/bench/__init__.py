@@ -5,5 +5,6 @@ May import: anything it measures: ``mavreact.analysis``, ``mavreact.bus``, ``mav
 ``mavreact.control``, ``mavreact.estimation``, ``mavreact.ground``, ``mavreact.mission``,
 ``mavreact.vehicle``, ``mavreact.launcher``, and all of ``sitl``. Nothing imports ``bench`` but ``commands.bench``.
 And the shared modules (``mavreact.contract``, ``errors``, ``processes``, ``atomic_file``,
-``out_dir``, ``mavlink_enums``, ``signing``, ``controller_option``, ``statustext``).
+``out_dir``, ``controller_option``, ``sampled_csv``) and ``mavreact.protocol`` (what both ends of a
+link share).
 """

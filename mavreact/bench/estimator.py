@@ -46,7 +46,7 @@ def record_flight(n: int, seed: int = 0) -> tuple[list, list]:
     returns the frames the controller received and the controls it answered."""
     from mavreact.analysis.estimation_flight import PROGRAMME, feed_estimator, programme_motors
     from mavreact.estimation.estimator import EkfEstimator
-    from mavreact.vehicle.params import ParamTable
+    from mavreact.vehicle.services.params import ParamTable
     from sitl.exchange import Exchange, SitlConfig
     from sitl.wire import Controls, StateReader
 
@@ -90,8 +90,8 @@ def controller_pass(frames, kind: str) -> dict:
     """Replay ``frames`` into the truth estimator or the EKF; CPU seconds of each piece and the
     number of calls of each."""
     from mavreact.estimation.estimator import EkfEstimator
-    from mavreact.vehicle.estimator import Estimator
-    from mavreact.vehicle.params import ParamTable
+    from mavreact.estimation.state import Estimator
+    from mavreact.vehicle.services.params import ParamTable
     from sitl.geodesy import DEFAULT_HOME, Home
     from sitl.wire import HilGps, HilSensor, StateReader
 

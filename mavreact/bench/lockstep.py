@@ -51,7 +51,7 @@ def _wire_state(x, geo, frame):
     attitude and rates, degE7 / mm position, cm/s velocity (the simulator's encoding)."""
     import struct
 
-    from mavreact.vehicle import codec
+    from mavreact.protocol import codec
     lat, lon, alt = geo.to_geodetic(x[0], x[1], x[2])
     pos = frame.to_ned(codec.e7_to_deg(codec.deg_to_e7(lat)), codec.e7_to_deg(codec.deg_to_e7(lon)),
                        codec.mm_to_m(codec.m_to_mm(alt)))
@@ -77,7 +77,7 @@ def in_process_final_position(sim_seconds: float, rate_hz: float, wire: bool = F
     x = (0.0, 0.0, 0.0, 1.0) + (0.0,) * 13
     ref = Reference(SETPOINT)
     if wire:
-        from mavreact.vehicle.estimator import LocalFrame
+        from mavreact.estimation.state import LocalFrame
         from sitl.geodesy import DEFAULT_HOME, Home
         from sitl.local_geodetic import LocalGeodetic
         home = Home(*DEFAULT_HOME)

@@ -1,4 +1,4 @@
-"""The zenoh bus as one more ground link of the controller (``mavreact.vehicle.links.Link``).
+"""The zenoh bus as one more ground link of the controller (``mavreact.vehicle.link.transport.Link``).
 
 :class:`BusLink` gives the vehicle's loop what a UDP link gives it: ``send(frame, msg_name)``
 publishes on ``<fleet>/<sysid>/mav/out/<MSG_NAME>``, ``fileno()`` is readable when frames
@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mavreact.vehicle.links import Link
+from mavreact.vehicle.link.transport import Link
 
 from .keys import DEFAULT_FLEET
 from .vehicle_bus import VehicleBus

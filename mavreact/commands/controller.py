@@ -95,7 +95,7 @@ def _floats(text: str, n: int, what: str) -> tuple:
 
 
 def _link_spec(text: str, what: str, default_peer):
-    from mavreact.vehicle.links import parse_endpoint
+    from mavreact.vehicle.link.transport import parse_endpoint
     listen, _, peer = text.partition(",")
     try:
         bind = parse_endpoint(listen, what)
@@ -118,9 +118,9 @@ def _unwritable(path: str) -> str | None:
 
 def build_vehicle(args):
     """The Vehicle the arguments describe (sockets bound, nothing running yet)."""
-    from mavreact.vehicle.estimator import make_noise
-    from mavreact.vehicle.links import UdpLink
-    from mavreact.vehicle.params import ParamTable
+    from mavreact.estimation.state import make_noise
+    from mavreact.vehicle.link.transport import UdpLink
+    from mavreact.vehicle.services.params import ParamTable
     from mavreact.vehicle.vehicle import Vehicle, sysid_for_instance
     from sitl.geodesy import DEFAULT_HOME, Home
 
@@ -128,7 +128,7 @@ def build_vehicle(args):
     if not 0 <= i <= 10000:
         raise UserError(f"--instance must be in [0, 10000], got {i}")
     sysid = sysid_for_instance(i)
-    from mavreact.vehicle.links import parse_endpoint
+    from mavreact.vehicle.link.transport import parse_endpoint
     try:
         sim = parse_endpoint(args.sim, "--sim") if args.sim else (SIM_HOST, sim_port(i))
     except ValueError as exc:
@@ -145,7 +145,7 @@ def build_vehicle(args):
         raise UserError(f"--exit-after must be a finite number of seconds > 0, got {args.exit_after}")
     key = None
     if getattr(args, "signing_key", None):
-        from mavreact.signing import load_key
+        from mavreact.protocol.signing import load_key
         key = load_key(args.signing_key)
     if args.params:
         why = _unwritable(args.params)
@@ -153,13 +153,13 @@ def build_vehicle(args):
             raise UserError(f"--params {args.params}: cannot save parameter changes there ({why})")
     storage = None
     if getattr(args, "storage", None):
-        from mavreact.vehicle.storage import VehicleStorage
+        from mavreact.vehicle.services.dataman import VehicleStorage
         storage = VehicleStorage(args.storage)
     params_path = args.params or (storage.params_path if storage is not None else None)
     defaults = None
     if getattr(args, "airframe", None):
-        from mavreact.vehicle.battery import airframe_defaults
-        from mavreact.vehicle.params import SPECS
+        from mavreact.vehicle.services.battery import airframe_defaults
+        from mavreact.vehicle.services.params import SPECS
         defaults = airframe_defaults(args.airframe, {s.name: s for s in SPECS})
     params = ParamTable(path=params_path, sysid=sysid, defaults=defaults,
                         writer=storage.writer if storage is not None else None) if params_path else \
@@ -224,17 +224,17 @@ def build_vehicle(args):
     vehicle = Vehicle(i, sim, links, params, home, noise=noise, fly_setpoint=fly, exit_after_s=args.exit_after,
                       record_timing=bool(args.timing))
     vehicle.terrain = terrain
-    from mavreact.vehicle import onboard
+    from mavreact.vehicle.services import onboard
     onboard.install(vehicle, log_dir)
     if key is not None:
         vehicle.enable_signing(key)
     if storage is not None:
-        from mavreact.vehicle.persistence import Persistence
+        from mavreact.vehicle.services.persistence import Persistence
         vehicle.persistence = Persistence(vehicle, storage)
         for note in vehicle.persistence.restore():
             print(f"controller instance {i}: storage {storage.dir}: {note}", flush=True)
     if law_csv:
-        from mavreact.vehicle.law_log import LawLog
+        from mavreact.vehicle.logger.law_log import LawLog
         try:
             vehicle.law_log = LawLog(law_csv)
         except OSError as exc:

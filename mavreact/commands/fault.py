@@ -59,7 +59,7 @@ def _set_failure_enable(conn, timeout_s: float = 2.0) -> None:
     from pymavlink.dialects.v20 import common as mavlink
 
     from mavreact.errors import OperationFailed
-    from mavreact.vehicle.params import decode_wire_value, encode_wire_value
+    from mavreact.protocol.param_wire import decode_wire_value, encode_wire_value
 
     int32 = mavlink.MAV_PARAM_TYPE_INT32
     for _ in range(3):

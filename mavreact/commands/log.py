@@ -38,7 +38,7 @@ def _entries(conn, use_ftp: bool):
     """[(id, utc seconds, size, ftp path or None)], oldest first."""
     from mavreact.ground.log_client import FtpClient, ftp_logs, list_logs
     if use_ftp:
-        from mavreact.vehicle.log_store import _time_of
+        from mavreact.vehicle.services.log_store import _time_of
         return [(i, _time_of(Path(path)), size, path) for i, (path, size) in enumerate(ftp_logs(FtpClient(conn)))]
     return [(e.id, e.time_utc_s, e.size, None) for e in list_logs(conn)]
 

@@ -64,7 +64,7 @@ def command_text(args) -> str:
 
 def run(args) -> int:
     from mavreact.errors import OperationFailed, UserError
-    from mavreact.vehicle.links import parse_endpoint
+    from mavreact.vehicle.link.transport import parse_endpoint
     from sitl.rig import send
     if args.sim:
         try:

@@ -3,7 +3,7 @@
 A simulator or controller that exits is restarted (``launcher.MAX_RESTARTS`` in
 ``launcher.RESTART_WINDOW_S``); when one keeps dying ``up`` gives up: it stops every process
 and exits 1 with a line naming it, rather than run on with half a vehicle. A restarted
-simulator starts a new simulation, which the controller notices (``mavreact.vehicle.sim_watch``).
+simulator starts a new simulation, which the controller notices (``mavreact.vehicle.simlink.watch``).
 
 Every controller is also on the zenoh bus (``--zenoh``, default ``tcp/127.0.0.1:7447``): when no
 router answers there, ``up`` starts one (``mavreact router``) before the controllers and stops
@@ -93,8 +93,8 @@ def plan(args) -> list[tuple[str, list[str], bool, int]]:
     check_spacing(args.spacing)
     import os
     if args.airframe:  # refused here, not by children restarted until the supervisor gives up
-        from mavreact.vehicle.battery import airframe_defaults
-        from mavreact.vehicle.params import SPECS
+        from mavreact.vehicle.services.battery import airframe_defaults
+        from mavreact.vehicle.services.params import SPECS
         from sitl.airframe import load_airframe
         try:
             load_airframe(args.airframe)  # the simulator's reading of it
@@ -108,7 +108,7 @@ def plan(args) -> list[tuple[str, list[str], bool, int]]:
             writable_dir(directory, option)
     signing = []
     if getattr(args, "signing_key", None):
-        from mavreact.signing import load_key
+        from mavreact.protocol.signing import load_key
         load_key(args.signing_key)  # refused here, before any process starts
         signing = ["--signing-key", os.path.abspath(args.signing_key)]
     bus = bus_arguments(args)

@@ -4,5 +4,6 @@
 May import: ``mavreact.control``, ``mavreact.flightlog``, ``mavreact.fly``, ``mavreact.mission``,
 ``mavreact.reproduce``, ``mavreact.vehicle``, and ``sitl``'s plant (flown in-process).
 And the shared modules (``mavreact.contract``, ``errors``, ``processes``, ``atomic_file``,
-``out_dir``, ``mavlink_enums``, ``signing``, ``controller_option``, ``statustext``).
+``out_dir``, ``controller_option``, ``sampled_csv``) and ``mavreact.protocol`` (what both ends of a
+link share).
 """

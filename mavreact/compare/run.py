@@ -80,7 +80,7 @@ def fly_mission(scenario: Scenario, controller: str, actuators: str = "ideal", s
     from mavreact.mission.executor import MissionExecutor
     from mavreact.mission.files import read_mission_file
     from mavreact.mission.stages import Limits
-    from mavreact.vehicle.params import ParamTable
+    from mavreact.vehicle.services.params import ParamTable
     from sitl.geodesy import DEFAULT_HOME, Home
     from sitl.simulator import Simulator
 

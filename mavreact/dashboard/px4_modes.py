@@ -6,7 +6,7 @@ shows, in capitals so they read at a glance.
 """
 from __future__ import annotations
 
-from mavreact.vehicle.modes import (
+from mavreact.protocol.modes import (
     MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
     MAV_MODE_FLAG_SAFETY_ARMED,
     AutoSubMode,
@@ -15,7 +15,7 @@ from mavreact.vehicle.modes import (
     encode_custom_mode,
 )
 
-# the names the dashboard shows; the encoding is the vehicle's (mavreact.vehicle.modes)
+# the names the dashboard shows; the encoding is the vehicle's (mavreact.protocol.modes)
 _MAIN_NAMES = {
     MainMode.MANUAL: "MANUAL", MainMode.ALTCTL: "ALTITUDE", MainMode.POSCTL: "POSITION", MainMode.AUTO: "AUTO",
     MainMode.ACRO: "ACRO", MainMode.OFFBOARD: "OFFBOARD", MainMode.STABILIZED: "STABILIZED",

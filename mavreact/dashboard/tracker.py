@@ -409,7 +409,7 @@ class TelemetryTracker:
 
     @staticmethod
     def _statustext(v: _Vehicle, msg: Any, wall_s: float) -> None:
-        from mavreact.statustext import reassemble
+        from mavreact.protocol.statustext import reassemble
         text = reassemble(v.statustext_parts, msg)  # a long text (MAVLink 2): one line once its last chunk is in
         if text is not None:
             v.statustext.append((int(msg.severity), text))

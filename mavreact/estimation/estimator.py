@@ -1,7 +1,7 @@
 """``EkfEstimator``: the EKF fed by the sim link's HIL_SENSOR / HIL_GPS, as the vehicle flies on it.
 
 The vehicle calls ``on_hil_sensor(msg)`` and ``on_hil_gps(msg)`` for every sample it keeps
-(``mavreact.vehicle.sensors``, after any injected fault), then ``update(hil_state)`` once per
+(``mavreact.vehicle.simlink.sensors``, after any injected fault), then ``update(hil_state)`` once per
 exchange, as it calls the truth estimator: it returns the ``VehicleState`` the law flies on,
 or None while the filter is aligning.
 
@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 
-from mavreact.vehicle.estimator import LocalFrame, VehicleState, state_from_hil
+from mavreact.estimation.state import LocalFrame, VehicleState, state_from_hil
 from sitl.geodesy import Home, metres_per_degree
 from sitl.units import cm_s_to_m_s, e7_to_deg, mm_to_m
 

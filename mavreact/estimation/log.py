@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mavreact.vehicle.sampled_csv import SampledCsv
+from mavreact.sampled_csv import SampledCsv
 
 ESTIMATOR_HEADER = ("t,n,e,d,vn,ve,vd,qw,qx,qy,qz,bgx,bgy,bgz,bax,bay,baz,bbaro,"
                     "s_n,s_e,s_d,s_vn,s_ve,s_vd,s_ax,s_ay,s_az,"

@@ -1,7 +1,7 @@
 """The estimator's parameters: PX4's EKF2_* / COM_* / SYS_* names where PX4 has the parameter.
 
 ``SPECS`` rows (name, default, min, max, unit, description[, integer]) are added to the vehicle's
-parameter table (``mavreact.vehicle.params`` builds its ``ParamSpec`` from them). The noise
+parameter table (``mavreact.vehicle.services.params`` builds its ``ParamSpec`` from them). The noise
 figures follow EKF2's meaning (the sigma of a rate over one prediction, see ``ekf.NoiseModel``);
 their defaults match the simulated sensors of ``sitl/airframes/paper_quad.toml`` rather than
 PX4's, which are sized for the vibration of real airframes (PX4: EKF2_GYR_NOISE 0.015,

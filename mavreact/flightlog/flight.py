@@ -2,7 +2,7 @@
 
 A flight directory holds ``truth.csv`` (100 Hz sim-time ground truth, the columns of
 ``mavreact reproduce``; ``truth.csv.part`` of an interrupted run is accepted), the
-controller's ``law.csv`` (50 Hz sim-time reference and commands, ``mavreact.vehicle.law_log``), a ``.tlog``
+controller's ``law.csv`` (50 Hz sim-time reference and commands, ``mavreact.vehicle.logger.law_log``), a ``.tlog``
 of the ground link and ``mission.waypoints`` (or any mission file) as flown. Any of them may
 be missing; what needs it is then left out. Everything is SI, NED, on **sim time** (s): the
 vehicle stamps its telemetry with ``time_boot_ms`` / ``time_usec`` of the sim clock.
@@ -17,8 +17,8 @@ import numpy as np
 
 from mavreact.contract import GCS_SYSID
 from mavreact.errors import UserError
-from mavreact.statustext import reassemble
-from mavreact.vehicle.params import decode_wire_value
+from mavreact.protocol.param_wire import decode_wire_value
+from mavreact.protocol.statustext import reassemble
 from sitl.units import e7_to_deg, mm_to_m
 
 TRUTH_COLUMNS = ["t", "px", "py", "pz", "qw", "qx", "qy", "qz", "vx", "vy", "vz", "wx", "wy", "wz",
@@ -79,7 +79,7 @@ def load_truth(path: Path) -> dict[str, np.ndarray]:
 
 
 def load_law(path: Path) -> dict[str, np.ndarray]:
-    """Columns of the controller's ``law.csv`` (``mavreact.vehicle.law_log``) by name
+    """Columns of the controller's ``law.csv`` (``mavreact.vehicle.logger.law_log``) by name
     (``mission_seq``, ``landing``, ``ctrl`` only when the file has them)."""
     return load_columns(path, LAW_COLUMNS, optional=LAW_OPTIONAL)
 

@@ -79,7 +79,7 @@ def signing_plan(args) -> tuple[list[str], bytes | None, str | None]:
     path = getattr(args, "signing_key", None)
     if not path:
         return [], None, None
-    from mavreact.signing import load_key
+    from mavreact.protocol.signing import load_key
     key = load_key(path)  # UserError naming the file
     full = os.path.abspath(path)
     return ["--signing-key", full], key, full

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from mavreact.contract import is_vehicle_heartbeat
-from mavreact.statustext import reassemble
+from mavreact.protocol.statustext import reassemble
 
 # MAVLink values used here (common.xml)
 MAV_MODE_FLAG_SAFETY_ARMED = 128

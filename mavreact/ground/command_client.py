@@ -4,7 +4,7 @@ Each command is sent, and sent again with ``confirmation`` counting up (as the c
 protocol asks) when no ``COMMAND_ACK`` for it arrives within ``timeout_s``, up to
 ``retries`` times; ``IN_PROGRESS`` extends the wait. PX4 conventions: takeoff altitude is
 AMSL (we add the vehicle's home altitude to the height the user gives), modes are set with
-``DO_SET_MODE`` (base mode CUSTOM, PX4 main and sub mode as ``mavreact.vehicle.modes``
+``DO_SET_MODE`` (base mode CUSTOM, PX4 main and sub mode as ``mavreact.protocol.modes``
 encodes them).
 """
 from __future__ import annotations
@@ -16,9 +16,9 @@ from dataclasses import dataclass, field
 from pymavlink.dialects.v20 import common as mavlink
 
 from mavreact.errors import UserError
-from mavreact.mavlink_enums import MavResult, with_timeout
-from mavreact.statustext import reassemble
-from mavreact.vehicle.modes import MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, AutoSubMode, FlightMode, MainMode
+from mavreact.protocol.enums import MavResult, with_timeout
+from mavreact.protocol.modes import MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, AutoSubMode, FlightMode, MainMode
+from mavreact.protocol.statustext import reassemble
 from sitl.geodesy import Home
 from sitl.units import e7_to_deg, mm_to_m
 

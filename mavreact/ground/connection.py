@@ -5,7 +5,7 @@ compid 190 = MAV_COMP_ID_MISSIONPLANNER), announces itself with GCS heartbeats (
 sends to the addresses it has heard from, so an ``udpout:`` link must speak first) and waits
 for the vehicle's HEARTBEAT, then points ``target_system``/``target_component`` at it.
 
-With a signing key (``--signing-key FILE``, see ``mavreact.signing``) every frame sent is
+With a signing key (``--signing-key FILE``, see ``mavreact.protocol.signing``) every frame sent is
 signed (MAVLink 2), as a vehicle running ``controller --signing-key`` requires for commands and
 writes; frames from the vehicle are accepted signed or not.
 
@@ -85,7 +85,7 @@ def check_host_port(url: str) -> None:
 def setup_signing(conn, key: bytes, link_id: int = 0) -> None:
     """Sign everything ``conn`` sends with ``key`` (timestamps from the wall clock, so several
     tools with the same identity never replay one another); accept anything received."""
-    from mavreact.signing import WallClockSigning
+    from mavreact.protocol.signing import WallClockSigning
     _ensure_mavlink2(conn)
     conn.mav.signing = WallClockSigning()
     conn.setup_signing(bytes(key), sign_outgoing=True, allow_unsigned_callback=lambda _mav, _msg_id: True,
@@ -188,7 +188,7 @@ def connect_from_args(args):
         raise UserError(f"--wait must be a finite number of seconds > 0, got {args.wait}")
     key = None
     if getattr(args, "signing_key", None):
-        from mavreact.signing import load_key
+        from mavreact.protocol.signing import load_key
         key = load_key(args.signing_key)
     from mavreact.bus.session import bus_requested
     if bus_requested(args):

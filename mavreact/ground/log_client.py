@@ -12,7 +12,7 @@ from typing import NamedTuple
 
 from mavreact.atomic_file import write_atomic
 from mavreact.errors import OperationFailed
-from mavreact.vehicle import ftp_service as ftp
+from mavreact.protocol import ftp
 
 LOG_DATA_LEN = 90
 QUIET_S = 0.4        # no data for this long: ask again for what is missing

@@ -20,10 +20,10 @@ from dataclasses import dataclass, field
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from mavreact import mavlink_enums
 from mavreact.mission import items as mi
 from mavreact.mission.items import MissionItem
 from mavreact.mission.wire import item_from_message, item_to_message
+from mavreact.protocol import enums as mavlink_enums
 
 Progress = Callable[[int, int], None]  # (items done, items in all)
 

@@ -13,7 +13,7 @@ from typing import NamedTuple
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from mavreact.mavlink_enums import MissionResult
+from mavreact.protocol.enums import MissionResult
 from sitl.geodesy import Home
 from sitl.units import e7_to_deg
 

@@ -30,7 +30,7 @@ class Limits:
 
     @classmethod
     def from_params(cls, params) -> Limits:
-        """From a parameter table indexed by PX4 names (``mavreact.vehicle.params``)."""
+        """From a parameter table indexed by PX4 names (``mavreact.vehicle.services.params``)."""
         return cls(params["MPC_XY_CRUISE"], params["MPC_Z_V_AUTO_UP"], params["MPC_Z_V_AUTO_DN"],
                    params["MPC_TKO_SPEED"], params["MPC_LAND_SPEED"], params["MPC_ACC_HOR"],
                    params["MPC_JERK_AUTO"], params["NAV_ACC_RAD"], params["RTL_RETURN_ALT"])

@@ -6,7 +6,7 @@ arrived in order and the whole mission has been validated. Anything else (a time
 an error, a new ``MISSION_COUNT``) just drops the ``Upload``: the old mission stays, and keeps
 flying. Items are kept exactly as they arrived, so a download returns what was uploaded.
 
-Pure logic: no IO, no clocks. The mission service (``mavreact.vehicle.mission_service``) drives
+Pure logic: no IO, no clocks. The mission service (``mavreact.vehicle.link.mission_protocol``) drives
 it from MAVLink messages.
 """
 from __future__ import annotations

@@ -4,5 +4,6 @@ through MAVLink (the sim link) and speaks MAVLink to ground stations (the GCS li
 May import: ``mavreact.control``, ``mavreact.estimation``, ``mavreact.mission`` and ``sitl``'s client
 API; never the ground side, the bus (it is handed a link) or the plant.
 And the shared modules (``mavreact.contract``, ``errors``, ``processes``, ``atomic_file``,
-``out_dir``, ``mavlink_enums``, ``signing``, ``controller_option``, ``statustext``).
+``out_dir``, ``controller_option``, ``sampled_csv``) and ``mavreact.protocol`` (what both ends of a
+link share).
 """

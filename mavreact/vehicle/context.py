@@ -67,5 +67,5 @@ class VehicleContext:
         """Run a ``commands.Command`` through the vehicle's command handler, as COMMAND_LONG /
         COMMAND_INT would (no answer is sent: a mission item has no one to answer);
         returns (MavResult, reason)."""
-        from .command_dispatch import dispatch
+        from mavreact.vehicle.link.commands import dispatch
         return dispatch(self._vehicle, cmd, None)

@@ -17,25 +17,24 @@ from pymavlink.dialects.v20 import common as mavlink
 from mavreact.contract import vehicle_sysid
 from mavreact.control.attitude import AttitudeTarget, attitude_control
 from mavreact.control.mixer import mix
-from mavreact.statustext import STATUSTEXT_CHUNK, statustext_chunks
+from mavreact.estimation.state import Estimator
+from mavreact.protocol.modes import FlightMode
+from mavreact.protocol.statustext import STATUSTEXT_CHUNK, statustext_chunks
+from mavreact.vehicle.commander.failsafe.datalink import DatalinkFailsafe
+from mavreact.vehicle.commander.state_machine import Autopilot
+from mavreact.vehicle.context import VehicleContext
+from mavreact.vehicle.link import handlers as gcs_handlers
+from mavreact.vehicle.link.streams import ON_REQUEST, STREAMS, Scheduler
+from mavreact.vehicle.payload.service import Payload
+from mavreact.vehicle.services.params import ParamTable
+from mavreact.vehicle.services.plugin import Services
+from mavreact.vehicle.simlink.client import SimLink
+from mavreact.vehicle.simlink.correction import HilCorrector
+from mavreact.vehicle.simlink.sensors import SensorReadings
+from mavreact.vehicle.simlink.watch import STATE_STREAMS, new_simulation, simulator_position_m
 from sitl.busypoll import BusyPoll, settle_gc
 from sitl.geodesy import Home, metres_per_degree
 from sitl.wire import HilGps, HilSensor, HilStateQuaternion, Odometry
-
-from . import gcs_handlers
-from .autopilot import Autopilot
-from .context import VehicleContext
-from .estimator import Estimator
-from .failsafe import DatalinkFailsafe
-from .modes import FlightMode
-from .params import ParamTable
-from .payload.service import Payload
-from .sensor_cal import HilCorrector
-from .sensors import SensorReadings
-from .services import Services
-from .sim_watch import STATE_STREAMS, new_simulation, simulator_position_m
-from .simlink import SimLink
-from .telemetry import ON_REQUEST, STREAMS, Scheduler
 
 log = logging.getLogger(__name__)  # the CLI decides where it goes and how much (-v, -q)
 
@@ -71,8 +70,7 @@ class Vehicle:
         self.position_failsafe = None  # PositionFailsafe when flying on the EKF
         if self.params["EKF2_EN"] == 1:
             from mavreact.estimation.estimator import EkfEstimator
-
-            from .position_failsafe import PositionFailsafe
+            from mavreact.vehicle.commander.failsafe.position import PositionFailsafe
             self.estimator = EkfEstimator(self.origin, self.params)
         self.sim = SimLink(sim_addr[0], sim_addr[1], self.sysid, clock=clock)
         self.scheduler = Scheduler()
@@ -82,13 +80,13 @@ class Vehicle:
         if self.estimator.health is not None:
             self.autopilot.preflight_check = lambda: self.estimator.health.prearm_failure(self.params)
             self.position_failsafe = PositionFailsafe(self.autopilot, self.params, self.statustext)
-        from .mission_service import MissionService
+        from mavreact.vehicle.link.mission_protocol import MissionService
         self.mission: MissionService | None = MissionService(self.ctx)
         self.autopilot.mission = self.mission
         self.geofence = None
         if self.mission is not None:
-            from .geofence import GeofenceGuard
-            from .return_mode import ReturnPlanner
+            from mavreact.vehicle.navigator.geofence import GeofenceGuard
+            from mavreact.vehicle.navigator.return_mode import ReturnPlanner
             self.geofence = GeofenceGuard(self.mission.stores, self.origin, self.params, self.statustext)
             self.autopilot.geofence = self.geofence
             self.autopilot.returns = ReturnPlanner(self)
@@ -103,7 +101,7 @@ class Vehicle:
         self.signing = None  # signing.Verifier when --signing-key is given
         self._bad_reported = 0
         self._dropped_reported = 0
-        from .input_counters import RateMeter
+        from mavreact.vehicle.link.input_counters import RateMeter
         self._input_meter = RateMeter()
         self._next_bad_report = 0.0
         self._next_denial_report = 0.0
@@ -160,7 +158,7 @@ class Vehicle:
 
     def input_totals(self):
         """Running totals of the input (``input_counters.Totals``)."""
-        from .input_counters import Totals
+        from mavreact.vehicle.link.input_counters import Totals
         links = self.links
         return Totals(sum(lk.stats.rx_frames for lk in links), self.ground_rx_bad(),
                       sum(lk.stats.rx_dropped for lk in links), self.rejected, self.denied, self.sim.bad_frames)
@@ -221,7 +219,7 @@ class Vehicle:
     def enable_signing(self, key: bytes) -> None:
         """MAVLink 2 signing on every ground link: outgoing frames signed (link id = the
         link's index), and writes accepted only with a good, fresh signature (``signing``)."""
-        from mavreact.signing import Verdict, Verifier
+        from mavreact.protocol.signing import Verdict, Verifier
         self.signing = Verifier(key)
         self._verdict_good = Verdict.GOOD
         for n, link in enumerate(self.links):

@@ -23,7 +23,7 @@ from mavreact.mission.files import load_mission
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 
-SIGNING = importlib.util.find_spec("mavreact.signing") is not None
+SIGNING = importlib.util.find_spec("mavreact.protocol.signing") is not None
 # home row, takeoff to 3 m, a waypoint 4 m north (accept 1 m), land there
 MISSION = """QGC WPL 110
 0\t1\t0\t16\t0\t0\t0\t0\t47.397742\t8.545594\t488\t1

@@ -22,7 +22,7 @@ def _int32_wire(value: int) -> float:
 
 def test_that_rct_ctrl_switches_the_controller_in_flight_and_the_log_says_which(processes, tmp_path):
     from mavreact.flightlog.flight import load_law
-    from mavreact.vehicle.params import decode_wire_value
+    from mavreact.protocol.param_wire import decode_wire_value
 
     i = allocate_instance()
     law_csv = tmp_path / "law.csv"

@@ -20,8 +20,8 @@ import pytest
 from conftest import allocate_instance
 from pymavlink.dialects.v20 import common as mavlink
 
+from mavreact.estimation.state import LocalFrame, state_from_hil
 from mavreact.reproduce.run import float32_controls, run_case
-from mavreact.vehicle.estimator import LocalFrame, state_from_hil
 from sitl.geodesy import DEFAULT_HOME, Home
 from sitl.local_geodetic import LocalGeodetic
 from sitl.wire import Encoder

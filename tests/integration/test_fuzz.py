@@ -17,7 +17,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from vehicle_helpers import Client, download_items, upload_items
 
 from mavreact.mission.items import NAV_TAKEOFF, NAV_WAYPOINT, MissionItem
-from mavreact.vehicle.command_dispatch import TABLE
+from mavreact.vehicle.link.commands import TABLE
 
 M = mavutil.mavlink
 SEED = 20240611

@@ -60,7 +60,7 @@ def test_that_all_params_lists_integers_as_int32_and_set_param_int_works(vehicle
         return ints, floats, after
 
     ints, floats, after = run_flow(vehicle[0], flow)
-    from mavreact.vehicle.params import SPECS
+    from mavreact.vehicle.services.params import SPECS
     assert set(ints) == {s.name for s in SPECS if s.integer} and set(floats) == {s.name for s in SPECS if not s.integer}
     assert ints["RCT_THR_LAW"] == 0 and ints["RCT_YAW_HOLD"] == 1
     assert floats["RCT_KP"] == pytest.approx(next(s.default for s in SPECS if s.name == "RCT_KP"))
@@ -102,7 +102,7 @@ def test_that_a_qgc_parameter_file_uploads_by_type_and_is_saved_with_types(vehic
     async def restore(system):
         param = ParamAsync(system)
         await param.set_param_int("RCT_SAT", 0)
-        from mavreact.vehicle.params import SPECS
+        from mavreact.vehicle.services.params import SPECS
         for s in SPECS:
             if s.name in ("RCT_KD", "MPC_XY_CRUISE"):
                 await param.set_param_float(s.name, s.default)

@@ -179,7 +179,7 @@ def test_that_a_timesync_request_is_answered_with_the_vehicle_time(vehicle):
 
 def test_that_unsigned_heartbeats_do_not_hold_off_the_data_link_failsafe(processes, instance, tmp_path):
     from mavreact.ground.connection import setup_signing
-    from mavreact.signing import passphrase_to_key
+    from mavreact.protocol.signing import passphrase_to_key
     key_file = tmp_path / "key.txt"
     key_file.write_text("odd ground station\n")
     start_pair(processes, instance, controller_args=("--signing-key", str(key_file)))

@@ -19,7 +19,7 @@ from vehicle_helpers import Client, download_items, upload_items
 
 from mavreact.ground.connection import setup_signing
 from mavreact.mission.items import NAV_TAKEOFF, NAV_WAYPOINT, MissionItem
-from mavreact.signing import passphrase_to_key
+from mavreact.protocol.signing import passphrase_to_key
 
 M = mavutil.mavlink
 HOME_E7 = (473977420, 85455940)

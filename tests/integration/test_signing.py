@@ -13,7 +13,7 @@ from vehicle_helpers import Client, download_items, start_pair, upload_items
 
 from mavreact.ground.connection import setup_signing
 from mavreact.mission.items import NAV_TAKEOFF, NAV_WAYPOINT, MissionItem
-from mavreact.signing import passphrase_to_key
+from mavreact.protocol.signing import passphrase_to_key
 
 M = mavutil.mavlink
 PASSPHRASE = "mavreact signing test"

@@ -128,7 +128,8 @@ class Client:
     def set_param(self, name: str, value: float, param_type: int | None = None):
         """PARAM_SET with the declared type (INT32 byte-wise) unless ``param_type`` is given;
         the PARAM_VALUE answer, its ``param_value`` decoded."""
-        from mavreact.vehicle.params import MAV_PARAM_TYPE_REAL32, SPECS, decode_wire_value, encode_wire_value
+        from mavreact.protocol.param_wire import MAV_PARAM_TYPE_REAL32, decode_wire_value, encode_wire_value
+        from mavreact.vehicle.services.params import SPECS
         if param_type is None:
             spec = next((s for s in SPECS if s.name == name), None)
             param_type = spec.param_type if spec is not None else MAV_PARAM_TYPE_REAL32

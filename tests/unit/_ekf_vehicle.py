@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from mavreact.vehicle.params import ParamTable
+from mavreact.vehicle.services.params import ParamTable
 from mavreact.vehicle.vehicle import Vehicle
 from sitl.exchange import Exchange, SitlConfig
 from sitl.wire import Controls, StateReader

@@ -9,10 +9,10 @@ import pytest
 from mavreact.control.attitude import AttitudeTarget, attitude_control
 from mavreact.control.law import reactive_control
 from mavreact.control.mixer import mix
-from mavreact.vehicle.autopilot import Autopilot, LandedState, MavResult
-from mavreact.vehicle.estimator import VehicleState
-from mavreact.vehicle.modes import FlightMode
-from mavreact.vehicle.params import ParamTable
+from mavreact.estimation.state import VehicleState
+from mavreact.protocol.modes import FlightMode
+from mavreact.vehicle.commander.state_machine import Autopilot, LandedState, MavResult
+from mavreact.vehicle.services.params import ParamTable
 from sitl.airframe import load_airframe
 from sitl.fastpath import motors_steps
 from sitl.model import PlantParams

@@ -7,7 +7,7 @@ from __future__ import annotations
 from _ekf_vehicle import flying_ekf_vehicle
 
 from mavreact.estimation.estimator import BADACC_ACCEL_NOISE
-from mavreact.vehicle.faults import SensorFaults
+from mavreact.vehicle.simlink.faults import SensorFaults
 
 
 def test_a_stuck_accelerometer_is_flown_through_on_baro_and_gps():

@@ -6,9 +6,9 @@ import math
 
 import pytest
 
-from mavreact.vehicle import battery as bat
-from mavreact.vehicle.modes import FlightMode
-from mavreact.vehicle.params import ParamTable
+from mavreact.protocol.modes import FlightMode
+from mavreact.vehicle.services import battery as bat
+from mavreact.vehicle.services.params import ParamTable
 
 
 def test_that_the_terminal_voltage_and_current_deliver_the_power_through_the_resistance():
@@ -94,7 +94,7 @@ def test_that_com_low_bat_act_returns_at_critical_and_lands_at_emergency(act, ca
 
 def test_that_the_airframe_battery_table_sets_the_pack_and_params_files_still_win(tmp_path):
     from mavreact.errors import UserError
-    from mavreact.vehicle.params import SPECS
+    from mavreact.vehicle.services.params import SPECS
     specs = {s.name: s for s in SPECS}
     af = tmp_path / "quad.toml"
     af.write_text('name = "q"\n[battery]\ncells = 4\ncapacity_mah = 5000\ninternal_resistance_ohm = 0.05\n')

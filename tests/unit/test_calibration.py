@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from mavreact.vehicle import calibration as cal
-from mavreact.vehicle.params import ParamTable
-from mavreact.vehicle.sensor_cal import Calibration, correct
-from mavreact.vehicle.sensors import ImuSample
+from mavreact.vehicle.services import calibration as cal
+from mavreact.vehicle.services.params import ParamTable
+from mavreact.vehicle.simlink.correction import Calibration, correct
+from mavreact.vehicle.simlink.sensors import ImuSample
 from sitl.rig import SIDE_ATTITUDE_DEG
 
 G = cal.G0

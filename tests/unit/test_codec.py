@@ -6,7 +6,7 @@ import math
 from hypothesis import given
 from hypothesis import strategies as st
 
-from mavreact.vehicle import codec
+from mavreact.protocol import codec
 
 
 @given(st.floats(-90.0, 90.0))

@@ -10,7 +10,7 @@ from mavreact.cli import build_parser
 from mavreact.control.controllers import ControllerName
 from mavreact.controller_option import controller_argv, controller_name
 from mavreact.errors import UserError
-from mavreact.vehicle.params import ParamTable
+from mavreact.vehicle.services.params import ParamTable
 
 
 def test_that_names_and_codes_are_accepted_and_anything_else_refused():

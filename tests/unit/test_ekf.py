@@ -11,7 +11,7 @@ from scipy.stats import chi2
 from mavreact.analysis.estimation_flight import NEES_DOF, attitude_error_rad, fly
 from mavreact.estimation.ekf import mag_heading, quat_from_euler, quat_to_dcm, tilt_from_accel
 from mavreact.estimation.estimator import EkfEstimator
-from mavreact.vehicle.params import ParamTable
+from mavreact.vehicle.services.params import ParamTable
 from sitl.exchange import Exchange, SitlConfig
 from sitl.wire import Controls, HilGps, HilSensor, HilStateQuaternion, StateReader
 
@@ -108,7 +108,7 @@ def test_that_arming_waits_for_alignment_and_ten_seconds_of_healthy_gps():
 def test_that_the_filter_integrates_the_calibrated_sample_it_is_given_once():
     """The vehicle calibrates HIL_SENSOR (sensor_cal.HilCorrector) before the EKF sees it; the
     EKF must not correct it a second time: at rest its gyro bias starts at the mean rate it got."""
-    from mavreact.vehicle.sensor_cal import HilCorrector
+    from mavreact.vehicle.simlink.correction import HilCorrector
     params = ParamTable()
     params.set("CAL_GYRO0_XOFF", 0.01)
     params.set("CAL_ACC0_XOFF", 0.3)

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from mavreact.analysis.estimation_flight import feed_estimator
 from mavreact.estimation.estimator import BARO_REJECT_RESET_US, EkfEstimator
-from mavreact.vehicle.params import ParamTable
+from mavreact.vehicle.services.params import ParamTable
 from sitl.exchange import Exchange, SitlConfig
 from sitl.wire import Controls, StateReader
 

@@ -7,7 +7,7 @@ import math
 from mavreact.estimation.ekf import quat_from_euler, yaw_of
 from mavreact.estimation.estimator import EkfEstimator
 from mavreact.estimation.in_air import hover_motors, tilt_usable
-from mavreact.vehicle.params import ParamTable
+from mavreact.vehicle.services.params import ParamTable
 from sitl.exchange import Exchange, SitlConfig
 from sitl.wire import Controls, HilGps, HilSensor, HilStateQuaternion, StateReader
 

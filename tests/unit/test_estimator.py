@@ -6,7 +6,7 @@ import math
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from mavreact.vehicle.estimator import Estimator, LocalFrame, refine_with_odometry, state_from_hil
+from mavreact.estimation.state import Estimator, LocalFrame, refine_with_odometry, state_from_hil
 from sitl.geodesy import DEFAULT_HOME, Home, geodetic_to_ned, ned_to_geodetic
 
 HOME = Home(*DEFAULT_HOME)

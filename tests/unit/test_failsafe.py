@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import pytest
 
-from mavreact.vehicle.autopilot import Autopilot
-from mavreact.vehicle.estimator import VehicleState
-from mavreact.vehicle.failsafe import DatalinkFailsafe, LinkEvent, link_event
-from mavreact.vehicle.modes import FlightMode
-from mavreact.vehicle.params import ParamTable
+from mavreact.estimation.state import VehicleState
+from mavreact.protocol.modes import FlightMode
+from mavreact.vehicle.commander.failsafe.datalink import DatalinkFailsafe, LinkEvent, link_event
+from mavreact.vehicle.commander.state_machine import Autopilot
+from mavreact.vehicle.services.params import ParamTable
 
 
 @pytest.mark.parametrize("was_lost, last, now, timeout, event", [

@@ -1,12 +1,12 @@
-"""mavreact.vehicle.faults: MAV_CMD_INJECT_FAILURE as PX4 SITL answers and applies it."""
+"""mavreact.vehicle.simlink.faults: MAV_CMD_INJECT_FAILURE as PX4 SITL answers and applies it."""
 from __future__ import annotations
 
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from mavreact.vehicle.autopilot import MavResult
-from mavreact.vehicle.command_dispatch import Command, dispatch
-from mavreact.vehicle.faults import SensorFaults
+from mavreact.vehicle.commander.state_machine import MavResult
+from mavreact.vehicle.link.commands import Command, dispatch
+from mavreact.vehicle.simlink.faults import SensorFaults
 from mavreact.vehicle.vehicle import Vehicle
 from sitl.wire import Encoder, HilGps, HilSensor, StateReader
 

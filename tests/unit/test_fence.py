@@ -19,8 +19,8 @@ from mavreact.mission.fence import (
 )
 from mavreact.mission.geo import ned_to_global_item_xy
 from mavreact.mission.items import FRAME_GLOBAL, MissionItem
-from mavreact.vehicle import rtl
-from mavreact.vehicle.geofence import BrakePlan
+from mavreact.vehicle.navigator import rtl_destination as rtl
+from mavreact.vehicle.navigator.geofence import BrakePlan
 from sitl.geodesy import DEFAULT_HOME, Home
 
 HOME = Home(*DEFAULT_HOME)

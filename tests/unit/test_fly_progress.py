@@ -246,7 +246,7 @@ def test_that_a_mission_needs_items():
 def test_that_a_long_warning_is_kept_whole_not_its_last_chunk(v):
     """The vehicle cuts a text over 50 characters into chunks (MAVLink 2's long STATUSTEXT):
     fly's failure reason is the whole text."""
-    from mavreact.statustext import statustext_chunks
+    from mavreact.protocol.statustext import statustext_chunks
     p = started(v)
     text = "Failsafe: no global position (GPS lost): holding altitude, landing in 5 s"
     for chunk, text_id, seq in statustext_chunks(text, 7):

@@ -10,16 +10,16 @@ from types import SimpleNamespace
 import pytest
 from test_autopilot import Rig
 
-from mavreact.vehicle.autopilot import MavResult
-from mavreact.vehicle.follow import TargetTrack, follow_point
-from mavreact.vehicle.manual import (
+from mavreact.protocol.modes import FlightMode
+from mavreact.vehicle.commander.state_machine import MavResult
+from mavreact.vehicle.navigator.follow import TargetTrack, follow_point
+from mavreact.vehicle.navigator.manual import (
     Sticks,
     expo_deadzone,
     sticks_from_manual_control,
     thrust_fraction,
 )
-from mavreact.vehicle.modes import FlightMode
-from mavreact.vehicle.params import ParamTable
+from mavreact.vehicle.services.params import ParamTable
 from sitl.quaternion import to_euler
 
 

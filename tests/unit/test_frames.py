@@ -1,12 +1,12 @@
-"""Whole-datagram frame splitting (mavreact.vehicle.frames) against pymavlink's own packing."""
+"""Whole-datagram frame splitting (mavreact.protocol.frames) against pymavlink's own packing."""
 from __future__ import annotations
 
 import random
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from mavreact.vehicle.frames import MAX_FRAME_LEN, split_frames
-from mavreact.vehicle.links import Link
+from mavreact.protocol.frames import MAX_FRAME_LEN, split_frames
+from mavreact.vehicle.link.transport import Link
 
 
 def _frames():

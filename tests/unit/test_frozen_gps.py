@@ -9,7 +9,7 @@ from types import SimpleNamespace
 from _ekf_vehicle import flying_ekf_vehicle
 
 from mavreact.estimation.frozen_gps import FROZEN_BARO_M, FROZEN_BARO_WINDOW_US, FROZEN_MIN_FIXES, FrozenFixWatch
-from mavreact.vehicle.faults import SensorFaults
+from mavreact.vehicle.simlink.faults import SensorFaults
 
 
 def fix(lat=473977420, lon=85455940, alt=498000, vn=0, ve=0, vd=0):

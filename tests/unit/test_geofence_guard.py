@@ -13,9 +13,9 @@ from mavreact.mission.fence import braking_distance_m
 from mavreact.mission.geo import ned_to_global_item_xy
 from mavreact.mission.items import FRAME_GLOBAL, MissionItem
 from mavreact.mission.store import MissionStores
-from mavreact.vehicle.fence_telemetry import GEOFENCE_BIT, fence_status, geofence_bits
-from mavreact.vehicle.geofence import GeofenceGuard
-from mavreact.vehicle.params import ParamTable
+from mavreact.vehicle.link.fence_status import GEOFENCE_BIT, fence_status, geofence_bits
+from mavreact.vehicle.navigator.geofence import GeofenceGuard
+from mavreact.vehicle.services.params import ParamTable
 from sitl.geodesy import DEFAULT_HOME, Home
 
 HOME = Home(*DEFAULT_HOME)

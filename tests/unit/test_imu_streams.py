@@ -5,10 +5,10 @@ import math
 
 import pytest
 
-from mavreact.vehicle.imu_streams import highres_imu, raw_imu, scaled_imu
-from mavreact.vehicle.params import ParamTable
-from mavreact.vehicle.sensor_cal import Calibration, correct
-from mavreact.vehicle.sensors import SensorReadings
+from mavreact.vehicle.link.imu_streams import highres_imu, raw_imu, scaled_imu
+from mavreact.vehicle.services.params import ParamTable
+from mavreact.vehicle.simlink.correction import Calibration, correct
+from mavreact.vehicle.simlink.sensors import SensorReadings
 from sitl.wire import HilSensor
 
 
@@ -52,7 +52,7 @@ def test_that_the_board_level_offset_rotates_the_readings():
 
 
 def test_that_the_estimator_gets_the_raw_message_until_a_calibration_exists_then_the_corrected_one():
-    from mavreact.vehicle.sensor_cal import HilCorrector
+    from mavreact.vehicle.simlink.correction import HilCorrector
     p = ParamTable()
     fix = HilCorrector(p)
     raw = _sample(4000)

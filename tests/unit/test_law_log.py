@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from mavreact.flightlog.flight import LAW_COLUMNS, LAW_OPTIONAL, load_law
-from mavreact.vehicle.law_log import LAW_HEADER, LawLog
+from mavreact.vehicle.logger.law_log import LAW_HEADER, LawLog
 
 
 def fly(path, steps: int, period_us: int = 4000, start_us: int = 0) -> LawLog:

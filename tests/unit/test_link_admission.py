@@ -6,8 +6,8 @@ import time
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from mavreact.vehicle import links
-from mavreact.vehicle.links import MAX_PEERS, UdpLink
+from mavreact.vehicle.link import transport as links
+from mavreact.vehicle.link.transport import MAX_PEERS, UdpLink
 
 
 def _link():

@@ -1,4 +1,4 @@
-"""MAVLink's result enums come from pymavlink (``mavreact/mavlink_enums.py``), and no module
+"""MAVLink's result enums come from pymavlink (``mavreact/protocol/enums.py``), and no module
 declares its own copy."""
 from __future__ import annotations
 
@@ -10,9 +10,9 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from mavreact.ground.command_client import CommandResult
 from mavreact.ground.mission_client import MissionResult as GroundMissionResult
-from mavreact.mavlink_enums import MavResult, MissionResult
 from mavreact.mission.validate import MissionResult as ValidateMissionResult
-from mavreact.vehicle.autopilot import MavResult as AutopilotMavResult
+from mavreact.protocol.enums import MavResult, MissionResult
+from mavreact.vehicle.commander.state_machine import MavResult as AutopilotMavResult
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -53,7 +53,7 @@ def _result_enum_copies(path: Path) -> list[str]:
 
 @pytest.mark.parametrize("path", sorted((REPO / "mavreact").rglob("*.py")), ids=lambda p: str(p.relative_to(REPO)))
 def test_that_no_module_redeclares_a_mavlink_result_enum(path):
-    assert not _result_enum_copies(path), f"{path.relative_to(REPO)}: use mavreact.mavlink_enums"
+    assert not _result_enum_copies(path), f"{path.relative_to(REPO)}: use mavreact.protocol.enums"
 
 
 def test_that_the_check_sees_a_copy(tmp_path):

@@ -11,11 +11,11 @@ from types import SimpleNamespace
 from mavreact.mission.executor import Event, MissionExecutor
 from mavreact.mission.geo import ned_to_global_item_xy
 from mavreact.mission.items import FRAME_GLOBAL_RELATIVE_ALT_INT, FRAME_MISSION, MissionItem
-from mavreact.vehicle.autopilot import Autopilot
-from mavreact.vehicle.mission_service import MissionService
-from mavreact.vehicle.modes import FlightMode
-from mavreact.vehicle.params import ParamTable
-from mavreact.vehicle.return_mode import ReturnPlanner
+from mavreact.protocol.modes import FlightMode
+from mavreact.vehicle.commander.state_machine import Autopilot
+from mavreact.vehicle.link.mission_protocol import MissionService
+from mavreact.vehicle.navigator.return_mode import ReturnPlanner
+from mavreact.vehicle.services.params import ParamTable
 from sitl.geodesy import DEFAULT_HOME, Home
 
 HOME = Home(*DEFAULT_HOME)

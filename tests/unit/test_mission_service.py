@@ -18,7 +18,7 @@ from mavreact.mission.items import (
     MissionItem,
 )
 from mavreact.mission.validate import MissionResult as R
-from mavreact.vehicle.mission_service import ITEM_TIMEOUT_S, MAX_RETRIES, MissionService, MissionState
+from mavreact.vehicle.link.mission_protocol import ITEM_TIMEOUT_S, MAX_RETRIES, MissionService, MissionState
 from sitl.geodesy import Home
 
 SYSID, GCS = 1, (255, 190)

@@ -10,7 +10,7 @@ from test_mission_service import SYSID, Context, Ground, items
 from mavreact.mission import fence_items as fi
 from mavreact.mission.items import FRAME_GLOBAL, FRAME_GLOBAL_RELATIVE_ALT, MissionItem
 from mavreact.mission.validate import MissionResult as R
-from mavreact.vehicle.mission_service import MissionService
+from mavreact.vehicle.link.mission_protocol import MissionService
 
 FENCE, RALLY, ALL = 1, 2, 255
 LOCAL_ENU = mavlink.MAV_FRAME_LOCAL_ENU

@@ -9,15 +9,15 @@ from types import SimpleNamespace
 
 import pytest
 
+from mavreact.estimation.state import LocalFrame
 from mavreact.mission.geo import ned_to_global_item_xy
 from mavreact.mission.items import FRAME_GLOBAL_RELATIVE_ALT_INT, FRAME_MISSION, MissionItem
 from mavreact.mission.validate import validate_item as check_item
-from mavreact.vehicle.autopilot import Autopilot, MavResult
-from mavreact.vehicle.command_dispatch import Command, do_set_home, from_mission_item
-from mavreact.vehicle.estimator import LocalFrame
-from mavreact.vehicle.mission_service import MissionService
-from mavreact.vehicle.modes import FlightMode
-from mavreact.vehicle.params import ParamTable
+from mavreact.protocol.modes import FlightMode
+from mavreact.vehicle.commander.state_machine import Autopilot, MavResult
+from mavreact.vehicle.link.commands import Command, do_set_home, from_mission_item
+from mavreact.vehicle.link.mission_protocol import MissionService
+from mavreact.vehicle.services.params import ParamTable
 from sitl.geodesy import DEFAULT_HOME, Home
 
 ORIGIN = Home(*DEFAULT_HOME)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 from pymavlink import mavutil
 
-from mavreact.vehicle.modes import (
+from mavreact.protocol.modes import (
     MAV_MODE_FLAG_SAFETY_ARMED,
     FlightMode,
     decode_custom_mode,

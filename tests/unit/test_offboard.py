@@ -11,10 +11,10 @@ from pymavlink.dialects.v20 import common as mavlink
 from test_autopilot import Rig
 
 from mavreact.control.attitude import AttitudeTarget, max_thrust_n
-from mavreact.vehicle.autopilot import MavResult
-from mavreact.vehicle.modes import FlightMode
-from mavreact.vehicle.offboard import accepts, to_local
-from mavreact.vehicle.shaper import MotionCaps, ReferenceShaper
+from mavreact.protocol.modes import FlightMode
+from mavreact.vehicle.commander.state_machine import MavResult
+from mavreact.vehicle.navigator.offboard import accepts, to_local
+from mavreact.vehicle.navigator.shaper import MotionCaps, ReferenceShaper
 from sitl.quaternion import from_euler, to_euler
 
 

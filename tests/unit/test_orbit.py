@@ -9,10 +9,10 @@ from types import SimpleNamespace
 import pytest
 from test_autopilot import Rig
 
-from mavreact.vehicle.autopilot import MavResult
-from mavreact.vehicle.estimator import LocalFrame
-from mavreact.vehicle.modes import FlightMode
-from mavreact.vehicle.orbit import (
+from mavreact.estimation.state import LocalFrame
+from mavreact.protocol.modes import FlightMode
+from mavreact.vehicle.commander.state_machine import MavResult
+from mavreact.vehicle.navigator.orbit import (
     Orbit,
     OrbitYaw,
     orbit_execution_status,

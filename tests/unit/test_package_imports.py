@@ -114,8 +114,8 @@ def test_that_the_check_sees_a_cycle(tmp_path):
     assert cycles({"a": {"b"}, "b": set()}) == []
 
 
-SHARED = {"mavreact", "contract", "errors", "processes", "atomic_file", "out_dir", "mavlink_enums", "signing",
-          "controller_option", "statustext"}
+SHARED = {"mavreact", "contract", "errors", "processes", "atomic_file", "out_dir", "controller_option",
+          "sampled_csv", "protocol"}
 PACKAGES = sorted(p.parent.name for p in (REPO / "mavreact").glob("*/__init__.py"))
 TOP_MODULES = sorted(p.stem for p in (REPO / "mavreact").glob("*.py") if p.stem != "__init__")
 
@@ -128,7 +128,7 @@ def declared_imports(package: str) -> set[str]:
 
 
 def package_of(module: str) -> str:
-    """``mavreact.vehicle.codec`` -> ``vehicle``, ``mavreact.launcher`` -> ``launcher``."""
+    """``mavreact.protocol.codec`` -> ``vehicle``, ``mavreact.launcher`` -> ``launcher``."""
     parts = module.split(".")
     return parts[1] if len(parts) > 1 else module
 
@@ -146,3 +146,16 @@ def test_that_a_package_imports_only_what_its_note_allows(package):
 
 def test_that_the_note_is_read():
     assert declared_imports("control") - SHARED == set() and "control" in declared_imports("mission")
+
+
+LINK_INTERFACE = "mavreact.vehicle.link.transport"
+
+
+@pytest.mark.parametrize("package", ["ground", "dashboard", "flightlog", "bus"])
+def test_that_the_ground_side_reads_the_protocol_not_the_autopilot(package):
+    """What both ends of a link share lives in ``mavreact.protocol``; the ground side, the dashboard,
+    the flight log and the bus reach the autopilot only for the ``Link`` interface a bus link implements."""
+    graph = import_graph("mavreact")
+    reached = sorted({t for m, targets in graph.items() if package_of(m) == package for t in targets
+                      if package_of(t) == "vehicle" and t != LINK_INTERFACE})
+    assert reached == [], f"mavreact.{package} imports the autopilot: {reached}"

@@ -10,7 +10,7 @@ import pytest
 from mavreact.control.gains import CASE1, Saturation, ThrustLaw
 from mavreact.control.mixer import PAPER_QUAD_GEOMETRY
 from mavreact.errors import UserError
-from mavreact.vehicle.params import SPECS, ParamTable, SetResult
+from mavreact.vehicle.services.params import SPECS, ParamTable, SetResult
 
 
 def test_that_defaults_give_the_case1_gains_and_the_paper_quad_mixer():
@@ -101,7 +101,7 @@ def test_that_a_bad_params_file_is_one_line_naming_file_and_line(tmp_path, text,
 def test_that_integer_parameters_are_int32_and_travel_bytewise():
     import struct
 
-    from mavreact.vehicle.params import (
+    from mavreact.protocol.param_wire import (
         MAV_PARAM_TYPE_INT32,
         MAV_PARAM_TYPE_REAL32,
         decode_wire_value,

@@ -7,7 +7,7 @@ import math
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from mavreact.vehicle.links import Link
+from mavreact.vehicle.link.transport import Link
 from mavreact.vehicle.payload.actuators import PARACHUTE_OUTPUT, Actuators
 from mavreact.vehicle.payload.camera import Camera
 from mavreact.vehicle.payload.gimbal import Gimbal, look_at, wrap_deg

@@ -5,10 +5,10 @@ from __future__ import annotations
 
 from types import SimpleNamespace
 
-from mavreact.vehicle.autopilot import Autopilot
-from mavreact.vehicle.modes import FlightMode
-from mavreact.vehicle.params import ParamTable
-from mavreact.vehicle.position_failsafe import PositionFailsafe
+from mavreact.protocol.modes import FlightMode
+from mavreact.vehicle.commander.failsafe.position import PositionFailsafe
+from mavreact.vehicle.commander.state_machine import Autopilot
+from mavreact.vehicle.services.params import ParamTable
 
 
 def _airborne():

@@ -10,8 +10,8 @@ from mavreact.mission.loiter import LoiterCircle
 from mavreact.mission.stages import Circle, Descend, Goto, Hold, Limits
 from mavreact.mission.trajectory import MinJerkSegment
 from mavreact.reproduce.cases import Circle as PaperCircle
-from mavreact.vehicle import plans
-from mavreact.vehicle.offboard import OffboardPlan
+from mavreact.vehicle.navigator import plan as plans
+from mavreact.vehicle.navigator.offboard import OffboardPlan
 
 H = 1e-4
 
@@ -85,9 +85,9 @@ def test_that_flight_mode_plans_pass_jerk_and_snap_on():
 
 
 def test_that_the_orbit_gives_its_jerk_and_snap_on_the_approach_and_the_circle():
-    from mavreact.vehicle.autopilot import Autopilot
-    from mavreact.vehicle.orbit import Orbit, OrbitPlan, OrbitYaw
-    from mavreact.vehicle.params import ParamTable
+    from mavreact.vehicle.commander.state_machine import Autopilot
+    from mavreact.vehicle.navigator.orbit import Orbit, OrbitPlan, OrbitYaw
+    from mavreact.vehicle.services.params import ParamTable
     ap = Autopilot(ParamTable())
     plan = OrbitPlan(Orbit((0.0, 0.0, -10.0), 8.0, 4.0, OrbitYaw.UNCONTROLLED), ap, (20.0, 0.0, -10.0), 0.0)
     t_on = plan.approach.end_time_s

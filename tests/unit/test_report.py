@@ -183,7 +183,7 @@ def write_law(path, every_s: float = 0.02, mission=None) -> None:
     """The controller's law.csv of the same circle: reference p_d, the position the law saw
     (off by 1 m, to show it is not the one used when truth is there), commanded torque (0, 0, 0.5);
     ``mission``: (start, end) s of sim time flown in mission mode (item 0), else -1 throughout."""
-    from mavreact.vehicle.law_log import LawLog
+    from mavreact.vehicle.logger.law_log import LawLog
     log = LawLog(path, rate_hz=1.0 / every_s)
     for k in range(round(DURATION_S / 0.004) + 1):
         t = k * 0.004

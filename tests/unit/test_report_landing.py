@@ -6,7 +6,7 @@ import pytest
 
 from mavreact.flightlog.flight import TRUTH_COLUMNS, load_flight
 from mavreact.flightlog.report import summarize
-from mavreact.vehicle.law_log import LawLog
+from mavreact.vehicle.logger.law_log import LawLog
 
 
 def _flight(tmp_path):

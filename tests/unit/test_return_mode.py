@@ -17,11 +17,11 @@ from mavreact.mission.items import (
     MissionItem,
 )
 from mavreact.mission.store import MissionStores
-from mavreact.vehicle.autopilot import Autopilot
-from mavreact.vehicle.modes import FlightMode
-from mavreact.vehicle.params import ParamTable
-from mavreact.vehicle.plans import LandPlan
-from mavreact.vehicle.return_mode import MissionPathPlan, ReturnPlanner
+from mavreact.protocol.modes import FlightMode
+from mavreact.vehicle.commander.state_machine import Autopilot
+from mavreact.vehicle.navigator.plan import LandPlan
+from mavreact.vehicle.navigator.return_mode import MissionPathPlan, ReturnPlanner
+from mavreact.vehicle.services.params import ParamTable
 from sitl.geodesy import DEFAULT_HOME, Home
 
 HOME = Home(*DEFAULT_HOME)

@@ -8,8 +8,8 @@ from types import SimpleNamespace
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from mavreact.vehicle.autopilot import MavResult
-from mavreact.vehicle.command_dispatch import Command
+from mavreact.vehicle.commander.state_machine import MavResult
+from mavreact.vehicle.link.commands import Command
 from mavreact.vehicle.payload.commands import TABLE, set_roi
 
 

@@ -1,10 +1,10 @@
-"""mavreact.vehicle.sensors: HIL_SENSOR / HIL_GPS from the sim link become SI samples."""
+"""mavreact.vehicle.simlink.sensors: HIL_SENSOR / HIL_GPS from the sim link become SI samples."""
 from __future__ import annotations
 
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from mavreact.vehicle.sensors import SensorReadings, gps_from_hil, imu_from_hil
+from mavreact.vehicle.simlink.sensors import SensorReadings, gps_from_hil, imu_from_hil
 from sitl.wire import Encoder, HilGps, HilSensor, StateReader
 
 

@@ -7,7 +7,7 @@ import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
 from mavreact.errors import UserError
-from mavreact.signing import (
+from mavreact.protocol.signing import (
     NEW_STREAM_WINDOW_TICKS,
     Verdict,
     Verifier,

@@ -10,7 +10,7 @@ import math
 
 from _ekf_vehicle import RATE_HZ, flying_ekf_vehicle
 
-from mavreact.vehicle.sim_watch import JUMP_SLACK_M, simulator_position_m
+from mavreact.vehicle.simlink.watch import JUMP_SLACK_M, simulator_position_m
 from sitl.geodesy import DEFAULT_HOME, Home, metres_per_degree
 from sitl.local_geodetic import LocalGeodetic
 from sitl.units import deg_to_e7, m_to_mm

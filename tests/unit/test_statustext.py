@@ -4,7 +4,7 @@ from __future__ import annotations
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from mavreact.statustext import statustext_chunks
+from mavreact.protocol.statustext import statustext_chunks
 
 
 def reassemble(frames) -> str:

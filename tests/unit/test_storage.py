@@ -1,4 +1,4 @@
-"""Persistent vehicle storage (mavreact.vehicle.storage): round trips, atomicity, bad files."""
+"""Persistent vehicle storage (mavreact.vehicle.services.dataman): round trips, atomicity, bad files."""
 from __future__ import annotations
 
 import json
@@ -7,8 +7,8 @@ import pytest
 
 from mavreact.errors import UserError
 from mavreact.mission.items import MISSION_TYPE_FENCE, MISSION_TYPE_MISSION, MissionItem
-from mavreact.signing import TICKS_PER_S
-from mavreact.vehicle.storage import StoredState, VehicleStorage, restored_signing_latest, write_atomic
+from mavreact.protocol.signing import TICKS_PER_S
+from mavreact.vehicle.services.dataman import StoredState, VehicleStorage, restored_signing_latest, write_atomic
 
 
 def test_that_state_and_missions_of_every_type_round_trip(tmp_path):
@@ -76,8 +76,8 @@ def test_that_the_admitted_telemetry_peers_come_back_with_their_age_after_a_rest
     """A restarted controller sends telemetry at once to the peers its links had admitted (so a
     ground station hears the restart's STATUSTEXT), each keeping the age it had: one not heard
     for PEER_TTL_S is not restored, a foreign link name is ignored."""
-    from mavreact.vehicle.links import PEER_TTL_S, UdpLink
-    from mavreact.vehicle.persistence import peers_snapshot, restore_peers
+    from mavreact.vehicle.link.transport import PEER_TTL_S, UdpLink
+    from mavreact.vehicle.services.persistence import peers_snapshot, restore_peers
     clock = [100.0]
     before = UdpLink("gcs", 1, ("127.0.0.1", 0), None, clock=lambda: clock[0])
     after = UdpLink("gcs", 1, ("127.0.0.1", 0), None, clock=lambda: 5.0)  # a new process: a new clock

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from mavreact.vehicle.telemetry import MAX_INTERVAL_US, STREAMS, Scheduler
+from mavreact.vehicle.link.streams import MAX_INTERVAL_US, STREAMS, Scheduler
 
 
 def sends(scheduler: Scheduler, name: str, start_s: float, end_s: float, tick_s: float = 0.01) -> list[float]:

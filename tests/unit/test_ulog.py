@@ -6,8 +6,8 @@ import io
 
 import pytest
 
-from mavreact.vehicle import ftp_service as ftp
-from mavreact.vehicle.ulog import ULogWriter
+from mavreact.protocol import ftp
+from mavreact.vehicle.logger.ulog import ULogWriter
 
 
 def test_that_pyulog_reads_back_formats_rows_info_params_and_text(tmp_path):

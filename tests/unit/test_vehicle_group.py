@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
+from mavreact.protocol.modes import FlightMode
 from mavreact.vehicle.group import VehicleGroup
-from mavreact.vehicle.links import Link
-from mavreact.vehicle.modes import FlightMode
+from mavreact.vehicle.link.transport import Link
 from mavreact.vehicle.vehicle import TIMER_PERIOD_S, Vehicle
 
 

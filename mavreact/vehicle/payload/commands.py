@@ -1,7 +1,7 @@
 """The payload's MAV_CMDs: one handler each, for COMMAND_LONG / COMMAND_INT from any ground
 station and for the DO_ items of a flying mission alike (``TABLE`` joins the vehicle's command
 table). A handler is ``handler(vehicle, cmd, link) -> (MavResult, reason)``, as in
-``mavreact.vehicle.command_dispatch``; ``cmd.params`` are param1..7 (COMMAND_INT / mission items:
+``mavreact.vehicle.link.commands``; ``cmd.params`` are param1..7 (COMMAND_INT / mission items:
 param5/6 latitude/longitude in degrees).
 """
 from __future__ import annotations
@@ -10,7 +10,7 @@ import math
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from mavreact.vehicle.autopilot import MavResult
+from mavreact.vehicle.commander.state_machine import MavResult
 
 from . import messages as msgs
 from .actuators import (
@@ -479,7 +479,7 @@ def winch(v, cmd, link):
 
 
 def parachute(v, cmd, link):
-    from mavreact.vehicle.autopilot import LandedState
+    from mavreact.vehicle.commander.state_machine import LandedState
     action = cmd.params[0]
     act = v.payload.actuators
     if action == mavlink.PARACHUTE_DISABLE:

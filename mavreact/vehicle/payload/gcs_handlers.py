@@ -1,7 +1,7 @@
 """The payload's part of the ground link: which commands the camera component answers, and
 the gimbal manager's set-point messages (``GIMBAL_MANAGER_SET_ATTITUDE``, MAVSDK's stream
 mode, and ``GIMBAL_MANAGER_SET_PITCHYAW``). Handlers are ``handler(vehicle, msg, link)``, as in
-``mavreact.vehicle.gcs_handlers``; set-points pass the signing rule first and are dropped otherwise.
+``mavreact.vehicle.link.handlers``; set-points pass the signing rule first and are dropped otherwise.
 """
 from __future__ import annotations
 

@@ -13,7 +13,7 @@ import math
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from mavreact.vehicle import codec
+from mavreact.protocol import codec
 
 from .camera import CAMERA_MODE_VIDEO
 from .gimbal import PITCH_MAX_DEG, PITCH_MIN_DEG, YAW_MAX_DEG, YAW_MIN_DEG

@@ -17,7 +17,7 @@ import time
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from mavreact.vehicle.telemetry import Scheduler
+from mavreact.vehicle.link.streams import Scheduler
 from sitl.quaternion import to_euler
 
 from . import messages as msgs
@@ -191,7 +191,7 @@ class Payload:
 
     def _parachute_landing(self, state) -> None:
         """Under the canopy and disarmed: resting on the ground for a second is landed."""
-        from mavreact.vehicle.autopilot import LandedState
+        from mavreact.vehicle.commander.state_machine import LandedState
         ap = self.v.autopilot
         if ap.landed == LandedState.ON_GROUND:
             return

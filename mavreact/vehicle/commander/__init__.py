@@ -1,0 +1,1 @@
+"""PX4's commander: arming, the mode state machine, the land detector and the failsafes."""

@@ -1,0 +1,1 @@
+"""PX4's logger: the on-board ULog flight log and the law's own CSV log."""

@@ -1,0 +1,15 @@
+"""Which module builds the plan of each mode the autopilot does not fly itself: orbit,
+follow-me and the stick modes (``Autopilot.mode_plans``)."""
+from __future__ import annotations
+
+from mavreact.protocol.modes import STICK_MODES, FlightMode
+from mavreact.vehicle.navigator.follow import follow_mode_plan
+from mavreact.vehicle.navigator.manual import stick_mode_plan
+from mavreact.vehicle.navigator.orbit import orbit_mode_plan
+
+
+def mode_plan_builders() -> dict:
+    """FlightMode -> ``build(autopilot) -> (plan | None, reason)``."""
+    builders = {FlightMode.ORBIT: orbit_mode_plan, FlightMode.FOLLOW: follow_mode_plan}
+    builders.update({mode: stick_mode_plan(mode) for mode in STICK_MODES})
+    return builders

@@ -1,0 +1,80 @@
+"""What the controller does about its simulator: a lost sim link, and a new simulation.
+
+- **Sim link down** (no state for ``SIM_LOSS_S`` of wall time): commands that need the vehicle
+  to move (``MOVING_COMMANDS``, a mode change to anything but hold) are answered
+  ``MAV_RESULT_TEMPORARILY_REJECTED``, as PX4 answers what it cannot carry out now; disarming
+  stays possible. The streams that report the vehicle's state (``STATE_STREAMS``) stop, so a
+  ground station never sees a stale position as fresh (HEARTBEAT says ``MAV_STATE_CRITICAL``
+  and SYS_STATUS clears the sensor health bits meanwhile).
+- **A new simulation** (``new_simulation``): sim time went backwards, or the simulator's own
+  position (``HIL_STATE_QUATERNION``'s, ``simulator_position_m``) jumped further than the vehicle
+  can fly between two states. Never the estimate's: an EKF that diverges (a stuck gyro) or resets
+  onto GPS moves further than that and is still the same flight. The simulator was restarted
+  under the controller: the vehicle is treated as a new vehicle on the ground (disarmed, a new home
+  where it now is, hold), the mission kept but not flown until started again, so nothing is
+  flown towards a target of the old simulation.
+"""
+from __future__ import annotations
+
+import math
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from sitl.units import e7_to_deg, mm_to_m
+
+MAX_SPEED_M_S = 100.0  # no multicopter here moves faster between two states
+JUMP_SLACK_M = 5.0
+
+MOVING_COMMANDS = frozenset({
+    mavlink.MAV_CMD_COMPONENT_ARM_DISARM,  # arming only (param1 = 1), see needs_motion
+    mavlink.MAV_CMD_NAV_TAKEOFF, mavlink.MAV_CMD_NAV_LAND, mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH,
+    mavlink.MAV_CMD_NAV_LOITER_UNLIM, mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_CMD_DO_REPOSITION,
+    mavlink.MAV_CMD_MISSION_START, mavlink.MAV_CMD_DO_ORBIT, mavlink.MAV_CMD_DO_CHANGE_SPEED,
+    mavlink.MAV_CMD_DO_SET_MISSION_CURRENT, mavlink.MAV_CMD_DO_FOLLOW,
+})
+
+STATE_STREAMS = frozenset({
+    "ATTITUDE", "ATTITUDE_QUATERNION", "LOCAL_POSITION_NED", "GLOBAL_POSITION_INT", "GPS_RAW_INT", "VFR_HUD",
+    "POSITION_TARGET_LOCAL_NED", "NAV_CONTROLLER_OUTPUT", "NAMED_VALUE_FLOAT", "HIGHRES_IMU", "SCALED_IMU",
+    "RAW_IMU", "ODOMETRY", "ESTIMATOR_STATUS", "ORBIT_EXECUTION_STATUS", "GIMBAL_DEVICE_ATTITUDE_STATUS",
+})
+
+REJECTED_REASON = "sim link down: no vehicle state, cannot move now"
+
+
+def needs_motion(command: int, params: tuple) -> bool:
+    """Does this MAV_CMD need the vehicle to move (so that it cannot be carried out without a
+    simulator)? Disarming does not."""
+    if command not in MOVING_COMMANDS:
+        return False
+    if command == mavlink.MAV_CMD_COMPONENT_ARM_DISARM:
+        return params[0] == 1
+    if command == mavlink.MAV_CMD_DO_SET_MODE:
+        from mavreact.protocol.modes import FlightMode, mode_from_px4
+        try:
+            return mode_from_px4(int(params[1]), int(params[2])) is not FlightMode.HOLD
+        except (ValueError, OverflowError):  # NaN or inf: the command table refuses it
+            return False
+    return True
+
+
+def simulator_position_m(lat_e7: int, lon_e7: int, alt_mm: int, scale: tuple[float, float]) -> tuple:
+    """The simulator's position in ``HIL_STATE_QUATERNION``'s integers as north, east, down
+    metres on a plane scaled at the home's latitude (``sitl.geodesy.metres_per_degree``): differences between
+    two states are their distance to well under a metre at any range a jump test looks at."""
+    m_lat, m_lon = scale
+    return (e7_to_deg(lat_e7) * m_lat, e7_to_deg(lon_e7) * m_lon, -mm_to_m(alt_mm))
+
+
+def new_simulation(last_usec: int | None, last_pos_ned_m, time_usec: int, pos_ned_m) -> str | None:
+    """Why the state at ``time_usec``/``pos_ned_m`` belongs to a new simulation rather than the
+    one of the last state, or None (pure)."""
+    if last_usec is None or last_pos_ned_m is None:
+        return None
+    if time_usec < last_usec:
+        return f"sim time went back from {last_usec / 1e6:.2f} s to {time_usec / 1e6:.2f} s"
+    dt_s = (time_usec - last_usec) / 1e6
+    jump_m = math.dist(last_pos_ned_m, pos_ned_m)
+    if jump_m > JUMP_SLACK_M + MAX_SPEED_M_S * dt_s:
+        return f"the position jumped {jump_m:.1f} m in {dt_s:.3f} s of sim time"
+    return None
