@@ -16,7 +16,7 @@ from sitl.mathops import SCALAR
 
 from .feedforward import DEFAULT_FEEDFORWARD, FeedForward, reactive_ff_control
 from .gains import CASE1, Gains
-from .law import STANDARD_GRAVITY_M_S2, ControlOutput, reactive_control
+from .law import WORLD_GRAVITY_M_S2, ControlOutput, reactive_control
 from .se3 import LEE2010, SE3Gains, se3_control
 
 
@@ -90,16 +90,16 @@ def describe(name, bounds: dict) -> str:
 
 
 def make_law(name, gains: Gains = CASE1, ff: FeedForward = DEFAULT_FEEDFORWARD, se3: SE3Gains = LEE2010) -> Law:
-    """``law(pos, vel, q, omega_b, ref, mass_kg, g=9.81, xp=SCALAR) -> ControlOutput``."""
+    """``law(pos, vel, q, omega_b, ref, mass_kg, g=WORLD_GRAVITY_M_S2, xp=SCALAR) -> ControlOutput``."""
     name = ControllerName.parse(name)
     if name is ControllerName.REACTIVE:
-        def law(pos, vel, q, omega_b, ref, mass_kg, g=STANDARD_GRAVITY_M_S2, xp=SCALAR):
+        def law(pos, vel, q, omega_b, ref, mass_kg, g=WORLD_GRAVITY_M_S2, xp=SCALAR):
             return reactive_control(pos, vel, q, omega_b, ref, gains, mass_kg, g, xp)
     elif name is ControllerName.REACTIVE_FF:
-        def law(pos, vel, q, omega_b, ref, mass_kg, g=STANDARD_GRAVITY_M_S2, xp=SCALAR):
+        def law(pos, vel, q, omega_b, ref, mass_kg, g=WORLD_GRAVITY_M_S2, xp=SCALAR):
             return reactive_ff_control(pos, vel, q, omega_b, ref, gains, mass_kg, g, xp, ff)
     else:
-        def law(pos, vel, q, omega_b, ref, mass_kg, g=STANDARD_GRAVITY_M_S2, xp=SCALAR):
+        def law(pos, vel, q, omega_b, ref, mass_kg, g=WORLD_GRAVITY_M_S2, xp=SCALAR):
             return se3_control(pos, vel, q, omega_b, ref, se3, mass_kg, g, xp)
     return law
 
@@ -115,6 +115,6 @@ def controller_bounds(name, gains: Gains = CASE1, ff: FeedForward = DEFAULT_FEED
     return {"omega_bound_rad_s": None, "torque_bound_nm": None}
 
 
-def law_from_state(law: Law, x, ref, mass_kg: float, g: float = STANDARD_GRAVITY_M_S2, xp=SCALAR) -> ControlOutput:
+def law_from_state(law: Law, x, ref, mass_kg: float, g: float = WORLD_GRAVITY_M_S2, xp=SCALAR) -> ControlOutput:
     """``law`` on a state laid out as ``px py pz qw qx qy qz vx vy vz wx wy wz``."""
     return law(x[0:3], x[7:10], x[3:7], x[10:13], ref, mass_kg, g, xp)

@@ -91,7 +91,7 @@ from dataclasses import dataclass
 from sitl.mathops import SCALAR
 
 from .gains import Gains, ThrustLaw
-from .law import STANDARD_GRAVITY_M_S2, ControlOutput, Reference, saturate, thrust, yaw_torque
+from .law import WORLD_GRAVITY_M_S2, ControlOutput, Reference, saturate, thrust, yaw_torque
 from .se3 import _TINY, PAPER_INERTIA_KG_M2, _unit_d2
 
 TRACKING_K_P = 2.0
@@ -176,7 +176,7 @@ def _to_body(q, v) -> tuple:
             2.0 * (x * z + w * y) * vx + 2.0 * (y * z - w * x) * vy + (1.0 - 2.0 * (x * x + y * y)) * vz)
 
 
-def reference_rates(q, ref: Reference, mass_kg: float, ff: FeedForward, g: float = STANDARD_GRAVITY_M_S2,
+def reference_rates(q, ref: Reference, mass_kg: float, ff: FeedForward, g: float = WORLD_GRAVITY_M_S2,
                     xp=SCALAR) -> tuple:
     """(ω̄, τ̄): the capped body rate (rad/s, FRD) and feed-forward torque (N m, FRD) the
     reference needs, from its acceleration, jerk and snap."""
@@ -253,7 +253,7 @@ def _is_zero(v) -> bool:
 
 
 def reactive_ff_control(pos, vel, q, omega_b, ref: Reference, gains: Gains, mass_kg: float,
-                        g: float = STANDARD_GRAVITY_M_S2, xp=SCALAR,
+                        g: float = WORLD_GRAVITY_M_S2, xp=SCALAR,
                         ff: FeedForward = DEFAULT_FEEDFORWARD) -> ControlOutput:
     """The reactive law with feed-forward: thrust (N) and body torque (N m).
 

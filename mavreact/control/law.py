@@ -13,7 +13,10 @@ from sitl.mathops import SCALAR
 
 from .gains import Gains, Saturation, ThrustLaw
 
-STANDARD_GRAVITY_M_S2 = 9.81
+# The world's gravity (m/s²): the paper's value (its notes write f_G = m g e3 with g = 9.81), the
+# plant's (``gravity_m_s2`` of sitl/airframes). Not the unit 1 g in which an IMU reports
+# (``mavreact.protocol.codec.STANDARD_GRAVITY_M_S2``, 9.80665).
+WORLD_GRAVITY_M_S2 = 9.81
 
 
 class Reference(NamedTuple):
@@ -43,7 +46,7 @@ class ControlOutput(NamedTuple):
     tau_z_nm: float
 
 
-def force_vector(pos, vel, ref: Reference, gains: Gains, mass_kg: float, g: float = STANDARD_GRAVITY_M_S2) -> tuple:
+def force_vector(pos, vel, ref: Reference, gains: Gains, mass_kg: float, g: float = WORLD_GRAVITY_M_S2) -> tuple:
     """Eq. (34): f_u = f_G − m p̈_d − (1 + k_p k_d) p̃ − (m k_p + k_d) ṽ  (N, NED)."""
     c1 = 1.0 + gains.k_p * gains.k_d
     c2 = mass_kg * gains.k_p + gains.k_d
@@ -120,7 +123,7 @@ def thrust(f_u_n, q, gains: Gains, xp=SCALAR):
 
 
 def reactive_control(pos, vel, q, omega_b, ref: Reference, gains: Gains, mass_kg: float,
-                     g: float = STANDARD_GRAVITY_M_S2, xp=SCALAR) -> ControlOutput:
+                     g: float = WORLD_GRAVITY_M_S2, xp=SCALAR) -> ControlOutput:
     """The whole law: thrust (N) and body torque (N m) from the measured state."""
     f_u = force_vector(pos, vel, ref, gains, mass_kg, g)
     f_sat_b = to_body(q, saturate(f_u, gains, xp))
@@ -131,6 +134,6 @@ def reactive_control(pos, vel, q, omega_b, ref: Reference, gains: Gains, mass_kg
 
 
 def control_from_state(x, ref: Reference, gains: Gains, mass_kg: float,
-                       g: float = STANDARD_GRAVITY_M_S2, xp=SCALAR) -> ControlOutput:
+                       g: float = WORLD_GRAVITY_M_S2, xp=SCALAR) -> ControlOutput:
     """``reactive_control`` on a state laid out as ``px py pz qw qx qy qz vx vy vz wx wy wz``."""
     return reactive_control(x[0:3], x[7:10], x[3:7], x[10:13], ref, gains, mass_kg, g, xp)

@@ -39,7 +39,7 @@ from dataclasses import dataclass
 
 from sitl.mathops import SCALAR
 
-from .law import STANDARD_GRAVITY_M_S2, ControlOutput, Reference
+from .law import WORLD_GRAVITY_M_S2, ControlOutput, Reference
 
 PAPER_INERTIA_KG_M2 = (0.082, 0.0845, 0.1377)
 _TINY = 1e-12
@@ -185,7 +185,7 @@ def _attitude_torque(cols, r, omega_b, wd, gains: SE3Gains) -> tuple:
 
 
 def se3_control(pos, vel, q, omega_b, ref: Reference, gains: SE3Gains, mass_kg: float,
-                g: float = STANDARD_GRAVITY_M_S2, xp=SCALAR) -> ControlOutput:
+                g: float = WORLD_GRAVITY_M_S2, xp=SCALAR) -> ControlOutput:
     """Thrust (N) and body torque (N m) of Lee et al.'s controller for the measured state.
     Array-generic; for one vehicle (``xp=SCALAR``) the flat ``_se3_scalar`` runs instead."""
     if xp is SCALAR:
@@ -194,7 +194,7 @@ def se3_control(pos, vel, q, omega_b, ref: Reference, gains: SE3Gains, mass_kg: 
 
 
 def se3_control_generic(pos, vel, q, omega_b, ref: Reference, gains: SE3Gains, mass_kg: float,
-                        g: float = STANDARD_GRAVITY_M_S2, xp=SCALAR) -> ControlOutput:
+                        g: float = WORLD_GRAVITY_M_S2, xp=SCALAR) -> ControlOutput:
     """``se3_control`` written with the helpers above, for any ``xp`` (the reference path)."""
     m = mass_kg
     kx, kv = gains.k_x_per_kg * m, gains.k_v_per_kg * m

@@ -35,9 +35,10 @@ import math
 
 import numpy as np
 
+from mavreact.control.law import WORLD_GRAVITY_M_S2
+
 N_STATES = 16
 IP, IV, ITH, IBG, IBA, IBB = 0, 3, 6, 9, 12, 15  # block offsets of the error state
-GRAVITY_M_S2 = 9.80665
 
 
 def _wrap_pi(a: float) -> float:
@@ -229,7 +230,7 @@ class ErrorStateEkf:
         xx, yy, zz = x * x, y * y, z * z
         an = (1.0 - 2.0 * (yy + zz)) * ax + 2.0 * (x * y - w * z) * ay + 2.0 * (x * z + w * y) * az
         ae = 2.0 * (x * y + w * z) * ax + (1.0 - 2.0 * (xx + zz)) * ay + 2.0 * (y * z - w * x) * az
-        ad = 2.0 * (x * z - w * y) * ax + 2.0 * (y * z + w * x) * ay + (1.0 - 2.0 * (xx + yy)) * az + GRAVITY_M_S2
+        ad = 2.0 * (x * z - w * y) * ax + 2.0 * (y * z + w * x) * ay + (1.0 - 2.0 * (xx + yy)) * az + WORLD_GRAVITY_M_S2
         p, v = self.p, self.v
         h = 0.5 * dt * dt
         v0, v1, v2 = v

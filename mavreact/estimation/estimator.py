@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 
+from mavreact.control.law import WORLD_GRAVITY_M_S2
 from mavreact.estimation.state import LocalFrame, VehicleState, state_from_hil
 from sitl.geodesy import Home, metres_per_degree
 from sitl.units import cm_s_to_m_s, e7_to_deg, mm_to_m
@@ -49,7 +50,6 @@ HIL_ACCEL, HIL_GYRO, HIL_MAG, HIL_BARO = 0x007, 0x038, 0x1C0, 0x200 | 0x800 | 0x
 HIL_ALL = HIL_ACCEL | HIL_GYRO | HIL_MAG | HIL_BARO  # what the simulator sends in every HIL_SENSOR
 REST_ACC_TOL_M_S2 = 1.0  # |specific force| within this of g, and
 REST_GYRO_TOL_RAD_S = 0.1  # rates below this: at rest (alignment)
-GRAVITY = 9.80665
 FAKE_POS_GROUND_M = 0.5  # constant position mode before the first GPS fix is used
 GPS_REJECT_RESET_US = 1_000_000  # GPS rejected this long: reset velocity and position to it
 # the baro (the height reference, EKF2_HGT_REF) rejected this long: reset the height to it
@@ -335,7 +335,7 @@ class EkfEstimator:
             return
         acc = (msg.xacc, msg.yacc, msg.zacc)
         gyro = (msg.xgyro, msg.ygyro, msg.zgyro)
-        at_rest = abs(math.sqrt(sum(a * a for a in acc)) - GRAVITY) < REST_ACC_TOL_M_S2 and \
+        at_rest = abs(math.sqrt(sum(a * a for a in acc)) - WORLD_GRAVITY_M_S2) < REST_ACC_TOL_M_S2 and \
             max(abs(w) for w in gyro) < REST_GYRO_TOL_RAD_S
         if not at_rest:
             self._align.clear()

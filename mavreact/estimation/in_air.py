@@ -27,10 +27,11 @@ from __future__ import annotations
 
 import math
 
+from mavreact.control.law import WORLD_GRAVITY_M_S2
+
 from .ekf import mag_heading, quat_from_euler, tilt_from_accel
 
-GRAVITY_M_S2 = 9.80665
-TILT_ACC_MIN, TILT_ACC_MAX = 0.8 * GRAVITY_M_S2, 1.2 * GRAVITY_M_S2  # PX4 Ekf::initialiseTilt
+TILT_ACC_MIN, TILT_ACC_MAX = 0.8 * WORLD_GRAVITY_M_S2, 1.2 * WORLD_GRAVITY_M_S2  # PX4 Ekf::initialiseTilt
 TILT_GYRO_MAX_RAD_S = math.radians(15.0)
 MIN_SAMPLES = 10  # 40 ms of IMU at 250 Hz: a single sample's noise is a degree of tilt
 TILT_SIGMA_RAD = 0.1  # EKF2_ANGERR_INIT-like: the specific force is not gravity in flight
@@ -122,4 +123,4 @@ def initial_state(sample, fix, origin_alt_m: float, cfg):
 def hover_motors(params) -> tuple:
     """Motor commands of the hover thrust with no torque (the wait for the first GPS fix)."""
     from mavreact.control.mixer import mix
-    return mix(params.mass_kg * GRAVITY_M_S2, 0.0, 0.0, 0.0, params.mixer_geometry)
+    return mix(params.mass_kg * WORLD_GRAVITY_M_S2, 0.0, 0.0, 0.0, params.mixer_geometry)

@@ -24,6 +24,9 @@ from sitl.units import (  # noqa: F401  (re-exported: the vehicle's codec is sit
 )
 
 UINT16_MAX = 65535
+# 1 g, the unit of MAVLink's milli-g fields (SCALED_IMU's xacc...), as PX4's CONSTANTS_ONE_G: a unit
+# of measure, not the world's gravity (``mavreact.control.law.WORLD_GRAVITY_M_S2``)
+STANDARD_GRAVITY_M_S2 = 9.80665
 
 
 def m_s_to_cm_s_u16(m_s: float) -> int:

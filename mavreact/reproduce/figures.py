@@ -15,6 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
+from mavreact.control.law import WORLD_GRAVITY_M_S2
+
 from .cases import CaseName
 from .run import RunResult
 
@@ -88,7 +90,7 @@ def rotation_figure(result: RunResult, path: Path) -> None:
     plt.close(fig)
 
 
-def torque_figure(result: RunResult, path: Path, g_m_s2: float = 9.81) -> None:
+def torque_figure(result: RunResult, path: Path, g_m_s2: float = WORLD_GRAVITY_M_S2) -> None:
     plt = _pyplot()
     t, c, gains, mass_kg = result.t_s, result.command, result.gains, result.mass_kg
     fig, ax = plt.subplots(3, 1, figsize=(11, 11))

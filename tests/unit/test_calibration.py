@@ -7,13 +7,14 @@ import math
 import numpy as np
 import pytest
 
+from mavreact.control.law import WORLD_GRAVITY_M_S2
 from mavreact.vehicle.services import calibration as cal
 from mavreact.vehicle.services.params import ParamTable
 from mavreact.vehicle.simlink.correction import Calibration, correct
 from mavreact.vehicle.simlink.sensors import ImuSample
 from sitl.rig import SIDE_ATTITUDE_DEG
 
-G = cal.G0
+G = WORLD_GRAVITY_M_S2  # the plant's accelerometer reads the world's g at rest
 UP = {"back": (G, 0, 0), "front": (-G, 0, 0), "left": (0, G, 0), "right": (0, -G, 0), "up": (0, 0, G), "down": (0, 0, -G)}
 
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 
-from mavreact.control.law import Reference
+from mavreact.control.law import WORLD_GRAVITY_M_S2, Reference
 from mavreact.protocol.enums import MavResult
 from mavreact.protocol.modes import STICK_MODES, FlightMode, LandedState
 from mavreact.vehicle.navigator.offboard import OffboardPlan, accepts
@@ -399,7 +399,7 @@ class Autopilot:
             else:
                 self._auto_disarm(t)
             return
-        hover_n = self.params.mass_kg * 9.81
+        hover_n = self.params.mass_kg * WORLD_GRAVITY_M_S2
         still = abs(state.vel_ned_m_s[2]) < self.params["LNDMC_Z_VEL_MAX"]
         if target.thrust_n < LOW_THRUST_FRACTION * hover_n and still:
             if self._still_since is None:

@@ -18,7 +18,6 @@ from pymavlink.dialects.v20 import common as mavlink
 from mavreact.protocol import codec
 from mavreact.vehicle.simlink.correction import Corrector
 
-G0_M_S2 = 9.80665
 HIGHRES_ALL_FIELDS = 0x1FFF  # xacc..temperature (HIGHRES_IMU_UPDATED_ALL)
 
 _INT16 = (-32768, 32767)
@@ -61,7 +60,7 @@ def highres_imu(src):
 
 def _scaled(time_usec: int, acc, gyro, mag, temperature_c: float):
     t_ms = codec.usec_to_ms_u32(time_usec)
-    a = [_i16(x * 1000.0 / G0_M_S2) for x in acc]
+    a = [_i16(x * 1000.0 / codec.STANDARD_GRAVITY_M_S2) for x in acc]
     g = [_i16(x * 1000.0) for x in gyro]
     m = [_i16(x * 1000.0) for x in mag]
     return t_ms, a, g, m, _i16(temperature_c * 100.0) or 1  # 0 means "unknown" in MAVLink

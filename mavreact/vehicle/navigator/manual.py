@@ -25,12 +25,12 @@ import math
 from dataclasses import dataclass
 
 from mavreact.control.attitude import AttitudeTarget, max_thrust_n
+from mavreact.control.law import WORLD_GRAVITY_M_S2
 from mavreact.protocol.modes import FlightMode
 from mavreact.vehicle.navigator.plan import LAND_LEAD_M, heading_from_yaw
 from mavreact.vehicle.navigator.shaper import MotionCaps, ReferenceShaper
 from sitl.quaternion import from_euler, to_euler
 
-GRAVITY_M_S2 = 9.81
 MAX_STEP_S = 0.05
 
 
@@ -131,8 +131,8 @@ class StickPlan:
             caps = MotionCaps.from_params(params)
             _, vel, acc = self.shaper.step(t_s, caps, None, (0.0, 0.0, vz))
             tilt = math.radians(params["MPC_MAN_TILT_MAX"])
-            a_fwd = GRAVITY_M_S2 * math.tan(tilt * sticks.pitch)  # stick forward: nose down, forward
-            a_right = GRAVITY_M_S2 * math.tan(tilt * sticks.roll)
+            a_fwd = WORLD_GRAVITY_M_S2 * math.tan(tilt * sticks.pitch)  # stick forward: nose down, forward
+            a_right = WORLD_GRAVITY_M_S2 * math.tan(tilt * sticks.roll)
             pos = (state.pos_ned_m[0], state.pos_ned_m[1], self.shaper.pos[2])
             vel = (state.vel_ned_m_s[0], state.vel_ned_m_s[1], vel[2])
             acc = (c * a_fwd - s * a_right, s * a_fwd + c * a_right, acc[2])

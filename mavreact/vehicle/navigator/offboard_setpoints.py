@@ -10,6 +10,7 @@ import math
 from pymavlink.dialects.v20 import common as mavlink
 
 from mavreact.control.attitude import AttitudeTarget, max_thrust_n
+from mavreact.control.law import WORLD_GRAVITY_M_S2
 from mavreact.protocol import codec
 from mavreact.vehicle.navigator import offboard
 from sitl.quaternion import to_euler
@@ -132,7 +133,7 @@ def set_attitude_target(v, msg, link) -> None:
         return
     p = v.params
     if mask & _ATT_THROTTLE_IGNORE:
-        thrust_n = p.mass_kg * 9.81  # no thrust given: hover
+        thrust_n = p.mass_kg * WORLD_GRAVITY_M_S2  # no thrust given: hover
     else:
         if not (math.isfinite(msg.thrust) and 0.0 <= msg.thrust <= 1.0):
             raise ValueError(f"attitude set-point thrust {msg.thrust!r} is outside [0, 1]")

@@ -13,7 +13,7 @@ different side``, ``[cal] pending: ...``, ``[cal] calibration done: <type>`` /
   (``CAL_ACC0_*``).
 - magnetometer (param2 = 1): the vehicle turned around the vertical axis of each of the six
   sides; a least-squares axis-aligned ellipsoid fit of all samples -> hard-iron offsets and
-  per-axis scales (``CAL_MAG0_*``).
+  per-axis scales (``CAL_MAWORLD_GRAVITY_M_S2_*``).
 - level horizon (param5 = 2): the tilt of the calibrated specific force over a still second ->
   ``SENS_BOARD_X_OFF`` / ``Y_OFF`` (degrees), so the board reads level.
 - all parameters 0: cancel the calibration in progress.
@@ -30,10 +30,10 @@ import math
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from mavreact.control.law import WORLD_GRAVITY_M_S2
 from mavreact.vehicle.commander.state_machine import MavResult
 from mavreact.vehicle.simlink.correction import AXES, Calibration, correct
 
-G0 = 9.80665
 GYRO_SAMPLES = 500          # 2 s at 250 Hz
 GYRO_MAX_SPREAD_RAD_S = 0.05
 LEVEL_SAMPLES = 250
@@ -53,9 +53,9 @@ def detect_side(acc) -> str | None:
     for i, (plus, minus) in enumerate((("back", "front"), ("left", "right"), ("up", "down"))):
         others = [abs(acc[j]) for j in range(3) if j != i]
         if max(others) < 3.0:
-            if abs(acc[i] - G0) < 3.0:
+            if abs(acc[i] - WORLD_GRAVITY_M_S2) < 3.0:
                 return plus
-            if abs(acc[i] + G0) < 3.0:
+            if abs(acc[i] + WORLD_GRAVITY_M_S2) < 3.0:
                 return minus
     return None
 
@@ -68,7 +68,7 @@ def accel_solution(means: dict) -> tuple[tuple, tuple]:
         axis, sign = up_axis[side]
         (plus if sign > 0 else minus)[axis] = acc[axis]
     offsets = tuple((plus[i] + minus[i]) / 2.0 for i in range(3))
-    scales = tuple(2.0 * G0 / (plus[i] - minus[i]) for i in range(3))
+    scales = tuple(2.0 * WORLD_GRAVITY_M_S2 / (plus[i] - minus[i]) for i in range(3))
     return offsets, scales
 
 
@@ -275,8 +275,8 @@ class MagRoutine(SidesRoutine):
             return f"the magnetometer fit is implausible (radii {', '.join(f'{r:.2f}' for r in radii)} gauss)"
         p = self.cal.params
         for a, c, r in zip(AXES, centre, radii):
-            p.set(f"CAL_MAG0_{a}OFF", c)
-            p.set(f"CAL_MAG0_{a}SCALE", max(0.1, min(10.0, radius / r)))
+            p.set(f"CAL_MAWORLD_GRAVITY_M_S2_{a}OFF", c)
+            p.set(f"CAL_MAWORLD_GRAVITY_M_S2_{a}SCALE", max(0.1, min(10.0, radius / r)))
         return ""
 
 
