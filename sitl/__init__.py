@@ -14,7 +14,7 @@ link's frames (``wire``) and its lockstep wait (``busypoll``), and the conventio
 frames (``geodesy``: geodetic <-> NED about a home; ``quaternion``: scalar-first body ->
 NED; ``mathops``: the float/array operation namespaces the maths is written against). They
 import only each other, the standard library and numpy. Everything else is the plant: the
-controller process and the ground side never import it (``tests/unit/test_layering.py``);
+controller process and the ground side never import it (``tests/unit/sitl/test_layering.py``);
 in-process tools that fly the model without MAVLink (``reproduce``, ``compare``,
 ``analysis``, ``bench``) do.
 

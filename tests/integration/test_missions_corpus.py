@@ -130,7 +130,7 @@ def check_against_json(path: Path, items) -> None:
     index_of_jump_id = {r["doJumpId"]: k for k, r in enumerate(raw) if r is not None and "doJumpId" in r}
     for item, r in zip(items, raw):
         if r is None:
-            continue  # generated (tests/unit/test_structure_scan.py checks those against QGroundControl's rules)
+            continue  # generated (tests/unit/mission/test_structure_scan.py checks those against QGroundControl's rules)
         params = list(r["params"]) if len(r["params"]) == 7 else list(r["params"]) + list(r["coordinate"])
         if r["command"] == mi.DO_JUMP:
             params[0] = index_of_jump_id[params[0]]

@@ -14,7 +14,7 @@ from mavreact.mission.validate import MissionResult as ValidateMissionResult
 from mavreact.protocol.enums import MavResult, MissionResult
 from mavreact.vehicle.commander.state_machine import MavResult as AutopilotMavResult
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[3]
 
 
 def test_that_the_members_are_pymavlinks():

@@ -11,7 +11,7 @@ import pytest
 
 import sitl
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[3]
 CLIENT_API = set(sitl.CLIENT_API)
 # everything that runs in the controller process or on the ground side
 CONTROLLER_SIDE = ["mavreact/vehicle", "mavreact/control", "mavreact/mission", "mavreact/ground",

@@ -13,7 +13,7 @@ import pytest
 
 from sitl import units
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[3]
 HOME = "sitl/units.py"
 FACTORS = (1e7, 1e-7)
 

@@ -12,7 +12,7 @@ from mavreact.mission.files import read_mission_file
 from mavreact.mission.items import MissionItem
 from mavreact.mission.summary import FlightLimits, format_duration, render_summary, summarize
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[3]
 LOCAL = mi.FRAME_LOCAL_NED
 
 

@@ -8,7 +8,7 @@ import math
 from types import SimpleNamespace
 
 import pytest
-from test_autopilot import Rig
+from _autopilot_rig import Rig
 
 from mavreact.protocol.modes import FlightMode
 from mavreact.vehicle.commander.state_machine import MavResult

@@ -24,7 +24,7 @@ from mavreact.mission.files.checks import format_deg_e7, format_real, to_float32
 from mavreact.mission.items import MissionItem
 from sitl.geodesy import Home
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[3]
 SAMPLES_DIR = REPO / "mission_files"
 HOME = Home(47.397742, 8.545594, 488.0)
 

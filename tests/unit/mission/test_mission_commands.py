@@ -16,7 +16,7 @@ from mavreact.mission.items import FRAME_GLOBAL_TERRAIN_ALT, FRAME_LOCAL_NED, FR
 from mavreact.mission.summary import summarize
 from sitl.geodesy import Home
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[3]
 HOME = Home(47.397742, 8.545594, 488.0)
 HANDED = (195, 197, 201, 205, 1000, 1001, 530, 2000, 2001, 203, 206, 214, 2500, 2501, 211, 42600, 183, 181, 182,
           184, 208)

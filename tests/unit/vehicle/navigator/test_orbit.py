@@ -7,7 +7,7 @@ import math
 from types import SimpleNamespace
 
 import pytest
-from test_autopilot import Rig
+from _autopilot_rig import Rig
 
 from mavreact.estimation.state import LocalFrame
 from mavreact.protocol.modes import FlightMode

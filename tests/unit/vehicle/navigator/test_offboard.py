@@ -7,8 +7,8 @@ import math
 import random
 
 import pytest
+from _autopilot_rig import Rig
 from pymavlink.dialects.v20 import common as mavlink
-from test_autopilot import Rig
 
 from mavreact.control.attitude import AttitudeTarget, max_thrust_n
 from mavreact.protocol.modes import FlightMode
