@@ -1,4 +1,4 @@
-"""The ports and ids every mavreact process agrees on (ARCHITECTURE.md's contract), in one place.
+"""The ports and ids every mavreact process agrees on (the contract of docs/architecture.md), in one place.
 
 Vehicle instance ``i`` (the simulator's part comes from :mod:`sitl.contract`):
 

@@ -27,7 +27,7 @@ def pin(pid: int, cpu: int) -> None:
 
     A vehicle's simulator and controller alternate in lockstep, never running at once: on one
     CPU each hands over to the other without a cross-core wake-up, about twice as fast at
-    ``--speed max`` on a 2-core machine (see the README's performance section).
+    ``--speed max`` on a 2-core machine (see docs/performance.md).
     """
     try:
         cpus = sorted(os.sched_getaffinity(0))

@@ -24,7 +24,7 @@ REPO = Path(__file__).resolve().parent.parent
 
 
 def instance_ports(i: int) -> dict:
-    """The contract ports of vehicle instance ``i`` (ARCHITECTURE.md)."""
+    """The contract ports of vehicle instance ``i`` (docs/architecture.md)."""
     return {"sim_tcp": 4560 + i, "gcs_udp": 18570 + i, "api_udp": 14580 + i, "api_peer_udp": 14540 + i}
 
 

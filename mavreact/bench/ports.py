@@ -1,5 +1,5 @@
 """Free vehicle instances for the benchmarks: every contract port of a block of instances
-unused on loopback (ARCHITECTURE.md: sim TCP 4560+i, GCS UDP 18570+i, API UDP 14580+i)."""
+unused on loopback (docs/architecture.md: sim TCP 4560+i, GCS UDP 18570+i, API UDP 14580+i)."""
 from __future__ import annotations
 
 import os

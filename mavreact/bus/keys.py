@@ -1,4 +1,4 @@
-"""Key expressions of the zenoh fleet plane (contract, ARCHITECTURE.md "Zenoh bus").
+"""Key expressions of the zenoh fleet plane (contract, docs/architecture.md "Zenoh bus").
 
 - ``<fleet>/<sysid>/mav/out/<MSG_NAME>``: raw MAVLink 2 frames a vehicle sends.
 - ``<fleet>/<sysid>/mav/in``: raw MAVLink 2 frames to the vehicle.

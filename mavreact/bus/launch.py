@@ -1,6 +1,6 @@
 """Make sure a zenoh router serves the launchers' fleet: use one that runs, else start one.
 
-``mavreact up`` and ``mavreact fly`` put every controller on the bus (ARCHITECTURE.md, "Zenoh
+``mavreact up`` and ``mavreact fly`` put every controller on the bus (docs/architecture.md, "Zenoh
 bus"): when no router answers at the endpoint (default ``tcp/127.0.0.1:7447``) they start
 ``mavreact router --listen ENDPOINT`` as a child in its own process group, wait for its ready
 line, and stop it when they stop; a router that already runs (another ``up``, a user's

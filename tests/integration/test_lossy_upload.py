@@ -2,7 +2,7 @@
 at 20 % drop each way with 10 % duplication the upload completes, every time; at 30 % it
 completes or fails cleanly with the old mission kept. Both ends retry while progress is made
 (an upload is given up only after 5 s without a new item), not after a fixed count per item.
-60 items here, to keep the wall time small; the README states the times."""
+60 items here, to keep the wall time small; docs/robustness.md states the times."""
 from __future__ import annotations
 
 import time

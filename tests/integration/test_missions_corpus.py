@@ -1,11 +1,12 @@
-"""Every real mission file of ``../shared/missions-corpus/`` (files other people and tools wrote,
+"""Every real mission file of the missions corpus (``CORPUS``: kept beside the repository, not shipped
+in it; files other people and tools wrote,
 taken unchanged from public repositories), treated as a user's file is:
 
 - it loads, agrees item by item with an independent reading (pymavlink's ``mavwp`` for QGC WPL
   files, plain ``json`` for QGroundControl ``.plan``/``.mission``), goes up with the real
   ``mavreact mission upload`` to a real controller and comes back unchanged with ``mission
   download`` (every mission type the file holds);
-- or it is refused as a whole, each problem for a reason the README's table lists.
+- or it is refused as a whole, each problem for a reason the table of docs/missions.md ("Refusals") lists.
 
 One vehicle serves every file. The CLI commands run in this process (``mavreact.cli.main``, the
 same code ``python -m mavreact`` runs), so that 45 files cost seconds, not minutes of start-ups.
@@ -40,10 +41,14 @@ if not FILES:
                 "workspace)", allow_module_level=True)
 
 
-def readme_refusal_reasons() -> list[str]:
-    """The phrases of the README's table of refusal reasons (first column, in backticks)."""
-    text = (REPO / "README.md").read_text()
-    section = text.split("### Why a file is refused", 1)[1].split("\n#", 1)[0]
+MISSIONS_PAGE = REPO / "docs" / "missions.md"
+
+
+def refusal_reasons() -> list[str]:
+    """The phrases of the docs' table of refusal reasons (docs/missions.md, "Refusals": first column,
+    in backticks)."""
+    text = MISSIONS_PAGE.read_text()
+    section = text.split("## Refusals", 1)[1].split("\n#", 1)[0]
     return [m.group(1) for line in section.splitlines() if line.startswith("| `")
             for m in [re.match(r"\| `([^`]+)`", line)] if m]
 
@@ -155,10 +160,10 @@ def test_that_a_real_file_loads_round_trips_and_agrees_or_is_refused_for_a_liste
     try:
         mission = read_mission_file(path)
     except MissionFileError as exc:
-        reasons = readme_refusal_reasons()
-        assert reasons, "the README lists the reasons a file is refused"
+        reasons = refusal_reasons()
+        assert reasons, "docs/missions.md lists the reasons a file is refused"
         for problem in exc.problems:
-            assert any(r in problem.what for r in reasons), f"{name}: {problem} is not a reason the README lists"
+            assert any(r in problem.what for r in reasons), f"{name}: {problem} is not a reason docs/missions.md lists"
         return
     if path.suffix == ".plan" or path.read_text(encoding="utf-8-sig").lstrip().startswith("{"):
         check_against_json(path, mission.items)
@@ -176,7 +181,7 @@ def test_that_a_real_file_loads_round_trips_and_agrees_or_is_refused_for_a_liste
 
 
 def test_that_most_real_files_load():
-    """The count the README states ("N of M real files load")."""
+    """The count docs/missions.md states ("N of M real files load")."""
     loaded = 0
     for name in FILES:
         path = CORPUS / name
@@ -188,6 +193,6 @@ def test_that_most_real_files_load():
             loaded += 1
         except MissionFileError:
             pass
-    stated = re.search(r"(\d+) of (\d+) real files load", (REPO / "README.md").read_text())
-    assert stated, "the README states how many real files load"
+    stated = re.search(r"(\d+) of (\d+) real files load", MISSIONS_PAGE.read_text())
+    assert stated, "docs/missions.md states how many real files load"
     assert (int(stated.group(1)), int(stated.group(2))) == (loaded, len(FILES))

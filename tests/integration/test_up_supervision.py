@@ -33,7 +33,7 @@ def arm_when_ready(c, timeout_s: float = 40.0) -> None:
 
 def test_that_a_simulator_killed_in_flight_is_restarted_and_nothing_flies_away(processes, tmp_path):
     i = allocate_instance(1)
-    # on the simulator's truth: on the EKF a restarted controller aligns first, motors off (see the README)
+    # on the simulator's truth: on the EKF a restarted controller aligns first, motors off (see docs/robustness.md)
     up = processes.mavreact("up", "--speed", "2", "--instance", str(i), "--gcs-port", str(free_udp_port()),
                             "--estimator", "truth", "--sensors", "ideal",
                             "--log-dir", str(tmp_path / "logs"), "--no-bus")

@@ -1,4 +1,4 @@
-"""The contract (ARCHITECTURE.md) has one home each side: ``sitl/contract.py`` for the sim link,
+"""The contract (docs/architecture.md) has one home each side: ``sitl/contract.py`` for the sim link,
 ``mavreact/contract.py`` for the rest. Its numbers are checked against the written rule, and no
 other module of ``mavreact/`` or ``sitl/`` may write a port number or the sysid rule again."""
 from __future__ import annotations

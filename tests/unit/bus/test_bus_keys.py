@@ -1,4 +1,4 @@
-"""Key expressions of the zenoh bus (ARCHITECTURE.md "Zenoh bus", contract) and the pure
+"""Key expressions of the zenoh bus (docs/architecture.md "Zenoh bus", contract) and the pure
 helpers of mavreact.bus: frame splitting, UDP URLs, the callback inbox."""
 from __future__ import annotations
 

@@ -3,6 +3,7 @@ handler, and the navigation/sequencing items flown by the executor (followed by 
 vehicle that is where its reference is, so that the reference itself is what is measured)."""
 from __future__ import annotations
 
+import importlib.util
 import math
 import re
 from pathlib import Path
@@ -68,10 +69,15 @@ def test_that_payload_do_commands_load_and_go_to_the_command_handler(command):
     assert seqs(events, Event.REACHED) == [0, 1, 2] and events[-1][1].event is Event.COMPLETE
 
 
-def test_that_the_readme_table_lists_every_command_of_the_table():
-    text = (REPO / "README.md").read_text()
+def test_that_the_docs_table_lists_every_command_of_the_table():
+    """The mission-command reference of the docs is generated from the table (docs/gen/reference.py)."""
+    spec_ = importlib.util.spec_from_file_location("mavreact_docs_reference", REPO / "docs" / "gen" / "reference.py")
+    reference = importlib.util.module_from_spec(spec_)
+    spec_.loader.exec_module(reference)
+    text = reference.mission_commands_markdown()
     for command, spec in commands.TABLE.items():
-        assert re.search(rf"\| {command} `{spec.name}` \| {spec.support.value} \|", text), (command, spec.name)
+        assert re.search(rf"\| {command} `{spec.name}` \| {spec.kind.value} \| {spec.support.value} \|", text), (
+            command, spec.name)
 
 
 def test_that_a_spline_flies_through_its_points_smoothly_not_along_straight_legs():

@@ -1,4 +1,4 @@
-"""The package boundary of ARCHITECTURE.md: ``sitl`` imports nothing from ``mavreact``, and the
+"""The package boundary of docs/architecture.md: ``sitl`` imports nothing from ``mavreact``, and the
 controller and the ground side know the simulator only through MAVLink and the client API it
 publishes (``sitl.CLIENT_API``: its contract, its wire protocol and scalings, its geodesy and
 frame conventions), never through its plant."""
