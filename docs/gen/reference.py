@@ -9,14 +9,16 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
 from collections.abc import Iterator
 
 USAGE_WIDTH = 100  # columns of the usage blocks, fixed so that the page does not depend on the terminal
 
 
 def _cell(text: str) -> str:
-    """A table cell: pipes escaped, no line breaks."""
-    return " ".join(str(text).split()).replace("|", "\\|")
+    """A table cell: no line breaks, pipes escaped outside code spans (inside one a pipe is literal)."""
+    parts = re.split(r"(``.*?``|`[^`]*`)", " ".join(str(text).split()))
+    return "".join(part if part.startswith("`") else part.replace("|", "\\|") for part in parts)
 
 
 def _code(text: str) -> str:
@@ -106,7 +108,7 @@ def cli_markdown(parser: argparse.ArgumentParser | None = None) -> str:
         for action in sub._actions:
             if isinstance(action, argparse._SubParsersAction):
                 names = ", ".join(_code(name) for name in dict.fromkeys(action.choices))
-                rows.append(("COMMAND", names, "", "one of the subcommands below"))
+                rows.append((_code(action.metavar or "COMMAND"), names, "", "one of the subcommands below"))
                 continue
             if action.option_strings:
                 name = ", ".join(_code(s) for s in action.option_strings)
@@ -119,7 +121,7 @@ def cli_markdown(parser: argparse.ArgumentParser | None = None) -> str:
             rows.append((name, _code(meta) if meta and action.option_strings else "", _default(action), text))
         if rows:
             out += ["| option | value | default | what |", "| --- | --- | --- | --- |"]
-            out += [f"| {name} | {meta} | {_cell(_code(default)) if default else ''} | {_cell(text)} |"
+            out += [f"| {name} | {meta} | {_code(default) if default else ''} | {_cell(text)} |"
                     for name, meta, default, text in rows]
             out.append("")
     return "\n".join(out)
