@@ -129,10 +129,8 @@ def cli_markdown(parser: argparse.ArgumentParser | None = None) -> str:
 
 # ----------------------------------------------------------------------------- parameters
 def _param_specs():
-    try:  # the layout of issue 19
-        from mavreact.vehicle.services.params import SPECS
-    except ImportError:
-        from mavreact.vehicle.params import SPECS
+    from mavreact.vehicle.services.params import SPECS
+
     return SPECS
 
 

@@ -157,3 +157,17 @@ def test_that_every_docs_page_is_in_the_site_navigation():
     docs = REPO / "docs"
     pages = {str(p.relative_to(docs)) for p in docs.rglob("*.md")} | set(generated_pages())
     assert pages == nav, f"not in nav: {sorted(pages - nav)}; in nav, no page: {sorted(nav - pages)}"
+
+
+def test_that_every_repository_path_the_docs_name_exists():
+    """A file or folder named in backticks (`mavreact/...`, `sitl/...`, `tests/...`) is there: the pages
+    follow the layout when it moves."""
+    named = re.compile(r"`((?:mavreact|sitl|tests|mission_files|docs)/[\w./-]*)`")
+    missing = []
+    for path in [REPO / "README.md", *sorted((REPO / "docs").rglob("*.md"))]:
+        if "paper" in path.relative_to(REPO).parts:
+            continue
+        for name in named.findall(path.read_text(encoding="utf-8")):
+            if not (REPO / name.rstrip("/")).exists():
+                missing.append(f"{path.relative_to(REPO)}: {name}")
+    assert not missing, "\n".join(missing)

@@ -6,7 +6,7 @@ has been heard, silence longer than ``COM_DL_LOSS_T`` seconds of wall time is a 
 armed, in the air and in MISSION or OFFBOARD, it starts a return (RETURN mode, as PX4's
 ``NAV_DLL_ACT`` = return). A heartbeat again reports the link regained; the vehicle stays in
 the mode the failsafe chose, as PX4 does. Wall time, not sim time: the ground station lives on
-the wall clock (ARCHITECTURE.md "Timeouts about the ground link use wall time").
+the wall clock (docs/architecture.md, "Timeouts about the ground link use wall time").
 """
 from __future__ import annotations
 
