@@ -19,6 +19,7 @@ from mavreact.control.law import Reference, reactive_control
 from mavreact.control.mixer import mix
 from mavreact.estimation.estimator import EkfEstimator
 from mavreact.vehicle.services.params import ParamTable
+from mavreact.vehicle.simlink.sensors import gps_from_hil, imu_from_hil
 from sitl.exchange import Exchange, SitlConfig
 from sitl.wire import Controls, HilGps, HilSensor, HilStateQuaternion, StateReader
 
@@ -96,9 +97,9 @@ def feed_estimator(est: EkfEstimator, reader: StateReader, frames: bytes, swap_g
         if kind is HilSensor:
             if swap_gyro_xy:
                 m = m._replace(xgyro=m.ygyro, ygyro=m.xgyro)
-            est.on_hil_sensor(m)
+            est.on_imu(imu_from_hil(m))
         elif kind is HilGps:
-            est.on_hil_gps(m)
+            est.on_gps(gps_from_hil(m))
         elif kind is HilStateQuaternion:
             state = est.update(m)
     return state

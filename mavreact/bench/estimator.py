@@ -12,7 +12,7 @@ gives to other processes is not counted), the timer's own cost taken off, median
   critical path) and ``prepare`` (the next IMU noise, drawn while the controller works), with
   ideal and with realistic sensors;
 - ``controller_us``: the same frames replayed into the truth estimator and into the EKF:
-  ``on_hil_sensor``, ``on_hil_gps`` and ``update`` (before the controls go out: ``critical``)
+  ``on_imu``, ``on_gps`` (each with its sample's decoding) and ``update`` (before the controls go out: ``critical``)
   and ``catch_up`` (the covariance work done once they are out: ``deferred``).
 
 ``ekf_extra_critical_us`` and ``realistic_extra_critical_us`` are what the EKF and the realistic
@@ -92,6 +92,7 @@ def controller_pass(frames, kind: str) -> dict:
     from mavreact.estimation.estimator import EkfEstimator
     from mavreact.estimation.state import Estimator
     from mavreact.vehicle.services.params import ParamTable
+    from mavreact.vehicle.simlink.sensors import gps_from_hil, imu_from_hil
     from sitl.geodesy import DEFAULT_HOME, Home
     from sitl.wire import HilGps, HilSensor, StateReader
 
@@ -101,15 +102,22 @@ def controller_pass(frames, kind: str) -> dict:
     est = EkfEstimator(home, ParamTable()) if kind == "ekf" else Estimator(home)
     tt = time.thread_time
     catch_up = getattr(est, "catch_up", None)
-    s = dict.fromkeys(("on_hil_sensor", "on_hil_gps", "update", "catch_up"), 0.0)
+    s = dict.fromkeys(("on_imu", "on_gps", "update", "catch_up"), 0.0)
     calls = dict.fromkeys(s, 0)
+    on_imu, on_gps, update = est.on_imu, est.on_gps, est.update
     for msgs in decoded:
         for m in msgs:
             k = m.__class__
-            name = "on_hil_sensor" if k is HilSensor else "on_hil_gps" if k is HilGps else "update"
-            f = getattr(est, name)
             a = tt()
-            f(m)
+            if k is HilSensor:  # the sample decoded as the vehicle decodes it, inside the timing
+                name = "on_imu"
+                on_imu(imu_from_hil(m))
+            elif k is HilGps:
+                name = "on_gps"
+                on_gps(gps_from_hil(m))
+            else:
+                name = "update"
+                update(m)
             s[name] += tt() - a
             calls[name] += 1
         if catch_up is not None:
@@ -146,9 +154,9 @@ def run(args) -> dict:
                 p = controller_pass(frames, kind)
                 per.append({k: (v - p["calls"][k] * cost) / n * 1e6 for k, v in p["seconds"].items()})
             med = {k: max(0.0, statistics.median(r[k] for r in per)) for k in per[0]}
-            ctl[kind] = {"on_hil_sensor": round(med["on_hil_sensor"], 2), "on_hil_gps": round(med["on_hil_gps"], 2),
+            ctl[kind] = {"on_imu": round(med["on_imu"], 2), "on_gps": round(med["on_gps"], 2),
                          "update": round(med["update"], 2),
-                         "critical": round(med["on_hil_sensor"] + med["on_hil_gps"] + med["update"], 2),
+                         "critical": round(med["on_imu"] + med["on_gps"] + med["update"], 2),
                          "deferred": round(med["catch_up"], 2)}
     finally:
         gc.unfreeze()

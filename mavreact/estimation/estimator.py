@@ -1,7 +1,8 @@
-"""``EkfEstimator``: the EKF fed by the sim link's HIL_SENSOR / HIL_GPS, as the vehicle flies on it.
+"""``EkfEstimator``: the EKF fed by the IMU and GPS samples of the sim link, as the vehicle flies on it.
 
-The vehicle calls ``on_hil_sensor(msg)`` and ``on_hil_gps(msg)`` for every sample it keeps
-(``mavreact.vehicle.simlink.sensors``, after any injected fault), then ``update(hil_state)`` once per
+The vehicle calls ``on_imu(sample)`` and ``on_gps(sample)`` for every sample it keeps (SI samples,
+``mavreact.estimation.samples``, decoded from HIL_SENSOR / HIL_GPS by
+``mavreact.vehicle.simlink.sensors`` after any injected fault), then ``update(hil_state)`` once per
 exchange, as it calls the truth estimator: it returns the ``VehicleState`` the law flies on,
 or None while the filter is aligning.
 
@@ -22,9 +23,9 @@ from __future__ import annotations
 import math
 
 from mavreact.control.law import WORLD_GRAVITY_M_S2
+from mavreact.estimation.samples import GpsSample, ImuSample
 from mavreact.estimation.state import LocalFrame, VehicleState, state_from_hil
 from sitl.geodesy import Home, metres_per_degree
-from sitl.units import cm_s_to_m_s, e7_to_deg, mm_to_m
 
 from .ekf import (
     IBA,
@@ -128,8 +129,8 @@ class EkfEstimator:
         return self.ekf is None and self.in_air is not None
 
     # ----------------------------------------------------------------- inputs
-    def on_hil_sensor(self, msg) -> None:
-        """One HIL_SENSOR, calibrated as the vehicle hands it over (``sensor_cal.HilCorrector``
+    def on_imu(self, msg: ImuSample) -> None:
+        """One IMU sample, calibrated as the vehicle hands it over (``simlink.correction.HilCorrector``
         applies CAL_* / SENS_BOARD_* before the estimator, as PX4's sensors module feeds EKF2)."""
         t = msg.time_usec
         prev = self._last_imu_us
@@ -159,7 +160,8 @@ class EkfEstimator:
                 return  # no interval yet, or an IMU without gyro or accelerometer: nothing to integrate
         self._last_imu_us = t
         dt = (t - prev) * 1e-6
-        ax, ay, az, gx, gy, gz = msg.xacc, msg.yacc, msg.zacc, msg.xgyro, msg.ygyro, msg.zgyro
+        ax, ay, az = msg.acc_frd_m_s2
+        gx, gy, gz = msg.gyro_frd_rad_s
         self._gyro = (gx, gy, gz)
         ekf.predict_nominal(ax, ay, az, gx, gy, gz, dt)
         s = self._sums
@@ -188,13 +190,13 @@ class EkfEstimator:
         if fields & HIL_BARO:
             h.baro_time_us = t
 
-    def on_hil_gps(self, msg) -> None:
+    def on_gps(self, msg: GpsSample) -> None:
         t = msg.time_usec
         h = self.health
         cfg = self.cfg
-        eph = msg.eph * 0.01 if msg.eph != 65535 else math.inf
-        epv = msg.epv * 0.01 if msg.epv != 65535 else math.inf
-        ok = msg.fix_type >= 3 and msg.satellites_visible >= cfg.req_nsats and eph <= cfg.req_eph and epv <= cfg.req_epv
+        eph = msg.eph_m if msg.eph_m is not None else math.inf
+        epv = msg.epv_m if msg.epv_m is not None else math.inf
+        ok = msg.fix_type >= 3 and msg.satellites >= cfg.req_nsats and eph <= cfg.req_eph and epv <= cfg.req_epv
         h.gps_frozen = self._frozen_gps.update(msg, t, self._baro_alt_m)
         ok = ok and not h.gps_frozen
         h.gps_time_us = t
@@ -211,12 +213,11 @@ class EkfEstimator:
             return
         if ekf is None and self._last_gps_ne is not None:
             return  # aligning: one fix is enough to start from
-        lat, lon, alt = e7_to_deg(msg.lat), e7_to_deg(msg.lon), mm_to_m(msg.alt)
-        pos = self.frame.to_ned(lat, lon, alt)
+        pos = self.frame.to_ned(msg.lat_deg, msg.lon_deg, msg.alt_m)
         if ekf is None or not h.gps_checks_passed:
             self._last_gps_ne = (pos[0], pos[1])  # where the filter starts (and holds) before GPS is used
             return
-        vel = (cm_s_to_m_s(msg.vn), cm_s_to_m_s(msg.ve), cm_s_to_m_s(msg.vd))
+        vel = msg.vel_ned_m_s
         sig_h = max(cfg.gps_p_noise, eph)
         sig_v = max(cfg.gps_p_noise, epv)
         if not self._gps_started:  # EKF2 resets the horizontal position to GPS when GPS fusion starts
@@ -269,7 +270,7 @@ class EkfEstimator:
             h.gps_fusing = True
             h.last_aiding_us = t
 
-    def _fuse_aux(self, msg, fields: int) -> None:
+    def _fuse_aux(self, msg: ImuSample, fields: int) -> None:
         ekf, cfg, h = self.ekf, self.cfg, self.health
         t = msg.time_usec
         if h.last_aiding_us is None or t - h.last_aiding_us > GPS_TIMEOUT_US:
@@ -283,8 +284,8 @@ class EkfEstimator:
         else:
             self._fake_pos = None
         if fields & HIL_BARO and self._baro_ref_m is not None:
-            self._baro_alt_m = msg.pressure_alt
-            height = msg.pressure_alt - self._baro_ref_m
+            self._baro_alt_m = msg.pressure_alt_m
+            height = msg.pressure_alt_m - self._baro_ref_m
             r = cfg.baro_noise * cfg.baro_noise
             innov, ratio, fused = ekf.fuse_baro(height, r, cfg.baro_gate)
             self.innovations["baro"] = innov
@@ -301,7 +302,7 @@ class EkfEstimator:
             q = ekf.q
             roll, pitch = _roll_pitch(q)
             lev = Leveller(roll, pitch, cfg.declination_rad)
-            yaw_m = lev.heading(msg.xmag, msg.ymag, msg.zmag)
+            yaw_m = lev.heading(*msg.mag_frd_gauss)
             # the predicted reading of the field and the heading it gives, and that heading's
             # sensitivity to each attitude error (first order: R(dθ)^T m = m - dθ x m)
             mx, my, mz = _ned_to_body(q, self._mag_ned)
@@ -330,17 +331,17 @@ class EkfEstimator:
             h.bad_acc_vertical = bad
             self.ekf.set_accel_noise(BADACC_ACCEL_NOISE if bad else self.cfg.accel_noise)
 
-    def _aligning(self, msg, fields: int) -> None:
+    def _aligning(self, msg: ImuSample, fields: int) -> None:
         if fields & (HIL_ACCEL | HIL_GYRO | HIL_MAG) != HIL_ACCEL | HIL_GYRO | HIL_MAG or not fields & HIL_BARO:
             return
-        acc = (msg.xacc, msg.yacc, msg.zacc)
-        gyro = (msg.xgyro, msg.ygyro, msg.zgyro)
+        acc = msg.acc_frd_m_s2
+        gyro = msg.gyro_frd_rad_s
         at_rest = abs(math.sqrt(sum(a * a for a in acc)) - WORLD_GRAVITY_M_S2) < REST_ACC_TOL_M_S2 and \
             max(abs(w) for w in gyro) < REST_GYRO_TOL_RAD_S
         if not at_rest:
             self._align.clear()
             return
-        self._align.append((msg.time_usec, acc, gyro, (msg.xmag, msg.ymag, msg.zmag), msg.pressure_alt))
+        self._align.append((msg.time_usec, acc, gyro, msg.mag_frd_gauss, msg.pressure_alt_m))
         if msg.time_usec - self._align[0][0] >= ALIGN_US:
             self._start(self._align)
             self._align = []
@@ -380,28 +381,27 @@ class EkfEstimator:
             ekf.settle()
 
     # ----------------------------------------------------------------- in-air start (in_air)
-    def _cue_in_air(self, msg) -> None:
+    def _cue_in_air(self, msg: ImuSample) -> None:
         """No storage said the vehicle flies, but its first baro reading puts it in the air: start
         there (``in_air.flying_by_baro``) rather than cut the motors for a ground alignment."""
         from .in_air import CUE_WINDOW_S, flying_by_baro
-        if self.in_air is None and flying_by_baro(msg.pressure_alt, self.origin.alt_m):
+        if self.in_air is None and flying_by_baro(msg.pressure_alt_m, self.origin.alt_m):
             self.start_in_air(msg.time_usec * 1e-6, CUE_WINDOW_S)
 
-    def _in_air_sample(self, msg, fields: int) -> None:
+    def _in_air_sample(self, msg: ImuSample, fields: int) -> None:
         start = self.in_air
         if fields & (HIL_ACCEL | HIL_GYRO | HIL_MAG) != HIL_ACCEL | HIL_GYRO | HIL_MAG or not fields & HIL_BARO:
             return
-        start.add(msg.time_usec, (msg.xacc, msg.yacc, msg.zacc), (msg.xgyro, msg.ygyro, msg.zgyro),
-                  (msg.xmag, msg.ymag, msg.zmag), msg.pressure_alt)
+        start.add(msg.time_usec, msg.acc_frd_m_s2, msg.gyro_frd_rad_s, msg.mag_frd_gauss, msg.pressure_alt_m)
         self._in_air_try()
 
-    def _in_air_fix(self, msg, eph: float, epv: float) -> None:
+    def _in_air_fix(self, msg: GpsSample, eph: float, epv: float) -> None:
         t = msg.time_usec
         if self._gps_good_since_us is not None:  # the flight was on GPS: a good fix is used at once
             self._gps_good_since_us = min(self._gps_good_since_us, t - GPS_HEALTHY_US)
             self.health.gps_checks_passed = True
-        pos = self.frame.to_ned(e7_to_deg(msg.lat), e7_to_deg(msg.lon), mm_to_m(msg.alt))
-        self.in_air.fix = (t, pos, (cm_s_to_m_s(msg.vn), cm_s_to_m_s(msg.ve), cm_s_to_m_s(msg.vd)), eph, epv)
+        pos = self.frame.to_ned(msg.lat_deg, msg.lon_deg, msg.alt_m)
+        self.in_air.fix = (t, pos, msg.vel_ned_m_s, eph, epv)
         self._in_air_try()
 
     def _in_air_try(self) -> None:

@@ -17,6 +17,8 @@ holds and lands it, as with GPS lost. The first fix that differs is a live recei
 """
 from __future__ import annotations
 
+from mavreact.estimation.samples import GpsSample
+
 FROZEN_MIN_FIXES = 5
 FROZEN_BARO_M = 0.5
 FROZEN_BARO_WINDOW_US = 30_000_000
@@ -31,9 +33,9 @@ class FrozenFixWatch:
         self._baro_anchor: tuple[int, float] | None = None  # (sim time us, baro altitude m)
         self.frozen = False
 
-    def update(self, msg, t_us: int, baro_alt_m: float | None) -> bool:
-        """One fix (``lat, lon, alt, vn, ve, vd`` compared) and the latest baro altitude."""
-        key = (msg.lat, msg.lon, msg.alt, msg.vn, msg.ve, msg.vd)
+    def update(self, msg: GpsSample, t_us: int, baro_alt_m: float | None) -> bool:
+        """One fix (position and velocity compared) and the latest baro altitude."""
+        key = (msg.lat_deg, msg.lon_deg, msg.alt_m, msg.vel_ned_m_s)
         if key != self._key:
             self._key, self._repeats, self.frozen = key, 1, False
             self._baro_anchor = None if baro_alt_m is None else (t_us, baro_alt_m)

@@ -108,10 +108,10 @@ class Estimator:
         self.last: VehicleState | None = None
         self.estimate: VehicleState | None = None
 
-    def on_hil_sensor(self, msg) -> None:
+    def on_imu(self, sample) -> None:
         """The truth estimator reads no sensor (the EKF's ``EkfEstimator`` does)."""
 
-    def on_hil_gps(self, msg) -> None:
+    def on_gps(self, sample) -> None:
         """The truth estimator reads no sensor."""
 
     def truth(self) -> VehicleState | None:

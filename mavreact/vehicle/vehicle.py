@@ -30,7 +30,7 @@ from mavreact.vehicle.services.params import ParamTable
 from mavreact.vehicle.services.plugin import Services
 from mavreact.vehicle.simlink.client import SimLink
 from mavreact.vehicle.simlink.correction import HilCorrector
-from mavreact.vehicle.simlink.sensors import SensorReadings
+from mavreact.vehicle.simlink.sensors import SensorReadings, imu_from_hil
 from mavreact.vehicle.simlink.watch import STATE_STREAMS, new_simulation, simulator_position_m
 from sitl.busypoll import BusyPoll, settle_gc
 from sitl.geodesy import Home, metres_per_degree
@@ -378,11 +378,11 @@ class Vehicle:
             elif kind is HilSensor:
                 m = self.sensors.on_hil_sensor(m)
                 if m is not None:
-                    self.estimator.on_hil_sensor(self._calibrated(m))  # CAL_* applied, as PX4's EKF gets it
+                    self.estimator.on_imu(imu_from_hil(self._calibrated(m)))  # CAL_* applied, as PX4's EKF gets it
             elif kind is HilGps:
                 m = self.sensors.on_hil_gps(m)
                 if m is not None:
-                    self.estimator.on_hil_gps(m)
+                    self.estimator.on_gps(self.sensors.gps)
             elif kind is Odometry:
                 self._odometry = m
         if msgs:

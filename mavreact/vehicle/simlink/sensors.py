@@ -1,8 +1,8 @@
 """The controller's sensor readings: HIL_SENSOR and HIL_GPS from the sim link as typed SI samples.
 
 The sim link's reader (``sitl.wire.StateReader``) hands over ``HilSensor`` / ``HilGps`` with
-pymavlink's field names; here, and only here, they become SI samples (``codec`` applies
-HIL_GPS's integer scalings). ``SensorReadings`` keeps the latest of each:
+pymavlink's field names; here, and only here, they become SI samples (the estimator's types,
+``mavreact.estimation.samples``; ``codec`` applies HIL_GPS's integer scalings). ``SensorReadings`` keeps the latest of each:
 
 - ``vehicle.sensors.imu``: the latest ``ImuSample`` (or None before the first): specific force
   (m/s², FRD), body rates (rad/s, FRD), magnetic field (gauss, FRD), static pressure (hPa),
@@ -21,8 +21,7 @@ lockstep hot path pays only for keeping a reference when nobody reads the sensor
 """
 from __future__ import annotations
 
-from typing import NamedTuple
-
+from mavreact.estimation.samples import GpsSample, ImuSample
 from mavreact.protocol import codec
 
 # HIL_SENSOR_UPDATED_FLAGS (MAVLink common.xml)
@@ -31,41 +30,6 @@ HIL_SENSOR_GYRO = 0x038
 HIL_SENSOR_MAG = 0x1C0
 HIL_SENSOR_BARO = 0x200 | 0x800 | 0x1000  # abs pressure, pressure altitude, temperature
 UINT16_UNKNOWN = 65535
-
-
-class ImuSample(NamedTuple):
-    """One HIL_SENSOR, SI, FRD body frame; ``time_usec`` is sim time."""
-
-    time_usec: int
-    acc_frd_m_s2: tuple
-    gyro_frd_rad_s: tuple
-    mag_frd_gauss: tuple
-    abs_pressure_hpa: float
-    pressure_alt_m: float
-    temperature_c: float
-    fields_updated: int
-
-    @property
-    def t_s(self) -> float:
-        return self.time_usec * 1e-6
-
-
-class GpsSample(NamedTuple):
-    """One HIL_GPS, SI: degrees, metres AMSL, NED m/s; accuracies None when unknown."""
-
-    time_usec: int
-    lat_deg: float
-    lon_deg: float
-    alt_m: float
-    vel_ned_m_s: tuple
-    eph_m: float | None
-    epv_m: float | None
-    fix_type: int
-    satellites: int
-
-    @property
-    def t_s(self) -> float:
-        return self.time_usec * 1e-6
 
 
 def imu_from_hil(msg) -> ImuSample:

@@ -50,9 +50,9 @@ def test_that_bench_estimator_splits_the_exchange_into_critical_and_deferred_cpu
     assert set(r["simulator_us"]) == {"ideal", "realistic"}
     assert r["simulator_us"]["ideal"]["step"] > 0 and r["simulator_us"]["ideal"]["prepare"] == 0.0
     ekf, truth = r["controller_us"]["ekf"], r["controller_us"]["truth"]
-    assert abs(ekf["critical"] - (ekf["on_hil_sensor"] + ekf["on_hil_gps"] + ekf["update"])) < 0.02
+    assert abs(ekf["critical"] - (ekf["on_imu"] + ekf["on_gps"] + ekf["update"])) < 0.02
     assert ekf["deferred"] > 0 and truth["deferred"] < 1.0  # the EKF's covariance work waits; truth has none
-    assert truth["on_hil_sensor"] < 1.0 and truth["update"] > 0
+    assert truth["on_imu"] < 1.0 and truth["update"] > 0
     assert r["ekf_extra_critical_us"] == round(ekf["critical"] - truth["critical"], 2)
 
 

@@ -12,6 +12,7 @@ from mavreact.analysis.estimation_flight import NEES_DOF, attitude_error_rad, fl
 from mavreact.estimation.ekf import mag_heading, quat_from_euler, quat_to_dcm, tilt_from_accel
 from mavreact.estimation.estimator import EkfEstimator
 from mavreact.vehicle.services.params import ParamTable
+from mavreact.vehicle.simlink.sensors import gps_from_hil, imu_from_hil
 from sitl.exchange import Exchange, SitlConfig
 from sitl.wire import Controls, HilGps, HilSensor, HilStateQuaternion, StateReader
 
@@ -91,9 +92,9 @@ def test_that_arming_waits_for_alignment_and_ten_seconds_of_healthy_gps():
         for m in reader.feed(ex.frames):
             kind = m.__class__
             if kind is HilSensor:
-                est.on_hil_sensor(m)
+                est.on_imu(imu_from_hil(m))
             elif kind is HilGps:
-                est.on_hil_gps(m)
+                est.on_gps(gps_from_hil(m))
             elif kind is HilStateQuaternion:
                 est.update(m)
         if k % 250 == 0:
@@ -117,7 +118,7 @@ def test_that_the_filter_integrates_the_calibrated_sample_it_is_given_once():
     for k in range(300):  # 1.2 s at rest: the 1 s alignment window
         raw = HilSensor(4000 * (k + 1), 0.3, 0.0, -9.80665, 0.013, 0.0, 0.0, 0.2, 0.0, 0.4, 955.0, 0.0, 488.0, 15.0,
                         0x1BFF, 0)
-        est.on_hil_sensor(fix(raw))
+        est.on_imu(imu_from_hil(fix(raw)))
     assert est.ekf is not None
     assert est.ekf.bg[0] == pytest.approx(0.003, abs=1e-9)  # 0.013 rad/s less CAL_GYRO0_XOFF, once
     roll, pitch = tilt_from_accel((0.0, 0.0, -9.80665))
@@ -137,7 +138,7 @@ def test_that_the_gps_health_bit_goes_with_the_fixes_not_with_the_imu():
 
 
 def test_that_the_attitude_is_valid_only_while_gyro_and_accelerometer_both_report():
-    """The filter integrates a sample only when it has both (``EkfEstimator.on_hil_sensor``):
+    """The filter integrates a sample only when it has both (``EkfEstimator.on_imu``):
     without either its attitude stands still, so ESTIMATOR_STATUS and the AHRS bit say invalid."""
     from pymavlink.dialects.v20 import common as mavlink
 

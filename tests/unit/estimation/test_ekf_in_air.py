@@ -8,6 +8,7 @@ from mavreact.estimation.ekf import quat_from_euler, yaw_of
 from mavreact.estimation.estimator import EkfEstimator
 from mavreact.estimation.in_air import hover_motors, tilt_usable
 from mavreact.vehicle.services.params import ParamTable
+from mavreact.vehicle.simlink.sensors import gps_from_hil, imu_from_hil
 from sitl.exchange import Exchange, SitlConfig
 from sitl.wire import Controls, HilGps, HilSensor, HilStateQuaternion, StateReader
 
@@ -30,9 +31,9 @@ def _fly(est, params, seconds, spin_up_s=1.0):
         for m in frames if ex.time_usec >= spin_up_s * 1e6 else ():
             kind = m.__class__
             if kind is HilSensor:
-                est.on_hil_sensor(m)
+                est.on_imu(imu_from_hil(m))
             elif kind is HilGps:
-                est.on_hil_gps(m)
+                est.on_gps(gps_from_hil(m))
             elif kind is HilStateQuaternion:
                 out.append((m.time_usec * 1e-6, est.update(m), est.truth()))
         ex.answer(Controls(ex.time_usec, tuple(motors) + (0.0,) * 12, 129, 1))

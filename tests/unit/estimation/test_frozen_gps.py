@@ -10,10 +10,13 @@ from _ekf_vehicle import flying_ekf_vehicle
 
 from mavreact.estimation.frozen_gps import FROZEN_BARO_M, FROZEN_BARO_WINDOW_US, FROZEN_MIN_FIXES, FrozenFixWatch
 from mavreact.vehicle.simlink.faults import SensorFaults
+from mavreact.vehicle.simlink.sensors import gps_from_hil
 
 
 def fix(lat=473977420, lon=85455940, alt=498000, vn=0, ve=0, vd=0):
-    return SimpleNamespace(lat=lat, lon=lon, alt=alt, vn=vn, ve=ve, vd=vd)
+    """A HIL_GPS fix (degE7, mm, cm/s) as the estimator gets it: decoded to a GpsSample."""
+    return gps_from_hil(SimpleNamespace(time_usec=0, lat=lat, lon=lon, alt=alt, vn=vn, ve=ve, vd=vd, eph=100, epv=100,
+                                        fix_type=3, satellites_visible=10))
 
 
 def test_repeated_fixes_are_frozen_only_when_the_baro_moves():
