@@ -46,8 +46,6 @@ def validate_item(item: MissionItem, count: int | None, home: Home | None = None
         return Verdict(MissionResult.UNSUPPORTED_FRAME,
                        f"item {item.seq}: frame {item.frame} ({frame_label(item.frame)}) is not supported for "
                        f"{spec.name}: use a global, terrain or local NED frame")
-    if item.autocontinue == 0:
-        return Verdict(MissionResult.UNSUPPORTED, f"item {item.seq}: autocontinue 0 (stop and wait) is not supported")
     for index, label in enumerate(spec.params, start=1):
         if label and index not in spec.nan_ok and math.isnan(value(item, index)):
             return bad(item, index, f"{label} is NaN (not a number)")

@@ -9,6 +9,7 @@ error leaves nothing half-written. Values are kept exactly at MAVLink wire preci
 from __future__ import annotations
 
 import os
+import re
 from pathlib import Path
 from typing import NamedTuple
 
@@ -20,7 +21,7 @@ from sitl.geodesy import Home
 from .checks import same_items
 from .plan import format_plan, read_plan_file
 from .problems import MissionFileError, Problem
-from .waypoints import format_waypoints, read_waypoints
+from .waypoints import format_waypoints, read_waypoints_file
 
 __all__ = ["MissionFile", "MissionFileError", "Problem", "load_mission", "read_mission_file", "save_mission",
            "format_mission", "parse_mission", "same_items", "FORMATS", "holds_plan", "read_plan_areas_of"]
@@ -32,13 +33,17 @@ FORMATS = {ext: "waypoints" for ext in WAYPOINTS_EXTENSIONS} | {ext: "plan" for 
 
 class MissionFile(NamedTuple):
     """What a mission file holds: the items (numbered 0..N-1, without home), the home the file
-    names (or None), the planned hover speed in m/s (``.plan`` only, else None) and the
-    ``.plan`` complex items (first item index, item count, JSON), written back by ``save_mission``."""
+    names (or None), the planned hover speed in m/s (``.plan`` only, else None), the
+    ``.plan`` complex items (first item index, item count, JSON), written back by ``save_mission``,
+    the warnings (``Problem``: what the file is loaded with that a user should know) and the
+    format the text was read as (``"waypoints"`` or ``"plan"``)."""
 
     items: list[MissionItem]
     home: Home | None
     speed_m_s: float | None = None
     complex_items: tuple = ()
+    warnings: tuple = ()
+    read_as: str = "waypoints"
 
 
 def file_format(path: str | os.PathLike) -> str:
@@ -55,17 +60,24 @@ def parse_mission(text: str, fmt: str, source: str = "<text>") -> MissionFile:
     extension does not (a ``.mission`` or ``.txt`` file holding QGroundControl JSON is read as
     JSON, a ``.plan`` holding QGC WPL as WPL), as QGroundControl opens either by content."""
     if holds_plan(text, fmt):
-        items, home, speed, complex_items = read_plan_file(text, source)
-        return MissionFile(items, home, speed, tuple(complex_items))
-    items, home = read_waypoints(text, source)
-    return MissionFile(items, home, None)
+        items, home, speed, complex_items, warnings = read_plan_file(text, source)
+        return MissionFile(items, home, speed, tuple(complex_items), tuple(warnings), "plan")
+    items, home, warnings = read_waypoints_file(text, source)
+    if fmt == "plan":
+        warnings = [Problem("line 1", "a QGC WPL file named .plan: read as QGC WPL, as QGroundControl opens "
+                            "a file by its content")] + list(warnings)
+    return MissionFile(items, home, None, (), tuple(warnings), "waypoints")
+
+
+WPL_HEAD = re.compile(r"QGC\s+WPL\b")
 
 
 def holds_plan(text: str, fmt: str) -> bool:
     """Whether mission text of extension format ``fmt`` is read as a QGroundControl plan (JSON)
-    rather than QGC WPL: JSON text is, and a ``.plan`` unless it starts with the WPL header."""
-    head = text.lstrip()[:16]
-    return head.startswith("{") or (fmt == "plan" and not head.startswith("QGC WPL"))
+    rather than QGC WPL: JSON text is, and a ``.plan`` unless it starts with the WPL header
+    (however its words are separated: the WPL reader says what is wrong with that header)."""
+    head = text.lstrip()[:24]
+    return head.startswith("{") or (fmt == "plan" and not WPL_HEAD.match(head))
 
 
 def read_plan_areas_of(path: str | os.PathLike) -> tuple[list[MissionItem], list[MissionItem]] | None:

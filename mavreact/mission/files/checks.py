@@ -14,6 +14,8 @@ import math
 import struct
 from collections.abc import Callable
 
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
 from mavreact.mission import commands
 from mavreact.mission import items as mi
 from mavreact.mission.commands import command_name  # noqa: F401  (the name every file reader uses)
@@ -110,11 +112,17 @@ def build_item(seq: int, frame: int, command: int, current: int, autocontinue: i
     if reason:
         problems.add(where("command"), f"command {reason}")
         return None
-    problem = _representable(frame, values)
+    problem = _representable(frame, values, command)
     if problem:
         problems.add(where(problem[0]), problem[1])
         return None
     x, y = values["x"], values["y"]
+    if frame not in mi.GLOBAL_FRAMES and frame not in mi.LOCAL_FRAMES:
+        stray = [(n, v) for n, v in (("x", x), ("y", y)) if math.isfinite(v) and not _int32(v)]
+        if stray:  # the command never reads them (MAVLink: "Empty"/"Reserved"); as the autopilots: ignored
+            problems.warn(where(stray[0][0]), f"{command_name(command)} does not read param5/param6; their "
+                          f"values ({', '.join(format_real(v) for _, v in stray)}) are ignored and sent as 0")
+            x, y = (0.0 if (math.isfinite(v) and not _int32(v)) else v for v in (x, y))
     if frame in mi.GLOBAL_FRAMES:
         wx, wy = deg_to_e7(x), deg_to_e7(y)
     elif frame in mi.LOCAL_FRAMES:
@@ -150,7 +158,21 @@ def _file_words(text: str, field: str, frame: int) -> str:
     return text  # the location already names the field
 
 
-def _representable(frame: int, values: dict[str, float]) -> tuple[str, str] | None:
+def _int32(v: float) -> bool:
+    return v == int(v) and abs(v) <= INT32_MAX
+
+
+def reads_xy(command: int) -> bool:
+    """Whether a command reads param5/param6 (x/y): not when MAVLink's definition of both is
+    "Empty" or "Reserved" (DO_CHANGE_SPEED, DO_JUMP, DO_SET_SERVO, CONDITION_DELAY, ...)."""
+    entry = mavlink.enums["MAV_CMD"].get(int(command))
+    if entry is None:
+        return True
+    texts = [str(entry.param.get(k, "")).strip().lower() for k in (5, 6)]
+    return not all(t == "" or t.startswith(("empty", "reserved")) for t in texts)
+
+
+def _representable(frame: int, values: dict[str, float], command: int | None = None) -> tuple[str, str] | None:
     """(field, problem) of the first value MISSION_ITEM_INT cannot carry, or None."""
     if frame not in mi.SUPPORTED_FRAMES and frame not in mi.LOCAL_FRAMES and frame_label(frame) == "not a MAVLink value":
         return "frame", f"unknown frame {frame} (not a MAVLink value)"
@@ -176,7 +198,7 @@ def _representable(frame: int, values: dict[str, float]) -> tuple[str, str] | No
             if abs(v * mi.LOCAL_SCALE) > INT32_MAX:
                 return name, (f"{field_label(name, frame)} = {v!r} m is beyond MAVLink's "
                               f"local range of +-{INT32_MAX / mi.LOCAL_SCALE:.0f} m")
-    else:
+    elif command is None or reads_xy(command):
         for name, v in (("x", x), ("y", y)):
             if math.isfinite(v) and (v != int(v) or abs(v) > INT32_MAX):
                 return name, (f"{field_label(name, frame)} = {v!r} must be a whole number "

@@ -19,6 +19,7 @@ import math
 
 from mavreact.mission import items as mi
 from mavreact.mission.items import MissionItem
+from mavreact.mission.validate import validate_item
 from sitl.geodesy import Home
 
 from .checks import build_item, check_items, check_jumps, format_real, item_values
@@ -33,6 +34,7 @@ DEFAULT_HOVER_SPEED_M_S = 5.0
 DEFAULT_CRUISE_SPEED_M_S = 15.0
 
 
+ALTITUDE_MODE_CALC_ABOVE_TERRAIN = 3  # QGroundControlQmlGlobal::AltitudeModeCalcAboveTerrain
 PLAN_FILE_VERSION = 1  # QGroundControl's kPlanFileVersion
 MISSION_VERSION = 2  # QGroundControl's mission object version in a .plan
 SURVEY_VERSIONS = range(2, 6)  # SurveyComplexItem::load: "Survey items do not support version %1" outside
@@ -46,7 +48,7 @@ def read_plan(text: str, source: str) -> tuple[list[MissionItem], Home | None, f
 
     Raises :class:`MissionFileError` listing every problem with its JSON path.
     """
-    return read_plan_file(text, source)[:3]
+    return read_plan_file(text, source)[:3]  # type: ignore[return-value]
 
 
 def read_plan_file(text: str, source: str):
@@ -57,10 +59,13 @@ def read_plan_file(text: str, source: str):
     if not isinstance(doc, dict):
         problems.add("(top)", "a .plan file is a JSON object")
         problems.raise_if_any()
-    if doc.get("fileType") == "Mission":
+    if doc.get("fileType") == "Mission" or ("fileType" not in doc and "items" in doc):
+        # MissionController::_loadItemsFromJson: "V1 file format has no file type key and version
+        # key is string. Convert to new format."
         return _read_legacy_mission(doc, problems)
     _check_plan_header(doc, problems)
     _refuse_fence_and_rally(doc, problems)
+    _warn_old_areas(doc, problems)
     mission = doc.get("mission")
     if not isinstance(mission, dict) or not isinstance(mission.get("items"), list):
         problems.add("mission.items", "missing: a plan needs a mission object with an items list")
@@ -75,7 +80,17 @@ def read_plan_file(text: str, source: str):
     usable = isinstance(speed, (int, float)) and not isinstance(speed, bool) and math.isfinite(speed) and speed > 0
     speed = float(speed) if usable else None  # as QGroundControl, a speed it cannot use is no speed
     items, complex_items = _read_items(mission["items"], "mission.items", problems)
-    return items, home, speed, complex_items
+    return items, home, speed, complex_items, list(problems.warned)
+
+
+def _warn_old_areas(doc: dict, problems: Problems) -> None:
+    """Version 1 geofence and rally sections load as none, as QGroundControl ignores them."""
+    for key, name in (("geoFence", "geofence"), ("rallyPoints", "rally points")):
+        section = doc.get(key)
+        version = section.get("version") if isinstance(section, dict) else None
+        if isinstance(version, (int, float)) and not isinstance(version, bool) and int(version) == 1:
+            problems.warn(f"{key}.version", f"version 1 {name} are ignored, as QGroundControl ignores old data: "
+                          f"the plan has no {name}")
 
 
 def _check_plan_header(doc: dict, problems: Problems) -> None:
@@ -171,12 +186,27 @@ def _complex_items(raw: dict, path: str, problems: Problems) -> list | None:
     return inner
 
 
+LEGACY_VERSIONS = ("1.0", 1, 2)  # JsonHelper::validateQGCJsonFile: "1.0" (version 1) or 1..2
+
+
 def _read_legacy_mission(doc: dict, problems: Problems):
     """QGroundControl's ``.mission`` JSON (before ``.plan``): ``items`` of ``missionItem`` (or
-    ``SimpleItem``) objects at the top level, home as ``plannedHomePosition``."""
+    ``SimpleItem``) objects at the top level, home as ``plannedHomePosition`` (version 1: a
+    mission item object; version 2: [lat, lon, alt]). Version 1 files have no ``fileType``
+    and a string version ``"1.0"``; QGroundControl converts them (``_loadJsonMissionFileV1``)."""
+    version = doc.get("version")
+    if not any(version == v and type(version) is type(v) for v in LEGACY_VERSIONS):
+        problems.add("version", f"is {json.dumps(version)}: QGroundControl reads .mission files of version "
+                     "\"1.0\" (or 1) and 2")
+        problems.raise_if_any()
     raw_items = doc.get("items")
     if not isinstance(raw_items, list):
         problems.add("items", "missing: a QGroundControl .mission file needs an items list")
+        problems.raise_if_any()
+    complex_v1 = doc.get("complexItems")
+    if isinstance(complex_v1, list) and complex_v1:
+        problems.add("complexItems", f"{len(complex_v1)} survey(s) of a QGroundControl 3.0 .mission, which "
+                     "saved no generated items: open the file in QGroundControl and save it as a .plan")
         problems.raise_if_any()
     home_raw = doc.get("plannedHomePosition")
     if isinstance(home_raw, dict):
@@ -184,7 +214,10 @@ def _read_legacy_mission(doc: dict, problems: Problems):
     home = _read_home(home_raw, problems, "plannedHomePosition")
     converted = [_legacy_item(raw) for raw in raw_items]
     items, _ = _read_items(converted, "items", problems)
-    return items, home, None, []
+    if "fileType" not in doc:
+        problems.warn("fileType", "no fileType: read as a QGroundControl .mission of version "
+                      f"{json.dumps(version)}, as QGroundControl converts these files")
+    return items, home, None, [], list(problems.warned)
 
 
 def _legacy_item(raw):
@@ -209,20 +242,30 @@ def _refuse_fence_and_rally(doc: dict, problems: Problems) -> None:
 
 def _read_home(value, problems: Problems, where: str = "mission.plannedHomePosition") -> Home | None:
     """The planned home, or None when the file has none (absent, or 0, 0 as a writer without
-    a home leaves it: QGroundControl's default coordinate)."""
+    a home leaves it: QGroundControl's default coordinate). As ``JsonHelper::loadGeoCoordinate``
+    a ``null`` element is NaN: a home without altitude keeps NaN there (and is said so)."""
     if value is None:
         return None
     if (not isinstance(value, list) or len(value) != 3
-            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)):
+            or not all(v is None or (isinstance(v, (int, float)) and not isinstance(v, bool)) for v in value)):
         problems.add(where, "must be [latitude, longitude, altitude]")
         return None
-    lat, lon, alt = (float(v) for v in value)
+    if value[0] is None or value[1] is None:
+        problems.add(where, "has no latitude or longitude (null): give the planned home's position")
+        return None
+    lat, lon = float(value[0]), float(value[1])
+    alt = math.nan if value[2] is None else float(value[2])
     if not -90 <= lat <= 90:
         problems.add(f"{where}[0]", f"latitude {lat!r} is out of range [-90, 90]")
     if not -180 <= lon <= 180:
         problems.add(f"{where}[1]", f"longitude {lon!r} is out of range [-180, 180]")
     if lat == 0.0 and lon == 0.0:
+        problems.warn(where, "home is 0, 0 (no planned home): the mission flies from the vehicle's home; "
+                      "mission show counts no leg from home")
         return None
+    if math.isnan(alt):
+        problems.warn(f"{where}[2]", "the planned home has no altitude (null): mission show counts AMSL "
+                      "altitudes from 0 m; the vehicle flies from its own home")
     return Home(lat, lon, alt)
 
 
@@ -289,7 +332,24 @@ def _read_simple(seq: int, raw, path: str, problems: Problems):
 
     def where(name: str) -> str:
         return locations.get(name) or f"{path}.{name or ''}".rstrip(".")
-    return build_item(seq, frame, command, 0, int(auto), values, where, problems), where
+    item = build_item(seq, frame, command, 0, int(auto), values, where, problems)
+    z_source = params[6] if len(params) == 7 else coordinate[2]
+    if item is not None and z_source is None:
+        verdict = validate_item(item, None)
+        if not verdict.ok and verdict.field == "z":
+            problems.add(where("z"), _null_altitude(raw))
+            return None, where
+    return item, where
+
+
+def _null_altitude(raw: dict) -> str:
+    """Why an item whose altitude is ``null`` cannot load, and what would make it load."""
+    if raw.get("AltitudeMode") == ALTITUDE_MODE_CALC_ABOVE_TERRAIN:
+        return ("altitude is null: QGroundControl computes it from terrain data (altitude mode \"calculated "
+                "above terrain\") and saved none (AMSLAltAboveTerrain is null); open the plan in QGroundControl "
+                "with terrain data and save it again, or give the item an altitude")
+    return ("altitude is null (no altitude in the file; QGroundControl writes null for one it computes from "
+            "terrain): give the item an altitude")
 
 
 def format_plan(items: list[MissionItem], home: Home | None, hover_speed_m_s: float = DEFAULT_HOVER_SPEED_M_S,
@@ -320,7 +380,8 @@ def format_plan(items: list[MissionItem], home: Home | None, hover_speed_m_s: fl
             "params": [_json_number(v, exact_e7=(k in (4, 5) and it.is_global)) for k, v in enumerate(values)],
             "type": "SimpleItem",
         })
-    planned_home = [home.lat_deg, home.lon_deg, home.alt_m] if home is not None else [0, 0, 0]
+    planned_home = ([home.lat_deg, home.lon_deg, None if math.isnan(home.alt_m) else home.alt_m]
+                    if home is not None else [0, 0, 0])
     doc = {
         "fileType": "Plan",
         "geoFence": {"circles": [], "polygons": [], "version": 2},

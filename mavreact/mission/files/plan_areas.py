@@ -9,7 +9,8 @@ writes them (``GeoFenceController``, ``QGCFencePolygon``, ``QGCFenceCircle``,
   Items: one ``NAV_FENCE_POLYGON_VERTEX_INCLUSION/EXCLUSION`` per vertex (param1 = vertex
   count), one ``NAV_FENCE_CIRCLE_*`` per circle (param1 = radius), then the return point,
   all in ``MAV_FRAME_GLOBAL`` as QGroundControl sends them.
-- ``rallyPoints``: version 2, ``points`` [[lat, lon, alt], ...]: ``NAV_RALLY_POINT`` items in
+- ``rallyPoints``: a version 1 section is ignored (QGroundControl's ``RallyPointController::load``:
+  "We just ignore old version 1 data"); version 2, ``points`` [[lat, lon, alt], ...]: ``NAV_RALLY_POINT`` items in
   ``MAV_FRAME_GLOBAL_RELATIVE_ALT``.
 Every problem is collected with its JSON path (``Problems``); the items pass the vehicle's own
 checks (``mavreact.mission.fence_items``) before anything is sent.
@@ -129,7 +130,10 @@ def read_rally(doc: dict, problems: Problems) -> list[MissionItem]:
     if not isinstance(rally, dict):
         problems.add("rallyPoints", "must be a JSON object")
         return []
-    if rally.get("version") != RALLY_VERSION:
+    version = rally.get("version")
+    if isinstance(version, (int, float)) and not isinstance(version, bool) and int(version) == 1:
+        return []  # RallyPointController::load: "We just ignore old version 1 data"
+    if version != RALLY_VERSION:
         problems.add("rallyPoints.version", f"is {json.dumps(rally.get('version'))}: QGroundControl's rally points "
                      "support version 2")
         return []

@@ -48,9 +48,14 @@ class Problems:
 
     source: str
     found: list[Problem] = field(default_factory=list)
+    warned: list[Problem] = field(default_factory=list)
 
     def add(self, where: str, what: str) -> None:
         self.found.append(Problem(where, what))
+
+    def warn(self, where: str, what: str) -> None:
+        """Something the file is loaded with but a user should know (``mission show`` says it)."""
+        self.warned.append(Problem(where, what))
 
     def __bool__(self) -> bool:
         return bool(self.found)

@@ -24,10 +24,20 @@ from mavreact.mission.items import MissionItem
 from sitl.geodesy import Home
 from sitl.units import deg_to_e7
 
-from .checks import build_item, check_items, check_jumps, field_label, format_deg_e7, format_real, formatted_values
+from .checks import (
+    build_item,
+    check_items,
+    check_jumps,
+    command_name,
+    field_label,
+    format_deg_e7,
+    format_real,
+    formatted_values,
+)
 from .problems import Problems
 
 HEADER = "QGC WPL 110"
+HEADERS = (HEADER, "QGC WPL 120")  # 120: QGroundControl's older files, without a home line
 COLUMNS = ("seq", "current", "frame", "command", "param1", "param2", "param3", "param4", "x", "y", "z", "autocontinue")
 MAX_ITEMS = 65_535  # MISSION_COUNT's count is a uint16
 INT_COLUMNS = frozenset({"seq", "current", "frame", "command", "autocontinue"})
@@ -38,52 +48,99 @@ def read_waypoints(text: str, source: str) -> tuple[list[MissionItem], Home | No
 
     Raises :class:`MissionFileError` listing every problem found, with line numbers.
     """
+    items, home, _ = read_waypoints_file(text, source)
+    return items, home
+
+
+def read_waypoints_file(text: str, source: str) -> tuple[list[MissionItem], Home | None, list]:
+    """``read_waypoints`` plus the warnings (``Problem``) a user should see with the mission.
+
+    The rules (QGroundControl's ``MissionController::_loadTextMissionFile``, pymavlink's
+    ``MAVWPLoader._read_waypoints_v110``): ``QGC WPL 110`` has home as its first line,
+    ``QGC WPL 120`` (QGroundControl's older files) has none; items are numbered by their
+    position, whatever the seq column says (``mavwp.add`` sets ``seq = count()``), DO_JUMP
+    targets as written; a home line of 0, 0 is no home (the vehicle's is used).
+    """
     problems = Problems(source)
     lines = text.splitlines()
-    if not lines or lines[0].strip() != HEADER:
-        found = lines[0].strip()[:40] if lines else "an empty file"
-        problems.add("line 1", f"expected the header {HEADER!r}, found {found!r}")
+    header = lines[0].strip() if lines else ""
+    if header not in HEADERS:
+        problems.add("line 1", _header_problem(header, lines))
         problems.raise_if_any()
+    has_home = header == HEADER
     rows: list[tuple[int, dict]] = []
     for number, line in enumerate(lines[1:], start=2):
         stripped = line.strip()
         if not stripped or stripped.startswith("#"):
             continue
         rows.append((number, _parse_row(stripped, number, problems)))
-    if len(rows) - 1 > MAX_ITEMS:
-        problems.add(f"line {rows[MAX_ITEMS + 1][0]}", f"{len(rows) - 1} mission items: more than MAVLink's "
+    first = 1 if has_home else 0
+    if len(rows) - first > MAX_ITEMS:
+        problems.add(f"line {rows[MAX_ITEMS + first][0]}", f"{len(rows) - first} mission items: more than MAVLink's "
                      f"{MAX_ITEMS} (a mission count is 16 bits)")
         problems.raise_if_any()
     home = None
     items: list[MissionItem] = []
     item_line: dict[int, int] = {}
-    expected = 0
+    renumbered = None
     for index, (number, row) in enumerate(rows):
-        if "seq" in row:
-            if row["seq"] != expected:
-                problems.add(f"line {number}", f"sequence number {row['seq']} where {expected} was expected "
-                             "(items must be numbered 0, 1, 2, ... in order; 0 is home)")
-            expected = row["seq"] + 1
-        else:
-            expected += 1
+        if "seq" in row and row["seq"] != index and renumbered is None:
+            renumbered = (number, row["seq"], index)
         if row.get("bad"):
             continue
-        if index == 0:
+        if has_home and index == 0:
             home = _read_home(row, number, problems)
             continue
-        seq = index - 1
+        seq = index - first
         item_line[seq] = number
-        item = _row_item(seq, row, number, problems)
+        item = _row_item(seq, row, number, problems, jump_offset=first)
         if item is not None:
             items.append(item)
+    if renumbered is not None:
+        number, found, position = renumbered
+        problems.warn(f"line {number}", f"sequence number {found} where {position} was expected: items are numbered "
+                      "by their order in the file, as MAVProxy (pymavlink's mavwp) and QGroundControl load them")
+    _warn_home(rows, has_home, home, problems)
     wheres = {it.seq: _where(item_line[it.seq], it.frame) for it in items}
     if not problems:
-        bad = check_jumps(items, lambda s: f"line {item_line[s]}", problems, shown_seq=lambda t: t + 1)
+        bad = check_jumps(items, lambda s: f"line {item_line[s]}", problems, shown_seq=lambda t: t + first)
         check_items(items, wheres, problems, bad)
     else:  # every problem at once: the items that were read are checked too (jump targets need them all)
         check_items(items, wheres, problems, {it.seq for it in items if it.command == mi.DO_JUMP})
     problems.raise_if_any()
-    return items, home
+    return items, home, list(problems.warned)
+
+
+def _header_problem(header: str, lines: list[str]) -> str:
+    """What the first line of a file that is no QGC WPL 110 says it is, and what would load."""
+    if not lines or not "".join(lines).strip():
+        return f"expected the header {HEADER!r}, found an empty file"
+    words = header.split()
+    if len(words) == 3 and words[:2] == ["QGC", "WPL"]:
+        if words[2] in ("110", "120"):
+            return (f"a QGC WPL {words[2]} file whose header is written {header!r} (tabs or several spaces): "
+                    f"QGroundControl and MAVProxy read only {' '.join(words)!r} with single spaces; "
+                    "write the first line so")
+        return f"QGC WPL version {words[2]}: QGroundControl reads versions 110 and 120 (MAVProxy 110)"
+    return f"expected the header {HEADER!r}, found {header[:40]!r}"
+
+
+def _warn_home(rows, has_home: bool, home: Home | None, problems: Problems) -> None:
+    """The home line: a vehicle replaces it with its own home (ArduPilot and MAVProxy write the
+    vehicle's home there, QGroundControl uploads none to PX4); a first line that is no home
+    row (another command, frame) is still read as home, as QGroundControl reads it."""
+    if not has_home:
+        problems.warn("line 1", "QGC WPL 120 has no home line: the mission flies from the vehicle's home")
+        return
+    if not rows or rows[0][1].get("bad"):
+        return
+    number, row = rows[0]
+    if home is None:
+        problems.warn(f"line {number}", "home is 0, 0 (the file's writer knew no home): the mission flies from "
+                      "the vehicle's home; mission show counts no leg from home")
+    elif row["command"] not in (0, mi.NAV_WAYPOINT) or row["frame"] != mi.FRAME_GLOBAL:
+        problems.warn(f"line {number}", f"the first line ({command_name(row['command'])}, frame {row['frame']}) "
+                      "is taken as home, as QGroundControl reads line 0 of a WPL 110 file; it is not flown")
 
 
 def _parse_row(line: str, number: int, problems: Problems) -> dict:
@@ -129,10 +186,10 @@ def _where(number: int, frame: int):
     return where
 
 
-def _row_item(seq: int, row: dict, number: int, problems: Problems) -> MissionItem | None:
+def _row_item(seq: int, row: dict, number: int, problems: Problems, jump_offset: int = 1) -> MissionItem | None:
     values = {k: row[k] for k in ("param1", "param2", "param3", "param4", "x", "y", "z")}
     if row["command"] == mi.DO_JUMP and math.isfinite(values["param1"]):
-        values["param1"] -= 1.0  # file numbering (home = 0) -> mission numbering
+        values["param1"] -= jump_offset  # file numbering (home = 0 in WPL 110) -> mission numbering
     return build_item(seq, row["frame"], row["command"], row["current"], row["autocontinue"],
                       values, _where(number, row["frame"]), problems)
 

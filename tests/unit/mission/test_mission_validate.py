@@ -66,7 +66,6 @@ def test_that_the_enum_matches_mavlinks_numbers():
     (wp(seq=2, command=DO_JUMP, frame=FRAME_MISSION, param1=5.0, param2=1.0), R.INVALID_PARAM1, "jump target"),
     (wp(seq=2, command=DO_JUMP, frame=FRAME_MISSION, param1=2.0, param2=1.0), R.INVALID_PARAM1, "itself"),
     (wp(seq=2, command=DO_JUMP, frame=FRAME_MISSION, param1=0.0, param2=1.5), R.INVALID_PARAM2, "repeat"),
-    (wp(autocontinue=0), R.UNSUPPORTED, "autocontinue"),
 ])
 def test_that_each_bad_field_gets_its_result_and_a_reason(item, result, words):
     verdict = validate_item(item, count=4, home=HOME)
@@ -84,6 +83,7 @@ def test_that_each_bad_field_gets_its_result_and_a_reason(item, result, words):
     wp(command=DO_CHANGE_SPEED, frame=FRAME_GLOBAL_RELATIVE_ALT_INT, param1=0.0, param2=1.5),
     wp(seq=3, command=DO_JUMP, frame=FRAME_MISSION, param1=0.0, param2=-1.0),
     wp(frame=FRAME_LOCAL_NED, x=5.0, y=5.0, z=-10.0),
+    wp(autocontinue=0),  # PX4's navigator holds at it until the mission is continued
 ])
 def test_that_good_items_are_accepted(item):
     assert validate_item(item, count=4, home=HOME).ok
