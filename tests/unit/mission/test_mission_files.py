@@ -104,7 +104,8 @@ def test_that_a_broken_file_lists_every_problem_at_once_with_its_line(tmp_path):
     assert message.startswith(f"{path}: ") and "nothing was loaded" in message
     for where, _ in expected:
         assert f"  {where}" in message
-    assert "LOCAL_ENU" in message and "216 DO_SPRAYER, ArduPilot only" in message and "where 9 was expected" in message
+    assert "LOCAL_ENU" in message and "216 DO_SPRAYER, ArduPilot only" in message
+    assert "sequence" not in message  # renumbered by position, as mavwp and QGroundControl load it
 
 
 def test_that_a_file_without_the_header_is_refused_on_line_1():
