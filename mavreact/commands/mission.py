@@ -22,6 +22,9 @@ def register(sub) -> None:
                       help="horizontal speed of the estimate (default: the .plan's hover speed, else 5)")
     show.add_argument("--climb-speed", type=float, default=3.0, metavar="M/S", help="default 3 (PX4's)")
     show.add_argument("--descend-speed", type=float, default=1.0, metavar="M/S", help="default 1 (PX4's)")
+    show.add_argument("--json", action="store_true",
+                      help="print the parsed mission as one JSON object (docs/mission-file-rules.md): items, home, "
+                           "geofence, rally points, warnings and refusals; a refused file exits 2")
     show.set_defaults(func=run_show)
 
     up = msub.add_parser("upload", help="upload a mission file to the vehicle (replaces its mission; a .plan "
@@ -70,16 +73,54 @@ def run_show(args) -> int:
     from mavreact.mission.files import read_mission_file
     from mavreact.mission.summary import render_summary, summarize
 
+    if args.json:
+        return _show_json(args)
     area = _area_file(args.file)
     if area is not None:
         kind, items = area
         print(_areas_summary(items if kind == 1 else [], items if kind == 2 else []))
         return 0
     mf = read_mission_file(args.file)
-    _console().print(render_summary(summarize(mf.items, mf.home, _limits(args, mf.speed_m_s)), args.file))
+    summary = summarize(mf.items, mf.home, _limits(args, mf.speed_m_s))
+    _console().print(render_summary(summary, args.file))
     areas = _plan_areas(args.file)
     if areas:
         print(_areas_summary(areas[0][2], areas[1][2]))
+    for line in _warning_lines(mf.warnings, summary.warnings):
+        print(line)
+    return 0
+
+
+def _warning_lines(file_warnings, flight_warnings) -> list[str]:
+    """``warning: WHERE: WHAT`` for the file's warnings, then the flight's (PX4's feasibility
+    rules, ArduCopter's differences: ``validate.start_warnings``)."""
+    return [f"warning: {w}" for w in file_warnings] + [f"warning: {w}" for w in flight_warnings]
+
+
+def _show_json(args) -> int:
+    import json
+
+    from mavreact.mission.files import MissionFileError, file_format, read_mission_file
+    from mavreact.mission.files.show_json import mission_document, refusal_document
+    from mavreact.mission.summary import summarize
+
+    area = _area_file(args.file)
+    if area is not None:
+        kind, items = area
+        doc = mission_document(args.file, "waypoints", None, None, fence=items if kind == 1 else [],
+                               rally=items if kind == 2 else [])
+        print(json.dumps(doc, indent=2, allow_nan=False))
+        return 0
+    try:
+        mf = read_mission_file(args.file)
+    except MissionFileError as exc:
+        print(json.dumps(refusal_document(args.file, file_format(args.file), exc), indent=2, allow_nan=False))
+        return 2
+    summary = summarize(mf.items, mf.home, _limits(args, mf.speed_m_s))
+    areas = _plan_areas(args.file)
+    doc = mission_document(args.file, mf.read_as, mf, summary, fence=areas[0][2] if areas else [],
+                           rally=areas[1][2] if areas else [])
+    print(json.dumps(doc, indent=2, allow_nan=False))
     return 0
 
 

@@ -54,12 +54,20 @@ class Leg:
 
 @dataclass(frozen=True)
 class MissionSummary:
+    """``speeds``: the horizontal speeds flown, (item that set it or None for the cruise speed,
+    m/s) in the order first used; ``home_known``: False when the file names no home (the
+    estimate then starts on the ground below the first position and counts no leg from home);
+    ``warnings``: ``validate.start_warnings`` of the mission from this home."""
+
     legs: list[Leg]
     total_distance_m: float
     total_time_s: float
     home: Home
     limits: FlightLimits
     notes: list[str] = field(default_factory=list)
+    speeds: list[tuple[int | None, float]] = field(default_factory=list)
+    home_known: bool = True
+    warnings: list[str] = field(default_factory=list)
 
 
 def item_position_ned(item: MissionItem, home: Home) -> Vec3 | None:
@@ -121,14 +129,32 @@ def _fly(item: MissionItem, cur: Vec3, speed: float, home: Home, limits: FlightL
 
 
 def summarize(items: list[MissionItem], home: Home | None = None, limits: FlightLimits = FlightLimits()) -> MissionSummary:
-    """Fly ``items`` on paper from ``home`` (PX4's default if None) and tabulate each leg."""
-    home = home or Home(*DEFAULT_HOME)
+    """Fly ``items`` on paper from ``home`` and tabulate each leg. Without a home (a WPL home
+    line of 0, 0, a plan without one) the vehicle's home is not known: positions are placed
+    around the first global position, the flight starts on the ground below it and no leg from
+    home is counted (a local-only mission uses PX4's default home: local positions need none).
+    A home without altitude (NaN) counts AMSL altitudes from 0 m."""
+    from .validate import start_warnings
     notes: list[str] = []
+    warnings = start_warnings(items, home)
+    home_known = home is not None
+    cur: Vec3 = (0.0, 0.0, 0.0)
+    if home is None:
+        anchor = next((it for it in items if it.is_global and (it.x or it.y) and (spec := commands.get(it.command))
+                       is not None and spec.position is not commands.Position.NONE), None)
+        if anchor is None:
+            home = Home(*DEFAULT_HOME)
+        else:
+            home = Home(anchor.lat_deg, anchor.lon_deg, 0.0)
+            notes.append(f"counted from the ground below item {anchor.seq}")
+    elif not math.isfinite(home.alt_m):
+        home = Home(home.lat_deg, home.lon_deg, 0.0)
+        notes.append("home has no altitude: AMSL altitudes counted from 0 m")
     first: dict[int, tuple[float, float]] = {}
     visits = [0] * len(items)
     jumps_left: dict[int, int] = {}
-    cur: Vec3 = (0.0, 0.0, 0.0)
     speed = limits.cruise_m_s
+    speeds: list[tuple[int | None, float]] = []
     total_d = total_t = 0.0
     i = steps = 0
     while 0 <= i < len(items) and steps < MAX_STEPS:
@@ -149,7 +175,10 @@ def summarize(items: list[MissionItem], home: Home | None = None, limits: Flight
             else:
                 i += 1
             continue
+        before = speed
         cur, d, t, speed = _fly(item, cur, speed, home, limits)
+        if d > 0 and not any(v == before for _, v in speeds):
+            speeds.append((None if not speeds and before == limits.cruise_m_s else _speed_setter(items, i), before))
         first.setdefault(i, (d, t))
         total_d += d
         total_t += t
@@ -157,7 +186,24 @@ def summarize(items: list[MissionItem], home: Home | None = None, limits: Flight
     if steps >= MAX_STEPS:
         notes.append(f"stopped counting after {MAX_STEPS} items flown")
     legs = [Leg(it, item_position_ned(it, home), *first.get(k, (0.0, 0.0)), visits[k]) for k, it in enumerate(items)]
-    return MissionSummary(legs, total_d, total_t, home, limits, notes)
+    return MissionSummary(legs, total_d, total_t, home, limits, notes, speeds, home_known, warnings)
+
+
+def _speed_setter(items: list[MissionItem], before: int) -> int | None:
+    """The DO_CHANGE_SPEED item that set the speed flown at item ``before`` (the last one
+    before it in the file that sets a ground speed), None if none did."""
+    for it in reversed(items[:before]):
+        if it.command == mi.DO_CHANGE_SPEED and it.param2 > 0 and int(it.param1) in (0, 1):
+            return it.seq
+    return None
+
+
+def format_speeds(summary: MissionSummary) -> str:
+    """``5 m/s cruise`` or ``5 m/s cruise, 8 m/s from item 3 (DO_CHANGE_SPEED)``: the speeds used."""
+    parts = []
+    for seq, v in summary.speeds or [(None, summary.limits.cruise_m_s)]:
+        parts.append(f"{v:g} m/s cruise" if seq is None else f"{v:g} m/s from item {seq} (DO_CHANGE_SPEED)")
+    return ", ".join(parts)
 
 
 def describe_params(item: MissionItem) -> str:
@@ -214,9 +260,10 @@ def render_summary(summary: MissionSummary, title: str = "mission"):
     lim = summary.limits
     caption = ("ref: alt above home, amsl, or local NED (N, E, down). "
                f"{len(summary.legs)} items, {summary.total_distance_m:.1f} m, about "
-               f"{format_duration(summary.total_time_s)} at {lim.cruise_m_s:g} m/s cruise "
+               f"{format_duration(summary.total_time_s)} at {format_speeds(summary)} "
                f"(climb {lim.climb_m_s:g}, descend {lim.descend_m_s:g} m/s, acceleration not counted); "
-               f"home {summary.home.lat_deg:.7f}, {summary.home.lon_deg:.7f}, {summary.home.alt_m:g} m")
+               + (f"home {summary.home.lat_deg:.7f}, {summary.home.lon_deg:.7f}, {summary.home.alt_m:g} m"
+                  if summary.home_known else "home: the vehicle's"))
     for note in summary.notes:
         caption += f"; {note}"
     table.caption = caption

@@ -21,12 +21,17 @@ from sitl.geodesy import Home
 
 from . import commands
 from .checks import ACCEPT, PARAM_RESULT, MissionResult, Verdict, bad, distance_from_home, result_name, value
-from .items import POSITION_FRAMES, MissionItem
+from .items import AMSL_FRAMES, FRAME_LOCAL_NED, POSITION_FRAMES, RELATIVE_ALT_FRAMES, MissionItem
 
 MAX_DISTANCE_FROM_HOME_M = 10_000.0
 
 __all__ = ["MissionResult", "Verdict", "ACCEPT", "result_name", "validate_item", "validate_mission", "flight_problem",
-           "MAX_DISTANCE_FROM_HOME_M", "PARAM_RESULT"]
+           "MAX_DISTANCE_FROM_HOME_M", "PARAM_RESULT", "start_warnings"]
+
+# ArduCopter's ModeAuto (``loc_from_cmd``): a NAV item with altitude 0 keeps the current altitude
+KEEPS_ALTITUDE_IN_ARDUCOPTER = frozenset({mavlink.MAV_CMD_NAV_WAYPOINT, mavlink.MAV_CMD_NAV_SPLINE_WAYPOINT,
+                                          mavlink.MAV_CMD_NAV_LOITER_UNLIM, mavlink.MAV_CMD_NAV_LOITER_TIME,
+                                          mavlink.MAV_CMD_NAV_LOITER_TURNS})
 
 
 def frame_label(frame: int) -> str:
@@ -81,3 +86,49 @@ def flight_problem(items, home: Home | None, limit_m: float = MAX_DISTANCE_FROM_
     positional = [it for it in items
                   if (spec := commands.get(it.command)) is not None and spec.position is not commands.Position.NONE]
     return distance_from_home(positional, home, limit_m)
+
+
+def start_warnings(items, home: Home | None, acceptance_radius_m: float = 2.0) -> list[str]:
+    """What PX4's ``MissionFeasibilityChecker`` says about a mission it starts (or refuses), and
+    what ArduCopter would fly differently, one line each (``mission show`` lists them, the vehicle
+    sends them as STATUSTEXT warnings at mission start):
+
+    - "Waypoint N below home" (``checkHomePositionAltitude``): a positional item lower than home;
+    - "Takeoff altitude too low" (``checkTakeoff``: PX4 refuses a takeoff less than the acceptance
+      radius + 1 m above home; this vehicle flies it and says so);
+    - an item held (autocontinue 0): PX4's navigator stays there until the mission is continued;
+    - altitude 0 above home on a waypoint or loiter: ArduCopter keeps the current altitude
+      there, PX4 (and this vehicle) flies down to home's altitude.
+    """
+    out: list[str] = []
+    for it in items:
+        spec = commands.get(it.command)
+        if spec is None or spec.position is commands.Position.NONE or it.command == mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH:
+            if it.autocontinue == 0 and spec is not None and spec.kind is commands.Kind.NAV:
+                out.append(f"item {it.seq}: autocontinue 0: the mission holds after it until continued")
+            continue
+        height = _height_above_home(it, home)
+        if it.command == mavlink.MAV_CMD_NAV_TAKEOFF:
+            if height is not None and height - 1.0 < acceptance_radius_m and height > 0:
+                out.append(f"item {it.seq}: takeoff to {height:g} m above home: PX4 refuses a takeoff lower than "
+                           f"{acceptance_radius_m + 1.0:g} m (acceptance radius + 1 m)")
+        elif height is not None and height < 0 and it.command != mavlink.MAV_CMD_NAV_LAND:
+            out.append(f"item {it.seq}: {spec.name} {-height:g} m below home (PX4: \"Waypoint below home\")")
+        if (it.command in KEEPS_ALTITUDE_IN_ARDUCOPTER and it.frame in RELATIVE_ALT_FRAMES and it.z == 0.0
+                and (it.x or it.y)):
+            out.append(f"item {it.seq}: {spec.name} at altitude 0 above home: ArduCopter keeps the current "
+                       "altitude there; this vehicle, as PX4, flies down to home's altitude")
+        if it.autocontinue == 0:
+            out.append(f"item {it.seq}: autocontinue 0: the mission holds at it until continued")
+    return out
+
+
+def _height_above_home(item: MissionItem, home: Home | None) -> float | None:
+    """Metres above home of a positional item (None: not known without home, or terrain)."""
+    if item.frame in RELATIVE_ALT_FRAMES:
+        return float(item.z)
+    if item.frame == FRAME_LOCAL_NED:
+        return -float(item.z)
+    if item.frame in AMSL_FRAMES and home is not None and math.isfinite(home.alt_m):
+        return float(item.z) - home.alt_m
+    return None
