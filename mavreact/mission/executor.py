@@ -12,6 +12,8 @@ publishes a ``vehicle_command``) and the mission goes on. The home row of QGC WP
 upload it as item 0, where it means "home", not "fly here".
 
 Every item becomes current (``Event.CURRENT``) and then reached (``Event.REACHED``) in order;
+an item with autocontinue 0 is reached and then held (``holding``), as PX4's navigator holds,
+until the mission is continued by a new current item (``set_current``);
 the end of the mission is ``Event.COMPLETE``; a mission that cannot be flown from here (an
 item too far from home: PX4's feasibility check) stops with ``Event.ERROR``. With
 ``returns_by_mode`` (the vehicle) a NAV_RETURN_TO_LAUNCH item ends the run with
@@ -33,7 +35,7 @@ from .commands import next_position_item
 from .gates import Gate, Gates
 from .items import FRAME_GLOBAL, NAV_WAYPOINT, MissionItem
 from .limits import Limits
-from .stages import ZERO, Descend
+from .stages import ZERO, Descend, Hold
 from .validate import flight_problem
 
 Vec3 = tuple[float, float, float]
@@ -93,6 +95,7 @@ class MissionExecutor:
         self._stages: list = []  # factories still to build for the current item
         self._stage = None
         self._started = False
+        self.holding = False  # at an item with autocontinue 0, until continued (set_current)
         self._ref_point: Vec3 | None = None  # where the desired trajectory stands
         self.ref_vel: Vec3 = ZERO  # and how fast it moves (the end of the last stage)
 
@@ -106,6 +109,7 @@ class MissionExecutor:
         self.gates.clear()  # the held DO items of the leg left behind are dropped
         self.current_seq = seq
         self.finished = False
+        self.holding = False
         self._started = False
         self._stage = None
         self._ref_point = None
@@ -152,6 +156,13 @@ class MissionExecutor:
             self._emit(Event.REACHED, self.current_seq)
             self.gates.reached(self.current_seq)
             self._run_gates(t_s, pos)
+            if self.items[self.current_seq].autocontinue == 0:
+                # PX4's navigator (Mission::on_active): an item reached without autocontinue is
+                # not advanced from; the vehicle holds there until the mission is continued
+                # (a new current item: MISSION_SET_CURRENT / DO_SET_MISSION_CURRENT)
+                self.holding = True
+                self._stage = Hold(self._ref_point)
+                break
             if not self._advance(t_s, self.current_seq + 1, pos):
                 return None
         else:

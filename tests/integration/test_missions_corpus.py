@@ -6,7 +6,8 @@ taken unchanged from public repositories), treated as a user's file is:
   files, plain ``json`` for QGroundControl ``.plan``/``.mission``), goes up with the real
   ``mavreact mission upload`` to a real controller and comes back unchanged with ``mission
   download`` (every mission type the file holds);
-- or it is refused as a whole, each problem for a reason the table of docs/missions.md ("Refusals") lists.
+- or it is refused as a whole, each problem for a reason the table of docs/mission-file-rules.md
+  lists (which also states the figure "N of M real files load" this test counts).
 
 One vehicle serves every file. The CLI commands run in this process (``mavreact.cli.main``, the
 same code ``python -m mavreact`` runs), so that 45 files cost seconds, not minutes of start-ups.
@@ -21,6 +22,7 @@ from pathlib import Path
 import pytest
 from conftest import REPO, Processes, allocate_instance
 from pymavlink import mavwp
+from pymavlink.dialects.v20 import ardupilotmega as apm
 
 from mavreact.cli import main as cli_main
 from mavreact.ground import mission_client
@@ -41,14 +43,13 @@ if not FILES:
                 "workspace)", allow_module_level=True)
 
 
-MISSIONS_PAGE = REPO / "docs" / "missions.md"
+RULES_DOC = REPO / "docs" / "mission-file-rules.md"
 
 
 def refusal_reasons() -> list[str]:
-    """The phrases of the docs' table of refusal reasons (docs/missions.md, "Refusals": first column,
-    in backticks)."""
-    text = MISSIONS_PAGE.read_text()
-    section = text.split("## Refusals", 1)[1].split("\n#", 1)[0]
+    """The phrases of the documentation's table of refusal reasons (first column, in backticks)."""
+    text = RULES_DOC.read_text()
+    section = text.split("## Why a file is refused", 1)[1].split("\n## ", 1)[0]
     return [m.group(1) for line in section.splitlines() if line.startswith("| `")
             for m in [re.match(r"\| `([^`]+)`", line)] if m]
 
@@ -71,14 +72,24 @@ def _same(a: float, b: float) -> bool:
     return (math.isnan(a) and math.isnan(b)) or a == b
 
 
-def _wire_xy(frame: int, v) -> float:
-    """x/y as MISSION_ITEM_INT carries a file's number (MAVSDK's import rules)."""
+def _mavlink_leaves_empty(command: int) -> bool:
+    """MAVLink's own definition of the command calls param5 and param6 "Empty"/"Reserved"."""
+    entry = apm.enums["MAV_CMD"].get(command)
+    return entry is not None and all(str(entry.param.get(k, "")).strip().lower().startswith(("empty", "reserved"))
+                                     or not str(entry.param.get(k, "")).strip() for k in (5, 6))
+
+
+def _wire_xy(frame: int, v, command: int = 0) -> float:
+    """x/y as MISSION_ITEM_INT carries a file's number (MAVSDK's import rules; a fraction in a
+    field the command never reads is sent as 0: docs/mission-file-rules.md rule 5)."""
     if v is None or (isinstance(v, float) and math.isnan(v)):
         return 0
     if frame in mi.GLOBAL_FRAMES:
         return int(round(float(v) * 1e7))
     if frame in mi.LOCAL_FRAMES:
         return round(float(v) * 1e4) / 1e4
+    if float(v) != int(float(v)) and _mavlink_leaves_empty(command):
+        return 0
     return int(float(v))
 
 
@@ -86,7 +97,7 @@ def _compare(item, frame, command, params4, x, y, z, autocontinue, where):
     assert (item.frame, item.command, item.autocontinue) == (frame, command, autocontinue), where
     for k, p in enumerate(params4):
         assert _same(getattr(item, f"param{k + 1}"), to_float32(math.nan if p is None else float(p))), (where, k)
-    assert item.x == _wire_xy(frame, x) and item.y == _wire_xy(frame, y), where
+    assert item.x == _wire_xy(frame, x, command) and item.y == _wire_xy(frame, y, command), where
     assert _same(item.z, to_float32(math.nan if z is None else float(z))), where
 
 
@@ -161,9 +172,9 @@ def test_that_a_real_file_loads_round_trips_and_agrees_or_is_refused_for_a_liste
         mission = read_mission_file(path)
     except MissionFileError as exc:
         reasons = refusal_reasons()
-        assert reasons, "docs/missions.md lists the reasons a file is refused"
+        assert reasons, "docs/mission-file-rules.md lists the reasons a file is refused"
         for problem in exc.problems:
-            assert any(r in problem.what for r in reasons), f"{name}: {problem} is not a reason docs/missions.md lists"
+            assert any(r in problem.what for r in reasons), f"{name}: {problem} is not a reason docs/mission-file-rules.md lists"
         return
     if path.suffix == ".plan" or path.read_text(encoding="utf-8-sig").lstrip().startswith("{"):
         check_against_json(path, mission.items)
@@ -181,7 +192,7 @@ def test_that_a_real_file_loads_round_trips_and_agrees_or_is_refused_for_a_liste
 
 
 def test_that_most_real_files_load():
-    """The count docs/missions.md states ("N of M real files load")."""
+    """The count docs/mission-file-rules.md states ("N of M real files load")."""
     loaded = 0
     for name in FILES:
         path = CORPUS / name
@@ -193,6 +204,6 @@ def test_that_most_real_files_load():
             loaded += 1
         except MissionFileError:
             pass
-    stated = re.search(r"(\d+) of (\d+) real files load", MISSIONS_PAGE.read_text())
-    assert stated, "docs/missions.md states how many real files load"
+    stated = re.search(r"(\d+) of (\d+) real files load", RULES_DOC.read_text())
+    assert stated, "docs/mission-file-rules.md states how many real files load"
     assert (int(stated.group(1)), int(stated.group(2))) == (loaded, len(FILES))

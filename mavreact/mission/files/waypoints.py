@@ -22,7 +22,6 @@ import math
 from mavreact.mission import items as mi
 from mavreact.mission.items import MissionItem
 from sitl.geodesy import Home
-from sitl.units import deg_to_e7
 
 from .checks import (
     build_item,
@@ -30,8 +29,6 @@ from .checks import (
     check_jumps,
     command_name,
     field_label,
-    format_deg_e7,
-    format_real,
     formatted_values,
 )
 from .problems import Problems
@@ -211,14 +208,22 @@ def _read_home(row: dict, number: int, problems: Problems) -> Home | None:
     return Home(lat, lon, alt)
 
 
+def _exact(v: float) -> str:
+    """The shortest text that reads back to exactly ``v`` (a double): ``47.397742``, ``488``."""
+    if math.isfinite(v) and v == int(v) and abs(v) < 1e15:
+        return str(int(v))
+    return repr(float(v))
+
+
 def format_waypoints(items: list[MissionItem], home: Home | None) -> str:
-    """The QGC WPL 110 text of a mission: home as line 0, items as lines 1..N, exact values."""
+    """The QGC WPL 110 text of a mission: home as line 0, items as lines 1..N, exact values.
+    Home is never sent as a mission item, so it keeps every digit it has (a double's shortest
+    exact text), not the 1e-7 degrees of the wire: a file read and written again keeps it."""
     out = [HEADER]
     if home is None:
         home_cols = ["0", "0", "0"]
     else:
-        home_cols = [format_deg_e7(deg_to_e7(home.lat_deg)), format_deg_e7(deg_to_e7(home.lon_deg)),
-                     format_real(home.alt_m)]
+        home_cols = [_exact(home.lat_deg), _exact(home.lon_deg), _exact(home.alt_m)]
     out.append("\t".join(["0", "1", str(mi.FRAME_GLOBAL), str(mi.NAV_WAYPOINT), "0", "0", "0", "0", *home_cols, "1"]))
     for seq, item in enumerate(items, start=1):
         if item.command == mi.DO_JUMP:

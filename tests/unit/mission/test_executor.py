@@ -186,3 +186,26 @@ def test_that_the_qgc_wpl_home_row_is_passed_not_flown_to():
     ref = ex.reference(0.0, (0.0, 0.0, -8.0), (0.0, 0.0, 0.0))  # in the air: must not go down to home
     assert [(ev.event, ev.seq) for ev in ex.drain_events()] == [(Event.CURRENT, 0), (Event.REACHED, 0), (Event.CURRENT, 1)]
     assert ref.pos_ned_m[2] == pytest.approx(-8.0)
+
+
+def test_that_an_item_with_autocontinue_0_is_reached_then_held_until_the_mission_is_continued():
+    """PX4's navigator: an item reached without autocontinue is not advanced from; a new current
+    item (set_current: MISSION_SET_CURRENT) continues the mission."""
+    items = [local(0, NAV_TAKEOFF, z=-5.0), local(1, NAV_WAYPOINT, 6.0, 0.0, -5.0, param2=0.5, autocontinue=0),
+             local(2, NAV_WAYPOINT, 6.0, 6.0, -5.0, param2=0.5), local(3, NAV_LAND, 6.0, 6.0, 0.0)]
+    continued = {}
+
+    def continue_after_30_s_held(flight, x, ref):
+        if flight.ex.holding and "at" not in continued:
+            continued["at"] = flight.sim.t_s
+        if "at" in continued and "done" not in continued and flight.sim.t_s >= continued["at"] + 30.0:
+            continued["done"] = flight.sim.t_s
+            continued["held_at"] = tuple(x[0:3])
+            flight.ex.set_current(2)
+
+    f = Flight(items, on_step=continue_after_30_s_held, t_max_s=200.0)
+    assert f.seqs(Event.REACHED) == [0, 1, 2, 3] and f.seqs(Event.COMPLETE) == [3]
+    reached_1 = next(t for t, ev, _ in f.events if ev.event is Event.REACHED and ev.seq == 1)
+    current_2 = next(t for t, ev, _ in f.events if ev.event is Event.CURRENT and ev.seq == 2)
+    assert current_2 - reached_1 >= 30.0  # nothing went on while held
+    assert math.dist(continued["held_at"], (6.0, 0.0, -5.0)) < 0.5  # and it held at the item
