@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import re
 from pathlib import Path
 
@@ -34,7 +35,8 @@ from mavreact.mission.files.checks import to_float32
 from mavreact.mission.files.plan_areas import read_plan_areas
 
 pytestmark = pytest.mark.integration
-CORPUS = REPO.parent / "shared" / "missions-corpus"
+# beside the repository in the team's workspace; MAVREACT_MISSIONS_CORPUS names it from a worktree elsewhere
+CORPUS = Path(os.environ.get("MAVREACT_MISSIONS_CORPUS", REPO.parent / "shared" / "missions-corpus"))
 NOT_MISSIONS = {"README.md", "SOURCES.tsv"}
 FILES = sorted(p.name for p in CORPUS.iterdir() if p.name not in NOT_MISSIONS) if CORPUS.is_dir() else []
 
