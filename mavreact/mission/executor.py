@@ -14,7 +14,8 @@ upload it as item 0, where it means "home", not "fly here".
 Every item becomes current (``Event.CURRENT``) and then reached (``Event.REACHED``) in order;
 an item with autocontinue 0 is reached and then held (``holding``), as PX4's navigator holds,
 until the mission is continued by a new current item (``set_current``);
-the end of the mission is ``Event.COMPLETE``; a mission that cannot be flown from here (an
+the end of the mission is ``Event.COMPLETE``; ``Event.WARNING`` carries what PX4's feasibility
+check warns about at mission start (``validate.start_warnings``) and an item that holds; a mission that cannot be flown from here (an
 item too far from home: PX4's feasibility check) stops with ``Event.ERROR``. With
 ``returns_by_mode`` (the vehicle) a NAV_RETURN_TO_LAUNCH item ends the run with
 ``Event.RETURN``: the vehicle switches to Return mode there, as PX4 does.
@@ -36,7 +37,7 @@ from .gates import Gate, Gates
 from .items import FRAME_GLOBAL, NAV_WAYPOINT, MissionItem
 from .limits import Limits
 from .stages import ZERO, Descend, Hold
-from .validate import flight_problem
+from .validate import flight_problem, start_warnings
 
 Vec3 = tuple[float, float, float]
 MAX_INSTANT_ITEMS = 10_000  # DO_ items run in one control step before the mission is called a loop
@@ -54,6 +55,7 @@ class Event(enum.Enum):
     COMPLETE = "complete"
     ERROR = "error"
     RETURN = "return"  # a NAV_RETURN_TO_LAUNCH item: the vehicle switches to Return mode
+    WARNING = "warning"  # said at mission start (PX4's feasibility warnings) and when an item holds
 
 
 class Progress(NamedTuple):
@@ -96,6 +98,7 @@ class MissionExecutor:
         self._stage = None
         self._started = False
         self.holding = False  # at an item with autocontinue 0, until continued (set_current)
+        self._warned = False
         self._ref_point: Vec3 | None = None  # where the desired trajectory stands
         self.ref_vel: Vec3 = ZERO  # and how fast it moves (the end of the last stage)
 
@@ -142,6 +145,11 @@ class MissionExecutor:
             problem = flight_problem(self.items, self.home)
             if problem:
                 return self._fail(problem)
+            if not self._warned and not self.flying_return:
+                self._warned = True  # once per run: a continue (set_current) says nothing again
+                for text in start_warnings(self.items, self.home, self.limits.acceptance_radius_m):
+                    seq = int(text.split()[1].rstrip(":")) if text.startswith("item ") else 0
+                    self._emit(Event.WARNING, seq, text)
             if not self._begin_item(t_s, pos):
                 return None
         self._run_gates(t_s, pos)
@@ -162,6 +170,8 @@ class MissionExecutor:
                 # (a new current item: MISSION_SET_CURRENT / DO_SET_MISSION_CURRENT)
                 self.holding = True
                 self._stage = Hold(self._ref_point)
+                self._emit(Event.WARNING, self.current_seq, f"holding at item {self.current_seq} (autocontinue 0): "
+                           f"set item {self.current_seq + 1} current to continue")
                 break
             if not self._advance(t_s, self.current_seq + 1, pos):
                 return None

@@ -209,3 +209,18 @@ def test_that_an_item_with_autocontinue_0_is_reached_then_held_until_the_mission
     current_2 = next(t for t, ev, _ in f.events if ev.event is Event.CURRENT and ev.seq == 2)
     assert current_2 - reached_1 >= 30.0  # nothing went on while held
     assert math.dist(continued["held_at"], (6.0, 0.0, -5.0)) < 0.5  # and it held at the item
+    assert [ev.text for _, ev, _ in f.events if ev.event is Event.WARNING][-1] == (
+        "holding at item 1 (autocontinue 0): set item 2 current to continue")
+
+
+def test_that_the_start_warnings_are_said_once_and_a_hold_is_said():
+    items = [local(0, NAV_TAKEOFF, z=-2.5), local(1, NAV_WAYPOINT, 3.0, 0.0, 4.0, autocontinue=0)]
+    ex = MissionExecutor(items, None, Limits())
+    ex.reference(0.0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    texts = [ev.text for ev in ex.drain_events() if ev.event is Event.WARNING]
+    assert texts == ["item 0: takeoff to 2.5 m above home: PX4 refuses a takeoff lower than 3 m (acceptance radius "
+                     "+ 1 m)", "item 1: NAV_WAYPOINT 4 m below home (PX4: \"Waypoint below home\")",
+                     "item 1: autocontinue 0: the mission holds at it until continued"]
+    ex.set_current(1)
+    ex.reference(1.0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    assert not [ev for ev in ex.drain_events() if ev.event is Event.WARNING]
