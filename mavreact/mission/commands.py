@@ -117,17 +117,22 @@ def next_position_item(items, seq: int, has_horizontal) -> MissionItem | None:
     return None
 
 
+REMEDY = "remove the item to load the rest"
+
+
 def refusal(command: int) -> str:
     """Why an item of ``command`` cannot be loaded ("" when it can)."""
     spec = get(command)
     name = command_name(command)
     if spec is not None:
-        return "" if spec.loadable else f"{command} {name}: {spec.note}"
+        if spec.loadable:
+            return ""
+        return f"{command} {name}: {spec.note}" + (f"; {REMEDY}" if "quadrotor" in spec.note else "")
     if ardupilot_only(command):
-        return f"{command} {name}, ArduPilot only: not flown by this vehicle"
+        return f"{command} {name}, ArduPilot only: not flown by this vehicle (PX4 refuses it too); {REMEDY}"
     if name == "not a MAVLink value":
-        return f"{command} is not a MAVLink command"
-    return f"{command} {name}: not a mission command this vehicle flies"
+        return f"{command} is not a MAVLink command; {REMEDY}"
+    return f"{command} {name}: not a mission command this vehicle flies; {REMEDY}"
 
 
 def _yaw(p4: float) -> str:

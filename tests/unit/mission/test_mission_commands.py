@@ -51,8 +51,9 @@ def seqs(events, kind):
 
 def test_that_names_come_from_pymavlink_and_ardupilot_commands_are_named_as_such():
     assert commands.command_name(16) == "NAV_WAYPOINT" and commands.command_name(1001) == "DO_GIMBAL_MANAGER_CONFIGURE"
-    assert commands.refusal(216) == "216 DO_SPRAYER, ArduPilot only: not flown by this vehicle"
-    assert commands.refusal(65000) == "65000 is not a MAVLink command"
+    assert commands.refusal(216) == ("216 DO_SPRAYER, ArduPilot only: not flown by this vehicle (PX4 refuses it "
+                                     "too); remove the item to load the rest")
+    assert commands.refusal(65000) == "65000 is not a MAVLink command; remove the item to load the rest"
     assert "not a mission command this vehicle flies" in commands.refusal(mavlink.MAV_CMD_DO_MOTOR_TEST)
     assert "quadrotor" in commands.refusal(mavlink.MAV_CMD_NAV_ARC_WAYPOINT)
 
