@@ -137,6 +137,11 @@ def summarize(items: list[MissionItem], home: Home | None = None, limits: Flight
     from .validate import start_warnings
     notes: list[str] = []
     warnings = start_warnings(items, home)
+    terrain = next((it for it in items if it.frame in mi.TERRAIN_FRAMES), None)
+    if terrain is not None:
+        warnings.append(f"item {terrain.seq}: altitudes above terrain: the vehicle flies them over its terrain "
+                        "(controller --terrain, SRTM tiles); without it, and in this estimate, the ground is flat "
+                        "at home's altitude")
     home_known = home is not None
     cur: Vec3 = (0.0, 0.0, 0.0)
     if home is None:

@@ -95,7 +95,8 @@ def start_warnings(items, home: Home | None, acceptance_radius_m: float = 2.0) -
 
     - "Waypoint N below home" (``checkHomePositionAltitude``): a positional item lower than home;
     - "Takeoff altitude too low" (``checkTakeoff``: PX4 refuses a takeoff less than the acceptance
-      radius + 1 m above home; this vehicle flies it and says so);
+      radius + 1 m above home; this vehicle refuses one at or below home and flies a low one,
+      saying so);
     - an item held (autocontinue 0): PX4's navigator stays there until the mission is continued;
     - altitude 0 above home on a waypoint or loiter: ArduCopter keeps the current altitude
       there, PX4 (and this vehicle) flies down to home's altitude.
@@ -109,7 +110,10 @@ def start_warnings(items, home: Home | None, acceptance_radius_m: float = 2.0) -
             continue
         height = _height_above_home(it, home)
         if it.command == mavlink.MAV_CMD_NAV_TAKEOFF:
-            if height is not None and height - 1.0 < acceptance_radius_m and height > 0:
+            if height is not None and height <= 0:
+                out.append(f"item {it.seq}: takeoff to {-height:g} m below home: the vehicle refuses to start the "
+                           "mission (PX4: \"Takeoff altitude too low\")")
+            elif height is not None and height - 1.0 < acceptance_radius_m:
                 out.append(f"item {it.seq}: takeoff to {height:g} m above home: PX4 refuses a takeoff lower than "
                            f"{acceptance_radius_m + 1.0:g} m (acceptance radius + 1 m)")
         elif height is not None and height < 0 and it.command != mavlink.MAV_CMD_NAV_LAND:

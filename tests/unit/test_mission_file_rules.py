@@ -188,6 +188,10 @@ def test_rule_9_px4s_feasibility_warnings_and_arducopters_altitude_0():
         "item 2: NAV_WAYPOINT 5 m below home (PX4: \"Waypoint below home\")",
         "item 3: NAV_WAYPOINT 8 m below home (PX4: \"Waypoint below home\")"]
     assert start_warnings(items[:1], home, acceptance_radius_m=1.0) == []  # 2.5 - 1 >= 1
+    amsl_takeoff = mi.MissionItem(0, 0, mi.NAV_TAKEOFF, z=100.0)  # 388 m below home: refused at start
+    assert start_warnings([amsl_takeoff], home) == [
+        "item 0: takeoff to 388 m below home: the vehicle refuses to start the mission (PX4: \"Takeoff altitude too "
+        "low\")"]
 
 
 def test_rule_9_a_first_line_that_is_no_home_row_is_said_to_be_taken_as_home():
