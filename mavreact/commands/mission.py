@@ -186,12 +186,13 @@ def _finish(outcome, what: str) -> int:
 def run_upload(args) -> int:
     from mavreact.ground import mission_client
     from mavreact.ground.connection import connect_from_args
-    from mavreact.mission.files import load_mission
+    from mavreact.mission.files import read_mission_file
 
     area = _area_file(args.file)
     if area is not None:  # a fence or rally file: that type only
         return _upload_area(args, *area)
-    items = load_mission(args.file)  # every problem of the file, before any link is opened
+    mf = read_mission_file(args.file)  # every problem of the file, before any link is opened
+    items = mf.items
     from mavreact.mission.count_limits import check_capacity
     check_capacity(len(items), args.file)
     areas = _plan_areas(args.file)
@@ -212,6 +213,8 @@ def run_upload(args) -> int:
     also = f" and {', '.join(sent)}" if sent else ""
     print(f"uploaded {len(items)} items{also} from {args.file} to vehicle {conn.target_system} "
           f"in {outcome.elapsed_s:.2f} s ({outcome.resent} resent)")
+    for line in _warning_lines(mf.warnings, ()):  # what the file was loaded with (show lists the flight's too)
+        print(line, file=sys.stderr)
     return 0
 
 

@@ -59,6 +59,7 @@ def test_that_a_wpl_file_without_home_with_skipped_numbers_and_a_held_waypoint_f
         "6\t0\t3\t21\t0\t0\t0\t0\t0\t0\t0\t1"]) + "\n")
     up = _cli(c, "upload", str(path))
     assert up.returncode == 0, up.stderr
+    assert "warning: line 2: home is 0, 0" in up.stderr and "sequence number 5 where 3 was expected" in up.stderr
     back = download_items(c)
     assert [(m.seq, m.command, m.autocontinue) for m in back] == [(0, 22, 1), (1, 16, 0), (2, 16, 1), (3, 21, 1)]
 
