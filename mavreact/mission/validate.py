@@ -28,7 +28,8 @@ MAX_DISTANCE_FROM_HOME_M = 10_000.0
 __all__ = ["MissionResult", "Verdict", "ACCEPT", "result_name", "validate_item", "validate_mission", "flight_problem",
            "MAX_DISTANCE_FROM_HOME_M", "PARAM_RESULT", "start_warnings"]
 
-# ArduCopter's ModeAuto (``loc_from_cmd``): a NAV item with altitude 0 keeps the current altitude
+# ArduCopter's ModeAuto::loc_from_cmd (mode_auto.cpp): a waypoint, spline or loiter item with
+# altitude 0 (in any frame) keeps the current altitude
 KEEPS_ALTITUDE_IN_ARDUCOPTER = frozenset({mavlink.MAV_CMD_NAV_WAYPOINT, mavlink.MAV_CMD_NAV_SPLINE_WAYPOINT,
                                           mavlink.MAV_CMD_NAV_LOITER_UNLIM, mavlink.MAV_CMD_NAV_LOITER_TIME,
                                           mavlink.MAV_CMD_NAV_LOITER_TURNS})
@@ -118,10 +119,11 @@ def start_warnings(items, home: Home | None, acceptance_radius_m: float = 2.0) -
                            f"{acceptance_radius_m + 1.0:g} m (acceptance radius + 1 m)")
         elif height is not None and height < 0 and it.command != mavlink.MAV_CMD_NAV_LAND:
             out.append(f"item {it.seq}: {spec.name} {-height:g} m below home (PX4: \"Waypoint below home\")")
-        if (it.command in KEEPS_ALTITUDE_IN_ARDUCOPTER and it.frame in RELATIVE_ALT_FRAMES and it.z == 0.0
-                and (it.x or it.y)):
-            out.append(f"item {it.seq}: {spec.name} at altitude 0 above home: ArduCopter keeps the current "
-                       "altitude there; this vehicle, as PX4, flies down to home's altitude")
+        if it.command in KEEPS_ALTITUDE_IN_ARDUCOPTER and it.is_global and it.z == 0.0 and (it.x or it.y):
+            ref = {**dict.fromkeys(RELATIVE_ALT_FRAMES, "above home"), **dict.fromkeys(AMSL_FRAMES, "AMSL")}.get(
+                it.frame, "above terrain")
+            out.append(f"item {it.seq}: {spec.name} at altitude 0 {ref}: ArduCopter keeps the current "
+                       f"altitude there; this vehicle, as PX4, flies to altitude 0 {ref}")
         if it.autocontinue == 0:
             out.append(f"item {it.seq}: autocontinue 0: the mission holds at it until continued")
     return out

@@ -184,7 +184,7 @@ def test_rule_9_px4s_feasibility_warnings_and_arducopters_altitude_0():
     assert warned == [
         "item 0: takeoff to 2.5 m above home: PX4 refuses a takeoff lower than 3 m (acceptance radius + 1 m)",
         "item 1: NAV_WAYPOINT at altitude 0 above home: ArduCopter keeps the current altitude there; this vehicle, "
-        "as PX4, flies down to home's altitude",
+        "as PX4, flies to altitude 0 above home",
         "item 2: NAV_WAYPOINT 5 m below home (PX4: \"Waypoint below home\")",
         "item 3: NAV_WAYPOINT 8 m below home (PX4: \"Waypoint below home\")"]
     assert start_warnings(items[:1], home, acceptance_radius_m=1.0) == []  # 2.5 - 1 >= 1
