@@ -253,6 +253,8 @@ def render_summary(summary: MissionSummary, title: str = "mission"):
         else:
             x = y = z = ""
         what = describe_params(it)
+        if it.autocontinue == 0 and spec is not None and spec.kind is commands.Kind.NAV:
+            what = (what + ", " if what else "") + "holds until continued (autocontinue 0)"
         if leg.visits > 1:
             what = (what + ", " if what else "") + f"flown {leg.visits} times"
         elif leg.visits == 0:

@@ -118,6 +118,8 @@ def test_rule_4_autocontinue_0_loads_and_is_said_to_hold():
                            "2\t0\t3\t16\t0\t0\t0\t0\t47.3980\t8.5456\t10\t0"), "waypoints")
     assert [it.autocontinue for it in mf.items] == [1, 0]
     assert start_warnings(mf.items, mf.home) == ["item 1: autocontinue 0: the mission holds at it until continued"]
+    table = render_summary(summarize(mf.items, mf.home))
+    assert "holds until continued (autocontinue 0)" in list(table.columns[6].cells)[1]
 
 
 # 5 ----------------------------------------------------------------------------------------------
@@ -261,3 +263,17 @@ def test_show_json_prints_the_parsed_mission_and_refusals_with_their_location(tm
     code, doc = _show_json(bad)
     assert code == 2 and not doc["loaded"] and doc["items"] == []
     assert doc["refusals"] == [{"where": "line 3 column 9 (latitude)", "what": "latitude 91.0 is out of range [-90, 90]"}]
+
+
+def test_show_json_of_a_plan_has_its_home_fence_and_rally_points():
+    code, doc = _show_json(REPO / "mission_files" / "fence_rally.plan")
+    plan = json.loads((REPO / "mission_files" / "fence_rally.plan").read_text())
+    lat, lon, alt = plan["mission"]["plannedHomePosition"]
+    assert code == 0 and doc["format"] == "plan"
+    assert doc["home"] == {"latitude": lat, "longitude": lon, "altitude_m": alt, "source": "file"}
+    vertices = sum(len(p["polygon"]) for p in plan["geoFence"]["polygons"])
+    circles = len(plan["geoFence"]["circles"])
+    names = [i["command_name"] for i in doc["fence"]]
+    assert len([n for n in names if "POLYGON_VERTEX" in n]) == vertices and len([n for n in names if "CIRCLE" in n]) == circles
+    assert [(r["command_name"], r["position"]["latitude"], r["position"]["longitude"]) for r in doc["rally"]] == [
+        ("NAV_RALLY_POINT", p[0], p[1]) for p in plan["rallyPoints"]["points"]]

@@ -28,7 +28,9 @@ def _num(v: float):
 
 def _position(it: MissionItem) -> dict | None:
     spec = commands.get(it.command)
-    if spec is not None and spec.position is commands.Position.NONE and it.command != mi.NAV_RETURN_TO_LAUNCH:
+    area = it.mission_type != mi.MISSION_TYPE_MISSION  # a fence vertex or circle centre, a rally point
+    if not area and spec is not None and spec.position is commands.Position.NONE \
+            and it.command != mi.NAV_RETURN_TO_LAUNCH:
         return None
     if it.is_global:
         return {"latitude": int(it.x) / 1e7, "longitude": int(it.y) / 1e7, "altitude_m": _num(it.z),
