@@ -110,3 +110,22 @@ def test_that_a_wpl_file_without_home_with_skipped_numbers_and_a_held_waypoint_f
     c.wait(on, 120, "the rest of the mission and the landing")
     assert reached == [0, 1, 2, 3]
     assert math.dist(arrived[2], _target(WP2_NE)) < 2.0, arrived
+
+
+def test_that_mission_download_to_wpl_writes_the_vehicles_home_exactly(vehicle, tmp_path):
+    """Rule 10: the home line is the vehicle's HOME_POSITION to its last digit (degE7, mm), as
+    text that reads back to the very numbers, whatever precision other writers use."""
+    c = vehicle
+    path = tmp_path / "in.waypoints"
+    path.write_text("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t-35.36326210\t149.16523780\t584.09\t1\n"
+                    "1\t0\t3\t22\t0\t0\t0\t0\t0\t0\t10\t1\n")
+    assert _cli(c, "upload", str(path)).returncode == 0
+    c.drain()
+    c.mav.command_long_send(c.sysid, 1, 512, 0, 242, 0, 0, 0, 0, 0, 0)  # REQUEST_MESSAGE HOME_POSITION
+    hp = c.wait_type("HOME_POSITION", 5)
+    out = tmp_path / "out.waypoints"
+    down = _cli(c, "download", str(out))
+    assert down.returncode == 0, down.stderr
+    lat, lon, alt = out.read_text().splitlines()[1].split("\t")[8:11]
+    assert (float(lat), float(lon), float(alt)) == (hp.latitude / 1e7, hp.longitude / 1e7, hp.altitude / 1000)
+    assert len(lat.partition(".")[2]) <= 7 and len(lon.partition(".")[2]) <= 7  # no noise digits
