@@ -68,10 +68,16 @@ def test_that_a_wpl_file_without_home_with_skipped_numbers_and_a_held_waypoint_f
     assert c.command(400, 1) == 0  # arm
     assert c.set_mode("MISSION") == 0
     reached: list[int] = []
+    texts: list[str] = []
     position = None
 
     def watch(m) -> bool:
         nonlocal position
+        if m.get_type() == "STATUSTEXT":  # long texts come as chunks sharing an id
+            if m.id and m.chunk_seq > 0 and texts:
+                texts[-1] += m.text
+            else:
+                texts.append(m.text)
         if m.get_type() == "LOCAL_POSITION_NED":
             position = (m.time_boot_ms, (m.x, m.y, m.z))
         elif m.get_type() == "MISSION_ITEM_REACHED" and (not reached or reached[-1] != m.seq):
@@ -81,7 +87,7 @@ def test_that_a_wpl_file_without_home_with_skipped_numbers_and_a_held_waypoint_f
     assert reached == [0, 1]
 
     # held at item 1: for a while of flight nothing goes on, the vehicle stays at the waypoint
-    c.wait(lambda m: m.get_type() == "LOCAL_POSITION_NED", 5, "position")
+    c.wait(lambda m: (watch(m), m.get_type() == "LOCAL_POSITION_NED")[1], 5, "position")  # every message watched
     start_ms = position[0]
     currents = set()
     deadline = time.monotonic() + 6.0
@@ -97,6 +103,9 @@ def test_that_a_wpl_file_without_home_with_skipped_numbers_and_a_held_waypoint_f
     assert reached == [0, 1] and currents == {1}
     assert math.dist(position[1], _target(WP1_NE)) < 1.0, position  # flown from the vehicle's own home
     assert c.armed()
+    # said at mission start (PX4's feasibility warnings) and when the item held, as STATUSTEXT warnings
+    assert "item 1: autocontinue 0: the mission holds at it until continued" in texts, texts
+    assert "holding at item 1 (autocontinue 0): set item 2 current to continue" in texts, texts
 
     cont = _cli(c, "set-current", "2")
     assert cont.returncode == 0, cont.stderr

@@ -503,6 +503,8 @@ class MissionService:
             elif ev.event is Event.ERROR:
                 self._state = MissionState.PAUSED
                 self.ctx.statustext(f"mission stopped at item {ev.seq}: {ev.text}", SEV_ERROR)
+            elif ev.event is Event.WARNING:  # PX4's feasibility warnings at start ("Waypoint 3 below home"), a hold
+                self.ctx.statustext(ev.text, SEV_WARNING)
 
     def _refresh_state(self) -> None:
         if not self.store.count:
