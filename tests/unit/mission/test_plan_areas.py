@@ -53,8 +53,9 @@ def test_that_qgc_version_rules_hold():
     assert read_plan_areas(plan({"version": 1, "polygon": [[1, 2]]}, None), "x") == ([], [])  # v1: ignored
     with pytest.raises(MissionFileError, match="GeoFence supports version 2"):
         read_plan_areas(plan(dict(FENCE, version=3)), "x")
+    assert read_plan_areas(plan(None, rally=dict(RALLY, version=1)), "x") == ([], [])  # v1: ignored, as QGC
     with pytest.raises(MissionFileError, match="rally points support version 2"):
-        read_plan_areas(plan(rally=dict(RALLY, version=1)), "x")
+        read_plan_areas(plan(rally=dict(RALLY, version=3)), "x")
     with pytest.raises(MissionFileError, match="radius"):
         read_plan_areas(plan(dict(FENCE, circles=[{"inclusion": True, "circle": {"center": [LAT, LON], "radius": 0}}])),
                         "x")

@@ -22,7 +22,7 @@ from mavreact.mission.summary import FlightLimits, render_summary, summarize
 from mavreact.mission.validate import start_warnings
 from sitl.geodesy import Home
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[3]
 DOC = REPO / "docs" / "mission-file-rules.md"
 HOME_LINE = "0\t1\t0\t16\t0\t0\t0\t0\t47.3977420\t8.5455940\t488\t1"
 
