@@ -37,6 +37,7 @@ nav:
       - The command line: usage.md
   - Flying:
       - Missions: missions.md
+      - Mission file rules: mission-file-rules.md
       - Vehicle modes and failsafes: modes.md
       - Geofence and rally points: geofence.md
       - Payload: payload.md
