@@ -77,10 +77,8 @@ def _wpl(lines, problems: Problems):
         return None
     kind = MISSION_TYPE_RALLY if commands == {fi.RALLY_POINT} else MISSION_TYPE_FENCE
     items = []
-    for k, (number, v) in enumerate(rows):
-        seq, current, frame, command = (int(x) for x in v[:4])
-        if seq != k:
-            problems.add(f"line {number}", f"sequence number {seq} where {k} was expected")
+    for k, (_, v) in enumerate(rows):  # numbered by position, as mavwp's MAVWPLoader.add numbers them
+        current, frame, command = (int(x) for x in v[1:4])
         items.append(MissionItem(k, frame, command, current, int(v[11]), v[4], v[5], v[6], v[7], _e7(v[8]),
                                  _e7(v[9]), v[10], kind))
     return kind, items

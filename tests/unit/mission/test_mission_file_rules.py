@@ -277,3 +277,13 @@ def test_show_json_of_a_plan_has_its_home_fence_and_rally_points():
     assert len([n for n in names if "POLYGON_VERTEX" in n]) == vertices and len([n for n in names if "CIRCLE" in n]) == circles
     assert [(r["command_name"], r["position"]["latitude"], r["position"]["longitude"]) for r in doc["rally"]] == [
         ("NAV_RALLY_POINT", p[0], p[1]) for p in plan["rallyPoints"]["points"]]
+
+
+def test_rule_6_a_fence_list_with_skipped_numbers_is_numbered_by_position_too():
+    from mavreact.mission.files.area_files import read_area_file
+    corners = [(47.3972, 8.5450), (47.3972, 8.5462), (47.3983, 8.5462), (47.3983, 8.5450)]
+    text = wpl(*(f"{seq}\t0\t0\t5001\t4\t0\t0\t0\t{lat}\t{lon}\t0\t1"
+                 for seq, (lat, lon) in zip((0, 1, 5, 9), corners)))
+    kind, items = read_area_file(text, "f")
+    assert kind == mi.MISSION_TYPE_FENCE and [it.seq for it in items] == [0, 1, 2, 3]
+    assert [(it.x, it.y) for it in items] == [(e7(lat), e7(lon)) for lat, lon in corners]
