@@ -103,13 +103,15 @@ def test_rule_2_a_null_altitude_is_refused_in_the_users_words_naming_terrain_whe
 
 
 # 3 ----------------------------------------------------------------------------------------------
-def test_rule_3_a_planned_home_with_a_null_altitude_loads_without_altitude():
+def test_rule_3_a_planned_home_with_a_null_altitude_loads_without_altitude(tmp_path):
     mf = parse_mission(_plan([_simple(16, [0, 0, 0, None, 47.2501, 8.5, 10])], home=(47.25, 8.5, None)), "plan")
     assert (mf.home.lat_deg, mf.home.lon_deg) == (47.25, 8.5) and math.isnan(mf.home.alt_m)
     assert any("no altitude" in w.what for w in mf.warnings)
     s = summarize(mf.items, mf.home)
     assert math.isclose(s.legs[0].distance_m, math.hypot(0.0001 * 111_200, 10), rel_tol=0.01)  # 11.1 m north, up 10
     assert any("no altitude" in n for n in s.notes)
+    save_mission(tmp_path / "back.plan", mf.items, mf.home)  # written back as QGroundControl wrote it: null
+    assert json.loads((tmp_path / "back.plan").read_text())["mission"]["plannedHomePosition"] == [47.25, 8.5, None]
 
 
 # 4 ----------------------------------------------------------------------------------------------
