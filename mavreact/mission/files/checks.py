@@ -162,6 +162,13 @@ def _int32(v: float) -> bool:
     return v == int(v) and abs(v) <= INT32_MAX
 
 
+def _positional(command: int) -> bool:
+    """A command that flies to a position: in a frame without one it is refused for its frame
+    (``validate_item``), which is the reason to give, not its x/y."""
+    spec = commands.get(command)
+    return spec is not None and spec.position is not commands.Position.NONE
+
+
 def reads_xy(command: int) -> bool:
     """Whether a command reads param5/param6 (x/y): not when MAVLink's definition of both is
     "Empty" or "Reserved" (DO_CHANGE_SPEED, DO_JUMP, DO_SET_SERVO, CONDITION_DELAY, ...)."""
@@ -198,7 +205,7 @@ def _representable(frame: int, values: dict[str, float], command: int | None = N
             if abs(v * mi.LOCAL_SCALE) > INT32_MAX:
                 return name, (f"{field_label(name, frame)} = {v!r} m is beyond MAVLink's "
                               f"local range of +-{INT32_MAX / mi.LOCAL_SCALE:.0f} m")
-    elif command is None or reads_xy(command):
+    elif command is None or (reads_xy(command) and not _positional(command)):
         for name, v in (("x", x), ("y", y)):
             if math.isfinite(v) and (v != int(v) or abs(v) > INT32_MAX):
                 return name, (f"{field_label(name, frame)} = {v!r} must be a whole number "

@@ -134,6 +134,10 @@ def test_rule_5_stray_coordinates_of_a_do_item_that_reads_none_are_ignored():
     # DO_DIGICAM_CONTROL reads param5 (its shooting command): a fraction there is still refused
     (problem,) = refused(wpl(HOME_LINE, "1\t0\t2\t203\t0\t0\t0\t0\t0.5\t0\t0\t1"), "waypoints")
     assert "whole number" in problem.what
+    # a command that flies to its coordinates, in the MISSION frame, is refused for its frame (as an
+    # old QGroundControl .mission wrote a takeoff), not for the fractions of its coordinates
+    (problem,) = refused(wpl(HOME_LINE, "1\t0\t2\t22\t0\t0\t0\t0\t47.66\t-122.29\t50\t1"), "waypoints")
+    assert problem.what.startswith("frame 2 (MISSION) is not supported for NAV_TAKEOFF: use a global")
 
 
 # 6 ----------------------------------------------------------------------------------------------
