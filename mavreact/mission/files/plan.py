@@ -186,7 +186,7 @@ def _complex_items(raw: dict, path: str, problems: Problems) -> list | None:
     return inner
 
 
-LEGACY_VERSIONS = ("1.0", 1, 2)  # JsonHelper::validateQGCJsonFile: "1.0" (version 1) or 1..2
+LEGACY_VERSIONS = (1, 2)  # JsonHelper::validateQGCJsonFile: the string "1.0" (version 1), or a number 1..2
 
 
 def _read_legacy_mission(doc: dict, problems: Problems):
@@ -195,7 +195,8 @@ def _read_legacy_mission(doc: dict, problems: Problems):
     mission item object; version 2: [lat, lon, alt]). Version 1 files have no ``fileType``
     and a string version ``"1.0"``; QGroundControl converts them (``_loadJsonMissionFileV1``)."""
     version = doc.get("version")
-    if not any(version == v and type(version) is type(v) for v in LEGACY_VERSIONS):
+    number = isinstance(version, (int, float)) and not isinstance(version, bool)
+    if not (version == "1.0" or (number and version in LEGACY_VERSIONS)):
         problems.add("version", f"is {json.dumps(version)}: QGroundControl reads .mission files of version "
                      "\"1.0\" (or 1) and 2")
         problems.raise_if_any()
