@@ -293,3 +293,12 @@ def test_rule_6_a_fence_list_with_skipped_numbers_is_numbered_by_position_too():
     kind, items = read_area_file(text, "f")
     assert kind == mi.MISSION_TYPE_FENCE and [it.seq for it in items] == [0, 1, 2, 3]
     assert [(it.x, it.y) for it in items] == [(e7(lat), e7(lon)) for lat, lon in corners]
+
+
+def test_rule_12_qgc_wpl_120_has_no_home_line_and_numbers_jumps_without_it():
+    """QGroundControl's _loadTextMissionFile: 120 is "Old QGC file, no planned home position"."""
+    mf = parse_mission(wpl("0\t0\t3\t22\t0\t0\t0\t0\t0\t0\t10\t1", "1\t0\t3\t16\t0\t0\t0\t0\t47.3980\t8.5456\t10\t1",
+                           "2\t0\t2\t177\t1\t3\t0\t0\t0\t0\t0\t1", header="QGC WPL 120"), "waypoints")
+    assert mf.home is None and [it.command for it in mf.items] == [22, 16, 177]
+    assert (mf.items[2].param1, mf.items[2].param2) == (1.0, 3.0)  # item 1 of the file is item 1 flown
+    assert any("no home line" in w.what for w in mf.warnings)
