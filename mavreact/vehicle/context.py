@@ -1,10 +1,17 @@
-"""What the vehicle offers to plug-in services (the mission service, the bus).
+"""What the vehicle offers to the ground-link handlers (``mavreact.vehicle.link.registry``) and
+to its services (the mission service, logs, FTP, calibration): one small, explicit facade.
 
-``MissionService(ctx)`` gets one of these: ``send(msg, link=None)`` (None: every ground link),
-``statustext(text, severity)``, ``write_allowed(msg, link)`` (the signing rule), ``home``
-(``sitl.geodesy.Home`` of the home position, or None), ``origin`` (the local NED origin),
-``params`` (the ``ParamTable``), ``sysid``, ``t_s`` (latest sim time) and ``state`` (latest
-``VehicleState`` or None), ``sensors`` (``sensors.SensorReadings``: the latest IMU and GPS samples).
+The link: ``send(msg, link=None, compid=None)`` (None: every ground link), ``answer(inbound, msg)``
+(to the sender of ``inbound`` only), ``send_named(name, link=None)`` / ``message(name)`` (a telemetry
+message by name), ``statustext(text, severity, link=None)``; the gate: ``write_allowed(inbound)`` (the
+signing rule), ``admits(inbound)``, ``reject()`` (counts a well-formed frame with unusable
+content); the facts: ``sysid``, ``wall()``, ``sim_alive()``, ``home`` (``sitl.geodesy.Home`` of
+the home position, or None), ``home_alt_m()``, ``origin`` (the local NED origin), ``params``
+(the ``ParamTable``), ``t_s`` (latest sim time), ``state`` (latest ``VehicleState`` or None),
+``sensors`` (the latest IMU and GPS samples), ``terrain``, ``estimator`` (its ``frame``); the
+collaborators a handler acts on: ``autopilot``, ``payload``, ``scheduler`` (the streams),
+``mission``, ``battery``; ``heard_ground_station()`` (a ground station's heartbeat), ``set_mode``
+and ``run_command``.
 """
 from __future__ import annotations
 
@@ -13,18 +20,57 @@ class VehicleContext:
     def __init__(self, vehicle) -> None:
         self._vehicle = vehicle
 
-    def send(self, msg, link=None) -> None:
-        self._vehicle.send(msg, link)
+    # ------------------------------------------------------------------ the link
+    def send(self, msg, link=None, compid: int | None = None) -> None:
+        self._vehicle.send(msg, link, compid)
 
-    def statustext(self, text: str, severity: int = 6) -> None:
-        self._vehicle.statustext(text, severity)
+    def answer(self, inbound, msg) -> None:
+        """``msg`` to the sender of ``inbound`` only (on UDP: its address, admitted or not)."""
+        inbound.link.answer(msg, inbound.address)
 
-    def write_allowed(self, msg, link) -> bool:
-        return self._vehicle.write_allowed(msg, link)
+    def send_named(self, name: str, link=None) -> bool:
+        return self._vehicle.send_named(name, link)
+
+    def message(self, name: str):
+        """The telemetry message ``name`` as it stands now (``streams.ON_REQUEST``), or None."""
+        return self._vehicle.named_message(name)
+
+    def statustext(self, text: str, severity: int = 6, link=None) -> None:
+        self._vehicle.statustext(text, severity, link)
+
+    @property
+    def registry(self):
+        """The vehicle's ``link.registry.Registry`` (the core's handlers and its services')."""
+        return self._vehicle.registry
+
+    # ------------------------------------------------------------------ the gate
+    def write_allowed(self, inbound) -> bool:
+        return self._vehicle.write_allowed(inbound)
+
+    def admits(self, inbound) -> bool:
+        return self._vehicle.admits(inbound)
+
+    def reject(self) -> None:
+        """A well-formed frame with unusable content (NaN, unknown command or parameter)."""
+        self._vehicle.rejected += 1
+
+    # ------------------------------------------------------------------ facts
+    @property
+    def sysid(self) -> int:
+        return self._vehicle.sysid
+
+    def wall(self) -> float:
+        return self._vehicle.wall()
+
+    def sim_alive(self) -> bool:
+        return self._vehicle.sim_alive()
 
     @property
     def home(self):
         return self._vehicle.home_geodetic()
+
+    def home_alt_m(self) -> float:
+        return self._vehicle.home_alt_m()
 
     @property
     def origin(self):
@@ -35,17 +81,13 @@ class VehicleContext:
         return self._vehicle.params
 
     @property
-    def sysid(self) -> int:
-        return self._vehicle.sysid
-
-    @property
     def t_s(self) -> float:
         return self._vehicle.autopilot.t_s
 
     @property
     def terrain(self):
         """The terrain model of ``--terrain`` (None: flat ground at home's altitude)."""
-        return getattr(self._vehicle, "terrain", None)
+        return self._vehicle.terrain
 
     @property
     def sensors(self):
@@ -55,17 +97,46 @@ class VehicleContext:
     def state(self):
         return self._vehicle.autopilot.state
 
-    def set_mode(self, mode):
-        """Switch flight mode (a ``modes.FlightMode``); returns (MavResult, reason)."""
-        return self._vehicle.autopilot.set_mode(mode, self._vehicle.wall())
+    @property
+    def estimator(self):
+        """The estimator flying now (its ``frame``: NED <-> geodetic); a new simulation may replace it."""
+        return self._vehicle.estimator
 
+    # ------------------------------------------------------------------ collaborators
     @property
     def autopilot(self):
         return self._vehicle.autopilot
+
+    @property
+    def payload(self):
+        return self._vehicle.payload
+
+    @property
+    def scheduler(self):
+        return self._vehicle.scheduler
+
+    @property
+    def mission(self):
+        return self._vehicle.mission
+
+    @property
+    def battery(self):
+        """The simulated battery (None until the on-board services are installed)."""
+        return getattr(self._vehicle, "battery", None)
+
+    def heard_ground_station(self) -> None:
+        """A ground station that may command the vehicle is there: the data-link failsafe hears it."""
+        v = self._vehicle
+        v.gcs_heartbeat_wall = v.wall()
+        v.failsafe.heartbeat(v.gcs_heartbeat_wall)
+
+    def set_mode(self, mode):
+        """Switch flight mode (a ``modes.FlightMode``); returns (MavResult, reason)."""
+        return self._vehicle.autopilot.set_mode(mode, self._vehicle.wall())
 
     def run_command(self, cmd):
         """Run a ``commands.Command`` through the vehicle's command handler, as COMMAND_LONG /
         COMMAND_INT would (no answer is sent: a mission item has no one to answer);
         returns (MavResult, reason)."""
         from mavreact.vehicle.link.commands import dispatch
-        return dispatch(self._vehicle, cmd, None)
+        return dispatch(self, cmd, None)

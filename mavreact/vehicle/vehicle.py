@@ -23,7 +23,8 @@ from mavreact.protocol.statustext import STATUSTEXT_CHUNK, statustext_chunks
 from mavreact.vehicle.commander.failsafe.datalink import DatalinkFailsafe
 from mavreact.vehicle.commander.state_machine import Autopilot
 from mavreact.vehicle.context import VehicleContext
-from mavreact.vehicle.link import handlers as gcs_handlers
+from mavreact.vehicle.link import registry as link_registry
+from mavreact.vehicle.link.registry import Inbound
 from mavreact.vehicle.link.streams import ON_REQUEST, STREAMS, Scheduler
 from mavreact.vehicle.payload.service import Payload
 from mavreact.vehicle.services.params import ParamTable
@@ -75,13 +76,15 @@ class Vehicle:
         self.sim = SimLink(sim_addr[0], sim_addr[1], self.sysid, clock=clock)
         self.scheduler = Scheduler()
         self.ctx = VehicleContext(self)
-        self.services = Services()  # plug-in services: logs, FTP, calibration, battery (services.py)
+        self.registry = link_registry.core().copy()  # message and command handlers (link/registry.py)
+        self.services = Services(self.registry)  # plug-in services: logs, FTP, calibration, battery (services/)
         self.autopilot = Autopilot(self.params, self.statustext)
         if self.estimator.health is not None:
             self.autopilot.preflight_check = lambda: self.estimator.health.prearm_failure(self.params)
             self.position_failsafe = PositionFailsafe(self.autopilot, self.params, self.statustext)
         from mavreact.vehicle.link.mission_protocol import MissionService
         self.mission: MissionService | None = MissionService(self.ctx)
+        self.registry.declare("MissionService", self.mission.messages, self.mission.commands)
         self.autopilot.mission = self.mission
         self.geofence = None
         if self.mission is not None:
@@ -108,7 +111,9 @@ class Vehicle:
         self.telemetry_errors = 0
         self.fly_setpoint = fly_setpoint
         self.exit_after_s = exit_after_s
-        self.write_filter = None  # signing hook: callable(msg, link) -> bool
+        self.write_filter = None  # signing hook: callable(inbound) -> bool
+        self._answering: Inbound | None = None  # the ground message being handled (its sender gets the answers)
+        self._write_counted: Inbound | None = None  # the last message whose allowed write was stored / refusal counted
         self.gcs_heartbeat_wall: float | None = None
         self.failsafe = DatalinkFailsafe(self.autopilot, self.params, self.statustext)
         self._stop = False
@@ -195,25 +200,25 @@ class Vehicle:
         seq, _, state, _ = self.mission_current()
         return seq if state == mavlink.MISSION_STATE_ACTIVE else -1
 
-    def write_allowed(self, msg, link) -> bool:
-        """May ``msg`` change the vehicle's state? Always, unless signing is on: then only a
+    def write_allowed(self, inbound: Inbound) -> bool:
+        """May ``inbound`` change the vehicle's state? Always, unless signing is on: then only a
         frame with a good, fresh signature. A refusal is counted once per message."""
         if self.write_filter is None:
             return True
-        if self.write_filter(msg, link):
-            if self.persistence is not None and not getattr(msg, "_mavreact_stored", False):
-                msg._mavreact_stored = True
+        first = self._write_counted is not inbound  # asked again about the same message: already counted
+        self._write_counted = inbound
+        if self.write_filter(inbound):
+            if self.persistence is not None and first:
                 self.persistence.signed_write()  # its timestamp is stored before it acts
             return True
-        if not getattr(msg, "_mavreact_denied", False):
-            msg._mavreact_denied = True
+        if first:
             self.denied += 1
             now = self.wall()
             if now >= self._next_denial_report:
                 self._next_denial_report = now + DENIAL_REPORT_S
-                verdict = getattr(msg, "_mavreact_verdict", None)
+                verdict = inbound.verdict
                 why = verdict.value if verdict is not None else "refused"
-                self.statustext(f"{msg.get_type()} denied: {why} (signing required)", 4, link)
+                self.statustext(f"{inbound.name} denied: {why} (signing required)", 4, inbound.link)
         return False
 
     def enable_signing(self, key: bytes) -> None:
@@ -224,7 +229,7 @@ class Vehicle:
         self._verdict_good = Verdict.GOOD
         for n, link in enumerate(self.links):
             link.sign_outgoing(key, n)
-        self.write_filter = lambda msg, link: getattr(msg, "_mavreact_verdict", None) is Verdict.GOOD
+        self.write_filter = lambda inbound: inbound.verdict is Verdict.GOOD
 
     # ------------------------------------------------------------------ output
     def send(self, msg, link=None, compid: int | None = None) -> None:
@@ -233,16 +238,23 @@ class Vehicle:
         if msg is None:
             return
         targets = self.links if link is None else (link,)
+        answering = self._answering
         for m in (msg if isinstance(msg, (list, tuple)) else (msg,)):
             for lk in targets:
-                if compid is None:
+                if answering is not None and lk is answering.link and answering.address is not None:
+                    lk.send_message(m, compid, answering.address)  # the sender too, admitted or not
+                elif compid is None:
                     lk.send_message(m)
                 else:
                     lk.send_message(m, compid)
 
-    def send_named(self, name: str, link=None) -> bool:
+    def named_message(self, name: str):
+        """The telemetry message ``name`` now (``streams.ON_REQUEST``), or None."""
         builder = ON_REQUEST.get(name)
-        msg = builder(self) if builder is not None else None
+        return builder(self) if builder is not None else None
+
+    def send_named(self, name: str, link=None) -> bool:
+        msg = self.named_message(name)
         if msg is None:
             return False
         self.send(msg, link)
@@ -537,8 +549,8 @@ class Vehicle:
             self._next_flood_poll = now + FLOODED_POLL_S
         for lk in self.links:
             if lk.ready_in(readable) or lk.fileno() is None or (poll and lk.flooded(now)):
-                for msg in lk.receive():
-                    self.handle(msg, lk)
+                for msg, address in lk.received():
+                    self.handle(msg, lk, address)
         now = self.wall()
         if now >= self._next_timer:
             self._timers(now)
@@ -564,35 +576,33 @@ class Vehicle:
                 log.warning("closing link %s failed: %s", lk.name, exc)
 
     # ------------------------------------------------------------------ ground messages
-    def admits(self, msg) -> bool:
-        """Does ``msg`` admit its sender to the link's telemetry list? A HEARTBEAT does; with
+    def admits(self, inbound: Inbound) -> bool:
+        """Does ``inbound`` admit its sender to the link's telemetry list? A HEARTBEAT does; with
         signing on, only a frame with a good, fresh signature."""
         if self.signing is not None:
-            return getattr(msg, "_mavreact_verdict", None) is self._verdict_good
-        return msg.get_type() == "HEARTBEAT"
+            return inbound.verdict is self._verdict_good
+        return inbound.name == "HEARTBEAT"
 
-    def handle(self, msg, link) -> None:
-        handler = gcs_handlers.HANDLERS.get(msg.get_type())
+    def handle(self, msg, link, address=None) -> None:
+        """One ground message (from ``address`` on ``link``) to its handler in the registry."""
+        name = msg.get_type()
+        handler = self.registry.message(name)
         if handler is None:
-            service = self.services.handlers.get(msg.get_type())
-            if service is None:
-                return
-            handler = lambda _v, m, lk: service(m, lk)  # noqa: E731
-        if self.signing is not None:  # once per message: the replay check remembers timestamps
-            msg._mavreact_verdict = self.signing.check(msg.get_msgbuf())
-        addr = getattr(msg, "_mavreact_addr", None)
-        if addr is not None and (self.admits(msg) or link.is_peer(addr)):
-            link.admit(addr)  # admitted by its heartbeat; kept by every valid frame (an upload sends no heartbeats)
-        link.reply_to = addr  # a request is answered to its sender, admitted or not
+            return
+        # once per message: the replay check remembers timestamps
+        verdict = self.signing.check(msg.get_msgbuf()) if self.signing is not None else None
+        inbound = Inbound(msg, link, address, verdict)
+        if address is not None and (self.admits(inbound) or link.is_peer(address)):
+            link.admit(address)  # admitted by its heartbeat; kept by every valid frame (an upload sends no heartbeats)
+        self._answering = inbound  # a request is answered to its sender, admitted or not
         try:
-            handler(self, msg, link)
+            handler(self.ctx, inbound)
         except (ValueError, TypeError, OverflowError, struct_error) as exc:
             self.rejected += 1
             if self.rejected <= 20:
-                log.warning("rejected %s: %s", msg.get_type(), exc)
+                log.warning("rejected %s: %s", name, exc)
         except Exception as exc:  # a handler bug on odd input must not take the autopilot down
             self.rejected += 1
-            log.warning("%s handler failed: %r", msg.get_type(), exc)
+            log.warning("%s handler failed: %r", name, exc)
         finally:
-            link.reply_to = None
-
+            self._answering = None

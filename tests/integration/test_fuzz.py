@@ -17,7 +17,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from vehicle_helpers import Client, download_items, upload_items
 
 from mavreact.mission.items import NAV_TAKEOFF, NAV_WAYPOINT, MissionItem
-from mavreact.vehicle.link.commands import TABLE
+from mavreact.vehicle.link import registry
 
 M = mavutil.mavlink
 SEED = 20240611
@@ -71,7 +71,7 @@ class Corpus:
         if kind == 3:  # a mission far over any limit: NO_SPACE, old mission kept
             return self.pack(mavlink.MAVLink_mission_count_message(sid, 1, r.randrange(2001, 65536), 0)), False
         if kind == 4:  # unknown command, LONG or INT: UNSUPPORTED
-            cmd = r.choice([c for c in range(31000, 31100) if c not in TABLE])
+            cmd = r.choice([c for c in range(31000, 31100) if c not in registry.core().commands])
             if r.random() < 0.5:
                 msg = mavlink.MAVLink_command_long_message(sid, 1, cmd, 0, *[r.uniform(-1e6, 1e6) for _ in range(7)])
             else:

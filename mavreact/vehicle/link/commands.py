@@ -1,8 +1,9 @@
 """MAV_CMD dispatch: COMMAND_LONG and COMMAND_INT normalised to one ``Command``, looked up in
-``TABLE`` (MAV_CMD -> handler), answered with COMMAND_ACK. Unknown commands are UNSUPPORTED.
+the vehicle's registry (``mavreact.vehicle.link.registry``: MAV_CMD -> handler), answered with
+COMMAND_ACK. Unknown commands are UNSUPPORTED. ``COMMANDS`` are the autopilot's own.
 
-A handler is ``handler(vehicle, cmd, link) -> (MavResult, reason)``; a non-empty reason on a
-refusal is also sent as a STATUSTEXT, as PX4 does.
+A handler is ``handler(ctx, cmd, link) -> (MavResult, reason)`` (``link``: the one to answer on;
+None for a mission's DO item); a non-empty reason on a refusal is also sent as a STATUSTEXT, as PX4 does.
 """
 from __future__ import annotations
 
@@ -15,8 +16,6 @@ from mavreact.protocol import codec
 from mavreact.protocol.modes import MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, FlightMode, mode_from_px4
 from mavreact.vehicle.commander.state_machine import MavResult
 from mavreact.vehicle.link.streams import MSG_NAME
-from mavreact.vehicle.navigator.orbit import do_orbit
-from mavreact.vehicle.simlink.faults import inject_failure
 
 FORCE_MAGIC = 21196
 MAV_FRAME_GLOBAL = mavlink.MAV_FRAME_GLOBAL
@@ -61,142 +60,137 @@ def _finite(x) -> bool:
 
 
 # ------------------------------------------------------------------ handlers
-def arm_disarm(v, cmd: Command, link):
+def arm_disarm(ctx, cmd: Command, link):
     p1, p2 = cmd.params[0], cmd.params[1]
     force = p2 == FORCE_MAGIC
     if p1 == 1:
-        battery = getattr(v, "battery", None)
+        battery = ctx.battery
         refusal = battery.arming_refusal() if battery is not None and not force else None
-        if refusal is not None and not v.autopilot.armed:
+        if refusal is not None and not ctx.autopilot.armed:
             return MavResult.DENIED, refusal
-        return v.autopilot.arm(force, v.sim_alive())
+        return ctx.autopilot.arm(force, ctx.sim_alive())
     if p1 == 0:
-        return v.autopilot.disarm(force)
-    v.rejected += 1
+        return ctx.autopilot.disarm(force)
+    ctx.reject()
     return MavResult.DENIED, f"arm/disarm: param1 must be 0 or 1, got {p1!r}"
 
 
-def nav_takeoff(v, cmd: Command, link):
+def nav_takeoff(ctx, cmd: Command, link):
     alt = cmd.params[6]
     rel = None
     if isinstance(alt, float) and math.isinf(alt):
-        v.rejected += 1
+        ctx.reject()
         return MavResult.DENIED, "takeoff denied: altitude is infinite"
     if _finite(alt):
-        home_alt = v.home_alt_m()
+        home_alt = ctx.home_alt_m()
         if cmd.frame in RELATIVE_FRAMES:
             rel = alt
         elif alt > home_alt:
             rel = alt - home_alt  # PX4: param7 is AMSL
         else:
             rel = alt  # below home AMSL: read as above home (ArduPilot / MAVProxy style)
-            v.statustext(f"takeoff altitude {alt:g} m read as above home", 6)
-    return v.autopilot.takeoff(rel)
+            ctx.statustext(f"takeoff altitude {alt:g} m read as above home", 6)
+    return ctx.autopilot.takeoff(rel)
 
 
-def nav_land(v, cmd, link):
-    return v.autopilot.land()
+def nav_land(ctx, cmd, link):
+    return ctx.autopilot.land()
 
 
-def nav_return(v, cmd, link):
-    return v.autopilot.return_to_launch()
+def nav_return(ctx, cmd, link):
+    return ctx.autopilot.return_to_launch()
 
 
-def nav_loiter_unlim(v, cmd, link):
-    return v.autopilot.set_mode(FlightMode.HOLD, v.wall())
+def nav_loiter_unlim(ctx, cmd, link):
+    return ctx.set_mode(FlightMode.HOLD)
 
 
-def do_set_mode(v, cmd: Command, link):
+def do_set_mode(ctx, cmd: Command, link):
     base, main, sub = cmd.params[0], cmd.params[1], cmd.params[2]
     if not (_finite(base) and _finite(main) and _finite(sub)):
-        v.rejected += 1
+        ctx.reject()
         return MavResult.DENIED, "set mode: parameters must be finite"
     if not int(base) & MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
         return MavResult.UNSUPPORTED, "set mode: only PX4 custom modes are supported"
     mode = mode_from_px4(int(main), int(sub))
     if mode is None:
         if not (0 <= main <= 12 and 0 <= sub <= 12):
-            v.rejected += 1  # not a PX4 mode number at all
+            ctx.reject()  # not a PX4 mode number at all
         return MavResult.DENIED, f"set mode: PX4 mode {int(main)}/{int(sub)} is not available (no RC)"
-    return v.autopilot.set_mode(mode, v.wall())
+    return ctx.set_mode(mode)
 
 
-def do_reposition(v, cmd: Command, link):
+def do_reposition(ctx, cmd: Command, link):
     speed, flags, _, yaw_deg, lat, lon, alt = cmd.params
-    state = v.autopilot.state
+    state = ctx.autopilot.state
     if state is None:
         return MavResult.TEMPORARILY_REJECTED, "reposition: no position yet"
-    cur = v.estimator.frame.to_geodetic(state.pos_ned_m)
+    cur = ctx.estimator.frame.to_geodetic(state.pos_ned_m)
     lat = lat if _finite(lat) and (lat != 0 or lon != 0) else cur[0]
     lon = lon if _finite(lon) and (cmd.params[4] != 0 or cmd.params[5] != 0) else cur[1]
     if _finite(alt):
-        alt_amsl = alt + v.home_alt_m() if cmd.frame in RELATIVE_FRAMES else alt
+        alt_amsl = alt + ctx.home_alt_m() if cmd.frame in RELATIVE_FRAMES else alt
     else:
         alt_amsl = cur[2]
     if not (-90 <= lat <= 90 and -180 <= lon <= 180 and abs(alt_amsl) < 20000):
         return MavResult.DENIED, "reposition: target out of range"
-    target = v.estimator.frame.to_ned(lat, lon, alt_amsl)
+    target = ctx.estimator.frame.to_ned(lat, lon, alt_amsl)
     if math.hypot(target[0] - state.pos_ned_m[0], target[1] - state.pos_ned_m[1]) > 10000:
         return MavResult.DENIED, "reposition: target more than 10 km away"
     yaw = math.radians(yaw_deg) if _finite(yaw_deg) else None
-    return v.autopilot.reposition(target, speed if _finite(speed) and speed > 0 else None, yaw)
+    return ctx.autopilot.reposition(target, speed if _finite(speed) and speed > 0 else None, yaw)
 
 
-def mission_start(v, cmd, link):
-    """Reached only when no mission service handled MISSION_START itself."""
-    return v.autopilot.set_mode(FlightMode.MISSION, v.wall())
-
-
-def set_message_interval(v, cmd: Command, link):
+def set_message_interval(ctx, cmd: Command, link):
     msg_id, interval = cmd.params[0], cmd.params[1]
     if not (_finite(msg_id) and _finite(interval)):
         return MavResult.DENIED, ""
     name = MSG_NAME.get(int(msg_id))
-    if name == "HEARTBEAT" and not 0 <= interval <= v.scheduler.default_interval_us(name):
+    if name == "HEARTBEAT" and not 0 <= interval <= ctx.scheduler.default_interval_us(name):
         # the link's liveness: every ground station on every link would lose the vehicle. PX4
         # refuses any HEARTBEAT interval (FAILED); a faster beat is harmless and tests use it
         return MavResult.FAILED, "message interval: the HEARTBEAT cannot be slowed or stopped"
     if name is None:
-        return (MavResult.ACCEPTED, "") if v.payload.set_interval(int(msg_id), interval) else (MavResult.UNSUPPORTED, "")
-    if not v.scheduler.set_interval(name, interval):
+        return (MavResult.ACCEPTED, "") if ctx.payload.set_interval(int(msg_id), interval) else (MavResult.UNSUPPORTED, "")
+    if not ctx.scheduler.set_interval(name, interval):
         return MavResult.UNSUPPORTED, ""
     return MavResult.ACCEPTED, ""
 
 
-def get_message_interval(v, cmd: Command, link):
+def get_message_interval(ctx, cmd: Command, link):
     if not _finite(cmd.params[0]):
         return MavResult.UNSUPPORTED, ""
     msg_id = int(cmd.params[0])
     name = MSG_NAME.get(msg_id)
-    if name is not None and name in v.scheduler.streams:
-        interval = v.scheduler.interval_us(name)
+    if name is not None and name in ctx.scheduler.streams:
+        interval = ctx.scheduler.interval_us(name)
     else:
-        interval = v.payload.interval_us(msg_id)  # the camera's and gimbal's streams, set as the autopilot's
+        interval = ctx.payload.interval_us(msg_id)  # the camera's and gimbal's streams, set as the autopilot's
         if interval is None:
             return MavResult.UNSUPPORTED, ""
-    v.send(mavlink.MAVLink_message_interval_message(msg_id, interval), link)
+    ctx.send(mavlink.MAVLink_message_interval_message(msg_id, interval), link)
     return MavResult.ACCEPTED, ""
 
 
-def request_message(v, cmd: Command, link):
+def request_message(ctx, cmd: Command, link):
     if not _finite(cmd.params[0]):
         return MavResult.DENIED, ""
     name = MSG_NAME.get(int(cmd.params[0]))
     if name is None:
-        sent = v.payload.request(int(cmd.params[0]), cmd.params, link)  # the camera's and gimbal's messages
+        sent = ctx.payload.request(int(cmd.params[0]), cmd.params, link)  # the camera's and gimbal's messages
         if sent is None:
             return MavResult.UNSUPPORTED, ""
         return (MavResult.ACCEPTED, "") if sent else (MavResult.TEMPORARILY_REJECTED, "")
-    if not v.send_named(name, link):
+    if not ctx.send_named(name, link):
         return MavResult.TEMPORARILY_REJECTED, ""
     return MavResult.ACCEPTED, ""
 
 
-def do_set_home(v, cmd: Command, link):
+def do_set_home(ctx, cmd: Command, link):
     """MAV_CMD_DO_SET_HOME as PX4's commander: param1 = 1 the current position, else the point
     param5/6/7 (lat, lon, altitude AMSL, or above the current home in a relative frame), all
     finite or DENIED; no position yet: TEMPORARILY_REJECTED. A mission's DO_SET_HOME comes here."""
-    state = v.autopilot.state
+    state = ctx.autopilot.state
     if state is None:
         return MavResult.TEMPORARILY_REJECTED, "set home: no position yet"
     use_current, lat, lon, alt = cmd.params[0], cmd.params[4], cmd.params[5], cmd.params[6]
@@ -207,27 +201,27 @@ def do_set_home(v, cmd: Command, link):
             return MavResult.DENIED, "set home: latitude, longitude and altitude must be finite (or param1 = 1: here)"
         if not (-90 <= lat <= 90 and -180 <= lon <= 180 and abs(alt) < 20000):
             return MavResult.DENIED, "set home: position out of range"
-        alt_amsl = alt + v.home_alt_m() if cmd.frame in RELATIVE_FRAMES else alt
-        home = tuple(v.estimator.frame.to_ned(lat, lon, alt_amsl))
-    v.autopilot.home_ned_m = home
-    lat_h, lon_h, alt_h = v.estimator.frame.to_geodetic(home)
-    v.statustext(f"home set: {lat_h:.7f}, {lon_h:.7f}, {alt_h:.1f} m AMSL", 6)
-    v.send_named("HOME_POSITION")  # every link sees the new home at once, as PX4 publishes it
+        alt_amsl = alt + ctx.home_alt_m() if cmd.frame in RELATIVE_FRAMES else alt
+        home = tuple(ctx.estimator.frame.to_ned(lat, lon, alt_amsl))
+    ctx.autopilot.home_ned_m = home
+    lat_h, lon_h, alt_h = ctx.estimator.frame.to_geodetic(home)
+    ctx.statustext(f"home set: {lat_h:.7f}, {lon_h:.7f}, {alt_h:.1f} m AMSL", 6)
+    ctx.send_named("HOME_POSITION")  # every link sees the new home at once, as PX4 publishes it
     return MavResult.ACCEPTED, ""
 
 
-def request_capabilities(v, cmd, link):
-    v.send_named("AUTOPILOT_VERSION", link)
+def request_capabilities(ctx, cmd, link):
+    ctx.send_named("AUTOPILOT_VERSION", link)
     return MavResult.ACCEPTED, ""
 
 
-def get_home_position(v, cmd, link):
-    if not v.send_named("HOME_POSITION", link):
+def get_home_position(ctx, cmd, link):
+    if not ctx.send_named("HOME_POSITION", link):
         return MavResult.TEMPORARILY_REJECTED, ""
     return MavResult.ACCEPTED, ""
 
 
-TABLE = {
+COMMANDS = {
     mavlink.MAV_CMD_COMPONENT_ARM_DISARM: arm_disarm,
     mavlink.MAV_CMD_NAV_TAKEOFF: nav_takeoff,
     mavlink.MAV_CMD_NAV_LAND: nav_land,
@@ -235,34 +229,23 @@ TABLE = {
     mavlink.MAV_CMD_NAV_LOITER_UNLIM: nav_loiter_unlim,
     mavlink.MAV_CMD_DO_SET_MODE: do_set_mode,
     mavlink.MAV_CMD_DO_REPOSITION: do_reposition,
-    mavlink.MAV_CMD_MISSION_START: mission_start,
     mavlink.MAV_CMD_SET_MESSAGE_INTERVAL: set_message_interval,
     mavlink.MAV_CMD_GET_MESSAGE_INTERVAL: get_message_interval,
     mavlink.MAV_CMD_REQUEST_MESSAGE: request_message,
     mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: request_capabilities,
     mavlink.MAV_CMD_GET_HOME_POSITION: get_home_position,
-    mavlink.MAV_CMD_INJECT_FAILURE: inject_failure,
-    mavlink.MAV_CMD_DO_ORBIT: do_orbit,
     mavlink.MAV_CMD_DO_SET_HOME: do_set_home,
 }
 
-from mavreact.vehicle.payload.commands import TABLE as PAYLOAD_TABLE  # noqa: E402 (the payload's commands need the handlers above)
-
-TABLE.update(PAYLOAD_TABLE)
-
-# commands offered to the mission service first (it answers them when it handles them)
-MISSION_COMMANDS = frozenset({mavlink.MAV_CMD_DO_SET_MISSION_CURRENT, mavlink.MAV_CMD_MISSION_START})
 
 
-def dispatch(v, cmd: Command, link) -> tuple[MavResult, str]:
-    handler = TABLE.get(cmd.command)
+def dispatch(ctx, cmd: Command, link):
+    """``cmd`` to its handler in the vehicle's registry: (MavResult, reason), or ``registry.ANSWERED``."""
+    handler = ctx.registry.command(cmd.command)
     if handler is None:
-        service = v.services.commands.get(cmd.command) if getattr(v, "services", None) is not None else None
-        if service is None:
-            return MavResult.UNSUPPORTED, ""
-        handler = lambda _v, c, lk: service(c, lk)  # noqa: E731 - a plug-in service's command
+        return MavResult.UNSUPPORTED, ""
     try:
-        return handler(v, cmd, link)
+        return handler(ctx, cmd, link)
     except (ValueError, OverflowError, ZeroDivisionError) as exc:  # absurd values never crash the vehicle
-        v.rejected += 1
+        ctx.reject()
         return MavResult.DENIED, f"command {cmd.command}: {exc}"

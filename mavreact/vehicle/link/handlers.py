@@ -1,6 +1,7 @@
 """Ground-link message handlers: MAVLink message type -> what the vehicle does with it.
 
-Every handler is ``handler(vehicle, msg, link)``. Messages addressed to another system are
+Every handler is ``handler(ctx, inbound)`` (``mavreact.vehicle.link.registry``), declared in
+``MESSAGES``. Messages addressed to another system are
 ignored; writes (commands, parameter sets, set-points, mission writes) pass the vehicle's
 ``write_allowed`` rule first (MAVLink 2 signing, when enabled): a refused command or SET_MODE
 is answered ``COMMAND_ACK`` DENIED (PX4 drops such frames silently; an answer tells the user
@@ -8,7 +9,7 @@ why), a refused PARAM_SET with the unchanged ``PARAM_VALUE``, a refused mission 
 ``MISSION_ACK`` DENIED (the mission service), a refused set-point is dropped. Reads
 (parameter and mission downloads) and HEARTBEATs are accepted unsigned. Absurd values
 (NaN/inf, unknown commands and parameters, out-of-range modes) are refused and counted
-(``vehicle.rejected``); they never change the vehicle's state.
+(``ctx.reject()``); they never change the vehicle's state.
 """
 from __future__ import annotations
 
@@ -18,20 +19,18 @@ from mavreact.protocol.modes import FlightMode, decode_custom_mode, mode_from_px
 from mavreact.protocol.param_wire import decode_param_id, decode_wire_value, encode_wire_value, param_id_bytes
 from mavreact.vehicle.commander.state_machine import MavResult
 from mavreact.vehicle.link import commands as cmds
-from mavreact.vehicle.navigator import follow, manual
-from mavreact.vehicle.navigator import offboard_setpoints as setpoint_messages
+from mavreact.vehicle.link.registry import ANSWERED
 from mavreact.vehicle.payload.gcs_handlers import COMPONENTS as PAYLOAD_COMPONENTS
-from mavreact.vehicle.payload.gcs_handlers import HANDLERS as PAYLOAD_HANDLERS
 from mavreact.vehicle.services.params import SetResult
 from mavreact.vehicle.simlink import watch as sim_watch
 
 MAV_COMP_ID_AUTOPILOT1 = 1
 
 
-def _for_me(v, msg) -> bool:
+def _for_me(ctx, msg) -> bool:
     ts = getattr(msg, "target_system", 0)
     tc = getattr(msg, "target_component", 0)
-    return ts in (0, v.sysid) and tc in (0, MAV_COMP_ID_AUTOPILOT1)
+    return ts in (0, ctx.sysid) and tc in (0, MAV_COMP_ID_AUTOPILOT1)
 
 
 # As PX4's MavlinkReceiver::evaluate_target_ok: a command must name this system, except these two
@@ -42,99 +41,101 @@ BROADCAST_COMMANDS = frozenset({mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES, 
 STRANGER_HEARTBEAT_S = 0.1  # at most this often per link, a heartbeat that did not admit its sender is answered
 
 
-def heartbeat(v, msg, link) -> None:
-    addr = link.reply_to
+def heartbeat(ctx, inbound) -> None:
+    msg, link, addr = inbound.msg, inbound.link, inbound.address
     if addr is not None and not link.is_peer(addr):
         # not admitted (with signing on: unsigned): answered with our heartbeat alone, so that a
         # tool can find the vehicle and be told why its writes are refused, without telemetry
-        now = v.wall()
+        now = ctx.wall()
         if now >= getattr(link, "_next_stranger_answer", 0.0):
             link._next_stranger_answer = now + STRANGER_HEARTBEAT_S
-            from mavreact.vehicle.link.streams import heartbeat as heartbeat_message
-            link.answer_sender(heartbeat_message(v))
-    if msg.type == mavlink.MAV_TYPE_GCS and v.admits(msg):
+            ctx.answer(inbound, ctx.message("HEARTBEAT"))
+    if msg.type == mavlink.MAV_TYPE_GCS and ctx.admits(inbound):
         # with signing on, only a signed heartbeat says a ground station that may command the
         # vehicle is there (PX4 drops unsigned frames): an unsigned one must not hold off the
         # data-link failsafe of a vehicle whose real ground station is gone
-        v.gcs_heartbeat_wall = v.wall()
-        v.failsafe.heartbeat(v.gcs_heartbeat_wall)
+        ctx.heard_ground_station()
 
 
-def _ack(v, msg, link, command: int, result: MavResult, reason: str, compid: int | None = None) -> None:
+def _ack(ctx, msg, link, command: int, result: MavResult, reason: str, compid: int | None = None) -> None:
     """COMMAND_ACK from ``compid`` (None: the autopilot; the camera answers its own)."""
-    v.send(mavlink.MAVLink_command_ack_message(command, int(result), 0, 0, msg.get_srcSystem(),
-                                               msg.get_srcComponent()), link, compid)
+    ctx.send(mavlink.MAVLink_command_ack_message(command, int(result), 0, 0, msg.get_srcSystem(),
+                                                 msg.get_srcComponent()), link, compid)
     if reason and result is not MavResult.ACCEPTED:
-        v.statustext(reason, 4, link)
+        ctx.statustext(reason, 4, link)
 
 
-def _command(v, msg, link, cmd: cmds.Command) -> None:
+def _command(ctx, inbound, cmd: cmds.Command) -> None:
+    msg, link = inbound.msg, inbound.link
     ts, tc = msg.target_system, msg.target_component
-    if cmd.command in BROADCAST_COMMANDS and ts in (0, v.sysid):
-        ts, tc = v.sysid, MAV_COMP_ID_AUTOPILOT1  # the autopilot answers, whichever component was named
+    if cmd.command in BROADCAST_COMMANDS and ts in (0, ctx.sysid):
+        ts, tc = ctx.sysid, MAV_COMP_ID_AUTOPILOT1  # the autopilot answers, whichever component was named
     answers = PAYLOAD_COMPONENTS.get(tc)  # the camera's, the winch's
-    to_payload = answers is not None and ts in (0, v.sysid)
-    if not to_payload and not (ts == v.sysid and tc in (0, MAV_COMP_ID_AUTOPILOT1)):
+    to_payload = answers is not None and ts in (0, ctx.sysid)
+    if not to_payload and not (ts == ctx.sysid and tc in (0, MAV_COMP_ID_AUTOPILOT1)):
         if ts == 0 and tc in (0, MAV_COMP_ID_AUTOPILOT1):
             # a broadcast command (it would arm every vehicle behind a router): PX4 answers FAILED, does nothing
-            v.rejected += 1
-            _ack(v, msg, link, cmd.command, MavResult.FAILED, "command refused: it names no system (target_system 0)")
+            ctx.reject()
+            _ack(ctx, msg, link, cmd.command, MavResult.FAILED, "command refused: it names no system (target_system 0)")
         return
     compid = tc if to_payload else None
-    if not v.write_allowed(msg, link):
-        _ack(v, msg, link, cmd.command, MavResult.DENIED, "", compid)
+    if not ctx.write_allowed(inbound):
+        _ack(ctx, msg, link, cmd.command, MavResult.DENIED, "", compid)
         return
     if to_payload and not answers(cmd):  # a fair question (video streams, ...) this component cannot answer
-        _ack(v, msg, link, cmd.command, MavResult.UNSUPPORTED, "", compid)
+        _ack(ctx, msg, link, cmd.command, MavResult.UNSUPPORTED, "", compid)
         return
-    if not v.sim_alive() and sim_watch.needs_motion(cmd.command, cmd.params):
-        _ack(v, msg, link, cmd.command, MavResult.TEMPORARILY_REJECTED, sim_watch.REJECTED_REASON)
+    if not ctx.sim_alive() and sim_watch.needs_motion(cmd.command, cmd.params):
+        _ack(ctx, msg, link, cmd.command, MavResult.TEMPORARILY_REJECTED, sim_watch.REJECTED_REASON)
         return
-    if cmd.command in cmds.MISSION_COMMANDS and v.mission is not None and v.mission.handle(msg, link):
+    answer = cmds.dispatch(ctx, cmd, link)
+    if answer is ANSWERED:  # the handler sent its own COMMAND_ACK
         return
-    result, reason = cmds.dispatch(v, cmd, link)
+    result, reason = answer
     if result is MavResult.UNSUPPORTED:
-        v.rejected += 1  # an unknown command (absurd values are counted by the command table)
-    _ack(v, msg, link, cmd.command, result, reason, compid)
+        ctx.reject()  # an unknown command (absurd values are counted by the command table)
+    _ack(ctx, msg, link, cmd.command, result, reason, compid)
 
 
-def command_long(v, msg, link) -> None:
-    _command(v, msg, link, cmds.from_command_long(msg))
+def command_long(ctx, inbound) -> None:
+    _command(ctx, inbound, cmds.from_command_long(inbound.msg))
 
 
-def command_int(v, msg, link) -> None:
-    _command(v, msg, link, cmds.from_command_int(msg))
+def command_int(ctx, inbound) -> None:
+    _command(ctx, inbound, cmds.from_command_int(inbound.msg))
 
 
-def set_mode(v, msg, link) -> None:
+def set_mode(ctx, inbound) -> None:
     """The legacy SET_MODE message (MAVProxy's ``mode`` may still send it)."""
-    if msg.target_system not in (0, v.sysid):
+    msg, link = inbound.msg, inbound.link
+    if msg.target_system not in (0, ctx.sysid):
         return
-    if not v.write_allowed(msg, link):
-        _ack(v, msg, link, mavlink.MAV_CMD_DO_SET_MODE, MavResult.DENIED, "")
+    if not ctx.write_allowed(inbound):
+        _ack(ctx, msg, link, mavlink.MAV_CMD_DO_SET_MODE, MavResult.DENIED, "")
         return
     mode = mode_from_px4(*decode_custom_mode(msg.custom_mode))
-    if mode is not None and mode is not FlightMode.HOLD and not v.sim_alive():
-        _ack(v, msg, link, mavlink.MAV_CMD_DO_SET_MODE, MavResult.TEMPORARILY_REJECTED, sim_watch.REJECTED_REASON)
+    if mode is not None and mode is not FlightMode.HOLD and not ctx.sim_alive():
+        _ack(ctx, msg, link, mavlink.MAV_CMD_DO_SET_MODE, MavResult.TEMPORARILY_REJECTED, sim_watch.REJECTED_REASON)
         return
     if mode is None:
-        v.rejected += 1
+        ctx.reject()
         result, reason = MavResult.DENIED, "set mode: PX4 mode not available"
     else:
-        result, reason = v.autopilot.set_mode(mode, v.wall())
-    _ack(v, msg, link, mavlink.MAV_CMD_DO_SET_MODE, result, reason)
+        result, reason = ctx.set_mode(mode)
+    _ack(ctx, msg, link, mavlink.MAV_CMD_DO_SET_MODE, result, reason)
 
 
-def timesync(v, msg, link) -> None:
+def timesync(ctx, inbound) -> None:
     """As PX4's MavlinkTimesync: a request (``tc1`` 0) is answered, to its sender, with our time
     in ns (the sim time the telemetry is stamped with; 1 before the first state: 0 would be a
     request) and its ``ts1``, so MAVSDK and MAVROS can estimate the clock offset. Answers to
     requests the vehicle never sent (``tc1`` > 0) are ignored."""
+    msg = inbound.msg
     if msg.tc1 != 0:
         return
-    state = v.state
+    state = ctx.state
     now_ns = max(1, int(state.time_usec) * 1000) if state is not None else 1
-    link.answer_sender(mavlink.MAVLink_timesync_message(now_ns, msg.ts1))
+    ctx.answer(inbound, mavlink.MAVLink_timesync_message(now_ns, msg.ts1))
 
 
 # ------------------------------------------------------------------ parameters
@@ -151,86 +152,72 @@ _SET_ERRORS = {SetResult.UNKNOWN: mavlink.MAV_PARAM_ERROR_DOES_NOT_EXIST,
                SetResult.WRONG_TYPE: MAV_PARAM_ERROR_TYPE_MISMATCH}
 
 
-def param_value(v, name: str):
-    p = v.params
+def param_value(ctx, name: str):
+    p = ctx.params
     spec = p.specs[name]
     return mavlink.MAVLink_param_value_message(param_id_bytes(name).encode("ascii"),
                                                encode_wire_value(p[name], spec.param_type),
                                                spec.param_type, len(p), p.index(name))
 
 
-def _param_error(v, msg, link, name: str, index: int, error: int) -> None:
-    v.send(mavlink.MAVLink_param_error_message(msg.get_srcSystem(), msg.get_srcComponent(),
-                                               param_id_bytes(name).encode("ascii", "replace"), index, error), link)
+def _param_error(ctx, msg, link, name: str, index: int, error: int) -> None:
+    ctx.send(mavlink.MAVLink_param_error_message(msg.get_srcSystem(), msg.get_srcComponent(),
+                                                 param_id_bytes(name).encode("ascii", "replace"), index, error), link)
 
 
-def param_request_list(v, msg, link) -> None:
-    if not _for_me(v, msg):
+def param_request_list(ctx, inbound) -> None:
+    msg, link = inbound.msg, inbound.link
+    if not _for_me(ctx, msg):
         return
-    for name in v.params.names:
-        v.send(param_value(v, name), link)
+    for name in ctx.params.names:
+        ctx.send(param_value(ctx, name), link)
 
 
-def param_request_read(v, msg, link) -> None:
-    if not _for_me(v, msg):
+def param_request_read(ctx, inbound) -> None:
+    msg, link = inbound.msg, inbound.link
+    if not _for_me(ctx, msg):
         return
-    p = v.params
+    p = ctx.params
     if msg.param_index >= 0:
         if msg.param_index >= len(p):
-            v.rejected += 1
-            _param_error(v, msg, link, "", msg.param_index, mavlink.MAV_PARAM_ERROR_DOES_NOT_EXIST)
+            ctx.reject()
+            _param_error(ctx, msg, link, "", msg.param_index, mavlink.MAV_PARAM_ERROR_DOES_NOT_EXIST)
             return
         name = p.names[msg.param_index]
     else:
         name = decode_param_id(msg.param_id)
         if name not in p.specs:
-            v.rejected += 1
-            _param_error(v, msg, link, name, -1, mavlink.MAV_PARAM_ERROR_DOES_NOT_EXIST)
-            v.statustext(f"[pm] unknown param: {name[:30]}", 4, link)
+            ctx.reject()
+            _param_error(ctx, msg, link, name, -1, mavlink.MAV_PARAM_ERROR_DOES_NOT_EXIST)
+            ctx.statustext(f"[pm] unknown param: {name[:30]}", 4, link)
             return
-    v.send(param_value(v, name), link)
+    ctx.send(param_value(ctx, name), link)
 
 
-def param_set(v, msg, link) -> None:
-    if not _for_me(v, msg):
+def param_set(ctx, inbound) -> None:
+    msg, link = inbound.msg, inbound.link
+    if not _for_me(ctx, msg):
         return
     name = decode_param_id(msg.param_id)
-    if not v.write_allowed(msg, link):
-        if name in v.params.specs:
-            v.send(param_value(v, name), link)  # the value stands: the set did not happen
-        _param_error(v, msg, link, name, -1, mavlink.MAV_PARAM_ERROR_PERMISSION_DENIED)
+    if not ctx.write_allowed(inbound):
+        if name in ctx.params.specs:
+            ctx.send(param_value(ctx, name), link)  # the value stands: the set did not happen
+        _param_error(ctx, msg, link, name, -1, mavlink.MAV_PARAM_ERROR_PERMISSION_DENIED)
         return
-    result, reason = v.params.set(name, decode_wire_value(msg.param_value, msg.param_type), msg.param_type)
+    result, reason = ctx.params.set(name, decode_wire_value(msg.param_value, msg.param_type), msg.param_type)
     if result is SetResult.OK:
-        v.send(param_value(v, name))  # every link: all ground stations see the change
+        ctx.send(param_value(ctx, name))  # every link: all ground stations see the change
         return
-    v.rejected += 1
-    _param_error(v, msg, link, name, -1, _SET_ERRORS[result])
+    ctx.reject()
+    _param_error(ctx, msg, link, name, -1, _SET_ERRORS[result])
     if result is SetResult.UNKNOWN:
-        v.statustext(f"[pm] unknown param: {name[:30]}", 4, link)
+        ctx.statustext(f"[pm] unknown param: {name[:30]}", 4, link)
         return
-    v.statustext(reason, 4, link)
-    v.send(param_value(v, name), link)  # the old value: the set did not happen
+    ctx.statustext(reason, 4, link)
+    ctx.send(param_value(ctx, name), link)  # the old value: the set did not happen
 
 
-# ------------------------------------------------------------------ missions
-def mission(v, msg, link) -> None:
-    """MISSION_*: the mission service's, when there is one; else an empty mission."""
-    if v.mission is not None:
-        v.mission.handle(msg, link)
-        return
-    if not _for_me(v, msg):
-        return
-    kind = msg.get_type()
-    mtype = getattr(msg, "mission_type", 0)
-    if kind == "MISSION_REQUEST_LIST":
-        v.send(mavlink.MAVLink_mission_count_message(msg.get_srcSystem(), msg.get_srcComponent(), 0, mtype), link)
-    elif kind in ("MISSION_COUNT", "MISSION_CLEAR_ALL", "MISSION_ITEM_INT", "MISSION_ITEM"):
-        v.send(mavlink.MAVLink_mission_ack_message(msg.get_srcSystem(), msg.get_srcComponent(),
-                                                   mavlink.MAV_MISSION_UNSUPPORTED, mtype), link)
-
-
-HANDLERS = {
+MESSAGES = {
     "HEARTBEAT": heartbeat,
     "COMMAND_LONG": command_long,
     "COMMAND_INT": command_int,
@@ -238,15 +225,5 @@ HANDLERS = {
     "PARAM_REQUEST_LIST": param_request_list,
     "PARAM_REQUEST_READ": param_request_read,
     "PARAM_SET": param_set,
-    "SET_POSITION_TARGET_LOCAL_NED": setpoint_messages.set_position_target_local_ned,
-    "SET_POSITION_TARGET_GLOBAL_INT": setpoint_messages.set_position_target_global_int,
-    "SET_ATTITUDE_TARGET": setpoint_messages.set_attitude_target,
-    "FOLLOW_TARGET": follow.on_follow_target,
-    "MANUAL_CONTROL": manual.on_manual_control,
     "TIMESYNC": timesync,
 }
-for _name in ("MISSION_REQUEST_LIST", "MISSION_COUNT", "MISSION_ITEM", "MISSION_ITEM_INT", "MISSION_REQUEST",
-              "MISSION_REQUEST_INT", "MISSION_ACK", "MISSION_CLEAR_ALL", "MISSION_SET_CURRENT",
-              "MISSION_WRITE_PARTIAL_LIST", "MISSION_REQUEST_PARTIAL_LIST"):
-    HANDLERS[_name] = mission
-HANDLERS.update(PAYLOAD_HANDLERS)

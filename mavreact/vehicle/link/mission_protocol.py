@@ -46,6 +46,8 @@ from mavreact.mission.store import MissionStore, MissionStores, Upload
 from mavreact.mission.validate import MissionResult, Verdict, flight_problem, result_name
 from mavreact.mission.wire import MissionState, item_from_message, item_to_message
 from mavreact.protocol.enums import MavResult
+from mavreact.protocol.modes import FlightMode
+from mavreact.vehicle.link.registry import ANSWERED, Inbound
 
 ITEM_TIMEOUT_S = 0.25
 STALL_S = 5.0  # an upload is given up after this long without a new item (not after a count per item)
@@ -56,11 +58,6 @@ RESUME_GAP_S = 0.5  # sim time without a reference call: the mode was left and r
 SEV_ERROR, SEV_WARNING, SEV_INFO = 3, 4, 6
 MAV_CMD_DO_SET_MISSION_CURRENT = 224
 MAV_CMD_MISSION_START = 300
-
-_MISSION_MESSAGES = frozenset({
-    "MISSION_COUNT", "MISSION_REQUEST_LIST", "MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ITEM_INT",
-    "MISSION_ITEM", "MISSION_ACK", "MISSION_CLEAR_ALL", "MISSION_SET_CURRENT", "MISSION_WRITE_PARTIAL_LIST",
-    "MISSION_REQUEST_PARTIAL_LIST"})
 
 
 class _Transfer:
@@ -104,6 +101,9 @@ class MissionService:
             "MISSION_CLEAR_ALL": self._on_clear, "MISSION_SET_CURRENT": self._on_set_current,
             "MISSION_WRITE_PARTIAL_LIST": self._on_partial, "MISSION_REQUEST_PARTIAL_LIST": self._on_partial,
         }
+        # what this service declares to the vehicle's registry (``mavreact.vehicle.link.registry``)
+        self.messages = dict.fromkeys(self._handlers, self.on_message)
+        self.commands = {MAV_CMD_MISSION_START: self.mission_start, MAV_CMD_DO_SET_MISSION_CURRENT: self.set_current}
 
     # ------------------------------------------------------------------ public
     @property
@@ -118,22 +118,16 @@ class MissionService:
     def uploading(self) -> bool:
         return self._transfer is not None
 
+    def on_message(self, ctx, inbound) -> None:
+        """One mission-protocol message (``messages``): for this system (or broadcast), to its handler."""
+        if self._for_us(inbound.msg):
+            self._handlers[inbound.name](inbound)
+
     def handle(self, msg, link) -> bool:
-        """Handle one mission-protocol message (True) or leave it to the caller (False)."""
-        name = msg.get_type()
-        if name in ("COMMAND_LONG", "COMMAND_INT"):
-            if msg.command == MAV_CMD_MISSION_START:
-                return self._on_mission_start(msg, link)
-            if msg.command != MAV_CMD_DO_SET_MISSION_CURRENT:
-                return False
-            if self._for_us(msg):
-                self._on_set_current_command(msg, link)
-            return True
-        handler = self._handlers.get(name)
-        if handler is None:
+        """``on_message`` without a vehicle (tests): True if ``msg`` is a mission-protocol message."""
+        if msg.get_type() not in self._handlers:
             return False
-        if self._for_us(msg):
-            handler(msg, link)
+        self.on_message(self.ctx, Inbound(msg, link))
         return True
 
     def tick(self, wall_s: float) -> None:
@@ -228,7 +222,8 @@ class MissionService:
         return self._executor is not None and self._executor.wants_disarm
 
     # ------------------------------------------------------------------ upload
-    def _on_count(self, msg, link) -> None:
+    def _on_count(self, inbound) -> None:
+        msg, link = inbound.msg, inbound.link
         mission_type = getattr(msg, "mission_type", MISSION_TYPE_MISSION)
         store = self.stores.get(mission_type)
         if store is None:
@@ -236,7 +231,7 @@ class MissionService:
                       f"mission type {mission_type} is not supported (0 mission, 1 fence, 2 rally)")
             return
         what = MISSION_TYPE_NAMES[mission_type]
-        if not self.ctx.write_allowed(msg, link):
+        if not self.ctx.write_allowed(inbound):
             self._ack(msg, link, MissionResult.DENIED, mission_type, f"{what} upload denied: unsigned message")
             return
         if self._transfer is not None:
@@ -265,7 +260,8 @@ class MissionService:
         self._transfer = _Transfer(begun, link, _peer(msg), store)
         self._request(self._transfer)
 
-    def _on_item(self, msg, link) -> None:
+    def _on_item(self, inbound) -> None:
+        msg, link = inbound.msg, inbound.link
         tr = self._transfer
         mission_type = getattr(msg, "mission_type", MISSION_TYPE_MISSION)
         if tr is None or tr.peer != _peer(msg):
@@ -278,7 +274,7 @@ class MissionService:
             self._abort(MissionResult.ERROR, f"{what} upload refused: item {msg.seq} is of mission type {mission_type}, "
                         f"the upload of type {tr.mission_type}; old {what} kept")
             return
-        if not self.ctx.write_allowed(msg, link):
+        if not self.ctx.write_allowed(inbound):
             self._abort(MissionResult.DENIED, f"{what} upload denied: unsigned message")
             return
         if msg.seq != tr.upload.next_seq:
@@ -311,10 +307,11 @@ class MissionService:
             label = "geofence" if tr.mission_type == MISSION_TYPE_FENCE else "rally points"
             self.ctx.statustext(f"{label} accepted: {tr.store.count} items", SEV_INFO)
 
-    def _on_ack(self, msg, link) -> None:
+    def _on_ack(self, inbound) -> None:
+        msg = inbound.msg
         tr = self._transfer
         if (tr is not None and tr.peer == _peer(msg) and getattr(msg, "mission_type", 0) == tr.mission_type
-                and self.ctx.write_allowed(msg, link)):  # with signing on, a forged ACK must not cancel it
+                and self.ctx.write_allowed(inbound)):  # with signing on, a forged ACK must not cancel it
             if msg.type == MissionResult.UNSUPPORTED and tr.int_requests:
                 # an uploader without MISSION_REQUEST_INT says so: ask again with MISSION_REQUEST, as PX4
                 tr.int_requests = False
@@ -337,7 +334,8 @@ class MissionService:
         self.ctx.statustext(reason, SEV_WARNING)
 
     # ------------------------------------------------------------------ download, clear, current
-    def _on_request_list(self, msg, link) -> None:
+    def _on_request_list(self, inbound) -> None:
+        msg, link = inbound.msg, inbound.link
         mission_type = getattr(msg, "mission_type", MISSION_TYPE_MISSION)
         store = self.stores.get(mission_type)
         if store is None:
@@ -346,7 +344,8 @@ class MissionService:
         sysid, compid = _peer(msg)
         self.ctx.send(mavlink.MAVLink_mission_count_message(sysid, compid, store.count, mission_type), link)
 
-    def _on_request(self, msg, link) -> None:
+    def _on_request(self, inbound) -> None:
+        msg, link = inbound.msg, inbound.link
         mission_type = getattr(msg, "mission_type", MISSION_TYPE_MISSION)
         store = self.stores.get(mission_type)
         if store is None:
@@ -361,64 +360,67 @@ class MissionService:
         item = store.items[msg.seq]
         self.ctx.send(item_to_message(item, sysid, compid, as_int=msg.get_type() == "MISSION_REQUEST_INT"), link)
 
-    def _on_clear(self, msg, link) -> None:
+    def _on_clear(self, inbound) -> None:
+        msg, link = inbound.msg, inbound.link
         mission_type = getattr(msg, "mission_type", MISSION_TYPE_MISSION)
         if mission_type not in MISSION_TYPES and mission_type != MISSION_TYPE_ALL:
             self._ack(msg, link, MissionResult.UNSUPPORTED, mission_type)
             return
-        if not self.ctx.write_allowed(msg, link):
+        if not self.ctx.write_allowed(inbound):
             self._ack(msg, link, MissionResult.DENIED, mission_type, "mission clear denied: unsigned message")
             return
         for t in (MISSION_TYPES if mission_type == MISSION_TYPE_ALL else (mission_type,)):
             self._clear(t)
         self._ack(msg, link, MissionResult.ACCEPTED, mission_type)
 
-    def _on_partial(self, msg, link) -> None:
+    def _on_partial(self, inbound) -> None:
+        msg, link = inbound.msg, inbound.link
         self._ack(msg, link, MissionResult.UNSUPPORTED, getattr(msg, "mission_type", MISSION_TYPE_MISSION),
                   "partial mission lists are not supported: upload the whole mission")
 
-    def _on_mission_start(self, msg, link) -> bool:
-        """``MAV_CMD_MISSION_START``: refused without a mission; else the first item (param1,
-        if given) becomes current and the vehicle switches mode and acknowledges (False)."""
-        if not self._for_us(msg):
-            return True
-        if not self.store.count:
-            self._command_ack(msg, link, MavResult.DENIED)
-            self.ctx.statustext("mission start denied: no mission uploaded", SEV_WARNING)
-            return True
-        problem = flight_problem(self.store.items, self.ctx.home)
-        if problem:
-            self._command_ack(msg, link, MavResult.DENIED)
-            self.ctx.statustext(f"mission start denied: {problem}", SEV_WARNING)
-            return True
-        first = msg.param1
-        if math.isfinite(first) and first == int(first) and 0 <= first < self.store.count:
-            self._set_current(int(first), False)
-        return False
+    def mission_start(self, ctx, cmd, link):
+        """``MAV_CMD_MISSION_START`` from the ground: refused without a mission; else the first item
+        (param1, if given) becomes current and the vehicle switches to mission mode."""
+        if link is not None:  # (a mission's own item is flown as it is)
+            if not self.store.count:
+                self._command_ack(cmd, link, MavResult.DENIED)
+                self.ctx.statustext("mission start denied: no mission uploaded", SEV_WARNING)
+                return ANSWERED
+            problem = flight_problem(self.store.items, self.ctx.home)
+            if problem:
+                self._command_ack(cmd, link, MavResult.DENIED)
+                self.ctx.statustext(f"mission start denied: {problem}", SEV_WARNING)
+                return ANSWERED
+            first = cmd.params[0]
+            if math.isfinite(first) and first == int(first) and 0 <= first < self.store.count:
+                self._set_current(int(first), False)
+        return self.ctx.set_mode(FlightMode.MISSION)
 
-    def _on_set_current(self, msg, link) -> None:
-        if not self.ctx.write_allowed(msg, link):
+    def _on_set_current(self, inbound) -> None:
+        msg = inbound.msg
+        if not self.ctx.write_allowed(inbound):
             self.ctx.statustext("set current item denied: unsigned message", SEV_WARNING)
             return
         reason = self._set_current(int(msg.seq), False)
         if reason:
             self.ctx.statustext(reason, SEV_WARNING)
 
-    def _on_set_current_command(self, msg, link) -> None:
-        if not self.ctx.write_allowed(msg, link):
-            self._command_ack(msg, link, MavResult.DENIED)
-            self.ctx.statustext("set current item denied: unsigned command", SEV_WARNING)
-            return
-        seq = msg.param1
-        reset = msg.param2 == 1
+    def set_current(self, ctx, cmd, link):
+        """``MAV_CMD_DO_SET_MISSION_CURRENT`` from the ground (the write gate passed): the item
+        ``param1`` (-1: the current one) becomes current; ``param2`` 1 resets the mission."""
+        if link is None:  # a mission's own DO_SET_MISSION_CURRENT item: not flown
+            return MavResult.UNSUPPORTED, ""
+        seq = cmd.params[0]
+        reset = cmd.params[1] == 1
         if not math.isfinite(seq) or seq != int(seq):
-            self._command_ack(msg, link, MavResult.FAILED)
+            self._command_ack(cmd, link, MavResult.FAILED)
             self.ctx.statustext(f"set current item: {seq!r} is not an item number", SEV_WARNING)
-            return
+            return ANSWERED
         reason = self._set_current(self._current_seq if seq == -1 else int(seq), reset)
-        self._command_ack(msg, link, MavResult.FAILED if reason else MavResult.ACCEPTED)
+        self._command_ack(cmd, link, MavResult.FAILED if reason else MavResult.ACCEPTED)
         if reason:
             self.ctx.statustext(reason, SEV_WARNING)
+        return ANSWERED
 
     def _set_current(self, seq: int, reset: bool) -> str:
         if not 0 <= seq < self.store.count:
@@ -532,9 +534,9 @@ class MissionService:
         if reason:
             self.ctx.statustext(reason, SEV_WARNING if result is not MissionResult.ACCEPTED else SEV_INFO)
 
-    def _command_ack(self, msg, link, result: int) -> None:
-        sysid, compid = _peer(msg)
-        self.ctx.send(mavlink.MAVLink_command_ack_message(msg.command, result, 0, 0, sysid, compid), link)
+    def _command_ack(self, cmd, link, result: int) -> None:
+        sysid, compid = cmd.source
+        self.ctx.send(mavlink.MAVLink_command_ack_message(cmd.command, result, 0, 0, sysid, compid), link)
 
 
 def _peer(msg) -> tuple[int, int]:

@@ -11,7 +11,8 @@ The UDP link is PX4's: it listens on a port, sends to a default peer and to the 
 admitted (at most ``MAX_PEERS``, each heard in the last ``PEER_TTL_S`` seconds; a new one
 evicts the one heard least recently). A sender is admitted by the vehicle's rule
 (``Vehicle.admits``: a valid HEARTBEAT, or with signing on a validly signed frame), not by
-sending bytes, and kept by every valid frame it sends; a request from a sender not admitted is still answered (``reply_to``).
+sending bytes, and kept by every valid frame it sends; a request from a sender not admitted is still answered: the
+frames sent in answer also go to its address (``send_message(..., to=address)``, ``answer``).
 
 The control loop comes first: each loop turn a UDP link reads for at most ``RX_DRAIN_S`` of
 wall time and ``RX_TURN_DATAGRAMS`` datagrams, and parses from senders it has not admitted at
@@ -80,9 +81,10 @@ class Link:
         from mavreact.protocol.signing import sign_outgoing
         sign_outgoing(self.encoder, key, link_id)
 
-    def send_message(self, msg, compid: int | None = None) -> None:
+    def send_message(self, msg, compid: int | None = None, to=None) -> None:
         """Pack ``msg`` with this link's sequence and send it; ``compid``: from another
-        component of this vehicle (the camera, 100) than the autopilot's. Each component
+        component of this vehicle (the camera, 100) than the autopilot's; ``to``: the address
+        of the sender being answered, which gets it too (UDP links; admitted or not). Each component
         numbers its own frames (a receiver counts loss per system and component, as pymavlink
         and QGroundControl do): one counter shared by all would read as lost frames."""
         enc = self.encoder
@@ -103,7 +105,14 @@ class Link:
             self._component_seq[compid] = (self._component_seq.get(compid, 0) + 1) % 256
         else:
             enc.seq = (enc.seq + 1) % 256  # pack() does not advance it; send() would
-        self.send(frame, msg.get_type())
+        if to is None:
+            self.send(frame, msg.get_type())
+        else:
+            self.send_answer(frame, msg.get_type(), to)
+
+    def send_answer(self, frame: bytes, msg_name: str, to) -> None:
+        """``send``, and to the address ``to`` as well (only UDP links tell senders apart)."""
+        self.send(frame, msg_name)
 
     def feed(self, data: bytes) -> list:
         """Parse one datagram; bad, unknown and truncated frames are counted and dropped."""
@@ -124,6 +133,11 @@ class Link:
         self.stats.rx_bad += bad
         return out
 
+    def received(self) -> list:
+        """``receive`` with each message's sender address: [(msg, address or None)] (only UDP
+        links tell senders apart)."""
+        return [(m, None) for m in self.receive()]
+
     def admit(self, addr) -> None:
         """The sender of a frame the vehicle's rule admits (only UDP links keep peers)."""
 
@@ -138,11 +152,9 @@ class Link:
         """Did ``select`` find this link readable?"""
         return self in readable
 
-    def answer_sender(self, msg) -> None:
-        """Send ``msg`` to the sender of the message being handled only (UDP: ``reply_to``)."""
+    def answer(self, msg, address) -> None:
+        """Send ``msg`` to the sender at ``address`` only (UDP; other links have one peer)."""
         self.send_message(msg)
-
-    reply_to = None  # the sender of the message being handled (UDP links answer it directly)
 
     def flooded(self, now_s: float) -> bool:
         """Is this link flooded by senders it has not admitted (see the module doc)?"""
@@ -193,7 +205,6 @@ class UdpLink(Link):
         self.bind = bind
         self.default_peer = default_peer
         self.peers: dict[tuple[str, int], float] = {}  # admitted peer -> wall time last admitted
-        self.reply_to: tuple[str, int] | None = None
         self._buf = bytearray(MAX_DATAGRAM_BYTES + 1)
         self._view = memoryview(self._buf)
         self._window_s = 0.0  # perf_counter start of the current flood window
@@ -214,15 +225,13 @@ class UdpLink(Link):
         dests = list(self.peers)
         if self.default_peer is not None and self.default_peer not in self.peers:
             dests.append(self.default_peer)
-        if self.reply_to is not None and self.reply_to not in dests:
-            dests.append(self.reply_to)
         return dests
 
     def is_peer(self, addr) -> bool:
         return addr in self.peers
 
-    def answer_sender(self, msg) -> None:
-        addr = self.reply_to
+    def answer(self, msg, address) -> None:
+        addr = address
         if addr is None:
             return
         try:
@@ -260,7 +269,16 @@ class UdpLink(Link):
         return self in readable or any(s in readable for s in self.peer_socks.by_addr.values())
 
     def send(self, frame: bytes, msg_name: str) -> None:
-        for addr in self.destinations():
+        self._send_to(frame, self.destinations())
+
+    def send_answer(self, frame: bytes, msg_name: str, to) -> None:
+        dests = self.destinations()
+        if to not in dests:
+            dests.append(to)
+        self._send_to(frame, dests)
+
+    def _send_to(self, frame: bytes, dests) -> None:
+        for addr in dests:
             try:
                 self.sock.sendto(frame, addr)
                 self.stats.tx_frames += 1
@@ -268,8 +286,11 @@ class UdpLink(Link):
                 self.stats.tx_errors += 1
 
     def receive(self) -> list:
-        """One loop turn's share of the socket (see the module doc): the parsed messages, each
-        with its sender in ``_mavreact_addr``."""
+        return [m for m, _ in self.received()]
+
+    def received(self) -> list:
+        """One loop turn's share of the socket (see the module doc): [(parsed message, its
+        sender's address)]."""
         out = []
         recv = self.sock.recvfrom_into
         buf, view, peers, stats = self._buf, self._view, self.peers, self.stats
@@ -332,8 +353,7 @@ class UdpLink(Link):
 
     def _parsed(self, data: bytes, addr, out: list) -> None:
         for m in self.feed(data):
-            m._mavreact_addr = addr
-            out.append(m)
+            out.append((m, addr))
 
     def close(self) -> None:
         self.peer_socks.close_all()

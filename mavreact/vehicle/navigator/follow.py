@@ -115,22 +115,26 @@ def follow_mode_plan(autopilot):
     return FollowPlan(autopilot), ""
 
 
-def on_follow_target(v, msg, link) -> None:
+def on_follow_target(ctx, inbound) -> None:
     """FOLLOW_TARGET from a ground station: a new target position (and velocity)."""
-    if getattr(msg, "target_system", 0) not in (0, v.sysid) or not v.write_allowed(msg, link):
+    msg = inbound.msg
+    if getattr(msg, "target_system", 0) not in (0, ctx.sysid) or not ctx.write_allowed(inbound):
         return
     if not msg.est_capabilities & POS_BIT:
         return
     lat, lon, alt = codec.e7_to_deg(msg.lat), codec.e7_to_deg(msg.lon), float(msg.alt)
     if not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0 and math.isfinite(alt) and abs(alt) < 20000.0):
         raise ValueError(f"FOLLOW_TARGET position {lat!r}, {lon!r}, {alt!r} is out of range")
-    pos = v.estimator.frame.to_ned(lat, lon, alt)
+    pos = ctx.estimator.frame.to_ned(lat, lon, alt)
     vel = None
     if msg.est_capabilities & VEL_BIT:
         vel = tuple(float(x) for x in msg.vel)
         if not all(math.isfinite(x) and abs(x) <= MAX_TARGET_SPEED_M_S for x in vel):
             vel = None
-    ap = v.autopilot
+    ap = ctx.autopilot
     if ap.follow_target is None:
         ap.follow_target = TargetTrack()
-    ap.follow_target.update(pos, vel, v.params["FLW_TGT_RS"])
+    ap.follow_target.update(pos, vel, ctx.params["FLW_TGT_RS"])
+
+
+MESSAGES = {"FOLLOW_TARGET": on_follow_target}

@@ -169,8 +169,12 @@ def stick_mode_plan(mode: FlightMode):
     return build
 
 
-def on_manual_control(v, msg, link) -> None:
+def on_manual_control(ctx, inbound) -> None:
     """MANUAL_CONTROL: the latest sticks (every mode reads them; the stick modes fly them)."""
-    if msg.target not in (0, v.sysid) or not v.write_allowed(msg, link):
+    msg = inbound.msg
+    if msg.target not in (0, ctx.sysid) or not ctx.write_allowed(inbound):
         return
-    v.autopilot.sticks = sticks_from_manual_control(msg, v.wall())
+    ctx.autopilot.sticks = sticks_from_manual_control(msg, ctx.wall())
+
+
+MESSAGES = {"MANUAL_CONTROL": on_manual_control}

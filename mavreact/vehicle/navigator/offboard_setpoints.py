@@ -24,8 +24,8 @@ GLOBAL_FRAMES = (mavlink.MAV_FRAME_GLOBAL_INT, mavlink.MAV_FRAME_GLOBAL_RELATIVE
                  mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT)
 
 
-def _for_me(v, msg) -> bool:
-    return msg.target_system in (0, v.sysid) and msg.target_component in (0, MAV_COMP_ID_AUTOPILOT1)
+def _for_me(ctx, msg) -> bool:
+    return msg.target_system in (0, ctx.sysid) and msg.target_component in (0, MAV_COMP_ID_AUTOPILOT1)
 
 
 _POS_IGNORE = 0b111
@@ -65,31 +65,33 @@ def _fields(msg, pos):
     return pos, vel, acc, yaw, yaw_rate
 
 
-def set_position_target_local_ned(v, msg, link) -> None:
-    if not _for_me(v, msg) or not v.write_allowed(msg, link):
+def set_position_target_local_ned(ctx, inbound) -> None:
+    msg = inbound.msg
+    if not _for_me(ctx, msg) or not ctx.write_allowed(inbound):
         return
     if msg.coordinate_frame not in offboard.SUPPORTED_FRAMES or msg.type_mask & _FORCE:
-        v.rejected += 1
+        ctx.reject()
         return
     pos, vel, acc, yaw, yaw_rate = _fields(msg, lambda: _vec((msg.x, msg.y, msg.z), MAX_SETPOINT_M))
-    state = v.autopilot.state
+    state = ctx.autopilot.state
     if state is None:
         return  # no position to refer a set-point to yet
     pos, vel, acc = offboard.to_local(msg.coordinate_frame, pos, vel, acc, state.pos_ned_m, to_euler(state.q)[2])
     if pos is None and vel is None and acc is None:
-        v.rejected += 1  # nothing to fly (a position in a body frame is ignored, as PX4 does)
+        ctx.reject()  # nothing to fly (a position in a body frame is ignored, as PX4 does)
         return
-    v.autopilot.offboard_setpoint(pos, vel, acc, yaw, v.wall(), yaw_rate)
+    ctx.autopilot.offboard_setpoint(pos, vel, acc, yaw, ctx.wall(), yaw_rate)
 
 
-def set_position_target_global_int(v, msg, link) -> None:
+def set_position_target_global_int(ctx, inbound) -> None:
     """The global set-point (MAVSDK's ``set_position_global``): latitude/longitude with an AMSL
     (GLOBAL_INT), above-home (RELATIVE_ALT_INT) or above-ground (TERRAIN_ALT_INT: the ground
     here is the origin's altitude) altitude; velocity and acceleration NED."""
-    if not _for_me(v, msg) or not v.write_allowed(msg, link):
+    msg = inbound.msg
+    if not _for_me(ctx, msg) or not ctx.write_allowed(inbound):
         return
     if msg.coordinate_frame not in GLOBAL_FRAMES or msg.type_mask & _FORCE:
-        v.rejected += 1
+        ctx.reject()
         return
 
     def local_position():
@@ -97,23 +99,24 @@ def set_position_target_global_int(v, msg, link) -> None:
         if not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0 and math.isfinite(alt) and abs(alt) < 20000.0):
             raise ValueError(f"global set-point {lat!r}, {lon!r}, {alt!r} is out of range")
         if msg.coordinate_frame == mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT:
-            alt += v.home_alt_m()
+            alt += ctx.home_alt_m()
         elif msg.coordinate_frame == mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT:
-            alt += v.origin.alt_m
-        return _vec(v.estimator.frame.to_ned(lat, lon, alt), MAX_SETPOINT_M)
+            alt += ctx.origin.alt_m
+        return _vec(ctx.estimator.frame.to_ned(lat, lon, alt), MAX_SETPOINT_M)
 
     pos, vel, acc, yaw, yaw_rate = _fields(msg, local_position)
-    if v.autopilot.state is None:
+    if ctx.autopilot.state is None:
         return
     if pos is None and vel is None and acc is None:
-        v.rejected += 1
+        ctx.reject()
         return
-    v.autopilot.offboard_setpoint(pos, vel, acc, yaw, v.wall(), yaw_rate)
+    ctx.autopilot.offboard_setpoint(pos, vel, acc, yaw, ctx.wall(), yaw_rate)
 
 
-def set_attitude_target(v, msg, link) -> None:
+def set_attitude_target(ctx, inbound) -> None:
     """SET_ATTITUDE_TARGET: attitude (q) or body rates, with normalised thrust [0, 1]."""
-    if not _for_me(v, msg) or not v.write_allowed(msg, link):
+    msg = inbound.msg
+    if not _for_me(ctx, msg) or not ctx.write_allowed(inbound):
         return
     mask = msg.type_mask
     q = None
@@ -121,7 +124,7 @@ def set_attitude_target(v, msg, link) -> None:
         q = tuple(float(x) for x in msg.q)
         norm = math.sqrt(sum(x * x for x in q)) if all(math.isfinite(x) for x in q) else 0.0
         if norm < 1e-3:
-            v.rejected += 1  # PX4 drops the whole message (and it is no offboard signal)
+            ctx.reject()  # PX4 drops the whole message (and it is no offboard signal)
             return
         q = tuple(x / norm for x in q)
     rates = None
@@ -129,13 +132,20 @@ def set_attitude_target(v, msg, link) -> None:
         rates = _vec((0.0 if mask & 1 else msg.body_roll_rate, 0.0 if mask & 2 else msg.body_pitch_rate,
                       0.0 if mask & 4 else msg.body_yaw_rate), MAX_SETPOINT_RATE_RAD_S)
     if q is None and rates is None:
-        v.rejected += 1
+        ctx.reject()
         return
-    p = v.params
+    p = ctx.params
     if mask & _ATT_THROTTLE_IGNORE:
         thrust_n = p.mass_kg * WORLD_GRAVITY_M_S2  # no thrust given: hover
     else:
         if not (math.isfinite(msg.thrust) and 0.0 <= msg.thrust <= 1.0):
             raise ValueError(f"attitude set-point thrust {msg.thrust!r} is outside [0, 1]")
         thrust_n = float(msg.thrust) * max_thrust_n(p.mixer_geometry)
-    v.autopilot.offboard_attitude(AttitudeTarget(q, rates, thrust_n), v.wall())
+    ctx.autopilot.offboard_attitude(AttitudeTarget(q, rates, thrust_n), ctx.wall())
+
+
+MESSAGES = {
+    "SET_POSITION_TARGET_LOCAL_NED": set_position_target_local_ned,
+    "SET_POSITION_TARGET_GLOBAL_INT": set_position_target_global_int,
+    "SET_ATTITUDE_TARGET": set_attitude_target,
+}

@@ -180,16 +180,16 @@ def start_orbit(autopilot, orbit: Orbit):
     return ap.enter_mode_plan(FlightMode.ORBIT, 0.0, OrbitPlan(orbit, ap, pos, ap.t_s))
 
 
-def do_orbit(v, cmd, link):
+def do_orbit(ctx, cmd, link):
     """MAV_CMD_DO_ORBIT (COMMAND_INT or COMMAND_LONG)."""
     from mavreact.protocol.enums import MavResult
-    if v.autopilot.state is None:
+    if ctx.autopilot.state is None:
         return MavResult.TEMPORARILY_REJECTED, "orbit: no position yet"
-    orbit, reason = orbit_from_command(v, cmd.params)
+    orbit, reason = orbit_from_command(ctx, cmd.params)
     if orbit is None:
-        v.rejected += 1
+        ctx.reject()
         return MavResult.DENIED, reason
-    return start_orbit(v.autopilot, orbit)
+    return start_orbit(ctx.autopilot, orbit)
 
 
 def orbit_mode_plan(autopilot):
@@ -215,3 +215,6 @@ def orbit_execution_status(src):
     return mavlink.MAVLink_orbit_execution_status_message(
         src.state.time_usec, orbit.radius_m, mavlink.MAV_FRAME_GLOBAL, codec.deg_to_e7(lat), codec.deg_to_e7(lon),
         alt)
+
+
+COMMANDS = {mavlink.MAV_CMD_DO_ORBIT: do_orbit}

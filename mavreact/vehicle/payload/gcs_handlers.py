@@ -1,7 +1,7 @@
 """The payload's part of the ground link: which commands the camera component answers, and
 the gimbal manager's set-point messages (``GIMBAL_MANAGER_SET_ATTITUDE``, MAVSDK's stream
-mode, and ``GIMBAL_MANAGER_SET_PITCHYAW``). Handlers are ``handler(vehicle, msg, link)``, as in
-``mavreact.vehicle.link.handlers``; set-points pass the signing rule first and are dropped otherwise.
+mode, and ``GIMBAL_MANAGER_SET_PITCHYAW``), declared in ``MESSAGES``. Handlers are
+``handler(ctx, inbound)``, as in ``mavreact.vehicle.link.handlers``; set-points pass the signing rule first and are dropped otherwise.
 """
 from __future__ import annotations
 
@@ -36,18 +36,19 @@ def winch_answers(cmd) -> bool:
 COMPONENTS = {CAMERA_COMPID: camera_answers, WINCH_COMPID: winch_answers}
 
 
-def _for_manager(v, msg) -> bool:
-    return (msg.target_system in (0, v.sysid) and msg.target_component in (0, MAV_COMP_ID_AUTOPILOT1)
+def _for_manager(ctx, msg) -> bool:
+    return (msg.target_system in (0, ctx.sysid) and msg.target_component in (0, MAV_COMP_ID_AUTOPILOT1)
             and msg.gimbal_device_id in (0, GIMBAL_DEVICE_ID, mavlink.MAV_COMP_ID_GIMBAL))
 
 
-def gimbal_manager_set_attitude(v, msg, link) -> None:
-    if not _for_manager(v, msg) or not v.write_allowed(msg, link):
+def gimbal_manager_set_attitude(ctx, inbound) -> None:
+    msg = inbound.msg
+    if not _for_manager(ctx, msg) or not ctx.write_allowed(inbound):
         return
     from sitl.quaternion import to_euler
     q = tuple(msg.q)
     lock = bool(msg.flags & mavlink.GIMBAL_MANAGER_FLAGS_YAW_LOCK)
-    pl = v.payload
+    pl = ctx.payload
     if all(math.isfinite(x) for x in q) and any(q):
         _, pitch, yaw = to_euler(q)
         pl.roi_ned_m, pl.roi_next_waypoint = None, False
@@ -58,10 +59,11 @@ def gimbal_manager_set_attitude(v, msg, link) -> None:
                             math.degrees(msg.angular_velocity_z) if math.isfinite(msg.angular_velocity_z) else 0.0)
 
 
-def gimbal_manager_set_pitchyaw(v, msg, link) -> None:
-    if not _for_manager(v, msg) or not v.write_allowed(msg, link):
+def gimbal_manager_set_pitchyaw(ctx, inbound) -> None:
+    msg = inbound.msg
+    if not _for_manager(ctx, msg) or not ctx.write_allowed(inbound):
         return
-    pl = v.payload
+    pl = ctx.payload
     lock = bool(msg.flags & mavlink.GIMBAL_MANAGER_FLAGS_YAW_LOCK)
     if math.isfinite(msg.pitch) or math.isfinite(msg.yaw):
         pl.roi_ned_m, pl.roi_next_waypoint = None, False
@@ -73,7 +75,7 @@ def gimbal_manager_set_pitchyaw(v, msg, link) -> None:
                             math.degrees(msg.yaw_rate) if math.isfinite(msg.yaw_rate) else 0.0)
 
 
-HANDLERS = {
+MESSAGES = {
     "GIMBAL_MANAGER_SET_ATTITUDE": gimbal_manager_set_attitude,
     "GIMBAL_MANAGER_SET_PITCHYAW": gimbal_manager_set_pitchyaw,
 }

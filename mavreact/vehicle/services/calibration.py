@@ -290,14 +290,14 @@ class CalibrationService:
         self.clock = clock or time.monotonic
         self.routine = None
         self._count = 0
-        self.commands = {mavlink.MAV_CMD_PREFLIGHT_CALIBRATION: self.command}
+        self.commands = {mavlink.MAV_CMD_PREFLIGHT_CALIBRATION: self.command}  # declared to the registry
 
     def say(self, text: str, severity: int = SEV_INFO) -> None:
         """One [cal] STATUSTEXT. The protocol's texts fit one message (50 characters), as PX4's
         calibration_log_info sends them: clients parse each message on its own."""
         self.ctx.statustext(text, severity)
 
-    def command(self, cmd, link):
+    def command(self, ctx, cmd, link):
         p1, p2, _, _, p5, _, _ = (x if isinstance(x, (int, float)) and math.isfinite(x) else 0 for x in cmd.params)
         if not any((p1, p2, p5)) and not any(cmd.params[2:4]) and not any(cmd.params[5:7]):
             if self.routine is not None:

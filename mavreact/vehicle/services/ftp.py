@@ -72,7 +72,7 @@ class FtpService:
         self._burst = None  # [link, target, session, seq, offset, req]
         self._credit = 0.0
         self._last = None
-        self.handlers = {"FILE_TRANSFER_PROTOCOL": self.handle}
+        self.messages = {"FILE_TRANSFER_PROTOCOL": self.handle}  # declared to the registry
 
     # ------------------------------------------------------------------ paths
     def _local(self, path: str) -> tuple[str, Path | None]:
@@ -91,7 +91,8 @@ class FtpService:
         return path, None
 
     # ------------------------------------------------------------------ protocol
-    def handle(self, msg, link) -> None:
+    def handle(self, ctx, inbound) -> None:
+        msg, link = inbound.msg, inbound.link
         if msg.target_system not in (0, self.ctx.sysid) or msg.target_component not in (0, 1):
             return
         who = (msg.get_srcSystem(), msg.get_srcComponent())

@@ -30,8 +30,8 @@ class LogService:
         self._transfer = None  # (link, id, file, ofs, end)
         self._credit = 0.0
         self._last = None
-        self.handlers = {"LOG_REQUEST_LIST": self.request_list, "LOG_REQUEST_DATA": self.request_data,
-                         "LOG_ERASE": self.erase, "LOG_REQUEST_END": self.request_end}
+        self.messages = {"LOG_REQUEST_LIST": self.request_list, "LOG_REQUEST_DATA": self.request_data,
+                         "LOG_ERASE": self.erase, "LOG_REQUEST_END": self.request_end}  # declared to the registry
 
     def _for_me(self, msg) -> bool:
         return msg.target_system in (0, self.ctx.sysid) and msg.target_component in (0, 1)
@@ -41,7 +41,8 @@ class LogService:
             self.logger.flush()  # the log being written: its size so far, all of it on disk
         return list_logs(self.log_dir)
 
-    def request_list(self, msg, link) -> None:
+    def request_list(self, ctx, inbound) -> None:
+        msg, link = inbound.msg, inbound.link
         if not self._for_me(msg):
             return
         logs = self.logs()
@@ -53,7 +54,8 @@ class LogService:
         for log in logs[lo:hi + 1]:
             self.ctx.send(mavlink.MAVLink_log_entry_message(log.id, n, n - 1, log.time_utc_s, log.size), link)
 
-    def request_data(self, msg, link) -> None:
+    def request_data(self, ctx, inbound) -> None:
+        msg, link = inbound.msg, inbound.link
         if not self._for_me(msg):
             return
         self._stop()
@@ -77,14 +79,16 @@ class LogService:
         self._last = self.clock()
         self._send_some()
 
-    def erase(self, msg, link) -> None:
+    def erase(self, ctx, inbound) -> None:
+        msg = inbound.msg
         if not self._for_me(msg):
             return
         self._stop()
         keep = self.logger.active_path if self.logger is not None else None
         erase_logs(self.log_dir, keep)
 
-    def request_end(self, msg, link) -> None:
+    def request_end(self, ctx, inbound) -> None:
+        msg = inbound.msg
         if self._for_me(msg):
             self._stop()
 

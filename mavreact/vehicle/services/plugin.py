@@ -1,7 +1,9 @@
 """Plug-in vehicle services: each a small object built from the ``VehicleContext``, with any of
 
-- ``handlers``: {MAVLink message type: fn(msg, link)} for ground messages the core does not handle,
-- ``commands``: {MAV_CMD: fn(cmd, link) -> (MavResult, reason)} for commands the core does not handle,
+- ``messages``: {MAVLink message type: fn(ctx, inbound)}, ground messages it handles,
+- ``commands``: {MAV_CMD: fn(ctx, cmd, link) -> (MavResult, reason)}, commands it handles
+  (both declared to the vehicle's registry, ``mavreact.vehicle.link.registry``, which refuses a
+  message or command the core or another service already handles),
 - ``on_state(state, vehicle)``: called after each control step (sim time; keep it cheap),
 - ``tick(now_wall_s)``: called with the telemetry timers (wall time),
 - ``close()``: at exit.
@@ -17,19 +19,18 @@ log = logging.getLogger(__name__)  # the CLI decides where it goes and how much 
 
 
 class Services:
-    def __init__(self, services=()) -> None:
+    def __init__(self, registry, services=()) -> None:
+        self.registry = registry  # link.registry.Registry: where their messages and commands go
         self.items = []
-        self.handlers: dict = {}
-        self.commands: dict = {}
         self._on_state = []
         self._tick = []
         for s in services:
             self.add(s)
 
     def add(self, service) -> None:
+        self.registry.declare(type(service).__name__, getattr(service, "messages", None),
+                              getattr(service, "commands", None))
         self.items.append(service)
-        self.handlers.update(getattr(service, "handlers", {}) or {})
-        self.commands.update(getattr(service, "commands", {}) or {})
         if hasattr(service, "on_state"):
             self._on_state.append(service.on_state)
         if hasattr(service, "tick"):

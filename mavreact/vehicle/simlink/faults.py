@@ -84,13 +84,13 @@ class SensorFaults:
         return msg
 
 
-def inject_failure(v, cmd, link) -> tuple[MavResult, str]:
+def inject_failure(ctx, cmd, link) -> tuple[MavResult, str]:
     """The MAV_CMD_INJECT_FAILURE handler (param1 unit, param2 type, param3 instance)."""
-    if v.params["SYS_FAILURE_EN"] != 1:
+    if ctx.params["SYS_FAILURE_EN"] != 1:
         return MavResult.DENIED, "Failure injection disabled (set SYS_FAILURE_EN to 1)"
     p1, p2, p3 = cmd.params[0], cmd.params[1], cmd.params[2]
     if not all(isinstance(x, (int, float)) and x == x for x in (p1, p2, p3)):
-        v.rejected += 1
+        ctx.reject()
         return MavResult.DENIED, "inject failure: unit, type and instance must be numbers"
     unit, kind, instance = UNIT_NAMES.get(int(p1 + 0.5)), TYPE_NAMES.get(int(p2 + 0.5)), int(p3 + 0.5)
     if unit is None or kind is None or kind not in SUPPORTED_TYPES:
@@ -98,11 +98,14 @@ def inject_failure(v, cmd, link) -> tuple[MavResult, str]:
                                        "(gyro/accel/mag/baro/gps: ok, off, stuck)")
     if instance not in (0, 1):
         return MavResult.UNSUPPORTED, f"inject failure: no {unit} instance {instance} (one of each sensor)"
-    faults = v.sensors.faults
+    faults = ctx.sensors.faults
     if faults is None:
-        faults = v.sensors.faults = SensorFaults()
+        faults = ctx.sensors.faults = SensorFaults()
     faults.set(unit, kind)
     if not faults.active:
-        v.sensors.faults = None
-    v.statustext(f"CMD_INJECT_FAILURE, {unit} {kind}", 4 if kind != "ok" else 6)
+        ctx.sensors.faults = None
+    ctx.statustext(f"CMD_INJECT_FAILURE, {unit} {kind}", 4 if kind != "ok" else 6)
     return MavResult.ACCEPTED, ""
+
+
+COMMANDS = {mavlink.MAV_CMD_INJECT_FAILURE: inject_failure}

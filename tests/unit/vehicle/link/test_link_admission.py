@@ -23,7 +23,7 @@ def _sock():
 def _receive(link, want: int = 1, timeout_s: float = 2.0) -> list:
     out, end = [], time.monotonic() + timeout_s
     while len(out) < want and time.monotonic() < end:
-        out += link.receive()
+        out += link.received()
         time.sleep(0.001)
     return out
 
@@ -36,7 +36,7 @@ def test_that_sending_bytes_does_not_make_a_peer_and_admission_is_capped_by_age(
         hb = mavlink.MAVLink_heartbeat_message(6, 8, 0, 0, 4, 3).pack(mavlink.MAVLink(None, 255, 190))
         socks[0].sendto(hb, ("127.0.0.1", port))
         msgs = _receive(link)
-        assert msgs and msgs[0]._mavreact_addr == socks[0].getsockname()
+        assert msgs and msgs[0][1] == socks[0].getsockname()
         assert link.destinations() == []  # a frame alone admits nobody: the vehicle's rule does
         for _k, s in enumerate(socks):
             link.admit(s.getsockname())
@@ -44,8 +44,10 @@ def test_that_sending_bytes_does_not_make_a_peer_and_admission_is_capped_by_age(
         dests = link.destinations()
         assert len(dests) == MAX_PEERS
         assert set(dests) == {s.getsockname() for s in socks[-MAX_PEERS:]}  # the oldest were evicted
-        link.reply_to = socks[0].getsockname()
-        assert socks[0].getsockname() in link.destinations()  # a request is answered to its sender
+        assert socks[0].getsockname() not in dests
+        socks[0].settimeout(2.0)
+        link.send_message(mavlink.MAVLink_heartbeat_message(2, 12, 0, 0, 4, 3), to=socks[0].getsockname())
+        assert socks[0].recv(512)  # a request is answered to its sender, admitted or not
     finally:
         for s in socks:
             s.close()
@@ -64,8 +66,7 @@ def test_that_oversize_and_over_budget_datagrams_are_dropped_and_admitted_peers_
             stranger.sendto(hb, ("127.0.0.1", port))
         friend.sendto(hb, ("127.0.0.1", port))
         time.sleep(0.05)
-        msgs = link.receive()
-        senders = [m._mavreact_addr for m in msgs]
+        senders = [addr for _, addr in link.received()]
         assert friend.getsockname() in senders
         assert senders.count(stranger.getsockname()) <= links.RX_TURN_BYTES // len(hb)
         assert link.stats.rx_dropped >= 21  # the oversize one and those over the byte budget
@@ -105,8 +106,8 @@ def test_that_an_admitted_peer_is_heard_at_once_through_a_flood_on_its_own_socke
         gcs.sendto(hb, ("127.0.0.1", port))
         time.sleep(0.05)
         dropped_before = link.stats.rx_dropped
-        msgs = link.receive()
-        assert [m.get_type() for m in msgs if m._mavreact_addr == gcs.getsockname()] == ["HEARTBEAT"]
+        msgs = link.received()
+        assert [m.get_type() for m, addr in msgs if addr == gcs.getsockname()] == ["HEARTBEAT"]
         assert link.stats.rx_bad < 5 * links.FLOOD_TURN_DATAGRAMS  # the flood: a few reads, not thousands
         assert link.stats.rx_dropped > dropped_before  # the kernel's drops for the full buffer, counted
     finally:

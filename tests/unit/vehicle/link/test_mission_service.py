@@ -18,6 +18,7 @@ from mavreact.mission.items import (
     MissionItem,
 )
 from mavreact.mission.validate import MissionResult as R
+from mavreact.vehicle.link.commands import from_command_long
 from mavreact.vehicle.link.mission_protocol import ITEM_TIMEOUT_S, MAX_RETRIES, MissionService, MissionState
 from sitl.geodesy import Home
 
@@ -42,7 +43,7 @@ class Context:
     def statustext(self, text, severity=6):
         self.texts.append((severity, text))
 
-    def write_allowed(self, msg, link):
+    def write_allowed(self, inbound):
         return self.signing_ok
 
     def take(self, name=None):
@@ -303,10 +304,13 @@ def test_that_set_current_is_acked_and_out_of_range_fails(svc):
     service, ctx, gcs = svc
     upload(service, ctx, gcs, items(3))
     ctx.take()
-    service.handle(gcs(mavlink.MAVLink_command_long_message(SYSID, 1, 224, 0, 2, 0, 0, 0, 0, 0, 0)), "gcs")
+    set_current = service.commands[224]  # as the vehicle's registry calls it, after the target and write checks
+    set_current(ctx, from_command_long(gcs(mavlink.MAVLink_command_long_message(SYSID, 1, 224, 0, 2, 0, 0, 0, 0, 0, 0))),
+                "gcs")
     assert ctx.take("COMMAND_ACK")[0].result == 0
     assert ctx.take("MISSION_CURRENT")[-1].seq == 2
-    service.handle(gcs(mavlink.MAVLink_command_long_message(SYSID, 1, 224, 0, 3, 0, 0, 0, 0, 0, 0)), "gcs")
+    set_current(ctx, from_command_long(gcs(mavlink.MAVLink_command_long_message(SYSID, 1, 224, 0, 3, 0, 0, 0, 0, 0, 0))),
+                "gcs")
     assert ctx.take("COMMAND_ACK")[0].result == 4
     service.handle(gcs(mavlink.MAVLink_mission_set_current_message(SYSID, 1, 1)), "gcs")
     assert ctx.take("MISSION_CURRENT")[-1].seq == 1

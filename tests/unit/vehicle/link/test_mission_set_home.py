@@ -52,7 +52,7 @@ class Vehicle:
     def send(self, msg, link=None):
         pass
 
-    def write_allowed(self, msg, link):
+    def write_allowed(self, inbound):
         return True
 
     def run_command(self, cmd):

@@ -43,7 +43,7 @@ class Context:
     def statustext(self, text, severity=6):
         self.texts.append(text)
 
-    def write_allowed(self, msg, link):
+    def write_allowed(self, inbound):
         return True
 
 

@@ -10,7 +10,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from mavreact.vehicle.commander.state_machine import MavResult
 from mavreact.vehicle.link.commands import Command
-from mavreact.vehicle.payload.commands import TABLE, set_roi
+from mavreact.vehicle.payload.commands import COMMANDS, set_roi
 
 
 class Payload:
@@ -47,5 +47,5 @@ def test_that_a_mode_mavlink_does_not_define_is_unsupported():
 def test_that_roi_next_waypoint_with_an_offset_turns_the_heading_by_the_yaw_offset():
     v = SimpleNamespace(payload=Payload())
     cmd = Command(mavlink.MAV_CMD_DO_SET_ROI_WPNEXT_OFFSET, (0.0, 0.0, 0.0, 0.0, -10.0, 0.0, 90.0), 2, True)
-    assert TABLE[mavlink.MAV_CMD_DO_SET_ROI_WPNEXT_OFFSET](v, cmd, None)[0] is MavResult.ACCEPTED
+    assert COMMANDS[mavlink.MAV_CMD_DO_SET_ROI_WPNEXT_OFFSET](v, cmd, None)[0] is MavResult.ACCEPTED
     assert v.payload.roi_next_waypoint and abs(v.payload.yaw_offset_rad - 1.5707963) < 1e-6

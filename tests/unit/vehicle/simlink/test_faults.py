@@ -22,7 +22,7 @@ def _frames(t_us: int, gyro_z: float = 0.0):
 
 
 def _inject(v, unit, kind, instance=0):
-    return dispatch(v, Command(mavlink.MAV_CMD_INJECT_FAILURE, (unit, kind, instance, 0, 0, 0, 0), 0, False), None)
+    return dispatch(v.ctx, Command(mavlink.MAV_CMD_INJECT_FAILURE, (unit, kind, instance, 0, 0, 0, 0), 0, False), None)
 
 
 @pytest.fixture
