@@ -15,6 +15,18 @@ and ``run_command``.
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # the types only: the context is built by the vehicle that holds them
+    from mavreact.vehicle.commander.state_machine import Autopilot
+    from mavreact.vehicle.link.mission_protocol import MissionService
+    from mavreact.vehicle.link.registry import Inbound, Registry
+    from mavreact.vehicle.link.streams import Scheduler
+    from mavreact.vehicle.payload.service import Payload
+    from mavreact.vehicle.services.battery import Battery
+    from mavreact.vehicle.services.params import ParamTable
+    from mavreact.vehicle.simlink.sensors import SensorReadings
+
 
 class VehicleContext:
     def __init__(self, vehicle) -> None:
@@ -24,7 +36,7 @@ class VehicleContext:
     def send(self, msg, link=None, compid: int | None = None) -> None:
         self._vehicle.send(msg, link, compid)
 
-    def answer(self, inbound, msg) -> None:
+    def answer(self, inbound: Inbound, msg) -> None:
         """``msg`` to the sender of ``inbound`` only (on UDP: its address, admitted or not)."""
         inbound.link.answer(msg, inbound.address)
 
@@ -39,15 +51,15 @@ class VehicleContext:
         self._vehicle.statustext(text, severity, link)
 
     @property
-    def registry(self):
+    def registry(self) -> Registry:
         """The vehicle's ``link.registry.Registry`` (the core's handlers and its services')."""
         return self._vehicle.registry
 
     # ------------------------------------------------------------------ the gate
-    def write_allowed(self, inbound) -> bool:
+    def write_allowed(self, inbound: Inbound) -> bool:
         return self._vehicle.write_allowed(inbound)
 
-    def admits(self, inbound) -> bool:
+    def admits(self, inbound: Inbound) -> bool:
         return self._vehicle.admits(inbound)
 
     def reject(self) -> None:
@@ -77,7 +89,7 @@ class VehicleContext:
         return self._vehicle.origin
 
     @property
-    def params(self):
+    def params(self) -> ParamTable:
         return self._vehicle.params
 
     @property
@@ -90,7 +102,7 @@ class VehicleContext:
         return self._vehicle.terrain
 
     @property
-    def sensors(self):
+    def sensors(self) -> SensorReadings:
         return self._vehicle.sensors
 
     @property
@@ -104,23 +116,23 @@ class VehicleContext:
 
     # ------------------------------------------------------------------ collaborators
     @property
-    def autopilot(self):
+    def autopilot(self) -> Autopilot:
         return self._vehicle.autopilot
 
     @property
-    def payload(self):
+    def payload(self) -> Payload:
         return self._vehicle.payload
 
     @property
-    def scheduler(self):
+    def scheduler(self) -> Scheduler:
         return self._vehicle.scheduler
 
     @property
-    def mission(self):
+    def mission(self) -> MissionService | None:
         return self._vehicle.mission
 
     @property
-    def battery(self):
+    def battery(self) -> Battery | None:
         """The simulated battery (None until the on-board services are installed)."""
         return getattr(self._vehicle, "battery", None)
 

@@ -74,11 +74,11 @@ class Registry:
 
     def declare(self, owner: str, messages: Mapping[str, Callable] | None = None,
                 commands: Mapping[int, Callable] | None = None) -> None:
-        for table, declared, what in ((self.messages, messages, "message"), (self.commands, commands, "command")):
-            for key, handler in (declared or {}).items():
-                if key in table:
-                    raise DuplicateHandler(f"{what} {key} declared by {owner} is already handled by {table[key].owner}")
-                table[key] = Entry(owner, handler)
+        """Add ``owner``'s handlers, or none of them if one name is taken (``DuplicateHandler``)."""
+        _refuse_taken(self.messages, messages, "message", owner)
+        _refuse_taken(self.commands, commands, "command", owner)
+        self.messages.update({name: Entry(owner, fn) for name, fn in (messages or {}).items()})
+        self.commands.update({command: Entry(owner, fn) for command, fn in (commands or {}).items()})
 
     def declare_module(self, module) -> None:
         self.declare(module.__name__, getattr(module, "MESSAGES", None), getattr(module, "COMMANDS", None))
@@ -95,6 +95,12 @@ class Registry:
     def command(self, command: int) -> Callable | None:
         entry = self.commands.get(command)
         return entry.handler if entry is not None else None
+
+
+def _refuse_taken(table: dict, declared: Mapping | None, what: str, owner: str) -> None:
+    for key in declared or {}:
+        if key in table:
+            raise DuplicateHandler(f"{what} {key} declared by {owner} is already handled by {table[key].owner}")
 
 
 _CORE: Registry | None = None

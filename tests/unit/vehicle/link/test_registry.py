@@ -101,7 +101,8 @@ def test_that_a_name_declared_twice_is_refused():
     r = Registry()
     r.declare("a", {"HEARTBEAT": print}, {mavlink.MAV_CMD_NAV_LAND: print})
     with pytest.raises(DuplicateHandler, match="HEARTBEAT declared by b is already handled by a"):
-        r.declare("b", {"HEARTBEAT": print})
+        r.declare("b", {"TIMESYNC": print, "HEARTBEAT": print})
+    assert "TIMESYNC" not in r.messages  # all of a declaration or none of it
     with pytest.raises(DuplicateHandler, match=f"command {mavlink.MAV_CMD_NAV_LAND} declared by c"):
         r.declare("c", commands={mavlink.MAV_CMD_NAV_LAND: print})
     assert r.messages["HEARTBEAT"].owner == "a" and r.commands[mavlink.MAV_CMD_NAV_LAND].owner == "a"
