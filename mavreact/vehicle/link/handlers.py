@@ -47,8 +47,8 @@ def heartbeat(ctx, inbound) -> None:
         # not admitted (with signing on: unsigned): answered with our heartbeat alone, so that a
         # tool can find the vehicle and be told why its writes are refused, without telemetry
         now = ctx.wall()
-        if now >= getattr(link, "_next_stranger_answer", 0.0):
-            link._next_stranger_answer = now + STRANGER_HEARTBEAT_S
+        if now >= link.next_stranger_answer_s:
+            link.next_stranger_answer_s = now + STRANGER_HEARTBEAT_S
             ctx.answer(inbound, ctx.message("HEARTBEAT"))
     if msg.type == mavlink.MAV_TYPE_GCS and ctx.admits(inbound):
         # with signing on, only a signed heartbeat says a ground station that may command the

@@ -72,6 +72,7 @@ class Link:
         self.parser.robust_parsing = True
         self.stats = LinkStats()
         self._component_seq: dict[int, int] = {}  # the next sequence number of each other component
+        self.next_stranger_answer_s = 0.0  # wall time from which a sender not admitted may be answered again
 
     def send(self, frame: bytes, msg_name: str) -> None:  # pragma: no cover - interface
         raise NotImplementedError
