@@ -173,7 +173,8 @@ def mission_commands_markdown(table=None) -> str:
            "The vehicle's upload check and the file loader read the same table, so a file loads exactly when "
            "the vehicle would accept its upload. A command missing here is refused: "
            "\"216 DO_SPRAYER, ArduPilot only: not flown by this vehicle\", "
-           "\"N NAME: not a mission command this vehicle flies\" (see [the refusal table](../mission-file-rules.md#why-a-file-is-refused)).", "",
+           "\"N NAME: not a mission command this vehicle flies\" (see [the refusal table]"
+           "(../mission-file-rules.md#why-a-file-is-refused)).", "",
            "| command | kind | support | params read | how |", "| --- | --- | --- | --- | --- |"]
     for number in sorted(table):
         spec = table[number]

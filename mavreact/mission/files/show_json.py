@@ -12,6 +12,7 @@ import math
 from mavreact.mission import commands
 from mavreact.mission import items as mi
 from mavreact.mission.items import MissionItem
+from sitl.units import e7_to_deg
 
 from .checks import command_name, frame_name
 
@@ -33,7 +34,7 @@ def _position(it: MissionItem) -> dict | None:
             and it.command != mi.NAV_RETURN_TO_LAUNCH:
         return None
     if it.is_global:
-        return {"latitude": int(it.x) / 1e7, "longitude": int(it.y) / 1e7, "altitude_m": _num(it.z),
+        return {"latitude": e7_to_deg(int(it.x)), "longitude": e7_to_deg(int(it.y)), "altitude_m": _num(it.z),
                 "altitude_ref": ALTITUDE_REFS[it.frame]}
     if it.frame in mi.LOCAL_FRAMES:
         return {"north_m": _num(float(it.x)), "east_m": _num(float(it.y)), "down_m": _num(it.z)}
