@@ -13,7 +13,7 @@ different side``, ``[cal] pending: ...``, ``[cal] calibration done: <type>`` /
   (``CAL_ACC0_*``).
 - magnetometer (param2 = 1): the vehicle turned around the vertical axis of each of the six
   sides; a least-squares axis-aligned ellipsoid fit of all samples -> hard-iron offsets and
-  per-axis scales (``CAL_MAWORLD_GRAVITY_M_S2_*``).
+  per-axis scales (``CAL_MAG0_*``).
 - level horizon (param5 = 2): the tilt of the calibrated specific force over a still second ->
   ``SENS_BOARD_X_OFF`` / ``Y_OFF`` (degrees), so the board reads level.
 - all parameters 0: cancel the calibration in progress.
@@ -275,8 +275,8 @@ class MagRoutine(SidesRoutine):
             return f"the magnetometer fit is implausible (radii {', '.join(f'{r:.2f}' for r in radii)} gauss)"
         p = self.cal.params
         for a, c, r in zip(AXES, centre, radii):
-            p.set(f"CAL_MAWORLD_GRAVITY_M_S2_{a}OFF", c)
-            p.set(f"CAL_MAWORLD_GRAVITY_M_S2_{a}SCALE", max(0.1, min(10.0, radius / r)))
+            p.set(f"CAL_MAG0_{a}OFF", c)
+            p.set(f"CAL_MAG0_{a}SCALE", max(0.1, min(10.0, radius / r)))
         return ""
 
 
