@@ -7,6 +7,7 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .aero import AeroSpec, aero_spec_from_dict
 from .sensor_models import SensorSpec, sensor_spec_from_dict
 
 AIRFRAMES_DIR = Path(__file__).parent / "airframes"
@@ -35,12 +36,17 @@ class Airframe:
     rotor_speed_max_rad_s: float
     motor_time_constant_s: float
     sensors: SensorSpec = field(default_factory=SensorSpec)  # the [sensors] table: error models
+    aero: AeroSpec = field(default_factory=AeroSpec)  # the [aero] table: drag coefficients (sitl.air)
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
             if f.name == "sensors":
                 if not isinstance(self.sensors, SensorSpec):
                     raise AirframeError("sensors must be a [sensors] table")
+                continue
+            if f.name == "aero":
+                if not isinstance(self.aero, AeroSpec):
+                    raise AirframeError("aero must be an [aero] table")
                 continue
             if f.name == "name":
                 if not isinstance(self.name, str) or not self.name:
@@ -77,14 +83,15 @@ class Airframe:
         return dataclasses.replace(self, **changes)
 
 
-FIELD_NAMES = tuple(f.name for f in dataclasses.fields(Airframe) if f.name != "sensors")
-OPTIONAL_TABLES = ("sensors",)
+OPTIONAL_TABLES = ("sensors", "aero")
+FIELD_NAMES = tuple(f.name for f in dataclasses.fields(Airframe) if f.name not in OPTIONAL_TABLES)
 
 
 def airframe_from_dict(data: dict, source: str = "airframe") -> Airframe:
     """Build an airframe from a mapping; unknown and missing keys are named. The ``[battery]``
     table is the controller's (its simulated pack, ``mavreact.vehicle.services.battery``): not the plant's;
-    the ``[sensors]`` table holds the error models of ``--sensors realistic``."""
+    the ``[sensors]`` table holds the error models of ``--sensors realistic``, the ``[aero]`` table
+    the drag coefficients of ``sitl.air`` (zero when absent)."""
     unknown = sorted(set(data) - set(FIELD_NAMES) - set(OPTIONAL_TABLES) - {BATTERY_TABLE})
     missing = [k for k in FIELD_NAMES if k not in data]
     problems = []
@@ -96,10 +103,11 @@ def airframe_from_dict(data: dict, source: str = "airframe") -> Airframe:
         raise AirframeError(f"{source}: " + "; ".join(problems))
     try:
         sensors = sensor_spec_from_dict(data["sensors"], source) if "sensors" in data else SensorSpec()
+        aero = aero_spec_from_dict(data["aero"], source) if "aero" in data else AeroSpec()
     except ValueError as exc:
         raise AirframeError(str(exc)) from None
     try:
-        return Airframe(**{k: data[k] for k in FIELD_NAMES}, sensors=sensors)
+        return Airframe(**{k: data[k] for k in FIELD_NAMES}, sensors=sensors, aero=aero)
     except AirframeError as exc:
         raise AirframeError(f"{source}: {exc}") from None
 

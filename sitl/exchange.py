@@ -14,6 +14,7 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .air import Air, Weather, motors_steps_in_air
 from .airframe import Airframe, load_airframe
 from .canopy import canopy_open, steps_under_canopy
 from .contract import MAX_INSTANCE, sim_port, vehicle_sysid
@@ -51,6 +52,7 @@ class SitlConfig:
     sensors: str = "ideal"  # "ideal" (exact readings) or "realistic" (the airframe's [sensors] error models)
     odometry: bool = False
     payload_kg: float = 0.0  # a load in the gripper, dropped when controls[GRIPPER_CONTROL_INDEX] > 0.5
+    weather: Weather = Weather()  # the air (``sitl.air``): still, with drag off, by default
     host: str = "127.0.0.1"
     lost_timeout_s: float = 1.0
 
@@ -155,6 +157,7 @@ class Exchange:
         self.payload_attached = config.payload_kg > 0.0  # the gripper's load, part of the mass until released
         if self.payload_attached:
             self.params = self.params._replace(mass=self.params.mass + config.payload_kg)
+        self.air = Air(config.weather, config.airframe.aero, config.seed)
         self.rig = Rig()  # the calibration fixture (``sitl.rig``): holds or turns the vehicle at rest
         self._log_truth(0)
         self.frames = self._build_frames()
@@ -181,6 +184,17 @@ class Exchange:
                 self.x = steps_under_canopy(self.x, self.last_controls, p, dt, 1)
                 t += self.sub_us
                 self._log_truth(t)
+        elif self.air.active:  # moving air, or drag on: the aerodynamic forces inside every RK4 stage
+            air = self.air
+            wind = air.advance(self.time_usec * 1e-6, self.x, self.period_us * 1e-6)
+            if self.truth is None:
+                self.x = motors_steps_in_air(self.x, u1, u2, u3, u4, p, dt, self.substeps, wind, air.aero)
+            else:
+                t = self.time_usec
+                for _ in range(self.substeps):
+                    self.x = motors_steps_in_air(self.x, u1, u2, u3, u4, p, dt, 1, wind, air.aero)
+                    t += self.sub_us
+                    self._log_truth(t)
         elif self.truth is None:
             self.x = motors_steps(self.x, u1, u2, u3, u4, p, dt, self.substeps)
         else:
@@ -205,7 +219,7 @@ class Exchange:
         if self.truth is None or t_us < self.next_truth_us:
             return
         x = self.x
-        self.truth.write(t_us / 1e6, x, rotor_wrench(x[13], x[14], x[15], x[16], self.params))
+        self.truth.write(t_us / 1e6, x, rotor_wrench(x[13], x[14], x[15], x[16], self.params), self.air.wind_ned_m_s)
         while self.next_truth_us <= t_us:
             self.next_truth_us += self.truth_period_us
 

@@ -5,6 +5,7 @@ import enum
 import math
 from collections.abc import Sequence
 
+from .air import Air, motors_steps_in_air, rigid_derivative_in_air
 from .airframe import Airframe, load_airframe
 from .fastpath import motors_steps, rigid_steps
 from .integrator import ground_contact, renormalize_quaternion, rk4_step
@@ -26,7 +27,7 @@ class Simulator:
 
     def __init__(self, airframe: Airframe | None = None, actuators: Actuators | str = Actuators.MOTORS,
                  physics_rate_hz: float = DEFAULT_PHYSICS_RATE_HZ, state: Sequence[float] | None = None,
-                 ground: bool = True) -> None:
+                 ground: bool = True, air: Air | None = None) -> None:
         if physics_rate_hz <= 0:
             raise ValueError(f"physics rate must be > 0 Hz, got {physics_rate_hz}")
         self.airframe = airframe or load_airframe()
@@ -34,6 +35,7 @@ class Simulator:
         self.actuators = Actuators(actuators)
         self.dt_s = 1.0 / physics_rate_hz
         self.ground = ground
+        self.air = air  # the weather (``sitl.air``); None or inactive: still air, no drag
         self.t_s = 0.0
         n = N_MOTORS if self.actuators is Actuators.MOTORS else N_RIGID
         if state is None:
@@ -54,6 +56,19 @@ class Simulator:
         """
         p = self.params
         c0, c1, c2, c3 = command
+        air = self.air
+        if air is not None and air.active:  # the wind held over the call, drag inside every stage
+            wind = air.advance(self.t_s, self.x, n_steps * self.dt_s)
+            if self.actuators is Actuators.MOTORS:
+                self.x = motors_steps_in_air(self.x, c0, c1, c2, c3, p, self.dt_s, n_steps, wind, air.aero,
+                                             self.ground)
+                for _ in range(n_steps):
+                    self.t_s += self.dt_s
+                return self.x
+
+            def f_air(_t, x):
+                return rigid_derivative_in_air(x, c0, c1, c2, c3, p, wind, air.aero)
+            return self._advance(f_air, n_steps)
         if self.actuators is Actuators.MOTORS and all(map(math.isfinite, command)):
             # the hand-flattened path: bit-identical to the generic one below, 3x faster
             self.x = motors_steps(self.x, c0, c1, c2, c3, p, self.dt_s, n_steps, self.ground)
@@ -80,6 +95,14 @@ class Simulator:
         only meaningful for ideal actuators.
         """
         p = self.params
+        air = self.air
+        if air is not None and air.active:
+            wind = air.advance(self.t_s, self.x, n_steps * self.dt_s)
+
+            def f_air(t, x):
+                c0, c1, c2, c3 = control(t, x)
+                return rigid_derivative_in_air(x, c0, c1, c2, c3, p, wind, air.aero)
+            return self._advance(f_air, n_steps)
 
         def f(t, x):
             c0, c1, c2, c3 = control(t, x)
