@@ -46,11 +46,71 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--odometry", action="store_true",
                    help="also send the ground truth as ODOMETRY (float32 local NED position and velocity) every "
                         "exchange, before HIL_STATE_QUATERNION, whose integer fields quantise them to ~1 cm and 1 cm/s")
+    add_weather_arguments(p)
     p.add_argument("--and", dest="and_more", nargs=argparse.REMAINDER, default=[], metavar="OPTIONS",
                    help="simulate another vehicle in this same process; its own options follow (repeatable: "
                         "'--instance 0 --and --instance 1 --initial-position 0,3,0'). One process serves a fleet "
                         "with one wake-up per exchange period, as Gazebo serves several PX4 instances")
     p.set_defaults(sitl_parser=p)
+
+
+TURBULENCE_CHOICES = ("none", "light", "moderate", "severe")
+
+
+def add_weather_arguments(p: argparse.ArgumentParser) -> None:
+    """The air's options (``sitl.air``); ``mavreact up``, ``fly``, ``compare`` and ``reproduce``
+    declare them too and pass them on (``weather_argv``)."""
+    p.add_argument("--wind", default=None, metavar="N,E,D",
+                   help="steady wind, NED m/s: the velocity of the air (0,5,0 blows toward the east) (default none)")
+    p.add_argument("--turbulence", default="none", metavar="LEVEL",
+                   help="Dryden turbulence after MIL-F-8785C: none, light, moderate or severe (W20 = 15, 30, 45 kt; "
+                        "seeded by --seed) (default none)")
+    p.add_argument("--gust", action="append", default=[], metavar="N,E,D,START,DURATION",
+                   help="a 1-cosine discrete gust peaking at N,E,D m/s, starting at START s of sim time and lasting "
+                        "DURATION s (repeatable)")
+    p.add_argument("--drag", default="auto", metavar="auto|on|off",
+                   help="the drag of the air-relative velocity (the airframe's [aero] table): 'auto' acts when the "
+                        "air moves, so still air flies the drag-free plant of the paper (default auto)")
+
+
+def weather_from_args(args: argparse.Namespace):
+    """The ``Weather`` the air options ask for; ``ValueError`` names the option."""
+    from .air import Gust, Weather
+
+    wind = (0.0, 0.0, 0.0)
+    if getattr(args, "wind", None) is not None:
+        wind = _floats(args.wind, 3, "--wind")
+        if math.sqrt(sum(v * v for v in wind)) > 50.0:
+            raise ValueError(f"--wind: at most 50 m/s, got {args.wind!r}")
+    level = getattr(args, "turbulence", "none")
+    if level not in TURBULENCE_CHOICES:
+        raise ValueError(f"--turbulence: expected one of {', '.join(TURBULENCE_CHOICES)}, got {level!r}")
+    gusts = []
+    for text in getattr(args, "gust", None) or []:
+        n, e, d, start, duration = _floats(text, 5, "--gust")
+        try:
+            gusts.append(Gust((n, e, d), start, duration))
+        except ValueError as exc:
+            raise ValueError(f"--gust: {exc}") from None
+    drag = getattr(args, "drag", "auto")
+    if drag not in ("auto", "on", "off"):
+        raise ValueError(f"--drag: expected auto, on or off, got {drag!r}")
+    return Weather(wind_ned_m_s=wind, turbulence=level, gusts=tuple(gusts),
+                   drag=None if drag == "auto" else drag == "on")
+
+
+def weather_argv(args: argparse.Namespace) -> list:
+    """The air options as given, for a child ``sitl`` command line."""
+    out = []
+    if getattr(args, "wind", None) is not None:
+        out += ["--wind", args.wind]
+    if getattr(args, "turbulence", "none") != "none":
+        out += ["--turbulence", args.turbulence]
+    for g in getattr(args, "gust", None) or []:
+        out += ["--gust", g]
+    if getattr(args, "drag", "auto") != "auto":
+        out += ["--drag", args.drag]
+    return out
 
 
 def _floats(text: str, count: int, option: str) -> tuple:
@@ -60,7 +120,8 @@ def _floats(text: str, count: int, option: str) -> tuple:
     except ValueError:
         values = ()
     if len(values) != count or not all(math.isfinite(v) for v in values):
-        names = {"--home": "LAT,LON,ALT", "--initial-attitude": "W,X,Y,Z", "--initial-position": "N,E,D"}
+        names = {"--home": "LAT,LON,ALT", "--initial-attitude": "W,X,Y,Z", "--initial-position": "N,E,D",
+                 "--wind": "N,E,D", "--gust": "N,E,D,START,DURATION"}
         raise ValueError(f"{option}: expected {count} comma-separated finite numbers {names.get(option, '')}, "
                          f"got {text!r}")
     return values
@@ -100,6 +161,7 @@ def config_from_args(args: argparse.Namespace):
             sensors=args.sensors,
             odometry=args.odometry,
             payload_kg=args.payload_kg,
+            weather=weather_from_args(args),
         )
     except SitlError:
         raise

@@ -45,6 +45,8 @@ def register(sub) -> None:
                    help="also fly the comparison through the real two processes (mavreact fly at --speed max, "
                         "the reference as a mission: case1/case2 as their mission files, circles as a loiter "
                         "mission) and show that the in-process and lockstep figures agree")
+    from sitl.cli import add_weather_arguments
+    add_weather_arguments(p)  # the air of the plant, the same for every controller (seeded by --seed)
     p.add_argument("--instance", type=int, default=0, metavar="I",
                    help=f"vehicle instance for --loop (ports {SIM_PORT_BASE}+I, {GCS_PORT_BASE}+I; default 0)")
     p.set_defaults(func=run)
@@ -80,7 +82,7 @@ def parse_controllers(text: str) -> list[str]:
 
 
 def compare(reference: str, controllers: list[str], actuators: str = "ideal", noise_psd: float | None = None,
-            duration_s: float | None = None, seed: int = 0):
+            duration_s: float | None = None, seed: int = 0, weather=None):
     """Fly every controller on ``reference``: (the JSON object, the traces, the scenario)."""
     from mavreact.compare.run import fly, metrics
     from mavreact.compare.scenarios import scenario
@@ -91,12 +93,15 @@ def compare(reference: str, controllers: list[str], actuators: str = "ideal", no
     traces, table = {}, {}
     for name in controllers:
         try:
-            traces[name] = fly(sc, name, actuators, seed)
+            traces[name] = fly(sc, name, actuators, seed, weather)
         except SimulationDiverged as exc:
             raise OperationFailed(f"{name}: {exc}") from None
         table[name] = metrics(traces[name])
     ref = sc.describe()
     ref["actuators"] = actuators
+    if weather is not None and not weather.still:
+        ref["weather"] = {"wind_ned_m_s": list(weather.wind_ned_m_s), "turbulence": weather.turbulence,
+                          "gusts": len(weather.gusts), "drag": weather.drag_on}
     ref["bounds"] = {n: controller_bounds(n) for n in controllers}
     return {"reference": ref, "controllers": table}, traces, sc
 
@@ -153,16 +158,19 @@ def run(args) -> int:
         raise UserError(f"--seed must be an integer, got {args.seed!r}") from None
     if seed < 0:
         raise UserError(f"--seed must be >= 0, got {seed}")
+    from mavreact.commands.reproduce import weather as weather_of
+    air = weather_of(args)
     out = Path(args.out)
     from mavreact.compare.scenarios import scenario
     scenario(args.reference, noise, duration)  # a bad reference is refused before anything flies
     writable_dir(out, "--out")
     if args.loop:
         from mavreact.compare.loop import compare_loop
+        from sitl.cli import weather_argv
         result = compare_loop(args.reference, controllers, args.actuators, noise, seed, out, args.instance,
-                              figures=not args.no_figures)
+                              figures=not args.no_figures, weather=air, weather_argv=weather_argv(args))
     else:
-        result, traces, sc = compare(args.reference, controllers, args.actuators, noise, duration, seed)
+        result, traces, sc = compare(args.reference, controllers, args.actuators, noise, duration, seed, air)
         result = public(result)
         if not args.no_figures:
             from mavreact.compare.figures import write_figures

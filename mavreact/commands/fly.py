@@ -46,6 +46,8 @@ def register(sub) -> None:
                             "each home's altitude)")
     from mavreact.estimation.options import add_arguments as add_estimation_arguments
     add_estimation_arguments(p, sensors="realistic", estimator="ekf")
+    from sitl.cli import add_weather_arguments
+    add_weather_arguments(p)  # every simulator flies in the same air (seeded by each vehicle's --seed)
     from mavreact.controller_option import add_controller_argument
     add_controller_argument(p)
     from mavreact.bus.session import add_bus_arguments

@@ -34,6 +34,8 @@ def register(sub) -> None:
     p.add_argument("--control-rate", type=float, default=250.0, metavar="HZ",
                    help="controller rate with --actuators motors (default 250 Hz, must divide 1000 Hz)")
     p.add_argument("--no-figures", action="store_true", help="write only the CSV and JSON")
+    from sitl.cli import add_weather_arguments
+    add_weather_arguments(p)  # the air of the plant (seeded by --seed)
     from mavreact.controller_option import add_controller_argument
     add_controller_argument(p)
     p.error = _one_line_error(p)  # type: ignore[method-assign]
@@ -60,6 +62,16 @@ def _check_args(args) -> None:
         raise UserError(f"--noise-sample-time must be a finite number of seconds > 0, got {args.noise_sample_time:g}")
     if not (math.isfinite(args.control_rate) and args.control_rate > 0):
         raise UserError(f"--control-rate must be a finite number of Hz > 0, got {args.control_rate:g}")
+    weather(args)
+
+
+def weather(args):
+    """The air the options ask for (``sitl.air.Weather``); a bad value is a UserError naming the option."""
+    from sitl.cli import weather_from_args
+    try:
+        return weather_from_args(args)
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
 
 
 def run(args) -> int:
@@ -79,7 +91,7 @@ def run(args) -> int:
             args.case, actuators=args.actuators, thrust_law=args.thrust_law, saturation=args.saturation,
             seed=args.seed, duration_s=args.duration, noise_psd=args.noise_psd,
             noise_sample_time_s=args.noise_sample_time,
-            control_rate_hz=args.control_rate, controller=controller)
+            control_rate_hz=args.control_rate, controller=controller, weather=weather(args))
     except SimulationDiverged as exc:
         raise OperationFailed(str(exc)) from None
     except ValueError as exc:

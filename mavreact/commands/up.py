@@ -61,6 +61,8 @@ def register(sub) -> None:
                             "each home's altitude)")
     from mavreact.estimation.options import add_arguments as add_estimation_arguments
     add_estimation_arguments(p, sensors="realistic", estimator="ekf")
+    from sitl.cli import add_weather_arguments
+    add_weather_arguments(p)  # every simulator flies in the same air
     from mavreact.controller_option import add_controller_argument
     add_controller_argument(p)
     from mavreact.bus.session import add_bus_arguments
@@ -101,6 +103,12 @@ def plan(args) -> list[tuple[str, list[str], bool, int]]:
         except ValueError as exc:
             raise UserError(f"--airframe: {exc}") from None
         airframe_defaults(args.airframe, {s.name: s for s in SPECS})  # the controller's ([battery])
+    from sitl.cli import weather_argv, weather_from_args
+    try:
+        weather_from_args(args)  # refused here, not by simulators restarted until the supervisor gives up
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
+    weather = weather_argv(args)
     from mavreact.out_dir import writable_dir
     for option, directory in (("--log-dir", args.log_dir), ("--storage", getattr(args, "storage", None)),
                               ("--flight-logs", getattr(args, "flight_logs", None))):
@@ -125,7 +133,7 @@ def plan(args) -> list[tuple[str, list[str], bool, int]]:
                          "--initial-position", f"0,{k * args.spacing:g},0"]
             if args.airframe:
                 sitl += ["--airframe", args.airframe]
-            sitl += ["--sensors", getattr(args, "sensors", "realistic"), "--seed", str(k)]
+            sitl += ["--sensors", getattr(args, "sensors", "realistic"), "--seed", str(k)] + weather
             sims.append(sitl)
             onboard = []
             if getattr(args, "flight_logs", None):

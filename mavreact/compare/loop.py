@@ -88,7 +88,7 @@ def flight_trace(directory: Path, controller: str):
                  float(np.linalg.norm(command[:, 1:4], axis=1).max()), float(t[-1] - t[0]))
 
 
-def fly_lockstep(mission: Path, controller: str, out: Path, instance: int) -> Path:
+def fly_lockstep(mission: Path, controller: str, out: Path, instance: int, weather_argv=()) -> Path:
     """``mavreact fly MISSION --speed max --controller NAME`` into ``out``; its directory.
 
     On ideal sensors and the true state (``--sensors ideal --estimator truth``), as the
@@ -96,7 +96,7 @@ def fly_lockstep(mission: Path, controller: str, out: Path, instance: int) -> Pa
     GPS wander's metre to one side only."""
     argv = [sys.executable, "-m", "mavreact", "fly", str(mission), "--speed", "max", "--no-dashboard", "--no-bus",
             "--sensors", "ideal", "--estimator", "truth",
-            "--controller", controller, "--out", str(out), "--instance", str(instance)]
+            "--controller", controller, "--out", str(out), "--instance", str(instance), *weather_argv]
     try:
         done = subprocess.run(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                               timeout=FLY_TIMEOUT_S)
@@ -119,8 +119,10 @@ def agree(a: dict, b: dict) -> dict:
 
 
 def compare_loop(reference: str, controllers: list[str], actuators: str, noise_psd, seed: int, out: Path,
-                 instance: int, figures: bool = True) -> dict:
-    """In-process and lockstep figures of every controller on ``reference`` flown as a mission."""
+                 instance: int, figures: bool = True, weather=None, weather_argv=()) -> dict:
+    """In-process and lockstep figures of every controller on ``reference`` flown as a mission,
+    both in ``weather`` (the same steady wind and gusts; turbulence of the same level, but not the
+    same samples: the simulator draws its own at its exchange rate)."""
     from rich.console import Console
     from rich.table import Table
 
@@ -138,9 +140,9 @@ def compare_loop(reference: str, controllers: list[str], actuators: str, noise_p
     sc = Scenario(str(mission), "mission", 0.0, mission_path=mission)
     inproc, lock, verdict, traces = {}, {}, {}, {}
     for _k, name in enumerate(controllers):
-        traces[name] = fly_mission(sc, name, "motors", seed)
+        traces[name] = fly_mission(sc, name, "motors", seed, weather)
         inproc[name] = metrics(traces[name])
-        directory = fly_lockstep(mission, name, out / f"loop-{name}", instance)
+        directory = fly_lockstep(mission, name, out / f"loop-{name}", instance, weather_argv)
         lock[name] = metrics(flight_trace(directory, name))
         verdict[name] = agree(inproc[name], lock[name])
     ref = {"spec": reference, "kind": "mission", "mission": str(mission), "actuators": "motors", "noise_psd": 0.0,

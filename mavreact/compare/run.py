@@ -63,18 +63,19 @@ def _config(name) -> ControllerConfig | None:
     return None if name is ControllerName.REACTIVE else ControllerConfig(name)
 
 
-def fly(scenario: Scenario, controller: str, actuators: str = "ideal", seed: int = 0) -> Trace:
-    """Fly ``scenario`` with ``controller`` on ``actuators`` (ideal or motors)."""
+def fly(scenario: Scenario, controller: str, actuators: str = "ideal", seed: int = 0, weather=None) -> Trace:
+    """Fly ``scenario`` with ``controller`` on ``actuators`` (ideal or motors), in ``weather``
+    (``sitl.air.Weather``, seeded by ``seed``; None: still air)."""
     if scenario.kind == "mission":
-        return fly_mission(scenario, controller, actuators, seed)
+        return fly_mission(scenario, controller, actuators, seed, weather)
     from mavreact.reproduce.run import run_case
     r = run_case(scenario.case, actuators=actuators, controller=_config(controller), noise_psd=scenario.noise_psd,
-                 seed=seed)
+                 seed=seed, weather=weather)
     return Trace(ControllerName.parse(controller).value, r.t_s, r.state, r.command, r.pos_des_ned_m,
                  r.t_s >= scenario.error_after_s - 1e-9, r.omega_max_rad_s, r.tau_max_nm, r.duration_s)
 
 
-def fly_mission(scenario: Scenario, controller: str, actuators: str = "ideal", seed: int = 0) -> Trace:
+def fly_mission(scenario: Scenario, controller: str, actuators: str = "ideal", seed: int = 0, weather=None) -> Trace:
     """The mission file flown by the executor from rest at home, the law at 250 Hz (held),
     until the mission completes; rows while it descends to land are not scored."""
     from mavreact.mission.executor import MissionExecutor
@@ -87,7 +88,11 @@ def fly_mission(scenario: Scenario, controller: str, actuators: str = "ideal", s
     mission = read_mission_file(scenario.mission_path)
     params = ParamTable()
     executor = MissionExecutor(mission.items, Home(*DEFAULT_HOME), Limits.from_params(params))
-    sim = Simulator(actuators=actuators, physics_rate_hz=PHYSICS_RATE_HZ)
+    from sitl.air import Air
+    from sitl.airframe import load_airframe
+    airframe = load_airframe()
+    air = Air(weather, airframe.aero, seed) if weather is not None else None
+    sim = Simulator(airframe, actuators=actuators, physics_rate_hz=PHYSICS_RATE_HZ, air=air)
     a = sim.airframe
     from mavreact.reproduce.run import mixer_geometry
     geo = mixer_geometry(a)

@@ -114,10 +114,11 @@ def _home_option(home: Home) -> str:
     return f"--home={_home_arg(home)}"
 
 
-def sitl_argv(spec: VehicleSpec, speed: str, python: str = sys.executable, sensors: str = "ideal") -> list[str]:
+def sitl_argv(spec: VehicleSpec, speed: str, python: str = sys.executable, sensors: str = "ideal",
+              weather: Sequence[str] = ()) -> list[str]:
     return [python, "-m", "mavreact", "sitl", "--instance", str(spec.instance), "--speed", speed,
             _home_option(spec.home), "--truth-csv", str(spec.truth_csv), "--sensors", sensors,
-            "--seed", str(spec.index)]
+            "--seed", str(spec.index), *weather]
 
 
 def controller_argv(spec: VehicleSpec, python: str = sys.executable, extra: Sequence[str] = (),

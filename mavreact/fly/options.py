@@ -45,6 +45,7 @@ class FlyPlan:
     vehicle_missions: tuple = ()  # --mission-per-vehicle: one MissionFile per vehicle, flown as written
     sensors: str = "realistic"  # the simulators' --sensors
     estimator: str = "ekf"  # the controllers' --estimator
+    weather_argv: tuple[str, ...] = ()  # the simulators' --wind/--turbulence/--gust/--drag
 
 
 def bus_plan(args) -> tuple[list[str], str | None]:
@@ -195,6 +196,11 @@ def plan_from_args(args) -> FlyPlan:
         if port is not None:
             raise UserError(f"instance {i}: {port} is already in use (a vehicle running there?); "
                             "choose another --instance")
+    from sitl.cli import weather_argv, weather_from_args
+    try:
+        weather_from_args(args)
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
     bus, router_endpoint = bus_plan(args)
     if router_endpoint is not None:
         from mavreact.bus.launch import need_router
@@ -207,7 +213,7 @@ def plan_from_args(args) -> FlyPlan:
     check_out_dir(out)
     return FlyPlan(mission_path, mission, args.vehicles, speed, dashboard, out, args.instance, args.spacing,
                    tuple(bus + signing), router_endpoint, key, key_path, tuple(vehicle_missions),
-                   getattr(args, "sensors", "realistic"), getattr(args, "estimator", "ekf"))
+                   getattr(args, "sensors", "realistic"), getattr(args, "estimator", "ekf"), tuple(weather_argv(args)))
 
 
 def read_flyable_mission(path: Path):

@@ -114,10 +114,9 @@ class Flight:
         for cpu, block in vehicle_groups(len(self.specs), self.plan.speed):
             specs = [self.specs[k] for k in block]
             instances = [s.instance for s in specs]
-            self.children.append(self.launcher.add(
-                group_name("sitl", instances), joined_argv([sitl_argv(s, self.plan.speed, sensors=self.plan.sensors)
-                                                  for s in specs]), False,
-                cpu=cpu))
+            sims = [sitl_argv(s, self.plan.speed, sensors=self.plan.sensors, weather=self.plan.weather_argv)
+                    for s in specs]
+            self.children.append(self.launcher.add(group_name("sitl", instances), joined_argv(sims), False, cpu=cpu))
             self.children.append(self.launcher.add(
                 group_name("controller", instances), joined_argv([controller_argv(s, extra=extra, estimator=self.plan.estimator)
                                                         for s in specs]),

@@ -31,6 +31,7 @@ from mavreact.control.gains import Gains
 from mavreact.control.law import control_from_state
 from mavreact.control.mixer import MixerGeometry, mix
 from mavreact.control.noise import BandLimitedWhiteNoise, add_state_noise
+from sitl.air import Air, Weather
 from sitl.airframe import Airframe, load_airframe
 from sitl.simulator import Actuators, Simulator
 
@@ -157,7 +158,7 @@ def run_case(case: str | CaseName | Case, *, actuators: str | Actuators = Actuat
              observe: Observe | None = None, noise_psd: float | None = None,
              noise_sample_time_s: float | None = None,
              controller_mass_kg: float | None = None, actuate: Observe | None = None,
-             controller: ControllerConfig | None = None) -> RunResult:
+             controller: ControllerConfig | None = None, weather: Weather | None = None) -> RunResult:
     """Fly ``case`` and return its 100 Hz log and figures.
 
     ``thrust_law``/``saturation`` override those of ``gains`` (default: the paper's case 1
@@ -168,6 +169,8 @@ def run_case(case: str | CaseName | Case, *, actuators: str | Actuators = Actuat
     ``noise_sample_time_s`` defaults to the law's evaluation period: the physics step for
     ``ideal`` (the law runs in every RK4 stage), the control period for ``motors``.
     ``actuate`` (``motors`` only) maps the four mixed commands to what the motors get.
+    ``weather`` is the air the plant flies in (``sitl.air``, seeded by ``seed``; default still air,
+    no drag: the paper's plant).
     ``controller`` flies another controller (``mavreact.control.controllers``); None is the
     paper's reactive law with ``gains``, evaluated exactly as it always was.
     """
@@ -192,7 +195,9 @@ def run_case(case: str | CaseName | Case, *, actuators: str | Actuators = Actuat
     log_every = _ratio(physics_rate_hz, LOG_RATE_HZ, "physics rate")
     n_steps = int(round(duration_s * physics_rate_hz))
     dt = 1.0 / physics_rate_hz
-    sim = Simulator(airframe, actuators=actuators, physics_rate_hz=physics_rate_hz, state=case.initial_state)
+    air = Air(weather, airframe.aero, seed) if weather is not None else None
+    sim = Simulator(airframe, actuators=actuators, physics_rate_hz=physics_rate_hz, state=case.initial_state,
+                    air=air)
     reference = case.reference
 
     law = None if controller is None else controller.law

@@ -204,6 +204,20 @@ def test_that_sitl_and_controller_refuse_bad_numbers_naming_the_option_before_th
         _one_line(_cli(*argv, timeout=30), 2, option)
 
 
+def test_that_the_weather_options_are_refused_in_one_line_naming_the_option_by_every_command(tmp_path):
+    i = "69"  # refused before any port is bound or anything flies
+    bad = [(["--wind", "1,2"], "--wind"), (["--wind", "nan,0,0"], "--wind"), (["--wind", "60,0,0"], "--wind"),
+           (["--turbulence", "stormy"], "--turbulence"), (["--gust", "1,0,0,5"], "--gust"),
+           (["--gust", "1,0,0,5,0"], "--gust"), (["--drag", "maybe"], "--drag")]
+    commands = (["sitl", "--instance", i], ["up", "--instance", i, "--no-bus"],
+                ["fly", "--instance", i, "--no-bus", "--out", str(tmp_path / "f")],
+                ["compare", "--out", str(tmp_path / "c")], ["reproduce", "case1", "--out", str(tmp_path / "r")])
+    for command in commands:
+        for argv, option in bad:
+            _one_line(_cli(*command, *argv, timeout=60), 2, option)
+    assert not list(tmp_path.iterdir())  # nothing written
+
+
 def test_that_up_refuses_bad_options_before_starting_anything(tmp_path):
     garbage = tmp_path / "garbage.toml"
     garbage.write_bytes(random.Random(1).randbytes(2000))
