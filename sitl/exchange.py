@@ -22,11 +22,29 @@ from .fastpath import motors_steps
 from .geodesy import DEFAULT_HOME, Home
 from .local_geodetic import LocalGeodetic
 from .model import PlantParams, rotor_wrench
+from .motor_faults import (
+    MAV_CMD_INJECT_FAILURE,
+    MAV_RESULT_ACCEPTED,
+    MAV_RESULT_UNSUPPORTED,
+    MAV_SEVERITY_CRITICAL,
+    MAV_SEVERITY_INFO,
+    MAV_SEVERITY_WARNING,
+    MotorFaults,
+    impact,
+    is_crash,
+)
 from .rig import Rig
 from .sensor_models import RealisticSensors
 from .sensors import GpsSample, ImuSample, SensorNoise, imu_sample, metres_per_degree, specific_force_frd
 from .truth_log import TRUTH_RATE_HZ, TruthLog
-from .wire import GRIPPER_CONTROL_INDEX, Controls, Encoder
+from .wire import (
+    GRIPPER_CONTROL_INDEX,
+    CommandLong,
+    Controls,
+    Encoder,
+    encode_command_ack,
+    encode_statustext,
+)
 
 SIM_COMPONENT_ID = 51  # MAV_COMP_ID_USER27, the component id jMAVSim uses for the simulator
 GPS_RATE_HZ = 10.0
@@ -158,6 +176,10 @@ class Exchange:
         if self.payload_attached:
             self.params = self.params._replace(mass=self.params.mass + config.payload_kg)
         self.air = Air(config.weather, config.airframe.aero, config.seed)
+        self.faults = MotorFaults()  # MAV_CMD_INJECT_FAILURE of a motor (``sitl.motor_faults``)
+        self.crash: tuple | None = None  # (t_s, vertical m/s, horizontal m/s, tilt deg, N, E) once crashed
+        self.outbox = b""  # COMMAND_ACK / STATUSTEXT frames going out with the next state
+        self.notices: list[str] = []  # lines for the simulator's stdout (the server prints them)
         self.rig = Rig()  # the calibration fixture (``sitl.rig``): holds or turns the vehicle at rest
         self._log_truth(0)
         self.frames = self._build_frames()
@@ -170,8 +192,14 @@ class Exchange:
         """Apply ``controls`` if they answer the current state; True when sim time advanced."""
         if controls.time_usec != self.time_usec:
             return False
-        u1, u2, u3, u4 = self.last_controls = sanitize_controls(controls.controls)
+        u = sanitize_controls(controls.controls)
+        if self.crash is not None:
+            u = (0.0, 0.0, 0.0, 0.0)  # the wreck's motors are dead
+        elif self.faults.any:
+            u = self.faults.apply(u)
+        u1, u2, u3, u4 = self.last_controls = u
         p, dt = self.params, self.dt_s
+        x_before = self.x
         self._v_prev = (self.x[7], self.x[8], self.x[9])
         if not self.canopy_open and canopy_open(controls.controls):
             self.canopy_open = True
@@ -205,9 +233,37 @@ class Exchange:
                 self._log_truth(t)
         if self.rig.active:
             self.x = self.rig.apply(self.x, self.last_controls, self.period_us * 1e-6)
+        elif self.crash is None:
+            self._check_impact(x_before)
         self.exchanges += 1
         self.frames = self._build_frames()
         return True
+
+    def command(self, cmd: CommandLong) -> None:
+        """A ``COMMAND_LONG`` from the controller: ``MAV_CMD_INJECT_FAILURE`` of a motor is
+        applied; the ``COMMAND_ACK`` (and a STATUSTEXT saying what failed) go out with the next state."""
+        enc = self.encoder
+        if cmd.command != MAV_CMD_INJECT_FAILURE:
+            self.outbox += encode_command_ack(enc, cmd.command, MAV_RESULT_UNSUPPORTED)
+            return
+        result, text = self.faults.inject(cmd.params, self.x[13:17], self.params.s_max)
+        self.outbox += encode_command_ack(enc, cmd.command, result)
+        if result == MAV_RESULT_ACCEPTED:
+            self.outbox += encode_statustext(enc, MAV_SEVERITY_WARNING if "ok" not in text.split()
+                                             else MAV_SEVERITY_INFO, text)
+        self.notices.append(f"sitl: {text} at t={self.time_usec / 1e6:.3f}s")
+
+    def _check_impact(self, x_before) -> None:
+        hit = impact(x_before, self.x)
+        if hit is None or not is_crash(*hit):
+            return
+        vz, vh, tilt = hit
+        t = (self.time_usec + self.period_us) / 1e6
+        self.crash = (t, vz, vh, tilt, self.x[0], self.x[1])
+        text = f"crash: hit ground {vz:.1f} m/s, tilt {tilt:.0f} deg"
+        self.outbox += encode_statustext(self.encoder, MAV_SEVERITY_CRITICAL, text)
+        self.notices.append(f"sitl: {text}, {vh:.1f} m/s across, at N {self.x[0]:.2f} E {self.x[1]:.2f} "
+                            f"m t={t:.3f}s")
 
     def prepare(self) -> None:
         """Work for the next exchange that does not wait for its controls (the realistic
@@ -219,12 +275,15 @@ class Exchange:
         if self.truth is None or t_us < self.next_truth_us:
             return
         x = self.x
-        self.truth.write(t_us / 1e6, x, rotor_wrench(x[13], x[14], x[15], x[16], self.params), self.air.wind_ned_m_s)
+        self.truth.write(t_us / 1e6, x, rotor_wrench(x[13], x[14], x[15], x[16], self.params), self.air.wind_ned_m_s,
+                         self.crash is not None)
         while self.next_truth_us <= t_us:
             self.next_truth_us += self.truth_period_us
 
     def _build_frames(self) -> bytes:
         x, p, t, enc = self.x, self.params, self.time_usec, self.encoder
+        out = self.outbox
+        self.outbox = b""
         s1, s2, s3, s4 = x[13], x[14], x[15], x[16]
         thrust = p.c_t * (s1 * s1 + s2 * s2 + s3 * s3 + s4 * s4)
         q = (x[3], x[4], x[5], x[6])
@@ -245,7 +304,7 @@ class Exchange:
                                                      imu.abs_pressure_hpa), imu.temperature_c)
         if self.noise is not None:
             imu = self.noise.imu(imu)
-        out = enc.hil_sensor(t, imu.acc_frd_m_s2, imu.gyro_frd_rad_s, imu.mag_frd_gauss,
+        out += enc.hil_sensor(t, imu.acc_frd_m_s2, imu.gyro_frd_rad_s, imu.mag_frd_gauss,
                              imu.abs_pressure_hpa, imu.pressure_alt_m, imu.temperature_c)
         lat, lon, alt = self.geo.to_geodetic(x[0], x[1], x[2])
         vel = (x[7], x[8], x[9])

@@ -25,7 +25,7 @@ from .exchange import Exchange, SitlConfig
 from .pacing import Pacer
 from .server import RECV_BYTES, Shutdown, SitlError, on_shutdown_signal, open_listener, start_line
 from .truth_log import TruthLog
-from .wire import ControlsReader
+from .wire import Controls, ControlsReader
 
 IDLE_WAIT_S = 0.5  # the longest select() when nothing is due
 
@@ -104,9 +104,15 @@ class FleetServer:
             self._lose(slot, "disconnected")
             return
         answered = False
-        for controls in slot.reader.feed(data):
-            if slot.due_s is None and slot.exchange.answer(controls):
+        for m in slot.reader.feed(data):
+            if m.__class__ is not Controls:  # a COMMAND_LONG: a motor failure to inject
+                slot.exchange.command(m)
+            elif slot.due_s is None and slot.exchange.answer(m):
                 answered = True
+        if slot.exchange.notices:
+            for line in slot.exchange.notices:
+                print(line, flush=True)
+            slot.exchange.notices.clear()
         if answered:
             now = self.clock()
             slot.due_s = now + slot.pacer.delay_s(slot.sim_s(), now)

@@ -22,7 +22,7 @@ from .busypoll import BusyPoll, settle_gc
 from .exchange import Exchange, SitlConfig
 from .pacing import Pacer, format_speed
 from .truth_log import TruthLog
-from .wire import ControlsReader
+from .wire import Controls, ControlsReader
 
 RECV_BYTES = 65536
 
@@ -125,9 +125,16 @@ def run_session(conn: socket.socket, exchange: Exchange, pacer: Pacer, lost_time
             if not data:
                 return "disconnected"
             answered = False
-            for controls in reader.feed(data):
-                if answer(controls):
-                    answered = True
+            for m in reader.feed(data):
+                if m.__class__ is Controls:
+                    if answer(m):
+                        answered = True
+                else:  # a COMMAND_LONG: a motor failure to inject
+                    exchange.command(m)
+            if exchange.notices:
+                for line in exchange.notices:
+                    print(line, flush=True)
+                exchange.notices.clear()
             if answered:  # else something else arrived (heartbeat, stale controls, garbage): keep the deadline
                 if pacer.speed is not None:
                     delay = pacer.delay_s(exchange.exchanges * period_s, monotonic())

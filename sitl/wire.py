@@ -48,7 +48,13 @@ MSG_ID_HIL_SENSOR = 107
 MSG_ID_HIL_GPS = 113
 MSG_ID_HIL_STATE_QUATERNION = 115
 MSG_ID_ODOMETRY = 331
-CRC_EXTRA = {93: 47, 107: 108, 113: 124, 115: 4, 331: 91}
+# The sim link's commands (the simulator applies what only the plant can: MAV_CMD_INJECT_FAILURE
+# of a motor), their answers, and the simulator's own texts (a crash): COMMAND_LONG controller ->
+# simulator, COMMAND_ACK and STATUSTEXT simulator -> controller.
+MSG_ID_COMMAND_LONG = 76
+MSG_ID_COMMAND_ACK = 77
+MSG_ID_STATUSTEXT = 253
+CRC_EXTRA = {76: 152, 77: 143, 93: 47, 107: 108, 113: 124, 115: 4, 253: 83, 331: 91}
 _EXTRA_BYTES = {k: bytes((v,)) for k, v in CRC_EXTRA.items()}
 MAV_FRAME_LOCAL_NED = 1
 
@@ -62,6 +68,10 @@ _ODOMETRY = struct.Struct("<Qfff4fffffff21f21fBBBBb")
 _CONTROLS4 = struct.Struct("<QQ4f48xB")
 _CONTROLS_HEAD = struct.Struct("<B2xBBBHx")  # len, (incompat, compat), seq, sysid, compid, msgid 24 bits
 _CRC = struct.Struct("<H")
+_COMMAND_LONG = struct.Struct("<7fHBBB")
+_COMMAND_ACK = struct.Struct("<HBBiBB")
+_STATUSTEXT = struct.Struct("<B50sHB")
+STATUSTEXT_LEN = 50
 _NO_COVARIANCE = (float("nan"),) + (0.0,) * 20  # first element NaN: covariance unknown
 
 # HIL_SENSOR_UPDATED_FLAGS: accel, gyro, mag (bits 0-8), abs pressure, pressure alt, temperature.
@@ -78,6 +88,39 @@ class Controls(NamedTuple):
     controls: tuple
     mode: int
     flags: int
+
+
+class CommandLong(NamedTuple):
+    """A decoded ``COMMAND_LONG`` on the sim link."""
+
+    params: tuple
+    command: int
+    target_system: int
+    target_component: int
+    confirmation: int
+
+    def get_type(self) -> str:
+        return "COMMAND_LONG"
+
+
+class CommandAck(NamedTuple):
+    command: int
+    result: int
+    progress: int
+    result_param2: int
+    target_system: int
+    target_component: int
+
+    def get_type(self) -> str:
+        return "COMMAND_ACK"
+
+
+class StatusText(NamedTuple):
+    severity: int
+    text: str
+
+    def get_type(self) -> str:
+        return "STATUSTEXT"
 
 
 class HilStateQuaternion(NamedTuple):
@@ -270,6 +313,36 @@ class Encoder:
                           _HIL_ACTUATOR_CONTROLS.pack(time_usec, flags, *controls, mode))
 
 
+def encode_command_long(enc: Encoder, command: int, params, target_system: int = 0, target_component: int = 0) -> bytes:
+    """One ``COMMAND_LONG`` frame (seven params, missing ones 0)."""
+    p = tuple(float(v) for v in params) + (0.0,) * (7 - len(params))
+    return enc.frame(MSG_ID_COMMAND_LONG, _COMMAND_LONG.pack(*p[:7], command, target_system, target_component, 0))
+
+
+def encode_command_ack(enc: Encoder, command: int, result: int, target_system: int = 0,
+                       target_component: int = 0) -> bytes:
+    return enc.frame(MSG_ID_COMMAND_ACK, _COMMAND_ACK.pack(command, result, 0, 0, target_system, target_component))
+
+
+def encode_statustext(enc: Encoder, severity: int, text: str) -> bytes:
+    """One ``STATUSTEXT`` (the text cut to its 50 bytes: the simulator's texts are short)."""
+    return enc.frame(MSG_ID_STATUSTEXT, _STATUSTEXT.pack(severity, text.encode("utf-8")[:STATUSTEXT_LEN], 0, 0))
+
+
+def _command_long(payload: bytes) -> CommandLong:
+    f = _COMMAND_LONG.unpack(payload)
+    return CommandLong(f[0:7], *f[7:])
+
+
+def _command_ack(payload: bytes) -> CommandAck:
+    return CommandAck._make(_COMMAND_ACK.unpack(payload))
+
+
+def _statustext(payload: bytes) -> StatusText:
+    f = _STATUSTEXT.unpack(payload)
+    return StatusText(f[0], f[1].split(b"\x00", 1)[0].decode("utf-8", "replace"))
+
+
 def _payload(buf, start: int, plen: int, size: int) -> bytes:
     """The ``size`` payload bytes of a frame at ``buf[start:start + plen]``, zero-padded as
     MAVLink 2 truncation requires (extra bytes of a longer payload ignored, as pymavlink does)."""
@@ -353,15 +426,18 @@ def _controls(payload: bytes) -> Controls:
 
 
 class ControlsReader(_FrameReader):
-    """The simulator's reader: the valid ``HIL_ACTUATOR_CONTROLS`` in the received bytes."""
+    """The simulator's reader: the valid ``HIL_ACTUATOR_CONTROLS`` (``Controls``) and
+    ``COMMAND_LONG`` (``CommandLong``) in the received bytes."""
 
     def _decode(self, msg_id: int, buf, start: int, plen: int):
         if msg_id == MSG_ID_HIL_ACTUATOR_CONTROLS:
             return _controls(_payload(buf, start, plen, _HIL_ACTUATOR_CONTROLS.size))
+        if msg_id == MSG_ID_COMMAND_LONG:
+            return _command_long(_payload(buf, start, plen, _COMMAND_LONG.size))
         return None
 
-    def feed(self, data: bytes) -> list[Controls]:
-        """Append ``data`` and return the controls frames completed by it, in order."""
+    def feed(self, data: bytes) -> list:
+        """Append ``data`` and return the controls and command frames completed by it, in order."""
         n = len(data)
         if not self.buf and n > HEADER_LEN and data[0] == STX_V2 and n == HEADER_LEN + data[1] + 2 \
                 and data[7] == MSG_ID_HIL_ACTUATOR_CONTROLS and data[8] == 0 and data[9] == 0 and not data[2] & 1:
@@ -396,13 +472,16 @@ def _hil_gps(payload: bytes) -> HilGps:
 _STATE_DECODERS = {MSG_ID_HIL_STATE_QUATERNION: (_hil_state_quaternion, _HIL_STATE_QUATERNION.size),
                    MSG_ID_ODOMETRY: (_odometry, _ODOMETRY.size),
                    MSG_ID_HIL_SENSOR: (_hil_sensor, _HIL_SENSOR.size),
-                   MSG_ID_HIL_GPS: (_hil_gps, _HIL_GPS.size)}
+                   MSG_ID_HIL_GPS: (_hil_gps, _HIL_GPS.size),
+                   MSG_ID_COMMAND_ACK: (_command_ack, _COMMAND_ACK.size),
+                   MSG_ID_STATUSTEXT: (_statustext, _STATUSTEXT.size)}
 
 
 class StateReader(_FrameReader):
     """The controller's reader: the valid ``HIL_SENSOR``, ``HIL_GPS``, ``ODOMETRY`` and
     ``HIL_STATE_QUATERNION`` in the received bytes, in order, as ``HilSensor`` / ``HilGps`` /
-    ``Odometry`` / ``HilStateQuaternion`` (one ``struct.unpack`` each)."""
+    ``Odometry`` / ``HilStateQuaternion`` (one ``struct.unpack`` each), and the simulator's
+    ``COMMAND_ACK`` / ``STATUSTEXT`` as ``CommandAck`` / ``StatusText``."""
 
     def _decode(self, msg_id: int, buf, start: int, plen: int):
         d = _STATE_DECODERS.get(msg_id)

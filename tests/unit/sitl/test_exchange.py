@@ -123,7 +123,7 @@ def test_that_the_truth_log_has_the_reproduce_header_and_100_hz_rows_of_the_stat
         assert [float(v) for v in row[1:14]] == list(x[:13])
         assert [float(v) for v in row[14:18]] == pytest.approx(rotor_wrench(*x[13:17], ex.params))
         assert row[18:21] == ["", "", ""]
-        assert row[21:] == ["0.0", "0.0", "0.0"]  # still air
+        assert row[21:] == ["0.0", "0.0", "0.0", "0"]  # still air, no crash
 
 
 def test_that_the_truth_log_carries_the_wind_and_a_steady_wind_drifts_the_vehicle(tmp_path):
@@ -138,8 +138,8 @@ def test_that_the_truth_log_carries_the_wind_and_a_steady_wind_drifts_the_vehicl
     with open(path) as f:
         header = f.readline().strip().split(",")
         rows = list(csv.reader(f))
-    assert header[-3:] == ["wind_n", "wind_e", "wind_d"]
-    assert all([float(v) for v in row[21:]] == [0.0, 6.0, 0.0] for row in rows)
+    assert header[-4:] == ["wind_n", "wind_e", "wind_d", "crash"]
+    assert all([float(v) for v in row[21:24]] == [0.0, 6.0, 0.0] for row in rows)
     assert ex.x[8] > 0.1 and ex.x[1] > 0.0  # rotor drag carries it east, with the wind
 
 

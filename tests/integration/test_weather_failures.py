@@ -1,0 +1,72 @@
+"""Weather and failures with real processes: a controller holding a set-point in a steady wind
+(the reactive law's steady offset, the wind in the truth CSV), and a motor switched off over the
+sim link ending in a crash the simulator reports."""
+from __future__ import annotations
+
+import csv
+import os
+import signal
+
+import pytest
+from pymavlink.dialects.v20 import common as mavlink
+from test_sitl_process import HOVER_U, Controller, start_sitl, wait_for_line
+from vehicle_helpers import start_pair
+
+pytestmark = pytest.mark.integration
+
+
+def _rows(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def test_that_a_held_set_point_in_a_steady_wind_drifts_downwind_and_the_truth_logs_the_wind(processes, instance,
+                                                                                            tmp_path):
+    truth = tmp_path / "truth.csv"
+    sim, ctl = start_pair(processes, instance, sitl_args=("--wind", "0,6,0", "--truth-csv", str(truth)),
+                          controller_args=("--fly-setpoint", "0,0,-5", "--exit-after", "30"))
+    assert ctl.wait(timeout=180) == 0, processes.log(ctl)[-2000:]
+    os.killpg(sim.pid, signal.SIGTERM)
+    assert sim.wait(timeout=20) == 0
+    rows = _rows(truth)
+    assert all((r["wind_n"], r["wind_e"], r["wind_d"], r["crash"]) == ("0.0", "6.0", "0.0", "0") for r in rows)
+    last = [r for r in rows if float(r["t"]) >= 25.0]
+    east = [float(r["py"]) for r in last]
+    # the law has no integral action: the drag of a 6 m/s wind holds it off the set-point, downwind
+    assert min(east) > 0.5, east[-1]
+    assert max(abs(float(r["px"])) for r in last) < 0.3
+    assert max(east) - min(east) < 0.2  # a steady offset, not a drift
+
+
+def test_that_a_motor_switched_off_over_the_sim_link_crashes_the_vehicle_and_the_simulator_says_so(processes,
+                                                                                                  instance, tmp_path):
+    truth = tmp_path / "truth.csv"
+    sim = start_sitl(processes, instance, "--speed", "max", "--initial-position", "0,0,-10", "--truth-csv", str(truth))
+    c = Controller(instance)
+    c.fly(100, [HOVER_U] * 4)
+    c.sock.sendall(c.tx.command_long_encode(1, 51, mavlink.MAV_CMD_INJECT_FAILURE, 0, 101, 1, 3, 0, 0, 0, 0)
+                   .pack(c.tx))
+    seen = {}
+    s = c.last
+    for _ in range(250 * 10):
+        c.answer(s["HIL_STATE_QUATERNION"].time_usec, [HOVER_U] * 4)
+        s = c.state()
+        for kind in ("COMMAND_ACK", "STATUSTEXT"):
+            if kind in s:
+                seen.setdefault(kind, []).append(s[kind])
+        if any(m.text.startswith("crash") for m in seen.get("STATUSTEXT", [])):
+            break
+    assert [(m.command, m.result) for m in seen["COMMAND_ACK"]] == [(420, mavlink.MAV_RESULT_ACCEPTED)]
+    texts = [(m.severity, m.text) for m in seen["STATUSTEXT"]]
+    assert texts[0] == (mavlink.MAV_SEVERITY_WARNING, "failure: motor 3 off")
+    assert texts[-1][0] == mavlink.MAV_SEVERITY_CRITICAL and texts[-1][1].startswith("crash: hit ground")
+    c.fly(30, [HOVER_U] * 4)  # past the next 100 Hz row
+    log = wait_for_line(processes, sim, "sitl: crash: hit ground")
+    assert "sitl: failure: motor 3 off at t=0.400s" in log
+    os.killpg(sim.pid, signal.SIGTERM)
+    assert sim.wait(timeout=20) == 0
+    c.close()
+    rows = _rows(truth)
+    crashed = [r for r in rows if r["crash"] == "1"]
+    assert crashed and float(crashed[0]["pz"]) == 0.0 and rows[-1]["crash"] == "1"
+    assert all(r["crash"] == "0" for r in rows[:-len(crashed)])
