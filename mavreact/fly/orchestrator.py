@@ -53,6 +53,27 @@ MAX_MESSAGES_PER_PUMP = 5000
 PARAMS_FOR_THE_REPORT = ("RCT_ALPHA", "RCT_KW", "RCT_CTRL", "RCT_FF_WMAX", "RCT_FF_TMAX")  # the controller and its bounds, for the report
 
 
+def first_crash_row(path: Path) -> dict | None:
+    """The first row of a truth CSV whose ``crash`` column is 1 (t, px, py as floats), or None
+    (no crash, no file, or a file without the column)."""
+    try:
+        with open(path, encoding="ascii", errors="replace") as f:
+            header = f.readline().strip().split(",")
+            if "crash" not in header:
+                return None
+            k = header.index("crash")
+            for line in f:
+                cells = line.rstrip("\n").split(",")
+                if len(cells) > k and cells[k] == "1":
+                    try:
+                        return {n: float(cells[header.index(n)]) for n in ("t", "px", "py")}
+                    except ValueError:
+                        return None
+    except OSError:
+        return None
+    return None
+
+
 class FlightFailed(OperationFailed):
     """Something the flight cannot go on without failed (the message says what)."""
 
@@ -350,6 +371,17 @@ class Flight:
             self._announced[p.sysid] = len(p.reached)
 
     # ---- the end ----------------------------------------------------------------------
+    def crashes(self) -> list[str]:
+        """Each vehicle that crashed, by its simulator's truth CSV (its ``crash`` column, the
+        record the simulator keeps whether or not the vehicle passed its STATUSTEXT on)."""
+        out = []
+        for s in self.specs:
+            row = first_crash_row(s.truth_csv)
+            if row is not None:
+                out.append(f"vehicle {s.sysid} crashed at t={row['t']:.1f} s, N {row['px']:.1f} E {row['py']:.1f} m "
+                           "(the simulator's truth.csv)")
+        return out
+
     def write_reports(self) -> tuple[dict[int, dict], list[str]]:
         """Each vehicle's report (figures + summary.json); notes for the ones that failed."""
         from mavreact.errors import UserError
@@ -413,5 +445,9 @@ def fly(plan: FlyPlan, out: TextIO | None = None) -> FlightResult:
             flight.close_links()
         if outcome is Outcome.FAILED and flight.ended_wall_s is None:
             flight.ended_wall_s = time.monotonic()
+        crashes = flight.crashes()
+        if crashes and outcome is not Outcome.INTERRUPTED:  # whatever else was said: it crashed
+            outcome = Outcome.CRASHED
+            message = "; ".join(crashes) + (f" ({message})" if message else "")
         reports, notes = flight.write_reports()
     return flight.result(outcome, message, t0, reports, notes, signum)

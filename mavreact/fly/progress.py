@@ -15,7 +15,9 @@ says where the flight stands. No IO: the orchestrator does the reading, this dec
   - *no progress*: no new item reached and less than ``MOVE_M`` of movement for
     ``stall_sim_s`` of sim time or ``stall_wall_s`` of wall time (a frozen sim clock is caught by
     the wall limit), plus the hold time of the item being flown (a long hold is not a stall);
-  - *link lost*: nothing from the vehicle for ``link_lost_s`` of wall time.
+  - *link lost*: nothing from the vehicle for ``link_lost_s`` of wall time;
+  - *crashed*: the vehicle said ``crash: ...`` (the simulator's STATUSTEXT of a ground impact,
+    forwarded by the controller, ``sitl.motor_faults``).
   The vehicle's last warning (``STATUSTEXT`` of severity WARNING or worse) is kept as the reason.
 
 ``FleetProgress`` combines vehicles: complete when all are, failed as soon as one fails.
@@ -64,6 +66,10 @@ class Reason(enum.Enum):
     LANDED_EARLY = "landed and disarmed before the end of the mission"
     NO_PROGRESS = "no progress"
     LINK_LOST = "link lost"
+    CRASHED = "crashed"
+
+
+CRASH_PREFIX = "crash:"  # the simulator's STATUSTEXT of a ground impact (sitl.motor_faults)
 
 
 @dataclass(frozen=True)
@@ -133,6 +139,7 @@ class MissionProgress:
         self.reached_sim_s: dict[int, float] = {}
         self.pos_ned_m: tuple[float, float, float] | None = None
         self.last_warning = ""
+        self.crash_text: str | None = None  # the vehicle's "crash: ..." STATUSTEXT, once heard
         self._statustext_parts: dict[int, dict[int, str]] = {}  # long texts being joined
         self._anchor: tuple[float | None, float, tuple[float, float, float] | None] | None = None
         self._down_since_wall_s: float | None = None
@@ -202,6 +209,8 @@ class MissionProgress:
         text = reassemble(self._statustext_parts, msg)  # a long warning is kept whole, not its last chunk
         if text is not None and msg.severity <= MAV_SEVERITY_WARNING:
             self.last_warning = text.strip()
+            if self.crash_text is None and self.last_warning.startswith(CRASH_PREFIX):
+                self.crash_text = self.last_warning
 
     def _progressed(self, wall_s: float) -> None:
         if self._anchor is not None:
@@ -241,6 +250,8 @@ class MissionProgress:
         lim = self.limits
         last = self.total - 1
         v = f"vehicle {self.sysid}"
+        if self.crash_text is not None:
+            return Verdict(State.FAILED, Reason.CRASHED, f"{v} crashed ({self.crash_text}) {self.where()}")
         landed = self.armed is False and self.armed_since_start and self.landed_state in (
             LANDED_STATE_ON_GROUND, LANDED_STATE_UNDEFINED)
         falling = self.armed is False and self.landed_state == LANDED_STATE_IN_AIR  # under a parachute: not held

@@ -12,6 +12,7 @@ class Outcome(enum.Enum):
 
     COMPLETE = 0
     FAILED = 1
+    CRASHED = 3  # a vehicle hit the ground (the simulator's crash, sitl.motor_faults)
     INTERRUPTED = 130
 
     @property
@@ -49,7 +50,7 @@ class FlightResult:
 
     @property
     def exit_code(self) -> int:
-        """0 complete, 1 failed, 128 + the signal when interrupted (130 Ctrl-C, 143 SIGTERM)."""
+        """0 complete, 1 failed, 3 crashed, 128 + the signal when interrupted (130 Ctrl-C, 143 SIGTERM)."""
         if self.outcome is Outcome.INTERRUPTED and self.signal_number:
             return 128 + self.signal_number
         return self.outcome.exit_code
@@ -82,7 +83,7 @@ def vehicle_lines(v: VehicleResult, flight_wall_s: float | None) -> list[str]:
 def summary_lines(result: FlightResult) -> list[str]:
     """The lines printed at the end: what happened, each vehicle, where the log is."""
     head = {Outcome.COMPLETE: "mission complete", Outcome.FAILED: "flight failed",
-            Outcome.INTERRUPTED: "flight interrupted"}[result.outcome]
+            Outcome.CRASHED: "crashed", Outcome.INTERRUPTED: "flight interrupted"}[result.outcome]
     lines = [f"{head}: {result.message}" if result.message else head]
     for v in result.vehicles:
         lines += vehicle_lines(v, result.flight_wall_s)

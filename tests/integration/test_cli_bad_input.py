@@ -218,6 +218,13 @@ def test_that_the_weather_options_are_refused_in_one_line_naming_the_option_by_e
     assert not list(tmp_path.iterdir())  # nothing written
 
 
+def test_that_a_bad_motor_failure_is_refused_in_one_line_before_connecting():
+    for what, words in ((["5", "off"], "1..4"), (["x", "off"], "1..4"), (["1", "thrust"], "PCT in (0, 100)"),
+                        (["1", "thrust", "100"], "PCT in (0, 100)"), (["1", "spin"], "ok|off|stuck|thrust"),
+                        (["1", "off", "3"], "takes nothing after it")):
+        _one_line(_cli("fault", "inject", "motor", *what, "--connect", NOBODY, "--wait", "1"), 2, "motor", words)
+
+
 def test_that_up_refuses_bad_options_before_starting_anything(tmp_path):
     garbage = tmp_path / "garbage.toml"
     garbage.write_bytes(random.Random(1).randbytes(2000))

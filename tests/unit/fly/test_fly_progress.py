@@ -252,3 +252,30 @@ def test_that_a_long_warning_is_kept_whole_not_its_last_chunk(v):
     for chunk, text_id, seq in statustext_chunks(text, 7):
         p.feed(v._wire(mavlink.MAVLink_statustext_message(mavlink.MAV_SEVERITY_CRITICAL, chunk, text_id, seq)), 2.0)
     assert p.last_warning == text
+
+
+def test_that_the_simulators_crash_text_fails_the_flight_as_a_crash_at_once(v):
+    p = started(v)
+    p.feed(v.position(5.0, 1.0, 2.0, -8.0), 1.0)
+    p.feed(v.statustext("failure: motor 2 off"), 1.1)
+    assert p.verdict(1.1).state is State.RUNNING  # a failed motor is not yet a crash
+    p.feed(v.statustext("crash: hit ground 11.2 m/s, tilt 95 deg", mavlink.MAV_SEVERITY_CRITICAL), 1.2)
+    verdict = p.verdict(1.2)
+    assert (verdict.state, verdict.reason) == (State.FAILED, Reason.CRASHED)
+    assert verdict.text.startswith("vehicle 7 crashed (crash: hit ground 11.2 m/s, tilt 95 deg)")
+
+
+def test_that_fly_names_a_crash_from_the_simulators_truth_csv(tmp_path):
+    from mavreact.fly.orchestrator import first_crash_row
+    from mavreact.fly.summary import FlightResult, Outcome, summary_lines
+    from sitl.truth_log import TruthLog
+
+    log = TruthLog(tmp_path / "truth.csv")
+    x = (1.5, -2.0, -3.0, 1.0) + (0.0,) * 13
+    log.write(0.0, x, (0.0,) * 4)
+    log.write(0.01, (1.5, -2.0, 0.0) + x[3:], (0.0,) * 4, crashed=True)
+    log.close()
+    assert first_crash_row(tmp_path / "truth.csv") == {"t": 0.01, "px": 1.5, "py": -2.0}
+    assert first_crash_row(tmp_path / "missing.csv") is None
+    result = FlightResult(Outcome.CRASHED, "vehicle 1 crashed at t=0.0 s", tmp_path)
+    assert result.exit_code == 3 and summary_lines(result)[0].startswith("crashed: vehicle 1 crashed")
