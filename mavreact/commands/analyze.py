@@ -1,4 +1,5 @@
 """``mavreact analyze roa``: Monte Carlo region of attraction of the closed loop.
+``mavreact analyze wind``: the steady position offset of each controller against wind speed.
 
 Writes ``roa.json`` and ``roa.png`` in ``--out`` (default ``./analyze-out``); prints one JSON
 object with ``--json``, else a short table. Every argument is checked before anything runs,
@@ -39,6 +40,17 @@ def register(sub) -> None:
     r.add_argument("--json", action="store_true", help="print one JSON object")
     r.add_argument("--out", default="analyze-out", help="directory for roa.json and roa.png")
     r.set_defaults(func=run_roa_command)
+    w = asub.add_parser("wind", help="steady position offset of each controller against steady wind speed")
+    w.add_argument("--speeds", default="0,1,2,3,4,5,6,7,8,9,10,11,12", metavar="V,V,...",
+                   help="wind speeds, m/s (default 0..12 in steps of 1)")
+    w.add_argument("--controllers", default="reactive,reactive-ff,se3", metavar="A,B,...",
+                   help="controllers to fly (default reactive,reactive-ff,se3)")
+    w.add_argument("--duration", default="60", metavar="S", help="simulated seconds per hover (default 60)")
+    w.add_argument("--integral", action="store_true",
+                   help="also fly the reactive laws with their bounded integral term (mavreact/control/integral.py)")
+    w.add_argument("--json", action="store_true", help="print one JSON object")
+    w.add_argument("--out", default="analyze-out", help="directory for wind.json and wind.png")
+    w.set_defaults(func=run_wind_command)
 
 
 def _int(value: str, option: str, minimum: int) -> int:
@@ -146,4 +158,48 @@ def run_roa_command(args) -> int:
 
     report = analyze_roa(**parse_roa_args(args))
     print(json.dumps(report) if args.json else render_table(report))
+    return 0
+
+
+def run_wind_command(args) -> int:
+    import json
+
+    from mavreact.commands.compare import parse_controllers
+    from mavreact.out_dir import writable_dir
+
+    controllers = parse_controllers(args.controllers)
+    speeds = []
+    for text in str(args.speeds).split(","):
+        v = _float(text.strip(), "--speeds", 0.0, strict=False)
+        if v > 30.0:
+            raise UserError(f"--speeds: at most 30 m/s, got {text}")
+        speeds.append(v)
+    duration = _float(args.duration, "--duration", 10.0)
+    out = writable_dir(args.out, "--out")
+    from mavreact.analysis.wind_offset import offsets, plot
+    from mavreact.control.integral import IntegralGains
+    rows = offsets(controllers, speeds, duration, IntegralGains() if args.integral else None)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        plot(rows, out / "wind.png")
+        from mavreact.atomic_file import write_atomic
+        write_atomic(out / "wind.json", json.dumps({"rows": rows}, indent=2) + "\n", new_mode=0o644)
+    except OSError as exc:
+        raise UserError(f"--out {str(out)!r}: cannot write results ({exc.strerror})") from None
+    if args.json:
+        print(json.dumps({"rows": rows}))
+        return 0
+    keys = []
+    for r in rows:
+        k = (r["controller"], r["integral"])
+        if k not in keys:
+            keys.append(k)
+    print("wind (m/s) " + " ".join(f"{c + (' +I' if i else ''):>16}" for c, i in keys))
+    for v in speeds:
+        cells = []
+        for k in keys:
+            r = next(r for r in rows if (r["controller"], r["integral"]) == k and r["wind_m_s"] == v)
+            cells.append(f"{'diverged' if r['offset_m'] is None else format(r['offset_m'], '.3f') + ' m':>16}")
+        print(f"{v:10g} " + " ".join(cells))
+    print(f"wrote {out / 'wind.json'} and {out / 'wind.png'}")
     return 0

@@ -288,6 +288,9 @@ def reactive_ff_control(pos, vel, q, omega_b, ref: Reference, gains: Gains, mass
         fx = -m * ad[0] + bx
         fy = -m * ad[1] + by
         fz = m * g - m * ad[2] + bz
+    ig = ref.integral_force_ned_n
+    if ig is not None:  # the bounded integral term, outside the feedback cap (it has its own bound)
+        fx, fy, fz = fx - ig[0], fy - ig[1], fz - ig[2]
     sx, sy, sz = saturate((fx, fy, fz), gains, xp)
     w, x, y, z = q
     # f̃ in the body frame: its x and y (rows 1 and 2 of Rᵀ)

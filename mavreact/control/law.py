@@ -28,6 +28,9 @@ class Reference(NamedTuple):
     position, velocity and acceleration only; jerk and snap are what the feed-forward laws
     (``mavreact.control.feedforward``, ``mavreact.control.se3``) turn into the body rate and
     angular acceleration the reference needs.
+
+    ``integral_force_ned_n`` is the bounded integral term's force (``mavreact.control.integral``,
+    off by default: None), which the reactive laws take from f_u before the saturation.
     """
 
     pos_ned_m: tuple = (0.0, 0.0, 0.0)
@@ -37,6 +40,7 @@ class Reference(NamedTuple):
     yaw_rate_rad_s: float = 0.0
     jerk_ned_m_s3: tuple = (0.0, 0.0, 0.0)
     snap_ned_m_s4: tuple = (0.0, 0.0, 0.0)
+    integral_force_ned_n: tuple | None = None
 
 
 class ControlOutput(NamedTuple):
@@ -47,15 +51,20 @@ class ControlOutput(NamedTuple):
 
 
 def force_vector(pos, vel, ref: Reference, gains: Gains, mass_kg: float, g: float = WORLD_GRAVITY_M_S2) -> tuple:
-    """Eq. (34): f_u = f_G − m p̈_d − (1 + k_p k_d) p̃ − (m k_p + k_d) ṽ  (N, NED)."""
+    """Eq. (34): f_u = f_G − m p̈_d − (1 + k_p k_d) p̃ − (m k_p + k_d) ṽ  (N, NED), minus the
+    integral term's force when the reference carries one (``Reference.integral_force_ned_n``)."""
     c1 = 1.0 + gains.k_p * gains.k_d
     c2 = mass_kg * gains.k_p + gains.k_d
     pd, vd, ad = ref.pos_ned_m, ref.vel_ned_m_s, ref.acc_ned_m_s2
-    return (
+    f = (
         -mass_kg * ad[0] - c1 * (pd[0] - pos[0]) - c2 * (vd[0] - vel[0]),
         -mass_kg * ad[1] - c1 * (pd[1] - pos[1]) - c2 * (vd[1] - vel[1]),
         mass_kg * g - mass_kg * ad[2] - c1 * (pd[2] - pos[2]) - c2 * (vd[2] - vel[2]),
     )
+    i = ref.integral_force_ned_n
+    if i is None:
+        return f
+    return (f[0] - i[0], f[1] - i[1], f[2] - i[2])
 
 
 def saturate(f, gains: Gains, xp=SCALAR) -> tuple:

@@ -28,6 +28,7 @@ import numpy as np
 
 from mavreact.control.controllers import ControllerConfig, law_from_state
 from mavreact.control.gains import Gains
+from mavreact.control.integral import IntegralGains, PositionIntegral
 from mavreact.control.law import control_from_state
 from mavreact.control.mixer import MixerGeometry, mix
 from mavreact.control.noise import BandLimitedWhiteNoise, add_state_noise
@@ -150,6 +151,13 @@ def _ratio(a_hz: float, b_hz: float, what: str) -> int:
     return k
 
 
+def _with_integral(reference, integ: PositionIntegral):
+    """The case's reference carrying the integral term's present force."""
+    def with_integral(t_s: float):
+        return integ.applied(reference(t_s))
+    return with_integral
+
+
 def run_case(case: str | CaseName | Case, *, actuators: str | Actuators = Actuators.IDEAL,
              thrust_law: str | None = None, saturation: str | None = None, seed: int = 0,
              duration_s: float | None = None, gains: Gains | None = None, airframe: Airframe | None = None,
@@ -158,7 +166,8 @@ def run_case(case: str | CaseName | Case, *, actuators: str | Actuators = Actuat
              observe: Observe | None = None, noise_psd: float | None = None,
              noise_sample_time_s: float | None = None,
              controller_mass_kg: float | None = None, actuate: Observe | None = None,
-             controller: ControllerConfig | None = None, weather: Weather | None = None) -> RunResult:
+             controller: ControllerConfig | None = None, weather: Weather | None = None,
+             integral: IntegralGains | None = None) -> RunResult:
     """Fly ``case`` and return its 100 Hz log and figures.
 
     ``thrust_law``/``saturation`` override those of ``gains`` (default: the paper's case 1
@@ -170,7 +179,8 @@ def run_case(case: str | CaseName | Case, *, actuators: str | Actuators = Actuat
     ``ideal`` (the law runs in every RK4 stage), the control period for ``motors``.
     ``actuate`` (``motors`` only) maps the four mixed commands to what the motors get.
     ``weather`` is the air the plant flies in (``sitl.air``, seeded by ``seed``; default still air,
-    no drag: the paper's plant).
+    no drag: the paper's plant). ``integral`` turns on the reactive laws' bounded integral term
+    (``mavreact.control.integral``; None, the default: off, the paper's law).
     ``controller`` flies another controller (``mavreact.control.controllers``); None is the
     paper's reactive law with ``gains``, evaluated exactly as it always was.
     """
@@ -201,6 +211,9 @@ def run_case(case: str | CaseName | Case, *, actuators: str | Actuators = Actuat
     reference = case.reference
 
     law = None if controller is None else controller.law
+    integ = PositionIntegral(integral) if integral is not None else None
+    if integ is not None:
+        reference = _with_integral(case.reference, integ)
     held = [noise.at(0.0) if noise else None]
     peak = [0.0]  # largest ||τ||² over every evaluation of the law
 
@@ -226,6 +239,9 @@ def run_case(case: str | CaseName | Case, *, actuators: str | Actuators = Actuat
         x = sim.x
         if noise is not None:
             held[0] = noise.at(t)
+        if integ is not None and (not motors or i % sub == 0):
+            xo = x if noise is None else add_state_noise(x, held[0])
+            integ.update(xo[0:3], case.reference(t).pos_ned_m, dt * (sub if motors else 1))
         if motors and i % sub == 0:
             cmd = closed_loop(t, x)
             u = mix(cmd[0], cmd[1], cmd[2], cmd[3], geo)
