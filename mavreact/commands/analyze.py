@@ -176,7 +176,7 @@ def run_wind_command(args) -> int:
         speeds.append(v)
     duration = _float(args.duration, "--duration", 10.0)
     out = writable_dir(args.out, "--out")
-    from mavreact.analysis.wind_offset import offsets, plot
+    from mavreact.compare.wind import offsets, plot
     from mavreact.control.integral import IntegralGains
     rows = offsets(controllers, speeds, duration, IntegralGains() if args.integral else None)
     try:

@@ -1,5 +1,6 @@
 """``mavreact compare``: several controllers on the same plant and reference, side by side
-(in process, or ``--loop`` through ``fly``).
+(in process, or ``--loop`` through ``fly``), and their steady offsets in a steady wind
+(``wind``, ``mavreact analyze wind``).
 
 May import: ``mavreact.control``, ``mavreact.flightlog``, ``mavreact.fly``, ``mavreact.mission``,
 ``mavreact.reproduce``, ``mavreact.vehicle``, and ``sitl``'s plant (flown in-process).

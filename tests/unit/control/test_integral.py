@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from mavreact.analysis.wind_offset import offset_run
+from mavreact.compare.wind import offset_run
 from mavreact.control.controllers import controller_bounds
 from mavreact.control.gains import CASE1
 from mavreact.control.integral import IntegralGains, PositionIntegral
