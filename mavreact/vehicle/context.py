@@ -77,6 +77,16 @@ class VehicleContext:
     def sim_alive(self) -> bool:
         return self._vehicle.sim_alive()
 
+    def send_to_simulator(self, command: int, params) -> bool:
+        """A ``COMMAND_LONG`` to the simulator over the sim link (what only the plant can do: a
+        motor failure); False when the sim link is down."""
+        return self._vehicle.sim.send_command(command, params)
+
+    def set_simulator_param(self, name: str, value: float) -> bool:
+        """A ``PARAM_SET`` of one of the simulator's parameters (``SIM_WIND_*``); False when the
+        sim link is down."""
+        return self._vehicle.sim.send_param(name, value)
+
     @property
     def home(self):
         return self._vehicle.home_geodetic()

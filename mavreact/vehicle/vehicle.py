@@ -35,7 +35,7 @@ from mavreact.vehicle.simlink.sensors import SensorReadings, imu_from_hil
 from mavreact.vehicle.simlink.watch import STATE_STREAMS, new_simulation, simulator_position_m
 from sitl.busypoll import BusyPoll, settle_gc
 from sitl.geodesy import Home, metres_per_degree
-from sitl.wire import HilGps, HilSensor, HilStateQuaternion, Odometry
+from sitl.wire import CommandAck, HilGps, HilSensor, HilStateQuaternion, Odometry, StatusText
 
 log = logging.getLogger(__name__)  # the CLI decides where it goes and how much (-v, -q)
 
@@ -397,6 +397,10 @@ class Vehicle:
                     self.estimator.on_gps(self.sensors.gps)
             elif kind is Odometry:
                 self._odometry = m
+            elif kind is StatusText:  # the simulator's own word (a motor failed, a crash): passed on
+                self.statustext(m.text, m.severity)
+            elif kind is CommandAck and m.result != 0:  # the simulator refused a forwarded command
+                self.statustext(f"simulator refused command {m.command} (result {m.result})", 4)
         if msgs:
             self.sim.last_rx_wall = self.wall()
             if self._sim_lost_reported:

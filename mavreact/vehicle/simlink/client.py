@@ -14,7 +14,7 @@ import socket
 import time
 
 from mavreact.protocol.modes import MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MAV_MODE_FLAG_SAFETY_ARMED
-from sitl.wire import Encoder, StateReader
+from sitl.wire import Encoder, StateReader, encode_command_long
 
 RETRY_S = 0.25
 FLAG_LOCKSTEP = 1
@@ -95,7 +95,7 @@ class SimLink:
         """Read what is there (or take ``data``, bytes already read from the socket). Returns
         (messages, lost): lost is True when the connection closed. The messages are
         ``sitl.wire.HilSensor`` / ``HilGps`` / ``Odometry`` / ``HilStateQuaternion`` (pymavlink's
-        field names), in arrival order."""
+        field names), and the simulator's ``CommandAck`` / ``StatusText``, in arrival order."""
         if data is None:
             try:
                 data = self.sock.recv(65536)
@@ -113,6 +113,25 @@ class SimLink:
         if parser.skipped_bytes != skipped:  # garbage or a corrupted frame in this read
             self.bad_frames += 1
         return msgs, False
+
+    def send_command(self, command: int, params) -> bool:
+        """A ``COMMAND_LONG`` to the simulator (a motor failure to inject: only the plant can);
+        False when the sim link is down. The simulator answers with COMMAND_ACK and STATUSTEXT."""
+        if not self.connected or self.sock is None:
+            return False
+        frame = encode_command_long(self.encoder, command, params)
+        try:
+            self.sock.sendall(frame)
+        except (BlockingIOError, InterruptedError):
+            self.sock.setblocking(True)
+            try:
+                self.sock.sendall(frame)
+            finally:
+                self.sock.setblocking(False)
+        except OSError:
+            self._drop()
+            return False
+        return True
 
     def send_controls(self, time_usec: int, motors: tuple, armed: bool, aux: tuple | None = None) -> None:
         """``HIL_ACTUATOR_CONTROLS`` answering the state stamped ``time_usec``; ``aux``: the

@@ -11,6 +11,12 @@ denies the command unless ``SYS_FAILURE_EN`` is 1. Here the controller's sensor 
   value when the failure began, still stamped with new times); other types are UNSUPPORTED,
   as PX4 answers them;
 - ``param3`` is the instance (0: all; this vehicle has one of each sensor).
+
+Motor failures (``FAILURE_UNIT_SYSTEM_MOTOR``: off, stuck, and wrong with param4 the thrust
+percentage) are the plant's: the command is checked here as the simulator checks it
+(``sitl.motor_faults``) and forwarded to it over the sim link, as PX4's commander hands them to
+its simulator; the controller only sees their effects. The simulator's STATUSTEXT (what failed,
+and a crash) is passed on to the ground.
 """
 from __future__ import annotations
 
@@ -84,6 +90,26 @@ class SensorFaults:
         return msg
 
 
+MOTOR_TYPES = {mavlink.FAILURE_TYPE_OK: "ok", mavlink.FAILURE_TYPE_OFF: "off", mavlink.FAILURE_TYPE_STUCK: "stuck",
+               mavlink.FAILURE_TYPE_WRONG: "thrust"}
+N_MOTORS = 4
+
+
+def inject_motor_failure(ctx, params) -> tuple[MavResult, str]:
+    """A motor failure: checked, then forwarded to the simulator over the sim link."""
+    kind, instance, pct = MOTOR_TYPES.get(int(params[1] + 0.5)), int(params[2] + 0.5), params[3]
+    if kind is None:
+        return MavResult.UNSUPPORTED, (f"inject failure: motor type {params[1]:g} is not supported "
+                                       "(ok, off, stuck, wrong with param4 = thrust %)")
+    if not 0 <= instance <= N_MOTORS:
+        return MavResult.DENIED, f"inject failure: no motor {instance} (1..{N_MOTORS}, 0 all)"
+    if kind == "thrust" and not (isinstance(pct, (int, float)) and 0.0 < pct < 100.0):
+        return MavResult.DENIED, "inject failure: a motor's thrust needs param4 in (0, 100) %"
+    if not ctx.send_to_simulator(mavlink.MAV_CMD_INJECT_FAILURE, tuple(params[:4])):
+        return MavResult.TEMPORARILY_REJECTED, "inject failure: no sim link to the motors"
+    return MavResult.ACCEPTED, ""
+
+
 def inject_failure(ctx, cmd, link) -> tuple[MavResult, str]:
     """The MAV_CMD_INJECT_FAILURE handler (param1 unit, param2 type, param3 instance)."""
     if ctx.params["SYS_FAILURE_EN"] != 1:
@@ -92,6 +118,8 @@ def inject_failure(ctx, cmd, link) -> tuple[MavResult, str]:
     if not all(isinstance(x, (int, float)) and x == x for x in (p1, p2, p3)):
         ctx.reject()
         return MavResult.DENIED, "inject failure: unit, type and instance must be numbers"
+    if int(p1 + 0.5) == mavlink.FAILURE_UNIT_SYSTEM_MOTOR:
+        return inject_motor_failure(ctx, cmd.params)
     unit, kind, instance = UNIT_NAMES.get(int(p1 + 0.5)), TYPE_NAMES.get(int(p2 + 0.5)), int(p3 + 0.5)
     if unit is None or kind is None or kind not in SUPPORTED_TYPES:
         return MavResult.UNSUPPORTED, (f"inject failure: unit {p1:g} type {p2:g} is not supported "

@@ -45,7 +45,7 @@ def test_that_injection_is_denied_unless_sys_failure_en_is_set(vehicle):
 
 def test_that_unsupported_units_types_and_instances_are_answered_unsupported(vehicle):
     vehicle.params.set("SYS_FAILURE_EN", 1)
-    assert _inject(vehicle, mavlink.FAILURE_UNIT_SYSTEM_MOTOR, OFF)[0] is MavResult.UNSUPPORTED
+    assert _inject(vehicle, mavlink.FAILURE_UNIT_SYSTEM_MOTOR, mavlink.FAILURE_TYPE_GARBAGE)[0] is MavResult.UNSUPPORTED
     assert _inject(vehicle, GPS, mavlink.FAILURE_TYPE_GARBAGE)[0] is MavResult.UNSUPPORTED
     assert _inject(vehicle, GPS, OFF, instance=3)[0] is MavResult.UNSUPPORTED
 
@@ -78,3 +78,18 @@ def test_that_an_imu_unit_off_clears_its_fields_and_stuck_repeats_its_reading():
     f.set("baro", "off")
     both = f.filter_hil_sensor(moved)
     assert both.fields_updated & (0x200 | 0x800 | 0x1000) == 0 and both.zgyro == pytest.approx(0.5)
+
+
+def test_that_a_motor_failure_is_checked_then_forwarded_to_the_simulator(vehicle):
+    """The plant's failure: bad motors and percentages refused here as the simulator would; a good
+    one goes over the sim link (none here: refused for now). tests/integration/test_motor_failure_flight.py
+    flies it through the real processes."""
+    motor, wrong = mavlink.FAILURE_UNIT_SYSTEM_MOTOR, mavlink.FAILURE_TYPE_WRONG
+    assert _inject(vehicle, motor, OFF)[0] is MavResult.DENIED  # SYS_FAILURE_EN 0, as PX4
+    vehicle.params.set("SYS_FAILURE_EN", 1)
+    assert _inject(vehicle, motor, OFF, instance=5)[0] is MavResult.DENIED
+    r = dispatch(vehicle, Command(mavlink.MAV_CMD_INJECT_FAILURE, (motor, wrong, 1, 0, 0, 0, 0), 0, False), None)
+    assert r[0] is MavResult.DENIED and "param4" in r[1]
+    assert _inject(vehicle, motor, OFF, instance=2) == (MavResult.TEMPORARILY_REJECTED,
+                                                         "inject failure: no sim link to the motors")
+    assert vehicle.sensors.faults is None  # the controller's sensors are untouched
