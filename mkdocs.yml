@@ -43,6 +43,7 @@ nav:
       - Payload: payload.md
       - Services: services.md
       - Estimation and sensor faults: estimation.md
+      - Weather and motor failures: weather.md
       - Fleets (zenoh): fleets.md
       - Flying a fleet over the bus: bus/fleet.md
       - Bus security: bus/security.md

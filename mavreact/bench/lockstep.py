@@ -10,7 +10,9 @@ lockstep cycle (controller compute + both transports + the simulator's physics s
 taken once the EKF's pre-arm checks pass (about 11 s of sim time), and ``final_error_mm``
 compares an estimate-fed flight with the truth-fed in-process one (not a fidelity figure). ``final_error_mm`` is
 the distance between where the two-process flight ends and where the same case, flown in one
-process on sitl's motors model at the same rates, ends.
+process on sitl's motors model at the same rates, ends. ``--wind``/``--turbulence`` (as ``sitl``)
+fly the same case in moving air; the reference stays the still-air flight, so the figure is then
+the air's effect (and ``still_air_final_error_mm`` is the same run's still-air figure, flown first).
 """
 from __future__ import annotations
 
@@ -38,6 +40,9 @@ def add_arguments(parser) -> None:
                         help="the simulator also sends float32 ODOMETRY, which the controller flies on")
     from mavreact.estimation.options import add_arguments as add_estimation_arguments
     add_estimation_arguments(parser, sensors="ideal", estimator="truth")
+    parser.add_argument("--wind", default=None, metavar="N,E,D", help="steady wind, NED m/s (as sitl --wind)")
+    parser.add_argument("--turbulence", default="none", metavar="LEVEL",
+                        help="none, light, moderate or severe (as sitl --turbulence)")
 
 
 def _percentile(values: list[float], q: float) -> float:
@@ -103,21 +108,38 @@ def check_args(args) -> None:
         raise UserError(f"--sim-seconds must be a finite number > 0, got {args.sim_seconds:g}")
     try:
         SitlConfig(rate_hz=args.rate)  # the simulator's own checks of its exchange rate
+        from sitl.cli import weather_from_args
+        weather_from_args(args)
     except ValueError as exc:
         raise UserError(str(exc)) from None
 
 
 def run(args) -> dict:
+    """One flight; with weather, the still-air flight first and its figure beside the other."""
+    from sitl.cli import weather_argv
+    check_args(args)
+    weather = weather_argv(args)
+    if not weather:
+        return _run(args, [])
+    still = _run(args, [])
+    out = _run(args, weather)
+    out["weather"] = weather
+    out["still_air_final_error_mm"] = still["final_error_mm"]
+    out["still_air_rtf"] = still["rtf"]
+    return out
+
+
+def _run(args, weather: list) -> dict:
     from mavreact.errors import OperationFailed
 
-    check_args(args)
     i = free_instances(1)
     py = [sys.executable, "-m", "mavreact"]
     with tempfile.TemporaryDirectory(prefix="mavreact-bench-") as tmp:
         timing = os.path.join(tmp, "timing.json")
         with Children() as children:
             sim = children.spawn(py + ["sitl", "--instance", str(i), "--speed", "max", "--rate", f"{args.rate:g}",
-                                       "--sensors", args.sensors] + (["--odometry"] if args.odometry else []))
+                                       "--sensors", args.sensors] + (["--odometry"] if args.odometry else [])
+                                  + weather)
             ctl = children.spawn(py + ["controller", "--instance", str(i), "--gcs", f"{LOCALHOST}:{gcs_port(i)}",
                                        "--api", "none", "--fly-setpoint", ",".join(f"{v:g}" for v in SETPOINT),
                                        "--exit-after", f"{args.sim_seconds:g}", "--timing", timing,
