@@ -239,6 +239,43 @@ class Weather:
     def replace(self, **changes) -> Weather:
         return dataclasses.replace(self, **changes)
 
+    @property
+    def wind_speed_m_s(self) -> float:
+        """ArduPilot's SIM_WIND_SPD: the horizontal wind speed."""
+        return math.hypot(self.wind_ned_m_s[0], self.wind_ned_m_s[1])
+
+    @property
+    def wind_from_deg(self) -> float:
+        """ArduPilot's SIM_WIND_DIR: where the wind comes from, degrees clockwise from north."""
+        n, e = self.wind_ned_m_s[0], self.wind_ned_m_s[1]
+        return math.degrees(math.atan2(-e, -n)) % 360.0 if (n or e) else 0.0
+
+    def with_sim_param(self, name: str, value: float, from_deg: float | None = None) -> Weather:
+        """The weather with one of ArduPilot's SIM_WIND_* parameters set: ``SIM_WIND_SPD`` (m/s,
+        horizontal), ``SIM_WIND_DIR`` (deg, where it comes from), ``SIM_WIND_TURB`` (this
+        project's level: 0 none, 1 light, 2 moderate, 3 severe; ArduPilot's is an amplitude in
+        m/s). ``from_deg``: the direction set last (a calm wind has none of its own). ValueError
+        for another name or a bad value."""
+        if not math.isfinite(value):
+            raise ValueError(f"{name} must be finite, got {value!r}")
+        spd, down = self.wind_speed_m_s, self.wind_ned_m_s[2]
+        frm = self.wind_from_deg if from_deg is None else from_deg
+        if name == "SIM_WIND_SPD":
+            if not 0.0 <= value <= MAX_WIND_M_S:
+                raise ValueError(f"SIM_WIND_SPD must be in [0, {MAX_WIND_M_S:g}] m/s, got {value:g}")
+            spd = value
+        elif name == "SIM_WIND_DIR":
+            frm = value % 360.0
+        elif name == "SIM_WIND_TURB":
+            level = int(value)
+            if level != value or not 0 <= level < len(TURBULENCE_LEVELS):
+                raise ValueError(f"SIM_WIND_TURB must be 0, 1, 2 or 3, got {value:g}")
+            return self.replace(turbulence=TURBULENCE_LEVELS[level])
+        else:
+            raise ValueError(f"{name} is not a parameter of the simulator's air")
+        r = math.radians(frm)
+        return self.replace(wind_ned_m_s=(-spd * math.cos(r), -spd * math.sin(r), down))
+
 
 class Air:
     """The weather of one vehicle in motion: ``advance`` once per simulator step gives the air

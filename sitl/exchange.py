@@ -42,6 +42,7 @@ from .wire import (
     CommandLong,
     Controls,
     Encoder,
+    ParamSet,
     encode_command_ack,
     encode_statustext,
 )
@@ -176,6 +177,7 @@ class Exchange:
         if self.payload_attached:
             self.params = self.params._replace(mass=self.params.mass + config.payload_kg)
         self.air = Air(config.weather, config.airframe.aero, config.seed)
+        self.wind_from_deg = config.weather.wind_from_deg  # SIM_WIND_DIR, kept while the wind is calm
         self.faults = MotorFaults()  # MAV_CMD_INJECT_FAILURE of a motor (``sitl.motor_faults``)
         self.crash: tuple | None = None  # (t_s, vertical m/s, horizontal m/s, tilt deg, N, E) once crashed
         self.outbox = b""  # COMMAND_ACK / STATUSTEXT frames going out with the next state
@@ -239,10 +241,14 @@ class Exchange:
         self.frames = self._build_frames()
         return True
 
-    def command(self, cmd: CommandLong) -> None:
+    def command(self, cmd: CommandLong | ParamSet) -> None:
         """A ``COMMAND_LONG`` from the controller: ``MAV_CMD_INJECT_FAILURE`` of a motor is
-        applied; the ``COMMAND_ACK`` (and a STATUSTEXT saying what failed) go out with the next state."""
+        applied; the ``COMMAND_ACK`` (and a STATUSTEXT saying what failed) go out with the next state.
+        A ``PARAM_SET`` of SIM_WIND_SPD / SIM_WIND_DIR / SIM_WIND_TURB changes the weather."""
         enc = self.encoder
+        if cmd.__class__ is ParamSet:
+            self._set_weather_param(cmd)
+            return
         if cmd.command != MAV_CMD_INJECT_FAILURE:
             self.outbox += encode_command_ack(enc, cmd.command, MAV_RESULT_UNSUPPORTED)
             return
@@ -252,6 +258,19 @@ class Exchange:
             self.outbox += encode_statustext(enc, MAV_SEVERITY_WARNING if "ok" not in text.split()
                                              else MAV_SEVERITY_INFO, text)
         self.notices.append(f"sitl: {text} at t={self.time_usec / 1e6:.3f}s")
+
+    def _set_weather_param(self, m: ParamSet) -> None:
+        try:
+            w = self.air.weather.with_sim_param(m.name, m.value, self.wind_from_deg)
+        except ValueError as exc:
+            self.outbox += encode_statustext(self.encoder, MAV_SEVERITY_WARNING, f"sim: {exc}"[:50])
+            return
+        if m.name == "SIM_WIND_DIR":
+            self.wind_from_deg = m.value % 360.0
+        self.air.set_weather(w)
+        text = f"sim: wind {w.wind_speed_m_s:.1f} m/s from {self.wind_from_deg:.0f} deg, turb {w.turbulence}"
+        self.outbox += encode_statustext(self.encoder, MAV_SEVERITY_INFO, text)
+        self.notices.append(f"sitl: {m.name} = {m.value:g}: {text[5:]} at t={self.time_usec / 1e6:.3f}s")
 
     def _check_impact(self, x_before) -> None:
         hit = impact(x_before, self.x)

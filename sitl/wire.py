@@ -54,7 +54,8 @@ MSG_ID_ODOMETRY = 331
 MSG_ID_COMMAND_LONG = 76
 MSG_ID_COMMAND_ACK = 77
 MSG_ID_STATUSTEXT = 253
-CRC_EXTRA = {76: 152, 77: 143, 93: 47, 107: 108, 113: 124, 115: 4, 253: 83, 331: 91}
+MSG_ID_PARAM_SET = 23  # controller -> simulator: the simulator's own parameters (SIM_WIND_*)
+CRC_EXTRA = {23: 168, 76: 152, 77: 143, 93: 47, 107: 108, 113: 124, 115: 4, 253: 83, 331: 91}
 _EXTRA_BYTES = {k: bytes((v,)) for k, v in CRC_EXTRA.items()}
 MAV_FRAME_LOCAL_NED = 1
 
@@ -71,6 +72,8 @@ _CRC = struct.Struct("<H")
 _COMMAND_LONG = struct.Struct("<7fHBBB")
 _COMMAND_ACK = struct.Struct("<HBBiBB")
 _STATUSTEXT = struct.Struct("<B50sHB")
+_PARAM_SET = struct.Struct("<fBB16sB")
+MAV_PARAM_TYPE_REAL32 = 9
 STATUSTEXT_LEN = 50
 _NO_COVARIANCE = (float("nan"),) + (0.0,) * 20  # first element NaN: covariance unknown
 
@@ -101,6 +104,16 @@ class CommandLong(NamedTuple):
 
     def get_type(self) -> str:
         return "COMMAND_LONG"
+
+
+class ParamSet(NamedTuple):
+    """A decoded ``PARAM_SET`` on the sim link (a REAL32 value: the simulator's parameters are)."""
+
+    name: str
+    value: float
+
+    def get_type(self) -> str:
+        return "PARAM_SET"
 
 
 class CommandAck(NamedTuple):
@@ -329,6 +342,17 @@ def encode_statustext(enc: Encoder, severity: int, text: str) -> bytes:
     return enc.frame(MSG_ID_STATUSTEXT, _STATUSTEXT.pack(severity, text.encode("utf-8")[:STATUSTEXT_LEN], 0, 0))
 
 
+def encode_param_set(enc: Encoder, name: str, value: float) -> bytes:
+    """One ``PARAM_SET`` of a REAL32 value (the simulator's SIM_* parameters)."""
+    return enc.frame(MSG_ID_PARAM_SET, _PARAM_SET.pack(float(value), 0, 0, name.encode("ascii")[:16],
+                                                       MAV_PARAM_TYPE_REAL32))
+
+
+def _param_set(payload: bytes) -> ParamSet:
+    f = _PARAM_SET.unpack(payload)
+    return ParamSet(f[3].split(b"\x00", 1)[0].decode("ascii", "replace"), f[0])
+
+
 def _command_long(payload: bytes) -> CommandLong:
     f = _COMMAND_LONG.unpack(payload)
     return CommandLong(f[0:7], *f[7:])
@@ -426,14 +450,16 @@ def _controls(payload: bytes) -> Controls:
 
 
 class ControlsReader(_FrameReader):
-    """The simulator's reader: the valid ``HIL_ACTUATOR_CONTROLS`` (``Controls``) and
-    ``COMMAND_LONG`` (``CommandLong``) in the received bytes."""
+    """The simulator's reader: the valid ``HIL_ACTUATOR_CONTROLS`` (``Controls``),
+    ``COMMAND_LONG`` (``CommandLong``) and ``PARAM_SET`` (``ParamSet``) in the received bytes."""
 
     def _decode(self, msg_id: int, buf, start: int, plen: int):
         if msg_id == MSG_ID_HIL_ACTUATOR_CONTROLS:
             return _controls(_payload(buf, start, plen, _HIL_ACTUATOR_CONTROLS.size))
         if msg_id == MSG_ID_COMMAND_LONG:
             return _command_long(_payload(buf, start, plen, _COMMAND_LONG.size))
+        if msg_id == MSG_ID_PARAM_SET:
+            return _param_set(_payload(buf, start, plen, _PARAM_SET.size))
         return None
 
     def feed(self, data: bytes) -> list:

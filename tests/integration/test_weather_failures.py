@@ -70,3 +70,30 @@ def test_that_a_motor_switched_off_over_the_sim_link_crashes_the_vehicle_and_the
     crashed = [r for r in rows if r["crash"] == "1"]
     assert crashed and float(crashed[0]["pz"]) == 0.0 and rows[-1]["crash"] == "1"
     assert all(r["crash"] == "0" for r in rows[:-len(crashed)])
+
+
+def test_that_a_ground_station_changes_the_wind_in_flight_with_the_sim_wind_parameters(processes, instance, tmp_path):
+    from vehicle_helpers import Client
+
+    truth = tmp_path / "truth.csv"
+    sim, ctl = start_pair(processes, instance, sitl_args=("--truth-csv", str(truth), "--speed", "4"),
+                          controller_args=("--fly-setpoint", "0,0,-5", "--exit-after", "60"))
+    c = Client(instance)
+    c.connect()
+    assert c.set_param("SIM_WIND_DIR", 270).param_value == 270  # from the west...
+    assert c.set_param("SIM_WIND_SPD", 6).param_value == 6  # ... at 6 m/s
+    said = c.wait_type("STATUSTEXT", 10, lambda m: m.text.startswith("sim: wind 6.0 m/s from 270 deg"))
+    assert said.text == "sim: wind 6.0 m/s from 270 deg, turb none"  # the simulator's, passed on
+    assert c.set_param("SIM_WIND_TURB", 2).param_value == 2
+    c.wait_type("STATUSTEXT", 10, lambda m: m.text == "sim: wind 6.0 m/s from 270 deg, turb moderate")
+    c.close()
+    assert ctl.wait(timeout=120) == 0, processes.log(ctl)[-2000:]
+    os.killpg(sim.pid, signal.SIGTERM)
+    assert sim.wait(timeout=20) == 0
+    assert "sitl: SIM_WIND_SPD = 6: wind 6.0 m/s from 270 deg" in processes.log(sim)
+    rows = _rows(truth)
+    assert (rows[0]["wind_n"], rows[0]["wind_e"]) == ("0.0", "0.0")  # still air until the ground said
+    last = [r for r in rows if float(r["t"]) >= 50.0]
+    east = [float(r["wind_e"]) for r in last]
+    assert 3.0 < sum(east) / len(east) < 9.0 and len(set(east)) > 1  # 6 m/s on average, turbulent
+    assert sum(float(r["py"]) for r in last) / len(last) > 1.0  # blown downwind, to the east

@@ -23,6 +23,7 @@ from mavreact.vehicle.link.registry import ANSWERED
 from mavreact.vehicle.payload.gcs_handlers import COMPONENTS as PAYLOAD_COMPONENTS
 from mavreact.vehicle.services.params import SetResult
 from mavreact.vehicle.simlink import watch as sim_watch
+from mavreact.vehicle.simlink import weather as sim_weather
 
 MAV_COMP_ID_AUTOPILOT1 = 1
 
@@ -207,6 +208,8 @@ def param_set(ctx, inbound) -> None:
     result, reason = ctx.params.set(name, decode_wire_value(msg.param_value, msg.param_type), msg.param_type)
     if result is SetResult.OK:
         ctx.send(param_value(ctx, name))  # every link: all ground stations see the change
+        if name in sim_weather.PARAMS:
+            sim_weather.forward(ctx, name)  # the simulator's air: only it can change the weather
         return
     ctx.reject()
     _param_error(ctx, msg, link, name, -1, _SET_ERRORS[result])

@@ -31,6 +31,7 @@ from mavreact.protocol.param_wire import (
 from mavreact.vehicle.services import battery
 from mavreact.vehicle.services.dataman import write_atomic
 from mavreact.vehicle.simlink import correction as sensor_cal
+from mavreact.vehicle.simlink import weather as sim_weather
 
 
 @dataclass(frozen=True)
@@ -164,6 +165,8 @@ SPECS: tuple[ParamSpec, ...] = (
     *(ParamSpec(*row) for row in sensor_cal.param_rows()),
     # the simulated battery and PX4's low-battery failsafe (mavreact.vehicle.services.battery)
     *(ParamSpec(*row) for row in battery.param_rows()),
+    # the simulator's weather, ArduPilot's SIM_WIND_* names (mavreact.vehicle.simlink.weather)
+    *(ParamSpec(*row) for row in sim_weather.param_rows()),
 ) + tuple(ParamSpec(*row) for row in _ESTIMATOR_SPECS)  # EKF2_*, COM_ARM_EKF_*, SYS_FAILURE_EN
 
 

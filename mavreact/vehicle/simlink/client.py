@@ -14,7 +14,7 @@ import socket
 import time
 
 from mavreact.protocol.modes import MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MAV_MODE_FLAG_SAFETY_ARMED
-from sitl.wire import Encoder, StateReader, encode_command_long
+from sitl.wire import Encoder, StateReader, encode_command_long, encode_param_set
 
 RETRY_S = 0.25
 FLAG_LOCKSTEP = 1
@@ -117,9 +117,16 @@ class SimLink:
     def send_command(self, command: int, params) -> bool:
         """A ``COMMAND_LONG`` to the simulator (a motor failure to inject: only the plant can);
         False when the sim link is down. The simulator answers with COMMAND_ACK and STATUSTEXT."""
+        return self._send_frame(encode_command_long(self.encoder, command, params))
+
+    def send_param(self, name: str, value: float) -> bool:
+        """A ``PARAM_SET`` of one of the simulator's parameters (``SIM_WIND_*``); False when the
+        sim link is down."""
+        return self._send_frame(encode_param_set(self.encoder, name, value))
+
+    def _send_frame(self, frame: bytes) -> bool:
         if not self.connected or self.sock is None:
             return False
-        frame = encode_command_long(self.encoder, command, params)
         try:
             self.sock.sendall(frame)
         except (BlockingIOError, InterruptedError):

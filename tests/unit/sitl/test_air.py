@@ -150,3 +150,26 @@ def test_that_a_steady_wind_with_drag_pushes_a_hovering_vehicle_downwind():
     x = motors_steps_in_air(x, s, s, s, s, p, 0.001, 1000, (0.0, 5.0, 0.0), airframe.aero)
     assert x[8] > 0.5 and x[1] > 0.2  # moving east, with the wind
     assert abs(x[7]) < 1e-9
+
+
+def test_that_the_sim_wind_parameters_set_the_weather_as_ardupilot_names_them():
+    w = Weather().with_sim_param("SIM_WIND_SPD", 5.0, from_deg=270.0)  # from the west...
+    assert w.wind_ned_m_s == pytest.approx((0.0, 5.0, 0.0), abs=1e-12)  # ... blowing east
+    assert w.wind_speed_m_s == pytest.approx(5.0) and w.wind_from_deg == pytest.approx(270.0)
+    w = w.with_sim_param("SIM_WIND_DIR", 0.0)  # from the north: blowing south
+    assert w.wind_ned_m_s == pytest.approx((-5.0, 0.0, 0.0), abs=1e-12)
+    assert w.with_sim_param("SIM_WIND_TURB", 3).turbulence == "severe"
+    for name, value in (("SIM_WIND_SPD", -1.0), ("SIM_WIND_TURB", 1.5), ("SIM_WIND_TURB", 4), ("SIM_WIND_X", 1.0),
+                        ("SIM_WIND_DIR", math.nan)):
+        with pytest.raises(ValueError, match=name):
+            w.with_sim_param(name, value)
+
+
+def test_that_the_sim_links_param_set_is_pymavlinks():
+    from pymavlink.dialects.v20 import common as mavlink
+
+    from sitl.wire import ControlsReader, Encoder, ParamSet, encode_param_set
+    frame = encode_param_set(Encoder(1, 1), "SIM_WIND_SPD", 7.5)
+    m = mavlink.MAVLink(None).parse_buffer(frame)[0]
+    assert (m.get_type(), m.param_id, m.param_value, m.param_type) == ("PARAM_SET", "SIM_WIND_SPD", 7.5, 9)
+    assert ControlsReader().feed(frame) == [ParamSet("SIM_WIND_SPD", 7.5)]
