@@ -16,6 +16,8 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from mavreact.contract import vehicle_sysid
 from mavreact.control.attitude import AttitudeTarget, attitude_control
+from mavreact.control.controllers import ControllerName
+from mavreact.control.integral import IntegralGains, PositionIntegral
 from mavreact.control.mixer import mix
 from mavreact.estimation.state import Estimator
 from mavreact.protocol.modes import FlightMode
@@ -140,6 +142,8 @@ class Vehicle:
         self._sim_scale = metres_per_degree(self.origin.lat_deg)
         self._home_pending = False  # a new simulation's home is taken at its first state
         self._controller = None  # the ControllerConfig of the last control step
+        self._integral: PositionIntegral | None = None  # RCT_KI's integral term, while it acts
+        self._integral_t_s = 0.0
         self.flight_logger = None  # flight_logger.FlightLogger when the vehicle has a log directory
 
     # ------------------------------------------------------------------ facts for telemetry / commands
@@ -335,6 +339,7 @@ class Vehicle:
                 ctrl = p.controller
                 if ctrl is not self._controller:
                     self._on_controller_change(ctrl)
+                ref = self._with_integral(ref, state, ctrl)
                 out = ctrl.law(state.pos_ned_m, state.vel_ned_m_s, state.q, state.omega_b_rad_s, ref, p.mass_kg)
             self.control_output = out
             motors = mix(out[0], out[1], out[2], out[3], p.mixer_geometry)
@@ -368,6 +373,28 @@ class Vehicle:
             restart()
         self.statustext(f"new simulation ({why}): a new vehicle, {was} before; now disarmed, new home, "
                         "mission kept", 4)
+
+    def _with_integral(self, ref, state, ctrl):
+        """``ref`` carrying the reactive laws' bounded integral term when RCT_KI > 0 and the
+        vehicle is armed in the air (``mavreact.control.integral``); reset on the ground, when
+        off, and for SE(3), so it never winds up before a takeoff."""
+        p = self.params
+        ki = p["RCT_KI"]
+        ap = self.autopilot
+        if ki <= 0.0 or ctrl.name is ControllerName.SE3 or not (ap.armed and ap.in_air):
+            self._integral = None
+            return ref
+        gains = IntegralGains(ki, p["RCT_IMAX"])
+        integ = self._integral
+        if integ is None:
+            integ = self._integral = PositionIntegral(gains)
+            self._integral_t_s = state.t_s
+        elif integ.gains != gains:
+            integ.gains = gains
+        dt = min(max(state.t_s - self._integral_t_s, 0.0), 0.1)  # one control period (a gap is not integrated)
+        self._integral_t_s = state.t_s
+        integ.update(state.pos_ned_m, ref.pos_ned_m, dt)
+        return integ.applied(ref)
 
     def _on_controller_change(self, ctrl) -> None:
         """A new controller (or new settings) flies from this step on: say which, with its bounds."""

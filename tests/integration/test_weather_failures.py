@@ -97,3 +97,20 @@ def test_that_a_ground_station_changes_the_wind_in_flight_with_the_sim_wind_para
     east = [float(r["wind_e"]) for r in last]
     assert 3.0 < sum(east) / len(east) < 9.0 and len(set(east)) > 1  # 6 m/s on average, turbulent
     assert sum(float(r["py"]) for r in last) / len(last) > 1.0  # blown downwind, to the east
+
+
+def test_that_the_integral_term_parameter_flies_the_wind_offset_out(processes, instance, tmp_path):
+    truth, params = tmp_path / "truth.csv", tmp_path / "params.txt"
+    params.write_text("RCT_KI 1\n")
+    sim, ctl = start_pair(processes, instance, sitl_args=("--wind", "0,6,0", "--truth-csv", str(truth)),
+                          controller_args=("--fly-setpoint", "0,0,-5", "--exit-after", "70", "--params", str(params)))
+    assert ctl.wait(timeout=180) == 0, processes.log(ctl)[-2000:]
+    os.killpg(sim.pid, signal.SIGTERM)
+    assert sim.wait(timeout=20) == 0
+    rows = _rows(truth)
+    last = [r for r in rows if float(r["t"]) >= 65.0]
+    # without the term the same flight holds 3.75 m downwind (the test above); with it
+    assert max(abs(float(r["py"])) for r in last) < 0.1
+    assert max(abs(float(r["pz"]) + 5.0) for r in last) < 0.1
+    peak = max((float(r["tau_x"]) ** 2 + float(r["tau_y"]) ** 2 + float(r["tau_z"]) ** 2) ** 0.5 for r in rows)
+    assert peak <= 10.0  # the rotors' torque stays within the law's bound 2 alpha
