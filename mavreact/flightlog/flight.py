@@ -23,6 +23,7 @@ from sitl.units import e7_to_deg, mm_to_m
 
 TRUTH_COLUMNS = ["t", "px", "py", "pz", "qw", "qx", "qy", "qz", "vx", "vy", "vz", "wx", "wy", "wz",
                  "thrust", "tau_x", "tau_y", "tau_z", "pdx", "pdy", "pdz"]
+TRUTH_OPTIONAL = ("wind_n", "wind_e", "wind_d", "crash")  # the simulator's air and crash (sitl.air, motor_faults)
 TRUTH_NAMES = ("truth.csv", "truth.csv.part")
 LAW_COLUMNS = ["t", "pdx", "pdy", "pdz", "px", "py", "pz", "thrust", "tau_x", "tau_y", "tau_z"]
 LAW_OPTIONAL = ("mission_seq", "landing", "ctrl")  # columns later logs added
@@ -75,7 +76,7 @@ class FlightRecord:
 
 def load_truth(path: Path) -> dict[str, np.ndarray]:
     """Columns of a ground-truth CSV by name; a wrong header or a non-number is a UserError."""
-    return load_columns(path, TRUTH_COLUMNS)
+    return load_columns(path, TRUTH_COLUMNS, optional=TRUTH_OPTIONAL)
 
 
 def load_law(path: Path) -> dict[str, np.ndarray]:

@@ -83,8 +83,31 @@ def summarize(flight: FlightRecord, sig: FlightSeries | None = None) -> dict:
     from .payload_log import summary as payload_summary
     out.update(payload_summary(flight.payload))
     out["landing"] = landing_summary(flight)
+    out["crash"] = crash_summary(flight)
+    out.update(weather_summary(flight))
     out.update(controller_summary(flight))
     return out
+
+
+def crash_summary(flight: FlightRecord) -> dict | None:
+    """Where and when the simulator saw the vehicle crash (truth.csv's ``crash`` column), or None."""
+    truth = flight.truth
+    if truth is None or "crash" not in truth:
+        return None
+    hit = np.nonzero(truth["crash"] == 1)[0]
+    if not hit.size:
+        return None
+    k = int(hit[0])
+    return {"t_s": float(truth["t"][k]), "north_m": float(truth["px"][k]), "east_m": float(truth["py"][k])}
+
+
+def weather_summary(flight: FlightRecord) -> dict:
+    """The air the flight met (truth.csv's wind columns): mean and largest wind speed (m/s)."""
+    truth = flight.truth
+    if truth is None or "wind_n" not in truth or not len(truth["t"]):
+        return {"mean_wind_m_s": None, "max_wind_m_s": None}
+    w = np.linalg.norm(np.column_stack([truth["wind_n"], truth["wind_e"], truth["wind_d"]]), axis=1)
+    return {"mean_wind_m_s": float(w.mean()), "max_wind_m_s": float(w.max())}
 
 
 def landing_summary(flight: FlightRecord) -> dict | None:
@@ -137,6 +160,9 @@ ROWS = [  # (label, key, format, unit)
     ("touchdown speed", ("landing", "touchdown_speed_m_s"), ".2f", "m/s"),
     ("touchdown from target", ("landing", "distance_from_target_m"), ".2f", "m"),
     ("max height", "max_height_m", ".1f", "m"),
+    ("mean wind", "mean_wind_m_s", ".1f", "m/s"),
+    ("max wind (gusts, turbulence)", "max_wind_m_s", ".1f", "m/s"),
+    ("crashed at", ("crash", "t_s"), ".2f", "s"),
     ("pictures taken", "captures", "d", ""),
 ]
 

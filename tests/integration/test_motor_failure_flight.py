@@ -79,6 +79,9 @@ def test_that_a_motor_off_mid_mission_is_a_crash_that_fly_names(instance, tmp_pa
     with open(tmp_path / "f" / "truth.csv") as f:
         rows = list(csv.DictReader(f))
     assert rows[-1]["crash"] == "1" and float(rows[-1]["pz"]) == 0.0
+    import json
+    crash = json.loads((tmp_path / "f" / "summary.json").read_text())["crash"]  # the report names it too
+    assert crash is not None and crash["t_s"] == pytest.approx(float(next(r for r in rows if r["crash"] == "1")["t"]))
     # the flight log holds the crash as the vehicle said it
     from pymavlink import mavutil as mu
     tlog = mu.mavlink_connection(str(tmp_path / "f" / "flight.tlog"))
