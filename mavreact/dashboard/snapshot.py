@@ -85,6 +85,7 @@ class VehicleSnapshot:
     err_m: float | None = None
     err_history: tuple[tuple[float, float], ...] = ()
     statustext: tuple[tuple[int, str], ...] = ()
+    crash: str | None = None  # the simulator's "crash: ..." text once the vehicle said it
     link: LinkSnapshot = field(default_factory=LinkSnapshot)
     fence_enabled: bool = False  # SYS_STATUS geofence bit present and enabled
     fence_breached: bool = False  # ... and not healthy (or FENCE_STATUS breach_status)

@@ -58,6 +58,7 @@ class _Vehicle:
 
     def __init__(self, sysid: int) -> None:
         self.sysid = sysid
+        self.crash: str | None = None  # the simulator's "crash: ..." STATUSTEXT, once heard
         self.mode = "?"
         self.armed = False
         self.system_status = "?"
@@ -221,7 +222,7 @@ class TelemetryTracker:
             thrust_n=named.get("RCT_T"), torque_nm=torque, motors=v.motors,
             mission_seq=v.mission_seq, mission_total=v.mission_total,
             dist_to_next_m=dist, time_to_next_s=eta, err_m=v.err,
-            err_history=tuple(v.err_hist), statustext=tuple(v.statustext),
+            err_history=tuple(v.err_hist), statustext=tuple(v.statustext), crash=v.crash,
             link=self._link_snapshot(v, wall_s), fence_enabled=v.fence[0], fence_breached=v.fence[1],
             fence_breaches=v.fence_breaches, estimator=v.estimator, gps_ok=v.gps_ok,
             fence_action=int(v.params["GF_ACTION"]) if "GF_ACTION" in v.params else None,
@@ -413,6 +414,8 @@ class TelemetryTracker:
         text = reassemble(v.statustext_parts, msg)  # a long text (MAVLink 2): one line once its last chunk is in
         if text is not None:
             v.statustext.append((int(msg.severity), text))
+            if v.crash is None and text.startswith("crash:"):  # the simulator's ground impact (sitl.motor_faults)
+                v.crash = text
 
 
 def _push_err(v: _Vehicle, sim_s: float | None, err_m: float) -> None:

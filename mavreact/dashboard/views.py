@@ -119,6 +119,8 @@ def _line(*parts: tuple[str, str] | str) -> Text:
 def _title(v: VehicleSnapshot) -> Text:
     t = _line((f"V{v.sysid} ", "bold"), (v.mode, "bold cyan"), "  ",
               ("ARMED", "bold red") if v.armed else ("disarmed", "green"), "  ", v.system_status, " ")
+    if v.crash is not None:
+        t.append_text(_line(" ", ("CRASHED", "bold white on red"), " "))
     if v.link.lost_link:
         t.append_text(_line(" ", ("LINK LOST", "bold white on red"), " "))
     return t
@@ -361,6 +363,7 @@ def plain_line(v: VehicleSnapshot) -> str:
     link = "LOST" if v.link.lost_link else "ok"
     rtf = "" if v.rtf is None else f" x{v.rtf:.2f}"
     return (f"V{v.sysid} {v.mode} {'armed' if v.armed else 'disarmed'} {v.system_status}"
+            + (" CRASHED" if v.crash is not None else "") +
             f" t={_f(v.sim_time_s, '.1f')}s{rtf} {pos} speed={_f(v.speed_m_s, '.2f')}m/s"
             f" err={_f(v.err_m, '.3f')}m wp={wp} link={link} hb={_f(v.link.heartbeat_age_s, '.1f')}s"
             f" {v.link.rate_hz:.0f}msg/s lost={v.link.lost}")

@@ -204,3 +204,16 @@ def test_that_the_dashboard_names_the_controller_and_its_bound():
     se3 = dataclasses.replace(snap, vehicles=(dataclasses.replace(v, controller=2),))
     text = "\n".join(render(render_dashboard(se3, 100, 40), 100, 40))
     assert "se3: no proven bound" in text
+
+
+def test_that_a_crash_the_vehicle_passes_on_is_named_on_the_title_and_the_plain_line():
+    tr = flying_tracker()
+    v, g = f.Vehicle(1), f.Ground()
+    assert tr.snapshot(5.0).vehicles[0].crash is None
+    tr.feed(g.parse(v.frame(f.statustext(2, "crash: hit ground 11.2 m/s, tilt 95 deg"))), 5.0)
+    snap = tr.snapshot(5.0)
+    assert snap.vehicles[0].crash == "crash: hit ground 11.2 m/s, tilt 95 deg"
+    lines = render(render_dashboard(snap, 80, 24))
+    assert_fits(lines, 80, 24)
+    assert "CRASHED" in lines[0] and "crash: hit ground 11.2 m/s" in "\n".join(lines)
+    assert " CRASHED t=" in plain_line(snap.vehicles[0])
