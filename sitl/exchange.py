@@ -235,7 +235,7 @@ class Exchange:
                 self._log_truth(t)
         if self.rig.active:
             self.x = self.rig.apply(self.x, self.last_controls, self.period_us * 1e-6)
-        elif self.crash is None:
+        elif self.crash is None and not self.canopy_open:  # under the canopy: a recovery, at 4.5 m/s by design
             self._check_impact(x_before)
         self.exchanges += 1
         self.frames = self._build_frames()

@@ -22,7 +22,8 @@ percentage, UNSUPPORTED for another unit or type).
 (vertically or horizontally) or tilted more than ``CRASH_TILT_DEG``, it has crashed: the
 simulator says so (``STATUSTEXT`` CRITICAL to the controller, a line on its stdout, the truth
 CSV's ``crash`` column) and the wreck stays where it hit, its motors dead. A landing descends at
-0.5-1 m/s; a drop from the calibration fixture's 0.5 m lands at 3.1 m/s, not a crash.
+0.5-1 m/s; a drop from the calibration fixture's 0.5 m lands at 3.1 m/s, not a crash; a descent
+under the parachute (``sitl.canopy``, 4.5 m/s by design) is a recovery and is not checked.
 """
 from __future__ import annotations
 

@@ -134,3 +134,15 @@ def test_that_a_gentle_touchdown_is_no_crash():
     for _ in range(500):  # motors off from 0.2 m: lands at 2 m/s
         _step(ex, (0.0,) * 4)
     assert ex.x[2] == 0.0 and ex.crash is None
+
+
+def test_that_a_landing_under_the_parachute_is_a_recovery_not_a_crash():
+    from sitl.wire import CANOPY_CONTROL_INDEX
+    ex = Exchange(SitlConfig(initial_pos_ned_m=(0.0, 0.0, -15.0), speed=None))
+    controls = [0.0] * 16
+    controls[CANOPY_CONTROL_INDEX] = 1.0  # the canopy opens: down at its terminal speed, 4.5 m/s
+    for _ in range(250 * 10):
+        ex.answer(Controls(ex.time_usec, tuple(controls), 0, 1))
+        if ex.x[2] == 0.0:
+            break
+    assert ex.x[2] == 0.0 and ex.canopy_open and ex.crash is None
