@@ -170,6 +170,7 @@ class Exchange:
         self.truth = truth
         self.truth_period_us = round(1e6 / TRUTH_RATE_HZ)
         self.next_truth_us = 0
+        self.last_truth_us = -1  # the sim time of the last truth row written
         self.last_controls = (0.0, 0.0, 0.0, 0.0)
         self._v_prev = None  # velocity at the previous exchange (the realistic IMU's delta velocity)
         self.canopy_open = False  # the parachute (``sitl.canopy``): once open, it stays open
@@ -279,6 +280,11 @@ class Exchange:
         vz, vh, tilt = hit
         t = (self.time_usec + self.period_us) / 1e6
         self.crash = (t, vz, vh, tilt, self.x[0], self.x[1])
+        t_us = self.time_usec + self.period_us
+        if self.truth is not None and self.last_truth_us < t_us:  # the impact's own row, off the 100 Hz grid:
+            x = self.x  # the log names the crash even if the simulator is stopped at once
+            self.truth.write(t, x, rotor_wrench(x[13], x[14], x[15], x[16], self.params), self.air.wind_ned_m_s, True)
+            self.last_truth_us = t_us
         text = f"crash: hit ground {vz:.1f} m/s, tilt {tilt:.0f} deg"
         self.outbox += encode_statustext(self.encoder, MAV_SEVERITY_CRITICAL, text)
         self.notices.append(f"sitl: {text}, {vh:.1f} m/s across, at N {self.x[0]:.2f} E {self.x[1]:.2f} "
@@ -296,6 +302,7 @@ class Exchange:
         x = self.x
         self.truth.write(t_us / 1e6, x, rotor_wrench(x[13], x[14], x[15], x[16], self.params), self.air.wind_ned_m_s,
                          self.crash is not None)
+        self.last_truth_us = t_us
         while self.next_truth_us <= t_us:
             self.next_truth_us += self.truth_period_us
 

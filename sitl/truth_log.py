@@ -1,4 +1,4 @@
-"""Ground-truth CSV at a fixed sim-time rate, with the header of ``mavreact reproduce``.
+"""Ground-truth CSV at a fixed sim-time rate (plus the row of a crash's impact), with the header of ``mavreact reproduce``.
 
 Written to ``FILE.part`` while running and renamed to ``FILE`` on ``close()``, so a reader
 never sees a half-written file under the final name. Floats are written with ``repr``

@@ -372,14 +372,18 @@ class Flight:
 
     # ---- the end ----------------------------------------------------------------------
     def crashes(self) -> list[str]:
-        """Each vehicle that crashed, by its simulator's truth CSV (its ``crash`` column, the
-        record the simulator keeps whether or not the vehicle passed its STATUSTEXT on)."""
+        """Each vehicle that crashed: by its simulator's truth CSV (its ``crash`` column, the
+        record the simulator keeps whether or not the vehicle passed its STATUSTEXT on), else by
+        the vehicle's own word (the flight may have been stopped before the next truth row)."""
+        said = {p.sysid: p.crash_text for p in self.progress.vehicles if p.crash_text is not None}
         out = []
         for s in self.specs:
             row = first_crash_row(s.truth_csv)
             if row is not None:
                 out.append(f"vehicle {s.sysid} crashed at t={row['t']:.1f} s, N {row['px']:.1f} E {row['py']:.1f} m "
                            "(the simulator's truth.csv)")
+            elif s.sysid in said:
+                out.append(f"vehicle {s.sysid} crashed ({said[s.sysid]})")
         return out
 
     def write_reports(self) -> tuple[dict[int, dict], list[str]]:
@@ -448,6 +452,6 @@ def fly(plan: FlyPlan, out: TextIO | None = None) -> FlightResult:
         crashes = flight.crashes()
         if crashes and outcome is not Outcome.INTERRUPTED:  # whatever else was said: it crashed
             outcome = Outcome.CRASHED
-            message = "; ".join(crashes) + (f" ({message})" if message else "")
+            message = "; ".join(crashes) + (f" ({message})" if message and "crashed (" not in message else "")
         reports, notes = flight.write_reports()
     return flight.result(outcome, message, t0, reports, notes, signum)
