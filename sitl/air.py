@@ -350,3 +350,75 @@ def rigid_derivative_in_air(x, thrust_n, tau_x, tau_y, tau_z, p: PlantParams, wi
     d = rigid_body_derivative(x, thrust_n, tau_x, tau_y, tau_z, p)
     a = aero_acceleration(x, wind_ned, ideal_sum_omega(thrust_n, p), aero, p.mass)
     return d[:7] + (d[7] + a[0], d[8] + a[1], d[9] + a[2]) + d[10:]
+
+
+def motors_steps_in_air_fast(x, u1: float, u2: float, u3: float, u4: float, p: PlantParams, dt_s: float,
+                             n_steps: int, wind_ned, aero: AeroSpec, ground: bool = True) -> tuple:
+    """What ``motors_steps_in_air`` computes (the same equations, RK4 with the drag in every
+    stage, renormalisation, ground contact), on local floats: about 2x faster. A unit test holds
+    it to the generic path within 1e-12 per step."""
+    mass, g, jx, jy, jz, ct, cq, arm = p.mass, p.g, p.jx, p.jy, p.jz, p.c_t, p.c_q, p.arm
+    lo, hi = p.s_min, p.s_max
+    c1 = min(max(u1 * hi, lo), hi)
+    c2 = min(max(u2 * hi, lo), hi)
+    c3 = min(max(u3 * hi, lo), hi)
+    c4 = min(max(u4 * hi, lo), hi)
+    k = 1.0 / p.tau_m
+    act = arm * ct
+    jzy, jxz, jyx = jz - jy, jx - jz, jy - jx
+    wn, we, wd = wind_ned
+    kd = aero.rotor_drag_coefficient_kg_per_rad / mass
+    cxy = aero.body_drag_xy_kg_per_m / mass
+    cz = aero.body_drag_z_kg_per_m / mass
+    sqrt = math.sqrt
+
+    def f(qw, qx, qy, qz, vx, vy, vz, wx, wy, wz, s1, s2, s3, s4):
+        a1, a2, a3, a4 = s1 * s1, s2 * s2, s3 * s3, s4 * s4
+        a = ct * (a1 + a2 + a3 + a4) / mass
+        r11 = 1.0 - 2.0 * (qy * qy + qz * qz)
+        r12 = 2.0 * (qx * qy - qw * qz)
+        r13 = 2.0 * (qx * qz + qw * qy)
+        r21 = 2.0 * (qx * qy + qw * qz)
+        r22 = 1.0 - 2.0 * (qx * qx + qz * qz)
+        r23 = 2.0 * (qy * qz - qw * qx)
+        r31 = 2.0 * (qx * qz - qw * qy)
+        r32 = 2.0 * (qy * qz + qw * qx)
+        r33 = 1.0 - 2.0 * (qx * qx + qy * qy)
+        ax, ay, az = vx - wn, vy - we, vz - wd
+        bx = r11 * ax + r21 * ay + r31 * az
+        by = r12 * ax + r22 * ay + r32 * az
+        bz = r13 * ax + r23 * ay + r33 * az
+        speed = sqrt(ax * ax + ay * ay + az * az)
+        kxy = kd * (s1 + s2 + s3 + s4) + cxy * speed
+        fx, fy, fz = -kxy * bx, -kxy * by, -cz * speed * bz
+        return (vx, vy, vz,
+                0.5 * (-qx * wx - qy * wy - qz * wz), 0.5 * (qw * wx + qy * wz - qz * wy),
+                0.5 * (qw * wy + qz * wx - qx * wz), 0.5 * (qw * wz + qx * wy - qy * wx),
+                -a * r13 + r11 * fx + r12 * fy + r13 * fz,
+                -a * r23 + r21 * fx + r22 * fy + r23 * fz,
+                g - a * r33 + r31 * fx + r32 * fy + r33 * fz,
+                (act * (a2 - a4) - jzy * wy * wz) / jx, (act * (a1 - a3) - jxz * wz * wx) / jy,
+                (cq * (a1 - a2 + a3 - a4) - jyx * wx * wy) / jz,
+                k * (c1 - s1), k * (c2 - s2), k * (c3 - s3), k * (c4 - s4))
+
+    h2, h6 = 0.5 * dt_s, dt_s / 6.0
+    px, py, pz, qw, qx, qy, qz, vx, vy, vz, wx, wy, wz, s1, s2, s3, s4 = x
+    for _ in range(n_steps):
+        s0 = (px, py, pz, qw, qx, qy, qz, vx, vy, vz, wx, wy, wz, s1, s2, s3, s4)
+        d1 = f(qw, qx, qy, qz, vx, vy, vz, wx, wy, wz, s1, s2, s3, s4)
+        y = [a + h2 * b for a, b in zip(s0, d1)]
+        d2 = f(*y[3:])
+        y = [a + h2 * b for a, b in zip(s0, d2)]
+        d3 = f(*y[3:])
+        y = [a + dt_s * b for a, b in zip(s0, d3)]
+        d4 = f(*y[3:])
+        px, py, pz, qw, qx, qy, qz, vx, vy, vz, wx, wy, wz, s1, s2, s3, s4 = (
+            a + h6 * (b + 2.0 * (c + d) + e) for a, b, c, d, e in zip(s0, d1, d2, d3, d4))
+        inv = 1.0 / sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+        qw, qx, qy, qz = qw * inv, qx * inv, qy * inv, qz * inv
+        if ground and pz > 0.0:
+            pz = 0.0
+            vx = vy = 0.0
+            vz = min(vz, 0.0)
+            wx = wy = wz = 0.0
+    return (px, py, pz, qw, qx, qy, qz, vx, vy, vz, wx, wy, wz, s1, s2, s3, s4)

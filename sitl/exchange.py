@@ -14,7 +14,7 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .air import Air, Weather, motors_steps_in_air
+from .air import Air, Weather, motors_steps_in_air_fast
 from .airframe import Airframe, load_airframe
 from .canopy import canopy_open, steps_under_canopy
 from .contract import MAX_INSTANCE, sim_port, vehicle_sysid
@@ -219,11 +219,11 @@ class Exchange:
             air = self.air
             wind = air.advance(self.time_usec * 1e-6, self.x, self.period_us * 1e-6)
             if self.truth is None:
-                self.x = motors_steps_in_air(self.x, u1, u2, u3, u4, p, dt, self.substeps, wind, air.aero)
+                self.x = motors_steps_in_air_fast(self.x, u1, u2, u3, u4, p, dt, self.substeps, wind, air.aero)
             else:
                 t = self.time_usec
                 for _ in range(self.substeps):
-                    self.x = motors_steps_in_air(self.x, u1, u2, u3, u4, p, dt, 1, wind, air.aero)
+                    self.x = motors_steps_in_air_fast(self.x, u1, u2, u3, u4, p, dt, 1, wind, air.aero)
                     t += self.sub_us
                     self._log_truth(t)
         elif self.truth is None:

@@ -5,7 +5,7 @@ import enum
 import math
 from collections.abc import Sequence
 
-from .air import Air, motors_steps_in_air, rigid_derivative_in_air
+from .air import Air, motors_steps_in_air_fast, rigid_derivative_in_air
 from .airframe import Airframe, load_airframe
 from .fastpath import motors_steps, rigid_steps
 from .integrator import ground_contact, renormalize_quaternion, rk4_step
@@ -60,7 +60,7 @@ class Simulator:
         if air is not None and air.active:  # the wind held over the call, drag inside every stage
             wind = air.advance(self.t_s, self.x, n_steps * self.dt_s)
             if self.actuators is Actuators.MOTORS:
-                self.x = motors_steps_in_air(self.x, c0, c1, c2, c3, p, self.dt_s, n_steps, wind, air.aero,
+                self.x = motors_steps_in_air_fast(self.x, c0, c1, c2, c3, p, self.dt_s, n_steps, wind, air.aero,
                                              self.ground)
                 for _ in range(n_steps):
                     self.t_s += self.dt_s

@@ -173,3 +173,19 @@ def test_that_the_sim_links_param_set_is_pymavlinks():
     m = mavlink.MAVLink(None).parse_buffer(frame)[0]
     assert (m.get_type(), m.param_id, m.param_value, m.param_type) == ("PARAM_SET", "SIM_WIND_SPD", 7.5, 9)
     assert ControlsReader().feed(frame) == [ParamSet("SIM_WIND_SPD", 7.5)]
+
+
+def test_that_the_fast_air_path_flies_as_the_generic_one():
+    from sitl.air import motors_steps_in_air_fast
+    airframe = load_airframe()
+    p = PlantParams.from_airframe(airframe)
+    x = hover_state(-10.0, motors=True, p=p)
+    a = b = x[:7] + (0.3, -0.5, 0.1, 0.2, -0.1, 0.05) + x[13:]
+    u, wind = (0.75, 0.6, 0.8, 0.65), (1.0, 6.0, -0.5)
+    for _ in range(500):
+        a = motors_steps_in_air(a, *u, p, 0.001, 1, wind, airframe.aero)
+        b = motors_steps_in_air_fast(b, *u, p, 0.001, 1, wind, airframe.aero)
+        assert max(abs(s - t) for s, t in zip(a, b)) < 1e-12
+    ground = hover_state(0.0, motors=True, p=p)  # and the ground holds it the same way
+    assert motors_steps_in_air_fast(ground, 0.0, 0.0, 0.0, 0.0, p, 0.001, 50, wind, airframe.aero) == pytest.approx(
+        motors_steps_in_air(ground, 0.0, 0.0, 0.0, 0.0, p, 0.001, 50, wind, airframe.aero), rel=1e-12, abs=1e-15)
