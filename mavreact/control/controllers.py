@@ -14,10 +14,10 @@ from dataclasses import dataclass, field
 
 from sitl.mathops import SCALAR
 
-from .feedforward import DEFAULT_FEEDFORWARD, FeedForward, reactive_ff_control
+from .feedforward import DEFAULT_FEEDFORWARD, FeedForward, feedforward_force, reactive_ff_control
 from .gains import CASE1, Gains
-from .law import WORLD_GRAVITY_M_S2, ControlOutput, reactive_control
-from .se3 import LEE2010, SE3Gains, se3_control
+from .law import WORLD_GRAVITY_M_S2, ControlOutput, force_vector, reactive_control
+from .se3 import LEE2010, SE3Gains, se3_control, se3_force
 
 
 class ControllerName(str, enum.Enum):
@@ -67,10 +67,12 @@ class ControllerConfig:
     feedforward: FeedForward = DEFAULT_FEEDFORWARD
     se3: SE3Gains = LEE2010
     law: Law = field(init=False, repr=False, compare=False)
+    force: Callable = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "name", ControllerName.parse(self.name))
         object.__setattr__(self, "law", make_law(self.name, self.gains, self.feedforward, self.se3))
+        object.__setattr__(self, "force", make_force(self.name, self.gains, self.feedforward, self.se3))
 
     def bounds(self) -> dict:
         """The proven bounds of this controller (None where it promises none)."""
@@ -102,6 +104,23 @@ def make_law(name, gains: Gains = CASE1, ff: FeedForward = DEFAULT_FEEDFORWARD, 
         def law(pos, vel, q, omega_b, ref, mass_kg, g=WORLD_GRAVITY_M_S2, xp=SCALAR):
             return se3_control(pos, vel, q, omega_b, ref, se3, mass_kg, g, xp)
     return law
+
+
+def make_force(name, gains: Gains = CASE1, ff: FeedForward = DEFAULT_FEEDFORWARD, se3: SE3Gains = LEE2010):
+    """``force(pos, vel, ref, mass_kg, g) -> f``: the desired force (N, NED, along body z) the
+    controller ``name`` computes for ``ref`` (what ``mavreact.control.envelope`` limits). In all
+    three f is affine in the reference acceleration with coefficient -m."""
+    name = ControllerName.parse(name)
+    if name is ControllerName.REACTIVE:
+        def force(pos, vel, ref, mass_kg, g=WORLD_GRAVITY_M_S2):
+            return force_vector(pos, vel, ref, gains, mass_kg, g)
+    elif name is ControllerName.REACTIVE_FF:
+        def force(pos, vel, ref, mass_kg, g=WORLD_GRAVITY_M_S2):
+            return feedforward_force(pos, vel, ref, mass_kg, ff, g)
+    else:
+        def force(pos, vel, ref, mass_kg, g=WORLD_GRAVITY_M_S2):
+            return se3_force(pos, vel, ref, se3, mass_kg, g)
+    return force
 
 
 def controller_bounds(name, gains: Gains = CASE1, ff: FeedForward = DEFAULT_FEEDFORWARD) -> dict:

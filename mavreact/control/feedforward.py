@@ -252,6 +252,24 @@ def _is_zero(v) -> bool:
     return True
 
 
+def feedforward_force(pos, vel, ref: Reference, mass_kg: float, ff: FeedForward,
+                      g: float = WORLD_GRAVITY_M_S2) -> tuple:
+    """The force ``reactive_ff_control`` computes (N, NED, one vehicle): (34) with the tracking
+    gains, its feedback part capped at m a_max, minus the integral term's force when the
+    reference carries one."""
+    m = mass_kg
+    c1, c2 = 1.0 + ff.k_p * ff.k_d, m * ff.k_p + ff.k_d
+    pd, vd, ad = ref.pos_ned_m, ref.vel_ned_m_s, ref.acc_ned_m_s2
+    b = [-c1 * (pd[i] - pos[i]) - c2 * (vd[i] - vel[i]) for i in range(3)]
+    n = math.sqrt(b[0] * b[0] + b[1] * b[1] + b[2] * b[2])
+    fmax = m * ff.accel_max_m_s2
+    if n > fmax:
+        b = [v * fmax / n for v in b]
+    f = (-m * ad[0] + b[0], -m * ad[1] + b[1], m * g - m * ad[2] + b[2])
+    ig = ref.integral_force_ned_n
+    return f if ig is None else (f[0] - ig[0], f[1] - ig[1], f[2] - ig[2])
+
+
 def reactive_ff_control(pos, vel, q, omega_b, ref: Reference, gains: Gains, mass_kg: float,
                         g: float = WORLD_GRAVITY_M_S2, xp=SCALAR,
                         ff: FeedForward = DEFAULT_FEEDFORWARD) -> ControlOutput:

@@ -184,6 +184,17 @@ def _attitude_torque(cols, r, omega_b, wd, gains: SE3Gains) -> tuple:
     return tx, ty, tz
 
 
+def se3_force(pos, vel, ref: Reference, gains: SE3Gains, mass_kg: float, g: float = WORLD_GRAVITY_M_S2) -> tuple:
+    """-A of Lee et al. (N, NED, one vehicle): k_x e_x + k_v e_v + m g e3 - m ẍ_d, the force whose
+    direction is b3d and whose projection on R e3 is the thrust."""
+    m = mass_kg
+    kx, kv = gains.k_x_per_kg * m, gains.k_v_per_kg * m
+    pd, vd, ad = ref.pos_ned_m, ref.vel_ned_m_s, ref.acc_ned_m_s2
+    return (kx * (pos[0] - pd[0]) + kv * (vel[0] - vd[0]) - m * ad[0],
+            kx * (pos[1] - pd[1]) + kv * (vel[1] - vd[1]) - m * ad[1],
+            kx * (pos[2] - pd[2]) + kv * (vel[2] - vd[2]) + m * g - m * ad[2])
+
+
 def se3_control(pos, vel, q, omega_b, ref: Reference, gains: SE3Gains, mass_kg: float,
                 g: float = WORLD_GRAVITY_M_S2, xp=SCALAR) -> ControlOutput:
     """Thrust (N) and body torque (N m) of Lee et al.'s controller for the measured state.

@@ -15,7 +15,7 @@ from struct import error as struct_error
 from pymavlink.dialects.v20 import common as mavlink
 
 from mavreact.contract import vehicle_sysid
-from mavreact.control.attitude import AttitudeTarget, attitude_control
+from mavreact.control.attitude import AttitudeTarget
 from mavreact.control.controllers import ControllerName
 from mavreact.control.integral import IntegralGains, PositionIntegral
 from mavreact.control.mixer import mix
@@ -25,6 +25,7 @@ from mavreact.protocol.statustext import STATUSTEXT_CHUNK, statustext_chunks
 from mavreact.vehicle.commander.failsafe.datalink import DatalinkFailsafe
 from mavreact.vehicle.commander.state_machine import Autopilot
 from mavreact.vehicle.context import VehicleContext
+from mavreact.vehicle.control_step import controls
 from mavreact.vehicle.link import registry as link_registry
 from mavreact.vehicle.link.registry import Inbound
 from mavreact.vehicle.link.streams import ON_REQUEST, STREAMS, Scheduler
@@ -333,14 +334,12 @@ class Vehicle:
             self.control_output = None
         else:
             p = self.params
-            if attitude is not None:
-                out = attitude_control(state.q, state.omega_b_rad_s, attitude, p.gains)
-            else:
+            if attitude is None:
                 ctrl = p.controller
                 if ctrl is not self._controller:
                     self._on_controller_change(ctrl)
                 ref = self._with_integral(ref, state, ctrl)
-                out = ctrl.law(state.pos_ned_m, state.vel_ned_m_s, state.q, state.omega_b_rad_s, ref, p.mass_kg)
+            out = controls(state, ref, attitude, p)  # inside the flight envelope (control_step)
             self.control_output = out
             motors = mix(out[0], out[1], out[2], out[3], p.mixer_geometry)
             if not math.isfinite(motors[0] + motors[1] + motors[2] + motors[3]):  # each in [0, 1] or NaN

@@ -1,13 +1,14 @@
 """A closed-loop rig for the mode state machine: the in-process plant (sitl's motors model, 250 Hz
-control, 1 kHz physics) flown by ``Autopilot`` and the reactive law, the way the controller
-process flies it through MAVLink. Shared by the commander's and the navigator's tests."""
+control, 1 kHz physics) flown by ``Autopilot`` and the controller ``RCT_CTRL`` selects inside the
+flight envelope (``mavreact.vehicle.control_step``), the way the controller process flies it
+through MAVLink. Shared by the commander's and the navigator's tests."""
 from __future__ import annotations
 
-from mavreact.control.attitude import AttitudeTarget, attitude_control
-from mavreact.control.law import reactive_control
+from mavreact.control.attitude import AttitudeTarget
 from mavreact.control.mixer import mix
 from mavreact.estimation.state import VehicleState
 from mavreact.vehicle.commander.state_machine import Autopilot
+from mavreact.vehicle.control_step import controls
 from mavreact.vehicle.services.params import ParamTable
 from sitl.airframe import load_airframe
 from sitl.fastpath import motors_steps
@@ -37,12 +38,10 @@ class Rig:
             if ref is None:
                 u = (0.0, 0.0, 0.0, 0.0)
             elif isinstance(ref, AttitudeTarget):
-                u = mix(*attitude_control(st.q, st.omega_b_rad_s, ref, self.params.gains), self.params.mixer_geometry)
+                u = mix(*controls(st, None, ref, self.params), self.params.mixer_geometry)
             else:
                 assert self.ap.armed
-                out = reactive_control(st.pos_ned_m, st.vel_ned_m_s, st.q, st.omega_b_rad_s, ref,
-                                       self.params.gains, self.params.mass_kg)
-                u = mix(*out, self.params.mixer_geometry)
+                u = mix(*controls(st, ref, None, self.params), self.params.mixer_geometry)
             self.x = motors_steps(self.x, *u, PLANT, 1e-3, 4)
             self.k += 1
             if until is not None and until(self):

@@ -135,6 +135,15 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("MPC_XY_VEL_MAX", 12.0, 0.0, 20.0, "m/s", "horizontal speed cap of offboard and manual modes"),
     ParamSpec("MPC_Z_VEL_MAX_UP", 3.0, 0.5, 8.0, "m/s", "climb speed cap of offboard and manual modes"),
     ParamSpec("MPC_Z_VEL_MAX_DN", 1.5, 0.5, 4.0, "m/s", "descent speed cap of offboard and manual modes"),
+    ParamSpec("MPC_TILTMAX_AIR", 45.0, 20.0, 89.0, "deg", "flight envelope: tilt limit of the thrust direction, every controller and mode"),
+    ParamSpec("MPC_THR_MIN", 0.12, 0.05, 1.0, "", "flight envelope: least collective thrust (of full thrust)"),
+    ParamSpec("MPC_THR_MAX", 1.0, 0.0, 1.0, "", "flight envelope: most collective thrust (of full thrust)"),
+    ParamSpec("FD_FAIL_R", 60.0, 0.0, 180.0, "deg", "failure detector: roll beyond this is an attitude failure (0: off)"),
+    ParamSpec("FD_FAIL_P", 60.0, 0.0, 180.0, "deg", "failure detector: pitch beyond this is an attitude failure (0: off)"),
+    ParamSpec("FD_FAIL_R_TTRI", 0.3, 0.02, 5.0, "s", "failure detector: roll beyond FD_FAIL_R this long triggers"),
+    ParamSpec("FD_FAIL_P_TTRI", 0.3, 0.02, 5.0, "s", "failure detector: pitch beyond FD_FAIL_P this long triggers"),
+    ParamSpec("CBRK_FLIGHTTERM", 121212, 0, 121212, "", "flight termination circuit breaker: 121212 off (an attitude failure warns)", True),
+    ParamSpec("COM_SPOOLUP_TIME", 1.0, 0.0, 30.0, "s", "an attitude failure within this + 3 s of arming disarms"),
     ParamSpec("MPC_ACC_UP_MAX", 4.0, 2.0, 15.0, "m/s^2", "upward acceleration cap"),
     ParamSpec("MPC_ACC_DOWN_MAX", 3.0, 2.0, 15.0, "m/s^2", "downward acceleration cap"),
     ParamSpec("MPC_XY_P", 0.95, 0.0, 2.0, "1/s", "position gain: offboard/follow position error to velocity"),
@@ -253,7 +262,10 @@ class ParamTable:
             FeedForward(inertia, v["RCT_FF_WMAX"], v["RCT_FF_TMAX"], v["RCT_FF_KP"], v["RCT_FF_KD"], v["RCT_FF_KA"],
                         v["RCT_FF_AMAX"]),
             SE3Gains(v["SE3_KX"], v["SE3_KV"], v["SE3_KR"], v["SE3_KW"], inertia))
-        return gains, geometry, controller
+        from mavreact.control.attitude import max_thrust_n
+        from mavreact.control.envelope import Envelope
+        envelope = Envelope.from_params(v["MPC_TILTMAX_AIR"], v["MPC_THR_MIN"], v["MPC_THR_MAX"], max_thrust_n(geometry))
+        return gains, geometry, controller, envelope
 
     @property
     def gains(self) -> Gains:
@@ -273,6 +285,14 @@ class ParamTable:
         if self._derived is None:
             self._derived = self._build()
         return self._derived[2]
+
+    @property
+    def envelope(self):
+        """The flight envelope (``mavreact.control.envelope.Envelope``) of ``MPC_TILTMAX_AIR``,
+        ``MPC_THR_MIN`` and ``MPC_THR_MAX``."""
+        if self._derived is None:
+            self._derived = self._build()
+        return self._derived[3]
 
     @property
     def mass_kg(self) -> float:
