@@ -8,6 +8,7 @@ call signature: ``law(pos, vel, q, omega_b, ref, mass_kg, g, xp) -> ControlOutpu
 """
 from __future__ import annotations
 
+import dataclasses
 import enum
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -68,11 +69,19 @@ class ControllerConfig:
     se3: SE3Gains = LEE2010
     law: Law = field(init=False, repr=False, compare=False)
     force: Callable = field(init=False, repr=False, compare=False)
+    limited_law: Law = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "name", ControllerName.parse(self.name))
         object.__setattr__(self, "law", make_law(self.name, self.gains, self.feedforward, self.se3))
         object.__setattr__(self, "force", make_force(self.name, self.gains, self.feedforward, self.se3))
+        # flown while the envelope limits the force (``mavreact.control.envelope``): SE(3) without
+        # its rate feed-forward, which differentiates the unlimited force (a 13 m/s velocity error
+        # then asks for a tumble); the reactive laws as they are (their feed-forward comes from the
+        # reference's jerk and snap, which the envelope drops)
+        limited = self.law if self.name is not ControllerName.SE3 else make_law(
+            self.name, self.gains, self.feedforward, dataclasses.replace(self.se3, feedforward=False))
+        object.__setattr__(self, "limited_law", limited)
 
     def bounds(self) -> dict:
         """The proven bounds of this controller (None where it promises none)."""

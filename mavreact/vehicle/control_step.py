@@ -33,6 +33,7 @@ def controls(state, ref, attitude, params):
     (``attitude``), inside the envelope."""
     if attitude is not None:
         return attitude_control(state.q, state.omega_b_rad_s, enveloped_attitude(attitude, params), params.gains)
-    ref = enveloped_reference(state, ref, params)
-    return params.controller.law(state.pos_ned_m, state.vel_ned_m_s, state.q, state.omega_b_rad_s, ref,
-                                 params.mass_kg)
+    ctrl = params.controller
+    limited = enveloped_reference(state, ref, params)
+    law = ctrl.law if limited is ref else ctrl.limited_law
+    return law(state.pos_ned_m, state.vel_ned_m_s, state.q, state.omega_b_rad_s, limited, params.mass_kg)

@@ -51,10 +51,15 @@ class Autopilot:
         self._still_since: float | None = None
         self._landed_since: float | None = None
         self._armed_at_s: float = 0.0
+        self._armed_on_ground_at_s = -math.inf  # when arm() armed it (a take-over in flight: never)
         self._disarm_after_landing = True
         self.preflight_check = None  # callable() -> reason the estimator refuses arming, or None
         self.geofence = None  # geofence.GeofenceGuard: checked every control step (when due)
         self.returns = None  # return_mode.ReturnPlanner: RTL_TYPE destinations (else straight home)
+        self._entry = None  # entry.Entry: the offset that started this mode's reference at the state
+        self._entry_pending = False
+        from mavreact.vehicle.commander.failure_detector import FailureDetector
+        self.failure_detector = FailureDetector(params, statustext)
 
     # ---------------------------------------------------------------- helpers
     @property
@@ -80,6 +85,7 @@ class Autopilot:
         self.mode = mode
         self.plan = plan
         self._still_since = None
+        self._entry, self._entry_pending = None, True  # the next reference starts from the state (entry)
 
     def _hold_here(self) -> None:
         self._enter(FlightMode.HOLD, Hold(self._pos()))
@@ -130,7 +136,7 @@ class Autopilot:
             if reason is not None:
                 return MavResult.DENIED, reason
         self.armed = True
-        self._armed_at_s = self.t_s
+        self._armed_at_s = self._armed_on_ground_at_s = self.t_s
         self.arm_point_ned_m = self._pos()
         self.home_ned_m = self._pos()
         self.heading = self._yaw_hold()
@@ -302,12 +308,18 @@ class Autopilot:
         if self.geofence is not None:
             self.geofence.step(self, state)
         if not self.armed:
+            self.failure_detector.reset()
             return None
         t = state.t_s
+        if self.failure_detector.step(t, state.q):
+            self._on_attitude_failure()
+            if not self.armed:
+                return None
         plan = self.plan
         if self.mode is FlightMode.MISSION and self.mission is not None:
-            ref = self._mission_reference(t, state)
+            ref = self._mission_reference(t, self._plan_state(state))
             if ref is not None:
+                ref = self._from_state(t, state, ref)
                 self._land_detector(t, state, ref)
                 return self._idle_on_ground(ref)
             plan = self.plan
@@ -317,23 +329,55 @@ class Autopilot:
         attitude_target = getattr(plan, "attitude_target", None)
         target = attitude_target(t, state) if attitude_target is not None else None
         if target is not None:
+            self._entry, self._entry_pending = None, False  # an attitude set-point is flown as it is
             self._attitude_land_detector(t, state, target)
             return target if self.landed != LandedState.ON_GROUND or self.mode in TAKES_OFF else None
-        pos, vel, acc = plan.sample(t, state)
+        plan_state = self._plan_state(state)
+        pos, vel, acc = plan.sample(t, plan_state)
         jerk_snap = getattr(plan, "jerk_snap", None)  # plans that give none (sticks, braking): zero
-        jerk, snap = jerk_snap(t, state) if jerk_snap is not None else (ZERO3, ZERO3)
+        jerk, snap = jerk_snap(t, plan_state) if jerk_snap is not None else (ZERO3, ZERO3)
         heading, yaw_rate = self.heading, 0.0
         yaw_reference = getattr(plan, "yaw_reference", None)
         yaw = yaw_reference(t, state) if yaw_reference is not None else None
         if yaw is not None:
             heading, yaw_rate = yaw
-        ref = Reference(pos, vel, acc, heading, yaw_rate, jerk, snap)
+        ref = self._from_state(t, state, Reference(pos, vel, acc, heading, yaw_rate, jerk, snap))
         if self.mode is FlightMode.TAKEOFF and self.landed != LandedState.ON_GROUND and plan.done(t, state):
             if abs(state.pos_ned_m[2] - pos[2]) < TAKEOFF_DONE_M:
                 self.landed = LandedState.IN_AIR
                 self._enter(FlightMode.HOLD, Hold(pos))
         self._land_detector(t, state, ref)
         return self._idle_on_ground(ref)
+
+    def _plan_state(self, state):
+        """The state as the mode's plan sees it: minus the entry's offset (``entry.Entry``)."""
+        return state if self._entry is None else self._entry.plan_state(state)
+
+    def _from_state(self, t: float, state, ref: Reference) -> Reference:
+        """``ref`` started from the present state when the mode was just entered (``entry``)."""
+        if self._entry_pending:
+            self._entry_pending = False
+            if self.landed != LandedState.ON_GROUND:
+                from mavreact.vehicle.navigator.entry import Entry
+                self._entry = Entry.start(state, ref, t, self.params)
+        entry = self._entry
+        if entry is None:
+            return ref
+        ref = entry.apply(t, ref)
+        if entry.done:
+            self._entry = None
+        return ref
+
+    def _on_attitude_failure(self) -> None:
+        """PX4's answer to an attitude failure (``failsafe.cpp``): disarm in the first
+        COM_SPOOLUP_TIME + 3 s after arming, flight termination when CBRK_FLIGHTTERM is not
+        121212, else a warning only (PX4's default)."""
+        action = self.failure_detector.action(self._armed_since_s())
+        if action != "warn":
+            self.disarm(True, "attitude failure" + (" (flight termination)" if action == "terminate" else ""))
+
+    def _armed_since_s(self) -> float:
+        return self.t_s - self._armed_on_ground_at_s
 
     def _mission_reference(self, t, state) -> Reference | None:
         ref = self.mission.reference(t, state)
@@ -377,7 +421,7 @@ class Autopilot:
                 return
         if self.landed == LandedState.TAKEOFF:
             return
-        descending = self._descent_commanded(t, state, ref)
+        descending = self._descent_commanded(t, state, ref) and self._entry is None  # not while braking
         if self.landed == LandedState.IN_AIR and self.mode in (FlightMode.LAND, FlightMode.RETURN) and descending:
             self.landed = LandedState.LANDING
         still = abs(vz) < self.params["LNDMC_Z_VEL_MAX"] and ref.pos_ned_m[2] - pz > TOUCHDOWN_LAG_M
