@@ -61,8 +61,9 @@ def _latlon(item: MissionItem) -> Verdict | None:
         return Verdict(MissionResult.INVALID_PARAM5_X, f"item {item.seq}: latitude {lat!r} is outside [-90, 90] deg")
     if not math.isfinite(item.y) or not -180.0 <= lon <= 180.0:
         return Verdict(MissionResult.INVALID_PARAM6_Y, f"item {item.seq}: longitude {lon!r} is outside [-180, 180] deg")
-    if item.x == 0 and item.y == 0:
-        return Verdict(MissionResult.INVALID_PARAM5_X, f"item {item.seq}: latitude and longitude 0, 0 is not a place")
+    # latitude and longitude 0, 0 is a place: PX4's mission manager (``mavlink_mission.cpp``)
+    # stores a fence or rally item's x, y as they come, and so do we (MAVSDK 3.x's geofence
+    # example uploads a circle there)
     return None
 
 

@@ -54,7 +54,7 @@ async def _connect(instance: int):
     return sdk, system
 
 
-async def _geofence_flow(instance: int) -> dict:
+async def _geofence_flow(instance: int, circle_centre=(LAT + D / 2, LON)) -> dict:
     from mavsdk.asyncio.plugins.geofence import GeofenceAsync
     from mavsdk.plugins.geofence import Circle, FenceType, GeofenceData, Point, Polygon
     sdk, system = await _connect(instance)
@@ -62,7 +62,7 @@ async def _geofence_flow(instance: int) -> dict:
         geofence = GeofenceAsync(system)
         square = [Point(LAT - D, LON - D), Point(LAT - D, LON + D), Point(LAT + D, LON + D), Point(LAT + D, LON - D)]
         data = GeofenceData([Polygon(square, FenceType.INCLUSION)],
-                            [Circle(Point(LAT + D / 2, LON), 10.0, FenceType.EXCLUSION)])
+                            [Circle(Point(*circle_centre), 10.0, FenceType.EXCLUSION)])
         await geofence.upload_geofence(data)
         back = await geofence.download_geofence()
         await geofence.clear_geofence()
@@ -103,6 +103,14 @@ def test_that_mavsdk_uploads_downloads_and_clears_a_geofence(processes, instance
     assert int(back.polygons[0].fence_type) == 0 and int(back.circles[0].fence_type) == 1
     assert back.circles[0].radius == pytest.approx(10.0)
     assert not result["cleared"].polygons and not result["cleared"].circles
+
+
+def test_that_a_circle_at_latitude_and_longitude_0_0_is_accepted_as_px4_accepts_it(processes, instance):
+    """MAVSDK 3.x's geofence example uploads its circle at 0, 0; PX4 stores it as it comes."""
+    _up(processes, instance)
+    result = asyncio.run(asyncio.wait_for(_geofence_flow(instance, (0.0, 0.0)), 90))
+    circle = result["back"].circles[0]
+    assert (circle.point.latitude_deg, circle.point.longitude_deg) == (0.0, 0.0) and circle.radius == pytest.approx(10.0)
 
 
 def test_that_a_qgc_plan_with_fence_and_rally_points_imports_and_uploads(processes, instance, tmp_path):

@@ -139,3 +139,11 @@ def test_that_the_mission_landing_starts_at_do_land_start():
     landing = rtl.mission_landing(items, lambda it: where.get(it.seq))
     assert landing == rtl.MissionLanding(2, 4, (20.0, 0.0, -5.0))
     assert rtl.mission_landing(items[:4], lambda it: where.get(it.seq)) is None  # no landing: none
+
+
+@pytest.mark.parametrize("command", sorted(fi.CIRCLE_COMMANDS | fi.POLYGON_COMMANDS | {fi.RALLY_POINT}))
+def test_that_a_fence_or_rally_item_at_latitude_and_longitude_0_0_is_accepted_as_px4_does(command):
+    item = MissionItem(0, FRAME_GLOBAL, command, param1=3.0 if command in fi.POLYGON_COMMANDS else 10.0,
+                       x=0, y=0, mission_type=2 if command == fi.RALLY_POINT else 1)
+    check = fi.validate_rally_item if command == fi.RALLY_POINT else fi.validate_fence_item
+    assert check(item, 3).ok
