@@ -502,6 +502,13 @@ class MissionService:
                 self._current_seq = ev.seq
                 self._return_requested = True
                 self._in_mission_mode = False
+                if ev.seq == self.store.count - 1:
+                    # the last item handed to Return mode: every item has been executed, and PX4's
+                    # navigator ends the mission there (``setEndOfMissionItems``: finished, which
+                    # ``get_mission_state`` reports as MISSION_STATE_COMPLETE; MAVSDK 3.x reads its
+                    # mission as finished from that)
+                    self._state = MissionState.COMPLETE
+                    self.ctx.send(self.mission_current_message())
             elif ev.event is Event.ERROR:
                 self._state = MissionState.PAUSED
                 self.ctx.statustext(f"mission stopped at item {ev.seq}: {ev.text}", SEV_ERROR)

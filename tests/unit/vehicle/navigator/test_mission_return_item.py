@@ -47,12 +47,12 @@ class Context:
         return True
 
 
-def fly(rtl_type: int, t_max_s: float = 400.0):
+def fly(rtl_type: int, t_max_s: float = 400.0, mission=MISSION):
     params = ParamTable()
     params.set("RTL_TYPE", rtl_type)
     ctx = Context(params)
     service = MissionService(ctx, stream_current=False)
-    assert service.store.load(MISSION).ok
+    assert service.store.load(mission).ok
     ap = Autopilot(params, statustext=ctx.statustext, mission=service)
     ctx.autopilot = ap
     ap.returns = ReturnPlanner(SimpleNamespace(mission=service, origin=HOME, home_geodetic=lambda: HOME))
@@ -71,6 +71,7 @@ def fly(rtl_type: int, t_max_s: float = 400.0):
         t += 0.02
         state = SimpleNamespace(t_s=t, pos_ned_m=tuple(ref.pos_ned_m), vel_ned_m_s=tuple(ref.vel_ned_m_s),
                                 q=(1.0, 0.0, 0.0, 0.0))
+    ctx.service = service
     return ap, ctx, modes, path
 
 
@@ -124,3 +125,14 @@ def test_that_a_return_item_is_neither_reached_nor_completes_the_mission_and_run
     assert [(e.event, e.seq) for e in ex.drain_events()] == [
         (Event.CURRENT, 2), (Event.REACHED, 2), (Event.CURRENT, 4), (Event.REACHED, 3), (Event.RETURN, 4)]
     assert [it.command for it in held] == [183]  # the servo the delay held runs as the mission hands over
+
+
+def test_that_a_mission_ending_in_its_return_item_reports_complete_and_stays_complete_while_returning():
+    """MISSION_CURRENT.mission_state COMPLETE once the last item (the return) is handed to Return
+    mode, as PX4 ends the mission there; MAVSDK 3.x reads its mission as finished from it."""
+    from mavreact.mission.wire import MissionState
+    ap, ctx, modes, path = fly(0, mission=MISSION[:3])
+    assert FlightMode.RETURN in modes and ap.mode is FlightMode.RETURN and path[-1][2] > -1.0  # home, landing
+    seq, total, state, _ = ctx.service.mission_current()
+    assert (seq, total, state) == (2, 3, MissionState.COMPLETE)
+    assert 2 not in ctx.reached  # the return item itself is not reported reached (PX4 never does)
