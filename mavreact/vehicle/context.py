@@ -63,8 +63,12 @@ class VehicleContext:
         return self._vehicle.admits(inbound)
 
     def reject(self) -> None:
-        """A well-formed frame with unusable content (NaN, unknown command or parameter)."""
+        """A well-formed frame with unusable content (NaN, absurd values, an unknown parameter)."""
         self._vehicle.rejected += 1
+
+    def unsupported(self) -> None:
+        """A legal request this vehicle does not support (answered UNSUPPORTED): not bad input."""
+        self._vehicle.unsupported += 1
 
     # ------------------------------------------------------------------ facts
     @property

@@ -104,6 +104,7 @@ class Vehicle:
         self.control_output = None  # the last (T, tau) the law commanded
         self.rejected = 0  # well-formed frames with unusable content (NaN, unknown command or parameter)
         self.denied = 0  # writes refused by the signing rule (unsigned, badly signed, replayed)
+        self.unsupported = 0  # legal requests answered UNSUPPORTED (not bad input: never reported on the link)
         self.signing = None  # signing.Verifier when --signing-key is given
         self._bad_reported = 0
         self._dropped_reported = 0
@@ -171,7 +172,8 @@ class Vehicle:
         from mavreact.vehicle.link.input_counters import Totals
         links = self.links
         return Totals(sum(lk.stats.rx_frames for lk in links), self.ground_rx_bad(),
-                      sum(lk.stats.rx_dropped for lk in links), self.rejected, self.denied, self.sim.bad_frames)
+                      sum(lk.stats.rx_dropped for lk in links), self.rejected, self.denied, self.sim.bad_frames,
+                      self.unsupported + sum(lk.stats.rx_unknown for lk in links))
 
     def input_rate(self):
         """The input's per-second rates over the last second (updated by the 50 Hz timer)."""

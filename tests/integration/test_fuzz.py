@@ -70,13 +70,13 @@ class Corpus:
             return self.pack(mavlink.MAVLink_param_set_message(sid, 1, name.encode(), 1.0, 9)), True
         if kind == 3:  # a mission far over any limit: NO_SPACE, old mission kept
             return self.pack(mavlink.MAVLink_mission_count_message(sid, 1, r.randrange(2001, 65536), 0)), False
-        if kind == 4:  # unknown command, LONG or INT: UNSUPPORTED
+        if kind == 4:  # unknown command, LONG or INT: UNSUPPORTED (a legal request, not counted as bad)
             cmd = r.choice([c for c in range(31000, 31100) if c not in registry.core().commands])
             if r.random() < 0.5:
                 msg = mavlink.MAVLink_command_long_message(sid, 1, cmd, 0, *[r.uniform(-1e6, 1e6) for _ in range(7)])
             else:
                 msg = mavlink.MAVLink_command_int_message(sid, 1, 0, cmd, 0, 0, 1, 2, 3, 4, 5, 6, 7)
-            return self.pack(msg), True
+            return self.pack(msg), False
         if kind == 5:  # arm with param1 neither 0 nor 1; takeoff to an infinite altitude
             if r.random() < 0.5:
                 p1 = r.choice([math.nan, math.inf, 2.0, -1.0, 0.5])

@@ -84,6 +84,7 @@ def _command(ctx, inbound, cmd: cmds.Command) -> None:
         _ack(ctx, msg, link, cmd.command, MavResult.DENIED, "", compid)
         return
     if to_payload and not answers(cmd):  # a fair question (video streams, ...) this component cannot answer
+        ctx.unsupported()
         _ack(ctx, msg, link, cmd.command, MavResult.UNSUPPORTED, "", compid)
         return
     if not ctx.sim_alive() and sim_watch.needs_motion(cmd.command, cmd.params):
@@ -94,7 +95,9 @@ def _command(ctx, inbound, cmd: cmds.Command) -> None:
         return
     result, reason = answer
     if result is MavResult.UNSUPPORTED:
-        ctx.reject()  # an unknown command (absurd values are counted by the command table)
+        # a legal request this vehicle does not support (an unknown command, a message it cannot
+        # send: MAVSDK's camera asks for video streams): answered, counted apart, not bad input
+        ctx.unsupported()
     _ack(ctx, msg, link, cmd.command, result, reason, compid)
 
 

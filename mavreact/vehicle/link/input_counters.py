@@ -24,6 +24,7 @@ class Totals:
     rejected: int = 0  # well-formed frames with unusable content
     denied: int = 0  # writes the signing rule refused
     sim_bad: int = 0  # bad sim-link frames
+    unsupported: int = 0  # legal requests not supported: UNSUPPORTED answers, unknown message ids (not bad)
 
     @property
     def bad(self) -> int:

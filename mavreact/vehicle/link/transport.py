@@ -56,10 +56,10 @@ RCVBUF_BYTES = 2 * 1024 * 1024  # the kernel keeps a burst while the loop flies
 class LinkStats:
     """Running totals (never saturated): frames parsed and bad, datagrams dropped unparsed
     (over the turn's budget or too long), frames sent and failed."""
-    __slots__ = ("rx_frames", "rx_bad", "rx_dropped", "tx_frames", "tx_errors")
+    __slots__ = ("rx_frames", "rx_bad", "rx_unknown", "rx_dropped", "tx_frames", "tx_errors")
 
     def __init__(self) -> None:
-        self.rx_frames = self.rx_bad = self.rx_dropped = self.tx_frames = self.tx_errors = 0
+        self.rx_frames = self.rx_bad = self.rx_unknown = self.rx_dropped = self.tx_frames = self.tx_errors = 0
 
 
 class Link:
@@ -119,6 +119,7 @@ class Link:
         """Parse one datagram; bad, unknown and truncated frames are counted and dropped."""
         frames, bad = split_frames(data)
         out = []
+        unknown = 0
         decode = self.parser.decode
         for frame in frames:
             try:
@@ -127,11 +128,14 @@ class Link:
                 bad += 1
                 continue
             if isinstance(m, mavlink.MAVLink_unknown):
-                bad += 1
+                # a message of another dialect or a newer one (MAVSDK's PLAY_TUNE_V2): legal, not
+                # understood, ignored as PX4 ignores it; counted apart from bad input
+                unknown += 1
                 continue
             out.append(m)
         self.stats.rx_frames += len(out)
         self.stats.rx_bad += bad
+        self.stats.rx_unknown += unknown
         return out
 
     def received(self) -> list:

@@ -40,7 +40,7 @@ def test_that_random_garbage_yields_no_more_frames_than_start_markers():
         assert sum(map(len, frames)) <= len(data)
 
 
-def test_that_a_link_counts_bad_crc_and_unknown_ids_and_keeps_good_frames():
+def test_that_a_link_counts_bad_crc_as_bad_and_unknown_ids_apart_and_keeps_good_frames():
     hb, cmd = _frames()
     broken = bytearray(cmd)
     broken[-1] ^= 0xFF
@@ -49,7 +49,8 @@ def test_that_a_link_counts_bad_crc_and_unknown_ids_and_keeps_good_frames():
     link = Link("t", 1)
     msgs = link.feed(hb + bytes(broken) + bytes(unknown) + cmd)
     assert [m.get_type() for m in msgs] == ["HEARTBEAT", "COMMAND_LONG"]
-    assert link.stats.rx_frames == 2 and link.stats.rx_bad == 2
+    assert link.stats.rx_frames == 2 and link.stats.rx_bad == 1  # the bad CRC
+    assert link.stats.rx_unknown == 1  # a legal frame of a message not known here: not bad input (PX4 ignores it)
 
 
 def test_that_a_64_kB_datagram_of_garbage_costs_little_to_refuse():
