@@ -197,8 +197,10 @@ def hand_over(ex, item: MissionItem):
 def change_speed(ex, item: MissionItem):
     kind, speed = int(item.param1), item.param2
     name = {0: "cruise_speed_m_s", 1: "cruise_speed_m_s", 2: "climb_speed_m_s", 3: "descent_speed_m_s"}[kind]
-    if speed != -1.0:
-        value = getattr(ex.default_limits, name) if speed == -2.0 else min(speed, MAX_SPEED_M_S)
+    cap = {0: "max_xy_m_s", 1: "max_xy_m_s", 2: "max_up_m_s", 3: "max_down_m_s"}[kind]
+    if speed != -1.0:  # a faster ask is flown at the vehicle's speed cap (PX4 clamps it there)
+        value = getattr(ex.default_limits, name) if speed == -2.0 else min(speed, MAX_SPEED_M_S,
+                                                                           getattr(ex.limits, cap))
         ex.limits = dataclasses.replace(ex.limits, **{name: value})
     return None
 

@@ -21,19 +21,28 @@ class Limits:
     jerk_m_s3: float = 4.0
     acceptance_radius_m: float = 2.0
     rtl_altitude_m: float = 30.0
+    max_xy_m_s: float = 12.0  # the vehicle's speed caps: no mode's speed exceeds them (MPC_XY_VEL_MAX,
+    max_up_m_s: float = 3.0  # MPC_Z_VEL_MAX_UP, MPC_Z_VEL_MAX_DN, as PX4's PositionControl::setConstraints)
+    max_down_m_s: float = 1.5
 
     def __post_init__(self) -> None:
         for name, value in vars(self).items():
             low_ok = value >= 0 if name == "rtl_altitude_m" else value > 0
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and low_ok):
+            finite = math.isfinite(value) or (name.startswith("max_") and value == math.inf)
+            if not (isinstance(value, (int, float)) and finite and low_ok):
                 raise ValueError(f"mission limit {name} must be a finite number > 0, got {value!r}")
 
     @classmethod
     def from_params(cls, params) -> Limits:
-        """From a parameter table indexed by PX4 names (``mavreact.vehicle.services.params``)."""
-        return cls(params["MPC_XY_CRUISE"], params["MPC_Z_V_AUTO_UP"], params["MPC_Z_V_AUTO_DN"],
-                   params["MPC_TKO_SPEED"], params["MPC_LAND_SPEED"], params["MPC_ACC_HOR"],
-                   params["MPC_JERK_AUTO"], params["NAV_ACC_RAD"], params["RTL_RETURN_ALT"])
+        """From a parameter table indexed by PX4 names (``mavreact.vehicle.services.params``), the
+        auto speeds within the speed caps every mode keeps: cruise within ``MPC_XY_VEL_MAX``, climb
+        and takeoff within ``MPC_Z_VEL_MAX_UP``, descent and landing within ``MPC_Z_VEL_MAX_DN``."""
+        xy, up, down = params["MPC_XY_VEL_MAX"], params["MPC_Z_VEL_MAX_UP"], params["MPC_Z_VEL_MAX_DN"]
+        xy = xy if xy > 0 else math.inf  # PX4: MPC_XY_VEL_MAX 0 leaves the horizontal speed to the modes
+        return cls(min(params["MPC_XY_CRUISE"], xy), min(params["MPC_Z_V_AUTO_UP"], up),
+                   min(params["MPC_Z_V_AUTO_DN"], down), min(params["MPC_TKO_SPEED"], up),
+                   min(params["MPC_LAND_SPEED"], down), params["MPC_ACC_HOR"], params["MPC_JERK_AUTO"],
+                   params["NAV_ACC_RAD"], params["RTL_RETURN_ALT"], xy, up, down)
 
     def speed_along(self, p0, p1) -> float:
         """The fastest speed (m/s) along p0 -> p1 within the cruise, climb and descent speeds."""

@@ -223,7 +223,7 @@ class Autopilot:
         self.statustext(f"takeoff to {alt_above_home_m:.1f} m", 6)
 
     def land(self) -> tuple[MavResult, str]:
-        self._enter(FlightMode.LAND, LandPlan(self._pos(), self.t_s, self.params["MPC_LAND_SPEED"]))
+        self._enter(FlightMode.LAND, LandPlan(self._pos(), self.t_s, self._limits().land_speed_m_s))
         return MavResult.ACCEPTED, ""
 
     def return_to_launch(self) -> tuple[MavResult, str]:
@@ -231,8 +231,9 @@ class Autopilot:
             return self.returns.start(self)
         if self.home_ned_m is None:
             return MavResult.DENIED, "return denied: no home position"
-        plan = return_plan(self._pos(), self.home_ned_m, self.t_s, self.params["RTL_RETURN_ALT"], self._limits(),
-                           self.params["MPC_LAND_SPEED"])
+        limits = self._limits()
+        plan = return_plan(self._pos(), self.home_ned_m, self.t_s, self.params["RTL_RETURN_ALT"], limits,
+                           limits.land_speed_m_s)
         self._enter(FlightMode.RETURN, plan)
         return MavResult.ACCEPTED, ""
 

@@ -94,9 +94,9 @@ class ReturnPlanner:
         pos, t = autopilot._pos(), autopilot.t_s
         limits = Limits.from_params(p)
         if dest.kind in ("home", "rally"):
-            return return_plan(pos, dest.point_ned_m, t, p["RTL_RETURN_ALT"], limits, p["MPC_LAND_SPEED"])
+            return return_plan(pos, dest.point_ned_m, t, p["RTL_RETURN_ALT"], limits, limits.land_speed_m_s)
         if dest.kind == "here":
-            return LandPlan(pos, t, p["MPC_LAND_SPEED"])
+            return LandPlan(pos, t, limits.land_speed_m_s)
         if dest.kind in ("mission landing", "mission path"):
             return MissionPathPlan(self.vehicle.mission, dest.index)
         return self._reverse_plan(autopilot, dest.index)
@@ -116,7 +116,7 @@ class ReturnPlanner:
             seg = segment(here, q, t, limits)
             segments.append(seg)
             here, t = q, seg.end_time_s
-        return ThenPlan(SegmentPlan(segments), lambda t_end, end: LandPlan(end, t_end, p["MPC_LAND_SPEED"]))
+        return ThenPlan(SegmentPlan(segments), lambda t_end, end: LandPlan(end, t_end, limits.land_speed_m_s))
 
     def start(self, autopilot):
         """Enter Return mode towards the ``RTL_TYPE`` destination; (MavResult, reason)."""
