@@ -75,12 +75,19 @@ class ControllerConfig:
         object.__setattr__(self, "name", ControllerName.parse(self.name))
         object.__setattr__(self, "law", make_law(self.name, self.gains, self.feedforward, self.se3))
         object.__setattr__(self, "force", make_force(self.name, self.gains, self.feedforward, self.se3))
-        # flown while the envelope limits the force (``mavreact.control.envelope``): SE(3) without
-        # its rate feed-forward, which differentiates the unlimited force (a 13 m/s velocity error
-        # then asks for a tumble); the reactive laws as they are (their feed-forward comes from the
-        # reference's jerk and snap, which the envelope drops)
-        limited = self.law if self.name is not ControllerName.SE3 else make_law(
-            self.name, self.gains, self.feedforward, dataclasses.replace(self.se3, feedforward=False))
+        # flown while the envelope limits the force (``mavreact.control.envelope``): the reactive
+        # laws as they are (their feed-forward comes from the reference's jerk and snap, which the
+        # envelope drops); SE(3) without its rate feed-forward, which differentiates the unlimited
+        # force (a 13 m/s velocity error then asks for a tumble), and holding the heading it has:
+        # its attitude error mixes yaw into tilt, and a yaw error it cannot fix (a spinning vehicle:
+        # 10 N m asked of a 0.7 N m yaw) turned its tilt correction around near 180°. Tilt first, as
+        # PX4's attitude controller gives yaw the lowest priority.
+        limited = self.law
+        if self.name is ControllerName.SE3:
+            se3_law = make_law(self.name, self.gains, self.feedforward, dataclasses.replace(self.se3, feedforward=False))
+
+            def limited(pos, vel, q, omega_b, ref, mass_kg, g=WORLD_GRAVITY_M_S2, xp=SCALAR):
+                return se3_law(pos, vel, q, omega_b, ref._replace(heading_ned=None), mass_kg, g, xp)
         object.__setattr__(self, "limited_law", limited)
 
     def bounds(self) -> dict:

@@ -47,7 +47,7 @@ class BrakeCaps:
     def from_params(cls, params) -> BrakeCaps:
         env, m, g = params.envelope, params.mass_kg, WORLD_GRAVITY_M_S2
         up = max(env.thrust_max_n * math.cos(env.tilt_max_rad) / m - g, 1.0)
-        return cls(BRAKE_MARGIN * g * math.tan(env.tilt_max_rad), g, BRAKE_MARGIN * up)
+        return cls(BRAKE_MARGIN * g * math.tan(env.tilt_max_rad), g - env.thrust_min_n / m, BRAKE_MARGIN * up)
 
 
 def _norm(v) -> float:

@@ -63,12 +63,7 @@ def _enter(rig: Rig, mode: FlightMode) -> None:
 MODES = (FlightMode.HOLD, FlightMode.LAND, FlightMode.RETURN, FlightMode.OFFBOARD, FlightMode.ORBIT)
 
 
-SE3_TUMBLES = pytest.mark.xfail(reason="SE(3) (Lee 2010) tumbles from some of these states with or without the "
-                                 "envelope: at a high yaw rate it asks for almost no roll/pitch torque", strict=False)
-
-
-@pytest.mark.parametrize("controller", (0, 1, pytest.param(2, marks=SE3_TUMBLES)),
-                         ids=("reactive", "reactive-ff", "se3"))
+@pytest.mark.parametrize("controller", (0, 1, 2), ids=("reactive", "reactive-ff", "se3"))
 @pytest.mark.parametrize("mode", MODES, ids=lambda m: m.name.lower())
 def test_that_every_mode_entered_from_a_wild_state_keeps_the_envelope(mode, controller):
     rng = random.Random(f"{SEED}-{mode.name}-{controller}")
