@@ -36,8 +36,9 @@ BRAKE_MARGIN = 0.7  # of the acceleration the envelope's thrust allows, kept for
 
 @dataclass(frozen=True)
 class BrakeCaps:
-    """Accelerations (m/s²) the entry's reference may brake with: horizontal, downward (braking a
-    climb: up to g, the envelope's least thrust then does the rest), upward (braking a descent)."""
+    """Accelerations (m/s²) the entry's reference may brake with: horizontal (within the tilt
+    limit, with a margin), downward (braking a climb: g - T_min/m, gravity against the envelope's
+    least thrust, all the vehicle has), upward (braking a descent, with a margin)."""
 
     xy_m_s2: float
     down_m_s2: float
