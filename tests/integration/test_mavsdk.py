@@ -74,3 +74,43 @@ def test_that_mavsdk_reads_telemetry_and_flies_a_mission(processes, instance):
     n, e, d = geodetic_to_ned(end.latitude_deg, end.longitude_deg, HOME.alt_m + end.relative_altitude_m, HOME)
     target_n = geodetic_to_ned(HOME.lat_deg + NORTH_DEG, HOME.lon_deg, HOME.alt_m, HOME)[0]
     assert math.hypot(n - target_n, e) < 2.0 and abs(end.relative_altitude_m - 5.0) < 1.0
+
+
+async def _fly_with_return(instance: int) -> dict:
+    """MAVSDK's ``mission`` example's ending: return to launch after the mission (MAVSDK appends
+    the NAV_RETURN_TO_LAUNCH item); the mission reads as finished once the return is handed over."""
+    from mavsdk.asyncio.plugins.action import ActionAsync
+    from mavsdk.asyncio.plugins.mission import MissionAsync, MissionItem, MissionPlan
+    from mavsdk.asyncio.plugins.mission_raw import MissionRawAsync
+    config = mavsdk.Configuration.create_with_component_type(mavsdk.ComponentType.GROUND_STATION)
+    async with mavsdk.Mavsdk(config) as sdk:
+        await sdk.add_any_connection(f"udpin://0.0.0.0:{14540 + instance}")
+        system = await sdk.first_autopilot(timeout_s=20.0)
+        assert system is not None, "MAVSDK found no autopilot"
+        mission, action, raw = MissionAsync(system), ActionAsync(system), MissionRawAsync(system)
+        items = [MissionItem(HOME.lat_deg, HOME.lon_deg, 5.0, 5.0, True),
+                 MissionItem(HOME.lat_deg + NORTH_DEG, HOME.lon_deg, 5.0, 5.0, False)]
+        await mission.set_return_to_launch_after_mission(True)
+        await mission.upload_mission(MissionPlan(items))
+        uploaded = await raw.download_mission()
+        await action.arm()
+        await mission.start_mission()
+        progress = []
+        async for p in mission.subscribe_mission_progress():
+            progress.append((p.current, p.total))
+            if p.current == p.total:
+                break
+        deadline = asyncio.get_running_loop().time() + 30.0
+        while not await mission.is_mission_finished():
+            assert asyncio.get_running_loop().time() < deadline, "the mission never read as finished"
+            await asyncio.sleep(0.05)
+    return {"progress": progress, "commands": [it.command for it in uploaded]}
+
+
+def test_that_a_mission_returning_to_launch_reads_as_finished(processes, instance):
+    processes.mavreact("sitl", "--instance", str(instance), "--speed", "max")
+    processes.mavreact("controller", "--instance", str(instance),
+                       "--gcs", f"127.0.0.1:{18570 + instance},127.0.0.1:{free_udp_port()}")
+    result = asyncio.run(asyncio.wait_for(_fly_with_return(instance), 60))
+    assert result["commands"][-1] == 20  # MAVSDK appended NAV_RETURN_TO_LAUNCH
+    assert result["progress"][-1] == (2, 2)
