@@ -22,8 +22,8 @@ by (f - f')/m makes each law produce f' exactly). Where this departs from PX4: i
 limits PX4 scales the horizontal thrust by f_z / (m g) (it builds the tilt from the horizontal
 acceleration against g); here the force is the law's own.
 
-``limit_attitude`` clips an attitude set-point's tilt (offboard attitude) to the same limit,
-keeping its heading; ``limit_thrust`` its thrust to [T_min, T_max].
+``limit_attitude`` clips an attitude set-point's tilt (offboard attitude) to the same limit
+(turned back towards vertical in its own tilt plane); ``limit_thrust`` its thrust to [T_min, T_max].
 """
 from __future__ import annotations
 
@@ -94,7 +94,7 @@ def tilt_rad(q) -> float:
 
 def limit_attitude(q_d, tilt_max_rad: float) -> tuple:
     """``q_d`` with its tilt at most ``tilt_max_rad``, turned about the horizontal axis that
-    tilts it (its heading kept); ``q_d`` itself when within."""
+    tilts it (the least rotation); ``q_d`` itself when within."""
     tilt = tilt_rad(q_d)
     if tilt <= tilt_max_rad:
         return q_d
