@@ -23,7 +23,8 @@ limits PX4 scales the horizontal thrust by f_z / (m g) (it builds the tilt from 
 acceleration against g); here the force is the law's own.
 
 ``limit_attitude`` clips an attitude set-point's tilt (offboard attitude) to the same limit
-(turned back towards vertical in its own tilt plane); ``limit_thrust`` its thrust to [T_min, T_max].
+(turned back towards vertical in its own tilt plane); its thrust is the set-point's own, as PX4
+flies an offboard attitude's thrust.
 """
 from __future__ import annotations
 
@@ -115,6 +116,3 @@ def limit_attitude(q_d, tilt_max_rad: float) -> tuple:
             rw * y - rx * z + ry * w,
             rw * z + rx * y - ry * x)
 
-
-def limit_thrust(thrust_n: float, env: Envelope) -> float:
-    return min(max(thrust_n, env.thrust_min_n), env.thrust_max_n)
