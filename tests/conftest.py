@@ -29,22 +29,18 @@ def instance_ports(i: int) -> dict:
 
 
 _used: set[int] = set()
-_LOCK_DIR = Path(os.environ.get("TMPDIR", "/tmp")) / "mavreact-test-instances"
 _held: list = []  # the lock files of this process's instances, open (so locked) until it exits
 
 
 def _reserve(i: int) -> bool:
-    """Take instance ``i`` for this process across every test process on the machine (pytest-xdist
-    workers, parallel runs): an exclusive lock on a file per instance, held until exit. A port
-    probe alone races: two workers can both find ``i`` free before either binds it."""
-    import fcntl
+    """Take instance ``i`` for this process across every process on the machine (pytest-xdist
+    workers, parallel runs, a campaign's flights): the product's machine-wide lock
+    (``mavreact.instances``), held until exit. A port probe alone races: two workers can both
+    find ``i`` free before either binds it."""
+    from mavreact.instances import try_lock
 
-    _LOCK_DIR.mkdir(parents=True, exist_ok=True)
-    f = open(_LOCK_DIR / f"{i}.lock", "w")
-    try:
-        fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except OSError:
-        f.close()
+    f = try_lock(i)
+    if f is None:
         return False
     _held.append(f)
     return True

@@ -34,6 +34,8 @@ def register(sub) -> None:
     p.add_argument("--instance", type=int, default=0, metavar="I",
                    help=f"instance of the first vehicle: ports {SIM_PORT_BASE}+I, {GCS_PORT_BASE}+I, {API_PORT_BASE}+I, "
                         "sysid 1+I (default 0)")
+    p.add_argument("--seed", type=int, default=0, metavar="N",
+                   help="seed of the simulators' sensor noise (vehicle k: N + k; default 0), as a campaign varies it")
     p.add_argument("--spacing", type=float, default=3.0, metavar="M", help="east spacing of the vehicles, m (default 3)")
     p.add_argument("--no-bus", action="store_true",
                    help="keep the vehicles off the zenoh bus (UDP links only; no router started)")

@@ -46,6 +46,7 @@ class FlyPlan:
     sensors: str = "realistic"  # the simulators' --sensors
     estimator: str = "ekf"  # the controllers' --estimator
     weather_argv: tuple[str, ...] = ()  # the simulators' --wind/--turbulence/--gust/--drag
+    seed: int = 0  # the simulators' sensor-noise seed: vehicle k gets seed + k
 
 
 def bus_plan(args) -> tuple[list[str], str | None]:
@@ -188,6 +189,9 @@ def plan_from_args(args) -> FlyPlan:
     if args.instance < 0 or args.instance + args.vehicles > 10000:
         raise UserError(f"--instance {args.instance} with {args.vehicles} vehicle(s) is out of [0, 10000]")
     check_spacing(args.spacing)
+    seed = getattr(args, "seed", 0)
+    if not 0 <= seed < 2**31:
+        raise UserError(f"--seed must be in [0, 2**31), got {seed}")
     on_terminal = _isatty(sys.stdout) and _isatty(sys.stdin)
     dashboard = not args.no_dashboard and on_terminal
     speed = parse_speed(args.speed if args.speed is not None else ("1" if dashboard else "max"))
@@ -213,7 +217,9 @@ def plan_from_args(args) -> FlyPlan:
     check_out_dir(out)
     return FlyPlan(mission_path, mission, args.vehicles, speed, dashboard, out, args.instance, args.spacing,
                    tuple(bus + signing), router_endpoint, key, key_path, tuple(vehicle_missions),
-                   getattr(args, "sensors", "realistic"), getattr(args, "estimator", "ekf"), tuple(weather_argv(args)))
+                   getattr(args, "sensors", "realistic"), getattr(args, "estimator", "ekf"), tuple(weather_argv(args)),
+                   seed)
+
 
 
 def read_flyable_mission(path: Path):

@@ -135,7 +135,8 @@ class Flight:
         for cpu, block in vehicle_groups(len(self.specs), self.plan.speed):
             specs = [self.specs[k] for k in block]
             instances = [s.instance for s in specs]
-            sims = [sitl_argv(s, self.plan.speed, sensors=self.plan.sensors, weather=self.plan.weather_argv)
+            sims = [sitl_argv(s, self.plan.speed, sensors=self.plan.sensors, weather=self.plan.weather_argv,
+                              seed=self.plan.seed)
                     for s in specs]
             self.children.append(self.launcher.add(group_name("sitl", instances), joined_argv(sims), False, cpu=cpu))
             self.children.append(self.launcher.add(

@@ -1,0 +1,264 @@
+"""A campaign's spec (TOML), checked whole before any run starts, and the runs it names.
+
+```toml
+name = "regression"                 # optional, for the report
+
+[axes]                              # the runs are the product of the axes, in this order
+missions = ["mission_files/*.waypoints", "paper_case1.waypoints"]  # globs, relative to the spec
+controllers = ["reactive", "se3"]   # default ["reactive"]
+estimators = ["ekf"]                # "truth" or "ekf" (default ["ekf"])
+sensors = ["realistic"]             # "ideal" or "realistic" (default ["realistic"])
+seeds = 10                          # a count (0 .. N-1) or a list of seeds (default [0])
+
+[[runs]]                            # or, instead of (or besides) [axes]: runs one by one
+mission = "demo.waypoints"
+controller = "se3"                  # the other keys default as the axes do
+seed = 3
+
+[flight]
+timeout_s = 600                     # wall seconds one flight may take (default 600)
+keep = "all"                        # "all" of each flight's files, or "summary" only
+```
+
+A mission is a path (a glob) relative to the spec's directory, or the name of a sample of
+``mission_files/`` as ``fly`` takes it. Every problem is one line naming its key or path;
+:func:`load_spec` raises one ``SpecError`` holding all of them.
+"""
+from __future__ import annotations
+
+import glob
+import hashlib
+import json
+import tomllib
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from mavreact.errors import UserError
+
+TOP_KEYS = ("name", "axes", "runs", "flight")
+AXIS_KEYS = ("missions", "controllers", "estimators", "sensors", "seeds")
+RUN_KEYS = ("mission", "controller", "estimator", "sensors", "seed")
+FLIGHT_KEYS = ("timeout_s", "keep")
+ESTIMATORS = ("truth", "ekf")
+SENSORS = ("ideal", "realistic")
+KEEP = ("all", "summary")
+DEFAULTS = {"controllers": ["reactive"], "estimators": ["ekf"], "sensors": ["realistic"], "seeds": [0]}
+MAX_RUNS = 100_000
+
+
+class SpecError(UserError):
+    """Every problem of a spec, one line each (the message is the lines joined)."""
+
+    def __init__(self, path: Path, problems: list[str]) -> None:
+        self.problems = [f"{path}: {p}" for p in problems]
+        super().__init__("\n".join(self.problems))
+
+
+@dataclass(frozen=True)
+class Run:
+    """One flight of the campaign: its place in the spec and what ``fly`` is given."""
+
+    index: int
+    mission: str  # the mission file, absolute
+    controller: str
+    estimator: str
+    sensors: str
+    seed: int
+
+    @property
+    def params(self) -> dict:
+        d = asdict(self)
+        d.pop("index")
+        return d
+
+    @property
+    def run_id(self) -> str:
+        """``<index>-<8 hex of the parameters>``: stable for the spec, changed when the run is."""
+        digest = hashlib.sha256(json.dumps(self.params, sort_keys=True).encode()).hexdigest()[:8]
+        return f"{self.index:05d}-{digest}"
+
+    def fly_argv(self) -> list[str]:
+        """The ``mavreact fly`` options that fly this run (without --out and --instance)."""
+        return [self.mission, "--speed", "max", "--no-dashboard", "--no-bus", "--controller", self.controller,
+                "--estimator", self.estimator, "--sensors", self.sensors, "--seed", str(self.seed)]
+
+    def command(self) -> str:
+        """The one ``mavreact fly`` command line that reproduces this run."""
+        import shlex
+        return "mavreact fly " + " ".join(shlex.quote(a) for a in self.fly_argv())
+
+
+@dataclass(frozen=True)
+class Spec:
+    path: Path
+    name: str
+    runs: tuple[Run, ...]
+    timeout_s: float
+    keep: str
+
+
+class _Checker:
+    def __init__(self, base: Path) -> None:
+        self.base = base
+        self.problems: list[str] = []
+        self.missions_ok: dict[str, bool] = {}
+
+    def bad(self, text: str) -> None:
+        self.problems.append(text)
+
+    def unknown_keys(self, table: dict, allowed: tuple[str, ...], where: str) -> None:
+        for key in table:
+            if key not in allowed:
+                self.bad(f"unknown key {where}{key} (known: {', '.join(allowed)})")
+
+    def str_list(self, value, key: str) -> list[str]:
+        if isinstance(value, str):
+            value = [value]
+        if not isinstance(value, list) or not value or not all(isinstance(v, str) for v in value):
+            self.bad(f"{key}: a non-empty list of strings, got {value!r}")
+            return []
+        return value
+
+    def choice(self, value: str, choices: tuple[str, ...], key: str) -> bool:
+        if value not in choices:
+            self.bad(f"{key}: unknown value {value!r}; choose one of {', '.join(choices)}")
+            return False
+        return True
+
+    def controller(self, value: str, key: str) -> bool:
+        from mavreact.control.controllers import NAMES
+        return self.choice(value, tuple(NAMES), key)
+
+    def seeds(self, value, key: str) -> list[int]:
+        if isinstance(value, int) and not isinstance(value, bool):
+            if not 1 <= value <= MAX_RUNS:
+                self.bad(f"{key}: a count in [1, {MAX_RUNS}] or a list of seeds, got {value}")
+                return []
+            return list(range(value))
+        if isinstance(value, list) and value and all(isinstance(v, int) and not isinstance(v, bool) for v in value):
+            out = [v for v in value if 0 <= v < 2**31]
+            if len(out) != len(value):
+                self.bad(f"{key}: seeds must be in [0, 2**31), got {value!r}")
+            return out
+        self.bad(f"{key}: a count or a non-empty list of integers, got {value!r}")
+        return []
+
+    def missions(self, patterns: list[str], key: str) -> list[str]:
+        """Each pattern's files (absolute, sorted), each checked as ``fly`` checks it."""
+        from mavreact.fly.options import mission_files_dir
+        out: list[str] = []
+        for pattern in patterns:
+            full = pattern if Path(pattern).is_absolute() else str(self.base / pattern)
+            found = sorted(glob.glob(full)) if glob.has_magic(pattern) else ([full] if Path(full).is_file() else [])
+            if not found and not glob.has_magic(pattern) and "/" not in pattern:
+                samples = mission_files_dir()
+                if samples is not None and (samples / pattern).is_file():
+                    found = [str(samples / pattern)]
+            if not found:
+                self.bad(f"{key}: {pattern}: no such mission file" if not glob.has_magic(pattern)
+                         else f"{key}: {pattern}: the glob matches no file")
+            for f in found:
+                path = str(Path(f).resolve())
+                if path not in self.missions_ok:
+                    self.missions_ok[path] = self.mission_ok(Path(path), key)
+                if self.missions_ok[path]:
+                    out.append(path)
+        return out
+
+    def mission_ok(self, path: Path, key: str) -> bool:
+        from mavreact.fly.options import read_flyable_mission
+        try:
+            read_flyable_mission(path)
+        except (UserError, ValueError, OSError) as exc:  # MissionFileError: every problem of the file
+            for line in str(exc).splitlines() or [type(exc).__name__]:
+                self.bad(f"{key}: {line}" if str(path) in line else f"{key}: {path}: {line}")
+            return False
+        return True
+
+
+def load_spec(path: str | Path) -> Spec:
+    """The checked spec at ``path`` with its runs; ``SpecError`` with every problem."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise UserError(f"{path}: cannot read the spec: {exc.strerror or exc}") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise UserError(f"{path}: not valid TOML: {exc}") from None
+    return check_spec(data, path)
+
+
+def check_spec(data: dict, path: Path) -> Spec:
+    c = _Checker(path.resolve().parent)
+    c.unknown_keys(data, TOP_KEYS, "")
+    name = data.get("name", path.stem)
+    if not isinstance(name, str):
+        c.bad(f"name: a string, got {name!r}")
+        name = path.stem
+    axes = data.get("axes", {})
+    runs_in = data.get("runs", [])
+    flight = data.get("flight", {})
+    for key, value, kind in (("axes", axes, dict), ("runs", runs_in, list), ("flight", flight, dict)):
+        if not isinstance(value, kind):
+            c.bad(f"{key}: a {'table' if kind is dict else 'list of tables ([[runs]])'}, got {value!r}")
+    axes = axes if isinstance(axes, dict) else {}
+    runs_in = runs_in if isinstance(runs_in, list) else []
+    flight = flight if isinstance(flight, dict) else {}
+    if not axes and not runs_in:
+        c.bad("no runs: give [axes] with missions, or [[runs]]")
+    c.unknown_keys(axes, AXIS_KEYS, "axes.")
+    c.unknown_keys(flight, FLIGHT_KEYS, "flight.")
+
+    values = {k: axes.get(k, DEFAULTS.get(k)) for k in AXIS_KEYS}
+    controllers = [v for v in c.str_list(values["controllers"], "axes.controllers") if c.controller(v, "axes.controllers")]
+    estimators = [v for v in c.str_list(values["estimators"], "axes.estimators")
+                  if c.choice(v, ESTIMATORS, "axes.estimators")]
+    sensors = [v for v in c.str_list(values["sensors"], "axes.sensors") if c.choice(v, SENSORS, "axes.sensors")]
+    seeds = c.seeds(values["seeds"], "axes.seeds")
+    missions: list[str] = []
+    if axes:
+        if "missions" not in axes:
+            c.bad("axes.missions: missing (the mission files to fly, globs allowed)")
+        else:
+            missions = c.missions(c.str_list(axes["missions"], "axes.missions"), "axes.missions")
+
+    params: list[tuple] = []
+    if axes:
+        params = [(m, ctl, est, sen, seed) for m in missions for ctl in controllers for est in estimators
+                  for sen in sensors for seed in seeds]
+    for k, r in enumerate(runs_in):
+        where = f"runs[{k}]"
+        if not isinstance(r, dict):
+            c.bad(f"{where}: a table, got {r!r}")
+            continue
+        c.unknown_keys(r, RUN_KEYS, f"{where}.")
+        if "mission" not in r:
+            c.bad(f"{where}.mission: missing")
+            continue
+        ms = c.missions(c.str_list(r["mission"], f"{where}.mission"), f"{where}.mission")
+        ctl = r.get("controller", DEFAULTS["controllers"][0])
+        est = r.get("estimator", DEFAULTS["estimators"][0])
+        sen = r.get("sensors", DEFAULTS["sensors"][0])
+        seed = r.get("seed", 0)
+        ok = (isinstance(ctl, str) and c.controller(ctl, f"{where}.controller")) if isinstance(ctl, str) else False
+        if not isinstance(ctl, str):
+            c.bad(f"{where}.controller: a string, got {ctl!r}")
+        ok &= isinstance(est, str) and c.choice(est, ESTIMATORS, f"{where}.estimator")
+        ok &= isinstance(sen, str) and c.choice(sen, SENSORS, f"{where}.sensors")
+        s = c.seeds([seed], f"{where}.seed")
+        if ok and s and ms:
+            params += [(m, ctl, est, sen, s[0]) for m in ms]
+
+    timeout_s = flight.get("timeout_s", 600)
+    if not isinstance(timeout_s, int | float) or isinstance(timeout_s, bool) or not 10 <= timeout_s <= 86400:
+        c.bad(f"flight.timeout_s: wall seconds in [10, 86400], got {timeout_s!r}")
+        timeout_s = 600
+    keep = flight.get("keep", "all")
+    if not isinstance(keep, str) or not c.choice(keep, KEEP, "flight.keep"):
+        keep = "all"
+    if len(params) > MAX_RUNS:
+        c.bad(f"{len(params)} runs: at most {MAX_RUNS}")
+    if c.problems:
+        raise SpecError(path, c.problems)
+    runs = tuple(Run(i, *p) for i, p in enumerate(params))
+    return Spec(path, name, runs, float(timeout_s), keep)
