@@ -1,0 +1,129 @@
+"""``mavreact campaign``'s spec: checked whole before any run (one line per problem naming the key
+or the path), the runs it names in spec order; the table and the report (pure)."""
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from conftest import REPO
+
+from mavreact.campaign.report import report_text, worst_runs
+from mavreact.campaign.run import COLUMNS, error_row, row_from
+from mavreact.campaign.spec import SpecError, load_spec
+from mavreact.campaign.table import csv_text
+from mavreact.errors import UserError
+
+DEMO = REPO / "mission_files" / "demo.waypoints"
+
+
+def write(tmp_path: Path, text: str) -> Path:
+    p = tmp_path / "spec.toml"
+    p.write_text(text)
+    return p
+
+
+def campaign(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "mavreact", "campaign", *args], cwd=cwd, capture_output=True,
+                          text=True, timeout=60, env={"PYTHONPATH": str(REPO), "PATH": "/usr/bin:/bin"})
+
+
+def test_that_the_runs_are_the_product_of_the_axes_in_spec_order(tmp_path):
+    spec = load_spec(write(tmp_path, f'[axes]\nmissions = ["{DEMO}", "paper_case1.waypoints"]\n'
+                                     'controllers = ["reactive", "se3"]\nseeds = 3\n'))
+    assert len(spec.runs) == 12
+    assert [r.index for r in spec.runs] == list(range(12))
+    first, last = spec.runs[0], spec.runs[-1]
+    assert (Path(first.mission).name, first.controller, first.seed) == ("demo.waypoints", "reactive", 0)
+    assert (Path(last.mission).name, last.controller, last.seed) == ("paper_case1.waypoints", "se3", 2)
+    assert (first.estimator, first.sensors) == ("ekf", "realistic")  # fly's defaults
+    assert len({r.run_id for r in spec.runs}) == 12
+    assert load_spec(spec.path).runs == spec.runs  # the same spec, the same ids
+
+
+def test_that_a_glob_is_relative_to_the_spec_and_runs_can_be_listed(tmp_path):
+    (tmp_path / "m").mkdir()
+    for name in ("a", "b"):
+        (tmp_path / "m" / f"{name}.waypoints").write_text(DEMO.read_text())
+    spec = load_spec(write(tmp_path, '[axes]\nmissions = ["m/*.waypoints"]\n\n'
+                                     '[[runs]]\nmission = "demo.waypoints"\ncontroller = "se3"\nseed = 7\n'))
+    assert [(Path(r.mission).name, r.controller, r.seed) for r in spec.runs] == [
+        ("a.waypoints", "reactive", 0), ("b.waypoints", "reactive", 0), ("demo.waypoints", "se3", 7)]
+    assert spec.runs[2].command().startswith(f"mavreact fly {DEMO} --speed max")
+    assert "--controller se3" in spec.runs[2].command() and "--seed 7" in spec.runs[2].command()
+
+
+def test_that_every_problem_is_named_in_one_line(tmp_path):
+    path = write(tmp_path, f'colour = 1\n[axes]\nmissions = ["missing.waypoints", "{DEMO}", "nothing/*.plan"]\n'
+                           'controllers = ["reactive", "pid"]\nestimators = ["kalman"]\nspeed = 2\n'
+                           '[[runs]]\nmission = "demo.waypoints"\nwind = 3\n[flight]\ntimeout_s = 1\n')
+    with pytest.raises(SpecError) as err:
+        load_spec(path)
+    lines = err.value.problems
+    assert all(line.startswith(f"{path}: ") for line in lines)
+    text = "\n".join(lines)
+    for said in ("unknown key colour", "unknown key axes.speed", "unknown key runs[0].wind",
+                 "axes.missions: missing.waypoints: no such mission file",
+                 "axes.missions: nothing/*.plan: the glob matches no file",
+                 "axes.controllers: unknown value 'pid'", "axes.estimators: unknown value 'kalman'",
+                 "flight.timeout_s"):
+        assert said in text, said
+    assert len(lines) == 8
+
+
+def test_that_a_broken_mission_file_is_refused_with_its_path(tmp_path):
+    bad = tmp_path / "bad.waypoints"
+    bad.write_text("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\tnorth\t8.5\t488\t1\n")
+    with pytest.raises(SpecError) as err:
+        load_spec(write(tmp_path, '[axes]\nmissions = ["bad.waypoints"]\n'))
+    assert str(bad) in str(err.value)
+
+
+def test_that_a_spec_that_is_not_toml_is_one_line(tmp_path):
+    with pytest.raises(UserError, match="not valid TOML"):
+        load_spec(write(tmp_path, "[axes\n"))
+    with pytest.raises(UserError, match="cannot read the spec"):
+        load_spec(tmp_path / "none.toml")
+
+
+@pytest.mark.parametrize("body, said", [
+    ('[axes]\nmissions = ["demo.waypoints"]\nturbulence = "moderate"\n', "unknown key axes.turbulence"),
+    ('[axes]\nmissions = ["gone/missing.waypoints"]\n', "gone/missing.waypoints: no such mission file"),
+    ('[axes]\nmissions = ["demo.waypoints"]\ncontrollers = ["lqr"]\n', "axes.controllers: unknown value 'lqr'"),
+])
+def test_that_the_command_refuses_a_bad_spec_before_any_run(tmp_path, body, said):
+    write(tmp_path, body)
+    out = tmp_path / "out"
+    r = campaign("spec.toml", "--out", str(out), cwd=tmp_path)
+    assert r.returncode == 2, r.stderr
+    assert said in r.stderr and "spec.toml" in r.stderr
+    assert "Traceback" not in r.stderr
+    assert not out.exists()  # nothing started, nothing written
+
+
+def summary(rms: float) -> dict:
+    return {"duration_s": 90.0, "rms_error_m": rms, "max_error_m": 2 * rms, "max_rate_rad_s": 0.4,
+            "max_torque_nm": 0.1, "time_saturated_s": 0.0, "landing": {"touchdown_speed_m_s": 0.7,
+                                                                        "distance_from_target_m": 0.01}}
+
+
+def test_that_a_row_holds_the_flight_summary_and_the_report_names_the_worst(tmp_path):
+    spec = load_spec(write(tmp_path, '[axes]\nmissions = ["demo.waypoints"]\ncontrollers = ["reactive", "se3"]\n'
+                                     'seeds = 2\n'))
+    log_ok = "mission started\nmission complete: vehicle 1: item 8 of 8 reached and held\n" \
+             "vehicle 1: 8/8 items reached, 85.4 s sim in 2.3 s wall (37.8x real time)\n"
+    log_bad = "mission started\nvehicle 1: 3/8 items reached, 20.0 s sim\n" \
+              "mavreact fly: flight failed: vehicle 1: crashed\n"
+    rows = [row_from(spec.runs[0], summary(0.4), log_ok, 0, 5.0), row_from(spec.runs[1], summary(0.9), log_ok, 0, 5.0),
+            row_from(spec.runs[2], summary(0.1), log_bad, 1, 5.0), error_row(spec.runs[3], "RunError: no sim", 2)]
+    assert set(rows[0]) == set(COLUMNS) == set(rows[3])
+    assert (rows[0]["items_reached"], rows[0]["items_total"], rows[0]["sim_time_s"]) == (8, 8, 85.4)
+    assert rows[2]["status"] == "failed" and rows[2]["reason"] == "vehicle 1: crashed"
+    worst = worst_runs(rows, 3)
+    assert [r["index"] for r in worst] == [3, 2, 1]  # not flown, failed, then the largest RMS
+    text = report_text("t", rows)
+    assert "4 runs: 2 complete (50%), 1 failed in flight, 1 could not be flown." in text
+    assert "| reactive | 2 | 2 | 100% |" in text and "| se3 | 2 | 0 | 0% |" in text  # seeds vary fastest
+    assert f"`{spec.runs[3].command()}`" in text
+    assert csv_text(rows).splitlines()[0].split(",") == list(COLUMNS)
