@@ -121,8 +121,8 @@ def fly_all(spec: Spec, out: Path, todo: list[Run], have: dict, tally: Tally, sc
         on_update(tally, None)
         by_key = {}
         for run in todo:
-            f = client.submit(fly_run, run, str(out.resolve()), spec.timeout_s, spec.keep, key=f"campaign-{run.run_id}",
-                              retries=RETRIES, pure=False)
+            f = client.submit(fly_run, run, str(out.resolve()), spec.timeout_s, spec.keep, spec.figures,
+                              key=f"campaign-{run.run_id}", retries=RETRIES, pure=False)
             futures[f.key] = f
             by_key[f.key] = run
         pending = as_completed(list(futures.values()))

@@ -52,7 +52,7 @@ def run_dir(campaign_dir: Path, run: Run) -> Path:
     return Path(campaign_dir) / "runs" / run.run_id
 
 
-def fly_run(run: Run, campaign_dir: str, timeout_s: float = 600.0, keep: str = "all") -> dict:
+def fly_run(run: Run, campaign_dir: str, timeout_s: float = 600.0, keep: str = "all", figures: bool = False) -> dict:
     """Fly ``run`` (see the module doc) into ``campaign_dir/runs/<run_id>/``; its row."""
     directory = run_dir(Path(campaign_dir), run)
     if directory.exists():  # a run cut short before (a killed worker): start it afresh
@@ -63,7 +63,7 @@ def fly_run(run: Run, campaign_dir: str, timeout_s: float = 600.0, keep: str = "
     t0 = time.monotonic()
     with reserve(1, INSTANCE_LOW, INSTANCE_HIGH, ok=campaign_instance_ok) as reservation:
         argv = [sys.executable, "-m", "mavreact", "fly", *run.fly_argv(), "--out", str(flight),
-                "--instance", str(reservation.first)]
+                "--instance", str(reservation.first)] + ([] if figures else ["--no-figures"])
         env = dict(os.environ)
         root = str(Path(__file__).resolve().parents[2])  # the mavreact this worker runs, for the child too
         env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")

@@ -18,6 +18,7 @@ seed = 3
 [flight]
 timeout_s = 600                     # wall seconds one flight may take (default 600)
 keep = "all"                        # "all" of each flight's files, or "summary" only
+figures = false                     # draw each flight's report figures (default false: seconds a run)
 ```
 
 A mission is a path (a glob) relative to the spec's directory, or the name of a sample of
@@ -38,7 +39,7 @@ from mavreact.errors import UserError
 TOP_KEYS = ("name", "axes", "runs", "flight")
 AXIS_KEYS = ("missions", "controllers", "estimators", "sensors", "seeds")
 RUN_KEYS = ("mission", "controller", "estimator", "sensors", "seed")
-FLIGHT_KEYS = ("timeout_s", "keep")
+FLIGHT_KEYS = ("timeout_s", "keep", "figures")
 ESTIMATORS = ("truth", "ekf")
 SENSORS = ("ideal", "realistic")
 KEEP = ("all", "summary")
@@ -95,6 +96,7 @@ class Spec:
     runs: tuple[Run, ...]
     timeout_s: float
     keep: str
+    figures: bool = False
 
 
 class _Checker:
@@ -256,9 +258,13 @@ def check_spec(data: dict, path: Path) -> Spec:
     keep = flight.get("keep", "all")
     if not isinstance(keep, str) or not c.choice(keep, KEEP, "flight.keep"):
         keep = "all"
+    figures = flight.get("figures", False)
+    if not isinstance(figures, bool):
+        c.bad(f"flight.figures: true or false, got {figures!r}")
+        figures = False
     if len(params) > MAX_RUNS:
         c.bad(f"{len(params)} runs: at most {MAX_RUNS}")
     if c.problems:
         raise SpecError(path, c.problems)
     runs = tuple(Run(i, *p) for i, p in enumerate(params))
-    return Spec(path, name, runs, float(timeout_s), keep)
+    return Spec(path, name, runs, float(timeout_s), keep, figures)

@@ -30,6 +30,8 @@ def register(sub) -> None:
                    help="sim pacing: X times real time or max (default 1 with the dashboard, else max)")
     p.add_argument("--no-dashboard", action="store_true",
                    help="plain progress lines instead of the live view (also when stdout is not a terminal)")
+    p.add_argument("--no-figures", action="store_true",
+                   help="write the report's summary.json without its figures (the same numbers, seconds sooner)")
     p.add_argument("--out", metavar="DIR", help="flight directory (default ./flights/<YYYYmmdd-HHMMSS>/)")
     p.add_argument("--instance", type=int, default=0, metavar="I",
                    help=f"instance of the first vehicle: ports {SIM_PORT_BASE}+I, {GCS_PORT_BASE}+I, {API_PORT_BASE}+I, "

@@ -187,10 +187,12 @@ def summary_table(summary: dict):
 
 
 def write_report(directory: str | Path, out_dir: str | Path | None = None, sysid: int | None = None,
-                 sysid_required: bool = False) -> dict:
+                 sysid_required: bool = False, figures: bool = True) -> dict:
     """Draw every figure and write ``summary.json`` into ``out_dir`` (default: the flight
     directory); returns the summary with the list of figures written. ``sysid_required``: a
-    tlog without ``sysid`` is a UserError (a user's --sysid), not a report of the truth alone."""
+    tlog without ``sysid`` is a UserError (a user's --sysid), not a report of the truth alone.
+    ``figures=False``: the summary alone, the same numbers (``fly --no-figures``, a campaign's
+    runs: the figures take most of a short flight's report time)."""
     from .figures import draw_all
 
     flight = load_flight(directory, sysid, sysid_required)
@@ -198,11 +200,11 @@ def write_report(directory: str | Path, out_dir: str | Path | None = None, sysid
     out.mkdir(parents=True, exist_ok=True)
     sig = flight_series(flight)
     summary = summarize(flight, sig)
-    summary["figures"] = [p.name for p in draw_all(flight, sig, out)]
+    summary["figures"] = [p.name for p in draw_all(flight, sig, out)] if figures else []
     from . import estimation
     est = estimation.load_estimator(flight.directory)  # the EKF's own log, when it flew on one
     summary["estimator"] = estimation.summary(est, flight.truth, flight.law)
-    if est is not None and flight.truth is not None and len(est["t"]):
+    if figures and est is not None and flight.truth is not None and len(est["t"]):
         from .figures import _pyplot
         summary["figures"] += [p.name for p in estimation.draw(est, flight.truth, out, _pyplot())]
     summary["warnings"] = flight.warnings

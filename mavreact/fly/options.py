@@ -47,6 +47,7 @@ class FlyPlan:
     estimator: str = "ekf"  # the controllers' --estimator
     weather_argv: tuple[str, ...] = ()  # the simulators' --wind/--turbulence/--gust/--drag
     seed: int = 0  # the simulators' sensor-noise seed: vehicle k gets seed + k
+    figures: bool = True  # the report's figures (else summary.json alone, the same numbers)
 
 
 def bus_plan(args) -> tuple[list[str], str | None]:
@@ -218,8 +219,7 @@ def plan_from_args(args) -> FlyPlan:
     return FlyPlan(mission_path, mission, args.vehicles, speed, dashboard, out, args.instance, args.spacing,
                    tuple(bus + signing), router_endpoint, key, key_path, tuple(vehicle_missions),
                    getattr(args, "sensors", "realistic"), getattr(args, "estimator", "ekf"), tuple(weather_argv(args)),
-                   seed)
-
+                   seed, not getattr(args, "no_figures", False))
 
 
 def read_flyable_mission(path: Path):

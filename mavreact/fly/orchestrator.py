@@ -399,7 +399,7 @@ class Flight:
                 if not link.exists():
                     link.symlink_to(Path("..") / "flight.tlog")
             try:
-                reports[s.sysid] = write_report(s.directory, None, s.sysid)
+                reports[s.sysid] = write_report(s.directory, None, s.sysid, figures=self.plan.figures)
             except (UserError, OSError, ValueError) as exc:
                 notes.append(f"no report for vehicle {s.sysid}: {exc}")
         return reports, notes

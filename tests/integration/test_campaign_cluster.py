@@ -1,0 +1,141 @@
+"""``mavreact campaign`` on a real Dask cluster: a ``dask scheduler`` and two ``dask worker``
+processes on loopback, one worker SIGKILLed while it flies a run: every run completes (the
+killed one flown again elsewhere), no flight process outlives the campaign, the table equals
+the one of a single-worker campaign of the same spec, and a campaign run again on the finished
+directory flies nothing."""
+from __future__ import annotations
+
+import csv
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from conftest import REPO, free_tcp_port
+
+from mavreact.campaign.table import DETERMINISTIC
+
+pytestmark = [pytest.mark.integration, pytest.mark.slow]
+
+# a short hop: take off to 3 m, 3 m north, land (about 14 s of sim time)
+HOP = ("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t47.397742\t8.545594\t488\t1\n"
+       "1\t0\t3\t22\t0\t0\t0\t0\t47.397742\t8.545594\t3\t1\n"
+       "2\t0\t3\t16\t0\t0\t0\t0\t47.3977690\t8.545594\t3\t1\n"
+       "3\t0\t3\t21\t0\t0\t0\t0\t47.3977690\t8.545594\t0\t1\n")
+SPEC = """name = "cluster-test"
+[axes]
+missions = ["hop.waypoints"]
+controllers = ["reactive", "se3"]
+estimators = ["truth"]
+sensors = ["ideal"]
+seeds = 2
+[flight]
+timeout_s = 240
+keep = "summary"
+"""
+RUNS = 4
+
+
+def wait_port(port: int, timeout_s: float = 60.0) -> None:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        try:
+            socket.create_connection(("127.0.0.1", port), timeout=1).close()
+            return
+        except OSError:
+            time.sleep(0.2)
+    raise AssertionError(f"nothing listens on {port} after {timeout_s} s")
+
+
+def table(path: Path) -> list[dict]:
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def processes_mentioning(text: str) -> list[str]:
+    """Command lines of the live processes (not zombies) whose arguments hold ``text``."""
+    found = []
+    for pid in os.listdir("/proc"):
+        if not pid.isdigit():
+            continue
+        try:
+            state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+            cmd = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+        except OSError:
+            continue
+        if text in cmd and state != "Z":
+            found.append(cmd)
+    return found
+
+
+def results_in(out: Path) -> int:
+    d = out / "results"
+    return len(list(d.glob("*.json"))) if d.is_dir() else 0
+
+
+def test_that_a_campaign_survives_a_killed_worker_and_matches_one_worker(tmp_path, processes):
+    from distributed import Client
+
+    (tmp_path / "hop.waypoints").write_text(HOP)
+    spec = tmp_path / "spec.toml"
+    spec.write_text(SPEC)
+    port = free_tcp_port()
+    address = f"tcp://127.0.0.1:{port}"
+    env = {"PYTHONPATH": str(REPO)}
+    processes.start(sys.executable, "-m", "dask", "scheduler", "--host", "127.0.0.1", "--port", str(port),
+                    "--no-dashboard", name="dask-scheduler", env=env)
+    wait_port(port)
+    workers = {name: processes.start(sys.executable, "-m", "dask", "worker", address, "--nthreads", "1",
+                                     "--nworkers", "1", "--no-dashboard", "--name", name, name=f"dask-{name}", env=env)
+               for name in ("w1", "w2")}
+    with Client(address, timeout="30s") as client:
+        client.wait_for_workers(2, timeout=90)
+
+        two = tmp_path / "two"
+        t0 = time.monotonic()
+        camp = processes.mavreact("campaign", str(spec), "--out", str(two), "--scheduler", address)
+        # wait until w1 flies a run with runs still to come, then SIGKILL it (nanny, worker and all)
+        victim_keys: list[str] = []
+        deadline = time.monotonic() + 150
+        while time.monotonic() < deadline and camp.poll() is None:
+            info = client.scheduler_info(n_workers=-1)["workers"]
+            w1 = next((a for a, w in info.items() if w.get("name") == "w1"), None)
+            busy = client.processing().get(w1, ()) if w1 else ()
+            flying = [k for k in busy if (two / "runs" / str(k).removeprefix("campaign-") / "fly.log").exists()]
+            if flying and 1 <= results_in(two) <= RUNS - 2:
+                victim_keys = [str(k).removeprefix("campaign-") for k in flying]
+                os.killpg(workers["w1"].pid, signal.SIGKILL)
+                break
+            time.sleep(0.2)
+        assert victim_keys, f"w1 never flew a run mid-campaign: {processes.log(camp)[-2000:]}"
+        assert camp.wait(timeout=240) == 0, processes.log(camp)[-3000:]
+        two_s = time.monotonic() - t0
+    rows = table(two / "runs.csv")
+    assert len(rows) == RUNS
+    assert all(r["status"] == "complete" for r in rows), [(r["index"], r["reason"]) for r in rows]
+    assert {r["run_id"] for r in rows} >= set(victim_keys)  # the killed worker's run, flown again on w2
+    assert processes_mentioning(str(two)) == []  # the killed worker's flight stopped with it
+    assert (two / "runs.parquet").is_file() and "Worst runs" in (two / "report.md").read_text()
+
+    one = tmp_path / "one"
+    solo = subprocess.run([sys.executable, "-m", "mavreact", "campaign", str(spec), "--out", str(one), "--workers",
+                           "1"], cwd=REPO, capture_output=True, text=True, timeout=300)
+    assert solo.returncode == 0, solo.stderr[-3000:]
+    alone = table(one / "runs.csv")
+    assert [[r[c] for c in DETERMINISTIC] for r in alone] == [[r[c] for c in DETERMINISTIC] for r in rows]
+    for a, b in zip(alone, rows):  # the metrics agree to millimetres (the start's sim time differs)
+        for col in ("rms_error_m", "max_error_m", "distance_flown_m"):
+            assert abs(float(a[col]) - float(b[col])) < 0.01, (a["index"], col, a[col], b[col])
+
+    before = {p.name: p.stat().st_mtime_ns for p in (two / "results").iterdir()}
+    again = subprocess.run([sys.executable, "-m", "mavreact", "campaign", str(spec), "--out", str(two)], cwd=REPO,
+                           capture_output=True, text=True, timeout=60)
+    assert again.returncode == 0, again.stderr
+    assert f"{RUNS} runs: {RUNS} complete" in again.stdout and "0 flown now" in again.stdout
+    assert {p.name: p.stat().st_mtime_ns for p in (two / "results").iterdir()} == before
+    assert table(two / "runs.csv") == rows
+    print(f"two workers with one killed: {two_s:.1f} s for {RUNS} runs")
