@@ -27,7 +27,7 @@ from pathlib import Path
 from mavreact.atomic_file import write_atomic
 from mavreact.errors import OperationFailed, UserError
 
-from .run import error_row, fly_run
+from .run import attempts_of, error_row, fly_run
 from .spec import Run, Spec
 
 RETRIES = 1  # a run is tried twice in all
@@ -92,7 +92,7 @@ def open_client(scheduler: str | None, workers: int | None):
     if root not in os.environ.get("PYTHONPATH", "").split(os.pathsep):  # the workers import this mavreact
         os.environ["PYTHONPATH"] = root + (os.pathsep + os.environ["PYTHONPATH"] if os.environ.get("PYTHONPATH") else "")
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                           silence_logs=logging.ERROR, scheduler_port=0)
+                           silence_logs=logging.CRITICAL, scheduler_port=0)  # our own line says why a run failed
     return Client(cluster), cluster
 
 
@@ -134,7 +134,8 @@ def fly_all(spec: Spec, out: Path, todo: list[Run], have: dict, tally: Tally, sc
                     row = f.result()
                 else:
                     exc = f.exception()
-                    row = error_row(run, f"{type(exc).__name__}: {exc}".strip(), RETRIES + 1)
+                    row = error_row(run, f"{type(exc).__name__}: {exc}".strip(),
+                                    attempts_of(out, run) or RETRIES + 1)
                 save_result(out, row)
                 have[run.run_id] = row
                 tally.done += 1

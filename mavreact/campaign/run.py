@@ -40,6 +40,9 @@ COLUMNS = ("run_id", "index", "mission", "controller", "estimator", "sensors", "
            "warnings", "wall_s", "attempts", "host", "command")
 
 
+ATTEMPTS = "attempts.txt"
+
+
 class RunError(RuntimeError):
     """The run could not be flown (the message says why)."""
 
@@ -55,11 +58,12 @@ def run_dir(campaign_dir: Path, run: Run) -> Path:
 def fly_run(run: Run, campaign_dir: str, timeout_s: float = 600.0, keep: str = "all", figures: bool = False) -> dict:
     """Fly ``run`` (see the module doc) into ``campaign_dir/runs/<run_id>/``; its row."""
     directory = run_dir(Path(campaign_dir), run)
-    if directory.exists():  # a run cut short before (a killed worker): start it afresh
-        shutil.rmtree(directory, ignore_errors=True)
-    directory.mkdir(parents=True, exist_ok=True)
     flight = directory / "flight"
     log = directory / "fly.log"
+    shutil.rmtree(flight, ignore_errors=True)  # a run cut short before (a killed worker): afresh
+    directory.mkdir(parents=True, exist_ok=True)
+    with open(directory / ATTEMPTS, "a") as f:  # one line per attempt, wherever it runs
+        f.write(f"{time.strftime('%Y-%m-%dT%H:%M:%S')} {os.uname().nodename} pid {os.getpid()}\n")
     t0 = time.monotonic()
     with reserve(1, INSTANCE_LOW, INSTANCE_HIGH, ok=campaign_instance_ok) as reservation:
         argv = [sys.executable, "-m", "mavreact", "fly", *run.fly_argv(), "--out", str(flight),
@@ -82,11 +86,20 @@ def fly_run(run: Run, campaign_dir: str, timeout_s: float = 600.0, keep: str = "
         raise RunError(f"fly exited with code {code} before flying: {last_line(text)} (log {log})")
     row = row_from(run, json.loads(summary_path.read_text()), text, code, wall_s)
     row["failsafes"], row["warnings"] = vehicle_warnings(flight / "flight.tlog")
+    row["attempts"] = attempts_of(Path(campaign_dir), run) or 1
     if keep == "summary":
         for p in flight.iterdir():
             if p.name != "summary.json":
                 shutil.rmtree(p) if p.is_dir() and not p.is_symlink() else p.unlink()
     return row
+
+
+def attempts_of(campaign_dir: Path, run: Run) -> int:
+    """How many times ``run`` has been started (its ``attempts.txt``), 0 when never."""
+    try:
+        return len((run_dir(campaign_dir, run) / ATTEMPTS).read_text().splitlines())
+    except OSError:
+        return 0
 
 
 def last_line(text: str) -> str:

@@ -23,15 +23,15 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    import signal
     import sys
     import time
     from pathlib import Path
 
-    from mavreact.campaign.engine import run_campaign, write_meta
-    from mavreact.campaign.report import report_text
+    from mavreact.campaign.engine import load_results, run_campaign, write_meta
     from mavreact.campaign.spec import load_spec
-    from mavreact.campaign.table import write_tables
     from mavreact.errors import UserError
+    from mavreact.fly.interrupts import Interrupted, StopSignals
     from mavreact.out_dir import writable_dir
 
     spec = load_spec(args.spec)  # every problem of the spec, before anything runs
@@ -43,25 +43,39 @@ def run(args) -> int:
     write_meta(out, spec)
     t0 = time.monotonic()
     view = ProgressView(len(spec.runs), sys.stderr)
-    try:
-        with view:
-            rows, tally = run_campaign(spec, out, args.scheduler, args.workers, args.retry_errors, view.update)
-    finally:
-        view.close()
+    with StopSignals():  # Ctrl-C, SIGTERM, SIGHUP: Interrupted once, then ignored while the cluster stops
+        try:
+            with view:
+                rows, tally = run_campaign(spec, out, args.scheduler, args.workers, args.retry_errors, view.update)
+        except Interrupted as exc:  # the cluster is stopped already (its workers and their flights)
+            view.close()
+            kept = load_results(out, spec.runs)
+            rows = [kept[r.run_id] for r in spec.runs if r.run_id in kept]
+            write_outputs(out, spec, rows, None, "")
+            print(f"mavreact campaign: {exc}; {len(rows)} of {len(spec.runs)} runs done are kept in {out}/ "
+                  "(the same command again flies the rest)", file=sys.stderr, flush=True)
+            return 128 + (exc.signum or signal.SIGINT)
     wall_s = time.monotonic() - t0
     flown = tally.done - tally.skipped
-    write_tables(out, rows)
     where = f" on {args.scheduler}" if args.scheduler else f" on {args.workers or 'one per core'} local worker(s)"
-    from mavreact.atomic_file import write_atomic
-    write_atomic(out / "report.md", report_text(spec.name, rows, wall_s if flown else None,
-                                                where if flown else ""), new_mode=0o644)
+    write_outputs(out, spec, rows, wall_s if flown else None, where if flown else "")
     print_table(rows)
     print(f"{len(rows)} runs: {sum(r.get('status') == 'complete' for r in rows)} complete, "
           f"{sum(r.get('status') == 'failed' for r in rows)} failed, {sum(r.get('status') == 'error' for r in rows)} "
           f"errors; {flown} flown now in {wall_s:.1f} s"
-          + (f" ({3600 * flown / wall_s:.0f} flights/h)" if flown and wall_s > 0 else "")
+          + (f" ({3600 * flown / wall_s:.0f} runs/h)" if flown and wall_s > 0 else "")
           + f", {tally.skipped} already done; {out}/runs.csv, {out}/report.md", flush=True)
     return 0
+
+
+def write_outputs(out, spec, rows: list[dict], wall_s: float | None, where: str) -> None:
+    """``runs.csv`` (``runs.parquet``) and ``report.md`` of ``rows``."""
+    from mavreact.atomic_file import write_atomic
+    from mavreact.campaign.report import report_text
+    from mavreact.campaign.table import write_tables
+
+    write_tables(out, rows)
+    write_atomic(out / "report.md", report_text(spec.name, rows, wall_s, where), new_mode=0o644)
 
 
 def print_table(rows: list[dict]) -> None:

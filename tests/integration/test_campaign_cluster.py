@@ -117,7 +117,8 @@ def test_that_a_campaign_survives_a_killed_worker_and_matches_one_worker(tmp_pat
     rows = table(two / "runs.csv")
     assert len(rows) == RUNS
     assert all(r["status"] == "complete" for r in rows), [(r["index"], r["reason"]) for r in rows]
-    assert {r["run_id"] for r in rows} >= set(victim_keys)  # the killed worker's run, flown again on w2
+    attempts = {r["run_id"]: r["attempts"] for r in rows}
+    assert all(attempts[k] == "2" for k in victim_keys), attempts  # the killed worker's run, flown again on w2
     assert processes_mentioning(str(two)) == []  # the killed worker's flight stopped with it
     assert (two / "runs.parquet").is_file() and "Worst runs" in (two / "report.md").read_text()
 
@@ -139,3 +140,51 @@ def test_that_a_campaign_survives_a_killed_worker_and_matches_one_worker(tmp_pat
     assert {p.name: p.stat().st_mtime_ns for p in (two / "results").iterdir()} == before
     assert table(two / "runs.csv") == rows
     print(f"two workers with one killed: {two_s:.1f} s for {RUNS} runs")
+
+
+def spec_with(tmp_path: Path, missions: list[str], seeds: int = 1) -> Path:
+    (tmp_path / "hop.waypoints").write_text(HOP)
+    spec = tmp_path / "spec.toml"
+    spec.write_text(SPEC.replace('missions = ["hop.waypoints"]', f"missions = {missions!r}".replace("'", '"'))
+                    .replace("seeds = 2", f"seeds = {seeds}").replace('controllers = ["reactive", "se3"]',
+                                                                      'controllers = ["reactive"]'))
+    return spec
+
+
+def test_that_a_run_that_cannot_fly_is_tried_twice_recorded_and_the_campaign_goes_on(tmp_path):
+    from mavreact.campaign.engine import run_campaign
+    from mavreact.campaign.spec import load_spec
+
+    (tmp_path / "gone.waypoints").write_text(HOP)
+    spec = load_spec(spec_with(tmp_path, ["gone.waypoints", "hop.waypoints"]))
+    (tmp_path / "gone.waypoints").unlink()  # checked, then taken away: fly refuses it
+    rows, tally = run_campaign(spec, tmp_path / "out", workers=1)
+    assert [r["status"] for r in rows] == ["error", "complete"]
+    assert "fly exited with code 2 before flying" in rows[0]["reason"] and "gone.waypoints" in rows[0]["reason"]
+    assert rows[0]["attempts"] == 2 and rows[1]["attempts"] == 1
+    assert (tally.done, tally.failed) == (2, 1)
+
+
+def test_that_sigterm_stops_the_campaign_and_keeps_what_was_done(tmp_path, processes):
+    spec = spec_with(tmp_path, ["hop.waypoints"], seeds=4)
+    out = tmp_path / "out"
+    camp = processes.mavreact("campaign", str(spec), "--out", str(out), "--workers", "1")
+    deadline = time.monotonic() + 120
+    while results_in(out) < 1 and time.monotonic() < deadline and camp.poll() is None:
+        time.sleep(0.1)
+    assert results_in(out) >= 1, processes.log(camp)[-2000:]
+    t0 = time.monotonic()
+    os.kill(camp.pid, signal.SIGTERM)
+    assert camp.wait(timeout=60) == 143, processes.log(camp)[-2000:]
+    stop_s = time.monotonic() - t0
+    kept = results_in(out)
+    assert 1 <= kept < 4
+    assert f"{kept} of 4 runs done are kept" in processes.log(camp)
+    assert processes_mentioning(str(out)) == []  # workers and their flights stopped
+    assert len(table(out / "runs.csv")) == kept
+    rest = subprocess.run([sys.executable, "-m", "mavreact", "campaign", str(spec), "--out", str(out), "--workers",
+                           "1"], cwd=REPO, capture_output=True, text=True, timeout=200)
+    assert rest.returncode == 0, rest.stderr[-2000:]
+    assert f"{4 - kept} flown now" in rest.stdout and f"{kept} already done" in rest.stdout
+    assert [r["status"] for r in table(out / "runs.csv")] == ["complete"] * 4
+    print(f"stopped in {stop_s:.1f} s")
