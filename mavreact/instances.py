@@ -68,8 +68,9 @@ class Reservation:
         self.release()
 
 
-def try_lock(instance: int):
-    """The open, exclusively locked lock file of ``instance``, or None when another process holds it."""
+def try_lock(instance: int | str):
+    """The open, exclusively locked lock file of ``instance`` (or of another name), or None when
+    another process holds it."""
     import fcntl
 
     d = lock_dir()
@@ -109,3 +110,19 @@ def reserve(count: int = 1, low: int = 20, high: int = 250, tries: int = 500,
         for f in files:
             f.close()
     raise RuntimeError(f"no free block of {count} vehicle instance(s) in [{low}, {high}) (ports or locks taken)")
+
+
+def reserve_cpu():
+    """(cpu, its locked file) for a CPU of this process's affinity no other flight of the machine
+    has taken (``cpu-<n>.lock`` beside the instance locks), or None when all are taken. A
+    campaign's run pins its lockstep pair there: the pair then blocks in turn on one CPU
+    (``sitl.busypoll`` never spins on one CPU) instead of spinning against the other runs."""
+    try:
+        cpus = sorted(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return None
+    for cpu in cpus:
+        f = try_lock(f"cpu-{cpu}")
+        if f is not None:
+            return cpu, f
+    return None

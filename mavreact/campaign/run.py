@@ -22,7 +22,7 @@ import sys
 import time
 from pathlib import Path
 
-from mavreact.instances import reserve
+from mavreact.instances import reserve, reserve_cpu
 from mavreact.processes import spawn, stop_groups
 
 from .spec import Run
@@ -55,7 +55,8 @@ def run_dir(campaign_dir: Path, run: Run) -> Path:
     return Path(campaign_dir) / "runs" / run.run_id
 
 
-def fly_run(run: Run, campaign_dir: str, timeout_s: float = 600.0, keep: str = "all", figures: bool = False) -> dict:
+def fly_run(run: Run, campaign_dir: str, timeout_s: float = 600.0, keep: str = "all", figures: bool = False,
+            pin: bool = True) -> dict:
     """Fly ``run`` (see the module doc) into ``campaign_dir/runs/<run_id>/``; its row."""
     directory = run_dir(Path(campaign_dir), run)
     flight = directory / "flight"
@@ -71,7 +72,7 @@ def fly_run(run: Run, campaign_dir: str, timeout_s: float = 600.0, keep: str = "
         env = dict(os.environ)
         root = str(Path(__file__).resolve().parents[2])  # the mavreact this worker runs, for the child too
         env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
-        proc = spawn(argv, log=log, append=False, env=env, cwd=directory)
+        proc = spawn_pinned(argv, pin, log=log, append=False, env=env, cwd=directory)
         try:
             code = proc.wait(timeout=timeout_s)
         except subprocess.TimeoutExpired:
@@ -79,6 +80,9 @@ def fly_run(run: Run, campaign_dir: str, timeout_s: float = 600.0, keep: str = "
         finally:
             if proc.poll() is None:
                 stop_groups([proc])
+            lock = getattr(proc, "cpu_lock", None)
+            if lock is not None:
+                lock.close()
     wall_s = time.monotonic() - t0
     text = log.read_text(errors="replace") if log.exists() else ""
     summary_path = flight / "summary.json"
@@ -92,6 +96,25 @@ def fly_run(run: Run, campaign_dir: str, timeout_s: float = 600.0, keep: str = "
             if p.name != "summary.json":
                 shutil.rmtree(p) if p.is_dir() and not p.is_symlink() else p.unlink()
     return row
+
+
+def spawn_pinned(argv: list[str], pin: bool, **options) -> subprocess.Popen:
+    """``processes.spawn`` with, if ``pin`` and a CPU of this machine is free of other flights
+    (``instances.reserve_cpu``), the child and all it starts pinned to that CPU from birth (the
+    calling thread's affinity is inherited across fork; it is set back at once). The CPU stays
+    taken while the child runs."""
+    taken = reserve_cpu() if pin else None
+    if taken is None:
+        return spawn(argv, **options)
+    cpu, lock = taken
+    before = os.sched_getaffinity(0)
+    os.sched_setaffinity(0, {cpu})  # this thread only (Linux): the child is forked from it
+    try:
+        proc = spawn(argv, **options)
+    finally:
+        os.sched_setaffinity(0, before)
+    proc.cpu_lock = lock  # type: ignore[attr-defined]  # dropped with the Popen, after the wait
+    return proc
 
 
 def attempts_of(campaign_dir: Path, run: Run) -> int:

@@ -17,6 +17,7 @@ BENCHES = {
     "bus": "zenoh bus latency and the largest real-time fleet",
     "dashboard": "dashboard CPU with N vehicles at 10 Hz",
     "flood": "a mission at real time while both ground ports are flooded (real processes, loopback)",
+    "campaign": "flights per hour of a campaign: local clusters of N workers against one fly at a time",
 }
 
 

@@ -17,6 +17,9 @@ def register(sub) -> None:
                         "default: a local cluster of --workers processes")
     p.add_argument("--workers", type=int, metavar="N",
                    help="worker processes of the local cluster, one flight each at a time (default: one per core)")
+    p.add_argument("--no-pin", action="store_true",
+                   help="leave each flight's simulator and controller free to busy-poll on two CPUs (default: each "
+                        "flight pinned to a CPU of its own while one is free, the pair blocking in turn there)")
     p.add_argument("--retry-errors", action="store_true",
                    help="fly again the runs recorded as errors (could not be flown) in DIR")
     p.set_defaults(func=run)
@@ -46,7 +49,8 @@ def run(args) -> int:
     with StopSignals():  # Ctrl-C, SIGTERM, SIGHUP: Interrupted once, then ignored while the cluster stops
         try:
             with view:
-                rows, tally = run_campaign(spec, out, args.scheduler, args.workers, args.retry_errors, view.update)
+                rows, tally = run_campaign(spec, out, args.scheduler, args.workers, args.retry_errors,
+                                           not args.no_pin, view.update)
         except Interrupted as exc:  # the cluster is stopped already (its workers and their flights)
             view.close()
             kept = load_results(out, spec.runs)
