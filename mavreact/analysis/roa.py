@@ -166,19 +166,51 @@ class RoaResult:
         return ~np.isfinite(self.final_error_m) | (self.final_error_m > DIVERGED_ERROR_M)
 
 
-def run_roa(setup: LoopSetup, config: RoaConfig, workers: int = 1) -> RoaResult:
-    """Sample, fly every sample (split across ``workers`` processes), and collect the outcome."""
+def run_roa(setup: LoopSetup, config: RoaConfig, workers: int = 1, scheduler: str | None = None) -> RoaResult:
+    """Sample, fly every sample (split across ``workers`` processes, or across the threads of
+    the Dask cluster at ``scheduler``), and collect the outcome. Each sample is flown alone of
+    the others, so the split changes nothing in the result."""
     x0, tilt = sample_initial_states(config, setup)
-    n_chunks = workers if config.samples >= 64 * workers else 1
-    chunks = split(config.samples, n_chunks)
     t0 = time.perf_counter()
-    with Workers(min(workers, len(chunks))) as pool:
-        parts = pool.map(simulate_chunk, [(setup, x0[:, c], config) for c in chunks])
+    if scheduler:
+        parts = run_on_cluster(scheduler, setup, x0, config)
+    else:
+        n_chunks = workers if config.samples >= 64 * workers else 1
+        chunks = split(config.samples, n_chunks)
+        with Workers(min(workers, len(chunks))) as pool:
+            parts = pool.map(simulate_chunk, [(setup, x0[:, c], config) for c in chunks])
     elapsed = time.perf_counter() - t0
     settle = np.concatenate([p[0] for p in parts])
     err = np.concatenate([p[1] for p in parts])
     rate = np.linalg.norm(x0[10:13], axis=0)
     return RoaResult(setup, config, tilt, rate, settle, err, elapsed)
+
+
+def run_on_cluster(scheduler: str, setup: LoopSetup, x0: np.ndarray, config: RoaConfig) -> list:
+    """``simulate_chunk`` over the Dask cluster at ``scheduler`` (``dask scheduler`` / ``dask
+    worker``, as ``mavreact campaign --scheduler`` uses): a chunk per worker thread (at least 64
+    samples each), gathered in order. The workers must import this mavreact.
+
+    :raises OperationFailed: no scheduler answers at ``scheduler``.
+    """
+    from distributed import Client
+
+    from mavreact.errors import OperationFailed, UserError
+
+    if "://" not in scheduler:
+        raise UserError(f"--scheduler {scheduler}: an address like tcp://HOST:8786")
+    try:
+        client = Client(scheduler, timeout="10s")
+    except (OSError, TimeoutError) as exc:
+        raise OperationFailed(f"--scheduler {scheduler}: no Dask scheduler answers there ({exc})") from None
+    try:
+        threads = max(1, sum(client.nthreads().values()))
+        chunks = split(config.samples, max(1, min(threads, config.samples // 64)))
+        futures = client.map(simulate_chunk, [setup] * len(chunks), [x0[:, c] for c in chunks], [config] * len(chunks),
+                             pure=False)
+        return client.gather(futures)
+    finally:
+        client.close()
 
 
 # --- summary ---------------------------------------------------------------------------------

@@ -33,6 +33,9 @@ def register(sub) -> None:
     r.add_argument("--max-rate", default="2", help="initial body rates uniform in a ball of this radius, "
                                                   "rad/s (default 2)")
     r.add_argument("--workers", default=None, help="worker processes (default: one per CPU)")
+    r.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="fly the samples on the Dask cluster at tcp://HOST:8786 (dask scheduler / dask worker, "
+                        "as mavreact campaign uses) instead of --workers local processes")
     from mavreact.controller_option import add_controller_argument
     add_controller_argument(r, help_text="the controller whose region of attraction to map: reactive (default), "
                                          "reactive-ff or se3 (the thrust law and saturation options are the "
@@ -98,14 +101,17 @@ def parse_roa_args(args) -> dict:
         "duration_s": _float(args.duration, "--duration", 0.0),
         "max_rate_rad_s": _float(args.max_rate, "--max-rate", 0.0, strict=False),
         "workers": default_workers() if args.workers is None else _int(args.workers, "--workers", 1),
+        "scheduler": getattr(args, "scheduler", None),
     }
+    if kwargs["scheduler"] and "://" not in kwargs["scheduler"]:
+        raise UserError(f"--scheduler {kwargs['scheduler']}: an address like tcp://HOST:8786")
     kwargs["out"] = writable_dir(args.out, "--out")  # the options are good: now, before minutes of simulations
     return kwargs
 
 
 def analyze_roa(samples: int, thrust_law: str, saturation: str, actuators: str, max_thrust_ratio,
                 seed: int, duration_s: float, max_rate_rad_s: float, workers: int, out: Path,
-                controller: str = "reactive") -> dict:
+                controller: str = "reactive", scheduler: str | None = None) -> dict:
     """Run the analysis, write ``roa.json`` and ``roa.png`` in ``out``, return the summary."""
     import json
 
@@ -117,7 +123,7 @@ def analyze_roa(samples: int, thrust_law: str, saturation: str, actuators: str, 
         config = RoaConfig(samples=samples, seed=seed, duration_s=duration_s, max_rate_rad_s=max_rate_rad_s)
     except ValueError as exc:
         raise UserError(str(exc)) from None
-    result = run_roa(setup, config, workers=workers)
+    result = run_roa(setup, config, workers=workers, scheduler=scheduler)
     report = summary(result)
     try:
         out.mkdir(parents=True, exist_ok=True)
