@@ -65,6 +65,9 @@ def test_that_vehicles_get_consecutive_instances_their_own_directories_and_homes
     assert three[2].gcs_url == "udpout:127.0.0.1:18612"
     sitl = fleet.sitl_argv(three[1], "max", python="py")
     assert sitl[:4] == ["py", "-m", "mavreact", "sitl"]
+    assert sitl[sitl.index("--seed") + 1] == "1"  # vehicle k: the seed + k (default seed 0)
+    seeded = fleet.sitl_argv(three[1], "max", python="py", seed=7)
+    assert seeded[seeded.index("--seed") + 1] == "8"
     assert sitl[sitl.index("--truth-csv") + 1] == str(tmp_path / "vehicle-42" / "truth.csv")
     home_arg = next(a for a in sitl if a.startswith("--home=")).split("=", 1)[1]
     ctl = fleet.controller_argv(three[1], python="py")
@@ -75,6 +78,15 @@ def test_that_vehicles_get_consecutive_instances_their_own_directories_and_homes
 
 
 # ---- arguments ---------------------------------------------------------------------------
+def test_that_seed_and_figures_are_read_and_a_bad_seed_refused(tmp_path):
+    plan = options.plan_from_args(args(out=str(tmp_path / "a"), seed=12, no_figures=True))
+    assert (plan.seed, plan.figures) == (12, False)
+    plan = options.plan_from_args(args(out=str(tmp_path / "b")))
+    assert (plan.seed, plan.figures) == (0, True)
+    with pytest.raises(UserError, match="--seed must be in"):
+        options.plan_from_args(args(out=str(tmp_path / "c"), seed=-1))
+
+
 def test_that_speed_is_a_positive_number_or_max():
     assert options.parse_speed("max") == "max"
     assert options.parse_speed("2.50") == "2.5"
