@@ -44,6 +44,7 @@ nav:
       - Services: services.md
       - Estimation and sensor faults: estimation.md
       - Weather and motor failures: weather.md
+      - Campaigns (many flights, Dask): campaigns.md
       - Fleets (zenoh): fleets.md
       - Flying a fleet over the bus: bus/fleet.md
       - Bus security: bus/security.md
