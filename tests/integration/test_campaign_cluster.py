@@ -188,3 +188,13 @@ def test_that_sigterm_stops_the_campaign_and_keeps_what_was_done(tmp_path, proce
     assert f"{4 - kept} flown now" in rest.stdout and f"{kept} already done" in rest.stdout
     assert [r["status"] for r in table(out / "runs.csv")] == ["complete"] * 4
     print(f"stopped in {stop_s:.1f} s")
+
+
+def test_that_no_scheduler_at_the_address_is_one_line_and_nothing_flown(tmp_path):
+    spec = spec_with(tmp_path, ["hop.waypoints"])
+    r = subprocess.run([sys.executable, "-m", "mavreact", "campaign", str(spec), "--out", str(tmp_path / "out"),
+                        "--scheduler", f"tcp://127.0.0.1:{free_tcp_port()}"], cwd=REPO, capture_output=True,
+                       text=True, timeout=90)
+    assert r.returncode == 1, r.stderr
+    assert "no Dask scheduler answers there" in r.stderr and "Traceback" not in r.stderr
+    assert results_in(tmp_path / "out") == 0
