@@ -149,9 +149,9 @@ def fly_all(spec: Spec, out: Path, todo: list[Run], have: dict, tally: Tally, sc
                 futures.pop(f.key, None)
                 f.release()
                 on_update(tally, row)
+            tally.running = running_count(client, set(futures)) if futures else 0
+            on_update(tally, None)
             if not batch:
-                tally.running = running_count(client, set(futures))
-                on_update(tally, None)
                 time.sleep(POLL_S)
     finally:
         if futures:
