@@ -63,7 +63,7 @@ def run(args) -> dict:
                                    "--workers", str(n)] + ([] if pin else ["--no-pin"]), capture_output=True, text=True)
             wall = time.monotonic() - t0
             runs, complete = _count(done.stdout)
-            result["campaign"].append({"workers": n, "pinned": pin and n > 1, "wall_s": round(wall, 1), "runs": runs, "complete": complete,
+            result["campaign"].append({"workers": n, "pinned": pin, "wall_s": round(wall, 1), "runs": runs, "complete": complete,
                                        "exit": done.returncode, "flights_per_hour": round(3600 * runs / wall, 1)})
         k = min(args.sequential, n_runs)
         if k:

@@ -5,8 +5,8 @@
   ``--scheduler tcp://HOST:PORT``: the cluster there (``dask scheduler`` / ``dask worker``);
   its workers must import this mavreact.
 - Each run's lockstep pair is pinned to a CPU no other flight of the machine holds, when one is
-  free (``run.spawn_pinned``; ``--no-pin``, or a local cluster of one worker: left free to spin
-  on two CPUs, as a lone ``fly`` does).
+  free (``run.spawn_pinned``; ``--no-pin``: left free to spin on two CPUs, as a lone ``fly``
+  does). Pinned was faster in every arrangement measured (docs/performance.md, Campaigns).
 - Each run is one task (``run.fly_run``), submitted with ``retries=1``: a run that raises
   (could not be flown) is run once more, possibly elsewhere; if it fails again its row is an
   error with the reason, and the campaign goes on. A worker that dies mid-run has its tasks
@@ -120,8 +120,6 @@ def fly_all(spec: Spec, out: Path, todo: list[Run], have: dict, tally: Tally, sc
     from distributed import as_completed
 
     client, cluster = open_client(scheduler, workers)
-    if cluster is not None and (workers or workers_default()) == 1:
-        pin = False  # a lone flight at a time is fastest free on two CPUs, its pair busy-polling
     futures: dict = {}
     try:
         on_update(tally, None)

@@ -19,8 +19,7 @@ def register(sub) -> None:
                    help="worker processes of the local cluster, one flight each at a time (default: one per core)")
     p.add_argument("--no-pin", action="store_true",
                    help="leave each flight's simulator and controller free to busy-poll on two CPUs (default: each "
-                        "flight pinned to a CPU of its own while one is free, the pair blocking in turn there; "
-                        "--workers 1 is never pinned)")
+                        "flight pinned to a CPU of its own while one is free, the pair blocking in turn there)")
     p.add_argument("--retry-errors", action="store_true",
                    help="fly again the runs recorded as errors (could not be flown) in DIR")
     p.set_defaults(func=run)
