@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 from collections import Counter
 
-AXES = ("controller", "mission", "estimator", "sensors", "seed")
+AXES = ("controller", "mission", "estimator", "sensors", "wind", "turbulence", "seed")
 WORST = 5
 
 
@@ -50,7 +50,7 @@ def group_lines(rows: list[dict], axis: str) -> list[str]:
         om = [x for x in (_num(r.get("max_rate_rad_s")) for r in group) if x is not None]
         tau = [x for x in (_num(r.get("max_torque_nm")) for r in group) if x is not None]
         sat = [x for x in (_num(r.get("time_saturated_s")) for r in group) if x is not None]
-        lines.append(f"| {v} | {len(group)} | {ok} | {100 * ok / len(group):.0f}% | "
+        lines.append(f"| {v or '-'} | {len(group)} | {ok} | {100 * ok / len(group):.0f}% | "
                      f"{_fmt(_q(rms, 0.5) if rms else None)} | {_fmt(_q(rms, 0.9) if rms else None)} | "
                      f"{_fmt(max(rms) if rms else None)} | {_fmt(max(mx) if mx else None)} | "
                      f"{_fmt(max(om) if om else None)} | {_fmt(max(tau) if tau else None)} | "
@@ -88,7 +88,9 @@ def report_text(name: str, rows: list[dict], wall_s: float | None = None, worker
     lines += ["## Worst runs", "", "Each reproduced by the one command under it.", ""]
     for r in worst_runs(rows):
         lines.append(f"- run {r.get('index')} ({r.get('mission')}, {r.get('controller')}, {r.get('estimator')}, "
-                     f"{r.get('sensors')}, seed {r.get('seed')}): {r.get('status')}, RMS "
+                     f"{r.get('sensors')}, " + (f"wind {r.get('wind')}, " if r.get("wind") else "")
+                     + (f"{r.get('turbulence')} turbulence, " if r.get("turbulence") not in (None, "", "none") else "")
+                     + f"seed {r.get('seed')}): {r.get('status')}, RMS "
                      f"{_fmt(_num(r.get('rms_error_m')))} m, max {_fmt(_num(r.get('max_error_m')))} m"
                      + (f"; {r.get('reason')}" if not _done(r) and r.get("reason") else ""))
         lines.append(f"  `{r.get('command')}`")

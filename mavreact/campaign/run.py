@@ -33,7 +33,7 @@ from .spec import Run
 INSTANCE_LOW, INSTANCE_HIGH = 320, 2320
 ITEMS_RE = re.compile(r"vehicle \d+: (\d+)/(\d+) items reached(?:, ([\d.]+) s sim)?")
 # the columns every row has, in this order (the table's columns)
-COLUMNS = ("run_id", "index", "mission", "controller", "estimator", "sensors", "seed", "status", "completed",
+COLUMNS = ("run_id", "index", "mission", "controller", "estimator", "sensors", "wind", "turbulence", "seed", "status", "completed",
            "reason", "items_reached", "items_total", "sim_time_s", "duration_s", "rms_error_m", "max_error_m",
            "final_error_m", "max_rate_rad_s", "time_rate_over_bound_s", "max_torque_nm", "time_saturated_s",
            "distance_flown_m", "touchdown_speed_m_s", "landing_error_m", "est_pos_err_m_rms", "failsafes",
@@ -140,8 +140,8 @@ def row_from(run: Run, summary: dict, text: str, code: int, wall_s: float) -> di
     verdict = next((ln for ln in text.splitlines() if ln.startswith("mission complete")), None)
     row = {
         "run_id": run.run_id, "index": run.index, "mission": Path(run.mission).name, "controller": run.controller,
-        "estimator": run.estimator, "sensors": run.sensors, "seed": run.seed,
-        "status": "complete" if code == 0 else "failed", "completed": code == 0,
+        "estimator": run.estimator, "sensors": run.sensors, "wind": run.wind, "turbulence": run.turbulence,
+        "seed": run.seed, "status": "complete" if code == 0 else "failed", "completed": code == 0,
         "reason": (verdict or "") if code == 0 else last_line(text).removeprefix("flight failed: "),
         "items_reached": int(reached) if reached else None, "items_total": int(total) if total else None,
         "sim_time_s": float(sim) if sim else None, "duration_s": summary.get("duration_s"),
@@ -162,7 +162,8 @@ def error_row(run: Run, error: str, attempts: int) -> dict:
     """The row of a run that could not be flown."""
     row = dict.fromkeys(COLUMNS)
     row.update({"run_id": run.run_id, "index": run.index, "mission": Path(run.mission).name,
-                "controller": run.controller, "estimator": run.estimator, "sensors": run.sensors, "seed": run.seed,
+                "controller": run.controller, "estimator": run.estimator, "sensors": run.sensors, "wind": run.wind,
+                "turbulence": run.turbulence, "seed": run.seed,
                 "status": "error", "completed": False, "reason": error, "attempts": attempts,
                 "command": run.command()})
     return row

@@ -9,6 +9,8 @@ controllers = ["reactive", "se3"]   # default ["reactive"]
 estimators = ["ekf"]                # "truth" or "ekf" (default ["ekf"])
 sensors = ["realistic"]             # "ideal" or "realistic" (default ["realistic"])
 seeds = 10                          # a count (0 .. N-1) or a list of seeds (default [0])
+winds = ["0,0,0", "0,5,0"]          # steady wind, NED m/s, as fly --wind (default: still air)
+turbulence = ["none", "moderate"]   # fly --turbulence: none, light, moderate, severe (default none)
 
 [[runs]]                            # or, instead of (or besides) [axes]: runs one by one
 mission = "demo.waypoints"
@@ -37,13 +39,14 @@ from pathlib import Path
 from mavreact.errors import UserError
 
 TOP_KEYS = ("name", "axes", "runs", "flight")
-AXIS_KEYS = ("missions", "controllers", "estimators", "sensors", "seeds")
-RUN_KEYS = ("mission", "controller", "estimator", "sensors", "seed")
+AXIS_KEYS = ("missions", "controllers", "estimators", "sensors", "seeds", "winds", "turbulence")
+RUN_KEYS = ("mission", "controller", "estimator", "sensors", "seed", "wind", "turbulence")
 FLIGHT_KEYS = ("timeout_s", "keep", "figures")
 ESTIMATORS = ("truth", "ekf")
 SENSORS = ("ideal", "realistic")
 KEEP = ("all", "summary")
-DEFAULTS = {"controllers": ["reactive"], "estimators": ["ekf"], "sensors": ["realistic"], "seeds": [0]}
+DEFAULTS = {"controllers": ["reactive"], "estimators": ["ekf"], "sensors": ["realistic"], "seeds": [0],
+            "winds": [""], "turbulence": ["none"]}  # "": no --wind (still air)
 MAX_RUNS = 100_000
 
 
@@ -65,11 +68,18 @@ class Run:
     estimator: str
     sensors: str
     seed: int
+    wind: str = ""  # fly --wind N,E,D ("": still air)
+    turbulence: str = "none"  # fly --turbulence
 
     @property
     def params(self) -> dict:
+        """What the run flies (the weather only when there is some: ids of still-air runs stay)."""
         d = asdict(self)
         d.pop("index")
+        if not d["wind"]:
+            d.pop("wind")
+        if d["turbulence"] == "none":
+            d.pop("turbulence")
         return d
 
     @property
@@ -81,7 +91,9 @@ class Run:
     def fly_argv(self) -> list[str]:
         """The ``mavreact fly`` options that fly this run (without --out and --instance)."""
         return [self.mission, "--speed", "max", "--no-dashboard", "--no-bus", "--controller", self.controller,
-                "--estimator", self.estimator, "--sensors", self.sensors, "--seed", str(self.seed)]
+                "--estimator", self.estimator, "--sensors", self.sensors, "--seed", str(self.seed)] + (
+                    ["--wind", self.wind] if self.wind else []) + (
+                    ["--turbulence", self.turbulence] if self.turbulence != "none" else [])
 
     def command(self) -> str:
         """The one ``mavreact fly`` command line that reproduces this run."""
@@ -97,6 +109,13 @@ class Spec:
     timeout_s: float
     keep: str
     figures: bool = False
+
+
+class _Args:
+    """The air options of one run, as ``sitl.cli.weather_from_args`` reads them."""
+
+    def __init__(self, wind=None, turbulence="none") -> None:
+        self.wind, self.turbulence, self.gust, self.drag = wind, turbulence, [], "auto"
 
 
 class _Checker:
@@ -144,6 +163,22 @@ class _Checker:
             return out
         self.bad(f"{key}: a count or a non-empty list of integers, got {value!r}")
         return []
+
+    def wind(self, value, key: str) -> bool:
+        """A steady wind as ``fly --wind`` takes it (N,E,D m/s), or "" for still air."""
+        if value == "":
+            return True
+        from sitl.cli import weather_from_args
+        try:
+            weather_from_args(_Args(wind=value))
+        except ValueError as exc:
+            self.bad(f"{key}: {str(exc).removeprefix('--wind: ')}")
+            return False
+        return True
+
+    def turbulence(self, value, key: str) -> bool:
+        from sitl.cli import TURBULENCE_CHOICES
+        return self.choice(value, tuple(TURBULENCE_CHOICES), key)
 
     def missions(self, patterns: list[str], key: str) -> list[str]:
         """Each pattern's files (absolute, sorted), each checked as ``fly`` checks it."""
@@ -217,6 +252,9 @@ def check_spec(data: dict, path: Path) -> Spec:
                   if c.choice(v, ESTIMATORS, "axes.estimators")]
     sensors = [v for v in c.str_list(values["sensors"], "axes.sensors") if c.choice(v, SENSORS, "axes.sensors")]
     seeds = c.seeds(values["seeds"], "axes.seeds")
+    winds = [v for v in c.str_list(values["winds"], "axes.winds") if c.wind(v, "axes.winds")]
+    turbulence = [v for v in c.str_list(values["turbulence"], "axes.turbulence")
+                  if c.turbulence(v, "axes.turbulence")]
     missions: list[str] = []
     if axes:
         if "missions" not in axes:
@@ -226,8 +264,8 @@ def check_spec(data: dict, path: Path) -> Spec:
 
     params: list[tuple] = []
     if axes:
-        params = [(m, ctl, est, sen, seed) for m in missions for ctl in controllers for est in estimators
-                  for sen in sensors for seed in seeds]
+        params = [(m, ctl, est, sen, seed, w, t) for m in missions for ctl in controllers for est in estimators
+                  for sen in sensors for w in winds for t in turbulence for seed in seeds]
     for k, r in enumerate(runs_in):
         where = f"runs[{k}]"
         if not isinstance(r, dict):
@@ -242,14 +280,20 @@ def check_spec(data: dict, path: Path) -> Spec:
         est = r.get("estimator", DEFAULTS["estimators"][0])
         sen = r.get("sensors", DEFAULTS["sensors"][0])
         seed = r.get("seed", 0)
-        ok = (isinstance(ctl, str) and c.controller(ctl, f"{where}.controller")) if isinstance(ctl, str) else False
-        if not isinstance(ctl, str):
-            c.bad(f"{where}.controller: a string, got {ctl!r}")
-        ok &= isinstance(est, str) and c.choice(est, ESTIMATORS, f"{where}.estimator")
-        ok &= isinstance(sen, str) and c.choice(sen, SENSORS, f"{where}.sensors")
+        wind = r.get("wind", "")
+        turb = r.get("turbulence", "none")
+        ok = True
+        for key, value in (("controller", ctl), ("estimator", est), ("sensors", sen), ("wind", wind),
+                           ("turbulence", turb)):
+            if not isinstance(value, str):
+                c.bad(f"{where}.{key}: a string, got {value!r}")
+                ok = False
+        ok = ok and c.controller(ctl, f"{where}.controller") & c.choice(est, ESTIMATORS, f"{where}.estimator") \
+            & c.choice(sen, SENSORS, f"{where}.sensors") & c.wind(wind, f"{where}.wind") \
+            & c.turbulence(turb, f"{where}.turbulence")
         s = c.seeds([seed], f"{where}.seed")
         if ok and s and ms:
-            params += [(m, ctl, est, sen, s[0]) for m in ms]
+            params += [(m, ctl, est, sen, s[0], wind, turb) for m in ms]
 
     timeout_s = flight.get("timeout_s", 600)
     if not isinstance(timeout_s, int | float) or isinstance(timeout_s, bool) or not 10 <= timeout_s <= 86400:

@@ -54,22 +54,41 @@ def test_that_a_glob_is_relative_to_the_spec_and_runs_can_be_listed(tmp_path):
     assert "--controller se3" in spec.runs[2].command() and "--seed 7" in spec.runs[2].command()
 
 
+def test_that_wind_and_turbulence_are_axes_passed_to_fly(tmp_path):
+    spec = load_spec(write(tmp_path, '[axes]\nmissions = ["demo.waypoints"]\nwinds = ["", "0,5,0"]\n'
+                                     'turbulence = ["none", "moderate"]\nseeds = 2\n'))
+    assert [(r.wind, r.turbulence, r.seed) for r in spec.runs[:4]] == [("", "none", 0), ("", "none", 1),
+                                                                       ("", "moderate", 0), ("", "moderate", 1)]
+    still = spec.runs[0]
+    windy = next(r for r in spec.runs if r.wind and r.turbulence == "moderate")
+    assert "--wind" not in still.fly_argv() and "--turbulence" not in still.fly_argv()
+    assert windy.fly_argv()[-4:] == ["--wind", "0,5,0", "--turbulence", "moderate"]
+    plain = load_spec(write(tmp_path, '[axes]\nmissions = ["demo.waypoints"]\nseeds = 2\n'))
+    assert plain.runs[1].run_id == spec.runs[1].run_id  # a still-air run keeps its id
+    with pytest.raises(SpecError) as err:
+        load_spec(write(tmp_path, '[axes]\nmissions = ["demo.waypoints"]\nwinds = ["0,99,0", "east"]\n'
+                                  'turbulence = ["gale"]\n'))
+    text = "\n".join(err.value.problems)
+    assert "axes.winds: at most 50 m/s" in text and "axes.winds:" in text.split("\n")[1]
+    assert "axes.turbulence: unknown value 'gale'" in text
+
+
 def test_that_every_problem_is_named_in_one_line(tmp_path):
     path = write(tmp_path, f'colour = 1\n[axes]\nmissions = ["missing.waypoints", "{DEMO}", "nothing/*.plan"]\n'
                            'controllers = ["reactive", "pid"]\nestimators = ["kalman"]\nspeed = 2\n'
-                           '[[runs]]\nmission = "demo.waypoints"\nwind = 3\n[flight]\ntimeout_s = 1\n')
+                           '[[runs]]\nmission = "demo.waypoints"\ngust = 3\nwind = 3\n[flight]\ntimeout_s = 1\n')
     with pytest.raises(SpecError) as err:
         load_spec(path)
     lines = err.value.problems
     assert all(line.startswith(f"{path}: ") for line in lines)
     text = "\n".join(lines)
-    for said in ("unknown key colour", "unknown key axes.speed", "unknown key runs[0].wind",
+    for said in ("unknown key colour", "unknown key axes.speed", "unknown key runs[0].gust", "runs[0].wind: a string",
                  "axes.missions: missing.waypoints: no such mission file",
                  "axes.missions: nothing/*.plan: the glob matches no file",
                  "axes.controllers: unknown value 'pid'", "axes.estimators: unknown value 'kalman'",
                  "flight.timeout_s"):
         assert said in text, said
-    assert len(lines) == 8
+    assert len(lines) == 9
 
 
 def test_that_a_broken_mission_file_is_refused_with_its_path(tmp_path):
@@ -88,7 +107,7 @@ def test_that_a_spec_that_is_not_toml_is_one_line(tmp_path):
 
 
 @pytest.mark.parametrize("body, said", [
-    ('[axes]\nmissions = ["demo.waypoints"]\nturbulence = "moderate"\n', "unknown key axes.turbulence"),
+    ('[axes]\nmissions = ["demo.waypoints"]\nfaults = ["gps"]\n', "unknown key axes.faults"),
     ('[axes]\nmissions = ["gone/missing.waypoints"]\n', "gone/missing.waypoints: no such mission file"),
     ('[axes]\nmissions = ["demo.waypoints"]\ncontrollers = ["lqr"]\n', "axes.controllers: unknown value 'lqr'"),
 ])
