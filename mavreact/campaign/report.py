@@ -61,7 +61,7 @@ def group_lines(rows: list[dict], axis: str) -> list[str]:
 def worst_runs(rows: list[dict], n: int = WORST) -> list[dict]:
     """Runs that did not complete first (errors, then failed flights), then the largest RMS error."""
     def key(r: dict):
-        rank = {"error": 0, "failed": 1}.get(str(r.get("status")), 2)
+        rank = {"error": 0, "crashed": 1, "failed": 1}.get(str(r.get("status")), 2)
         rms = _num(r.get("rms_error_m"))
         return (rank, -(rms if rms is not None else math.inf), int(r.get("index") or 0))
     return sorted(rows, key=key)[:n]
@@ -73,7 +73,8 @@ def report_text(name: str, rows: list[dict], wall_s: float | None = None, worker
     errors = sum(str(r.get("status")) == "error" for r in rows)
     lines = [f"# Campaign {name}", ""]
     lines.append(f"{total} runs: {ok} complete ({100 * ok / total if total else 0:.0f}%), "
-                 f"{total - ok - errors} failed in flight, {errors} could not be flown.")
+                 f"{total - ok - errors} failed in flight ({sum(str(r.get('status')) == 'crashed' for r in rows)} "
+                 f"crashed), {errors} could not be flown.")
     if wall_s:
         lines.append(f"Wall time of this invocation {wall_s:.1f} s{workers}.")
     lines.append("")

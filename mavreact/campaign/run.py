@@ -6,8 +6,8 @@ in its own process (its own session, stopped with the worker: ``processes.spawn`
 ``--speed max`` off the bus, waits for it, and reads the flight's ``summary.json`` (the report
 ``fly`` wrote, the same scoring as ``fly`` and ``compare``) into one flat row.
 
-A flight that flew and failed (a crash, a stall, a failsafe) is a result (``status`` "failed"
-with fly's reason). A run that could not be flown (fly exited without a report: a process that
+A flight that flew and failed (a stall, a failsafe) or crashed is a result (``status`` "failed"
+or "crashed", with fly's reason). A run that could not be flown (fly exited without a report: a process that
 did not start, a timeout, a signal) raises :class:`RunError`: the engine runs it again once, then
 records it as an error.
 """
@@ -41,6 +41,8 @@ COLUMNS = ("run_id", "index", "mission", "controller", "estimator", "sensors", "
 
 
 ATTEMPTS = "attempts.txt"
+# fly's exit status of a flight that flew (mavreact.fly.summary.Outcome): its row's status
+STATUS = {0: "complete", 1: "failed", 3: "crashed"}
 
 
 class RunError(RuntimeError):
@@ -86,7 +88,7 @@ def fly_run(run: Run, campaign_dir: str, timeout_s: float = 600.0, keep: str = "
     wall_s = time.monotonic() - t0
     text = log.read_text(errors="replace") if log.exists() else ""
     summary_path = flight / "summary.json"
-    if code not in (0, 1) or not summary_path.is_file() or "mission started" not in text:
+    if code not in STATUS or not summary_path.is_file() or "mission started" not in text:
         raise RunError(f"fly exited with code {code} before flying: {last_line(text)} (log {log})")
     row = row_from(run, json.loads(summary_path.read_text()), text, code, wall_s)
     row["failsafes"], row["warnings"] = vehicle_warnings(flight / "flight.tlog")
@@ -141,7 +143,7 @@ def row_from(run: Run, summary: dict, text: str, code: int, wall_s: float) -> di
     row = {
         "run_id": run.run_id, "index": run.index, "mission": Path(run.mission).name, "controller": run.controller,
         "estimator": run.estimator, "sensors": run.sensors, "wind": run.wind, "turbulence": run.turbulence,
-        "seed": run.seed, "status": "complete" if code == 0 else "failed", "completed": code == 0,
+        "seed": run.seed, "status": STATUS.get(code, "failed"), "completed": code == 0,
         "reason": (verdict or "") if code == 0 else last_line(text).removeprefix("flight failed: "),
         "items_reached": int(reached) if reached else None, "items_total": int(total) if total else None,
         "sim_time_s": float(sim) if sim else None, "duration_s": summary.get("duration_s"),

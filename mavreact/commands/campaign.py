@@ -65,7 +65,8 @@ def run(args) -> int:
     write_outputs(out, spec, rows, wall_s if flown else None, where if flown else "")
     print_table(rows)
     print(f"{len(rows)} runs: {sum(r.get('status') == 'complete' for r in rows)} complete, "
-          f"{sum(r.get('status') == 'failed' for r in rows)} failed, {sum(r.get('status') == 'error' for r in rows)} "
+          f"{sum(r.get('status') in ('failed', 'crashed') for r in rows)} failed or crashed, "
+          f"{sum(r.get('status') == 'error' for r in rows)} "
           f"errors; {flown} flown now in {wall_s:.1f} s"
           + (f" ({3600 * flown / wall_s:.0f} runs/h)" if flown and wall_s > 0 else "")
           + f", {tally.skipped} already done; {out}/runs.csv, {out}/report.md", flush=True)

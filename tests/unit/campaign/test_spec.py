@@ -139,10 +139,12 @@ def test_that_a_row_holds_the_flight_summary_and_the_report_names_the_worst(tmp_
     assert set(rows[0]) == set(COLUMNS) == set(rows[3])
     assert (rows[0]["items_reached"], rows[0]["items_total"], rows[0]["sim_time_s"]) == (8, 8, 85.4)
     assert rows[2]["status"] == "failed" and rows[2]["reason"] == "vehicle 1: crashed"
+    crash = row_from(spec.runs[2], summary(0.1), log_bad.replace("flight failed", "crashed"), 3, 5.0)
+    assert (crash["status"], crash["completed"]) == ("crashed", False)  # fly's exit 3: a result, not an error
     worst = worst_runs(rows, 3)
     assert [r["index"] for r in worst] == [3, 2, 1]  # not flown, failed, then the largest RMS
     text = report_text("t", rows)
-    assert "4 runs: 2 complete (50%), 1 failed in flight, 1 could not be flown." in text
+    assert "4 runs: 2 complete (50%), 1 failed in flight (0 crashed), 1 could not be flown." in text
     assert "| reactive | 2 | 2 | 100% |" in text and "| se3 | 2 | 0 | 0% |" in text  # seeds vary fastest
     assert f"`{spec.runs[3].command()}`" in text
     assert csv_text(rows).splitlines()[0].split(",") == list(COLUMNS)
