@@ -155,7 +155,8 @@ def test_that_fly_flies_paper_case_1_and_leaves_a_complete_flight_directory(tmp_
     assert counts.get((sysid, "MISSION_REQUEST_INT"), 0) == 2
 
     header = (out / "truth.csv").read_text().splitlines()[0]
-    assert header == CSV_HEADER and not (out / "truth.csv.part").exists()
+    # reproduce's columns (the same truth, SI, NED/FRD), then the air and the crash flag the simulator adds
+    assert header == CSV_HEADER + ",wind_n,wind_e,wind_d,crash" and not (out / "truth.csv.part").exists()
     assert same_items(load_mission(out / "mission.waypoints"), load_mission(mission))
     import json
     summary = json.loads((out / "summary.json").read_text())
