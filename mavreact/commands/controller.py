@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 
 from mavreact.contract import (
     API_PEER_BASE,
@@ -13,10 +12,6 @@ from mavreact.contract import (
     LOCALHOST,
     SIM_HOST,
     SIM_PORT_BASE,
-    api_peer_port,
-    api_port,
-    gcs_port,
-    sim_port,
 )
 from mavreact.errors import UserError
 
@@ -94,171 +89,67 @@ def _floats(text: str, n: int, what: str) -> tuple:
     return values
 
 
-def _link_spec(text: str, what: str, default_peer):
+def _endpoint(text: str, what: str):
     from mavreact.vehicle.link.transport import parse_endpoint
-    listen, _, peer = text.partition(",")
     try:
-        bind = parse_endpoint(listen, what)
-        dest = parse_endpoint(peer, what) if peer else default_peer
+        return parse_endpoint(text, what)
     except ValueError as exc:
         raise UserError(str(exc)) from None
-    return bind, dest
 
 
-def _unwritable(path: str) -> str | None:
-    """Why a file cannot be written at ``path`` (None: it can): a directory in its place, or a
-    directory to write it in that is not a writable one."""
-    import os
-    from pathlib import Path
-    if Path(path).is_dir():
-        return "is a directory; give a file name"
-    where = Path(path).resolve().parent
-    return None if where.is_dir() and os.access(where, os.W_OK) else f"{where} is not a writable directory"
+def _link(name: str, text: str, what: str):
+    from mavreact.vehicle.config import LinkConfig
+    listen, _, peer = text.partition(",")
+    return LinkConfig(name, _endpoint(listen, what), _endpoint(peer, what) if peer else None)
+
+
+def _links(args) -> tuple:
+    """``--gcs`` (repeatable) and ``--api`` as link configs (the contract's when not given)."""
+    from mavreact.vehicle.config import default_links
+    gcs_default, api_default = default_links(args.instance)
+    gcs = tuple(_link(f"gcs{n}" if n else "gcs", g, "--gcs") for n, g in enumerate(args.gcs)) if args.gcs \
+        else (gcs_default,)
+    api = (api_default,) if args.api is None else () if args.api == "none" else (_link("api", args.api, "--api"),)
+    return gcs + api
+
+
+def vehicle_config(args):
+    """The ``VehicleConfig`` the parsed arguments describe (a ``UserError`` naming the option)."""
+    from mavreact.controller_option import controller_name
+    from mavreact.vehicle.config import VehicleConfig
+    from sitl.geodesy import DEFAULT_HOME, Home
+    key = None
+    if args.signing_key:
+        from mavreact.protocol.signing import load_key
+        key = load_key(args.signing_key)
+    return VehicleConfig(
+        instance=args.instance,
+        sim=_endpoint(args.sim, "--sim") if args.sim else None,
+        links=_links(args),
+        params_file=args.params, storage_dir=args.storage, airframe=args.airframe,
+        controller=controller_name(args), estimator=args.estimator,
+        home=Home(*(_floats(args.home, 3, "--home") if args.home else DEFAULT_HOME)),
+        terrain=tuple(args.terrain or ()),
+        noise_psd=args.noise_psd, noise_seed=args.noise_seed, noise_sample_time_s=args.noise_sample_time,
+        fly_setpoint=_floats(args.fly_setpoint, 3, "--fly-setpoint") if args.fly_setpoint else None,
+        exit_after_s=args.exit_after, timing_file=args.timing, law_csv=args.law_csv,
+        estimator_csv=args.estimator_csv, captures_csv=args.captures_csv, events_csv=args.events_csv,
+        log_dir=args.log_dir, signing_key=key)
 
 
 def build_vehicle(args):
-    """The Vehicle the arguments describe (sockets bound, nothing running yet)."""
-    from mavreact.estimation.state import make_noise
-    from mavreact.vehicle.link.transport import UdpLink
-    from mavreact.vehicle.services.params import ParamTable
-    from mavreact.vehicle.vehicle import Vehicle, sysid_for_instance
-    from sitl.geodesy import DEFAULT_HOME, Home
-
-    i = args.instance
-    if not 0 <= i <= 10000:
-        raise UserError(f"--instance must be in [0, 10000], got {i}")
-    sysid = sysid_for_instance(i)
-    from mavreact.vehicle.link.transport import parse_endpoint
-    try:
-        sim = parse_endpoint(args.sim, "--sim") if args.sim else (SIM_HOST, sim_port(i))
-    except ValueError as exc:
-        raise UserError(str(exc)) from None
-    home = Home(*(_floats(args.home, 3, "--home") if args.home else DEFAULT_HOME))
-    if not (-90 <= home.lat_deg <= 90 and -180 <= home.lon_deg <= 180 and math.isfinite(home.alt_m)):
-        raise UserError(f"--home {args.home!r} is not a valid latitude, longitude, altitude")
-    fly = _floats(args.fly_setpoint, 3, "--fly-setpoint") if args.fly_setpoint else None
-    if args.noise_psd < 0 or not math.isfinite(args.noise_psd):
-        raise UserError(f"--noise-psd must be >= 0, got {args.noise_psd}")
-    if args.noise_seed < 0:
-        raise UserError(f"--noise-seed must be >= 0, got {args.noise_seed}")
-    if args.exit_after is not None and not (math.isfinite(args.exit_after) and args.exit_after > 0):
-        raise UserError(f"--exit-after must be a finite number of seconds > 0, got {args.exit_after}")
-    key = None
-    if getattr(args, "signing_key", None):
-        from mavreact.protocol.signing import load_key
-        key = load_key(args.signing_key)
-    if args.params:
-        why = _unwritable(args.params)
-        if why:
-            raise UserError(f"--params {args.params}: cannot save parameter changes there ({why})")
-    storage = None
-    if getattr(args, "storage", None):
-        from mavreact.vehicle.services.dataman import VehicleStorage
-        storage = VehicleStorage(args.storage)
-    params_path = args.params or (storage.params_path if storage is not None else None)
-    defaults = None
-    if getattr(args, "airframe", None):
-        from mavreact.vehicle.services.battery import airframe_defaults
-        from mavreact.vehicle.services.params import SPECS
-        defaults = airframe_defaults(args.airframe, {s.name: s for s in SPECS})
-    params = ParamTable(path=params_path, sysid=sysid, defaults=defaults,
-                        writer=storage.writer if storage is not None else None) if params_path else \
-        ParamTable(sysid=sysid, defaults=defaults)
-    estimator = getattr(args, "estimator", None)
-    if estimator is not None:  # for this run only: not saved to --params
-        params.values["EKF2_EN"] = 1.0 if estimator == "ekf" else 0.0
-    estimator_csv = getattr(args, "estimator_csv", None)
-    if estimator_csv:
-        why = _unwritable(estimator_csv)
-        if why:
-            raise UserError(f"--estimator-csv {estimator_csv}: {why}")
-    from mavreact.controller_option import controller_name
-    chosen = controller_name(args)
-    if chosen is not None:
-        params.set("RCT_CTRL", chosen.code)  # as a parameter: QGC and MAVProxy see it, and can change it
-    law_csv = getattr(args, "law_csv", None)
-    for option, path in (("--law-csv", law_csv), ("--captures-csv", getattr(args, "captures_csv", None)),
-                         ("--events-csv", getattr(args, "events_csv", None)), ("--timing", getattr(args, "timing", None))):
-        why = _unwritable(path) if path else None
-        if why:
-            raise UserError(f"{option} {path}: {why}")
-    log_dir = getattr(args, "log_dir", None)
-    if log_dir is None and getattr(args, "storage", None):
-        log_dir = os.path.join(args.storage, "log")  # beside the vehicle's persistent storage
-    if log_dir is not None:
-        try:
-            os.makedirs(log_dir, exist_ok=True)
-        except OSError as exc:
-            raise UserError(f"--log-dir {log_dir}: cannot create it ({exc.strerror})") from None
-        if not os.access(log_dir, os.W_OK):
-            raise UserError(f"--log-dir {log_dir}: not a writable directory")
-    specs = [_link_spec(g, "--gcs", None) for g in args.gcs] if args.gcs else [(("0.0.0.0", gcs_port(i)), (LOCALHOST, GCS_PEER_PORT))]
-    if args.api is None:
-        specs_api = [(("0.0.0.0", api_port(i)), (LOCALHOST, api_peer_port(i)))]
-    elif args.api == "none":
-        specs_api = []
-    else:
-        specs_api = [_link_spec(args.api, "--api", None)]
-    links = []
-    try:
-        for n, (bind, peer) in enumerate(specs):
-            links.append(UdpLink(f"gcs{n}" if n else "gcs", sysid, bind, peer))
-        for bind, peer in specs_api:
-            links.append(UdpLink("api", sysid, bind, peer))
-    except OSError as exc:
-        for lk in links:
-            lk.close()
-        raise UserError(str(exc.strerror or exc)) from None
+    """The Vehicle the arguments describe (sockets bound, nothing running yet); the bus link
+    (``--zenoh``) is made here, as the vehicle does not know the bus."""
     from mavreact.bus.session import bus_requested
+    from mavreact.vehicle.build import build
+    config = vehicle_config(args)
+    bus = ()
     if bus_requested(args):
         from mavreact.bus.bus_link import BusLink
-        try:
-            links.append(BusLink.connect(sysid, endpoint=args.zenoh, config_file=args.zenoh_config, fleet=args.fleet))
-        except BaseException:
-            for lk in links:
-                lk.close()
-            raise
-    from mavreact.mission.terrain import terrain_from_option
-    terrain = terrain_from_option(getattr(args, "terrain", None))  # a bad tile is an error before any link opens
-    noise = make_noise(args.noise_psd, args.noise_seed, args.noise_sample_time)
-    vehicle = Vehicle(i, sim, links, params, home, noise=noise, fly_setpoint=fly, exit_after_s=args.exit_after,
-                      record_timing=bool(args.timing))
-    vehicle.terrain = terrain
-    from mavreact.vehicle.services import onboard
-    onboard.install(vehicle, log_dir)
-    if key is not None:
-        vehicle.enable_signing(key)
-    if storage is not None:
-        from mavreact.vehicle.services.persistence import Persistence
-        vehicle.persistence = Persistence(vehicle, storage)
-        for note in vehicle.persistence.restore():
-            print(f"controller instance {i}: storage {storage.dir}: {note}", flush=True)
-    if law_csv:
-        from mavreact.vehicle.logger.law_log import LawLog
-        try:
-            vehicle.law_log = LawLog(law_csv)
-        except OSError as exc:
-            vehicle.close()
-            raise UserError(f"--law-csv {law_csv}: cannot write {law_csv}.part ({exc.strerror})") from None
-    if estimator_csv:
-        if vehicle.estimator.kind != "ekf":
-            vehicle.close()
-            raise UserError("--estimator-csv: the vehicle flies on ground truth (use --estimator ekf)")
-        from mavreact.estimation.log import EstimatorLog
-        try:
-            vehicle.estimator_log = EstimatorLog(estimator_csv)
-        except OSError as exc:
-            vehicle.close()
-            raise UserError(f"--estimator-csv {estimator_csv}: cannot write {estimator_csv}.part "
-                            f"({exc.strerror})") from None
-    captures_csv, events_csv = getattr(args, "captures_csv", None), getattr(args, "events_csv", None)
-    if captures_csv or events_csv:
-        try:
-            vehicle.payload.open_logs(captures_csv, events_csv)
-        except OSError as exc:
-            vehicle.close()
-            raise UserError(f"--captures-csv/--events-csv: cannot write {exc.filename} ({exc.strerror})") from None
-    return vehicle
+        from mavreact.vehicle.vehicle import sysid_for_instance
+        bus = (BusLink.connect(sysid_for_instance(config.instance), endpoint=args.zenoh,
+                               config_file=args.zenoh_config, fleet=args.fleet),)
+    return build(config, extra_links=bus)
 
 
 def argument_sets(args) -> list:

@@ -11,6 +11,7 @@ import math
 import select
 import time
 from struct import error as struct_error
+from typing import TYPE_CHECKING
 
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -19,18 +20,26 @@ from mavreact.control.attitude import AttitudeTarget
 from mavreact.control.controllers import ControllerName
 from mavreact.control.integral import IntegralGains, PositionIntegral
 from mavreact.control.mixer import mix
-from mavreact.estimation.state import Estimator
 from mavreact.protocol.modes import FlightMode
 from mavreact.protocol.statustext import STATUSTEXT_CHUNK, statustext_chunks
 from mavreact.vehicle.commander.failsafe.datalink import DatalinkFailsafe
+from mavreact.vehicle.commander.failsafe.position import PositionFailsafe
 from mavreact.vehicle.commander.state_machine import Autopilot
+from mavreact.vehicle.config import VehicleConfig
 from mavreact.vehicle.context import VehicleContext
 from mavreact.vehicle.control_step import controls
 from mavreact.vehicle.link import registry as link_registry
+from mavreact.vehicle.link.input_counters import RateMeter
+from mavreact.vehicle.link.mission_protocol import MissionService
 from mavreact.vehicle.link.registry import Inbound
 from mavreact.vehicle.link.streams import ON_REQUEST, STREAMS, Scheduler
+from mavreact.vehicle.navigator.geofence import GeofenceGuard
+from mavreact.vehicle.navigator.return_mode import ReturnPlanner
 from mavreact.vehicle.payload.service import Payload
+from mavreact.vehicle.services import onboard
+from mavreact.vehicle.services.battery import Battery
 from mavreact.vehicle.services.params import ParamTable
+from mavreact.vehicle.services.persistence import Persistence
 from mavreact.vehicle.services.plugin import Services
 from mavreact.vehicle.simlink.client import SimLink
 from mavreact.vehicle.simlink.correction import HilCorrector
@@ -39,6 +48,11 @@ from mavreact.vehicle.simlink.watch import STATE_STREAMS, new_simulation, simula
 from sitl.busypoll import BusyPoll, settle_gc
 from sitl.geodesy import Home, metres_per_degree
 from sitl.wire import CommandAck, HilGps, HilSensor, HilStateQuaternion, Odometry, StatusText
+
+if TYPE_CHECKING:
+    from mavreact.vehicle.logger.flight_logger import FlightLogger
+    from mavreact.vehicle.logger.law_log import LawLog
+    from mavreact.vehicle.services.dataman import VehicleStorage
 
 log = logging.getLogger(__name__)  # the CLI decides where it goes and how much (-v, -q)
 
@@ -57,47 +71,49 @@ sysid_for_instance = vehicle_sysid  # the contract's sysid of an instance (mavre
 
 
 class Vehicle:
-    def __init__(self, instance: int, sim_addr: tuple[str, int], links: list, params: ParamTable | None = None,
-                 origin: Home | None = None, noise=None, fly_setpoint=None, exit_after_s: float | None = None,
-                 record_timing: bool = False, clock=time.monotonic) -> None:
-        from sitl.geodesy import DEFAULT_HOME
+    """One vehicle's autopilot. Made by ``mavreact.vehicle.build.build(config)``, which makes what
+    comes from outside (links, parameters, estimator, storage, terrain, logs); the parts that are
+    the vehicle's own (commander, navigator, mission, payload, services) are made here."""
+
+    def __init__(self, config: VehicleConfig, *, links: list, params: ParamTable, estimator,
+                 storage: VehicleStorage | None = None, terrain=None, law_log: LawLog | None = None,
+                 estimator_log=None, flight_logger: FlightLogger | None = None,
+                 payload_logs: tuple = (None, None), clock=time.monotonic) -> None:
+        self.config = config
         self._statustext_id = 0  # the id of the last long (chunked) STATUSTEXT
-        self.instance = instance
-        self.sysid = sysid_for_instance(instance)
+        self.instance = config.instance
+        self.sysid = sysid_for_instance(config.instance)
         self.wall = clock
         self.links = list(links)
-        self.params = params if params is not None else ParamTable()
-        self.origin = origin if origin is not None else Home(*DEFAULT_HOME)
+        self.params = params
+        self.origin = config.home
+        self.terrain = terrain  # mission.terrain.SrtmTerrain (None: flat at home)
+        self.law_log = law_log  # --law-csv
+        self.estimator_log = estimator_log  # estimation.log.EstimatorLog (--estimator-csv)
+        self.flight_logger = flight_logger  # the ULog flight logger when the vehicle has a log directory
         self.sensors = SensorReadings()  # the latest HIL_SENSOR / HIL_GPS as SI samples
         self._calibrated = HilCorrector(self.params)  # the CAL_* / SENS_BOARD_* calibration (sensor_cal)
-        self.estimator = Estimator(self.origin, noise)
-        self.position_failsafe = None  # PositionFailsafe when flying on the EKF
-        if self.params["EKF2_EN"] == 1:
-            from mavreact.estimation.estimator import EkfEstimator
-            from mavreact.vehicle.commander.failsafe.position import PositionFailsafe
-            self.estimator = EkfEstimator(self.origin, self.params)
-        self.sim = SimLink(sim_addr[0], sim_addr[1], self.sysid, clock=clock)
+        self.estimator = estimator
+        sim_host, sim_port = config.sim_address
+        self.sim = SimLink(sim_host, sim_port, self.sysid, clock=clock)
         self.scheduler = Scheduler()
         self.ctx = VehicleContext(self)
         self.registry = link_registry.core().copy()  # message and command handlers (link/registry.py)
-        self.services = Services(self.registry)  # plug-in services: logs, FTP, calibration, battery (services/)
         self.autopilot = Autopilot(self.params, self.statustext)
+        self.position_failsafe = None  # PositionFailsafe when flying on the EKF
         if self.estimator.health is not None:
             self.autopilot.preflight_check = lambda: self.estimator.health.prearm_failure(self.params)
             self.position_failsafe = PositionFailsafe(self.autopilot, self.params, self.statustext)
-        from mavreact.vehicle.link.mission_protocol import MissionService
-        self.mission: MissionService | None = MissionService(self.ctx)
+        self.mission = MissionService(self.ctx)
         self.registry.declare("MissionService", self.mission.messages, self.mission.commands)
         self.autopilot.mission = self.mission
-        self.geofence = None
-        if self.mission is not None:
-            from mavreact.vehicle.navigator.geofence import GeofenceGuard
-            from mavreact.vehicle.navigator.return_mode import ReturnPlanner
-            self.geofence = GeofenceGuard(self.mission.stores, self.origin, self.params, self.statustext)
-            self.autopilot.geofence = self.geofence
-            self.autopilot.returns = ReturnPlanner(self)
-            self.geofence.item_position_ned = self.autopilot.returns.item_position_ned
-        self.payload = Payload(self)  # camera, gimbal, region of interest, auxiliary outputs
+        self.geofence = GeofenceGuard(self.mission.stores, self.origin, self.params, self.statustext)
+        self.autopilot.geofence = self.geofence
+        self.autopilot.returns = ReturnPlanner(self)
+        self.geofence.item_position_ned = self.autopilot.returns.item_position_ned
+        self.payload = Payload(self, *payload_logs)  # camera, gimbal, region of interest, auxiliary outputs
+        self.battery = Battery(self.params, self.statustext, self.autopilot)
+        self.services = Services(self.registry, onboard.services(self, config.flight_log_dir))  # logs, FTP, calibration, battery
         self.motors = ZERO4
         self.reference = None  # the last Reference the autopilot gave the law (None: motors off or attitude)
         self.attitude_target = None  # the last AttitudeTarget the law's attitude part flew
@@ -106,16 +122,15 @@ class Vehicle:
         self.denied = 0  # writes refused by the signing rule (unsigned, badly signed, replayed)
         self.unsupported = 0  # legal requests answered UNSUPPORTED (not bad input: never reported on the link)
         self.signing = None  # signing.Verifier when --signing-key is given
+        self.write_filter = None  # signing hook: callable(inbound) -> bool
+        if config.signing_key is not None:
+            self.enable_signing(config.signing_key)
         self._bad_reported = 0
         self._dropped_reported = 0
-        from mavreact.vehicle.link.input_counters import RateMeter
         self._input_meter = RateMeter()
         self._next_bad_report = 0.0
         self._next_denial_report = 0.0
         self.telemetry_errors = 0
-        self.fly_setpoint = fly_setpoint
-        self.exit_after_s = exit_after_s
-        self.write_filter = None  # signing hook: callable(inbound) -> bool
         self._answering: Inbound | None = None  # the ground message being handled (its sender gets the answers)
         self._write_counted: Inbound | None = None  # the last message whose allowed write was stored / refusal counted
         self.gcs_heartbeat_wall: float | None = None
@@ -125,7 +140,7 @@ class Vehicle:
         self._ever_state = False
         self._next_timer = 0.0
         self._odometry = None  # the ODOMETRY of the exchange in progress
-        self.timing = ([], []) if record_timing else None  # (state arrival perf_counter, compute seconds)
+        self.timing = ([], []) if config.timing_file else None  # (state arrival perf_counter, compute seconds)
         self._poll = BusyPoll()
         self._spin = False  # spin for the next state (it came back quickly last time)
         self._controls_sent = -math.inf  # perf_counter when the last controls went out
@@ -134,10 +149,6 @@ class Vehicle:
         self._last_step_perf = 0.0  # perf_counter of the last control step
         self._last_ground_perf = 0.0  # perf_counter of the last serve_ground
         self._heartbeat_status = None  # (mode, armed) of the last timer tick
-        self.law_log = None  # law_log.LawLog when --law-csv is given
-        self.terrain = None  # mission.terrain.SrtmTerrain when --terrain is given (None: flat at home)
-        self.persistence = None  # persistence.Persistence when --storage is given
-        self.estimator_log = None  # estimation.log.EstimatorLog when --estimator-csv is given
         self._setpoint_started = False
         self._last_state_usec: int | None = None  # sim time and position of the last state (new simulation?)
         self._last_sim_pos_m = None  # the simulator's position there (sim_watch.simulator_position_m)
@@ -146,7 +157,8 @@ class Vehicle:
         self._controller = None  # the ControllerConfig of the last control step
         self._integral: PositionIntegral | None = None  # RCT_KI's integral term, while it acts
         self._integral_t_s = 0.0
-        self.flight_logger = None  # flight_logger.FlightLogger when the vehicle has a log directory
+        # --storage: restored by ``build``, saved on change (last, as it reads the rest)
+        self.persistence = Persistence(self, storage) if storage is not None else None
 
     # ------------------------------------------------------------------ facts for telemetry / commands
     @property
@@ -195,14 +207,11 @@ class Vehicle:
         return self.origin.alt_m - (h[2] if h is not None else 0.0)
 
     def mission_current(self):
-        fn = getattr(self.mission, "mission_current", None)
-        if fn is not None:
-            return fn()
-        return (0, 0, mavlink.MISSION_STATE_NO_MISSION, 0)
+        return self.mission.mission_current()
 
     def _mission_item_flown(self) -> int:
         """The mission item being flown, or -1 when no mission is in progress in mission mode."""
-        if self.mission is None or self.autopilot.mode is not FlightMode.MISSION:
+        if self.autopilot.mode is not FlightMode.MISSION:
             return -1
         seq, _, state, _ = self.mission_current()
         return seq if state == mavlink.MISSION_STATE_ACTIVE else -1
@@ -272,9 +281,8 @@ class Vehicle:
         self._statustext_id = self._statustext_id % 65535 + 1 if len(text) > STATUSTEXT_CHUNK else 0
         self.send([mavlink.MAVLink_statustext_message(severity, chunk, text_id, seq)
                    for chunk, text_id, seq in statustext_chunks(text, self._statustext_id)], link)
-        logger = getattr(self, "flight_logger", None)
-        if logger is not None:
-            logger.text(severity, text)
+        if self.flight_logger is not None:
+            self.flight_logger.text(severity, text)
 
     # ------------------------------------------------------------------ the control step
     def on_state(self, msg, odometry=None, t0: float | None = None) -> None:
@@ -310,13 +318,14 @@ class Vehicle:
             ap.on_first_state(state)
         first = not self._ever_state
         self._ever_state = True
-        if self.fly_setpoint is not None and not self._setpoint_started:
-            check = getattr(ap, "preflight_check", None)
+        fly_setpoint = self.config.fly_setpoint
+        if fly_setpoint is not None and not self._setpoint_started:
+            check = ap.preflight_check
             if check is None or check() is None:  # on the EKF: once it is ready, as arming would be
                 self._setpoint_started = True
                 ap.state = state
                 ap.home_ned_m = tuple(state.pos_ned_m)
-                ap.fly_setpoint(self.fly_setpoint)
+                ap.fly_setpoint(fly_setpoint)
         elif first and self.persistence is not None:  # a restart under a flying vehicle takes its flight back
             ap.state = state
             ap.on_first_state(state)
@@ -360,7 +369,8 @@ class Vehicle:
         if self.timing is not None:
             self.timing[0].append(t0)
             self.timing[1].append(time.perf_counter() - t0)
-        if self.exit_after_s is not None and state.t_s >= self.exit_after_s:
+        exit_after_s = self.config.exit_after_s
+        if exit_after_s is not None and state.t_s >= exit_after_s:
             self._stop = True
 
     def _on_new_simulation(self, why: str) -> None:
@@ -369,9 +379,7 @@ class Vehicle:
         was = "armed in " + self.autopilot.mode.label if self.autopilot.armed else "disarmed"
         self.autopilot.on_new_simulation()
         self._home_pending = True
-        restart = getattr(self.mission, "on_new_simulation", None)
-        if restart is not None:
-            restart()
+        self.mission.on_new_simulation()
         self.statustext(f"new simulation ({why}): a new vehicle, {was} before; now disarmed, new home, "
                         "mission kept", 4)
 
@@ -483,12 +491,11 @@ class Vehicle:
         self._report_bad_input(now)
         if self.sim.connected and self._ever_state and not self.sim_alive():
             self._report_sim_lost("sim link lost")
-        if self.mission is not None:
-            try:
-                self.mission.tick(now)
-            except Exception as exc:
-                self.rejected += 1
-                log.warning("mission service tick failed: %s", exc)
+        try:
+            self.mission.tick(now)
+        except Exception as exc:
+            self.rejected += 1
+            log.warning("mission service tick failed: %s", exc)
         self._next_timer = min(now + TIMER_PERIOD_S, self.scheduler.next_deadline(), self.payload.next_deadline())
 
     # ------------------------------------------------------------------ the loop

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from mavreact.vehicle.services.params import ParamTable
-from mavreact.vehicle.vehicle import Vehicle
+from mavreact.vehicle.build import build
+from mavreact.vehicle.config import VehicleConfig
 from sitl.exchange import Exchange, SitlConfig
 from sitl.wire import Controls, StateReader
 
@@ -14,9 +14,7 @@ RATE_HZ = 250
 
 def ekf_vehicle(ex: Exchange, fly_setpoint=None):
     """A controller on the EKF (no storage) fed ``ex``'s frames: (vehicle, run(seconds), texts)."""
-    params = ParamTable()
-    params.values["EKF2_EN"] = 1.0
-    v = Vehicle(0, ("127.0.0.1", 1), [], params=params, fly_setpoint=fly_setpoint)
+    v = build(VehicleConfig(sim=("127.0.0.1", 1), estimator="ekf", fly_setpoint=fly_setpoint))
     v.sim.parser = StateReader()
     controls = []
     v.sim.send_controls = lambda t, motors, armed, aux=None: controls.append(

@@ -13,7 +13,16 @@ from mavreact.control.law import WORLD_GRAVITY_M_S2, Reference
 from mavreact.protocol.enums import MavResult
 from mavreact.protocol.modes import STICK_MODES, FlightMode, LandedState
 from mavreact.vehicle.navigator.offboard import OffboardPlan, accepts
-from mavreact.vehicle.navigator.plan import Hold, LandPlan, Limits, SegmentPlan, heading_from_yaw, return_plan, segment
+from mavreact.vehicle.navigator.plan import (
+    Hold,
+    LandPlan,
+    Limits,
+    SegmentPlan,
+    ThenPlan,
+    heading_from_yaw,
+    return_plan,
+    segment,
+)
 from sitl.quaternion import to_euler
 
 ZERO3 = (0.0, 0.0, 0.0)
@@ -327,19 +336,16 @@ class Autopilot:
         if plan is None:
             self._hold_here()
             plan = self.plan
-        attitude_target = getattr(plan, "attitude_target", None)
-        target = attitude_target(t, state) if attitude_target is not None else None
+        target = plan.attitude_target(t, state)
         if target is not None:
             self._entry, self._entry_pending = None, False  # an attitude set-point is flown as it is
             self._attitude_land_detector(t, state, target)
             return target if self.landed != LandedState.ON_GROUND or self.mode in TAKES_OFF else None
         plan_state = self._plan_state(state)
         pos, vel, acc = plan.sample(t, plan_state)
-        jerk_snap = getattr(plan, "jerk_snap", None)  # plans that give none (sticks, braking): zero
-        jerk, snap = jerk_snap(t, plan_state) if jerk_snap is not None else (ZERO3, ZERO3)
+        jerk, snap = plan.jerk_snap(t, plan_state)  # plans that give none (sticks, braking): zero
         heading, yaw_rate = self.heading, 0.0
-        yaw_reference = getattr(plan, "yaw_reference", None)
-        yaw = yaw_reference(t, state) if yaw_reference is not None else None
+        yaw = plan.yaw_reference(t, state)
         if yaw is not None:
             heading, yaw_rate = yaw
         ref = self._from_state(t, state, Reference(pos, vel, acc, heading, yaw_rate, jerk, snap))
@@ -402,9 +408,10 @@ class Autopilot:
 
     def _descent_commanded(self, t: float, state, ref: Reference) -> bool:
         """Is the vehicle being asked to go down (so that not moving means touchdown)?"""
-        steady = getattr(self.plan, "descending_steadily", None)
-        if self.mode in (FlightMode.LAND, FlightMode.RETURN) and steady is not None:
-            return steady(t)
+        if self.mode in (FlightMode.LAND, FlightMode.RETURN) and self.plan is not None:
+            steady = self.plan.descending_steadily(t)
+            if steady is not None:
+                return steady
         # As PX4's land detector: only a descending *velocity* set-point counts. A position
         # set-point below the vehicle is not a descent (it is what an overshoot above a hold
         # point looks like, and treating it as one cut the motors of a vehicle taken over in
@@ -480,7 +487,7 @@ class Autopilot:
         if self.mode is FlightMode.LAND:
             return True
         if self.mode is FlightMode.RETURN:
-            return isinstance(getattr(self.plan, "second", None), LandPlan)
+            return isinstance(self.plan, ThenPlan) and isinstance(self.plan.second, LandPlan)
         if self.mode is FlightMode.MISSION and self.mission is not None:
             return bool(self.mission.wants_disarm())
         return False

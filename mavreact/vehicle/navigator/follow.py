@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 
 from mavreact.protocol import codec
+from mavreact.vehicle.navigator.plan import Plan
 from mavreact.vehicle.navigator.shaper import MotionCaps, ReferenceShaper
 
 POS_BIT = 1 << 0  # FOLLOW_TARGET.est_capabilities
@@ -62,7 +63,7 @@ def follow_point(target_ned_m, course_rad: float, params, home_z_m: float) -> tu
     return n, e, base_z - params["FLW_TGT_HT"]
 
 
-class FollowPlan:
+class FollowPlan(Plan):
     """Fly to the follow point of the latest target estimate, facing the target."""
 
     def __init__(self, autopilot) -> None:

@@ -29,6 +29,7 @@ from mavreact.mission.fence import (
     distance_to_leave_m,
     fence_from_items,
 )
+from mavreact.vehicle.navigator.plan import Plan
 
 CHECK_PERIOD_S = 0.2  # PX4's GEOFENCE_CHECK_INTERVAL_US
 SEV_CRITICAL, SEV_WARNING = 2, 4
@@ -272,7 +273,7 @@ class GeofenceGuard:
         return (n, e, d)
 
 
-class BrakePlan:
+class BrakePlan(Plan):
     """From ``p0`` moving at ``v0`` to rest at ``p1`` in ``duration_s``: per axis the quintic
     with the start's position and velocity, zero start acceleration, and rest at the end (along
     the velocity with ``duration = 2 d / v`` the speed falls as (1 - τ)²(1 + 2τ), never

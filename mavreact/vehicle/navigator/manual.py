@@ -27,7 +27,7 @@ from dataclasses import dataclass
 from mavreact.control.attitude import AttitudeTarget, max_thrust_n
 from mavreact.control.law import WORLD_GRAVITY_M_S2
 from mavreact.protocol.modes import FlightMode
-from mavreact.vehicle.navigator.plan import LAND_LEAD_M, heading_from_yaw
+from mavreact.vehicle.navigator.plan import LAND_LEAD_M, Plan, heading_from_yaw
 from mavreact.vehicle.navigator.shaper import MotionCaps, ReferenceShaper
 from sitl.quaternion import from_euler, to_euler
 
@@ -85,7 +85,7 @@ def thrust_fraction(sticks: Sticks, params) -> float:
     return hover + (1.0 - hover) * (z - 0.5) / 0.5
 
 
-class StickPlan:
+class StickPlan(Plan):
     """The three stick modes; ``mode`` picks which axes are stick-driven."""
 
     def __init__(self, autopilot, mode: FlightMode) -> None:

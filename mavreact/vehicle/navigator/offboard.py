@@ -24,6 +24,7 @@ from typing import NamedTuple
 from pymavlink.dialects.v20 import common as mavlink
 
 from mavreact.control.attitude import AttitudeTarget
+from mavreact.vehicle.navigator.plan import Plan
 from mavreact.vehicle.navigator.shaper import MotionCaps, ReferenceShaper, cap_acceleration
 from sitl.quaternion import to_euler
 
@@ -71,7 +72,7 @@ def accepts(last_setpoint_wall_s: float | None, wall_s: float, loss_timeout_s: f
     return last_setpoint_wall_s is not None and wall_s < last_setpoint_wall_s + loss_timeout_s
 
 
-class OffboardPlan:
+class OffboardPlan(Plan):
     """Flies the latest offboard set-point; ``sample`` gives the law's (pos, vel, acc)."""
 
     def __init__(self, params=None) -> None:

@@ -24,7 +24,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from mavreact.mission.loiter import LoiterCircle, entry_phase_rad
 from mavreact.protocol import codec
 from mavreact.protocol.modes import FlightMode
-from mavreact.vehicle.navigator.plan import Limits, heading_from_yaw, segment
+from mavreact.vehicle.navigator.plan import Limits, Plan, heading_from_yaw, segment
 from sitl.quaternion import to_euler
 
 DEFAULT_RADIUS_M = 10.0
@@ -51,7 +51,7 @@ class Orbit:
     yaw: OrbitYaw
 
 
-class OrbitPlan:
+class OrbitPlan(Plan):
     """Approach the circle, then fly it; ``yaw_reference`` gives the yaw behaviour."""
 
     def __init__(self, orbit: Orbit, autopilot, pos_ned_m, t_s: float) -> None:

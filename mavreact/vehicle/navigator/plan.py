@@ -1,8 +1,11 @@
 """What each flight mode flies: small objects turning sim time (and the state) into a desired
 position, velocity and acceleration (NED, SI) for the tracking law (34).
 
-Every plan has ``sample(t_s, state) -> (pos, vel, acc)``, ``jerk_snap(t_s, state) -> (jerk,
-snap)`` (for the feed-forward controllers) and ``done(t_s, state) -> bool``.
+Every plan is a ``Plan``: ``sample(t_s, state) -> (pos, vel, acc)`` and ``done(t_s, state) ->
+bool``, and, where the plan has something to say, ``jerk_snap`` (for the feed-forward
+controllers), ``attitude_target`` (attitude set-points instead of a position reference),
+``yaw_reference`` (a heading of its own) and ``descending_steadily`` (the land detector's cue);
+a plan that derives from ``Plan`` gets the "nothing to say" answer of the others.
 Straight moves are rest-to-rest minimum-jerk segments (``mavreact.mission.trajectory``) within
 the PX4-named speed/acceleration/jerk limits; landing descends at a constant speed reached with
 a bounded acceleration, never more than ``LAND_LEAD_M`` below the vehicle so that the law asks
@@ -11,17 +14,57 @@ for a gentle push once on the ground, not for an ever-growing one.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, Protocol
 
+from mavreact.mission import stages
 from mavreact.mission.limits import Limits
-from mavreact.mission.stages import Hold
 from mavreact.mission.trajectory import MinJerkSegment
 
-__all__ = ["Hold", "Limits", "LandPlan", "SegmentPlan", "ThenPlan", "return_plan", "segment",
+if TYPE_CHECKING:
+    from mavreact.control.attitude import AttitudeTarget
+    from mavreact.estimation.truth import VehicleState
+
+__all__ = ["Hold", "Limits", "LandPlan", "Plan", "SegmentPlan", "ThenPlan", "return_plan", "segment",
            "heading_from_yaw"]
 
-ZERO = (0.0, 0.0, 0.0)
+Vec3 = tuple[float, float, float]
+Heading = tuple[float, float]  # (cos yaw, sin yaw)
+ZERO: Vec3 = (0.0, 0.0, 0.0)
 LAND_LEAD_M = 1.0
 LAND_ACCEL_M_S2 = 1.0
+
+
+class Plan(Protocol):
+    """What a flight mode flies (``Autopilot.plan``). ``sample`` and ``done`` are every plan's
+    own; the others have a default here (a plan class derives from ``Plan`` to take them)."""
+
+    def sample(self, t_s: float, state: VehicleState | None) -> tuple[Vec3, Vec3, Vec3]:
+        """The desired position, velocity and acceleration (NED, SI) at sim time ``t_s``."""
+        ...
+
+    def done(self, t_s: float, state: VehicleState | None) -> bool:
+        ...
+
+    def jerk_snap(self, t_s: float, state: VehicleState | None) -> tuple[Vec3, Vec3]:
+        """The reference's third and fourth derivatives (zero: a plan that has none)."""
+        return ZERO, ZERO
+
+    def attitude_target(self, t_s: float, state: VehicleState | None) -> AttitudeTarget | None:
+        """Attitude / body-rate set-points to fly instead of ``sample`` (None: a position plan)."""
+        return None
+
+    def yaw_reference(self, t_s: float, state: VehicleState | None) -> tuple[Heading, float] | None:
+        """(heading, yaw rate rad/s) of the plan's own (None: the autopilot's heading hold)."""
+        return None
+
+    def descending_steadily(self, t_s: float) -> bool | None:
+        """Is the plan descending at its landing speed (None: it does not say; the land
+        detector then looks at the velocity set-point)."""
+        return None
+
+
+class Hold(stages.Hold, Plan):
+    """The mission's hold (``mission.stages.Hold``) as a flight mode's plan."""
 
 
 def segment(p0, p1, t0_s: float, limits: Limits, v_max_m_s: float | None = None) -> MinJerkSegment:
@@ -31,7 +74,7 @@ def segment(p0, p1, t0_s: float, limits: Limits, v_max_m_s: float | None = None)
     return MinJerkSegment(tuple(p0), tuple(p1), t0_s, v, limits.accel_m_s2, limits.jerk_m_s3)
 
 
-class SegmentPlan:
+class SegmentPlan(Plan):
     """Fly a chain of rest-to-rest segments, then hold the last point."""
 
     def __init__(self, segments: list[MinJerkSegment]) -> None:
@@ -61,7 +104,7 @@ class SegmentPlan:
         return t_s >= self.end_time_s
 
 
-class LandPlan:
+class LandPlan(Plan):
     """Descend at ``speed`` above a fixed north/east, starting at rest at ``t0_s``."""
 
     def __init__(self, start_ned_m, t0_s: float, speed_m_s: float) -> None:
@@ -92,7 +135,7 @@ class LandPlan:
         return False
 
 
-class ThenPlan:
+class ThenPlan(Plan):
     """``first`` until it is done (by time), then ``make_second(t_end_s, end_point)``."""
 
     def __init__(self, first: SegmentPlan, make_second) -> None:

@@ -19,12 +19,12 @@ from mavreact.mission.items import (
     NAV_TAKEOFF,
 )
 from mavreact.vehicle.navigator import rtl_destination as rtl
-from mavreact.vehicle.navigator.plan import LandPlan, Limits, SegmentPlan, ThenPlan, return_plan, segment
+from mavreact.vehicle.navigator.plan import LandPlan, Limits, Plan, SegmentPlan, ThenPlan, return_plan, segment
 
 SEV_INFO = 6
 
 
-class MissionPathPlan:
+class MissionPathPlan(Plan):
     """Return along the mission: the mission service flies from ``start_seq`` on."""
 
     def __init__(self, mission, start_seq: int) -> None:

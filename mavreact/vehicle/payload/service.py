@@ -76,8 +76,22 @@ MSG_ID["CAMERA_HEARTBEAT"] = mavlink.MAVLINK_MSG_ID_HEARTBEAT
 MSG_NAME = {v: k for k, v in MSG_ID.items() if k != "CAMERA_HEARTBEAT"}
 
 
+def open_logs(captures_csv: str | None, events_csv: str | None) -> tuple[CsvLog | None, CsvLog | None]:
+    """``captures.csv`` / ``payload_events.csv`` started (``FILE.part`` until ``Payload.close``);
+    an OSError leaves nothing open."""
+    captures = CsvLog(captures_csv, CAPTURES_HEADER) if captures_csv else None
+    try:
+        events = CsvLog(events_csv, EVENTS_HEADER) if events_csv else None
+    except OSError:
+        if captures is not None:
+            captures.close()
+        raise
+    return captures, events
+
+
 class Payload:
-    def __init__(self, vehicle) -> None:
+    def __init__(self, vehicle, capture_log: CsvLog | None = None, event_log: CsvLog | None = None) -> None:
+        """``capture_log`` / ``event_log``: ``captures.csv`` / ``payload_events.csv`` (``open_logs``)."""
         self.v = vehicle
         self.camera = Camera()
         self.gimbal = Gimbal()
@@ -91,8 +105,8 @@ class Payload:
         self.captures: list[Capture] = []
         self.events: list[PayloadEvent] = []
         self._outbox: list[tuple] = []  # (message, compid) to send at the next tick
-        self.capture_log: CsvLog | None = None
-        self.event_log: CsvLog | None = None
+        self.capture_log = capture_log
+        self.event_log = event_log
         self.boot_utc_us = int(time.time() * 1e6)
         self.aux = None  # controls[4..15] for the simulator, None while every output rests
         self._last_heading = None
@@ -102,13 +116,6 @@ class Payload:
         self.errors = 0  # payload steps that raised (a bug; reported on stderr, the flight goes on)
 
     # ------------------------------------------------------------------ logs
-    def open_logs(self, captures_csv=None, events_csv=None) -> None:
-        """Start ``captures.csv`` / ``payload_events.csv`` (``FILE.part`` until ``close``)."""
-        if captures_csv:
-            self.capture_log = CsvLog(captures_csv, CAPTURES_HEADER)
-        if events_csv:
-            self.event_log = CsvLog(events_csv, EVENTS_HEADER)
-
     def close(self) -> None:
         for log in (self.capture_log, self.event_log):
             if log is not None:

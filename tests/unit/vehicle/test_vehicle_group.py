@@ -5,14 +5,16 @@ from __future__ import annotations
 import pytest
 
 from mavreact.protocol.modes import FlightMode
+from mavreact.vehicle.build import build
+from mavreact.vehicle.config import VehicleConfig
 from mavreact.vehicle.group import VehicleGroup
 from mavreact.vehicle.link.transport import Link
-from mavreact.vehicle.vehicle import TIMER_PERIOD_S, Vehicle
+from mavreact.vehicle.vehicle import TIMER_PERIOD_S
 
 
 def test_that_a_groups_vehicles_start_their_timers_staggered_over_the_timer_period():
     now = [100.0]
-    vehicles = [Vehicle(200 + k, ("127.0.0.1", 9), [], clock=lambda: now[0]) for k in range(4)]
+    vehicles = [build(VehicleConfig(200 + k, ("127.0.0.1", 9)), clock=lambda: now[0]) for k in range(4)]
     group = VehicleGroup(vehicles)
     try:
         waits = [v.select_lists(1.0)[2] for v in vehicles]  # how long each may sleep before its timers
@@ -24,7 +26,7 @@ def test_that_a_groups_vehicles_start_their_timers_staggered_over_the_timer_peri
 
 def test_that_a_stopped_vehicle_leaves_the_group_and_the_others_run_on():
     now = [100.0]
-    vehicles = [Vehicle(210 + k, ("127.0.0.1", 9), [], clock=lambda: now[0]) for k in range(2)]
+    vehicles = [build(VehicleConfig(210 + k, ("127.0.0.1", 9)), clock=lambda: now[0]) for k in range(2)]
     group = VehicleGroup(vehicles)
     try:
         vehicles[0].stop()
@@ -53,7 +55,7 @@ class Recorder(Link):
 def test_that_a_mode_change_sends_a_heartbeat_at_the_next_timer_tick_not_a_second_later():
     now = [100.0]
     link = Recorder(221)
-    v = Vehicle(220, ("127.0.0.1", 9), [link], clock=lambda: now[0])
+    v = build(VehicleConfig(220, ("127.0.0.1", 9)), clock=lambda: now[0], extra_links=(link,))
     try:
         v.serve_ground(set())  # the first tick: every stream, one heartbeat
         assert link.sent.count("HEARTBEAT") == 1

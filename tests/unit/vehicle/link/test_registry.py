@@ -11,11 +11,11 @@ from pymavlink.dialects.v20 import common as mavlink
 
 import mavreact.vehicle
 from mavreact.protocol.enums import MavResult
+from mavreact.vehicle.build import build
+from mavreact.vehicle.config import VehicleConfig
 from mavreact.vehicle.link import commands, registry
 from mavreact.vehicle.link.registry import DuplicateHandler, Entry, Registry
 from mavreact.vehicle.link.transport import Link
-from mavreact.vehicle.services import onboard
-from mavreact.vehicle.vehicle import Vehicle
 
 # What the vehicle answered before the registry (link/handlers.py HANDLERS with the payload's, the
 # mission service's, the services' handlers; link/commands.py TABLE with the payload's, the
@@ -61,8 +61,8 @@ class Wire(Link):
 
 @pytest.fixture
 def vehicle():
-    v = Vehicle(0, ("127.0.0.1", 9), [Wire()])  # the sim link never connects: only the ground side
-    onboard.install(v)  # logs, FTP, calibration, battery: what the controller runs
+    # the sim link never connects: only the ground side; logs, FTP, calibration, battery as the controller runs them
+    v = build(VehicleConfig(sim=("127.0.0.1", 9)), extra_links=(Wire(),))
     yield v
     v.close()
 

@@ -4,10 +4,11 @@ from __future__ import annotations
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
+from mavreact.vehicle.build import build
 from mavreact.vehicle.commander.state_machine import MavResult
+from mavreact.vehicle.config import VehicleConfig
 from mavreact.vehicle.link.commands import Command, dispatch
 from mavreact.vehicle.simlink.faults import SensorFaults
-from mavreact.vehicle.vehicle import Vehicle
 from sitl.wire import Encoder, HilGps, HilSensor, StateReader
 
 GPS, GYRO, BARO = mavlink.FAILURE_UNIT_SENSOR_GPS, mavlink.FAILURE_UNIT_SENSOR_GYRO, mavlink.FAILURE_UNIT_SENSOR_BARO
@@ -27,7 +28,7 @@ def _inject(v, unit, kind, instance=0):
 
 @pytest.fixture
 def vehicle():
-    v = Vehicle(0, ("127.0.0.1", 9), [])  # no links, the sim link never connected: only the command path
+    v = build(VehicleConfig(sim=("127.0.0.1", 9)))  # no links, the sim link never connected: only the command path
     yield v
     v.close()
 
