@@ -8,6 +8,7 @@ came), which is not a MAVLink value (:func:`with_timeout`).
 from __future__ import annotations
 
 import enum
+from typing import TYPE_CHECKING
 
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -30,8 +31,24 @@ def _mav_result_members() -> dict[str, int]:
     return dict(sorted(out.items(), key=lambda kv: kv[1]))
 
 
-MavResult = enum.IntEnum("MavResult", _mav_result_members(), module=__name__)
-MavResult.__doc__ = "``MAV_RESULT``: the answer in a COMMAND_ACK."
+if TYPE_CHECKING:
+    class MavResult(enum.IntEnum):
+        """What type checkers see of the ``MavResult`` made below from pymavlink's table (a test
+        holds the two the same)."""
+
+        ACCEPTED = 0
+        TEMPORARILY_REJECTED = 1
+        DENIED = 2
+        UNSUPPORTED = 3
+        FAILED = 4
+        IN_PROGRESS = 5
+        CANCELLED = 6
+        COMMAND_LONG_ONLY = 7
+        COMMAND_INT_ONLY = 8
+        UNSUPPORTED_MAV_FRAME = 9
+else:
+    MavResult = enum.IntEnum("MavResult", _mav_result_members(), module=__name__)
+    MavResult.__doc__ = "``MAV_RESULT``: the answer in a COMMAND_ACK."
 MissionResult = enum.IntEnum("MissionResult", members("MAV_MISSION_RESULT", "MAV_MISSION_"), module=__name__)
 MissionResult.__doc__ = "``MAV_MISSION_RESULT``: the answer in a MISSION_ACK."
 

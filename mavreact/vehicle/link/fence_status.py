@@ -19,18 +19,14 @@ GEOFENCE_BIT = mavlink.MAV_SYS_STATUS_GEOFENCE
 
 def geofence_bits(src) -> tuple[int, int, int]:
     """(present, enabled, health) bits of ``SYS_STATUS`` for the vehicle ``src``."""
-    guard = getattr(src, "geofence", None)
-    if guard is None:
-        return 0, 0, GEOFENCE_BIT
-    st = guard.status()
+    st = src.geofence.status()
     on = GEOFENCE_BIT if st.enabled else 0
     return on, on, 0 if (st.enabled and st.breached) else GEOFENCE_BIT
 
 
 def fence_status(src):
-    guard = getattr(src, "geofence", None)
-    if guard is None or not guard.status().enabled:
+    st = src.geofence.status()
+    if not st.enabled:
         return None
-    st = guard.status()
     return mavlink.MAVLink_fence_status_message(int(st.breached), min(st.breach_count, 65535), st.breach_type,
                                                 st.breach_time_ms & 0xFFFFFFFF, mavlink.FENCE_MITIGATE_NONE)

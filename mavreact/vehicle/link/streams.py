@@ -58,17 +58,14 @@ def sys_status(src):
     fence_present, fence_enabled, fence_health = geofence_bits(src)
     health = (_SENSORS if src.sim_alive() else 0) | fence_health  # no state is no breach (MAVProxy)
     r = src.input_rate()
-    battery = getattr(src, "battery", None)
-    present = _SENSORS
-    voltage_mv, current_ca, remaining = 0xFFFF, -1, -1  # MAVLink's "unknown"
-    if battery is not None:
-        present = _SENSORS | mavlink.MAV_SYS_STATUS_SENSOR_BATTERY
-        if src.sim_alive() and battery.warning < 2:  # healthy above BAT_CRIT_THR
-            health |= mavlink.MAV_SYS_STATUS_SENSOR_BATTERY
-        voltage_mv = max(0, min(0xFFFE, int(round(battery.voltage_v * 1000))))
-        current_ca = max(-1, min(32767, int(round(battery.current_a * 100))))
-        remaining = max(0, min(100, int(round(battery.remaining * 100))))
-    est_health = getattr(getattr(src, "estimator", None), "health", None)
+    battery = src.battery
+    present = _SENSORS | mavlink.MAV_SYS_STATUS_SENSOR_BATTERY
+    if src.sim_alive() and battery.warning < 2:  # healthy above BAT_CRIT_THR
+        health |= mavlink.MAV_SYS_STATUS_SENSOR_BATTERY
+    voltage_mv = max(0, min(0xFFFE, int(round(battery.voltage_v * 1000))))
+    current_ca = max(-1, min(32767, int(round(battery.current_a * 100))))
+    remaining = max(0, min(100, int(round(battery.remaining * 100))))
+    est_health = src.estimator.health
     if est_health is not None:  # on the EKF: the sensors' and the estimate's own health bits
         present |= mavlink.MAV_SYS_STATUS_AHRS
         alive = health & _SENSORS
@@ -77,7 +74,7 @@ def sys_status(src):
             health &= ~mavlink.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL
     # PX4 reports its pre-arm checks in the PREARM_CHECK bit (MAVSDK's ``health.is_armable``)
     present |= mavlink.MAV_SYS_STATUS_PREARM_CHECK
-    check = getattr(getattr(src, "autopilot", None), "preflight_check", None)
+    check = src.autopilot.preflight_check
     if src.sim_alive() and (check is None or check() is None):
         health |= mavlink.MAV_SYS_STATUS_PREARM_CHECK
     return mavlink.MAVLink_sys_status_message(
@@ -171,8 +168,7 @@ def servo_output_raw(src):
     s = src.state
     pwm = [codec.motor_to_pwm_us(u) for u in src.motors]
     t = codec.usec_to_u32(s.time_usec) if s is not None else 0
-    payload = getattr(src, "payload", None)
-    aux = payload.servo_pwm() if payload is not None else [0] * 12  # outputs 5..16 (payload.actuators)
+    aux = src.payload.servo_pwm()  # outputs 5..16 (payload.actuators)
     return mavlink.MAVLink_servo_output_raw_message(t, 0, *pwm, *aux)
 
 
@@ -218,8 +214,7 @@ def nav_controller_output(src):
     s, ref = src.state, src.reference
     if s is None or ref is None:
         return None
-    mission = getattr(src, "mission", None)
-    goal = mission.goal_ned_m() if mission is not None else None
+    goal = src.mission.goal_ned_m()
     goal = goal if goal is not None else ref.pos_ned_m
     dn, de, dd = (g - p for g, p in zip(goal, s.pos_ned_m))
     bearing = int(round(math.degrees(math.atan2(de, dn)))) if math.hypot(dn, de) > 0.1 else 0
@@ -232,9 +227,7 @@ def nav_controller_output(src):
 def battery_status(src):
     """The simulated pack (``mavreact.vehicle.services.battery``): cell voltages, current, charge used,
     remaining, time remaining at the present current, charge state (PX4's warning levels)."""
-    b = getattr(src, "battery", None)
-    if b is None:
-        return None
+    b = src.battery
     from mavreact.vehicle.services.battery import CHARGE_STATE
     p = src.params
     cells = int(p["BAT1_N_CELLS"])
@@ -260,8 +253,7 @@ def autopilot_version(src):
 
 def estimator_status(src):
     """ESTIMATOR_STATUS of the EKF (None when the vehicle flies on ground truth)."""
-    est = getattr(src, "estimator", None)
-    health = getattr(est, "health", None)
+    health = src.estimator.health
     if health is None or src.state is None:
         return None
     from mavreact.estimation.health import estimator_status_message
@@ -278,8 +270,9 @@ def terrain_report(src):
     from mavreact.mission.geo import ground_amsl_m
     from mavreact.mission.items import FRAME_GLOBAL, MissionItem
     here = MissionItem(0, FRAME_GLOBAL, 16, x=codec.deg_to_e7(state.lat_deg), y=codec.deg_to_e7(state.lon_deg))
-    ground = ground_amsl_m(here, home, getattr(src, "terrain", None))
-    tiles = len(getattr(getattr(src, "terrain", None), "tiles", {}))
+    terrain = src.terrain
+    ground = ground_amsl_m(here, home, terrain)
+    tiles = len(terrain.tiles) if terrain is not None else 0
     return mavlink.MAVLink_terrain_report_message(here.x, here.y, 30, ground, state.alt_m - ground, 0, tiles)
 
 

@@ -199,20 +199,18 @@ class FlightLogger:
         pwm = codec.motor_to_pwm_us
         rows.append(row(tp["actuator_motors"], t_us, m0, m1, m2, m3))
         rows.append(row(tp["actuator_outputs"], t_us, 4, pwm(m0), pwm(m1), pwm(m2), pwm(m3), *_ZERO12))
-        sensors = getattr(v, "sensors", None)
-        imu = sensors.imu if sensors is not None else None
+        imu = v.sensors.imu
         if imu is not None:
             rows.append(row(tp["sensor_combined"], imu.time_usec, *imu.gyro_frd_rad_s, *imu.acc_frd_m_s2))
         ap = v.autopilot
         rows.append(row(tp["vehicle_status"], t_us, ARMING_ARMED if ap.armed else ARMING_STANDBY,
-                        NAV_STATE.get(getattr(ap.mode, "name", ""), 0)))
-        battery = getattr(v, "battery", None)
-        if battery is not None:
-            rows.append(row(tp["battery_status"], t_us, battery.voltage_v, battery.current_a, battery.discharged_mah,
-                            battery.remaining, battery.warning))
+                        NAV_STATE.get(ap.mode.name, 0)))
+        battery = v.battery
+        rows.append(row(tp["battery_status"], t_us, battery.voltage_v, battery.current_a, battery.discharged_mah,
+                        battery.remaining, battery.warning))
         out = v.control_output
         if out is not None:
             err = math.dist(ref.pos_ned_m, state.pos_ned_m) if ref is not None else math.nan
-            item = v._mission_item_flown() if hasattr(v, "_mission_item_flown") else -1
+            item = v._mission_item_flown()
             rows.append(row(tp["reactive_law"], t_us, out[0], out[1], out[2], out[3], err, item))
         w.write_rows(rows)

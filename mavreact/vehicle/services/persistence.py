@@ -57,9 +57,8 @@ class Persistence:
         """Load what the storage holds into the vehicle; returns what it says about it."""
         v, st = self.v, self.storage
         notes = []
-        stores = getattr(v.mission, "stores", None)
         for mission_type, items in st.load_missions().items():
-            store = stores.get(mission_type) if stores is not None else None
+            store = v.mission.stores.get(mission_type)
             if store is None or not items:
                 continue
             verdict = store.load(items)
@@ -67,14 +66,13 @@ class Persistence:
                 st.problems.append(f"stored {len(items)} items of mission type {mission_type} refused: {verdict}")
             else:
                 notes.append(f"{len(items)} items of type {mission_type}")
-        if v.mission is not None:
-            v.mission._on_new_mission()  # the service sees the loaded mission (state, current item)
+        v.mission._on_new_mission()  # the service sees the loaded mission (state, current item)
         self.stored = self.restored = stored = st.load_state()
         start_in_air = getattr(v.estimator, "start_in_air", None)
         if stored is not None and stored.armed and stored.in_air and start_in_air is not None:
             start_in_air(stored.t_s, RESUME_WINDOW_S)  # the EKF starts from its first samples (estimation.in_air)
         if stored is not None:
-            if v.mission is not None and 0 <= stored.current_seq < v.mission.store.count:
+            if 0 <= stored.current_seq < v.mission.store.count:
                 v.mission.start_from(stored.current_seq)
             if v.signing is not None:
                 latest = restored_signing_latest(stored)
@@ -129,8 +127,7 @@ class Persistence:
 
     # ------------------------------------------------------------------ saving
     def _store_generations(self):
-        stores = getattr(self.v.mission, "stores", None)
-        return tuple(s.generation for s in stores.by_type.values()) if stores is not None else ()
+        return tuple(s.generation for s in self.v.mission.stores.by_type.values())
 
     def snapshot(self) -> StoredState:
         v, ap = self.v, self.v.autopilot

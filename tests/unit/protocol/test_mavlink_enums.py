@@ -51,9 +51,22 @@ def _result_enum_copies(path: Path) -> list[str]:
     return found
 
 
-@pytest.mark.parametrize("path", sorted((REPO / "mavreact").rglob("*.py")), ids=lambda p: str(p.relative_to(REPO)))
+ENUMS = REPO / "mavreact" / "protocol" / "enums.py"  # its type checkers' view of MavResult is the one class allowed
+
+
+@pytest.mark.parametrize("path", sorted(p for p in (REPO / "mavreact").rglob("*.py") if p != ENUMS),
+                         ids=lambda p: str(p.relative_to(REPO)))
 def test_that_no_module_redeclares_a_mavlink_result_enum(path):
     assert not _result_enum_copies(path), f"{path.relative_to(REPO)}: use mavreact.protocol.enums"
+
+
+def test_that_the_type_checkers_mav_result_is_the_one_made_from_pymavlink():
+    """``enums.py`` declares MavResult's members for mypy (the enum itself is made at run time
+    from pymavlink's table): the two have the same names and values, in the same order."""
+    tree = ast.parse(ENUMS.read_text(encoding="utf-8"))
+    (stub,) = [n for n in ast.walk(tree) if isinstance(n, ast.ClassDef) and n.name == "MavResult"]
+    declared = [(a.targets[0].id, ast.literal_eval(a.value)) for a in stub.body if isinstance(a, ast.Assign)]
+    assert declared == [(m.name, m.value) for m in MavResult]
 
 
 def test_that_the_check_sees_a_copy(tmp_path):

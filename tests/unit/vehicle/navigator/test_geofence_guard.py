@@ -148,7 +148,6 @@ def test_that_sys_status_and_fence_status_follow_the_guard():
     assert geofence_bits(vehicle) == (GEOFENCE_BIT, GEOFENCE_BIT, 0)
     msg = fence_status(vehicle)
     assert (msg.breach_status, msg.breach_count, msg.breach_type, msg.breach_time) == (1, 1, 3, 1000)
-    assert geofence_bits(SimpleNamespace()) == (0, 0, GEOFENCE_BIT)  # no guard: healthy, absent
 
 
 def test_that_mission_items_outside_the_fence_are_named_once():
