@@ -25,7 +25,7 @@ class FailureDetector:
         self.params = params
         self.statustext = statustext
         self.failed = False
-        self._beyond_since = {"roll": None, "pitch": None}
+        self._beyond_since: dict[str, float | None] = {"roll": None, "pitch": None}
         self.last_angles_deg = (0.0, 0.0)
 
     def reset(self) -> None:

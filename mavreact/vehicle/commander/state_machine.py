@@ -8,7 +8,10 @@ they act on the latest state. Ground-link timeouts (offboard stream) use wall ti
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Protocol
 
+from mavreact.control.attitude import AttitudeTarget
 from mavreact.control.law import WORLD_GRAVITY_M_S2, Reference
 from mavreact.protocol.enums import MavResult
 from mavreact.protocol.modes import STICK_MODES, FlightMode, LandedState
@@ -17,6 +20,7 @@ from mavreact.vehicle.navigator.plan import (
     Hold,
     LandPlan,
     Limits,
+    Plan,
     SegmentPlan,
     ThenPlan,
     heading_from_yaw,
@@ -24,6 +28,11 @@ from mavreact.vehicle.navigator.plan import (
     segment,
 )
 from sitl.quaternion import to_euler
+
+if TYPE_CHECKING:
+    from mavreact.vehicle.navigator.entry import Entry
+    from mavreact.vehicle.navigator.geofence import GeofenceGuard
+    from mavreact.vehicle.navigator.return_mode import ReturnPlanner
 
 ZERO3 = (0.0, 0.0, 0.0)
 TOUCHDOWN_LAG_M = 0.3  # the reference is this far below a vehicle that does not move: touchdown
@@ -37,8 +46,28 @@ LOW_THRUST_FRACTION = 0.5  # attitude set-points: below half the hover thrust an
 TAKES_OFF = frozenset({FlightMode.TAKEOFF, FlightMode.MISSION, FlightMode.OFFBOARD}) | STICK_MODES
 
 
+class Mission(Protocol):
+    """What the autopilot flies of the mission in MISSION mode (``link.mission_protocol.MissionService``)."""
+
+    def reference(self, t_s: float, state) -> Reference | None:
+        """The mission's reference now (None: the mission is over, or asks for Return)."""
+        ...
+
+    def take_return_request(self) -> bool:
+        """Did a NAV_RETURN_TO_LAUNCH item end the mission (asked once)?"""
+        ...
+
+    def wants_disarm(self) -> bool:
+        """Is the mission landing for good (disarm at touchdown)?"""
+        ...
+
+
+ModePlanBuilder = Callable[["Autopilot"], tuple[Plan | None, str]]  # a mode's plan, or None and why not
+
+
 class Autopilot:
-    def __init__(self, params, statustext=lambda text, severity=6: None, mission=None) -> None:
+    def __init__(self, params, statustext: Callable[..., None] = lambda text, severity=6: None,
+                 mission: Mission | None = None) -> None:
         self.params = params
         self.statustext = statustext
         self.mission = mission
@@ -49,23 +78,23 @@ class Autopilot:
         self.home_ned_m: tuple | None = None
         self.arm_point_ned_m: tuple | None = None
         self.heading: tuple | None = None
-        self.plan = None
+        self.plan: Plan | None = None
         self.offboard = OffboardPlan(params)
         self.offboard_wall_s: float | None = None  # wall time of the last offboard set-point
         self.offboard_persistent = False
         self.sticks = None  # manual.Sticks: the last MANUAL_CONTROL (the stick modes need it fresh)
         self.follow_target = None  # follow.TargetTrack: the FOLLOW_TARGET estimate
         from mavreact.vehicle.navigator.registry import mode_plan_builders
-        self.mode_plans = mode_plan_builders()  # FlightMode -> build(autopilot) -> (plan | None, reason)
+        self.mode_plans: dict[FlightMode, ModePlanBuilder] = mode_plan_builders()  # FlightMode -> build(autopilot) -> (plan | None, reason)
         self._still_since: float | None = None
         self._landed_since: float | None = None
         self._armed_at_s: float = 0.0
         self._armed_on_ground_at_s = -math.inf  # when arm() armed it (a take-over in flight: never)
         self._disarm_after_landing = True
-        self.preflight_check = None  # callable() -> reason the estimator refuses arming, or None
-        self.geofence = None  # geofence.GeofenceGuard: checked every control step (when due)
-        self.returns = None  # return_mode.ReturnPlanner: RTL_TYPE destinations (else straight home)
-        self._entry = None  # entry.Entry: the offset that started this mode's reference at the state
+        self.preflight_check: Callable[[], str | None] | None = None  # the reason the estimator refuses arming
+        self.geofence: GeofenceGuard | None = None  # checked every control step (when due)
+        self.returns: ReturnPlanner | None = None  # RTL_TYPE destinations (else straight home)
+        self._entry: Entry | None = None  # the offset that started this mode's reference at the state
         self._entry_pending = False
         from mavreact.vehicle.commander.failure_detector import FailureDetector
         self.failure_detector = FailureDetector(params, statustext)
@@ -86,7 +115,7 @@ class Autopilot:
             return None
         return heading_from_yaw(to_euler(self.state.q)[2])
 
-    def _enter(self, mode: FlightMode, plan) -> None:
+    def _enter(self, mode: FlightMode, plan: Plan | None) -> None:
         if mode is not self.mode:
             self.statustext(f"mode {mode.label}", 6)
         if self.landed == LandedState.TAKEOFF and mode is not FlightMode.TAKEOFF:
@@ -96,8 +125,10 @@ class Autopilot:
         self._still_since = None
         self._entry, self._entry_pending = None, True  # the next reference starts from the state (entry)
 
-    def _hold_here(self) -> None:
-        self._enter(FlightMode.HOLD, Hold(self._pos()))
+    def _hold_here(self) -> Plan:
+        plan = Hold(self._pos())
+        self._enter(FlightMode.HOLD, plan)
+        return plan
 
     # ---------------------------------------------------------------- state input
     def on_first_state(self, state) -> None:
@@ -128,7 +159,6 @@ class Autopilot:
         self.armed = False
         self.landed = LandedState.ON_GROUND
         self.plan = None
-        self.offboard_times = []
         self._still_since = self._landed_since = None
         self.arm_point_ned_m = None
         if self.mode is not FlightMode.HOLD:
@@ -193,7 +223,7 @@ class Autopilot:
             return MavResult.DENIED, f"mode {mode.label} is not available"
         return MavResult.ACCEPTED, ""
 
-    def enter_mode_plan(self, mode: FlightMode, wall_s: float, plan=None) -> tuple[MavResult, str]:
+    def enter_mode_plan(self, mode: FlightMode, wall_s: float, plan: Plan | None = None) -> tuple[MavResult, str]:
         """Enter a mode whose plan another module builds (orbit, follow-me, the stick modes)."""
         if mode in STICK_MODES and not self.sticks_fresh(wall_s):
             return MavResult.DENIED, f"{mode.label} mode denied: no manual control input (MANUAL_CONTROL)"
@@ -310,7 +340,8 @@ class Autopilot:
             self._hold_here()
 
     # ---------------------------------------------------------------- control step
-    def step(self, state) -> Reference | None:
+    def step(self, state) -> Reference | AttitudeTarget | None:
+        """The law's reference (a position one, or attitude set-points), or None: motors off."""
         first = self.state is None
         self.state = state
         if first:
@@ -334,8 +365,7 @@ class Autopilot:
                 return self._idle_on_ground(ref)
             plan = self.plan
         if plan is None:
-            self._hold_here()
-            plan = self.plan
+            plan = self._hold_here()
         target = plan.attitude_target(t, state)
         if target is not None:
             self._entry, self._entry_pending = None, False  # an attitude set-point is flown as it is
@@ -387,10 +417,11 @@ class Autopilot:
         return self.t_s - self._armed_on_ground_at_s
 
     def _mission_reference(self, t, state) -> Reference | None:
-        ref = self.mission.reference(t, state)
+        mission = self.mission
+        assert mission is not None  # MISSION mode with a mission service (``step``)
+        ref = mission.reference(t, state)
         if ref is None:
-            take_return = getattr(self.mission, "take_return_request", None)
-            if take_return is not None and take_return():
+            if mission.take_return_request():
                 # a NAV_RETURN_TO_LAUNCH item: Return mode, as PX4's commander switches to AUTO_RTL
                 result, reason = self.return_to_launch()
                 if self.mode is FlightMode.RETURN:

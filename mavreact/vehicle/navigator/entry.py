@@ -70,7 +70,9 @@ class Entry:
     """The offset that starts a new mode's reference at the present state, brought to zero."""
 
     def __init__(self, dp, dv, t_s: float, caps: MotionCaps, brake: BrakeCaps) -> None:
-        self.dp, self.dv, self.da = tuple(dp), tuple(dv), (0.0, 0.0, 0.0)
+        self.dp: tuple[float, ...] = tuple(dp)  # the offsets (NED m, m/s, m/s^2) being brought to zero
+        self.dv: tuple[float, ...] = tuple(dv)
+        self.da: tuple[float, ...] = (0.0, 0.0, 0.0)
         self.t_s = t_s
         self.caps, self.brake = caps, brake
         self.done = False

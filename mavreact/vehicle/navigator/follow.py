@@ -15,10 +15,14 @@ Without a target yet the vehicle holds where it is, as PX4 does.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 from mavreact.protocol import codec
-from mavreact.vehicle.navigator.plan import Plan
+from mavreact.vehicle.navigator.plan import Heading, Plan, Vec3
 from mavreact.vehicle.navigator.shaper import MotionCaps, ReferenceShaper
+
+if TYPE_CHECKING:
+    from mavreact.estimation.state import VehicleState
 
 POS_BIT = 1 << 0  # FOLLOW_TARGET.est_capabilities
 VEL_BIT = 1 << 1
@@ -33,7 +37,7 @@ class TargetTrack:
         self.pos_ned_m: tuple | None = None
         self.vel_ned_m_s = (0.0, 0.0, 0.0)
         self.course_rad: float | None = None
-        self._course_from = None
+        self._course_from: tuple | None = None
         self.updates = 0
 
     def update(self, pos_ned_m, vel_ned_m_s, responsiveness: float) -> None:
@@ -45,7 +49,9 @@ class TargetTrack:
             self.pos_ned_m = tuple(k * old + (1.0 - k) * new for old, new in zip(self.pos_ned_m, pos_ned_m))
         if vel_ned_m_s is not None:
             self.vel_ned_m_s = tuple(vel_ned_m_s)
-        dn, de = self.pos_ned_m[0] - self._course_from[0], self.pos_ned_m[1] - self._course_from[1]
+        origin = self._course_from
+        assert origin is not None  # set with the first position
+        dn, de = self.pos_ned_m[0] - origin[0], self.pos_ned_m[1] - origin[1]
         if vel_ned_m_s is not None and math.hypot(vel_ned_m_s[0], vel_ned_m_s[1]) > 0.3:
             self.course_rad = math.atan2(vel_ned_m_s[1], vel_ned_m_s[0])
         elif math.hypot(dn, de) >= COURSE_MIN_MOVE_M:
@@ -86,7 +92,7 @@ class FollowPlan(Plan):
         home_z = ap.home_ned_m[2] if ap.home_ned_m is not None else 0.0
         return follow_point(track.pos_ned_m, course, ap.params, home_z), track.vel_ned_m_s
 
-    def sample(self, t_s, state):
+    def sample(self, t_s: float, state: VehicleState) -> tuple[Vec3, Vec3, Vec3]:
         if self._fresh:
             self.shaper.reset(state.pos_ned_m, state.vel_ned_m_s, t_s)
             self._fresh = False
@@ -95,7 +101,7 @@ class FollowPlan(Plan):
         caps = MotionCaps.from_params(params)
         return self.shaper.step(t_s, caps, goal, vel_ff, max(params["FLW_TGT_MAX_VEL"], 0.1))
 
-    def yaw_reference(self, t_s, state):
+    def yaw_reference(self, t_s: float, state: VehicleState) -> tuple[Heading | None, float] | None:
         track = self.autopilot.follow_target
         if track is None or track.pos_ned_m is None:
             return None
@@ -105,7 +111,7 @@ class FollowPlan(Plan):
             return None
         return (dn / n, de / n), 0.0
 
-    def done(self, t_s, state) -> bool:
+    def done(self, t_s: float, state: VehicleState) -> bool:
         return False
 
 

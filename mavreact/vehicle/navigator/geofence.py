@@ -22,6 +22,7 @@ from __future__ import annotations
 import enum
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 from mavreact.mission.fence import (
     Fence,
@@ -29,7 +30,10 @@ from mavreact.mission.fence import (
     distance_to_leave_m,
     fence_from_items,
 )
-from mavreact.vehicle.navigator.plan import Plan
+from mavreact.vehicle.navigator.plan import Plan, Vec3
+
+if TYPE_CHECKING:
+    from mavreact.estimation.state import VehicleState
 
 CHECK_PERIOD_S = 0.2  # PX4's GEOFENCE_CHECK_INTERVAL_US
 SEV_CRITICAL, SEV_WARNING = 2, 4
@@ -297,7 +301,7 @@ class BrakePlan(Plan):
         duration = max(1.0, 2.0 * dist / speed if speed > 0.1 else 1.0 + 2.0 * math.sqrt(dist))
         return cls(p0, v0, p1, t0_s, duration)
 
-    def sample(self, t_s, state):
+    def sample(self, t_s: float, state: VehicleState) -> tuple[Vec3, Vec3, Vec3]:
         tau = min(max(0.0, t_s - self.t0_s), self.duration_s)
         pos, vel, acc = [], [], []
         for x0, u0, c3, c4, c5 in self._coef:
@@ -308,5 +312,5 @@ class BrakePlan(Plan):
             return self.p1, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
         return tuple(pos), tuple(vel), tuple(acc)
 
-    def done(self, t_s, state) -> bool:
+    def done(self, t_s: float, state: VehicleState) -> bool:
         return t_s - self.t0_s >= self.duration_s

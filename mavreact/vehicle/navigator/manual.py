@@ -1,4 +1,7 @@
 """The stick modes on MANUAL_CONTROL, as PX4 flies them for a joystick on QGC or MAVSDK's
+
+if TYPE_CHECKING:
+    from mavreact.estimation.state import VehicleState
 ``manual_control``: position, altitude and stabilized.
 
 Sticks (PX4's ``mavlink_receiver``): pitch = x/1000 (forward +), roll = y/1000 (right +),
@@ -23,13 +26,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from mavreact.control.attitude import AttitudeTarget, max_thrust_n
 from mavreact.control.law import WORLD_GRAVITY_M_S2
 from mavreact.protocol.modes import FlightMode
-from mavreact.vehicle.navigator.plan import LAND_LEAD_M, Plan, heading_from_yaw
+from mavreact.vehicle.navigator.plan import LAND_LEAD_M, Heading, Plan, Vec3, heading_from_yaw
 from mavreact.vehicle.navigator.shaper import MotionCaps, ReferenceShaper
 from sitl.quaternion import from_euler, to_euler
+
+if TYPE_CHECKING:
+    from mavreact.estimation.state import VehicleState
 
 MAX_STEP_S = 0.05
 
@@ -108,7 +115,7 @@ class StickPlan(Plan):
         self.yaw_rate = yaw_rate_rad_s(sticks, self.autopilot.params)
         self.yaw_rad += self.yaw_rate * dt
 
-    def sample(self, t_s, state):
+    def sample(self, t_s: float, state: VehicleState) -> tuple[Vec3, Vec3, Vec3]:
         params = self.autopilot.params
         sticks = self._sticks()
         self._advance_yaw(t_s, sticks)
@@ -145,7 +152,7 @@ class StickPlan(Plan):
             self.shaper.pos = pos
         return pos, vel, acc
 
-    def attitude_target(self, t_s, state) -> AttitudeTarget | None:
+    def attitude_target(self, t_s: float, state: VehicleState) -> AttitudeTarget | None:
         if self.mode is not FlightMode.STABILIZED:
             return None
         params = self.autopilot.params
@@ -156,10 +163,10 @@ class StickPlan(Plan):
         thrust_n = thrust_fraction(sticks, params) * max_thrust_n(params.mixer_geometry)
         return AttitudeTarget(q_d, (0.0, 0.0, self.yaw_rate), thrust_n)
 
-    def yaw_reference(self, t_s, state):
+    def yaw_reference(self, t_s: float, state: VehicleState) -> tuple[Heading | None, float] | None:
         return heading_from_yaw(self.yaw_rad), self.yaw_rate
 
-    def done(self, t_s, state) -> bool:
+    def done(self, t_s: float, state: VehicleState) -> bool:
         return False
 
 

@@ -19,14 +19,17 @@ an ``AttitudeTarget`` for the law's attitude part (``mavreact.control.attitude``
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 from pymavlink.dialects.v20 import common as mavlink
 
 from mavreact.control.attitude import AttitudeTarget
-from mavreact.vehicle.navigator.plan import Plan
+from mavreact.vehicle.navigator.plan import Heading, Plan, Vec3
 from mavreact.vehicle.navigator.shaper import MotionCaps, ReferenceShaper, cap_acceleration
 from sitl.quaternion import to_euler
+
+if TYPE_CHECKING:
+    from mavreact.estimation.state import VehicleState
 
 ZERO = (0.0, 0.0, 0.0)
 LOCAL_FRAMES = (mavlink.MAV_FRAME_LOCAL_NED, mavlink.MAV_FRAME_LOCAL_OFFSET_NED)
@@ -83,7 +86,7 @@ class OffboardPlan(Plan):
         self.fixed = False  # ``fly``'s constant set-point: tracked as is, unshaped (the paper's case 1)
         self._fresh = True  # the shaper restarts from the vehicle's state at the next sample
         self._yaw_ref_rad: float | None = None
-        self._yaw_t_s: float | None = None
+        self._yaw_t_s = 0.0  # sim time _yaw_ref_rad was last advanced to (set with it)
 
     # ------------------------------------------------------------------ input
     def update(self, pos, vel, acc, yaw_rad=None, yaw_rate_rad_s=None) -> None:
@@ -105,7 +108,7 @@ class OffboardPlan(Plan):
         self._yaw_ref_rad = None
 
     # ------------------------------------------------------------------ output
-    def sample(self, t_s, state):
+    def sample(self, t_s: float, state: VehicleState) -> tuple[Vec3, Vec3, Vec3]:
         sp = self.setpoint
         here = tuple(state.pos_ned_m) if state is not None else ZERO
         vel_now = tuple(state.vel_ned_m_s) if state is not None else ZERO
@@ -126,11 +129,11 @@ class OffboardPlan(Plan):
             pos = here
         return pos, vel, acc
 
-    def attitude_target(self, t_s, state) -> AttitudeTarget | None:
+    def attitude_target(self, t_s: float, state: VehicleState) -> AttitudeTarget | None:
         """The SET_ATTITUDE_TARGET to fly, when that is the latest kind of set-point."""
         return self.attitude
 
-    def yaw_reference(self, t_s, state):
+    def yaw_reference(self, t_s: float, state: VehicleState) -> tuple[Heading | None, float] | None:
         """``(heading, yaw rate)`` for a yaw-rate set-point, else None (the autopilot's heading)."""
         rate = self.setpoint.yaw_rate_rad_s
         if rate is None or self.attitude is not None or state is None:
@@ -141,9 +144,9 @@ class OffboardPlan(Plan):
         self._yaw_t_s = t_s
         return (math.cos(self._yaw_ref_rad), math.sin(self._yaw_ref_rad)), rate
 
-    def jerk_snap(self, t_s, state):
+    def jerk_snap(self, t_s: float, state: VehicleState) -> tuple[Vec3, Vec3]:
         """Zero: the set-point messages carry no jerk or snap (the feed-forward controllers get none)."""
         return ZERO, ZERO
 
-    def done(self, t_s, state) -> bool:
+    def done(self, t_s: float, state: VehicleState) -> bool:
         return False

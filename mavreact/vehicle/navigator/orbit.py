@@ -18,14 +18,18 @@ from __future__ import annotations
 import enum
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from pymavlink.dialects.v20 import common as mavlink
 
 from mavreact.mission.loiter import LoiterCircle, entry_phase_rad
 from mavreact.protocol import codec
 from mavreact.protocol.modes import FlightMode
-from mavreact.vehicle.navigator.plan import Limits, Plan, heading_from_yaw, segment
+from mavreact.vehicle.navigator.plan import Heading, Limits, Plan, Vec3, heading_from_yaw, segment
 from sitl.quaternion import to_euler
+
+if TYPE_CHECKING:
+    from mavreact.estimation.state import VehicleState
 
 DEFAULT_RADIUS_M = 10.0
 DEFAULT_SPEED_M_S = 1.0
@@ -71,12 +75,12 @@ class OrbitPlan(Plan):
         self._rc_yaw_rad: float | None = None
         self._rc_t_s = t_s
 
-    def sample(self, t_s, state):
+    def sample(self, t_s: float, state: VehicleState) -> tuple[Vec3, Vec3, Vec3]:
         if t_s < self.approach.end_time_s:
             return self.approach.sample(t_s)
         return self.circle.sample(t_s)
 
-    def jerk_snap(self, t_s, state):
+    def jerk_snap(self, t_s: float, state: VehicleState) -> tuple[Vec3, Vec3]:
         """The reference's jerk and snap (for the feed-forward controllers)."""
         if t_s < self.approach.end_time_s:
             return self.approach.jerk_snap(t_s)
@@ -85,7 +89,7 @@ class OrbitPlan(Plan):
     def on_circle(self, t_s: float) -> bool:
         return t_s >= self.approach.end_time_s
 
-    def yaw_reference(self, t_s, state):
+    def yaw_reference(self, t_s: float, state: VehicleState) -> tuple[Heading | None, float] | None:
         yaw = self.orbit.yaw
         if yaw is OrbitYaw.UNCONTROLLED:
             return None, 0.0
@@ -118,7 +122,7 @@ class OrbitPlan(Plan):
         self._rc_t_s = t_s
         return heading_from_yaw(self._rc_yaw_rad), rate
 
-    def done(self, t_s, state) -> bool:
+    def done(self, t_s: float, state: VehicleState) -> bool:
         return False
 
 

@@ -22,7 +22,7 @@ from mavreact.mission.trajectory import MinJerkSegment
 
 if TYPE_CHECKING:
     from mavreact.control.attitude import AttitudeTarget
-    from mavreact.estimation.truth import VehicleState
+    from mavreact.estimation.state import VehicleState
 
 __all__ = ["Hold", "Limits", "LandPlan", "Plan", "SegmentPlan", "ThenPlan", "return_plan", "segment",
            "heading_from_yaw"]
@@ -38,23 +38,24 @@ class Plan(Protocol):
     """What a flight mode flies (``Autopilot.plan``). ``sample`` and ``done`` are every plan's
     own; the others have a default here (a plan class derives from ``Plan`` to take them)."""
 
-    def sample(self, t_s: float, state: VehicleState | None) -> tuple[Vec3, Vec3, Vec3]:
+    def sample(self, t_s: float, state: VehicleState) -> tuple[Vec3, Vec3, Vec3]:
         """The desired position, velocity and acceleration (NED, SI) at sim time ``t_s``."""
         ...
 
-    def done(self, t_s: float, state: VehicleState | None) -> bool:
+    def done(self, t_s: float, state: VehicleState) -> bool:
         ...
 
-    def jerk_snap(self, t_s: float, state: VehicleState | None) -> tuple[Vec3, Vec3]:
+    def jerk_snap(self, t_s: float, state: VehicleState) -> tuple[Vec3, Vec3]:
         """The reference's third and fourth derivatives (zero: a plan that has none)."""
         return ZERO, ZERO
 
-    def attitude_target(self, t_s: float, state: VehicleState | None) -> AttitudeTarget | None:
+    def attitude_target(self, t_s: float, state: VehicleState) -> AttitudeTarget | None:
         """Attitude / body-rate set-points to fly instead of ``sample`` (None: a position plan)."""
         return None
 
-    def yaw_reference(self, t_s: float, state: VehicleState | None) -> tuple[Heading, float] | None:
-        """(heading, yaw rate rad/s) of the plan's own (None: the autopilot's heading hold)."""
+    def yaw_reference(self, t_s: float, state: VehicleState) -> tuple[Heading | None, float] | None:
+        """(heading, yaw rate rad/s) of the plan's own, the heading None for no yaw control
+        (None: the autopilot's heading hold)."""
         return None
 
     def descending_steadily(self, t_s: float) -> bool | None:
@@ -88,19 +89,19 @@ class SegmentPlan(Plan):
     def end_point(self) -> tuple:
         return tuple(self.segments[-1].p1_ned_m)
 
-    def sample(self, t_s, state):
+    def sample(self, t_s: float, state: VehicleState) -> tuple[Vec3, Vec3, Vec3]:
         for seg in self.segments:
             if t_s < seg.end_time_s:
                 return seg.sample(t_s)
         return self.segments[-1].sample(t_s)
 
-    def jerk_snap(self, t_s, state):
+    def jerk_snap(self, t_s: float, state: VehicleState) -> tuple[Vec3, Vec3]:
         for seg in self.segments:
             if t_s < seg.end_time_s:
                 return seg.jerk_snap(t_s)
         return ZERO, ZERO
 
-    def done(self, t_s, state) -> bool:
+    def done(self, t_s: float, state: VehicleState) -> bool:
         return t_s >= self.end_time_s
 
 
@@ -116,7 +117,7 @@ class LandPlan(Plan):
     def descending_steadily(self, t_s: float) -> bool:
         return t_s - self.t0_s >= self.ramp_s
 
-    def sample(self, t_s, state):
+    def sample(self, t_s: float, state: VehicleState) -> tuple[Vec3, Vec3, Vec3]:
         tau = max(0.0, t_s - self.t0_s)
         if tau < self.ramp_s:
             dz, vz, az = 0.5 * LAND_ACCEL_M_S2 * tau * tau, LAND_ACCEL_M_S2 * tau, LAND_ACCEL_M_S2
@@ -127,11 +128,11 @@ class LandPlan(Plan):
             z = state.pos_ned_m[2] + LAND_LEAD_M
         return (self.start[0], self.start[1], z), (0.0, 0.0, vz), (0.0, 0.0, az)
 
-    def jerk_snap(self, t_s, state):
+    def jerk_snap(self, t_s: float, state: VehicleState) -> tuple[Vec3, Vec3]:
         """Zero: the descent's acceleration is piecewise constant (its steps carry no snap)."""
         return ZERO, ZERO
 
-    def done(self, t_s, state) -> bool:
+    def done(self, t_s: float, state: VehicleState) -> bool:
         return False
 
 
@@ -148,13 +149,13 @@ class ThenPlan(Plan):
             self.second = self.make_second(self.first.end_time_s, self.first.end_point)
         return self.second if self.second is not None else self.first
 
-    def sample(self, t_s, state):
+    def sample(self, t_s: float, state: VehicleState) -> tuple[Vec3, Vec3, Vec3]:
         return self.current(t_s).sample(t_s, state)
 
-    def jerk_snap(self, t_s, state):
+    def jerk_snap(self, t_s: float, state: VehicleState) -> tuple[Vec3, Vec3]:
         return self.current(t_s).jerk_snap(t_s, state)
 
-    def done(self, t_s, state) -> bool:
+    def done(self, t_s: float, state: VehicleState) -> bool:
         return self.current(t_s).done(t_s, state)
 
     def descending_steadily(self, t_s: float) -> bool:

@@ -12,6 +12,8 @@ flown as PX4 flies it for a multicopter.
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from mavreact.mission import commands, geo
 from mavreact.mission.items import (
     GLOBAL_FRAMES,
@@ -19,7 +21,10 @@ from mavreact.mission.items import (
     NAV_TAKEOFF,
 )
 from mavreact.vehicle.navigator import rtl_destination as rtl
-from mavreact.vehicle.navigator.plan import LandPlan, Limits, Plan, SegmentPlan, ThenPlan, return_plan, segment
+from mavreact.vehicle.navigator.plan import LandPlan, Limits, Plan, SegmentPlan, ThenPlan, Vec3, return_plan, segment
+
+if TYPE_CHECKING:
+    from mavreact.estimation.state import VehicleState
 
 SEV_INFO = 6
 
@@ -30,9 +35,9 @@ class MissionPathPlan(Plan):
     def __init__(self, mission, start_seq: int) -> None:
         self.mission = mission
         mission.start_from(start_seq)
-        self._last = None
+        self._last: tuple | None = None
 
-    def sample(self, t_s, state):
+    def sample(self, t_s: float, state: VehicleState) -> tuple[Vec3, Vec3, Vec3]:
         ref = self.mission.reference(t_s, state, as_return=True)
         if ref is None:  # the mission ended without a landing: hold where it ended
             if self._last is None:
@@ -40,7 +45,7 @@ class MissionPathPlan(Plan):
             return self._last, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
         return tuple(ref.pos_ned_m), tuple(ref.vel_ned_m_s), tuple(ref.acc_ned_m_s2)
 
-    def done(self, t_s, state) -> bool:
+    def done(self, t_s: float, state: VehicleState) -> bool:
         return False
 
 
