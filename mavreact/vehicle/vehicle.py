@@ -29,7 +29,7 @@ from mavreact.vehicle.config import VehicleConfig
 from mavreact.vehicle.context import VehicleContext
 from mavreact.vehicle.control_step import controls
 from mavreact.vehicle.link import registry as link_registry
-from mavreact.vehicle.link.input_counters import RateMeter
+from mavreact.vehicle.link.input_counters import InputReport
 from mavreact.vehicle.link.mission_protocol import MissionService
 from mavreact.vehicle.link.registry import Inbound
 from mavreact.vehicle.link.streams import ON_REQUEST, STREAMS, Scheduler
@@ -44,9 +44,9 @@ from mavreact.vehicle.services.plugin import Services
 from mavreact.vehicle.simlink.client import SimLink
 from mavreact.vehicle.simlink.correction import HilCorrector
 from mavreact.vehicle.simlink.sensors import SensorReadings, imu_from_hil
-from mavreact.vehicle.simlink.watch import STATE_STREAMS, new_simulation, simulator_position_m
+from mavreact.vehicle.simlink.watch import STATE_STREAMS, SimulationWatch
 from sitl.busypoll import BusyPoll, settle_gc
-from sitl.geodesy import Home, metres_per_degree
+from sitl.geodesy import Home
 from sitl.wire import CommandAck, HilGps, HilSensor, HilStateQuaternion, Odometry, StatusText
 
 if TYPE_CHECKING:
@@ -57,7 +57,6 @@ if TYPE_CHECKING:
 log = logging.getLogger(__name__)  # the CLI decides where it goes and how much (-v, -q)
 
 SIM_LOSS_S = 0.5  # wall seconds without a state while connected: the sim link is lost
-BAD_INPUT_REPORT_S = 5.0  # at most one STATUSTEXT about bad ground input per this many wall seconds
 DENIAL_REPORT_S = 1.0  # at most one STATUSTEXT about an unsigned write per this many wall seconds
 TIMER_PERIOD_S = 0.02
 SPIN_WHEN_ANSWERED_S = 200e-6  # spin for the next state when the last one came this soon after our controls
@@ -125,10 +124,7 @@ class Vehicle:
         self.write_filter = None  # signing hook: callable(inbound) -> bool
         if config.signing_key is not None:
             self.enable_signing(config.signing_key)
-        self._bad_reported = 0
-        self._dropped_reported = 0
-        self._input_meter = RateMeter()
-        self._next_bad_report = 0.0
+        self._input_report = InputReport()  # the input's rates and the bad-input STATUSTEXT
         self._next_denial_report = 0.0
         self.telemetry_errors = 0
         self._answering: Inbound | None = None  # the ground message being handled (its sender gets the answers)
@@ -150,9 +146,7 @@ class Vehicle:
         self._last_ground_perf = 0.0  # perf_counter of the last serve_ground
         self._heartbeat_status = None  # (mode, armed) of the last timer tick
         self._setpoint_started = False
-        self._last_state_usec: int | None = None  # sim time and position of the last state (new simulation?)
-        self._last_sim_pos_m = None  # the simulator's position there (sim_watch.simulator_position_m)
-        self._sim_scale = metres_per_degree(self.origin.lat_deg)
+        self._sim_watch = SimulationWatch(self.origin.lat_deg)  # a new simulation under us?
         self._home_pending = False  # a new simulation's home is taken at its first state
         self._controller = None  # the ControllerConfig of the last control step
         self._integral: PositionIntegral | None = None  # RCT_KI's integral term, while it acts
@@ -189,7 +183,7 @@ class Vehicle:
 
     def input_rate(self):
         """The input's per-second rates over the last second (updated by the 50 Hz timer)."""
-        return self._input_meter.rate
+        return self._input_report.rate
 
     def bad_frames(self) -> int:
         """Everything counted as bad input: unparsable frames (sim and ground), frames with
@@ -290,9 +284,7 @@ class Vehicle:
         if t0 is None:
             t0 = time.perf_counter()
         self._last_step_perf = t0
-        sim_pos = simulator_position_m(msg.lat, msg.lon, msg.alt, self._sim_scale)
-        why = new_simulation(self._last_state_usec, self._last_sim_pos_m, msg.time_usec, sim_pos)
-        self._last_state_usec, self._last_sim_pos_m = msg.time_usec, sim_pos
+        why = self._sim_watch.check(msg)
         if why is not None:
             if self.estimator.kind != "truth":
                 # the EKF starts again rather than fuse the new vehicle with the old
@@ -446,16 +438,9 @@ class Vehicle:
             self._report_sim_lost("sim link closed")
 
     def _report_bad_input(self, now: float) -> None:
-        totals = self.input_totals()
-        rate = self._input_meter.update(now, totals)
-        total, dropped = totals.bad, totals.rx_dropped
-        if (total > self._bad_reported or dropped > self._dropped_reported) and now >= self._next_bad_report:
-            text = f"ground input: {total - self._bad_reported} bad or refused frames ({total} total, {rate.bad}/s)"
-            if dropped > self._dropped_reported:
-                text += f", {dropped - self._dropped_reported} datagrams dropped ({dropped} total, {rate.rx_dropped}/s)"
+        text = self._input_report.update(now, self.input_totals())
+        if text is not None:
             self.statustext(text, 4)
-            self._bad_reported, self._dropped_reported = total, dropped
-            self._next_bad_report = now + BAD_INPUT_REPORT_S
 
     def _report_sim_lost(self, why: str) -> None:
         if self._ever_state and not self._sim_lost_reported:

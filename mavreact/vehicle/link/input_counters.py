@@ -13,6 +13,7 @@ import dataclasses
 
 INT32_MAX = 2**31 - 1
 WINDOW_S = 1.0
+BAD_INPUT_REPORT_S = 5.0  # at most one STATUSTEXT about bad ground input per this many wall seconds
 
 
 @dataclasses.dataclass(frozen=True)
@@ -53,6 +54,35 @@ class RateMeter:
             self.rate = totals.minus(self._start).scaled(1.0 / (now_s - self._start_s))
             self._start_s, self._start = now_s, totals
         return self.rate
+
+
+class InputReport:
+    """The input's per-second rates (``RateMeter``) and the bad-input STATUSTEXT: at most one per
+    ``period_s`` of wall time, saying what went bad since the last one."""
+
+    def __init__(self, period_s: float = BAD_INPUT_REPORT_S) -> None:
+        self.meter = RateMeter()
+        self.period_s = period_s
+        self._bad = 0  # the totals the last report said
+        self._dropped = 0
+        self._next_s = 0.0
+
+    @property
+    def rate(self) -> Totals:
+        return self.meter.rate
+
+    def update(self, now_s: float, totals: Totals) -> str | None:
+        """The rates updated; the text to say now, if any."""
+        rate = self.meter.update(now_s, totals)
+        total, dropped = totals.bad, totals.rx_dropped
+        if not ((total > self._bad or dropped > self._dropped) and now_s >= self._next_s):
+            return None
+        text = f"ground input: {total - self._bad} bad or refused frames ({total} total, {rate.bad}/s)"
+        if dropped > self._dropped:
+            text += f", {dropped - self._dropped} datagrams dropped ({dropped} total, {rate.rx_dropped}/s)"
+        self._bad, self._dropped = total, dropped
+        self._next_s = now_s + self.period_s
+        return text
 
 
 def u16(n: int) -> int:

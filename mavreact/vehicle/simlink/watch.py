@@ -20,6 +20,7 @@ import math
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from sitl.geodesy import metres_per_degree
 from sitl.units import e7_to_deg, mm_to_m
 
 MAX_SPEED_M_S = 100.0  # no multicopter here moves faster between two states
@@ -78,3 +79,20 @@ def new_simulation(last_usec: int | None, last_pos_ned_m, time_usec: int, pos_ne
     if jump_m > JUMP_SLACK_M + MAX_SPEED_M_S * dt_s:
         return f"the position jumped {jump_m:.1f} m in {dt_s:.3f} s of sim time"
     return None
+
+
+class SimulationWatch:
+    """``new_simulation`` over the states as they come: the simulator's position on a plane
+    scaled at the origin's latitude, and the last state's sim time and position."""
+
+    def __init__(self, origin_lat_deg: float) -> None:
+        self._scale = metres_per_degree(origin_lat_deg)
+        self._last_usec: int | None = None
+        self._last_pos_m: tuple | None = None
+
+    def check(self, msg) -> str | None:
+        """Why ``msg`` (a ``HIL_STATE_QUATERNION``) belongs to a new simulation, or None."""
+        pos = simulator_position_m(msg.lat, msg.lon, msg.alt, self._scale)
+        why = new_simulation(self._last_usec, self._last_pos_m, msg.time_usec, pos)
+        self._last_usec, self._last_pos_m = msg.time_usec, pos
+        return why
