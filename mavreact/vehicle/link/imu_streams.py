@@ -31,8 +31,8 @@ def _i16(x: float) -> int:
 
 def _new_sample(src, name: str):
     """The sensors' latest IMU sample if ``name`` has not sent it yet, else None."""
-    sensors = getattr(src, "sensors", None)
-    if sensors is None or sensors.imu_count == 0:
+    sensors = src.sensors
+    if sensors.imu_count == 0:
         return None
     sent = src.__dict__.setdefault("_imu_stream_sent", {})
     if sent.get(name) == sensors.imu_count:
