@@ -142,13 +142,13 @@ class VehicleContext:
         return self._vehicle.scheduler
 
     @property
-    def mission(self) -> MissionService | None:
+    def mission(self) -> MissionService:
         return self._vehicle.mission
 
     @property
-    def battery(self) -> Battery | None:
-        """The simulated battery (None until the on-board services are installed)."""
-        return getattr(self._vehicle, "battery", None)
+    def battery(self) -> Battery:
+        """The simulated battery."""
+        return self._vehicle.battery
 
     def heard_ground_station(self) -> None:
         """A ground station that may command the vehicle is there: the data-link failsafe hears it."""

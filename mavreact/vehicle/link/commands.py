@@ -64,8 +64,7 @@ def arm_disarm(ctx, cmd: Command, link):
     p1, p2 = cmd.params[0], cmd.params[1]
     force = p2 == FORCE_MAGIC
     if p1 == 1:
-        battery = ctx.battery
-        refusal = battery.arming_refusal() if battery is not None and not force else None
+        refusal = ctx.battery.arming_refusal() if not force else None
         if refusal is not None and not ctx.autopilot.armed:
             return MavResult.DENIED, refusal
         return ctx.autopilot.arm(force, ctx.sim_alive())

@@ -29,6 +29,7 @@ mode's flight along the mission (``reference(..., as_return=True)``) passes such
 from __future__ import annotations
 
 import math
+from typing import Any, Protocol
 
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -48,6 +49,40 @@ from mavreact.mission.wire import MissionState, item_from_message, item_to_messa
 from mavreact.protocol.enums import MavResult
 from mavreact.protocol.modes import FlightMode
 from mavreact.vehicle.link.registry import ANSWERED, Inbound
+
+
+class MissionContext(Protocol):
+    """What the mission service uses of the vehicle: ``context.VehicleContext``, or a test's own.
+    ``autopilot`` None: no flight modes (the service keeps its own idea of whether the mission
+    is flown); ``run_command`` runs a mission's DO item as COMMAND_LONG would: (MavResult, reason)."""
+
+    @property
+    def sysid(self) -> int: ...
+
+    @property
+    def home(self) -> Any: ...
+
+    @property
+    def origin(self) -> Any: ...
+
+    @property
+    def params(self) -> Any: ...
+
+    @property
+    def terrain(self) -> Any: ...
+
+    @property
+    def autopilot(self) -> Any: ...
+
+    def send(self, msg: Any, link: Any = None) -> None: ...
+
+    def statustext(self, text: str, severity: int = 6) -> None: ...
+
+    def write_allowed(self, inbound: Inbound) -> bool: ...
+
+    def set_mode(self, mode: FlightMode) -> tuple[MavResult, str]: ...
+
+    def run_command(self, cmd: Any) -> tuple[MavResult, str]: ...
 
 ITEM_TIMEOUT_S = 0.25
 STALL_S = 5.0  # an upload is given up after this long without a new item (not after a count per item)
@@ -78,7 +113,7 @@ class _Transfer:
 class MissionService:
     """See the module docstring. ``ctx`` is ``mavreact.vehicle.context.VehicleContext``."""
 
-    def __init__(self, ctx, limit_items: int | None = None, stream_current: bool = False) -> None:
+    def __init__(self, ctx: MissionContext, limit_items: int | None = None, stream_current: bool = False) -> None:
         self.ctx = ctx
         self.stores = MissionStores(limit_items) if limit_items else MissionStores()
         self.store = self.stores.mission  # the mission flown (type MISSION)
@@ -454,9 +489,8 @@ class MissionService:
             limits = Limits.from_params(self.ctx.params)
         except (KeyError, TypeError, ValueError):
             limits = Limits()
-        origin = getattr(self.ctx, "origin", None)
-        self._executor = MissionExecutor(self.store.items, self.ctx.home, limits, start_seq, origin,
-                                         command_handler=self._hand_over, terrain=getattr(self.ctx, "terrain", None),
+        self._executor = MissionExecutor(self.store.items, self.ctx.home, limits, start_seq, self.ctx.origin,
+                                         command_handler=self._hand_over, terrain=self.ctx.terrain,
                                          returns_by_mode=True, flying_return=self._executor_as_return)
         self._executor_generation = self.store.generation
         return self._executor
@@ -464,23 +498,20 @@ class MissionService:
     def _hand_over(self, item) -> None:
         """A DO item of the flying mission to the vehicle's command handler (PX4's navigator
         publishes a ``vehicle_command``); the mission goes on whatever the answer."""
-        run = getattr(self.ctx, "run_command", None)
-        if run is None:
-            return
         from mavreact.vehicle.link.commands import from_mission_item
         name = mission_commands.command_name(item.command)
         try:
-            result, reason = run(from_mission_item(item))
+            result, reason = self.ctx.run_command(from_mission_item(item))
         except Exception as exc:  # a payload handler's bug must not stop the mission
             self.ctx.statustext(f"mission item {item.seq} {name}: failed ({exc}); mission continues", SEV_WARNING)
             return
         ex = self._executor
         if ex is not None and ex.home != self.ctx.home:  # a DO_SET_HOME: the items after it read the new home
             ex.home = self.ctx.home
-        if getattr(result, "name", "") == "UNSUPPORTED":
+        if result is MavResult.UNSUPPORTED:
             self.ctx.statustext(f"mission item {item.seq} {name}: not implemented by this vehicle yet; "
                                 "mission continues", SEV_INFO)
-        elif getattr(result, "name", "ACCEPTED") not in ("ACCEPTED", "IN_PROGRESS"):
+        elif result not in (MavResult.ACCEPTED, MavResult.IN_PROGRESS):
             self.ctx.statustext(f"mission item {item.seq} {name}: {reason or result.name}; mission continues",
                                 SEV_WARNING)
 
@@ -524,10 +555,9 @@ class MissionService:
             self._state = MissionState.ACTIVE
 
     def _mission_mode_now(self) -> bool:
-        autopilot = getattr(self.ctx, "autopilot", None)
-        mode = getattr(autopilot, "mode", None)
-        if mode is not None:
-            self._in_mission_mode = getattr(mode, "name", "") == "MISSION" and bool(getattr(autopilot, "armed", True))
+        autopilot = self.ctx.autopilot
+        if autopilot is not None:
+            self._in_mission_mode = autopilot.mode is FlightMode.MISSION and bool(autopilot.armed)
         return self._in_mission_mode
 
     # ------------------------------------------------------------------ replies

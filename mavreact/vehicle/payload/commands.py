@@ -322,8 +322,8 @@ def set_roi_wpnext_offset(ctx, cmd, link):
 def _roi_item(ctx, cmd):
     from mavreact.mission import geo
     seq = _int(cmd.params[1], "region of interest: item")
-    store = getattr(ctx.mission, "store", None)
-    if store is None or not 0 <= seq < store.count:
+    store = ctx.mission.store
+    if not 0 <= seq < store.count:
         return _denied(ctx, f"region of interest: no mission item {seq}")
     item = store.items[seq]
     home = ctx.home

@@ -18,6 +18,7 @@ from mavreact.mission.items import (
     MissionItem,
 )
 from mavreact.mission.validate import MissionResult as R
+from mavreact.protocol.enums import MavResult
 from mavreact.vehicle.link.commands import from_command_long
 from mavreact.vehicle.link.mission_protocol import ITEM_TIMEOUT_S, MAX_RETRIES, MissionService, MissionState
 from sitl.geodesy import Home
@@ -32,7 +33,8 @@ class Context:
     def __init__(self, signing_ok=True):
         self.sent, self.texts = [], []
         self.signing_ok = signing_ok
-        self.home, self.origin, self.sysid, self.params = HOME, None, SYSID, None
+        self.home, self.origin, self.sysid, self.params, self.terrain = HOME, None, SYSID, None, None
+        self.autopilot = None  # no flight modes: the service keeps its own idea of the mission being flown
         self._vehicle_mav = mavlink.MAVLink(None, srcSystem=SYSID, srcComponent=1)
         self._parser = mavlink.MAVLink(None)
 
@@ -45,6 +47,9 @@ class Context:
 
     def write_allowed(self, inbound):
         return self.signing_ok
+
+    def run_command(self, cmd):
+        return MavResult.ACCEPTED, ""
 
     def take(self, name=None):
         out = [m for m, _ in self.sent if name is None or m.get_type() == name]

@@ -11,6 +11,7 @@ from types import SimpleNamespace
 from mavreact.mission.executor import Event, MissionExecutor
 from mavreact.mission.geo import ned_to_global_item_xy
 from mavreact.mission.items import FRAME_GLOBAL_RELATIVE_ALT_INT, FRAME_MISSION, MissionItem
+from mavreact.protocol.enums import MavResult
 from mavreact.protocol.modes import FlightMode
 from mavreact.vehicle.commander.state_machine import Autopilot
 from mavreact.vehicle.link.mission_protocol import MissionService
@@ -34,6 +35,7 @@ MISSION = [at(0, 0, 0, TAKEOFF), at(1, 30, 0), MissionItem(2, FRAME_MISSION, RTL
 class Context:
     def __init__(self, params):
         self.home, self.origin, self.sysid, self.params, self.terrain = HOME, HOME, 1, params, None
+        self.autopilot = None  # flown by the test's own Autopilot, which the service does not see
         self.texts, self.reached = [], []
 
     def send(self, msg, link=None):
@@ -45,6 +47,9 @@ class Context:
 
     def write_allowed(self, inbound):
         return True
+
+    def run_command(self, cmd):
+        return MavResult.ACCEPTED, ""
 
 
 def fly(rtl_type: int, t_max_s: float = 400.0, mission=MISSION):
