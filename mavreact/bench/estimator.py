@@ -105,16 +105,19 @@ def controller_pass(frames, kind: str) -> dict:
     s = dict.fromkeys(("on_imu", "on_gps", "update", "catch_up"), 0.0)
     calls = dict.fromkeys(s, 0)
     on_imu, on_gps, update = est.on_imu, est.on_gps, est.update
+    decode = est.reads_sensors  # as the vehicle: samples are decoded only for an estimator that reads them
     for msgs in decoded:
         for m in msgs:
             k = m.__class__
             a = tt()
             if k is HilSensor:  # the sample decoded as the vehicle decodes it, inside the timing
                 name = "on_imu"
-                on_imu(imu_from_hil(m))
+                if decode:
+                    on_imu(imu_from_hil(m))
             elif k is HilGps:
                 name = "on_gps"
-                on_gps(gps_from_hil(m))
+                if decode:
+                    on_gps(gps_from_hil(m))
             else:
                 name = "update"
                 update(m)

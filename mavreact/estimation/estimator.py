@@ -73,6 +73,7 @@ class EkfEstimator:
     """The error-state EKF as the vehicle's estimator (see the module docstring)."""
 
     kind = "ekf"
+    reads_sensors = True
 
     def __init__(self, origin: Home, params, use_bias_states: bool = True) -> None:
         self.frame = LocalFrame(origin)

@@ -100,6 +100,7 @@ class Estimator:
     """
 
     kind = "truth"
+    reads_sensors = False  # on_imu / on_gps do nothing: the vehicle need not decode samples for it
     health = None  # the EKF's health (mavreact.estimation.health); the truth has none to report
 
     def __init__(self, origin: Home, noise=None) -> None:

@@ -417,11 +417,11 @@ class Vehicle:
                 self._odometry = None
             elif kind is HilSensor:
                 m = self.sensors.on_hil_sensor(m)
-                if m is not None:
+                if m is not None and self.estimator.reads_sensors:
                     self.estimator.on_imu(imu_from_hil(self._calibrated(m)))  # CAL_* applied, as PX4's EKF gets it
             elif kind is HilGps:
                 m = self.sensors.on_hil_gps(m)
-                if m is not None:
+                if m is not None and self.estimator.reads_sensors:
                     self.estimator.on_gps(self.sensors.gps)
             elif kind is Odometry:
                 self._odometry = m
