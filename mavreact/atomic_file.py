@@ -8,6 +8,7 @@ full disk never leaves a half-written file: the target is either as it was or co
 """
 from __future__ import annotations
 
+import errno
 import os
 import tempfile
 import threading
@@ -58,11 +59,15 @@ class LatestWriter:
     """Writes files atomically from a thread of its own, so that a caller that must not wait for a
     disk (the vehicle's control loop: an ``fsync`` takes 10-30 ms on a loaded VM) only hands the
     text over. For each path only the newest text handed is written; an older one still waiting
-    is dropped. ``write_errors`` counts failed writes; ``close`` writes what waits and stops."""
+    is dropped. ``write_errors`` counts failed writes; ``close`` writes what waits and stops.
+    ``on_full(path, data)``: called when a write fails for want of space (``ENOSPC``,
+    ``EDQUOT``); True if it wrote ``data`` some other way (in place, into blocks already held)."""
 
-    def __init__(self, name: str = "file-writer", new_mode: int = 0o600) -> None:
+    def __init__(self, name: str = "file-writer", new_mode: int = 0o600, on_full=None) -> None:
         self.new_mode = new_mode
+        self.on_full = on_full
         self.write_errors = 0
+        self.failing: dict[Path, str] = {}  # the files whose last write failed, with why (strerror)
         self._pending: dict[Path, str | bytes] = {}
         self._cond = threading.Condition()
         self._closed = False
@@ -75,10 +80,18 @@ class LatestWriter:
                 self._pending[Path(path)] = data  # the newest wins
                 self._cond.notify()
                 return
-        try:  # closed (at exit): nobody waits on this caller any more
+        self._write(Path(path), data)  # closed (at exit): nobody waits on this caller any more
+
+    def _write(self, path: Path, data: str | bytes) -> None:
+        try:
             write_atomic(path, data, self.new_mode)
-        except OSError:
-            self.write_errors += 1
+        except OSError as exc:
+            full = exc.errno in (errno.ENOSPC, errno.EDQUOT)
+            if not (full and self.on_full is not None and self.on_full(path, data)):
+                self.write_errors += 1
+                self.failing[path] = exc.strerror or str(exc)
+                return
+        self.failing.pop(path, None)
 
     def _loop(self) -> None:
         while True:
@@ -88,10 +101,7 @@ class LatestWriter:
                 if not self._pending:
                     return
                 path, data = self._pending.popitem()
-            try:
-                write_atomic(path, data, self.new_mode)
-            except OSError:
-                self.write_errors += 1
+            self._write(path, data)
 
     def close(self, timeout_s: float = 5.0) -> None:
         """Write what is waiting and stop the thread (at exit; later calls do nothing more)."""

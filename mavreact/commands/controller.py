@@ -13,7 +13,7 @@ from mavreact.contract import (
     SIM_HOST,
     SIM_PORT_BASE,
 )
-from mavreact.errors import UserError
+from mavreact.errors import OperationFailed, UserError
 
 
 def register(sub) -> None:
@@ -202,6 +202,12 @@ def run(args) -> int:
                 _write_timing(a.timing, vehicle)
     for vehicle in vehicles:
         print(f"controller instance {vehicle.instance} stopped", file=sys.stderr, flush=True)
+    failed = [f"{option} {log.path}: {log.error} (the rows before it kept)"
+              for vehicle in vehicles
+              for option, log in (("--law-csv", vehicle.law_log), ("--estimator-csv", vehicle.estimator_log))
+              if log is not None and log.error is not None]
+    if failed:
+        raise OperationFailed("; ".join(failed))
     return 0
 
 

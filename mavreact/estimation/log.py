@@ -24,8 +24,8 @@ ESTIMATOR_RATE_HZ = 50.0
 
 
 class EstimatorLog(SampledCsv):
-    def __init__(self, path: str | Path, rate_hz: float = ESTIMATOR_RATE_HZ) -> None:
-        super().__init__(path, ESTIMATOR_HEADER, rate_hz)
+    def __init__(self, path: str | Path, rate_hz: float = ESTIMATOR_RATE_HZ, on_error=None) -> None:
+        super().__init__(path, ESTIMATOR_HEADER, rate_hz, on_error)
 
     def record(self, time_usec: int, est) -> None:
         """One row of an ``EkfEstimator`` (nothing while it aligns or before the next sample time)."""

@@ -61,6 +61,9 @@ def build(config: VehicleConfig, *, clock: Callable[[], float] = time.monotonic,
                           terrain=terrain, law_log=law_log, estimator_log=estimator_log,
                           flight_logger=flight_logger, payload_logs=payload_logs, clock=clock)
         opened.pop_all()  # the vehicle owns them now (``Vehicle.close``)
+    for log in (law_log, estimator_log, *(payload_logs or ())):
+        if log is not None:  # a full disk or an I/O error stops the log, said once; the flight goes on
+            log.on_error = vehicle.log_write_failed
     if vehicle.persistence is not None and storage is not None:
         for note in vehicle.persistence.restore():
             print(f"controller instance {config.instance}: storage {storage.dir}: {note}", flush=True)

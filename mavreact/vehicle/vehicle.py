@@ -270,6 +270,13 @@ class Vehicle:
         self.send(msg, link)
         return True
 
+    def log_write_failed(self, text: str) -> None:
+        """A log on the vehicle stopped (full disk, I/O error; ``mavreact.log_file``): said once
+        per file, as a critical STATUSTEXT and on stderr; the flight goes on."""
+        import sys
+        print(f"controller instance {self.instance}: log {text}", file=sys.stderr, flush=True)
+        self.statustext(f"[logger] {text}", 2)
+
     def statustext(self, text: str, severity: int = 6, link=None) -> None:
         """Send ``text`` whole: over 50 characters it goes as MAVLink 2 STATUSTEXT chunks."""
         self._statustext_id = self._statustext_id % 65535 + 1 if len(text) > STATUSTEXT_CHUNK else 0

@@ -22,6 +22,7 @@ import logging
 import math
 from pathlib import Path
 
+from mavreact.log_file import LogFile
 from mavreact.protocol import codec
 from mavreact.vehicle.logger.ulog import ULogWriter
 
@@ -101,13 +102,12 @@ class FlightLogger:
         path = log_path(self.log_dir, self.clock_utc())
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
-            self._file = open(path, "wb", buffering=1 << 16)
+            self._file = LogFile(path, self._write_failed)
         except OSError as exc:
-            if not self._failed:
-                log.warning("flight log %s: %s", path, exc.strerror)
-            self._failed = True
+            self._write_failed(f"{exc.strerror}: not logging to {path}")
             return
         from mavreact import __version__
+        self.path = path
         w = ULogWriter(self._file, t_us)
         w.info("sys_name", "mavreact")
         w.info("ver_sw", __version__)
@@ -122,15 +122,25 @@ class FlightLogger:
         self._param_values = dict(self.params.values)
         self._param_version = self.params.version
         w.start_data()
-        self.writer, self.path = w, path
+        if not self._file.failed:
+            self.writer = w
         self._next_us = t_us
+
+    def _write_failed(self, text: str) -> None:
+        """A write (or the open) failed: this file stops, what it holds is kept (cut to whole
+        messages), no other file is started in this run, and it is said once, as PX4's logger
+        stops on a write error; the flight goes on."""
+        if self._failed:
+            return
+        self._failed = True
+        self.writer = None  # nothing more goes to this file
+        log.warning("flight log %s", text)
+        if self.vehicle is not None:
+            self.vehicle.statustext(f"[logger] {text}", 2)
 
     def _close(self) -> None:
         if self._file is not None:
-            try:
-                self._file.close()
-            except OSError as exc:
-                log.warning("flight log %s: %s", self.path, exc.strerror)
+            self._file.close()
             self.files_written.append(self.path)
         self._file = self.writer = None
 
@@ -154,6 +164,8 @@ class FlightLogger:
             return  # the common case: nothing to write on this control step
         self.vehicle = vehicle
         if self.writer is None:
+            if self._file is not None:  # stopped by a write error
+                self._close()
             mode = self._mode()
             if mode >= 0 and not self._failed and (armed and not self._was_armed
                                                    or (mode in (1, 2) and not self.files_written)):

@@ -30,8 +30,8 @@ LAW_RATE_HZ = 50.0
 
 
 class LawLog(SampledCsv):
-    def __init__(self, path: str | Path, rate_hz: float = LAW_RATE_HZ) -> None:
-        super().__init__(path, LAW_HEADER, rate_hz)
+    def __init__(self, path: str | Path, rate_hz: float = LAW_RATE_HZ, on_error=None) -> None:
+        super().__init__(path, LAW_HEADER, rate_hz, on_error)
 
     def record(self, time_usec: int, pd_ned_m, p_ned_m, thrust_n: float, tau_nm, mission_seq: int = -1,
                landing: int = 0, ctrl: int = 0) -> None:

@@ -11,6 +11,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import NamedTuple
 
+from mavreact.log_file import LogFile
+
 CAPTURES_HEADER = ("t,index,lat,lon,alt,rel_alt,qw,qx,qy,qz,roll_deg,pitch_deg,yaw_deg,north,east,down,"
                    "gimbal_pitch_deg,gimbal_yaw_deg,file")
 EVENTS_HEADER = "t,kind,detail,lat,lon,alt,north,east,down"
@@ -45,26 +47,43 @@ class PayloadEvent(NamedTuple):
 
 
 class CsvLog:
-    def __init__(self, path: str | Path, header: str) -> None:
+    """Through a ``LogFile`` written at every row: a full or failing disk stops the log (the rows
+    before kept whole, ``error`` says why, ``on_error`` hears it once), never the flight."""
+
+    def __init__(self, path: str | Path, header: str, on_error=None) -> None:
         self.path = Path(path)
         self.part = self.path.with_name(self.path.name + ".part")
         self.rows = 0
-        self._file = open(self.part, "w", encoding="ascii", newline="\n")
+        self._file = LogFile(self.part, on_error, flush_every_record=True)
         self._file.write(header + "\n")
-        self._file.flush()
+
+    @property
+    def error(self) -> str | None:
+        return self._file.error
+
+    @property
+    def on_error(self):
+        return self._file.on_error
+
+    @on_error.setter
+    def on_error(self, fn) -> None:
+        self._file.on_error = fn
 
     def write(self, fields) -> None:
         if self._file.closed:
             return
         self._file.write(",".join(_cell(f) for f in fields) + "\n")
-        self._file.flush()
         self.rows += 1
 
     def close(self) -> None:
-        if self._file.closed:
+        if self._file.closed and not self.part.exists():
             return
         self._file.close()
-        self.part.replace(self.path)
+        try:
+            self.part.replace(self.path)
+        except OSError as exc:
+            if self._file.error is None:
+                self._file.error = exc.strerror or str(exc)
 
 
 def _cell(v) -> str:

@@ -35,6 +35,7 @@ VERSION = 1
 PARAMS_FILE = "params.params"
 MISSIONS_FILE = "missions.json"
 STATE_FILE = "state.json"
+STATE_BYTES = 16 * 1024  # state.json is padded to this size (JSON allows trailing spaces): see VehicleStorage
 MAX_STREAMS = 64  # signing streams kept (the most recent)
 _ITEM_FIELDS = [f.name for f in dataclasses.fields(MissionItem)]
 
@@ -99,12 +100,38 @@ class VehicleStorage:
         if not os.access(self.dir, os.W_OK):
             raise UserError(f"--storage {directory}: the directory is not writable")
         self.problems: list[str] = []
-        self.writer = atomic_file.LatestWriter("storage-writer")  # the parameters file goes through it too
+        # PX4's dataman allocates its file once, so a full disk cannot stop it saving. Here
+        # state.json always has STATE_BYTES (the text padded with spaces): when the atomic write
+        # finds the disk full, the new state is written in place over the old one, into the
+        # blocks it already holds, so state.json keeps following the flight (the item reached,
+        # the mode) on a disk the logs or another program filled.
+        self.writer = atomic_file.LatestWriter("storage-writer", on_full=self._write_in_place)
         for stale in self.dir.glob(".*.tmp"):  # a write cut short by a kill: the real file is intact
             try:
                 stale.unlink()
             except OSError:
                 pass
+
+    def _write_in_place(self, path: Path, data: str | bytes) -> bool:
+        """The disk is full: ``state.json``'s new text over its old one, in the same blocks
+        (True if written; other files, or a text longer than the file, wait for space)."""
+        raw = data.encode("utf-8") if isinstance(data, str) else data
+        if path.name != STATE_FILE:
+            return False
+        try:
+            fd = os.open(path, os.O_WRONLY)
+        except OSError:
+            return False
+        try:
+            if os.fstat(fd).st_size != len(raw):
+                return False
+            os.pwrite(fd, raw, 0)
+            os.fsync(fd)
+            return True
+        except OSError:
+            return False
+        finally:
+            os.close(fd)
 
     @property
     def params_path(self) -> Path:
@@ -142,12 +169,13 @@ class VehicleStorage:
 
     def save_state(self, state: StoredState) -> bool:
         """Hand ``state`` to the writer; False if the last write of any file failed."""
-        self._hand_over(STATE_FILE, json.dumps(state.to_json()))
-        return self.write_errors == 0
+        text = json.dumps(state.to_json())
+        self._hand_over(STATE_FILE, text.ljust(STATE_BYTES - 1) + "\n")  # a fixed size, to be rewritten in place
+        return self.dir / STATE_FILE not in self.writer.failing
 
     def save_missions(self, by_type: dict) -> bool:
         self._hand_over(MISSIONS_FILE, json.dumps(items_to_json(by_type)))
-        return self.write_errors == 0
+        return self.dir / MISSIONS_FILE not in self.writer.failing
 
     @property
     def write_errors(self) -> int:

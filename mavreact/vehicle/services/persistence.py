@@ -183,8 +183,8 @@ class Persistence:
     def _ok(self, written: bool) -> bool:
         if not written and not self._failure_reported:
             self._failure_reported = True
-            self.v.statustext(f"storage {self.storage.dir}: cannot write (disk full or read-only); "
-                              "flying on without saving", 3)
+            why = "; ".join(f"{p.name}: {e}" for p, e in self.storage.writer.failing.items()) or "disk full or read-only"
+            self.v.statustext(f"storage {self.storage.dir}: cannot write ({why}); flying on without saving", 3)
         return written
 
 
