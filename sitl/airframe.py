@@ -12,6 +12,7 @@ from .sensor_models import SensorSpec, sensor_spec_from_dict
 
 AIRFRAMES_DIR = Path(__file__).parent / "airframes"
 DEFAULT_AIRFRAME = AIRFRAMES_DIR / "paper_quad.toml"
+AIRFRAME_LIMIT_BYTES = 64 * 1024  # an airframe TOML is a few kB (mavreact/input_file.py: LIMITS["airframe"])
 BATTERY_TABLE = "battery"
 
 
@@ -115,12 +116,13 @@ def airframe_from_dict(data: dict, source: str = "airframe") -> Airframe:
 def load_airframe(path: str | Path | None = None) -> Airframe:
     """Load and validate an airframe TOML file (default: the paper's quadrotor)."""
     path = Path(path) if path is not None else DEFAULT_AIRFRAME
+    from .input_file import read_bytes
     try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise AirframeError(f"{path}: cannot read airframe file ({exc.strerror})") from None
+        text = read_bytes(path, AIRFRAME_LIMIT_BYTES, "airframe").decode("utf-8")
     except UnicodeDecodeError as exc:
         raise AirframeError(f"{path}: byte {exc.start}: not UTF-8 text: is this an airframe TOML file?") from None
+    except ValueError as exc:  # not a regular file, too large, unreadable
+        raise AirframeError(str(exc)) from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

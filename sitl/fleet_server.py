@@ -24,7 +24,7 @@ from .busypoll import settle_gc
 from .exchange import Exchange, SitlConfig
 from .pacing import Pacer
 from .server import RECV_BYTES, Shutdown, SitlError, on_shutdown_signal, open_listener, start_line
-from .truth_log import TruthLog
+from .truth_log import TruthLog, truth_status
 from .wire import Controls, ControlsReader
 
 IDLE_WAIT_S = 0.5  # the longest select() when nothing is due
@@ -206,4 +206,4 @@ def serve_many(configs: list[SitlConfig]) -> int:
         signal.signal(signal.SIGTERM, old_term)
         signal.signal(signal.SIGINT, old_int)
     sys.stdout.flush()
-    return 0
+    return truth_status([slot.truth for slot in slots])

@@ -12,18 +12,20 @@ from __future__ import annotations
 import math
 
 MAX_LAG_S = 0.25
+MIN_SPEED, MAX_SPEED = 0.01, 1000.0  # --speed X: a hundredth of real time to a thousand times it (or max)
 
 
 def parse_speed(text: str) -> float | None:
-    """``"max"`` -> ``None`` (as fast as possible); otherwise a positive finite factor."""
+    """``"max"`` -> ``None`` (as fast as possible); otherwise a factor in [MIN_SPEED, MAX_SPEED]."""
     if text.strip().lower() == "max":
         return None
+    expected = f"--speed: expected a number in [{MIN_SPEED:g}, {MAX_SPEED:g}] or 'max', got {text!r}"
     try:
         value = float(text)
     except ValueError:
-        raise ValueError(f"--speed: expected a positive number or 'max', got {text!r}") from None
-    if not math.isfinite(value) or value <= 0.0:
-        raise ValueError(f"--speed: expected a positive number or 'max', got {text!r}")
+        raise ValueError(expected) from None
+    if not (math.isfinite(value) and MIN_SPEED <= value <= MAX_SPEED):
+        raise ValueError(expected)
     return value
 
 

@@ -21,7 +21,7 @@ import time
 from .busypoll import BusyPoll, settle_gc
 from .exchange import Exchange, SitlConfig
 from .pacing import Pacer, format_speed
-from .truth_log import TruthLog
+from .truth_log import TruthLog, truth_status
 from .wire import Controls, ControlsReader
 
 RECV_BYTES = 65536
@@ -194,4 +194,4 @@ def serve(config: SitlConfig) -> int:
         signal.signal(signal.SIGTERM, old_term)
         signal.signal(signal.SIGINT, old_int)
     sys.stdout.flush()
-    return 0
+    return truth_status([truth])

@@ -5,6 +5,6 @@ May import: anything it measures: ``mavreact.analysis``, ``mavreact.bus``, ``mav
 ``mavreact.control``, ``mavreact.estimation``, ``mavreact.ground``, ``mavreact.mission``,
 ``mavreact.vehicle``, ``mavreact.launcher``, and all of ``sitl``. Nothing imports ``bench`` but ``commands.bench``.
 And the shared modules (``mavreact.contract``, ``errors``, ``processes``, ``atomic_file``,
-``out_dir``, ``controller_option``, ``sampled_csv``) and ``mavreact.protocol`` (what both ends of a
+``out_dir``, ``controller_option``, ``sampled_csv``, ``input_file``, ``log_file``) and ``mavreact.protocol`` (what both ends of a
 link share).
 """

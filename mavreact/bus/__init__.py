@@ -11,6 +11,6 @@ Importing this package does not import zenoh; the modules do, inside functions.
 May import: ``mavreact.dashboard`` (the fleet dashboard), ``mavreact.vehicle`` (the link interface
 the vehicle's bus link implements) and ``sitl``'s client API.
 And the shared modules (``mavreact.contract``, ``errors``, ``processes``, ``atomic_file``,
-``out_dir``, ``controller_option``, ``sampled_csv``) and ``mavreact.protocol`` (what both ends of a
+``out_dir``, ``controller_option``, ``sampled_csv``, ``input_file``, ``log_file``) and ``mavreact.protocol`` (what both ends of a
 link share).
 """

@@ -222,6 +222,8 @@ def bus_arguments(args) -> list[str]:
     if args.zenoh_config:
         if not os.path.isfile(args.zenoh_config):
             raise UserError(f"--zenoh-config {args.zenoh_config}: no such file")
+        from .session import build_config
+        build_config(config_file=args.zenoh_config)  # zenoh's own reading, here: a bad file starts no child
         out += ["--zenoh-config", os.path.abspath(args.zenoh_config)]
     if args.fleet != DEFAULT_FLEET:
         out += ["--fleet", args.fleet]

@@ -76,9 +76,11 @@ def build_config(mode: Mode = Mode.CLIENT, *, connect: Sequence[str] = (), liste
     import zenoh
 
     if config_file is not None:
+        from mavreact import input_file
         path = Path(config_file)
-        if not path.is_file():
+        if not path.exists():
             raise UserError(f"zenoh config {path}: no such file")
+        input_file.read_bytes(path, "zenoh config", f"zenoh config {path}")  # a regular file of a sane size
         try:
             config = zenoh.Config.from_file(str(path))
         except zenoh.ZError as exc:

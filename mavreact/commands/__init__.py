@@ -7,6 +7,6 @@ May import: every package (this is the top layer): ``mavreact.analysis``, ``mavr
 ``mavreact.mission``, ``mavreact.reproduce``, ``mavreact.vehicle``, ``mavreact.launcher``; ``sitl`` for ``mavreact sitl``
 and ``mavreact rig``.
 And the shared modules (``mavreact.contract``, ``errors``, ``processes``, ``atomic_file``,
-``out_dir``, ``controller_option``, ``sampled_csv``) and ``mavreact.protocol`` (what both ends of a
+``out_dir``, ``controller_option``, ``sampled_csv``, ``input_file``, ``log_file``) and ``mavreact.protocol`` (what both ends of a
 link share).
 """

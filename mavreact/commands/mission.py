@@ -126,15 +126,16 @@ def _show_json(args) -> int:
 
 def _area_file(path):
     """(mission type, items) of an ArduPilot/MAVProxy fence or rally file, None for a mission."""
-    from pathlib import Path
 
     from mavreact.mission.files import file_format
     from mavreact.mission.files.area_files import read_area_file
     if file_format(path) != "waypoints":
         return None
+    from mavreact import input_file
+    from mavreact.errors import UserError
     try:
-        text = Path(path).read_text(encoding="utf-8-sig")
-    except (OSError, UnicodeDecodeError):
+        text = input_file.read_bytes(path, "mission").decode("utf-8-sig")
+    except (UserError, UnicodeDecodeError):
         return None  # the mission reader says what is wrong
     return read_area_file(text, str(path))
 

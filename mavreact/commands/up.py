@@ -83,12 +83,8 @@ def plan(args) -> list[tuple[str, list[str], bool, int]]:
         raise UserError(f"--vehicles must be in [1, 200], got {args.vehicles}")
     if args.instance < 0 or args.instance + args.vehicles > 10000:
         raise UserError(f"--instance {args.instance} with {args.vehicles} vehicles is out of [0, 10000]")
-    if args.speed != "max":
-        try:
-            if not float(args.speed) > 0:
-                raise ValueError
-        except ValueError:
-            raise UserError(f"--speed must be a number > 0 or 'max', got {args.speed!r}") from None
+    from mavreact.fly.options import parse_speed
+    args.speed = parse_speed(args.speed)
     if not 0 < args.gcs_port < 65536:
         raise UserError(f"--gcs-port must be a UDP port, got {args.gcs_port}")
     from mavreact.fly.options import check_spacing

@@ -127,15 +127,13 @@ def resolve_mission(name: str | None) -> Path:
 
 
 def parse_speed(text: str) -> str:
-    if text == "max":
-        return text
+    """``--speed`` of ``fly`` and ``up`` by the simulator's own rule (``sitl.pacing``), normalised."""
+    from sitl.pacing import format_speed
+    from sitl.pacing import parse_speed as sitl_speed
     try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
-    if not (math.isfinite(value) and value > 0):
-        raise UserError(f"--speed must be a number > 0 or 'max', got {text!r}")
-    return f"{value:g}"
+        return format_speed(sitl_speed(text))
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
 
 
 def check_spacing(spacing_m: float) -> None:

@@ -5,6 +5,6 @@ May import: ``mavreact.bus`` (a zenoh link is a connection too), ``mavreact.miss
 codec), ``mavreact.vehicle`` (the mode encoding and FTP opcodes both ends share) and
 ``sitl``'s client API.
 And the shared modules (``mavreact.contract``, ``errors``, ``processes``, ``atomic_file``,
-``out_dir``, ``controller_option``, ``sampled_csv``) and ``mavreact.protocol`` (what both ends of a
+``out_dir``, ``controller_option``, ``sampled_csv``, ``input_file``, ``log_file``) and ``mavreact.protocol`` (what both ends of a
 link share).
 """

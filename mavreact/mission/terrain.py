@@ -41,10 +41,8 @@ class SrtmTerrain:
             raise UserError(f"--terrain {f}: an SRTM tile is named like N47E008.hgt (its south-west corner)")
         lat = int(m.group(2)) * (1 if m.group(1).upper() == "N" else -1)
         lon = int(m.group(4)) * (1 if m.group(3).upper() == "E" else -1)
-        try:
-            data = f.read_bytes()
-        except OSError as exc:
-            raise UserError(f"--terrain {f}: cannot read it ({exc.strerror})") from None
+        from mavreact import input_file
+        data = input_file.read_bytes(f, "terrain", f"--terrain {f}")
         size = SIZES.get(len(data))
         if size is None:
             raise UserError(f"--terrain {f}: {len(data)} bytes is not an SRTM tile (1201 or 3601 squared int16)")

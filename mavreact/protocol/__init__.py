@@ -4,5 +4,5 @@ codec, signing and long STATUSTEXT chunks. The autopilot, the ground tools, the 
 flight log all import it; it imports none of them.
 
 May import: ``sitl``'s units (the integer scalings) and the shared modules (``mavreact.errors``,
-``mavreact.atomic_file``).
+``mavreact.atomic_file``, ``mavreact.input_file``).
 """

@@ -67,10 +67,8 @@ def parse_key(data: bytes, where: str = "signing key") -> bytes:
 
 def load_key(path: str | Path) -> bytes:
     """Read a key file; a missing or unreadable file is a ``UserError`` naming it."""
-    try:
-        data = Path(path).read_bytes()
-    except OSError as exc:
-        raise UserError(f"--signing-key {path}: cannot read it ({exc.strerror})") from None
+    from mavreact import input_file
+    data = input_file.read_bytes(path, "key", f"--signing-key {path}")
     return parse_key(data, f"--signing-key {path}")
 
 

@@ -5,6 +5,6 @@ law, ``output`` writes the CSV and JSON, ``figures`` the PNG figures.
 
 May import: ``mavreact.control`` and ``sitl``'s plant (flown in-process, without MAVLink).
 And the shared modules (``mavreact.contract``, ``errors``, ``processes``, ``atomic_file``,
-``out_dir``, ``controller_option``, ``sampled_csv``) and ``mavreact.protocol`` (what both ends of a
+``out_dir``, ``controller_option``, ``sampled_csv``, ``input_file``, ``log_file``) and ``mavreact.protocol`` (what both ends of a
 link share).
 """

@@ -272,9 +272,8 @@ class Vehicle:
 
     def log_write_failed(self, text: str) -> None:
         """A log on the vehicle stopped (full disk, I/O error; ``mavreact.log_file``): said once
-        per file, as a critical STATUSTEXT and on stderr; the flight goes on."""
-        import sys
-        print(f"controller instance {self.instance}: log {text}", file=sys.stderr, flush=True)
+        per file, as a critical STATUSTEXT and in the controller's log; the flight goes on."""
+        log.error("instance %d: log %s", self.instance, text)
         self.statustext(f"[logger] {text}", 2)
 
     def statustext(self, text: str, severity: int = 6, link=None) -> None:

@@ -105,10 +105,10 @@ def test_that_report_refuses_a_tlog_of_garbage_in_one_line(tmp_path):
 
 def test_that_a_failed_run_leaves_no_empty_out_directory_and_names_the_option(tmp_path):
     cases = {
-        "seed": (["reproduce", "case2", "--seed", "-1", "--no-figures"], "--seed must be >= 0"),
+        "seed": (["reproduce", "case2", "--seed", "-1", "--no-figures"], "--seed: '-1' is out of range"),
         "rate": (["reproduce", "case1", "--actuators", "motors", "--control-rate", "333", "--duration", "1",
                   "--no-figures"], "333 Hz"),  # refused by the simulation, after --out was checked
-        "compare": (["compare", "case2", "--seed", "-1", "--duration", "1", "--no-figures"], "--seed must be >= 0"),
+        "compare": (["compare", "case2", "--seed", "-1", "--duration", "1", "--no-figures"], "--seed: '-1' is out of range"),
     }
     for name, (argv, words) in cases.items():
         out = tmp_path / name / "deeper"
@@ -142,8 +142,8 @@ def test_that_mission_download_keeps_an_existing_file_and_refuses_a_directory(tm
 
 
 def test_that_rig_takes_its_options_after_the_action_and_refuses_in_one_line(tmp_path):
-    for argv in (["rig", "hold", "nan,0,0", "--instance", "60"], ["rig", "turn", "z", "inf"]):
-        _one_line(_cli(*argv), 2, "values must be finite")  # was: sent, the simulator's reply on stdout, exit 1
+    _one_line(_cli("rig", "hold", "nan,0,0", "--instance", "60"), 2, "values must be finite")  # was: sent, exit 1
+    _one_line(_cli("rig", "turn", "z", "inf"), 2, "'inf' is out of range")
     sim = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)  # a simulator whose fixture refuses everything
     sim.bind(("127.0.0.1", 0))
     sim.settimeout(30)
@@ -170,7 +170,7 @@ def test_that_sitl_and_controller_refuse_a_directory_or_binary_garbage_for_a_fil
     a_dir = tmp_path / "a-dir"
     a_dir.mkdir()
     deep = tmp_path / "deep.toml"
-    deep.write_text("a = " + "[" * 100_000 + "]" * 100_000 + "\n")
+    deep.write_text("a = " + "[" * 30_000 + "]" * 30_000 + "\n")  # under the airframe's 64 kB
     ctl = ["controller", "--instance", i, "--api", "none", "--gcs", "127.0.0.1:18639"]
     cases = [  # each was a traceback at exit (a .part file left beside) or codec's message naming nothing
         (["sitl", "--instance", i, "--truth-csv", str(a_dir)], "--truth-csv", "is a directory"),
@@ -180,7 +180,7 @@ def test_that_sitl_and_controller_refuse_a_directory_or_binary_garbage_for_a_fil
         ([*ctl, "--events-csv", str(a_dir)], "--events-csv", "is a directory"),
         ([*ctl, "--timing", str(a_dir)], "--timing", "is a directory"),
         ([*ctl, "--airframe", str(garbage)], "--airframe", "not UTF-8 text"),
-        ([*ctl, "--params", str(garbage)], str(garbage), "not text"),
+        ([*ctl, "--params", str(garbage)], str(garbage), "not UTF-8 text"),
         (["sitl", "--instance", i, "--airframe", str(deep)], "--airframe", "nested too deeply"),  # RecursionError
         ([*ctl, "--airframe", str(deep)], "--airframe", "nested too deeply"),
     ]

@@ -91,7 +91,7 @@ def test_that_sigterm_finishes_every_truth_csv_and_a_duplicate_instance_is_a_one
     bad = processes.mavreact("sitl", "--instance", str(i), "--and", "--instance", str(i + 1), "--speed", "fast")
     assert bad.wait(timeout=20) == 2
     assert processes.log(bad).strip().splitlines() == [  # which vehicle of the process, and what
-        f"mavreact sitl: error: vehicle 2 (--instance {i + 1}): --speed: expected a positive number or 'max', got 'fast'"]
+        f"mavreact sitl: error: vehicle 2 (--instance {i + 1}): --speed: expected a number in [0.01, 1000] or 'max', got 'fast'"]
     ctl = processes.mavreact("controller", "--instance", str(i), "--api", "none", "--and", "--instance", str(i + 1),
                              "--api", "none", "--law-csv", str(tmp_path / "nowhere" / "law.csv"))
     assert ctl.wait(timeout=20) == 2

@@ -115,7 +115,7 @@ def test_that_the_check_sees_a_cycle(tmp_path):
 
 
 SHARED = {"mavreact", "contract", "errors", "processes", "atomic_file", "out_dir", "controller_option",
-          "sampled_csv", "protocol"}
+          "sampled_csv", "input_file", "log_file", "protocol"}
 PACKAGES = sorted(p.parent.name for p in (REPO / "mavreact").glob("*/__init__.py"))
 TOP_MODULES = sorted(p.stem for p in (REPO / "mavreact").glob("*.py") if p.stem != "__init__")
 

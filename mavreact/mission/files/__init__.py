@@ -86,10 +86,9 @@ def read_plan_areas_of(path: str | os.PathLike) -> tuple[list[MissionItem], list
     holding a plan keeps its own. Raises UserError / MissionFileError as ``read_mission_file``."""
     from .plan_areas import read_plan_areas
     fmt = file_format(path)
+    from mavreact import input_file
     try:
-        text = Path(path).read_text(encoding="utf-8-sig")
-    except OSError as exc:
-        raise UserError(f"{path}: cannot read the mission file: {exc.strerror}") from None
+        text = input_file.read_bytes(path, "mission").decode("utf-8-sig")
     except UnicodeDecodeError:
         return None  # read_mission_file names the byte
     return read_plan_areas(text, str(path)) if holds_plan(text, fmt) else None
@@ -98,10 +97,8 @@ def read_plan_areas_of(path: str | os.PathLike) -> tuple[list[MissionItem], list
 def read_mission_file(path: str | os.PathLike) -> MissionFile:
     """Read a mission file; raises UserError (unreadable) or MissionFileError (every problem)."""
     fmt = file_format(path)
-    try:
-        data = Path(path).read_bytes()
-    except OSError as exc:
-        raise UserError(f"{path}: cannot read the mission file: {exc.strerror}") from None
+    from mavreact import input_file
+    data = input_file.read_bytes(path, "mission")
     try:
         text = data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:

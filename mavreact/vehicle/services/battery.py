@@ -60,15 +60,12 @@ def airframe_defaults(path, specs: dict) -> dict:
     """The pack parameters an airframe TOML's ``[battery]`` table gives (an empty dict without
     one); an unknown key or a bad value is an error naming the file."""
     import tomllib
-    from pathlib import Path
 
+    from mavreact import input_file
     from mavreact.errors import UserError
+    text = input_file.read_text(path, "airframe", f"--airframe {path}")
     try:
-        data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise UserError(f"--airframe {path}: cannot read it ({exc.strerror})") from None
-    except UnicodeDecodeError as exc:
-        raise UserError(f"--airframe {path}: byte {exc.start}: not UTF-8 text: is this an airframe TOML file?") from None
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise UserError(f"--airframe {path}: not valid TOML ({exc})") from None
     except RecursionError:

@@ -27,7 +27,7 @@ import os
 import time
 from pathlib import Path
 
-from mavreact import atomic_file
+from mavreact import atomic_file, input_file
 from mavreact.errors import UserError
 from mavreact.mission.items import MissionItem
 
@@ -142,8 +142,8 @@ class VehicleStorage:
         if not path.exists():
             return None
         try:
-            return json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, ValueError) as exc:
+            return json.loads(input_file.read_bytes(path, "storage"))
+        except (UserError, ValueError) as exc:
             self.problems.append(f"{path}: unreadable ({exc}); ignored")
             return None
 

@@ -303,12 +303,8 @@ def load_file(path: Path, specs: dict[str, ParamSpec]) -> dict[str, float]:
     """Read ``NAME VALUE`` lines (MAVProxy style) or QGC's ``SYS COMP NAME VALUE TYPE``; ``#``
     starts a comment. Unknown names, invalid values and a QGC type column that is not the
     declared type are errors naming file and line."""
-    try:
-        text = Path(path).read_text()
-    except OSError as exc:
-        raise UserError(f"cannot read parameter file {path}: {exc.strerror}") from None
-    except UnicodeDecodeError as exc:
-        raise UserError(f"{path}: byte {exc.start}: not text: is this a parameter file?") from None
+    from mavreact import input_file
+    text = input_file.read_text(path, "params", f"parameter file {path}")
     values: dict[str, float] = {}
     for lineno, raw in enumerate(text.splitlines(), 1):
         line = raw.split("#", 1)[0].strip()

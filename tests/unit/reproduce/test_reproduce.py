@@ -224,9 +224,9 @@ def test_that_a_failed_write_leaves_the_output_directory_as_it_was(tmp_path, mon
     (["reproduce", "case3"], "unknown case 'case3'"),
     (["reproduce", "case1", "--actuators", "servo"], "invalid choice: 'servo'"),
     (["reproduce", "case1", "--thrust-law", "cube"], "invalid choice: 'cube'"),
-    (["reproduce", "case1", "--duration", "-5"], "--duration must be"),
-    (["reproduce", "case1", "--duration", "soon"], "invalid float value"),
-    (["reproduce", "case2", "--noise-psd", "-1"], "--noise-psd must be"),
+    (["reproduce", "case1", "--duration", "-5"], "argument --duration: '-5' is out of range"),
+    (["reproduce", "case1", "--duration", "soon"], "argument --duration: 'soon' is not a number"),
+    (["reproduce", "case2", "--noise-psd", "-1"], "argument --noise-psd: '-1' is out of range"),
     (["reproduce", "case1", "--actuators", "motors", "--control-rate", "300"], "control rate"),
 ])
 def test_that_bad_input_is_one_line_and_a_non_zero_exit(argv, pattern, tmp_path, capsys):
