@@ -109,3 +109,18 @@ class LatestWriter:
             self._closed = True
             self._cond.notify()
         self._thread.join(timeout_s)
+
+
+def save_figure(fig, path: str | os.PathLike, dpi: int = 100) -> None:
+    """A matplotlib figure as a PNG at ``path``, written whole or not at all; a full disk or
+    another write error is an ``OperationFailed`` naming the file (one line, exit 1), the
+    files written before it kept."""
+    import io
+
+    from mavreact.errors import OperationFailed
+    buf = io.BytesIO()
+    fig.savefig(buf, dpi=dpi, format="png")
+    try:
+        write_atomic(path, buf.getvalue(), new_mode=0o644)
+    except OSError as exc:
+        raise OperationFailed(f"{path}: cannot write it ({exc.strerror}); the files written before it are kept") from None

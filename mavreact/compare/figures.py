@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from mavreact.atomic_file import save_figure
+
 COLOURS = {"reactive": "tab:blue", "reactive-ff": "tab:green", "se3": "tab:red"}
 
 
@@ -33,7 +35,7 @@ def write_figures(traces: dict, bounds: dict, title: str, out_dir: Path, error_a
         fig.suptitle(title, fontsize=10)
         fig.tight_layout()
         path = out_dir / name
-        fig.savefig(path, dpi=100)
+        save_figure(fig, path, dpi=100)
         plt.close(fig)
         paths.append(path)
 

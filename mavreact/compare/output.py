@@ -5,7 +5,7 @@ import json
 from pathlib import Path
 
 from mavreact.atomic_file import write_atomic
-from mavreact.errors import UserError
+from mavreact.errors import OperationFailed
 
 
 def write_json(out: Path, obj: dict, name: str = "compare.json") -> Path:
@@ -14,5 +14,5 @@ def write_json(out: Path, obj: dict, name: str = "compare.json") -> Path:
     try:
         write_atomic(path, json.dumps(obj, indent=2) + "\n", new_mode=0o644)
     except OSError as exc:
-        raise UserError(f"--out {str(out)!r}: cannot write {name} ({exc.strerror})") from None
+        raise OperationFailed(f"--out {str(out)!r}: cannot write {name} ({exc.strerror})") from None
     return path

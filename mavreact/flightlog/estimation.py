@@ -19,6 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
+from mavreact.atomic_file import save_figure
+
 from .flight import load_columns
 
 ESTIMATOR_NAMES = ("estimator.csv", "estimator.csv.part")
@@ -138,7 +140,7 @@ def draw(est: dict, truth: dict, out_dir: Path, plt) -> list[Path]:
     fig.suptitle("EKF estimate against the simulator's truth")
     fig.subplots_adjust(left=0.07, right=0.98, top=0.92, bottom=0.07, hspace=0.3, wspace=0.25)
     paths.append(out_dir / "estimator.png")
-    fig.savefig(paths[-1], dpi=100)
+    save_figure(fig, paths[-1], dpi=100)
     plt.close(fig)
 
     fig, axes = plt.subplots(4, 1, figsize=(10, 10), sharex=True)
@@ -168,7 +170,7 @@ def draw(est: dict, truth: dict, out_dir: Path, plt) -> list[Path]:
     fig.suptitle("EKF innovations and test ratios")
     fig.subplots_adjust(left=0.09, right=0.98, top=0.94, bottom=0.06, hspace=0.15)
     paths.append(out_dir / "innovations.png")
-    fig.savefig(paths[-1], dpi=100)
+    save_figure(fig, paths[-1], dpi=100)
     plt.close(fig)
     return paths
 

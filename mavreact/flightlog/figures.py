@@ -17,6 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
+from mavreact.atomic_file import save_figure
+
 from .areas import draw_areas_top
 from .flight import FlightRecord
 from .flight_series import FlightSeries
@@ -41,7 +43,7 @@ def _save(fig, path: Path) -> Path:
     # fixed margins: tight_layout costs more than drawing the figure (log-scale ticks)
     if not any(getattr(a, "name", "") == "3d" for a in fig.axes):
         fig.subplots_adjust(left=0.11, right=0.98, top=0.93, bottom=0.09, hspace=0.12)
-    fig.savefig(path, dpi=DPI)
+    save_figure(fig, path, dpi=DPI)
     _pyplot().close(fig)
     return path
 

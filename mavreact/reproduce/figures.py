@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from mavreact.atomic_file import save_figure
 from mavreact.control.law import WORLD_GRAVITY_M_S2
 
 from .cases import CaseName
@@ -61,7 +62,7 @@ def translation_figure(result: RunResult, path: Path) -> None:
         a.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     fig.suptitle(_title(result) + "\ntranslational motion", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    save_figure(fig, path, dpi=100)
     plt.close(fig)
 
 
@@ -86,7 +87,7 @@ def rotation_figure(result: RunResult, path: Path) -> None:
         a.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     fig.suptitle(_title(result) + "\nrotational motion", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    save_figure(fig, path, dpi=100)
     plt.close(fig)
 
 
@@ -116,7 +117,7 @@ def torque_figure(result: RunResult, path: Path, g_m_s2: float = WORLD_GRAVITY_M
         a.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     fig.suptitle(_title(result) + "\ncontrol torque and thrust", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    save_figure(fig, path, dpi=100)
     plt.close(fig)
 
 
@@ -135,7 +136,7 @@ def path3d_figure(result: RunResult, path: Path) -> None:
     ax.legend(loc="upper left", fontsize=8)
     ax.set_title(_title(result) + "\ntrajectory", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    save_figure(fig, path, dpi=100)
     plt.close(fig)
 
 

@@ -117,3 +117,57 @@ def test_that_a_disk_filling_in_flight_stops_the_logs_once_and_the_vehicle_flies
     assert len(ulgs) == 1, ulgs
     if ulgs[0].stat().st_size:
         ULog(str(ulgs[0]))  # whole messages only: it reads
+
+
+@pytest.fixture
+def tiny_disk(tmp_path):
+    if os.geteuid() != 0:
+        pytest.skip("mounting a tmpfs needs root")
+    where = tmp_path / "tiny"
+    where.mkdir()
+    subprocess.run(["mount", "-t", "tmpfs", "-o", "size=40k", "tmpfs", str(where)], check=True)
+    try:
+        yield where
+    finally:
+        subprocess.run(["umount", "-l", str(where)], check=False)
+
+
+def test_that_sitl_truth_csv_and_compare_out_on_a_full_disk_end_in_one_line_exit_1_with_whole_rows(
+        processes, tiny_disk, tmp_path):
+    import sys
+
+    from conftest import REPO
+
+    from sitl.truth_log import TRUTH_HEADER
+    i = allocate_instance(1)
+    truth = tiny_disk / "truth.csv"
+    sim, _ = start_pair(processes, i, sitl_args=("--truth-csv", str(truth)))
+    c = Client(i)
+    try:
+        c.wait_type("HEARTBEAT", 30, lambda m: m.system_status == M.MAV_STATE_STANDBY)
+        end = time.monotonic() + 60
+        while "stopped writing it" not in processes.log(sim):  # 100 rows/s of sim time into 40 kB
+            assert time.monotonic() < end and sim.poll() is None, processes.log(sim)[-2000:]
+            c.pump()
+    finally:
+        c.close()
+    os.killpg(sim.pid, signal.SIGTERM)
+    assert sim.wait(20) == 1
+    out = processes.log(sim)
+    assert "Traceback" not in out and f"sitl: error: --truth-csv {truth}: No space left on device" in out, out[-2000:]
+    rows = truth.read_text().splitlines()
+    assert rows[0] == TRUTH_HEADER and len(rows) > 10
+    assert all(len(r.split(",")) == len(TRUTH_HEADER.split(",")) for r in rows), "a half row was kept"
+
+    # compare's figures (tens of kB each) into what is left of the disk
+    for f in tiny_disk.iterdir():
+        f.unlink()
+    r = subprocess.run([sys.executable, "-m", "mavreact", "compare", "case2", "--duration", "2",
+                        "--out", str(tiny_disk / "cmp")], cwd=REPO, capture_output=True, text=True, timeout=300,
+                       env=dict(os.environ, PYTHONPATH=str(REPO)))
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 1 and len(lines) == 1 and "No space left on device" in lines[0], r.stderr[-2000:]
+    assert "Traceback" not in r.stderr and str(tiny_disk / "cmp") in lines[0]
+    for png in (tiny_disk / "cmp").glob("*.png"):  # what was written is whole
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.read_bytes()[-8:-4] == b"IEND"
+    assert not list((tiny_disk / "cmp").glob(".*.tmp"))
