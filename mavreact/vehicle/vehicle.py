@@ -44,7 +44,7 @@ from mavreact.vehicle.services.plugin import Services
 from mavreact.vehicle.simlink.client import SimLink
 from mavreact.vehicle.simlink.correction import HilCorrector
 from mavreact.vehicle.simlink.sensors import SensorReadings, imu_from_hil
-from mavreact.vehicle.simlink.watch import STATE_STREAMS, SimulationWatch
+from mavreact.vehicle.simlink.watch import NEW_SIMULATION_HELD, STATE_STREAMS, SimulationWatch
 from sitl.busypoll import BusyPoll, settle_gc
 from sitl.geodesy import Home
 from sitl.wire import CommandAck, HilGps, HilSensor, HilStateQuaternion, Odometry, StatusText
@@ -465,6 +465,8 @@ class Vehicle:
         for name in self.scheduler.due(now):
             if stale and name in STATE_STREAMS:
                 continue  # the last state is not reported as fresh while the sim link is down
+            if self._home_pending and name in NEW_SIMULATION_HELD:
+                continue  # a new simulation: nothing of the old one goes out until its first state
             try:
                 msg = STREAMS[name][1](self)
             except Exception as exc:  # a telemetry bug must not take the autopilot down

@@ -12,7 +12,9 @@
   onto GPS moves further than that and is still the same flight. The simulator was restarted
   under the controller: the vehicle is treated as a new vehicle on the ground (disarmed, a new home
   where it now is, hold), the mission kept but not flown until started again, so nothing is
-  flown towards a target of the old simulation.
+  flown towards a target of the old simulation. Until the new simulation's first state (an EKF
+  aligns again for about a second) the streams of ``NEW_SIMULATION_HELD`` stay silent: the old
+  simulation's position, speed, GPS fix and home are never sent as fresh.
 """
 from __future__ import annotations
 
@@ -39,6 +41,10 @@ STATE_STREAMS = frozenset({
     "POSITION_TARGET_LOCAL_NED", "NAV_CONTROLLER_OUTPUT", "NAMED_VALUE_FLOAT", "HIGHRES_IMU", "SCALED_IMU",
     "RAW_IMU", "ODOMETRY", "ESTIMATOR_STATUS", "ORBIT_EXECUTION_STATUS", "GIMBAL_DEVICE_ATTITUDE_STATUS",
 })
+
+# From a new simulation's detection until its first state (the EKF aligns again for about a
+# second), the old simulation's state, GPS fix and home are not sent as the vehicle's.
+NEW_SIMULATION_HELD = STATE_STREAMS | {"HOME_POSITION"}
 
 REJECTED_REASON = "sim link down: no vehicle state, cannot move now"
 
