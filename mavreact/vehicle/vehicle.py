@@ -462,7 +462,8 @@ class Vehicle:
             self._heartbeat_status = status
             self.scheduler.send_soon("HEARTBEAT")
         stale = self._ever_state and not self.sim_alive()
-        for name in self.scheduler.due(now):
+        held = self.persistence is not None and self.persistence.holding_telemetry(now)
+        for name in () if held else self.scheduler.due(now):
             if stale and name in STATE_STREAMS:
                 continue  # the last state is not reported as fresh while the sim link is down
             if self._home_pending and name in NEW_SIMULATION_HELD:

@@ -21,7 +21,9 @@ a store's generation moves. The storage's writer thread does the writing, so the
 never waits for a disk. A failed write (full disk) is counted and said once in a STATUSTEXT;
 the vehicle flies on.
 
-**In-air restart** (``resume_in_air``, at the first state): a controller restarted under a
+**In-air restart** (``resume_in_air``, at the first state; until then, ``RESUME_HOLD_S`` at most, the
+telemetry waits, ``holding_telemetry``, so the restart is never heard as a vehicle booting on the
+ground): a controller restarted under a
 vehicle in the air, whose storage says it was armed and flying less than ``RESUME_WINDOW_S`` of
 sim time before (lockstep: the simulator waited), takes it back with the original home:
 - MISSION: resumes the mission at the stored current item, as PX4's navigator resumes a
@@ -38,6 +40,7 @@ from mavreact.protocol.modes import FlightMode
 from mavreact.vehicle.services.dataman import MAX_STREAMS, StoredState, VehicleStorage, restored_signing_latest
 
 RESUME_WINDOW_S = 60.0  # sim seconds between the stored state and the first state after a restart
+RESUME_HOLD_S = 5.0  # wall s the telemetry waits for the first state when the storage says flying
 PERIODIC_SAVE_S = 1.0  # state.json at least this often (wall s) while flying: sim time, signing table
 
 
@@ -51,6 +54,7 @@ class Persistence:
         self._key = None
         self._next_periodic = 0.0
         self._failure_reported = False
+        self._hold_until = -1.0  # wall s: the telemetry waits for the first state until then (holding_telemetry)
 
     # ------------------------------------------------------------------ start
     def restore(self) -> list[str]:
@@ -68,6 +72,8 @@ class Persistence:
                 notes.append(f"{len(items)} items of type {mission_type}")
         v.mission._on_new_mission()  # the service sees the loaded mission (state, current item)
         self.stored = self.restored = stored = st.load_state()
+        if stored is not None and stored.armed and stored.in_air:
+            self._hold_until = v.wall() + RESUME_HOLD_S
         start_in_air = getattr(v.estimator, "start_in_air", None)
         if stored is not None and stored.armed and stored.in_air and start_in_air is not None:
             start_in_air(stored.t_s, RESUME_WINDOW_S)  # the EKF starts from its first samples (estimation.in_air)
@@ -86,6 +92,17 @@ class Persistence:
             restore_peers(v.links, stored.peers)
         self._generations = self._store_generations()
         return st.problems + (["restored " + ", ".join(notes)] if notes else [])
+
+    def holding_telemetry(self, wall_s: float) -> bool:
+        """Restarted under a vehicle the storage says is flying: no telemetry until the first
+        state has taken the flight back (``resume_in_air``), ``RESUME_HOLD_S`` at most, so a
+        ground station never hears "booting, disarmed, on the ground" from a flying vehicle."""
+        if self._hold_until < 0.0:
+            return False
+        if self.v._ever_state or wall_s >= self._hold_until:
+            self._hold_until = -1.0
+            return False
+        return True
 
     # ------------------------------------------------------------------ the first state
     def _say(self, text: str) -> None:
