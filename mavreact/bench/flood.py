@@ -49,6 +49,8 @@ def add_arguments(parser) -> None:
     parser.add_argument("--limit-s", type=float, default=150.0, help="give up after this many wall seconds (default 150)")
     parser.add_argument("--dl-loss-s", type=float, default=3.0,
                         help="COM_DL_LOSS_T for the flight, s (default 3: three missed GCS heartbeats fire it)")
+    parser.add_argument("--instance", type=int, default=None, metavar="I",
+                        help="the vehicle's instance (its ports); default: a free one")
     parser.add_argument("--compare", action="store_true",
                         help="fly three times side by side: flooded, unflooded beside a CPU hog of the flooder's "
                              "measured cost, and unflooded alone")
@@ -135,7 +137,7 @@ def _load_process(load: str, ports: list[int], rate: float, big_rate: float, hog
 
 
 def fly_flooded(mission: str, rate: float, big_rate: float, limit_s: float, dl_loss_s: float, tmp: Path,
-                load: str = "flood", hog_pct: float = 0.0) -> dict:
+                load: str = "flood", hog_pct: float = 0.0, instance: int | None = None) -> dict:
     from mavreact.ground import command_client as gc
     from mavreact.ground import mission_client
     from mavreact.ground.connection import connect
@@ -143,7 +145,7 @@ def fly_flooded(mission: str, rate: float, big_rate: float, limit_s: float, dl_l
     from mavreact.mission.items import NAV_LAND
 
     items = load_mission(mission)
-    i = free_instances(1)
+    i = free_instances(1) if instance is None else instance
     gcs_port, api_port = contract.gcs_port(i), contract.api_port(i)
     timing = tmp / "timing.json"
     procs: list[subprocess.Popen] = []
@@ -227,14 +229,19 @@ def run(args) -> dict:
         raise UserError("--rate and --big-rate must be >= 0, --limit-s in (0, 900], --dl-loss-s > 0")
     machine = f"{os.cpu_count()} CPUs, Python {sys.version.split()[0]}"
     fly = (args.mission, args.rate, args.big_rate, args.limit_s, args.dl_loss_s)
+    if args.instance is not None:
+        from mavreact.fly.options import taken_port
+        port = taken_port(args.instance)
+        if port is not None:
+            raise UserError(f"--instance {args.instance}: {port} is already in use (a vehicle running there?)")
     with tempfile.TemporaryDirectory(prefix="mavreact-flood-") as tmp:
-        result = fly_flooded(*fly, _run_dir(tmp, "flood"))
+        result = fly_flooded(*fly, _run_dir(tmp, "flood"), instance=args.instance)
         if not args.compare:
             result["machine"] = machine
             return result
         hog_pct = min(100.0, result["cpu_pct"].get("flooder", 0.0))
-        hogged = fly_flooded(*fly, _run_dir(tmp, "hog"), "hog", hog_pct)
-        alone = fly_flooded(*fly, _run_dir(tmp, "none"), "none")
+        hogged = fly_flooded(*fly, _run_dir(tmp, "hog"), "hog", hog_pct, args.instance)
+        alone = fly_flooded(*fly, _run_dir(tmp, "none"), "none", instance=args.instance)
     keys = ("sim_wall_ratio", "late_fraction", "step_gap_ms", "mission_completed", "failsafe", "cpu_pct")
     return {"flooded": result, "hog": hogged, "unflooded": alone,
             "side_by_side": {name: {k: r[k] for k in keys} for name, r in

@@ -2,7 +2,7 @@
 [--zenoh [E]] [--zenoh-config FILE] [--fleet NAME] [--no-bus] [--signing-key FILE]``."""
 from __future__ import annotations
 
-from mavreact.contract import API_PORT_BASE, DEFAULT_ZENOH_ENDPOINT, GCS_PORT_BASE, SIM_PORT_BASE
+from mavreact.contract import API_PORT_BASE, DEFAULT_ZENOH_ENDPOINT, GCS_PEER_PORT, GCS_PORT_BASE, SIM_PORT_BASE
 from mavreact.fly.progress import STALL_SIM_S, STALL_WALL_S
 
 
@@ -33,6 +33,9 @@ def register(sub) -> None:
     p.add_argument("--no-figures", action="store_true",
                    help="write the report's summary.json without its figures (the same numbers, seconds sooner)")
     p.add_argument("--out", metavar="DIR", help="flight directory (default ./flights/<YYYYmmdd-HHMMSS>/)")
+    p.add_argument("--gcs-port", type=int, default=GCS_PEER_PORT, metavar="PORT",
+                   help=f"UDP port the vehicles send GCS telemetry to (default {GCS_PEER_PORT}, QGroundControl's), "
+                        "as 'mavreact up --gcs-port'")
     p.add_argument("--instance", type=int, default=0, metavar="I",
                    help=f"instance of the first vehicle: ports {SIM_PORT_BASE}+I, {GCS_PORT_BASE}+I, {API_PORT_BASE}+I, "
                         "sysid 1+I (default 0)")

@@ -52,6 +52,9 @@ def register(sub) -> None:
                    help="the vehicles' on-board flight logs (ULog, one per arming; what 'mavreact log' and MAVSDK's "
                         "log_files download): DIR/vehicle-<sysid> (default: log/ in each vehicle's --storage "
                         "directory when --storage is given, else flight-logs/ in the --log-dir)")
+    p.add_argument("--truth-dir", metavar="DIR",
+                   help="the simulators' ground-truth CSV (100 Hz of sim time, as 'sitl --truth-csv'): "
+                        "DIR/truth-<instance>.csv each (a restarted simulator starts its file again)")
     p.add_argument("--signing-key", metavar="FILE",
                    help="MAVLink 2 signing key for every controller (32 raw bytes, 64 hex digits or a passphrase "
                         "line): they sign what they send and refuse unsigned commands and writes")
@@ -107,6 +110,7 @@ def plan(args) -> list[tuple[str, list[str], bool, int]]:
     weather = weather_argv(args)
     from mavreact.out_dir import writable_dir
     for option, directory in (("--log-dir", args.log_dir), ("--storage", getattr(args, "storage", None)),
+                              ("--truth-dir", getattr(args, "truth_dir", None)),
                               ("--flight-logs", getattr(args, "flight_logs", None))):
         if directory:
             writable_dir(directory, option)
@@ -130,6 +134,8 @@ def plan(args) -> list[tuple[str, list[str], bool, int]]:
             if args.airframe:
                 sitl += ["--airframe", args.airframe]
             sitl += ["--sensors", getattr(args, "sensors", "realistic"), "--seed", str(k)] + weather
+            if getattr(args, "truth_dir", None):
+                sitl += ["--truth-csv", os.path.join(os.path.abspath(args.truth_dir), f"truth-{i}.csv")]
             sims.append(sitl)
             onboard = []
             if getattr(args, "flight_logs", None):

@@ -123,9 +123,13 @@ def sitl_argv(spec: VehicleSpec, speed: str, python: str = sys.executable, senso
 
 
 def controller_argv(spec: VehicleSpec, python: str = sys.executable, extra: Sequence[str] = (),
-                    estimator: str = "truth") -> list[str]:
-    """The controller of ``spec``; ``extra``: the bus and signing options every controller gets."""
+                    estimator: str = "truth", gcs_peer_port: int | None = None) -> list[str]:
+    """The controller of ``spec``; ``extra``: the bus and signing options every controller gets;
+    ``gcs_peer_port``: where it sends GCS telemetry (None: the controller's default, QGC's 14550)."""
     own = ["--estimator", estimator] + (["--estimator-csv", str(spec.estimator_csv)] if estimator == "ekf" else [])
+    if gcs_peer_port is not None:
+        from mavreact.contract import gcs_port
+        own += ["--gcs", f"0.0.0.0:{gcs_port(spec.instance)},127.0.0.1:{gcs_peer_port}"]
     return [python, "-m", "mavreact", "controller", "--instance", str(spec.instance), _home_option(spec.home),
             "--law-csv", str(spec.law_csv), "--captures-csv", str(spec.captures_csv),
             "--events-csv", str(spec.events_csv), "--log-dir", str(spec.log_dir),

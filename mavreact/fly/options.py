@@ -18,7 +18,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from mavreact.contract import api_port, gcs_port, sim_port
+from mavreact.contract import GCS_PEER_PORT, api_port, gcs_port, sim_port
 from mavreact.errors import UserError
 
 DEFAULT_MISSION = "demo.waypoints"
@@ -48,6 +48,7 @@ class FlyPlan:
     weather_argv: tuple[str, ...] = ()  # the simulators' --wind/--turbulence/--gust/--drag
     seed: int = 0  # the simulators' sensor-noise seed: vehicle k gets seed + k
     figures: bool = True  # the report's figures (else summary.json alone, the same numbers)
+    gcs_peer_port: int = GCS_PEER_PORT  # where the controllers send GCS telemetry (--gcs-port)
 
 
 def bus_plan(args) -> tuple[list[str], str | None]:
@@ -217,7 +218,7 @@ def plan_from_args(args) -> FlyPlan:
     return FlyPlan(mission_path, mission, args.vehicles, speed, dashboard, out, args.instance, args.spacing,
                    tuple(bus + signing), router_endpoint, key, key_path, tuple(vehicle_missions),
                    getattr(args, "sensors", "realistic"), getattr(args, "estimator", "ekf"), tuple(weather_argv(args)),
-                   seed, not getattr(args, "no_figures", False))
+                   seed, not getattr(args, "no_figures", False), getattr(args, "gcs_port", GCS_PEER_PORT))
 
 
 def read_flyable_mission(path: Path):

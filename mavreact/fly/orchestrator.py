@@ -140,8 +140,9 @@ class Flight:
                     for s in specs]
             self.children.append(self.launcher.add(group_name("sitl", instances), joined_argv(sims), False, cpu=cpu))
             self.children.append(self.launcher.add(
-                group_name("controller", instances), joined_argv([controller_argv(s, extra=extra, estimator=self.plan.estimator)
-                                                        for s in specs]),
+                group_name("controller", instances),
+                joined_argv([controller_argv(s, extra=extra, estimator=self.plan.estimator,
+                                             gcs_peer_port=self.plan.gcs_peer_port) for s in specs]),
                 False, cpu=cpu))
         self.launcher.start_all()
         self.say(f"started {len(self.specs)} simulator(s) and controller(s) at speed {self.plan.speed} "
