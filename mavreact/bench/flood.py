@@ -230,10 +230,9 @@ def run(args) -> dict:
     machine = f"{os.cpu_count()} CPUs, Python {sys.version.split()[0]}"
     fly = (args.mission, args.rate, args.big_rate, args.limit_s, args.dl_loss_s)
     if args.instance is not None:
-        from mavreact.fly.options import taken_port
-        port = taken_port(args.instance)
-        if port is not None:
-            raise UserError(f"--instance {args.instance}: {port} is already in use (a vehicle running there?)")
+        from .ports import instance_free
+        if not instance_free(args.instance):
+            raise UserError(f"--instance {args.instance}: its ports are in use (a vehicle running there?)")
     with tempfile.TemporaryDirectory(prefix="mavreact-flood-") as tmp:
         result = fly_flooded(*fly, _run_dir(tmp, "flood"), instance=args.instance)
         if not args.compare:
