@@ -198,7 +198,10 @@ class EkfEstimator:
         eph = msg.eph_m if msg.eph_m is not None else math.inf
         epv = msg.epv_m if msg.epv_m is not None else math.inf
         ok = msg.fix_type >= 3 and msg.satellites >= cfg.req_nsats and eph <= cfg.req_eph and epv <= cfg.req_epv
-        h.gps_frozen = self._frozen_gps.update(msg, t, self._baro_alt_m)
+        from .in_air import flying_by_baro
+        baro = self._baro_alt_m
+        flying = baro is not None and flying_by_baro(baro, self.origin.alt_m)
+        h.gps_frozen = self._frozen_gps.update(msg, t, baro, flying)
         ok = ok and not h.gps_frozen
         h.gps_time_us = t
         h.gps_fix_ok = ok

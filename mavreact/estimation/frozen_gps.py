@@ -8,10 +8,15 @@ fixes pin the filter's position and velocity (a frozen vertical velocity of 0 fu
 0.05 m/s noise outweighs the baro), and the vehicle drifts, climbs or falls while its estimate
 holds still.
 
-The fixes are taken as frozen once ``FROZEN_MIN_FIXES`` have repeated while the baro moved by
-more than ``FROZEN_BARO_M`` within ``FROZEN_BARO_WINDOW_US`` (five times the baro's 0.1 m noise:
-a vehicle that really stands still, on the ground, keeps its baro within that, and a receiver's
-static hold there repeats its fix legitimately). Frozen fixes are refused as failed ones are
+In the air (the baro more than ``in_air.IN_AIR_BARO_HEIGHT_M`` above the origin) the fixes are
+taken as frozen once ``FROZEN_MIN_FIXES`` have repeated bit for bit: a flying receiver's fix
+never does (its noise and the vehicle's own sway move it every fix), so the freeze is found
+within half a second at 10 Hz and the frozen fixes are fused for no longer, where waiting for
+the baro to move took 3-12 s in a hover and let the pinned estimate drag the vehicle 15-440 m.
+On the ground (a receiver's static hold repeats its fix legitimately) they are frozen once
+``FROZEN_MIN_FIXES`` have repeated while the baro moved by more than ``FROZEN_BARO_M`` within
+``FROZEN_BARO_WINDOW_US`` (five times the baro's 0.1 m noise: a vehicle that really stands
+still keeps its baro within that). Frozen fixes are refused as failed ones are
 (``EstimatorHealth.gps_frozen``), so the vehicle dead-reckons and PX4's no-position failsafe
 holds and lands it, as with GPS lost. The first fix that differs is a live receiver again.
 """
@@ -33,14 +38,17 @@ class FrozenFixWatch:
         self._baro_anchor: tuple[int, float] | None = None  # (sim time us, baro altitude m)
         self.frozen = False
 
-    def update(self, msg: GpsSample, t_us: int, baro_alt_m: float | None) -> bool:
-        """One fix (position and velocity compared) and the latest baro altitude."""
+    def update(self, msg: GpsSample, t_us: int, baro_alt_m: float | None, flying: bool = False) -> bool:
+        """One fix (position and velocity compared), the latest baro altitude and whether the
+        baro says the vehicle is in the air."""
         key = (msg.lat_deg, msg.lon_deg, msg.alt_m, msg.vel_ned_m_s)
         if key != self._key:
             self._key, self._repeats, self.frozen = key, 1, False
             self._baro_anchor = None if baro_alt_m is None else (t_us, baro_alt_m)
             return False
         self._repeats += 1
+        if flying and self._repeats >= FROZEN_MIN_FIXES:
+            self.frozen = True
         if self.frozen or baro_alt_m is None:
             return self.frozen
         anchor = self._baro_anchor

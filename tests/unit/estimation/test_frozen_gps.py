@@ -33,6 +33,13 @@ def test_repeated_fixes_are_frozen_only_when_the_baro_moves():
     assert not watch.update(fix(vd=1), t, 499.0)  # a fix that differs: live again
 
 
+def test_in_the_air_repeated_fixes_are_frozen_without_waiting_for_the_baro():
+    watch = FrozenFixWatch()
+    frozen = [watch.update(fix(), k * 100_000, 508.0, flying=True) for k in range(FROZEN_MIN_FIXES)]
+    assert frozen == [False] * (FROZEN_MIN_FIXES - 1) + [True]  # half a second at 10 Hz
+    assert not watch.update(fix(vn=1), FROZEN_MIN_FIXES * 100_000, 508.0, flying=True)  # live again
+
+
 def test_a_slow_baro_drift_never_adds_up_to_frozen():
     watch = FrozenFixWatch()
     rate_m_per_us = 0.9 * FROZEN_BARO_M / FROZEN_BARO_WINDOW_US  # under the limit per window
