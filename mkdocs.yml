@@ -45,6 +45,7 @@ nav:
       - Estimation and sensor faults: estimation.md
       - Weather and motor failures: weather.md
       - Campaigns (many flights, Dask): campaigns.md
+      - Faults and what the vehicle does: faults.md
       - Fleets (zenoh): fleets.md
       - Flying a fleet over the bus: bus/fleet.md
       - Bus security: bus/security.md
