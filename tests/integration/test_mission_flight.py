@@ -91,7 +91,7 @@ def same_items(back, items):
 
 def test_that_every_sample_file_comes_back_as_uploaded(processes, instance):
     conn, sysid = start_vehicle(processes, instance)
-    for path in sorted((REPO / "mission_files").iterdir()):
+    for path in sorted(p for p in (REPO / "mission_files").iterdir() if p.is_file()):  # campaigns/ holds specs
         items = load_mission(path)
         assert upload(conn, sysid, items) == mavlink.MAV_MISSION_ACCEPTED, path.name
         same_items(download(conn, sysid), items)
