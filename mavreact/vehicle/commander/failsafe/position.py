@@ -33,7 +33,7 @@ MAV_SEVERITY_CRITICAL, MAV_SEVERITY_WARNING, MAV_SEVERITY_INFO = 2, 4, 6
 FLAG_TEXTS = (
     ("bad_acc_vertical", ("EKF: bad vertical accel: height from baro and GPS", MAV_SEVERITY_CRITICAL),
      ("EKF: vertical accelerometer data consistent again", MAV_SEVERITY_INFO)),
-    ("gps_frozen", ("EKF: GPS data frozen: fixes repeat while the baro moves, not used", MAV_SEVERITY_CRITICAL),
+    ("gps_frozen", ("EKF: GPS data frozen: the same fix repeats, not used", MAV_SEVERITY_CRITICAL),
      ("EKF: GPS data live again", MAV_SEVERITY_INFO)),
     ("gps_fusing", ("EKF: GPS fused: position aided", MAV_SEVERITY_INFO),
      ("EKF: GPS data stopped: dead reckoning on the IMU", MAV_SEVERITY_WARNING)),
