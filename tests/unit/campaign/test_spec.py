@@ -14,6 +14,7 @@ from mavreact.campaign.run import COLUMNS, error_row, row_from
 from mavreact.campaign.spec import SpecError, load_spec
 from mavreact.campaign.table import csv_text
 from mavreact.errors import UserError
+from mavreact.fly.options import mission_files_dir
 
 DEMO = REPO / "mission_files" / "demo.waypoints"
 
@@ -50,7 +51,8 @@ def test_that_a_glob_is_relative_to_the_spec_and_runs_can_be_listed(tmp_path):
                                      '[[runs]]\nmission = "demo.waypoints"\ncontroller = "se3"\nseed = 7\n'))
     assert [(Path(r.mission).name, r.controller, r.seed) for r in spec.runs] == [
         ("a.waypoints", "reactive", 0), ("b.waypoints", "reactive", 0), ("demo.waypoints", "se3", 7)]
-    assert spec.runs[2].command().startswith(f"mavreact fly {DEMO} --speed max")
+    # a sample name is the sample mission fly itself finds (the installed package data under CI)
+    assert spec.runs[2].command().startswith(f"mavreact fly {mission_files_dir() / 'demo.waypoints'} --speed max")
     assert "--controller se3" in spec.runs[2].command() and "--seed 7" in spec.runs[2].command()
 
 
