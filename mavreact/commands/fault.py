@@ -13,6 +13,7 @@ status 0 only when the vehicle answers ACCEPTED.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 UNITS = {"gyro": 0, "accel": 1, "mag": 2, "baro": 3, "gps": 4, "motor": 101}
 TYPES = {"ok": 0, "off": 1, "stuck": 2, "garbage": 3, "wrong": 4, "slow": 5, "delayed": 6, "intermittent": 7}
@@ -97,22 +98,43 @@ def failure_params(args) -> tuple[tuple, str]:
 
 def _set_failure_enable(conn, timeout_s: float = 2.0) -> None:
     """PARAM_SET SYS_FAILURE_EN = 1 and wait for the PARAM_VALUE that confirms it."""
-    import time
+    from mavreact.ground.param_client import set_param
 
-    from pymavlink.dialects.v20 import common as mavlink
+    set_param(conn, "SYS_FAILURE_EN", 1, integer=True, timeout_s=timeout_s)
 
-    from mavreact.errors import OperationFailed
-    from mavreact.protocol.param_wire import decode_wire_value, encode_wire_value
 
-    int32 = mavlink.MAV_PARAM_TYPE_INT32
-    for _ in range(3):
-        conn.mav.param_set_send(conn.target_system, conn.target_component, b"SYS_FAILURE_EN",
-                                encode_wire_value(1, int32), int32)
-        deadline = time.monotonic() + timeout_s / 2
-        while time.monotonic() < deadline:
-            msg = conn.recv_match(type="PARAM_VALUE", blocking=True, timeout=0.1)
-            if msg is not None and str(msg.param_id).split("\x00")[0] == "SYS_FAILURE_EN":
-                if round(decode_wire_value(msg.param_value, msg.param_type)) == 1:
-                    return
-    raise OperationFailed("SYS_FAILURE_EN: the vehicle did not confirm the value 1")
+@dataclass(frozen=True)
+class TimedFault:
+    """One ``fly --fault AT_S:UNIT:TYPE[:...]``: MAV_CMD_INJECT_FAILURE's params, sent ``at_s``
+    seconds of the vehicle's sim time after its mission started."""
 
+    at_s: float
+    params: tuple
+    said: str  # what it asks, in words ("gps off", "motor 1 at 60 % thrust")
+    text: str  # as given
+
+
+FAULT_FORM = "AT_S:UNIT:TYPE (gps:off, gyro:stuck, ...) or AT_S:motor:N:TYPE[:PCT]"
+
+
+def parse_timed_fault(text: str) -> TimedFault:
+    """``AT_S:UNIT:TYPE`` or ``AT_S:motor:N:ok|off|stuck|thrust:PCT`` (the words of ``fault inject``
+    joined by colons, after the time); UserError naming the problem."""
+    from types import SimpleNamespace
+
+    from mavreact.errors import UserError
+
+    parts = str(text).strip().split(":")
+    try:
+        at_s = float(parts[0])
+    except ValueError:
+        at_s = math.nan
+    if len(parts) < 3 or not (math.isfinite(at_s) and 0.0 <= at_s <= 86400.0):
+        raise UserError(f"--fault {text!r}: expected {FAULT_FORM}, AT_S in [0, 86400] s after the mission start")
+    if parts[1] not in UNITS:
+        raise UserError(f"--fault {text!r}: unknown unit {parts[1]!r}; choose one of {', '.join(UNITS)}")
+    try:
+        params, said = failure_params(SimpleNamespace(unit=parts[1], what=parts[2:], sensor_instance=0))
+    except UserError as exc:
+        raise UserError(f"--fault {text!r}: {str(exc).replace('fault inject ', '')}") from None
+    return TimedFault(at_s, params, said, str(text))

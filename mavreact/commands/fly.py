@@ -47,6 +47,14 @@ def register(sub) -> None:
     p.add_argument("--signing-key", metavar="FILE",
                    help="MAVLink 2 signing key for every controller and fly's own links (32 raw bytes, 64 hex "
                         "digits or a passphrase line)")
+    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                   help="set the vehicle parameter NAME (mavreact/vehicle/services/params.py) on every vehicle over "
+                        "MAVLink before the mission starts, checked against its range first (repeatable)")
+    p.add_argument("--fault", action="append", default=[], metavar="AT_S:UNIT:TYPE",
+                   help="inject a failure (MAV_CMD_INJECT_FAILURE, as 'mavreact fault inject') into every vehicle "
+                        "AT_S seconds of its sim time after its mission started: AT_S:gps:off, AT_S:gyro:stuck, "
+                        "AT_S:motor:N:off, AT_S:motor:N:thrust:PCT, AT_S:gps:ok (clears it); sets SYS_FAILURE_EN=1 "
+                        "(repeatable)")
     from mavreact.mission.terrain import add_terrain_argument
     add_terrain_argument(p, "SRTM .hgt tile (or a directory of them) for every vehicle: what GLOBAL_TERRAIN_ALT "
                             "mission items stand on and TERRAIN_REPORT reads (repeatable; default: flat ground at "

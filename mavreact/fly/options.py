@@ -49,6 +49,8 @@ class FlyPlan:
     seed: int = 0  # the simulators' sensor-noise seed: vehicle k gets seed + k
     figures: bool = True  # the report's figures (else summary.json alone, the same numbers)
     gcs_peer_port: int = GCS_PEER_PORT  # where the controllers send GCS telemetry (--gcs-port)
+    params: tuple = ()  # --param: (name, value, integer) set on every vehicle before the mission starts
+    faults: tuple = ()  # --fault: commands.fault.TimedFault, injected after the mission started
 
 
 def bus_plan(args) -> tuple[list[str], str | None]:
@@ -213,12 +215,40 @@ def plan_from_args(args) -> FlyPlan:
     from mavreact.controller_option import controller_argv
     from mavreact.mission.terrain import terrain_argv
     signing = signing + controller_argv(args) + terrain_argv(args)  # every controller flies the one asked for, on one terrain
+    params = tuple(parse_param(t) for t in getattr(args, "param", None) or [])
+    from mavreact.commands.fault import parse_timed_fault
+    faults = tuple(sorted((parse_timed_fault(t) for t in getattr(args, "fault", None) or []), key=lambda f: f.at_s))
+    if faults and not any(name == "SYS_FAILURE_EN" for name, _, _ in params):
+        params += (("SYS_FAILURE_EN", 1, True),)  # failure injection is off by default, as PX4
     out = Path(args.out) if args.out else default_out_dir()
     check_out_dir(out)
     return FlyPlan(mission_path, mission, args.vehicles, speed, dashboard, out, args.instance, args.spacing,
                    tuple(bus + signing), router_endpoint, key, key_path, tuple(vehicle_missions),
                    getattr(args, "sensors", "realistic"), getattr(args, "estimator", "ekf"), tuple(weather_argv(args)),
-                   seed, not getattr(args, "no_figures", False), getattr(args, "gcs_port", GCS_PEER_PORT))
+                   seed, not getattr(args, "no_figures", False), getattr(args, "gcs_port", GCS_PEER_PORT),
+                   params, faults)
+
+
+def parse_param(text: str) -> tuple[str, float, bool]:
+    """``NAME=VALUE`` of ``fly --param``: (name, value, integer) checked against the vehicle's
+    parameter table (``mavreact.vehicle.services.params.SPECS``); UserError naming the problem."""
+    from mavreact.vehicle.services.params import SPECS
+
+    name, eq, raw = str(text).partition("=")
+    name = name.strip().upper()
+    if not eq or not name:
+        raise UserError(f"--param {text!r}: expected NAME=VALUE")
+    spec = next((s for s in SPECS if s.name == name), None)
+    if spec is None:
+        raise UserError(f"--param {text!r}: unknown parameter {name}")
+    try:
+        value = float(raw)
+    except ValueError:
+        raise UserError(f"--param {text!r}: the value must be a number, got {raw!r}") from None
+    reason = spec.check(value)
+    if reason is not None:
+        raise UserError(f"--param {text!r}: {reason}")
+    return name, spec.coerce(value), spec.integer
 
 
 def read_flyable_mission(path: Path):

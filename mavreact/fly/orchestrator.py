@@ -101,6 +101,7 @@ class Flight:
         self.started_wall_s: float | None = None
         self.ended_wall_s: float | None = None
         self._announced: dict[int, int] = {}
+        self._faults_due: dict[int, list] = {}  # --fault still to inject, per sysid (set_params fills it)
         self._next_heartbeat_s = 0.0
         self.t0 = time.monotonic()
         self.message = ""  # the verdict's words once the mission is complete
@@ -255,6 +256,47 @@ class Flight:
         self.say(f"vehicle(s) {', '.join(str(s.sysid) for s in self.specs)} ready after "
                  f"{time.monotonic() - self.t0:.1f} s")
 
+    def set_params(self) -> None:
+        """``--param``: each value set on every vehicle and confirmed by its PARAM_VALUE (before
+        the upload: a mission is flown with the parameters it was meant for)."""
+        from mavreact.ground.param_client import set_param
+
+        for s, conn in zip(self.specs, self.connections):
+            for name, value, integer in self.plan.params:
+                try:
+                    set_param(conn, name, value, integer)
+                except OperationFailed as exc:
+                    raise FlightFailed(f"vehicle {s.sysid}: --param {name}={value:g}: {exc}") from None
+            if self.plan.params:
+                self.say(f"vehicle {s.sysid}: set " + ", ".join(f"{n}={v:g}" for n, v, _ in self.plan.params))
+        self._faults_due = {s.sysid: list(self.plan.faults) for s in self.specs}
+
+    def inject_due(self) -> None:
+        """``--fault``: each failure whose time after the mission start the vehicle's sim clock
+        (its telemetry's time_boot_ms) has passed, sent as MAV_CMD_INJECT_FAILURE."""
+        from pymavlink.dialects.v20 import common as mavlink
+
+        from mavreact.ground import command_client
+
+        due = self._faults_due
+        if not due:
+            return
+        by_sysid = {p.sysid: p for p in self.progress.vehicles}
+        for s, conn in zip(self.specs, self.connections):
+            p = by_sysid.get(s.sysid)
+            pending = due.get(s.sysid) or []
+            if p is None or p.sim_s is None or p.started_sim_s is None:
+                continue
+            while pending and p.sim_s - p.started_sim_s >= pending[0].at_s:
+                fault = pending.pop(0)
+                at = p.sim_s - p.started_sim_s
+                outcome = command_client.send_command(conn, mavlink.MAV_CMD_INJECT_FAILURE, fault.params)
+                if not outcome.ok:
+                    raise FlightFailed(f"vehicle {s.sysid}: --fault {fault.text}: {outcome.message()}"
+                                       + self._why(s.sysid, outcome.vehicle_says))
+                self.say(f"vehicle {s.sysid}: injected {fault.said} at T+{at:.2f} s of sim time "
+                         f"(asked T+{fault.at_s:g} s)")
+
     def upload(self) -> None:
         from mavreact.ground import command_client, mission_client
         from mavreact.mission.files import same_items, save_mission
@@ -342,6 +384,7 @@ class Flight:
                 self.heartbeat_due(now)
                 if not self.plan.dashboard:
                     self._announce_items()
+                self.inject_due()
                 verdict = self.progress.verdict(now)
                 if verdict.state is State.COMPLETE:
                     self.ended_wall_s = now
@@ -432,6 +475,7 @@ def fly(plan: FlyPlan, out: TextIO | None = None) -> FlightResult:
                     flight.start_processes()
                 flight.open_links()
                 flight.wait_ready()
+                flight.set_params()
                 flight.upload()
                 flight.start()
                 flight.watch()

@@ -268,3 +268,27 @@ def test_that_a_southern_western_home_reaches_the_processes_as_a_value_not_an_op
     register(parser.add_subparsers())
     args = parser.parse_args(fleet.controller_argv(spec, python="py")[3:])
     assert args.home.startswith("-35.362881") and ",-149.165222" in args.home
+
+
+def test_that_params_and_faults_are_read_checked_and_enable_failure_injection(tmp_path):
+    plan = options.plan_from_args(args(out=str(tmp_path / "f"), param=["rct_kp=2", "RCT_THR_LAW=1"],
+                                       fault=["8:motor:1:ok", "3:motor:1:thrust:70"]))
+    assert plan.params == (("RCT_KP", 2.0, False), ("RCT_THR_LAW", 1, True), ("SYS_FAILURE_EN", 1, True))
+    assert [(f.at_s, f.params) for f in plan.faults] == [(3.0, (101, 4, 1, 70.0)), (8.0, (101, 0, 1))]  # in time order
+    plain = options.plan_from_args(args(out=str(tmp_path / "g"), param=["RCT_KP=2"]))
+    assert plain.params == (("RCT_KP", 2.0, False),) and plain.faults == ()  # no fault: SYS_FAILURE_EN left alone
+
+
+@pytest.mark.parametrize("change, match", [
+    ({"param": ["RCT_NOPE=1"]}, r"--param 'RCT_NOPE=1': unknown parameter RCT_NOPE"),
+    ({"param": ["RCT_KP=400"]}, r"--param 'RCT_KP=400': RCT_KP=400 outside \[0.01, 50\]"),
+    ({"param": ["RCT_KP"]}, r"--param 'RCT_KP': expected NAME=VALUE"),
+    ({"param": ["RCT_KP=fast"]}, r"the value must be a number, got 'fast'"),
+    ({"fault": ["gps:off"]}, r"--fault 'gps:off': expected AT_S:UNIT:TYPE"),
+    ({"fault": ["5:wing:off"]}, r"unknown unit 'wing'"),
+    ({"fault": ["5:motor:1:thrust:150"]}, r"thrust takes one PCT in \(0, 100\)"),
+])
+def test_that_a_bad_param_or_fault_is_refused_by_name(tmp_path, change, match):
+    with pytest.raises(UserError, match=match):
+        options.plan_from_args(args(out=str(tmp_path / "f"), **change))
+    assert not (tmp_path / "f").exists()
