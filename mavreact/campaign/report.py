@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 from collections import Counter
 
-AXES = ("controller", "mission", "estimator", "sensors", "wind", "turbulence", "seed")
+AXES = ("controller", "mission", "estimator", "sensors", "wind", "turbulence", "gusts", "faults", "params", "seed")
 WORST = 5
 
 
@@ -91,6 +91,7 @@ def report_text(name: str, rows: list[dict], wall_s: float | None = None, worker
         lines.append(f"- run {r.get('index')} ({r.get('mission')}, {r.get('controller')}, {r.get('estimator')}, "
                      f"{r.get('sensors')}, " + (f"wind {r.get('wind')}, " if r.get("wind") else "")
                      + (f"{r.get('turbulence')} turbulence, " if r.get("turbulence") not in (None, "", "none") else "")
+                     + "".join(f"{k} {r.get(k)}, " for k in ("gusts", "faults", "params") if r.get(k))
                      + f"seed {r.get('seed')}): {r.get('status')}, RMS "
                      f"{_fmt(_num(r.get('rms_error_m')))} m, max {_fmt(_num(r.get('max_error_m')))} m"
                      + (f"; {r.get('reason')}" if not _done(r) and r.get("reason") else ""))

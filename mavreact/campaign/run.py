@@ -33,7 +33,8 @@ from .spec import Run
 INSTANCE_LOW, INSTANCE_HIGH = 320, 2320
 ITEMS_RE = re.compile(r"vehicle \d+: (\d+)/(\d+) items reached(?:, ([\d.]+) s sim)?")
 # the columns every row has, in this order (the table's columns)
-COLUMNS = ("run_id", "index", "mission", "controller", "estimator", "sensors", "wind", "turbulence", "seed", "status", "completed",
+COLUMNS = ("run_id", "index", "mission", "controller", "estimator", "sensors", "wind", "turbulence", "gusts", "faults",
+           "params", "seed", "status", "completed",
            "reason", "items_reached", "items_total", "sim_time_s", "duration_s", "rms_error_m", "max_error_m",
            "final_error_m", "max_rate_rad_s", "time_rate_over_bound_s", "max_torque_nm", "time_saturated_s",
            "distance_flown_m", "touchdown_speed_m_s", "landing_error_m", "est_pos_err_m_rms", "failsafes",
@@ -143,6 +144,7 @@ def row_from(run: Run, summary: dict, text: str, code: int, wall_s: float) -> di
     row = {
         "run_id": run.run_id, "index": run.index, "mission": Path(run.mission).name, "controller": run.controller,
         "estimator": run.estimator, "sensors": run.sensors, "wind": run.wind, "turbulence": run.turbulence,
+        "gusts": run.gusts_text, "faults": run.faults_text, "params": run.params_text,
         "seed": run.seed, "status": STATUS.get(code, "failed"), "completed": code == 0,
         "reason": (verdict or "") if code == 0 else last_line(text).removeprefix("flight failed: "),
         "items_reached": int(reached) if reached else None, "items_total": int(total) if total else None,
@@ -165,7 +167,8 @@ def error_row(run: Run, error: str, attempts: int) -> dict:
     row = dict.fromkeys(COLUMNS)
     row.update({"run_id": run.run_id, "index": run.index, "mission": Path(run.mission).name,
                 "controller": run.controller, "estimator": run.estimator, "sensors": run.sensors, "wind": run.wind,
-                "turbulence": run.turbulence, "seed": run.seed,
+                "turbulence": run.turbulence, "gusts": run.gusts_text, "faults": run.faults_text,
+                "params": run.params_text, "seed": run.seed,
                 "status": "error", "completed": False, "reason": error, "attempts": attempts,
                 "command": run.command()})
     return row

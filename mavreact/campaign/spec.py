@@ -11,6 +11,9 @@ sensors = ["realistic"]             # "ideal" or "realistic" (default ["realisti
 seeds = 10                          # a count (0 .. N-1) or a list of seeds (default [0])
 winds = ["0,0,0", "0,5,0"]          # steady wind, NED m/s, as fly --wind (default: still air)
 turbulence = ["none", "moderate"]   # fly --turbulence: none, light, moderate, severe (default none)
+gusts = ["", "0,8,0,5,2"]           # fly --gust N,E,D,START,DURATION: one string, a list of them, or "" none
+faults = ["", "4:gps:off", ["3:motor:1:thrust:70", "8:motor:1:ok"]]  # fly --fault AT_S:UNIT:TYPE, likewise
+params = [{}, {RCT_KP = 2.0}, {RCT_KP = 4.0, RCT_KD = 3.0}]  # fly --param: one table per value ({} defaults)
 
 [[runs]]                            # or, instead of (or besides) [axes]: runs one by one
 mission = "demo.waypoints"
@@ -39,14 +42,15 @@ from pathlib import Path
 from mavreact.errors import UserError
 
 TOP_KEYS = ("name", "axes", "runs", "flight")
-AXIS_KEYS = ("missions", "controllers", "estimators", "sensors", "seeds", "winds", "turbulence")
-RUN_KEYS = ("mission", "controller", "estimator", "sensors", "seed", "wind", "turbulence")
+AXIS_KEYS = ("missions", "controllers", "estimators", "sensors", "seeds", "winds", "turbulence", "gusts", "faults",
+             "params")
+RUN_KEYS = ("mission", "controller", "estimator", "sensors", "seed", "wind", "turbulence", "gusts", "faults", "params")
 FLIGHT_KEYS = ("timeout_s", "keep", "figures")
 ESTIMATORS = ("truth", "ekf")
 SENSORS = ("ideal", "realistic")
 KEEP = ("all", "summary")
 DEFAULTS = {"controllers": ["reactive"], "estimators": ["ekf"], "sensors": ["realistic"], "seeds": [0],
-            "winds": [""], "turbulence": ["none"]}  # "": no --wind (still air)
+            "winds": [""], "turbulence": ["none"], "gusts": [""], "faults": [""], "params": [{}]}  # "": none
 MAX_RUNS = 100_000
 
 
@@ -70,17 +74,36 @@ class Run:
     seed: int
     wind: str = ""  # fly --wind N,E,D ("": still air)
     turbulence: str = "none"  # fly --turbulence
+    gusts: tuple[str, ...] = ()  # fly --gust each
+    faults: tuple[str, ...] = ()  # fly --fault each
+    parameters: tuple[tuple[str, float], ...] = ()  # fly --param NAME=VALUE each, by name
 
     @property
     def params(self) -> dict:
-        """What the run flies (the weather only when there is some: ids of still-air runs stay)."""
+        """What the run flies (the weather, faults and parameters only when there are some: the ids
+        of runs without them stay as they were)."""
         d = asdict(self)
         d.pop("index")
         if not d["wind"]:
             d.pop("wind")
         if d["turbulence"] == "none":
             d.pop("turbulence")
+        for key in ("gusts", "faults", "parameters"):
+            if not d[key]:
+                d.pop(key)
         return d
+
+    @property
+    def gusts_text(self) -> str:
+        return " ".join(self.gusts)
+
+    @property
+    def faults_text(self) -> str:
+        return " ".join(self.faults)
+
+    @property
+    def params_text(self) -> str:
+        return " ".join(f"{n}={v}" for n, v in self.parameters)
 
     @property
     def run_id(self) -> str:
@@ -93,7 +116,10 @@ class Run:
         return [self.mission, "--speed", "max", "--no-dashboard", "--no-bus", "--controller", self.controller,
                 "--estimator", self.estimator, "--sensors", self.sensors, "--seed", str(self.seed)] + (
                     ["--wind", self.wind] if self.wind else []) + (
-                    ["--turbulence", self.turbulence] if self.turbulence != "none" else [])
+                    ["--turbulence", self.turbulence] if self.turbulence != "none" else []) + [
+                    a for g in self.gusts for a in ("--gust", g)] + [
+                    a for f in self.faults for a in ("--fault", f)] + [
+                    a for n, v in self.parameters for a in ("--param", f"{n}={v}")]
 
     def command(self) -> str:
         """The one ``mavreact fly`` command line that reproduces this run."""
@@ -114,8 +140,8 @@ class Spec:
 class _Args:
     """The air options of one run, as ``sitl.cli.weather_from_args`` reads them."""
 
-    def __init__(self, wind=None, turbulence="none") -> None:
-        self.wind, self.turbulence, self.gust, self.drag = wind, turbulence, [], "auto"
+    def __init__(self, wind=None, turbulence="none", gust=()) -> None:
+        self.wind, self.turbulence, self.gust, self.drag = wind, turbulence, list(gust), "auto"
 
 
 class _Checker:
@@ -179,6 +205,78 @@ class _Checker:
     def turbulence(self, value, key: str) -> bool:
         from sitl.cli import TURBULENCE_CHOICES
         return self.choice(value, tuple(TURBULENCE_CHOICES), key)
+
+    def some(self, value, key: str) -> list[str] | None:
+        """One axis value of gusts or faults: "" (none), one string, or a list of strings."""
+        if value == "":
+            return []
+        if isinstance(value, str):
+            return [value]
+        if isinstance(value, list) and all(isinstance(v, str) and v for v in value):
+            return list(value)
+        self.bad(f"{key}: a string, a list of strings or \"\" (none), got {value!r}")
+        return None
+
+    def values_of(self, value, key: str) -> list:
+        """An axis of gusts, faults or params: a list of its values (one value alone is taken as a list of one)."""
+        if isinstance(value, list) and value:
+            return value  # each item one value of the axis
+        if isinstance(value, str | dict):
+            return [value]
+        self.bad(f"{key}: a non-empty list, got {value!r}")
+        return []
+
+    def gusts(self, value, key: str) -> tuple[str, ...] | None:
+        """The gusts of one run, each as ``fly --gust`` takes it."""
+        gusts = self.some(value, key)
+        if gusts is None:
+            return None
+        from sitl.cli import weather_from_args
+        ok = True
+        for g in gusts:
+            try:
+                weather_from_args(_Args(gust=[g]))
+            except ValueError as exc:
+                self.bad(f"{key}: {str(exc).removeprefix('--gust: ')}")
+                ok = False
+        return tuple(gusts) if ok else None
+
+    def faults(self, value, key: str) -> tuple[str, ...] | None:
+        """The faults of one run, each as ``fly --fault`` takes it (``commands.fault.parse_timed_fault``)."""
+        faults = self.some(value, key)
+        if faults is None:
+            return None
+        from mavreact.commands.fault import parse_timed_fault
+        ok = True
+        for f in faults:
+            try:
+                parse_timed_fault(f)
+            except UserError as exc:
+                self.bad(f"{key}: {exc}")
+                ok = False
+        return tuple(faults) if ok else None
+
+    def parameters(self, value, key: str) -> tuple[tuple[str, float], ...] | None:
+        """One set of parameters (a table NAME = VALUE), each checked as ``fly --param`` checks it:
+        a known name of the vehicle's table, a value in its range."""
+        if not isinstance(value, dict):
+            self.bad(f"{key}: a table of NAME = VALUE ({{}} for the defaults), got {value!r}")
+            return None
+        from mavreact.fly.options import parse_param
+        out, ok = [], True
+        for name, v in value.items():
+            if not isinstance(v, int | float) or isinstance(v, bool):
+                self.bad(f"{key}.{name}: a number, got {v!r}")
+                ok = False
+                continue
+            try:
+                n, coerced, _ = parse_param(f"{name}={v}")
+            except UserError as exc:
+                self.bad(f"{key}.{name}: {str(exc).split(': ', 1)[-1]}")
+                ok = False
+                continue
+            out.append((n, coerced))
+        return tuple(sorted(out)) if ok else None
 
     def missions(self, patterns: list[str], key: str) -> list[str]:
         """Each pattern's files (absolute, sorted), each checked as ``fly`` checks it."""
@@ -255,6 +353,12 @@ def check_spec(data: dict, path: Path) -> Spec:
     winds = [v for v in c.str_list(values["winds"], "axes.winds") if c.wind(v, "axes.winds")]
     turbulence = [v for v in c.str_list(values["turbulence"], "axes.turbulence")
                   if c.turbulence(v, "axes.turbulence")]
+    gust_sets = [g for k, v in enumerate(c.values_of(values["gusts"], "axes.gusts"))
+                 if (g := c.gusts(v, f"axes.gusts[{k}]")) is not None]
+    fault_sets = [f for k, v in enumerate(c.values_of(values["faults"], "axes.faults"))
+                  if (f := c.faults(v, f"axes.faults[{k}]")) is not None]
+    param_sets = [p for k, v in enumerate(c.values_of(values["params"], "axes.params"))
+                  if (p := c.parameters(v, f"axes.params[{k}]")) is not None]
     missions: list[str] = []
     if axes:
         if "missions" not in axes:
@@ -264,8 +368,9 @@ def check_spec(data: dict, path: Path) -> Spec:
 
     params: list[tuple] = []
     if axes:
-        params = [(m, ctl, est, sen, seed, w, t) for m in missions for ctl in controllers for est in estimators
-                  for sen in sensors for w in winds for t in turbulence for seed in seeds]
+        params = [(m, ctl, est, sen, seed, w, t, g, f, p) for m in missions for ctl in controllers
+                  for est in estimators for sen in sensors for w in winds for t in turbulence for g in gust_sets
+                  for f in fault_sets for p in param_sets for seed in seeds]
     for k, r in enumerate(runs_in):
         where = f"runs[{k}]"
         if not isinstance(r, dict):
@@ -292,8 +397,11 @@ def check_spec(data: dict, path: Path) -> Spec:
             & c.choice(sen, SENSORS, f"{where}.sensors") & c.wind(wind, f"{where}.wind") \
             & c.turbulence(turb, f"{where}.turbulence")
         s = c.seeds([seed], f"{where}.seed")
-        if ok and s and ms:
-            params += [(m, ctl, est, sen, s[0], wind, turb) for m in ms]
+        g = c.gusts(r.get("gusts", ""), f"{where}.gusts")
+        f = c.faults(r.get("faults", ""), f"{where}.faults")
+        p = c.parameters(r.get("params", {}), f"{where}.params")
+        if ok and s and ms and g is not None and f is not None and p is not None:
+            params += [(m, ctl, est, sen, s[0], wind, turb, g, f, p) for m in ms]
 
     timeout_s = flight.get("timeout_s", 600)
     if not isinstance(timeout_s, int | float) or isinstance(timeout_s, bool) or not 10 <= timeout_s <= 86400:

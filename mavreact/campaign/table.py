@@ -13,8 +13,8 @@ from .run import COLUMNS
 # the columns that do not depend on the machine, the load or the order of the runs: what a
 # campaign on 1 worker and one on 2 must agree on exactly (the tracking metrics agree to a few mm:
 # the mission starts at a sim time the ground's wall-clock exchange decides)
-DETERMINISTIC = ("run_id", "index", "mission", "controller", "estimator", "sensors", "wind", "turbulence", "seed",
-                 "status", "completed",
+DETERMINISTIC = ("run_id", "index", "mission", "controller", "estimator", "sensors", "wind", "turbulence", "gusts", "faults",
+                 "params", "seed", "status", "completed",
                  "items_reached", "items_total")
 
 

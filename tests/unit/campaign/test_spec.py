@@ -109,7 +109,10 @@ def test_that_a_spec_that_is_not_toml_is_one_line(tmp_path):
 
 
 @pytest.mark.parametrize("body, said", [
-    ('[axes]\nmissions = ["demo.waypoints"]\nfaults = ["gps"]\n', "unknown key axes.faults"),
+    ('[axes]\nmissions = ["demo.waypoints"]\nfailures = ["gps"]\n', "unknown key axes.failures"),
+    ('[axes]\nmissions = ["demo.waypoints"]\nfaults = ["gps"]\n', "axes.faults[0]: --fault 'gps': expected AT_S:UNIT"),
+    ('[axes]\nmissions = ["demo.waypoints"]\nparams = [{RCT_KP = 400}]\n',
+     "axes.params[0].RCT_KP: RCT_KP=400 outside [0.01, 50]"),
     ('[axes]\nmissions = ["gone/missing.waypoints"]\n', "gone/missing.waypoints: no such mission file"),
     ('[axes]\nmissions = ["demo.waypoints"]\ncontrollers = ["lqr"]\n', "axes.controllers: unknown value 'lqr'"),
 ])
@@ -121,6 +124,55 @@ def test_that_the_command_refuses_a_bad_spec_before_any_run(tmp_path, body, said
     assert said in r.stderr and "spec.toml" in r.stderr
     assert "Traceback" not in r.stderr
     assert not out.exists()  # nothing started, nothing written
+
+
+def test_that_gusts_faults_and_params_are_axes_flown_as_fly_options(tmp_path):
+    spec = load_spec(write(tmp_path, f'[axes]\nmissions = ["{DEMO}"]\n'
+                                     'gusts = ["", ["0,8,0,5,2", "1,0,0,9,1"]]\n'
+                                     'faults = ["", "4:gps:off", ["3:motor:1:thrust:70", "8:motor:1:ok"]]\n'
+                                     'params = [{}, {rct_kp = 2, RCT_THR_LAW = 1}]\nseeds = 2\n'))
+    assert len(spec.runs) == 2 * 3 * 2 * 2  # seeds fastest, then params, faults, gusts
+    plain, last = spec.runs[0], spec.runs[-1]
+    assert (plain.gusts, plain.faults, plain.parameters) == ((), (), ())
+    assert (last.gusts, last.faults, last.seed) == (("0,8,0,5,2", "1,0,0,9,1"), ("3:motor:1:thrust:70", "8:motor:1:ok"), 1)
+    assert last.parameters == (("RCT_KP", 2.0), ("RCT_THR_LAW", 1))  # by name, coerced as the vehicle stores them
+    argv = last.fly_argv()
+    assert argv[argv.index("--seed"):] == [
+        "--seed", "1", "--gust", "0,8,0,5,2", "--gust", "1,0,0,9,1", "--fault", "3:motor:1:thrust:70",
+        "--fault", "8:motor:1:ok", "--param", "RCT_KP=2.0", "--param", "RCT_THR_LAW=1"]
+    assert spec.runs[2].params_text == "RCT_KP=2.0 RCT_THR_LAW=1" and spec.runs[4].faults_text == "4:gps:off"
+    # a run without them keeps the id it had before these axes existed (a campaign directory resumes)
+    old = load_spec(write(tmp_path, f'[axes]\nmissions = ["{DEMO}"]\nseeds = 2\n'))
+    assert [r.run_id for r in old.runs] == [r.run_id for r in spec.runs[:2]]
+    assert len({r.run_id for r in spec.runs}) == len(spec.runs)
+    row = error_row(last, "no", 2)
+    assert (row["gusts"], row["faults"], row["params"]) == (
+        "0,8,0,5,2 1,0,0,9,1", "3:motor:1:thrust:70 8:motor:1:ok", "RCT_KP=2.0 RCT_THR_LAW=1")
+
+
+def test_that_every_bad_gust_fault_and_param_is_one_line(tmp_path):
+    with pytest.raises(SpecError) as err:
+        load_spec(write(tmp_path, f'[axes]\nmissions = ["{DEMO}"]\n'
+                                  'gusts = ["0,8,0", 5]\n'
+                                  'faults = ["x:gps:off", "4:gpz:off", ["3:motor:9:off"], "-1:gps:off"]\n'
+                                  'params = [{RCT_NOPE = 2.0}, {RCT_KP = 400}, {RCT_THR_LAW = 0.5}, '
+                                  '{RCT_KP = "a"}, "x"]\n'
+                                  f'[[runs]]\nmission = "{DEMO}"\nfaults = "1:gps:boom"\n'
+                                  'params = {MIX_ARM = 99}\ngusts = "0,0,0,-1,1"\n'))
+    lines = err.value.problems
+    expected = ["axes.gusts[0]: expected 5 comma-separated", "axes.gusts[1]: a string, a list of strings",
+                "axes.faults[0]: --fault 'x:gps:off': expected AT_S:UNIT:TYPE",
+                "axes.faults[1]: --fault '4:gpz:off': unknown unit 'gpz'",
+                "axes.faults[2]: --fault '3:motor:9:off'", "axes.faults[3]: --fault '-1:gps:off'",
+                "axes.params[0].RCT_NOPE: unknown parameter RCT_NOPE",
+                "axes.params[1].RCT_KP: RCT_KP=400 outside [0.01, 50]",
+                "axes.params[2].RCT_THR_LAW: RCT_THR_LAW must be an integer",
+                "axes.params[3].RCT_KP: a number, got 'a'", "axes.params[4]: a table of NAME = VALUE",
+                "runs[0].gusts:", "runs[0].faults: --fault '1:gps:boom'", "runs[0].params.MIX_ARM: MIX_ARM=99 outside"]
+    assert len(lines) == len(expected), "\n".join(lines)
+    for want in expected:
+        assert sum(want in ln for ln in lines) == 1, (want, lines)
+    assert all("\n" not in ln for ln in lines)
 
 
 def summary(rms: float) -> dict:
