@@ -242,11 +242,11 @@ class _Checker:
         return tuple(gusts) if ok else None
 
     def faults(self, value, key: str) -> tuple[str, ...] | None:
-        """The faults of one run, each as ``fly --fault`` takes it (``commands.fault.parse_timed_fault``)."""
+        """The faults of one run, each as ``fly --fault`` takes it (``ground.fault_spec.parse_timed_fault``)."""
         faults = self.some(value, key)
         if faults is None:
             return None
-        from mavreact.commands.fault import parse_timed_fault
+        from mavreact.ground.fault_spec import parse_timed_fault
         ok = True
         for f in faults:
             try:

@@ -50,7 +50,7 @@ class FlyPlan:
     figures: bool = True  # the report's figures (else summary.json alone, the same numbers)
     gcs_peer_port: int = GCS_PEER_PORT  # where the controllers send GCS telemetry (--gcs-port)
     params: tuple = ()  # --param: (name, value, integer) set on every vehicle before the mission starts
-    faults: tuple = ()  # --fault: commands.fault.TimedFault, injected after the mission started
+    faults: tuple = ()  # --fault: ground.fault_spec.TimedFault, injected after the mission started
 
 
 def bus_plan(args) -> tuple[list[str], str | None]:
@@ -216,7 +216,7 @@ def plan_from_args(args) -> FlyPlan:
     from mavreact.mission.terrain import terrain_argv
     signing = signing + controller_argv(args) + terrain_argv(args)  # every controller flies the one asked for, on one terrain
     params = tuple(parse_param(t) for t in getattr(args, "param", None) or [])
-    from mavreact.commands.fault import parse_timed_fault
+    from mavreact.ground.fault_spec import parse_timed_fault
     faults = tuple(sorted((parse_timed_fault(t) for t in getattr(args, "fault", None) or []), key=lambda f: f.at_s))
     if faults and not any(name == "SYS_FAILURE_EN" for name, _, _ in params):
         params += (("SYS_FAILURE_EN", 1, True),)  # failure injection is off by default, as PX4
