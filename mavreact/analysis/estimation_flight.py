@@ -155,3 +155,35 @@ def _errors(t_s: float, x, est: EkfEstimator) -> tuple:
     nees = float(e @ np.linalg.solve(P, e))
     return (t_s, math.degrees(math.sqrt(sum(v * v for v in dth))), math.sqrt(sum(v * v for v in dv)),
             math.hypot(dp[0], dp[1]), nees)
+
+
+def cycled_programme(duration_s: float, period_s: float = 60.0) -> list:
+    """``PROGRAMME`` flown again and again: the ground wait once, then its legs every ``period_s``."""
+    legs = [PROGRAMME[0]]
+    k = 0
+    while k * period_s < duration_s:
+        legs.extend(Leg(leg.t_s + k * period_s, leg.pos_ned_m, leg.yaw_deg) for leg in PROGRAMME[1:])
+        k += 1
+    return legs
+
+
+def bad_vertical_accel_alarms(duration_s: float, seed: int = 0, flying: bool = True) -> list:
+    """Sim times (s) at which the EKF raises its bad vertical accelerometer flag in a seeded run
+    with no fault: ``flying``, the programme cycled (``cycled_programme``); else on the ground,
+    motors off. Every one is a false alarm."""
+    ex = Exchange(SitlConfig(sensors="realistic", seed=seed, speed=None))
+    params = ParamTable()
+    est = EkfEstimator(ex.config.home, params)
+    reader = StateReader()
+    gains, geo, mass = params.gains, params.mixer_geometry, params.mass_kg
+    legs = cycled_programme(duration_s) if flying else [PROGRAMME[0]]
+    alarms, was = [], False
+    for _ in range(int(round(duration_s * 1e6 / ex.period_us))):
+        state = feed_estimator(est, reader, ex.frames)
+        t_s = ex.time_usec * 1e-6
+        ex.answer(Controls(ex.time_usec, programme_motors(legs, t_s, state, gains, geo, mass), 0, 1))
+        bad = est.health.bad_acc_vertical
+        if bad and not was:
+            alarms.append(t_s)
+        was = bad
+    return alarms

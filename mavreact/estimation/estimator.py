@@ -57,12 +57,25 @@ GPS_REJECT_RESET_US = 1_000_000  # GPS rejected this long: reset velocity and po
 # (EKF2's hgt_fusion_timeout_max, 5 s, then its reset to the reference sensor). GPS height does
 # not hold it off: fused with its wander's inflated variance it barely moves the height.
 BARO_REJECT_RESET_US = 5_000_000
-# EKF2's bad vertical accelerometer check (estimateInertialNavFallingLikelihood): the baro's and
-# GPS vertical velocity's innovations both beyond VERT_INNOV_TEST_LIM sigma, of the same sign, say
-# the inertial solution is falling or climbing away from two independent references. The filter
-# then trusts the accelerometer far less (BADACC_ACCEL_NOISE, EKF2's BADACC_BIAS_PNOISE) for at
-# least BADACC_PROBATION_US after the last such sample, so the measurements carry the vertical.
+# EKF2's bad vertical accelerometer check (estimateInertialNavFallingLikelihood): the inertial
+# solution is falling (only falling: a positive innovation, predicted minus measured down) when one
+# reference's normalised innovation passes VERT_INNOV_TEST_LIM sigma while a reference of another
+# kind (the baro against GPS velocity) passes VERT_INNOV_TEST_MIN (EKF2's vert_innov_test_lim 3,
+# vert_innov_test_min 1). EKF2's innovation variances are those of its noise defaults (EKF2_BARO_NOISE
+# 3.5 m, EKF2_GPS_V_NOISE 0.3 m/s, 1.5 times that down), sized for real airframes; ours are the
+# simulated sensors' (params.py), against which a 3-and-1 sigma test fires on sensor noise alone
+# (about 90 times an hour), so the check takes EKF2's (BADACC_BARO_NOISE_M, BADACC_GPS_VD_NOISE_M_S)
+# with the filter's own state variance. The filter then trusts the accelerometer far less
+# (BADACC_ACCEL_NOISE, EKF2's BADACC_BIAS_PNOISE) for at least BADACC_PROBATION_US after the last
+# such sample, so the measurements carry the vertical.
+# A stuck accelerometer in a hover shows in no innovation until the vehicle has begun to fall
+# (about 11 s after the fault, seeded): PX4 catches it first in its sensors' data validator
+# (DataValidator, VALUE_EQUAL_COUNT_DEFAULT): the same reading ACCEL_STALE_SAMPLES times in a row.
+ACCEL_STALE_SAMPLES = 100
 VERT_INNOV_TEST_LIM = 3.0
+VERT_INNOV_TEST_MIN = 1.0
+BADACC_BARO_NOISE_M = 3.5
+BADACC_GPS_VD_NOISE_M_S = 1.5 * 0.3
 BADACC_ACCEL_NOISE = 4.9  # m/s^2
 BADACC_PROBATION_US = 10_000_000
 HEADING_EPS_RAD = 1e-4  # step of the heading Jacobian's finite differences
@@ -102,8 +115,10 @@ class EkfEstimator:
         self.resets = 0  # velocity/position resets to GPS after rejected fixes
         self.height_resets = 0  # height resets to the baro after rejected heights
         self._height_fused_us: int | None = None  # sim time the baro height was last fused
-        self._gps_vd_test = None  # (sim time, innovation, normalised test) of the last GPS vertical velocity
+        self._gps_vd_test = None  # (sim time, innovation with EKF2's sign, filter variance) of the last GPS down velocity
         self._bad_acc_until_us = 0
+        self._last_acc = None  # the last accelerometer reading and how many samples repeated it
+        self._acc_repeats = 0
         self._gps_good_since_us: int | None = None
         self._last_gps_fused_us: int | None = None
         self._geo_count = 0
@@ -161,8 +176,18 @@ class EkfEstimator:
                 return  # no interval yet, or an IMU without gyro or accelerometer: nothing to integrate
         self._last_imu_us = t
         dt = (t - prev) * 1e-6
-        ax, ay, az = msg.acc_frd_m_s2
-        gx, gy, gz = msg.gyro_frd_rad_s
+        acc, gyro = msg.acc_frd_m_s2, msg.gyro_frd_rad_s
+        ax, ay, az = acc
+        gx, gy, gz = gyro
+        # PX4's DataValidator: an accelerometer repeating its reading exactly while the gyro's
+        # moves is stale (stuck), and EKF2 then has no vertical accelerometer to trust
+        if acc == self._last_acc and gyro != self._gyro:
+            self._acc_repeats += 1
+            if self._acc_repeats >= ACCEL_STALE_SAMPLES:
+                self._bad_acc_until_us = t + BADACC_PROBATION_US
+        else:
+            self._acc_repeats = 0
+        self._last_acc = acc
         self._gyro = (gx, gy, gz)
         ekf.predict_nominal(ax, ay, az, gx, gy, gz, dt)
         s = self._sums
@@ -236,13 +261,14 @@ class EkfEstimator:
         fused_any = False
         vel_ratio = 0.0
         innov_v = []
+        vd_var = float(ekf.P[IV + 2, IV + 2])
         for i in range(3):
             innov, ratio, fused = ekf.fuse_scalar_unit(IV + i, vel[i], ekf.v[i], rv, cfg.gps_v_gate)
             innov_v.append(innov)
             vel_ratio = max(vel_ratio, ratio)
             fused_any |= fused
-            if i == 2:  # the down axis, for the bad vertical accelerometer check
-                self._gps_vd_test = (t, innov, ratio * cfg.gps_v_gate * cfg.gps_v_gate)
+            if i == 2:  # the down axis, for the bad vertical accelerometer check (EKF2's sign and noise)
+                self._gps_vd_test = (t, -innov, vd_var)
         innov_p = []
         pos_h_ratio = pos_v_ratio = 0.0
         for i in range(3):
@@ -291,10 +317,13 @@ class EkfEstimator:
             self._baro_alt_m = msg.pressure_alt_m
             height = msg.pressure_alt_m - self._baro_ref_m
             r = cfg.baro_noise * cfg.baro_noise
+            P = ekf.P
+            baro_var = float(P[IBB, IBB] - 2.0 * P[IBB, IP + 2] + P[IP + 2, IP + 2])
             innov, ratio, fused = ekf.fuse_baro(height, r, cfg.baro_gate)
             self.innovations["baro"] = innov
             h.pos_vert_ratio = ratio
-            self._check_vertical_accel(t, -innov, ratio * cfg.baro_gate * cfg.baro_gate)
+            # EKF2's baro innovation is predicted minus measured down: ours, measured minus predicted up
+            self._check_vertical_accel(t, innov, baro_var)
             if fused or self._height_fused_us is None:
                 self._height_fused_us = t
             elif t - self._height_fused_us > BARO_REJECT_RESET_US:
@@ -321,15 +350,19 @@ class EkfEstimator:
             self.innovations["heading"] = innov
             h.mag_ratio = ratio
 
-    def _check_vertical_accel(self, t: int, baro_innov_down_m: float, baro_test: float) -> None:
-        """EKF2's bad vertical accelerometer check (see BADACC_*), at each baro fusion."""
+    def _check_vertical_accel(self, t: int, baro_innov_m: float, baro_var_m2: float) -> None:
+        """EKF2's bad vertical accelerometer check (see BADACC_*), at each baro fusion:
+        ``baro_innov_m`` is the baro's innovation, positive when the filter is below it (EKF2's
+        sign), ``baro_var_m2`` the filter's variance of the predicted baro height."""
         vd, h = self._gps_vd_test, self.health
-        lim2 = VERT_INNOV_TEST_LIM * VERT_INNOV_TEST_LIM
-        # GPS velocity counts while it is being fused (EKF2's flags.gnss_vel): fixes every gate
+        # GPS velocity counts while it is being fused (EKF2's flags.gps): fixes every gate
         # rejects (a frozen receiver) are no reference for the accelerometer
-        if (vd is not None and h.gps_fusing and t - vd[0] <= GPS_TIMEOUT_US
-                and baro_test > lim2 and vd[2] > lim2 and (baro_innov_down_m > 0.0) == (vd[1] > 0.0)):
-            self._bad_acc_until_us = t + BADACC_PROBATION_US
+        if vd is not None and h.gps_fusing and t - vd[0] <= GPS_TIMEOUT_US:
+            baro_falling = baro_innov_m / math.sqrt(max(0.0, baro_var_m2) + BADACC_BARO_NOISE_M ** 2)
+            gps_falling = vd[1] / math.sqrt(max(0.0, vd[2]) + BADACC_GPS_VD_NOISE_M_S ** 2)
+            if ((baro_falling > VERT_INNOV_TEST_LIM and gps_falling > VERT_INNOV_TEST_MIN)
+                    or (gps_falling > VERT_INNOV_TEST_LIM and baro_falling > VERT_INNOV_TEST_MIN)):
+                self._bad_acc_until_us = t + BADACC_PROBATION_US
         bad = t < self._bad_acc_until_us
         if bad != h.bad_acc_vertical:
             h.bad_acc_vertical = bad
