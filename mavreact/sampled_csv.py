@@ -14,15 +14,17 @@ from pathlib import Path
 from mavreact.log_file import LogFile
 
 
-class SampledCsv:
-    def __init__(self, path: str | Path, header: str, rate_hz: float,
-                 on_error: Callable[[str], None] | None = None) -> None:
+class CsvFile:
+    """A CSV log written to ``FILE.part`` through a ``LogFile`` and moved to ``FILE`` on ``close()``
+    (idempotent): the header, then rows; a full or failing disk stops it (``error``, ``on_error``),
+    never the flight. ``flush_every_record``: each row reaches the disk as it is written."""
+
+    def __init__(self, path: str | Path, header: str, on_error: Callable[[str], None] | None = None,
+                 flush_every_record: bool = False) -> None:
         self.path = Path(path)
         self.part = self.path.with_name(self.path.name + ".part")
-        self.period_us = round(1e6 / rate_hz)
-        self.next_us = 0
         self.rows = 0
-        self._file = LogFile(self.part, on_error)
+        self._file = LogFile(self.part, on_error, flush_every_record=flush_every_record)
         self._file.write(header + "\n")
 
     @property
@@ -38,17 +40,6 @@ class SampledCsv:
     def on_error(self, fn: Callable[[str], None] | None) -> None:
         self._file.on_error = fn
 
-    def due(self, time_usec: int) -> bool:
-        """Would a row at ``time_usec`` be written?"""
-        return time_usec >= self.next_us and not self._file.closed
-
-    def write_row(self, time_usec: int, line: str) -> None:
-        """Write one row (``line``, without its newline) taken at ``time_usec``; the caller
-        checked :meth:`due`."""
-        self._file.write(line + "\n")
-        self.rows += 1
-        self.next_us = (time_usec // self.period_us + 1) * self.period_us
-
     def close(self) -> None:
         """Flush, close and move ``FILE.part`` to ``FILE`` (idempotent); after a write error the
         rows written before it are kept, whole, under ``FILE``."""
@@ -60,3 +51,22 @@ class SampledCsv:
         except OSError as exc:
             if self._file.error is None:
                 self._file.error = exc.strerror or str(exc)
+
+
+class SampledCsv(CsvFile):
+    def __init__(self, path: str | Path, header: str, rate_hz: float,
+                 on_error: Callable[[str], None] | None = None) -> None:
+        super().__init__(path, header, on_error)
+        self.period_us = round(1e6 / rate_hz)
+        self.next_us = 0
+
+    def due(self, time_usec: int) -> bool:
+        """Would a row at ``time_usec`` be written?"""
+        return time_usec >= self.next_us and not self._file.closed
+
+    def write_row(self, time_usec: int, line: str) -> None:
+        """Write one row (``line``, without its newline) taken at ``time_usec``; the caller
+        checked :meth:`due`."""
+        self._file.write(line + "\n")
+        self.rows += 1
+        self.next_us = (time_usec // self.period_us + 1) * self.period_us

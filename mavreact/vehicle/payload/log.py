@@ -11,7 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import NamedTuple
 
-from mavreact.log_file import LogFile
+from mavreact.sampled_csv import CsvFile
 
 CAPTURES_HEADER = ("t,index,lat,lon,alt,rel_alt,qw,qx,qy,qz,roll_deg,pitch_deg,yaw_deg,north,east,down,"
                    "gimbal_pitch_deg,gimbal_yaw_deg,file")
@@ -46,44 +46,17 @@ class PayloadEvent(NamedTuple):
     pos_ned_m: tuple
 
 
-class CsvLog:
-    """Through a ``LogFile`` written at every row: a full or failing disk stops the log (the rows
-    before kept whole, ``error`` says why, ``on_error`` hears it once), never the flight."""
+class CsvLog(CsvFile):
+    """A payload log flushed at every row (``CsvFile``): rows of fields, quoted as CSV needs."""
 
     def __init__(self, path: str | Path, header: str, on_error=None) -> None:
-        self.path = Path(path)
-        self.part = self.path.with_name(self.path.name + ".part")
-        self.rows = 0
-        self._file = LogFile(self.part, on_error, flush_every_record=True)
-        self._file.write(header + "\n")
-
-    @property
-    def error(self) -> str | None:
-        return self._file.error
-
-    @property
-    def on_error(self):
-        return self._file.on_error
-
-    @on_error.setter
-    def on_error(self, fn) -> None:
-        self._file.on_error = fn
+        super().__init__(path, header, on_error, flush_every_record=True)
 
     def write(self, fields) -> None:
         if self._file.closed:
             return
         self._file.write(",".join(_cell(f) for f in fields) + "\n")
         self.rows += 1
-
-    def close(self) -> None:
-        if self._file.closed and not self.part.exists():
-            return
-        self._file.close()
-        try:
-            self.part.replace(self.path)
-        except OSError as exc:
-            if self._file.error is None:
-                self._file.error = exc.strerror or str(exc)
 
 
 def _cell(v) -> str:

@@ -149,13 +149,4 @@ class SimLink:
                                                        mode, FLAG_LOCKSTEP)
         else:
             frame = self.encoder.hil_actuator_controls_all(time_usec, tuple(motors) + tuple(aux), mode, FLAG_LOCKSTEP)
-        try:
-            self.sock.sendall(frame)
-        except (BlockingIOError, InterruptedError):
-            self.sock.setblocking(True)
-            try:
-                self.sock.sendall(frame)
-            finally:
-                self.sock.setblocking(False)
-        except OSError:
-            self._drop()
+        self._send_frame(frame)
