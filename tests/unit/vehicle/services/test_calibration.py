@@ -87,3 +87,21 @@ def test_that_the_rig_sides_put_the_right_axis_up():
     for side, rpy in SIDE_ATTITUDE_DEG.items():
         q = from_euler(*(math.radians(a) for a in rpy))
         assert cal.detect_side(specific_force_frd(q, (0.0, 0.0, 0.0), G)) == side
+
+
+def test_that_the_magnetometer_routine_stores_its_fit_in_cal_mag0():
+    """The hard iron and the axis scales land in PX4's CAL_MAG0_{X,Y,Z}{OFF,SCALE}: the parameters
+    the sensor correction reads (a misspelt name would store nothing QGroundControl or the EKF sees)."""
+    svc = cal.CalibrationService.__new__(cal.CalibrationService)
+    ctx = _Ctx()
+    svc.ctx, svc.params = ctx, ctx.params
+    r = cal.MagRoutine.__new__(cal.MagRoutine)
+    r.cal = svc
+    rng = np.random.default_rng(2)
+    v = rng.normal(size=(400, 3))
+    centre, radii = (0.05, -0.08, 0.12), (0.5, 0.45, 0.52)
+    r.samples = [tuple(row) for row in v / np.linalg.norm(v, axis=1)[:, None] * np.array(radii) + np.array(centre)]
+    assert r.finish() == ""
+    mean_radius = sum(radii) / 3.0
+    assert [ctx.params[f"CAL_MAG0_{a}OFF"] for a in "XYZ"] == pytest.approx(centre, abs=1e-6)
+    assert [ctx.params[f"CAL_MAG0_{a}SCALE"] for a in "XYZ"] == pytest.approx([mean_radius / x for x in radii], abs=1e-6)
