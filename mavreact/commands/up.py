@@ -95,13 +95,13 @@ def plan(args) -> list[tuple[str, list[str], bool, int]]:
     import os
     if args.airframe:  # refused here, not by children restarted until the supervisor gives up
         from mavreact.vehicle.services.battery import airframe_defaults
-        from mavreact.vehicle.services.params import SPECS
+        from mavreact.vehicle.services.params import SPECS_BY_NAME
         from sitl.airframe import load_airframe
         try:
             load_airframe(args.airframe)  # the simulator's reading of it
         except ValueError as exc:
             raise UserError(f"--airframe: {exc}") from None
-        airframe_defaults(args.airframe, {s.name: s for s in SPECS})  # the controller's ([battery])
+        airframe_defaults(args.airframe, SPECS_BY_NAME)  # the controller's ([battery])
     from sitl.cli import weather_argv, weather_from_args
     try:
         weather_from_args(args)  # refused here, not by simulators restarted until the supervisor gives up

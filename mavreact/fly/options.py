@@ -232,23 +232,19 @@ def plan_from_args(args) -> FlyPlan:
 def parse_param(text: str) -> tuple[str, float, bool]:
     """``NAME=VALUE`` of ``fly --param``: (name, value, integer) checked against the vehicle's
     parameter table (``mavreact.vehicle.services.params.SPECS``); UserError naming the problem."""
-    from mavreact.vehicle.services.params import SPECS
+    from mavreact.vehicle.services.params import SPECS_BY_NAME, checked_value
 
     name, eq, raw = str(text).partition("=")
     name = name.strip().upper()
     if not eq or not name:
         raise UserError(f"--param {text!r}: expected NAME=VALUE")
-    spec = next((s for s in SPECS if s.name == name), None)
+    spec = SPECS_BY_NAME.get(name)
     if spec is None:
         raise UserError(f"--param {text!r}: unknown parameter {name}")
     try:
-        value = float(raw)
-    except ValueError:
-        raise UserError(f"--param {text!r}: the value must be a number, got {raw!r}") from None
-    reason = spec.check(value)
-    if reason is not None:
-        raise UserError(f"--param {text!r}: {reason}")
-    return name, spec.coerce(value), spec.integer
+        return name, checked_value(spec, raw.strip()), spec.integer
+    except ValueError as exc:
+        raise UserError(f"--param {text!r}: {exc}") from None
 
 
 def read_flyable_mission(path: Path):

@@ -81,8 +81,8 @@ def _params(config: VehicleConfig, sysid: int, storage: VehicleStorage | None) -
     defaults = None
     if config.airframe is not None:
         from mavreact.vehicle.services.battery import airframe_defaults
-        from mavreact.vehicle.services.params import SPECS
-        defaults = airframe_defaults(config.airframe, {s.name: s for s in SPECS})
+        from mavreact.vehicle.services.params import SPECS_BY_NAME
+        defaults = airframe_defaults(config.airframe, SPECS_BY_NAME)
     path = config.params_file or (storage.params_path if storage is not None else None)
     if path:
         params = ParamTable(path=path, sysid=sysid, defaults=defaults,

@@ -180,6 +180,20 @@ SPECS: tuple[ParamSpec, ...] = (
     # the simulator's weather, ArduPilot's SIM_WIND_* names (mavreact.vehicle.simlink.weather)
     *(ParamSpec(*row) for row in sim_weather.param_rows()),
 ) + tuple(ParamSpec(*row) for row in _ESTIMATOR_SPECS)  # EKF2_*, COM_ARM_EKF_*, SYS_FAILURE_EN
+SPECS_BY_NAME: dict[str, ParamSpec] = {s.name: s for s in SPECS}
+
+
+def checked_value(spec: ParamSpec, text: str) -> float:
+    """``text`` read as a value of ``spec``, coerced to its type: ValueError saying why not
+    (not a number, not finite, out of range, not an integer). Callers add where it came from."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise ValueError(f"{spec.name} value {text!r} is not a number") from None
+    reason = spec.check(value)
+    if reason is not None:
+        raise ValueError(reason)
+    return spec.coerce(value)
 
 
 class SetResult(enum.Enum):
@@ -325,13 +339,9 @@ def load_file(path: Path, specs: dict[str, ParamSpec]) -> dict[str, float]:
             raise UserError(f"{path}:{lineno}: {name} has MAV_PARAM_TYPE {type_text!r}, "
                             f"declared {spec.param_type} ({'INT32' if spec.integer else 'REAL32'})")
         try:
-            value = float(value_text)
-        except ValueError:
-            raise UserError(f"{path}:{lineno}: {name} value {value_text!r} is not a number") from None
-        reason = spec.check(value)
-        if reason is not None:
-            raise UserError(f"{path}:{lineno}: {reason}")
-        values[name] = spec.coerce(value)
+            values[name] = checked_value(spec, value_text)
+        except ValueError as exc:
+            raise UserError(f"{path}:{lineno}: {exc}") from None
     return values
 
 

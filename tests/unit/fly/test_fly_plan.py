@@ -283,7 +283,7 @@ def test_that_params_and_faults_are_read_checked_and_enable_failure_injection(tm
     ({"param": ["RCT_NOPE=1"]}, r"--param 'RCT_NOPE=1': unknown parameter RCT_NOPE"),
     ({"param": ["RCT_KP=400"]}, r"--param 'RCT_KP=400': RCT_KP=400 outside \[0.01, 50\]"),
     ({"param": ["RCT_KP"]}, r"--param 'RCT_KP': expected NAME=VALUE"),
-    ({"param": ["RCT_KP=fast"]}, r"the value must be a number, got 'fast'"),
+    ({"param": ["RCT_KP=fast"]}, r"RCT_KP value 'fast' is not a number"),
     ({"fault": ["gps:off"]}, r"--fault 'gps:off': expected AT_S:UNIT:TYPE"),
     ({"fault": ["5:wing:off"]}, r"unknown unit 'wing'"),
     ({"fault": ["5:motor:1:thrust:150"]}, r"thrust takes one PCT in \(0, 100\)"),
