@@ -46,11 +46,31 @@ if TYPE_CHECKING:
         COMMAND_LONG_ONLY = 7
         COMMAND_INT_ONLY = 8
         UNSUPPORTED_MAV_FRAME = 9
+
+    class MissionResult(enum.IntEnum):
+        """What type checkers see of the ``MissionResult`` made below (the same test holds it)."""
+
+        ACCEPTED = 0
+        ERROR = 1
+        UNSUPPORTED_FRAME = 2
+        UNSUPPORTED = 3
+        NO_SPACE = 4
+        INVALID = 5
+        INVALID_PARAM1 = 6
+        INVALID_PARAM2 = 7
+        INVALID_PARAM3 = 8
+        INVALID_PARAM4 = 9
+        INVALID_PARAM5_X = 10
+        INVALID_PARAM6_Y = 11
+        INVALID_PARAM7 = 12
+        INVALID_SEQUENCE = 13
+        DENIED = 14
+        OPERATION_CANCELLED = 15
 else:
     MavResult = enum.IntEnum("MavResult", _mav_result_members(), module=__name__)
     MavResult.__doc__ = "``MAV_RESULT``: the answer in a COMMAND_ACK."
-MissionResult = enum.IntEnum("MissionResult", members("MAV_MISSION_RESULT", "MAV_MISSION_"), module=__name__)
-MissionResult.__doc__ = "``MAV_MISSION_RESULT``: the answer in a MISSION_ACK."
+    MissionResult = enum.IntEnum("MissionResult", members("MAV_MISSION_RESULT", "MAV_MISSION_"), module=__name__)
+    MissionResult.__doc__ = "``MAV_MISSION_RESULT``: the answer in a MISSION_ACK."
 
 TIMEOUT = -1
 

@@ -208,10 +208,10 @@ class MissionService:
             self._executor = None
             return None
         ex = self._executor
-        stale = ex is None or self._executor_generation != self.store.generation
-        if stale or (resumed and (ex.finished or ex.home != self.ctx.home)):
-            start = self._current_seq if stale or not ex.finished else 0
-            ex = self._new_executor(start)
+        if ex is None or self._executor_generation != self.store.generation:
+            ex = self._new_executor(self._current_seq)
+        elif resumed and (ex.finished or ex.home != self.ctx.home):
+            ex = self._new_executor(0 if ex.finished else self._current_seq)
         elif resumed:
             ex.set_current(self._current_seq)
         pos, vel = _pos_vel(state)

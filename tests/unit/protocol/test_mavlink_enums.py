@@ -60,13 +60,15 @@ def test_that_no_module_redeclares_a_mavlink_result_enum(path):
     assert not _result_enum_copies(path), f"{path.relative_to(REPO)}: use mavreact.protocol.enums"
 
 
-def test_that_the_type_checkers_mav_result_is_the_one_made_from_pymavlink():
-    """``enums.py`` declares MavResult's members for mypy (the enum itself is made at run time
-    from pymavlink's table): the two have the same names and values, in the same order."""
+@pytest.mark.parametrize("made", [MavResult, MissionResult], ids=lambda e: e.__name__)
+def test_that_the_type_checkers_enum_is_the_one_made_from_pymavlink(made):
+    """``enums.py`` declares MavResult's and MissionResult's members for mypy (the enums
+    themselves are made at run time from pymavlink's tables): each declaration has the made
+    enum's names and values, in the same order."""
     tree = ast.parse(ENUMS.read_text(encoding="utf-8"))
-    (stub,) = [n for n in ast.walk(tree) if isinstance(n, ast.ClassDef) and n.name == "MavResult"]
+    (stub,) = [n for n in ast.walk(tree) if isinstance(n, ast.ClassDef) and n.name == made.__name__]
     declared = [(a.targets[0].id, ast.literal_eval(a.value)) for a in stub.body if isinstance(a, ast.Assign)]
-    assert declared == [(m.name, m.value) for m in MavResult]
+    assert declared == [(m.name, m.value) for m in made]
 
 
 def test_that_the_check_sees_a_copy(tmp_path):
