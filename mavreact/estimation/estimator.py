@@ -57,25 +57,43 @@ GPS_REJECT_RESET_US = 1_000_000  # GPS rejected this long: reset velocity and po
 # (EKF2's hgt_fusion_timeout_max, 5 s, then its reset to the reference sensor). GPS height does
 # not hold it off: fused with its wander's inflated variance it barely moves the height.
 BARO_REJECT_RESET_US = 5_000_000
-# EKF2's bad vertical accelerometer check (estimateInertialNavFallingLikelihood): the inertial
-# solution is falling (only falling: a positive innovation, predicted minus measured down) when one
-# reference's normalised innovation passes VERT_INNOV_TEST_LIM sigma while a reference of another
-# kind (the baro against GPS velocity) passes VERT_INNOV_TEST_MIN (EKF2's vert_innov_test_lim 3,
-# vert_innov_test_min 1). EKF2's innovation variances are those of its noise defaults (EKF2_BARO_NOISE
-# 3.5 m, EKF2_GPS_V_NOISE 0.3 m/s, 1.5 times that down), sized for real airframes; ours are the
-# simulated sensors' (params.py), against which a 3-and-1 sigma test fires on sensor noise alone
-# (about 90 times an hour), so the check takes EKF2's (BADACC_BARO_NOISE_M, BADACC_GPS_VD_NOISE_M_S)
-# with the filter's own state variance. The filter then trusts the accelerometer far less
-# (BADACC_ACCEL_NOISE, EKF2's BADACC_BIAS_PNOISE) for at least BADACC_PROBATION_US after the last
-# such sample, so the measurements carry the vertical.
+# EKF2's bad vertical accelerometer check (Ekf::estimateInertialNavFallingLikelihood, PX4-Autopilot
+# src/modules/ekf2/EKF/height_control.cpp): the inertial solution is falling (only falling: a positive
+# innovation, predicted minus measured down) when one reference's normalised innovation
+# ``innov / sqrt(innov_var)`` passes VERT_INNOV_TEST_LIM while a reference of another kind passes
+# VERT_INNOV_TEST_MIN (EKF2's vert_innov_test_lim 3 and vert_innov_test_min 1, EKF/common.h). The
+# references are EKF2's: the baro height (PRESSURE), and the GPS height and the GPS down velocity
+# (both of kind GNSS, so they never confirm each other: only the baro confirms a GPS one and the
+# other way round). Each innovation variance is the filter's state variance plus the observation
+# variance EKF2 fuses with its noise defaults (params_barometer.yaml EKF2_BARO_NOISE 3.5 m;
+# params_gnss.yaml EKF2_GPS_V_NOISE 0.3 m/s and EKF2_GPS_P_NOISE 0.5 m):
+# - baro: EKF2_BARO_NOISE^2;
+# - GPS down velocity: (1.5 max(sacc, EKF2_GPS_V_NOISE))^2 (aid_sources/gnss/gnss_velocity.cpp,
+#   ``vel_obs_var(vel_var, vel_var, vel_var * sq(1.5f))``; HIL_GPS carries no sacc, so the noise);
+# - GPS height: max(vacc, 1.5 EKF2_GPS_P_NOISE)^2 (aid_sources/gnss/gnss_height_control.cpp, "1.5 as a
+#   typical ratio of vacc/hacc"; vacc is the fix's epv).
+# Those are sized for real airframes; our filter's own figures are the simulated sensors'
+# (params.py), against which a 3-and-1 sigma test fires on sensor noise alone (about 90 times an
+# hour), so the check takes EKF2's (BADACC_*_NOISE_*) with the filter's own state variance. The
+# filter then trusts the accelerometer far less (BADACC_ACCEL_NOISE, EKF2's BADACC_BIAS_PNOISE) for
+# at least BADACC_PROBATION_US after the last such sample, so the measurements carry the vertical.
 # A stuck accelerometer in a hover shows in no innovation until the vehicle has begun to fall
 # (about 11 s after the fault, seeded): PX4 catches it first in its sensors' data validator
-# (DataValidator, VALUE_EQUAL_COUNT_DEFAULT): the same reading ACCEL_STALE_SAMPLES times in a row.
-ACCEL_STALE_SAMPLES = 100
+# (DataValidator::put, src/modules/sensors/data_validator/DataValidator.cpp): each axis whose value
+# is within 1e-6 of the last adds one to a counter the three axes share, an axis that differs sets it
+# to 0, and confidence() flags ERROR_FLAG_STALE_DATA once the counter is above
+# VALUE_EQUAL_COUNT_DEFAULT (100, DataValidator.hpp: "accumulated also between axes";
+# voted_sensors_update.cpp sets another threshold only for the magnetometer, 1000). A reading stuck
+# on all three axes is stale at its 34th repeat (102 > 100). PX4 skips the check when SIH's noise
+# scale is zero (constant data expected); ours counts only while the gyro's reading moves, for the
+# same reason (a noise-free simulated accelerometer at rest repeats itself).
+ACCEL_EQUAL_COUNT_MAX = 100
+ACCEL_EQUAL_EPS = 1e-6
 VERT_INNOV_TEST_LIM = 3.0
 VERT_INNOV_TEST_MIN = 1.0
 BADACC_BARO_NOISE_M = 3.5
 BADACC_GPS_VD_NOISE_M_S = 1.5 * 0.3
+BADACC_GPS_HGT_NOISE_M = 1.5 * 0.5  # the floor: the fix's epv when larger
 BADACC_ACCEL_NOISE = 4.9  # m/s^2
 BADACC_PROBATION_US = 10_000_000
 HEADING_EPS_RAD = 1e-4  # step of the heading Jacobian's finite differences
@@ -117,8 +135,9 @@ class EkfEstimator:
         self._height_fused_us: int | None = None  # sim time the baro height was last fused
         self._gps_vd_test = None  # (sim time, innovation with EKF2's sign, filter variance) of the last GPS down velocity
         self._bad_acc_until_us = 0
-        self._last_acc = None  # the last accelerometer reading and how many samples repeated it
-        self._acc_repeats = 0
+        self._last_acc = None  # the last accelerometer reading, and DataValidator's equal-value count
+        self._acc_equal = 0
+        self._gps_hgt_test = None  # (sim time, innovation with EKF2's sign, filter variance, noise) of the last GPS height
         self._gps_good_since_us: int | None = None
         self._last_gps_fused_us: int | None = None
         self._geo_count = 0
@@ -179,14 +198,19 @@ class EkfEstimator:
         acc, gyro = msg.acc_frd_m_s2, msg.gyro_frd_rad_s
         ax, ay, az = acc
         gx, gy, gz = gyro
-        # PX4's DataValidator: an accelerometer repeating its reading exactly while the gyro's
-        # moves is stale (stuck), and EKF2 then has no vertical accelerometer to trust
-        if acc == self._last_acc and gyro != self._gyro:
-            self._acc_repeats += 1
-            if self._acc_repeats >= ACCEL_STALE_SAMPLES:
+        # PX4's DataValidator (see ACCEL_EQUAL_COUNT_MAX): an accelerometer repeating its reading
+        # while the gyro's moves is stale (stuck), and EKF2 then has no vertical accelerometer to trust
+        la = self._last_acc
+        if la is not None and gyro != self._gyro:
+            n = self._acc_equal
+            n = n + 1 if abs(ax - la[0]) < ACCEL_EQUAL_EPS else 0
+            n = n + 1 if abs(ay - la[1]) < ACCEL_EQUAL_EPS else 0
+            n = n + 1 if abs(az - la[2]) < ACCEL_EQUAL_EPS else 0
+            self._acc_equal = n
+            if n > ACCEL_EQUAL_COUNT_MAX:
                 self._bad_acc_until_us = t + BADACC_PROBATION_US
         else:
-            self._acc_repeats = 0
+            self._acc_equal = 0
         self._last_acc = acc
         self._gyro = (gx, gy, gz)
         ekf.predict_nominal(ax, ay, az, gx, gy, gz, dt)
@@ -273,9 +297,13 @@ class EkfEstimator:
         pos_h_ratio = pos_v_ratio = 0.0
         for i in range(3):
             sig = sig_h if i < 2 else sig_v
+            if i == 2:  # GPS height, for the bad vertical accelerometer check (EKF2's sign and noise)
+                pd_var = float(ekf.P[IP + 2, IP + 2])
             innov, ratio, fused = ekf.fuse_scalar_unit(IP + i, pos[i], ekf.p[i], sig * sig * inflate, cfg.gps_p_gate,
                                                        gate_var=sig * sig)
             innov_p.append(innov)
+            if i == 2:
+                self._gps_hgt_test = (t, -innov, pd_var, max(epv, BADACC_GPS_HGT_NOISE_M))
             if i < 2:
                 pos_h_ratio = max(pos_h_ratio, ratio)
             else:
@@ -354,14 +382,19 @@ class EkfEstimator:
         """EKF2's bad vertical accelerometer check (see BADACC_*), at each baro fusion:
         ``baro_innov_m`` is the baro's innovation, positive when the filter is below it (EKF2's
         sign), ``baro_var_m2`` the filter's variance of the predicted baro height."""
-        vd, h = self._gps_vd_test, self.health
-        # GPS velocity counts while it is being fused (EKF2's flags.gps): fixes every gate
+        vd, gh, h = self._gps_vd_test, self._gps_hgt_test, self.health
+        # GPS counts while it is being fused (EKF2's flags.gps, flags.gps_hgt): fixes every gate
         # rejects (a frozen receiver) are no reference for the accelerometer
-        if vd is not None and h.gps_fusing and t - vd[0] <= GPS_TIMEOUT_US:
+        gps_falling = []
+        if h.gps_fusing and vd is not None and t - vd[0] <= GPS_TIMEOUT_US:
+            gps_falling.append(vd[1] / math.sqrt(max(0.0, vd[2]) + BADACC_GPS_VD_NOISE_M_S ** 2))
+        if h.gps_fusing and gh is not None and t - gh[0] <= GPS_TIMEOUT_US:
+            gps_falling.append(gh[1] / math.sqrt(max(0.0, gh[2]) + gh[3] ** 2))
+        if gps_falling:
             baro_falling = baro_innov_m / math.sqrt(max(0.0, baro_var_m2) + BADACC_BARO_NOISE_M ** 2)
-            gps_falling = vd[1] / math.sqrt(max(0.0, vd[2]) + BADACC_GPS_VD_NOISE_M_S ** 2)
-            if ((baro_falling > VERT_INNOV_TEST_LIM and gps_falling > VERT_INNOV_TEST_MIN)
-                    or (gps_falling > VERT_INNOV_TEST_LIM and baro_falling > VERT_INNOV_TEST_MIN)):
+            gnss = max(gps_falling)  # the GNSS kind's most falling reference: it pairs only with the baro
+            if ((baro_falling > VERT_INNOV_TEST_LIM and gnss > VERT_INNOV_TEST_MIN)
+                    or (gnss > VERT_INNOV_TEST_LIM and baro_falling > VERT_INNOV_TEST_MIN)):
                 self._bad_acc_until_us = t + BADACC_PROBATION_US
         bad = t < self._bad_acc_until_us
         if bad != h.bad_acc_vertical:

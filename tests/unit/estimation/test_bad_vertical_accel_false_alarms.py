@@ -43,5 +43,20 @@ def test_the_innovation_check_is_ekf2s_falling_test():
                                     (11.0, 0.1, False), (11.0, 0.6, True), (4.0, 1.5, True)):
         est._bad_acc_until_us = 0  # no earlier detection in probation
         est._gps_vd_test = (t, vd_m_s, 0.0)
+        est._gps_hgt_test = None  # the GPS height alone is pinned below
         est._check_vertical_accel(t, baro_m, 0.0)
         assert est.health.bad_acc_vertical == flagged, (baro_m, vd_m_s)
+
+
+def test_the_gps_height_is_ekf2s_third_reference_of_the_gnss_kind():
+    """EKF2's GPS height check (innovation variance max(epv, 1.5 EKF2_GPS_P_NOISE)^2, here 0.75 m
+    with the filter's variance zeroed) pairs with the baro, never with the GPS velocity (both are
+    GNSS references)."""
+    est, t = _running_estimator()
+    for baro_m, hgt_m, vd_m_s, flagged in ((4.0, 2.5, 0.0, True), (11.0, 0.9, 0.0, True), (4.0, 2.0, 0.0, False),
+                                           (0.0, 2.5, 1.5, False), (11.0, 0.5, 0.0, False), (-4.0, 2.5, 0.0, False)):
+        est._bad_acc_until_us = 0
+        est._gps_vd_test = (t, vd_m_s, 0.0)
+        est._gps_hgt_test = (t, hgt_m, 0.0, 0.75)
+        est._check_vertical_accel(t, baro_m, 0.0)
+        assert est.health.bad_acc_vertical == flagged, (baro_m, hgt_m, vd_m_s)
