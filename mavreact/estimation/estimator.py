@@ -150,6 +150,9 @@ class EkfEstimator:
         self._first_baro_seen = False  # the first baro sample decides between the ground and the air
         self._frozen_gps = FrozenFixWatch()
         self._baro_alt_m: float | None = None  # the last baro altitude fused (AMSL), for the frozen-GPS check
+        self._seed = None  # stored.StoredEstimate: the estimate to start from after a restart, if fresh
+        self._gps_trusted_until_us = -1  # started from a stored estimate: a good fix until then is used at once
+        self.started_from_store = False
 
     def start_in_air(self, after_s: float, window_s: float) -> None:
         """The vehicle is flying (a restarted controller's storage says so): start from the first
@@ -157,6 +160,18 @@ class EkfEstimator:
         from .in_air import InAirStart
         if self.ekf is None:
             self.in_air = InAirStart(int(after_s * 1e6), int(window_s * 1e6))
+
+    def start_from_stored(self, stored) -> None:
+        """A restarted controller's stored estimate (``stored.StoredEstimate``): the filter starts
+        from it at its first IMU sample if that is at most ``stored.FRESH_S`` of sim time later
+        (``stored.fresh_gap_s``), else as it would without it."""
+        if self.ekf is None:
+            self._seed = stored
+
+    def stored_estimate(self, wall_s: float):
+        """The estimate to store (``stored.StoredEstimate``), None while the filter is not running."""
+        from .stored import of_filter
+        return of_filter(self, wall_s)
 
     @property
     def in_air_pending(self) -> bool:
@@ -180,6 +195,13 @@ class EkfEstimator:
                 prev, ekf, h = None, None, self.health
             self._stamp(h, t, fields)
             if ekf is None:
+                if self._seed is not None and fields & (HIL_GYRO | HIL_ACCEL) == HIL_GYRO | HIL_ACCEL:
+                    from .stored import fresh_gap_s
+                    seed, self._seed = self._seed, None
+                    gap = fresh_gap_s(seed, t, self.origin)
+                    if gap is not None:
+                        self._start_from_stored(seed, gap, msg)
+                        return
                 if self.in_air is not None and not self.in_air.applies(t):
                     self.in_air = None  # a stored flight of another simulation: the sensors decide
                 if not self._first_baro_seen and fields & HIL_BARO:
@@ -257,8 +279,8 @@ class EkfEstimator:
         if not ok:
             self._gps_good_since_us = None
             return
-        if self._gps_good_since_us is None:
-            self._gps_good_since_us = t
+        if self._gps_good_since_us is None:  # started from a stored estimate: the flight was on GPS
+            self._gps_good_since_us = t - GPS_HEALTHY_US if t <= self._gps_trusted_until_us else t
         h.gps_checks_passed = t - self._gps_good_since_us >= GPS_HEALTHY_US
         ekf = self.ekf
         if ekf is None and self.in_air is not None:
@@ -449,6 +471,41 @@ class EkfEstimator:
         ekf = self.ekf
         if ekf is not None:
             ekf.settle()
+
+    # ----------------------------------------------------------------- start from a stored estimate (stored)
+    def _start_from_stored(self, seed, gap_s: float, msg: ImuSample) -> None:
+        """Start at ``msg`` from ``seed`` carried over ``gap_s`` (``stored.carried``): GPS is then fused
+        through its gates from the first good fix on (no reset onto it: the position is the estimate)."""
+        from .stored import carried
+        cfg = self.cfg
+        pos, P = carried(seed, gap_s)
+        ekf = ErrorStateEkf(pos, seed.vel_ned_m_s, seed.q, NoiseModel(
+            cfg.gyro_noise, cfg.accel_noise, cfg.gyro_bias_noise, cfg.accel_bias_noise), [0.0] * len(P),
+            self.use_bias_states)
+        if self.use_bias_states:
+            ekf.bg, ekf.ba = list(seed.gyro_bias), list(seed.accel_bias)
+        else:
+            P[IBG:IBA + 3, :] = 0.0
+            P[:, IBG:IBA + 3] = 0.0
+        ekf.bb = seed.baro_bias_m
+        ekf.P = P
+        self.ekf = ekf
+        t = msg.time_usec
+        self._baro_ref_m = self.origin.alt_m  # baro height = -p_d + b_baro, as after any start
+        self._mag_ned = tuple(seed.mag_ned)
+        self._last_imu_us = self._next_aux_us = t
+        self._gyro = tuple(msg.gyro_frd_rad_s)
+        self._gps_started = True  # the position is the estimate: GPS goes through the gates
+        self._last_gps_ne = (pos[0], pos[1])
+        self._gps_trusted_until_us = t + GPS_HEALTHY_US
+        h = self.health
+        h.aligned_us = t
+        h.tilt_aligned = h.yaw_aligned = True
+        h.gps_fusing = True
+        h.last_aiding_us = self._last_gps_fused_us = t
+        self.in_air = None
+        self.started_in_air = True
+        self.started_from_store = True
 
     # ----------------------------------------------------------------- in-air start (in_air)
     def _cue_in_air(self, msg: ImuSample) -> None:

@@ -10,7 +10,10 @@ The directory holds, each file written atomically (a temporary file, ``fsync``, 
 - ``state.json``: home (local NED, m), the current mission item, the flight mode, armed and in
   the air, the sim time, and the MAVLink 2 signing state: the highest timestamp accepted, each
   stream's last timestamp, and the wall time they were written at; the telemetry peers each
-  ground link had admitted, with the wall time each was last heard (``Persistence``).
+  ground link had admitted, with the wall time each was last heard (``Persistence``);
+- ``estimate.json``: the EKF's estimate while armed (state, covariance, the sim and wall time it
+  was taken at: ``mavreact.estimation.stored``), which a filter restarted in the air starts from
+  when it is fresh.
 
 A file that cannot be read (corrupt, from another version) is reported and ignored: the vehicle
 starts with what it has, never with half a file. ``StoredState`` is the pure record.
@@ -36,6 +39,9 @@ PARAMS_FILE = "params.params"
 MISSIONS_FILE = "missions.json"
 STATE_FILE = "state.json"
 STATE_BYTES = 16 * 1024  # state.json is padded to this size (JSON allows trailing spaces): see VehicleStorage
+ESTIMATE_FILE = "estimate.json"
+ESTIMATE_BYTES = 8 * 1024  # estimate.json likewise (about 3.5 kB of text: 136 covariance terms)
+FIXED_SIZE = {STATE_FILE: STATE_BYTES, ESTIMATE_FILE: ESTIMATE_BYTES}  # rewritten in place on a full disk
 MAX_STREAMS = 64  # signing streams kept (the most recent)
 _ITEM_FIELDS = [f.name for f in dataclasses.fields(MissionItem)]
 
@@ -104,7 +110,7 @@ class VehicleStorage:
         # state.json always has STATE_BYTES (the text padded with spaces): when the atomic write
         # finds the disk full, the new state is written in place over the old one, into the
         # blocks it already holds, so state.json keeps following the flight (the item reached,
-        # the mode) on a disk the logs or another program filled.
+        # the mode) on a disk the logs or another program filled. estimate.json likewise (FIXED_SIZE).
         self.writer = atomic_file.LatestWriter("storage-writer", on_full=self._write_in_place)
         for stale in self.dir.glob(".*.tmp"):  # a write cut short by a kill: the real file is intact
             try:
@@ -113,10 +119,10 @@ class VehicleStorage:
                 pass
 
     def _write_in_place(self, path: Path, data: str | bytes) -> bool:
-        """The disk is full: ``state.json``'s new text over its old one, in the same blocks
-        (True if written; other files, or a text longer than the file, wait for space)."""
+        """The disk is full: a fixed-size file's (``FIXED_SIZE``) new text over its old one, in the
+        same blocks (True if written; other files, or a text longer than the file, wait for space)."""
         raw = data.encode("utf-8") if isinstance(data, str) else data
-        if path.name != STATE_FILE:
+        if path.name not in FIXED_SIZE:
             return False
         try:
             fd = os.open(path, os.O_WRONLY)
@@ -157,6 +163,18 @@ class VehicleStorage:
             self.problems.append(f"{self.dir / STATE_FILE}: {exc}; ignored")
             return None
 
+    def load_estimate(self):
+        """The stored EKF estimate (``estimation.stored.StoredEstimate``), None if absent or unreadable."""
+        from mavreact.estimation.stored import StoredEstimate
+        d = self._read(ESTIMATE_FILE)
+        if d is None:
+            return None
+        try:
+            return StoredEstimate.from_json(d)
+        except (KeyError, TypeError, ValueError) as exc:
+            self.problems.append(f"{self.dir / ESTIMATE_FILE}: {exc}; ignored")
+            return None
+
     def load_missions(self) -> dict[int, list[MissionItem]]:
         d = self._read(MISSIONS_FILE)
         if d is None:
@@ -172,6 +190,15 @@ class VehicleStorage:
         text = json.dumps(state.to_json())
         self._hand_over(STATE_FILE, text.ljust(STATE_BYTES - 1) + "\n")  # a fixed size, to be rewritten in place
         return self.dir / STATE_FILE not in self.writer.failing
+
+    def save_estimate(self, estimate) -> bool:
+        """Hand the EKF's estimate (``StoredEstimate``) to the writer, fixed-size as state.json;
+        False if the last write of any file failed."""
+        text = json.dumps(estimate.to_json())
+        if len(text) >= ESTIMATE_BYTES:
+            return True  # cannot happen (16 states); never a file of another size
+        self._hand_over(ESTIMATE_FILE, text.ljust(ESTIMATE_BYTES - 1) + "\n")
+        return self.dir / ESTIMATE_FILE not in self.writer.failing
 
     def save_missions(self, by_type: dict) -> bool:
         self._hand_over(MISSIONS_FILE, json.dumps(items_to_json(by_type)))

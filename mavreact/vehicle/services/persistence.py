@@ -12,14 +12,17 @@ admitted by the vehicle's own rule (a HEARTBEAT, with signing on a validly signe
 being a peer only receives telemetry: with signing on its writes are still checked frame by
 frame. Storage written by a version without peers restores none.
 If the vehicle was armed and in the air, an EKF is told so: it starts from its first samples
-(``mavreact.estimation.in_air``) rather than wait for rest with the motors off.
+(``mavreact.estimation.in_air``) rather than wait for rest with the motors off, or, when the
+stored estimate (``estimate.json``) is fresh at its first sample, from that estimate
+(``mavreact.estimation.stored``: no reset onto the first GPS fix, so no jump).
 
 **On change** (``Persistence.tick``, every 20 ms timer tick, and ``signed_write`` at once after a
 signed write was accepted): ``state.json`` when home, the current item, the mode, armed / in
 the air change, and once a second besides (sim time, the signing table); ``missions.json`` when
 a store's generation moves. The storage's writer thread does the writing, so the control loop
 never waits for a disk. A failed write (full disk) is counted and said once in a STATUSTEXT;
-the vehicle flies on.
+the vehicle flies on. ``estimate.json`` while armed, every ``stored.SAVE_SIM_S`` of sim time (at most
+every ``stored.SAVE_MIN_WALL_S`` of wall time).
 
 **In-air restart** (``resume_in_air``, at the first state; until then, ``RESUME_HOLD_S`` at most, the
 telemetry waits, ``holding_telemetry``, so the restart is never heard as a vehicle booting on the
@@ -55,6 +58,7 @@ class Persistence:
         self._next_periodic = 0.0
         self._failure_reported = False
         self._hold_until = -1.0  # wall s: the telemetry waits for the first state until then (holding_telemetry)
+        self._estimate_due = (-1, -1.0)  # (sim us, wall s) from which the next estimate is stored
 
     # ------------------------------------------------------------------ start
     def restore(self) -> list[str]:
@@ -77,6 +81,9 @@ class Persistence:
         start_in_air = getattr(v.estimator, "start_in_air", None)
         if stored is not None and stored.armed and stored.in_air and start_in_air is not None:
             start_in_air(stored.t_s, RESUME_WINDOW_S)  # the EKF starts from its first samples (estimation.in_air)
+            estimate = st.load_estimate()
+            if estimate is not None:  # or from its stored estimate, if fresh then (estimation.stored)
+                v.estimator.start_from_stored(estimate)
         if stored is not None:
             if 0 <= stored.current_seq < v.mission.store.count:
                 v.mission.start_from(stored.current_seq)
@@ -173,6 +180,24 @@ class Persistence:
             self._key = key
             self._next_periodic = wall_s + PERIODIC_SAVE_S
             self._save()
+        if ap.armed:
+            self._save_estimate(wall_s)
+
+    def _save_estimate(self, wall_s: float) -> None:
+        """The EKF's estimate, every ``SAVE_SIM_S`` of sim time, ``SAVE_MIN_WALL_S`` of wall time apart."""
+        from mavreact.estimation.stored import SAVE_MIN_WALL_S, SAVE_SIM_S
+        take = getattr(self.v.estimator, "stored_estimate", None)
+        due_us, due_wall = self._estimate_due
+        if take is None or wall_s < due_wall:
+            return
+        last = getattr(self.v.estimator, "_last_imu_us", None)
+        if last is None or 0 < due_us - last <= SAVE_SIM_S * 1e6:  # not yet (further: sim time went back)
+            return
+        estimate = take(time.time())
+        if estimate is None:
+            return
+        self._estimate_due = (estimate.t_us + int(SAVE_SIM_S * 1e6), wall_s + SAVE_MIN_WALL_S)
+        self._ok(self.storage.save_estimate(estimate))
 
     def signed_write(self) -> None:
         """A signed write was accepted: its timestamp goes to the storage before it acts."""
