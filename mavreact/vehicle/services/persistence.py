@@ -148,6 +148,8 @@ class Persistence:
                       "the restart)")
         else:
             self._say("restarted in the air: holding, original home kept")
+        if getattr(self.v.estimator, "started_from_store", False):
+            print(f"controller instance {self.v.instance}: the EKF started from its stored estimate", flush=True)
 
     # ------------------------------------------------------------------ saving
     def _store_generations(self):
