@@ -101,3 +101,28 @@ def test_that_state_written_without_peers_still_reads():
     d = StoredState().to_json()
     del d["peers"]
     assert StoredState.from_json(d).peers == ()
+
+
+def test_that_the_ekf_estimate_round_trips_at_a_fixed_size_and_is_rewritten_in_place_when_full(tmp_path):
+    """estimate.json (mavreact.estimation.stored) is padded to ESTIMATE_BYTES like state.json, so a
+    full disk takes its new text into the blocks it holds; a corrupt one is reported and ignored."""
+    import dataclasses
+
+    from mavreact.estimation.stored import StoredEstimate
+    from mavreact.vehicle.services.dataman import ESTIMATE_BYTES, ESTIMATE_FILE
+    est = StoredEstimate(12_000_000, 1e9, (47.4, 8.5, 488.0), (1.0, 2.0, -5.0), (0.1, 0.0, -0.2),
+                         (1.0, 0.0, 0.0, 0.0), (0.0,) * 3, (0.0,) * 3, 0.1, (0.21, 0.018, 0.43),
+                         tuple(0.01 if r == c else 0.0 for r in range(16) for c in range(r, 16)))
+    st = VehicleStorage(tmp_path)
+    assert st.save_estimate(est)
+    st.flush()
+    path = tmp_path / ESTIMATE_FILE
+    assert path.stat().st_size == ESTIMATE_BYTES
+    assert VehicleStorage(tmp_path).load_estimate() == est
+    later = dataclasses.replace(est, t_us=12_200_000)
+    text = json.dumps(later.to_json()).ljust(ESTIMATE_BYTES - 1) + "\n"
+    assert st._write_in_place(path, text)  # what the writer does when the atomic write finds the disk full
+    assert VehicleStorage(tmp_path).load_estimate() == later
+    path.write_text(json.dumps({**later.to_json(), "q": [2.0, 0.0, 0.0, 0.0]}))
+    again = VehicleStorage(tmp_path)
+    assert again.load_estimate() is None and "ignored" in again.problems[0]
