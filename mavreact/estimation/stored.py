@@ -16,10 +16,10 @@ stored velocity, the covariance propagated and inflated by an unknown accelerati
 the gap), so the first fixes are fused through the innovation gates rather than reset onto.
 Stale, of another simulation or frame, or absent: the filter starts afresh as before.
 
-This is ours, not PX4's: EKF2 keeps no estimate across a restart (``Ekf::initialiseFilter``
-starts from the sensors at every boot; what PX4 stores for it is calibration, the learned
-magnetometer bias written to ``CAL_MAG*`` on disarm). A PX4 autopilot does not restart in the air
-the way a supervised controller process here does.
+This is ours, not PX4's: EKF2 keeps no estimate across a restart (every start of the filter
+initialises it from the sensors, ``Ekf::initialiseFilter``; what an autopilot keeps across a
+reboot is parameters and calibration), and a PX4 autopilot is not restarted in the air the way a
+supervised controller process is here.
 
 **The freshness bound, ``FRESH_S`` = 1 s of sim time.** In lockstep the simulator waits while the
 controller is down, so the gap is the flight between the last save and the kill (0.2 s of sim
