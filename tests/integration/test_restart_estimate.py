@@ -5,8 +5,8 @@ the restart goes on from the one it reported before (issue 24, item 4). Started 
 filter jumped by the distance between its estimate and the receiver's wandering fix (1.76 m
 sideways in the fault campaign; 0.87-1.25 m in this rig on the code before, five runs); seeded,
 the first fixes are fused through the innovation gates: the first report after the restart is
-2-3 mm from the last before it, and the largest over the next 3 s 0.10-0.15 m (the vehicle's own
-drift in the landing; three runs)."""
+2-15 mm from the last before it, and the largest over the next 3 s 0.07-0.15 m (the vehicle's own
+drift in the landing; six runs). The controller's log says the filter started from the store."""
 from __future__ import annotations
 
 import math
@@ -72,5 +72,7 @@ def test_that_a_controller_restarted_in_a_landing_keeps_its_position_estimate(pr
           f"before the kill, at most {max(moves):.3f} m over {len(after)} reports")
     assert max(moves) < JUMP_BOUND_M, (
         f"the position estimate jumped {max(moves):.2f} m at the restart (first report {moves[0]:.2f} m away)")
+    log = (tmp_path / "logs" / f"controller-{i}.log").read_text()
+    assert "the EKF started from its stored estimate" in log, log
     os.kill(up.pid, signal.SIGTERM)
     assert up.wait(timeout=15) == 0
