@@ -1,4 +1,4 @@
-"""The campaign's report (markdown, pure): success rate and tracking-error distributions per
+"""The campaign's report (markdown, pure): success rate, tracking-error and energy distributions per
 controller and per axis, why runs failed, and the worst runs with the one ``mavreact fly``
 command that reproduces each."""
 from __future__ import annotations
@@ -40,8 +40,8 @@ def group_lines(rows: list[dict], axis: str) -> list[str]:
     (median, 90th percentile, worst) of the flights that flew."""
     values = sorted({str(r.get(axis)) for r in rows}, key=lambda v: (0, int(v), "") if v.isdigit() else (1, 0, v))
     lines = [f"| {axis} | runs | complete | success | RMS median m | RMS p90 m | RMS worst m | max err worst m "
-             "| max omega rad/s | max tau N m | saturated s |",
-             "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+             "| max omega rad/s | max tau N m | saturated s | energy median kJ | energy p90 kJ | energy worst kJ |",
+             "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
     for v in values:
         group = [r for r in rows if str(r.get(axis)) == v]
         ok = sum(_done(r) for r in group)
@@ -50,11 +50,13 @@ def group_lines(rows: list[dict], axis: str) -> list[str]:
         om = [x for x in (_num(r.get("max_rate_rad_s")) for r in group) if x is not None]
         tau = [x for x in (_num(r.get("max_torque_nm")) for r in group) if x is not None]
         sat = [x for x in (_num(r.get("time_saturated_s")) for r in group) if x is not None]
+        kj = [x / 1000.0 for x in (_num(r.get("rotor_energy_j")) for r in group) if x is not None]
         lines.append(f"| {v or '-'} | {len(group)} | {ok} | {100 * ok / len(group):.0f}% | "
                      f"{_fmt(_q(rms, 0.5) if rms else None)} | {_fmt(_q(rms, 0.9) if rms else None)} | "
                      f"{_fmt(max(rms) if rms else None)} | {_fmt(max(mx) if mx else None)} | "
                      f"{_fmt(max(om) if om else None)} | {_fmt(max(tau) if tau else None)} | "
-                     f"{_fmt(max(sat) if sat else None, '.2f')} |")
+                     f"{_fmt(max(sat) if sat else None, '.2f')} | {_fmt(_q(kj, 0.5) if kj else None, '.2f')} | "
+                     f"{_fmt(_q(kj, 0.9) if kj else None, '.2f')} | {_fmt(max(kj) if kj else None, '.2f')} |")
     return lines
 
 
@@ -96,5 +98,7 @@ def report_text(name: str, rows: list[dict], wall_s: float | None = None, worker
                      f"{_fmt(_num(r.get('rms_error_m')))} m, max {_fmt(_num(r.get('max_error_m')))} m"
                      + (f"; {r.get('reason')}" if not _done(r) and r.get("reason") else ""))
         lines.append(f"  `{r.get('command')}`")
-    lines += ["", "Energy is not in the table: no flight log of mavreact records the power drawn.", ""]
+    lines += ["", "Energy is the rotors' shaft work ∫ Σ c_Q σ_i³ dt of the rotor speeds the law commanded "
+              "(fly's `rotor_energy_j`, compare's formula); the pack's electrical energy is more by the motors' "
+              "efficiency and the avionics.", ""]
     return "\n".join(lines)

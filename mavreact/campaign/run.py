@@ -37,7 +37,7 @@ COLUMNS = ("run_id", "index", "mission", "controller", "estimator", "sensors", "
            "params", "seed", "status", "completed",
            "reason", "items_reached", "items_total", "sim_time_s", "duration_s", "rms_error_m", "max_error_m",
            "final_error_m", "max_rate_rad_s", "time_rate_over_bound_s", "max_torque_nm", "time_saturated_s",
-           "distance_flown_m", "touchdown_speed_m_s", "landing_error_m", "est_pos_err_m_rms", "failsafes",
+           "rotor_energy_j", "distance_flown_m", "touchdown_speed_m_s", "landing_error_m", "est_pos_err_m_rms", "failsafes",
            "warnings", "wall_s", "attempts", "host", "command")
 
 
@@ -153,7 +153,7 @@ def row_from(run: Run, summary: dict, text: str, code: int, wall_s: float) -> di
         "final_error_m": summary.get("final_error_m"), "max_rate_rad_s": summary.get("max_rate_rad_s"),
         "time_rate_over_bound_s": summary.get("time_rate_over_bound_s"),
         "max_torque_nm": summary.get("max_torque_nm"), "time_saturated_s": summary.get("time_saturated_s"),
-        "distance_flown_m": summary.get("distance_flown_m"),
+        "rotor_energy_j": summary.get("rotor_energy_j"), "distance_flown_m": summary.get("distance_flown_m"),
         "touchdown_speed_m_s": landing.get("touchdown_speed_m_s"),
         "landing_error_m": landing.get("distance_from_target_m"), "est_pos_err_m_rms": est.get("pos_err_m_rms"),
         "failsafes": 0, "warnings": 0, "wall_s": round(wall_s, 3), "attempts": 1, "host": os.uname().nodename,

@@ -13,7 +13,7 @@ go through the mission executor with the law at 250 Hz (``fly_mission``). Both a
   (≥ 0.995, or ≤ 0.005 while another still drives), with ideal actuators too: it says when the
   controller asks for more than these rotors give.
 - ``rotor_energy_j``: ∫ Σ c_Q σ_i³ dt, the rotors' aerodynamic shaft work, from the commanded
-  rotor speeds σ_i = u_i σ_max.
+  rotor speeds σ_i = u_i σ_max (``control.mixer.rotor_energy_j``, which ``fly``'s summary uses too).
 - ``duration_s``: the time to complete (the case's length, or the mission to touchdown).
 """
 from __future__ import annotations
@@ -140,7 +140,7 @@ def fly_mission(scenario: Scenario, controller: str, actuators: str = "ideal", s
 
 def metrics(trace: Trace, geometry=None) -> dict:
     """The table's numbers for one trace (keys ``METRIC_KEYS``, SI units)."""
-    from mavreact.control.mixer import PAPER_QUAD_GEOMETRY
+    from mavreact.control.mixer import PAPER_QUAD_GEOMETRY, rotor_energy_j
     geo = geometry or PAPER_QUAD_GEOMETRY
     e = trace.error_m[trace.scored] if trace.scored.any() else trace.error_m
     c = trace.command
@@ -148,8 +148,6 @@ def metrics(trace: Trace, geometry=None) -> dict:
     dt = np.diff(trace.t_s, append=trace.t_s[-1] + (trace.t_s[1] - trace.t_s[0] if len(trace.t_s) > 1 else 0.0))
     hi, lo = u.max(axis=1), u.min(axis=1)
     sat = (hi >= MOTOR_HIGH) | ((lo <= MOTOR_LOW) & (hi > MOTOR_DRIVING))
-    sigma = u * geo.rotor_speed_max_rad_s
-    power_w = geo.torque_coefficient_nm_per_rad_s2 * np.sum(sigma ** 3, axis=1)
     return {
         "rms_m": float(np.sqrt(np.mean(e * e))),
         "max_m": float(e.max()),
@@ -157,7 +155,7 @@ def metrics(trace: Trace, geometry=None) -> dict:
         "omega_max_rad_s": float(trace.omega_max_rad_s),
         "tau_max_nm": float(trace.tau_max_nm),
         "saturated_s": float(np.sum(dt[sat])),
-        "rotor_energy_j": float(np.sum(power_w * dt)),
+        "rotor_energy_j": rotor_energy_j(trace.t_s, c, geo),
         "duration_s": float(trace.duration_s),
     }
 

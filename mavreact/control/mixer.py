@@ -146,3 +146,24 @@ def _desaturate_scalar(a, bx, by, cz, lo, hi, span, smax) -> tuple:
     s4 = hi if hi < s4 else s4
     return (sqrt(s1) * inv, sqrt(s2) * inv, sqrt(s3) * inv, sqrt(s4) * inv)
 
+
+
+def rotor_energy_j(t_s, command, geo: MixerGeometry, max_gap_s: float | None = None) -> float:
+    """∫ Σ c_Q σ_i³ dt (J): the rotors' aerodynamic shaft work for commands ``(T, τx, τy, τz)``
+    (rows of ``command``, N and N m) at times ``t_s``, each mixed for ``geo`` into the rotor
+    speeds σ_i = u_i σ_max it asks for. Each sample counts until the next (the last one for the
+    first interval); with ``max_gap_s`` a longer gap (the law not running: disarmed) counts
+    nothing. The one formula of ``compare``'s and ``fly``'s energy (and the batch campaign's)."""
+    import numpy as np
+
+    from sitl.mathops import ARRAY
+    t = np.asarray(t_s, dtype=float)
+    c = np.asarray(command, dtype=float).reshape(len(t), 4) if len(t) else np.zeros((0, 4))
+    if len(t) == 0:
+        return 0.0
+    u = np.array(mix(c[:, 0], c[:, 1], c[:, 2], c[:, 3], geo, ARRAY)).T
+    power_w = geo.torque_coefficient_nm_per_rad_s2 * np.sum((u * geo.rotor_speed_max_rad_s) ** 3, axis=1)
+    dt = np.diff(t, append=t[-1] + (t[1] - t[0] if len(t) > 1 else 0.0))
+    if max_gap_s is not None:
+        dt = np.where(dt > max_gap_s, 0.0, dt)
+    return float(np.sum(power_w * dt))

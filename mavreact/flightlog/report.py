@@ -14,7 +14,10 @@ the others still drive, from ``SERVO_OUTPUT_RAW``). Each number says where it ca
 - body rate: the truth CSV's ``wx..wz``, else ``ATTITUDE``;
 - torque: the commanded torque of ``law.csv``, else of ``RCT_TX..RCT_TZ``, else the truth
   CSV's torque (the rotor torque applied, from ``mavreact sitl``; the commanded one, from
-  ``reproduce``).
+  ``reproduce``);
+- rotor energy: the shaft work ∫ Σ c_Q σ_i³ dt of the rotor speeds the law's commands ask for
+  (``law.csv``, mixed for the ``MIX_*`` parameters the vehicle logged), the formula ``compare``
+  uses (``control.mixer.rotor_energy_j``).
 """
 from __future__ import annotations
 
@@ -47,6 +50,29 @@ def saturated_time_s(motors: Series | None) -> float | None:
     return float(np.sum(dt[sat[:-1]]))
 
 
+def mixer_geometry_of(flight: FlightRecord):
+    """The rotor constants the vehicle flew with: the default airframe's (``fly`` flies it),
+    each ``MIX_*`` parameter the tlog holds (a ``--param`` set it) in place of its default."""
+    from mavreact.control.mixer import PAPER_QUAD_GEOMETRY
+    params = flight.tlog.params if flight.tlog is not None else {}
+    names = ("MIX_CT", "MIX_CQ", "MIX_ARM", "MIX_SMIN", "MIX_SMAX")
+    return PAPER_QUAD_GEOMETRY._make(float(params.get(n, d)) for n, d in zip(names, PAPER_QUAD_GEOMETRY))
+
+
+def flight_energy_j(flight: FlightRecord) -> tuple[float | None, str | None]:
+    """(J, source): the rotors' shaft work over the flight, ∫ Σ c_Q σ_i³ dt, from the law's
+    commanded thrust and torque (``law.csv``, every row the law ran: armed, on sim time) mixed
+    for the vehicle's rotors (``control.mixer.rotor_energy_j``, compare's formula); None
+    without a law log. The battery's electrical energy is this over ``SIM_BAT_EFF`` plus
+    ``SIM_BAT_P_AUX`` times the time (``vehicle.services.battery``)."""
+    law = flight.law
+    if law is None or not len(law["t"]):
+        return None, None
+    from mavreact.control.mixer import rotor_energy_j
+    command = np.column_stack([law[k] for k in ("thrust", "tau_x", "tau_y", "tau_z")])
+    return rotor_energy_j(law["t"], command, mixer_geometry_of(flight), MAX_GAP_S), "law.csv commands, mixed"
+
+
 def summarize(flight: FlightRecord, sig: FlightSeries | None = None) -> dict:
     """The summary numbers (SI units, keys carry them); None where the flight lacks the data."""
     sig = sig or flight_series(flight)
@@ -73,6 +99,7 @@ def summarize(flight: FlightRecord, sig: FlightSeries | None = None) -> dict:
     else:
         out.update(max_torque_nm=None, torque_source=None)
     out["time_saturated_s"] = saturated_time_s(sig.motors)
+    out["rotor_energy_j"], out["energy_source"] = flight_energy_j(flight)
     if sig.position is not None and len(sig.position) > 1:
         steps = np.linalg.norm(np.diff(sig.position.v, axis=0), axis=1)
         out["distance_flown_m"] = float(steps.sum())
@@ -156,6 +183,7 @@ ROWS = [  # (label, key, format, unit)
     ("max torque ‖τ‖", "max_torque_nm", ".3f", "N m"),
     ("α", "alpha_nm", ".3f", "N m"),
     ("time saturated (motors)", "time_saturated_s", ".2f", "s"),
+    ("rotor energy (shaft work)", "rotor_energy_j", ".0f", "J"),
     ("distance flown", "distance_flown_m", ".1f", "m"),
     ("touchdown speed", ("landing", "touchdown_speed_m_s"), ".2f", "m/s"),
     ("touchdown from target", ("landing", "distance_from_target_m"), ".2f", "m"),
