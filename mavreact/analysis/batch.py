@@ -165,6 +165,22 @@ class BatchSimulator:
         self.rows, self.t_s, self._f = x, t, f
         return x
 
+    def hold(self, cmd: tuple, n_steps: int = 1) -> tuple:
+        """Advance ``n_steps`` physics steps holding ``cmd`` (one row per vehicle, as ``command``
+        gives it), whoever computed it (the batch campaign's own reference per vehicle); the
+        integration is ``step``'s."""
+        setup = self.setup
+        dt, ground, x, t = setup.dt_s, setup.ground, self.rows, self.t_s
+        f = self._derivative(cmd)
+        with np.errstate(all="ignore"):
+            for _ in range(n_steps):
+                x = renormalize_quaternion(rk4_step(f, t, x, dt), ARRAY)
+                if ground:
+                    x = ground_contact(x, ARRAY)
+                t += dt
+        self.rows, self.t_s, self._f, self._since_control = x, t, f, 0
+        return x
+
     def _derivative(self, cmd: tuple) -> Callable:
         p = self.params
         c0, c1, c2, c3 = cmd

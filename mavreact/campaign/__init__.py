@@ -10,7 +10,9 @@ the end.
   per core, or the cluster at ``--scheduler``), results written as they finish, the progress bar;
 - :mod:`.table` and :mod:`.report`: the rows as CSV (and Parquet with pyarrow) and the report.
 
-May import: ``mavreact.fly`` (the mission check and the sample missions), ``mavreact.ground`` (the
+May import: ``mavreact.fly`` (the mission check and the sample missions), ``mavreact.analysis`` and
+``mavreact.mission`` (batch mode: the vectorised plant, the mission executor, its stages), ``mavreact.flightlog``
+(the saturation thresholds), ``mavreact.vehicle`` (the parameter table), ``mavreact.ground`` (the
 fault form ``fly --fault`` takes), ``mavreact.instances``
 and ``mavreact.control`` (the controller names); ``dask.distributed`` and ``rich`` from outside.
 And the shared modules (``mavreact.contract``, ``errors``, ``processes``, ``atomic_file``, ``out_dir``).

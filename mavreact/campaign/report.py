@@ -69,7 +69,8 @@ def worst_runs(rows: list[dict], n: int = WORST) -> list[dict]:
     return sorted(rows, key=key)[:n]
 
 
-def report_text(name: str, rows: list[dict], wall_s: float | None = None, workers: str = "") -> str:
+def report_text(name: str, rows: list[dict], wall_s: float | None = None, workers: str = "",
+                mode: str = "lockstep") -> str:
     total = len(rows)
     ok = sum(_done(r) for r in rows)
     errors = sum(str(r.get("status")) == "error" for r in rows)
@@ -79,6 +80,14 @@ def report_text(name: str, rows: list[dict], wall_s: float | None = None, worker
                  f"crashed), {errors} could not be flown.")
     if wall_s:
         lines.append(f"Wall time of this invocation {wall_s:.1f} s{workers}.")
+    if mode == "batch":
+        from .batch import SHARED
+        lines += ["", "Batch mode: each run flown in-process by the vectorised plant, controller and mission sequencer "
+                  "(`campaign.batch`), on the true state, without the protocol, sensors, estimator, air or faults. "
+                  "The metrics it shares with a lockstep `fly`: " + ", ".join(f"`{k}`" for k in SHARED
+                                                                             if k not in ("status", "completed",
+                                                                                          "reason", "wall_s"))
+                  + "; the other columns are empty. Each run's command is the lockstep `fly` of the same run."]
     lines.append("")
     for axis in AXES:
         if len({str(r.get(axis)) for r in rows}) > 1 or axis == "controller":

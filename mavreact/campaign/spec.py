@@ -3,6 +3,9 @@
 ```toml
 name = "regression"                 # optional, for the report
 
+[campaign]
+mode = "lockstep"                   # or "batch": in-process, vectorised (campaign.batch); campaign --mode
+
 [axes]                              # the runs are the product of the axes, in this order
 missions = ["mission_files/*.waypoints", "paper_case1.waypoints"]  # globs, relative to the spec
 controllers = ["reactive", "se3"]   # default ["reactive"]
@@ -41,7 +44,10 @@ from pathlib import Path
 
 from mavreact.errors import UserError
 
-TOP_KEYS = ("name", "axes", "runs", "flight")
+TOP_KEYS = ("name", "campaign", "axes", "runs", "flight")
+CAMPAIGN_KEYS = ("mode",)
+MODES = ("lockstep", "batch")
+BATCH_DEFAULTS = {"estimators": ["truth"], "sensors": ["ideal"]}  # what batch mode flies: the true state
 AXIS_KEYS = ("missions", "controllers", "estimators", "sensors", "seeds", "winds", "turbulence", "gusts", "faults",
              "params")
 RUN_KEYS = ("mission", "controller", "estimator", "sensors", "seed", "wind", "turbulence", "gusts", "faults", "params")
@@ -77,6 +83,7 @@ class Run:
     gusts: tuple[str, ...] = ()  # fly --gust each
     faults: tuple[str, ...] = ()  # fly --fault each
     parameters: tuple[tuple[str, float], ...] = ()  # fly --param NAME=VALUE each, by name
+    mode: str = "lockstep"  # or "batch": flown in-process (``campaign.batch``), not by ``fly``
 
     @property
     def params(self) -> dict:
@@ -91,6 +98,8 @@ class Run:
         for key in ("gusts", "faults", "parameters"):
             if not d[key]:
                 d.pop(key)
+        if d["mode"] == "lockstep":
+            d.pop("mode")
         return d
 
     @property
@@ -135,6 +144,7 @@ class Spec:
     timeout_s: float
     keep: str
     figures: bool = False
+    mode: str = "lockstep"
 
 
 class _Args:
@@ -311,8 +321,9 @@ class _Checker:
         return True
 
 
-def load_spec(path: str | Path) -> Spec:
-    """The checked spec at ``path`` with its runs; ``SpecError`` with every problem."""
+def load_spec(path: str | Path, mode: str | None = None) -> Spec:
+    """The checked spec at ``path`` with its runs; ``SpecError`` with every problem. ``mode``
+    (``campaign --mode``) replaces the spec's ``[campaign] mode``."""
     path = Path(path)
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
@@ -320,12 +331,58 @@ def load_spec(path: str | Path) -> Spec:
         raise UserError(f"{path}: cannot read the spec: {exc.strerror or exc}") from None
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise UserError(f"{path}: not valid TOML: {exc}") from None
-    return check_spec(data, path)
+    return check_spec(data, path, mode)
 
 
-def check_spec(data: dict, path: Path) -> Spec:
+def check_batch(c: _Checker, where: str, est: list[str], sen: list[str], seeds: list[int], winds: list[str],
+                turbulence: list[str], gusts: list, faults: list, params: list, missions: list[str]) -> None:
+    """One line per axis of ``where`` (``axes.`` or ``runs[k].``) that batch mode cannot represent."""
+    from .sequencer import PlanError, param_ok, plan_mission
+    why = "batch mode cannot represent"
+    one = {"estimators": "estimator", "winds": "wind", "seeds": "seed", "missions": "mission"}
+
+    def k(key: str) -> str:  # a run's keys are singular
+        return where + (one.get(key, key) if where.startswith("runs") else key)
+    for key, values, ok, hint in (
+            ("estimators", est, ("truth",), "it flies the true state, no estimator"),
+            ("sensors", sen, ("ideal",), "it has no sensor models"),
+            ("turbulence", turbulence, ("none",), "its plant has no air"),
+            ("winds", winds, ("",), "its plant has no air")):
+        bad = [v for v in values if v not in ok]
+        if bad:
+            give = "leave it out" if key in ("winds", "turbulence") else f"give {key} = {list(ok)}"
+            c.bad(f"{k(key)}: {why} {', '.join(map(repr, bad))} ({hint}); {give}")
+    if any(gusts):
+        c.bad(f"{k('gusts')}: {why} gusts (its plant has no air)")
+    if any(faults):
+        c.bad(f"{k('faults')}: {why} faults (it has no fault injection)")
+    if len(set(seeds)) > 1:
+        c.bad(f"{k('seeds')}: batch mode has no noise: its {len(set(seeds))} seeds would fly the same flight; "
+              "give one seed")
+    names = sorted({n for p in params for n, _ in p if not param_ok(n)})
+    if names:
+        c.bad(f"{k('params')}: {why} {', '.join(names)} (it takes the controllers' gains RCT_KP..RCT_SAT, RCT_FF_*, "
+              "SE3_* and the mission limits MPC_*, NAV_ACC_RAD)")
+    for m in dict.fromkeys(missions):
+        try:
+            plan_mission(m)
+        except PlanError as exc:
+            c.bad(f"{k('missions')}: {m}: {exc}")
+
+
+def check_spec(data: dict, path: Path, mode: str | None = None) -> Spec:
     c = _Checker(path.resolve().parent)
     c.unknown_keys(data, TOP_KEYS, "")
+    table = data.get("campaign", {})
+    if not isinstance(table, dict):
+        c.bad(f"campaign: a table, got {table!r}")
+        table = {}
+    c.unknown_keys(table, CAMPAIGN_KEYS, "campaign.")
+    spec_mode = table.get("mode", "lockstep")
+    if not isinstance(spec_mode, str) or not c.choice(spec_mode, MODES, "campaign.mode"):
+        spec_mode = "lockstep"
+    mode = mode or spec_mode
+    batch = mode == "batch"
     name = data.get("name", path.stem)
     if not isinstance(name, str):
         c.bad(f"name: a string, got {name!r}")
@@ -344,7 +401,8 @@ def check_spec(data: dict, path: Path) -> Spec:
     c.unknown_keys(axes, AXIS_KEYS, "axes.")
     c.unknown_keys(flight, FLIGHT_KEYS, "flight.")
 
-    values = {k: axes.get(k, DEFAULTS.get(k)) for k in AXIS_KEYS}
+    defaults = {**DEFAULTS, **BATCH_DEFAULTS} if batch else DEFAULTS
+    values = {k: axes.get(k, defaults.get(k)) for k in AXIS_KEYS}
     controllers = [v for v in c.str_list(values["controllers"], "axes.controllers") if c.controller(v, "axes.controllers")]
     estimators = [v for v in c.str_list(values["estimators"], "axes.estimators")
                   if c.choice(v, ESTIMATORS, "axes.estimators")]
@@ -366,6 +424,9 @@ def check_spec(data: dict, path: Path) -> Spec:
         else:
             missions = c.missions(c.str_list(axes["missions"], "axes.missions"), "axes.missions")
 
+    if axes and batch:
+        check_batch(c, "axes.", estimators, sensors, seeds, winds, turbulence, gust_sets, fault_sets, param_sets,
+                    missions)
     params: list[tuple] = []
     if axes:
         params = [(m, ctl, est, sen, seed, w, t, g, f, p) for m in missions for ctl in controllers
@@ -382,8 +443,8 @@ def check_spec(data: dict, path: Path) -> Spec:
             continue
         ms = c.missions(c.str_list(r["mission"], f"{where}.mission"), f"{where}.mission")
         ctl = r.get("controller", DEFAULTS["controllers"][0])
-        est = r.get("estimator", DEFAULTS["estimators"][0])
-        sen = r.get("sensors", DEFAULTS["sensors"][0])
+        est = r.get("estimator", defaults["estimators"][0])
+        sen = r.get("sensors", defaults["sensors"][0])
         seed = r.get("seed", 0)
         wind = r.get("wind", "")
         turb = r.get("turbulence", "none")
@@ -400,6 +461,8 @@ def check_spec(data: dict, path: Path) -> Spec:
         g = c.gusts(r.get("gusts", ""), f"{where}.gusts")
         f = c.faults(r.get("faults", ""), f"{where}.faults")
         p = c.parameters(r.get("params", {}), f"{where}.params")
+        if ok and batch:
+            check_batch(c, f"{where}.", [est], [sen], s, [wind], [turb], [g or ()], [f or ()], [p or ()], ms)
         if ok and s and ms and g is not None and f is not None and p is not None:
             params += [(m, ctl, est, sen, s[0], wind, turb, g, f, p) for m in ms]
 
@@ -418,5 +481,5 @@ def check_spec(data: dict, path: Path) -> Spec:
         c.bad(f"{len(params)} runs: at most {MAX_RUNS}")
     if c.problems:
         raise SpecError(path, c.problems)
-    runs = tuple(Run(i, *p) for i, p in enumerate(params))
-    return Spec(path, name, runs, float(timeout_s), keep, figures)
+    runs = tuple(Run(i, *p, mode=mode) for i, p in enumerate(params))
+    return Spec(path, name, runs, float(timeout_s), keep, figures, mode)

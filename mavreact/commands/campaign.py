@@ -1,4 +1,4 @@
-"""``mavreact campaign SPEC.toml [--out DIR] [--scheduler ADDRESS] [--workers N] [--retry-errors]``."""
+"""``mavreact campaign SPEC.toml [--out DIR] [--scheduler ADDRESS] [--workers N] [--mode lockstep|batch] [--retry-errors]``."""
 from __future__ import annotations
 
 
@@ -20,6 +20,11 @@ def register(sub) -> None:
     p.add_argument("--no-pin", action="store_true",
                    help="leave each flight's simulator and controller free to busy-poll on two CPUs (default: each "
                         "flight pinned to a CPU of its own while one is free, the pair blocking in turn there)")
+    p.add_argument("--mode", choices=("lockstep", "batch"),
+                   help="lockstep (default, or the spec's [campaign] mode): each run a real `fly`; batch: the runs "
+                        "flown in-process by the vectorised simulator and mission sequencer, many at once (no "
+                        "protocol, sensors, estimator, air or faults: the spec may name none; docs/campaigns.md says "
+                        "which metrics the two share)")
     p.add_argument("--retry-errors", action="store_true",
                    help="fly again the runs recorded as errors (could not be flown) in DIR")
     p.set_defaults(func=run)
@@ -37,7 +42,9 @@ def run(args) -> int:
     from mavreact.fly.interrupts import Interrupted, StopSignals
     from mavreact.out_dir import writable_dir
 
-    spec = load_spec(args.spec)  # every problem of the spec, before anything runs
+    spec = load_spec(args.spec, args.mode)  # every problem of the spec, before anything runs
+    if spec.mode == "batch" and args.scheduler:
+        raise UserError("--scheduler: batch mode flies in-process, on --workers processes of this machine")
     if args.workers is not None and not 1 <= args.workers <= 256:
         raise UserError(f"--workers must be in [1, 256], got {args.workers}")
     if args.workers is not None and args.scheduler:
@@ -49,8 +56,12 @@ def run(args) -> int:
     with StopSignals():  # Ctrl-C, SIGTERM, SIGHUP: Interrupted once, then ignored while the cluster stops
         try:
             with view:
-                rows, tally = run_campaign(spec, out, args.scheduler, args.workers, args.retry_errors,
-                                           not args.no_pin, view.update)
+                if spec.mode == "batch":
+                    from mavreact.campaign.batch import run_batch
+                    rows, tally = run_batch(spec, out, args.workers, view.update)
+                else:
+                    rows, tally = run_campaign(spec, out, args.scheduler, args.workers, args.retry_errors,
+                                               not args.no_pin, view.update)
         except Interrupted as exc:  # the cluster is stopped already (its workers and their flights)
             view.close()
             kept = load_results(out, spec.runs)
@@ -62,6 +73,8 @@ def run(args) -> int:
     wall_s = time.monotonic() - t0
     flown = tally.done - tally.skipped
     where = f" on {args.scheduler}" if args.scheduler else f" on {args.workers or 'one per core'} local worker(s)"
+    if spec.mode == "batch":
+        where = f" in batch mode on {args.workers or 'one per core'} process(es)"
     write_outputs(out, spec, rows, wall_s if flown else None, where if flown else "")
     print_table(rows)
     print(f"{len(rows)} runs: {sum(r.get('status') == 'complete' for r in rows)} complete, "
@@ -80,7 +93,7 @@ def write_outputs(out, spec, rows: list[dict], wall_s: float | None, where: str)
     from mavreact.campaign.table import write_tables
 
     write_tables(out, rows)
-    write_atomic(out / "report.md", report_text(spec.name, rows, wall_s, where), new_mode=0o644)
+    write_atomic(out / "report.md", report_text(spec.name, rows, wall_s, where, spec.mode), new_mode=0o644)
 
 
 def print_table(rows: list[dict]) -> None:

@@ -148,6 +148,14 @@ def _desaturate_scalar(a, bx, by, cz, lo, hi, span, smax) -> tuple:
 
 
 
+def rotor_power_w(u, geo: MixerGeometry):
+    """Σ c_Q σ_i³ (W): the rotors' aerodynamic shaft power at the normalised motor commands ``u``
+    (the last axis the four motors), σ_i = u_i σ_max. Numpy rows."""
+    import numpy as np
+    s = np.asarray(u, dtype=float) * geo.rotor_speed_max_rad_s
+    return geo.torque_coefficient_nm_per_rad_s2 * np.sum(s * s * s, axis=-1)
+
+
 def rotor_energy_j(t_s, command, geo: MixerGeometry, max_gap_s: float | None = None) -> float:
     """∫ Σ c_Q σ_i³ dt (J): the rotors' aerodynamic shaft work for commands ``(T, τx, τy, τz)``
     (rows of ``command``, N and N m) at times ``t_s``, each mixed for ``geo`` into the rotor
@@ -161,8 +169,7 @@ def rotor_energy_j(t_s, command, geo: MixerGeometry, max_gap_s: float | None = N
     c = np.asarray(command, dtype=float).reshape(len(t), 4) if len(t) else np.zeros((0, 4))
     if len(t) == 0:
         return 0.0
-    u = np.array(mix(c[:, 0], c[:, 1], c[:, 2], c[:, 3], geo, ARRAY)).T
-    power_w = geo.torque_coefficient_nm_per_rad_s2 * np.sum((u * geo.rotor_speed_max_rad_s) ** 3, axis=1)
+    power_w = rotor_power_w(np.array(mix(c[:, 0], c[:, 1], c[:, 2], c[:, 3], geo, ARRAY)).T, geo)
     dt = np.diff(t, append=t[-1] + (t[1] - t[0] if len(t) > 1 else 0.0))
     if max_gap_s is not None:
         dt = np.where(dt > max_gap_s, 0.0, dt)

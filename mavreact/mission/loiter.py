@@ -19,6 +19,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from sitl.mathops import SCALAR
+
 Vec3 = tuple[float, float, float]
 MIN_RAMP_S = 1.0
 
@@ -48,6 +50,53 @@ def entry_phase_rad(centre_ned_m: Vec3, pos_ned_m: Vec3) -> float:
 def circle_point(centre_ned_m: Vec3, radius_m: float, theta_rad: float) -> Vec3:
     return (centre_ned_m[0] + radius_m * math.sin(theta_rad), centre_ned_m[1] + radius_m * math.cos(theta_rad),
             centre_ned_m[2])
+
+
+def loiter_phase(t_s, w, tr, tc, xp=SCALAR):
+    """φ, φ̇, φ̈ at ``t_s`` after the circle began, for cruise rate ``w``, ramps of ``tr`` and a
+    cruise of ``tc`` s. Every branch evaluated and chosen by ``xp.where``: ``xp=ARRAY`` on
+    numpy arrays (the batch campaign's runs)."""
+    t = xp.minimum(xp.maximum(t_s, 0.0), 2.0 * tr + tc)
+    s, big_s, ds = _smooth(xp.minimum(t / tr, 1.0))
+    up = (w * tr * big_s, w * s, w * ds / tr)
+    cruise = (w * tr * 0.5 + w * (t - tr), w + 0.0 * t, 0.0 * t)
+    u = xp.maximum((t - tr - tc) / tr, 0.0)  # ramp down: rate w (1 - s(u))
+    s, big_s, ds = _smooth(u)
+    down = (w * tr * 0.5 + w * tc + w * tr * (u - big_s), w * (1.0 - s), -w * ds / tr)
+    return tuple(xp.where(t < tr, a, xp.where(t <= tr + tc, b, c)) for a, b, c in zip(up, cruise, down))
+
+
+def loiter_phase_d34(t_s, w, tr, tc, xp=SCALAR):
+    """φ⁽³⁾, φ⁽⁴⁾ at ``t_s`` after the circle began (zero in cruise and outside), as ``loiter_phase``."""
+    t = t_s
+    off = (t <= 0.0) | (t >= 2.0 * tr + tc) | ((tr <= t) & (t <= tr + tc)) if xp is not SCALAR else (
+        t <= 0.0 or t >= 2.0 * tr + tc or tr <= t <= tr + tc)
+    rising = t < tr
+    u = xp.where(rising, t / tr, (t - tr - tc) / tr)
+    sign = xp.where(rising, 1.0, -1.0)
+    d2s = 60.0 * u - 180.0 * u * u + 120.0 * u * u * u
+    d3s = 60.0 - 360.0 * u + 360.0 * u * u
+    return (xp.where(off, 0.0 * u, sign * w * d2s / (tr * tr)), xp.where(off, 0.0 * u, sign * w * d3s / (tr * tr * tr)))
+
+
+def circle_motion(c, r, th, dth, ddth, sin=math.sin, cos=math.cos):
+    """Position, velocity and acceleration (NED) on the circle of centre ``c``, radius ``r`` at
+    phase ``th`` turning at ``dth``, ``ddth`` (``sin=np.sin, cos=np.cos`` on arrays)."""
+    st, ct = sin(th), cos(th)
+    pos = (c[0] + r * st, c[1] + r * ct, c[2])
+    vel = (r * dth * ct, -r * dth * st, 0.0)
+    acc = (r * ddth * ct - r * dth * dth * st, -r * ddth * st - r * dth * dth * ct, 0.0)
+    return pos, vel, acc
+
+
+def circle_jerk_snap(r, th, t1, t2, t3, t4, sin=math.sin, cos=math.cos):
+    """Jerk and snap (NED) on the circle at phase ``th`` with its derivatives ``t1..t4`` (see
+    ``LoiterCircle.jerk_snap``)."""
+    st, ct = sin(th), cos(th)
+    a, b = r * (t3 - t1 ** 3), 3.0 * r * t1 * t2
+    jerk = (a * ct - b * st, -a * st - b * ct, 0.0)
+    a, b = r * (t4 - 6.0 * t1 * t1 * t2), r * (4.0 * t1 * t3 + 3.0 * t2 * t2 - t1 ** 4)
+    return jerk, (a * ct - b * st, -a * st - b * ct, 0.0)
 
 
 @dataclass(frozen=True)
@@ -96,32 +145,12 @@ class LoiterCircle:
 
     def phase(self, t_s: float) -> tuple[float, float, float]:
         """φ, φ̇, φ̈ (rad, rad/s, rad/s²): the unsigned phase travelled since ``t0``."""
-        w, tr, tc = self.rate_rad_s, self.ramp_s, self.cruise_s
-        t = min(max(t_s - self.t0_s, 0.0), 2.0 * tr + tc)
-        if t < tr:
-            s, big_s, ds = _smooth(t / tr)
-            return w * tr * big_s, w * s, w * ds / tr
-        if t <= tr + tc:
-            return w * tr * 0.5 + w * (t - tr), w, 0.0
-        u = (t - tr - tc) / tr  # ramp down: rate w (1 - s(u))
-        s, big_s, ds = _smooth(u)
-        return w * tr * 0.5 + w * tc + w * tr * (u - big_s), w * (1.0 - s), -w * ds / tr
+        return loiter_phase(t_s - self.t0_s, self.rate_rad_s, self.ramp_s, self.cruise_s)
 
     def phase_d34(self, t_s: float) -> tuple[float, float]:
         """φ⁽³⁾, φ⁽⁴⁾ (rad/s³, rad/s⁴): zero in cruise, from the smoothstep's second and third
         derivatives on the ramps."""
-        w, tr, tc = self.rate_rad_s, self.ramp_s, self.cruise_s
-        t = t_s - self.t0_s
-        if t <= 0.0 or t >= 2.0 * tr + tc or tr <= t <= tr + tc:
-            return 0.0, 0.0
-        sign = 1.0
-        if t < tr:
-            u = t / tr
-        else:
-            u, sign = (t - tr - tc) / tr, -1.0
-        d2s = 60.0 * u - 180.0 * u * u + 120.0 * u * u * u
-        d3s = 60.0 - 360.0 * u + 360.0 * u * u
-        return sign * w * d2s / (tr * tr), sign * w * d3s / (tr * tr * tr)
+        return loiter_phase_d34(t_s - self.t0_s, self.rate_rad_s, self.ramp_s, self.cruise_s)
 
     def jerk_snap(self, t_s: float) -> tuple[Vec3, Vec3]:
         """Desired jerk (m/s³) and snap (m/s⁴), NED. With θ's derivatives θ1..θ4:
@@ -130,25 +159,13 @@ class LoiterCircle:
         phi, d1, d2 = self.phase(t_s)
         d3, d4 = self.phase_d34(t_s)
         k = self.direction
-        th, t1, t2, t3, t4 = self.theta0_rad + k * phi, k * d1, k * d2, k * d3, k * d4
-        r = self.radius_m
-        st, ct = math.sin(th), math.cos(th)
-        a, b = r * (t3 - t1 ** 3), 3.0 * r * t1 * t2
-        jerk = (a * ct - b * st, -a * st - b * ct, 0.0)
-        a, b = r * (t4 - 6.0 * t1 * t1 * t2), r * (4.0 * t1 * t3 + 3.0 * t2 * t2 - t1 ** 4)
-        return jerk, (a * ct - b * st, -a * st - b * ct, 0.0)
+        return circle_jerk_snap(self.radius_m, self.theta0_rad + k * phi, k * d1, k * d2, k * d3, k * d4)
 
     def sample(self, t_s: float) -> tuple[Vec3, Vec3, Vec3]:
         """Desired position (m), velocity (m/s), acceleration (m/s²), NED."""
         phi, dphi, ddphi = self.phase(t_s)
         k = self.direction
-        th, dth, ddth = self.theta0_rad + k * phi, k * dphi, k * ddphi
-        r, c = self.radius_m, self.centre_ned_m
-        st, ct = math.sin(th), math.cos(th)
-        pos = (c[0] + r * st, c[1] + r * ct, c[2])
-        vel = (r * dth * ct, -r * dth * st, 0.0)
-        acc = (r * ddth * ct - r * dth * dth * st, -r * ddth * st - r * dth * dth * ct, 0.0)
-        return pos, vel, acc
+        return circle_motion(self.centre_ned_m, self.radius_m, self.theta0_rad + k * phi, k * dphi, k * ddphi)
 
     @property
     def exit_point_ned_m(self) -> Vec3:

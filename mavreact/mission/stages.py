@@ -19,6 +19,8 @@ from __future__ import annotations
 
 import math
 
+from sitl.mathops import SCALAR
+
 from .limits import Limits
 from .loiter import LoiterCircle
 from .trajectory import MinJerkSegment, speed_limit_along
@@ -169,6 +171,19 @@ class Circle:
         return self.circle.exit_point_ned_m
 
 
+def descent_profile(t_s, speed_m_s, xp=SCALAR):
+    """How far (m), how fast (m/s) and how hard (m/s²) a descent at ``speed_m_s`` has sunk
+    ``t_s`` >= 0 after it began: the speed ramped in over ``DESCENT_RAMP_S`` by the quintic
+    smoothstep, then held. ``xp=ARRAY`` on numpy arrays (the batch campaign's runs)."""
+    v, tr = speed_m_s, DESCENT_RAMP_S
+    u = xp.minimum(t_s / tr, 1.0)
+    u2 = u * u
+    s = u2 * u * (10.0 - 15.0 * u + 6.0 * u2)
+    big_s = u2 * u2 * (2.5 - 3.0 * u + u2)
+    ds = 30.0 * u2 * (1.0 - 2.0 * u + u2) / tr
+    return v * tr * big_s + v * xp.maximum(t_s - tr, 0.0), v * s, v * ds
+
+
 class Descend:
     """Sink from ``start`` at ``speed`` (velocity ramped in over ``DESCENT_RAMP_S`` by the
     quintic smoothstep) until touchdown: speed below ``TOUCHDOWN_SPEED_M_S`` for
@@ -188,16 +203,7 @@ class Descend:
         self._last_pos = self.start_ned_m
 
     def _free(self, t_s: float) -> tuple[float, float, float]:
-        t = max(t_s - self.t0_s, 0.0)
-        v, tr = self.speed_m_s, DESCENT_RAMP_S
-        if t < tr:
-            u = t / tr
-            u2 = u * u
-            s = u2 * u * (10.0 - 15.0 * u + 6.0 * u2)
-            big_s = u2 * u2 * (2.5 - 3.0 * u + u2)
-            ds = 30.0 * u2 * (1.0 - 2.0 * u + u2) / tr
-            return v * tr * big_s, v * s, v * ds
-        return v * tr * 0.5 + v * (t - tr), v, 0.0
+        return descent_profile(max(t_s - self.t0_s, 0.0), self.speed_m_s)
 
     def jerk_snap(self, t_s: float):
         """Jerk and snap of the velocity ramp (zero once at speed, or held at the floor)."""

@@ -40,6 +40,22 @@ def speed_limit_along(direction: Vec3, v_xy_m_s: float, v_up_m_s: float, v_down_
     return limit
 
 
+def min_jerk_profile(tau, duration_s):
+    """The minimum-jerk quintic at normalised time ``tau`` in [0, 1] of a segment lasting
+    ``duration_s``: (s, ds/dt, d²s/dt²), the fraction of the way flown and its rates.
+    Arithmetic only, so ``tau`` may be a numpy array (the batch campaign's runs)."""
+    t2 = tau * tau
+    return (t2 * tau * (10.0 - 15.0 * tau + 6.0 * t2), 30.0 * t2 * (1.0 - 2.0 * tau + t2) / duration_s,
+            60.0 * tau * (1.0 - 3.0 * tau + 2.0 * t2) / (duration_s * duration_s))
+
+
+def min_jerk_jerk_snap(tau, duration_s):
+    """The quintic's third and fourth time derivatives (d³s/dt³, d⁴s/dt⁴) at ``tau`` (inside
+    the segment; they are zero outside it). Arithmetic only, as ``min_jerk_profile``."""
+    T = duration_s
+    return (60.0 - 360.0 * tau + 360.0 * tau * tau) / (T * T * T), (-360.0 + 720.0 * tau) / (T * T * T * T)
+
+
 @dataclass(frozen=True)
 class MinJerkSegment:
     """Rest-to-rest straight line ``p0 -> p1`` (NED, m) starting at sim time ``t0_s``."""
@@ -77,10 +93,7 @@ class MinJerkSegment:
         segment; the jerk steps to 60 D/T³ at its ends, as the quintic's does)."""
         if self.duration_s == 0.0 or not self.t0_s < t_s < self.end_time_s:
             return ZERO3, ZERO3
-        T = self.duration_s
-        tau = (t_s - self.t0_s) / T
-        d3s = (60.0 - 360.0 * tau + 360.0 * tau * tau) / (T * T * T)
-        d4s = (-360.0 + 720.0 * tau) / (T * T * T * T)
+        d3s, d4s = min_jerk_jerk_snap((t_s - self.t0_s) / self.duration_s, self.duration_s)
         p0, p1 = self.p0_ned_m, self.p1_ned_m
         d = (p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2])
         return (d3s * d[0], d3s * d[1], d3s * d[2]), (d4s * d[0], d4s * d[1], d4s * d[2])
@@ -92,12 +105,7 @@ class MinJerkSegment:
             return cast(Vec3, tuple(p1)), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
         if t_s <= self.t0_s:
             return cast(Vec3, tuple(p0)), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
-        T = self.duration_s
-        tau = (t_s - self.t0_s) / T
-        t2 = tau * tau
-        s = t2 * tau * (10.0 - 15.0 * tau + 6.0 * t2)
-        ds = 30.0 * t2 * (1.0 - 2.0 * tau + t2) / T
-        dds = 60.0 * tau * (1.0 - 3.0 * tau + 2.0 * t2) / (T * T)
+        s, ds, dds = min_jerk_profile((t_s - self.t0_s) / self.duration_s, self.duration_s)
         d = (p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2])
         return (
             (p0[0] + s * d[0], p0[1] + s * d[1], p0[2] + s * d[2]),
