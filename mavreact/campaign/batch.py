@@ -32,8 +32,12 @@ SHARED = ("status", "completed", "reason", "items_reached", "items_total", "sim_
           "rotor_energy_j", "distance_flown_m", "landing_error_m", "wall_s")
 
 
+LIMIT_PREFIXES = ("MPC_", "NAV_")  # the mission's limits: they shape the plan, not the law
+
+
 def group_key(run: Run) -> tuple:
-    return (run.controller, run.parameters)
+    """Runs of one key fly one law: the controller and the parameters of its gains."""
+    return (run.controller, tuple((n, v) for n, v in run.parameters if not n.startswith(LIMIT_PREFIXES)))
 
 
 def _law_of(run: Run):
@@ -62,9 +66,12 @@ def fly_runs(runs: list[Run], physics_rate_hz: float = PHYSICS_RATE_HZ) -> list[
     groups: dict[tuple, list[int]] = {}
     for i, r in enumerate(runs):
         groups.setdefault(group_key(r), []).append(i)
-    laws = [(np.array(idx), *_law_of(runs[idx[0]])) for idx in groups.values()]
+    laws = [(np.array(idx), *_law_of(runs[idx[0]])) for idx in groups.values()]  # the gains of the group's key
     geo = laws[0][2]
-    plans = [plan_mission(r.mission, r.parameters) for r in runs]
+    cache: dict[tuple, object] = {}  # one plan per mission and limits
+    plans = [cache.setdefault(k, plan_mission(*k)) if k not in cache else cache[k]
+             for k in ((r.mission, tuple((n, v) for n, v in r.parameters if n.startswith(LIMIT_PREFIXES)))
+                       for r in runs)]
     seq = Sequencer(plans)
     n = len(runs)
     setup = LoopSetup(actuators=Actuators.MOTORS, physics_rate_hz=physics_rate_hz, ground=True)

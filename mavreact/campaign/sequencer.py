@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 GOTO, HOLD, DESCEND, CIRCLE = 0, 1, 2, 3
-PLAN_DT_S = 0.01
+PLAN_DT_S = 0.05  # the plan's steps: its stages are the same at 0.01 s (demo, case 1, square), its time 0.1 s later
 PLAN_MAX_S = 7200.0
 # the parameters a batch run can take: the controllers' gains and the mission's limits
 PARAM_PREFIXES = ("SE3_", "RCT_FF_")
