@@ -177,7 +177,7 @@ def test_that_every_bad_gust_fault_and_param_is_one_line(tmp_path):
 
 def summary(rms: float) -> dict:
     return {"duration_s": 90.0, "rms_error_m": rms, "max_error_m": 2 * rms, "max_rate_rad_s": 0.4,
-            "max_torque_nm": 0.1, "time_saturated_s": 0.0, "landing": {"touchdown_speed_m_s": 0.7,
+            "max_torque_nm": 0.1, "time_saturated_s": 0.0, "rotor_energy_j": 30000.0 + 10000 * rms, "landing": {"touchdown_speed_m_s": 0.7,
                                                                         "distance_from_target_m": 0.01}}
 
 
@@ -202,3 +202,6 @@ def test_that_a_row_holds_the_flight_summary_and_the_report_names_the_worst(tmp_
     assert "| reactive | 2 | 2 | 100% |" in text and "| se3 | 2 | 0 | 0% |" in text  # seeds vary fastest
     assert f"`{spec.runs[3].command()}`" in text
     assert csv_text(rows).splitlines()[0].split(",") == list(COLUMNS)
+    # fly's energy goes into the row, and the report gives its median, 90th percentile and worst (kJ)
+    assert rows[0]["rotor_energy_j"] == 34000.0
+    assert "| reactive | 2 | 2 | 100% | 0.650 | 0.850 | 0.900 | 1.800 | 0.400 | 0.100 | 0.00 | 36.50 | 38.50 | 39.00 |" in text
