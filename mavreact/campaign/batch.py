@@ -178,9 +178,10 @@ def batch_row(run: Run, metrics: dict) -> dict:
 
 
 def chunks(runs: list[Run], workers: int) -> list[list[Run]]:
-    """The runs cut into ``workers`` pieces of about one size (every piece is one process's batch)."""
-    from mavreact.analysis.batch import split
-    return [runs[sl] for sl in split(len(runs), workers) if sl.stop > sl.start]
+    """The runs dealt round-robin into ``workers`` pieces (every piece is one process's batch):
+    a spec's runs vary its missions slowest, so contiguous pieces would give one process all the
+    long missions."""
+    return [p for p in (runs[k::workers] for k in range(max(1, workers))) if p]
 
 
 def fly_batch(runs: list[Run], workers: int = 1) -> list[dict]:
