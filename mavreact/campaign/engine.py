@@ -7,6 +7,9 @@
 - Each run's lockstep pair is pinned to a CPU no other flight of the machine holds, when one is
   free (``run.spawn_pinned``; ``--no-pin``: left free to spin on two CPUs, as a lone ``fly``
   does). Pinned was faster in every arrangement measured (docs/performance.md, Campaigns).
+- Each run's processes are forked from a warm start server per worker (``mavreact.warm``: its
+  imports paid once; ``warm=False``, ``campaign --cold``: a fresh ``python -m mavreact fly``).
+  Warm was the fastest arrangement measured (docs/performance.md, Campaigns).
 - Each run is one task (``run.fly_run``), submitted with ``retries=1``: a run that raises
   (could not be flown) is run once more, possibly elsewhere; if it fails again its row is an
   error with the reason, and the campaign goes on. A worker that dies mid-run has its tasks
@@ -100,7 +103,7 @@ def open_client(scheduler: str | None, workers: int | None):
 
 
 def run_campaign(spec: Spec, out: Path, scheduler: str | None = None, workers: int | None = None,
-                 retry_errors: bool = False, pin: bool = True,
+                 retry_errors: bool = False, pin: bool = True, warm: bool = True,
                  on_update: Callable[[Tally, dict | None], None] | None = None) -> tuple[list[dict], Tally]:
     """Fly the runs of ``spec`` that ``out`` has no result for; every row of the spec, in spec order."""
     have = load_results(out, spec.runs)
@@ -110,13 +113,13 @@ def run_campaign(spec: Spec, out: Path, scheduler: str | None = None, workers: i
     tally = Tally(total=len(spec.runs), done=len(have), skipped=len(have),
                   failed=sum(1 for v in have.values() if v.get("status") != "complete"), started_s=time.monotonic())
     if todo:
-        fly_all(spec, out, todo, have, tally, scheduler, workers, pin, on_update or (lambda t, row: None))
+        fly_all(spec, out, todo, have, tally, scheduler, workers, pin, on_update or (lambda t, row: None), warm)
     rows = [have[r.run_id] for r in spec.runs if r.run_id in have]
     return rows, tally
 
 
 def fly_all(spec: Spec, out: Path, todo: list[Run], have: dict, tally: Tally, scheduler, workers, pin: bool,
-            on_update) -> None:
+            on_update, warm: bool = True) -> None:
     from distributed import as_completed
 
     client, cluster = open_client(scheduler, workers)
@@ -125,7 +128,7 @@ def fly_all(spec: Spec, out: Path, todo: list[Run], have: dict, tally: Tally, sc
         on_update(tally, None)
         by_key = {}
         for run in todo:
-            f = client.submit(fly_run, run, str(out.resolve()), spec.timeout_s, spec.keep, spec.figures, pin,
+            f = client.submit(fly_run, run, str(out.resolve()), spec.timeout_s, spec.keep, spec.figures, pin, warm,
                               key=f"campaign-{run.run_id}", retries=RETRIES, pure=False)
             futures[f.key] = f
             by_key[f.key] = run

@@ -6,6 +6,12 @@ in its own process (its own session, stopped with the worker: ``processes.spawn`
 ``--speed max`` off the bus, waits for it, and reads the flight's ``summary.json`` (the report
 ``fly`` wrote, the same scoring as ``fly`` and ``compare``) into one flat row.
 
+Warm (the default, ``warm=True``): ``fly`` and the simulator and controller it starts are
+forked from this worker's warm start server (``mavreact.warm``), which has imported them once,
+instead of three fresh interpreters each paying its imports; they are the same processes in
+every other respect (sessions, signals, logs, sockets), with a new simulation each run. Cold:
+``python -m mavreact fly`` afresh, as a user's ``fly``.
+
 A flight that flew and failed (a stall, a failsafe) or crashed is a result (``status`` "failed"
 or "crashed", with fly's reason). A run that could not be flown (fly exited without a report: a process that
 did not start, a timeout, a signal) raises :class:`RunError`: the engine runs it again once, then
@@ -59,7 +65,7 @@ def run_dir(campaign_dir: Path, run: Run) -> Path:
 
 
 def fly_run(run: Run, campaign_dir: str, timeout_s: float = 600.0, keep: str = "all", figures: bool = False,
-            pin: bool = True) -> dict:
+            pin: bool = True, warm: bool = True) -> dict:
     """Fly ``run`` (see the module doc) into ``campaign_dir/runs/<run_id>/``; its row."""
     directory = run_dir(Path(campaign_dir), run)
     flight = directory / "flight"
@@ -75,7 +81,7 @@ def fly_run(run: Run, campaign_dir: str, timeout_s: float = 600.0, keep: str = "
         env = dict(os.environ)
         root = str(Path(__file__).resolve().parents[2])  # the mavreact this worker runs, for the child too
         env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
-        proc = spawn_pinned(argv, pin, log=log, append=False, env=env, cwd=directory)
+        proc = (start_warm if warm else spawn_pinned)(argv, pin, log=log, append=False, env=env, cwd=directory)
         try:
             code = proc.wait(timeout=timeout_s)
         except subprocess.TimeoutExpired:
@@ -117,6 +123,26 @@ def spawn_pinned(argv: list[str], pin: bool, **options) -> subprocess.Popen:
     finally:
         os.sched_setaffinity(0, before)
     proc.cpu_lock = lock  # type: ignore[attr-defined]  # dropped with the Popen, after the wait
+    return proc
+
+
+def start_warm(argv: list[str], pin: bool, *, log: Path, append: bool, env: dict, cwd: Path):
+    """``argv`` (``python -m mavreact fly ...``) forked by this worker's warm start server
+    (started the first time, or again if it has exited), pinned as :func:`spawn_pinned` pins."""
+    from mavreact import warm
+    try:
+        server = warm.server()
+    except warm.ServerGone as exc:
+        raise RunError(str(exc)) from None
+    taken = reserve_cpu() if pin else None
+    try:
+        proc = server.spawn(argv[3:], log=log, append=append, env=env, cwd=cwd,
+                            cpu=None if taken is None else taken[0])
+    except warm.ServerGone as exc:
+        if taken is not None:
+            taken[1].close()
+        raise RunError(str(exc)) from None
+    proc.cpu_lock = None if taken is None else taken[1]  # type: ignore[attr-defined]
     return proc
 
 

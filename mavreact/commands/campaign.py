@@ -25,6 +25,10 @@ def register(sub) -> None:
                         "flown in-process by the vectorised simulator and mission sequencer, many at once (no "
                         "protocol, sensors, estimator, air or faults: the spec may name none; docs/campaigns.md says "
                         "which metrics the two share)")
+    p.add_argument("--cold", action="store_true",
+                   help="start each run's fly, simulator and controller as fresh interpreters (default: forked from "
+                        "a warm start server per worker that has imported them once: the same processes, without "
+                        "seconds of imports each run)")
     p.add_argument("--retry-errors", action="store_true",
                    help="fly again the runs recorded as errors (could not be flown) in DIR")
     p.set_defaults(func=run)
@@ -61,7 +65,7 @@ def run(args) -> int:
                     rows, tally = run_batch(spec, out, args.workers, view.update)
                 else:
                     rows, tally = run_campaign(spec, out, args.scheduler, args.workers, args.retry_errors,
-                                               not args.no_pin, view.update)
+                                               not args.no_pin, not args.cold, view.update)
         except Interrupted as exc:  # the cluster is stopped already (its workers and their flights)
             view.close()
             kept = load_results(out, spec.runs)
