@@ -18,8 +18,9 @@ forked from).
   server is single-threaded.
 - The forked child (:func:`fork_main`) is made what a spawned one is: its own session,
   ``PR_SET_PDEATHSIG`` (SIGTERM when its parent dies), stdin from /dev/null and stdout and stderr
-  to its log (unbuffered, ``PYTHONUNBUFFERED=1``), every other inherited descriptor closed (replaced
-  by /dev/null: Python objects that held them may close them later without closing another file),
+  to its log (unbuffered, ``PYTHONUNBUFFERED=1``), every other inherited descriptor released (the
+  server's closed; in a nested fork, ``fly``'s replaced by /dev/null: its Python objects may close
+  them later and must not close another file then),
   signal handlers back to their defaults (SIGINT: KeyboardInterrupt), its environment, directory,
   ``sys.argv`` and CPU affinity, numpy's global random state reseeded; its command line in
   ``/proc/PID/cmdline`` (``ps``) is its own (rewritten in place, as ``setproctitle`` does). At
@@ -117,17 +118,26 @@ def _reset_signals() -> None:
                 signal.signal(s, signal.SIG_DFL)
 
 
-def _blank_fds(keep: int) -> None:
-    """Every descriptor above 2 but ``keep`` made /dev/null (``keep`` is /dev/null): what was open
-    is released, and a Python object that still holds the number closes only /dev/null."""
+_RAW_FDS: set[int] = set()  # descriptors of this process no Python object owns: closed in a child
+
+
+def _release_fds(null: int) -> None:
+    """Every descriptor above 2 (but :data:`_RAW_FDS`, closed before) made /dev/null (``null``,
+    closed here): what was open is released, and a Python object of the parent's that still holds the number (in a
+    nested fork: ``fly``'s) may close it later and must not close another file then."""
     try:
         fds = [int(n) for n in os.listdir("/proc/self/fd")]
     except OSError:
         fds = list(range(3, 256))
     for fd in fds:
-        if fd > 2 and fd != keep:
+        if fd > 2 and fd != null:
+            try:
+                os.fstat(fd)  # not the directory listdir read
+            except OSError:
+                continue
             with contextlib.suppress(OSError):
-                os.dup2(keep, fd, inheritable=False)
+                os.dup2(null, fd, inheritable=False)
+    os.close(null)
 
 
 def _become(args: list[str], log: str | None, append: bool, env: dict, cwd: str | None, cpu: int | None,
@@ -139,6 +149,10 @@ def _become(args: list[str], log: str | None, append: bool, env: dict, cwd: str 
     if os.getppid() != parent:  # the parent died before PR_SET_PDEATHSIG took hold
         os._exit(143)
     _reset_signals()
+    for fd in _RAW_FDS:
+        with contextlib.suppress(OSError):
+            os.close(fd)
+    _RAW_FDS.clear()  # a child's own forks (fly's) must not close what these numbers are then
     null = os.open(os.devnull, os.O_RDWR)
     out = null if log is None else os.open(log, os.O_WRONLY | os.O_CREAT | (os.O_APPEND if append else os.O_TRUNC),
                                            0o666)
@@ -147,7 +161,7 @@ def _become(args: list[str], log: str | None, append: bool, env: dict, cwd: str 
     os.dup2(out, 2)
     if out != null:
         os.close(out)
-    _blank_fds(null)
+    _release_fds(null)
     if cpu is not None:
         with contextlib.suppress(OSError):
             os.sched_setaffinity(0, {cpu})
@@ -327,6 +341,7 @@ def serve() -> int:
     t0 = time.monotonic()
     stop: list[int] = []
     wake_r, wake_w = os.pipe()
+    _RAW_FDS.update((wake_r, wake_w))
     os.set_blocking(wake_r, False)
     os.set_blocking(wake_w, False)
     signal.set_wakeup_fd(wake_w, warn_on_full_buffer=False)
