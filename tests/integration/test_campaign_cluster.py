@@ -1,8 +1,9 @@
 """``mavreact campaign`` on a real Dask cluster: a ``dask scheduler`` and two ``dask worker``
-processes on loopback, one worker SIGKILLed while it flies a run: every run completes (the
-killed one flown again elsewhere), no flight process outlives the campaign, the table equals
-the one of a single-worker campaign of the same spec, and a campaign run again on the finished
-directory flies nothing."""
+processes on loopback, a 12-run campaign, one worker SIGKILLed while it flies a run: every run
+completes (the killed one flown again elsewhere), no process of the killed worker (its warm
+start server, the flight it forked, that flight's simulator and controller) outlives it, the
+table equals the one of a single-worker campaign of the same spec, and a campaign run again on
+the finished directory flies nothing."""
 from __future__ import annotations
 
 import csv
@@ -32,12 +33,12 @@ missions = ["hop.waypoints"]
 controllers = ["reactive", "se3"]
 estimators = ["truth"]
 sensors = ["ideal"]
-seeds = 2
+seeds = 6
 [flight]
 timeout_s = 240
 keep = "summary"
 """
-RUNS = 4
+RUNS = 12
 
 
 def wait_port(port: int, timeout_s: float = 60.0) -> None:
@@ -72,11 +73,47 @@ def processes_mentioning(text: str) -> list[str]:
     return found
 
 
+def descendants(pid: int) -> set[tuple[int, str]]:
+    """(pid, start time) of every live process below ``pid`` (sessions of their own included)."""
+    parent = {}
+    for p in os.listdir("/proc"):
+        if p.isdigit():
+            try:
+                fields = Path(f"/proc/{p}/stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if fields[0] != "Z":
+                parent[int(p)] = (int(fields[1]), fields[19])
+    found, todo = set(), [pid]
+    while todo:
+        top = todo.pop()
+        for child, (ppid, start) in parent.items():
+            if ppid == top:
+                found.add((child, start))
+                todo.append(child)
+    return found
+
+
+def still_alive(procs: set[tuple[int, str]]) -> list[str]:
+    """The command lines of those of ``procs`` (pid, start time) that are still alive."""
+    out = []
+    for pid, start in procs:
+        try:
+            fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+            cmd = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace").strip()
+        except OSError:
+            continue
+        if fields[19] == start and fields[0] != "Z":
+            out.append(f"{pid}: {cmd[:200]}")
+    return out
+
+
 def results_in(out: Path) -> int:
     d = out / "results"
     return len(list(d.glob("*.json"))) if d.is_dir() else 0
 
 
+@pytest.mark.timeout(600)  # 24 flights and one flown again, on a loaded 2-core machine
 def test_that_a_campaign_survives_a_killed_worker_and_matches_one_worker(tmp_path, processes):
     from distributed import Client
 
@@ -95,23 +132,32 @@ def test_that_a_campaign_survives_a_killed_worker_and_matches_one_worker(tmp_pat
     with Client(address, timeout="30s") as client:
         client.wait_for_workers(2, timeout=90)
 
-        two = tmp_path / "two"
+        two, one = tmp_path / "two", tmp_path / "one"
         t0 = time.monotonic()
         camp = processes.mavreact("campaign", str(spec), "--out", str(two), "--scheduler", address)
+        # the single-worker campaign meanwhile (its own local cluster): the two cores kept busy
+        solo = processes.mavreact("campaign", str(spec), "--out", str(one), "--workers", "1")
         # wait until w1 flies a run with runs still to come, then SIGKILL it (nanny, worker and all)
         victim_keys: list[str] = []
+        tree: set = set()
         deadline = time.monotonic() + 150
         while time.monotonic() < deadline and camp.poll() is None:
             info = client.scheduler_info(n_workers=-1)["workers"]
             w1 = next((a for a, w in info.items() if w.get("name") == "w1"), None)
             busy = client.processing().get(w1, ()) if w1 else ()
             flying = [k for k in busy if (two / "runs" / str(k).removeprefix("campaign-") / "fly.log").exists()]
-            if flying and 1 <= results_in(two) <= RUNS - 2:
+            tree = descendants(workers["w1"].pid) if flying else set()  # nanny, worker, warm server, fly...
+            lines = " ".join(still_alive(tree))
+            if flying and 1 <= results_in(two) <= RUNS - 2 and "mavreact sitl" in lines and "mavreact controller" in lines:
                 victim_keys = [str(k).removeprefix("campaign-") for k in flying]
                 os.killpg(workers["w1"].pid, signal.SIGKILL)
                 break
             time.sleep(0.2)
         assert victim_keys, f"w1 never flew a run mid-campaign: {processes.log(camp)[-2000:]}"
+        deadline = time.monotonic() + 20  # the server's stop: SIGTERM, 5 s, SIGKILL
+        while still_alive(tree) and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert still_alive(tree) == [], "the SIGKILLed worker left processes behind"
         assert camp.wait(timeout=240) == 0, processes.log(camp)[-3000:]
         two_s = time.monotonic() - t0
     rows = table(two / "runs.csv")
@@ -122,15 +168,15 @@ def test_that_a_campaign_survives_a_killed_worker_and_matches_one_worker(tmp_pat
     assert processes_mentioning(str(two)) == []  # the killed worker's flight stopped with it
     assert (two / "runs.parquet").is_file() and "Worst runs" in (two / "report.md").read_text()
 
-    one = tmp_path / "one"
-    solo = subprocess.run([sys.executable, "-m", "mavreact", "campaign", str(spec), "--out", str(one), "--workers",
-                           "1"], cwd=REPO, capture_output=True, text=True, timeout=300)
-    assert solo.returncode == 0, solo.stderr[-3000:]
+    assert solo.wait(timeout=300) == 0, processes.log(solo)[-3000:]
+    all_s = time.monotonic() - t0
     alone = table(one / "runs.csv")
     assert [[r[c] for c in DETERMINISTIC] for r in alone] == [[r[c] for c in DETERMINISTIC] for r in rows]
+    worst = {}
     for a, b in zip(alone, rows):  # the metrics agree to millimetres (the start's sim time differs)
         for col in ("rms_error_m", "max_error_m", "distance_flown_m"):
             assert abs(float(a[col]) - float(b[col])) < 0.01, (a["index"], col, a[col], b[col])
+            worst[col] = max(worst.get(col, 0.0), abs(float(a[col]) - float(b[col])))
 
     before = {p.name: p.stat().st_mtime_ns for p in (two / "results").iterdir()}
     again = subprocess.run([sys.executable, "-m", "mavreact", "campaign", str(spec), "--out", str(two)], cwd=REPO,
@@ -139,14 +185,15 @@ def test_that_a_campaign_survives_a_killed_worker_and_matches_one_worker(tmp_pat
     assert f"{RUNS} runs: {RUNS} complete" in again.stdout and "0 flown now" in again.stdout
     assert {p.name: p.stat().st_mtime_ns for p in (two / "results").iterdir()} == before
     assert table(two / "runs.csv") == rows
-    print(f"two workers with one killed: {two_s:.1f} s for {RUNS} runs")
+    print(f"two workers with one killed: {two_s:.1f} s for {RUNS} runs; with the single worker's: {all_s:.1f} s; "
+          f"largest differences {worst}")
 
 
 def spec_with(tmp_path: Path, missions: list[str], seeds: int = 1) -> Path:
     (tmp_path / "hop.waypoints").write_text(HOP)
     spec = tmp_path / "spec.toml"
     spec.write_text(SPEC.replace('missions = ["hop.waypoints"]', f"missions = {missions!r}".replace("'", '"'))
-                    .replace("seeds = 2", f"seeds = {seeds}").replace('controllers = ["reactive", "se3"]',
+                    .replace("seeds = 6", f"seeds = {seeds}").replace('controllers = ["reactive", "se3"]',
                                                                       'controllers = ["reactive"]'))
     return spec
 
