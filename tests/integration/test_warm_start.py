@@ -221,3 +221,45 @@ def test_that_a_child_of_a_dead_server_is_reported_gone(tmp_path, instance):
             server.spawn(sitl_args(instance, tmp_path), log=log, env=env)
     finally:
         server.close()
+
+
+HOP = ("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t47.397742\t8.545594\t488\t1\n"
+       "1\t0\t3\t22\t0\t0\t0\t0\t47.397742\t8.545594\t3\t1\n"
+       "2\t0\t3\t16\t0\t0\t0\t0\t47.3977690\t8.545594\t3\t1\n"
+       "3\t0\t3\t21\t0\t0\t0\t0\t47.3977690\t8.545594\t0\t1\n")
+
+
+@pytest.mark.slow
+def test_that_warm_and_cold_campaigns_fly_the_same_flights(tmp_path):
+    """The same two runs warm (the default) and ``--cold``: the same table but for what the
+    start's sim time moves (millimetres), and the warm runs' simulator and controller were forked
+    (their logs say which modules they imported after the fork: none of note)."""
+    import csv
+
+    from mavreact.campaign.table import DETERMINISTIC
+
+    (tmp_path / "hop.waypoints").write_text(HOP)
+    spec = tmp_path / "spec.toml"
+    spec.write_text('name = "warm-cold"\n[axes]\nmissions = ["hop.waypoints"]\ncontrollers = ["reactive", "se3"]\n'
+                    'estimators = ["truth"]\nsensors = ["ideal"]\nseeds = 1\n[flight]\ntimeout_s = 240\n')
+    tables = {}
+    for how in ("warm", "cold"):
+        r = subprocess.run([sys.executable, "-m", "mavreact", "campaign", str(spec), "--out", str(tmp_path / how),
+                            "--workers", "1"] + (["--cold"] if how == "cold" else []), cwd=REPO, capture_output=True,
+                           text=True, timeout=280, env=dict(os.environ, PYTHONPATH=str(REPO), MAVREACT_WARM_AUDIT="1"))
+        assert r.returncode == 0, r.stderr[-3000:]
+        with open(tmp_path / how / "runs.csv", newline="") as f:
+            tables[how] = list(csv.DictReader(f))
+    warm_rows, cold_rows = tables["warm"], tables["cold"]
+    assert [[r[c] for c in DETERMINISTIC] for r in warm_rows] == [[r[c] for c in DETERMINISTIC] for r in cold_rows]
+    assert all(r["status"] == "complete" for r in warm_rows)
+    for a, b in zip(warm_rows, cold_rows):
+        for col in ("rms_error_m", "max_error_m", "distance_flown_m"):
+            assert abs(float(a[col]) - float(b[col])) < 0.01, (a["index"], col, a[col], b[col])
+    logs = sorted((tmp_path / "warm" / "runs").glob("*/flight/logs/*.log"))
+    assert len(logs) == 4  # a simulator and a controller per run, with their own logs
+    for log in logs:
+        said = [ln for ln in log.read_text().splitlines() if ln.startswith("warm: ")]
+        assert said and said[0].startswith("warm: ") and "numpy" not in said[0] and "pymavlink" not in said[0], log
+    assert not list((tmp_path / "cold" / "runs").glob("*/flight/logs/*.log")) or not any(
+        "warm: " in p.read_text() for p in (tmp_path / "cold" / "runs").glob("*/flight/logs/*.log"))
