@@ -70,7 +70,8 @@ def run(args) -> dict:
             result["campaign"].append({"arrangement": name_of(n, pin, warm), "workers": n, "pinned": pin, "warm": warm,
                                        "wall_s": round(wall, 1), "runs": runs, "complete": complete,
                                        "exit": done.returncode, "flights_per_hour": round(3600 * runs / wall, 1),
-                                       "run_wall_s_median": median_run_wall(out)})
+                                       "run_wall_s_median": median_run_wall(out),
+                                       "run_wall_s_median_by_mission": median_run_wall_by_mission(out)})
         k = min(args.sequential, n_runs)
         if k:
             picked = [spec.runs[round(i * (n_runs - 1) / max(1, k - 1))] for i in range(k)] if k > 1 else [spec.runs[0]]
@@ -108,16 +109,30 @@ def name_of(n: int, pin: bool, warm: bool) -> str:
     return f"{n}{'' if pin else ':no-pin'}{'' if warm else ':cold'}"
 
 
-def median_run_wall(out: Path) -> float | None:
-    """The median of the runs' ``wall_s`` in ``out/runs.csv`` (None without the table)."""
+def run_walls(out: Path) -> dict[str, list[float]]:
+    """The runs' ``wall_s`` in ``out/runs.csv`` by mission file name (empty without the table)."""
     import csv
-    import statistics
+    walls: dict[str, list[float]] = {}
     try:
         with open(out / "runs.csv", newline="") as f:
-            walls = [float(r["wall_s"]) for r in csv.DictReader(f) if r.get("wall_s")]
+            for r in csv.DictReader(f):
+                if r.get("wall_s"):
+                    walls.setdefault(r["mission"], []).append(float(r["wall_s"]))
     except (OSError, ValueError, KeyError):
-        return None
+        return {}
+    return walls
+
+
+def median_run_wall(out: Path) -> float | None:
+    """The median of the runs' ``wall_s`` in ``out/runs.csv`` (None without the table)."""
+    import statistics
+    walls = [w for ws in run_walls(out).values() for w in ws]
     return round(statistics.median(walls), 2) if walls else None
+
+
+def median_run_wall_by_mission(out: Path) -> dict[str, float]:
+    import statistics
+    return {m: round(statistics.median(ws), 2) for m, ws in run_walls(out).items()}
 
 
 def medians(measured: list[dict]) -> list[dict]:
