@@ -6,8 +6,8 @@ router, every bench).
   as it is written) and, on Linux, ``PR_SET_PDEATHSIG``: the child gets SIGTERM when the thread
   that started it dies, even by SIGKILL, so no child outlives the command that started it.
   Start children from the main thread (a worker thread's exit would stop them).
-- With ``MAVREACT_WARM=1`` in the environment (a campaign's warm-started run: ``mavreact.warm``),
-  a ``python -m mavreact`` child with its output to a log or nowhere is forked from this process
+- In a warm-started process (a campaign's run: ``mavreact.warm`` sets :data:`fork_hook`), a
+  ``python -m mavreact`` child with its output to a log or nowhere is forked from this process
   (which has imported what it needs) instead of started afresh, made the same in every respect
   above (``warm.fork_spawn``), when this process has no other thread.
 - :func:`stop_groups` stops children: SIGTERM to every group, up to ``grace_s`` in all for them
@@ -22,10 +22,13 @@ import os
 import signal
 import subprocess
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 
 STOP_GRACE_S = 5.0
+# set by ``mavreact.warm.install()`` in a warm-started process: spawn(argv, ...) asks it first, and
+# it forks ``python -m mavreact`` children from this process (None: it does not apply)
+fork_hook: Callable[..., object] | None = None
 
 
 def die_with_parent() -> None:
@@ -47,11 +50,10 @@ def spawn(argv: Sequence[str], *, log: str | Path | None = None, append: bool = 
     whole environment (default this process's), with ``PYTHONUNBUFFERED=1`` added.
     """
     env = dict(os.environ if env is None else env, PYTHONUNBUFFERED="1")
-    if env.get("MAVREACT_WARM") == "1":
-        from mavreact.warm import fork_spawn
-        forked = fork_spawn(argv, log=log, append=append, stdin=stdin, stdout=stdout, stderr=stderr, env=env, cwd=cwd)
+    if fork_hook is not None:
+        forked = fork_hook(argv, log=log, append=append, stdin=stdin, stdout=stdout, stderr=stderr, env=env, cwd=cwd)
         if forked is not None:
-            return forked  # type: ignore[return-value]  # Popen's pid, poll, wait, send_signal
+            return forked  # type: ignore[no-any-return]  # Popen's pid, poll, wait, send_signal
     if log is None:
         return subprocess.Popen(list(argv), stdin=stdin, stdout=stdout, stderr=stderr, env=env, cwd=cwd, text=text,
                                 bufsize=bufsize, start_new_session=True, preexec_fn=die_with_parent)

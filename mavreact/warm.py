@@ -25,7 +25,7 @@ forked from).
   ``sys.argv`` and CPU affinity, numpy's global random state reseeded; its command line in
   ``/proc/PID/cmdline`` (``ps``) is its own (rewritten in place, as ``setproctitle`` does). At
   its end it waits for its threads and runs ``atexit`` as an interpreter's exit does.
-- With ``MAVREACT_WARM=1`` in its environment (every child of the server has it),
+- In every forked child (:func:`install`; ``MAVREACT_WARM=1`` in its environment says it is one),
   ``processes.spawn`` forks a ``python -m mavreact`` child the same way from the calling process
   when that process has no other thread (``fly`` starting its simulator and controller):
   :func:`fork_spawn`, a :class:`ForkedProcess` with ``Popen``'s ``pid``, ``poll``, ``wait``.
@@ -45,6 +45,8 @@ import threading
 import time
 from collections.abc import Sequence
 from pathlib import Path
+
+from mavreact import processes
 
 ENV = "MAVREACT_WARM"
 AUDIT_ENV = "MAVREACT_WARM_AUDIT"  # "1": a child says on stderr which modules it imported after the fork
@@ -144,8 +146,7 @@ def _become(args: list[str], log: str | None, append: bool, env: dict, cwd: str 
             parent: int) -> None:
     """In the forked child: the process ``python -m mavreact ARGS`` would be, up to running main."""
     os.setsid()
-    from mavreact.processes import die_with_parent
-    die_with_parent()
+    processes.die_with_parent()
     if os.getppid() != parent:  # the parent died before PR_SET_PDEATHSIG took hold
         os._exit(143)
     _reset_signals()
@@ -183,6 +184,13 @@ def _become(args: list[str], log: str | None, append: bool, env: dict, cwd: str 
     if "numpy" in sys.modules:  # a fresh process's legacy global state is seeded from the OS, so here too
         sys.modules["numpy"].random.seed()
     set_title([sys.executable, "-m", "mavreact", *args])
+    install()
+
+
+def install() -> None:
+    """``processes.spawn`` in this process forks its ``python -m mavreact`` children
+    (:func:`fork_spawn`) instead of starting fresh interpreters."""
+    processes.fork_hook = fork_spawn
 
 
 def _run_main(args: list[str]) -> int:

@@ -13,7 +13,7 @@ the end.
 May import: ``mavreact.fly`` (the mission check and the sample missions), ``mavreact.analysis`` and
 ``mavreact.mission`` (batch mode: the vectorised plant, the mission executor, its stages), ``mavreact.flightlog``
 (the saturation thresholds), ``mavreact.vehicle`` (the parameter table), ``mavreact.ground`` (the
-fault form ``fly --fault`` takes), ``mavreact.instances``
+fault form ``fly --fault`` takes), ``mavreact.instances``, ``mavreact.warm`` (a run's warm start)
 and ``mavreact.control`` (the controller names); ``dask.distributed`` and ``rich`` from outside.
 And the shared modules (``mavreact.contract``, ``errors``, ``processes``, ``atomic_file``, ``out_dir``).
 """

@@ -1,5 +1,5 @@
 """Warm starts (``mavreact.warm``): a ``python -m mavreact`` child forked from the warm start
-server, or from a process with ``MAVREACT_WARM=1``, is the process a spawned one is (its session,
+server, or by a warm-started process, is the process a spawned one is (its session,
 signal dispositions, descriptors, command line, directory, log, exit on SIGTERM), and nothing
 the server forked outlives the process that started the server, even killed by SIGKILL."""
 from __future__ import annotations
@@ -67,13 +67,15 @@ def observed(proc, log: Path) -> dict:
 
 
 class Nested:
-    """A process that ``processes.spawn``s ``mavreact ARGS`` with ``MAVREACT_WARM=1`` (so forks
+    """A process made warm (``warm.install``) that ``processes.spawn``s ``mavreact ARGS`` (so forks
     it), says the child's pid and what it got, and on a line on its stdin waits for the child
     and says its exit status: ``pid`` and ``wait`` are the child's."""
 
     SCRIPT = textwrap.dedent("""
         import sys
+        from mavreact import warm
         from mavreact.processes import spawn
+        warm.install()  # as in every forked child
         p = spawn([sys.executable, "-m", "mavreact", *sys.argv[3:]], log=sys.argv[1], cwd=sys.argv[2])
         print(type(p).__name__, p.pid, flush=True)
         sys.stdin.readline()
@@ -106,7 +108,7 @@ def sitl_args(instance: int, tmp: Path) -> list[str]:
 
 def test_that_a_warm_child_is_the_process_a_spawned_one_is(tmp_path, instance):
     """The same simulator started three ways: spawned (``python -m mavreact sitl``), forked by
-    the warm server, forked by ``processes.spawn`` with ``MAVREACT_WARM=1``: the same session
+    the warm server, forked by ``processes.spawn`` in a warm process: the same session
     and group of its own, signal dispositions, descriptors, command line, directory; the same
     exit on SIGTERM and the same last log line."""
     env = dict(os.environ, PYTHONPATH=str(REPO))
@@ -124,8 +126,8 @@ def test_that_a_warm_child_is_the_process_a_spawned_one_is(tmp_path, instance):
             elif how == "server":
                 proc = server.spawn(args, log=log, env=env, cwd=work)
                 assert isinstance(proc, warm.ServedProcess)
-            else:  # as fly starts its simulator: from a one-thread process with MAVREACT_WARM=1
-                proc = Nested(args, log, dict(env, MAVREACT_WARM="1"), work)
+            else:  # as fly starts its simulator: from a one-thread warm process
+                proc = Nested(args, log, env, work)
             try:
                 seen[how] = observed(proc, log)
                 os.kill(proc.pid, signal.SIGTERM)
