@@ -72,6 +72,10 @@ def register(sub) -> None:
                         "bytes, 64 hex digits, or a passphrase line as MAVProxy's 'signing setup' hashes it)")
     from mavreact.bus.session import add_bus_arguments
     add_bus_arguments(p)
+    p.add_argument("--sim-carrier", choices=("auto", "on", "off"), default=None,
+                   help="with --and: the vehicles' sim link frames on one connection (the carrier rule, "
+                        "docs/design.md): 'on' from the first controls, 'off' one connection per vehicle, 'auto' "
+                        "(default) once the simulator shows it carries. Given once, before the first --and")
     p.add_argument("--and", dest="and_more", nargs=argparse.REMAINDER, default=[], metavar="OPTIONS",
                    help="run another vehicle's controller in this same process; its own options follow "
                         "(repeatable: '--instance 0 --and --instance 1'). The controllers of a fleet then share "
@@ -184,7 +188,9 @@ def run(args) -> int:
         for v in vehicles:
             v.close()
         raise
-    group = VehicleGroup(vehicles) if len(vehicles) > 1 else None
+    if any(a.sim_carrier is not None for a in sets[1:]):
+        raise UserError("--sim-carrier is the process's: give it once, before the first --and")
+    group = VehicleGroup(vehicles, carrier=args.sim_carrier or "auto") if len(vehicles) > 1 else None
     runner = group if group is not None else vehicles[0]
     try:
         signal.signal(signal.SIGTERM, runner.stop)

@@ -5,34 +5,127 @@ only the wait is shared (``Vehicle.select_lists`` / ``serve_ready``), so a fleet
 controllers wake once for the states that arrived together (the simulator process of a
 fleet sends them in one go, ``sitl.fleet_server``) instead of once per vehicle. A vehicle
 that stops (``--exit-after``) is closed and the rest fly on; ``stop()`` stops them all.
-Within a wake-up the control steps come first, a long stretch of one vehicle's ground work is
-followed by a look for states that arrived meanwhile, and the vehicles' telemetry timers are
-staggered over the timer period so that their bursts do not coincide.
+Within a wake-up the control steps come first, then the estimators' deferred covariance work
+(``catch_up``), a long stretch of one vehicle's ground work is followed by a look for states
+that arrived meanwhile, and the vehicles' telemetry timers are staggered over the timer period
+so that their bursts do not coincide.
+
+The carrier rule (``simlink.carrier``, docs/design.md): while the simulator carries, every
+connection's frames are demultiplexed by sysid to their vehicle, and a wake-up's controls go
+out in one ``sendall`` on the carrier connection (the first connected vehicle's own).
+``carrier``: "on" carries from the first controls; "off" never (one connection per vehicle, as
+before the rule); "auto" (the default) carries once the simulator shows it does: a probe
+(``carrier.probe_frame``) for each other vehicle goes on the carrier connection once a second
+from the timers, and the first frame of another vehicle arriving on a connection turns it on.
 There is no busy-polling here: that pays for one vehicle at ``--speed max`` only.
 """
 from __future__ import annotations
 
+import logging
 import select
 import time
 
 from sitl.busypoll import settle_gc
 
+from .simlink.carrier import Demux, probe_frame
 from .vehicle import TIMER_PERIOD_S, Vehicle
 
+log = logging.getLogger(__name__)
+
 GROUND_SLICE_S = 0.0005  # ground work longer than this is followed by a look at the sim links
+PROBE_S = 1.0  # "auto": the carrier probes go out this often (wall) until the simulator carries
+CARRIER_MODES = ("auto", "on", "off")
 
 
 class VehicleGroup:
-    def __init__(self, vehicles: list[Vehicle]) -> None:
+    def __init__(self, vehicles: list[Vehicle], carrier: str = "auto", clock=time.monotonic) -> None:
+        if carrier not in CARRIER_MODES:
+            raise ValueError(f"carrier must be one of {CARRIER_MODES}, got {carrier!r}")
         self.vehicles = list(vehicles)
         self.running = list(vehicles)
+        self.by_sysid = {v.sysid: v for v in self.vehicles}
+        self.clock = clock
+        self.carrier_mode = carrier
+        self.carrying = False
+        self._held: list[bytes] = []  # this wake-up's controls, while carrying
+        self._demux: dict[int, tuple[int, Demux]] = {}  # sysid -> (its connection's count, its Demux)
+        self._stepped: list[Vehicle] = []
+        self._next_probe = 0.0
         for k, v in enumerate(self.vehicles):  # stagger the telemetry bursts over the timer period
             v.delay_timers(k * TIMER_PERIOD_S / len(self.vehicles))
+            v.catch_up_later = True
+        if carrier == "on":
+            self._start_carrying()
 
     def stop(self, *_args) -> None:
         for v in self.running:
             v.stop()
 
+    # ------------------------------------------------------------------ the carrier rule
+    def carrier(self) -> Vehicle | None:
+        """The vehicle whose own connection carries the group's controls: the first connected."""
+        for v in self.running:
+            if v.sim.connected:
+                return v
+        return None
+
+    def _start_carrying(self) -> None:
+        self.carrying = True
+        for v in self.vehicles:
+            v.sim.held = self._held
+        log.info("sim link carrier on: %d vehicles' controls in one sendall", len(self.vehicles))
+
+    def _flush(self) -> None:
+        """The wake-up's controls in one ``sendall`` on the carrier connection."""
+        held = self._held
+        if not held:
+            return
+        frames = b"".join(held)
+        held.clear()
+        carrier = self.carrier()
+        if carrier is not None:
+            carrier.sim.send_frames(frames)
+
+    def _probe(self) -> None:
+        now = self.clock()
+        if now < self._next_probe:
+            return
+        carrier = self.carrier()
+        if carrier is None:
+            return
+        self._next_probe = now + PROBE_S
+        frames = b"".join(probe_frame(v.sysid) for v in self.running if v is not carrier and v._ever_state)
+        if frames:
+            carrier.sim.send_frames(frames)
+
+    def _read_carried(self, v: Vehicle) -> None:
+        """What ``v``'s own connection brought, each sysid's frames to its vehicle."""
+        sim = v.sim
+        try:
+            data = sim.sock.recv(65536)
+        except (BlockingIOError, InterruptedError):
+            return
+        except OSError:
+            data = b""
+        if not data:  # closed: the vehicle's own lost-link rule
+            self._demux.pop(v.sysid, None)
+            v._on_sim_readable(b"")
+            self._stepped.append(v)
+            return
+        entry = self._demux.get(v.sysid)
+        if entry is None or entry[0] != sim.connects:  # a new connection: nothing of the old one's bytes
+            entry = self._demux[v.sysid] = (sim.connects, Demux(v.sysid))
+        for sysid, chunk in entry[1].split(data):
+            target = self.by_sysid.get(sysid, v)  # a sysid of no vehicle of ours: its connection's own
+            if target is not v:
+                if target.stopping or target not in self.running:
+                    continue
+                if not self.carrying:
+                    self._start_carrying()
+            target._on_sim_readable(chunk)
+            self._stepped.append(target)
+
+    # ------------------------------------------------------------------ the loop
     def run_once(self, max_wait_s: float = TIMER_PERIOD_S) -> None:
         rlist, wlist, timeout = [], [], max_wait_s
         for v in self.running:
@@ -45,16 +138,41 @@ class VehicleGroup:
         except InterruptedError:
             return
         readable, writable = set(readable), set(writable)
-        for v in self.running:  # control steps first: they are what runs against a deadline
-            v.serve_sim(readable, writable)
+        self._serve_sims(readable, writable)  # control steps first: they are what runs against a deadline
         for v in self.running:
             t0 = time.perf_counter()
             v.serve_ground(readable)
             if time.perf_counter() - t0 > GROUND_SLICE_S:
                 self._pending_states()
+        if self.carrier_mode == "auto" and not self.carrying:
+            self._probe()
         for v in [v for v in self.running if v.stopping]:
             self.running.remove(v)
             v.close()
+
+    def _serve_sims(self, readable, writable) -> None:
+        """Connection progress and states (control steps) of every vehicle, the controls out,
+        then the estimators' deferred work."""
+        stepped = self._stepped
+        owner = self.carrier() if self.carrier_mode == "auto" and not self.carrying else None
+        for v in self.running:
+            sim = v.sim
+            if sim in writable:
+                sim.finish_connect()
+            if sim in readable:
+                if self.carrying or v is owner:
+                    self._read_carried(v)
+                else:
+                    v._on_sim_readable()
+                    stepped.append(v)
+        self._flush()
+        if stepped:
+            done = set()
+            for v in stepped:
+                if v not in done:
+                    done.add(v)
+                    v.estimator.catch_up()
+            stepped.clear()
 
     def _pending_states(self) -> None:
         """Control steps for states that arrived while a vehicle did its ground work."""
@@ -63,9 +181,8 @@ class VehicleGroup:
             ready = set(select.select(sims, [], [], 0.0)[0]) if sims else ()
         except InterruptedError:
             return
-        for v in self.running:
-            if v.sim in ready:
-                v.serve_sim(ready, ())
+        if ready:
+            self._serve_sims(ready, ())
 
     def run(self) -> None:
         settle_gc()

@@ -144,6 +144,7 @@ class Vehicle:
         self._next_flood_poll = 0.0
         self._last_step_perf = 0.0  # perf_counter of the last control step
         self._last_ground_perf = 0.0  # perf_counter of the last serve_ground
+        self.catch_up_later = False  # a group calls estimator.catch_up once the wake-up's controls are out
         self._heartbeat_status = None  # (mode, armed) of the last timer tick
         self._setpoint_started = False
         self._sim_watch = SimulationWatch(self.origin.lat_deg)  # a new simulation under us?
@@ -418,7 +419,8 @@ class Vehicle:
                 # spin for the next state only while states come back quickly (``--speed max``)
                 self._spin = time.perf_counter() - self._controls_sent < SPIN_WHEN_ANSWERED_S and self._poll.allowed
                 self.on_state(m, self._odometry, t0)
-                self.estimator.catch_up()  # the EKF's covariance work, while the simulator integrates
+                if not self.catch_up_later:
+                    self.estimator.catch_up()  # the EKF's covariance work, while the simulator integrates
                 self._controls_sent = t0 = time.perf_counter()
                 self._odometry = None
             elif kind is HilSensor:

@@ -35,6 +35,9 @@ class SimLink:
         self.last_rx_wall = None  # wall time of the last state
         self.bad_frames = 0
         self.connects = 0
+        # the carrier rule (``simlink.carrier``): while a group carries this vehicle's controls on
+        # another connection, they are appended here and go out in the group's one ``sendall``
+        self.held: list | None = None
 
     # --------------------------------------------------------------- connection
     def fileno(self) -> int | None:
@@ -149,4 +152,12 @@ class SimLink:
                                                        mode, FLAG_LOCKSTEP)
         else:
             frame = self.encoder.hil_actuator_controls_all(time_usec, tuple(motors) + tuple(aux), mode, FLAG_LOCKSTEP)
-        self._send_frame(frame)
+        if self.held is not None:
+            self.held.append(frame)
+        else:
+            self._send_frame(frame)
+
+    def send_frames(self, frames: bytes) -> bool:
+        """Frames already encoded (a group's controls, a probe) in one ``sendall``; False when the
+        link is down."""
+        return self._send_frame(frames)
