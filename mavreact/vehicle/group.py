@@ -28,13 +28,16 @@ import time
 from sitl.busypoll import settle_gc
 
 from .simlink.carrier import Demux, probe_frame
-from .vehicle import TIMER_PERIOD_S, Vehicle
+from .vehicle import FLOODED_POLL_S, TIMER_PERIOD_S, Vehicle
 
 log = logging.getLogger(__name__)
 
 GROUND_SLICE_S = 0.0005  # ground work longer than this is followed by a look at the sim links
 PROBE_S = 1.0  # "auto": the carrier probes go out this often (wall) until the simulator carries
 CARRIER_MODES = ("auto", "on", "off")
+# the wait list (every vehicle's ``select_lists``) is rebuilt at once when a sim link's socket
+# changes, and this often for the ground links' part (their peers' sockets, a flood)
+WAIT_REFRESH_S = TIMER_PERIOD_S
 
 
 class VehicleGroup:
@@ -51,6 +54,14 @@ class VehicleGroup:
         self._demux: dict[int, tuple[int, Demux]] = {}  # sysid -> (its connection's count, its Demux)
         self._stepped: list[Vehicle] = []
         self._next_probe = 0.0
+        # the wait list, as file descriptors (``_wait_lists``)
+        self._refresh_at = -1.0
+        self._rfds: list[int] = []
+        self._wfds: list[int] = []
+        self._fdmap: dict[int, object] = {}
+        self._sim_changes: list[int] = []
+        self._sim_fds: dict[int, object] = {}
+        self._flooded: list[Vehicle] = []
         for k, v in enumerate(self.vehicles):  # stagger the telemetry bursts over the timer period
             v.delay_timers(k * TIMER_PERIOD_S / len(self.vehicles))
             v.catch_up_later = True
@@ -126,18 +137,69 @@ class VehicleGroup:
             self._stepped.append(target)
 
     # ------------------------------------------------------------------ the loop
-    def run_once(self, max_wait_s: float = TIMER_PERIOD_S) -> None:
-        rlist, wlist, timeout = [], [], max_wait_s
+    def _wait_lists(self, max_wait_s: float) -> tuple[list, list, float]:
+        """What to wait for, as file descriptors: every vehicle's ``select_lists``, rebuilt when
+        a sim link's socket changed or ``WAIT_REFRESH_S`` has passed, else the last ones with a
+        timeout computed afresh (the vehicles' timers, a flooded link's poll)."""
+        now = time.perf_counter()
+        running = self.running
+        stale = now >= self._refresh_at or len(self._sim_changes) != len(running)
+        if not stale:
+            for v, c in zip(running, self._sim_changes):
+                sim = v.sim
+                if sim.sock is None:
+                    sim.poll_connect()
+                if sim.changes != c:
+                    stale = True
+                    break
+        if stale:
+            return self._rebuild(max_wait_s, now)
+        timeout = max_wait_s
+        for v in running:
+            t = v._next_timer - v.wall()
+            if t < timeout:
+                timeout = t
+        for v in self._flooded:
+            t = v._next_flood_poll + FLOODED_POLL_S - now
+            if t < timeout:
+                timeout = t
+        return self._rfds, self._wfds, max(0.0, timeout)
+
+    def _rebuild(self, max_wait_s: float, now: float) -> tuple[list, list, float]:
+        rfds, wfds, fdmap, timeout = [], [], {}, max_wait_s
+        flooded, sim_fds = [], {}
         for v in self.running:
             r, w, t = v.select_lists(max_wait_s)
-            rlist += r
-            wlist += w
+            for objs, fds in ((r, rfds), (w, wfds)):
+                for obj in objs:
+                    fd = obj.fileno()
+                    if fd is not None and fd >= 0:
+                        fds.append(fd)
+                        fdmap[fd] = obj
             timeout = min(timeout, t)
+            sim = v.sim
+            if sim.connected and sim in r:
+                sim_fds[sim.fileno()] = sim
+            if any(lk.flooded(now) for lk in v.links):
+                flooded.append(v)
+        self._rfds, self._wfds, self._fdmap, self._flooded = rfds, wfds, fdmap, flooded
+        self._sim_changes = [v.sim.changes for v in self.running]
+        self._sim_fds = sim_fds
+        self._refresh_at = now + WAIT_REFRESH_S
+        return rfds, wfds, timeout
+
+    def run_once(self, max_wait_s: float = TIMER_PERIOD_S) -> None:
+        rfds, wfds, timeout = self._wait_lists(max_wait_s)
         try:
-            readable, writable, _ = select.select(rlist, wlist, [], timeout)
+            r, w, _ = select.select(rfds, wfds, [], timeout)
         except InterruptedError:
             return
-        readable, writable = set(readable), set(writable)
+        except (OSError, ValueError):  # a descriptor closed since the list was made: make it again
+            self._refresh_at = -1.0
+            return
+        fdmap = self._fdmap
+        readable = {fdmap[fd] for fd in r}
+        writable = {fdmap[fd] for fd in w} if w else ()
         self._serve_sims(readable, writable)  # control steps first: they are what runs against a deadline
         for v in self.running:
             t0 = time.perf_counter()
@@ -149,6 +211,7 @@ class VehicleGroup:
         for v in [v for v in self.running if v.stopping]:
             self.running.remove(v)
             v.close()
+            self._refresh_at = -1.0
 
     def _serve_sims(self, readable, writable) -> None:
         """Connection progress and states (control steps) of every vehicle, the controls out,
@@ -176,11 +239,18 @@ class VehicleGroup:
 
     def _pending_states(self) -> None:
         """Control steps for states that arrived while a vehicle did its ground work."""
-        sims = [v.sim for v in self.running if v.sim.connected and v.sim.fileno() is not None]
-        try:
-            ready = set(select.select(sims, [], [], 0.0)[0]) if sims else ()
-        except InterruptedError:
-            return
+        if all(v.sim.changes == c for v, c in zip(self.running, self._sim_changes)):
+            sims = self._sim_fds  # the wait list's, still current
+            try:
+                ready = {sims[fd] for fd in select.select(list(sims), [], [], 0.0)[0]} if sims else ()
+            except InterruptedError:
+                return
+        else:
+            objs = [v.sim for v in self.running if v.sim.connected and v.sim.fileno() is not None]
+            try:
+                ready = set(select.select(objs, [], [], 0.0)[0]) if objs else ()
+            except InterruptedError:
+                return
         if ready:
             self._serve_sims(ready, ())
 

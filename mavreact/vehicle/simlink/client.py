@@ -38,6 +38,7 @@ class SimLink:
         # the carrier rule (``simlink.carrier``): while a group carries this vehicle's controls on
         # another connection, they are appended here and go out in the group's one ``sendall``
         self.held: list | None = None
+        self.changes = 0  # bumped whenever the socket or its connecting state changes (a group's wait list)
 
     # --------------------------------------------------------------- connection
     def fileno(self) -> int | None:
@@ -59,6 +60,7 @@ class SimLink:
             self._next_try = self.clock() + RETRY_S
             return False
         self.sock = s
+        self.changes += 1
         self._connecting = rc != 0
         if rc == 0:
             self._on_connected()
@@ -68,6 +70,7 @@ class SimLink:
         """The socket became writable while connecting: connected, or failed."""
         err = self.sock.getsockopt(socket.SOL_SOCKET, socket.SO_ERROR)
         self._connecting = False
+        self.changes += 1
         if err:
             self._drop()
         else:
@@ -82,6 +85,7 @@ class SimLink:
     def _drop(self) -> None:
         if self.sock is not None:
             self.sock.close()
+        self.changes += 1
         self.sock = None
         self.connected = False
         self._connecting = False
@@ -90,6 +94,7 @@ class SimLink:
     def close(self) -> None:
         if self.sock is not None:
             self.sock.close()
+        self.changes += 1
         self.sock = None
         self.connected = False
 
