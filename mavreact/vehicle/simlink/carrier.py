@@ -15,7 +15,7 @@ connection's own vehicle (whose reader skips them and counts them), as they woul
 """
 from __future__ import annotations
 
-from pymavlink.dialects.v20 import common as mavlink
+from sitl.wire import Encoder, encode_command_long
 
 STX_V2 = 0xFD
 HEADER_LEN = 10
@@ -23,6 +23,7 @@ CHECKSUM_LEN = 2
 SIGNATURE_LEN = 13
 INCOMPAT_SIGNED = 0x01
 SYSID_OFFSET = 5
+PROBE_COMMAND = 512  # MAV_CMD_REQUEST_MESSAGE (of a HEARTBEAT): the carrier probe; its COMMAND_ACK is not reported
 
 
 class Demux:
@@ -74,11 +75,9 @@ class Demux:
 
 
 def probe_frame(sysid: int) -> bytes:
-    """A HEARTBEAT from vehicle ``sysid`` (as the sim link's frames, component 1): sent on the
-    carrier connection, it is vehicle ``sysid``'s most recent frame there, so a simulator that
-    carries answers with that vehicle's next frames on it; one that does not skips it (a message
-    it does not read)."""
-    mav = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=1)
-    mav.robust_parsing = True
-    msg = mavlink.MAVLink_heartbeat_message(mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_PX4, 0, 0, 0, 3)
-    return bytes(msg.pack(mav))
+    """Vehicle ``sysid``'s carrier probe: a ``COMMAND_LONG`` ``MAV_CMD_REQUEST_MESSAGE`` (of a
+    HEARTBEAT) to the simulator, sent on the carrier connection. It is a frame the simulator
+    reads, so it is vehicle ``sysid``'s most recent frame there: a simulator that carries sends
+    that vehicle's next frames on it (with a COMMAND_ACK, UNSUPPORTED); one that does not
+    answers it on the connection's own vehicle, which ignores the answer."""
+    return encode_command_long(Encoder(sysid, 1), PROBE_COMMAND, (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0))

@@ -35,7 +35,8 @@ def test_that_the_demux_splits_frames_by_sysid_keeps_a_cut_frame_and_gives_junk_
 
 class RuleSimulator:
     """Two vehicles' simulator that follows the carrier rule: vehicle k's frames go on the
-    connection on which its most recent frame arrived (its own before any)."""
+    connection on which its most recent frame arrived (its own before any; a frame of any
+    message counts here, the probe's COMMAND_LONG as the controls)."""
 
     def __init__(self, sysids) -> None:
         self.sysids = sysids
@@ -84,7 +85,8 @@ class RuleSimulator:
                     self.route[self.sysids.index(data[i + 5])] = j
                     i = end
                 for m in self.readers[j].feed(data):
-                    got.append(m.time_usec)
+                    if hasattr(m, "time_usec"):  # controls (a probe is a COMMAND_LONG)
+                        got.append(m.time_usec)
                 self.reads.append((j, got, data))
         assert until()
 
