@@ -13,10 +13,12 @@ so that their bursts do not coincide.
 The carrier rule (``simlink.carrier``, docs/design.md): while the simulator carries, every
 connection's frames are demultiplexed by sysid to their vehicle, and a wake-up's controls go
 out in one ``sendall`` on the carrier connection (the first connected vehicle's own).
-``carrier``: "on" carries from the first controls; "off" never (one connection per vehicle, as
-before the rule); "auto" (the default) carries once the simulator shows it does: a probe
-(``carrier.probe_frame``) for each other vehicle goes on the carrier connection once a second
-from the timers, and the first frame of another vehicle arriving on a connection turns it on.
+``carrier``: "on" carries, "off" never (one connection per vehicle, as before the rule);
+"auto" (the default) is "on" when the simulator of this installation carries (its client API,
+``sitl.wire``, has the routed reader ``StateReader.feed_routed`` its side of the rule reads
+with), else "off". A simulator cannot be probed for it: by the rule a vehicle's frames follow
+its most recent frame, and its controls, which must go on its own connection until the
+simulator is known to carry, always come after a probe.
 There is no busy-polling here: that pays for one vehicle at ``--speed max`` only.
 """
 from __future__ import annotations
@@ -26,18 +28,23 @@ import select
 import time
 
 from sitl.busypoll import settle_gc
+from sitl.wire import StateReader
 
-from .simlink.carrier import Demux, probe_frame
+from .simlink.carrier import Demux
 from .vehicle import FLOODED_POLL_S, TIMER_PERIOD_S, Vehicle
 
 log = logging.getLogger(__name__)
 
 GROUND_SLICE_S = 0.0005  # ground work longer than this is followed by a look at the sim links
-PROBE_S = 1.0  # "auto": the carrier probes go out this often (wall) until the simulator carries
 CARRIER_MODES = ("auto", "on", "off")
 # the wait list (every vehicle's ``select_lists``) is rebuilt at once when a sim link's socket
 # changes, and this often for the ground links' part (their peers' sockets, a flood)
 WAIT_REFRESH_S = TIMER_PERIOD_S
+
+
+def simulator_carries() -> bool:
+    """Does this installation's simulator carry several vehicles' frames on one connection?"""
+    return hasattr(StateReader, "feed_routed")
 
 
 class VehicleGroup:
@@ -53,7 +60,6 @@ class VehicleGroup:
         self._held: list[bytes] = []  # this wake-up's controls, while carrying
         self._demux: dict[int, tuple[int, Demux]] = {}  # sysid -> (its connection's count, its Demux)
         self._stepped: list[Vehicle] = []
-        self._next_probe = 0.0
         # the wait list, as file descriptors (``_wait_lists``)
         self._refresh_at = -1.0
         self._rfds: list[int] = []
@@ -65,7 +71,7 @@ class VehicleGroup:
         for k, v in enumerate(self.vehicles):  # stagger the telemetry bursts over the timer period
             v.delay_timers(k * TIMER_PERIOD_S / len(self.vehicles))
             v.catch_up_later = True
-        if carrier == "on":
+        if carrier == "on" or (carrier == "auto" and simulator_carries()):
             self._start_carrying()
 
     def stop(self, *_args) -> None:
@@ -97,18 +103,6 @@ class VehicleGroup:
         if carrier is not None:
             carrier.sim.send_frames(frames)
 
-    def _probe(self) -> None:
-        now = self.clock()
-        if now < self._next_probe:
-            return
-        carrier = self.carrier()
-        if carrier is None:
-            return
-        self._next_probe = now + PROBE_S
-        frames = b"".join(probe_frame(v.sysid) for v in self.running if v is not carrier and v._ever_state)
-        if frames:
-            carrier.sim.send_frames(frames)
-
     def _read_carried(self, v: Vehicle) -> None:
         """What ``v``'s own connection brought, each sysid's frames to its vehicle."""
         sim = v.sim
@@ -128,11 +122,8 @@ class VehicleGroup:
             entry = self._demux[v.sysid] = (sim.connects, Demux(v.sysid))
         for sysid, chunk in entry[1].split(data):
             target = self.by_sysid.get(sysid, v)  # a sysid of no vehicle of ours: its connection's own
-            if target is not v:
-                if target.stopping or target not in self.running:
-                    continue
-                if not self.carrying:
-                    self._start_carrying()
+            if target is not v and (target.stopping or target not in self.running):
+                continue
             target._on_sim_readable(chunk)
             self._stepped.append(target)
 
@@ -206,36 +197,35 @@ class VehicleGroup:
             v.serve_ground(readable)
             if time.perf_counter() - t0 > GROUND_SLICE_S:
                 self._pending_states()
-        if self.carrier_mode == "auto" and not self.carrying:
-            self._probe()
         for v in [v for v in self.running if v.stopping]:
             self.running.remove(v)
             v.close()
             self._refresh_at = -1.0
 
-    def _serve_sims(self, readable, writable) -> None:
+    def _serve_sims(self, readable, writable) -> bool:
         """Connection progress and states (control steps) of every vehicle, the controls out,
-        then the estimators' deferred work."""
+        then the estimators' deferred work. True when a vehicle stepped."""
         stepped = self._stepped
-        owner = self.carrier() if self.carrier_mode == "auto" and not self.carrying else None
         for v in self.running:
             sim = v.sim
             if sim in writable:
                 sim.finish_connect()
             if sim in readable:
-                if self.carrying or v is owner:
+                if self.carrying:
                     self._read_carried(v)
                 else:
                     v._on_sim_readable()
                     stepped.append(v)
         self._flush()
-        if stepped:
-            done = set()
-            for v in stepped:
-                if v not in done:
-                    done.add(v)
-                    v.estimator.catch_up()
-            stepped.clear()
+        if not stepped:
+            return False
+        done = set()
+        for v in stepped:
+            if v not in done:
+                done.add(v)
+                v.estimator.catch_up()
+        stepped.clear()
+        return True
 
     def _pending_states(self) -> None:
         """Control steps for states that arrived while a vehicle did its ground work."""

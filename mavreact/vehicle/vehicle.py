@@ -41,7 +41,6 @@ from mavreact.vehicle.services.battery import Battery
 from mavreact.vehicle.services.params import ParamTable
 from mavreact.vehicle.services.persistence import Persistence
 from mavreact.vehicle.services.plugin import Services
-from mavreact.vehicle.simlink.carrier import PROBE_COMMAND
 from mavreact.vehicle.simlink.client import SimLink
 from mavreact.vehicle.simlink.correction import HilCorrector
 from mavreact.vehicle.simlink.sensors import SensorReadings, imu_from_hil
@@ -436,7 +435,7 @@ class Vehicle:
                 self._odometry = m
             elif kind is StatusText:  # the simulator's own word (a motor failed, a crash): passed on
                 self.statustext(m.text, m.severity)
-            elif kind is CommandAck and m.result != 0 and m.command != PROBE_COMMAND:  # refused a forwarded command
+            elif kind is CommandAck and m.result != 0:  # the simulator refused a forwarded command
                 self.statustext(f"simulator refused command {m.command} (result {m.result})", 4)
         if msgs:
             self.sim.last_rx_wall = self.wall()

@@ -2,8 +2,9 @@
 flown by one controller process each (the controller's side of issue 23's identity check):
 identical truth logs, on the EKF with realistic sensors, fixed seeds, equal sim time.
 
-The grouped controller runs with the sim link carrier rule at its default ('auto': carried once
-the simulator carries) and forced off; each must give the flights of the lone controllers."""
+The grouped controller runs with the sim link carrier rule at its default ('auto': carried when
+this installation's simulator carries, ``group.simulator_carries``) and off; each must give the
+flights of the lone controllers."""
 from __future__ import annotations
 
 import signal
@@ -11,6 +12,8 @@ import signal
 import pytest
 from conftest import allocate_instance
 from test_sitl_process import wait_for_line
+
+from mavreact.vehicle.group import simulator_carries
 
 pytestmark = pytest.mark.integration
 
@@ -50,7 +53,7 @@ def _fly_alone(processes, tmp_path) -> list[str]:
     return [open(t).read() for t in truths]
 
 
-def _fly_grouped(processes, tmp_path, name: str, *extra: str) -> list[str]:
+def _fly_grouped(processes, tmp_path, name: str, *extra: str) -> tuple[list[str], str]:
     i = allocate_instance(3)
     truths = [str(tmp_path / f"{name}{k}.csv") for k in range(3)]
     argv = ["sitl"]
@@ -58,11 +61,12 @@ def _fly_grouped(processes, tmp_path, name: str, *extra: str) -> list[str]:
         argv += (["--and"] if k else []) + _sitl_args(i + k, k, truths[k])
     sim = processes.mavreact(*argv)
     wait_for_line(processes, sim, f"sitl instance {i + 2} listening on tcp")
-    argv = ["controller", *extra]
+    argv = ["-v", "controller", *extra]  # -v: the group's log says when it carries
     for k in range(3):
         argv += (["--and"] if k else []) + _controller_args(i + k, k)
-    _finish(processes, [sim], [processes.mavreact(*argv)])
-    return [open(t).read() for t in truths]
+    controller = processes.mavreact(*argv)
+    _finish(processes, [sim], [controller])
+    return [open(t).read() for t in truths], processes.log(controller)
 
 
 def test_that_three_vehicles_in_one_controller_process_fly_as_three_processes_bit_for_bit(processes, tmp_path):
@@ -73,5 +77,9 @@ def test_that_three_vehicles_in_one_controller_process_fly_as_three_processes_bi
         n, e, d = (float(x) for x in rows[-1].split(",")[1:4])
         # it flew there (to the GPS's wander: realistic sensors)
         assert abs(n - 1) < 1.5 and abs(e - (3 * k + 1)) < 1.5 and abs(d + 2) < 1.0, rows[-1]
-    assert _fly_grouped(processes, tmp_path, "auto") == alone
-    assert _fly_grouped(processes, tmp_path, "off", "--sim-carrier", "off") == alone
+    auto, log = _fly_grouped(processes, tmp_path, "auto")
+    assert auto == alone
+    assert ("sim link carrier on" in log) == simulator_carries()
+    off, log = _fly_grouped(processes, tmp_path, "off", "--sim-carrier", "off")
+    assert off == alone
+    assert "sim link carrier on" not in log

@@ -15,15 +15,12 @@ connection's own vehicle (whose reader skips them and counts them), as they woul
 """
 from __future__ import annotations
 
-from sitl.wire import Encoder, encode_command_long
-
 STX_V2 = 0xFD
 HEADER_LEN = 10
 CHECKSUM_LEN = 2
 SIGNATURE_LEN = 13
 INCOMPAT_SIGNED = 0x01
 SYSID_OFFSET = 5
-PROBE_COMMAND = 512  # MAV_CMD_REQUEST_MESSAGE (of a HEARTBEAT): the carrier probe; its COMMAND_ACK is not reported
 
 
 class Demux:
@@ -72,12 +69,3 @@ class Demux:
         if i < n:
             self.buf = data[i:]
         return out
-
-
-def probe_frame(sysid: int) -> bytes:
-    """Vehicle ``sysid``'s carrier probe: a ``COMMAND_LONG`` ``MAV_CMD_REQUEST_MESSAGE`` (of a
-    HEARTBEAT) to the simulator, sent on the carrier connection. It is a frame the simulator
-    reads, so it is vehicle ``sysid``'s most recent frame there: a simulator that carries sends
-    that vehicle's next frames on it (with a COMMAND_ACK, UNSUPPORTED); one that does not
-    answers it on the connection's own vehicle, which ignores the answer."""
-    return encode_command_long(Encoder(sysid, 1), PROBE_COMMAND, (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0))

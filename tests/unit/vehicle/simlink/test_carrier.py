@@ -9,9 +9,9 @@ import time
 
 from mavreact.vehicle.build import build
 from mavreact.vehicle.config import VehicleConfig
-from mavreact.vehicle.group import VehicleGroup
-from mavreact.vehicle.simlink.carrier import Demux, probe_frame
-from sitl.wire import ControlsReader, Encoder
+from mavreact.vehicle.group import VehicleGroup, simulator_carries
+from mavreact.vehicle.simlink.carrier import Demux
+from sitl.wire import ControlsReader, Encoder, StateReader
 
 HOME = (47.397742, 8.545594, 488.0)
 
@@ -36,7 +36,7 @@ def test_that_the_demux_splits_frames_by_sysid_keeps_a_cut_frame_and_gives_junk_
 class RuleSimulator:
     """Two vehicles' simulator that follows the carrier rule: vehicle k's frames go on the
     connection on which its most recent frame arrived (its own before any; a frame of any
-    message counts here, the probe's COMMAND_LONG as the controls)."""
+    message counts)."""
 
     def __init__(self, sysids) -> None:
         self.sysids = sysids
@@ -85,7 +85,7 @@ class RuleSimulator:
                     self.route[self.sysids.index(data[i + 5])] = j
                     i = end
                 for m in self.readers[j].feed(data):
-                    if hasattr(m, "time_usec"):  # controls (a probe is a COMMAND_LONG)
+                    if hasattr(m, "time_usec"):  # controls, not a COMMAND_LONG
                         got.append(m.time_usec)
                 self.reads.append((j, got, data))
         assert until()
@@ -131,29 +131,16 @@ def test_that_a_carrying_group_answers_both_vehicles_in_one_sendall_on_the_first
         group.close()
 
 
-def test_that_auto_probes_and_carries_once_the_simulator_shows_it_carries():
+def test_that_auto_carries_exactly_when_this_installations_simulator_does():
     sim = RuleSimulator((233, 234))
     group = _group(sim, "auto")
     try:
-        sim.accept(group)
-        sim.send_states(4000)
-        sim.serve(group, lambda: sum(len(t) for _, t, _ in sim.reads) >= 2)
-        assert sorted(j for j, t, _ in sim.reads if t) == [0, 1]  # not carrying yet: each on its own
-        assert not group.carrying
-        group.now[0] += 2.0  # the probe is due
-        sim.serve(group, lambda: any(probe_frame(234) in d for j, _, d in sim.reads if j == 0))
-        assert sim.route == [0, 0]  # the probe was vehicle 234's most recent frame, on connection 0
-        sim.send_states(8000)  # both on connection 0
-        n = len(sim.reads)
-        sim.serve(group, lambda: any(t for _, t, _ in sim.reads[n:]))
-        assert group.carrying
-        j, times, data = next(r for r in sim.reads[n:] if r[1])
-        assert j == 0 and times == [8000, 8000] and _controls_sysids(data) == [233, 234]
+        assert group.carrying == simulator_carries() == hasattr(StateReader, "feed_routed")
     finally:
         group.close()
 
 
-def test_that_off_keeps_one_connection_per_vehicle_and_sends_no_probe():
+def test_that_off_keeps_one_connection_per_vehicle():
     sim = RuleSimulator((235, 236))
     group = _group(sim, "off")
     try:
@@ -164,6 +151,6 @@ def test_that_off_keeps_one_connection_per_vehicle_and_sends_no_probe():
         group.now[0] += 2.0
         group.run_once(0.05)
         assert sorted((j, _controls_sysids(d)) for j, t, d in sim.reads if t) == [(0, [235]), (1, [236])]
-        assert not any(probe_frame(236) in d for _, _, d in sim.reads)
+        assert not group.carrying
     finally:
         group.close()
