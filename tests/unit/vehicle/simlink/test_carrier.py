@@ -62,10 +62,11 @@ class RuleSimulator:
                     self.conns[k] = s.accept()[0]
         assert None not in self.conns
 
-    def send_states(self, t_us: int) -> None:
+    def send_states(self, t_us: int, only=None) -> None:
         out = [b""] * len(self.conns)
         for k, sysid in enumerate(self.sysids):
-            out[self.route[k]] += _state(sysid, t_us)
+            if only is None or k in only:
+                out[self.route[k]] += _state(sysid, t_us)
         for c, frames in zip(self.conns, out):
             if frames:
                 c.sendall(frames)
@@ -75,7 +76,7 @@ class RuleSimulator:
         deadline = time.monotonic() + 5
         while not until() and time.monotonic() < deadline:
             group.run_once(0.005)
-            for c in select.select(self.conns, [], [], 0.0)[0]:
+            for c in select.select([c for c in self.conns if c is not None], [], [], 0.0)[0]:
                 j = self.conns.index(c)
                 data = c.recv(65536)
                 got = []
@@ -152,5 +153,38 @@ def test_that_off_keeps_one_connection_per_vehicle():
         group.run_once(0.05)
         assert sorted((j, _controls_sysids(d)) for j, t, d in sim.reads if t) == [(0, [235]), (1, [236])]
         assert not group.carrying
+    finally:
+        group.close()
+
+
+def test_that_when_the_carrier_closes_the_next_vehicles_connection_carries_and_the_first_comes_back():
+    sim = RuleSimulator((237, 238))
+    group = _group(sim, "on")
+    first, second = group.vehicles
+    try:
+        sim.accept(group)
+        sim.send_states(4000)
+        sim.serve(group, lambda: len(sim.reads) >= 1)
+        assert sim.route == [0, 0]
+        sim.conns[0].close()  # the carrier closes: 237 lost its link (frozen), 238 back on its own
+        sim.conns[0] = None
+        sim.route = [0, 1]
+        deadline = time.monotonic() + 5
+        while first.sim.connected and time.monotonic() < deadline:
+            group.run_once(0.005)
+        assert not first.sim.connected and group.carrier() is second
+        sim.send_states(8000, only=(1,))
+        n = len(sim.reads)
+        sim.serve(group, lambda: len(sim.reads) > n)
+        assert [(j, t, _controls_sysids(d)) for j, t, d in sim.reads[n:]] == [(1, [8000], [238])]
+        group.now[0] += 1.0  # 237 connects again (RETRY_S)
+        sim.accept(group)
+        sim.route = [0, 1]  # its own, before any frame of it
+        sim.send_states(12000)
+        n = len(sim.reads)
+        sim.serve(group, lambda: len(sim.reads) > n)
+        j, times, data = sim.reads[n]
+        assert j == 0 and times == [12000, 12000] and _controls_sysids(data) == [237, 238]  # its carrier again
+        assert first.sim.connects == 2
     finally:
         group.close()
