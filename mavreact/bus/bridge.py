@@ -25,7 +25,7 @@ from mavreact.errors import UserError
 from .discovery import DiscoveryIncomplete, list_vehicles
 from .frames import split_frames
 from .inbox import Inbox
-from .keys import DEFAULT_FLEET, FRAME_ENCODING, check_sysid, in_key, out_selector
+from .keys import DEFAULT_FLEET, FRAME_ENCODING, batch_selector, check_sysid, in_key
 from .session import Mode, close_quietly, open_session
 from .signals import install_stop_signals, restore_signals
 
@@ -107,8 +107,8 @@ class Bridge:
                 in_key(fleet, sysid), encoding=zenoh.Encoding(FRAME_ENCODING),
                 congestion_control=zenoh.CongestionControl.BLOCK)
             inbox = self._inbox
-            self._subscriber = session.declare_subscriber(
-                out_selector(fleet, sysid), lambda sample: inbox.put(sample.payload.to_bytes()))
+            self._subscriber = session.declare_subscriber(  # the batched key, cut into frames
+                batch_selector(fleet, sysid), lambda sample: inbox.put_many(split_frames(sample.payload.to_bytes())))
         except OSError as exc:
             self.close()
             raise UserError(f"--udp {udp}: {exc.strerror or exc}") from None

@@ -1,7 +1,7 @@
 """One ground connection to a whole fleet over the bus: what a dashboard needs.
 
 A :class:`FleetLink` is a :class:`GroundLink` with ``sysid=None`` (it reads the frames of
-every vehicle, ``<fleet>/*/mav/out/*``) that also follows the liveliness tokens
+every vehicle, batched on ``<fleet>/*/mav/out``) that also follows the liveliness tokens
 (:class:`FleetWatcher`) and routes what it writes: a frame for one vehicle (a non-zero
 ``target_system``, e.g. ``PARAM_REQUEST_READ``) goes to that vehicle's ``mav/in``; a frame
 for everyone (``HEARTBEAT``, target 0) goes to every vehicle alive, as a UDP ground station's

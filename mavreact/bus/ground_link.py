@@ -4,7 +4,8 @@
 ``*_send`` methods publish on ``<fleet>/<sysid>/mav/in``; ``recv_match(type=, blocking=,
 timeout=, condition=)``, ``recv_msg()``, ``wait_heartbeat()``, ``messages``,
 ``target_system``, ``setup_signing()``, ``close()`` behave as on a UDP connection, reading the
-frames the vehicle publishes on ``<fleet>/<sysid>/mav/out/*``. So a ground tool written for
+frames the vehicle publishes batched on ``<fleet>/<sysid>/mav/out`` (each batch cut into its
+frames here, so ``recv()`` still gives one frame). So a ground tool written for
 ``mavutil.mavlink_connection("udpout:127.0.0.1:18570")`` runs over the bus unchanged::
 
     with GroundLink.connect(sysid=1, endpoint="tcp/127.0.0.1:7447") as link:
@@ -12,7 +13,7 @@ frames the vehicle publishes on ``<fleet>/<sysid>/mav/out/*``. So a ground tool 
         link.mav.command_long_send(link.target_system, 1, 400, 0, 1, 0, 0, 0, 0, 0, 0)
         ack = link.recv_match(type="COMMAND_ACK", blocking=True, timeout=3)
 
-``sysid=None`` watches the whole fleet (``<fleet>/*/mav/out/*``); writes then go to the
+``sysid=None`` watches the whole fleet (``<fleet>/*/mav/out``); writes then go to the
 vehicle ``link.target_system`` points at (the first heartbeat's, or set it yourself).
 Fleet discovery through liveliness lives in :mod:`mavreact.bus.discovery`, re-exported here.
 """
@@ -29,8 +30,9 @@ from mavreact.contract import GCS_COMPID, GCS_SYSID
 from mavreact.errors import UserError
 
 from .discovery import FleetWatcher, VehicleEvent, list_vehicles  # noqa: F401 - re-exported
+from .frames import split_frames
 from .inbox import Inbox
-from .keys import DEFAULT_FLEET, FRAME_ENCODING, check_fleet, check_sysid, in_key, out_selector
+from .keys import DEFAULT_FLEET, FRAME_ENCODING, batch_selector, check_fleet, check_sysid, in_key
 from .session import Mode, close_quietly, open_session, undeclare_quietly
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -78,9 +80,9 @@ class GroundLink(mavutil.mavfile):
             self.target_component = VEHICLE_COMPID
         inbox = self._inbox
         try:
-            # The callback only copies the payload into the inbox: no blocking, no zenoh call.
+            # The callback only cuts the batch into frames for the inbox: no blocking, no zenoh call.
             self._subscriber = session.declare_subscriber(
-                out_selector(self.fleet, watched), lambda sample: inbox.put(sample.payload.to_bytes()))
+                batch_selector(self.fleet, watched), lambda sample: inbox.put_many(split_frames(sample.payload.to_bytes())))
         except Exception:
             self.close()
             raise

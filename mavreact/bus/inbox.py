@@ -51,6 +51,22 @@ class Inbox(Generic[T]):
             except OSError:
                 pass  # pipe full: a wake-up is already pending
 
+    def put_many(self, items) -> None:
+        """Queue each of ``items`` in order, with one wake-up (safe from any thread, never blocks)."""
+        with self._lock:
+            if self._closed:
+                return
+            queue = self._items
+            for item in items:
+                if len(queue) >= self._capacity:
+                    queue.popleft()
+                    self.dropped += 1
+                queue.append(item)
+            try:
+                os.write(self._wfd, b"\0")
+            except OSError:
+                pass  # pipe full: a wake-up is already pending
+
     def pop(self) -> T | None:
         """The oldest item, or ``None`` if empty."""
         try:

@@ -1,6 +1,8 @@
 """Key expressions of the zenoh fleet plane (contract, docs/architecture.md "Zenoh bus").
 
 - ``<fleet>/<sysid>/mav/out/<MSG_NAME>``: raw MAVLink 2 frames a vehicle sends.
+- ``<fleet>/<sysid>/mav/out``: the same frames batched, one publication per send burst (a
+  telemetry tick) holding its frames concatenated; what the project's own subscribers read.
 - ``<fleet>/<sysid>/mav/in``: raw MAVLink 2 frames to the vehicle.
 - ``<fleet>/@live/<sysid>``: liveliness token held while the vehicle runs.
 
@@ -47,6 +49,25 @@ def check_msg_name(msg_name: str) -> str:
 def out_key(fleet: str, sysid: int, msg_name: str) -> str:
     """Key on which vehicle ``sysid`` publishes its frames of type ``msg_name``."""
     return f"{check_fleet(fleet)}/{check_sysid(sysid)}/mav/out/{check_msg_name(msg_name)}"
+
+
+def batch_key(fleet: str, sysid: int) -> str:
+    """Key on which vehicle ``sysid`` publishes its frames batched (concatenated MAVLink 2 frames)."""
+    return f"{check_fleet(fleet)}/{check_sysid(sysid)}/mav/out"
+
+
+def batch_selector(fleet: str, sysid: int | None = None) -> str:
+    """Key expression matching the batched frames of one vehicle (or of all, ``sysid=None``)."""
+    vid = "*" if sysid is None else str(check_sysid(sysid))
+    return f"{check_fleet(fleet)}/{vid}/mav/out"
+
+
+def parse_batch_key(key: str) -> tuple[str, int]:
+    """``'mavreact/3/mav/out'`` -> ``('mavreact', 3)``; ``ValueError`` otherwise."""
+    parts = str(key).split("/")
+    if len(parts) != 4 or parts[2:4] != ["mav", "out"]:
+        raise ValueError(f"{key!r} is not a <fleet>/<sysid>/mav/out key")
+    return check_fleet(parts[0]), _parse_sysid(parts[1], key)
 
 
 def out_selector(fleet: str, sysid: int | None = None) -> str:

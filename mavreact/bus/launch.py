@@ -227,4 +227,6 @@ def bus_arguments(args) -> list[str]:
         out += ["--zenoh-config", os.path.abspath(args.zenoh_config)]
     if args.fleet != DEFAULT_FLEET:
         out += ["--fleet", args.fleet]
+    if getattr(args, "bus_profile", "fleet") != "fleet":
+        out += ["--bus-profile", args.bus_profile]
     return out

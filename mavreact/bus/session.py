@@ -196,6 +196,18 @@ def add_bus_arguments(parser: argparse.ArgumentParser, *, required: bool = False
                         help=f"fleet name, the first key chunk (default {DEFAULT_FLEET})")
 
 
+BUS_PROFILES = ("fleet", "normal")
+
+
+def add_bus_profile_argument(parser: argparse.ArgumentParser) -> None:
+    """``--bus-profile fleet|normal``: the stream rates of a vehicle's bus link."""
+    parser.add_argument("--bus-profile", choices=BUS_PROFILES, default="fleet",
+                        help="telemetry the vehicle streams on the bus: 'fleet' (default) what the fleet dashboard "
+                             "draws, a few messages at 0.5-2 Hz (about 20 frames/s), as PX4's minimal mode; 'normal' "
+                             "the GCS link's full set (about 290 frames/s). Either way a ground tool on the bus gets "
+                             "any stream at the rate it asks for (SET_MESSAGE_INTERVAL)")
+
+
 def bus_requested(args: argparse.Namespace) -> bool:
     """True if the parsed arguments ask for the bus (``--zenoh`` or ``--zenoh-config``)."""
     return bool(getattr(args, "zenoh", None) or getattr(args, "zenoh_config", None))

@@ -1,10 +1,20 @@
 """The vehicle's side of the zenoh bus: one more ground link for the controller.
 
-A :class:`VehicleBus` publishes every frame the vehicle sends to its ground stations on
-``<fleet>/<sysid>/mav/out/<MSG_NAME>`` (``application/octet-stream``, never blocking: the
-control loop must not wait on the network), queues the frames published on
-``<fleet>/<sysid>/mav/in`` for the vehicle's own parser, and holds the liveliness token
-``<fleet>/@live/<sysid>`` while open.
+A :class:`VehicleBus` publishes every frame the vehicle sends to its ground stations
+(``application/octet-stream``, never blocking: the control loop must not wait on the network),
+queues the frames published on ``<fleet>/<sysid>/mav/in`` for the vehicle's own parser, and
+holds the liveliness token ``<fleet>/@live/<sysid>`` while open.
+
+Frames go out batched: between ``hold()`` and ``flush()`` (one telemetry tick) they are
+published together, concatenated, in one put on ``<fleet>/<sysid>/mav/out``; a frame sent
+outside a hold (a command's answer) goes at once, a batch of one. The project's own subscribers
+read that key. The contract keys ``<fleet>/<sysid>/mav/out/<MSG_NAME>`` carry each frame alone
+too, but only while someone subscribes to one of them: the vehicle watches the zenoh *matching
+status* of a publisher declared on ``<fleet>/<sysid>/mav/out/*`` (never put on), which the router
+keeps true while any subscriber's key expression meets a per-message key. So a third-party tool
+subscribing to ``mavreact/3/mav/out/ATTITUDE`` gets its frames, and a fleet whose subscribers all
+read the batched key pays one put per vehicle per tick instead of one per frame. (A subscriber
+on ``.../mav/out/**`` meets both keys and gets each frame twice: subscribe to one or the other.)
 
 It is a link in the vehicle's sense: ``send(frame, msg_name)`` out, ``drain()`` in, and
 ``fileno()`` to wait on it in the vehicle's ``select()`` loop::
@@ -21,7 +31,17 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from .inbox import Inbox
-from .keys import DEFAULT_FLEET, FRAME_ENCODING, check_fleet, check_sysid, in_key, live_key, out_key
+from .keys import (
+    DEFAULT_FLEET,
+    FRAME_ENCODING,
+    batch_key,
+    check_fleet,
+    check_sysid,
+    in_key,
+    live_key,
+    out_key,
+    out_selector,
+)
 from .session import Mode, close_quietly, open_session, undeclare_quietly
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -53,7 +73,13 @@ class VehicleBus:
         self._encoding = zenoh.Encoding(FRAME_ENCODING)
         self.published = 0
         self.publish_errors = 0
+        self.batches = 0  # puts on the batched key
         self._closed = False
+        self._held: list | None = None  # (msg_name, frame) kept between hold() and flush()
+        self._batch = None
+        self._watch = None
+        self._watch_listener = None
+        self.per_message = False  # does anyone subscribe to a per-message key (matching status)?
         self._inbox: Inbox[bytes] = Inbox(capacity)
         inbox = self._inbox
         try:
@@ -61,6 +87,12 @@ class VehicleBus:
             self._subscriber = session.declare_subscriber(
                 in_key(self.fleet, self.sysid), lambda sample: inbox.put(sample.payload.to_bytes()))
             self._token = session.liveliness().declare_token(live_key(self.fleet, self.sysid))
+            self._batch = session.declare_publisher(batch_key(self.fleet, self.sysid), encoding=self._encoding,
+                                                    congestion_control=zenoh.CongestionControl.DROP)
+            # never put on: its matching status says whether a per-message key has a subscriber
+            self._watch = session.declare_publisher(out_selector(self.fleet, self.sysid))
+            self._watch_listener = self._watch.declare_matching_listener(self._on_matching)
+            self.per_message = bool(self._watch.matching_status.matching)
         except Exception:
             self.close()
             raise
@@ -80,22 +112,53 @@ class VehicleBus:
 
     # --- outbound ------------------------------------------------------------------------
 
+    def _on_matching(self, status) -> None:
+        # zenoh's callback thread: one attribute set, no zenoh call, nothing that blocks
+        self.per_message = bool(status.matching)
+
     def publish(self, msg_name: str, frame: bytes) -> None:
-        """Publish one MAVLink 2 ``frame`` of type ``msg_name``; never blocks (dropped if the
-        link is congested), never raises once the bus is open (errors are counted)."""
+        """Publish one MAVLink 2 ``frame`` of type ``msg_name`` (kept for the batch while held);
+        never blocks (dropped if the link is congested), never raises once the bus is open
+        (errors are counted)."""
         if self._closed:
             return
-        publisher = self._publishers.get(msg_name)
+        if self._held is not None:
+            self._held.append((msg_name, frame))
+            return
+        self._put([(msg_name, frame)])
+
+    def hold(self) -> None:
+        """Keep the frames published from now on for one batch (``flush``)."""
+        if self._held is None:
+            self._held = []
+
+    def flush(self) -> None:
+        """Publish the frames kept since ``hold()``: one put of them all on the batched key
+        (and each on its per-message key while someone listens there)."""
+        held, self._held = self._held, None
+        if held and not self._closed:
+            self._put(held)
+
+    def _put(self, frames: list) -> None:
         try:
-            if publisher is None:
-                publisher = self._session.declare_publisher(
-                    out_key(self.fleet, self.sysid, msg_name), encoding=self._encoding,
-                    congestion_control=self._zenoh.CongestionControl.DROP)
-                self._publishers[msg_name] = publisher
-            publisher.put(bytes(frame))
-            self.published += 1
+            self._batch.put(b"".join(frame for _, frame in frames))
+            self.batches += 1
+            self.published += len(frames)
         except Exception:  # noqa: BLE001 - the control loop must survive a broken bus
-            self.publish_errors += 1
+            self.publish_errors += len(frames)
+        if not self.per_message:
+            return
+        for msg_name, frame in frames:
+            publisher = self._publishers.get(msg_name)
+            try:
+                if publisher is None:
+                    publisher = self._session.declare_publisher(
+                        out_key(self.fleet, self.sysid, msg_name), encoding=self._encoding,
+                        congestion_control=self._zenoh.CongestionControl.DROP)
+                    self._publishers[msg_name] = publisher
+                publisher.put(bytes(frame))
+            except Exception:  # noqa: BLE001
+                self.publish_errors += 1
 
     def send(self, frame: bytes, msg_name: str) -> None:
         """The vehicle's link interface: same as :meth:`publish` with arguments swapped."""
@@ -123,7 +186,8 @@ class VehicleBus:
         if self._closed:
             return
         self._closed = True
-        undeclare_quietly(getattr(self, "_token", None), getattr(self, "_subscriber", None), *self._publishers.values())
+        undeclare_quietly(getattr(self, "_token", None), getattr(self, "_subscriber", None),
+                          self._watch_listener, self._watch, self._batch, *self._publishers.values())
         self._publishers.clear()
         if self._owns_session:
             close_quietly(self._session)

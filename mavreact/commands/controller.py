@@ -70,8 +70,9 @@ def register(sub) -> None:
                    help="MAVLink 2 signing on the ground links: sign everything sent, accept commands, "
                         "mission/parameter writes and set-points only when signed with this key (FILE: 32 raw "
                         "bytes, 64 hex digits, or a passphrase line as MAVProxy's 'signing setup' hashes it)")
-    from mavreact.bus.session import add_bus_arguments
+    from mavreact.bus.session import add_bus_arguments, add_bus_profile_argument
     add_bus_arguments(p)
+    add_bus_profile_argument(p)
     p.add_argument("--sim-carrier", choices=("auto", "on", "off"), default=None,
                    help="with --and: the vehicles' sim link frames on one connection (the carrier rule, "
                         "docs/design.md): 'on' from the first controls, 'off' one connection per vehicle, 'auto' "
@@ -152,7 +153,8 @@ def build_vehicle(args):
         from mavreact.bus.bus_link import BusLink
         from mavreact.vehicle.vehicle import sysid_for_instance
         bus = (BusLink.connect(sysid_for_instance(config.instance), endpoint=args.zenoh,
-                               config_file=args.zenoh_config, fleet=args.fleet),)
+                               config_file=args.zenoh_config, fleet=args.fleet,
+                               profile=getattr(args, "bus_profile", "fleet")),)
     return build(config, extra_links=bus)
 
 

@@ -65,8 +65,9 @@ def register(sub) -> None:
     add_weather_arguments(p)  # every simulator flies in the same air (seeded by each vehicle's --seed)
     from mavreact.controller_option import add_controller_argument
     add_controller_argument(p)
-    from mavreact.bus.session import add_bus_arguments
+    from mavreact.bus.session import add_bus_arguments, add_bus_profile_argument
     add_bus_arguments(p)  # the router the controllers are clients of (started if none answers, stopped at the end)
+    add_bus_profile_argument(p)
     p.set_defaults(func=run)
 
 

@@ -68,8 +68,9 @@ def register(sub) -> None:
     add_weather_arguments(p)  # every simulator flies in the same air
     from mavreact.controller_option import add_controller_argument
     add_controller_argument(p)
-    from mavreact.bus.session import add_bus_arguments
+    from mavreact.bus.session import add_bus_arguments, add_bus_profile_argument
     add_bus_arguments(p)  # the router the controllers are clients of (started if none answers)
+    add_bus_profile_argument(p)
     p.set_defaults(func=run)
 
 

@@ -68,7 +68,8 @@ def bus_plan(args) -> tuple[list[str], str | None]:
 
     ns = argparse.Namespace(no_bus=getattr(args, "no_bus", False), zenoh=getattr(args, "zenoh", None),
                             zenoh_config=getattr(args, "zenoh_config", None),
-                            fleet=getattr(args, "fleet", None) or _default_fleet())
+                            fleet=getattr(args, "fleet", None) or _default_fleet(),
+                            bus_profile=getattr(args, "bus_profile", "fleet"))
     bus = bus_arguments(ns)
     if not bus or (ns.zenoh_config and not ns.zenoh):
         return bus, None

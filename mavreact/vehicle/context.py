@@ -9,7 +9,7 @@ content); the facts: ``sysid``, ``wall()``, ``sim_alive()``, ``home`` (``sitl.ge
 the home position, or None), ``home_alt_m()``, ``origin`` (the local NED origin), ``params``
 (the ``ParamTable``), ``t_s`` (latest sim time), ``state`` (latest ``VehicleState`` or None),
 ``sensors`` (the latest IMU and GPS samples), ``terrain``, ``estimator`` (its ``frame``); the
-collaborators a handler acts on: ``autopilot``, ``payload``, ``scheduler`` (the streams),
+collaborators a handler acts on: ``autopilot``, ``payload``, ``streams(link)`` (the links' schedules),
 ``mission``, ``battery``; ``heard_ground_station()`` (a ground station's heartbeat), ``set_mode``
 and ``run_command``.
 """
@@ -137,9 +137,11 @@ class VehicleContext:
     def payload(self) -> Payload:
         return self._vehicle.payload
 
-    @property
-    def scheduler(self) -> Scheduler:
-        return self._vehicle.scheduler
+    def streams(self, link) -> list[Scheduler]:
+        """The telemetry schedule of ``link`` (each link has its own, as each PX4 mavlink
+        instance has), or of every ground link when ``link`` is None (a command from the
+        vehicle itself)."""
+        return [link.streams] if link is not None else [lk.streams for lk in self._vehicle.links]
 
     @property
     def mission(self) -> MissionService:

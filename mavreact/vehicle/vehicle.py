@@ -32,7 +32,7 @@ from mavreact.vehicle.link import registry as link_registry
 from mavreact.vehicle.link.input_counters import InputReport
 from mavreact.vehicle.link.mission_protocol import MissionService
 from mavreact.vehicle.link.registry import Inbound
-from mavreact.vehicle.link.streams import ON_REQUEST, STREAMS, Scheduler
+from mavreact.vehicle.link.streams import ON_REQUEST, STREAMS
 from mavreact.vehicle.navigator.geofence import GeofenceGuard
 from mavreact.vehicle.navigator.return_mode import ReturnPlanner
 from mavreact.vehicle.payload.service import Payload
@@ -95,7 +95,6 @@ class Vehicle:
         self.estimator = estimator
         sim_host, sim_port = config.sim_address
         self.sim = SimLink(sim_host, sim_port, self.sysid, clock=clock)
-        self.scheduler = Scheduler()
         self.ctx = VehicleContext(self)
         self.registry = link_registry.core().copy()  # message and command handlers (link/registry.py)
         self.autopilot = Autopilot(self.params, self.statustext)
@@ -457,27 +456,43 @@ class Vehicle:
 
     # ------------------------------------------------------------------ timers (wall clock)
     def _timers(self, now: float) -> None:
+        links = self.links
         status = (self.autopilot.mode, self.autopilot.armed)
         if status != self._heartbeat_status:
             # a mode or arming change goes out at once, not at the next 1 Hz beat: at 50x real
             # time a whole landing lasts less than a second of wall time
             self._heartbeat_status = status
-            self.scheduler.send_soon("HEARTBEAT")
+            for lk in links:
+                lk.streams.send_soon("HEARTBEAT")
         stale = self._ever_state and not self.sim_alive()
         held = self.persistence is not None and self.persistence.holding_telemetry(now)
-        for name in () if held else self.scheduler.due(now):
-            if stale and name in STATE_STREAMS:
-                continue  # the last state is not reported as fresh while the sim link is down
-            if self._home_pending and name in NEW_SIMULATION_HELD:
-                continue  # a new simulation: nothing of the old one goes out until its first state
-            try:
-                msg = STREAMS[name][1](self)
-            except Exception as exc:  # a telemetry bug must not take the autopilot down
-                self.telemetry_errors += 1
-                if self.telemetry_errors <= 3:
-                    log.warning("telemetry %s failed: %r", name, exc)
+        built: dict = {}  # each stream built once per tick, whichever links it is due on
+        for lk in () if held else links:
+            due = lk.streams.due(now)
+            if not due:
                 continue
-            self.send(msg)
+            lk.hold()  # the tick's frames of this link together (the bus: one publication)
+            try:
+                for name in due:
+                    if stale and name in STATE_STREAMS:
+                        continue  # the last state is not reported as fresh while the sim link is down
+                    if self._home_pending and name in NEW_SIMULATION_HELD:
+                        continue  # a new simulation: nothing of the old one goes out until its first state
+                    msg = built.get(name, built)
+                    if msg is built:
+                        try:
+                            msg = built[name] = STREAMS[name][1](self)
+                        except Exception as exc:  # a telemetry bug must not take the autopilot down
+                            msg = built[name] = None
+                            self.telemetry_errors += 1
+                            if self.telemetry_errors <= 3:
+                                log.warning("telemetry %s failed: %r", name, exc)
+                    if msg is None:
+                        continue
+                    for m in (msg if isinstance(msg, list) else (msg,)):
+                        lk.send_message(m)
+            finally:
+                lk.flush()
         self.payload.tick(now)
         self.autopilot.tick_wall(now)
         self.failsafe.tick(now)
@@ -492,7 +507,8 @@ class Vehicle:
         except Exception as exc:
             self.rejected += 1
             log.warning("mission service tick failed: %s", exc)
-        self._next_timer = min(now + TIMER_PERIOD_S, self.scheduler.next_deadline(), self.payload.next_deadline())
+        self._next_timer = min(now + TIMER_PERIOD_S, self.payload.next_deadline(),
+                               *(lk.streams.next_deadline() for lk in links))
 
     # ------------------------------------------------------------------ the loop
     def stop(self, *_args) -> None:

@@ -70,15 +70,38 @@ def test_that_vehicle_frames_reach_the_ground_link_and_commands_come_back(router
 def test_that_frames_are_published_raw_on_the_contract_keys(router):
     received = []
     with bus_session(Mode.CLIENT, connect=[router]) as session:
-        sub = session.declare_subscriber("mavreact/**", zenoh.handlers.FifoChannel(64))
+        sub = session.declare_subscriber("mavreact/*/mav/out/*", zenoh.handlers.FifoChannel(64))
         with VehicleBus(session, sysid=7) as bus:
             frame = heartbeat_frame(encoder(7, 1))
-            time.sleep(0.2)  # let the router learn the subscription
+            wait_until(lambda: bus.per_message)  # the matching status: someone listens on a per-message key
             bus.publish("HEARTBEAT", frame)
             sample = sub.recv()
             received.append((str(sample.key_expr), str(sample.encoding), sample.payload.to_bytes()))
         sub.undeclare()
     assert received == [("mavreact/7/mav/out/HEARTBEAT", FRAME_ENCODING, frame)]
+
+
+def test_that_a_tick_goes_out_in_one_batch_and_per_message_keys_only_while_someone_listens(router):
+    mav = encoder(7, 1)
+    frames = [heartbeat_frame(mav) for _ in range(3)]
+    with bus_session(Mode.CLIENT, connect=[router]) as session:
+        batches = session.declare_subscriber("mavreact/*/mav/out", zenoh.handlers.FifoChannel(64))
+        with VehicleBus(session, sysid=7) as bus:
+            time.sleep(0.3)  # the router learns the subscription
+            assert not bus.per_message  # nobody on mavreact/7/mav/out/<MSG_NAME>
+            bus.hold()
+            for frame in frames:
+                bus.publish("HEARTBEAT", frame)
+            bus.flush()
+            sample = batches.recv()
+            assert (str(sample.key_expr), sample.payload.to_bytes()) == ("mavreact/7/mav/out", b"".join(frames))
+            assert (bus.batches, bus.published) == (1, 3)
+            assert bus._publishers == {}  # no per-message publication while nobody listens there
+            one = session.declare_subscriber("mavreact/7/mav/out/ATTITUDE", zenoh.handlers.FifoChannel(64))
+            wait_until(lambda: bus.per_message)
+            one.undeclare()
+            wait_until(lambda: not bus.per_message)
+        batches.undeclare()
 
 
 def test_that_a_ground_link_commands_only_its_own_vehicle(router):

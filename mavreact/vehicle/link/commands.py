@@ -141,28 +141,34 @@ def do_reposition(ctx, cmd: Command, link):
 
 
 def set_message_interval(ctx, cmd: Command, link):
+    """On the link the command came in on only, as PX4 sets the stream of the mavlink instance
+    that received it (``MavlinkReceiver::set_message_interval``): a ground tool that asks for a
+    stream gets it on its link, at its rate, and the other links keep theirs."""
     msg_id, interval = cmd.params[0], cmd.params[1]
     if not (_finite(msg_id) and _finite(interval)):
         return MavResult.DENIED, ""
     name = MSG_NAME.get(int(msg_id))
-    if name == "HEARTBEAT" and not 0 <= interval <= ctx.scheduler.default_interval_us(name):
-        # the link's liveness: every ground station on every link would lose the vehicle. PX4
+    schedules = ctx.streams(link)
+    if name == "HEARTBEAT" and not all(0 <= interval <= s.default_interval_us(name) for s in schedules):
+        # the link's liveness: every ground station on the link would lose the vehicle. PX4
         # refuses any HEARTBEAT interval (FAILED); a faster beat is harmless and tests use it
         return MavResult.FAILED, "message interval: the HEARTBEAT cannot be slowed or stopped"
     if name is None:
         return (MavResult.ACCEPTED, "") if ctx.payload.set_interval(int(msg_id), interval) else (MavResult.UNSUPPORTED, "")
-    if not ctx.scheduler.set_interval(name, interval):
+    if not all([s.set_interval(name, interval) for s in schedules]):
         return MavResult.UNSUPPORTED, ""
     return MavResult.ACCEPTED, ""
 
 
 def get_message_interval(ctx, cmd: Command, link):
+    """The interval of the stream on the link the request came in on."""
     if not _finite(cmd.params[0]):
         return MavResult.UNSUPPORTED, ""
     msg_id = int(cmd.params[0])
     name = MSG_NAME.get(msg_id)
-    if name is not None and name in ctx.scheduler.streams:
-        interval = ctx.scheduler.interval_us(name)
+    schedule = ctx.streams(link)[0] if ctx.streams(link) else None
+    if name is not None and schedule is not None and name in schedule.streams:
+        interval = schedule.interval_us(name)
     else:
         interval = ctx.payload.interval_us(msg_id)  # the camera's and gimbal's streams, set as the autopilot's
         if interval is None:

@@ -2,8 +2,11 @@
 
 ``STREAMS`` maps a message name to (default rate Hz, builder). A builder turns the vehicle
 (``src``: its state, mode, home, motors, ... see ``Vehicle``) into a pymavlink message, or
-None when it has nothing to say yet (no state). ``MAV_CMD_SET_MESSAGE_INTERVAL`` changes a
-rate (interval -1 stops it, 0 restores the default); the schedule is shared by all links.
+None when it has nothing to say yet (no state). Each ground link has its own ``Scheduler``, as
+each PX4 mavlink instance has its own streams: a link's *profile* (``PROFILES``, PX4's ``-m``
+modes) gives its default rates, and ``MAV_CMD_SET_MESSAGE_INTERVAL`` changes a rate on the link
+it came in on (interval -1 stops it, 0 restores the profile's default), as PX4 applies it to the
+instance that received it.
 Timestamps ``time_boot_ms``/``time_usec`` are sim time, as PX4 SITL stamps them in lockstep.
 """
 from __future__ import annotations
@@ -312,17 +315,61 @@ MSG_NAME = {v: k for k, v in MSG_ID.items()}
 
 MAX_INTERVAL_US = codec.INT32_MAX  # MESSAGE_INTERVAL.interval_us is an int32 (35.8 min)
 
+# The fleet profile of the bus link (PX4's "minimal" / "low_bandwidth" modes, sized for what the
+# fleet dashboard draws: mavreact.dashboard.tracker reads these): a few messages at a few Hz,
+# about 20 frames a second where the "normal" profile sends about 290. Every other stream is off
+# until a ground tool asks for it (SET_MESSAGE_INTERVAL on the bus), as QGroundControl asks.
+FLEET_RATES = {
+    "HEARTBEAT": 1.0,
+    "SYS_STATUS": 1.0,
+    "EXTENDED_SYS_STATE": 1.0,
+    "GLOBAL_POSITION_INT": 2.0,
+    "LOCAL_POSITION_NED": 2.0,
+    "ATTITUDE": 2.0,
+    "HOME_POSITION": 0.5,
+    "MISSION_CURRENT": 1.0,
+    "FENCE_STATUS": 1.0,
+    "ESTIMATOR_STATUS": 0.5,
+    "SERVO_OUTPUT_RAW": 1.0,
+    "NAMED_VALUE_FLOAT": 1.0,
+    "POSITION_TARGET_LOCAL_NED": 1.0,
+    "NAV_CONTROLLER_OUTPUT": 1.0,
+    "BATTERY_STATUS": 0.5,
+}
+
+# profile name -> {stream: default rate Hz} (None: each stream's own rate in STREAMS)
+PROFILES = {"normal": None, "fleet": FLEET_RATES}
+
+
+def profile_rates(profile: str) -> dict | None:
+    """The default rates of ``profile`` (``PROFILES``); ``ValueError`` naming the choices."""
+    if profile not in PROFILES:
+        raise ValueError(f"stream profile {profile!r}: expected one of {', '.join(PROFILES)}")
+    return PROFILES[profile]
+
 
 class Scheduler:
-    """Wall-clock schedule of the streams; ``due(now)`` yields the names to send now."""
+    """Wall-clock schedule of the streams of one link; ``due(now)`` yields the names to send now.
 
-    def __init__(self, streams: dict = STREAMS) -> None:
+    ``rates``: the default rate of each stream (Hz) when they are not the streams' own (a
+    profile, ``PROFILES``); a stream it does not name is off until asked for."""
+
+    def __init__(self, streams: dict = STREAMS, rates: dict | None = None, profile: str = "normal") -> None:
         self.streams = streams
+        self.profile = profile
+        self.rates = {name: (rates.get(name, 0.0) if rates is not None else rate)
+                      for name, (rate, _) in streams.items()}
         self.interval_s = {name: self._default_s(name) for name in streams}
-        self.next_s = {name: 0.0 for name in streams}
+        # a stream that is off waits for ever (due() then looks at it no more than at a sent one)
+        self.next_s = {name: 0.0 if iv != math.inf else math.inf for name, iv in self.interval_s.items()}
+
+    @classmethod
+    def for_profile(cls, profile: str) -> Scheduler:
+        """The schedule of the vehicle's streams under ``profile`` (``PROFILES``)."""
+        return cls(STREAMS, profile_rates(profile), profile)
 
     def _default_s(self, name: str) -> float:
-        rate = self.streams[name][0]
+        rate = self.rates[name]
         return 1.0 / rate if rate > 0 else math.inf  # 0 Hz: off until asked for
 
     def default_interval_us(self, name: str) -> float:
@@ -339,7 +386,7 @@ class Scheduler:
             self.interval_s[name] = self._default_s(name)
         else:
             self.interval_s[name] = min(max(interval_us, 1e3), MAX_INTERVAL_US) * 1e-6
-        self.next_s[name] = 0.0
+        self.next_s[name] = 0.0 if self.interval_s[name] != math.inf else math.inf
         return True
 
     def send_soon(self, name: str) -> None:
@@ -356,12 +403,10 @@ class Scheduler:
         for name, t in self.next_s.items():
             if now_s >= t:
                 iv = self.interval_s[name]
-                if math.isinf(iv):
-                    continue
                 # keep the phase, but never send a burst to catch up
                 self.next_s[name] = max(t + iv, now_s) if now_s - t < iv else now_s + iv
                 out.append(name)
         return out
 
     def next_deadline(self) -> float:
-        return min((t for n, t in self.next_s.items() if not math.isinf(self.interval_s[n])), default=math.inf)
+        return min(self.next_s.values(), default=math.inf)  # a stream that is off waits at inf

@@ -63,7 +63,14 @@ class LinkStats:
 
 
 class Link:
-    """A ground link: per-link encoder and parser; subclasses implement ``send``."""
+    """A ground link: per-link encoder and parser, and its own telemetry schedule (``streams``,
+    a ``streams.Scheduler`` of the link's ``profile``, as each PX4 mavlink instance has its
+    streams and its mode); subclasses implement ``send``. The vehicle's telemetry timer wraps
+    one tick's frames in ``hold()`` ... ``flush()``: a link that can send them together (the
+    bus: one publication) does."""
+
+    profile = "normal"  # streams.PROFILES
+    _streams = None
 
     def __init__(self, name: str, sysid: int, compid: int = 1) -> None:
         self.name = name
@@ -76,6 +83,20 @@ class Link:
 
     def send(self, frame: bytes, msg_name: str) -> None:  # pragma: no cover - interface
         raise NotImplementedError
+
+    @property
+    def streams(self):
+        """This link's telemetry schedule (``streams.Scheduler`` of ``profile``), made on first use."""
+        if self._streams is None:
+            from mavreact.vehicle.link.streams import Scheduler
+            self._streams = Scheduler.for_profile(self.profile)
+        return self._streams
+
+    def hold(self) -> None:
+        """Frames sent from now to ``flush()`` may go together (default: each goes at once)."""
+
+    def flush(self) -> None:
+        """Send what ``hold()`` kept."""
 
     def sign_outgoing(self, key: bytes, link_id: int) -> None:
         """Sign every frame this link sends (MAVLink 2 signing, ``link_id`` in the signature)."""
