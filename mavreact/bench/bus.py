@@ -5,8 +5,10 @@ publishes ATTITUDE frames at ``--rate`` Hz (the controller's send path) and a
 :class:`GroundLink` receives them (``recv_match`` returns: callback, queue, wake-up, parse);
 median and p99 of put-to-receive in microseconds.
 
-Fleet (:mod:`mavreact.bench.bus_fleet`): for N = 1, 2, 4, 6, 8, ... vehicles, N ``sitl
---speed 1`` and N ``controller --zenoh`` with ``mavreact dashboard --zenoh`` drawing them all;
+Fleet (:mod:`mavreact.bench.bus_fleet`): for N = 1, 2, 4, 6, 8, ... 64 vehicles (or a
+bisection, ``--bisect``), N ``sitl --speed 1`` and N ``controller --zenoh`` (``--estimator``
+and ``--sensors`` as ``mavreact up``: EKF and realistic sensors by default) with ``mavreact
+dashboard --zenoh`` drawing them all;
 ``--window`` wall seconds measured per trial, ``--repeats`` trials per size. A control step is
 *late* when its state reaches the controller more than one exchange period behind the
 simulator's real-time schedule. The largest N whose median worst vehicle has fewer than 1 %
@@ -42,6 +44,13 @@ def add_arguments(p) -> None:
                         "'mavreact up' uses (one pair per CPU, each serving a block of vehicles)")
     p.add_argument("--pin", action="store_true",
                    help="with --per-vehicle-processes: pin vehicle k's simulator and controller to CPU k mod the CPUs")
+    p.add_argument("--estimator", choices=("truth", "ekf"), default="ekf",
+                   help="what the fleet's controllers fly on (default ekf, as 'mavreact up')")
+    p.add_argument("--sensors", choices=("ideal", "realistic"), default="realistic",
+                   help="the fleet's simulated sensors (default realistic, as 'mavreact up'; seeded per vehicle)")
+    p.add_argument("--bisect", action="store_true",
+                   help="find fleet_realtime_max by bisection over 1..--fleet-max instead of trying the sizes "
+                        "in increasing order (fewer trials for a large --fleet-max)")
     p.add_argument("--nice", type=int, default=0, metavar="N",
                    help="niceness of the fleet's processes and router (default 0; < 0 needs root)")
 
@@ -63,7 +72,10 @@ def run(args) -> dict:
                 from .bus_fleet import fleet
                 result.update(fleet(endpoint, Path(tmp), args.fleet_max, args.window, args.repeats,
                                     args.keep_going, router.pid, args.pin, args.nice,
-                                    grouped=not args.per_vehicle_processes))
+                                    grouped=not args.per_vehicle_processes,
+                                    estimator=getattr(args, "estimator", "ekf"),
+                                    sensors=getattr(args, "sensors", "realistic"),
+                                    bisect=getattr(args, "bisect", False)))
             result["load_avg_1min_at_end"] = round(os.getloadavg()[0], 2)
         finally:
             stop_groups([router], 10.0)

@@ -1,7 +1,8 @@
 """The fleet part of ``mavreact bench bus``: the largest fleet this machine flies in real time
 over the bus, with the dashboard open (``fleet_realtime_max``).
 
-A trial of N vehicles, spread over processes as ``mavreact up`` spreads them (one
+A trial of N vehicles (``estimator`` and ``sensors`` as ``mavreact up`` flies them: the EKF
+on realistic, seeded sensors by default), spread over processes as ``mavreact up`` spreads them (one
 ``sitl --speed 1`` and one ``controller --zenoh`` process per CPU, each serving a block of the
 vehicles; ``grouped=False``: one of each per vehicle), each vehicle flying a set-point near
 its spawn point, and the real ``mavreact dashboard --zenoh`` drawing the whole fleet on a
@@ -37,36 +38,57 @@ from mavreact.processes import spawn, stop_groups, wait_for_line
 from .fleet_metrics import EXCHANGE_HZ, LATE_LIMIT, cpu_bound, cpu_s, late_fraction, machine_busy_s, median
 from .ports import free_instances
 
-FLEET_SIZES = (1, 2, 4, 6, 8, 10, 12, 14, 16)
+FLEET_SIZES = (1, 2, 4, 6, 8, 10, 12, 14, 16, 20, 24, 32, 40, 50, 64)
 SETTLE_S = 2.5  # after the last controller is up: sims connected, dashboard drawing
 SPACING_M = 3.0
 SCREEN = (50, 100)  # rows, columns of the dashboard's terminal: the whole fleet (up to 38) and the detail pane
 
 
 def fleet(endpoint: str, tmp: Path, fleet_max: int, window_s: float, repeats: int, keep_going: bool,
-          router_pid: int, pin: bool = False, nice: int = 0, grouped: bool = True) -> dict:
-    """Try the fleet sizes up to ``fleet_max``; the figures as a dict (see the module doc)."""
+          router_pid: int, pin: bool = False, nice: int = 0, grouped: bool = True, estimator: str = "ekf",
+          sensors: str = "realistic", bisect: bool = False) -> dict:
+    """Try the fleet sizes up to ``fleet_max`` (in increasing order, or by bisection over
+    1..``fleet_max``); the figures as a dict (see the module doc)."""
     sizes = []
     best = 0
-    for n in [s for s in FLEET_SIZES if s <= fleet_max]:
+
+    def trial(n: int) -> dict:
         runs = []
         for r in range(repeats):
-            runs.append(fly_fleet(endpoint, tmp / f"fleet{n}-{r}", n, window_s, router_pid, pin, nice, grouped))
+            runs.append(fly_fleet(endpoint, tmp / f"fleet{n}-{r}", n, window_s, router_pid, pin, nice, grouped,
+                                  estimator, sensors))
             passed = sum(run["worst_late_fraction"] < LATE_LIMIT for run in runs)
             if passed > repeats // 2 or len(runs) - passed > repeats // 2:
                 break  # the median is decided: spare the machine the remaining repeats
         size = summarize(n, runs)
         sizes.append(size)
-        if size["passed"]:
-            best = n
-        elif not keep_going:
-            break
-    largest = sizes[-1]
+        return size
+
+    if bisect:
+        lo, hi = 0, fleet_max + 1  # lo passes (none is trivially real time), hi fails
+        n = min(fleet_max, 10)  # most machines fly ten: start there, then halve the bracket
+        while hi - lo > 1:
+            if trial(n)["passed"]:
+                lo = n
+            else:
+                hi = n
+            n = (lo + hi) // 2 if hi <= fleet_max else min(fleet_max, 2 * lo)
+            if lo == fleet_max:
+                break
+        best = lo
+    else:
+        for n in [s for s in FLEET_SIZES if s <= fleet_max]:
+            if trial(n)["passed"]:
+                best = n
+            elif not keep_going:
+                break
+    largest = max(sizes, key=lambda size: size["vehicles"])
     return {"fleet_realtime_max": best, "fleet_late_limit": LATE_LIMIT,
             "fleet_cpu_bound": cpu_bound(os.cpu_count() or 1, largest["cpu_pct_per_vehicle_all_in"]),
-            "fleet_sizes": sizes, "fleet_window_s": window_s, "fleet_repeats": repeats,
+            "fleet_sizes": sorted(sizes, key=lambda size: size["vehicles"]), "fleet_window_s": window_s,
+            "fleet_repeats": repeats, "fleet_search": "bisection" if bisect else "increasing sizes",
             "fleet_layout": "grouped" if grouped else "per-vehicle processes", "fleet_pinned": pin or grouped,
-            "fleet_nice": nice,
+            "fleet_nice": nice, "fleet_estimator": estimator, "fleet_sensors": sensors,
             "fleet_exchange_hz": EXCHANGE_HZ,
             "fleet_ground_load": f"mavreact dashboard --zenoh on a {SCREEN[1]}x{SCREEN[0]} pseudo-terminal (10 Hz)"}
 
@@ -122,7 +144,7 @@ class _Screen:
 
 
 def fly_fleet(endpoint: str, tmp: Path, n: int, window_s: float, router_pid: int, pin: bool = True,
-              nice: int = 0, grouped: bool = True) -> dict:
+              nice: int = 0, grouped: bool = True, estimator: str = "ekf", sensors: str = "realistic") -> dict:
     """One trial of ``n`` vehicles (see the module doc), spread over processes as ``mavreact up``
     spreads them (``launcher.vehicle_groups``: one simulator/controller pair per CPU at most,
     each pinned to its CPU) or, with ``grouped=False``, one pair per vehicle (pinned to CPU k
@@ -146,7 +168,8 @@ def fly_fleet(endpoint: str, tmp: Path, n: int, window_s: float, router_pid: int
             argv = ["-m", "mavreact", "sitl"]
             for j, k in enumerate(block):
                 argv += (["--and"] if j else []) + ["--instance", str(base + k), "--speed", "1",
-                                                   "--initial-position", f"0,{SPACING_M * k:g},0"]
+                                                   "--initial-position", f"0,{SPACING_M * k:g},0",
+                                                   "--sensors", sensors, "--seed", str(k)]
             procs.append(spawn([sys.executable, *argv], log=tmp / f"sitl{gi}.log", append=False))
         for gi, (_, block) in enumerate(groups):
             wait_for_line(procs[gi], tmp / f"sitl{gi}.log", f"instance {base + block[-1]} listening")
@@ -156,7 +179,8 @@ def fly_fleet(endpoint: str, tmp: Path, n: int, window_s: float, router_pid: int
                 i = base + k
                 argv += (["--and"] if j else []) + [
                     "--instance", str(i), "--zenoh", endpoint, "--gcs", f"{LOCALHOST}:{gcs_port(i)}", "--api", "none",
-                    "--fly-setpoint", f"1,{SPACING_M * k + 1:g},-2", "--timing", str(timing[k])]
+                    "--fly-setpoint", f"1,{SPACING_M * k + 1:g},-2", "--timing", str(timing[k]),
+                    "--estimator", estimator]
             procs.append(spawn([sys.executable, *argv], log=tmp / f"controller{gi}.log", append=False))
         for gi, (_, block) in enumerate(groups):
             wait_for_line(procs[g + gi], tmp / f"controller{gi}.log", f"controller instance {base + block[-1]} sysid")
