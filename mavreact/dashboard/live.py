@@ -4,7 +4,11 @@
 anything with ``recv_msg()``, ``mav`` and optionally ``fd``). On a terminal it draws with
 ``rich.live.Live`` and reads keys in cbreak mode (``q`` quits, tab and 1-9 select a vehicle),
 always restoring the terminal; otherwise it prints one plain line per vehicle per second.
-Drawing happens at the refresh rate, never per message, so it stays cheap with a fleet.
+Drawing happens at the refresh rate, never per message, and only what the screen shows is
+snapshot and drawn (``views.on_screen``); over the bus (whole frames, ``recv_gives_whole_frames``)
+the frames of a vehicle off screen are not decoded either, beyond its heartbeat (their header's
+sequence number still counts for loss): so a fleet larger than the screen costs what the screen
+shows, not what the fleet sends.
 """
 from __future__ import annotations
 
@@ -19,13 +23,15 @@ from typing import Any, TextIO
 from mavreact.contract import MAV_AUTOPILOT_INVALID, MAV_TYPE_GCS
 
 from .tracker import TelemetryTracker
-from .views import plain_line, render_dashboard
+from .views import on_screen, plain_line, render_dashboard
 
 REFRESH_HZ = 10.0
 HEARTBEAT_S = 1.0
 PLAIN_PERIOD_S = 1.0
 MAX_MESSAGES_PER_POLL = 2000
 MAV_STATE_ACTIVE = 4
+PARAMS_PERIOD_S = 0.5  # how often the parameters still wanted are looked for
+MSGID_HEARTBEAT = 0
 
 
 class LiveDashboard:
@@ -59,6 +65,9 @@ class LiveDashboard:
         self._tty_state = None
         self._old_sigterm = None
         self.frames_drawn = 0
+        self.frames_skipped = 0  # frames of vehicles off screen left undecoded
+        self._drawn: frozenset[int] | None = None  # the vehicles on screen at the last draw (None: all)
+        self._next_params = 0.0
         if tlog is not None:
             from mavreact.flightlog.tlog import log_outgoing
             for c in self.connections:
@@ -139,9 +148,11 @@ class LiveDashboard:
             self._next_heartbeat = now + HEARTBEAT_S
             for c in self.connections:
                 c.mav.heartbeat_send(MAV_TYPE_GCS, MAV_AUTOPILOT_INVALID, 0, 0, MAV_STATE_ACTIVE)
-        for sysid, name in self.tracker.params_to_request(now):
-            for c in self.connections:
-                c.mav.param_request_read_send(sysid, 1, name.encode(), -1)
+        if now >= self._next_params:
+            self._next_params = now + PARAMS_PERIOD_S
+            for sysid, name in self.tracker.params_to_request(now):
+                for c in self.connections:
+                    c.mav.param_request_read_send(sysid, 1, name.encode(), -1)
         if now >= self._next_draw:
             self._next_draw = now + self.period_s
             self.draw(now)
@@ -154,10 +165,13 @@ class LiveDashboard:
 
     def draw(self, now: float) -> None:
         if self._live is not None:
-            snapshot = self.tracker.snapshot(now)
             width, height = self._console.size
-            self._live.update(render_dashboard(snapshot, width, height, self.selected, self.tracker.waiting_text()),
-                              refresh=True)
+            sysids = self.tracker.sysids
+            shown = on_screen(sysids, height, self.selected)
+            snapshot = self.tracker.snapshot(now, shown)
+            self._live.update(render_dashboard(snapshot, width, height, self.selected, self.tracker.waiting_text(),
+                                               total=len(sysids)), refresh=True)
+            self._drawn = frozenset(shown) if len(shown) < len(sysids) else None
             self.frames_drawn += 1
         elif not self.interactive and now >= self._next_plain:
             snapshot = self.tracker.snapshot(now)
@@ -171,6 +185,9 @@ class LiveDashboard:
 
     def _drain(self, connection: Any, now: float) -> None:
         # pymavlink UDP, or a link whose recv() returns whole frames (the zenoh bus's FleetLink)
+        if getattr(connection, "recv_gives_whole_frames", False) and self._drawn is not None and self.tlog is None:
+            self._drain_frames_on_screen(connection, now, self._drawn)
+            return
         if _is_udp(connection) or getattr(connection, "recv_gives_whole_frames", False):
             self._drain_datagrams(connection, now)
             return
@@ -197,6 +214,29 @@ class LiveDashboard:
             for msg in msgs:
                 self._take(msg, now)
             count += len(msgs) or 1
+
+    def _drain_frames_on_screen(self, connection: Any, now: float, drawn: frozenset[int]) -> None:
+        """Whole MAVLink 2 frames, one per ``recv``: decoded when their vehicle is on screen
+        (or it is a heartbeat: who is there, and in which mode), else only counted by their
+        header (``tracker.skip``)."""
+        mav = connection.mav
+        mav.robust_parsing = True
+        skip = self.tracker.skip
+        for _ in range(MAX_MESSAGES_PER_POLL):
+            data = connection.recv()
+            if not data:
+                return
+            if (len(data) > 9 and data[0] == 0xFD and data[5] not in drawn
+                    and (data[7] | data[8] << 8 | data[9] << 16) != MSGID_HEARTBEAT):
+                skip(data[5], data[6], data[4], now)
+                self.frames_skipped += 1
+                continue
+            try:
+                msgs = mav.parse_buffer(data) or ()
+            except Exception:  # a frame pymavlink cannot decode: drop it, keep going
+                continue
+            for msg in msgs:
+                self._take(msg, now)
 
     def _take(self, msg: Any, now: float) -> None:
         if msg.get_type() == "BAD_DATA":

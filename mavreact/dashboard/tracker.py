@@ -198,10 +198,26 @@ class TelemetryTracker:
         return f"waiting for a heartbeat from sysid {want} ..."
 
     # ---- output ------------------------------------------------------------------------
-    def snapshot(self, wall_s: float) -> TelemetrySnapshot:
-        """Every vehicle's telemetry as of wall time ``wall_s`` (s)."""
-        return TelemetrySnapshot(wall_s, tuple(self._vehicle_snapshot(self._vehicles[s], wall_s)
-                                              for s in sorted(self._vehicles)))
+    def snapshot(self, wall_s: float, sysids: Iterable[int] | None = None) -> TelemetrySnapshot:
+        """Every vehicle's telemetry (or of ``sysids`` only: those on screen) as of wall time
+        ``wall_s`` (s)."""
+        chosen = sorted(self._vehicles) if sysids is None else sorted(s for s in sysids if s in self._vehicles)
+        return TelemetrySnapshot(wall_s, tuple(self._vehicle_snapshot(self._vehicles[s], wall_s) for s in chosen))
+
+    def skip(self, sysid: int, compid: int, seq: int, wall_s: float) -> None:
+        """A frame of a vehicle off screen, left undecoded (the dashboard decodes what it draws):
+        its sequence number still counts (a gap is loss, as when decoded) and the link stays
+        alive; nothing else of it is taken."""
+        v = self._vehicles.get(sysid)
+        if v is None:
+            return  # known only from its first decoded heartbeat
+        last = v.last_seq.get(compid)
+        gap = None if last is None else (seq - last) % 256
+        if gap is None or 0 < gap <= 128:
+            v.lost += gap - 1 if gap else 0
+            v.last_seq[compid] = seq
+        v.last_wall = wall_s
+        v.frames += 1
 
     def _vehicle_snapshot(self, v: _Vehicle, wall_s: float) -> VehicleSnapshot:
         alpha = v.params.get("RCT_ALPHA", DEFAULT_ALPHA_NM)

@@ -320,22 +320,50 @@ def fleet_line(v: VehicleSnapshot, selected: bool = False) -> Text:
 
 
 def fleet_box(snapshot: TelemetrySnapshot, selected: int | None = None, width: int = 80,
-              max_rows: int | None = None) -> list[Text]:
-    rows = [fleet_line(v, v.sysid == selected) for v in snapshot.vehicles]
-    if max_rows is not None and len(rows) > max_rows:
-        hidden = len(rows) - max_rows + 1
-        rows = rows[:max_rows - 1] + [_line((f" ... {hidden} more", "dim"))]
+              max_rows: int | None = None, total: int | None = None) -> list[Text]:
+    """The fleet pane; ``total``: the fleet's size when ``snapshot`` holds only the vehicles on
+    screen (``on_screen``)."""
+    total = len(snapshot.vehicles) if total is None else total
+    if max_rows is not None and total > max_rows:
+        hidden = total - max_rows + 1
+        rows = [fleet_line(v, v.sysid == selected) for v in snapshot.vehicles[:max_rows - 1]]
+        rows.append(_line((f" ... {hidden} more", "dim")))
+    else:
+        rows = [fleet_line(v, v.sysid == selected) for v in snapshot.vehicles]
     if not rows:
         rows = [_line(("waiting for a vehicle heartbeat ...", "yellow"))]
-    return boxed(f"fleet: {len(snapshot.vehicles)} vehicles", rows, width)
+    return boxed(f"fleet: {total} vehicles", rows, width)
+
+
+def _fleet_rows(count: int, room: int) -> int:
+    # the whole fleet if it fits beside a detail pane of DETAIL_MIN_LINES, else as much as does
+    return min(count, max(1, (room - 2) // 3, room - 2 - DETAIL_MIN_LINES))
+
+
+def on_screen(sysids: list[int], height: int, selected: int | None = None) -> list[int]:
+    """The vehicles ``render_dashboard`` draws on a screen ``height`` lines high, of the fleet
+    ``sysids`` (sorted): the fleet pane's rows and the detail pane's vehicle. What the dashboard
+    snapshots (and decodes in full), so a fleet larger than the screen costs what the screen
+    shows."""
+    if len(sysids) < 2:
+        return list(sysids)
+    rows = _fleet_rows(len(sysids), height - 1)
+    shown = sysids[:rows - 1] if len(sysids) > rows else list(sysids)
+    chosen = selected if selected in sysids else sysids[0]
+    if chosen not in shown:
+        shown.append(chosen)
+    return sorted(shown)
 
 
 def render_dashboard(snapshot: TelemetrySnapshot, width: int = 80, height: int = 24,
-                     selected: int | None = None, waiting: str = "waiting for a vehicle heartbeat ...") -> Screen:
+                     selected: int | None = None, waiting: str = "waiting for a vehicle heartbeat ...",
+                     total: int | None = None) -> Screen:
     """The whole screen, fitting ``width`` x ``height``: the selected vehicle's detail pane
-    (the first vehicle by default), with a fleet pane above it when there are several."""
+    (the first vehicle by default), with a fleet pane above it when there are several.
+    ``total``: the fleet's size when ``snapshot`` holds only the vehicles ``on_screen``."""
     vehicles = snapshot.vehicles
-    footer = _line(("q", "bold"), " quit", "" if len(vehicles) < 2 else "   tab/1-9 select vehicle")
+    total = len(vehicles) if total is None else total
+    footer = _line(("q", "bold"), " quit", "" if total < 2 else "   tab/1-9 select vehicle")
     footer.truncate(width, overflow="crop")
     if not vehicles:
         lines = boxed("mavreact dashboard", [_line((waiting, "yellow"))], width)
@@ -344,10 +372,9 @@ def render_dashboard(snapshot: TelemetrySnapshot, width: int = 80, height: int =
     chosen = chosen or vehicles[0]
     lines: list[Text] = []
     room = height - 1  # the footer
-    if len(vehicles) > 1:
-        # the whole fleet if it fits beside a detail pane of DETAIL_MIN_LINES, else as much as does
-        rows = min(len(vehicles), max(1, (room - 2) // 3, room - 2 - DETAIL_MIN_LINES))
-        lines += fleet_box(snapshot, chosen.sysid, width, rows)
+    if total > 1:
+        rows = _fleet_rows(total, room)
+        lines += fleet_box(snapshot, chosen.sysid, width, rows, total)
         room -= rows + 2
     if room >= 3:
         lines += vehicle_box(chosen, width, room)
