@@ -7,8 +7,15 @@ QGroundControl or MAVProxy on a machine without zenoh flies the vehicle through 
 - ``--udp udpin:HOST:PORT`` (or ``udp:``) listens on HOST:PORT and sends to every address
   heard from in the last 10 s, as the vehicle's own GCS port does.
 
-Frames pass byte for byte in both directions (one bus sample per frame), so MAVLink signing
-holds end to end: the bridge neither signs nor checks.
+Frames pass byte for byte in both directions, so MAVLink signing holds end to end: the bridge
+neither signs nor checks.
+
+A vehicle's bus link streams the fleet profile (a few messages at a few Hz), which is not what
+a ground station on UDP expects from a PX4 GCS link. With ``streams="normal"`` (``mavreact
+bridge``'s default, ``--streams``) the bridge asks the vehicle, on its bus link, for the normal
+profile's rates (``MAV_CMD_SET_MESSAGE_INTERVAL`` per stream, from component 240, the UDP
+bridge's), as QGroundControl would ask, and gives the defaults back (interval 0) when it stops.
+The rates are the bus link's, so every subscriber of that vehicle on the bus gets them meanwhile.
 """
 from __future__ import annotations
 
@@ -20,6 +27,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from mavreact.contract import GCS_SYSID
 from mavreact.errors import UserError
 
 from .discovery import DiscoveryIncomplete, list_vehicles
@@ -30,6 +38,7 @@ from .session import Mode, close_quietly, open_session
 from .signals import install_stop_signals, restore_signals
 
 PEER_TIMEOUT_S = 10.0
+BRIDGE_COMPID = 240  # MAV_COMP_ID_UDP_BRIDGE
 UDP_MAX = 65535
 
 
@@ -85,7 +94,7 @@ def choose_vehicle(session, fleet: str, sysid: int | None, wait_s: float) -> int
 class Bridge:
     """Forwards frames between vehicle ``sysid``'s bus keys and a UDP socket (``step`` pumps once)."""
 
-    def __init__(self, session, *, fleet: str, sysid: int, udp: UdpUrl) -> None:
+    def __init__(self, session, *, fleet: str, sysid: int, udp: UdpUrl, streams: str = "fleet") -> None:
         import zenoh
 
         self.sysid = sysid
@@ -115,6 +124,30 @@ class Bridge:
         except Exception:
             self.close()
             raise
+
+        self._asked: list[tuple[int, float]] = []
+        if streams == "normal":
+            self.ask_streams(normal_rates_over_fleet())
+
+    def ask_streams(self, rates: dict[int, float]) -> None:
+        """``MAV_CMD_SET_MESSAGE_INTERVAL`` to the vehicle's bus link for each message id and rate
+        (Hz) of ``rates``; ``close`` gives the defaults back."""
+        from pymavlink.dialects.v20 import common as mavlink2
+        enc = mavlink2.MAVLink(None, srcSystem=GCS_SYSID, srcComponent=BRIDGE_COMPID)
+        for msg_id, rate in rates.items():
+            self._command(enc, msg_id, 1e6 / rate)
+            self._asked.append((msg_id, rate))
+
+    def _command(self, enc, msg_id: int, interval_us: float) -> None:
+        from pymavlink.dialects.v20 import common as mavlink2
+        msg = mavlink2.MAVLink_command_long_message(self.sysid, 1, mavlink2.MAV_CMD_SET_MESSAGE_INTERVAL, 0,
+                                                    msg_id, interval_us, 0, 0, 0, 0, 0)
+        frame = msg.pack(enc)
+        enc.seq = (enc.seq + 1) % 256
+        try:
+            self._publisher.put(frame)
+        except Exception:  # noqa: BLE001 - best effort: the bridge forwards whatever the vehicle streams
+            pass
 
     @property
     def local_address(self) -> tuple[str, int]:
@@ -159,6 +192,12 @@ class Bridge:
                     pass
 
     def close(self) -> None:
+        if getattr(self, "_asked", None) and getattr(self, "_publisher", None) is not None:
+            from pymavlink.dialects.v20 import common as mavlink2
+            enc = mavlink2.MAVLink(None, srcSystem=GCS_SYSID, srcComponent=BRIDGE_COMPID)
+            for msg_id, _ in self._asked:
+                self._command(enc, msg_id, 0)  # the link's default again
+            self._asked = []
         for entity in (self._subscriber, getattr(self, "_publisher", None)):
             if entity is not None:
                 try:
@@ -171,8 +210,16 @@ class Bridge:
         self._inbox.close()
 
 
+def normal_rates_over_fleet() -> dict[int, float]:
+    """{message id: rate Hz} of the normal profile's streams whose rate the fleet profile lowers
+    or leaves off (what a ground station on UDP expects and the bus link does not send)."""
+    from mavreact.vehicle.link.streams import FLEET_RATES, MSG_ID, STREAMS
+    return {MSG_ID[name]: rate for name, (rate, _) in STREAMS.items()
+            if rate > 0 and FLEET_RATES.get(name, 0.0) < rate}
+
+
 def run_bridge(*, udp: str, endpoint: str | None = None, config_file: str | Path | None = None,
-               fleet: str = DEFAULT_FLEET, sysid: int | None = None, wait_s: float = 10.0,
+               fleet: str = DEFAULT_FLEET, sysid: int | None = None, wait_s: float = 10.0, streams: str = "fleet",
                stop: threading.Event | None = None, say: Callable[[str], None] | None = None) -> int:
     """Run the bridge until ``stop`` is set or SIGINT/SIGTERM; returns the exit status."""
     say = say or (lambda line: print(line, flush=True))
@@ -184,7 +231,7 @@ def run_bridge(*, udp: str, endpoint: str | None = None, config_file: str | Path
     try:
         session = open_session(Mode.CLIENT, connect=[endpoint] if endpoint else [], config_file=config_file)
         vid = choose_vehicle(session, fleet, sysid, wait_s)
-        bridge = Bridge(session, fleet=fleet, sysid=vid, udp=url)
+        bridge = Bridge(session, fleet=fleet, sysid=vid, udp=url, streams=streams)
         host, port = bridge.local_address
         where = f"listening on udp {host}:{port}" if url.listen else f"sending to udp {url.host}:{url.port}"
         say(f"bridge: vehicle {vid} of fleet {fleet} over zenoh {endpoint or config_file or 'default'}, {where}")

@@ -19,6 +19,10 @@ def register(sub) -> None:
                    help="vehicle to expose (default: the only vehicle alive on the bus)")
     p.add_argument("--wait", type=float, default=10.0, metavar="SECONDS",
                    help="how long to wait for a vehicle to appear when --sysid is not given (default 10)")
+    p.add_argument("--streams", choices=("normal", "fleet"), default="normal",
+                   help="normal (default): ask the vehicle for a GCS link's stream rates on its bus link while the "
+                        "bridge runs (SET_MESSAGE_INTERVAL), as a ground station on UDP expects them; fleet: forward "
+                        "the bus link's fleet profile as it is (a few messages at a few Hz)")
     p.set_defaults(func=_run)
 
 
@@ -32,4 +36,4 @@ def _run(args) -> int:
     except ValueError as exc:
         raise UserError(f"--fleet: {exc}") from None
     return run_bridge(udp=args.udp, endpoint=args.zenoh, config_file=args.zenoh_config, fleet=args.fleet,
-                      sysid=args.sysid, wait_s=args.wait)
+                      sysid=args.sysid, wait_s=args.wait, streams=args.streams)

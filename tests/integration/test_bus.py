@@ -239,6 +239,32 @@ def test_that_the_bridge_exposes_one_vehicle_over_udp(router, processes):
             gcs.close()
 
 
+def test_that_the_bridge_asks_for_a_gcs_links_rates_and_gives_the_defaults_back(router, processes):
+    """The bus link streams the fleet profile; a ground station on the bridge's UDP side expects
+    a PX4 GCS link's rates: the bridge asks for them (SET_MESSAGE_INTERVAL, from component 240)
+    and, when it stops, gives the link's defaults back (interval 0)."""
+    port = free_udp_port()
+    with VehicleBus.connect(sysid=1, endpoint=router) as bus:
+        proc = processes.mavreact("bridge", "--zenoh", router, "--udp", f"udpin:127.0.0.1:{port}", "--sysid", "1")
+        wait_for_log(processes, proc, "bridge: vehicle 1")
+        asked: dict[int, list[float]] = {}
+
+        def commands(count):
+            for m in parse_frames(bus.drain()):
+                if m.get_type() == "COMMAND_LONG" and m.command == mavlink2.MAV_CMD_SET_MESSAGE_INTERVAL:
+                    assert (m.get_srcSystem(), m.get_srcComponent(), m.target_system) == (255, 240, 1)
+                    asked.setdefault(int(m.param1), []).append(m.param2)
+            return sum(map(len, asked.values())) >= count
+        wait_until(lambda: commands(1) and asked.get(mavlink2.MAVLINK_MSG_ID_ATTITUDE))
+        assert asked[mavlink2.MAVLINK_MSG_ID_ATTITUDE] == [20_000.0]  # the GCS link's 50 Hz
+        assert mavlink2.MAVLINK_MSG_ID_HEARTBEAT not in asked
+        first = sum(map(len, asked.values()))
+        proc.send_signal(signal.SIGTERM)
+        proc.wait(timeout=10)
+        wait_until(lambda: commands(2 * first))
+        assert all(intervals[-1] == 0 for intervals in asked.values())  # the defaults back
+
+
 def test_that_the_bridge_refuses_to_guess_among_several_vehicles(router, processes):
     with VehicleBus.connect(sysid=1, endpoint=router), VehicleBus.connect(sysid=2, endpoint=router):
         proc = processes.mavreact("bridge", "--zenoh", router, "--udp", f"udpin:127.0.0.1:{free_udp_port()}")
