@@ -46,6 +46,10 @@ class BusLink(Link):
         self.stats.tx_frames = self.bus.published
         self.stats.tx_errors = self.bus.publish_errors
 
+    def has_receivers(self) -> bool:
+        """Anyone subscribed to the vehicle's frames (zenoh matching status)."""
+        return self.bus.listened
+
     def hold(self) -> None:
         self.bus.hold()
 

@@ -8,7 +8,8 @@ holds the liveliness token ``<fleet>/@live/<sysid>`` while open.
 Frames go out batched: between ``hold()`` and ``flush()`` (one telemetry tick) they are
 published together, concatenated, in one put on ``<fleet>/<sysid>/mav/out``; a frame sent
 outside a hold (a command's answer) goes at once, a batch of one. The project's own subscribers
-read that key. The contract keys ``<fleet>/<sysid>/mav/out/<MSG_NAME>`` carry each frame alone
+read that key. (While nobody subscribes to either, ``listened`` is False and the vehicle's
+telemetry timer skips the bus link altogether.) The contract keys ``<fleet>/<sysid>/mav/out/<MSG_NAME>`` carry each frame alone
 too, but only while someone subscribes to one of them: the vehicle watches the zenoh *matching
 status* of a publisher declared on ``<fleet>/<sysid>/mav/out/*`` (never put on), which the router
 keeps true while any subscriber's key expression meets a per-message key. So a third-party tool
@@ -80,6 +81,8 @@ class VehicleBus:
         self._watch = None
         self._watch_listener = None
         self.per_message = False  # does anyone subscribe to a per-message key (matching status)?
+        self.batch_matching = False  # does anyone subscribe to the batched key?
+        self._batch_listener = None
         self._inbox: Inbox[bytes] = Inbox(capacity)
         inbox = self._inbox
         try:
@@ -89,6 +92,8 @@ class VehicleBus:
             self._token = session.liveliness().declare_token(live_key(self.fleet, self.sysid))
             self._batch = session.declare_publisher(batch_key(self.fleet, self.sysid), encoding=self._encoding,
                                                     congestion_control=zenoh.CongestionControl.DROP)
+            self._batch_listener = self._batch.declare_matching_listener(self._on_batch_matching)
+            self.batch_matching = bool(self._batch.matching_status.matching)
             # never put on: its matching status says whether a per-message key has a subscriber
             self._watch = session.declare_publisher(out_selector(self.fleet, self.sysid))
             self._watch_listener = self._watch.declare_matching_listener(self._on_matching)
@@ -115,6 +120,14 @@ class VehicleBus:
     def _on_matching(self, status) -> None:
         # zenoh's callback thread: one attribute set, no zenoh call, nothing that blocks
         self.per_message = bool(status.matching)
+
+    def _on_batch_matching(self, status) -> None:
+        self.batch_matching = bool(status.matching)
+
+    @property
+    def listened(self) -> bool:
+        """Does anyone subscribe to what this vehicle publishes (either key)?"""
+        return self.batch_matching or self.per_message
 
     def publish(self, msg_name: str, frame: bytes) -> None:
         """Publish one MAVLink 2 ``frame`` of type ``msg_name`` (kept for the batch while held);
@@ -187,7 +200,8 @@ class VehicleBus:
             return
         self._closed = True
         undeclare_quietly(getattr(self, "_token", None), getattr(self, "_subscriber", None),
-                          self._watch_listener, self._watch, self._batch, *self._publishers.values())
+                          self._watch_listener, self._watch, self._batch_listener, self._batch,
+                          *self._publishers.values())
         self._publishers.clear()
         if self._owns_session:
             close_quietly(self._session)

@@ -469,8 +469,8 @@ class Vehicle:
         built: dict = {}  # each stream built once per tick, whichever links it is due on
         for lk in () if held else links:
             due = lk.streams.due(now)
-            if not due:
-                continue
+            if not due or not lk.has_receivers():
+                continue  # the schedule moves on either way: a listener that comes gets the next ones
             lk.hold()  # the tick's frames of this link together (the bus: one publication)
             try:
                 for name in due:

@@ -92,6 +92,12 @@ class Link:
             self._streams = Scheduler.for_profile(self.profile)
         return self._streams
 
+    def has_receivers(self) -> bool:
+        """Does anyone receive what this link sends now? The telemetry timer builds and packs
+        nothing for a link nobody listens on (PX4's UDP instance sends nothing until it knows a
+        partner); answers go regardless."""
+        return True
+
     def hold(self) -> None:
         """Frames sent from now to ``flush()`` may go together (default: each goes at once)."""
 
@@ -255,6 +261,10 @@ class UdpLink(Link):
 
     def is_peer(self, addr) -> bool:
         return addr in self.peers
+
+    def has_receivers(self) -> bool:
+        """A peer to send to: the default one, or one heard from lately."""
+        return self.default_peer is not None or bool(self.destinations())
 
     def answer(self, msg, address) -> None:
         addr = address

@@ -60,3 +60,32 @@ def test_that_send_soon_adds_an_early_beat_and_the_regular_beats_keep_their_phas
     s.set_interval("HEARTBEAT", -1)
     s.send_soon("HEARTBEAT")  # a disabled stream stays disabled
     assert "HEARTBEAT" not in s.due(5.0)
+
+
+def test_that_the_fleet_profile_streams_a_few_messages_at_a_few_hz():
+    from mavreact.vehicle.link.streams import FLEET_RATES
+    s = Scheduler.for_profile("fleet")
+    sent = {name: len(sends(Scheduler.for_profile("fleet"), name, 0.0, 10.0)) for name in STREAMS}
+    assert sent["HEARTBEAT"] == pytest.approx(10, abs=1) and sent["ATTITUDE"] == pytest.approx(20, abs=1)
+    assert sent["ATTITUDE_QUATERNION"] == sent["HIGHRES_IMU"] == sent["VFR_HUD"] == 0  # off until asked for
+    assert set(name for name, n in sent.items() if n) == set(FLEET_RATES)
+    normal = Scheduler.for_profile("normal")
+    per_s = sum(rate for rate, _ in STREAMS.values())
+    assert sum(FLEET_RATES.values()) < per_s / 10  # a tenth of the normal profile's messages, or less
+    assert normal.interval_us("ATTITUDE") == 20_000 and s.interval_us("ATTITUDE") == 500_000
+
+
+def test_that_a_stream_off_in_a_profile_comes_when_asked_and_interval_zero_restores_the_profile():
+    s = Scheduler.for_profile("fleet")
+    assert s.interval_us("VFR_HUD") == -1
+    assert s.set_interval("VFR_HUD", 100_000) and len(sends(s, "VFR_HUD", 0.0, 2.0)) == pytest.approx(20, abs=1)
+    assert s.set_interval("VFR_HUD", 0) and s.interval_us("VFR_HUD") == -1  # the fleet default: off
+    assert s.set_interval("ATTITUDE", 0) and s.interval_us("ATTITUDE") == 500_000
+
+
+def test_that_a_stream_off_never_makes_the_next_deadline():
+    s = Scheduler.for_profile("fleet")
+    s.due(0.0)
+    assert s.next_deadline() == pytest.approx(0.5)  # ATTITUDE and the positions at 2 Hz, not the off streams at 0
+    with pytest.raises(ValueError, match="fleet"):
+        Scheduler.for_profile("everything")
