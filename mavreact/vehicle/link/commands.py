@@ -166,7 +166,8 @@ def get_message_interval(ctx, cmd: Command, link):
         return MavResult.UNSUPPORTED, ""
     msg_id = int(cmd.params[0])
     name = MSG_NAME.get(msg_id)
-    schedule = ctx.streams(link)[0] if ctx.streams(link) else None
+    schedules = ctx.streams(link)
+    schedule = schedules[0] if schedules else None
     if name is not None and schedule is not None and name in schedule.streams:
         interval = schedule.interval_us(name)
     else:
