@@ -75,6 +75,14 @@ def test_that_up_puts_controllers_on_the_bus_by_default(tmp_path):
     assert all(argv[-2:] == ["--zenoh", "tcp/127.0.0.1:7447"] for argv in controller) and len(controller) == 2
 
 
+def test_that_the_bus_profile_is_the_fleet_one_unless_asked_and_reaches_every_controller():
+    assert "--bus-profile" not in launch.bus_arguments(_up_args("--vehicles", "30"))  # fleet, whatever the size
+    assert launch.bus_arguments(_up_args("--bus-profile", "normal"))[-2:] == ["--bus-profile", "normal"]
+    controllers = [argv for name, argv, _, _ in up.plan(_up_args("--vehicles", "3", "--bus-profile", "normal"))
+                   if name.startswith("controller")]
+    assert sum(argv.count("--bus-profile") for argv in controllers) == 3  # each vehicle of each block
+
+
 def test_that_contradicting_bus_options_are_refused():
     for argv, text in ((("--no-bus", "--zenoh"), "--no-bus and --zenoh"),
                        (("--fleet", "a/b"), "--fleet"),
