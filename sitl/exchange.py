@@ -74,6 +74,7 @@ class SitlConfig:
     weather: Weather = Weather()  # the air (``sitl.air``): still, with drag off, by default
     host: str = "127.0.0.1"
     lost_timeout_s: float = 1.0
+    block_min: int = 8  # a fleet process (``sitl.fleet_server``): from this many vehicles due together, one block step
 
     @property
     def port(self) -> int:
@@ -95,6 +96,8 @@ class SitlConfig:
     def __post_init__(self) -> None:
         if not 0 <= self.instance <= MAX_INSTANCE:
             raise ValueError(f"--instance: must be in 0..{MAX_INSTANCE}, got {self.instance}")
+        if self.block_min < 1:
+            raise ValueError(f"--block-min: must be >= 1, got {self.block_min}")
         if self.seed < 0:  # numpy's default_rng takes no negative seed (and says so when a controller connects)
             raise ValueError(f"--seed: must be >= 0, got {self.seed}")
         for name, hz in (("--rate", self.rate_hz), ("--physics-rate", self.physics_rate_hz)):
@@ -184,7 +187,7 @@ class Exchange:
         self.outbox = b""  # COMMAND_ACK / STATUSTEXT frames going out with the next state
         self.notices: list[str] = []  # lines for the simulator's stdout (the server prints them)
         self.rig = Rig()  # the calibration fixture (``sitl.rig``): holds or turns the vehicle at rest
-        self._log_truth(0)
+        self.log_truth(0)
         self.frames = self._build_frames()
 
     @property
@@ -195,26 +198,46 @@ class Exchange:
         """Apply ``controls`` if they answer the current state; True when sim time advanced."""
         if controls.time_usec != self.time_usec:
             return False
+        x_before = self.begin_step(controls)
+        self.physics()
+        self.end_step(x_before)
+        return True
+
+    def begin_step(self, controls: Controls) -> tuple:
+        """The first part of ``answer`` (the controls that act, the gripper, the canopy): the
+        state before the step, for ``end_step``. Between the two, the physics of the step:
+        ``physics()``, or ``sitl.block`` for several vehicles at once when ``in_block``."""
         u = sanitize_controls(controls.controls)
         if self.crash is not None:
             u = (0.0, 0.0, 0.0, 0.0)  # the wreck's motors are dead
         elif self.faults.any:
             u = self.faults.apply(u)
-        u1, u2, u3, u4 = self.last_controls = u
-        p, dt = self.params, self.dt_s
+        self.last_controls = u
         x_before = self.x
         self._v_prev = (self.x[7], self.x[8], self.x[9])
         if not self.canopy_open and canopy_open(controls.controls):
             self.canopy_open = True
         if self.payload_attached and controls.controls[GRIPPER_CONTROL_INDEX] > 0.5:
             self.payload_attached = False  # the gripper opened: the load falls away
-            self.params = p = self.params._replace(mass=self.config.airframe.mass_kg)
+            self.params = self.params._replace(mass=self.config.airframe.mass_kg)
+        return x_before
+
+    @property
+    def in_block(self) -> bool:
+        """Does this step's physics have the block's form (``sitl.block``: the drag-free motors
+        model)? Not under the canopy, nor in moving air or with drag on."""
+        return not self.canopy_open and not self.air.active
+
+    def physics(self) -> None:
+        """The step's physics, this vehicle alone (``fastpath``; the canopy's or the air's)."""
+        u1, u2, u3, u4 = self.last_controls
+        p, dt = self.params, self.dt_s
         if self.canopy_open:
             t = self.time_usec
             for _ in range(self.substeps):
                 self.x = steps_under_canopy(self.x, self.last_controls, p, dt, 1)
                 t += self.sub_us
-                self._log_truth(t)
+                self.log_truth(t)
         elif self.air.active:  # moving air, or drag on: the aerodynamic forces inside every RK4 stage
             air = self.air
             wind = air.advance(self.time_usec * 1e-6, self.x, self.period_us * 1e-6)
@@ -225,7 +248,7 @@ class Exchange:
                 for _ in range(self.substeps):
                     self.x = motors_steps_in_air_fast(self.x, u1, u2, u3, u4, p, dt, 1, wind, air.aero)
                     t += self.sub_us
-                    self._log_truth(t)
+                    self.log_truth(t)
         elif self.truth is None:
             self.x = motors_steps(self.x, u1, u2, u3, u4, p, dt, self.substeps)
         else:
@@ -233,14 +256,16 @@ class Exchange:
             for _ in range(self.substeps):
                 self.x = motors_steps(self.x, u1, u2, u3, u4, p, dt, 1)
                 t += self.sub_us
-                self._log_truth(t)
+                self.log_truth(t)
+
+    def end_step(self, x_before: tuple) -> None:
+        """The last part of ``answer``: the rig, the impact check, the clock, the next frames."""
         if self.rig.active:
             self.x = self.rig.apply(self.x, self.last_controls, self.period_us * 1e-6)
         elif self.crash is None and not self.canopy_open:  # under the canopy: a recovery, at 4.5 m/s by design
             self._check_impact(x_before)
         self.exchanges += 1
         self.frames = self._build_frames()
-        return True
 
     def command(self, cmd: CommandLong | ParamSet) -> None:
         """A ``COMMAND_LONG`` from the controller: ``MAV_CMD_INJECT_FAILURE`` of a motor is
@@ -296,7 +321,7 @@ class Exchange:
         if self.realistic is not None:
             self.realistic.prepare()
 
-    def _log_truth(self, t_us: int) -> None:
+    def log_truth(self, t_us: int) -> None:
         if self.truth is None or t_us < self.next_truth_us:
             return
         x = self.x

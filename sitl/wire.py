@@ -395,8 +395,9 @@ class _FrameReader:
         """The decoded message of a valid frame's payload ``buf[start:start + plen]``, or None."""
         raise NotImplementedError
 
-    def _scan(self, data: bytes) -> list:
-        """The general path: append ``data``, return every complete frame decoded, keep the rest."""
+    def _scan(self, data: bytes, routed: bool = False) -> list:
+        """The general path: append ``data``, return every complete frame decoded, keep the rest
+        (``routed``: as ``(sysid, message)`` pairs, the sysid of the frame's header)."""
         buf = self.buf
         buf += data
         out: list = []
@@ -435,7 +436,7 @@ class _FrameReader:
             if status is _VALID:
                 m = self._decode(msg_id, buf, i + HEADER_LEN, buf[i + 1])
                 if m is not None:
-                    out.append(m)
+                    out.append((buf[i + 5], m) if routed else m)
             i += flen
         del buf[:i]
         if len(buf) > self.MAX_BUFFER:  # a flood of junk that never forms a frame
@@ -462,17 +463,28 @@ class ControlsReader(_FrameReader):
             return _param_set(_payload(buf, start, plen, _PARAM_SET.size))
         return None
 
-    def feed(self, data: bytes) -> list:
-        """Append ``data`` and return the controls and command frames completed by it, in order."""
+    def _one_controls(self, data: bytes) -> Controls | None:
+        """The lockstep case: ``data`` is exactly one unsigned controls frame (same checks as the
+        scan, less work); None when it is anything else."""
         n = len(data)
         if not self.buf and n > HEADER_LEN and data[0] == STX_V2 and n == HEADER_LEN + data[1] + 2 \
                 and data[7] == MSG_ID_HIL_ACTUATOR_CONTROLS and data[8] == 0 and data[9] == 0 and not data[2] & 1:
-            # The lockstep case: exactly one unsigned controls frame arrived. Same checks, less work.
             end = n - 2
             if _crc(data[1:end] + b"\x2f") == data[end] | (data[end + 1] << 8):  # CRC_EXTRA 47
                 self.frames += 1
-                return [_controls(_payload(data, HEADER_LEN, data[1], _HIL_ACTUATOR_CONTROLS.size))]
-        return self._scan(data)
+                return _controls(_payload(data, HEADER_LEN, data[1], _HIL_ACTUATOR_CONTROLS.size))
+        return None
+
+    def feed(self, data: bytes) -> list:
+        """Append ``data`` and return the controls and command frames completed by it, in order."""
+        m = self._one_controls(data)
+        return [m] if m is not None else self._scan(data)
+
+    def feed_routed(self, data: bytes) -> list:
+        """As ``feed``, each message paired with the sysid of its frame's header: ``(sysid, m)``
+        (a link carrying several vehicles' frames is demultiplexed by it)."""
+        m = self._one_controls(data)
+        return [(data[5], m)] if m is not None else self._scan(data, True)
 
 
 def _hil_state_quaternion(payload: bytes) -> HilStateQuaternion:
