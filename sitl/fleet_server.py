@@ -17,7 +17,6 @@ import math
 import select
 import signal
 import socket
-import sys
 import time
 
 from .block import BlockStepper
@@ -302,5 +301,7 @@ def serve_many(configs: list[SitlConfig]) -> int:
                 slot.truth.close()
         signal.signal(signal.SIGTERM, old_term)
         signal.signal(signal.SIGINT, old_int)
-    sys.stdout.flush()
+    steps = sum(slot.exchange.exchanges for slot in slots)
+    print(f"sitl: {steps} vehicle steps, {server.stepper.block_steps} of them in blocks; sim link frames "
+          f"dropped {server.dropped_frames}, of another sysid {server.foreign_sysid_frames}", flush=True)
     return truth_status([slot.truth for slot in slots])

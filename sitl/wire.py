@@ -527,8 +527,16 @@ class StateReader(_FrameReader):
 
     def feed(self, data: bytes) -> list:
         """Append ``data`` and return the state messages completed by it, in order."""
+        return self._walk(data, False)
+
+    def feed_routed(self, data: bytes) -> list:
+        """As ``feed``, each message paired with the sysid of its frame's header: ``(sysid, m)``
+        (a sim link connection carrying several vehicles' states is demultiplexed by it)."""
+        return self._walk(data, True)
+
+    def _walk(self, data: bytes, routed: bool) -> list:
         if self.buf:
-            return self._scan(data)
+            return self._scan(data, routed)
         # The lockstep case: whole unsigned frames of ours, back to back. Walk them in place;
         # anything else (a partial, signed, unknown or corrupted frame) goes the general way.
         out = []
@@ -547,11 +555,12 @@ class StateReader(_FrameReader):
             frames += 1
             d = _STATE_DECODERS.get(msg_id)
             if d is not None:
-                out.append(d[0](_payload(data, i + HEADER_LEN, plen, d[1])))
+                m = d[0](_payload(data, i + HEADER_LEN, plen, d[1]))
+                out.append((data[i + 5], m) if routed else m)
             i = end + 2
         self.frames += frames
         if i < n:
-            out += self._scan(data[i:])
+            out += self._scan(data[i:], routed)
         return out
 
 

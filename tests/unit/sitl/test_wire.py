@@ -250,3 +250,22 @@ def test_that_a_garbage_header_claiming_an_unknown_frame_does_not_swallow_a_stat
     r = StateReader()
     got = r.feed(b"\xfd:\x01\x00\x00\x00\x00") + r.feed(good)
     assert [type(m) for m in got] == [HilStateQuaternion] and got[0].lat == 473000000
+
+
+def test_that_the_routed_readers_pair_each_message_with_its_frames_sysid():
+    """A sim link connection carrying several vehicles: each message with the header's sysid, in
+    the lockstep shape (whole frames) and split across reads alike."""
+    a, b = Encoder(21, 51), Encoder(22, 51)
+    states = (a.hil_state_quaternion(4000, (1, 0, 0, 0), (0, 0, 0), 47.3, 8.5, 488.0, (0, 0, 0), (0, 0, -9.8))
+              + b.hil_state_quaternion(8000, (1, 0, 0, 0), (0, 0, 0), 47.3, 8.5, 489.0, (0, 0, 0), (0, 0, -9.8)))
+    whole = StateReader().feed_routed(states)
+    assert [(s, m.time_usec) for s, m in whole] == [(21, 4000), (22, 8000)]
+    r = StateReader()
+    split = r.feed_routed(states[:7]) + r.feed_routed(states[7:40]) + r.feed_routed(states[40:])
+    assert [(s, m.time_usec) for s, m in split] == [(21, 4000), (22, 8000)]
+    ca, cb = Encoder(21, 1), Encoder(22, 1)
+    one = ca.hil_actuator_controls(4000, 0.5, 0.5, 0.5, 0.5, 128, 1)
+    assert [(s, m.time_usec) for s, m in ControlsReader().feed_routed(one)] == [(21, 4000)]
+    two = one + cb.hil_actuator_controls(8000, 0.5, 0.5, 0.5, 0.5, 128, 1)
+    assert [(s, m.time_usec) for s, m in ControlsReader().feed_routed(two)] == [(21, 4000), (22, 8000)]
+    assert [m.time_usec for m in ControlsReader().feed(two)] == [4000, 8000]  # feed: messages alone, as before
