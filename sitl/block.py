@@ -150,21 +150,104 @@ def motors_substep_block(x: np.ndarray, c: np.ndarray, p: BlockParams, dt_s: flo
     norm += n2[3]
     inv = 1.0 / np.sqrt(norm)
     q *= inv
+    _ground(xn)
+    return xn
+
+
+class AirParams(NamedTuple):
+    """The numbers ``air.motors_steps_in_air_fast`` takes per vehicle, as arrays (n,); the
+    wind is the step's, per vehicle (``Air.advance``, each vehicle's own seeded stream)."""
+
+    wn: np.ndarray
+    we: np.ndarray
+    wd: np.ndarray
+    kd: np.ndarray  # rotor drag / mass
+    cxy: np.ndarray  # body drag xy / mass
+    cz: np.ndarray  # body drag z / mass
+
+    @classmethod
+    def of(cls, winds: list, aeros: list, mass: np.ndarray) -> AirParams:
+        w = np.array(winds, dtype=np.float64).T
+        d = np.array([(a.rotor_drag_coefficient_kg_per_rad, a.body_drag_xy_kg_per_m, a.body_drag_z_kg_per_m)
+                      for a in aeros], dtype=np.float64).T
+        return cls(w[0], w[1], w[2], d[0] / mass, d[1] / mass, d[2] / mass)
+
+
+def motors_substep_in_air_block(x: np.ndarray, c: np.ndarray, p: BlockParams, air: AirParams,
+                                dt_s: float) -> np.ndarray:
+    """``air.motors_steps_in_air_fast(..., n_steps=1)`` of every column of ``x`` (17, n): its
+    expressions written over arrays (the same operations in the same order per element), the
+    state a new array."""
+    mass, g, ct, cq, act, k = p.mass, p.g, p.ct, p.cq, p.act, p.k
+    jzy, jxz, jyx = p.j_cross
+    jx, jy, jz = p.j
+    c1, c2, c3, c4 = c
+    wn, we, wd, kd, cxy, cz = air
+    sqrt = np.sqrt
+
+    def f(qw, qx, qy, qz, vx, vy, vz, wx, wy, wz, s1, s2, s3, s4):
+        a1, a2, a3, a4 = s1 * s1, s2 * s2, s3 * s3, s4 * s4
+        a = ct * (a1 + a2 + a3 + a4) / mass
+        r11 = 1.0 - 2.0 * (qy * qy + qz * qz)
+        r12 = 2.0 * (qx * qy - qw * qz)
+        r13 = 2.0 * (qx * qz + qw * qy)
+        r21 = 2.0 * (qx * qy + qw * qz)
+        r22 = 1.0 - 2.0 * (qx * qx + qz * qz)
+        r23 = 2.0 * (qy * qz - qw * qx)
+        r31 = 2.0 * (qx * qz - qw * qy)
+        r32 = 2.0 * (qy * qz + qw * qx)
+        r33 = 1.0 - 2.0 * (qx * qx + qy * qy)
+        ax, ay, az = vx - wn, vy - we, vz - wd
+        bx = r11 * ax + r21 * ay + r31 * az
+        by = r12 * ax + r22 * ay + r32 * az
+        bz = r13 * ax + r23 * ay + r33 * az
+        speed = sqrt(ax * ax + ay * ay + az * az)
+        kxy = kd * (s1 + s2 + s3 + s4) + cxy * speed
+        fx, fy, fz = -kxy * bx, -kxy * by, -cz * speed * bz
+        return (vx, vy, vz,
+                0.5 * (-qx * wx - qy * wy - qz * wz), 0.5 * (qw * wx + qy * wz - qz * wy),
+                0.5 * (qw * wy + qz * wx - qx * wz), 0.5 * (qw * wz + qx * wy - qy * wx),
+                -a * r13 + r11 * fx + r12 * fy + r13 * fz,
+                -a * r23 + r21 * fx + r22 * fy + r23 * fz,
+                g - a * r33 + r31 * fx + r32 * fy + r33 * fz,
+                (act * (a2 - a4) - jzy * wy * wz) / jx, (act * (a1 - a3) - jxz * wz * wx) / jy,
+                (cq * (a1 - a2 + a3 - a4) - jyx * wx * wy) / jz,
+                k * (c1 - s1), k * (c2 - s2), k * (c3 - s3), k * (c4 - s4))
+
+    h2, h6 = 0.5 * dt_s, dt_s / 6.0
+    s0 = list(x)
+    d1 = f(*s0[3:])
+    y = [a + h2 * b for a, b in zip(s0, d1)]
+    d2 = f(*y[3:])
+    y = [a + h2 * b for a, b in zip(s0, d2)]
+    d3 = f(*y[3:])
+    y = [a + dt_s * b for a, b in zip(s0, d3)]
+    d4 = f(*y[3:])
+    xn = np.array([a + h6 * (b + 2.0 * (cc + d) + e) for a, b, cc, d, e in zip(s0, d1, d2, d3, d4)])
+    q = xn[3:7]
+    inv = 1.0 / sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    q *= inv
+    _ground(xn)
+    return xn
+
+
+def _ground(xn: np.ndarray) -> None:
+    """``ground_contact`` of every column: below the ground, on it, at rest but for a climb."""
     down = xn[2] > 0.0
     if down.any():
         xn[2] = np.where(down, 0.0, xn[2])
         xn[9] = np.where(down & (xn[9] > 0.0), 0.0, xn[9])  # min(vz, 0.0): 0.0 only if 0.0 < vz
         rows = [7, 8, 10, 11, 12]
         xn[rows] = np.where(down, 0.0, xn[rows])
-    return xn
 
 
 class BlockStepper:
     """Answers the controls of several vehicles (``sitl.exchange.Exchange``) in one step: each
     vehicle's own part of the step (its controls, faults, gripper, canopy, then its rig, impact
     check, truth log and frames) stays its own; the physics of those whose step has the block's
-    form (``Exchange.in_block``) runs as one ``motors_substep_block`` per physics step when at
-    least ``block_min`` of them share a step size, else vehicle by vehicle."""
+    form (``Exchange.block_form``: still air, or moving air) runs as one
+    ``motors_substep_block`` (``motors_substep_in_air_block``) per physics step when at least
+    ``block_min`` of them share the form and a step size, else vehicle by vehicle."""
 
     def __init__(self, block_min: int) -> None:
         self.block_min = block_min
@@ -177,14 +260,15 @@ class BlockStepper:
         groups: dict = {}
         for ex, c in zip(exchanges, controls):
             x_before = ex.begin_step(c)
-            if ex.in_block:
-                groups.setdefault((ex.dt_s, ex.sub_us, ex.substeps), []).append((ex, x_before))
+            form = ex.block_form
+            if form is not None:
+                groups.setdefault((form, ex.dt_s, ex.sub_us, ex.substeps), []).append((ex, x_before))
             else:
                 ex.physics()
                 ex.end_step(x_before)
-        for group in groups.values():
+        for (form, *_), group in groups.items():
             if len(group) >= self.block_min:
-                self._physics([ex for ex, _ in group])
+                self._physics([ex for ex, _ in group], form == "air")
                 self.block_steps += len(group)
             else:
                 for ex, _ in group:
@@ -199,15 +283,22 @@ class BlockStepper:
             self._params_of, self._params = params, BlockParams.of(params)
         return self._params
 
-    def _physics(self, exchanges: list) -> None:
+    def _physics(self, exchanges: list, in_air: bool) -> None:
         p = self._block_params(exchanges)
         x = np.array([ex.x for ex in exchanges], dtype=np.float64).T.copy()
         c = clip_commands(np.array([ex.last_controls for ex in exchanges], dtype=np.float64).T, p)
         first = exchanges[0]
         dt_s, sub_us = first.dt_s, first.sub_us
+        air = None
+        if in_air:  # each vehicle's air over the step, from its own seeded stream, as alone
+            winds = [ex.air.advance(ex.time_usec * 1e-6, ex.x, ex.period_us * 1e-6) for ex in exchanges]
+            air = AirParams.of(winds, [ex.air.aero for ex in exchanges], p.mass)
         logged = [(j, ex) for j, ex in enumerate(exchanges) if ex.truth is not None]
         for k in range(1, first.substeps + 1):
-            x = motors_substep_block(x, c, p, dt_s)
+            if air is None:
+                x = motors_substep_block(x, c, p, dt_s)
+            else:
+                x = motors_substep_in_air_block(x, c, p, air, dt_s)
             for j, ex in logged:  # the truth log's rows fall between physics steps, as alone
                 t_us = ex.time_usec + k * sub_us
                 if t_us >= ex.next_truth_us:

@@ -206,7 +206,7 @@ class Exchange:
     def begin_step(self, controls: Controls) -> tuple:
         """The first part of ``answer`` (the controls that act, the gripper, the canopy): the
         state before the step, for ``end_step``. Between the two, the physics of the step:
-        ``physics()``, or ``sitl.block`` for several vehicles at once when ``in_block``."""
+        ``physics()``, or ``sitl.block`` for several vehicles at once (``block_form``)."""
         u = sanitize_controls(controls.controls)
         if self.crash is not None:
             u = (0.0, 0.0, 0.0, 0.0)  # the wreck's motors are dead
@@ -223,10 +223,13 @@ class Exchange:
         return x_before
 
     @property
-    def in_block(self) -> bool:
-        """Does this step's physics have the block's form (``sitl.block``: the drag-free motors
-        model)? Not under the canopy, nor in moving air or with drag on."""
-        return not self.canopy_open and not self.air.active
+    def block_form(self) -> str | None:
+        """The form of this step's physics for a block of vehicles (``sitl.block``): "still"
+        (the drag-free motors model), "air" (moving air or drag on), None (under the canopy:
+        this vehicle alone)."""
+        if self.canopy_open:
+            return None
+        return "air" if self.air.active else "still"
 
     def physics(self) -> None:
         """The step's physics, this vehicle alone (``fastpath``; the canopy's or the air's)."""

@@ -8,9 +8,17 @@ import numpy as np
 import pytest
 
 from sitl import quaternion as Q
-from sitl.air import Weather
+from sitl.aero import AeroSpec
+from sitl.air import Weather, motors_steps_in_air_fast
 from sitl.airframe import load_airframe
-from sitl.block import BlockParams, BlockStepper, clip_commands, motors_substep_block
+from sitl.block import (
+    AirParams,
+    BlockParams,
+    BlockStepper,
+    clip_commands,
+    motors_substep_block,
+    motors_substep_in_air_block,
+)
 from sitl.exchange import Exchange, SitlConfig
 from sitl.fastpath import motors_steps
 from sitl.model import PlantParams
@@ -48,20 +56,28 @@ def random_controls(rng: random.Random) -> tuple:
     return tuple(rng.choice((0.0, 1.0, rng.random(), rng.random(), 1e-9)) for _ in range(4))
 
 
+@pytest.mark.parametrize("in_air", (False, True), ids=("still", "air"))
 @pytest.mark.parametrize("seed", range(8))
-def test_that_the_block_step_equals_the_scalar_step_bit_for_bit_over_many_steps(seed):
+def test_that_the_block_step_equals_the_scalar_step_bit_for_bit_over_many_steps(seed, in_air):
     rng = random.Random(seed)
     n = rng.choice((1, 2, 7, 50))
     params = [random_params(rng) for _ in range(n)]
+    aeros = [AeroSpec(rng.uniform(0, 1e-3), rng.uniform(0, 0.1), rng.uniform(0, 0.2)) for _ in range(n)]
     xs = [random_state(rng, p) for p in params]
     bp = BlockParams.of(params)
     x = np.array(xs).T.copy()
     for step in range(400):
-        if step % 25 == 0:  # new controls now and then, held in between (as over an exchange)
+        if step % 25 == 0:  # new controls and air now and then, held in between (as over an exchange)
             us = [random_controls(rng) for _ in range(n)]
             c = clip_commands(np.array(us).T, bp)
-        x = motors_substep_block(x, c, bp, DT)
-        xs = [motors_steps(xv, *u, p, DT, 1) for xv, u, p in zip(xs, us, params)]
+            winds = [tuple(rng.uniform(-12, 12) for _ in range(3)) for _ in range(n)]
+            air = AirParams.of(winds, aeros, bp.mass)
+        if in_air:
+            x = motors_substep_in_air_block(x, c, bp, air, DT)
+            xs = [motors_steps_in_air_fast(xv, *u, p, DT, 1, w, a) for xv, u, p, w, a in zip(xs, us, params, winds, aeros)]
+        else:
+            x = motors_substep_block(x, c, bp, DT)
+            xs = [motors_steps(xv, *u, p, DT, 1) for xv, u, p in zip(xs, us, params)]
         got = x.T.tolist()
         for j in range(n):
             assert bits(got[j]) == bits(xs[j]), f"vehicle {j} of {n} differs at step {step}"
@@ -83,7 +99,9 @@ def test_that_vehicles_stepped_in_a_block_fly_as_each_alone(tmp_path):
     """Frames, states and truth rows of a block's vehicles equal those of the same vehicles
     stepped alone, with a mix the block does not take (moving air, the canopy) among them."""
     rng = random.Random(5)
-    kinds = [{}, {}, {"payload_kg": 0.5}, {"weather": Weather(wind_ned_m_s=(0.0, 3.0, 0.0))}, {}, {}]
+    wind = Weather(wind_ned_m_s=(0.0, 3.0, 0.0))
+    kinds = [{}, {}, {"payload_kg": 0.5}, {"weather": wind}, {}, {},
+             {"weather": wind.replace(turbulence="moderate")}, {"weather": Weather(drag=True)}]
     alone = [_exchange(i, tmp_path, **k) for i, k in enumerate(kinds)]
     grouped = [_exchange(i, tmp_path, **k) for i, k in enumerate(kinds)]
     stepper = BlockStepper(block_min=2)
@@ -103,7 +121,7 @@ def test_that_vehicles_stepped_in_a_block_fly_as_each_alone(tmp_path):
             assert a.frames == g.frames and bits(a.x) == bits(g.x)
             a.prepare()
             g.prepare()
-    assert stepper.block_steps > 4 * 400
+    assert stepper.block_steps > 7 * 450  # the still-air block and the moving-air block
     for a, g in zip(alone, grouped):
         a.truth.close()
         g.truth.close()
