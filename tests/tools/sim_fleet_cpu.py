@@ -8,8 +8,10 @@ simulator's alone, not a controller's.
     PYTHONPATH=. python tests/tools/sim_fleet_cpu.py --sim-dir /tmp/old --vehicles 50   # another tree's sitl
 
 Per run, one JSON line: vehicles, the simulator's CPU (user + system, from /proc) over the
-measured window as a percentage of one core, per vehicle, the slowest vehicle's sim time over
-the window's wall time (1.0: real time), and the machine's load average. ``--sensors
+measured window as a percentage of one core, the CPU per vehicle per second of sim time flown
+(the share of a core one vehicle costs in real time, whether or not a loaded machine kept up),
+the slowest vehicle's sim time over the window's wall time (1.0: real time), and the machine's
+load average. ``--sensors
 realistic --speed 1`` unless ``--sim-args`` says otherwise.
 """
 from __future__ import annotations
@@ -31,7 +33,7 @@ from sitl.airframe import load_airframe  # noqa: E402
 from sitl.contract import vehicle_sysid  # noqa: E402
 from sitl.wire import Encoder, HilStateQuaternion, StateReader  # noqa: E402
 
-BASE_INSTANCE = 150
+BASE_INSTANCE = 400  # ports 4960+: clear of the tests (instances 20-250) and their controllers
 
 
 def hover_command() -> float:
@@ -104,14 +106,15 @@ def measure(n: int, seconds: float, warmup_s: float, carrier: bool, sim_dir: Pat
         c0, t0, s0 = cpu_s(sim.pid), time.monotonic(), dict(client.sim_us)
         client.run(seconds)
         c1, t1 = cpu_s(sim.pid), time.monotonic()
-        rtf = min((client.sim_us[k] - s0[k]) / 1e6 for k in s0) / (t1 - t0)
+        flown_s = [(client.sim_us[k] - s0[k]) / 1e6 for k in s0]
         client.close()
     finally:
         sim.terminate()
         sim.wait(timeout=20)
     cpu = 100.0 * (c1 - c0) / (t1 - t0)
-    return {"vehicles": n, "carrier": carrier, "sim_cpu_pct": round(cpu, 1), "per_vehicle_pct": round(cpu / n, 2),
-            "slowest_realtime": round(rtf, 3), "loadavg_1m": os.getloadavg()[0]}
+    per_sim_s = 100.0 * (c1 - c0) / sum(flown_s)  # a core's share per vehicle flying in real time
+    return {"vehicles": n, "carrier": carrier, "sim_cpu_pct": round(cpu, 1), "per_vehicle_pct": round(per_sim_s, 2),
+            "slowest_realtime": round(min(flown_s) / (t1 - t0), 3), "loadavg_1m": os.getloadavg()[0]}
 
 
 def main() -> int:
