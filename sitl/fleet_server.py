@@ -251,7 +251,8 @@ class FleetServer:
 
     def close(self) -> None:
         for slot in self.slots:
-            if slot.pending is not None:  # controls that arrived are flown (the truth log has them)
+            pending = slot.pending  # controls that arrived are flown (the truth log has them), unless
+            if pending is not None and pending.time_usec == slot.exchange.time_usec:  # a signal cut their step
                 self._step([slot])
             for sock in (slot.conn.sock if slot.conn is not None else None, slot.listener):
                 if sock is not None:

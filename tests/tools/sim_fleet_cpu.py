@@ -22,6 +22,7 @@ import math
 import os
 import select
 import socket
+import struct
 import subprocess
 import sys
 import time
@@ -31,7 +32,7 @@ HERE = Path(__file__).resolve().parent
 sys.path[:0] = [str(HERE.parent.parent)]
 from sitl.airframe import load_airframe  # noqa: E402
 from sitl.contract import vehicle_sysid  # noqa: E402
-from sitl.wire import Encoder, HilStateQuaternion, StateReader  # noqa: E402
+from sitl.wire import Encoder  # noqa: E402
 
 BASE_INSTANCE = 400  # ports 4960+: clear of the tests (instances 20-250) and their controllers
 
@@ -41,25 +42,45 @@ def hover_command() -> float:
     return math.sqrt(a.mass_kg * a.gravity_m_s2 / (4 * a.thrust_coefficient_n_per_rad_s2)) / a.rotor_speed_max_rad_s
 
 
+_HSQ = 115  # HIL_STATE_QUATERNION: time_usec at payload offset 0, alt (mm) at 44, vz (cm/s) at 52
+_TIME, _ALT, _VZ = struct.Struct("<Q"), struct.Struct("<i"), struct.Struct("<h")
+
+
 class Answerer:
-    """Answers every vehicle's states: an altitude hold (P on height, D on climb rate)."""
+    """Answers every vehicle's states: an altitude hold (P on height, D on climb rate). Lean on
+    purpose (the frames' headers walked in place, no CRC check on loopback), so that it keeps
+    up with fifty vehicles and the simulator's figure is not the client's."""
 
     def __init__(self, instances: list, carrier: bool) -> None:
         self.u0 = hover_command()
         self.socks = [socket.create_connection(("127.0.0.1", 4560 + i), timeout=10) for i in instances]
         for s in self.socks:
             s.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-        self.readers = {s: StateReader() for s in self.socks}
+        self.rest = {s: b"" for s in self.socks}
         self.enc = {vehicle_sysid(i): Encoder(vehicle_sysid(i), 1) for i in instances}
         self.ground_mm = {}
         self.sim_us = dict.fromkeys(self.enc, 0)
         self.carrier = self.socks[0] if carrier else None
 
-    def _u(self, sysid: int, m: HilStateQuaternion) -> float:
-        g = self.ground_mm.setdefault(sysid, m.alt)
-        up_m = (m.alt - g) / 1000.0
-        u = self.u0 * (1.0 + 0.08 * (3.0 - up_m) - 0.1 * m.vz / 100.0)
-        return min(max(u, 0.0), 1.0)
+    def _answers(self, data: bytes) -> tuple:
+        out = []
+        i, n = 0, len(data)
+        u0, ground, sim_us, enc = self.u0, self.ground_mm, self.sim_us, self.enc
+        while i + 12 <= n:
+            end = i + 12 + data[i + 1] + (13 if data[i + 2] & 1 else 0)
+            if end > n:
+                break
+            if data[i + 7] == _HSQ and not data[i + 8] and not data[i + 9]:
+                sysid = data[i + 5]
+                t = _TIME.unpack_from(data, i + 10)[0]
+                alt = _ALT.unpack_from(data, i + 54)[0]  # payloads are never truncated this far in flight
+                vz = _VZ.unpack_from(data, i + 62)[0]
+                up_m = (alt - ground.setdefault(sysid, alt)) / 1000.0
+                u = min(max(u0 * (1.0 + 0.08 * (3.0 - up_m) - 0.1 * vz / 100.0), 0.0), 1.0)
+                sim_us[sysid] = t
+                out.append(enc[sysid].hil_actuator_controls(t, u, u, u, u, 128, 1))
+            i = end
+        return out, data[i:]
 
     def run(self, seconds: float) -> None:
         end = time.monotonic() + seconds
@@ -68,12 +89,7 @@ class Answerer:
                 data = s.recv(1 << 20)
                 if not data:
                     raise ConnectionError("the simulator closed a connection")
-                out = []
-                for sysid, m in self.readers[s].feed_routed(data):
-                    if m.__class__ is HilStateQuaternion:
-                        u = self._u(sysid, m)
-                        self.sim_us[sysid] = m.time_usec
-                        out.append(self.enc[sysid].hil_actuator_controls(m.time_usec, u, u, u, u, 128, 1))
+                out, self.rest[s] = self._answers(self.rest[s] + data)
                 if out:
                     (self.carrier or s).sendall(b"".join(out))
 
