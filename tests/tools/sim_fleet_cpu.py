@@ -72,9 +72,12 @@ class Answerer:
                 break
             if data[i + 7] == _HSQ and not data[i + 8] and not data[i + 9]:
                 sysid = data[i + 5]
-                t = _TIME.unpack_from(data, i + 10)[0]
-                alt = _ALT.unpack_from(data, i + 54)[0]  # payloads are never truncated this far in flight
-                vz = _VZ.unpack_from(data, i + 62)[0]
+                p = data[i + 10:i + 10 + data[i + 1]]
+                if len(p) < 64:  # MAVLink 2 strips trailing zero bytes (at rest on the ground: no acceleration)
+                    p += bytes(64 - len(p))
+                t = _TIME.unpack_from(p, 0)[0]
+                alt = _ALT.unpack_from(p, 44)[0]
+                vz = _VZ.unpack_from(p, 52)[0]
                 up_m = (alt - ground.setdefault(sysid, alt)) / 1000.0
                 u = min(max(u0 * (1.0 + 0.08 * (3.0 - up_m) - 0.1 * vz / 100.0), 0.0), 1.0)
                 sim_us[sysid] = t
