@@ -12,8 +12,9 @@ Python's comparison, so that a signed zero or a tie comes out as Python's does. 
 bit-identical to the scalar path (``tests/unit/sitl/test_block.py`` checks it over random states
 and controls for many steps); nothing transcendental is involved.
 
-A numpy call costs about a microsecond whatever the block's size, a scalar step about 6 µs per
-vehicle: the block pays from several vehicles up (``--block-min``, ``sitl.fleet_server``).
+A numpy call costs about a microsecond whatever the block's size (a block step of 4 physics
+steps about 0.5 ms), the scalar fast path about 25 µs per vehicle: the block pays from about
+twenty vehicles up (``--block-min``, default 24; measured with ``tests/tools/sim_fleet_cpu.py``).
 """
 from __future__ import annotations
 
