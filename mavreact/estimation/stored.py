@@ -37,6 +37,8 @@ import math
 
 import numpy as np
 
+from sitl.units import DEG_E7_PER_DEG
+
 from .ekf import IP, ITH, IV, N_STATES
 
 VERSION = 1
@@ -45,7 +47,7 @@ SAVE_SIM_S = 0.2  # the estimate is stored every this much sim time while armed,
 SAVE_MIN_WALL_S = 0.05  # but not more often than this in wall time (at --speed max)
 GAP_ACCEL_SIGMA_M_S2 = 2.0  # the unknown acceleration over the gap (the vehicle flew on between save and kill)
 GAP_RATE_SIGMA_RAD_S = 0.3  # the unknown rotation rate over the gap
-ORIGIN_TOL_DEG = 1e-7  # the stored local frame's origin must be this one (about 1 cm)
+ORIGIN_TOL_DEG = 1.0 / DEG_E7_PER_DEG  # the stored local frame's origin must be this one (one degE7, about 1 cm)
 ORIGIN_TOL_M = 0.01
 _TRIU = np.triu_indices(N_STATES)
 
