@@ -213,8 +213,8 @@ class Bridge:
 def normal_rates_over_fleet() -> dict[int, float]:
     """{message id: rate Hz} of the normal profile's streams whose rate the fleet profile lowers
     or leaves off (what a ground station on UDP expects and the bus link does not send)."""
-    from mavreact.vehicle.link.streams import FLEET_RATES, MSG_ID, STREAMS
-    return {MSG_ID[name]: rate for name, (rate, _) in STREAMS.items()
+    from mavreact.protocol.stream_rates import FLEET_RATES, NORMAL_RATES, STREAM_MSG_ID
+    return {STREAM_MSG_ID[name]: rate for name, rate in NORMAL_RATES.items()
             if rate > 0 and FLEET_RATES.get(name, 0.0) < rate}
 
 

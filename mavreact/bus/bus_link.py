@@ -6,7 +6,7 @@ publishes (batched per telemetry tick on ``<fleet>/<sysid>/mav/out``, and on the
 arrived on ``<fleet>/<sysid>/mav/in``, ``receive()`` parses them with the link's own parser
 (same handling and signing rule as the UDP links), and the liveliness token lives as long as
 the link. Its streams follow ``profile``: ``fleet`` (the default, ``--bus-profile``) streams
-what the fleet dashboard draws at a few Hz (``streams.FLEET_RATES``), ``normal`` what a GCS link
+what the fleet dashboard draws at a few Hz (``mavreact.protocol.stream_rates.FLEET_RATES``), ``normal`` what a GCS link
 streams; a ground tool on the bus that wants more asks (``SET_MESSAGE_INTERVAL``), as on UDP.
 ``mavreact controller --zenoh [ENDPOINT] [--zenoh-config FILE] [--fleet NAME]`` adds it after
 the UDP links::
@@ -29,7 +29,7 @@ class BusLink(Link):
 
     def __init__(self, bus: VehicleBus, compid: int = 1, profile: str = "fleet") -> None:
         super().__init__("zenoh", bus.sysid, compid)
-        from mavreact.vehicle.link.streams import profile_rates
+        from mavreact.protocol.stream_rates import profile_rates
         profile_rates(profile)  # ValueError naming the choices
         self.profile = profile
         self.bus = bus

@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from mavreact.errors import UserError
+from mavreact.protocol.stream_rates import PROFILES
 
 from .keys import DEFAULT_ENDPOINT, DEFAULT_FLEET, check_fleet
 
@@ -196,7 +197,7 @@ def add_bus_arguments(parser: argparse.ArgumentParser, *, required: bool = False
                         help=f"fleet name, the first key chunk (default {DEFAULT_FLEET})")
 
 
-BUS_PROFILES = ("fleet", "normal")
+BUS_PROFILES = tuple(PROFILES)  # the stream profiles (mavreact.protocol.stream_rates)
 
 
 def add_bus_profile_argument(parser: argparse.ArgumentParser) -> None:

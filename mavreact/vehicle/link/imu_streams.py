@@ -83,10 +83,9 @@ def raw_imu(src):
     return mavlink.MAVLink_raw_imu_message(imu.time_usec, *a, *g, *m, 0, temp)
 
 
-# name -> (default rate Hz, builder); 0 Hz: off until SET_MESSAGE_INTERVAL asks (PX4's onboard
-# link streams HIGHRES_IMU at 50 Hz; SCALED_IMU and RAW_IMU only on request)
-STREAMS = {
-    "HIGHRES_IMU": (50.0, highres_imu),
-    "SCALED_IMU": (0.0, scaled_imu),
-    "RAW_IMU": (0.0, raw_imu),
+# name -> builder; the default rates are the protocol's (``mavreact.protocol.stream_rates``)
+BUILDERS = {
+    "HIGHRES_IMU": highres_imu,
+    "SCALED_IMU": scaled_imu,
+    "RAW_IMU": raw_imu,
 }

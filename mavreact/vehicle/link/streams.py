@@ -3,7 +3,7 @@
 ``STREAMS`` maps a message name to (default rate Hz, builder). A builder turns the vehicle
 (``src``: its state, mode, home, motors, ... see ``Vehicle``) into a pymavlink message, or
 None when it has nothing to say yet (no state). Each ground link has its own ``Scheduler``, as
-each PX4 mavlink instance has its own streams: a link's *profile* (``PROFILES``, PX4's ``-m``
+each PX4 mavlink instance has its own streams: a link's *profile* (``mavreact.protocol.stream_rates.PROFILES``, PX4's ``-m``
 modes) gives its default rates, and ``MAV_CMD_SET_MESSAGE_INTERVAL`` changes a rate on the link
 it came in on (interval -1 stops it, 0 restores the profile's default), as PX4 applies it to the
 instance that received it.
@@ -17,8 +17,9 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from mavreact.protocol import codec
 from mavreact.protocol.modes import heartbeat_mode_fields
+from mavreact.protocol.stream_rates import NORMAL_RATES, STREAM_MSG_ID, profile_rates
 from mavreact.vehicle.link.fence_status import fence_status, geofence_bits
-from mavreact.vehicle.link.imu_streams import STREAMS as IMU_STREAMS
+from mavreact.vehicle.link.imu_streams import BUILDERS as IMU_BUILDERS
 from mavreact.vehicle.navigator.orbit import orbit_execution_status
 from sitl.quaternion import to_euler
 
@@ -279,80 +280,51 @@ def terrain_report(src):
     return mavlink.MAVLink_terrain_report_message(here.x, here.y, 30, ground, state.alt_m - ground, 0, tiles)
 
 
-# name -> (default rate Hz, builder). Rates follow PX4's SITL "normal"/"onboard" profiles.
-STREAMS = {
-    "HEARTBEAT": (1.0, heartbeat),
-    "SYS_STATUS": (1.0, sys_status),
-    "FENCE_STATUS": (1.0, fence_status),
-    "ATTITUDE": (50.0, attitude),
-    "ATTITUDE_QUATERNION": (50.0, attitude_quaternion),
-    "LOCAL_POSITION_NED": (30.0, local_position_ned),
-    "GLOBAL_POSITION_INT": (10.0, global_position_int),
-    "GPS_RAW_INT": (5.0, gps_raw_int),
-    "VFR_HUD": (4.0, vfr_hud),
-    "HOME_POSITION": (0.5, home_position),
-    "EXTENDED_SYS_STATE": (1.0, extended_sys_state),
-    "SERVO_OUTPUT_RAW": (10.0, servo_output_raw),
-    "MISSION_CURRENT": (1.0, mission_current),
-    "NAMED_VALUE_FLOAT": (10.0, reactive_law),
-    "NAMED_VALUE_INT": (1.0, input_totals),
-    "POSITION_TARGET_LOCAL_NED": (10.0, position_target_local_ned),
-    "NAV_CONTROLLER_OUTPUT": (2.0, nav_controller_output),
-    "ESTIMATOR_STATUS": (1.0, estimator_status),
-    "ORBIT_EXECUTION_STATUS": (2.0, orbit_execution_status),
+# name -> (default rate Hz, builder): the rates of the normal profile
+# (``mavreact.protocol.stream_rates.NORMAL_RATES``, PX4 SITL's normal/onboard rates)
+_BUILDERS = {
+    "HEARTBEAT": heartbeat,
+    "SYS_STATUS": sys_status,
+    "FENCE_STATUS": fence_status,
+    "ATTITUDE": attitude,
+    "ATTITUDE_QUATERNION": attitude_quaternion,
+    "LOCAL_POSITION_NED": local_position_ned,
+    "GLOBAL_POSITION_INT": global_position_int,
+    "GPS_RAW_INT": gps_raw_int,
+    "VFR_HUD": vfr_hud,
+    "HOME_POSITION": home_position,
+    "EXTENDED_SYS_STATE": extended_sys_state,
+    "SERVO_OUTPUT_RAW": servo_output_raw,
+    "MISSION_CURRENT": mission_current,
+    "NAMED_VALUE_FLOAT": reactive_law,
+    "NAMED_VALUE_INT": input_totals,
+    "POSITION_TARGET_LOCAL_NED": position_target_local_ned,
+    "NAV_CONTROLLER_OUTPUT": nav_controller_output,
+    "ESTIMATOR_STATUS": estimator_status,
+    "ORBIT_EXECUTION_STATUS": orbit_execution_status,
+    "BATTERY_STATUS": battery_status,
+    "TERRAIN_REPORT": terrain_report,
 }
-STREAMS["BATTERY_STATUS"] = (1.0, battery_status)
-STREAMS["TERRAIN_REPORT"] = (0.5, terrain_report)
-STREAMS.update(IMU_STREAMS)  # HIGHRES_IMU, SCALED_IMU, RAW_IMU (mavreact.vehicle.link.imu_streams)
+_BUILDERS.update(IMU_BUILDERS)  # HIGHRES_IMU, SCALED_IMU, RAW_IMU (mavreact.vehicle.link.imu_streams)
+STREAMS = {name: (NORMAL_RATES[name], builder) for name, builder in _BUILDERS.items()}
 
 # messages a ground station may ask for once (MAV_CMD_REQUEST_MESSAGE)
 ON_REQUEST = {name: builder for name, (_, builder) in STREAMS.items()}
 ON_REQUEST["AUTOPILOT_VERSION"] = autopilot_version
 
-MSG_ID = {name: getattr(mavlink, f"MAVLINK_MSG_ID_{name}") for name in ON_REQUEST}
+MSG_ID = {**STREAM_MSG_ID, "AUTOPILOT_VERSION": mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION}
 MSG_NAME = {v: k for k, v in MSG_ID.items()}
 
 
 MAX_INTERVAL_US = codec.INT32_MAX  # MESSAGE_INTERVAL.interval_us is an int32 (35.8 min)
 
-# The fleet profile of the bus link (PX4's "minimal" / "low_bandwidth" modes, sized for what the
-# fleet dashboard draws: mavreact.dashboard.tracker reads these): a few messages at a few Hz,
-# about 20 frames a second where the "normal" profile sends about 290. Every other stream is off
-# until a ground tool asks for it (SET_MESSAGE_INTERVAL on the bus), as QGroundControl asks.
-FLEET_RATES = {
-    "HEARTBEAT": 1.0,
-    "SYS_STATUS": 1.0,
-    "EXTENDED_SYS_STATE": 1.0,
-    "GLOBAL_POSITION_INT": 2.0,
-    "LOCAL_POSITION_NED": 2.0,
-    "ATTITUDE": 2.0,
-    "HOME_POSITION": 0.5,
-    "MISSION_CURRENT": 1.0,
-    "FENCE_STATUS": 1.0,
-    "ESTIMATOR_STATUS": 0.5,
-    "SERVO_OUTPUT_RAW": 1.0,
-    "NAMED_VALUE_FLOAT": 1.0,
-    "POSITION_TARGET_LOCAL_NED": 1.0,
-    "NAV_CONTROLLER_OUTPUT": 1.0,
-    "BATTERY_STATUS": 0.5,
-}
-
-# profile name -> {stream: default rate Hz} (None: each stream's own rate in STREAMS)
-PROFILES = {"normal": None, "fleet": FLEET_RATES}
-
-
-def profile_rates(profile: str) -> dict | None:
-    """The default rates of ``profile`` (``PROFILES``); ``ValueError`` naming the choices."""
-    if profile not in PROFILES:
-        raise ValueError(f"stream profile {profile!r}: expected one of {', '.join(PROFILES)}")
-    return PROFILES[profile]
 
 
 class Scheduler:
     """Wall-clock schedule of the streams of one link; ``due(now)`` yields the names to send now.
 
     ``rates``: the default rate of each stream (Hz) when they are not the streams' own (a
-    profile, ``PROFILES``); a stream it does not name is off until asked for."""
+    profile, ``stream_rates.PROFILES``); a stream it does not name is off until asked for."""
 
     def __init__(self, streams: dict = STREAMS, rates: dict | None = None, profile: str = "normal") -> None:
         self.streams = streams
@@ -365,7 +337,7 @@ class Scheduler:
 
     @classmethod
     def for_profile(cls, profile: str) -> Scheduler:
-        """The schedule of the vehicle's streams under ``profile`` (``PROFILES``)."""
+        """The schedule of the vehicle's streams under ``profile`` (``stream_rates.PROFILES``)."""
         return cls(STREAMS, profile_rates(profile), profile)
 
     def _default_s(self, name: str) -> float:

@@ -63,7 +63,7 @@ def test_that_send_soon_adds_an_early_beat_and_the_regular_beats_keep_their_phas
 
 
 def test_that_the_fleet_profile_streams_a_few_messages_at_a_few_hz():
-    from mavreact.vehicle.link.streams import FLEET_RATES
+    from mavreact.protocol.stream_rates import FLEET_RATES
     s = Scheduler.for_profile("fleet")
     sent = {name: len(sends(Scheduler.for_profile("fleet"), name, 0.0, 10.0)) for name in STREAMS}
     assert sent["HEARTBEAT"] == pytest.approx(10, abs=1) and sent["ATTITUDE"] == pytest.approx(20, abs=1)
