@@ -352,25 +352,16 @@ def rigid_derivative_in_air(x, thrust_n, tau_x, tau_y, tau_z, p: PlantParams, wi
     return d[:7] + (d[7] + a[0], d[8] + a[1], d[9] + a[2]) + d[10:]
 
 
-def motors_steps_in_air_fast(x, u1: float, u2: float, u3: float, u4: float, p: PlantParams, dt_s: float,
-                             n_steps: int, wind_ned, aero: AeroSpec, ground: bool = True) -> tuple:
-    """What ``motors_steps_in_air`` computes (the same equations, RK4 with the drag in every
-    stage, renormalisation, ground contact), on local floats: about 2x faster. A unit test holds
-    it to the generic path within 1e-12 per step."""
-    mass, g, jx, jy, jz, ct, cq, arm = p.mass, p.g, p.jx, p.jy, p.jz, p.c_t, p.c_q, p.arm
-    lo, hi = p.s_min, p.s_max
-    c1 = min(max(u1 * hi, lo), hi)
-    c2 = min(max(u2 * hi, lo), hi)
-    c3 = min(max(u3 * hi, lo), hi)
-    c4 = min(max(u4 * hi, lo), hi)
-    k = 1.0 / p.tau_m
-    act = arm * ct
-    jzy, jxz, jyx = jz - jy, jx - jz, jy - jx
+def in_air_derivative(mass, g, ct, cq, act, k, j, j_cross, c, wind_ned, kd, cxy, cz, sqrt):
+    """The motors model's derivative with rotor and body drag, ``f(q, v, omega, sigma)`` of the
+    state without its position, for fixed rotor commands ``c`` and air ``wind_ned``. One set of
+    expressions for floats (``sqrt=math.sqrt``, ``motors_steps_in_air_fast``) and for numpy
+    arrays over vehicles (``sitl.block``): the same operations in the same order per element,
+    so both give the same bits. ``kd``, ``cxy``, ``cz``: the drag coefficients over the mass."""
+    jx, jy, jz = j
+    jzy, jxz, jyx = j_cross
+    c1, c2, c3, c4 = c
     wn, we, wd = wind_ned
-    kd = aero.rotor_drag_coefficient_kg_per_rad / mass
-    cxy = aero.body_drag_xy_kg_per_m / mass
-    cz = aero.body_drag_z_kg_per_m / mass
-    sqrt = math.sqrt
 
     def f(qw, qx, qy, qz, vx, vy, vz, wx, wy, wz, s1, s2, s3, s4):
         a1, a2, a3, a4 = s1 * s1, s2 * s2, s3 * s3, s4 * s4
@@ -401,6 +392,27 @@ def motors_steps_in_air_fast(x, u1: float, u2: float, u3: float, u4: float, p: P
                 (cq * (a1 - a2 + a3 - a4) - jyx * wx * wy) / jz,
                 k * (c1 - s1), k * (c2 - s2), k * (c3 - s3), k * (c4 - s4))
 
+    return f
+
+
+def motors_steps_in_air_fast(x, u1: float, u2: float, u3: float, u4: float, p: PlantParams, dt_s: float,
+                             n_steps: int, wind_ned, aero: AeroSpec, ground: bool = True) -> tuple:
+    """What ``motors_steps_in_air`` computes (the same equations, RK4 with the drag in every
+    stage, renormalisation, ground contact), on local floats: about 2x faster. A unit test holds
+    it to the generic path within 1e-12 per step."""
+    mass, g, jx, jy, jz, ct, cq, arm = p.mass, p.g, p.jx, p.jy, p.jz, p.c_t, p.c_q, p.arm
+    lo, hi = p.s_min, p.s_max
+    c1 = min(max(u1 * hi, lo), hi)
+    c2 = min(max(u2 * hi, lo), hi)
+    c3 = min(max(u3 * hi, lo), hi)
+    c4 = min(max(u4 * hi, lo), hi)
+    k = 1.0 / p.tau_m
+    act = arm * ct
+    jzy, jxz, jyx = jz - jy, jx - jz, jy - jx
+    sqrt = math.sqrt
+    f = in_air_derivative(mass, g, ct, cq, act, k, (jx, jy, jz), (jzy, jxz, jyx), (c1, c2, c3, c4), wind_ned,
+                          aero.rotor_drag_coefficient_kg_per_rad / mass, aero.body_drag_xy_kg_per_m / mass,
+                          aero.body_drag_z_kg_per_m / mass, sqrt)
     h2, h6 = 0.5 * dt_s, dt_s / 6.0
     px, py, pz, qw, qx, qy, qz, vx, vy, vz, wx, wy, wz, s1, s2, s3, s4 = x
     for _ in range(n_steps):

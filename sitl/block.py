@@ -22,6 +22,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .air import in_air_derivative
 from .model import PlantParams
 
 # Rows of the state: p 0-2, q 3-6 (w x y z), v 7-9, w 10-12, s 13-16.
@@ -179,41 +180,10 @@ def motors_substep_in_air_block(x: np.ndarray, c: np.ndarray, p: BlockParams, ai
     """``air.motors_steps_in_air_fast(..., n_steps=1)`` of every column of ``x`` (17, n): its
     expressions written over arrays (the same operations in the same order per element), the
     state a new array."""
-    mass, g, ct, cq, act, k = p.mass, p.g, p.ct, p.cq, p.act, p.k
-    jzy, jxz, jyx = p.j_cross
-    jx, jy, jz = p.j
-    c1, c2, c3, c4 = c
-    wn, we, wd, kd, cxy, cz = air
     sqrt = np.sqrt
+    f = in_air_derivative(p.mass, p.g, p.ct, p.cq, p.act, p.k, p.j, p.j_cross, c, (air.wn, air.we, air.wd),
+                          air.kd, air.cxy, air.cz, sqrt)
 
-    def f(qw, qx, qy, qz, vx, vy, vz, wx, wy, wz, s1, s2, s3, s4):
-        a1, a2, a3, a4 = s1 * s1, s2 * s2, s3 * s3, s4 * s4
-        a = ct * (a1 + a2 + a3 + a4) / mass
-        r11 = 1.0 - 2.0 * (qy * qy + qz * qz)
-        r12 = 2.0 * (qx * qy - qw * qz)
-        r13 = 2.0 * (qx * qz + qw * qy)
-        r21 = 2.0 * (qx * qy + qw * qz)
-        r22 = 1.0 - 2.0 * (qx * qx + qz * qz)
-        r23 = 2.0 * (qy * qz - qw * qx)
-        r31 = 2.0 * (qx * qz - qw * qy)
-        r32 = 2.0 * (qy * qz + qw * qx)
-        r33 = 1.0 - 2.0 * (qx * qx + qy * qy)
-        ax, ay, az = vx - wn, vy - we, vz - wd
-        bx = r11 * ax + r21 * ay + r31 * az
-        by = r12 * ax + r22 * ay + r32 * az
-        bz = r13 * ax + r23 * ay + r33 * az
-        speed = sqrt(ax * ax + ay * ay + az * az)
-        kxy = kd * (s1 + s2 + s3 + s4) + cxy * speed
-        fx, fy, fz = -kxy * bx, -kxy * by, -cz * speed * bz
-        return (vx, vy, vz,
-                0.5 * (-qx * wx - qy * wy - qz * wz), 0.5 * (qw * wx + qy * wz - qz * wy),
-                0.5 * (qw * wy + qz * wx - qx * wz), 0.5 * (qw * wz + qx * wy - qy * wx),
-                -a * r13 + r11 * fx + r12 * fy + r13 * fz,
-                -a * r23 + r21 * fx + r22 * fy + r23 * fz,
-                g - a * r33 + r31 * fx + r32 * fy + r33 * fz,
-                (act * (a2 - a4) - jzy * wy * wz) / jx, (act * (a1 - a3) - jxz * wz * wx) / jy,
-                (cq * (a1 - a2 + a3 - a4) - jyx * wx * wy) / jz,
-                k * (c1 - s1), k * (c2 - s2), k * (c3 - s3), k * (c4 - s4))
 
     h2, h6 = 0.5 * dt_s, dt_s / 6.0
     s0 = list(x)
