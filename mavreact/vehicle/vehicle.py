@@ -478,18 +478,9 @@ class Vehicle:
                         continue  # the last state is not reported as fresh while the sim link is down
                     if self._home_pending and name in NEW_SIMULATION_HELD:
                         continue  # a new simulation: nothing of the old one goes out until its first state
-                    msg = built.get(name, built)
-                    if msg is built:
-                        try:
-                            msg = built[name] = STREAMS[name][1](self)
-                        except Exception as exc:  # a telemetry bug must not take the autopilot down
-                            msg = built[name] = None
-                            self.telemetry_errors += 1
-                            if self.telemetry_errors <= 3:
-                                log.warning("telemetry %s failed: %r", name, exc)
-                    if msg is None:
-                        continue
-                    for m in (msg if isinstance(msg, list) else (msg,)):
+                    if name not in built:
+                        built[name] = self._stream_messages(name)
+                    for m in built[name]:
                         lk.send_message(m)
             finally:
                 lk.flush()
@@ -509,6 +500,19 @@ class Vehicle:
             log.warning("mission service tick failed: %s", exc)
         self._next_timer = min(now + TIMER_PERIOD_S, self.payload.next_deadline(),
                                *(lk.streams.next_deadline() for lk in links))
+
+    def _stream_messages(self, name: str) -> tuple:
+        """The messages of stream ``name`` now (none while its builder has nothing to say)."""
+        try:
+            msg = STREAMS[name][1](self)
+        except Exception as exc:  # a telemetry bug must not take the autopilot down
+            self.telemetry_errors += 1
+            if self.telemetry_errors <= 3:
+                log.warning("telemetry %s failed: %r", name, exc)
+            return ()
+        if msg is None:
+            return ()
+        return tuple(msg) if isinstance(msg, list) else (msg,)
 
     # ------------------------------------------------------------------ the loop
     def stop(self, *_args) -> None:
