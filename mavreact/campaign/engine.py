@@ -22,9 +22,12 @@
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import os
+import signal
 import sys
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -97,9 +100,26 @@ def open_client(scheduler: str | None, workers: int | None):
     root = str(Path(__file__).resolve().parents[2])
     if root not in os.environ.get("PYTHONPATH", "").split(os.pathsep):  # the workers import this mavreact
         os.environ["PYTHONPATH"] = root + (os.pathsep + os.environ["PYTHONPATH"] if os.environ.get("PYTHONPATH") else "")
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                           silence_logs=logging.CRITICAL, scheduler_port=0)  # our own line says why a run failed
+    with _sigint_ignored():  # the workers and their nannies inherit it (see _sigint_ignored)
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                               silence_logs=logging.CRITICAL, scheduler_port=0)  # our own line says why a run failed
     return Client(cluster), cluster
+
+
+@contextlib.contextmanager
+def _sigint_ignored():
+    """SIGINT ignored while the local cluster's processes start, so that they inherit it: a
+    terminal's Ctrl-C reaches the whole process group, and this process alone answers it
+    (stops the tasks and the cluster, keeps what was done), where each Dask worker printed a
+    KeyboardInterrupt traceback of its own."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def run_campaign(spec: Spec, out: Path, scheduler: str | None = None, workers: int | None = None,

@@ -212,7 +212,10 @@ def test_that_a_run_that_cannot_fly_is_tried_twice_recorded_and_the_campaign_goe
     assert (tally.done, tally.failed) == (2, 1)
 
 
-def test_that_sigterm_stops_the_campaign_and_keeps_what_was_done(tmp_path, processes):
+@pytest.mark.parametrize("how", ["sigterm", "ctrl-c"])
+def test_that_a_stop_signal_stops_the_campaign_and_keeps_what_was_done(tmp_path, processes, how):
+    """SIGTERM to the campaign, or SIGINT to its whole process group as a terminal's Ctrl-C
+    sends it (the Dask workers get it too): one line, no traceback, what was done kept."""
     spec = spec_with(tmp_path, ["hop.waypoints"], seeds=4)
     out = tmp_path / "out"
     camp = processes.mavreact("campaign", str(spec), "--out", str(out), "--workers", "1")
@@ -221,8 +224,12 @@ def test_that_sigterm_stops_the_campaign_and_keeps_what_was_done(tmp_path, proce
         time.sleep(0.1)
     assert results_in(out) >= 1, processes.log(camp)[-2000:]
     t0 = time.monotonic()
-    os.kill(camp.pid, signal.SIGTERM)
-    assert camp.wait(timeout=60) == 143, processes.log(camp)[-2000:]
+    if how == "sigterm":
+        os.kill(camp.pid, signal.SIGTERM)
+    else:
+        os.killpg(camp.pid, signal.SIGINT)
+    assert camp.wait(timeout=60) == (143 if how == "sigterm" else 130), processes.log(camp)[-2000:]
+    assert "Traceback" not in processes.log(camp), processes.log(camp)[-3000:]
     stop_s = time.monotonic() - t0
     kept = results_in(out)
     assert 1 <= kept < 4
