@@ -29,7 +29,21 @@ def instance_ports(i: int) -> dict:
 
 
 _used: set[int] = set()
-_held: list = []  # the lock files of this process's instances, open (so locked) until it exits
+_held: list = []  # (instance, lock file) of this process's instances, open (so locked) until released
+
+
+@pytest.fixture(autouse=True)
+def _instances_back_after_the_test():
+    """The instances a test (or its function-scoped fixtures) allocated go back to the pool when
+    it ends, after its processes are stopped (this fixture is set up first, so torn down last);
+    those of module-scoped fixtures, allocated before, stay. Without it the suite's tests take
+    the 230 instances and their contiguous blocks one by one until a fleet test finds none."""
+    mark = len(_held)
+    yield
+    while len(_held) > mark:
+        i, f = _held.pop()
+        _used.discard(i)
+        f.close()
 
 
 def _reserve(i: int) -> bool:
@@ -42,7 +56,7 @@ def _reserve(i: int) -> bool:
     f = try_lock(i)
     if f is None:
         return False
-    _held.append(f)
+    _held.append((i, f))
     return True
 
 
