@@ -33,14 +33,19 @@ from typing import Any, Protocol
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from mavreact.mission import checks as mission_checks
 from mavreact.mission import commands as mission_commands
+from mavreact.mission import flight as mission_flight
 from mavreact.mission.executor import Event, MissionExecutor
 from mavreact.mission.items import (
+    DO_CHANGE_SPEED,
+    FRAME_MISSION,
     MISSION_TYPE_ALL,
     MISSION_TYPE_FENCE,
     MISSION_TYPE_MISSION,
     MISSION_TYPE_NAMES,
     MISSION_TYPES,
+    MissionItem,
 )
 from mavreact.mission.limits import Limits
 from mavreact.mission.store import MissionStore, MissionStores, Upload
@@ -138,7 +143,8 @@ class MissionService:
         }
         # what this service declares to the vehicle's registry (``mavreact.vehicle.link.registry``)
         self.messages = dict.fromkeys(self._handlers, self.on_message)
-        self.commands = {MAV_CMD_MISSION_START: self.mission_start, MAV_CMD_DO_SET_MISSION_CURRENT: self.set_current}
+        self.commands = {MAV_CMD_MISSION_START: self.mission_start, MAV_CMD_DO_SET_MISSION_CURRENT: self.set_current,
+                         mavlink.MAV_CMD_DO_CHANGE_SPEED: self.change_speed}
 
     # ------------------------------------------------------------------ public
     @property
@@ -456,6 +462,23 @@ class MissionService:
         if reason:
             self.ctx.statustext(reason, SEV_WARNING)
         return ANSWERED
+
+    def change_speed(self, ctx, cmd, link):
+        """``MAV_CMD_DO_CHANGE_SPEED`` from the ground, as PX4's navigator takes it: the speed
+        (param1 its kind: 0/1 horizontal, 2 climb, 3 descent; param2 m/s, -1 unchanged, -2 the
+        default) is checked as the mission item's is and set as the flying mission's cruise speed,
+        what the mission's own DO_CHANGE_SPEED item sets (it shapes the legs planned from then on).
+        PX4 resets the cruising speed whenever a mode starts, so in another mode it changes
+        nothing, and PX4 answers ACCEPTED all the same."""
+        item = MissionItem(0, FRAME_MISSION, DO_CHANGE_SPEED, param1=cmd.params[0], param2=cmd.params[1],
+                           param3=cmd.params[2])
+        verdict = mission_checks.change_speed(item, 1, self.ctx.home)
+        if verdict is not None:
+            return MavResult.DENIED, "change speed: " + verdict.reason.split(": ", 1)[-1]
+        ex = self._executor
+        if ex is not None and self._in_mission_mode and self._executor_generation == self.store.generation:
+            mission_flight.change_speed(ex, item)
+        return MavResult.ACCEPTED, ""
 
     def _set_current(self, seq: int, reset: bool) -> str:
         if not 0 <= seq < self.store.count:

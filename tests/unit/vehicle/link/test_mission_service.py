@@ -347,3 +347,36 @@ def test_that_flying_reports_every_item_current_then_reached_and_completes(svc):
     assert reached == [0, 1, 2, 3] and current == [0, 1, 2, 3]
     assert log[-1] == ("MISSION_CURRENT", 3, MissionState.COMPLETE)
     assert service.wants_disarm() and abs(sim.x[2]) < 0.01
+
+
+def _change_speed(service, gcs, kind, speed):
+    msg = gcs(mavlink.MAVLink_command_long_message(SYSID, 1, mavlink.MAV_CMD_DO_CHANGE_SPEED, 0, kind, speed, -1,
+                                                   0, 0, 0, 0))
+    return service.commands[mavlink.MAV_CMD_DO_CHANGE_SPEED](None, from_command_long(msg), "gcs")
+
+
+def test_that_do_change_speed_from_the_ground_sets_the_flying_missions_cruise_speed(svc):
+    """PX4's navigator: DO_CHANGE_SPEED sets the cruising speed of the mode flying (the mission
+    here), checked as the mission item is; in no mission it is ACCEPTED and changes nothing."""
+    service, ctx, gcs = svc
+    assert _change_speed(service, gcs, 1, 2.5) == (MavResult.ACCEPTED, "")  # no mission flying yet
+    mission = [MissionItem(0, FRAME_LOCAL_NED, NAV_TAKEOFF, z=-2.0),
+               MissionItem(1, FRAME_LOCAL_NED, NAV_WAYPOINT, x=20.0, y=0.0, z=-2.0)]
+    upload(service, ctx, gcs, mission)
+    from sitl.simulator import Simulator
+    sim = Simulator(actuators="ideal", physics_rate_hz=200)
+    assert service.reference(sim.t_s, sim.x) is not None  # the mission mode flies: an executor runs
+    ex = service._executor
+    default = ex.limits.cruise_speed_m_s
+    assert default != 2.5
+    assert _change_speed(service, gcs, 1, 2.5) == (MavResult.ACCEPTED, "")
+    assert ex.limits.cruise_speed_m_s == 2.5
+    assert _change_speed(service, gcs, 2, 0.7) == (MavResult.ACCEPTED, "")
+    assert ex.limits.climb_speed_m_s == pytest.approx(0.7, abs=1e-7)  # param2 crossed the wire as a float32
+    assert _change_speed(service, gcs, 1, -2) == (MavResult.ACCEPTED, "")  # -2: back to the default
+    assert ex.limits.cruise_speed_m_s == default
+    result, reason = _change_speed(service, gcs, 1, 0.0)
+    assert result is MavResult.DENIED and "speed must be > 0" in reason
+    result, reason = _change_speed(service, gcs, 7, 2.0)
+    assert result is MavResult.DENIED and "speed type" in reason
+    assert ex.limits.cruise_speed_m_s == default  # a refused ask changes nothing
