@@ -72,6 +72,9 @@ def add_weather_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--gust", action="append", default=[], metavar="N,E,D,START,DURATION",
                    help="a 1-cosine discrete gust peaking at N,E,D m/s, starting at START s of sim time and lasting "
                         "DURATION s (repeatable)")
+    p.add_argument("--hold-at", type=float, default=None, metavar="T",
+                   help="hold before the first state at or after sim time T s until told to go on over UDP "
+                        "(the sim-time gate, 'gate run T' / 'gate go' to 127.0.0.1:4560+I; sitl.gate)")
     p.add_argument("--drag", default="auto", metavar="auto|on|off",
                    help="the drag of the air-relative velocity (the airframe's [aero] table): 'auto' acts when the "
                         "air moves, so still air flies the drag-free plant of the paper (default auto)")
@@ -131,6 +134,12 @@ def _floats(text: str, count: int, option: str) -> tuple:
     return values
 
 
+def _hold_at(value: float | None) -> float | None:
+    if value is not None and not (math.isfinite(value) and value >= 0.0):
+        raise ValueError(f"--hold-at: a sim time in seconds >= 0 expected, got {value:g}")
+    return value
+
+
 def config_from_args(args: argparse.Namespace):
     """Validate parsed arguments into a ``SitlConfig``; ``SitlError`` names the bad option."""
     from .airframe import AirframeError, load_airframe
@@ -167,6 +176,7 @@ def config_from_args(args: argparse.Namespace):
             payload_kg=args.payload_kg,
             weather=weather_from_args(args),
             block_min=args.block_min,
+            hold_at_s=_hold_at(getattr(args, "hold_at", None)),
         )
     except SitlError:
         raise
@@ -197,6 +207,9 @@ def run(args: argparse.Namespace) -> int:
     if len(configs) == 1:
         from .server import serve
         return serve(configs[0])
+    if any(c.hold_at_s is not None for c in configs):
+        from .server import SitlError
+        raise SitlError("--hold-at: a simulator of several vehicles (--and) has no sim-time gate")
     from .fleet_server import serve_many
     return serve_many(configs)
 

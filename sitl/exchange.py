@@ -74,6 +74,7 @@ class SitlConfig:
     weather: Weather = Weather()  # the air (``sitl.air``): still, with drag off, by default
     host: str = "127.0.0.1"
     lost_timeout_s: float = 1.0
+    hold_at_s: float | None = None  # the gate's first hold (``sitl.gate``, ``--hold-at``); None: none
     block_min: int = 24  # a fleet process (``sitl.fleet_server``): from this many vehicles due together, one block step
 
     @property

@@ -8,6 +8,12 @@ controller that disconnects or sends no answer for ``lost_timeout_s`` of wall ti
 dropped (``sitl: controller lost at t=...s``); sim time stays frozen until the next one
 connects, which receives the current state and takes over where the vehicle is.
 SIGTERM/SIGINT close the sockets, finish the truth CSV and return 0.
+
+The sim-time gate (``sitl.gate``, commands ``gate ...`` on the fixture's UDP socket): before
+sending a state at or after the gate's hold time the loop holds (``hold_session``): no state
+goes out, a HEARTBEAT does every ``HELD_HEARTBEAT_S``, the controller's commands are applied and
+the UDP socket is served until a ``gate run``/``gate go`` lets it go on. Pacing starts afresh
+after a hold (``Pacer.anchor``), so ``--speed X`` never runs a burst to catch the hold up.
 """
 from __future__ import annotations
 
@@ -20,9 +26,10 @@ import time
 
 from .busypoll import BusyPoll, settle_gc
 from .exchange import Exchange, SitlConfig
+from .gate import HELD_HEARTBEAT_S, Gate
 from .pacing import Pacer, format_speed
 from .truth_log import TruthLog, truth_status
-from .wire import Controls, ControlsReader
+from .wire import Controls, ControlsReader, Encoder, encode_heartbeat
 
 RECV_BYTES = 65536
 
@@ -75,8 +82,9 @@ def open_rig_socket(host: str, port: int) -> socket.socket | None:
     return sock
 
 
-def serve_rig(sock: socket.socket | None, exchange: Exchange) -> None:
-    """Answer the fixture commands waiting on ``sock`` (never blocks)."""
+def serve_rig(sock: socket.socket | None, exchange: Exchange, gate: Gate | None = None) -> None:
+    """Answer the fixture commands waiting on ``sock``, and the gate's (``gate ...``, when the
+    simulator has one; a hold's answer comes when held: ``answer_held``). Never blocks."""
     if sock is None:
         return
     while True:
@@ -86,18 +94,69 @@ def serve_rig(sock: socket.socket | None, exchange: Exchange) -> None:
             return
         except OSError:
             return
-        reply = exchange.rig.command(data.decode("utf-8", "replace"), exchange.x)
-        try:
-            sock.sendto(reply.encode(), addr)
-        except OSError:
-            pass
+        text = data.decode("utf-8", "replace")
+        words = text.split()
+        if words and words[0].lower() == "gate":
+            reply = (gate.command(words[1:], exchange.time_usec, addr) if gate is not None
+                     else "error: this simulator has no gate")
+        else:
+            reply = exchange.rig.command(text, exchange.x)
+        if reply is not None:
+            send_reply(sock, reply, addr)
+
+
+def send_reply(sock: socket.socket, text: str, addr) -> None:
+    try:
+        sock.sendto(text.encode(), addr)
+    except OSError:
+        pass
+
+
+def hold_session(conn: socket.socket, reader: ControlsReader, exchange: Exchange, gate: Gate,
+                 rig_sock: socket.socket) -> str | None:
+    """Held before the state at ``exchange.time_usec`` until the gate lets go (``sitl.gate``):
+    the holder answered, a heartbeat on the sim link every ``HELD_HEARTBEAT_S``, the
+    controller's commands applied (what it sent before a ``gate run`` acts on the next state:
+    the sim link is read before each UDP command). None when let go, else why the controller
+    is lost."""
+    answer = gate.hold(exchange.time_usec)
+    if gate.waiter is not None:
+        send_reply(rig_sock, answer, gate.waiter)
+    own = exchange.encoder  # its own sequence numbers: the states' stay unbroken
+    beat = encode_heartbeat(Encoder(own.sysid, own.compid))
+    next_beat = 0.0
+    monotonic = time.monotonic
+    while gate.held:
+        now = monotonic()
+        if now >= next_beat:
+            conn.sendall(beat)
+            next_beat = now + HELD_HEARTBEAT_S
+        ready = select.select((conn, rig_sock), (), (), max(next_beat - monotonic(), 0.0))[0]
+        if conn in ready or rig_sock in ready:
+            while select.select((conn,), (), (), 0.0)[0]:
+                data = conn.recv(RECV_BYTES)
+                if not data:
+                    return "disconnected"
+                for m in reader.feed(data):
+                    if m.__class__ is not Controls:  # controls: an old state's, already answered
+                        exchange.command(m)
+                for line in exchange.notices:
+                    print(line, flush=True)
+                exchange.notices.clear()
+        if rig_sock in ready:
+            serve_rig(rig_sock, exchange, gate)
+            if gate.due(exchange.time_usec):  # ``gate run T`` with T not after now: held again at once
+                answer = gate.hold(exchange.time_usec)
+                if gate.waiter is not None:
+                    send_reply(rig_sock, answer, gate.waiter)
+    return None
 
 
 RIG_POLL_MASK = 63  # look at the fixture's socket every 64 exchanges
 
 
 def run_session(conn: socket.socket, exchange: Exchange, pacer: Pacer, lost_timeout_s: float,
-                rig_sock: socket.socket | None = None) -> str:
+                rig_sock: socket.socket | None = None, gate: Gate | None = None) -> str:
     """Serve one controller until it is lost; returns why (one short phrase).
 
     At ``--speed max`` the wait for controls first spins for a moment (``sitl.busypoll``) when
@@ -111,7 +170,14 @@ def run_session(conn: socket.socket, exchange: Exchange, pacer: Pacer, lost_time
     period_s = exchange.period_us / 1e6
     pacer.anchor(exchange.exchanges * period_s, monotonic())
     spin = poll is not None and poll.allowed
+    if rig_sock is None:
+        gate = None  # no UDP socket: nobody could let it go
     try:
+        if gate is not None and gate.due(exchange.time_usec):
+            why = hold_session(conn, reader, exchange, gate, rig_sock)
+            if why is not None:
+                return why
+            pacer.anchor(exchange.exchanges * period_s, monotonic())
         sendall(exchange.frames)
         prepare()  # while the controller works on the state
         deadline = monotonic() + lost_timeout_s
@@ -136,6 +202,11 @@ def run_session(conn: socket.socket, exchange: Exchange, pacer: Pacer, lost_time
                     print(line, flush=True)
                 exchange.notices.clear()
             if answered:  # else something else arrived (heartbeat, stale controls, garbage): keep the deadline
+                if gate is not None and gate.due(exchange.time_usec):
+                    why = hold_session(conn, reader, exchange, gate, rig_sock)
+                    if why is not None:
+                        return why
+                    pacer.anchor(exchange.exchanges * period_s, monotonic())
                 if pacer.speed is not None:
                     delay = pacer.delay_s(exchange.exchanges * period_s, monotonic())
                     if delay > 0.0:
@@ -144,7 +215,7 @@ def run_session(conn: socket.socket, exchange: Exchange, pacer: Pacer, lost_time
                 prepare()
                 deadline = monotonic() + lost_timeout_s
                 if rig_sock is not None and not exchange.exchanges & RIG_POLL_MASK:
-                    serve_rig(rig_sock, exchange)
+                    serve_rig(rig_sock, exchange, gate)
                 if poll is not None and not exchange.exchanges & 255:
                     spin = poll.allowed
     except (ConnectionResetError, BrokenPipeError):
@@ -169,13 +240,14 @@ def serve(config: SitlConfig) -> int:
                 raise SitlError(f"--truth-csv: cannot write {config.truth_csv}.part ({exc.strerror})") from None
         exchange = Exchange(config, truth)
         pacer = Pacer(config.speed)
+        gate = Gate(config.hold_at_s)
         settle_gc()
         print(start_line(config), flush=True)
         while True:
             conn, addr = listener.accept()
             print(f"sitl: controller connected from {addr[0]}:{addr[1]} at t={exchange.time_usec / 1e6:.3f}s",
                   flush=True)
-            reason = run_session(conn, exchange, pacer, config.lost_timeout_s, rig_sock)
+            reason = run_session(conn, exchange, pacer, config.lost_timeout_s, rig_sock, gate)
             conn.close()
             conn = None
             print(f"sitl: controller lost at t={exchange.time_usec / 1e6:.3f}s ({reason})", flush=True)

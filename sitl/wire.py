@@ -55,7 +55,10 @@ MSG_ID_COMMAND_LONG = 76
 MSG_ID_COMMAND_ACK = 77
 MSG_ID_STATUSTEXT = 253
 MSG_ID_PARAM_SET = 23  # controller -> simulator: the simulator's own parameters (SIM_WIND_*)
-CRC_EXTRA = {23: 168, 76: 152, 77: 143, 93: 47, 107: 108, 113: 124, 115: 4, 253: 83, 331: 91}
+# simulator -> controller while the simulator is held by its sim-time gate (``sitl.gate``): no
+# state comes, and the heartbeat says the simulator is there
+MSG_ID_HEARTBEAT = 0
+CRC_EXTRA = {0: 50, 23: 168, 76: 152, 77: 143, 93: 47, 107: 108, 113: 124, 115: 4, 253: 83, 331: 91}
 _EXTRA_BYTES = {k: bytes((v,)) for k, v in CRC_EXTRA.items()}
 MAV_FRAME_LOCAL_NED = 1
 
@@ -73,6 +76,8 @@ _COMMAND_LONG = struct.Struct("<7fHBBB")
 _COMMAND_ACK = struct.Struct("<HBBiBB")
 _STATUSTEXT = struct.Struct("<B50sHB")
 _PARAM_SET = struct.Struct("<fBB16sB")
+_HEARTBEAT = struct.Struct("<IBBBBB")  # custom_mode, type, autopilot, base_mode, system_status, mavlink_version
+MAV_TYPE_GENERIC, MAV_AUTOPILOT_INVALID, MAV_STATE_STANDBY = 0, 8, 3
 MAV_PARAM_TYPE_REAL32 = 9
 STATUSTEXT_LEN = 50
 _NO_COVARIANCE = (float("nan"),) + (0.0,) * 20  # first element NaN: covariance unknown
@@ -126,6 +131,14 @@ class CommandAck(NamedTuple):
 
     def get_type(self) -> str:
         return "COMMAND_ACK"
+
+
+class Heartbeat(NamedTuple):
+    """The simulator's HEARTBEAT on the sim link: sent only while its gate holds it."""
+    system_status: int
+
+    def get_type(self) -> str:
+        return "HEARTBEAT"
 
 
 class StatusText(NamedTuple):
@@ -342,6 +355,12 @@ def encode_statustext(enc: Encoder, severity: int, text: str) -> bytes:
     return enc.frame(MSG_ID_STATUSTEXT, _STATUSTEXT.pack(severity, text.encode("utf-8")[:STATUSTEXT_LEN], 0, 0))
 
 
+def encode_heartbeat(enc: Encoder) -> bytes:
+    """The held simulator's HEARTBEAT (generic type, no autopilot, standby)."""
+    return enc.frame(MSG_ID_HEARTBEAT, _HEARTBEAT.pack(0, MAV_TYPE_GENERIC, MAV_AUTOPILOT_INVALID, 0,
+                                                       MAV_STATE_STANDBY, 3))
+
+
 def encode_param_set(enc: Encoder, name: str, value: float) -> bytes:
     """One ``PARAM_SET`` of a REAL32 value (the simulator's SIM_* parameters)."""
     return enc.frame(MSG_ID_PARAM_SET, _PARAM_SET.pack(float(value), 0, 0, name.encode("ascii")[:16],
@@ -360,6 +379,10 @@ def _command_long(payload: bytes) -> CommandLong:
 
 def _command_ack(payload: bytes) -> CommandAck:
     return CommandAck._make(_COMMAND_ACK.unpack(payload))
+
+
+def _heartbeat(payload: bytes) -> Heartbeat:
+    return Heartbeat(_HEARTBEAT.unpack(payload)[4])
 
 
 def _statustext(payload: bytes) -> StatusText:
@@ -512,14 +535,16 @@ _STATE_DECODERS = {MSG_ID_HIL_STATE_QUATERNION: (_hil_state_quaternion, _HIL_STA
                    MSG_ID_HIL_SENSOR: (_hil_sensor, _HIL_SENSOR.size),
                    MSG_ID_HIL_GPS: (_hil_gps, _HIL_GPS.size),
                    MSG_ID_COMMAND_ACK: (_command_ack, _COMMAND_ACK.size),
-                   MSG_ID_STATUSTEXT: (_statustext, _STATUSTEXT.size)}
+                   MSG_ID_STATUSTEXT: (_statustext, _STATUSTEXT.size),
+                   MSG_ID_HEARTBEAT: (_heartbeat, _HEARTBEAT.size)}
 
 
 class StateReader(_FrameReader):
     """The controller's reader: the valid ``HIL_SENSOR``, ``HIL_GPS``, ``ODOMETRY`` and
     ``HIL_STATE_QUATERNION`` in the received bytes, in order, as ``HilSensor`` / ``HilGps`` /
     ``Odometry`` / ``HilStateQuaternion`` (one ``struct.unpack`` each), and the simulator's
-    ``COMMAND_ACK`` / ``STATUSTEXT`` as ``CommandAck`` / ``StatusText``."""
+    ``COMMAND_ACK`` / ``STATUSTEXT`` / ``HEARTBEAT`` (a held simulator, ``sitl.gate``) as
+    ``CommandAck`` / ``StatusText`` / ``Heartbeat``."""
 
     def _decode(self, msg_id: int, buf, start: int, plen: int):
         d = _STATE_DECODERS.get(msg_id)

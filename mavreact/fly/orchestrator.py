@@ -14,7 +14,9 @@
 3. wait until each vehicle is ready (heartbeat and a position: the sim link runs);
 4. upload the mission, download it back (``mission.waypoints`` = the mission as flown),
    start it (mission mode), arm (the vehicle takes off at once, so the pre-flight
-   auto-disarm never races the start);
+   auto-disarm never races the start); at ``--speed max`` with one vehicle all of it while
+   the simulator holds at fixed sim times (its gate, ``fly.gate``: the same flight whatever
+   the machine's load), the ``--fault``s too;
 5. watch (the dashboard, or plain lines) until ``progress`` says complete or failed, a
    process dies, or ``q`` / Ctrl-C / SIGTERM;
 6. stop every process (SIGTERM to the groups: the simulators finish ``truth.csv``, the
@@ -25,6 +27,7 @@ Failures raise ``FlightFailed`` inside; they end in a result, never in a traceba
 """
 from __future__ import annotations
 
+import math
 import os
 import signal
 import sys
@@ -36,6 +39,7 @@ from mavreact.contract import GCS_SYSID
 from mavreact.errors import OperationFailed, UserError
 
 from .fleet import VehicleSpec, controller_argv, plan_vehicles, sitl_argv
+from .gate import FIRST_HOLD_S, GateClient, next_quantum
 from .interrupts import Interrupted, StopSignals
 from .options import FlyPlan
 from .progress import FleetProgress, MissionProgress, State
@@ -48,6 +52,9 @@ READY_TIMEOUT_S = 30.0  # wall: python start-up on a loaded machine is slow
 ARM_RETRY_SIM_S = 40.0
 ARM_RETRY_WALL_S = 240.0
 POLL_S = 0.1
+GATE_ASK_S = 0.5  # wall: a held simulator is asked again this often until it answers
+GATE_POLL_S = 0.005  # wall: the wait for a hold's answer (the simulator runs a quantum in milliseconds)
+READY_AT_HOLD_S = 1.0  # wall: a vehicle without a position this long at a hold: on to the next quantum
 GCS_HEARTBEAT_S = 1.0
 MAX_MESSAGES_PER_PUMP = 5000
 PARAMS_FOR_THE_REPORT = ("RCT_ALPHA", "RCT_KW", "RCT_CTRL", "RCT_FF_WMAX", "RCT_FF_TMAX")  # the controller and its bounds, for the report
@@ -103,6 +110,12 @@ class Flight:
         self._announced: dict[int, int] = {}
         self._faults_due: dict[int, list] = {}  # --fault still to inject, per sysid (set_params fills it)
         self._next_heartbeat_s = 0.0
+        # the simulator's sim-time gate (``fly.gate``): at --speed max, one vehicle (a fleet's
+        # simulators serve a block of vehicles in one process, and run free)
+        self.gated = plan.speed == "max" and len(self.specs) == 1
+        self.gate = None  # fly.gate.GateClient once the processes are started
+        self.armed_at_s: float | None = None  # the sim time of the hold the arm was accepted at
+        self._fault_holds: list = []  # (sim time, fault) still to inject at a hold, gated
         self.t0 = time.monotonic()
         self.message = ""  # the verdict's words once the mission is complete
 
@@ -137,7 +150,7 @@ class Flight:
             specs = [self.specs[k] for k in block]
             instances = [s.instance for s in specs]
             sims = [sitl_argv(s, self.plan.speed, sensors=self.plan.sensors, weather=self.plan.weather_argv,
-                              seed=self.plan.seed)
+                              seed=self.plan.seed) + (["--hold-at", f"{FIRST_HOLD_S:g}"] if self.gated else [])
                     for s in specs]
             self.children.append(self.launcher.add(group_name("sitl", instances), joined_argv(sims), False, cpu=cpu))
             self.children.append(self.launcher.add(
@@ -146,6 +159,9 @@ class Flight:
                                              gcs_peer_port=self.plan.gcs_peer_port) for s in specs]),
                 False, cpu=cpu))
         self.launcher.start_all()
+        if self.gated:
+            from mavreact.contract import SIM_HOST, sim_port
+            self.gate = GateClient(SIM_HOST, sim_port(self.specs[0].instance))
         self.say(f"started {len(self.specs)} simulator(s) and controller(s) at speed {self.plan.speed} "
                  f"(instance {self.plan.instance}{'..' + str(self.specs[-1].instance) if len(self.specs) > 1 else ''})")
 
@@ -175,6 +191,9 @@ class Flight:
             self.launcher.out.close()
         if self.router is not None:
             self.router.stop()
+        if self.gate is not None:
+            self.gate.close()
+            self.gate = None
 
     # ---- ground links -----------------------------------------------------------------
     def open_links(self) -> None:
@@ -240,7 +259,9 @@ class Flight:
         """Every vehicle has sent its heartbeat and a position (its sim link runs)."""
         deadline = time.monotonic() + READY_TIMEOUT_S
         waiting = list(self.progress.vehicles)
-        while waiting:
+        gate_asked_s = -math.inf
+        held_wall_s = None
+        while waiting or (self.gate is not None and self.gate.poll() is None):
             self.check_processes()
             now = time.monotonic()
             if now >= deadline:
@@ -248,13 +269,36 @@ class Flight:
                 raise FlightFailed(f"vehicle(s) {names} not ready within {READY_TIMEOUT_S:g} s: no heartbeat and "
                                    f"position on the GCS link (logs in {self.plan.out_dir / 'logs'})")
             self.heartbeat_due(now)
+            if self.gate is not None and self.gate.poll() is None and now - gate_asked_s >= GATE_ASK_S:
+                gate_asked_s = now  # asked again: a datagram before the simulator's port opened is lost
+                self.gate.send(f"gate hold {FIRST_HOLD_S:g}")
             self.pump(POLL_S)
             waiting = [p for p in waiting if p.armed is None or p.pos_ned_m is None]
+            if self.gate is not None and waiting and self.gate.poll() is not None:
+                # held with a vehicle not ready yet (no position: the EKF aligning): on a quantum
+                held_wall_s = held_wall_s or time.monotonic()
+                if time.monotonic() - held_wall_s >= READY_AT_HOLD_S:
+                    held_wall_s = None
+                    self._gate_run(next_quantum(self.gate.held_s))
         for s, conn in zip(self.specs, self.connections):
             for name in PARAMS_FOR_THE_REPORT:
                 conn.mav.param_request_read_send(s.sysid, 1, name.encode(), -1)
         self.say(f"vehicle(s) {', '.join(str(s.sysid) for s in self.specs)} ready after "
                  f"{time.monotonic() - self.t0:.1f} s")
+
+    def _gate_run(self, t_s: float) -> float:
+        """Let the simulator go on to a hold at ``t_s`` and wait for it there (links pumped, our
+        heartbeat going out); the sim time it holds at."""
+        self.gate.run_to(t_s)
+        deadline = time.monotonic() + ARM_RETRY_WALL_S
+        while self.gate.poll() is None:
+            self.check_processes()
+            if time.monotonic() >= deadline:
+                raise FlightFailed(f"the simulator did not reach its hold at t={t_s:g} s within "
+                                   f"{ARM_RETRY_WALL_S:g} s (log {self.plan.out_dir / 'logs'})")
+            self.heartbeat_due(time.monotonic())
+            self.pump(GATE_POLL_S)
+        return self.gate.held_s
 
     def set_params(self) -> None:
         """``--param``: each value set on every vehicle and confirmed by its PARAM_VALUE (before
@@ -278,6 +322,9 @@ class Flight:
 
         from mavreact.ground import command_client
 
+        if self.gate is not None:
+            self._inject_at_holds()
+            return
         due = self._faults_due
         if not due:
             return
@@ -296,6 +343,34 @@ class Flight:
                                        + self._why(s.sysid, outcome.vehicle_says))
                 self.say(f"vehicle {s.sysid}: injected {fault.said} at T+{at:.2f} s of sim time "
                          f"(asked T+{fault.at_s:g} s)")
+
+    def _inject_at_holds(self) -> None:
+        """Gated: the faults due at the hold the simulator has reached (none while it runs), then
+        on to the next one's hold, or free after the last."""
+        from pymavlink.dialects.v20 import common as mavlink
+
+        from mavreact.ground import command_client
+
+        held = self.gate.poll() if self.gate.pending else None
+        if held is None:
+            return
+        s, conn = self.specs[0], self.connections[0]
+        while self._fault_holds and self._fault_holds[0][0] <= held + 1e-6:
+            _, fault = self._fault_holds.pop(0)
+            outcome = command_client.send_command(conn, mavlink.MAV_CMD_INJECT_FAILURE, fault.params)
+            if not outcome.ok:
+                raise FlightFailed(f"vehicle {s.sysid}: --fault {fault.text}: {outcome.message()}"
+                                   + self._why(s.sysid, outcome.vehicle_says))
+            self.say(f"vehicle {s.sysid}: injected {fault.said} at T+{held - self.armed_at_s:.2f} s of sim time "
+                     f"(asked T+{fault.at_s:g} s)")
+        self._release()
+
+    def _release(self) -> None:
+        """Gated, after the arm or a fault: on to the next fault's hold, or free."""
+        if self._fault_holds:
+            self.gate.run_to(self._fault_holds[0][0])
+        else:
+            self.gate.go()
 
     def upload(self) -> None:
         from mavreact.ground import command_client, mission_client
@@ -328,6 +403,9 @@ class Flight:
                 self.say(f"vehicle {s.sysid}: uploaded {areas}, checked by download")
 
     def start(self) -> None:
+        if self.gate is not None:
+            self._start_gated()
+            return
         from mavreact.ground import command_client
 
         for s, conn in zip(self.specs, self.connections):
@@ -364,6 +442,43 @@ class Flight:
         self.started_wall_s = time.monotonic()
         self.progress.mark_started(self.started_wall_s)
         self.say(f"mission started: {len(self.specs[0].items)} items, {len(self.specs)} vehicle(s)")
+
+    def _start_gated(self) -> None:
+        """The mission start and the arm while the simulator holds; while the pre-arm checks
+        refuse, asked again at the next quantum's hold (the ACK depends on the state at the hold
+        alone); then the simulator goes on to the first fault's hold, or runs free."""
+        from mavreact.ground import command_client
+
+        s, conn = self.specs[0], self.connections[0]
+        first_s = self.gate.held_s
+        started = False
+        while True:
+            held_s = self.gate.held_s
+            if not started:
+                outcome = command_client.start_mission(conn)
+                if not outcome.ok:
+                    raise FlightFailed(f"vehicle {s.sysid}: mission start refused: {outcome.message()}"
+                                       + self._why(s.sysid, outcome.vehicle_says))
+                started = True
+            outcome = command_client.arm(conn)
+            if outcome.ok:
+                break
+            self.check_processes()
+            if held_s - first_s >= ARM_RETRY_SIM_S or outcome.result not in (
+                    command_client.CommandResult.DENIED, command_client.CommandResult.TEMPORARILY_REJECTED):
+                raise FlightFailed(f"vehicle {s.sysid}: arming refused: {outcome.message()}"
+                                   + self._why(s.sysid, outcome.vehicle_says))
+            self._gate_run(next_quantum(held_s))
+        self.armed_at_s = held_s
+        self._fault_holds = sorted(((held_s + f.at_s, f) for f in self.plan.faults), key=lambda p: p[0])
+        self._faults_due = {}
+        self.started_wall_s = time.monotonic()
+        self.progress.mark_started(self.started_wall_s)
+        for p in self.progress.vehicles:
+            p.started_sim_s = held_s  # the sim time it took off at, not the telemetry's last word
+        self._release()
+        self.say(f"mission started: {len(self.specs[0].items)} items, 1 vehicle(s) (armed at t={held_s:.2f} s of "
+                 "sim time)")
 
     def _why(self, sysid: int, already: list[str]) -> str:
         """The vehicle's reason for a refusal when its STATUSTEXT trailed the answer."""
