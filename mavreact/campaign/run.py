@@ -38,6 +38,7 @@ from .spec import Run
 # j = i - 40; with this rule j is never another campaign run
 INSTANCE_LOW, INSTANCE_HIGH = 320, 2320
 ITEMS_RE = re.compile(r"vehicle \d+: (\d+)/(\d+) items reached(?:, ([\d.]+) s sim)?")
+SYSID_RE = re.compile(r"\bvehicle \d+: ")  # "vehicle 109: ": the sysid of the instance the run got
 # the columns every row has, in this order (the table's columns)
 COLUMNS = ("run_id", "index", "mission", "controller", "estimator", "sensors", "wind", "turbulence", "gusts", "faults",
            "params", "seed", "status", "completed",
@@ -172,9 +173,10 @@ def row_from(run: Run, summary: dict, text: str, code: int, wall_s: float) -> di
         "estimator": run.estimator, "sensors": run.sensors, "wind": run.wind, "turbulence": run.turbulence,
         "gusts": run.gusts_text, "faults": run.faults_text, "params": run.params_text,
         "seed": run.seed, "status": STATUS.get(code, "failed"), "completed": code == 0,
-        "reason": (verdict or "") if code == 0 else last_line(text).removeprefix("flight failed: "),
+        "reason": SYSID_RE.sub("", (verdict or "") if code == 0 else last_line(text).removeprefix("flight failed: ")),
         "items_reached": int(reached) if reached else None, "items_total": int(total) if total else None,
-        "sim_time_s": float(sim) if sim else None, "duration_s": summary.get("duration_s"),
+        # the sim time from the arm to the flight's end, by the logs (fly's line reads telemetry)
+        "sim_time_s": summary.get("flown_s", float(sim) if sim else None), "duration_s": summary.get("duration_s"),
         "rms_error_m": summary.get("rms_error_m"), "max_error_m": summary.get("max_error_m"),
         "final_error_m": summary.get("final_error_m"), "max_rate_rad_s": summary.get("max_rate_rad_s"),
         "time_rate_over_bound_s": summary.get("time_rate_over_bound_s"),

@@ -11,11 +11,12 @@ from mavreact.atomic_file import write_atomic
 from .run import COLUMNS
 
 # the columns that do not depend on the machine, the load or the order of the runs: what a
-# campaign on 1 worker and one on 2 must agree on exactly (the tracking metrics agree to a few mm:
-# the mission starts at a sim time the ground's wall-clock exchange decides)
-DETERMINISTIC = ("run_id", "index", "mission", "controller", "estimator", "sensors", "wind", "turbulence", "gusts", "faults",
-                 "params", "seed", "status", "completed",
-                 "items_reached", "items_total")
+# campaign on 1 worker and one on 2 (or warm and cold) agree on exactly, every metric among them:
+# fly at --speed max acts at holds of the simulator on fixed sim times (``fly.gate``) and the
+# report is cut at the flight's end on sim time (``flightlog.report.flight_window``). Not in it:
+# the wall time, the attempts (a killed worker's run is flown twice) and the host.
+NOT_DETERMINISTIC = ("wall_s", "attempts", "host")
+DETERMINISTIC = tuple(c for c in COLUMNS if c not in NOT_DETERMINISTIC)
 
 
 def csv_text(rows: list[dict]) -> str:

@@ -15,9 +15,16 @@ the others still drive, from ``SERVO_OUTPUT_RAW``). Each number says where it ca
 - torque: the commanded torque of ``law.csv``, else of ``RCT_TX..RCT_TZ``, else the truth
   CSV's torque (the rotor torque applied, from ``mavreact sitl``; the commanded one, from
   ``reproduce``);
+- time saturated: the motor commands of ``law.csv`` (its thrust and torque mixed, as the
+  vehicle mixes them), else ``SERVO_OUTPUT_RAW`` (telemetry on the wall clock);
 - rotor energy: the shaft work ∫ Σ c_Q σ_i³ dt of the rotor speeds the law's commands ask for
   (``law.csv``, mixed for the ``MIX_*`` parameters the vehicle logged), the formula ``compare``
   uses (``control.mixer.rotor_energy_j``).
+
+Everything is on sim time and ends at the flight's end (``flight_window``): the touchdown of its
+last landing, else the end of the logs. The rows after it (the vehicle resting on the ground
+until ``fly`` stops the processes, a moment the wall clock decides) are left out, so the same
+flight gives the same numbers however long it sat there.
 """
 from __future__ import annotations
 
@@ -50,6 +57,40 @@ def saturated_time_s(motors: Series | None) -> float | None:
     return float(np.sum(dt[sat[:-1]]))
 
 
+def law_motors(flight: FlightRecord) -> Series | None:
+    """The four motor commands the law's rows asked for (``law.csv``'s thrust and torque mixed
+    for the vehicle's rotors, as its control step mixes them), on sim time; None without it."""
+    law = flight.law
+    if law is None or not len(law["t"]):
+        return None
+    from mavreact.control.mixer import mix
+    from sitl.mathops import ARRAY
+    u = np.column_stack(mix(law["thrust"], law["tau_x"], law["tau_y"], law["tau_z"], mixer_geometry_of(flight),
+                            xp=ARRAY))
+    return Series(law["t"], np.where(np.isfinite(u), u, 0.0))
+
+
+def flight_end_s(flight: FlightRecord) -> float | None:
+    """The sim time the flight ends at: the touchdown of its last landing (``landing_summary``),
+    else None (the logs' end)."""
+    landing = landing_summary(flight)
+    return None if landing is None else landing["touchdown_s"]
+
+
+def flight_window(flight: FlightRecord, end_s: float | None) -> FlightRecord:
+    """``flight`` with its sim-time logs (truth, law) cut after ``end_s`` (None: as it is)."""
+    if end_s is None:
+        return flight
+    from dataclasses import replace
+
+    def cut(cols):
+        if cols is None or not len(cols["t"]):
+            return cols
+        keep = cols["t"] <= end_s
+        return {k: v[keep] for k, v in cols.items()}
+    return replace(flight, truth=cut(flight.truth), law=cut(flight.law))
+
+
 def mixer_geometry_of(flight: FlightRecord):
     """The rotor constants the vehicle flew with: the default airframe's (``fly`` flies it),
     each ``MIX_*`` parameter the tlog holds (a ``--param`` set it) in place of its default."""
@@ -74,11 +115,21 @@ def flight_energy_j(flight: FlightRecord) -> tuple[float | None, str | None]:
 
 
 def summarize(flight: FlightRecord, sig: FlightSeries | None = None) -> dict:
-    """The summary numbers (SI units, keys carry them); None where the flight lacks the data."""
+    """The summary numbers (SI units, keys carry them); None where the flight lacks the data.
+    The landing and a crash from the whole logs, the rest up to the flight's end
+    (``flight_window``)."""
+    whole = flight
+    end_s = flight_end_s(flight)
+    flight = flight_window(flight, end_s)
     sig = sig or flight_series(flight)
     out: dict = {"directory": str(flight.directory)}
-    spans = [s.t for s in (sig.position, sig.error, sig.motors, sig.rate) if s is not None and len(s)]
-    out["duration_s"] = float(max(t[-1] for t in spans) - min(t[0] for t in spans)) if spans else None
+    motors = law_motors(flight)
+    spans = [s.t for s in (sig.position, sig.error, motors if motors is not None else sig.motors, sig.rate)
+             if s is not None and len(s)]
+    last = max(t[-1] for t in spans) if spans else None
+    if last is not None and end_s is not None:
+        last = min(last, end_s)  # telemetry (SERVO_OUTPUT_RAW) is not cut: it is not on sim time alone
+    out["duration_s"] = float(last - min(t[0] for t in spans)) if spans else None
     if sig.error is not None and len(sig.error):
         e = sig.error.v
         out.update(rms_error_m=float(np.sqrt(np.mean(e ** 2))), max_error_m=float(e.max()),
@@ -98,7 +149,9 @@ def summarize(flight: FlightRecord, sig: FlightSeries | None = None) -> dict:
         out.update(max_torque_nm=float(np.linalg.norm(sig.torque.v, axis=1).max()), torque_source=sig.torque_source)
     else:
         out.update(max_torque_nm=None, torque_source=None)
-    out["time_saturated_s"] = saturated_time_s(sig.motors)
+    out["time_saturated_s"] = saturated_time_s(motors if motors is not None else sig.motors)
+    out["saturation_source"] = ("law.csv commands, mixed" if motors is not None
+                                else "SERVO_OUTPUT_RAW" if sig.motors is not None else None)
     out["rotor_energy_j"], out["energy_source"] = flight_energy_j(flight)
     if sig.position is not None and len(sig.position) > 1:
         steps = np.linalg.norm(np.diff(sig.position.v, axis=0), axis=1)
@@ -109,11 +162,20 @@ def summarize(flight: FlightRecord, sig: FlightSeries | None = None) -> dict:
     out["waypoints"] = int(len(flight.waypoints_ned_m))
     from .payload_log import summary as payload_summary
     out.update(payload_summary(flight.payload))
-    out["landing"] = landing_summary(flight)
-    out["crash"] = crash_summary(flight)
+    out["landing"] = landing_summary(whole)
+    out["crash"] = crash_summary(whole)
+    out["end_s"] = end_s if end_s is not None else _last_t(flight)
+    law = flight.law
+    out["flown_s"] = (float(out["end_s"] - law["t"][0]) if law is not None and len(law["t"]) and out["end_s"] is not None
+                      else None)
     out.update(weather_summary(flight))
     out.update(controller_summary(flight))
     return out
+
+
+def _last_t(flight: FlightRecord) -> float | None:
+    ends = [float(c["t"][-1]) for c in (flight.truth, flight.law) if c is not None and len(c["t"])]
+    return max(ends) if ends else None
 
 
 def crash_summary(flight: FlightRecord) -> dict | None:
@@ -226,11 +288,15 @@ def write_report(directory: str | Path, out_dir: str | Path | None = None, sysid
     flight = load_flight(directory, sysid, sysid_required)
     out = Path(out_dir) if out_dir is not None else flight.directory
     out.mkdir(parents=True, exist_ok=True)
+    summary = summarize(flight)
+    flight = flight_window(flight, flight_end_s(flight))  # the figures and the estimator's numbers too
     sig = flight_series(flight)
-    summary = summarize(flight, sig)
     summary["figures"] = [p.name for p in draw_all(flight, sig, out)] if figures else []
     from . import estimation
     est = estimation.load_estimator(flight.directory)  # the EKF's own log, when it flew on one
+    end_s = summary.get("end_s")
+    if est is not None and end_s is not None and len(est["t"]):
+        est = {k: v[est["t"] <= end_s] for k, v in est.items()}
     summary["estimator"] = estimation.summary(est, flight.truth, flight.law)
     if figures and est is not None and flight.truth is not None and len(est["t"]):
         from .figures import _pyplot

@@ -192,7 +192,7 @@ def test_that_a_row_holds_the_flight_summary_and_the_report_names_the_worst(tmp_
             row_from(spec.runs[2], summary(0.1), log_bad, 1, 5.0), error_row(spec.runs[3], "RunError: no sim", 2)]
     assert set(rows[0]) == set(COLUMNS) == set(rows[3])
     assert (rows[0]["items_reached"], rows[0]["items_total"], rows[0]["sim_time_s"]) == (8, 8, 85.4)
-    assert rows[2]["status"] == "failed" and rows[2]["reason"] == "vehicle 1: crashed"
+    assert rows[2]["status"] == "failed" and rows[2]["reason"] == "crashed"  # the sysid of the run's instance left out
     crash = row_from(spec.runs[2], summary(0.1), log_bad.replace("flight failed", "crashed"), 3, 5.0)
     assert (crash["status"], crash["completed"]) == ("crashed", False)  # fly's exit 3: a result, not an error
     worst = worst_runs(rows, 3)
