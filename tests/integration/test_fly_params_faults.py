@@ -63,7 +63,11 @@ def test_that_a_motor_fault_at_its_time_brings_the_vehicle_down(tmp_path):
     assert r.returncode == 3, r.stdout + r.stderr  # crashed
     said = re.search(r"injected motor 1 off at T\+([\d.]+) s of sim time \(asked T\+2 s\)", r.stdout)
     assert said, r.stdout
-    assert 2.0 <= float(said.group(1)) < 2.5  # the ground reads the sim clock from telemetry: a lag of a few frames
+    assert said.group(1) == "2.00"  # at --speed max at a hold of the simulator on its exact sim time (fly.gate)
+    armed = float(re.search(r"armed at t=([\d.]+) s of sim time", r.stdout).group(1))
+    sim_log = next((tmp_path / "flight" / "logs").glob("sitl-*.log")).read_text()
+    failed = re.search(r"sitl: failure: motor 1 off at t=([\d.]+)s", sim_log)
+    assert failed and float(failed.group(1)) == pytest.approx(armed + 2.0, abs=1e-6), sim_log[-2000:]
     acks = [m for m in vehicle_messages(tmp_path / "flight" / "flight.tlog", "COMMAND_ACK")
             if m.command == mavutil.mavlink.MAV_CMD_INJECT_FAILURE]
     assert acks and acks[0].result == mavutil.mavlink.MAV_RESULT_ACCEPTED
