@@ -171,12 +171,9 @@ def test_that_a_campaign_survives_a_killed_worker_and_matches_one_worker(tmp_pat
     assert solo.wait(timeout=300) == 0, processes.log(solo)[-3000:]
     all_s = time.monotonic() - t0
     alone = table(one / "runs.csv")
+    # every column but the wall time, the attempts and the host: the metrics to the last digit
     assert [[r[c] for c in DETERMINISTIC] for r in alone] == [[r[c] for c in DETERMINISTIC] for r in rows]
-    worst = {}
-    for a, b in zip(alone, rows):  # the metrics agree to millimetres (the start's sim time differs)
-        for col in ("rms_error_m", "max_error_m", "distance_flown_m"):
-            assert abs(float(a[col]) - float(b[col])) < 0.01, (a["index"], col, a[col], b[col])
-            worst[col] = max(worst.get(col, 0.0), abs(float(a[col]) - float(b[col])))
+    assert {"rms_error_m", "max_error_m", "duration_s", "rotor_energy_j", "sim_time_s"} <= set(DETERMINISTIC)
 
     before = {p.name: p.stat().st_mtime_ns for p in (two / "results").iterdir()}
     again = subprocess.run([sys.executable, "-m", "mavreact", "campaign", str(spec), "--out", str(two)], cwd=REPO,
@@ -185,8 +182,41 @@ def test_that_a_campaign_survives_a_killed_worker_and_matches_one_worker(tmp_pat
     assert f"{RUNS} runs: {RUNS} complete" in again.stdout and "0 flown now" in again.stdout
     assert {p.name: p.stat().st_mtime_ns for p in (two / "results").iterdir()} == before
     assert table(two / "runs.csv") == rows
-    print(f"two workers with one killed: {two_s:.1f} s for {RUNS} runs; with the single worker's: {all_s:.1f} s; "
-          f"largest differences {worst}")
+    print(f"two workers with one killed: {two_s:.1f} s for {RUNS} runs; with the single worker's: {all_s:.1f} s")
+
+
+EKF_SPEC = """name = "workers-test"
+[axes]
+missions = ["hop.waypoints"]
+controllers = ["reactive"]
+estimators = ["ekf"]
+sensors = ["realistic"]
+seeds = 2
+faults = ["", "3:motor:1:thrust:90"]
+params = [{RCT_KP = 2.5}]
+[flight]
+timeout_s = 240
+keep = "summary"
+"""
+
+
+@pytest.mark.timeout(600)
+def test_that_one_worker_and_two_give_the_same_table_on_the_ekf_with_faults(tmp_path):
+    """The sensor noise of each seed, a parameter and a fault at its sim time: bit-equal tables."""
+    (tmp_path / "hop.waypoints").write_text(HOP)
+    spec = tmp_path / "spec.toml"
+    spec.write_text(EKF_SPEC)
+    tables = {}
+    for workers in ("1", "2"):
+        r = subprocess.run([sys.executable, "-m", "mavreact", "campaign", str(spec), "--out", str(tmp_path / workers),
+                            "--workers", workers], cwd=REPO, capture_output=True, text=True, timeout=500,
+                           env=dict(os.environ, PYTHONPATH=str(REPO)))
+        assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+        tables[workers] = table(tmp_path / workers / "runs.csv")
+    one, two = tables["1"], tables["2"]
+    assert len(one) == 4 and all(r["status"] == "complete" for r in one), [r["reason"] for r in one]
+    assert [[r[c] for c in DETERMINISTIC] for r in one] == [[r[c] for c in DETERMINISTIC] for r in two]
+    assert one[0]["rms_error_m"] != one[1]["rms_error_m"]  # the seeds' noise differs: the check means something
 
 
 def spec_with(tmp_path: Path, missions: list[str], seeds: int = 1) -> Path:

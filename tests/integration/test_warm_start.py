@@ -233,8 +233,8 @@ HOP = ("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t47.397742\t8.545594\t488\t1\n"
 
 @pytest.mark.slow
 def test_that_warm_and_cold_campaigns_fly_the_same_flights(tmp_path):
-    """The same two runs warm (the default) and ``--cold``: the same table but for what the
-    start's sim time moves (millimetres), and the warm runs' simulator and controller were forked
+    """The same two runs warm (the default) and ``--cold``: the same table (every column but the
+    wall time, the attempts and the host), and the warm runs' simulator and controller were forked
     (their logs say which modules they imported after the fork: none of note)."""
     import csv
 
@@ -255,9 +255,7 @@ def test_that_warm_and_cold_campaigns_fly_the_same_flights(tmp_path):
     warm_rows, cold_rows = tables["warm"], tables["cold"]
     assert [[r[c] for c in DETERMINISTIC] for r in warm_rows] == [[r[c] for c in DETERMINISTIC] for r in cold_rows]
     assert all(r["status"] == "complete" for r in warm_rows)
-    for a, b in zip(warm_rows, cold_rows):
-        for col in ("rms_error_m", "max_error_m", "distance_flown_m"):
-            assert abs(float(a[col]) - float(b[col])) < 0.01, (a["index"], col, a[col], b[col])
+    assert "rms_error_m" in DETERMINISTIC  # every metric, to the last digit (the sim-time gate, fly.gate)
     logs = sorted((tmp_path / "warm" / "runs").glob("*/flight/logs/*.log"))
     assert len(logs) == 4  # a simulator and a controller per run, with their own logs
     for log in logs:
