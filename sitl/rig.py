@@ -8,7 +8,8 @@ half a metre above where it was), ``turn P Q R`` (deg/s about the body axes, fro
 now), ``release`` (the vehicle drops back on the ground), ``status``. The hands let go by
 themselves when the motors spin up (a command above 5 %). While held, the vehicle is at rest: the
 accelerometer reads the specific force of gravity alone, the gyroscope the turn rates.
-``mavreact rig`` sends these commands.
+``mavreact rig`` sends these commands. Commands whose first word is ``gate`` go to the
+simulator's sim-time gate instead (``sitl.gate``).
 """
 from __future__ import annotations
 

@@ -1,6 +1,8 @@
 """What the controller does about its simulator: a lost sim link, and a new simulation.
 
-- **Sim link down** (no state for ``SIM_LOSS_S`` of wall time): commands that need the vehicle
+- **Sim link down** (no frame from the simulator for ``SIM_LOSS_S`` of wall time; a simulator
+  held by its sim-time gate, ``sitl.gate``, sends no state but a HEARTBEAT every 0.15 s, so it is
+  alive, held, while a killed one goes silent and is lost): commands that need the vehicle
   to move (``MOVING_COMMANDS``, a mode change to anything but hold) are answered
   ``MAV_RESULT_TEMPORARILY_REJECTED``, as PX4 answers what it cannot carry out now; disarming
   stays possible. The streams that report the vehicle's state (``STATE_STREAMS``) stop, so a
