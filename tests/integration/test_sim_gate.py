@@ -85,3 +85,20 @@ def test_that_a_fleet_simulator_refuses_a_hold_in_one_line(processes, instance):
     assert proc.wait(timeout=30) == 2
     log = processes.log(proc)
     assert "--hold-at: a simulator of several vehicles (--and) has no sim-time gate" in log and "Traceback" not in log
+
+
+def test_that_pacing_starts_afresh_after_a_hold_at_a_real_time_speed(processes, instance):
+    """At --speed 2 a hold of 1.5 s of wall time is not caught up by a burst after it: the
+    sim clock goes on at twice the wall clock at most."""
+    sim, ctl = start_pair(processes, instance, sitl_args=("--hold-at", "0.5", "--speed", "2"))
+    assert until_held(instance) == "held t=0.500000"
+    c = Client(instance)
+    c.connect()
+    time.sleep(1.5)
+    c.drain()
+    assert ask(instance, "gate go") == "ok free"
+    t0 = time.monotonic()
+    times, _ = sim_times_over(c, 1.0)
+    wall_s = time.monotonic() - t0
+    assert times and 0.5 < max(times) <= 0.5 + 2.0 * wall_s + 0.2, (times[:3], times[-3:], wall_s)
+    c.close()
