@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from sitl.contract import MAX_INSTANCE, SIM_HOST, SIM_PORT_BASE, sim_port, vehicle_sysid
+from sitl.contract import MAV_AUTOPILOT_INVALID, MAX_INSTANCE, SIM_HOST, SIM_PORT_BASE, sim_port, vehicle_sysid
 
 __all__ = [
     "API_PEER_BASE", "API_PORT_BASE", "DEFAULT_GCS_URL", "DEFAULT_ZENOH_ENDPOINT", "GCS_COMPID", "GCS_PEER_PORT",
@@ -36,7 +36,6 @@ DEFAULT_ZENOH_ENDPOINT = f"tcp/{LOCALHOST}:{ZENOH_PORT}"
 GCS_SYSID = 255  # the system id ground stations use (QGroundControl, MAVProxy)
 GCS_COMPID = 190  # MAV_COMP_ID_MISSIONPLANNER, as ground stations use
 MAV_TYPE_GCS = 6  # pymavlink's mavlink.MAV_TYPE_GCS
-MAV_AUTOPILOT_INVALID = 8  # pymavlink's mavlink.MAV_AUTOPILOT_INVALID: not an autopilot
 
 
 def gcs_port(instance: int) -> int:

@@ -74,7 +74,7 @@ def add_weather_arguments(p: argparse.ArgumentParser) -> None:
                         "DURATION s (repeatable)")
     p.add_argument("--hold-at", type=float, default=None, metavar="T",
                    help="hold before the first state at or after sim time T s until told to go on over UDP "
-                        "(the sim-time gate, 'gate run T' / 'gate go' to 127.0.0.1:4560+I; sitl.gate)")
+                        "(the sim-time gate, 'gate run T' / 'gate go' to the simulator's own port number; sitl.gate)")
     p.add_argument("--drag", default="auto", metavar="auto|on|off",
                    help="the drag of the air-relative velocity (the airframe's [aero] table): 'auto' acts when the "
                         "air moves, so still air flies the drag-free plant of the paper (default auto)")

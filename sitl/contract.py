@@ -15,6 +15,7 @@ from __future__ import annotations
 SIM_HOST = "127.0.0.1"
 SIM_PORT_BASE = 4560  # TCP, PX4's simulator MAVLink API
 MAX_INSTANCE = 65535 - SIM_PORT_BASE  # the highest instance whose simulator port exists
+MAV_AUTOPILOT_INVALID = 8  # pymavlink's mavlink.MAV_AUTOPILOT_INVALID: not an autopilot (ground stations, the simulator)
 
 
 def sim_port(instance: int) -> int:

@@ -20,6 +20,7 @@ import math
 import struct
 from typing import NamedTuple
 
+from .contract import MAV_AUTOPILOT_INVALID
 from .units import INT16_MAX, INT16_MIN, deg_to_e7, m_s_to_cm_s, m_to_mm, saturate_int
 
 try:  # pymavlink depends on fastcrc; keep a pure-Python fallback for robustness
@@ -77,7 +78,7 @@ _COMMAND_ACK = struct.Struct("<HBBiBB")
 _STATUSTEXT = struct.Struct("<B50sHB")
 _PARAM_SET = struct.Struct("<fBB16sB")
 _HEARTBEAT = struct.Struct("<IBBBBB")  # custom_mode, type, autopilot, base_mode, system_status, mavlink_version
-MAV_TYPE_GENERIC, MAV_AUTOPILOT_INVALID, MAV_STATE_STANDBY = 0, 8, 3
+MAV_TYPE_GENERIC, MAV_STATE_STANDBY = 0, 3
 MAV_PARAM_TYPE_REAL32 = 9
 STATUSTEXT_LEN = 50
 _NO_COVARIANCE = (float("nan"),) + (0.0,) * 20  # first element NaN: covariance unknown
