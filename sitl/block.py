@@ -26,19 +26,24 @@ from .air import in_air_derivative
 from .model import PlantParams
 
 # Rows of the state: p 0-2, q 3-6 (w x y z), v 7-9, w 10-12, s 13-16.
-# One gather of the stage state gives every product the derivative needs:
-#   rows 0-11  the quaternion factors of q̇ = q ⊗ ω (w-row terms 0-3, then 4-7, then 8-11),
-#   rows 12-23 the rate factors beside them,
-#   rows 24-29 the rates of the gyroscopic term (w_y w_z, w_z w_x, w_x w_y).
 _QW, _QX, _QY, _QZ, _WX, _WY, _WZ = 3, 4, 5, 6, 10, 11, 12
-_GATHER = np.array([
-    _QX, _QW, _QW, _QW, _QY, _QY, _QZ, _QX, _QZ, _QZ, _QX, _QY,
-    _WX, _WX, _WY, _WZ, _WY, _WZ, _WX, _WY, _WZ, _WY, _WZ, _WX,
-    _WY, _WZ, _WX, _WZ, _WX, _WY,
-])
-# -q_x w_x and -q_y w_y of the w row: the negated factor makes ``a - b`` an exact ``a + (-b)``
-_SIGN = np.array([-1.0, 1.0, 1.0, 1.0, -1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0])[:, None]
-_SIGN_VY = np.array([1.0, -1.0])[:, None]  # a_vy = a2 (q_y q_z + (-q_w q_x))
+_S1, _S2, _S3, _S4 = 13, 14, 15, 16
+# Every product the derivative needs is one row of L * R, with L and R gathered from the stage
+# state in one ``take`` and L's rows signed first (``(-a) b`` is exactly ``-(a b)``, ``a 1.0``
+# exactly ``a``, so each product is the number the scalar path forms):
+#   0-11   q̇ = q ⊗ ω: the w-row terms 0-3, then 4-7, then 8-11 (rows 0-3 + 4-7 - 8-11),
+#   12-19  the rotor speeds squared, then squared with signs + - + - (summed: thrust, yaw torque),
+#   20-21  q_x², q_y² (the vertical acceleration), 22-23 q_x q_z, q_y q_z and 24-25 q_w q_y,
+#          -q_w q_x (the horizontal ones: rows 22-23 + 24-25),
+#   26-28  w_y, w_z, w_x beside w_z, w_x, w_y (the gyroscopic term, (J_cross w_a) w_b: not from P).
+_L = [_QX, _QW, _QW, _QW, _QY, _QY, _QZ, _QX, _QZ, _QZ, _QX, _QY,
+      _S1, _S2, _S3, _S4, _S1, _S2, _S3, _S4, _QX, _QY, _QX, _QY, _QW, _QW, _WY, _WZ, _WX]
+_R = [_WX, _WX, _WY, _WZ, _WY, _WZ, _WX, _WY, _WZ, _WY, _WZ, _WX,
+      _S1, _S2, _S3, _S4, _S1, _S2, _S3, _S4, _QX, _QY, _QZ, _QZ, _QY, _QX, _WZ, _WX, _WY]
+_NP = len(_L)
+_GATHER = np.array(_L + _R)
+_SIGN = np.array([-1.0, 1.0, 1.0, 1.0, -1.0] + [1.0] * 11 + [1.0, -1.0, 1.0, -1.0]
+                 + [1.0] * 5 + [-1.0] + [1.0] * 3)[:, None]
 
 
 class BlockParams(NamedTuple):
@@ -55,13 +60,14 @@ class BlockParams(NamedTuple):
     s_max: np.ndarray
     j_cross: np.ndarray  # (3, n): jz - jy, jx - jz, jy - jx
     j: np.ndarray  # (3, n): jx, jy, jz
+    ctq: np.ndarray  # (2, n): ct, cq
 
     @classmethod
     def of(cls, params: list[PlantParams]) -> BlockParams:
         a = np.array(params, dtype=np.float64).T  # rows in PlantParams' field order
         mass, g, jx, jy, jz, ct, cq, arm, s_min, s_max, tau_m = a
         return cls(mass, g, ct, cq, arm * ct, 1.0 / tau_m, s_min, s_max,
-                   np.stack((jz - jy, jx - jz, jy - jx)), np.stack((jx, jy, jz)))
+                   np.stack((jz - jy, jx - jz, jy - jx)), np.stack((jx, jy, jz)), np.stack((ct, cq)))
 
 
 def clip_commands(u: np.ndarray, p: BlockParams) -> np.ndarray:
@@ -72,73 +78,122 @@ def clip_commands(u: np.ndarray, p: BlockParams) -> np.ndarray:
     return np.where(hi < c, hi, c)  # min(c, hi): hi only if hi < c
 
 
-def _derivative(y: np.ndarray, c: np.ndarray, p: BlockParams, out: np.ndarray) -> None:
+class _Workspace:
+    """The buffers of a block step of ``n`` vehicles and their views, made once per size: a numpy
+    call on a few dozen numbers costs its overhead, so the step makes no array it can reuse."""
+
+    def __init__(self, n: int) -> None:
+        self.n = n
+        self.lr = np.empty((2 * _NP, n))
+        self.l, self.r = self.lr[:_NP], self.lr[_NP:]
+        self.p = np.empty((_NP, n))
+        p = self.p
+        self.f0, self.f1, self.f2 = p[0:4], p[4:8], p[8:12]
+        sq_pair = p[12:20].reshape(2, 4, n)  # squares, signed squares: summed in order
+        self.sq0, self.sq1, self.sq2, self.sq3 = (sq_pair[:, i] for i in range(4))
+        self.sq_a, self.sq_b = p[13:11:-1], p[15:13:-1]  # (q2, q1), (q4, q3): torques x, y (views)
+        self.h0, self.h1 = p[20], p[21]
+        self.rr, self.bb = p[22:24], p[24:26]
+        self.wa, self.wb = self.l[26:29], self.r[26:29]
+        self.tt = np.empty((2, n))  # thrust sum, yaw sum
+        self.w = np.empty((4, n))  # ct * thrust sum, torque x, y, cq * yaw sum
+        self.w03, self.w12, self.torque = self.w[0::3], self.w[1:3], self.w[1:4]
+        self.a = np.empty(n)
+        self.a2 = np.empty(n)
+        self.s = np.empty(n)
+        self.gyro = np.empty((3, n))
+        self.r2 = np.empty((2, n))
+        self.qd = np.empty((4, n))
+        self.k = [np.empty((17, n)) for _ in range(4)]
+        self.k_pos = [k[0:3] for k in self.k]  # the position rows of each stage's derivative
+        self.k_rest = [k[3:17] for k in self.k]
+        self.y = np.empty((17, n))
+        self.y_rest, self.y_vel = self.y[3:17], self.y[7:10]
+        self.n2 = np.empty((4, n))
+        self.n2_rows = tuple(self.n2)
+        self.norm = np.empty(n)
+
+
+_WORKSPACES: dict = {}
+
+
+def _workspace(n: int) -> _Workspace:
+    ws = _WORKSPACES.get(n)
+    if ws is None:
+        ws = _WORKSPACES[n] = _Workspace(n)
+    return ws
+
+
+def _derivative(y: np.ndarray, c: np.ndarray, p: BlockParams, out: np.ndarray, ws: _Workspace) -> None:
     """``out[3:17]`` = the derivative of the attitude, velocity, rates and rotor speeds at the
     stage state ``y`` (the position's derivative is ``y[7:10]`` itself)."""
-    sq = y[13:17] * y[13:17]
-    tot = sq[0] + sq[1]
-    tot += sq[2]
-    tot += sq[3]
-    a = p.ct * tot
-    a /= p.mass
-    a2 = -2.0 * a
-    torque = np.empty_like(out[10:13])
-    np.subtract(sq[1::-1], sq[3:1:-1], out=torque[0:2])  # q2 - q4, q1 - q3
-    torque[0:2] *= p.act
-    t = sq[0] - sq[1]
-    t += sq[2]
-    t -= sq[3]
-    np.multiply(p.cq, t, out=torque[2])
-    gat = y[_GATHER]
-    f = gat[0:12] * _SIGN
-    f *= gat[12:24]
-    qd = f[0:4] + f[4:8]
-    np.subtract(qd, f[8:12], out=out[3:7])
-    gyro = p.j_cross * gat[24:27]
-    gyro *= gat[27:30]
-    np.subtract(torque, gyro, out=out[10:13])
-    out[10:13] /= p.j
-    q = y[3:7]
-    r = q[1:3] * q[3]  # q_x q_z, q_y q_z
-    b = q[0] * q[2:0:-1]  # q_w q_y, q_w q_x
-    b *= _SIGN_VY
-    r += b
-    np.multiply(a2, r, out=out[7:9])
-    h = q[1:3] * q[1:3]
-    s = h[0] + h[1]
+    mul, add, sub = np.multiply, np.add, np.subtract
+    np.take(y, _GATHER, axis=0, out=ws.lr)
+    ws.l *= _SIGN
+    mul(ws.l, ws.r, out=ws.p)
+    add(ws.f0, ws.f1, out=ws.qd)
+    sub(ws.qd, ws.f2, out=out[3:7])  # q̇ (halved: the ½ is in the step sizes)
+    tt = ws.tt  # ((s1² + s2²) + s3²) + s4², ((s1² - s2²) + s3²) - s4², in that order
+    add(ws.sq0, ws.sq1, out=tt)  # (a reduce would not promise the order)
+    tt += ws.sq2
+    tt += ws.sq3
+    mul(p.ctq, ws.tt, out=ws.w03)
+    a = ws.a
+    np.divide(ws.w[0], p.mass, out=a)
+    sub(ws.sq_a, ws.sq_b, out=ws.w12)  # q2 - q4, q1 - q3
+    ws.w12 *= p.act
+    gyro = ws.gyro
+    mul(p.j_cross, ws.wa, out=gyro)
+    gyro *= ws.wb
+    rates = out[10:13]
+    sub(ws.torque, gyro, out=rates)
+    rates /= p.j
+    mul(-2.0, a, out=ws.a2)
+    add(ws.rr, ws.bb, out=ws.r2)
+    mul(ws.a2, ws.r2, out=out[7:9])
+    s = ws.s
+    add(ws.h0, ws.h1, out=s)
     s *= 2.0
-    s = 1.0 - s
+    sub(1.0, s, out=s)
     s *= a
-    np.subtract(p.g, s, out=out[9])
-    np.subtract(c, y[13:17], out=out[13:17])
-    out[13:17] *= p.k
+    sub(p.g, s, out=out[9])
+    motors = out[13:17]
+    sub(c, y[13:17], out=motors)
+    motors *= p.k
 
 
 def motors_substep_block(x: np.ndarray, c: np.ndarray, p: BlockParams, dt_s: float) -> np.ndarray:
     """One RK4 step of ``dt_s`` of every column of ``x`` (17, n) holding the clipped commands
     ``c`` (4, n), then the attitude renormalised and the ground's contact; a new array."""
-    h2 = 0.5 * dt_s
-    h6 = dt_s / 6.0
-    h4, h12 = 0.5 * h2, 0.5 * h6
-    step_half = np.array([h4] * 4 + [h2] * 10)[:, None]  # rows 3-16 of a half step
-    step_full = np.array([h2] * 4 + [dt_s] * 10)[:, None]
-    combine = np.array([h6] * 3 + [h12] * 4 + [h6] * 10)[:, None]
-    k1, k2, k3, k4 = (np.empty_like(x) for _ in range(4))
-    _derivative(x, c, p, k1)
-    k1[0:3] = x[7:10]
-    y = np.empty_like(x)
-    np.multiply(step_half, k1[3:17], out=y[3:17])
-    y[3:17] += x[3:17]
-    _derivative(y, c, p, k2)
-    k2[0:3] = y[7:10]
-    np.multiply(step_half, k2[3:17], out=y[3:17])
-    y[3:17] += x[3:17]
-    _derivative(y, c, p, k3)
-    k3[0:3] = y[7:10]
-    np.multiply(step_full, k3[3:17], out=y[3:17])
-    y[3:17] += x[3:17]
-    _derivative(y, c, p, k4)
-    k4[0:3] = y[7:10]
+    ws = _workspace(x.shape[1])
+    steps = _STEPS.get(dt_s)
+    if steps is None:
+        h2 = 0.5 * dt_s
+        h6 = dt_s / 6.0
+        h4, h12 = 0.5 * h2, 0.5 * h6
+        steps = _STEPS[dt_s] = (np.array([h4] * 4 + [h2] * 10)[:, None],  # rows 3-16 of a half step
+                                np.array([h2] * 4 + [dt_s] * 10)[:, None],
+                                np.array([h6] * 3 + [h12] * 4 + [h6] * 10)[:, None])
+    step_half, step_full, combine = steps
+    k1, k2, k3, k4 = ws.k
+    (k1p, k2p, k3p, k4p), (k1r, k2r, k3r, _) = ws.k_pos, ws.k_rest
+    y, y3, yv = ws.y, ws.y_rest, ws.y_vel
+    x3 = x[3:17]
+    mul = np.multiply
+    _derivative(x, c, p, k1, ws)
+    k1p[...] = x[7:10]
+    mul(step_half, k1r, out=y3)
+    y3 += x3
+    _derivative(y, c, p, k2, ws)
+    k2p[...] = yv
+    mul(step_half, k2r, out=y3)
+    y3 += x3
+    _derivative(y, c, p, k3, ws)
+    k3p[...] = yv
+    mul(step_full, k3r, out=y3)
+    y3 += x3
+    _derivative(y, c, p, k4, ws)
+    k4p[...] = yv
     k2 += k3
     k2 *= 2.0
     k2 += k1
@@ -146,14 +201,21 @@ def motors_substep_block(x: np.ndarray, c: np.ndarray, p: BlockParams, dt_s: flo
     k2 *= combine
     xn = x + k2
     q = xn[3:7]
-    n2 = q * q
-    norm = n2[0] + n2[1]
-    norm += n2[2]
-    norm += n2[3]
-    inv = 1.0 / np.sqrt(norm)
-    q *= inv
+    n2 = ws.n2
+    mul(q, q, out=n2)
+    norm = ws.norm
+    w2, x2, y2, z2 = ws.n2_rows
+    np.add(w2, x2, out=norm)  # ((w² + x²) + y²) + z², in order
+    norm += y2
+    norm += z2
+    np.sqrt(norm, out=norm)
+    np.divide(1.0, norm, out=norm)
+    q *= norm
     _ground(xn)
     return xn
+
+
+_STEPS: dict = {}  # dt -> the step-size columns of a half step, a full step and the combination
 
 
 class AirParams(NamedTuple):
