@@ -21,7 +21,7 @@ import struct
 from typing import NamedTuple
 
 from .contract import MAV_AUTOPILOT_INVALID
-from .units import INT16_MAX, INT16_MIN, deg_to_e7, m_s_to_cm_s, m_to_mm, saturate_int
+from .units import INT16_MAX, INT16_MIN, INT32_MAX, INT32_MIN, deg_to_e7, m_s_to_cm_s, m_to_mm, saturate_int
 
 try:  # pymavlink depends on fastcrc; keep a pure-Python fallback for robustness
     from fastcrc.crc16 import mcrf4xx as _crc
@@ -301,13 +301,25 @@ class Encoder:
 
     def hil_state_quaternion(self, time_usec: int, q_nb, rates_frd_rad_s, lat_deg: float, lon_deg: float,
                              alt_m: float, vel_ned_m_s, acc_frd_m_s2) -> bytes:
+        # the scalings of ``sitl.units`` (deg_to_e7, m_to_mm, m_s_to_cm_s) and ``_i16``, written out:
+        # inside the range a value is ``round``ed as ``saturate_int`` does; outside, or NaN, it decides
+        lat, lon, alt = lat_deg * 1e7, lon_deg * 1e7, alt_m * 1000.0
+        vx, vy, vz = vel_ned_m_s[0] * 100.0, vel_ned_m_s[1] * 100.0, vel_ned_m_s[2] * 100.0
+        ax, ay, az = acc_frd_m_s2[0] / G_PER_MG, acc_frd_m_s2[1] / G_PER_MG, acc_frd_m_s2[2] / G_PER_MG
+        lo, hi, lo16, hi16 = INT32_MIN, INT32_MAX, INT16_MIN, INT16_MAX
         return self.frame(MSG_ID_HIL_STATE_QUATERNION, _HIL_STATE_QUATERNION.pack(
             time_usec, q_nb[0], q_nb[1], q_nb[2], q_nb[3],
             rates_frd_rad_s[0], rates_frd_rad_s[1], rates_frd_rad_s[2],
-            deg_to_e7(lat_deg), deg_to_e7(lon_deg), m_to_mm(alt_m),
-            m_s_to_cm_s(vel_ned_m_s[0]), m_s_to_cm_s(vel_ned_m_s[1]), m_s_to_cm_s(vel_ned_m_s[2]),
+            round(lat) if lo < lat < hi else saturate_int(lat, lo, hi),
+            round(lon) if lo < lon < hi else saturate_int(lon, lo, hi),
+            round(alt) if lo < alt < hi else saturate_int(alt, lo, hi),
+            round(vx) if lo16 < vx < hi16 else saturate_int(vx, lo16, hi16),
+            round(vy) if lo16 < vy < hi16 else saturate_int(vy, lo16, hi16),
+            round(vz) if lo16 < vz < hi16 else saturate_int(vz, lo16, hi16),
             0, 0,
-            _i16(acc_frd_m_s2[0] / G_PER_MG), _i16(acc_frd_m_s2[1] / G_PER_MG), _i16(acc_frd_m_s2[2] / G_PER_MG)))
+            round(ax) if lo16 < ax < hi16 else saturate_int(ax, lo16, hi16),
+            round(ay) if lo16 < ay < hi16 else saturate_int(ay, lo16, hi16),
+            round(az) if lo16 < az < hi16 else saturate_int(az, lo16, hi16)))
 
 
     def odometry(self, time_usec: int, pos_ned_m, q_nb, vel_ned_m_s, rates_frd_rad_s) -> bytes:
@@ -502,13 +514,41 @@ class ControlsReader(_FrameReader):
     def feed(self, data: bytes) -> list:
         """Append ``data`` and return the controls and command frames completed by it, in order."""
         m = self._one_controls(data)
-        return [m] if m is not None else self._scan(data)
+        return [m] if m is not None else self._walk(data, False)
 
     def feed_routed(self, data: bytes) -> list:
         """As ``feed``, each message paired with the sysid of its frame's header: ``(sysid, m)``
         (a link carrying several vehicles' frames is demultiplexed by it)."""
         m = self._one_controls(data)
-        return [(data[5], m)] if m is not None else self._scan(data, True)
+        return [(data[5], m)] if m is not None else self._walk(data, True)
+
+    def _walk(self, data: bytes, routed: bool) -> list:
+        """A connection carrying several vehicles: whole unsigned frames back to back, walked in
+        place (what ``_scan`` finds in them, with less work); from the first byte that is not
+        such a frame of ours, the general way."""
+        if self.buf:
+            return self._scan(data, routed)
+        out = []
+        i = 0
+        n = len(data)
+        frames = 0
+        size = _HIL_ACTUATOR_CONTROLS.size
+        while i < n:
+            if n - i < HEADER_LEN or data[i] != STX_V2 or data[i + 2] & INCOMPAT_SIGNED:
+                break
+            plen = data[i + 1]
+            end = i + HEADER_LEN + plen
+            if data[i + 7] != MSG_ID_HIL_ACTUATOR_CONTROLS or data[i + 8] or data[i + 9] or end + 2 > n \
+                    or _crc(data[i + 1:end] + b"\x2f") != data[end] | (data[end + 1] << 8):  # CRC_EXTRA 47
+                break
+            frames += 1
+            m = _controls(data[i + HEADER_LEN:end] if plen == size else _payload(data, i + HEADER_LEN, plen, size))
+            out.append((data[i + 5], m) if routed else m)
+            i = end + 2
+        self.frames += frames
+        if i < n:
+            out += self._scan(data[i:], routed)
+        return out
 
 
 def _hil_state_quaternion(payload: bytes) -> HilStateQuaternion:

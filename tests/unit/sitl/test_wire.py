@@ -19,6 +19,7 @@ from sitl.wire import (
     HilStateQuaternion,
     Odometry,
     StateReader,
+    encode_command_long,
 )
 
 
@@ -269,3 +270,37 @@ def test_that_the_routed_readers_pair_each_message_with_its_frames_sysid():
     two = one + cb.hil_actuator_controls(8000, 0.5, 0.5, 0.5, 0.5, 128, 1)
     assert [(s, m.time_usec) for s, m in ControlsReader().feed_routed(two)] == [(21, 4000), (22, 8000)]
     assert [m.time_usec for m in ControlsReader().feed(two)] == [4000, 8000]  # feed: messages alone, as before
+
+
+def test_that_a_carrier_connections_frames_walked_in_place_decode_as_the_general_scan():
+    """``ControlsReader`` walks a read of whole controls frames back to back in place (a
+    connection carrying a block of vehicles); from a command, a truncated payload, a signed or
+    corrupted frame, garbage or a partial frame on it takes the general scan: the messages, their
+    sysids and the reader's counters are those of the scan alone, however the bytes are cut."""
+    rng = random.Random(3)
+    encs = [Encoder(20 + i, 1) for i in range(6)]
+    for trial in range(200):
+        parts = []
+        for _ in range(rng.randint(1, 12)):
+            e = rng.choice(encs)
+            kind = rng.random()
+            if kind < 0.7:
+                u = [rng.choice((0.0, rng.random())) for _ in range(4)]
+                parts.append(e.hil_actuator_controls(rng.randrange(1 << 40), *u, rng.choice((0, 128)), 1))
+            elif kind < 0.8:
+                parts.append(encode_command_long(e, 400, (1.0,)))
+            elif kind < 0.9:
+                f = bytearray(e.hil_actuator_controls(4000, 0.5, 0.5, 0.5, 0.5, 128, 1))
+                f[rng.randrange(1, len(f))] ^= 0x40  # corrupted
+                parts.append(bytes(f))
+            else:
+                parts.append(bytes(rng.randrange(256) for _ in range(rng.randint(1, 9))))  # garbage
+        data = b"".join(parts)
+        cut = rng.randrange(len(data) + 1)
+        reads = [data] if trial % 2 else [data[:cut], data[cut:]]
+        walked, scanned = ControlsReader(), ControlsReader()
+        got = [m for chunk in reads for m in walked.feed_routed(chunk)]
+        want = [m for chunk in reads for m in scanned._scan(chunk, True)]
+        assert got == want
+        assert (walked.frames, walked.skipped_bytes, bytes(walked.buf)) == \
+            (scanned.frames, scanned.skipped_bytes, bytes(scanned.buf))
