@@ -12,9 +12,13 @@ Python's comparison, so that a signed zero or a tie comes out as Python's does. 
 bit-identical to the scalar path (``tests/unit/sitl/test_block.py`` checks it over random states
 and controls for many steps); nothing transcendental is involved.
 
-A numpy call costs about a microsecond whatever the block's size (a block step of 4 physics
-steps about 0.5 ms), the scalar fast path about 25 µs per vehicle: the block pays from about
-twenty vehicles up (``--block-min``, default 24; measured with ``tests/tools/sim_fleet_cpu.py``).
+A numpy call on a few dozen numbers costs its overhead (about 0.6 µs here) whatever the block's
+size, so the still-air step makes as few as it can: every product of the derivative is one row
+of one gathered, signed ``L * R`` (27 calls per derivative), and the buffers and their views are
+made once per block size (``_Workspace``). A block step of 4 physics steps costs about 0.43 ms
+(0.64 ms before), the scalar fast path about 21 µs per vehicle: the block pays from about twenty
+vehicles up (``--block-min``, default 20; measured in one process, alternating the two, with
+``tests/tools/sim_fleet_cpu.py`` for the whole simulator).
 """
 from __future__ import annotations
 

@@ -46,10 +46,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--odometry", action="store_true",
                    help="also send the ground truth as ODOMETRY (float32 local NED position and velocity) every "
                         "exchange, before HIL_STATE_QUATERNION, whose integer fields quantise them to ~1 cm and 1 cm/s")
-    p.add_argument("--block-min", type=int, default=24, metavar="N",
+    p.add_argument("--block-min", type=int, default=20, metavar="N",
                    help="with --and: the vehicles whose steps fall due in one wake-up run their physics as one "
                         "numpy step when at least N of them have the same form (bit-identical to one by one; the "
-                        "first vehicle's value is the process's) (default 24)")
+                        "first vehicle's value is the process's) (default 20)")
     add_weather_arguments(p)
     p.add_argument("--and", dest="and_more", nargs=argparse.REMAINDER, default=[], metavar="OPTIONS",
                    help="simulate another vehicle in this same process; its own options follow (repeatable: "

@@ -35,7 +35,18 @@ from .motor_faults import (
 )
 from .rig import Rig
 from .sensor_models import RealisticSensors
-from .sensors import GpsSample, ImuSample, SensorNoise, imu_sample, metres_per_degree, specific_force_frd
+from .sensors import (
+    MAG_FIELD_NED_GAUSS,
+    GpsSample,
+    ImuSample,
+    SensorNoise,
+    imu_sample,
+    isa_pressure_hpa,
+    isa_temperature_c,
+    metres_per_degree,
+    ned_to_frd,
+    specific_force_frd,
+)
 from .truth_log import TRUTH_RATE_HZ, TruthLog
 from .wire import (
     GRIPPER_CONTROL_INDEX,
@@ -75,7 +86,7 @@ class SitlConfig:
     host: str = "127.0.0.1"
     lost_timeout_s: float = 1.0
     hold_at_s: float | None = None  # the gate's first hold (``sitl.gate``, ``--hold-at``); None: none
-    block_min: int = 24  # a fleet process (``sitl.fleet_server``): from this many vehicles due together, one block step
+    block_min: int = 20  # a fleet process (``sitl.fleet_server``): from this many vehicles due together, one block step
 
     @property
     def port(self) -> int:
@@ -336,6 +347,11 @@ class Exchange:
             self.next_truth_us += self.truth_period_us
 
     def _build_frames(self) -> bytes:
+        if self.noise is None and not self.rig.active:
+            return self._build_frames_plain()
+        return self._build_frames_general()
+
+    def _build_frames_general(self) -> bytes:
         x, p, t, enc = self.x, self.params, self.time_usec, self.encoder
         out = self.outbox
         self.outbox = b""
@@ -381,5 +397,54 @@ class Exchange:
         if self.config.odometry:
             out += enc.odometry(t, (x[0], x[1], x[2]), q, vel, (x[10], x[11], x[12]))
         out += enc.hil_state_quaternion(t, q, (x[10], x[11], x[12]), lat, lon, alt, vel, acc_true)
+        return out
+
+    def _build_frames_plain(self) -> bytes:
+        """``_build_frames`` off the rig and without the white-noise model (every exchange of a
+        flight): the same numbers in the same order, ``imu_sample`` and the readings written out
+        (``tests/unit/sitl/test_exchange.py`` holds it to the general path's bytes)."""
+        x, p, t, enc = self.x, self.params, self.time_usec, self.encoder
+        out = self.outbox
+        self.outbox = b""
+        qw, qx, qy, qz = q = (x[3], x[4], x[5], x[6])
+        s1, s2, s3, s4 = x[13], x[14], x[15], x[16]
+        g = p.g
+        # sensors.imu_sample: acceleration_ned's specific force, the field, the ISA barometer
+        a = p.c_t * (s1 * s1 + s2 * s2 + s3 * s3 + s4 * s4) / p.mass
+        ad = g - a * (1.0 - 2.0 * (qx * qx + qy * qy))
+        if x[2] >= 0.0 and ad >= 0.0:
+            acc_true = ned_to_frd(q, (0.0, 0.0, 0.0 - g))
+        else:
+            acc_true = ned_to_frd(q, (-a * (2.0 * (qx * qz + qw * qy)), -a * (2.0 * (qy * qz - qw * qx)), ad - g))
+        gyro = (x[10], x[11], x[12])
+        mag = ned_to_frd(q, MAG_FIELD_NED_GAUSS)
+        alt = self.config.home.alt_m - x[2]
+        pressure = isa_pressure_hpa(alt)
+        r = self.realistic
+        if r is None:
+            out += enc.hil_sensor(t, acc_true, gyro, mag, pressure, alt, isa_temperature_c(alt))
+        else:
+            vp = self._v_prev
+            acc = acc_true
+            if vp is not None:  # the specific force of the velocity change over the exchange (as above)
+                k = 1e6 / self.period_us
+                acc = ned_to_frd(q, ((x[7] - vp[0]) * k, (x[8] - vp[1]) * k, (x[9] - vp[2]) * k - g))
+            out += enc.hil_sensor(t, *r.readings(acc, gyro, mag, pressure), isa_temperature_c(alt))
+        lat, lon, galt = self.geo.to_geodetic(x[0], x[1], x[2])
+        vel = (x[7], x[8], x[9])
+        if t >= self.next_gps_us:
+            gps = GpsSample(lat, lon, galt, vel)
+            if r is None:
+                out += enc.hil_gps(t, lat, lon, galt, vel)
+            else:
+                gps = r.gps(gps, *self._m_per_deg)
+                spec = r.spec
+                out += enc.hil_gps(t, gps.lat_deg, gps.lon_deg, gps.alt_m, gps.vel_ned_m_s, r.eph_cm, r.epv_cm,
+                                   spec.gps_satellites, spec.gps_fix_type)
+            while self.next_gps_us <= t:
+                self.next_gps_us += self.gps_period_us
+        if self.config.odometry:
+            out += enc.odometry(t, (x[0], x[1], x[2]), q, vel, gyro)
+        out += enc.hil_state_quaternion(t, q, gyro, lat, lon, galt, vel, acc_true)
         return out
 

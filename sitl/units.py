@@ -70,6 +70,16 @@ def m_s_to_cm_s(m_s: float) -> int:
     return saturate_int(m_s * 100.0, INT16_MIN, INT16_MAX)
 
 
+def m_s_to_cm_s_3(v) -> tuple:
+    """``m_s_to_cm_s`` of three components in one call (the simulator's hot loop): inside the
+    range each is ``round``ed as ``saturate_int`` does; outside, or NaN, ``saturate_int`` decides."""
+    x, y, z = v[0] * 100.0, v[1] * 100.0, v[2] * 100.0
+    lo, hi = INT16_MIN, INT16_MAX
+    return (round(x) if lo < x < hi else saturate_int(x, lo, hi),
+            round(y) if lo < y < hi else saturate_int(y, lo, hi),
+            round(z) if lo < z < hi else saturate_int(z, lo, hi))
+
+
 def cm_s_to_m_s(cm_s: float) -> float:
     """cm/s -> m/s."""
     return cm_s / 100.0

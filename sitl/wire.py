@@ -21,7 +21,7 @@ import struct
 from typing import NamedTuple
 
 from .contract import MAV_AUTOPILOT_INVALID
-from .units import INT16_MAX, INT16_MIN, INT32_MAX, INT32_MIN, deg_to_e7, m_s_to_cm_s, m_to_mm, saturate_int
+from .units import INT16_MAX, INT16_MIN, deg_to_e7, m_s_to_cm_s, m_s_to_cm_s_3, m_to_mm, saturate_int
 
 try:  # pymavlink depends on fastcrc; keep a pure-Python fallback for robustness
     from fastcrc.crc16 import mcrf4xx as _crc
@@ -255,6 +255,14 @@ def _i16(v: float) -> int:
     return saturate_int(v, INT16_MIN, INT16_MAX)
 
 
+def _i16_3(a: float, b: float, c: float) -> tuple:
+    """``_i16`` of three values in one call (inside the range ``round``, else ``saturate_int``)."""
+    lo, hi = INT16_MIN, INT16_MAX
+    return (round(a) if lo < a < hi else saturate_int(a, lo, hi),
+            round(b) if lo < b < hi else saturate_int(b, lo, hi),
+            round(c) if lo < c < hi else saturate_int(c, lo, hi))
+
+
 def _u16(v: float) -> int:
     if v != v:
         return 0
@@ -301,25 +309,12 @@ class Encoder:
 
     def hil_state_quaternion(self, time_usec: int, q_nb, rates_frd_rad_s, lat_deg: float, lon_deg: float,
                              alt_m: float, vel_ned_m_s, acc_frd_m_s2) -> bytes:
-        # the scalings of ``sitl.units`` (deg_to_e7, m_to_mm, m_s_to_cm_s) and ``_i16``, written out:
-        # inside the range a value is ``round``ed as ``saturate_int`` does; outside, or NaN, it decides
-        lat, lon, alt = lat_deg * 1e7, lon_deg * 1e7, alt_m * 1000.0
-        vx, vy, vz = vel_ned_m_s[0] * 100.0, vel_ned_m_s[1] * 100.0, vel_ned_m_s[2] * 100.0
-        ax, ay, az = acc_frd_m_s2[0] / G_PER_MG, acc_frd_m_s2[1] / G_PER_MG, acc_frd_m_s2[2] / G_PER_MG
-        lo, hi, lo16, hi16 = INT32_MIN, INT32_MAX, INT16_MIN, INT16_MAX
+        vx, vy, vz = m_s_to_cm_s_3(vel_ned_m_s)
         return self.frame(MSG_ID_HIL_STATE_QUATERNION, _HIL_STATE_QUATERNION.pack(
             time_usec, q_nb[0], q_nb[1], q_nb[2], q_nb[3],
             rates_frd_rad_s[0], rates_frd_rad_s[1], rates_frd_rad_s[2],
-            round(lat) if lo < lat < hi else saturate_int(lat, lo, hi),
-            round(lon) if lo < lon < hi else saturate_int(lon, lo, hi),
-            round(alt) if lo < alt < hi else saturate_int(alt, lo, hi),
-            round(vx) if lo16 < vx < hi16 else saturate_int(vx, lo16, hi16),
-            round(vy) if lo16 < vy < hi16 else saturate_int(vy, lo16, hi16),
-            round(vz) if lo16 < vz < hi16 else saturate_int(vz, lo16, hi16),
-            0, 0,
-            round(ax) if lo16 < ax < hi16 else saturate_int(ax, lo16, hi16),
-            round(ay) if lo16 < ay < hi16 else saturate_int(ay, lo16, hi16),
-            round(az) if lo16 < az < hi16 else saturate_int(az, lo16, hi16)))
+            deg_to_e7(lat_deg), deg_to_e7(lon_deg), m_to_mm(alt_m), vx, vy, vz, 0, 0,
+            *_i16_3(acc_frd_m_s2[0] / G_PER_MG, acc_frd_m_s2[1] / G_PER_MG, acc_frd_m_s2[2] / G_PER_MG)))
 
 
     def odometry(self, time_usec: int, pos_ned_m, q_nb, vel_ned_m_s, rates_frd_rad_s) -> bytes:

@@ -1,18 +1,22 @@
 """sitl.exchange: lockstep clock, frames of a state, truth log; no sockets involved."""
 from __future__ import annotations
 
+import copy
 import csv
 import math
+import random
 
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
+from sitl.air import Weather
 from sitl.exchange import Exchange, SitlConfig, sanitize_controls
-from sitl.geodesy import ned_to_geodetic
+from sitl.geodesy import Home, ned_to_geodetic
 from sitl.model import rotor_wrench
+from sitl.motor_faults import MAV_CMD_INJECT_FAILURE
 from sitl.simulator import Simulator
 from sitl.truth_log import TRUTH_HEADER, TruthLog
-from sitl.wire import Controls
+from sitl.wire import CommandLong, Controls
 
 HOVER_U = math.sqrt(4.34 * 9.81 / (4 * 3.3e-5)) / 800.0
 
@@ -154,3 +158,34 @@ def test_that_odometry_when_enabled_carries_the_state_in_float32_before_the_grou
     assert (odo.x, odo.y, odo.z, odo.vx, odo.vy, odo.vz) == pytest.approx(ex.x[0:3] + ex.x[7:10], rel=1e-6, abs=1e-6)
     assert odo.q == pytest.approx(list(ex.x[3:7]), abs=1e-7)
     assert math.isnan(odo.pose_covariance[0])
+
+
+@pytest.mark.parametrize("kw", (
+    {"sensors": "realistic"},
+    {"sensors": "ideal", "odometry": True},
+    {"sensors": "realistic", "payload_kg": 0.4, "weather": Weather(wind_ned_m_s=(2.0, -3.0, 0.0), turbulence="moderate")},
+    {"sensors": "realistic", "home": Home(-33.9, 179.9999, 20.0), "initial_pos_ned_m": (0.0, 30.0, -2.0)},
+), ids=("realistic", "ideal-odometry", "payload-wind", "antimeridian"))
+def test_that_the_plain_frames_are_the_general_paths_bytes_and_draws(kw):
+    """``_build_frames_plain`` (every exchange off the rig and without white noise) gives the
+    general path's bytes and leaves the vehicle's random streams, sequence numbers and GPS
+    schedule where the general path leaves them: over a flight with take-off, landing impacts,
+    GPS rate boundaries, a payload drop and a motor failure."""
+    rng = random.Random(7)
+    ex = Exchange(SitlConfig(instance=3, seed=11, **kw))
+    for step in range(600):
+        u = [0.72 + 0.2 * rng.random() if step < 450 else 0.3 * rng.random() for _ in range(4)] + [0.0] * 12
+        if step == 300:
+            u[8] = 1.0  # the gripper opens
+        if step == 400:
+            ex.command(CommandLong((101.0, 1.0, 2.0, 0.0, 0.0, 0.0, 0.0), MAV_CMD_INJECT_FAILURE, 1, 1, 0))
+            assert ex.faults.any  # motor 2 off: the ACK and STATUSTEXT go out in the outbox
+        assert ex.answer(Controls(ex.time_usec, tuple(u), 128, 1))
+        if step % 3:
+            ex.prepare()
+        twin = copy.deepcopy(ex)
+        assert ex._build_frames_plain() == twin._build_frames_general()
+        assert (ex.encoder.seq, ex.next_gps_us) == (twin.encoder.seq, twin.next_gps_us)
+        if ex.realistic is not None:
+            assert ex.realistic.rng.bit_generator.state == twin.realistic.rng.bit_generator.state
+            assert ex.realistic._normals(3) == twin.realistic._normals(3)

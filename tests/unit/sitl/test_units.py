@@ -10,8 +10,12 @@ from decimal import Decimal
 from pathlib import Path
 
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from sitl import units
+from sitl.units import m_s_to_cm_s, m_s_to_cm_s_3
+from sitl.wire import _i16, _i16_3
 
 REPO = Path(__file__).resolve().parents[3]
 HOME = "sitl/units.py"
@@ -125,3 +129,17 @@ def test_that_the_check_sees_a_conversion(source):
 ])
 def test_that_the_check_leaves_other_numbers_alone(source):
     assert not degree_conversions(source)
+
+
+EDGES = (0.0, -0.0, 0.5, -0.5, 1.5, 2.5, -2.5, 327.665, 327.675, -327.685, 327.67, -327.68, 1e300, -1e300,
+         float("inf"), float("-inf"), float("nan"), 5e-324)
+
+
+@given(st.lists(st.one_of(st.sampled_from(EDGES), st.floats(allow_nan=True, allow_infinity=True)), min_size=3, max_size=3))
+def test_that_the_three_component_scalings_are_the_single_ones(v):
+    """``m_s_to_cm_s_3`` and ``wire._i16_3`` (the hot loop's) give what the one-value functions
+    give, at the rounding ties, the saturation limits, infinities and NaN."""
+    assert m_s_to_cm_s_3(v) == tuple(m_s_to_cm_s(x) for x in v)
+    assert _i16_3(*v) == tuple(_i16(x) for x in v)
+    for got in (*m_s_to_cm_s_3(v), *_i16_3(*v)):
+        assert type(got) is int
