@@ -22,8 +22,9 @@ from sitl.block import (
 from sitl.exchange import Exchange, SitlConfig
 from sitl.fastpath import motors_steps
 from sitl.model import PlantParams
+from sitl.motor_faults import MAV_CMD_INJECT_FAILURE
 from sitl.truth_log import TruthLog
-from sitl.wire import Controls
+from sitl.wire import CommandLong, Controls
 
 AF = load_airframe()
 P = PlantParams.from_airframe(AF)
@@ -97,7 +98,9 @@ def _exchange(i: int, tmp_path, **kw) -> Exchange:
 
 def test_that_vehicles_stepped_in_a_block_fly_as_each_alone(tmp_path):
     """Frames, states and truth rows of a block's vehicles equal those of the same vehicles
-    stepped alone, with a mix the block does not take (moving air, the canopy) among them."""
+    stepped alone, with a mix the block does not take (moving air, the canopy) among them, a
+    payload drop and two motor failures (one motor off, all at 60 % thrust) in flight, over 24
+    GPS boundaries."""
     rng = random.Random(5)
     wind = Weather(wind_ned_m_s=(0.0, 3.0, 0.0))
     kinds = [{}, {}, {"payload_kg": 0.5}, {"weather": wind}, {}, {},
@@ -114,6 +117,11 @@ def test_that_vehicles_stepped_in_a_block_fly_as_each_alone(tmp_path):
             if i == 4 and step >= 450:
                 u[10] = 1.0  # the canopy opens: that vehicle leaves the block
             ctrls.append(Controls(ex.time_usec, tuple(u), 128, 1))
+        if step == 200:  # motor failures in flight: a block vehicle's commands act as alone
+            for side in (alone, grouped):
+                side[0].command(CommandLong((101.0, 1.0, 3.0, 0.0, 0.0, 0.0, 0.0), MAV_CMD_INJECT_FAILURE, 1, 1, 0))
+                side[5].command(CommandLong((101.0, 4.0, 0.0, 60.0, 0.0, 0.0, 0.0), MAV_CMD_INJECT_FAILURE, 1, 1, 0))
+                assert side[0].faults.any and side[5].faults.any
         for ex, c in zip(alone, ctrls):
             assert ex.answer(c)
         stepper.answer(grouped, ctrls)
