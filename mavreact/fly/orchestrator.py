@@ -54,7 +54,6 @@ ARM_RETRY_WALL_S = 240.0
 POLL_S = 0.1
 GATE_ASK_S = 0.5  # wall: a held simulator is asked again this often until it answers
 GATE_POLL_S = 0.005  # wall: the wait for a hold's answer (the simulator runs a quantum in milliseconds)
-READY_AT_HOLD_S = 1.0  # wall: a vehicle without a position this long at a hold: on to the next quantum
 GCS_HEARTBEAT_S = 1.0
 MAX_MESSAGES_PER_PUMP = 5000
 PARAMS_FOR_THE_REPORT = ("RCT_ALPHA", "RCT_KW", "RCT_CTRL", "RCT_FF_WMAX", "RCT_FF_TMAX")  # the controller and its bounds, for the report
@@ -260,7 +259,6 @@ class Flight:
         deadline = time.monotonic() + READY_TIMEOUT_S
         waiting = list(self.progress.vehicles)
         gate_asked_s = -math.inf
-        held_wall_s = None
         while waiting or (self.gate is not None and self.gate.poll() is None):
             self.check_processes()
             now = time.monotonic()
@@ -274,17 +272,32 @@ class Flight:
                 self.gate.send(f"gate hold {FIRST_HOLD_S:g}")
             self.pump(POLL_S)
             waiting = [p for p in waiting if p.armed is None or p.pos_ned_m is None]
-            if self.gate is not None and waiting and self.gate.poll() is not None:
-                # held with a vehicle not ready yet (no position: the EKF aligning): on a quantum
-                held_wall_s = held_wall_s or time.monotonic()
-                if time.monotonic() - held_wall_s >= READY_AT_HOLD_S:
-                    held_wall_s = None
+            if self.gate is not None and waiting and waiting[0].armed is not None and self.gate.poll() is not None:
+                # held, the vehicle heard, no position yet: asked for one (its answer depends on
+                # the state at the hold alone); none to give (the EKF aligning): on a quantum
+                if self._position_at_hold():
+                    self.pump(0.0)
+                else:
                     self._gate_run(next_quantum(self.gate.held_s))
         for s, conn in zip(self.specs, self.connections):
             for name in PARAMS_FOR_THE_REPORT:
                 conn.mav.param_request_read_send(s.sysid, 1, name.encode(), -1)
         self.say(f"vehicle(s) {', '.join(str(s.sysid) for s in self.specs)} ready after "
                  f"{time.monotonic() - self.t0:.1f} s")
+
+    def _position_at_hold(self) -> bool:
+        """The held vehicle's LOCAL_POSITION_NED, asked for (MAV_CMD_REQUEST_MESSAGE): True when it
+        has one and sent it; False when it has none yet (TEMPORARILY_REJECTED). Synchronous, so
+        the hold at which the flight's setup starts is the state's choice, not the telemetry's."""
+        from pymavlink.dialects.v20 import common as mavlink
+
+        from mavreact.ground import command_client
+        outcome = command_client.send_command(self.connections[0], mavlink.MAV_CMD_REQUEST_MESSAGE,
+                                              (mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED,), reason_wait_s=0.0)
+        if outcome.result is command_client.CommandResult.TIMEOUT:
+            raise FlightFailed(f"vehicle {self.specs[0].sysid}: no answer to a position request at the simulator's "
+                               f"hold (logs in {self.plan.out_dir / 'logs'})")
+        return outcome.ok
 
     def _gate_run(self, t_s: float) -> float:
         """Let the simulator go on to a hold at ``t_s`` and wait for it there (links pumped, our

@@ -66,8 +66,10 @@ class CommandOutcome:
 
 
 def send_command(conn, command: int, params: tuple = (0, 0, 0, 0, 0, 0, 0), *, retries: int = 5,
-                 timeout_s: float = 1.0, in_progress_timeout_s: float = 30.0) -> CommandOutcome:
-    """Send ``command`` with up to 7 params to ``conn.target_system`` and read its ACK."""
+                 timeout_s: float = 1.0, in_progress_timeout_s: float = 30.0,
+                 reason_wait_s: float = REASON_WAIT_S) -> CommandOutcome:
+    """Send ``command`` with up to 7 params to ``conn.target_system`` and read its ACK (and, after
+    a refusal, the STATUSTEXT saying why, for up to ``reason_wait_s``)."""
     p = (tuple(params) + (0.0,) * 7)[:7]
     says: list[str] = []
     parts: dict[int, dict[int, str]] = {}  # long STATUSTEXTs being reassembled
@@ -100,7 +102,7 @@ def send_command(conn, command: int, params: tuple = (0, 0, 0, 0, 0, 0, 0), *, r
             deadline = time.monotonic() + in_progress_timeout_s
             continue
         if result != CommandResult.ACCEPTED:
-            says += _reason_after_ack(conn, ts, parts)
+            says += _reason_after_ack(conn, ts, parts, reason_wait_s)
         return CommandOutcome(command, result, says)
 
 
