@@ -68,6 +68,10 @@ class VehicleGroup:
         self._sim_changes: list[int] = []
         self._sim_fds: dict[int, object] = {}
         self._flooded: list[Vehicle] = []
+        # the ground part of the wait list: each waited-on ground object's vehicle, and the vehicles
+        # whose ground work runs at every wake-up (a link without a descriptor, a flooded link)
+        self._ground_owner: dict[object, Vehicle] = {}
+        self._ground_always: set[Vehicle] = set()
         for k, v in enumerate(self.vehicles):  # stagger the telemetry bursts over the timer period
             v.delay_timers(k * TIMER_PERIOD_S / len(self.vehicles))
             v.catch_up_later = True
@@ -158,22 +162,28 @@ class VehicleGroup:
 
     def _rebuild(self, max_wait_s: float, now: float) -> tuple[list, list, float]:
         rfds, wfds, fdmap, timeout = [], [], {}, max_wait_s
-        flooded, sim_fds = [], {}
+        flooded, sim_fds, owner, always = [], {}, {}, set()
         for v in self.running:
             r, w, t = v.select_lists(max_wait_s)
+            sim = v.sim
             for objs, fds in ((r, rfds), (w, wfds)):
                 for obj in objs:
                     fd = obj.fileno()
                     if fd is not None and fd >= 0:
                         fds.append(fd)
                         fdmap[fd] = obj
+                        if obj is not sim:
+                            owner[obj] = v
             timeout = min(timeout, t)
-            sim = v.sim
             if sim.connected and sim in r:
                 sim_fds[sim.fileno()] = sim
             if any(lk.flooded(now) for lk in v.links):
                 flooded.append(v)
+                always.add(v)
+            if any(lk.fileno() is None for lk in v.links):
+                always.add(v)
         self._rfds, self._wfds, self._fdmap, self._flooded = rfds, wfds, fdmap, flooded
+        self._ground_owner, self._ground_always = owner, always
         self._sim_changes = [v.sim.changes for v in self.running]
         self._sim_fds = sim_fds
         self._refresh_at = now + WAIT_REFRESH_S
@@ -192,7 +202,14 @@ class VehicleGroup:
         readable = {fdmap[fd] for fd in r}
         writable = {fdmap[fd] for fd in w} if w else ()
         self._serve_sims(readable, writable)  # control steps first: they are what runs against a deadline
+        owner = self._ground_owner
+        ready = {owner[obj] for obj in readable if obj in owner}
+        always = self._ground_always
         for v in self.running:
+            # a vehicle with no ground input, no flooded or descriptor-less link and no timer due
+            # has no ground work in this wake-up (``Vehicle.serve_ground`` would find none)
+            if v not in ready and v not in always and v.wall() < v._next_timer:
+                continue
             t0 = time.perf_counter()
             v.serve_ground(readable)
             if time.perf_counter() - t0 > GROUND_SLICE_S:

@@ -76,3 +76,59 @@ def test_that_the_fleet_simulators_schedules_share_one_phase():
     assert server._aligned(10.0, 0.004) == pytest.approx(10.0)
     assert server._aligned(10.0061, 0.004) == pytest.approx(10.008)  # the next slot of the common grid
     assert server._aligned(10.0061, 0.0) == 10.0061  # --speed max: no schedule
+
+
+def test_that_a_group_serves_ground_input_at_once_and_skips_vehicles_with_no_ground_work():
+    """A wake-up serves the ground links of the vehicle whose socket is readable (its request is
+    answered in that wake-up, its timers not due), and leaves the others, with nothing to read
+    and no timer due, alone."""
+    import socket
+
+    from pymavlink.dialects.v20 import common as mavlink
+
+    from mavreact.vehicle.config import LinkConfig
+
+    now = [100.0]
+    ground = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    ground.bind(("127.0.0.1", 0))
+    ground.settimeout(2.0)
+    vehicles = [build(VehicleConfig(230 + k, ("127.0.0.1", 9),
+                                    links=(LinkConfig("gcs", ("127.0.0.1", 0), ground.getsockname()),)),
+                      clock=lambda: now[0]) for k in range(3)]
+    group = VehicleGroup(vehicles)
+    served = {v: 0 for v in vehicles}
+    for v in vehicles:
+        def counted(readable, v=v, serve=v.serve_ground):
+            served[v] += 1
+            serve(readable)
+        v.serve_ground = counted
+    try:
+        for v in vehicles:  # every vehicle's first tick (they are staggered over the timer period)
+            v._next_timer = now[0]
+        group.run_once(0.0)
+        ground.settimeout(0.2)
+        try:
+            while ground.recv(65536):  # the first ticks' telemetry
+                pass
+        except TimeoutError:
+            pass
+        ground.settimeout(2.0)
+        before = dict(served)
+        target = vehicles[1]
+        gcs = mavlink.MAVLink(None, srcSystem=255, srcComponent=190)
+        frame = gcs.param_request_read_encode(target.sysid, 1, b"MPC_XY_VEL_MAX", -1).pack(gcs)
+        ground.sendto(frame, target.links[0].sock.getsockname())
+        assert all(now[0] < v._next_timer for v in vehicles)  # no timer due: only the input is work
+        group.run_once(1.0)
+        assert served[target] == before[target] + 1
+        assert served[vehicles[0]] == before[vehicles[0]] and served[vehicles[2]] == before[vehicles[2]]
+        reader = mavlink.MAVLink(None)
+        answer = None
+        while answer is None:
+            for msg in reader.parse_buffer(ground.recv(65536)) or []:
+                if msg.get_type() == "PARAM_VALUE":
+                    answer = msg
+        assert answer.get_srcSystem() == target.sysid and answer.param_id == "MPC_XY_VEL_MAX"
+    finally:
+        group.close()
+        ground.close()
