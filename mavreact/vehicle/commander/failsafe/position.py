@@ -53,7 +53,9 @@ class PositionFailsafe:
 
     def step(self, t_s: float, health) -> None:
         ap = self.autopilot
-        imu = " and ".join(n for n, ok in (("gyro", health.gyro_ok()), ("accelerometer", health.accel_ok())) if not ok)
+        gyro_ok, accel_ok = health.gyro_ok(), health.accel_ok()
+        imu = "" if gyro_ok and accel_ok else " and ".join(
+            n for n, ok in (("gyro", gyro_ok), ("accelerometer", accel_ok)) if not ok)
         if imu != self._imu:
             if imu:
                 self.statustext(f"EKF: {imu} data stopped: no attitude estimate", MAV_SEVERITY_CRITICAL)
