@@ -154,7 +154,7 @@ def set_message_interval(ctx, cmd: Command, link):
         # refuses any HEARTBEAT interval (FAILED); a faster beat is harmless and tests use it
         return MavResult.FAILED, "message interval: the HEARTBEAT cannot be slowed or stopped"
     if name is None:
-        return (MavResult.ACCEPTED, "") if ctx.payload.set_interval(int(msg_id), interval) else (MavResult.UNSUPPORTED, "")
+        return (MavResult.ACCEPTED, "") if ctx.payload.set_interval(int(msg_id), interval, link) else (MavResult.UNSUPPORTED, "")
     if not all([s.set_interval(name, interval) for s in schedules]):
         return MavResult.UNSUPPORTED, ""
     return MavResult.ACCEPTED, ""

@@ -334,6 +334,7 @@ class Scheduler:
         self.interval_s = {name: self._default_s(name) for name in streams}
         # a stream that is off waits for ever (due() then looks at it no more than at a sent one)
         self.next_s = {name: 0.0 if iv != math.inf else math.inf for name, iv in self.interval_s.items()}
+        self._only: str | None = None  # ``only``
 
     @classmethod
     def for_profile(cls, profile: str) -> Scheduler:
@@ -370,7 +371,34 @@ class Scheduler:
         iv = self.interval_s.get(name, math.inf)
         return -1 if math.isinf(iv) else int(round(iv * 1e6))
 
+    @property
+    def only(self) -> str | None:
+        """The one stream the link sends while it has no partner (``Link.partner_heard``:
+        PX4's heartbeats until a partner is heard), or None: every stream at its rate. Lifting
+        it makes every stream that is on due at once: a partner that appears gets its full
+        streams at the next tick, as a PX4 instance started with ``-w`` sends each stream at
+        once when the first message comes."""
+        return self._only
+
+    @only.setter
+    def only(self, name: str | None) -> None:
+        if name == self._only:
+            return
+        if name is None:
+            for n, iv in self.interval_s.items():
+                if iv != math.inf:
+                    self.next_s[n] = 0.0
+        self._only = name
+
     def due(self, now_s: float) -> list[str]:
+        only = self._only
+        if only is not None:  # no partner: the schedule of the others stands still (``only``)
+            t = self.next_s.get(only, math.inf)
+            if now_s < t:
+                return []
+            iv = self.interval_s[only]
+            self.next_s[only] = max(t + iv, now_s) if now_s - t < iv else now_s + iv
+            return [only]
         out = []
         for name, t in self.next_s.items():
             if now_s >= t:
@@ -381,4 +409,6 @@ class Scheduler:
         return out
 
     def next_deadline(self) -> float:
+        if self._only is not None:
+            return self.next_s.get(self._only, math.inf)
         return min(self.next_s.values(), default=math.inf)  # a stream that is off waits at inf

@@ -102,6 +102,7 @@ class Payload:
         self.primary_control = (0, 0)  # gimbal manager: (sysid, compid) in control
         self.secondary_control = (0, 0)
         self.scheduler = Scheduler(STREAMS)
+        self.asked_links: set = set()  # links whose ground tool asked for a payload stream (``set_interval``)
         self.captures: list[Capture] = []
         self.events: list[PayloadEvent] = []
         self._outbox: list[tuple] = []  # (message, compid) to send at the next tick
@@ -269,11 +270,22 @@ class Payload:
         out, self._outbox = self._outbox, []
         for msg, compid in out:
             self.v.send(msg, None, compid)
-        for name in self.scheduler.due(wall_s):
+        due = self.scheduler.due(wall_s)
+        if not due:
+            return
+        # the payload's streams go where a partner listens (``Link.partner_heard``) on a link of
+        # the normal profile or one that asked for them: the fleet profile leaves them off, as
+        # PX4's minimal mode has no camera or gimbal streams
+        links = [lk for lk in self.v.links if (lk.profile == "normal" or lk in self.asked_links)
+                 and lk.has_receivers() and lk.partner_heard()]
+        if not links:
+            return
+        for name in due:
             builder, compid = STREAMS[name][1]
             msg = builder(self)
             if msg is not None:
-                self.v.send(msg, None, compid)
+                for lk in links:
+                    self.v.send(msg, lk, compid)
 
     def next_deadline(self) -> float:
         return self.scheduler.next_deadline()
@@ -313,9 +325,15 @@ class Payload:
         self.v.send(msg, link, compid)
         return True
 
-    def set_interval(self, msg_id: int, interval_us: float) -> bool:
+    def set_interval(self, msg_id: int, interval_us: float, link=None) -> bool:
+        """SET_MESSAGE_INTERVAL of a payload stream; ``link``, the link it came in on, gets the
+        payload's streams from now on whatever its profile."""
         name = MSG_NAME.get(msg_id)
-        return name is not None and self.scheduler.set_interval(name, interval_us)
+        if name is None or not self.scheduler.set_interval(name, interval_us):
+            return False
+        if link is not None:
+            self.asked_links.add(link)
+        return True
 
     def interval_us(self, msg_id: int) -> int | None:
         """A payload stream's interval (MESSAGE_INTERVAL's), or None: not a payload stream."""
