@@ -59,6 +59,8 @@ log = logging.getLogger(__name__)  # the CLI decides where it goes and how much 
 SIM_LOSS_S = 0.5  # wall seconds without a state while connected: the sim link is lost
 DENIAL_REPORT_S = 1.0  # at most one STATUSTEXT about an unsigned write per this many wall seconds
 TIMER_PERIOD_S = 0.02
+COMMANDER_PERIOD_S = 0.01  # sim s between the position failsafe's checks (PX4's commander runs at 100 Hz)
+INPUT_REPORT_PERIOD_S = 0.1  # wall s between looks at the input's counters (their rates are over 1 s)
 SPIN_WHEN_ANSWERED_S = 200e-6  # spin for the next state when the last one came this soon after our controls
 FLOODED_POLL_S = 0.004  # a flooded ground link is read once per this many wall seconds (one exchange period)
 GROUND_POLL_S = 0.001  # while spinning on the sim link, look at the ground links this often (wall)
@@ -134,6 +136,8 @@ class Vehicle:
         self._sim_lost_reported = False
         self._ever_state = False
         self._next_timer = 0.0
+        self._next_input_report = 0.0  # wall time of the next look at the input's counters
+        self._next_commander_s = -math.inf  # sim time of the next position-failsafe check
         self._odometry = None  # the ODOMETRY of the exchange in progress
         self.timing = ([], []) if config.timing_file else None  # (state arrival perf_counter, compute seconds)
         self._poll = BusyPoll()
@@ -328,8 +332,12 @@ class Vehicle:
             ap.state = state
             ap.on_first_state(state)
             self.persistence.resume_in_air(state)
-        if self.position_failsafe is not None:
-            self.position_failsafe.step(state.t_s, self.estimator.health)
+        t_s = state.t_s
+        if self.position_failsafe is not None and not 0.0 < self._next_commander_s - t_s <= COMMANDER_PERIOD_S:
+            # at the rate of PX4's commander checks (COMMANDER_MONITORING_INTERVAL, 10 ms), not each step
+            # (and at once when sim time went back: a new simulation)
+            self._next_commander_s = t_s + COMMANDER_PERIOD_S
+            self.position_failsafe.step(t_s, self.estimator.health)
         ref = ap.step(state)
         attitude = None
         if ref.__class__ is AttitudeTarget:  # attitude / body-rate set-points: the law's attitude part
@@ -492,7 +500,9 @@ class Vehicle:
         if self.persistence is not None:
             self.persistence.tick(now)
         self.services.tick(now)
-        self._report_bad_input(now)
+        if now >= self._next_input_report:  # the rates are over a second; no need to add them up each tick
+            self._next_input_report = now + INPUT_REPORT_PERIOD_S
+            self._report_bad_input(now)
         if self.sim.connected and self._ever_state and not self.sim_alive():
             self._report_sim_lost("sim link lost")
         try:

@@ -11,6 +11,7 @@ Timestamps ``time_boot_ms``/``time_usec`` are sim time, as PX4 SITL stamps them 
 """
 from __future__ import annotations
 
+import heapq
 import math
 
 from pymavlink.dialects.v20 import common as mavlink
@@ -324,7 +325,12 @@ class Scheduler:
     """Wall-clock schedule of the streams of one link; ``due(now)`` yields the names to send now.
 
     ``rates``: the default rate of each stream (Hz) when they are not the streams' own (a
-    profile, ``stream_rates.PROFILES``); a stream it does not name is off until asked for."""
+    profile, ``stream_rates.PROFILES``); a stream it does not name is off until asked for.
+
+    The due times are kept in a heap (``next_s`` holds each stream's, the heap the same as
+    (time, order, name) entries; an entry whose time is no longer its stream's is stale and
+    skipped): ``due`` looks at the streams that are due and at no other, where it looked at
+    every stream of the link on every tick. Streams due together come in their declared order."""
 
     def __init__(self, streams: dict = STREAMS, rates: dict | None = None, profile: str = "normal") -> None:
         self.streams = streams
@@ -332,9 +338,22 @@ class Scheduler:
         self.rates = {name: (rates.get(name, 0.0) if rates is not None else rate)
                       for name, (rate, _) in streams.items()}
         self.interval_s = {name: self._default_s(name) for name in streams}
-        # a stream that is off waits for ever (due() then looks at it no more than at a sent one)
+        self._order = {name: k for k, name in enumerate(streams)}
+        # a stream that is off waits for ever (it has no entry in the heap)
         self.next_s = {name: 0.0 if iv != math.inf else math.inf for name, iv in self.interval_s.items()}
+        self._heap: list = []
+        self._rebuild()
         self._only: str | None = None  # ``only``
+
+    def _rebuild(self) -> None:
+        order = self._order
+        self._heap = [(t, order[n], n) for n, t in self.next_s.items() if t != math.inf]
+        heapq.heapify(self._heap)
+
+    def _set_next(self, name: str, t: float) -> None:
+        self.next_s[name] = t
+        if t != math.inf:
+            heapq.heappush(self._heap, (t, self._order[name], name))
 
     @classmethod
     def for_profile(cls, profile: str) -> Scheduler:
@@ -359,13 +378,13 @@ class Scheduler:
             self.interval_s[name] = self._default_s(name)
         else:
             self.interval_s[name] = min(max(interval_us, 1e3), MAX_INTERVAL_US) * 1e-6
-        self.next_s[name] = 0.0 if self.interval_s[name] != math.inf else math.inf
+        self._set_next(name, 0.0 if self.interval_s[name] != math.inf else math.inf)
         return True
 
     def send_soon(self, name: str) -> None:
         """Make ``name`` due now (unless disabled): one extra send; the regular ones keep their phase."""
         if name in self.next_s and not math.isinf(self.interval_s[name]):
-            self.next_s[name] = 0.0
+            self._set_next(name, 0.0)
 
     def interval_us(self, name: str) -> int:
         iv = self.interval_s.get(name, math.inf)
@@ -388,27 +407,42 @@ class Scheduler:
             for n, iv in self.interval_s.items():
                 if iv != math.inf:
                     self.next_s[n] = 0.0
+            self._rebuild()
         self._only = name
+
+    def _advance(self, name: str, t: float, now_s: float) -> float:
+        iv = self.interval_s[name]
+        # keep the phase, but never send a burst to catch up
+        return max(t + iv, now_s) if now_s - t < iv else now_s + iv
 
     def due(self, now_s: float) -> list[str]:
         only = self._only
+        next_s = self.next_s
         if only is not None:  # no partner: the schedule of the others stands still (``only``)
-            t = self.next_s.get(only, math.inf)
+            t = next_s.get(only, math.inf)
             if now_s < t:
                 return []
-            iv = self.interval_s[only]
-            self.next_s[only] = max(t + iv, now_s) if now_s - t < iv else now_s + iv
+            self._set_next(only, self._advance(only, t, now_s))
             return [only]
-        out = []
-        for name, t in self.next_s.items():
-            if now_s >= t:
-                iv = self.interval_s[name]
-                # keep the phase, but never send a burst to catch up
-                self.next_s[name] = max(t + iv, now_s) if now_s - t < iv else now_s + iv
-                out.append(name)
+        heap = self._heap
+        out: list[str] = []
+        while heap and heap[0][0] <= now_s:
+            t, _, name = heapq.heappop(heap)
+            if next_s[name] != t or name in out:
+                continue  # stale: the stream was rescheduled since
+            next_s[name] = self._advance(name, t, now_s)
+            out.append(name)
+        for name in out:
+            heapq.heappush(heap, (next_s[name], self._order[name], name))
+        if len(out) > 1:
+            order = self._order
+            out.sort(key=order.__getitem__)
         return out
 
     def next_deadline(self) -> float:
         if self._only is not None:
             return self.next_s.get(self._only, math.inf)
-        return min(self.next_s.values(), default=math.inf)  # a stream that is off waits at inf
+        heap, next_s = self._heap, self.next_s
+        while heap and next_s[heap[0][2]] != heap[0][0]:
+            heapq.heappop(heap)  # stale
+        return heap[0][0] if heap else math.inf  # a stream that is off waits at inf

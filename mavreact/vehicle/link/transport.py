@@ -335,7 +335,10 @@ class UdpLink(Link):
         return [self, *self.peer_socks.sockets()]
 
     def ready_in(self, readable) -> bool:
-        return self in readable or any(s in readable for s in self.peer_socks.by_addr.values())
+        if self in readable:
+            return True
+        socks = self.peer_socks.by_addr
+        return bool(socks) and any(s in readable for s in socks.values())
 
     def send(self, frame: bytes, msg_name: str) -> None:
         self._send_to(frame, self.destinations())

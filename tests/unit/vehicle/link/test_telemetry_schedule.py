@@ -89,3 +89,39 @@ def test_that_a_stream_off_never_makes_the_next_deadline():
     assert s.next_deadline() == pytest.approx(0.5)  # ATTITUDE and the positions at 2 Hz, not the off streams at 0
     with pytest.raises(ValueError, match="fleet"):
         Scheduler.for_profile("everything")
+
+
+def _reference_due(s: Scheduler, now_s: float, next_s: dict) -> list[str]:
+    """What the schedule was before the heap: every stream looked at, in declared order."""
+    out = []
+    for name, t in next_s.items():
+        if now_s >= t:
+            iv = s.interval_s[name]
+            next_s[name] = max(t + iv, now_s) if now_s - t < iv else now_s + iv
+            out.append(name)
+    return out
+
+
+def test_that_the_heap_sends_what_looking_at_every_stream_sent():
+    """Random interval changes, heartbeats brought forward and ticks of uneven length: the
+    heap's ``due`` gives the same names in the same order at the same times as a reference
+    that looks at every stream on every tick, and ``next_deadline`` is the earliest due time."""
+    import random
+    rng = random.Random(7)
+    s = Scheduler()
+    ref = dict(s.next_s)
+    names = list(STREAMS)
+    t = 0.0
+    for _ in range(20000):
+        t += rng.choice((0.001, 0.004, 0.02, 0.02, 0.02, 0.3))
+        r = rng.random()
+        if r < 0.01:
+            name, us = rng.choice(names), rng.choice((-1, 0, 1000, 20_000, 250_000, 2_000_000))
+            s.set_interval(name, us)
+            ref[name] = 0.0 if s.interval_s[name] != float("inf") else float("inf")
+        elif r < 0.02:
+            s.send_soon("HEARTBEAT")
+            if s.interval_s["HEARTBEAT"] != float("inf"):
+                ref["HEARTBEAT"] = 0.0
+        assert s.due(t) == _reference_due(s, t, ref)
+        assert s.next_deadline() == min(ref.values())
