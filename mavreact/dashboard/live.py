@@ -26,6 +26,11 @@ from .tracker import TelemetryTracker
 from .views import on_screen, plain_line, render_dashboard
 
 REFRESH_HZ = 10.0
+# Drawing is held to this share of one core: a draw that costs more than DRAW_CPU_SHARE of its
+# period stretches the period (its cost smoothed over the last draws), down to MIN_REFRESH_HZ.
+# What is drawn follows the screen, not the fleet; this bounds a slow terminal or a big one too.
+DRAW_CPU_SHARE = 0.05
+MIN_REFRESH_HZ = 2.0
 HEARTBEAT_S = 1.0
 PLAIN_PERIOD_S = 1.0
 MAX_MESSAGES_PER_POLL = 2000
@@ -58,6 +63,7 @@ class LiveDashboard:
         self.selected: int | None = None
         self.quit = False
         self._next_draw = 0.0
+        self.draw_cost_s = 0.0  # CPU seconds of a draw, smoothed (``draw_period_s``)
         self._next_heartbeat = 0.0
         self._next_plain = 0.0
         self._live = None
@@ -154,8 +160,16 @@ class LiveDashboard:
                 for c in self.connections:
                     c.mav.param_request_read_send(sysid, 1, name.encode(), -1)
         if now >= self._next_draw:
-            self._next_draw = now + self.period_s
+            c0 = time.process_time()
             self.draw(now)
+            cost = time.process_time() - c0
+            self.draw_cost_s = cost if not self.draw_cost_s else 0.7 * self.draw_cost_s + 0.3 * cost
+            self._next_draw = now + self.draw_period_s()
+
+    def draw_period_s(self) -> float:
+        """The wall seconds to the next draw: the refresh period, stretched so that drawing
+        stays within ``DRAW_CPU_SHARE`` of a core (at least ``MIN_REFRESH_HZ``)."""
+        return min(max(self.period_s, 1.0 / MIN_REFRESH_HZ), max(self.period_s, self.draw_cost_s / DRAW_CPU_SHARE))
 
     def feed(self, msg: Any) -> None:
         """A message someone else received (when the dashboard shares a connection)."""
