@@ -10,7 +10,8 @@ sensors), one ``controller --and`` per group on the EKF with a bus link (``--zen
 fleet profile) and its UDP links as ``up`` makes them (``--links up``: GCS link sending to its
 default peer 127.0.0.1:14550, API link to 14540+i, nobody listening on either) or as ``bench
 bus`` does (``--links bench``: a GCS link without a peer, no API link). Each vehicle hovers
-at 2 m (``--fly-setpoint``). After ``--settle`` seconds (default 30: the EKF aligned, every vehicle in the air), the window. Per fleet size one JSON
+at 2 m (``--fly-setpoint``). After ``--settle`` seconds (default 30: the EKF aligned, every
+vehicle in the air), the window. Per fleet size one JSON
 line: vehicles, controller CPU per vehicle (% of a core), the simulators' per vehicle, the
 router's, and the 1-minute load average. Run it in another tree (``git archive REV | tar -x
 -C DIR``) to compare.
@@ -94,7 +95,8 @@ def main() -> None:
     p.add_argument("--vehicles", type=int, nargs="+", default=[10, 24])
     p.add_argument("--links", choices=("up", "bench"), default="up")
     p.add_argument("--seconds", type=float, default=15.0)
-    p.add_argument("--settle", type=float, default=30.0, help="seconds after the last controller is up (the EKF aligns, the vehicles climb to 2 m)")
+    p.add_argument("--settle", type=float, default=30.0,
+                   help="seconds after the last controller is up (the EKF aligns, the vehicles climb to 2 m)")
     p.add_argument("--profile", default=None, help="cProfile the first controller group into this file")
     args = p.parse_args()
     for n in args.vehicles:
