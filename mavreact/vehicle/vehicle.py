@@ -336,7 +336,8 @@ class Vehicle:
         if self.position_failsafe is not None and not 0.0 < self._next_commander_s - t_s <= COMMANDER_PERIOD_S:
             # at the rate of PX4's commander checks (COMMANDER_MONITORING_INTERVAL, 10 ms), not each step
             # (and at once when sim time went back: a new simulation)
-            self._next_commander_s = t_s + COMMANDER_PERIOD_S
+            nxt = self._next_commander_s + COMMANDER_PERIOD_S  # keep the phase: 100 Hz on 250 Hz steps
+            self._next_commander_s = nxt if 0.0 < nxt - t_s <= COMMANDER_PERIOD_S else t_s + COMMANDER_PERIOD_S
             self.position_failsafe.step(t_s, self.estimator.health)
         ref = ap.step(state)
         attitude = None
@@ -501,7 +502,8 @@ class Vehicle:
             self.persistence.tick(now)
         self.services.tick(now)
         if now >= self._next_input_report:  # the rates are over a second; no need to add them up each tick
-            self._next_input_report = now + INPUT_REPORT_PERIOD_S
+            nxt = self._next_input_report + INPUT_REPORT_PERIOD_S  # keep the phase, no catching up
+            self._next_input_report = nxt if nxt > now else now + INPUT_REPORT_PERIOD_S
             self._report_bad_input(now)
         if self.sim.connected and self._ever_state and not self.sim_alive():
             self._report_sim_lost("sim link lost")
