@@ -6,7 +6,8 @@ from /proc/PID/stat; optionally a cProfile of one group.
     PYTHONPATH=. python tests/tools/group_cpu.py --vehicles 24 --links bench --profile /tmp/g.prof
 
 The fleet: a ``mavreact router``, one ``sitl --and`` per group (``--speed 1``, realistic
-sensors), one ``controller --and`` per group on the EKF with a bus link (``--zenoh``, the
+sensors), one ``controller --and`` per group on the EKF (``--storage``: each vehicle with its
+storage directory and ULog flight logs, as ``up`` runs them) with a bus link (``--zenoh``, the
 fleet profile) and its UDP links as ``up`` makes them (``--links up``: GCS link sending to its
 default peer 127.0.0.1:14550, API link to 14540+i, nobody listening on either) or as ``bench
 bus`` does (``--links bench``: a GCS link without a peer, no API link). Each vehicle hovers
@@ -39,7 +40,8 @@ from mavreact.processes import spawn, stop_groups, wait_for_line  # noqa: E402
 SPACING_M = 3.0
 
 
-def trial(n: int, links: str, seconds: float, settle_s: float, profile: str | None, tmp: Path) -> dict:
+def trial(n: int, links: str, seconds: float, settle_s: float, profile: str | None, tmp: Path,
+          storage: bool = False) -> dict:
     router, endpoint = _start_router(tmp)
     base = free_instances(n, 3000, 3900)
     groups = vehicle_groups(n, "1")
@@ -66,6 +68,8 @@ def trial(n: int, links: str, seconds: float, settle_s: float, profile: str | No
                                                    "--estimator", "ekf"]
                 if links == "bench":
                     argv += ["--gcs", f"{LOCALHOST}:{gcs_port(i)}", "--api", "none"]
+                if storage:  # as up gives each vehicle: its storage, and the ULog flight logs beside it
+                    argv += ["--storage", str(tmp / "storage" / f"vehicle-{i}")]
             procs.append(spawn([sys.executable, *argv], log=tmp / f"controller{gi}.log", append=False))
         for gi, (_, block) in enumerate(groups):
             wait_for_line(procs[g + gi], tmp / f"controller{gi}.log", f"controller instance {base + block[-1]} sysid")
@@ -84,7 +88,7 @@ def trial(n: int, links: str, seconds: float, settle_s: float, profile: str | No
         stop_groups(procs[:g], 10.0)
         stop_groups([router], 10.0)
     pct = 100.0 / seconds
-    return {"vehicles": n, "links": links, "groups": g, "seconds": seconds,
+    return {"vehicles": n, "links": links, "storage": storage, "groups": g, "seconds": seconds,
             "cpu_pct_controller_per_vehicle": round(pct * sum(cpu[g:2 * g]) / n, 2),
             "cpu_pct_sitl_per_vehicle": round(pct * sum(cpu[:g]) / n, 2),
             "cpu_pct_router": round(pct * cpu[-1], 2), "load_avg_1min": round(load, 2)}
@@ -98,10 +102,13 @@ def main() -> None:
     p.add_argument("--settle", type=float, default=30.0,
                    help="seconds after the last controller is up (the EKF aligns, the vehicles climb to 2 m)")
     p.add_argument("--profile", default=None, help="cProfile the first controller group into this file")
+    p.add_argument("--storage", action="store_true",
+                   help="each vehicle with its --storage directory (and ULog flight logs), as up runs them")
     args = p.parse_args()
     for n in args.vehicles:
         with tempfile.TemporaryDirectory(prefix="group-cpu-") as tmp:
-            print(json.dumps(trial(n, args.links, args.seconds, args.settle, args.profile, Path(tmp))), flush=True)
+            print(json.dumps(trial(n, args.links, args.seconds, args.settle, args.profile, Path(tmp), args.storage)),
+                  flush=True)
 
 
 if __name__ == "__main__":
