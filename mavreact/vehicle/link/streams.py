@@ -393,10 +393,11 @@ class Scheduler:
     @property
     def only(self) -> str | None:
         """The one stream the link sends while it has no partner (``Link.partner_heard``:
-        PX4's heartbeats until a partner is heard), or None: every stream at its rate. Lifting
-        it makes every stream that is on due at once: a partner that appears gets its full
-        streams at the next tick, as a PX4 instance started with ``-w`` sends each stream at
-        once when the first message comes."""
+        PX4's heartbeats until a partner is heard), or None: every stream at its rate. The
+        others' due times stand still meanwhile, so when it is lifted every one of them is due
+        at once: a partner that appears gets its full streams at the next tick, as a PX4
+        instance started with ``-w`` sends each stream at once when the first message comes;
+        the heartbeat keeps its beat."""
         return self._only
 
     @only.setter
@@ -404,9 +405,6 @@ class Scheduler:
         if name == self._only:
             return
         if name is None:
-            for n, iv in self.interval_s.items():
-                if iv != math.inf:
-                    self.next_s[n] = 0.0
             self._rebuild()
         self._only = name
 
