@@ -477,9 +477,7 @@ class Vehicle:
         held = self.persistence is not None and self.persistence.holding_telemetry(now)
         built: dict = {}  # each stream built once per tick, whichever links it is due on
         for lk in () if held else links:
-            streams = lk.streams
-            streams.only = None if lk.partner_heard() else "HEARTBEAT"  # PX4's rule for an unheard UDP partner
-            due = streams.due(now)
+            due = lk.streams.due(now)
             if not due or not lk.has_receivers():
                 continue  # the schedule moves on either way: a listener that comes gets the next ones
             lk.hold()  # the tick's frames of this link together (the bus: one publication)

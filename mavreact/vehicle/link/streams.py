@@ -343,7 +343,6 @@ class Scheduler:
         self.next_s = {name: 0.0 if iv != math.inf else math.inf for name, iv in self.interval_s.items()}
         self._heap: list = []
         self._rebuild()
-        self._only: str | None = None  # ``only``
 
     def _rebuild(self) -> None:
         order = self._order
@@ -390,38 +389,13 @@ class Scheduler:
         iv = self.interval_s.get(name, math.inf)
         return -1 if math.isinf(iv) else int(round(iv * 1e6))
 
-    @property
-    def only(self) -> str | None:
-        """The one stream the link sends while it has no partner (``Link.partner_heard``:
-        PX4's heartbeats until a partner is heard), or None: every stream at its rate. The
-        others' due times stand still meanwhile, so when it is lifted every one of them is due
-        at once: a partner that appears gets its full streams at the next tick, as a PX4
-        instance started with ``-w`` sends each stream at once when the first message comes;
-        the heartbeat keeps its beat."""
-        return self._only
-
-    @only.setter
-    def only(self, name: str | None) -> None:
-        if name == self._only:
-            return
-        if name is None:
-            self._rebuild()
-        self._only = name
-
     def _advance(self, name: str, t: float, now_s: float) -> float:
         iv = self.interval_s[name]
         # keep the phase, but never send a burst to catch up
         return max(t + iv, now_s) if now_s - t < iv else now_s + iv
 
     def due(self, now_s: float) -> list[str]:
-        only = self._only
         next_s = self.next_s
-        if only is not None:  # no partner: the schedule of the others stands still (``only``)
-            t = next_s.get(only, math.inf)
-            if now_s < t:
-                return []
-            self._set_next(only, self._advance(only, t, now_s))
-            return [only]
         heap = self._heap
         out: list[str] = []
         while heap and heap[0][0] <= now_s:
@@ -438,8 +412,6 @@ class Scheduler:
         return out
 
     def next_deadline(self) -> float:
-        if self._only is not None:
-            return self.next_s.get(self._only, math.inf)
         heap, next_s = self._heap, self.next_s
         while heap and next_s[heap[0][2]] != heap[0][0]:
             heapq.heappop(heap)  # stale

@@ -31,7 +31,6 @@ admitted is never queued behind it. Any other transport (the zenoh bus) subclass
 """
 from __future__ import annotations
 
-import math
 import socket
 import time
 
@@ -97,11 +96,6 @@ class Link:
         """Does anyone receive what this link sends now? The telemetry timer builds and packs
         nothing for a link nobody listens on (PX4's UDP instance sends nothing until it knows a
         partner); answers go regardless."""
-        return True
-
-    def partner_heard(self) -> bool:
-        """Has this link a partner that has spoken (``UdpLink``: PX4's rule for a UDP link)? While
-        not, the telemetry timer sends it only its heartbeats (``streams.Scheduler.only``)."""
         return True
 
     def hold(self) -> None:
@@ -211,17 +205,6 @@ class Link:
         pass
 
 
-def _numeric(addr: tuple[str, int] | None) -> tuple[str, int] | None:
-    """``addr`` with its host as the numeric IPv4 address ``recvfrom`` reports ("localhost" ->
-    "127.0.0.1"), so that a frame from the default peer is known as its; unresolvable: as given."""
-    if addr is None:
-        return None
-    try:
-        return socket.getaddrinfo(addr[0], addr[1], socket.AF_INET, socket.SOCK_DGRAM)[0][4][:2]
-    except (OSError, UnicodeError):
-        return addr
-
-
 def parse_endpoint(text: str, what: str) -> tuple[str, int]:
     """``HOST:PORT`` -> (host, port); raises ValueError naming ``what``."""
     host, sep, port = text.rpartition(":")
@@ -252,8 +235,7 @@ class UdpLink(Link):
         self.peer_socks = PeerSockets(self.sock.getsockname())
         self._kernel_drops = kernel_drops(self.sock) or 0
         self.bind = bind
-        self.default_peer = _numeric(default_peer)
-        self._default_heard_s = -math.inf  # this link's clock when the default peer last sent a valid frame
+        self.default_peer = default_peer
         self.peers: dict[tuple[str, int], float] = {}  # admitted peer -> wall time last admitted
         self._buf = bytearray(MAX_DATAGRAM_BYTES + 1)
         self._view = memoryview(self._buf)
@@ -283,21 +265,6 @@ class UdpLink(Link):
     def has_receivers(self) -> bool:
         """A peer to send to: the default one, or one heard from lately."""
         return self.default_peer is not None or bool(self.destinations())
-
-    def partner_heard(self) -> bool:
-        """A partner has spoken in the last ``PEER_TTL_S``: the default peer sent a valid frame
-        (any: a ground station's heartbeat, or an unsigned one to a signing vehicle), or a
-        peer is admitted. Until then the link sends its default peer heartbeats only: PX4's
-        rule for a UDP link's unheard partner in the form of its older mavlink_main.cpp (the
-        heartbeat alone to the broadcast address while ``!get_client_source_initialized()`` or
-        no GCS heartbeat for 3 s), between today's PX4 that streams everything to the remote
-        port of ``mavlink start -o`` whether or not anyone listens, and ``-w`` that sends
-        nothing until the first message comes. QGroundControl, MAVProxy and MAVSDK all answer
-        a vehicle's heartbeat with their own, and from then on get every stream at its rate."""
-        now = self.clock()
-        if now - self._default_heard_s <= PEER_TTL_S:
-            return True
-        return any(now - t <= PEER_TTL_S for t in self.peers.values())
 
     def answer(self, msg, address) -> None:
         addr = address
@@ -424,11 +391,8 @@ class UdpLink(Link):
             self._flooded_until = now_s + FLOOD_HOLD_S
 
     def _parsed(self, data: bytes, addr, out: list) -> None:
-        n = len(out)
         for m in self.feed(data):
             out.append((m, addr))
-        if addr == self.default_peer and len(out) > n:
-            self._default_heard_s = self.clock()
 
     def close(self) -> None:
         self.peer_socks.close_all()

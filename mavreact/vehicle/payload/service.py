@@ -273,11 +273,11 @@ class Payload:
         due = self.scheduler.due(wall_s)
         if not due:
             return
-        # the payload's streams go where a partner listens (``Link.partner_heard``) on a link of
-        # the normal profile or one that asked for them: the fleet profile leaves them off, as
+        # the payload's streams go to the links of the normal profile, and to those that asked
+        # for them: the fleet profile leaves them off, as
         # PX4's minimal mode has no camera or gimbal streams
         links = [lk for lk in self.v.links if (lk.profile == "normal" or lk in self.asked_links)
-                 and lk.has_receivers() and lk.partner_heard()]
+                 and lk.has_receivers()]
         if not links:
             return
         for name in due:

@@ -1,7 +1,6 @@
 """The payload's streams (camera and gimbal status, ``payload.service.STREAMS``) per link: on a
 link of the normal profile, not on one of the fleet profile (PX4's minimal mode has none)
-unless a tool on it asks with SET_MESSAGE_INTERVAL, and not to a UDP default peer that has not
-spoken (``Link.partner_heard``)."""
+unless a tool on it asks with SET_MESSAGE_INTERVAL."""
 from __future__ import annotations
 
 import pytest
@@ -23,15 +22,10 @@ class Wire(Link):
         self.sent.append(msg_name)
 
 
-class Unheard(Wire):
-    def partner_heard(self) -> bool:
-        return False
-
-
 @pytest.fixture
 def vehicle():
     v = build(VehicleConfig(sim=("127.0.0.1", 9)), extra_links=(Wire("gcs", "normal"), Wire("zenoh", "fleet"),
-                                                               Unheard("api", "normal")))
+                                                               Wire("api", "normal")))
     yield v
     v.close()
 
@@ -43,12 +37,13 @@ def _tick(v, seconds: float) -> None:
         t += 0.02
 
 
-def test_that_the_payload_streams_go_on_normal_links_with_a_partner_only(vehicle):
+def test_that_the_payload_streams_go_on_normal_links_only(vehicle):
     gcs, bus, api = vehicle.links
     _tick(vehicle, 2.0)
-    assert gcs.sent.count("GIMBAL_DEVICE_ATTITUDE_STATUS") == pytest.approx(20, abs=2)  # 10 Hz
-    assert gcs.sent.count("CAMERA_CAPTURE_STATUS") == pytest.approx(2, abs=1)  # 1 Hz
-    assert bus.sent == [] and api.sent == []
+    for link in (gcs, api):
+        assert link.sent.count("GIMBAL_DEVICE_ATTITUDE_STATUS") == pytest.approx(20, abs=2)  # 10 Hz
+        assert link.sent.count("CAMERA_CAPTURE_STATUS") == pytest.approx(2, abs=1)  # 1 Hz
+    assert bus.sent == []
 
 
 def test_that_a_tool_on_the_fleet_link_that_asks_gets_them(vehicle):
