@@ -331,10 +331,6 @@ class Flight:
     def inject_due(self) -> None:
         """``--fault``: each failure whose time after the mission start the vehicle's sim clock
         (its telemetry's time_boot_ms) has passed, sent as MAV_CMD_INJECT_FAILURE."""
-        from pymavlink.dialects.v20 import common as mavlink
-
-        from mavreact.ground import command_client
-
         if self.gate is not None:
             self._inject_at_holds()
             return
@@ -348,35 +344,33 @@ class Flight:
             if p is None or p.sim_s is None or p.started_sim_s is None:
                 continue
             while pending and p.sim_s - p.started_sim_s >= pending[0].at_s:
-                fault = pending.pop(0)
-                at = p.sim_s - p.started_sim_s
-                outcome = command_client.send_command(conn, mavlink.MAV_CMD_INJECT_FAILURE, fault.params)
-                if not outcome.ok:
-                    raise FlightFailed(f"vehicle {s.sysid}: --fault {fault.text}: {outcome.message()}"
-                                       + self._why(s.sysid, outcome.vehicle_says))
-                self.say(f"vehicle {s.sysid}: injected {fault.said} at T+{at:.2f} s of sim time "
-                         f"(asked T+{fault.at_s:g} s)")
+                self._inject(s.sysid, conn, pending.pop(0), p.sim_s - p.started_sim_s)
 
     def _inject_at_holds(self) -> None:
         """Gated: the faults due at the hold the simulator has reached (none while it runs), then
         on to the next one's hold, or free after the last."""
-        from pymavlink.dialects.v20 import common as mavlink
 
-        from mavreact.ground import command_client
 
         held = self.gate.poll() if self.gate.pending else None
         if held is None:
             return
         s, conn = self.specs[0], self.connections[0]
         while self._fault_holds and self._fault_holds[0][0] <= held + 1e-6:
-            _, fault = self._fault_holds.pop(0)
-            outcome = command_client.send_command(conn, mavlink.MAV_CMD_INJECT_FAILURE, fault.params)
-            if not outcome.ok:
-                raise FlightFailed(f"vehicle {s.sysid}: --fault {fault.text}: {outcome.message()}"
-                                   + self._why(s.sysid, outcome.vehicle_says))
-            self.say(f"vehicle {s.sysid}: injected {fault.said} at T+{held - self.armed_at_s:.2f} s of sim time "
-                     f"(asked T+{fault.at_s:g} s)")
+            self._inject(s.sysid, conn, self._fault_holds.pop(0)[1], held - self.armed_at_s)
         self._release()
+
+    def _inject(self, sysid: int, conn, fault, at_s: float) -> None:
+        """``fault`` sent as MAV_CMD_INJECT_FAILURE, ``at_s`` of sim time after the mission start;
+        a refusal ends the flight with the vehicle's reason."""
+        from pymavlink.dialects.v20 import common as mavlink
+
+        from mavreact.ground import command_client
+
+        outcome = command_client.send_command(conn, mavlink.MAV_CMD_INJECT_FAILURE, fault.params)
+        if not outcome.ok:
+            raise FlightFailed(f"vehicle {sysid}: --fault {fault.text}: {outcome.message()}"
+                               + self._why(sysid, outcome.vehicle_says))
+        self.say(f"vehicle {sysid}: injected {fault.said} at T+{at_s:.2f} s of sim time (asked T+{fault.at_s:g} s)")
 
     def _release(self) -> None:
         """Gated, after the arm or a fault: on to the next fault's hold, or free."""
