@@ -349,8 +349,6 @@ class Flight:
     def _inject_at_holds(self) -> None:
         """Gated: the faults due at the hold the simulator has reached (none while it runs), then
         on to the next one's hold, or free after the last."""
-
-
         held = self.gate.poll() if self.gate.pending else None
         if held is None:
             return
