@@ -82,43 +82,46 @@ def test_that_every_vehicle_of_twenty_answers_a_command_and_a_mission_upload_whi
                 time.sleep(0.1)
             beat = threading.Thread(target=keep_heartbeating, args=(fleet, stop), daemon=True)
             beat.start()
+            try:
+                def fly(sysid: int) -> str:
+                    conn = connect(f"bus vehicle {sysid}", sysid, timeout_s=30,
+                                   link=GroundLink(session, sysid=sysid))
+                    home = command_client.request_home(conn, timeout_s=3.0, retries=5)
+                    assert home is not None, f"vehicle {sysid}: no HOME_POSITION over the bus"
+                    path = tmp_path / f"first-{sysid}.waypoints"
+                    path.write_text(mission_text(home.lat_deg, home.lon_deg, home.alt_m, 2.0, LOITER_M, takeoff=True))
+                    up_ = mission_client.upload(conn, load_mission(path))
+                    assert up_.ok, f"vehicle {sysid}: first upload: {up_.message()}"
+                    for step in (command_client.start_mission, command_client.arm):
+                        outcome = step(conn)
+                        assert outcome.ok, f"vehicle {sysid}: {step.__name__}: {outcome.message()}"
+                    links[sysid] = (conn, home)
+                    return "flying"
 
-            def fly(sysid: int) -> str:
-                conn = connect(f"bus vehicle {sysid}", sysid, timeout_s=30,
-                               link=GroundLink(session, sysid=sysid))
-                home = command_client.request_home(conn, timeout_s=3.0, retries=5)
-                assert home is not None, f"vehicle {sysid}: no HOME_POSITION over the bus"
-                path = tmp_path / f"first-{sysid}.waypoints"
-                path.write_text(mission_text(home.lat_deg, home.lon_deg, home.alt_m, 2.0, LOITER_M, takeoff=True))
-                up_ = mission_client.upload(conn, load_mission(path))
-                assert up_.ok, f"vehicle {sysid}: first upload: {up_.message()}"
-                for step in (command_client.start_mission, command_client.arm):
-                    outcome = step(conn)
-                    assert outcome.ok, f"vehicle {sysid}: {step.__name__}: {outcome.message()}"
-                links[sysid] = (conn, home)
-                return "flying"
+                def while_flying(sysid: int) -> str:
+                    conn, home = links[sysid]
+                    speed = command_client.send_command(conn, mavlink2.MAV_CMD_DO_CHANGE_SPEED, (1, 1.5, -1, 0, 0, 0, 0))
+                    assert speed.ok, f"vehicle {sysid}: DO_CHANGE_SPEED in flight: {speed.message()}"
+                    path = tmp_path / f"second-{sysid}.waypoints"
+                    path.write_text(mission_text(home.lat_deg, home.lon_deg, home.alt_m, -2.0, LOITER_M + 1, takeoff=False))
+                    items = load_mission(path)
+                    up_ = mission_client.upload(conn, items)
+                    assert up_.ok, f"vehicle {sysid}: upload in flight: {up_.message()}"
+                    down = mission_client.download(conn)
+                    assert down.ok and same_items(items, down.items), f"vehicle {sysid}: download after: {down.message()}"
+                    return "answered"
 
-            def while_flying(sysid: int) -> str:
-                conn, home = links[sysid]
-                speed = command_client.send_command(conn, mavlink2.MAV_CMD_DO_CHANGE_SPEED, (1, 1.5, -1, 0, 0, 0, 0))
-                assert speed.ok, f"vehicle {sysid}: DO_CHANGE_SPEED in flight: {speed.message()}"
-                path = tmp_path / f"second-{sysid}.waypoints"
-                path.write_text(mission_text(home.lat_deg, home.lon_deg, home.alt_m, -2.0, LOITER_M + 1, takeoff=False))
-                items = load_mission(path)
-                up_ = mission_client.upload(conn, items)
-                assert up_.ok, f"vehicle {sysid}: upload in flight: {up_.message()}"
-                down = mission_client.download(conn)
-                assert down.ok and same_items(items, down.items), f"vehicle {sysid}: download after: {down.message()}"
-                return "answered"
-
-            links: dict[int, tuple] = {}
-            with ThreadPoolExecutor(max_workers=FLEET) as pool:
-                assert list(pool.map(fly, sysids)) == ["flying"] * FLEET
-            airborne(fleet, sysids, LOITER_M - 1.0, timeout_s=90)
-            with ThreadPoolExecutor(max_workers=FLEET) as pool:
-                assert list(pool.map(while_flying, sysids)) == ["answered"] * FLEET
-            # still flying, every one of them, after the commands and the new missions
-            airborne(fleet, sysids, LOITER_M - 1.0, timeout_s=30)
+                links: dict[int, tuple] = {}
+                with ThreadPoolExecutor(max_workers=FLEET) as pool:
+                    assert list(pool.map(fly, sysids)) == ["flying"] * FLEET
+                airborne(fleet, sysids, LOITER_M - 1.0, timeout_s=90)
+                with ThreadPoolExecutor(max_workers=FLEET) as pool:
+                    assert list(pool.map(while_flying, sysids)) == ["answered"] * FLEET
+                # still flying, every one of them, after the commands and the new missions
+                airborne(fleet, sysids, LOITER_M - 1.0, timeout_s=30)
+            finally:
+                stop.set()
+                beat.join(timeout=5)  # before the link closes under it
     finally:
         stop.set()
         session.close()

@@ -1,5 +1,5 @@
 """Two ``fly --speed max`` of the same mission and seed, one of them while the machine is
-loaded (busy loops on every core), fly the same flight: the same summary.json to the last bit
+loaded (a busy loop beside it), fly the same flight: the same summary.json to the last bit
 and the same truth.csv and law.csv row for row (the file stopped later only holds more rows of
 the vehicle at rest after its touchdown). On the EKF with realistic sensors and an injected
 fault: the parameters, the arm and the fault take effect at holds of the simulator on fixed sim
@@ -44,7 +44,9 @@ def rows(path: Path) -> list[str]:
 def test_that_a_loaded_machine_flies_the_same_flight(tmp_path):
     (tmp_path / "hop.waypoints").write_text(HOP)
     quiet = fly(tmp_path, "quiet")
-    busy = [subprocess.Popen([sys.executable, "-c", BUSY]) for _ in range(os.cpu_count() or 2)]
+    # one busy loop: enough to move the wall-clock moments of fly's exchange, and a core left to
+    # the suite's other worker
+    busy = [subprocess.Popen([sys.executable, "-c", BUSY])]
     try:
         loaded = fly(tmp_path, "loaded")
     finally:
