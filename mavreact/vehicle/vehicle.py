@@ -71,6 +71,20 @@ ZERO4 = (0.0, 0.0, 0.0, 0.0)
 sysid_for_instance = vehicle_sysid  # the contract's sysid of an instance (mavreact.contract)
 
 
+def periodic_due(next_s: float, now_s: float, period_s: float) -> bool:
+    """Is a check of period ``period_s`` due at ``now_s``, its next time being ``next_s``? Also
+    when the clock went back by more than a period (a new simulation): then at once."""
+    return not 0.0 < next_s - now_s <= period_s
+
+
+def next_tick(next_s: float, now_s: float, period_s: float) -> float:
+    """The next time of a check run at ``now_s``: one period after the last, keeping its phase
+    (100 Hz on 250 Hz steps is 8/12 ms gaps), or a period from now after a stall or a jump back
+    (no burst to catch up)."""
+    nxt = next_s + period_s
+    return nxt if 0.0 < nxt - now_s <= period_s else now_s + period_s
+
+
 class Vehicle:
     """One vehicle's autopilot. Made by ``mavreact.vehicle.build.build(config)``, which makes what
     comes from outside (links, parameters, estimator, storage, terrain, logs); the parts that are
@@ -333,11 +347,9 @@ class Vehicle:
             ap.on_first_state(state)
             self.persistence.resume_in_air(state)
         t_s = state.t_s
-        if self.position_failsafe is not None and not 0.0 < self._next_commander_s - t_s <= COMMANDER_PERIOD_S:
+        if self.position_failsafe is not None and periodic_due(self._next_commander_s, t_s, COMMANDER_PERIOD_S):
             # at the rate of PX4's commander checks (COMMANDER_MONITORING_INTERVAL, 10 ms), not each step
-            # (and at once when sim time went back: a new simulation)
-            nxt = self._next_commander_s + COMMANDER_PERIOD_S  # keep the phase: 100 Hz on 250 Hz steps
-            self._next_commander_s = nxt if 0.0 < nxt - t_s <= COMMANDER_PERIOD_S else t_s + COMMANDER_PERIOD_S
+            self._next_commander_s = next_tick(self._next_commander_s, t_s, COMMANDER_PERIOD_S)
             self.position_failsafe.step(t_s, self.estimator.health)
         ref = ap.step(state)
         attitude = None
@@ -499,9 +511,9 @@ class Vehicle:
         if self.persistence is not None:
             self.persistence.tick(now)
         self.services.tick(now)
-        if now >= self._next_input_report:  # the rates are over a second; no need to add them up each tick
-            nxt = self._next_input_report + INPUT_REPORT_PERIOD_S  # keep the phase, no catching up
-            self._next_input_report = nxt if nxt > now else now + INPUT_REPORT_PERIOD_S
+        if periodic_due(self._next_input_report, now, INPUT_REPORT_PERIOD_S):
+            # the rates are over a second; no need to add them up each tick
+            self._next_input_report = next_tick(self._next_input_report, now, INPUT_REPORT_PERIOD_S)
             self._report_bad_input(now)
         if self.sim.connected and self._ever_state and not self.sim_alive():
             self._report_sim_lost("sim link lost")

@@ -194,7 +194,7 @@ class VehicleStorage:
     def save_estimate(self, estimate) -> bool:
         """Hand the EKF's estimate (``StoredEstimate``) to the writer, fixed-size as state.json;
         False if the last write of any file failed."""
-        text = json.dumps(estimate_json(estimate))
+        text = json.dumps(estimate.to_json())
         if len(text) >= ESTIMATE_BYTES:
             return True  # cannot happen (16 states); never a file of another size
         self._hand_over(ESTIMATE_FILE, text.ljust(ESTIMATE_BYTES - 1) + "\n")
@@ -214,16 +214,6 @@ class VehicleStorage:
     def flush(self, timeout_s: float = 5.0) -> None:
         """Write what is waiting and stop the writer (at exit)."""
         self.writer.close(timeout_s)
-
-
-def estimate_json(estimate) -> dict:
-    """``estimate.to_json()`` (``estimation.stored.StoredEstimate``) without ``dataclasses.asdict``'s
-    deep copy of its 170 floats: 3 µs where that took 370, five times a second of sim time for
-    every armed vehicle of a fleet, in its control loop. The fields are tuples of floats already."""
-    from mavreact.estimation.stored import VERSION
-    d = {f.name: getattr(estimate, f.name) for f in dataclasses.fields(estimate)}
-    d["version"] = VERSION
-    return d
 
 
 def restored_signing_latest(stored: StoredState, now_wall_s: float | None = None) -> int:

@@ -129,11 +129,11 @@ def test_that_the_ekf_estimate_round_trips_at_a_fixed_size_and_is_rewritten_in_p
 
 
 def test_that_the_estimate_is_stored_as_its_own_json_says():
-    """``dataman.estimate_json`` is ``StoredEstimate.to_json`` without the deep copy (same text)."""
+    """``StoredEstimate.to_json`` without the deep copy gives the deep copy's text."""
+    import dataclasses
     import json
 
-    from mavreact.estimation.stored import StoredEstimate
-    from mavreact.vehicle.services.dataman import estimate_json
+    from mavreact.estimation.stored import VERSION, StoredEstimate
     s = StoredEstimate(123, 4.5, (47.0, 8.0, 488.0), (1.0, 2.0, -3.0), (0.1, 0.0, 0.2), (1.0, 0.0, 0.0, 0.0),
                        (1e-4, 0.0, -2e-4), (0.01, 0.0, 0.0), 0.3, (0.2, 0.0, 0.4), tuple(float(k) for k in range(136)))
-    assert json.dumps(estimate_json(s)) == json.dumps(s.to_json())
+    assert json.dumps(s.to_json()) == json.dumps({**dataclasses.asdict(s), "version": VERSION})
