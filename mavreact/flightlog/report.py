@@ -77,18 +77,21 @@ def flight_end_s(flight: FlightRecord) -> float | None:
     return None if landing is None else landing["touchdown_s"]
 
 
+def cut_after(cols: dict | None, end_s: float | None) -> dict | None:
+    """A sim-time log's columns (``t`` among them) without the rows after ``end_s`` (None: as
+    they are)."""
+    if cols is None or end_s is None or not len(cols["t"]):
+        return cols
+    keep = cols["t"] <= end_s
+    return {k: v[keep] for k, v in cols.items()}
+
+
 def flight_window(flight: FlightRecord, end_s: float | None) -> FlightRecord:
     """``flight`` with its sim-time logs (truth, law) cut after ``end_s`` (None: as it is)."""
     if end_s is None:
         return flight
     from dataclasses import replace
-
-    def cut(cols):
-        if cols is None or not len(cols["t"]):
-            return cols
-        keep = cols["t"] <= end_s
-        return {k: v[keep] for k, v in cols.items()}
-    return replace(flight, truth=cut(flight.truth), law=cut(flight.law))
+    return replace(flight, truth=cut_after(flight.truth, end_s), law=cut_after(flight.law, end_s))
 
 
 def mixer_geometry_of(flight: FlightRecord):
@@ -289,14 +292,12 @@ def write_report(directory: str | Path, out_dir: str | Path | None = None, sysid
     out = Path(out_dir) if out_dir is not None else flight.directory
     out.mkdir(parents=True, exist_ok=True)
     summary = summarize(flight)
-    flight = flight_window(flight, flight_end_s(flight))  # the figures and the estimator's numbers too
+    end_s = summary.get("end_s")
+    flight = flight_window(flight, end_s)  # the figures and the estimator's numbers too
     sig = flight_series(flight)
     summary["figures"] = [p.name for p in draw_all(flight, sig, out)] if figures else []
     from . import estimation
-    est = estimation.load_estimator(flight.directory)  # the EKF's own log, when it flew on one
-    end_s = summary.get("end_s")
-    if est is not None and end_s is not None and len(est["t"]):
-        est = {k: v[est["t"] <= end_s] for k, v in est.items()}
+    est = cut_after(estimation.load_estimator(flight.directory), end_s)  # the EKF's own log, when it flew on one
     summary["estimator"] = estimation.summary(est, flight.truth, flight.law)
     if figures and est is not None and flight.truth is not None and len(est["t"]):
         from .figures import _pyplot

@@ -456,15 +456,12 @@ class Flight:
 
         s, conn = self.specs[0], self.connections[0]
         first_s = self.gate.held_s
-        started = False
+        outcome = command_client.start_mission(conn)
+        if not outcome.ok:
+            raise FlightFailed(f"vehicle {s.sysid}: mission start refused: {outcome.message()}"
+                               + self._why(s.sysid, outcome.vehicle_says))
         while True:
             held_s = self.gate.held_s
-            if not started:
-                outcome = command_client.start_mission(conn)
-                if not outcome.ok:
-                    raise FlightFailed(f"vehicle {s.sysid}: mission start refused: {outcome.message()}"
-                                       + self._why(s.sysid, outcome.vehicle_says))
-                started = True
             outcome = command_client.arm(conn)
             if outcome.ok:
                 break
