@@ -13,7 +13,8 @@ word ``gate``; the answer goes back to the sender):
 - ``gate go``: go on for good (``ok free``); ``gate status``: ``held t=S``, ``running to T`` or
   ``free``.
 
-``sitl --hold-at T`` sets the first hold from the start (so nothing can slip past it). While it
+``sitl --hold-at T`` sets the first hold from the start (so nothing can slip past it). The commands
+are answered from the simulator's start, before any controller connects. While it
 holds, the simulator sends no state, answers the controller's commands as ever (a motor failure
 sent during a hold acts on the first state after it), and sends a HEARTBEAT on the sim link
 every ``HELD_HEARTBEAT_S`` of wall time: the controller counts it as the simulator being alive,

@@ -105,6 +105,23 @@ def serve_rig(sock: socket.socket | None, exchange: Exchange, gate: Gate | None 
             send_reply(sock, reply, addr)
 
 
+def accept_serving_rig(listener: socket.socket, rig_sock: socket.socket | None, exchange: Exchange,
+                       gate: Gate) -> tuple[socket.socket, tuple]:
+    """The next controller's connection; meanwhile the fixture's and the gate's commands are
+    answered (``gate status`` before any controller connects, a ``gate hold`` set in advance)."""
+    if rig_sock is None:
+        return listener.accept()
+    while True:
+        try:
+            ready = select.select([listener, rig_sock], [], [])[0]
+        except InterruptedError:
+            continue
+        if rig_sock in ready:
+            serve_rig(rig_sock, exchange, gate)
+        if listener in ready:
+            return listener.accept()
+
+
 def send_reply(sock: socket.socket, text: str, addr) -> None:
     try:
         sock.sendto(text.encode(), addr)
@@ -244,7 +261,7 @@ def serve(config: SitlConfig) -> int:
         settle_gc()
         print(start_line(config), flush=True)
         while True:
-            conn, addr = listener.accept()
+            conn, addr = accept_serving_rig(listener, rig_sock, exchange, gate)
             print(f"sitl: controller connected from {addr[0]}:{addr[1]} at t={exchange.time_usec / 1e6:.3f}s",
                   flush=True)
             reason = run_session(conn, exchange, pacer, config.lost_timeout_s, rig_sock, gate)

@@ -79,6 +79,29 @@ def test_that_a_held_simulator_holds_answers_lets_go_and_is_not_taken_for_lost(p
     c.close()
 
 
+def test_that_the_gate_answers_before_any_controller_connects(processes, instance):
+    """A ground tool may set the gate up before the controller starts: the simulator answers
+    while it waits for its first connection, and the hold set then is where it holds."""
+    processes.mavreact("sitl", "--instance", str(instance), "--speed", "max", "--hold-at", "2")
+    deadline = time.monotonic() + 30.0
+    reply = None
+    while reply is None and time.monotonic() < deadline:
+        try:
+            reply = ask(instance, "gate status", 0.5)
+        except OSError:  # not listening yet (the old simulator never answered here at all)
+            time.sleep(0.1)
+    assert reply == "running to 2.000000"
+    assert ask(instance, "status") == "ok free"  # the fixture's own commands too
+    assert ask(instance, "gate go") == "ok free"
+    assert ask(instance, "gate status") == "free"
+    with pytest.raises(OSError):  # a hold's answer comes when held: not before a controller connects
+        ask(instance, "gate hold 1.5", 0.5)
+    assert ask(instance, "gate status") == "running to 1.500000"
+    processes.mavreact("controller", "--instance", str(instance), "--gcs", f"127.0.0.1:{18570 + instance}",
+                       "--api", "none")
+    assert until_held(instance) == "held t=1.500000"
+
+
 def test_that_a_fleet_simulator_refuses_a_hold_in_one_line(processes, instance):
     proc = processes.mavreact("sitl", "--instance", str(instance), "--hold-at", "1", "--and", "--instance",
                               str(instance + 1))
