@@ -35,7 +35,7 @@ from pathlib import Path
 from mavreact.contract import LOCALHOST, gcs_port, vehicle_sysid
 from mavreact.processes import spawn, stop_groups, wait_for_line
 
-from .fleet_metrics import EXCHANGE_HZ, LATE_LIMIT, cpu_bound, cpu_s, late_fraction, machine_busy_s, median
+from .fleet_metrics import EXCHANGE_HZ, LATE_LIMIT, cpu_bound, cpu_s, late_fraction, machine_cpu_s, median
 from .ports import free_instances
 
 FLEET_SIZES = (1, 2, 4, 6, 8, 10, 12, 14, 16, 20, 24, 32, 40, 50, 64)
@@ -102,7 +102,8 @@ def summarize(n: int, runs: list[dict]) -> dict:
            "worst_late_fractions": [run["worst_late_fraction"] for run in runs],
            "late_ms_p99_median": med("late_ms_p99")}
     for key in ("cpu_pct_sitl_per_vehicle", "cpu_pct_controller_per_vehicle", "cpu_pct_router",
-                "cpu_pct_dashboard", "cpu_pct_others", "load_avg_1min", "dashboard_vehicles_on_screen"):
+                "cpu_pct_dashboard", "cpu_pct_others", "cpu_pct_steal", "load_avg_1min",
+                "dashboard_vehicles_on_screen"):
         out[key + "_median"] = round(median([run[key] for run in runs]), 1)
     per_vehicle = (out["cpu_pct_sitl_per_vehicle_median"] + out["cpu_pct_controller_per_vehicle_median"]
                    + (out["cpu_pct_router_median"] + out["cpu_pct_dashboard_median"]) / n)
@@ -196,12 +197,12 @@ def fly_fleet(endpoint: str, tmp: Path, n: int, window_s: float, router_pid: int
         screen = _Screen(master, [vehicle_sysid(base + k) for k in range(n)])
         screen.pump(time.perf_counter() + SETTLE_S)
         watched = [p.pid for p in procs] + [router_pid]
-        cpu0, busy0 = [cpu_s(pid) for pid in watched], machine_busy_s()
+        cpu0, (busy0, steal0) = [cpu_s(pid) for pid in watched], machine_cpu_s()
         start = time.perf_counter()
         end = start + window_s
         screen.pump(end)
         cpu = [cpu_s(pid) - c0 for pid, c0 in zip(watched, cpu0)]
-        busy = machine_busy_s() - busy0
+        busy, steal = (now - then for now, then in zip(machine_cpu_s(), (busy0, steal0)))
         load = os.getloadavg()[0]
     finally:
         stop_groups(procs[2 * g:], 10.0)  # the dashboard, then the controllers (they write their timing at exit)
@@ -223,7 +224,8 @@ def fly_fleet(endpoint: str, tmp: Path, n: int, window_s: float, router_pid: int
             "cpu_pct_sitl_per_vehicle": round(pct * sum(cpu[:g]) / n, 1),
             "cpu_pct_controller_per_vehicle": round(pct * sum(cpu[g:2 * g]) / n, 1),
             "cpu_pct_dashboard": round(pct * cpu[2 * g], 1), "cpu_pct_router": round(pct * cpu[2 * g + 1], 1),
-            "cpu_pct_others": round(max(0.0, pct * (busy - ours)), 1), "load_avg_1min": round(load, 2)}
+            "cpu_pct_others": round(max(0.0, pct * (busy - steal - ours)), 1),
+            "cpu_pct_steal": round(pct * steal, 1), "load_avg_1min": round(load, 2)}
 
 
 def _arrivals(path: Path) -> list[float]:

@@ -64,14 +64,17 @@ def cpu_s(pid: int) -> float:
         return 0.0
 
 
-def machine_busy_s() -> float:
-    """CPU seconds every core of the machine has spent busy since boot (``/proc/stat``; 0 if unknown)."""
+def machine_cpu_s() -> tuple[float, float]:
+    """CPU seconds every core of the machine has spent busy since boot, and of them the time
+    the hypervisor ran something else on our virtual CPUs (steal: a stall no process here
+    causes); (0, 0) if unknown (``/proc/stat``)."""
     try:
         first = Path("/proc/stat").read_text().splitlines()[0].split()
         ticks = [int(x) for x in first[1:9]]  # user nice system idle iowait irq softirq steal
     except (OSError, IndexError, ValueError):
-        return 0.0
-    return (sum(ticks) - ticks[3] - ticks[4]) / os.sysconf("SC_CLK_TCK")
+        return 0.0, 0.0
+    hz = os.sysconf("SC_CLK_TCK")
+    return (sum(ticks) - ticks[3] - ticks[4]) / hz, ticks[7] / hz
 
 
 def cpu_bound(cpus: int, per_vehicle_pct: float) -> int:

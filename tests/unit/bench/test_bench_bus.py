@@ -63,7 +63,7 @@ def test_that_the_cpu_bound_is_the_cores_over_the_cost_of_one_vehicle():
 def test_that_a_fleet_size_passes_on_the_median_of_its_trials():
     from mavreact.bench.bus_fleet import summarize
     keys = ("cpu_pct_sitl_per_vehicle", "cpu_pct_controller_per_vehicle", "cpu_pct_router", "cpu_pct_dashboard",
-            "cpu_pct_others", "load_avg_1min", "dashboard_vehicles_on_screen")
+            "cpu_pct_others", "cpu_pct_steal", "load_avg_1min", "dashboard_vehicles_on_screen")
 
     def run(late):
         return {"worst_late_fraction": late, "late_ms_p99": 1.0, **{k: 10.0 for k in keys}}
