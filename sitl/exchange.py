@@ -330,6 +330,16 @@ class Exchange:
         self.notices.append(f"sitl: {text}, {vh:.1f} m/s across, at N {self.x[0]:.2f} E {self.x[1]:.2f} "
                             f"m t={t:.3f}s")
 
+    def report_speed(self, text: str | None, behind: bool) -> None:
+        """The pacer's word on keeping up (``Pacer.keeping_up``), if any: a STATUSTEXT with the
+        next state (a warning while behind) and a line for the simulator's stdout."""
+        if text is None:
+            return
+        self.outbox += encode_statustext(self.encoder, MAV_SEVERITY_WARNING if behind else MAV_SEVERITY_INFO, text)
+        self.notices.append(f"sitl {self.config.instance}: {text}"
+                            + (" (this machine cannot keep up; lockstep slows the simulation)" if behind else "")
+                            + f" at t={self.time_usec / 1e6:.3f}s")
+
     def prepare(self) -> None:
         """Work for the next exchange that does not wait for its controls (the realistic
         sensors' noise draws): the server calls it once the frames are out."""

@@ -168,8 +168,13 @@ class FleetServer:
             elif slot.due_s is None and slot.pending is None and m.time_usec == ex.time_usec:
                 slot.pending = m
                 now = self.clock()
-                slot.due_s = now + slot.pacer.delay_s((ex.exchanges + 1) * ex.period_us / 1e6, now)
+                sim_s = (ex.exchanges + 1) * ex.period_us / 1e6
+                slot.due_s = now + slot.pacer.delay_s(sim_s, now)
                 slot.deadline_s = math.inf
+                word = slot.pacer.keeping_up(sim_s, now)
+                if word is not None:  # each vehicle's ground station is told; the log has every line
+                    ex.report_speed(word, slot.pacer.behind)
+                    self._print_notices(ex)
 
     def _step(self, slots: list) -> None:
         """Answer the pending controls of ``slots``, in one block step."""

@@ -122,6 +122,12 @@ def accept_serving_rig(listener: socket.socket, rig_sock: socket.socket | None, 
             return listener.accept()
 
 
+def print_notices(exchange: Exchange) -> None:
+    for line in exchange.notices:
+        print(line, flush=True)
+    exchange.notices.clear()
+
+
 def send_reply(sock: socket.socket, text: str, addr) -> None:
     try:
         sock.sendto(text.encode(), addr)
@@ -215,9 +221,7 @@ def run_session(conn: socket.socket, exchange: Exchange, pacer: Pacer, lost_time
                 else:  # a COMMAND_LONG: a motor failure to inject
                     exchange.command(m)
             if exchange.notices:
-                for line in exchange.notices:
-                    print(line, flush=True)
-                exchange.notices.clear()
+                print_notices(exchange)
             if answered:  # else something else arrived (heartbeat, stale controls, garbage): keep the deadline
                 if gate is not None and gate.due(exchange.time_usec):
                     why = hold_session(conn, reader, exchange, gate, rig_sock)
@@ -225,9 +229,14 @@ def run_session(conn: socket.socket, exchange: Exchange, pacer: Pacer, lost_time
                         return why
                     pacer.anchor(exchange.exchanges * period_s, monotonic())
                 if pacer.speed is not None:
-                    delay = pacer.delay_s(exchange.exchanges * period_s, monotonic())
+                    sim_s = exchange.exchanges * period_s
+                    delay = pacer.delay_s(sim_s, monotonic())
                     if delay > 0.0:
                         sleep(delay)
+                    word = pacer.keeping_up(sim_s, monotonic())
+                    if word is not None:  # goes out with the next state
+                        exchange.report_speed(word, pacer.behind)
+                        print_notices(exchange)
                 sendall(exchange.frames)
                 prepare()
                 deadline = monotonic() + lost_timeout_s
