@@ -28,6 +28,7 @@ from .motor_faults import (
     MAV_RESULT_UNSUPPORTED,
     MAV_SEVERITY_CRITICAL,
     MAV_SEVERITY_INFO,
+    MAV_SEVERITY_NOTICE,
     MAV_SEVERITY_WARNING,
     MotorFaults,
     impact,
@@ -332,10 +333,12 @@ class Exchange:
 
     def report_speed(self, text: str | None, behind: bool) -> None:
         """The pacer's word on keeping up (``Pacer.keeping_up``), if any: a STATUSTEXT with the
-        next state (a warning while behind) and a line for the simulator's stdout."""
+        next state and a line for the simulator's stdout. A notice, not a warning: the vehicle is
+        not at fault, and a ground tool that reports the vehicle's last warning as the reason for
+        a refusal (``fly``) must not name this."""
         if text is None:
             return
-        self.outbox += encode_statustext(self.encoder, MAV_SEVERITY_WARNING if behind else MAV_SEVERITY_INFO, text)
+        self.outbox += encode_statustext(self.encoder, MAV_SEVERITY_NOTICE if behind else MAV_SEVERITY_INFO, text)
         self.notices.append(f"sitl {self.config.instance}: {text}"
                             + (" (this machine cannot keep up; lockstep slows the simulation)" if behind else "")
                             + f" at t={self.time_usec / 1e6:.3f}s")

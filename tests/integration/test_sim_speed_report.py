@@ -26,6 +26,6 @@ def test_that_a_simulator_behind_its_speed_tells_the_ground_station_and_its_log(
     assert text is not None, "no STATUSTEXT about the simulator's speed"
     achieved = float(re.fullmatch(r"sim at ([0-9.]+)x real time, asked 1000x", text.text).group(1))
     assert 0.0 < achieved < 900.0
-    assert text.severity == 4  # MAV_SEVERITY_WARNING
+    assert text.severity == 5  # MAV_SEVERITY_NOTICE: the vehicle is not at fault
     log = processes.log(sim)
     assert re.search(r"sitl \d+: sim at [0-9.]+x real time, asked 1000x \(this machine cannot keep up", log), log
