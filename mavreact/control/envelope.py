@@ -87,10 +87,12 @@ def limit_reference(ref: Reference, f, env: Envelope, mass_kg: float) -> Referen
 
 
 def tilt_rad(q) -> float:
-    """The angle between body z and the NED down axis of the body->NED quaternion ``q``."""
+    """The angle between body z and the NED down axis of the body->NED quaternion ``q``:
+    cos = (w² + z²) - (x² + y²) and sin = 2 hypot(w, z) hypot(x, y), so 2 atan2(hypot(x, y),
+    hypot(w, z)), well conditioned at every tilt (the arccos of R33 loses half the digits near
+    0 and π: upside down it was 1.5e-8 rad short, and the limited attitude 2e-8 over its limit)."""
     w, x, y, z = q
-    c = 1.0 - 2.0 * (x * x + y * y)
-    return math.acos(min(1.0, max(-1.0, c)))
+    return 2.0 * math.atan2(math.hypot(x, y), math.hypot(w, z))
 
 
 def limit_attitude(q_d, tilt_max_rad: float) -> tuple:

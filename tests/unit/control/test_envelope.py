@@ -7,7 +7,7 @@ from __future__ import annotations
 import math
 
 import pytest
-from hypothesis import given
+from hypothesis import example, given
 from hypothesis import strategies as st
 
 from mavreact.control.attitude import body_z_ned
@@ -58,6 +58,7 @@ def test_that_the_shifted_reference_makes_each_controller_produce_the_limited_fo
 
 
 @given(st.floats(0.0, math.pi), st.floats(-math.pi, math.pi), st.floats(-math.pi, math.pi))
+@example(math.pi, 0.0, 0.5)  # upside down: the arccos tilt was 1.5e-8 short there, the result 2e-8 over
 def test_that_an_attitude_set_point_is_clipped_to_the_tilt_limit_in_its_own_tilt_plane(tilt, axis, yaw):
     q = from_euler(tilt * math.cos(axis), tilt * math.sin(axis), yaw)
     out = limit_attitude(q, ENV.tilt_max_rad)
