@@ -189,3 +189,43 @@ def test_that_the_plain_frames_are_the_general_paths_bytes_and_draws(kw):
         if ex.realistic is not None:
             assert ex.realistic.rng.bit_generator.state == twin.realistic.rng.bit_generator.state
             assert ex.realistic._normals(3) == twin.realistic._normals(3)
+
+
+def _random_state(rng: random.Random) -> tuple:
+    """A state anywhere, some far outside a flight: beyond the geodetic fit's radius, above the
+    ISA troposphere's use, faster than an int16 of cm/s, spinning, NaN in places."""
+    q = [rng.gauss(0.0, 1.0) for _ in range(4)]
+    n = math.sqrt(sum(v * v for v in q))
+    pos = [rng.choice((rng.uniform(-60.0, 60.0), rng.uniform(-9000.0, 9000.0))) for _ in range(2)]
+    pos.append(rng.choice((0.0, -0.0, 1e-3, rng.uniform(-50.0, 0.0), rng.uniform(-9000.0, 0.0))))
+    v = [rng.choice((rng.uniform(-5.0, 5.0), rng.uniform(-500.0, 500.0), 0.0)) for _ in range(3)]
+    w = [rng.uniform(-8.0, 8.0) for _ in range(3)]
+    s = [rng.choice((rng.uniform(0.0, 900.0), rng.uniform(0.0, 20000.0))) for _ in range(4)]
+    x = pos + [c / n for c in q] + v + w + s
+    if rng.random() < 0.1:
+        x[rng.choice((7, 8, 9, 10, 11, 12))] = float("nan")
+    return tuple(x)
+
+
+@pytest.mark.parametrize("kw", ({"sensors": "realistic"}, {"sensors": "ideal", "odometry": True},
+                                {"sensors": "realistic", "home": Home(-33.9, 179.9999, 20.0)}),
+                         ids=("realistic", "ideal-odometry", "antimeridian"))
+def test_that_the_plain_frames_are_the_general_paths_bytes_over_random_states(kw):
+    """The plain path equals the general one state by state, wherever the state is (the
+    integer scalings' saturation, the exact geodetic, NaN): the fast path has no range of its own."""
+    rng = random.Random(31)
+    ex = Exchange(SitlConfig(instance=7, seed=3, **kw))
+    twin = Exchange(SitlConfig(instance=7, seed=3, **kw))
+    for k in range(3000):
+        x = _random_state(rng)
+        v_prev = None if k % 11 == 0 else tuple(rng.uniform(-20.0, 20.0) for _ in range(3))
+        exchanges = rng.randrange(0, 10**7)
+        for e in (ex, twin):  # the same state in both, whose streams and sequences run in step
+            e.x, e._v_prev, e.exchanges = x, v_prev, exchanges
+            e.next_gps_us = e.time_usec + (k % 3 - 1) * e.period_us  # GPS due or not
+            if k % 5 == 0:
+                e.prepare()
+        assert ex._build_frames_plain() == twin._build_frames_general(), x
+        assert (ex.encoder.seq, ex.next_gps_us) == (twin.encoder.seq, twin.next_gps_us)
+    if ex.realistic is not None:
+        assert ex.realistic._normals(3) == twin.realistic._normals(3)
