@@ -45,7 +45,6 @@ from .sensors import (
     isa_pressure_hpa,
     isa_temperature_c,
     metres_per_degree,
-    ned_to_frd,
     specific_force_frd,
 )
 from .truth_log import TRUTH_RATE_HZ, TruthLog
@@ -181,6 +180,9 @@ class Exchange:
             self.realistic = RealisticSensors(config.airframe.sensors, self.period_us * 1e-6, config.seed)
             gps_rate_hz = config.airframe.sensors.gps_rate_hz
         self._m_per_deg = metres_per_degree(config.home.lat_deg)
+        self._home_alt = config.home.alt_m
+        self._odometry = config.odometry
+        self._mag_ned = MAG_FIELD_NED_GAUSS
         self.gps_period_us = round(1e6 / gps_rate_hz)
         self.next_gps_us = 0
         self.truth = truth
@@ -414,50 +416,63 @@ class Exchange:
 
     def _build_frames_plain(self) -> bytes:
         """``_build_frames`` off the rig and without the white-noise model (every exchange of a
-        flight): the same numbers in the same order, ``imu_sample`` and the readings written out
+        flight): the same numbers in the same order, ``imu_sample``, ``ned_to_frd`` and the
+        readings written out on the state's own numbers, the frames packed whole
         (``tests/unit/sitl/test_exchange.py`` holds it to the general path's bytes)."""
-        x, p, t, enc = self.x, self.params, self.time_usec, self.encoder
+        p, enc = self.params, self.encoder
+        pn, pe, pd, qw, qx, qy, qz, vn, ve, vd, wx, wy, wz, s1, s2, s3, s4 = self.x
+        t = self.exchanges * self.period_us
         out = self.outbox
-        self.outbox = b""
-        qw, qx, qy, qz = q = (x[3], x[4], x[5], x[6])
-        s1, s2, s3, s4 = x[13], x[14], x[15], x[16]
+        if out:
+            self.outbox = b""
         g = p.g
+        cx, cy, cz = -qx, -qy, -qz  # ned_to_frd's conjugate of q
         # sensors.imu_sample: acceleration_ned's specific force, the field, the ISA barometer
         a = p.c_t * (s1 * s1 + s2 * s2 + s3 * s3 + s4 * s4) / p.mass
         ad = g - a * (1.0 - 2.0 * (qx * qx + qy * qy))
-        if x[2] >= 0.0 and ad >= 0.0:
-            acc_true = ned_to_frd(q, (0.0, 0.0, 0.0 - g))
+        if pd >= 0.0 and ad >= 0.0:
+            fx, fy, fz = 0.0, 0.0, 0.0 - g
         else:
-            acc_true = ned_to_frd(q, (-a * (2.0 * (qx * qz + qw * qy)), -a * (2.0 * (qy * qz - qw * qx)), ad - g))
-        gyro = (x[10], x[11], x[12])
-        mag = ned_to_frd(q, MAG_FIELD_NED_GAUSS)
-        alt = self.config.home.alt_m - x[2]
+            fx, fy, fz = -a * (2.0 * (qx * qz + qw * qy)), -a * (2.0 * (qy * qz - qw * qx)), ad - g
+        tx, ty, tz = 2.0 * (cy * fz - cz * fy), 2.0 * (cz * fx - cx * fz), 2.0 * (cx * fy - cy * fx)
+        a0 = fx + qw * tx + (cy * tz - cz * ty)
+        a1 = fy + qw * ty + (cz * tx - cx * tz)
+        a2 = fz + qw * tz + (cx * ty - cy * tx)
+        fx, fy, fz = self._mag_ned
+        tx, ty, tz = 2.0 * (cy * fz - cz * fy), 2.0 * (cz * fx - cx * fz), 2.0 * (cx * fy - cy * fx)
+        mx = fx + qw * tx + (cy * tz - cz * ty)
+        my = fy + qw * ty + (cz * tx - cx * tz)
+        mz = fz + qw * tz + (cx * ty - cy * tx)
+        alt = self._home_alt - pd
         pressure = isa_pressure_hpa(alt)
         r = self.realistic
         if r is None:
-            out += enc.hil_sensor(t, acc_true, gyro, mag, pressure, alt, isa_temperature_c(alt))
+            out += enc.hil_sensor_values(t, a0, a1, a2, wx, wy, wz, mx, my, mz, pressure, alt, isa_temperature_c(alt))
         else:
             vp = self._v_prev
-            acc = acc_true
-            if vp is not None:  # the specific force of the velocity change over the exchange (as above)
+            if vp is None:
+                out += enc.hil_sensor_values(t, *r.readings_values(a0, a1, a2, wx, wy, wz, mx, my, mz, pressure),
+                                             isa_temperature_c(alt))
+            else:  # the specific force of the velocity change over the exchange (as above)
                 k = 1e6 / self.period_us
-                acc = ned_to_frd(q, ((x[7] - vp[0]) * k, (x[8] - vp[1]) * k, (x[9] - vp[2]) * k - g))
-            out += enc.hil_sensor(t, *r.readings(acc, gyro, mag, pressure), isa_temperature_c(alt))
-        lat, lon, galt = self.geo.to_geodetic(x[0], x[1], x[2])
-        vel = (x[7], x[8], x[9])
+                fx, fy, fz = (vn - vp[0]) * k, (ve - vp[1]) * k, (vd - vp[2]) * k - g
+                tx, ty, tz = 2.0 * (cy * fz - cz * fy), 2.0 * (cz * fx - cx * fz), 2.0 * (cx * fy - cy * fx)
+                out += enc.hil_sensor_values(t, *r.readings_values(
+                    fx + qw * tx + (cy * tz - cz * ty), fy + qw * ty + (cz * tx - cx * tz),
+                    fz + qw * tz + (cx * ty - cy * tx), wx, wy, wz, mx, my, mz, pressure), isa_temperature_c(alt))
+        lat, lon, galt = self.geo.to_geodetic(pn, pe, pd)
         if t >= self.next_gps_us:
-            gps = GpsSample(lat, lon, galt, vel)
+            vel = (vn, ve, vd)
             if r is None:
                 out += enc.hil_gps(t, lat, lon, galt, vel)
             else:
-                gps = r.gps(gps, *self._m_per_deg)
+                gps = r.gps(GpsSample(lat, lon, galt, vel), *self._m_per_deg)
                 spec = r.spec
                 out += enc.hil_gps(t, gps.lat_deg, gps.lon_deg, gps.alt_m, gps.vel_ned_m_s, r.eph_cm, r.epv_cm,
                                    spec.gps_satellites, spec.gps_fix_type)
             while self.next_gps_us <= t:
                 self.next_gps_us += self.gps_period_us
-        if self.config.odometry:
-            out += enc.odometry(t, (x[0], x[1], x[2]), q, vel, gyro)
-        out += enc.hil_state_quaternion(t, q, gyro, lat, lon, galt, vel, acc_true)
-        return out
-
+        if self._odometry:
+            out += enc.odometry(t, (pn, pe, pd), (qw, qx, qy, qz), (vn, ve, vd), (wx, wy, wz))
+        return out + enc.hil_state_quaternion_values(t, qw, qx, qy, qz, wx, wy, wz, lat, lon, galt, vn, ve, vd,
+                                                     a0, a1, a2)

@@ -138,6 +138,11 @@ class RealisticSensors:
         self.baro_drift_pa = 0.0
         self._hard_iron = s.mag_hard_iron_gauss
         self._drawn: tuple | None = None  # the next IMU sample's noise terms (``prepare``)
+        # what prepare() and readings() take every exchange, looked up once
+        self._mag_white = s.mag_noise_gauss
+        self._baro_noise_pa = s.baro_noise_pa
+        self._baro_drift_step_pa = s.baro_drift_pa_per_s * dt_s
+        self._constant_terms = self.accel_turn_on + self.gyro_turn_on + self._hard_iron
         gps_dt = 1.0 / s.gps_rate_hz
         self._gps_h = _GaussMarkov(gps_dt, s.gps_correlation_time_s, stationary_sigma=s.gps_position_sigma_h_m)
         self._gps_v = _GaussMarkov(gps_dt, s.gps_correlation_time_s, stationary_sigma=s.gps_position_sigma_v_m)
@@ -173,23 +178,30 @@ class RealisticSensors:
         itself when nobody did. The draws are the same, in the same order, either way."""
         if self._drawn is not None:
             return  # drawn already, not yet read
-        z = self._normals(16)
+        i = self._next
+        j = i + 16
+        if j > len(self._buf):  # as _normals(16)
+            z = self._normals(16)
+        else:
+            self._next = j
+            z = self._buf[i:j]
+        z0, z1, z2, z3, z4, z5, z6, z7, z8, z9, z10, z11, z12, z13, z14, z15 = z
         gb, ab = self.gyro_bias, self.accel_bias
         ggm, agm = self._gyro_gm, self._accel_gm
-        gb[0] = ggm.phi * gb[0] + ggm.q * z[0]
-        gb[1] = ggm.phi * gb[1] + ggm.q * z[1]
-        gb[2] = ggm.phi * gb[2] + ggm.q * z[2]
-        ab[0] = agm.phi * ab[0] + agm.q * z[3]
-        ab[1] = agm.phi * ab[1] + agm.q * z[4]
-        ab[2] = agm.phi * ab[2] + agm.q * z[5]
-        gw, aw, mw = self._gyro_white, self._accel_white, self.spec.mag_noise_gauss
-        spec = self.spec
-        self.baro_drift_pa += spec.baro_drift_pa_per_s * self.dt_s
+        gphi, gq, aphi, aq = ggm.phi, ggm.q, agm.phi, agm.q
+        gb0 = gb[0] = gphi * gb[0] + gq * z0
+        gb1 = gb[1] = gphi * gb[1] + gq * z1
+        gb2 = gb[2] = gphi * gb[2] + gq * z2
+        ab0 = ab[0] = aphi * ab[0] + aq * z3
+        ab1 = ab[1] = aphi * ab[1] + aq * z4
+        ab2 = ab[2] = aphi * ab[2] + aq * z5
+        gw, aw, mw = self._gyro_white, self._accel_white, self._mag_white
+        self.baro_drift_pa += self._baro_drift_step_pa
         # the terms of each reading, kept apart so that the sums are formed in imu()'s order
-        self._drawn = (ab[0], ab[1], ab[2], aw * z[6], aw * z[7], aw * z[8],
-                       gb[0], gb[1], gb[2], gw * z[9], gw * z[10], gw * z[11],
-                       mw * z[12], mw * z[13], mw * z[14],
-                       (spec.baro_noise_pa * z[15] + self.baro_drift_pa) / PA_PER_HPA)
+        self._drawn = (ab0, ab1, ab2, aw * z6, aw * z7, aw * z8,
+                       gb0, gb1, gb2, gw * z9, gw * z10, gw * z11,
+                       mw * z12, mw * z13, mw * z14,
+                       (self._baro_noise_pa * z15 + self.baro_drift_pa) / PA_PER_HPA)
 
     def imu(self, s: ImuSample) -> ImuSample:
         return ImuSample(*self.readings(s.acc_frd_m_s2, s.gyro_frd_rad_s, s.mag_frd_gauss, s.abs_pressure_hpa),
@@ -198,6 +210,13 @@ class RealisticSensors:
     def readings(self, a, w, m, abs_pressure_hpa: float) -> tuple[tuple, tuple, tuple, float, float]:
         """(acc, gyro, mag, pressure hPa, pressure altitude m) read of the exact values: the
         turn-on biases, hard iron and the noise ``prepare`` drew (drawn here if it was not)."""
+        r = self.readings_values(a[0], a[1], a[2], w[0], w[1], w[2], m[0], m[1], m[2], abs_pressure_hpa)
+        return (r[0:3], r[3:6], r[6:9], r[9], r[10])
+
+    def readings_values(self, ax: float, ay: float, az: float, wx: float, wy: float, wz: float,
+                        mx: float, my: float, mz: float, abs_pressure_hpa: float) -> tuple:
+        """``readings`` flat, every value a number of its own (the hot loop's): (ax, ay, az, gx,
+        gy, gz, mx, my, mz, pressure hPa, pressure altitude m)."""
         d = self._drawn
         if d is None:
             self.prepare()
@@ -205,11 +224,11 @@ class RealisticSensors:
         assert d is not None  # prepare() drew it
         self._drawn = None
         ab0, ab1, ab2, an0, an1, an2, gb0, gb1, gb2, gn0, gn1, gn2, mn0, mn1, mn2, dp = d
-        gt, at, hi = self.gyro_turn_on, self.accel_turn_on, self._hard_iron
+        at0, at1, at2, gt0, gt1, gt2, hi0, hi1, hi2 = self._constant_terms
         pressure = abs_pressure_hpa + dp
-        return ((a[0] + at[0] + ab0 + an0, a[1] + at[1] + ab1 + an1, a[2] + at[2] + ab2 + an2),
-                (w[0] + gt[0] + gb0 + gn0, w[1] + gt[1] + gb1 + gn1, w[2] + gt[2] + gb2 + gn2),
-                (m[0] + hi[0] + mn0, m[1] + hi[1] + mn1, m[2] + hi[2] + mn2),
+        return (ax + at0 + ab0 + an0, ay + at1 + ab1 + an1, az + at2 + ab2 + an2,
+                wx + gt0 + gb0 + gn0, wy + gt1 + gb1 + gn1, wz + gt2 + gb2 + gn2,
+                mx + hi0 + mn0, my + hi1 + mn1, mz + hi2 + mn2,
                 pressure, isa_altitude_m(pressure))
 
     def gps(self, s: GpsSample, metres_per_deg_lat: float, metres_per_deg_lon: float) -> GpsSample:

@@ -80,6 +80,17 @@ def m_s_to_cm_s_3(v) -> tuple:
             round(z) if lo < z < hi else saturate_int(z, lo, hi))
 
 
+def geodetic_to_e7_e7_mm(lat_deg: float, lon_deg: float, alt_m: float) -> tuple:
+    """``(deg_to_e7(lat_deg), deg_to_e7(lon_deg), m_to_mm(alt_m))`` in one call (the simulator's
+    hot loop): inside the range each is ``round``ed as ``saturate_int`` does; outside, or NaN,
+    ``saturate_int`` decides."""
+    a, b, c = lat_deg * 1e7, lon_deg * 1e7, alt_m * 1000.0
+    lo, hi = INT32_MIN, INT32_MAX
+    return (round(a) if lo < a < hi else saturate_int(a, lo, hi),
+            round(b) if lo < b < hi else saturate_int(b, lo, hi),
+            round(c) if lo < c < hi else saturate_int(c, lo, hi))
+
+
 def cm_s_to_m_s(cm_s: float) -> float:
     """cm/s -> m/s."""
     return cm_s / 100.0

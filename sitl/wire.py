@@ -21,7 +21,7 @@ import struct
 from typing import NamedTuple
 
 from .contract import MAV_AUTOPILOT_INVALID
-from .units import INT16_MAX, INT16_MIN, deg_to_e7, m_s_to_cm_s, m_s_to_cm_s_3, m_to_mm, saturate_int
+from .units import INT16_MAX, INT16_MIN, geodetic_to_e7_e7_mm, m_s_to_cm_s_3, saturate_int
 
 try:  # pymavlink depends on fastcrc; keep a pure-Python fallback for robustness
     from fastcrc.crc16 import mcrf4xx as _crc
@@ -73,6 +73,21 @@ _ODOMETRY = struct.Struct("<Qfff4fffffff21f21fBBBBb")
 _CONTROLS4 = struct.Struct("<QQ4f48xB")
 _CONTROLS_HEAD = struct.Struct("<B2xBBBHx")  # len, (incompat, compat), seq, sysid, compid, msgid 24 bits
 _CRC = struct.Struct("<H")
+# The simulator's hot frames whole, as ``Encoder.frame`` makes them, in one pack and one CRC: the
+# header after the STX (its payload length fixed), the payload as truncated, and the CRC_EXTRA
+# byte the CRC covers (the frame keeps all but that byte, then the CRC). HIL_SENSOR with
+# FIELDS_IMU_MAG_BARO: the id (0) and fields_updated's two zero high bytes truncated, 62 bytes.
+_HIL_SENSOR_FRAME = struct.Struct("<BBBBBBHBQfffffffffffffHB")
+_HIL_SENSOR_FRAME_LEN = _HIL_SENSOR_FRAME.size - HEADER_LEN  # 62: 9 header bytes after the STX, CRC_EXTRA
+# HIL_GPS with satellites > 0: the id and yaw (0) truncated, 36 bytes
+_HIL_GPS_FRAME = struct.Struct("<BBBBBBHBQiiiHHHhhhHBBB")
+_HIL_GPS_FRAME_LEN = _HIL_GPS_FRAME.size - HEADER_LEN
+# HIL_STATE_QUATERNION whole (64 bytes): taken when its last byte (zacc's high byte) is not zero
+_HIL_STATE_QUATERNION_FRAME = struct.Struct("<BBBBBBHBQfffffffiiihhhHHhhhB")
+_HIL_STATE_QUATERNION_FRAME_LEN = _HIL_STATE_QUATERNION.size
+_EXTRA_HIL_SENSOR = CRC_EXTRA[MSG_ID_HIL_SENSOR]
+_EXTRA_HIL_GPS = CRC_EXTRA[MSG_ID_HIL_GPS]
+_EXTRA_HIL_STATE_QUATERNION = CRC_EXTRA[MSG_ID_HIL_STATE_QUATERNION]
 _COMMAND_LONG = struct.Struct("<7fHBBB")
 _COMMAND_ACK = struct.Struct("<HBBiBB")
 _STATUSTEXT = struct.Struct("<B50sHB")
@@ -288,11 +303,25 @@ class Encoder:
 
     def hil_sensor(self, time_usec: int, acc_frd_m_s2, gyro_frd_rad_s, mag_frd_gauss, abs_pressure_hpa: float,
                    pressure_alt_m: float, temperature_c: float, fields_updated: int = FIELDS_IMU_MAG_BARO) -> bytes:
+        if fields_updated == FIELDS_IMU_MAG_BARO:
+            return self.hil_sensor_values(time_usec, *acc_frd_m_s2, *gyro_frd_rad_s, *mag_frd_gauss,
+                                          abs_pressure_hpa, pressure_alt_m, temperature_c)
         return self.frame(MSG_ID_HIL_SENSOR, _HIL_SENSOR.pack(
             time_usec, acc_frd_m_s2[0], acc_frd_m_s2[1], acc_frd_m_s2[2],
             gyro_frd_rad_s[0], gyro_frd_rad_s[1], gyro_frd_rad_s[2],
             mag_frd_gauss[0], mag_frd_gauss[1], mag_frd_gauss[2],
             abs_pressure_hpa, 0.0, pressure_alt_m, temperature_c, fields_updated, 0))
+
+    def hil_sensor_values(self, time_usec: int, ax: float, ay: float, az: float, gx: float, gy: float, gz: float,
+                          mx: float, my: float, mz: float, abs_pressure_hpa: float, pressure_alt_m: float,
+                          temperature_c: float) -> bytes:
+        """``hil_sensor`` of FIELDS_IMU_MAG_BARO, every reading a number of its own (the hot loop's)."""
+        seq = self.seq
+        self.seq = (seq + 1) & 0xFF
+        body = _HIL_SENSOR_FRAME.pack(_HIL_SENSOR_FRAME_LEN, 0, 0, seq, self.sysid, self.compid, MSG_ID_HIL_SENSOR, 0,
+                                      time_usec, ax, ay, az, gx, gy, gz, mx, my, mz, abs_pressure_hpa, 0.0,
+                                      pressure_alt_m, temperature_c, FIELDS_IMU_MAG_BARO & 0xFFFF, _EXTRA_HIL_SENSOR)
+        return b"\xfd" + body[:-1] + _CRC.pack(_crc(body))
 
     def hil_gps(self, time_usec: int, lat_deg: float, lon_deg: float, alt_m: float, vel_ned_m_s,
                 eph: int = 100, epv: int = 100, satellites: int = 10, fix_type: int = GPS_FIX_3D) -> bytes:
@@ -302,20 +331,40 @@ class Encoder:
             cog = _u16(math.degrees(math.atan2(ve, vn)) % 360.0 * 100.0) % 36000
         else:
             cog = 65535  # unknown
+        lat, lon, alt = geodetic_to_e7_e7_mm(lat_deg, lon_deg, alt_m)
+        vx, vy, vz = m_s_to_cm_s_3(vel_ned_m_s)
+        if satellites:  # the frame as truncated: up to the satellite count
+            seq = self.seq
+            self.seq = (seq + 1) & 0xFF
+            body = _HIL_GPS_FRAME.pack(_HIL_GPS_FRAME_LEN, 0, 0, seq, self.sysid, self.compid, MSG_ID_HIL_GPS, 0,
+                                       time_usec, lat, lon, alt, eph, epv, _u16(ground_speed * 100.0), vx, vy, vz,
+                                       cog, fix_type, satellites, _EXTRA_HIL_GPS)
+            return b"\xfd" + body[:-1] + _CRC.pack(_crc(body))
         return self.frame(MSG_ID_HIL_GPS, _HIL_GPS.pack(
-            time_usec, deg_to_e7(lat_deg), deg_to_e7(lon_deg), m_to_mm(alt_m), eph, epv,
-            _u16(ground_speed * 100.0), m_s_to_cm_s(vn), m_s_to_cm_s(ve), m_s_to_cm_s(vd), cog,
+            time_usec, lat, lon, alt, eph, epv, _u16(ground_speed * 100.0), vx, vy, vz, cog,
             fix_type, satellites, 0, 0))
 
     def hil_state_quaternion(self, time_usec: int, q_nb, rates_frd_rad_s, lat_deg: float, lon_deg: float,
                              alt_m: float, vel_ned_m_s, acc_frd_m_s2) -> bytes:
-        vx, vy, vz = m_s_to_cm_s_3(vel_ned_m_s)
-        return self.frame(MSG_ID_HIL_STATE_QUATERNION, _HIL_STATE_QUATERNION.pack(
-            time_usec, q_nb[0], q_nb[1], q_nb[2], q_nb[3],
-            rates_frd_rad_s[0], rates_frd_rad_s[1], rates_frd_rad_s[2],
-            deg_to_e7(lat_deg), deg_to_e7(lon_deg), m_to_mm(alt_m), vx, vy, vz, 0, 0,
-            *_i16_3(acc_frd_m_s2[0] / G_PER_MG, acc_frd_m_s2[1] / G_PER_MG, acc_frd_m_s2[2] / G_PER_MG)))
+        return self.hil_state_quaternion_values(time_usec, *q_nb, *rates_frd_rad_s, lat_deg, lon_deg, alt_m,
+                                                *vel_ned_m_s, *acc_frd_m_s2)
 
+    def hil_state_quaternion_values(self, time_usec: int, qw: float, qx: float, qy: float, qz: float,
+                                    p: float, q: float, r: float, lat_deg: float, lon_deg: float, alt_m: float,
+                                    vn: float, ve: float, vd: float, ax: float, ay: float, az: float) -> bytes:
+        """``hil_state_quaternion``, every value a number of its own (the hot loop's)."""
+        lat, lon, alt = geodetic_to_e7_e7_mm(lat_deg, lon_deg, alt_m)
+        vx, vy, vz = m_s_to_cm_s_3((vn, ve, vd))
+        xacc, yacc, zacc = _i16_3(ax / G_PER_MG, ay / G_PER_MG, az / G_PER_MG)
+        seq = self.seq
+        body = _HIL_STATE_QUATERNION_FRAME.pack(
+            _HIL_STATE_QUATERNION_FRAME_LEN, 0, 0, seq, self.sysid, self.compid, MSG_ID_HIL_STATE_QUATERNION, 0,
+            time_usec, qw, qx, qy, qz, p, q, r, lat, lon, alt, vx, vy, vz, 0, 0, xacc, yacc, zacc, _EXTRA_HIL_STATE_QUATERNION)
+        if body[-2]:  # nothing to truncate
+            self.seq = (seq + 1) & 0xFF
+            return b"\xfd" + body[:-1] + _CRC.pack(_crc(body))
+        return self.frame(MSG_ID_HIL_STATE_QUATERNION, _HIL_STATE_QUATERNION.pack(
+            time_usec, qw, qx, qy, qz, p, q, r, lat, lon, alt, vx, vy, vz, 0, 0, xacc, yacc, zacc))
 
     def odometry(self, time_usec: int, pos_ned_m, q_nb, vel_ned_m_s, rates_frd_rad_s) -> bytes:
         """``ODOMETRY`` of the ground truth in float32: pose and velocity in MAV_FRAME_LOCAL_NED

@@ -132,14 +132,17 @@ def test_that_the_check_leaves_other_numbers_alone(source):
 
 
 EDGES = (0.0, -0.0, 0.5, -0.5, 1.5, 2.5, -2.5, 327.665, 327.675, -327.685, 327.67, -327.68, 1e300, -1e300,
-         float("inf"), float("-inf"), float("nan"), 5e-324)
+         float("inf"), float("-inf"), float("nan"), 5e-324,
+         214.7483647, 214.74836475, -214.7483648, -214.74836485, 2147483.647, 2147483.6475, -2147483.6485)
 
 
 @given(st.lists(st.one_of(st.sampled_from(EDGES), st.floats(allow_nan=True, allow_infinity=True)), min_size=3, max_size=3))
 def test_that_the_three_component_scalings_are_the_single_ones(v):
-    """``m_s_to_cm_s_3`` and ``wire._i16_3`` (the hot loop's) give what the one-value functions
-    give, at the rounding ties, the saturation limits, infinities and NaN."""
+    """``m_s_to_cm_s_3``, ``geodetic_to_e7_e7_mm`` and ``wire._i16_3`` (the hot loop's) give what
+    the one-value functions give, at the rounding ties, the saturation limits, infinities and NaN."""
     assert m_s_to_cm_s_3(v) == tuple(m_s_to_cm_s(x) for x in v)
     assert _i16_3(*v) == tuple(_i16(x) for x in v)
-    for got in (*m_s_to_cm_s_3(v), *_i16_3(*v)):
+    geo = units.geodetic_to_e7_e7_mm(*v)
+    assert geo == (units.deg_to_e7(v[0]), units.deg_to_e7(v[1]), units.m_to_mm(v[2]))
+    for got in (*m_s_to_cm_s_3(v), *_i16_3(*v), *geo):
         assert type(got) is int

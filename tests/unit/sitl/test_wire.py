@@ -10,6 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from pymavlink.dialects.v20 import common as mavlink
 
+from sitl import units
 from sitl.wire import (
     FIELDS_IMU_MAG_BARO,
     ControlsReader,
@@ -59,6 +60,43 @@ def test_that_encoded_frames_are_byte_identical_to_pymavlink():
     theirs = mav.hil_state_quaternion_encode(8000, [0.9, 0.1, -0.2, 0.3], 0.1, 0.2, 0.3, 475000000, 85000000,
                                              500000, 100, -200, 300, 0, 0, 0, 0, -1000).pack(mav)
     assert ours == theirs
+
+
+_VALUES = st.one_of(st.floats(-1e3, 1e3), st.floats(allow_nan=True, allow_infinity=True, width=32),
+                   st.sampled_from((0.0, -0.0, 0.2, 2.5, -2.5, 255.0 * 9.80665e-3, 1.0 * 9.80665e-3, 1e12)))
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.lists(_VALUES, min_size=16, max_size=16), st.integers(0, 2**64 - 1), st.integers(0, 255),
+       st.sampled_from((0, 1, 10, 255)))
+def test_that_the_whole_frame_packs_are_the_general_framing_and_pymavlink(v, t_us, seq, satellites):
+    """The hot frames packed whole (header, payload as truncated, CRC_EXTRA in one ``struct``) are
+    the bytes of ``Encoder.frame`` over the payload and pymavlink's, whatever the values: NaN,
+    saturation, an acceleration whose mG has a zero high byte (a truncated HIL_STATE_QUATERNION),
+    no satellites (a truncated HIL_GPS)."""
+    enc, ref = Encoder(9, 51), Encoder(9, 51)
+    enc.seq = ref.seq = seq
+    lat, lon = max(-90.0, min(90.0, v[7] if math.isfinite(v[7]) else 0.0)), v[8]
+    got = enc.hil_state_quaternion(t_us, v[0:4], v[4:7], lat, lon, v[9], v[10:13], v[13:16])
+    want = ref.frame(115, struct.pack("<QfffffffiiihhhHHhhh", t_us, *v[0:7], *units.geodetic_to_e7_e7_mm(lat, lon, v[9]),
+                                      *units.m_s_to_cm_s_3(v[10:13]), 0, 0,
+                                      *(units.saturate_int(a / 9.80665e-3, -32768, 32767) for a in v[13:16])))
+    assert got == want
+    got = enc.hil_sensor(t_us, v[0:3], v[3:6], v[6:9], v[9], v[10], v[11])
+    want = ref.frame(107, struct.pack("<QfffffffffffffIB", t_us, *v[0:10], 0.0, v[10], v[11], FIELDS_IMU_MAG_BARO, 0))
+    assert got == want
+    got = enc.hil_gps(t_us, lat, lon, v[9], v[10:13], 120, 180, satellites, 3)
+    assert (enc.seq, len(pymavlink_parse(got))) == ((seq + 3) & 0xFF, 1)
+    ref.seq = (ref.seq + 1) & 0xFF
+    mav = mavlink.MAVLink(None, srcSystem=9, srcComponent=51)
+    mav.seq = (seq + 2) & 0xFF
+    vn, ve, vd = v[10:13]
+    speed = math.hypot(vn, ve)
+    cog = 65535 if not speed > 0.01 else units.saturate_int(math.degrees(math.atan2(ve, vn)) % 360.0 * 100.0, 0, 65535) % 36000
+    theirs = mav.hil_gps_encode(t_us, 3, *units.geodetic_to_e7_e7_mm(lat, lon, v[9]), 120, 180,
+                                units.saturate_int(speed * 100.0, 0, 65535), *units.m_s_to_cm_s_3(v[10:13]), cog,
+                                satellites, 0, 0).pack(mav)
+    assert got == theirs
 
 
 def test_that_sequence_numbers_run_and_wrap_and_sysid_compid_are_set():
