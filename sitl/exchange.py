@@ -154,8 +154,12 @@ def _unit(v: float) -> float:
 
 def sanitize_controls(controls) -> tuple:
     """The first four controls clamped to [0, 1]; NaN (or a missing value) becomes 0."""
-    if len(controls) >= 4:
-        return (_unit(controls[0]), _unit(controls[1]), _unit(controls[2]), _unit(controls[3]))
+    if len(controls) >= 4:  # _unit of each, written out (every vehicle-step)
+        a, b, c, d = controls[0], controls[1], controls[2], controls[3]
+        return (float(a) if 0.0 <= a <= 1.0 else 1.0 if a > 1.0 else 0.0,
+                float(b) if 0.0 <= b <= 1.0 else 1.0 if b > 1.0 else 0.0,
+                float(c) if 0.0 <= c <= 1.0 else 1.0 if c > 1.0 else 0.0,
+                float(d) if 0.0 <= d <= 1.0 else 1.0 if d > 1.0 else 0.0)
     return tuple(_unit(v) for v in controls) + (0.0,) * (4 - len(controls))
 
 
@@ -222,17 +226,18 @@ class Exchange:
         """The first part of ``answer`` (the controls that act, the gripper, the canopy): the
         state before the step, for ``end_step``. Between the two, the physics of the step:
         ``physics()``, or ``sitl.block`` for several vehicles at once (``block_form``)."""
-        u = sanitize_controls(controls.controls)
+        c = controls.controls
+        u = sanitize_controls(c)
         if self.crash is not None:
             u = (0.0, 0.0, 0.0, 0.0)  # the wreck's motors are dead
         elif self.faults.any:
             u = self.faults.apply(u)
         self.last_controls = u
         x_before = self.x
-        self._v_prev = (self.x[7], self.x[8], self.x[9])
-        if not self.canopy_open and canopy_open(controls.controls):
+        self._v_prev = (x_before[7], x_before[8], x_before[9])
+        if not self.canopy_open and canopy_open(c):
             self.canopy_open = True
-        if self.payload_attached and controls.controls[GRIPPER_CONTROL_INDEX] > 0.5:
+        if self.payload_attached and c[GRIPPER_CONTROL_INDEX] > 0.5:
             self.payload_attached = False  # the gripper opened: the load falls away
             self.params = self.params._replace(mass=self.config.airframe.mass_kg)
         return x_before
@@ -281,7 +286,8 @@ class Exchange:
         if self.rig.active:
             self.x = self.rig.apply(self.x, self.last_controls, self.period_us * 1e-6)
         elif self.crash is None and not self.canopy_open:  # under the canopy: a recovery, at 4.5 m/s by design
-            self._check_impact(x_before)
+            if x_before[2] < 0.0 and self.x[2] == 0.0:  # a touchdown (``impact`` decides the rest)
+                self._check_impact(x_before)
         self.exchanges += 1
         self.frames = self._build_frames()
 

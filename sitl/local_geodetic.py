@@ -45,18 +45,17 @@ class LocalGeodetic:
                 break
 
     def to_geodetic(self, north_m: float, east_m: float, down_m: float) -> tuple[float, float, float]:
-        home = self.home
         if not (north_m * north_m + east_m * east_m <= FIT_RADIUS_M * FIT_RADIUS_M) or not self.fitted:
-            return ned_to_geodetic(north_m, east_m, down_m, home)
+            return ned_to_geodetic(north_m, east_m, down_m, self.home)
         n, e = north_m / _SCALE_M, east_m / _SCALE_M
         nn, ne, ee = n * n, n * e, e * e
-        c = self._cl
-        dlat = c[0] + c[1] * n + c[2] * e + c[3] * nn + c[4] * ne + c[5] * ee \
-            + c[6] * nn * n + c[7] * nn * e + c[8] * ne * e + c[9] * ee * e
-        c = self._co
-        dlon = c[0] + c[1] * n + c[2] * e + c[3] * nn + c[4] * ne + c[5] * ee \
-            + c[6] * nn * n + c[7] * nn * e + c[8] * ne * e + c[9] * ee * e
-        return (home.lat_deg + dlat, _wrap180(home.lon_deg + dlon), home.alt_m - down_m)
+        c0, c1, c2, c3, c4, c5, c6, c7, c8, c9 = self._cl
+        dlat = c0 + c1 * n + c2 * e + c3 * nn + c4 * ne + c5 * ee + c6 * nn * n + c7 * nn * e + c8 * ne * e + c9 * ee * e
+        c0, c1, c2, c3, c4, c5, c6, c7, c8, c9 = self._co
+        dlon = c0 + c1 * n + c2 * e + c3 * nn + c4 * ne + c5 * ee + c6 * nn * n + c7 * nn * e + c8 * ne * e + c9 * ee * e
+        lat0, lon0, alt0 = self.home
+        lon = lon0 + dlon
+        return (lat0 + dlat, lon if -180.0 <= lon < 180.0 else _wrap180(lon), alt0 - down_m)
 
 
 def _wrap180(lon_deg: float) -> float:

@@ -47,7 +47,7 @@ class MotorFaults:
 
     @property
     def any(self) -> bool:
-        return any(m is not None for m in self.modes)
+        return self.modes.count(None) != len(self.modes)  # one C call: the simulator asks every step
 
     def inject(self, params, rotor_speeds_rad_s, s_max_rad_s: float) -> tuple[int, str]:
         """Apply one ``MAV_CMD_INJECT_FAILURE``'s params; (MAV_RESULT, a text saying what happened)."""
