@@ -296,11 +296,12 @@ class Air:
             self.turbulence = Dryden(weather.turbulence, self.rng) if weather.turbulence != "none" else None
         self.weather = weather
         self.wind_ned_m_s = weather.wind_ned_m_s  # the steady part until the next advance
+        self._active = weather.drag_on  # asked every vehicle-step; the weather is frozen
 
     @property
     def active(self) -> bool:
         """Does the air act on the vehicle (else the drag-free plant runs, bit for bit)?"""
-        return self.weather.drag_on
+        return self._active
 
     def advance(self, t_s: float, x, dt_s: float) -> tuple:
         """The air velocity (NED, m/s) over the step from ``t_s`` to ``t_s + dt_s`` with the

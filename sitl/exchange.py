@@ -289,7 +289,9 @@ class Exchange:
             if x_before[2] < 0.0 and self.x[2] == 0.0:  # a touchdown (``impact`` decides the rest)
                 self._check_impact(x_before)
         self.exchanges += 1
-        self.frames = self._build_frames()
+        # _build_frames, its choice written out (every vehicle-step)
+        self.frames = self._build_frames_plain() if self.noise is None and not self.rig.active \
+            else self._build_frames_general()
 
     def command(self, cmd: CommandLong | ParamSet) -> None:
         """A ``COMMAND_LONG`` from the controller: ``MAV_CMD_INJECT_FAILURE`` of a motor is

@@ -355,7 +355,11 @@ class Encoder:
         """``hil_state_quaternion``, every value a number of its own (the hot loop's)."""
         lat, lon, alt = geodetic_to_e7_e7_mm(lat_deg, lon_deg, alt_m)
         vx, vy, vz = m_s_to_cm_s_3((vn, ve, vd))
-        xacc, yacc, zacc = _i16_3(ax / G_PER_MG, ay / G_PER_MG, az / G_PER_MG)
+        ax, ay, az = ax / G_PER_MG, ay / G_PER_MG, az / G_PER_MG  # _i16_3 of them, written out
+        lo, hi = INT16_MIN, INT16_MAX
+        xacc = round(ax) if lo < ax < hi else saturate_int(ax, lo, hi)
+        yacc = round(ay) if lo < ay < hi else saturate_int(ay, lo, hi)
+        zacc = round(az) if lo < az < hi else saturate_int(az, lo, hi)
         seq = self.seq
         body = _HIL_STATE_QUATERNION_FRAME.pack(
             _HIL_STATE_QUATERNION_FRAME_LEN, 0, 0, seq, self.sysid, self.compid, MSG_ID_HIL_STATE_QUATERNION, 0,
