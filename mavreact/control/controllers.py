@@ -17,7 +17,7 @@ from sitl.mathops import SCALAR
 
 from .feedforward import DEFAULT_FEEDFORWARD, FeedForward, feedforward_force, reactive_ff_control
 from .gains import CASE1, Gains
-from .law import WORLD_GRAVITY_M_S2, ControlOutput, force_vector, reactive_control
+from .law import WORLD_GRAVITY_M_S2, ControlOutput, force_vector, reactive_control, reactive_of_force
 from .se3 import LEE2010, SE3Gains, se3_control, se3_force
 
 
@@ -70,11 +70,21 @@ class ControllerConfig:
     law: Law = field(init=False, repr=False, compare=False)
     force: Callable = field(init=False, repr=False, compare=False)
     limited_law: Law = field(init=False, repr=False, compare=False)
+    # ``law`` from ``force``'s output, ``of_force(f, q, omega_b, ref)``, where the law is a function of
+    # that force (the paper's law: the control step computes it once for the envelope and the law)
+    of_force: Callable | None = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "name", ControllerName.parse(self.name))
         object.__setattr__(self, "law", make_law(self.name, self.gains, self.feedforward, self.se3))
         object.__setattr__(self, "force", make_force(self.name, self.gains, self.feedforward, self.se3))
+        of_force = None
+        if self.name is ControllerName.REACTIVE:
+            gains = self.gains
+
+            def of_force(f_u, q, omega_b, ref):
+                return reactive_of_force(f_u, q, omega_b, ref, gains)
+        object.__setattr__(self, "of_force", of_force)
         # flown while the envelope limits the force (``mavreact.control.envelope``): the reactive
         # laws as they are (their feed-forward comes from the reference's jerk and snap, which the
         # envelope drops); SE(3) without its rate feed-forward, which differentiates the unlimited

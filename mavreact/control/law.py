@@ -134,7 +134,12 @@ def thrust(f_u_n, q, gains: Gains, xp=SCALAR):
 def reactive_control(pos, vel, q, omega_b, ref: Reference, gains: Gains, mass_kg: float,
                      g: float = WORLD_GRAVITY_M_S2, xp=SCALAR) -> ControlOutput:
     """The whole law: thrust (N) and body torque (N m) from the measured state."""
-    f_u = force_vector(pos, vel, ref, gains, mass_kg, g)
+    return reactive_of_force(force_vector(pos, vel, ref, gains, mass_kg, g), q, omega_b, ref, gains, xp)
+
+
+def reactive_of_force(f_u, q, omega_b, ref: Reference, gains: Gains, xp=SCALAR) -> ControlOutput:
+    """``reactive_control`` from its force (34) ``f_u`` (N, NED, ``force_vector``'s) already
+    computed: the vehicle's control step has it from the envelope's check (``control_step``)."""
     f_sat_b = to_body(q, saturate(f_u, gains, xp))
     tx, ty, tz = torque(f_sat_b, omega_b, gains)
     if ref.heading_ned is not None:

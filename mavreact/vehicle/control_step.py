@@ -34,6 +34,13 @@ def controls(state, ref, attitude, params):
     if attitude is not None:
         return attitude_control(state.q, state.omega_b_rad_s, enveloped_attitude(attitude, params), params.gains)
     ctrl = params.controller
-    limited = enveloped_reference(state, ref, params)
-    law = ctrl.law if limited is ref else ctrl.limited_law
-    return law(state.pos_ned_m, state.vel_ned_m_s, state.q, state.omega_b_rad_s, limited, params.mass_kg)
+    mass_kg = params.mass_kg
+    pos, vel = state.pos_ned_m, state.vel_ned_m_s
+    f = ctrl.force(pos, vel, ref, mass_kg)
+    limited = limit_reference(ref, f, params.envelope, mass_kg)  # enveloped_reference's, its force kept
+    if limited is not ref:
+        return ctrl.limited_law(pos, vel, state.q, state.omega_b_rad_s, limited, mass_kg)
+    of_force = ctrl.of_force
+    if of_force is not None:  # the law of the force just computed: the same numbers, one force less
+        return of_force(f, state.q, state.omega_b_rad_s, ref)
+    return ctrl.law(pos, vel, state.q, state.omega_b_rad_s, ref, mass_kg)
