@@ -13,8 +13,6 @@ from __future__ import annotations
 
 import math
 
-from sitl.quaternion import to_euler
-
 CBRK_FLIGHTTERM_KEY = 121212
 EARLY_TAKEOFF_S = 3.0  # after COM_SPOOLUP_TIME: the early takeoff phase in which a failure disarms
 SEVERITY_CRITICAL = 2
@@ -25,32 +23,57 @@ class FailureDetector:
         self.params = params
         self.statustext = statustext
         self.failed = False
-        self._beyond_since: dict[str, float | None] = {"roll": None, "pitch": None}
-        self.last_angles_deg = (0.0, 0.0)
+        self._roll_since: float | None = None  # sim time the angle went beyond its limit
+        self._pitch_since: float | None = None
+        self._roll_rad = self._pitch_rad = 0.0  # of the last sample
+        self._version = None  # the parameters' version of ``_limits``
+        self._limits = (math.inf, 0.0, math.inf, 0.0)
+
+    @property
+    def last_angles_deg(self) -> tuple[float, float]:
+        """Roll and pitch (deg) of the last sample."""
+        return math.degrees(self._roll_rad), math.degrees(self._pitch_rad)
 
     def reset(self) -> None:
         """Disarmed: the check stops, as PX4's when attitude control is off."""
         self.failed = False
-        self._beyond_since = {"roll": None, "pitch": None}
+        self._roll_since = self._pitch_since = None
+
+    def _read_limits(self) -> tuple:
+        """(roll limit rad, its trigger time s, pitch limit rad, its time); a limit of 0 (off) as
+        an infinite one, which no angle is beyond."""
+        p = self.params
+        r, pt = p["FD_FAIL_R"], p["FD_FAIL_P"]
+        return (math.radians(r) if r > 0.0 else math.inf, p["FD_FAIL_R_TTRI"],
+                math.radians(pt) if pt > 0.0 else math.inf, p["FD_FAIL_P_TTRI"])
 
     def step(self, t_s: float, q) -> bool:
         """One attitude sample; True at the moment a failure is detected (said then)."""
-        roll, pitch, _ = to_euler(q)
-        p = self.params
-        checks = (("roll", roll, p["FD_FAIL_R"], p["FD_FAIL_R_TTRI"]),
-                  ("pitch", pitch, p["FD_FAIL_P"], p["FD_FAIL_P_TTRI"]))
+        w, x, y, z = q  # roll and pitch as ``sitl.quaternion.to_euler`` computes them
+        roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+        pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
+        self._roll_rad, self._pitch_rad = roll, pitch
+        if self._version != self.params.version:  # the limits only change with a parameter
+            self._version = self.params.version
+            self._limits = self._read_limits()
+        roll_max, roll_ttri, pitch_max, pitch_ttri = self._limits
         flagged = False
-        for axis, angle, limit_deg, ttri_s in checks:
-            beyond = limit_deg > 0.0 and abs(angle) > math.radians(limit_deg)
-            if not beyond:
-                self._beyond_since[axis] = None
-                continue
-            since = self._beyond_since[axis]
+        if abs(roll) > roll_max:
+            since = self._roll_since
             if since is None:
-                self._beyond_since[axis] = since = t_s
-            if t_s - since >= ttri_s:
+                self._roll_since = since = t_s
+            if t_s - since >= roll_ttri:
                 flagged = True
-        self.last_angles_deg = (math.degrees(roll), math.degrees(pitch))
+        else:
+            self._roll_since = None
+        if abs(pitch) > pitch_max:
+            since = self._pitch_since
+            if since is None:
+                self._pitch_since = since = t_s
+            if t_s - since >= pitch_ttri:
+                flagged = True
+        else:
+            self._pitch_since = None
         if flagged and not self.failed:
             self.failed = True
             return True
