@@ -355,8 +355,9 @@ class Vehicle:
         attitude = None
         if ref.__class__ is AttitudeTarget:  # attitude / body-rate set-points: the law's attitude part
             attitude, ref = ref, None
+        payload = self.payload
         if ref is not None:
-            ref = self.payload.aim(ref, state)  # the heading to a region of interest
+            ref = payload.aim(ref, state)  # the heading to a region of interest
         self.reference = ref
         self.attitude_target = attitude
         if ref is None and attitude is None:
@@ -374,22 +375,26 @@ class Vehicle:
             motors = mix(out[0], out[1], out[2], out[3], p.mixer_geometry)
             if not math.isfinite(motors[0] + motors[1] + motors[2] + motors[3]):  # each in [0, 1] or NaN
                 motors = ZERO4
-        self.sim.send_controls(msg.time_usec, motors, ap.armed, self.payload.aux)
+        time_usec = msg.time_usec
+        self.sim.send_controls(time_usec, motors, ap.armed, payload.aux)
         self.motors = motors
-        self.payload.step(state)
-        if self.law_log is not None and ref is not None and self.law_log.due(msg.time_usec):
+        payload.step(state)
+        law_log = self.law_log
+        if law_log is not None and ref is not None and law_log.due(time_usec):
             out = self.control_output
-            self.law_log.record(msg.time_usec, ref.pos_ned_m, state.pos_ned_m, out[0], out[1:4],
-                                self._mission_item_flown(), int(ap.landing_phase()), self._controller.name.code)
-        if self.estimator_log is not None and self.estimator_log.due(msg.time_usec):
-            self.estimator_log.record(msg.time_usec, self.estimator)
-        if self.services._on_state:
-            self.services.on_state(state, self)
+            law_log.record(time_usec, ref.pos_ned_m, state.pos_ned_m, out[0], out[1:4],
+                           self._mission_item_flown(), int(ap.landing_phase()), self._controller.name.code)
+        estimator_log = self.estimator_log
+        if estimator_log is not None and estimator_log.due(time_usec):
+            estimator_log.record(time_usec, self.estimator)
+        services = self.services
+        if services._on_state:
+            services.on_state(state, self)
         if self.timing is not None:
             self.timing[0].append(t0)
             self.timing[1].append(time.perf_counter() - t0)
         exit_after_s = self.config.exit_after_s
-        if exit_after_s is not None and state.t_s >= exit_after_s:
+        if exit_after_s is not None and t_s >= exit_after_s:
             self._stop = True
 
     def _on_new_simulation(self, why: str) -> None:

@@ -44,6 +44,11 @@ LOW_THRUST_FRACTION = 0.5  # attitude set-points: below half the hover thrust an
 
 
 TAKES_OFF = frozenset({FlightMode.TAKEOFF, FlightMode.MISSION, FlightMode.OFFBOARD}) | STICK_MODES
+# the members the control step compares with, as module names: reading an enum's member off its
+# class costs about 0.2 µs in CPython 3.11, and the 250 Hz step reads a dozen
+ON_GROUND, IN_AIR, TAKING_OFF, LANDING = LandedState.ON_GROUND, LandedState.IN_AIR, LandedState.TAKEOFF, \
+    LandedState.LANDING
+MISSION, TAKEOFF, LAND, RETURN = FlightMode.MISSION, FlightMode.TAKEOFF, FlightMode.LAND, FlightMode.RETURN
 
 
 class Mission(Protocol):
@@ -357,7 +362,7 @@ class Autopilot:
             if not self.armed:
                 return None
         plan = self.plan
-        if self.mode is FlightMode.MISSION and self.mission is not None:
+        if self.mode is MISSION and self.mission is not None:
             ref = self._mission_reference(t, self._plan_state(state))
             if ref is not None:
                 ref = self._from_state(t, state, ref)
@@ -370,7 +375,7 @@ class Autopilot:
         if target is not None:
             self._entry, self._entry_pending = None, False  # an attitude set-point is flown as it is
             self._attitude_land_detector(t, state, target)
-            return target if self.landed != LandedState.ON_GROUND or self.mode in TAKES_OFF else None
+            return target if self.landed != ON_GROUND or self.mode in TAKES_OFF else None
         plan_state = self._plan_state(state)
         pos, vel, acc = plan.sample(t, plan_state)
         jerk, snap = plan.jerk_snap(t, plan_state)  # plans that give none (sticks, braking): zero
@@ -379,9 +384,9 @@ class Autopilot:
         if yaw is not None:
             heading, yaw_rate = yaw
         ref = self._from_state(t, state, Reference(pos, vel, acc, heading, yaw_rate, jerk, snap))
-        if self.mode is FlightMode.TAKEOFF and self.landed != LandedState.ON_GROUND and plan.done(t, state):
+        if self.mode is TAKEOFF and self.landed != ON_GROUND and plan.done(t, state):
             if abs(state.pos_ned_m[2] - pos[2]) < TAKEOFF_DONE_M:
-                self.landed = LandedState.IN_AIR
+                self.landed = IN_AIR
                 self._enter(FlightMode.HOLD, Hold(pos))
         self._land_detector(t, state, ref)
         return self._idle_on_ground(ref)
@@ -394,7 +399,7 @@ class Autopilot:
         """``ref`` started from the present state when the mode was just entered (``entry``)."""
         if self._entry_pending:
             self._entry_pending = False
-            if self.landed != LandedState.ON_GROUND:
+            if self.landed != ON_GROUND:
                 from mavreact.vehicle.navigator.entry import Entry
                 self._entry = Entry.start(state, ref, t, self.params)
         entry = self._entry
@@ -433,13 +438,13 @@ class Autopilot:
         return ref
 
     def _idle_on_ground(self, ref: Reference) -> Reference | None:
-        if self.landed == LandedState.ON_GROUND and self.mode not in TAKES_OFF:
+        if self.landed == ON_GROUND and self.mode not in TAKES_OFF:
             return None
         return ref
 
     def _descent_commanded(self, t: float, state, ref: Reference) -> bool:
         """Is the vehicle being asked to go down (so that not moving means touchdown)?"""
-        if self.mode in (FlightMode.LAND, FlightMode.RETURN) and self.plan is not None:
+        if self.mode in (LAND, RETURN) and self.plan is not None:
             steady = self.plan.descending_steadily(t)
             if steady is not None:
                 return steady
@@ -451,18 +456,18 @@ class Autopilot:
 
     def _land_detector(self, t: float, state, ref: Reference) -> None:
         pz, vz = state.pos_ned_m[2], state.vel_ned_m_s[2]
-        if self.landed == LandedState.ON_GROUND:
+        if self.landed == ON_GROUND:
             base = self.arm_point_ned_m[2] if self.arm_point_ned_m is not None else 0.0
             if self.mode in TAKES_OFF and base - pz > AIRBORNE_HEIGHT_M:
-                self.landed = LandedState.TAKEOFF if self.mode is FlightMode.TAKEOFF else LandedState.IN_AIR
+                self.landed = TAKING_OFF if self.mode is TAKEOFF else IN_AIR
             else:
                 self._auto_disarm(t)
                 return
-        if self.landed == LandedState.TAKEOFF:
+        if self.landed == TAKING_OFF:
             return
         descending = self._descent_commanded(t, state, ref) and self._entry is None  # not while braking
-        if self.landed == LandedState.IN_AIR and self.mode in (FlightMode.LAND, FlightMode.RETURN) and descending:
-            self.landed = LandedState.LANDING
+        if self.landed == IN_AIR and self.mode in (LAND, RETURN) and descending:
+            self.landed = LANDING
         still = abs(vz) < self.params["LNDMC_Z_VEL_MAX"] and ref.pos_ned_m[2] - pz > TOUCHDOWN_LAG_M
         if descending and still:
             if self._still_since is None:
@@ -476,9 +481,9 @@ class Autopilot:
         """Attitude and body-rate set-points: airborne once above the arming point, touchdown
         when the thrust is below half the hover thrust and the vehicle does not move."""
         base = self.arm_point_ned_m[2] if self.arm_point_ned_m is not None else 0.0
-        if self.landed == LandedState.ON_GROUND:
+        if self.landed == ON_GROUND:
             if base - state.pos_ned_m[2] > AIRBORNE_HEIGHT_M:
-                self.landed = LandedState.IN_AIR
+                self.landed = IN_AIR
             else:
                 self._auto_disarm(t)
             return
@@ -513,16 +518,16 @@ class Autopilot:
     def landing_phase(self) -> bool:
         """Descending to touchdown (LAND, RETURN's landing, a mission's LAND/RTL item) or on
         the ground: the reference is then allowed below the vehicle, out of its reach."""
-        if self.landed in (LandedState.LANDING, LandedState.ON_GROUND):
+        if self.landed in (LANDING, ON_GROUND):
             return True
-        if self.mode is FlightMode.LAND:
+        if self.mode is LAND:
             return True
-        if self.mode is FlightMode.RETURN:
+        if self.mode is RETURN:
             return isinstance(self.plan, ThenPlan) and isinstance(self.plan.second, LandPlan)
-        if self.mode is FlightMode.MISSION and self.mission is not None:
+        if self.mode is MISSION and self.mission is not None:
             return bool(self.mission.wants_disarm())
         return False
 
     @property
     def in_air(self) -> bool:
-        return self.landed != LandedState.ON_GROUND
+        return self.landed != ON_GROUND

@@ -100,7 +100,12 @@ class SimulationWatch:
 
     def check(self, msg) -> str | None:
         """Why ``msg`` (a ``HIL_STATE_QUATERNION``) belongs to a new simulation, or None."""
-        pos = simulator_position_m(msg.lat, msg.lon, msg.alt, self._scale)
-        why = new_simulation(self._last_usec, self._last_pos_m, msg.time_usec, pos)
-        self._last_usec, self._last_pos_m = msg.time_usec, pos
-        return why
+        m_lat, m_lon = self._scale  # simulator_position_m, written out (once per control step)
+        pos = (msg.lat / 1e7 * m_lat, msg.lon / 1e7 * m_lon, -(msg.alt / 1000.0))
+        t, last_usec, last_pos = msg.time_usec, self._last_usec, self._last_pos_m
+        self._last_usec, self._last_pos_m = t, pos
+        if last_usec is None or last_pos is None:
+            return None
+        if t < last_usec or math.dist(last_pos, pos) > JUMP_SLACK_M + MAX_SPEED_M_S * ((t - last_usec) / 1e6):
+            return new_simulation(last_usec, last_pos, t, pos)  # the reason, said
+        return None
