@@ -36,6 +36,7 @@ from mavreact.vehicle.link.streams import ON_REQUEST, STREAMS
 from mavreact.vehicle.navigator.geofence import GeofenceGuard
 from mavreact.vehicle.navigator.return_mode import ReturnPlanner
 from mavreact.vehicle.payload.service import Payload
+from mavreact.vehicle.periodic import next_tick, periodic_due
 from mavreact.vehicle.services import onboard
 from mavreact.vehicle.services.battery import Battery
 from mavreact.vehicle.services.params import ParamTable
@@ -69,20 +70,6 @@ ZERO4 = (0.0, 0.0, 0.0, 0.0)
 
 
 sysid_for_instance = vehicle_sysid  # the contract's sysid of an instance (mavreact.contract)
-
-
-def periodic_due(next_s: float, now_s: float, period_s: float) -> bool:
-    """Is a check of period ``period_s`` due at ``now_s``, its next time being ``next_s``? Also
-    when the clock went back by more than a period (a new simulation): then at once."""
-    return not 0.0 < next_s - now_s <= period_s
-
-
-def next_tick(next_s: float, now_s: float, period_s: float) -> float:
-    """The next time of a check run at ``now_s``: one period after the last, keeping its phase
-    (100 Hz on 250 Hz steps is 8/12 ms gaps), or a period from now after a stall or a jump back
-    (no burst to catch up)."""
-    nxt = next_s + period_s
-    return nxt if 0.0 < nxt - now_s <= period_s else now_s + period_s
 
 
 class Vehicle:

@@ -27,6 +27,7 @@ from mavreact.vehicle.navigator.plan import (
     return_plan,
     segment,
 )
+from mavreact.vehicle.periodic import next_tick, periodic_due
 from sitl.quaternion import to_euler
 
 if TYPE_CHECKING:
@@ -41,6 +42,10 @@ AIRBORNE_HEIGHT_M = 0.3  # above the arming point
 TAKEOVER_HEIGHT_M = 0.5  # a first state this high above the origin (or moving) is in the air
 TAKEOFF_DONE_M = 0.3
 LOW_THRUST_FRACTION = 0.5  # attitude set-points: below half the hover thrust and not moving is touchdown
+# sim s between the failure detector's samples: PX4's commander calls FailureDetector::update once
+# per pass of Commander::run, which sleeps COMMANDER_MONITORING_INTERVAL (10 ms, Commander.hpp)
+# after each pass (src/modules/commander/Commander.cpp), so its attitude check runs at 100 Hz
+FAILURE_DETECTOR_PERIOD_S = 0.01
 
 
 TAKES_OFF = frozenset({FlightMode.TAKEOFF, FlightMode.MISSION, FlightMode.OFFBOARD}) | STICK_MODES
@@ -103,6 +108,7 @@ class Autopilot:
         self._entry_pending = False
         from mavreact.vehicle.commander.failure_detector import FailureDetector
         self.failure_detector = FailureDetector(params, statustext)
+        self._next_failure_check_s = -math.inf  # sim time of the failure detector's next sample
 
     # ---------------------------------------------------------------- helpers
     @property
@@ -357,10 +363,12 @@ class Autopilot:
             self.failure_detector.reset()
             return None
         t = state.t_s
-        if self.failure_detector.step(t, state.q):
-            self._on_attitude_failure()
-            if not self.armed:
-                return None
+        if periodic_due(self._next_failure_check_s, t, FAILURE_DETECTOR_PERIOD_S):  # at PX4's commander rate
+            self._next_failure_check_s = next_tick(self._next_failure_check_s, t, FAILURE_DETECTOR_PERIOD_S)
+            if self.failure_detector.step(t, state.q):
+                self._on_attitude_failure()
+                if not self.armed:
+                    return None
         plan = self.plan
         if self.mode is MISSION and self.mission is not None:
             ref = self._mission_reference(t, self._plan_state(state))

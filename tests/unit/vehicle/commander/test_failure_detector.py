@@ -55,3 +55,19 @@ def test_that_an_inverted_vehicle_is_detected_in_flight_and_warned_by_default():
     rig.run(0.5)
     said = [t for t in rig.texts if t.startswith("Attitude failure detected")]
     assert len(said) == 1 and "warning only" in said[0] and rig.ap.armed
+
+
+def test_that_the_commander_samples_the_attitude_at_px4s_commander_rate():
+    """PX4 calls FailureDetector::update once per 10 ms pass of Commander::run (COMMANDER_MONITORING_INTERVAL):
+    on 250 Hz control steps that is 100 samples a second, 8 and 12 ms apart, in phase with sim time."""
+    rig = Rig()
+    rig.run(0.1)
+    rig.ap.arm(False, sim_alive=True)
+    rig.ap.takeoff(10.0)
+    sampled = []
+    detector = rig.ap.failure_detector
+    step = detector.step
+    detector.step = lambda t, q: sampled.append(t) or step(t, q)
+    rig.run(2.0)
+    gaps = {round((b - a) * 1000) for a, b in zip(sampled, sampled[1:])}
+    assert len(sampled) in (200, 201) and gaps == {8, 12}, (len(sampled), gaps)
