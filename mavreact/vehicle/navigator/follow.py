@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING
 
 from mavreact.protocol import codec
 from mavreact.vehicle.navigator.plan import Heading, Plan, Vec3
-from mavreact.vehicle.navigator.shaper import MotionCaps, ReferenceShaper
+from mavreact.vehicle.navigator.shaper import CapsOfParams, ReferenceShaper
 
 if TYPE_CHECKING:
     from mavreact.estimation.state import VehicleState
@@ -75,6 +75,7 @@ class FollowPlan(Plan):
     def __init__(self, autopilot) -> None:
         self.autopilot = autopilot
         self.shaper = ReferenceShaper()
+        self._caps = CapsOfParams()
         state = autopilot.state
         self.hold = tuple(state.pos_ned_m) if state is not None else (0.0, 0.0, 0.0)
         self._fresh = True
@@ -98,7 +99,7 @@ class FollowPlan(Plan):
             self._fresh = False
         goal, vel_ff = self._goal(state)
         params = self.autopilot.params
-        caps = MotionCaps.from_params(params)
+        caps = self._caps.get(params)
         return self.shaper.step(t_s, caps, goal, vel_ff, max(params["FLW_TGT_MAX_VEL"], 0.1))
 
     def yaw_reference(self, t_s: float, state: VehicleState) -> tuple[Heading | None, float] | None:

@@ -32,7 +32,7 @@ from mavreact.control.attitude import AttitudeTarget, max_thrust_n
 from mavreact.control.law import WORLD_GRAVITY_M_S2
 from mavreact.protocol.modes import FlightMode
 from mavreact.vehicle.navigator.plan import LAND_LEAD_M, Heading, Plan, Vec3, heading_from_yaw
-from mavreact.vehicle.navigator.shaper import MotionCaps, ReferenceShaper
+from mavreact.vehicle.navigator.shaper import CapsOfParams, ReferenceShaper
 from sitl.quaternion import from_euler, to_euler
 
 if TYPE_CHECKING:
@@ -99,6 +99,7 @@ class StickPlan(Plan):
         self.autopilot = autopilot
         self.mode = mode
         self.shaper = ReferenceShaper()
+        self._caps = CapsOfParams()
         self._fresh = True
         state = autopilot.state
         self.yaw_rad = to_euler(state.q)[2] if state is not None else 0.0
@@ -132,10 +133,10 @@ class StickPlan(Plan):
                 fwd, right = fwd / n, right / n
             v = params["MPC_VEL_MANUAL"]
             vel_sp = (v * (c * fwd - s * right), v * (s * fwd + c * right), vz)
-            caps = MotionCaps.from_params(params, v_xy_m_s=params["MPC_VEL_MANUAL"])
+            caps = self._caps.get(params, v_xy_m_s=params["MPC_VEL_MANUAL"])
             pos, vel, acc = self.shaper.step(t_s, caps, None, vel_sp)
         else:  # altitude: the vertical axis only; horizontally a tilt, flown as an acceleration
-            caps = MotionCaps.from_params(params)
+            caps = self._caps.get(params)
             _, vel, acc = self.shaper.step(t_s, caps, None, (0.0, 0.0, vz))
             tilt = math.radians(params["MPC_MAN_TILT_MAX"])
             a_fwd = WORLD_GRAVITY_M_S2 * math.tan(tilt * sticks.pitch)  # stick forward: nose down, forward

@@ -25,7 +25,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from mavreact.control.attitude import AttitudeTarget
 from mavreact.vehicle.navigator.plan import Heading, Plan, Vec3
-from mavreact.vehicle.navigator.shaper import MotionCaps, ReferenceShaper, cap_acceleration
+from mavreact.vehicle.navigator.shaper import CapsOfParams, ReferenceShaper, cap_acceleration
 from sitl.quaternion import to_euler
 
 if TYPE_CHECKING:
@@ -83,6 +83,7 @@ class OffboardPlan(Plan):
         self.setpoint = Setpoint()
         self.attitude: AttitudeTarget | None = None  # the latest SET_ATTITUDE_TARGET, when that is the last kind
         self.shaper = ReferenceShaper()
+        self._caps = CapsOfParams()
         self.fixed = False  # ``fly``'s constant set-point: tracked as is, unshaped (the paper's case 1)
         self._fresh = True  # the shaper restarts from the vehicle's state at the next sample
         self._yaw_ref_rad: float | None = None
@@ -114,7 +115,7 @@ class OffboardPlan(Plan):
         vel_now = tuple(state.vel_ned_m_s) if state is not None else ZERO
         if self.fixed or self.params is None:
             return (sp.pos_ned_m or here), (sp.vel_ned_m_s or ZERO), (sp.acc_ned_m_s2 or ZERO)
-        caps = MotionCaps.from_params(self.params)
+        caps = self._caps.get(self.params)
         if sp.pos_ned_m is None and sp.vel_ned_m_s is None:
             self.shaper.reset(here, vel_now, t_s)  # acceleration only: position and velocity are free
             return here, vel_now, cap_acceleration(sp.acc_ned_m_s2 or ZERO, caps)

@@ -47,6 +47,25 @@ class MotionCaps:
                    params["MPC_ACC_DOWN_MAX"], params["MPC_XY_P"], params["MPC_Z_P"])
 
 
+class CapsOfParams:
+    """``MotionCaps.from_params`` kept until a parameter changes (``params.version``) or the mode's
+    own caps do: the modes that shape a reference (offboard, follow-me, position) ask at every
+    control step, and the caps only change with a parameter."""
+
+    __slots__ = ("_caps", "_key")
+
+    def __init__(self) -> None:
+        self._key: tuple | None = None
+        self._caps: MotionCaps | None = None
+
+    def get(self, params, v_xy_m_s: float | None = None, a_xy_m_s2: float | None = None) -> MotionCaps:
+        key = (id(params), params.version, v_xy_m_s, a_xy_m_s2)
+        if key != self._key or self._caps is None:
+            self._caps = MotionCaps.from_params(params, v_xy_m_s, a_xy_m_s2)
+            self._key = key
+        return self._caps
+
+
 def _approach_speed(distance_m: float, kp_1_s: float, brake_m_s2: float) -> float:
     """Speed towards a point ``distance`` away: the P law, within the speed that can still
     stop in that distance braking at half the acceleration cap (the rest is the reference's
