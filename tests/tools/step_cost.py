@@ -78,8 +78,9 @@ def record(path: str, sim_s: float) -> None:
     print(json.dumps({"chunks": len(chunks), "controls": len(sent)}))
 
 
-def replay_once(rec: dict) -> tuple[float, int, bool]:
-    """(CPU s of the steps after ``WARM_S``, those steps, every controls frame the recorded one)."""
+def replay_once(rec: dict, max_steps: int | None = None) -> tuple[float, int, bool]:
+    """(CPU s of the steps after ``WARM_S``, those steps, every controls frame the recorded one);
+    ``max_steps``: stop after that many control steps."""
     v = build(_config(rec["instance"], rec["sim_s"]))
     sim = v.sim
     sim.connected, sim.parser, sim.held = True, StateReader(), []
@@ -95,7 +96,7 @@ def replay_once(rec: dict) -> tuple[float, int, bool]:
         if n >= warm:
             cpu += dt
             steps += len(held) - n
-        if v.stopping:
+        if v.stopping or (max_steps is not None and len(held) >= max_steps):
             break
     same = held == rec["sent"][:len(held)] and len(held) >= len(rec["sent"]) - 1
     v.close()
