@@ -476,7 +476,8 @@ class Autopilot:
         descending = self._descent_commanded(t, state, ref) and self._entry is None  # not while braking
         if self.landed == IN_AIR and self.mode in (LAND, RETURN) and descending:
             self.landed = LANDING
-        still = abs(vz) < self.params["LNDMC_Z_VEL_MAX"] and ref.pos_ned_m[2] - pz > TOUCHDOWN_LAG_M
+        # the reference's lag first: the parameter is read only when it is below the vehicle (landing)
+        still = ref.pos_ned_m[2] - pz > TOUCHDOWN_LAG_M and abs(vz) < self.params["LNDMC_Z_VEL_MAX"]
         if descending and still:
             if self._still_since is None:
                 self._still_since = t
