@@ -25,7 +25,7 @@ import math
 from pymavlink.dialects.v20 import common as mavlink
 
 from sitl.geodesy import metres_per_degree
-from sitl.units import e7_to_deg, mm_to_m
+from sitl.units import DEG_E7_PER_DEG, e7_to_deg, mm_to_m
 
 MAX_SPEED_M_S = 100.0  # no multicopter here moves faster between two states
 JUMP_SLACK_M = 5.0
@@ -94,14 +94,15 @@ class SimulationWatch:
     scaled at the origin's latitude, and the last state's sim time and position."""
 
     def __init__(self, origin_lat_deg: float) -> None:
-        self._scale = metres_per_degree(origin_lat_deg)
+        m_lat, m_lon = metres_per_degree(origin_lat_deg)
+        self._m_per_e7 = (m_lat / DEG_E7_PER_DEG, m_lon / DEG_E7_PER_DEG)  # metres per degE7 unit
         self._last_usec: int | None = None
         self._last_pos_m: tuple | None = None
 
     def check(self, msg) -> str | None:
         """Why ``msg`` (a ``HIL_STATE_QUATERNION``) belongs to a new simulation, or None."""
-        m_lat, m_lon = self._scale  # simulator_position_m, written out (once per control step)
-        pos = (msg.lat / 1e7 * m_lat, msg.lon / 1e7 * m_lon, -(msg.alt / 1000.0))
+        m_lat, m_lon = self._m_per_e7  # simulator_position_m, written out (once per control step)
+        pos = (msg.lat * m_lat, msg.lon * m_lon, -(msg.alt / 1000.0))
         t, last_usec, last_pos = msg.time_usec, self._last_usec, self._last_pos_m
         self._last_usec, self._last_pos_m = t, pos
         if last_usec is None or last_pos is None:
