@@ -230,6 +230,8 @@ def parse_endpoint(text: str, what: str) -> tuple[str, int]:
 class UdpLink(Link):
     """Listens on ``bind``; sends to ``default_peer`` (if any) and to recent peers."""
 
+    rx_clock = staticmethod(time.perf_counter)  # wall seconds of a receive turn's budgets (a test sets its own)
+
     def __init__(self, name: str, sysid: int, bind: tuple[str, int], default_peer: tuple[str, int] | None,
                  clock=time.monotonic) -> None:
         super().__init__(name, sysid)
@@ -408,7 +410,7 @@ class UdpLink(Link):
         recv = self.sock.recvfrom_into
         buf, view, peers, stats = self._buf, self._view, self.peers, self.stats
         limit = len(buf)
-        clock = time.perf_counter
+        clock = self.rx_clock
         start = clock()
         deadline = start + RX_DRAIN_S
         parse_until = start + RX_TURN_S

@@ -54,22 +54,75 @@ def test_that_sending_bytes_does_not_make_a_peer_and_admission_is_capped_by_age(
         link.close()
 
 
-def test_that_oversize_and_over_budget_datagrams_are_dropped_and_admitted_peers_are_always_parsed(monkeypatch):
+class _Ticks:
+    """The link's receive clock (``UdpLink.rx_clock``), held by the test: each reading advances it by
+    ``tick_s`` (0: time stands still), so the turn's wall-time budgets do not depend on the machine."""
+
+    def __init__(self, tick_s: float) -> None:
+        self.now, self.tick_s = 1000.0, tick_s
+
+    def __call__(self) -> float:
+        self.now += self.tick_s
+        return self.now
+
+
+def _queue(port: int, stranger, friend, strangers: int) -> bytes:
+    """An oversize datagram and ``strangers`` heartbeats from the stranger, then one from the friend."""
+    hb = mavlink.MAVLink_heartbeat_message(6, 8, 0, 0, 4, 3).pack(mavlink.MAVLink(None, 255, 190))
+    stranger.sendto(b"\xfd" * 60000, ("127.0.0.1", port))  # oversize: never parsed
+    for _ in range(strangers):
+        stranger.sendto(hb, ("127.0.0.1", port))
+    friend.sendto(hb, ("127.0.0.1", port))
+    time.sleep(0.05)
+    return hb
+
+
+def test_that_oversize_and_over_budget_datagrams_are_dropped_and_admitted_peers_are_always_parsed():
+    """Time standing still (the clock the test holds): the byte budget alone decides, to the datagram."""
     link = _link()
+    link.rx_clock = _Ticks(0.0)
     port = link.sock.getsockname()[1]
     stranger, friend = _sock(), _sock()
     try:
         link.admit(friend.getsockname())
-        hb = mavlink.MAVLink_heartbeat_message(6, 8, 0, 0, 4, 3).pack(mavlink.MAVLink(None, 255, 190))
-        stranger.sendto(b"\xfd" * 60000, ("127.0.0.1", port))  # oversize: never parsed
-        for _ in range(links.RX_TURN_BYTES // len(hb) + 20):
-            stranger.sendto(hb, ("127.0.0.1", port))
-        friend.sendto(hb, ("127.0.0.1", port))
-        time.sleep(0.05)
+        hb_len = len(mavlink.MAVLink_heartbeat_message(6, 8, 0, 0, 4, 3).pack(mavlink.MAVLink(None, 255, 190)))
+        fit = links.RX_TURN_BYTES // hb_len
+        _queue(port, stranger, friend, fit + 20)
         senders = [addr for _, addr in link.received()]
         assert friend.getsockname() in senders
-        assert senders.count(stranger.getsockname()) <= links.RX_TURN_BYTES // len(hb)
-        assert link.stats.rx_dropped >= 21  # the oversize one and those over the byte budget
+        assert senders.count(stranger.getsockname()) == fit  # the byte budget, filled and not passed
+        assert link.stats.rx_dropped == 21  # the oversize one and the 20 over the byte budget
+        assert link.received() == [] and link.stats.rx_dropped == 21  # all of it read in the one turn
+    finally:
+        stranger.close()
+        friend.close()
+        link.close()
+
+
+def test_that_the_wall_time_budgets_stop_parsing_strangers_and_then_reading_and_admitted_peers_are_parsed():
+    """Each clock reading a quarter of ``RX_TURN_S``: strangers are parsed for ``RX_TURN_S`` only
+    (well inside their byte budget), then dropped unparsed, and the turn stops reading at
+    ``RX_DRAIN_S``, leaving the rest queued for the next turn; the admitted peer is parsed all the same."""
+    link = _link()
+    link.rx_clock = _Ticks(links.RX_TURN_S / 4)
+    port = link.sock.getsockname()[1]
+    stranger, friend = _sock(), _sock()
+    try:
+        link.admit(friend.getsockname())
+        hb = _queue(port, stranger, friend, 100)
+        assert 100 * len(hb) < 2 * links.RX_TURN_BYTES and links.RX_DRAIN_S > 4 * links.RX_TURN_S
+        senders = [addr for _, addr in link.received()]
+        assert friend.getsockname() in senders
+        parsed = senders.count(stranger.getsockname())
+        assert 1 <= parsed < links.RX_TURN_BYTES // len(hb)  # the time budget ended it, not the bytes
+        first_turn = parsed + link.stats.rx_dropped
+        assert parsed < link.stats.rx_dropped - 1  # strangers read past RX_TURN_S: dropped unparsed
+        assert first_turn < 101  # the drain deadline: the turn stopped reading with datagrams queued
+        later = []
+        for _ in range(100):
+            later += link.received()
+        assert parsed + len(later) + link.stats.rx_dropped == 101  # every stranger datagram read once, in later turns
+        assert all(addr == stranger.getsockname() for _, addr in later)
     finally:
         stranger.close()
         friend.close()
