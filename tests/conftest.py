@@ -141,13 +141,44 @@ class Processes:
                 p.wait()
 
 
+# The longest test files, longest first (seconds of a worker, --durations of a whole run): with
+# --dist loadfile a file goes to one worker, and pytest-xdist hands files out in the order
+# collected (--no-loadscope-reorder: its own reorder puts the files of most tests first, which
+# left the long one-test flights for the end, one worker flying one of them while the other had
+# nothing left). Longest first, then the other integration files, then the unit files: the run
+# ends on short files and the two workers end together. A file not listed is only placed later.
+LONGEST_FIRST = (
+    "integration/test_campaign_cluster.py", "integration/test_fly.py", "integration/test_onboard_log.py",
+    "integration/test_fly_payload_missions.py", "unit/estimation/test_bad_vertical_accel_false_alarms.py",
+    "integration/test_cli_sweep.py", "integration/test_sim_link_carrier.py", "integration/test_mavsdk_modes.py",
+    "integration/test_restart_storage.py", "integration/test_mavsdk_survey.py", "integration/test_lossy_upload.py",
+    "integration/test_weather_failures.py", "integration/test_motor_failure_flight.py",
+    "integration/test_bus_mission.py", "integration/test_up_supervision.py", "integration/test_cli_bad_input.py",
+    "integration/test_return_flight.py", "integration/test_fence_cli.py", "integration/test_frozen_gps_flight.py",
+    "integration/test_fleet_identity_controller.py", "integration/test_warm_start.py", "unit/control/test_integral.py",
+)
+
+
+def _file_rank(item) -> tuple[int, int]:
+    path = Path(str(item.fspath)).resolve()
+    try:
+        name = path.relative_to(REPO / "tests").as_posix()
+    except ValueError:
+        return (3, 0)
+    if name in LONGEST_FIRST:
+        return (0, LONGEST_FIRST.index(name))
+    return (1 if name.startswith("integration/") else 2, 0)
+
+
 def pytest_collection_modifyitems(config, items):
     """A test that starts real processes runs again, up to twice, if it fails: on a 2-core
     machine its wall-clock waits (telemetry on the wall clock, MAVSDK's own timeouts) can miss
-    under load. A real regression fails all three runs; unit tests run once."""
+    under load. A real regression fails all three runs; unit tests run once. The files run in
+    ``LONGEST_FIRST`` order (a stable sort: the tests of a file keep theirs)."""
     for item in items:
         if item.get_closest_marker("integration") is not None:
             item.add_marker(pytest.mark.flaky(reruns=2, reruns_delay=1))
+    items.sort(key=_file_rank)
 
 
 @pytest.fixture
