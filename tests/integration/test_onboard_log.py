@@ -1,8 +1,10 @@
-"""``mavreact fly`` of the demo writes the vehicle's on-board ULog; a controller serving that log
-directory hands it to ``mavreact log download`` byte for byte over both protocols (the log
+"""``mavreact fly`` of a short hop writes the vehicle's on-board ULog, arming to disarming; a
+controller serving that log directory hands it to ``mavreact log download`` byte for byte over both protocols (the log
 protocol and MAVLink FTP), and ``log list`` shows it the same way over both."""
 from __future__ import annotations
 
+import json
+import re
 import subprocess
 import sys
 
@@ -10,6 +12,13 @@ import pytest
 from conftest import REPO, allocate_instance
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
+
+# take off to 3 m, 3 m north, land: the rule (one file, arming to disarming, the topics) is the
+# demo's, in a quarter of its sim time and a smaller log to fetch twice
+HOP = ("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t47.397742\t8.545594\t488\t1\n"
+       "1\t0\t3\t22\t0\t0\t0\t0\t47.397742\t8.545594\t3\t1\n"
+       "2\t0\t3\t16\t0\t0\t0\t0\t47.3977690\t8.545594\t3\t1\n"
+       "3\t0\t3\t21\t0\t0\t0\t0\t47.3977690\t8.545594\t0\t1\n")
 
 
 def _mavreact(*args: str, timeout_s: float = 60.0) -> subprocess.CompletedProcess:
@@ -21,12 +30,18 @@ def test_that_fly_writes_the_onboard_log_and_log_download_fetches_it_identical_o
     from pyulog import ULog
     instance = allocate_instance(1)
     out = tmp_path / "flight"
-    fly = _mavreact("fly", "--no-dashboard", "--no-bus", "--out", str(out), "--instance", str(instance), timeout_s=300)
+    (tmp_path / "hop.waypoints").write_text(HOP)
+    fly = _mavreact("fly", str(tmp_path / "hop.waypoints"), "--no-dashboard", "--no-bus", "--no-figures", "--out",
+                    str(out), "--instance", str(instance), timeout_s=300)
     assert fly.returncode == 0, fly.stdout + fly.stderr
     logs = sorted((out / "log").rglob("*.ulg"))
     assert len(logs) == 1, logs  # one arming, one file
     ulog = ULog(str(logs[0]))
-    assert (ulog.last_timestamp - ulog.start_timestamp) / 1e6 > 60  # the whole demo, arming to disarming
+    armed_s = float(re.search(r"armed at t=([0-9.]+) s of sim time", fly.stdout).group(1))
+    touchdown_s = json.loads((out / "summary.json").read_text())["landing"]["touchdown_s"]
+    assert touchdown_s - armed_s > 10  # a flight: up, across, down
+    # the whole flight, arming to disarming (after the touchdown)
+    assert ulog.start_timestamp / 1e6 == pytest.approx(armed_s, abs=0.1) and ulog.last_timestamp / 1e6 > touchdown_s
     assert {"vehicle_attitude", "vehicle_local_position", "actuator_outputs", "reactive_law"} <= {d.name for d in ulog.data_list}
 
     # the vehicle again, serving the flight's log directory (no simulator needed for that)
