@@ -22,7 +22,8 @@ MISSION = REPO / "mission_files" / "paper_case1.waypoints"  # takeoff to 10 m, t
 
 def _fly(instance: int, out, *extra: str) -> subprocess.Popen:
     argv = [sys.executable, "-m", "mavreact", "fly", str(MISSION), "--speed", "max", "--no-dashboard", "--no-bus",
-            "--sensors", "ideal", "--estimator", "truth", "--instance", str(instance), "--out", str(out), *extra]
+            "--no-figures", "--sensors", "ideal", "--estimator", "truth", "--instance", str(instance),
+            "--out", str(out), *extra]
     return subprocess.Popen(argv, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
