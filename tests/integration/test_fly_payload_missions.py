@@ -15,8 +15,10 @@ from __future__ import annotations
 import csv
 import json
 import math
+import os
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 from conftest import REPO
@@ -25,7 +27,8 @@ from sitl.geodesy import DEFAULT_HOME, Home, geodetic_to_ned, ned_to_geodetic
 from sitl.quaternion import to_euler
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
-CORPUS = REPO.parent / "shared" / "missions-corpus"
+# beside the repository in the team's workspace; MAVREACT_MISSIONS_CORPUS names it from a worktree elsewhere
+CORPUS = Path(os.environ.get("MAVREACT_MISSIONS_CORPUS", REPO.parent / "shared" / "missions-corpus"))
 SURVEY = CORPUS / "mavlink__MAVSDK__cpp__src__mavsdk__plugins__mission_raw__test_plans__qgroundcontrol_sample_with_survey.plan"
 PARACHUTE = CORPUS / ("imkunal007219__MC07_tuning__ardupilot__Tools__autotest__ArduCopter_Tests__Parachute__"
                       "copter_parachute_mission.txt")
@@ -38,7 +41,7 @@ def _rows(path):
 
 def _fly(mission, out, instance, cwd):
     done = subprocess.run([sys.executable, "-m", "mavreact", "fly", str(mission), "--speed", "max", "--no-dashboard",
-                           "--no-bus", "--instance", str(instance), "--out", str(out)],
+                           "--no-bus", "--no-figures", "--instance", str(instance), "--out", str(out)],
                           cwd=cwd, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
     return done.stdout
