@@ -170,16 +170,18 @@ class Processes:
 # left the long one-test flights for the end, one worker flying one of them while the other had
 # nothing left). Longest first, then the other integration files, then the unit files: the run
 # ends on short files and the two workers end together. A file not listed is only placed later.
-LONGEST_FIRST = (
-    "integration/test_campaign_cluster.py", "integration/test_fly.py", "integration/test_onboard_log.py",
-    "integration/test_fly_payload_missions.py", "unit/estimation/test_bad_vertical_accel_false_alarms.py",
-    "integration/test_cli_sweep.py", "integration/test_sim_link_carrier.py", "integration/test_mavsdk_modes.py",
-    "integration/test_restart_storage.py", "integration/test_mavsdk_survey.py", "integration/test_lossy_upload.py",
-    "integration/test_weather_failures.py", "integration/test_motor_failure_flight.py",
-    "integration/test_bus_mission.py", "integration/test_up_supervision.py", "integration/test_cli_bad_input.py",
-    "integration/test_return_flight.py", "integration/test_fence_cli.py", "integration/test_frozen_gps_flight.py",
-    "integration/test_fleet_identity_controller.py", "integration/test_warm_start.py", "unit/control/test_integral.py",
-)
+LONGEST_FIRST = tuple(f"{folder}/test_{name}.py" for folder, name in (
+    ("integration", "campaign_cluster"), ("integration", "fly"), ("unit/estimation", "bad_vertical_accel_false_alarms"),
+    ("integration", "mavsdk_modes"), ("integration", "cli_sweep"), ("integration", "sim_link_carrier"),
+    ("integration", "fly_payload_missions"), ("integration", "mavsdk_survey"), ("integration", "lossy_upload"),
+    ("integration", "restart_storage"), ("integration", "weather_failures"), ("integration", "bus_mission"),
+    ("integration", "up_supervision"), ("integration", "cli_bad_input"), ("integration", "return_flight"),
+    ("integration", "fence_cli"), ("integration", "fleet_identity_controller"), ("integration", "warm_start"),
+    ("integration", "no_tracebacks"), ("unit/control", "integral"), ("integration", "bad_input_sweep"),
+    ("integration", "geofence_flight"), ("integration", "restart_estimate"), ("integration", "fly_determinism"),
+    ("integration", "roa_cluster"), ("integration", "frozen_gps_flight"), ("integration", "onboard_log"),
+    ("integration", "motor_failure_flight"),
+))
 
 
 def _file_rank(item) -> tuple[int, int]:
