@@ -210,7 +210,7 @@ def test_that_sigterm_mid_flight_stops_every_process_and_keeps_the_log(tmp_path)
     sysid = 1 + instance % 255
     out = tmp_path / "flight"
     endpoint = free_endpoint()
-    p = fly(out, instance, "demo.waypoints", "--zenoh", endpoint)
+    p = fly(out, instance, "demo.waypoints", "--zenoh", endpoint, "--no-figures")
     deadline = time.monotonic() + 60
     seen = b""
     fd = p.stdout.fileno()
@@ -292,7 +292,10 @@ def test_that_a_fleet_of_three_flies_on_a_running_router_and_leaves_it_running(t
     out = tmp_path / "fleet"
     seen: set[int] = set()
     with FleetLink.connect(endpoint=endpoint) as link:
-        p = fly(out, instance, "paper_case1.waypoints", "--vehicles", "3", "--zenoh", endpoint)
+        # on the simulator's truth: what is checked is the fleet, its bus and its router, not the estimator
+        # (the single-vehicle test above flies fly's default EKF), and three EKFs are most of the CPU
+        p = fly(out, instance, "paper_case1.waypoints", "--vehicles", "3", "--zenoh", endpoint, "--no-figures",
+                "--estimator", "truth", "--sensors", "ideal")
         deadline = time.monotonic() + 230  # wall: three lockstep pairs on a loaded 2-core machine fly below 1x
         early = b""  # fly's lines, read as they come: a full pipe would block fly mid-flight
         while p.poll() is None and time.monotonic() < deadline:

@@ -18,7 +18,7 @@ pytestmark = [pytest.mark.integration, pytest.mark.slow]
 
 
 def test_that_a_frozen_gps_in_a_hover_is_found_at_once_and_the_vehicle_lands_near_the_fault():
-    r = one_run("stuck", seed=3, speed="2")
+    r = one_run("stuck", seed=3, speed="4")  # lockstep: the detection and the landing in sim time, faster paced
     assert r["detect_s"] is not None and r["detect_s"] < 1.5, r
     assert r["disarmed"] and "LAND" in r["modes"], r
     assert r["touchdown_from_fault_m"] < 20.0 and r["estimate_error_m"] < 25.0, r
