@@ -115,14 +115,20 @@ def _fleet_argv(first: int, tmp_path, tag: str, vehicles, speed: str) -> tuple:
 EXIT_AFTER_S = 15.0  # the EKF aligns and the vehicles take off at about 10 s
 
 
-def _fly(processes, sim_argv, ctl_argv, last_instance: int) -> str:
-    sim = processes.mavreact(*sim_argv)
-    wait_for_line(processes, sim, f"sitl instance {last_instance} listening on tcp")
-    ctl = processes.mavreact(*ctl_argv)
-    assert ctl.wait(timeout=120) == 0
-    os.killpg(sim.pid, signal.SIGTERM)
-    assert sim.wait(timeout=20) == 0
-    return processes.log(sim)
+def _fly(processes, *pairs: tuple) -> list[str]:
+    """Each (sim argv, controller argv, last instance) a process pair of its own, all at once
+    (lockstep pairs: each flies its own sim time whatever the others do); the simulators' logs."""
+    sims = []
+    for sim_argv, _, last_instance in pairs:
+        sims.append(processes.mavreact(*sim_argv))
+        wait_for_line(processes, sims[-1], f"sitl instance {last_instance} listening on tcp")
+    ctls = [processes.mavreact(*ctl_argv) for _, ctl_argv, _ in pairs]
+    for ctl in ctls:
+        assert ctl.wait(timeout=120) == 0
+    for sim in sims:
+        os.killpg(sim.pid, signal.SIGTERM)
+        assert sim.wait(timeout=20) == 0
+    return [processes.log(sim) for sim in sims]
 
 
 def _rows_up_to(path, t_s: float) -> list:
@@ -135,13 +141,12 @@ def test_that_three_vehicles_flown_grouped_log_the_same_truth_as_each_flown_alon
     run as one block) and one controller process; alone: a process pair each, at --speed max."""
     i = allocate_instance(3)
     sim, ctl = _fleet_argv(i, tmp_path, "grouped", range(3), "1")
-    out = _fly(processes, sim, ctl, i + 2)
+    out, = _fly(processes, (sim, ctl, i + 2))
     summary = next(line for line in out.splitlines() if " vehicle steps, " in line).split()
     steps, in_blocks = int(summary[1]), int(summary[4])
     assert steps >= 3 * EXIT_AFTER_S * 250 and in_blocks > steps / 2  # most steps flew in the block (all when idle)
-    for k in range(3):  # the same vehicles one by one, each in a process pair of its own
-        sim, ctl = _fleet_argv(i, tmp_path, "alone", [k], "max")
-        _fly(processes, sim, ctl, i + k)
+    # the same vehicles one by one, each in a process pair of its own (the three pairs at once)
+    _fly(processes, *((*_fleet_argv(i, tmp_path, "alone", [k], "max"), i + k) for k in range(3)))
     for k in range(3):
         grouped = _rows_up_to(tmp_path / f"grouped{k}.csv", EXIT_AFTER_S - 0.5)
         alone = _rows_up_to(tmp_path / f"alone{k}.csv", EXIT_AFTER_S - 0.5)
