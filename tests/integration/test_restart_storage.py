@@ -31,7 +31,8 @@ def test_that_a_controller_killed_in_flight_takes_its_flight_back_and_refuses_a_
     i = allocate_instance(1)
     key_file = tmp_path / "key.txt"
     key_file.write_text(PASSPHRASE + "\n")
-    up = processes.mavreact("up", "--speed", "2", "--instance", str(i), "--gcs-port", str(free_udp_port()),
+    # --speed 4: lockstep, the simulation waits for the killed controller; only the pacing is faster
+    up = processes.mavreact("up", "--speed", "4", "--instance", str(i), "--gcs-port", str(free_udp_port()),
                             "--log-dir", str(tmp_path / "logs"), "--no-bus", "--signing-key", str(key_file))
     _wait_log(processes, up, r"Ctrl-C stops everything")
     c = Client(i)
