@@ -5,13 +5,16 @@ fly and are reported done through ``mission_progress``."""
 from __future__ import annotations
 
 import asyncio
+import os
+from pathlib import Path
 
 import pytest
 from conftest import REPO, free_udp_port
 
 mavsdk = pytest.importorskip("mavsdk.asyncio", reason="MAVSDK-Python >= 4 (pip install mavsdk, the test extra)")
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
-PLAN = (REPO.parent / "shared" / "missions-corpus"
+# beside the repository in the team's workspace; MAVREACT_MISSIONS_CORPUS names it from a worktree elsewhere
+PLAN = (Path(os.environ.get("MAVREACT_MISSIONS_CORPUS", REPO.parent / "shared" / "missions-corpus"))
         / "mavlink__MAVSDK__cpp__src__mavsdk__plugins__mission_raw__test_plans__qgroundcontrol_sample_with_survey.plan")
 
 

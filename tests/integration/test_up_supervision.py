@@ -34,7 +34,8 @@ def arm_when_ready(c, timeout_s: float = 40.0) -> None:
 def test_that_a_simulator_killed_in_flight_is_restarted_and_nothing_flies_away(processes, tmp_path):
     i = allocate_instance(1)
     # on the simulator's truth: on the EKF a restarted controller aligns first, motors off (see docs/robustness.md)
-    up = processes.mavreact("up", "--speed", "2", "--instance", str(i), "--gcs-port", str(free_udp_port()),
+    # --speed 4: lockstep, the new simulation and the 3 s on the ground are sim time; only the pacing is faster
+    up = processes.mavreact("up", "--speed", "4", "--instance", str(i), "--gcs-port", str(free_udp_port()),
                             "--estimator", "truth", "--sensors", "ideal",
                             "--log-dir", str(tmp_path / "logs"), "--no-bus")
     _wait_log(processes, up, r"Ctrl-C stops everything")
