@@ -1,5 +1,5 @@
 """``mavreact campaign`` on a real Dask cluster: a ``dask scheduler`` and two ``dask worker``
-processes on loopback, a 12-run campaign, one worker SIGKILLed while it flies a run: every run
+processes on loopback, an 8-run campaign, one worker SIGKILLed while it flies a run: every run
 completes (the killed one flown again elsewhere), no process of the killed worker (its warm
 start server, the flight it forked, that flight's simulator and controller) outlives it, the
 table equals the one of a single-worker campaign of the same spec, and a campaign run again on
@@ -33,12 +33,12 @@ missions = ["hop.waypoints"]
 controllers = ["reactive", "se3"]
 estimators = ["truth"]
 sensors = ["ideal"]
-seeds = 6
+seeds = 4
 [flight]
 timeout_s = 240
 keep = "summary"
 """
-RUNS = 12
+RUNS = 8  # a run for w1 to be killed in, with runs on both sides of it: 12 flew the same checks longer
 
 
 def wait_port(port: int, timeout_s: float = 60.0) -> None:
@@ -113,7 +113,7 @@ def results_in(out: Path) -> int:
     return len(list(d.glob("*.json"))) if d.is_dir() else 0
 
 
-@pytest.mark.timeout(600)  # 24 flights and one flown again, on a loaded 2-core machine
+@pytest.mark.timeout(600)  # 16 flights and one flown again, on a loaded 2-core machine
 def test_that_a_campaign_survives_a_killed_worker_and_matches_one_worker(tmp_path, processes):
     from distributed import Client
 
@@ -223,7 +223,7 @@ def spec_with(tmp_path: Path, missions: list[str], seeds: int = 1) -> Path:
     (tmp_path / "hop.waypoints").write_text(HOP)
     spec = tmp_path / "spec.toml"
     spec.write_text(SPEC.replace('missions = ["hop.waypoints"]', f"missions = {missions!r}".replace("'", '"'))
-                    .replace("seeds = 6", f"seeds = {seeds}").replace('controllers = ["reactive", "se3"]',
+                    .replace("seeds = 4", f"seeds = {seeds}").replace('controllers = ["reactive", "se3"]',
                                                                       'controllers = ["reactive"]'))
     return spec
 
