@@ -99,15 +99,6 @@ def free_tcp_port() -> int:
     return port
 
 
-# The leaf processes a test starts (they start nothing themselves) are forked from this worker's
-# warm start server (mavreact.warm: the imports done once; each child a new process with its own
-# session, arguments, environment, directory and log, running ``mavreact.cli.main`` as
-# ``python -m mavreact`` does): a fresh interpreter costs a second of CPU before it binds a port,
-# two a vehicle, on a 2-core machine. ``up``, ``fly`` and the rest keep fresh interpreters, and
-# start theirs as they do for a user; the CLI tests run ``python -m mavreact`` themselves.
-WARM_COMMANDS = frozenset({"sitl", "controller"})
-
-
 class Processes:
     """Starts real processes in their own process groups and kills them all at teardown."""
 
@@ -126,21 +117,7 @@ class Processes:
         return p
 
     def mavreact(self, *args: str, **kw) -> subprocess.Popen:
-        if args and args[0] in WARM_COMMANDS and not set(kw) - {"env", "cwd"}:
-            return self._forked(args, kw.get("env"), kw.get("cwd", REPO))
         return self.start(sys.executable, "-m", "mavreact", *args, name=f"mavreact-{args[0]}", **kw)
-
-    def _forked(self, args: tuple[str, ...], env: dict | None, cwd) -> subprocess.Popen:
-        """``python -m mavreact ARGS`` forked by the warm start server (``WARM_COMMANDS``)."""
-        from mavreact import warm
-
-        log = self.tmp / f"mavreact-{args[0]}-{len(self.procs)}.log"
-        log.touch()
-        p = warm.server().spawn(args, log=log, append=True, env=dict(os.environ, PYTHONUNBUFFERED="1", **(env or {})),
-                                cwd=cwd)
-        p.log_path = str(log)  # type: ignore[attr-defined]
-        self.procs.append(p)  # type: ignore[arg-type]
-        return p  # type: ignore[return-value]  # Popen's pid, poll, wait, send_signal, returncode
 
     def log(self, p: subprocess.Popen) -> str:
         return Path(p.log_path).read_text(errors="replace")  # type: ignore[attr-defined]
