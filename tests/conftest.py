@@ -141,13 +141,46 @@ class Processes:
                 p.wait()
 
 
+# The longest test files, longest first (seconds of a worker, --durations of a whole run): with
+# --dist loadfile a file goes to one worker, and pytest-xdist hands files out in the order
+# collected (--no-loadscope-reorder: its own reorder puts the files of most tests first, which
+# left the long one-test flights for the end, one worker flying one of them while the other had
+# nothing left). Longest first, then the other integration files, then the unit files: the run
+# ends on short files and the two workers end together. A file not listed is only placed later.
+LONGEST_FIRST = tuple(f"{folder}/test_{name}.py" for folder, name in (
+    ("integration", "campaign_cluster"), ("integration", "fly"), ("unit/estimation", "bad_vertical_accel_false_alarms"),
+    ("integration", "mavsdk_modes"), ("integration", "cli_sweep"), ("integration", "sim_link_carrier"),
+    ("integration", "fly_payload_missions"), ("integration", "mavsdk_survey"), ("integration", "lossy_upload"),
+    ("integration", "restart_storage"), ("integration", "weather_failures"), ("integration", "bus_mission"),
+    ("integration", "up_supervision"), ("integration", "cli_bad_input"), ("integration", "return_flight"),
+    ("integration", "fence_cli"), ("integration", "fleet_identity_controller"), ("integration", "warm_start"),
+    ("integration", "no_tracebacks"), ("unit/control", "integral"), ("integration", "bad_input_sweep"),
+    ("integration", "geofence_flight"), ("integration", "restart_estimate"), ("integration", "fly_determinism"),
+    ("integration", "roa_cluster"), ("integration", "frozen_gps_flight"), ("integration", "onboard_log"),
+    ("integration", "motor_failure_flight"),
+))
+
+
+def _file_rank(item) -> tuple[int, int]:
+    path = Path(str(item.fspath)).resolve()
+    try:
+        name = path.relative_to(REPO / "tests").as_posix()
+    except ValueError:
+        return (3, 0)
+    if name in LONGEST_FIRST:
+        return (0, LONGEST_FIRST.index(name))
+    return (1 if name.startswith("integration/") else 2, 0)
+
+
 def pytest_collection_modifyitems(config, items):
     """A test that starts real processes runs again, up to twice, if it fails: on a 2-core
     machine its wall-clock waits (telemetry on the wall clock, MAVSDK's own timeouts) can miss
-    under load. A real regression fails all three runs; unit tests run once."""
+    under load. A real regression fails all three runs; unit tests run once. The files run in
+    ``LONGEST_FIRST`` order (a stable sort: the tests of a file keep theirs)."""
     for item in items:
         if item.get_closest_marker("integration") is not None:
             item.add_marker(pytest.mark.flaky(reruns=2, reruns_delay=1))
+    items.sort(key=_file_rank)
 
 
 @pytest.fixture
