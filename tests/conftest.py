@@ -1,6 +1,7 @@
 """Shared fixtures: collision-free instance numbers and real processes that always die."""
 from __future__ import annotations
 
+import ctypes  # noqa: F401 - imported here, so a child's die_with_parent imports nothing after the fork
 import os
 import random
 import signal
@@ -14,6 +15,7 @@ import pytest
 from hypothesis import HealthCheck, settings
 
 from mavreact.bench.ports import port_free
+from mavreact.processes import die_with_parent
 
 # Property tests assert results, not speed: on a loaded 2-core machine (CI) a first example can
 # take longer than Hypothesis' default 200 ms deadline, which would fail a correct test.
@@ -110,8 +112,10 @@ class Processes:
         name = name or Path(args[0]).name
         log = open(self.tmp / f"{name}-{len(self.procs)}.log", "wb")
         full_env = dict(os.environ, PYTHONUNBUFFERED="1", **(env or {}))
+        # a test run that is killed (a timeout, ^C twice) leaves no lockstep pair spinning at --speed max
         p = subprocess.Popen(list(args), stdout=log, stderr=subprocess.STDOUT, start_new_session=True,
-                             env=full_env, cwd=kw.pop("cwd", REPO), **kw)
+                             env=full_env, cwd=kw.pop("cwd", REPO), preexec_fn=kw.pop("preexec_fn", die_with_parent),
+                             **kw)
         p.log_path = log.name  # type: ignore[attr-defined]
         self.procs.append(p)
         return p
