@@ -341,13 +341,11 @@ class Exchange:
         self.notices.append(f"sitl: {text}, {vh:.1f} m/s across, at N {self.x[0]:.2f} E {self.x[1]:.2f} "
                             f"m t={t:.3f}s")
 
-    def report_speed(self, text: str | None, behind: bool) -> None:
-        """The pacer's word on keeping up (``Pacer.keeping_up``), if any: a STATUSTEXT with the
+    def report_speed(self, text: str, behind: bool) -> None:
+        """The pacer's word on keeping up (``Pacer.keeping_up``): a STATUSTEXT with the
         next state and a line for the simulator's stdout. A notice, not a warning: the vehicle is
         not at fault, and a ground tool that reports the vehicle's last warning as the reason for
         a refusal (``fly``) must not name this."""
-        if text is None:
-            return
         self.outbox += encode_statustext(self.encoder, MAV_SEVERITY_NOTICE if behind else MAV_SEVERITY_INFO, text)
         self.notices.append(f"sitl {self.config.instance}: {text}"
                             + (" (this machine cannot keep up; lockstep slows the simulation)" if behind else "")

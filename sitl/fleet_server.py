@@ -23,7 +23,7 @@ from .block import BlockStepper
 from .busypoll import settle_gc
 from .exchange import Exchange, SitlConfig
 from .pacing import Pacer
-from .server import RECV_BYTES, Shutdown, SitlError, on_shutdown_signal, open_listener, start_line
+from .server import RECV_BYTES, Shutdown, SitlError, on_shutdown_signal, open_listener, print_notices, start_line
 from .truth_log import TruthLog, truth_status
 from .wire import Controls, ControlsReader
 
@@ -164,7 +164,7 @@ class FleetServer:
                 if slot.pending is not None:
                     self._step([slot])
                 ex.command(m)
-                self._print_notices(ex)
+                print_notices(ex)
             elif slot.due_s is None and slot.pending is None and m.time_usec == ex.time_usec:
                 slot.pending = m
                 now = self.clock()
@@ -174,7 +174,7 @@ class FleetServer:
                 word = slot.pacer.keeping_up(sim_s, now)
                 if word is not None:  # each vehicle's ground station is told; the log has every line
                     ex.report_speed(word, slot.pacer.behind)
-                    self._print_notices(ex)
+                    print_notices(ex)
 
     def _step(self, slots: list) -> None:
         """Answer the pending controls of ``slots``, in one block step."""
@@ -184,13 +184,7 @@ class FleetServer:
             s.pending = None
         for ex in exchanges:
             if ex.notices:
-                self._print_notices(ex)
-
-    @staticmethod
-    def _print_notices(ex: Exchange) -> None:
-        for line in ex.notices:
-            print(line, flush=True)
-        ex.notices.clear()
+                print_notices(ex)
 
     def _send(self, due: list, now: float) -> None:
         """The states of ``due`` out, one ``sendall`` per connection."""

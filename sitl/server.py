@@ -123,6 +123,7 @@ def accept_serving_rig(listener: socket.socket, rig_sock: socket.socket | None, 
 
 
 def print_notices(exchange: Exchange) -> None:
+    """The exchange's lines for the simulator's stdout, printed and cleared."""
     for line in exchange.notices:
         print(line, flush=True)
     exchange.notices.clear()
