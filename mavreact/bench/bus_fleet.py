@@ -224,7 +224,7 @@ def fly_fleet(endpoint: str, tmp: Path, n: int, window_s: float, router_pid: int
             "cpu_pct_sitl_per_vehicle": round(pct * sum(cpu[:g]) / n, 1),
             "cpu_pct_controller_per_vehicle": round(pct * sum(cpu[g:2 * g]) / n, 1),
             "cpu_pct_dashboard": round(pct * cpu[2 * g], 1), "cpu_pct_router": round(pct * cpu[2 * g + 1], 1),
-            "cpu_pct_others": round(max(0.0, pct * (busy - steal - ours)), 1),
+            "cpu_pct_others": round(max(0.0, pct * (busy - ours)), 1),
             "cpu_pct_steal": round(pct * steal, 1), "load_avg_1min": round(load, 2)}
 
 

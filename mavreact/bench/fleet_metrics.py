@@ -65,16 +65,29 @@ def cpu_s(pid: int) -> float:
 
 
 def machine_cpu_s() -> tuple[float, float]:
-    """CPU seconds every core of the machine has spent busy since boot, and of them the time
+    """CPU seconds every process of the machine has used (its own, and that of its children it
+    has reaped: so a process that ran and ended in between still counts, once), and the time
     the hypervisor ran something else on our virtual CPUs (steal: a stall no process here
-    causes); (0, 0) if unknown (``/proc/stat``)."""
-    try:
-        first = Path("/proc/stat").read_text().splitlines()[0].split()
-        ticks = [int(x) for x in first[1:9]]  # user nice system idle iowait irq softirq steal
-    except (OSError, IndexError, ValueError):
-        return 0.0, 0.0
+    causes); 0 for what is unknown.
+
+    The busy time is summed over ``/proc/PID/stat``, not read from ``/proc/stat``: this
+    machine's ``/proc/stat`` at times counts more user ticks than its processes and the wall
+    clock allow (a 1 s sample of 2 cores has shown 2.0 s busy beside 1.2 s idle, with 0.9 s
+    used by all its processes)."""
     hz = os.sysconf("SC_CLK_TCK")
-    return (sum(ticks) - ticks[3] - ticks[4]) / hz, ticks[7] / hz
+    ticks = 0
+    for entry in os.scandir("/proc"):
+        if entry.name.isdigit():
+            try:
+                fields = Path(entry.path, "stat").read_text().rsplit(")", 1)[1].split()
+                ticks += int(fields[11]) + int(fields[12]) + int(fields[13]) + int(fields[14])
+            except (OSError, IndexError, ValueError):
+                continue
+    try:
+        steal = int(Path("/proc/stat").read_text().split("\n", 1)[0].split()[8])
+    except (OSError, IndexError, ValueError):
+        steal = 0
+    return ticks / hz, steal / hz
 
 
 def cpu_bound(cpus: int, per_vehicle_pct: float) -> int:

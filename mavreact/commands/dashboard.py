@@ -1,4 +1,4 @@
-"""``mavreact dashboard [--connect URL ... | --zenoh [ENDPOINT]] [--sysid N] [--tlog FILE] [--duration S]``."""
+"""``mavreact dashboard [--connect URL ... | --zenoh [ENDPOINT]] [--sysid N] [--tlog FILE] [--duration S] [--nice N]``."""
 from __future__ import annotations
 
 import os
@@ -19,6 +19,11 @@ def register(sub) -> None:
     p.add_argument("--sysid", type=int, action="append", metavar="N", help="show only this vehicle (repeatable)")
     p.add_argument("--tlog", metavar="FILE", help="also write every frame received and sent to this .tlog")
     p.add_argument("--duration", type=float, metavar="S", help="quit after S seconds (default: run until q)")
+    from mavreact.dashboard.priority import DEFAULT_NICE, MAX_NICE
+    p.add_argument("--nice", type=int, default=DEFAULT_NICE, metavar="N",
+                   help=f"run at niceness N (0-{MAX_NICE}, default {DEFAULT_NICE}), and lower the terminal "
+                        "session's autogroup as much while running (Linux): the vehicles' control loops "
+                        "come first; 0 keeps the terminal's priority")
     from mavreact.bus.session import add_bus_arguments
     add_bus_arguments(p)  # --zenoh [ENDPOINT]: every vehicle of the fleet on the bus, found by liveliness
     p.set_defaults(func=run)
@@ -44,7 +49,6 @@ def open_connection(url: str):
 
 
 def run(args) -> int:
-    from mavreact.dashboard.live import LiveDashboard
     from mavreact.errors import UserError
 
     if args.duration is not None and not args.duration > 0:
@@ -52,10 +56,24 @@ def run(args) -> int:
     for s in args.sysid or ():
         if not 1 <= s <= 255:
             raise UserError(f"--sysid must be in 1..255, got {s}")
+    from mavreact.dashboard.priority import MAX_NICE, yield_cpu
+    if not 0 <= args.nice <= MAX_NICE:
+        raise UserError(f"--nice must be in 0..{MAX_NICE}, got {args.nice}")
     from mavreact.bus.session import bus_requested
     bus = bus_requested(args)
     if bus and args.connect:
         raise UserError("--connect and --zenoh are two ways to reach the vehicles: give one")
+    restore_priority = yield_cpu(args.nice)  # before the bus's threads start: they inherit it
+    try:
+        return _run(args, bus)
+    finally:
+        restore_priority()
+
+
+def _run(args, bus: bool) -> int:
+    from mavreact.dashboard.live import LiveDashboard
+    from mavreact.errors import UserError
+
     connections = [] if bus else [open_connection(url) for url in (args.connect or [DEFAULT_URL])]
     tlog = None
     if args.tlog:

@@ -11,11 +11,14 @@ import shutil
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 from conftest import REPO, allocate_instance
 from pymavlink import mavutil
 from vehicle_helpers import Client, start_pair
+
+from mavreact.dashboard.priority import DEFAULT_NICE, autogroup_nice
 
 M = mavutil.mavlink
 pytestmark = [pytest.mark.integration, pytest.mark.slow,
@@ -50,6 +53,10 @@ class Tmux:
             time.sleep(0.2)
         raise AssertionError(f"screen never showed {pattern!r} in {timeout_s} s; last screen:\n{screen}")
 
+    def pane_pid(self) -> int:
+        return int(subprocess.run(self.base + ["display-message", "-p", "-t", "t", "#{pane_pid}"], check=True,
+                                  capture_output=True, text=True).stdout)
+
     def kill(self) -> None:
         subprocess.run(self.base + ["kill-server"], capture_output=True)
 
@@ -70,6 +77,10 @@ def terminal_flags(tmux: Tmux) -> str:
     return re.search(r"FLAGS:([-a-z]+):END", tmux.wait_for(r"FLAGS:[-a-z]+:END", 10)).group(1)
 
 
+def autogroup(pid: int) -> int | None:
+    return autogroup_nice(Path(f"/proc/{pid}/autogroup"))
+
+
 def height_on(screen: str) -> float | None:
     m = re.search(r"height (-?\d+\.\d+) m", screen)
     return float(m.group(1)) if m else None
@@ -85,6 +96,14 @@ def test_that_the_dashboard_shows_a_flight_loses_and_recovers_the_link_and_quits
     screen = tmux.wait_for(r"HOLD\s+disarmed", 30)
     lines = screen.rstrip("\n").split("\n")
     assert len(lines) <= 24 and all(len(line) <= 80 for line in lines)
+    # it yields the CPU to the vehicles: its niceness and its session's (the shell's) autogroup
+    shell = tmux.pane_pid()
+    shell_group = autogroup(shell)
+    dash = int(subprocess.run(["pgrep", "-f", f"mavreact dashboard --connect udpout:127.0.0.1:{port}"],
+                              capture_output=True, text=True).stdout.split()[0])
+    assert os.getpriority(os.PRIO_PROCESS, dash) == DEFAULT_NICE
+    if shell_group is not None:
+        assert autogroup(dash) == shell_group == DEFAULT_NICE
 
     gcs = Client(i)
     try:
@@ -111,6 +130,8 @@ def test_that_the_dashboard_shows_a_flight_loses_and_recovers_the_link_and_quits
     tmux.type("q", enter=False)
     time.sleep(0.5)
     assert terminal_flags(tmux) == before  # the dashboard left the terminal as it found it
+    if shell_group is not None:
+        assert autogroup(shell) == 0  # and the shell's session at its priority
 
 
 def test_that_without_a_terminal_it_prints_one_plain_line_per_second_and_logs_the_traffic(processes, tmp_path):

@@ -72,3 +72,26 @@ def test_that_a_fleet_size_passes_on_the_median_of_its_trials():
     assert not summarize(4, [run(0.02), run(0.5), run(0.004)])["passed"]
     # 10 % sim + 10 % controller each, router and dashboard 10 % shared by 4: 25 % a vehicle
     assert one_bad["cpu_pct_per_vehicle_all_in"] == 25.0
+
+
+def test_that_the_machine_busy_time_counts_a_process_that_ran_and_ended_in_between():
+    """A child that burns CPU and is reaped inside the sample is counted (in its parent's
+    reaped-children time), against its own rusage; and no more than the cores' wall time."""
+    import resource
+    import subprocess
+    import sys
+
+    from mavreact.bench.fleet_metrics import machine_cpu_s
+    before_children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    import os
+    import time
+    wall0, busy0 = time.monotonic(), machine_cpu_s()[0]
+    subprocess.run([sys.executable, "-c", "import time\nt = time.process_time()\nwhile time.process_time() - t < 0.4: pass"],
+                   check=True)
+    busy1, wall1 = machine_cpu_s()[0], time.monotonic()
+    after_children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    child_s = (after_children.ru_utime + after_children.ru_stime) - (before_children.ru_utime + before_children.ru_stime)
+    assert child_s >= 0.4
+    # the child's time is in; the rest of the machine (this test's own process among it) adds
+    # at most the wall time on every core
+    assert child_s - 0.02 <= busy1 - busy0 <= (wall1 - wall0) * (os.cpu_count() or 1) + 0.05

@@ -1,0 +1,78 @@
+"""The dashboard yields the CPU to the vehicles' control loops.
+
+A vehicle's exchange with its simulator is due every 4 ms; the dashboard draws the screen in
+one piece (rich renders it in a single call, 2-5 ms), and while it holds a CPU the simulator or
+controller that wakes on that CPU waits for it: measured with ``perf sched`` on a 12-vehicle
+fleet, the dashboard caused most of the vehicles' scheduling delays over 1.5 ms, and those
+delays are the fleet's late control steps (docs/performance.md, Fleets).
+
+So the dashboard lowers its own scheduling priority (``nice``), as a viewer should beside an
+autopilot (PX4 runs its logger and MAVLink streams below its control tasks). On Linux with
+autogroups (``/proc/sys/kernel/sched_autogroup_enabled``, on in most distributions) the
+scheduler shares the CPU between sessions first, and a process's nice value orders it only
+within its own session: the dashboard then also lowers its session's autogroup
+(``/proc/self/autogroup``, a write any user may make to lower a priority) and puts it back when
+it exits, since a dashboard started from a shell shares that shell's session.
+"""
+from __future__ import annotations
+
+import errno
+import os
+import re
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+DEFAULT_NICE = 10  # the dashboard's niceness unless told (0 keeps the terminal's priority)
+MAX_NICE = 19
+AUTOGROUP = Path("/proc/self/autogroup")
+# the kernel takes one unprivileged autogroup change per 100 ms machine-wide (EAGAIN meanwhile)
+AUTOGROUP_RETRY_S = 0.5
+
+
+def autogroup_nice(path: Path = AUTOGROUP) -> int | None:
+    """This session's autogroup niceness ("/autogroup-123 nice 0"), or None without autogroups."""
+    try:
+        m = re.search(r"nice\s+(-?\d+)", path.read_text())
+    except OSError:
+        return None
+    return int(m.group(1)) if m else None
+
+
+def set_autogroup_nice(nice: int, path: Path = AUTOGROUP, retry_s: float = AUTOGROUP_RETRY_S) -> bool:
+    """Set this session's autogroup niceness; False when the kernel refuses it."""
+    deadline = time.monotonic() + retry_s
+    while True:
+        try:
+            path.write_text(str(nice))
+            return True
+        except OSError as exc:
+            if exc.errno != errno.EAGAIN or time.monotonic() >= deadline:
+                return False
+        time.sleep(0.02)
+
+
+def yield_cpu(nice: int) -> Callable[[], None]:
+    """Lower this process (and its threads made from now on) to niceness ``nice`` (0..19) and,
+    with autogroups, its session to at least as much; returns what puts the session back
+    (call it at exit). Never raises: a refusal leaves the priority as it was."""
+    if nice <= 0:
+        return _nothing
+    try:
+        if os.getpriority(os.PRIO_PROCESS, 0) < nice:
+            os.setpriority(os.PRIO_PROCESS, 0, nice)
+    except (AttributeError, OSError):
+        pass
+    before = autogroup_nice()
+    if before is None or before >= nice or not set_autogroup_nice(nice):
+        return _nothing
+    return lambda: _restore(nice, before)
+
+
+def _restore(ours: int, before: int) -> None:
+    if autogroup_nice() == ours:  # nobody else has changed it since
+        set_autogroup_nice(before)
+
+
+def _nothing() -> None:
+    pass
