@@ -32,6 +32,7 @@ import os
 import signal
 import sys
 import time
+from contextlib import ExitStack
 from pathlib import Path
 from typing import TextIO
 
@@ -583,6 +584,11 @@ def fly(plan: FlyPlan, out: TextIO | None = None) -> FlightResult:
     out = out or sys.stdout
     t0 = time.monotonic()
     flight = Flight(plan, out)
+    with ExitStack() as at_exit:  # puts back this session's scheduling priority, if lowered
+        return _fly(flight, plan, t0, at_exit)
+
+
+def _fly(flight: Flight, plan: FlyPlan, t0: float, at_exit: ExitStack) -> FlightResult:
     outcome, message, signum = Outcome.COMPLETE, "", None
     with StopSignals() as signals:
         try:
@@ -590,6 +596,9 @@ def fly(plan: FlyPlan, out: TextIO | None = None) -> FlightResult:
                 with signals.critical():
                     flight.start_router()
                     flight.start_processes()
+                if plan.dashboard:  # a real-time flight on a terminal: the vehicles come first
+                    from mavreact.dashboard.priority import DEFAULT_NICE, yield_cpu
+                    at_exit.callback(yield_cpu(DEFAULT_NICE))  # after the children start: not inherited
                 flight.open_links()
                 flight.wait_ready()
                 flight.set_params()
@@ -618,3 +627,4 @@ def fly(plan: FlyPlan, out: TextIO | None = None) -> FlightResult:
             message = "; ".join(crashes) + (f" ({message})" if message and "crashed (" not in message else "")
         reports, notes = flight.write_reports()
     return flight.result(outcome, message, t0, reports, notes, signum)
+

@@ -25,6 +25,7 @@ from bus_helpers import free_tcp_port, start_router
 from conftest import REPO, allocate_instance
 from pymavlink import mavutil
 
+from mavreact.dashboard.priority import DEFAULT_NICE, autogroup_nice
 from mavreact.mission.files import load_mission, same_items
 from mavreact.reproduce.output import CSV_HEADER
 
@@ -268,9 +269,19 @@ def test_that_on_a_terminal_fly_shows_the_dashboard_and_gives_the_terminal_back(
         subprocess.run(base + ["send-keys", "-t", "t", "Enter"], check=True)
         live = wait_for(f"V{sysid} MISSION", 60)  # the rich panel, drawn on the terminal
         assert "q quit" in live and "╭" in live
+        # the ground side yields the CPU to the vehicles, whose priority stays the terminal's
+        procs = processes_of(instance)
+        ground = [pid for pid, cmd in procs if " fly " in cmd]
+        vehicles = [pid for pid, cmd in procs if " sitl " in cmd or " controller " in cmd]
+        assert ground and len(vehicles) == 2, procs
+        assert [os.getpriority(os.PRIO_PROCESS, pid) for pid in ground + vehicles] == [DEFAULT_NICE, 0, 0]
+        assert autogroup_nice(Path(f"/proc/{ground[0]}/autogroup")) in (DEFAULT_NICE, None)  # and its session
         end = wait_for("FLYEXIT=", 90)
         assert "FLYEXIT=0" in end and "mission complete" in end, end
         assert "TTY:icanon:END" in wait_for("TTY:", 10)  # the terminal is back in cooked mode
+        shell = int(subprocess.run(base + ["display-message", "-p", "-t", "t", "#{pane_pid}"],
+                                   capture_output=True, text=True).stdout)
+        assert autogroup_nice(Path(f"/proc/{shell}/autogroup")) in (0, None)  # the session's priority back
     finally:
         subprocess.run(base + ["kill-server"], capture_output=True)
     assert (out / "flight.tlog").stat().st_size > 0 and (out / "summary.json").is_file()
