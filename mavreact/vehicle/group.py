@@ -7,8 +7,10 @@ fleet sends them in one go, ``sitl.fleet_server``) instead of once per vehicle. 
 that stops (``--exit-after``) is closed and the rest fly on; ``stop()`` stops them all.
 Within a wake-up the control steps come first, then the estimators' deferred covariance work
 (``catch_up``), a long stretch of one vehicle's ground work is followed by a look for states
-that arrived meanwhile, and the vehicles' telemetry timers are staggered over the timer period
-so that their bursts do not coincide.
+that arrived meanwhile, and the vehicles' wall-clock timers start staggered over ``STAGGER_S``,
+so that their telemetry keeps a phase of its own: vehicles started together would otherwise
+send their 1 Hz streams (HEARTBEAT, SYS_STATUS, ...) in the same wake-up every second, a burst
+of several milliseconds that made most of a fleet's late control steps (docs/performance.md).
 
 The carrier rule (``simlink.carrier``, docs/design.md): while the simulator carries, every
 connection's frames are demultiplexed by sysid to their vehicle, and a wake-up's controls go
@@ -40,6 +42,7 @@ CARRIER_MODES = ("auto", "on", "off")
 # the wait list (every vehicle's ``select_lists``) is rebuilt at once when a sim link's socket
 # changes, and this often for the ground links' part (their peers' sockets, a flood)
 WAIT_REFRESH_S = TIMER_PERIOD_S
+STAGGER_S = 1.0  # the period of the slowest telemetry PX4 streams by default (HEARTBEAT, SYS_STATUS: 1 Hz)
 
 
 def simulator_carries() -> bool:
@@ -72,8 +75,8 @@ class VehicleGroup:
         # whose ground work runs at every wake-up (a link without a descriptor, a flooded link)
         self._ground_owner: dict[object, Vehicle] = {}
         self._ground_always: set[Vehicle] = set()
-        for k, v in enumerate(self.vehicles):  # stagger the telemetry bursts over the timer period
-            v.delay_timers(k * TIMER_PERIOD_S / len(self.vehicles))
+        for k, v in enumerate(self.vehicles):  # each vehicle's telemetry at its own phase of the second
+            v.delay_timers(k * STAGGER_S / len(self.vehicles))
             v.catch_up_later = True
         if carrier == "on" or (carrier == "auto" and simulator_carries()):
             self._start_carrying()

@@ -1,5 +1,5 @@
 """Several vehicles in one controller process: their telemetry timers take turns over the
-timer period, so one wake-up never carries every vehicle's burst."""
+second, so one wake-up never carries every vehicle's 1 Hz burst."""
 from __future__ import annotations
 
 import pytest
@@ -7,21 +7,45 @@ import pytest
 from mavreact.protocol.modes import FlightMode
 from mavreact.vehicle.build import build
 from mavreact.vehicle.config import VehicleConfig
-from mavreact.vehicle.group import VehicleGroup
+from mavreact.vehicle.group import STAGGER_S, VehicleGroup
 from mavreact.vehicle.link.transport import Link
-from mavreact.vehicle.vehicle import TIMER_PERIOD_S
 
 
-def test_that_a_groups_vehicles_start_their_timers_staggered_over_the_timer_period():
+def test_that_a_groups_vehicles_start_their_timers_staggered_over_the_second():
     now = [100.0]
     vehicles = [build(VehicleConfig(200 + k, ("127.0.0.1", 9)), clock=lambda: now[0]) for k in range(4)]
     group = VehicleGroup(vehicles)
     try:
-        waits = [v.select_lists(1.0)[2] for v in vehicles]  # how long each may sleep before its timers
-        assert waits == pytest.approx([k * TIMER_PERIOD_S / 4 for k in range(4)])
+        waits = [v.select_lists(2.0)[2] for v in vehicles]  # how long each may sleep before its timers
+        assert waits == pytest.approx([k * STAGGER_S / 4 for k in range(4)])
         assert min(waits) == 0.0  # the first one's timers are due now
     finally:
         group.close()
+
+
+def test_that_each_vehicles_one_hertz_telemetry_keeps_its_own_phase_of_the_second():
+    import socket
+
+    from mavreact.vehicle.config import LinkConfig
+    now = [100.0]
+    ground = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    ground.bind(("127.0.0.1", 0))
+    vehicles = [build(VehicleConfig(205 + k, ("127.0.0.1", 9),
+                                    links=(LinkConfig("gcs", ("127.0.0.1", 0), ground.getsockname()),)),
+                      clock=lambda: now[0]) for k in range(4)]
+    group = VehicleGroup(vehicles)
+    try:
+        beats = []
+        for tick in range(400):  # two seconds of wake-ups, every 5 ms
+            now[0] = 100.0 + tick * 0.005
+            before = [v.links[0].streams.next_s["HEARTBEAT"] for v in vehicles]
+            group.run_once(0.0)
+            beats += [(k, now[0]) for k, v in enumerate(vehicles) if v.links[0].streams.next_s["HEARTBEAT"] != before[k]]
+        # each vehicle beat twice, a quarter of a second after the one before it
+        assert sorted(beats, key=lambda b: b[1]) == [(k % 4, pytest.approx(100.0 + k * 0.25)) for k in range(8)]
+    finally:
+        group.close()
+        ground.close()
 
 
 def test_that_a_stopped_vehicle_leaves_the_group_and_the_others_run_on():
