@@ -74,6 +74,17 @@ def vehicle_groups(vehicles: int, speed: str, cpus: int | None = None) -> list[t
     return out
 
 
+GPS_OFFSET_STEP_MS = 4.0  # one exchange period at the simulator's default 250 Hz
+
+
+def gps_offset_argv(index: int) -> list[str]:
+    """``sitl --gps-offset-ms`` for vehicle ``index`` of a fleet (none for the first): one
+    exchange period more per vehicle (the simulator takes it modulo its GPS period), so a
+    block's GPS fixes, and its controllers' fusion of them (a few hundred µs a vehicle), spread
+    over the GPS period instead of all landing in one exchange every 100 ms."""
+    return ["--gps-offset-ms", f"{index * GPS_OFFSET_STEP_MS:g}"] if index else []
+
+
 def joined_argv(argvs: list[list[str]], command_len: int = 4) -> list[str]:
     """One process for several vehicles: the first vehicle's command line, then each other's
     options after ``--and`` (``argvs`` all start with the same ``command_len`` words, e.g.

@@ -40,6 +40,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="sensor readings: 'ideal' (exact) or 'realistic' (the airframe's [sensors] error models: IMU "
                         "noise, bias random walk and turn-on bias, magnetometer noise and hard iron, baro noise "
                         "and drift, GPS Gauss-Markov wander; seeded by --seed) (default ideal)")
+    p.add_argument("--gps-offset-ms", type=float, default=0.0, metavar="MS",
+                   help="the GPS receiver's fixes come MS after each whole GPS period of sim time (taken modulo "
+                        "the period; default 0). The launchers give each vehicle of a fleet its own offset, so "
+                        "that the vehicles' GPS fixes, and the estimators' fusion of them, do not all fall in "
+                        "one exchange")
     p.add_argument("--payload-kg", type=float, default=0.0, metavar="KG",
                    help="a load held by the gripper (output 9), part of the vehicle's mass until a DO_GRIPPER "
                         "release drops it (default 0: none)")
@@ -174,6 +179,7 @@ def config_from_args(args: argparse.Namespace):
             sensors=args.sensors,
             odometry=args.odometry,
             payload_kg=args.payload_kg,
+            gps_offset_us=_gps_offset_us(args.gps_offset_ms),
             weather=weather_from_args(args),
             block_min=args.block_min,
             hold_at_s=_hold_at(getattr(args, "hold_at", None)),
@@ -182,6 +188,12 @@ def config_from_args(args: argparse.Namespace):
         raise
     except ValueError as exc:
         raise SitlError(str(exc)) from None
+
+
+def _gps_offset_us(ms: float) -> int:
+    if not (ms >= 0.0 and math.isfinite(ms)):
+        raise ValueError(f"--gps-offset-ms: must be a finite number >= 0, got {ms:g}")
+    return round(ms * 1000.0)
 
 
 def configs_from_args(args: argparse.Namespace) -> list:

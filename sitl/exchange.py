@@ -82,6 +82,7 @@ class SitlConfig:
     sensors: str = "ideal"  # "ideal" (exact readings) or "realistic" (the airframe's [sensors] error models)
     odometry: bool = False
     payload_kg: float = 0.0  # a load in the gripper, dropped when controls[GRIPPER_CONTROL_INDEX] > 0.5
+    gps_offset_us: int = 0  # the GPS fixes come this long after each whole GPS period (modulo the period)
     weather: Weather = Weather()  # the air (``sitl.air``): still, with drag off, by default
     host: str = "127.0.0.1"
     lost_timeout_s: float = 1.0
@@ -188,7 +189,7 @@ class Exchange:
         self._odometry = config.odometry
         self._mag_ned = MAG_FIELD_NED_GAUSS
         self.gps_period_us = round(1e6 / gps_rate_hz)
-        self.next_gps_us = 0
+        self.next_gps_us = config.gps_offset_us % self.gps_period_us
         self.truth = truth
         self.truth_period_us = round(1e6 / TRUTH_RATE_HZ)
         self.next_truth_us = 0

@@ -151,8 +151,8 @@ def fly_fleet(endpoint: str, tmp: Path, n: int, window_s: float, router_pid: int
     each pinned to its CPU) or, with ``grouped=False``, one pair per vehicle (pinned to CPU k
     when ``pin``). ``nice``: scheduling niceness of the fleet's simulators, controllers and
     router (< 0 needs root; the dashboard keeps the default)."""
+    from mavreact.launcher import gps_offset_argv, vehicle_groups
     from mavreact.launcher import pin as pin_to
-    from mavreact.launcher import vehicle_groups
 
     tmp.mkdir(parents=True, exist_ok=True)
     base = free_instances(n, 2100, 2900)
@@ -170,7 +170,7 @@ def fly_fleet(endpoint: str, tmp: Path, n: int, window_s: float, router_pid: int
             for j, k in enumerate(block):
                 argv += (["--and"] if j else []) + ["--instance", str(base + k), "--speed", "1",
                                                    "--initial-position", f"0,{SPACING_M * k:g},0",
-                                                   "--sensors", sensors, "--seed", str(k)]
+                                                   "--sensors", sensors, "--seed", str(k), *gps_offset_argv(k)]
             procs.append(spawn([sys.executable, *argv], log=tmp / f"sitl{gi}.log", append=False))
         for gi, (_, block) in enumerate(groups):
             wait_for_line(procs[gi], tmp / f"sitl{gi}.log", f"instance {base + block[-1]} listening")

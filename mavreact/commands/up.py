@@ -81,7 +81,7 @@ def plan(args) -> list[tuple[str, list[str], bool, int]]:
     import sys
 
     from mavreact.bus.launch import bus_arguments
-    from mavreact.launcher import group_name, joined_argv, vehicle_groups
+    from mavreact.launcher import gps_offset_argv, group_name, joined_argv, vehicle_groups
 
     if not 1 <= args.vehicles <= 200:
         raise UserError(f"--vehicles must be in [1, 200], got {args.vehicles}")
@@ -134,7 +134,7 @@ def plan(args) -> list[tuple[str, list[str], bool, int]]:
                          "--initial-position", f"0,{k * args.spacing:g},0"]
             if args.airframe:
                 sitl += ["--airframe", args.airframe]
-            sitl += ["--sensors", getattr(args, "sensors", "realistic"), "--seed", str(k)] + weather
+            sitl += ["--sensors", getattr(args, "sensors", "realistic"), "--seed", str(k), *gps_offset_argv(k)] + weather
             if getattr(args, "truth_dir", None):
                 sitl += ["--truth-csv", os.path.join(os.path.abspath(args.truth_dir), f"truth-{i}.csv")]
             sims.append(sitl)

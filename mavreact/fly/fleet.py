@@ -116,10 +116,12 @@ def _home_option(home: Home) -> str:
 
 def sitl_argv(spec: VehicleSpec, speed: str, python: str = sys.executable, sensors: str = "ideal",
               weather: Sequence[str] = (), seed: int = 0) -> list[str]:
-    """The simulator of ``spec``; its sensor noise is seeded by ``seed + spec.index``."""
+    """The simulator of ``spec``; its sensor noise is seeded by ``seed + spec.index``, its GPS
+    offset follows its index (``launcher.gps_offset_argv``)."""
+    from mavreact.launcher import gps_offset_argv
     return [python, "-m", "mavreact", "sitl", "--instance", str(spec.instance), "--speed", speed,
             _home_option(spec.home), "--truth-csv", str(spec.truth_csv), "--sensors", sensors,
-            "--seed", str(seed + spec.index), *weather]
+            "--seed", str(seed + spec.index), *gps_offset_argv(spec.index), *weather]
 
 
 def controller_argv(spec: VehicleSpec, python: str = sys.executable, extra: Sequence[str] = (),

@@ -195,6 +195,8 @@ def test_that_sitl_and_controller_refuse_bad_numbers_naming_the_option_before_th
     ctl = ["controller", "--instance", i, "--api", "none", "--gcs", "127.0.0.1:18639"]
     cases = [
         (["sitl", "--instance", i, "--seed", "-1"], "--seed"),  # was: numpy's message once a controller connected
+        (["sitl", "--instance", i, "--gps-offset-ms", "-4"], "--gps-offset-ms"),
+        (["sitl", "--instance", i, "--gps-offset-ms", "nan"], "--gps-offset-ms"),
         ([*ctl, "--noise-psd", "1e-6", "--noise-seed", "-1"], "--noise-seed"),  # was: numpy's, naming nothing
         ([*ctl, "--exit-after", "nan"], "--exit-after"),  # was: taken, never reached
         ([*ctl, "--exit-after", "-1"], "--exit-after"),

@@ -130,6 +130,21 @@ def test_that_a_fleet_gets_one_pinned_process_pair_per_cpu_each_serving_a_block_
     assert sorted(cpu for _, _, cpu in sims) == list(range(len(sims)))  # spread over the CPUs
 
 
+def test_that_each_vehicle_of_a_fleet_gets_its_own_gps_offset_and_the_first_none():
+    import argparse
+
+    from sitl.cli import add_arguments, configs_from_args
+    parser = argparse.ArgumentParser()
+    add_arguments(parser)
+    children = up.plan(_up_args("--vehicles", "5", "--no-bus"))
+    offsets = []
+    for name, argv, _, _ in children:
+        if name.startswith("sitl"):
+            args = parser.parse_args(argv[argv.index("sitl") + 1:])
+            offsets += [c.gps_offset_us for c in configs_from_args(args)]
+    assert offsets == [0, 4000, 8000, 12000, 16000]  # one exchange period (250 Hz) apart, in fleet order
+
+
 def test_that_vehicle_groups_are_contiguous_blocks_as_even_as_can_be():
     from mavreact.launcher import vehicle_groups
     assert vehicle_groups(8, "1", cpus=2) == [(0, [0, 1, 2, 3]), (1, [4, 5, 6, 7])]

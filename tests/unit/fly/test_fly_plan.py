@@ -68,6 +68,8 @@ def test_that_vehicles_get_consecutive_instances_their_own_directories_and_homes
     assert sitl[sitl.index("--seed") + 1] == "1"  # vehicle k: the seed + k (default seed 0)
     seeded = fleet.sitl_argv(three[1], "max", python="py", seed=7)
     assert seeded[seeded.index("--seed") + 1] == "8"
+    assert sitl[sitl.index("--gps-offset-ms") + 1] == "4"  # its own GPS phase; the first vehicle's is the default
+    assert "--gps-offset-ms" not in fleet.sitl_argv(three[0], "max", python="py")
     assert sitl[sitl.index("--truth-csv") + 1] == str(tmp_path / "vehicle-42" / "truth.csv")
     home_arg = next(a for a in sitl if a.startswith("--home=")).split("=", 1)[1]
     ctl = fleet.controller_argv(three[1], python="py")

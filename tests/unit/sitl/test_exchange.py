@@ -65,6 +65,18 @@ def test_that_gps_comes_at_10_hz_and_everything_else_every_exchange():
     assert counts == {"HIL_SENSOR": 250, "HIL_STATE_QUATERNION": 250, "HIL_GPS": 10}
 
 
+@pytest.mark.parametrize("offset_us, sensors", [(8000, "ideal"), (108000, "ideal"), (8000, "realistic")])
+def test_that_a_gps_offset_moves_the_fixes_within_each_period_and_wraps(offset_us, sensors):
+    ex = Exchange(SitlConfig(gps_offset_us=offset_us, sensors=sensors))
+    fixes = []
+    for _ in range(250):  # one sim second at 250 Hz
+        fixes += [m.time_usec for m in parse(ex.frames) if m.get_type() == "HIL_GPS"]
+        ex.answer(controls(ex.time_usec, [0.0] * 4))
+    period_us = ex.gps_period_us
+    assert fixes == [(offset_us % period_us) + k * period_us for k in range(len(fixes))]
+    assert len(fixes) == 1_000_000 // period_us
+
+
 def test_that_the_exchange_steps_exactly_like_the_in_process_motors_simulator():
     ex = Exchange(SitlConfig())
     sim = Simulator(actuators="motors")
