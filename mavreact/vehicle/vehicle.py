@@ -481,8 +481,8 @@ class Vehicle:
         held = self.persistence is not None and self.persistence.holding_telemetry(now)
         built: dict = {}  # each stream built once per tick, whichever links it is due on
         for lk in () if held else links:
-            due = lk.streams.due(now)
-            if not due or not lk.has_receivers():
+            due = lk.receivable(lk.streams.due(now))  # none where nobody listens (an absent peer: the heartbeat)
+            if not due:
                 continue  # the schedule moves on either way: a listener that comes gets the next ones
             lk.hold()  # the tick's frames of this link together (the bus: one publication)
             try:

@@ -71,10 +71,12 @@ class PeerSockets:
     def sockets(self) -> list[socket.socket]:
         return list(self.by_addr.values())
 
-    def read(self, buf: bytearray, limit: int, take, max_datagrams: int) -> int:
+    def read(self, buf: bytearray, limit: int, take, max_datagrams: int, refused=None) -> int:
         """Every datagram waiting on the peers' sockets (at most ``max_datagrams``), each handed
         to ``take(n_bytes, addr)`` (``n_bytes`` >= ``limit``: longer than a link takes); returns
-        how many were read."""
+        how many were read. A peer whose port refused what the link sent it (ICMP port
+        unreachable: a connected socket gets the error) is handed to ``refused(addr)``, which
+        may close its socket."""
         count = 0
         for addr, s in list(self.by_addr.items()):
             while count < max_datagrams:
@@ -82,7 +84,13 @@ class PeerSockets:
                     n = s.recv_into(buf, limit)
                 except (BlockingIOError, InterruptedError):
                     break
-                except OSError:  # ECONNREFUSED from an earlier send to a closed port
+                except ConnectionRefusedError:  # nobody listens at the peer's port any more
+                    count += 1
+                    if refused is not None:
+                        refused(addr)
+                        break
+                    continue
+                except OSError:
                     count += 1
                     continue
                 count += 1

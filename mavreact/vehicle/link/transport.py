@@ -28,6 +28,12 @@ read first and in full, so while flooded the listening socket is read for at mos
 ``FLOOD_TURN_DATAGRAMS`` per turn and the kernel drops the rest (counted in ``rx_dropped``
 through ``SO_MEMINFO``): the flood costs a few reads per turn, and a ground station already
 admitted is never queued behind it. Any other transport (the zenoh bus) subclasses ``Link``.
+
+Nobody listening: a default peer whose port is closed answers ICMP port unreachable, and then
+gets only the heartbeat, once a second, until a datagram to it is not refused (``default_peer``:
+this is where we differ from PX4, which streams to its default remote regardless); the streams
+of a link that has no other receiver are not built. An admitted peer whose port refuses is
+forgotten at once rather than streamed to for the rest of ``PEER_TTL_S``. Answers always go.
 """
 from __future__ import annotations
 
@@ -37,6 +43,7 @@ import time
 from pymavlink.dialects.v20 import common as mavlink
 
 from mavreact.protocol.frames import split_frames
+from mavreact.vehicle.link.default_peer import PROBE, DefaultPeer, numeric, read_refusals, report_refusals
 from mavreact.vehicle.link.peer_sockets import PeerSockets, allow_peer_sockets, kernel_drops
 
 PEER_TTL_S = 10.0
@@ -55,11 +62,13 @@ RCVBUF_BYTES = 2 * 1024 * 1024  # the kernel keeps a burst while the loop flies
 
 class LinkStats:
     """Running totals (never saturated): frames parsed and bad, datagrams dropped unparsed
-    (over the turn's budget or too long), frames sent and failed."""
-    __slots__ = ("rx_frames", "rx_bad", "rx_unknown", "rx_dropped", "tx_frames", "tx_errors")
+    (over the turn's budget or too long), frames sent and failed, datagrams the kernel reports
+    refused (ICMP port unreachable: nobody listens at that port)."""
+    __slots__ = ("rx_frames", "rx_bad", "rx_unknown", "rx_dropped", "tx_frames", "tx_errors", "tx_refused")
 
     def __init__(self) -> None:
         self.rx_frames = self.rx_bad = self.rx_unknown = self.rx_dropped = self.tx_frames = self.tx_errors = 0
+        self.tx_refused = 0
 
 
 class Link:
@@ -97,6 +106,11 @@ class Link:
         nothing for a link nobody listens on (PX4's UDP instance sends nothing until it knows a
         partner); answers go regardless."""
         return True
+
+    def receivable(self, due: list[str]) -> list[str]:
+        """The streams of ``due`` (names) that someone on this link receives: all of them, or none
+        (``has_receivers``); a UDP link whose default peer is absent keeps the heartbeat for it."""
+        return due if due and self.has_receivers() else []
 
     def hold(self) -> None:
         """Frames sent from now to ``flush()`` may go together (default: each goes at once)."""
@@ -238,6 +252,9 @@ class UdpLink(Link):
         self._kernel_drops = kernel_drops(self.sock) or 0
         self.bind = bind
         self.default_peer = default_peer
+        self._default = None  # default_peer.DefaultPeer where the kernel reports refusals
+        if default_peer is not None and report_refusals(self.sock):
+            self._default = DefaultPeer(numeric(default_peer), f"vehicle {sysid} {name.upper()} link")
         self.peers: dict[tuple[str, int], float] = {}  # admitted peer -> wall time last admitted
         self._buf = bytearray(MAX_DATAGRAM_BYTES + 1)
         self._view = memoryview(self._buf)
@@ -252,21 +269,46 @@ class UdpLink(Link):
         return self.sock.fileno()
 
     def destinations(self) -> list[tuple[str, int]]:
+        """Where telemetry goes now: the peers heard from lately, and the default peer unless it
+        is absent (``default_peer``: then it gets only the heartbeat, see ``send``)."""
         now = self.clock()
         stale = [a for a, t in self.peers.items() if now - t > PEER_TTL_S]
         for a in stale:
             self._forget(a)
         dests = list(self.peers)
-        if self.default_peer is not None and self.default_peer not in self.peers:
-            dests.append(self.default_peer)
+        dp = self._default
+        if dp is None:
+            if self.default_peer is not None and self.default_peer not in self.peers:
+                dests.append(self.default_peer)
+        elif dp.addr not in self.peers and not self._default_absent(now):
+            dests.append(dp.addr)
         return dests
+
+    def default_absent(self) -> bool:
+        """Did the default peer refuse (ICMP port unreachable) and nothing sent it since get through?"""
+        return self._default_absent(self.clock())
+
+    def _default_absent(self, now: float) -> bool:
+        dp = self._default
+        if dp is None or not dp.absent:
+            return False
+        if dp.confirm_due(now):
+            self._read_refusals()
+            dp.confirm()
+        return dp.absent
 
     def is_peer(self, addr) -> bool:
         return addr in self.peers
 
     def has_receivers(self) -> bool:
-        """A peer to send to: the default one, or one heard from lately."""
-        return self.default_peer is not None or bool(self.destinations())
+        """A peer that takes the streams: one heard from lately, or the default one unless it is
+        absent (it gets only the heartbeat: ``receivable``)."""
+        return bool(self.destinations())
+
+    def receivable(self, due: list[str]) -> list[str]:
+        if not due or self.has_receivers():
+            return due
+        return [PROBE] if self._default is not None and PROBE in due else []  # the absent default peer's probe
 
     def answer(self, msg, address) -> None:
         addr = address
@@ -278,11 +320,8 @@ class UdpLink(Link):
             self.stats.tx_errors += 1
             return
         self.encoder.seq = (self.encoder.seq + 1) % 256
-        try:
-            self.sock.sendto(frame, addr)
-            self.stats.tx_frames += 1
-        except OSError:
-            self.stats.tx_errors += 1
+        self._send_to(frame, (addr,))
+        self._sent_to_default(addr)
 
     def admit(self, addr, heard_s: float | None = None) -> None:
         """``addr`` joins (or stays in) the telemetry list, last heard at ``heard_s`` (on this
@@ -293,6 +332,8 @@ class UdpLink(Link):
             if len(peers) >= MAX_PEERS:
                 self._forget(min(peers, key=peers.get))
             self.peer_socks.open(addr)
+            if self._default is not None and addr == self._default.addr:
+                self._default.present("sent a heartbeat")
         peers[addr] = self.clock() if heard_s is None else heard_s
 
     def _forget(self, addr) -> None:
@@ -310,21 +351,57 @@ class UdpLink(Link):
         return bool(socks) and any(s in readable for s in socks.values())
 
     def send(self, frame: bytes, msg_name: str) -> None:
-        self._send_to(frame, self.destinations())
+        dests = self.destinations()
+        dp = self._default
+        if msg_name == PROBE and dp is not None and dp.absent and dp.addr not in self.peers:
+            dests.append(dp.addr)  # the probe: a ground station that starts later sees the vehicle
+            self._send_to(frame, dests)
+            dp.sent(self.clock())
+            return
+        self._send_to(frame, dests)
 
     def send_answer(self, frame: bytes, msg_name: str, to) -> None:
         dests = self.destinations()
         if to not in dests:
             dests.append(to)
         self._send_to(frame, dests)
+        self._sent_to_default(to)
+
+    def _sent_to_default(self, addr) -> None:
+        dp = self._default
+        if dp is not None and dp.absent and addr == dp.addr:
+            dp.sent(self.clock())  # an answer to it is a probe too
 
     def _send_to(self, frame: bytes, dests) -> None:
+        sendto, stats = self.sock.sendto, self.stats
         for addr in dests:
             try:
-                self.sock.sendto(frame, addr)
-                self.stats.tx_frames += 1
-            except OSError:  # nobody listening (ICMP refused), buffer full: telemetry is best effort
-                self.stats.tx_errors += 1
+                sendto(frame, addr)
+                stats.tx_frames += 1
+            except ConnectionRefusedError:
+                # an earlier datagram was refused (IP_RECVERR): the kernel says so on this call,
+                # whatever its destination; read the refusals, and send this one again
+                self._read_refusals()
+                try:
+                    sendto(frame, addr)
+                    stats.tx_frames += 1
+                except OSError:
+                    stats.tx_errors += 1
+            except OSError:  # buffer full, no route: telemetry is best effort
+                stats.tx_errors += 1
+
+    def _read_refusals(self) -> None:
+        for addr in read_refusals(self.sock):
+            self._refused(addr)
+
+    def _refused(self, addr) -> None:
+        """The kernel reports a datagram to ``addr`` refused: nobody listens at that port."""
+        self.stats.tx_refused += 1
+        if addr in self.peers:
+            self._forget(addr)  # gone: not streamed to for the rest of PEER_TTL_S
+        dp = self._default
+        if dp is not None and addr == dp.addr:
+            dp.refused(self.clock())
 
     def receive(self) -> list:
         return [m for m, _ in self.received()]
@@ -349,18 +426,23 @@ class UdpLink(Link):
             else:
                 self._parsed(bytes(view[:n]), addr, out)
 
-        got = self.peer_socks.read(buf, limit, take, RX_TURN_DATAGRAMS) if self.peer_socks.by_addr else 0
+        got = self.peer_socks.read(buf, limit, take, RX_TURN_DATAGRAMS, self._refused) if self.peer_socks.by_addr else 0
         flooded = self.flooded(start)
         if flooded:
             self._count_kernel_drops()
         turn = FLOOD_TURN_DATAGRAMS if flooded else RX_TURN_DATAGRAMS - got
+        empty = True
         for _ in range(turn):
             try:
                 n, addr = recv(buf, limit)
             except (BlockingIOError, InterruptedError):
                 break
-            except OSError:  # ECONNREFUSED from an earlier send to a closed port
+            except ConnectionRefusedError:  # an earlier send refused (``default_peer``)
+                self._read_refusals()
                 continue
+            except OSError:
+                continue
+            empty = False
             if n >= limit:  # longer than MAX_DATAGRAM_BYTES (the kernel cut it): never parsed
                 stats.rx_dropped += 1
                 strangers += 1
@@ -377,6 +459,8 @@ class UdpLink(Link):
                 break
         if strangers:
             self._count_strangers(start, strangers)
+        if empty and self._default is not None:
+            self._read_refusals()  # woken with nothing to read: an error queued (else select would spin)
         return out
 
     def _count_kernel_drops(self) -> None:
