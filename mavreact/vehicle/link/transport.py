@@ -252,9 +252,9 @@ class UdpLink(Link):
         self._kernel_drops = kernel_drops(self.sock) or 0
         self.bind = bind
         self.default_peer = default_peer
-        self._default = None  # default_peer.DefaultPeer where the kernel reports refusals
-        if default_peer is not None and report_refusals(self.sock):
-            self._default = DefaultPeer(numeric(default_peer), f"vehicle {sysid} {name.upper()} link")
+        self._default = None if default_peer is None else DefaultPeer(numeric(default_peer),
+                                                                      f"vehicle {sysid} {name.upper()} link")
+        self._refusals = default_peer is not None and report_refusals(self.sock)  # else it is never absent
         self.peers: dict[tuple[str, int], float] = {}  # admitted peer -> wall time last admitted
         self._buf = bytearray(MAX_DATAGRAM_BYTES + 1)
         self._view = memoryview(self._buf)
@@ -277,10 +277,7 @@ class UdpLink(Link):
             self._forget(a)
         dests = list(self.peers)
         dp = self._default
-        if dp is None:
-            if self.default_peer is not None and self.default_peer not in self.peers:
-                dests.append(self.default_peer)
-        elif dp.addr not in self.peers and not self._default_absent(now):
+        if dp is not None and dp.addr not in self.peers and not self._default_absent(now):
             dests.append(dp.addr)
         return dests
 
@@ -351,14 +348,11 @@ class UdpLink(Link):
         return bool(socks) and any(s in readable for s in socks.values())
 
     def send(self, frame: bytes, msg_name: str) -> None:
-        dests = self.destinations()
         dp = self._default
-        if msg_name == PROBE and dp is not None and dp.absent and dp.addr not in self.peers:
-            dests.append(dp.addr)  # the probe: a ground station that starts later sees the vehicle
-            self._send_to(frame, dests)
-            dp.sent(self.clock())
-            return
-        self._send_to(frame, dests)
+        if msg_name == PROBE and dp is not None and dp.absent:
+            self.send_answer(frame, msg_name, dp.addr)  # the probe: a ground station that starts later sees us
+        else:
+            self._send_to(frame, self.destinations())
 
     def send_answer(self, frame: bytes, msg_name: str, to) -> None:
         dests = self.destinations()
@@ -459,7 +453,7 @@ class UdpLink(Link):
                 break
         if strangers:
             self._count_strangers(start, strangers)
-        if empty and self._default is not None:
+        if empty and self._refusals:
             self._read_refusals()  # woken with nothing to read: an error queued (else select would spin)
         return out
 
