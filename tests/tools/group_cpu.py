@@ -10,10 +10,6 @@ control steps per second and the worst vehicle's late share (``bench.fleet_metri
 A group that is not in real time (fewer than 250 steps a second) spends less per vehicle than it
 needs: read ``us_per_vehicle_step`` then.
 
-``python tests/tools/group_cpu.py group-peers N [WINDOW_S]``: the same group, with each vehicle's GCS
-link sending to a closed port and its API link on (sending to 14540+i, closed too), as ``up``'s
-vehicles do when no ground tool listens (``docs/connecting.md``, "Nobody listening").
-
 ``python tests/tools/group_cpu.py up N [WINDOW_S]``: ``mavreact up --vehicles N --no-bus`` (its
 vehicles on the ground), after 20 s each controller and simulator child's CPU per vehicle.
 
@@ -24,7 +20,6 @@ from __future__ import annotations
 
 import json
 import os
-import socket
 import sys
 import time
 from pathlib import Path
@@ -41,15 +36,7 @@ SETTLE_UP_S = 20.0
 SPACING_M = 3.0
 
 
-def _closed_port() -> int:
-    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    s.bind((LOCALHOST, 0))
-    port = s.getsockname()[1]
-    s.close()
-    return port
-
-
-def group(n: int, window_s: float, tmp: Path, peers: bool = False) -> dict:
+def group(n: int, window_s: float, tmp: Path) -> dict:
     base = free_instances(n, 2100, 2900)
     sitl = ["-m", "mavreact", "sitl"]
     ctl = ["-m", "mavreact", "controller"]
@@ -58,9 +45,7 @@ def group(n: int, window_s: float, tmp: Path, peers: bool = False) -> dict:
         i = base + k
         sitl += (["--and"] if k else []) + ["--instance", str(i), "--speed", "1", "--initial-position",
                                            f"0,{SPACING_M * k:g},0", "--sensors", "realistic", "--seed", str(k)]
-        links = (["--gcs", f"{LOCALHOST}:{gcs_port(i)},{LOCALHOST}:{_closed_port()}"] if peers
-                 else ["--gcs", f"{LOCALHOST}:{gcs_port(i)}", "--api", "none"])
-        ctl += (["--and"] if k else []) + ["--instance", str(i), *links,
+        ctl += (["--and"] if k else []) + ["--instance", str(i), "--gcs", f"{LOCALHOST}:{gcs_port(i)}", "--api", "none",
                                           "--fly-setpoint", f"1,{SPACING_M * k + 1:g},-2", "--timing", str(timing[k]),
                                           "--estimator", "ekf"]
     procs = [spawn([sys.executable, *sitl], log=tmp / "sitl.log", append=False)]
@@ -80,7 +65,7 @@ def group(n: int, window_s: float, tmp: Path, peers: bool = False) -> dict:
         rates.append(sum(t0 <= t <= t1 for t in arrivals) / (t1 - t0))
         lates.append(late_fraction(arrivals, t0, t1, EXCHANGE_HZ))
     dt = t1 - t0
-    return {"layout": "group-peers" if peers else "group", "vehicles": n, "window_s": round(dt, 1),
+    return {"layout": "group", "vehicles": n, "window_s": round(dt, 1),
             "controller_pct_per_vehicle": round(100 * (c1 - c0) / dt / n, 2),
             "sitl_pct_per_vehicle": round(100 * (s1 - s0) / dt / n, 2),
             "us_per_vehicle_step": round(1e6 * (c1 - c0) / (sum(rates) * dt), 1),
@@ -123,17 +108,14 @@ def up(n: int, window_s: float, tmp: Path) -> dict:
             "vehicles_per_controller": [k for _, k in kids["controller"]], "load_avg_1min": round(os.getloadavg()[0], 2)}
 
 
-LAYOUTS = {"group": group, "group-peers": lambda n, window_s, tmp: group(n, window_s, tmp, peers=True), "up": up}
-
-
 def main() -> int:
-    if len(sys.argv) not in (3, 4) or sys.argv[1] not in LAYOUTS or not sys.argv[2].isdigit():
-        print("usage: python tests/tools/group_cpu.py group|group-peers|up N [WINDOW_S]", file=sys.stderr)
+    if len(sys.argv) not in (3, 4) or sys.argv[1] not in ("group", "up") or not sys.argv[2].isdigit():
+        print("usage: python tests/tools/group_cpu.py group|up N [WINDOW_S]", file=sys.stderr)
         return 2
     import tempfile
     n, window_s = int(sys.argv[2]), float(sys.argv[3]) if len(sys.argv) == 4 else 15.0
     with tempfile.TemporaryDirectory(prefix="group-cpu-") as d:
-        print(json.dumps(LAYOUTS[sys.argv[1]](n, window_s, Path(d))))
+        print(json.dumps((group if sys.argv[1] == "group" else up)(n, window_s, Path(d))))
     return 0
 
 

@@ -2,20 +2,22 @@
 
 PX4 streams to its default remote whether or not anything listens there. In a fleet most
 vehicles' GCS and API default peers are closed ports, and building and sending the normal
-profile's ~290 frames a second to nobody costs about 1.5 % of a core per link. A closed UDP
-port answers a datagram with ICMP port unreachable; a bound socket never does, even one that
-only listens (QGroundControl waiting on 14550, a logger that never sends). So the link turns
-``IP_RECVERR`` on (Linux, ip(7)) and reads those answers from its socket's error queue
-(``recvmsg(..., MSG_ERRQUEUE)``: a ``sock_extended_err`` in the ancillary data, and in
-``msg_name`` the destination of the refused datagram). A default peer that refused is *absent*:
-it gets only the HEARTBEAT, about once a second (the probe), so a ground station that starts
-later sees the vehicle within a second and its own heartbeat admits it as today. A probe (or any
-datagram to it) not refused within ``CONFIRM_S`` makes it *present* again, and the full streams
-resume. Where no ICMP comes back (another OS, a firewall that drops it), nothing changes.
+profile's ~290 frames a second to nobody costs about 1.3 % of a core per link
+(``docs/performance.md``, "Telemetry to nobody"). A closed UDP port answers a datagram with ICMP
+port unreachable; a bound socket never does, even one that only listens (QGroundControl waiting
+on 14550, a logger that never sends). So the link turns ``IP_RECVERR`` on (Linux, ip(7)) and
+reads those answers from its socket's error queue (``recvmsg(..., MSG_ERRQUEUE)``: a
+``sock_extended_err`` in the ancillary data, and in ``msg_name`` the destination of the refused
+datagram). A default peer that refused is *absent*: it gets only the HEARTBEAT, about once a
+second (the probe), so a ground station that starts later sees the vehicle within a second and
+its own heartbeat admits it as today. A probe (or any datagram to it) not refused within
+``CONFIRM_S`` makes it *present* again, and the full streams resume. Where no ICMP comes back
+(another OS, a firewall that drops it), nothing changes.
 
-With ``IP_RECVERR`` a refusal also makes the socket readable (``select``) and the next
-``recvfrom`` or ``sendto`` on it, whatever its destination, raise ``ECONNREFUSED``: the link
-reads the error queue then (``read_refusals``), and sends that datagram again.
+With ``IP_RECVERR`` a refusal (or any ICMP error: host unreachable, ...) also makes the socket
+readable (``select``) and the next ``recvfrom`` or ``sendto`` on it, whatever its destination,
+raise that error (``ECONNREFUSED``): the link reads the error queue then (``read_refusals``),
+and sends that datagram again.
 """
 from __future__ import annotations
 
@@ -46,21 +48,23 @@ def report_refusals(sock: socket.socket) -> bool:
     return True
 
 
-def read_refusals(sock: socket.socket) -> list[tuple[str, int]]:
-    """Empty ``sock``'s error queue (up to ``MAX_ERRORS_READ`` entries): the destinations that
-    answered ICMP port unreachable, one per refused datagram; other errors are dropped."""
-    out = []
-    for _ in range(MAX_ERRORS_READ):
+def read_refusals(sock: socket.socket) -> tuple[int, list[tuple[str, int]]]:
+    """Empty ``sock``'s error queue (up to ``MAX_ERRORS_READ`` entries): (entries read, the
+    destinations that answered ICMP port unreachable, one per refused datagram); other errors
+    (host unreachable, ...) are read and dropped."""
+    out, count = [], 0
+    while count < MAX_ERRORS_READ:
         try:
             _, ancillary, _, addr = sock.recvmsg(1, _ANCILLARY_BYTES, socket.MSG_ERRQUEUE)
         except OSError:  # BlockingIOError: the queue is empty
             break
+        count += 1
         for level, kind, data in ancillary:
             if level == socket.IPPROTO_IP and kind == IP_RECVERR and len(data) >= _EXTENDED_ERR.size:
                 _, origin, icmp_type, icmp_code, _, _, _ = _EXTENDED_ERR.unpack_from(data)
                 if (origin, icmp_type, icmp_code) == (SO_EE_ORIGIN_ICMP, ICMP_DEST_UNREACH, ICMP_PORT_UNREACH):
                     out.append(addr)
-    return out
+    return count, out
 
 
 def numeric(addr: tuple[str, int]) -> tuple[str, int]:

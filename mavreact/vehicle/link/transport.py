@@ -372,21 +372,24 @@ class UdpLink(Link):
             try:
                 sendto(frame, addr)
                 stats.tx_frames += 1
-            except ConnectionRefusedError:
+            except OSError as exc:
                 # an earlier datagram was refused (IP_RECVERR): the kernel says so on this call,
                 # whatever its destination; read the refusals, and send this one again
-                self._read_refusals()
-                try:
-                    sendto(frame, addr)
-                    stats.tx_frames += 1
-                except OSError:
-                    stats.tx_errors += 1
-            except OSError:  # buffer full, no route: telemetry is best effort
-                stats.tx_errors += 1
+                if self._refusals and not isinstance(exc, BlockingIOError) and self._read_refusals():
+                    try:
+                        sendto(frame, addr)
+                        stats.tx_frames += 1
+                        continue
+                    except OSError:
+                        pass
+                stats.tx_errors += 1  # buffer full, no route: telemetry is best effort
 
-    def _read_refusals(self) -> None:
-        for addr in read_refusals(self.sock):
+    def _read_refusals(self) -> int:
+        """Read the socket's error queue (``default_peer``); how many errors it held."""
+        count, refused = read_refusals(self.sock)
+        for addr in refused:
             self._refused(addr)
+        return count
 
     def _refused(self, addr) -> None:
         """The kernel reports a datagram to ``addr`` refused: nobody listens at that port."""
@@ -431,10 +434,9 @@ class UdpLink(Link):
                 n, addr = recv(buf, limit)
             except (BlockingIOError, InterruptedError):
                 break
-            except ConnectionRefusedError:  # an earlier send refused (``default_peer``)
-                self._read_refusals()
-                continue
-            except OSError:
+            except OSError:  # an earlier send refused (ECONNREFUSED: ``default_peer``)
+                if self._refusals:
+                    self._read_refusals()
                 continue
             empty = False
             if n >= limit:  # longer than MAX_DATAGRAM_BYTES (the kernel cut it): never parsed
