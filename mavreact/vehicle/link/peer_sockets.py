@@ -76,23 +76,27 @@ class PeerSockets:
         to ``take(n_bytes, addr)`` (``n_bytes`` >= ``limit``: longer than a link takes); returns
         how many were read. A peer whose port refused what the link sent it (ICMP port
         unreachable: a connected socket gets the error) is handed to ``refused(addr)``, which
-        may close its socket."""
+        may close its socket, unless a datagram from it follows the refusal: the kernel reports
+        the error before the datagrams queued, and one read after it is from a peer that
+        listens (it closed and opened its port again: MAVSDK between two sessions)."""
         count = 0
         for addr, s in list(self.by_addr.items()):
+            refusal = False
             while count < max_datagrams:
                 try:
                     n = s.recv_into(buf, limit)
                 except (BlockingIOError, InterruptedError):
                     break
-                except ConnectionRefusedError:  # nobody listens at the peer's port any more
+                except ConnectionRefusedError:  # nobody listened at the peer's port
                     count += 1
-                    if refused is not None:
-                        refused(addr)
-                        break
+                    refusal = True
                     continue
                 except OSError:
                     count += 1
                     continue
                 count += 1
+                refusal = False
                 take(n, addr)
+            if refusal and refused is not None:
+                refused(addr)
         return count

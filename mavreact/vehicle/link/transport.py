@@ -30,10 +30,13 @@ through ``SO_MEMINFO``): the flood costs a few reads per turn, and a ground stat
 admitted is never queued behind it. Any other transport (the zenoh bus) subclasses ``Link``.
 
 Nobody listening: a default peer whose port is closed answers ICMP port unreachable, and then
-gets only the heartbeat, once a second, until a datagram to it is not refused (``default_peer``:
-this is where we differ from PX4, which streams to its default remote regardless); the streams
-of a link that has no other receiver are not built. An admitted peer whose port refuses is
-forgotten at once rather than streamed to for the rest of ``PEER_TTL_S``. Answers always go.
+gets only the heartbeat, once a second, until a datagram to it is not refused or it sends a
+valid frame (``default_peer``: this is where we differ from PX4, which streams to its default
+remote regardless); the streams of a link that has no other receiver are not built. A default
+peer that speaks is present at once, whatever it sends (MAVSDK's first request comes before its
+first heartbeat): a calibration's progress, which follows the command over many steps, reaches
+it. An admitted peer whose port refuses is forgotten at once rather than streamed to for the rest
+of ``PEER_TTL_S``, unless it speaks again in the same read. Answers always go.
 """
 from __future__ import annotations
 
@@ -473,8 +476,13 @@ class UdpLink(Link):
             self._flooded_until = now_s + FLOOD_HOLD_S
 
     def _parsed(self, data: bytes, addr, out: list) -> None:
-        for m in self.feed(data):
-            out.append((m, addr))
+        msgs = self.feed(data)
+        if msgs:
+            dp = self._default
+            if dp is not None and dp.absent and addr == dp.addr:
+                dp.present("spoke")  # its port is open: what follows its request reaches it (PX4: the first sender)
+            for m in msgs:
+                out.append((m, addr))
 
     def close(self) -> None:
         self.peer_socks.close_all()

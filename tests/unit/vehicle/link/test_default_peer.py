@@ -166,3 +166,56 @@ def test_that_an_admitted_peer_whose_port_closes_is_forgotten_at_once():
         assert not link.has_receivers()
     finally:
         link.close()
+
+
+COMMAND = mavlink.MAVLink_command_long_message(1, 1, 241, 0, 1, 0, 0, 0, 0, 0, 0).pack(mavlink.MAVLink(None, 255, 190))
+
+
+def test_that_an_absent_default_peer_that_speaks_is_present_at_once():
+    """MAVSDK's next session binds the port and asks before its first heartbeat: what its request
+    sets going (a calibration's texts, sent over the steps after) must reach it at once, not after
+    the probe's quarter second (as PX4 takes its partner from the first datagram)."""
+    closed = _closed_port()
+    link = UdpLink("api", 1, ("127.0.0.1", 0), closed)
+    drive = Driver(link)
+    try:
+        assert drive.run(2.0, until=link.default_absent)
+        client = _bound(closed)
+        try:
+            client.sendto(COMMAND, link.sock.getsockname())
+            select.select([link], [], [], 1.0)
+            assert [m.get_type() for m, _ in link.received()] == ["COMMAND_LONG"]
+            assert not link.default_absent() and link.destinations() == [closed]  # no heartbeat needed
+            assert not link.is_peer(closed)  # not admitted by it: that takes a heartbeat
+            link.send(ATTITUDE, "ATTITUDE")
+            time.sleep(0.05)
+            assert mavlink.MAVLINK_MSG_ID_ATTITUDE in _types(client)
+        finally:
+            client.close()
+    finally:
+        link.close()
+
+
+def test_that_an_admitted_peer_that_closes_and_opens_its_port_again_before_the_read_is_kept():
+    """The refusal of what went to the closed port is reported before the datagrams queued on the
+    peer's socket: one that follows it comes from a peer that listens again, which stays admitted
+    and gets its datagram read (MAVSDK between two quick sessions)."""
+    link = UdpLink("api", 1, ("127.0.0.1", 0), None)
+    peer = _bound()
+    addr = peer.getsockname()
+    try:
+        link.admit(addr)
+        peer.close()
+        link.send(ATTITUDE, "ATTITUDE")  # refused: the peer's socket holds the error
+        time.sleep(0.02)
+        again = _bound(addr)
+        try:
+            again.sendto(COMMAND, link.sock.getsockname())
+            time.sleep(0.02)
+            assert [m.get_type() for m, _ in link.received()] == ["COMMAND_LONG"]
+            assert link.is_peer(addr)
+            assert link.stats.tx_refused == 0
+        finally:
+            again.close()
+    finally:
+        link.close()
