@@ -1,9 +1,10 @@
 """What the vehicle offers to the ground-link handlers (``mavreact.vehicle.link.registry``) and
 to its services (the mission service, logs, FTP, calibration): one small, explicit facade.
 
-The link: ``send(msg, link=None, compid=None)`` (None: every ground link), ``answer(inbound, msg)``
-(to the sender of ``inbound`` only), ``send_named(name, link=None)`` / ``message(name)`` (a telemetry
-message by name), ``statustext(text, severity, link=None)``; the gate: ``write_allowed(inbound)`` (the
+The link: ``send(msg, link=None, compid=None, to=None)`` (None: every ground link; ``to``: the
+request it answers, whose sender gets it too), ``answer(inbound, msg)`` (to the sender of ``inbound``
+only), ``requester()`` (the request being handled), ``send_named(name, link=None)`` / ``message(name)``
+(a telemetry message by name), ``statustext(text, severity, link=None, to=None)``; the gate: ``write_allowed(inbound)`` (the
 signing rule), ``admits(inbound)``, ``reject()`` (counts a well-formed frame with unusable
 content); the facts: ``sysid``, ``wall()``, ``sim_alive()``, ``home`` (``sitl.geodesy.Home`` of
 the home position, or None), ``home_alt_m()``, ``origin`` (the local NED origin), ``params``
@@ -33,8 +34,13 @@ class VehicleContext:
         self._vehicle = vehicle
 
     # ------------------------------------------------------------------ the link
-    def send(self, msg, link=None, compid: int | None = None) -> None:
-        self._vehicle.send(msg, link, compid)
+    def send(self, msg, link=None, compid: int | None = None, to: Inbound | None = None) -> None:
+        self._vehicle.send(msg, link, compid, to)
+
+    def requester(self) -> Inbound | None:
+        """The request being handled now (None outside a handler): a service that answers it
+        later, over many steps, sends ``to=`` it, so its sender gets every answer."""
+        return self._vehicle._answering
 
     def answer(self, inbound: Inbound, msg) -> None:
         """``msg`` to the sender of ``inbound`` only (on UDP: its address, admitted or not)."""
@@ -47,8 +53,8 @@ class VehicleContext:
         """The telemetry message ``name`` as it stands now (``streams.ON_REQUEST``), or None."""
         return self._vehicle.named_message(name)
 
-    def statustext(self, text: str, severity: int = 6, link=None) -> None:
-        self._vehicle.statustext(text, severity, link)
+    def statustext(self, text: str, severity: int = 6, link=None, to: Inbound | None = None) -> None:
+        self._vehicle.statustext(text, severity, link, to)
 
     @property
     def registry(self) -> Registry:

@@ -247,13 +247,15 @@ class Vehicle:
         self.write_filter = lambda inbound: inbound.verdict is Verdict.GOOD
 
     # ------------------------------------------------------------------ output
-    def send(self, msg, link=None, compid: int | None = None) -> None:
+    def send(self, msg, link=None, compid: int | None = None, to=None) -> None:
         """``msg`` (or a list of them) on ``link`` (None: every ground link), from component
-        ``compid`` of this vehicle (None: the autopilot)."""
+        ``compid`` of this vehicle (None: the autopilot). ``to``: the request (``Inbound``) it
+        answers, whose sender gets it too, admitted or not, however long after the request it
+        goes (a calibration's progress, a log's data); default: the request being handled."""
         if msg is None:
             return
         targets = self.links if link is None else (link,)
-        answering = self._answering
+        answering = self._answering if to is None else to
         for m in (msg if isinstance(msg, (list, tuple)) else (msg,)):
             for lk in targets:
                 if answering is not None and lk is answering.link and answering.address is not None:
@@ -281,11 +283,12 @@ class Vehicle:
         log.error("instance %d: log %s", self.instance, text)
         self.statustext(f"[logger] {text}", 2)
 
-    def statustext(self, text: str, severity: int = 6, link=None) -> None:
-        """Send ``text`` whole: over 50 characters it goes as MAVLink 2 STATUSTEXT chunks."""
+    def statustext(self, text: str, severity: int = 6, link=None, to=None) -> None:
+        """Send ``text`` whole: over 50 characters it goes as MAVLink 2 STATUSTEXT chunks;
+        ``to``: the request it answers (``send``)."""
         self._statustext_id = self._statustext_id % 65535 + 1 if len(text) > STATUSTEXT_CHUNK else 0
         self.send([mavlink.MAVLink_statustext_message(severity, chunk, text_id, seq)
-                   for chunk, text_id, seq in statustext_chunks(text, self._statustext_id)], link)
+                   for chunk, text_id, seq in statustext_chunks(text, self._statustext_id)], link, to=to)
         if self.flight_logger is not None:
             self.flight_logger.text(severity, text)
 

@@ -79,7 +79,9 @@ class MissionContext(Protocol):
     @property
     def autopilot(self) -> Any: ...
 
-    def send(self, msg: Any, link: Any = None) -> None: ...
+    def send(self, msg: Any, link: Any = None, to: Inbound | None = None) -> None: ...
+
+    def requester(self) -> Inbound | None: ...
 
     def statustext(self, text: str, severity: int = 6) -> None: ...
 
@@ -102,14 +104,16 @@ MAV_CMD_MISSION_START = 300
 
 class _Transfer:
     """One upload in progress: of which type, into which store, who sends it, over which link,
-    and its retry clock."""
+    and its retry clock; ``requester``: its MISSION_COUNT, whose sender gets the re-requests and
+    the ACK of a timeout (``send(to=)``: admitted or not)."""
 
-    def __init__(self, upload: Upload, link, peer: tuple[int, int], store: MissionStore) -> None:
+    def __init__(self, upload: Upload, link, peer: tuple[int, int], store: MissionStore, requester=None) -> None:
         self.upload = upload
         self.store = store
         self.mission_type = store.mission_type
         self.link = link
         self.peer = peer
+        self.requester = requester
         self.retries = 0
         self.last_activity_s: float | None = None  # wall time; None: set by the next tick
         self.int_requests = True  # MISSION_REQUEST_INT; False: the old MISSION_REQUEST, as the uploader speaks
@@ -298,7 +302,7 @@ class MissionService:
             self._ack(msg, link, MissionResult.ACCEPTED, mission_type)
             return
         self._last_upload = None
-        self._transfer = _Transfer(begun, link, _peer(msg), store)
+        self._transfer = _Transfer(begun, link, _peer(msg), store, self.ctx.requester())
         self._request(self._transfer)
 
     def _on_item(self, inbound) -> None:
@@ -365,13 +369,13 @@ class MissionService:
 
     def _request(self, tr: _Transfer) -> None:
         request = mavlink.MAVLink_mission_request_int_message if tr.int_requests else mavlink.MAVLink_mission_request_message
-        self.ctx.send(request(tr.peer[0], tr.peer[1], tr.upload.next_seq, tr.mission_type), tr.link)
+        self.ctx.send(request(tr.peer[0], tr.peer[1], tr.upload.next_seq, tr.mission_type), tr.link, to=tr.requester)
 
     def _abort(self, result: MissionResult, reason: str) -> None:
         tr, self._transfer = self._transfer, None
         if tr is not None:
             self.ctx.send(mavlink.MAVLink_mission_ack_message(tr.peer[0], tr.peer[1], int(result), tr.mission_type),
-                          tr.link)
+                          tr.link, to=tr.requester)
         self.ctx.statustext(reason, SEV_WARNING)
 
     # ------------------------------------------------------------------ download, clear, current

@@ -281,7 +281,11 @@ class MagRoutine(SidesRoutine):
 
 
 class CalibrationService:
-    """A vehicle service: the command, then the routine fed from the control steps."""
+    """A vehicle service: the command, then the routine fed from the control steps. Its texts
+    go to every link and to the sender of the command (``to``: admitted or not, as every answer):
+    they are the command's answer, spread over the steps it takes."""
+
+    _requester = None  # the command being answered (an Inbound)
 
     def __init__(self, ctx, clock=None) -> None:
         import time
@@ -295,13 +299,14 @@ class CalibrationService:
     def say(self, text: str, severity: int = SEV_INFO) -> None:
         """One [cal] STATUSTEXT. The protocol's texts fit one message (50 characters), as PX4's
         calibration_log_info sends them: clients parse each message on its own."""
-        self.ctx.statustext(text, severity)
+        self.ctx.statustext(text, severity, to=self._requester)
 
     def command(self, ctx, cmd, link):
         p1, p2, _, _, p5, _, _ = (x if isinstance(x, (int, float)) and math.isfinite(x) else 0 for x in cmd.params)
         if not any((p1, p2, p5)) and not any(cmd.params[2:4]) and not any(cmd.params[5:7]):
             if self.routine is not None:
                 self.routine = None
+                self._requester = ctx.requester()
                 self.say("[cal] calibration cancelled")
             return MavResult.ACCEPTED, ""
         if self.ctx.autopilot.armed:
@@ -310,6 +315,7 @@ class CalibrationService:
             return MavResult.TEMPORARILY_REJECTED, "[cal] calibration denied: another calibration is running"
         if self.ctx.sensors is None or self.ctx.sensors.imu_count == 0:
             return MavResult.TEMPORARILY_REJECTED, "[cal] calibration denied: no sensor data yet"
+        self._requester = ctx.requester()  # who gets this calibration's texts (a refusal keeps the running one's)
         now = self.clock()
         if p1 == 1:
             self.routine = GyroRoutine(self)

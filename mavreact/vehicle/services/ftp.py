@@ -69,7 +69,7 @@ class FtpService:
         self.clock = clock or time.monotonic
         self.sessions: dict[int, object] = {}
         self._last_reply: dict[tuple, tuple] = {}  # (sysid, compid) -> (request seq, payload)
-        self._burst = None  # [link, target, session, seq, offset, req]
+        self._burst = None  # [link, target, session, seq, offset, the request (its sender gets the burst)]
         self._credit = 0.0
         self._last = None
         self.messages = {"FILE_TRANSFER_PROTOCOL": self.handle}  # declared to the registry
@@ -108,8 +108,8 @@ class FtpService:
             self._last_reply[who] = (seq, reply)
             self._send(link, who, reply)
 
-    def _send(self, link, who, payload) -> None:
-        self.ctx.send(mavlink.MAVLink_file_transfer_protocol_message(0, who[0], who[1], payload), link)
+    def _send(self, link, who, payload, to=None) -> None:
+        self.ctx.send(mavlink.MAVLink_file_transfer_protocol_message(0, who[0], who[1], payload), link, to=to)
 
     def _nak(self, seq, session, req, err, offset=0):
         return pack(seq + 1, session, NAK, req, offset, bytes([err]))
@@ -124,7 +124,7 @@ class FtpService:
         if opcode == BURST:
             if session not in self.sessions:
                 return self._nak(seq, session, opcode, ERR_INVALID_SESSION)
-            self._burst = [link, who, session, seq, offset]
+            self._burst = [link, who, session, seq, offset, self.ctx.requester()]
             self._credit = float(MAX_BURST)
             self._last = self.clock()
             self._send_burst()
@@ -236,7 +236,7 @@ class FtpService:
 
     def _send_burst(self) -> None:
         b = self._burst
-        link, who, session, seq, offset = b
+        link, who, session, seq, offset, to = b
         entry = self.sessions.get(session)
         if entry is None:
             self._burst = None
@@ -246,13 +246,13 @@ class FtpService:
             self._credit -= 1.0
             seq += 1
             if offset >= total:
-                self._send(link, who, pack(seq, session, NAK, BURST, offset, bytes([ERR_EOF]), burst_complete=1))
+                self._send(link, who, pack(seq, session, NAK, BURST, offset, bytes([ERR_EOF]), burst_complete=1), to)
                 self._burst = None
                 return
             f.seek(offset)
             chunk = f.read(min(DATA_MAX, total - offset))
             last = offset + len(chunk) >= total
-            self._send(link, who, pack(seq, session, ACK, BURST, offset, chunk, burst_complete=int(last)))
+            self._send(link, who, pack(seq, session, ACK, BURST, offset, chunk, burst_complete=int(last)), to)
             offset += len(chunk)
             if last:
                 self._burst = None

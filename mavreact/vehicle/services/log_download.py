@@ -27,7 +27,7 @@ class LogService:
         self.log_dir = log_dir
         self.logger = logger
         self.clock = clock or time.monotonic
-        self._transfer = None  # (link, id, file, ofs, end)
+        self._transfer = None  # [link, id, file, ofs, end, the request (its sender gets the data: ``send(to=)``)]
         self._credit = 0.0
         self._last = None
         self.messages = {"LOG_REQUEST_LIST": self.request_list, "LOG_REQUEST_DATA": self.request_data,
@@ -74,7 +74,7 @@ class LogService:
             self.ctx.send(mavlink.MAVLink_log_data_message(msg.id, msg.ofs, 0, bytes(DATA_LEN)), link)
             return
         f.seek(msg.ofs)
-        self._transfer = [link, msg.id, f, msg.ofs, end]
+        self._transfer = [link, msg.id, f, msg.ofs, end, inbound]
         self._credit = float(MAX_BURST)
         self._last = self.clock()
         self._send_some()
@@ -106,12 +106,13 @@ class LogService:
 
     def _send_some(self) -> None:
         t = self._transfer
-        link, log_id, f, ofs, end = t
+        link, log_id, f, ofs, end, to = t
         while self._credit >= 1.0 and ofs < end:
             data = f.read(min(DATA_LEN, end - ofs))
             if not data:
                 break
-            self.ctx.send(mavlink.MAVLink_log_data_message(log_id, ofs, len(data), data.ljust(DATA_LEN, b"\0")), link)
+            self.ctx.send(mavlink.MAVLink_log_data_message(log_id, ofs, len(data), data.ljust(DATA_LEN, b"\0")), link,
+                          to=to)
             ofs += len(data)
             self._credit -= 1.0
         t[3] = ofs

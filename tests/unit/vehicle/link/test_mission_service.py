@@ -38,12 +38,15 @@ class Context:
         self._vehicle_mav = mavlink.MAVLink(None, srcSystem=SYSID, srcComponent=1)
         self._parser = mavlink.MAVLink(None)
 
-    def send(self, msg, link=None):
+    def send(self, msg, link=None, to=None):
         # through the wire and back, as a ground station would see it
         self.sent.append((self._parser.parse_buffer(msg.pack(self._vehicle_mav))[0], link))
 
     def statustext(self, text, severity=6):
         self.texts.append((severity, text))
+
+    def requester(self):
+        return None
 
     def write_allowed(self, inbound):
         return self.signing_ok

@@ -49,8 +49,11 @@ class Vehicle:
         self.sent.append(name)
         return True
 
-    def send(self, msg, link=None):
+    def send(self, msg, link=None, to=None):
         pass
+
+    def requester(self):
+        return None
 
     def write_allowed(self, inbound):
         return True

@@ -38,12 +38,15 @@ class Context:
         self.autopilot = None  # flown by the test's own Autopilot, which the service does not see
         self.texts, self.reached = [], []
 
-    def send(self, msg, link=None):
+    def send(self, msg, link=None, to=None):
         if msg.get_type() == "MISSION_ITEM_REACHED":
             self.reached.append(msg.seq)
 
     def statustext(self, text, severity=6):
         self.texts.append(text)
+
+    def requester(self):
+        return None
 
     def write_allowed(self, inbound):
         return True

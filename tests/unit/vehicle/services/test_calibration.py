@@ -49,7 +49,7 @@ class _Ctx:
         self.params = ParamTable()
         self.texts = []
 
-    def statustext(self, text, severity=6):
+    def statustext(self, text, severity=6, to=None):
         self.texts.append(text)
 
 
