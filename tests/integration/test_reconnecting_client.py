@@ -98,9 +98,9 @@ def test_that_a_default_peer_that_reconnects_and_asks_before_its_heartbeat_gets_
         assert first.first("HEARTBEAT", 30.0) is not None  # the controller is up (its probe, or the streams)
         first.heartbeat()
         assert first.first("ATTITUDE", 10.0) is not None  # admitted: the full streams
+        paused = processes.log(ctl).count(PAUSED.format(port=port))
     finally:
         first.close()  # MAVSDK's session ends: the port refuses from now on
-    paused = processes.log(ctl).count(PAUSED.format(port=port))
     assert wait_until(lambda: processes.log(ctl).count(PAUSED.format(port=port)) > paused, 10.0)
 
     again = Client(port, instance)  # the next session, on the same port
