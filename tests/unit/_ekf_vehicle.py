@@ -21,7 +21,7 @@ def ekf_vehicle(ex: Exchange, fly_setpoint=None):
         Controls(t, tuple(motors) + (0.0,) * 12, 129 if armed else 0, 1))
     texts = []
 
-    def send(msg, link=None, compid=None):
+    def send(msg, link=None, compid=None, to=None):
         for m in (msg if isinstance(msg, (list, tuple)) else (msg,)):
             if isinstance(m, mavlink.MAVLink_statustext_message):
                 texts.append(m.text)
