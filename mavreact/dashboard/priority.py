@@ -23,7 +23,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-DEFAULT_NICE = 10  # the dashboard's niceness unless told (0 keeps the terminal's priority)
+DEFAULT_NICE = 19  # the lowest: a viewer takes what the vehicles leave (0 keeps the terminal's priority)
 MAX_NICE = 19
 AUTOGROUP = Path("/proc/self/autogroup")
 # the kernel takes one unprivileged autogroup change per 100 ms machine-wide (EAGAIN meanwhile)
