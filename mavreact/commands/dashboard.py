@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import os
+import sys
 
 from mavreact.contract import DEFAULT_GCS_URL, GCS_COMPID, GCS_PEER_PORT, GCS_SYSID
 
@@ -21,9 +22,9 @@ def register(sub) -> None:
     p.add_argument("--duration", type=float, metavar="S", help="quit after S seconds (default: run until q)")
     from mavreact.dashboard.priority import DEFAULT_NICE, MAX_NICE
     p.add_argument("--nice", type=int, default=DEFAULT_NICE, metavar="N",
-                   help=f"run at niceness N (0-{MAX_NICE}, default {DEFAULT_NICE}), and lower the terminal "
-                        "session's autogroup as much while running (Linux): the vehicles' control loops "
-                        "come first; 0 keeps the terminal's priority")
+                   help=f"run at niceness N (0-{MAX_NICE}, default {DEFAULT_NICE}), and on Linux lower the "
+                        "session's autogroup as much (a terminal's only while running): the vehicles' "
+                        "control loops come first; 0 keeps the priority as it is")
     from mavreact.bus.session import add_bus_arguments
     add_bus_arguments(p)  # --zenoh [ENDPOINT]: every vehicle of the fleet on the bus, found by liveliness
     p.set_defaults(func=run)
@@ -63,7 +64,9 @@ def run(args) -> int:
     bus = bus_requested(args)
     if bus and args.connect:
         raise UserError("--connect and --zenoh are two ways to reach the vehicles: give one")
-    restore_priority = yield_cpu(args.nice)  # before the bus's threads start: they inherit it
+    # before the bus's threads start (they inherit it); a shared session only for a terminal's user
+    from mavreact.dashboard.live import is_terminal
+    restore_priority = yield_cpu(args.nice, share_session=is_terminal(sys.stdout) and is_terminal(sys.stdin))
     try:
         return _run(args, bus)
     finally:

@@ -56,7 +56,7 @@ class LiveDashboard:
         self.tlog = tlog
         self.out = out or sys.stdout
         if interactive is None:
-            interactive = _isatty(self.out) and _isatty(sys.stdin)
+            interactive = is_terminal(self.out) and is_terminal(sys.stdin)
         self.interactive = interactive
         self.period_s = 1.0 / refresh_hz
         self.clock = clock
@@ -293,7 +293,7 @@ class LiveDashboard:
             self.selected = sysids[int(ch) - 1]
 
     def _enter_cbreak(self) -> None:
-        if not _isatty(sys.stdin):
+        if not is_terminal(sys.stdin):
             return
         import termios
         import tty
@@ -316,7 +316,8 @@ def _is_udp(connection: Any) -> bool:
     return isinstance(connection, mavutil.mavudp)
 
 
-def _isatty(stream: Any) -> bool:
+def is_terminal(stream: Any) -> bool:
+    """Whether ``stream`` is a terminal (False for anything without a working ``isatty``)."""
     try:
         return bool(stream.isatty())
     except (AttributeError, ValueError):

@@ -11,8 +11,12 @@ autopilot (PX4 runs its logger and MAVLink streams below its control tasks). On 
 autogroups (``/proc/sys/kernel/sched_autogroup_enabled``, on in most distributions) the
 scheduler shares the CPU between sessions first, and a process's nice value orders it only
 within its own session: the dashboard then also lowers its session's autogroup
-(``/proc/self/autogroup``, a write any user may make to lower a priority) and puts it back when
-it exits, since a dashboard started from a shell shares that shell's session.
+(``/proc/self/autogroup``, a write any user may make to lower a priority). A session of its own
+(a launcher's child, ``setsid``) is lowered for good. A session it shares is lowered only for a
+terminal's user (``share_session``: the dashboard on a terminal, started from that terminal's
+shell) and put back when it exits; without a terminal (a script, a test run, CI) the shared
+session is left alone, since a run killed before its exit would leave every other process of
+that session, its shell and the rest of the run, at the lowered priority.
 """
 from __future__ import annotations
 
@@ -52,10 +56,11 @@ def set_autogroup_nice(nice: int, path: Path = AUTOGROUP, retry_s: float = AUTOG
         time.sleep(0.02)
 
 
-def yield_cpu(nice: int) -> Callable[[], None]:
+def yield_cpu(nice: int, share_session: bool = False) -> Callable[[], None]:
     """Lower this process (and its threads made from now on) to niceness ``nice`` (0..19) and,
-    with autogroups, its session to at least as much; returns what puts the session back
-    (call it at exit). Never raises: a refusal leaves the priority as it was."""
+    with autogroups, its session to at least as much when the session is its own, or when
+    ``share_session`` (see the module doc); returns what puts a shared session back (call it at
+    exit). Never raises: a refusal leaves the priority as it was."""
     if nice <= 0:
         return _nothing
     try:
@@ -63,10 +68,20 @@ def yield_cpu(nice: int) -> Callable[[], None]:
             os.setpriority(os.PRIO_PROCESS, 0, nice)
     except (AttributeError, OSError):
         pass
+    own = _leads_its_session()
+    if not (own or share_session):
+        return _nothing
     before = autogroup_nice()
     if before is None or before >= nice or not set_autogroup_nice(nice):
         return _nothing
-    return lambda: _restore(nice, before)
+    return _nothing if own else lambda: _restore(nice, before)
+
+
+def _leads_its_session() -> bool:
+    try:
+        return os.getsid(0) == os.getpid()
+    except (AttributeError, OSError):
+        return False
 
 
 def _restore(ours: int, before: int) -> None:

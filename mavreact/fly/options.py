@@ -195,7 +195,8 @@ def plan_from_args(args) -> FlyPlan:
     seed = getattr(args, "seed", 0)
     if not 0 <= seed < 2**31:
         raise UserError(f"--seed must be in [0, 2**31), got {seed}")
-    on_terminal = _isatty(sys.stdout) and _isatty(sys.stdin)
+    from mavreact.dashboard.live import is_terminal
+    on_terminal = is_terminal(sys.stdout) and is_terminal(sys.stdin)
     dashboard = not args.no_dashboard and on_terminal
     speed = parse_speed(args.speed if args.speed is not None else ("1" if dashboard else "max"))
     for i in range(args.instance, args.instance + args.vehicles):
@@ -274,10 +275,3 @@ def per_vehicle_missions(args) -> tuple[Path, list]:
     for f in files:
         missions.append(read_flyable_mission(f))
     return folder, missions
-
-
-def _isatty(stream) -> bool:
-    try:
-        return bool(stream.isatty())
-    except (AttributeError, ValueError):
-        return False

@@ -598,7 +598,7 @@ def _fly(flight: Flight, plan: FlyPlan, t0: float, at_exit: ExitStack) -> Flight
                     flight.start_processes()
                 if plan.dashboard:  # a real-time flight on a terminal: the vehicles come first
                     from mavreact.dashboard.priority import DEFAULT_NICE, yield_cpu
-                    at_exit.callback(yield_cpu(DEFAULT_NICE))  # after the children start: not inherited
+                    at_exit.callback(yield_cpu(DEFAULT_NICE, share_session=True))  # after the children start
                 flight.open_links()
                 flight.wait_ready()
                 flight.set_params()

@@ -138,9 +138,25 @@ def test_that_without_a_terminal_it_prints_one_plain_line_per_second_and_logs_th
     i = allocate_instance()
     start_pair(processes, i)
     tlog = tmp_path / "ground.tlog"
-    out = subprocess.run([sys.executable, "-m", "mavreact", "dashboard", "--connect", f"udpout:127.0.0.1:{18570 + i}",
-                          "--duration", "4", "--tlog", str(tlog)], capture_output=True, text=True, timeout=60, cwd=REPO)
+    ours = Path("/proc/self/autogroup")  # this test's session, which the dashboard shares
+    session = autogroup_nice(ours)
+    proc = subprocess.Popen([sys.executable, "-m", "mavreact", "dashboard", "--connect", f"udpout:127.0.0.1:{18570 + i}",
+                             "--duration", "4", "--tlog", str(tlog)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, cwd=REPO)
+    try:
+        seen = set()
+        while proc.poll() is None:
+            seen.add(autogroup_nice(ours))
+            time.sleep(0.1)
+        out = subprocess.CompletedProcess(proc.args, proc.returncode, *proc.communicate(timeout=60))
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
     assert out.returncode == 0, out.stderr
+    # without a terminal it leaves the session it shares alone (a run killed before its exit
+    # would otherwise leave the whole session lowered)
+    assert seen <= {session}
     lines = [ln for ln in out.stdout.splitlines() if ln.startswith(f"V{1 + i % 255} ")]
     assert 2 <= len(lines) <= 5, out.stdout  # about one a second over 4 s (the first ones may be "waiting")
     assert re.match(rf"V{1 + i % 255} HOLD disarmed STANDBY t=\d+\.\ds", lines[-1]) and "link=ok" in lines[-1]

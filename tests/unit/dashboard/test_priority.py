@@ -1,6 +1,9 @@
-"""The dashboard yields the CPU: its niceness and its session's autogroup go down while it runs,
-and the session's autogroup comes back at exit. Checked in a child process in a session of its
-own (a process cannot raise its priority back, and the test runner's session must stay as it is)."""
+"""The dashboard yields the CPU: its niceness goes down, and with autogroups its session's: for
+good when the session is its own, while it runs (put back at exit) when it shares a terminal's
+session, and not at all when it shares a session without a terminal (a script's, a test run's:
+a run killed before its exit would leave the whole session lowered). Checked in child processes
+in a session of their own (a process cannot raise its priority back, and the test runner's
+session must stay as it is)."""
 from __future__ import annotations
 
 import json
@@ -14,38 +17,65 @@ from mavreact.dashboard.priority import autogroup_nice, set_autogroup_nice
 
 REPO = Path(__file__).resolve().parents[3]
 
-CHILD = """
+MEMBER = """
 import json, os
 from mavreact.dashboard.priority import autogroup_nice, yield_cpu
 before = (os.getpriority(os.PRIO_PROCESS, 0), autogroup_nice())
-restore = yield_cpu({nice})
+restore = yield_cpu({nice}, share_session={share})
 during = (os.getpriority(os.PRIO_PROCESS, 0), autogroup_nice())
 restore()
 after = (os.getpriority(os.PRIO_PROCESS, 0), autogroup_nice())
 print(json.dumps([before, during, after]))
 """
 
+# a session leader that runs MEMBER as a process of its session (not its leader), as a shell does
+LEADER = """
+import subprocess, sys
+out = subprocess.run([sys.executable, "-c", sys.argv[1]], capture_output=True, text=True, check=True).stdout
+print(out, end="")
+"""
 
-def child(nice: int) -> list:
-    out = subprocess.run([sys.executable, "-c", CHILD.format(nice=nice)], capture_output=True, text=True,
-                         cwd=REPO, start_new_session=True, timeout=60, check=True)
+
+def own_session(nice: int, share: bool = False) -> list:
+    out = subprocess.run([sys.executable, "-c", MEMBER.format(nice=nice, share=share)], capture_output=True,
+                         text=True, cwd=REPO, start_new_session=True, timeout=60, check=True)
     return json.loads(out.stdout)
 
 
-def test_the_process_niceness_goes_to_the_asked_value():
-    (nice0, _), (nice1, _), _ = child(7)
-    assert nice0 == 0 and nice1 == 7
+def shared_session(nice: int, share: bool) -> list:
+    out = subprocess.run([sys.executable, "-c", LEADER, MEMBER.format(nice=nice, share=share)], capture_output=True,
+                         text=True, cwd=REPO, start_new_session=True, timeout=60, check=True)
+    return json.loads(out.stdout)
 
 
-@pytest.mark.skipif(autogroup_nice() is None, reason="no autogroups on this kernel")
-def test_the_session_autogroup_goes_down_while_running_and_back_at_exit():
-    (_, ag0), (_, ag1), (nice2, ag2) = child(7)
+no_autogroups = pytest.mark.skipif(autogroup_nice() is None, reason="no autogroups on this kernel")
+
+
+def test_the_process_niceness_goes_to_the_asked_value_and_stays():
+    (nice0, _), (nice1, _), (nice2, _) = shared_session(7, share=False)
+    assert (nice0, nice1, nice2) == (0, 7, 7)
+
+
+@no_autogroups
+def test_a_session_of_its_own_is_lowered_for_good():
+    (_, ag0), (_, ag1), (_, ag2) = own_session(7)
+    assert (ag0, ag1, ag2) == (0, 7, 7)
+
+
+@no_autogroups
+def test_a_terminals_shared_session_is_lowered_while_running_and_put_back():
+    (_, ag0), (_, ag1), (_, ag2) = shared_session(7, share=True)
     assert (ag0, ag1, ag2) == (0, 7, 0)
-    assert nice2 == 7  # the process itself stays low to its end: only the session is shared
+
+
+@no_autogroups
+def test_a_shared_session_without_a_terminal_is_left_alone():
+    (_, ag0), (_, ag1), (_, ag2) = shared_session(7, share=False)
+    assert (ag0, ag1, ag2) == (0, 0, 0)
 
 
 def test_nice_zero_changes_nothing():
-    before, during, after = child(0)
+    before, during, after = shared_session(0, share=True)
     assert before == during == after and before[0] == 0
 
 
@@ -58,4 +88,3 @@ def test_the_autogroup_line_is_parsed(tmp_path):
     f = tmp_path / "autogroup"
     f.write_text("/autogroup-20203 nice 12\n")
     assert autogroup_nice(f) == 12
-
