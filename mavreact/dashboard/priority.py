@@ -14,9 +14,17 @@ within its own session: the dashboard then also lowers its session's autogroup
 (``/proc/self/autogroup``, a write any user may make to lower a priority). A session of its own
 (a launcher's child, ``setsid``) is lowered for good. A session it shares is lowered only for a
 terminal's user (``share_session``: the dashboard on a terminal, started from that terminal's
-shell) and put back when it exits; without a terminal (a script, a test run, CI) the shared
-session is left alone, since a run killed before its exit would leave every other process of
-that session, its shell and the rest of the run, at the lowered priority.
+shell) and put back when it exits. Without a terminal in a session it shares (a script, a test
+run, CI) nothing is lowered, the process neither: a run killed before its exit would leave every
+other process of that session at the lowered priority, and on a kernel without autogroups a
+nice value is machine-wide, so a script's ``--duration`` dashboard at the lowest priority on a
+busy machine would not start within its duration.
+
+The default is 10, not the lowest (19): a process at 19 weighs 15 against a vehicle's 1024 and
+gets next to nothing while the machine is busy (its start-up alone, about a second of CPU, took
+over 30 s beside a test run), while 10 (weight 110) took most of the waiting off the vehicles:
+at 20 vehicles they waited 119, 57 and 40 ms in 6 s behind a dashboard at 0, 10 and 19, and
+201, 107 and 138 ms behind everything (docs/performance.md, Fleets).
 """
 from __future__ import annotations
 
@@ -27,7 +35,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-DEFAULT_NICE = 19  # the lowest: a viewer takes what the vehicles leave (0 keeps the terminal's priority)
+DEFAULT_NICE = 10  # well below the vehicles, not starved by a busy machine (module doc; 0 keeps the priority)
 MAX_NICE = 19
 AUTOGROUP = Path("/proc/self/autogroup")
 # the kernel takes one unprivileged autogroup change per 100 ms machine-wide (EAGAIN meanwhile)
@@ -57,20 +65,20 @@ def set_autogroup_nice(nice: int, path: Path = AUTOGROUP, retry_s: float = AUTOG
 
 
 def yield_cpu(nice: int, share_session: bool = False) -> Callable[[], None]:
-    """Lower this process (and its threads made from now on) to niceness ``nice`` (0..19) and,
-    with autogroups, its session to at least as much when the session is its own, or when
-    ``share_session`` (see the module doc); returns what puts a shared session back (call it at
-    exit). Never raises: a refusal leaves the priority as it was."""
+    """When this process leads its own session, or ``share_session``: lower it (and its threads
+    made from now on) to niceness ``nice`` (0..19) and, with autogroups, its session to at least
+    as much (see the module doc); otherwise change nothing. Returns what puts a shared session
+    back (call it at exit). Never raises: a refusal leaves the priority as it was."""
     if nice <= 0:
+        return _nothing
+    own = _leads_its_session()
+    if not (own or share_session):
         return _nothing
     try:
         if os.getpriority(os.PRIO_PROCESS, 0) < nice:
             os.setpriority(os.PRIO_PROCESS, 0, nice)
     except (AttributeError, OSError):
         pass
-    own = _leads_its_session()
-    if not (own or share_session):
-        return _nothing
     before = autogroup_nice()
     if before is None or before >= nice or not set_autogroup_nice(nice):
         return _nothing

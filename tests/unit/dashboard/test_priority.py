@@ -1,7 +1,8 @@
 """The dashboard yields the CPU: its niceness goes down, and with autogroups its session's: for
 good when the session is its own, while it runs (put back at exit) when it shares a terminal's
-session, and not at all when it shares a session without a terminal (a script's, a test run's:
-a run killed before its exit would leave the whole session lowered). Checked in child processes
+session, and neither when it shares a session without a terminal (a script's, a test run's: a
+run killed before its exit would leave the whole session lowered, and without autogroups a
+lowest-priority process on a busy machine does not even start). Checked in child processes
 in a session of their own (a process cannot raise its priority back, and the test runner's
 session must stay as it is)."""
 from __future__ import annotations
@@ -52,8 +53,16 @@ no_autogroups = pytest.mark.skipif(autogroup_nice() is None, reason="no autogrou
 
 
 def test_the_process_niceness_goes_to_the_asked_value_and_stays():
-    (nice0, _), (nice1, _), (nice2, _) = shared_session(7, share=False)
+    (nice0, _), (nice1, _), (nice2, _) = own_session(7)
     assert (nice0, nice1, nice2) == (0, 7, 7)
+    (nice0, _), (nice1, _), (nice2, _) = shared_session(7, share=True)
+    assert (nice0, nice1, nice2) == (0, 7, 7)  # a process cannot raise its own priority back
+
+
+def test_a_script_in_a_shared_session_keeps_its_niceness():
+    (nice0, _), (nice1, _), (nice2, _) = shared_session(7, share=False)
+    assert (nice0, nice1, nice2) == (0, 0, 0)
+
 
 
 @no_autogroups
