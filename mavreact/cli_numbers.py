@@ -40,7 +40,7 @@ RANGES: dict[str, tuple] = {
     "analyze roa --max-rate": (float, 0.0, 1e3), "analyze roa --duration": (float, 1e-3, 1e4),
     "compare --noise": (float, 0.0, 1e3),
     "bench bus --samples": COUNT, "bench bus --fleet-max": (int, 1, 10000), "bench bus --window": SIM_S,
-    "bench bus --nice": (int, -20, 19),
+    "bench bus --nice": (int, -20, 19), "bench bus --dashboard-nice": (int, 0, 19),
     "bench flood --big-rate": RATE_HZ, "bench flood --limit-s": SIM_S, "bench flood --dl-loss-s": (float, 0.0, 1e6),
     "takeoff alt": (float, 1e-3, 10000.0), "mission set-current seq": (int, 0, 65535),
     "rig turn rate": (float, -1e4, 1e4),

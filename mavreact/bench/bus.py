@@ -53,6 +53,9 @@ def add_arguments(p) -> None:
                         "in increasing order (fewer trials for a large --fleet-max)")
     p.add_argument("--nice", type=int, default=0, metavar="N",
                    help="niceness of the fleet's processes and router (default 0; < 0 needs root)")
+    p.add_argument("--dashboard-nice", type=int, default=None, metavar="N",
+                   help="the dashboard's --nice (0-19; default the dashboard's own); fleet_dashboard_nice "
+                        "reports the niceness it ran at")
 
 
 def run(args) -> dict:
@@ -75,7 +78,8 @@ def run(args) -> dict:
                                     grouped=not args.per_vehicle_processes,
                                     estimator=getattr(args, "estimator", "ekf"),
                                     sensors=getattr(args, "sensors", "realistic"),
-                                    bisect=getattr(args, "bisect", False)))
+                                    bisect=getattr(args, "bisect", False),
+                                    dashboard_nice=getattr(args, "dashboard_nice", None)))
             result["load_avg_1min_at_end"] = round(os.getloadavg()[0], 2)
         finally:
             stop_groups([router], 10.0)

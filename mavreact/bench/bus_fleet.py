@@ -46,7 +46,7 @@ SCREEN = (50, 100)  # rows, columns of the dashboard's terminal: the whole fleet
 
 def fleet(endpoint: str, tmp: Path, fleet_max: int, window_s: float, repeats: int, keep_going: bool,
           router_pid: int, pin: bool = False, nice: int = 0, grouped: bool = True, estimator: str = "ekf",
-          sensors: str = "realistic", bisect: bool = False) -> dict:
+          sensors: str = "realistic", bisect: bool = False, dashboard_nice: int | None = None) -> dict:
     """Try the fleet sizes up to ``fleet_max`` (in increasing order, or by bisection over
     1..``fleet_max``); the figures as a dict (see the module doc)."""
     sizes = []
@@ -56,7 +56,7 @@ def fleet(endpoint: str, tmp: Path, fleet_max: int, window_s: float, repeats: in
         runs = []
         for r in range(repeats):
             runs.append(fly_fleet(endpoint, tmp / f"fleet{n}-{r}", n, window_s, router_pid, pin, nice, grouped,
-                                  estimator, sensors))
+                                  estimator, sensors, dashboard_nice))
             passed = sum(run["worst_late_fraction"] < LATE_LIMIT for run in runs)
             if passed > repeats // 2 or len(runs) - passed > repeats // 2:
                 break  # the median is decided: spare the machine the remaining repeats
@@ -88,7 +88,8 @@ def fleet(endpoint: str, tmp: Path, fleet_max: int, window_s: float, repeats: in
             "fleet_sizes": sorted(sizes, key=lambda size: size["vehicles"]), "fleet_window_s": window_s,
             "fleet_repeats": repeats, "fleet_search": "bisection" if bisect else "increasing sizes",
             "fleet_layout": "grouped" if grouped else "per-vehicle processes", "fleet_pinned": pin or grouped,
-            "fleet_nice": nice, "fleet_estimator": estimator, "fleet_sensors": sensors,
+            "fleet_nice": nice, "fleet_dashboard_nice": largest["dashboard_nice"],
+            "fleet_estimator": estimator, "fleet_sensors": sensors,
             "fleet_exchange_hz": EXCHANGE_HZ,
             "fleet_ground_load": f"mavreact dashboard --zenoh on a {SCREEN[1]}x{SCREEN[0]} pseudo-terminal (10 Hz)"}
 
@@ -100,7 +101,7 @@ def summarize(n: int, runs: list[dict]) -> dict:
     worst = med("worst_late_fraction")
     out = {"vehicles": n, "passed": worst < LATE_LIMIT, "worst_late_fraction_median": worst,
            "worst_late_fractions": [run["worst_late_fraction"] for run in runs],
-           "late_ms_p99_median": med("late_ms_p99")}
+           "late_ms_p99_median": med("late_ms_p99"), "dashboard_nice": runs[-1].get("dashboard_nice")}
     for key in ("cpu_pct_sitl_per_vehicle", "cpu_pct_controller_per_vehicle", "cpu_pct_router",
                 "cpu_pct_dashboard", "cpu_pct_others", "cpu_pct_steal", "load_avg_1min",
                 "dashboard_vehicles_on_screen"):
@@ -111,11 +112,14 @@ def summarize(n: int, runs: list[dict]) -> dict:
     return out
 
 
-def _open_dashboard(endpoint: str, seconds: float) -> tuple[subprocess.Popen, int]:
-    """``mavreact dashboard --zenoh`` on a pseudo-terminal (it draws as on a real one)."""
+def _open_dashboard(endpoint: str, seconds: float, nice: int | None = None) -> tuple[subprocess.Popen, int]:
+    """``mavreact dashboard --zenoh`` on a pseudo-terminal (it draws as on a real one), at
+    ``--nice nice`` (None: its default)."""
     master, slave = pty.openpty()
     fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", *SCREEN, 0, 0))
-    proc = spawn([sys.executable, "-m", "mavreact", "dashboard", "--zenoh", endpoint, "--duration", f"{seconds:g}"],
+    extra = [] if nice is None else ["--nice", str(nice)]
+    proc = spawn([sys.executable, "-m", "mavreact", "dashboard", "--zenoh", endpoint, "--duration", f"{seconds:g}",
+                  *extra],
                  stdin=slave, stdout=slave, stderr=slave, env=dict(os.environ, TERM="xterm-256color"))
     os.close(slave)
     return proc, master
@@ -145,12 +149,13 @@ class _Screen:
 
 
 def fly_fleet(endpoint: str, tmp: Path, n: int, window_s: float, router_pid: int, pin: bool = True,
-              nice: int = 0, grouped: bool = True, estimator: str = "ekf", sensors: str = "realistic") -> dict:
+              nice: int = 0, grouped: bool = True, estimator: str = "ekf", sensors: str = "realistic",
+              dashboard_nice: int | None = None) -> dict:
     """One trial of ``n`` vehicles (see the module doc), spread over processes as ``mavreact up``
     spreads them (``launcher.vehicle_groups``: one simulator/controller pair per CPU at most,
     each pinned to its CPU) or, with ``grouped=False``, one pair per vehicle (pinned to CPU k
     when ``pin``). ``nice``: scheduling niceness of the fleet's simulators, controllers and
-    router (< 0 needs root; the dashboard keeps the default)."""
+    router (< 0 needs root); ``dashboard_nice``: the dashboard's ``--nice`` (None: its default)."""
     from mavreact.launcher import gps_offset_argv, vehicle_groups
     from mavreact.launcher import pin as pin_to
 
@@ -189,7 +194,7 @@ def fly_fleet(endpoint: str, tmp: Path, n: int, window_s: float, router_pid: int
             if cpu is not None:
                 pin_to(procs[gi].pid, cpu)
                 pin_to(procs[g + gi].pid, cpu)
-        dashboard, master = _open_dashboard(endpoint, SETTLE_S + window_s + 30.0)
+        dashboard, master = _open_dashboard(endpoint, SETTLE_S + window_s + 30.0, dashboard_nice)
         procs.append(dashboard)
         if nice:  # the vehicles and the router; the dashboard is an ordinary user program
             for pid in [p.pid for p in procs[:2 * g]] + [router_pid]:
@@ -204,6 +209,7 @@ def fly_fleet(endpoint: str, tmp: Path, n: int, window_s: float, router_pid: int
         cpu = [cpu_s(pid) - c0 for pid, c0 in zip(watched, cpu0)]
         busy, steal = (now - then for now, then in zip(machine_cpu_s(), (busy0, steal0)))
         load = os.getloadavg()[0]
+        dashboard_niceness = _niceness(dashboard.pid)  # as it runs (it lowers itself: --nice)
     finally:
         stop_groups(procs[2 * g:], 10.0)  # the dashboard, then the controllers (they write their timing at exit)
         stop_groups(procs[g:2 * g], 10.0)
@@ -219,13 +225,20 @@ def fly_fleet(endpoint: str, tmp: Path, n: int, window_s: float, router_pid: int
     pct = 100.0 / window_s
     return {"vehicles": n, "processes_per_kind": g, "worst_late_fraction": round(max(fractions), 5),
             "mean_late_fraction": round(sum(fractions) / n, 5), "late_ms_p99": round(max(p99s), 2),
-            "dashboard_vehicles_on_screen": len(screen.seen),
+            "dashboard_vehicles_on_screen": len(screen.seen), "dashboard_nice": dashboard_niceness,
             # CPU in % of one core over the window: what the fleet costs, and what else ran
             "cpu_pct_sitl_per_vehicle": round(pct * sum(cpu[:g]) / n, 1),
             "cpu_pct_controller_per_vehicle": round(pct * sum(cpu[g:2 * g]) / n, 1),
             "cpu_pct_dashboard": round(pct * cpu[2 * g], 1), "cpu_pct_router": round(pct * cpu[2 * g + 1], 1),
             "cpu_pct_others": round(max(0.0, pct * (busy - ours)), 1),
             "cpu_pct_steal": round(pct * steal, 1), "load_avg_1min": round(load, 2)}
+
+
+def _niceness(pid: int) -> int | None:
+    try:
+        return os.getpriority(os.PRIO_PROCESS, pid)
+    except OSError:
+        return None
 
 
 def _arrivals(path: Path) -> list[float]:

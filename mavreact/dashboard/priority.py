@@ -14,8 +14,11 @@ within its own session: the dashboard then also lowers its session's autogroup
 (``/proc/self/autogroup``, a write any user may make to lower a priority). A session of its own
 (a launcher's child, ``setsid``) is lowered for good. A session it shares is lowered only for a
 terminal's user (``share_session``: the dashboard on a terminal, started from that terminal's
-shell) and put back when it exits. Without a terminal in a session it shares (a script, a test
-run, CI) nothing is lowered, the process neither: a run killed before its exit would leave every
+shell) and put back when it exits; a marker in the temporary directory names the process that
+lowered it and the value before, so that a dashboard killed before it could put it back
+(SIGKILL) is mended by the next ``yield_cpu`` in that session (the next dashboard, whatever
+its ``--nice``, or real-time ``fly`` started from that terminal). Without a terminal in a
+session it shares (a script, a test run, CI) nothing is lowered, the process neither: a run killed before its exit would leave every
 other process of that session at the lowered priority, and on a kernel without autogroups a
 nice value is machine-wide, so a script's ``--duration`` dashboard at the lowest priority on a
 busy machine would not start within its duration.
@@ -29,8 +32,10 @@ at 20 vehicles they waited 119, 57 and 40 ms in 6 s behind a dashboard at 0, 10 
 from __future__ import annotations
 
 import errno
+import json
 import os
 import re
+import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -40,12 +45,22 @@ MAX_NICE = 19
 AUTOGROUP = Path("/proc/self/autogroup")
 # the kernel takes one unprivileged autogroup change per 100 ms machine-wide (EAGAIN meanwhile)
 AUTOGROUP_RETRY_S = 0.5
+BOOT_ID = Path("/proc/sys/kernel/random/boot_id")
 
 
 def autogroup_nice(path: Path = AUTOGROUP) -> int | None:
     """This session's autogroup niceness ("/autogroup-123 nice 0"), or None without autogroups."""
     try:
         m = re.search(r"nice\s+(-?\d+)", path.read_text())
+    except OSError:
+        return None
+    return int(m.group(1)) if m else None
+
+
+def autogroup_id(path: Path = AUTOGROUP) -> int | None:
+    """This session's autogroup number ("/autogroup-123 nice 0" -> 123), or None."""
+    try:
+        m = re.search(r"autogroup-(\d+)", path.read_text())
     except OSError:
         return None
     return int(m.group(1)) if m else None
@@ -67,8 +82,10 @@ def set_autogroup_nice(nice: int, path: Path = AUTOGROUP, retry_s: float = AUTOG
 def yield_cpu(nice: int, share_session: bool = False) -> Callable[[], None]:
     """When this process leads its own session, or ``share_session``: lower it (and its threads
     made from now on) to niceness ``nice`` (0..19) and, with autogroups, its session to at least
-    as much (see the module doc); otherwise change nothing. Returns what puts a shared session
-    back (call it at exit). Never raises: a refusal leaves the priority as it was."""
+    as much (see the module doc); otherwise change nothing. First, whatever ``nice``, a session
+    left lowered by a dashboard that died before putting it back is put back. Returns what puts a
+    shared session back (call it at exit). Never raises: a refusal leaves the priority as it was."""
+    mend_abandoned()
     if nice <= 0:
         return _nothing
     own = _leads_its_session()
@@ -82,7 +99,70 @@ def yield_cpu(nice: int, share_session: bool = False) -> Callable[[], None]:
     before = autogroup_nice()
     if before is None or before >= nice or not set_autogroup_nice(nice):
         return _nothing
-    return _nothing if own else lambda: _restore(nice, before)
+    if own:
+        return _nothing
+    marker = _marker_path()
+    _write_marker(marker, {"boot": _boot_id(), "pid": os.getpid(), "ours": nice, "before": before})
+    return lambda: _restore(nice, before, marker)
+
+
+def mend_abandoned() -> bool:
+    """Put this session's autogroup back to the value a dead dashboard found, when that dashboard
+    lowered it (its marker) and it is still at the value it set; True when it did."""
+    marker = _marker_path()
+    if marker is None:
+        return False
+    try:
+        m = json.loads(marker.read_text())
+        pid, ours, before, boot = int(m["pid"]), int(m["ours"]), int(m["before"]), str(m["boot"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return False
+    if boot == _boot_id() and _alive(pid):
+        return False  # its dashboard is still running, and puts it back itself
+    _remove(marker)
+    return boot == _boot_id() and autogroup_nice() == ours and set_autogroup_nice(before)
+
+
+def _marker_path() -> Path | None:
+    group = autogroup_id()
+    if group is None:
+        return None
+    return Path(tempfile.gettempdir()) / f"mavreact-autogroup-{os.getuid()}-{group}.json"
+
+
+def _write_marker(path: Path | None, content: dict) -> None:
+    if path is None:
+        return
+    tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
+    try:
+        tmp.write_text(json.dumps(content))
+        os.replace(tmp, path)  # whole or not at all
+    except OSError:
+        _remove(tmp)
+
+
+def _remove(path: Path) -> None:
+    try:
+        path.unlink()
+    except OSError:
+        pass
+
+
+def _boot_id() -> str:
+    try:
+        return BOOT_ID.read_text().strip()
+    except OSError:
+        return ""
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:  # EPERM: someone else's process
+        return True
+    return True
 
 
 def _leads_its_session() -> bool:
@@ -92,7 +172,9 @@ def _leads_its_session() -> bool:
         return False
 
 
-def _restore(ours: int, before: int) -> None:
+def _restore(ours: int, before: int, marker: Path | None) -> None:
+    if marker is not None:
+        _remove(marker)
     if autogroup_nice() == ours:  # nobody else has changed it since
         set_autogroup_nice(before)
 

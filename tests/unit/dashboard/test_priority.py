@@ -8,6 +8,7 @@ session must stay as it is)."""
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -81,6 +82,78 @@ def test_a_terminals_shared_session_is_lowered_while_running_and_put_back():
 def test_a_shared_session_without_a_terminal_is_left_alone():
     (_, ag0), (_, ag1), (_, ag2) = shared_session(7, share=False)
     assert (ag0, ag1, ag2) == (0, 0, 0)
+
+
+# a terminal's dashboard killed with SIGKILL, then the next one started from that terminal
+KILLED = """
+import os, signal
+from mavreact.dashboard.priority import yield_cpu
+yield_cpu(7, share_session=True)
+os.kill(os.getpid(), signal.SIGKILL)
+"""
+NEXT = """
+import json
+from mavreact.dashboard.priority import autogroup_nice, yield_cpu
+left = autogroup_nice()
+yield_cpu({nice}, share_session={share})
+print(json.dumps([left, autogroup_nice()]))
+"""
+AFTER_A_KILL = """
+import subprocess, sys
+subprocess.run([sys.executable, "-c", sys.argv[1]])
+print(subprocess.run([sys.executable, "-c", sys.argv[2]], capture_output=True, text=True, check=True).stdout, end="")
+"""
+
+
+def after_a_kill(tmp_path, nice: int, share: bool) -> list:
+    out = subprocess.run([sys.executable, "-c", AFTER_A_KILL, KILLED, NEXT.format(nice=nice, share=share)],
+                         capture_output=True, text=True, cwd=REPO, start_new_session=True, timeout=60, check=True,
+                         env={**os.environ, "TMPDIR": str(tmp_path)})
+    return json.loads(out.stdout)
+
+
+@no_autogroups
+def test_the_next_start_puts_back_a_session_a_killed_dashboard_left_low(tmp_path):
+    assert after_a_kill(tmp_path, 0, share=True) == [7, 0]  # --nice 0 mends it too
+    assert list(tmp_path.glob("mavreact-autogroup-*")) == []  # and the marker is gone
+
+
+@no_autogroups
+def test_a_script_started_after_a_killed_dashboard_mends_the_session_too(tmp_path):
+    assert after_a_kill(tmp_path, 7, share=False) == [7, 0]
+
+
+@no_autogroups
+def test_a_running_dashboards_lowering_is_not_undone(tmp_path):
+    # the first member is alive (the leader waits on it) while the second one starts
+    script = """
+import json, subprocess, sys
+first = subprocess.Popen([sys.executable, "-c", sys.argv[1]], stdout=subprocess.PIPE, text=True)
+first.stdout.readline()  # lowered
+second = subprocess.run([sys.executable, "-c", sys.argv[2]], capture_output=True, text=True, check=True).stdout
+first.kill()
+first.wait()
+print(second, end="")
+"""
+    holder = """
+import sys, time
+from mavreact.dashboard.priority import yield_cpu
+yield_cpu(7, share_session=True)
+print("lowered", flush=True)
+time.sleep(60)
+"""
+    out = subprocess.run([sys.executable, "-c", script, holder, NEXT.format(nice=0, share=True)],
+                         capture_output=True, text=True, cwd=REPO, start_new_session=True, timeout=60, check=True,
+                         env={**os.environ, "TMPDIR": str(tmp_path)})
+    assert json.loads(out.stdout) == [7, 7]
+
+
+def test_a_marker_that_is_not_ours_is_ignored(tmp_path, monkeypatch):
+    from mavreact.dashboard import priority
+    monkeypatch.setattr(priority, "_marker_path", lambda: tmp_path / "m.json")
+    for text in ("", "{", '{"pid": "x"}', "[]"):
+        (tmp_path / "m.json").write_text(text)
+        assert priority.mend_abandoned() is False
 
 
 def test_nice_zero_changes_nothing():
