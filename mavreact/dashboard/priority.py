@@ -48,22 +48,20 @@ AUTOGROUP_RETRY_S = 0.5
 BOOT_ID = Path("/proc/sys/kernel/random/boot_id")
 
 
+def read_autogroup(path: Path = AUTOGROUP) -> tuple[int, int] | None:
+    """This session's autogroup (number, niceness) ("/autogroup-123 nice 0" -> (123, 0)), or
+    None without autogroups."""
+    try:
+        m = re.search(r"autogroup-(\d+)\s+nice\s+(-?\d+)", path.read_text())
+    except OSError:
+        return None
+    return (int(m.group(1)), int(m.group(2))) if m else None
+
+
 def autogroup_nice(path: Path = AUTOGROUP) -> int | None:
-    """This session's autogroup niceness ("/autogroup-123 nice 0"), or None without autogroups."""
-    try:
-        m = re.search(r"nice\s+(-?\d+)", path.read_text())
-    except OSError:
-        return None
-    return int(m.group(1)) if m else None
-
-
-def autogroup_id(path: Path = AUTOGROUP) -> int | None:
-    """This session's autogroup number ("/autogroup-123 nice 0" -> 123), or None."""
-    try:
-        m = re.search(r"autogroup-(\d+)", path.read_text())
-    except OSError:
-        return None
-    return int(m.group(1)) if m else None
+    """This session's autogroup niceness, or None without autogroups."""
+    group = read_autogroup(path)
+    return None if group is None else group[1]
 
 
 def set_autogroup_nice(nice: int, path: Path = AUTOGROUP, retry_s: float = AUTOGROUP_RETRY_S) -> bool:
@@ -124,10 +122,10 @@ def mend_abandoned() -> bool:
 
 
 def _marker_path() -> Path | None:
-    group = autogroup_id()
+    group = read_autogroup()
     if group is None:
         return None
-    return Path(tempfile.gettempdir()) / f"mavreact-autogroup-{os.getuid()}-{group}.json"
+    return Path(tempfile.gettempdir()) / f"mavreact-autogroup-{os.getuid()}-{group[0]}.json"
 
 
 def _write_marker(path: Path | None, content: dict) -> None:

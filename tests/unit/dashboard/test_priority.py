@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from mavreact.dashboard.priority import autogroup_nice, set_autogroup_nice
+from mavreact.dashboard.priority import autogroup_nice, read_autogroup, set_autogroup_nice
 
 REPO = Path(__file__).resolve().parents[3]
 
@@ -170,3 +170,4 @@ def test_the_autogroup_line_is_parsed(tmp_path):
     f = tmp_path / "autogroup"
     f.write_text("/autogroup-20203 nice 12\n")
     assert autogroup_nice(f) == 12
+    assert read_autogroup(f) == (20203, 12)  # the marker's name takes the number
