@@ -144,9 +144,13 @@ def test_that_without_a_terminal_it_prints_one_plain_line_per_second_and_logs_th
                              "--duration", "4", "--tlog", str(tlog)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, cwd=REPO)
     try:
-        seen = set()
+        seen, niceness = set(), set()
         while proc.poll() is None:
             seen.add(autogroup_nice(ours))
+            try:
+                niceness.add(os.getpriority(os.PRIO_PROCESS, proc.pid))
+            except ProcessLookupError:  # it has just ended
+                pass
             time.sleep(0.1)
         out = subprocess.CompletedProcess(proc.args, proc.returncode, *proc.communicate(timeout=60))
     finally:
@@ -157,6 +161,7 @@ def test_that_without_a_terminal_it_prints_one_plain_line_per_second_and_logs_th
     # without a terminal it leaves the session it shares alone (a run killed before its exit
     # would otherwise leave the whole session lowered)
     assert seen <= {session}
+    assert niceness == {0}  # nor its own priority: a script's dashboard keeps the script's
     lines = [ln for ln in out.stdout.splitlines() if ln.startswith(f"V{1 + i % 255} ")]
     assert 2 <= len(lines) <= 5, out.stdout  # about one a second over 4 s (the first ones may be "waiting")
     assert re.match(rf"V{1 + i % 255} HOLD disarmed STANDBY t=\d+\.\ds", lines[-1]) and "link=ok" in lines[-1]
