@@ -199,8 +199,19 @@ class MissionService:
         """``MISSION_CURRENT``'s fields now: seq, total, mission_state, mission_mode (1: in
         mission mode, 2: suspended, 0: not started)."""
         self._refresh_state()
-        mode = 1 if self._in_mission_mode else 2 if self._state in (MissionState.ACTIVE, MissionState.PAUSED) else 0
-        return (self._current_seq, self.store.count, int(self._state), mode)
+        state = self._state
+        mode = 1 if self._in_mission_mode else 2 if state in (MissionState.ACTIVE, MissionState.PAUSED) else 0
+        if state is MissionState.PAUSED and not self._pausing_mode():
+            # PX4 (``MavlinkMissionManager::get_mission_state``): a started, unfinished mission is
+            # ACTIVE in Mission, PAUSED in Hold (AUTO_LOITER) and UNKNOWN in any other mode (Return,
+            # Land, Position, Offboard ...); ours is also PAUSED in Mission mode when stopped there
+            state = MissionState.UNKNOWN
+        return (self._current_seq, self.store.count, int(state), mode)
+
+    def _pausing_mode(self) -> bool:
+        """In Hold or Mission mode, or no flight modes known (a service without an autopilot)."""
+        autopilot = self.ctx.autopilot
+        return autopilot is None or autopilot.mode in (FlightMode.HOLD, FlightMode.MISSION)
 
     def mission_current_message(self):
         return mavlink.MAVLink_mission_current_message(*self.mission_current())

@@ -383,3 +383,24 @@ def test_that_do_change_speed_from_the_ground_sets_the_flying_missions_cruise_sp
     result, reason = _change_speed(service, gcs, 7, 2.0)
     assert result is MavResult.DENIED and "speed type" in reason
     assert ex.limits.cruise_speed_m_s == default  # a refused ask changes nothing
+
+
+def test_that_a_started_mission_reports_paused_in_hold_and_unknown_in_other_modes(svc):
+    """PX4's ``get_mission_state``: a mission started and not finished is ACTIVE in Mission mode,
+    PAUSED in Hold (AUTO_LOITER) and UNKNOWN in any other mode; MISSION_CURRENT.mission_mode
+    says 2 (suspended) outside Mission mode."""
+    from types import SimpleNamespace
+
+    from mavreact.protocol.modes import FlightMode
+    service, ctx, gcs = svc
+    upload(service, ctx, gcs, items(3))
+    ctx.autopilot = SimpleNamespace(mode=FlightMode.MISSION, armed=True)
+    service.reference(0.0, [0.0] * 12)
+    assert service.mission_current()[2:] == (MissionState.ACTIVE, 1)
+    seen = {}
+    for mode in (FlightMode.HOLD, FlightMode.RETURN, FlightMode.LAND, FlightMode.POSITION, FlightMode.MISSION):
+        ctx.autopilot.mode = mode
+        seen[mode] = service.mission_current()[2:]
+    assert seen == {FlightMode.HOLD: (MissionState.PAUSED, 2), FlightMode.RETURN: (MissionState.UNKNOWN, 2),
+                    FlightMode.LAND: (MissionState.UNKNOWN, 2), FlightMode.POSITION: (MissionState.UNKNOWN, 2),
+                    FlightMode.MISSION: (MissionState.ACTIVE, 1)}
