@@ -190,10 +190,10 @@ def fly_fleet(endpoint: str, tmp: Path, n: int, window_s: float, router_pid: int
             procs.append(spawn([sys.executable, *argv], log=tmp / f"controller{gi}.log", append=False))
         for gi, (_, block) in enumerate(groups):
             wait_for_line(procs[g + gi], tmp / f"controller{gi}.log", f"controller instance {base + block[-1]} sysid")
-        for gi, (cpu, _) in enumerate(groups):
-            if cpu is not None:
-                pin_to(procs[gi].pid, cpu)
-                pin_to(procs[g + gi].pid, cpu)
+        for gi, (core, _) in enumerate(groups):
+            if core is not None:
+                pin_to(procs[gi].pid, core)
+                pin_to(procs[g + gi].pid, core)
         dashboard, master = _open_dashboard(endpoint, SETTLE_S + window_s + 30.0, dashboard_nice)
         procs.append(dashboard)
         if nice:  # the vehicles and the router; the dashboard is an ordinary user program

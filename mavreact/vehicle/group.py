@@ -154,7 +154,7 @@ class VehicleGroup:
             return self._rebuild(max_wait_s, now)
         timeout = max_wait_s
         for v in running:
-            t = v._next_timer - v.wall()
+            t = v.next_timer_s - v.wall()
             if t < timeout:
                 timeout = t
         for v in self._flooded:
@@ -211,7 +211,7 @@ class VehicleGroup:
         for v in self.running:
             # a vehicle with no ground input, no flooded or descriptor-less link and no timer due
             # has no ground work in this wake-up (``Vehicle.serve_ground`` would find none)
-            if v not in ready and v not in always and v.wall() < v._next_timer:
+            if v not in ready and v not in always and v.wall() < v.next_timer_s:
                 continue
             t0 = time.perf_counter()
             v.serve_ground(readable)

@@ -543,6 +543,11 @@ class Vehicle:
         self._next_timer = self.wall() + delay_s
 
     @property
+    def next_timer_s(self) -> float:
+        """When (``wall()`` seconds) the wall-clock timers (telemetry, failsafe checks) are next due."""
+        return self._next_timer
+
+    @property
     def stopping(self) -> bool:
         """Asked to stop (a signal, or ``--exit-after`` reached)."""
         return self._stop
