@@ -71,8 +71,9 @@ def parse_frames(frames: list[bytes]) -> list:
     return out
 
 
-def wait_until(predicate, timeout_s: float = 15.0, step_s: float = 0.02):
-    """Poll ``predicate()`` until it returns something truthy; returns it, or fails. The wall
+def wait_until(predicate, timeout_s: float = 15.0, step_s: float = 0.02, what=None):
+    """Poll ``predicate()`` until it returns something truthy; returns it, or fails, saying
+    ``what`` (a string, or a callable giving one at the failure: what was seen). The wall
     limit is for a loaded machine (zenoh's router-to-router links and liveliness take a few
     seconds there, against well under one alone)."""
     deadline = time.monotonic() + timeout_s
@@ -81,7 +82,8 @@ def wait_until(predicate, timeout_s: float = 15.0, step_s: float = 0.02):
         if value:
             return value
         time.sleep(step_s)
-    raise AssertionError(f"condition not met within {timeout_s} s")
+    said = what() if callable(what) else what
+    raise AssertionError(f"{said or 'condition'} not met within {timeout_s} s")
 
 
 def answered_list(session, timeout_s: float = 15.0) -> list[int]:
