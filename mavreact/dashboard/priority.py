@@ -17,11 +17,13 @@ terminal's user (``share_session``: the dashboard on a terminal, started from th
 shell) and put back when it exits; a marker in the temporary directory names the process that
 lowered it and the value before, so that a dashboard killed before it could put it back
 (SIGKILL) is mended by the next ``yield_cpu`` in that session (the next dashboard, whatever
-its ``--nice``, or real-time ``fly`` started from that terminal). Without a terminal in a
-session it shares (a script, a test run, CI) nothing is lowered, the process neither: a run killed before its exit would leave every
-other process of that session at the lowered priority, and on a kernel without autogroups a
-nice value is machine-wide, so a script's ``--duration`` dashboard at the lowest priority on a
-busy machine would not start within its duration.
+its ``--nice``, or real-time ``fly`` started from that terminal); a marker is trusted only as
+a regular file of this user's that puts back a value between 0 and the one it set. Without a
+terminal in a session it shares (a script, a test run, CI) nothing is lowered, the process
+neither: a run killed before its exit would leave every other process of that session at the
+lowered priority, and on a kernel without autogroups a nice value is machine-wide, so a
+script's ``--duration`` dashboard at the lowest priority on a busy machine would not start
+within its duration.
 
 The default is 10, not the lowest (19): a process at 19 weighs 15 against a vehicle's 1024 and
 gets next to nothing while the machine is busy (its start-up alone, about a second of CPU, took
@@ -35,6 +37,7 @@ import errno
 import json
 import os
 import re
+import stat
 import tempfile
 import time
 from collections.abc import Callable
@@ -111,6 +114,9 @@ def mend_abandoned() -> bool:
     if marker is None:
         return False
     try:
+        st = os.lstat(marker)
+        if not stat.S_ISREG(st.st_mode) or st.st_uid != os.getuid():
+            return False  # not one of ours: someone else's file in a shared temporary directory
         m = json.loads(marker.read_text())
         pid, ours, before, boot = int(m["pid"]), int(m["ours"]), int(m["before"]), str(m["boot"])
     except (OSError, ValueError, KeyError, TypeError):
@@ -118,7 +124,9 @@ def mend_abandoned() -> bool:
     if boot == _boot_id() and _alive(pid):
         return False  # its dashboard is still running, and puts it back itself
     _remove(marker)
-    return boot == _boot_id() and autogroup_nice() == ours and set_autogroup_nice(before)
+    if not (boot == _boot_id() and 0 <= before < ours <= MAX_NICE):
+        return False
+    return autogroup_nice() == ours and set_autogroup_nice(before)
 
 
 def _marker_path() -> Path | None:
@@ -129,14 +137,20 @@ def _marker_path() -> Path | None:
 
 
 def _write_marker(path: Path | None, content: dict) -> None:
+    """``content`` at ``path``, whole or not at all, through a new file of a random name (never
+    one that someone could have put a link at beforehand)."""
     if path is None:
         return
-    tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
     try:
-        tmp.write_text(json.dumps(content))
-        os.replace(tmp, path)  # whole or not at all
+        fd, tmp = tempfile.mkstemp(prefix=f"{path.name}.", dir=path.parent)
     except OSError:
-        _remove(tmp)
+        return
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(json.dumps(content))
+        os.replace(tmp, path)  # a link at ``path`` is replaced, not followed
+    except OSError:
+        _remove(Path(tmp))
 
 
 def _remove(path: Path) -> None:

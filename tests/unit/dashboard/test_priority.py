@@ -156,6 +156,40 @@ def test_a_marker_that_is_not_ours_is_ignored(tmp_path, monkeypatch):
         assert priority.mend_abandoned() is False
 
 
+def _dead_pid() -> int:
+    proc = subprocess.Popen([sys.executable, "-c", "pass"])
+    proc.wait()
+    return proc.pid
+
+
+def test_a_marker_that_would_raise_the_priority_or_is_a_link_is_not_trusted(tmp_path, monkeypatch):
+    from mavreact.dashboard import priority
+    marker = tmp_path / "m.json"
+    monkeypatch.setattr(priority, "_marker_path", lambda: marker)
+    monkeypatch.setattr(priority, "set_autogroup_nice", lambda *a, **k: pytest.fail("priority changed"))
+    dead = {"boot": priority._boot_id(), "pid": _dead_pid(), "ours": 10}
+    for before in (-5, 10, 12):  # above the priority it found, or no lowering at all
+        marker.write_text(json.dumps({**dead, "before": before}))
+        assert priority.mend_abandoned() is False
+        assert not marker.exists()  # a dead dashboard's marker goes, used or not
+    elsewhere = tmp_path / "planted.json"
+    elsewhere.write_text(json.dumps({**dead, "before": 0}))
+    marker.symlink_to(elsewhere)
+    assert priority.mend_abandoned() is False and elsewhere.exists()
+
+
+def test_a_marker_is_written_whole_through_a_new_file(tmp_path):
+    from mavreact.dashboard import priority
+    target = tmp_path / "mavreact-autogroup-0-1.json"
+    victim = tmp_path / "victim"
+    victim.write_text("keep")
+    target.symlink_to(victim)  # a link planted where the marker goes is replaced, not written through
+    priority._write_marker(target, {"pid": 1})
+    assert json.loads(target.read_text()) == {"pid": 1} and not target.is_symlink()
+    assert victim.read_text() == "keep"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mavreact-autogroup-0-1.json", "victim"]
+
+
 def test_nice_zero_changes_nothing():
     before, during, after = shared_session(0, share=True)
     assert before == during == after and before[0] == 0
