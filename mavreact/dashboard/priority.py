@@ -121,10 +121,11 @@ def mend_abandoned() -> bool:
         pid, ours, before, boot = int(m["pid"]), int(m["ours"]), int(m["before"]), str(m["boot"])
     except (OSError, ValueError, KeyError, TypeError):
         return False
-    if boot == _boot_id() and _alive(pid):
+    this_boot = boot == _boot_id()
+    if this_boot and _alive(pid):
         return False  # its dashboard is still running, and puts it back itself
     _remove(marker)
-    if not (boot == _boot_id() and 0 <= before < ours <= MAX_NICE):
+    if not (this_boot and 0 <= before < ours <= MAX_NICE):
         return False
     return autogroup_nice() == ours and set_autogroup_nice(before)
 
