@@ -167,6 +167,7 @@ def test_a_marker_that_would_raise_the_priority_or_is_a_link_is_not_trusted(tmp_
     marker = tmp_path / "m.json"
     monkeypatch.setattr(priority, "_marker_path", lambda: marker)
     monkeypatch.setattr(priority, "set_autogroup_nice", lambda *a, **k: pytest.fail("priority changed"))
+    monkeypatch.setattr(priority, "autogroup_nice", lambda *a, **k: 10)  # still at the value the marker says it set
     dead = {"boot": priority._boot_id(), "pid": _dead_pid(), "ours": 10}
     for before in (-5, 10, 12):  # above the priority it found, or no lowering at all
         marker.write_text(json.dumps({**dead, "before": before}))
@@ -184,10 +185,12 @@ def test_a_marker_is_written_whole_through_a_new_file(tmp_path):
     victim = tmp_path / "victim"
     victim.write_text("keep")
     target.symlink_to(victim)  # a link planted where the marker goes is replaced, not written through
+    guessed = tmp_path / f"{target.name}.{os.getpid()}.tmp"  # and one at a name a writer might pick
+    guessed.symlink_to(victim)
     priority._write_marker(target, {"pid": 1})
     assert json.loads(target.read_text()) == {"pid": 1} and not target.is_symlink()
     assert victim.read_text() == "keep"
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["mavreact-autogroup-0-1.json", "victim"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([target.name, guessed.name, "victim"])
 
 
 def test_nice_zero_changes_nothing():
