@@ -284,13 +284,18 @@ class BlockStepper:
     check, truth log and frames) stays its own; the physics of those whose step has the block's
     form (``Exchange.block_form``: still air, or moving air) runs as one
     ``motors_substep_block`` (``motors_substep_in_air_block``) per physics step when at least
-    ``block_min`` of them share the form and a step size, else vehicle by vehicle."""
+    ``block_min`` of them share the form and a step size, else vehicle by vehicle.
+    ``compiled_still``: the vehicles' still-air physics is compiled (``sitl.compiled``, about 3 µs
+    a vehicle-step), so those steps go vehicle by vehicle at any block size."""
 
-    def __init__(self, block_min: int) -> None:
+    def __init__(self, block_min: int, compiled_still: bool = False) -> None:
         self.block_min = block_min
+        # the still-air physics is compiled (``sitl.compiled``): vehicle by vehicle beats any numpy block
+        self.compiled_still = compiled_still
         self._params_of: list = []  # the PlantParams objects the cached BlockParams were made of
         self._params: BlockParams | None = None
         self.block_steps = 0  # vehicle steps flown in a block (for the tests and the bench)
+        self.compiled_steps = 0  # vehicle steps of the compiled still-air physics
 
     def answer(self, exchanges: list, controls: list) -> None:
         """Step each of ``exchanges`` with its ``controls``, which must answer its current state."""
@@ -298,6 +303,9 @@ class BlockStepper:
         for ex, c in zip(exchanges, controls):
             x_before = ex.begin_step(c)
             form = ex.block_form
+            if form == "still" and self.compiled_still:
+                form = None
+                self.compiled_steps += 1
             if form is not None:
                 groups.setdefault((form, ex.dt_s, ex.sub_us, ex.substeps), []).append((ex, x_before))
             else:

@@ -12,6 +12,7 @@ import math
 import sys
 from pathlib import Path
 
+from .compiled import JIT_CHOICES
 from .contract import SIM_HOST, SIM_PORT_BASE
 
 
@@ -55,6 +56,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="with --and: the vehicles whose steps fall due in one wake-up run their physics as one "
                         "numpy step when at least N of them have the same form (bit-identical to one by one; the "
                         "first vehicle's value is the process's) (default 20)")
+    p.add_argument("--jit", default="auto", choices=JIT_CHOICES,
+                   help="the still-air physics compiled by numba, bit-identical to the Python code and about 10x "
+                        "faster: 'auto' in a process of several vehicles (--and), where numba's 0.5 s import pays; "
+                        "'on'; 'off'. The first vehicle's value is the process's (default auto)")
     add_weather_arguments(p)
     p.add_argument("--and", dest="and_more", nargs=argparse.REMAINDER, default=[], metavar="OPTIONS",
                    help="simulate another vehicle in this same process; its own options follow (repeatable: "
@@ -182,6 +187,7 @@ def config_from_args(args: argparse.Namespace):
             gps_offset_us=_gps_offset_us(args.gps_offset_ms),
             weather=weather_from_args(args),
             block_min=args.block_min,
+            jit=args.jit,
             hold_at_s=_hold_at(getattr(args, "hold_at", None)),
         )
     except SitlError:

@@ -17,6 +17,7 @@ from pathlib import Path
 from .air import Air, Weather, motors_steps_in_air_fast
 from .airframe import Airframe, load_airframe
 from .canopy import canopy_open, steps_under_canopy
+from .compiled import wants_jit
 from .contract import MAX_INSTANCE, sim_port, vehicle_sysid
 from .fastpath import motors_steps
 from .geodesy import DEFAULT_HOME, Home
@@ -88,6 +89,7 @@ class SitlConfig:
     lost_timeout_s: float = 1.0
     hold_at_s: float | None = None  # the gate's first hold (``sitl.gate``, ``--hold-at``); None: none
     block_min: int = 20  # a fleet process (``sitl.fleet_server``): from this many vehicles due together, one block step
+    jit: str = "auto"  # the still-air physics compiled (``sitl.compiled``): "auto" in a fleet process, "on", "off"
 
     @property
     def port(self) -> int:
@@ -111,6 +113,7 @@ class SitlConfig:
             raise ValueError(f"--instance: must be in 0..{MAX_INSTANCE}, got {self.instance}")
         if self.block_min < 1:
             raise ValueError(f"--block-min: must be >= 1, got {self.block_min}")
+        wants_jit(self.jit, 1)  # a known --jit
         if self.seed < 0:  # numpy's default_rng takes no negative seed (and says so when a controller connects)
             raise ValueError(f"--seed: must be >= 0, got {self.seed}")
         for name, hz in (("--rate", self.rate_hz), ("--physics-rate", self.physics_rate_hz)):
@@ -170,6 +173,8 @@ class Exchange:
     def __init__(self, config: SitlConfig, truth: TruthLog | None = None) -> None:
         self.config = config
         self.params = PlantParams.from_airframe(config.airframe)
+        # the still-air physics: ``fastpath``'s, or the same compiled (``sitl.compiled``, a fleet's)
+        self.motors_steps = motors_steps
         self.x = config.initial_state()
         self.exchanges = 0
         self.period_us = config.period_us
@@ -199,7 +204,7 @@ class Exchange:
         self.canopy_open = False  # the parachute (``sitl.canopy``): once open, it stays open
         self.payload_attached = config.payload_kg > 0.0  # the gripper's load, part of the mass until released
         if self.payload_attached:
-            self.params = self.params._replace(mass=self.params.mass + config.payload_kg)
+            self.params = self.params._replace(mass=self.params.mass + float(config.payload_kg))
         self.air = Air(config.weather, config.airframe.aero, config.seed)
         self.wind_from_deg = config.weather.wind_from_deg  # SIM_WIND_DIR, kept while the wind is calm
         self.faults = MotorFaults()  # MAV_CMD_INJECT_FAILURE of a motor (``sitl.motor_faults``)
@@ -240,7 +245,7 @@ class Exchange:
             self.canopy_open = True
         if self.payload_attached and c[GRIPPER_CONTROL_INDEX] > 0.5:
             self.payload_attached = False  # the gripper opened: the load falls away
-            self.params = self.params._replace(mass=self.config.airframe.mass_kg)
+            self.params = self.params._replace(mass=float(self.config.airframe.mass_kg))
         return x_before
 
     @property
@@ -274,11 +279,11 @@ class Exchange:
                     t += self.sub_us
                     self.log_truth(t)
         elif self.truth is None:
-            self.x = motors_steps(self.x, u1, u2, u3, u4, p, dt, self.substeps)
+            self.x = self.motors_steps(self.x, u1, u2, u3, u4, p, dt, self.substeps, True)
         else:
             t = self.time_usec
             for _ in range(self.substeps):
-                self.x = motors_steps(self.x, u1, u2, u3, u4, p, dt, 1)
+                self.x = self.motors_steps(self.x, u1, u2, u3, u4, p, dt, 1, True)
                 t += self.sub_us
                 self.log_truth(t)
 

@@ -27,10 +27,17 @@ def motors_steps(x, u1: float, u2: float, u3: float, u4: float, p: PlantParams, 
     px, py, pz, qw, qx, qy, qz, vx, vy, vz, wx, wy, wz, s1, s2, s3, s4 = x
     mass, g, jx, jy, jz, ct, cq, arm = p.mass, p.g, p.jx, p.jy, p.jz, p.c_t, p.c_q, p.arm
     lo, hi = p.s_min, p.s_max
-    c1 = min(max(u1 * hi, lo), hi)
-    c2 = min(max(u2 * hi, lo), hi)
-    c3 = min(max(u3 * hi, lo), hi)
-    c4 = min(max(u4 * hi, lo), hi)
+    # min(max(u hi, lo), hi) written as Python evaluates it (a NaN, a tie of signed zeros come out
+    # the same), so that ``sitl.compiled`` compiles the same numbers
+    c1, c2, c3, c4 = u1 * hi, u2 * hi, u3 * hi, u4 * hi
+    c1 = lo if lo > c1 else c1
+    c2 = lo if lo > c2 else c2
+    c3 = lo if lo > c3 else c3
+    c4 = lo if lo > c4 else c4
+    c1 = hi if hi < c1 else c1
+    c2 = hi if hi < c2 else c2
+    c3 = hi if hi < c3 else c3
+    c4 = hi if hi < c4 else c4
     k = 1.0 / p.tau_m
     act = arm * ct
     jzy, jxz, jyx = jz - jy, jx - jz, jy - jx
@@ -179,7 +186,7 @@ def motors_steps(x, u1: float, u2: float, u3: float, u4: float, p: PlantParams, 
         if ground and pz > 0.0:
             pz = 0.0
             vx = vy = 0.0
-            vz = min(vz, 0.0)
+            vz = 0.0 if 0.0 < vz else vz  # min(vz, 0.0)
             wx = wy = wz = 0.0
     return (px, py, pz, qw, qx, qy, qz, vx, vy, vz, wx, wy, wz, s1, s2, s3, s4)
 

@@ -21,6 +21,7 @@ import time
 
 from .block import BlockStepper
 from .busypoll import settle_gc
+from .compiled import motors_steps_compiled, wants_jit
 from .exchange import Exchange, SitlConfig
 from .pacing import Pacer
 from .server import RECV_BYTES, Shutdown, SitlError, on_shutdown_signal, open_listener, print_notices, start_line
@@ -86,11 +87,12 @@ class FleetServer:
     stepped together (``sitl.block``).
     """
 
-    def __init__(self, slots: list[Slot], clock=time.monotonic, block_min: int = BLOCK_MIN) -> None:
+    def __init__(self, slots: list[Slot], clock=time.monotonic, block_min: int = BLOCK_MIN,
+                 compiled_still: bool = False) -> None:
         self.slots = slots
         self.clock = clock
         self.phase0_s = clock()  # the common phase of every vehicle's real-time schedule
-        self.stepper = BlockStepper(block_min)
+        self.stepper = BlockStepper(block_min, compiled_still)
         self.by_sysid: dict = {}
         self.dropped_frames = 0
         self.foreign_sysid_frames = 0
@@ -267,7 +269,8 @@ def serve_many(configs: list[SitlConfig]) -> int:
     slots: list[Slot] = []
     old_term = signal.signal(signal.SIGTERM, on_shutdown_signal)
     old_int = signal.signal(signal.SIGINT, on_shutdown_signal)
-    server = FleetServer(slots, block_min=configs[0].block_min)
+    kernel = motors_steps_compiled() if wants_jit(configs[0].jit, len(configs)) else None
+    server = FleetServer(slots, block_min=configs[0].block_min, compiled_still=kernel is not None)
     listeners = []
     try:
         for config in configs:  # every port first: a taken one stops us before any file is made
@@ -280,6 +283,8 @@ def serve_many(configs: list[SitlConfig]) -> int:
                 except OSError as exc:
                     raise SitlError(f"--truth-csv: cannot write {config.truth_csv}.part ({exc.strerror})") from None
             slots.append(Slot(config, truth))
+            if kernel is not None:
+                slots[-1].exchange.motors_steps = kernel
             slots[-1].listener = listener
         server.by_sysid = {slot.config.sysid: slot for slot in slots}
         settle_gc()
@@ -302,6 +307,8 @@ def serve_many(configs: list[SitlConfig]) -> int:
         signal.signal(signal.SIGTERM, old_term)
         signal.signal(signal.SIGINT, old_int)
     steps = sum(slot.exchange.exchanges for slot in slots)
-    print(f"sitl: {steps} vehicle steps, {server.stepper.block_steps} of them in blocks; sim link frames "
+    stepper = server.stepper
+    print(f"sitl: {steps} vehicle steps, {stepper.block_steps} of them in blocks, {stepper.compiled_steps} "
+          f"compiled; sim link frames "
           f"dropped {server.dropped_frames}, of another sysid {server.foreign_sysid_frames}", flush=True)
     return truth_status([slot.truth for slot in slots])

@@ -39,10 +39,11 @@ class PlantParams(NamedTuple):
 
     @classmethod
     def from_airframe(cls, a: Airframe) -> PlantParams:
-        return cls(a.mass_kg, a.gravity_m_s2, a.jxx_kg_m2, a.jyy_kg_m2, a.jzz_kg_m2,
-                   a.thrust_coefficient_n_per_rad_s2, a.torque_coefficient_nm_per_rad_s2,
-                   a.arm_length_m, a.rotor_speed_min_rad_s, a.rotor_speed_max_rad_s,
-                   a.motor_time_constant_s)
+        # floats whatever the file wrote (``mass_kg = 2``): ``sitl.compiled`` takes floats only
+        return cls(*map(float, (a.mass_kg, a.gravity_m_s2, a.jxx_kg_m2, a.jyy_kg_m2, a.jzz_kg_m2,
+                                a.thrust_coefficient_n_per_rad_s2, a.torque_coefficient_nm_per_rad_s2,
+                                a.arm_length_m, a.rotor_speed_min_rad_s, a.rotor_speed_max_rad_s,
+                                a.motor_time_constant_s)))
 
 
 def rigid_body_derivative(x, thrust_n, tau_x, tau_y, tau_z, p: PlantParams) -> tuple:

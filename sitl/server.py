@@ -25,6 +25,7 @@ import sys
 import time
 
 from .busypoll import BusyPoll, settle_gc
+from .compiled import motors_steps_compiled, wants_jit
 from .exchange import Exchange, SitlConfig
 from .gate import HELD_HEARTBEAT_S, Gate
 from .pacing import Pacer, format_speed
@@ -266,6 +267,9 @@ def serve(config: SitlConfig) -> int:
             except OSError as exc:
                 raise SitlError(f"--truth-csv: cannot write {config.truth_csv}.part ({exc.strerror})") from None
         exchange = Exchange(config, truth)
+        kernel = motors_steps_compiled() if wants_jit(config.jit, 1) else None
+        if kernel is not None:
+            exchange.motors_steps = kernel
         pacer = Pacer(config.speed)
         gate = Gate(config.hold_at_s)
         settle_gc()

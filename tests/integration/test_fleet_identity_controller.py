@@ -1,6 +1,8 @@
 """Three vehicles flown by one ``controller --and`` process fly bit for bit as the same three
 flown by one controller process each (the controller's side of issue 23's identity check):
-identical truth logs, on the EKF with realistic sensors, fixed seeds, equal sim time.
+identical truth logs, on the EKF with realistic sensors, fixed seeds, equal sim time. The grouped
+simulator flies the compiled physics (``sitl.compiled``, its default in a fleet process), the lone
+ones the Python function, so the same check holds the two to each other.
 
 The grouped controller runs with the sim link carrier rule at its default ('auto': carried when
 this installation's simulator carries, ``group.simulator_carries``) and off; each must give the
@@ -66,7 +68,15 @@ def _fly_grouped(processes, tmp_path, name: str, *extra: str) -> tuple[list[str]
         argv += (["--and"] if k else []) + _controller_args(i + k, k)
     controller = processes.mavreact(*argv)
     _finish(processes, [sim], [controller])
+    steps, compiled = _steps_compiled(processes.log(sim))
+    assert compiled == steps > 0  # the fleet process flew every step on the compiled physics (``--jit auto``)
     return [open(t).read() for t in truths], processes.log(controller)
+
+
+def _steps_compiled(sim_log: str) -> tuple[int, int]:
+    """The vehicle steps of a fleet simulator's exit summary, and how many of them were compiled."""
+    words = next(line for line in sim_log.splitlines() if " vehicle steps, " in line).split()
+    return int(words[1]), int(words[words.index("compiled;") - 1])
 
 
 def test_that_three_vehicles_in_one_controller_process_fly_as_three_processes_bit_for_bit(processes, tmp_path):

@@ -100,7 +100,7 @@ def test_that_one_connection_carries_two_vehicles_and_closing_it_falls_back_to_t
 
 def _fleet_argv(first: int, tmp_path, tag: str, vehicles, speed: str) -> tuple:
     """Vehicle k of ``vehicles`` is instance first + k, with its own seed, spawn point and set-point."""
-    sim, ctl = ["sitl", "--block-min", "2"], ["controller"]
+    sim, ctl = ["sitl", "--block-min", "2", "--jit", "off"], ["controller"]  # the numpy block (``sitl.block``)
     for n, k in enumerate(vehicles):
         j = first + k
         sim += (["--and"] if n else []) + [
