@@ -36,6 +36,36 @@ def pin(pid: int, cpu: int) -> None:
         pass
 
 
+REALTIME_PRIORITY = 1  # SCHED_FIFO's lowest: above every ordinary process, below the kernel's own threads
+
+
+def realtime_pacing(speed: str) -> bool:
+    """Does a vehicle pair at ``--speed`` (normalised, ``fly.options.parse_speed``) sleep between
+    exchanges, so that it may hold the real-time policy (``realtime``)? At real time or slower;
+    faster than real time a pair may never sleep, and ``max`` never does."""
+    return speed != "max" and float(speed) <= 1.0
+
+
+def realtime(pid: int) -> bool:
+    """Give process ``pid``'s main thread the real-time policy ``SCHED_FIFO`` (``REALTIME_PRIORITY``),
+    as PX4 gives its tasks on Linux when it may; False when this process may not (it needs root,
+    ``CAP_SYS_NICE`` or an ``RLIMIT_RTPRIO``), and nothing changes then.
+
+    A fleet's simulator and controller hold their CPU against every ordinary process (the
+    dashboard's draws, the router, the rest of the machine) whenever they have work, so that
+    what delays a control step is the pair's own work, not who else runs: they sleep between
+    exchanges, so the others get the rest of the CPU. The threads the process starts afterwards
+    (``SCHED_RESET_ON_FORK``) and those it already has (zenoh's) stay ordinary, and the kernel's
+    real-time throttling (``/proc/sys/kernel/sched_rt_runtime_us``, 95 % of each second by
+    default) leaves a CPU to the others even if a pair never slept.
+    """
+    try:
+        os.sched_setscheduler(pid, os.SCHED_FIFO | os.SCHED_RESET_ON_FORK, os.sched_param(REALTIME_PRIORITY))
+    except (AttributeError, OSError):
+        return False
+    return True
+
+
 def vehicle_cpu(index: int, vehicles: int, speed: str) -> int | None:
     """The CPU to pin vehicle ``index``'s simulator and controller to, or None (not pinned).
 
@@ -111,6 +141,7 @@ class Child:
     given_up: bool = False
     restart_at: float | None = None
     cpu: int | None = None  # pin to this CPU (a vehicle's sim and controller share one: lockstep)
+    realtime: bool = False  # and give it the real-time policy (``realtime``: a paced vehicle pair)
 
 
 class Launcher:
@@ -119,12 +150,14 @@ class Launcher:
         self.log_dir.mkdir(parents=True, exist_ok=True)
         self.children: list[Child] = []
         self.out = out
+        self.realtime_refused = False  # said once: this process may not give the real-time policy
 
     def say(self, text: str) -> None:
         print(text, file=self.out, flush=True)
 
-    def add(self, name: str, argv: list[str], restart: bool, cpu: int | None = None) -> Child:
-        child = Child(name, argv, self.log_dir / f"{name.replace(' ', '-')}.log", restart, cpu=cpu)
+    def add(self, name: str, argv: list[str], restart: bool, cpu: int | None = None, realtime: bool = False) -> Child:
+        child = Child(name, argv, self.log_dir / f"{name.replace(' ', '-')}.log", restart, cpu=cpu,
+                      realtime=realtime)
         self.children.append(child)
         return child
 
@@ -132,6 +165,10 @@ class Launcher:
         child.proc = spawn(child.argv, log=child.log_path)
         if child.cpu is not None:
             pin(child.proc.pid, child.cpu)
+        if child.realtime and not realtime(child.proc.pid) and not self.realtime_refused:
+            self.realtime_refused = True
+            self.say(f"{child.name}: no real-time priority here (SCHED_FIFO needs root or CAP_SYS_NICE); "
+                     "a large fleet may then run late (--no-realtime silences this)")
         self.say(f"started {child.name} (pid {child.proc.pid})")
 
     def start_all(self) -> None:

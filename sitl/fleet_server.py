@@ -23,7 +23,7 @@ from .block import BlockStepper
 from .busypoll import settle_gc
 from .compiled import motors_steps_compiled, wants_jit
 from .exchange import Exchange, SitlConfig
-from .pacing import Pacer
+from .pacing import Pacer, leave_realtime
 from .server import RECV_BYTES, Shutdown, SitlError, on_shutdown_signal, open_listener, print_notices, start_line
 from .truth_log import TruthLog, truth_status
 from .wire import Controls, ControlsReader
@@ -177,6 +177,8 @@ class FleetServer:
                 if word is not None:  # each vehicle's ground station is told; the log has every line
                     ex.report_speed(word, slot.pacer.behind)
                     print_notices(ex)
+                    if slot.pacer.behind and leave_realtime():
+                        print("sitl: behind real time: left the real-time policy (SCHED_OTHER)", flush=True)
 
     def _step(self, slots: list) -> None:
         """Answer the pending controls of ``slots``, in one block step."""

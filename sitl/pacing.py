@@ -12,10 +12,16 @@ steps (as PX4's lockstep SITL does). That is said, not silent (``Pacer.keeping_u
 sim clock ran at less than ``SLOW_SHARE`` of the asked speed over ``SLOW_WINDOW_S`` of wall time,
 the loop gets a line to print and to send as a STATUSTEXT, again every ``SLOW_REPEAT_S`` while
 it stays behind, and once when it is back.
+
+A simulator that falls behind while it holds a real-time policy (the launchers give a paced
+vehicle pair ``SCHED_FIFO``, ``mavreact.launcher.realtime``) gives it up (``leave_realtime``): a
+process of that policy that never sleeps would keep its CPU from every ordinary process but for
+the kernel's throttling, and behind real time it no longer sleeps.
 """
 from __future__ import annotations
 
 import math
+import os
 
 MAX_LAG_S = 0.25
 MIN_SPEED, MAX_SPEED = 0.01, 1000.0  # --speed X: a hundredth of real time to a thousand times it (or max)
@@ -36,6 +42,17 @@ def parse_speed(text: str) -> float | None:
     if not (math.isfinite(value) and MIN_SPEED <= value <= MAX_SPEED):
         raise ValueError(expected)
     return value
+
+
+def leave_realtime() -> bool:
+    """Put this thread back to the ordinary policy if it holds a real-time one; True if it did."""
+    try:
+        if os.sched_getscheduler(0) & ~os.SCHED_RESET_ON_FORK not in (os.SCHED_FIFO, os.SCHED_RR):
+            return False
+        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+    except (AttributeError, OSError):
+        return False
+    return True
 
 
 def format_speed(speed: float | None) -> str:

@@ -28,7 +28,7 @@ from .busypoll import BusyPoll, settle_gc
 from .compiled import motors_steps_compiled, wants_jit
 from .exchange import Exchange, SitlConfig
 from .gate import HELD_HEARTBEAT_S, Gate
-from .pacing import Pacer, format_speed
+from .pacing import Pacer, format_speed, leave_realtime
 from .truth_log import TruthLog, truth_status
 from .wire import Controls, ControlsReader, Encoder, encode_heartbeat
 
@@ -239,6 +239,8 @@ def run_session(conn: socket.socket, exchange: Exchange, pacer: Pacer, lost_time
                     if word is not None:  # goes out with the next state
                         exchange.report_speed(word, pacer.behind)
                         print_notices(exchange)
+                        if pacer.behind and leave_realtime():
+                            print("sitl: behind real time: left the real-time policy (SCHED_OTHER)", flush=True)
                 sendall(exchange.frames)
                 prepare()
                 deadline = monotonic() + lost_timeout_s

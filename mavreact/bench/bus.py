@@ -56,6 +56,10 @@ def add_arguments(p) -> None:
     p.add_argument("--dashboard-nice", type=int, default=None, metavar="N",
                    help="the dashboard's --nice (0-19; default the dashboard's own); fleet_dashboard_nice "
                         "reports the niceness it ran at")
+    p.add_argument("--no-realtime", action="store_true",
+                   help="leave the fleet's simulator/controller pairs at the ordinary priority (by default they "
+                        "get SCHED_FIFO where allowed, as 'mavreact up' gives them); fleet_vehicle_policy "
+                        "reports the policy they ran at")
 
 
 def run(args) -> dict:
@@ -79,7 +83,8 @@ def run(args) -> dict:
                                     estimator=getattr(args, "estimator", "ekf"),
                                     sensors=getattr(args, "sensors", "realistic"),
                                     bisect=getattr(args, "bisect", False),
-                                    dashboard_nice=getattr(args, "dashboard_nice", None)))
+                                    dashboard_nice=getattr(args, "dashboard_nice", None),
+                                    realtime=not getattr(args, "no_realtime", False)))
             result["load_avg_1min_at_end"] = round(os.getloadavg()[0], 2)
         finally:
             stop_groups([router], 10.0)

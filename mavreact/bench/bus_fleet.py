@@ -46,7 +46,8 @@ SCREEN = (50, 100)  # rows, columns of the dashboard's terminal: the whole fleet
 
 def fleet(endpoint: str, tmp: Path, fleet_max: int, window_s: float, repeats: int, keep_going: bool,
           router_pid: int, pin: bool = False, nice: int = 0, grouped: bool = True, estimator: str = "ekf",
-          sensors: str = "realistic", bisect: bool = False, dashboard_nice: int | None = None) -> dict:
+          sensors: str = "realistic", bisect: bool = False, dashboard_nice: int | None = None,
+          realtime: bool = True) -> dict:
     """Try the fleet sizes up to ``fleet_max`` (in increasing order, or by bisection over
     1..``fleet_max``); the figures as a dict (see the module doc)."""
     sizes = []
@@ -56,7 +57,7 @@ def fleet(endpoint: str, tmp: Path, fleet_max: int, window_s: float, repeats: in
         runs = []
         for r in range(repeats):
             runs.append(fly_fleet(endpoint, tmp / f"fleet{n}-{r}", n, window_s, router_pid, pin, nice, grouped,
-                                  estimator, sensors, dashboard_nice))
+                                  estimator, sensors, dashboard_nice, realtime))
             passed = sum(run["worst_late_fraction"] < LATE_LIMIT for run in runs)
             if passed > repeats // 2 or len(runs) - passed > repeats // 2:
                 break  # the median is decided: spare the machine the remaining repeats
@@ -89,6 +90,7 @@ def fleet(endpoint: str, tmp: Path, fleet_max: int, window_s: float, repeats: in
             "fleet_repeats": repeats, "fleet_search": "bisection" if bisect else "increasing sizes",
             "fleet_layout": "grouped" if grouped else "per-vehicle processes", "fleet_pinned": pin or grouped,
             "fleet_nice": nice, "fleet_dashboard_nice": largest["dashboard_nice"],
+            "fleet_vehicle_policy": largest["vehicle_policy"],
             "fleet_estimator": estimator, "fleet_sensors": sensors,
             "fleet_exchange_hz": EXCHANGE_HZ,
             "fleet_ground_load": f"mavreact dashboard --zenoh on a {SCREEN[1]}x{SCREEN[0]} pseudo-terminal (10 Hz)"}
@@ -101,7 +103,8 @@ def summarize(n: int, runs: list[dict]) -> dict:
     worst = med("worst_late_fraction")
     out = {"vehicles": n, "passed": worst < LATE_LIMIT, "worst_late_fraction_median": worst,
            "worst_late_fractions": [run["worst_late_fraction"] for run in runs],
-           "late_ms_p99_median": med("late_ms_p99"), "dashboard_nice": runs[-1].get("dashboard_nice")}
+           "late_ms_p99_median": med("late_ms_p99"), "dashboard_nice": runs[-1].get("dashboard_nice"),
+           "vehicle_policy": runs[-1].get("vehicle_policy")}
     for key in ("cpu_pct_sitl_per_vehicle", "cpu_pct_controller_per_vehicle", "cpu_pct_router",
                 "cpu_pct_dashboard", "cpu_pct_others", "cpu_pct_steal", "load_avg_1min",
                 "dashboard_vehicles_on_screen"):
@@ -150,14 +153,17 @@ class _Screen:
 
 def fly_fleet(endpoint: str, tmp: Path, n: int, window_s: float, router_pid: int, pin: bool = True,
               nice: int = 0, grouped: bool = True, estimator: str = "ekf", sensors: str = "realistic",
-              dashboard_nice: int | None = None) -> dict:
+              dashboard_nice: int | None = None, realtime: bool = True) -> dict:
     """One trial of ``n`` vehicles (see the module doc), spread over processes as ``mavreact up``
     spreads them (``launcher.vehicle_groups``: one simulator/controller pair per CPU at most,
     each pinned to its CPU) or, with ``grouped=False``, one pair per vehicle (pinned to CPU k
     when ``pin``). ``nice``: scheduling niceness of the fleet's simulators, controllers and
-    router (< 0 needs root); ``dashboard_nice``: the dashboard's ``--nice`` (None: its default)."""
+    router (< 0 needs root); ``dashboard_nice``: the dashboard's ``--nice`` (None: its default);
+    ``realtime``: the pinned pairs get SCHED_FIFO where allowed, as ``up`` gives them
+    (``launcher.realtime``)."""
     from mavreact.launcher import gps_offset_argv, vehicle_groups
     from mavreact.launcher import pin as pin_to
+    from mavreact.launcher import realtime as make_realtime
 
     tmp.mkdir(parents=True, exist_ok=True)
     base = free_instances(n, 2100, 2900)
@@ -192,8 +198,10 @@ def fly_fleet(endpoint: str, tmp: Path, n: int, window_s: float, router_pid: int
             wait_for_line(procs[g + gi], tmp / f"controller{gi}.log", f"controller instance {base + block[-1]} sysid")
         for gi, (core, _) in enumerate(groups):
             if core is not None:
-                pin_to(procs[gi].pid, core)
-                pin_to(procs[g + gi].pid, core)
+                for proc in (procs[gi], procs[g + gi]):
+                    pin_to(proc.pid, core)
+                    if realtime:
+                        make_realtime(proc.pid)
         dashboard, master = _open_dashboard(endpoint, SETTLE_S + window_s + 30.0, dashboard_nice)
         procs.append(dashboard)
         if nice:  # the vehicles and the router; the dashboard is an ordinary user program
@@ -210,6 +218,7 @@ def fly_fleet(endpoint: str, tmp: Path, n: int, window_s: float, router_pid: int
         busy, steal = (now - then for now, then in zip(machine_cpu_s(), (busy0, steal0)))
         load = os.getloadavg()[0]
         dashboard_niceness = _niceness(dashboard.pid)  # as it runs (it lowers itself: --nice)
+        policy = _policy(procs[0].pid)  # as the vehicles run: SCHED_FIFO only where it was allowed
     finally:
         stop_groups(procs[2 * g:], 10.0)  # the dashboard, then the controllers (they write their timing at exit)
         stop_groups(procs[g:2 * g], 10.0)
@@ -226,12 +235,22 @@ def fly_fleet(endpoint: str, tmp: Path, n: int, window_s: float, router_pid: int
     return {"vehicles": n, "processes_per_kind": g, "worst_late_fraction": round(max(fractions), 5),
             "mean_late_fraction": round(sum(fractions) / n, 5), "late_ms_p99": round(max(p99s), 2),
             "dashboard_vehicles_on_screen": len(screen.seen), "dashboard_nice": dashboard_niceness,
+            "vehicle_policy": policy,
             # CPU in % of one core over the window: what the fleet costs, and what else ran
             "cpu_pct_sitl_per_vehicle": round(pct * sum(cpu[:g]) / n, 1),
             "cpu_pct_controller_per_vehicle": round(pct * sum(cpu[g:2 * g]) / n, 1),
             "cpu_pct_dashboard": round(pct * cpu[2 * g], 1), "cpu_pct_router": round(pct * cpu[2 * g + 1], 1),
             "cpu_pct_others": round(max(0.0, pct * (busy - ours)), 1),
             "cpu_pct_steal": round(pct * steal, 1), "load_avg_1min": round(load, 2)}
+
+
+def _policy(pid: int) -> str | None:
+    """The scheduling policy of process ``pid``'s main thread, by its name (None if gone)."""
+    try:
+        policy = os.sched_getscheduler(pid) & ~os.SCHED_RESET_ON_FORK
+    except OSError:
+        return None
+    return {os.SCHED_FIFO: "SCHED_FIFO", os.SCHED_RR: "SCHED_RR"}.get(policy, "SCHED_OTHER")
 
 
 def _niceness(pid: int) -> int | None:

@@ -28,6 +28,9 @@ def register(sub) -> None:
                         "flown as written by one vehicle (sets --vehicles to their number)")
     p.add_argument("--speed", default=None, metavar="X|max",
                    help="sim pacing: X times real time or max (default 1 with the dashboard, else max)")
+    p.add_argument("--no-realtime", action="store_true",
+                   help="leave the vehicle processes at the ordinary priority (by default, at --speed 1 or slower, "
+                        "each simulator/controller pair gets SCHED_FIFO where this user may, as in `mavreact up`)")
     p.add_argument("--no-dashboard", action="store_true",
                    help="plain progress lines instead of the live view (also when stdout is not a terminal)")
     p.add_argument("--no-figures", action="store_true",

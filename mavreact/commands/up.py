@@ -34,6 +34,11 @@ def register(sub) -> None:
     p = sub.add_parser("up", help="start a simulator and a controller per vehicle and supervise them")
     p.add_argument("--vehicles", type=int, default=1, help="number of vehicles (default 1)")
     p.add_argument("--speed", default="1", metavar="X|max", help="sim pacing: X times real time or max (default 1)")
+    p.add_argument("--no-realtime", action="store_true",
+                   help="leave the vehicle processes at the ordinary priority. By default, at --speed 1 or "
+                        "slower, each simulator/controller pair gets SCHED_FIFO (when this user may: root or "
+                        "CAP_SYS_NICE), as PX4 gives its tasks: a fleet then runs in real time whatever the "
+                        "dashboard and the rest of the machine do")
     p.add_argument("--instance", type=int, default=0, help="instance of the first vehicle (default 0)")
     p.add_argument("--spacing", type=float, default=3.0, help="east spacing of the spawn points, m (default 3)")
     p.add_argument("--gcs-port", type=int, default=GCS_PEER_PORT,
@@ -206,7 +211,7 @@ def run(args) -> int:
     from pathlib import Path
 
     from mavreact.bus.launch import bus_arguments, router_argv, wait_ready
-    from mavreact.launcher import Launcher
+    from mavreact.launcher import Launcher, realtime_pacing
 
     children = plan(args)
     router_at = router_endpoint(args)
@@ -219,8 +224,9 @@ def run(args) -> int:
         children = plan(args)
     launcher = Launcher(log_dir)
     router = launcher.add("router", router_argv(router_at), True) if router_at else None
+    paced = realtime_pacing(args.speed) and not args.no_realtime
     for name, argv, restart, cpu in children:
-        launcher.add(name, argv, restart, cpu=cpu)
+        launcher.add(name, argv, restart, cpu=cpu, realtime=paced and cpu is not None)
     stopping = []
 
     def on_signal(signum, _frame):

@@ -51,6 +51,7 @@ class FlyPlan:
     gcs_peer_port: int = GCS_PEER_PORT  # where the controllers send GCS telemetry (--gcs-port)
     params: tuple = ()  # --param: (name, value, integer) set on every vehicle before the mission starts
     faults: tuple = ()  # --fault: ground.fault_spec.TimedFault, injected after the mission started
+    realtime: bool = True  # paced vehicle pairs get SCHED_FIFO where allowed (``launcher.realtime``; --no-realtime)
 
 
 def bus_plan(args) -> tuple[list[str], str | None]:
@@ -228,7 +229,7 @@ def plan_from_args(args) -> FlyPlan:
                    tuple(bus + signing), router_endpoint, key, key_path, tuple(vehicle_missions),
                    getattr(args, "sensors", "realistic"), getattr(args, "estimator", "ekf"), tuple(weather_argv(args)),
                    seed, not getattr(args, "no_figures", False), getattr(args, "gcs_port", GCS_PEER_PORT),
-                   params, faults)
+                   params, faults, not getattr(args, "no_realtime", False))
 
 
 def parse_param(text: str) -> tuple[str, float, bool]:

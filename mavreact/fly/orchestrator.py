@@ -139,25 +139,28 @@ class Flight:
         self.say(f"zenoh router at {self.router.endpoint} ({how})")
 
     def start_processes(self) -> None:
-        from mavreact.launcher import Launcher, group_name, joined_argv, vehicle_groups
+        from mavreact.launcher import Launcher, group_name, joined_argv, realtime_pacing, vehicle_groups
 
         for s in self.specs:
             s.directory.mkdir(parents=True, exist_ok=True)
         self.launcher = Launcher(self.plan.out_dir / "logs", out=open(os.devnull, "w"))
         extra = self.plan.controller_extra
         # one simulator/controller pair per CPU at most, each serving a block of vehicles
+        paced = self.plan.realtime and realtime_pacing(self.plan.speed)
         for cpu, block in vehicle_groups(len(self.specs), self.plan.speed):
+            rt = paced and cpu is not None
             specs = [self.specs[k] for k in block]
             instances = [s.instance for s in specs]
             sims = [sitl_argv(s, self.plan.speed, sensors=self.plan.sensors, weather=self.plan.weather_argv,
                               seed=self.plan.seed) + (["--hold-at", f"{FIRST_HOLD_S:g}"] if self.gated else [])
                     for s in specs]
-            self.children.append(self.launcher.add(group_name("sitl", instances), joined_argv(sims), False, cpu=cpu))
+            self.children.append(self.launcher.add(group_name("sitl", instances), joined_argv(sims), False, cpu=cpu,
+                                                   realtime=rt))
             self.children.append(self.launcher.add(
                 group_name("controller", instances),
                 joined_argv([controller_argv(s, extra=extra, estimator=self.plan.estimator,
                                              gcs_peer_port=self.plan.gcs_peer_port) for s in specs]),
-                False, cpu=cpu))
+                False, cpu=cpu, realtime=rt))
         self.launcher.start_all()
         if self.gated:
             from mavreact.contract import SIM_HOST, sim_port
