@@ -4,13 +4,12 @@ from __future__ import annotations
 import random
 
 import pytest
+from test_block import DT, P, bits, random_controls, random_params, random_state
 
 from sitl.compiled import motors_steps_compiled, wants_jit
 from sitl.exchange import SitlConfig
 from sitl.fastpath import motors_steps
 from sitl.model import PlantParams
-
-from test_block import DT, P, bits, random_controls, random_params, random_state
 
 KERNEL = motors_steps_compiled()
 needs_numba = pytest.mark.skipif(KERNEL is None, reason="numba is not installed here")
