@@ -187,6 +187,25 @@ def pytest_collection_modifyitems(config, items):
     items.sort(key=_file_rank)
 
 
+_RERUN_REASONS: list[tuple[str, str]] = []  # (test, the last lines of its failure), in this (controller) process
+
+
+def pytest_runtest_logreport(report):
+    """Keep why a test failed before it was rerun: pytest-rerunfailures' summary names the test only."""
+    if report.outcome == "rerun":
+        lines = [line for line in (report.longreprtext or "").splitlines() if line.strip()]
+        _RERUN_REASONS.append((report.nodeid, "\n".join(lines[-10:])))
+
+
+def pytest_terminal_summary(terminalreporter):
+    if _RERUN_REASONS:
+        terminalreporter.section("why tests were rerun (the last lines of each failure)")
+        for nodeid, reason in _RERUN_REASONS:
+            terminalreporter.write_line(f"{nodeid}:")
+            for line in reason.splitlines():
+                terminalreporter.write_line(f"    {line}")
+
+
 @pytest.fixture
 def processes(tmp_path):
     procs = Processes(tmp_path)
