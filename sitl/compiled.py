@@ -36,6 +36,12 @@ def wants_jit(mode: str, vehicles: int) -> bool:
     return mode == "on" or (mode == "auto" and vehicles > 1)
 
 
+def kernel_for(mode: str, vehicles: int) -> Callable | None:
+    """The compiled physics a process of ``vehicles`` vehicles flies under ``--jit mode``, or None
+    (the Python function: not asked for, or numba unavailable)."""
+    return motors_steps_compiled() if wants_jit(mode, vehicles) else None
+
+
 @cache
 def motors_steps_compiled() -> Callable | None:
     """``fastpath.motors_steps`` compiled (its exact signature: the 17 floats of the state, four

@@ -21,7 +21,7 @@ import time
 
 from .block import BlockStepper
 from .busypoll import settle_gc
-from .compiled import motors_steps_compiled, wants_jit
+from .compiled import kernel_for
 from .exchange import Exchange, SitlConfig
 from .pacing import Pacer, leave_realtime
 from .server import RECV_BYTES, Shutdown, SitlError, on_shutdown_signal, open_listener, print_notices, start_line
@@ -271,7 +271,7 @@ def serve_many(configs: list[SitlConfig]) -> int:
     slots: list[Slot] = []
     old_term = signal.signal(signal.SIGTERM, on_shutdown_signal)
     old_int = signal.signal(signal.SIGINT, on_shutdown_signal)
-    kernel = motors_steps_compiled() if wants_jit(configs[0].jit, len(configs)) else None
+    kernel = kernel_for(configs[0].jit, len(configs))
     server = FleetServer(slots, block_min=configs[0].block_min, compiled_still=kernel is not None)
     listeners = []
     try:

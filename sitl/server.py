@@ -25,7 +25,7 @@ import sys
 import time
 
 from .busypoll import BusyPoll, settle_gc
-from .compiled import motors_steps_compiled, wants_jit
+from .compiled import kernel_for
 from .exchange import Exchange, SitlConfig
 from .gate import HELD_HEARTBEAT_S, Gate
 from .pacing import Pacer, format_speed, leave_realtime
@@ -269,7 +269,7 @@ def serve(config: SitlConfig) -> int:
             except OSError as exc:
                 raise SitlError(f"--truth-csv: cannot write {config.truth_csv}.part ({exc.strerror})") from None
         exchange = Exchange(config, truth)
-        kernel = motors_steps_compiled() if wants_jit(config.jit, 1) else None
+        kernel = kernel_for(config.jit, 1)
         if kernel is not None:
             exchange.motors_steps = kernel
         pacer = Pacer(config.speed)
